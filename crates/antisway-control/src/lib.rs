@@ -1,0 +1,2 @@
+//! (to be written)
+#![cfg_attr(not(feature = "std"), no_std)]

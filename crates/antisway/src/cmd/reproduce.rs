@@ -1,0 +1,8 @@
+//! `antisway reproduce` (not yet written: see the open issue that names it).
+
+#[derive(clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> anyhow::Result<()> {
+    anyhow::bail!("`antisway reproduce` is not implemented yet")
+}

@@ -1,0 +1,60 @@
+//! `antisway`: the command-line tool. A thin layer: each subcommand parses its
+//! arguments (module `cmd::*`) and calls into the library crates, which do the work.
+
+use clap::{Parser, Subcommand};
+
+mod cmd;
+
+#[derive(Parser)]
+#[command(name = "antisway", version, about = "Anti-swing control for dual-arm wheeled line-inspection robots")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the paper's experiments side by side with its numbers (the main job).
+    Reproduce(cmd::reproduce::Args),
+    /// Simulate one obstacle crossing.
+    Simulate(cmd::simulate::Args),
+    /// Fit the unstated plant parameters to the paper's uncontrolled peaks.
+    Calibrate(cmd::calibrate::Args),
+    /// Tune a controller (Ziegler–Nichols ultimate gain or optimisation).
+    Tune(cmd::tune::Args),
+    /// Static moment balance: body offset from joint angles, or the forearm pitch for zero offset.
+    Statics(cmd::statics::Args),
+    /// Robot description files.
+    Robot(cmd::robot::Args),
+    /// Fuzzy inference systems: evaluate, convert, plot.
+    Fis(cmd::fis::Args),
+    /// Emulate the control board and the robot behind a serial port or UDP socket.
+    BoardSim(cmd::board_sim::Args),
+    /// Run a controller against a (real or emulated) control board.
+    Hil(cmd::hil::Args),
+    /// Monte Carlo sweep over scenario parameters.
+    Sweep(cmd::sweep::Args),
+    /// Tune a controller over a set of sampled scenarios.
+    Optimize(cmd::optimize::Args),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Reproduce(a) => cmd::reproduce::run(a),
+        Command::Simulate(a) => cmd::simulate::run(a),
+        Command::Calibrate(a) => cmd::calibrate::run(a),
+        Command::Tune(a) => cmd::tune::run(a),
+        Command::Statics(a) => cmd::statics::run(a),
+        Command::Robot(a) => cmd::robot::run(a),
+        Command::Fis(a) => cmd::fis::run(a),
+        Command::BoardSim(a) => cmd::board_sim::run(a),
+        Command::Hil(a) => cmd::hil::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
+        Command::Optimize(a) => cmd::optimize::run(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
