@@ -1,0 +1,196 @@
+//! The codec's promises: round trip, every single-bit flip refused, garbage never
+//! panics and never stops the decoder from finding the next good frame.
+
+use antisway_link::codec::{encode, DecodeError, FrameDecoder, MAX_ENCODED};
+use antisway_link::protocol::*;
+use proptest::prelude::*;
+
+fn any_message() -> impl Strategy<Value = Message> {
+    let f = any::<f32>();
+    prop_oneof![
+        (
+            any::<u8>(),
+            prop_oneof![Just(Role::Host), Just(Role::Board)]
+        )
+            .prop_map(|(v, role)| Message::Hello {
+                protocol_version: v,
+                role
+            }),
+        (any::<u64>(), f, f, f, any::<u16>(), any::<u32>()).prop_map(|(t, b, p1, p5, s, c)| {
+            Message::Telemetry(Telemetry {
+                board_time_us: t,
+                swing_angle: b,
+                forearm_pitch: p1,
+                rear_pitch: p5,
+                status: Status(s),
+                last_command_seq: c,
+            })
+        }),
+        (
+            f,
+            prop_oneof![Just(Mode::Run), Just(Mode::Hold), Just(Mode::SafeStop)],
+            any::<u32>()
+        )
+            .prop_map(|(w, mode, ts)| Message::Command(Command {
+                forearm_speed: w,
+                mode,
+                telemetry_seq: ts
+            })),
+        any::<u64>().prop_map(|t| Message::Heartbeat { time_us: t }),
+        (
+            prop_oneof![
+                Just(FaultCode::VersionMismatch),
+                Just(FaultCode::WatchdogTimeout),
+                Just(FaultCode::CommandOutOfRange),
+                Just(FaultCode::SafetyLimit)
+            ],
+            any::<u32>()
+        )
+            .prop_map(|(code, detail)| Message::FaultReport(FaultReport { code, detail })),
+    ]
+}
+
+fn any_frame() -> impl Strategy<Value = Frame> {
+    (any::<u32>(), any_message()).prop_map(|(seq, m)| Frame::new(seq, m))
+}
+
+/// Bitwise equality (NaN payloads included), which `PartialEq` on f32 does not give.
+fn same(a: &Frame, b: &Frame) -> bool {
+    let (mut x, mut y) = ([0u8; MAX_ENCODED], [0u8; MAX_ENCODED]);
+    let (n, m) = (encode(a, &mut x).unwrap(), encode(b, &mut y).unwrap());
+    x[..n] == y[..m]
+}
+
+fn decode_all(bytes: &[u8]) -> (Vec<Frame>, usize) {
+    let mut d = FrameDecoder::new();
+    let mut ok = Vec::new();
+    let mut bad = 0;
+    d.feed(bytes, |r| match r {
+        Ok(f) => ok.push(f),
+        Err(_) => bad += 1,
+    });
+    // A zero at the end flushes a frame whose own zero was destroyed.
+    if let Some(r) = d.push(0) {
+        match r {
+            Ok(f) => ok.push(f),
+            Err(_) => bad += 1,
+        }
+    }
+    (ok, bad)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn round_trip(frame in any_frame()) {
+        let mut buf = [0u8; MAX_ENCODED];
+        let n = encode(&frame, &mut buf).unwrap();
+        prop_assert_eq!(buf[n - 1], 0);
+        prop_assert!(buf[..n - 1].iter().all(|&b| b != 0), "COBS leaves no zero inside a frame");
+        let (ok, bad) = decode_all(&buf[..n]);
+        prop_assert_eq!(bad, 0);
+        prop_assert_eq!(ok.len(), 1);
+        prop_assert!(same(&ok[0], &frame));
+    }
+
+    #[test]
+    fn any_single_bit_flip_is_refused(frame in any_frame(), bit in any::<usize>()) {
+        let mut buf = [0u8; MAX_ENCODED];
+        let n = encode(&frame, &mut buf).unwrap();
+        let bit = bit % (n * 8);
+        buf[bit / 8] ^= 1 << (bit % 8);
+        let (ok, bad) = decode_all(&buf[..n]);
+        prop_assert!(ok.is_empty(), "a frame with bit {} flipped was accepted", bit);
+        prop_assert!(bad >= 1, "the damaged frame must be counted");
+    }
+
+    #[test]
+    fn garbage_never_panics_and_decoder_resynchronises(
+        garbage in proptest::collection::vec(any::<u8>(), 0..300),
+        frame in any_frame(),
+    ) {
+        let mut buf = [0u8; MAX_ENCODED];
+        let n = encode(&frame, &mut buf).unwrap();
+        let mut stream = garbage.clone();
+        // One zero ends whatever the garbage left open; then a good frame must come through.
+        stream.push(0);
+        stream.extend_from_slice(&buf[..n]);
+        let mut d = FrameDecoder::new();
+        let mut last = None;
+        d.feed(&stream, |r| last = Some(r));
+        prop_assert!(matches!(&last, Some(Ok(f)) if same(f, &frame)));
+        prop_assert_eq!(d.stats().bytes, stream.len() as u64);
+    }
+}
+
+#[test]
+fn every_bit_of_a_telemetry_frame_is_protected() {
+    // Exhaustive over one realistic frame, beside the random search above.
+    let frame = Frame::new(
+        12345,
+        Message::Telemetry(Telemetry {
+            board_time_us: 20_000_000,
+            swing_angle: 0.0123,
+            forearm_pitch: -0.2,
+            rear_pitch: 0.19,
+            status: Status(Status::RUNNING),
+            last_command_seq: 12000,
+        }),
+    );
+    let mut buf = [0u8; MAX_ENCODED];
+    let n = encode(&frame, &mut buf).unwrap();
+    assert!(n <= 40, "telemetry frame is {n} bytes");
+    for bit in 0..n * 8 {
+        let mut b = buf;
+        b[bit / 8] ^= 1 << (bit % 8);
+        let (ok, bad) = decode_all(&b[..n]);
+        assert!(ok.is_empty() && bad >= 1, "bit {bit}");
+    }
+}
+
+#[test]
+fn other_version_is_named_not_taken_for_noise() {
+    let mut frame = Frame::new(1, Message::Heartbeat { time_us: 5 });
+    frame.version = PROTOCOL_VERSION + 1;
+    let mut buf = [0u8; MAX_ENCODED];
+    let n = encode(&frame, &mut buf).unwrap();
+    let mut d = FrameDecoder::new();
+    let r = d.push_all(&buf[..n]);
+    assert_eq!(
+        r,
+        vec![Err(DecodeError::WrongVersion(PROTOCOL_VERSION + 1))]
+    );
+    assert_eq!(d.stats().wrong_version, 1);
+    assert_eq!(d.stats().bad_frames(), 1);
+}
+
+#[test]
+fn oversize_run_is_counted_and_then_resynchronised() {
+    let mut stream = vec![7u8; 500];
+    stream.push(0);
+    let good = Frame::new(2, Message::Heartbeat { time_us: 9 });
+    let mut buf = [0u8; MAX_ENCODED];
+    let n = encode(&good, &mut buf).unwrap();
+    stream.extend_from_slice(&buf[..n]);
+    let mut d = FrameDecoder::new();
+    let r = d.push_all(&stream);
+    assert_eq!(r, vec![Err(DecodeError::Oversize), Ok(good)]);
+    assert_eq!(d.stats().oversize, 1);
+    assert_eq!(d.stats().frames_ok, 1);
+}
+
+#[test]
+fn sequence_tracker_counts_gaps_and_refuses_old_frames() {
+    let mut s = SeqTracker::default();
+    assert!(s.accept(u32::MAX - 1));
+    assert!(s.accept(u32::MAX));
+    assert!(s.accept(2), "wraps around"); // 0 and 1 lost
+    assert_eq!(s.lost, 2);
+    assert!(!s.accept(2), "duplicate");
+    assert!(!s.accept(1), "older");
+    assert_eq!(s.stale, 2);
+    assert_eq!(s.last(), Some(2));
+}
+
+use antisway_link::SeqTracker;
