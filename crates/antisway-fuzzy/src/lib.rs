@@ -1,2 +1,47 @@
-//! (to be written)
+//! # antisway-fuzzy
+//!
+//! A fuzzy inference engine (Mamdani and Sugeno) for the paper's fuzzy-PID gain scheduler and
+//! for anyone's own design, file-compatible with MATLAB's `.fis` and fuzzylite's `.fll`.
+//!
+//! Why its own engine: it must run inside a 1 kHz control loop on the robot's board
+//! (`no_std` + `alloc`, `libm` for `exp`), allocate nothing per evaluation, never return NaN,
+//! and integrate triangle outputs exactly. No existing Rust crate does all of that.
+//!
+//! Vocabulary follows fuzzylite: an [`Engine`] has [`InputVariable`]s and [`OutputVariable`]s
+//! with ranges and [`Term`]s; [`RuleBlock`]s carry the conjunction/disjunction norms and the
+//! implication; each output has an aggregation S-norm and a [`Defuzzifier`].
+//!
+//! ## Evaluation contract (stable)
+//! ```
+//! use antisway_fuzzy::paper::{fuzzy_pid, DkdTable};
+//! let mut engine = fuzzy_pid(DkdTable::AsPrinted);
+//! let mut gains = [0.0; 3]; // dKp, dKi, dKd
+//! let status = engine.process(&[12.0, -3.0], &mut gains).unwrap(); // e (mm), ec (mm/s)
+//! assert!(status.is_clean());
+//! assert!(gains[0] < 0.0 && gains[0] > -0.6);
+//! ```
+//! - [`Engine::process`]`(&mut self, inputs, outputs)` and [`Engine::process_with`]`(&self,
+//!   &mut Scratch, inputs, outputs)` allocate nothing and return a [`Status`] or an
+//!   [`EvalError`] (wrong slice lengths, a NaN/∞ input, or a policy set to `Error`).
+//! - Inputs outside a range: [`OutOfRange`] (default `Clamp`, as scikit-fuzzy; `Evaluate` as
+//!   MATLAB; `Error`). Always reported in [`Status::inputs_out_of_range`].
+//! - Nothing fired: [`NoRuleFired`] (default `MidRange`, as MATLAB; `DefaultValue`, `Error`).
+//!   Reported in [`Status::outputs_defaulted`]. No output is ever NaN.
 #![cfg_attr(not(feature = "std"), no_std)]
+
+extern crate alloc;
+
+pub mod defuzz;
+pub mod engine;
+mod math;
+pub mod norm;
+pub mod paper;
+pub mod term;
+
+pub use defuzz::{Defuzzifier, Sampling};
+pub use engine::{
+    Antecedent, BuildError, Consequent, Engine, EngineSpec, EvalError, InputVariable, NoRuleFired,
+    OutOfRange, OutputVariable, Rule, RuleBlock, Scratch, Status,
+};
+pub use norm::{SNorm, TNorm};
+pub use term::{Membership, Term};

@@ -1,0 +1,491 @@
+//! Defuzzifiers: from the aggregated fuzzy set of an output to one number.
+//!
+//! ## Exact centroid
+//! When an output's terms are piecewise linear (triangles, trapezoids), the aggregation is the
+//! maximum and the implication the minimum or product, the aggregated set is piecewise linear.
+//! The range is split at every term corner once (when the engine is built); at evaluation each
+//! segment is split again where a clipped term reaches its firing strength, and the upper
+//! envelope of the (now linear) pieces is walked crossing by crossing. Area and first moment of
+//! each linear piece are integrated in closed form, so there is no resolution error. Other
+//! shapes fall back to composite Simpson quadrature over [`SIMPSON_INTERVALS`] intervals.
+//!
+//! ## Sampled centroids (parity with other tools)
+//! - [`Sampling::Samples`]`(n)`: n points including both ends, Σxμ/Σμ — MATLAB (n = 101).
+//! - [`Sampling::Midpoints`]`(n)`: n interval midpoints, Σxμ/Σμ — fuzzylite (`Centroid 100`).
+//! - [`Sampling::Trapezoidal`]`(n)`: exact centroid of the straight-line interpolation through
+//!   n points including both ends — scikit-fuzzy's `defuzz(..., 'centroid')` on its universe.
+
+use crate::engine::{Engine, PlPlan, Scratch, MAX_PIECES};
+use crate::norm::TNorm;
+
+/// Intervals of the Simpson rule used for "exact" on shapes that are not piecewise linear.
+pub const SIMPSON_INTERVALS: u32 = 8192;
+/// Samples used for "exact" bisector/maxima on shapes that are not piecewise linear.
+pub const FALLBACK_SAMPLES: u32 = 10_001;
+
+/// How the aggregated shape is integrated or searched.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Sampling {
+    /// Closed form (see the module docs).
+    Exact,
+    /// n points including both ends of the range (MATLAB: 101).
+    Samples(u32),
+    /// n midpoints of n equal intervals (fuzzylite: 100 in files, 1000 by default in code).
+    Midpoints(u32),
+    /// Linear interpolation through n points including both ends (scikit-fuzzy).
+    Trapezoidal(u32),
+}
+
+impl Sampling {
+    pub fn points(self) -> Option<u32> {
+        match self {
+            Sampling::Exact => None,
+            Sampling::Samples(n) | Sampling::Midpoints(n) | Sampling::Trapezoidal(n) => Some(n),
+        }
+    }
+}
+
+/// How an output's aggregated set becomes a crisp value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Defuzzifier {
+    Centroid(Sampling),
+    /// The x splitting the area in two halves.
+    Bisector(Sampling),
+    SmallestOfMaximum(Sampling),
+    /// (smallest + largest of maximum) / 2, as fuzzylite defines it.
+    MeanOfMaximum(Sampling),
+    LargestOfMaximum(Sampling),
+    /// Sugeno: Σ wᵢ zᵢ / Σ wᵢ over fired rules.
+    WeightedAverage,
+    /// Sugeno: Σ wᵢ zᵢ over fired rules.
+    WeightedSum,
+}
+
+impl Defuzzifier {
+    pub fn is_sugeno(self) -> bool {
+        matches!(
+            self,
+            Defuzzifier::WeightedAverage | Defuzzifier::WeightedSum
+        )
+    }
+    pub fn sampling(self) -> Option<Sampling> {
+        match self {
+            Defuzzifier::Centroid(s)
+            | Defuzzifier::Bisector(s)
+            | Defuzzifier::SmallestOfMaximum(s)
+            | Defuzzifier::MeanOfMaximum(s)
+            | Defuzzifier::LargestOfMaximum(s) => Some(s),
+            _ => None,
+        }
+    }
+    pub fn with_sampling(self, s: Sampling) -> Defuzzifier {
+        match self {
+            Defuzzifier::Centroid(_) => Defuzzifier::Centroid(s),
+            Defuzzifier::Bisector(_) => Defuzzifier::Bisector(s),
+            Defuzzifier::SmallestOfMaximum(_) => Defuzzifier::SmallestOfMaximum(s),
+            Defuzzifier::MeanOfMaximum(_) => Defuzzifier::MeanOfMaximum(s),
+            Defuzzifier::LargestOfMaximum(_) => Defuzzifier::LargestOfMaximum(s),
+            other => other,
+        }
+    }
+}
+
+/// Integral and first moment of linear pieces.
+#[derive(Default)]
+struct Moments {
+    area: f64,
+    moment: f64,
+}
+
+impl Moments {
+    #[inline]
+    fn add(&mut self, x0: f64, y0: f64, x1: f64, y1: f64) {
+        let w = x1 - x0;
+        self.area += 0.5 * w * (y0 + y1);
+        self.moment += w * (y0 * (2.0 * x0 + x1) + y1 * (x0 + 2.0 * x1)) / 6.0;
+    }
+    fn centroid(&self) -> Option<f64> {
+        if self.area > 0.0 {
+            Some(self.moment / self.area)
+        } else {
+            None
+        }
+    }
+}
+
+/// Calls `f(x0, y0, x1, y1)` for consecutive linear pieces of the aggregated set, left to right.
+fn visit_piecewise(plan: &PlPlan, degrees: &[f64], f: &mut impl FnMut(f64, f64, f64, f64)) {
+    let clip = plan.implication == TNorm::Minimum;
+    for seg in &plan.segments {
+        let mut slope = [0.0f64; MAX_PIECES];
+        let mut icpt = [0.0f64; MAX_PIECES];
+        let mut alpha = [0.0f64; MAX_PIECES];
+        let mut n = 0;
+        let first = seg.first as usize;
+        for p in &plan.pieces[first..first + seg.count as usize] {
+            let a = degrees[p.term as usize];
+            if a > 0.0 {
+                slope[n] = p.slope;
+                icpt[n] = p.intercept;
+                alpha[n] = a;
+                n += 1;
+            }
+        }
+        if n == 0 {
+            f(seg.x0, 0.0, seg.x1, 0.0);
+            continue;
+        }
+        // Cut where a clipped piece reaches its firing strength: pieces are linear in between.
+        let mut cuts = [0.0f64; MAX_PIECES + 2];
+        cuts[0] = seg.x0;
+        let mut m = 1;
+        if clip {
+            for k in 0..n {
+                if slope[k] != 0.0 {
+                    let xc = (alpha[k] - icpt[k]) / slope[k];
+                    if xc > seg.x0 && xc < seg.x1 {
+                        cuts[m] = xc;
+                        m += 1;
+                    }
+                }
+            }
+        }
+        cuts[m] = seg.x1;
+        m += 1;
+        cuts[1..m - 1].sort_unstable_by(|a, b| a.total_cmp(b));
+        let value = |k: usize, x: f64| {
+            let l = slope[k] * x + icpt[k];
+            let v = if clip {
+                if l < alpha[k] {
+                    l
+                } else {
+                    alpha[k]
+                }
+            } else {
+                alpha[k] * l
+            };
+            if v > 0.0 {
+                v
+            } else {
+                0.0
+            }
+        };
+        for w in 0..m - 1 {
+            let (a, b) = (cuts[w], cuts[w + 1]);
+            if b <= a {
+                continue;
+            }
+            // Lines on [a, b] in t ∈ [0, 1]; index n is the zero line.
+            let mut ya = [0.0f64; MAX_PIECES + 1];
+            let mut dy = [0.0f64; MAX_PIECES + 1];
+            for k in 0..n {
+                ya[k] = value(k, a);
+                dy[k] = value(k, b) - ya[k];
+            }
+            let mut cur = n;
+            for k in 0..n {
+                if ya[k] > ya[cur] || (ya[k] == ya[cur] && dy[k] > dy[cur]) {
+                    cur = k;
+                }
+            }
+            let mut t = 0.0f64;
+            loop {
+                let yc = ya[cur] + t * dy[cur];
+                let mut best_t = 1.0;
+                let mut best = usize::MAX;
+                for k in 0..=n {
+                    if dy[k] > dy[cur] {
+                        let yk = ya[k] + t * dy[k];
+                        let tc = t + (yc - yk) / (dy[k] - dy[cur]);
+                        if tc > t && tc < best_t {
+                            best_t = tc;
+                            best = k;
+                        }
+                    }
+                }
+                let x0 = a + t * (b - a);
+                let x1 = if best == usize::MAX {
+                    b
+                } else {
+                    a + best_t * (b - a)
+                };
+                f(x0, yc, x1, ya[cur] + best_t * dy[cur]);
+                if best == usize::MAX {
+                    break;
+                }
+                t = best_t;
+                cur = best;
+            }
+        }
+    }
+}
+
+fn sample_x(lo: f64, hi: f64, n: u32, i: u32) -> f64 {
+    if i + 1 == n {
+        hi
+    } else {
+        lo + f64::from(i) * ((hi - lo) / f64::from(n - 1))
+    }
+}
+
+/// Linear pieces through n samples (scikit-fuzzy's view of the set).
+fn visit_samples(
+    engine: &Engine,
+    scratch: &Scratch,
+    o: usize,
+    n: u32,
+    f: &mut impl FnMut(f64, f64, f64, f64),
+) {
+    let var = &engine.outputs()[o];
+    let (lo, hi) = (var.minimum, var.maximum);
+    let mut x0 = lo;
+    let mut y0 = engine.aggregated(scratch, o, lo);
+    for i in 1..n {
+        let x1 = sample_x(lo, hi, n, i);
+        let y1 = engine.aggregated(scratch, o, x1);
+        f(x0, y0, x1, y1);
+        x0 = x1;
+        y0 = y1;
+    }
+}
+
+/// Visits linear pieces for an "exact or trapezoidal" request.
+fn visit_linear(
+    engine: &Engine,
+    scratch: &Scratch,
+    o: usize,
+    sampling: Sampling,
+    f: &mut impl FnMut(f64, f64, f64, f64),
+) {
+    match (sampling, &engine.plan(o).piecewise) {
+        (Sampling::Exact, Some(plan)) => visit_piecewise(plan, engine.term_degrees(scratch, o), f),
+        (Sampling::Trapezoidal(n), _) => visit_samples(engine, scratch, o, n, f),
+        _ => visit_samples(engine, scratch, o, FALLBACK_SAMPLES, f),
+    }
+}
+
+/// Points and weights of a discrete sampling (MATLAB or fuzzylite style).
+fn discrete_points(lo: f64, hi: f64, s: Sampling) -> (u32, impl Fn(u32) -> f64) {
+    let (n, mid) = match s {
+        Sampling::Midpoints(n) => (n, true),
+        Sampling::Samples(n) => (n, false),
+        _ => unreachable!("only discrete samplings"),
+    };
+    let dx_mid = (hi - lo) / f64::from(n);
+    (n, move |i: u32| {
+        if mid {
+            lo + (f64::from(i) + 0.5) * dx_mid
+        } else {
+            sample_x(lo, hi, n, i)
+        }
+    })
+}
+
+fn centroid(engine: &Engine, scratch: &Scratch, o: usize, s: Sampling) -> Option<f64> {
+    let var = &engine.outputs()[o];
+    let (lo, hi) = (var.minimum, var.maximum);
+    match s {
+        Sampling::Samples(_) | Sampling::Midpoints(_) => {
+            let (n, xs) = discrete_points(lo, hi, s);
+            let (mut sum, mut moment) = (0.0, 0.0);
+            for i in 0..n {
+                let x = xs(i);
+                let y = engine.aggregated(scratch, o, x);
+                sum += y;
+                moment += x * y;
+            }
+            if sum > 0.0 {
+                Some(moment / sum)
+            } else {
+                None
+            }
+        }
+        Sampling::Exact if engine.plan(o).piecewise.is_none() => {
+            let n = SIMPSON_INTERVALS;
+            let h = (hi - lo) / f64::from(n);
+            let (mut area, mut moment) = (0.0, 0.0);
+            for i in 0..=n {
+                let x = if i == n { hi } else { lo + f64::from(i) * h };
+                let w = if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                let y = engine.aggregated(scratch, o, x);
+                area += w * y;
+                moment += w * x * y;
+            }
+            if area > 0.0 {
+                Some(moment / area)
+            } else {
+                None
+            }
+        }
+        _ => {
+            let mut m = Moments::default();
+            visit_linear(engine, scratch, o, s, &mut |x0, y0, x1, y1| {
+                m.add(x0, y0, x1, y1)
+            });
+            m.centroid()
+        }
+    }
+}
+
+fn bisector(engine: &Engine, scratch: &Scratch, o: usize, s: Sampling) -> Option<f64> {
+    let var = &engine.outputs()[o];
+    let (lo, hi) = (var.minimum, var.maximum);
+    match s {
+        Sampling::Samples(n) => {
+            // MATLAB: first sample where the running sum reaches half the total.
+            let mut total = 0.0;
+            for i in 0..n {
+                total += engine.aggregated(scratch, o, sample_x(lo, hi, n, i));
+            }
+            if total <= 0.0 {
+                return None;
+            }
+            let mut run = 0.0;
+            for i in 0..n {
+                let x = sample_x(lo, hi, n, i);
+                run += engine.aggregated(scratch, o, x);
+                if run >= 0.5 * total {
+                    return Some(x);
+                }
+            }
+            Some(hi)
+        }
+        Sampling::Midpoints(n) => {
+            // fuzzylite: grow areas from both ends until they meet.
+            let dx = (hi - lo) / f64::from(n);
+            let (mut left, mut right) = (0u32, 0u32);
+            let (mut left_area, mut right_area) = (0.0, 0.0);
+            let (mut x_left, mut x_right) = (lo, hi);
+            for _ in 0..n {
+                if left_area <= right_area {
+                    x_left = lo + (f64::from(left) + 0.5) * dx;
+                    left_area += engine.aggregated(scratch, o, x_left);
+                    left += 1;
+                } else {
+                    x_right = hi - (f64::from(right) + 0.5) * dx;
+                    right_area += engine.aggregated(scratch, o, x_right);
+                    right += 1;
+                }
+            }
+            let total = left_area + right_area;
+            if total > 0.0 {
+                Some((left_area * x_right + right_area * x_left) / total)
+            } else {
+                None
+            }
+        }
+        _ => {
+            let mut m = Moments::default();
+            visit_linear(engine, scratch, o, s, &mut |x0, y0, x1, y1| {
+                m.add(x0, y0, x1, y1)
+            });
+            if m.area <= 0.0 {
+                return None;
+            }
+            let half = 0.5 * m.area;
+            let mut run = 0.0;
+            let mut found = None;
+            visit_linear(engine, scratch, o, s, &mut |x0, y0, x1, y1| {
+                if found.is_some() {
+                    return;
+                }
+                let w = x1 - x0;
+                let piece = 0.5 * w * (y0 + y1);
+                if run + piece >= half && piece > 0.0 {
+                    // Solve y0·u + (y1 − y0)/(2w)·u² = rest for u in [0, w].
+                    let rest = half - run;
+                    let k = (y1 - y0) / w;
+                    let u = if libm::fabs(k) < 1e-300 {
+                        rest / y0
+                    } else {
+                        let disc = (y0 * y0 + 2.0 * k * rest).max(0.0);
+                        (-y0 + libm::sqrt(disc)) / k
+                    };
+                    found = Some(x0 + u.clamp(0.0, w));
+                }
+                run += piece;
+            });
+            found.or(Some(hi))
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Which {
+    Smallest,
+    Mean,
+    Largest,
+}
+
+fn maxima(engine: &Engine, scratch: &Scratch, o: usize, s: Sampling, which: Which) -> Option<f64> {
+    let var = &engine.outputs()[o];
+    let (lo, hi) = (var.minimum, var.maximum);
+    let mut ymax = 0.0f64;
+    let (mut xs, mut xl) = (lo, lo);
+    let mut consider = |x: f64, y: f64| {
+        if y > ymax {
+            ymax = y;
+            xs = x;
+            xl = x;
+        } else if y == ymax && y > 0.0 {
+            xl = x;
+        }
+    };
+    match s {
+        Sampling::Samples(_) | Sampling::Midpoints(_) => {
+            let (n, pts) = discrete_points(lo, hi, s);
+            for i in 0..n {
+                let x = pts(i);
+                consider(x, engine.aggregated(scratch, o, x));
+            }
+        }
+        _ => visit_linear(engine, scratch, o, s, &mut |x0, y0, x1, y1| {
+            consider(x0, y0);
+            consider(x1, y1);
+        }),
+    }
+    if ymax <= 0.0 {
+        return None;
+    }
+    Some(match which {
+        Which::Smallest => xs,
+        Which::Largest => xl,
+        Which::Mean => 0.5 * (xs + xl),
+    })
+}
+
+fn sugeno(engine: &Engine, scratch: &Scratch, o: usize, average: bool) -> Option<f64> {
+    let var = &engine.outputs()[o];
+    let inputs = engine.scratch_inputs(scratch);
+    let (mut wz, mut w) = (0.0, 0.0);
+    engine.for_each_activation(scratch, o, |_, a, c| {
+        wz += a * var.terms[c.term].membership.crisp_value(inputs);
+        w += a;
+    });
+    if w <= 0.0 {
+        None
+    } else if average {
+        Some(wz / w)
+    } else {
+        Some(wz)
+    }
+}
+
+/// The crisp value of output `o`, or `None` when nothing fired (the policy decides then).
+pub(crate) fn defuzzify(engine: &Engine, scratch: &Scratch, o: usize) -> Option<f64> {
+    match engine.outputs()[o].defuzzifier {
+        Defuzzifier::WeightedAverage => sugeno(engine, scratch, o, true),
+        Defuzzifier::WeightedSum => sugeno(engine, scratch, o, false),
+        Defuzzifier::Centroid(s) => centroid(engine, scratch, o, s),
+        Defuzzifier::Bisector(s) => bisector(engine, scratch, o, s),
+        Defuzzifier::SmallestOfMaximum(s) => maxima(engine, scratch, o, s, Which::Smallest),
+        Defuzzifier::MeanOfMaximum(s) => maxima(engine, scratch, o, s, Which::Mean),
+        Defuzzifier::LargestOfMaximum(s) => maxima(engine, scratch, o, s, Which::Largest),
+    }
+}

@@ -1,0 +1,854 @@
+//! The engine: variables, rules, policies and the allocation-free evaluation.
+
+use crate::defuzz::{self, Defuzzifier, Sampling};
+use crate::norm::{SNorm, TNorm};
+use crate::term::{Membership, Term};
+use alloc::boxed::Box;
+use alloc::format;
+use alloc::string::String;
+use alloc::vec;
+use alloc::vec::Vec;
+
+/// An input: a name, the range the designer meant it for, and its terms.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputVariable {
+    pub name: String,
+    pub minimum: f64,
+    pub maximum: f64,
+    pub terms: Vec<Term>,
+}
+
+/// An output: range, terms, how implied terms are aggregated, and the defuzzifier.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputVariable {
+    pub name: String,
+    pub minimum: f64,
+    pub maximum: f64,
+    pub terms: Vec<Term>,
+    /// How the implied consequents of all rules are combined (MATLAB's AggMethod).
+    pub aggregation: SNorm,
+    pub defuzzifier: Defuzzifier,
+    /// Used by [`NoRuleFired::DefaultValue`]; `None` means the middle of the range.
+    pub default_value: Option<f64>,
+}
+
+impl InputVariable {
+    pub fn new(name: impl Into<String>, minimum: f64, maximum: f64, terms: Vec<Term>) -> Self {
+        InputVariable {
+            name: name.into(),
+            minimum,
+            maximum,
+            terms,
+        }
+    }
+    pub fn term_index(&self, name: &str) -> Option<usize> {
+        self.terms.iter().position(|t| t.name == name)
+    }
+}
+
+impl OutputVariable {
+    /// A Mamdani output with maximum aggregation and the exact centroid.
+    pub fn new(name: impl Into<String>, minimum: f64, maximum: f64, terms: Vec<Term>) -> Self {
+        OutputVariable {
+            name: name.into(),
+            minimum,
+            maximum,
+            terms,
+            aggregation: SNorm::Maximum,
+            defuzzifier: Defuzzifier::Centroid(Sampling::Exact),
+            default_value: None,
+        }
+    }
+    pub fn term_index(&self, name: &str) -> Option<usize> {
+        self.terms.iter().position(|t| t.name == name)
+    }
+    fn mid_range(&self) -> f64 {
+        0.5 * (self.minimum + self.maximum)
+    }
+}
+
+/// The "if" part of a rule.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Antecedent {
+    /// `input is term` (or `input is not term`: 1 − μ).
+    Is {
+        input: usize,
+        term: usize,
+        negated: bool,
+    },
+    And(Box<Antecedent>, Box<Antecedent>),
+    Or(Box<Antecedent>, Box<Antecedent>),
+}
+
+impl Antecedent {
+    pub fn is(input: usize, term: usize) -> Self {
+        Antecedent::Is {
+            input,
+            term,
+            negated: false,
+        }
+    }
+    pub fn and(self, other: Antecedent) -> Self {
+        Antecedent::And(Box::new(self), Box::new(other))
+    }
+    pub fn or(self, other: Antecedent) -> Self {
+        Antecedent::Or(Box::new(self), Box::new(other))
+    }
+
+    fn degree(&self, memberships: &[f64], offsets: &[usize], and: TNorm, or: SNorm) -> f64 {
+        match self {
+            Antecedent::Is {
+                input,
+                term,
+                negated,
+            } => {
+                let mu = memberships[offsets[*input] + *term];
+                if *negated {
+                    1.0 - mu
+                } else {
+                    mu
+                }
+            }
+            Antecedent::And(a, b) => and.apply(
+                a.degree(memberships, offsets, and, or),
+                b.degree(memberships, offsets, and, or),
+            ),
+            Antecedent::Or(a, b) => or.apply(
+                a.degree(memberships, offsets, and, or),
+                b.degree(memberships, offsets, and, or),
+            ),
+        }
+    }
+
+    fn visit(&self, f: &mut dyn FnMut(usize, usize)) {
+        match self {
+            Antecedent::Is { input, term, .. } => f(*input, *term),
+            Antecedent::And(a, b) | Antecedent::Or(a, b) => {
+                a.visit(f);
+                b.visit(f);
+            }
+        }
+    }
+}
+
+/// One part of a rule's "then": `output is term` (or `is not term`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Consequent {
+    pub output: usize,
+    pub term: usize,
+    pub negated: bool,
+}
+
+/// `if antecedent then consequents with weight`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rule {
+    pub antecedent: Antecedent,
+    pub consequents: Vec<Consequent>,
+    /// Multiplies the firing strength (MATLAB's rule weight, fuzzylite's `with`).
+    pub weight: f64,
+}
+
+/// Rules sharing their norms.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RuleBlock {
+    pub name: String,
+    pub conjunction: TNorm,
+    pub disjunction: SNorm,
+    /// How a rule's firing strength shapes its consequent term (fuzzylite's implication).
+    pub implication: TNorm,
+    pub rules: Vec<Rule>,
+}
+
+impl RuleBlock {
+    /// Minimum/maximum/minimum, MATLAB's Mamdani defaults.
+    pub fn new(rules: Vec<Rule>) -> Self {
+        RuleBlock {
+            name: String::new(),
+            conjunction: TNorm::Minimum,
+            disjunction: SNorm::Maximum,
+            implication: TNorm::Minimum,
+            rules,
+        }
+    }
+}
+
+/// What to do with an input outside its variable's range.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum OutOfRange {
+    /// Clip to the range, as scikit-fuzzy does, and report it in [`Status`]. The default:
+    /// a controller saturating at the edge sets is what a designer of the rule table expects.
+    #[default]
+    Clamp,
+    /// Evaluate the value as given, as MATLAB does (it warns); reported in [`Status`].
+    Evaluate,
+    /// Refuse with [`EvalError::InputOutOfRange`].
+    Error,
+}
+
+/// What an output is when no rule fires (or the aggregated shape has no area).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum NoRuleFired {
+    /// The middle of the output range, as MATLAB does. The default: for the paper's symmetric
+    /// gain corrections it means "no correction".
+    #[default]
+    MidRange,
+    /// The output's `default_value` (fuzzylite's `default:`), mid-range when it has none.
+    DefaultValue,
+    /// Refuse with [`EvalError::NoRuleFired`].
+    Error,
+}
+
+/// Everything that defines an engine; [`Engine::new`] checks it and plans the evaluation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EngineSpec {
+    pub name: String,
+    pub description: String,
+    pub inputs: Vec<InputVariable>,
+    pub outputs: Vec<OutputVariable>,
+    pub rule_blocks: Vec<RuleBlock>,
+    pub out_of_range: OutOfRange,
+    pub no_rule_fired: NoRuleFired,
+    /// Rules whose firing strength is at or below this are ignored. 0 (MATLAB, scikit-fuzzy);
+    /// fuzzylite uses 1e-6 (its `Op::isGt(degree, 0)` tolerance).
+    pub activation_threshold: f64,
+}
+
+/// A problem with an engine definition (found by [`Engine::new`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BuildError {
+    #[error("engine has no {0}")]
+    Empty(&'static str),
+    #[error(
+        "variable `{variable}`: range [{minimum}, {maximum}] must be finite with minimum < maximum"
+    )]
+    BadRange {
+        variable: String,
+        minimum: f64,
+        maximum: f64,
+    },
+    #[error("variable `{variable}`, term `{term}`: {reason}")]
+    BadTerm {
+        variable: String,
+        term: String,
+        reason: String,
+    },
+    #[error("rule {rule} of block {block}: {reason}")]
+    BadRule {
+        block: usize,
+        rule: usize,
+        reason: String,
+    },
+    #[error("output `{output}`: {reason}")]
+    BadOutput { output: String, reason: String },
+}
+
+/// A problem with one evaluation. Outputs may be partly written when this is returned.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum EvalError {
+    #[error("expected {expected} inputs, got {got}")]
+    InputCount { expected: usize, got: usize },
+    #[error("expected room for {expected} outputs, got {got}")]
+    OutputCount { expected: usize, got: usize },
+    #[error("input {index} is not a finite number")]
+    NonFiniteInput { index: usize },
+    #[error("input {index} = {value} is outside its range [{minimum}, {maximum}]")]
+    InputOutOfRange {
+        index: usize,
+        value: f64,
+        minimum: f64,
+        maximum: f64,
+    },
+    #[error("no rule fired for output {output}")]
+    NoRuleFired { output: usize },
+    #[error("the scratch memory was made by another engine (use this engine's `scratch()`)")]
+    ForeignScratch,
+}
+
+/// What happened in one successful evaluation, beyond the numbers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Status {
+    /// Bit i set: input i was outside its range (clamped or evaluated as given, per policy).
+    /// Inputs beyond 63 share bit 63.
+    pub inputs_out_of_range: u64,
+    /// Bit o set: output o came from the [`NoRuleFired`] policy, not from the rules.
+    pub outputs_defaulted: u64,
+}
+
+impl Status {
+    /// Nothing was clamped and every output came from its rules.
+    pub fn is_clean(&self) -> bool {
+        self.inputs_out_of_range == 0 && self.outputs_defaulted == 0
+    }
+}
+
+fn bit(i: usize) -> u64 {
+    1u64 << i.min(63)
+}
+
+/// Working memory of one evaluation; sized once by [`Engine::scratch`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scratch {
+    inputs: Vec<f64>,
+    memberships: Vec<f64>,
+    /// Firing strength of every consequent of every rule (after weight and threshold).
+    activations: Vec<f64>,
+    /// Per output term: S-norm (maximum) of the activations naming it.
+    term_degrees: Vec<f64>,
+}
+
+/// Precomputed piecewise-linear layout of an output (see [`crate::defuzz`]).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct PlPlan {
+    pub segments: Vec<PlSegment>,
+    pub pieces: Vec<PlPiece>,
+    pub implication: TNorm,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct PlSegment {
+    pub x0: f64,
+    pub x1: f64,
+    pub first: u32,
+    pub count: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct PlPiece {
+    pub term: u32,
+    pub slope: f64,
+    pub intercept: f64,
+}
+
+/// Most terms overlapping one segment of an output the exact centroid handles.
+pub(crate) const MAX_PIECES: usize = 16;
+
+/// How each output's aggregated shape is evaluated.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct OutputPlan {
+    /// Aggregation by maximum with one implication for all blocks: per-term degrees suffice.
+    pub per_term: Option<TNorm>,
+    /// Set when the exact closed form applies (per_term with min/product, linear terms).
+    pub piecewise: Option<PlPlan>,
+}
+
+/// A checked, ready-to-evaluate fuzzy inference system.
+///
+/// Evaluation ([`Engine::process`] or [`Engine::process_with`]) allocates nothing and never
+/// writes a NaN: see [`OutOfRange`] and [`NoRuleFired`] for the two policies.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Engine {
+    spec: EngineSpec,
+    input_offsets: Vec<usize>,
+    output_offsets: Vec<usize>,
+    /// Per rule block, per rule: offset of its first consequent in `Scratch::activations`.
+    consequent_offsets: Vec<Vec<usize>>,
+    plans: Vec<OutputPlan>,
+    scratch_sizes: [usize; 3],
+    scratch: Scratch,
+}
+
+impl Engine {
+    /// Checks the definition (ranges, term parameters, rule indices) and plans the evaluation.
+    pub fn new(spec: EngineSpec) -> Result<Engine, BuildError> {
+        if spec.inputs.is_empty() {
+            return Err(BuildError::Empty("input variables"));
+        }
+        if spec.outputs.is_empty() {
+            return Err(BuildError::Empty("output variables"));
+        }
+        let check_range = |name: &str, lo: f64, hi: f64| {
+            if lo.is_finite() && hi.is_finite() && lo < hi {
+                Ok(())
+            } else {
+                Err(BuildError::BadRange {
+                    variable: name.into(),
+                    minimum: lo,
+                    maximum: hi,
+                })
+            }
+        };
+        let check_terms = |name: &str, terms: &[Term], sugeno_ok: bool| {
+            if terms.is_empty() {
+                return Err(BuildError::BadTerm {
+                    variable: name.into(),
+                    term: String::new(),
+                    reason: "a variable needs at least one term".into(),
+                });
+            }
+            for t in terms {
+                t.membership.validate().map_err(|r| BuildError::BadTerm {
+                    variable: name.into(),
+                    term: t.name.clone(),
+                    reason: r.into(),
+                })?;
+                if !sugeno_ok && matches!(t.membership, Membership::Linear { .. }) {
+                    return Err(BuildError::BadTerm {
+                        variable: name.into(),
+                        term: t.name.clone(),
+                        reason:
+                            "Linear terms are only allowed on Sugeno outputs (weighted average/sum)"
+                                .into(),
+                    });
+                }
+            }
+            Ok(())
+        };
+        for v in &spec.inputs {
+            check_range(&v.name, v.minimum, v.maximum)?;
+            check_terms(&v.name, &v.terms, false)?;
+        }
+        for v in &spec.outputs {
+            check_range(&v.name, v.minimum, v.maximum)?;
+            check_terms(&v.name, &v.terms, v.defuzzifier.is_sugeno())?;
+            if let Some(d) = v.default_value {
+                if !d.is_finite() {
+                    return Err(BuildError::BadOutput {
+                        output: v.name.clone(),
+                        reason: "default value must be finite (NaN is never returned)".into(),
+                    });
+                }
+            }
+            if let Some(n) = v.defuzzifier.sampling().and_then(|s| s.points()) {
+                if n < 2 {
+                    return Err(BuildError::BadOutput {
+                        output: v.name.clone(),
+                        reason: "defuzzifier resolution must be at least 2".into(),
+                    });
+                }
+            }
+            if v.defuzzifier.is_sugeno() {
+                for t in &v.terms {
+                    if let Membership::Linear { coefficients } = &t.membership {
+                        if coefficients.len() != spec.inputs.len() + 1 {
+                            return Err(BuildError::BadTerm {
+                                variable: v.name.clone(),
+                                term: t.name.clone(),
+                                reason: format!(
+                                    "a linear term needs {} coefficients (one per input, then the constant), got {}",
+                                    spec.inputs.len() + 1,
+                                    coefficients.len()
+                                ),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        if !(spec.activation_threshold >= 0.0 && spec.activation_threshold < 1.0) {
+            return Err(BuildError::Empty(
+                "valid activation threshold (need 0 <= t < 1)",
+            ));
+        }
+        let mut input_offsets = Vec::with_capacity(spec.inputs.len());
+        let mut n = 0;
+        for v in &spec.inputs {
+            input_offsets.push(n);
+            n += v.terms.len();
+        }
+        let n_memberships = n;
+        let mut output_offsets = Vec::with_capacity(spec.outputs.len());
+        n = 0;
+        for v in &spec.outputs {
+            output_offsets.push(n);
+            n += v.terms.len();
+        }
+        let n_output_terms = n;
+        let mut consequent_offsets = Vec::with_capacity(spec.rule_blocks.len());
+        let mut n_consequents = 0;
+        for (bi, block) in spec.rule_blocks.iter().enumerate() {
+            let mut offs = Vec::with_capacity(block.rules.len());
+            for (ri, rule) in block.rules.iter().enumerate() {
+                let bad = |reason: String| BuildError::BadRule {
+                    block: bi + 1,
+                    rule: ri + 1,
+                    reason,
+                };
+                if !(rule.weight.is_finite() && (0.0..=1.0).contains(&rule.weight)) {
+                    return Err(bad(format!("weight {} must be in [0, 1]", rule.weight)));
+                }
+                let mut problem = None;
+                rule.antecedent.visit(&mut |i, t| {
+                    if problem.is_none() {
+                        match spec.inputs.get(i) {
+                            None => problem = Some(format!("input {} does not exist", i + 1)),
+                            Some(v) if t >= v.terms.len() => {
+                                problem = Some(format!("input `{}` has no term {}", v.name, t + 1))
+                            }
+                            _ => {}
+                        }
+                    }
+                });
+                if let Some(p) = problem {
+                    return Err(bad(p));
+                }
+                if rule.consequents.is_empty() {
+                    return Err(bad("a rule needs at least one consequent".into()));
+                }
+                for c in &rule.consequents {
+                    match spec.outputs.get(c.output) {
+                        None => return Err(bad(format!("output {} does not exist", c.output + 1))),
+                        Some(v) if c.term >= v.terms.len() => {
+                            return Err(bad(format!(
+                                "output `{}` has no term {}",
+                                v.name,
+                                c.term + 1
+                            )))
+                        }
+                        _ => {}
+                    }
+                }
+                offs.push(n_consequents);
+                n_consequents += rule.consequents.len();
+            }
+            consequent_offsets.push(offs);
+        }
+        let plans = (0..spec.outputs.len())
+            .map(|o| plan_output(&spec, o))
+            .collect();
+        let scratch = Scratch {
+            inputs: vec![0.0; spec.inputs.len()],
+            memberships: vec![0.0; n_memberships],
+            activations: vec![0.0; n_consequents],
+            term_degrees: vec![0.0; n_output_terms],
+        };
+        Ok(Engine {
+            spec,
+            input_offsets,
+            output_offsets,
+            consequent_offsets,
+            plans,
+            scratch_sizes: [n_memberships, n_consequents, n_output_terms],
+            scratch,
+        })
+    }
+
+    pub fn spec(&self) -> &EngineSpec {
+        &self.spec
+    }
+    pub fn into_spec(self) -> EngineSpec {
+        self.spec
+    }
+    pub fn name(&self) -> &str {
+        &self.spec.name
+    }
+    pub fn inputs(&self) -> &[InputVariable] {
+        &self.spec.inputs
+    }
+    pub fn outputs(&self) -> &[OutputVariable] {
+        &self.spec.outputs
+    }
+    pub fn rule_blocks(&self) -> &[RuleBlock] {
+        &self.spec.rule_blocks
+    }
+    pub fn input_index(&self, name: &str) -> Option<usize> {
+        self.spec.inputs.iter().position(|v| v.name == name)
+    }
+    pub fn output_index(&self, name: &str) -> Option<usize> {
+        self.spec.outputs.iter().position(|v| v.name == name)
+    }
+
+    /// The same engine with every output's defuzzifier sampling replaced (e.g. to compare the
+    /// exact centroid with MATLAB's 101 points). Sugeno outputs are left alone.
+    pub fn with_sampling(&self, sampling: Sampling) -> Result<Engine, BuildError> {
+        let mut spec = self.spec.clone();
+        for o in &mut spec.outputs {
+            o.defuzzifier = o.defuzzifier.with_sampling(sampling);
+        }
+        Engine::new(spec)
+    }
+
+    /// The same engine under other policies.
+    pub fn with_policies(&self, out_of_range: OutOfRange, no_rule_fired: NoRuleFired) -> Engine {
+        let mut e = self.clone();
+        e.spec.out_of_range = out_of_range;
+        e.spec.no_rule_fired = no_rule_fired;
+        e
+    }
+
+    /// Working memory for [`Engine::process_with`] (the only allocation; do it once).
+    pub fn scratch(&self) -> Scratch {
+        self.scratch.clone()
+    }
+
+    /// Evaluates using the engine's own working memory: `inputs` in variable order, one
+    /// value per output written to `outputs`. Allocation-free.
+    pub fn process(&mut self, inputs: &[f64], outputs: &mut [f64]) -> Result<Status, EvalError> {
+        let mut scratch = core::mem::replace(&mut self.scratch, EMPTY_SCRATCH);
+        let r = self.process_with(&mut scratch, inputs, outputs);
+        self.scratch = scratch;
+        r
+    }
+
+    /// Evaluates with caller-held working memory (for sharing one `&Engine` across threads).
+    pub fn process_with(
+        &self,
+        scratch: &mut Scratch,
+        inputs: &[f64],
+        outputs: &mut [f64],
+    ) -> Result<Status, EvalError> {
+        let spec = &self.spec;
+        if inputs.len() != spec.inputs.len() {
+            return Err(EvalError::InputCount {
+                expected: spec.inputs.len(),
+                got: inputs.len(),
+            });
+        }
+        if outputs.len() != spec.outputs.len() {
+            return Err(EvalError::OutputCount {
+                expected: spec.outputs.len(),
+                got: outputs.len(),
+            });
+        }
+        if scratch.memberships.len() != self.scratch_sizes[0]
+            || scratch.activations.len() != self.scratch_sizes[1]
+            || scratch.term_degrees.len() != self.scratch_sizes[2]
+            || scratch.inputs.len() != spec.inputs.len()
+        {
+            return Err(EvalError::ForeignScratch);
+        }
+        let mut status = Status::default();
+        for (i, (&x, v)) in inputs.iter().zip(&spec.inputs).enumerate() {
+            if !x.is_finite() {
+                return Err(EvalError::NonFiniteInput { index: i });
+            }
+            let mut x = x;
+            if x < v.minimum || x > v.maximum {
+                status.inputs_out_of_range |= bit(i);
+                match spec.out_of_range {
+                    OutOfRange::Clamp => x = x.clamp(v.minimum, v.maximum),
+                    OutOfRange::Evaluate => {}
+                    OutOfRange::Error => {
+                        return Err(EvalError::InputOutOfRange {
+                            index: i,
+                            value: x,
+                            minimum: v.minimum,
+                            maximum: v.maximum,
+                        })
+                    }
+                }
+            }
+            scratch.inputs[i] = x;
+            let off = self.input_offsets[i];
+            for (k, t) in v.terms.iter().enumerate() {
+                scratch.memberships[off + k] = t.membership.eval(x);
+            }
+        }
+        // Fire the rules.
+        let threshold = spec.activation_threshold;
+        for (bi, block) in spec.rule_blocks.iter().enumerate() {
+            for (ri, rule) in block.rules.iter().enumerate() {
+                let mut w = rule.weight
+                    * rule.antecedent.degree(
+                        &scratch.memberships,
+                        &self.input_offsets,
+                        block.conjunction,
+                        block.disjunction,
+                    );
+                if w <= threshold || w.is_nan() {
+                    w = 0.0;
+                }
+                let off = self.consequent_offsets[bi][ri];
+                for k in 0..rule.consequents.len() {
+                    scratch.activations[off + k] = w;
+                }
+            }
+        }
+        // Per-term degrees, where the aggregation allows it.
+        for d in scratch.term_degrees.iter_mut() {
+            *d = 0.0;
+        }
+        for (bi, block) in spec.rule_blocks.iter().enumerate() {
+            for (ri, rule) in block.rules.iter().enumerate() {
+                let off = self.consequent_offsets[bi][ri];
+                for (k, c) in rule.consequents.iter().enumerate() {
+                    if self.plans[c.output].per_term.is_some() {
+                        let slot =
+                            &mut scratch.term_degrees[self.output_offsets[c.output] + c.term];
+                        let a = scratch.activations[off + k];
+                        if a > *slot {
+                            *slot = a;
+                        }
+                    }
+                }
+            }
+        }
+        // Defuzzify; write only when every output succeeded.
+        let mut staged_defaults = 0u64;
+        for o in 0..spec.outputs.len() {
+            let value = defuzz::defuzzify(self, scratch, o);
+            match value {
+                Some(v) if v.is_finite() => outputs[o] = v,
+                _ => {
+                    let var = &spec.outputs[o];
+                    staged_defaults |= bit(o);
+                    outputs[o] = match spec.no_rule_fired {
+                        NoRuleFired::MidRange => var.mid_range(),
+                        NoRuleFired::DefaultValue => var.default_value.unwrap_or(var.mid_range()),
+                        NoRuleFired::Error => return Err(EvalError::NoRuleFired { output: o }),
+                    };
+                }
+            }
+        }
+        status.outputs_defaulted = staged_defaults;
+        Ok(status)
+    }
+
+    /// Convenience for tools and tests: evaluates into a new vector (allocates).
+    pub fn eval(&self, inputs: &[f64]) -> Result<(alloc::vec::Vec<f64>, Status), EvalError> {
+        let mut scratch = self.scratch();
+        let mut out = vec![0.0; self.spec.outputs.len()];
+        let status = self.process_with(&mut scratch, inputs, &mut out)?;
+        Ok((out, status))
+    }
+
+    // ---- internals used by the defuzzifiers ----
+
+    pub(crate) fn plan(&self, o: usize) -> &OutputPlan {
+        &self.plans[o]
+    }
+
+    pub(crate) fn term_degrees<'a>(&self, scratch: &'a Scratch, o: usize) -> &'a [f64] {
+        let off = self.output_offsets[o];
+        &scratch.term_degrees[off..off + self.spec.outputs[o].terms.len()]
+    }
+
+    pub(crate) fn scratch_inputs<'a>(&self, scratch: &'a Scratch) -> &'a [f64] {
+        &scratch.inputs
+    }
+
+    /// Calls `f(implication, degree, consequent)` for every fired consequent naming output `o`.
+    pub(crate) fn for_each_activation(
+        &self,
+        scratch: &Scratch,
+        o: usize,
+        mut f: impl FnMut(TNorm, f64, &Consequent),
+    ) {
+        for (bi, block) in self.spec.rule_blocks.iter().enumerate() {
+            for (ri, rule) in block.rules.iter().enumerate() {
+                let off = self.consequent_offsets[bi][ri];
+                for (k, c) in rule.consequents.iter().enumerate() {
+                    let a = scratch.activations[off + k];
+                    if c.output == o && a > 0.0 {
+                        f(block.implication, a, c);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The aggregated membership of output `o` at `x` for the current activations.
+    pub(crate) fn aggregated(&self, scratch: &Scratch, o: usize, x: f64) -> f64 {
+        let var = &self.spec.outputs[o];
+        let plan = &self.plans[o];
+        if let Some(imp) = plan.per_term {
+            let degrees = self.term_degrees(scratch, o);
+            let mut acc = 0.0f64;
+            for (t, &a) in var.terms.iter().zip(degrees) {
+                if a > 0.0 {
+                    let v = imp.apply(a, t.membership.eval(x));
+                    if v > acc {
+                        acc = v;
+                    }
+                }
+            }
+            acc
+        } else {
+            let mut acc = 0.0;
+            self.for_each_activation(scratch, o, |imp, a, c| {
+                let mu = var.terms[c.term].membership.eval(x);
+                let mu = if c.negated { 1.0 - mu } else { mu };
+                acc = var.aggregation.apply(acc, imp.apply(a, mu));
+            });
+            acc
+        }
+    }
+}
+
+const EMPTY_SCRATCH: Scratch = Scratch {
+    inputs: Vec::new(),
+    memberships: Vec::new(),
+    activations: Vec::new(),
+    term_degrees: Vec::new(),
+};
+
+fn plan_output(spec: &EngineSpec, o: usize) -> OutputPlan {
+    let var = &spec.outputs[o];
+    let negated = spec
+        .rule_blocks
+        .iter()
+        .flat_map(|b| b.rules.iter())
+        .flat_map(|r| r.consequents.iter())
+        .any(|c| c.output == o && c.negated);
+    let implications: Vec<TNorm> = spec.rule_blocks.iter().map(|b| b.implication).collect();
+    let one_implication = implications.windows(2).all(|w| w[0] == w[1]);
+    let per_term = if var.aggregation == SNorm::Maximum && one_implication && !negated {
+        Some(implications.first().copied().unwrap_or(TNorm::Minimum))
+    } else {
+        None
+    };
+    let piecewise = match per_term {
+        Some(imp @ (TNorm::Minimum | TNorm::AlgebraicProduct))
+            if var.terms.iter().all(|t| t.membership.is_piecewise_linear()) =>
+        {
+            build_pl_plan(var, imp)
+        }
+        _ => None,
+    };
+    OutputPlan {
+        per_term,
+        piecewise,
+    }
+}
+
+/// Splits the output range at every term corner; on each segment every term is linear.
+fn build_pl_plan(var: &OutputVariable, implication: TNorm) -> Option<PlPlan> {
+    let (lo, hi) = (var.minimum, var.maximum);
+    let mut breaks: Vec<f64> = vec![lo, hi];
+    for t in &var.terms {
+        for c in t.membership.corners().into_iter().flatten() {
+            if c > lo && c < hi {
+                breaks.push(c);
+            }
+        }
+    }
+    breaks.sort_by(|a, b| a.total_cmp(b));
+    breaks.dedup();
+    let mut segments = Vec::new();
+    let mut pieces = Vec::new();
+    for w in breaks.windows(2) {
+        let (x0, x1) = (w[0], w[1]);
+        if x1 <= x0 {
+            continue;
+        }
+        let first = pieces.len() as u32;
+        // Sample inside the segment so vertical edges at its ends do not matter.
+        let (xa, xb) = (x0 + 0.25 * (x1 - x0), x0 + 0.75 * (x1 - x0));
+        for (ti, t) in var.terms.iter().enumerate() {
+            let (ya, yb) = (t.membership.eval(xa), t.membership.eval(xb));
+            if ya == 0.0 && yb == 0.0 {
+                continue;
+            }
+            let slope = (yb - ya) / (xb - xa);
+            pieces.push(PlPiece {
+                term: ti as u32,
+                slope,
+                intercept: ya - slope * xa,
+            });
+        }
+        let count = pieces.len() as u32 - first;
+        if count as usize > MAX_PIECES {
+            return None;
+        }
+        segments.push(PlSegment {
+            x0,
+            x1,
+            first,
+            count,
+        });
+    }
+    Some(PlPlan {
+        segments,
+        pieces,
+        implication,
+    })
+}
