@@ -16,11 +16,34 @@
 
 pub mod kinematics;
 mod math;
+pub mod statics;
 
 pub use kinematics::{Centroids, JointMotion, Pose, Vec2};
+pub use statics::{
+    BalanceTorques, StaticEquilibrium, StaticsError, SwingGeometry, ZeroOffsetSolution,
+};
 
 /// Standard gravity as the paper uses it (its coefficient 119.56 = 12.2 kg · 9.8 m/s²).
 pub const PAPER_GRAVITY: f64 = 9.8;
+
+/// Standard gravity (m/s²), the default for robot files that do not state `gravity`.
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// Air density ρ (kg/m³) the paper assumes for its wind force (section 5.3).
+pub const PAPER_AIR_DENSITY: f64 = 1.225;
+
+/// Assumed θ1 travel of the paper's robot, ± (rad): 60°.
+pub const PAPER_FOREARM_PITCH_LIMIT: f64 = 60.0 * core::f64::consts::PI / 180.0;
+
+/// Assumed θ5 travel of the paper's robot, ± (rad): 60°.
+pub const PAPER_REAR_PITCH_LIMIT: f64 = 60.0 * core::f64::consts::PI / 180.0;
+
+/// Horizontal drag force on a flat area (paper Eq. 12): F = ½ ρ A V² (N), for air density
+/// `air_density` (kg/m³), area `area` (m²) and wind speed `wind_speed` (m/s), signed like
+/// the speed (positive = tailwind).
+pub fn wind_force(air_density: f64, area: f64, wind_speed: f64) -> f64 {
+    0.5 * air_density * area * wind_speed * crate::math::fabs(wind_speed)
+}
 
 /// What the robot is: the parameters of the cross-section model, SI units.
 ///
@@ -57,6 +80,14 @@ pub struct Robot {
     pub rear_arm_inertia: f64,
     /// Gravitational acceleration (m/s²).
     pub gravity: f64,
+    /// θ1 limits (rad): the forearm pitch joint's travel, `forearm_pitch_min < forearm_pitch_max`.
+    pub forearm_pitch_min: f64,
+    pub forearm_pitch_max: f64,
+    /// θ5 limits (rad): the rear-arm pitch joint's travel.
+    pub rear_pitch_min: f64,
+    pub rear_pitch_max: f64,
+    /// A (m²): the control box's area facing the wind (the paper's section 5.3: 0.168 m²).
+    pub box_wind_area: f64,
 }
 
 impl Robot {
@@ -78,6 +109,13 @@ impl Robot {
             forearm_inertia: 0.0,
             rear_arm_inertia: 0.0,
             gravity: PAPER_GRAVITY,
+            // The paper states no joint limits: these are our assumptions (docs/model.md),
+            // wide enough for the crossing's θ5 plan and the θ1 that balances it in ±10 N wind.
+            forearm_pitch_min: -PAPER_FOREARM_PITCH_LIMIT,
+            forearm_pitch_max: PAPER_FOREARM_PITCH_LIMIT,
+            rear_pitch_min: -PAPER_REAR_PITCH_LIMIT,
+            rear_pitch_max: PAPER_REAR_PITCH_LIMIT,
+            box_wind_area: 0.168,
         }
     }
 
