@@ -1,0 +1,43 @@
+//! What the sweep needs from a simulator: run one sampled scenario under one controller.
+
+use crate::sample::Sample;
+
+/// The metrics of one crossing, in SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Metrics {
+    /// Peak |δ| over the run (m).
+    pub peak_offset: f64,
+    /// Standard deviation of δ over the run (m).
+    pub std_offset: f64,
+    /// Largest |β| (rad).
+    pub max_swing_angle: f64,
+    /// Number of stick → slip transitions of the wheel on the line.
+    pub slip_events: u64,
+    /// Largest |ω| of the forearm pitch joint (rad/s).
+    pub peak_joint_speed: f64,
+}
+
+impl Metrics {
+    /// Whether every metric is a finite number (a NaN would poison every statistic).
+    pub fn is_finite(&self) -> bool {
+        self.peak_offset.is_finite()
+            && self.std_offset.is_finite()
+            && self.max_swing_angle.is_finite()
+            && self.peak_joint_speed.is_finite()
+    }
+}
+
+/// A model that runs one sampled scenario with one controller.
+///
+/// `Controller` is whatever the model needs to build a controller (a kind and its parameters);
+/// the sweep only passes it through. Implementations must be deterministic: the same sample,
+/// controller and seed give the same metrics, bit for bit.
+pub trait Evaluate: Sync {
+    type Controller: Sync;
+
+    /// The parameter names a spec may sample, with their units (for error messages and docs).
+    fn parameters(&self) -> Vec<(&'static str, &'static str)>;
+
+    /// Runs one crossing. `sample.simulation_seed` seeds the model's own random processes.
+    fn evaluate(&self, sample: &Sample, controller: &Self::Controller) -> Result<Metrics, String>;
+}

@@ -1,0 +1,289 @@
+//! Running a sweep in parallel, writing its directory, and merging shards.
+
+use std::io::IsTerminal;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use indicatif::{ParallelProgressIterator, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::aggregate::{aggregate, Aggregate};
+use crate::error::SweepError;
+use crate::evaluate::Evaluate;
+use crate::record::{read_csv, write_csv, Header, Record};
+use crate::sample::{draw, Sample};
+use crate::seed::name_hash;
+use crate::shard::Shard;
+use crate::spec::SweepSpec;
+
+/// How to run a sweep (none of this changes its results).
+#[derive(Clone, Copy, Debug)]
+pub struct RunOptions {
+    /// Worker threads; None uses all cores.
+    pub jobs: Option<usize>,
+    /// Draw a progress bar on stderr (only if stderr is a terminal).
+    pub progress: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            jobs: None,
+            progress: true,
+        }
+    }
+}
+
+/// Runs `f` on a pool of `jobs` threads (or the global pool).
+pub fn with_threads<T: Send>(
+    jobs: Option<usize>,
+    f: impl FnOnce() -> T + Send,
+) -> Result<T, SweepError> {
+    match jobs {
+        None => Ok(f()),
+        Some(0) => Err(SweepError::ThreadPool("--jobs must be at least 1".into())),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map(|pool| pool.install(f))
+            .map_err(|e| SweepError::ThreadPool(e.to_string())),
+    }
+}
+
+/// Draws the samples with indices `range` of a sweep with seed `seed`.
+pub fn draw_samples(spec: &SweepSpec, seed: u64, range: Range<u64>) -> Vec<Sample> {
+    range.map(|i| draw(spec, seed, i)).collect()
+}
+
+/// The CSV header for a spec.
+pub fn header(spec: &SweepSpec) -> Header {
+    Header {
+        parameters: spec.parameters.keys().cloned().collect(),
+    }
+}
+
+/// Runs every sample under every controller, in parallel; records come back sample-major,
+/// in controller order, whatever the number of threads.
+pub fn run_samples<E: Evaluate>(
+    spec: &SweepSpec,
+    evaluator: &E,
+    controllers: &[(String, E::Controller)],
+    samples: &[Sample],
+    options: RunOptions,
+) -> Result<Vec<Record>, SweepError> {
+    let nc = controllers.len();
+    let total = samples.len() * nc;
+    let bar = if options.progress && std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {per_sec}, eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let run = || {
+        (0..total)
+            .into_par_iter()
+            .progress_with(bar.clone())
+            .map(|job| {
+                let sample = &samples[job / nc];
+                let (label, controller) = &controllers[job % nc];
+                let err = |message: String| SweepError::Run {
+                    sample: sample.index,
+                    controller: label.clone(),
+                    message,
+                };
+                let m = evaluator.evaluate(sample, controller).map_err(err)?;
+                if !m.is_finite() {
+                    return Err(err(format!("the run gave a non-finite metric: {m:?}")));
+                }
+                Ok(Record::new(sample, label, &m, &spec.safety))
+            })
+            .collect::<Result<Vec<Record>, SweepError>>()
+    };
+    let records = with_threads(options.jobs, run)??;
+    bar.finish_and_clear();
+    Ok(records)
+}
+
+/// `shard.json`: which slice of which sweep a directory holds.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ShardManifest {
+    pub shard: String,
+    pub index: u64,
+    pub count: u64,
+    pub first_sample: u64,
+    pub end_sample: u64,
+    /// FNV-1a of the spec's text: shards of different specs must not be merged.
+    pub spec_fnv64: String,
+}
+
+/// What a finished sweep directory holds.
+#[derive(Debug)]
+pub struct SweepResult {
+    pub spec: SweepSpec,
+    pub header: Header,
+    pub records: Vec<Record>,
+    /// Present for a whole (or merged) sweep, absent for a shard.
+    pub aggregate: Option<Aggregate>,
+}
+
+fn write_file(path: &Path, text: &str) -> Result<(), SweepError> {
+    std::fs::write(path, text).map_err(|e| SweepError::io(path, e))
+}
+
+fn spec_fnv(text: &str) -> String {
+    format!("{:016x}", name_hash(text))
+}
+
+/// Runs shard `shard` of a sweep and writes its directory: `samples.csv` and `spec.toml`,
+/// plus `aggregate.json` for a whole sweep or `shard.json` for a slice.
+pub fn sweep_to_dir<E: Evaluate>(
+    spec_text: &str,
+    spec: &SweepSpec,
+    evaluator: &E,
+    controllers: &[(String, E::Controller)],
+    shard: Shard,
+    options: RunOptions,
+    out: &Path,
+) -> Result<SweepResult, SweepError> {
+    let range = shard.range(spec.samples);
+    let samples = draw_samples(spec, spec.seed, range.clone());
+    let records = run_samples(spec, evaluator, controllers, &samples, options)?;
+    std::fs::create_dir_all(out).map_err(|e| SweepError::io(out, e))?;
+    let header = header(spec);
+    write_csv(&out.join("samples.csv"), &header, &records)?;
+    write_file(&out.join("spec.toml"), spec_text)?;
+    let aggregate = if shard.count == 1 {
+        let a = aggregate(spec, &records);
+        write_aggregate(out, &a)?;
+        Some(a)
+    } else {
+        let m = ShardManifest {
+            shard: shard.to_string(),
+            index: shard.index,
+            count: shard.count,
+            first_sample: range.start,
+            end_sample: range.end,
+            spec_fnv64: spec_fnv(spec_text),
+        };
+        let json =
+            serde_json::to_string_pretty(&m).map_err(|e| SweepError::data(out, e.to_string()))?;
+        write_file(&out.join("shard.json"), &(json + "\n"))?;
+        None
+    };
+    Ok(SweepResult {
+        spec: spec.clone(),
+        header,
+        records,
+        aggregate,
+    })
+}
+
+fn write_aggregate(out: &Path, a: &Aggregate) -> Result<(), SweepError> {
+    let json = serde_json::to_string_pretty(a).map_err(|e| SweepError::data(out, e.to_string()))?;
+    write_file(&out.join("aggregate.json"), &(json + "\n"))
+}
+
+/// Merges shard directories (any order) into `out`, giving the same `samples.csv`,
+/// `aggregate.json` and `spec.toml` as the unsharded sweep.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
+    if dirs.is_empty() {
+        return Err(SweepError::Merge(
+            "name the shard directories to merge".into(),
+        ));
+    }
+    let mut parts = Vec::new();
+    for d in dirs {
+        let mpath = d.join("shard.json");
+        let text = std::fs::read_to_string(&mpath).map_err(|e| SweepError::io(&mpath, e))?;
+        let m: ShardManifest =
+            serde_json::from_str(&text).map_err(|e| SweepError::data(&mpath, e.to_string()))?;
+        let spath = d.join("spec.toml");
+        let spec_text = std::fs::read_to_string(&spath).map_err(|e| SweepError::io(&spath, e))?;
+        if spec_fnv(&spec_text) != m.spec_fnv64 {
+            return Err(SweepError::data(
+                &spath,
+                "spec.toml was changed after the shard ran",
+            ));
+        }
+        let (header, records) = read_csv(&d.join("samples.csv"))?;
+        parts.push((d.clone(), m, spec_text, header, records));
+    }
+    parts.sort_by_key(|p| p.1.index);
+    let (first_dir, m0, spec_text, header, _) = &parts[0];
+    let count = m0.count;
+    for (d, m, t, h, _) in &parts {
+        if m.count != count {
+            return Err(SweepError::Merge(format!(
+                "{} is shard {} but {} is shard {}: all shards must come from the same N",
+                d.display(),
+                m.shard,
+                first_dir.display(),
+                m0.shard
+            )));
+        }
+        if t != spec_text || h != header {
+            return Err(SweepError::Merge(format!(
+                "{} ran a different spec than {}",
+                d.display(),
+                first_dir.display()
+            )));
+        }
+    }
+    let indices: Vec<u64> = parts.iter().map(|p| p.1.index).collect();
+    let missing: Vec<String> = (1..=count)
+        .filter(|k| !indices.contains(k))
+        .map(|k| format!("{k}/{count}"))
+        .collect();
+    if !missing.is_empty() {
+        return Err(SweepError::Merge(format!(
+            "shards missing: {}",
+            missing.join(", ")
+        )));
+    }
+    if indices.windows(2).any(|w| w[0] == w[1]) {
+        return Err(SweepError::Merge("a shard was given twice".into()));
+    }
+    let spec: SweepSpec = toml::from_str(spec_text)
+        .map_err(|e| SweepError::data(first_dir.join("spec.toml"), e.to_string()))?;
+    let known: Vec<&str> = header.parameters.iter().map(String::as_str).collect();
+    spec.validate(&known)?;
+    let mut records = Vec::new();
+    for (d, m, _, _, rs) in &parts {
+        let shard = Shard {
+            index: m.index,
+            count,
+        };
+        let range = shard.range(spec.samples);
+        let expected = (range.end - range.start) as usize * spec.controllers.len();
+        if (m.first_sample, m.end_sample) != (range.start, range.end)
+            || rs.len() != expected
+            || rs.iter().any(|r| !range.contains(&r.sample))
+        {
+            return Err(SweepError::Merge(format!(
+                "{} does not hold the whole of shard {} (expected {} runs of samples {}..{})",
+                d.display(),
+                m.shard,
+                expected,
+                range.start,
+                range.end
+            )));
+        }
+        records.extend(rs.iter().cloned());
+    }
+    std::fs::create_dir_all(out).map_err(|e| SweepError::io(out, e))?;
+    write_csv(&out.join("samples.csv"), header, &records)?;
+    write_file(&out.join("spec.toml"), spec_text)?;
+    let a = aggregate(&spec, &records);
+    write_aggregate(out, &a)?;
+    Ok(SweepResult {
+        spec,
+        header: header.clone(),
+        records,
+        aggregate: Some(a),
+    })
+}

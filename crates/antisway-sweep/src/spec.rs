@@ -1,0 +1,370 @@
+//! The sweep specification (`SPEC.toml`): base scenario, controllers, sample count, seed,
+//! distributions over scenario parameters, safety limits and (optionally) what to optimise.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::SpecError;
+
+/// A whole sweep specification, as read from `SPEC.toml`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// The base scenario: a built-in name (e.g. `paper-no-wind`) or a path to a scenario TOML,
+    /// relative to the spec file. Every sampled parameter overrides a field of it.
+    pub scenario: String,
+    /// Controllers to compare: built-in kinds (`none`, `pid`, `fuzzy-pid`, …) or paths to
+    /// controller files. Every controller sees the same samples (common random numbers).
+    pub controllers: Vec<String>,
+    /// Number of sampled scenarios N (each is run once per controller).
+    pub samples: u64,
+    /// Seed of the whole sweep: sample i's draws depend only on (seed, i).
+    pub seed: u64,
+    /// Limits whose crossing counts a run as unsafe.
+    #[serde(default)]
+    pub safety: Safety,
+    /// Distributions over scenario parameters, by parameter name.
+    #[serde(default)]
+    pub parameters: BTreeMap<String, Distribution>,
+    /// Settings of `antisway optimize` (ignored by `antisway sweep`).
+    #[serde(default)]
+    pub optimize: Option<OptimizeSpec>,
+}
+
+/// Safety limits. A run "crosses a limit" when any given limit is exceeded.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Safety {
+    /// Largest allowed peak |δ| (mm, as shown to people).
+    #[serde(default = "default_max_peak_offset_mm")]
+    pub max_peak_offset_mm: f64,
+    /// Largest allowed |β| (degrees), if any.
+    #[serde(default)]
+    pub max_swing_angle_deg: Option<f64>,
+}
+
+fn default_max_peak_offset_mm() -> f64 {
+    10.0
+}
+
+impl Default for Safety {
+    fn default() -> Self {
+        Safety {
+            max_peak_offset_mm: default_max_peak_offset_mm(),
+            max_swing_angle_deg: None,
+        }
+    }
+}
+
+/// A value of a sampled parameter: a number (SI units) or a word (e.g. a wind side).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum Value {
+    Number(f64),
+    Text(String),
+}
+
+/// A distribution over one scenario parameter.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(tag = "dist", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Distribution {
+    /// Always the same value.
+    Constant { value: Value },
+    /// Uniform on [low, high).
+    Uniform { low: f64, high: f64 },
+    /// Normal with the given mean and standard deviation, optionally truncated to
+    /// [min, max] by redrawing (never by clamping).
+    Normal {
+        mean: f64,
+        std: f64,
+        #[serde(default)]
+        min: Option<f64>,
+        #[serde(default)]
+        max: Option<f64>,
+    },
+    /// Log-normal: ln X is normal with mean `mu` and standard deviation `sigma`
+    /// (so the median is e^mu).
+    LogNormal { mu: f64, sigma: f64 },
+    /// One of the listed values, equally likely unless `weights` are given.
+    Choice {
+        values: Vec<Value>,
+        #[serde(default)]
+        weights: Option<Vec<f64>>,
+    },
+}
+
+/// The statistic of peak |δ| that `antisway optimize` minimises.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Statistic {
+    P50,
+    P90,
+    #[default]
+    P95,
+    P99,
+    Max,
+    Mean,
+}
+
+impl Statistic {
+    /// The quantile (0..=1) this statistic stands for, or None for the mean.
+    pub fn quantile(self) -> Option<f64> {
+        match self {
+            Statistic::P50 => Some(0.50),
+            Statistic::P90 => Some(0.90),
+            Statistic::P95 => Some(0.95),
+            Statistic::P99 => Some(0.99),
+            Statistic::Max => Some(1.0),
+            Statistic::Mean => None,
+        }
+    }
+
+    /// Its name as written in specs and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Statistic::P50 => "p50",
+            Statistic::P90 => "p90",
+            Statistic::P95 => "p95",
+            Statistic::P99 => "p99",
+            Statistic::Max => "max",
+            Statistic::Mean => "mean",
+        }
+    }
+}
+
+/// Settings of `antisway optimize`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct OptimizeSpec {
+    /// The controller to tune: a built-in kind or a controller file.
+    pub controller: String,
+    /// Names of the controller parameters to tune (all tunable ones if empty).
+    #[serde(default)]
+    pub tune: Vec<String>,
+    /// The statistic of peak |δ| over the training set to minimise.
+    #[serde(default)]
+    pub statistic: Statistic,
+    /// Number of training scenarios (sample indices 0..train_samples of the sweep's seed).
+    pub train_samples: u64,
+    /// Number of held-out scenarios, drawn from a seed stream of their own
+    /// (`seed::held_out_seed(seed)`), so they never coincide with the training ones.
+    pub test_samples: u64,
+    /// Largest number of Nelder–Mead iterations.
+    #[serde(default = "default_max_iterations")]
+    pub max_iterations: u64,
+    /// Initial simplex step in log space: each tuned parameter starts at value·e^±step.
+    #[serde(default = "default_initial_step")]
+    pub initial_step: f64,
+}
+
+fn default_max_iterations() -> u64 {
+    120
+}
+
+fn default_initial_step() -> f64 {
+    0.5
+}
+
+impl SweepSpec {
+    /// Parses and checks a spec. `known` lists the parameter names the evaluator understands.
+    pub fn from_toml(text: &str, known: &[&str]) -> Result<SweepSpec, SpecError> {
+        let spec: SweepSpec = toml::from_str(text).map_err(|e| SpecError::Parse(e.to_string()))?;
+        spec.validate(known)?;
+        Ok(spec)
+    }
+
+    /// Checks everything that serde cannot: counts, ranges and parameter names.
+    pub fn validate(&self, known: &[&str]) -> Result<(), SpecError> {
+        if self.samples == 0 {
+            return Err(SpecError::invalid("samples", "must be at least 1"));
+        }
+        if self.controllers.is_empty() {
+            return Err(SpecError::invalid(
+                "controllers",
+                "name at least one controller",
+            ));
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for c in &self.controllers {
+            if !seen.insert(c) {
+                return Err(SpecError::invalid(
+                    "controllers",
+                    &format!("`{c}` is listed twice; list each controller once"),
+                ));
+            }
+        }
+        let s = &self.safety;
+        if !(s.max_peak_offset_mm.is_finite() && s.max_peak_offset_mm > 0.0) {
+            return Err(SpecError::invalid(
+                "safety.max_peak_offset_mm",
+                "must be a positive number of mm",
+            ));
+        }
+        if let Some(a) = s.max_swing_angle_deg {
+            if !(a.is_finite() && a > 0.0) {
+                return Err(SpecError::invalid(
+                    "safety.max_swing_angle_deg",
+                    "must be a positive number of degrees",
+                ));
+            }
+        }
+        for (name, dist) in &self.parameters {
+            if !known.contains(&name.as_str()) {
+                return Err(SpecError::UnknownParameter {
+                    name: name.clone(),
+                    known: known.join(", "),
+                });
+            }
+            dist.validate(&format!("parameters.{name}"))?;
+        }
+        if let Some(o) = &self.optimize {
+            if o.train_samples == 0 {
+                return Err(SpecError::invalid(
+                    "optimize.train_samples",
+                    "must be at least 1",
+                ));
+            }
+            if o.test_samples == 0 {
+                return Err(SpecError::invalid(
+                    "optimize.test_samples",
+                    "must be at least 1",
+                ));
+            }
+            if o.max_iterations == 0 {
+                return Err(SpecError::invalid(
+                    "optimize.max_iterations",
+                    "must be at least 1",
+                ));
+            }
+            if !(o.initial_step.is_finite() && o.initial_step > 0.0) {
+                return Err(SpecError::invalid(
+                    "optimize.initial_step",
+                    "must be a positive number",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Distribution {
+    fn validate(&self, field: &str) -> Result<(), SpecError> {
+        let finite = |v: f64, what: &str| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(SpecError::invalid(
+                    &format!("{field}.{what}"),
+                    "must be a finite number",
+                ))
+            }
+        };
+        match self {
+            Distribution::Constant { value } => {
+                if let Value::Number(v) = value {
+                    finite(*v, "value")?;
+                }
+            }
+            Distribution::Uniform { low, high } => {
+                finite(*low, "low")?;
+                finite(*high, "high")?;
+                if low >= high {
+                    return Err(SpecError::invalid(
+                        field,
+                        &format!("uniform needs low < high (got low = {low}, high = {high}); use dist = \"constant\" for a fixed value"),
+                    ));
+                }
+            }
+            Distribution::Normal {
+                mean,
+                std,
+                min,
+                max,
+            } => {
+                finite(*mean, "mean")?;
+                finite(*std, "std")?;
+                if *std < 0.0 {
+                    return Err(SpecError::invalid(
+                        &format!("{field}.std"),
+                        &format!("a standard deviation cannot be negative (got {std})"),
+                    ));
+                }
+                if let (Some(lo), Some(hi)) = (min, max) {
+                    if lo >= hi {
+                        return Err(SpecError::invalid(
+                            field,
+                            &format!("needs min < max (got {lo} and {hi})"),
+                        ));
+                    }
+                }
+                if let Some(lo) = min {
+                    finite(*lo, "min")?;
+                }
+                if let Some(hi) = max {
+                    finite(*hi, "max")?;
+                }
+                // Truncation by redrawing must be able to succeed: the mean (std = 0) or
+                // enough probability mass has to lie inside.
+                let lo = min.unwrap_or(f64::NEG_INFINITY);
+                let hi = max.unwrap_or(f64::INFINITY);
+                if *std == 0.0 && !(lo..=hi).contains(mean) {
+                    return Err(SpecError::invalid(
+                        field,
+                        "std = 0 and the mean lies outside [min, max]",
+                    ));
+                }
+                if *std > 0.0 && ((lo - mean) / std > 3.0 || (mean - hi) / std > 3.0) {
+                    return Err(SpecError::invalid(
+                        field,
+                        "[min, max] lies more than 3 standard deviations from the mean; redrawing would rarely hit it — choose a uniform distribution",
+                    ));
+                }
+            }
+            Distribution::LogNormal { mu, sigma } => {
+                finite(*mu, "mu")?;
+                finite(*sigma, "sigma")?;
+                if *sigma < 0.0 {
+                    return Err(SpecError::invalid(
+                        &format!("{field}.sigma"),
+                        &format!("a standard deviation cannot be negative (got {sigma})"),
+                    ));
+                }
+            }
+            Distribution::Choice { values, weights } => {
+                if values.is_empty() {
+                    return Err(SpecError::invalid(
+                        &format!("{field}.values"),
+                        "list at least one value",
+                    ));
+                }
+                for v in values {
+                    if let Value::Number(x) = v {
+                        finite(*x, "values")?;
+                    }
+                }
+                if let Some(w) = weights {
+                    if w.len() != values.len() {
+                        return Err(SpecError::invalid(
+                            &format!("{field}.weights"),
+                            &format!("has {} entries but values has {}", w.len(), values.len()),
+                        ));
+                    }
+                    if w.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+                        return Err(SpecError::invalid(
+                            &format!("{field}.weights"),
+                            "weights must be finite and ≥ 0",
+                        ));
+                    }
+                    if w.iter().sum::<f64>() <= 0.0 {
+                        return Err(SpecError::invalid(
+                            &format!("{field}.weights"),
+                            "at least one weight must be > 0",
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}

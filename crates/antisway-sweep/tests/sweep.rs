@@ -1,0 +1,333 @@
+//! The sweep machinery on the toy model: spec errors, determinism, sharding and merging.
+
+use std::path::{Path, PathBuf};
+
+use antisway_sweep::toy::{ToyController, ToyModel};
+use antisway_sweep::{merge, sweep_to_dir, Evaluate, RunOptions, Shard, SpecError, SweepSpec};
+
+const SPEC: &str = r#"
+scenario = "toy"
+controllers = ["none", "gain2"]
+samples = 40
+seed = 11
+
+[safety]
+max_peak_offset_mm = 30.0
+
+[parameters]
+static_friction_torque = { dist = "normal", mean = 1.0, std = 0.3, min = 0.0 }
+wind_speed = { dist = "uniform", low = 0.0, high = 12.0 }
+wind_side = { dist = "choice", values = ["tail", "head"] }
+payload_mass = { dist = "log-normal", mu = 0.0, sigma = 0.5 }
+"#;
+
+fn known() -> Vec<&'static str> {
+    ToyModel.parameters().into_iter().map(|(n, _)| n).collect()
+}
+
+fn parse(text: &str) -> Result<SweepSpec, SpecError> {
+    SweepSpec::from_toml(text, &known())
+}
+
+fn controllers() -> Vec<(String, ToyController)> {
+    vec![
+        (
+            "none".into(),
+            ToyController {
+                gain: 0.0,
+                feedforward: 0.0,
+            },
+        ),
+        (
+            "gain2".into(),
+            ToyController {
+                gain: 2.0,
+                feedforward: 0.0,
+            },
+        ),
+    ]
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("antisway-sweep-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn run(spec_text: &str, shard: Shard, jobs: usize, out: &Path) {
+    let spec = parse(spec_text).unwrap();
+    let opts = RunOptions {
+        jobs: Some(jobs),
+        progress: false,
+    };
+    sweep_to_dir(
+        spec_text,
+        &spec,
+        &ToyModel,
+        &controllers(),
+        shard,
+        opts,
+        out,
+    )
+    .unwrap();
+}
+
+fn bytes(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn shards_merged_equal_the_unsharded_sweep_byte_for_byte() {
+    let whole = tmp("whole");
+    run(SPEC, Shard::WHOLE, 2, &whole);
+    let dirs: Vec<PathBuf> = (1..=3).map(|k| tmp(&format!("shard{k}"))).collect();
+    // Shards run with different thread counts, and are merged out of order.
+    for (k, d) in dirs.iter().enumerate() {
+        run(
+            SPEC,
+            Shard {
+                index: k as u64 + 1,
+                count: 3,
+            },
+            k + 1,
+            d,
+        );
+    }
+    let merged = tmp("merged");
+    let reversed: Vec<PathBuf> = dirs.iter().rev().cloned().collect();
+    merge(&reversed, &merged).unwrap();
+    for f in ["samples.csv", "aggregate.json", "spec.toml"] {
+        assert_eq!(bytes(&whole.join(f)), bytes(&merged.join(f)), "{f} differs");
+    }
+    // The shards really split the work: each holds a third of the rows.
+    let rows = |d: &Path| {
+        String::from_utf8(bytes(&d.join("samples.csv")))
+            .unwrap()
+            .lines()
+            .count()
+            - 1
+    };
+    assert_eq!(rows(&whole), 80);
+    assert_eq!(
+        dirs.iter().map(|d| rows(d)).collect::<Vec<_>>(),
+        vec![26, 26, 28]
+    );
+}
+
+#[test]
+fn thread_count_does_not_change_results() {
+    let one = tmp("jobs1");
+    let two = tmp("jobs2");
+    let four = tmp("jobs4");
+    run(SPEC, Shard::WHOLE, 1, &one);
+    run(SPEC, Shard::WHOLE, 2, &two);
+    run(SPEC, Shard::WHOLE, 4, &four);
+    for f in ["samples.csv", "aggregate.json"] {
+        assert_eq!(bytes(&one.join(f)), bytes(&two.join(f)));
+        assert_eq!(bytes(&one.join(f)), bytes(&four.join(f)));
+    }
+}
+
+#[test]
+fn another_seed_gives_other_samples() {
+    let a = tmp("seed-a");
+    let b = tmp("seed-b");
+    run(SPEC, Shard::WHOLE, 2, &a);
+    run(&SPEC.replace("seed = 11", "seed = 12"), Shard::WHOLE, 2, &b);
+    assert_ne!(bytes(&a.join("samples.csv")), bytes(&b.join("samples.csv")));
+}
+
+#[test]
+fn every_controller_sees_the_same_samples() {
+    let d = tmp("crn");
+    run(SPEC, Shard::WHOLE, 2, &d);
+    let (_, records) = antisway_sweep::record::read_csv(&d.join("samples.csv")).unwrap();
+    assert_eq!(records.len(), 80);
+    for pair in records.chunks(2) {
+        assert_eq!(pair[0].sample, pair[1].sample);
+        assert_eq!(
+            (pair[0].controller.as_str(), pair[1].controller.as_str()),
+            ("none", "gain2")
+        );
+        assert_eq!(pair[0].parameters, pair[1].parameters);
+        assert_eq!(pair[0].simulation_seed, pair[1].simulation_seed);
+        // Same scenario, more gain: a smaller peak on the toy model.
+        assert!(pair[1].peak_offset_mm < pair[0].peak_offset_mm);
+    }
+}
+
+#[test]
+fn aggregate_counts_limit_crossings_and_orders_quantiles() {
+    let d = tmp("agg");
+    run(SPEC, Shard::WHOLE, 2, &d);
+    let text = String::from_utf8(bytes(&d.join("aggregate.json"))).unwrap();
+    let a: antisway_sweep::Aggregate = serde_json::from_str(&text).unwrap();
+    assert_eq!(a.controllers.len(), 2);
+    let (_, records) = antisway_sweep::record::read_csv(&d.join("samples.csv")).unwrap();
+    for c in &a.controllers {
+        let crossing = records
+            .iter()
+            .filter(|r| r.controller == c.controller && r.peak_offset_mm > 30.0)
+            .count() as u64;
+        assert_eq!(c.limit_crossings, crossing);
+        assert_eq!(c.runs, 40);
+        let q = &c.peak_offset_mm;
+        assert!(q.p50 <= q.p90 && q.p90 <= q.p95 && q.p95 <= q.p99 && q.p99 <= q.max);
+        let [lo, hi] = c.limit_crossing_rate_ci95;
+        assert!(lo <= c.limit_crossing_rate && c.limit_crossing_rate <= hi);
+    }
+    // The toy's uncontrolled runs do cross 30 mm sometimes, the controlled ones less often.
+    assert!(a.controllers[0].limit_crossings > a.controllers[1].limit_crossings);
+}
+
+#[test]
+fn sampled_values_follow_their_distributions() {
+    let spec = parse(&SPEC.replace("samples = 40", "samples = 4000")).unwrap();
+    let samples = antisway_sweep::run::draw_samples(&spec, spec.seed, 0..4000);
+    let nums = |name: &str| -> Vec<f64> {
+        samples
+            .iter()
+            .map(|s| s.number(name).unwrap().unwrap())
+            .collect()
+    };
+    let wind = nums("wind_speed");
+    assert!(wind.iter().all(|w| (0.0..12.0).contains(w)));
+    let mean_wind = wind.iter().sum::<f64>() / wind.len() as f64;
+    assert!((mean_wind - 6.0).abs() < 0.3, "{mean_wind}");
+    let friction = nums("static_friction_torque");
+    assert!(
+        friction.iter().all(|f| *f >= 0.0),
+        "truncation at min = 0 must hold"
+    );
+    let mut mass = nums("payload_mass");
+    mass.sort_by(f64::total_cmp);
+    let median = mass[2000];
+    assert!(
+        (median - 1.0).abs() < 0.05,
+        "log-normal median e^0 = 1, got {median}"
+    );
+    let tails = samples
+        .iter()
+        .filter(|s| s.get("wind_side") == Some(&antisway_sweep::Value::Text("tail".into())))
+        .count();
+    assert!((1800..2200).contains(&tails), "{tails}");
+}
+
+#[test]
+fn bad_specs_get_errors_naming_the_field() {
+    let cases: [(&str, &str); 8] = [
+        (
+            r#"wind_speed = { dist = "uniform", low = 0.0, high = 12.0 }"#,
+            "",
+        ),
+        (
+            r#"wind_speeed = { dist = "uniform", low = 0.0, high = 12.0 }"#,
+            "parameters.wind_speeed`: unknown parameter",
+        ),
+        (
+            r#"wind_speed = { dist = "normal", mean = 1.0, std = -0.5 }"#,
+            "parameters.wind_speed.std`: a standard deviation cannot be negative",
+        ),
+        (
+            r#"wind_speed = { dist = "log-normal", mu = 1.0, sigma = -1.0 }"#,
+            "sigma`: a standard deviation cannot be negative",
+        ),
+        (
+            r#"wind_speed = { dist = "uniform", low = 5.0, high = 1.0 }"#,
+            "low < high",
+        ),
+        (
+            r#"wind_speed = { dist = "uniform", low = 0.0, hihg = 1.0 }"#,
+            "unknown field `hihg`",
+        ),
+        (
+            r#"wind_speed = { dist = "gamma", k = 1.0 }"#,
+            "unknown variant `gamma`",
+        ),
+        (
+            r#"wind_side = { dist = "choice", values = [] }"#,
+            "list at least one value",
+        ),
+    ];
+    for (param, expected) in cases {
+        let text = format!("scenario = \"toy\"\ncontrollers = [\"none\"]\nsamples = 5\nseed = 1\n[parameters]\n{param}\n");
+        match parse(&text) {
+            Ok(_) => assert!(expected.is_empty(), "{param} was accepted"),
+            Err(e) => {
+                let msg = e.to_string();
+                assert!(
+                    !expected.is_empty() && msg.contains(expected),
+                    "{param}: {msg}"
+                );
+            }
+        }
+    }
+    let base = "scenario = \"toy\"\ncontrollers = [\"none\"]\nsamples = 5\nseed = 1\n";
+    let e = parse(&base.replace("samples = 5", "samples = 0"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`samples`: must be at least 1"), "{e}");
+    let e = parse(&format!("{base}colour = 3\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("unknown field `colour`"), "{e}");
+    let e = parse(&base.replace("[\"none\"]", "[]"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("controllers"), "{e}");
+}
+
+#[test]
+fn merge_refuses_incomplete_or_mismatched_shards() {
+    let a = tmp("m1");
+    let b = tmp("m2");
+    let c = tmp("m3-other");
+    run(SPEC, Shard { index: 1, count: 3 }, 1, &a);
+    run(SPEC, Shard { index: 2, count: 3 }, 1, &b);
+    let e = merge(&[a.clone(), b.clone()], &tmp("m-out"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("shards missing: 3/3"), "{e}");
+    run(
+        &SPEC.replace("seed = 11", "seed = 99"),
+        Shard { index: 3, count: 3 },
+        1,
+        &c,
+    );
+    let e = merge(&[a.clone(), b.clone(), c], &tmp("m-out"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("different spec"), "{e}");
+    let e = merge(&[a.clone(), a.clone(), b], &tmp("m-out"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("shards missing") || e.contains("twice"), "{e}");
+}
+
+#[test]
+fn a_failing_run_names_its_sample_and_controller() {
+    // A friction torque drawn negative is refused by the model, and the sweep says where.
+    let text = SPEC
+        .replace(", min = 0.0", "")
+        .replace("std = 0.3", "std = 3.0");
+    let spec = parse(&text).unwrap();
+    let opts = RunOptions {
+        jobs: Some(1),
+        progress: false,
+    };
+    let e = sweep_to_dir(
+        &text,
+        &spec,
+        &ToyModel,
+        &controllers(),
+        Shard::WHOLE,
+        opts,
+        &tmp("fail"),
+    )
+    .expect_err("some friction draw is negative")
+    .to_string();
+    assert!(
+        e.starts_with("sample ") && e.contains("static_friction_torque must be ≥ 0"),
+        "{e}"
+    );
+}
