@@ -16,7 +16,7 @@
 //!   n points including both ends — scikit-fuzzy's `defuzz(..., 'centroid')` on its universe.
 
 use crate::engine::{Engine, PlPlan, Scratch, MAX_PIECES};
-use crate::norm::TNorm;
+use crate::norm::{SNorm, TNorm};
 
 /// Intervals of the Simpson rule used for "exact" on shapes that are not piecewise linear.
 pub const SIMPSON_INTERVALS: u32 = 8192;
@@ -464,10 +464,27 @@ fn sugeno(engine: &Engine, scratch: &Scratch, o: usize, average: bool) -> Option
     let var = &engine.outputs()[o];
     let inputs = engine.scratch_inputs(scratch);
     let (mut wz, mut w) = (0.0, 0.0);
-    engine.for_each_activation(scratch, o, |_, a, c| {
-        wz += a * var.terms[c.term].membership.crisp_value(inputs);
-        w += a;
-    });
+    if var.aggregation == SNorm::UnboundedSum {
+        // Rule by rule (MATLAB; fuzzylite with `aggregation: none`).
+        engine.for_each_activation(scratch, o, |_, a, c| {
+            wz += a * var.terms[c.term].membership.crisp_value(inputs);
+            w += a;
+        });
+    } else {
+        // fuzzylite: degrees of the same term are first combined by the aggregation.
+        for (t, term) in var.terms.iter().enumerate() {
+            let mut a = 0.0;
+            engine.for_each_activation(scratch, o, |_, d, c| {
+                if c.term == t {
+                    a = var.aggregation.apply(a, d);
+                }
+            });
+            if a > 0.0 {
+                wz += a * term.membership.crisp_value(inputs);
+                w += a;
+            }
+        }
+    }
     if w <= 0.0 {
         None
     } else if average {

@@ -33,6 +33,8 @@ extern crate alloc;
 
 pub mod defuzz;
 pub mod engine;
+pub mod fis;
+pub mod fll;
 mod math;
 pub mod norm;
 pub mod paper;
@@ -45,3 +47,23 @@ pub use engine::{
 };
 pub use norm::{SNorm, TNorm};
 pub use term::{Membership, Term};
+
+/// A problem reading or writing a `.fis` or `.fll` file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FileError {
+    /// The text does not follow the format; `line` is 1-based.
+    #[error("line {line}: {message}")]
+    Syntax {
+        line: usize,
+        message: alloc::string::String,
+    },
+    /// The file parsed but describes an unusable engine.
+    #[error("{0}")]
+    Invalid(#[from] BuildError),
+    /// The engine uses something the target format cannot express.
+    #[error("cannot write {format}: {message}")]
+    Unsupported {
+        format: &'static str,
+        message: alloc::string::String,
+    },
+}

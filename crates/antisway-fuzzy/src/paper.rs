@@ -176,3 +176,9 @@ pub fn fuzzy_pid(dkd: DkdTable) -> Engine {
     };
     Engine::new(spec).expect("the built-in paper controller is valid")
 }
+
+/// `controllers/paper_fuzzy_pid.fis` (Table 4 as printed), compiled in.
+pub const PAPER_FIS: &str = include_str!("../../../controllers/paper_fuzzy_pid.fis");
+/// `controllers/paper_fuzzy_pid_classic_dkd.fis` (classic ΔKd table), compiled in.
+pub const PAPER_CLASSIC_DKD_FIS: &str =
+    include_str!("../../../controllers/paper_fuzzy_pid_classic_dkd.fis");

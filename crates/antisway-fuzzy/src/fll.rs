@@ -1,0 +1,915 @@
+//! fuzzylite `.fll` files (fuzzylite 6/7, pyfuzzylite 8).
+//!
+//! Mapping choices, all reversible by the writer:
+//! - `defuzzifier: Centroid 100` is [`Sampling::Midpoints`]`(100)`, exactly fuzzylite's rule;
+//!   `Centroid` with no resolution is read as [`Sampling::Exact`] (fuzzylite would use its
+//!   default 1000 midpoints, within ~1e-6 of exact) and the exact form is written that way.
+//! - Inputs' `lock-range: true` is [`OutOfRange::Clamp`], `false` is [`OutOfRange::Evaluate`]
+//!   (fuzzylite's behaviour); antisway has one policy for all inputs, so mixed values are refused.
+//! - `default: nan` means "no default" ([`NoRuleFired`] decides; never NaN).
+//! - `not` in a consequent is refused: fuzzylite applies it to the firing strength, MATLAB to
+//!   the membership function; antisway only has the MATLAB meaning.
+//! - `and` binds tighter than `or`; parentheses group.
+
+use crate::defuzz::{Defuzzifier, Sampling};
+use crate::engine::{
+    Antecedent, Consequent, Engine, EngineSpec, InputVariable, NoRuleFired, OutOfRange,
+    OutputVariable, Rule, RuleBlock,
+};
+use crate::norm::{SNorm, TNorm};
+use crate::term::{Membership, Term};
+use crate::FileError;
+use alloc::format;
+use alloc::string::{String, ToString};
+use alloc::vec::Vec;
+use core::fmt::Write;
+
+fn syntax(line: usize, message: impl Into<String>) -> FileError {
+    FileError::Syntax {
+        line,
+        message: message.into(),
+    }
+}
+
+fn number(line: usize, what: &str, s: &str) -> Result<f64, FileError> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(syntax(
+            line,
+            format!("{what}: expected a finite number, got `{s}`"),
+        )),
+    }
+}
+
+fn boolean(line: usize, key: &str, v: &str) -> Result<bool, FileError> {
+    match v {
+        "true" => Ok(true),
+        "false" => Ok(false),
+        other => Err(syntax(
+            line,
+            format!("{key}: expected true or false, got `{other}`"),
+        )),
+    }
+}
+
+const TERM_TYPES: &str = "Triangle, Trapezoid, Gaussian, GaussianProduct, Bell, Sigmoid, SShape, ZShape, PiShape, Constant, Linear";
+
+fn parse_term(line: usize, value: &str) -> Result<Term, FileError> {
+    let mut parts = value.split_whitespace();
+    let name = parts
+        .next()
+        .ok_or_else(|| syntax(line, "term: expected `term: NAME Type parameters...`"))?;
+    let kind = parts.next().ok_or_else(|| {
+        syntax(
+            line,
+            format!("term `{name}`: expected a type ({TERM_TYPES})"),
+        )
+    })?;
+    let p: Vec<f64> = parts
+        .map(|s| number(line, "term parameter", s))
+        .collect::<Result<_, _>>()?;
+    // fuzzylite allows a trailing height; antisway only has height 1.
+    let take = |n: usize| -> Result<&[f64], FileError> {
+        if p.len() == n || (p.len() == n + 1 && p[n] == 1.0) {
+            Ok(&p[..n])
+        } else if p.len() == n + 1 {
+            Err(syntax(
+                line,
+                format!("term `{name}`: a height other than 1 is not supported"),
+            ))
+        } else {
+            Err(syntax(
+                line,
+                format!(
+                    "term `{name}`: {kind} needs {n} parameters, got {}",
+                    p.len()
+                ),
+            ))
+        }
+    };
+    let m =
+        match kind {
+            "Triangle" => {
+                let q = take(3)?;
+                Membership::Triangle {
+                    a: q[0],
+                    b: q[1],
+                    c: q[2],
+                }
+            }
+            "Trapezoid" => {
+                let q = take(4)?;
+                Membership::Trapezoid {
+                    a: q[0],
+                    b: q[1],
+                    c: q[2],
+                    d: q[3],
+                }
+            }
+            "Gaussian" => {
+                let q = take(2)?;
+                Membership::Gaussian {
+                    mean: q[0],
+                    sigma: q[1],
+                }
+            }
+            "GaussianProduct" => {
+                let q = take(4)?;
+                Membership::Gaussian2 {
+                    mean_left: q[0],
+                    sigma_left: q[1],
+                    mean_right: q[2],
+                    sigma_right: q[3],
+                }
+            }
+            "Bell" => {
+                let q = take(3)?;
+                Membership::Bell {
+                    center: q[0],
+                    width: q[1],
+                    slope: q[2],
+                }
+            }
+            "Sigmoid" => {
+                let q = take(2)?;
+                Membership::Sigmoid {
+                    inflection: q[0],
+                    slope: q[1],
+                }
+            }
+            "SShape" => {
+                let q = take(2)?;
+                Membership::SShape {
+                    start: q[0],
+                    end: q[1],
+                }
+            }
+            "ZShape" => {
+                let q = take(2)?;
+                Membership::ZShape {
+                    start: q[0],
+                    end: q[1],
+                }
+            }
+            "PiShape" => {
+                let q = take(4)?;
+                Membership::PiShape {
+                    a: q[0],
+                    b: q[1],
+                    c: q[2],
+                    d: q[3],
+                }
+            }
+            "Constant" => {
+                let q = take(1)?;
+                Membership::Constant { value: q[0] }
+            }
+            "Linear" => {
+                if p.is_empty() {
+                    return Err(syntax(
+                        line,
+                        format!("term `{name}`: Linear needs coefficients"),
+                    ));
+                }
+                Membership::Linear {
+                    coefficients: p.clone(),
+                }
+            }
+            other => return Err(syntax(
+                line,
+                format!(
+                    "term `{name}`: type `{other}` is not supported; expected one of {TERM_TYPES}"
+                ),
+            )),
+        };
+    m.validate()
+        .map_err(|r| syntax(line, format!("term `{name}`: {r}")))?;
+    Ok(Term::new(name, m))
+}
+
+fn term_to_fll(t: &Term) -> String {
+    let p: Vec<f64> = match &t.membership {
+        Membership::Triangle { a, b, c } => alloc::vec![*a, *b, *c],
+        Membership::Trapezoid { a, b, c, d } => alloc::vec![*a, *b, *c, *d],
+        Membership::Gaussian { mean, sigma } => alloc::vec![*mean, *sigma],
+        Membership::Gaussian2 {
+            mean_left,
+            sigma_left,
+            mean_right,
+            sigma_right,
+        } => alloc::vec![*mean_left, *sigma_left, *mean_right, *sigma_right],
+        Membership::Bell {
+            center,
+            width,
+            slope,
+        } => alloc::vec![*center, *width, *slope],
+        Membership::Sigmoid { inflection, slope } => alloc::vec![*inflection, *slope],
+        Membership::SShape { start, end } | Membership::ZShape { start, end } => {
+            alloc::vec![*start, *end]
+        }
+        Membership::PiShape { a, b, c, d } => alloc::vec![*a, *b, *c, *d],
+        Membership::Constant { value } => alloc::vec![*value],
+        Membership::Linear { coefficients } => coefficients.clone(),
+    };
+    let mut s = format!("{} {}", t.name, t.membership.kind());
+    for x in p {
+        let _ = write!(s, " {x}");
+    }
+    s
+}
+
+struct VarDraft {
+    line: usize,
+    name: String,
+    range: Option<(f64, f64)>,
+    lock_range: bool,
+    terms: Vec<Term>,
+    aggregation: Option<SNorm>,
+    aggregation_none: bool,
+    defuzzifier: Option<Defuzzifier>,
+    default_value: Option<f64>,
+}
+
+struct BlockDraft {
+    name: String,
+    conjunction: TNorm,
+    disjunction: SNorm,
+    implication: TNorm,
+    rules: Vec<(usize, String)>,
+}
+
+enum Section {
+    None,
+    Engine,
+    Input,
+    Output,
+    Block,
+}
+
+fn tnorm(line: usize, key: &str, v: &str) -> Result<Option<TNorm>, FileError> {
+    if v == "none" {
+        return Ok(None);
+    }
+    TNorm::from_name(v).map(Some).ok_or_else(|| {
+        let names: Vec<&str> = TNorm::ALL.iter().map(|t| t.name()).collect();
+        syntax(
+            line,
+            format!(
+                "{key}: unknown T-norm `{v}`; expected none or one of {}",
+                names.join(", ")
+            ),
+        )
+    })
+}
+
+fn snorm(line: usize, key: &str, v: &str) -> Result<Option<SNorm>, FileError> {
+    if v == "none" {
+        return Ok(None);
+    }
+    SNorm::from_name(v).map(Some).ok_or_else(|| {
+        let names: Vec<&str> = SNorm::ALL.iter().map(|t| t.name()).collect();
+        syntax(
+            line,
+            format!(
+                "{key}: unknown S-norm `{v}`; expected none or one of {}",
+                names.join(", ")
+            ),
+        )
+    })
+}
+
+fn defuzzifier(line: usize, v: &str) -> Result<Defuzzifier, FileError> {
+    let mut parts = v.split_whitespace();
+    let name = parts.next().unwrap_or("");
+    let arg = parts.next();
+    if let Some(extra) = parts.next() {
+        return Err(syntax(line, format!("defuzzifier: unexpected `{extra}`")));
+    }
+    let sampling = |arg: Option<&str>| -> Result<Sampling, FileError> {
+        match arg {
+            None => Ok(Sampling::Exact),
+            Some(a) => {
+                let n: u32 = a.parse().map_err(|_| {
+                    syntax(
+                        line,
+                        format!("defuzzifier: resolution must be a whole number, got `{a}`"),
+                    )
+                })?;
+                if n < 2 {
+                    return Err(syntax(line, "defuzzifier: resolution must be at least 2"));
+                }
+                Ok(Sampling::Midpoints(n))
+            }
+        }
+    };
+    let sugeno_kind = |arg: Option<&str>| -> Result<(), FileError> {
+        match arg {
+            None | Some("Automatic") | Some("TakagiSugeno") => Ok(()),
+            Some(other) => Err(syntax(
+                line,
+                format!("defuzzifier: {name} type `{other}` is not supported (only TakagiSugeno/Automatic)"),
+            )),
+        }
+    };
+    Ok(match name {
+        "Centroid" => Defuzzifier::Centroid(sampling(arg)?),
+        "Bisector" => Defuzzifier::Bisector(sampling(arg)?),
+        "SmallestOfMaximum" => Defuzzifier::SmallestOfMaximum(sampling(arg)?),
+        "MeanOfMaximum" => Defuzzifier::MeanOfMaximum(sampling(arg)?),
+        "LargestOfMaximum" => Defuzzifier::LargestOfMaximum(sampling(arg)?),
+        "WeightedAverage" => {
+            sugeno_kind(arg)?;
+            Defuzzifier::WeightedAverage
+        }
+        "WeightedSum" => {
+            sugeno_kind(arg)?;
+            Defuzzifier::WeightedSum
+        }
+        other => return Err(syntax(
+            line,
+            format!(
+                "defuzzifier: unknown `{other}`; expected Centroid, Bisector, SmallestOfMaximum, \
+                     MeanOfMaximum, LargestOfMaximum, WeightedAverage or WeightedSum"
+            ),
+        )),
+    })
+}
+
+/// Reads a `.fll` file's text.
+pub fn from_str(text: &str) -> Result<Engine, FileError> {
+    let mut section = Section::None;
+    let mut name = String::new();
+    let mut description = String::new();
+    let mut inputs: Vec<VarDraft> = Vec::new();
+    let mut outputs: Vec<VarDraft> = Vec::new();
+    let mut blocks: Vec<BlockDraft> = Vec::new();
+    let mut seen_engine = false;
+    for (i, raw) in text.lines().enumerate() {
+        let ln = i + 1;
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let (key, value) = line
+            .split_once(':')
+            .map(|(k, v)| (k.trim(), v.trim()))
+            .ok_or_else(|| syntax(ln, format!("expected `key: value`, got `{line}`")))?;
+        let new_var = |value: &str| VarDraft {
+            line: ln,
+            name: value.to_string(),
+            range: None,
+            lock_range: false,
+            terms: Vec::new(),
+            aggregation: None,
+            aggregation_none: false,
+            defuzzifier: None,
+            default_value: None,
+        };
+        match key {
+            "Engine" => {
+                if seen_engine {
+                    return Err(syntax(ln, "a second `Engine:`"));
+                }
+                seen_engine = true;
+                name = value.to_string();
+                section = Section::Engine;
+                continue;
+            }
+            "InputVariable" | "OutputVariable" => {
+                if value.is_empty() || value.contains(char::is_whitespace) {
+                    return Err(syntax(
+                        ln,
+                        format!("{key}: expected one word as the name, got `{value}`"),
+                    ));
+                }
+                if key == "InputVariable" {
+                    inputs.push(new_var(value));
+                    section = Section::Input;
+                } else {
+                    outputs.push(new_var(value));
+                    section = Section::Output;
+                }
+                continue;
+            }
+            "RuleBlock" => {
+                blocks.push(BlockDraft {
+                    name: value.to_string(),
+                    conjunction: TNorm::Minimum,
+                    disjunction: SNorm::Maximum,
+                    implication: TNorm::Minimum,
+                    rules: Vec::new(),
+                });
+                section = Section::Block;
+                continue;
+            }
+            _ => {}
+        }
+        match section {
+            Section::None => return Err(syntax(ln, format!("`{key}:` before `Engine:`"))),
+            Section::Engine => match key {
+                "description" => description = value.to_string(),
+                other => {
+                    return Err(syntax(
+                        ln,
+                        format!("unknown engine key `{other}`; expected description, InputVariable, OutputVariable or RuleBlock"),
+                    ))
+                }
+            },
+            Section::Input | Section::Output => {
+                let is_output = matches!(section, Section::Output);
+                let v = if is_output { outputs.last_mut() } else { inputs.last_mut() }.expect("section has a variable");
+                match key {
+                    "description" => {}
+                    "enabled" => {
+                        if !boolean(ln, key, value)? {
+                            return Err(syntax(ln, "enabled: false is not supported (remove the variable instead)"));
+                        }
+                    }
+                    "range" => {
+                        let p: Vec<&str> = value.split_whitespace().collect();
+                        if p.len() != 2 {
+                            return Err(syntax(ln, "range: expected `range: MIN MAX`"));
+                        }
+                        let (lo, hi) = (number(ln, "range", p[0])?, number(ln, "range", p[1])?);
+                        if lo >= hi {
+                            return Err(syntax(ln, format!("range: minimum {lo} must be below maximum {hi}")));
+                        }
+                        v.range = Some((lo, hi));
+                    }
+                    "lock-range" => v.lock_range = boolean(ln, key, value)?,
+                    "term" => v.terms.push(parse_term(ln, value)?),
+                    "aggregation" if is_output => {
+                        v.aggregation = snorm(ln, key, value)?;
+                        v.aggregation_none = v.aggregation.is_none();
+                    }
+                    "defuzzifier" if is_output => v.defuzzifier = Some(defuzzifier(ln, value)?),
+                    "default" if is_output => {
+                        v.default_value = if value == "nan" || value == "NaN" {
+                            None
+                        } else {
+                            Some(number(ln, "default", value)?)
+                        }
+                    }
+                    "lock-previous" if is_output => {
+                        if boolean(ln, key, value)? {
+                            return Err(syntax(ln, "lock-previous: true is not supported (the engine keeps no state)"));
+                        }
+                    }
+                    other => {
+                        return Err(syntax(
+                            ln,
+                            if is_output {
+                                format!("unknown output key `{other}`; expected description, enabled, range, lock-range, aggregation, defuzzifier, default, lock-previous or term")
+                            } else {
+                                format!("unknown input key `{other}`; expected description, enabled, range, lock-range or term")
+                            },
+                        ))
+                    }
+                }
+            }
+            Section::Block => {
+                let b = blocks.last_mut().expect("section has a block");
+                match key {
+                    "description" => {}
+                    "enabled" => {
+                        if !boolean(ln, key, value)? {
+                            return Err(syntax(ln, "enabled: false is not supported for rule blocks"));
+                        }
+                    }
+                    "conjunction" => b.conjunction = tnorm(ln, key, value)?.unwrap_or(TNorm::Minimum),
+                    "disjunction" => b.disjunction = snorm(ln, key, value)?.unwrap_or(SNorm::Maximum),
+                    "implication" => b.implication = tnorm(ln, key, value)?.unwrap_or(TNorm::Minimum),
+                    "activation" => {
+                        if value != "General" && value != "none" {
+                            return Err(syntax(ln, format!("activation: only General is supported, got `{value}`")));
+                        }
+                    }
+                    "rule" => b.rules.push((ln, value.to_string())),
+                    other => {
+                        return Err(syntax(
+                            ln,
+                            format!("unknown rule block key `{other}`; expected description, enabled, conjunction, disjunction, implication, activation or rule"),
+                        ))
+                    }
+                }
+            }
+        }
+    }
+    if !seen_engine {
+        return Err(syntax(1, "expected `Engine: NAME` first"));
+    }
+    let locks: Vec<bool> = inputs.iter().map(|v| v.lock_range).collect();
+    let out_of_range = if locks.iter().all(|&l| l) {
+        OutOfRange::Clamp
+    } else if locks.iter().all(|&l| !l) {
+        OutOfRange::Evaluate
+    } else {
+        let v = inputs
+            .iter()
+            .find(|v| v.lock_range != locks[0])
+            .expect("mixed");
+        return Err(syntax(
+            v.line,
+            "inputs mix lock-range true and false; antisway applies one out-of-range policy to all inputs",
+        ));
+    };
+    let mut in_vars = Vec::new();
+    for v in inputs {
+        let (lo, hi) = v
+            .range
+            .ok_or_else(|| syntax(v.line, format!("input `{}` has no `range:`", v.name)))?;
+        in_vars.push(InputVariable::new(v.name, lo, hi, v.terms));
+    }
+    let mut out_vars = Vec::new();
+    for v in outputs {
+        let (lo, hi) = v
+            .range
+            .ok_or_else(|| syntax(v.line, format!("output `{}` has no `range:`", v.name)))?;
+        let d = v
+            .defuzzifier
+            .ok_or_else(|| syntax(v.line, format!("output `{}` has no `defuzzifier:`", v.name)))?;
+        let aggregation = match (v.aggregation, d.is_sugeno()) {
+            (Some(a), _) => a,
+            (None, true) => SNorm::UnboundedSum,
+            (None, false) => {
+                return Err(syntax(
+                    v.line,
+                    format!(
+                        "output `{}` needs an `aggregation:` S-norm (e.g. Maximum)",
+                        v.name
+                    ),
+                ))
+            }
+        };
+        let mut o = OutputVariable::new(v.name, lo, hi, v.terms);
+        o.aggregation = aggregation;
+        o.defuzzifier = d;
+        o.default_value = v.default_value;
+        out_vars.push(o);
+    }
+    let mut rule_blocks = Vec::new();
+    for b in blocks {
+        let mut rules = Vec::new();
+        for (ln, text) in &b.rules {
+            rules.push(parse_rule(*ln, text, &in_vars, &out_vars)?);
+        }
+        rule_blocks.push(RuleBlock {
+            name: b.name,
+            conjunction: b.conjunction,
+            disjunction: b.disjunction,
+            implication: b.implication,
+            rules,
+        });
+    }
+    let spec = EngineSpec {
+        name,
+        description,
+        inputs: in_vars,
+        outputs: out_vars,
+        rule_blocks,
+        out_of_range,
+        no_rule_fired: NoRuleFired::DefaultValue,
+        activation_threshold: 0.0,
+    };
+    Ok(Engine::new(spec)?)
+}
+
+fn tokens(s: &str) -> Vec<&str> {
+    let mut out = Vec::new();
+    for word in s.split_whitespace() {
+        let mut rest = word;
+        while !rest.is_empty() {
+            if let Some(r) = rest.strip_prefix('(') {
+                out.push("(");
+                rest = r;
+            } else if let Some(pos) = rest.find(['(', ')']) {
+                if pos > 0 {
+                    out.push(&rest[..pos]);
+                    rest = &rest[pos..];
+                } else {
+                    out.push(")");
+                    rest = &rest[1..];
+                }
+            } else {
+                out.push(rest);
+                rest = "";
+            }
+        }
+    }
+    out
+}
+
+struct RuleParser<'a> {
+    line: usize,
+    toks: Vec<&'a str>,
+    pos: usize,
+    inputs: &'a [InputVariable],
+}
+
+impl<'a> RuleParser<'a> {
+    fn peek(&self) -> Option<&'a str> {
+        self.toks.get(self.pos).copied()
+    }
+    fn next(&mut self, expected: &str) -> Result<&'a str, FileError> {
+        let t = self
+            .peek()
+            .ok_or_else(|| syntax(self.line, format!("rule ends early: expected {expected}")))?;
+        self.pos += 1;
+        Ok(t)
+    }
+    fn expr(&mut self) -> Result<Antecedent, FileError> {
+        let mut left = self.conj()?;
+        while self.peek() == Some("or") {
+            self.pos += 1;
+            left = left.or(self.conj()?);
+        }
+        Ok(left)
+    }
+    fn conj(&mut self) -> Result<Antecedent, FileError> {
+        let mut left = self.atom()?;
+        while self.peek() == Some("and") {
+            self.pos += 1;
+            left = left.and(self.atom()?);
+        }
+        Ok(left)
+    }
+    fn atom(&mut self) -> Result<Antecedent, FileError> {
+        let t = self.next("an input name or (")?;
+        if t == "(" {
+            let e = self.expr()?;
+            let close = self.next(")")?;
+            if close != ")" {
+                return Err(syntax(
+                    self.line,
+                    format!("rule: expected ) , got `{close}`"),
+                ));
+            }
+            return Ok(e);
+        }
+        let input = self
+            .inputs
+            .iter()
+            .position(|v| v.name == t)
+            .ok_or_else(|| syntax(self.line, format!("rule: `{t}` is not an input variable")))?;
+        let is = self.next("is")?;
+        if is != "is" {
+            return Err(syntax(
+                self.line,
+                format!("rule: expected `is` after `{t}`, got `{is}`"),
+            ));
+        }
+        let mut term = self.next("a term name")?;
+        let mut negated = false;
+        if term == "not" {
+            negated = true;
+            term = self.next("a term name")?;
+        }
+        let var = &self.inputs[input];
+        let k = var.term_index(term).ok_or_else(|| {
+            syntax(
+                self.line,
+                format!("rule: input `{}` has no term `{term}` (hedges other than `not` are not supported)", var.name),
+            )
+        })?;
+        Ok(Antecedent::Is {
+            input,
+            term: k,
+            negated,
+        })
+    }
+}
+
+fn parse_rule(
+    line: usize,
+    text: &str,
+    inputs: &[InputVariable],
+    outputs: &[OutputVariable],
+) -> Result<Rule, FileError> {
+    let toks = tokens(text);
+    if toks.first() != Some(&"if") {
+        return Err(syntax(line, "rule: expected `if ... then ...`"));
+    }
+    let mut p = RuleParser {
+        line,
+        toks,
+        pos: 1,
+        inputs,
+    };
+    let antecedent = p.expr()?;
+    let then = p.next("then")?;
+    if then != "then" {
+        return Err(syntax(
+            line,
+            format!("rule: expected `then` or and/or, got `{then}`"),
+        ));
+    }
+    let mut consequents = Vec::new();
+    let mut weight = 1.0;
+    loop {
+        let name = p.next("an output name")?;
+        let o = outputs
+            .iter()
+            .position(|v| v.name == name)
+            .ok_or_else(|| syntax(line, format!("rule: `{name}` is not an output variable")))?;
+        let is = p.next("is")?;
+        if is != "is" {
+            return Err(syntax(
+                line,
+                format!("rule: expected `is` after `{name}`, got `{is}`"),
+            ));
+        }
+        let term = p.next("a term name")?;
+        if term == "not" {
+            return Err(syntax(line, "rule: `not` in a consequent is not supported (its meaning differs between fuzzylite and MATLAB)"));
+        }
+        let k = outputs[o]
+            .term_index(term)
+            .ok_or_else(|| syntax(line, format!("rule: output `{name}` has no term `{term}`")))?;
+        consequents.push(Consequent {
+            output: o,
+            term: k,
+            negated: false,
+        });
+        match p.peek() {
+            None => break,
+            Some("and") => p.pos += 1,
+            Some("with") => {
+                p.pos += 1;
+                let w = p.next("a weight")?;
+                weight = number(line, "rule weight", w)?;
+                if !(0.0..=1.0).contains(&weight) {
+                    return Err(syntax(
+                        line,
+                        format!("rule weight must be in [0, 1], got {weight}"),
+                    ));
+                }
+                if let Some(extra) = p.peek() {
+                    return Err(syntax(
+                        line,
+                        format!("rule: unexpected `{extra}` after the weight"),
+                    ));
+                }
+                break;
+            }
+            Some(other) => {
+                return Err(syntax(
+                    line,
+                    format!("rule: expected and/with or the end, got `{other}`"),
+                ))
+            }
+        }
+    }
+    Ok(Rule {
+        antecedent,
+        consequents,
+        weight,
+    })
+}
+
+fn antecedent_to_fll(a: &Antecedent, inputs: &[InputVariable], s: &mut String, parent_and: bool) {
+    match a {
+        Antecedent::Is {
+            input,
+            term,
+            negated,
+        } => {
+            let v = &inputs[*input];
+            let _ = write!(
+                s,
+                "{} is {}{}",
+                v.name,
+                if *negated { "not " } else { "" },
+                v.terms[*term].name
+            );
+        }
+        Antecedent::And(x, y) => {
+            antecedent_to_fll(x, inputs, s, true);
+            s.push_str(" and ");
+            antecedent_to_fll(y, inputs, s, true);
+        }
+        Antecedent::Or(x, y) => {
+            if parent_and {
+                s.push('(');
+            }
+            antecedent_to_fll(x, inputs, s, false);
+            s.push_str(" or ");
+            antecedent_to_fll(y, inputs, s, false);
+            if parent_and {
+                s.push(')');
+            }
+        }
+    }
+}
+
+fn unsupported(message: String) -> FileError {
+    FileError::Unsupported {
+        format: ".fll",
+        message,
+    }
+}
+
+/// Writes an engine as `.fll` text (numbers in shortest round-trip form).
+pub fn to_string(engine: &Engine) -> Result<String, FileError> {
+    let spec = engine.spec();
+    let mut s = String::new();
+    let _ = writeln!(s, "Engine: {}", spec.name);
+    if !spec.description.is_empty() {
+        let _ = writeln!(
+            s,
+            "  description: {}",
+            spec.description.replace(['\n', '#'], " ")
+        );
+    }
+    let lock = match spec.out_of_range {
+        OutOfRange::Clamp => true,
+        OutOfRange::Evaluate => false,
+        OutOfRange::Error => {
+            return Err(unsupported(
+                "the out-of-range policy Error has no fuzzylite equivalent".into(),
+            ))
+        }
+    };
+    for v in &spec.inputs {
+        let _ = writeln!(s, "InputVariable: {}", v.name);
+        let _ = writeln!(s, "  enabled: true");
+        let _ = writeln!(s, "  range: {} {}", v.minimum, v.maximum);
+        let _ = writeln!(s, "  lock-range: {lock}");
+        for t in &v.terms {
+            let _ = writeln!(s, "  term: {}", term_to_fll(t));
+        }
+    }
+    for v in &spec.outputs {
+        let _ = writeln!(s, "OutputVariable: {}", v.name);
+        let _ = writeln!(s, "  enabled: true");
+        let _ = writeln!(s, "  range: {} {}", v.minimum, v.maximum);
+        let _ = writeln!(s, "  lock-range: false");
+        let agg = if v.defuzzifier.is_sugeno() && v.aggregation == SNorm::UnboundedSum {
+            "none"
+        } else {
+            v.aggregation.name()
+        };
+        let _ = writeln!(s, "  aggregation: {agg}");
+        let sampling = |samp: Sampling| -> Result<String, FileError> {
+            match samp {
+                Sampling::Exact => Ok(String::new()),
+                Sampling::Midpoints(n) => Ok(format!(" {n}")),
+                other => Err(unsupported(format!(
+                    "output `{}`: sampling {other:?} has no fuzzylite equivalent (use Exact or Midpoints)",
+                    v.name
+                ))),
+            }
+        };
+        let d = match v.defuzzifier {
+            Defuzzifier::Centroid(x) => format!("Centroid{}", sampling(x)?),
+            Defuzzifier::Bisector(x) => format!("Bisector{}", sampling(x)?),
+            Defuzzifier::SmallestOfMaximum(x) => format!("SmallestOfMaximum{}", sampling(x)?),
+            Defuzzifier::MeanOfMaximum(x) => format!("MeanOfMaximum{}", sampling(x)?),
+            Defuzzifier::LargestOfMaximum(x) => format!("LargestOfMaximum{}", sampling(x)?),
+            Defuzzifier::WeightedAverage => "WeightedAverage TakagiSugeno".into(),
+            Defuzzifier::WeightedSum => "WeightedSum TakagiSugeno".into(),
+        };
+        let _ = writeln!(s, "  defuzzifier: {d}");
+        match v.default_value {
+            Some(x) => {
+                let _ = writeln!(s, "  default: {x}");
+            }
+            None => {
+                let _ = writeln!(s, "  default: nan");
+            }
+        }
+        let _ = writeln!(s, "  lock-previous: false");
+        for t in &v.terms {
+            let _ = writeln!(s, "  term: {}", term_to_fll(t));
+        }
+    }
+    for b in &spec.rule_blocks {
+        let _ = writeln!(s, "RuleBlock: {}", b.name);
+        let _ = writeln!(s, "  enabled: true");
+        let _ = writeln!(s, "  conjunction: {}", b.conjunction.name());
+        let _ = writeln!(s, "  disjunction: {}", b.disjunction.name());
+        let _ = writeln!(s, "  implication: {}", b.implication.name());
+        let _ = writeln!(s, "  activation: General");
+        for r in &b.rules {
+            let mut line = String::from("if ");
+            antecedent_to_fll(&r.antecedent, &spec.inputs, &mut line, false);
+            line.push_str(" then ");
+            for (k, c) in r.consequents.iter().enumerate() {
+                if c.negated {
+                    return Err(unsupported(
+                        "a negated consequent (fuzzylite's `not` means something else)".into(),
+                    ));
+                }
+                if k > 0 {
+                    line.push_str(" and ");
+                }
+                let v = &spec.outputs[c.output];
+                let _ = write!(line, "{} is {}", v.name, v.terms[c.term].name);
+            }
+            if r.weight != 1.0 {
+                let _ = write!(line, " with {}", r.weight);
+            }
+            let _ = writeln!(s, "  rule: {line}");
+        }
+    }
+    Ok(s)
+}

@@ -1,0 +1,110 @@
+use antisway_fuzzy::paper::{fuzzy_pid, DkdTable, PAPER_CLASSIC_DKD_FIS, PAPER_FIS};
+use antisway_fuzzy::{fis, fll, Engine, FileError};
+
+fn probe(engine: &Engine) -> Vec<f64> {
+    let mut out = Vec::new();
+    for i in 0..=8 {
+        for j in 0..=8 {
+            let x = [-30.0 + 7.5 * i as f64 + 0.3, -15.0 + 3.75 * j as f64 - 0.2];
+            let x = [x[0].clamp(-30.0, 30.0), x[1].clamp(-15.0, 15.0)];
+            out.extend(engine.eval(&x).unwrap().0);
+        }
+    }
+    out
+}
+
+#[test]
+fn shipped_fis_is_the_built_in_controller() {
+    let a = fis::from_str(PAPER_FIS).unwrap();
+    let b = fuzzy_pid(DkdTable::AsPrinted);
+    assert_eq!(probe(&a), probe(&b));
+    let c = fis::from_str(PAPER_CLASSIC_DKD_FIS).unwrap();
+    assert_eq!(probe(&c), probe(&fuzzy_pid(DkdTable::Classic)));
+    assert_ne!(probe(&a), probe(&c));
+}
+
+#[test]
+fn shipped_files_are_current() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../controllers/");
+    for (dkd, stem) in [
+        (DkdTable::AsPrinted, "paper_fuzzy_pid"),
+        (DkdTable::Classic, "paper_fuzzy_pid_classic_dkd"),
+    ] {
+        let e = fuzzy_pid(dkd);
+        let fis_text = std::fs::read_to_string(format!("{dir}{stem}.fis")).unwrap();
+        let fll_text = std::fs::read_to_string(format!("{dir}{stem}.fll")).unwrap();
+        assert_eq!(
+            fis_text,
+            fis::to_string(&e).unwrap(),
+            "regenerate with the write_controllers example"
+        );
+        assert_eq!(
+            fll_text,
+            fll::to_string(&e).unwrap(),
+            "regenerate with the write_controllers example"
+        );
+    }
+}
+
+#[test]
+fn round_trips_give_identical_outputs() {
+    let e = fuzzy_pid(DkdTable::Classic);
+    let reference = probe(&e);
+    let via_fis = fis::from_str(&fis::to_string(&e).unwrap()).unwrap();
+    assert_eq!(probe(&via_fis), reference);
+    let via_fll = fll::from_str(&fll::to_string(&e).unwrap()).unwrap();
+    assert_eq!(probe(&via_fll), reference);
+    let via_both = fis::from_str(
+        &fis::to_string(&fll::from_str(&fll::to_string(&via_fis).unwrap()).unwrap()).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(probe(&via_both), reference);
+}
+
+/// 1-based line of the first line containing `needle`.
+fn line_containing(text: &str, needle: &str) -> usize {
+    text.lines().position(|l| l.contains(needle)).unwrap() + 1
+}
+
+fn line_of(e: FileError) -> usize {
+    match e {
+        FileError::Syntax { line, .. } => line,
+        other => panic!("expected a syntax error, got {other}"),
+    }
+}
+
+#[test]
+fn fis_errors_name_the_line() {
+    let bad = PAPER_FIS.replace(
+        "MF3='NS':'gaussmf',[4.2466090014400955 -10]",
+        "MF3='NS':'gaussmf',[4.24 -10 3]",
+    );
+    let err = fis::from_str(&bad).unwrap_err();
+    assert!(err.to_string().contains("needs 2 parameters"), "{err}");
+    assert_eq!(line_of(err), line_containing(&bad, "[4.24 -10 3]"));
+    let bad = PAPER_FIS.replace("Range=[-15 15]", "Range=[15 -15]");
+    assert_eq!(
+        line_of(fis::from_str(&bad).unwrap_err()),
+        line_containing(&bad, "Range=[15 -15]")
+    );
+    let bad = PAPER_FIS.replacen("1 1, 7 1 7 (1) : 1", "1 9, 7 1 7 (1) : 1", 1);
+    let err = fis::from_str(&bad).unwrap_err();
+    assert!(err.to_string().contains("has 7 MFs"), "{err}");
+    let bad = PAPER_FIS.replace("NumRules=49", "NumRules=48");
+    assert_eq!(
+        line_of(fis::from_str(&bad).unwrap_err()),
+        line_containing(&bad, "NumRules=48")
+    );
+}
+
+#[test]
+fn fll_errors_name_the_line() {
+    let text = fll::to_string(&fuzzy_pid(DkdTable::AsPrinted)).unwrap();
+    let bad = text.replacen("term: NB Gaussian -30", "term: NB Gausian -30", 1);
+    let err = fll::from_str(&bad).unwrap_err();
+    assert!(err.to_string().contains("Gausian"), "{err}");
+    assert_eq!(line_of(err), line_containing(&bad, "Gausian"));
+    let bad = text.replacen("then dKp is PB", "then dKp is XX", 1);
+    let err = fll::from_str(&bad).unwrap_err();
+    assert!(err.to_string().contains("no term `XX`"), "{err}");
+}
