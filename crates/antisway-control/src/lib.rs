@@ -5,7 +5,44 @@
 //! `antisway hil`, and on the robot's control board. Units are SI throughout
 //! (m, m/s, rad, rad/s, s); a controller that was tuned in other units (the paper's
 //! gains take δ in mm) converts inside and says so in its docs.
+//!
+//! The controllers:
+//! - [`Hold`] (`none`): holds θ1 (ω = 0).
+//! - [`Pid`] (`pid`): discrete PID, derivative on measurement through a first-order
+//!   filter, anti-windup (conditional integration or back-calculation) against the
+//!   joint limits, bumpless start.
+//! - [`FuzzyPid`] (`fuzzy-pid`): the paper's gain-scheduled PID, Kp = Kp0 + ΔKp(e, ec)
+//!   etc., with the schedule behind the small [`GainSchedule`] trait (the fuzzy engine
+//!   implements it in `antisway-fuzzy`'s paper system, adapted in the factory).
+//! - [`FeedforwardFuzzyPid`] (`feedforward-fuzzy-pid`, ours): the rate of the statically
+//!   balancing forearm pitch θ1*(θ5(t)) fed forward, the fuzzy PID correcting the rest.
+//! - [`Adrc`] (`adrc`, ours): first-order active-disturbance-rejection control — an
+//!   extended state observer estimates everything that moves δ besides ω (swing, plan,
+//!   wind, friction) and the law cancels it.
+//!
+//! Every controller honours [`JointLimits`] (speed, and never a speed that would carry
+//! θ1 past its angle limits within one sample) and never returns NaN: a non-finite
+//! measurement gives ω = 0 with [`Fault::NonFiniteMeasurement`].
+//!
+//! [`config`] holds the serde-friendly description of a controller (the TOML files in
+//! `controllers/`) and the factory that builds any of them.
 #![cfg_attr(not(feature = "std"), no_std)]
+
+extern crate alloc;
+
+mod adrc;
+pub mod config;
+mod feedforward;
+mod fuzzy_pid;
+mod hold;
+mod pid;
+
+pub use adrc::{Adrc, AdrcSettings};
+pub use config::{build, BuildParts, ConfigError, ControllerConfig, ControllerKind};
+pub use feedforward::{BalancePose, FeedforwardFuzzyPid, FeedforwardSettings};
+pub use fuzzy_pid::{FuzzyPid, FuzzyPidSettings, GainCorrection, GainSchedule, ZeroSchedule};
+pub use hold::Hold;
+pub use pid::{AntiWindup, Pid, PidGains, PidSettings, RateSource};
 
 /// What a controller sees at one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -25,11 +62,35 @@ pub struct Measurement {
     pub rear_pitch: Option<(f64, f64)>,
 }
 
+impl Measurement {
+    /// True when every number is finite and the sample period is positive.
+    pub fn is_valid(&self) -> bool {
+        let plan_ok = match self.rear_pitch {
+            Some((p, r)) => p.is_finite() && r.is_finite(),
+            None => true,
+        };
+        self.time.is_finite()
+            && self.dt.is_finite()
+            && self.dt > 0.0
+            && self.body_offset.is_finite()
+            && self.body_offset_rate.is_finite()
+            && self.forearm_pitch.is_finite()
+            && plan_ok
+    }
+}
+
 /// Why a controller's output is not its normal law.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fault {
-    /// A measurement was NaN or infinite; the command was set to zero.
+    /// A measurement was NaN or infinite, or the sample period was not positive;
+    /// the command was set to zero and the controller's state left untouched.
     NonFiniteMeasurement,
+    /// The control law itself produced a non-finite value (e.g. a gain schedule
+    /// returned NaN); the command was set to zero.
+    NonFiniteOutput,
+    /// A plan-based controller got no planned rear-arm pitch; it ran its feedback
+    /// part alone.
+    MissingPlan,
 }
 
 /// What a controller asks of the forearm pitch joint.
@@ -39,6 +100,16 @@ pub struct Command {
     pub forearm_speed: f64,
     /// Set when the output is a fallback rather than the control law.
     pub fault: Option<Fault>,
+}
+
+impl Command {
+    /// ω = 0 with a fault flag: the safe fallback.
+    pub const fn halt(fault: Fault) -> Self {
+        Command {
+            forearm_speed: 0.0,
+            fault: Some(fault),
+        }
+    }
 }
 
 /// The forearm pitch joint's limits, which every controller honours.
@@ -51,10 +122,105 @@ pub struct JointLimits {
     pub max_angle: f64,
 }
 
+impl JointLimits {
+    /// True when the limits are finite, the speed limit positive and the angle range non-empty.
+    pub fn is_valid(&self) -> bool {
+        self.max_speed.is_finite()
+            && self.max_speed > 0.0
+            && self.min_angle.is_finite()
+            && self.max_angle.is_finite()
+            && self.min_angle < self.max_angle
+    }
+
+    /// The speed closest to `speed` that stays within ±`max_speed` and, held for one
+    /// sample `dt`, does not carry θ1 from `forearm_pitch` past the angle limits.
+    /// If θ1 is already outside its range the result drives it back (at most at
+    /// `max_speed`). NaN in gives 0 out.
+    pub fn limit_speed(&self, speed: f64, forearm_pitch: f64, dt: f64) -> f64 {
+        if speed.is_nan() {
+            return 0.0;
+        }
+        let mut w = speed;
+        if dt > 0.0 && forearm_pitch.is_finite() {
+            let hi = (self.max_angle - forearm_pitch) / dt;
+            let lo = (self.min_angle - forearm_pitch) / dt;
+            if w > hi {
+                w = hi;
+            }
+            if w < lo {
+                w = lo;
+            }
+        }
+        // The speed limit wins over the angle bound (a joint cannot go faster).
+        w.clamp(-self.max_speed, self.max_speed)
+    }
+}
+
 /// One controller interface for all: simulator, host loop and board.
 pub trait Controller {
     /// One control step. Must never return a NaN speed.
     fn step(&mut self, m: &Measurement) -> Command;
     /// Back to the initial state (integrators, filters, schedules).
     fn reset(&mut self);
+}
+
+impl<C: Controller + ?Sized> Controller for alloc::boxed::Box<C> {
+    fn step(&mut self, m: &Measurement) -> Command {
+        (**self).step(m)
+    }
+    fn reset(&mut self) {
+        (**self).reset()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LIM: JointLimits = JointLimits {
+        max_speed: 0.5,
+        min_angle: -0.6,
+        max_angle: 0.6,
+    };
+
+    #[test]
+    fn speed_limit_clamps_both_signs() {
+        assert_eq!(LIM.limit_speed(3.0, 0.0, 1e-3), 0.5);
+        assert_eq!(LIM.limit_speed(-3.0, 0.0, 1e-3), -0.5);
+        assert_eq!(LIM.limit_speed(0.2, 0.0, 1e-3), 0.2);
+    }
+
+    #[test]
+    fn angle_limit_stops_at_the_bound_within_one_sample() {
+        // 0.1 mrad short of the top: the most allowed is 0.1 mrad per 1 ms = 0.1 rad/s.
+        let w = LIM.limit_speed(0.5, 0.6 - 1e-4, 1e-3);
+        assert!((w - 0.1).abs() < 1e-9, "{w}");
+        // Moving away from the bound is free.
+        assert_eq!(LIM.limit_speed(-0.5, 0.6 - 1e-4, 1e-3), -0.5);
+        // Beyond the bound: driven back, at most at the speed limit.
+        assert_eq!(LIM.limit_speed(0.3, 0.9, 1e-3), -0.5);
+    }
+
+    #[test]
+    fn nan_speed_gives_zero() {
+        assert_eq!(LIM.limit_speed(f64::NAN, 0.0, 1e-3), 0.0);
+    }
+
+    #[test]
+    fn measurement_validity() {
+        let mut m = Measurement {
+            time: 0.0,
+            dt: 1e-3,
+            body_offset: 0.0,
+            body_offset_rate: 0.0,
+            forearm_pitch: 0.0,
+            rear_pitch: Some((0.0, 0.0)),
+        };
+        assert!(m.is_valid());
+        m.rear_pitch = Some((f64::NAN, 0.0));
+        assert!(!m.is_valid());
+        m.rear_pitch = None;
+        m.dt = 0.0;
+        assert!(!m.is_valid());
+    }
 }

@@ -1,0 +1,115 @@
+//! `adrc` (ours, beyond the paper): first-order active disturbance rejection control.
+//!
+//! Why it fits this plant: turning the forearm joint moves the control box at once
+//! (δ̇ = b0·ω + f with b0 = ∂δ/∂θ1, the kinematic gain), while everything else that
+//! moves δ — the swing, the rear arm's plan, wind, friction — is lumped into the
+//! "total disturbance" f. A linear extended state observer (Gao's bandwidth
+//! parametrisation: poles at −ω_o) estimates z1 ≈ δ and z2 ≈ f from the measured δ
+//! and the applied ω, and the law ω = (ω_c·(δ_target − z1) − z2)/b0 cancels f and
+//! leaves a first-order loop of bandwidth ω_c. It needs no plan and no wind model,
+//! only b0 (from the robot model) — a model-light alternative to the feedforward.
+//!
+//! The observer is fed the *limited* ω actually sent, so saturation cannot wind it up.
+use crate::{Command, Controller, Fault, JointLimits, Measurement};
+
+/// Settings of the ADRC law (SI units throughout).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdrcSettings {
+    /// δ_target (m).
+    pub target_offset: f64,
+    /// b0 = ∂δ/∂θ1 (m/rad) at the working pose, with its sign.
+    pub input_gain: f64,
+    /// ω_c (rad/s): closed-loop bandwidth.
+    pub controller_bandwidth: f64,
+    /// ω_o (rad/s): observer bandwidth (3–10 × ω_c is usual).
+    pub observer_bandwidth: f64,
+}
+
+impl AdrcSettings {
+    pub(crate) fn check(&self, dt_hint: f64) -> Result<(), &'static str> {
+        if !(self.input_gain.is_finite() && self.input_gain != 0.0) {
+            return Err("input_gain (b0 = dδ/dθ1, m/rad) must be finite and non-zero");
+        }
+        if !(self.controller_bandwidth.is_finite() && self.controller_bandwidth > 0.0) {
+            return Err("controller_bandwidth must be > 0 rad/s");
+        }
+        if !(self.observer_bandwidth.is_finite() && self.observer_bandwidth > 0.0) {
+            return Err("observer_bandwidth must be > 0 rad/s");
+        }
+        // Forward-Euler observer: 2·ω_o·dt < 1 keeps it well inside stability.
+        if 2.0 * self.observer_bandwidth * dt_hint >= 1.0 {
+            return Err("observer_bandwidth too high for the sample period (need 2·ω_o·dt < 1)");
+        }
+        if !self.target_offset.is_finite() {
+            return Err("target_offset must be finite");
+        }
+        Ok(())
+    }
+}
+
+/// First-order linear ADRC.
+#[derive(Clone, Debug)]
+pub struct Adrc {
+    settings: AdrcSettings,
+    limits: JointLimits,
+    started: bool,
+    z1: f64,
+    z2: f64,
+    last_speed: f64,
+}
+
+impl Adrc {
+    pub fn new(settings: AdrcSettings, limits: JointLimits) -> Self {
+        Adrc {
+            settings,
+            limits,
+            started: false,
+            z1: 0.0,
+            z2: 0.0,
+            last_speed: 0.0,
+        }
+    }
+    /// The observer's disturbance estimate f̂ (m/s).
+    pub fn disturbance_estimate(&self) -> f64 {
+        self.z2
+    }
+}
+
+impl Controller for Adrc {
+    fn step(&mut self, m: &Measurement) -> Command {
+        if !m.is_valid() {
+            return Command::halt(Fault::NonFiniteMeasurement);
+        }
+        let s = self.settings;
+        if !self.started {
+            self.started = true;
+            self.z1 = m.body_offset;
+            self.z2 = 0.0;
+            self.last_speed = 0.0;
+        } else {
+            let wo = s.observer_bandwidth;
+            let err = m.body_offset - self.z1;
+            let z1 = self.z1 + m.dt * (self.z2 + s.input_gain * self.last_speed + 2.0 * wo * err);
+            let z2 = self.z2 + m.dt * wo * wo * err;
+            if !(z1.is_finite() && z2.is_finite()) {
+                return Command::halt(Fault::NonFiniteOutput);
+            }
+            self.z1 = z1;
+            self.z2 = z2;
+        }
+        let wanted =
+            (s.controller_bandwidth * (s.target_offset - self.z1) - self.z2) / s.input_gain;
+        let speed = self.limits.limit_speed(wanted, m.forearm_pitch, m.dt);
+        self.last_speed = speed;
+        Command {
+            forearm_speed: speed,
+            fault: None,
+        }
+    }
+    fn reset(&mut self) {
+        self.started = false;
+        self.z1 = 0.0;
+        self.z2 = 0.0;
+        self.last_speed = 0.0;
+    }
+}

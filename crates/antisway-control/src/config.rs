@@ -1,0 +1,415 @@
+//! Serde description of a controller (the TOML files in `controllers/`) and the factory.
+//!
+//! One flat struct rather than a tagged enum: `kind` picks the law and every section
+//! has the paper's values as defaults, so `kind = "fuzzy-pid"` alone is the paper's
+//! controller, and a file only writes what it changes. Unknown fields are errors.
+//! Units are SI (m, s, rad/s) except the PID gains, which are in the controller's own
+//! units (`offset_scale`, `speed_scale`; default e in mm, ω in rad/s).
+//!
+//! ```toml
+//! kind = "fuzzy-pid"
+//! [pid]
+//! kp = 0.3        # rad/s per mm
+//! [fuzzy]
+//! rules = "paper" # or "paper-classic-kd", or file = "my.fis"
+//! ```
+use alloc::boxed::Box;
+use alloc::string::String;
+use serde::{Deserialize, Serialize};
+
+use crate::adrc::{Adrc, AdrcSettings};
+use crate::feedforward::{BalancePose, FeedforwardFuzzyPid, FeedforwardSettings};
+use crate::fuzzy_pid::{FuzzyPid, FuzzyPidSettings, GainCorrection, GainSchedule};
+use crate::hold::Hold;
+use crate::pid::{AntiWindup, Pid, PidCore, PidGains, PidSettings, RateSource};
+use crate::{Controller, JointLimits};
+
+/// Which control law.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    /// Hold θ1 (no anti-swing control).
+    None,
+    Pid,
+    FuzzyPid,
+    FeedforwardFuzzyPid,
+    Adrc,
+}
+
+impl ControllerKind {
+    pub const ALL: [ControllerKind; 5] = [
+        ControllerKind::None,
+        ControllerKind::Pid,
+        ControllerKind::FuzzyPid,
+        ControllerKind::FeedforwardFuzzyPid,
+        ControllerKind::Adrc,
+    ];
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::None => "none",
+            ControllerKind::Pid => "pid",
+            ControllerKind::FuzzyPid => "fuzzy-pid",
+            ControllerKind::FeedforwardFuzzyPid => "feedforward-fuzzy-pid",
+            ControllerKind::Adrc => "adrc",
+        }
+    }
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+    /// True when the law uses a fuzzy gain schedule.
+    pub fn needs_schedule(self) -> bool {
+        matches!(
+            self,
+            ControllerKind::FuzzyPid | ControllerKind::FeedforwardFuzzyPid
+        )
+    }
+}
+
+/// A controller, fully described.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerConfig {
+    pub kind: ControllerKind,
+    /// Shown in tables and legends instead of the kind's name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    #[serde(default)]
+    pub pid: PidConfig,
+    #[serde(default)]
+    pub fuzzy: FuzzyConfig,
+    #[serde(default)]
+    pub feedforward: FeedforwardConfig,
+    #[serde(default)]
+    pub adrc: AdrcConfig,
+}
+
+impl ControllerConfig {
+    /// The kind with every section at its (paper) defaults.
+    pub fn of_kind(kind: ControllerKind) -> Self {
+        ControllerConfig {
+            kind,
+            label: None,
+            pid: PidConfig::default(),
+            fuzzy: FuzzyConfig::default(),
+            feedforward: FeedforwardConfig::default(),
+            adrc: AdrcConfig::default(),
+        }
+    }
+    /// The label if set, else the kind's name.
+    pub fn display_name(&self) -> &str {
+        self.label.as_deref().unwrap_or(self.kind.name())
+    }
+}
+
+/// `[pid]`: gains and loop settings (also the base gains Kp0, Ki0, Kd0 of the fuzzy PID).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PidConfig {
+    /// rad/s per mm (default units).
+    pub kp: f64,
+    pub ki: f64,
+    pub kd: f64,
+    /// δ_target (m).
+    pub target_offset: f64,
+    /// Error units per metre (1000: mm).
+    pub offset_scale: f64,
+    /// rad/s per output unit (1: rad/s; 0.017453292519943295: deg/s).
+    pub speed_scale: f64,
+    /// ±1, the sign of ω for a positive output; must give negative feedback.
+    pub direction: f64,
+    /// s.
+    pub derivative_filter_time: f64,
+    /// "conditional-integration" or "back-calculation".
+    pub anti_windup: AntiWindupConfig,
+    /// s (back-calculation only).
+    pub tracking_time: f64,
+    pub bumpless_start: bool,
+    /// "difference" or "measured".
+    pub rate_source: RateSourceConfig,
+}
+
+/// Where ė comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RateSourceConfig {
+    Difference,
+    Measured,
+}
+
+/// Anti-windup method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AntiWindupConfig {
+    ConditionalIntegration,
+    BackCalculation,
+}
+
+/// The sign of ω that reduces a positive error on the paper's robot with the
+/// project's sign conventions (θ1 clockwise-positive, δ = −x of the box centre):
+/// ∂δ/∂θ1 < 0 there, and e = δ_target − δ, so a positive output must turn θ1 up.
+/// A test in `antisway-experiments` checks this sign against the robot model.
+pub const PAPER_DIRECTION: f64 = 1.0;
+
+impl Default for PidConfig {
+    fn default() -> Self {
+        let s = PidSettings::default();
+        PidConfig {
+            kp: PidGains::PAPER.kp,
+            ki: PidGains::PAPER.ki,
+            kd: PidGains::PAPER.kd,
+            target_offset: s.target_offset,
+            offset_scale: s.offset_scale,
+            speed_scale: s.speed_scale,
+            direction: PAPER_DIRECTION,
+            derivative_filter_time: s.derivative_filter_time,
+            anti_windup: AntiWindupConfig::ConditionalIntegration,
+            tracking_time: s.tracking_time,
+            bumpless_start: s.bumpless_start,
+            rate_source: RateSourceConfig::Difference,
+        }
+    }
+}
+
+impl PidConfig {
+    pub fn gains(&self) -> PidGains {
+        PidGains {
+            kp: self.kp,
+            ki: self.ki,
+            kd: self.kd,
+        }
+    }
+    pub fn settings(&self) -> PidSettings {
+        PidSettings {
+            target_offset: self.target_offset,
+            offset_scale: self.offset_scale,
+            speed_scale: self.speed_scale,
+            direction: self.direction,
+            derivative_filter_time: self.derivative_filter_time,
+            anti_windup: match self.anti_windup {
+                AntiWindupConfig::ConditionalIntegration => AntiWindup::ConditionalIntegration,
+                AntiWindupConfig::BackCalculation => AntiWindup::BackCalculation,
+            },
+            tracking_time: self.tracking_time,
+            bumpless_start: self.bumpless_start,
+            rate_source: match self.rate_source {
+                RateSourceConfig::Difference => RateSource::Difference,
+                RateSourceConfig::Measured => RateSource::Measured,
+            },
+        }
+    }
+}
+
+/// `[fuzzy]`: the gain schedule.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FuzzyConfig {
+    /// Built-in rule base: "paper" (Tables 2–4 as printed) or "paper-classic-kd"
+    /// (the classic ΔKd table in place of the printed copy of Table 2).
+    pub rules: String,
+    /// A .fis or .fll file instead of the built-in rules (path relative to the
+    /// controller file); read by the caller, which has a file system.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    pub error_gain: f64,
+    pub error_rate_gain: f64,
+    /// mm (fuzzy-domain units).
+    pub error_range: [f64; 2],
+    /// mm/s.
+    pub error_rate_range: [f64; 2],
+    /// Multipliers on ΔKp, ΔKi, ΔKd.
+    pub correction_gains: [f64; 3],
+    pub nonnegative_gains: bool,
+}
+
+impl Default for FuzzyConfig {
+    fn default() -> Self {
+        let s = FuzzyPidSettings::default();
+        FuzzyConfig {
+            rules: String::from("paper"),
+            file: None,
+            error_gain: s.error_gain,
+            error_rate_gain: s.error_rate_gain,
+            error_range: [s.error_range.0, s.error_range.1],
+            error_rate_range: [s.error_rate_range.0, s.error_rate_range.1],
+            correction_gains: [1.0, 1.0, 1.0],
+            nonnegative_gains: s.nonnegative_gains,
+        }
+    }
+}
+
+impl FuzzyConfig {
+    pub fn settings(&self, base: PidGains) -> FuzzyPidSettings {
+        FuzzyPidSettings {
+            base_gains: base,
+            error_gain: self.error_gain,
+            error_rate_gain: self.error_rate_gain,
+            error_range: (self.error_range[0], self.error_range[1]),
+            error_rate_range: (self.error_rate_range[0], self.error_rate_range[1]),
+            correction_gains: GainCorrection {
+                kp: self.correction_gains[0],
+                ki: self.correction_gains[1],
+                kd: self.correction_gains[2],
+            },
+            nonnegative_gains: self.nonnegative_gains,
+        }
+    }
+}
+
+/// `[feedforward]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FeedforwardConfig {
+    pub gain: f64,
+    /// rad.
+    pub difference_step: f64,
+    /// N per (m·s); 0 = off.
+    pub wind_estimate_gain: f64,
+}
+
+impl Default for FeedforwardConfig {
+    fn default() -> Self {
+        let s = FeedforwardSettings::default();
+        FeedforwardConfig {
+            gain: s.feedforward_gain,
+            difference_step: s.difference_step,
+            wind_estimate_gain: s.wind_estimate_gain,
+        }
+    }
+}
+
+/// `[adrc]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AdrcConfig {
+    /// b0 = ∂δ/∂θ1 (m/rad); absent → computed from the robot model by the caller.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub input_gain: Option<f64>,
+    /// rad/s.
+    pub controller_bandwidth: f64,
+    /// rad/s.
+    pub observer_bandwidth: f64,
+}
+
+impl Default for AdrcConfig {
+    fn default() -> Self {
+        AdrcConfig {
+            input_gain: None,
+            controller_bandwidth: 20.0,
+            observer_bandwidth: 80.0,
+        }
+    }
+}
+
+/// A controller description that cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    #[error("controller field `{field}`: {reason}")]
+    Invalid {
+        field: &'static str,
+        reason: &'static str,
+    },
+    #[error("joint limits invalid: need max_speed > 0 and min_angle < max_angle, all finite")]
+    Limits,
+    #[error("sample period must be a positive number of seconds")]
+    SamplePeriod,
+    #[error("controller `{0}` needs a fuzzy gain schedule (built-in rules or a .fis/.fll file)")]
+    MissingSchedule(&'static str),
+    #[error("controller `{0}` needs the robot's inverse statics (a robot model)")]
+    MissingBalance(&'static str),
+    #[error("controller `adrc` needs `adrc.input_gain` (b0 = dδ/dθ1, m/rad) or a robot model to compute it")]
+    MissingInputGain,
+}
+
+/// What the no_std factory cannot make by itself: the schedule (from a fuzzy engine),
+/// the inverse statics (from a robot model) and b0.
+#[derive(Default)]
+pub struct BuildParts {
+    pub schedule: Option<Box<dyn GainSchedule + Send>>,
+    pub balance: Option<Box<dyn BalancePose + Send>>,
+    /// b0 (m/rad) when the config leaves `adrc.input_gain` out.
+    pub input_gain: Option<f64>,
+}
+
+fn invalid(field: &'static str, reason: &'static str) -> ConfigError {
+    ConfigError::Invalid { field, reason }
+}
+
+/// Builds the controller a config describes, for a loop of period `sample_period` (s).
+pub fn build(
+    config: &ControllerConfig,
+    limits: JointLimits,
+    sample_period: f64,
+    parts: BuildParts,
+) -> Result<Box<dyn Controller + Send>, ConfigError> {
+    if !limits.is_valid() {
+        return Err(ConfigError::Limits);
+    }
+    if !(sample_period.is_finite() && sample_period > 0.0) {
+        return Err(ConfigError::SamplePeriod);
+    }
+    let kind = config.kind;
+    let pid = config.pid.settings();
+    let gains = config.pid.gains();
+    if kind != ControllerKind::None && kind != ControllerKind::Adrc {
+        PidCore::check(&pid).map_err(|r| invalid("pid", r))?;
+        if !(gains.kp.is_finite() && gains.ki.is_finite() && gains.kd.is_finite()) {
+            return Err(invalid("pid.kp/ki/kd", "gains must be finite numbers"));
+        }
+        if pid.tracking_time < sample_period {
+            return Err(invalid(
+                "pid.tracking_time",
+                "must be at least the sample period",
+            ));
+        }
+    }
+    let fuzzy = config.fuzzy.settings(gains);
+    if kind.needs_schedule() {
+        fuzzy.check().map_err(|r| invalid("fuzzy", r))?;
+    }
+    Ok(match kind {
+        ControllerKind::None => Box::new(Hold),
+        ControllerKind::Pid => Box::new(Pid::new(gains, pid, limits)),
+        ControllerKind::FuzzyPid => {
+            let s = parts
+                .schedule
+                .ok_or(ConfigError::MissingSchedule(kind.name()))?;
+            Box::new(FuzzyPid::new(s, fuzzy, pid, limits))
+        }
+        ControllerKind::FeedforwardFuzzyPid => {
+            let s = parts
+                .schedule
+                .ok_or(ConfigError::MissingSchedule(kind.name()))?;
+            let b = parts
+                .balance
+                .ok_or(ConfigError::MissingBalance(kind.name()))?;
+            let f = &config.feedforward;
+            let ff = FeedforwardSettings {
+                feedforward_gain: f.gain,
+                difference_step: f.difference_step,
+                wind_estimate_gain: f.wind_estimate_gain,
+            };
+            ff.check().map_err(|r| invalid("feedforward", r))?;
+            Box::new(FeedforwardFuzzyPid::new(
+                FuzzyPid::new(s, fuzzy, pid, limits),
+                b,
+                ff,
+            ))
+        }
+        ControllerKind::Adrc => {
+            let a = &config.adrc;
+            let b0 = a
+                .input_gain
+                .or(parts.input_gain)
+                .ok_or(ConfigError::MissingInputGain)?;
+            let s = AdrcSettings {
+                target_offset: config.pid.target_offset,
+                input_gain: b0,
+                controller_bandwidth: a.controller_bandwidth,
+                observer_bandwidth: a.observer_bandwidth,
+            };
+            s.check(sample_period).map_err(|r| invalid("adrc", r))?;
+            Box::new(Adrc::new(s, limits))
+        }
+    })
+}

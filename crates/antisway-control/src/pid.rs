@@ -1,0 +1,270 @@
+//! `pid`: the discrete PID law shared by the PID, fuzzy-PID and feedforward controllers.
+//!
+//! Law (position form, computed in the controller's own units — see [`PidSettings`]):
+//! e = s_e·(δ_target − δ), u = Kp·e + I + Kd·ė_f, ω = s_ω·dir·u (+ feedforward),
+//! where ė_f is the rate of −s_e·δ (derivative on measurement, so a target change
+//! kicks nothing) through a first-order low-pass of time constant T_f, and the
+//! integral I accumulates Ki·e·dt (the gain inside the integral, so a scheduled Ki
+//! changes the output smoothly). Anti-windup, two ways: *conditional integration*
+//! (default) — while the joint's limits cut ω, the integral only moves if that
+//! pulls the output back inside — or *back-calculation*, bleeding the integral by
+//! (u_sat − u)·dt/T_t. Conditional integration is the default because this plant
+//! turns the joint's speed into offset at once (an integrating actuator with a large
+//! P term): back-calculation then drives I to cancel the saturated P term, and once
+//! the limit releases the loop is left with only the slow Ki/Kp dynamics (a test
+//! shows it). Bumpless start: on the
+//! first sample the rate filter starts from the current δ and the integral is set
+//! so the first output is zero — the joint is at rest when control begins.
+use crate::{Command, Controller, Fault, JointLimits, Measurement};
+
+/// PID gains in the controller's units: with the default scales (δ in mm, ω in rad/s)
+/// Kp is rad/s per mm, Ki rad/s per mm·s, Kd rad/s per mm/s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PidGains {
+    pub kp: f64,
+    pub ki: f64,
+    pub kd: f64,
+}
+
+impl PidGains {
+    /// The paper's gains (section 5.1): Kp = 0.3, Ki = 0.072, Kd = 0.0005.
+    pub const PAPER: PidGains = PidGains {
+        kp: 0.3,
+        ki: 0.072,
+        kd: 0.0005,
+    };
+}
+
+/// Where the error rate comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RateSource {
+    /// Backward difference of the measured δ (what a Simulink derivative block does).
+    Difference,
+    /// The sensing chain's own dδ/dt (`Measurement::body_offset_rate`).
+    Measured,
+}
+
+/// How the integral is kept from winding up against the joint's limits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AntiWindup {
+    /// Freeze the integral while limited, unless it would pull the output back in.
+    ConditionalIntegration,
+    /// Bleed the integral by (u_sat − u)·dt/T_t.
+    BackCalculation,
+}
+
+/// Everything about the PID loop except the gains.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PidSettings {
+    /// δ_target (m); the paper's is 0.
+    pub target_offset: f64,
+    /// Controller error units per metre of δ: 1000 means e is in mm (the paper's domain).
+    pub offset_scale: f64,
+    /// rad/s of ω per unit of controller output: 1 means the output is rad/s;
+    /// π/180 would read the paper's output as deg/s.
+    pub speed_scale: f64,
+    /// +1 or −1: the sign of ω for a positive controller output. It must make the
+    /// loop's feedback negative: with e = δ_target − δ, dir = sign(∂δ/∂θ1), since
+    /// δ̇ ≈ (∂δ/∂θ1)·dir·Kp·(−δ) must decay.
+    pub direction: f64,
+    /// T_f (s): time constant of the derivative's first-order filter (0 = none).
+    pub derivative_filter_time: f64,
+    pub anti_windup: AntiWindup,
+    /// T_t (s): back-calculation tracking time; must be ≥ the sample period.
+    pub tracking_time: f64,
+    /// Start with zero output whatever the first error (see the module docs).
+    pub bumpless_start: bool,
+    pub rate_source: RateSource,
+}
+
+impl Default for PidSettings {
+    fn default() -> Self {
+        PidSettings {
+            target_offset: 0.0,
+            offset_scale: 1000.0,
+            speed_scale: 1.0,
+            direction: 1.0,
+            // Simulink's PID block filters its derivative with N = 100 rad/s.
+            derivative_filter_time: 0.01,
+            anti_windup: AntiWindup::ConditionalIntegration,
+            tracking_time: 0.1,
+            bumpless_start: true,
+            rate_source: RateSource::Difference,
+        }
+    }
+}
+
+/// State and arithmetic of the PID loop, reused by the gain-scheduled controllers.
+#[derive(Clone, Debug)]
+pub(crate) struct PidCore {
+    pub settings: PidSettings,
+    pub limits: JointLimits,
+    started: bool,
+    prev_offset: f64,
+    /// ė_f, controller units per second.
+    error_rate: f64,
+    /// I, controller output units.
+    integral: f64,
+}
+
+/// The error and its filtered rate at one sample, in controller units.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ErrorSignals {
+    pub error: f64,
+    pub error_rate: f64,
+}
+
+impl PidCore {
+    pub fn new(settings: PidSettings, limits: JointLimits) -> Self {
+        PidCore {
+            settings,
+            limits,
+            started: false,
+            prev_offset: 0.0,
+            error_rate: 0.0,
+            integral: 0.0,
+        }
+    }
+
+    pub fn reset(&mut self) {
+        self.started = false;
+        self.prev_offset = 0.0;
+        self.error_rate = 0.0;
+        self.integral = 0.0;
+    }
+
+    /// Controller output → ω (rad/s).
+    fn to_speed(&self, u: f64) -> f64 {
+        u * self.settings.speed_scale * self.settings.direction
+    }
+
+    /// Updates the rate filter and returns e, ė_f. Call once per sample, first.
+    pub fn signals(&mut self, m: &Measurement) -> ErrorSignals {
+        let s = &self.settings;
+        let error = (s.target_offset - m.body_offset) * s.offset_scale;
+        let raw_rate = match s.rate_source {
+            RateSource::Measured => -m.body_offset_rate * s.offset_scale,
+            RateSource::Difference if self.started => {
+                -(m.body_offset - self.prev_offset) / m.dt * s.offset_scale
+            }
+            RateSource::Difference => 0.0,
+        };
+        if self.started {
+            let a = m.dt / (s.derivative_filter_time + m.dt);
+            self.error_rate += a * (raw_rate - self.error_rate);
+        } else {
+            self.error_rate = raw_rate;
+        }
+        self.prev_offset = m.body_offset;
+        ErrorSignals {
+            error,
+            error_rate: self.error_rate,
+        }
+    }
+
+    /// The law with `gains`, plus a feedforward speed (rad/s) added after the PID
+    /// and inside the limits. Call after [`PidCore::signals`].
+    pub fn output(
+        &mut self,
+        m: &Measurement,
+        sig: ErrorSignals,
+        gains: PidGains,
+        feedforward_speed: f64,
+    ) -> Command {
+        let p = gains.kp * sig.error;
+        let d = gains.kd * sig.error_rate;
+        if !self.started {
+            self.started = true;
+            if self.settings.bumpless_start {
+                self.integral = -(p + d);
+            }
+        }
+        let u = p + self.integral + d;
+        let wanted = self.to_speed(u) + feedforward_speed;
+        if !wanted.is_finite() {
+            return Command::halt(Fault::NonFiniteOutput);
+        }
+        let speed = self.limits.limit_speed(wanted, m.forearm_pitch, m.dt);
+        // The controller output that the limited speed corresponds to.
+        let k = self.settings.speed_scale * self.settings.direction;
+        let u_sat = (speed - feedforward_speed) / k;
+        let gain = gains.ki * sig.error * m.dt;
+        let next = match self.settings.anti_windup {
+            AntiWindup::BackCalculation => {
+                let bleed = (m.dt / self.settings.tracking_time).min(1.0);
+                self.integral + gain + (u_sat - u) * bleed
+            }
+            AntiWindup::ConditionalIntegration => {
+                let limited = u_sat != u;
+                if !limited || gain * (u - u_sat) < 0.0 {
+                    self.integral + gain
+                } else {
+                    self.integral
+                }
+            }
+        };
+        if next.is_finite() {
+            self.integral = next;
+        }
+        Command {
+            forearm_speed: speed,
+            fault: None,
+        }
+    }
+
+    /// Validates the settings; the message names the field.
+    pub fn check(settings: &PidSettings) -> Result<(), &'static str> {
+        if !(settings.offset_scale.is_finite() && settings.offset_scale > 0.0) {
+            return Err("offset_scale must be a positive number");
+        }
+        if !(settings.speed_scale.is_finite() && settings.speed_scale > 0.0) {
+            return Err("speed_scale must be a positive number");
+        }
+        if settings.direction != 1.0 && settings.direction != -1.0 {
+            return Err("direction must be +1 or -1");
+        }
+        if !(settings.derivative_filter_time.is_finite() && settings.derivative_filter_time >= 0.0)
+        {
+            return Err("derivative_filter_time must be ≥ 0 s");
+        }
+        if !(settings.tracking_time.is_finite() && settings.tracking_time > 0.0) {
+            return Err("tracking_time must be > 0 s");
+        }
+        if !settings.target_offset.is_finite() {
+            return Err("target_offset must be finite");
+        }
+        Ok(())
+    }
+}
+
+/// `pid`: a fixed-gain discrete PID (see the module docs for the law).
+#[derive(Clone, Debug)]
+pub struct Pid {
+    core: PidCore,
+    gains: PidGains,
+}
+
+impl Pid {
+    pub fn new(gains: PidGains, settings: PidSettings, limits: JointLimits) -> Self {
+        Pid {
+            core: PidCore::new(settings, limits),
+            gains,
+        }
+    }
+    pub fn gains(&self) -> PidGains {
+        self.gains
+    }
+}
+
+impl Controller for Pid {
+    fn step(&mut self, m: &Measurement) -> Command {
+        if !m.is_valid() {
+            return Command::halt(Fault::NonFiniteMeasurement);
+        }
+        let sig = self.core.signals(m);
+        self.core.output(m, sig, self.gains, 0.0)
+    }
+    fn reset(&mut self) {
+        self.core.reset();
+    }
+}

@@ -1,0 +1,96 @@
+use antisway_control::config::*;
+use antisway_control::*;
+
+const LIMITS: JointLimits = JointLimits {
+    max_speed: 0.5,
+    min_angle: -0.5,
+    max_angle: 0.5,
+};
+
+#[test]
+fn minimal_file_gives_the_papers_controller() {
+    let c: ControllerConfig = toml::from_str("kind = \"fuzzy-pid\"").unwrap();
+    assert_eq!(c.kind, ControllerKind::FuzzyPid);
+    assert_eq!((c.pid.kp, c.pid.ki, c.pid.kd), (0.3, 0.072, 0.0005));
+    assert_eq!(c.fuzzy.error_range, [-30.0, 30.0]);
+    assert_eq!(c.fuzzy.error_rate_range, [-15.0, 15.0]);
+    assert_eq!(c.fuzzy.rules, "paper");
+}
+
+#[test]
+fn round_trip_through_toml() {
+    for kind in ControllerKind::ALL {
+        let mut c = ControllerConfig::of_kind(kind);
+        c.pid.kp = 0.123;
+        c.adrc.input_gain = Some(-0.7);
+        let text = toml::to_string(&c).unwrap();
+        let back: ControllerConfig = toml::from_str(&text).unwrap();
+        assert_eq!(back, c, "{text}");
+        assert_eq!(ControllerKind::from_name(kind.name()), Some(kind));
+    }
+}
+
+#[test]
+fn unknown_fields_and_kinds_are_errors_naming_them() {
+    let e = toml::from_str::<ControllerConfig>("kind = \"pid\"\n[pid]\nkpp = 1.0")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("kpp"), "{e}");
+    let e = toml::from_str::<ControllerConfig>("kind = \"lqr-magic\"")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("lqr-magic"), "{e}");
+}
+
+#[test]
+fn factory_reports_what_is_missing_or_wrong() {
+    let fz = ControllerConfig::of_kind(ControllerKind::FuzzyPid);
+    assert!(matches!(
+        build(&fz, LIMITS, 1e-3, BuildParts::default()),
+        Err(ConfigError::MissingSchedule("fuzzy-pid"))
+    ));
+    let ff = ControllerConfig::of_kind(ControllerKind::FeedforwardFuzzyPid);
+    let parts = BuildParts {
+        schedule: Some(Box::new(ZeroSchedule)),
+        ..Default::default()
+    };
+    assert!(matches!(
+        build(&ff, LIMITS, 1e-3, parts),
+        Err(ConfigError::MissingBalance(_))
+    ));
+    let adrc = ControllerConfig::of_kind(ControllerKind::Adrc);
+    assert!(matches!(
+        build(&adrc, LIMITS, 1e-3, BuildParts::default()),
+        Err(ConfigError::MissingInputGain)
+    ));
+    let mut bad = ControllerConfig::of_kind(ControllerKind::Pid);
+    bad.pid.direction = 0.5;
+    let e = build(&bad, LIMITS, 1e-3, BuildParts::default())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("direction"), "{e}");
+    bad.pid.direction = 1.0;
+    bad.pid.tracking_time = 1e-4;
+    let e = build(&bad, LIMITS, 1e-3, BuildParts::default())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("tracking_time"), "{e}");
+    let mut lim = LIMITS;
+    lim.max_speed = f64::NAN;
+    let ok = ControllerConfig::of_kind(ControllerKind::Pid);
+    assert!(matches!(
+        build(&ok, lim, 1e-3, BuildParts::default()),
+        Err(ConfigError::Limits)
+    ));
+    for kind in [ControllerKind::None, ControllerKind::Pid] {
+        assert!(build(
+            &ControllerConfig::of_kind(kind),
+            LIMITS,
+            1e-3,
+            BuildParts::default()
+        )
+        .is_ok());
+    }
+}
