@@ -29,15 +29,25 @@ impl Metrics {
 
 /// A model that runs one sampled scenario with one controller.
 ///
-/// `Controller` is whatever the model needs to build a controller (a kind and its parameters);
-/// the sweep only passes it through. Implementations must be deterministic: the same sample,
-/// controller and seed give the same metrics, bit for bit.
+/// `prepare` turns a sample into whatever the model runs (done once per sample, shared by all
+/// controllers); `Controller` is whatever the model needs to build a controller (a kind and its
+/// parameters) — the sweep only passes both through. Implementations must be deterministic:
+/// the same sample and controller give the same metrics, bit for bit.
 pub trait Evaluate: Sync {
+    type Scenario: Send + Sync;
     type Controller: Sync;
 
-    /// The parameter names a spec may sample, with their units (for error messages and docs).
-    fn parameters(&self) -> Vec<(&'static str, &'static str)>;
+    /// The parameter names a spec may sample (for validation and error messages).
+    fn parameters(&self) -> Vec<String>;
 
-    /// Runs one crossing. `sample.simulation_seed` seeds the model's own random processes.
-    fn evaluate(&self, sample: &Sample, controller: &Self::Controller) -> Result<Metrics, String>;
+    /// Builds the scenario of a sample. `sample.simulation_seed` must seed the model's own
+    /// random processes. An Err names the parameter that cannot be used.
+    fn prepare(&self, sample: &Sample) -> Result<Self::Scenario, String>;
+
+    /// Runs one crossing.
+    fn evaluate(
+        &self,
+        scenario: &Self::Scenario,
+        controller: &Self::Controller,
+    ) -> Result<Metrics, String>;
 }

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::aggregate::{aggregate, quantile_sorted, ControllerAggregate};
 use crate::error::SweepError;
 use crate::evaluate::Evaluate;
-use crate::run::{draw_samples, run_samples, RunOptions};
+use crate::run::{draw_samples, prepare_samples, run_prepared, run_samples, RunOptions};
 use crate::sample::Sample;
 use crate::seed::held_out_seed;
 use crate::spec::{OptimizeSpec, Statistic, SweepSpec};
@@ -68,6 +68,7 @@ struct Objective<'a, E: Evaluate, B> {
     build: &'a B,
     initial: &'a [f64],
     samples: &'a [Sample],
+    scenarios: &'a [E::Scenario],
     statistic: Statistic,
     options: RunOptions,
     evaluations: AtomicU64,
@@ -94,11 +95,12 @@ where
             return f64::INFINITY;
         };
         let controllers = [("candidate".to_string(), c)];
-        match run_samples(
+        match run_prepared(
             self.spec,
             self.evaluator,
             &controllers,
             self.samples,
+            self.scenarios,
             self.options,
         ) {
             Ok(records) => {
@@ -152,12 +154,14 @@ where
     }
     let train = draw_samples(spec, spec.seed, 0..settings.train_samples);
     let test = draw_samples(spec, held_out_seed(spec.seed), 0..settings.test_samples);
+    let train_scenarios = prepare_samples(evaluator, &train, options.jobs)?;
     let objective = Objective {
         spec,
         evaluator,
         build,
         initial,
         samples: &train,
+        scenarios: &train_scenarios,
         statistic: settings.statistic,
         options: RunOptions {
             progress: false,

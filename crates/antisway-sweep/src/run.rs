@@ -63,6 +63,26 @@ pub fn header(spec: &SweepSpec) -> Header {
     }
 }
 
+/// Builds the scenario of every sample, in parallel.
+pub fn prepare_samples<E: Evaluate>(
+    evaluator: &E,
+    samples: &[Sample],
+    jobs: Option<usize>,
+) -> Result<Vec<E::Scenario>, SweepError> {
+    with_threads(jobs, || {
+        samples
+            .par_iter()
+            .map(|s| {
+                evaluator.prepare(s).map_err(|message| SweepError::Run {
+                    sample: s.index,
+                    controller: "(scenario)".into(),
+                    message,
+                })
+            })
+            .collect::<Result<Vec<E::Scenario>, SweepError>>()
+    })?
+}
+
 /// Runs every sample under every controller, in parallel; records come back sample-major,
 /// in controller order, whatever the number of threads.
 pub fn run_samples<E: Evaluate>(
@@ -70,6 +90,19 @@ pub fn run_samples<E: Evaluate>(
     evaluator: &E,
     controllers: &[(String, E::Controller)],
     samples: &[Sample],
+    options: RunOptions,
+) -> Result<Vec<Record>, SweepError> {
+    let scenarios = prepare_samples(evaluator, samples, options.jobs)?;
+    run_prepared(spec, evaluator, controllers, samples, &scenarios, options)
+}
+
+/// [`run_samples`] on scenarios already prepared (`scenarios[i]` belongs to `samples[i]`).
+pub fn run_prepared<E: Evaluate>(
+    spec: &SweepSpec,
+    evaluator: &E,
+    controllers: &[(String, E::Controller)],
+    samples: &[Sample],
+    scenarios: &[E::Scenario],
     options: RunOptions,
 ) -> Result<Vec<Record>, SweepError> {
     let nc = controllers.len();
@@ -95,7 +128,9 @@ pub fn run_samples<E: Evaluate>(
                     controller: label.clone(),
                     message,
                 };
-                let m = evaluator.evaluate(sample, controller).map_err(err)?;
+                let m = evaluator
+                    .evaluate(&scenarios[job / nc], controller)
+                    .map_err(err)?;
                 if !m.is_finite() {
                     return Err(err(format!("the run gave a non-finite metric: {m:?}")));
                 }
@@ -250,8 +285,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
     }
     let spec: SweepSpec = toml::from_str(spec_text)
         .map_err(|e| SweepError::data(first_dir.join("spec.toml"), e.to_string()))?;
-    let known: Vec<&str> = header.parameters.iter().map(String::as_str).collect();
-    spec.validate(&known)?;
+    spec.validate(&header.parameters)?;
     let mut records = Vec::new();
     for (d, m, _, _, rs) in &parts {
         let shard = Shard {

@@ -168,14 +168,14 @@ fn default_initial_step() -> f64 {
 
 impl SweepSpec {
     /// Parses and checks a spec. `known` lists the parameter names the evaluator understands.
-    pub fn from_toml(text: &str, known: &[&str]) -> Result<SweepSpec, SpecError> {
+    pub fn from_toml(text: &str, known: &[String]) -> Result<SweepSpec, SpecError> {
         let spec: SweepSpec = toml::from_str(text).map_err(|e| SpecError::Parse(e.to_string()))?;
         spec.validate(known)?;
         Ok(spec)
     }
 
     /// Checks everything that serde cannot: counts, ranges and parameter names.
-    pub fn validate(&self, known: &[&str]) -> Result<(), SpecError> {
+    pub fn validate(&self, known: &[String]) -> Result<(), SpecError> {
         if self.samples == 0 {
             return Err(SpecError::invalid("samples", "must be at least 1"));
         }
@@ -210,7 +210,7 @@ impl SweepSpec {
             }
         }
         for (name, dist) in &self.parameters {
-            if !known.contains(&name.as_str()) {
+            if !known.contains(name) {
                 return Err(SpecError::UnknownParameter {
                     name: name.clone(),
                     known: known.join(", "),

@@ -17,15 +17,22 @@ pub struct ToyController {
 }
 
 impl Evaluate for ToyModel {
+    type Scenario = Sample;
     type Controller = ToyController;
 
-    fn parameters(&self) -> Vec<(&'static str, &'static str)> {
-        vec![
-            ("static_friction_torque", "N·m"),
-            ("wind_speed", "m/s"),
-            ("wind_side", "tail | head"),
-            ("payload_mass", "kg"),
+    fn parameters(&self) -> Vec<String> {
+        [
+            "static_friction_torque",
+            "wind_speed",
+            "wind_side",
+            "payload_mass",
         ]
+        .map(String::from)
+        .to_vec()
+    }
+
+    fn prepare(&self, s: &Sample) -> Result<Sample, String> {
+        Ok(s.clone())
     }
 
     fn evaluate(&self, s: &Sample, c: &ToyController) -> Result<Metrics, String> {

@@ -24,7 +24,7 @@ max_iterations = 150
 
 #[test]
 fn tuning_lowers_the_statistic_on_training_and_held_out_sets() {
-    let known: Vec<&str> = ToyModel.parameters().into_iter().map(|(n, _)| n).collect();
+    let known = ToyModel.parameters();
     let spec = SweepSpec::from_toml(SPEC, &known).unwrap();
     let settings = spec.optimize.clone().unwrap();
     let names = vec!["gain".to_string(), "feedforward".to_string()];
@@ -74,7 +74,7 @@ fn tuning_lowers_the_statistic_on_training_and_held_out_sets() {
 
 #[test]
 fn a_zero_initial_value_is_refused() {
-    let known: Vec<&str> = ToyModel.parameters().into_iter().map(|(n, _)| n).collect();
+    let known = ToyModel.parameters();
     let spec = SweepSpec::from_toml(SPEC, &known).unwrap();
     let settings = spec.optimize.clone().unwrap();
     let build = |x: &[f64]| -> Result<ToyController, String> {

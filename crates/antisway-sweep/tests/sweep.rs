@@ -21,8 +21,8 @@ wind_side = { dist = "choice", values = ["tail", "head"] }
 payload_mass = { dist = "log-normal", mu = 0.0, sigma = 0.5 }
 "#;
 
-fn known() -> Vec<&'static str> {
-    ToyModel.parameters().into_iter().map(|(n, _)| n).collect()
+fn known() -> Vec<String> {
+    ToyModel.parameters()
 }
 
 fn parse(text: &str) -> Result<SweepSpec, SpecError> {
