@@ -1,1 +1,44 @@
-//! (to be written)
+//! The obstacle-crossing simulator: it stands in for the paper's Adams/Simulink model
+//! (section 5.1–5.2) and its prototype (5.3).
+//!
+//! The robot hangs from the line at the forearm's wheel and rotates about the line (the
+//! swing); the rear-arm pitch θ5 follows the crossing plan and the forearm pitch θ1
+//! follows the controller's speed command through a servo. The swing obeys
+//! dL/dt = τ_gravity + τ_wind + τ_friction − c·ψ̇ with L = J(θ)·φ̇ + h(θ, θ̇) the angular
+//! momentum about the line (Lagrange's equation for the one free coordinate, the joints'
+//! reaction included exactly), and the wheel–line contact sticks or slips (see
+//! docs/simulator.md). Model (fixed) and data (state) are kept apart, MuJoCo-style:
+//! [`Model::make_data`], [`Model::step`] (one control period), [`Model::observe`],
+//! [`Model::measure`], and the convenience [`run`].
+//!
+//! No I/O here: scenario text, trajectory CSV text and robot files are read by the caller.
+
+pub mod dynamics;
+pub mod env;
+pub mod plan;
+pub mod scenario;
+pub mod sim;
+
+pub use plan::{rear_trajectory_from_csv, Trajectory};
+pub use scenario::Scenario;
+pub use sim::{
+    run, Contact, Counters, Data, Model, Observation, RunResult, Sample, Sensor, Servo, Summary,
+};
+
+/// What can go wrong building a model.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("scenario: {0}")]
+    Parse(String),
+    #[error("`{field}`: {message}")]
+    Invalid { field: String, message: String },
+}
+
+impl SimError {
+    pub fn invalid(field: &str, message: impl Into<String>) -> Self {
+        SimError::Invalid {
+            field: field.to_string(),
+            message: message.into(),
+        }
+    }
+}

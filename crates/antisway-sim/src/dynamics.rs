@@ -1,0 +1,330 @@
+//! The swing's equation of motion in a form that is cheap to evaluate.
+//!
+//! Every body point of the robot's shape (zero body tilt) is a fixed linear
+//! combination p = a·u1 + b·u5 + c·ŷ of the forearm's unit vector u1 = (sin θ1, cos θ1),
+//! the rear arm's u5 = (sin θ5, cos θ5) and the box's up axis ŷ. So the mass-weighted
+//! sums that make the gravity torque, the swing inertia J and the arm momentum h
+//! collapse to nine constants ([`SwingCoefficients`]) and one sin/cos per angle. The
+//! results equal `antisway_model::Robot::{gravity_torque, swing_inertia, arm_momentum, …}`
+//! (checked by the tests below); the model's functions are the readable reference, this
+//! is the hot path.
+//!
+//! Swing coordinate for friction: the forearm's absolute angle ψ = φ − θ1 (counter-
+//! clockwise), because the wheel–line contact is on the forearm: while the wheel sticks,
+//! ψ is constant and turning the pitch joint turns the body (φ̇ = θ̇1).
+//! With L = J·φ̇ + h the total angular momentum about the line,
+//! L = J·ψ̇ + h_f where h_f = h + J·θ̇1 is the momentum at ψ̇ = 0 ("forearm-frame momentum").
+
+use antisway_model::Robot;
+
+/// Joint angle, rate and acceleration of one driven joint at an instant.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointState {
+    pub angle: f64,
+    pub rate: f64,
+    pub accel: f64,
+}
+
+/// Both driven joints, with the sines and cosines of their angles.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Joints {
+    pub forearm: JointState,
+    pub rear: JointState,
+    pub sin1: f64,
+    pub cos1: f64,
+    pub sin5: f64,
+    pub cos5: f64,
+}
+
+impl Joints {
+    pub fn new(forearm: JointState, rear: JointState) -> Self {
+        let (sin1, cos1) = sincos(forearm.angle);
+        let (sin5, cos5) = sincos(rear.angle);
+        Joints {
+            forearm,
+            rear,
+            sin1,
+            cos1,
+            sin5,
+            cos5,
+        }
+    }
+}
+
+#[inline]
+pub(crate) fn sincos(x: f64) -> (f64, f64) {
+    x.sin_cos()
+}
+
+/// The constants of the swing dynamics of a robot (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwingCoefficients {
+    /// Σ m a², Σ m b², Σ m c², Σ m a b, Σ m a c, Σ m b c (kg·m²).
+    saa: f64,
+    sbb: f64,
+    scc: f64,
+    sab: f64,
+    sac: f64,
+    sbc: f64,
+    /// Σ m a, Σ m b, Σ m c (kg·m).
+    sa: f64,
+    sb: f64,
+    sc: f64,
+    box_inertia: f64,
+    forearm_inertia: f64,
+    rear_arm_inertia: f64,
+    gravity: f64,
+    /// Box centre in the shape frame: −l6·u1 + (0, −l1).
+    box_drop: f64,
+    forearm_length: f64,
+}
+
+/// Everything the equation of motion needs at one instant (joints known, tilt known).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SwingTerms {
+    /// J (kg·m²).
+    pub inertia: f64,
+    /// h (kg·m²/s).
+    pub arm_momentum: f64,
+    /// Gravity torque about the line (N·m, CCW positive).
+    pub gravity_torque: f64,
+}
+
+impl SwingCoefficients {
+    pub fn new(r: &Robot) -> Self {
+        let (l1, l3, l5, l6, l7) = (
+            r.box_arm_length,
+            r.rear_arm_centroid,
+            r.rear_wheel_distance,
+            r.forearm_length,
+            r.forearm_centroid_from_line,
+        );
+        // (mass, a, b, c) for box, forearm, forearm wheel, rear arm, rear wheel.
+        let bodies = [
+            (r.box_mass, -l6, 0.0, -l1),
+            (r.forearm_mass, -l7, 0.0, 0.0),
+            (r.forearm_wheel_mass, 0.0, 0.0, 0.0),
+            (r.rear_arm_mass, -l6, l3, 0.0),
+            (r.rear_wheel_mass, -l6, l5, 0.0),
+        ];
+        let sum = |f: &dyn Fn(f64, f64, f64) -> f64| -> f64 {
+            bodies.iter().map(|&(m, a, b, c)| m * f(a, b, c)).sum()
+        };
+        SwingCoefficients {
+            saa: sum(&|a, _, _| a * a),
+            sbb: sum(&|_, b, _| b * b),
+            scc: sum(&|_, _, c| c * c),
+            sab: sum(&|a, b, _| a * b),
+            sac: sum(&|a, _, c| a * c),
+            sbc: sum(&|_, b, c| b * c),
+            sa: sum(&|a, _, _| a),
+            sb: sum(&|_, b, _| b),
+            sc: sum(&|_, _, c| c),
+            box_inertia: r.box_inertia,
+            forearm_inertia: r.forearm_inertia,
+            rear_arm_inertia: r.rear_arm_inertia,
+            gravity: r.gravity,
+            box_drop: l1,
+            forearm_length: l6,
+        }
+    }
+
+    /// cos(θ1 − θ5) and sin(θ1 − θ5).
+    #[inline]
+    fn diff(j: &Joints) -> (f64, f64) {
+        (
+            j.cos1 * j.cos5 + j.sin1 * j.sin5,
+            j.sin1 * j.cos5 - j.cos1 * j.sin5,
+        )
+    }
+
+    /// Swing inertia J(θ) (kg·m²).
+    #[inline]
+    pub fn inertia(&self, j: &Joints) -> f64 {
+        let (c15, _) = Self::diff(j);
+        self.saa
+            + self.sbb
+            + self.scc
+            + 2.0 * (self.sab * c15 + self.sac * j.cos1 + self.sbc * j.cos5)
+            + self.box_inertia
+            + self.forearm_inertia
+            + self.rear_arm_inertia
+    }
+
+    /// J, h and the gravity torque at body tilt φ given as (sin φ, cos φ).
+    #[inline]
+    pub fn terms(&self, j: &Joints, sin_tilt: f64, cos_tilt: f64) -> SwingTerms {
+        let (c15, _) = Self::diff(j);
+        let inertia = self.saa
+            + self.sbb
+            + self.scc
+            + 2.0 * (self.sab * c15 + self.sac * j.cos1 + self.sbc * j.cos5)
+            + self.box_inertia
+            + self.forearm_inertia
+            + self.rear_arm_inertia;
+        // s × ṡ summed: −[Saa + Sab c15 + Sac c1] θ̇1 − [Sbb + Sab c15 + Sbc c5] θ̇5.
+        let arm_momentum = -(self.saa + self.sab * c15 + self.sac * j.cos1 + self.forearm_inertia)
+            * j.forearm.rate
+            - (self.sbb + self.sab * c15 + self.sbc * j.cos5 + self.rear_arm_inertia) * j.rear.rate;
+        let (sx, sy) = self.first_moments(j);
+        SwingTerms {
+            inertia,
+            arm_momentum,
+            gravity_torque: -self.gravity * (cos_tilt * sx - sin_tilt * sy),
+        }
+    }
+
+    /// Σ m s (kg·m) in the shape frame.
+    #[inline]
+    fn first_moments(&self, j: &Joints) -> (f64, f64) {
+        (
+            self.sa * j.sin1 + self.sb * j.sin5,
+            self.sa * j.cos1 + self.sb * j.cos5 + self.sc,
+        )
+    }
+
+    /// Gravity torque (N·m) at tilt (sin φ, cos φ).
+    #[inline]
+    pub fn gravity_torque(&self, j: &Joints, sin_tilt: f64, cos_tilt: f64) -> f64 {
+        let (sx, sy) = self.first_moments(j);
+        -self.gravity * (cos_tilt * sx - sin_tilt * sy)
+    }
+
+    /// Gravitational potential energy (J), zero at the line: g·Σ m y.
+    pub fn potential_energy(&self, j: &Joints, sin_tilt: f64, cos_tilt: f64) -> f64 {
+        let (sx, sy) = self.first_moments(j);
+        self.gravity * (sin_tilt * sx + cos_tilt * sy)
+    }
+
+    /// dJ/dt (kg·m²/s).
+    #[inline]
+    pub fn inertia_rate(&self, j: &Joints) -> f64 {
+        let (_, s15) = Self::diff(j);
+        let (w1, w5) = (j.forearm.rate, j.rear.rate);
+        -2.0 * (self.sab * s15 * (w1 - w5) + self.sac * j.sin1 * w1 + self.sbc * j.sin5 * w5)
+    }
+
+    /// dh/dt (kg·m²/s²), exact for the given joint accelerations.
+    #[inline]
+    pub fn arm_momentum_rate(&self, j: &Joints) -> f64 {
+        let (c15, s15) = Self::diff(j);
+        let (w1, w5) = (j.forearm.rate, j.rear.rate);
+        -(self.saa + self.sab * c15 + self.sac * j.cos1 + self.forearm_inertia) * j.forearm.accel
+            - (self.sbb + self.sab * c15 + self.sbc * j.cos5 + self.rear_arm_inertia) * j.rear.accel
+            + self.sab * s15 * (w1 - w5) * (w1 + w5)
+            + self.sac * j.sin1 * w1 * w1
+            + self.sbc * j.sin5 * w5 * w5
+    }
+
+    /// Rate of the forearm-frame momentum h_f = h + J·θ̇1: the torque needed to keep the
+    /// forearm still (ψ̇ = 0) is this minus the external torques.
+    #[inline]
+    pub fn forearm_frame_momentum_rate(&self, j: &Joints, inertia: f64) -> f64 {
+        self.arm_momentum_rate(j)
+            + self.inertia_rate(j) * j.forearm.rate
+            + inertia * j.forearm.accel
+    }
+
+    /// Box centre in the shape frame (m).
+    #[inline]
+    pub fn box_shape(&self, j: &Joints) -> (f64, f64) {
+        (
+            -self.forearm_length * j.sin1,
+            -self.forearm_length * j.cos1 - self.box_drop,
+        )
+    }
+
+    /// Body offset δ (m) = −x of the box centre at tilt (sin φ, cos φ).
+    #[inline]
+    pub fn body_offset(&self, j: &Joints, sin_tilt: f64, cos_tilt: f64) -> f64 {
+        let (x, y) = self.box_shape(j);
+        -(cos_tilt * x - sin_tilt * y)
+    }
+
+    /// l8 = |OB| (m), the line-to-box-centre distance (paper Eq. 6).
+    pub fn line_to_box(&self, sin1: f64, cos1: f64) -> f64 {
+        let x = -self.forearm_length * sin1;
+        let y = -self.forearm_length * cos1 - self.box_drop;
+        (x * x + y * y).sqrt()
+    }
+
+    /// Torque (N·m) of a horizontal force `force` (N, positive towards +δ, i.e. −x) acting at
+    /// the point `height_above_box` (m) above the box centre along the box's up axis.
+    #[inline]
+    pub fn wind_torque(
+        &self,
+        j: &Joints,
+        sin_tilt: f64,
+        cos_tilt: f64,
+        force: f64,
+        height_above_box: f64,
+    ) -> f64 {
+        let (x, y) = self.box_shape(j);
+        let y = y + height_above_box;
+        // Force (−F, 0) at world point p: torque = p.y·F.
+        (sin_tilt * x + cos_tilt * y) * force
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use antisway_model::{JointMotion, Pose};
+
+    fn robot() -> Robot {
+        let mut r = Robot::paper();
+        r.box_inertia = 0.2;
+        r.forearm_inertia = 0.38;
+        r.rear_arm_inertia = 0.47;
+        r.forearm_wheel_mass = 0.7;
+        r
+    }
+
+    #[test]
+    fn coefficients_reproduce_the_model_functions() {
+        let r = robot();
+        let c = SwingCoefficients::new(&r);
+        for &(t1, t5, w1, w5, a1, a5, phi) in &[
+            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+            (0.1, 0.3, 0.2, -0.4, 1.0, -2.0, 0.05),
+            (-0.4, 0.9, -0.7, 0.3, -0.3, 0.8, -0.2),
+        ] {
+            let jm = JointMotion {
+                forearm_pitch: t1,
+                rear_pitch: t5,
+                forearm_rate: w1,
+                rear_rate: w5,
+                forearm_accel: a1,
+                rear_accel: a5,
+            };
+            let j = Joints::new(
+                JointState {
+                    angle: t1,
+                    rate: w1,
+                    accel: a1,
+                },
+                JointState {
+                    angle: t5,
+                    rate: w5,
+                    accel: a5,
+                },
+            );
+            let pose = Pose {
+                forearm_pitch: t1,
+                rear_pitch: t5,
+                body_tilt: phi,
+            };
+            let (s, co) = phi.sin_cos();
+            let terms = c.terms(&j, s, co);
+            assert!((terms.inertia - r.swing_inertia(&jm)).abs() < 1e-12);
+            assert!((terms.arm_momentum - r.arm_momentum(&jm)).abs() < 1e-12);
+            assert!((terms.gravity_torque - r.gravity_torque(&pose)).abs() < 1e-11);
+            assert!((c.arm_momentum_rate(&j) - r.arm_momentum_rate(&jm)).abs() < 1e-11);
+            assert!((c.inertia_rate(&j) - r.swing_inertia_rate(&jm)).abs() < 1e-12);
+            assert!((c.body_offset(&j, s, co) - r.body_offset(&pose)).abs() < 1e-14);
+            let lever = 0.3;
+            let wm = r.wind_torque(&pose, 10.0, -lever);
+            assert!((c.wind_torque(&j, s, co, 10.0, lever) - wm).abs() < 1e-12);
+        }
+    }
+}

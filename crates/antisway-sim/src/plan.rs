@@ -1,0 +1,350 @@
+//! Joint trajectories: piecewise polynomials of degree ≤ 5 with exact derivatives.
+//!
+//! The built-in crossing plan uses minimum-jerk (quintic) moves: position, rate and
+//! acceleration are continuous (C²) and the rate and acceleration are zero at both
+//! ends of every move. A user trajectory (CSV) is a natural cubic spline (C², like
+//! Adams' CUBSPL) through the given samples — of the angle itself, or of the rate,
+//! which is then integrated exactly (the angle is a quartic per segment).
+
+use crate::dynamics::JointState;
+use crate::SimError;
+
+/// A piecewise polynomial y(t) = Σ cₖ (t − tᵢ)ᵏ on [tᵢ, tᵢ₊₁]; constant outside the knots.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    knots: Vec<f64>,
+    coeffs: Vec<[f64; 6]>,
+}
+
+impl Trajectory {
+    /// Holds `value` for all time.
+    pub fn constant(value: f64) -> Self {
+        Trajectory {
+            knots: vec![0.0, 1.0],
+            coeffs: vec![[value, 0.0, 0.0, 0.0, 0.0, 0.0]],
+        }
+    }
+
+    /// A sequence of minimum-jerk moves: `(start, end, target)` each, in time order,
+    /// starting from `initial`. Between moves the angle is held.
+    pub fn moves(initial: f64, moves: &[(f64, f64, f64)]) -> Result<Self, SimError> {
+        let mut knots = vec![];
+        let mut coeffs = vec![];
+        let mut y = initial;
+        for (i, &(t0, t1, target)) in moves.iter().enumerate() {
+            if !(t0.is_finite() && t1.is_finite() && target.is_finite()) {
+                return Err(SimError::invalid(
+                    "plan",
+                    format!("move {i}: times and target must be finite"),
+                ));
+            }
+            let last = knots.last().copied().unwrap_or(f64::NEG_INFINITY);
+            if t1 <= t0 || t0 < last {
+                return Err(SimError::invalid(
+                    "plan",
+                    format!("move {i}: needs start < end and no overlap with the previous move (start {t0} s, end {t1} s)"),
+                ));
+            }
+            if knots.is_empty() {
+                knots.push(t0);
+            } else if t0 > last {
+                // hold between moves
+                coeffs.push([y, 0.0, 0.0, 0.0, 0.0, 0.0]);
+                knots.push(t0);
+            }
+            let d = target - y;
+            let tt = t1 - t0;
+            coeffs.push([
+                y,
+                0.0,
+                0.0,
+                10.0 * d / tt.powi(3),
+                -15.0 * d / tt.powi(4),
+                6.0 * d / tt.powi(5),
+            ]);
+            knots.push(t1);
+            y = target;
+        }
+        if knots.is_empty() {
+            return Ok(Self::constant(initial));
+        }
+        Ok(Trajectory { knots, coeffs })
+    }
+
+    /// Natural cubic spline through (tᵢ, yᵢ). Times must be strictly increasing.
+    pub fn cubic_spline(t: &[f64], y: &[f64]) -> Result<Self, SimError> {
+        let n = t.len();
+        if n < 2 || y.len() != n {
+            return Err(SimError::invalid(
+                "trajectory",
+                "needs at least two samples",
+            ));
+        }
+        let mut m = vec![0.0; n]; // second derivatives
+        if n > 2 {
+            // Thomas algorithm on the tridiagonal system for interior second derivatives.
+            let mut cp = vec![0.0; n];
+            let mut dp = vec![0.0; n];
+            for i in 1..n - 1 {
+                let h0 = t[i] - t[i - 1];
+                let h1 = t[i + 1] - t[i];
+                let a = h0;
+                let b = 2.0 * (h0 + h1);
+                let c = h1;
+                let r = 6.0 * ((y[i + 1] - y[i]) / h1 - (y[i] - y[i - 1]) / h0);
+                let denom = b - a * cp[i - 1];
+                cp[i] = c / denom;
+                dp[i] = (r - a * dp[i - 1]) / denom;
+            }
+            for i in (1..n - 1).rev() {
+                m[i] = dp[i] - cp[i] * m[i + 1];
+            }
+        }
+        let mut coeffs = Vec::with_capacity(n - 1);
+        for i in 0..n - 1 {
+            let h = t[i + 1] - t[i];
+            let b = (y[i + 1] - y[i]) / h - h * (2.0 * m[i] + m[i + 1]) / 6.0;
+            coeffs.push([y[i], b, m[i] / 2.0, (m[i + 1] - m[i]) / (6.0 * h), 0.0, 0.0]);
+        }
+        Ok(Trajectory {
+            knots: t.to_vec(),
+            coeffs,
+        })
+    }
+
+    /// The exact integral of this trajectory from its first knot, plus `initial`
+    /// (for trajectories given as rates). Outside the knots the rate is taken as zero.
+    pub fn integrated(&self, initial: f64) -> Self {
+        let mut acc = initial;
+        let mut coeffs = Vec::with_capacity(self.coeffs.len());
+        for (i, c) in self.coeffs.iter().enumerate() {
+            let mut ic = [acc, 0.0, 0.0, 0.0, 0.0, 0.0];
+            for k in 0..5 {
+                ic[k + 1] = c[k] / (k as f64 + 1.0);
+            }
+            let h = self.knots[i + 1] - self.knots[i];
+            acc = poly(&ic, h).0;
+            coeffs.push(ic);
+        }
+        Trajectory {
+            knots: self.knots.clone(),
+            coeffs,
+        }
+    }
+
+    /// Angle, rate and acceleration at `t`. `hint` caches the segment index between calls.
+    #[inline]
+    pub fn eval(&self, t: f64, hint: &mut usize) -> JointState {
+        let n = self.coeffs.len();
+        if t <= self.knots[0] {
+            return JointState {
+                angle: self.coeffs[0][0],
+                rate: 0.0,
+                accel: 0.0,
+            };
+        }
+        if t >= self.knots[n] {
+            let (v, _, _) = poly(&self.coeffs[n - 1], self.knots[n] - self.knots[n - 1]);
+            return JointState {
+                angle: v,
+                rate: 0.0,
+                accel: 0.0,
+            };
+        }
+        let mut i = (*hint).min(n - 1);
+        if !(self.knots[i] <= t && t < self.knots[i + 1]) {
+            if i + 1 < n && self.knots[i + 1] <= t && t < self.knots[i + 2] {
+                i += 1;
+            } else {
+                // binary search: knots[i] <= t < knots[i+1]
+                i = self.knots.partition_point(|&k| k <= t) - 1;
+                i = i.min(n - 1);
+            }
+            *hint = i;
+        }
+        let (v, d1, d2) = poly(&self.coeffs[i], t - self.knots[i]);
+        JointState {
+            angle: v,
+            rate: d1,
+            accel: d2,
+        }
+    }
+
+    /// Largest and smallest value (sampled at 1000 points per segment).
+    pub fn range(&self) -> (f64, f64) {
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        for (i, c) in self.coeffs.iter().enumerate() {
+            let h = self.knots[i + 1] - self.knots[i];
+            for k in 0..=1000 {
+                let v = poly(c, h * k as f64 / 1000.0).0;
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+        (lo, hi)
+    }
+}
+
+/// Value, first and second derivative of Σ cₖ uᵏ (Horner).
+#[inline]
+fn poly(c: &[f64; 6], u: f64) -> (f64, f64, f64) {
+    let v = c[0] + u * (c[1] + u * (c[2] + u * (c[3] + u * (c[4] + u * c[5]))));
+    let d1 = c[1] + u * (2.0 * c[2] + u * (3.0 * c[3] + u * (4.0 * c[4] + u * 5.0 * c[5])));
+    let d2 = 2.0 * c[2] + u * (6.0 * c[3] + u * (12.0 * c[4] + u * 20.0 * c[5]));
+    (v, d1, d2)
+}
+
+/// What a trajectory CSV gives for the rear-arm pitch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CsvQuantity {
+    /// Column `rear_pitch` (rad).
+    Angle,
+    /// Column `rear_rate` (rad/s), integrated from `initial` rad.
+    Rate,
+}
+
+/// Reads a rear-arm trajectory from CSV text with a header `time,rear_pitch` (rad) or
+/// `time,rear_rate` (rad/s). Times (s) must be finite and strictly increasing.
+pub fn rear_trajectory_from_csv(
+    text: &str,
+    initial: f64,
+) -> Result<(Trajectory, CsvQuantity), SimError> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes());
+    let headers = rdr
+        .headers()
+        .map_err(|e| SimError::invalid("trajectory", format!("cannot read the CSV header: {e}")))?
+        .clone();
+    let col = |name: &str| headers.iter().position(|h| h == name);
+    let t_col = col("time").ok_or_else(|| {
+        SimError::invalid("trajectory", "the CSV header needs a `time` column (s)")
+    })?;
+    let (v_col, q) = match (col("rear_pitch"), col("rear_rate")) {
+        (Some(c), None) => (c, CsvQuantity::Angle),
+        (None, Some(c)) => (c, CsvQuantity::Rate),
+        (Some(_), Some(_)) => {
+            return Err(SimError::invalid(
+                "trajectory",
+                "give either `rear_pitch` (rad) or `rear_rate` (rad/s), not both",
+            ))
+        }
+        (None, None) => {
+            return Err(SimError::invalid(
+                "trajectory",
+                "the CSV header needs a `rear_pitch` (rad) or `rear_rate` (rad/s) column",
+            ))
+        }
+    };
+    let mut ts = vec![];
+    let mut ys = vec![];
+    for (i, rec) in rdr.records().enumerate() {
+        // Row numbers as a spreadsheet shows them: the header is row 1.
+        let row = i + 2;
+        let rec = rec.map_err(|e| SimError::invalid("trajectory", format!("row {row}: {e}")))?;
+        let get = |c: usize, name: &str| -> Result<f64, SimError> {
+            let s = rec.get(c).unwrap_or("");
+            let v: f64 = s.parse().map_err(|_| {
+                SimError::invalid(
+                    "trajectory",
+                    format!("row {row}: `{name}` = {s:?} is not a number"),
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(SimError::invalid(
+                    "trajectory",
+                    format!("row {row}: `{name}` must be finite, got {s}"),
+                ));
+            }
+            Ok(v)
+        };
+        let t = get(t_col, "time")?;
+        let y = get(v_col, headers.get(v_col).unwrap_or(""))?;
+        if let Some(&last) = ts.last() {
+            if t <= last {
+                return Err(SimError::invalid(
+                    "trajectory",
+                    format!("row {row}: time {t} s is not after the previous row's {last} s (times must increase strictly)"),
+                ));
+            }
+        }
+        ts.push(t);
+        ys.push(y);
+    }
+    if ts.len() < 2 {
+        return Err(SimError::invalid(
+            "trajectory",
+            "needs at least two data rows",
+        ));
+    }
+    let spline = Trajectory::cubic_spline(&ts, &ys)?;
+    Ok(match q {
+        CsvQuantity::Angle => (spline, q),
+        CsvQuantity::Rate => (spline.integrated(initial), q),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn minimum_jerk_move_is_c2_and_reaches_target() {
+        let tr = Trajectory::moves(0.0, &[(5.0, 22.0, 0.2), (22.0, 35.0, 0.0)]).unwrap();
+        let mut h = 0;
+        let at = |t: f64, h: &mut usize| tr.eval(t, h);
+        assert!((at(22.0, &mut h).angle - 0.2).abs() < 1e-12);
+        assert_eq!(at(1.0, &mut h).angle, 0.0);
+        assert!(at(40.0, &mut h).angle.abs() < 1e-12);
+        for &k in &[5.0, 22.0, 35.0] {
+            let a = at(k - 1e-9, &mut h);
+            let b = at(k + 1e-9, &mut h);
+            assert!((a.rate - b.rate).abs() < 1e-8 && (a.accel - b.accel).abs() < 1e-6);
+        }
+        // derivatives are exact: compare with central differences
+        let e = 1e-5;
+        let d = (at(10.0 + e, &mut h).angle - at(10.0 - e, &mut h).angle) / (2.0 * e);
+        assert!((d - at(10.0, &mut h).rate).abs() < 1e-9);
+        let d2 = (at(10.0 + e, &mut h).rate - at(10.0 - e, &mut h).rate) / (2.0 * e);
+        assert!((d2 - at(10.0, &mut h).accel).abs() < 1e-8);
+    }
+
+    #[test]
+    fn spline_interpolates_and_is_c2() {
+        let t = [0.0, 1.0, 2.5, 3.0, 5.0];
+        let y = [0.0, 0.3, -0.1, 0.2, 0.0];
+        let s = Trajectory::cubic_spline(&t, &y).unwrap();
+        let mut h = 0;
+        for i in 0..t.len() - 1 {
+            assert!((s.eval(t[i], &mut h).angle - y[i]).abs() < 1e-12);
+        }
+        let a = s.eval(2.5 - 1e-9, &mut h);
+        let b = s.eval(2.5 + 1e-9, &mut h);
+        assert!((a.rate - b.rate).abs() < 1e-7 && (a.accel - b.accel).abs() < 1e-6);
+    }
+
+    #[test]
+    fn rate_csv_integrates_exactly() {
+        // constant rate 0.1 rad/s for 2 s → 0.2 rad
+        let (tr, q) =
+            rear_trajectory_from_csv("time,rear_rate\n0,0.1\n1,0.1\n2,0.1\n", 0.0).unwrap();
+        assert_eq!(q, CsvQuantity::Rate);
+        let mut h = 0;
+        assert!((tr.eval(1.5, &mut h).angle - 0.15).abs() < 1e-12);
+        assert!((tr.eval(3.0, &mut h).angle - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn csv_errors_name_the_row() {
+        let e = rear_trajectory_from_csv("time,rear_pitch\n0,0\n1,0.1\n1,0.2\n", 0.0).unwrap_err();
+        assert!(e.to_string().contains("row 4"), "{e}");
+        let e = rear_trajectory_from_csv("time,rear_pitch\n0,0\n1,NaN\n", 0.0).unwrap_err();
+        assert!(e.to_string().contains("row 3"), "{e}");
+        let e = rear_trajectory_from_csv("t,rear_pitch\n0,0\n", 0.0).unwrap_err();
+        assert!(e.to_string().contains("time"), "{e}");
+        let e = rear_trajectory_from_csv("time,rear_pitch\n0,abc\n", 0.0).unwrap_err();
+        assert!(e.to_string().contains("not a number"), "{e}");
+    }
+}

@@ -1,0 +1,678 @@
+//! Scenario files (TOML): everything that defines one simulated crossing, with every
+//! physical parameter an explicit SI field so a run can be set up identically in
+//! another simulator. Unknown fields are errors; every value is validated.
+
+use antisway_model::Robot;
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::SwingCoefficients;
+use crate::env::{Friction, Wind, WindShape};
+use crate::plan::Trajectory;
+use crate::sim::{Model, Sensor, Servo};
+use crate::SimError;
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    /// Simulated time (s); a whole number of control periods.
+    pub duration: f64,
+    /// Seed of every random draw (turbulence, friction profile, sensor noise).
+    pub seed: u64,
+    pub robot: RobotSection,
+    pub plan: PlanSection,
+    pub friction: FrictionSection,
+    pub swing: SwingSection,
+    pub wind: WindSection,
+    pub sensor: SensorSection,
+    pub servo: ServoSection,
+    pub integration: IntegrationSection,
+    /// The controller's description (the format of `antisway-control`'s `ControllerConfig`);
+    /// empty = no control. The simulator does not read it; the caller builds the controller.
+    pub controller: toml::Table,
+    /// Written by `antisway calibrate`: what was fitted, to what, with which residual.
+    pub calibration: toml::Table,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            name: String::new(),
+            description: String::new(),
+            duration: 41.05,
+            seed: 0,
+            robot: RobotSection::default(),
+            plan: PlanSection::default(),
+            friction: FrictionSection::default(),
+            swing: SwingSection::default(),
+            wind: WindSection::default(),
+            sensor: SensorSection::default(),
+            servo: ServoSection::default(),
+            integration: IntegrationSection::default(),
+            controller: toml::Table::new(),
+            calibration: toml::Table::new(),
+        }
+    }
+}
+
+/// The robot: the paper's Table 1 robot unless `file` names a robot file (read by the
+/// caller); each field here overrides one parameter (SI units, names of `antisway_model::Robot`).
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotSection {
+    pub file: Option<String>,
+    /// Extra mass carried at the control box centre (kg).
+    pub payload_mass: f64,
+    pub box_arm_length: Option<f64>,
+    pub rear_arm_centroid: Option<f64>,
+    pub rear_wheel_distance: Option<f64>,
+    pub forearm_length: Option<f64>,
+    pub forearm_centroid_from_line: Option<f64>,
+    pub line_radius: Option<f64>,
+    pub box_mass: Option<f64>,
+    pub forearm_mass: Option<f64>,
+    pub rear_arm_mass: Option<f64>,
+    pub forearm_wheel_mass: Option<f64>,
+    pub rear_wheel_mass: Option<f64>,
+    /// Link inertias about their own centroids (kg·m²).
+    pub box_inertia: Option<f64>,
+    pub forearm_inertia: Option<f64>,
+    pub rear_arm_inertia: Option<f64>,
+    pub gravity: Option<f64>,
+}
+
+/// The crossing plan (Fig. 2, timing of Fig. 10): θ5 rises from 0 to `rear_pitch_peak`
+/// between `rise_start` and `rise_end` and returns to 0 by `return_end` (minimum-jerk
+/// moves), unless `trajectory` names a CSV file (read by the caller).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlanSection {
+    /// θ1 at the start (rad).
+    pub forearm_pitch: f64,
+    /// θ5 amplitude (rad).
+    pub rear_pitch_peak: f64,
+    pub rise_start: f64,
+    pub rise_end: f64,
+    pub return_end: f64,
+    pub trajectory: Option<String>,
+    /// θ5 at the start (rad) when the CSV gives rates.
+    pub initial_rear_pitch: f64,
+}
+
+impl Default for PlanSection {
+    fn default() -> Self {
+        PlanSection {
+            forearm_pitch: 0.0,
+            rear_pitch_peak: 0.2,
+            rise_start: 5.0,
+            rise_end: 22.0,
+            return_end: 35.0,
+            trajectory: None,
+            initial_rear_pitch: 0.0,
+        }
+    }
+}
+
+/// Wheel–line friction about the line.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FrictionSection {
+    /// Static limit f_max·r (N·m), mean along the line.
+    pub static_torque: f64,
+    /// Sliding torque (N·m), ≤ static.
+    pub kinetic_torque: f64,
+    /// Viscous torque per slip rate (N·m·s/rad).
+    pub viscous: f64,
+    /// Along-line variation: standard deviation of the log of the limit's factor (0 = constant).
+    pub variation: f64,
+    /// Correlation length of the variation along the line (m).
+    pub variation_length: f64,
+    /// Speed at which the wheel's contact point advances along the line (m/s).
+    pub wheel_speed: f64,
+}
+
+impl Default for FrictionSection {
+    fn default() -> Self {
+        FrictionSection {
+            static_torque: 1.0,
+            kinetic_torque: 1.0,
+            viscous: 0.0,
+            variation: 0.0,
+            variation_length: 0.05,
+            wheel_speed: 0.02,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SwingSection {
+    /// Viscous damping of the swing (N·m·s/rad) on the forearm's slip rate.
+    pub damping: f64,
+    /// φ at the start (rad).
+    pub initial_body_tilt: f64,
+}
+
+impl Default for SwingSection {
+    fn default() -> Self {
+        SwingSection {
+            damping: 0.0,
+            initial_body_tilt: 0.0,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum WindSide {
+    None,
+    Tail,
+    Head,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum WindProfile {
+    Window,
+    Fan,
+}
+
+/// Wind on the robot. Either `force` (N) or `speed` (m/s, then F = ½ρAV², Eq. 12) sets
+/// the peak; `force_factor` and `height_above_box` are the wind's effective action.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct WindSection {
+    pub side: WindSide,
+    pub profile: WindProfile,
+    pub force: Option<f64>,
+    pub speed: Option<f64>,
+    /// A (m²) and ρ (kg/m³) of Eq. 12.
+    pub area: f64,
+    pub air_density: f64,
+    /// Multiplies the force (dimensionless).
+    pub force_factor: f64,
+    /// Where the resultant acts: this far above the box centre along the box's up axis (m).
+    pub height_above_box: f64,
+    /// Window: start (s), duration (s), raised-cosine edge time (s; 0 = step).
+    pub start: f64,
+    pub duration: f64,
+    pub edge: f64,
+    /// Fan: time of the peak (s) and half-width of the fan-shaped field (s).
+    pub fan_centre: f64,
+    pub fan_half_width: f64,
+    /// Dryden turbulence: σ_u / V, and length scale L_u (m).
+    pub turbulence_intensity: f64,
+    pub turbulence_length: f64,
+}
+
+impl Default for WindSection {
+    fn default() -> Self {
+        WindSection {
+            side: WindSide::None,
+            profile: WindProfile::Window,
+            force: None,
+            speed: None,
+            area: 0.168,
+            air_density: 1.225,
+            force_factor: 1.0,
+            height_above_box: 0.0,
+            start: 15.0,
+            duration: 10.0,
+            edge: 0.0,
+            fan_centre: 22.0,
+            fan_half_width: 15.0,
+            turbulence_intensity: 0.0,
+            turbulence_length: 20.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorSection {
+    /// β noise standard deviation (rad), bias (rad), resolution (rad), delay (s).
+    pub noise_std: f64,
+    pub bias: f64,
+    pub quantisation: f64,
+    pub latency: f64,
+    /// Time constant of the dδ/dt filter (s).
+    pub rate_filter_time: f64,
+}
+
+impl Default for SensorSection {
+    fn default() -> Self {
+        SensorSection {
+            noise_std: 0.0,
+            bias: 0.0,
+            quantisation: 0.0,
+            latency: 0.0,
+            rate_filter_time: 0.005,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ServoSection {
+    /// Speed lag (s), speed limit (rad/s), hard stops (rad).
+    pub time_constant: f64,
+    pub max_speed: f64,
+    pub min_angle: f64,
+    pub max_angle: f64,
+}
+
+impl Default for ServoSection {
+    fn default() -> Self {
+        let lim = 60f64.to_radians();
+        ServoSection {
+            time_constant: 0.01,
+            max_speed: 1.0,
+            min_angle: -lim,
+            max_angle: lim,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct IntegrationSection {
+    /// Controller rate (Hz).
+    pub control_rate: f64,
+    /// RK4 plant steps per control period.
+    pub substeps: usize,
+}
+
+impl Default for IntegrationSection {
+    fn default() -> Self {
+        IntegrationSection {
+            control_rate: 1000.0,
+            substeps: 1,
+        }
+    }
+}
+
+fn check(field: &str, v: f64, ok: bool, what: &str) -> Result<(), SimError> {
+    if !v.is_finite() || !ok {
+        return Err(SimError::invalid(field, format!("{what}, got {v}")));
+    }
+    Ok(())
+}
+
+fn nonneg(field: &str, v: f64) -> Result<(), SimError> {
+    check(field, v, v >= 0.0, "must be finite and ≥ 0")
+}
+
+fn positive(field: &str, v: f64) -> Result<(), SimError> {
+    check(field, v, v > 0.0, "must be finite and > 0")
+}
+
+impl Scenario {
+    /// Parses a scenario from TOML text (unknown fields are errors).
+    pub fn from_toml_str(text: &str) -> Result<Self, SimError> {
+        toml::from_str(text).map_err(|e| SimError::Parse(e.to_string()))
+    }
+
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("a scenario always serialises")
+    }
+
+    /// The robot this scenario describes, starting from `base` (the paper's robot or a
+    /// robot file read by the caller), with the overrides and payload applied.
+    pub fn robot(&self, base: &Robot) -> Result<Robot, SimError> {
+        let s = &self.robot;
+        let mut r = base.clone();
+        let set = |name: &str,
+                   v: Option<f64>,
+                   slot: &mut f64,
+                   positive_only: bool|
+         -> Result<(), SimError> {
+            if let Some(v) = v {
+                let field = format!("robot.{name}");
+                if positive_only {
+                    positive(&field, v)?
+                } else {
+                    nonneg(&field, v)?
+                }
+                *slot = v;
+            }
+            Ok(())
+        };
+        set(
+            "box_arm_length",
+            s.box_arm_length,
+            &mut r.box_arm_length,
+            false,
+        )?;
+        set(
+            "rear_arm_centroid",
+            s.rear_arm_centroid,
+            &mut r.rear_arm_centroid,
+            false,
+        )?;
+        set(
+            "rear_wheel_distance",
+            s.rear_wheel_distance,
+            &mut r.rear_wheel_distance,
+            false,
+        )?;
+        set(
+            "forearm_length",
+            s.forearm_length,
+            &mut r.forearm_length,
+            true,
+        )?;
+        set(
+            "forearm_centroid_from_line",
+            s.forearm_centroid_from_line,
+            &mut r.forearm_centroid_from_line,
+            false,
+        )?;
+        set("line_radius", s.line_radius, &mut r.line_radius, true)?;
+        set("box_mass", s.box_mass, &mut r.box_mass, true)?;
+        set("forearm_mass", s.forearm_mass, &mut r.forearm_mass, false)?;
+        set(
+            "rear_arm_mass",
+            s.rear_arm_mass,
+            &mut r.rear_arm_mass,
+            false,
+        )?;
+        set(
+            "forearm_wheel_mass",
+            s.forearm_wheel_mass,
+            &mut r.forearm_wheel_mass,
+            false,
+        )?;
+        set(
+            "rear_wheel_mass",
+            s.rear_wheel_mass,
+            &mut r.rear_wheel_mass,
+            false,
+        )?;
+        set("box_inertia", s.box_inertia, &mut r.box_inertia, false)?;
+        set(
+            "forearm_inertia",
+            s.forearm_inertia,
+            &mut r.forearm_inertia,
+            false,
+        )?;
+        set(
+            "rear_arm_inertia",
+            s.rear_arm_inertia,
+            &mut r.rear_arm_inertia,
+            false,
+        )?;
+        set("gravity", s.gravity, &mut r.gravity, true)?;
+        nonneg("robot.payload_mass", s.payload_mass)?;
+        r.box_mass += s.payload_mass;
+        Ok(r)
+    }
+
+    /// The built-in θ5 plan of this scenario.
+    pub fn rear_plan(&self) -> Result<Trajectory, SimError> {
+        let p = &self.plan;
+        check(
+            "plan.rear_pitch_peak",
+            p.rear_pitch_peak,
+            true,
+            "must be finite",
+        )?;
+        nonneg("plan.rise_start", p.rise_start)?;
+        if !(p.rise_start < p.rise_end && p.rise_end < p.return_end) {
+            return Err(SimError::invalid(
+                "plan",
+                format!(
+                    "needs rise_start < rise_end < return_end, got {} s, {} s, {} s",
+                    p.rise_start, p.rise_end, p.return_end
+                ),
+            ));
+        }
+        Trajectory::moves(
+            0.0,
+            &[
+                (p.rise_start, p.rise_end, p.rear_pitch_peak),
+                (p.rise_end, p.return_end, 0.0),
+            ],
+        )
+    }
+
+    /// Builds the model with the paper's robot and the built-in plan. Scenarios naming a
+    /// robot file or a trajectory CSV need [`Scenario::build_with`] (the caller reads files).
+    pub fn build(&self) -> Result<Model, SimError> {
+        if let Some(f) = &self.robot.file {
+            return Err(SimError::invalid(
+                "robot.file",
+                format!("`{f}` must be read by the caller: use Scenario::build_with"),
+            ));
+        }
+        if let Some(f) = &self.plan.trajectory {
+            return Err(SimError::invalid(
+                "plan.trajectory",
+                format!("`{f}` must be read by the caller: use Scenario::build_with"),
+            ));
+        }
+        self.build_with(&Robot::paper(), None)
+    }
+
+    /// Builds the model from a base robot and, optionally, a θ5 trajectory replacing the plan.
+    pub fn build_with(
+        &self,
+        base: &Robot,
+        rear_trajectory: Option<Trajectory>,
+    ) -> Result<Model, SimError> {
+        let robot = self.robot(base)?;
+        let rear_plan = match rear_trajectory {
+            Some(t) => t,
+            None => self.rear_plan()?,
+        };
+        check(
+            "plan.forearm_pitch",
+            self.plan.forearm_pitch,
+            true,
+            "must be finite",
+        )?;
+        // integration
+        let ig = &self.integration;
+        positive("integration.control_rate", ig.control_rate)?;
+        if ig.substeps == 0 {
+            return Err(SimError::invalid(
+                "integration.substeps",
+                "must be at least 1",
+            ));
+        }
+        let period = 1.0 / ig.control_rate;
+        positive("duration", self.duration)?;
+        let periods_f = self.duration / period;
+        let periods = periods_f.round();
+        if (periods_f - periods).abs() > 1e-6 * periods.max(1.0) {
+            return Err(SimError::invalid(
+                "duration",
+                format!(
+                    "{} s is not a whole number of control periods ({} s); use e.g. {} s",
+                    self.duration,
+                    period,
+                    periods * period
+                ),
+            ));
+        }
+        // friction
+        let f = &self.friction;
+        nonneg("friction.static_torque", f.static_torque)?;
+        nonneg("friction.kinetic_torque", f.kinetic_torque)?;
+        if f.kinetic_torque > f.static_torque {
+            return Err(SimError::invalid(
+                "friction.kinetic_torque",
+                format!("{} N·m exceeds the static limit {} N·m; sliding friction cannot exceed breakaway friction", f.kinetic_torque, f.static_torque),
+            ));
+        }
+        nonneg("friction.viscous", f.viscous)?;
+        nonneg("friction.variation", f.variation)?;
+        positive("friction.variation_length", f.variation_length)?;
+        positive("friction.wheel_speed", f.wheel_speed)?;
+        let friction = Friction {
+            static_torque: f.static_torque,
+            kinetic_torque: f.kinetic_torque,
+            viscous: f.viscous,
+            profile: Friction::profile(
+                self.seed,
+                self.duration,
+                f.variation,
+                f.variation_length,
+                f.wheel_speed,
+            ),
+        };
+        nonneg("swing.damping", self.swing.damping)?;
+        check(
+            "swing.initial_body_tilt",
+            self.swing.initial_body_tilt,
+            self.swing.initial_body_tilt.abs() < 1.5,
+            "must be finite and within ±1.5 rad",
+        )?;
+        // wind
+        let w = &self.wind;
+        positive("wind.area", w.area)?;
+        positive("wind.air_density", w.air_density)?;
+        nonneg("wind.force_factor", w.force_factor)?;
+        check(
+            "wind.height_above_box",
+            w.height_above_box,
+            true,
+            "must be finite",
+        )?;
+        nonneg("wind.start", w.start)?;
+        nonneg("wind.duration", w.duration)?;
+        nonneg("wind.edge", w.edge)?;
+        check("wind.fan_centre", w.fan_centre, true, "must be finite")?;
+        positive("wind.fan_half_width", w.fan_half_width)?;
+        nonneg("wind.turbulence_intensity", w.turbulence_intensity)?;
+        positive("wind.turbulence_length", w.turbulence_length)?;
+        let half_rho_a = 0.5 * w.air_density * w.area;
+        let speed = match (w.force, w.speed) {
+            (Some(_), Some(_)) => {
+                return Err(SimError::invalid(
+                    "wind",
+                    "give either `force` (N) or `speed` (m/s), not both",
+                ))
+            }
+            (Some(fw), None) => {
+                nonneg("wind.force", fw)?;
+                (fw / half_rho_a).sqrt()
+            }
+            (None, Some(v)) => {
+                nonneg("wind.speed", v)?;
+                v
+            }
+            (None, None) => {
+                if w.side != WindSide::None {
+                    return Err(SimError::invalid(
+                        "wind",
+                        "a tail or head wind needs `force` (N) or `speed` (m/s)",
+                    ));
+                }
+                0.0
+            }
+        };
+        let sign = match w.side {
+            WindSide::None => 0.0,
+            WindSide::Tail => 1.0,
+            WindSide::Head => -1.0,
+        };
+        let wind = Wind {
+            sign,
+            shape: match w.profile {
+                WindProfile::Window => WindShape::Window {
+                    start: w.start,
+                    duration: w.duration,
+                    edge: w.edge,
+                },
+                WindProfile::Fan => WindShape::Fan {
+                    centre: w.fan_centre,
+                    half_width: w.fan_half_width,
+                },
+            },
+            speed,
+            drag: half_rho_a * w.force_factor,
+            turbulence: if sign != 0.0 {
+                Wind::dryden(
+                    self.seed,
+                    self.duration,
+                    speed,
+                    w.turbulence_intensity,
+                    w.turbulence_length,
+                )
+            } else {
+                None
+            },
+            height_above_box: w.height_above_box,
+        };
+        // sensor
+        let s = &self.sensor;
+        nonneg("sensor.noise_std", s.noise_std)?;
+        check("sensor.bias", s.bias, true, "must be finite")?;
+        nonneg("sensor.quantisation", s.quantisation)?;
+        nonneg("sensor.latency", s.latency)?;
+        nonneg("sensor.rate_filter_time", s.rate_filter_time)?;
+        let lat = s.latency / period;
+        if (lat - lat.round()).abs() > 1e-6 {
+            return Err(SimError::invalid(
+                "sensor.latency",
+                format!(
+                    "{} s is not a whole number of control periods ({} s)",
+                    s.latency, period
+                ),
+            ));
+        }
+        // servo
+        let sv = &self.servo;
+        nonneg("servo.time_constant", sv.time_constant)?;
+        positive("servo.max_speed", sv.max_speed)?;
+        check("servo.min_angle", sv.min_angle, true, "must be finite")?;
+        check(
+            "servo.max_angle",
+            sv.max_angle,
+            sv.max_angle > sv.min_angle,
+            "must be finite and above servo.min_angle",
+        )?;
+        if !(sv.min_angle..=sv.max_angle).contains(&self.plan.forearm_pitch) {
+            return Err(SimError::invalid(
+                "plan.forearm_pitch",
+                "must lie within servo.min_angle..servo.max_angle",
+            ));
+        }
+        Ok(Model {
+            coeffs: SwingCoefficients::new(&robot),
+            robot,
+            rear_plan,
+            initial_forearm_pitch: self.plan.forearm_pitch,
+            initial_body_tilt: self.swing.initial_body_tilt,
+            friction,
+            damping: self.swing.damping,
+            wind,
+            servo: Servo {
+                time_constant: sv.time_constant,
+                max_speed: sv.max_speed,
+                min_angle: sv.min_angle,
+                max_angle: sv.max_angle,
+            },
+            sensor: Sensor {
+                noise_std: s.noise_std,
+                bias: s.bias,
+                quantisation: s.quantisation,
+                latency_periods: lat.round() as usize,
+                rate_filter_time: s.rate_filter_time,
+            },
+            control_period: period,
+            substeps: ig.substeps,
+            periods: periods as usize,
+            seed: self.seed,
+            breaks: {
+                let mut b = vec![];
+                if w.profile == WindProfile::Window && w.edge == 0.0 && sign != 0.0 {
+                    b.push(w.start);
+                    b.push(w.start + w.duration);
+                }
+                b
+            },
+        })
+    }
+}

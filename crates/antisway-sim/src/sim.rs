@@ -1,0 +1,897 @@
+//! The simulator proper: an immutable [`Model`] (robot, plan, environment, sensors,
+//! servo, rates) and a mutable [`Data`] (the state), MuJoCo-style. One call of
+//! [`Model::step`] advances one control period with the forearm speed command held.
+
+use antisway_control::{Command, Controller, JointLimits, Measurement};
+use antisway_model::Robot;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::Serialize;
+
+use crate::dynamics::{sincos, JointState, Joints, SwingCoefficients};
+use crate::env::{stream, Friction, Wind};
+use crate::plan::Trajectory;
+
+/// The forearm pitch servo: first-order speed lag, speed and angle limits.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Servo {
+    /// Speed lag time constant (s); 0: the joint takes the commanded speed at once.
+    pub time_constant: f64,
+    /// Largest |ω| (rad/s); larger commands are clipped and counted.
+    pub max_speed: f64,
+    /// Hard stops of θ1 (rad).
+    pub min_angle: f64,
+    pub max_angle: f64,
+}
+
+/// The angle sensor and the upper computer's δ estimate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Sensor {
+    /// Standard deviation of white noise on β (rad).
+    pub noise_std: f64,
+    /// Constant bias on β (rad).
+    pub bias: f64,
+    /// Resolution (rad, 0 = none): β is rounded to a multiple of it.
+    pub quantisation: f64,
+    /// Delay of β in whole control periods.
+    pub latency_periods: usize,
+    /// Time constant of the first-order filter on the difference quotient of δ (s).
+    pub rate_filter_time: f64,
+}
+
+impl Sensor {
+    pub fn ideal() -> Self {
+        Sensor {
+            noise_std: 0.0,
+            bias: 0.0,
+            quantisation: 0.0,
+            latency_periods: 0,
+            rate_filter_time: 0.0,
+        }
+    }
+}
+
+/// Friction state of the wheel–line contact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum Contact {
+    /// The forearm's absolute angle ψ is held by static friction.
+    Stick,
+    /// Sliding with ψ̇ of this sign (+1 counter-clockwise, −1 clockwise).
+    Slip(i8),
+}
+
+impl Contact {
+    /// 0 stick, ±1 slip direction (as written to run.csv).
+    pub fn code(self) -> i8 {
+        match self {
+            Contact::Stick => 0,
+            Contact::Slip(s) => s,
+        }
+    }
+}
+
+/// Everything fixed about one simulated crossing.
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub robot: Robot,
+    pub(crate) coeffs: SwingCoefficients,
+    pub rear_plan: Trajectory,
+    pub initial_forearm_pitch: f64,
+    pub initial_body_tilt: f64,
+    pub friction: Friction,
+    /// Viscous swing damping on the forearm's slip rate ψ̇ (N·m·s/rad).
+    pub damping: f64,
+    pub wind: Wind,
+    pub servo: Servo,
+    pub sensor: Sensor,
+    /// Control period T (s) and plant steps per period.
+    pub control_period: f64,
+    pub substeps: usize,
+    /// Number of control periods in the run.
+    pub periods: usize,
+    pub seed: u64,
+    /// Times at which an input jumps (s), sorted.
+    pub breaks: Vec<f64>,
+}
+
+/// The changing state of one run.
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// Control periods done; time = periods_done·T.
+    pub periods_done: usize,
+    pub time: f64,
+    /// ψ = φ − θ1 (rad): the forearm's absolute angle about the line.
+    pub forearm_angle: f64,
+    /// L (kg·m²/s): angular momentum about the line.
+    pub momentum: f64,
+    pub contact: Contact,
+    /// θ1 (rad) and θ̇1 (rad/s).
+    pub forearm_pitch: f64,
+    pub forearm_rate: f64,
+    /// The forearm speed the servo is following in the current period (after its limits).
+    pub servo_target: f64,
+    /// Friction torque (N·m) and wind force (N) at the end of the last step.
+    pub friction_torque: f64,
+    pub wind_force: f64,
+    pub counters: Counters,
+    plan_hint: usize,
+    rng: ChaCha8Rng,
+    delay: Vec<f64>,
+    delay_head: usize,
+    prev_offset: Option<f64>,
+    rate_estimate: f64,
+}
+
+/// Things worth reporting that happened during the run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Counters {
+    /// Control periods in which |ω| was above the servo's speed limit (clipped).
+    pub speed_saturations: usize,
+    /// Times θ1 hit a hard stop.
+    pub angle_limit_hits: usize,
+    /// Stick → slip and slip → stick transitions.
+    pub breakaways: usize,
+    pub sticks: usize,
+    /// Slip reversals without sticking.
+    pub reversals: usize,
+    /// Plant steps whose friction events could not be resolved within the event budget
+    /// (the rest of the step was integrated without event location).
+    pub unresolved_events: usize,
+    /// Plant steps spent sticking.
+    pub stick_steps: usize,
+    pub plant_steps: usize,
+}
+
+/// What can be read from the plant at an instant (true values, not measured).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Observation {
+    pub time: f64,
+    /// δ (m).
+    pub body_offset: f64,
+    /// β (rad) = asin(δ / l8).
+    pub swing_angle: f64,
+    /// φ (rad).
+    pub body_tilt: f64,
+    /// θ1 (rad), θ̇1 (rad/s), θ5 (rad).
+    pub forearm_pitch: f64,
+    pub forearm_rate: f64,
+    pub rear_pitch: f64,
+    /// ψ̇ (rad/s): the forearm's slip rate on the line.
+    pub slip_rate: f64,
+    pub contact: Contact,
+    pub friction_torque: f64,
+    pub wind_force: f64,
+}
+
+/// The forearm's motion over a time interval: first-order approach of the rate to
+/// `target` from (angle0, rate0) at t0, exact.
+#[derive(Clone, Copy, Debug)]
+struct ServoSegment {
+    t0: f64,
+    angle0: f64,
+    rate0: f64,
+    target: f64,
+    time_constant: f64,
+}
+
+impl ServoSegment {
+    #[inline]
+    fn at(&self, t: f64) -> JointState {
+        let u = t - self.t0;
+        if self.time_constant <= 0.0 {
+            return JointState {
+                angle: self.angle0 + self.target * u,
+                rate: self.target,
+                accel: 0.0,
+            };
+        }
+        if self.rate0 == self.target {
+            return JointState {
+                angle: self.angle0 + self.target * u,
+                rate: self.target,
+                accel: 0.0,
+            };
+        }
+        let tau = self.time_constant;
+        let e = (-u / tau).exp();
+        let dv = self.rate0 - self.target;
+        JointState {
+            angle: self.angle0 + self.target * u + dv * tau * (1.0 - e),
+            rate: self.target + dv * e,
+            accel: -dv * e / tau,
+        }
+    }
+}
+
+const EVENT_BUDGET: usize = 12;
+
+/// Slip rates below this (rad/s) are rounding noise around an exact zero.
+const SLIP_RATE_EPS: f64 = 1e-12;
+
+/// Time span of the current plant step, for evaluating inputs that may jump at its ends.
+type Span = (f64, f64);
+
+impl Model {
+    /// The limits a controller must honour for this plant.
+    pub fn joint_limits(&self) -> JointLimits {
+        JointLimits {
+            max_speed: self.servo.max_speed,
+            min_angle: self.servo.min_angle,
+            max_angle: self.servo.max_angle,
+        }
+    }
+
+    /// Simulated duration (s).
+    pub fn duration(&self) -> f64 {
+        self.periods as f64 * self.control_period
+    }
+
+    /// Fresh state at t = 0: joints still at the plan's start, the wheel sticking.
+    pub fn make_data(&self) -> Data {
+        let mut hint = 0;
+        let rear = self.rear_plan.eval(0.0, &mut hint);
+        let forearm = JointState {
+            angle: self.initial_forearm_pitch,
+            rate: 0.0,
+            accel: 0.0,
+        };
+        let j = Joints::new(forearm, rear);
+        let phi = self.initial_body_tilt;
+        let (s, c) = sincos(phi);
+        let terms = self.coeffs.terms(&j, s, c);
+        let mut d = Data {
+            periods_done: 0,
+            time: 0.0,
+            forearm_angle: phi - forearm.angle,
+            momentum: terms.arm_momentum + terms.inertia * forearm.rate,
+            contact: Contact::Stick,
+            forearm_pitch: forearm.angle,
+            forearm_rate: 0.0,
+            servo_target: 0.0,
+            friction_torque: 0.0,
+            wind_force: 0.0,
+            counters: Counters::default(),
+            plan_hint: hint,
+            rng: stream(self.seed, 3),
+            delay: vec![0.0; self.sensor.latency_periods + 1],
+            delay_head: 0,
+            prev_offset: None,
+            rate_estimate: 0.0,
+        };
+        let need = self.needed_torque(&j, 0.0, d.forearm_angle, (0.0, 0.0));
+        d.friction_torque = need;
+        d.wind_force = self.wind.force(0.0);
+        d
+    }
+
+    #[inline]
+    fn joints(&self, seg: &ServoSegment, t: f64, hint: &mut usize) -> Joints {
+        Joints::new(seg.at(t), self.rear_plan.eval(t, hint))
+    }
+
+    /// External torques other than friction and damping: gravity + wind (N·m), and J, h.
+    #[inline]
+    fn torques(&self, j: &Joints, t: f64, psi: f64, span: Span) -> (f64, f64, f64) {
+        let (s, c) = sincos(psi + j.forearm.angle);
+        let terms = self.coeffs.terms(j, s, c);
+        // The wind may jump at a step edge: evaluate it inside the current step so that a
+        // whole step sees one side of the jump (edges are step boundaries, see `step`).
+        let f = self.wind.force(t.clamp(span.0, span.1));
+        let tw = if f == 0.0 {
+            0.0
+        } else {
+            self.coeffs
+                .wind_torque(j, s, c, f, self.wind.height_above_box)
+        };
+        (terms.gravity_torque + tw, terms.inertia, terms.arm_momentum)
+    }
+
+    /// Friction torque needed to hold ψ̇ = 0 (N·m).
+    #[inline]
+    fn needed_torque(&self, j: &Joints, t: f64, psi: f64, span: Span) -> f64 {
+        let (ext, inertia, _) = self.torques(j, t, psi, span);
+        self.coeffs.forearm_frame_momentum_rate(j, inertia) - ext
+    }
+
+    /// The static limit (N·m) at t.
+    #[inline]
+    fn static_limit(&self, t: f64) -> f64 {
+        self.friction.static_torque * self.friction.factor(t)
+    }
+
+    /// (ψ̇, L̇, friction torque) while slipping in direction `dir`.
+    #[inline]
+    fn slip_rhs(
+        &self,
+        j: &Joints,
+        t: f64,
+        psi: f64,
+        momentum: f64,
+        dir: f64,
+        span: Span,
+    ) -> (f64, f64, f64) {
+        let (ext, inertia, h) = self.torques(j, t, psi, span);
+        let psidot = (momentum - h) / inertia - j.forearm.rate;
+        let fr = -dir * self.friction.kinetic_torque * self.friction.factor(t)
+            - self.friction.viscous * psidot;
+        (psidot, ext + fr - self.damping * psidot, fr)
+    }
+
+    /// One RK4 step of the slipping swing from (ψ, L) at t over dt.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn rk4(
+        &self,
+        seg: &ServoSegment,
+        t: f64,
+        dt: f64,
+        psi: f64,
+        l: f64,
+        dir: f64,
+        hint: &mut usize,
+        span: Span,
+    ) -> (f64, f64) {
+        let j0 = self.joints(seg, t, hint);
+        let jm = self.joints(seg, t + 0.5 * dt, hint);
+        let j1 = self.joints(seg, t + dt, hint);
+        let (k1p, k1l, _) = self.slip_rhs(&j0, t, psi, l, dir, span);
+        let (k2p, k2l, _) = self.slip_rhs(
+            &jm,
+            t + 0.5 * dt,
+            psi + 0.5 * dt * k1p,
+            l + 0.5 * dt * k1l,
+            dir,
+            span,
+        );
+        let (k3p, k3l, _) = self.slip_rhs(
+            &jm,
+            t + 0.5 * dt,
+            psi + 0.5 * dt * k2p,
+            l + 0.5 * dt * k2l,
+            dir,
+            span,
+        );
+        let (k4p, k4l, _) = self.slip_rhs(&j1, t + dt, psi + dt * k3p, l + dt * k3l, dir, span);
+        (
+            psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p),
+            l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l),
+        )
+    }
+
+    #[inline]
+    fn slip_rate(&self, j: &Joints, psi: f64, momentum: f64) -> f64 {
+        let (s, c) = sincos(psi + j.forearm.angle);
+        let terms = self.coeffs.terms(j, s, c);
+        (momentum - terms.arm_momentum) / terms.inertia - j.forearm.rate
+    }
+
+    /// L at ψ̇ = 0 (the forearm-frame momentum h + J·θ̇1).
+    #[inline]
+    fn held_momentum(&self, j: &Joints) -> f64 {
+        let terms = self.coeffs.terms(j, 0.0, 1.0);
+        terms.arm_momentum + terms.inertia * j.forearm.rate
+    }
+
+    /// Advances the plant from t over dt with stick/slip events located inside the step.
+    fn plant_step(&self, d: &mut Data, seg: &ServoSegment, t0: f64, dt: f64) {
+        let t_end = t0 + dt;
+        let mut t = t0;
+        let mut hint = d.plan_hint;
+        let mut budget = EVENT_BUDGET;
+        let eps = 1e-9 * dt;
+        let span: Span = (t0 + eps, t_end - eps);
+        d.counters.plant_steps += 1;
+        loop {
+            let remaining = t_end - t;
+            if remaining <= 1e-13 * dt.max(1e-300) {
+                break;
+            }
+            let out_of_budget = budget == 0;
+            budget = budget.saturating_sub(1);
+            match d.contact {
+                Contact::Stick => {
+                    d.counters.stick_steps += 1;
+                    let j1 = self.joints(seg, t_end, &mut hint);
+                    let need = self.needed_torque(&j1, t_end, d.forearm_angle, span);
+                    if need.abs() <= self.static_limit(t_end) || out_of_budget {
+                        d.momentum = self.held_momentum(&j1);
+                        d.friction_torque = need;
+                        if out_of_budget {
+                            d.counters.unresolved_events += 1;
+                        }
+                        break;
+                    }
+                    // Breakaway inside (t, t_end]: locate |need| = limit by regula falsi (Illinois).
+                    let psi = d.forearm_angle;
+                    let mut hint2 = hint;
+                    let mut g = |tt: f64| {
+                        let j = self.joints(seg, tt, &mut hint2);
+                        let n = self.needed_torque(&j, tt, psi, span);
+                        (n.abs() - self.static_limit(tt), n)
+                    };
+                    let (ga, _) = g(t);
+                    let tb = if ga >= 0.0 {
+                        t
+                    } else {
+                        illinois(
+                            &mut |x| g(x).0,
+                            t,
+                            t_end,
+                            ga,
+                            need.abs() - self.static_limit(t_end),
+                        )
+                    };
+                    let (_, n_b) = g(tb);
+                    let jb = self.joints(seg, tb, &mut hint);
+                    d.momentum = self.held_momentum(&jb);
+                    d.contact = Contact::Slip(if n_b > 0.0 { -1 } else { 1 });
+                    d.counters.breakaways += 1;
+                    t = tb;
+                }
+                Contact::Slip(s) => {
+                    let j0 = self.joints(seg, t, &mut hint);
+                    let v0 = self.slip_rate(&j0, d.forearm_angle, d.momentum);
+                    let mut dir = s as f64;
+                    // (ψ̇ set to zero at an event is zero only to rounding: ignore that.)
+                    if v0 * dir < -SLIP_RATE_EPS {
+                        // The joint's speed changed at the period boundary: friction follows
+                        // the actual slip direction.
+                        dir = v0.signum();
+                        d.contact = Contact::Slip(dir as i8);
+                    }
+                    let (psi1, l1) = self.rk4(
+                        seg,
+                        t,
+                        remaining,
+                        d.forearm_angle,
+                        d.momentum,
+                        dir,
+                        &mut hint,
+                        span,
+                    );
+                    let j1 = self.joints(seg, t_end, &mut hint);
+                    let v1 = self.slip_rate(&j1, psi1, l1);
+                    if v1 * dir > 0.0 || out_of_budget {
+                        d.forearm_angle = psi1;
+                        d.momentum = l1;
+                        d.friction_torque = self.slip_rhs(&j1, t_end, psi1, l1, dir, span).2;
+                        if out_of_budget {
+                            d.counters.unresolved_events += 1;
+                        }
+                        break;
+                    }
+                    // ψ̇ reaches zero inside the step: locate it.
+                    let (psi0, l0) = (d.forearm_angle, d.momentum);
+                    let mut hint2 = hint;
+                    let mut f = |tau: f64| {
+                        if tau <= 0.0 {
+                            return v0 * dir;
+                        }
+                        let (p, l) = self.rk4(seg, t, tau, psi0, l0, dir, &mut hint2, span);
+                        let j = self.joints(seg, t + tau, &mut hint2);
+                        self.slip_rate(&j, p, l) * dir
+                    };
+                    let mut a = 0.0;
+                    let mut fa = v0 * dir;
+                    if fa <= 0.0 {
+                        let fm = f(0.5 * remaining);
+                        if fm > 0.0 {
+                            a = 0.5 * remaining;
+                            fa = fm;
+                        }
+                    }
+                    let tau = if fa <= 0.0 {
+                        0.0
+                    } else {
+                        illinois(&mut f, a, remaining, fa, v1 * dir)
+                    };
+                    let ts = t + tau;
+                    let (psi_s, _) = if tau > 0.0 {
+                        self.rk4(seg, t, tau, psi0, l0, dir, &mut hint, span)
+                    } else {
+                        (psi0, l0)
+                    };
+                    let js = self.joints(seg, ts, &mut hint);
+                    d.forearm_angle = psi_s;
+                    d.momentum = self.held_momentum(&js);
+                    let need = self.needed_torque(&js, ts, psi_s, span);
+                    if need.abs() <= self.static_limit(ts) {
+                        d.contact = Contact::Stick;
+                        d.counters.sticks += 1;
+                        d.friction_torque = need;
+                    } else {
+                        let nd: i8 = if need > 0.0 { -1 } else { 1 };
+                        if nd != s {
+                            d.counters.reversals += 1;
+                        }
+                        d.contact = Contact::Slip(nd);
+                    }
+                    t = ts;
+                }
+            }
+        }
+        d.plan_hint = hint;
+    }
+
+    /// Advances one control period holding the forearm speed command `forearm_speed` (rad/s).
+    pub fn step(&self, d: &mut Data, forearm_speed: f64) {
+        let period = self.control_period;
+        let t0 = d.periods_done as f64 * period;
+        let t1 = (d.periods_done + 1) as f64 * period;
+        let mut target = if forearm_speed.is_finite() {
+            forearm_speed
+        } else {
+            0.0
+        };
+        if target.abs() > self.servo.max_speed {
+            d.counters.speed_saturations += 1;
+            target = target.clamp(-self.servo.max_speed, self.servo.max_speed);
+        }
+        let mut angle0 = d.forearm_pitch;
+        let mut rate0 = d.forearm_rate;
+        // At a hard stop the joint does not move further into it.
+        if (angle0 >= self.servo.max_angle && target > 0.0)
+            || (angle0 <= self.servo.min_angle && target < 0.0)
+        {
+            target = 0.0;
+            if rate0 * (angle0 - 0.5 * (self.servo.min_angle + self.servo.max_angle)) > 0.0 {
+                rate0 = 0.0;
+            }
+            angle0 = angle0.clamp(self.servo.min_angle, self.servo.max_angle);
+        }
+        d.servo_target = target;
+        let seg = ServoSegment {
+            t0,
+            angle0,
+            rate0,
+            target,
+            time_constant: self.servo.time_constant,
+        };
+        // Does θ1 reach a hard stop within the period? Then split there.
+        let end = seg.at(t1);
+        let mut segments: [(ServoSegment, f64, f64); 2] = [(seg, t0, t1), (seg, t1, t1)];
+        let mut n_seg = 1;
+        let stop = if end.angle > self.servo.max_angle {
+            Some(self.servo.max_angle)
+        } else if end.angle < self.servo.min_angle {
+            Some(self.servo.min_angle)
+        } else {
+            None
+        };
+        if let Some(lim) = stop {
+            d.counters.angle_limit_hits += 1;
+            let (mut a, mut b) = (t0, t1);
+            let above = lim > angle0;
+            for _ in 0..60 {
+                let m = 0.5 * (a + b);
+                let beyond = if above {
+                    seg.at(m).angle >= lim
+                } else {
+                    seg.at(m).angle <= lim
+                };
+                if beyond {
+                    b = m
+                } else {
+                    a = m
+                }
+            }
+            let held = ServoSegment {
+                t0: b,
+                angle0: lim,
+                rate0: 0.0,
+                target: 0.0,
+                time_constant: 0.0,
+            };
+            segments = [(seg, t0, b), (held, b, t1)];
+            n_seg = 2;
+        }
+        for &(sg, ta, tb) in &segments[..n_seg] {
+            if tb <= ta {
+                continue;
+            }
+            // Inputs that jump (a step-edged wind) start a new plant step at the jump.
+            let mut a = ta;
+            for &brk in self
+                .breaks
+                .iter()
+                .filter(|&&x| x > ta + 1e-12 && x < tb - 1e-12)
+            {
+                self.integrate(d, &sg, a, brk, period);
+                a = brk;
+            }
+            self.integrate(d, &sg, a, tb, period);
+        }
+        let (last, _, _) = segments[n_seg - 1];
+        let js = last.at(t1);
+        d.forearm_pitch = js.angle;
+        d.forearm_rate = js.rate;
+        d.periods_done += 1;
+        d.time = t1;
+        d.wind_force = self.wind.force(t1);
+    }
+
+    /// Plant steps of at most T/substeps from ta to tb.
+    fn integrate(&self, d: &mut Data, seg: &ServoSegment, ta: f64, tb: f64, period: f64) {
+        let n = (((tb - ta) / period) * self.substeps as f64 - 1e-9)
+            .ceil()
+            .max(1.0) as usize;
+        let h = (tb - ta) / n as f64;
+        for i in 0..n {
+            self.plant_step(d, seg, ta + i as f64 * h, h);
+        }
+    }
+
+    /// The plant's true state now.
+    pub fn observe(&self, d: &Data) -> Observation {
+        let mut hint = d.plan_hint;
+        let rear = self.rear_plan.eval(d.time, &mut hint);
+        let forearm = JointState {
+            angle: d.forearm_pitch,
+            rate: d.forearm_rate,
+            accel: 0.0,
+        };
+        let j = Joints::new(forearm, rear);
+        let phi = d.forearm_angle + d.forearm_pitch;
+        let (s, c) = sincos(phi);
+        let offset = self.coeffs.body_offset(&j, s, c);
+        let l8 = self.coeffs.line_to_box(j.sin1, j.cos1);
+        Observation {
+            time: d.time,
+            body_offset: offset,
+            swing_angle: (offset / l8).asin(),
+            body_tilt: phi,
+            forearm_pitch: d.forearm_pitch,
+            forearm_rate: d.forearm_rate,
+            rear_pitch: rear.angle,
+            slip_rate: self.slip_rate(&j, d.forearm_angle, d.momentum),
+            contact: d.contact,
+            friction_torque: d.friction_torque,
+            wind_force: d.wind_force,
+        }
+    }
+
+    /// What the controller sees now: β through the angle sensor, δ = l8·sin β computed by
+    /// the upper computer, dδ/dt by a filtered difference. Advances the sensor's state
+    /// (noise, delay line, filter), so call it once per control period.
+    pub fn measure(&self, d: &mut Data) -> Measurement {
+        let o = self.observe(d);
+        let sn = &self.sensor;
+        let mut beta = o.swing_angle + sn.bias;
+        if sn.noise_std > 0.0 {
+            let n: f64 = StandardNormal.sample(&mut d.rng);
+            beta += sn.noise_std * n;
+        }
+        if sn.quantisation > 0.0 {
+            beta = sn.quantisation * (beta / sn.quantisation).round();
+        }
+        let len = d.delay.len();
+        if d.periods_done == 0 {
+            d.delay.iter_mut().for_each(|x| *x = beta);
+        }
+        d.delay[d.delay_head] = beta;
+        d.delay_head = (d.delay_head + 1) % len;
+        let delayed = d.delay[d.delay_head % len];
+        let (s1, c1) = sincos(o.forearm_pitch);
+        let offset = self.coeffs.line_to_box(s1, c1) * delayed.sin();
+        let t = self.control_period;
+        let rate = match d.prev_offset {
+            None => 0.0,
+            Some(p) => {
+                let raw = (offset - p) / t;
+                let a = t / (sn.rate_filter_time + t);
+                d.rate_estimate + a * (raw - d.rate_estimate)
+            }
+        };
+        d.rate_estimate = rate;
+        d.prev_offset = Some(offset);
+        let mut hint = d.plan_hint;
+        let rear = self.rear_plan.eval(d.time, &mut hint);
+        Measurement {
+            time: d.time,
+            dt: t,
+            body_offset: offset,
+            body_offset_rate: rate,
+            forearm_pitch: o.forearm_pitch,
+            rear_pitch: Some((rear.angle, rear.rate)),
+        }
+    }
+}
+
+/// Regula falsi with the Illinois modification on [a, b] with f(a) > 0 ≥ f(b) or
+/// f(a) < 0 ≤ f(b); returns the root's abscissa (to ~1e-13 of the interval).
+fn illinois(
+    f: &mut dyn FnMut(f64) -> f64,
+    mut a: f64,
+    mut b: f64,
+    mut fa: f64,
+    mut fb: f64,
+) -> f64 {
+    let tol = 1e-13 * (b - a).abs().max(1e-300);
+    let mut side = 0;
+    for _ in 0..60 {
+        if (b - a).abs() <= tol || fa == fb {
+            break;
+        }
+        let c = (a * fb - b * fa) / (fb - fa);
+        let fc = f(c);
+        if fc == 0.0 {
+            return c;
+        }
+        if (fc > 0.0) == (fb > 0.0) {
+            b = c;
+            fb = fc;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = c;
+            fa = fc;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    // The root lies in [a, b]; return the end on the far side (the event has happened).
+    b
+}
+
+/// One row of a recorded run (at a control instant).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Sample {
+    pub time: f64,
+    pub body_offset: f64,
+    pub measured_offset: f64,
+    pub swing_angle: f64,
+    pub forearm_pitch: f64,
+    pub rear_pitch: f64,
+    pub forearm_speed_command: f64,
+    pub wind_force: f64,
+    pub friction_torque: f64,
+    pub contact: i8,
+}
+
+/// Figures of one run (true δ, sampled at every control instant including t = 0 and the end).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Summary {
+    pub peak_offset_mm: f64,
+    pub peak_time_s: f64,
+    pub min_offset_mm: f64,
+    pub max_offset_mm: f64,
+    pub mean_offset_mm: f64,
+    pub std_offset_mm: f64,
+    pub final_offset_mm: f64,
+    pub forearm_pitch_min_deg: f64,
+    pub forearm_pitch_max_deg: f64,
+    pub rear_pitch_max_deg: f64,
+    pub controller_faults: usize,
+    pub counters: Counters,
+    pub samples: usize,
+}
+
+#[derive(Clone, Debug, Default)]
+struct Stats {
+    n: usize,
+    mean: f64,
+    m2: f64,
+    min: f64,
+    max: f64,
+    peak: f64,
+    peak_t: f64,
+}
+
+impl Stats {
+    #[inline]
+    fn push(&mut self, t: f64, x: f64) {
+        if self.n == 0 {
+            self.min = x;
+            self.max = x;
+        }
+        self.n += 1;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (x - self.mean);
+        self.min = self.min.min(x);
+        self.max = self.max.max(x);
+        if x.abs() > self.peak {
+            self.peak = x.abs();
+            self.peak_t = t;
+        }
+    }
+}
+
+/// Result of [`run`].
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    pub summary: Summary,
+    pub trace: Option<Vec<Sample>>,
+}
+
+/// Runs a whole crossing with `controller` in the loop at the model's control rate.
+/// With `record`, every control instant is kept in the trace.
+pub fn run(model: &Model, controller: &mut dyn Controller, record: bool) -> RunResult {
+    let mut d = model.make_data();
+    controller.reset();
+    let mut trace = if record {
+        Some(Vec::with_capacity(model.periods + 1))
+    } else {
+        None
+    };
+    let mut st = Stats::default();
+    let mut th1 = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut th5max = f64::NEG_INFINITY;
+    let mut faults = 0;
+    let mut cmd = Command {
+        forearm_speed: 0.0,
+        fault: None,
+    };
+    for k in 0..=model.periods {
+        let m = model.measure(&mut d);
+        if k < model.periods {
+            cmd = controller.step(&m);
+            if cmd.fault.is_some() {
+                faults += 1;
+            }
+        }
+        let o = model.observe(&d);
+        st.push(o.time, o.body_offset);
+        th1 = (th1.0.min(o.forearm_pitch), th1.1.max(o.forearm_pitch));
+        th5max = th5max.max(o.rear_pitch);
+        if let Some(tr) = trace.as_mut() {
+            tr.push(Sample {
+                time: o.time,
+                body_offset: o.body_offset,
+                measured_offset: m.body_offset,
+                swing_angle: o.swing_angle,
+                forearm_pitch: o.forearm_pitch,
+                rear_pitch: o.rear_pitch,
+                forearm_speed_command: cmd.forearm_speed,
+                wind_force: o.wind_force,
+                friction_torque: o.friction_torque,
+                contact: o.contact.code(),
+            });
+        }
+        if k < model.periods {
+            model.step(&mut d, cmd.forearm_speed);
+        }
+    }
+    let o = model.observe(&d);
+    let deg = 180.0 / core::f64::consts::PI;
+    RunResult {
+        summary: Summary {
+            peak_offset_mm: st.peak * 1e3,
+            peak_time_s: st.peak_t,
+            min_offset_mm: st.min * 1e3,
+            max_offset_mm: st.max * 1e3,
+            mean_offset_mm: st.mean * 1e3,
+            std_offset_mm: (st.m2 / st.n as f64).sqrt() * 1e3,
+            final_offset_mm: o.body_offset * 1e3,
+            forearm_pitch_min_deg: th1.0 * deg,
+            forearm_pitch_max_deg: th1.1 * deg,
+            rear_pitch_max_deg: th5max * deg,
+            controller_faults: faults,
+            counters: d.counters,
+            samples: st.n,
+        },
+        trace,
+    }
+}
+
+impl Model {
+    /// Mechanical energy ½Jφ̇² + V (J) — meaningful when the joints are still.
+    pub fn energy(&self, d: &Data) -> f64 {
+        let mut hint = 0;
+        let rear = self.rear_plan.eval(d.time, &mut hint);
+        let forearm = JointState {
+            angle: d.forearm_pitch,
+            rate: d.forearm_rate,
+            accel: 0.0,
+        };
+        let j = Joints::new(forearm, rear);
+        let (s, c) = sincos(d.forearm_angle + d.forearm_pitch);
+        let terms = self.coeffs.terms(&j, s, c);
+        let phidot = (d.momentum - terms.arm_momentum) / terms.inertia;
+        0.5 * terms.inertia * phidot * phidot + self.coeffs.potential_energy(&j, s, c)
+    }
+}

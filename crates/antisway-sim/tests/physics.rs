@@ -1,0 +1,270 @@
+//! The must-show physics checks of the simulator.
+
+use antisway_control::{Command, Controller, Measurement};
+use antisway_model::{Pose, Robot};
+use antisway_sim::scenario::WindSide;
+use antisway_sim::{run, Contact, Scenario};
+
+/// Holds θ1 (ω = 0).
+struct Hold;
+impl Controller for Hold {
+    fn step(&mut self, _: &Measurement) -> Command {
+        Command {
+            forearm_speed: 0.0,
+            fault: None,
+        }
+    }
+    fn reset(&mut self) {}
+}
+
+/// A small proportional–derivative law on δ, enough to close the loop in tests
+/// (the real controllers live in antisway-control). ∂δ/∂θ1 < 0, so ω = +k·δ.
+struct Pd;
+impl Controller for Pd {
+    fn step(&mut self, m: &Measurement) -> Command {
+        Command {
+            forearm_speed: (8.0 * m.body_offset + 0.5 * m.body_offset_rate).clamp(-1.0, 1.0),
+            fault: None,
+        }
+    }
+    fn reset(&mut self) {}
+}
+
+fn paper_like() -> Scenario {
+    let mut s = Scenario::default();
+    s.plan.rear_pitch_peak = 11f64.to_radians();
+    s.friction.static_torque = 1.0;
+    s.friction.kinetic_torque = 1.0;
+    s.swing.damping = 17.0;
+    s
+}
+
+/// Frictionless static balance by bisection on the model crate's gravity torque.
+fn static_offset(r: &Robot, forearm: f64, rear: f64) -> f64 {
+    let tau = |phi: f64| {
+        r.gravity_torque(&Pose {
+            forearm_pitch: forearm,
+            rear_pitch: rear,
+            body_tilt: phi,
+        })
+    };
+    let (mut a, mut b) = (-0.5, 0.5);
+    assert!(tau(a) * tau(b) < 0.0);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if tau(m) * tau(a) > 0.0 {
+            a = m
+        } else {
+            b = m
+        }
+    }
+    r.body_offset(&Pose {
+        forearm_pitch: forearm,
+        rear_pitch: rear,
+        body_tilt: 0.5 * (a + b),
+    })
+}
+
+#[test]
+fn frictionless_slow_crossing_settles_on_the_static_solution() {
+    let mut s = Scenario::default();
+    s.friction.static_torque = 0.0;
+    s.friction.kinetic_torque = 0.0;
+    s.swing.damping = 40.0; // ζ ≈ 0.5
+    s.plan.rear_pitch_peak = 0.2;
+    s.plan.rise_start = 1.0;
+    s.plan.rise_end = 60.0;
+    s.plan.return_end = 61.0; // irrelevant: stop before
+    s.duration = 59.0 + 30.0;
+    // hold θ5 at its peak after 60 s: use a CSV-free plan with a long rise and stop the run
+    // at the end of the rise plus settling time.
+    s.plan.return_end = 1000.0;
+    let m = s.build().unwrap();
+    let r = run(&m, &mut Hold, true);
+    let tr = r.trace.unwrap();
+    let last = tr.last().unwrap();
+    let robot = Robot::paper();
+    // θ5 at t = 89 s on the return move (barely moved from the peak): compare at that θ5.
+    let want = static_offset(&robot, 0.0, last.rear_pitch);
+    assert!(
+        (last.body_offset - want).abs() < 1e-6,
+        "δ = {} m, static solution {} m",
+        last.body_offset,
+        want
+    );
+    assert!(
+        want > 0.04,
+        "the test pose must be far from symmetric: {want}"
+    );
+}
+
+#[test]
+fn energy_is_conserved_with_still_joints_and_no_friction_or_damping() {
+    let mut s = Scenario::default();
+    s.friction.static_torque = 0.0;
+    s.friction.kinetic_torque = 0.0;
+    s.swing.damping = 0.0;
+    s.swing.initial_body_tilt = 0.1;
+    s.plan.rear_pitch_peak = 0.0;
+    s.robot.box_inertia = Some(0.2);
+    s.robot.forearm_inertia = Some(0.38);
+    s.robot.rear_arm_inertia = Some(0.47);
+    s.duration = 20.0;
+    let m = s.build().unwrap();
+    let mut d = m.make_data();
+    let e0 = m.energy(&d);
+    let mut worst: f64 = 0.0;
+    let mut tilt_min: f64 = 1.0;
+    for _ in 0..m.periods {
+        m.step(&mut d, 0.0);
+        worst = worst.max((m.energy(&d) - e0).abs());
+        tilt_min = tilt_min.min(m.observe(&d).body_tilt);
+    }
+    // It really swings (to about −0.1 rad) and the energy stays put.
+    assert!(tilt_min < -0.09, "{tilt_min}");
+    assert!(
+        worst < 1e-9 * e0.abs().max(1.0),
+        "energy drift {worst} J of {e0} J"
+    );
+}
+
+/// A tailwind step at t = 1 s whose torque about the line is `fraction` of the static limit.
+fn wind_against_friction(fraction: f64) -> (antisway_sim::Summary, Contact) {
+    let mut s = Scenario::default();
+    s.plan.rear_pitch_peak = 0.0;
+    s.friction.static_torque = 1.0;
+    s.friction.kinetic_torque = 0.8;
+    s.swing.damping = 5.0;
+    s.duration = 3.0;
+    s.wind.side = WindSide::Tail;
+    s.wind.start = 1.0;
+    s.wind.duration = 10.0;
+    // Acting 0.78 m below the line (the box centre): torque = 0.78·F at φ = 0.
+    s.wind.height_above_box = 0.0;
+    s.wind.force = Some(fraction * 1.0 / 0.78);
+    let m = s.build().unwrap();
+    let mut d = m.make_data();
+    for _ in 0..m.periods {
+        m.step(&mut d, 0.0);
+    }
+    let contact = d.contact;
+    (run(&m, &mut Hold, false).summary, contact)
+}
+
+#[test]
+fn stick_holds_just_below_the_limit_and_slips_just_above() {
+    let (below, c_below) = wind_against_friction(0.999);
+    assert_eq!(below.counters.breakaways, 0);
+    assert_eq!(c_below, Contact::Stick);
+    assert!(below.peak_offset_mm < 1e-9, "{}", below.peak_offset_mm);
+    let (above, _) = wind_against_friction(1.001);
+    assert!(above.counters.breakaways >= 1);
+    assert!(above.peak_offset_mm > 1e-3, "{}", above.peak_offset_mm);
+}
+
+fn offsets(s: &Scenario, ctl: &mut dyn Controller) -> Vec<f64> {
+    let m = s.build().unwrap();
+    run(&m, ctl, true)
+        .trace
+        .unwrap()
+        .iter()
+        .map(|x| x.body_offset)
+        .collect()
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn step_h_and_h_over_10_agree_within_a_micrometre() {
+    for (wind, ctl) in [
+        (WindSide::Tail, false),
+        (WindSide::Head, false),
+        (WindSide::Tail, true),
+    ] {
+        let mut s = paper_like();
+        s.wind.side = wind;
+        s.wind.force = Some(10.0);
+        s.wind.height_above_box = 0.59;
+        let mut fine = s.clone();
+        fine.integration.substeps = 10;
+        let (a, b) = if ctl {
+            (offsets(&s, &mut Pd), offsets(&fine, &mut Pd))
+        } else {
+            (offsets(&s, &mut Hold), offsets(&fine, &mut Hold))
+        };
+        let d = max_diff(&a, &b);
+        assert!(
+            d < 1e-6,
+            "{wind:?} controlled={ctl}: max |δ_h − δ_h/10| = {d} m"
+        );
+    }
+}
+
+#[test]
+fn the_paper_like_crossing_rises_and_returns() {
+    let s = paper_like();
+    let m = s.build().unwrap();
+    let r = run(&m, &mut Hold, true);
+    let sm = &r.summary;
+    assert_eq!(sm.counters.unresolved_events, 0);
+    // The independent check: θ5 = 11° with 1 N·m gives about 48.5 mm.
+    assert!(
+        (sm.peak_offset_mm - 48.5).abs() < 0.5,
+        "{}",
+        sm.peak_offset_mm
+    );
+    assert!(sm.peak_time_s > 18.0 && sm.peak_time_s < 24.0);
+    // After θ5 returns, friction holds a residual offset of about τ_s / stiffness ≈ 5 mm.
+    assert!(
+        sm.final_offset_mm > 3.0 && sm.final_offset_mm < 7.0,
+        "{}",
+        sm.final_offset_mm
+    );
+    // A closed loop brings it down by far.
+    let c = run(&m, &mut Pd, false).summary;
+    assert!(
+        c.peak_offset_mm < 0.2 * sm.peak_offset_mm,
+        "{}",
+        c.peak_offset_mm
+    );
+}
+
+#[test]
+fn same_seed_same_bits() {
+    let mut s = paper_like();
+    s.friction.variation = 0.3;
+    s.wind.side = WindSide::Tail;
+    s.wind.speed = Some(10.0);
+    s.wind.turbulence_intensity = 0.2;
+    s.sensor.noise_std = 1e-4;
+    s.seed = 42;
+    let a = offsets(&s, &mut Pd);
+    let b = offsets(&s, &mut Pd);
+    assert_eq!(a, b);
+    s.seed = 43;
+    let c = offsets(&s, &mut Pd);
+    assert_ne!(a, c);
+}
+
+#[test]
+fn bad_scenarios_name_the_field() {
+    let e =
+        Scenario::from_toml_str("duration = 41.05\n[friction]\nstatic_torqe = 1.0\n").unwrap_err();
+    assert!(e.to_string().contains("static_torqe"), "{e}");
+    let mut s = paper_like();
+    s.friction.kinetic_torque = 2.0;
+    let e = s.build().unwrap_err();
+    assert!(e.to_string().contains("friction.kinetic_torque"), "{e}");
+    let mut s = paper_like();
+    s.duration = 41.0505;
+    assert!(s.build().unwrap_err().to_string().contains("duration"));
+    let mut s = paper_like();
+    s.wind.side = WindSide::Tail;
+    assert!(s.build().unwrap_err().to_string().contains("force"));
+}
