@@ -21,10 +21,10 @@ impl Vec2 {
     pub const fn new(x: f64, y: f64) -> Self {
         Vec2 { x, y }
     }
-    fn add(self, o: Vec2) -> Vec2 {
+    pub(crate) fn add(self, o: Vec2) -> Vec2 {
         Vec2::new(self.x + o.x, self.y + o.y)
     }
-    fn scale(self, k: f64) -> Vec2 {
+    pub(crate) fn scale(self, k: f64) -> Vec2 {
         Vec2::new(self.x * k, self.y * k)
     }
     /// z-component of the cross product self × o.
@@ -81,7 +81,7 @@ pub struct Centroids {
 }
 
 impl Centroids {
-    fn map(self, f: impl Fn(Vec2) -> Vec2) -> Centroids {
+    pub(crate) fn map(self, f: impl Fn(Vec2) -> Vec2) -> Centroids {
         Centroids {
             arm_joint: f(self.arm_joint),
             control_box: f(self.control_box),
@@ -149,7 +149,7 @@ impl Robot {
     }
 
     /// The masses in the order of [`Centroids::weighted`].
-    fn masses(&self) -> [f64; 5] {
+    pub(crate) fn masses(&self) -> [f64; 5] {
         [
             self.box_mass,
             self.forearm_mass,
@@ -160,7 +160,7 @@ impl Robot {
     }
 
     /// Mass-weighted sum Σ mᵢ·f(pᵢ) over the five bodies.
-    fn weighted(&self, c: &Centroids, f: impl Fn(usize, Vec2) -> f64) -> f64 {
+    pub(crate) fn weighted(&self, c: &Centroids, f: impl Fn(usize, Vec2) -> f64) -> f64 {
         let m = self.masses();
         let pts = [
             c.control_box,

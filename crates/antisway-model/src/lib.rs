@@ -14,14 +14,25 @@
 //! the box centre: positive when the box swings away from the leaning rear arm.
 #![cfg_attr(not(feature = "std"), no_std)]
 
+#[cfg(feature = "serde")]
+pub mod file;
 pub mod kinematics;
 mod math;
+pub mod motion;
+pub mod paper;
 pub mod statics;
+mod validate;
 
+#[cfg(feature = "serde")]
+pub use file::RobotFile;
+#[cfg(feature = "std")]
+pub use file::RobotFileError;
 pub use kinematics::{Centroids, JointMotion, Pose, Vec2};
+pub use motion::TiltMotion;
 pub use statics::{
     BalanceTorques, StaticEquilibrium, StaticsError, SwingGeometry, ZeroOffsetSolution,
 };
+pub use validate::RobotError;
 
 /// Standard gravity as the paper uses it (its coefficient 119.56 = 12.2 kg · 9.8 m/s²).
 pub const PAPER_GRAVITY: f64 = 9.8;

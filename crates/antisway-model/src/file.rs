@@ -1,0 +1,142 @@
+//! Robot description files (TOML): the same names as [`Robot`]'s fields, SI units, except
+//! the joint limits, which are in degrees (`*_deg`) because people write them.
+//!
+//! Parsing needs the `std` feature (the `toml` crate); the serde form [`RobotFile`] itself
+//! is `no_std`.
+
+use crate::{Robot, STANDARD_GRAVITY};
+use serde::{Deserialize, Serialize};
+
+/// A robot file as written. Optional fields default to the values noted.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// l1 (m).
+    pub box_arm_length: f64,
+    /// l3 (m).
+    pub rear_arm_centroid: f64,
+    /// l5 (m).
+    pub rear_wheel_distance: f64,
+    /// l6 (m).
+    pub forearm_length: f64,
+    /// l7 (m).
+    pub forearm_centroid_from_line: f64,
+    /// r (m).
+    pub line_radius: f64,
+    /// m1 (kg).
+    pub box_mass: f64,
+    /// m2 (kg).
+    pub forearm_mass: f64,
+    /// m3 (kg).
+    pub rear_arm_mass: f64,
+    /// m4 (kg), default 0: it sits on the line and adds no torque about it.
+    #[serde(default)]
+    pub forearm_wheel_mass: f64,
+    /// m5 (kg).
+    pub rear_wheel_mass: f64,
+    /// Link inertias about their own centroids (kg·m²), default 0 (point masses).
+    #[serde(default)]
+    pub box_inertia: f64,
+    #[serde(default)]
+    pub forearm_inertia: f64,
+    #[serde(default)]
+    pub rear_arm_inertia: f64,
+    /// g (m/s²), default standard gravity 9.80665.
+    #[serde(default = "standard_gravity")]
+    pub gravity: f64,
+    /// θ1 limits (degrees).
+    pub forearm_pitch_min_deg: f64,
+    pub forearm_pitch_max_deg: f64,
+    /// θ5 limits (degrees).
+    pub rear_pitch_min_deg: f64,
+    pub rear_pitch_max_deg: f64,
+    /// A (m²): the box's area facing the wind.
+    pub box_wind_area: f64,
+}
+
+fn standard_gravity() -> f64 {
+    STANDARD_GRAVITY
+}
+
+impl From<&Robot> for RobotFile {
+    fn from(r: &Robot) -> Self {
+        RobotFile {
+            box_arm_length: r.box_arm_length,
+            rear_arm_centroid: r.rear_arm_centroid,
+            rear_wheel_distance: r.rear_wheel_distance,
+            forearm_length: r.forearm_length,
+            forearm_centroid_from_line: r.forearm_centroid_from_line,
+            line_radius: r.line_radius,
+            box_mass: r.box_mass,
+            forearm_mass: r.forearm_mass,
+            rear_arm_mass: r.rear_arm_mass,
+            forearm_wheel_mass: r.forearm_wheel_mass,
+            rear_wheel_mass: r.rear_wheel_mass,
+            box_inertia: r.box_inertia,
+            forearm_inertia: r.forearm_inertia,
+            rear_arm_inertia: r.rear_arm_inertia,
+            gravity: r.gravity,
+            forearm_pitch_min_deg: r.forearm_pitch_min.to_degrees(),
+            forearm_pitch_max_deg: r.forearm_pitch_max.to_degrees(),
+            rear_pitch_min_deg: r.rear_pitch_min.to_degrees(),
+            rear_pitch_max_deg: r.rear_pitch_max.to_degrees(),
+            box_wind_area: r.box_wind_area,
+        }
+    }
+}
+
+impl RobotFile {
+    /// The robot this file describes, validated.
+    pub fn to_robot(&self) -> Result<Robot, crate::RobotError> {
+        let r = Robot {
+            box_arm_length: self.box_arm_length,
+            rear_arm_centroid: self.rear_arm_centroid,
+            rear_wheel_distance: self.rear_wheel_distance,
+            forearm_length: self.forearm_length,
+            forearm_centroid_from_line: self.forearm_centroid_from_line,
+            line_radius: self.line_radius,
+            box_mass: self.box_mass,
+            forearm_mass: self.forearm_mass,
+            rear_arm_mass: self.rear_arm_mass,
+            forearm_wheel_mass: self.forearm_wheel_mass,
+            rear_wheel_mass: self.rear_wheel_mass,
+            box_inertia: self.box_inertia,
+            forearm_inertia: self.forearm_inertia,
+            rear_arm_inertia: self.rear_arm_inertia,
+            gravity: self.gravity,
+            forearm_pitch_min: self.forearm_pitch_min_deg.to_radians(),
+            forearm_pitch_max: self.forearm_pitch_max_deg.to_radians(),
+            rear_pitch_min: self.rear_pitch_min_deg.to_radians(),
+            rear_pitch_max: self.rear_pitch_max_deg.to_radians(),
+            box_wind_area: self.box_wind_area,
+        };
+        r.validate()?;
+        Ok(r)
+    }
+}
+
+/// Why a robot file could not be used.
+#[cfg(feature = "std")]
+#[derive(Debug, thiserror::Error)]
+pub enum RobotFileError {
+    /// Not valid TOML, a missing or misspelt field, or a value of the wrong type.
+    #[error("robot file: {0}")]
+    Parse(#[from] toml::de::Error),
+    /// Parsed, but a value is out of range.
+    #[error("robot file: {0}")]
+    Invalid(#[from] crate::RobotError),
+}
+
+#[cfg(feature = "std")]
+impl Robot {
+    /// Parses and validates a robot file's text (no I/O: the caller reads the file).
+    pub fn from_toml_str(text: &str) -> Result<Robot, RobotFileError> {
+        let file: RobotFile = toml::from_str(text)?;
+        Ok(file.to_robot()?)
+    }
+
+    /// The robot as robot-file text.
+    pub fn to_toml_string(&self) -> Result<String, toml::ser::Error> {
+        toml::to_string(&RobotFile::from(self))
+    }
+}

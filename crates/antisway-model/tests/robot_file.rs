@@ -1,0 +1,149 @@
+//! Robot files: robots/paper.toml is Table 1, and every bad field is named.
+use antisway_model::{Robot, RobotError, RobotFileError};
+
+const PAPER: &str = include_str!("../../../robots/paper.toml");
+
+#[test]
+fn paper_file_equals_the_built_in_robot() {
+    let r = Robot::from_toml_str(PAPER).unwrap();
+    assert_eq!(r, Robot::paper());
+    // Table 1, field by field.
+    let table1 = [
+        r.box_arm_length,
+        r.rear_arm_centroid,
+        r.rear_wheel_distance,
+        r.forearm_length,
+        r.forearm_centroid_from_line,
+        r.line_radius,
+        r.box_mass,
+        r.forearm_mass,
+        r.rear_arm_mass,
+        r.rear_wheel_mass,
+    ];
+    assert_eq!(
+        table1,
+        [0.17, 0.33, 0.68, 0.61, 0.29, 0.01, 11.5, 12.3, 12.2, 2.5]
+    );
+    assert!(Robot::paper().validate().is_ok());
+}
+
+#[test]
+fn a_robot_round_trips_through_its_file_text() {
+    let mut r = Robot::paper();
+    r.box_inertia = 0.21;
+    r.forearm_wheel_mass = 0.7;
+    let text = r.to_toml_string().unwrap();
+    let back = Robot::from_toml_str(&text).unwrap();
+    // Degrees ↔ radians may move the last bit of the limits.
+    assert!((back.forearm_pitch_max - r.forearm_pitch_max).abs() < 1e-15);
+    assert_eq!(back.box_inertia, 0.21);
+    assert_eq!(back.forearm_wheel_mass, 0.7);
+}
+
+fn with(key: &str, value: &str) -> String {
+    PAPER
+        .lines()
+        .map(|l| {
+            if l.split('=').next().map(str::trim) == Some(key) {
+                format!("{key} = {value}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn invalid_field(text: &str) -> &'static str {
+    match Robot::from_toml_str(text) {
+        Err(RobotFileError::Invalid(RobotError::OutOfRange { field, .. })) => field,
+        Err(RobotFileError::Invalid(RobotError::Order { field, .. })) => field,
+        other => panic!("expected a field error, got {other:?}"),
+    }
+}
+
+#[test]
+fn every_bad_value_names_its_field() {
+    for (key, value) in [
+        ("box_mass", "-1.0"),
+        ("forearm_mass", "0.0"),
+        ("rear_arm_mass", "nan"),
+        ("rear_wheel_mass", "inf"),
+        ("forearm_wheel_mass", "-0.1"),
+        ("box_arm_length", "0.0"),
+        ("rear_arm_centroid", "-0.3"),
+        ("rear_wheel_distance", "nan"),
+        ("forearm_length", "-0.61"),
+        ("line_radius", "0.0"),
+        ("box_inertia", "-1.0"),
+        ("forearm_inertia", "nan"),
+        ("rear_arm_inertia", "-2.0"),
+        ("gravity", "0.0"),
+        ("box_wind_area", "-0.1"),
+        ("forearm_pitch_min_deg", "-180.0"),
+        ("rear_pitch_max_deg", "200.0"),
+    ] {
+        assert_eq!(invalid_field(&with(key, value)), key, "{key} = {value}");
+    }
+    // Ordered limits; a centroid beyond its link (l2 = l6 − l7 < 0).
+    assert_eq!(
+        invalid_field(&with("forearm_pitch_max_deg", "-70.0")),
+        "forearm_pitch_max_deg"
+    );
+    assert_eq!(
+        invalid_field(&with("forearm_centroid_from_line", "0.7")),
+        "forearm_centroid_from_line"
+    );
+    let msg = Robot::from_toml_str(&with("box_mass", "-1.0"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("box_mass") && msg.contains("positive finite mass in kg"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn missing_unknown_and_mistyped_fields_are_parse_errors_naming_them() {
+    let missing: String = PAPER
+        .lines()
+        .filter(|l| !l.starts_with("box_mass"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let msg = Robot::from_toml_str(&missing).unwrap_err().to_string();
+    assert!(msg.contains("box_mass"), "{msg}");
+    let unknown = format!("{PAPER}\nbox_mas = 3.0\n");
+    let msg = Robot::from_toml_str(&unknown).unwrap_err().to_string();
+    assert!(msg.contains("box_mas"), "{msg}");
+    let msg = Robot::from_toml_str(&with("line_radius", "\"thin\""))
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("line_radius") || msg.contains("thin"), "{msg}");
+}
+
+#[test]
+fn a_robot_that_cannot_hang_is_rejected() {
+    // A long, heavy rear arm standing up above the line outweighs everything below it.
+    let text = with("rear_wheel_mass", "20.0")
+        .replace("rear_wheel_distance = 0.68", "rear_wheel_distance = 2.0");
+    assert!(matches!(
+        Robot::from_toml_str(&text),
+        Err(RobotFileError::Invalid(RobotError::DoesNotHang { .. }))
+    ));
+}
+
+#[test]
+fn optional_fields_take_their_defaults() {
+    let trimmed: String = PAPER
+        .lines()
+        .filter(|l| {
+            !(l.starts_with("forearm_wheel_mass")
+                || l.ends_with("_inertia = 0.0")
+                || l.starts_with("gravity"))
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let r = Robot::from_toml_str(&trimmed).unwrap();
+    assert_eq!(r.forearm_wheel_mass, 0.0);
+    assert_eq!(r.gravity, antisway_model::STANDARD_GRAVITY);
+}
