@@ -268,3 +268,12 @@ fn bad_scenarios_name_the_field() {
     s.wind.side = WindSide::Tail;
     assert!(s.build().unwrap_err().to_string().contains("force"));
 }
+
+#[test]
+fn builtin_scenarios_parse_and_build() {
+    for (name, text) in antisway_sim::builtin::SCENARIOS {
+        let s = Scenario::from_toml_str(text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(s.name, name);
+        s.build().unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+}

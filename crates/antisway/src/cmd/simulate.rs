@@ -1,8 +1,236 @@
-//! `antisway simulate` (not yet written: see the open issue that names it).
+//! `antisway simulate`: one obstacle crossing → DIR/run.csv, DIR/summary.json (and a plot).
+
+use std::path::{Path, PathBuf};
+
+use antisway_control::{build, BuildParts, ControllerConfig, ControllerKind};
+use antisway_model::Robot;
+use antisway_sim::scenario::WindSide;
+use antisway_sim::{builtin, rear_trajectory_from_csv, Model, RunResult, Scenario};
+use anyhow::{bail, Context};
 
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Scenario TOML file, or the name of a built-in scenario (paper-calm, paper-tail,
+    /// paper-head, paper-prototype-calm, paper-prototype-fans). Default: paper-calm.
+    pub scenario: Option<String>,
+    /// Controller kind (none, pid, fuzzy-pid, feedforward-fuzzy-pid, adrc) with its
+    /// default settings, replacing the scenario's [controller].
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// Wind side replacing the scenario's (none, tail, head); tail/head without a force or
+    /// speed in the scenario use the paper's 10 N.
+    #[arg(long)]
+    pub wind: Option<String>,
+    /// CSV of the rear-arm pitch (`time,rear_pitch` in s, rad; or `time,rear_rate` in s,
+    /// rad/s) replacing the built-in plan.
+    #[arg(long)]
+    pub trajectory: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, default_value = "out/simulate")]
+    pub out: PathBuf,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`antisway simulate` is not implemented yet")
+/// Reads a scenario from a file or the built-in set.
+pub fn load_scenario(arg: Option<&str>) -> anyhow::Result<(Scenario, Option<PathBuf>)> {
+    let name = arg.unwrap_or("paper-calm");
+    let path = Path::new(name);
+    if path.exists() {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let s = Scenario::from_toml_str(&text).with_context(|| format!("in {}", path.display()))?;
+        return Ok((s, path.parent().map(Path::to_path_buf)));
+    }
+    match builtin::scenario_text(name) {
+        Some(t) => Ok((
+            Scenario::from_toml_str(t).context("built-in scenario")?,
+            None,
+        )),
+        None => {
+            let names: Vec<&str> = builtin::SCENARIOS.iter().map(|(n, _)| *n).collect();
+            bail!(
+                "no scenario file `{name}` and no built-in scenario of that name (built-in: {})",
+                names.join(", ")
+            )
+        }
+    }
+}
+
+/// Builds the model, reading the robot file and trajectory CSV the scenario names
+/// (relative to the scenario's directory) or the one given on the command line.
+pub fn build_model(
+    s: &Scenario,
+    base_dir: Option<&Path>,
+    trajectory: Option<&Path>,
+) -> anyhow::Result<Model> {
+    let resolve = |f: &str| -> PathBuf {
+        let p = PathBuf::from(f);
+        match base_dir {
+            Some(d) if p.is_relative() => d.join(p),
+            _ => p,
+        }
+    };
+    let robot = match &s.robot.file {
+        Some(f) => {
+            let p = resolve(f);
+            let text = std::fs::read_to_string(&p)
+                .with_context(|| format!("reading robot file {}", p.display()))?;
+            Robot::from_toml_str(&text).with_context(|| format!("in {}", p.display()))?
+        }
+        None => Robot::paper(),
+    };
+    let traj_path = match (trajectory, &s.plan.trajectory) {
+        (Some(p), _) => Some(p.to_path_buf()),
+        (None, Some(f)) => Some(resolve(f)),
+        (None, None) => None,
+    };
+    let traj = match traj_path {
+        Some(p) => {
+            let text = std::fs::read_to_string(&p)
+                .with_context(|| format!("reading trajectory {}", p.display()))?;
+            let (t, _) = rear_trajectory_from_csv(&text, s.plan.initial_rear_pitch)
+                .with_context(|| format!("in {}", p.display()))?;
+            Some(t)
+        }
+        None => None,
+    };
+    Ok(s.build_with(&robot, traj)?)
+}
+
+/// The controller the scenario (or `--controller`) describes.
+pub fn controller_config(s: &Scenario, kind: Option<&str>) -> anyhow::Result<ControllerConfig> {
+    if let Some(k) = kind {
+        let kind = ControllerKind::from_name(k).with_context(|| {
+            let names: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+            format!(
+                "--controller {k}: unknown controller (known: {})",
+                names.join(", ")
+            )
+        })?;
+        return Ok(ControllerConfig::of_kind(kind));
+    }
+    if s.controller.is_empty() {
+        return Ok(ControllerConfig::of_kind(ControllerKind::None));
+    }
+    let text = toml::to_string(&s.controller)?;
+    toml::from_str(&text).context("scenario [controller]")
+}
+
+pub fn simulate(model: &Model, cfg: &ControllerConfig) -> anyhow::Result<RunResult> {
+    let mut ctl = build(
+        cfg,
+        model.joint_limits(),
+        model.control_period,
+        BuildParts::default(),
+    )
+    .with_context(|| format!("building controller `{}`", cfg.kind.name()))?;
+    Ok(antisway_sim::run(model, &mut ctl, true))
+}
+
+pub fn apply_wind_override(s: &mut Scenario, wind: Option<&str>) -> anyhow::Result<()> {
+    if let Some(w) = wind {
+        s.wind.side = match w {
+            "none" => WindSide::None,
+            "tail" => WindSide::Tail,
+            "head" => WindSide::Head,
+            _ => bail!("--wind {w}: expected none, tail or head"),
+        };
+        if s.wind.side != WindSide::None && s.wind.force.is_none() && s.wind.speed.is_none() {
+            s.wind.force = Some(10.0);
+        }
+    }
+    Ok(())
+}
+
+pub fn write_run(
+    dir: &Path,
+    s: &Scenario,
+    cfg: &ControllerConfig,
+    r: &RunResult,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let mut w = csv::Writer::from_path(dir.join("run.csv"))?;
+    w.write_record([
+        "time_s",
+        "body_offset_m",
+        "measured_offset_m",
+        "swing_angle_rad",
+        "forearm_pitch_rad",
+        "rear_pitch_rad",
+        "forearm_speed_command_rad_s",
+        "wind_force_n",
+        "friction_torque_nm",
+        "contact",
+    ])?;
+    for x in r.trace.as_deref().unwrap_or(&[]) {
+        w.write_record(&[
+            format!("{:.3}", x.time),
+            format!("{:.9e}", x.body_offset),
+            format!("{:.9e}", x.measured_offset),
+            format!("{:.9e}", x.swing_angle),
+            format!("{:.9e}", x.forearm_pitch),
+            format!("{:.9e}", x.rear_pitch),
+            format!("{:.9e}", x.forearm_speed_command),
+            format!("{:.6e}", x.wind_force),
+            format!("{:.6e}", x.friction_torque),
+            match x.contact {
+                0 => "stick".to_string(),
+                1 => "slip+".to_string(),
+                _ => "slip-".to_string(),
+            },
+        ])?;
+    }
+    w.flush()?;
+    let summary = serde_json::json!({
+        "peak_offset_mm": r.summary.peak_offset_mm,
+        "min_offset_mm": r.summary.min_offset_mm,
+        "max_offset_mm": r.summary.max_offset_mm,
+        "std_offset_mm": r.summary.std_offset_mm,
+        "details": r.summary,
+        "controller": cfg,
+        "scenario": s,
+    });
+    std::fs::write(
+        dir.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?,
+    )?;
+    Ok(())
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (mut s, base) = load_scenario(args.scenario.as_deref())?;
+    apply_wind_override(&mut s, args.wind.as_deref())?;
+    let cfg = controller_config(&s, args.controller.as_deref())?;
+    let model = build_model(&s, base.as_deref(), args.trajectory.as_deref())?;
+    let r = simulate(&model, &cfg)?;
+    write_run(&args.out, &s, &cfg, &r)?;
+    let sm = &r.summary;
+    println!(
+        "{}: controller {}, peak |δ| {:.2} mm at {:.2} s (min {:.2}, max {:.2}, std {:.2} mm)",
+        if s.name.is_empty() {
+            "scenario"
+        } else {
+            &s.name
+        },
+        cfg.display_name(),
+        sm.peak_offset_mm,
+        sm.peak_time_s,
+        sm.min_offset_mm,
+        sm.max_offset_mm,
+        sm.std_offset_mm
+    );
+    let c = &sm.counters;
+    if c.speed_saturations > 0 || c.angle_limit_hits > 0 {
+        println!(
+            "servo: speed command clipped in {} control periods, θ1 hard stop hit {} times",
+            c.speed_saturations, c.angle_limit_hits
+        );
+    }
+    if c.unresolved_events > 0 {
+        println!(
+            "warning: {} plant steps had friction events beyond the event budget",
+            c.unresolved_events
+        );
+    }
+    println!("wrote {}/run.csv and summary.json", args.out.display());
+    Ok(())
 }
