@@ -145,11 +145,12 @@ pub enum AntiWindupConfig {
     BackCalculation,
 }
 
-/// The sign of ω that reduces a positive error on the paper's robot with the
+/// The sign of ω for a positive controller output on the paper's robot with the
 /// project's sign conventions (θ1 clockwise-positive, δ = −x of the box centre):
-/// ∂δ/∂θ1 < 0 there, and e = δ_target − δ, so a positive output must turn θ1 up.
-/// A test in `antisway-experiments` checks this sign against the robot model.
-pub const PAPER_DIRECTION: f64 = 1.0;
+/// ∂δ/∂θ1 < 0 there — with the wheel sticking (≈ −l1 = −170 mm/rad) and along the
+/// static balance (≈ −356 mm/rad) — and e = δ_target − δ, so direction = −1, i.e.
+/// ω = −PID(e) = PID on δ. `tests/robot.rs` checks the sign against the robot model.
+pub const PAPER_DIRECTION: f64 = -1.0;
 
 impl Default for PidConfig {
     fn default() -> Self {
@@ -261,8 +262,6 @@ impl FuzzyConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct FeedforwardConfig {
     pub gain: f64,
-    /// rad.
-    pub difference_step: f64,
     /// N per (m·s); 0 = off.
     pub wind_estimate_gain: f64,
 }
@@ -272,7 +271,6 @@ impl Default for FeedforwardConfig {
         let s = FeedforwardSettings::default();
         FeedforwardConfig {
             gain: s.feedforward_gain,
-            difference_step: s.difference_step,
             wind_estimate_gain: s.wind_estimate_gain,
         }
     }
@@ -386,7 +384,6 @@ pub fn build(
             let f = &config.feedforward;
             let ff = FeedforwardSettings {
                 feedforward_gain: f.gain,
-                difference_step: f.difference_step,
                 wind_estimate_gain: f.wind_estimate_gain,
             };
             ff.check().map_err(|r| invalid("feedforward", r))?;
@@ -412,4 +409,67 @@ pub fn build(
             Box::new(Adrc::new(s, limits))
         }
     })
+}
+
+/// b0 = ∂δ/∂θ1 (m/rad) with the forearm held on the line (the wheel sticking: the
+/// forearm's absolute angle ψ = φ − θ1 fixed, so φ moves with θ1): how far one radian
+/// of forearm pitch moves the box before the swing responds — the kinematic input gain
+/// the ADRC law inverts (≈ −l1 at the symmetric pose). Evaluated at the zero-wind,
+/// zero-friction rest pose of θ1 = θ5 = 0.
+pub fn kinematic_input_gain(robot: &antisway_model::Robot) -> Option<f64> {
+    let rest = robot.static_equilibrium(0.0, 0.0, 0.0, 0.0, 0.0).ok()?;
+    let h = 1e-6;
+    let at = |th1: f64| {
+        robot.body_offset(&antisway_model::Pose {
+            forearm_pitch: th1,
+            rear_pitch: 0.0,
+            body_tilt: rest.pose.body_tilt + th1,
+        })
+    };
+    let b0 = (at(h) - at(-h)) / (2.0 * h);
+    b0.is_finite().then_some(b0)
+}
+
+/// Builds any controller for a robot: the schedule from the built-in rules named in
+/// `fuzzy.rules` unless `engine` is given (the caller reads `fuzzy.file`), the inverse
+/// statics and b0 from `robot`. `wind_lever` is where the robot model's wind acts
+/// below the box centre (m).
+pub fn build_for_robot(
+    config: &ControllerConfig,
+    limits: JointLimits,
+    sample_period: f64,
+    robot: &antisway_model::Robot,
+    wind_lever: f64,
+    engine: Option<antisway_fuzzy::Engine>,
+) -> Result<Box<dyn Controller + Send>, BuildError> {
+    let mut parts = BuildParts::default();
+    if config.kind.needs_schedule() {
+        let schedule = match engine {
+            Some(e) => crate::EngineSchedule::new(e)?,
+            None if config.fuzzy.file.is_some() => {
+                return Err(BuildError::Config(ConfigError::MissingSchedule(
+                    config.kind.name(),
+                )))
+            }
+            None => crate::EngineSchedule::builtin(&config.fuzzy.rules)?,
+        };
+        parts.schedule = Some(Box::new(schedule));
+    }
+    if config.kind == ControllerKind::FeedforwardFuzzyPid {
+        parts.balance = Some(Box::new(crate::ModelBalance::new(
+            robot.clone(),
+            wind_lever,
+        )));
+    }
+    parts.input_gain = kinematic_input_gain(robot);
+    Ok(build(config, limits, sample_period, parts)?)
+}
+
+/// Why [`build_for_robot`] failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BuildError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("fuzzy schedule: {0}")]
+    Schedule(#[from] crate::ScheduleError),
 }

@@ -7,28 +7,74 @@
 //! (the paper's, unchanged) corrects only what the statics does not know — swing
 //! dynamics, friction, wind.
 //!
-//! dθ1*/dθ5 is a central difference of the inverse balance over θ5 ± 10⁻⁴ rad (the
-//! balance is smooth; the inverse is a warm-started Newton solve, so this costs two
-//! cheap solves per sample). Optionally the balance is solved for an estimated wind
-//! force instead of zero (see [`FeedforwardSettings::wind_estimate_gain`]).
+//! dθ1*/dθ5 comes with the inverse solution (implicit-function theorem in
+//! `antisway-model`; one warm-started Newton solve per sample). Optionally the balance
+//! is solved for an estimated wind force instead of zero, and that estimate's rate is
+//! fed forward too (see [`FeedforwardSettings::wind_estimate_gain`]).
 use crate::fuzzy_pid::{FuzzyPid, GainSchedule};
 use crate::{Command, Controller, Fault, Measurement};
 
-/// The inverse statics the feedforward needs: the θ1 (rad) that makes δ = 0 for a rear
+/// The statically balancing forearm pitch θ1* and its sensitivities.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Balance {
+    /// θ1* (rad).
+    pub forearm_pitch: f64,
+    /// dθ1*/dθ5 (rad/rad).
+    pub d_forearm_d_rear: f64,
+    /// dθ1*/dF_w (rad/N).
+    pub d_forearm_d_wind: f64,
+}
+
+/// The inverse statics the feedforward needs: θ1* (rad) that makes δ = 0 for a rear
 /// pitch θ5 (rad), a wind force on the box (N, + = tailwind) and a friction torque at
 /// the wheel (N·m); `None` when there is no such θ1 within the joint's range.
 pub trait BalancePose {
-    fn balancing_forearm_pitch(
+    fn balance(
         &mut self,
         rear_pitch: f64,
         wind_force: f64,
         friction_torque: f64,
-    ) -> Option<f64>;
+    ) -> Option<Balance>;
 }
 
 impl<B: BalancePose + ?Sized> BalancePose for alloc::boxed::Box<B> {
-    fn balancing_forearm_pitch(&mut self, r: f64, w: f64, f: f64) -> Option<f64> {
-        (**self).balancing_forearm_pitch(r, w, f)
+    fn balance(&mut self, r: f64, w: f64, f: f64) -> Option<Balance> {
+        (**self).balance(r, w, f)
+    }
+}
+
+/// [`BalancePose`] from the robot model's inverse statics (warm-started from the last
+/// solution).
+#[derive(Clone, Debug)]
+pub struct ModelBalance {
+    robot: antisway_model::Robot,
+    /// Where the wind acts below the box centre (m), as the model takes it.
+    wind_lever: f64,
+    last: f64,
+}
+
+impl ModelBalance {
+    pub fn new(robot: antisway_model::Robot, wind_lever: f64) -> Self {
+        ModelBalance {
+            robot,
+            wind_lever,
+            last: 0.0,
+        }
+    }
+}
+
+impl BalancePose for ModelBalance {
+    fn balance(&mut self, rear: f64, wind: f64, friction: f64) -> Option<Balance> {
+        let s = self
+            .robot
+            .zero_offset_solution(rear, wind, friction, self.wind_lever, self.last)
+            .ok()?;
+        self.last = s.forearm_pitch;
+        Some(Balance {
+            forearm_pitch: s.forearm_pitch,
+            d_forearm_d_rear: s.d_forearm_d_rear,
+            d_forearm_d_wind: s.d_forearm_d_wind,
+        })
     }
 }
 
@@ -37,8 +83,6 @@ impl<B: BalancePose + ?Sized> BalancePose for alloc::boxed::Box<B> {
 pub struct FeedforwardSettings {
     /// Multiplier on ω_ff (1: the full inverse-statics rate).
     pub feedforward_gain: f64,
-    /// Half-width of the central difference over θ5 (rad).
-    pub difference_step: f64,
     /// 0 disables the wind estimate. Otherwise the controller integrates an equivalent
     /// tailwind force F̂ (N) from the measured offset, dF̂/dt = gain·δ (N/(m·s)), and
     /// feeds forward the rate of θ1*(θ5, F̂) as well.
@@ -49,7 +93,6 @@ impl Default for FeedforwardSettings {
     fn default() -> Self {
         FeedforwardSettings {
             feedforward_gain: 1.0,
-            difference_step: 1e-4,
             wind_estimate_gain: 0.0,
         }
     }
@@ -59,9 +102,6 @@ impl FeedforwardSettings {
     pub(crate) fn check(&self) -> Result<(), &'static str> {
         if !self.feedforward_gain.is_finite() {
             return Err("feedforward_gain must be finite");
-        }
-        if !(self.difference_step.is_finite() && self.difference_step > 0.0) {
-            return Err("difference_step must be > 0 rad");
         }
         if !(self.wind_estimate_gain.is_finite() && self.wind_estimate_gain >= 0.0) {
             return Err("wind_estimate_gain must be ≥ 0");
@@ -76,7 +116,6 @@ pub struct FeedforwardFuzzyPid<S: GainSchedule, B: BalancePose> {
     balance: B,
     settings: FeedforwardSettings,
     wind_estimate: f64,
-    prev_reference: Option<f64>,
     last_feedforward: f64,
 }
 
@@ -87,7 +126,6 @@ impl<S: GainSchedule, B: BalancePose> FeedforwardFuzzyPid<S, B> {
             balance,
             settings,
             wind_estimate: 0.0,
-            prev_reference: None,
             last_feedforward: 0.0,
         }
     }
@@ -104,29 +142,14 @@ impl<S: GainSchedule, B: BalancePose> FeedforwardFuzzyPid<S, B> {
     }
 
     fn feedforward(&mut self, m: &Measurement, rear_pitch: f64, rear_rate: f64) -> Option<f64> {
-        let h = self.settings.difference_step;
-        let w = self.wind_estimate;
-        if self.settings.wind_estimate_gain == 0.0 {
-            let up = self
-                .balance
-                .balancing_forearm_pitch(rear_pitch + h, w, 0.0)?;
-            let down = self
-                .balance
-                .balancing_forearm_pitch(rear_pitch - h, w, 0.0)?;
-            return Some((up - down) / (2.0 * h) * rear_rate);
+        let gain = self.settings.wind_estimate_gain;
+        // dF̂/dt: a positive offset is what a tailwind makes, so it integrates as one.
+        let wind_rate = gain * m.body_offset;
+        let b = self.balance.balance(rear_pitch, self.wind_estimate, 0.0)?;
+        if gain > 0.0 {
+            self.wind_estimate += wind_rate * m.dt;
         }
-        // With a moving estimate F̂ the reference depends on time through both θ5 and F̂:
-        // difference the reference itself between samples.
-        self.wind_estimate += self.settings.wind_estimate_gain * m.body_offset * m.dt;
-        let now = self
-            .balance
-            .balancing_forearm_pitch(rear_pitch, self.wind_estimate, 0.0)?;
-        let rate = match self.prev_reference {
-            Some(prev) => (now - prev) / m.dt,
-            None => 0.0,
-        };
-        self.prev_reference = Some(now);
-        Some(rate)
+        Some(b.d_forearm_d_rear * rear_rate + b.d_forearm_d_wind * wind_rate)
     }
 }
 
@@ -153,7 +176,6 @@ impl<S: GainSchedule, B: BalancePose> Controller for FeedforwardFuzzyPid<S, B> {
     fn reset(&mut self) {
         self.feedback.reset();
         self.wind_estimate = 0.0;
-        self.prev_reference = None;
         self.last_feedforward = 0.0;
     }
 }

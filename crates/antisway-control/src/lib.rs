@@ -36,13 +36,17 @@ mod feedforward;
 mod fuzzy_pid;
 mod hold;
 mod pid;
+mod schedule;
 
 pub use adrc::{Adrc, AdrcSettings};
 pub use config::{build, BuildParts, ConfigError, ControllerConfig, ControllerKind};
-pub use feedforward::{BalancePose, FeedforwardFuzzyPid, FeedforwardSettings};
+pub use feedforward::{
+    Balance, BalancePose, FeedforwardFuzzyPid, FeedforwardSettings, ModelBalance,
+};
 pub use fuzzy_pid::{FuzzyPid, FuzzyPidSettings, GainCorrection, GainSchedule, ZeroSchedule};
 pub use hold::Hold;
 pub use pid::{AntiWindup, Pid, PidGains, PidSettings, RateSource};
+pub use schedule::{EngineSchedule, ScheduleError};
 
 /// What a controller sees at one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -94,3 +94,23 @@ fn factory_reports_what_is_missing_or_wrong() {
         .is_ok());
     }
 }
+
+/// Every shipped controller file parses and builds for the paper robot.
+#[test]
+fn shipped_controller_files_parse_and_build() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../controllers");
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let c: ControllerConfig =
+            toml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        build_for_robot(&c, LIMITS, 1e-3, &antisway_model::Robot::paper(), 0.0, None)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        n += 1;
+    }
+    assert!(n >= 5, "{n} files");
+}

@@ -268,8 +268,12 @@ impl GainSchedule for ConstSchedule {
 /// θ1* = a·θ5: the balance of a plant δ = k·(θ1 − a·θ5).
 struct LinearBalance(f64);
 impl BalancePose for LinearBalance {
-    fn balancing_forearm_pitch(&mut self, rear: f64, _: f64, _: f64) -> Option<f64> {
-        Some(self.0 * rear)
+    fn balance(&mut self, rear: f64, _: f64, _: f64) -> Option<Balance> {
+        Some(Balance {
+            forearm_pitch: self.0 * rear,
+            d_forearm_d_rear: self.0,
+            d_forearm_d_wind: 0.0,
+        })
     }
 }
 
