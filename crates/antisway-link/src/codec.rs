@@ -85,7 +85,7 @@ pub fn decode(encoded: &[u8]) -> Result<Frame, DecodeError> {
         return Err(DecodeError::WrongVersion(body[0]));
     }
     match postcard::take_from_bytes::<Frame>(body) {
-        Ok((frame, rest)) if rest.is_empty() => Ok(frame),
+        Ok((frame, [])) => Ok(frame),
         _ => Err(DecodeError::Malformed),
     }
 }

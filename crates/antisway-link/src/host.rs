@@ -1,1 +1,638 @@
-//! (host: being written)
+//! The upper computer's loop (the paper's Fig. 14): telemetry in, δ = l8·sin β, the
+//! controller, the forearm-speed command out — at a fixed rate, with a watchdog on the
+//! telemetry's age, a safety monitor and a clean stop.
+//!
+//! - The controller runs once per *new* telemetry sample (its `dt` is the board-clock
+//!   time between samples), so it sees the same sample stream as in simulation; between
+//!   samples the last command is repeated (sample-and-hold), which also feeds the board's
+//!   watchdog.
+//! - Telemetry older than `stale_after` → the host commands `Hold` and freezes the
+//!   controller. When fresh telemetry returns the controller continues from its frozen
+//!   state, and its output is blended in from zero over `resume_ramp` (bumpless: the
+//!   joint speed has no step).
+//! - |β| or |δ| beyond its limit, a board that reports a latched safe-stop, telemetry
+//!   gone for `link_lost_after`, or `stop` (Ctrl-C) → `SafeStop` is sent (several times,
+//!   in case frames are lost) and the loop ends, saying why.
+
+use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use antisway_control::{Controller, Measurement};
+use serde::Serialize;
+
+use crate::board::RxCounts;
+use crate::codec::{encode, DecodeError, FrameDecoder, SeqTracker, MAX_ENCODED};
+use crate::protocol::*;
+use crate::stats::TimingSummary;
+use crate::transport::{Transport, TransportError};
+
+/// How the host loop runs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HostConfig {
+    /// Control-loop rate (Hz), 1–1000.
+    pub rate_hz: f64,
+    /// Stop after this long (s) of the session; `None`: until Ctrl-C or the board ends.
+    pub duration: Option<f64>,
+    /// Time constant of the first-order filter on the difference quotient of δ (s),
+    /// as in the simulator's sensing chain; 0: the raw difference quotient.
+    pub rate_filter_time: f64,
+    /// Telemetry older than this → command `Hold`.
+    pub stale_after: Duration,
+    /// Telemetry older than this → safe-stop and give up.
+    pub link_lost_after: Duration,
+    /// How long to wait for the board's `Hello`.
+    pub hello_timeout: Duration,
+    /// Blend-in time of the controller's output after a stale spell.
+    pub resume_ramp: Duration,
+    /// Safety monitor: largest |β| (rad).
+    pub max_swing_angle: f64,
+    /// Safety monitor: largest |δ| (m).
+    pub max_body_offset: f64,
+}
+
+impl Default for HostConfig {
+    fn default() -> Self {
+        HostConfig {
+            rate_hz: 100.0,
+            duration: None,
+            rate_filter_time: 0.0,
+            stale_after: Duration::from_millis(30),
+            link_lost_after: Duration::from_secs(2),
+            hello_timeout: Duration::from_secs(2),
+            resume_ramp: Duration::from_millis(100),
+            max_swing_angle: 20f64.to_radians(),
+            max_body_offset: 0.15,
+        }
+    }
+}
+
+impl HostConfig {
+    /// Checks the settings; the message names the field and what would be right.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.rate_hz.is_finite() && (1.0..=1000.0).contains(&self.rate_hz)) {
+            return Err(format!(
+                "rate {} Hz: must be within 1–1000 Hz",
+                self.rate_hz
+            ));
+        }
+        if !(self.rate_filter_time.is_finite() && self.rate_filter_time >= 0.0) {
+            return Err(format!(
+                "rate filter time {} s: must be zero or positive",
+                self.rate_filter_time
+            ));
+        }
+        if self.link_lost_after <= self.stale_after {
+            return Err(format!(
+                "link-lost time {:?} must be longer than the stale time {:?}",
+                self.link_lost_after, self.stale_after
+            ));
+        }
+        if !(self.max_swing_angle > 0.0 && self.max_body_offset > 0.0) {
+            return Err("safety limits must be positive".into());
+        }
+        if let Some(d) = self.duration {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(format!("duration {d} s: must be positive"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why the host loop ended.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Outcome {
+    /// Ran for the whole duration.
+    Completed,
+    /// Stopped by the user (Ctrl-C).
+    Interrupted,
+    /// The board speaks another protocol version.
+    VersionRefused {
+        /// The board's version.
+        board_version: u8,
+    },
+    /// The board never answered the hello.
+    NoAnswer,
+    /// Telemetry stopped for longer than the link-lost time.
+    LinkLost {
+        /// How long it had been silent (ms).
+        silent_ms: f64,
+    },
+    /// The safety monitor tripped.
+    SafetyStop {
+        /// What was beyond its limit.
+        reason: String,
+    },
+    /// The board reported a latched safe-stop the host did not ask for.
+    BoardSafeStopped {
+        /// Whether its watchdog did it.
+        watchdog: bool,
+    },
+}
+
+impl Outcome {
+    /// Whether this is a normal end.
+    pub fn is_ok(&self) -> bool {
+        matches!(self, Outcome::Completed | Outcome::Interrupted)
+    }
+}
+
+/// What the host did, written as JSON by `antisway hil --summary`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HostReport {
+    /// Why the loop ended.
+    pub outcome: Outcome,
+    /// Control cycles run.
+    pub cycles: u64,
+    /// Session time at the end (s).
+    pub host_time_s: f64,
+    /// Frames sent.
+    pub frames_sent: u64,
+    /// Telemetry frames accepted.
+    pub telemetry_accepted: u64,
+    /// Telemetry refused for non-finite or impossible values.
+    pub telemetry_out_of_range: u64,
+    /// Controller steps (one per new sample while fresh).
+    pub controller_steps: u64,
+    /// Fault reports received from the board.
+    pub fault_reports: u64,
+    /// What the decoder saw.
+    pub rx: RxCounts,
+    /// Times the telemetry went stale (→ hold).
+    pub stale_events: u64,
+    /// Cycles spent holding because of stale telemetry.
+    pub stale_cycles: u64,
+    /// Measured loop period: time between cycles (ms).
+    pub loop_period: TimingSummary,
+    /// Telemetry receipt → command sent (ms): the host's own computing delay.
+    pub reaction: TimingSummary,
+    /// Round trip: command sent → the board's telemetry says it was applied (ms).
+    pub command_round_trip: TimingSummary,
+    /// Largest |δ| seen (m).
+    pub peak_body_offset_m: f64,
+}
+
+/// The host's per-cycle CSV log header.
+pub const HOST_LOG_HEADER: &str = "host_time_s,board_time_s,telemetry_seq,telemetry_age_ms,swing_angle_rad,body_offset_m,forearm_pitch_rad,rear_pitch_rad,command_forearm_speed_rad_s,mode,stale,controlled,board_status,bad_frames";
+
+/// A snapshot for the status line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StatusLine {
+    /// Session time (s).
+    pub host_time_s: f64,
+    /// Latest δ (m).
+    pub body_offset_m: f64,
+    /// Last command (rad/s).
+    pub forearm_speed: f64,
+    /// Last mode sent.
+    pub mode: Mode,
+    /// Whether telemetry is stale now.
+    pub stale: bool,
+    /// Telemetry accepted so far.
+    pub telemetry_accepted: u64,
+    /// Refused frames so far.
+    pub bad_frames: u64,
+    /// Commands sent so far.
+    pub frames_sent: u64,
+}
+
+struct Link<'a> {
+    transport: &'a mut dyn Transport,
+    seq: u32,
+    sent: u64,
+    buf: [u8; MAX_ENCODED],
+}
+
+impl Link<'_> {
+    fn send(&mut self, message: Message) -> Result<u32, TransportError> {
+        self.seq = self.seq.wrapping_add(1);
+        let n = encode(&Frame::new(self.seq, message), &mut self.buf)
+            .expect("every message of the protocol fits a frame");
+        self.transport.send(&self.buf[..n])?;
+        self.sent += 1;
+        Ok(self.seq)
+    }
+
+    fn safe_stop(&mut self) -> Result<(), TransportError> {
+        // Three times, a few ms apart: a lost frame must not leave the joint running
+        // (the board's watchdog is the last line behind this).
+        for _ in 0..3 {
+            self.send(Message::Command(Command {
+                forearm_speed: 0.0,
+                mode: Mode::SafeStop,
+                telemetry_seq: 0,
+            }))?;
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        Ok(())
+    }
+}
+
+fn mode_label(m: Mode) -> &'static str {
+    match m {
+        Mode::Run => "run",
+        Mode::Hold => "hold",
+        Mode::SafeStop => "safe-stop",
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Sample {
+    seq: u32,
+    telemetry: Telemetry,
+    received: Instant,
+}
+
+/// Runs the host loop: hello, then control until the duration, `stop`, or a fault.
+/// `body_offset_of(β, θ1)` is the upper computer's δ (the paper: l8·sin β, with l8 the
+/// line–box distance at θ1). A cycle runs on each telemetry sample at least 0.75/rate
+/// newer (board clock) than the last one used, and — when none comes — on the host's
+/// own clock 1.5 periods after the previous cycle, so a silent board is noticed.
+/// Every cycle is logged to `log` (flushed each line); `on_status` is called about
+/// twice a second.
+pub fn run(
+    transport: &mut dyn Transport,
+    controller: &mut dyn Controller,
+    body_offset_of: &dyn Fn(f64, f64) -> f64,
+    config: &HostConfig,
+    mut log: Option<&mut dyn Write>,
+    stop: &AtomicBool,
+    on_status: &mut dyn FnMut(&StatusLine),
+) -> Result<HostReport, HostError> {
+    config.validate().map_err(HostError::Config)?;
+    let period = Duration::from_secs_f64(1.0 / config.rate_hz);
+    let mut link = Link {
+        transport,
+        seq: 0,
+        sent: 0,
+        buf: [0; MAX_ENCODED],
+    };
+    let mut decoder = FrameDecoder::new();
+    let mut seqs = SeqTracker::default();
+    let mut rx = [0u8; 2048];
+    let mut report = HostReport {
+        outcome: Outcome::Completed,
+        cycles: 0,
+        host_time_s: 0.0,
+        frames_sent: 0,
+        telemetry_accepted: 0,
+        telemetry_out_of_range: 0,
+        controller_steps: 0,
+        fault_reports: 0,
+        rx: RxCounts::default(),
+        stale_events: 0,
+        stale_cycles: 0,
+        loop_period: TimingSummary::default(),
+        reaction: TimingSummary::default(),
+        command_round_trip: TimingSummary::default(),
+        peak_body_offset_m: 0.0,
+    };
+    if let Some(log) = log.as_deref_mut() {
+        writeln!(log, "{HOST_LOG_HEADER}")
+            .and_then(|_| log.flush())
+            .map_err(HostError::Log)?;
+    }
+
+    // Hello: repeat every 100 ms until the board answers.
+    let hello_start = Instant::now();
+    let mut last_hello: Option<Instant> = None;
+    let board_ready = 'hello: loop {
+        if stop.load(Ordering::Relaxed) {
+            report.outcome = Outcome::Interrupted;
+            break 'hello false;
+        }
+        let now = Instant::now();
+        if now - hello_start > config.hello_timeout {
+            report.outcome = Outcome::NoAnswer;
+            break 'hello false;
+        }
+        if last_hello.is_none_or(|t| now - t >= Duration::from_millis(100)) {
+            link.send(Message::Hello {
+                protocol_version: PROTOCOL_VERSION,
+                role: Role::Host,
+            })?;
+            last_hello = Some(now);
+        }
+        let n = link.transport.recv(&mut rx, Duration::from_millis(5))?;
+        let mut frames = Vec::new();
+        decoder.feed(&rx[..n], |r| frames.push(r));
+        for r in frames {
+            match r {
+                Ok(Frame {
+                    seq,
+                    message:
+                        Message::Hello {
+                            protocol_version,
+                            role: Role::Board,
+                        },
+                    ..
+                }) => {
+                    if protocol_version != PROTOCOL_VERSION {
+                        report.outcome = Outcome::VersionRefused {
+                            board_version: protocol_version,
+                        };
+                        break 'hello false;
+                    }
+                    seqs.accept(seq);
+                    break 'hello true;
+                }
+                Err(DecodeError::WrongVersion(v)) => {
+                    report.outcome = Outcome::VersionRefused { board_version: v };
+                    break 'hello false;
+                }
+                _ => {}
+            }
+        }
+    };
+    if !board_ready {
+        report.frames_sent = link.sent;
+        report.rx = RxCounts::from_stats(decoder.stats(), seqs);
+        return Ok(report);
+    }
+
+    let start = Instant::now();
+    let min_sample_gap = 0.75 / config.rate_hz;
+    let mut latest: Option<Sample> = None;
+    let mut used_board_time: Option<f64> = None;
+    let mut prev_offset: Option<f64> = None;
+    let mut prev_rear: Option<f64> = None;
+    let mut rate_estimate = 0.0_f64;
+    let mut command = 0.0_f64;
+    let mut stale = false;
+    let mut resume_at: Option<Instant> = None;
+    let mut sent_at: std::collections::VecDeque<(u32, Instant)> = Default::default();
+    let mut periods = Vec::new();
+    let mut reactions = Vec::new();
+    let mut round_trips = Vec::new();
+    let mut last_cycle = start;
+    let mut last_status = start;
+    let mut cycle: u64 = 0;
+    let mut body_offset = 0.0_f64;
+    let mut outcome = Outcome::Completed;
+    'run: loop {
+        // 1. Wait for a sample to act on, or for the fallback tick.
+        let fallback = last_cycle + period.mul_f64(1.5);
+        let mut fresh: Option<Sample> = None;
+        loop {
+            if stop.load(Ordering::Relaxed) {
+                outcome = Outcome::Interrupted;
+                break 'run;
+            }
+            let now = Instant::now();
+            if now >= fallback {
+                break;
+            }
+            let n = link
+                .transport
+                .recv(&mut rx, (fallback - now).min(Duration::from_millis(20)))?;
+            let mut frames = Vec::new();
+            decoder.feed(&rx[..n], |r| frames.push(r));
+            for r in frames {
+                let Ok(frame) = r else { continue };
+                if !seqs.accept(frame.seq) {
+                    continue;
+                }
+                match frame.message {
+                    Message::Telemetry(t) => {
+                        let plausible = t.swing_angle.is_finite()
+                            && t.forearm_pitch.is_finite()
+                            && t.rear_pitch.is_finite()
+                            && (t.swing_angle as f64).abs() < std::f64::consts::FRAC_PI_2;
+                        if !plausible {
+                            report.telemetry_out_of_range += 1;
+                            continue;
+                        }
+                        report.telemetry_accepted += 1;
+                        let received = Instant::now();
+                        while let Some(&(s, at)) = sent_at.front() {
+                            if s.wrapping_sub(t.last_command_seq) as i32 > 0 {
+                                break;
+                            }
+                            sent_at.pop_front();
+                            if s == t.last_command_seq {
+                                round_trips.push((received - at).as_secs_f64());
+                            }
+                        }
+                        let sample = Sample {
+                            seq: frame.seq,
+                            telemetry: t,
+                            received,
+                        };
+                        latest = Some(sample);
+                        let bt = t.board_time_us as f64 * 1e-6;
+                        if used_board_time.is_none_or(|u| bt - u >= min_sample_gap) {
+                            fresh = Some(sample);
+                        }
+                    }
+                    Message::FaultReport(_) => report.fault_reports += 1,
+                    _ => {}
+                }
+            }
+            if fresh.is_some() {
+                break;
+            }
+        }
+        let now = Instant::now();
+        periods.push((now - last_cycle).as_secs_f64());
+        last_cycle = if fresh.is_some() { now } else { fallback };
+        let host_time = (now - start).as_secs_f64();
+        if config.duration.is_some_and(|d| host_time >= d) {
+            break 'run;
+        }
+
+        // 2. Age of the newest telemetry (before any: since the hello).
+        let age = latest.map_or(now - start, |s| now - s.received);
+        if age > config.link_lost_after {
+            outcome = Outcome::LinkLost {
+                silent_ms: age.as_secs_f64() * 1e3,
+            };
+            break 'run;
+        }
+        let was_stale = stale;
+        stale = age > config.stale_after;
+        if stale && !was_stale {
+            report.stale_events += 1;
+        }
+        let resuming = was_stale && !stale;
+        if resuming {
+            resume_at = Some(now);
+        }
+
+        // 3. Safety, then control on a fresh sample.
+        if let Some(s) = latest {
+            let t = s.telemetry;
+            if t.status.has(Status::SAFE_STOPPED) {
+                outcome = Outcome::BoardSafeStopped {
+                    watchdog: t.status.has(Status::WATCHDOG_TRIPPED),
+                };
+                break 'run;
+            }
+            let swing = t.swing_angle as f64;
+            body_offset = body_offset_of(swing, t.forearm_pitch as f64);
+            report.peak_body_offset_m = report.peak_body_offset_m.max(body_offset.abs());
+            if swing.abs() > config.max_swing_angle {
+                outcome = Outcome::SafetyStop {
+                    reason: format!(
+                        "swing angle {:.2}° beyond the limit {:.2}°",
+                        swing.to_degrees(),
+                        config.max_swing_angle.to_degrees()
+                    ),
+                };
+                break 'run;
+            }
+            if !body_offset.is_finite() || body_offset.abs() > config.max_body_offset {
+                outcome = Outcome::SafetyStop {
+                    reason: format!(
+                        "body offset {:.1} mm beyond the limit {:.1} mm",
+                        body_offset * 1e3,
+                        config.max_body_offset * 1e3
+                    ),
+                };
+                break 'run;
+            }
+        }
+        if let (Some(s), false) = (fresh, stale) {
+            let t = s.telemetry;
+            let board_time = t.board_time_us as f64 * 1e-6;
+            let rear = t.rear_pitch as f64;
+            let gap = used_board_time.map_or(0.0, |u| board_time - u);
+            // After a hold the controller continues as if no time had passed (its state
+            // was frozen); otherwise dt is the board-clock time between samples.
+            let dt = if gap <= 0.0 || resuming {
+                1.0 / config.rate_hz
+            } else {
+                gap
+            };
+            // δ rate: the simulator's sensing chain, a filtered difference quotient.
+            let (rate, rear_rate) = match (prev_offset, prev_rear) {
+                (Some(d), Some(r)) if gap > 0.0 => {
+                    let raw = (body_offset - d) / gap;
+                    let a = gap / (config.rate_filter_time + gap);
+                    rate_estimate += a * (raw - rate_estimate);
+                    (rate_estimate, (rear - r) / gap)
+                }
+                _ => (0.0, 0.0),
+            };
+            let m = Measurement {
+                time: board_time,
+                dt,
+                body_offset,
+                body_offset_rate: rate,
+                forearm_pitch: t.forearm_pitch as f64,
+                rear_pitch: Some((rear, rear_rate)),
+            };
+            let c = controller.step(&m);
+            report.controller_steps += 1;
+            command = if c.forearm_speed.is_finite() {
+                c.forearm_speed
+            } else {
+                0.0
+            };
+            prev_offset = Some(body_offset);
+            prev_rear = Some(rear);
+            used_board_time = Some(board_time);
+        }
+        let mut mode = if stale || latest.is_none() {
+            Mode::Hold
+        } else {
+            Mode::Run
+        };
+        if stale {
+            report.stale_cycles += 1;
+        }
+        let mut out = if mode == Mode::Run { command } else { 0.0 };
+        if let Some(r) = resume_at {
+            let k = (now - r).as_secs_f64() / config.resume_ramp.as_secs_f64().max(1e-9);
+            if k < 1.0 {
+                out *= k.max(0.0);
+            } else {
+                resume_at = None;
+            }
+        }
+        if !out.is_finite() {
+            out = 0.0;
+            mode = Mode::Hold;
+        }
+
+        // 4. Out: the command answers the sample it was computed from.
+        let answers = fresh.or(latest).map_or(0, |s| s.seq);
+        let seq = link.send(Message::Command(Command {
+            forearm_speed: out as f32,
+            mode,
+            telemetry_seq: answers,
+        }))?;
+        let sent = Instant::now();
+        if let Some(s) = fresh {
+            reactions.push((sent - s.received).as_secs_f64());
+        }
+        sent_at.push_back((seq, sent));
+        if sent_at.len() > 4096 {
+            sent_at.pop_front();
+        }
+        cycle += 1;
+        report.cycles = cycle;
+        report.host_time_s = host_time;
+
+        let bad = decoder.stats().bad_frames();
+        if let Some(log) = log.as_deref_mut() {
+            let (bt, sq, agems, sw, p1, p5, st) = match latest {
+                Some(s) => (
+                    format!("{:.6}", s.telemetry.board_time_us as f64 * 1e-6),
+                    s.seq.to_string(),
+                    format!("{:.3}", (now - s.received).as_secs_f64() * 1e3),
+                    format!("{:.9}", s.telemetry.swing_angle),
+                    format!("{:.9}", s.telemetry.forearm_pitch),
+                    format!("{:.9}", s.telemetry.rear_pitch),
+                    s.telemetry.status.0.to_string(),
+                ),
+                None => Default::default(),
+            };
+            writeln!(
+                log,
+                "{host_time:.6},{bt},{sq},{agems},{sw},{body_offset:.9},{p1},{p5},{out:.6},{},{},{},{st},{bad}",
+                mode_label(mode),
+                stale as u8,
+                fresh.is_some() as u8,
+            )
+            .and_then(|_| log.flush())
+            .map_err(HostError::Log)?;
+        }
+        if now - last_status >= Duration::from_millis(500) {
+            last_status = now;
+            on_status(&StatusLine {
+                host_time_s: host_time,
+                body_offset_m: body_offset,
+                forearm_speed: out,
+                mode,
+                stale,
+                telemetry_accepted: report.telemetry_accepted,
+                bad_frames: bad,
+                frames_sent: link.sent,
+            });
+        }
+    }
+    link.safe_stop()?;
+    report.outcome = outcome;
+    report.frames_sent = link.sent;
+    report.rx = RxCounts::from_stats(decoder.stats(), seqs);
+    report.loop_period = TimingSummary::from_seconds(&periods);
+    report.reaction = TimingSummary::from_seconds(&reactions);
+    report.command_round_trip = TimingSummary::from_seconds(&round_trips);
+    Ok(report)
+}
+
+/// Why the host loop could not run at all.
+#[derive(Debug, thiserror::Error)]
+pub enum HostError {
+    /// A setting is out of range.
+    #[error("host configuration: {0}")]
+    Config(String),
+    /// The transport failed.
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    /// The log could not be written.
+    #[error("host log: {0}")]
+    Log(std::io::Error),
+}

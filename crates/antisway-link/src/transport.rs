@@ -64,6 +64,9 @@ fn is_timeout(e: &io::Error) -> bool {
 pub struct SerialTransport {
     port: serialport::TTYPort,
     name: String,
+    /// The master end of a pseudo-terminal: a hang-up there means "no host has the
+    /// slave open right now", not a broken device.
+    pty_master: bool,
 }
 
 impl SerialTransport {
@@ -79,30 +82,30 @@ impl SerialTransport {
         Ok(SerialTransport {
             port,
             name: format!("serial {path} @ {baud_rate} baud"),
+            pty_master: false,
         })
     }
 
     /// Wraps an already open port, e.g. the master end of a pseudo-terminal pair.
     pub fn from_port(port: serialport::TTYPort, name: String) -> Self {
-        SerialTransport { port, name }
+        SerialTransport {
+            port,
+            name,
+            pty_master: false,
+        }
     }
 
     /// Creates a pseudo-terminal pair: returns the transport on the master end, the slave
     /// end (keep it open: with no slave open the master reads fail) and the slave's path
     /// for the other process to open as if it were a serial device.
     pub fn pty_pair() -> Result<(Self, serialport::TTYPort, String), TransportError> {
-        let (master, mut slave) =
+        let (master, slave) =
             serialport::TTYPort::pair().map_err(|source| TransportError::Serial {
                 path: "pseudo-terminal pair".to_string(),
                 source,
             })?;
-        // The other process must be able to open the slave too.
-        slave
-            .set_exclusive(false)
-            .map_err(|source| TransportError::Serial {
-                path: "pseudo-terminal slave".to_string(),
-                source,
-            })?;
+        // The slave is opened without TIOCEXCL or flock, so another process can open it
+        // by path (and take the exclusive lock itself, as a host does).
         let path = slave
             .name()
             .ok_or_else(|| TransportError::Io {
@@ -111,7 +114,9 @@ impl SerialTransport {
             })?
             .to_string();
         let name = format!("pty master (slave {path})");
-        Ok((SerialTransport::from_port(master, name), slave, path))
+        let mut t = SerialTransport::from_port(master, name);
+        t.pty_master = true;
+        Ok((t, slave, path))
     }
 }
 
@@ -130,6 +135,10 @@ impl Transport for SerialTransport {
         match self.port.read(buf) {
             Ok(n) => Ok(n),
             Err(e) if is_timeout(&e) => Ok(0),
+            Err(e) if self.pty_master && e.kind() == io::ErrorKind::BrokenPipe => {
+                std::thread::sleep(timeout);
+                Ok(0)
+            }
             Err(e) => Err(TransportError::Io {
                 what: "serial read",
                 source: e,
@@ -147,7 +156,19 @@ pub struct UdpTransport {
     socket: UdpSocket,
     peer: Option<SocketAddr>,
     learn_peer: bool,
-    last_timeout: Option<Duration>,
+}
+
+/// Waits until `fd` is readable or `timeout` passes. ppoll, not SO_RCVTIMEO: the socket
+/// timeout counts in scheduler ticks (4 ms here), far too coarse for a 1 kHz loop.
+fn wait_readable(fd: std::os::fd::BorrowedFd<'_>, timeout: Duration) -> io::Result<bool> {
+    use nix::poll::{ppoll, PollFd, PollFlags};
+    let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
+    let spec = nix::sys::time::TimeSpec::from_duration(timeout);
+    match ppoll(&mut fds, Some(spec), None) {
+        Ok(n) => Ok(n > 0),
+        Err(nix::errno::Errno::EINTR) => Ok(false),
+        Err(e) => Err(io::Error::from(e)),
+    }
 }
 
 impl UdpTransport {
@@ -159,22 +180,26 @@ impl UdpTransport {
             "[::]:0".parse().expect("literal address")
         };
         let socket = UdpSocket::bind(local).map_err(io_err("udp bind"))?;
+        socket
+            .set_nonblocking(true)
+            .map_err(io_err("udp set non-blocking"))?;
         Ok(UdpTransport {
             socket,
             peer: Some(board),
             learn_peer: false,
-            last_timeout: None,
         })
     }
 
     /// Board side: listens at `addr` (port 0: any free port, see [`Self::local_addr`]).
     pub fn bind(addr: SocketAddr) -> Result<Self, TransportError> {
         let socket = UdpSocket::bind(addr).map_err(io_err("udp bind"))?;
+        socket
+            .set_nonblocking(true)
+            .map_err(io_err("udp set non-blocking"))?;
         Ok(UdpTransport {
             socket,
             peer: None,
             learn_peer: true,
-            last_timeout: None,
         })
     }
 
@@ -201,20 +226,11 @@ impl Transport for UdpTransport {
     }
 
     fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
-        if self.last_timeout != Some(timeout) {
-            if timeout.is_zero() {
-                self.socket
-                    .set_nonblocking(true)
-                    .map_err(io_err("udp set non-blocking"))?;
-            } else {
-                self.socket
-                    .set_nonblocking(false)
-                    .map_err(io_err("udp set blocking"))?;
-                self.socket
-                    .set_read_timeout(Some(timeout))
-                    .map_err(io_err("udp set timeout"))?;
-            }
-            self.last_timeout = Some(timeout);
+        use std::os::fd::AsFd;
+        if !timeout.is_zero()
+            && !wait_readable(self.socket.as_fd(), timeout).map_err(io_err("udp poll"))?
+        {
+            return Ok(0);
         }
         match self.socket.recv_from(buf) {
             Ok((n, from)) => {

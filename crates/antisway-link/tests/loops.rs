@@ -1,0 +1,363 @@
+//! The board and host loops in one process (two threads) over UDP loopback and over a
+//! pseudo-terminal pair, against a small test plant and controller. The two-process runs
+//! with the real simulator and controllers are in crates/antisway/tests/link_*.rs.
+
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+use antisway_control::{Command, Controller, Measurement};
+use antisway_link::board::{self, BoardConfig, FaultConfig, Plant, Sensors};
+use antisway_link::host::{self, HostConfig, Outcome};
+use antisway_link::transport::{SerialTransport, Transport, UdpTransport};
+
+const ARM: f64 = 0.5;
+
+/// A damped pendulum pushed by a rear-arm ramp and pulled back by the forearm pitch.
+#[derive(Clone)]
+struct TestPlant {
+    t: f64,
+    swing: f64,
+    swing_rate: f64,
+    forearm: f64,
+}
+
+impl TestPlant {
+    fn new() -> Self {
+        TestPlant {
+            t: 0.0,
+            swing: 0.0,
+            swing_rate: 0.0,
+            forearm: 0.0,
+        }
+    }
+    fn rear(&self) -> f64 {
+        0.2 * (self.t / 2.0).min(1.0)
+    }
+}
+
+impl Plant for TestPlant {
+    fn time(&self) -> f64 {
+        self.t
+    }
+    fn advance(&mut self, dt: f64, forearm_speed: f64) {
+        let n = 10;
+        let h = dt / n as f64;
+        for _ in 0..n {
+            let w0 = 2.0 * std::f64::consts::PI * 0.6;
+            let acc = -w0 * w0 * (self.swing - 0.3 * self.rear() + 0.5 * self.forearm)
+                - 2.0 * 0.2 * w0 * self.swing_rate;
+            self.swing_rate += h * acc;
+            self.swing += h * self.swing_rate;
+            self.forearm += h * forearm_speed;
+            self.t += h;
+        }
+        // Keep the clock on the tick grid.
+        self.t = (self.t / dt).round() * dt;
+    }
+    fn sensors(&self) -> Sensors {
+        Sensors {
+            swing_angle: self.swing,
+            forearm_pitch: self.forearm,
+            rear_pitch: self.rear(),
+            at_angle_limit: false,
+        }
+    }
+    fn body_offset(&self) -> f64 {
+        ARM * self.swing.sin()
+    }
+}
+
+/// Proportional-integral on δ (ω = Kp·δ + Ki∫δ), clipped.
+struct TestController {
+    integral: f64,
+}
+
+impl Controller for TestController {
+    fn step(&mut self, m: &Measurement) -> Command {
+        self.integral += m.body_offset * m.dt;
+        Command {
+            forearm_speed: (4.0 * m.body_offset + 8.0 * self.integral).clamp(-0.5, 0.5),
+            fault: None,
+        }
+    }
+    fn reset(&mut self) {
+        self.integral = 0.0;
+    }
+}
+
+/// Offline: the same plant and controller with zero-delay sample-and-hold, f32 sensing.
+fn offline(rate: f64, duration: f64) -> Vec<f64> {
+    let mut p = TestPlant::new();
+    let mut c = TestController { integral: 0.0 };
+    let mut trace = Vec::new();
+    let n = (duration * rate).round() as usize;
+    for _ in 0..n {
+        trace.push(p.body_offset());
+        let s = p.sensors();
+        let m = Measurement {
+            time: p.t,
+            dt: 1.0 / rate,
+            body_offset: ARM * (s.swing_angle as f32 as f64).sin(),
+            body_offset_rate: 0.0,
+            forearm_pitch: s.forearm_pitch,
+            rear_pitch: None,
+        };
+        let w = c.step(&m).forearm_speed;
+        p.advance(1.0 / rate, w as f32 as f64);
+    }
+    trace
+}
+
+fn board_log_offsets(log: &[u8]) -> Vec<(f64, f64, String)> {
+    String::from_utf8_lossy(log)
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (
+                f[0].parse().unwrap(),
+                f[1].parse().unwrap(),
+                f[6].to_string(),
+            )
+        })
+        .collect()
+}
+
+fn run_pair(
+    mut board_side: Box<dyn Transport>,
+    mut host_side: Box<dyn Transport>,
+    board_cfg: BoardConfig,
+    host_cfg: HostConfig,
+) -> (board::BoardReport, Vec<u8>, host::HostReport) {
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    let s2 = stop.clone();
+    let b = std::thread::spawn(move || {
+        let mut plant = TestPlant::new();
+        let mut log = Vec::new();
+        let r = board::run(
+            board_side.as_mut(),
+            &mut plant,
+            &board_cfg,
+            Some(&mut log),
+            &s2,
+        )
+        .unwrap();
+        (r, log)
+    });
+    let mut c = TestController { integral: 0.0 };
+    let h = host::run(
+        host_side.as_mut(),
+        &mut c,
+        &|beta, _| ARM * beta.sin(),
+        &host_cfg,
+        None,
+        &AtomicBool::new(false),
+        &mut |_| {},
+    )
+    .unwrap();
+    let (r, log) = b.join().unwrap();
+    (r, log, h)
+}
+
+fn udp_pair() -> (Box<dyn Transport>, Box<dyn Transport>) {
+    let board = UdpTransport::bind("127.0.0.1:0".parse().unwrap()).unwrap();
+    let addr = board.local_addr().unwrap();
+    let host = UdpTransport::connect(addr).unwrap();
+    (Box::new(board), Box::new(host))
+}
+
+fn cfgs(rate: f64, duration: f64) -> (BoardConfig, HostConfig) {
+    let b = BoardConfig {
+        tick_rate_hz: rate,
+        telemetry_every: 1,
+        duration: Some(duration),
+        wait_for_host: Some(Duration::from_secs(5)),
+        ..BoardConfig::default()
+    };
+    // The host stops first (its Ctrl-C path: safe-stop), the board runs on to its end.
+    let h = HostConfig {
+        rate_hz: rate,
+        duration: Some(duration - 0.2),
+        ..HostConfig::default()
+    };
+    (b, h)
+}
+
+#[test]
+fn udp_loop_follows_the_offline_run_when_every_answer_is_in_time() {
+    let (bs, hs) = udp_pair();
+    let (b, h) = cfgs(200.0, 2.0);
+    let (br, log, hr) = run_pair(bs, hs, b, h);
+    assert_eq!(hr.outcome, Outcome::Completed);
+    assert_eq!(br.ticks, 400);
+    assert_eq!(br.rx.bad_frames, 0);
+    assert_eq!(
+        br.final_mode,
+        Some(board::BoardMode::SafeStopCommanded),
+        "host's last word"
+    );
+    // Compare while the host was in charge.
+    let trace: Vec<_> = board_log_offsets(&log)
+        .into_iter()
+        .filter(|r| r.0 < 1.75)
+        .collect();
+    let off = offline(200.0, 1.75);
+    assert_eq!(trace.len(), off.len());
+    // Ticks whose answer came in time reproduce the offline run exactly (up to f32 on
+    // the wire); a late one shifts the rest by one tick's worth, so bound the worst.
+    let worst = trace
+        .iter()
+        .zip(&off)
+        .map(|(a, b)| (a.1 - b).abs())
+        .fold(0.0, f64::max);
+    let peak = off.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    eprintln!(
+        "late answers {}, worst difference {worst:e} m, peak {peak:e} m",
+        br.late_answers
+    );
+    assert!(peak > 0.01, "the test plant must actually swing ({peak})");
+    if br.late_answers == 0 {
+        assert!(
+            worst < 1e-6 * peak.max(1e-3) + 1e-7,
+            "worst {worst} with no late answer"
+        );
+    } else {
+        assert!(
+            worst < 0.05 * peak,
+            "worst {worst} with {} late answers",
+            br.late_answers
+        );
+    }
+    assert!(hr.controller_steps >= 355, "{}", hr.controller_steps);
+}
+
+#[test]
+fn pty_loop_runs_and_counts_corrupted_frames() {
+    let (master, _slave, path) = SerialTransport::pty_pair().unwrap();
+    let host_side = SerialTransport::open(&path, 115_200).unwrap();
+    let (mut b, h) = cfgs(200.0, 1.5);
+    b.faults = FaultConfig {
+        corrupt_pct: 10.0,
+        seed: 7,
+        ..FaultConfig::default()
+    };
+    let (br, _log, hr) = run_pair(Box::new(master), Box::new(host_side), b, h);
+    assert_eq!(hr.outcome, Outcome::Completed);
+    assert!(br.corrupted >= 10, "10 % of ~300 frames: {}", br.corrupted);
+    assert!(
+        hr.rx.bad_frames >= br.corrupted / 2,
+        "host refused {} of {}",
+        hr.rx.bad_frames,
+        br.corrupted
+    );
+    // Every frame sent while the host listened was either accepted or refused.
+    assert!(hr.telemetry_accepted + br.corrupted >= 255, "{hr:?}");
+}
+
+#[test]
+fn silent_board_makes_the_host_hold_and_resume() {
+    let (bs, hs) = udp_pair();
+    let (mut b, h) = cfgs(200.0, 2.0);
+    b.faults = FaultConfig {
+        pause_at: Some(0.8),
+        pause_for: Duration::from_millis(300),
+        ..FaultConfig::default()
+    };
+    let (br, log, hr) = run_pair(bs, hs, b, h);
+    assert_eq!(hr.stale_events, 1, "{hr:?}");
+    assert!(hr.stale_cycles >= 5);
+    assert!(
+        br.watchdog_trips.is_empty(),
+        "the host kept feeding the watchdog"
+    );
+    let t = board_log_offsets(&log);
+    let held: Vec<_> = t.iter().filter(|r| r.2 == "hold").collect();
+    assert!(!held.is_empty());
+    assert!(
+        held.first().unwrap().0 < 0.8 + 0.05,
+        "hold within 50 ms of the gap: {}",
+        held[0].0
+    );
+    let after: Vec<_> = t.iter().filter(|r| r.0 > 1.2 && r.0 < 1.75).collect();
+    assert!(after.iter().all(|r| r.2 == "run"), "resumed after the gap");
+}
+
+#[test]
+fn board_safe_stops_when_the_host_goes_away() {
+    let (mut bs, mut hs) = udp_pair();
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    let s2 = stop.clone();
+    let b = std::thread::spawn(move || {
+        let mut plant = TestPlant::new();
+        let cfg = BoardConfig {
+            tick_rate_hz: 200.0,
+            telemetry_every: 1,
+            duration: Some(1.0),
+            ..BoardConfig::default()
+        };
+        board::run(bs.as_mut(), &mut plant, &cfg, None, &s2).unwrap()
+    });
+    // A host that says hello, sends a few Run commands and then dies silently.
+    use antisway_link::codec::encode;
+    use antisway_link::protocol::*;
+    let mut buf = [0u8; 64];
+    let n = encode(
+        &Frame::new(
+            1,
+            Message::Hello {
+                protocol_version: PROTOCOL_VERSION,
+                role: Role::Host,
+            },
+        ),
+        &mut buf,
+    )
+    .unwrap();
+    hs.send(&buf[..n]).unwrap();
+    for k in 0..20u32 {
+        std::thread::sleep(Duration::from_millis(5));
+        let c = Command {
+            forearm_speed: 0.01,
+            mode: Mode::Run,
+            telemetry_seq: 0,
+        };
+        let n = encode(&Frame::new(2 + k, Message::Command(c)), &mut buf).unwrap();
+        hs.send(&buf[..n]).unwrap();
+    }
+    let r = b.join().unwrap();
+    assert_eq!(r.watchdog_trips.len(), 1);
+    assert!(
+        r.watchdog_trips[0].command_age_ms <= 100.0 + 5.0 + 2.0,
+        "{:?}",
+        r.watchdog_trips
+    );
+    assert_eq!(r.final_mode, Some(board::BoardMode::SafeStopWatchdog));
+}
+
+#[test]
+fn board_of_another_version_is_refused_by_name() {
+    let (bs, hs) = udp_pair();
+    let (mut b, h) = cfgs(200.0, 0.5);
+    b.faults.protocol_version = 9;
+    b.wait_for_host = Some(Duration::from_secs(1));
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    let mut bs = bs;
+    let bt = std::thread::spawn(move || {
+        let mut plant = TestPlant::new();
+        let _ = board::run(bs.as_mut(), &mut plant, &b, None, &stop);
+    });
+    let mut hs = hs;
+    let mut c = TestController { integral: 0.0 };
+    let r = host::run(
+        hs.as_mut(),
+        &mut c,
+        &|b, _| ARM * b.sin(),
+        &h,
+        None,
+        &AtomicBool::new(false),
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(r.outcome, Outcome::VersionRefused { board_version: 9 });
+    assert_eq!(r.controller_steps, 0);
+    bt.join().unwrap();
+}
