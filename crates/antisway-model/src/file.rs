@@ -120,10 +120,10 @@ impl RobotFile {
 #[derive(Debug, thiserror::Error)]
 pub enum RobotFileError {
     /// Not valid TOML, a missing or misspelt field, or a value of the wrong type.
-    #[error("robot file: {0}")]
+    #[error(transparent)]
     Parse(#[from] toml::de::Error),
     /// Parsed, but a value is out of range.
-    #[error("robot file: {0}")]
+    #[error(transparent)]
     Invalid(#[from] crate::RobotError),
 }
 

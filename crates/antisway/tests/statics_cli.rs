@@ -1,0 +1,198 @@
+//! `antisway statics` and `antisway robot check`: outputs agree with the library, bad input
+//! exits non-zero with a message naming the problem.
+use antisway_model::Robot;
+use std::process::Command;
+
+fn antisway(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_antisway"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .expect("run antisway");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (ok, out, err) = antisway(args);
+    assert!(ok, "{err}");
+    serde_json::from_str(&out).expect("JSON output")
+}
+
+#[test]
+fn statics_json_matches_the_library() {
+    let v = json(&[
+        "statics",
+        "--forearm-pitch",
+        "-5",
+        "--rear-pitch",
+        "25",
+        "--wind-force",
+        "7",
+        "--friction-torque",
+        "0.5",
+        "--robot",
+        "robots/paper.toml",
+        "--json",
+    ]);
+    let e = Robot::paper()
+        .static_equilibrium((-5f64).to_radians(), 25f64.to_radians(), 7.0, 0.5, 0.0)
+        .unwrap();
+    assert_eq!(v["body_offset_m"].as_f64().unwrap(), e.body_offset);
+    assert_eq!(
+        v["l8_box_distance_m"].as_f64().unwrap(),
+        e.geometry.box_distance
+    );
+    let check = v["eq9_bracketing_body_offset_m"].as_f64().unwrap();
+    assert!((check - e.body_offset).abs() < 1e-12);
+}
+
+#[test]
+fn solve_forearm_gives_zero_offset() {
+    let v = json(&[
+        "statics",
+        "--solve-forearm",
+        "--rear-pitch",
+        "30",
+        "--wind-force",
+        "-10",
+        "--json",
+    ]);
+    assert!(v["check_body_offset_m"].as_f64().unwrap().abs() < 1e-12);
+    let t1 = v["forearm_pitch_rad"].as_f64().unwrap();
+    let lib = Robot::paper()
+        .forearm_pitch_for_zero_offset(30f64.to_radians(), -10.0, 0.0, 0.0, 0.0)
+        .unwrap();
+    assert!((t1 - lib).abs() < 1e-12);
+}
+
+#[test]
+fn wind_speed_uses_eq12_with_the_box_area() {
+    let v = json(&[
+        "statics",
+        "--forearm-pitch",
+        "0",
+        "--rear-pitch",
+        "0",
+        "--wind-speed",
+        "10",
+        "--json",
+    ]);
+    let f = v["wind_force_n"].as_f64().unwrap();
+    assert!((f - 0.5 * 1.225 * 0.168 * 100.0).abs() < 1e-12, "{f}");
+}
+
+#[test]
+fn sweep_prints_one_row_per_step() {
+    let (ok, out, err) = antisway(&[
+        "statics",
+        "--forearm-pitch",
+        "0",
+        "--rear-sweep",
+        "0:40:10",
+        "--wind-force",
+        "-10,0,10",
+    ]);
+    assert!(ok, "{err}");
+    let rows: Vec<&str> = out.lines().filter(|l| l.starts_with("| ")).collect();
+    assert_eq!(rows.len(), 6, "{out}"); // header + 5 rows
+    assert!(
+        rows[1].starts_with("| 0 | -39.30 | 0.00 | 39.30 |"),
+        "{out}"
+    );
+}
+
+#[test]
+fn out_of_domain_input_fails_with_a_message() {
+    for (args, needle) in [
+        (
+            vec!["statics", "--forearm-pitch", "90", "--rear-pitch", "0"],
+            "forearm_pitch",
+        ),
+        (vec!["statics", "--rear-pitch", "0"], "--forearm-pitch"),
+        (
+            vec!["statics", "--forearm-pitch", "0", "--rear-pitch", "NaN"],
+            "--rear-pitch",
+        ),
+        (
+            vec![
+                "statics",
+                "--forearm-pitch",
+                "0",
+                "--rear-pitch",
+                "0",
+                "--friction-torque",
+                "1000",
+            ],
+            "no rest pose",
+        ),
+        (
+            vec![
+                "statics",
+                "--solve-forearm",
+                "--rear-pitch",
+                "50",
+                "--wind-force",
+                "100",
+            ],
+            "zero body offset",
+        ),
+        (
+            vec!["statics", "--forearm-pitch", "0", "--rear-sweep", "0:40"],
+            "FROM:TO:STEP",
+        ),
+        (
+            vec![
+                "statics",
+                "--forearm-pitch",
+                "0",
+                "--rear-pitch",
+                "0",
+                "--wind-force",
+                "1,2",
+            ],
+            "--rear-sweep",
+        ),
+    ] {
+        let (ok, _, err) = antisway(&args);
+        assert!(!ok, "{args:?} should fail");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn robot_check_accepts_the_paper_file_and_names_bad_fields() {
+    let (ok, out, err) = antisway(&["robot", "check", "robots/paper.toml"]);
+    assert!(ok, "{err}");
+    assert!(
+        out.contains("valid robot") && out.contains("122.833200"),
+        "{out}"
+    );
+    let dir = std::env::temp_dir().join(format!("antisway-robot-check-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let paper = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/paper.toml"
+    ))
+    .unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        paper.replace("line_radius = 0.01", "line_radius = -0.01"),
+    )
+    .unwrap();
+    let (ok, _, err) = antisway(&["robot", "check", bad.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(
+        err.contains("line_radius") && err.contains("positive"),
+        "{err}"
+    );
+    std::fs::write(&bad, paper.replace("box_mass = 11.5", "")).unwrap();
+    let (ok, _, err) = antisway(&["robot", "check", bad.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(err.contains("missing field `box_mass`"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
