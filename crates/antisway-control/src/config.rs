@@ -220,7 +220,10 @@ pub struct FuzzyConfig {
     pub error_rate_range: [f64; 2],
     /// Multipliers on ΔKp, ΔKi, ΔKd.
     pub correction_gains: [f64; 3],
-    pub nonnegative_gains: bool,
+    /// Floor the scheduled gains at 0. Absent: off for `fuzzy-pid` (the paper's formula
+    /// as written, under which Kd0 + ΔKd reaches −0.06), on for `feedforward-fuzzy-pid`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nonnegative_gains: Option<bool>,
 }
 
 impl Default for FuzzyConfig {
@@ -234,13 +237,13 @@ impl Default for FuzzyConfig {
             error_range: [s.error_range.0, s.error_range.1],
             error_rate_range: [s.error_rate_range.0, s.error_rate_range.1],
             correction_gains: [1.0, 1.0, 1.0],
-            nonnegative_gains: s.nonnegative_gains,
+            nonnegative_gains: None,
         }
     }
 }
 
 impl FuzzyConfig {
-    pub fn settings(&self, base: PidGains) -> FuzzyPidSettings {
+    pub fn settings(&self, base: PidGains, kind: ControllerKind) -> FuzzyPidSettings {
         FuzzyPidSettings {
             base_gains: base,
             error_gain: self.error_gain,
@@ -252,18 +255,26 @@ impl FuzzyConfig {
                 ki: self.correction_gains[1],
                 kd: self.correction_gains[2],
             },
-            nonnegative_gains: self.nonnegative_gains,
+            nonnegative_gains: self
+                .nonnegative_gains
+                .unwrap_or(kind == ControllerKind::FeedforwardFuzzyPid),
         }
     }
 }
+
+/// ω_o (rad/s) of the feedforward controller's disturbance observer, as shipped.
+pub const DEFAULT_OBSERVER_BANDWIDTH: f64 = 200.0;
 
 /// `[feedforward]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FeedforwardConfig {
     pub gain: f64,
-    /// N per (m·s); 0 = off.
-    pub wind_estimate_gain: f64,
+    /// ω_o (rad/s) of the residual-disturbance observer; 0 = off.
+    pub observer_bandwidth: f64,
+    /// b0 = ∂δ/∂θ1 (m/rad) for the observer; absent → from the robot model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub input_gain: Option<f64>,
 }
 
 impl Default for FeedforwardConfig {
@@ -271,7 +282,8 @@ impl Default for FeedforwardConfig {
         let s = FeedforwardSettings::default();
         FeedforwardConfig {
             gain: s.feedforward_gain,
-            wind_estimate_gain: s.wind_estimate_gain,
+            observer_bandwidth: DEFAULT_OBSERVER_BANDWIDTH,
+            input_gain: None,
         }
     }
 }
@@ -293,8 +305,8 @@ impl Default for AdrcConfig {
     fn default() -> Self {
         AdrcConfig {
             input_gain: None,
-            controller_bandwidth: 20.0,
-            observer_bandwidth: 80.0,
+            controller_bandwidth: 40.0,
+            observer_bandwidth: 160.0,
         }
     }
 }
@@ -361,7 +373,7 @@ pub fn build(
             ));
         }
     }
-    let fuzzy = config.fuzzy.settings(gains);
+    let fuzzy = config.fuzzy.settings(gains, kind);
     if kind.needs_schedule() {
         fuzzy.check().map_err(|r| invalid("fuzzy", r))?;
     }
@@ -382,11 +394,20 @@ pub fn build(
                 .balance
                 .ok_or(ConfigError::MissingBalance(kind.name()))?;
             let f = &config.feedforward;
+            let b0 = f.input_gain.or(parts.input_gain);
+            if f.observer_bandwidth > 0.0 && b0.is_none() {
+                return Err(invalid(
+                    "feedforward.input_gain",
+                    "the observer needs b0 = dδ/dθ1 (m/rad) or a robot model to compute it",
+                ));
+            }
             let ff = FeedforwardSettings {
                 feedforward_gain: f.gain,
-                wind_estimate_gain: f.wind_estimate_gain,
+                observer_bandwidth: f.observer_bandwidth,
+                input_gain: b0.unwrap_or(0.0),
             };
-            ff.check().map_err(|r| invalid("feedforward", r))?;
+            ff.check(sample_period)
+                .map_err(|r| invalid("feedforward", r))?;
             Box::new(FeedforwardFuzzyPid::new(
                 FuzzyPid::new(s, fuzzy, pid, limits),
                 b,

@@ -8,9 +8,15 @@
 //! dynamics, friction, wind.
 //!
 //! dθ1*/dθ5 comes with the inverse solution (implicit-function theorem in
-//! `antisway-model`; one warm-started Newton solve per sample). Optionally the balance
-//! is solved for an estimated wind force instead of zero, and that estimate's rate is
-//! fed forward too (see [`FeedforwardSettings::wind_estimate_gain`]).
+//! `antisway-model`; one warm-started Newton solve per sample).
+//!
+//! The plan is known but the wind and the friction are not, and a 10 N gust moves δ
+//! faster than the fuzzy PID reacts. So, optionally (on in `controllers/`), a
+//! disturbance observer estimates what still moves δ once the plan is fed forward:
+//! an extended state observer on δ̇ = b0·(ω − ω_ff) + f (b0 = ∂δ/∂θ1 with the wheel
+//! sticking, from the robot model; poles at −ω_o) gives f̂, and −f̂/b0 is added to ω.
+//! Because the observer is told about ω_ff, it sees only the residual (wind,
+//! friction, swing) and does not undo the feedforward.
 use crate::fuzzy_pid::{FuzzyPid, GainSchedule};
 use crate::{Command, Controller, Fault, Measurement};
 
@@ -83,39 +89,58 @@ impl BalancePose for ModelBalance {
 pub struct FeedforwardSettings {
     /// Multiplier on ω_ff (1: the full inverse-statics rate).
     pub feedforward_gain: f64,
-    /// 0 disables the wind estimate. Otherwise the controller integrates an equivalent
-    /// tailwind force F̂ (N) from the measured offset, dF̂/dt = gain·δ (N/(m·s)), and
-    /// feeds forward the rate of θ1*(θ5, F̂) as well.
-    pub wind_estimate_gain: f64,
+    /// ω_o (rad/s) of the disturbance observer; 0 = no observer.
+    pub observer_bandwidth: f64,
+    /// b0 = ∂δ/∂θ1 (m/rad) the observer assumes.
+    pub input_gain: f64,
 }
 
 impl Default for FeedforwardSettings {
     fn default() -> Self {
         FeedforwardSettings {
             feedforward_gain: 1.0,
-            wind_estimate_gain: 0.0,
+            observer_bandwidth: 0.0,
+            input_gain: -0.17,
         }
     }
 }
 
 impl FeedforwardSettings {
-    pub(crate) fn check(&self) -> Result<(), &'static str> {
+    pub(crate) fn check(&self, dt: f64) -> Result<(), &'static str> {
         if !self.feedforward_gain.is_finite() {
             return Err("feedforward_gain must be finite");
         }
-        if !(self.wind_estimate_gain.is_finite() && self.wind_estimate_gain >= 0.0) {
-            return Err("wind_estimate_gain must be ≥ 0");
+        if !(self.observer_bandwidth.is_finite() && self.observer_bandwidth >= 0.0) {
+            return Err("observer_bandwidth must be ≥ 0 rad/s");
+        }
+        // Forward-Euler observer: 2·ω_o·dt < 1 keeps it well inside stability.
+        if 2.0 * self.observer_bandwidth * dt >= 1.0 {
+            return Err("observer_bandwidth too high for the sample period (need 2·ω_o·dt < 1)");
+        }
+        if self.observer_bandwidth > 0.0 && !(self.input_gain.is_finite() && self.input_gain != 0.0)
+        {
+            return Err("input_gain (b0, m/rad) must be finite and non-zero");
         }
         Ok(())
     }
 }
 
-/// Inverse-statics rate feedforward + the paper's fuzzy PID.
+/// Observer state: z1 ≈ δ, z2 ≈ f (the residual disturbance, m/s).
+#[derive(Clone, Copy, Debug, Default)]
+struct Observer {
+    started: bool,
+    z1: f64,
+    z2: f64,
+    /// ω − ω_ff actually applied over the last sample (rad/s).
+    last_input: f64,
+}
+
+/// Inverse-statics rate feedforward + the paper's fuzzy PID (+ optional disturbance observer).
 pub struct FeedforwardFuzzyPid<S: GainSchedule, B: BalancePose> {
     feedback: FuzzyPid<S>,
     balance: B,
     settings: FeedforwardSettings,
-    wind_estimate: f64,
+    observer: Observer,
     last_feedforward: f64,
 }
 
@@ -125,31 +150,47 @@ impl<S: GainSchedule, B: BalancePose> FeedforwardFuzzyPid<S, B> {
             feedback,
             balance,
             settings,
-            wind_estimate: 0.0,
+            observer: Observer::default(),
             last_feedforward: 0.0,
         }
     }
-    /// The feedforward speed of the last sample (rad/s).
+    /// The plan feedforward speed of the last sample (rad/s).
     pub fn last_feedforward(&self) -> f64 {
         self.last_feedforward
     }
-    /// The current equivalent wind-force estimate (N).
-    pub fn wind_estimate(&self) -> f64 {
-        self.wind_estimate
+    /// The observer's residual-disturbance estimate f̂ (m/s); 0 without observer.
+    pub fn disturbance_estimate(&self) -> f64 {
+        self.observer.z2
     }
     pub fn feedback(&self) -> &FuzzyPid<S> {
         &self.feedback
     }
 
-    fn feedforward(&mut self, m: &Measurement, rear_pitch: f64, rear_rate: f64) -> Option<f64> {
-        let gain = self.settings.wind_estimate_gain;
-        // dF̂/dt: a positive offset is what a tailwind makes, so it integrates as one.
-        let wind_rate = gain * m.body_offset;
-        let b = self.balance.balance(rear_pitch, self.wind_estimate, 0.0)?;
-        if gain > 0.0 {
-            self.wind_estimate += wind_rate * m.dt;
+    /// Updates the observer with this sample's δ; returns the compensation −f̂/b0 (rad/s).
+    fn compensation(&mut self, m: &Measurement) -> Option<f64> {
+        let wo = self.settings.observer_bandwidth;
+        if wo == 0.0 {
+            return Some(0.0);
         }
-        Some(b.d_forearm_d_rear * rear_rate + b.d_forearm_d_wind * wind_rate)
+        let b0 = self.settings.input_gain;
+        let o = &mut self.observer;
+        if !o.started {
+            *o = Observer {
+                started: true,
+                z1: m.body_offset,
+                ..Observer::default()
+            };
+        } else {
+            let err = m.body_offset - o.z1;
+            let z1 = o.z1 + m.dt * (o.z2 + b0 * o.last_input + 2.0 * wo * err);
+            let z2 = o.z2 + m.dt * wo * wo * err;
+            if !(z1.is_finite() && z2.is_finite()) {
+                return None;
+            }
+            o.z1 = z1;
+            o.z2 = z2;
+        }
+        Some(-o.z2 / b0)
     }
 }
 
@@ -159,15 +200,23 @@ impl<S: GainSchedule, B: BalancePose> Controller for FeedforwardFuzzyPid<S, B> {
             return Command::halt(Fault::NonFiniteMeasurement);
         }
         let (ff, fault) = match m.rear_pitch {
-            Some((p, r)) => match self.feedforward(m, p, r) {
-                Some(v) if v.is_finite() => (v * self.settings.feedforward_gain, None),
-                // No balancing pose (out of the joint's range): feedback alone.
-                _ => (0.0, None),
+            Some((p, r)) => match self.balance.balance(p, 0.0, 0.0) {
+                Some(b) => {
+                    let v = b.d_forearm_d_rear * r * self.settings.feedforward_gain;
+                    (if v.is_finite() { v } else { 0.0 }, None)
+                }
+                // No balancing pose within the joint's range: feedback alone.
+                None => (0.0, None),
             },
             None => (0.0, Some(Fault::MissingPlan)),
         };
+        let Some(comp) = self.compensation(m) else {
+            return Command::halt(Fault::NonFiniteOutput);
+        };
         self.last_feedforward = ff;
-        let mut cmd = self.feedback.step_with_feedforward(m, ff);
+        let mut cmd = self.feedback.step_with_feedforward(m, ff + comp);
+        // The observer learns from what was actually applied beyond the plan's share.
+        self.observer.last_input = cmd.forearm_speed - ff;
         if cmd.fault.is_none() {
             cmd.fault = fault;
         }
@@ -175,7 +224,7 @@ impl<S: GainSchedule, B: BalancePose> Controller for FeedforwardFuzzyPid<S, B> {
     }
     fn reset(&mut self) {
         self.feedback.reset();
-        self.wind_estimate = 0.0;
+        self.observer = Observer::default();
         self.last_feedforward = 0.0;
     }
 }

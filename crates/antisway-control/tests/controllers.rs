@@ -592,3 +592,67 @@ fn reset_restores_the_initial_behaviour() {
         assert_eq!(first, again, "{name}");
     }
 }
+
+/// The feedforward controller's disturbance observer: on δ = k·(θ1 − a·θ5) + d with a
+/// drift d = 5 mm/s from t = 1 s, a P-only feedback (rate |k|·Kp·1000 = 8 1/s) lags by
+/// 5/8 mm; the observer (b0 = k) estimates the drift and removes the lag, while the plan
+/// feedforward still holds δ at zero before the drift starts.
+#[test]
+fn feedforward_observer_rejects_an_unknown_step() {
+    let (k, a) = (-0.8, 0.5);
+    let s = settings(-1.0);
+    let peak_and_residual = |observer_bandwidth: f64| {
+        let mut c = FeedforwardFuzzyPid::new(
+            FuzzyPid::new(
+                ZeroSchedule,
+                FuzzyPidSettings {
+                    base_gains: PidGains {
+                        kp: 0.01,
+                        ki: 0.0,
+                        kd: 0.0,
+                    },
+                    ..FuzzyPidSettings::default()
+                },
+                s,
+                LIMITS,
+            ),
+            LinearBalance(a),
+            FeedforwardSettings {
+                observer_bandwidth,
+                input_gain: k,
+                ..FeedforwardSettings::default()
+            },
+        );
+        let mut th1 = 0.0;
+        let mut before: f64 = 0.0;
+        let mut after = 0.0;
+        let mut area = 0.0;
+        for i in 0..2000 {
+            let t = i as f64 * DT;
+            let (p, r) = (0.1 * t, 0.1);
+            let d = if t >= 1.0 { 0.005 * (t - 1.0) } else { 0.0 };
+            let off = k * (th1 - a * p) + d;
+            if t < 1.0 {
+                before = before.max(off.abs());
+            } else {
+                area += off.abs() * DT;
+                after = off;
+            }
+            let cmd = c.step(&Measurement {
+                rear_pitch: Some((p, r)),
+                ..meas(t, off, 0.0, th1)
+            });
+            th1 += cmd.forearm_speed * DT;
+        }
+        (before, area, after)
+    };
+    let (b0, area0, end0) = peak_and_residual(0.0);
+    let (b1, area1, end1) = peak_and_residual(200.0);
+    assert!(b0 < 1e-6 && b1 < 1e-6, "{b0} {b1}");
+    assert!((end0 - 0.000625).abs() < 2e-6, "P-only lag {end0}");
+    assert!(end1.abs() < 1e-6, "with observer {end1}");
+    assert!(
+        area1 < area0 / 10.0,
+        "∫|δ| with observer {area1}, without {area0}"
+    );
+}
