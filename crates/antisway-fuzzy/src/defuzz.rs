@@ -7,7 +7,7 @@
 //! segment is split again where a clipped term reaches its firing strength, and the upper
 //! envelope of the (now linear) pieces is walked crossing by crossing. Area and first moment of
 //! each linear piece are integrated in closed form, so there is no resolution error. Other
-//! shapes fall back to composite Simpson quadrature over [`SIMPSON_INTERVALS`] intervals.
+//! shapes fall back to adaptive Simpson quadrature ([`ADAPTIVE_TOLERANCE`]).
 //!
 //! ## Sampled centroids (parity with other tools)
 //! - [`Sampling::Samples`]`(n)`: n points including both ends, Σxμ/Σμ — MATLAB (n = 101).
@@ -18,8 +18,42 @@
 use crate::engine::{Engine, PlPlan, Scratch, MAX_PIECES};
 use crate::norm::{SNorm, TNorm};
 
-/// Intervals of the Simpson rule used for "exact" on shapes that are not piecewise linear.
-pub const SIMPSON_INTERVALS: u32 = 8192;
+/// "Exact" on shapes that are not piecewise linear: adaptive Simpson quadrature of area and
+/// moment, started on this many equal pieces of the range ...
+pub const ADAPTIVE_START_PIECES: u32 = 64;
+/// ... and refined until the Richardson estimate of each piece's error is below this fraction
+/// of the range (absolute, in units of μ·x).
+pub const ADAPTIVE_TOLERANCE: f64 = 1e-13;
+
+/// Adaptive Simpson on (∫f, ∫x·f) over [a, b]; no allocation, depth-limited recursion.
+#[allow(clippy::too_many_arguments)]
+fn adaptive_simpson(
+    f: &impl Fn(f64) -> f64,
+    a: f64,
+    b: f64,
+    fa: f64,
+    fm: f64,
+    fb: f64,
+    tol: f64,
+    depth: u32,
+) -> (f64, f64) {
+    let m = 0.5 * (a + b);
+    let (lm, rm) = (0.5 * (a + m), 0.5 * (m + b));
+    let (flm, frm) = (f(lm), f(rm));
+    let w = b - a;
+    let whole = (w / 6.0 * (fa + 4.0 * fm + fb), w / 6.0 * (a * fa + 4.0 * m * fm + b * fb));
+    let left = (w / 12.0 * (fa + 4.0 * flm + fm), w / 12.0 * (a * fa + 4.0 * lm * flm + m * fm));
+    let right = (w / 12.0 * (fm + 4.0 * frm + fb), w / 12.0 * (m * fm + 4.0 * rm * frm + b * fb));
+    let area = left.0 + right.0;
+    let moment = left.1 + right.1;
+    let err = libm::fabs(area - whole.0).max(libm::fabs(moment - whole.1) / (1.0 + libm::fabs(m)));
+    if depth == 0 || err <= 15.0 * tol {
+        return (area + (area - whole.0) / 15.0, moment + (moment - whole.1) / 15.0);
+    }
+    let l = adaptive_simpson(f, a, m, fa, flm, fm, 0.5 * tol, depth - 1);
+    let r = adaptive_simpson(f, m, b, fm, frm, fb, 0.5 * tol, depth - 1);
+    (l.0 + r.0, l.1 + r.1)
+}
 /// Samples used for "exact" bisector/maxima on shapes that are not piecewise linear.
 pub const FALLBACK_SAMPLES: u32 = 10_001;
 
@@ -301,21 +335,18 @@ fn centroid(engine: &Engine, scratch: &Scratch, o: usize, s: Sampling) -> Option
             }
         }
         Sampling::Exact if engine.plan(o).piecewise.is_none() => {
-            let n = SIMPSON_INTERVALS;
-            let h = (hi - lo) / f64::from(n);
+            let f = |x: f64| engine.aggregated(scratch, o, x);
+            let pieces = ADAPTIVE_START_PIECES;
+            let h = (hi - lo) / f64::from(pieces);
+            let tol = ADAPTIVE_TOLERANCE * (hi - lo) / f64::from(pieces);
             let (mut area, mut moment) = (0.0, 0.0);
-            for i in 0..=n {
-                let x = if i == n { hi } else { lo + f64::from(i) * h };
-                let w = if i == 0 || i == n {
-                    1.0
-                } else if i % 2 == 1 {
-                    4.0
-                } else {
-                    2.0
-                };
-                let y = engine.aggregated(scratch, o, x);
-                area += w * y;
-                moment += w * x * y;
+            for k in 0..pieces {
+                let a = lo + f64::from(k) * h;
+                let b = if k + 1 == pieces { hi } else { a + h };
+                let (fa, fm, fb) = (f(a), f(0.5 * (a + b)), f(b));
+                let (ar, mo) = adaptive_simpson(&f, a, b, fa, fm, fb, tol, 48);
+                area += ar;
+                moment += mo;
             }
             if area > 0.0 {
                 Some(moment / area)

@@ -38,6 +38,7 @@ pub mod fll;
 mod math;
 pub mod norm;
 pub mod paper;
+pub mod surface;
 pub mod term;
 
 pub use defuzz::{Defuzzifier, Sampling};
@@ -46,6 +47,7 @@ pub use engine::{
     OutOfRange, OutputVariable, Rule, RuleBlock, Scratch, Status,
 };
 pub use norm::{SNorm, TNorm};
+pub use surface::{CompiledSurface, SurfaceError, SurfaceErrorReport};
 pub use term::{Membership, Term};
 
 /// A problem reading or writing a `.fis` or `.fll` file.

@@ -1,8 +1,297 @@
-//! `antisway fis` (not yet written: see the open issue that names it).
+//! `antisway fis`: evaluate, convert and plot fuzzy inference systems (.fis / .fll).
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+use antisway_fuzzy::{fis, fll, CompiledSurface, Engine, NoRuleFired, OutOfRange, Sampling};
+use antisway_plot::{save, LineChart, Series, Surface};
+use anyhow::{bail, Context};
 
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    #[command(subcommand)]
+    command: Sub,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`antisway fis` is not implemented yet")
+#[derive(clap::Subcommand)]
+enum Sub {
+    /// CSV on stdin (header = input names, e.g. `e,ec`) → CSV on stdout: the inputs, then
+    /// every output, one row per input row.
+    Eval(EvalArgs),
+    /// Convert between MATLAB .fis and fuzzylite .fll (by file extension).
+    Convert {
+        input: PathBuf,
+        output: PathBuf,
+    },
+    /// Membership-function figures (paper Figs. 5–6) and control surfaces (Fig. 7), PNG + SVG.
+    Plot {
+        file: PathBuf,
+        /// Output directory.
+        #[arg(long, default_value = "out/fis")]
+        out: PathBuf,
+        /// Grid points per input for the surfaces.
+        #[arg(long, default_value_t = 61)]
+        grid: usize,
+    },
+    /// Tabulate a 2-input system for bilinear lookup and report its largest error.
+    Compile {
+        file: PathBuf,
+        /// Grid points per input.
+        #[arg(long, default_value_t = 61)]
+        grid: usize,
+    },
+}
+
+#[derive(clap::Args)]
+struct EvalArgs {
+    file: PathBuf,
+    /// Force a discretized centroid (and other area defuzzifiers) with N samples.
+    #[arg(long, value_name = "N")]
+    defuzz_resolution: Option<u32>,
+    /// How --defuzz-resolution samples: matlab (N points incl. both ends, Σxμ/Σμ),
+    /// fuzzylite (N midpoints), trapezoidal (scikit-fuzzy: linear interpolation).
+    #[arg(long, default_value = "matlab", value_parser = ["matlab", "fuzzylite", "trapezoidal"])]
+    sampling: String,
+    /// Inputs outside a variable's range: clamp (default; reported on stderr), evaluate (as
+    /// MATLAB does; reported), error.
+    #[arg(long, value_parser = ["clamp", "evaluate", "error"])]
+    out_of_range: Option<String>,
+    /// When no rule fires: mid-range (default), default (the output's default value), error.
+    #[arg(long, value_parser = ["mid-range", "default", "error"])]
+    no_rule_fired: Option<String>,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    match args.command {
+        Sub::Eval(a) => eval(a),
+        Sub::Convert { input, output } => convert(&input, &output),
+        Sub::Plot { file, out, grid } => plot(&file, &out, grid),
+        Sub::Compile { file, grid } => compile(&file, grid),
+    }
+}
+
+/// Reads a .fis or .fll file (chosen by extension).
+pub fn load(path: &Path) -> anyhow::Result<Engine> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let engine = match ext {
+        "fis" => fis::from_str(&text),
+        "fll" => fll::from_str(&text),
+        _ => bail!("{}: unknown extension `.{ext}`; expected .fis (MATLAB) or .fll (fuzzylite)", path.display()),
+    };
+    engine.with_context(|| format!("{}", path.display()))
+}
+
+fn eval(a: EvalArgs) -> anyhow::Result<()> {
+    let mut engine = load(&a.file)?;
+    if let Some(n) = a.defuzz_resolution {
+        if n < 2 {
+            bail!("--defuzz-resolution must be at least 2, got {n}");
+        }
+        let s = match a.sampling.as_str() {
+            "matlab" => Sampling::Samples(n),
+            "fuzzylite" => Sampling::Midpoints(n),
+            _ => Sampling::Trapezoidal(n),
+        };
+        engine = engine.with_sampling(s)?;
+    }
+    let spec = engine.spec();
+    let oor = match a.out_of_range.as_deref() {
+        None => spec.out_of_range,
+        Some("clamp") => OutOfRange::Clamp,
+        Some("evaluate") => OutOfRange::Evaluate,
+        Some(_) => OutOfRange::Error,
+    };
+    let nrf = match a.no_rule_fired.as_deref() {
+        None => spec.no_rule_fired,
+        Some("mid-range") => NoRuleFired::MidRange,
+        Some("default") => NoRuleFired::DefaultValue,
+        Some(_) => NoRuleFired::Error,
+    };
+    let mut engine = engine.with_policies(oor, nrf);
+    let mut text = String::new();
+    std::io::stdin().read_to_string(&mut text).context("reading CSV from stdin")?;
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
+    let header = reader.headers().context("reading the CSV header")?.clone();
+    // Column of each input.
+    let mut columns = Vec::with_capacity(engine.inputs().len());
+    for v in engine.inputs() {
+        match header.iter().position(|h| h == v.name) {
+            Some(c) => columns.push(c),
+            None => bail!(
+                "the CSV header `{}` has no column `{}`; it must name every input: {}",
+                header.iter().collect::<Vec<_>>().join(","),
+                v.name,
+                engine.inputs().iter().map(|v| v.name.as_str()).collect::<Vec<_>>().join(",")
+            ),
+        }
+    }
+    if let Some(extra) = header.iter().find(|h| engine.input_index(h).is_none()) {
+        bail!("the CSV header names `{extra}`, which is not an input of this system");
+    }
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    let names: Vec<&str> = engine
+        .inputs()
+        .iter()
+        .map(|v| v.name.as_str())
+        .chain(engine.outputs().iter().map(|v| v.name.as_str()))
+        .collect();
+    writeln!(out, "{}", names.join(","))?;
+    let mut inputs = vec![0.0; engine.inputs().len()];
+    let mut outputs = vec![0.0; engine.outputs().len()];
+    let (mut clamped_rows, mut defaulted_rows) = (0usize, 0usize);
+    for (r, record) in reader.records().enumerate() {
+        let row = r + 2; // 1-based, after the header line
+        let record = record.with_context(|| format!("CSV row {row}"))?;
+        for (k, &c) in columns.iter().enumerate() {
+            let cell = record.get(c).unwrap_or("");
+            inputs[k] = match cell.parse::<f64>() {
+                Ok(v) if v.is_finite() => v,
+                _ => bail!(
+                    "row {row}, column `{}`: `{cell}` is not a finite number",
+                    engine.inputs()[k].name
+                ),
+            };
+        }
+        let status = engine
+            .process(&inputs, &mut outputs)
+            .with_context(|| format!("row {row}"))?;
+        if status.inputs_out_of_range != 0 {
+            clamped_rows += 1;
+            if clamped_rows <= 5 {
+                for (k, v) in engine.inputs().iter().enumerate() {
+                    if status.inputs_out_of_range & (1 << k.min(63)) != 0 {
+                        eprintln!(
+                            "warning: row {row}: {} = {} is outside [{}, {}] ({})",
+                            v.name,
+                            inputs[k],
+                            v.minimum,
+                            v.maximum,
+                            if oor == OutOfRange::Clamp { "clamped" } else { "evaluated as given" }
+                        );
+                    }
+                }
+            }
+        }
+        if status.outputs_defaulted != 0 {
+            defaulted_rows += 1;
+            if defaulted_rows <= 5 {
+                eprintln!("warning: row {row}: no rule fired for some outputs; used the no-rule-fired policy");
+            }
+        }
+        let cells: Vec<String> = inputs.iter().chain(outputs.iter()).map(|v| format!("{v}")).collect();
+        writeln!(out, "{}", cells.join(","))?;
+    }
+    out.flush()?;
+    if clamped_rows > 0 {
+        eprintln!("warning: {clamped_rows} row(s) had inputs outside their ranges");
+    }
+    if defaulted_rows > 0 {
+        eprintln!("warning: {defaulted_rows} row(s) had outputs from the no-rule-fired policy");
+    }
+    Ok(())
+}
+
+fn convert(input: &Path, output: &Path) -> anyhow::Result<()> {
+    let engine = load(input)?;
+    let ext = output.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let text = match ext {
+        "fis" => fis::to_string(&engine),
+        "fll" => fll::to_string(&engine),
+        _ => bail!("{}: unknown extension `.{ext}`; expected .fis or .fll", output.display()),
+    }
+    .with_context(|| format!("converting {} to {}", input.display(), output.display()))?;
+    std::fs::write(output, text).with_context(|| format!("writing {}", output.display()))?;
+    eprintln!("wrote {}", output.display());
+    Ok(())
+}
+
+fn sample_terms(terms: &[antisway_fuzzy::Term], lo: f64, hi: f64) -> Vec<Series> {
+    let n = 400;
+    terms
+        .iter()
+        .map(|t| {
+            let pts = (0..=n)
+                .map(|i| {
+                    let x = lo + (hi - lo) * i as f64 / n as f64;
+                    (x, t.membership.eval(x))
+                })
+                .collect();
+            Series::line(t.name.clone(), pts)
+        })
+        .collect()
+}
+
+fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
+    if grid < 2 {
+        bail!("--grid must be at least 2, got {grid}");
+    }
+    let engine = load(file)?;
+    let mut written = Vec::new();
+    for (kind, vars) in [
+        ("input", engine.inputs().iter().map(|v| (&v.name, v.minimum, v.maximum, &v.terms)).collect::<Vec<_>>()),
+        ("output", engine.outputs().iter().map(|v| (&v.name, v.minimum, v.maximum, &v.terms)).collect()),
+    ] {
+        for (name, lo, hi, terms) in vars {
+            if terms.iter().any(|t| matches!(t.membership, antisway_fuzzy::Membership::Linear { .. })) {
+                eprintln!("note: {kind} `{name}` has linear (Sugeno) terms; no membership figure");
+                continue;
+            }
+            let mut chart = LineChart::new(format!("Membership functions of {kind} {name}"), name.clone(), "membership μ");
+            chart.series = sample_terms(terms, lo, hi);
+            chart.x_range = Some((lo, hi));
+            chart.y_range = Some((0.0, 1.05));
+            written.extend(save(&chart.into(), out.join(format!("mf_{name}")))?);
+        }
+    }
+    if engine.inputs().len() == 2 {
+        let (ix, iy) = (&engine.inputs()[0], &engine.inputs()[1]);
+        let xs: Vec<f64> = (0..grid).map(|i| ix.minimum + (ix.maximum - ix.minimum) * i as f64 / (grid - 1) as f64).collect();
+        let ys: Vec<f64> = (0..grid).map(|j| iy.minimum + (iy.maximum - iy.minimum) * j as f64 / (grid - 1) as f64).collect();
+        let mut z = vec![vec![vec![0.0; grid]; grid]; engine.outputs().len()];
+        let mut scratch = engine.scratch();
+        let mut o = vec![0.0; engine.outputs().len()];
+        for (j, &y) in ys.iter().enumerate() {
+            for (i, &x) in xs.iter().enumerate() {
+                engine.process_with(&mut scratch, &[x, y], &mut o)?;
+                for (k, v) in o.iter().enumerate() {
+                    z[k][j][i] = *v;
+                }
+            }
+        }
+        for (k, v) in engine.outputs().iter().enumerate() {
+            let s = Surface {
+                title: format!("Control surface of {} over ({}, {})", v.name, ix.name, iy.name),
+                x_label: ix.name.clone(),
+                y_label: iy.name.clone(),
+                z_label: v.name.clone(),
+                x: xs.clone(),
+                y: ys.clone(),
+                z: std::mem::take(&mut z[k]),
+                size: None,
+            };
+            written.extend(save(&s.into(), out.join(format!("surface_{}", v.name)))?);
+        }
+    } else {
+        eprintln!("note: control surfaces need exactly 2 inputs; this system has {}", engine.inputs().len());
+    }
+    for p in written {
+        println!("{}", p.display());
+    }
+    Ok(())
+}
+
+fn compile(file: &Path, grid: usize) -> anyhow::Result<()> {
+    let engine = load(file)?;
+    let surface = CompiledSurface::compile(&engine, grid, grid)?;
+    let report = surface.max_error(&engine, 4)?;
+    println!("output,max_abs_error,at_x,at_y,range_width,relative_to_range");
+    for (k, v) in engine.outputs().iter().enumerate() {
+        let w = v.maximum - v.minimum;
+        let (x, y) = report.worst_at[k];
+        println!("{},{:.3e},{x},{y},{w},{:.3e}", v.name, report.max_abs_error[k], report.max_abs_error[k] / w);
+    }
+    eprintln!("{grid}×{grid} grid, checked at {} points (4× finer)", report.points_checked);
+    Ok(())
 }
