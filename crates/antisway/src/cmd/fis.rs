@@ -180,7 +180,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
                 eprintln!("warning: row {row}: no rule fired for some outputs; used the no-rule-fired policy");
             }
         }
-        let cells: Vec<String> = inputs.iter().chain(outputs.iter()).map(|v| format!("{v}")).collect();
+        let cells: Vec<String> = inputs.iter().chain(outputs.iter()).map(|&v| number(v)).collect();
         writeln!(out, "{}", cells.join(","))?;
     }
     out.flush()?;
@@ -191,6 +191,15 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         eprintln!("warning: {defaulted_rows} row(s) had outputs from the no-rule-fired policy");
     }
     Ok(())
+}
+
+/// Shortest round-trip text; scientific notation for very small or large magnitudes.
+fn number(v: f64) -> String {
+    if v != 0.0 && (v.abs() < 1e-5 || v.abs() >= 1e15) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 fn convert(input: &Path, output: &Path) -> anyhow::Result<()> {
