@@ -1,8 +1,63 @@
-//! `antisway reproduce` (not yet written: see the open issue that names it).
+//! `antisway reproduce`: the paper's simulated and prototype-like study, every controller,
+//! beside the paper's numbers; writes CSV, summary.json, figures and report.md.
+use std::path::PathBuf;
+use std::time::Instant;
+
+use antisway_experiments::{
+    builtin_controllers, load_controller_file, report, reproduce, ReproduceOptions,
+};
+use anyhow::Context;
 
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Controller files (TOML) to compare instead of the built-in set (none, PID, fuzzy PID
+    /// variants, feedforward fuzzy PID, ADRC). Include a `kind = "none"` one for the reduction column.
+    #[arg(long = "controller", value_name = "FILE")]
+    pub controllers: Vec<PathBuf>,
+    /// Skip the figures (faster).
+    #[arg(long)]
+    pub no_figures: bool,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`antisway reproduce` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let start = Instant::now();
+    let mut opts = ReproduceOptions::default();
+    if !args.controllers.is_empty() {
+        opts.controllers = args
+            .controllers
+            .iter()
+            .map(|p| load_controller_file(p))
+            .collect::<Result<_, _>>()?;
+        if let Some(dir) = args.controllers[0].parent() {
+            opts.base_dir = dir.to_path_buf();
+        }
+    } else {
+        opts.controllers = builtin_controllers();
+    }
+    let rep = reproduce(&opts).context("running the study")?;
+    let elapsed = start.elapsed().as_secs_f64();
+    print!("{}", report::table_text(&rep));
+    println!();
+    for c in report::claims(&rep) {
+        println!(
+            "[{}] {}\n       {}",
+            if c.holds { "holds" } else { "FAILS" },
+            c.claim,
+            c.detail
+        );
+    }
+    let path = report::write_all(&rep, &args.out, &opts.base_dir, !args.no_figures, elapsed)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    println!(
+        "\n{} runs in {:.2} s; wrote {} (and summary.json, runs/*.csv{}) in {:.2} s total",
+        rep.runs.len(),
+        elapsed,
+        path.display(),
+        if args.no_figures { "" } else { ", figures/" },
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
 }

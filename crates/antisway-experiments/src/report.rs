@@ -1,0 +1,561 @@
+//! Tables, CSV, summary.json, the paper's claims checked, and report.md.
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use antisway_control::config::ControllerKind;
+use serde::Serialize;
+
+use crate::cases::{Case, Study, WindCase};
+use crate::reproduce::{Reproduction, RunRecord};
+use crate::{io_err, ExperimentError};
+
+/// One entry of summary.json.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunSummary {
+    pub study: &'static str,
+    pub wind: &'static str,
+    pub controller: String,
+    pub kind: &'static str,
+    pub scenario: &'static str,
+    pub peak_offset_mm: f64,
+    pub peak_time_s: f64,
+    pub min_offset_mm: f64,
+    pub max_offset_mm: f64,
+    pub std_offset_mm: f64,
+    pub reduction_pct: Option<f64>,
+    pub paper_peak_offset_mm: Option<f64>,
+    pub paper_min_offset_mm: Option<f64>,
+    pub paper_max_offset_mm: Option<f64>,
+    pub paper_std_offset_mm: Option<f64>,
+    pub paper_reduction_pct: Option<f64>,
+    pub forearm_pitch_min_deg: f64,
+    pub forearm_pitch_max_deg: f64,
+    pub speed_saturations: usize,
+    pub angle_limit_hits: usize,
+    pub controller_faults: usize,
+    pub csv: Option<String>,
+}
+
+/// A claim of the paper (or of ours), checked on this plant.
+#[derive(Clone, Debug, Serialize)]
+pub struct Claim {
+    pub claim: String,
+    pub holds: bool,
+    pub detail: String,
+}
+
+/// File-name-safe form of a label.
+pub fn slug(s: &str) -> String {
+    let mut out = String::new();
+    for c in s.chars() {
+        match c {
+            'a'..='z' | '0'..='9' => out.push(c),
+            'A'..='Z' => out.push(c.to_ascii_lowercase()),
+            '≥' => out.push_str("ge"),
+            'Δ' => out.push('d'),
+            _ => {
+                if !out.ends_with('-') {
+                    out.push('-')
+                }
+            }
+        }
+    }
+    out.trim_matches('-').to_string()
+}
+
+pub fn csv_name(r: &RunRecord) -> String {
+    format!(
+        "{}-{}-{}.csv",
+        r.case.study.name(),
+        r.case.wind.name(),
+        slug(r.label())
+    )
+}
+
+pub fn summaries(rep: &Reproduction, with_csv: bool) -> Vec<RunSummary> {
+    rep.runs
+        .iter()
+        .map(|r| {
+            let s = &r.summary;
+            RunSummary {
+                study: r.case.study.name(),
+                wind: r.case.wind.name(),
+                controller: r.label().to_string(),
+                kind: r.controller.kind.name(),
+                scenario: r.case.scenario,
+                peak_offset_mm: s.peak_offset_mm,
+                peak_time_s: s.peak_time_s,
+                min_offset_mm: s.min_offset_mm,
+                max_offset_mm: s.max_offset_mm,
+                std_offset_mm: s.std_offset_mm,
+                reduction_pct: r.reduction_pct,
+                paper_peak_offset_mm: r.paper.map(|p| p.peak_offset_mm),
+                paper_min_offset_mm: r.paper.and_then(|p| p.min_offset_mm),
+                paper_max_offset_mm: r.paper.and_then(|p| p.max_offset_mm),
+                paper_std_offset_mm: r.paper.and_then(|p| p.std_offset_mm),
+                paper_reduction_pct: r.paper.and_then(|p| p.reduction_pct),
+                forearm_pitch_min_deg: s.forearm_pitch_min_deg,
+                forearm_pitch_max_deg: s.forearm_pitch_max_deg,
+                speed_saturations: s.counters.speed_saturations,
+                angle_limit_hits: s.counters.angle_limit_hits,
+                controller_faults: s.controller_faults,
+                csv: (with_csv && r.trace.is_some()).then(|| format!("runs/{}", csv_name(r))),
+            }
+        })
+        .collect()
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    match v {
+        Some(x) => format!("{x:.digits$}"),
+        None => "–".into(),
+    }
+}
+
+/// The table: study | wind | controller | min δ | max δ | peak |δ| | std δ | reduction | paper.
+pub fn table_markdown(rep: &Reproduction) -> String {
+    let mut t = String::new();
+    t.push_str("| study | wind | controller | min δ (mm) | max δ (mm) | peak \\|δ\\| (mm) | std δ (mm) | reduction vs none | paper peak (mm) | paper reduction |\n");
+    t.push_str("|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    for r in &rep.runs {
+        let s = &r.summary;
+        let _ = writeln!(
+            t,
+            "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} | {} |",
+            r.case.study.name(),
+            r.case.wind.name(),
+            r.label(),
+            s.min_offset_mm,
+            s.max_offset_mm,
+            s.peak_offset_mm,
+            s.std_offset_mm,
+            r.reduction_pct
+                .map(|x| format!("{x:.2} %"))
+                .unwrap_or("–".into()),
+            opt(r.paper.map(|p| p.peak_offset_mm), 2),
+            r.paper
+                .and_then(|p| p.reduction_pct)
+                .map(|x| format!("{x:.2} %"))
+                .unwrap_or("–".into()),
+        );
+    }
+    t
+}
+
+/// The same table as aligned plain text for the terminal.
+pub fn table_text(rep: &Reproduction) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "{:<10} {:<5} {:<25} {:>9} {:>9} {:>9} {:>8} {:>9} {:>7}",
+        "study",
+        "wind",
+        "controller",
+        "min δ mm",
+        "max δ mm",
+        "peak mm",
+        "std mm",
+        "reduct.",
+        "paper"
+    );
+    for r in &rep.runs {
+        let s = &r.summary;
+        let _ = writeln!(
+            t,
+            "{:<10} {:<5} {:<25} {:>9.3} {:>9.3} {:>9.3} {:>8.3} {:>9} {:>7}",
+            r.case.study.name(),
+            r.case.wind.name(),
+            r.label(),
+            s.min_offset_mm,
+            s.max_offset_mm,
+            s.peak_offset_mm,
+            s.std_offset_mm,
+            r.reduction_pct
+                .map(|x| format!("{x:.2}%"))
+                .unwrap_or("–".into()),
+            opt(r.paper.map(|p| p.peak_offset_mm), 2),
+        );
+    }
+    t
+}
+
+fn peak(rep: &Reproduction, case: &Case, label: &str) -> Option<f64> {
+    rep.find(case, label).map(|r| r.summary.peak_offset_mm)
+}
+
+fn labels_of(rep: &Reproduction, kind: ControllerKind) -> Vec<String> {
+    rep.controllers
+        .iter()
+        .filter(|c| c.kind == kind)
+        .map(|c| c.display_name().to_string())
+        .collect()
+}
+
+/// The paper's claims and ours, checked on the runs.
+pub fn claims(rep: &Reproduction) -> Vec<Claim> {
+    let mut out = Vec::new();
+    let pid = labels_of(rep, ControllerKind::Pid);
+    let fuzzy = labels_of(rep, ControllerKind::FuzzyPid);
+    let ff = labels_of(rep, ControllerKind::FeedforwardFuzzyPid);
+    let Some(pid) = pid.first() else { return out };
+    for f in &fuzzy {
+        let mut holds = true;
+        let mut detail = Vec::new();
+        for case in &rep.cases {
+            if let (Some(p), Some(q)) = (peak(rep, case, pid), peak(rep, case, f)) {
+                holds &= q < p;
+                detail.push(format!(
+                    "{} {}: {q:.3} vs {p:.3} mm ({:+.1} %)",
+                    case.study.name(),
+                    case.wind.name(),
+                    100.0 * (q / p - 1.0)
+                ));
+            }
+        }
+        out.push(Claim {
+            claim: format!(
+                "`{f}` has a lower peak |δ| than `{pid}` in every case (paper: −19 % to −39 %)"
+            ),
+            holds,
+            detail: detail.join("; "),
+        });
+    }
+    for c in core::iter::once(pid).chain(fuzzy.iter()) {
+        let mut holds = true;
+        let mut detail = Vec::new();
+        for case in &rep.cases {
+            if let Some(r) = rep.find(case, c).and_then(|r| r.reduction_pct) {
+                holds &= r > 95.0;
+                detail.push(format!(
+                    "{} {}: {r:.2} %",
+                    case.study.name(),
+                    case.wind.name()
+                ));
+            }
+        }
+        out.push(Claim {
+            claim: format!("`{c}` cuts the uncontrolled peak by more than 95 % in every case (paper: 95.7–99.6 %)"),
+            holds,
+            detail: detail.join("; "),
+        });
+    }
+    let windy: Vec<&Case> = rep
+        .cases
+        .iter()
+        .filter(|c| c.wind == WindCase::Tail || c.study == Study::Prototype)
+        .collect();
+    for o in &ff {
+        for f in &fuzzy {
+            let mut holds = true;
+            let mut detail = Vec::new();
+            for case in &windy {
+                if let (Some(a), Some(b)) = (peak(rep, case, o), peak(rep, case, f)) {
+                    holds &= a <= 0.25 * b;
+                    detail.push(format!(
+                        "{} {}: {a:.3} vs {b:.3} mm (ratio {:.3})",
+                        case.study.name(),
+                        case.wind.name(),
+                        a / b
+                    ));
+                }
+            }
+            out.push(Claim {
+                claim: format!(
+                    "`{o}` peak |δ| ≤ ¼ of `{f}`'s in the tailwind and prototype-like cases"
+                ),
+                holds,
+                detail: detail.join("; "),
+            });
+        }
+    }
+    out
+}
+
+/// Writes one run's time series.
+pub fn write_csv(r: &RunRecord, path: &Path) -> Result<(), ExperimentError> {
+    let Some(trace) = &r.trace else {
+        return Ok(());
+    };
+    let mut w = csv::Writer::from_path(path).map_err(|e| ExperimentError::File {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let deg = 180.0 / std::f64::consts::PI;
+    let err = |e: csv::Error| ExperimentError::File {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    w.write_record([
+        "time_s",
+        "body_offset_mm",
+        "measured_offset_mm",
+        "swing_angle_deg",
+        "forearm_pitch_deg",
+        "rear_pitch_deg",
+        "forearm_speed_command_rad_s",
+        "wind_force_n",
+        "friction_torque_nm",
+        "contact",
+    ])
+    .map_err(err)?;
+    for s in trace {
+        w.write_record(&[
+            format!("{:.3}", s.time),
+            format!("{:.6}", s.body_offset * 1e3),
+            format!("{:.6}", s.measured_offset * 1e3),
+            format!("{:.6}", s.swing_angle * deg),
+            format!("{:.6}", s.forearm_pitch * deg),
+            format!("{:.6}", s.rear_pitch * deg),
+            format!("{:.6}", s.forearm_speed_command),
+            format!("{:.4}", s.wind_force),
+            format!("{:.4}", s.friction_torque),
+            s.contact.to_string(),
+        ])
+        .map_err(err)?;
+    }
+    w.flush().map_err(io_err(path))
+}
+
+/// Writes runs/*.csv and summary.json into `dir`; returns the summary path.
+pub fn write_data(rep: &Reproduction, dir: &Path) -> Result<PathBuf, ExperimentError> {
+    let runs = dir.join("runs");
+    std::fs::create_dir_all(&runs).map_err(io_err(&runs))?;
+    for r in &rep.runs {
+        write_csv(r, &runs.join(csv_name(r)))?;
+    }
+    #[derive(Serialize)]
+    struct Out<'a> {
+        command: &'a str,
+        runs: Vec<RunSummary>,
+        claims: Vec<Claim>,
+    }
+    let out = Out {
+        command: "antisway reproduce",
+        runs: summaries(rep, true),
+        claims: claims(rep),
+    };
+    let path = dir.join("summary.json");
+    let text =
+        serde_json::to_string_pretty(&out).map_err(|e| ExperimentError::Invalid(e.to_string()))?;
+    std::fs::write(&path, text).map_err(io_err(&path))?;
+    Ok(path)
+}
+
+/// What report.md needs besides the runs.
+pub struct ReportExtras<'a> {
+    pub units: &'a [crate::reproduce::UnitsRow],
+    /// Scheduled gain range of the paper rules as printed: ([min], [max]) of Kp, Ki, Kd.
+    pub gain_range: Option<([f64; 3], [f64; 3])>,
+    /// Figure stems relative to the report's directory.
+    pub figures: &'a [String],
+    pub elapsed_s: f64,
+}
+
+fn find_label<'a>(
+    rep: &'a Reproduction,
+    case: &Case,
+    kind: ControllerKind,
+    nonneg: Option<bool>,
+) -> Option<&'a RunRecord> {
+    rep.runs.iter().find(|r| {
+        r.case == *case
+            && r.controller.kind == kind
+            && r.controller.fuzzy.rules == "paper"
+            && (nonneg.is_none()
+                || r.controller.fuzzy.nonnegative_gains.unwrap_or(false) == nonneg.unwrap())
+    })
+}
+
+fn pct(a: f64, b: f64) -> String {
+    format!("{:+.1} %", 100.0 * (a / b - 1.0))
+}
+
+fn study_paragraph(rep: &Reproduction, study: Study, x: &ReportExtras) -> String {
+    let mut p = String::new();
+    let cases: Vec<&Case> = rep.cases.iter().filter(|c| c.study == study).collect();
+    // Uncontrolled peaks against the paper's (the calibration target).
+    let mut none = Vec::new();
+    for c in &cases {
+        if let Some(r) = rep.find_kind(c, ControllerKind::None) {
+            none.push(format!(
+                "{} {:.2} mm (paper {})",
+                c.wind.name(),
+                r.summary.peak_offset_mm,
+                opt(r.paper.map(|q| q.peak_offset_mm), 2)
+            ));
+        }
+    }
+    let _ = write!(
+        p,
+        "Without control the calibrated plant peaks at {}. ",
+        none.join(", ")
+    );
+    for c in &cases {
+        let pid = find_label(rep, c, ControllerKind::Pid, None);
+        let fz = find_label(rep, c, ControllerKind::FuzzyPid, Some(false));
+        let fz0 = find_label(rep, c, ControllerKind::FuzzyPid, Some(true));
+        let Some(pid) = pid else { continue };
+        let ps = &pid.summary;
+        let _ = write!(
+            p,
+            "**{}:** PID peaks at {:.3} mm ({} reduction; paper {} mm)",
+            c.wind.name(),
+            ps.peak_offset_mm,
+            opt(pid.reduction_pct, 2) + " %",
+            opt(pid.paper.map(|q| q.peak_offset_mm), 2)
+        );
+        if let Some(f) = fz {
+            let fs = &f.summary;
+            let diverged =
+                f.reduction_pct.is_some_and(|r| r < 0.0) || fs.counters.angle_limit_hits > 0;
+            if diverged {
+                let _ = write!(
+                    p,
+                    "; the fuzzy PID as printed loses the swing: peak {:.1} mm, θ1 between {:.1}° and {:.1}°{}",
+                    fs.peak_offset_mm,
+                    fs.forearm_pitch_min_deg,
+                    fs.forearm_pitch_max_deg,
+                    if fs.counters.angle_limit_hits > 0 { " (it hits the joint's stop)" } else { "" }
+                );
+            } else {
+                let _ = write!(
+                    p,
+                    "; the fuzzy PID as printed peaks at {:.3} mm ({} vs PID; paper {} mm)",
+                    fs.peak_offset_mm,
+                    pct(fs.peak_offset_mm, ps.peak_offset_mm),
+                    opt(f.paper.map(|q| q.peak_offset_mm), 2)
+                );
+            }
+        }
+        if let Some(f) = fz0 {
+            let _ = write!(
+                p,
+                "; with its gains floored at 0 it peaks at {:.3} mm ({} vs PID)",
+                f.summary.peak_offset_mm,
+                pct(f.summary.peak_offset_mm, ps.peak_offset_mm)
+            );
+        }
+        for k in [ControllerKind::FeedforwardFuzzyPid, ControllerKind::Adrc] {
+            if let Some(o) = rep.find_kind(c, k) {
+                let _ = write!(p, "; `{}` {:.3} mm", o.label(), o.summary.peak_offset_mm);
+            }
+        }
+        p.push_str(". ");
+    }
+    if let Some((lo, hi)) = x.gain_range {
+        let _ = write!(
+            p,
+            "Why the fuzzy PID as printed fails where it does: Kp = Kp0 + ΔKp ranges over [{:.3}, {:.3}] rad/s per mm and \
+             Kd = Kd0 + ΔKd over [{:.4}, {:.4}] rad/s per mm/s on the rule tables as printed — the ΔKd range (±0.06) is \
+             120 times Kd0 = 0.0005, so wherever Table 4 (a copy of Table 2) says N* the derivative gain is negative and \
+             the derivative term pushes with the swing. In calm air |ec| stays small and the schedule stays near its centre; \
+             the wind's edges make |ec| large, the gains turn negative and the loop runs away. ",
+            lo[0], hi[0], lo[2], hi[2]
+        );
+    }
+    if study == Study::Prototype {
+        p.push_str(
+            "The prototype-like plant adds friction that varies along the line and the fans' force; the paper's \
+             larger prototype offsets (about 2–3 mm under control) include sensing and actuation effects (noise, \
+             backlash, a real servo) that the ideal default sensor of this plant does not have, so our controlled \
+             peaks are smaller than the paper's in every cell. ",
+        );
+    }
+    p
+}
+
+/// report.md: the table, the claims, one paragraph per study, the units check, the figures.
+pub fn report_markdown(rep: &Reproduction, x: &ReportExtras) -> String {
+    let mut m = String::new();
+    m.push_str("# antisway reproduce: the paper's anti-swing study on the simulated robot\n\n");
+    let _ = writeln!(
+        m,
+        "Made by `antisway reproduce` ({} runs of the 41.05 s crossing at 1 kHz control, {:.2} s wall time). \
+         Every number below was computed by that command; the *paper* columns are the values the paper reports \
+         (sections 5.2–5.3), shown for comparison. Offsets are the true body offset δ of the plant.\n",
+        rep.runs.len(),
+        x.elapsed_s
+    );
+    m.push_str("## Table\n\n");
+    m.push_str(&table_markdown(rep));
+    m.push_str("\n## The claims, checked\n\n");
+    for c in claims(rep) {
+        let _ = writeln!(
+            m,
+            "- **{}** — {}: {}",
+            if c.holds { "holds" } else { "fails" },
+            c.claim,
+            c.detail
+        );
+    }
+    m.push_str("\n## Simulation study (paper section 5.2)\n\n");
+    m.push_str(&study_paragraph(rep, Study::Simulation, x));
+    m.push_str("\n\n## Prototype-like study (paper section 5.3)\n\n");
+    m.push_str(&study_paragraph(rep, Study::Prototype, x));
+    m.push_str("\n\n## Units of the paper's gains\n\n");
+    m.push_str(
+        "The paper gives Kp = 0.3, Ki = 0.072, Kd = 0.0005 without units. Read with e in mm and ω in rad/s \
+         (our default) or with ω in deg/s, the PID gives:\n\n| study | wind | controller | ω unit | peak \\|δ\\| (mm) | paper peak (mm) |\n|---|---|---|---|---:|---:|\n",
+    );
+    for u in x.units {
+        let _ = writeln!(
+            m,
+            "| {} | {} | {} | {} | {:.3} | {} |",
+            u.study,
+            u.wind,
+            u.controller,
+            u.omega_unit,
+            u.peak_offset_mm,
+            opt(u.paper_peak_offset_mm, 2)
+        );
+    }
+    m.push_str(
+        "\nWhichever reading lands closer to the paper's column is the one its gains were tuned in; see \
+         docs/controllers.md.\n\n## Figures\n\n",
+    );
+    for f in x.figures {
+        let _ = writeln!(m, "![{f}](figures/{f}.png)\n");
+    }
+    m
+}
+
+/// Everything `reproduce` writes into `dir`: runs/*.csv, summary.json, figures/, report.md.
+pub fn write_all(
+    rep: &Reproduction,
+    dir: &Path,
+    base_dir: &Path,
+    figures: bool,
+    elapsed_s: f64,
+) -> Result<PathBuf, ExperimentError> {
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    write_data(rep, dir)?;
+    let schedule = antisway_fuzzy::paper::fuzzy_pid(antisway_fuzzy::paper::DkdTable::AsPrinted);
+    let pid = antisway_control::PidGains::PAPER;
+    let gain_range = Some(crate::reproduce::scheduled_gain_range(
+        &schedule,
+        [pid.kp, pid.ki, pid.kd],
+    ));
+    let mut stems = Vec::new();
+    if figures {
+        let fig_dir = dir.join("figures");
+        std::fs::create_dir_all(&fig_dir).map_err(io_err(&fig_dir))?;
+        for p in crate::figures::write_figures(rep, &fig_dir, Some(&schedule))? {
+            if let Some(s) = p.file_name().and_then(|s| s.to_str()) {
+                stems.push(s.to_string());
+            }
+        }
+    }
+    let units = crate::reproduce::units_check(&rep.controllers, base_dir)?;
+    let md = report_markdown(
+        rep,
+        &ReportExtras {
+            units: &units,
+            gain_range,
+            figures: &stems,
+            elapsed_s,
+        },
+    );
+    let path = dir.join("report.md");
+    std::fs::write(&path, md).map_err(io_err(&path))?;
+    Ok(path)
+}

@@ -1,0 +1,228 @@
+//! Runs the paper's study: every controller on every case, in parallel.
+use std::path::PathBuf;
+
+use antisway_control::config::{ControllerConfig, ControllerKind};
+use antisway_sim::{builtin, run, Model, Sample, Scenario, Summary};
+use rayon::prelude::*;
+
+use crate::cases::{Case, PAPER_CASES};
+use crate::controllers::{build_controller, builtin_controllers};
+use crate::paper::{paper_cell, PaperCell, PaperController};
+use crate::ExperimentError;
+
+/// What to run.
+#[derive(Clone, Debug)]
+pub struct ReproduceOptions {
+    /// Controllers in table order; one of kind `none` gives the reduction baseline.
+    pub controllers: Vec<ControllerConfig>,
+    /// Where a controller's `fuzzy.file` is looked up.
+    pub base_dir: PathBuf,
+    pub cases: Vec<Case>,
+    /// Keep every run's time series (for CSV and figures).
+    pub record: bool,
+}
+
+impl Default for ReproduceOptions {
+    fn default() -> Self {
+        ReproduceOptions {
+            controllers: builtin_controllers(),
+            base_dir: PathBuf::from("controllers"),
+            cases: PAPER_CASES.to_vec(),
+            record: true,
+        }
+    }
+}
+
+/// One controller on one case.
+#[derive(Clone, Debug)]
+pub struct RunRecord {
+    pub case: Case,
+    pub controller: ControllerConfig,
+    pub summary: Summary,
+    pub trace: Option<Vec<Sample>>,
+    /// 100·(1 − peak / peak without control) for the same case; `None` without a baseline.
+    pub reduction_pct: Option<f64>,
+    /// The paper's reported cell for the same study, wind and controller kind.
+    pub paper: Option<PaperCell>,
+}
+
+impl RunRecord {
+    pub fn label(&self) -> &str {
+        self.controller.display_name()
+    }
+}
+
+/// All runs, in case-major, controller-minor order.
+#[derive(Clone, Debug)]
+pub struct Reproduction {
+    pub runs: Vec<RunRecord>,
+    pub controllers: Vec<ControllerConfig>,
+    pub cases: Vec<Case>,
+}
+
+impl Reproduction {
+    /// The run of a case by controller label.
+    pub fn find(&self, case: &Case, label: &str) -> Option<&RunRecord> {
+        self.runs
+            .iter()
+            .find(|r| r.case == *case && r.label() == label)
+    }
+    /// The first run of a case with a controller of `kind`.
+    pub fn find_kind(&self, case: &Case, kind: ControllerKind) -> Option<&RunRecord> {
+        self.runs
+            .iter()
+            .find(|r| r.case == *case && r.controller.kind == kind)
+    }
+}
+
+/// The model of a built-in scenario.
+pub fn case_model(case: &Case) -> Result<Model, ExperimentError> {
+    let text = builtin::scenario_text(case.scenario).ok_or_else(|| {
+        ExperimentError::Invalid(format!("no built-in scenario `{}`", case.scenario))
+    })?;
+    Ok(Scenario::from_toml_str(text)?.build()?)
+}
+
+fn paper_controller(kind: ControllerKind) -> Option<PaperController> {
+    match kind {
+        ControllerKind::None => Some(PaperController::None),
+        ControllerKind::Pid => Some(PaperController::Pid),
+        ControllerKind::FuzzyPid => Some(PaperController::FuzzyPid),
+        _ => None,
+    }
+}
+
+/// Runs the study.
+pub fn reproduce(opts: &ReproduceOptions) -> Result<Reproduction, ExperimentError> {
+    let mut labels = std::collections::HashSet::new();
+    for c in &opts.controllers {
+        if !labels.insert(c.display_name().to_string()) {
+            return Err(ExperimentError::Invalid(format!(
+                "two controllers are labelled `{}`: give one a different `label`",
+                c.display_name()
+            )));
+        }
+    }
+    let models: Vec<Model> = opts
+        .cases
+        .iter()
+        .map(case_model)
+        .collect::<Result<_, _>>()?;
+    // Build every controller once up front so a bad file fails before any run.
+    for (m, _) in models.iter().zip(&opts.cases).take(1) {
+        for c in &opts.controllers {
+            build_controller(c, m, &opts.base_dir)?;
+        }
+    }
+    let jobs: Vec<(usize, usize)> = (0..opts.cases.len())
+        .flat_map(|i| (0..opts.controllers.len()).map(move |j| (i, j)))
+        .collect();
+    let results: Vec<Result<RunRecord, ExperimentError>> = jobs
+        .par_iter()
+        .map(|&(i, j)| {
+            let case = opts.cases[i];
+            let config = &opts.controllers[j];
+            let model = &models[i];
+            let mut ctl = build_controller(config, model, &opts.base_dir)?;
+            let r = run(model, &mut ctl, opts.record);
+            Ok(RunRecord {
+                case,
+                controller: config.clone(),
+                summary: r.summary,
+                trace: r.trace,
+                reduction_pct: None,
+                paper: paper_controller(config.kind)
+                    .and_then(|p| paper_cell(case.study, case.wind, p)),
+            })
+        })
+        .collect();
+    let mut runs: Vec<RunRecord> = results.into_iter().collect::<Result<_, _>>()?;
+    for i in 0..runs.len() {
+        let base = runs
+            .iter()
+            .find(|r| r.case == runs[i].case && r.controller.kind == ControllerKind::None)
+            .map(|r| r.summary.peak_offset_mm);
+        if runs[i].controller.kind != ControllerKind::None {
+            runs[i].reduction_pct =
+                base.map(|b| 100.0 * (1.0 - runs[i].summary.peak_offset_mm / b));
+        }
+    }
+    Ok(Reproduction {
+        runs,
+        controllers: opts.controllers.clone(),
+        cases: opts.cases.clone(),
+    })
+}
+
+/// One row of the units check: the paper's PID gains read with ω in deg/s instead of rad/s.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct UnitsRow {
+    pub study: &'static str,
+    pub wind: &'static str,
+    pub controller: String,
+    pub omega_unit: &'static str,
+    pub peak_offset_mm: f64,
+    pub paper_peak_offset_mm: Option<f64>,
+}
+
+/// Runs the paper's PID (and any other PID/fuzzy-PID in `controllers`) on the simulation
+/// cells with the output read as rad/s and as deg/s (`speed_scale` = π/180).
+pub fn units_check(
+    controllers: &[ControllerConfig],
+    base_dir: &std::path::Path,
+) -> Result<Vec<UnitsRow>, ExperimentError> {
+    let mut rows = Vec::new();
+    let cases: Vec<Case> = PAPER_CASES
+        .iter()
+        .copied()
+        .filter(|c| {
+            c.study == crate::cases::Study::Simulation && c.wind != crate::cases::WindCase::Head
+        })
+        .collect();
+    for case in &cases {
+        let model = case_model(case)?;
+        for c in controllers.iter().filter(|c| c.kind == ControllerKind::Pid) {
+            for (unit, scale) in [("rad/s", 1.0), ("deg/s", std::f64::consts::PI / 180.0)] {
+                let mut cfg = c.clone();
+                cfg.pid.speed_scale = c.pid.speed_scale * scale;
+                let mut ctl = build_controller(&cfg, &model, base_dir)?;
+                let r = run(&model, &mut ctl, false);
+                rows.push(UnitsRow {
+                    study: case.study.name(),
+                    wind: case.wind.name(),
+                    controller: c.display_name().to_string(),
+                    omega_unit: unit,
+                    peak_offset_mm: r.summary.peak_offset_mm,
+                    paper_peak_offset_mm: paper_cell(case.study, case.wind, PaperController::Pid)
+                        .map(|p| p.peak_offset_mm),
+                });
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// The extreme scheduled gains Kp0 + ΔKp etc. over the fuzzy domains (61 × 61 grid):
+/// ([min Kp, min Ki, min Kd], [max Kp, max Ki, max Kd]).
+pub fn scheduled_gain_range(
+    engine: &antisway_fuzzy::Engine,
+    base: [f64; 3],
+) -> ([f64; 3], [f64; 3]) {
+    let (e, ec) = (&engine.inputs()[0], &engine.inputs()[1]);
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    let n = 61;
+    for i in 0..n {
+        for j in 0..n {
+            let x = e.minimum + (e.maximum - e.minimum) * i as f64 / (n - 1) as f64;
+            let y = ec.minimum + (ec.maximum - ec.minimum) * j as f64 / (n - 1) as f64;
+            if let Ok((out, _)) = engine.eval(&[x, y]) {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(base[k] + out[k]);
+                    hi[k] = hi[k].max(base[k] + out[k]);
+                }
+            }
+        }
+    }
+    (lo, hi)
+}

@@ -1,0 +1,1 @@
+//! Tuning (written next).
