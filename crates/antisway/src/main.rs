@@ -6,7 +6,11 @@ use clap::{Parser, Subcommand};
 mod cmd;
 
 #[derive(Parser)]
-#[command(name = "antisway", version, about = "Anti-swing control for dual-arm wheeled line-inspection robots")]
+#[command(
+    name = "antisway",
+    version,
+    about = "Anti-swing control for dual-arm wheeled line-inspection robots"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
