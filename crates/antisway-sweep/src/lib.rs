@@ -18,12 +18,14 @@
 pub mod aggregate;
 pub mod error;
 pub mod evaluate;
+pub mod figures;
 pub mod optimize;
 pub mod record;
 pub mod run;
 pub mod sample;
 pub mod seed;
 pub mod shard;
+pub mod sim_eval;
 pub mod spec;
 pub mod toy;
 

@@ -169,6 +169,22 @@ fn default_initial_step() -> f64 {
 impl SweepSpec {
     /// Parses and checks a spec. `known` lists the parameter names the evaluator understands.
     pub fn from_toml(text: &str, known: &[String]) -> Result<SweepSpec, SpecError> {
+        let raw: toml::Table = toml::from_str(text).map_err(|e| SpecError::Parse(e.to_string()))?;
+        // `wind.edge = { … }` unquoted is a TOML sub-table, not a parameter named "wind.edge".
+        if let Some(toml::Value::Table(params)) = raw.get("parameters") {
+            for (name, v) in params {
+                if let toml::Value::Table(t) = v {
+                    if !t.contains_key("dist") {
+                        if let Some((sub, toml::Value::Table(_))) = t.iter().next() {
+                            return Err(SpecError::invalid(
+                                &format!("parameters.{name}"),
+                                &format!("has no `dist`; to sample the scenario field {name}.{sub}, quote its path: \"{name}.{sub}\" = {{ dist = … }}"),
+                            ));
+                        }
+                    }
+                }
+            }
+        }
         let spec: SweepSpec = toml::from_str(text).map_err(|e| SpecError::Parse(e.to_string()))?;
         spec.validate(known)?;
         Ok(spec)

@@ -1,8 +1,291 @@
-//! `antisway sweep` (not yet written: see the open issue that names it).
+//! `antisway sweep SPEC.toml [--out DIR] [--jobs N] [--shard K/N]` and
+//! `antisway sweep merge DIR… --out DIR`: Monte Carlo sweeps over scenario parameters.
+
+use std::path::{Path, PathBuf};
+
+use antisway_control::ControllerKind;
+use antisway_experiments::controllers::{
+    load_controller_file, load_fuzzy_file, parse_controller, BUILTIN_CONTROLLER_FILES,
+};
+use antisway_model::Robot;
+use antisway_sim::{builtin, rear_trajectory_from_csv, Scenario, Trajectory};
+use antisway_sweep::sim_eval::{SimController, SimEvaluator};
+use antisway_sweep::{Aggregate, Evaluate, RunOptions, Shard, SweepResult, SweepSpec};
+use anyhow::{bail, Context};
 
 #[derive(clap::Args)]
-pub struct Args {}
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct Args {
+    #[command(subcommand)]
+    pub merge: Option<Merge>,
+    /// The sweep specification (see sweeps/README.md and docs/robustness.md).
+    #[arg(required = true)]
+    pub spec: Option<PathBuf>,
+    /// Output directory (default: out/sweep-<spec name>, and .../shard-K-of-N for a shard).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run only slice K of N (1-based), for batch schedulers; combine with `sweep merge`.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// No progress bar (it is drawn only when stderr is a terminal anyway).
+    #[arg(long)]
+    pub quiet: bool,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`antisway sweep` is not implemented yet")
+#[derive(clap::Subcommand)]
+pub enum Merge {
+    /// Combine the shard directories of one sweep into the unsharded result (bit-identical).
+    Merge {
+        /// Shard directories (any order; all N of them).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write the merged sweep.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// A parsed spec with its base scenario and controllers, ready to run.
+pub struct Loaded {
+    pub text: String,
+    pub spec: SweepSpec,
+    pub evaluator: SimEvaluator,
+    pub controllers: Vec<(String, SimController)>,
+}
+
+fn resolve(base_dir: &Path, f: &str) -> PathBuf {
+    let p = PathBuf::from(f);
+    if p.is_relative() {
+        base_dir.join(p)
+    } else {
+        p
+    }
+}
+
+/// The base scenario: a built-in name or a file relative to the spec; returns it with the
+/// directory its own relative paths start from.
+fn load_base(name: &str, spec_dir: &Path) -> anyhow::Result<(Scenario, PathBuf)> {
+    let path = resolve(spec_dir, name);
+    if path.is_file() {
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        let s = Scenario::from_toml_str(&text).with_context(|| format!("in {}", path.display()))?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        return Ok((s, dir));
+    }
+    match builtin::scenario_text(name) {
+        Some(t) => Ok((
+            Scenario::from_toml_str(t).context("built-in scenario")?,
+            spec_dir.to_path_buf(),
+        )),
+        None => {
+            let names: Vec<&str> = builtin::SCENARIOS.iter().map(|(n, _)| *n).collect();
+            bail!(
+                "`scenario`: no file {} and no built-in scenario `{name}` (built-in: {})",
+                path.display(),
+                names.join(", ")
+            )
+        }
+    }
+}
+
+fn robot_and_trajectory(s: &Scenario, dir: &Path) -> anyhow::Result<(Robot, Option<Trajectory>)> {
+    let robot = match &s.robot.file {
+        Some(f) => {
+            let p = resolve(dir, f);
+            let text = std::fs::read_to_string(&p)
+                .with_context(|| format!("reading robot file {}", p.display()))?;
+            Robot::from_toml_str(&text).with_context(|| format!("in {}", p.display()))?
+        }
+        None => Robot::paper(),
+    };
+    let traj = match &s.plan.trajectory {
+        Some(f) => {
+            let p = resolve(dir, f);
+            let text = std::fs::read_to_string(&p)
+                .with_context(|| format!("reading trajectory {}", p.display()))?;
+            let (t, _) = rear_trajectory_from_csv(&text, s.plan.initial_rear_pitch)
+                .with_context(|| format!("in {}", p.display()))?;
+            Some(t)
+        }
+        None => None,
+    };
+    Ok((robot, traj))
+}
+
+/// A controller of a spec: a controller TOML file (relative to the spec), a file shipped in
+/// `controllers/` (e.g. `paper_fuzzy_pid.toml`), or a kind name with its paper defaults.
+pub fn load_controller(entry: &str, spec_dir: &Path) -> anyhow::Result<SimController> {
+    let path = resolve(spec_dir, entry);
+    let (config, dir) = if path.is_file() {
+        let c = load_controller_file(&path)?;
+        (c, path.parent().map(Path::to_path_buf).unwrap_or_default())
+    } else if let Some((n, t)) = BUILTIN_CONTROLLER_FILES
+        .iter()
+        .find(|(n, _)| *n == entry || n.strip_suffix(".toml") == Some(entry))
+    {
+        (parse_controller(n, t)?, PathBuf::from("controllers"))
+    } else if let Some(kind) = ControllerKind::from_name(entry) {
+        return Ok(SimController::of_kind(kind));
+    } else {
+        let kinds: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+        let files: Vec<&str> = BUILTIN_CONTROLLER_FILES.iter().map(|(n, _)| *n).collect();
+        bail!(
+            "`controllers`: `{entry}` is not a file ({} not found), a shipped controller ({}) or a kind ({})",
+            path.display(),
+            files.join(", "),
+            kinds.join(", ")
+        );
+    };
+    let engine = match &config.fuzzy.file {
+        Some(f) if config.kind.needs_schedule() => Some(load_fuzzy_file(&resolve(&dir, f))?),
+        _ => None,
+    };
+    Ok(SimController { config, engine })
+}
+
+/// Reads and checks a spec, its base scenario and its controllers.
+pub fn load(spec_path: &Path) -> anyhow::Result<Loaded> {
+    let text = std::fs::read_to_string(spec_path)
+        .with_context(|| format!("reading {}", spec_path.display()))?;
+    let spec_dir = spec_path
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    // Parse once without the parameter check to find the base scenario, then check fully.
+    let loose: SweepSpec =
+        toml::from_str(&text).with_context(|| format!("in {}", spec_path.display()))?;
+    let (base, base_dir) = load_base(&loose.scenario, &spec_dir)?;
+    let (robot, traj) = robot_and_trajectory(&base, &base_dir)?;
+    let evaluator = SimEvaluator::new(base, robot, traj).map_err(anyhow::Error::msg)?;
+    let spec = SweepSpec::from_toml(&text, &evaluator.parameters())
+        .with_context(|| format!("in {}", spec_path.display()))?;
+    evaluator
+        .check_spec(&spec)
+        .map_err(|e| anyhow::anyhow!("in {}: {e}", spec_path.display()))?;
+    let controllers = spec
+        .controllers
+        .iter()
+        .map(|c| Ok((c.clone(), load_controller(c, &spec_dir)?)))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok(Loaded {
+        text,
+        spec,
+        evaluator,
+        controllers,
+    })
+}
+
+/// Prints the per-controller table of an aggregate.
+pub fn print_table(a: &Aggregate) {
+    println!(
+        "{:<28} {:>6} {:>9} {:>9} {:>9} {:>9} {:>9}  limit-crossing rate (95 % CI), limit {} mm",
+        "controller",
+        "runs",
+        "p50 mm",
+        "p90 mm",
+        "p95 mm",
+        "p99 mm",
+        "max mm",
+        a.safety.max_peak_offset_mm
+    );
+    for c in &a.controllers {
+        let q = &c.peak_offset_mm;
+        println!(
+            "{:<28} {:>6} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>9.3}  {:.4} [{:.4}, {:.4}]",
+            c.controller,
+            c.runs,
+            q.p50,
+            q.p90,
+            q.p95,
+            q.p99,
+            q.max,
+            c.limit_crossing_rate,
+            c.limit_crossing_rate_ci95[0],
+            c.limit_crossing_rate_ci95[1]
+        );
+    }
+}
+
+fn figures(result: &SweepResult, out: &Path) -> anyhow::Result<()> {
+    antisway_sweep::figures::write(result, out)?;
+    Ok(())
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(Merge::Merge { dirs, out }) = args.merge {
+        let result = antisway_sweep::merge(&dirs, &out)?;
+        figures(&result, &out)?;
+        if let Some(a) = &result.aggregate {
+            print_table(a);
+        }
+        println!("merged {} shards into {}", dirs.len(), out.display());
+        return Ok(());
+    }
+    let spec_path = args
+        .spec
+        .context("name the sweep spec: antisway sweep SPEC.toml")?;
+    let shard = match &args.shard {
+        Some(s) => s.parse::<Shard>()?,
+        None => Shard::WHOLE,
+    };
+    let loaded = load(&spec_path)?;
+    let stem = spec_path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "sweep".into());
+    let out = match (&args.out, shard.count) {
+        (Some(o), _) => o.clone(),
+        (None, 1) => PathBuf::from("out").join(format!("sweep-{stem}")),
+        (None, _) => PathBuf::from("out")
+            .join(format!("sweep-{stem}"))
+            .join(format!("shard-{}-of-{}", shard.index, shard.count)),
+    };
+    let options = RunOptions {
+        jobs: args.jobs,
+        progress: !args.quiet,
+    };
+    let range = shard.range(loaded.spec.samples);
+    let runs = (range.end - range.start) * loaded.controllers.len() as u64;
+    let t0 = std::time::Instant::now();
+    let result = antisway_sweep::sweep_to_dir(
+        &loaded.text,
+        &loaded.spec,
+        &loaded.evaluator,
+        &loaded.controllers,
+        shard,
+        options,
+        &out,
+    )?;
+    let wall = t0.elapsed().as_secs_f64();
+    eprintln!(
+        "{runs} runs ({} samples × {} controllers) in {wall:.2} s: {:.0} runs/s on {} threads",
+        range.end - range.start,
+        loaded.controllers.len(),
+        runs as f64 / wall.max(1e-9),
+        args.jobs.unwrap_or_else(rayon_threads)
+    );
+    match &result.aggregate {
+        Some(a) => {
+            figures(&result, &out)?;
+            print_table(a);
+            println!("wrote {}/samples.csv, aggregate.json and figures", out.display());
+        }
+        None => println!(
+            "wrote shard {shard} (samples {}..{}) to {}; combine all shards with `antisway sweep merge DIR… --out DIR`",
+            range.start,
+            range.end,
+            out.display()
+        ),
+    }
+    Ok(())
+}
+
+fn rayon_threads() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
 }

@@ -1,0 +1,80 @@
+//! The sweep's figures (PNG + SVG through `antisway-plot`): the CDF of peak |δ| per
+//! controller, peak |δ| against wind speed, and a histogram of peak |δ|.
+
+use std::path::{Path, PathBuf};
+
+use antisway_plot::{save, Histogram, LineChart, Series};
+
+use crate::error::SweepError;
+use crate::run::SweepResult;
+
+/// Writes the figures of a whole (or merged) sweep into `out`; returns the files written.
+pub fn write(result: &SweepResult, out: &Path) -> Result<Vec<PathBuf>, SweepError> {
+    let mut files = Vec::new();
+    let n = result.spec.samples;
+    let per = |c: &str| -> Vec<f64> {
+        result
+            .records
+            .iter()
+            .filter(|r| r.controller == c)
+            .map(|r| r.peak_offset_mm)
+            .collect()
+    };
+    let plot_err = |e: antisway_plot::PlotError| SweepError::data(out, e.to_string());
+
+    let mut cdf = LineChart::new(
+        format!("Peak body offset over {n} sampled crossings: empirical CDF"),
+        "peak |δ| (mm)",
+        "fraction of runs with peak |δ| ≤ x",
+    );
+    for c in &result.spec.controllers {
+        cdf = cdf.with(Series::cdf(c.clone(), &per(c)));
+    }
+    cdf.series.push(Series::dashed(
+        format!("safety limit {} mm", result.spec.safety.max_peak_offset_mm),
+        vec![
+            (result.spec.safety.max_peak_offset_mm, 0.0),
+            (result.spec.safety.max_peak_offset_mm, 1.0),
+        ],
+    ));
+    files.extend(save(&cdf.into(), out.join("peak_offset_cdf")).map_err(plot_err)?);
+
+    let hist = Histogram {
+        title: format!("Peak body offset over {n} sampled crossings: histogram"),
+        x_label: "peak |δ| (mm)".into(),
+        y_label: "fraction of runs".into(),
+        samples: result
+            .spec
+            .controllers
+            .iter()
+            .map(|c| (c.clone(), per(c)))
+            .collect(),
+        bins: 40,
+        normalize: true,
+        size: None,
+    };
+    files.extend(save(&hist.into(), out.join("peak_offset_histogram")).map_err(plot_err)?);
+
+    // Against wind speed, when the spec samples it.
+    let wind_column = ["wind_speed", "wind.speed"]
+        .into_iter()
+        .find(|w| result.header.parameters.iter().any(|p| p == w));
+    if let Some(w) = wind_column {
+        let mut chart = LineChart::new(
+            format!("Peak body offset against wind speed ({n} sampled crossings)"),
+            "wind speed V (m/s)",
+            "peak |δ| (mm)",
+        );
+        for c in &result.spec.controllers {
+            let pts: Vec<(f64, f64)> = result
+                .records
+                .iter()
+                .filter(|r| &r.controller == c)
+                .filter_map(|r| Some((r.parameter(&result.header, w)?, r.peak_offset_mm)))
+                .collect();
+            chart = chart.with(Series::points(c.clone(), pts));
+        }
+        files.extend(save(&chart.into(), out.join("peak_offset_vs_wind_speed")).map_err(plot_err)?);
+    }
+    Ok(files)
+}

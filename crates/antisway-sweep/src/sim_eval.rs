@@ -1,0 +1,314 @@
+//! The sweep's [`Evaluate`] for the real simulator (`antisway-sim`) and controllers
+//! (`antisway-control`).
+//!
+//! A spec samples scenario fields either by a friendly name (below) or by the field's dotted
+//! path in the scenario TOML (e.g. `wind.edge`, `swing.damping`); the sampled values are
+//! written into the base scenario's TOML form and the scenario is re-read, so the simulator's
+//! own validation names any value it cannot use.
+
+use antisway_control::config::build_for_robot;
+use antisway_control::{Controller, ControllerConfig, ControllerKind};
+use antisway_fuzzy::Engine;
+use antisway_model::Robot;
+use antisway_sim::{Model, Scenario, Trajectory};
+
+use crate::evaluate::{Evaluate, Metrics};
+use crate::sample::Sample;
+use crate::spec::{SweepSpec, Value};
+
+/// Friendly parameter names: (name, dotted scenario path, unit and meaning).
+pub const ALIASES: [(&str, &str, &str); 11] = [
+    ("static_friction_torque", "friction.static_torque", "N·m, mean static limit f_max·r along the line (the kinetic torque keeps the base scenario's ratio to it)"),
+    ("friction_variation", "friction.variation", "standard deviation of the log of the along-line friction factor"),
+    ("wind_speed", "wind.speed", "m/s, turned into force by F = ½ρAV² (replaces wind.force)"),
+    ("wind_force", "wind.force", "N (replaces wind.speed)"),
+    ("wind_side", "wind.side", "\"none\" | \"tail\" | \"head\""),
+    ("wind_start", "wind.start", "s"),
+    ("wind_duration", "wind.duration", "s"),
+    ("turbulence_intensity", "wind.turbulence_intensity", "σ_u / V of the Dryden turbulence"),
+    ("payload_mass", "robot.payload_mass", "kg carried at the control box centre"),
+    ("sensor_noise", "sensor.noise_std", "rad, standard deviation of the angle sensor's noise"),
+    ("sensor_bias", "sensor.bias", "rad, the angle sensor's bias"),
+];
+
+/// The simulator as a sweep model.
+pub struct SimEvaluator {
+    base: Scenario,
+    base_table: toml::Table,
+    robot: Robot,
+    rear_trajectory: Option<Trajectory>,
+    known: Vec<String>,
+}
+
+/// A controller of a sweep: its description and, when it names a `.fis`/`.fll` file, the
+/// fuzzy engine read from it (by the caller, which has a file system).
+#[derive(Clone, Debug)]
+pub struct SimController {
+    pub config: ControllerConfig,
+    pub engine: Option<Engine>,
+}
+
+impl SimController {
+    /// The kind's paper defaults.
+    pub fn of_kind(kind: ControllerKind) -> SimController {
+        SimController {
+            config: ControllerConfig::of_kind(kind),
+            engine: None,
+        }
+    }
+}
+
+fn leaf_paths(prefix: &str, t: &toml::Table, out: &mut Vec<String>) {
+    for (k, v) in t {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(sub) => leaf_paths(&path, sub, out),
+            toml::Value::Float(_)
+            | toml::Value::Integer(_)
+            | toml::Value::String(_)
+            | toml::Value::Boolean(_) => out.push(path),
+            _ => {}
+        }
+    }
+}
+
+impl SimEvaluator {
+    /// A model around a base scenario, its base robot (the paper's or a robot file's) and an
+    /// optional θ5 trajectory from a CSV (both read by the caller).
+    pub fn new(
+        base: Scenario,
+        robot: Robot,
+        rear_trajectory: Option<Trajectory>,
+    ) -> Result<SimEvaluator, String> {
+        let base_table = toml::Table::try_from(&base).map_err(|e| format!("base scenario: {e}"))?;
+        let mut known: Vec<String> = ALIASES.iter().map(|a| a.0.to_string()).collect();
+        let mut paths = Vec::new();
+        leaf_paths("", &base_table, &mut paths);
+        // Optional fields absent from the base scenario can still be sampled.
+        for extra in ["wind.speed", "wind.force"] {
+            if !paths.iter().any(|p| p == extra) {
+                paths.push(extra.into());
+            }
+        }
+        // The seed is the sweep's to set (per sample), the controller section is not the plant.
+        paths.retain(|p| {
+            p != "seed" && !p.starts_with("controller.") && !p.starts_with("calibration.")
+        });
+        paths.sort();
+        known.extend(paths);
+        // Fail early, on the base scenario, rather than on every sample.
+        base.build_with(&robot, rear_trajectory.clone())
+            .map_err(|e| format!("base scenario: {e}"))?;
+        Ok(SimEvaluator {
+            base,
+            base_table,
+            robot,
+            rear_trajectory,
+            known,
+        })
+    }
+
+    /// The base scenario.
+    pub fn base(&self) -> &Scenario {
+        &self.base
+    }
+
+    /// Spec checks that need the base scenario: a sampled wind speed with no wind side would
+    /// silently do nothing.
+    pub fn check_spec(&self, spec: &SweepSpec) -> Result<(), String> {
+        let p = &spec.parameters;
+        let windy = ["wind_speed", "wind_force", "wind.speed", "wind.force"]
+            .iter()
+            .any(|k| p.contains_key(*k));
+        let side_sampled = p.contains_key("wind_side") || p.contains_key("wind.side");
+        if windy && !side_sampled && self.base.wind.side == antisway_sim::scenario::WindSide::None {
+            return Err(
+                "a wind speed or force is sampled but the base scenario's wind.side is \"none\", so it would have no effect: sample `wind_side` or use a windy base scenario".into(),
+            );
+        }
+        for a in ALIASES {
+            if p.contains_key(a.0) && p.contains_key(a.1) {
+                return Err(format!(
+                    "`{}` and `{}` are the same field: sample it once",
+                    a.0, a.1
+                ));
+            }
+        }
+        if (p.contains_key("wind_speed") || p.contains_key("wind.speed"))
+            && (p.contains_key("wind_force") || p.contains_key("wind.force"))
+        {
+            return Err("sample either the wind speed or the wind force, not both".into());
+        }
+        Ok(())
+    }
+
+    /// The scenario of a sample (sampled values written in, seed set).
+    pub fn scenario(&self, sample: &Sample) -> Result<Scenario, String> {
+        let mut t = self.base_table.clone();
+        for (name, value) in &sample.values {
+            let path = ALIASES
+                .iter()
+                .find(|a| a.0 == name)
+                .map(|a| a.1)
+                .unwrap_or(name);
+            set_path(&mut t, path, value).map_err(|e| format!("parameter `{name}`: {e}"))?;
+            match path {
+                "wind.speed" => remove_path(&mut t, "wind.force"),
+                "wind.force" => remove_path(&mut t, "wind.speed"),
+                "friction.static_torque" if name == "static_friction_torque" => {
+                    // Keep the base kinetic/static ratio so kinetic never exceeds static.
+                    let b = &self.base.friction;
+                    if b.static_torque > 0.0 {
+                        if let Value::Number(x) = value {
+                            let kinetic = x * b.kinetic_torque / b.static_torque;
+                            set_path(&mut t, "friction.kinetic_torque", &Value::Number(kinetic))?;
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        let mut s: Scenario = toml::Value::Table(t)
+            .try_into()
+            .map_err(|e| format!("sampled scenario: {e}"))?;
+        s.seed = sample.simulation_seed;
+        Ok(s)
+    }
+}
+
+fn set_path(t: &mut toml::Table, path: &str, value: &Value) -> Result<(), String> {
+    let mut parts: Vec<&str> = path.split('.').collect();
+    let last = parts.pop().ok_or("empty parameter path")?;
+    let mut cur = t;
+    for p in parts {
+        cur = match cur
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+        {
+            toml::Value::Table(sub) => sub,
+            _ => return Err(format!("`{p}` is not a section of the scenario")),
+        };
+    }
+    let new = match (cur.get(last), value) {
+        (Some(toml::Value::Integer(_)), Value::Number(x)) => {
+            if x.fract() != 0.0 || x.abs() > 9.0e15 {
+                return Err(format!(
+                    "must be a whole number, got {x}; sample it with `choice`"
+                ));
+            }
+            toml::Value::Integer(*x as i64)
+        }
+        (Some(toml::Value::Boolean(_)), Value::Number(x)) => toml::Value::Boolean(*x != 0.0),
+        (Some(toml::Value::String(_)), Value::Number(x)) => {
+            return Err(format!("must be a word, got the number {x}"));
+        }
+        (Some(toml::Value::Float(_)) | None, Value::Number(x)) => toml::Value::Float(*x),
+        (Some(_), Value::Number(_)) => return Err("is not a single number in the scenario".into()),
+        (_, Value::Text(s)) => toml::Value::String(s.clone()),
+    };
+    cur.insert(last.to_string(), new);
+    Ok(())
+}
+
+fn remove_path(t: &mut toml::Table, path: &str) {
+    if let Some((section, key)) = path.split_once('.') {
+        if let Some(toml::Value::Table(sub)) = t.get_mut(section) {
+            sub.remove(key);
+        }
+    }
+}
+
+/// A sample's model, ready to run.
+pub struct SimScenario {
+    pub model: Model,
+    /// The robot the controllers' inverse statics use: the base scenario's, not the sample's
+    /// (a controller does not know the payload it carries).
+    pub nominal_robot: Robot,
+}
+
+impl SimEvaluator {
+    /// The controller a config describes, for this model. Like `antisway reproduce`, the
+    /// inverse statics take the wind at the box centre (lever 0); unlike it, they use the
+    /// base scenario's robot, since a controller does not know a sample's payload.
+    pub fn controller(
+        &self,
+        s: &SimScenario,
+        c: &SimController,
+    ) -> Result<Box<dyn Controller + Send>, String> {
+        build_for_robot(
+            &c.config,
+            s.model.joint_limits(),
+            s.model.control_period,
+            &s.nominal_robot,
+            0.0,
+            c.engine.clone(),
+        )
+        .map_err(|e| format!("controller `{}`: {e}", c.config.display_name()))
+    }
+}
+
+/// Runs a whole crossing and takes the sweep's metrics. The loop is `antisway_sim::run`'s
+/// (measure, control, observe, step at every control instant); it is repeated here to also
+/// track the peak forearm joint speed, which the simulator's summary does not report — a test
+/// checks that the peak |δ| equals `run`'s.
+pub fn crossing_metrics(model: &Model, controller: &mut dyn Controller) -> Metrics {
+    let mut d = model.make_data();
+    controller.reset();
+    let mut cmd_speed = 0.0;
+    let (mut n, mut mean, mut m2) = (0u64, 0.0f64, 0.0f64);
+    let (mut peak, mut peak_swing, mut peak_speed) = (0.0f64, 0.0f64, 0.0f64);
+    for k in 0..=model.periods {
+        let m = model.measure(&mut d);
+        if k < model.periods {
+            cmd_speed = controller.step(&m).forearm_speed;
+        }
+        let o = model.observe(&d);
+        n += 1;
+        let delta = o.body_offset - mean;
+        mean += delta / n as f64;
+        m2 += delta * (o.body_offset - mean);
+        peak = peak.max(o.body_offset.abs());
+        peak_swing = peak_swing.max(o.swing_angle.abs());
+        peak_speed = peak_speed.max(o.forearm_rate.abs());
+        if k < model.periods {
+            model.step(&mut d, cmd_speed);
+        }
+    }
+    Metrics {
+        peak_offset: peak,
+        std_offset: (m2 / n as f64).sqrt(),
+        max_swing_angle: peak_swing,
+        slip_events: d.counters.breakaways as u64,
+        peak_joint_speed: peak_speed,
+    }
+}
+
+impl Evaluate for SimEvaluator {
+    type Scenario = SimScenario;
+    type Controller = SimController;
+
+    fn parameters(&self) -> Vec<String> {
+        self.known.clone()
+    }
+
+    fn prepare(&self, sample: &Sample) -> Result<SimScenario, String> {
+        let s = self.scenario(sample)?;
+        let model = s
+            .build_with(&self.robot, self.rear_trajectory.clone())
+            .map_err(|e| e.to_string())?;
+        let nominal_robot = self.base.robot(&self.robot).map_err(|e| e.to_string())?;
+        Ok(SimScenario {
+            model,
+            nominal_robot,
+        })
+    }
+
+    fn evaluate(&self, s: &SimScenario, c: &SimController) -> Result<Metrics, String> {
+        let mut controller = self.controller(s, c)?;
+        Ok(crossing_metrics(&s.model, controller.as_mut()))
+    }
+}

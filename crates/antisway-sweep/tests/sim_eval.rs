@@ -1,0 +1,155 @@
+//! The simulator adapter: parameter mapping onto scenario fields and the metrics loop.
+
+use antisway_control::ControllerKind;
+use antisway_model::Robot;
+use antisway_sim::scenario::WindSide;
+use antisway_sim::{builtin, Scenario};
+use antisway_sweep::sim_eval::{crossing_metrics, SimController, SimEvaluator};
+use antisway_sweep::{Evaluate, Sample, SweepSpec, Value};
+
+/// The paper's calm scenario with the crossing compressed into 8 s, so that tests stay fast.
+fn short_base() -> Scenario {
+    let mut s = Scenario::from_toml_str(builtin::scenario_text("paper-calm").unwrap()).unwrap();
+    s.duration = 8.0;
+    s.plan.rise_start = 0.5;
+    s.plan.rise_end = 4.0;
+    s.plan.return_end = 7.0;
+    s.wind.start = 2.0;
+    s.wind.duration = 3.0;
+    s
+}
+
+fn evaluator() -> SimEvaluator {
+    SimEvaluator::new(short_base(), Robot::paper(), None).unwrap()
+}
+
+fn sample(values: &[(&str, Value)]) -> Sample {
+    let mut v: Vec<(String, Value)> = values
+        .iter()
+        .map(|(n, x)| (n.to_string(), x.clone()))
+        .collect();
+    v.sort_by(|a, b| a.0.cmp(&b.0));
+    Sample {
+        index: 0,
+        simulation_seed: 77,
+        values: v,
+    }
+}
+
+#[test]
+fn friendly_names_and_dotted_paths_reach_the_scenario() {
+    let e = evaluator();
+    let s = e
+        .scenario(&sample(&[
+            ("static_friction_torque", Value::Number(0.5)),
+            ("wind_speed", Value::Number(8.0)),
+            ("wind_side", Value::Text("head".into())),
+            ("payload_mass", Value::Number(1.5)),
+            ("sensor_noise", Value::Number(1e-4)),
+            ("swing.damping", Value::Number(12.0)),
+        ]))
+        .unwrap();
+    assert_eq!(s.friction.static_torque, 0.5);
+    // The base has kinetic = static; the ratio is kept so kinetic never exceeds static.
+    let b = short_base();
+    assert_eq!(
+        s.friction.kinetic_torque,
+        0.5 * b.friction.kinetic_torque / b.friction.static_torque
+    );
+    assert_eq!(s.wind.speed, Some(8.0));
+    assert_eq!(
+        s.wind.force, None,
+        "a sampled speed replaces the base force"
+    );
+    assert_eq!(s.wind.side, WindSide::Head);
+    assert_eq!(s.robot.payload_mass, 1.5);
+    assert_eq!(s.sensor.noise_std, 1e-4);
+    assert_eq!(s.swing.damping, 12.0);
+    assert_eq!(
+        s.seed, 77,
+        "the sample's simulation seed seeds the scenario"
+    );
+}
+
+#[test]
+fn unusable_values_are_reported_with_the_field() {
+    let e = evaluator();
+    let err = e
+        .prepare(&sample(&[("wind_side", Value::Text("sideways".into()))]))
+        .err()
+        .unwrap();
+    assert!(err.contains("sideways") || err.contains("side"), "{err}");
+    let err = e
+        .prepare(&sample(&[("payload_mass", Value::Number(-1.0))]))
+        .err()
+        .unwrap();
+    assert!(err.contains("payload_mass"), "{err}");
+    let err = e
+        .scenario(&sample(&[("integration.substeps", Value::Number(1.5))]))
+        .err()
+        .unwrap();
+    assert!(
+        err.contains("integration.substeps") && err.contains("whole number"),
+        "{err}"
+    );
+}
+
+#[test]
+fn spec_checks_catch_a_wind_that_cannot_blow() {
+    let e = evaluator();
+    let known = e.parameters();
+    assert!(known.iter().any(|k| k == "wind.turbulence_intensity"));
+    assert!(
+        !known.iter().any(|k| k == "seed"),
+        "the seed is the sweep's"
+    );
+    let text = "scenario = \"paper-calm\"\ncontrollers = [\"none\"]\nsamples = 2\nseed = 1\n[parameters]\nwind_speed = { dist = \"uniform\", low = 1.0, high = 5.0 }\n";
+    let spec = SweepSpec::from_toml(text, &known).unwrap();
+    let err = e.check_spec(&spec).unwrap_err();
+    assert!(err.contains("wind_side"), "{err}");
+    let spec = SweepSpec::from_toml(&text.replace("wind_speed", "\"wind.nonsense\""), &known);
+    assert!(spec.unwrap_err().to_string().contains("unknown parameter"));
+    // Unquoted, a dotted key is a TOML sub-table: the error says to quote it.
+    let e = SweepSpec::from_toml(&text.replace("wind_speed", "wind.edge"), &known)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("\"wind.edge\"") && e.contains("quote"), "{e}");
+    let spec = SweepSpec::from_toml(&text.replace("wind_speed", "\"wind.edge\""), &known).unwrap();
+    assert!(spec.parameters.contains_key("wind.edge"));
+}
+
+#[test]
+fn the_metrics_loop_matches_the_simulators_run() {
+    let e = evaluator();
+    for kind in [ControllerKind::None, ControllerKind::FuzzyPid] {
+        let c = SimController::of_kind(kind);
+        let prepared = e
+            .prepare(&sample(&[("wind_side", Value::Text("tail".into()))]))
+            .unwrap();
+        let m = crossing_metrics(
+            &prepared.model,
+            e.controller(&prepared, &c).unwrap().as_mut(),
+        );
+        let mut ctl = e.controller(&prepared, &c).unwrap();
+        let r = antisway_sim::run(&prepared.model, ctl.as_mut(), false);
+        assert!(
+            (m.peak_offset * 1e3 - r.summary.peak_offset_mm).abs() < 1e-9,
+            "{kind:?}: {m:?} vs {}",
+            r.summary.peak_offset_mm
+        );
+        assert!((m.std_offset * 1e3 - r.summary.std_offset_mm).abs() < 1e-6);
+        assert_eq!(m.slip_events, r.summary.counters.breakaways as u64);
+        assert!(m.peak_offset > 0.0 && m.max_swing_angle > 0.0);
+        if kind == ControllerKind::None {
+            assert_eq!(m.peak_joint_speed, 0.0, "`none` holds the forearm");
+        } else {
+            assert!(m.peak_joint_speed > 0.0);
+        }
+        // Same sample, same bits.
+        let again = crossing_metrics(
+            &prepared.model,
+            e.controller(&prepared, &c).unwrap().as_mut(),
+        );
+        assert_eq!(m, again);
+    }
+}
