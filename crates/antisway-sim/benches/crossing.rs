@@ -1,1 +1,42 @@
-fn main() {}
+//! One whole 41.05 s crossing at 1 kHz control (41 050 control periods, RK4 plant step 1 ms).
+
+use antisway_control::{build, BuildParts, ControllerConfig, ControllerKind};
+use antisway_sim::{builtin, calibrate::HoldStill, run, Scenario};
+use criterion::{criterion_group, criterion_main, Criterion};
+
+fn scenario(name: &str) -> Scenario {
+    Scenario::from_toml_str(builtin::scenario_text(name).unwrap()).unwrap()
+}
+
+fn crossing(c: &mut Criterion) {
+    let mut g = c.benchmark_group("crossing_41s_1kHz");
+    for name in ["paper-calm", "paper-tail", "paper-prototype-fans"] {
+        let m = scenario(name).build().unwrap();
+        g.bench_function(format!("{name}/none"), |b| {
+            b.iter(|| run(&m, &mut HoldStill, false).summary.peak_offset_mm)
+        });
+    }
+    let m = scenario("paper-tail").build().unwrap();
+    let cfg = ControllerConfig::of_kind(ControllerKind::Pid);
+    let mut pid = build(
+        &cfg,
+        m.joint_limits(),
+        m.control_period,
+        BuildParts::default(),
+    )
+    .unwrap();
+    g.bench_function("paper-tail/pid", |b| {
+        b.iter(|| run(&m, &mut pid, false).summary.peak_offset_mm)
+    });
+    g.bench_function("paper-tail/pid+trace", |b| {
+        b.iter(|| run(&m, &mut pid, true).trace.map(|t| t.len()))
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20);
+    targets = crossing
+}
+criterion_main!(benches);

@@ -14,6 +14,7 @@
 //! No I/O here: scenario text, trajectory CSV text and robot files are read by the caller.
 
 pub mod builtin;
+pub mod calibrate;
 pub mod dynamics;
 pub mod env;
 pub mod plan;

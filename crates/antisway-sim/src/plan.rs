@@ -71,6 +71,69 @@ impl Trajectory {
         Ok(Trajectory { knots, coeffs })
     }
 
+    /// A sequence of moves `(start, end, target)` with a trapezoidal speed profile whose
+    /// corners are smoothed over `ramp` seconds (speed follows 3s² − 2s³ on each ramp), so
+    /// the angle is C²: the shape of joint speed data as the paper feeds Adams' CUBSPL.
+    pub fn trapezoid_moves(
+        initial: f64,
+        moves: &[(f64, f64, f64)],
+        ramp: f64,
+    ) -> Result<Self, SimError> {
+        let mut knots: Vec<f64> = vec![];
+        let mut coeffs = vec![];
+        let mut y = initial;
+        for (i, &(t0, t1, target)) in moves.iter().enumerate() {
+            if !(t0.is_finite() && t1.is_finite() && target.is_finite()) {
+                return Err(SimError::invalid(
+                    "plan",
+                    format!("move {i}: times and target must be finite"),
+                ));
+            }
+            let last = knots.last().copied().unwrap_or(f64::NEG_INFINITY);
+            if t1 <= t0 || t0 < last {
+                return Err(SimError::invalid(
+                    "plan",
+                    format!("move {i}: needs start < end and no overlap with the previous move (start {t0} s, end {t1} s)"),
+                ));
+            }
+            let tt = t1 - t0;
+            if !(ramp > 0.0 && ramp <= 0.5 * tt) {
+                return Err(SimError::invalid(
+                    "plan.ramp_time",
+                    format!(
+                        "must be > 0 and at most half of every move ({} s), got {ramp} s",
+                        0.5 * tt
+                    ),
+                ));
+            }
+            if knots.is_empty() {
+                knots.push(t0);
+            } else if t0 > last {
+                coeffs.push([y, 0.0, 0.0, 0.0, 0.0, 0.0]);
+                knots.push(t0);
+            }
+            let v = (target - y) / (tt - ramp);
+            let (c3, c4) = (v / (ramp * ramp), -v / (2.0 * ramp * ramp * ramp));
+            // speed-up ramp
+            coeffs.push([y, 0.0, 0.0, c3, c4, 0.0]);
+            knots.push(t0 + ramp);
+            let ya = y + 0.5 * v * ramp;
+            if tt > 2.0 * ramp {
+                coeffs.push([ya, v, 0.0, 0.0, 0.0, 0.0]);
+                knots.push(t1 - ramp);
+            }
+            let yb = ya + v * (tt - 2.0 * ramp);
+            // slow-down ramp
+            coeffs.push([yb, v, 0.0, -c3, -c4, 0.0]);
+            knots.push(t1);
+            y = target;
+        }
+        if knots.is_empty() {
+            return Ok(Self::constant(initial));
+        }
+        Ok(Trajectory { knots, coeffs })
+    }
+
     /// Natural cubic spline through (tᵢ, yᵢ). Times must be strictly increasing.
     pub fn cubic_spline(t: &[f64], y: &[f64]) -> Result<Self, SimError> {
         let n = t.len();
@@ -309,6 +372,27 @@ mod tests {
         assert!((d - at(10.0, &mut h).rate).abs() < 1e-9);
         let d2 = (at(10.0 + e, &mut h).rate - at(10.0 - e, &mut h).rate) / (2.0 * e);
         assert!((d2 - at(10.0, &mut h).accel).abs() < 1e-8);
+    }
+
+    #[test]
+    fn trapezoid_move_is_c2_and_reaches_target() {
+        let tr =
+            Trajectory::trapezoid_moves(0.0, &[(5.0, 22.0, 0.2), (22.0, 35.0, 0.0)], 1.0).unwrap();
+        let mut h = 0;
+        assert!((tr.eval(22.0, &mut h).angle - 0.2).abs() < 1e-12);
+        assert!(tr.eval(40.0, &mut h).angle.abs() < 1e-12);
+        // cruise speed 0.2 rad / 16 s
+        assert!((tr.eval(12.0, &mut h).rate - 0.0125).abs() < 1e-12);
+        for &k in &[5.0, 6.0, 21.0, 22.0, 23.0, 34.0, 35.0] {
+            let a = tr.eval(k - 1e-9, &mut h);
+            let b = tr.eval(k + 1e-9, &mut h);
+            assert!((a.angle - b.angle).abs() < 1e-9, "{k}");
+            assert!(
+                (a.rate - b.rate).abs() < 1e-8 && (a.accel - b.accel).abs() < 1e-6,
+                "{k}"
+            );
+        }
+        assert!(Trajectory::trapezoid_moves(0.0, &[(5.0, 6.0, 0.2)], 0.6).is_err());
     }
 
     #[test]

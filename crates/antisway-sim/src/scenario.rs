@@ -95,6 +95,10 @@ pub struct PlanSection {
     pub rise_start: f64,
     pub rise_end: f64,
     pub return_end: f64,
+    /// Move shape: "trapezoid" (smoothed trapezoidal speed, the default) or "minimum-jerk".
+    pub shape: PlanShape,
+    /// Speed ramp time of the trapezoid's corners (s).
+    pub ramp_time: f64,
     pub trajectory: Option<String>,
     /// θ5 at the start (rad) when the CSV gives rates.
     pub initial_rear_pitch: f64,
@@ -108,6 +112,8 @@ impl Default for PlanSection {
             rise_start: 5.0,
             rise_end: 22.0,
             return_end: 35.0,
+            shape: PlanShape::Trapezoid,
+            ramp_time: 1.0,
             trajectory: None,
             initial_rear_pitch: 0.0,
         }
@@ -161,6 +167,13 @@ impl Default for SwingSection {
             initial_body_tilt: 0.0,
         }
     }
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlanShape {
+    Trapezoid,
+    MinimumJerk,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
@@ -427,13 +440,14 @@ impl Scenario {
                 ),
             ));
         }
-        Trajectory::moves(
-            0.0,
-            &[
-                (p.rise_start, p.rise_end, p.rear_pitch_peak),
-                (p.rise_end, p.return_end, 0.0),
-            ],
-        )
+        let moves = [
+            (p.rise_start, p.rise_end, p.rear_pitch_peak),
+            (p.rise_end, p.return_end, 0.0),
+        ];
+        match p.shape {
+            PlanShape::MinimumJerk => Trajectory::moves(0.0, &moves),
+            PlanShape::Trapezoid => Trajectory::trapezoid_moves(0.0, &moves, p.ramp_time),
+        }
     }
 
     /// Builds the model with the paper's robot and the built-in plan. Scenarios naming a

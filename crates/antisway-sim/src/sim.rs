@@ -332,9 +332,27 @@ impl Model {
         span: Span,
     ) -> (f64, f64) {
         let j0 = self.joints(seg, t, hint);
+        self.rk4_from(&j0, seg, t, dt, psi, l, dir, hint, span).0
+    }
+
+    /// [`Model::rk4`] with the joints at t given; also returns the joints at t + dt.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn rk4_from(
+        &self,
+        j0: &Joints,
+        seg: &ServoSegment,
+        t: f64,
+        dt: f64,
+        psi: f64,
+        l: f64,
+        dir: f64,
+        hint: &mut usize,
+        span: Span,
+    ) -> ((f64, f64), Joints) {
         let jm = self.joints(seg, t + 0.5 * dt, hint);
         let j1 = self.joints(seg, t + dt, hint);
-        let (k1p, k1l, _) = self.slip_rhs(&j0, t, psi, l, dir, span);
+        let (k1p, k1l, _) = self.slip_rhs(j0, t, psi, l, dir, span);
         let (k2p, k2l, _) = self.slip_rhs(
             &jm,
             t + 0.5 * dt,
@@ -353,8 +371,11 @@ impl Model {
         );
         let (k4p, k4l, _) = self.slip_rhs(&j1, t + dt, psi + dt * k3p, l + dt * k3l, dir, span);
         (
-            psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p),
-            l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l),
+            (
+                psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p),
+                l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l),
+            ),
+            j1,
         )
     }
 
@@ -439,7 +460,8 @@ impl Model {
                         dir = v0.signum();
                         d.contact = Contact::Slip(dir as i8);
                     }
-                    let (psi1, l1) = self.rk4(
+                    let ((psi1, l1), j1) = self.rk4_from(
+                        &j0,
                         seg,
                         t,
                         remaining,
@@ -449,7 +471,7 @@ impl Model {
                         &mut hint,
                         span,
                     );
-                    let j1 = self.joints(seg, t_end, &mut hint);
+                    // j1: the joints at t_end, from the RK4 step.
                     let v1 = self.slip_rate(&j1, psi1, l1);
                     if v1 * dir > 0.0 || out_of_budget {
                         d.forearm_angle = psi1;
@@ -654,6 +676,11 @@ impl Model {
     /// the upper computer, dδ/dt by a filtered difference. Advances the sensor's state
     /// (noise, delay line, filter), so call it once per control period.
     pub fn measure(&self, d: &mut Data) -> Measurement {
+        self.measure_observe(d).0
+    }
+
+    /// [`Model::measure`] together with the [`Model::observe`] it is based on.
+    pub fn measure_observe(&self, d: &mut Data) -> (Measurement, Observation) {
         let o = self.observe(d);
         let sn = &self.sensor;
         let mut beta = o.swing_angle + sn.bias;
@@ -686,14 +713,15 @@ impl Model {
         d.prev_offset = Some(offset);
         let mut hint = d.plan_hint;
         let rear = self.rear_plan.eval(d.time, &mut hint);
-        Measurement {
+        let m = Measurement {
             time: d.time,
             dt: t,
             body_offset: offset,
             body_offset_rate: rate,
             forearm_pitch: o.forearm_pitch,
             rear_pitch: Some((rear.angle, rear.rate)),
-        }
+        };
+        (m, o)
     }
 }
 
@@ -827,14 +855,13 @@ pub fn run(model: &Model, controller: &mut dyn Controller, record: bool) -> RunR
         fault: None,
     };
     for k in 0..=model.periods {
-        let m = model.measure(&mut d);
+        let (m, o) = model.measure_observe(&mut d);
         if k < model.periods {
             cmd = controller.step(&m);
             if cmd.fault.is_some() {
                 faults += 1;
             }
         }
-        let o = model.observe(&d);
         st.push(o.time, o.body_offset);
         th1 = (th1.0.min(o.forearm_pitch), th1.1.max(o.forearm_pitch));
         th5max = th5max.max(o.rear_pitch);
@@ -893,5 +920,31 @@ impl Model {
         let terms = self.coeffs.terms(&j, s, c);
         let phidot = (d.momentum - terms.arm_momentum) / terms.inertia;
         0.5 * terms.inertia * phidot * phidot + self.coeffs.potential_energy(&j, s, c)
+    }
+}
+
+impl Model {
+    /// Swing stiffness k = −dτ_g/dφ (N·m/rad) and inertia J (kg·m²) at the start pose.
+    pub fn swing_stiffness_and_inertia(&self) -> (f64, f64) {
+        let mut hint = 0;
+        let j = Joints::new(
+            JointState {
+                angle: self.initial_forearm_pitch,
+                rate: 0.0,
+                accel: 0.0,
+            },
+            self.rear_plan.eval(0.0, &mut hint),
+        );
+        let e: f64 = 1e-6;
+        let k = -(self.coeffs.gravity_torque(&j, e.sin(), e.cos())
+            - self.coeffs.gravity_torque(&j, (-e).sin(), (-e).cos()))
+            / (2.0 * e);
+        (k, self.coeffs.inertia(&j))
+    }
+
+    /// Distance of the box centre below the line at the start pose (m): |dδ/dφ|.
+    pub fn box_depth(&self) -> f64 {
+        let (s, c) = sincos(self.initial_forearm_pitch);
+        self.coeffs.line_to_box(s, c)
     }
 }

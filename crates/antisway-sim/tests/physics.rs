@@ -3,7 +3,7 @@
 use antisway_control::{Command, Controller, Measurement};
 use antisway_model::{Pose, Robot};
 use antisway_sim::scenario::WindSide;
-use antisway_sim::{run, Contact, Scenario};
+use antisway_sim::{run, Contact, Scenario, Trajectory};
 
 /// Holds θ1 (ω = 0).
 struct Hold;
@@ -71,21 +71,20 @@ fn frictionless_slow_crossing_settles_on_the_static_solution() {
     s.friction.static_torque = 0.0;
     s.friction.kinetic_torque = 0.0;
     s.swing.damping = 40.0; // ζ ≈ 0.5
-    s.plan.rear_pitch_peak = 0.2;
-    s.plan.rise_start = 1.0;
-    s.plan.rise_end = 60.0;
-    s.plan.return_end = 61.0; // irrelevant: stop before
-    s.duration = 59.0 + 30.0;
-    // hold θ5 at its peak after 60 s: use a CSV-free plan with a long rise and stop the run
-    // at the end of the rise plus settling time.
-    s.plan.return_end = 1000.0;
-    let m = s.build().unwrap();
+    s.duration = 90.0;
+    // θ5 rises very slowly (over 59 s) to 0.2 rad and is then held for 30 s.
+    let plan = Trajectory::moves(0.0, &[(1.0, 60.0, 0.2)]).unwrap();
+    let m = s.build_with(&Robot::paper(), Some(plan)).unwrap();
     let r = run(&m, &mut Hold, true);
-    let tr = r.trace.unwrap();
-    let last = tr.last().unwrap();
-    let robot = Robot::paper();
-    // θ5 at t = 89 s on the return move (barely moved from the peak): compare at that θ5.
-    let want = static_offset(&robot, 0.0, last.rear_pitch);
+    let last = *r.trace.unwrap().last().unwrap();
+    assert!((last.rear_pitch - 0.2).abs() < 1e-12);
+    // The robot-model issue's static solution (closed form), and an independent bisection.
+    let want = Robot::paper()
+        .static_equilibrium(0.0, last.rear_pitch, 0.0, 0.0, 0.0)
+        .unwrap()
+        .body_offset;
+    let bisect = static_offset(&Robot::paper(), 0.0, last.rear_pitch);
+    assert!((want - bisect).abs() < 1e-9, "{want} vs {bisect}");
     assert!(
         (last.body_offset - want).abs() < 1e-6,
         "δ = {} m, static solution {} m",
@@ -275,5 +274,34 @@ fn builtin_scenarios_parse_and_build() {
         let s = Scenario::from_toml_str(text).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(s.name, name);
         s.build().unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+}
+
+#[test]
+fn calibrated_builtin_scenarios_reproduce_the_paper_peaks_within_2_percent() {
+    use antisway_sim::calibrate::*;
+    let want = [
+        ("paper-calm", PAPER_CALM_MM),
+        ("paper-tail", PAPER_TAIL_MM),
+        ("paper-head", PAPER_HEAD_MM),
+        ("paper-prototype-calm", PROTOTYPE_CALM_MM),
+        ("paper-prototype-fans", PROTOTYPE_FANS_MM),
+    ];
+    for (name, target) in want {
+        let s =
+            Scenario::from_toml_str(antisway_sim::builtin::scenario_text(name).unwrap()).unwrap();
+        let peak = uncontrolled_peak_mm(&s).unwrap();
+        let rel = (peak - target).abs() / target;
+        assert!(
+            rel < 0.02,
+            "{name}: {peak:.3} mm vs the paper's {target} mm ({:.2} %)",
+            100.0 * rel
+        );
+        // The file records what calibrate achieved; the run must still agree with it.
+        let rec = s.calibration["achieved_peak_mm"].as_float().unwrap();
+        assert!(
+            (rec - peak).abs() < 1e-3,
+            "{name}: recorded {rec}, now {peak}"
+        );
     }
 }

@@ -1,8 +1,153 @@
-//! `antisway calibrate` (not yet written: see the open issue that names it).
+//! `antisway calibrate`: fits the unstated plant parameters to the paper's uncontrolled
+//! peaks and writes them, with the residuals, into the built-in scenario files.
+
+use std::path::PathBuf;
+
+use antisway_sim::calibrate::{calibrate, Report};
+use antisway_sim::Scenario;
+use anyhow::Context;
+
+const FILES: [&str; 5] = [
+    "paper-calm",
+    "paper-tail",
+    "paper-head",
+    "paper-prototype-calm",
+    "paper-prototype-fans",
+];
 
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Directory holding the paper-*.toml scenarios to calibrate (and rewrite).
+    #[arg(long, default_value = "scenarios")]
+    pub scenarios: PathBuf,
+    /// Damping ratio ζ of the swing mode to set (the paper's PID gains need 0.2–0.25).
+    #[arg(long, default_value_t = 0.22)]
+    pub zeta: f64,
+    /// Print the fit without rewriting the files.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Also write the report as JSON here.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`antisway calibrate` is not implemented yet")
+/// Replaces the value of `key = …` inside `[section]` of a TOML text, keeping comments.
+fn set_value(text: &str, section: &str, key: &str, value: f64) -> anyhow::Result<String> {
+    let mut out = String::with_capacity(text.len());
+    let mut cur = String::new();
+    let mut done = false;
+    for line in text.lines() {
+        let t = line.trim();
+        if t.starts_with('[') {
+            cur = t.trim_matches(|c| c == '[' || c == ']').to_string();
+        }
+        if cur == section && !done && t.split('=').next().map(str::trim) == Some(key) {
+            out += &format!("{key} = {value:?}\n");
+            done = true;
+        } else {
+            out += line;
+            out.push('\n');
+        }
+    }
+    anyhow::ensure!(done, "no `{key}` in [{section}] to update");
+    Ok(out)
+}
+
+fn calibration_block(rep: &Report, name: &str, zeta: f64) -> String {
+    let mut b = String::from(
+        "\n[calibration]\n# Written by `antisway calibrate` (do not edit by hand; rerun it).\n",
+    );
+    b += &format!("command = \"antisway calibrate --zeta {zeta}\"\n");
+    if let Some(r) = rep.residuals.iter().find(|r| r.scenario == name) {
+        b += &format!(
+            "target_peak_mm = {:?}\nachieved_peak_mm = {:.4}\nresidual_percent = {:.4}\n",
+            r.target_mm, r.achieved_mm, r.residual_percent
+        );
+    }
+    let group = if name.contains("prototype") {
+        "prototype"
+    } else {
+        "simulation"
+    };
+    let fitted: Vec<String> = rep
+        .fitted
+        .iter()
+        .filter(|f| f.scenario_group == group || f.scenario_group == "all")
+        .map(|f| {
+            format!(
+                "\"{} = {:.6} {} ({})\"",
+                f.field,
+                f.value,
+                f.unit,
+                f.how.replace('"', "'")
+            )
+        })
+        .collect();
+    b += &format!("fitted = [\n  {},\n]\n", fitted.join(",\n  "));
+    b
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        args.zeta.is_finite() && args.zeta > 0.0 && args.zeta < 1.0,
+        "--zeta {}: must be between 0 and 1",
+        args.zeta
+    );
+    let mut texts = vec![];
+    let mut sc = vec![];
+    for f in FILES {
+        let p = args.scenarios.join(format!("{f}.toml"));
+        let t = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+        sc.push(Scenario::from_toml_str(&t).with_context(|| format!("in {}", p.display()))?);
+        texts.push((p, t));
+    }
+    let mut arr: [Scenario; 5] = sc
+        .try_into()
+        .map_err(|_| anyhow::anyhow!("five scenarios"))?;
+    let rep = calibrate(&mut arr, args.zeta)?;
+    println!("fitted:");
+    for f in &rep.fitted {
+        println!(
+            "  [{}] {} = {:.6} {}  — {}",
+            f.scenario_group, f.field, f.value, f.unit, f.how
+        );
+    }
+    println!("residuals (uncontrolled peak |δ|):");
+    for r in &rep.residuals {
+        println!(
+            "  {:22} target {:6.2} mm  achieved {:8.4} mm  residual {:+.3} %",
+            r.scenario, r.target_mm, r.achieved_mm, r.residual_percent
+        );
+    }
+    println!("notes:");
+    for n in &rep.notes {
+        println!("  - {n}");
+    }
+    if let Some(p) = &args.report {
+        std::fs::write(p, serde_json::to_string_pretty(&rep)?)?;
+    }
+    if args.dry_run {
+        return Ok(());
+    }
+    for ((path, text), s) in texts.iter().zip(arr.iter()) {
+        let mut t = text.clone();
+        if let Some(i) = t.find("\n[calibration]") {
+            t.truncate(i + 1);
+        }
+        t = set_value(&t, "plan", "rear_pitch_peak", s.plan.rear_pitch_peak)?;
+        t = set_value(&t, "swing", "damping", s.swing.damping)?;
+        t = set_value(&t, "wind", "height_above_box", s.wind.height_above_box)?;
+        t += &calibration_block(&rep, &s.name, args.zeta);
+        // The rewritten file must still describe the calibrated scenario exactly.
+        let back =
+            Scenario::from_toml_str(&t).with_context(|| format!("rewriting {}", path.display()))?;
+        anyhow::ensure!(
+            back.plan == s.plan && back.swing == s.swing && back.wind == s.wind,
+            "rewriting {} did not round-trip",
+            path.display()
+        );
+        std::fs::write(path, t).with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
 }
