@@ -37,11 +37,20 @@ fn case(study: Study, wind: WindCase) -> Case {
         .expect("paper case")
 }
 
-/// The runs of `kinds` (first of each kind, plus every fuzzy-pid variant) in a case.
+/// Whether a run kept the swing in hand (its peak below the uncontrolled one's fifth).
+fn stable(rep: &Reproduction, r: &RunRecord) -> bool {
+    let none = rep
+        .find_kind(&r.case, ControllerKind::None)
+        .map_or(f64::INFINITY, |n| n.summary.peak_offset_mm);
+    r.summary.peak_offset_mm < 0.2 * none
+}
+
+/// The stable runs of `kinds` in a case (diverged runs get their own figure, so they
+/// do not flatten the others to a line).
 fn runs_of<'a>(rep: &'a Reproduction, c: &Case, kinds: &[ControllerKind]) -> Vec<&'a RunRecord> {
     rep.runs
         .iter()
-        .filter(|r| r.case == *c && kinds.contains(&r.controller.kind))
+        .filter(|r| r.case == *c && kinds.contains(&r.controller.kind) && stable(rep, r))
         .collect()
 }
 
@@ -125,6 +134,37 @@ pub fn write_figures(
             )?;
         }
     }
+    // The runs that lost the swing, with θ1 (they hit the joint's stops).
+    let diverged: Vec<&RunRecord> = rep
+        .runs
+        .iter()
+        .filter(|r| r.controller.kind != ControllerKind::None && !stable(rep, r))
+        .collect();
+    if !diverged.is_empty() {
+        let mut d = Panel::new("body offset δ (mm)");
+        let mut t1 = Panel::new("forearm pitch θ1 (°)");
+        for r in &diverged {
+            let name = format!(
+                "{}, {} {}",
+                r.label(),
+                r.case.study.name(),
+                r.case.wind.name()
+            );
+            d = d.with(offset(r, &name));
+            t1 = t1.with(series(r, &name, |s| s.forearm_pitch * DEG));
+        }
+        put(
+            Stacked {
+                title: "Fig. 11/16 companions: the runs that lose the swing (fuzzy PID variants)"
+                    .into(),
+                x_label: "time (s)".into(),
+                panels: vec![d, t1],
+                size: Some((1200, 800)),
+            }
+            .into(),
+            "fig11_16_diverged",
+        )?;
+    }
     // Fig. 15: the prototype-like crossing without control, calm and fans.
     let proto_none: Vec<&RunRecord> = [WindCase::None, WindCase::Fans]
         .iter()
@@ -200,8 +240,7 @@ pub fn write_figures(
                 r.case == c
                     && (ours.contains(&r.controller.kind)
                         || r.controller.kind == ControllerKind::Pid
-                        || (r.controller.kind == ControllerKind::FuzzyPid
-                            && r.summary.peak_offset_mm < 10.0))
+                        || (r.controller.kind == ControllerKind::FuzzyPid && stable(rep, r)))
             })
             .collect();
         runs.sort_by_key(|r| ours.contains(&r.controller.kind));

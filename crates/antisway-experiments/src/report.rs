@@ -271,8 +271,8 @@ pub fn claims(rep: &Reproduction) -> Vec<Claim> {
     out
 }
 
-/// Writes one run's time series.
-pub fn write_csv(r: &RunRecord, path: &Path) -> Result<(), ExperimentError> {
+/// Writes one run's time series, every `every`-th control sample (1 = all, at 1 kHz).
+pub fn write_csv(r: &RunRecord, path: &Path, every: usize) -> Result<(), ExperimentError> {
     let Some(trace) = &r.trace else {
         return Ok(());
     };
@@ -298,7 +298,7 @@ pub fn write_csv(r: &RunRecord, path: &Path) -> Result<(), ExperimentError> {
         "contact",
     ])
     .map_err(err)?;
-    for s in trace {
+    for s in trace.iter().step_by(every.max(1)) {
         w.write_record(&[
             format!("{:.3}", s.time),
             format!("{:.6}", s.body_offset * 1e3),
@@ -317,12 +317,21 @@ pub fn write_csv(r: &RunRecord, path: &Path) -> Result<(), ExperimentError> {
 }
 
 /// Writes runs/*.csv and summary.json into `dir`; returns the summary path.
-pub fn write_data(rep: &Reproduction, dir: &Path) -> Result<PathBuf, ExperimentError> {
+pub fn write_data(
+    rep: &Reproduction,
+    dir: &Path,
+    csv_every: usize,
+) -> Result<PathBuf, ExperimentError> {
     let runs = dir.join("runs");
     std::fs::create_dir_all(&runs).map_err(io_err(&runs))?;
-    for r in &rep.runs {
-        write_csv(r, &runs.join(csv_name(r)))?;
-    }
+    let written: Result<Vec<()>, ExperimentError> = {
+        use rayon::prelude::*;
+        rep.runs
+            .par_iter()
+            .map(|r| write_csv(r, &runs.join(csv_name(r)), csv_every))
+            .collect()
+    };
+    written?;
     #[derive(Serialize)]
     struct Out<'a> {
         command: &'a str,
@@ -525,10 +534,11 @@ pub fn write_all(
     dir: &Path,
     base_dir: &Path,
     figures: bool,
+    csv_every: usize,
     elapsed_s: f64,
 ) -> Result<PathBuf, ExperimentError> {
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    write_data(rep, dir)?;
+    write_data(rep, dir, csv_every)?;
     let schedule = antisway_fuzzy::paper::fuzzy_pid(antisway_fuzzy::paper::DkdTable::AsPrinted);
     let pid = antisway_control::PidGains::PAPER;
     let gain_range = Some(crate::reproduce::scheduled_gain_range(

@@ -1,1 +1,342 @@
-//! Tuning (written next).
+//! `antisway tune`: the paper's section 5.1 on the simulated plant.
+//!
+//! - **Ultimate gain** (Ziegler–Nichols, the paper's "critical proportion" method): a P-only
+//!   loop on the crossing's calm scenario with the plan frozen and the robot released from a
+//!   small body tilt; Kp is raised (bisection on log Kp) until the oscillation no longer
+//!   decays — Ku — and Tu is the period of that oscillation. The classic ZN PID gains follow:
+//!   Kp = 0.6 Ku, Ki = 1.2 Ku/Tu, Kd = 0.075 Ku·Tu.
+//! - **Optimisation**: Nelder–Mead (argmin) on log Kp, log Ki, log Kd minimising the largest
+//!   peak |δ| over the paper's five cases, starting from the paper's gains. Peak |δ| alone
+//!   rewards gains beyond the ultimate gain (the speed limit turns the instability into a
+//!   tiny fast limit cycle), so every case is also run with the servo's lag doubled — a
+//!   plant the tuned loop must survive — and the worst of all counts.
+use antisway_control::config::{ControllerConfig, ControllerKind};
+use antisway_sim::{builtin, run, Model, Scenario};
+use argmin::core::{CostFunction, Executor};
+use argmin::solver::neldermead::NelderMead;
+use serde::Serialize;
+
+use crate::cases::{Case, PAPER_CASES};
+use crate::controllers::build_controller;
+use crate::reproduce::case_model;
+use crate::ExperimentError;
+
+/// Settings of the ultimate-gain experiment.
+#[derive(Clone, Debug)]
+pub struct UltimateGainOptions {
+    /// Built-in scenario to run it on.
+    pub scenario: String,
+    /// Initial body tilt that excites the loop (rad).
+    pub initial_tilt: f64,
+    /// Length of each trial (s).
+    pub duration: f64,
+    /// Kp search bracket (rad/s per mm).
+    pub kp_range: (f64, f64),
+    /// Bisection steps on log Kp.
+    pub iterations: usize,
+}
+
+impl Default for UltimateGainOptions {
+    fn default() -> Self {
+        UltimateGainOptions {
+            scenario: "paper-calm".into(),
+            initial_tilt: 0.01,
+            duration: 4.0,
+            kp_range: (0.01, 100.0),
+            iterations: 24,
+        }
+    }
+}
+
+/// One P-only trial.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Trial {
+    pub kp: f64,
+    /// Oscillation amplitude of δ in the last quarter of the trial (m).
+    pub amplitude: f64,
+    /// That amplitude over the one in the quarter before it (≥ 1: not decaying).
+    pub amplitude_ratio: f64,
+    /// Mean period of the oscillation late in the trial (s); NaN when it has died out.
+    pub period_s: f64,
+}
+
+/// What the ultimate-gain experiment found.
+#[derive(Clone, Debug, Serialize)]
+pub struct UltimateGain {
+    pub ku: f64,
+    pub tu_s: f64,
+    /// Classic Ziegler–Nichols PID gains from Ku, Tu (rad/s per mm, per mm·s, per mm/s).
+    pub kp: f64,
+    pub ki: f64,
+    pub kd: f64,
+    pub trials: Vec<Trial>,
+}
+
+fn trial_model(opts: &UltimateGainOptions) -> Result<Model, ExperimentError> {
+    let text = builtin::scenario_text(&opts.scenario).ok_or_else(|| {
+        ExperimentError::Invalid(format!(
+            "--scenario {}: not a built-in scenario (known: {})",
+            opts.scenario,
+            builtin::SCENARIOS.map(|(n, _)| n).join(", ")
+        ))
+    })?;
+    let mut s = Scenario::from_toml_str(text)?;
+    s.plan.rear_pitch_peak = 0.0;
+    s.wind.side = antisway_sim::scenario::WindSide::None;
+    s.swing.initial_body_tilt = opts.initial_tilt;
+    s.duration = opts.duration;
+    Ok(s.build()?)
+}
+
+/// Runs one P-only trial: amplitude of δ about its final mean in the last quarter of the
+/// trial over that in the third quarter, and the period from zero crossings.
+pub fn p_only_trial(model: &Model, kp: f64) -> Result<Trial, ExperimentError> {
+    let mut cfg = ControllerConfig::of_kind(ControllerKind::Pid);
+    cfg.pid.kp = kp;
+    cfg.pid.ki = 0.0;
+    cfg.pid.kd = 0.0;
+    let mut ctl = build_controller(&cfg, model, std::path::Path::new("."))?;
+    let r = run(model, &mut ctl, true);
+    let tr = r.trace.unwrap_or_default();
+    let n = tr.len();
+    let (q2, q3) = (n / 2..3 * n / 4, 3 * n / 4..n);
+    let mean = tr[q3.clone()].iter().map(|s| s.body_offset).sum::<f64>() / q3.len() as f64;
+    let amp = |r: std::ops::Range<usize>| {
+        tr[r]
+            .iter()
+            .map(|s| (s.body_offset - mean).abs())
+            .fold(0.0, f64::max)
+    };
+    let (a_early, a_late) = (amp(q2), amp(q3.clone()));
+    let ratio = if a_early > 0.0 { a_late / a_early } else { 0.0 };
+    let late = &tr[q3];
+    let crossings: Vec<f64> = late
+        .windows(2)
+        .filter(|w| (w[0].body_offset - mean) * (w[1].body_offset - mean) < 0.0)
+        .map(|w| w[1].time)
+        .collect();
+    let period = if crossings.len() >= 3 && a_late > 1e-7 {
+        2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64
+    } else {
+        f64::NAN
+    };
+    Ok(Trial {
+        kp,
+        amplitude: a_late,
+        amplitude_ratio: ratio,
+        period_s: period,
+    })
+}
+
+/// The ultimate-gain experiment.
+pub fn ultimate_gain(opts: &UltimateGainOptions) -> Result<UltimateGain, ExperimentError> {
+    let model = trial_model(opts)?;
+    let (mut lo, mut hi) = opts.kp_range;
+    if !(lo > 0.0 && hi > lo && lo.is_finite() && hi.is_finite()) {
+        return Err(ExperimentError::Invalid(
+            "kp range must be 0 < lo < hi".into(),
+        ));
+    }
+    let mut trials = Vec::new();
+    // Sustained: a real oscillation (≥ 1 µm, with a period) that keeps ≥ 80 % of its
+    // amplitude from one quarter of the trial to the next. Above Ku the speed limit turns
+    // the growing oscillation into a limit cycle whose ratio settles near 1 from below;
+    // below Ku the release transient has decayed to rounding noise by then.
+    let sustained =
+        |t: &Trial| t.amplitude >= 1e-6 && t.period_s.is_finite() && t.amplitude_ratio >= 0.8;
+    let t_lo = p_only_trial(&model, lo)?;
+    let t_hi = p_only_trial(&model, hi)?;
+    trials.push(t_lo);
+    trials.push(t_hi);
+    if sustained(&t_lo) {
+        return Err(ExperimentError::Invalid(format!(
+            "already oscillating at Kp = {lo}: lower the bracket"
+        )));
+    }
+    if !sustained(&t_hi) {
+        return Err(ExperimentError::Invalid(format!(
+            "no sustained oscillation up to Kp = {hi}: raise the bracket"
+        )));
+    }
+    let mut at_hi = t_hi;
+    for _ in 0..opts.iterations {
+        let mid = (lo * hi).sqrt();
+        let t = p_only_trial(&model, mid)?;
+        trials.push(t);
+        if sustained(&t) {
+            hi = mid;
+            at_hi = t;
+        } else {
+            lo = mid;
+        }
+    }
+    let ku = hi;
+    let tu = at_hi.period_s;
+    if !tu.is_finite() {
+        return Err(ExperimentError::Invalid(
+            "the oscillation at Ku has no measurable period".into(),
+        ));
+    }
+    Ok(UltimateGain {
+        ku,
+        tu_s: tu,
+        kp: 0.6 * ku,
+        ki: 1.2 * ku / tu,
+        kd: 0.075 * ku * tu,
+        trials,
+    })
+}
+
+/// Settings of the optimisation.
+#[derive(Clone, Debug)]
+pub struct OptimiseOptions {
+    /// The controller to tune (its `pid` gains, the base gains of a fuzzy PID).
+    pub start: ControllerConfig,
+    pub cases: Vec<Case>,
+    pub max_iters: u64,
+    pub base_dir: std::path::PathBuf,
+    /// Each case is also run with the servo time constant multiplied by this (1 = off).
+    pub robustness_lag_factor: f64,
+}
+
+impl Default for OptimiseOptions {
+    fn default() -> Self {
+        OptimiseOptions {
+            start: ControllerConfig::of_kind(ControllerKind::Pid),
+            cases: PAPER_CASES.to_vec(),
+            max_iters: 60,
+            robustness_lag_factor: 2.0,
+            base_dir: "controllers".into(),
+        }
+    }
+}
+
+/// What the optimisation found.
+#[derive(Clone, Debug, Serialize)]
+pub struct Optimised {
+    pub start_cost_mm: f64,
+    pub cost_mm: f64,
+    pub evaluations: u64,
+    pub kp: f64,
+    pub ki: f64,
+    pub kd: f64,
+    /// The tuned controller, ready to write as TOML.
+    #[serde(skip)]
+    pub config: ControllerConfig,
+}
+
+struct PeakCost {
+    models: Vec<Model>,
+    evaluations: std::sync::atomic::AtomicU64,
+    start: ControllerConfig,
+    base_dir: std::path::PathBuf,
+}
+
+impl PeakCost {
+    fn config(&self, x: &[f64]) -> ControllerConfig {
+        let mut c = self.start.clone();
+        c.pid.kp = x[0].exp();
+        c.pid.ki = x[1].exp();
+        c.pid.kd = x[2].exp();
+        c
+    }
+    /// Largest peak |δ| (mm) over the cases.
+    fn peak(&self, c: &ControllerConfig) -> Result<f64, ExperimentError> {
+        self.evaluations
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let mut worst: f64 = 0.0;
+        for m in &self.models {
+            let mut ctl = build_controller(c, m, &self.base_dir)?;
+            worst = worst.max(run(m, &mut ctl, false).summary.peak_offset_mm);
+        }
+        Ok(worst)
+    }
+}
+
+impl CostFunction for PeakCost {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, x: &Vec<f64>) -> Result<f64, argmin::core::Error> {
+        self.peak(&self.config(x))
+            .map_err(|e| argmin::core::Error::msg(e.to_string()))
+    }
+}
+
+/// Nelder–Mead on (log Kp, log Ki, log Kd), cost = the largest peak |δ| over the cases.
+pub fn optimise(opts: &OptimiseOptions) -> Result<Optimised, ExperimentError> {
+    let g = &opts.start.pid;
+    for (name, v) in [("kp", g.kp), ("ki", g.ki), ("kd", g.kd)] {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(ExperimentError::Invalid(format!(
+                "pid.{name} = {v}: the optimisation works on log gains and needs a positive start"
+            )));
+        }
+    }
+    let f = opts.robustness_lag_factor;
+    if !(f.is_finite() && f >= 1.0) {
+        return Err(ExperimentError::Invalid(format!(
+            "robustness lag factor {f}: must be ≥ 1"
+        )));
+    }
+    let mut models = opts
+        .cases
+        .iter()
+        .map(case_model)
+        .collect::<Result<Vec<_>, _>>()?;
+    if f > 1.0 {
+        let slower: Vec<Model> = models
+            .iter()
+            .map(|m| {
+                let mut m = m.clone();
+                m.servo.time_constant *= f;
+                m
+            })
+            .collect();
+        models.extend(slower);
+    }
+    let cost = PeakCost {
+        evaluations: 0.into(),
+        models,
+        start: opts.start.clone(),
+        base_dir: opts.base_dir.clone(),
+    };
+    let x0 = vec![g.kp.ln(), g.ki.ln(), g.kd.ln()];
+    let start_cost = cost.peak(&opts.start)?;
+    // Initial simplex: the start and each log gain moved by ln 2.
+    let mut simplex = vec![x0.clone()];
+    for i in 0..3 {
+        let mut x = x0.clone();
+        x[i] += std::f64::consts::LN_2;
+        simplex.push(x);
+    }
+    let solver = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-4)
+        .map_err(|e| ExperimentError::Invalid(e.to_string()))?;
+    let res = Executor::new(cost, solver)
+        .configure(|s| s.max_iters(opts.max_iters))
+        .run()
+        .map_err(|e| ExperimentError::Invalid(format!("optimisation: {e}")))?;
+    let state = res.state();
+    let best = state
+        .best_param
+        .clone()
+        .ok_or_else(|| ExperimentError::Invalid("optimisation found no point".into()))?;
+    let config = res
+        .problem
+        .problem
+        .as_ref()
+        .map(|p| p.config(&best))
+        .ok_or_else(|| ExperimentError::Invalid("optimisation lost its problem".into()))?;
+    let evaluations = res.problem.problem.as_ref().map_or(0, |p| {
+        p.evaluations.load(std::sync::atomic::Ordering::Relaxed)
+    });
+    Ok(Optimised {
+        start_cost_mm: start_cost,
+        cost_mm: state.best_cost,
+        evaluations,
+        kp: config.pid.kp,
+        ki: config.pid.ki,
+        kd: config.pid.kd,
+        config,
+    })
+}

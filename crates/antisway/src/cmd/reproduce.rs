@@ -20,6 +20,9 @@ pub struct Args {
     /// Skip the figures (faster).
     #[arg(long)]
     pub no_figures: bool,
+    /// Write every N-th control sample to runs/*.csv (1 = all 1 kHz samples; 10 = 100 Hz).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
+    pub csv_every: u32,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -49,8 +52,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             c.detail
         );
     }
-    let path = report::write_all(&rep, &args.out, &opts.base_dir, !args.no_figures, elapsed)
-        .with_context(|| format!("writing {}", args.out.display()))?;
+    let path = report::write_all(
+        &rep,
+        &args.out,
+        &opts.base_dir,
+        !args.no_figures,
+        args.csv_every as usize,
+        elapsed,
+    )
+    .with_context(|| format!("writing {}", args.out.display()))?;
     println!(
         "\n{} runs in {:.2} s; wrote {} (and summary.json, runs/*.csv{}) in {:.2} s total",
         rep.runs.len(),

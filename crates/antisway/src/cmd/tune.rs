@@ -1,8 +1,124 @@
-//! `antisway tune` (not yet written: see the open issue that names it).
+//! `antisway tune`: the paper's section 5.1 on the simulated plant — the Ziegler–Nichols
+//! ultimate-gain experiment, or Nelder–Mead on peak |δ| over the paper's cases.
+use std::path::PathBuf;
+
+use antisway_control::config::{ControllerConfig, ControllerKind};
+use antisway_experiments::load_controller_file;
+use antisway_experiments::tune::{optimise, ultimate_gain, OptimiseOptions, UltimateGainOptions};
+use anyhow::Context;
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum Method {
+    /// Raise Kp of a P-only loop until sustained oscillation: Ku, Tu and the ZN PID gains.
+    UltimateGain,
+    /// Nelder–Mead on log Kp, Ki, Kd minimising the largest peak |δ| over the paper's cases.
+    Optimize,
+}
 
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    #[arg(long, value_enum, default_value = "ultimate-gain")]
+    pub method: Method,
+    /// Built-in scenario for the ultimate-gain experiment.
+    #[arg(long, default_value = "paper-calm")]
+    pub scenario: String,
+    /// Controller file to start the optimisation from (default: the paper's PID).
+    #[arg(long, value_name = "FILE")]
+    pub controller: Option<PathBuf>,
+    /// Nelder–Mead iterations.
+    #[arg(long, default_value_t = 60)]
+    pub max_iters: u64,
+    /// Write the tuned controller as TOML (accepted by `reproduce --controller` and `simulate`).
+    #[arg(long, value_name = "FILE")]
+    pub write: Option<PathBuf>,
+    /// Print the result as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`antisway tune` is not implemented yet")
+fn write_config(path: &PathBuf, header: &str, c: &ControllerConfig) -> anyhow::Result<()> {
+    let body = toml::to_string(c).context("serialising the controller")?;
+    std::fs::write(path, format!("{header}\n{body}"))
+        .with_context(|| format!("writing {}", path.display()))?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    match args.method {
+        Method::UltimateGain => {
+            let opts = UltimateGainOptions {
+                scenario: args.scenario.clone(),
+                ..Default::default()
+            };
+            let r = ultimate_gain(&opts)?;
+            if args.json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                println!(
+                    "ultimate gain on `{}` (P only, plan frozen, released from {:.3} rad):",
+                    opts.scenario, opts.initial_tilt
+                );
+                println!("  Ku = {:.4} rad/s per mm, Tu = {:.4} s", r.ku, r.tu_s);
+                println!(
+                    "  Ziegler–Nichols PID: Kp = {:.4}, Ki = {:.4}, Kd = {:.6} (paper's tuned: 0.3, 0.072, 0.0005)",
+                    r.kp, r.ki, r.kd
+                );
+            }
+            if let Some(p) = &args.write {
+                let mut c = ControllerConfig::of_kind(ControllerKind::Pid);
+                c.label = Some("pid (Ziegler–Nichols)".into());
+                c.pid.kp = r.kp;
+                c.pid.ki = r.ki;
+                c.pid.kd = r.kd;
+                write_config(
+                    p,
+                    &format!(
+                        "# antisway tune --method ultimate-gain --scenario {}: Ku = {:.6}, Tu = {:.6} s",
+                        opts.scenario, r.ku, r.tu_s
+                    ),
+                    &c,
+                )?;
+            }
+        }
+        Method::Optimize => {
+            let mut opts = OptimiseOptions {
+                max_iters: args.max_iters,
+                ..Default::default()
+            };
+            if let Some(p) = &args.controller {
+                opts.start = load_controller_file(p)?;
+                if let Some(d) = p.parent() {
+                    opts.base_dir = d.to_path_buf();
+                }
+            }
+            let r = optimise(&opts)?;
+            if args.json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                println!(
+                    "Nelder–Mead on `{}` over {} cases (each also with the servo lag doubled): worst peak |δ| {:.4} mm → {:.4} mm ({} evaluations)",
+                    opts.start.display_name(),
+                    opts.cases.len(),
+                    r.start_cost_mm,
+                    r.cost_mm,
+                    r.evaluations
+                );
+                println!("  Kp = {:.5}, Ki = {:.5}, Kd = {:.6}", r.kp, r.ki, r.kd);
+            }
+            if let Some(p) = &args.write {
+                let mut c = r.config.clone();
+                c.label = Some(format!("{} (tuned)", opts.start.display_name()));
+                write_config(
+                    p,
+                    &format!(
+                        "# antisway tune --method optimize --max-iters {}: worst peak {:.6} mm → {:.6} mm",
+                        args.max_iters, r.start_cost_mm, r.cost_mm
+                    ),
+                    &c,
+                )?;
+            }
+        }
+    }
+    Ok(())
 }
