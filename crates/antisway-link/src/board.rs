@@ -40,8 +40,8 @@ pub trait Plant {
     /// Advances by `dt` (s) with the forearm pitch-joint speed command `forearm_speed`
     /// (rad/s) held; the joint's own servo model and limits apply.
     fn advance(&mut self, dt: f64, forearm_speed: f64);
-    /// What the sensors read now.
-    fn sensors(&self) -> Sensors;
+    /// What the sensors read now (once per tick: a sensor model may keep state).
+    fn sensors(&mut self) -> Sensors;
     /// The true body offset δ (m), for the board's log (the host only sees β).
     fn body_offset(&self) -> f64;
     /// Whether the plan has run to its end.

@@ -298,6 +298,7 @@ pub fn run(
     // Hello: repeat every 100 ms until the board answers.
     let hello_start = Instant::now();
     let mut last_hello: Option<Instant> = None;
+    let mut carry: Vec<u8> = Vec::new();
     let board_ready = 'hello: loop {
         if stop.load(Ordering::Relaxed) {
             report.outcome = Outcome::Interrupted;
@@ -316,9 +317,10 @@ pub fn run(
             last_hello = Some(now);
         }
         let n = link.transport.recv(&mut rx, Duration::from_millis(5))?;
-        let mut frames = Vec::new();
-        decoder.feed(&rx[..n], |r| frames.push(r));
-        for r in frames {
+        for (i, &byte) in rx[..n].iter().enumerate() {
+            let Some(r) = decoder.push(byte) else {
+                continue;
+            };
             match r {
                 Ok(Frame {
                     seq,
@@ -336,6 +338,8 @@ pub fn run(
                         break 'hello false;
                     }
                     seqs.accept(seq);
+                    // Telemetry may follow in the same read: keep it for the loop.
+                    carry.extend_from_slice(&rx[i + 1..n]);
                     break 'hello true;
                 }
                 Err(DecodeError::WrongVersion(v)) => {
@@ -384,9 +388,15 @@ pub fn run(
             if now >= fallback {
                 break;
             }
-            let n = link
-                .transport
-                .recv(&mut rx, (fallback - now).min(Duration::from_millis(20)))?;
+            let n = if carry.is_empty() {
+                link.transport
+                    .recv(&mut rx, (fallback - now).min(Duration::from_millis(20)))?
+            } else {
+                let n = carry.len().min(rx.len());
+                rx[..n].copy_from_slice(&carry[..n]);
+                carry.drain(..n);
+                n
+            };
             let mut frames = Vec::new();
             decoder.feed(&rx[..n], |r| frames.push(r));
             for r in frames {

@@ -12,7 +12,7 @@ use std::time::Duration;
 #[derive(Debug, thiserror::Error)]
 pub enum TransportError {
     /// The serial port could not be opened or configured.
-    #[error("serial port {path}: {source}")]
+    #[error("serial port {path}")]
     Serial {
         /// The port's path.
         path: String,
@@ -21,7 +21,7 @@ pub enum TransportError {
         source: serialport::Error,
     },
     /// Reading or writing failed.
-    #[error("{what}: {source}")]
+    #[error("{what}")]
     Io {
         /// What was being done.
         what: &'static str,

@@ -54,7 +54,7 @@ impl Plant for TestPlant {
         // Keep the clock on the tick grid.
         self.t = (self.t / dt).round() * dt;
     }
-    fn sensors(&self) -> Sensors {
+    fn sensors(&mut self) -> Sensors {
         Sensors {
             swing_angle: self.swing,
             forearm_pitch: self.forearm,

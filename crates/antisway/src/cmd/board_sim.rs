@@ -1,8 +1,280 @@
-//! `antisway board-sim` (not yet written: see the open issue that names it).
+//! `antisway board-sim`: an emulated control board with the simulated robot behind it.
+//!
+//! It runs the obstacle-crossing plant of a scenario in real time, one plant control
+//! period per board tick, applies the host's forearm-speed commands through the
+//! simulator's servo model, streams telemetry (β through the scenario's angle-sensor
+//! model, θ1, θ5), and safe-stops by itself when commands stop. Faults can be injected.
+
+use std::io::Write;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use antisway_link::board::{self, BoardConfig, FaultConfig, Plant, Sensors};
+use antisway_link::transport::{SerialTransport, Transport, UdpTransport};
+use antisway_sim::{Data, Model};
+use anyhow::{bail, Context};
 
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Scenario TOML file or built-in name (as `antisway simulate`); default paper-calm.
+    #[arg(long)]
+    pub scenario: Option<String>,
+    /// Wind side replacing the scenario's (none, tail, head).
+    #[arg(long)]
+    pub wind: Option<String>,
+    /// Serial device to talk on (e.g. one end of a socat pty pair).
+    #[arg(long, conflicts_with_all = ["pty", "udp"])]
+    pub port: Option<String>,
+    /// Create a pseudo-terminal and talk on its master end; the slave's path (the
+    /// "device" a host opens with `antisway hil --port`) is printed on the first line.
+    #[arg(long, conflicts_with_all = ["port", "udp"])]
+    pub pty: bool,
+    /// UDP address to listen on (port 0: any free port; the address is printed).
+    #[arg(long, conflicts_with_all = ["port", "pty"])]
+    pub udp: Option<SocketAddr>,
+    /// Serial baud rate (ignored by pseudo-terminals).
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// Board tick rate (Hz) = the plant's control rate; match the host's --rate.
+    #[arg(long, default_value_t = 100.0)]
+    pub rate: f64,
+    /// Send telemetry every N ticks.
+    #[arg(long, default_value_t = 1)]
+    pub telemetry_every: u32,
+    /// Watchdog: no valid command for this long (ms) → safe-stop.
+    #[arg(long, default_value_t = 100.0)]
+    pub watchdog_ms: f64,
+    /// Fraction of a tick to wait for the command answering this tick's telemetry.
+    #[arg(long, default_value_t = 0.8)]
+    pub answer_budget: f64,
+    /// Run this long (s of plant time) instead of the scenario's duration.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Give up when no host has said hello within this time (s).
+    #[arg(long)]
+    pub wait_for_host: Option<f64>,
+    /// Fault: drop this percentage of the frames sent.
+    #[arg(long, default_value_t = 0.0)]
+    pub drop_pct: f64,
+    /// Fault: flip one random bit in this percentage of the frames sent.
+    #[arg(long, default_value_t = 0.0)]
+    pub corrupt_pct: f64,
+    /// Fault: delay every frame sent by this much (ms).
+    #[arg(long, default_value_t = 0.0)]
+    pub delay_ms: f64,
+    /// Fault: at this plant time (s) go silent for --pause-ms.
+    #[arg(long, requires = "pause_ms")]
+    pub pause_at: Option<f64>,
+    /// Fault: length of that silence (ms).
+    #[arg(long)]
+    pub pause_ms: Option<f64>,
+    /// Fault: from this plant time (s) on, send nothing at all.
+    #[arg(long)]
+    pub stop_answering_at: Option<f64>,
+    /// Fault: speak this protocol version instead of the real one.
+    #[arg(long)]
+    pub protocol_version: Option<u8>,
+    /// Seed of the fault generator.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Per-tick CSV log (flushed every line).
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Write the run's counts and timings as JSON here at the end.
+    #[arg(long)]
+    pub summary: Option<PathBuf>,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`antisway board-sim` is not implemented yet")
+/// The simulator's plant as the board's robot.
+pub struct SimPlant {
+    pub model: Model,
+    pub data: Data,
+}
+
+impl Plant for SimPlant {
+    fn time(&self) -> f64 {
+        self.data.time
+    }
+    fn advance(&mut self, _dt: f64, forearm_speed: f64) {
+        // The board ticks at the model's control rate, so one tick is one model step.
+        self.model.step(&mut self.data, forearm_speed);
+    }
+    fn sensors(&mut self) -> Sensors {
+        // β through the scenario's sensor model (noise, bias, quantisation, latency):
+        // `measure` gives the upper computer's δ = l8·sin β, so β = asin(δ / l8).
+        let m = self.model.measure(&mut self.data);
+        let l8 = self.model.robot.box_distance(m.forearm_pitch);
+        let o = self.model.observe(&self.data);
+        let s = &self.model.servo;
+        Sensors {
+            swing_angle: (m.body_offset / l8).clamp(-1.0, 1.0).asin(),
+            forearm_pitch: o.forearm_pitch,
+            rear_pitch: o.rear_pitch,
+            at_angle_limit: o.forearm_pitch <= s.min_angle || o.forearm_pitch >= s.max_angle,
+        }
+    }
+    fn body_offset(&self) -> f64 {
+        self.model.observe(&self.data).body_offset
+    }
+    fn finished(&self) -> bool {
+        self.data.periods_done >= self.model.periods
+    }
+}
+
+/// Builds the plant of a scenario for a board ticking at `rate` Hz.
+pub fn sim_plant(
+    scenario: Option<&str>,
+    wind: Option<&str>,
+    rate: f64,
+    duration: Option<f64>,
+) -> anyhow::Result<SimPlant> {
+    let (mut s, base) = super::simulate::load_scenario(scenario)?;
+    super::simulate::apply_wind_override(&mut s, wind)?;
+    if !(rate.is_finite() && rate > 0.0 && rate <= 10_000.0) {
+        bail!("--rate {rate}: the board tick rate must be within (0, 10000] Hz");
+    }
+    s.integration.control_rate = rate;
+    if let Some(d) = duration {
+        if !(d.is_finite() && d > 0.0) {
+            bail!("--duration {d}: must be a positive number of seconds");
+        }
+        s.duration = d;
+    }
+    let model = super::simulate::build_model(&s, base.as_deref(), None)?;
+    let data = model.make_data();
+    Ok(SimPlant { model, data })
+}
+
+fn ms(v: f64, name: &str) -> anyhow::Result<Duration> {
+    if !(v.is_finite() && v >= 0.0) {
+        bail!("--{name} {v}: must be zero or a positive number of milliseconds");
+    }
+    Ok(Duration::from_secs_f64(v * 1e-3))
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    for (name, v) in [
+        ("drop-pct", args.drop_pct),
+        ("corrupt-pct", args.corrupt_pct),
+    ] {
+        if !(0.0..=100.0).contains(&v) {
+            bail!("--{name} {v}: a percentage must be within 0–100");
+        }
+    }
+    if args.telemetry_every == 0 {
+        bail!("--telemetry-every 0: telemetry must go out every 1 or more ticks");
+    }
+    if !(0.0..=0.95).contains(&args.answer_budget) {
+        bail!(
+            "--answer-budget {}: must be within 0–0.95 (a fraction of one tick)",
+            args.answer_budget
+        );
+    }
+    let mut plant = sim_plant(
+        args.scenario.as_deref(),
+        args.wind.as_deref(),
+        args.rate,
+        args.duration,
+    )?;
+    let faults = FaultConfig {
+        drop_pct: args.drop_pct,
+        corrupt_pct: args.corrupt_pct,
+        delay: ms(args.delay_ms, "delay-ms")?,
+        pause_at: args.pause_at,
+        pause_for: ms(args.pause_ms.unwrap_or(0.0), "pause-ms")?,
+        stop_answering_at: args.stop_answering_at,
+        protocol_version: args
+            .protocol_version
+            .unwrap_or(antisway_link::PROTOCOL_VERSION),
+        seed: args.seed,
+    };
+    let config = BoardConfig {
+        tick_rate_hz: args.rate,
+        telemetry_every: args.telemetry_every,
+        watchdog: ms(args.watchdog_ms, "watchdog-ms")?,
+        max_forearm_speed: plant.model.servo.max_speed,
+        duration: None,
+        wait_for_host: match args.wait_for_host {
+            Some(w) if w.is_finite() && w > 0.0 => Some(Duration::from_secs_f64(w)),
+            Some(w) => bail!("--wait-for-host {w}: must be a positive number of seconds"),
+            None => None,
+        },
+        answer_budget: args.answer_budget,
+        faults,
+    };
+    config
+        .validate()
+        .map_err(|e| anyhow::anyhow!("board-sim: {e}"))?;
+
+    // Keep the pty's slave end open for as long as we run (see SerialTransport::pty_pair).
+    let mut _slave = None;
+    let mut transport: Box<dyn Transport> = if let Some(p) = &args.port {
+        Box::new(SerialTransport::open(p, args.baud)?)
+    } else if args.pty {
+        let (master, slave, path) = SerialTransport::pty_pair()?;
+        _slave = Some(slave);
+        println!("board-sim: serial port {path}");
+        Box::new(master)
+    } else if let Some(a) = args.udp {
+        let t = UdpTransport::bind(a)?;
+        println!("board-sim: udp {}", t.local_addr()?);
+        Box::new(t)
+    } else {
+        bail!("board-sim: say where to listen: --pty, --port PATH or --udp ADDR");
+    };
+    std::io::stdout().flush()?;
+
+    let stop = Arc::new(AtomicBool::new(false));
+    let s2 = stop.clone();
+    ctrlc::set_handler(move || s2.store(true, Ordering::Relaxed))
+        .context("installing the Ctrl-C handler")?;
+    let mut log = match &args.log {
+        Some(p) => Some(std::io::BufWriter::new(
+            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
+        )),
+        None => None,
+    };
+    eprintln!(
+        "board-sim: {} at {} Hz, watchdog {} ms, plant for {:.2} s; waiting for a host",
+        transport.describe(),
+        args.rate,
+        args.watchdog_ms,
+        plant.model.duration()
+    );
+    let report = board::run(
+        transport.as_mut(),
+        &mut plant,
+        &config,
+        log.as_mut().map(|l| l as &mut dyn Write),
+        &stop,
+    )?;
+    if let Some(p) = &args.summary {
+        std::fs::write(p, serde_json::to_string_pretty(&report)?)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    for t in &report.watchdog_trips {
+        eprintln!(
+            "board-sim: watchdog: no valid command for {:.1} ms at t = {:.3} s → safe-stop",
+            t.command_age_ms, t.board_time_s
+        );
+    }
+    eprintln!(
+        "board-sim: {} ticks ({:.2} s), sent {} frames (dropped {}, corrupted {}, silenced {}), \
+         accepted {} commands (refused {}, bad frames {}), late answers {}, final mode {:?}",
+        report.ticks,
+        report.board_time_s,
+        report.frames_sent,
+        report.dropped,
+        report.corrupted,
+        report.silenced,
+        report.commands_accepted,
+        report.commands_rejected,
+        report.rx.bad_frames,
+        report.late_answers,
+        report.final_mode
+    );
+    Ok(())
 }

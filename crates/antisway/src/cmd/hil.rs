@@ -1,8 +1,285 @@
-//! `antisway hil` (not yet written: see the open issue that names it).
+//! `antisway hil`: the upper computer against a real or emulated control board.
+//!
+//! The same controller objects as in simulation (built from the same settings), fed with
+//! δ = l8(θ1)·sin β computed from the board's telemetry as the paper's upper computer
+//! does. The robot geometry (l8), the joint limits and the δ-rate filter come from a
+//! scenario (default paper-calm), so host and simulation agree; nothing else of the
+//! scenario is used here.
+
+use std::io::{IsTerminal, Write};
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use antisway_control::config::build_for_robot;
+use antisway_control::{Controller, ControllerConfig};
+use antisway_link::host::{self, HostConfig, Outcome, StatusLine};
+use antisway_link::transport::{SerialTransport, Transport, UdpTransport};
+use antisway_link::Mode;
+use antisway_sim::Model;
+use anyhow::{bail, Context};
 
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Serial device of the board (a USB/RS-232 adapter, or the path `board-sim --pty` printed).
+    #[arg(long, conflicts_with = "udp")]
+    pub port: Option<String>,
+    /// UDP address of the board.
+    #[arg(long, conflicts_with = "port")]
+    pub udp: Option<SocketAddr>,
+    /// Serial baud rate.
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// Controller kind with its default settings (none, pid, fuzzy-pid,
+    /// feedforward-fuzzy-pid, adrc).
+    #[arg(long, default_value = "fuzzy-pid", conflicts_with = "controller_file")]
+    pub controller: String,
+    /// Controller settings file (as controllers/*.toml) instead of --controller.
+    #[arg(long)]
+    pub controller_file: Option<PathBuf>,
+    /// Scenario giving the robot geometry, joint limits and δ-rate filter (default paper-calm).
+    #[arg(long)]
+    pub scenario: Option<String>,
+    /// Control-loop rate (Hz), 1–1000; match the board's tick rate.
+    #[arg(long, default_value_t = 100.0)]
+    pub rate: f64,
+    /// Stop after this long (s); default: until Ctrl-C or the board stops.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Telemetry older than this (ms) → command hold.
+    #[arg(long, default_value_t = 30.0)]
+    pub stale_ms: f64,
+    /// Telemetry gone for this long (ms) → safe-stop and give up.
+    #[arg(long, default_value_t = 2000.0)]
+    pub link_lost_ms: f64,
+    /// How long to wait for the board's hello (ms).
+    #[arg(long, default_value_t = 2000.0)]
+    pub hello_timeout_ms: f64,
+    /// Blend-in time of the controller's output after a hold (ms).
+    #[arg(long, default_value_t = 100.0)]
+    pub resume_ramp_ms: f64,
+    /// Safety monitor: largest |β| (degrees).
+    #[arg(long, default_value_t = 20.0)]
+    pub max_swing_deg: f64,
+    /// Safety monitor: largest |δ| (mm).
+    #[arg(long, default_value_t = 150.0)]
+    pub max_offset_mm: f64,
+    /// Per-cycle CSV log (flushed every line, so a killed run keeps it).
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Write the run's outcome, counts and timings as JSON here at the end.
+    #[arg(long)]
+    pub summary: Option<PathBuf>,
+    /// No status line.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`antisway hil` is not implemented yet")
+/// The controller the arguments describe, built for `model`'s robot and limits at `rate`.
+pub fn build_controller(
+    kind: &str,
+    file: Option<&Path>,
+    scenario: &antisway_sim::Scenario,
+    model: &Model,
+    rate: f64,
+) -> anyhow::Result<Box<dyn Controller + Send>> {
+    let (cfg, engine) = match file {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("reading controller file {}", p.display()))?;
+            let cfg: ControllerConfig =
+                toml::from_str(&text).with_context(|| format!("in {}", p.display()))?;
+            let engine = match &cfg.fuzzy.file {
+                Some(f) => {
+                    let fp = p.parent().unwrap_or(Path::new(".")).join(f);
+                    let t = std::fs::read_to_string(&fp)
+                        .with_context(|| format!("reading fuzzy file {}", fp.display()))?;
+                    let e = if fp.extension().is_some_and(|x| x == "fll") {
+                        antisway_fuzzy::fll::from_str(&t)
+                    } else {
+                        antisway_fuzzy::fis::from_str(&t)
+                    }
+                    .with_context(|| format!("in {}", fp.display()))?;
+                    Some(e)
+                }
+                None => None,
+            };
+            (cfg, engine)
+        }
+        None => (
+            super::simulate::controller_config(scenario, Some(kind))?,
+            None,
+        ),
+    };
+    // Wind lever 0 (wind at the box centre) as the other callers of build_for_robot;
+    // only the feedforward controller's balance uses it.
+    build_for_robot(
+        &cfg,
+        model.joint_limits(),
+        1.0 / rate,
+        &model.robot,
+        0.0,
+        engine,
+    )
+    .with_context(|| format!("building controller `{}`", cfg.kind.name()))
+}
+
+fn ms(v: f64, name: &str) -> anyhow::Result<Duration> {
+    if !(v.is_finite() && v >= 0.0) {
+        bail!("--{name} {v}: must be zero or a positive number of milliseconds");
+    }
+    Ok(Duration::from_secs_f64(v * 1e-3))
+}
+
+fn print_status(s: &StatusLine, tty: bool) {
+    let mode = match s.mode {
+        Mode::Run => "run",
+        Mode::Hold => "HOLD",
+        Mode::SafeStop => "SAFE-STOP",
+    };
+    let line = format!(
+        "hil t={:7.2} s  δ={:+7.2} mm  ω={:+.4} rad/s  {:4}{}  rx {} (bad {})  tx {}",
+        s.host_time_s,
+        s.body_offset_m * 1e3,
+        s.forearm_speed,
+        mode,
+        if s.stale { " stale" } else { "" },
+        s.telemetry_accepted,
+        s.bad_frames,
+        s.frames_sent
+    );
+    if tty {
+        eprint!("\r{line}\x1b[K");
+    } else {
+        eprintln!("{line}");
+    }
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (s, base) = super::simulate::load_scenario(args.scenario.as_deref())?;
+    let model = super::simulate::build_model(&s, base.as_deref(), None)?;
+    if !(args.rate.is_finite() && (1.0..=1000.0).contains(&args.rate)) {
+        bail!("--rate {}: must be within 1–1000 Hz", args.rate);
+    }
+    let mut controller = build_controller(
+        &args.controller,
+        args.controller_file.as_deref(),
+        &s,
+        &model,
+        args.rate,
+    )?;
+    let config = HostConfig {
+        rate_hz: args.rate,
+        duration: args.duration,
+        rate_filter_time: model.sensor.rate_filter_time,
+        stale_after: ms(args.stale_ms, "stale-ms")?,
+        link_lost_after: ms(args.link_lost_ms, "link-lost-ms")?,
+        hello_timeout: ms(args.hello_timeout_ms, "hello-timeout-ms")?,
+        resume_ramp: ms(args.resume_ramp_ms, "resume-ramp-ms")?,
+        max_swing_angle: args.max_swing_deg.to_radians(),
+        max_body_offset: args.max_offset_mm * 1e-3,
+    };
+    config.validate().map_err(|e| anyhow::anyhow!("hil: {e}"))?;
+    let mut transport: Box<dyn Transport> = match (&args.port, args.udp) {
+        (Some(p), None) => Box::new(SerialTransport::open(p, args.baud)?),
+        (None, Some(a)) => Box::new(UdpTransport::connect(a)?),
+        _ => bail!("hil: say where the board is: --port PATH or --udp ADDR"),
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let s2 = stop.clone();
+    ctrlc::set_handler(move || s2.store(true, Ordering::Relaxed))
+        .context("installing the Ctrl-C handler")?;
+    let mut log = match &args.log {
+        Some(p) => Some(std::io::BufWriter::new(
+            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
+        )),
+        None => None,
+    };
+    let robot = model.robot.clone();
+    let offset = move |swing: f64, forearm: f64| robot.box_distance(forearm) * swing.sin();
+    let tty = std::io::stderr().is_terminal();
+    let quiet = args.quiet;
+    let mut last_plain = -1.0_f64;
+    let mut on_status = |s: &StatusLine| {
+        if quiet {
+            return;
+        }
+        // Off a terminal, one line a second is enough.
+        if tty || s.host_time_s - last_plain >= 0.99 {
+            last_plain = s.host_time_s;
+            print_status(s, tty);
+        }
+    };
+    eprintln!(
+        "hil: {} at {} Hz, controller {}",
+        transport.describe(),
+        args.rate,
+        args.controller_file
+            .as_ref()
+            .map_or(args.controller.clone(), |p| p.display().to_string())
+    );
+    let report = host::run(
+        transport.as_mut(),
+        controller.as_mut(),
+        &offset,
+        &config,
+        log.as_mut().map(|l| l as &mut dyn Write),
+        &stop,
+        &mut on_status,
+    )?;
+    if tty && !quiet {
+        eprintln!();
+    }
+    if let Some(p) = &args.summary {
+        std::fs::write(p, serde_json::to_string_pretty(&report)?)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    eprintln!(
+        "hil: {} cycles, {} telemetry frames accepted ({} bad, {} lost, {} out of range), \
+         {} frames sent, {} stale spells, peak |δ| {:.2} mm; loop period p50 {:.3} / p99 {:.3} / max {:.3} ms",
+        report.cycles,
+        report.telemetry_accepted,
+        report.rx.bad_frames,
+        report.rx.lost,
+        report.telemetry_out_of_range,
+        report.frames_sent,
+        report.stale_events,
+        report.peak_body_offset_m * 1e3,
+        report.loop_period.p50_ms,
+        report.loop_period.p99_ms,
+        report.loop_period.max_ms
+    );
+    match &report.outcome {
+        Outcome::Completed => Ok(()),
+        Outcome::Interrupted => {
+            eprintln!("hil: stopped by Ctrl-C; the board was told to safe-stop");
+            Ok(())
+        }
+        Outcome::VersionRefused { board_version } => bail!(
+            "the board speaks protocol version {board_version}, this host speaks version {}: \
+             refusing to run (update the board's firmware or use a matching antisway)",
+            antisway_link::PROTOCOL_VERSION
+        ),
+        Outcome::NoAnswer => bail!(
+            "no hello from the board within {} ms on {}: check --port/--udp, the baud rate and \
+             that the board is running",
+            args.hello_timeout_ms,
+            transport.describe()
+        ),
+        Outcome::LinkLost { silent_ms } => bail!(
+            "the board went silent for {silent_ms:.0} ms (--link-lost-ms {}): safe-stop sent",
+            args.link_lost_ms
+        ),
+        Outcome::SafetyStop { reason } => bail!("safety monitor: {reason}: safe-stop sent"),
+        Outcome::BoardSafeStopped { watchdog } => bail!(
+            "the board is in safe-stop{}: restart the run",
+            if *watchdog {
+                " (its watchdog fired: commands arrived too late)"
+            } else {
+                ""
+            }
+        ),
+    }
 }
