@@ -118,6 +118,8 @@ pub struct Wind {
     pub turbulence: Option<Table>,
     /// Application point above the box centre along the box's up axis (m).
     pub height_above_box: f64,
+    /// A discrete 1 − cos gust added to the speed: (amplitude m/s, start s, duration s).
+    pub gust: Option<(f64, f64, f64)>,
 }
 
 impl Wind {
@@ -133,6 +135,7 @@ impl Wind {
             drag: 0.0,
             turbulence: None,
             height_above_box: 0.0,
+            gust: None,
         }
     }
 
@@ -172,14 +175,22 @@ impl Wind {
             return 0.0;
         }
         let env = self.shape.speed_envelope(t);
-        if env == 0.0 {
+        let mut v = 0.0;
+        if env != 0.0 {
+            v = self.speed;
+            if let Some(tb) = &self.turbulence {
+                v += tb.at(t);
+            }
+            v *= env;
+        }
+        if let Some((a, t0, dur)) = self.gust {
+            if t >= t0 && t < t0 + dur {
+                v += 0.5 * a * (1.0 - (2.0 * core::f64::consts::PI * (t - t0) / dur).cos());
+            }
+        }
+        if v == 0.0 {
             return 0.0;
         }
-        let mut v = self.speed;
-        if let Some(tb) = &self.turbulence {
-            v += tb.at(t);
-        }
-        let v = env * v;
         self.sign * self.drag * v * v.abs()
     }
 }
@@ -273,8 +284,21 @@ mod tests {
             drag: 0.5 * 1.225 * 0.168,
             turbulence: None,
             height_above_box: 0.0,
+            gust: None,
         };
         assert!((w.force(20.0) - 10.29).abs() < 1e-9);
+        // a 1 − cos gust of 2 m/s over 4 s from 40 s: peak at 42 s, 12 m/s → ½ρA·144
+        let g = Wind {
+            gust: Some((2.0, 40.0, 4.0)),
+            shape: WindShape::Window {
+                start: 0.0,
+                duration: 100.0,
+                edge: 0.0,
+            },
+            ..w.clone()
+        };
+        assert!((g.force(42.0) - 0.5 * 1.225 * 0.168 * 144.0).abs() < 1e-9);
+        assert!((g.force(39.0) - 10.29).abs() < 1e-9);
         assert_eq!(w.force(31.0), 0.0);
     }
 

@@ -217,6 +217,11 @@ pub struct WindSection {
     /// Dryden turbulence: σ_u / V, and length scale L_u (m).
     pub turbulence_intensity: f64,
     pub turbulence_length: f64,
+    /// A discrete gust on top: speed + A/2·(1 − cos 2π(t − start)/duration), A in m/s
+    /// (0 = none), start and duration in s.
+    pub gust_amplitude: f64,
+    pub gust_start: f64,
+    pub gust_duration: f64,
 }
 
 impl Default for WindSection {
@@ -237,6 +242,9 @@ impl Default for WindSection {
             fan_half_width: 15.0,
             turbulence_intensity: 0.0,
             turbulence_length: 20.0,
+            gust_amplitude: 0.0,
+            gust_start: 20.0,
+            gust_duration: 2.0,
         }
     }
 }
@@ -560,6 +568,20 @@ impl Scenario {
         positive("wind.fan_half_width", w.fan_half_width)?;
         nonneg("wind.turbulence_intensity", w.turbulence_intensity)?;
         positive("wind.turbulence_length", w.turbulence_length)?;
+        check(
+            "wind.gust_amplitude",
+            w.gust_amplitude,
+            true,
+            "must be finite",
+        )?;
+        nonneg("wind.gust_start", w.gust_start)?;
+        positive("wind.gust_duration", w.gust_duration)?;
+        if w.gust_amplitude != 0.0 && w.side == WindSide::None {
+            return Err(SimError::invalid(
+                "wind.side",
+                "a gust (wind.gust_amplitude ≠ 0) needs a side, tail or head",
+            ));
+        }
         let half_rho_a = 0.5 * w.air_density * w.area;
         let speed = match (w.force, w.speed) {
             (Some(_), Some(_)) => {
@@ -618,6 +640,11 @@ impl Scenario {
                 None
             },
             height_above_box: w.height_above_box,
+            gust: if w.gust_amplitude != 0.0 {
+                Some((w.gust_amplitude, w.gust_start, w.gust_duration))
+            } else {
+                None
+            },
         };
         // sensor
         let s = &self.sensor;

@@ -793,6 +793,9 @@ pub struct Summary {
     pub forearm_pitch_min_deg: f64,
     pub forearm_pitch_max_deg: f64,
     pub rear_pitch_max_deg: f64,
+    /// Largest |θ̇1| (rad/s) and |β| (rad) at the control instants.
+    pub peak_forearm_speed: f64,
+    pub max_swing_angle: f64,
     pub controller_faults: usize,
     pub counters: Counters,
     pub samples: usize,
@@ -850,6 +853,8 @@ pub fn run(model: &Model, controller: &mut dyn Controller, record: bool) -> RunR
     let mut th1 = (f64::INFINITY, f64::NEG_INFINITY);
     let mut th5max = f64::NEG_INFINITY;
     let mut faults = 0;
+    let mut peak_speed = 0.0;
+    let mut max_beta = 0.0;
     let mut cmd = Command {
         forearm_speed: 0.0,
         fault: None,
@@ -865,6 +870,8 @@ pub fn run(model: &Model, controller: &mut dyn Controller, record: bool) -> RunR
         st.push(o.time, o.body_offset);
         th1 = (th1.0.min(o.forearm_pitch), th1.1.max(o.forearm_pitch));
         th5max = th5max.max(o.rear_pitch);
+        peak_speed = f64::max(peak_speed, o.forearm_rate.abs());
+        max_beta = f64::max(max_beta, o.swing_angle.abs());
         if let Some(tr) = trace.as_mut() {
             tr.push(Sample {
                 time: o.time,
@@ -897,6 +904,8 @@ pub fn run(model: &Model, controller: &mut dyn Controller, record: bool) -> RunR
             forearm_pitch_min_deg: th1.0 * deg,
             forearm_pitch_max_deg: th1.1 * deg,
             rear_pitch_max_deg: th5max * deg,
+            peak_forearm_speed: peak_speed,
+            max_swing_angle: max_beta,
             controller_faults: faults,
             counters: d.counters,
             samples: st.n,
