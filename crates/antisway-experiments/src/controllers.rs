@@ -73,6 +73,89 @@ pub fn load_fuzzy_file(path: &Path) -> Result<antisway_fuzzy::Engine, Experiment
     }
 }
 
+/// What a fuzzy PID's schedule did over a run: how often the scheduled gains
+/// Kp0 + ΔKp, Ki0 + ΔKi, Kd0 + ΔKd were negative, and their smallest values.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct ScheduleStats {
+    pub samples: u64,
+    pub negative_kp_samples: u64,
+    pub negative_kd_samples: u64,
+    pub min_kp: f64,
+    pub min_kd: f64,
+}
+
+/// A schedule that records [`ScheduleStats`] while passing the corrections through.
+struct Recording<S> {
+    inner: S,
+    base: antisway_control::PidGains,
+    stats: std::sync::Arc<std::sync::Mutex<ScheduleStats>>,
+}
+
+impl<S: antisway_control::GainSchedule> antisway_control::GainSchedule for Recording<S> {
+    fn corrections(&mut self, e: f64, ec: f64) -> antisway_control::GainCorrection {
+        let c = self.inner.corrections(e, ec);
+        if let Ok(mut s) = self.stats.lock() {
+            let (kp, kd) = (self.base.kp + c.kp, self.base.kd + c.kd);
+            if s.samples == 0 {
+                s.min_kp = kp;
+                s.min_kd = kd;
+            }
+            s.samples += 1;
+            s.negative_kp_samples += (kp < 0.0) as u64;
+            s.negative_kd_samples += (kd < 0.0) as u64;
+            s.min_kp = s.min_kp.min(kp);
+            s.min_kd = s.min_kd.min(kd);
+        }
+        c
+    }
+}
+
+/// As [`build_controller`], and for the fuzzy-PID kinds a handle on the schedule's
+/// statistics (the corrections the controller received; before any flooring at 0).
+pub fn build_controller_recording(
+    config: &ControllerConfig,
+    model: &Model,
+    base_dir: &Path,
+) -> Result<
+    (
+        Box<dyn Controller + Send>,
+        Option<std::sync::Arc<std::sync::Mutex<ScheduleStats>>>,
+    ),
+    ExperimentError,
+> {
+    use antisway_control::config::{build, kinematic_input_gain, BuildParts, ControllerKind};
+    if !config.kind.needs_schedule() {
+        return Ok((build_controller(config, model, base_dir)?, None));
+    }
+    let err = |message: String| ExperimentError::Controller {
+        name: config.display_name().to_string(),
+        message,
+    };
+    let schedule = match &config.fuzzy.file {
+        Some(f) => antisway_control::EngineSchedule::new(load_fuzzy_file(&base_dir.join(f))?),
+        None => antisway_control::EngineSchedule::builtin(&config.fuzzy.rules),
+    }
+    .map_err(|e| err(e.to_string()))?;
+    let stats = std::sync::Arc::new(std::sync::Mutex::new(ScheduleStats::default()));
+    let parts = BuildParts {
+        schedule: Some(Box::new(Recording {
+            inner: schedule,
+            base: config.pid.gains(),
+            stats: stats.clone(),
+        })),
+        balance: (config.kind == ControllerKind::FeedforwardFuzzyPid).then(|| {
+            Box::new(antisway_control::ModelBalance::new(
+                model.robot.clone(),
+                0.0,
+            )) as Box<dyn antisway_control::BalancePose + Send>
+        }),
+        input_gain: kinematic_input_gain(&model.robot),
+    };
+    let c = build(config, model.joint_limits(), model.control_period, parts)
+        .map_err(|e| err(e.to_string()))?;
+    Ok((c, Some(stats)))
+}
+
 /// Builds `config` for `model`'s robot, joint limits and control period. A `fuzzy.file`
 /// is read relative to `base_dir` (the directory of the controller file).
 pub fn build_controller(

@@ -33,6 +33,8 @@ pub struct RunSummary {
     pub speed_saturations: usize,
     pub angle_limit_hits: usize,
     pub controller_faults: usize,
+    /// For fuzzy-PID kinds: samples with a negative scheduled Kp / Kd, and the minima.
+    pub schedule: Option<crate::controllers::ScheduleStats>,
     pub csv: Option<String>,
 }
 
@@ -99,6 +101,7 @@ pub fn summaries(rep: &Reproduction, with_csv: bool) -> Vec<RunSummary> {
                 speed_saturations: s.counters.speed_saturations,
                 angle_limit_hits: s.counters.angle_limit_hits,
                 controller_faults: s.controller_faults,
+                schedule: r.schedule,
                 csv: (with_csv && r.trace.is_some()).then(|| format!("runs/{}", csv_name(r))),
             }
         })
@@ -454,20 +457,41 @@ fn study_paragraph(rep: &Reproduction, study: Study, x: &ReportExtras) -> String
     if let Some((lo, hi)) = x.gain_range {
         let _ = write!(
             p,
-            "Why the fuzzy PID as printed fails where it does: Kp = Kp0 + ΔKp ranges over [{:.3}, {:.3}] rad/s per mm and \
-             Kd = Kd0 + ΔKd over [{:.4}, {:.4}] rad/s per mm/s on the rule tables as printed — the ΔKd range (±0.06) is \
-             120 times Kd0 = 0.0005, so wherever Table 4 (a copy of Table 2) says N* the derivative gain is negative and \
-             the derivative term pushes with the swing. In calm air |ec| stays small and the schedule stays near its centre; \
-             the wind's edges make |ec| large, the gains turn negative and the loop runs away. ",
+            "On the rule tables as printed the scheduled gains span Kp ∈ [{:.3}, {:.3}] rad/s per mm and \
+             Kd ∈ [{:.4}, {:.4}] rad/s per mm/s: ΔKd's range (±0.06) is 120 × Kd0 = 0.0005, so wherever Table 4 \
+             (a copy of Table 2) says N* the derivative gain is negative. ",
             lo[0], hi[0], lo[2], hi[2]
         );
     }
+    for c in &cases {
+        for r in rep
+            .runs
+            .iter()
+            .filter(|r| r.case == **c && r.controller.kind == ControllerKind::FuzzyPid)
+        {
+            if let Some(st) = r.schedule {
+                if st.samples == 0 {
+                    continue;
+                }
+                let _ = write!(
+                    p,
+                    "`{}`, {}: scheduled Kd0 + ΔKd < 0 (before any floor) in {:.1} % of samples (min {:.4}), Kp0 + ΔKp < 0 in {:.1} % (min {:.3}). ",
+                    r.label(),
+                    c.wind.name(),
+                    100.0 * st.negative_kd_samples as f64 / st.samples as f64,
+                    st.min_kd,
+                    100.0 * st.negative_kp_samples as f64 / st.samples as f64,
+                    st.min_kp
+                );
+            }
+        }
+    }
     if study == Study::Prototype {
         p.push_str(
-            "The prototype-like plant adds friction that varies along the line and the fans' force; the paper's \
-             larger prototype offsets (about 2–3 mm under control) include sensing and actuation effects (noise, \
-             backlash, a real servo) that the ideal default sensor of this plant does not have, so our controlled \
-             peaks are smaller than the paper's in every cell. ",
+            "The prototype-like plant adds friction that varies along the line and the fans' force, but keeps the \
+             ideal default sensor and the first-order servo; the paper's prototype had real sensing and actuation, \
+             which this plant does not model — one reason to expect its controlled offsets (2–3 mm) to be larger \
+             than ours. ",
         );
     }
     p
@@ -518,10 +542,27 @@ pub fn report_markdown(rep: &Reproduction, x: &ReportExtras) -> String {
             opt(u.paper_peak_offset_mm, 2)
         );
     }
-    m.push_str(
-        "\nWhichever reading lands closer to the paper's column is the one its gains were tuned in; see \
-         docs/controllers.md.\n\n## Figures\n\n",
-    );
+    // Which reading lands closer to the paper (in log ratio, summed over the cells).
+    let score = |unit: &str| -> f64 {
+        x.units
+            .iter()
+            .filter(|u| u.omega_unit == unit)
+            .filter_map(|u| {
+                u.paper_peak_offset_mm
+                    .map(|p| (u.peak_offset_mm / p).ln().abs())
+            })
+            .sum()
+    };
+    let (rad, deg) = (score("rad/s"), score("deg/s"));
+    if !x.units.is_empty() {
+        let _ = writeln!(
+            m,
+            "\nSummed |ln(ours / paper)| over these cells: {rad:.2} with ω in rad/s, {deg:.2} with ω in deg/s — \
+             the {} reading is the closer one on this plant (docs/controllers.md).",
+            if rad <= deg { "rad/s" } else { "deg/s" }
+        );
+    }
+    m.push_str("\n## Figures\n\n");
     for f in x.figures {
         let _ = writeln!(m, "![{f}](figures/{f}.png)\n");
     }

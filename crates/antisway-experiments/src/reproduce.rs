@@ -6,7 +6,9 @@ use antisway_sim::{builtin, run, Model, Sample, Scenario, Summary};
 use rayon::prelude::*;
 
 use crate::cases::{Case, PAPER_CASES};
-use crate::controllers::{build_controller, builtin_controllers};
+use crate::controllers::{
+    build_controller, build_controller_recording, builtin_controllers, ScheduleStats,
+};
 use crate::paper::{paper_cell, PaperCell, PaperController};
 use crate::ExperimentError;
 
@@ -44,6 +46,8 @@ pub struct RunRecord {
     pub reduction_pct: Option<f64>,
     /// The paper's reported cell for the same study, wind and controller kind.
     pub paper: Option<PaperCell>,
+    /// For fuzzy-PID kinds: what the gain schedule did.
+    pub schedule: Option<ScheduleStats>,
 }
 
 impl RunRecord {
@@ -123,9 +127,11 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<Reproduction, ExperimentErro
             let case = opts.cases[i];
             let config = &opts.controllers[j];
             let model = &models[i];
-            let mut ctl = build_controller(config, model, &opts.base_dir)?;
+            let (mut ctl, stats) = build_controller_recording(config, model, &opts.base_dir)?;
             let r = run(model, &mut ctl, opts.record);
+            let schedule = stats.and_then(|s| s.lock().ok().map(|s| *s));
             Ok(RunRecord {
+                schedule,
                 case,
                 controller: config.clone(),
                 summary: r.summary,
