@@ -1,8 +1,236 @@
-//! `antisway optimize` (not yet written: see the open issue that names it).
+//! `antisway optimize SPEC.toml [--out DIR] [--jobs N]`: tunes a controller's parameters over
+//! the spec's sampled scenarios (training set), reports the result on a held-out set, and
+//! writes the tuned controller as a controller TOML file (the format of `controllers/*.toml`).
+
+use std::path::{Path, PathBuf};
+
+use antisway_control::{ControllerConfig, ControllerKind};
+use antisway_sweep::optimize::{optimize, Outcome};
+use antisway_sweep::sim_eval::SimController;
+use antisway_sweep::RunOptions;
+use anyhow::{bail, Context};
 
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// A sweep spec with an `[optimize]` section (see docs/robustness.md).
+    pub spec: PathBuf,
+    /// Output directory (default: out/optimize-<spec name>): tuned_controller.toml, optimize.json.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`antisway optimize` is not implemented yet")
+/// The parameters tuned when the spec names none, by controller kind: the base gains, the
+/// fuzzy input scaling and output scaling, and the feedforward weight.
+pub fn default_tuned(kind: ControllerKind) -> Vec<&'static str> {
+    let pid = ["pid.kp", "pid.ki", "pid.kd"];
+    let fuzzy = [
+        "fuzzy.error_gain",
+        "fuzzy.error_rate_gain",
+        "fuzzy.correction_gains.0",
+        "fuzzy.correction_gains.1",
+        "fuzzy.correction_gains.2",
+    ];
+    match kind {
+        ControllerKind::None => vec![],
+        ControllerKind::Pid => pid.to_vec(),
+        ControllerKind::FuzzyPid => pid.iter().chain(&fuzzy).copied().collect(),
+        ControllerKind::FeedforwardFuzzyPid => pid
+            .iter()
+            .chain(&fuzzy)
+            .chain(&["feedforward.gain"])
+            .copied()
+            .collect(),
+        ControllerKind::Adrc => vec!["adrc.controller_bandwidth", "adrc.observer_bandwidth"],
+    }
+}
+
+fn lookup<'a>(t: &'a toml::Value, path: &str) -> Option<&'a toml::Value> {
+    path.split('.').try_fold(t, |v, key| match v {
+        toml::Value::Table(m) => m.get(key),
+        toml::Value::Array(a) => a.get(key.parse::<usize>().ok()?),
+        _ => None,
+    })
+}
+
+fn lookup_mut<'a>(t: &'a mut toml::Value, path: &str) -> Option<&'a mut toml::Value> {
+    path.split('.').try_fold(t, |v, key| match v {
+        toml::Value::Table(m) => m.get_mut(key),
+        toml::Value::Array(a) => a.get_mut(key.parse::<usize>().ok()?),
+        _ => None,
+    })
+}
+
+/// Reads a numeric controller parameter by its dotted path (`pid.kp`, `fuzzy.correction_gains.0`).
+pub fn get_parameter(config: &ControllerConfig, path: &str) -> anyhow::Result<f64> {
+    let v = toml::Value::try_from(config)?;
+    match lookup(&v, path) {
+        Some(toml::Value::Float(x)) => Ok(*x),
+        Some(toml::Value::Integer(i)) => Ok(*i as f64),
+        Some(_) => bail!("`optimize.tune`: controller parameter `{path}` is not a number"),
+        None => bail!(
+            "`optimize.tune`: the `{}` controller has no parameter `{path}` (write it as in the controller file, e.g. pid.kp or fuzzy.correction_gains.0)",
+            config.kind.name()
+        ),
+    }
+}
+
+/// A copy of `config` with the parameters at `paths` set to `values`.
+pub fn with_parameters(
+    config: &ControllerConfig,
+    paths: &[String],
+    values: &[f64],
+) -> Result<ControllerConfig, String> {
+    let mut v = toml::Value::try_from(config).map_err(|e| e.to_string())?;
+    for (p, x) in paths.iter().zip(values) {
+        let slot = lookup_mut(&mut v, p).ok_or_else(|| format!("no controller parameter `{p}`"))?;
+        *slot = toml::Value::Float(*x);
+    }
+    v.try_into().map_err(|e: toml::de::Error| e.to_string())
+}
+
+fn tuned_file(
+    config: &ControllerConfig,
+    outcome: &Outcome,
+    spec_path: &Path,
+) -> anyhow::Result<String> {
+    let mut text = String::new();
+    text.push_str(&format!(
+        "# Tuned by `antisway optimize {}`: minimises the {} of peak |δ| over {} training scenarios\n",
+        spec_path.display(),
+        outcome.statistic.name(),
+        outcome.train_samples
+    ));
+    text.push_str(&format!(
+        "# (Nelder–Mead in log space, {} iterations, {} evaluations).\n",
+        outcome.iterations, outcome.evaluations
+    ));
+    text.push_str(&format!(
+        "# {} of peak |δ|: training {:.4} → {:.4} mm; held-out ({} scenarios) {:.4} → {:.4} mm.\n",
+        outcome.statistic.name(),
+        outcome.train_initial_mm,
+        outcome.train_tuned_mm,
+        outcome.test_samples,
+        outcome.test_initial_mm,
+        outcome.test_tuned_mm
+    ));
+    for ((n, a), b) in outcome
+        .names
+        .iter()
+        .zip(&outcome.initial)
+        .zip(&outcome.tuned)
+    {
+        text.push_str(&format!("# {n}: {a} → {b}\n"));
+    }
+    text.push_str(&toml::to_string(config)?);
+    Ok(text)
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let loaded = super::sweep::load(&args.spec)?;
+    let settings = loaded.spec.optimize.clone().with_context(|| {
+        format!(
+            "{}: no [optimize] section; add one naming `controller`, `train_samples` and `test_samples`",
+            args.spec.display()
+        )
+    })?;
+    let spec_dir = args
+        .spec
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let start = super::sweep::load_controller(&settings.controller, &spec_dir)
+        .context("`optimize.controller`")?;
+    let names: Vec<String> = if settings.tune.is_empty() {
+        default_tuned(start.config.kind)
+            .into_iter()
+            .map(String::from)
+            .collect()
+    } else {
+        settings.tune.clone()
+    };
+    if names.is_empty() {
+        bail!(
+            "`optimize.tune`: the `{}` controller has nothing to tune",
+            start.config.kind.name()
+        );
+    }
+    let initial = names
+        .iter()
+        .map(|n| get_parameter(&start.config, n))
+        .collect::<anyhow::Result<Vec<f64>>>()?;
+    let base = start.config.clone();
+    let engine = start.engine.clone();
+    let build = |x: &[f64]| -> Result<SimController, String> {
+        Ok(SimController {
+            config: with_parameters(&base, &names, x)?,
+            engine: engine.clone(),
+        })
+    };
+    let options = RunOptions {
+        jobs: args.jobs,
+        progress: false,
+    };
+    let t0 = std::time::Instant::now();
+    let outcome = optimize(
+        &loaded.spec,
+        &settings,
+        &loaded.evaluator,
+        &names,
+        &initial,
+        &build,
+        options,
+    )?;
+    let wall = t0.elapsed().as_secs_f64();
+
+    let stem = args
+        .spec
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "spec".into());
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("optimize-{stem}")));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let mut tuned = with_parameters(&base, &names, &outcome.tuned).map_err(anyhow::Error::msg)?;
+    tuned.label = Some(format!("tuned-{}", base.kind.name()));
+    let file = out.join("tuned_controller.toml");
+    std::fs::write(&file, tuned_file(&tuned, &outcome, &args.spec)?)
+        .with_context(|| format!("writing {}", file.display()))?;
+    let report = out.join("optimize.json");
+    std::fs::write(&report, serde_json::to_string_pretty(&outcome)? + "\n")
+        .with_context(|| format!("writing {}", report.display()))?;
+
+    let s = outcome.statistic.name();
+    println!(
+        "tuned {} ({} parameters) in {wall:.1} s: {} iterations, {} evaluations",
+        base.display_name(),
+        names.len(),
+        outcome.iterations,
+        outcome.evaluations
+    );
+    println!("{:<28} {:>12} {:>12}", "parameter", "initial", "tuned");
+    for ((n, a), b) in names.iter().zip(&outcome.initial).zip(&outcome.tuned) {
+        println!("{n:<28} {a:>12.6} {b:>12.6}");
+    }
+    println!(
+        "{s} of peak |δ|: training ({} scenarios) {:.4} → {:.4} mm; held-out ({} scenarios) {:.4} → {:.4} mm",
+        outcome.train_samples,
+        outcome.train_initial_mm,
+        outcome.train_tuned_mm,
+        outcome.test_samples,
+        outcome.test_initial_mm,
+        outcome.test_tuned_mm
+    );
+    println!(
+        "held-out p99: {:.4} → {:.4} mm; limit-crossing rate {:.4} → {:.4}",
+        outcome.test_initial.peak_offset_mm.p99,
+        outcome.test_tuned.peak_offset_mm.p99,
+        outcome.test_initial.limit_crossing_rate,
+        outcome.test_tuned.limit_crossing_rate
+    );
+    println!("wrote {} and {}", file.display(), report.display());
+    Ok(())
 }
