@@ -105,13 +105,62 @@ pub fn coefficients(r: &Robot) -> [Coefficient; COEFFICIENT_COUNT] {
     ]
 }
 
-/// δ (m) from the paper's Eq. 11 exactly as printed: its rounded constants (0.401, 0.207,
-/// 0.058, 0.34, 56.115, 122.834, 10/1127) and its unsigned arccos, with the cut-off tail
-/// restored as + (F_w·l8·cos β − f_max·r)·10/1127. Solved for δ by bisection.
+/// The numbers in Eq. 11's closed-up form:
+/// m1·g·δ = rear·sin(θ5 − φ) − fore·sin(θ1 − φ) + F_w·l8·cos β − f_max·r, with
+/// l8 = √(l8_const + l8_cos·cos θ1), φ = ±arccos((l8_cos·cos θ1 + num_const)/(den·l8)) − β.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Eq11Constants {
+    pub box_weight: f64,
+    pub rear: f64,
+    pub fore: f64,
+    pub l8_const: f64,
+    pub l8_cos: f64,
+    pub num_const: f64,
+    pub den: f64,
+}
+
+impl Eq11Constants {
+    /// As printed in the paper (rounded).
+    pub const PRINTED: Eq11Constants = Eq11Constants {
+        box_weight: 112.7,
+        rear: 56.115,
+        fore: 122.834,
+        l8_const: 0.401,
+        l8_cos: 0.207,
+        num_const: 0.058,
+        den: 0.34,
+    };
+
+    /// Computed from a robot's parameters (unrounded).
+    pub fn from_robot(r: &Robot) -> Self {
+        let g = r.gravity;
+        let (l1, l6) = (r.box_arm_length, r.forearm_length);
+        Eq11Constants {
+            box_weight: r.box_mass * g,
+            rear: g
+                * (r.rear_arm_mass * r.rear_arm_centroid
+                    + r.rear_wheel_mass * r.rear_wheel_distance),
+            fore: g
+                * (l6 * (r.rear_arm_mass + r.rear_wheel_mass)
+                    + r.forearm_mass * r.forearm_centroid_from_line),
+            l8_const: l1 * l1 + l6 * l6,
+            l8_cos: 2.0 * l1 * l6,
+            num_const: 2.0 * l1 * l1,
+            den: 2.0 * l1,
+        }
+    }
+}
+
+/// δ (m) from the paper's Eq. 11 (its cut-off tail restored as + F_w·l8·cos β − f_max·r),
+/// solved by bisection, with the given constants and with the paper's unsigned arccos
+/// (`signed_arccos = false`) or the sign of θ1 restored (`true`, which equals the model).
 ///
-/// Not a model function: it exists to show the trap (≈ 9.8 mm of false offset at the
-/// symmetric pose, and the wrong sign of φ's arccos part for θ1 < 0).
-pub fn printed_eq11_offset(
+/// Not a model function: it exists to show the traps — the printed, rounded constants put
+/// ≈ 9.8 mm of false offset at the symmetric pose, and the unsigned arccos takes the wrong
+/// branch for θ1 < 0.
+pub fn eq11_offset(
+    c: &Eq11Constants,
+    signed_arccos: bool,
     forearm_pitch: f64,
     rear_pitch: f64,
     wind_force: f64,
@@ -128,17 +177,20 @@ pub fn printed_eq11_offset(
         }
     }
     let c1 = cos(forearm_pitch);
-    let l8 = sqrt(0.401 + 0.207 * c1);
-    let arg = ((0.207 * c1 + 0.058) / (0.34 * l8)).clamp(-1.0, 1.0);
-    let gamma = acos(arg);
+    let l8 = sqrt(c.l8_const + c.l8_cos * c1);
+    let arg = ((c.l8_cos * c1 + c.num_const) / (c.den * l8)).clamp(-1.0, 1.0);
+    let mut gamma = acos(arg);
+    if signed_arccos && forearm_pitch < 0.0 {
+        gamma = -gamma;
+    }
     // Residual m1·g·δ − (the rest), in N·m like the paper's Eq. 10.
     let residual = |delta: f64| {
         let beta = asin((delta / l8).clamp(-1.0, 1.0));
         let tilt = gamma - beta;
-        let rhs = 56.115 * sin(rear_pitch - tilt) - 122.834 * sin(forearm_pitch - tilt)
+        let rhs = c.rear * sin(rear_pitch - tilt) - c.fore * sin(forearm_pitch - tilt)
             + wind_force * l8 * cos(beta)
             - friction_torque;
-        112.7 * delta - rhs
+        c.box_weight * delta - rhs
     };
     let (mut lo, mut hi) = (-l8, l8);
     let (r_lo, r_hi) = (residual(lo), residual(hi));
@@ -161,4 +213,21 @@ pub fn printed_eq11_offset(
         }
     }
     Ok(0.5 * (lo + hi))
+}
+
+/// δ (m) from Eq. 11 exactly as printed: rounded constants and unsigned arccos.
+pub fn printed_eq11_offset(
+    forearm_pitch: f64,
+    rear_pitch: f64,
+    wind_force: f64,
+    friction_torque: f64,
+) -> Result<f64, StaticsError> {
+    eq11_offset(
+        &Eq11Constants::PRINTED,
+        false,
+        forearm_pitch,
+        rear_pitch,
+        wind_force,
+        friction_torque,
+    )
 }

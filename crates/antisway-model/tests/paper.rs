@@ -1,6 +1,8 @@
 //! The first-principles balance reduces to the paper's printed Eq. 10–11 coefficients, and
 //! the printed (rounded) Eq. 11 is a trap.
-use antisway_model::paper::{coefficients, printed_eq11_offset, PRINTED};
+use antisway_model::paper::{
+    coefficients, eq11_offset, printed_eq11_offset, Eq11Constants, PRINTED,
+};
 use antisway_model::Robot;
 
 #[test]
@@ -115,5 +117,27 @@ fn first_principles_torque_is_eq10_with_the_computed_coefficients() {
             "{first_principles} vs {}",
             right - left
         );
+    }
+}
+
+#[test]
+fn eq11_with_exact_constants_and_signed_arccos_is_the_model() {
+    let r = Robot::paper();
+    let exact = Eq11Constants::from_robot(&r);
+    for (t1, t5, f, m) in [
+        (-0.3, 0.5, 5.0, 0.2),
+        (0.2, 0.1, -8.0, -0.5),
+        (-0.05, 0.0, 0.0, 0.0),
+    ] {
+        let model = r.static_equilibrium(t1, t5, f, m, 0.0).unwrap().body_offset;
+        let signed = eq11_offset(&exact, true, t1, t5, f, m).unwrap();
+        assert!((model - signed).abs() < 1e-12, "{model} vs {signed}");
+        // The paper's unsigned arccos alone (exact constants) is wrong for θ1 < 0 only.
+        let unsigned = eq11_offset(&exact, false, t1, t5, f, m).unwrap();
+        if t1 < 0.0 {
+            assert!((model - unsigned).abs() > 1e-3, "{model} vs {unsigned}");
+        } else {
+            assert!((model - unsigned).abs() < 1e-12);
+        }
     }
 }

@@ -174,8 +174,12 @@ fn is_paper(r: &Robot) -> bool {
 fn point(r: &Robot, label: &str, t1: f64, t5: f64, wind: f64, a: &Args) -> anyhow::Result<()> {
     let e = r.static_equilibrium(t1, t5, wind, a.friction_torque, a.wind_lever)?;
     let check = r.solve_offset_implicit(t1, t5, wind, a.friction_torque, a.wind_lever)?;
+    // The paper's own Eq. 11 route, for comparison: its unsigned arccos with this robot's
+    // exact constants, and (for the Table 1 robot) its printed, rounded constants.
+    let exact = paper::Eq11Constants::from_robot(r);
+    let unsigned = paper::eq11_offset(&exact, false, t1, t5, wind, a.friction_torque).ok();
     let printed = if is_paper(r) {
-        Some(paper::printed_eq11_offset(t1, t5, wind, a.friction_torque)?)
+        paper::printed_eq11_offset(t1, t5, wind, a.friction_torque).ok()
     } else {
         None
     };
@@ -186,6 +190,9 @@ fn point(r: &Robot, label: &str, t1: f64, t5: f64, wind: f64, a: &Args) -> anyho
         v["wind_lever_m"] = a.wind_lever.into();
         v["friction_torque_nm"] = a.friction_torque.into();
         v["eq9_bracketing_body_offset_m"] = check.body_offset.into();
+        if let Some(p) = unsigned {
+            v["paper_unsigned_arccos_body_offset_m"] = p.into();
+        }
         if let Some(p) = printed {
             v["paper_printed_eq11_body_offset_m"] = p.into();
         }
@@ -265,9 +272,16 @@ fn point(r: &Robot, label: &str, t1: f64, t5: f64, wind: f64, a: &Args) -> anyho
         "cross-check: Eq. 9 solved in δ by bracketing: δ = {:.6} mm",
         check.body_offset * 1e3
     );
+    println!("for comparison, the paper's route (not used):");
+    if let Some(p) = unsigned {
+        println!(
+            "  Eq. 11 with its unsigned arccos (exact constants)         δ = {:.3} mm",
+            p * 1e3
+        );
+    }
     if let Some(p) = printed {
         println!(
-            "the paper's Eq. 11 with its printed (rounded) constants would give δ = {:.3} mm (not used)",
+            "  Eq. 11 as printed (rounded constants, unsigned arccos)   δ = {:.3} mm",
             p * 1e3
         );
     }
