@@ -1,0 +1,189 @@
+//! The study machinery on a few cells: bookkeeping exact, physics-given orderings, outputs.
+use antisway_control::config::{ControllerConfig, ControllerKind};
+use antisway_experiments::cases::{Study, WindCase, PAPER_CASES};
+use antisway_experiments::paper::{paper_cell, PaperController};
+use antisway_experiments::{report, reproduce, ReproduceOptions};
+
+/// The transcription of the paper's numbers is self-consistent: each reported reduction
+/// equals 1 − controlled peak / uncontrolled peak of the same cell (to the paper's rounding).
+#[test]
+fn paper_reductions_match_paper_peaks() {
+    let mut checked = 0;
+    for c in PAPER_CASES {
+        let Some(none) = paper_cell(c.study, c.wind, PaperController::None) else {
+            continue;
+        };
+        for k in [PaperController::Pid, PaperController::FuzzyPid] {
+            if let Some(cell) = paper_cell(c.study, c.wind, k) {
+                let red = 100.0 * (1.0 - cell.peak_offset_mm / none.peak_offset_mm);
+                let printed = cell.reduction_pct.unwrap();
+                assert!(
+                    (red - printed).abs() < 0.1,
+                    "{c:?} {k:?}: {red:.2} vs printed {printed}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 8);
+}
+
+fn small_study() -> antisway_experiments::Reproduction {
+    let controllers = vec![
+        ControllerConfig::of_kind(ControllerKind::None),
+        ControllerConfig::of_kind(ControllerKind::Pid),
+        ControllerConfig::of_kind(ControllerKind::FeedforwardFuzzyPid),
+    ];
+    let cases = PAPER_CASES
+        .iter()
+        .copied()
+        .filter(|c| c.study == Study::Simulation && c.wind != WindCase::Head)
+        .collect();
+    reproduce(&ReproduceOptions {
+        controllers,
+        cases,
+        record: true,
+        ..Default::default()
+    })
+    .unwrap()
+}
+
+#[test]
+fn study_bookkeeping_and_physics() {
+    let rep = small_study();
+    assert_eq!(rep.runs.len(), 6);
+    for case in &rep.cases {
+        let none = rep.find_kind(case, ControllerKind::None).unwrap();
+        let pid = rep.find_kind(case, ControllerKind::Pid).unwrap();
+        let ff = rep
+            .find_kind(case, ControllerKind::FeedforwardFuzzyPid)
+            .unwrap();
+        // Reduction is exactly 1 − peak/peak_none.
+        let expect = 100.0 * (1.0 - pid.summary.peak_offset_mm / none.summary.peak_offset_mm);
+        assert!((pid.reduction_pct.unwrap() - expect).abs() < 1e-12);
+        assert!(none.reduction_pct.is_none());
+        // The paper's cell is attached to its own controller kind only.
+        assert!(pid.paper.is_some() && ff.paper.is_none());
+        // The uncontrolled robot leans with the rear arm (δ > 0 side) and returns.
+        assert!(none.summary.max_offset_mm > 10.0 && none.summary.min_offset_mm > -0.5);
+        // Feedback of any kind removes most of it; the plan feedforward + observer
+        // removes more than PID alone, since it does not wait for δ to move.
+        assert!(pid.summary.peak_offset_mm < 0.1 * none.summary.peak_offset_mm);
+        assert!(ff.summary.peak_offset_mm < pid.summary.peak_offset_mm);
+        // Every sample recorded, joint limits respected by the commands.
+        let tr = pid.trace.as_ref().unwrap();
+        assert_eq!(tr.len(), pid.summary.samples);
+        assert!(tr
+            .iter()
+            .all(|s| s.forearm_speed_command.abs() <= 1.0 + 1e-12));
+    }
+    // Tailwind pushes δ further than calm air without control (wind on the sway side).
+    let calm = rep.find_kind(&rep.cases[0], ControllerKind::None).unwrap();
+    let tail = rep.find_kind(&rep.cases[1], ControllerKind::None).unwrap();
+    assert!(tail.summary.peak_offset_mm > calm.summary.peak_offset_mm);
+}
+
+#[test]
+fn outputs_are_written_with_the_named_fields() {
+    let rep = small_study();
+    let dir = std::env::temp_dir().join(format!("antisway-reproduce-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let md = report::write_all(
+        &rep,
+        &dir,
+        std::path::Path::new("controllers"),
+        false,
+        10,
+        0.0,
+    )
+    .unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let runs = summary["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 6);
+    for r in runs {
+        for f in [
+            "study",
+            "wind",
+            "controller",
+            "peak_offset_mm",
+            "min_offset_mm",
+            "max_offset_mm",
+            "std_offset_mm",
+            "reduction_pct",
+            "paper_peak_offset_mm",
+        ] {
+            assert!(r.get(f).is_some(), "missing {f}");
+        }
+        let csv = dir.join(r["csv"].as_str().unwrap());
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let mut lines = text.lines();
+        assert!(lines.next().unwrap().starts_with("time_s,body_offset_mm,"));
+        // 41.05 s at 1 kHz, every 10th sample: 4106 rows.
+        assert_eq!(lines.count(), 4106);
+    }
+    let report = std::fs::read_to_string(md).unwrap();
+    assert!(report.contains("| study | wind | controller |"));
+    assert!(report.contains("## Simulation study"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn duplicate_labels_are_an_error() {
+    let c = ControllerConfig::of_kind(ControllerKind::Pid);
+    let e = reproduce(&ReproduceOptions {
+        controllers: vec![c.clone(), c],
+        record: false,
+        ..Default::default()
+    })
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("label"), "{e}");
+}
+
+/// Our claim, as shipped: the feedforward controller's peak is at most a quarter of the
+/// paper's fuzzy PID's (as printed, and with its gains floored at 0) in the tailwind and
+/// prototype-like cells.
+#[test]
+fn feedforward_peak_is_at_most_a_quarter_of_fuzzy_pids() {
+    let controllers: Vec<ControllerConfig> = antisway_experiments::builtin_controllers()
+        .into_iter()
+        .filter(|c| {
+            c.kind == ControllerKind::FeedforwardFuzzyPid
+                || (c.kind == ControllerKind::FuzzyPid && c.fuzzy.rules == "paper")
+        })
+        .collect();
+    assert_eq!(controllers.len(), 3);
+    let cases = PAPER_CASES
+        .iter()
+        .copied()
+        .filter(|c| c.wind == WindCase::Tail || c.study == Study::Prototype)
+        .collect();
+    let rep = reproduce(&ReproduceOptions {
+        controllers,
+        cases,
+        record: false,
+        ..Default::default()
+    })
+    .unwrap();
+    for case in &rep.cases {
+        let ff = rep
+            .find_kind(case, ControllerKind::FeedforwardFuzzyPid)
+            .unwrap()
+            .summary
+            .peak_offset_mm;
+        for f in rep
+            .runs
+            .iter()
+            .filter(|r| r.case == *case && r.controller.kind == ControllerKind::FuzzyPid)
+        {
+            assert!(
+                ff <= 0.25 * f.summary.peak_offset_mm,
+                "{case:?}: {ff} vs {} ({})",
+                f.summary.peak_offset_mm,
+                f.label()
+            );
+        }
+    }
+}

@@ -1,0 +1,36 @@
+use antisway_experiments::tune::{ultimate_gain, UltimateGainOptions};
+
+/// The ultimate-gain search is consistent with its own trials: below Ku the release
+/// transient dies out, above it the oscillation persists, and its period is that of a
+/// loop far faster than the 0.6 Hz swing (servo lag and sampling set it).
+#[test]
+fn ultimate_gain_brackets_a_sustained_oscillation() {
+    let opts = UltimateGainOptions {
+        iterations: 10,
+        ..Default::default()
+    };
+    let r = ultimate_gain(&opts).unwrap();
+    assert!(r.ku > opts.kp_range.0 && r.ku < opts.kp_range.1, "{}", r.ku);
+    assert!(r.tu_s > 0.002 && r.tu_s < 0.5, "Tu {}", r.tu_s);
+    // Every trial below the found Ku decayed below 1 µm; the paper's Kp is far below it.
+    for t in &r.trials {
+        if t.kp < 0.9 * r.ku {
+            assert!(t.amplitude < 1e-6 || t.amplitude_ratio < 0.8, "{t:?}");
+        }
+    }
+    assert!(r.ku > 0.3);
+    assert!((r.kp - 0.6 * r.ku).abs() < 1e-12 && (r.kd - 0.075 * r.ku * r.tu_s).abs() < 1e-12);
+}
+
+#[test]
+fn bad_bracket_is_reported() {
+    let e = ultimate_gain(&UltimateGainOptions {
+        kp_range: (1e-3, 2e-3),
+        iterations: 2,
+        ..Default::default()
+    })
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("raise the bracket"), "{e}");
+}
