@@ -41,14 +41,26 @@ fn adaptive_simpson(
     let (lm, rm) = (0.5 * (a + m), 0.5 * (m + b));
     let (flm, frm) = (f(lm), f(rm));
     let w = b - a;
-    let whole = (w / 6.0 * (fa + 4.0 * fm + fb), w / 6.0 * (a * fa + 4.0 * m * fm + b * fb));
-    let left = (w / 12.0 * (fa + 4.0 * flm + fm), w / 12.0 * (a * fa + 4.0 * lm * flm + m * fm));
-    let right = (w / 12.0 * (fm + 4.0 * frm + fb), w / 12.0 * (m * fm + 4.0 * rm * frm + b * fb));
+    let whole = (
+        w / 6.0 * (fa + 4.0 * fm + fb),
+        w / 6.0 * (a * fa + 4.0 * m * fm + b * fb),
+    );
+    let left = (
+        w / 12.0 * (fa + 4.0 * flm + fm),
+        w / 12.0 * (a * fa + 4.0 * lm * flm + m * fm),
+    );
+    let right = (
+        w / 12.0 * (fm + 4.0 * frm + fb),
+        w / 12.0 * (m * fm + 4.0 * rm * frm + b * fb),
+    );
     let area = left.0 + right.0;
     let moment = left.1 + right.1;
     let err = libm::fabs(area - whole.0).max(libm::fabs(moment - whole.1) / (1.0 + libm::fabs(m)));
     if depth == 0 || err <= 15.0 * tol {
-        return (area + (area - whole.0) / 15.0, moment + (moment - whole.1) / 15.0);
+        return (
+            area + (area - whole.0) / 15.0,
+            moment + (moment - whole.1) / 15.0,
+        );
     }
     let l = adaptive_simpson(f, a, m, fa, flm, fm, 0.5 * tol, depth - 1);
     let r = adaptive_simpson(f, m, b, fm, frm, fb, 0.5 * tol, depth - 1);
@@ -150,17 +162,20 @@ impl Moments {
 /// Calls `f(x0, y0, x1, y1)` for consecutive linear pieces of the aggregated set, left to right.
 fn visit_piecewise(plan: &PlPlan, degrees: &[f64], f: &mut impl FnMut(f64, f64, f64, f64)) {
     let clip = plan.implication == TNorm::Minimum;
+    // Per active piece: the term's line (slope, intercept) and its firing strength.
+    let mut line = [(0.0f64, 0.0f64); MAX_PIECES];
+    let mut alpha = [0.0f64; MAX_PIECES];
     for seg in &plan.segments {
-        let mut slope = [0.0f64; MAX_PIECES];
-        let mut icpt = [0.0f64; MAX_PIECES];
-        let mut alpha = [0.0f64; MAX_PIECES];
-        let mut n = 0;
         let first = seg.first as usize;
+        let mut n = 0;
         for p in &plan.pieces[first..first + seg.count as usize] {
             let a = degrees[p.term as usize];
             if a > 0.0 {
-                slope[n] = p.slope;
-                icpt[n] = p.intercept;
+                line[n] = if clip {
+                    (p.slope, p.intercept)
+                } else {
+                    (a * p.slope, a * p.intercept)
+                };
                 alpha[n] = a;
                 n += 1;
             }
@@ -175,10 +190,17 @@ fn visit_piecewise(plan: &PlPlan, degrees: &[f64], f: &mut impl FnMut(f64, f64, 
         let mut m = 1;
         if clip {
             for k in 0..n {
-                if slope[k] != 0.0 {
-                    let xc = (alpha[k] - icpt[k]) / slope[k];
+                let (sl, ic) = line[k];
+                if sl != 0.0 {
+                    let xc = (alpha[k] - ic) / sl;
                     if xc > seg.x0 && xc < seg.x1 {
-                        cuts[m] = xc;
+                        // Insertion keeps the cuts sorted (there are at most n of them).
+                        let mut at = m;
+                        while at > 1 && cuts[at - 1] > xc {
+                            cuts[at] = cuts[at - 1];
+                            at -= 1;
+                        }
+                        cuts[at] = xc;
                         m += 1;
                     }
                 }
@@ -186,71 +208,77 @@ fn visit_piecewise(plan: &PlPlan, degrees: &[f64], f: &mut impl FnMut(f64, f64, 
         }
         cuts[m] = seg.x1;
         m += 1;
-        cuts[1..m - 1].sort_unstable_by(|a, b| a.total_cmp(b));
-        let value = |k: usize, x: f64| {
-            let l = slope[k] * x + icpt[k];
-            let v = if clip {
-                if l < alpha[k] {
-                    l
-                } else {
-                    alpha[k]
-                }
-            } else {
-                alpha[k] * l
-            };
-            if v > 0.0 {
-                v
-            } else {
-                0.0
-            }
-        };
+        // On each sub-interval every piece is one straight line: the term's own line, or its
+        // clip level where the line is above it. Index n is the zero line.
+        let mut lines = [(0.0f64, 0.0f64); MAX_PIECES + 1];
         for w in 0..m - 1 {
             let (a, b) = (cuts[w], cuts[w + 1]);
             if b <= a {
                 continue;
             }
-            // Lines on [a, b] in t ∈ [0, 1]; index n is the zero line.
-            let mut ya = [0.0f64; MAX_PIECES + 1];
-            let mut dy = [0.0f64; MAX_PIECES + 1];
+            let mid = 0.5 * (a + b);
             for k in 0..n {
-                ya[k] = value(k, a);
-                dy[k] = value(k, b) - ya[k];
-            }
-            let mut cur = n;
-            for k in 0..n {
-                if ya[k] > ya[cur] || (ya[k] == ya[cur] && dy[k] > dy[cur]) {
-                    cur = k;
-                }
-            }
-            let mut t = 0.0f64;
-            loop {
-                let yc = ya[cur] + t * dy[cur];
-                let mut best_t = 1.0;
-                let mut best = usize::MAX;
-                for k in 0..=n {
-                    if dy[k] > dy[cur] {
-                        let yk = ya[k] + t * dy[k];
-                        let tc = t + (yc - yk) / (dy[k] - dy[cur]);
-                        if tc > t && tc < best_t {
-                            best_t = tc;
-                            best = k;
-                        }
-                    }
-                }
-                let x0 = a + t * (b - a);
-                let x1 = if best == usize::MAX {
-                    b
+                let (sl, ic) = line[k];
+                lines[k] = if clip && sl * mid + ic >= alpha[k] {
+                    (0.0, alpha[k])
                 } else {
-                    a + best_t * (b - a)
+                    (sl, ic)
                 };
-                f(x0, yc, x1, ya[cur] + best_t * dy[cur]);
-                if best == usize::MAX {
-                    break;
-                }
-                t = best_t;
-                cur = best;
+            }
+            lines[n] = (0.0, 0.0);
+            walk_envelope(&lines[..=n], a, b, f);
+        }
+    }
+}
+
+/// Values of μ this close count as equal when choosing the line that leads the envelope.
+const ENVELOPE_TIE: f64 = 1e-12;
+
+/// Emits the upper envelope of straight lines `(slope, intercept)` over [a, b], crossing by
+/// crossing.
+#[inline]
+fn walk_envelope(lines: &[(f64, f64)], a: f64, b: f64, f: &mut impl FnMut(f64, f64, f64, f64)) {
+    let at = |k: usize, x: f64| lines[k].0 * x + lines[k].1;
+    let mut cur = 0;
+    let mut best_y = at(0, a);
+    for k in 1..lines.len() {
+        let y = at(k, a);
+        if y > best_y {
+            cur = k;
+            best_y = y;
+        }
+    }
+    let mut x = a;
+    loop {
+        // A steeper line level with the current one (to rounding) takes over right here:
+        // crossings at x itself are otherwise lost to rounding.
+        let yc = at(cur, x);
+        let mut steeper = cur;
+        for k in 0..lines.len() {
+            if lines[k].0 > lines[steeper].0 && at(k, x) >= yc - ENVELOPE_TIE {
+                steeper = k;
             }
         }
+        cur = steeper;
+        let (sc, ic) = lines[cur];
+        let mut next_x = b;
+        let mut next = usize::MAX;
+        for (k, &(sk, ik)) in lines.iter().enumerate() {
+            if sk > sc {
+                let xc = (ic - ik) / (sk - sc);
+                if xc > x && xc < next_x {
+                    next_x = xc;
+                    next = k;
+                }
+            }
+        }
+        let (y0, y1) = (sc * x + ic, sc * next_x + ic);
+        f(x, y0.max(0.0), next_x, y1.max(0.0));
+        if next == usize::MAX {
+            break;
+        }
+        x = next_x;
+        cur = next;
     }
 }
 

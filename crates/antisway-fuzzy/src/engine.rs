@@ -320,7 +320,7 @@ pub(crate) struct PlPiece {
 }
 
 /// Most terms overlapping one segment of an output the exact centroid handles.
-pub(crate) const MAX_PIECES: usize = 16;
+pub(crate) const MAX_PIECES: usize = 8;
 
 /// How each output's aggregated shape is evaluated.
 #[derive(Clone, Debug, PartialEq)]
@@ -343,6 +343,8 @@ pub struct Engine {
     /// Per rule block, per rule: offset of its first consequent in `Scratch::activations`.
     consequent_offsets: Vec<Vec<usize>>,
     plans: Vec<OutputPlan>,
+    /// The rules flattened for speed, when every antecedent is all-and or all-or.
+    program: Option<RuleProgram>,
     scratch_sizes: [usize; 3],
     scratch: Scratch,
 }
@@ -502,9 +504,10 @@ impl Engine {
             }
             consequent_offsets.push(offs);
         }
-        let plans = (0..spec.outputs.len())
+        let plans: Vec<OutputPlan> = (0..spec.outputs.len())
             .map(|o| plan_output(&spec, o))
             .collect();
+        let program = RuleProgram::build(&spec, &input_offsets, &output_offsets, &plans);
         let scratch = Scratch {
             inputs: vec![0.0; spec.inputs.len()],
             memberships: vec![0.0; n_memberships],
@@ -516,6 +519,7 @@ impl Engine {
             input_offsets,
             output_offsets,
             consequent_offsets,
+            program,
             plans,
             scratch_sizes: [n_memberships, n_consequents, n_output_terms],
             scratch,
@@ -563,6 +567,12 @@ impl Engine {
         e.spec.out_of_range = out_of_range;
         e.spec.no_rule_fired = no_rule_fired;
         e
+    }
+
+    /// Whether `Sampling::Exact` on output `o` uses the closed form (piecewise-linear terms,
+    /// maximum aggregation, minimum or product implication) rather than quadrature.
+    pub fn has_closed_form(&self, o: usize) -> bool {
+        self.plans.get(o).is_some_and(|p| p.piecewise.is_some())
     }
 
     /// Working memory for [`Engine::process_with`] (the only allocation; do it once).
@@ -633,40 +643,66 @@ impl Engine {
                 scratch.memberships[off + k] = t.membership.eval(x);
             }
         }
-        // Fire the rules.
-        let threshold = spec.activation_threshold;
-        for (bi, block) in spec.rule_blocks.iter().enumerate() {
-            for (ri, rule) in block.rules.iter().enumerate() {
-                let mut w = rule.weight
-                    * rule.antecedent.degree(
-                        &scratch.memberships,
-                        &self.input_offsets,
-                        block.conjunction,
-                        block.disjunction,
-                    );
-                if w <= threshold || w.is_nan() {
-                    w = 0.0;
-                }
-                let off = self.consequent_offsets[bi][ri];
-                for k in 0..rule.consequents.len() {
-                    scratch.activations[off + k] = w;
-                }
-            }
-        }
-        // Per-term degrees, where the aggregation allows it.
+        // Fire the rules and collect per-term degrees where the aggregation allows it.
         for d in scratch.term_degrees.iter_mut() {
             *d = 0.0;
         }
-        for (bi, block) in spec.rule_blocks.iter().enumerate() {
-            for (ri, rule) in block.rules.iter().enumerate() {
-                let off = self.consequent_offsets[bi][ri];
-                for (k, c) in rule.consequents.iter().enumerate() {
-                    if self.plans[c.output].per_term.is_some() {
-                        let slot =
-                            &mut scratch.term_degrees[self.output_offsets[c.output] + c.term];
-                        let a = scratch.activations[off + k];
-                        if a > *slot {
-                            *slot = a;
+        let threshold = spec.activation_threshold;
+        if let Some(prog) = &self.program {
+            let mu = &scratch.memberships;
+            for r in &prog.rules {
+                let block = &spec.rule_blocks[r.block as usize];
+                let leaves = &prog.leaves[r.leaves.0 as usize..r.leaves.1 as usize];
+                let leaf = |l: u32| {
+                    let m = mu[(l & LEAF_INDEX) as usize];
+                    if l & LEAF_NEGATED != 0 {
+                        1.0 - m
+                    } else {
+                        m
+                    }
+                };
+                let mut d = leaf(leaves[0]);
+                for &l in &leaves[1..] {
+                    d = if r.or {
+                        block.disjunction.apply(d, leaf(l))
+                    } else {
+                        block.conjunction.apply(d, leaf(l))
+                    };
+                }
+                let mut w = r.weight * d;
+                if w <= threshold || w.is_nan() {
+                    w = 0.0;
+                }
+                for k in r.consequents.0 as usize..r.consequents.1 as usize {
+                    scratch.activations[k] = w;
+                    let slot = prog.slots[k];
+                    if slot != NO_SLOT && w > scratch.term_degrees[slot as usize] {
+                        scratch.term_degrees[slot as usize] = w;
+                    }
+                }
+            }
+        } else {
+            for (bi, block) in spec.rule_blocks.iter().enumerate() {
+                for (ri, rule) in block.rules.iter().enumerate() {
+                    let mut w = rule.weight
+                        * rule.antecedent.degree(
+                            &scratch.memberships,
+                            &self.input_offsets,
+                            block.conjunction,
+                            block.disjunction,
+                        );
+                    if w <= threshold || w.is_nan() {
+                        w = 0.0;
+                    }
+                    let off = self.consequent_offsets[bi][ri];
+                    for (k, c) in rule.consequents.iter().enumerate() {
+                        scratch.activations[off + k] = w;
+                        if self.plans[c.output].per_term.is_some() {
+                            let slot =
+                                &mut scratch.term_degrees[self.output_offsets[c.output] + c.term];
+                            if w > *slot {
+                                *slot = w;
+                            }
                         }
                     }
                 }
@@ -761,6 +797,89 @@ impl Engine {
             });
             acc
         }
+    }
+}
+
+const LEAF_NEGATED: u32 = 1 << 31;
+const LEAF_INDEX: u32 = !LEAF_NEGATED;
+const NO_SLOT: u32 = u32::MAX;
+
+/// Flat rules: leaves are membership indices (top bit = `not`), slots are per-consequent
+/// indices into the per-term degrees (or `NO_SLOT`).
+#[derive(Clone, Debug, PartialEq)]
+struct RuleProgram {
+    rules: Vec<FlatRule>,
+    leaves: Vec<u32>,
+    slots: Vec<u32>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct FlatRule {
+    block: u32,
+    or: bool,
+    weight: f64,
+    leaves: (u32, u32),
+    consequents: (u32, u32),
+}
+
+impl RuleProgram {
+    fn build(
+        spec: &EngineSpec,
+        input_offsets: &[usize],
+        output_offsets: &[usize],
+        plans: &[OutputPlan],
+    ) -> Option<RuleProgram> {
+        fn walk(a: &Antecedent, offs: &[usize], or: &mut Option<bool>, out: &mut Vec<u32>) -> bool {
+            match a {
+                Antecedent::Is {
+                    input,
+                    term,
+                    negated,
+                } => {
+                    let idx = (offs[*input] + *term) as u32;
+                    out.push(if *negated { idx | LEAF_NEGATED } else { idx });
+                    true
+                }
+                Antecedent::And(x, y) | Antecedent::Or(x, y) => {
+                    let is_or = matches!(a, Antecedent::Or(..));
+                    if or.is_some_and(|o| o != is_or) {
+                        return false;
+                    }
+                    *or = Some(is_or);
+                    walk(x, offs, or, out) && walk(y, offs, or, out)
+                }
+            }
+        }
+        let mut p = RuleProgram {
+            rules: Vec::new(),
+            leaves: Vec::new(),
+            slots: Vec::new(),
+        };
+        for (bi, block) in spec.rule_blocks.iter().enumerate() {
+            for rule in &block.rules {
+                let start = p.leaves.len() as u32;
+                let mut or = None;
+                if !walk(&rule.antecedent, input_offsets, &mut or, &mut p.leaves) {
+                    return None;
+                }
+                let c0 = p.slots.len() as u32;
+                for c in &rule.consequents {
+                    p.slots.push(if plans[c.output].per_term.is_some() {
+                        (output_offsets[c.output] + c.term) as u32
+                    } else {
+                        NO_SLOT
+                    });
+                }
+                p.rules.push(FlatRule {
+                    block: bi as u32,
+                    or: or.unwrap_or(false),
+                    weight: rule.weight,
+                    leaves: (start, p.leaves.len() as u32),
+                    consequents: (c0, p.slots.len() as u32),
+                });
+            }
+        }
+        Some(p)
     }
 }
 

@@ -87,101 +87,102 @@ fn parse_term(line: usize, value: &str) -> Result<Term, FileError> {
             ))
         }
     };
-    let m =
-        match kind {
-            "Triangle" => {
-                let q = take(3)?;
-                Membership::Triangle {
-                    a: q[0],
-                    b: q[1],
-                    c: q[2],
-                }
+    let m = match kind {
+        "Triangle" => {
+            let q = take(3)?;
+            Membership::Triangle {
+                a: q[0],
+                b: q[1],
+                c: q[2],
             }
-            "Trapezoid" => {
-                let q = take(4)?;
-                Membership::Trapezoid {
-                    a: q[0],
-                    b: q[1],
-                    c: q[2],
-                    d: q[3],
-                }
+        }
+        "Trapezoid" => {
+            let q = take(4)?;
+            Membership::Trapezoid {
+                a: q[0],
+                b: q[1],
+                c: q[2],
+                d: q[3],
             }
-            "Gaussian" => {
-                let q = take(2)?;
-                Membership::Gaussian {
-                    mean: q[0],
-                    sigma: q[1],
-                }
+        }
+        "Gaussian" => {
+            let q = take(2)?;
+            Membership::Gaussian {
+                mean: q[0],
+                sigma: q[1],
             }
-            "GaussianProduct" => {
-                let q = take(4)?;
-                Membership::Gaussian2 {
-                    mean_left: q[0],
-                    sigma_left: q[1],
-                    mean_right: q[2],
-                    sigma_right: q[3],
-                }
+        }
+        "GaussianProduct" => {
+            let q = take(4)?;
+            Membership::Gaussian2 {
+                mean_left: q[0],
+                sigma_left: q[1],
+                mean_right: q[2],
+                sigma_right: q[3],
             }
-            "Bell" => {
-                let q = take(3)?;
-                Membership::Bell {
-                    center: q[0],
-                    width: q[1],
-                    slope: q[2],
-                }
+        }
+        "Bell" => {
+            let q = take(3)?;
+            Membership::Bell {
+                center: q[0],
+                width: q[1],
+                slope: q[2],
             }
-            "Sigmoid" => {
-                let q = take(2)?;
-                Membership::Sigmoid {
-                    inflection: q[0],
-                    slope: q[1],
-                }
+        }
+        "Sigmoid" => {
+            let q = take(2)?;
+            Membership::Sigmoid {
+                inflection: q[0],
+                slope: q[1],
             }
-            "SShape" => {
-                let q = take(2)?;
-                Membership::SShape {
-                    start: q[0],
-                    end: q[1],
-                }
+        }
+        "SShape" => {
+            let q = take(2)?;
+            Membership::SShape {
+                start: q[0],
+                end: q[1],
             }
-            "ZShape" => {
-                let q = take(2)?;
-                Membership::ZShape {
-                    start: q[0],
-                    end: q[1],
-                }
+        }
+        "ZShape" => {
+            let q = take(2)?;
+            Membership::ZShape {
+                start: q[0],
+                end: q[1],
             }
-            "PiShape" => {
-                let q = take(4)?;
-                Membership::PiShape {
-                    a: q[0],
-                    b: q[1],
-                    c: q[2],
-                    d: q[3],
-                }
+        }
+        "PiShape" => {
+            let q = take(4)?;
+            Membership::PiShape {
+                a: q[0],
+                b: q[1],
+                c: q[2],
+                d: q[3],
             }
-            "Constant" => {
-                let q = take(1)?;
-                Membership::Constant { value: q[0] }
+        }
+        "Constant" => {
+            let q = take(1)?;
+            Membership::Constant { value: q[0] }
+        }
+        "Linear" => {
+            if p.is_empty() {
+                return Err(syntax(
+                    line,
+                    format!("term `{name}`: Linear needs coefficients"),
+                ));
             }
-            "Linear" => {
-                if p.is_empty() {
-                    return Err(syntax(
-                        line,
-                        format!("term `{name}`: Linear needs coefficients"),
-                    ));
-                }
-                Membership::Linear {
-                    coefficients: p.clone(),
-                }
+            Membership::Linear {
+                coefficients: p.clone(),
             }
-            other => return Err(syntax(
+        }
+        other => {
+            return Err(syntax(
                 line,
                 format!(
                     "term `{name}`: type `{other}` is not supported; expected one of {TERM_TYPES}"
                 ),
-            )),
-        };
+            ))
+        }
+    };
     m.validate()
         .map_err(|r| syntax(line, format!("term `{name}`: {r}")))?;
     Ok(Term::new(name, m))
@@ -325,13 +326,15 @@ fn defuzzifier(line: usize, v: &str) -> Result<Defuzzifier, FileError> {
             sugeno_kind(arg)?;
             Defuzzifier::WeightedSum
         }
-        other => return Err(syntax(
-            line,
-            format!(
+        other => {
+            return Err(syntax(
+                line,
+                format!(
                 "defuzzifier: unknown `{other}`; expected Centroid, Bisector, SmallestOfMaximum, \
                      MeanOfMaximum, LargestOfMaximum, WeightedAverage or WeightedSum"
             ),
-        )),
+            ))
+        }
     })
 }
 

@@ -86,7 +86,10 @@ impl CompiledSurface {
     #[inline]
     pub fn process(&self, x: f64, y: f64, outputs: &mut [f64]) -> Result<Status, EvalError> {
         if outputs.len() != self.outputs {
-            return Err(EvalError::OutputCount { expected: self.outputs, got: outputs.len() });
+            return Err(EvalError::OutputCount {
+                expected: self.outputs,
+                got: outputs.len(),
+            });
         }
         if !x.is_finite() {
             return Err(EvalError::NonFiniteInput { index: 0 });
@@ -122,7 +125,11 @@ impl CompiledSurface {
 
     /// Compares with `engine` on a grid `refine` times finer than the table (so cell centres
     /// and edge midpoints, where bilinear errors peak, are included).
-    pub fn max_error(&self, engine: &Engine, refine: usize) -> Result<SurfaceErrorReport, SurfaceError> {
+    pub fn max_error(
+        &self,
+        engine: &Engine,
+        refine: usize,
+    ) -> Result<SurfaceErrorReport, SurfaceError> {
         let refine = refine.max(2);
         let (mx, my) = ((self.nx - 1) * refine + 1, (self.ny - 1) * refine + 1);
         let mut worst = vec![0.0f64; self.outputs];
@@ -145,7 +152,11 @@ impl CompiledSurface {
                 }
             }
         }
-        Ok(SurfaceErrorReport { max_abs_error: worst, worst_at: at, points_checked: mx * my })
+        Ok(SurfaceErrorReport {
+            max_abs_error: worst,
+            worst_at: at,
+            points_checked: mx * my,
+        })
     }
 }
 

@@ -8,42 +8,119 @@ fn close(a: f64, b: f64, tol: f64) {
 
 #[test]
 fn membership_functions() {
-    let tri = Membership::Triangle { a: 0.0, b: 1.0, c: 3.0 };
-    for (x, y) in [(-1.0, 0.0), (0.0, 0.0), (0.5, 0.5), (1.0, 1.0), (2.0, 0.5), (3.0, 0.0), (4.0, 0.0)] {
+    let tri = Membership::Triangle {
+        a: 0.0,
+        b: 1.0,
+        c: 3.0,
+    };
+    for (x, y) in [
+        (-1.0, 0.0),
+        (0.0, 0.0),
+        (0.5, 0.5),
+        (1.0, 1.0),
+        (2.0, 0.5),
+        (3.0, 0.0),
+        (4.0, 0.0),
+    ] {
         close(tri.eval(x), y, 1e-15);
     }
-    let trap = Membership::Trapezoid { a: 0.0, b: 1.0, c: 2.0, d: 4.0 };
+    let trap = Membership::Trapezoid {
+        a: 0.0,
+        b: 1.0,
+        c: 2.0,
+        d: 4.0,
+    };
     for (x, y) in [(0.5, 0.5), (1.5, 1.0), (3.0, 0.5), (5.0, 0.0)] {
         close(trap.eval(x), y, 1e-15);
     }
     // exp(-(3-1)^2 / (2·2^2)) = exp(-0.5)
-    close(Membership::Gaussian { mean: 1.0, sigma: 2.0 }.eval(3.0), (-0.5f64).exp(), 1e-15);
-    let g2 = Membership::Gaussian2 { mean_left: 0.0, sigma_left: 1.0, mean_right: 2.0, sigma_right: 0.5 };
+    close(
+        Membership::Gaussian {
+            mean: 1.0,
+            sigma: 2.0,
+        }
+        .eval(3.0),
+        (-0.5f64).exp(),
+        1e-15,
+    );
+    let g2 = Membership::Gaussian2 {
+        mean_left: 0.0,
+        sigma_left: 1.0,
+        mean_right: 2.0,
+        sigma_right: 0.5,
+    };
     close(g2.eval(-1.0), (-0.5f64).exp(), 1e-15); // left flank
     close(g2.eval(1.0), 1.0, 0.0); // plateau
     close(g2.eval(3.0), (-2.0f64).exp(), 1e-15); // 1/(2·0.25)
-    // 1/(1+|x/2|^2)
-    let bell = Membership::Bell { center: 0.0, width: 2.0, slope: 1.0 };
+                                                 // 1/(1+|x/2|^2)
+    let bell = Membership::Bell {
+        center: 0.0,
+        width: 2.0,
+        slope: 1.0,
+    };
     close(bell.eval(2.0), 0.5, 1e-15);
     close(bell.eval(4.0), 0.2, 1e-15);
-    let sig = Membership::Sigmoid { inflection: 1.0, slope: 2.0 };
+    let sig = Membership::Sigmoid {
+        inflection: 1.0,
+        slope: 2.0,
+    };
     close(sig.eval(1.0), 0.5, 1e-15);
     close(sig.eval(2.0), 1.0 / (1.0 + (-2.0f64).exp()), 1e-15);
     // S on [0, 2]: 2·(x/2)^2 below the middle, 1 − 2·((x−2)/2)^2 above.
-    let s = Membership::SShape { start: 0.0, end: 2.0 };
-    for (x, y) in [(-1.0, 0.0), (0.5, 0.125), (1.0, 0.5), (1.5, 0.875), (3.0, 1.0)] {
+    let s = Membership::SShape {
+        start: 0.0,
+        end: 2.0,
+    };
+    for (x, y) in [
+        (-1.0, 0.0),
+        (0.5, 0.125),
+        (1.0, 0.5),
+        (1.5, 0.875),
+        (3.0, 1.0),
+    ] {
         close(s.eval(x), y, 1e-15);
     }
-    close(Membership::ZShape { start: 0.0, end: 2.0 }.eval(0.5), 0.875, 1e-15);
-    let pi = Membership::PiShape { a: 0.0, b: 2.0, c: 4.0, d: 6.0 };
+    close(
+        Membership::ZShape {
+            start: 0.0,
+            end: 2.0,
+        }
+        .eval(0.5),
+        0.875,
+        1e-15,
+    );
+    let pi = Membership::PiShape {
+        a: 0.0,
+        b: 2.0,
+        c: 4.0,
+        d: 6.0,
+    };
     for (x, y) in [(1.0, 0.5), (3.0, 1.0), (5.0, 0.5), (7.0, 0.0)] {
         close(pi.eval(x), y, 1e-15);
     }
     close(Membership::Constant { value: 0.3 }.eval(12.0), 0.3, 0.0);
     // 2·1 − 1·3 + 0.5
-    close(Membership::Linear { coefficients: vec![2.0, -1.0, 0.5] }.crisp_value(&[1.0, 3.0]), -0.5, 1e-15);
-    assert!(Membership::Triangle { a: 1.0, b: 0.0, c: 2.0 }.validate().is_err());
-    assert!(Membership::Gaussian { mean: 0.0, sigma: 0.0 }.validate().is_err());
+    close(
+        Membership::Linear {
+            coefficients: vec![2.0, -1.0, 0.5],
+        }
+        .crisp_value(&[1.0, 3.0]),
+        -0.5,
+        1e-15,
+    );
+    assert!(Membership::Triangle {
+        a: 1.0,
+        b: 0.0,
+        c: 2.0
+    }
+    .validate()
+    .is_err());
+    assert!(Membership::Gaussian {
+        mean: 0.0,
+        sigma: 0.0
+    }
+    .validate()
+    .is_err());
 }
 
 #[test]
@@ -90,8 +167,22 @@ fn engine(out_terms: Vec<Term>, rules: Vec<(usize, usize)>, d: Defuzzifier) -> E
         0.0,
         1.0,
         vec![
-            Term::new("lo", Membership::Triangle { a: -1.0, b: 0.0, c: 1.0 }),
-            Term::new("hi", Membership::Triangle { a: 0.0, b: 1.0, c: 2.0 }),
+            Term::new(
+                "lo",
+                Membership::Triangle {
+                    a: -1.0,
+                    b: 0.0,
+                    c: 1.0,
+                },
+            ),
+            Term::new(
+                "hi",
+                Membership::Triangle {
+                    a: 0.0,
+                    b: 1.0,
+                    c: 2.0,
+                },
+            ),
         ],
     );
     let mut output = OutputVariable::new("y", 0.0, 10.0, out_terms);
@@ -100,7 +191,11 @@ fn engine(out_terms: Vec<Term>, rules: Vec<(usize, usize)>, d: Defuzzifier) -> E
         .into_iter()
         .map(|(i, o)| Rule {
             antecedent: Antecedent::is(0, i),
-            consequents: vec![Consequent { output: 0, term: o, negated: false }],
+            consequents: vec![Consequent {
+                output: 0,
+                term: o,
+                negated: false,
+            }],
             weight: 1.0,
         })
         .collect();
@@ -120,8 +215,22 @@ fn engine(out_terms: Vec<Term>, rules: Vec<(usize, usize)>, d: Defuzzifier) -> E
 fn two_terms(d: Defuzzifier) -> Engine {
     engine(
         vec![
-            Term::new("A", Membership::Triangle { a: 0.0, b: 2.0, c: 4.0 }),
-            Term::new("B", Membership::Triangle { a: 2.0, b: 4.0, c: 6.0 }),
+            Term::new(
+                "A",
+                Membership::Triangle {
+                    a: 0.0,
+                    b: 2.0,
+                    c: 4.0,
+                },
+            ),
+            Term::new(
+                "B",
+                Membership::Triangle {
+                    a: 2.0,
+                    b: 4.0,
+                    c: 6.0,
+                },
+            ),
         ],
         vec![(0, 0), (1, 1)],
         d,
@@ -139,11 +248,31 @@ fn y(e: &Engine, x: f64) -> f64 {
 #[test]
 fn exact_defuzzifiers_on_two_clipped_triangles() {
     use Sampling::Exact;
-    close(y(&two_terms(Defuzzifier::Centroid(Exact)), 0.25), 49.0 / 19.0, 1e-14);
-    close(y(&two_terms(Defuzzifier::Bisector(Exact)), 0.25), 7.0 / 3.0, 1e-14);
-    close(y(&two_terms(Defuzzifier::SmallestOfMaximum(Exact)), 0.25), 1.5, 1e-14);
-    close(y(&two_terms(Defuzzifier::LargestOfMaximum(Exact)), 0.25), 2.5, 1e-14);
-    close(y(&two_terms(Defuzzifier::MeanOfMaximum(Exact)), 0.25), 2.0, 1e-14);
+    close(
+        y(&two_terms(Defuzzifier::Centroid(Exact)), 0.25),
+        49.0 / 19.0,
+        1e-14,
+    );
+    close(
+        y(&two_terms(Defuzzifier::Bisector(Exact)), 0.25),
+        7.0 / 3.0,
+        1e-14,
+    );
+    close(
+        y(&two_terms(Defuzzifier::SmallestOfMaximum(Exact)), 0.25),
+        1.5,
+        1e-14,
+    );
+    close(
+        y(&two_terms(Defuzzifier::LargestOfMaximum(Exact)), 0.25),
+        2.5,
+        1e-14,
+    );
+    close(
+        y(&two_terms(Defuzzifier::MeanOfMaximum(Exact)), 0.25),
+        2.0,
+        1e-14,
+    );
 }
 
 /// Same set sampled at x = 0, 1, ..., 10: μ = 0, .5, .75, .5, .25, .25, 0 ... so
@@ -152,15 +281,64 @@ fn exact_defuzzifiers_on_two_clipped_triangles() {
 /// .75, .75, .25, .25, .25, 0 ... so Σxμ/Σμ = 6.5/2.5 (fuzzylite's rule).
 #[test]
 fn sampled_centroids() {
-    close(y(&two_terms(Defuzzifier::Centroid(Sampling::Samples(11))), 0.25), 5.75 / 2.25, 1e-14);
-    close(y(&two_terms(Defuzzifier::Centroid(Sampling::Trapezoidal(11))), 0.25), 5.75 / 2.25, 1e-14);
-    close(y(&two_terms(Defuzzifier::Centroid(Sampling::Midpoints(10))), 0.25), 2.6, 1e-14);
+    close(
+        y(
+            &two_terms(Defuzzifier::Centroid(Sampling::Samples(11))),
+            0.25,
+        ),
+        5.75 / 2.25,
+        1e-14,
+    );
+    close(
+        y(
+            &two_terms(Defuzzifier::Centroid(Sampling::Trapezoidal(11))),
+            0.25,
+        ),
+        5.75 / 2.25,
+        1e-14,
+    );
+    close(
+        y(
+            &two_terms(Defuzzifier::Centroid(Sampling::Midpoints(10))),
+            0.25,
+        ),
+        2.6,
+        1e-14,
+    );
     // MATLAB bisector: running sums 0, .5, 1.25 ≥ 2.25/2 at x = 2.
-    close(y(&two_terms(Defuzzifier::Bisector(Sampling::Samples(11))), 0.25), 2.0, 0.0);
+    close(
+        y(
+            &two_terms(Defuzzifier::Bisector(Sampling::Samples(11))),
+            0.25,
+        ),
+        2.0,
+        0.0,
+    );
     // Sampled maxima: 0.75 at x = 2 only (MATLAB grid); at 1.5 and 2.5 (midpoints).
-    close(y(&two_terms(Defuzzifier::MeanOfMaximum(Sampling::Samples(11))), 0.25), 2.0, 0.0);
-    close(y(&two_terms(Defuzzifier::SmallestOfMaximum(Sampling::Midpoints(10))), 0.25), 1.5, 0.0);
-    close(y(&two_terms(Defuzzifier::LargestOfMaximum(Sampling::Midpoints(10))), 0.25), 2.5, 0.0);
+    close(
+        y(
+            &two_terms(Defuzzifier::MeanOfMaximum(Sampling::Samples(11))),
+            0.25,
+        ),
+        2.0,
+        0.0,
+    );
+    close(
+        y(
+            &two_terms(Defuzzifier::SmallestOfMaximum(Sampling::Midpoints(10))),
+            0.25,
+        ),
+        1.5,
+        0.0,
+    );
+    close(
+        y(
+            &two_terms(Defuzzifier::LargestOfMaximum(Sampling::Midpoints(10))),
+            0.25,
+        ),
+        2.5,
+        0.0,
+    );
 }
 
 /// A triangle with a vertical left edge, μ = (4 − y)/4 on [0, 4], clipped at 0.5 (x = 0.5):
@@ -168,13 +346,50 @@ fn sampled_centroids() {
 /// Unclipped (x = 0): centroid 4/3, bisector 4 − √8.
 #[test]
 fn vertical_edge_triangle() {
-    let mk = |d| engine(vec![Term::new("A", Membership::Triangle { a: 0.0, b: 0.0, c: 4.0 })], vec![(0, 0)], d);
-    close(y(&mk(Defuzzifier::Centroid(Sampling::Exact)), 0.5), 14.0 / 9.0, 1e-14);
-    close(y(&mk(Defuzzifier::Bisector(Sampling::Exact)), 0.5), 1.5, 1e-14);
-    close(y(&mk(Defuzzifier::Centroid(Sampling::Exact)), 0.0), 4.0 / 3.0, 1e-14);
-    close(y(&mk(Defuzzifier::Bisector(Sampling::Exact)), 0.0), 4.0 - 8f64.sqrt(), 1e-14);
-    close(y(&mk(Defuzzifier::SmallestOfMaximum(Sampling::Exact)), 0.5), 0.0, 0.0);
-    close(y(&mk(Defuzzifier::LargestOfMaximum(Sampling::Exact)), 0.5), 2.0, 1e-14);
+    let mk = |d| {
+        engine(
+            vec![Term::new(
+                "A",
+                Membership::Triangle {
+                    a: 0.0,
+                    b: 0.0,
+                    c: 4.0,
+                },
+            )],
+            vec![(0, 0)],
+            d,
+        )
+    };
+    close(
+        y(&mk(Defuzzifier::Centroid(Sampling::Exact)), 0.5),
+        14.0 / 9.0,
+        1e-14,
+    );
+    close(
+        y(&mk(Defuzzifier::Bisector(Sampling::Exact)), 0.5),
+        1.5,
+        1e-14,
+    );
+    close(
+        y(&mk(Defuzzifier::Centroid(Sampling::Exact)), 0.0),
+        4.0 / 3.0,
+        1e-14,
+    );
+    close(
+        y(&mk(Defuzzifier::Bisector(Sampling::Exact)), 0.0),
+        4.0 - 8f64.sqrt(),
+        1e-14,
+    );
+    close(
+        y(&mk(Defuzzifier::SmallestOfMaximum(Sampling::Exact)), 0.5),
+        0.0,
+        0.0,
+    );
+    close(
+        y(&mk(Defuzzifier::LargestOfMaximum(Sampling::Exact)), 0.5),
+        2.0,
+        1e-14,
+    );
 }
 
 /// Product implication and non-maximum aggregation go through other code paths; they must
@@ -202,11 +417,19 @@ fn other_implications_and_aggregations_agree_with_fine_integration() {
 /// 0.125: weighted average (0.75 + 0.25)/0.875, weighted sum 1.0.
 #[test]
 fn sugeno_weighted_average_and_sum() {
-    for (d, expected) in [(Defuzzifier::WeightedAverage, 1.0 / 0.875), (Defuzzifier::WeightedSum, 1.0)] {
+    for (d, expected) in [
+        (Defuzzifier::WeightedAverage, 1.0 / 0.875),
+        (Defuzzifier::WeightedSum, 1.0),
+    ] {
         let mut spec = engine(
             vec![
                 Term::new("one", Membership::Constant { value: 1.0 }),
-                Term::new("lin", Membership::Linear { coefficients: vec![4.0, 1.0] }),
+                Term::new(
+                    "lin",
+                    Membership::Linear {
+                        coefficients: vec![4.0, 1.0],
+                    },
+                ),
             ],
             vec![(0, 0), (1, 1)],
             d,
@@ -224,8 +447,16 @@ fn sugeno_weighted_average_and_sum() {
 fn not_and_or() {
     let mut spec = two_terms(Defuzzifier::MeanOfMaximum(Sampling::Exact)).into_spec();
     spec.rule_blocks[0].rules = vec![Rule {
-        antecedent: Antecedent::Is { input: 0, term: 0, negated: true },
-        consequents: vec![Consequent { output: 0, term: 0, negated: false }],
+        antecedent: Antecedent::Is {
+            input: 0,
+            term: 0,
+            negated: true,
+        },
+        consequents: vec![Consequent {
+            output: 0,
+            term: 0,
+            negated: false,
+        }],
         weight: 1.0,
     }];
     // A clipped at 0.25: plateau [0.5, 3.5], mean of maximum 2.
@@ -240,8 +471,32 @@ fn not_and_or() {
 /// Nothing fires when the input set does not cover x: each policy, never NaN.
 #[test]
 fn no_rule_fired_policies() {
-    let input = InputVariable::new("x", 0.0, 10.0, vec![Term::new("lo", Membership::Triangle { a: 0.0, b: 1.0, c: 2.0 })]);
-    let mut output = OutputVariable::new("y", 0.0, 10.0, vec![Term::new("A", Membership::Triangle { a: 0.0, b: 2.0, c: 4.0 })]);
+    let input = InputVariable::new(
+        "x",
+        0.0,
+        10.0,
+        vec![Term::new(
+            "lo",
+            Membership::Triangle {
+                a: 0.0,
+                b: 1.0,
+                c: 2.0,
+            },
+        )],
+    );
+    let mut output = OutputVariable::new(
+        "y",
+        0.0,
+        10.0,
+        vec![Term::new(
+            "A",
+            Membership::Triangle {
+                a: 0.0,
+                b: 2.0,
+                c: 4.0,
+            },
+        )],
+    );
     output.default_value = Some(7.0);
     let spec = EngineSpec {
         name: "gap".into(),
@@ -250,7 +505,11 @@ fn no_rule_fired_policies() {
         outputs: vec![output],
         rule_blocks: vec![RuleBlock::new(vec![Rule {
             antecedent: Antecedent::is(0, 0),
-            consequents: vec![Consequent { output: 0, term: 0, negated: false }],
+            consequents: vec![Consequent {
+                output: 0,
+                term: 0,
+                negated: false,
+            }],
             weight: 1.0,
         }])],
         out_of_range: OutOfRange::Clamp,
@@ -260,11 +519,21 @@ fn no_rule_fired_policies() {
     let e = Engine::new(spec).unwrap();
     let (v, st) = e.eval(&[5.0]).unwrap();
     assert_eq!((v[0], st.outputs_defaulted), (5.0, 1));
-    let (v, _) = e.with_policies(OutOfRange::Clamp, NoRuleFired::DefaultValue).eval(&[5.0]).unwrap();
+    let (v, _) = e
+        .with_policies(OutOfRange::Clamp, NoRuleFired::DefaultValue)
+        .eval(&[5.0])
+        .unwrap();
     assert_eq!(v[0], 7.0);
-    let err = e.with_policies(OutOfRange::Clamp, NoRuleFired::Error).eval(&[5.0]).unwrap_err();
+    let err = e
+        .with_policies(OutOfRange::Clamp, NoRuleFired::Error)
+        .eval(&[5.0])
+        .unwrap_err();
     assert_eq!(err, EvalError::NoRuleFired { output: 0 });
-    for d in [Sampling::Samples(101), Sampling::Midpoints(100), Sampling::Trapezoidal(101)] {
+    for d in [
+        Sampling::Samples(101),
+        Sampling::Midpoints(100),
+        Sampling::Trapezoidal(101),
+    ] {
         let (v, st) = e.with_sampling(d).unwrap().eval(&[5.0]).unwrap();
         assert_eq!((v[0], st.outputs_defaulted), (5.0, 1));
     }
@@ -279,14 +548,35 @@ fn wrong_lengths_and_bad_definitions_are_errors() {
     let e = two_terms(Defuzzifier::Centroid(Sampling::Exact));
     let mut out = [0.0; 2];
     let mut s = e.scratch();
-    assert_eq!(e.process_with(&mut s, &[0.1, 0.2], &mut out[..1]), Err(EvalError::InputCount { expected: 1, got: 2 }));
-    assert_eq!(e.process_with(&mut s, &[0.1], &mut out), Err(EvalError::OutputCount { expected: 1, got: 2 }));
+    assert_eq!(
+        e.process_with(&mut s, &[0.1, 0.2], &mut out[..1]),
+        Err(EvalError::InputCount {
+            expected: 1,
+            got: 2
+        })
+    );
+    assert_eq!(
+        e.process_with(&mut s, &[0.1], &mut out),
+        Err(EvalError::OutputCount {
+            expected: 1,
+            got: 2
+        })
+    );
     let other = antisway_fuzzy::paper::fuzzy_pid(Default::default());
-    assert_eq!(e.process_with(&mut other.scratch(), &[0.1], &mut out[..1]), Err(EvalError::ForeignScratch));
+    assert_eq!(
+        e.process_with(&mut other.scratch(), &[0.1], &mut out[..1]),
+        Err(EvalError::ForeignScratch)
+    );
     let mut spec = e.into_spec();
     spec.rule_blocks[0].rules[0].consequents[0].term = 5;
-    assert!(matches!(Engine::new(spec.clone()), Err(BuildError::BadRule { .. })));
+    assert!(matches!(
+        Engine::new(spec.clone()),
+        Err(BuildError::BadRule { .. })
+    ));
     spec.rule_blocks[0].rules[0].consequents[0].term = 0;
     spec.inputs[0].maximum = f64::NAN;
-    assert!(matches!(Engine::new(spec), Err(BuildError::BadRange { .. })));
+    assert!(matches!(
+        Engine::new(spec),
+        Err(BuildError::BadRange { .. })
+    ));
 }

@@ -19,7 +19,7 @@ fn grid() -> Vec<(f64, f64)> {
 fn exact_centroid_matches_fine_integration() {
     for dkd in [DkdTable::AsPrinted, DkdTable::Classic] {
         let exact = fuzzy_pid(dkd);
-        let fine = exact.with_sampling(Sampling::Trapezoidal(100_001)).unwrap();
+        let fine = exact.with_sampling(Sampling::Trapezoidal(20_001)).unwrap();
         let mut worst = 0.0f64;
         for (e, ec) in grid() {
             let (a, _) = exact
@@ -51,6 +51,27 @@ fn printed_dkd_is_scaled_dkp() {
     let (a, _) = c.eval(&[0.0, 0.0]).unwrap();
     let (b, _) = e.eval(&[0.0, 0.0]).unwrap();
     assert!((a[2] - b[2]).abs() > 1e-4);
+}
+
+/// A dense grid against a fine straight-line integration: catches envelope-walk slips that
+/// only show where two clipped sets cross near a segment end.
+#[test]
+fn exact_centroid_on_a_dense_grid() {
+    let exact = fuzzy_pid(DkdTable::Classic);
+    let fine = exact.with_sampling(Sampling::Trapezoidal(10_001)).unwrap();
+    let widths = [1.2, 0.36, 0.12];
+    let mut worst = 0.0f64;
+    for i in 0..=30 {
+        for j in 0..=30 {
+            let x = [-30.0 + 2.0 * i as f64, -15.0 + j as f64];
+            let (a, _) = exact.eval(&x).unwrap();
+            let (b, _) = fine.eval(&x).unwrap();
+            for k in 0..3 {
+                worst = worst.max((a[k] - b[k]).abs() / widths[k]);
+            }
+        }
+    }
+    assert!(worst < 1e-7, "worst relative difference {worst}");
 }
 
 #[test]

@@ -28,14 +28,22 @@ fn worst(engine: &Engine, name: &str) -> f64 {
             w = w.max((out[k] - r[2 + k]).abs());
         }
     }
-    println!("{name}: worst |difference| = {w:.3e} over {} rows", rows.len());
+    println!(
+        "{name}: worst |difference| = {w:.3e} over {} rows",
+        rows.len()
+    );
     w
 }
 
 #[test]
 fn pyfuzzylite_centroid_100_same_discretization() {
-    for (dkd, stem) in [(DkdTable::AsPrinted, "paper_fuzzy_pid"), (DkdTable::Classic, "paper_fuzzy_pid_classic_dkd")] {
-        let e = fuzzy_pid(dkd).with_sampling(Sampling::Midpoints(100)).unwrap();
+    for (dkd, stem) in [
+        (DkdTable::AsPrinted, "paper_fuzzy_pid"),
+        (DkdTable::Classic, "paper_fuzzy_pid_classic_dkd"),
+    ] {
+        let e = fuzzy_pid(dkd)
+            .with_sampling(Sampling::Midpoints(100))
+            .unwrap();
         assert!(worst(&e, &format!("{stem}.pyfuzzylite_centroid100.csv")) < 1e-9);
     }
 }
@@ -48,7 +56,9 @@ fn pyfuzzylite_centroid_100000_vs_exact() {
 
 #[test]
 fn skfuzzy_defuzz_101_same_discretization() {
-    let e = fuzzy_pid(DkdTable::AsPrinted).with_sampling(Sampling::Trapezoidal(101)).unwrap();
+    let e = fuzzy_pid(DkdTable::AsPrinted)
+        .with_sampling(Sampling::Trapezoidal(101))
+        .unwrap();
     assert!(worst(&e, "paper_fuzzy_pid.skfuzzy_defuzz101.csv") < 1e-9);
 }
 
@@ -60,7 +70,9 @@ fn skfuzzy_control_system_100001_vs_exact() {
 
 #[test]
 fn matlab_rule_101_same_discretization() {
-    let e = fuzzy_pid(DkdTable::AsPrinted).with_sampling(Sampling::Samples(101)).unwrap();
+    let e = fuzzy_pid(DkdTable::AsPrinted)
+        .with_sampling(Sampling::Samples(101))
+        .unwrap();
     assert!(worst(&e, "paper_fuzzy_pid.numpy_matlab_rule101.csv") < 1e-9);
 }
 
@@ -73,5 +85,8 @@ fn discretization_error_of_each_rule_is_visible() {
     let wsk = worst(&exact, "paper_fuzzy_pid.skfuzzy_defuzz101.csv");
     // The coarse rules are measurably different from the exact centroid (else the parity
     // tests above would prove nothing about the discretization).
-    assert!(w100 > 1e-5 && w101 > 1e-5 && wsk > 1e-5, "{w100} {w101} {wsk}");
+    assert!(
+        w100 > 1e-5 && w101 > 1e-5 && wsk > 1e-5,
+        "{w100} {w101} {wsk}"
+    );
 }
