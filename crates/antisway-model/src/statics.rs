@@ -635,8 +635,8 @@ impl Robot {
     /// for rear-arm pitch θ5 (rad), wind force F_w (N, tailwind positive) acting `wind_lever`
     /// m below the box centre, and friction torque M_f (N·m, counter-clockwise positive).
     /// Warm-started Newton from `initial_guess` (pass the previous sample's θ1*) with exact
-    /// derivatives, falling back to a bracketing search within the forearm's joint limits.
-    /// No allocation; `no_std`.
+    /// derivatives, falling back to a bracketing search within the forearm's joint limits
+    /// (a guess outside the limits starts from the nearer limit). No allocation; `no_std`.
     pub fn forearm_pitch_for_zero_offset(
         &self,
         rear_pitch: f64,

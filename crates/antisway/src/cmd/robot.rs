@@ -5,6 +5,28 @@ use antisway_model::{paper, JointMotion, Robot};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 
+/// Appends a line to the output buffer; `emit` prints it at once, so a closed pipe
+/// (`antisway … | head`) ends the command quietly instead of panicking in `println!`.
+macro_rules! outln {
+    ($o:expr) => {
+        $o.push('\n')
+    };
+    ($o:expr, $($t:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($o, $($t)*);
+    }};
+}
+
+/// Writes the buffered output to stdout; a reader that went away is not an error.
+pub(crate) fn emit(text: &str) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => Ok(other?),
+    }
+}
+
 #[derive(clap::Args)]
 pub struct Args {
     #[command(subcommand)]
@@ -43,10 +65,7 @@ pub fn load(path: Option<&Path>) -> anyhow::Result<(Robot, String)> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.command {
         RobotCommand::Check { file, json } => check(&file, json),
-        RobotCommand::Default => {
-            print!("{}", Robot::paper().to_toml_string()?);
-            Ok(())
-        }
+        RobotCommand::Default => emit(&Robot::paper().to_toml_string()?),
     }
 }
 
@@ -96,6 +115,7 @@ fn derive(r: &Robot) -> anyhow::Result<Derived> {
 }
 
 fn check(file: &Path, json: bool) -> anyhow::Result<()> {
+    let mut o = String::new();
     let (r, label) = load(Some(file))?;
     let d = derive(&r)?;
     let coeffs = paper::coefficients(&r);
@@ -121,12 +141,12 @@ fn check(file: &Path, json: bool) -> anyhow::Result<()> {
                 "role": c.role, "formula": c.formula, "value": c.value
             })).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(());
+        outln!(o, "{}", serde_json::to_string_pretty(&out)?);
+        return emit(&o);
     }
-    println!("{label}: valid robot");
-    println!();
-    println!("parameters (paper symbol, code name, value)");
+    outln!(o, "{label}: valid robot");
+    outln!(o);
+    outln!(o, "parameters (paper symbol, code name, value)");
     let rows: [(&str, &str, f64, &str); 15] = [
         ("l1", "box_arm_length", r.box_arm_length, "m"),
         ("l3", "rear_arm_centroid", r.rear_arm_centroid, "m"),
@@ -150,69 +170,82 @@ fn check(file: &Path, json: bool) -> anyhow::Result<()> {
         ("g", "gravity", r.gravity, "m/s²"),
     ];
     for (sym, name, v, unit) in rows {
-        println!("  {sym:<4} {name:<28} {v:>10.4} {unit}");
+        outln!(o, "  {sym:<4} {name:<28} {v:>10.4} {unit}");
     }
-    println!(
+    outln!(
+        o,
         "  θ1   forearm_pitch limits         [{:.1}°, {:.1}°]",
         r.forearm_pitch_min.to_degrees(),
         r.forearm_pitch_max.to_degrees()
     );
-    println!(
+    outln!(
+        o,
         "  θ5   rear_pitch limits            [{:.1}°, {:.1}°]",
         r.rear_pitch_min.to_degrees(),
         r.rear_pitch_max.to_degrees()
     );
-    println!(
+    outln!(
+        o,
         "  A    box_wind_area                {:>10.4} m²",
         r.box_wind_area
     );
-    println!();
-    println!("derived");
-    println!(
+    outln!(o);
+    outln!(o, "derived");
+    outln!(
+        o,
         "  l2 = l6 − l7 (A → forearm centroid)          {:.4} m",
         d.forearm_centroid_from_joint
     );
-    println!(
+    outln!(
+        o,
         "  total mass                                   {:.3} kg",
         d.total_mass
     );
-    println!(
+    outln!(
+        o,
         "  l8 (box centre → line) over the θ1 limits    {:.1} … {:.1} mm",
         d.box_distance_range.0 * 1e3,
         d.box_distance_range.1 * 1e3
     );
-    println!(
+    outln!(
+        o,
         "  centre of mass at the symmetric pose         {:.1} mm below the line",
         -d.centre_of_mass_height * 1e3
     );
-    println!(
+    outln!(
+        o,
         "  swing inertia about the line (symmetric)     {:.3} kg·m²",
         d.swing_inertia
     );
-    println!(
+    outln!(
+        o,
         "  tilt stiffness −dτ/dφ (symmetric)            {:.2} N·m/rad",
         d.tilt_stiffness
     );
-    println!(
+    outln!(
+        o,
         "  offset stiffness dτ/dδ (symmetric)           {:.4} N·m/mm",
         d.offset_stiffness * 1e-3
     );
-    println!(
+    outln!(
+        o,
         "  small-swing frequency, no friction           {:.3} Hz",
         d.small_swing_frequency
     );
-    println!(
+    outln!(
+        o,
         "  wind force at 10 m/s (Eq. 12, ρ = 1.225)     {:.2} N",
         d.wind_force_10ms
     );
-    println!(
+    outln!(
+        o,
         "  body offset from a 10 N tailwind (θ = 0)     {:.2} mm",
         d.offset_per_10n * 1e3
     );
-    println!();
-    println!("Eq. 10–11 coefficients from these parameters");
+    outln!(o);
+    outln!(o, "Eq. 10–11 coefficients from these parameters");
     for c in coeffs {
-        println!("  {:<40} {:<26} {:>12.6}", c.role, c.formula, c.value);
+        outln!(o, "  {:<40} {:<26} {:>12.6}", c.role, c.formula, c.value);
     }
-    Ok(())
+    emit(&o)
 }

@@ -9,6 +9,28 @@ use antisway_model::{paper, Robot, StaticEquilibrium, ZeroOffsetSolution};
 use anyhow::{bail, Context};
 use std::path::PathBuf;
 
+/// Appends a line to the output buffer; `emit` prints it at once, so a closed pipe
+/// (`antisway … | head`) ends the command quietly instead of panicking in `println!`.
+macro_rules! outln {
+    ($o:expr) => {
+        $o.push('\n')
+    };
+    ($o:expr, $($t:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($o, $($t)*);
+    }};
+}
+
+/// Writes the buffered output to stdout; a reader that went away is not an error.
+pub(crate) fn emit(text: &str) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => Ok(other?),
+    }
+}
+
 #[derive(clap::Args)]
 pub struct Args {
     /// Forearm pitch θ1 (degrees). Required unless --solve-forearm.
@@ -172,6 +194,7 @@ fn is_paper(r: &Robot) -> bool {
 }
 
 fn point(r: &Robot, label: &str, t1: f64, t5: f64, wind: f64, a: &Args) -> anyhow::Result<()> {
+    let mut o = String::new();
     let e = r.static_equilibrium(t1, t5, wind, a.friction_torque, a.wind_lever)?;
     let check = r.solve_offset_implicit(t1, t5, wind, a.friction_torque, a.wind_lever)?;
     // The paper's own Eq. 11 route, for comparison: its unsigned arccos with this robot's
@@ -196,13 +219,14 @@ fn point(r: &Robot, label: &str, t1: f64, t5: f64, wind: f64, a: &Args) -> anyho
         if let Some(p) = printed {
             v["paper_printed_eq11_body_offset_m"] = p.into();
         }
-        println!("{}", serde_json::to_string_pretty(&v)?);
-        return Ok(());
+        outln!(o, "{}", serde_json::to_string_pretty(&v)?);
+        return emit(&o);
     }
     let g = &e.geometry;
     let t = &e.torques;
-    println!("robot: {label}");
-    println!(
+    outln!(o, "robot: {label}");
+    outln!(
+        o,
         "θ1 = {:.3}°, θ5 = {:.3}°, wind {:.3} N (tailwind +) at {:.3} m below the box centre, friction torque {:.4} N·m (counter-clockwise +)",
         t1.to_degrees(),
         t5.to_degrees(),
@@ -210,85 +234,109 @@ fn point(r: &Robot, label: &str, t1: f64, t5: f64, wind: f64, a: &Args) -> anyho
         a.wind_lever,
         a.friction_torque
     );
-    println!();
-    println!("rest pose (Eq. 6, signed)");
-    println!(
+    outln!(o);
+    outln!(o, "rest pose (Eq. 6, signed)");
+    outln!(
+        o,
         "  body offset δ                {:>10.3} mm",
         e.body_offset * 1e3
     );
-    println!(
+    outln!(
+        o,
         "  swing angle β                {:>10.4} °",
         g.swing_angle.to_degrees()
     );
-    println!(
+    outln!(
+        o,
         "  body tilt φ                  {:>10.4} °",
         g.body_tilt.to_degrees()
     );
-    println!(
+    outln!(
+        o,
         "  box–line angle γ (φ = γ − β) {:>10.4} °",
         g.box_line_angle.to_degrees()
     );
-    println!(
+    outln!(
+        o,
         "  l8  box centre → line        {:>10.3} mm",
         g.box_distance * 1e3
     );
-    println!(
+    outln!(
+        o,
         "  l9  forearm centroid lever   {:>10.3} mm",
         g.forearm_lever * 1e3
     );
-    println!(
+    outln!(
+        o,
         "  l10 rear-arm centroid lever  {:>10.3} mm",
         g.rear_arm_lever * 1e3
     );
-    println!(
+    outln!(
+        o,
         "  l11 rear-wheel lever         {:>10.3} mm",
         g.rear_wheel_lever * 1e3
     );
-    println!();
-    println!("torques (Eq. 7: M3 + M5 + M_Fw = M_f + M1 + M2)");
-    println!("  M1   = m1·g·δ                {:>10.4} N·m", t.box_gravity);
-    println!(
+    outln!(o);
+    outln!(o, "torques (Eq. 7: M3 + M5 + M_Fw = M_f + M1 + M2)");
+    outln!(
+        o,
+        "  M1   = m1·g·δ                {:>10.4} N·m",
+        t.box_gravity
+    );
+    outln!(
+        o,
         "  M2   = m2·g·l9               {:>10.4} N·m",
         t.forearm_gravity
     );
-    println!(
+    outln!(
+        o,
         "  M3   = m3·g·l10              {:>10.4} N·m",
         t.rear_arm_gravity
     );
-    println!(
+    outln!(
+        o,
         "  M5   = m5·g·l11              {:>10.4} N·m",
         t.rear_wheel_gravity
     );
-    println!("  M_Fw = F_w·l8·cos β (+ lever) {:>9.4} N·m", t.wind);
-    println!("  M_f  (friction)              {:>10.4} N·m", t.friction);
-    println!("  residual                     {:>10.2e} N·m", t.residual);
-    println!();
-    println!(
+    outln!(o, "  M_Fw = F_w·l8·cos β (+ lever) {:>9.4} N·m", t.wind);
+    outln!(o, "  M_f  (friction)              {:>10.4} N·m", t.friction);
+    outln!(
+        o,
+        "  residual                     {:>10.2e} N·m",
+        t.residual
+    );
+    outln!(o);
+    outln!(
+        o,
         "static stiffness dτ/dδ = {:.4} N·m/mm, −dτ/dφ = {:.2} N·m/rad",
         e.offset_stiffness * 1e-3,
         e.tilt_stiffness
     );
-    println!(
+    outln!(
+        o,
         "cross-check: Eq. 9 solved in δ by bracketing: δ = {:.6} mm",
         check.body_offset * 1e3
     );
-    println!("for comparison, the paper's route (not used):");
+    outln!(o, "for comparison, the paper's route (not used):");
     if let Some(p) = unsigned {
-        println!(
+        outln!(
+            o,
             "  Eq. 11 with its unsigned arccos (exact constants)         δ = {:.3} mm",
             p * 1e3
         );
     }
     if let Some(p) = printed {
-        println!(
+        outln!(
+            o,
             "  Eq. 11 as printed (rounded constants, unsigned arccos)   δ = {:.3} mm",
             p * 1e3
         );
     }
-    Ok(())
+    emit(&o)
 }
 
 fn solve(r: &Robot, label: &str, t5: f64, wind: f64, a: &Args) -> anyhow::Result<()> {
+    let mut o = String::new();
     let s: ZeroOffsetSolution = r.zero_offset_solution(
         t5,
         wind,
@@ -313,38 +361,51 @@ fn solve(r: &Robot, label: &str, t5: f64, wind: f64, a: &Args) -> anyhow::Result
             "check_body_offset_m": e.body_offset,
             "equilibrium": equilibrium_json(&e),
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
-        return Ok(());
+        outln!(o, "{}", serde_json::to_string_pretty(&v)?);
+        return emit(&o);
     }
-    println!("robot: {label}");
-    println!(
+    outln!(o, "robot: {label}");
+    outln!(
+        o,
         "θ5 = {:.3}°, wind {:.3} N (tailwind +), friction torque {:.4} N·m (counter-clockwise +)",
         t5.to_degrees(),
         wind,
         a.friction_torque
     );
-    println!();
-    println!("forearm pitch for zero body offset");
-    println!(
+    outln!(o);
+    outln!(o, "forearm pitch for zero body offset");
+    outln!(
+        o,
         "  θ1*                  {:>10.4} °",
         s.forearm_pitch.to_degrees()
     );
-    println!(
+    outln!(
+        o,
         "  body tilt φ there    {:>10.4} °",
         s.body_tilt.to_degrees()
     );
-    println!("  dθ1*/dθ5             {:>10.5} (°/°)", s.d_forearm_d_rear);
-    println!(
+    outln!(
+        o,
+        "  dθ1*/dθ5             {:>10.5} (°/°)",
+        s.d_forearm_d_rear
+    );
+    outln!(
+        o,
         "  dθ1*/dF_w            {:>10.5} °/N",
         s.d_forearm_d_wind.to_degrees()
     );
-    println!(
+    outln!(
+        o,
         "  dθ1*/dM_f            {:>10.5} °/(N·m)",
         s.d_forearm_d_friction.to_degrees()
     );
-    println!("  solver iterations    {:>10}", s.iterations);
-    println!("  check: δ at θ1*      {:>10.2e} mm", e.body_offset * 1e3);
-    Ok(())
+    outln!(o, "  solver iterations    {:>10}", s.iterations);
+    outln!(
+        o,
+        "  check: δ at θ1*      {:>10.2e} mm",
+        e.body_offset * 1e3
+    );
+    emit(&o)
 }
 
 fn sweep_table(
@@ -355,6 +416,7 @@ fn sweep_table(
     winds: &[f64],
     a: &Args,
 ) -> anyhow::Result<()> {
+    let mut o = String::new();
     let mut rows = Vec::with_capacity(rear.len());
     for &t5d in rear {
         let t5 = t5d.to_radians();
@@ -383,8 +445,8 @@ fn sweep_table(
             "wind_forces_n": winds,
             "rows": rows.iter().map(|(t5, c)| serde_json::json!({"rear_pitch_deg": t5, "values": c})).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
-        return Ok(());
+        outln!(o, "{}", serde_json::to_string_pretty(&v)?);
+        return emit(&o);
     }
     let head: Vec<String> = winds
         .iter()
@@ -393,8 +455,8 @@ fn sweep_table(
             None => format!("θ1* (°), F_w = {w} N"),
         })
         .collect();
-    println!("| θ5 (°) | {} |", head.join(" | "));
-    println!("|---:|{}", "---:|".repeat(winds.len()));
+    outln!(o, "| θ5 (°) | {} |", head.join(" | "));
+    outln!(o, "|---:|{}", "---:|".repeat(winds.len()));
     for (t5d, cells) in rows {
         let c: Vec<String> = cells
             .iter()
@@ -403,7 +465,7 @@ fn sweep_table(
                 None => format!("{:.3}", v.to_degrees()),
             })
             .collect();
-        println!("| {t5d} | {} |", c.join(" | "));
+        outln!(o, "| {t5d} | {} |", c.join(" | "));
     }
-    Ok(())
+    emit(&o)
 }
