@@ -184,6 +184,10 @@ fn visit_piecewise(plan: &PlPlan, degrees: &[f64], f: &mut impl FnMut(f64, f64, 
             f(seg.x0, 0.0, seg.x1, 0.0);
             continue;
         }
+        if n <= 2 {
+            small_segment(seg.x0, seg.x1, &line[..n], &alpha[..n], clip, f);
+            continue;
+        }
         // Cut where a clipped piece reaches its firing strength: pieces are linear in between.
         let mut cuts = [0.0f64; MAX_PIECES + 2];
         cuts[0] = seg.x0;
@@ -228,6 +232,76 @@ fn visit_piecewise(plan: &PlPlan, degrees: &[f64], f: &mut impl FnMut(f64, f64, 
             lines[n] = (0.0, 0.0);
             walk_envelope(&lines[..=n], a, b, f);
         }
+    }
+}
+
+/// One or two pieces (the usual case: neighbouring sets of a partition). Every kink of
+/// max(min(α₁, l₁), min(α₂, l₂)) is where l₁ = α₁, l₂ = α₂, l₁ = l₂, l₁ = α₂ or l₂ = α₁, so the
+/// set is straight between those points (fewer for the product implication, whose lines arrive
+/// pre-scaled).
+#[inline]
+fn small_segment(
+    x0: f64,
+    x1: f64,
+    line: &[(f64, f64)],
+    alpha: &[f64],
+    clip: bool,
+    f: &mut impl FnMut(f64, f64, f64, f64),
+) {
+    let mut pts = [0.0f64; 7];
+    let mut m = 0;
+    let mut push = |x: f64| {
+        if x > x0 && x < x1 {
+            // Insertion keeps the points sorted.
+            let mut at = m;
+            while at > 0 && pts[at - 1] > x {
+                pts[at] = pts[at - 1];
+                at -= 1;
+            }
+            pts[at] = x;
+            m += 1;
+        }
+    };
+    if clip {
+        for (&(sl, ic), &a) in line.iter().zip(alpha) {
+            if sl != 0.0 {
+                push((a - ic) / sl);
+            }
+        }
+    }
+    if line.len() == 2 {
+        let ((s1, c1), (s2, c2)) = (line[0], line[1]);
+        if s1 != s2 {
+            push((c2 - c1) / (s1 - s2));
+        }
+        if clip {
+            if s1 != 0.0 {
+                push((alpha[1] - c1) / s1);
+            }
+            if s2 != 0.0 {
+                push((alpha[0] - c2) / s2);
+            }
+        }
+    }
+    let env = |x: f64| {
+        let mut v = 0.0f64;
+        for (&(sl, ic), &a) in line.iter().zip(alpha) {
+            let l = sl * x + ic;
+            let g = if clip && l > a { a } else { l };
+            if g > v {
+                v = g;
+            }
+        }
+        v
+    };
+    let (mut xp, mut yp) = (x0, env(x0));
+    for &x in pts[..m].iter().chain(core::iter::once(&x1)) {
+        let y = env(x);
+        if x > xp {
+            f(xp, yp, x, y);
+        }
+        xp = x;
+        yp = y;
     }
 }
 
