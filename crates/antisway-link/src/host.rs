@@ -166,6 +166,8 @@ pub struct HostReport {
     pub stale_cycles: u64,
     /// Measured loop period: time between cycles (ms).
     pub loop_period: TimingSummary,
+    /// Loop-period jitter: |period − 1/rate| (ms).
+    pub loop_jitter: TimingSummary,
     /// Telemetry receipt → command sent (ms): the host's own computing delay.
     pub reaction: TimingSummary,
     /// Round trip: command sent → the board's telemetry says it was applied (ms).
@@ -285,6 +287,7 @@ pub fn run(
         stale_events: 0,
         stale_cycles: 0,
         loop_period: TimingSummary::default(),
+        loop_jitter: TimingSummary::default(),
         reaction: TimingSummary::default(),
         command_round_trip: TimingSummary::default(),
         peak_body_offset_m: 0.0,
@@ -628,6 +631,9 @@ pub fn run(
     report.frames_sent = link.sent;
     report.rx = RxCounts::from_stats(decoder.stats(), seqs);
     report.loop_period = TimingSummary::from_seconds(&periods);
+    let nominal = 1.0 / config.rate_hz;
+    let jitter: Vec<f64> = periods.iter().map(|p| (p - nominal).abs()).collect();
+    report.loop_jitter = TimingSummary::from_seconds(&jitter);
     report.reaction = TimingSummary::from_seconds(&reactions);
     report.command_round_trip = TimingSummary::from_seconds(&round_trips);
     Ok(report)

@@ -361,3 +361,76 @@ fn board_of_another_version_is_refused_by_name() {
     assert_eq!(r.controller_steps, 0);
     bt.join().unwrap();
 }
+
+#[test]
+fn out_of_range_command_is_refused_and_reported_not_acted_on() {
+    use antisway_link::codec::{encode, FrameDecoder};
+    use antisway_link::protocol::*;
+    let (mut bs, mut hs) = udp_pair();
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    let s2 = stop.clone();
+    let b = std::thread::spawn(move || {
+        let mut plant = TestPlant::new();
+        let cfg = BoardConfig {
+            tick_rate_hz: 200.0,
+            duration: Some(0.3),
+            max_forearm_speed: 1.0,
+            ..BoardConfig::default()
+        };
+        let mut log = Vec::new();
+        let r = board::run(bs.as_mut(), &mut plant, &cfg, Some(&mut log), &s2).unwrap();
+        (r, log)
+    });
+    let mut buf = [0u8; 64];
+    let hello = Message::Hello {
+        protocol_version: PROTOCOL_VERSION,
+        role: Role::Host,
+    };
+    let n = encode(&Frame::new(1, hello), &mut buf).unwrap();
+    hs.send(&buf[..n]).unwrap();
+    let mut seq = 2;
+    let mut send = |hs: &mut Box<dyn Transport>, w: f32| {
+        let c = Command {
+            forearm_speed: w,
+            mode: Mode::Run,
+            telemetry_seq: 0,
+        };
+        let n = encode(&Frame::new(seq, Message::Command(c)), &mut buf).unwrap();
+        seq += 1;
+        hs.send(&buf[..n]).unwrap();
+    };
+    for _ in 0..20 {
+        std::thread::sleep(Duration::from_millis(10));
+        send(&mut hs, 5.0); // five times the joint's limit
+        send(&mut hs, f32::NAN);
+    }
+    let (r, log) = b.join().unwrap();
+    assert_eq!(r.commands_rejected, 40);
+    assert_eq!(r.commands_accepted, 0);
+    let modes = board_log_offsets(&log);
+    assert!(
+        modes.iter().all(|m| m.2 != "run"),
+        "never ran on a refused command"
+    );
+    // The board said so: fault reports and the COMMAND_REJECTED status bit.
+    let mut d = FrameDecoder::new();
+    let mut faults = 0;
+    let mut flagged = false;
+    let mut rx = [0u8; 2048];
+    loop {
+        let n = hs.recv(&mut rx, Duration::from_millis(50)).unwrap();
+        if n == 0 {
+            break;
+        }
+        d.feed(&rx[..n], |f| match f.map(|f| f.message) {
+            Ok(Message::FaultReport(FaultReport {
+                code: FaultCode::CommandOutOfRange,
+                ..
+            })) => faults += 1,
+            Ok(Message::Telemetry(t)) => flagged |= t.status.has(Status::COMMAND_REJECTED),
+            _ => {}
+        });
+    }
+    assert_eq!(faults, 40);
+    assert!(flagged);
+}

@@ -467,6 +467,43 @@ fn killed_host_makes_the_board_safe_stop_within_its_watchdog_time() {
 }
 
 #[test]
+fn ctrl_c_on_the_host_safe_stops_the_board_first() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let d = tmp("sigint");
+    let bsum = d.join("board.json");
+    let (board, where_) = start_board(&[
+        "--udp",
+        "127.0.0.1:0",
+        "--rate",
+        "200",
+        "--duration",
+        "2",
+        "--wait-for-host",
+        "10",
+        "--summary",
+        bsum.to_str().unwrap(),
+    ]);
+    let host = start_host(&where_, &["--rate", "200"]);
+    std::thread::sleep(Duration::from_millis(1000));
+    let pid = host.0.as_ref().unwrap().id().to_string();
+    assert!(Command::new("kill")
+        .args(["-INT", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let h = host.wait();
+    assert!(h.status.success(), "{}", String::from_utf8_lossy(&h.stderr));
+    assert!(String::from_utf8_lossy(&h.stderr).contains("safe-stop"));
+    assert!(board.wait().status.success());
+    let bs = json(&bsum);
+    assert_eq!(
+        bs["final_mode"], "safe-stop-commanded",
+        "the host's safe-stop, not the watchdog"
+    );
+    assert_eq!(bs["watchdog_trips"].as_array().unwrap().len(), 0);
+}
+
+#[test]
 fn board_of_another_protocol_version_is_refused_clearly() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let (board, where_) = start_board(&[

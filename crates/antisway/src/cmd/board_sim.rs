@@ -80,6 +80,9 @@ pub struct Args {
     /// Seed of the fault generator.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Run the loop under SCHED_FIFO at this priority (1–99; needs root or CAP_SYS_NICE).
+    #[arg(long)]
+    pub realtime: Option<i32>,
     /// Per-tick CSV log (flushed every line).
     #[arg(long)]
     pub log: Option<PathBuf>,
@@ -227,6 +230,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     std::io::stdout().flush()?;
 
+    if let Some(p) = args.realtime {
+        antisway_link::realtime::set_realtime_priority(p)
+            .with_context(|| format!("--realtime {p}: could not switch to real-time scheduling"))?;
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let s2 = stop.clone();
     ctrlc::set_handler(move || s2.store(true, Ordering::Relaxed))

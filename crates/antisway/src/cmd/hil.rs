@@ -66,6 +66,9 @@ pub struct Args {
     /// Safety monitor: largest |δ| (mm).
     #[arg(long, default_value_t = 150.0)]
     pub max_offset_mm: f64,
+    /// Run the loop under SCHED_FIFO at this priority (1–99; needs root or CAP_SYS_NICE).
+    #[arg(long)]
+    pub realtime: Option<i32>,
     /// Per-cycle CSV log (flushed every line, so a killed run keeps it).
     #[arg(long)]
     pub log: Option<PathBuf>,
@@ -187,6 +190,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (None, Some(a)) => Box::new(UdpTransport::connect(a)?),
         _ => bail!("hil: say where the board is: --port PATH or --udp ADDR"),
     };
+    if let Some(p) = args.realtime {
+        antisway_link::realtime::set_realtime_priority(p)
+            .with_context(|| format!("--realtime {p}: could not switch to real-time scheduling"))?;
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let s2 = stop.clone();
     ctrlc::set_handler(move || s2.store(true, Ordering::Relaxed))
