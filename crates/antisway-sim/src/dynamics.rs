@@ -176,7 +176,7 @@ impl SwingCoefficients {
 
     /// Σ m s (kg·m) in the shape frame.
     #[inline]
-    fn first_moments(&self, j: &Joints) -> (f64, f64) {
+    pub fn first_moments(&self, j: &Joints) -> (f64, f64) {
         (
             self.sa * j.sin1 + self.sb * j.sin5,
             self.sa * j.cos1 + self.sb * j.cos5 + self.sc,
@@ -231,6 +231,15 @@ impl SwingCoefficients {
         (
             -self.forearm_length * j.sin1,
             -self.forearm_length * j.cos1 - self.box_drop,
+        )
+    }
+
+    /// Box centre in the shape frame (m) from sin θ1, cos θ1.
+    #[inline]
+    pub fn box_shape_from(&self, sin1: f64, cos1: f64) -> (f64, f64) {
+        (
+            -self.forearm_length * sin1,
+            -self.forearm_length * cos1 - self.box_drop,
         )
     }
 
@@ -325,6 +334,80 @@ mod tests {
             let lever = 0.3;
             let wm = r.wind_torque(&pose, 10.0, -lever);
             assert!((c.wind_torque(&j, s, co, 10.0, lever) - wm).abs() < 1e-12);
+        }
+    }
+}
+
+/// sin and cos near an angle whose sin and cos are known: for the RK4 stages the angles
+/// move by a small Δ within a step, and sin(x0 + Δ), cos(x0 + Δ) from the addition
+/// theorem with Taylor series of Δ (error below 1e-20 for |Δ| < 0.02) cost a few
+/// multiplications instead of a libm call. Larger Δ falls back to libm.
+#[derive(Clone, Copy, Debug)]
+pub struct Anchor {
+    x0: f64,
+    s0: f64,
+    c0: f64,
+}
+
+impl Anchor {
+    #[inline]
+    pub fn new(x0: f64) -> Self {
+        let (s0, c0) = sincos(x0);
+        Anchor { x0, s0, c0 }
+    }
+
+    #[inline]
+    pub fn known(x0: f64, s0: f64, c0: f64) -> Self {
+        Anchor { x0, s0, c0 }
+    }
+
+    #[inline]
+    pub fn at(&self, x: f64) -> (f64, f64) {
+        let d = x - self.x0;
+        if d == 0.0 {
+            return (self.s0, self.c0);
+        }
+        if d.abs() >= 0.02 {
+            return sincos(x);
+        }
+        let d2 = d * d;
+        // sin Δ to Δ⁹, cos Δ to Δ⁸ (next terms < 1e-20 at |Δ| = 0.02).
+        let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
+        let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+        (self.s0 * cd + self.c0 * sd, self.c0 * cd - self.s0 * sd)
+    }
+}
+
+impl Joints {
+    /// Like [`Joints::new`] with the trigonometry taken from anchors near the angles.
+    #[inline]
+    pub fn near(forearm: JointState, rear: JointState, a1: &Anchor, a5: &Anchor) -> Self {
+        let (sin1, cos1) = a1.at(forearm.angle);
+        let (sin5, cos5) = a5.at(rear.angle);
+        Joints {
+            forearm,
+            rear,
+            sin1,
+            cos1,
+            sin5,
+            cos5,
+        }
+    }
+}
+
+#[cfg(test)]
+mod anchor_tests {
+    use super::*;
+
+    #[test]
+    fn anchor_matches_libm() {
+        for &x0 in &[0.0, 0.3, -1.2, 2.9] {
+            let a = Anchor::new(x0);
+            for &d in &[0.0, 1e-9, -3e-5, 1e-3, -0.0199, 0.05] {
+                let (s, c) = a.at(x0 + d);
+                let (se, ce) = (x0 + d).sin_cos();
+                assert!((s - se).abs() < 4e-16 && (c - ce).abs() < 4e-16, "{x0} {d}");
+            }
         }
     }
 }

@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::Serialize;
 
-use crate::dynamics::{sincos, JointState, Joints, SwingCoefficients};
+use crate::dynamics::{sincos, Anchor, JointState, Joints, SwingCoefficients};
 use crate::env::{stream, Friction, Wind};
 use crate::plan::Trajectory;
 
@@ -113,6 +113,8 @@ pub struct Data {
     /// Friction torque (N·m) and wind force (N) at the end of the last step.
     pub friction_torque: f64,
     pub wind_force: f64,
+    /// ψ̇ (rad/s) at the end of the last step.
+    pub slip_rate: f64,
     pub counters: Counters,
     plan_hint: usize,
     rng: ChaCha8Rng,
@@ -208,6 +210,20 @@ const EVENT_BUDGET: usize = 12;
 /// Slip rates below this (rad/s) are rounding noise around an exact zero.
 const SLIP_RATE_EPS: f64 = 1e-12;
 
+/// The state-independent part of the right-hand side at one stage time.
+#[derive(Clone, Copy, Debug)]
+struct StageInputs {
+    j: Joints,
+    inertia: f64,
+    momentum: f64,
+    sx: f64,
+    sy: f64,
+    bx: f64,
+    by: f64,
+    wind: f64,
+    kinetic: f64,
+}
+
 /// Time span of the current plant step, for evaluating inputs that may jump at its ends.
 type Span = (f64, f64);
 
@@ -250,6 +266,7 @@ impl Model {
             servo_target: 0.0,
             friction_torque: 0.0,
             wind_force: 0.0,
+            slip_rate: 0.0,
             counters: Counters::default(),
             plan_hint: hint,
             rng: stream(self.seed, 3),
@@ -271,8 +288,8 @@ impl Model {
 
     /// External torques other than friction and damping: gravity + wind (N·m), and J, h.
     #[inline]
-    fn torques(&self, j: &Joints, t: f64, psi: f64, span: Span) -> (f64, f64, f64) {
-        let (s, c) = sincos(psi + j.forearm.angle);
+    fn torques(&self, j: &Joints, t: f64, psi: f64, span: Span, tilt: &Anchor) -> (f64, f64, f64) {
+        let (s, c) = tilt.at(psi + j.forearm.angle);
         let terms = self.coeffs.terms(j, s, c);
         // The wind may jump at a step edge: evaluate it inside the current step so that a
         // whole step sees one side of the jump (edges are step boundaries, see `step`).
@@ -289,7 +306,7 @@ impl Model {
     /// Friction torque needed to hold ψ̇ = 0 (N·m).
     #[inline]
     fn needed_torque(&self, j: &Joints, t: f64, psi: f64, span: Span) -> f64 {
-        let (ext, inertia, _) = self.torques(j, t, psi, span);
+        let (ext, inertia, _) = self.torques(j, t, psi, span, &Anchor::new(psi + j.forearm.angle));
         self.coeffs.forearm_frame_momentum_rate(j, inertia) - ext
     }
 
@@ -297,24 +314,6 @@ impl Model {
     #[inline]
     fn static_limit(&self, t: f64) -> f64 {
         self.friction.static_torque * self.friction.factor(t)
-    }
-
-    /// (ψ̇, L̇, friction torque) while slipping in direction `dir`.
-    #[inline]
-    fn slip_rhs(
-        &self,
-        j: &Joints,
-        t: f64,
-        psi: f64,
-        momentum: f64,
-        dir: f64,
-        span: Span,
-    ) -> (f64, f64, f64) {
-        let (ext, inertia, h) = self.torques(j, t, psi, span);
-        let psidot = (momentum - h) / inertia - j.forearm.rate;
-        let fr = -dir * self.friction.kinetic_torque * self.friction.factor(t)
-            - self.friction.viscous * psidot;
-        (psidot, ext + fr - self.damping * psidot, fr)
     }
 
     /// One RK4 step of the slipping swing from (ψ, L) at t over dt.
@@ -335,6 +334,37 @@ impl Model {
         self.rk4_from(&j0, seg, t, dt, psi, l, dir, hint, span).0
     }
 
+    /// Everything at one stage time that does not depend on the swing state (ψ, L).
+    #[inline]
+    fn stage_inputs(&self, j: Joints, t: f64, span: Span) -> StageInputs {
+        let terms = self.coeffs.terms(&j, 0.0, 1.0);
+        let (sx, sy) = self.coeffs.first_moments(&j);
+        let (bx, by) = self.coeffs.box_shape_from(j.sin1, j.cos1);
+        StageInputs {
+            inertia: terms.inertia,
+            momentum: terms.arm_momentum,
+            sx,
+            sy,
+            bx,
+            by: by + self.wind.height_above_box,
+            wind: self.wind.force(t.clamp(span.0, span.1)),
+            kinetic: self.friction.kinetic_torque * self.friction.factor(t),
+            j,
+        }
+    }
+
+    /// (ψ̇, L̇) while slipping in direction `dir`, from precomputed stage inputs.
+    #[inline]
+    fn stage_rhs(&self, x: &StageInputs, psi: f64, l: f64, dir: f64, tilt: &Anchor) -> (f64, f64) {
+        let (s, c) = tilt.at(psi + x.j.forearm.angle);
+        let gravity = -self.robot.gravity * (c * x.sx - s * x.sy);
+        // horizontal force (−F, 0) at the wind point: torque = y·F
+        let wind = (s * x.bx + c * x.by) * x.wind;
+        let psidot = (l - x.momentum) / x.inertia - x.j.forearm.rate;
+        let fr = -dir * x.kinetic - (self.friction.viscous + self.damping) * psidot;
+        (psidot, gravity + wind + fr)
+    }
+
     /// [`Model::rk4`] with the joints at t given; also returns the joints at t + dt.
     #[allow(clippy::too_many_arguments)]
     #[inline]
@@ -350,39 +380,40 @@ impl Model {
         hint: &mut usize,
         span: Span,
     ) -> ((f64, f64), Joints) {
-        let jm = self.joints(seg, t + 0.5 * dt, hint);
-        let j1 = self.joints(seg, t + dt, hint);
-        let (k1p, k1l, _) = self.slip_rhs(j0, t, psi, l, dir, span);
-        let (k2p, k2l, _) = self.slip_rhs(
-            &jm,
-            t + 0.5 * dt,
-            psi + 0.5 * dt * k1p,
-            l + 0.5 * dt * k1l,
-            dir,
+        // Trigonometry of the stages from the step start (see dynamics::Anchor).
+        let a1 = Anchor::known(j0.forearm.angle, j0.sin1, j0.cos1);
+        let a5 = Anchor::known(j0.rear.angle, j0.sin5, j0.cos5);
+        let tilt = Anchor::new(psi + j0.forearm.angle);
+        let tm = t + 0.5 * dt;
+        let t1 = t + dt;
+        let x0 = self.stage_inputs(*j0, t, span);
+        let xm = self.stage_inputs(
+            Joints::near(seg.at(tm), self.rear_plan.eval(tm, hint), &a1, &a5),
+            tm,
             span,
         );
-        let (k3p, k3l, _) = self.slip_rhs(
-            &jm,
-            t + 0.5 * dt,
-            psi + 0.5 * dt * k2p,
-            l + 0.5 * dt * k2l,
-            dir,
+        let x1 = self.stage_inputs(
+            Joints::near(seg.at(t1), self.rear_plan.eval(t1, hint), &a1, &a5),
+            t1,
             span,
         );
-        let (k4p, k4l, _) = self.slip_rhs(&j1, t + dt, psi + dt * k3p, l + dt * k3l, dir, span);
+        let (k1p, k1l) = self.stage_rhs(&x0, psi, l, dir, &tilt);
+        let (k2p, k2l) = self.stage_rhs(&xm, psi + 0.5 * dt * k1p, l + 0.5 * dt * k1l, dir, &tilt);
+        let (k3p, k3l) = self.stage_rhs(&xm, psi + 0.5 * dt * k2p, l + 0.5 * dt * k2l, dir, &tilt);
+        let (k4p, k4l) = self.stage_rhs(&x1, psi + dt * k3p, l + dt * k3l, dir, &tilt);
         (
             (
                 psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p),
                 l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l),
             ),
-            j1,
+            x1.j,
         )
     }
 
     #[inline]
-    fn slip_rate(&self, j: &Joints, psi: f64, momentum: f64) -> f64 {
-        let (s, c) = sincos(psi + j.forearm.angle);
-        let terms = self.coeffs.terms(j, s, c);
+    fn slip_rate(&self, j: &Joints, _psi: f64, momentum: f64) -> f64 {
+        // J and h do not depend on the tilt.
+        let terms = self.coeffs.terms(j, 0.0, 1.0);
         (momentum - terms.arm_momentum) / terms.inertia - j.forearm.rate
     }
 
@@ -417,6 +448,7 @@ impl Model {
                     if need.abs() <= self.static_limit(t_end) || out_of_budget {
                         d.momentum = self.held_momentum(&j1);
                         d.friction_torque = need;
+                        d.slip_rate = 0.0;
                         if out_of_budget {
                             d.counters.unresolved_events += 1;
                         }
@@ -476,7 +508,10 @@ impl Model {
                     if v1 * dir > 0.0 || out_of_budget {
                         d.forearm_angle = psi1;
                         d.momentum = l1;
-                        d.friction_torque = self.slip_rhs(&j1, t_end, psi1, l1, dir, span).2;
+                        d.slip_rate = v1;
+                        d.friction_torque =
+                            -dir * self.friction.kinetic_torque * self.friction.factor(t_end)
+                                - self.friction.viscous * v1;
                         if out_of_budget {
                             d.counters.unresolved_events += 1;
                         }
@@ -516,6 +551,7 @@ impl Model {
                     let js = self.joints(seg, ts, &mut hint);
                     d.forearm_angle = psi_s;
                     d.momentum = self.held_momentum(&js);
+                    d.slip_rate = 0.0;
                     let need = self.needed_torque(&js, ts, psi_s, span);
                     if need.abs() <= self.static_limit(ts) {
                         d.contact = Contact::Stick;
@@ -645,31 +681,36 @@ impl Model {
 
     /// The plant's true state now.
     pub fn observe(&self, d: &Data) -> Observation {
+        self.observe_inner(d).0
+    }
+
+    /// The observation, the planned rear-arm motion and l8 (m).
+    fn observe_inner(&self, d: &Data) -> (Observation, JointState, f64) {
         let mut hint = d.plan_hint;
         let rear = self.rear_plan.eval(d.time, &mut hint);
-        let forearm = JointState {
-            angle: d.forearm_pitch,
-            rate: d.forearm_rate,
-            accel: 0.0,
-        };
-        let j = Joints::new(forearm, rear);
+        let (s1, c1) = sincos(d.forearm_pitch);
         let phi = d.forearm_angle + d.forearm_pitch;
         let (s, c) = sincos(phi);
-        let offset = self.coeffs.body_offset(&j, s, c);
-        let l8 = self.coeffs.line_to_box(j.sin1, j.cos1);
-        Observation {
-            time: d.time,
-            body_offset: offset,
-            swing_angle: (offset / l8).asin(),
-            body_tilt: phi,
-            forearm_pitch: d.forearm_pitch,
-            forearm_rate: d.forearm_rate,
-            rear_pitch: rear.angle,
-            slip_rate: self.slip_rate(&j, d.forearm_angle, d.momentum),
-            contact: d.contact,
-            friction_torque: d.friction_torque,
-            wind_force: d.wind_force,
-        }
+        let (bx, by) = self.coeffs.box_shape_from(s1, c1);
+        let offset = -(c * bx - s * by);
+        let l8 = self.coeffs.line_to_box(s1, c1);
+        (
+            Observation {
+                time: d.time,
+                body_offset: offset,
+                swing_angle: (offset / l8).asin(),
+                body_tilt: phi,
+                forearm_pitch: d.forearm_pitch,
+                forearm_rate: d.forearm_rate,
+                rear_pitch: rear.angle,
+                slip_rate: d.slip_rate,
+                contact: d.contact,
+                friction_torque: d.friction_torque,
+                wind_force: d.wind_force,
+            },
+            rear,
+            l8,
+        )
     }
 
     /// What the controller sees now: β through the angle sensor, δ = l8·sin β computed by
@@ -681,8 +722,12 @@ impl Model {
 
     /// [`Model::measure`] together with the [`Model::observe`] it is based on.
     pub fn measure_observe(&self, d: &mut Data) -> (Measurement, Observation) {
-        let o = self.observe(d);
+        let (o, rear, l8) = self.observe_inner(d);
         let sn = &self.sensor;
+        let ideal = sn.bias == 0.0
+            && sn.noise_std == 0.0
+            && sn.quantisation == 0.0
+            && sn.latency_periods == 0;
         let mut beta = o.swing_angle + sn.bias;
         if sn.noise_std > 0.0 {
             let n: f64 = StandardNormal.sample(&mut d.rng);
@@ -698,8 +743,12 @@ impl Model {
         d.delay[d.delay_head] = beta;
         d.delay_head = (d.delay_head + 1) % len;
         let delayed = d.delay[d.delay_head % len];
-        let (s1, c1) = sincos(o.forearm_pitch);
-        let offset = self.coeffs.line_to_box(s1, c1) * delayed.sin();
+        // δ = l8·sin β as the upper computer computes it (an ideal sensor gives δ itself).
+        let offset = if ideal {
+            o.body_offset
+        } else {
+            l8 * delayed.sin()
+        };
         let t = self.control_period;
         let rate = match d.prev_offset {
             None => 0.0,
@@ -711,8 +760,6 @@ impl Model {
         };
         d.rate_estimate = rate;
         d.prev_offset = Some(offset);
-        let mut hint = d.plan_hint;
-        let rear = self.rear_plan.eval(d.time, &mut hint);
         let m = Measurement {
             time: d.time,
             dt: t,
