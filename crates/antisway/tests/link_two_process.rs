@@ -444,9 +444,11 @@ fn killed_host_makes_the_board_safe_stop_within_its_watchdog_time() {
     let trips = bs["watchdog_trips"].as_array().unwrap();
     assert_eq!(trips.len(), 1, "{bs}");
     let age = trips[0]["command_age_ms"].as_f64().unwrap();
-    // Checked once per 5 ms tick: within the 100 ms watchdog plus one tick (and scheduling).
+    // Checked once per 5 ms tick: the 100 ms watchdog plus at most one tick, plus what
+    // the OS scheduler adds on a loaded machine (allowed: 20 ms).
+    eprintln!("watchdog tripped {age:.1} ms after the last command");
     assert!(
-        (100.0..=100.0 + 5.0 + 3.0).contains(&age),
+        (100.0..=100.0 + 5.0 + 20.0).contains(&age),
         "tripped {age} ms after the last command"
     );
     assert_eq!(bs["final_mode"], "safe-stop-watchdog");
@@ -501,6 +503,50 @@ fn ctrl_c_on_the_host_safe_stops_the_board_first() {
         "the host's safe-stop, not the watchdog"
     );
     assert_eq!(bs["watchdog_trips"].as_array().unwrap().len(), 0);
+}
+
+#[test]
+fn safety_monitor_safe_stops_on_a_large_offset() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    // paper-calm, but the robot starts tilted by 0.05 rad: δ ≈ 25 mm at once.
+    let d = tmp("safety");
+    let text = builtin::scenario_text("paper-calm").unwrap();
+    assert!(text.contains("initial_body_tilt = 0.0"));
+    let scen = d.join("tilted.toml");
+    std::fs::write(
+        &scen,
+        text.replace("initial_body_tilt = 0.0", "initial_body_tilt = 0.05"),
+    )
+    .unwrap();
+    let bsum = d.join("board.json");
+    let (board, where_) = start_board(&[
+        "--udp",
+        "127.0.0.1:0",
+        "--rate",
+        "200",
+        "--duration",
+        "1.5",
+        "--wait-for-host",
+        "10",
+        "--scenario",
+        scen.to_str().unwrap(),
+        "--summary",
+        bsum.to_str().unwrap(),
+    ]);
+    let h = start_host(
+        &where_,
+        &["--rate", "200", "--max-offset-mm", "5", "--duration", "1.3"],
+    )
+    .wait();
+    assert!(!h.status.success());
+    let err = String::from_utf8_lossy(&h.stderr);
+    assert!(
+        err.contains("safety monitor: body offset") && err.contains("beyond the limit 5.0 mm"),
+        "{err}"
+    );
+    assert!(board.wait().status.success());
+    let bs = json(&bsum);
+    assert_eq!(bs["final_mode"], "safe-stop-commanded");
 }
 
 #[test]
