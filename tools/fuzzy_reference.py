@@ -171,29 +171,46 @@ def main():
           "scikit-fuzzy", fuzz.__version__)
 
 
-def timing(repeats=2000):
-    """Seconds per evaluation (3 outputs) of the paper controller."""
+def timing(repeats=300):
+    """Per-evaluation cost (3 outputs) of the paper controller: CPU time of this process
+    (time.process_time, robust to other jobs sharing the machine) and wall time."""
     pts = probe_points()
     res = {}
+
+    def clock(label, n, body):
+        w0, c0 = time.perf_counter(), time.process_time()
+        body()
+        res[label] = ((time.process_time() - c0) / n, (time.perf_counter() - w0) / n)
+
     for r in (100, 1000):
         eng = load_fll("paper_fuzzy_pid", r)
-        t0 = time.perf_counter()
-        k = 0
-        while k < repeats:
-            run_fuzzylite(eng, pts[k % len(pts):k % len(pts) + 1])
-            k += 1
-        res[f"pyfuzzylite Centroid {r}"] = (time.perf_counter() - t0) / repeats
+        e_in, ec_in = eng.input_variable("e"), eng.input_variable("ec")
+
+        def one_by_one():
+            for k in range(repeats):
+                e_in.value, ec_in.value = pts[k % len(pts)]
+                eng.process()
+
+        clock(f"pyfuzzylite Centroid {r}, one point per process()", repeats, one_by_one)
+        batch = 10_000
+        xs = np.array([pts[k % len(pts)] for k in range(batch)])
+
+        def vectorised():
+            e_in.value, ec_in.value = xs[:, 0], xs[:, 1]
+            eng.process()
+
+        clock(f"pyfuzzylite Centroid {r}, {batch} points per process() (numpy)", batch, vectorised)
     _, sim = skfuzzy_control("paper_fuzzy_pid", pts[:1], 101)
-    n = max(repeats // 10, 50)
-    t0 = time.perf_counter()
-    for k in range(n):
-        e, ec = pts[k % len(pts)]
-        sim.input["e"] = e
-        sim.input["ec"] = ec
-        sim.compute()
-    res["scikit-fuzzy ControlSystem, 101-point output universe"] = (time.perf_counter() - t0) / n
-    for k, v in res.items():
-        print(f"{k}: {v * 1e6:.0f} µs per evaluation")
+    n = max(repeats // 3, 50)
+
+    def sk():
+        for k in range(n):
+            sim.input["e"], sim.input["ec"] = pts[k % len(pts)]
+            sim.compute()
+
+    clock("scikit-fuzzy ControlSystem, 101-point output universe", n, sk)
+    for k, (cpu, wall) in res.items():
+        print(f"{k}: {cpu * 1e6:.0f} µs CPU, {wall * 1e6:.0f} µs wall per evaluation")
 
 
 if __name__ == "__main__":

@@ -144,15 +144,19 @@ struct Moments {
 }
 
 impl Moments {
+    /// Accumulates 2·area and 6·moment (the constant factors are applied once, at the end).
     #[inline]
     fn add(&mut self, x0: f64, y0: f64, x1: f64, y1: f64) {
         let w = x1 - x0;
-        self.area += 0.5 * w * (y0 + y1);
-        self.moment += w * (y0 * (2.0 * x0 + x1) + y1 * (x0 + 2.0 * x1)) / 6.0;
+        self.area += w * (y0 + y1);
+        self.moment += w * (y0 * (2.0 * x0 + x1) + y1 * (x0 + 2.0 * x1));
+    }
+    fn area(&self) -> f64 {
+        0.5 * self.area
     }
     fn centroid(&self) -> Option<f64> {
         if self.area > 0.0 {
-            Some(self.moment / self.area)
+            Some(self.moment / (3.0 * self.area))
         } else {
             None
         }
@@ -167,6 +171,12 @@ fn visit_piecewise(plan: &PlPlan, degrees: &[f64], f: &mut impl FnMut(f64, f64, 
     let mut alpha = [0.0f64; MAX_PIECES];
     for seg in &plan.segments {
         let first = seg.first as usize;
+        if seg.partition {
+            let a = degrees[plan.pieces[first].term as usize];
+            let b = degrees[plan.pieces[first + 1].term as usize];
+            partition_segment(seg.x0, seg.x1, a, b, clip, f);
+            continue;
+        }
         let mut n = 0;
         for p in &plan.pieces[first..first + seg.count as usize] {
             let a = degrees[p.term as usize];
@@ -231,6 +241,71 @@ fn visit_piecewise(plan: &PlPlan, degrees: &[f64], f: &mut impl FnMut(f64, f64, 
             }
             lines[n] = (0.0, 0.0);
             walk_envelope(&lines[..=n], a, b, f);
+        }
+    }
+}
+
+/// A segment shared by a set rising 0 → 1 (firing strength `a`) and one falling 1 → 0 (`b`).
+/// In u = (x − x0)/w the envelope is min(b, 1 − u) left of the crossing u* and min(a, u) right
+/// of it (the difference of the two is non-decreasing, so they cross once): with clipping
+/// u* = ½ when both exceed ½, else u* = b (b ≤ a) or 1 − a (a < b). With the product
+/// implication the lines b(1 − u) and a·u cross at b/(a + b).
+#[inline]
+fn partition_segment(
+    x0: f64,
+    x1: f64,
+    a: f64,
+    b: f64,
+    clip: bool,
+    f: &mut impl FnMut(f64, f64, f64, f64),
+) {
+    let w = x1 - x0;
+    let x = |u: f64| x0 + w * u;
+    if !clip {
+        if a + b <= 0.0 {
+            f(x0, 0.0, x1, 0.0);
+            return;
+        }
+        let us = b / (a + b);
+        if us > 0.0 {
+            f(x0, b, x(us), b * (1.0 - us));
+        }
+        if us < 1.0 {
+            f(x(us), a * us, x1, a);
+        }
+        return;
+    }
+    let us = if a >= 0.5 && b >= 0.5 {
+        0.5
+    } else if b <= a {
+        b
+    } else {
+        1.0 - a
+    };
+    // Left: plateau b up to the kink 1 − b, then the falling line 1 − u.
+    let kf = 1.0 - b;
+    if kf >= us {
+        if us > 0.0 {
+            f(x0, b, x(us), b);
+        }
+    } else {
+        if kf > 0.0 {
+            f(x0, b, x(kf), b);
+        }
+        let k0 = kf.max(0.0);
+        f(x(k0), 1.0 - k0, x(us), 1.0 - us);
+    }
+    // Right: the rising line u up to the kink a, then plateau a.
+    let kg = a;
+    if kg <= us {
+        if us < 1.0 {
+            f(x(us), a, x1, a);
+        }
+    } else {
+        let k1 = kg.min(1.0);
+        f(x(us), us, x(k1), k1);
+        if k1 < 1.0 {
+            f(x(k1), a, x1, a);
         }
     }
 }
@@ -518,10 +593,10 @@ fn bisector(engine: &Engine, scratch: &Scratch, o: usize, s: Sampling) -> Option
             visit_linear(engine, scratch, o, s, &mut |x0, y0, x1, y1| {
                 m.add(x0, y0, x1, y1)
             });
-            if m.area <= 0.0 {
+            if m.area() <= 0.0 {
                 return None;
             }
-            let half = 0.5 * m.area;
+            let half = 0.5 * m.area();
             let mut run = 0.0;
             let mut found = None;
             visit_linear(engine, scratch, o, s, &mut |x0, y0, x1, y1| {

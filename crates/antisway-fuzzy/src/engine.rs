@@ -310,6 +310,9 @@ pub(crate) struct PlSegment {
     pub x1: f64,
     pub first: u32,
     pub count: u32,
+    /// Exactly two pieces: the first rises from 0 at x0 to 1 at x1, the second falls from 1
+    /// to 0 (neighbouring sets of a triangular partition), so a closed form applies.
+    pub partition: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -345,6 +348,9 @@ pub struct Engine {
     plans: Vec<OutputPlan>,
     /// The rules flattened for speed, when every antecedent is all-and or all-or.
     program: Option<RuleProgram>,
+    /// The commonest shape (every rule `a and b` under the minimum, weight 1, at most four
+    /// consequents, all outputs aggregated per term): a tight loop.
+    min_pairs: Option<Vec<MinPair>>,
     scratch_sizes: [usize; 3],
     scratch: Scratch,
 }
@@ -508,6 +514,9 @@ impl Engine {
             .map(|o| plan_output(&spec, o))
             .collect();
         let program = RuleProgram::build(&spec, &input_offsets, &output_offsets, &plans);
+        let min_pairs = program
+            .as_ref()
+            .and_then(|p| MinPair::build(&spec, p, &plans));
         let scratch = Scratch {
             inputs: vec![0.0; spec.inputs.len()],
             memberships: vec![0.0; n_memberships],
@@ -520,6 +529,7 @@ impl Engine {
             output_offsets,
             consequent_offsets,
             program,
+            min_pairs,
             plans,
             scratch_sizes: [n_memberships, n_consequents, n_output_terms],
             scratch,
@@ -648,7 +658,21 @@ impl Engine {
             *d = 0.0;
         }
         let threshold = spec.activation_threshold;
-        if let Some(prog) = &self.program {
+        if let Some(fast) = &self.min_pairs {
+            let mu = &scratch.memberships;
+            let td = &mut scratch.term_degrees;
+            for r in fast {
+                let (a, b) = (mu[r.leaves[0] as usize], mu[r.leaves[1] as usize]);
+                let w = if a < b { a } else { b };
+                let w = if w <= threshold { 0.0 } else { w };
+                for &slot in &r.slots[..r.n as usize] {
+                    let d = &mut td[slot as usize];
+                    if w > *d {
+                        *d = w;
+                    }
+                }
+            }
+        } else if let Some(prog) = &self.program {
             let mu = &scratch.memberships;
             for r in &prog.rules {
                 let block = &spec.rule_blocks[r.block as usize];
@@ -883,6 +907,44 @@ impl RuleProgram {
     }
 }
 
+#[derive(Clone, Debug, PartialEq)]
+struct MinPair {
+    leaves: [u32; 2],
+    slots: [u32; 4],
+    n: u32,
+}
+
+impl MinPair {
+    fn build(spec: &EngineSpec, p: &RuleProgram, plans: &[OutputPlan]) -> Option<Vec<MinPair>> {
+        if plans.iter().any(|pl| pl.per_term.is_none()) {
+            return None;
+        }
+        let mut out = Vec::with_capacity(p.rules.len());
+        for r in &p.rules {
+            let block = &spec.rule_blocks[r.block as usize];
+            let leaves = &p.leaves[r.leaves.0 as usize..r.leaves.1 as usize];
+            let slots = &p.slots[r.consequents.0 as usize..r.consequents.1 as usize];
+            let plain = leaves.len() == 2 && leaves.iter().all(|l| l & LEAF_NEGATED == 0);
+            if !plain
+                || r.or
+                || block.conjunction != TNorm::Minimum
+                || r.weight != 1.0
+                || slots.len() > 4
+            {
+                return None;
+            }
+            let mut s = [NO_SLOT; 4];
+            s[..slots.len()].copy_from_slice(slots);
+            out.push(MinPair {
+                leaves: [leaves[0], leaves[1]],
+                slots: s,
+                n: slots.len() as u32,
+            });
+        }
+        Some(out)
+    }
+}
+
 const EMPTY_SCRATCH: Scratch = Scratch {
     inputs: Vec::new(),
     memberships: Vec::new(),
@@ -958,11 +1020,27 @@ fn build_pl_plan(var: &OutputVariable, implication: TNorm) -> Option<PlPlan> {
         if count as usize > MAX_PIECES {
             return None;
         }
+        let mut partition = false;
+        if count == 2 {
+            let f = first as usize;
+            let ends = |p: &PlPiece| (p.slope * x0 + p.intercept, p.slope * x1 + p.intercept);
+            let near = |a: f64, b: f64| (a - b).abs() <= 1e-12;
+            let (a, b) = (ends(&pieces[f]), ends(&pieces[f + 1]));
+            let rising = |e: (f64, f64)| near(e.0, 0.0) && near(e.1, 1.0);
+            let falling = |e: (f64, f64)| near(e.0, 1.0) && near(e.1, 0.0);
+            if rising(a) && falling(b) {
+                partition = true;
+            } else if falling(a) && rising(b) {
+                pieces.swap(f, f + 1);
+                partition = true;
+            }
+        }
         segments.push(PlSegment {
             x0,
             x1,
             first,
             count,
+            partition,
         });
     }
     Some(PlPlan {
