@@ -84,11 +84,14 @@ pub struct ScheduleStats {
     pub min_kd: f64,
 }
 
+/// Where a recording schedule writes its statistics.
+pub type SharedStats = std::sync::Arc<std::sync::Mutex<ScheduleStats>>;
+
 /// A schedule that records [`ScheduleStats`] while passing the corrections through.
 struct Recording<S> {
     inner: S,
     base: antisway_control::PidGains,
-    stats: std::sync::Arc<std::sync::Mutex<ScheduleStats>>,
+    stats: SharedStats,
 }
 
 impl<S: antisway_control::GainSchedule> antisway_control::GainSchedule for Recording<S> {
@@ -116,13 +119,7 @@ pub fn build_controller_recording(
     config: &ControllerConfig,
     model: &Model,
     base_dir: &Path,
-) -> Result<
-    (
-        Box<dyn Controller + Send>,
-        Option<std::sync::Arc<std::sync::Mutex<ScheduleStats>>>,
-    ),
-    ExperimentError,
-> {
+) -> Result<(Box<dyn Controller + Send>, Option<SharedStats>), ExperimentError> {
     use antisway_control::config::{build, kinematic_input_gain, BuildParts, ControllerKind};
     if !config.kind.needs_schedule() {
         return Ok((build_controller(config, model, base_dir)?, None));

@@ -356,6 +356,7 @@ pub fn write_data(
 /// What report.md needs besides the runs.
 pub struct ReportExtras<'a> {
     pub units: &'a [crate::reproduce::UnitsRow],
+    pub noise: &'a [crate::reproduce::NoiseRow],
     /// Scheduled gain range of the paper rules as printed: ([min], [max]) of Kp, Ki, Kd.
     pub gain_range: Option<([f64; 3], [f64; 3])>,
     /// Figure stems relative to the report's directory.
@@ -562,6 +563,37 @@ pub fn report_markdown(rep: &Reproduction, x: &ReportExtras) -> String {
             if rad <= deg { "rad/s" } else { "deg/s" }
         );
     }
+    if !x.noise.is_empty() {
+        let _ = writeln!(
+            m,
+            "\n## With a real angle sensor\n\nThe table above uses the ideal sensor. Rerun with white noise of \
+             σβ = {}° on the swing angle and {} ms latency (the scenario's seed), the stable controllers give \
+             (true δ):\n\n| study | wind | controller | peak \\|δ\\| (mm) | std δ (mm) | ideal-sensor peak (mm) |\n|---|---|---|---:|---:|---:|",
+            crate::reproduce::NOISE_STD_DEG,
+            crate::reproduce::NOISE_LATENCY_S * 1e3
+        );
+        for n in x.noise {
+            let ideal = rep
+                .runs
+                .iter()
+                .find(|r| {
+                    r.case.study.name() == n.study
+                        && r.case.wind.name() == n.wind
+                        && r.label() == n.controller
+                })
+                .map(|r| r.summary.peak_offset_mm);
+            let _ = writeln!(
+                m,
+                "| {} | {} | {} | {:.3} | {:.3} | {} |",
+                n.study,
+                n.wind,
+                n.controller,
+                n.peak_offset_mm,
+                n.std_offset_mm,
+                opt(ideal, 3)
+            );
+        }
+    }
     m.push_str("\n## Figures\n\n");
     for f in x.figures {
         let _ = writeln!(m, "![{f}](figures/{f}.png)\n");
@@ -597,10 +629,12 @@ pub fn write_all(
         }
     }
     let units = crate::reproduce::units_check(&rep.controllers, base_dir)?;
+    let noise = crate::reproduce::noise_check(rep, base_dir)?;
     let md = report_markdown(
         rep,
         &ReportExtras {
             units: &units,
+            noise: &noise,
             gain_range,
             figures: &stems,
             elapsed_s,

@@ -232,3 +232,67 @@ pub fn scheduled_gain_range(
     }
     (lo, hi)
 }
+
+/// One row of the sensor-noise check.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct NoiseRow {
+    pub study: &'static str,
+    pub wind: &'static str,
+    pub controller: String,
+    /// Standard deviation of the angle sensor's white noise on β (deg).
+    pub noise_std_deg: f64,
+    /// Sensor latency (s).
+    pub latency_s: f64,
+    /// Peak of the *true* |δ| (mm).
+    pub peak_offset_mm: f64,
+    pub std_offset_mm: f64,
+}
+
+/// The angle-sensor imperfections of the noise check: σβ = 0.01° white noise and 2 ms
+/// latency (seeded by the scenario's seed), on top of the ideal default.
+pub const NOISE_STD_DEG: f64 = 0.01;
+pub const NOISE_LATENCY_S: f64 = 0.002;
+
+/// Reruns the tailwind and fan cells with a noisy, delayed angle sensor, for every
+/// controller that kept the swing in hand on the ideal sensor.
+pub fn noise_check(
+    rep: &Reproduction,
+    base_dir: &std::path::Path,
+) -> Result<Vec<NoiseRow>, ExperimentError> {
+    let mut rows = Vec::new();
+    for case in rep.cases.iter().filter(|c| {
+        matches!(
+            c.wind,
+            crate::cases::WindCase::Tail | crate::cases::WindCase::Fans
+        )
+    }) {
+        let text = builtin::scenario_text(case.scenario).ok_or_else(|| {
+            ExperimentError::Invalid(format!("no built-in scenario `{}`", case.scenario))
+        })?;
+        let mut s = Scenario::from_toml_str(text)?;
+        s.sensor.noise_std = NOISE_STD_DEG.to_radians();
+        s.sensor.latency = NOISE_LATENCY_S;
+        let model = s.build()?;
+        let none_peak = rep
+            .find_kind(case, ControllerKind::None)
+            .map_or(f64::INFINITY, |r| r.summary.peak_offset_mm);
+        for r in rep.runs.iter().filter(|r| {
+            r.case == *case
+                && r.controller.kind != ControllerKind::None
+                && r.summary.peak_offset_mm < 0.2 * none_peak
+        }) {
+            let mut ctl = build_controller(&r.controller, &model, base_dir)?;
+            let out = run(&model, &mut ctl, false);
+            rows.push(NoiseRow {
+                study: case.study.name(),
+                wind: case.wind.name(),
+                controller: r.label().to_string(),
+                noise_std_deg: NOISE_STD_DEG,
+                latency_s: NOISE_LATENCY_S,
+                peak_offset_mm: out.summary.peak_offset_mm,
+                std_offset_mm: out.summary.std_offset_mm,
+            });
+        }
+    }
+    Ok(rows)
+}
