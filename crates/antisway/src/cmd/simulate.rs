@@ -196,6 +196,30 @@ pub fn write_run(
     Ok(())
 }
 
+/// δ (mm), θ1 and θ5 (°) against time, stacked: DIR/run.png and DIR/run.svg.
+pub fn plot_run(dir: &Path, title: &str, r: &RunResult) -> anyhow::Result<()> {
+    use antisway_plot::{Panel, Series, Stacked};
+    let tr = r.trace.as_deref().unwrap_or(&[]);
+    // Every 10th control instant is plenty for a 1000-pixel-wide figure.
+    let pts = |f: &dyn Fn(&antisway_sim::Sample) -> f64| -> Vec<(f64, f64)> {
+        tr.iter().step_by(10).map(|x| (x.time, f(x))).collect()
+    };
+    let fig = Stacked {
+        title: title.to_string(),
+        x_label: "time (s)".into(),
+        panels: vec![
+            Panel::new("body offset δ (mm)").with(Series::line("δ", pts(&|x| x.body_offset * 1e3))),
+            Panel::new("forearm pitch θ1 (°)")
+                .with(Series::line("θ1", pts(&|x| x.forearm_pitch.to_degrees()))),
+            Panel::new("rear-arm pitch θ5 (°)")
+                .with(Series::line("θ5", pts(&|x| x.rear_pitch.to_degrees()))),
+        ],
+        size: None,
+    };
+    antisway_plot::save(&fig.into(), dir.join("run"))?;
+    Ok(())
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (mut s, base) = load_scenario(args.scenario.as_deref())?;
     apply_wind_override(&mut s, args.wind.as_deref())?;
@@ -203,6 +227,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let model = build_model(&s, base.as_deref(), args.trajectory.as_deref())?;
     let r = simulate(&model, &cfg)?;
     write_run(&args.out, &s, &cfg, &r)?;
+    let title = format!(
+        "{} — controller {}",
+        if s.name.is_empty() {
+            "scenario"
+        } else {
+            &s.name
+        },
+        cfg.display_name()
+    );
+    plot_run(&args.out, &title, &r)?;
     let sm = &r.summary;
     println!(
         "{}: controller {}, peak |δ| {:.2} mm at {:.2} s (min {:.2}, max {:.2}, std {:.2} mm)",
@@ -231,6 +265,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             c.unresolved_events
         );
     }
-    println!("wrote {}/run.csv and summary.json", args.out.display());
+    println!(
+        "wrote {0}/run.csv, {0}/summary.json, {0}/run.png, {0}/run.svg",
+        args.out.display()
+    );
     Ok(())
 }
