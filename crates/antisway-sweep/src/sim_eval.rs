@@ -6,8 +6,14 @@
 //! written into the base scenario's TOML form and the scenario is re-read, so the simulator's
 //! own validation names any value it cannot use.
 
-use antisway_control::config::build_for_robot;
-use antisway_control::{Controller, ControllerConfig, ControllerKind};
+use std::sync::Arc;
+
+use antisway_control::config::{build_for_robot, kinematic_input_gain};
+use antisway_control::{
+    build, BuildParts, Controller, ControllerConfig, ControllerKind, GainCorrection, GainSchedule,
+    ModelBalance,
+};
+use antisway_fuzzy::surface::CompiledSurface;
 use antisway_fuzzy::Engine;
 use antisway_model::Robot;
 use antisway_sim::{Model, Scenario, Trajectory};
@@ -46,6 +52,9 @@ pub struct SimEvaluator {
 pub struct SimController {
     pub config: ControllerConfig,
     pub engine: Option<Engine>,
+    /// When set, the fuzzy schedule is this tabulated surface (bilinear interpolation)
+    /// instead of the exact engine: ~5× faster sweeps, at the surface's stated error.
+    pub surface: Option<Arc<CompiledSurface>>,
 }
 
 impl SimController {
@@ -54,6 +63,55 @@ impl SimController {
         SimController {
             config: ControllerConfig::of_kind(kind),
             engine: None,
+            surface: None,
+        }
+    }
+
+    /// The fuzzy engine this controller schedules its gains with (None for non-fuzzy kinds).
+    pub fn schedule_engine(&self) -> Result<Option<Engine>, String> {
+        if !self.config.kind.needs_schedule() {
+            return Ok(None);
+        }
+        match &self.engine {
+            Some(e) => Ok(Some(e.clone())),
+            None => antisway_control::EngineSchedule::builtin(&self.config.fuzzy.rules)
+                .map(|s| Some(s.engine().clone()))
+                .map_err(|e| format!("controller `fuzzy.rules`: {e}")),
+        }
+    }
+
+    /// Switches a fuzzy controller to a compiled `grid` × `grid` surface; returns the
+    /// surface's largest error on each output (ΔKp, ΔKi, ΔKd) against the exact engine,
+    /// checked on a 2× finer grid (cell centres and edge midpoints, where bilinear errors peak).
+    pub fn compile_surface(&mut self, grid: usize) -> Result<Option<Vec<f64>>, String> {
+        let Some(engine) = self.schedule_engine()? else {
+            return Ok(None);
+        };
+        let s = CompiledSurface::compile(&engine, grid, grid).map_err(|e| e.to_string())?;
+        let report = s.max_error(&engine, 2).map_err(|e| e.to_string())?;
+        self.surface = Some(Arc::new(s));
+        Ok(Some(report.max_abs_error))
+    }
+}
+
+/// A compiled surface as the fuzzy PID's gain schedule.
+struct SurfaceSchedule(Arc<CompiledSurface>);
+
+impl GainSchedule for SurfaceSchedule {
+    fn corrections(&mut self, error: f64, error_rate: f64) -> GainCorrection {
+        let mut out = [0.0; 3];
+        match self.0.process(error, error_rate, &mut out) {
+            Ok(_) => GainCorrection {
+                kp: out[0],
+                ki: out[1],
+                kd: out[2],
+            },
+            // As the exact schedule does: NaN corrections become a fault and ω = 0.
+            Err(_) => GainCorrection {
+                kp: f64::NAN,
+                ki: f64::NAN,
+                kd: f64::NAN,
+            },
         }
     }
 }
@@ -239,6 +297,22 @@ impl SimEvaluator {
         s: &SimScenario,
         c: &SimController,
     ) -> Result<Box<dyn Controller + Send>, String> {
+        if let (Some(surface), true) = (&c.surface, c.config.kind.needs_schedule()) {
+            // build_for_robot's parts, with the tabulated schedule.
+            let parts = BuildParts {
+                schedule: Some(Box::new(SurfaceSchedule(surface.clone()))),
+                balance: (c.config.kind == ControllerKind::FeedforwardFuzzyPid)
+                    .then(|| Box::new(ModelBalance::new(s.nominal_robot.clone(), 0.0)) as _),
+                input_gain: kinematic_input_gain(&s.nominal_robot),
+            };
+            return build(
+                &c.config,
+                s.model.joint_limits(),
+                s.model.control_period,
+                parts,
+            )
+            .map_err(|e| format!("controller `{}`: {e}", c.config.display_name()));
+        }
         build_for_robot(
             &c.config,
             s.model.joint_limits(),

@@ -27,6 +27,11 @@ pub struct SweepSpec {
     /// Distributions over scenario parameters, by parameter name.
     #[serde(default)]
     pub parameters: BTreeMap<String, Distribution>,
+    /// Evaluate fuzzy gain schedules from a tabulated `n` × `n` surface (bilinear
+    /// interpolation) instead of the exact engine: much faster, at an error that the sweep
+    /// measures and prints. Absent: the exact engine, as `antisway reproduce` uses.
+    #[serde(default)]
+    pub fuzzy_surface_grid: Option<usize>,
     /// Settings of `antisway optimize` (ignored by `antisway sweep`).
     #[serde(default)]
     pub optimize: Option<OptimizeSpec>,
@@ -207,6 +212,14 @@ impl SweepSpec {
                 return Err(SpecError::invalid(
                     "controllers",
                     &format!("`{c}` is listed twice; list each controller once"),
+                ));
+            }
+        }
+        if let Some(n) = self.fuzzy_surface_grid {
+            if !(2..=4001).contains(&n) {
+                return Err(SpecError::invalid(
+                    "fuzzy_surface_grid",
+                    "must be between 2 and 4001 points per axis",
                 ));
             }
         }

@@ -162,11 +162,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map(|n| get_parameter(&start.config, n))
         .collect::<anyhow::Result<Vec<f64>>>()?;
     let base = start.config.clone();
-    let engine = start.engine.clone();
     let build = |x: &[f64]| -> Result<SimController, String> {
         Ok(SimController {
             config: with_parameters(&base, &names, x)?,
-            engine: engine.clone(),
+            ..start.clone()
         })
     };
     let options = RunOptions {

@@ -144,7 +144,25 @@ pub fn load_controller(entry: &str, spec_dir: &Path) -> anyhow::Result<SimContro
         Some(f) if config.kind.needs_schedule() => Some(load_fuzzy_file(&resolve(&dir, f))?),
         _ => None,
     };
-    Ok(SimController { config, engine })
+    Ok(SimController {
+        config,
+        engine,
+        surface: None,
+    })
+}
+
+/// Switches a fuzzy controller to a compiled surface and says how far it is from the engine.
+pub fn compile_surface(label: &str, c: &mut SimController, grid: usize) -> anyhow::Result<()> {
+    if let Some(err) = c
+        .compile_surface(grid)
+        .map_err(|e| anyhow::anyhow!("`{label}`: {e}"))?
+    {
+        eprintln!(
+            "{label}: fuzzy schedule tabulated on {grid} × {grid} points; largest error vs the exact engine: ΔKp {:.2e}, ΔKi {:.2e}, ΔKd {:.2e}",
+            err[0], err[1], err[2]
+        );
+    }
+    Ok(())
 }
 
 /// Reads and checks a spec, its base scenario and its controllers.
@@ -166,11 +184,16 @@ pub fn load(spec_path: &Path) -> anyhow::Result<Loaded> {
     evaluator
         .check_spec(&spec)
         .map_err(|e| anyhow::anyhow!("in {}: {e}", spec_path.display()))?;
-    let controllers = spec
+    let mut controllers = spec
         .controllers
         .iter()
         .map(|c| Ok((c.clone(), load_controller(c, &spec_dir)?)))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    if let Some(grid) = spec.fuzzy_surface_grid {
+        for (label, c) in controllers.iter_mut() {
+            compile_surface(label, c, grid)?;
+        }
+    }
     Ok(Loaded {
         text,
         spec,
