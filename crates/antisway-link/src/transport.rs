@@ -67,6 +67,8 @@ pub struct SerialTransport {
     /// The master end of a pseudo-terminal: a hang-up there means "no host has the
     /// slave open right now", not a broken device.
     pty_master: bool,
+    /// Frames not sent because the output buffer was full.
+    pub tx_dropped: u64,
 }
 
 impl SerialTransport {
@@ -83,6 +85,7 @@ impl SerialTransport {
             port,
             name: format!("serial {path} @ {baud_rate} baud"),
             pty_master: false,
+            tx_dropped: 0,
         })
     }
 
@@ -92,6 +95,7 @@ impl SerialTransport {
             port,
             name,
             pty_master: false,
+            tx_dropped: 0,
         }
     }
 
@@ -122,7 +126,27 @@ impl SerialTransport {
 
 impl Transport for SerialTransport {
     fn send(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
-        self.port.write_all(bytes).map_err(io_err("serial write"))
+        // Never block a real-time loop on a full output buffer (nobody reading the other
+        // end of a pty, a saturated line): the frame is dropped, as on a lossy link; the
+        // receiver's sequence numbers count it, and a partly written frame is refused
+        // there by its CRC and resynchronised at the next zero.
+        self.port
+            .set_timeout(Duration::ZERO)
+            .map_err(|source| TransportError::Serial {
+                path: self.name.clone(),
+                source,
+            })?;
+        match self.port.write_all(bytes) {
+            Ok(()) => Ok(()),
+            Err(e) if is_timeout(&e) => {
+                self.tx_dropped += 1;
+                Ok(())
+            }
+            Err(e) => Err(TransportError::Io {
+                what: "serial write",
+                source: e,
+            }),
+        }
     }
 
     fn recv(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {

@@ -434,3 +434,21 @@ fn out_of_range_command_is_refused_and_reported_not_acted_on() {
     assert_eq!(faults, 40);
     assert!(flagged);
 }
+
+#[test]
+fn a_full_pty_never_blocks_the_sender() {
+    // Nobody reads the slave end: the kernel's buffer fills, and then frames are dropped
+    // (and counted) instead of the loop hanging in write().
+    let (mut master, _slave, _path) = SerialTransport::pty_pair().unwrap();
+    let frame = [0x55u8; 40];
+    let start = std::time::Instant::now();
+    for _ in 0..20_000 {
+        master.send(&frame).unwrap();
+    }
+    assert!(
+        start.elapsed() < Duration::from_secs(5),
+        "{:?}",
+        start.elapsed()
+    );
+    assert!(master.tx_dropped > 0, "800 kB into a pty nobody reads");
+}

@@ -420,8 +420,7 @@ fn killed_host_makes_the_board_safe_stop_within_its_watchdog_time() {
         d.join("host.csv"),
     );
     let (board, where_) = start_board(&[
-        "--udp",
-        "127.0.0.1:0",
+        "--pty",
         "--rate",
         "200",
         "--duration",
