@@ -431,6 +431,71 @@ fn walk_envelope(lines: &[(f64, f64)], a: f64, b: f64, f: &mut impl FnMut(f64, f
     }
 }
 
+/// Calls `f(x, μ(x))` at the sample points, in increasing x.
+fn for_each_sample(
+    engine: &Engine,
+    scratch: &Scratch,
+    o: usize,
+    n: u32,
+    xs: impl Fn(u32) -> f64,
+    mut f: impl FnMut(f64, f64),
+) {
+    if let Some(plan) = &engine.plan(o).piecewise {
+        let degrees = engine.term_degrees(scratch, o);
+        let clip = plan.implication == TNorm::Minimum;
+        let segs = &plan.segments;
+        let mut i = 0;
+        for (k, seg) in segs.iter().enumerate() {
+            // The lines of the sets that fired on this segment, once per segment.
+            let mut line = [(0.0f64, 0.0f64, 0.0f64); MAX_PIECES];
+            let mut m = 0;
+            let first = seg.first as usize;
+            for p in &plan.pieces[first..first + seg.count as usize] {
+                let a = degrees[p.term as usize];
+                if a > 0.0 {
+                    line[m] = if clip {
+                        (p.slope, p.intercept, a)
+                    } else {
+                        (a * p.slope, a * p.intercept, f64::INFINITY)
+                    };
+                    m += 1;
+                }
+            }
+            let line = &line[..m];
+            while i < n {
+                let x = xs(i);
+                if x > seg.x1 {
+                    break;
+                }
+                let y = if x == seg.x1 && k + 1 < segs.len() {
+                    plan.value(degrees, x) // a boundary belongs to both neighbours
+                } else {
+                    let mut v = 0.0f64;
+                    for &(sl, ic, a) in line {
+                        let l = sl * x + ic;
+                        let g = if l < a { l } else { a };
+                        if g > v {
+                            v = g;
+                        }
+                    }
+                    v
+                };
+                f(x, y);
+                i += 1;
+            }
+        }
+        while i < n {
+            f(xs(i), 0.0);
+            i += 1;
+        }
+    } else {
+        for i in 0..n {
+            let x = xs(i);
+            f(x, engine.aggregated(scratch, o, x));
+        }
+    }
+}
+
 fn sample_x(lo: f64, hi: f64, n: u32, i: u32) -> f64 {
     if i + 1 == n {
         hi
@@ -449,15 +514,20 @@ fn visit_samples(
 ) {
     let var = &engine.outputs()[o];
     let (lo, hi) = (var.minimum, var.maximum);
-    let mut x0 = lo;
-    let mut y0 = engine.aggregated(scratch, o, lo);
-    for i in 1..n {
-        let x1 = sample_x(lo, hi, n, i);
-        let y1 = engine.aggregated(scratch, o, x1);
-        f(x0, y0, x1, y1);
-        x0 = x1;
-        y0 = y1;
-    }
+    let mut prev: Option<(f64, f64)> = None;
+    for_each_sample(
+        engine,
+        scratch,
+        o,
+        n,
+        |i| sample_x(lo, hi, n, i),
+        |x, y| {
+            if let Some((x0, y0)) = prev {
+                f(x0, y0, x, y);
+            }
+            prev = Some((x, y));
+        },
+    );
 }
 
 /// Visits linear pieces for an "exact or trapezoidal" request.
@@ -499,12 +569,10 @@ fn centroid(engine: &Engine, scratch: &Scratch, o: usize, s: Sampling) -> Option
         Sampling::Samples(_) | Sampling::Midpoints(_) => {
             let (n, xs) = discrete_points(lo, hi, s);
             let (mut sum, mut moment) = (0.0, 0.0);
-            for i in 0..n {
-                let x = xs(i);
-                let y = engine.aggregated(scratch, o, x);
+            for_each_sample(engine, scratch, o, n, xs, |x, y| {
                 sum += y;
                 moment += x * y;
-            }
+            });
             if sum > 0.0 {
                 Some(moment / sum)
             } else {

@@ -304,6 +304,55 @@ pub(crate) struct PlPlan {
     pub implication: TNorm,
 }
 
+impl PlPlan {
+    /// The aggregated membership at x from the stored lines (only the sets covering x's
+    /// segment are looked at). At a segment boundary both neighbours count, which gives a
+    /// vertical edge its top value, as the membership functions themselves do.
+    pub(crate) fn value(&self, degrees: &[f64], x: f64) -> f64 {
+        let segs = &self.segments;
+        let (first, last) = match (segs.first(), segs.last()) {
+            (Some(f), Some(l)) => (f, l),
+            _ => return 0.0,
+        };
+        if x < first.x0 || x > last.x1 {
+            return 0.0;
+        }
+        // Last segment starting at or before x.
+        let k = segs.partition_point(|s| s.x0 <= x).saturating_sub(1);
+        let mut v = self.segment_value(&segs[k], degrees, x);
+        if k > 0 && x == segs[k].x0 {
+            v = v.max(self.segment_value(&segs[k - 1], degrees, x));
+        }
+        v
+    }
+
+    #[inline]
+    pub(crate) fn segment_value(&self, seg: &PlSegment, degrees: &[f64], x: f64) -> f64 {
+        let clip = self.implication == TNorm::Minimum;
+        let mut v = 0.0f64;
+        let first = seg.first as usize;
+        for p in &self.pieces[first..first + seg.count as usize] {
+            let a = degrees[p.term as usize];
+            if a > 0.0 {
+                let l = p.slope * x + p.intercept;
+                let g = if clip {
+                    if l < a {
+                        l
+                    } else {
+                        a
+                    }
+                } else {
+                    a * l
+                };
+                if g > v {
+                    v = g;
+                }
+            }
+        }
+        v
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct PlSegment {
     pub x0: f64,
@@ -800,6 +849,9 @@ impl Engine {
     pub(crate) fn aggregated(&self, scratch: &Scratch, o: usize, x: f64) -> f64 {
         let var = &self.spec.outputs[o];
         let plan = &self.plans[o];
+        if let Some(pl) = &plan.piecewise {
+            return pl.value(self.term_degrees(scratch, o), x);
+        }
         if let Some(imp) = plan.per_term {
             let degrees = self.term_degrees(scratch, o);
             let mut acc = 0.0f64;
