@@ -361,6 +361,16 @@ impl Anchor {
         Anchor { x0, s0, c0 }
     }
 
+    /// The anchor itself if `x` is near it, else a fresh exact anchor at `x` (stored).
+    /// Anchors are only ever set from libm values, so errors do not accumulate.
+    #[inline]
+    pub fn near_or_new(a: &mut Anchor, x: f64) -> Anchor {
+        if (x - a.x0).abs() >= 0.02 {
+            *a = Anchor::new(x);
+        }
+        *a
+    }
+
     #[inline]
     pub fn at(&self, x: f64) -> (f64, f64) {
         let d = x - self.x0;

@@ -115,6 +115,8 @@ pub struct Data {
     pub wind_force: f64,
     /// ψ̇ (rad/s) at the end of the last step.
     pub slip_rate: f64,
+    /// Exact sin/cos of θ1, θ5 and φ at nearby angles, so most steps need no libm call.
+    anchors: [Anchor; 3],
     pub counters: Counters,
     plan_hint: usize,
     rng: ChaCha8Rng,
@@ -267,6 +269,11 @@ impl Model {
             friction_torque: 0.0,
             wind_force: 0.0,
             slip_rate: 0.0,
+            anchors: [
+                Anchor::new(forearm.angle),
+                Anchor::new(rear.angle),
+                Anchor::new(phi),
+            ],
             counters: Counters::default(),
             plan_hint: hint,
             rng: stream(self.seed, 3),
@@ -279,6 +286,29 @@ impl Model {
         d.friction_torque = need;
         d.wind_force = self.wind.force(0.0);
         d
+    }
+
+    /// Joints with their sin/cos from the anchors (reset to exact values when far).
+    #[inline]
+    fn joints_anchored(
+        &self,
+        seg: &ServoSegment,
+        t: f64,
+        hint: &mut usize,
+        a: &mut [Anchor; 3],
+    ) -> Joints {
+        let f = seg.at(t);
+        let r = self.rear_plan.eval(t, hint);
+        let a1 = Anchor::near_or_new(&mut a[0], f.angle);
+        let a5 = Anchor::near_or_new(&mut a[1], r.angle);
+        Joints::near(f, r, &a1, &a5)
+    }
+
+    /// [`Model::needed_torque`] with the tilt's sin/cos from an anchor.
+    #[inline]
+    fn needed_torque_with(&self, j: &Joints, t: f64, psi: f64, span: Span, tilt: &Anchor) -> f64 {
+        let (ext, inertia, _) = self.torques(j, t, psi, span, tilt);
+        self.coeffs.forearm_frame_momentum_rate(j, inertia) - ext
     }
 
     #[inline]
@@ -331,7 +361,9 @@ impl Model {
         span: Span,
     ) -> (f64, f64) {
         let j0 = self.joints(seg, t, hint);
-        self.rk4_from(&j0, seg, t, dt, psi, l, dir, hint, span).0
+        let mut a = Anchor::new(psi + j0.forearm.angle);
+        self.rk4_from(&j0, seg, t, dt, psi, l, dir, hint, span, &mut a)
+            .0
     }
 
     /// Everything at one stage time that does not depend on the swing state (ψ, L).
@@ -379,11 +411,12 @@ impl Model {
         dir: f64,
         hint: &mut usize,
         span: Span,
+        tilt_anchor: &mut Anchor,
     ) -> ((f64, f64), Joints) {
         // Trigonometry of the stages from the step start (see dynamics::Anchor).
         let a1 = Anchor::known(j0.forearm.angle, j0.sin1, j0.cos1);
         let a5 = Anchor::known(j0.rear.angle, j0.sin5, j0.cos5);
-        let tilt = Anchor::new(psi + j0.forearm.angle);
+        let tilt = Anchor::near_or_new(tilt_anchor, psi + j0.forearm.angle);
         let tm = t + 0.5 * dt;
         let t1 = t + dt;
         let x0 = self.stage_inputs(*j0, t, span);
@@ -443,8 +476,10 @@ impl Model {
             match d.contact {
                 Contact::Stick => {
                     d.counters.stick_steps += 1;
-                    let j1 = self.joints(seg, t_end, &mut hint);
-                    let need = self.needed_torque(&j1, t_end, d.forearm_angle, span);
+                    let j1 = self.joints_anchored(seg, t_end, &mut hint, &mut d.anchors);
+                    let tilt =
+                        Anchor::near_or_new(&mut d.anchors[2], d.forearm_angle + j1.forearm.angle);
+                    let need = self.needed_torque_with(&j1, t_end, d.forearm_angle, span, &tilt);
                     if need.abs() <= self.static_limit(t_end) || out_of_budget {
                         d.momentum = self.held_momentum(&j1);
                         d.friction_torque = need;
@@ -482,7 +517,7 @@ impl Model {
                     t = tb;
                 }
                 Contact::Slip(s) => {
-                    let j0 = self.joints(seg, t, &mut hint);
+                    let j0 = self.joints_anchored(seg, t, &mut hint, &mut d.anchors);
                     let v0 = self.slip_rate(&j0, d.forearm_angle, d.momentum);
                     let mut dir = s as f64;
                     // (ψ̇ set to zero at an event is zero only to rounding: ignore that.)
@@ -502,6 +537,7 @@ impl Model {
                         dir,
                         &mut hint,
                         span,
+                        &mut d.anchors[2],
                     );
                     // j1: the joints at t_end, from the RK4 step.
                     let v1 = self.slip_rate(&j1, psi1, l1);
@@ -688,9 +724,9 @@ impl Model {
     fn observe_inner(&self, d: &Data) -> (Observation, JointState, f64) {
         let mut hint = d.plan_hint;
         let rear = self.rear_plan.eval(d.time, &mut hint);
-        let (s1, c1) = sincos(d.forearm_pitch);
+        let (s1, c1) = d.anchors[0].at(d.forearm_pitch);
         let phi = d.forearm_angle + d.forearm_pitch;
-        let (s, c) = sincos(phi);
+        let (s, c) = d.anchors[2].at(phi);
         let (bx, by) = self.coeffs.box_shape_from(s1, c1);
         let offset = -(c * bx - s * by);
         let l8 = self.coeffs.line_to_box(s1, c1);
