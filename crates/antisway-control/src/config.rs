@@ -85,12 +85,18 @@ pub struct ControllerConfig {
 }
 
 impl ControllerConfig {
-    /// The kind with every section at its (paper) defaults.
+    /// The kind with every section at its defaults: the paper's for the paper's kinds, and
+    /// for `feedforward-fuzzy-pid` the shipped `controllers/feedforward_fuzzy_pid.toml`
+    /// (its derivative filter is slower, T_f = [`FEEDFORWARD_DERIVATIVE_FILTER_TIME`]).
     pub fn of_kind(kind: ControllerKind) -> Self {
+        let mut pid = PidConfig::default();
+        if kind == ControllerKind::FeedforwardFuzzyPid {
+            pid.derivative_filter_time = FEEDFORWARD_DERIVATIVE_FILTER_TIME;
+        }
         ControllerConfig {
             kind,
             label: None,
-            pid: PidConfig::default(),
+            pid,
             fuzzy: FuzzyConfig::default(),
             feedforward: FeedforwardConfig::default(),
             adrc: AdrcConfig::default(),
@@ -262,8 +268,13 @@ impl FuzzyConfig {
     }
 }
 
+/// T_f (s) of the feedforward controller's fuzzy-PID derivative filter, as shipped: with a
+/// noisy angle sensor the paper-like 0.01 s lets the schedule's ec (and Kd up to 0.05)
+/// turn noise into motion (the noise check of `antisway reproduce`).
+pub const FEEDFORWARD_DERIVATIVE_FILTER_TIME: f64 = 0.05;
+
 /// ω_o (rad/s) of the feedforward controller's disturbance observer, as shipped.
-pub const DEFAULT_OBSERVER_BANDWIDTH: f64 = 200.0;
+pub const DEFAULT_OBSERVER_BANDWIDTH: f64 = 100.0;
 
 /// `[feedforward]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -114,3 +114,14 @@ fn shipped_controller_files_parse_and_build() {
     }
     assert!(n >= 5, "{n} files");
 }
+
+/// `--controller feedforward-fuzzy-pid` (of_kind) is the shipped file.
+#[test]
+fn feedforward_defaults_equal_the_shipped_file() {
+    let text = include_str!("../../../controllers/feedforward_fuzzy_pid.toml");
+    let mut file: ControllerConfig = toml::from_str(text).unwrap();
+    file.label = None;
+    let mut dflt = ControllerConfig::of_kind(ControllerKind::FeedforwardFuzzyPid);
+    dflt.fuzzy.nonnegative_gains = Some(true);
+    assert_eq!(file, dflt);
+}
