@@ -265,8 +265,10 @@ pub struct BoardReport {
     pub answer_latency: TimingSummary,
     /// Frames handed to the fault injector.
     pub frames_offered: u64,
-    /// Frames put on the wire.
+    /// Frames handed to the transport.
     pub frames_sent: u64,
+    /// Of those, dropped by the transport because its output buffer was full.
+    pub tx_buffer_full: u64,
     /// Telemetry frames among the offered.
     pub telemetry_offered: u64,
     /// Frames dropped on purpose.
@@ -743,6 +745,7 @@ pub fn run(
         std::thread::sleep(Duration::from_millis(1));
     }
     let mut report = b.report;
+    report.tx_buffer_full = b.transport.tx_dropped();
     report.board_time_s = plant.time();
     report.rx = RxCounts::from_stats(b.decoder.stats(), b.commands);
     report.final_mode = Some(b.mode);

@@ -148,8 +148,10 @@ pub struct HostReport {
     pub cycles: u64,
     /// Session time at the end (s).
     pub host_time_s: f64,
-    /// Frames sent.
+    /// Frames handed to the transport.
     pub frames_sent: u64,
+    /// Of those, dropped by the transport because its output buffer was full.
+    pub tx_buffer_full: u64,
     /// Telemetry frames accepted.
     pub telemetry_accepted: u64,
     /// Telemetry refused for non-finite or impossible values.
@@ -279,6 +281,7 @@ pub fn run(
         cycles: 0,
         host_time_s: 0.0,
         frames_sent: 0,
+        tx_buffer_full: 0,
         telemetry_accepted: 0,
         telemetry_out_of_range: 0,
         controller_steps: 0,
@@ -629,6 +632,7 @@ pub fn run(
     link.safe_stop()?;
     report.outcome = outcome;
     report.frames_sent = link.sent;
+    report.tx_buffer_full = link.transport.tx_dropped();
     report.rx = RxCounts::from_stats(decoder.stats(), seqs);
     report.loop_period = TimingSummary::from_seconds(&periods);
     let nominal = 1.0 / config.rate_hz;

@@ -45,6 +45,10 @@ pub trait Transport: Send {
     fn has_peer(&self) -> bool {
         true
     }
+    /// Frames dropped because the output buffer was full.
+    fn tx_dropped(&self) -> u64 {
+        0
+    }
     /// Says what this is, for logs ("serial /dev/ttyUSB0 @ 115200", "udp 127.0.0.1:5000").
     fn describe(&self) -> String;
 }
@@ -168,6 +172,10 @@ impl Transport for SerialTransport {
                 source: e,
             }),
         }
+    }
+
+    fn tx_dropped(&self) -> u64 {
+        self.tx_dropped
     }
 
     fn describe(&self) -> String {
