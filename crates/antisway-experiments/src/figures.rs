@@ -336,13 +336,14 @@ fn fuzzy_figures(
         put(c.into(), &format!("fig5_inputs_{}", ["e", "ec"][i]))?;
     }
     let names = ["ΔKp", "ΔKi", "ΔKd"];
+    let units = ["rad/s per mm", "rad/s per mm·s", "rad/s per mm/s"];
     for (k, v) in engine.outputs().iter().enumerate().take(3) {
         let mut c = LineChart::new(
             format!(
                 "Fig. 6 analogue: output membership functions of {}",
                 names[k]
             ),
-            format!("{} (gain units)", names[k]),
+            format!("{} ({})", names[k], units[k]),
             "membership μ",
         );
         c.series = term_series(&v.terms, v.minimum, v.maximum);
@@ -378,7 +379,7 @@ fn fuzzy_figures(
                 ),
                 x_label: "e (mm)".into(),
                 y_label: "ec (mm/s)".into(),
-                z_label: names[k].into(),
+                z_label: format!("{} ({})", names[k], units[k]),
                 x: xs.clone(),
                 y: ys.clone(),
                 z: zk,
