@@ -276,22 +276,33 @@ pub fn noise_check(
         let none_peak = rep
             .find_kind(case, ControllerKind::None)
             .map_or(f64::INFINITY, |r| r.summary.peak_offset_mm);
-        for r in rep.runs.iter().filter(|r| {
-            r.case == *case
-                && r.controller.kind != ControllerKind::None
-                && r.summary.peak_offset_mm < 0.2 * none_peak
-        }) {
-            let mut ctl = build_controller(&r.controller, &model, base_dir)?;
-            let out = run(&model, &mut ctl, false);
-            rows.push(NoiseRow {
-                study: case.study.name(),
-                wind: case.wind.name(),
-                controller: r.label().to_string(),
-                noise_std_deg: NOISE_STD_DEG,
-                latency_s: NOISE_LATENCY_S,
-                peak_offset_mm: out.summary.peak_offset_mm,
-                std_offset_mm: out.summary.std_offset_mm,
-            });
+        let stable: Vec<&RunRecord> = rep
+            .runs
+            .iter()
+            .filter(|r| {
+                r.case == *case
+                    && r.controller.kind != ControllerKind::None
+                    && r.summary.peak_offset_mm < 0.2 * none_peak
+            })
+            .collect();
+        let out: Vec<Result<NoiseRow, ExperimentError>> = stable
+            .par_iter()
+            .map(|r| {
+                let mut ctl = build_controller(&r.controller, &model, base_dir)?;
+                let out = run(&model, &mut ctl, false);
+                Ok(NoiseRow {
+                    study: case.study.name(),
+                    wind: case.wind.name(),
+                    controller: r.label().to_string(),
+                    noise_std_deg: NOISE_STD_DEG,
+                    latency_s: NOISE_LATENCY_S,
+                    peak_offset_mm: out.summary.peak_offset_mm,
+                    std_offset_mm: out.summary.std_offset_mm,
+                })
+            })
+            .collect();
+        for row in out {
+            rows.push(row?);
         }
     }
     Ok(rows)
