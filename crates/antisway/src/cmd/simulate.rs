@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use antisway_control::{build, BuildParts, ControllerConfig, ControllerKind};
+use antisway_control::{ControllerConfig, ControllerKind};
 use antisway_model::Robot;
 use antisway_sim::scenario::WindSide;
 use antisway_sim::{builtin, rear_trajectory_from_csv, Model, RunResult, Scenario};
@@ -115,14 +115,15 @@ pub fn controller_config(s: &Scenario, kind: Option<&str>) -> anyhow::Result<Con
     toml::from_str(&text).context("scenario [controller]")
 }
 
-pub fn simulate(model: &Model, cfg: &ControllerConfig) -> anyhow::Result<RunResult> {
-    let mut ctl = build(
-        cfg,
-        model.joint_limits(),
-        model.control_period,
-        BuildParts::default(),
-    )
-    .with_context(|| format!("building controller `{}`", cfg.kind.name()))?;
+/// Runs the crossing with the controller `cfg` describes (built for the model's robot,
+/// limits and rate; a `fuzzy.file` is read relative to `base_dir`).
+pub fn simulate(
+    model: &Model,
+    cfg: &ControllerConfig,
+    base_dir: &Path,
+) -> anyhow::Result<RunResult> {
+    let mut ctl = antisway_experiments::controllers::build_controller(cfg, model, base_dir)
+        .with_context(|| format!("building controller `{}`", cfg.kind.name()))?;
     Ok(antisway_sim::run(model, &mut ctl, true))
 }
 
@@ -225,7 +226,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     apply_wind_override(&mut s, args.wind.as_deref())?;
     let cfg = controller_config(&s, args.controller.as_deref())?;
     let model = build_model(&s, base.as_deref(), args.trajectory.as_deref())?;
-    let r = simulate(&model, &cfg)?;
+    let r = simulate(&model, &cfg, base.as_deref().unwrap_or(Path::new(".")))?;
     write_run(&args.out, &s, &cfg, &r)?;
     let title = format!(
         "{} — controller {}",
