@@ -19,10 +19,7 @@ enum Sub {
     /// every output, one row per input row.
     Eval(EvalArgs),
     /// Convert between MATLAB .fis and fuzzylite .fll (by file extension).
-    Convert {
-        input: PathBuf,
-        output: PathBuf,
-    },
+    Convert { input: PathBuf, output: PathBuf },
     /// Membership-function figures (paper Figs. 5–6) and control surfaces (Fig. 7), PNG + SVG.
     Plot {
         file: PathBuf,
@@ -72,12 +69,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// Reads a .fis or .fll file (chosen by extension).
 pub fn load(path: &Path) -> anyhow::Result<Engine> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
     let engine = match ext {
         "fis" => fis::from_str(&text),
         "fll" => fll::from_str(&text),
-        _ => bail!("{}: unknown extension `.{ext}`; expected .fis (MATLAB) or .fll (fuzzylite)", path.display()),
+        _ => bail!(
+            "{}: unknown extension `.{ext}`; expected .fis (MATLAB) or .fll (fuzzylite)",
+            path.display()
+        ),
     };
     engine.with_context(|| format!("{}", path.display()))
 }
@@ -110,8 +111,12 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
     };
     let mut engine = engine.with_policies(oor, nrf);
     let mut text = String::new();
-    std::io::stdin().read_to_string(&mut text).context("reading CSV from stdin")?;
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
+    std::io::stdin()
+        .read_to_string(&mut text)
+        .context("reading CSV from stdin")?;
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
     let header = reader.headers().context("reading the CSV header")?.clone();
     // Column of each input.
     let mut columns = Vec::with_capacity(engine.inputs().len());
@@ -122,7 +127,12 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
                 "the CSV header `{}` has no column `{}`; it must name every input: {}",
                 header.iter().collect::<Vec<_>>().join(","),
                 v.name,
-                engine.inputs().iter().map(|v| v.name.as_str()).collect::<Vec<_>>().join(",")
+                engine
+                    .inputs()
+                    .iter()
+                    .map(|v| v.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(",")
             ),
         }
     }
@@ -168,7 +178,11 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
                             inputs[k],
                             v.minimum,
                             v.maximum,
-                            if oor == OutOfRange::Clamp { "clamped" } else { "evaluated as given" }
+                            if oor == OutOfRange::Clamp {
+                                "clamped"
+                            } else {
+                                "evaluated as given"
+                            }
                         );
                     }
                 }
@@ -180,7 +194,11 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
                 eprintln!("warning: row {row}: no rule fired for some outputs; used the no-rule-fired policy");
             }
         }
-        let cells: Vec<String> = inputs.iter().chain(outputs.iter()).map(|&v| number(v)).collect();
+        let cells: Vec<String> = inputs
+            .iter()
+            .chain(outputs.iter())
+            .map(|&v| number(v))
+            .collect();
         writeln!(out, "{}", cells.join(","))?;
     }
     out.flush()?;
@@ -208,7 +226,10 @@ fn convert(input: &Path, output: &Path) -> anyhow::Result<()> {
     let text = match ext {
         "fis" => fis::to_string(&engine),
         "fll" => fll::to_string(&engine),
-        _ => bail!("{}: unknown extension `.{ext}`; expected .fis or .fll", output.display()),
+        _ => bail!(
+            "{}: unknown extension `.{ext}`; expected .fis or .fll",
+            output.display()
+        ),
     }
     .with_context(|| format!("converting {} to {}", input.display(), output.display()))?;
     std::fs::write(output, text).with_context(|| format!("writing {}", output.display()))?;
@@ -239,15 +260,36 @@ fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
     let engine = load(file)?;
     let mut written = Vec::new();
     for (kind, vars) in [
-        ("input", engine.inputs().iter().map(|v| (&v.name, v.minimum, v.maximum, &v.terms)).collect::<Vec<_>>()),
-        ("output", engine.outputs().iter().map(|v| (&v.name, v.minimum, v.maximum, &v.terms)).collect()),
+        (
+            "input",
+            engine
+                .inputs()
+                .iter()
+                .map(|v| (&v.name, v.minimum, v.maximum, &v.terms))
+                .collect::<Vec<_>>(),
+        ),
+        (
+            "output",
+            engine
+                .outputs()
+                .iter()
+                .map(|v| (&v.name, v.minimum, v.maximum, &v.terms))
+                .collect(),
+        ),
     ] {
         for (name, lo, hi, terms) in vars {
-            if terms.iter().any(|t| matches!(t.membership, antisway_fuzzy::Membership::Linear { .. })) {
+            if terms
+                .iter()
+                .any(|t| matches!(t.membership, antisway_fuzzy::Membership::Linear { .. }))
+            {
                 eprintln!("note: {kind} `{name}` has linear (Sugeno) terms; no membership figure");
                 continue;
             }
-            let mut chart = LineChart::new(format!("Membership functions of {kind} {name}"), name.clone(), "membership μ");
+            let mut chart = LineChart::new(
+                format!("Membership functions of {kind} {name}"),
+                name.clone(),
+                "membership μ",
+            );
             chart.series = sample_terms(terms, lo, hi);
             chart.x_range = Some((lo, hi));
             chart.y_range = Some((0.0, 1.05));
@@ -256,8 +298,12 @@ fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
     }
     if engine.inputs().len() == 2 {
         let (ix, iy) = (&engine.inputs()[0], &engine.inputs()[1]);
-        let xs: Vec<f64> = (0..grid).map(|i| ix.minimum + (ix.maximum - ix.minimum) * i as f64 / (grid - 1) as f64).collect();
-        let ys: Vec<f64> = (0..grid).map(|j| iy.minimum + (iy.maximum - iy.minimum) * j as f64 / (grid - 1) as f64).collect();
+        let xs: Vec<f64> = (0..grid)
+            .map(|i| ix.minimum + (ix.maximum - ix.minimum) * i as f64 / (grid - 1) as f64)
+            .collect();
+        let ys: Vec<f64> = (0..grid)
+            .map(|j| iy.minimum + (iy.maximum - iy.minimum) * j as f64 / (grid - 1) as f64)
+            .collect();
         let mut z = vec![vec![vec![0.0; grid]; grid]; engine.outputs().len()];
         let mut scratch = engine.scratch();
         let mut o = vec![0.0; engine.outputs().len()];
@@ -271,7 +317,10 @@ fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
         }
         for (k, v) in engine.outputs().iter().enumerate() {
             let s = Surface {
-                title: format!("Control surface of {} over ({}, {})", v.name, ix.name, iy.name),
+                title: format!(
+                    "Control surface of {} over ({}, {})",
+                    v.name, ix.name, iy.name
+                ),
                 x_label: ix.name.clone(),
                 y_label: iy.name.clone(),
                 z_label: v.name.clone(),
@@ -283,7 +332,10 @@ fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
             written.extend(save(&s.into(), out.join(format!("surface_{}", v.name)))?);
         }
     } else {
-        eprintln!("note: control surfaces need exactly 2 inputs; this system has {}", engine.inputs().len());
+        eprintln!(
+            "note: control surfaces need exactly 2 inputs; this system has {}",
+            engine.inputs().len()
+        );
     }
     for p in written {
         println!("{}", p.display());
@@ -299,8 +351,16 @@ fn compile(file: &Path, grid: usize) -> anyhow::Result<()> {
     for (k, v) in engine.outputs().iter().enumerate() {
         let w = v.maximum - v.minimum;
         let (x, y) = report.worst_at[k];
-        println!("{},{:.3e},{x},{y},{w},{:.3e}", v.name, report.max_abs_error[k], report.max_abs_error[k] / w);
+        println!(
+            "{},{:.3e},{x},{y},{w},{:.3e}",
+            v.name,
+            report.max_abs_error[k],
+            report.max_abs_error[k] / w
+        );
     }
-    eprintln!("{grid}×{grid} grid, checked at {} points (4× finer)", report.points_checked);
+    eprintln!(
+        "{grid}×{grid} grid, checked at {} points (4× finer)",
+        report.points_checked
+    );
     Ok(())
 }
