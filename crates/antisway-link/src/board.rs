@@ -57,6 +57,8 @@ pub struct FaultConfig {
     pub drop_pct: f64,
     /// Chance (0–100 %) that one random bit of a frame is flipped.
     pub corrupt_pct: f64,
+    /// Chance (0–100 %) that one random bit of what the board receives is flipped (per read).
+    pub corrupt_rx_pct: f64,
     /// Extra latency of every frame.
     pub delay: Duration,
     /// Plant time (s) at which the board goes silent for `pause_for`.
@@ -77,6 +79,7 @@ impl Default for FaultConfig {
         FaultConfig {
             drop_pct: 0.0,
             corrupt_pct: 0.0,
+            corrupt_rx_pct: 0.0,
             delay: Duration::ZERO,
             pause_at: None,
             pause_for: Duration::ZERO,
@@ -279,6 +282,8 @@ pub struct BoardReport {
     pub corrupted: u64,
     /// Sequence numbers of the corrupted frames.
     pub corrupted_seqs: Vec<u32>,
+    /// Reads corrupted on receipt (`corrupt_rx_pct`).
+    pub rx_corrupted: u64,
     /// Valid commands accepted.
     pub commands_accepted: u64,
     /// Commands refused for an out-of-range speed.
@@ -380,6 +385,7 @@ struct Board<'a> {
     config: &'a BoardConfig,
     transport: &'a mut dyn Transport,
     sender: Sender,
+    rx_rng: ChaCha8Rng,
     decoder: FrameDecoder,
     commands: SeqTracker,
     mode: BoardMode,
@@ -408,7 +414,18 @@ impl Board<'_> {
             }
             timeout = Duration::ZERO;
             let mut frames = Vec::new();
-            let bytes = self.rx;
+            let mut bytes = self.rx;
+            // A noisy host → board line: one flipped bit in this share of the reads
+            // (a UDP datagram is one frame; on a serial line a read holds one or a few).
+            let (u, bit): (f64, usize) = (
+                self.rx_rng.random(),
+                self.rx_rng.random_range(0..usize::MAX),
+            );
+            if u * 100.0 < self.config.faults.corrupt_rx_pct {
+                let bit = bit % (n * 8);
+                bytes[bit / 8] ^= 1 << (bit % 8);
+                self.report.rx_corrupted += 1;
+            }
             self.decoder.feed(&bytes[..n], |r| frames.push(r));
             for r in frames {
                 self.handle(r, plant_time);
@@ -567,6 +584,8 @@ pub fn run(
             rng: ChaCha8Rng::seed_from_u64(config.faults.seed),
             queue: Default::default(),
         },
+        // Its own stream, so receive faults do not shift the send-fault pattern.
+        rx_rng: ChaCha8Rng::seed_from_u64(config.faults.seed ^ 0x5eed_0f_4ec1),
         decoder: FrameDecoder::new(),
         commands: SeqTracker::default(),
         mode: BoardMode::WaitingForHost,

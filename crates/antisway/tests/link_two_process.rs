@@ -269,6 +269,8 @@ fn one_percent_corruption_none_accepted_run_completes() {
         "10",
         "--corrupt-pct",
         "1",
+        "--corrupt-rx-pct",
+        "1",
         "--seed",
         "11",
         "--summary",
@@ -319,6 +321,18 @@ fn one_percent_corruption_none_accepted_run_completes() {
     );
     assert_eq!(hs["outcome"]["kind"], "completed");
     assert_eq!(hs["telemetry_out_of_range"], 0);
+    // The other direction: commands corrupted on the board's receive side. Each one's
+    // sequence number never got accepted (a gap), none was acted on.
+    let rx_corrupted = bs["rx_corrupted"].as_u64().unwrap();
+    assert!(rx_corrupted >= 3, "1 % of ~760 commands: {rx_corrupted}");
+    assert!(bs["rx"]["bad_frames"].as_u64().unwrap() >= 1);
+    let gaps = bs["rx"]["lost"].as_u64().unwrap();
+    assert!(
+        gaps + 1 >= rx_corrupted,
+        "{gaps} command gaps for {rx_corrupted} corrupted"
+    );
+    assert_eq!(bs["commands_rejected"], 0);
+    assert_eq!(bs["watchdog_trips"].as_array().unwrap().len(), 0);
 }
 
 #[test]

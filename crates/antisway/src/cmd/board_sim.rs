@@ -62,6 +62,9 @@ pub struct Args {
     /// Fault: flip one random bit in this percentage of the frames sent.
     #[arg(long, default_value_t = 0.0)]
     pub corrupt_pct: f64,
+    /// Fault: flip one random bit in this percentage of what the board receives.
+    #[arg(long, default_value_t = 0.0)]
+    pub corrupt_rx_pct: f64,
     /// Fault: delay every frame sent by this much (ms).
     #[arg(long, default_value_t = 0.0)]
     pub delay_ms: f64,
@@ -185,6 +188,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let faults = FaultConfig {
         drop_pct: args.drop_pct,
         corrupt_pct: args.corrupt_pct,
+        corrupt_rx_pct: args.corrupt_rx_pct,
         delay: ms(args.delay_ms, "delay-ms")?,
         pause_at: args.pause_at,
         pause_for: ms(args.pause_ms.unwrap_or(0.0), "pause-ms")?,
