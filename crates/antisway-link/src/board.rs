@@ -585,7 +585,7 @@ pub fn run(
             queue: Default::default(),
         },
         // Its own stream, so receive faults do not shift the send-fault pattern.
-        rx_rng: ChaCha8Rng::seed_from_u64(config.faults.seed ^ 0x5eed_0f_4ec1),
+        rx_rng: ChaCha8Rng::seed_from_u64(config.faults.seed ^ 0x005e_ed0f_4ec1),
         decoder: FrameDecoder::new(),
         commands: SeqTracker::default(),
         mode: BoardMode::WaitingForHost,
