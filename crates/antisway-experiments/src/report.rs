@@ -319,7 +319,8 @@ pub fn write_csv(r: &RunRecord, path: &Path, every: usize) -> Result<(), Experim
     w.flush().map_err(io_err(path))
 }
 
-/// Writes runs/*.csv and summary.json into `dir`; returns the summary path.
+/// Writes runs/*.csv, summary.json (the list of runs) and claims.json into `dir`; returns
+/// the summary path.
 pub fn write_data(
     rep: &Reproduction,
     dir: &Path,
@@ -335,21 +336,10 @@ pub fn write_data(
             .collect()
     };
     written?;
-    #[derive(Serialize)]
-    struct Out<'a> {
-        command: &'a str,
-        runs: Vec<RunSummary>,
-        claims: Vec<Claim>,
-    }
-    let out = Out {
-        command: "antisway reproduce",
-        runs: summaries(rep, true),
-        claims: claims(rep),
-    };
+    // summary.json is the list of runs (the format); the claims go beside it.
     let path = dir.join("summary.json");
-    let text =
-        serde_json::to_string_pretty(&out).map_err(|e| ExperimentError::Invalid(e.to_string()))?;
-    std::fs::write(&path, text).map_err(io_err(&path))?;
+    write_json(&summaries(rep, true), &path)?;
+    write_json(&claims(rep), &dir.join("claims.json"))?;
     Ok(path)
 }
 
@@ -643,4 +633,10 @@ pub fn write_all(
     let path = dir.join("report.md");
     std::fs::write(&path, md).map_err(io_err(&path))?;
     Ok(path)
+}
+
+fn write_json<T: Serialize>(value: &T, path: &Path) -> Result<(), ExperimentError> {
+    let text =
+        serde_json::to_string_pretty(value).map_err(|e| ExperimentError::Invalid(e.to_string()))?;
+    std::fs::write(path, text).map_err(io_err(path))
 }

@@ -99,7 +99,7 @@ fn outputs_are_written_with_the_named_fields() {
     .unwrap();
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    let runs = summary["runs"].as_array().unwrap();
+    let runs = summary.as_array().unwrap();
     assert_eq!(runs.len(), 6);
     for r in runs {
         for f in [
@@ -122,6 +122,9 @@ fn outputs_are_written_with_the_named_fields() {
         // 41.05 s at 1 kHz, every 10th sample: 4106 rows.
         assert_eq!(lines.count(), 4106);
     }
+    let claims: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("claims.json")).unwrap()).unwrap();
+    assert!(claims.as_array().is_some_and(|c| !c.is_empty()));
     let report = std::fs::read_to_string(md).unwrap();
     assert!(report.contains("| study | wind | controller |"));
     assert!(report.contains("## Simulation study"));
@@ -186,4 +189,20 @@ fn feedforward_peak_is_at_most_a_quarter_of_fuzzy_pids() {
             );
         }
     }
+}
+
+/// The printed rule tables let the scheduled gains go negative (the reason the fuzzy PID
+/// as printed can run away); the classic ΔKd table as well.
+#[test]
+fn scheduled_gains_can_go_negative_on_the_printed_tables() {
+    use antisway_experiments::reproduce::scheduled_gain_range;
+    use antisway_fuzzy::paper::{fuzzy_pid, DkdTable};
+    let base = [0.3, 0.072, 0.0005];
+    let (lo, hi) = scheduled_gain_range(&fuzzy_pid(DkdTable::AsPrinted), base);
+    assert!(lo[0] < 0.0 && lo[2] < 0.0, "{lo:?}");
+    assert!(hi[0] > 0.6 && hi[2] > 0.04, "{hi:?}");
+    // Table 4 as printed is Table 2, so ΔKd spans exactly a tenth of ΔKp's span.
+    assert!(((hi[2] - lo[2]) - 0.1 * (hi[0] - lo[0])).abs() < 1e-9);
+    let (lo_c, _) = scheduled_gain_range(&fuzzy_pid(DkdTable::Classic), base);
+    assert!(lo_c[2] < 0.0);
 }

@@ -62,7 +62,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )
     .with_context(|| format!("writing {}", args.out.display()))?;
     println!(
-        "\n{} runs in {:.2} s; wrote {} (and summary.json, runs/*.csv{}) in {:.2} s total",
+        "\n{} runs in {:.2} s; wrote {} (and summary.json, claims.json, runs/*.csv{}) in {:.2} s total",
         rep.runs.len(),
         elapsed,
         path.display(),
