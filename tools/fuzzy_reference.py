@@ -167,6 +167,7 @@ def main():
     rows, _ = skfuzzy_control(stem, pts, 100001)
     write(f"{stem}.skfuzzy_controlsystem100001.csv", header, rows, written)
     write(f"{stem}.numpy_matlab_rule101.csv", header, matlab_rule(stem, pts), written)
+    export()
     print("versions: python", sys.version.split()[0], "numpy", np.__version__, "pyfuzzylite", fl.__version__,
           "scikit-fuzzy", fuzz.__version__)
 
@@ -213,8 +214,20 @@ def timing(repeats=300):
         print(f"{k}: {cpu * 1e6:.0f} µs CPU, {wall * 1e6:.0f} µs wall per evaluation")
 
 
+def export():
+    """pyfuzzylite's own FllExporter writing the controller it read (with Centroid 100): checks
+    that antisway reads what fuzzylite writes (tests/files.rs)."""
+    eng = load_fll("paper_fuzzy_pid", 100)
+    path = os.path.join(DATA, "paper_fuzzy_pid.pyfuzzylite_export.fll")
+    with open(path, "w") as f:
+        f.write(fl.FllExporter().to_string(eng))
+    print("wrote", path)
+
+
 if __name__ == "__main__":
     if len(sys.argv) > 1 and sys.argv[1] == "--timing":
         timing()
+    elif len(sys.argv) > 1 and sys.argv[1] == "--export":
+        export()
     else:
         main()

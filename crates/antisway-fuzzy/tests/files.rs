@@ -108,3 +108,31 @@ fn fll_errors_name_the_line() {
     let err = fll::from_str(&bad).unwrap_err();
     assert!(err.to_string().contains("no term `XX`"), "{err}");
 }
+
+/// A file written by pyfuzzylite's own FllExporter (tools/fuzzy_reference.py --export) reads
+/// back as the same controller; fuzzylite rounds numbers to 3 decimals (σ = 4.247), so the
+/// outputs agree with the built-in controller only to about 1e-4.
+#[test]
+fn reads_what_fuzzylite_writes() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/paper_fuzzy_pid.pyfuzzylite_export.fll"
+    ))
+    .unwrap();
+    let theirs = fll::from_str(&text).unwrap();
+    assert_eq!(theirs.rule_blocks()[0].rules.len(), 49);
+    assert_eq!(
+        theirs.outputs()[0].defuzzifier,
+        antisway_fuzzy::Defuzzifier::Centroid(antisway_fuzzy::Sampling::Midpoints(100))
+    );
+    let ours = fuzzy_pid(DkdTable::AsPrinted)
+        .with_sampling(antisway_fuzzy::Sampling::Midpoints(100))
+        .unwrap();
+    let (a, b) = (probe(&theirs), probe(&ours));
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(worst > 0.0 && worst < 1e-3, "worst {worst}");
+}
