@@ -16,7 +16,7 @@ pub enum RobotError {
         allowed: &'static str,
     },
     /// Two fields are in the wrong order (a limit pair, or a centroid beyond its link).
-    #[error("{field} = {value} must be {relation} {other_field} = {other_value}")]
+    #[error("{field} = {value:.6} must be {relation} {other_field} = {other_value:.6}")]
     Order {
         field: &'static str,
         value: f64,

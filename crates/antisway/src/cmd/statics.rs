@@ -59,7 +59,7 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true, conflicts_with = "wind_force")]
     wind_speed: Option<f64>,
     /// Air density ρ for --wind-speed (kg/m³).
-    #[arg(long, default_value_t = antisway_model::PAPER_AIR_DENSITY)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = antisway_model::PAPER_AIR_DENSITY)]
     air_density: f64,
     /// Height of the wind's point of action below the box centre (m).
     #[arg(long, allow_hyphen_values = true, default_value_t = 0.0)]
@@ -120,6 +120,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     finite("--wind-lever", a.wind_lever)?;
     finite("--friction-torque", a.friction_torque)?;
     finite("--initial-guess", a.initial_guess)?;
+    let guess = a.initial_guess.to_radians();
+    if guess < robot.forearm_pitch_min || guess > robot.forearm_pitch_max {
+        bail!(
+            "--initial-guess = {}° is outside the forearm's joint limits [{:.3}°, {:.3}°]; \
+             give a starting θ1 within them (robot fields forearm_pitch_min_deg/forearm_pitch_max_deg)",
+            a.initial_guess,
+            robot.forearm_pitch_min.to_degrees(),
+            robot.forearm_pitch_max.to_degrees()
+        );
+    }
     let winds: Vec<f64> = match a.wind_speed {
         Some(v) => {
             finite("--wind-speed", v)?;
