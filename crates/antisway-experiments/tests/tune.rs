@@ -34,3 +34,27 @@ fn bad_bracket_is_reported() {
     .to_string();
     assert!(e.contains("raise the bracket"), "{e}");
 }
+
+/// Nelder–Mead never returns worse than its start, and what it returns is a controller file
+/// that parses back to the same gains.
+#[test]
+fn optimisation_improves_or_keeps_the_start_and_round_trips() {
+    use antisway_experiments::cases::PAPER_CASES;
+    use antisway_experiments::tune::{optimise, OptimiseOptions};
+    let r = optimise(&OptimiseOptions {
+        cases: vec![PAPER_CASES[1]],
+        max_iters: 3,
+        ..Default::default()
+    })
+    .unwrap();
+    assert!(
+        r.cost_mm <= r.start_cost_mm,
+        "{} > {}",
+        r.cost_mm,
+        r.start_cost_mm
+    );
+    assert!(r.evaluations >= 4);
+    let text = toml::to_string(&r.config).unwrap();
+    let back: antisway_control::config::ControllerConfig = toml::from_str(&text).unwrap();
+    assert_eq!((back.pid.kp, back.pid.ki, back.pid.kd), (r.kp, r.ki, r.kd));
+}
