@@ -1,6 +1,7 @@
 //! The engine: variables, rules, policies and the allocation-free evaluation.
 
 use crate::defuzz::{self, Defuzzifier, Sampling};
+use crate::math;
 use crate::norm::{SNorm, TNorm};
 use crate::term::{Membership, Term};
 use alloc::boxed::Box;
@@ -400,6 +401,8 @@ pub struct Engine {
     /// The commonest shape (every rule `a and b` under the minimum, weight 1, at most four
     /// consequents, all outputs aggregated per term): a tight loop.
     min_pairs: Option<Vec<MinPair>>,
+    /// Per input: evenly spaced Gaussians of one σ, evaluated with 3 `exp` instead of n.
+    gauss_families: Vec<Option<GaussFamily>>,
     scratch_sizes: [usize; 3],
     scratch: Scratch,
 }
@@ -566,6 +569,11 @@ impl Engine {
         let min_pairs = program
             .as_ref()
             .and_then(|p| MinPair::build(&spec, p, &plans));
+        let gauss_families = spec
+            .inputs
+            .iter()
+            .map(|v| GaussFamily::detect(&v.terms))
+            .collect();
         let scratch = Scratch {
             inputs: vec![0.0; spec.inputs.len()],
             memberships: vec![0.0; n_memberships],
@@ -579,6 +587,7 @@ impl Engine {
             consequent_offsets,
             program,
             min_pairs,
+            gauss_families,
             plans,
             scratch_sizes: [n_memberships, n_consequents, n_output_terms],
             scratch,
@@ -698,8 +707,14 @@ impl Engine {
             }
             scratch.inputs[i] = x;
             let off = self.input_offsets[i];
-            for (k, t) in v.terms.iter().enumerate() {
-                scratch.memberships[off + k] = t.membership.eval(x);
+            let mu = &mut scratch.memberships[off..off + v.terms.len()];
+            match &self.gauss_families[i] {
+                Some(g) => g.fill(x, mu),
+                None => {
+                    for (m, t) in mu.iter_mut().zip(&v.terms) {
+                        *m = t.membership.eval(x);
+                    }
+                }
             }
         }
         // Fire the rules and collect per-term degrees where the aggregation allows it.
@@ -956,6 +971,80 @@ impl RuleProgram {
             }
         }
         Some(p)
+    }
+}
+
+/// Gaussians with one σ and means m0 + k·h. With d = x − m_k the neighbour ratios are
+/// μ_{k+1}/μ_k = exp((d·h − h²/2)/σ²) and μ_{k−1}/μ_k = exp((−d·h − h²/2)/σ²), and each ratio
+/// changes by the constant exp(−h²/σ²) per step; starting from the nearest centre and walking
+/// outwards keeps every factor ≤ 1 (no overflow), at a few ulps of extra rounding.
+#[derive(Clone, Debug, PartialEq)]
+struct GaussFamily {
+    m0: f64,
+    h: f64,
+    inv_two_var: f64,
+    step: f64,
+    n: usize,
+}
+
+impl GaussFamily {
+    fn detect(terms: &[Term]) -> Option<GaussFamily> {
+        let mut params = terms.iter().map(|t| match t.membership {
+            Membership::Gaussian { mean, sigma } => Some((mean, sigma)),
+            _ => None,
+        });
+        let (m0, sigma) = params.next()??;
+        let (m1, _) = match terms.get(1)?.membership {
+            Membership::Gaussian { mean, sigma } => (mean, sigma),
+            _ => return None,
+        };
+        let h = m1 - m0;
+        let n = terms.len();
+        if n < 3 || h <= 0.0 || h * h / (2.0 * sigma * sigma) > 30.0 {
+            return None;
+        }
+        let tol = 1e-12 * h.abs().max(m0.abs()).max(1.0);
+        for (k, t) in terms.iter().enumerate() {
+            match t.membership {
+                Membership::Gaussian { mean, sigma: s }
+                    if s == sigma && (mean - (m0 + k as f64 * h)).abs() <= tol => {}
+                _ => return None,
+            }
+        }
+        let inv_two_var = 1.0 / (2.0 * sigma * sigma);
+        Some(GaussFamily {
+            m0,
+            h,
+            inv_two_var,
+            step: math::exp(-2.0 * h * h * inv_two_var),
+            n,
+        })
+    }
+
+    #[inline]
+    fn fill(&self, x: f64, mu: &mut [f64]) {
+        let n = self.n;
+        let fj = libm::round((x - self.m0) / self.h);
+        let j = if fj <= 0.0 {
+            0
+        } else if fj >= (n - 1) as f64 {
+            n - 1
+        } else {
+            fj as usize
+        };
+        let d = x - (self.m0 + j as f64 * self.h);
+        let hh = 0.5 * self.h * self.h;
+        mu[j] = math::exp(-d * d * self.inv_two_var);
+        let mut r = math::exp(2.0 * (d * self.h - hh) * self.inv_two_var);
+        for k in j..n - 1 {
+            mu[k + 1] = mu[k] * r;
+            r *= self.step;
+        }
+        let mut l = math::exp(2.0 * (-d * self.h - hh) * self.inv_two_var);
+        for k in (1..=j).rev() {
+            mu[k - 1] = mu[k] * l;
+            l *= self.step;
+        }
     }
 }
 

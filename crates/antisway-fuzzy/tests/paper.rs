@@ -89,3 +89,42 @@ fn out_of_range_is_clamped_and_reported() {
     assert!(er.eval(&[45.0, 0.0]).is_err());
     assert!(e.eval(&[f64::NAN, 0.0]).is_err());
 }
+
+/// Evenly spaced Gaussians are evaluated by a ratio recurrence (3 `exp` per input); the same
+/// sets written as Gaussian2 with equal flanks take the direct path. They must agree, also far
+/// outside the ranges (policy Evaluate).
+#[test]
+fn gaussian_recurrence_matches_direct_evaluation() {
+    use antisway_fuzzy::{Engine, Membership, NoRuleFired, OutOfRange};
+    let fast =
+        fuzzy_pid(DkdTable::Classic).with_policies(OutOfRange::Evaluate, NoRuleFired::MidRange);
+    let mut spec = fast.spec().clone();
+    for v in &mut spec.inputs {
+        for t in &mut v.terms {
+            if let Membership::Gaussian { mean, sigma } = t.membership {
+                t.membership = Membership::Gaussian2 {
+                    mean_left: mean,
+                    sigma_left: sigma,
+                    mean_right: mean,
+                    sigma_right: sigma,
+                };
+            }
+        }
+    }
+    let direct = Engine::new(spec).unwrap();
+    let mut worst = 0.0f64;
+    for i in 0..=40 {
+        for j in 0..=40 {
+            let x = [
+                -60.0 + 3.0 * i as f64 + 0.123,
+                -30.0 + 1.5 * j as f64 - 0.071,
+            ];
+            let (a, _) = fast.eval(&x).unwrap();
+            let (b, _) = direct.eval(&x).unwrap();
+            for k in 0..3 {
+                worst = worst.max((a[k] - b[k]).abs());
+            }
+        }
+    }
+    assert!(worst < 1e-12, "worst {worst}");
+}
