@@ -233,6 +233,11 @@ impl Trajectory {
         }
     }
 
+    /// First and last knot (s).
+    pub fn time_span(&self) -> (f64, f64) {
+        (self.knots[0], *self.knots.last().unwrap())
+    }
+
     /// Largest and smallest value (sampled at 1000 points per segment).
     pub fn range(&self) -> (f64, f64) {
         let mut lo = f64::INFINITY;

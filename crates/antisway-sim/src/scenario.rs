@@ -313,6 +313,9 @@ impl Default for IntegrationSection {
     }
 }
 
+/// More control periods than this is surely a mistake (80 bytes each in a trace).
+pub const MAX_PERIODS: f64 = 1e8;
+
 fn check(field: &str, v: f64, ok: bool, what: &str) -> Result<(), SimError> {
     if !v.is_finite() || !ok {
         return Err(SimError::invalid(field, format!("{what}, got {v}")));
@@ -483,10 +486,20 @@ impl Scenario {
         rear_trajectory: Option<Trajectory>,
     ) -> Result<Model, SimError> {
         let robot = self.robot(base)?;
-        let rear_plan = match rear_trajectory {
-            Some(t) => t,
-            None => self.rear_plan()?,
+        let (rear_plan, what) = match rear_trajectory {
+            Some(t) => (t, "plan.trajectory"),
+            None => (self.rear_plan()?, "plan.rear_pitch_peak"),
         };
+        let (lo, hi) = rear_plan.range();
+        if lo < robot.rear_pitch_min - 1e-12 || hi > robot.rear_pitch_max + 1e-12 {
+            return Err(SimError::invalid(
+                what,
+                format!(
+                    "θ5 reaches {lo:.4}…{hi:.4} rad, outside the robot's rear-pitch range {:.4}…{:.4} rad",
+                    robot.rear_pitch_min, robot.rear_pitch_max
+                ),
+            ));
+        }
         check(
             "plan.forearm_pitch",
             self.plan.forearm_pitch,
@@ -506,6 +519,15 @@ impl Scenario {
         positive("duration", self.duration)?;
         let periods_f = self.duration / period;
         let periods = periods_f.round();
+        if periods > MAX_PERIODS {
+            return Err(SimError::invalid(
+                "duration",
+                format!(
+                    "{} s at {} Hz is {periods:.3e} control periods; at most {MAX_PERIODS:.0e} are allowed",
+                    self.duration, ig.control_rate
+                ),
+            ));
+        }
         if (periods_f - periods).abs() > 1e-6 * periods.max(1.0) {
             return Err(SimError::invalid(
                 "duration",
@@ -672,7 +694,10 @@ impl Scenario {
             "servo.max_angle",
             sv.max_angle,
             sv.max_angle > sv.min_angle,
-            "must be finite and above servo.min_angle",
+            &format!(
+                "must be finite and above servo.min_angle = {}",
+                sv.min_angle
+            ),
         )?;
         if !(sv.min_angle..=sv.max_angle).contains(&self.plan.forearm_pitch) {
             return Err(SimError::invalid(

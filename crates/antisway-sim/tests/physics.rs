@@ -305,3 +305,21 @@ fn calibrated_builtin_scenarios_reproduce_the_paper_peaks_within_2_percent() {
         );
     }
 }
+
+#[test]
+fn plans_outside_the_rear_joint_range_and_absurd_durations_are_refused() {
+    let mut s = paper_like();
+    s.plan.rear_pitch_peak = 3.0;
+    let e = s.build().unwrap_err().to_string();
+    assert!(
+        e.contains("plan.rear_pitch_peak") && e.contains("rear-pitch range"),
+        "{e}"
+    );
+    let mut s = paper_like();
+    s.duration = 1e12;
+    assert!(s
+        .build()
+        .unwrap_err()
+        .to_string()
+        .contains("control periods"));
+}

@@ -21,7 +21,7 @@ pub struct Args {
     #[arg(long, default_value = "scenarios")]
     pub scenarios: PathBuf,
     /// Damping ratio ζ of the swing mode to set (the paper's PID gains need 0.2–0.25).
-    #[arg(long, default_value_t = 0.22)]
+    #[arg(long, default_value_t = 0.22, allow_hyphen_values = true)]
     pub zeta: f64,
     /// Print the fit without rewriting the files.
     #[arg(long)]
@@ -98,7 +98,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for f in FILES {
         let p = args.scenarios.join(format!("{f}.toml"));
         let t = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
-        sc.push(Scenario::from_toml_str(&t).with_context(|| format!("in {}", p.display()))?);
+        let parsed = Scenario::from_toml_str(&t).with_context(|| format!("in {}", p.display()))?;
+        // Validate each file up front so an error names it.
+        parsed
+            .build()
+            .with_context(|| format!("in {}", p.display()))?;
+        sc.push(parsed);
         texts.push((p, t));
     }
     let mut arr: [Scenario; 5] = sc

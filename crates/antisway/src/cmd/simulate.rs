@@ -30,15 +30,22 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-/// Reads a scenario from a file or the built-in set.
+/// Reads a scenario from a file or the built-in set; also returns the file's directory
+/// (for resolving the files it names), None for a built-in scenario.
 pub fn load_scenario(arg: Option<&str>) -> anyhow::Result<(Scenario, Option<PathBuf>)> {
+    let (s, file) = load_scenario_file(arg)?;
+    Ok((s, file.and_then(|p| p.parent().map(Path::to_path_buf))))
+}
+
+/// As [`load_scenario`], returning the file's own path.
+pub fn load_scenario_file(arg: Option<&str>) -> anyhow::Result<(Scenario, Option<PathBuf>)> {
     let name = arg.unwrap_or("paper-calm");
     let path = Path::new(name);
     if path.exists() {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         let s = Scenario::from_toml_str(&text).with_context(|| format!("in {}", path.display()))?;
-        return Ok((s, path.parent().map(Path::to_path_buf)));
+        return Ok((s, Some(path.to_path_buf())));
     }
     match builtin::scenario_text(name) {
         Some(t) => Ok((
@@ -112,7 +119,7 @@ pub fn controller_config(s: &Scenario, kind: Option<&str>) -> anyhow::Result<Con
         return Ok(ControllerConfig::of_kind(ControllerKind::None));
     }
     let text = toml::to_string(&s.controller)?;
-    toml::from_str(&text).context("scenario [controller]")
+    toml::from_str(&text).map_err(|e| anyhow::anyhow!("scenario [controller]: {}", e.message()))
 }
 
 /// Runs the crossing with the controller `cfg` describes (built for the model's robot,
@@ -222,10 +229,31 @@ pub fn plot_run(dir: &Path, title: &str, r: &RunResult) -> anyhow::Result<()> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (mut s, base) = load_scenario(args.scenario.as_deref())?;
+    let (mut s, file) = load_scenario_file(args.scenario.as_deref())?;
+    let label = match &file {
+        Some(f) => f.display().to_string(),
+        None => format!(
+            "built-in scenario {}",
+            args.scenario.as_deref().unwrap_or("paper-calm")
+        ),
+    };
+    let base = file
+        .as_ref()
+        .and_then(|p| p.parent().map(Path::to_path_buf));
     apply_wind_override(&mut s, args.wind.as_deref())?;
-    let cfg = controller_config(&s, args.controller.as_deref())?;
-    let model = build_model(&s, base.as_deref(), args.trajectory.as_deref())?;
+    let cfg =
+        controller_config(&s, args.controller.as_deref()).with_context(|| format!("in {label}"))?;
+    let model = build_model(&s, base.as_deref(), args.trajectory.as_deref())
+        .with_context(|| format!("in {label}"))?;
+    if args.trajectory.is_some() || s.plan.trajectory.is_some() {
+        let (t0, t1) = model.rear_plan.time_span();
+        if t0 > 0.0 || t1 < model.duration() {
+            println!(
+                "note: the trajectory covers {t0} … {t1} s of 0 … {:.3} s; θ5 is held at its first / last value outside",
+                model.duration()
+            );
+        }
+    }
     let r = simulate(&model, &cfg, base.as_deref().unwrap_or(Path::new(".")))?;
     write_run(&args.out, &s, &cfg, &r)?;
     let title = format!(
