@@ -323,3 +323,36 @@ fn plans_outside_the_rear_joint_range_and_absurd_durations_are_refused() {
         .to_string()
         .contains("control periods"));
 }
+
+#[test]
+fn sensor_chain_delays_biases_and_quantises_beta() {
+    // A crossing driven through the step API, once with an ideal sensor and once with a
+    // 5-period latency, a bias and a coarse resolution.
+    let ideal = paper_like().build().unwrap();
+    let mut s = paper_like();
+    s.sensor.latency = 0.005;
+    s.sensor.bias = 1e-3;
+    s.sensor.quantisation = 1e-4;
+    let real = s.build().unwrap();
+    let (mut a, mut b) = (ideal.make_data(), real.make_data());
+    let mut ideal_offsets = vec![];
+    let mut worst: f64 = 0.0;
+    for k in 0..30_000 {
+        let ma = ideal.measure(&mut a);
+        let mb = real.measure(&mut b);
+        ideal_offsets.push(ma.body_offset);
+        assert_eq!(ma.body_offset, ideal.observe(&a).body_offset);
+        if k >= 5 {
+            // β five periods ago, biased and rounded, turned into δ by the upper computer.
+            let beta_then = (ideal_offsets[k - 5] / 0.78).asin() + 1e-3;
+            let q = 1e-4 * (beta_then / 1e-4).round();
+            worst = worst.max((mb.body_offset - 0.78 * q.sin()).abs());
+        }
+        ideal.step(&mut a, 0.0);
+        real.step(&mut b, 0.0);
+    }
+    // l8 = 0.78 m exactly at θ1 = 0 (the forearm is held).
+    assert!(worst < 1e-12, "{worst}");
+    // The plant itself does not see the sensor.
+    assert_eq!(ideal.observe(&a).body_offset, real.observe(&b).body_offset);
+}
