@@ -37,6 +37,12 @@ pub enum SweepError {
         controller: String,
         message: String,
     },
+    #[error("sample {sample}: the sampled scenario cannot be simulated: {message} (sampled {values}); bound the spec's distributions so they cannot draw such values (e.g. `min = 0.0` on a normal)")]
+    Scenario {
+        sample: u64,
+        message: String,
+        values: String,
+    },
     #[error("{path}: {source}")]
     Io {
         path: PathBuf,

@@ -73,11 +73,18 @@ pub fn prepare_samples<E: Evaluate>(
         samples
             .par_iter()
             .map(|s| {
-                evaluator.prepare(s).map_err(|message| SweepError::Run {
-                    sample: s.index,
-                    controller: "(scenario)".into(),
-                    message,
-                })
+                evaluator
+                    .prepare(s)
+                    .map_err(|message| SweepError::Scenario {
+                        sample: s.index,
+                        message,
+                        values: s
+                            .values
+                            .iter()
+                            .map(|(n, v)| format!("{n} = {}", crate::record::format_value(v)))
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                    })
             })
             .collect::<Result<Vec<E::Scenario>, SweepError>>()
     })?
@@ -186,6 +193,14 @@ pub fn sweep_to_dir<E: Evaluate>(
     out: &Path,
 ) -> Result<SweepResult, SweepError> {
     let range = shard.range(spec.samples);
+    if shard.count > 1 {
+        // Check every sample of the sweep, not only this shard's, so that a bad draw stops all
+        // shards at their start rather than one of them hours into a cluster run.
+        for chunk in (0..spec.samples).collect::<Vec<u64>>().chunks(4096) {
+            let all = draw_samples(spec, spec.seed, chunk[0]..chunk[chunk.len() - 1] + 1);
+            prepare_samples(evaluator, &all, options.jobs)?;
+        }
+    }
     let samples = draw_samples(spec, spec.seed, range.clone());
     let records = run_samples(spec, evaluator, controllers, &samples, options)?;
     std::fs::create_dir_all(out).map_err(|e| SweepError::io(out, e))?;

@@ -32,6 +32,12 @@ impl Evaluate for ToyModel {
     }
 
     fn prepare(&self, s: &Sample) -> Result<Sample, String> {
+        let friction = s.number("static_friction_torque")?.unwrap_or(1.0);
+        if friction < 0.0 {
+            return Err(format!(
+                "static_friction_torque must be ≥ 0 N·m, got {friction}"
+            ));
+        }
         Ok(s.clone())
     }
 

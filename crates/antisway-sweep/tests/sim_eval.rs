@@ -159,14 +159,22 @@ fn a_compiled_fuzzy_surface_stays_close_to_the_exact_engine() {
     let e = evaluator();
     let exact = SimController::of_kind(ControllerKind::FuzzyPid);
     let mut tabulated = exact.clone();
-    let err = tabulated.compile_surface(101).unwrap().expect("fuzzy-pid has a schedule");
+    let err = tabulated
+        .compile_surface(101)
+        .unwrap()
+        .expect("fuzzy-pid has a schedule");
     assert_eq!(err.len(), 3);
     assert!(err.iter().all(|x| *x > 0.0 && *x < 0.05), "{err:?}");
-    let prepared = e.prepare(&sample(&[("wind_side", Value::Text("tail".into()))])).unwrap();
+    let prepared = e
+        .prepare(&sample(&[("wind_side", Value::Text("tail".into()))]))
+        .unwrap();
     let a = e.evaluate(&prepared, &exact).unwrap();
     let b = e.evaluate(&prepared, &tabulated).unwrap();
     assert_ne!(a, b, "the tabulated schedule really is used");
-    assert!((a.peak_offset - b.peak_offset).abs() < 1e-5 + 0.02 * a.peak_offset, "{a:?} vs {b:?}");
+    assert!(
+        (a.peak_offset - b.peak_offset).abs() < 1e-5 + 0.02 * a.peak_offset,
+        "{a:?} vs {b:?}"
+    );
     // Controllers without a schedule are left alone.
     let mut pid = SimController::of_kind(ControllerKind::Pid);
     assert_eq!(pid.compile_surface(101).unwrap(), None);

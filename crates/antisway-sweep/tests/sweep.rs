@@ -305,7 +305,7 @@ fn merge_refuses_incomplete_or_mismatched_shards() {
 }
 
 #[test]
-fn a_failing_run_names_its_sample_and_controller() {
+fn a_bad_draw_names_its_sample_and_stops_every_shard() {
     // A friction torque drawn negative is refused by the model, and the sweep says where.
     let text = SPEC
         .replace(", min = 0.0", "")
@@ -315,19 +315,41 @@ fn a_failing_run_names_its_sample_and_controller() {
         jobs: Some(1),
         progress: false,
     };
-    let e = sweep_to_dir(
-        &text,
-        &spec,
-        &ToyModel,
-        &controllers(),
-        Shard::WHOLE,
-        opts,
-        &tmp("fail"),
-    )
-    .expect_err("some friction draw is negative")
-    .to_string();
+    let run = |shard: Shard, dir: &str| {
+        sweep_to_dir(
+            &text,
+            &spec,
+            &ToyModel,
+            &controllers(),
+            shard,
+            opts,
+            &tmp(dir),
+        )
+        .expect_err("some friction draw is negative")
+        .to_string()
+    };
+    let e = run(Shard::WHOLE, "fail");
     assert!(
         e.starts_with("sample ") && e.contains("static_friction_torque must be ≥ 0"),
         "{e}"
     );
+    assert!(
+        e.contains("sampled ") && e.contains("min = 0.0"),
+        "names the draw and the fix: {e}"
+    );
+    // A shard checks all samples, so even the shard without the bad draw refuses to start.
+    let bad: u64 = e
+        .split_whitespace()
+        .nth(1)
+        .unwrap()
+        .trim_end_matches(':')
+        .parse()
+        .unwrap();
+    let other = if bad < 20 {
+        Shard { index: 2, count: 2 }
+    } else {
+        Shard { index: 1, count: 2 }
+    };
+    let e2 = run(other, "fail2");
+    assert!(e2.contains("static_friction_torque must be ≥ 0"), "{e2}");
 }
