@@ -38,12 +38,84 @@ pub struct RunSummary {
     pub csv: Option<String>,
 }
 
+/// Whether a claim was found to hold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ClaimStatus {
+    /// Computed in every case it speaks of, and true in each.
+    Holds,
+    /// False in at least one computed case.
+    Fails,
+    /// Not computable in some (or all) of its cases and false in none: no verdict.
+    NotChecked,
+}
+
+impl ClaimStatus {
+    /// How the terminal and report.md show it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ClaimStatus::Holds => "holds",
+            ClaimStatus::Fails => "fails",
+            ClaimStatus::NotChecked => "not checked",
+        }
+    }
+}
+
 /// A claim of the paper (or of ours), checked on this plant.
 #[derive(Clone, Debug, Serialize)]
 pub struct Claim {
     pub claim: String,
-    pub holds: bool,
+    pub status: ClaimStatus,
+    /// The computed cases, `; `-separated.
     pub detail: String,
+    /// Why some cases could not be computed (empty when all were).
+    pub unchecked: String,
+}
+
+impl Claim {
+    /// Judges `claim` over `cases`: each is `(case name, Some((passed, text)))` when it could
+    /// be computed, `(case name, None)` when not (`missing` says why). It holds only when
+    /// there is at least one case and every case was computed and passed — never vacuously.
+    fn judge(claim: String, cases: Vec<(String, Option<(bool, String)>)>, missing: &str) -> Claim {
+        let mut detail = Vec::new();
+        let mut not_computed = Vec::new();
+        let mut failed = false;
+        for (name, outcome) in &cases {
+            match outcome {
+                Some((passed, text)) => {
+                    failed |= !passed;
+                    detail.push(format!("{name}: {text}"));
+                }
+                None => not_computed.push(name.as_str()),
+            }
+        }
+        let status = if failed {
+            ClaimStatus::Fails
+        } else if cases.is_empty() || !not_computed.is_empty() {
+            ClaimStatus::NotChecked
+        } else {
+            ClaimStatus::Holds
+        };
+        let unchecked = if cases.is_empty() {
+            "no cases to check it on".to_string()
+        } else if not_computed.is_empty() {
+            String::new()
+        } else if not_computed.len() == cases.len() {
+            missing.to_string()
+        } else {
+            format!("{missing} (not computed: {})", not_computed.join(", "))
+        };
+        Claim {
+            claim,
+            status,
+            detail: detail.join("; "),
+            unchecked,
+        }
+    }
+
+    pub fn holds(&self) -> bool {
+        self.status == ClaimStatus::Holds
+    }
 }
 
 /// File-name-safe form of a label.
@@ -194,53 +266,68 @@ fn labels_of(rep: &Reproduction, kind: ControllerKind) -> Vec<String> {
         .collect()
 }
 
+fn case_name(case: &Case) -> String {
+    format!("{} {}", case.study.name(), case.wind.name())
+}
+
 /// The paper's claims and ours, checked on the runs.
 pub fn claims(rep: &Reproduction) -> Vec<Claim> {
     let mut out = Vec::new();
     let pid = labels_of(rep, ControllerKind::Pid);
     let fuzzy = labels_of(rep, ControllerKind::FuzzyPid);
     let ff = labels_of(rep, ControllerKind::FeedforwardFuzzyPid);
-    let Some(pid) = pid.first() else { return out };
-    for f in &fuzzy {
-        let mut holds = true;
-        let mut detail = Vec::new();
-        for case in &rep.cases {
-            if let (Some(p), Some(q)) = (peak(rep, case, pid), peak(rep, case, f)) {
-                holds &= q < p;
-                detail.push(format!(
-                    "{} {}: {q:.3} vs {p:.3} mm ({:+.1} %)",
-                    case.study.name(),
-                    case.wind.name(),
-                    100.0 * (q / p - 1.0)
-                ));
-            }
+    if let Some(pid) = pid.first() {
+        for f in &fuzzy {
+            let cases = rep
+                .cases
+                .iter()
+                .map(|case| {
+                    let outcome = peak(rep, case, pid).zip(peak(rep, case, f)).map(|(p, q)| {
+                        (
+                            q < p,
+                            format!("{q:.3} vs {p:.3} mm ({:+.1} %)", 100.0 * (q / p - 1.0)),
+                        )
+                    });
+                    (case_name(case), outcome)
+                })
+                .collect();
+            out.push(Claim::judge(
+                format!(
+                    "`{f}` has a lower peak |δ| than `{pid}` in every case (paper: −19 % to −39 %)"
+                ),
+                cases,
+                "a run is missing",
+            ));
         }
-        out.push(Claim {
-            claim: format!(
-                "`{f}` has a lower peak |δ| than `{pid}` in every case (paper: −19 % to −39 %)"
-            ),
-            holds,
-            detail: detail.join("; "),
-        });
     }
-    for c in core::iter::once(pid).chain(fuzzy.iter()) {
-        let mut holds = true;
-        let mut detail = Vec::new();
-        for case in &rep.cases {
-            if let Some(r) = rep.find(case, c).and_then(|r| r.reduction_pct) {
-                holds &= r > 95.0;
-                detail.push(format!(
-                    "{} {}: {r:.2} %",
-                    case.study.name(),
-                    case.wind.name()
-                ));
-            }
-        }
-        out.push(Claim {
-            claim: format!("`{c}` cuts the uncontrolled peak by more than 95 % in every case (paper: 95.7–99.6 %)"),
-            holds,
-            detail: detail.join("; "),
-        });
+    // The reduction needs the uncontrolled run of the same case as its baseline.
+    let has_none = rep
+        .controllers
+        .iter()
+        .any(|c| c.kind == ControllerKind::None);
+    let missing_baseline = if has_none {
+        "a run is missing"
+    } else {
+        "no `none` controller in the set, so there is no uncontrolled peak to reduce \
+         (add controllers/none.toml)"
+    };
+    for c in pid.iter().take(1).chain(fuzzy.iter()) {
+        let cases = rep
+            .cases
+            .iter()
+            .map(|case| {
+                let outcome = rep
+                    .find(case, c)
+                    .and_then(|r| r.reduction_pct)
+                    .map(|r| (r > 95.0, format!("{r:.2} %")));
+                (case_name(case), outcome)
+            })
+            .collect();
+        out.push(Claim::judge(
+            format!("`{c}` cuts the uncontrolled peak by more than 95 % in every case (paper: 95.7–99.6 %)"),
+            cases,
+            missing_baseline,
+        ));
     }
     let windy: Vec<&Case> = rep
         .cases
@@ -249,26 +336,23 @@ pub fn claims(rep: &Reproduction) -> Vec<Claim> {
         .collect();
     for o in &ff {
         for f in &fuzzy {
-            let mut holds = true;
-            let mut detail = Vec::new();
-            for case in &windy {
-                if let (Some(a), Some(b)) = (peak(rep, case, o), peak(rep, case, f)) {
-                    holds &= a <= 0.25 * b;
-                    detail.push(format!(
-                        "{} {}: {a:.3} vs {b:.3} mm (ratio {:.3})",
-                        case.study.name(),
-                        case.wind.name(),
-                        a / b
-                    ));
-                }
-            }
-            out.push(Claim {
-                claim: format!(
-                    "`{o}` peak |δ| ≤ ¼ of `{f}`'s in the tailwind and prototype-like cases"
-                ),
-                holds,
-                detail: detail.join("; "),
-            });
+            let cases = windy
+                .iter()
+                .map(|case| {
+                    let outcome = peak(rep, case, o).zip(peak(rep, case, f)).map(|(a, b)| {
+                        (
+                            a <= 0.25 * b,
+                            format!("{a:.3} vs {b:.3} mm (ratio {:.3})", a / b),
+                        )
+                    });
+                    (case_name(case), outcome)
+                })
+                .collect();
+            out.push(Claim::judge(
+                format!("`{o}` peak |δ| ≤ ¼ of `{f}`'s in the tailwind and prototype-like cases"),
+                cases,
+                "a run is missing",
+            ));
         }
     }
     out
@@ -388,11 +472,17 @@ fn study_paragraph(rep: &Reproduction, study: Study, x: &ReportExtras) -> String
             ));
         }
     }
-    let _ = write!(
-        p,
-        "Without control the calibrated plant peaks at {}. ",
-        none.join(", ")
-    );
+    if none.is_empty() {
+        p.push_str(
+            "No `none` controller was run, so there is no uncontrolled peak to compare with. ",
+        );
+    } else {
+        let _ = write!(
+            p,
+            "Without control the calibrated plant peaks at {}. ",
+            none.join(", ")
+        );
+    }
     for c in &cases {
         let pid = find_label(rep, c, ControllerKind::Pid, None);
         let fz = find_label(rep, c, ControllerKind::FuzzyPid, Some(false));
@@ -504,13 +594,14 @@ pub fn report_markdown(rep: &Reproduction, x: &ReportExtras) -> String {
     m.push_str(&table_markdown(rep));
     m.push_str("\n## The claims, checked\n\n");
     for c in claims(rep) {
-        let _ = writeln!(
-            m,
-            "- **{}** — {}: {}",
-            if c.holds { "holds" } else { "fails" },
-            c.claim,
-            c.detail
-        );
+        let _ = write!(m, "- **{}** — {}", c.status.name(), c.claim);
+        if !c.detail.is_empty() {
+            let _ = write!(m, ": {}", c.detail);
+        }
+        if !c.unchecked.is_empty() {
+            let _ = write!(m, " — not checked: {}", c.unchecked);
+        }
+        m.push('\n');
     }
     m.push_str("\n## Simulation study (paper section 5.2)\n\n");
     m.push_str(&study_paragraph(rep, Study::Simulation, x));
@@ -639,4 +730,39 @@ fn write_json<T: Serialize>(value: &T, path: &Path) -> Result<(), ExperimentErro
     let text =
         serde_json::to_string_pretty(value).map_err(|e| ExperimentError::Invalid(e.to_string()))?;
     std::fs::write(path, text).map_err(io_err(path))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn case(name: &str, outcome: Option<bool>) -> (String, Option<(bool, String)>) {
+        (name.into(), outcome.map(|p| (p, format!("{p}"))))
+    }
+
+    #[test]
+    fn a_claim_holds_only_when_every_case_was_computed_and_passed() {
+        let judge = |cases| Claim::judge("c".into(), cases, "why").status;
+        assert_eq!(judge(vec![]), ClaimStatus::NotChecked);
+        assert_eq!(judge(vec![case("a", None)]), ClaimStatus::NotChecked);
+        assert_eq!(
+            judge(vec![case("a", Some(true)), case("b", None)]),
+            ClaimStatus::NotChecked
+        );
+        assert_eq!(
+            judge(vec![case("a", Some(false)), case("b", None)]),
+            ClaimStatus::Fails
+        );
+        assert_eq!(
+            judge(vec![case("a", Some(true)), case("b", Some(true))]),
+            ClaimStatus::Holds
+        );
+        let c = Claim::judge(
+            "c".into(),
+            vec![case("a", Some(true)), case("b", None)],
+            "why",
+        );
+        assert_eq!(c.detail, "a: true");
+        assert_eq!(c.unchecked, "why (not computed: b)");
+    }
 }

@@ -206,3 +206,44 @@ fn scheduled_gains_can_go_negative_on_the_printed_tables() {
     let (lo_c, _) = scheduled_gain_range(&fuzzy_pid(DkdTable::Classic), base);
     assert!(lo_c[2] < 0.0);
 }
+
+/// Without a `none` controller no reduction can be computed, so the "> 95 %" claim has no
+/// verdict — it used to say "holds" with an empty detail while every run of this diverging
+/// PID (kp < 0) ran away; with the baseline it fails.
+#[test]
+fn reduction_claim_without_a_baseline_is_not_checked_and_a_diverging_pid_fails_it() {
+    use antisway_experiments::report::ClaimStatus;
+    let mut bad = ControllerConfig::of_kind(ControllerKind::Pid);
+    bad.pid.kp = -0.3;
+    let cases = vec![PAPER_CASES[1]];
+    let study = |controllers| {
+        reproduce(&ReproduceOptions {
+            controllers,
+            cases: cases.clone(),
+            record: false,
+            ..Default::default()
+        })
+        .unwrap()
+    };
+    let reduction = |rep: &antisway_experiments::Reproduction| {
+        report::claims(rep)
+            .into_iter()
+            .find(|c| c.claim.contains("cuts the uncontrolled peak"))
+            .unwrap()
+    };
+    let alone = reduction(&study(vec![bad.clone()]));
+    assert_eq!(alone.status, ClaimStatus::NotChecked, "{alone:?}");
+    assert!(
+        alone.unchecked.contains("no `none` controller"),
+        "{alone:?}"
+    );
+    let with_none = reduction(&study(vec![
+        ControllerConfig::of_kind(ControllerKind::None),
+        bad,
+    ]));
+    assert_eq!(with_none.status, ClaimStatus::Fails, "{with_none:?}");
+    assert!(
+        with_none.detail.starts_with("simulation tail: -"),
+        "{with_none:?}"
+    );
+}

@@ -45,12 +45,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     print!("{}", report::table_text(&rep));
     println!();
     for c in report::claims(&rep) {
-        println!(
-            "[{}] {}\n       {}",
-            if c.holds { "holds" } else { "FAILS" },
-            c.claim,
-            c.detail
-        );
+        let status = match c.status {
+            report::ClaimStatus::Fails => "FAILS".to_string(),
+            s => s.name().to_string(),
+        };
+        println!("[{status}] {}", c.claim);
+        if !c.detail.is_empty() {
+            println!("       {}", c.detail);
+        }
+        if !c.unchecked.is_empty() {
+            println!("       not checked: {}", c.unchecked);
+        }
     }
     let path = report::write_all(
         &rep,
