@@ -1,6 +1,11 @@
 //! Robot description files (TOML): the same names as [`Robot`]'s fields, SI units, except
 //! the joint limits, which are in degrees (`*_deg`) because people write them.
 //!
+//! Besides being finite and positive, every value must be plausible for a robot that
+//! hangs from a power line (see [`Robot::validate`]): lengths at most 100 m, masses at
+//! most 1e5 kg, inertias at most 1e6 kg·m², gravity at most 100 m/s², box wind area at
+//! most 100 m² ([`crate::MAX_LENGTH`] …). Beyond those the model's products overflow to ∞.
+//!
 //! Parsing needs the `std` feature (the `toml` crate); the serde form [`RobotFile`] itself
 //! is `no_std`.
 
@@ -54,6 +59,13 @@ pub struct RobotFile {
     pub box_wind_area: f64,
 }
 
+/// Radians as the file's degrees, rounded to 1e-9° so that −60° does not come back as
+/// −59.99999999999999 from the degree → radian → degree round trip (1e-9° is 2e-11 rad,
+/// far below any joint encoder).
+fn file_degrees(rad: f64) -> f64 {
+    libm::round(rad.to_degrees() * 1e9) / 1e9
+}
+
 fn standard_gravity() -> f64 {
     STANDARD_GRAVITY
 }
@@ -76,10 +88,10 @@ impl From<&Robot> for RobotFile {
             forearm_inertia: r.forearm_inertia,
             rear_arm_inertia: r.rear_arm_inertia,
             gravity: r.gravity,
-            forearm_pitch_min_deg: r.forearm_pitch_min.to_degrees(),
-            forearm_pitch_max_deg: r.forearm_pitch_max.to_degrees(),
-            rear_pitch_min_deg: r.rear_pitch_min.to_degrees(),
-            rear_pitch_max_deg: r.rear_pitch_max.to_degrees(),
+            forearm_pitch_min_deg: file_degrees(r.forearm_pitch_min),
+            forearm_pitch_max_deg: file_degrees(r.forearm_pitch_max),
+            rear_pitch_min_deg: file_degrees(r.rear_pitch_min),
+            rear_pitch_max_deg: file_degrees(r.rear_pitch_max),
             box_wind_area: r.box_wind_area,
         }
     }

@@ -30,26 +30,34 @@ pub enum RobotError {
     DoesNotHang { height: f64 },
 }
 
-fn positive(field: &'static str, value: f64, unit: &'static str) -> Result<(), RobotError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(RobotError::OutOfRange {
-            field,
-            value,
-            allowed: unit,
-        })
-    }
-}
+/// Plausibility ceilings: far beyond any line robot, yet small enough that the model's
+/// sums and products stay finite (a 1e300 m arm would make l8 infinite).
+pub const MAX_LENGTH: f64 = 100.0;
+/// Largest mass of one link (kg).
+pub const MAX_MASS: f64 = 1e5;
+/// Largest moment of inertia of one link (kg·m²).
+pub const MAX_INERTIA: f64 = 1e6;
+/// Largest gravity (m/s²): ten times the Earth's.
+pub const MAX_GRAVITY: f64 = 100.0;
+/// Largest wind area of the box (m²).
+pub const MAX_AREA: f64 = 100.0;
 
-fn non_negative(field: &'static str, value: f64, unit: &'static str) -> Result<(), RobotError> {
-    if value.is_finite() && value >= 0.0 {
+/// `value` finite, above 0 (or at 0 when `zero_allowed`) and at most `max`.
+fn within(
+    field: &'static str,
+    value: f64,
+    zero_allowed: bool,
+    max: f64,
+    allowed: &'static str,
+) -> Result<(), RobotError> {
+    let low_ok = value > 0.0 || (zero_allowed && value == 0.0);
+    if value.is_finite() && low_ok && value <= max {
         Ok(())
     } else {
         Err(RobotError::OutOfRange {
             field,
             value,
-            allowed: unit,
+            allowed,
         })
     }
 }
@@ -88,16 +96,17 @@ fn limits(
 impl Robot {
     /// Checks every field. Angles in the errors are in degrees, as in the robot file.
     pub fn validate(&self) -> Result<(), RobotError> {
-        const LEN: &str = "a positive finite length in metres";
-        const MASS: &str = "a positive finite mass in kg";
-        positive("box_arm_length", self.box_arm_length, LEN)?;
-        positive("rear_arm_centroid", self.rear_arm_centroid, LEN)?;
-        positive("rear_wheel_distance", self.rear_wheel_distance, LEN)?;
-        positive("forearm_length", self.forearm_length, LEN)?;
-        positive(
+        const LEN: &str = "a length in metres within (0, 100] m";
+        const MASS: &str = "a mass within (0, 100000] kg";
+        let length = |f, v| within(f, v, false, MAX_LENGTH, LEN);
+        let mass = |f, v| within(f, v, false, MAX_MASS, MASS);
+        length("box_arm_length", self.box_arm_length)?;
+        length("rear_arm_centroid", self.rear_arm_centroid)?;
+        length("rear_wheel_distance", self.rear_wheel_distance)?;
+        length("forearm_length", self.forearm_length)?;
+        length(
             "forearm_centroid_from_line",
             self.forearm_centroid_from_line,
-            LEN,
         )?;
         if self.forearm_centroid_from_line > self.forearm_length {
             // l2 = l6 − l7 must not be negative: the centroid lies on the forearm.
@@ -109,26 +118,37 @@ impl Robot {
                 other_value: self.forearm_length,
             });
         }
-        positive("line_radius", self.line_radius, LEN)?;
-        positive("box_mass", self.box_mass, MASS)?;
-        positive("forearm_mass", self.forearm_mass, MASS)?;
-        positive("rear_arm_mass", self.rear_arm_mass, MASS)?;
-        positive("rear_wheel_mass", self.rear_wheel_mass, MASS)?;
-        non_negative(
+        length("line_radius", self.line_radius)?;
+        mass("box_mass", self.box_mass)?;
+        mass("forearm_mass", self.forearm_mass)?;
+        mass("rear_arm_mass", self.rear_arm_mass)?;
+        mass("rear_wheel_mass", self.rear_wheel_mass)?;
+        within(
             "forearm_wheel_mass",
             self.forearm_wheel_mass,
-            "a finite mass ≥ 0 kg",
+            true,
+            MAX_MASS,
+            "a mass within [0, 100000] kg",
         )?;
-        const INERTIA: &str = "a finite moment of inertia ≥ 0 kg·m²";
-        non_negative("box_inertia", self.box_inertia, INERTIA)?;
-        non_negative("forearm_inertia", self.forearm_inertia, INERTIA)?;
-        non_negative("rear_arm_inertia", self.rear_arm_inertia, INERTIA)?;
-        positive(
+        const INERTIA: &str = "a moment of inertia within [0, 1000000] kg·m²";
+        let inertia = |f, v| within(f, v, true, MAX_INERTIA, INERTIA);
+        inertia("box_inertia", self.box_inertia)?;
+        inertia("forearm_inertia", self.forearm_inertia)?;
+        inertia("rear_arm_inertia", self.rear_arm_inertia)?;
+        within(
             "gravity",
             self.gravity,
-            "a positive finite acceleration in m/s²",
+            false,
+            MAX_GRAVITY,
+            "an acceleration within (0, 100] m/s²",
         )?;
-        non_negative("box_wind_area", self.box_wind_area, "a finite area ≥ 0 m²")?;
+        within(
+            "box_wind_area",
+            self.box_wind_area,
+            true,
+            MAX_AREA,
+            "an area within [0, 100] m²",
+        )?;
         limits(
             "forearm_pitch_min_deg",
             self.forearm_pitch_min,

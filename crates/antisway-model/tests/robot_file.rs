@@ -98,9 +98,43 @@ fn every_bad_value_names_its_field() {
         .unwrap_err()
         .to_string();
     assert!(
-        msg.contains("box_mass") && msg.contains("positive finite mass in kg"),
+        msg.contains("box_mass") && msg.contains("a mass within (0, 100000] kg"),
         "{msg}"
     );
+}
+
+#[test]
+fn absurd_but_finite_values_are_refused_naming_the_field_and_range() {
+    // Each was "valid" before and printed inf (l8 = ∞ for box_arm_length = 1e300).
+    for (key, value, range) in [
+        ("box_arm_length", "1e300", "(0, 100] m"),
+        ("forearm_length", "101.0", "(0, 100] m"),
+        ("box_mass", "2e5", "(0, 100000] kg"),
+        ("rear_wheel_mass", "1e300", "(0, 100000] kg"),
+        ("box_inertia", "1e7", "[0, 1000000] kg·m²"),
+        ("gravity", "1e300", "(0, 100] m/s²"),
+        ("box_wind_area", "1000.0", "[0, 100] m²"),
+    ] {
+        let msg = Robot::from_toml_str(&with(key, value))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains(key) && msg.contains(range), "{key}: {msg}");
+    }
+    // The ceilings themselves are allowed (the paper robot's values are far below).
+    let at_max = with("box_inertia", "1000000.0");
+    assert!(Robot::from_toml_str(&at_max).is_ok());
+}
+
+#[test]
+fn written_joint_limits_are_round_degrees() {
+    // −60° → rad → deg gives −59.99999999999999 without the writer's rounding.
+    let text = Robot::paper().to_toml_string().unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("forearm_pitch_min_deg"))
+        .unwrap();
+    assert_eq!(line.trim(), "forearm_pitch_min_deg = -60.0", "{text}");
+    assert_eq!(Robot::from_toml_str(&text).unwrap(), Robot::paper());
 }
 
 #[test]
