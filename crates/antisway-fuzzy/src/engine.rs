@@ -241,6 +241,15 @@ pub enum BuildError {
     },
     #[error("output `{output}`: {reason}")]
     BadOutput { output: String, reason: String },
+    #[error("variable `{0}` has no terms; a variable needs at least one (is the file truncated?)")]
+    NoTerms(String),
+    /// Every output would always come from the [`NoRuleFired`] policy: almost surely a
+    /// truncated file, and a controller built from it would silently do nothing.
+    #[error(
+        "the system has no rules, so every output would be the no-rule-fired value; \
+         add rules (is the file truncated?)"
+    )]
+    NoRules,
 }
 
 /// A problem with one evaluation. Outputs may be partly written when this is returned.
@@ -263,6 +272,52 @@ pub enum EvalError {
     NoRuleFired { output: usize },
     #[error("the scratch memory was made by another engine (use this engine's `scratch()`)")]
     ForeignScratch,
+}
+
+impl EvalError {
+    /// The same message with variables named rather than numbered (`input \`e\` = 100 …`
+    /// instead of `input 0 = 100 …`); `engine` must be the one that returned the error.
+    pub fn named<'a>(&'a self, engine: &'a Engine) -> NamedEvalError<'a> {
+        NamedEvalError {
+            error: self,
+            engine,
+        }
+    }
+}
+
+/// [`EvalError`] displayed with the engine's variable names; see [`EvalError::named`].
+pub struct NamedEvalError<'a> {
+    error: &'a EvalError,
+    engine: &'a Engine,
+}
+
+impl core::fmt::Display for NamedEvalError<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let input = |i: usize| self.engine.inputs().get(i).map(|v| v.name.as_str());
+        match *self.error {
+            EvalError::NonFiniteInput { index } => match input(index) {
+                Some(name) => write!(f, "input `{name}` is not a finite number"),
+                None => write!(f, "{}", self.error),
+            },
+            EvalError::InputOutOfRange {
+                index,
+                value,
+                minimum,
+                maximum,
+            } => match input(index) {
+                Some(name) => write!(
+                    f,
+                    "input `{name}` = {value} is outside its range [{minimum}, {maximum}]"
+                ),
+                None => write!(f, "{}", self.error),
+            },
+            EvalError::NoRuleFired { output } => match self.engine.outputs().get(output) {
+                Some(v) => write!(f, "no rule fired for output `{}`", v.name),
+                None => write!(f, "{}", self.error),
+            },
+            _ => write!(f, "{}", self.error),
+        }
+    }
 }
 
 /// What happened in one successful evaluation, beyond the numbers.
@@ -429,11 +484,7 @@ impl Engine {
         };
         let check_terms = |name: &str, terms: &[Term], sugeno_ok: bool| {
             if terms.is_empty() {
-                return Err(BuildError::BadTerm {
-                    variable: name.into(),
-                    term: String::new(),
-                    reason: "a variable needs at least one term".into(),
-                });
+                return Err(BuildError::NoTerms(name.into()));
             }
             for t in terms {
                 t.membership.validate().map_err(|r| BuildError::BadTerm {
@@ -493,6 +544,9 @@ impl Engine {
                     }
                 }
             }
+        }
+        if spec.rule_blocks.iter().all(|b| b.rules.is_empty()) {
+            return Err(BuildError::NoRules);
         }
         if !(spec.activation_threshold >= 0.0 && spec.activation_threshold < 1.0) {
             return Err(BuildError::Empty(

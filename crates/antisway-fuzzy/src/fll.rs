@@ -521,6 +521,7 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
         let (lo, hi) = v
             .range
             .ok_or_else(|| syntax(v.line, format!("input `{}` has no `range:`", v.name)))?;
+        no_terms(&v, "InputVariable")?;
         in_vars.push(InputVariable::new(v.name, lo, hi, v.terms));
     }
     let mut out_vars = Vec::new();
@@ -528,6 +529,7 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
         let (lo, hi) = v
             .range
             .ok_or_else(|| syntax(v.line, format!("output `{}` has no `range:`", v.name)))?;
+        no_terms(&v, "OutputVariable")?;
         let d = v
             .defuzzifier
             .ok_or_else(|| syntax(v.line, format!("output `{}` has no `defuzzifier:`", v.name)))?;
@@ -575,6 +577,20 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
         activation_threshold: 0.0,
     };
     Ok(Engine::new(spec)?)
+}
+
+/// A variable without `term:` lines, reported at its `InputVariable:`/`OutputVariable:` line.
+fn no_terms(v: &VarDraft, key: &str) -> Result<(), FileError> {
+    if v.terms.is_empty() {
+        return Err(syntax(
+            v.line,
+            format!(
+                "{key} `{}` has no `term:` lines; a variable needs at least one (is the file truncated?)",
+                v.name
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn tokens(s: &str) -> Vec<&str> {

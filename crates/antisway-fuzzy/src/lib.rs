@@ -43,8 +43,8 @@ pub mod term;
 
 pub use defuzz::{Defuzzifier, Sampling};
 pub use engine::{
-    Antecedent, BuildError, Consequent, Engine, EngineSpec, EvalError, InputVariable, NoRuleFired,
-    OutOfRange, OutputVariable, Rule, RuleBlock, Scratch, Status,
+    Antecedent, BuildError, Consequent, Engine, EngineSpec, EvalError, InputVariable,
+    NamedEvalError, NoRuleFired, OutOfRange, OutputVariable, Rule, RuleBlock, Scratch, Status,
 };
 pub use norm::{SNorm, TNorm};
 pub use surface::{CompiledSurface, SurfaceError, SurfaceErrorReport};
@@ -59,8 +59,9 @@ pub enum FileError {
         line: usize,
         message: alloc::string::String,
     },
-    /// The file parsed but describes an unusable engine.
-    #[error("{0}")]
+    /// The file parsed but describes an unusable engine. (`transparent`: the message is the
+    /// [`BuildError`]'s, said once — not again as this error's source.)
+    #[error(transparent)]
     Invalid(#[from] BuildError),
     /// The engine uses something the target format cannot express.
     #[error("cannot write {format}: {message}")]

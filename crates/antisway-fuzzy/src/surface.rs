@@ -6,6 +6,15 @@ use crate::engine::{Engine, EvalError, Status};
 use alloc::vec;
 use alloc::vec::Vec;
 
+/// Most grid points per axis [`CompiledSurface::compile`] accepts (as the sweep spec's grids):
+/// finer tables gain nothing, since the error falls only as 1/N (see docs/fuzzy.md).
+pub const MAX_GRID_POINTS: usize = 4001;
+
+/// Most table values (grid points × outputs) [`CompiledSurface::compile`] allocates: 2²⁶
+/// values = 512 MiB, enough for 3 outputs on a 4001 × 4001 grid.
+pub const MAX_TABLE_VALUES: usize = 1 << 26;
+const _: () = assert!(MAX_GRID_POINTS * MAX_GRID_POINTS * 3 <= MAX_TABLE_VALUES);
+
 /// A tabulated two-input engine.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CompiledSurface {
@@ -29,8 +38,27 @@ pub enum SurfaceError {
     NotTwoInputs(usize),
     #[error("a compiled surface needs at least 2 × 2 grid points, got {0} × {1}")]
     GridTooSmall(usize, usize),
+    #[error(
+        "a {nx} × {ny} grid is too large: at most {MAX_GRID_POINTS} points per axis and \
+         {MAX_TABLE_VALUES} table values in all (this engine has {outputs} outputs)"
+    )]
+    GridTooLarge {
+        nx: usize,
+        ny: usize,
+        outputs: usize,
+    },
+    #[error("checking a {nx} × {ny} table {refine}× finer needs more points than fit in a usize")]
+    CheckTooLarge { nx: usize, ny: usize, refine: usize },
     #[error("evaluating the engine on the grid: {0}")]
-    Eval(#[from] EvalError),
+    Eval(EvalError),
+}
+
+// By hand rather than `#[from]`, which would also make the EvalError this error's `source`,
+// and error reporters (anyhow's `{:#}`) would print its message twice.
+impl From<EvalError> for SurfaceError {
+    fn from(e: EvalError) -> Self {
+        SurfaceError::Eval(e)
+    }
 }
 
 /// Largest |surface − engine| per output found by [`CompiledSurface::max_error`].
@@ -44,6 +72,8 @@ pub struct SurfaceErrorReport {
 
 impl CompiledSurface {
     /// Tabulates `engine` on `nx` × `ny` evenly spaced points covering both input ranges.
+    /// Each axis needs 2 to [`MAX_GRID_POINTS`] points, and the table at most
+    /// [`MAX_TABLE_VALUES`] values; anything else is an error before anything is allocated.
     pub fn compile(engine: &Engine, nx: usize, ny: usize) -> Result<Self, SurfaceError> {
         if engine.inputs().len() != 2 {
             return Err(SurfaceError::NotTwoInputs(engine.inputs().len()));
@@ -53,7 +83,15 @@ impl CompiledSurface {
         }
         let (ix, iy) = (&engine.inputs()[0], &engine.inputs()[1]);
         let outputs = engine.outputs().len();
-        let mut values = vec![0.0; nx * ny * outputs];
+        let too_large = SurfaceError::GridTooLarge { nx, ny, outputs };
+        if nx > MAX_GRID_POINTS || ny > MAX_GRID_POINTS {
+            return Err(too_large);
+        }
+        let len = match (nx * ny).checked_mul(outputs) {
+            Some(len) if len <= MAX_TABLE_VALUES => len,
+            _ => return Err(too_large),
+        };
+        let mut values = vec![0.0; len];
         let mut scratch = engine.scratch();
         for j in 0..ny {
             let y = grid(iy.minimum, iy.maximum, ny, j);
@@ -131,7 +169,15 @@ impl CompiledSurface {
         refine: usize,
     ) -> Result<SurfaceErrorReport, SurfaceError> {
         let refine = refine.max(2);
-        let (mx, my) = ((self.nx - 1) * refine + 1, (self.ny - 1) * refine + 1);
+        let (nx, ny) = (self.nx, self.ny);
+        let fine = |n: usize| (n - 1).checked_mul(refine)?.checked_add(1);
+        let (mx, my, points) = match (fine(nx), fine(ny)) {
+            (Some(mx), Some(my)) => match mx.checked_mul(my) {
+                Some(points) => (mx, my, points),
+                None => return Err(SurfaceError::CheckTooLarge { nx, ny, refine }),
+            },
+            _ => return Err(SurfaceError::CheckTooLarge { nx, ny, refine }),
+        };
         let mut worst = vec![0.0f64; self.outputs];
         let mut at = vec![(self.x_min, self.y_min); self.outputs];
         let mut scratch = engine.scratch();
@@ -155,7 +201,7 @@ impl CompiledSurface {
         Ok(SurfaceErrorReport {
             max_abs_error: worst,
             worst_at: at,
-            points_checked: mx * my,
+            points_checked: points,
         })
     }
 }
@@ -165,5 +211,52 @@ fn grid(lo: f64, hi: f64, n: usize, i: usize) -> f64 {
         hi
     } else {
         lo + (hi - lo) * i as f64 / (n - 1) as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::paper::{fuzzy_pid, DkdTable};
+
+    #[test]
+    fn grids_outside_the_bounds_are_errors_not_allocations() {
+        let engine = fuzzy_pid(DkdTable::AsPrinted);
+        assert_eq!(
+            CompiledSurface::compile(&engine, 1, 61),
+            Err(SurfaceError::GridTooSmall(1, 61))
+        );
+        // 5e9 × 5e9 × 3 overflowed the size multiplication before (a panic).
+        for (nx, ny) in [
+            (5_000_000_000, 5_000_000_000),
+            (usize::MAX, usize::MAX),
+            (MAX_GRID_POINTS + 1, 2),
+            (2, 1_000_000),
+        ] {
+            assert_eq!(
+                CompiledSurface::compile(&engine, nx, ny),
+                Err(SurfaceError::GridTooLarge { nx, ny, outputs: 3 }),
+                "{nx} × {ny}"
+            );
+        }
+        let msg = CompiledSurface::compile(&engine, 5000, 5000)
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("at most 4001 points per axis"), "{msg}");
+    }
+
+    #[test]
+    fn an_overflowing_check_grid_is_an_error() {
+        let engine = fuzzy_pid(DkdTable::AsPrinted);
+        let surface = CompiledSurface::compile(&engine, 3, 3).unwrap();
+        assert_eq!(
+            surface.max_error(&engine, usize::MAX),
+            Err(SurfaceError::CheckTooLarge {
+                nx: 3,
+                ny: 3,
+                refine: usize::MAX
+            })
+        );
+        assert_eq!(surface.max_error(&engine, 2).unwrap().points_checked, 25);
     }
 }

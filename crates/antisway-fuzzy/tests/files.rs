@@ -1,5 +1,5 @@
 use antisway_fuzzy::paper::{fuzzy_pid, DkdTable, PAPER_CLASSIC_DKD_FIS, PAPER_FIS};
-use antisway_fuzzy::{fis, fll, Engine, FileError};
+use antisway_fuzzy::{fis, fll, BuildError, Engine, FileError};
 
 fn probe(engine: &Engine) -> Vec<f64> {
     let mut out = Vec::new();
@@ -135,4 +135,45 @@ fn reads_what_fuzzylite_writes() {
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max);
     assert!(worst > 0.0 && worst < 1e-3, "worst {worst}");
+}
+
+/// A .fll cut inside its last variable (QA: the message was printed twice, with an empty term
+/// name and no line).
+#[test]
+fn fll_variable_without_terms_names_its_line_once() {
+    let text = fll::to_string(&fuzzy_pid(DkdTable::AsPrinted)).unwrap();
+    let cut = text.find("OutputVariable: dKd").unwrap();
+    let end = cut + text[cut..].find("term:").unwrap();
+    let bad = &text[..end];
+    let err = fll::from_str(bad).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        msg.contains("OutputVariable `dKd` has no `term:` lines"),
+        "{msg}"
+    );
+    assert_eq!(msg.matches("needs at least one").count(), 1, "{msg}");
+    assert_eq!(line_of(err), line_containing(bad, "OutputVariable: dKd"));
+}
+
+/// A file without rules is refused at load (it used to evaluate every row to the mid-range 0).
+#[test]
+fn files_without_rules_are_refused() {
+    let text = fll::to_string(&fuzzy_pid(DkdTable::AsPrinted)).unwrap();
+    let bad = &text[..text.find("rule:").unwrap()];
+    let err = fll::from_str(bad).unwrap_err();
+    assert_eq!(err, FileError::Invalid(BuildError::NoRules));
+    assert!(err.to_string().contains("no rules"), "{err}");
+    let start = PAPER_FIS.find("[Rules]").unwrap();
+    let bad = PAPER_FIS[..start].replace("NumRules=49", "NumRules=0");
+    let err = fis::from_str(&bad).unwrap_err();
+    assert!(err.to_string().contains("no rules"), "{err}");
+}
+
+/// `FileError::Invalid` says its `BuildError` once: it is not also the error's source, which
+/// anyhow's `{:#}` would print again.
+#[test]
+fn invalid_file_errors_have_no_repeated_source() {
+    let err = FileError::Invalid(BuildError::NoRules);
+    assert!(std::error::Error::source(&err).is_none());
+    assert_eq!(err.to_string(), BuildError::NoRules.to_string());
 }

@@ -580,3 +580,50 @@ fn wrong_lengths_and_bad_definitions_are_errors() {
         Err(BuildError::BadRange { .. })
     ));
 }
+
+#[test]
+fn eval_errors_can_name_the_variables() {
+    use antisway_fuzzy::paper::{fuzzy_pid, DkdTable};
+    let engine =
+        fuzzy_pid(DkdTable::AsPrinted).with_policies(OutOfRange::Error, NoRuleFired::Error);
+    let err = engine.eval(&[100.0, 0.0]).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "input 0 = 100 is outside its range [-30, 30]"
+    );
+    assert_eq!(
+        err.named(&engine).to_string(),
+        "input `e` = 100 is outside its range [-30, 30]"
+    );
+    let err = EvalError::NonFiniteInput { index: 1 };
+    assert_eq!(
+        err.named(&engine).to_string(),
+        "input `ec` is not a finite number"
+    );
+    let err = EvalError::NoRuleFired { output: 2 };
+    assert_eq!(
+        err.named(&engine).to_string(),
+        "no rule fired for output `dKd`"
+    );
+    // An index the engine does not have falls back to the numbered message.
+    let err = EvalError::NoRuleFired { output: 9 };
+    assert_eq!(err.named(&engine).to_string(), "no rule fired for output 9");
+}
+
+#[test]
+fn engines_without_terms_or_rules_are_refused() {
+    use antisway_fuzzy::paper::{fuzzy_pid, DkdTable};
+    let spec = fuzzy_pid(DkdTable::AsPrinted).into_spec();
+    let mut no_terms = spec.clone();
+    no_terms.outputs[2].terms.clear();
+    assert_eq!(
+        Engine::new(no_terms).unwrap_err(),
+        BuildError::NoTerms("dKd".into())
+    );
+    let mut no_rules = spec.clone();
+    no_rules.rule_blocks[0].rules.clear();
+    assert_eq!(Engine::new(no_rules).unwrap_err(), BuildError::NoRules);
+    let mut no_blocks = spec;
+    no_blocks.rule_blocks.clear();
+    assert_eq!(Engine::new(no_blocks).unwrap_err(), BuildError::NoRules);
+}

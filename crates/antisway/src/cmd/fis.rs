@@ -3,6 +3,7 @@
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
+use antisway_fuzzy::surface::MAX_GRID_POINTS;
 use antisway_fuzzy::{fis, fll, CompiledSurface, Engine, NoRuleFired, OutOfRange, Sampling};
 use antisway_plot::{save, LineChart, Series, Surface};
 use anyhow::{bail, Context};
@@ -26,14 +27,14 @@ enum Sub {
         /// Output directory.
         #[arg(long, default_value = "out/fis")]
         out: PathBuf,
-        /// Grid points per input for the surfaces.
+        /// Grid points per input for the surfaces (2 to 401; the figure is ~650 px wide).
         #[arg(long, default_value_t = 61)]
         grid: usize,
     },
     /// Tabulate a 2-input system for bilinear lookup and report its largest error.
     Compile {
         file: PathBuf,
-        /// Grid points per input.
+        /// Grid points per input (2 to 4001).
         #[arg(long, default_value_t = 61)]
         grid: usize,
     },
@@ -56,6 +57,18 @@ struct EvalArgs {
     /// When no rule fires: mid-range (default), default (the output's default value), error.
     #[arg(long, value_parser = ["mid-range", "default", "error"])]
     no_rule_fired: Option<String>,
+}
+
+/// Most `fis plot --grid` points per axis: the surface figure's plot area is about 650 px wide,
+/// so finer grids add nothing visible, only memory and SVG size (one rectangle per cell).
+const MAX_PLOT_GRID: usize = 401;
+
+/// `--grid` must lie in 2..=max; checked before any file is read or memory allocated.
+fn check_grid(grid: usize, max: usize) -> anyhow::Result<()> {
+    if !(2..=max).contains(&grid) {
+        bail!("--grid must be between 2 and {max} points per axis, got {grid}");
+    }
+    Ok(())
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -164,9 +177,10 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
                 ),
             };
         }
-        let status = engine
-            .process(&inputs, &mut outputs)
-            .with_context(|| format!("row {row}"))?;
+        let status = match engine.process(&inputs, &mut outputs) {
+            Ok(status) => status,
+            Err(e) => bail!("row {row}: {}", e.named(&engine)),
+        };
         if status.inputs_out_of_range != 0 {
             clamped_rows += 1;
             if clamped_rows <= 5 {
@@ -254,10 +268,11 @@ fn sample_terms(terms: &[antisway_fuzzy::Term], lo: f64, hi: f64) -> Vec<Series>
 }
 
 fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
-    if grid < 2 {
-        bail!("--grid must be at least 2, got {grid}");
-    }
+    check_grid(grid, MAX_PLOT_GRID)?;
     let engine = load(file)?;
+    // Fail on an unwritable --out before drawing anything (and with the OS error said once).
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("creating directory {}", out.display()))?;
     let mut written = Vec::new();
     for (kind, vars) in [
         (
@@ -309,7 +324,9 @@ fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
         let mut o = vec![0.0; engine.outputs().len()];
         for (j, &y) in ys.iter().enumerate() {
             for (i, &x) in xs.iter().enumerate() {
-                engine.process_with(&mut scratch, &[x, y], &mut o)?;
+                engine
+                    .process_with(&mut scratch, &[x, y], &mut o)
+                    .map_err(|e| anyhow::anyhow!("at ({x}, {y}): {}", e.named(&engine)))?;
                 for (k, v) in o.iter().enumerate() {
                     z[k][j][i] = *v;
                 }
@@ -344,6 +361,7 @@ fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
 }
 
 fn compile(file: &Path, grid: usize) -> anyhow::Result<()> {
+    check_grid(grid, MAX_GRID_POINTS)?;
     let engine = load(file)?;
     let surface = CompiledSurface::compile(&engine, grid, grid)?;
     let report = surface.max_error(&engine, 4)?;
