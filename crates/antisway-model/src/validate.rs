@@ -5,11 +5,25 @@
 use crate::Robot;
 use core::f64::consts::PI;
 
+/// A number as people read it: huge or tiny magnitudes in e-notation (1e300, not 300 digits).
+struct Shown(f64);
+
+impl core::fmt::Display for Shown {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let a = libm::fabs(self.0);
+        if a.is_finite() && (a >= 1e9 || (a > 0.0 && a < 1e-6)) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
+}
+
 /// What is wrong with a robot description.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum RobotError {
     /// A field is NaN, infinite, or outside its allowed range.
-    #[error("{field} = {value} is not allowed: it must be {allowed}")]
+    #[error("{field} = {} is not allowed: it must be {allowed}", Shown(*.value))]
     OutOfRange {
         field: &'static str,
         value: f64,

@@ -119,6 +119,7 @@ fn absurd_but_finite_values_are_refused_naming_the_field_and_range() {
             .unwrap_err()
             .to_string();
         assert!(msg.contains(key) && msg.contains(range), "{key}: {msg}");
+        assert!(msg.len() < 200, "no 300-digit numbers: {msg}");
     }
     // The ceilings themselves are allowed (the paper robot's values are far below).
     let at_max = with("box_inertia", "1000000.0");
