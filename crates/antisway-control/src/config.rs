@@ -57,6 +57,23 @@ impl ControllerKind {
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
+    /// The sections of a controller file this kind's law reads; the others are ignored, so
+    /// tuning a parameter outside them changes nothing. (`adrc` reads only
+    /// `pid.target_offset` of the `pid` section, which is not a gain.)
+    pub fn sections(self) -> &'static [&'static str] {
+        match self {
+            ControllerKind::None => &[],
+            ControllerKind::Pid => &["pid"],
+            ControllerKind::FuzzyPid => &["pid", "fuzzy"],
+            ControllerKind::FeedforwardFuzzyPid => &["pid", "fuzzy", "feedforward"],
+            ControllerKind::Adrc => &["adrc"],
+        }
+    }
+    /// True when the law uses the PID gains `pid.kp`, `pid.ki`, `pid.kd` (for the fuzzy
+    /// kinds, as the base gains the schedule corrects).
+    pub fn uses_pid_gains(self) -> bool {
+        self.sections().contains(&"pid")
+    }
     /// True when the law uses a fuzzy gain schedule.
     pub fn needs_schedule(self) -> bool {
         matches!(

@@ -125,3 +125,43 @@ fn feedforward_defaults_equal_the_shipped_file() {
     dflt.fuzzy.nonnegative_gains = Some(true);
     assert_eq!(file, dflt);
 }
+
+/// `ControllerKind::sections` lists what the law reads: doubling the PID gains changes the
+/// commands of exactly the kinds that claim `pid`, and the ADRC bandwidth only ADRC's.
+#[test]
+fn kinds_read_exactly_the_sections_they_list() {
+    let robot = antisway_model::Robot::paper();
+    let commands = |c: &ControllerConfig| -> Vec<f64> {
+        let mut ctl = build_for_robot(c, LIMITS, 1e-3, &robot, 0.0, None).unwrap();
+        (0..200)
+            .map(|i| {
+                let t = i as f64 * 1e-3;
+                ctl.step(&Measurement {
+                    time: t,
+                    dt: 1e-3,
+                    body_offset: 2e-3 * (1.0 + t),
+                    body_offset_rate: 2e-3,
+                    forearm_pitch: 0.0,
+                    rear_pitch: Some((0.01 * t, 0.01)),
+                })
+                .forearm_speed
+            })
+            .collect()
+    };
+    for kind in ControllerKind::ALL {
+        let base = ControllerConfig::of_kind(kind);
+        let mut pid = base.clone();
+        pid.pid.kp *= 2.0;
+        pid.pid.ki *= 2.0;
+        pid.pid.kd *= 2.0;
+        let mut adrc = base.clone();
+        adrc.adrc.controller_bandwidth *= 2.0;
+        let b = commands(&base);
+        assert_eq!(commands(&pid) != b, kind.uses_pid_gains(), "{kind:?} pid");
+        assert_eq!(
+            commands(&adrc) != b,
+            kind.sections().contains(&"adrc"),
+            "{kind:?} adrc"
+        );
+    }
+}

@@ -263,7 +263,37 @@ impl CostFunction for PeakCost {
 }
 
 /// Nelder–Mead on (log Kp, log Ki, log Kd), cost = the largest peak |δ| over the cases.
+/// Refuses kinds without PID gains (their result would be the start, relabelled "tuned")
+/// and `max_iters = 0` (argmin would still return the best initial-simplex vertex).
 pub fn optimise(opts: &OptimiseOptions) -> Result<Optimised, ExperimentError> {
+    let kind = opts.start.kind;
+    if !kind.uses_pid_gains() {
+        let tunable: Vec<&str> = ControllerKind::ALL
+            .into_iter()
+            .filter(|k| k.uses_pid_gains())
+            .map(|k| k.name())
+            .collect();
+        return Err(ExperimentError::Invalid(format!(
+            "controller `{}` is of kind `{}`, which has no PID gains: this optimisation tunes \
+             pid.kp, pid.ki, pid.kd of kinds {}{}",
+            opts.start.display_name(),
+            kind.name(),
+            tunable.join(", "),
+            if kind == ControllerKind::Adrc {
+                " (ADRC's bandwidths: `antisway optimize` with \
+                 tune = [\"adrc.controller_bandwidth\", \"adrc.observer_bandwidth\"])"
+            } else {
+                " (`none` has nothing to tune)"
+            }
+        )));
+    }
+    if opts.max_iters == 0 {
+        return Err(ExperimentError::Invalid(
+            "max iterations = 0: Nelder–Mead needs at least 1 (its initial simplex alone \
+             already moves the gains)"
+                .into(),
+        ));
+    }
     let g = &opts.start.pid;
     for (name, v) in [("kp", g.kp), ("ki", g.ki), ("kd", g.kd)] {
         if !(v > 0.0 && v.is_finite()) {

@@ -58,3 +58,30 @@ fn optimisation_improves_or_keeps_the_start_and_round_trips() {
     let back: antisway_control::config::ControllerConfig = toml::from_str(&text).unwrap();
     assert_eq!((back.pid.kp, back.pid.ki, back.pid.kd), (r.kp, r.ki, r.kd));
 }
+
+/// Tuning that could change nothing is refused, naming what can be tuned: kinds without
+/// PID gains (the result used to be the start, written as "none (tuned)"), and zero
+/// iterations (which used to move Kp to the best initial-simplex vertex).
+#[test]
+fn optimisation_refuses_what_it_cannot_tune() {
+    use antisway_control::config::{ControllerConfig, ControllerKind};
+    use antisway_experiments::tune::{optimise, OptimiseOptions};
+    for kind in [ControllerKind::None, ControllerKind::Adrc] {
+        let e = optimise(&OptimiseOptions {
+            start: ControllerConfig::of_kind(kind),
+            max_iters: 1,
+            ..Default::default()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("no PID gains"), "{e}");
+        assert!(e.contains("pid, fuzzy-pid, feedforward-fuzzy-pid"), "{e}");
+    }
+    let e = optimise(&OptimiseOptions {
+        max_iters: 0,
+        ..Default::default()
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("at least 1"), "{e}");
+}

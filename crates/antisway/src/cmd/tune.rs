@@ -25,8 +25,8 @@ pub struct Args {
     /// Controller file to start the optimisation from (default: the paper's PID).
     #[arg(long, value_name = "FILE")]
     pub controller: Option<PathBuf>,
-    /// Nelder–Mead iterations.
-    #[arg(long, default_value_t = 60)]
+    /// Nelder–Mead iterations (at least 1: even the initial simplex moves the gains).
+    #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u64).range(1..))]
     pub max_iters: u64,
     /// Write the tuned controller as TOML (accepted by `reproduce --controller` and `simulate`).
     #[arg(long, value_name = "FILE")]
