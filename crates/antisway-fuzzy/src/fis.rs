@@ -144,7 +144,12 @@ fn membership_from_matlab(line: usize, kind: &str, p: &[f64]) -> Result<Membersh
             ))
         }
     };
-    m.validate().map_err(|r| syntax(line, r))?;
+    m.validate().map_err(|r| {
+        syntax(
+            line,
+            format!("{r}, got '{kind}' {}", crate::term::bracketed(p)),
+        )
+    })?;
     Ok(m)
 }
 
@@ -333,7 +338,13 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
                 } else if key == "Range" {
                     let r = parse_array(ln, key, value)?;
                     if r.len() != 2 || r[0] >= r[1] {
-                        return Err(syntax(ln, "Range: expected [min max] with min < max"));
+                        return Err(syntax(
+                            ln,
+                            format!(
+                                "Range: expected [min max] with min < max, got {}",
+                                value.trim()
+                            ),
+                        ));
                     }
                     draft.range = Some((r[0], r[1]));
                 } else if key == "NumMFs" {
@@ -600,7 +611,7 @@ fn parse_rule(
             return Err(syntax(
                 ln,
                 format!(
-                    "input `{}` has {} MFs, rule names MF {t}",
+                    "input `{}` has {} MFs, rule names MF {a}",
                     inputs[i].name,
                     inputs[i].terms.len()
                 ),
@@ -629,7 +640,7 @@ fn parse_rule(
             return Err(syntax(
                 ln,
                 format!(
-                    "output `{}` has {} MFs, rule names MF {t}",
+                    "output `{}` has {} MFs, rule names MF {c}",
                     outputs[o].name,
                     outputs[o].terms.len()
                 ),

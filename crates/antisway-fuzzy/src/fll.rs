@@ -183,8 +183,12 @@ fn parse_term(line: usize, value: &str) -> Result<Term, FileError> {
             ))
         }
     };
-    m.validate()
-        .map_err(|r| syntax(line, format!("term `{name}`: {r}")))?;
+    m.validate().map_err(|r| {
+        syntax(
+            line,
+            format!("term `{name}`: {r}, got {}", crate::term::bracketed(&p)),
+        )
+    })?;
     Ok(Term::new(name, m))
 }
 

@@ -289,3 +289,16 @@ impl Membership {
         }
     }
 }
+
+/// `[a b c]`: parameters as a file gave them, for error messages.
+pub(crate) fn bracketed(p: &[f64]) -> alloc::string::String {
+    let mut s = alloc::string::String::from("[");
+    for (i, v) in p.iter().enumerate() {
+        if i > 0 {
+            s.push(' ');
+        }
+        let _ = core::fmt::Write::write_fmt(&mut s, format_args!("{v}"));
+    }
+    s.push(']');
+    s
+}

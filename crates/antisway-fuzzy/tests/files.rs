@@ -177,3 +177,24 @@ fn invalid_file_errors_have_no_repeated_source() {
     assert!(std::error::Error::source(&err).is_none());
     assert_eq!(err.to_string(), BuildError::NoRules.to_string());
 }
+
+/// QA: the messages named the rule but not the values given.
+#[test]
+fn fis_messages_quote_the_values_given() {
+    let bad = PAPER_FIS.replace("Range=[-30 30]", "Range=[30 -30]");
+    let err = fis::from_str(&bad).unwrap_err().to_string();
+    assert!(err.contains("min < max, got [30 -30]"), "{err}");
+    let bad = PAPER_FIS.replacen("1 1, 7 1 7 (1) : 1", "1 1, 7 1 -9 (1) : 1", 1);
+    let err = fis::from_str(&bad).unwrap_err().to_string();
+    assert!(err.contains("has 7 MFs, rule names MF -9"), "{err}");
+    let bad = PAPER_FIS.replacen(
+        "MF1='NB':'trimf',[-0.8 -0.6 -0.4]",
+        "MF1='NB':'trimf',[1 0 2]",
+        1,
+    );
+    let err = fis::from_str(&bad).unwrap_err().to_string();
+    assert!(
+        err.contains("a <= b <= c and a < c, got 'trimf' [1 0 2]"),
+        "{err}"
+    );
+}
