@@ -24,7 +24,8 @@ pub mod sim;
 pub use plan::{rear_trajectory_from_csv, Trajectory};
 pub use scenario::Scenario;
 pub use sim::{
-    run, Contact, Counters, Data, Model, Observation, RunResult, Sample, Sensor, Servo, Summary,
+    run, try_run, Contact, Counters, Data, Model, Observation, RunResult, Sample, Sensor, Servo,
+    Summary, MAX_RECORDED_SAMPLES,
 };
 
 /// What can go wrong building a model.

@@ -316,9 +316,45 @@ impl Default for IntegrationSection {
 /// More control periods than this is surely a mistake (80 bytes each in a trace).
 pub const MAX_PERIODS: f64 = 1e8;
 
+/// Longest sensor delay line, in control periods (8 bytes each): 1000 s at 1 kHz.
+pub const MAX_LATENCY_PERIODS: f64 = 1e6;
+
+/// Largest table the seeded friction profile or turbulence may hold (8 bytes a sample).
+pub const MAX_TABLE_SAMPLES: f64 = 1e7;
+
+/// Largest β noise σ, |bias| and resolution (rad, ≈ 5.7°): a sensor this coarse hides a
+/// whole paper-sized swing (β ≈ 0.06 rad), so a larger value is a unit slip, not a sensor.
+pub const MAX_SENSOR_ANGLE: f64 = 0.1;
+
+/// A number for a message: plain when readable, in e-notation when it would print
+/// hundreds of digits (1e300) or many leading zeros.
+fn num(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-4..1e6).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 fn check(field: &str, v: f64, ok: bool, what: &str) -> Result<(), SimError> {
     if !v.is_finite() || !ok {
-        return Err(SimError::invalid(field, format!("{what}, got {v}")));
+        return Err(SimError::invalid(field, format!("{what}, got {}", num(v))));
+    }
+    Ok(())
+}
+
+/// β noise, bias and resolution: finite, within ±MAX_SENSOR_ANGLE (≥ 0 unless `signed`).
+fn sensor_angle(field: &str, v: f64, signed: bool) -> Result<(), SimError> {
+    let lo = if signed { -MAX_SENSOR_ANGLE } else { 0.0 };
+    if !(lo..=MAX_SENSOR_ANGLE).contains(&v) {
+        return Err(SimError::invalid(
+            field,
+            format!(
+                "{} rad is not a plausible angle sensor: must be finite and within {lo}…{MAX_SENSOR_ANGLE} rad (a sensor coarser than ≈ 5.7° would hide the whole swing); is the value in degrees?",
+                num(v)
+            ),
+        ));
     }
     Ok(())
 }
@@ -553,6 +589,20 @@ impl Scenario {
         nonneg("friction.variation", f.variation)?;
         positive("friction.variation_length", f.variation_length)?;
         positive("friction.wheel_speed", f.wheel_speed)?;
+        if f.variation > 0.0 {
+            // Friction::profile samples every variation_length/10 of line travelled.
+            let samples = self.duration * f.wheel_speed * 10.0 / f.variation_length;
+            if samples > MAX_TABLE_SAMPLES {
+                return Err(SimError::invalid(
+                    "friction.variation_length",
+                    format!(
+                        "{} m over {} m of line (duration × wheel_speed) needs {samples:.3e} profile samples; at most {MAX_TABLE_SAMPLES:.0e}: use a longer variation_length or a shorter duration",
+                        f.variation_length,
+                        self.duration * f.wheel_speed
+                    ),
+                ));
+            }
+        }
         let friction = Friction {
             static_torque: f.static_torque,
             kinetic_torque: f.kinetic_torque,
@@ -589,6 +639,17 @@ impl Scenario {
         check("wind.fan_centre", w.fan_centre, true, "must be finite")?;
         positive("wind.fan_half_width", w.fan_half_width)?;
         nonneg("wind.turbulence_intensity", w.turbulence_intensity)?;
+        // Wind::dryden samples the gusts every 10 ms of the run.
+        let samples = self.duration / 0.01;
+        if w.turbulence_intensity > 0.0 && w.side != WindSide::None && samples > MAX_TABLE_SAMPLES {
+            return Err(SimError::invalid(
+                "wind.turbulence_intensity",
+                format!(
+                    "turbulence over duration = {} s needs {samples:.3e} samples (one per 10 ms); at most {MAX_TABLE_SAMPLES:.0e}: shorten the run or set turbulence_intensity = 0",
+                    self.duration
+                ),
+            ));
+        }
         positive("wind.turbulence_length", w.turbulence_length)?;
         check(
             "wind.gust_amplitude",
@@ -670,12 +731,25 @@ impl Scenario {
         };
         // sensor
         let s = &self.sensor;
-        nonneg("sensor.noise_std", s.noise_std)?;
-        check("sensor.bias", s.bias, true, "must be finite")?;
-        nonneg("sensor.quantisation", s.quantisation)?;
+        sensor_angle("sensor.noise_std", s.noise_std, false)?;
+        sensor_angle("sensor.bias", s.bias, true)?;
+        sensor_angle("sensor.quantisation", s.quantisation, false)?;
         nonneg("sensor.latency", s.latency)?;
         nonneg("sensor.rate_filter_time", s.rate_filter_time)?;
         let lat = s.latency / period;
+        // The delay line holds one β per control period of latency.
+        if s.latency > self.duration || lat.round() > MAX_LATENCY_PERIODS {
+            return Err(SimError::invalid(
+                "sensor.latency",
+                format!(
+                    "{} s must not exceed the run (duration = {} s) nor {MAX_LATENCY_PERIODS:.0e} control periods ({} s at {} Hz); is the value in ms?",
+                    num(s.latency),
+                    self.duration,
+                    MAX_LATENCY_PERIODS * period,
+                    ig.control_rate
+                ),
+            ));
+        }
         if (lat - lat.round()).abs() > 1e-6 {
             return Err(SimError::invalid(
                 "sensor.latency",

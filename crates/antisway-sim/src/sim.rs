@@ -11,6 +11,7 @@ use serde::Serialize;
 use crate::dynamics::{sincos, Anchor, JointState, Joints, SwingCoefficients};
 use crate::env::{stream, Friction, Wind};
 use crate::plan::Trajectory;
+use crate::SimError;
 
 /// The forearm pitch servo: first-order speed lag, speed and angle limits.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -922,16 +923,57 @@ pub struct RunResult {
     pub trace: Option<Vec<Sample>>,
 }
 
-/// Runs a whole crossing with `controller` in the loop at the model's control rate.
-/// With `record`, every control instant is kept in the trace.
-pub fn run(model: &Model, controller: &mut dyn Controller, record: bool) -> RunResult {
-    let mut d = model.make_data();
-    controller.reset();
-    let mut trace = if record {
-        Some(Vec::with_capacity(model.periods + 1))
+/// Most control instants [`try_run`] records in a trace (80 bytes each, ≈ 160 MB;
+/// 2000 s at 1 kHz — fifty paper crossings).
+pub const MAX_RECORDED_SAMPLES: usize = 2_000_000;
+
+/// As [`run`], but a recorded trace longer than [`MAX_RECORDED_SAMPLES`], or one the
+/// allocator cannot provide, is an error instead of exhausting the machine's memory.
+/// Use this for models built from user input.
+pub fn try_run(
+    model: &Model,
+    controller: &mut dyn Controller,
+    record: bool,
+) -> Result<RunResult, SimError> {
+    let trace = if record {
+        let n = model.periods + 1;
+        let too_long = || {
+            SimError::invalid(
+                "duration",
+                format!(
+                    "{} s at {} Hz records {n} samples; a recorded run keeps at most {MAX_RECORDED_SAMPLES}: shorten the run or lower integration.control_rate",
+                    model.duration(),
+                    1.0 / model.control_period
+                ),
+            )
+        };
+        if n > MAX_RECORDED_SAMPLES {
+            return Err(too_long());
+        }
+        let mut v = Vec::new();
+        v.try_reserve_exact(n).map_err(|_| too_long())?;
+        Some(v)
     } else {
         None
     };
+    Ok(run_with(model, controller, trace))
+}
+
+/// Runs a whole crossing with `controller` in the loop at the model's control rate.
+/// With `record`, every control instant is kept in the trace (see [`try_run`] for a
+/// bounded version).
+pub fn run(model: &Model, controller: &mut dyn Controller, record: bool) -> RunResult {
+    let trace = record.then(|| Vec::with_capacity(model.periods + 1));
+    run_with(model, controller, trace)
+}
+
+fn run_with(
+    model: &Model,
+    controller: &mut dyn Controller,
+    mut trace: Option<Vec<Sample>>,
+) -> RunResult {
+    let mut d = model.make_data();
+    controller.reset();
     let mut st = Stats::default();
     let mut th1 = (f64::INFINITY, f64::NEG_INFINITY);
     let mut th5max = f64::NEG_INFINITY;

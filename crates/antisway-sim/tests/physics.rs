@@ -356,3 +356,74 @@ fn sensor_chain_delays_biases_and_quantises_beta() {
     // The plant itself does not see the sensor.
     assert_eq!(ideal.observe(&a).body_offset, real.observe(&b).body_offset);
 }
+
+#[test]
+fn absurd_latency_sensor_and_table_sizes_are_refused_before_allocating() {
+    let err = |s: Scenario| s.build().unwrap_err().to_string();
+    // 1e9 s of latency once tried to allocate an 8 TB delay line.
+    let mut s = paper_like();
+    s.sensor.latency = 1e9;
+    let e = err(s);
+    assert!(
+        e.contains("sensor.latency") && e.contains("duration"),
+        "{e}"
+    );
+    // Longer than the run, though small.
+    let mut s = paper_like();
+    s.duration = 2.0;
+    s.sensor.latency = 3.0;
+    assert!(err(s).contains("sensor.latency"));
+    // A latency within the run is fine.
+    let mut s = paper_like();
+    s.sensor.latency = 0.02;
+    assert_eq!(s.build().unwrap().sensor.latency_periods, 20);
+    for (field, v) in [
+        ("sensor.quantisation", 1e300),
+        ("sensor.noise_std", 1e300),
+        ("sensor.noise_std", 0.5),
+        ("sensor.bias", -1.0),
+    ] {
+        let mut s = paper_like();
+        match field {
+            "sensor.quantisation" => s.sensor.quantisation = v,
+            "sensor.noise_std" => s.sensor.noise_std = v,
+            _ => s.sensor.bias = v,
+        }
+        let e = err(s);
+        assert!(e.contains(field) && e.contains("0.1 rad"), "{e}");
+        assert!(!e.contains("000000000"), "unreadable number: {e}");
+    }
+    let mut s = paper_like();
+    s.sensor.bias = -0.05;
+    s.sensor.quantisation = 0.1;
+    s.build().unwrap();
+    // Friction profile / turbulence tables with billions of samples.
+    let mut s = paper_like();
+    s.friction.variation = 0.1;
+    s.friction.variation_length = 1e-9;
+    assert!(err(s).contains("friction.variation_length"));
+    let mut s = paper_like();
+    s.integration.control_rate = 1.0;
+    s.duration = 2e5;
+    s.wind.side = WindSide::Tail;
+    s.wind.force = Some(10.0);
+    s.wind.turbulence_intensity = 0.1;
+    let e = err(s);
+    assert!(e.contains("wind.turbulence_intensity"), "{e}");
+}
+
+#[test]
+fn a_recorded_run_longer_than_the_trace_cap_is_an_error() {
+    let mut s = paper_like();
+    // 2001 s at 1 kHz: 2 001 001 samples, one period beyond the cap's 2000 s.
+    s.duration = 2001.0;
+    let m = s.build().unwrap();
+    let e = antisway_sim::try_run(&m, &mut Hold, true)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("duration") && e.contains("2000000"), "{e}");
+    // Within the cap it records every control instant.
+    let m = paper_like().build().unwrap();
+    let r = antisway_sim::try_run(&m, &mut Hold, true).unwrap();
+    assert_eq!(r.trace.unwrap().len(), m.periods + 1);
+}

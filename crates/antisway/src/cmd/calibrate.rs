@@ -53,6 +53,23 @@ fn set_value(text: &str, section: &str, key: &str, value: f64) -> anyhow::Result
     Ok(out)
 }
 
+/// The scenario text with the fitted values set and its `[calibration]` section replaced
+/// by `block`. Idempotent: the blank lines before the old section are dropped, so a
+/// rerun with the same fit gives the same file.
+fn rewrite(text: &str, s: &Scenario, block: &str) -> anyhow::Result<String> {
+    let body = match text.find("\n[calibration]") {
+        Some(i) => &text[..i],
+        None => text,
+    };
+    let mut t = body.trim_end().to_string();
+    t.push('\n');
+    t = set_value(&t, "plan", "rear_pitch_peak", s.plan.rear_pitch_peak)?;
+    t = set_value(&t, "swing", "damping", s.swing.damping)?;
+    t = set_value(&t, "wind", "height_above_box", s.wind.height_above_box)?;
+    t += block;
+    Ok(t)
+}
+
 fn calibration_block(rep: &Report, name: &str, zeta: f64) -> String {
     let mut b = String::from(
         "\n[calibration]\n# Written by `antisway calibrate` (do not edit by hand; rerun it).\n",
@@ -135,14 +152,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     for ((path, text), s) in texts.iter().zip(arr.iter()) {
-        let mut t = text.clone();
-        if let Some(i) = t.find("\n[calibration]") {
-            t.truncate(i + 1);
-        }
-        t = set_value(&t, "plan", "rear_pitch_peak", s.plan.rear_pitch_peak)?;
-        t = set_value(&t, "swing", "damping", s.swing.damping)?;
-        t = set_value(&t, "wind", "height_above_box", s.wind.height_above_box)?;
-        t += &calibration_block(&rep, &s.name, args.zeta);
+        let t = rewrite(text, s, &calibration_block(&rep, &s.name, args.zeta))?;
         // The rewritten file must still describe the calibrated scenario exactly.
         let back =
             Scenario::from_toml_str(&t).with_context(|| format!("rewriting {}", path.display()))?;
@@ -155,4 +165,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("wrote {}", path.display());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rewriting_twice_gives_the_same_file() {
+        let text = include_str!("../../../../scenarios/paper-calm.toml");
+        let mut s = Scenario::from_toml_str(text).unwrap();
+        s.swing.damping = 12.5;
+        let block = "\n[calibration]\nachieved_peak_mm = 1.0\n";
+        let once = rewrite(text, &s, block).unwrap();
+        let twice = rewrite(&once, &s, block).unwrap();
+        assert_eq!(once, twice);
+        assert!(once.contains("damping = 12.5\n"), "{once}");
+        // Exactly one blank line before the section, however many the input had.
+        assert!(once.contains("\"none\"\n\n[calibration]"), "{once}");
+        let padded = once.replace("\n\n[calibration]", "\n\n\n\n[calibration]");
+        assert_eq!(rewrite(&padded, &s, block).unwrap(), once);
+    }
 }

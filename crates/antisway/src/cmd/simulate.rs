@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use antisway_control::{ControllerConfig, ControllerKind};
 use antisway_model::Robot;
 use antisway_sim::scenario::WindSide;
-use antisway_sim::{builtin, rear_trajectory_from_csv, Model, RunResult, Scenario};
+use antisway_sim::{builtin, rear_trajectory_from_csv, Model, RunResult, Scenario, SimError};
 use anyhow::{bail, Context};
 
 #[derive(clap::Args)]
@@ -90,9 +90,9 @@ pub fn build_model(
         (None, Some(f)) => Some(resolve(f)),
         (None, None) => None,
     };
-    let traj = match traj_path {
+    let traj = match &traj_path {
         Some(p) => {
-            let text = std::fs::read_to_string(&p)
+            let text = std::fs::read_to_string(p)
                 .with_context(|| format!("reading trajectory {}", p.display()))?;
             let (t, _) = rear_trajectory_from_csv(&text, s.plan.initial_rear_pitch)
                 .with_context(|| format!("in {}", p.display()))?;
@@ -100,7 +100,20 @@ pub fn build_model(
         }
         None => None,
     };
-    Ok(s.build_with(&robot, traj)?)
+    s.build_with(&robot, traj).map_err(|e| {
+        // A trajectory the robot cannot follow is the CSV's fault: name it.
+        match (&e, &traj_path) {
+            (SimError::Invalid { field, .. }, Some(p)) if field == "plan.trajectory" => {
+                let from = if trajectory.is_some() {
+                    "--trajectory"
+                } else {
+                    "plan.trajectory ="
+                };
+                anyhow::Error::new(e).context(format!("{from} {}", p.display()))
+            }
+            _ => e.into(),
+        }
+    })
 }
 
 /// The controller the scenario (or `--controller`) describes.
@@ -131,7 +144,7 @@ pub fn simulate(
 ) -> anyhow::Result<RunResult> {
     let mut ctl = antisway_experiments::controllers::build_controller(cfg, model, base_dir)
         .with_context(|| format!("building controller `{}`", cfg.kind.name()))?;
-    Ok(antisway_sim::run(model, &mut ctl, true))
+    Ok(antisway_sim::try_run(model, &mut ctl, true)?)
 }
 
 pub fn apply_wind_override(s: &mut Scenario, wind: Option<&str>) -> anyhow::Result<()> {
@@ -241,6 +254,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .as_ref()
         .and_then(|p| p.parent().map(Path::to_path_buf));
     apply_wind_override(&mut s, args.wind.as_deref())?;
+    if let Some(w) = &args.wind {
+        // The run is no longer the named scenario: say so in stdout and summary.json.
+        let base_name = if s.name.is_empty() {
+            "scenario"
+        } else {
+            &s.name
+        };
+        s.name = format!("{base_name}, wind {w} (override)");
+    }
     let cfg =
         controller_config(&s, args.controller.as_deref()).with_context(|| format!("in {label}"))?;
     let model = build_model(&s, base.as_deref(), args.trajectory.as_deref())
@@ -254,7 +276,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         }
     }
-    let r = simulate(&model, &cfg, base.as_deref().unwrap_or(Path::new(".")))?;
+    if args.trajectory.is_none()
+        && s.plan.trajectory.is_none()
+        && s.plan.return_end > model.duration()
+    {
+        println!(
+            "note: the run (duration = {} s) ends before the rear-arm plan does (plan.return_end = {} s); lengthen duration to see the whole crossing",
+            model.duration(),
+            s.plan.return_end
+        );
+    }
+    let r = simulate(&model, &cfg, base.as_deref().unwrap_or(Path::new(".")))
+        .with_context(|| format!("in {label}"))?;
     write_run(&args.out, &s, &cfg, &r)?;
     let title = format!(
         "{} — controller {}",
@@ -281,6 +314,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         sm.max_offset_mm,
         sm.std_offset_mm
     );
+    // Beyond ~60° the box is nearly level with the line: a real robot would hit the line
+    // or its stops first, so the numbers no longer describe a crossing.
+    if sm.max_swing_angle > 60f64.to_radians() {
+        println!(
+            "warning: the control box swung to |β| = {:.1}° (beyond 60°, box nearly level with the line); the swing model is not meant for this — check wind.force / wind.speed / wind.turbulence_intensity",
+            sm.max_swing_angle.to_degrees()
+        );
+    }
     let c = &sm.counters;
     if c.speed_saturations > 0 || c.angle_limit_hits > 0 {
         println!(
