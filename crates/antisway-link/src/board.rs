@@ -90,6 +90,10 @@ impl Default for FaultConfig {
     }
 }
 
+/// The longest watchdog time accepted (s): beyond a minute the joint would run
+/// unattended for longer than any crossing lasts.
+pub const MAX_WATCHDOG_S: f64 = 60.0;
+
 /// How the board runs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BoardConfig {
@@ -148,6 +152,21 @@ impl BoardConfig {
         if self.telemetry_every == 0 {
             return Err("telemetry_every: must be at least 1 tick".into());
         }
+        // The watchdog must outlast one telemetry period: the host answers each frame,
+        // so a shorter watchdog trips between two perfectly timely commands.
+        let telemetry_period = self.telemetry_every as f64 / self.tick_rate_hz;
+        let watchdog = self.watchdog.as_secs_f64();
+        if !(watchdog > telemetry_period && watchdog <= MAX_WATCHDOG_S) {
+            return Err(format!(
+                "watchdog {:.1} ms: must be longer than one telemetry period ({:.1} ms = \
+                 telemetry_every {} / {} Hz) and at most {:.0} ms",
+                watchdog * 1e3,
+                telemetry_period * 1e3,
+                self.telemetry_every,
+                self.tick_rate_hz,
+                MAX_WATCHDOG_S * 1e3
+            ));
+        }
         if !(self.max_forearm_speed.is_finite() && self.max_forearm_speed > 0.0) {
             return Err(format!(
                 "max forearm speed {} rad/s: must be positive",
@@ -188,7 +207,8 @@ pub enum BoardMode {
 }
 
 impl BoardMode {
-    fn label(self) -> &'static str {
+    /// The mode as the logs and summaries spell it (`run`, `safe-stop-watchdog`, …).
+    pub fn label(self) -> &'static str {
         match self {
             BoardMode::WaitingForHost => "waiting",
             BoardMode::Hold => "hold",
@@ -298,6 +318,8 @@ pub struct BoardReport {
     pub watchdog_trips: Vec<WatchdogTrip>,
     /// The mode at the end.
     pub final_mode: Option<BoardMode>,
+    /// Whether the run ended normally (plan or duration done) and said so to the host.
+    pub finished: bool,
     /// How late ticks started (ms).
     pub tick_lateness: TimingSummary,
 }
@@ -603,6 +625,7 @@ pub fn run(
     };
     let mut lateness = Vec::new();
     let mut tick: u64 = 0;
+    let mut finished = false;
     let started = Instant::now();
     if let Some(log) = log.as_deref_mut() {
         writeln!(log, "{BOARD_LOG_HEADER}").map_err(BoardError::Log)?;
@@ -737,6 +760,7 @@ pub fn run(
             .is_some_and(|d| plant.time() >= d - 0.5 * dt)
             || plant.finished()
         {
+            finished = true;
             break;
         }
 
@@ -756,6 +780,39 @@ pub fn run(
             b.report.overruns += 1;
         }
         lateness.push(late.as_secs_f64());
+    }
+    if finished {
+        // Say so (three times, as a lost frame must not leave the host guessing): the
+        // host ends with "board finished" instead of waiting for the link to go silent.
+        let sensors = plant.sensors();
+        let mut status = Status::FINISHED
+            | match b.mode {
+                BoardMode::SafeStopCommanded => Status::SAFE_STOPPED,
+                BoardMode::SafeStopWatchdog => Status::SAFE_STOPPED | Status::WATCHDOG_TRIPPED,
+                _ => Status::HOLDING,
+            };
+        if sensors.at_angle_limit {
+            status |= Status::AT_ANGLE_LIMIT;
+        }
+        let t = Telemetry {
+            board_time_us: (plant.time() * 1e6).round().max(0.0) as u64,
+            swing_angle: sensors.swing_angle as f32,
+            forearm_pitch: sensors.forearm_pitch as f32,
+            rear_pitch: sensors.rear_pitch as f32,
+            status: Status(status),
+            last_command_seq: b.last_command_seq,
+        };
+        for _ in 0..3 {
+            b.sender.offer(
+                Message::Telemetry(t),
+                plant.time(),
+                Instant::now(),
+                &mut b.report,
+            );
+            b.flush()?;
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        b.report.finished = true;
     }
     // Let delayed frames still go out (within the delay).
     let end = Instant::now() + b.sender.faults.delay;
@@ -786,6 +843,6 @@ pub enum BoardError {
     #[error("board log: {0}")]
     Log(std::io::Error),
     /// Nobody said hello.
-    #[error("no host said hello within {0:?}")]
+    #[error("no host said hello within {:.1} s (--wait-for-host)", .0.as_secs_f64())]
     NoHost(Duration),
 }

@@ -82,14 +82,39 @@ impl HostConfig {
                 self.rate_filter_time
             ));
         }
-        if self.link_lost_after <= self.stale_after {
+        let period = 1.0 / self.rate_hz;
+        let stale = self.stale_after.as_secs_f64();
+        if stale <= period {
+            // Shorter than one control period, every cycle would find the telemetry stale.
             return Err(format!(
-                "link-lost time {:?} must be longer than the stale time {:?}",
-                self.link_lost_after, self.stale_after
+                "stale time {:.1} ms: must be longer than one control period ({:.1} ms at {} Hz)",
+                stale * 1e3,
+                period * 1e3,
+                self.rate_hz
             ));
         }
-        if !(self.max_swing_angle > 0.0 && self.max_body_offset > 0.0) {
-            return Err("safety limits must be positive".into());
+        if self.link_lost_after <= self.stale_after {
+            return Err(format!(
+                "link-lost time {:.1} ms: must be longer than the stale time {:.1} ms",
+                self.link_lost_after.as_secs_f64() * 1e3,
+                stale * 1e3
+            ));
+        }
+        if self.hello_timeout.is_zero() {
+            return Err("hello timeout 0 ms: must be positive".into());
+        }
+        // |β| < 90° always (the box hangs below the line): a larger limit never trips.
+        if !(self.max_swing_angle > 0.0 && self.max_swing_angle < core::f64::consts::FRAC_PI_2) {
+            return Err(format!(
+                "largest swing angle {}°: must be within (0°, 90°)",
+                self.max_swing_angle.to_degrees()
+            ));
+        }
+        if !(self.max_body_offset.is_finite() && self.max_body_offset > 0.0) {
+            return Err(format!(
+                "largest body offset {} mm: must be a positive number of mm",
+                self.max_body_offset * 1e3
+            ));
         }
         if let Some(d) = self.duration {
             if !(d.is_finite() && d > 0.0) {
@@ -125,6 +150,11 @@ pub enum Outcome {
         /// What was beyond its limit.
         reason: String,
     },
+    /// The board said its run ended normally (its plan or duration is done).
+    BoardFinished {
+        /// The board's clock at the end (s).
+        board_time_s: f64,
+    },
     /// The board reported a latched safe-stop the host did not ask for.
     BoardSafeStopped {
         /// Whether its watchdog did it.
@@ -135,7 +165,10 @@ pub enum Outcome {
 impl Outcome {
     /// Whether this is a normal end.
     pub fn is_ok(&self) -> bool {
-        matches!(self, Outcome::Completed | Outcome::Interrupted)
+        matches!(
+            self,
+            Outcome::Completed | Outcome::Interrupted | Outcome::BoardFinished { .. }
+        )
     }
 }
 
@@ -176,6 +209,44 @@ pub struct HostReport {
     pub command_round_trip: TimingSummary,
     /// Largest |δ| seen (m).
     pub peak_body_offset_m: f64,
+    /// The board's telemetry period as measured on its clock: the median spacing of
+    /// consecutive telemetry frames (ms); `None` before two frames arrived.
+    pub board_telemetry_period_ms: Option<f64>,
+}
+
+impl HostReport {
+    /// A warning when the board's telemetry period differs from the host's control
+    /// period by more than 10 % (see [`rate_mismatch`]).
+    pub fn rate_mismatch(&self, rate_hz: f64) -> Option<String> {
+        rate_mismatch(self.board_telemetry_period_ms?, rate_hz)
+    }
+}
+
+/// A warning when the board's telemetry period (ms, board clock) is not the host's
+/// control period 1/`rate_hz` within 10 %: a faster board has most of its telemetry
+/// ignored and its answer budget missed, a slower one leaves the host repeating commands.
+pub fn rate_mismatch(board_period_ms: f64, rate_hz: f64) -> Option<String> {
+    let host_ms = 1e3 / rate_hz;
+    if (board_period_ms / host_ms - 1.0).abs() <= 0.1 {
+        return None;
+    }
+    Some(format!(
+        "the board sends telemetry every {board_period_ms:.2} ms ({:.1} Hz) but this host runs \
+         at {rate_hz} Hz ({host_ms:.2} ms): give hil --rate {:.0} (or run board-sim with \
+         --rate {rate_hz} --telemetry-every 1)",
+        1e3 / board_period_ms,
+        1e3 / board_period_ms
+    ))
+}
+
+/// Median of the gaps (s) seen so far, in ms; `None` without any.
+fn median_ms(gaps: &[f64]) -> Option<f64> {
+    if gaps.is_empty() {
+        return None;
+    }
+    let mut v = gaps.to_vec();
+    v.sort_by(f64::total_cmp);
+    Some(v[v.len() / 2] * 1e3)
 }
 
 /// The host's per-cycle CSV log header.
@@ -200,6 +271,9 @@ pub struct StatusLine {
     pub bad_frames: u64,
     /// Commands sent so far.
     pub frames_sent: u64,
+    /// The board's telemetry period measured so far (ms, board clock), see
+    /// [`HostReport::board_telemetry_period_ms`].
+    pub board_telemetry_period_ms: Option<f64>,
 }
 
 struct Link<'a> {
@@ -294,6 +368,7 @@ pub fn run(
         reaction: TimingSummary::default(),
         command_round_trip: TimingSummary::default(),
         peak_body_offset_m: 0.0,
+        board_telemetry_period_ms: None,
     };
     if let Some(log) = log.as_deref_mut() {
         writeln!(log, "{HOST_LOG_HEADER}")
@@ -381,6 +456,10 @@ pub fn run(
     let mut cycle: u64 = 0;
     let mut body_offset = 0.0_f64;
     let mut outcome = Outcome::Completed;
+    // Board-clock spacing of consecutive telemetry frames (a lost frame doubles one gap;
+    // the median ignores it). The first 200 are enough to know the board's rate.
+    let mut telemetry_gaps: Vec<f64> = Vec::new();
+    let mut last_telemetry_time: Option<f64> = None;
     'run: loop {
         // 1. Wait for a sample to act on, or for the fallback tick.
         let fallback = last_cycle + period.mul_f64(1.5);
@@ -438,6 +517,12 @@ pub fn run(
                         };
                         latest = Some(sample);
                         let bt = t.board_time_us as f64 * 1e-6;
+                        if let Some(prev) = last_telemetry_time {
+                            if bt > prev && telemetry_gaps.len() < 200 {
+                                telemetry_gaps.push(bt - prev);
+                            }
+                        }
+                        last_telemetry_time = Some(bt);
                         if used_board_time.is_none_or(|u| bt - u >= min_sample_gap) {
                             fresh = Some(sample);
                         }
@@ -479,6 +564,12 @@ pub fn run(
         // 3. Safety, then control on a fresh sample.
         if let Some(s) = latest {
             let t = s.telemetry;
+            if t.status.has(Status::FINISHED) {
+                outcome = Outcome::BoardFinished {
+                    board_time_s: t.board_time_us as f64 * 1e-6,
+                };
+                break 'run;
+            }
             if t.status.has(Status::SAFE_STOPPED) {
                 outcome = Outcome::BoardSafeStopped {
                     watchdog: t.status.has(Status::WATCHDOG_TRIPPED),
@@ -626,10 +717,17 @@ pub fn run(
                 telemetry_accepted: report.telemetry_accepted,
                 bad_frames: bad,
                 frames_sent: link.sent,
+                board_telemetry_period_ms: median_ms(&telemetry_gaps),
             });
         }
     }
-    link.safe_stop()?;
+    let stopped = link.safe_stop();
+    // A finished board may already have closed its end (a pty then refuses writes);
+    // it holds the joint by itself, so a failed goodbye is no error.
+    if !matches!(outcome, Outcome::BoardFinished { .. }) {
+        stopped?;
+    }
+    report.board_telemetry_period_ms = median_ms(&telemetry_gaps);
     report.outcome = outcome;
     report.frames_sent = link.sent;
     report.tx_buffer_full = link.transport.tx_dropped();

@@ -49,6 +49,10 @@ impl Status {
     pub const COMMAND_REJECTED: u16 = 1 << 5;
     /// The board has not yet received a host `Hello`.
     pub const WAITING_FOR_HOST: u16 = 1 << 6;
+    /// The board's run has ended normally (its plan or duration is done): the joint is
+    /// held and the board leaves the session. Sent in the board's last telemetry frames,
+    /// so the host can end with "board finished" instead of waiting for silence.
+    pub const FINISHED: u16 = 1 << 7;
 
     /// Whether all the bits of `bit` are set.
     pub fn has(self, bit: u16) -> bool {

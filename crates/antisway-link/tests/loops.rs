@@ -452,3 +452,81 @@ fn a_full_pty_never_blocks_the_sender() {
     );
     assert!(master.tx_dropped > 0, "800 kB into a pty nobody reads");
 }
+
+#[test]
+fn a_board_that_finishes_says_so_and_the_host_ends_normally() {
+    // Before the FINISHED status bit the host waited for `link_lost_after` and ended
+    // with LinkLost (an error) although the board had simply run to its end.
+    let (bs, hs) = udp_pair();
+    let (b, mut h) = cfgs(200.0, 1.0);
+    h.duration = None;
+    let started = std::time::Instant::now();
+    let (br, _log, hr) = run_pair(bs, hs, b, h);
+    assert!(br.finished);
+    match hr.outcome {
+        Outcome::BoardFinished { board_time_s } => {
+            assert!((board_time_s - 1.0).abs() < 0.01, "{board_time_s}")
+        }
+        ref o => panic!("expected BoardFinished, got {o:?}"),
+    }
+    assert!(hr.outcome.is_ok());
+    // Well before the 2 s link-lost time.
+    assert!(started.elapsed() < Duration::from_millis(1900));
+}
+
+#[test]
+fn the_host_measures_the_board_rate_and_flags_a_mismatch() {
+    let (bs, hs) = udp_pair();
+    let (b, mut h) = cfgs(200.0, 1.0);
+    h.rate_hz = 100.0;
+    h.duration = Some(0.8);
+    let (_br, _log, hr) = run_pair(bs, hs, b, h);
+    let p = hr.board_telemetry_period_ms.expect("telemetry arrived");
+    assert!((p - 5.0).abs() < 0.01, "board period {p} ms");
+    let w = hr
+        .rate_mismatch(100.0)
+        .expect("200 Hz board vs 100 Hz host");
+    assert!(w.contains("--rate 200"), "{w}");
+    // Same rates: no warning.
+    assert_eq!(host::rate_mismatch(5.0, 200.0), None);
+    assert!(host::rate_mismatch(10.0, 200.0).is_some());
+}
+
+#[test]
+fn timing_settings_are_refused_with_their_range() {
+    // A 0 ms watchdog used to safe-stop the board on its first tick.
+    for ms in [0, 4] {
+        let c = BoardConfig {
+            tick_rate_hz: 200.0,
+            telemetry_every: 1,
+            watchdog: Duration::from_millis(ms),
+            ..BoardConfig::default()
+        };
+        let e = c.validate().unwrap_err();
+        assert!(e.contains("watchdog") && e.contains("5.0 ms"), "{e}");
+    }
+    let h = HostConfig {
+        link_lost_after: Duration::ZERO,
+        ..HostConfig::default()
+    };
+    let e = h.validate().unwrap_err();
+    // Human units, not Debug's `0ns` / `30ms`.
+    assert!(e.contains("0.0 ms") && e.contains("30.0 ms"), "{e}");
+    for (swing_deg, offset_m) in [(f64::NAN, 0.1), (500.0, 0.1), (20.0, -0.001)] {
+        let h = HostConfig {
+            max_swing_angle: swing_deg.to_radians(),
+            max_body_offset: offset_m,
+            ..HostConfig::default()
+        };
+        let e = h.validate().unwrap_err();
+        assert!(
+            e.contains("swing angle") || e.contains("body offset"),
+            "{e}"
+        );
+    }
+    let h = HostConfig {
+        stale_after: Duration::from_millis(5),
+        ..HostConfig::default()
+    };
+    assert!(h.validate().unwrap_err().contains("control period"));
+}

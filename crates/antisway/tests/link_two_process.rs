@@ -607,6 +607,30 @@ fn bad_arguments_are_named() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // Each timing/safety flag is named with its range (a 0 ms watchdog used to be
+    // accepted and safe-stopped the board on its first tick).
+    for (args, want) in [
+        (
+            &["board-sim", "--pty", "--watchdog-ms", "0"][..],
+            "--watchdog-ms 0: must be longer than one telemetry period",
+        ),
+        (
+            &["hil", "--udp", "127.0.0.1:9", "--max-offset-mm=-1"][..],
+            "--max-offset-mm -1",
+        ),
+        (
+            &["hil", "--udp", "127.0.0.1:9", "--link-lost-ms", "0"][..],
+            "--link-lost-ms 0 must exceed --stale-ms 30",
+        ),
+        (
+            &["hil", "--udp", "127.0.0.1:9", "--max-swing-deg", "500"][..],
+            "--max-swing-deg 500: must be within (0, 90)",
+        ),
+    ] {
+        let o = Command::new(BIN).args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(want), "{args:?}: {err}");
+    }
     let o = Command::new(BIN)
         .args(["hil", "--rate", "100"])
         .output()

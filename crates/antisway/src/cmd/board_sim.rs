@@ -142,6 +142,13 @@ pub fn sim_plant(
     if !(rate.is_finite() && rate > 0.0 && rate <= 10_000.0) {
         bail!("--rate {rate}: the board tick rate must be within (0, 10000] Hz");
     }
+    if s.integration.control_rate != rate {
+        // One plant step per board tick: the board's rate is the plant's control rate.
+        eprintln!(
+            "board-sim: the scenario's integration.control_rate {} Hz is replaced by --rate {rate} Hz",
+            s.integration.control_rate
+        );
+    }
     s.integration.control_rate = rate;
     if let Some(d) = duration {
         if !(d.is_finite() && d > 0.0) {
@@ -154,17 +161,23 @@ pub fn sim_plant(
     Ok(SimPlant { model, data })
 }
 
-fn ms(v: f64, name: &str) -> anyhow::Result<Duration> {
-    if !(v.is_finite() && v >= 0.0) {
-        bail!("--{name} {v}: must be zero or a positive number of milliseconds");
+use super::hil::ms_within;
+
+/// A plant time (s) given on the command line: finite and ≥ 0.
+fn plant_time(v: Option<f64>, name: &str) -> anyhow::Result<Option<f64>> {
+    match v {
+        Some(t) if !(t.is_finite() && t >= 0.0) => {
+            bail!("--{name} {t}: must be a plant time ≥ 0 s")
+        }
+        _ => Ok(v),
     }
-    Ok(Duration::from_secs_f64(v * 1e-3))
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     for (name, v) in [
         ("drop-pct", args.drop_pct),
         ("corrupt-pct", args.corrupt_pct),
+        ("corrupt-rx-pct", args.corrupt_rx_pct),
     ] {
         if !(0.0..=100.0).contains(&v) {
             bail!("--{name} {v}: a percentage must be within 0–100");
@@ -179,6 +192,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.answer_budget
         );
     }
+    // The host answers each telemetry frame, so a watchdog shorter than the telemetry
+    // period would trip between two timely commands (0 trips on the very first tick).
+    let telemetry_period_ms = 1e3 * args.telemetry_every as f64 / args.rate;
+    if args.rate.is_finite() && args.rate > 0.0 && args.watchdog_ms <= telemetry_period_ms {
+        bail!(
+            "--watchdog-ms {}: must be longer than one telemetry period ({telemetry_period_ms:.1} ms \
+             = --telemetry-every {} at --rate {} Hz), at most {} ms",
+            args.watchdog_ms,
+            args.telemetry_every,
+            args.rate,
+            board::MAX_WATCHDOG_S * 1e3
+        );
+    }
+    let watchdog = ms_within(
+        args.watchdog_ms,
+        "watchdog-ms",
+        0.0,
+        false,
+        board::MAX_WATCHDOG_S * 1e3,
+    )?;
+    let pause_for = match args.pause_ms {
+        Some(p) => ms_within(p, "pause-ms", 0.0, false, 600_000.0)?,
+        None => Duration::ZERO,
+    };
     let mut plant = sim_plant(
         args.scenario.as_deref(),
         args.wind.as_deref(),
@@ -189,10 +226,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         drop_pct: args.drop_pct,
         corrupt_pct: args.corrupt_pct,
         corrupt_rx_pct: args.corrupt_rx_pct,
-        delay: ms(args.delay_ms, "delay-ms")?,
-        pause_at: args.pause_at,
-        pause_for: ms(args.pause_ms.unwrap_or(0.0), "pause-ms")?,
-        stop_answering_at: args.stop_answering_at,
+        delay: ms_within(args.delay_ms, "delay-ms", 0.0, true, 10_000.0)?,
+        pause_at: plant_time(args.pause_at, "pause-at")?,
+        pause_for,
+        stop_answering_at: plant_time(args.stop_answering_at, "stop-answering-at")?,
         protocol_version: args
             .protocol_version
             .unwrap_or(antisway_link::PROTOCOL_VERSION),
@@ -201,12 +238,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let config = BoardConfig {
         tick_rate_hz: args.rate,
         telemetry_every: args.telemetry_every,
-        watchdog: ms(args.watchdog_ms, "watchdog-ms")?,
+        watchdog,
         max_forearm_speed: plant.model.servo.max_speed,
         duration: None,
         wait_for_host: match args.wait_for_host {
-            Some(w) if w.is_finite() && w > 0.0 => Some(Duration::from_secs_f64(w)),
-            Some(w) => bail!("--wait-for-host {w}: must be a positive number of seconds"),
+            Some(w) if w.is_finite() && w > 0.0 && w <= 86_400.0 => {
+                Some(Duration::from_secs_f64(w))
+            }
+            Some(w) => bail!("--wait-for-host {w}: must be within (0, 86400] seconds"),
             None => None,
         },
         answer_budget: args.answer_budget,
@@ -274,7 +313,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     eprintln!(
         "board-sim: {} ticks ({:.2} s), sent {} frames (dropped {}, corrupted {}, silenced {}), \
-         accepted {} commands (refused {}, bad frames {}), late answers {}, final mode {:?}",
+         accepted {} commands (refused {}, bad frames {}), late answers {}, final mode {}{}",
         report.ticks,
         report.board_time_s,
         report.frames_sent,
@@ -285,7 +324,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         report.commands_rejected,
         report.rx.bad_frames,
         report.late_answers,
-        report.final_mode
+        report.final_mode.map_or("none", |m| m.label()),
+        if report.finished {
+            "; run finished, host told"
+        } else {
+            ""
+        }
     );
     Ok(())
 }

@@ -129,9 +129,25 @@ pub fn build_controller(
     .with_context(|| format!("building controller `{}`", cfg.kind.name()))
 }
 
-fn ms(v: f64, name: &str) -> anyhow::Result<Duration> {
-    if !(v.is_finite() && v >= 0.0) {
-        bail!("--{name} {v}: must be zero or a positive number of milliseconds");
+/// A `--NAME` time in milliseconds within `lo`…`hi` (`lo` itself allowed only if
+/// `lo_allowed`), as a Duration.
+pub(crate) fn ms_within(
+    v: f64,
+    name: &str,
+    lo: f64,
+    lo_allowed: bool,
+    hi: f64,
+) -> anyhow::Result<Duration> {
+    let ok = v.is_finite() && (v > lo || (lo_allowed && v == lo)) && v <= hi;
+    if !ok {
+        let open = if lo_allowed { '[' } else { '(' };
+        // Huge values in e-notation, not 300 digits.
+        let shown = if v.abs() >= 1e9 {
+            format!("{v:e}")
+        } else {
+            v.to_string()
+        };
+        bail!("--{name} {shown}: must be within {open}{lo}, {hi}] ms");
     }
     Ok(Duration::from_secs_f64(v * 1e-3))
 }
@@ -173,14 +189,55 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &model,
         args.rate,
     )?;
+    let period_ms = 1e3 / args.rate;
+    if args.stale_ms <= period_ms {
+        bail!(
+            "--stale-ms {}: must be longer than one control period ({period_ms:.1} ms at \
+             --rate {}), or every cycle finds the telemetry stale",
+            args.stale_ms,
+            args.rate
+        );
+    }
+    let stale_after = ms_within(args.stale_ms, "stale-ms", 0.0, false, 60_000.0)?;
+    if args.link_lost_ms <= args.stale_ms {
+        bail!(
+            "--link-lost-ms {} must exceed --stale-ms {}",
+            args.link_lost_ms,
+            args.stale_ms
+        );
+    }
+    if !(args.max_swing_deg > 0.0 && args.max_swing_deg < 90.0) {
+        bail!(
+            "--max-swing-deg {}: must be within (0, 90) degrees (the box hangs below the \
+             line, so |β| < 90° and a larger limit would never trip)",
+            args.max_swing_deg
+        );
+    }
+    if !(args.max_offset_mm.is_finite() && args.max_offset_mm > 0.0) {
+        bail!(
+            "--max-offset-mm {}: must be a positive number of mm",
+            args.max_offset_mm
+        );
+    }
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            bail!("--duration {d}: must be a positive number of seconds");
+        }
+    }
     let config = HostConfig {
         rate_hz: args.rate,
         duration: args.duration,
         rate_filter_time: model.sensor.rate_filter_time,
-        stale_after: ms(args.stale_ms, "stale-ms")?,
-        link_lost_after: ms(args.link_lost_ms, "link-lost-ms")?,
-        hello_timeout: ms(args.hello_timeout_ms, "hello-timeout-ms")?,
-        resume_ramp: ms(args.resume_ramp_ms, "resume-ramp-ms")?,
+        stale_after,
+        link_lost_after: ms_within(args.link_lost_ms, "link-lost-ms", 0.0, false, 600_000.0)?,
+        hello_timeout: ms_within(
+            args.hello_timeout_ms,
+            "hello-timeout-ms",
+            0.0,
+            false,
+            600_000.0,
+        )?,
+        resume_ramp: ms_within(args.resume_ramp_ms, "resume-ramp-ms", 0.0, true, 60_000.0)?,
         max_swing_angle: args.max_swing_deg.to_radians(),
         max_body_offset: args.max_offset_mm * 1e-3,
     };
@@ -209,7 +266,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let tty = std::io::stderr().is_terminal();
     let quiet = args.quiet;
     let mut last_plain = -1.0_f64;
+    let rate = args.rate;
+    let mut warned = false;
     let mut on_status = |s: &StatusLine| {
+        // The board's rate, learnt from its telemetry's clock: say at once if it is not ours.
+        if let Some(w) = s
+            .board_telemetry_period_ms
+            .and_then(|p| host::rate_mismatch(p, rate))
+        {
+            if !warned {
+                warned = true;
+                if tty && !quiet {
+                    eprintln!();
+                }
+                eprintln!("hil: WARNING: {w}");
+            }
+        }
         if quiet {
             return;
         }
@@ -239,6 +311,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if tty && !quiet {
         eprintln!();
     }
+    if let (false, Some(w)) = (warned, report.rate_mismatch(args.rate)) {
+        eprintln!("hil: WARNING: {w}");
+    }
     if let Some(p) = &args.summary {
         std::fs::write(p, serde_json::to_string_pretty(&report)?)
             .with_context(|| format!("writing {}", p.display()))?;
@@ -260,6 +335,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     match &report.outcome {
         Outcome::Completed => Ok(()),
+        Outcome::BoardFinished { board_time_s } => {
+            eprintln!("hil: board finished its run at t = {board_time_s:.2} s (board clock)");
+            Ok(())
+        }
         Outcome::Interrupted => {
             eprintln!("hil: stopped by Ctrl-C; the board was told to safe-stop");
             Ok(())
