@@ -252,6 +252,22 @@ impl Trajectory {
         }
         (lo, hi)
     }
+
+    /// First sampled time (s) at which the value leaves [lo, hi], with that value
+    /// (same 1000 points per segment as [`Trajectory::range`]).
+    pub fn first_outside(&self, lo: f64, hi: f64) -> Option<(f64, f64)> {
+        for (i, c) in self.coeffs.iter().enumerate() {
+            let h = self.knots[i + 1] - self.knots[i];
+            for k in 0..=1000 {
+                let u = h * k as f64 / 1000.0;
+                let v = poly(c, u).0;
+                if !(lo..=hi).contains(&v) {
+                    return Some((self.knots[i] + u, v));
+                }
+            }
+        }
+        None
+    }
 }
 
 /// Value, first and second derivative of Σ cₖ uᵏ (Horner).

@@ -527,11 +527,13 @@ impl Scenario {
             None => (self.rear_plan()?, "plan.rear_pitch_peak"),
         };
         let (lo, hi) = rear_plan.range();
-        if lo < robot.rear_pitch_min - 1e-12 || hi > robot.rear_pitch_max + 1e-12 {
+        if let Some((t, v)) =
+            rear_plan.first_outside(robot.rear_pitch_min - 1e-12, robot.rear_pitch_max + 1e-12)
+        {
             return Err(SimError::invalid(
                 what,
                 format!(
-                    "θ5 reaches {lo:.4}…{hi:.4} rad, outside the robot's rear-pitch range {:.4}…{:.4} rad",
+                    "θ5 reaches {lo:.4}…{hi:.4} rad, outside the robot's rear-pitch range {:.4}…{:.4} rad (first at t = {t:.3} s, θ5 = {v:.4} rad)",
                     robot.rear_pitch_min, robot.rear_pitch_max
                 ),
             ));

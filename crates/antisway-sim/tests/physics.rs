@@ -315,6 +315,16 @@ fn plans_outside_the_rear_joint_range_and_absurd_durations_are_refused() {
         e.contains("plan.rear_pitch_peak") && e.contains("rear-pitch range"),
         "{e}"
     );
+    // A trajectory: the message says when it first leaves the range.
+    let t = Trajectory::cubic_spline(&[0.0, 1.0, 2.0], &[0.0, 5.0, 0.0]).unwrap();
+    let e = paper_like()
+        .build_with(&Robot::paper(), Some(t))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("plan.trajectory") && e.contains("first at t = 0."),
+        "{e}"
+    );
     let mut s = paper_like();
     s.duration = 1e12;
     assert!(s
