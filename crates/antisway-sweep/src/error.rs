@@ -43,10 +43,10 @@ pub enum SweepError {
         message: String,
         values: String,
     },
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("{path}: {message}")]
     Data { path: PathBuf, message: String },
@@ -59,10 +59,10 @@ pub enum SweepError {
 }
 
 impl SweepError {
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> SweepError {
+    pub(crate) fn io(path: impl Into<PathBuf>, error: std::io::Error) -> SweepError {
         SweepError::Io {
             path: path.into(),
-            source,
+            error,
         }
     }
     pub(crate) fn data(path: impl Into<PathBuf>, message: impl Into<String>) -> SweepError {

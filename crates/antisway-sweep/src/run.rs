@@ -285,6 +285,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
         }
     }
     let indices: Vec<u64> = parts.iter().map(|p| p.1.index).collect();
+    if let Some(w) = indices.windows(2).find(|w| w[0] == w[1]) {
+        return Err(SweepError::Merge(format!(
+            "shard {}/{count} was given twice",
+            w[0]
+        )));
+    }
     let missing: Vec<String> = (1..=count)
         .filter(|k| !indices.contains(k))
         .map(|k| format!("{k}/{count}"))
@@ -294,9 +300,6 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
             "shards missing: {}",
             missing.join(", ")
         )));
-    }
-    if indices.windows(2).any(|w| w[0] == w[1]) {
-        return Err(SweepError::Merge("a shard was given twice".into()));
     }
     let spec: SweepSpec = toml::from_str(spec_text)
         .map_err(|e| SweepError::data(first_dir.join("spec.toml"), e.to_string()))?;

@@ -196,6 +196,24 @@ impl SimEvaluator {
                 ));
             }
         }
+        // Every value a `choice` can draw must be usable, before any run starts.
+        for (name, dist) in p {
+            if let crate::spec::Distribution::Choice { values, .. } = dist {
+                for v in values {
+                    let probe = Sample {
+                        index: 0,
+                        simulation_seed: 0,
+                        values: vec![(name.clone(), v.clone())],
+                    };
+                    self.prepare(&probe).map_err(|e| {
+                        format!(
+                            "`parameters.{name}`: the value {} cannot be used: {e}",
+                            crate::record::format_value(v)
+                        )
+                    })?;
+                }
+            }
+        }
         if (p.contains_key("wind_speed") || p.contains_key("wind.speed"))
             && (p.contains_key("wind_force") || p.contains_key("wind.force"))
         {

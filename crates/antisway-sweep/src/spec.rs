@@ -178,6 +178,12 @@ impl SweepSpec {
         // `wind.edge = { … }` unquoted is a TOML sub-table, not a parameter named "wind.edge".
         if let Some(toml::Value::Table(params)) = raw.get("parameters") {
             for (name, v) in params {
+                if !v.is_table() {
+                    return Err(SpecError::invalid(
+                        &format!("parameters.{name}"),
+                        "expected a distribution table, e.g. { dist = \"uniform\", low = 0.0, high = 1.0 }",
+                    ));
+                }
                 if let toml::Value::Table(t) = v {
                     if !t.contains_key("dist") {
                         if let Some((sub, toml::Value::Table(_))) = t.iter().next() {

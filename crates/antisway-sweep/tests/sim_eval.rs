@@ -107,6 +107,14 @@ fn spec_checks_catch_a_wind_that_cannot_blow() {
     let spec = SweepSpec::from_toml(text, &known).unwrap();
     let err = e.check_spec(&spec).unwrap_err();
     assert!(err.contains("wind_side"), "{err}");
+    let choice =
+        format!("{text}wind_side = {{ dist = \"choice\", values = [\"tail\", \"sideways\"] }}\n");
+    let spec = SweepSpec::from_toml(&choice, &known).unwrap();
+    let err = e.check_spec(&spec).unwrap_err();
+    assert!(
+        err.contains("parameters.wind_side") && err.contains("sideways"),
+        "{err}"
+    );
     let spec = SweepSpec::from_toml(&text.replace("wind_speed", "\"wind.nonsense\""), &known);
     assert!(spec.unwrap_err().to_string().contains("unknown parameter"));
     // Unquoted, a dotted key is a TOML sub-table: the error says to quote it.

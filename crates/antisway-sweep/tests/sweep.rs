@@ -271,6 +271,13 @@ fn bad_specs_get_errors_naming_the_field() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("unknown field `colour`"), "{e}");
+    let e = parse(&format!("{base}[parameters]\nextra_key = 3\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("parameters.extra_key") && e.contains("distribution table"),
+        "{e}"
+    );
     let e = parse(&base.replace("[\"none\"]", "[]"))
         .unwrap_err()
         .to_string();
@@ -301,7 +308,7 @@ fn merge_refuses_incomplete_or_mismatched_shards() {
     let e = merge(&[a.clone(), a.clone(), b], &tmp("m-out"))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("shards missing") || e.contains("twice"), "{e}");
+    assert!(e.contains("shard 1/3 was given twice"), "{e}");
 }
 
 #[test]

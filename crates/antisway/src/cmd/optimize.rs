@@ -157,6 +157,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             start.config.kind.name()
         );
     }
+    let sections: &[&str] = match start.config.kind {
+        ControllerKind::None => &[],
+        ControllerKind::Pid => &["pid"],
+        ControllerKind::FuzzyPid => &["pid", "fuzzy"],
+        ControllerKind::FeedforwardFuzzyPid => &["pid", "fuzzy", "feedforward"],
+        ControllerKind::Adrc => &["adrc"],
+    };
+    for n in &names {
+        let section = n.split('.').next().unwrap_or("");
+        if !sections.contains(&section) {
+            bail!(
+                "`optimize.tune`: `{n}` has no effect on a `{}` controller (it uses the sections: {})",
+                start.config.kind.name(),
+                if sections.is_empty() { "none".to_string() } else { sections.join(", ") }
+            );
+        }
+    }
     let initial = names
         .iter()
         .map(|n| get_parameter(&start.config, n))

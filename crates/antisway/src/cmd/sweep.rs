@@ -18,7 +18,7 @@ use anyhow::{bail, Context};
 pub struct Args {
     #[command(subcommand)]
     pub merge: Option<Merge>,
-    /// The sweep specification (see sweeps/README.md and docs/robustness.md).
+    /// The sweep specification (format: docs/robustness.md).
     #[arg(required = true)]
     pub spec: Option<PathBuf>,
     /// Output directory (default: out/sweep-<spec name>, and .../shard-K-of-N for a shard).
@@ -178,7 +178,8 @@ pub fn load(spec_path: &Path) -> anyhow::Result<Loaded> {
         toml::from_str(&text).with_context(|| format!("in {}", spec_path.display()))?;
     let (base, base_dir) = load_base(&loose.scenario, &spec_dir)?;
     let (robot, traj) = robot_and_trajectory(&base, &base_dir)?;
-    let evaluator = SimEvaluator::new(base, robot, traj).map_err(anyhow::Error::msg)?;
+    let evaluator = SimEvaluator::new(base, robot, traj)
+        .map_err(|e| anyhow::anyhow!("`scenario = \"{}\"`: {e}", loose.scenario))?;
     let spec = SweepSpec::from_toml(&text, &evaluator.parameters())
         .with_context(|| format!("in {}", spec_path.display()))?;
     evaluator
@@ -272,6 +273,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         progress: !args.quiet,
     };
     let range = shard.range(loaded.spec.samples);
+    if range.is_empty() {
+        eprintln!(
+            "note: shard {shard} has no samples (N = {} exceeds samples = {}); writing an empty shard",
+            shard.count, loaded.spec.samples
+        );
+    }
     let runs = (range.end - range.start) * loaded.controllers.len() as u64;
     let t0 = std::time::Instant::now();
     let result = antisway_sweep::sweep_to_dir(
