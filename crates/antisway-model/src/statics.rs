@@ -47,7 +47,8 @@ pub enum StaticsError {
     NonFinite { quantity: &'static str, value: f64 },
     /// A joint angle lies outside the robot's joint limits.
     #[error(
-        "{quantity} = {:.3}° is outside the joint limits [{:.3}°, {:.3}°]",
+        "{quantity} = {:.3}° is outside the joint limits [{:.3}°, {:.3}°] (the robot's \
+         {quantity}_min_deg / {quantity}_max_deg; give a robot file with wider limits to go further)",
         .value.to_degrees(), .min.to_degrees(), .max.to_degrees()
     )]
     OutOfRange {

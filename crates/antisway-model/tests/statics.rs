@@ -86,6 +86,15 @@ fn bad_inputs_are_errors_not_panics() {
             ..
         })
     ));
+    // The message says which robot fields set the limits (the fix).
+    let msg = r
+        .static_equilibrium(0.0, deg(90.0), 0.0, 0.0, 0.0)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("rear_pitch = 90.000°") && msg.contains("rear_pitch_max_deg"),
+        "{msg}"
+    );
     assert!(matches!(
         r.static_equilibrium(0.0, 0.0, 0.0, 1e4, 0.0),
         Err(StaticsError::NoEquilibrium { .. })
