@@ -198,6 +198,7 @@ pub fn eq11_offset(
         return Err(StaticsError::NoBracket {
             residual_low: r_lo,
             residual_high: r_hi,
+            box_distance: l8,
         });
     }
     let rising = r_lo < 0.0;

@@ -93,10 +93,22 @@ pub enum StaticsError {
         residual_at_max: f64,
     },
     /// The root finder in δ (paper Eq. 9) found no sign change over −l8 < δ < l8.
-    #[error("Eq. 9 has no root with the box below the line (residual {residual_low:.4} N·m at δ → −l8, {residual_high:.4} N·m at δ → +l8)")]
+    #[error(
+        "Eq. 9 has no root with the box below the line (residual {residual_low:.4} N·m at δ → −l8, \
+         {residual_high:.4} N·m at δ → +l8; l8 = |OB| = {:.2} mm at this forearm_pitch): {}",
+        .box_distance * 1e3,
+        if *.box_distance < 1e-3 {
+            "the box centre sits (almost) on the line, so gravity cannot hold it below; \
+             choose another forearm_pitch or a robot whose box_arm_length differs from forearm_length"
+        } else {
+            "the wind or friction torque is larger than gravity's restoring torque; reduce them"
+        }
+    )]
     NoBracket {
         residual_low: f64,
         residual_high: f64,
+        /// l8 (m) at the forearm pitch asked for.
+        box_distance: f64,
     },
     /// The zero-offset pose found is an unstable equilibrium (the robot would tip over).
     #[error("the zero-offset pose at forearm_pitch = {:.3}° is an unstable equilibrium", .forearm_pitch.to_degrees())]
@@ -594,6 +606,7 @@ impl Robot {
             return Err(StaticsError::NoBracket {
                 residual_low: lo,
                 residual_high: hi,
+                box_distance: l8,
             });
         }
         let (delta, _) =

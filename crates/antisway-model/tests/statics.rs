@@ -196,3 +196,21 @@ proptest! {
         prop_assert!(e0.body_offset * t1 >= -1e-15);
     }
 }
+
+#[test]
+fn no_rest_pose_with_the_box_on_the_line_says_why() {
+    // l1 = l6 and θ1 → 180°: the box centre comes onto the line (l8 → 0).
+    let mut r = Robot::paper();
+    r.box_arm_length = r.forearm_length;
+    r.forearm_pitch_min = deg(-179.9999);
+    r.forearm_pitch_max = deg(179.9999);
+    r.validate().unwrap();
+    let msg = r
+        .solve_offset_implicit(deg(179.9999), 0.0, 0.0, 0.0, 0.0)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("l8 = |OB| = 0.00 mm") && msg.contains("box centre sits"),
+        "{msg}"
+    );
+}
