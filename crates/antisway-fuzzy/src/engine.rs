@@ -63,7 +63,8 @@ impl OutputVariable {
     pub fn term_index(&self, name: &str) -> Option<usize> {
         self.terms.iter().position(|t| t.name == name)
     }
-    fn mid_range(&self) -> f64 {
+    /// The middle of the range: the output when no rule fires under [`NoRuleFired::MidRange`].
+    pub fn mid_range(&self) -> f64 {
         0.5 * (self.minimum + self.maximum)
     }
 }

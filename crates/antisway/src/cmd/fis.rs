@@ -59,6 +59,9 @@ struct EvalArgs {
     no_rule_fired: Option<String>,
 }
 
+/// Most `--defuzz-resolution` samples.
+const MAX_DEFUZZ_RESOLUTION: u32 = 1_000_000;
+
 /// Most `fis plot --grid` points per axis: the surface figure's plot area is about 650 px wide,
 /// so finer grids add nothing visible, only memory and SVG size (one rectangle per cell).
 const MAX_PLOT_GRID: usize = 401;
@@ -99,8 +102,10 @@ pub fn load(path: &Path) -> anyhow::Result<Engine> {
 fn eval(a: EvalArgs) -> anyhow::Result<()> {
     let mut engine = load(&a.file)?;
     if let Some(n) = a.defuzz_resolution {
-        if n < 2 {
-            bail!("--defuzz-resolution must be at least 2, got {n}");
+        // MATLAB samples 101 points, fuzzylite 100; beyond a million a row takes ~10 ms and
+        // nothing changes measurably (4e9 took 39 s per row).
+        if !(2..=MAX_DEFUZZ_RESOLUTION).contains(&n) {
+            bail!("--defuzz-resolution must be between 2 and {MAX_DEFUZZ_RESOLUTION}, got {n}");
         }
         let s = match a.sampling.as_str() {
             "matlab" => Sampling::Samples(n),
@@ -205,7 +210,23 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         if status.outputs_defaulted != 0 {
             defaulted_rows += 1;
             if defaulted_rows <= 5 {
-                eprintln!("warning: row {row}: no rule fired for some outputs; used the no-rule-fired policy");
+                for (k, v) in engine.outputs().iter().enumerate() {
+                    if status.outputs_defaulted & (1 << k.min(63)) != 0 {
+                        // The engine never returns NaN: with no finite `default:` (fuzzylite's
+                        // `default: nan`) the default policy falls back to mid-range; say so.
+                        let used = match (nrf, v.default_value) {
+                            (NoRuleFired::DefaultValue, Some(d)) => format!("its default {d}"),
+                            (NoRuleFired::DefaultValue, None) => {
+                                format!("mid-range {}, as it has no finite default", v.mid_range())
+                            }
+                            _ => format!("mid-range {}", v.mid_range()),
+                        };
+                        eprintln!(
+                            "warning: row {row}: no rule fired for `{}`; used {used}",
+                            v.name
+                        );
+                    }
+                }
             }
         }
         let cells: Vec<String> = inputs
@@ -381,4 +402,36 @@ fn compile(file: &Path, grid: usize) -> anyhow::Result<()> {
         report.points_checked
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_flags_are_bounded_before_any_allocation() {
+        // 5e9 overflowed the table size in the library (a panic); 1e5 got plot OOM-killed.
+        let err = check_grid(5_000_000_000, MAX_GRID_POINTS).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "--grid must be between 2 and 4001 points per axis, got 5000000000"
+        );
+        assert!(check_grid(100_000, MAX_PLOT_GRID).is_err());
+        assert!(check_grid(1, MAX_PLOT_GRID).is_err());
+        assert!(check_grid(MAX_PLOT_GRID, MAX_PLOT_GRID).is_ok());
+        assert!(check_grid(2, MAX_GRID_POINTS).is_ok());
+    }
+
+    #[test]
+    fn compile_refuses_a_huge_grid_without_reading_the_file() {
+        let err = compile(Path::new("/nonexistent.fis"), 1_000_000).unwrap_err();
+        assert!(err.to_string().starts_with("--grid must be"), "{err:#}");
+        let err = plot(
+            Path::new("/nonexistent.fis"),
+            Path::new("/nonexistent"),
+            100_000,
+        )
+        .unwrap_err();
+        assert!(err.to_string().starts_with("--grid must be"), "{err:#}");
+    }
 }
