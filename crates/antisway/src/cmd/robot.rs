@@ -114,6 +114,20 @@ fn derive(r: &Robot) -> anyhow::Result<Derived> {
     })
 }
 
+/// A note when a robot file leaves out `gravity`: the default (standard gravity) is not
+/// the 9.8 m/s² of the paper's coefficients, which a user copying them may expect.
+fn gravity_default_note(text: &str) -> Option<String> {
+    let table: toml::Table = toml::from_str(text).ok()?;
+    (!table.contains_key("gravity")).then(|| {
+        format!(
+            "(gravity not in the file: the default {} m/s² is used; the paper's robot, \
+             robots/paper.toml, states gravity = {})",
+            antisway_model::STANDARD_GRAVITY,
+            antisway_model::PAPER_GRAVITY
+        )
+    })
+}
+
 fn check(file: &Path, json: bool) -> anyhow::Result<()> {
     let mut o = String::new();
     let (r, label) = load(Some(file))?;
@@ -171,6 +185,12 @@ fn check(file: &Path, json: bool) -> anyhow::Result<()> {
     ];
     for (sym, name, v, unit) in rows {
         outln!(o, "  {sym:<4} {name:<28} {v:>10.4} {unit}");
+    }
+    if let Some(note) = std::fs::read_to_string(file)
+        .ok()
+        .and_then(|t| gravity_default_note(&t))
+    {
+        outln!(o, "  {note}");
     }
     outln!(
         o,
@@ -248,4 +268,19 @@ fn check(file: &Path, json: bool) -> anyhow::Result<()> {
         outln!(o, "  {:<40} {:<26} {:>12.6}", c.role, c.formula, c.value);
     }
     emit(&o)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::gravity_default_note;
+
+    #[test]
+    fn a_missing_gravity_is_pointed_out() {
+        let note = gravity_default_note("box_mass = 1.0\n").unwrap();
+        assert!(note.contains("9.80665") && note.contains("9.8"), "{note}");
+        assert_eq!(
+            gravity_default_note("gravity = 9.8\nbox_mass = 1.0\n"),
+            None
+        );
+    }
 }
