@@ -54,6 +54,61 @@ fn runs_of<'a>(rep: &'a Reproduction, c: &Case, kinds: &[ControllerKind]) -> Vec
         .collect()
 }
 
+/// Which fuzzy-PID variants a figure of `case` shows, and which of them it leaves out
+/// because they lost the swing (they are in fig11_16_diverged): for the title, since the
+/// legend alone hides that the "fuzzy PID" drawn may be the gains-≥0 variant.
+fn fuzzy_variants(rep: &Reproduction, case: &Case, runs: &[&RunRecord]) -> String {
+    let shown: Vec<&str> = runs
+        .iter()
+        .filter(|r| r.controller.kind == ControllerKind::FuzzyPid)
+        .map(|r| r.label())
+        .collect();
+    let mut t = if shown.is_empty() {
+        "no fuzzy PID kept the swing".to_string()
+    } else {
+        format!("fuzzy PID drawn: {}", shown.join(", "))
+    };
+    t.push_str(&lost_note(rep, case));
+    t
+}
+
+/// "; N variants diverged (fig11_16_diverged)" for the fuzzy PIDs that lost the swing in `case`.
+fn lost_note(rep: &Reproduction, case: &Case) -> String {
+    let lost: Vec<&str> = rep
+        .runs
+        .iter()
+        .filter(|r| {
+            r.case == *case && r.controller.kind == ControllerKind::FuzzyPid && !stable(rep, r)
+        })
+        .map(|r| r.label())
+        .collect();
+    match lost.as_slice() {
+        [] => String::new(),
+        [one] => format!("; {one} diverged (fig11_16_diverged)"),
+        more => format!("; {} variants diverged (fig11_16_diverged)", more.len()),
+    }
+}
+
+/// Widens a panel's y range upwards so the legend (top right, one line per series) sits
+/// above the curves instead of on them.
+fn legend_room(mut p: Panel) -> Panel {
+    let (lo, hi) = p
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|&(_, y)| y))
+        .filter(|y| y.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+            (a.min(y), b.max(y))
+        });
+    if lo < hi {
+        // About 22 px per legend line on a ~320 px plot area; keep the data below it.
+        let free = (0.07 * p.series.len() as f64).min(0.6);
+        let span = (hi - lo) * 1.05;
+        p.y_range = Some((lo - 0.025 * (hi - lo), lo + span / (1.0 - free)));
+    }
+    p
+}
+
 /// δ, θ1, θ5 panels for several runs of one case.
 fn three_panels(title: String, runs: &[&RunRecord]) -> Stacked {
     let mut d = Panel::new("body offset δ (mm)");
@@ -70,7 +125,8 @@ fn three_panels(title: String, runs: &[&RunRecord]) -> Stacked {
         title,
         x_label: "time (s)".into(),
         panels: vec![d, t1, t5],
-        size: None,
+        // Wide enough for a title naming the fuzzy-PID variants.
+        size: Some((1300, 960)),
     }
 }
 
@@ -124,8 +180,9 @@ pub fn write_figures(
             put(
                 three_panels(
                     format!(
-                        "Fig. 11 analogue: PID and fuzzy PID, wind: {} (simulation)",
-                        w.name()
+                        "Fig. 11 analogue, {} (simulation): {}",
+                        w.name(),
+                        fuzzy_variants(rep, &case(Study::Simulation, w), &runs)
                     ),
                     &runs,
                 )
@@ -151,8 +208,10 @@ pub fn write_figures(
                 r.case.wind.name()
             );
             d = d.with(offset(r, &name));
-            t1 = t1.with(series(r, &name, |s| s.forearm_pitch * DEG));
+            // Same colour order as the δ panel; one legend (on δ) is enough.
+            t1 = t1.with(series(r, "", |s| s.forearm_pitch * DEG));
         }
+        let d = legend_room(d);
         put(
             Stacked {
                 title: "Fig. 11/16 companions: the runs that lose the swing (fuzzy PID variants)"
@@ -197,8 +256,9 @@ pub fn write_figures(
             put(
                 three_panels(
                     format!(
-                        "Fig. 16 analogue: PID and fuzzy PID, wind: {} (prototype-like)",
-                        w.name()
+                        "Fig. 16 analogue, {} (prototype-like): {}",
+                        w.name(),
+                        fuzzy_variants(rep, &case(Study::Prototype, w), &runs)
                     ),
                     &runs,
                 )
@@ -216,17 +276,20 @@ pub fn write_figures(
             && r.summary.peak_offset_mm < before.map_or(f64::MAX, |b| b.summary.peak_offset_mm)
     });
     if let (Some(b), Some(a)) = (before, after) {
-        put(
-            LineChart::new(
-                "Fig. 17 analogue: body offset before and after anti-swing control (prototype-like, fans)",
-                "time (s)",
-                "body offset δ (mm)",
-            )
-            .with(offset(b, "no control"))
-            .with(offset(a, a.label()))
-            .into(),
-            "fig17_before_after",
-        )?;
+        let mut fig = LineChart::new(
+            format!(
+                "Fig. 17 analogue, prototype-like, fans: no control / `{}`{}",
+                a.label(),
+                lost_note(rep, &c)
+            ),
+            "time (s)",
+            "body offset δ (mm)",
+        )
+        .with(offset(b, "no control"))
+        .with(offset(a, a.label()));
+        // Wider than the default, for a title naming the controller and the diverged variants.
+        fig.size = Some((1300, 600));
+        put(fig.into(), "fig17_before_after")?;
     }
     // Ours against the stable fuzzy PID: tailwind and fans.
     for (c, tag) in [
@@ -260,11 +323,14 @@ pub fn write_figures(
         }
     }
     // Bar chart: peak |δ| per controller and case, log scale (mm span 4 decades).
-    let categories: Vec<String> = rep
+    let mut categories: Vec<String> = rep
         .cases
         .iter()
         .map(|c| format!("{} / {}", c.study.name(), c.wind.name()))
         .collect();
+    // An empty last slot: the legend (always top right in antisway-plot) sits there
+    // instead of on the last case's bars.
+    categories.push(String::new());
     let groups: Vec<BarGroup> = rep
         .controllers
         .iter()
@@ -274,9 +340,13 @@ pub fn write_figures(
                 .cases
                 .iter()
                 .map(|c| {
-                    rep.find(c, k.display_name())
-                        .map_or(f64::NAN, |r| r.summary.peak_offset_mm.max(1e-4).log10())
+                    // In µm, so every real peak (≥ 10 µm here) is an upward bar; below
+                    // 0.1 µm the bar stops at −1.
+                    rep.find(c, k.display_name()).map_or(f64::NAN, |r| {
+                        (r.summary.peak_offset_mm * 1e3).max(0.1).log10()
+                    })
                 })
+                .chain([f64::NAN])
                 .collect(),
         })
         .collect();
@@ -284,7 +354,7 @@ pub fn write_figures(
         BarChart {
             title: "Peak body offset per controller and wind (Fig. 10/11/16 peaks; log scale)"
                 .into(),
-            y_label: "log10(peak |δ| / 1 mm)".into(),
+            y_label: "log10(peak |δ| / 1 µm)".into(),
             categories,
             groups,
             size: Some((1400, 700)),

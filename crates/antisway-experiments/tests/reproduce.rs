@@ -247,3 +247,40 @@ fn reduction_claim_without_a_baseline_is_not_checked_and_a_diverging_pid_fails_i
         "{with_none:?}"
     );
 }
+
+/// The Fig. 11 b/d and Fig. 17 analogues say in their titles which fuzzy PID they draw
+/// (the gains-≥0 variant, where the printed one diverges), not just "fuzzy PID".
+#[test]
+fn figure_titles_name_the_fuzzy_pid_variant_drawn() {
+    let controllers: Vec<ControllerConfig> = antisway_experiments::builtin_controllers()
+        .into_iter()
+        .filter(|c| {
+            c.kind == ControllerKind::None
+                || (c.kind == ControllerKind::FuzzyPid && c.fuzzy.rules == "paper")
+        })
+        .collect();
+    let cases = PAPER_CASES
+        .iter()
+        .copied()
+        .filter(|c| c.wind == WindCase::Tail || c.wind == WindCase::Fans)
+        .collect();
+    let rep = reproduce(&ReproduceOptions {
+        controllers,
+        cases,
+        record: true,
+        ..Default::default()
+    })
+    .unwrap();
+    let dir = std::env::temp_dir().join(format!("antisway-figtitles-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    antisway_experiments::figures::write_figures(&rep, &dir, None).unwrap();
+    for stem in ["fig11b_d_tailwind", "fig17_before_after"] {
+        let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap();
+        assert!(svg.contains("fuzzy-pid (gains ≥ 0)"), "{stem}");
+        assert!(
+            svg.contains("fuzzy-pid diverged (fig11_16_diverged)"),
+            "{stem}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
