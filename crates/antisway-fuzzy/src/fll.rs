@@ -409,7 +409,15 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
                 section = Section::Block;
                 continue;
             }
-            _ => {}
+            _ => {
+                // A misspelt section header would otherwise be "an unknown input key".
+                if let Some(near) = SECTIONS.iter().find(|s| edit_distance(key, s) <= 2) {
+                    return Err(syntax(
+                        ln,
+                        format!("unknown key `{key}`; did you mean `{near}:`?"),
+                    ));
+                }
+            }
         }
         match section {
             Section::None => return Err(syntax(ln, format!("`{key}:` before `Engine:`"))),
@@ -581,6 +589,26 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
         activation_threshold: 0.0,
     };
     Ok(Engine::new(spec)?)
+}
+
+const SECTIONS: [&str; 4] = ["Engine", "InputVariable", "OutputVariable", "RuleBlock"];
+
+/// Levenshtein distance (case-insensitive), for "did you mean" hints.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().map(|c| c.to_ascii_lowercase()).collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().map(|c| c.to_ascii_lowercase()).enumerate() {
+        let mut diag = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let next = (diag + usize::from(ca != cb))
+                .min(row[j] + 1)
+                .min(row[j + 1] + 1);
+            diag = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
 }
 
 /// A variable without `term:` lines, reported at its `InputVariable:`/`OutputVariable:` line.

@@ -198,3 +198,15 @@ fn fis_messages_quote_the_values_given() {
         "{err}"
     );
 }
+
+#[test]
+fn fll_misspelt_section_gets_a_suggestion() {
+    let text = fll::to_string(&fuzzy_pid(DkdTable::AsPrinted)).unwrap();
+    let bad = text.replacen("InputVariable: ec", "InputVaraible: ec", 1);
+    let err = fll::from_str(&bad).unwrap_err();
+    assert!(
+        err.to_string().contains("did you mean `InputVariable:`?"),
+        "{err}"
+    );
+    assert_eq!(line_of(err), line_containing(&bad, "InputVaraible"));
+}
