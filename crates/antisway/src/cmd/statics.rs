@@ -256,6 +256,9 @@ fn point(r: &Robot, label: &str, t1: f64, t5: f64, wind: f64, a: &Args) -> anyho
         "  swing angle β                {:>10.4} °",
         g.swing_angle.to_degrees()
     );
+    if let Some(note) = large_swing_note(g.swing_angle) {
+        outln!(o, "  note: {note}");
+    }
     outln!(
         o,
         "  body tilt φ                  {:>10.4} °",
@@ -478,4 +481,29 @@ fn sweep_table(
         outln!(o, "| {t5d} | {} |", c.join(" | "));
     }
     emit(&o)
+}
+
+/// A note for a rest pose with the box swung far out: a valid solution of the statics, but
+/// of loads (wind, friction) no line robot meets in service.
+fn large_swing_note(swing_angle: f64) -> Option<String> {
+    (swing_angle.abs() > 60f64.to_radians()).then(|| {
+        format!(
+            "|β| = {:.1}° > 60°: the box hangs nearly level with the line; the given wind or \
+             friction is far beyond service conditions (check --wind-force / --wind-speed)",
+            swing_angle.abs().to_degrees()
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::large_swing_note;
+
+    #[test]
+    fn a_box_swung_past_60_degrees_gets_a_note() {
+        let note = large_swing_note(89.99f64.to_radians()).unwrap();
+        assert!(note.contains("|β| = 90.0° > 60°"), "{note}");
+        assert!(large_swing_note(-70f64.to_radians()).is_some());
+        assert_eq!(large_swing_note(10f64.to_radians()), None);
+    }
 }
