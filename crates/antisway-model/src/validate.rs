@@ -110,8 +110,8 @@ fn limits(
 impl Robot {
     /// Checks every field. Angles in the errors are in degrees, as in the robot file.
     pub fn validate(&self) -> Result<(), RobotError> {
-        const LEN: &str = "a length in metres within (0, 100] m";
-        const MASS: &str = "a mass within (0, 100000] kg";
+        const LEN: &str = "a positive length within (0, 100] m";
+        const MASS: &str = "a positive mass within (0, 100000] kg";
         let length = |f, v| within(f, v, false, MAX_LENGTH, LEN);
         let mass = |f, v| within(f, v, false, MAX_MASS, MASS);
         length("box_arm_length", self.box_arm_length)?;
@@ -154,7 +154,7 @@ impl Robot {
             self.gravity,
             false,
             MAX_GRAVITY,
-            "an acceleration within (0, 100] m/s²",
+            "a positive acceleration within (0, 100] m/s²",
         )?;
         within(
             "box_wind_area",

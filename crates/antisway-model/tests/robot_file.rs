@@ -98,7 +98,7 @@ fn every_bad_value_names_its_field() {
         .unwrap_err()
         .to_string();
     assert!(
-        msg.contains("box_mass") && msg.contains("a mass within (0, 100000] kg"),
+        msg.contains("box_mass") && msg.contains("a positive mass within (0, 100000] kg"),
         "{msg}"
     );
 }
