@@ -649,29 +649,52 @@ pub fn report_markdown(rep: &Reproduction, x: &ReportExtras) -> String {
             m,
             "\n## With a real angle sensor\n\nThe table above uses the ideal sensor. Rerun with white noise of \
              σβ = {}° on the swing angle and {} ms latency (the scenario's seed), the stable controllers give \
-             (true δ):\n\n| study | wind | controller | peak \\|δ\\| (mm) | std δ (mm) | ideal-sensor peak (mm) |\n|---|---|---|---:|---:|---:|",
+             (true δ):\n\n| study | wind | controller | peak \\|δ\\| (mm) | at (s) | std δ (mm) | ideal-sensor peak (mm) | at (s) |\n|---|---|---|---:|---:|---:|---:|---:|",
             crate::reproduce::NOISE_STD_DEG,
             crate::reproduce::NOISE_LATENCY_S * 1e3
         );
+        let mut helped = Vec::new();
         for n in x.noise {
-            let ideal = rep
-                .runs
-                .iter()
-                .find(|r| {
-                    r.case.study.name() == n.study
-                        && r.case.wind.name() == n.wind
-                        && r.label() == n.controller
-                })
-                .map(|r| r.summary.peak_offset_mm);
+            let ideal = rep.runs.iter().find(|r| {
+                r.case.study.name() == n.study
+                    && r.case.wind.name() == n.wind
+                    && r.label() == n.controller
+            });
+            let (ideal_peak, ideal_time) = (
+                ideal.map(|r| r.summary.peak_offset_mm),
+                ideal.map(|r| r.summary.peak_time_s),
+            );
             let _ = writeln!(
                 m,
-                "| {} | {} | {} | {:.3} | {:.3} | {} |",
+                "| {} | {} | {} | {:.3} | {:.2} | {:.3} | {} | {} |",
                 n.study,
                 n.wind,
                 n.controller,
                 n.peak_offset_mm,
+                n.peak_time_s,
                 n.std_offset_mm,
-                opt(ideal, 3)
+                opt(ideal_peak, 3),
+                opt(ideal_time, 2)
+            );
+            if let (Some(p), Some(t)) = (ideal_peak, ideal_time) {
+                if n.peak_offset_mm < 0.5 * p {
+                    helped.push(format!(
+                        "`{}`, {} {}: {p:.3} mm at {t:.2} s → {:.3} mm at {:.2} s",
+                        n.controller, n.study, n.wind, n.peak_offset_mm, n.peak_time_s
+                    ));
+                }
+            }
+        }
+        if !helped.is_empty() {
+            let _ = writeln!(
+                m,
+                "\nThe noisy sensor *lowers* the peak of {}. That is the angle noise, not the latency: \
+                 it makes the measured rate ec swing across its whole ±15 mm/s domain, so a schedule with \
+                 its gains floored at 0 no longer dwells in the cells where Kp0 + ΔKp and Kd0 + ΔKd are \
+                 both ≤ 0 (e ≈ 0, ec ≳ +10 mm/s: δ falling), where the ideal-sensor run loses its grip \
+                 when the wind stops; the noisy run's own peak is jitter (docs/controllers.md, \
+                 \"Sensor noise and the floored fuzzy PID\").",
+                helped.join("; ")
             );
         }
     }

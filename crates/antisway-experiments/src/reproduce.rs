@@ -245,6 +245,8 @@ pub struct NoiseRow {
     pub latency_s: f64,
     /// Peak of the *true* |δ| (mm).
     pub peak_offset_mm: f64,
+    /// When the peak happened (s).
+    pub peak_time_s: f64,
     pub std_offset_mm: f64,
 }
 
@@ -297,6 +299,7 @@ pub fn noise_check(
                     noise_std_deg: NOISE_STD_DEG,
                     latency_s: NOISE_LATENCY_S,
                     peak_offset_mm: out.summary.peak_offset_mm,
+                    peak_time_s: out.summary.peak_time_s,
                     std_offset_mm: out.summary.std_offset_mm,
                 })
             })

@@ -128,6 +128,8 @@ fn outputs_are_written_with_the_named_fields() {
     let report = std::fs::read_to_string(md).unwrap();
     assert!(report.contains("| study | wind | controller |"));
     assert!(report.contains("## Simulation study"));
+    // The noisy-sensor table says when each peak happened, beside the ideal run's.
+    assert!(report.contains("| std δ (mm) | ideal-sensor peak (mm) | at (s) |"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
