@@ -342,7 +342,7 @@ impl Default for AdrcConfig {
 /// A controller description that cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
-    #[error("controller field `{field}`: {reason}")]
+    #[error("`{field}`: {reason}")]
     Invalid {
         field: &'static str,
         reason: &'static str,

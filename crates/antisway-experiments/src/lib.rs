@@ -28,7 +28,8 @@ pub enum ExperimentError {
     Controller { name: String, message: String },
     #[error("{path}: {message}")]
     File { path: String, message: String },
-    #[error("writing {path}: {source}")]
+    // The OS reason is the source, not in the message: anyhow's `{:#}` prints it once.
+    #[error("writing {path}")]
     Io {
         path: String,
         #[source]

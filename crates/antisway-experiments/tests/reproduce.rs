@@ -286,3 +286,34 @@ fn figure_titles_name_the_fuzzy_pid_variant_drawn() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A write error names the path once and keeps the OS reason as its source (the CLI's
+/// `{:#}` used to print the reason twice).
+#[test]
+fn write_errors_name_the_path_and_give_the_reason_once() {
+    let rep = reproduce(&ReproduceOptions {
+        controllers: vec![ControllerConfig::of_kind(ControllerKind::None)],
+        cases: vec![PAPER_CASES[0]],
+        record: false,
+        ..Default::default()
+    })
+    .unwrap();
+    let e = report::write_all(
+        &rep,
+        std::path::Path::new("/proc/antisway-nope"),
+        std::path::Path::new("controllers"),
+        false,
+        10,
+        0.0,
+    )
+    .unwrap_err();
+    // What anyhow's `{:#}` prints: the message, then each source.
+    let mut chain = e.to_string();
+    let mut source = std::error::Error::source(&e);
+    while let Some(s) = source {
+        chain += &format!(": {s}");
+        source = s.source();
+    }
+    assert!(chain.starts_with("writing /proc/antisway-nope"), "{chain}");
+    assert_eq!(chain.matches("os error").count(), 1, "{chain}");
+}

@@ -3,8 +3,10 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use antisway_experiments::reproduce::case_model;
 use antisway_experiments::{
-    builtin_controllers, load_controller_file, report, reproduce, ReproduceOptions,
+    build_controller, builtin_controllers, load_controller_file, report, reproduce,
+    ReproduceOptions,
 };
 use anyhow::Context;
 
@@ -37,10 +39,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if let Some(dir) = args.controllers[0].parent() {
             opts.base_dir = dir.to_path_buf();
         }
+        // Build each once here so a bad value is reported with the file that holds it.
+        let model = case_model(&opts.cases[0])?;
+        for (c, p) in opts.controllers.iter().zip(&args.controllers) {
+            build_controller(c, &model, &opts.base_dir)
+                .with_context(|| format!("in {}", p.display()))?;
+        }
     } else {
         opts.controllers = builtin_controllers();
     }
-    let rep = reproduce(&opts).context("running the study")?;
+    // Fail before the study, not after it, when the output cannot be written.
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating the output directory {}", args.out.display()))?;
+    let rep = reproduce(&opts)?;
     let elapsed = start.elapsed().as_secs_f64();
     print!("{}", report::table_text(&rep));
     println!();
@@ -64,8 +75,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         !args.no_figures,
         args.csv_every as usize,
         elapsed,
-    )
-    .with_context(|| format!("writing {}", args.out.display()))?;
+    )?;
     println!(
         "\n{} runs in {:.2} s; wrote {} (and summary.json, claims.json, runs/*.csv{}) in {:.2} s total",
         rep.runs.len(),
