@@ -23,7 +23,7 @@ use crate::sample::Sample;
 use crate::spec::{SweepSpec, Value};
 
 /// Friendly parameter names: (name, dotted scenario path, unit and meaning).
-pub const ALIASES: [(&str, &str, &str); 11] = [
+pub const ALIASES: [(&str, &str, &str); 14] = [
     ("static_friction_torque", "friction.static_torque", "N·m, mean static limit f_max·r along the line (the kinetic torque keeps the base scenario's ratio to it)"),
     ("friction_variation", "friction.variation", "standard deviation of the log of the along-line friction factor"),
     ("wind_speed", "wind.speed", "m/s, turned into force by F = ½ρAV² (replaces wind.force)"),
@@ -31,6 +31,13 @@ pub const ALIASES: [(&str, &str, &str); 11] = [
     ("wind_side", "wind.side", "\"none\" | \"tail\" | \"head\""),
     ("wind_start", "wind.start", "s"),
     ("wind_duration", "wind.duration", "s"),
+    (
+        "gust_intensity",
+        "wind.gust_amplitude",
+        "m/s, amplitude A of the 1 − cos gust on top of the wind speed",
+    ),
+    ("gust_start", "wind.gust_start", "s"),
+    ("gust_duration", "wind.gust_duration", "s"),
     ("turbulence_intensity", "wind.turbulence_intensity", "σ_u / V of the Dryden turbulence"),
     ("payload_mass", "robot.payload_mass", "kg carried at the control box centre"),
     ("sensor_noise", "sensor.noise_std", "rad, standard deviation of the angle sensor's noise"),

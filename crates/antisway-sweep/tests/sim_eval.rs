@@ -47,6 +47,7 @@ fn friendly_names_and_dotted_paths_reach_the_scenario() {
             ("payload_mass", Value::Number(1.5)),
             ("sensor_noise", Value::Number(1e-4)),
             ("swing.damping", Value::Number(12.0)),
+            ("gust_intensity", Value::Number(3.0)),
         ]))
         .unwrap();
     assert_eq!(s.friction.static_torque, 0.5);
@@ -65,6 +66,7 @@ fn friendly_names_and_dotted_paths_reach_the_scenario() {
     assert_eq!(s.robot.payload_mass, 1.5);
     assert_eq!(s.sensor.noise_std, 1e-4);
     assert_eq!(s.swing.damping, 12.0);
+    assert_eq!(s.wind.gust_amplitude, 3.0);
     assert_eq!(
         s.seed, 77,
         "the sample's simulation seed seeds the scenario"
