@@ -75,7 +75,8 @@ pub struct UltimateGain {
 fn trial_model(opts: &UltimateGainOptions) -> Result<Model, ExperimentError> {
     let text = builtin::scenario_text(&opts.scenario).ok_or_else(|| {
         ExperimentError::Invalid(format!(
-            "--scenario {}: not a built-in scenario (known: {})",
+            "--scenario {}: the ultimate-gain experiment takes a built-in scenario name only \
+             (not a file; known: {})",
             opts.scenario,
             builtin::SCENARIOS.map(|(n, _)| n).join(", ")
         ))

@@ -85,3 +85,17 @@ fn optimisation_refuses_what_it_cannot_tune() {
     .to_string();
     assert!(e.contains("at least 1"), "{e}");
 }
+
+/// `--scenario` takes built-in names only, and says so (a file path used to get "not a
+/// built-in scenario" with no hint that files are not read).
+#[test]
+fn ultimate_gain_scenario_must_be_a_built_in_name() {
+    let e = ultimate_gain(&UltimateGainOptions {
+        scenario: "scenarios/paper-calm.toml".into(),
+        ..Default::default()
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("built-in scenario name only"), "{e}");
+    assert!(e.contains("paper-calm, paper-tail"), "{e}");
+}

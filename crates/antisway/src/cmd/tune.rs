@@ -3,8 +3,9 @@
 use std::path::PathBuf;
 
 use antisway_control::config::{ControllerConfig, ControllerKind};
-use antisway_experiments::load_controller_file;
+use antisway_experiments::reproduce::case_model;
 use antisway_experiments::tune::{optimise, ultimate_gain, OptimiseOptions, UltimateGainOptions};
+use antisway_experiments::{build_controller, load_controller_file};
 use anyhow::Context;
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -19,7 +20,7 @@ pub enum Method {
 pub struct Args {
     #[arg(long, value_enum, default_value = "ultimate-gain")]
     pub method: Method,
-    /// Built-in scenario for the ultimate-gain experiment.
+    /// Built-in scenario for the ultimate-gain experiment (a name, not a file).
     #[arg(long, default_value = "paper-calm")]
     pub scenario: String,
     /// Controller file to start the optimisation from (default: the paper's PID).
@@ -91,6 +92,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 if let Some(d) = p.parent() {
                     opts.base_dir = d.to_path_buf();
                 }
+                // Build it once here so a bad value or a missing .fis names this file.
+                let model = case_model(&opts.cases[0])?;
+                build_controller(&opts.start, &model, &opts.base_dir)
+                    .with_context(|| format!("in {}", p.display()))?;
             }
             let r = optimise(&opts)?;
             if args.json {
