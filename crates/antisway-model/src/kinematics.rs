@@ -81,6 +81,17 @@ pub struct Centroids {
 }
 
 impl Centroids {
+    /// The five massive bodies, in the order of [`Robot::masses`].
+    pub(crate) fn bodies(&self) -> [Vec2; 5] {
+        [
+            self.control_box,
+            self.forearm,
+            self.forearm_wheel,
+            self.rear_arm,
+            self.rear_wheel,
+        ]
+    }
+
     pub(crate) fn map(self, f: impl Fn(Vec2) -> Vec2) -> Centroids {
         Centroids {
             arm_joint: f(self.arm_joint),
@@ -162,14 +173,15 @@ impl Robot {
     /// Mass-weighted sum Σ mᵢ·f(pᵢ) over the five bodies.
     pub(crate) fn weighted(&self, c: &Centroids, f: impl Fn(usize, Vec2) -> f64) -> f64 {
         let m = self.masses();
-        let pts = [
-            c.control_box,
-            c.forearm,
-            c.forearm_wheel,
-            c.rear_arm,
-            c.rear_wheel,
-        ];
+        let pts = c.bodies();
         (0..5).map(|i| m[i] * f(i, pts[i])).sum()
+    }
+
+    /// Mass-weighted sum Σ mᵢ·f(aᵢ, bᵢ) over the bodies of two centroid sets
+    /// (positions with velocities or accelerations).
+    fn weighted_pairs(&self, a: &Centroids, b: &Centroids, f: impl Fn(Vec2, Vec2) -> f64) -> f64 {
+        let (m, a, b) = (self.masses(), a.bodies(), b.bodies());
+        (0..5).map(|i| m[i] * f(a[i], b[i])).sum()
     }
 
     /// Whole-robot centre of mass relative to the line (paper Eq. 2), m.
@@ -216,22 +228,7 @@ impl Robot {
     /// rear arm's φ − θ5, hence the link-inertia terms.
     pub fn arm_momentum(&self, j: &JointMotion) -> f64 {
         let [s, v, _] = self.shape(j);
-        let pts = [
-            s.control_box,
-            s.forearm,
-            s.forearm_wheel,
-            s.rear_arm,
-            s.rear_wheel,
-        ];
-        let vel = [
-            v.control_box,
-            v.forearm,
-            v.forearm_wheel,
-            v.rear_arm,
-            v.rear_wheel,
-        ];
-        let m = self.masses();
-        (0..5).map(|i| m[i] * pts[i].cross(vel[i])).sum::<f64>()
+        self.weighted_pairs(&s, &v, Vec2::cross)
             - self.forearm_inertia * j.forearm_rate
             - self.rear_arm_inertia * j.rear_rate
     }
@@ -239,22 +236,7 @@ impl Robot {
     /// Time derivative of [`Robot::arm_momentum`] (kg·m²/s²): Σ mᵢ sᵢ × s̈ᵢ − I·θ̈ (exact).
     pub fn arm_momentum_rate(&self, j: &JointMotion) -> f64 {
         let [s, _, a] = self.shape(j);
-        let pts = [
-            s.control_box,
-            s.forearm,
-            s.forearm_wheel,
-            s.rear_arm,
-            s.rear_wheel,
-        ];
-        let acc = [
-            a.control_box,
-            a.forearm,
-            a.forearm_wheel,
-            a.rear_arm,
-            a.rear_wheel,
-        ];
-        let m = self.masses();
-        (0..5).map(|i| m[i] * pts[i].cross(acc[i])).sum::<f64>()
+        self.weighted_pairs(&s, &a, Vec2::cross)
             - self.forearm_inertia * j.forearm_accel
             - self.rear_arm_inertia * j.rear_accel
     }
@@ -262,22 +244,7 @@ impl Robot {
     /// Rate of change of the swing inertia, dJ/dt = 2 Σ mᵢ sᵢ·ṡᵢ (kg·m²/s).
     pub fn swing_inertia_rate(&self, j: &JointMotion) -> f64 {
         let [s, v, _] = self.shape(j);
-        let m = self.masses();
-        let pts = [
-            s.control_box,
-            s.forearm,
-            s.forearm_wheel,
-            s.rear_arm,
-            s.rear_wheel,
-        ];
-        let vel = [
-            v.control_box,
-            v.forearm,
-            v.forearm_wheel,
-            v.rear_arm,
-            v.rear_wheel,
-        ];
-        (0..5).map(|i| 2.0 * m[i] * pts[i].dot(vel[i])).sum()
+        2.0 * self.weighted_pairs(&s, &v, Vec2::dot)
     }
 }
 
