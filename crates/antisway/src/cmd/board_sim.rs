@@ -8,8 +8,6 @@
 use std::io::Write;
 use std::net::SocketAddr;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::Duration;
 
 use antisway_link::board::{self, BoardConfig, FaultConfig, Plant, Sensors};
@@ -161,7 +159,7 @@ pub fn sim_plant(
     Ok(SimPlant { model, data })
 }
 
-use super::hil::ms_within;
+use super::hil::{ms_within, start_loop};
 
 /// A plant time (s) given on the command line: finite and ≥ 0.
 fn plant_time(v: Option<f64>, name: &str) -> anyhow::Result<Option<f64>> {
@@ -273,20 +271,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     std::io::stdout().flush()?;
 
-    if let Some(p) = args.realtime {
-        antisway_link::realtime::set_realtime_priority(p)
-            .with_context(|| format!("--realtime {p}: could not switch to real-time scheduling"))?;
-    }
-    let stop = Arc::new(AtomicBool::new(false));
-    let s2 = stop.clone();
-    ctrlc::set_handler(move || s2.store(true, Ordering::Relaxed))
-        .context("installing the Ctrl-C handler")?;
-    let mut log = match &args.log {
-        Some(p) => Some(std::io::BufWriter::new(
-            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
-        )),
-        None => None,
-    };
+    let (stop, mut log) = start_loop(args.realtime, args.log.as_deref())?;
     eprintln!(
         "board-sim: {} at {} Hz, watchdog {} ms, plant for {:.2} s; waiting for a host",
         transport.describe(),

@@ -247,20 +247,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (None, Some(a)) => Box::new(UdpTransport::connect(a)?),
         _ => bail!("hil: say where the board is: --port PATH or --udp ADDR"),
     };
-    if let Some(p) = args.realtime {
-        antisway_link::realtime::set_realtime_priority(p)
-            .with_context(|| format!("--realtime {p}: could not switch to real-time scheduling"))?;
-    }
-    let stop = Arc::new(AtomicBool::new(false));
-    let s2 = stop.clone();
-    ctrlc::set_handler(move || s2.store(true, Ordering::Relaxed))
-        .context("installing the Ctrl-C handler")?;
-    let mut log = match &args.log {
-        Some(p) => Some(std::io::BufWriter::new(
-            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
-        )),
-        None => None,
-    };
+    let (stop, mut log) = start_loop(args.realtime, args.log.as_deref())?;
     let robot = model.robot.clone();
     let offset = move |swing: f64, forearm: f64| robot.box_distance(forearm) * swing.sin();
     let tty = std::io::stderr().is_terminal();
@@ -368,4 +355,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
         ),
     }
+}
+
+/// What both ends of the link do before their loop starts: real-time scheduling if asked,
+/// a Ctrl-C flag the loop polls (so it can command safe-stop first), and the per-cycle log.
+pub(super) fn start_loop(
+    realtime: Option<i32>,
+    log: Option<&Path>,
+) -> anyhow::Result<(Arc<AtomicBool>, Option<std::io::BufWriter<std::fs::File>>)> {
+    if let Some(p) = realtime {
+        antisway_link::realtime::set_realtime_priority(p)
+            .with_context(|| format!("--realtime {p}: could not switch to real-time scheduling"))?;
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    let s2 = stop.clone();
+    ctrlc::set_handler(move || s2.store(true, Ordering::Relaxed))
+        .context("installing the Ctrl-C handler")?;
+    let log = match log {
+        Some(p) => Some(std::io::BufWriter::new(
+            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
+        )),
+        None => None,
+    };
+    Ok((stop, log))
 }
