@@ -457,6 +457,25 @@ impl Robot {
         finite("wind_lever", wind_lever)
     }
 
+    /// The inputs of a forward statics solve: both joints within their limits, finite loads.
+    fn check_pose_and_loads(
+        &self,
+        forearm_pitch: f64,
+        rear_pitch: f64,
+        wind_force: f64,
+        friction_torque: f64,
+        wind_lever: f64,
+    ) -> Result<(), StaticsError> {
+        within(
+            "forearm_pitch",
+            forearm_pitch,
+            self.forearm_pitch_min,
+            self.forearm_pitch_max,
+        )?;
+        self.check_rear(rear_pitch)?;
+        self.check_loads(wind_force, friction_torque, wind_lever)
+    }
+
     fn check_rear(&self, rear_pitch: f64) -> Result<(), StaticsError> {
         within(
             "rear_pitch",
@@ -478,14 +497,13 @@ impl Robot {
         friction_torque: f64,
         wind_lever: f64,
     ) -> Result<StaticEquilibrium, StaticsError> {
-        within(
-            "forearm_pitch",
+        self.check_pose_and_loads(
             forearm_pitch,
-            self.forearm_pitch_min,
-            self.forearm_pitch_max,
+            rear_pitch,
+            wind_force,
+            friction_torque,
+            wind_lever,
         )?;
-        self.check_rear(rear_pitch)?;
-        self.check_loads(wind_force, friction_torque, wind_lever)?;
         // τ(φ) = P cos φ + Q sin φ + M_f, read off the partials at φ = 0 (τ − M_f = P) and
         // dτ/dφ at φ = 0 (= Q).
         let at0 = self.torque_partials(forearm_pitch, rear_pitch, 0.0, wind_force, 0.0, wind_lever);
@@ -573,14 +591,13 @@ impl Robot {
         friction_torque: f64,
         wind_lever: f64,
     ) -> Result<StaticEquilibrium, StaticsError> {
-        within(
-            "forearm_pitch",
+        self.check_pose_and_loads(
             forearm_pitch,
-            self.forearm_pitch_min,
-            self.forearm_pitch_max,
+            rear_pitch,
+            wind_force,
+            friction_torque,
+            wind_lever,
         )?;
-        self.check_rear(rear_pitch)?;
-        self.check_loads(wind_force, friction_torque, wind_lever)?;
         let l8 = self.box_distance(forearm_pitch);
         let gamma = self.box_line_angle(forearm_pitch);
         // Residual of Eq. 8 as a function of δ, and its derivative through φ = γ − asin(δ/l8).
