@@ -806,6 +806,7 @@ impl Scenario {
             control_period: period,
             substeps: ig.substeps,
             periods: periods as usize,
+            start_time: 0.0,
             seed: self.seed,
             breaks: {
                 let mut b = vec![];

@@ -90,6 +90,10 @@ pub struct Model {
     pub substeps: usize,
     /// Number of control periods in the run.
     pub periods: usize,
+    /// Time of the first control instant (s): control instant k is at
+    /// `start_time + k·control_period`. 0 for a scenario; a later phase of a crossing
+    /// (one that continues another model's run) starts where that one ended.
+    pub start_time: f64,
     pub seed: u64,
     /// Times at which an input jumps (s), sorted.
     pub breaks: Vec<f64>,
@@ -248,7 +252,7 @@ impl Model {
     /// Fresh state at t = 0: joints still at the plan's start, the wheel sticking.
     pub fn make_data(&self) -> Data {
         let mut hint = 0;
-        let rear = self.rear_plan.eval(0.0, &mut hint);
+        let rear = self.rear_plan.eval(self.start_time, &mut hint);
         let forearm = JointState {
             angle: self.initial_forearm_pitch,
             rate: 0.0,
@@ -260,7 +264,7 @@ impl Model {
         let terms = self.coeffs.terms(&j, s, c);
         let mut d = Data {
             periods_done: 0,
-            time: 0.0,
+            time: self.start_time,
             forearm_angle: phi - forearm.angle,
             momentum: terms.arm_momentum + terms.inertia * forearm.rate,
             contact: Contact::Stick,
@@ -283,9 +287,10 @@ impl Model {
             prev_offset: None,
             rate_estimate: 0.0,
         };
-        let need = self.needed_torque(&j, 0.0, d.forearm_angle, (0.0, 0.0));
+        let t0 = self.start_time;
+        let need = self.needed_torque(&j, t0, d.forearm_angle, (t0, t0));
         d.friction_torque = need;
-        d.wind_force = self.wind.force(0.0);
+        d.wind_force = self.wind.force(t0);
         d
     }
 
@@ -611,8 +616,8 @@ impl Model {
     /// Advances one control period holding the forearm speed command `forearm_speed` (rad/s).
     pub fn step(&self, d: &mut Data, forearm_speed: f64) {
         let period = self.control_period;
-        let t0 = d.periods_done as f64 * period;
-        let t1 = (d.periods_done + 1) as f64 * period;
+        let t0 = self.start_time + d.periods_done as f64 * period;
+        let t1 = self.start_time + (d.periods_done + 1) as f64 * period;
         let mut target = if forearm_speed.is_finite() {
             forearm_speed
         } else {
@@ -1067,7 +1072,7 @@ impl Model {
                 rate: 0.0,
                 accel: 0.0,
             },
-            self.rear_plan.eval(0.0, &mut hint),
+            self.rear_plan.eval(self.start_time, &mut hint),
         );
         let e: f64 = 1e-6;
         let k = -(self.coeffs.gravity_torque(&j, e.sin(), e.cos())
