@@ -18,6 +18,7 @@
 pub mod file;
 pub mod kinematics;
 mod math;
+pub mod mirror;
 pub mod motion;
 pub mod paper;
 pub mod statics;
