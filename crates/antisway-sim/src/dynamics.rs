@@ -138,6 +138,27 @@ impl SwingCoefficients {
         )
     }
 
+    /// J, h and the first moments Σ m s (shape frame) together, each computed once: the
+    /// state-independent part of one integration stage.
+    #[inline]
+    pub fn stage_terms(&self, j: &Joints) -> (f64, f64, f64, f64) {
+        let (c15, _) = Self::diff(j);
+        let sab = self.sab * c15;
+        let sac = self.sac * j.cos1;
+        let sbc = self.sbc * j.cos5;
+        let inertia = self.saa
+            + self.sbb
+            + self.scc
+            + 2.0 * (sab + sac + sbc)
+            + self.box_inertia
+            + self.forearm_inertia
+            + self.rear_arm_inertia;
+        let arm_momentum = -(self.saa + sab + sac + self.forearm_inertia) * j.forearm.rate
+            - (self.sbb + sab + sbc + self.rear_arm_inertia) * j.rear.rate;
+        let (sx, sy) = self.first_moments(j);
+        (inertia, arm_momentum, sx, sy)
+    }
+
     /// Swing inertia J(θ) (kg·m²).
     #[inline]
     pub fn inertia(&self, j: &Joints) -> f64 {
@@ -381,9 +402,18 @@ impl Anchor {
             return sincos(x);
         }
         let d2 = d * d;
-        // sin Δ to Δ⁹, cos Δ to Δ⁸ (next terms < 1e-20 at |Δ| = 0.02).
-        let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
-        let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+        // sin Δ to Δ⁹, cos Δ to Δ⁸ (next terms < 1e-20 at |Δ| = 0.02); multiplications by
+        // the reciprocals rather than divisions (the hot path of every step).
+        const S3: f64 = 1.0 / 6.0;
+        const S5: f64 = 1.0 / 20.0;
+        const S7: f64 = 1.0 / 42.0;
+        const S9: f64 = 1.0 / 72.0;
+        const C2: f64 = 0.5;
+        const C4: f64 = 1.0 / 12.0;
+        const C6: f64 = 1.0 / 30.0;
+        const C8: f64 = 1.0 / 56.0;
+        let sd = d * (1.0 - d2 * S3 * (1.0 - d2 * S5 * (1.0 - d2 * S7 * (1.0 - d2 * S9))));
+        let cd = 1.0 - d2 * C2 * (1.0 - d2 * C4 * (1.0 - d2 * C6 * (1.0 - d2 * C8)));
         (self.s0 * cd + self.c0 * sd, self.c0 * cd - self.s0 * sd)
     }
 }

@@ -808,6 +808,7 @@ impl Scenario {
             periods: periods as usize,
             start_time: 0.0,
             seed: self.seed,
+            schedule: Default::default(),
             breaks: {
                 let mut b = vec![];
                 if w.profile == WindProfile::Window && w.edge == 0.0 && sign != 0.0 {

@@ -97,7 +97,14 @@ pub struct Model {
     pub seed: u64,
     /// Times at which an input jumps (s), sorted.
     pub breaks: Vec<f64>,
+    /// The time-only inputs (rear-arm plan, wind, friction level) tabulated on the plant
+    /// steps' stage times, built at the first run and shared by every run of this model.
+    pub(crate) schedule: std::sync::OnceLock<Option<std::sync::Arc<Schedule>>>,
 }
+
+/// See [`Model::schedule`]: filled in by the fast path.
+#[derive(Debug, Default)]
+pub(crate) struct Schedule {}
 
 /// The changing state of one run.
 #[derive(Clone, Debug)]
@@ -123,6 +130,8 @@ pub struct Data {
     /// Exact sin/cos of θ1, θ5 and φ at nearby angles, so most steps need no libm call.
     anchors: [Anchor; 3],
     pub counters: Counters,
+    /// The fast path's per-run constants and its cache of the last plant step's end.
+    fast: FastPath,
     plan_hint: usize,
     rng: ChaCha8Rng,
     delay: Vec<f64>,
@@ -212,6 +221,69 @@ impl ServoSegment {
     }
 }
 
+impl ServoSegment {
+    /// [`ServoSegment::at`] at `u` = t − t0 with e = exp(−u/τ) given.
+    #[inline]
+    fn at_exp(&self, u: f64, e: f64) -> JointState {
+        if self.time_constant <= 0.0 || self.rate0 == self.target {
+            return JointState {
+                angle: self.angle0 + self.target * u,
+                rate: self.target,
+                accel: 0.0,
+            };
+        }
+        let tau = self.time_constant;
+        let dv = self.rate0 - self.target;
+        JointState {
+            angle: self.angle0 + self.target * u + dv * tau * (1.0 - e),
+            rate: self.target + dv * e,
+            accel: -dv * e / tau,
+        }
+    }
+}
+
+/// What makes the common control period cheap (see [`Model::step_fast`]): the servo's
+/// exponentials at the plant steps' stage offsets, computed once per run, and the stage
+/// inputs at the end of the last plant step, which are those at the start of the next.
+#[derive(Clone, Debug)]
+struct FastPath {
+    /// Plant step h = T / substeps (s).
+    step: f64,
+    /// exp(−k·h/2 / τ) for k = 0 ..= 2·substeps (the servo's lag at every stage time).
+    exps: Vec<f64>,
+    /// Stage inputs at the end of the last plant step and that instant (s), if the step
+    /// was taken by the fast path.
+    end: Option<(f64, StageInputs)>,
+    /// 1/T (1/s) and the gain T/(T_f + T) of the rate filter on δ's difference quotient.
+    inv_period: f64,
+    rate_gain: f64,
+}
+
+impl FastPath {
+    fn new(m: &Model) -> Self {
+        let n = m.substeps.max(1);
+        let step = m.control_period / n as f64;
+        let tau = m.servo.time_constant;
+        let exps = (0..=2 * n)
+            .map(|k| {
+                if tau > 0.0 {
+                    (-(k as f64 * 0.5 * step) / tau).exp()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let t = m.control_period;
+        FastPath {
+            step,
+            exps,
+            end: None,
+            inv_period: 1.0 / t,
+            rate_gain: t / (m.sensor.rate_filter_time + t),
+        }
+    }
+}
+
 const EVENT_BUDGET: usize = 12;
 
 /// Slip rates below this (rad/s) are rounding noise around an exact zero.
@@ -222,6 +294,8 @@ const SLIP_RATE_EPS: f64 = 1e-12;
 struct StageInputs {
     j: Joints,
     inertia: f64,
+    /// 1 / J.
+    inv_inertia: f64,
     momentum: f64,
     sx: f64,
     sy: f64,
@@ -280,6 +354,7 @@ impl Model {
                 Anchor::new(phi),
             ],
             counters: Counters::default(),
+            fast: FastPath::new(self),
             plan_hint: hint,
             rng: stream(self.seed, 3),
             delay: vec![0.0; self.sensor.latency_periods + 1],
@@ -375,12 +450,12 @@ impl Model {
     /// Everything at one stage time that does not depend on the swing state (ψ, L).
     #[inline]
     fn stage_inputs(&self, j: Joints, t: f64, span: Span) -> StageInputs {
-        let terms = self.coeffs.terms(&j, 0.0, 1.0);
-        let (sx, sy) = self.coeffs.first_moments(&j);
+        let (inertia, momentum, sx, sy) = self.coeffs.stage_terms(&j);
         let (bx, by) = self.coeffs.box_shape_from(j.sin1, j.cos1);
         StageInputs {
-            inertia: terms.inertia,
-            momentum: terms.arm_momentum,
+            inertia,
+            inv_inertia: 1.0 / inertia,
+            momentum,
             sx,
             sy,
             bx,
@@ -398,7 +473,7 @@ impl Model {
         let gravity = -self.robot.gravity * (c * x.sx - s * x.sy);
         // horizontal force (−F, 0) at the wind point: torque = y·F
         let wind = (s * x.bx + c * x.by) * x.wind;
-        let psidot = (l - x.momentum) / x.inertia - x.j.forearm.rate;
+        let psidot = (l - x.momentum) * x.inv_inertia - x.j.forearm.rate;
         let fr = -dir * x.kinetic - (self.friction.viscous + self.damping) * psidot;
         (psidot, gravity + wind + fr)
     }
@@ -465,6 +540,7 @@ impl Model {
 
     /// Advances the plant from t over dt with stick/slip events located inside the step.
     fn plant_step(&self, d: &mut Data, seg: &ServoSegment, t0: f64, dt: f64) {
+        d.fast.end = None;
         let t_end = t0 + dt;
         let mut t = t0;
         let mut hint = d.plan_hint;
@@ -613,6 +689,152 @@ impl Model {
         d.plan_hint = hint;
     }
 
+    /// Joints at `t` (absolute, `u` = t − seg.t0, servo lag `e` = exp(−u/τ)) with their
+    /// sin/cos from the anchors.
+    #[inline]
+    fn joints_fast(&self, d: &mut Data, seg: &ServoSegment, t: f64, u: f64, e: f64) -> Joints {
+        let f = seg.at_exp(u, e);
+        let r = self.rear_plan.eval(t, &mut d.plan_hint);
+        let a1 = Anchor::near_or_new(&mut d.anchors[0], f.angle);
+        let a5 = Anchor::near_or_new(&mut d.anchors[1], r.angle);
+        Joints::near(f, r, &a1, &a5)
+    }
+
+    /// One control period without a hard stop or an input jump inside it: the plant steps
+    /// that stick or slip throughout are taken here, with the servo's exponentials from a
+    /// table and each step's start inputs reused from the previous step's end; a step with
+    /// a friction event in it is handed to the general [`Model::plant_step`], from the
+    /// same state.
+    fn step_fast(&self, d: &mut Data, seg: &ServoSegment, t0: f64, t1: f64) {
+        let n = self.substeps;
+        let h = d.fast.step;
+        let eps = 1e-9 * h;
+        for i in 0..n {
+            let ta = if i == 0 { t0 } else { t0 + i as f64 * h };
+            let tb = if i + 1 == n {
+                t1
+            } else {
+                t0 + (i + 1) as f64 * h
+            };
+            let span: Span = (ta + eps, tb - eps);
+            let ua = i as f64 * h;
+            // The period's end exactly as `step` computes it, so the next period's start
+            // matches this step's end bit for bit.
+            let ub = if i + 1 == n {
+                self.control_period
+            } else {
+                (i + 1) as f64 * h
+            };
+            let taken = match d.contact {
+                Contact::Stick => self.stick_step_fast(d, seg, tb, ub, 2 * i + 2, span),
+                Contact::Slip(s) => {
+                    self.slip_step_fast(d, seg, (ta, tb), (ua, ub), 2 * i, s as f64, span)
+                }
+            };
+            if !taken {
+                self.plant_step(d, seg, ta, tb - ta);
+            }
+        }
+    }
+
+    /// A plant step ending at `tb` that sticks throughout, if it does (else nothing changes).
+    #[inline]
+    fn stick_step_fast(
+        &self,
+        d: &mut Data,
+        seg: &ServoSegment,
+        tb: f64,
+        ub: f64,
+        k: usize,
+        span: Span,
+    ) -> bool {
+        let e = d.fast.exps[k];
+        let j1 = self.joints_fast(d, seg, tb, ub, e);
+        let x1 = self.stage_inputs(j1, tb, span);
+        let psi = d.forearm_angle;
+        let tilt = Anchor::near_or_new(&mut d.anchors[2], psi + j1.forearm.angle);
+        let (s, c) = tilt.at(psi + j1.forearm.angle);
+        let gravity = -self.robot.gravity * (c * x1.sx - s * x1.sy);
+        let wind = (s * x1.bx + c * x1.by) * x1.wind;
+        let need = self.coeffs.forearm_frame_momentum_rate(&j1, x1.inertia) - (gravity + wind);
+        if need.abs() > self.static_limit(tb) {
+            return false;
+        }
+        d.counters.plant_steps += 1;
+        d.counters.stick_steps += 1;
+        d.momentum = x1.momentum + x1.inertia * j1.forearm.rate;
+        d.friction_torque = need;
+        d.slip_rate = 0.0;
+        d.fast.end = Some((tb, x1));
+        true
+    }
+
+    /// A plant step over `times` that slips in direction `dir` throughout, if it does.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn slip_step_fast(
+        &self,
+        d: &mut Data,
+        seg: &ServoSegment,
+        (ta, tb): (f64, f64),
+        (ua, ub): (f64, f64),
+        k: usize,
+        dir: f64,
+        span: Span,
+    ) -> bool {
+        let f0 = seg.at_exp(ua, d.fast.exps[k]);
+        let x0 = match d.fast.end.take() {
+            // The last step ended here with the joints where they are now: its end inputs
+            // are this step's start inputs (wind and friction level read afresh, because
+            // they are evaluated inside the step's own span).
+            Some((te, x))
+                if te == ta && x.j.forearm.angle == f0.angle && x.j.forearm.rate == f0.rate =>
+            {
+                StageInputs {
+                    wind: self.wind.force(ta.clamp(span.0, span.1)),
+                    kinetic: self.friction.kinetic_torque * self.friction.factor(ta),
+                    ..x
+                }
+            }
+            _ => {
+                let j0 = self.joints_fast(d, seg, ta, ua, d.fast.exps[k]);
+                self.stage_inputs(j0, ta, span)
+            }
+        };
+        let (psi, l) = (d.forearm_angle, d.momentum);
+        let v0 = (l - x0.momentum) * x0.inv_inertia - x0.j.forearm.rate;
+        if v0 * dir < -SLIP_RATE_EPS {
+            return false;
+        }
+        let dt = tb - ta;
+        let tm = ta + 0.5 * dt;
+        // sin/cos from the run's libm-set anchors (not from x0's, which were themselves
+        // derived: a chain of derived values would accumulate rounding).
+        let jm = self.joints_fast(d, seg, tm, 0.5 * (ua + ub), d.fast.exps[k + 1]);
+        let j1 = self.joints_fast(d, seg, tb, ub, d.fast.exps[k + 2]);
+        let xm = self.stage_inputs(jm, tm, span);
+        let x1 = self.stage_inputs(j1, tb, span);
+        let tilt = Anchor::near_or_new(&mut d.anchors[2], psi + x0.j.forearm.angle);
+        let (k1p, k1l) = self.stage_rhs(&x0, psi, l, dir, &tilt);
+        let (k2p, k2l) = self.stage_rhs(&xm, psi + 0.5 * dt * k1p, l + 0.5 * dt * k1l, dir, &tilt);
+        let (k3p, k3l) = self.stage_rhs(&xm, psi + 0.5 * dt * k2p, l + 0.5 * dt * k2l, dir, &tilt);
+        let (k4p, k4l) = self.stage_rhs(&x1, psi + dt * k3p, l + dt * k3l, dir, &tilt);
+        let psi1 = psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p);
+        let l1 = l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l);
+        let v1 = (l1 - x1.momentum) * x1.inv_inertia - x1.j.forearm.rate;
+        if v1 * dir <= 0.0 {
+            return false;
+        }
+        d.counters.plant_steps += 1;
+        d.forearm_angle = psi1;
+        d.momentum = l1;
+        d.slip_rate = v1;
+        d.friction_torque = -dir * self.friction.kinetic_torque * self.friction.factor(tb)
+            - self.friction.viscous * v1;
+        d.fast.end = Some((tb, x1));
+        true
+    }
+
     /// Advances one control period holding the forearm speed command `forearm_speed` (rad/s).
     pub fn step(&self, d: &mut Data, forearm_speed: f64) {
         let period = self.control_period;
@@ -647,6 +869,24 @@ impl Model {
             target,
             time_constant: self.servo.time_constant,
         };
+        // The common period: no hard stop reached and no input jump inside it.
+        let last = d.fast.exps[2 * self.substeps];
+        let end = seg.at_exp(self.control_period, last);
+        if end.angle <= self.servo.max_angle
+            && end.angle >= self.servo.min_angle
+            && !self
+                .breaks
+                .iter()
+                .any(|&x| x > t0 + 1e-12 && x < t1 - 1e-12)
+        {
+            self.step_fast(d, &seg, t0, t1);
+            d.forearm_pitch = end.angle;
+            d.forearm_rate = end.rate;
+            d.periods_done += 1;
+            d.time = t1;
+            d.wind_force = self.wind.force(t1);
+            return;
+        }
         // Does θ1 reach a hard stop within the period? Then split there.
         let end = seg.at(t1);
         let mut segments: [(ServoSegment, f64, f64); 2] = [(seg, t0, t1), (seg, t1, t1)];
@@ -728,9 +968,18 @@ impl Model {
 
     /// The observation, the planned rear-arm motion and l8 (m).
     fn observe_inner(&self, d: &Data) -> (Observation, JointState, f64) {
-        let mut hint = d.plan_hint;
-        let rear = self.rear_plan.eval(d.time, &mut hint);
-        let (s1, c1) = d.anchors[0].at(d.forearm_pitch);
+        // The last plant step's end is now: its joints (and their sin/cos) are known.
+        let (rear, s1, c1) = match &d.fast.end {
+            Some((te, x)) if *te == d.time && x.j.forearm.angle == d.forearm_pitch => {
+                (x.j.rear, x.j.sin1, x.j.cos1)
+            }
+            _ => {
+                let mut hint = d.plan_hint;
+                let rear = self.rear_plan.eval(d.time, &mut hint);
+                let (s1, c1) = d.anchors[0].at(d.forearm_pitch);
+                (rear, s1, c1)
+            }
+        };
         let phi = d.forearm_angle + d.forearm_pitch;
         let (s, c) = d.anchors[2].at(phi);
         let (bx, by) = self.coeffs.box_shape_from(s1, c1);
@@ -770,34 +1019,35 @@ impl Model {
             && sn.noise_std == 0.0
             && sn.quantisation == 0.0
             && sn.latency_periods == 0;
-        let mut beta = o.swing_angle + sn.bias;
-        if sn.noise_std > 0.0 {
-            let n: f64 = StandardNormal.sample(&mut d.rng);
-            beta += sn.noise_std * n;
-        }
-        if sn.quantisation > 0.0 {
-            beta = sn.quantisation * (beta / sn.quantisation).round();
-        }
-        let len = d.delay.len();
-        if d.periods_done == 0 {
-            d.delay.iter_mut().for_each(|x| *x = beta);
-        }
-        d.delay[d.delay_head] = beta;
-        d.delay_head = (d.delay_head + 1) % len;
-        let delayed = d.delay[d.delay_head % len];
         // δ = l8·sin β as the upper computer computes it (an ideal sensor gives δ itself).
         let offset = if ideal {
             o.body_offset
         } else {
-            l8 * delayed.sin()
+            let mut beta = o.swing_angle + sn.bias;
+            if sn.noise_std > 0.0 {
+                let n: f64 = StandardNormal.sample(&mut d.rng);
+                beta += sn.noise_std * n;
+            }
+            if sn.quantisation > 0.0 {
+                beta = sn.quantisation * (beta / sn.quantisation).round();
+            }
+            let len = d.delay.len();
+            if d.periods_done == 0 {
+                d.delay.iter_mut().for_each(|x| *x = beta);
+            }
+            d.delay[d.delay_head] = beta;
+            d.delay_head += 1;
+            if d.delay_head == len {
+                d.delay_head = 0;
+            }
+            l8 * d.delay[d.delay_head].sin()
         };
         let t = self.control_period;
         let rate = match d.prev_offset {
             None => 0.0,
             Some(p) => {
-                let raw = (offset - p) / t;
-                let a = t / (sn.rate_filter_time + t);
-                d.rate_estimate + a * (raw - d.rate_estimate)
+                let raw = (offset - p) * d.fast.inv_period;
+                d.rate_estimate + d.fast.rate_gain * (raw - d.rate_estimate)
             }
         };
         d.rate_estimate = rate;
@@ -890,11 +1140,14 @@ pub struct Summary {
     pub samples: usize,
 }
 
+/// Running statistics of δ: sums shifted by the first sample (so that the variance does
+/// not cancel catastrophically, and without a division per sample as Welford's needs).
 #[derive(Clone, Debug, Default)]
 struct Stats {
     n: usize,
-    mean: f64,
-    m2: f64,
+    shift: f64,
+    sum: f64,
+    sum2: f64,
     min: f64,
     max: f64,
     peak: f64,
@@ -907,17 +1160,29 @@ impl Stats {
         if self.n == 0 {
             self.min = x;
             self.max = x;
+            self.shift = x;
         }
         self.n += 1;
-        let d = x - self.mean;
-        self.mean += d / self.n as f64;
-        self.m2 += d * (x - self.mean);
+        let d = x - self.shift;
+        self.sum += d;
+        self.sum2 += d * d;
         self.min = self.min.min(x);
         self.max = self.max.max(x);
         if x.abs() > self.peak {
             self.peak = x.abs();
             self.peak_t = t;
         }
+    }
+
+    fn mean(&self) -> f64 {
+        self.shift + self.sum / self.n as f64
+    }
+
+    /// Population standard deviation.
+    fn std(&self) -> f64 {
+        let n = self.n as f64;
+        let m = self.sum / n;
+        (self.sum2 / n - m * m).max(0.0).sqrt()
     }
 }
 
@@ -1028,8 +1293,8 @@ fn run_with(
             peak_time_s: st.peak_t,
             min_offset_mm: st.min * 1e3,
             max_offset_mm: st.max * 1e3,
-            mean_offset_mm: st.mean * 1e3,
-            std_offset_mm: (st.m2 / st.n as f64).sqrt() * 1e3,
+            mean_offset_mm: st.mean() * 1e3,
+            std_offset_mm: st.std() * 1e3,
             final_offset_mm: o.body_offset * 1e3,
             forearm_pitch_min_deg: th1.0 * deg,
             forearm_pitch_max_deg: th1.1 * deg,
