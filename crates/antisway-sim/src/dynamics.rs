@@ -130,7 +130,7 @@ impl SwingCoefficients {
     }
 
     /// cos(θ1 − θ5) and sin(θ1 − θ5).
-    #[inline]
+    #[inline(always)]
     fn diff(j: &Joints) -> (f64, f64) {
         (
             j.cos1 * j.cos5 + j.sin1 * j.sin5,
@@ -140,7 +140,7 @@ impl SwingCoefficients {
 
     /// J, h and the first moments Σ m s (shape frame) together, each computed once: the
     /// state-independent part of one integration stage.
-    #[inline]
+    #[inline(always)]
     pub fn stage_terms(&self, j: &Joints) -> (f64, f64, f64, f64) {
         let (c15, _) = Self::diff(j);
         let sab = self.sab * c15;
@@ -196,7 +196,7 @@ impl SwingCoefficients {
     }
 
     /// Σ m s (kg·m) in the shape frame.
-    #[inline]
+    #[inline(always)]
     pub fn first_moments(&self, j: &Joints) -> (f64, f64) {
         (
             self.sa * j.sin1 + self.sb * j.sin5,
@@ -218,7 +218,7 @@ impl SwingCoefficients {
     }
 
     /// dJ/dt (kg·m²/s).
-    #[inline]
+    #[inline(always)]
     pub fn inertia_rate(&self, j: &Joints) -> f64 {
         let (_, s15) = Self::diff(j);
         let (w1, w5) = (j.forearm.rate, j.rear.rate);
@@ -226,7 +226,7 @@ impl SwingCoefficients {
     }
 
     /// dh/dt (kg·m²/s²), exact for the given joint accelerations.
-    #[inline]
+    #[inline(always)]
     pub fn arm_momentum_rate(&self, j: &Joints) -> f64 {
         let (c15, s15) = Self::diff(j);
         let (w1, w5) = (j.forearm.rate, j.rear.rate);
@@ -239,7 +239,7 @@ impl SwingCoefficients {
 
     /// Rate of the forearm-frame momentum h_f = h + J·θ̇1: the torque needed to keep the
     /// forearm still (ψ̇ = 0) is this minus the external torques.
-    #[inline]
+    #[inline(always)]
     pub fn forearm_frame_momentum_rate(&self, j: &Joints, inertia: f64) -> f64 {
         self.arm_momentum_rate(j)
             + self.inertia_rate(j) * j.forearm.rate
@@ -256,7 +256,7 @@ impl SwingCoefficients {
     }
 
     /// Box centre in the shape frame (m) from sin θ1, cos θ1.
-    #[inline]
+    #[inline(always)]
     pub fn box_shape_from(&self, sin1: f64, cos1: f64) -> (f64, f64) {
         (
             -self.forearm_length * sin1,
@@ -265,13 +265,14 @@ impl SwingCoefficients {
     }
 
     /// Body offset δ (m) = −x of the box centre at tilt (sin φ, cos φ).
-    #[inline]
+    #[inline(always)]
     pub fn body_offset(&self, j: &Joints, sin_tilt: f64, cos_tilt: f64) -> f64 {
         let (x, y) = self.box_shape(j);
         -(cos_tilt * x - sin_tilt * y)
     }
 
     /// l8 = |OB| (m), the line-to-box-centre distance (paper Eq. 6).
+    #[inline(always)]
     pub fn line_to_box(&self, sin1: f64, cos1: f64) -> f64 {
         let x = -self.forearm_length * sin1;
         let y = -self.forearm_length * cos1 - self.box_drop;
@@ -384,7 +385,7 @@ impl Anchor {
 
     /// The anchor itself if `x` is near it, else a fresh exact anchor at `x` (stored).
     /// Anchors are only ever set from libm values, so errors do not accumulate.
-    #[inline]
+    #[inline(always)]
     pub fn near_or_new(a: &mut Anchor, x: f64) -> Anchor {
         if (x - a.x0).abs() >= 0.02 {
             *a = Anchor::new(x);
@@ -392,7 +393,7 @@ impl Anchor {
         *a
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, x: f64) -> (f64, f64) {
         let d = x - self.x0;
         if d == 0.0 {

@@ -102,9 +102,113 @@ pub struct Model {
     pub(crate) schedule: std::sync::OnceLock<Option<std::sync::Arc<Schedule>>>,
 }
 
-/// See [`Model::schedule`]: filled in by the fast path.
+/// The inputs that depend on time only, at one stage time of a plant step.
+#[derive(Clone, Copy, Debug)]
+struct TimeInputs {
+    /// θ5, θ̇5, θ̈5 and sin/cos θ5.
+    rear: JointState,
+    sin5: f64,
+    cos5: f64,
+    /// Wind force (N), read inside the plant step the stage belongs to.
+    wind: f64,
+    /// Friction level factor (1 without a profile).
+    friction: f64,
+}
+
+/// See [`Model::schedule`]: the rear-arm plan, the wind and the friction level at every
+/// stage time of every plant step of the run (stage q = 2i start, 2i + 1 middle, 2i + 2 end
+/// of plant step i). A step's start and the previous step's end share the plan entry; the
+/// wind has its own entry per stage and step because a step-edged wind is read inside
+/// the step (so the entries at a shared instant may differ).
 #[derive(Debug, Default)]
-pub(crate) struct Schedule {}
+pub(crate) struct Schedule {
+    /// θ5, θ̇5, θ̈5, sin θ5, cos θ5 at stage q.
+    rear: Vec<[f64; 5]>,
+    /// Wind force at (start, middle, end) of plant step i; empty: no wind.
+    wind: Vec<[f64; 3]>,
+    /// Friction factor at stage q; empty: constant 1.
+    friction: Vec<f64>,
+}
+
+/// Longest run (plant steps) whose inputs are tabulated: 2 M steps ≈ 160 MB of plan entries.
+const MAX_SCHEDULED_STEPS: usize = 2_000_000;
+
+impl Schedule {
+    fn build(m: &Model) -> Option<Schedule> {
+        let n = m.substeps.max(1);
+        let steps = m.periods.checked_mul(n)?;
+        if steps > MAX_SCHEDULED_STEPS {
+            return None;
+        }
+        let h = m.control_period / n as f64;
+        let eps = 1e-9 * h;
+        let mut hint = 0;
+        let mut rear = Vec::with_capacity(2 * steps + 1);
+        let mut wind = Vec::new();
+        let mut friction = Vec::new();
+        let windy = m.wind.sign != 0.0;
+        let profiled = m.friction.profile.is_some();
+        let mut push_rear = |t: f64, rear: &mut Vec<[f64; 5]>| {
+            let r = m.rear_plan.eval(t, &mut hint);
+            let (s5, c5) = sincos(r.angle);
+            rear.push([r.angle, r.rate, r.accel, s5, c5]);
+        };
+        for i in 0..steps {
+            let (ta, tm, tb) = m.stage_times(i, n, h);
+            if i == 0 {
+                push_rear(ta, &mut rear);
+                if profiled {
+                    friction.push(m.friction.factor(ta));
+                }
+            }
+            push_rear(tm, &mut rear);
+            push_rear(tb, &mut rear);
+            if profiled {
+                friction.push(m.friction.factor(tm));
+                friction.push(m.friction.factor(tb));
+            }
+            if windy {
+                let (a, b) = (ta + eps, tb - eps);
+                wind.push([
+                    m.wind.force(ta.clamp(a, b)),
+                    m.wind.force(tm.clamp(a, b)),
+                    m.wind.force(tb.clamp(a, b)),
+                ]);
+            }
+        }
+        Some(Schedule {
+            rear,
+            wind,
+            friction,
+        })
+    }
+
+    /// Stage `stage` (0 start, 1 middle, 2 end) of plant step `i`.
+    #[inline(always)]
+    fn at(&self, i: usize, stage: usize) -> TimeInputs {
+        let q = 2 * i + stage;
+        let r = self.rear[q];
+        TimeInputs {
+            rear: JointState {
+                angle: r[0],
+                rate: r[1],
+                accel: r[2],
+            },
+            sin5: r[3],
+            cos5: r[4],
+            wind: if self.wind.is_empty() {
+                0.0
+            } else {
+                self.wind[i][stage]
+            },
+            friction: if self.friction.is_empty() {
+                1.0
+            } else {
+                self.friction[q]
+            },
+        }
+    }
+}
 
 /// The changing state of one run.
 #[derive(Clone, Debug)]
@@ -223,7 +327,7 @@ impl ServoSegment {
 
 impl ServoSegment {
     /// [`ServoSegment::at`] at `u` = t − t0 with e = exp(−u/τ) given.
-    #[inline]
+    #[inline(always)]
     fn at_exp(&self, u: f64, e: f64) -> JointState {
         if self.time_constant <= 0.0 || self.rate0 == self.target {
             return JointState {
@@ -448,7 +552,7 @@ impl Model {
     }
 
     /// Everything at one stage time that does not depend on the swing state (ψ, L).
-    #[inline]
+    #[inline(always)]
     fn stage_inputs(&self, j: Joints, t: f64, span: Span) -> StageInputs {
         let (inertia, momentum, sx, sy) = self.coeffs.stage_terms(&j);
         let (bx, by) = self.coeffs.box_shape_from(j.sin1, j.cos1);
@@ -467,7 +571,7 @@ impl Model {
     }
 
     /// (ψ̇, L̇) while slipping in direction `dir`, from precomputed stage inputs.
-    #[inline]
+    #[inline(always)]
     fn stage_rhs(&self, x: &StageInputs, psi: f64, l: f64, dir: f64, tilt: &Anchor) -> (f64, f64) {
         let (s, c) = tilt.at(psi + x.j.forearm.angle);
         let gravity = -self.robot.gravity * (c * x.sx - s * x.sy);
@@ -689,46 +793,125 @@ impl Model {
         d.plan_hint = hint;
     }
 
-    /// Joints at `t` (absolute, `u` = t − seg.t0, servo lag `e` = exp(−u/τ)) with their
-    /// sin/cos from the anchors.
-    #[inline]
-    fn joints_fast(&self, d: &mut Data, seg: &ServoSegment, t: f64, u: f64, e: f64) -> Joints {
-        let f = seg.at_exp(u, e);
-        let r = self.rear_plan.eval(t, &mut d.plan_hint);
-        let a1 = Anchor::near_or_new(&mut d.anchors[0], f.angle);
-        let a5 = Anchor::near_or_new(&mut d.anchors[1], r.angle);
-        Joints::near(f, r, &a1, &a5)
+    /// The schedule of time-only inputs, built at the first call (None when the run is
+    /// too long to tabulate: then the fast path evaluates them directly).
+    fn schedule(&self) -> Option<&Schedule> {
+        self.schedule
+            .get_or_init(|| Schedule::build(self).map(std::sync::Arc::new))
+            .as_deref()
+    }
+
+    /// Stage times of plant step `i` (global index, `n` steps per period): start, middle, end.
+    #[inline(always)]
+    fn stage_times(&self, i: usize, n: usize, h: f64) -> (f64, f64, f64) {
+        let (k, s) = (i / n, i % n);
+        let t0 = self.start_time + k as f64 * self.control_period;
+        let ta = if s == 0 { t0 } else { t0 + s as f64 * h };
+        let tb = if s + 1 == n {
+            self.start_time + (k + 1) as f64 * self.control_period
+        } else {
+            t0 + (s + 1) as f64 * h
+        };
+        (ta, ta + 0.5 * (tb - ta), tb)
+    }
+
+    /// The time-only inputs at stage `stage` (0 start, 1 middle, 2 end) of plant step `i`,
+    /// at time `t`, from the schedule or evaluated.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn time_inputs(
+        &self,
+        d: &mut Data,
+        sch: Option<&Schedule>,
+        i: usize,
+        stage: usize,
+        t: f64,
+        span: Span,
+    ) -> TimeInputs {
+        if let Some(sc) = sch {
+            return sc.at(i, stage);
+        }
+        let rear = self.rear_plan.eval(t, &mut d.plan_hint);
+        let a5 = Anchor::near_or_new(&mut d.anchors[1], rear.angle);
+        let (sin5, cos5) = a5.at(rear.angle);
+        TimeInputs {
+            rear,
+            sin5,
+            cos5,
+            wind: self.wind.force(t.clamp(span.0, span.1)),
+            friction: self.friction.factor(t),
+        }
+    }
+
+    /// Stage inputs from the forearm joint and the time-only inputs.
+    #[inline(always)]
+    fn stage_from(&self, d: &mut Data, forearm: JointState, x: &TimeInputs) -> StageInputs {
+        let a1 = Anchor::near_or_new(&mut d.anchors[0], forearm.angle);
+        let (sin1, cos1) = a1.at(forearm.angle);
+        let j = Joints {
+            forearm,
+            rear: x.rear,
+            sin1,
+            cos1,
+            sin5: x.sin5,
+            cos5: x.cos5,
+        };
+        let (inertia, momentum, sx, sy) = self.coeffs.stage_terms(&j);
+        let (bx, by) = self.coeffs.box_shape_from(sin1, cos1);
+        StageInputs {
+            inertia,
+            inv_inertia: 1.0 / inertia,
+            momentum,
+            sx,
+            sy,
+            bx,
+            by: by + self.wind.height_above_box,
+            wind: x.wind,
+            kinetic: self.friction.kinetic_torque * x.friction,
+            j,
+        }
     }
 
     /// One control period without a hard stop or an input jump inside it: the plant steps
-    /// that stick or slip throughout are taken here, with the servo's exponentials from a
-    /// table and each step's start inputs reused from the previous step's end; a step with
-    /// a friction event in it is handed to the general [`Model::plant_step`], from the
-    /// same state.
-    fn step_fast(&self, d: &mut Data, seg: &ServoSegment, t0: f64, t1: f64) {
+    /// that stick or slip throughout are taken here, with the time-only inputs from the
+    /// schedule, the servo's exponentials from a table and each step's start inputs reused
+    /// from the previous step's end; a step with a friction event in it is handed to the
+    /// general [`Model::plant_step`], from the same state.
+    fn step_fast(&self, d: &mut Data, seg: &ServoSegment) {
         let n = self.substeps;
         let h = d.fast.step;
         let eps = 1e-9 * h;
-        for i in 0..n {
-            let ta = if i == 0 { t0 } else { t0 + i as f64 * h };
-            let tb = if i + 1 == n {
-                t1
-            } else {
-                t0 + (i + 1) as f64 * h
-            };
+        let sch = self.schedule();
+        for s in 0..n {
+            let i = d.periods_done * n + s;
+            let (ta, tm, tb) = self.stage_times(i, n, h);
             let span: Span = (ta + eps, tb - eps);
-            let ua = i as f64 * h;
+            let ua = s as f64 * h;
             // The period's end exactly as `step` computes it, so the next period's start
             // matches this step's end bit for bit.
-            let ub = if i + 1 == n {
+            let ub = if s + 1 == n {
                 self.control_period
             } else {
-                (i + 1) as f64 * h
+                (s + 1) as f64 * h
             };
             let taken = match d.contact {
-                Contact::Stick => self.stick_step_fast(d, seg, tb, ub, 2 * i + 2, span),
-                Contact::Slip(s) => {
-                    self.slip_step_fast(d, seg, (ta, tb), (ua, ub), 2 * i, s as f64, span)
+                Contact::Stick => {
+                    let f1 = seg.at_exp(ub, d.fast.exps[2 * s + 2]);
+                    let x1 = self.time_inputs(d, sch, i, 2, tb, span);
+                    self.stick_step_fast(d, f1, &x1, tb)
+                }
+                Contact::Slip(dir) => {
+                    let f = [
+                        seg.at_exp(ua, d.fast.exps[2 * s]),
+                        seg.at_exp(0.5 * (ua + ub), d.fast.exps[2 * s + 1]),
+                        seg.at_exp(ub, d.fast.exps[2 * s + 2]),
+                    ];
+                    let x = [
+                        self.time_inputs(d, sch, i, 0, ta, span),
+                        self.time_inputs(d, sch, i, 1, tm, span),
+                        self.time_inputs(d, sch, i, 2, tb, span),
+                    ];
+                    self.slip_step_fast(d, &f, &x, (ta, tb), dir as f64)
                 }
             };
             if !taken {
@@ -738,82 +921,61 @@ impl Model {
     }
 
     /// A plant step ending at `tb` that sticks throughout, if it does (else nothing changes).
-    #[inline]
-    fn stick_step_fast(
-        &self,
-        d: &mut Data,
-        seg: &ServoSegment,
-        tb: f64,
-        ub: f64,
-        k: usize,
-        span: Span,
-    ) -> bool {
-        let e = d.fast.exps[k];
-        let j1 = self.joints_fast(d, seg, tb, ub, e);
-        let x1 = self.stage_inputs(j1, tb, span);
+    #[inline(always)]
+    fn stick_step_fast(&self, d: &mut Data, f1: JointState, x: &TimeInputs, tb: f64) -> bool {
+        let x1 = self.stage_from(d, f1, x);
         let psi = d.forearm_angle;
-        let tilt = Anchor::near_or_new(&mut d.anchors[2], psi + j1.forearm.angle);
-        let (s, c) = tilt.at(psi + j1.forearm.angle);
+        let phi = psi + f1.angle;
+        let (s, c) = Anchor::near_or_new(&mut d.anchors[2], phi).at(phi);
         let gravity = -self.robot.gravity * (c * x1.sx - s * x1.sy);
         let wind = (s * x1.bx + c * x1.by) * x1.wind;
-        let need = self.coeffs.forearm_frame_momentum_rate(&j1, x1.inertia) - (gravity + wind);
-        if need.abs() > self.static_limit(tb) {
+        let need = self.coeffs.forearm_frame_momentum_rate(&x1.j, x1.inertia) - (gravity + wind);
+        if need.abs() > self.friction.static_torque * x.friction {
             return false;
         }
         d.counters.plant_steps += 1;
         d.counters.stick_steps += 1;
-        d.momentum = x1.momentum + x1.inertia * j1.forearm.rate;
+        d.momentum = x1.momentum + x1.inertia * f1.rate;
         d.friction_torque = need;
         d.slip_rate = 0.0;
         d.fast.end = Some((tb, x1));
         true
     }
 
-    /// A plant step over `times` that slips in direction `dir` throughout, if it does.
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
+    /// A plant step over (ta, tb) that slips in direction `dir` throughout, if it does;
+    /// `f` and `x`: the forearm joint and the time-only inputs at its start, middle, end.
+    #[inline(always)]
     fn slip_step_fast(
         &self,
         d: &mut Data,
-        seg: &ServoSegment,
+        f: &[JointState; 3],
+        x: &[TimeInputs; 3],
         (ta, tb): (f64, f64),
-        (ua, ub): (f64, f64),
-        k: usize,
         dir: f64,
-        span: Span,
     ) -> bool {
-        let f0 = seg.at_exp(ua, d.fast.exps[k]);
         let x0 = match d.fast.end.take() {
             // The last step ended here with the joints where they are now: its end inputs
-            // are this step's start inputs (wind and friction level read afresh, because
-            // they are evaluated inside the step's own span).
-            Some((te, x))
-                if te == ta && x.j.forearm.angle == f0.angle && x.j.forearm.rate == f0.rate =>
+            // are this step's start inputs, but for the wind and friction level, which are
+            // read inside each step's own span (they may jump at a step edge).
+            Some((te, e))
+                if te == ta && e.j.forearm.angle == f[0].angle && e.j.forearm.rate == f[0].rate =>
             {
                 StageInputs {
-                    wind: self.wind.force(ta.clamp(span.0, span.1)),
-                    kinetic: self.friction.kinetic_torque * self.friction.factor(ta),
-                    ..x
+                    wind: x[0].wind,
+                    kinetic: self.friction.kinetic_torque * x[0].friction,
+                    ..e
                 }
             }
-            _ => {
-                let j0 = self.joints_fast(d, seg, ta, ua, d.fast.exps[k]);
-                self.stage_inputs(j0, ta, span)
-            }
+            _ => self.stage_from(d, f[0], &x[0]),
         };
         let (psi, l) = (d.forearm_angle, d.momentum);
         let v0 = (l - x0.momentum) * x0.inv_inertia - x0.j.forearm.rate;
         if v0 * dir < -SLIP_RATE_EPS {
             return false;
         }
+        let xm = self.stage_from(d, f[1], &x[1]);
+        let x1 = self.stage_from(d, f[2], &x[2]);
         let dt = tb - ta;
-        let tm = ta + 0.5 * dt;
-        // sin/cos from the run's libm-set anchors (not from x0's, which were themselves
-        // derived: a chain of derived values would accumulate rounding).
-        let jm = self.joints_fast(d, seg, tm, 0.5 * (ua + ub), d.fast.exps[k + 1]);
-        let j1 = self.joints_fast(d, seg, tb, ub, d.fast.exps[k + 2]);
-        let xm = self.stage_inputs(jm, tm, span);
-        let x1 = self.stage_inputs(j1, tb, span);
         let tilt = Anchor::near_or_new(&mut d.anchors[2], psi + x0.j.forearm.angle);
         let (k1p, k1l) = self.stage_rhs(&x0, psi, l, dir, &tilt);
         let (k2p, k2l) = self.stage_rhs(&xm, psi + 0.5 * dt * k1p, l + 0.5 * dt * k1l, dir, &tilt);
@@ -829,8 +991,7 @@ impl Model {
         d.forearm_angle = psi1;
         d.momentum = l1;
         d.slip_rate = v1;
-        d.friction_torque = -dir * self.friction.kinetic_torque * self.friction.factor(tb)
-            - self.friction.viscous * v1;
+        d.friction_torque = -dir * x1.kinetic - self.friction.viscous * v1;
         d.fast.end = Some((tb, x1));
         true
     }
@@ -879,7 +1040,7 @@ impl Model {
                 .iter()
                 .any(|&x| x > t0 + 1e-12 && x < t1 - 1e-12)
         {
-            self.step_fast(d, &seg, t0, t1);
+            self.step_fast(d, &seg);
             d.forearm_pitch = end.angle;
             d.forearm_rate = end.rate;
             d.periods_done += 1;
@@ -967,7 +1128,33 @@ impl Model {
     }
 
     /// The observation, the planned rear-arm motion and l8 (m).
+    #[inline]
     fn observe_inner(&self, d: &Data) -> (Observation, JointState, f64) {
+        let core = self.observe_core(d);
+        (self.observation(d, &core), core.rear, core.line_to_box)
+    }
+
+    /// The full observation from its core.
+    #[inline]
+    fn observation(&self, d: &Data, core: &Core) -> Observation {
+        Observation {
+            time: d.time,
+            body_offset: core.body_offset,
+            swing_angle: (core.body_offset / core.line_to_box).asin(),
+            body_tilt: core.body_tilt,
+            forearm_pitch: d.forearm_pitch,
+            forearm_rate: d.forearm_rate,
+            rear_pitch: core.rear.angle,
+            slip_rate: d.slip_rate,
+            contact: d.contact,
+            friction_torque: d.friction_torque,
+            wind_force: d.wind_force,
+        }
+    }
+
+    /// δ, l8, φ and the rear arm now: what every control instant needs.
+    #[inline(always)]
+    fn observe_core(&self, d: &Data) -> Core {
         // The last plant step's end is now: its joints (and their sin/cos) are known.
         let (rear, s1, c1) = match &d.fast.end {
             Some((te, x)) if *te == d.time && x.j.forearm.angle == d.forearm_pitch => {
@@ -983,25 +1170,12 @@ impl Model {
         let phi = d.forearm_angle + d.forearm_pitch;
         let (s, c) = d.anchors[2].at(phi);
         let (bx, by) = self.coeffs.box_shape_from(s1, c1);
-        let offset = -(c * bx - s * by);
-        let l8 = self.coeffs.line_to_box(s1, c1);
-        (
-            Observation {
-                time: d.time,
-                body_offset: offset,
-                swing_angle: (offset / l8).asin(),
-                body_tilt: phi,
-                forearm_pitch: d.forearm_pitch,
-                forearm_rate: d.forearm_rate,
-                rear_pitch: rear.angle,
-                slip_rate: d.slip_rate,
-                contact: d.contact,
-                friction_torque: d.friction_torque,
-                wind_force: d.wind_force,
-            },
+        Core {
+            body_offset: -(c * bx - s * by),
+            line_to_box: self.coeffs.line_to_box(s1, c1),
+            body_tilt: phi,
             rear,
-            l8,
-        )
+        }
     }
 
     /// What the controller sees now: β through the angle sensor, δ = l8·sin β computed by
@@ -1013,7 +1187,14 @@ impl Model {
 
     /// [`Model::measure`] together with the [`Model::observe`] it is based on.
     pub fn measure_observe(&self, d: &mut Data) -> (Measurement, Observation) {
-        let (o, rear, l8) = self.observe_inner(d);
+        let core = self.observe_core(d);
+        let m = self.measure_core(d, &core);
+        (m, self.observation(d, &core))
+    }
+
+    /// The measurement from the observation's core (see [`Model::measure`]).
+    #[inline(always)]
+    fn measure_core(&self, d: &mut Data, core: &Core) -> Measurement {
         let sn = &self.sensor;
         let ideal = sn.bias == 0.0
             && sn.noise_std == 0.0
@@ -1021,9 +1202,9 @@ impl Model {
             && sn.latency_periods == 0;
         // δ = l8·sin β as the upper computer computes it (an ideal sensor gives δ itself).
         let offset = if ideal {
-            o.body_offset
+            core.body_offset
         } else {
-            let mut beta = o.swing_angle + sn.bias;
+            let mut beta = (core.body_offset / core.line_to_box).asin() + sn.bias;
             if sn.noise_std > 0.0 {
                 let n: f64 = StandardNormal.sample(&mut d.rng);
                 beta += sn.noise_std * n;
@@ -1040,9 +1221,8 @@ impl Model {
             if d.delay_head == len {
                 d.delay_head = 0;
             }
-            l8 * d.delay[d.delay_head].sin()
+            core.line_to_box * d.delay[d.delay_head].sin()
         };
-        let t = self.control_period;
         let rate = match d.prev_offset {
             None => 0.0,
             Some(p) => {
@@ -1052,16 +1232,25 @@ impl Model {
         };
         d.rate_estimate = rate;
         d.prev_offset = Some(offset);
-        let m = Measurement {
+        Measurement {
             time: d.time,
-            dt: t,
+            dt: self.control_period,
             body_offset: offset,
             body_offset_rate: rate,
-            forearm_pitch: o.forearm_pitch,
-            rear_pitch: Some((rear.angle, rear.rate)),
-        };
-        (m, o)
+            forearm_pitch: d.forearm_pitch,
+            rear_pitch: Some((core.rear.angle, core.rear.rate)),
+        }
     }
+}
+
+/// The part of an observation every control instant needs.
+#[derive(Clone, Copy, Debug)]
+struct Core {
+    body_offset: f64,
+    /// l8 (m).
+    line_to_box: f64,
+    body_tilt: f64,
+    rear: JointState,
 }
 
 /// Regula falsi with the Illinois modification on [a, b] with f(a) > 0 ≥ f(b) or
@@ -1249,25 +1438,28 @@ fn run_with(
     let mut th5max = f64::NEG_INFINITY;
     let mut faults = 0;
     let mut peak_speed = 0.0;
-    let mut max_beta = 0.0;
     let mut cmd = Command {
         forearm_speed: 0.0,
         fault: None,
     };
+    // max |β| = asin(max |δ/l8|): asin is increasing, so one call at the end.
+    let mut max_sin_beta: f64 = 0.0;
     for k in 0..=model.periods {
-        let (m, o) = model.measure_observe(&mut d);
+        let core = model.observe_core(&d);
+        let m = model.measure_core(&mut d, &core);
         if k < model.periods {
             cmd = controller.step(&m);
             if cmd.fault.is_some() {
                 faults += 1;
             }
         }
-        st.push(o.time, o.body_offset);
-        th1 = (th1.0.min(o.forearm_pitch), th1.1.max(o.forearm_pitch));
-        th5max = th5max.max(o.rear_pitch);
-        peak_speed = f64::max(peak_speed, o.forearm_rate.abs());
-        max_beta = f64::max(max_beta, o.swing_angle.abs());
+        st.push(d.time, core.body_offset);
+        th1 = (th1.0.min(d.forearm_pitch), th1.1.max(d.forearm_pitch));
+        th5max = th5max.max(core.rear.angle);
+        peak_speed = f64::max(peak_speed, d.forearm_rate.abs());
+        max_sin_beta = max_sin_beta.max((core.body_offset / core.line_to_box).abs());
         if let Some(tr) = trace.as_mut() {
+            let o = model.observation(&d, &core);
             tr.push(Sample {
                 time: o.time,
                 body_offset: o.body_offset,
@@ -1285,6 +1477,7 @@ fn run_with(
             model.step(&mut d, cmd.forearm_speed);
         }
     }
+    let max_beta = max_sin_beta.min(1.0).asin();
     let o = model.observe(&d);
     let deg = 180.0 / core::f64::consts::PI;
     RunResult {
