@@ -1,8 +1,8 @@
-//! The built-in scenarios (`scenarios/paper-*.toml`, compiled in so that the binary can
+//! The built-in scenarios (`scenarios/paper-*.toml` and `full-crossing.toml`, compiled in so that the binary can
 //! run them from anywhere; the files in the repository are the same text).
 
 /// (name, TOML text) of every built-in scenario.
-pub const SCENARIOS: [(&str, &str); 5] = [
+pub const SCENARIOS: [(&str, &str); 6] = [
     (
         "paper-calm",
         include_str!("../../../scenarios/paper-calm.toml"),
@@ -22,6 +22,10 @@ pub const SCENARIOS: [(&str, &str); 5] = [
     (
         "paper-prototype-fans",
         include_str!("../../../scenarios/paper-prototype-fans.toml"),
+    ),
+    (
+        "full-crossing",
+        include_str!("../../../scenarios/full-crossing.toml"),
     ),
 ];
 

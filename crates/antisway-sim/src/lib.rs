@@ -15,12 +15,17 @@
 
 pub mod builtin;
 pub mod calibrate;
+pub mod crossing;
 pub mod dynamics;
 pub mod env;
 pub mod plan;
 pub mod scenario;
 pub mod sim;
 
+pub use crossing::{
+    run_crossing, Crossing, CrossingResult, CrossingSample, CrossingSummary, ForearmPlan,
+    GrippingArm, PhaseSummary, SwitchReport,
+};
 pub use plan::{rear_trajectory_from_csv, Trajectory};
 pub use scenario::Scenario;
 pub use sim::{

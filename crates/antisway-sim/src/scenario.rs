@@ -102,6 +102,29 @@ pub struct PlanSection {
     pub trajectory: Option<String>,
     /// θ5 at the start (rad) when the CSV gives rates.
     pub initial_rear_pitch: f64,
+    /// The forearm's crossing after the rear arm's (the second half of Fig. 2), as
+    /// `[plan.forearm_crossing]`; absent = only the rear arm crosses (the paper's runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub forearm_crossing: Option<ForearmCrossingSection>,
+}
+
+/// The forearm's crossing (phase 2 of a whole crossing, see `crate::crossing`): after the
+/// rear arm's phase the rear arm grips and the physical forearm pitch θ1 leans out by
+/// `forearm_pitch_peak` and returns, with the rear plan's move shape (`plan.shape`,
+/// `plan.ramp_time`). Times are seconds after the switch (the end of the rear arm's phase,
+/// `duration`); unset values repeat the rear arm's (`plan.rear_pitch_peak`,
+/// `plan.rise_start`, …, and the scenario's `duration`).
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ForearmCrossingSection {
+    /// θ1 lean (rad) from the aligned pose at the switch; positive leans the forearm to +x,
+    /// the side the rear arm leans to with θ5 > 0.
+    pub forearm_pitch_peak: Option<f64>,
+    pub rise_start: Option<f64>,
+    pub rise_end: Option<f64>,
+    pub return_end: Option<f64>,
+    /// Length of the forearm's phase (s).
+    pub duration: Option<f64>,
 }
 
 impl Default for PlanSection {
@@ -116,6 +139,7 @@ impl Default for PlanSection {
             ramp_time: 1.0,
             trajectory: None,
             initial_rear_pitch: 0.0,
+            forearm_crossing: None,
         }
     }
 }

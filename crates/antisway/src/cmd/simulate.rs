@@ -5,13 +5,18 @@ use std::path::{Path, PathBuf};
 use antisway_control::{ControllerConfig, ControllerKind};
 use antisway_model::Robot;
 use antisway_sim::scenario::WindSide;
-use antisway_sim::{builtin, rear_trajectory_from_csv, Model, RunResult, Scenario, SimError};
+use antisway_sim::{
+    builtin, rear_trajectory_from_csv, run_crossing, Crossing, CrossingResult, Model, RunResult,
+    Scenario, SimError, Trajectory,
+};
 use anyhow::{bail, Context};
 
 #[derive(clap::Args)]
 pub struct Args {
     /// Scenario TOML file, or the name of a built-in scenario (paper-calm, paper-tail,
-    /// paper-head, paper-prototype-calm, paper-prototype-fans). Default: paper-calm.
+    /// paper-head, paper-prototype-calm, paper-prototype-fans, full-crossing). Default:
+    /// paper-calm. A scenario with [plan.forearm_crossing] runs the whole crossing (the
+    /// rear arm, then the forearm).
     pub scenario: Option<String>,
     /// Controller kind (none, pid, fuzzy-pid, feedforward-fuzzy-pid, adrc) with its
     /// default settings, replacing the scenario's [controller].
@@ -62,13 +67,14 @@ pub fn load_scenario_file(arg: Option<&str>) -> anyhow::Result<(Scenario, Option
     }
 }
 
-/// Builds the model, reading the robot file and trajectory CSV the scenario names
-/// (relative to the scenario's directory) or the one given on the command line.
-pub fn build_model(
+/// The robot file and trajectory CSV the scenario names (relative to the scenario's
+/// directory) or the one given on the command line, read: the base robot, the θ5
+/// trajectory and the CSV's path.
+fn read_inputs(
     s: &Scenario,
     base_dir: Option<&Path>,
     trajectory: Option<&Path>,
-) -> anyhow::Result<Model> {
+) -> anyhow::Result<(Robot, Option<Trajectory>, Option<PathBuf>)> {
     let resolve = |f: &str| -> PathBuf {
         let p = PathBuf::from(f);
         match base_dir {
@@ -100,20 +106,46 @@ pub fn build_model(
         }
         None => None,
     };
-    s.build_with(&robot, traj).map_err(|e| {
-        // A trajectory the robot cannot follow is the CSV's fault: name it.
-        match (&e, &traj_path) {
-            (SimError::Invalid { field, .. }, Some(p)) if field == "plan.trajectory" => {
-                let from = if trajectory.is_some() {
-                    "--trajectory"
-                } else {
-                    "plan.trajectory ="
-                };
-                anyhow::Error::new(e).context(format!("{from} {}", p.display()))
-            }
-            _ => e.into(),
+    Ok((robot, traj, traj_path))
+}
+
+/// A trajectory the robot cannot follow is the CSV's fault: name it.
+fn name_trajectory(e: SimError, traj_path: &Option<PathBuf>, on_cli: bool) -> anyhow::Error {
+    match (&e, traj_path) {
+        (SimError::Invalid { field, .. }, Some(p)) if field == "plan.trajectory" => {
+            let from = if on_cli {
+                "--trajectory"
+            } else {
+                "plan.trajectory ="
+            };
+            anyhow::Error::new(e).context(format!("{from} {}", p.display()))
         }
-    })
+        _ => e.into(),
+    }
+}
+
+/// Builds the model, reading the robot file and trajectory CSV the scenario names
+/// (relative to the scenario's directory) or the one given on the command line.
+pub fn build_model(
+    s: &Scenario,
+    base_dir: Option<&Path>,
+    trajectory: Option<&Path>,
+) -> anyhow::Result<Model> {
+    let (robot, traj, traj_path) = read_inputs(s, base_dir, trajectory)?;
+    s.build_with(&robot, traj)
+        .map_err(|e| name_trajectory(e, &traj_path, trajectory.is_some()))
+}
+
+/// Builds both phases of a whole crossing (the scenario has `[plan.forearm_crossing]`),
+/// reading files as [`build_model`].
+pub fn build_crossing(
+    s: &Scenario,
+    base_dir: Option<&Path>,
+    trajectory: Option<&Path>,
+) -> anyhow::Result<Crossing> {
+    let (robot, traj, traj_path) = read_inputs(s, base_dir, trajectory)?;
+    s.build_crossing_with(&robot, traj)
+        .map_err(|e| name_trajectory(e, &traj_path, trajectory.is_some()))
 }
 
 /// The controller the scenario (or `--controller`) describes.
@@ -241,6 +273,195 @@ pub fn plot_run(dir: &Path, title: &str, r: &RunResult) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// run.csv and summary.json of a whole crossing (both phases, physical quantities).
+pub fn write_crossing(
+    dir: &Path,
+    s: &Scenario,
+    cfg: &ControllerConfig,
+    r: &CrossingResult,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let mut w = csv::Writer::from_path(dir.join("run.csv"))?;
+    w.write_record([
+        "time_s",
+        "phase",
+        "gripping_arm",
+        "body_offset_m",
+        "measured_offset_m",
+        "swing_angle_rad",
+        "forearm_pitch_rad",
+        "rear_pitch_rad",
+        "gripping_pitch_speed_command_rad_s",
+        "wind_force_n",
+        "friction_torque_nm",
+        "contact",
+    ])?;
+    for x in r.trace.as_deref().unwrap_or(&[]) {
+        w.write_record(&[
+            format!("{:.3}", x.time),
+            x.phase.to_string(),
+            x.gripping_arm.name().to_string(),
+            format!("{:.9e}", x.body_offset),
+            format!("{:.9e}", x.measured_offset),
+            format!("{:.9e}", x.swing_angle),
+            format!("{:.9e}", x.forearm_pitch),
+            format!("{:.9e}", x.rear_pitch),
+            format!("{:.9e}", x.pitch_speed_command),
+            format!("{:.6e}", x.wind_force),
+            format!("{:.6e}", x.friction_torque),
+            match x.contact {
+                0 => "stick".to_string(),
+                1 => "slip+".to_string(),
+                _ => "slip-".to_string(),
+            },
+        ])?;
+    }
+    w.flush()?;
+    let sm = &r.summary;
+    let summary = serde_json::json!({
+        "peak_offset_mm": sm.whole.peak_offset_mm,
+        "min_offset_mm": sm.whole.min_offset_mm,
+        "max_offset_mm": sm.whole.max_offset_mm,
+        "std_offset_mm": sm.whole.std_offset_mm,
+        "details": sm.whole,
+        "phases": {
+            "rear_arm_crossing": sm.rear_phase,
+            "forearm_crossing": sm.forearm_phase,
+        },
+        "switch": sm.switch,
+        "notes": sm.notes,
+        "controller": cfg,
+        "scenario": s,
+    });
+    std::fs::write(
+        dir.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?,
+    )?;
+    Ok(())
+}
+
+/// δ (mm), θ1 and θ5 (°) of a whole crossing against time, one line per phase.
+pub fn plot_crossing(dir: &Path, title: &str, r: &CrossingResult) -> anyhow::Result<()> {
+    use antisway_plot::{Panel, Series, Stacked};
+    let tr = r.trace.as_deref().unwrap_or(&[]);
+    let pts = |phase: u8, f: &dyn Fn(&antisway_sim::CrossingSample) -> f64| -> Vec<(f64, f64)> {
+        tr.iter()
+            .filter(|x| x.phase == phase)
+            .step_by(10)
+            .map(|x| (x.time, f(x)))
+            .collect()
+    };
+    let panel = |label: &str, sym: &str, f: &dyn Fn(&antisway_sim::CrossingSample) -> f64| {
+        Panel::new(label)
+            .with(Series::line(format!("{sym}, rear arm crosses"), pts(1, f)))
+            .with(Series::line(format!("{sym}, forearm crosses"), pts(2, f)))
+    };
+    let fig = Stacked {
+        title: title.to_string(),
+        x_label: "time (s)".into(),
+        panels: vec![
+            panel("body offset δ (mm)", "δ", &|x| x.body_offset * 1e3),
+            panel("forearm pitch θ1 (°)", "θ1", &|x| {
+                x.forearm_pitch.to_degrees()
+            }),
+            panel("rear-arm pitch θ5 (°)", "θ5", &|x| {
+                x.rear_pitch.to_degrees()
+            }),
+        ],
+        size: None,
+    };
+    antisway_plot::save(&fig.into(), dir.join("run"))?;
+    Ok(())
+}
+
+/// `simulate` for a scenario with `[plan.forearm_crossing]`: both arms cross.
+fn run_whole_crossing(
+    args: &Args,
+    s: &Scenario,
+    cfg: &ControllerConfig,
+    base: Option<&Path>,
+    label: &str,
+) -> anyhow::Result<()> {
+    let crossing = build_crossing(s, base, args.trajectory.as_deref())
+        .with_context(|| format!("in {label}"))?;
+    let m1 = &crossing.rear_phase;
+    let mut ctl = antisway_experiments::controllers::build_controller(
+        cfg,
+        m1,
+        base.unwrap_or(Path::new(".")),
+    )
+    .with_context(|| format!("building controller `{}`", cfg.kind.name()))
+    .with_context(|| format!("in {label}"))?;
+    let r = run_crossing(&crossing, &mut ctl, true).with_context(|| format!("in {label}"))?;
+    write_crossing(&args.out, s, cfg, &r)?;
+    let name = if s.name.is_empty() {
+        "scenario"
+    } else {
+        &s.name
+    };
+    plot_crossing(
+        &args.out,
+        &format!("{name} — controller {}", cfg.display_name()),
+        &r,
+    )?;
+    let sm = &r.summary;
+    for n in &sm.notes {
+        println!("note: {n}");
+    }
+    println!(
+        "{name}: controller {}, whole crossing peak |δ| {:.2} mm at {:.2} s (min {:.2}, max {:.2}, std {:.2} mm)",
+        cfg.display_name(),
+        sm.whole.peak_offset_mm,
+        sm.whole.peak_time_s,
+        sm.whole.min_offset_mm,
+        sm.whole.max_offset_mm,
+        sm.whole.std_offset_mm
+    );
+    for (what, p) in [
+        ("rear arm crosses (forearm grips)", &sm.rear_phase),
+        ("forearm crosses (rear arm grips)", &sm.forearm_phase),
+    ] {
+        println!(
+            "  {what}: peak |δ| {:.2} mm at {:.2} s (min {:.2}, max {:.2} mm)",
+            p.peak_offset_mm, p.peak_time_s, p.min_offset_mm, p.max_offset_mm
+        );
+    }
+    let sw = &sm.switch;
+    println!(
+        "  switch at {:.2} s: δ {:.4} → {:.4} mm, θ5 aligned {:.3}° → θ1 = {:.3}°, swing rate dropped {:.2e} rad/s",
+        sw.time,
+        sw.body_offset_before * 1e3,
+        sw.body_offset_after * 1e3,
+        sw.rear_pitch_before.to_degrees(),
+        sw.forearm_pitch.to_degrees(),
+        sw.slip_rate_before
+    );
+    if sm.whole.max_swing_angle > 60f64.to_radians() {
+        println!(
+            "warning: the control box swung to |β| = {:.1}° (beyond 60°, box nearly level with the line); the swing model is not meant for this",
+            sm.whole.max_swing_angle.to_degrees()
+        );
+    }
+    let c = &sm.whole.counters;
+    if c.speed_saturations > 0 || c.angle_limit_hits > 0 {
+        println!(
+            "servo: speed command clipped in {} control periods, hard stop hit {} times (both phases)",
+            c.speed_saturations, c.angle_limit_hits
+        );
+    }
+    if c.unresolved_events > 0 {
+        println!(
+            "warning: {} plant steps had friction events beyond the event budget",
+            c.unresolved_events
+        );
+    }
+    println!(
+        "wrote {0}/run.csv, {0}/summary.json, {0}/run.png, {0}/run.svg",
+        args.out.display()
+    );
+    Ok(())
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (mut s, file) = load_scenario_file(args.scenario.as_deref())?;
     let label = match &file {
@@ -265,6 +486,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let cfg =
         controller_config(&s, args.controller.as_deref()).with_context(|| format!("in {label}"))?;
+    if s.plan.forearm_crossing.is_some() {
+        return run_whole_crossing(&args, &s, &cfg, base.as_deref(), &label);
+    }
     let model = build_model(&s, base.as_deref(), args.trajectory.as_deref())
         .with_context(|| format!("in {label}"))?;
     if args.trajectory.is_some() || s.plan.trajectory.is_some() {
