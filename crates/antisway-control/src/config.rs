@@ -15,13 +15,17 @@
 //! ```
 use alloc::boxed::Box;
 use alloc::string::String;
+use alloc::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::adrc::{Adrc, AdrcSettings};
-use crate::feedforward::{BalancePose, FeedforwardFuzzyPid, FeedforwardSettings};
+use crate::feedforward::{
+    BalancePose, BalanceTable, FeedforwardFuzzyPid, FeedforwardSettings, TabulatedBalance,
+};
 use crate::fuzzy_pid::{FuzzyPid, FuzzyPidSettings, GainCorrection, GainSchedule};
 use crate::hold::Hold;
 use crate::pid::{AntiWindup, Pid, PidCore, PidGains, PidSettings, RateSource};
+use crate::table::{GainTable, TableSchedule};
 use crate::{Controller, JointLimits};
 
 /// Which control law.
@@ -380,6 +384,79 @@ pub fn build(
     sample_period: f64,
     parts: BuildParts,
 ) -> Result<Box<dyn Controller + Send>, ConfigError> {
+    assemble(
+        config,
+        limits,
+        sample_period,
+        parts.schedule,
+        parts.balance,
+        parts.input_gain,
+    )
+}
+
+/// Tables that many controllers of one description share (a sweep builds them once, not per
+/// sample): the gain schedule on a grid ([`GainTable`]) and the zero-load inverse statics
+/// ([`BalanceTable`]).
+#[derive(Clone, Debug, Default)]
+pub struct SharedTables {
+    pub gains: Option<Arc<GainTable>>,
+    pub balance: Option<Arc<BalanceTable>>,
+}
+
+impl SharedTables {
+    /// The gain table of `config`'s schedule (the built-in rules named in `fuzzy.rules`
+    /// unless `engine` is given) on `grid` × `grid` nodes over its `fuzzy.error_range` ×
+    /// `fuzzy.error_rate_range`; `None` for kinds without a schedule.
+    pub fn gain_table(
+        config: &ControllerConfig,
+        engine: Option<antisway_fuzzy::Engine>,
+        grid: usize,
+    ) -> Result<Option<(GainTable, crate::EngineSchedule)>, BuildError> {
+        if !config.kind.needs_schedule() {
+            return Ok(None);
+        }
+        let mut exact = match engine {
+            Some(e) => crate::EngineSchedule::new(e)?,
+            None => crate::EngineSchedule::builtin(&config.fuzzy.rules)?,
+        };
+        let (e, ec) = (config.fuzzy.error_range, config.fuzzy.error_rate_range);
+        let table = GainTable::tabulate(&mut exact, (e[0], e[1]), (ec[0], ec[1]), grid, grid)?;
+        Ok(Some((table, exact)))
+    }
+}
+
+/// As [`build`], with the schedule and the inverse statics from `tables`. The controller's
+/// types are concrete (no dynamic dispatch inside its step), which is most of what makes a
+/// tabulated step cheap.
+pub fn build_tabulated(
+    config: &ControllerConfig,
+    limits: JointLimits,
+    sample_period: f64,
+    tables: &SharedTables,
+    input_gain: Option<f64>,
+) -> Result<Box<dyn Controller + Send>, ConfigError> {
+    assemble(
+        config,
+        limits,
+        sample_period,
+        tables.gains.clone().map(TableSchedule),
+        tables.balance.clone().map(TabulatedBalance),
+        input_gain,
+    )
+}
+
+fn assemble<S, B>(
+    config: &ControllerConfig,
+    limits: JointLimits,
+    sample_period: f64,
+    schedule: Option<S>,
+    balance: Option<B>,
+    input_gain: Option<f64>,
+) -> Result<Box<dyn Controller + Send>, ConfigError>
+where
+    S: GainSchedule + Send + 'static,
+    B: BalancePose + Send + 'static,
+{
     if !limits.is_valid() {
         return Err(ConfigError::Limits);
     }
@@ -409,20 +486,14 @@ pub fn build(
         ControllerKind::None => Box::new(Hold),
         ControllerKind::Pid => Box::new(Pid::new(gains, pid, limits)),
         ControllerKind::FuzzyPid => {
-            let s = parts
-                .schedule
-                .ok_or(ConfigError::MissingSchedule(kind.name()))?;
+            let s = schedule.ok_or(ConfigError::MissingSchedule(kind.name()))?;
             Box::new(FuzzyPid::new(s, fuzzy, pid, limits))
         }
         ControllerKind::FeedforwardFuzzyPid => {
-            let s = parts
-                .schedule
-                .ok_or(ConfigError::MissingSchedule(kind.name()))?;
-            let b = parts
-                .balance
-                .ok_or(ConfigError::MissingBalance(kind.name()))?;
+            let s = schedule.ok_or(ConfigError::MissingSchedule(kind.name()))?;
+            let b = balance.ok_or(ConfigError::MissingBalance(kind.name()))?;
             let f = &config.feedforward;
-            let b0 = f.input_gain.or(parts.input_gain);
+            let b0 = f.input_gain.or(input_gain);
             if f.observer_bandwidth > 0.0 && b0.is_none() {
                 return Err(invalid(
                     "feedforward.input_gain",
@@ -446,7 +517,7 @@ pub fn build(
             let a = &config.adrc;
             let b0 = a
                 .input_gain
-                .or(parts.input_gain)
+                .or(input_gain)
                 .ok_or(ConfigError::MissingInputGain)?;
             let s = AdrcSettings {
                 target_offset: config.pid.target_offset,
@@ -521,4 +592,6 @@ pub enum BuildError {
     Config(#[from] ConfigError),
     #[error("fuzzy schedule: {0}")]
     Schedule(#[from] crate::ScheduleError),
+    #[error("fuzzy schedule table: {0}")]
+    Table(#[from] crate::GainTableError),
 }

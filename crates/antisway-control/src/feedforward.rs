@@ -84,6 +84,151 @@ impl BalancePose for ModelBalance {
     }
 }
 
+/// θ1*(θ5) and dθ1*/dθ5 at zero wind and friction — all the feedforward asks of the inverse
+/// statics — tabulated once on evenly spaced rear pitches, so a step costs a linear
+/// interpolation (~30 instructions) instead of a Newton solve (~3 000). Built once per robot
+/// and shared (`Arc`) by every controller of a sweep. The interpolation error on dθ1*/dθ5 is
+/// h²/8·|d³θ1*/dθ5³| with h the node spacing; [`BalanceTable::max_error`] measures it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BalanceTable {
+    rear_min: f64,
+    rear_max: f64,
+    inv_step: f64,
+    /// (θ1*, dθ1*/dθ5, dθ1*/dF_w) per node; NaN where no balancing pose is within the
+    /// joint's range.
+    nodes: alloc::vec::Vec<[f64; 3]>,
+}
+
+/// Nodes of the [`BalanceTable`] sweeps build (over the paper robot's ±60°: 2 mrad apart; 24 kB).
+pub const DEFAULT_BALANCE_TABLE_POINTS: usize = 1025;
+
+/// The largest error on dθ1*/dθ5 (rad/rad) a [`BalanceTable`] of
+/// [`DEFAULT_BALANCE_TABLE_POINTS`] may have on the paper robot (a test checks it); at a
+/// plan rate of 0.03 rad/s it moves ω_ff by at most 3·10⁻⁸ rad/s.
+pub const BALANCE_TABLE_SLOPE_TOLERANCE: f64 = 1e-6;
+
+/// Smallest and largest node count of a [`BalanceTable`].
+pub const BALANCE_TABLE_POINTS: (usize, usize) = (2, 1 << 20);
+
+impl BalanceTable {
+    /// Tabulates `balance` (zero wind and friction) on `points` rear pitches from `rear_min`
+    /// to `rear_max` (rad), solving from the middle outwards so each solve starts next to
+    /// the previous solution. `None` for fewer than 2 or more than 2²⁰ points or a bad range.
+    pub fn tabulate<B: BalancePose + ?Sized>(
+        balance: &mut B,
+        rear_min: f64,
+        rear_max: f64,
+        points: usize,
+    ) -> Option<BalanceTable> {
+        let (lo, hi) = BALANCE_TABLE_POINTS;
+        let range_ok = rear_min.is_finite() && rear_max.is_finite() && rear_min < rear_max;
+        if !((lo..=hi).contains(&points) && range_ok) {
+            return None;
+        }
+        let step = (rear_max - rear_min) / (points - 1) as f64;
+        let at = |i: usize| {
+            if i + 1 == points {
+                rear_max
+            } else {
+                rear_min + step * i as f64
+            }
+        };
+        let mut nodes = alloc::vec![[f64::NAN; 3]; points];
+        let mid = points / 2;
+        let mut solve = |i: usize| {
+            if let Some(b) = balance.balance(at(i), 0.0, 0.0) {
+                nodes[i] = [b.forearm_pitch, b.d_forearm_d_rear, b.d_forearm_d_wind];
+            }
+        };
+        for i in (0..=mid).rev() {
+            solve(i);
+        }
+        for i in mid + 1..points {
+            solve(i);
+        }
+        Some(BalanceTable {
+            rear_min,
+            rear_max,
+            inv_step: 1.0 / step,
+            nodes,
+        })
+    }
+
+    /// `points` nodes over `robot`'s rear-pitch range, from its exact inverse statics.
+    pub fn for_robot(
+        robot: &antisway_model::Robot,
+        wind_lever: f64,
+        points: usize,
+    ) -> Option<BalanceTable> {
+        let mut exact = ModelBalance::new(robot.clone(), wind_lever);
+        Self::tabulate(
+            &mut exact,
+            robot.rear_pitch_min,
+            robot.rear_pitch_max,
+            points,
+        )
+    }
+
+    /// Number of nodes.
+    pub fn points(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// θ1* and its sensitivities at `rear_pitch` by linear interpolation; `None` outside the table's
+    /// range, for NaN, or in a cell touching a node without a balancing pose.
+    #[inline]
+    pub fn lookup(&self, rear_pitch: f64) -> Option<Balance> {
+        if !(rear_pitch >= self.rear_min && rear_pitch <= self.rear_max) {
+            return None;
+        }
+        let x = (rear_pitch - self.rear_min) * self.inv_step;
+        // x ≥ 0, so truncation is floor; the last node's cell is the one before it.
+        let i = (x as usize).min(self.nodes.len() - 2);
+        let t = x - i as f64;
+        let (a, b) = (self.nodes[i], self.nodes[i + 1]);
+        let forearm_pitch = a[0] + t * (b[0] - a[0]);
+        let d_forearm_d_rear = a[1] + t * (b[1] - a[1]);
+        if !(forearm_pitch.is_finite() && d_forearm_d_rear.is_finite()) {
+            return None;
+        }
+        Some(Balance {
+            forearm_pitch,
+            d_forearm_d_rear,
+            d_forearm_d_wind: a[2] + t * (b[2] - a[2]),
+        })
+    }
+
+    /// Largest |Δθ1*| and |ΔdΘ1*/dθ5| against `exact` at the midpoints of the cells (where
+    /// linear interpolation errs most), over the cells where both answer.
+    pub fn max_error<B: BalancePose + ?Sized>(&self, exact: &mut B) -> (f64, f64) {
+        let mut worst = (0.0f64, 0.0f64);
+        for i in 0..self.nodes.len() - 1 {
+            let r = self.rear_min + (i as f64 + 0.5) / self.inv_step;
+            if let (Some(t), Some(e)) = (self.lookup(r), exact.balance(r, 0.0, 0.0)) {
+                worst.0 = worst.0.max((t.forearm_pitch - e.forearm_pitch).abs());
+                worst.1 = worst.1.max((t.d_forearm_d_rear - e.d_forearm_d_rear).abs());
+            }
+        }
+        worst
+    }
+}
+
+/// [`BalancePose`] from a shared [`BalanceTable`]: zero wind and friction only (all the
+/// feedforward asks); other loads get `None`.
+#[derive(Clone, Debug)]
+pub struct TabulatedBalance(pub alloc::sync::Arc<BalanceTable>);
+
+impl BalancePose for TabulatedBalance {
+    #[inline]
+    fn balance(&mut self, rear: f64, wind: f64, friction: f64) -> Option<Balance> {
+        if wind == 0.0 && friction == 0.0 {
+            self.0.lookup(rear)
+        } else {
+            None
+        }
+    }
+}
+
 /// Settings of the feedforward part.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FeedforwardSettings {

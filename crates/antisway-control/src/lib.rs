@@ -37,16 +37,22 @@ mod fuzzy_pid;
 mod hold;
 mod pid;
 mod schedule;
+mod table;
 
 pub use adrc::{Adrc, AdrcSettings};
-pub use config::{build, BuildParts, ConfigError, ControllerConfig, ControllerKind};
+pub use config::{
+    build, build_tabulated, BuildParts, ConfigError, ControllerConfig, ControllerKind, SharedTables,
+};
 pub use feedforward::{
-    Balance, BalancePose, FeedforwardFuzzyPid, FeedforwardSettings, ModelBalance,
+    Balance, BalancePose, BalanceTable, FeedforwardFuzzyPid, FeedforwardSettings, ModelBalance,
+    TabulatedBalance, BALANCE_TABLE_POINTS, BALANCE_TABLE_SLOPE_TOLERANCE,
+    DEFAULT_BALANCE_TABLE_POINTS,
 };
 pub use fuzzy_pid::{FuzzyPid, FuzzyPidSettings, GainCorrection, GainSchedule, ZeroSchedule};
 pub use hold::Hold;
 pub use pid::{AntiWindup, Pid, PidGains, PidSettings, RateSource};
-pub use schedule::{EngineSchedule, ScheduleError};
+pub use schedule::{EngineSchedule, ScheduleError, SurfaceSchedule};
+pub use table::{GainTable, GainTableError, TableSchedule, MAX_GAIN_TABLE_POINTS};
 
 /// What a controller sees at one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]

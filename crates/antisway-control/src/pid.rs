@@ -185,9 +185,17 @@ impl PidCore {
             return Command::halt(Fault::NonFiniteOutput);
         }
         let speed = self.limits.limit_speed(wanted, m.forearm_pitch, m.dt);
+        // Limited or not is decided on the speed itself (limit_speed returns `wanted`
+        // bit for bit when nothing cuts it): recomputing u from the speed,
+        // (speed − feedforward)/k, can differ from u by rounding when there is a
+        // feedforward, which froze the integral at random unsaturated samples.
+        let limited = speed != wanted;
         // The controller output that the limited speed corresponds to.
-        let k = self.settings.speed_scale * self.settings.direction;
-        let u_sat = (speed - feedforward_speed) / k;
+        let u_sat = if limited {
+            (speed - feedforward_speed) / (self.settings.speed_scale * self.settings.direction)
+        } else {
+            u
+        };
         let gain = gains.ki * sig.error * m.dt;
         let next = match self.settings.anti_windup {
             AntiWindup::BackCalculation => {
@@ -195,7 +203,6 @@ impl PidCore {
                 self.integral + gain + (u_sat - u) * bleed
             }
             AntiWindup::ConditionalIntegration => {
-                let limited = u_sat != u;
                 if !limited || gain * (u - u_sat) < 0.0 {
                     self.integral + gain
                 } else {
@@ -266,5 +273,46 @@ impl Controller for Pid {
     }
     fn reset(&mut self) {
         self.core.reset();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Conditional integration freezes the integral only when the limits cut ω: with a
+    /// feedforward that does not round-trip ((ω − ff)/k ≠ u by an ulp), an unsaturated loop
+    /// integrates at every sample, exactly as without it.
+    #[test]
+    fn a_feedforward_does_not_freeze_the_integral() {
+        let limits = JointLimits {
+            max_speed: 10.0,
+            min_angle: -10.0,
+            max_angle: 10.0,
+        };
+        let settings = PidSettings {
+            direction: -1.0,
+            ..PidSettings::default()
+        };
+        let (mut plain, mut fed) = (
+            PidCore::new(settings, limits),
+            PidCore::new(settings, limits),
+        );
+        for k in 0..5000 {
+            let t = k as f64 * 1e-3;
+            let m = Measurement {
+                time: t,
+                dt: 1e-3,
+                body_offset: 0.003 * (7.0 * t).sin(),
+                body_offset_rate: 0.0,
+                forearm_pitch: 0.0,
+                rear_pitch: None,
+            };
+            let ff = 1e-4 * (3.1 * t).sin() + 0.1;
+            let (sa, sb) = (plain.signals(&m), fed.signals(&m));
+            plain.output(&m, sa, PidGains::PAPER, 0.0);
+            fed.output(&m, sb, PidGains::PAPER, ff);
+            assert_eq!(plain.integral, fed.integral, "sample {k}");
+        }
     }
 }

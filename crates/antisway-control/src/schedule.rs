@@ -66,3 +66,29 @@ impl GainSchedule for EngineSchedule {
         }
     }
 }
+
+/// [`GainSchedule`] by a compiled surface (a bilinear table of a fuzzy system, see
+/// `antisway_fuzzy::surface`): ~100× cheaper per sample than the exact engine, at the
+/// table's stated error. Shared (`Arc`) so many controllers of a sweep reuse one table.
+#[derive(Clone, Debug)]
+pub struct SurfaceSchedule(pub alloc::sync::Arc<antisway_fuzzy::surface::CompiledSurface>);
+
+impl GainSchedule for SurfaceSchedule {
+    #[inline]
+    fn corrections(&mut self, error: f64, error_rate: f64) -> GainCorrection {
+        let mut out = [0.0; 3];
+        match self.0.process(error, error_rate, &mut out) {
+            Ok(_) => GainCorrection {
+                kp: out[0],
+                ki: out[1],
+                kd: out[2],
+            },
+            // As the exact schedule does: NaN corrections become a fault and ω = 0.
+            Err(_) => GainCorrection {
+                kp: f64::NAN,
+                ki: f64::NAN,
+                kd: f64::NAN,
+            },
+        }
+    }
+}

@@ -1,0 +1,204 @@
+//! A gain schedule tabulated once on a grid over the fuzzy PID's input domains, for sweeps.
+//!
+//! `antisway-fuzzy`'s `CompiledSurface` tabulates any fuzzy system the same way; this table is
+//! specialised to what the fuzzy PID needs — three outputs stored together per node, the
+//! inputs already saturated by the controller, no per-call status — so a step costs ~40
+//! instructions instead of ~250 (`examples/step_instructions.rs`). It uses the same nodes
+//! and the same bilinear formula, so on the same domains its values are the surface's, bit
+//! for bit.
+use alloc::sync::Arc;
+use alloc::vec::Vec;
+
+use crate::fuzzy_pid::{GainCorrection, GainSchedule};
+
+/// Largest number of nodes along one axis of a [`GainTable`].
+pub const MAX_GAIN_TABLE_POINTS: usize = 4097;
+
+/// A table that cannot be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GainTableError {
+    #[error("a gain table needs 2 to {MAX_GAIN_TABLE_POINTS} points per axis, got {0} × {1}")]
+    Points(usize, usize),
+    #[error("a gain table's input ranges must be finite with lo < hi")]
+    Range,
+}
+
+/// ΔKp, ΔKi, ΔKd on `ne` × `nec` evenly spaced (e, ec) nodes; bilinear in between.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GainTable {
+    e_min: f64,
+    e_max: f64,
+    ec_min: f64,
+    ec_max: f64,
+    inv_de: f64,
+    inv_dec: f64,
+    ne: usize,
+    nec: usize,
+    /// Row-major, e along a row: node (i, j) at `j * ne + i`.
+    nodes: Vec<[f64; 3]>,
+}
+
+fn node(lo: f64, hi: f64, n: usize, i: usize) -> f64 {
+    if i + 1 == n {
+        hi
+    } else {
+        lo + (hi - lo) * i as f64 / (n - 1) as f64
+    }
+}
+
+impl GainTable {
+    /// Evaluates `schedule` on the grid over `error_range` × `error_rate_range` (the domains
+    /// the fuzzy PID saturates its inputs to, so the table covers every input it can get).
+    pub fn tabulate<S: GainSchedule + ?Sized>(
+        schedule: &mut S,
+        error_range: (f64, f64),
+        error_rate_range: (f64, f64),
+        ne: usize,
+        nec: usize,
+    ) -> Result<GainTable, GainTableError> {
+        let ok = |n: usize| (2..=MAX_GAIN_TABLE_POINTS).contains(&n);
+        if !(ok(ne) && ok(nec)) {
+            return Err(GainTableError::Points(ne, nec));
+        }
+        let range_ok = |(a, b): (f64, f64)| a.is_finite() && b.is_finite() && a < b;
+        if !(range_ok(error_range) && range_ok(error_rate_range)) {
+            return Err(GainTableError::Range);
+        }
+        let ((e_min, e_max), (ec_min, ec_max)) = (error_range, error_rate_range);
+        let mut nodes = Vec::with_capacity(ne * nec);
+        for j in 0..nec {
+            let ec = node(ec_min, ec_max, nec, j);
+            for i in 0..ne {
+                let c = schedule.corrections(node(e_min, e_max, ne, i), ec);
+                nodes.push([c.kp, c.ki, c.kd]);
+            }
+        }
+        Ok(GainTable {
+            e_min,
+            e_max,
+            ec_min,
+            ec_max,
+            inv_de: (ne - 1) as f64 / (e_max - e_min),
+            inv_dec: (nec - 1) as f64 / (ec_max - ec_min),
+            ne,
+            nec,
+            nodes,
+        })
+    }
+
+    /// (points along e, points along ec).
+    pub fn grid_size(&self) -> (usize, usize) {
+        (self.ne, self.nec)
+    }
+
+    /// Bilinear interpolation; inputs outside the domains are taken at the nearest edge (the
+    /// fuzzy PID has saturated them already); NaN in gives NaN out.
+    #[inline]
+    pub fn corrections(&self, error: f64, error_rate: f64) -> GainCorrection {
+        if !(error.is_finite() && error_rate.is_finite()) {
+            return GainCorrection {
+                kp: f64::NAN,
+                ki: f64::NAN,
+                kd: f64::NAN,
+            };
+        }
+        let fx = (error.clamp(self.e_min, self.e_max) - self.e_min) * self.inv_de;
+        let fy = (error_rate.clamp(self.ec_min, self.ec_max) - self.ec_min) * self.inv_dec;
+        // 0 ≤ fx ≤ ne − 1 ≤ 4096, so truncation is floor, and 32 bits convert faster.
+        let i = (fx as u32 as usize).min(self.ne - 2);
+        let j = (fy as u32 as usize).min(self.nec - 2);
+        let (tx, ty) = (fx - i as f64, fy - j as f64);
+        let k = j * self.ne + i;
+        // One bounds check for the four corners.
+        let cell = &self.nodes[k..k + self.ne + 2];
+        let (v00, v01) = (cell[0], cell[1]);
+        let (v10, v11) = (cell[self.ne], cell[self.ne + 1]);
+        let lerp = |o: usize| {
+            let a = v00[o] + tx * (v01[o] - v00[o]);
+            let b = v10[o] + tx * (v11[o] - v10[o]);
+            a + ty * (b - a)
+        };
+        GainCorrection {
+            kp: lerp(0),
+            ki: lerp(1),
+            kd: lerp(2),
+        }
+    }
+
+    /// Largest |table − exact| per output at the cell centres and edge midpoints (where
+    /// bilinear errors peak; the nodes themselves are exact): 3·ne·nec evaluations.
+    pub fn max_error<S: GainSchedule + ?Sized>(&self, exact: &mut S) -> GainCorrection {
+        let mut worst = GainCorrection::default();
+        let (me, mec) = (2 * self.ne - 1, 2 * self.nec - 1);
+        for j in 0..mec {
+            let ec = node(self.ec_min, self.ec_max, mec, j);
+            for i in 0..me {
+                if i % 2 == 0 && j % 2 == 0 {
+                    continue;
+                }
+                let e = node(self.e_min, self.e_max, me, i);
+                let (t, x) = (self.corrections(e, ec), exact.corrections(e, ec));
+                worst.kp = worst.kp.max((t.kp - x.kp).abs());
+                worst.ki = worst.ki.max((t.ki - x.ki).abs());
+                worst.kd = worst.kd.max((t.kd - x.kd).abs());
+            }
+        }
+        worst
+    }
+}
+
+/// [`GainSchedule`] by a shared [`GainTable`].
+#[derive(Clone, Debug)]
+pub struct TableSchedule(pub Arc<GainTable>);
+
+impl GainSchedule for TableSchedule {
+    #[inline]
+    fn corrections(&mut self, error: f64, error_rate: f64) -> GainCorrection {
+        self.0.corrections(error, error_rate)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A schedule that is bilinear in (e, ec) per output: the table reproduces it exactly
+    /// (up to rounding) everywhere, and saturates outside the domains.
+    struct Plane;
+    impl GainSchedule for Plane {
+        fn corrections(&mut self, e: f64, ec: f64) -> GainCorrection {
+            GainCorrection {
+                kp: 0.01 * e - 0.02 * ec + 0.001 * e * ec,
+                ki: 0.5,
+                kd: -0.003 * ec,
+            }
+        }
+    }
+
+    #[test]
+    fn a_bilinear_schedule_is_reproduced_and_saturated() {
+        let t = GainTable::tabulate(&mut Plane, (-30.0, 30.0), (-15.0, 15.0), 7, 5).unwrap();
+        for (e, ec) in [(0.3, -1.7), (-29.0, 14.9), (12.5, 3.25)] {
+            let (a, b) = (t.corrections(e, ec), Plane.corrections(e, ec));
+            assert!((a.kp - b.kp).abs() < 1e-12, "{e} {ec}: {a:?} {b:?}");
+            assert!((a.ki - b.ki).abs() < 1e-12);
+            assert!((a.kd - b.kd).abs() < 1e-12);
+        }
+        assert_eq!(t.corrections(99.0, 0.0), t.corrections(30.0, 0.0));
+        assert!(t.corrections(f64::NAN, 0.0).kp.is_nan());
+        let err = t.max_error(&mut Plane);
+        assert!(err.kp < 1e-12 && err.kd < 1e-12, "{err:?}");
+    }
+
+    #[test]
+    fn bad_tables_are_refused() {
+        assert_eq!(
+            GainTable::tabulate(&mut Plane, (-1.0, 1.0), (-1.0, 1.0), 1, 5),
+            Err(GainTableError::Points(1, 5))
+        );
+        assert_eq!(
+            GainTable::tabulate(&mut Plane, (1.0, 1.0), (-1.0, 1.0), 3, 3),
+            Err(GainTableError::Range)
+        );
+    }
+}
