@@ -105,6 +105,10 @@ pub struct Crossing {
 /// the two phases do not replay the same noise.
 const FOREARM_PHASE_SEED: u64 = 0x5eed_f0ea_4a2c_0002;
 
+/// An alignment of θ5 to θ1 at the switch larger than this (rad, 1°) is worth a note: the
+/// rear arm had not come back to the forearm's pitch, so the switch moves it noticeably.
+const ALIGNMENT_NOTE: f64 = 0.017_453_292_519_943_295;
+
 impl Scenario {
     /// The forearm's crossing plan of `[plan.forearm_crossing]` with its defaults filled in
     /// and checked; None when the scenario has none.
@@ -605,6 +609,15 @@ pub fn run_crossing(
         contact_before: end.contact.code(),
     };
     let mut notes = crossing.notes.clone();
+    let alignment = end.forearm_pitch - end.rear_pitch;
+    if alignment.abs() > ALIGNMENT_NOTE {
+        notes.push(format!(
+            "at the switch the rear arm was {:.3}° away from the forearm's pitch (θ1 = {:.3}°, θ5 = {:.3}°); aligning it to put its wheel on the line is a jump the clamp is assumed to absorb",
+            alignment.to_degrees(),
+            end.forearm_pitch.to_degrees(),
+            end.rear_pitch.to_degrees()
+        ));
+    }
     if end.contact != Contact::Stick {
         notes.push(format!(
             "the forearm's wheel was still slipping at the switch (ψ̇ = {:.3e} rad/s); the clamp of both wheels is assumed to stop it",

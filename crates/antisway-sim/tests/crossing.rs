@@ -270,3 +270,40 @@ fn paper_scenarios_have_no_forearm_crossing() {
         }
     }
 }
+
+/// Turns the gripping arm's pitch joint at a constant speed.
+struct Creep;
+impl Controller for Creep {
+    fn step(&mut self, _: &Measurement) -> Command {
+        Command {
+            forearm_speed: 0.001,
+            fault: None,
+        }
+    }
+    fn reset(&mut self) {}
+}
+
+#[test]
+fn a_large_alignment_at_the_switch_is_reported_and_still_keeps_the_box_in_place() {
+    // θ1 creeps to 41.05 mrad (2.35°) by the switch: θ5 must jump by as much to put the
+    // rear wheel on the line; the box stays where it is.
+    let c = full().build_crossing().unwrap();
+    let r = run_crossing(&c, &mut Creep, false).unwrap();
+    let sw = r.summary.switch;
+    assert!((sw.forearm_pitch - 0.04105).abs() < 1e-4, "{sw:?}");
+    assert!((sw.body_offset_after - sw.body_offset_before).abs() < 1e-6);
+    assert!(
+        r.summary
+            .notes
+            .iter()
+            .any(|n| n.contains("away from the forearm's pitch")),
+        "{:?}",
+        r.summary.notes
+    );
+    // In phase 2 the creep turns the rear arm: θ5 ends near 2 × 41.05 mrad.
+    let p2 = &r.summary.forearm_phase;
+    assert!(
+        (p2.rear_pitch_max_deg.to_radians() - 0.0821).abs() < 2e-4,
+        "{p2:?}"
+    );
+}

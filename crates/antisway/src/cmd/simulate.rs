@@ -409,7 +409,7 @@ fn run_whole_crossing(
         println!("note: {n}");
     }
     println!(
-        "{name}: controller {}, whole crossing peak |δ| {:.2} mm at {:.2} s (min {:.2}, max {:.2}, std {:.2} mm)",
+        "{name}: controller {}, whole crossing peak |δ| {:.3} mm at {:.2} s (min {:.3}, max {:.3}, std {:.3} mm)",
         cfg.display_name(),
         sm.whole.peak_offset_mm,
         sm.whole.peak_time_s,
@@ -422,7 +422,7 @@ fn run_whole_crossing(
         ("forearm crosses (rear arm grips)", &sm.forearm_phase),
     ] {
         println!(
-            "  {what}: peak |δ| {:.2} mm at {:.2} s (min {:.2}, max {:.2} mm)",
+            "  {what}: peak |δ| {:.3} mm at {:.2} s (min {:.3}, max {:.3} mm)",
             p.peak_offset_mm, p.peak_time_s, p.min_offset_mm, p.max_offset_mm
         );
     }
