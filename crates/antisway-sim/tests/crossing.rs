@@ -307,3 +307,35 @@ fn a_large_alignment_at_the_switch_is_reported_and_still_keeps_the_box_in_place(
         "{p2:?}"
     );
 }
+
+#[test]
+fn seeded_friction_and_turbulence_run_on_through_the_forearm_phase() {
+    // The prototype's along-line friction variation and fan turbulence are tabulated over
+    // the whole crossing: phase 2's tables start as phase 1's and keep varying after it.
+    let mut s =
+        Scenario::from_toml_str(builtin::scenario_text("paper-prototype-fans").unwrap()).unwrap();
+    s.plan.forearm_crossing = Some(ForearmCrossingSection::default());
+    s.wind.fan_centre = 41.05; // blow across the switch
+    let c = s.build_crossing().unwrap();
+    let (a, b) = (&c.rear_phase, &c.forearm_template);
+    for k in 0..3000 {
+        let t = k as f64 * 0.013;
+        assert_eq!(a.friction.factor(t), b.friction.factor(t), "t = {t}");
+        assert_eq!(a.wind.force(t), b.wind.force(t), "t = {t}");
+    }
+    let later: Vec<f64> = (0..4000)
+        .map(|k| b.friction.factor(41.05 + k as f64 * 0.01))
+        .collect();
+    let spread = later.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        - later.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(spread > 0.05, "friction factor spread in phase 2: {spread}");
+    let gusts: Vec<f64> = (1..1000)
+        .map(|k| b.wind.force(41.05 + k as f64 * 0.01))
+        .collect();
+    assert!(gusts.windows(2).any(|w| w[0] != w[1]));
+    // And the whole crossing runs with them.
+    let mut ctl = controller(ControllerKind::None, &c.rear_phase);
+    let r = run_crossing(&c, &mut ctl, false).unwrap();
+    assert!(r.summary.forearm_phase.peak_offset_mm > 10.0);
+    assert_eq!(r.summary.whole.counters.unresolved_events, 0);
+}
