@@ -73,6 +73,8 @@ pub struct SwingCoefficients {
     box_inertia: f64,
     forearm_inertia: f64,
     rear_arm_inertia: f64,
+    /// The configuration-independent part of J: Σ m (a² + b² + c²) + the links' own inertias.
+    inertia_fixed: f64,
     gravity: f64,
     /// Box centre in the shape frame: −l6·u1 + (0, −l1).
     box_drop: f64,
@@ -110,7 +112,13 @@ impl SwingCoefficients {
         let sum = |f: &dyn Fn(f64, f64, f64) -> f64| -> f64 {
             bodies.iter().map(|&(m, a, b, c)| m * f(a, b, c)).sum()
         };
+        let (saa, sbb, scc) = (
+            sum(&|a, _, _| a * a),
+            sum(&|_, b, _| b * b),
+            sum(&|_, _, c| c * c),
+        );
         SwingCoefficients {
+            inertia_fixed: saa + sbb + scc + r.box_inertia + r.forearm_inertia + r.rear_arm_inertia,
             saa: sum(&|a, _, _| a * a),
             sbb: sum(&|_, b, _| b * b),
             scc: sum(&|_, _, c| c * c),
@@ -146,13 +154,7 @@ impl SwingCoefficients {
         let sab = self.sab * c15;
         let sac = self.sac * j.cos1;
         let sbc = self.sbc * j.cos5;
-        let inertia = self.saa
-            + self.sbb
-            + self.scc
-            + 2.0 * (sab + sac + sbc)
-            + self.box_inertia
-            + self.forearm_inertia
-            + self.rear_arm_inertia;
+        let inertia = self.inertia_fixed + 2.0 * (sab + sac + sbc);
         let arm_momentum = -(self.saa + sab + sac + self.forearm_inertia) * j.forearm.rate
             - (self.sbb + sab + sbc + self.rear_arm_inertia) * j.rear.rate;
         let (sx, sy) = self.first_moments(j);
@@ -163,26 +165,15 @@ impl SwingCoefficients {
     #[inline]
     pub fn inertia(&self, j: &Joints) -> f64 {
         let (c15, _) = Self::diff(j);
-        self.saa
-            + self.sbb
-            + self.scc
-            + 2.0 * (self.sab * c15 + self.sac * j.cos1 + self.sbc * j.cos5)
-            + self.box_inertia
-            + self.forearm_inertia
-            + self.rear_arm_inertia
+        self.inertia_fixed + 2.0 * (self.sab * c15 + self.sac * j.cos1 + self.sbc * j.cos5)
     }
 
     /// J, h and the gravity torque at body tilt φ given as (sin φ, cos φ).
     #[inline]
     pub fn terms(&self, j: &Joints, sin_tilt: f64, cos_tilt: f64) -> SwingTerms {
         let (c15, _) = Self::diff(j);
-        let inertia = self.saa
-            + self.sbb
-            + self.scc
-            + 2.0 * (self.sab * c15 + self.sac * j.cos1 + self.sbc * j.cos5)
-            + self.box_inertia
-            + self.forearm_inertia
-            + self.rear_arm_inertia;
+        let inertia =
+            self.inertia_fixed + 2.0 * (self.sab * c15 + self.sac * j.cos1 + self.sbc * j.cos5);
         // s × ṡ summed: −[Saa + Sab c15 + Sac c1] θ̇1 − [Sbb + Sab c15 + Sbc c5] θ̇5.
         let arm_momentum = -(self.saa + self.sab * c15 + self.sac * j.cos1 + self.forearm_inertia)
             * j.forearm.rate
@@ -360,10 +351,15 @@ mod tests {
     }
 }
 
+/// How far (rad) from its anchor an angle's sin/cos is taken by the series; beyond, the
+/// anchor is reset from libm (every 5 mrad of motion).
+const ANCHOR_REACH: f64 = 0.005;
+
 /// sin and cos near an angle whose sin and cos are known: for the RK4 stages the angles
 /// move by a small Δ within a step, and sin(x0 + Δ), cos(x0 + Δ) from the addition
-/// theorem with Taylor series of Δ (error below 1e-20 for |Δ| < 0.02) cost a few
+/// theorem with Taylor series of Δ (error below 2e-20 for |Δ| < 0.005) cost a few
 /// multiplications instead of a libm call. Larger Δ falls back to libm.
+
 #[derive(Clone, Copy, Debug)]
 pub struct Anchor {
     x0: f64,
@@ -387,7 +383,7 @@ impl Anchor {
     /// Anchors are only ever set from libm values, so errors do not accumulate.
     #[inline(always)]
     pub fn near_or_new(a: &mut Anchor, x: f64) -> Anchor {
-        if (x - a.x0).abs() >= 0.02 {
+        if (x - a.x0).abs() >= ANCHOR_REACH {
             *a = Anchor::new(x);
         }
         *a
@@ -399,22 +395,19 @@ impl Anchor {
         if d == 0.0 {
             return (self.s0, self.c0);
         }
-        if d.abs() >= 0.02 {
+        if d.abs() >= ANCHOR_REACH {
             return sincos(x);
         }
         let d2 = d * d;
-        // sin Δ to Δ⁹, cos Δ to Δ⁸ (next terms < 1e-20 at |Δ| = 0.02); multiplications by
-        // the reciprocals rather than divisions (the hot path of every step).
+        // sin Δ to Δ⁵, cos Δ to Δ⁶: the next terms, Δ⁷/7! and Δ⁸/8!, are below 2e-20 at
+        // |Δ| = 0.005 (ulp(1) = 2.2e-16). Multiplications by the reciprocals, not divisions:
+        // this is the hot path of every step.
         const S3: f64 = 1.0 / 6.0;
         const S5: f64 = 1.0 / 20.0;
-        const S7: f64 = 1.0 / 42.0;
-        const S9: f64 = 1.0 / 72.0;
-        const C2: f64 = 0.5;
         const C4: f64 = 1.0 / 12.0;
         const C6: f64 = 1.0 / 30.0;
-        const C8: f64 = 1.0 / 56.0;
-        let sd = d * (1.0 - d2 * S3 * (1.0 - d2 * S5 * (1.0 - d2 * S7 * (1.0 - d2 * S9))));
-        let cd = 1.0 - d2 * C2 * (1.0 - d2 * C4 * (1.0 - d2 * C6 * (1.0 - d2 * C8)));
+        let sd = d * (1.0 - d2 * S3 * (1.0 - d2 * S5));
+        let cd = 1.0 - 0.5 * d2 * (1.0 - d2 * C4 * (1.0 - d2 * C6));
         (self.s0 * cd + self.c0 * sd, self.c0 * cd - self.s0 * sd)
     }
 }
@@ -444,7 +437,7 @@ mod anchor_tests {
     fn anchor_matches_libm() {
         for &x0 in &[0.0, 0.3, -1.2, 2.9] {
             let a = Anchor::new(x0);
-            for &d in &[0.0, 1e-9, -3e-5, 1e-3, -0.0199, 0.05] {
+            for &d in &[0.0, 1e-9, -3e-5, 1e-3, -0.00499, 0.0199, 0.05] {
                 let (s, c) = a.at(x0 + d);
                 let (se, ce) = (x0 + d).sin_cos();
                 assert!((s - se).abs() < 4e-16 && (c - ce).abs() < 4e-16, "{x0} {d}");

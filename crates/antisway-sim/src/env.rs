@@ -169,7 +169,7 @@ impl Wind {
     }
 
     /// Force (N) at time t.
-    #[inline]
+    #[inline(always)]
     pub fn force(&self, t: f64) -> f64 {
         if self.sign == 0.0 {
             return 0.0;

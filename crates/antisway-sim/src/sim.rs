@@ -148,9 +148,12 @@ impl Schedule {
         let mut friction = Vec::new();
         let windy = m.wind.sign != 0.0;
         let profiled = m.friction.profile.is_some();
+        // sin/cos θ5 by the series about an anchor set from libm (as in the run itself):
+        // the plan moves slowly, so libm is called about once per 5 mrad of arm motion.
+        let mut anchor = Anchor::new(m.rear_plan.eval(m.start_time, &mut hint).angle);
         let mut push_rear = |t: f64, rear: &mut Vec<[f64; 5]>| {
             let r = m.rear_plan.eval(t, &mut hint);
-            let (s5, c5) = sincos(r.angle);
+            let (s5, c5) = Anchor::near_or_new(&mut anchor, r.angle).at(r.angle);
             rear.push([r.angle, r.rate, r.accel, s5, c5]);
         };
         for i in 0..steps {
@@ -355,9 +358,10 @@ struct FastPath {
     step: f64,
     /// exp(−k·h/2 / τ) for k = 0 ..= 2·substeps (the servo's lag at every stage time).
     exps: Vec<f64>,
-    /// Stage inputs at the end of the last plant step and that instant (s), if the step
-    /// was taken by the fast path.
-    end: Option<(f64, StageInputs)>,
+    /// Stage inputs at the end of the last plant step, and that instant (s; NaN if the
+    /// step was not taken by the fast path, so that nothing matches it).
+    end: StageInputs,
+    end_time: f64,
     /// 1/T (1/s) and the gain T/(T_f + T) of the rate filter on δ's difference quotient.
     inv_period: f64,
     rate_gain: f64,
@@ -381,7 +385,8 @@ impl FastPath {
         FastPath {
             step,
             exps,
-            end: None,
+            end: StageInputs::default(),
+            end_time: f64::NAN,
             inv_period: 1.0 / t,
             rate_gain: t / (m.sensor.rate_filter_time + t),
         }
@@ -394,7 +399,7 @@ const EVENT_BUDGET: usize = 12;
 const SLIP_RATE_EPS: f64 = 1e-12;
 
 /// The state-independent part of the right-hand side at one stage time.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 struct StageInputs {
     j: Joints,
     inertia: f64,
@@ -644,7 +649,7 @@ impl Model {
 
     /// Advances the plant from t over dt with stick/slip events located inside the step.
     fn plant_step(&self, d: &mut Data, seg: &ServoSegment, t0: f64, dt: f64) {
-        d.fast.end = None;
+        d.fast.end_time = f64::NAN;
         let t_end = t0 + dt;
         let mut t = t0;
         let mut hint = d.plan_hint;
@@ -877,14 +882,22 @@ impl Model {
     /// schedule, the servo's exponentials from a table and each step's start inputs reused
     /// from the previous step's end; a step with a friction event in it is handed to the
     /// general [`Model::plant_step`], from the same state.
-    fn step_fast(&self, d: &mut Data, seg: &ServoSegment) {
+    fn step_fast(&self, d: &mut Data, seg: &ServoSegment, t0: f64, t1: f64) {
         let n = self.substeps;
         let h = d.fast.step;
         let eps = 1e-9 * h;
         let sch = self.schedule();
+        let first = d.periods_done * n;
         for s in 0..n {
-            let i = d.periods_done * n + s;
-            let (ta, tm, tb) = self.stage_times(i, n, h);
+            let i = first + s;
+            // The same stage times as `Model::stage_times` (the schedule's).
+            let ta = if s == 0 { t0 } else { t0 + s as f64 * h };
+            let tb = if s + 1 == n {
+                t1
+            } else {
+                t0 + (s + 1) as f64 * h
+            };
+            let tm = ta + 0.5 * (tb - ta);
             let span: Span = (ta + eps, tb - eps);
             let ua = s as f64 * h;
             // The period's end exactly as `step` computes it, so the next period's start
@@ -938,7 +951,8 @@ impl Model {
         d.momentum = x1.momentum + x1.inertia * f1.rate;
         d.friction_torque = need;
         d.slip_rate = 0.0;
-        d.fast.end = Some((tb, x1));
+        d.fast.end = x1;
+        d.fast.end_time = tb;
         true
     }
 
@@ -953,20 +967,21 @@ impl Model {
         (ta, tb): (f64, f64),
         dir: f64,
     ) -> bool {
-        let x0 = match d.fast.end.take() {
+        let e = &d.fast.end;
+        let x0 = if d.fast.end_time == ta
+            && e.j.forearm.angle == f[0].angle
+            && e.j.forearm.rate == f[0].rate
+        {
             // The last step ended here with the joints where they are now: its end inputs
             // are this step's start inputs, but for the wind and friction level, which are
             // read inside each step's own span (they may jump at a step edge).
-            Some((te, e))
-                if te == ta && e.j.forearm.angle == f[0].angle && e.j.forearm.rate == f[0].rate =>
-            {
-                StageInputs {
-                    wind: x[0].wind,
-                    kinetic: self.friction.kinetic_torque * x[0].friction,
-                    ..e
-                }
+            StageInputs {
+                wind: x[0].wind,
+                kinetic: self.friction.kinetic_torque * x[0].friction,
+                ..*e
             }
-            _ => self.stage_from(d, f[0], &x[0]),
+        } else {
+            self.stage_from(d, f[0], &x[0])
         };
         let (psi, l) = (d.forearm_angle, d.momentum);
         let v0 = (l - x0.momentum) * x0.inv_inertia - x0.j.forearm.rate;
@@ -992,7 +1007,8 @@ impl Model {
         d.momentum = l1;
         d.slip_rate = v1;
         d.friction_torque = -dir * x1.kinetic - self.friction.viscous * v1;
-        d.fast.end = Some((tb, x1));
+        d.fast.end = x1;
+        d.fast.end_time = tb;
         true
     }
 
@@ -1040,7 +1056,7 @@ impl Model {
                 .iter()
                 .any(|&x| x > t0 + 1e-12 && x < t1 - 1e-12)
         {
-            self.step_fast(d, &seg);
+            self.step_fast(d, &seg, t0, t1);
             d.forearm_pitch = end.angle;
             d.forearm_rate = end.rate;
             d.periods_done += 1;
@@ -1156,11 +1172,11 @@ impl Model {
     #[inline(always)]
     fn observe_core(&self, d: &Data) -> Core {
         // The last plant step's end is now: its joints (and their sin/cos) are known.
-        let (rear, s1, c1) = match &d.fast.end {
-            Some((te, x)) if *te == d.time && x.j.forearm.angle == d.forearm_pitch => {
-                (x.j.rear, x.j.sin1, x.j.cos1)
-            }
-            _ => {
+        let e = &d.fast.end;
+        let (rear, s1, c1) = match d.fast.end_time == d.time && e.j.forearm.angle == d.forearm_pitch
+        {
+            true => (e.j.rear, e.j.sin1, e.j.cos1),
+            false => {
                 let mut hint = d.plan_hint;
                 let rear = self.rear_plan.eval(d.time, &mut hint);
                 let (s1, c1) = d.anchors[0].at(d.forearm_pitch);
