@@ -6,14 +6,13 @@
 //! written into the base scenario's TOML form and the scenario is re-read, so the simulator's
 //! own validation names any value it cannot use.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use antisway_control::config::{build_for_robot, kinematic_input_gain};
 use antisway_control::{
-    build, BuildParts, Controller, ControllerConfig, ControllerKind, GainCorrection, GainSchedule,
-    ModelBalance,
+    build_tabulated, BalanceTable, Controller, ControllerConfig, ControllerKind, GainTable,
+    SharedTables, DEFAULT_BALANCE_TABLE_POINTS,
 };
-use antisway_fuzzy::surface::CompiledSurface;
 use antisway_fuzzy::Engine;
 use antisway_model::Robot;
 use antisway_sim::{Model, Scenario, Trajectory};
@@ -49,6 +48,14 @@ pub struct SimEvaluator {
     base: Scenario,
     base_table: toml::Table,
     robot: Robot,
+    /// The robot the controllers' inverse statics use: the base scenario's, not a sample's
+    /// (a controller does not know the payload it carries).
+    nominal_robot: Robot,
+    /// b0 of the nominal robot, for the observers.
+    input_gain: Option<f64>,
+    /// The nominal robot's zero-load inverse statics, tabulated on first use by a
+    /// tabulated feedforward controller and shared by all its runs.
+    balance_table: OnceLock<Option<Arc<BalanceTable>>>,
     rear_trajectory: Option<Trajectory>,
     known: Vec<String>,
 }
@@ -59,9 +66,11 @@ pub struct SimEvaluator {
 pub struct SimController {
     pub config: ControllerConfig,
     pub engine: Option<Engine>,
-    /// When set, the fuzzy schedule is this tabulated surface (bilinear interpolation)
-    /// instead of the exact engine: ~5× faster sweeps, at the surface's stated error.
-    pub surface: Option<Arc<CompiledSurface>>,
+    /// When set, the fuzzy schedule is this table (bilinear interpolation) instead of the
+    /// exact engine, and a feedforward controller's inverse statics are tabulated too
+    /// ([`BalanceTable`]): a step ~15× (fuzzy) to ~20× (feedforward) cheaper, at the tables'
+    /// stated errors (`docs/performance.md`).
+    pub table: Option<Arc<GainTable>>,
 }
 
 impl SimController {
@@ -70,7 +79,7 @@ impl SimController {
         SimController {
             config: ControllerConfig::of_kind(kind),
             engine: None,
-            surface: None,
+            table: None,
         }
     }
 
@@ -87,40 +96,52 @@ impl SimController {
         }
     }
 
-    /// Switches a fuzzy controller to a compiled `grid` × `grid` surface; returns the
-    /// surface's largest error on each output (ΔKp, ΔKi, ΔKd) against the exact engine,
-    /// checked on a 2× finer grid (cell centres and edge midpoints, where bilinear errors peak).
+    /// Switches a fuzzy controller to a `grid` × `grid` table of its schedule; returns the
+    /// table's largest error on each output (ΔKp, ΔKi, ΔKd) against the exact engine, at the
+    /// cell centres and edge midpoints (where bilinear errors peak).
     pub fn compile_surface(&mut self, grid: usize) -> Result<Option<Vec<f64>>, String> {
-        let Some(engine) = self.schedule_engine()? else {
-            return Ok(None);
-        };
-        let s = CompiledSurface::compile(&engine, grid, grid).map_err(|e| e.to_string())?;
-        let report = s.max_error(&engine, 2).map_err(|e| e.to_string())?;
-        self.surface = Some(Arc::new(s));
-        Ok(Some(report.max_abs_error))
+        Ok(tabulate_schedules(std::slice::from_mut(self), grid)?
+            .pop()
+            .flatten())
     }
 }
 
-/// A compiled surface as the fuzzy PID's gain schedule.
-struct SurfaceSchedule(Arc<CompiledSurface>);
-
-impl GainSchedule for SurfaceSchedule {
-    fn corrections(&mut self, error: f64, error_rate: f64) -> GainCorrection {
-        let mut out = [0.0; 3];
-        match self.0.process(error, error_rate, &mut out) {
-            Ok(_) => GainCorrection {
-                kp: out[0],
-                ki: out[1],
-                kd: out[2],
-            },
-            // As the exact schedule does: NaN corrections become a fault and ω = 0.
-            Err(_) => GainCorrection {
-                kp: f64::NAN,
-                ki: f64::NAN,
-                kd: f64::NAN,
-            },
-        }
+/// Switches every fuzzy controller to a `grid` × `grid` table of its schedule, building
+/// each distinct table once (controllers with the same engine and input domains share it);
+/// returns per controller the table's largest error on ΔKp, ΔKi, ΔKd (None without a
+/// schedule).
+pub fn tabulate_schedules(
+    controllers: &mut [SimController],
+    grid: usize,
+) -> Result<Vec<Option<Vec<f64>>>, String> {
+    type Key = (Engine, [f64; 2], [f64; 2]);
+    let mut built: Vec<(Key, Arc<GainTable>, Vec<f64>)> = Vec::new();
+    let mut reports = Vec::with_capacity(controllers.len());
+    for c in controllers.iter_mut() {
+        let Some(engine) = c.schedule_engine()? else {
+            reports.push(None);
+            continue;
+        };
+        let f = &c.config.fuzzy;
+        let key = (engine, f.error_range, f.error_rate_range);
+        let found = built.iter().find(|(k, _, _)| *k == key);
+        let (table, report) = match found {
+            Some((_, t, r)) => (t.clone(), r.clone()),
+            None => {
+                let (t, mut exact) = SharedTables::gain_table(&c.config, Some(key.0.clone()), grid)
+                    .map_err(|e| format!("controller `fuzzy`: {e}"))?
+                    .ok_or("a fuzzy controller without a schedule")?;
+                let err = t.max_error(&mut exact);
+                let r = vec![err.kp, err.ki, err.kd];
+                let t = Arc::new(t);
+                built.push((key, t.clone(), r.clone()));
+                (t, r)
+            }
+        };
+        c.table = Some(table);
+        reports.push(Some(report));
     }
+    Ok(reports)
 }
 
 fn leaf_paths(prefix: &str, t: &toml::Table, out: &mut Vec<String>) {
@@ -168,7 +189,13 @@ impl SimEvaluator {
         // Fail early, on the base scenario, rather than on every sample.
         base.build_with(&robot, rear_trajectory.clone())
             .map_err(|e| format!("base scenario: {e}"))?;
+        let nominal_robot = base
+            .robot(&robot)
+            .map_err(|e| format!("base scenario: {e}"))?;
         Ok(SimEvaluator {
+            input_gain: kinematic_input_gain(&nominal_robot),
+            nominal_robot,
+            balance_table: OnceLock::new(),
             base,
             base_table,
             robot,
@@ -308,81 +335,78 @@ fn remove_path(t: &mut toml::Table, path: &str) {
 /// A sample's model, ready to run.
 pub struct SimScenario {
     pub model: Model,
-    /// The robot the controllers' inverse statics use: the base scenario's, not the sample's
-    /// (a controller does not know the payload it carries).
-    pub nominal_robot: Robot,
 }
 
 impl SimEvaluator {
+    /// The robot the controllers' inverse statics and observers use: the base scenario's,
+    /// not a sample's (a controller does not know the payload it carries).
+    pub fn nominal_robot(&self) -> &Robot {
+        &self.nominal_robot
+    }
+
     /// The controller a config describes, for this model. Like `antisway reproduce`, the
     /// inverse statics take the wind at the box centre (lever 0); unlike it, they use the
-    /// base scenario's robot, since a controller does not know a sample's payload.
+    /// base scenario's robot, since a controller does not know a sample's payload. A
+    /// tabulated controller is built from the shared tables (nothing solved or allocated
+    /// beyond the controller itself).
     pub fn controller(
         &self,
         s: &SimScenario,
         c: &SimController,
     ) -> Result<Box<dyn Controller + Send>, String> {
-        if let (Some(surface), true) = (&c.surface, c.config.kind.needs_schedule()) {
-            // build_for_robot's parts, with the tabulated schedule.
-            let parts = BuildParts {
-                schedule: Some(Box::new(SurfaceSchedule(surface.clone()))),
-                balance: (c.config.kind == ControllerKind::FeedforwardFuzzyPid)
-                    .then(|| Box::new(ModelBalance::new(s.nominal_robot.clone(), 0.0)) as _),
-                input_gain: kinematic_input_gain(&s.nominal_robot),
+        let name = || c.config.display_name().to_string();
+        if let (Some(table), true) = (&c.table, c.config.kind.needs_schedule()) {
+            let balance = if c.config.kind == ControllerKind::FeedforwardFuzzyPid {
+                let t = self.balance_table.get_or_init(|| {
+                    BalanceTable::for_robot(&self.nominal_robot, 0.0, DEFAULT_BALANCE_TABLE_POINTS)
+                        .map(Arc::new)
+                });
+                Some(t.clone().ok_or_else(|| {
+                    format!(
+                        "controller `{}`: the robot's rear-pitch range cannot be tabulated",
+                        name()
+                    )
+                })?)
+            } else {
+                None
             };
-            return build(
+            let tables = SharedTables {
+                gains: Some(table.clone()),
+                balance,
+            };
+            return build_tabulated(
                 &c.config,
                 s.model.joint_limits(),
                 s.model.control_period,
-                parts,
+                &tables,
+                self.input_gain,
             )
-            .map_err(|e| format!("controller `{}`: {e}", c.config.display_name()));
+            .map_err(|e| format!("controller `{}`: {e}", name()));
         }
         build_for_robot(
             &c.config,
             s.model.joint_limits(),
             s.model.control_period,
-            &s.nominal_robot,
+            &self.nominal_robot,
             0.0,
             c.engine.clone(),
         )
-        .map_err(|e| format!("controller `{}`: {e}", c.config.display_name()))
+        .map_err(|e| format!("controller `{}`: {e}", name()))
     }
 }
 
-/// Runs a whole crossing and takes the sweep's metrics. The loop is `antisway_sim::run`'s
-/// (measure, control, observe, step at every control instant); it is repeated here to also
-/// track the peak forearm joint speed, which the simulator's summary does not report — a test
-/// checks that the peak |δ| equals `run`'s.
+/// Runs a whole crossing (`antisway_sim::run`, nothing recorded) and takes the sweep's
+/// metrics from its summary. The summary reports δ in mm; the metrics are SI, so peak and
+/// standard deviation of δ go through ×10⁻³ (the sweep's CSV writes them ×10³ again, which
+/// can move the last of the 17 digits).
 pub fn crossing_metrics(model: &Model, controller: &mut dyn Controller) -> Metrics {
-    let mut d = model.make_data();
-    controller.reset();
-    let mut cmd_speed = 0.0;
-    let (mut n, mut mean, mut m2) = (0u64, 0.0f64, 0.0f64);
-    let (mut peak, mut peak_swing, mut peak_speed) = (0.0f64, 0.0f64, 0.0f64);
-    for k in 0..=model.periods {
-        let m = model.measure(&mut d);
-        if k < model.periods {
-            cmd_speed = controller.step(&m).forearm_speed;
-        }
-        let o = model.observe(&d);
-        n += 1;
-        let delta = o.body_offset - mean;
-        mean += delta / n as f64;
-        m2 += delta * (o.body_offset - mean);
-        peak = peak.max(o.body_offset.abs());
-        peak_swing = peak_swing.max(o.swing_angle.abs());
-        peak_speed = peak_speed.max(o.forearm_rate.abs());
-        if k < model.periods {
-            model.step(&mut d, cmd_speed);
-        }
-    }
+    let s = antisway_sim::run(model, controller, false).summary;
     Metrics {
-        peak_offset: peak,
-        std_offset: (m2 / n as f64).sqrt(),
-        max_swing_angle: peak_swing,
-        slip_events: d.counters.breakaways as u64,
-        peak_joint_speed: peak_speed,
+        peak_offset: s.peak_offset_mm * 1e-3,
+        std_offset: s.std_offset_mm * 1e-3,
+        max_swing_angle: s.max_swing_angle,
+        slip_events: s.counters.breakaways as u64,
+        peak_joint_speed: s.peak_forearm_speed,
     }
 }
 
@@ -399,11 +423,7 @@ impl Evaluate for SimEvaluator {
         let model = s
             .build_with(&self.robot, self.rear_trajectory.clone())
             .map_err(|e| e.to_string())?;
-        let nominal_robot = self.base.robot(&self.robot).map_err(|e| e.to_string())?;
-        Ok(SimScenario {
-            model,
-            nominal_robot,
-        })
+        Ok(SimScenario { model })
     }
 
     fn evaluate(&self, s: &SimScenario, c: &SimController) -> Result<Metrics, String> {

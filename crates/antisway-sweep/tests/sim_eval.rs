@@ -1,11 +1,12 @@
 //! The simulator adapter: parameter mapping onto scenario fields and the metrics loop.
 
+use antisway_control::Controller;
 use antisway_control::ControllerKind;
 use antisway_model::Robot;
 use antisway_sim::scenario::WindSide;
 use antisway_sim::{builtin, Scenario};
 use antisway_sweep::sim_eval::{crossing_metrics, SimController, SimEvaluator};
-use antisway_sweep::{Evaluate, Sample, SweepSpec, Value};
+use antisway_sweep::{Evaluate, Metrics, Sample, SweepSpec, Value};
 
 /// The paper's calm scenario with the crossing compressed into 8 s, so that tests stay fast.
 fn short_base() -> Scenario {
@@ -128,27 +129,84 @@ fn spec_checks_catch_a_wind_that_cannot_blow() {
     assert!(spec.parameters.contains_key("wind.edge"));
 }
 
+/// The sweep's metrics loop before it became a call of `antisway_sim::run` (measure, control,
+/// observe, step at every control instant, with its own statistics): kept here as the
+/// reference the summary-based metrics must reproduce.
+fn reference_metrics(model: &antisway_sim::Model, controller: &mut dyn Controller) -> Metrics {
+    let mut d = model.make_data();
+    controller.reset();
+    let mut cmd_speed = 0.0;
+    let (mut n, mut mean, mut m2) = (0u64, 0.0f64, 0.0f64);
+    let (mut peak, mut peak_swing, mut peak_speed) = (0.0f64, 0.0f64, 0.0f64);
+    for k in 0..=model.periods {
+        let m = model.measure(&mut d);
+        if k < model.periods {
+            cmd_speed = controller.step(&m).forearm_speed;
+        }
+        let o = model.observe(&d);
+        n += 1;
+        let delta = o.body_offset - mean;
+        mean += delta / n as f64;
+        m2 += delta * (o.body_offset - mean);
+        peak = peak.max(o.body_offset.abs());
+        peak_swing = peak_swing.max(o.swing_angle.abs());
+        peak_speed = peak_speed.max(o.forearm_rate.abs());
+        if k < model.periods {
+            model.step(&mut d, cmd_speed);
+        }
+    }
+    Metrics {
+        peak_offset: peak,
+        std_offset: (m2 / n as f64).sqrt(),
+        max_swing_angle: peak_swing,
+        slip_events: d.counters.breakaways as u64,
+        peak_joint_speed: peak_speed,
+    }
+}
+
+/// Relative difference of two metrics values.
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(1e-300)
+}
+
 #[test]
-fn the_metrics_loop_matches_the_simulators_run() {
+fn the_metrics_are_the_simulators_run_summary() {
     let e = evaluator();
-    for kind in [ControllerKind::None, ControllerKind::FuzzyPid] {
-        let c = SimController::of_kind(kind);
-        let prepared = e
-            .prepare(&sample(&[("wind_side", Value::Text("tail".into()))]))
-            .unwrap();
+    let prepared = e
+        .prepare(&sample(&[
+            ("wind_side", Value::Text("tail".into())),
+            ("sensor_noise", Value::Number(2e-4)),
+        ]))
+        .unwrap();
+    for kind in [
+        ControllerKind::None,
+        ControllerKind::Pid,
+        ControllerKind::FuzzyPid,
+        ControllerKind::FeedforwardFuzzyPid,
+    ] {
+        let mut c = SimController::of_kind(kind);
+        c.compile_surface(101).unwrap();
         let m = crossing_metrics(
             &prepared.model,
             e.controller(&prepared, &c).unwrap().as_mut(),
         );
-        let mut ctl = e.controller(&prepared, &c).unwrap();
-        let r = antisway_sim::run(&prepared.model, ctl.as_mut(), false);
-        assert!(
-            (m.peak_offset * 1e3 - r.summary.peak_offset_mm).abs() < 1e-9,
-            "{kind:?}: {m:?} vs {}",
-            r.summary.peak_offset_mm
+        let r = reference_metrics(
+            &prepared.model,
+            e.controller(&prepared, &c).unwrap().as_mut(),
         );
-        assert!((m.std_offset * 1e3 - r.summary.std_offset_mm).abs() < 1e-6);
-        assert_eq!(m.slip_events, r.summary.counters.breakaways as u64);
+        eprintln!("{kind:?}: {m:?}\n   vs {r:?}");
+        // Equal but for the mm ↔ m conversion of the summary (a few ulps).
+        assert!(
+            rel(m.peak_offset, r.peak_offset) < 1e-15,
+            "{kind:?}: {m:?} vs {r:?}"
+        );
+        assert!(
+            rel(m.std_offset, r.std_offset) < 1e-12,
+            "{kind:?}: {m:?} vs {r:?}"
+        );
+        assert_eq!(m.max_swing_angle, r.max_swing_angle, "{kind:?}");
+        assert_eq!(m.peak_joint_speed, r.peak_joint_speed, "{kind:?}");
+        assert_eq!(m.slip_events, r.slip_events, "{kind:?}");
         assert!(m.peak_offset > 0.0 && m.max_swing_angle > 0.0);
         if kind == ControllerKind::None {
             assert_eq!(m.peak_joint_speed, 0.0, "`none` holds the forearm");
@@ -188,5 +246,5 @@ fn a_compiled_fuzzy_surface_stays_close_to_the_exact_engine() {
     // Controllers without a schedule are left alone.
     let mut pid = SimController::of_kind(ControllerKind::Pid);
     assert_eq!(pid.compile_surface(101).unwrap(), None);
-    assert!(pid.surface.is_none());
+    assert!(pid.table.is_none());
 }

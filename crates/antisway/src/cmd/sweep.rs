@@ -147,20 +147,27 @@ pub fn load_controller(entry: &str, spec_dir: &Path) -> anyhow::Result<SimContro
     Ok(SimController {
         config,
         engine,
-        surface: None,
+        table: None,
     })
 }
 
-/// Switches a fuzzy controller to a compiled surface and says how far it is from the engine.
-pub fn compile_surface(label: &str, c: &mut SimController, grid: usize) -> anyhow::Result<()> {
-    if let Some(err) = c
-        .compile_surface(grid)
-        .map_err(|e| anyhow::anyhow!("`{label}`: {e}"))?
-    {
-        eprintln!(
-            "{label}: fuzzy schedule tabulated on {grid} × {grid} points; largest error vs the exact engine: ΔKp {:.2e}, ΔKi {:.2e}, ΔKd {:.2e}",
-            err[0], err[1], err[2]
-        );
+/// Switches the fuzzy controllers to tabulated schedules (each distinct table built once)
+/// and says how far each is from its engine.
+pub fn compile_surfaces(
+    controllers: &mut [(String, SimController)],
+    grid: usize,
+) -> anyhow::Result<()> {
+    let mut sims: Vec<SimController> = controllers.iter().map(|(_, c)| c.clone()).collect();
+    let reports = antisway_sweep::sim_eval::tabulate_schedules(&mut sims, grid)
+        .map_err(|e| anyhow::anyhow!("`fuzzy_surface_grid`: {e}"))?;
+    for ((label, c), (sim, report)) in controllers.iter_mut().zip(sims.into_iter().zip(reports)) {
+        *c = sim;
+        if let Some(err) = report {
+            eprintln!(
+                "{label}: fuzzy schedule tabulated on {grid} × {grid} points; largest error vs the exact engine: ΔKp {:.2e}, ΔKi {:.2e}, ΔKd {:.2e}",
+                err[0], err[1], err[2]
+            );
+        }
     }
     Ok(())
 }
@@ -191,9 +198,7 @@ pub fn load(spec_path: &Path) -> anyhow::Result<Loaded> {
         .map(|c| Ok((c.clone(), load_controller(c, &spec_dir)?)))
         .collect::<anyhow::Result<Vec<_>>>()?;
     if let Some(grid) = spec.fuzzy_surface_grid {
-        for (label, c) in controllers.iter_mut() {
-            compile_surface(label, c, grid)?;
-        }
+        compile_surfaces(&mut controllers, grid)?;
     }
     Ok(Loaded {
         text,
