@@ -565,3 +565,73 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn full_crossing_writes_both_phases_in_physical_columns() {
+        let out =
+            std::env::temp_dir().join(format!("antisway-full-crossing-{}", std::process::id()));
+        let args = Args {
+            scenario: Some("full-crossing".into()),
+            controller: Some("pid".into()),
+            wind: None,
+            trajectory: None,
+            out: out.clone(),
+        };
+        run(args).unwrap();
+        let csv = std::fs::read_to_string(out.join("run.csv")).unwrap();
+        let mut lines = csv.lines();
+        let header = lines.next().unwrap();
+        assert!(
+            header.starts_with("time_s,phase,gripping_arm,body_offset_m"),
+            "{header}"
+        );
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), 2 * 41050 + 2);
+        assert!(rows[0].starts_with("0.000,1,forearm,"));
+        assert!(rows.last().unwrap().starts_with("82.100,2,rear,"));
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        let whole = j["peak_offset_mm"].as_f64().unwrap();
+        let p1 = j["phases"]["rear_arm_crossing"]["peak_offset_mm"]
+            .as_f64()
+            .unwrap();
+        let p2 = j["phases"]["forearm_crossing"]["peak_offset_mm"]
+            .as_f64()
+            .unwrap();
+        assert_eq!(whole, p1.max(p2));
+        assert!(j["switch"]["forearm_pitch"].as_f64().unwrap() > 0.0);
+        assert!(out.join("run.png").exists() && out.join("run.svg").exists());
+        std::fs::remove_dir_all(&out).ok();
+    }
+
+    #[test]
+    fn a_bad_forearm_crossing_file_names_the_field() {
+        let dir =
+            std::env::temp_dir().join(format!("antisway-bad-crossing-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = builtin::scenario_text("full-crossing").unwrap().replace(
+            "rise_end = 22.0\nreturn_end = 35.0\nduration",
+            "rise_end = 2.0\nreturn_end = 35.0\nduration",
+        );
+        let file = dir.join("bad.toml");
+        std::fs::write(&file, text).unwrap();
+        let args = Args {
+            scenario: Some(file.display().to_string()),
+            controller: None,
+            wind: None,
+            trajectory: None,
+            out: dir.join("out"),
+        };
+        let e = format!("{:#}", run(args).unwrap_err());
+        assert!(
+            e.contains("plan.forearm_crossing.rise_end") && e.contains("bad.toml"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
