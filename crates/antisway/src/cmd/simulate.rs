@@ -385,6 +385,21 @@ fn run_whole_crossing(
     let crossing = build_crossing(s, base, args.trajectory.as_deref())
         .with_context(|| format!("in {label}"))?;
     let m1 = &crossing.rear_phase;
+    if args.trajectory.is_some() || s.plan.trajectory.is_some() {
+        let (t0, t1) = m1.rear_plan.time_span();
+        if t0 > 0.0 || t1 < m1.duration() {
+            println!(
+                "note: the trajectory covers {t0} … {t1} s of the rear arm's phase 0 … {:.3} s; θ5 is held at its first / last value outside",
+                m1.duration()
+            );
+        }
+    } else if s.plan.return_end > m1.duration() {
+        println!(
+            "note: the rear arm's phase (duration = {} s) ends before its plan does (plan.return_end = {} s); the switch aligns θ5 to θ1 wherever it is",
+            m1.duration(),
+            s.plan.return_end
+        );
+    }
     let mut ctl = antisway_experiments::controllers::build_controller(
         cfg,
         m1,
