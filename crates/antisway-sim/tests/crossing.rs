@@ -339,3 +339,78 @@ fn seeded_friction_and_turbulence_run_on_through_the_forearm_phase() {
     assert!(r.summary.forearm_phase.peak_offset_mm > 10.0);
     assert_eq!(r.summary.whole.counters.unresolved_events, 0);
 }
+
+/// Frictionless static balance by bisection on the model crate's gravity torque (the
+/// simulator's own torque code is not used).
+fn static_offset(r: &Robot, gripping: f64, moving: f64) -> f64 {
+    let tau = |phi: f64| {
+        r.gravity_torque(&antisway_model::Pose {
+            forearm_pitch: gripping,
+            rear_pitch: moving,
+            body_tilt: phi,
+        })
+    };
+    let (mut a, mut b) = (-0.5, 0.5);
+    assert!(tau(a) * tau(b) < 0.0);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if tau(m) * tau(a) > 0.0 {
+            a = m
+        } else {
+            b = m
+        }
+    }
+    r.body_offset(&antisway_model::Pose {
+        forearm_pitch: gripping,
+        rear_pitch: moving,
+        body_tilt: 0.5 * (a + b),
+    })
+}
+
+#[test]
+fn frictionless_slow_forearm_crossing_settles_on_the_static_solution_about_the_rear_wheel() {
+    let mut s = full();
+    s.friction.static_torque = 0.0;
+    s.friction.kinetic_torque = 0.0;
+    s.swing.damping = 40.0; // ζ ≈ 0.5
+                            // The forearm leans very slowly (over 59 s) to 0.2 rad; its return is slower still
+                            // (over ~10⁶ s), so at the end of the 90 s phase it is almost held.
+    s.plan.forearm_crossing = Some(ForearmCrossingSection {
+        forearm_pitch_peak: Some(0.2),
+        rise_start: Some(1.0),
+        rise_end: Some(60.0),
+        return_end: Some(1_000_060.0),
+        duration: Some(90.0),
+    });
+    let r = cross(&s, ControllerKind::None);
+    let last = *r.trace.unwrap().last().unwrap();
+    assert_eq!(last.phase, 2);
+    assert!((last.forearm_pitch - 0.2).abs() < 1e-3, "{last:?}");
+    // The robot hangs from the rear wheel, seen from the rear arm: gripping pitch θ5,
+    // moving pitch θ1.
+    let robot = s.robot(&Robot::paper()).unwrap().for_forearm_crossing();
+    let want = robot
+        .static_equilibrium(last.rear_pitch, last.forearm_pitch, 0.0, 0.0, 0.0)
+        .unwrap()
+        .body_offset;
+    let bisect = static_offset(&robot, last.rear_pitch, last.forearm_pitch);
+    assert!((want - bisect).abs() < 1e-9, "{want} vs {bisect}");
+    assert!(
+        (last.body_offset - want).abs() < 1e-6,
+        "δ = {} m, static solution {} m",
+        last.body_offset,
+        want
+    );
+    assert!(
+        want > 0.04,
+        "the test pose must be far from symmetric: {want}"
+    );
+    // Hanging from the forearm's wheel at this pose would be a different balance.
+    let wrong = s
+        .robot(&Robot::paper())
+        .unwrap()
+        .static_equilibrium(last.forearm_pitch, last.rear_pitch, 0.0, 0.0, 0.0)
+        .unwrap()
+        .body_offset;
+    assert!((wrong - want).abs() > 0.01, "{wrong} vs {want}");
+}
