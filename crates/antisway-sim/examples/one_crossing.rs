@@ -8,8 +8,11 @@
 //! ```
 //!
 //! Arguments: scenario name (default `paper-tail`), number of runs (default 1; run it with 0
-//! and 1 and subtract to remove the model build).
+//! and 1 and subtract to remove the model build), controller kind (default none: the joint
+//! held still; or any `antisway_control::ControllerKind` name with its default settings,
+//! e.g. `pid`).
 
+use antisway_control::{build, BuildParts, Controller, ControllerConfig, ControllerKind};
 use antisway_sim::{builtin, calibrate::HoldStill, run, Scenario};
 
 fn main() {
@@ -18,9 +21,26 @@ fn main() {
     let n: usize = args.next().map(|s| s.parse().expect("runs")).unwrap_or(1);
     let text = builtin::scenario_text(&name).expect("a built-in scenario name");
     let model = Scenario::from_toml_str(text).unwrap().build().unwrap();
+    let mut controller: Box<dyn Controller> = match args.next() {
+        None => Box::new(HoldStill),
+        Some(kind) => {
+            let kind = ControllerKind::from_name(&kind).expect("a controller kind");
+            let cfg = ControllerConfig::of_kind(kind);
+            build(
+                &cfg,
+                model.joint_limits(),
+                model.control_period,
+                BuildParts::default(),
+            )
+            .expect("a controller with its default settings")
+        }
+    };
     let mut peak = 0.0;
+    let mut counters = None;
     for _ in 0..n {
-        peak += run(&model, &mut HoldStill, false).summary.peak_offset_mm;
+        let r = run(&model, controller.as_mut(), false);
+        peak += r.summary.peak_offset_mm;
+        counters = Some(r.summary.counters);
     }
-    println!("{name}: {n} runs, peak sum {peak:.9} mm");
+    println!("{name}: {n} runs, peak sum {peak:.9} mm, last run's counters {counters:?}");
 }
