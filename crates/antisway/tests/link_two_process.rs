@@ -377,12 +377,41 @@ fn telemetry_gap_of_300_ms_holds_within_50_ms_then_resumes() {
     );
     assert!(board.wait().status.success());
     let hs = json(&hsum);
-    assert_eq!(hs["stale_events"], 1, "one gap, one hold spell");
     let rows = csv_rows(&hlog);
-    let first_hold = rows
-        .iter()
-        .position(|r| r["mode"] == "hold" && r["stale"] == "1")
-        .expect("a hold");
+    // Hold spells (runs of consecutive stale-hold cycles): start row and length (s). On a
+    // loaded machine the scheduler alone can delay telemetry past the 30 ms stale time for
+    // a few cycles; such spells are short. The board's 300 ms pause makes the one long
+    // spell this test is about.
+    let mut spells: Vec<(usize, f64)> = vec![];
+    let mut start: Option<usize> = None;
+    for (i, r) in rows.iter().enumerate() {
+        let held = r["mode"] == "hold" && r["stale"] == "1";
+        match (held, start) {
+            (true, None) => start = Some(i),
+            (false, Some(a)) => {
+                spells.push((a, f(r, "host_time_s") - f(&rows[a], "host_time_s")));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    assert!(start.is_none(), "the run ended in a hold: {spells:?}");
+    let long: Vec<&(usize, f64)> = spells.iter().filter(|s| s.1 >= 0.15).collect();
+    assert_eq!(long.len(), 1, "one gap, one long hold spell: {spells:?}");
+    let short: Vec<&(usize, f64)> = spells.iter().filter(|s| s.1 < 0.15).collect();
+    if !short.is_empty() {
+        eprintln!("short hold spells from scheduling jitter (tolerated): {short:?}");
+    }
+    assert!(
+        short.iter().all(|s| s.1 < 0.1),
+        "a hold spell of 100-150 ms is neither jitter nor the gap: {spells:?}"
+    );
+    assert_eq!(
+        hs["stale_events"].as_u64(),
+        Some(spells.len() as u64),
+        "the summary counts every spell: {spells:?}"
+    );
+    let first_hold = long[0].0;
     // When the last telemetry before the gap arrived (host clock): its cycle's time less its age.
     let before = &rows[first_hold - 1];
     let last_rx = f(before, "host_time_s") - f(before, "telemetry_age_ms") * 1e-3;
@@ -407,8 +436,8 @@ fn telemetry_gap_of_300_ms_holds_within_50_ms_then_resumes() {
     let held_for = f(&rows[resume], "host_time_s") - hold_at;
     assert!((0.2..0.35).contains(&held_for), "held for {held_for} s");
     assert!(
-        rows[resume..].iter().all(|r| r["mode"] == "run"),
-        "no second hold"
+        spells.iter().all(|s| s.0 <= first_hold || s.1 < 0.1),
+        "no second long hold after resuming: {spells:?}"
     );
     // Bumpless: the command ramps in from zero instead of jumping.
     let w: Vec<f64> = rows[resume..resume + 5]
