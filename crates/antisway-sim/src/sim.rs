@@ -72,7 +72,7 @@ impl Contact {
 }
 
 /// Everything fixed about one simulated crossing.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Model {
     pub robot: Robot,
     pub(crate) coeffs: SwingCoefficients,
@@ -102,6 +102,31 @@ pub struct Model {
     pub(crate) schedule: std::sync::OnceLock<Option<std::sync::Arc<Schedule>>>,
 }
 
+impl Clone for Model {
+    /// A copy without the cached schedule: a clone is usually changed before it runs.
+    fn clone(&self) -> Self {
+        Model {
+            robot: self.robot.clone(),
+            coeffs: self.coeffs,
+            rear_plan: self.rear_plan.clone(),
+            initial_forearm_pitch: self.initial_forearm_pitch,
+            initial_body_tilt: self.initial_body_tilt,
+            friction: self.friction.clone(),
+            damping: self.damping,
+            wind: self.wind.clone(),
+            servo: self.servo,
+            sensor: self.sensor,
+            control_period: self.control_period,
+            substeps: self.substeps,
+            periods: self.periods,
+            start_time: self.start_time,
+            seed: self.seed,
+            breaks: self.breaks.clone(),
+            schedule: std::sync::OnceLock::new(),
+        }
+    }
+}
+
 /// The inputs that depend on time only, at one stage time of a plant step.
 #[derive(Clone, Copy, Debug)]
 struct TimeInputs {
@@ -120,14 +145,54 @@ struct TimeInputs {
 /// of plant step i). A step's start and the previous step's end share the plan entry; the
 /// wind has its own entry per stage and step because a step-edged wind is read inside
 /// the step (so the entries at a shared instant may differ).
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub(crate) struct Schedule {
+    /// What the tables were made from: a model whose public fields were changed after its
+    /// first run (or a changed clone of it) does not match, and evaluates its inputs directly.
+    key: ScheduleKey,
     /// θ5, θ̇5, θ̈5, sin θ5, cos θ5 at stage q.
     rear: Vec<[f64; 5]>,
     /// Wind force at (start, middle, end) of plant step i; empty: no wind.
     wind: Vec<[f64; 3]>,
     /// Friction factor at stage q; empty: constant 1.
     friction: Vec<f64>,
+}
+
+/// The model's fields a [`Schedule`] depends on.
+#[derive(Clone, Debug, PartialEq)]
+struct ScheduleKey {
+    start_time: f64,
+    control_period: f64,
+    substeps: usize,
+    periods: usize,
+    rear_plan: Trajectory,
+    wind: Wind,
+    friction: Friction,
+}
+
+impl ScheduleKey {
+    /// Whether `m` has the fields this key was made from (compared in place, no copies).
+    fn matches(&self, m: &Model) -> bool {
+        self.start_time == m.start_time
+            && self.control_period == m.control_period
+            && self.substeps == m.substeps
+            && self.periods == m.periods
+            && self.rear_plan == m.rear_plan
+            && self.wind == m.wind
+            && self.friction == m.friction
+    }
+
+    fn of(m: &Model) -> Self {
+        ScheduleKey {
+            start_time: m.start_time,
+            control_period: m.control_period,
+            substeps: m.substeps,
+            periods: m.periods,
+            rear_plan: m.rear_plan.clone(),
+            wind: m.wind.clone(),
+            friction: m.friction.clone(),
+        }
+    }
 }
 
 /// Longest run (plant steps) whose inputs are tabulated: 2 M steps ≈ 160 MB of plan entries.
@@ -180,6 +245,7 @@ impl Schedule {
             }
         }
         Some(Schedule {
+            key: ScheduleKey::of(m),
             rear,
             wind,
             friction,
@@ -362,6 +428,10 @@ struct FastPath {
     /// step was not taken by the fast path, so that nothing matches it).
     end: StageInputs,
     end_time: f64,
+    /// The model's schedule, if it is valid for the model as it is now.
+    schedule: Option<std::sync::Arc<Schedule>>,
+    /// Off only in tests that compare the fast path with the general step.
+    enabled: bool,
     /// 1/T (1/s) and the gain T/(T_f + T) of the rate filter on δ's difference quotient.
     inv_period: f64,
     rate_gain: f64,
@@ -387,6 +457,8 @@ impl FastPath {
             exps,
             end: StageInputs::default(),
             end_time: f64::NAN,
+            schedule: m.valid_schedule(),
+            enabled: true,
             inv_period: 1.0 / t,
             rate_gain: t / (m.sensor.rate_filter_time + t),
         }
@@ -798,12 +870,15 @@ impl Model {
         d.plan_hint = hint;
     }
 
-    /// The schedule of time-only inputs, built at the first call (None when the run is
-    /// too long to tabulate: then the fast path evaluates them directly).
-    fn schedule(&self) -> Option<&Schedule> {
-        self.schedule
+    /// The schedule of time-only inputs, built at the first run of this model; None when
+    /// the run is too long to tabulate or the model was changed since the schedule was made
+    /// (then the fast path evaluates the inputs directly). Checked once per run.
+    fn valid_schedule(&self) -> Option<std::sync::Arc<Schedule>> {
+        let sc = self
+            .schedule
             .get_or_init(|| Schedule::build(self).map(std::sync::Arc::new))
-            .as_deref()
+            .as_ref()?;
+        sc.key.matches(self).then(|| sc.clone())
     }
 
     /// Stage times of plant step `i` (global index, `n` steps per period): start, middle, end.
@@ -886,7 +961,9 @@ impl Model {
         let n = self.substeps;
         let h = d.fast.step;
         let eps = 1e-9 * h;
-        let sch = self.schedule();
+        // Moved out for the period (no reference count traffic), put back below.
+        let owned = d.fast.schedule.take();
+        let sch = owned.as_deref();
         let first = d.periods_done * n;
         for s in 0..n {
             let i = first + s;
@@ -931,6 +1008,7 @@ impl Model {
                 self.plant_step(d, seg, ta, tb - ta);
             }
         }
+        d.fast.schedule = owned;
     }
 
     /// A plant step ending at `tb` that sticks throughout, if it does (else nothing changes).
@@ -1049,7 +1127,8 @@ impl Model {
         // The common period: no hard stop reached and no input jump inside it.
         let last = d.fast.exps[2 * self.substeps];
         let end = seg.at_exp(self.control_period, last);
-        if end.angle <= self.servo.max_angle
+        if d.fast.enabled
+            && end.angle <= self.servo.max_angle
             && end.angle >= self.servo.min_angle
             && !self
                 .breaks
@@ -1559,5 +1638,109 @@ impl Model {
     pub fn box_depth(&self) -> f64 {
         let (s, c) = sincos(self.initial_forearm_pitch);
         self.coeffs.line_to_box(s, c)
+    }
+}
+
+#[cfg(test)]
+mod fast_path_tests {
+    use super::*;
+    use crate::{builtin, calibrate::HoldStill, Scenario};
+
+    /// A proportional–derivative law on δ that keeps the joint moving (so the servo, the
+    /// stick/slip events and the forearm's anchors are all exercised).
+    struct Pd;
+    impl Controller for Pd {
+        fn step(&mut self, m: &Measurement) -> Command {
+            Command {
+                forearm_speed: (8.0 * m.body_offset + 0.5 * m.body_offset_rate).clamp(-1.0, 1.0),
+                fault: None,
+            }
+        }
+        fn reset(&mut self) {}
+    }
+
+    fn offsets(m: &Model, ctl: &mut dyn Controller, fast: bool) -> (Vec<f64>, Counters) {
+        let mut d = m.make_data();
+        d.fast.enabled = fast;
+        let mut out = vec![];
+        for _ in 0..m.periods {
+            let meas = m.measure(&mut d);
+            out.push(m.observe(&d).body_offset);
+            let c = ctl.step(&meas);
+            m.step(&mut d, c.forearm_speed);
+        }
+        (out, d.counters)
+    }
+
+    fn model(name: &str) -> Model {
+        Scenario::from_toml_str(builtin::scenario_text(name).unwrap())
+            .unwrap()
+            .build()
+            .unwrap()
+    }
+
+    #[test]
+    fn the_fast_path_agrees_with_the_general_step() {
+        let mut three =
+            Scenario::from_toml_str(builtin::scenario_text("paper-tail").unwrap()).unwrap();
+        three.integration.substeps = 3;
+        three.duration = 12.0;
+        let cases = [
+            ("paper-tail", model("paper-tail")),
+            ("paper-prototype-fans", model("paper-prototype-fans")),
+            ("paper-tail, 3 substeps, 12 s", three.build().unwrap()),
+        ];
+        for (name, m) in &cases {
+            for pd in [false, true] {
+                let ctl = || -> Box<dyn Controller> {
+                    if pd {
+                        Box::new(Pd)
+                    } else {
+                        Box::new(HoldStill)
+                    }
+                };
+                let (fast, cf) = offsets(m, ctl().as_mut(), true);
+                let (general, cg) = offsets(m, ctl().as_mut(), false);
+                let worst = fast
+                    .iter()
+                    .zip(&general)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                eprintln!("{name}, pd {pd}: largest difference {worst:.2e} m");
+                assert!(
+                    worst < 1e-9,
+                    "{name}, pd {pd}: fast and general differ by {worst} m"
+                );
+                assert_eq!(cf.breakaways, cg.breakaways, "{name}, pd {pd}");
+                assert_eq!(cf.sticks, cg.sticks, "{name}, pd {pd}");
+                assert_eq!(cf.plant_steps, cg.plant_steps, "{name}, pd {pd}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_model_changed_after_its_first_run_does_not_use_stale_tables() {
+        let mut m = model("paper-calm");
+        run(&m, &mut HoldStill, false);
+        let tail = model("paper-tail");
+        m.wind = tail.wind.clone();
+        m.breaks = tail.breaks.clone();
+        // The stale schedule is refused (the inputs are evaluated directly), so the result
+        // is the tailwind's, to rounding (the two ways round differently).
+        let changed = run(&m, &mut HoldStill, false).summary.peak_offset_mm;
+        let fresh = run(&tail, &mut HoldStill, false).summary.peak_offset_mm;
+        assert!((changed - fresh).abs() < 1e-9, "{changed} vs {fresh} mm");
+        assert!(
+            (changed
+                - run(&model("paper-calm"), &mut HoldStill, false)
+                    .summary
+                    .peak_offset_mm)
+                .abs()
+                > 1.0
+        );
+        // A clone starts without the cache and tabulates its own inputs.
+        let c = m.clone();
+        assert!(c.schedule.get().is_none());
+        assert_eq!(run(&c, &mut HoldStill, false).summary.peak_offset_mm, fresh);
     }
 }
