@@ -467,6 +467,41 @@ impl FastPath {
 
 const EVENT_BUDGET: usize = 12;
 
+/// Largest tilt change |Δ| (rad) within a plant step for the short series of
+/// [`Rotated::rhs`]: sin Δ to Δ³ and cos Δ to Δ⁴ err by Δ⁵/120 < 9e-18 and Δ⁶/720 < 2e-21
+/// here. Steps that turn the body further take the general step.
+const ROTATED_REACH: f64 = 1e-3;
+
+/// One stage of the fast slip step (see [`Model::rotated`]).
+#[derive(Clone, Copy, Debug)]
+struct Rotated {
+    cos_part: f64,
+    sin_part: f64,
+    /// θ1 at the stage − θ1 at the step start (rad).
+    pitch_offset: f64,
+    momentum: f64,
+    inv_inertia: f64,
+    forearm_rate: f64,
+    /// dir · kinetic friction torque (N·m).
+    kinetic: f64,
+}
+
+impl Rotated {
+    /// (ψ̇, L̇, |Δ|) at ψ = ψ0 + `dpsi` and momentum `l`; `damping` = viscous + swing damping.
+    #[inline(always)]
+    fn rhs(&self, dpsi: f64, l: f64, damping: f64) -> (f64, f64, f64) {
+        let delta = dpsi + self.pitch_offset;
+        let d2 = delta * delta;
+        const S3: f64 = 1.0 / 6.0;
+        const C4: f64 = 1.0 / 24.0;
+        let sd = delta * (1.0 - d2 * S3);
+        let cd = 1.0 - d2 * (0.5 - d2 * C4);
+        let psidot = (l - self.momentum) * self.inv_inertia - self.forearm_rate;
+        let ldot = cd * self.cos_part + sd * self.sin_part - self.kinetic - damping * psidot;
+        (psidot, ldot, delta.abs())
+    }
+}
+
 /// Slip rates below this (rad/s) are rounding noise around an exact zero.
 const SLIP_RATE_EPS: f64 = 1e-12;
 
@@ -644,6 +679,37 @@ impl Model {
             wind: self.wind.force(t.clamp(span.0, span.1)),
             kinetic: self.friction.kinetic_torque * self.friction.factor(t),
             j,
+        }
+    }
+
+    /// A slip stage's inputs with the gravity and wind torque written for the tilt
+    /// φ0 + Δ about the step start's tilt φ0 (sin φ0 = `s0`, cos φ0 = `c0`). The torque of
+    /// both is P·cos φ + Q·sin φ with P = −g·Σms_x + F·b_y and Q = g·Σms_y + F·b_x (the
+    /// same terms as [`Model::stage_rhs`]), so by the addition theorem it is
+    /// cos Δ·(P c0 + Q s0) + sin Δ·(Q c0 − P s0): per RK4 stage only sin Δ, cos Δ of a tiny Δ.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn rotated(
+        &self,
+        x: &StageInputs,
+        wind: f64,
+        kinetic: f64,
+        s0: f64,
+        c0: f64,
+        theta0: f64,
+        dir: f64,
+    ) -> Rotated {
+        let g = self.robot.gravity;
+        let p = -g * x.sx + wind * x.by;
+        let q = g * x.sy + wind * x.bx;
+        Rotated {
+            cos_part: p * c0 + q * s0,
+            sin_part: q * c0 - p * s0,
+            pitch_offset: x.j.forearm.angle - theta0,
+            momentum: x.momentum,
+            inv_inertia: x.inv_inertia,
+            forearm_rate: x.j.forearm.rate,
+            kinetic: dir * kinetic,
         }
     }
 
@@ -1045,35 +1111,45 @@ impl Model {
         (ta, tb): (f64, f64),
         dir: f64,
     ) -> bool {
+        // The last step ended here with the joints where they are now: its end inputs are
+        // this step's start inputs (used in place), but for the wind and friction level,
+        // which are read inside each step's own span (they may jump at a step edge).
         let e = &d.fast.end;
-        let x0 = if d.fast.end_time == ta
+        let reuse = d.fast.end_time == ta
             && e.j.forearm.angle == f[0].angle
-            && e.j.forearm.rate == f[0].rate
-        {
-            // The last step ended here with the joints where they are now: its end inputs
-            // are this step's start inputs, but for the wind and friction level, which are
-            // read inside each step's own span (they may jump at a step edge).
-            StageInputs {
-                wind: x[0].wind,
-                kinetic: self.friction.kinetic_torque * x[0].friction,
-                ..*e
-            }
-        } else {
-            self.stage_from(d, f[0], &x[0])
-        };
+            && e.j.forearm.rate == f[0].rate;
+        if !reuse {
+            d.fast.end = self.stage_from(d, f[0], &x[0]);
+        }
         let (psi, l) = (d.forearm_angle, d.momentum);
+        let x0 = &d.fast.end;
         let v0 = (l - x0.momentum) * x0.inv_inertia - x0.j.forearm.rate;
         if v0 * dir < -SLIP_RATE_EPS {
             return false;
         }
         let xm = self.stage_from(d, f[1], &x[1]);
         let x1 = self.stage_from(d, f[2], &x[2]);
+        let x0 = &d.fast.end;
         let dt = tb - ta;
-        let tilt = Anchor::near_or_new(&mut d.anchors[2], psi + x0.j.forearm.angle);
-        let (k1p, k1l) = self.stage_rhs(&x0, psi, l, dir, &tilt);
-        let (k2p, k2l) = self.stage_rhs(&xm, psi + 0.5 * dt * k1p, l + 0.5 * dt * k1l, dir, &tilt);
-        let (k3p, k3l) = self.stage_rhs(&xm, psi + 0.5 * dt * k2p, l + 0.5 * dt * k2l, dir, &tilt);
-        let (k4p, k4l) = self.stage_rhs(&x1, psi + dt * k3p, l + dt * k3l, dir, &tilt);
+        // The tilt at the step start, exactly (series about a libm anchor); within the step
+        // it moves by Δ = (ψ − ψ0) + (θ1 − θ1(t0)), a few µrad to mrad.
+        let theta0 = x0.j.forearm.angle;
+        let phi0 = psi + theta0;
+        let (s0, c0) = Anchor::near_or_new(&mut d.anchors[2], phi0).at(phi0);
+        let damping = self.friction.viscous + self.damping;
+        let kinetic0 = self.friction.kinetic_torque * x[0].friction;
+        let g0 = self.rotated(x0, x[0].wind, kinetic0, s0, c0, theta0, dir);
+        let gm = self.rotated(&xm, xm.wind, xm.kinetic, s0, c0, theta0, dir);
+        let g1 = self.rotated(&x1, x1.wind, x1.kinetic, s0, c0, theta0, dir);
+        // RK4 on (ψ − ψ0, L).
+        let (k1p, k1l, r1) = g0.rhs(0.0, l, damping);
+        let (k2p, k2l, r2) = gm.rhs(0.5 * dt * k1p, l + 0.5 * dt * k1l, damping);
+        let (k3p, k3l, r3) = gm.rhs(0.5 * dt * k2p, l + 0.5 * dt * k2l, damping);
+        let (k4p, k4l, r4) = g1.rhs(dt * k3p, l + dt * k3l, damping);
+        if r1.max(r2).max(r3).max(r4) >= ROTATED_REACH {
+            // The tilt moved too far in one step for the short series: the general step.
+            return false;
+        }
         let psi1 = psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p);
         let l1 = l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l);
         let v1 = (l1 - x1.momentum) * x1.inv_inertia - x1.j.forearm.rate;
