@@ -11,8 +11,12 @@
 //! step, without the build of the controller and of the stream (both done for N = 0 too).
 //!
 //! Kinds: `none`, `pid`, `adrc`, `fuzzy-pid`, `feedforward-fuzzy-pid` (as `simulate` and
-//! `reproduce` build them: the exact fuzzy engine), and `fuzzy-pid@table`,
-//! `feedforward-fuzzy-pid@table` (as a sweep with `fuzzy_surface_grid = 401` builds them).
+//! `reproduce` build them: the exact fuzzy engine), `fuzzy-pid@table`,
+//! `feedforward-fuzzy-pid@table` (as a sweep with `fuzzy_surface_grid = 401` builds them:
+//! `build_tabulated` with a 401 × 401 `GainTable` and a `BalanceTable`) and
+//! `fuzzy-pid@surface`, `feedforward-fuzzy-pid@surface` (as sweeps built them before: the
+//! fuzzy engine's `CompiledSurface` behind `Box<dyn GainSchedule>`, and the exact Newton
+//! inverse statics).
 //!
 //! The stream (41 050 samples at 1 kHz, cycled if N is larger): θ5 follows the built-in
 //! crossing plan's shape (0 → 0.2 rad over 5–22 s, back to 0 by 35 s, minimum-jerk), δ a
@@ -24,9 +28,10 @@ use std::sync::Arc;
 
 use antisway_control::config::{build_for_robot, kinematic_input_gain, ControllerConfig};
 use antisway_control::{
-    build_tabulated, BalanceTable, ControllerKind, JointLimits, Measurement, SharedTables,
-    DEFAULT_BALANCE_TABLE_POINTS,
+    build, build_tabulated, BalanceTable, BuildParts, ControllerKind, EngineSchedule, JointLimits,
+    Measurement, ModelBalance, SharedTables, SurfaceSchedule, DEFAULT_BALANCE_TABLE_POINTS,
 };
+use antisway_fuzzy::CompiledSurface;
 
 const DT: f64 = 1e-3;
 const PERIODS: usize = 41_050;
@@ -75,9 +80,9 @@ fn main() {
         .next()
         .map(|s| s.parse().expect("N: a number of steps"))
         .unwrap_or(PERIODS);
-    let (kind_name, table) = match name.strip_suffix("@table") {
-        Some(k) => (k, true),
-        None => (name.as_str(), false),
+    let (kind_name, variant) = match name.split_once('@') {
+        Some((k, v)) => (k, v),
+        None => (name.as_str(), ""),
     };
     let kind = ControllerKind::from_name(kind_name).expect("a controller kind");
     let limits = JointLimits {
@@ -87,7 +92,17 @@ fn main() {
     };
     let robot = antisway_model::Robot::paper();
     let config = ControllerConfig::of_kind(kind);
-    let mut controller = if table {
+    let mut controller = if variant == "surface" && kind.needs_schedule() {
+        let engine = EngineSchedule::builtin(&config.fuzzy.rules).unwrap();
+        let surface = CompiledSurface::compile(engine.engine(), 401, 401).unwrap();
+        let parts = BuildParts {
+            schedule: Some(Box::new(SurfaceSchedule(Arc::new(surface)))),
+            balance: (kind == ControllerKind::FeedforwardFuzzyPid)
+                .then(|| Box::new(ModelBalance::new(robot.clone(), 0.0)) as _),
+            input_gain: kinematic_input_gain(&robot),
+        };
+        build(&config, limits, DT, parts).unwrap()
+    } else if variant == "table" {
         // As a sweep builds them: the tables once, the controller from them.
         let tables = SharedTables {
             gains: SharedTables::gain_table(&config, None, 401)
