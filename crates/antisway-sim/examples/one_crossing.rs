@@ -7,7 +7,7 @@
 //!     target/release/examples/one_crossing paper-tail 1
 //! ```
 //!
-//! Arguments: scenario name (default `paper-tail`), number of runs (default 1; run it with 0
+//! Arguments: scenario name or file (default `paper-tail`), number of runs (default 1; run it with 0
 //! and 1 and subtract to remove the model build), controller kind (default none: the joint
 //! held still; or any `antisway_control::ControllerKind` name with its default settings,
 //! e.g. `pid`).
@@ -19,8 +19,11 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let name = args.next().unwrap_or_else(|| "paper-tail".into());
     let n: usize = args.next().map(|s| s.parse().expect("runs")).unwrap_or(1);
-    let text = builtin::scenario_text(&name).expect("a built-in scenario name");
-    let model = Scenario::from_toml_str(text).unwrap().build().unwrap();
+    let text = match builtin::scenario_text(&name) {
+        Some(t) => t.to_string(),
+        None => std::fs::read_to_string(&name).expect("a built-in scenario name or a file"),
+    };
+    let model = Scenario::from_toml_str(&text).unwrap().build().unwrap();
     let mut controller: Box<dyn Controller> = match args.next() {
         None => Box::new(HoldStill),
         Some(kind) => {

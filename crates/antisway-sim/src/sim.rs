@@ -502,6 +502,9 @@ impl Rotated {
     }
 }
 
+/// |needed torque| − limit below this (N·m) is a breakaway to rounding.
+const BREAKAWAY_TORQUE_EPS: f64 = 1e-12;
+
 /// Slip rates below this (rad/s) are rounding noise around an exact zero.
 const SLIP_RATE_EPS: f64 = 1e-12;
 
@@ -608,9 +611,18 @@ impl Model {
         self.coeffs.forearm_frame_momentum_rate(j, inertia) - ext
     }
 
+    /// [`Model::needed_torque`] with the tilt's sin/cos from the anchors `a`.
     #[inline]
-    fn joints(&self, seg: &ServoSegment, t: f64, hint: &mut usize) -> Joints {
-        Joints::new(seg.at(t), self.rear_plan.eval(t, hint))
+    fn needed_torque_near(
+        &self,
+        j: &Joints,
+        t: f64,
+        psi: f64,
+        span: Span,
+        a: &mut [Anchor; 3],
+    ) -> f64 {
+        let tilt = Anchor::near_or_new(&mut a[2], psi + j.forearm.angle);
+        self.needed_torque_with(j, t, psi, span, &tilt)
     }
 
     /// External torques other than friction and damping: gravity + wind (N·m), and J, h.
@@ -643,7 +655,8 @@ impl Model {
         self.friction.static_torque * self.friction.factor(t)
     }
 
-    /// One RK4 step of the slipping swing from (ψ, L) at t over dt.
+    /// One RK4 step of the slipping swing from (ψ, L) at t over dt (trigonometry from the
+    /// anchors `a`, which follow the angles).
     #[inline]
     #[allow(clippy::too_many_arguments)]
     fn rk4(
@@ -656,10 +669,10 @@ impl Model {
         dir: f64,
         hint: &mut usize,
         span: Span,
+        a: &mut [Anchor; 3],
     ) -> (f64, f64) {
-        let j0 = self.joints(seg, t, hint);
-        let mut a = Anchor::new(psi + j0.forearm.angle);
-        self.rk4_from(&j0, seg, t, dt, psi, l, dir, hint, span, &mut a)
+        let j0 = self.joints_anchored(seg, t, hint, a);
+        self.rk4_from(&j0, seg, t, dt, psi, l, dir, hint, span, &mut a[2])
             .0
     }
 
@@ -821,9 +834,10 @@ impl Model {
                     // Breakaway inside (t, t_end]: locate |need| = limit by regula falsi (Illinois).
                     let psi = d.forearm_angle;
                     let mut hint2 = hint;
+                    let mut a2 = d.anchors;
                     let mut g = |tt: f64| {
-                        let j = self.joints(seg, tt, &mut hint2);
-                        let n = self.needed_torque(&j, tt, psi, span);
+                        let j = self.joints_anchored(seg, tt, &mut hint2, &mut a2);
+                        let n = self.needed_torque_near(&j, tt, psi, span, &mut a2);
                         (n.abs() - self.static_limit(tt), n)
                     };
                     let (ga, _) = g(t);
@@ -836,10 +850,11 @@ impl Model {
                             t_end,
                             ga,
                             need.abs() - self.static_limit(t_end),
+                            BREAKAWAY_TORQUE_EPS,
                         )
                     };
                     let (_, n_b) = g(tb);
-                    let jb = self.joints(seg, tb, &mut hint);
+                    let jb = self.joints_anchored(seg, tb, &mut hint, &mut d.anchors);
                     d.momentum = self.held_momentum(&jb);
                     d.contact = Contact::Slip(if n_b > 0.0 { -1 } else { 1 });
                     d.counters.breakaways += 1;
@@ -885,12 +900,14 @@ impl Model {
                     // ψ̇ reaches zero inside the step: locate it.
                     let (psi0, l0) = (d.forearm_angle, d.momentum);
                     let mut hint2 = hint;
+                    let mut a2 = d.anchors;
                     let mut f = |tau: f64| {
                         if tau <= 0.0 {
                             return v0 * dir;
                         }
-                        let (p, l) = self.rk4(seg, t, tau, psi0, l0, dir, &mut hint2, span);
-                        let j = self.joints(seg, t + tau, &mut hint2);
+                        let (p, l) =
+                            self.rk4(seg, t, tau, psi0, l0, dir, &mut hint2, span, &mut a2);
+                        let j = self.joints_anchored(seg, t + tau, &mut hint2, &mut a2);
                         self.slip_rate(&j, p, l) * dir
                     };
                     let mut a = 0.0;
@@ -905,19 +922,19 @@ impl Model {
                     let tau = if fa <= 0.0 {
                         0.0
                     } else {
-                        illinois(&mut f, a, remaining, fa, v1 * dir)
+                        illinois(&mut f, a, remaining, fa, v1 * dir, 0.1 * SLIP_RATE_EPS)
                     };
                     let ts = t + tau;
                     let (psi_s, _) = if tau > 0.0 {
-                        self.rk4(seg, t, tau, psi0, l0, dir, &mut hint, span)
+                        self.rk4(seg, t, tau, psi0, l0, dir, &mut hint, span, &mut d.anchors)
                     } else {
                         (psi0, l0)
                     };
-                    let js = self.joints(seg, ts, &mut hint);
+                    let js = self.joints_anchored(seg, ts, &mut hint, &mut d.anchors);
                     d.forearm_angle = psi_s;
                     d.momentum = self.held_momentum(&js);
                     d.slip_rate = 0.0;
-                    let need = self.needed_torque(&js, ts, psi_s, span);
+                    let need = self.needed_torque_near(&js, ts, psi_s, span, &mut d.anchors);
                     if need.abs() <= self.static_limit(ts) {
                         d.contact = Contact::Stick;
                         d.counters.sticks += 1;
@@ -1425,13 +1442,16 @@ struct Core {
 }
 
 /// Regula falsi with the Illinois modification on [a, b] with f(a) > 0 ≥ f(b) or
-/// f(a) < 0 ≤ f(b); returns the root's abscissa (to ~1e-13 of the interval).
+/// f(a) < 0 ≤ f(b); returns the root's abscissa: to 1e-13 of the interval, or the first
+/// point where |f| ≤ `f_tol` (the event functions are zero to rounding there; iterating on
+/// would only move the root within the rounding of f).
 fn illinois(
     f: &mut dyn FnMut(f64) -> f64,
     mut a: f64,
     mut b: f64,
     mut fa: f64,
     mut fb: f64,
+    f_tol: f64,
 ) -> f64 {
     let tol = 1e-13 * (b - a).abs().max(1e-300);
     let mut side = 0;
@@ -1441,7 +1461,7 @@ fn illinois(
         }
         let c = (a * fb - b * fa) / (fb - fa);
         let fc = f(c);
-        if fc == 0.0 {
+        if fc.abs() <= f_tol {
             return c;
         }
         if (fc > 0.0) == (fb > 0.0) {
