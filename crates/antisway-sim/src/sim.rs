@@ -655,27 +655,6 @@ impl Model {
         self.friction.static_torque * self.friction.factor(t)
     }
 
-    /// One RK4 step of the slipping swing from (ψ, L) at t over dt (trigonometry from the
-    /// anchors `a`, which follow the angles).
-    #[inline]
-    #[allow(clippy::too_many_arguments)]
-    fn rk4(
-        &self,
-        seg: &ServoSegment,
-        t: f64,
-        dt: f64,
-        psi: f64,
-        l: f64,
-        dir: f64,
-        hint: &mut usize,
-        span: Span,
-        a: &mut [Anchor; 3],
-    ) -> (f64, f64) {
-        let j0 = self.joints_anchored(seg, t, hint, a);
-        self.rk4_from(&j0, seg, t, dt, psi, l, dir, hint, span, &mut a[2])
-            .0
-    }
-
     /// Everything at one stage time that does not depend on the swing state (ψ, L).
     #[inline(always)]
     fn stage_inputs(&self, j: Joints, t: f64, span: Span) -> StageInputs {
@@ -738,12 +717,13 @@ impl Model {
         (psidot, gravity + wind + fr)
     }
 
-    /// [`Model::rk4`] with the joints at t given; also returns the joints at t + dt.
+    /// One RK4 step from the stage inputs `x0` at t over dt: (ψ, L, ψ̇) at t + dt and the
+    /// joints there. The event searches call this many times from the same start.
     #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn rk4_from(
+    fn rk4_over(
         &self,
-        j0: &Joints,
+        x0: &StageInputs,
         seg: &ServoSegment,
         t: f64,
         dt: f64,
@@ -752,15 +732,14 @@ impl Model {
         dir: f64,
         hint: &mut usize,
         span: Span,
-        tilt_anchor: &mut Anchor,
-    ) -> ((f64, f64), Joints) {
+        tilt: &Anchor,
+    ) -> (f64, f64, f64, Joints) {
         // Trigonometry of the stages from the step start (see dynamics::Anchor).
+        let j0 = &x0.j;
         let a1 = Anchor::known(j0.forearm.angle, j0.sin1, j0.cos1);
         let a5 = Anchor::known(j0.rear.angle, j0.sin5, j0.cos5);
-        let tilt = Anchor::near_or_new(tilt_anchor, psi + j0.forearm.angle);
         let tm = t + 0.5 * dt;
         let t1 = t + dt;
-        let x0 = self.stage_inputs(*j0, t, span);
         let xm = self.stage_inputs(
             Joints::near(seg.at(tm), self.rear_plan.eval(tm, hint), &a1, &a5),
             tm,
@@ -771,17 +750,14 @@ impl Model {
             t1,
             span,
         );
-        let (k1p, k1l) = self.stage_rhs(&x0, psi, l, dir, &tilt);
-        let (k2p, k2l) = self.stage_rhs(&xm, psi + 0.5 * dt * k1p, l + 0.5 * dt * k1l, dir, &tilt);
-        let (k3p, k3l) = self.stage_rhs(&xm, psi + 0.5 * dt * k2p, l + 0.5 * dt * k2l, dir, &tilt);
-        let (k4p, k4l) = self.stage_rhs(&x1, psi + dt * k3p, l + dt * k3l, dir, &tilt);
-        (
-            (
-                psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p),
-                l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l),
-            ),
-            x1.j,
-        )
+        let (k1p, k1l) = self.stage_rhs(x0, psi, l, dir, tilt);
+        let (k2p, k2l) = self.stage_rhs(&xm, psi + 0.5 * dt * k1p, l + 0.5 * dt * k1l, dir, tilt);
+        let (k3p, k3l) = self.stage_rhs(&xm, psi + 0.5 * dt * k2p, l + 0.5 * dt * k2l, dir, tilt);
+        let (k4p, k4l) = self.stage_rhs(&x1, psi + dt * k3p, l + dt * k3l, dir, tilt);
+        let p1 = psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p);
+        let l1 = l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l);
+        let v1 = (l1 - x1.momentum) * x1.inv_inertia - x1.j.forearm.rate;
+        (p1, l1, v1, x1.j)
     }
 
     #[inline]
@@ -871,20 +847,13 @@ impl Model {
                         dir = v0.signum();
                         d.contact = Contact::Slip(dir as i8);
                     }
-                    let ((psi1, l1), j1) = self.rk4_from(
-                        &j0,
-                        seg,
-                        t,
-                        remaining,
-                        d.forearm_angle,
-                        d.momentum,
-                        dir,
-                        &mut hint,
-                        span,
-                        &mut d.anchors[2],
+                    let psi0 = d.forearm_angle;
+                    let l0 = d.momentum;
+                    let x0 = self.stage_inputs(j0, t, span);
+                    let tilt = Anchor::near_or_new(&mut d.anchors[2], psi0 + j0.forearm.angle);
+                    let (psi1, l1, v1, _) = self.rk4_over(
+                        &x0, seg, t, remaining, psi0, l0, dir, &mut hint, span, &tilt,
                     );
-                    // j1: the joints at t_end, from the RK4 step.
-                    let v1 = self.slip_rate(&j1, psi1, l1);
                     if v1 * dir > 0.0 || out_of_budget {
                         d.forearm_angle = psi1;
                         d.momentum = l1;
@@ -897,18 +866,18 @@ impl Model {
                         }
                         break;
                     }
-                    // ψ̇ reaches zero inside the step: locate it.
-                    let (psi0, l0) = (d.forearm_angle, d.momentum);
+                    // ψ̇ reaches zero inside the step: locate it. Every trial integrates from
+                    // the same start (its inputs computed once); the last trial's state is kept.
                     let mut hint2 = hint;
-                    let mut a2 = d.anchors;
+                    let mut last = (f64::NAN, psi0);
                     let mut f = |tau: f64| {
                         if tau <= 0.0 {
                             return v0 * dir;
                         }
-                        let (p, l) =
-                            self.rk4(seg, t, tau, psi0, l0, dir, &mut hint2, span, &mut a2);
-                        let j = self.joints_anchored(seg, t + tau, &mut hint2, &mut a2);
-                        self.slip_rate(&j, p, l) * dir
+                        let (p, _, v, _) =
+                            self.rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint2, span, &tilt);
+                        last = (tau, p);
+                        v * dir
                     };
                     let mut a = 0.0;
                     let mut fa = v0 * dir;
@@ -925,10 +894,13 @@ impl Model {
                         illinois(&mut f, a, remaining, fa, v1 * dir, 0.1 * SLIP_RATE_EPS)
                     };
                     let ts = t + tau;
-                    let (psi_s, _) = if tau > 0.0 {
-                        self.rk4(seg, t, tau, psi0, l0, dir, &mut hint, span, &mut d.anchors)
+                    let psi_s = if tau <= 0.0 {
+                        psi0
+                    } else if last.0 == tau {
+                        last.1
                     } else {
-                        (psi0, l0)
+                        self.rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint, span, &tilt)
+                            .0
                     };
                     let js = self.joints_anchored(seg, ts, &mut hint, &mut d.anchors);
                     d.forearm_angle = psi_s;
