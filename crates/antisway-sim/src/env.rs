@@ -11,13 +11,15 @@ use rand_distr::{Distribution, StandardNormal};
 pub struct Table {
     t0: f64,
     dt: f64,
+    /// 1 / dt (a multiplication per look-up instead of a division).
+    inv_dt: f64,
     values: Vec<f64>,
 }
 
 impl Table {
     #[inline]
     pub fn at(&self, t: f64) -> f64 {
-        let x = (t - self.t0) / self.dt;
+        let x = (t - self.t0) * self.inv_dt;
         if x <= 0.0 {
             return self.values[0];
         }
@@ -164,6 +166,7 @@ impl Wind {
         Some(Table {
             t0: 0.0,
             dt,
+            inv_dt: 1.0 / dt,
             values,
         })
     }
@@ -234,6 +237,7 @@ impl Friction {
         Some(Table {
             t0: 0.0,
             dt,
+            inv_dt: 1.0 / dt,
             values,
         })
     }

@@ -10,10 +10,57 @@ use crate::dynamics::JointState;
 use crate::SimError;
 
 /// A piecewise polynomial y(t) = Σ cₖ (t − tᵢ)ᵏ on [tᵢ, tᵢ₊₁]; constant outside the knots.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Trajectory {
     knots: Vec<f64>,
     coeffs: Vec<[f64; 6]>,
+    /// The simulator's table of this trajectory on a run's stage times (see
+    /// `sim::Schedule`), shared by every clone: a sweep builds one model per sample from
+    /// clones of one trajectory, and tabulates it once.
+    tables: TableCache,
+}
+
+impl PartialEq for Trajectory {
+    fn eq(&self, other: &Self) -> bool {
+        self.knots == other.knots && self.coeffs == other.coeffs
+    }
+}
+
+/// Which stage times a table was made on: start time and control period (as bits), plant
+/// steps per period, periods.
+pub(crate) type GridKey = (u64, u64, usize, usize);
+
+/// θ5, θ̇5, θ̈5, sin θ5, cos θ5 at a run's stage times.
+pub(crate) type RearTable = std::sync::Arc<Vec<[f64; 5]>>;
+
+/// The most recent table of a trajectory (one grid; a new grid replaces it).
+#[derive(Clone, Default)]
+struct TableCache(std::sync::Arc<std::sync::Mutex<Option<(GridKey, RearTable)>>>);
+
+impl std::fmt::Debug for TableCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("TableCache")
+    }
+}
+
+impl Trajectory {
+    /// This trajectory's table on the grid `key`, made by `build` if no clone has made it
+    /// yet. `build` must be a function of the trajectory and `key` alone (it is, in
+    /// `sim::Schedule`), so a table made by any clone is the one this call would make.
+    pub(crate) fn table(&self, key: GridKey, build: impl FnOnce() -> Vec<[f64; 5]>) -> RearTable {
+        if let Ok(slot) = self.tables.0.lock() {
+            if let Some((k, t)) = slot.as_ref() {
+                if *k == key {
+                    return t.clone();
+                }
+            }
+        }
+        let t = std::sync::Arc::new(build());
+        if let Ok(mut slot) = self.tables.0.lock() {
+            *slot = Some((key, t.clone()));
+        }
+        t
+    }
 }
 
 impl Trajectory {
@@ -22,6 +69,7 @@ impl Trajectory {
         Trajectory {
             knots: vec![0.0, 1.0],
             coeffs: vec![[value, 0.0, 0.0, 0.0, 0.0, 0.0]],
+            tables: TableCache::default(),
         }
     }
 
@@ -68,7 +116,11 @@ impl Trajectory {
         if knots.is_empty() {
             return Ok(Self::constant(initial));
         }
-        Ok(Trajectory { knots, coeffs })
+        Ok(Trajectory {
+            knots,
+            coeffs,
+            tables: TableCache::default(),
+        })
     }
 
     /// A sequence of moves `(start, end, target)` with a trapezoidal speed profile whose
@@ -131,7 +183,11 @@ impl Trajectory {
         if knots.is_empty() {
             return Ok(Self::constant(initial));
         }
-        Ok(Trajectory { knots, coeffs })
+        Ok(Trajectory {
+            knots,
+            coeffs,
+            tables: TableCache::default(),
+        })
     }
 
     /// Natural cubic spline through (tᵢ, yᵢ). Times must be strictly increasing.
@@ -172,6 +228,7 @@ impl Trajectory {
         Ok(Trajectory {
             knots: t.to_vec(),
             coeffs,
+            tables: TableCache::default(),
         })
     }
 
@@ -192,6 +249,7 @@ impl Trajectory {
         Trajectory {
             knots: self.knots.clone(),
             coeffs,
+            tables: TableCache::default(),
         }
     }
 

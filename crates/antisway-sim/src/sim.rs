@@ -150,8 +150,9 @@ pub(crate) struct Schedule {
     /// What the tables were made from: a model whose public fields were changed after its
     /// first run (or a changed clone of it) does not match, and evaluates its inputs directly.
     key: ScheduleKey,
-    /// θ5, θ̇5, θ̈5, sin θ5, cos θ5 at stage q.
-    rear: Vec<[f64; 5]>,
+    /// θ5, θ̇5, θ̈5, sin θ5, cos θ5 at stage q (shared with every model of a clone of
+    /// the same trajectory on the same grid).
+    rear: crate::plan::RearTable,
     /// Wind force at (start, middle, end) of plant step i; empty: no wind.
     wind: Vec<[f64; 3]>,
     /// Friction factor at stage q; empty: constant 1.
@@ -207,41 +208,55 @@ impl Schedule {
         }
         let h = m.control_period / n as f64;
         let eps = 1e-9 * h;
-        let mut hint = 0;
-        let mut rear = Vec::with_capacity(2 * steps + 1);
+        let grid = (
+            m.start_time.to_bits(),
+            m.control_period.to_bits(),
+            n,
+            m.periods,
+        );
+        let rear = m.rear_plan.table(grid, || {
+            let mut rear = Vec::with_capacity(2 * steps + 1);
+            let mut hint = 0;
+            // sin/cos θ5 by the series about an anchor set from libm (as in the run
+            // itself): the plan moves slowly, so libm is called about once per 5 mrad.
+            let mut anchor = Anchor::new(m.rear_plan.eval(m.start_time, &mut hint).angle);
+            let mut push = |t: f64, rear: &mut Vec<[f64; 5]>| {
+                let r = m.rear_plan.eval(t, &mut hint);
+                let (s5, c5) = Anchor::near_or_new(&mut anchor, r.angle).at(r.angle);
+                rear.push([r.angle, r.rate, r.accel, s5, c5]);
+            };
+            for i in 0..steps {
+                let (ta, tm, tb) = m.stage_times(i, n, h);
+                if i == 0 {
+                    push(ta, &mut rear);
+                }
+                push(tm, &mut rear);
+                push(tb, &mut rear);
+            }
+            rear
+        });
         let mut wind = Vec::new();
         let mut friction = Vec::new();
         let windy = m.wind.sign != 0.0;
         let profiled = m.friction.profile.is_some();
-        // sin/cos θ5 by the series about an anchor set from libm (as in the run itself):
-        // the plan moves slowly, so libm is called about once per 5 mrad of arm motion.
-        let mut anchor = Anchor::new(m.rear_plan.eval(m.start_time, &mut hint).angle);
-        let mut push_rear = |t: f64, rear: &mut Vec<[f64; 5]>| {
-            let r = m.rear_plan.eval(t, &mut hint);
-            let (s5, c5) = Anchor::near_or_new(&mut anchor, r.angle).at(r.angle);
-            rear.push([r.angle, r.rate, r.accel, s5, c5]);
-        };
-        for i in 0..steps {
-            let (ta, tm, tb) = m.stage_times(i, n, h);
-            if i == 0 {
-                push_rear(ta, &mut rear);
+        if windy || profiled {
+            for i in 0..steps {
+                let (ta, tm, tb) = m.stage_times(i, n, h);
                 if profiled {
-                    friction.push(m.friction.factor(ta));
+                    if i == 0 {
+                        friction.push(m.friction.factor(ta));
+                    }
+                    friction.push(m.friction.factor(tm));
+                    friction.push(m.friction.factor(tb));
                 }
-            }
-            push_rear(tm, &mut rear);
-            push_rear(tb, &mut rear);
-            if profiled {
-                friction.push(m.friction.factor(tm));
-                friction.push(m.friction.factor(tb));
-            }
-            if windy {
-                let (a, b) = (ta + eps, tb - eps);
-                wind.push([
-                    m.wind.force(ta.clamp(a, b)),
-                    m.wind.force(tm.clamp(a, b)),
-                    m.wind.force(tb.clamp(a, b)),
-                ]);
+                if windy {
+                    let (a, b) = (ta + eps, tb - eps);
+                    wind.push([
+                        m.wind.force(ta.clamp(a, b)),
+                        m.wind.force(tm.clamp(a, b)),
+                        m.wind.force(tb.clamp(a, b)),
+                    ]);
+                }
             }
         }
         Some(Schedule {
@@ -1363,6 +1378,30 @@ impl Model {
         // δ = l8·sin β as the upper computer computes it (an ideal sensor gives δ itself).
         let offset = if ideal {
             core.body_offset
+        } else if sn.quantisation == 0.0 && sn.latency_periods == 0 {
+            // Noise and bias only: β + ε with ε small, and l8·sin(β + ε) by the addition
+            // theorem (sin β = δ/l8, cos β = √(l8² − δ²)/l8) — the same number as asin then
+            // sin, without the two libm calls; a large ε (> 0.01 rad) takes them.
+            let mut eps = sn.bias;
+            if sn.noise_std > 0.0 {
+                let n: f64 = StandardNormal.sample(&mut d.rng);
+                eps += sn.noise_std * n;
+            }
+            let (delta, l8) = (core.body_offset, core.line_to_box);
+            if eps.abs() < 0.01 {
+                let e2 = eps * eps;
+                const S3: f64 = 1.0 / 6.0;
+                const S5: f64 = 1.0 / 20.0;
+                const S7: f64 = 1.0 / 42.0;
+                const C4: f64 = 1.0 / 12.0;
+                const C6: f64 = 1.0 / 30.0;
+                const C8: f64 = 1.0 / 56.0;
+                let se = eps * (1.0 - e2 * S3 * (1.0 - e2 * S5 * (1.0 - e2 * S7)));
+                let ce = 1.0 - 0.5 * e2 * (1.0 - e2 * C4 * (1.0 - e2 * C6 * (1.0 - e2 * C8)));
+                delta * ce + (l8 * l8 - delta * delta).max(0.0).sqrt() * se
+            } else {
+                l8 * ((delta / l8).asin() + eps).sin()
+            }
         } else {
             let mut beta = (core.body_offset / core.line_to_box).asin() + sn.bias;
             if sn.noise_std > 0.0 {
@@ -1783,6 +1822,30 @@ mod fast_path_tests {
                 assert_eq!(cf.sticks, cg.sticks, "{name}, pd {pd}");
                 assert_eq!(cf.plant_steps, cg.plant_steps, "{name}, pd {pd}");
             }
+        }
+    }
+
+    #[test]
+    fn a_biased_sensor_reads_l8_sin_of_beta_plus_the_bias() {
+        // The addition-theorem path (noise and bias, no quantisation or latency) against
+        // asin then sin, over a whole swinging crossing, for small and large biases.
+        for bias in [3e-4, -0.004, 0.0099, 0.05] {
+            let mut s =
+                Scenario::from_toml_str(builtin::scenario_text("paper-tail").unwrap()).unwrap();
+            s.sensor.bias = bias;
+            s.duration = 20.0;
+            let m = s.build().unwrap();
+            let mut d = m.make_data();
+            let mut worst: f64 = 0.0;
+            for _ in 0..m.periods {
+                let core = m.observe_core(&d);
+                let meas = m.measure_core(&mut d, &core);
+                let l8 = core.line_to_box;
+                let expect = l8 * ((core.body_offset / l8).asin() + bias).sin();
+                worst = worst.max((meas.body_offset - expect).abs());
+                m.step(&mut d, 0.0);
+            }
+            assert!(worst < 1e-15, "bias {bias}: {worst:e} m");
         }
     }
 
