@@ -903,10 +903,38 @@ impl Model {
                             fa = fm;
                         }
                     }
+                    let tol = 0.1 * SLIP_RATE_EPS;
                     let tau = if fa <= 0.0 {
                         0.0
+                    } else if a == 0.0 {
+                        // A first guess from the cubic Hermite interpolant of ψ over the step
+                        // (ψ, ψ̇ at both ends are known), polished by one Newton step with its
+                        // slope; Illinois on the tightest bracket if that is not yet zero.
+                        let mut br = ((0.0, fa), (remaining, v1 * dir));
+                        let mut found = None;
+                        let guess = hermite_rate_root(psi1 - psi0, v0, v1, remaining);
+                        if let Some((t1, slope)) = guess {
+                            let f1 = f(t1);
+                            tighten(&mut br, t1, f1);
+                            if f1.abs() <= tol {
+                                found = Some(t1);
+                            } else if slope * dir < 0.0 {
+                                let t2 = t1 - f1 / (slope * dir);
+                                if t2 > br.0 .0 && t2 < br.1 .0 {
+                                    let f2 = f(t2);
+                                    tighten(&mut br, t2, f2);
+                                    if f2.abs() <= tol {
+                                        found = Some(t2);
+                                    }
+                                }
+                            }
+                        }
+                        found.unwrap_or_else(|| {
+                            let ((a, fa), (b, fb)) = br;
+                            illinois(&mut f, a, b, fa, fb, tol)
+                        })
                     } else {
-                        illinois(&mut f, a, remaining, fa, v1 * dir, 0.1 * SLIP_RATE_EPS)
+                        illinois(&mut f, a, remaining, fa, v1 * dir, tol)
                     };
                     let ts = t + tau;
                     let psi_s = if tau <= 0.0 {
@@ -1450,6 +1478,47 @@ struct Core {
     line_to_box: f64,
     body_tilt: f64,
     rear: JointState,
+}
+
+/// Where ψ̇ = 0 inside a step by the cubic Hermite interpolant of ψ through (0, 0, ψ̇0) and
+/// (h, Δψ, ψ̇1): the first root τ ∈ (0, h] of its derivative (a quadratic) and the slope
+/// dψ̇/dτ there. None if the quadratic has no root in the step (rounding).
+fn hermite_rate_root(dpsi: f64, v0: f64, v1: f64, h: f64) -> Option<(f64, f64)> {
+    // ψ̇(s·h) = qa s² + qb s + qc
+    let k = -dpsi / h;
+    let (qa, qb, qc) = (
+        6.0 * k + 3.0 * (v0 + v1),
+        -6.0 * k - 4.0 * v0 - 2.0 * v1,
+        v0,
+    );
+    let root = if qa.abs() <= 1e-12 * (qb.abs() + qc.abs()) {
+        (qb != 0.0).then(|| -qc / qb)
+    } else {
+        let disc = qb * qb - 4.0 * qa * qc;
+        (disc >= 0.0).then(|| {
+            // Both roots without cancellation; the first one in (0, 1].
+            let q = -0.5 * (qb + qb.signum() * disc.sqrt());
+            let (r1, r2) = (q / qa, if q != 0.0 { qc / q } else { f64::NAN });
+            let (lo, hi) = if r1 <= r2 { (r1, r2) } else { (r2, r1) };
+            if lo > 0.0 && lo <= 1.0 {
+                lo
+            } else {
+                hi
+            }
+        })
+    }?;
+    (root > 0.0 && root <= 1.0).then(|| (root * h, (2.0 * qa * root + qb) / h))
+}
+
+/// Narrows the bracket ((a, f(a) > 0), (b, f(b) ≤ 0)) with the trial (x, f(x)).
+fn tighten(br: &mut ((f64, f64), (f64, f64)), x: f64, fx: f64) {
+    if x > br.0 .0 && x < br.1 .0 {
+        if fx > 0.0 {
+            br.0 = (x, fx);
+        } else {
+            br.1 = (x, fx);
+        }
+    }
 }
 
 /// Regula falsi with the Illinois modification on [a, b] with f(a) > 0 ≥ f(b) or
