@@ -174,6 +174,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         }
     }
+    // The spec's tabulated schedule serves every candidate (the tuned parameters scale the
+    // schedule's inputs and outputs, not the table), unless the fuzzy input domains themselves
+    // are tuned: the table covers one domain.
+    let start = match loaded.spec.fuzzy_surface_grid {
+        Some(grid) if start.config.kind.needs_schedule() => {
+            let domain = |n: &String| {
+                n.starts_with("fuzzy.error_range") || n.starts_with("fuzzy.error_rate_range")
+            };
+            if names.iter().any(domain) {
+                eprintln!(
+                    "note: `fuzzy_surface_grid` is not used for `{}`: its fuzzy input domains are tuned, so every candidate runs the exact fuzzy engine",
+                    settings.controller
+                );
+                start
+            } else {
+                let mut one = vec![(settings.controller.clone(), start)];
+                super::sweep::compile_surfaces(&mut one, grid)?;
+                one.pop().map(|(_, c)| c).context("the tuned controller")?
+            }
+        }
+        _ => start,
+    };
     let initial = names
         .iter()
         .map(|n| get_parameter(&start.config, n))
