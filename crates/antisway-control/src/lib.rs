@@ -26,6 +26,11 @@
 //!
 //! [`config`] holds the serde-friendly description of a controller (the TOML files in
 //! `controllers/`) and the factory that builds any of them.
+//!
+//! For sweeps, which build thousands of controllers of one description, [`build_tabulated`]
+//! takes the expensive parts precomputed and shared ([`SharedTables`]): the gain schedule on a
+//! grid ([`GainTable`]) and the feedforward's inverse statics on a θ5 grid ([`BalanceTable`]).
+//! `examples/step_instructions.rs` counts what a step costs (docs/performance.md).
 #![cfg_attr(not(feature = "std"), no_std)]
 
 extern crate alloc;
