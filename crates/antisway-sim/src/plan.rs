@@ -10,20 +10,10 @@ use crate::dynamics::JointState;
 use crate::SimError;
 
 /// A piecewise polynomial y(t) = Σ cₖ (t − tᵢ)ᵏ on [tᵢ, tᵢ₊₁]; constant outside the knots.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Trajectory {
     knots: Vec<f64>,
     coeffs: Vec<[f64; 6]>,
-    /// The simulator's table of this trajectory on a run's stage times (see
-    /// `sim::Schedule`), shared by every clone: a sweep builds one model per sample from
-    /// clones of one trajectory, and tabulates it once.
-    tables: TableCache,
-}
-
-impl PartialEq for Trajectory {
-    fn eq(&self, other: &Self) -> bool {
-        self.knots == other.knots && self.coeffs == other.coeffs
-    }
 }
 
 /// Which stage times a table was made on: start time and control period (as bits), plant
@@ -33,31 +23,32 @@ pub(crate) type GridKey = (u64, u64, usize, usize);
 /// θ5, θ̇5, θ̈5, sin θ5, cos θ5 at a run's stage times.
 pub(crate) type RearTable = std::sync::Arc<Vec<[f64; 5]>>;
 
-/// The most recent table of a trajectory (one grid; a new grid replaces it).
-#[derive(Clone, Default)]
-struct TableCache(std::sync::Arc<std::sync::Mutex<Option<(GridKey, RearTable)>>>);
+/// The last few tables made, by trajectory and grid. A sweep builds one model per sample,
+/// each with its own copy of the same plan: they all share one table. A table is a pure
+/// function of its trajectory and grid, so which thread made it does not change a bit.
+static REAR_TABLES: std::sync::Mutex<Vec<(Trajectory, GridKey, RearTable)>> =
+    std::sync::Mutex::new(Vec::new());
 
-impl std::fmt::Debug for TableCache {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("TableCache")
-    }
-}
+/// Tables kept (≈ 3.3 MB each for a 41 s run at 1 kHz).
+const REAR_TABLES_KEPT: usize = 4;
 
 impl Trajectory {
-    /// This trajectory's table on the grid `key`, made by `build` if no clone has made it
-    /// yet. `build` must be a function of the trajectory and `key` alone (it is, in
-    /// `sim::Schedule`), so a table made by any clone is the one this call would make.
+    /// This trajectory's table on the grid `key`: a kept one, or made by `build` (which
+    /// must be a function of the trajectory and `key` alone, as `sim::Schedule`'s is).
     pub(crate) fn table(&self, key: GridKey, build: impl FnOnce() -> Vec<[f64; 5]>) -> RearTable {
-        if let Ok(slot) = self.tables.0.lock() {
-            if let Some((k, t)) = slot.as_ref() {
-                if *k == key {
-                    return t.clone();
-                }
+        if let Ok(kept) = REAR_TABLES.lock() {
+            if let Some((_, _, t)) = kept.iter().find(|(tr, k, _)| *k == key && tr == self) {
+                return t.clone();
             }
         }
         let t = std::sync::Arc::new(build());
-        if let Ok(mut slot) = self.tables.0.lock() {
-            *slot = Some((key, t.clone()));
+        if let Ok(mut kept) = REAR_TABLES.lock() {
+            if !kept.iter().any(|(tr, k, _)| *k == key && tr == self) {
+                if kept.len() >= REAR_TABLES_KEPT {
+                    kept.remove(0);
+                }
+                kept.push((self.clone(), key, t.clone()));
+            }
         }
         t
     }
@@ -69,7 +60,6 @@ impl Trajectory {
         Trajectory {
             knots: vec![0.0, 1.0],
             coeffs: vec![[value, 0.0, 0.0, 0.0, 0.0, 0.0]],
-            tables: TableCache::default(),
         }
     }
 
@@ -116,11 +106,7 @@ impl Trajectory {
         if knots.is_empty() {
             return Ok(Self::constant(initial));
         }
-        Ok(Trajectory {
-            knots,
-            coeffs,
-            tables: TableCache::default(),
-        })
+        Ok(Trajectory { knots, coeffs })
     }
 
     /// A sequence of moves `(start, end, target)` with a trapezoidal speed profile whose
@@ -183,11 +169,7 @@ impl Trajectory {
         if knots.is_empty() {
             return Ok(Self::constant(initial));
         }
-        Ok(Trajectory {
-            knots,
-            coeffs,
-            tables: TableCache::default(),
-        })
+        Ok(Trajectory { knots, coeffs })
     }
 
     /// Natural cubic spline through (tᵢ, yᵢ). Times must be strictly increasing.
@@ -228,7 +210,6 @@ impl Trajectory {
         Ok(Trajectory {
             knots: t.to_vec(),
             coeffs,
-            tables: TableCache::default(),
         })
     }
 
@@ -249,7 +230,6 @@ impl Trajectory {
         Trajectory {
             knots: self.knots.clone(),
             coeffs,
-            tables: TableCache::default(),
         }
     }
 
