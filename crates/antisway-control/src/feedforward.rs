@@ -182,8 +182,9 @@ impl BalanceTable {
             return None;
         }
         let x = (rear_pitch - self.rear_min) * self.inv_step;
-        // x ≥ 0, so truncation is floor; the last node's cell is the one before it.
-        let i = (x as usize).min(self.nodes.len() - 2);
+        // 0 ≤ x ≤ 2²⁰, so truncation is floor, and 32 bits convert faster; the last node's
+        // cell is the one before it.
+        let i = (x as u32 as usize).min(self.nodes.len() - 2);
         let t = x - i as f64;
         let (a, b) = (self.nodes[i], self.nodes[i + 1]);
         let forearm_pitch = a[0] + t * (b[0] - a[0]);
