@@ -748,7 +748,7 @@ impl Model {
         hint: &mut usize,
         span: Span,
         tilt: &Anchor,
-    ) -> (f64, f64, f64, Joints) {
+    ) -> (f64, f64, f64, StageInputs) {
         // Trigonometry of the stages from the step start (see dynamics::Anchor).
         let j0 = &x0.j;
         let a1 = Anchor::known(j0.forearm.angle, j0.sin1, j0.cos1);
@@ -772,7 +772,19 @@ impl Model {
         let p1 = psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p);
         let l1 = l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l);
         let v1 = (l1 - x1.momentum) * x1.inv_inertia - x1.j.forearm.rate;
-        (p1, l1, v1, x1.j)
+        (p1, l1, v1, x1)
+    }
+
+    /// dψ̇/dt (rad/s²) while slipping in direction `dir` at (ψ, L) with the stage inputs `x`:
+    /// (L̇ − ḣ)/J − (L − h)·J̇/J² − θ̈1, exact for the joints' accelerations.
+    #[inline]
+    fn slip_accel(&self, x: &StageInputs, psi: f64, l: f64, dir: f64, tilt: &Anchor) -> f64 {
+        let (_, ldot) = self.stage_rhs(x, psi, l, dir, tilt);
+        let h_rate = self.coeffs.arm_momentum_rate(&x.j);
+        let j_rate = self.coeffs.inertia_rate(&x.j);
+        (ldot - h_rate) * x.inv_inertia
+            - (l - x.momentum) * j_rate * x.inv_inertia * x.inv_inertia
+            - x.j.forearm.accel
     }
 
     #[inline]
@@ -885,19 +897,25 @@ impl Model {
                     // the same start (its inputs computed once); the last trial's state is kept.
                     let mut hint2 = hint;
                     let mut last = (f64::NAN, psi0);
-                    let mut f = |tau: f64| {
+                    // ψ̇·dir at t + τ and, with `slope`, its rate of change there.
+                    let mut trial = |tau: f64, slope: bool| -> (f64, f64) {
                         if tau <= 0.0 {
-                            return v0 * dir;
+                            return (v0 * dir, f64::NAN);
                         }
-                        let (p, _, v, _) =
+                        let (p, l, v, x1) =
                             self.rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint2, span, &tilt);
                         last = (tau, p);
-                        v * dir
+                        let dv = if slope {
+                            self.slip_accel(&x1, p, l, dir, &tilt) * dir
+                        } else {
+                            f64::NAN
+                        };
+                        (v * dir, dv)
                     };
                     let mut a = 0.0;
                     let mut fa = v0 * dir;
                     if fa <= 0.0 {
-                        let fm = f(0.5 * remaining);
+                        let fm = trial(0.5 * remaining, false).0;
                         if fm > 0.0 {
                             a = 0.5 * remaining;
                             fa = fm;
@@ -906,35 +924,32 @@ impl Model {
                     let tol = 0.1 * SLIP_RATE_EPS;
                     let tau = if fa <= 0.0 {
                         0.0
-                    } else if a == 0.0 {
-                        // A first guess from the cubic Hermite interpolant of ψ over the step
-                        // (ψ, ψ̇ at both ends are known), polished by one Newton step with its
-                        // slope; Illinois on the tightest bracket if that is not yet zero.
-                        let mut br = ((0.0, fa), (remaining, v1 * dir));
+                    } else {
+                        // Newton from the root of the step's cubic Hermite interpolant of ψ
+                        // (ψ, ψ̇ at both ends are known), with the exact slope; Illinois on the
+                        // bracket it has tightened if Newton leaves it or does not settle.
+                        let mut br = ((a, fa), (remaining, v1 * dir));
                         let mut found = None;
-                        let guess = hermite_rate_root(psi1 - psi0, v0, v1, remaining);
-                        if let Some((t1, slope)) = guess {
-                            let f1 = f(t1);
-                            tighten(&mut br, t1, f1);
-                            if f1.abs() <= tol {
-                                found = Some(t1);
-                            } else if slope * dir < 0.0 {
-                                let t2 = t1 - f1 / (slope * dir);
-                                if t2 > br.0 .0 && t2 < br.1 .0 {
-                                    let f2 = f(t2);
-                                    tighten(&mut br, t2, f2);
-                                    if f2.abs() <= tol {
-                                        found = Some(t2);
-                                    }
-                                }
+                        let mut x = if a == 0.0 {
+                            hermite_rate_root(psi1 - psi0, v0, v1, remaining).map(|g| g.0)
+                        } else {
+                            None
+                        };
+                        for _ in 0..4 {
+                            let Some(xt) = x else { break };
+                            let (fx, dfx) = trial(xt, true);
+                            tighten(&mut br, xt, fx);
+                            if fx.abs() <= tol {
+                                found = Some(xt);
+                                break;
                             }
+                            let next = xt - fx / dfx;
+                            x = (dfx < 0.0 && next > br.0 .0 && next < br.1 .0).then_some(next);
                         }
                         found.unwrap_or_else(|| {
                             let ((a, fa), (b, fb)) = br;
-                            illinois(&mut f, a, b, fa, fb, tol)
+                            illinois(&mut |x| trial(x, false).0, a, b, fa, fb, tol)
                         })
-                    } else {
-                        illinois(&mut f, a, remaining, fa, v1 * dir, tol)
                     };
                     let ts = t + tau;
                     let psi_s = if tau <= 0.0 {
