@@ -205,6 +205,41 @@ fn step_h_and_h_over_10_agree_within_a_micrometre() {
     }
 }
 
+/// The same with a noisy, biased angle sensor in the loop: the commanded speed jitters, the
+/// wheel reverses and sticks thousands of times, and every one of those events is located
+/// inside a plant step.
+#[test]
+fn step_h_and_h_over_10_agree_with_thousands_of_friction_events() {
+    let mut s = paper_like();
+    s.duration = 20.0;
+    s.sensor.noise_std = 5e-4;
+    s.sensor.bias = 3e-4;
+    let mut fine = s.clone();
+    fine.integration.substeps = 10;
+    let (m, mf) = (s.build().unwrap(), fine.build().unwrap());
+    let (ra, rb) = (run(&m, &mut Pd, true), run(&mf, &mut Pd, true));
+    let c = ra.summary.counters;
+    let events = c.breakaways + c.sticks + c.reversals;
+    assert!(events > 1000, "few events: {c:?}");
+    // A step whose events outrun the budget (12) is finished without locating the rest:
+    // rare chattering, counted; it must stay rare.
+    assert!(100 * c.unresolved_events < events, "{c:?}");
+    let delta = |r: &antisway_sim::RunResult| -> Vec<f64> {
+        r.trace
+            .as_ref()
+            .unwrap()
+            .iter()
+            .map(|x| x.body_offset)
+            .collect()
+    };
+    let d = max_diff(&delta(&ra), &delta(&rb));
+    eprintln!(
+        "{events} events ({} steps out of budget): max |δ_h − δ_h/10| = {d:e} m",
+        c.unresolved_events
+    );
+    assert!(d < 1e-6, "max |δ_h − δ_h/10| = {d} m with {events} events");
+}
+
 #[test]
 fn the_paper_like_crossing_rises_and_returns() {
     let s = paper_like();
