@@ -140,6 +140,7 @@ impl FuzzyPidSettings {
 
     /// Scales and saturates (e, ec) into the fuzzy domains; the flag says whether
     /// either input was cut.
+    #[inline]
     pub(crate) fn fuzzy_inputs(&self, error: f64, error_rate: f64) -> (f64, f64, bool) {
         let fe = error * self.error_gain;
         let fec = error_rate * self.error_rate_gain;

@@ -79,6 +79,7 @@ pub struct Measurement {
 
 impl Measurement {
     /// True when every number is finite and the sample period is positive.
+    #[inline]
     pub fn is_valid(&self) -> bool {
         let plan_ok = match self.rear_pitch {
             Some((p, r)) => p.is_finite() && r.is_finite(),
@@ -151,6 +152,7 @@ impl JointLimits {
     /// sample `dt`, does not carry θ1 from `forearm_pitch` past the angle limits.
     /// If θ1 is already outside its range the result drives it back (at most at
     /// `max_speed`). NaN in gives 0 out.
+    #[inline]
     pub fn limit_speed(&self, speed: f64, forearm_pitch: f64, dt: f64) -> f64 {
         if speed.is_nan() {
             return 0.0;

@@ -139,6 +139,7 @@ impl PidCore {
     }
 
     /// Updates the rate filter and returns e, ė_f. Call once per sample, first.
+    #[inline]
     pub fn signals(&mut self, m: &Measurement) -> ErrorSignals {
         let s = &self.settings;
         let error = (s.target_offset - m.body_offset) * s.offset_scale;
@@ -164,6 +165,7 @@ impl PidCore {
 
     /// The law with `gains`, plus a feedforward speed (rad/s) added after the PID
     /// and inside the limits. Call after [`PidCore::signals`].
+    #[inline]
     pub fn output(
         &mut self,
         m: &Measurement,
