@@ -21,6 +21,8 @@ pub enum GainTableError {
     Points(usize, usize),
     #[error("a gain table's input ranges must be finite with lo < hi")]
     Range,
+    #[error("a gain table of this grid needs {expected} nodes, got {got}")]
+    NodeCount { expected: usize, got: usize },
 }
 
 /// ΔKp, ΔKi, ΔKd on `ne` × `nec` evenly spaced (e, ec) nodes; bilinear in between.
@@ -56,6 +58,24 @@ impl GainTable {
         ne: usize,
         nec: usize,
     ) -> Result<GainTable, GainTableError> {
+        Self::check_grid(error_range, error_rate_range, ne, nec)?;
+        let mut nodes = Vec::with_capacity(ne * nec);
+        for j in 0..nec {
+            for i in 0..ne {
+                let (e, ec) = Self::node_inputs(error_range, error_rate_range, ne, nec, i, j);
+                let c = schedule.corrections(e, ec);
+                nodes.push([c.kp, c.ki, c.kd]);
+            }
+        }
+        Self::from_nodes(error_range, error_rate_range, ne, nec, nodes)
+    }
+
+    fn check_grid(
+        error_range: (f64, f64),
+        error_rate_range: (f64, f64),
+        ne: usize,
+        nec: usize,
+    ) -> Result<(), GainTableError> {
         let ok = |n: usize| (2..=MAX_GAIN_TABLE_POINTS).contains(&n);
         if !(ok(ne) && ok(nec)) {
             return Err(GainTableError::Points(ne, nec));
@@ -64,15 +84,41 @@ impl GainTable {
         if !(range_ok(error_range) && range_ok(error_rate_range)) {
             return Err(GainTableError::Range);
         }
-        let ((e_min, e_max), (ec_min, ec_max)) = (error_range, error_rate_range);
-        let mut nodes = Vec::with_capacity(ne * nec);
-        for j in 0..nec {
-            let ec = node(ec_min, ec_max, nec, j);
-            for i in 0..ne {
-                let c = schedule.corrections(node(e_min, e_max, ne, i), ec);
-                nodes.push([c.kp, c.ki, c.kd]);
-            }
+        Ok(())
+    }
+
+    /// The (e, ec) of node (i, j) of a grid (for callers that evaluate the nodes themselves,
+    /// e.g. in parallel, and hand them to [`GainTable::from_nodes`]).
+    pub fn node_inputs(
+        error_range: (f64, f64),
+        error_rate_range: (f64, f64),
+        ne: usize,
+        nec: usize,
+        i: usize,
+        j: usize,
+    ) -> (f64, f64) {
+        (
+            node(error_range.0, error_range.1, ne, i),
+            node(error_rate_range.0, error_rate_range.1, nec, j),
+        )
+    }
+
+    /// A table from its node values (ΔKp, ΔKi, ΔKd at node (i, j) at `j * ne + i`).
+    pub fn from_nodes(
+        error_range: (f64, f64),
+        error_rate_range: (f64, f64),
+        ne: usize,
+        nec: usize,
+        nodes: Vec<[f64; 3]>,
+    ) -> Result<GainTable, GainTableError> {
+        Self::check_grid(error_range, error_rate_range, ne, nec)?;
+        if nodes.len() != ne * nec {
+            return Err(GainTableError::NodeCount {
+                expected: ne * nec,
+                got: nodes.len(),
+            });
         }
+        let ((e_min, e_max), (ec_min, ec_max)) = (error_range, error_rate_range);
         Ok(GainTable {
             e_min,
             e_max,
@@ -84,6 +130,11 @@ impl GainTable {
             nec,
             nodes,
         })
+    }
+
+    /// The input domains (e, ec) the table covers.
+    pub fn ranges(&self) -> ((f64, f64), (f64, f64)) {
+        ((self.e_min, self.e_max), (self.ec_min, self.ec_max))
     }
 
     /// (points along e, points along ec).
@@ -128,9 +179,24 @@ impl GainTable {
     /// Largest |table − exact| per output at the cell centres and edge midpoints (where
     /// bilinear errors peak; the nodes themselves are exact): 3·ne·nec evaluations.
     pub fn max_error<S: GainSchedule + ?Sized>(&self, exact: &mut S) -> GainCorrection {
+        self.max_error_rows(exact, 0..self.check_rows())
+    }
+
+    /// Rows of the 2× finer grid [`GainTable::max_error`] checks on.
+    pub fn check_rows(&self) -> usize {
+        2 * self.nec - 1
+    }
+
+    /// [`GainTable::max_error`] over rows `rows` of the finer grid only (so the check can be
+    /// split between threads; the maximum over all rows is the whole check).
+    pub fn max_error_rows<S: GainSchedule + ?Sized>(
+        &self,
+        exact: &mut S,
+        rows: core::ops::Range<usize>,
+    ) -> GainCorrection {
         let mut worst = GainCorrection::default();
         let (me, mec) = (2 * self.ne - 1, 2 * self.nec - 1);
-        for j in 0..mec {
+        for j in rows.start..rows.end.min(mec) {
             let ec = node(self.ec_min, self.ec_max, mec, j);
             for i in 0..me {
                 if i % 2 == 0 && j % 2 == 0 {
@@ -199,6 +265,13 @@ mod tests {
         assert_eq!(
             GainTable::tabulate(&mut Plane, (1.0, 1.0), (-1.0, 1.0), 3, 3),
             Err(GainTableError::Range)
+        );
+        assert_eq!(
+            GainTable::from_nodes((-1.0, 1.0), (-1.0, 1.0), 3, 3, alloc::vec![[0.0; 3]; 8]),
+            Err(GainTableError::NodeCount {
+                expected: 9,
+                got: 8
+            })
         );
     }
 }

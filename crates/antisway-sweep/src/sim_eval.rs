@@ -10,12 +10,13 @@ use std::sync::{Arc, OnceLock};
 
 use antisway_control::config::{build_for_robot, kinematic_input_gain};
 use antisway_control::{
-    build_tabulated, BalanceTable, Controller, ControllerConfig, ControllerKind, GainTable,
-    SharedTables, DEFAULT_BALANCE_TABLE_POINTS,
+    build_tabulated, BalanceTable, Controller, ControllerConfig, ControllerKind, EngineSchedule,
+    GainCorrection, GainSchedule, GainTable, SharedTables, DEFAULT_BALANCE_TABLE_POINTS,
 };
 use antisway_fuzzy::Engine;
 use antisway_model::Robot;
 use antisway_sim::{Model, Scenario, Trajectory};
+use rayon::prelude::*;
 
 use crate::evaluate::{Evaluate, Metrics};
 use crate::sample::Sample;
@@ -128,10 +129,10 @@ pub fn tabulate_schedules(
         let (table, report) = match found {
             Some((_, t, r)) => (t.clone(), r.clone()),
             None => {
-                let (t, mut exact) = SharedTables::gain_table(&c.config, Some(key.0.clone()), grid)
-                    .map_err(|e| format!("controller `fuzzy`: {e}"))?
-                    .ok_or("a fuzzy controller without a schedule")?;
-                let err = t.max_error(&mut exact);
+                let exact = EngineSchedule::new(key.0.clone())
+                    .map_err(|e| format!("controller `fuzzy`: {e}"))?;
+                let t = parallel_gain_table(&exact, f.error_range, f.error_rate_range, grid)?;
+                let err = parallel_max_error(&t, &exact);
                 let r = vec![err.kp, err.ki, err.kd];
                 let t = Arc::new(t);
                 built.push((key, t.clone(), r.clone()));
@@ -142,6 +143,55 @@ pub fn tabulate_schedules(
         reports.push(Some(report));
     }
     Ok(reports)
+}
+
+/// [`GainTable::tabulate`] with the rows of nodes evaluated in parallel (rayon; one engine
+/// per task): the same table, bit for bit.
+pub fn parallel_gain_table(
+    exact: &EngineSchedule,
+    error_range: [f64; 2],
+    error_rate_range: [f64; 2],
+    grid: usize,
+) -> Result<GainTable, String> {
+    let (er, ecr) = (
+        (error_range[0], error_range[1]),
+        (error_rate_range[0], error_rate_range[1]),
+    );
+    // Bad grids and ranges are refused before any evaluation.
+    GainTable::from_nodes(er, ecr, grid, grid, vec![[0.0; 3]; grid * grid])
+        .map_err(|e| format!("controller `fuzzy`: {e}"))?;
+    let rows: Vec<Vec<[f64; 3]>> = (0..grid)
+        .into_par_iter()
+        .map_init(
+            || exact.clone(),
+            |engine, j| {
+                (0..grid)
+                    .map(|i| {
+                        let (e, ec) = GainTable::node_inputs(er, ecr, grid, grid, i, j);
+                        let c = engine.corrections(e, ec);
+                        [c.kp, c.ki, c.kd]
+                    })
+                    .collect()
+            },
+        )
+        .collect();
+    GainTable::from_nodes(er, ecr, grid, grid, rows.concat())
+        .map_err(|e| format!("controller `fuzzy`: {e}"))
+}
+
+/// [`GainTable::max_error`] with the rows of the check split between threads.
+pub fn parallel_max_error(table: &GainTable, exact: &EngineSchedule) -> GainCorrection {
+    (0..table.check_rows())
+        .into_par_iter()
+        .map_init(
+            || exact.clone(),
+            |engine, j| table.max_error_rows(engine, j..j + 1),
+        )
+        .reduce(GainCorrection::default, |a, b| GainCorrection {
+            kp: a.kp.max(b.kp),
+            ki: a.ki.max(b.ki),
+            kd: a.kd.max(b.kd),
+        })
 }
 
 fn leaf_paths(prefix: &str, t: &toml::Table, out: &mut Vec<String>) {

@@ -248,3 +248,16 @@ fn a_compiled_fuzzy_surface_stays_close_to_the_exact_engine() {
     assert_eq!(pid.compile_surface(101).unwrap(), None);
     assert!(pid.table.is_none());
 }
+
+/// The schedule table built and checked in parallel is the sequential one, bit for bit.
+#[test]
+fn the_parallel_gain_table_is_the_sequential_one() {
+    use antisway_control::{EngineSchedule, GainTable};
+    use antisway_sweep::sim_eval::{parallel_gain_table, parallel_max_error};
+    let mut exact = EngineSchedule::builtin("paper").unwrap();
+    let seq = GainTable::tabulate(&mut exact, (-30.0, 30.0), (-15.0, 15.0), 41, 41).unwrap();
+    let par = parallel_gain_table(&exact, [-30.0, 30.0], [-15.0, 15.0], 41).unwrap();
+    assert_eq!(seq, par);
+    assert_eq!(seq.max_error(&mut exact), parallel_max_error(&par, &exact));
+    assert!(parallel_gain_table(&exact, [1.0, 1.0], [-15.0, 15.0], 41).is_err());
+}
