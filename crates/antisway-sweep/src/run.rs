@@ -90,8 +90,15 @@ pub fn prepare_samples<E: Evaluate>(
     })?
 }
 
+/// Samples prepared at a time by [`run_samples`]: a prepared scenario holds its model, and
+/// a model that has run keeps its tabulated inputs (about 1.6 MB for a 41 s crossing), so a
+/// sweep of 10 000 samples prepared at once would hold 16 GB. 512 samples × the controllers
+/// are still hundreds of jobs per batch for the threads to share.
+pub const PREPARE_BATCH: usize = 512;
+
 /// Runs every sample under every controller, in parallel; records come back sample-major,
-/// in controller order, whatever the number of threads.
+/// in controller order, whatever the number of threads. Samples are prepared and run in
+/// batches of [`PREPARE_BATCH`] so that memory does not grow with the sweep.
 pub fn run_samples<E: Evaluate>(
     spec: &SweepSpec,
     evaluator: &E,
@@ -99,8 +106,22 @@ pub fn run_samples<E: Evaluate>(
     samples: &[Sample],
     options: RunOptions,
 ) -> Result<Vec<Record>, SweepError> {
-    let scenarios = prepare_samples(evaluator, samples, options.jobs)?;
-    run_prepared(spec, evaluator, controllers, samples, &scenarios, options)
+    let bar = progress_bar(samples.len() * controllers.len(), options.progress);
+    let mut records = Vec::with_capacity(samples.len() * controllers.len());
+    for batch in samples.chunks(PREPARE_BATCH) {
+        let scenarios = prepare_samples(evaluator, batch, options.jobs)?;
+        records.extend(run_jobs(
+            spec,
+            evaluator,
+            controllers,
+            batch,
+            &scenarios,
+            options,
+            &bar,
+        )?);
+    }
+    bar.finish_and_clear();
+    Ok(records)
 }
 
 /// [`run_samples`] on scenarios already prepared (`scenarios[i]` belongs to `samples[i]`).
@@ -112,9 +133,22 @@ pub fn run_prepared<E: Evaluate>(
     scenarios: &[E::Scenario],
     options: RunOptions,
 ) -> Result<Vec<Record>, SweepError> {
-    let nc = controllers.len();
-    let total = samples.len() * nc;
-    let bar = if options.progress && std::io::stderr().is_terminal() {
+    let bar = progress_bar(samples.len() * controllers.len(), options.progress);
+    let records = run_jobs(
+        spec,
+        evaluator,
+        controllers,
+        samples,
+        scenarios,
+        options,
+        &bar,
+    )?;
+    bar.finish_and_clear();
+    Ok(records)
+}
+
+fn progress_bar(total: usize, progress: bool) -> ProgressBar {
+    let bar = if progress && std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr())
     } else {
         ProgressBar::hidden()
@@ -123,6 +157,21 @@ pub fn run_prepared<E: Evaluate>(
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {per_sec}, eta {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    bar
+}
+
+/// Every (sample, controller) job of `samples`, in parallel, sample-major.
+fn run_jobs<E: Evaluate>(
+    spec: &SweepSpec,
+    evaluator: &E,
+    controllers: &[(String, E::Controller)],
+    samples: &[Sample],
+    scenarios: &[E::Scenario],
+    options: RunOptions,
+    bar: &ProgressBar,
+) -> Result<Vec<Record>, SweepError> {
+    let nc = controllers.len();
+    let total = samples.len() * nc;
     let run = || {
         (0..total)
             .into_par_iter()
@@ -145,9 +194,7 @@ pub fn run_prepared<E: Evaluate>(
             })
             .collect::<Result<Vec<Record>, SweepError>>()
     };
-    let records = with_threads(options.jobs, run)??;
-    bar.finish_and_clear();
-    Ok(records)
+    with_threads(options.jobs, run)?
 }
 
 /// `shard.json`: which slice of which sweep a directory holds.

@@ -360,3 +360,24 @@ fn a_bad_draw_names_its_sample_and_stops_every_shard() {
     let e2 = run(other, "fail2");
     assert!(e2.contains("static_friction_torque must be ≥ 0"), "{e2}");
 }
+
+#[test]
+fn batched_preparation_gives_the_records_of_preparing_everything_at_once() {
+    // More samples than one preparation batch, so run_samples goes through three batches.
+    use antisway_sweep::run::{
+        draw_samples, prepare_samples, run_prepared, run_samples, PREPARE_BATCH,
+    };
+    let n = 2 * PREPARE_BATCH + 37;
+    let text = SPEC.replace("samples = 40", &format!("samples = {n}"));
+    let spec = parse(&text).unwrap();
+    let samples = draw_samples(&spec, spec.seed, 0..n as u64);
+    let opts = RunOptions {
+        jobs: Some(2),
+        progress: false,
+    };
+    let batched = run_samples(&spec, &ToyModel, &controllers(), &samples, opts).unwrap();
+    let all = prepare_samples(&ToyModel, &samples, Some(2)).unwrap();
+    let at_once = run_prepared(&spec, &ToyModel, &controllers(), &samples, &all, opts).unwrap();
+    assert_eq!(batched.len(), n * 2);
+    assert_eq!(format!("{batched:?}"), format!("{at_once:?}"));
+}
