@@ -310,9 +310,9 @@ pub struct Data {
     pub forearm_rate: f64,
     /// The forearm speed the servo is following in the current period (after its limits).
     pub servo_target: f64,
-    /// Friction torque (N·m) and wind force (N) at the end of the last step.
+    /// Friction torque (N·m) at the end of the last step (the wind force now is
+    /// [`Model::observe`]'s `wind_force`).
     pub friction_torque: f64,
-    pub wind_force: f64,
     /// ψ̇ (rad/s) at the end of the last step.
     pub slip_rate: f64,
     /// Exact sin/cos of θ1, θ5 and φ at nearby angles, so most steps need no libm call.
@@ -580,7 +580,6 @@ impl Model {
             forearm_rate: 0.0,
             servo_target: 0.0,
             friction_torque: 0.0,
-            wind_force: 0.0,
             slip_rate: 0.0,
             anchors: [
                 Anchor::new(forearm.angle),
@@ -599,7 +598,6 @@ impl Model {
         let t0 = self.start_time;
         let need = self.needed_torque(&j, t0, d.forearm_angle, (t0, t0));
         d.friction_torque = need;
-        d.wind_force = self.wind.force(t0);
         d
     }
 
@@ -1263,7 +1261,6 @@ impl Model {
             d.forearm_rate = end.rate;
             d.periods_done += 1;
             d.time = t1;
-            d.wind_force = self.wind.force(t1);
             return;
         }
         // Does θ1 reach a hard stop within the period? Then split there.
@@ -1326,7 +1323,6 @@ impl Model {
         d.forearm_rate = js.rate;
         d.periods_done += 1;
         d.time = t1;
-        d.wind_force = self.wind.force(t1);
     }
 
     /// Plant steps of at most T/substeps from ta to tb.
@@ -1366,7 +1362,7 @@ impl Model {
             slip_rate: d.slip_rate,
             contact: d.contact,
             friction_torque: d.friction_torque,
-            wind_force: d.wind_force,
+            wind_force: self.wind.force(d.time),
         }
     }
 
