@@ -671,6 +671,13 @@ impl Model {
     /// Everything at one stage time that does not depend on the swing state (ψ, L).
     #[inline(always)]
     fn stage_inputs(&self, j: Joints, t: f64, span: Span) -> StageInputs {
+        let wind = self.wind.force(t.clamp(span.0, span.1));
+        self.stage_of(j, wind, self.friction.factor(t))
+    }
+
+    /// The stage inputs of the joints `j` with the wind force (N) and friction level given.
+    #[inline(always)]
+    fn stage_of(&self, j: Joints, wind: f64, friction_level: f64) -> StageInputs {
         let (inertia, momentum, sx, sy) = self.coeffs.stage_terms(&j);
         let (bx, by) = self.coeffs.box_shape_from(j.sin1, j.cos1);
         StageInputs {
@@ -681,8 +688,8 @@ impl Model {
             sy,
             bx,
             by: by + self.wind.height_above_box,
-            wind: self.wind.force(t.clamp(span.0, span.1)),
-            kinetic: self.friction.kinetic_torque * self.friction.factor(t),
+            wind,
+            kinetic: self.friction.kinetic_torque * friction_level,
             j,
         }
     }
@@ -1047,20 +1054,7 @@ impl Model {
             sin5: x.sin5,
             cos5: x.cos5,
         };
-        let (inertia, momentum, sx, sy) = self.coeffs.stage_terms(&j);
-        let (bx, by) = self.coeffs.box_shape_from(sin1, cos1);
-        StageInputs {
-            inertia,
-            inv_inertia: 1.0 / inertia,
-            momentum,
-            sx,
-            sy,
-            bx,
-            by: by + self.wind.height_above_box,
-            wind: x.wind,
-            kinetic: self.friction.kinetic_torque * x.friction,
-            j,
-        }
+        self.stage_of(j, x.wind, x.friction)
     }
 
     /// One control period without a hard stop or an input jump inside it: the plant steps
