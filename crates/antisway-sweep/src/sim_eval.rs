@@ -384,7 +384,12 @@ fn remove_path(t: &mut toml::Table, path: &str) {
 
 /// A sample's model, ready to run.
 pub struct SimScenario {
+    /// The rear arm's crossing: the whole run unless `crossing` is set. Controllers are
+    /// built for its joint limits and control period.
     pub model: Model,
+    /// A whole crossing (the base scenario has `[plan.forearm_crossing]`): then a run is
+    /// both arms' crossings with one controller, and the metrics are over both.
+    pub crossing: Option<antisway_sim::Crossing>,
 }
 
 impl SimEvaluator {
@@ -460,6 +465,24 @@ pub fn crossing_metrics(model: &Model, controller: &mut dyn Controller) -> Metri
     }
 }
 
+/// [`crossing_metrics`] of a whole crossing (both arms, one controller), from
+/// `antisway_sim::run_crossing`'s summary over both phases; the peak joint speed is the
+/// gripping arm's pitch joint's (the forearm's, then the rear arm's).
+pub fn whole_crossing_metrics(
+    crossing: &antisway_sim::Crossing,
+    controller: &mut dyn Controller,
+) -> Result<Metrics, String> {
+    let r = antisway_sim::run_crossing(crossing, controller, false).map_err(|e| e.to_string())?;
+    let s = r.summary.whole;
+    Ok(Metrics {
+        peak_offset: s.peak_offset_mm * 1e-3,
+        std_offset: s.std_offset_mm * 1e-3,
+        max_swing_angle: s.max_swing_angle,
+        slip_events: s.counters.breakaways as u64,
+        peak_joint_speed: s.peak_gripping_pitch_speed,
+    })
+}
+
 impl Evaluate for SimEvaluator {
     type Scenario = SimScenario;
     type Controller = SimController;
@@ -470,14 +493,29 @@ impl Evaluate for SimEvaluator {
 
     fn prepare(&self, sample: &Sample) -> Result<SimScenario, String> {
         let s = self.scenario(sample)?;
+        if s.plan.forearm_crossing.is_some() {
+            let crossing = s
+                .build_crossing_with(&self.robot, self.rear_trajectory.clone())
+                .map_err(|e| e.to_string())?;
+            return Ok(SimScenario {
+                model: crossing.rear_phase.clone(),
+                crossing: Some(crossing),
+            });
+        }
         let model = s
             .build_with(&self.robot, self.rear_trajectory.clone())
             .map_err(|e| e.to_string())?;
-        Ok(SimScenario { model })
+        Ok(SimScenario {
+            model,
+            crossing: None,
+        })
     }
 
     fn evaluate(&self, s: &SimScenario, c: &SimController) -> Result<Metrics, String> {
         let mut controller = self.controller(s, c)?;
-        Ok(crossing_metrics(&s.model, controller.as_mut()))
+        match &s.crossing {
+            Some(crossing) => whole_crossing_metrics(crossing, controller.as_mut()),
+            None => Ok(crossing_metrics(&s.model, controller.as_mut())),
+        }
     }
 }

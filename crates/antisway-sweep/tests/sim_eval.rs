@@ -261,3 +261,48 @@ fn the_parallel_gain_table_is_the_sequential_one() {
     assert_eq!(seq.max_error(&mut exact), parallel_max_error(&par, &exact));
     assert!(parallel_gain_table(&exact, [1.0, 1.0], [-15.0, 15.0], 41).is_err());
 }
+
+#[test]
+fn a_whole_crossing_base_sweeps_both_arms_crossings() {
+    // The short calm base with the forearm's crossing after the rear arm's, each 8 s.
+    let mut whole = short_base();
+    whole.plan.forearm_crossing = Some(antisway_sim::scenario::ForearmCrossingSection {
+        rise_start: Some(0.5),
+        rise_end: Some(4.0),
+        return_end: Some(7.0),
+        duration: Some(8.0),
+        ..Default::default()
+    });
+    let e = SimEvaluator::new(whole, Robot::paper(), None).unwrap();
+    let one = evaluator();
+    let s = sample(&[("static_friction_torque", Value::Number(0.8))]);
+    let (pw, p1) = (e.prepare(&s).unwrap(), one.prepare(&s).unwrap());
+    assert!(pw.crossing.is_some() && p1.crossing.is_none());
+    for kind in [ControllerKind::None, ControllerKind::Pid] {
+        let c = SimController::of_kind(kind);
+        let mw = e.evaluate(&pw, &c).unwrap();
+        let m1 = one.evaluate(&p1, &c).unwrap();
+        // The metrics are run_crossing's over both phases ...
+        let r = antisway_sim::run_crossing(
+            pw.crossing.as_ref().unwrap(),
+            e.controller(&pw, &c).unwrap().as_mut(),
+            false,
+        )
+        .unwrap()
+        .summary;
+        assert_eq!(mw.peak_offset, r.whole.peak_offset_mm * 1e-3, "{kind:?}");
+        assert_eq!(mw.slip_events, r.whole.counters.breakaways as u64);
+        // ... whose first phase is the rear-arm-only run of the same sample.
+        assert!(
+            (r.rear_phase.peak_offset_mm * 1e-3 - m1.peak_offset).abs() < 1e-12,
+            "{kind:?}: {} vs {}",
+            r.rear_phase.peak_offset_mm,
+            m1.peak_offset * 1e3
+        );
+        assert!(mw.peak_offset >= m1.peak_offset - 1e-12);
+        assert!(
+            r.forearm_phase.peak_offset_mm > 0.0,
+            "{kind:?}: phase 2 swings"
+        );
+    }
+}
