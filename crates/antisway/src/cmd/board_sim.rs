@@ -136,6 +136,7 @@ pub fn sim_plant(
     duration: Option<f64>,
 ) -> anyhow::Result<SimPlant> {
     let (mut s, base) = super::simulate::load_scenario(scenario)?;
+    super::simulate::note_rear_phase_only(&s, "board-sim");
     super::simulate::apply_wind_override(&mut s, wind)?;
     if !(rate.is_finite() && rate > 0.0 && rate <= 10_000.0) {
         bail!("--rate {rate}: the board tick rate must be within (0, 10000] Hz");

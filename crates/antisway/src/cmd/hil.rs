@@ -178,6 +178,7 @@ fn print_status(s: &StatusLine, tty: bool) {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (s, base) = super::simulate::load_scenario(args.scenario.as_deref())?;
+    super::simulate::note_rear_phase_only(&s, "hil");
     let model = super::simulate::build_model(&s, base.as_deref(), None)?;
     if !(args.rate.is_finite() && (1.0..=1000.0).contains(&args.rate)) {
         bail!("--rate {}: must be within 1–1000 Hz", args.rate);

@@ -42,6 +42,18 @@ pub fn load_scenario(arg: Option<&str>) -> anyhow::Result<(Scenario, Option<Path
     Ok((s, file.and_then(|p| p.parent().map(Path::to_path_buf))))
 }
 
+/// Tells the user that `command` runs only the rear arm's crossing of a scenario that also
+/// has the forearm's (nothing a user gave is ignored silently).
+pub fn note_rear_phase_only(s: &Scenario, command: &str) {
+    if s.plan.forearm_crossing.is_some() {
+        eprintln!(
+            "note: this scenario also has the forearm's crossing ([plan.forearm_crossing]); \
+             `antisway {command}` runs the rear arm's crossing only (`antisway simulate` and \
+             `antisway sweep` run both)"
+        );
+    }
+}
+
 /// As [`load_scenario`], returning the file's own path.
 pub fn load_scenario_file(arg: Option<&str>) -> anyhow::Result<(Scenario, Option<PathBuf>)> {
     let name = arg.unwrap_or("paper-calm");
