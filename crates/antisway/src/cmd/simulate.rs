@@ -463,16 +463,29 @@ fn run_whole_crossing(
         sw.forearm_pitch.to_degrees(),
         sw.slip_rate_before
     );
-    if sm.whole.max_swing_angle > 60f64.to_radians() {
+    report_end(
+        sm.whole.max_swing_angle,
+        &sm.whole.counters,
+        "the gripping arms' hard stops (both phases)",
+        &args.out,
+    );
+    Ok(())
+}
+
+/// The warnings and the files line that end a run's report; `stops` names the hard stops
+/// that were counted.
+fn report_end(max_swing_angle: f64, c: &antisway_sim::Counters, stops: &str, out: &Path) {
+    // Beyond ~60° the box is nearly level with the line: a real robot would hit the line
+    // or its stops first, so the numbers no longer describe a crossing.
+    if max_swing_angle > 60f64.to_radians() {
         println!(
-            "warning: the control box swung to |β| = {:.1}° (beyond 60°, box nearly level with the line); the swing model is not meant for this",
-            sm.whole.max_swing_angle.to_degrees()
+            "warning: the control box swung to |β| = {:.1}° (beyond 60°, box nearly level with the line); the swing model is not meant for this — check wind.force / wind.speed / wind.turbulence_intensity",
+            max_swing_angle.to_degrees()
         );
     }
-    let c = &sm.whole.counters;
     if c.speed_saturations > 0 || c.angle_limit_hits > 0 {
         println!(
-            "servo: speed command clipped in {} control periods, hard stop hit {} times (both phases)",
+            "servo: speed command clipped in {} control periods, {stops} hit {} times",
             c.speed_saturations, c.angle_limit_hits
         );
     }
@@ -484,9 +497,8 @@ fn run_whole_crossing(
     }
     println!(
         "wrote {0}/run.csv, {0}/summary.json, {0}/run.png, {0}/run.svg",
-        args.out.display()
+        out.display()
     );
-    Ok(())
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -565,31 +577,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         sm.max_offset_mm,
         sm.std_offset_mm
     );
-    // Beyond ~60° the box is nearly level with the line: a real robot would hit the line
-    // or its stops first, so the numbers no longer describe a crossing.
-    if sm.max_swing_angle > 60f64.to_radians() {
-        println!(
-            "warning: the control box swung to |β| = {:.1}° (beyond 60°, box nearly level with the line); the swing model is not meant for this — check wind.force / wind.speed / wind.turbulence_intensity",
-            sm.max_swing_angle.to_degrees()
-        );
-    }
-    let c = &sm.counters;
-    if c.speed_saturations > 0 || c.angle_limit_hits > 0 {
-        println!(
-            "servo: speed command clipped in {} control periods, θ1 hard stop hit {} times",
-            c.speed_saturations, c.angle_limit_hits
-        );
-    }
-    if c.unresolved_events > 0 {
-        println!(
-            "warning: {} plant steps had friction events beyond the event budget",
-            c.unresolved_events
-        );
-    }
-    println!(
-        "wrote {0}/run.csv, {0}/summary.json, {0}/run.png, {0}/run.svg",
-        args.out.display()
-    );
+    report_end(sm.max_swing_angle, &sm.counters, "θ1 hard stop", &args.out);
     Ok(())
 }
 
