@@ -237,11 +237,7 @@ pub fn write_run(
             format!("{:.9e}", x.forearm_speed_command),
             format!("{:.6e}", x.wind_force),
             format!("{:.6e}", x.friction_torque),
-            match x.contact {
-                0 => "stick".to_string(),
-                1 => "slip+".to_string(),
-                _ => "slip-".to_string(),
-            },
+            contact_label(x.contact).to_string(),
         ])?;
     }
     w.flush()?;
@@ -254,11 +250,23 @@ pub fn write_run(
         "controller": cfg,
         "scenario": s,
     });
-    std::fs::write(
-        dir.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?,
-    )?;
-    Ok(())
+    write_summary(dir, &summary)
+}
+
+/// run.csv's contact column: stick, or the slip direction.
+fn contact_label(code: i8) -> &'static str {
+    match code {
+        0 => "stick",
+        1 => "slip+",
+        _ => "slip-",
+    }
+}
+
+/// DIR/summary.json.
+fn write_summary(dir: &Path, summary: &serde_json::Value) -> anyhow::Result<()> {
+    let path = dir.join("summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(summary)?)
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// δ (mm), θ1 and θ5 (°) against time, stacked: DIR/run.png and DIR/run.svg.
@@ -321,11 +329,7 @@ pub fn write_crossing(
             format!("{:.9e}", x.pitch_speed_command),
             format!("{:.6e}", x.wind_force),
             format!("{:.6e}", x.friction_torque),
-            match x.contact {
-                0 => "stick".to_string(),
-                1 => "slip+".to_string(),
-                _ => "slip-".to_string(),
-            },
+            contact_label(x.contact).to_string(),
         ])?;
     }
     w.flush()?;
@@ -345,11 +349,7 @@ pub fn write_crossing(
         "controller": cfg,
         "scenario": s,
     });
-    std::fs::write(
-        dir.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?,
-    )?;
-    Ok(())
+    write_summary(dir, &summary)
 }
 
 /// δ (mm), θ1 and θ5 (°) of a whole crossing against time, one line per phase.
