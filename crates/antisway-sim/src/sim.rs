@@ -127,6 +127,17 @@ impl Clone for Model {
     }
 }
 
+/// What the fast slip step did.
+#[derive(Clone, Copy, Debug)]
+enum FastSlip {
+    /// Took the step.
+    Taken,
+    /// Left it to the general step.
+    General,
+    /// Integrated the whole step and found ψ̇ changing sign: ψ and ψ̇ at its end.
+    Event { psi: f64, rate: f64 },
+}
+
 /// The inputs that depend on time only, at one stage time of a plant step.
 #[derive(Clone, Copy, Debug)]
 struct TimeInputs {
@@ -807,7 +818,16 @@ impl Model {
     }
 
     /// Advances the plant from t over dt with stick/slip events located inside the step.
-    fn plant_step(&self, d: &mut Data, seg: &ServoSegment, t0: f64, dt: f64) {
+    /// `whole`: ψ and ψ̇ at the step's end by the fast path's integration of the whole step
+    /// in the current slip direction, when it found ψ̇ changing sign (it is not repeated).
+    fn plant_step(
+        &self,
+        d: &mut Data,
+        seg: &ServoSegment,
+        t0: f64,
+        dt: f64,
+        mut whole: Option<(f64, f64)>,
+    ) {
         d.fast.end_time = f64::NAN;
         let t_end = t0 + dt;
         let mut t = t0;
@@ -883,9 +903,17 @@ impl Model {
                     let l0 = d.momentum;
                     let x0 = self.stage_inputs(j0, t, span);
                     let tilt = Anchor::near_or_new(&mut d.anchors[2], psi0 + j0.forearm.angle);
-                    let (psi1, l1, v1, _) = self.rk4_over(
-                        &x0, seg, t, remaining, psi0, l0, dir, &mut hint, span, &tilt,
-                    );
+                    let (psi1, l1, v1) = match whole.take() {
+                        Some((p, v)) if t == t0 && s as f64 == dir && v * dir <= 0.0 => {
+                            (p, f64::NAN, v)
+                        }
+                        _ => {
+                            let (p, l, v, _) = self.rk4_over(
+                                &x0, seg, t, remaining, psi0, l0, dir, &mut hint, span, &tilt,
+                            );
+                            (p, l, v)
+                        }
+                    };
                     if v1 * dir > 0.0 || out_of_budget {
                         d.forearm_angle = psi1;
                         d.momentum = l1;
@@ -1089,11 +1117,15 @@ impl Model {
             } else {
                 (s + 1) as f64 * h
             };
-            let taken = match d.contact {
+            let outcome = match d.contact {
                 Contact::Stick => {
                     let f1 = seg.at_exp(ub, d.fast.exps[2 * s + 2]);
                     let x1 = self.time_inputs(d, sch, i, 2, tb, span);
-                    self.stick_step_fast(d, f1, &x1, tb)
+                    if self.stick_step_fast(d, f1, &x1, tb) {
+                        FastSlip::Taken
+                    } else {
+                        FastSlip::General
+                    }
                 }
                 Contact::Slip(dir) => {
                     let f = [
@@ -1109,8 +1141,12 @@ impl Model {
                     self.slip_step_fast(d, &f, &x, (ta, tb), dir as f64)
                 }
             };
-            if !taken {
-                self.plant_step(d, seg, ta, tb - ta);
+            match outcome {
+                FastSlip::Taken => {}
+                FastSlip::General => self.plant_step(d, seg, ta, tb - ta, None),
+                FastSlip::Event { psi, rate } => {
+                    self.plant_step(d, seg, ta, tb - ta, Some((psi, rate)))
+                }
             }
         }
         d.fast.schedule = owned;
@@ -1149,7 +1185,7 @@ impl Model {
         x: &[TimeInputs; 3],
         (ta, tb): (f64, f64),
         dir: f64,
-    ) -> bool {
+    ) -> FastSlip {
         // The last step ended here with the joints where they are now: its end inputs are
         // this step's start inputs (used in place), but for the wind and friction level,
         // which are read inside each step's own span (they may jump at a step edge).
@@ -1164,7 +1200,7 @@ impl Model {
         let x0 = &d.fast.end;
         let v0 = (l - x0.momentum) * x0.inv_inertia - x0.j.forearm.rate;
         if v0 * dir < -SLIP_RATE_EPS {
-            return false;
+            return FastSlip::General;
         }
         let xm = self.stage_from(d, f[1], &x[1]);
         let x1 = self.stage_from(d, f[2], &x[2]);
@@ -1187,13 +1223,18 @@ impl Model {
         let (k4p, k4l, r4) = g1.rhs(dt * k3p, l + dt * k3l, damping);
         if r1.max(r2).max(r3).max(r4) >= ROTATED_REACH {
             // The tilt moved too far in one step for the short series: the general step.
-            return false;
+            return FastSlip::General;
         }
         let psi1 = psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p);
         let l1 = l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l);
         let v1 = (l1 - x1.momentum) * x1.inv_inertia - x1.j.forearm.rate;
         if v1 * dir <= 0.0 {
-            return false;
+            // ψ̇ reaches zero inside the step: the general step locates it, starting from
+            // this whole-step result instead of integrating the step again.
+            return FastSlip::Event {
+                psi: psi1,
+                rate: v1,
+            };
         }
         d.counters.plant_steps += 1;
         d.forearm_angle = psi1;
@@ -1202,7 +1243,7 @@ impl Model {
         d.friction_torque = -dir * x1.kinetic - self.friction.viscous * v1;
         d.fast.end = x1;
         d.fast.end_time = tb;
-        true
+        FastSlip::Taken
     }
 
     /// Advances one control period holding the forearm speed command `forearm_speed` (rad/s).
@@ -1326,7 +1367,7 @@ impl Model {
             .max(1.0) as usize;
         let h = (tb - ta) / n as f64;
         for i in 0..n {
-            self.plant_step(d, seg, ta + i as f64 * h, h);
+            self.plant_step(d, seg, ta + i as f64 * h, h, None);
         }
     }
 
