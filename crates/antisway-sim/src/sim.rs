@@ -964,7 +964,7 @@ impl Model {
                         let mut br = ((a, fa), (remaining, v1 * dir));
                         let mut found = None;
                         let mut x = if a == 0.0 {
-                            hermite_rate_root(psi1 - psi0, v0, v1, remaining).map(|g| g.0)
+                            hermite_rate_root(psi1 - psi0, v0, v1, remaining)
                         } else {
                             None
                         };
@@ -1527,9 +1527,9 @@ struct Core {
 }
 
 /// Where ψ̇ = 0 inside a step by the cubic Hermite interpolant of ψ through (0, 0, ψ̇0) and
-/// (h, Δψ, ψ̇1): the first root τ ∈ (0, h] of its derivative (a quadratic) and the slope
-/// dψ̇/dτ there. None if the quadratic has no root in the step (rounding).
-fn hermite_rate_root(dpsi: f64, v0: f64, v1: f64, h: f64) -> Option<(f64, f64)> {
+/// (h, Δψ, ψ̇1): the first root τ ∈ (0, h] of its derivative (a quadratic). None if the
+/// quadratic has no root in the step (rounding).
+fn hermite_rate_root(dpsi: f64, v0: f64, v1: f64, h: f64) -> Option<f64> {
     // ψ̇(s·h) = qa s² + qb s + qc
     let k = -dpsi / h;
     let (qa, qb, qc) = (
@@ -1553,7 +1553,7 @@ fn hermite_rate_root(dpsi: f64, v0: f64, v1: f64, h: f64) -> Option<(f64, f64)> 
             }
         })
     }?;
-    (root > 0.0 && root <= 1.0).then(|| (root * h, (2.0 * qa * root + qb) / h))
+    (root > 0.0 && root <= 1.0).then_some(root * h)
 }
 
 /// Narrows the bracket ((a, f(a) > 0), (b, f(b) ≤ 0)) with the trial (x, f(x)).
@@ -1938,6 +1938,24 @@ mod fast_path_tests {
                 assert_eq!(cf.plant_steps, cg.plant_steps, "{name}, pd {pd}");
             }
         }
+    }
+
+    #[test]
+    fn the_hermite_guess_is_exact_for_a_cubic_swing() {
+        // ψ(τ) = v0·τ + b·τ² + c·τ³ is its own Hermite interpolant: the guess is ψ̇'s root.
+        let h = 1e-3;
+        for &(v0, root2) in &[(0.02, 4e-4), (-0.5, 9.9e-4), (1e-6, 1e-5)] {
+            // ψ̇(τ) = v0 (1 − τ/r)(1 + τ/r2) with roots r and −r2 (outside the step).
+            let r = root2;
+            let r2 = 3e-3;
+            let rate = |t: f64| v0 * (1.0 - t / r) * (1.0 + t / r2);
+            let psi =
+                |t: f64| v0 * (t + t * t * (1.0 / r2 - 1.0 / r) / 2.0 - t * t * t / (3.0 * r * r2));
+            let guess = hermite_rate_root(psi(h), rate(0.0), rate(h), h).unwrap();
+            assert!((guess - r).abs() < 1e-15, "{guess} vs {r}");
+        }
+        // No sign change in the step: no root.
+        assert!(hermite_rate_root(1e-5, 0.01, 0.01, 1e-3).is_none());
     }
 
     #[test]
