@@ -1,8 +1,9 @@
 //! # antisway-plot
 //!
-//! Every figure of antisway, described once as plain data and rendered to both PNG and SVG
-//! with [plotters](https://docs.rs/plotters) (pure Rust, the DejaVu Sans font compiled in, no
-//! system font lookup). Callers build a [`Figure`] and call [`save`]; nothing else to learn.
+//! Every figure of antisway, described once as plain data, drawn as SVG with
+//! [plotters](https://docs.rs/plotters) and rasterised to PNG by [resvg](https://docs.rs/resvg)
+//! (pure Rust, the DejaVu Sans font compiled in, no system font lookup). Callers build a
+//! [`Figure`] and call [`save`]; nothing else to learn.
 //!
 //! Kinds: line charts with one or several panels stacked over a shared x axis ([`LineChart`],
 //! [`Stacked`]; series drawn as lines, steps, dashed lines or points — an empirical CDF is
@@ -41,7 +42,14 @@ pub enum PlotError {
     Data { title: String, message: String },
     #[error("drawing {path}: {message}")]
     Draw { path: PathBuf, message: String },
-    #[error("creating directory {path}: {source}")]
+    /// The OS's reason is the source (printed once by a `{:#}` chain).
+    #[error("creating directory {path}")]
+    CreateDir {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("writing {path}")]
     Io {
         path: PathBuf,
         #[source]
@@ -287,36 +295,31 @@ impl Figure {
 pub fn save(figure: &Figure, stem: impl AsRef<Path>) -> Result<[PathBuf; 2], PlotError> {
     let stem = stem.as_ref();
     if let Some(dir) = stem.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|source| PlotError::Io {
+        std::fs::create_dir_all(dir).map_err(|source| PlotError::CreateDir {
             path: dir.to_path_buf(),
             source,
         })?;
     }
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    save_png(figure, &png)?;
-    save_svg(figure, &svg)?;
+    // Drawn once: the PNG is the SVG rasterised.
+    let text = to_svg_string(figure)?;
+    write_file(&svg, text.as_bytes())?;
+    write_png(&text, &png)?;
     Ok([png, svg])
 }
 
-/// Writes one PNG.
+/// Writes one PNG: the figure's SVG rendered by resvg (text laid out with the same
+/// compiled-in DejaVu Sans; plotters' own bitmap text put gaps inside words, "tim e").
 pub fn save_png(figure: &Figure, path: &Path) -> Result<(), PlotError> {
-    register_fonts();
-    let root = BitMapBackend::new(path, figure.size()).into_drawing_area();
-    draw(figure, root).map_err(|message| PlotError::Draw {
-        path: path.to_path_buf(),
-        message,
-    })
+    let svg = to_svg_string(figure)?;
+    write_png(&svg, path)
 }
 
 /// Writes one SVG.
 pub fn save_svg(figure: &Figure, path: &Path) -> Result<(), PlotError> {
-    register_fonts();
-    let root = SVGBackend::new(path, figure.size()).into_drawing_area();
-    draw(figure, root).map_err(|message| PlotError::Draw {
-        path: path.to_path_buf(),
-        message,
-    })
+    let svg = to_svg_string(figure)?;
+    write_file(path, svg.as_bytes())
 }
 
 /// Renders to an SVG string (for tests and embedding).
@@ -331,6 +334,48 @@ pub fn to_svg_string(figure: &Figure) -> Result<String, PlotError> {
         })?;
     }
     Ok(out)
+}
+
+/// Rasterises an SVG (white background) and writes it as PNG.
+fn write_png(svg: &str, path: &Path) -> Result<(), PlotError> {
+    use resvg::{tiny_skia, usvg};
+    let draw_error = |message: String| PlotError::Draw {
+        path: path.to_path_buf(),
+        message,
+    };
+    let options = usvg::Options {
+        fontdb: png_fonts(),
+        ..Default::default()
+    };
+    let tree = usvg::Tree::from_str(svg, &options).map_err(|e| draw_error(e.to_string()))?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())
+        .ok_or_else(|| draw_error(format!("empty image {}×{}", size.width(), size.height())))?;
+    pixmap.fill(tiny_skia::Color::WHITE);
+    resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
+    let png = pixmap.encode_png().map_err(|e| draw_error(e.to_string()))?;
+    write_file(path, &png)
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
+    std::fs::write(path, bytes).map_err(|source| PlotError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The fonts resvg lays the PNG's text out with: the DejaVu Sans plotters measured it with.
+fn png_fonts() -> std::sync::Arc<resvg::usvg::fontdb::Database> {
+    static DB: std::sync::OnceLock<std::sync::Arc<resvg::usvg::fontdb::Database>> =
+        std::sync::OnceLock::new();
+    DB.get_or_init(|| {
+        let mut db = resvg::usvg::fontdb::Database::new();
+        db.load_font_data(dejavu::sans::regular().to_vec());
+        db.load_font_data(dejavu::sans::bold().to_vec());
+        db.set_sans_serif_family("DejaVu Sans");
+        std::sync::Arc::new(db)
+    })
+    .clone()
 }
 
 fn register_fonts() {
