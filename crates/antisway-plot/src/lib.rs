@@ -575,9 +575,11 @@ fn draw_lines<DB: DrawingBackend>(
         }
     }
     if labelled {
+        let (w, h) = chart.plotting_area().dim_in_pixel();
+        let corner = legend_corner(series, (x0, x1), (y0, y1), (w as f64, h as f64));
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(corner)
             .label_font(("sans-serif", 15))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK.mix(0.4))
@@ -585,6 +587,59 @@ fn draw_lines<DB: DrawingBackend>(
             .map_err(e2s)?;
     }
     Ok(())
+}
+
+/// The corner of the plot whose legend box would cover the fewest data points (and line
+/// midpoints): upper right unless another corner is emptier. `plot` is the plotting area's
+/// size in pixels; the box size is estimated from the labels (15 px font).
+fn legend_corner(
+    series: &[Series],
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    (plot_w, plot_h): (f64, f64),
+) -> SeriesLabelPosition {
+    let named: Vec<&Series> = series.iter().filter(|s| !s.name.is_empty()).collect();
+    let longest = named
+        .iter()
+        .map(|s| s.name.chars().count())
+        .max()
+        .unwrap_or(0) as f64;
+    // Fractions of the plot the box takes: about 8 px per character plus the line sample,
+    // 20 px per row; never more than half the width or 60 % of the height.
+    let bw = ((longest * 8.0 + 50.0) / plot_w.max(1.0)).min(0.5);
+    let bh = ((named.len() as f64 * 20.0 + 14.0) / plot_h.max(1.0)).min(0.6);
+    let (sx, sy) = (x1 - x0, y1 - y0);
+    if !(sx > 0.0 && sy > 0.0) {
+        return SeriesLabelPosition::UpperRight;
+    }
+    let corners = [
+        (
+            SeriesLabelPosition::UpperRight,
+            (1.0 - bw, 1.0),
+            (1.0 - bh, 1.0),
+        ),
+        (SeriesLabelPosition::UpperLeft, (0.0, bw), (1.0 - bh, 1.0)),
+        (SeriesLabelPosition::LowerRight, (1.0 - bw, 1.0), (0.0, bh)),
+        (SeriesLabelPosition::LowerLeft, (0.0, bw), (0.0, bh)),
+    ];
+    let mut counts = [0usize; 4];
+    for s in series {
+        let pts: Vec<(f64, f64)> = finite_points(s)
+            .map(|(x, y)| ((x - x0) / sx, (y - y0) / sy))
+            .collect();
+        let mids = pts
+            .windows(2)
+            .map(|w| (0.5 * (w[0].0 + w[1].0), 0.5 * (w[0].1 + w[1].1)));
+        for (u, v) in pts.iter().copied().chain(mids) {
+            for (k, (_, (ua, ub), (va, vb))) in corners.iter().enumerate() {
+                if u >= *ua && u <= *ub && v >= *va && v <= *vb {
+                    counts[k] += 1;
+                }
+            }
+        }
+    }
+    let best = (0..4).min_by_key(|&k| (counts[k], k)).unwrap_or(0);
+    corners[best].0.clone()
 }
 
 fn draw_surface<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, f: &Surface) -> DrawResult {
@@ -829,4 +884,45 @@ fn draw_histogram<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, f: &Histogr
         .draw()
         .map_err(e2s)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod legend_tests {
+    use super::*;
+
+    fn corner_for(points: Vec<(f64, f64)>) -> SeriesLabelPosition {
+        let s = vec![Series::line("a series", points)];
+        legend_corner(&s, (0.0, 10.0), (0.0, 10.0), (800.0, 400.0))
+    }
+
+    fn is(p: SeriesLabelPosition, q: SeriesLabelPosition) -> bool {
+        format!("{p:?}") == format!("{q:?}")
+    }
+
+    #[test]
+    fn the_legend_goes_to_the_emptiest_corner() {
+        // A rising line fills the lower-left and upper-right corners.
+        let rising: Vec<(f64, f64)> = (0..=100)
+            .map(|i| (i as f64 / 10.0, i as f64 / 10.0))
+            .collect();
+        let c = corner_for(rising);
+        assert!(
+            is(c.clone(), SeriesLabelPosition::UpperLeft)
+                || is(c.clone(), SeriesLabelPosition::LowerRight),
+            "{c:?}"
+        );
+        // A falling one: upper left and lower right are taken.
+        let falling: Vec<(f64, f64)> = (0..=100)
+            .map(|i| (i as f64 / 10.0, 10.0 - i as f64 / 10.0))
+            .collect();
+        let c = corner_for(falling);
+        assert!(
+            is(c.clone(), SeriesLabelPosition::UpperRight)
+                || is(c.clone(), SeriesLabelPosition::LowerLeft),
+            "{c:?}"
+        );
+        // Data in the middle only: the default, upper right.
+        let flat: Vec<(f64, f64)> = (0..=100).map(|i| (2.0 + i as f64 / 20.0, 5.0)).collect();
+        assert!(is(corner_for(flat), SeriesLabelPosition::UpperRight));
+    }
 }
