@@ -70,26 +70,7 @@ impl Trajectory {
         let mut coeffs = vec![];
         let mut y = initial;
         for (i, &(t0, t1, target)) in moves.iter().enumerate() {
-            if !(t0.is_finite() && t1.is_finite() && target.is_finite()) {
-                return Err(SimError::invalid(
-                    "plan",
-                    format!("move {i}: times and target must be finite"),
-                ));
-            }
-            let last = knots.last().copied().unwrap_or(f64::NEG_INFINITY);
-            if t1 <= t0 || t0 < last {
-                return Err(SimError::invalid(
-                    "plan",
-                    format!("move {i}: needs start < end and no overlap with the previous move (start {t0} s, end {t1} s)"),
-                ));
-            }
-            if knots.is_empty() {
-                knots.push(t0);
-            } else if t0 > last {
-                // hold between moves
-                coeffs.push([y, 0.0, 0.0, 0.0, 0.0, 0.0]);
-                knots.push(t0);
-            }
+            begin_move(i, (t0, t1, target), y, &mut knots, &mut coeffs)?;
             let d = target - y;
             let tt = t1 - t0;
             coeffs.push([
@@ -121,19 +102,7 @@ impl Trajectory {
         let mut coeffs = vec![];
         let mut y = initial;
         for (i, &(t0, t1, target)) in moves.iter().enumerate() {
-            if !(t0.is_finite() && t1.is_finite() && target.is_finite()) {
-                return Err(SimError::invalid(
-                    "plan",
-                    format!("move {i}: times and target must be finite"),
-                ));
-            }
-            let last = knots.last().copied().unwrap_or(f64::NEG_INFINITY);
-            if t1 <= t0 || t0 < last {
-                return Err(SimError::invalid(
-                    "plan",
-                    format!("move {i}: needs start < end and no overlap with the previous move (start {t0} s, end {t1} s)"),
-                ));
-            }
+            begin_move(i, (t0, t1, target), y, &mut knots, &mut coeffs)?;
             let tt = t1 - t0;
             if !(ramp > 0.0 && ramp <= 0.5 * tt) {
                 return Err(SimError::invalid(
@@ -143,12 +112,6 @@ impl Trajectory {
                         0.5 * tt
                     ),
                 ));
-            }
-            if knots.is_empty() {
-                knots.push(t0);
-            } else if t0 > last {
-                coeffs.push([y, 0.0, 0.0, 0.0, 0.0, 0.0]);
-                knots.push(t0);
             }
             let v = (target - y) / (tt - ramp);
             let (c3, c4) = (v / (ramp * ramp), -v / (2.0 * ramp * ramp * ramp));
@@ -310,6 +273,37 @@ impl Trajectory {
 
 /// Value, first and second derivative of Σ cₖ uᵏ (Horner).
 #[inline]
+/// Checks move `i` of a plan (finite, start < end, after the previous move) and opens it:
+/// the first knot, or a hold at `y` from the previous move's end to this one's start.
+fn begin_move(
+    i: usize,
+    (t0, t1, target): (f64, f64, f64),
+    y: f64,
+    knots: &mut Vec<f64>,
+    coeffs: &mut Vec<[f64; 6]>,
+) -> Result<(), SimError> {
+    if !(t0.is_finite() && t1.is_finite() && target.is_finite()) {
+        return Err(SimError::invalid(
+            "plan",
+            format!("move {i}: times and target must be finite"),
+        ));
+    }
+    let last = knots.last().copied().unwrap_or(f64::NEG_INFINITY);
+    if t1 <= t0 || t0 < last {
+        return Err(SimError::invalid(
+            "plan",
+            format!("move {i}: needs start < end and no overlap with the previous move (start {t0} s, end {t1} s)"),
+        ));
+    }
+    if knots.is_empty() {
+        knots.push(t0);
+    } else if t0 > last {
+        coeffs.push([y, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        knots.push(t0);
+    }
+    Ok(())
+}
+
 fn poly(c: &[f64; 6], u: f64) -> (f64, f64, f64) {
     let v = c[0] + u * (c[1] + u * (c[2] + u * (c[3] + u * (c[4] + u * c[5]))));
     let d1 = c[1] + u * (2.0 * c[2] + u * (3.0 * c[3] + u * (4.0 * c[4] + u * 5.0 * c[5])));
