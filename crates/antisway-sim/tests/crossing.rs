@@ -1,6 +1,8 @@
 //! The whole crossing of Fig. 2 (rear arm, then forearm): the switch, the second phase's
 //! physics and its checks.
 
+mod common;
+
 use antisway_control::config::{build_for_robot, ControllerKind};
 use antisway_control::{Command, Controller, ControllerConfig, Measurement};
 use antisway_model::Robot;
@@ -340,33 +342,6 @@ fn seeded_friction_and_turbulence_run_on_through_the_forearm_phase() {
     assert_eq!(r.summary.whole.counters.unresolved_events, 0);
 }
 
-/// Frictionless static balance by bisection on the model crate's gravity torque (the
-/// simulator's own torque code is not used).
-fn static_offset(r: &Robot, gripping: f64, moving: f64) -> f64 {
-    let tau = |phi: f64| {
-        r.gravity_torque(&antisway_model::Pose {
-            forearm_pitch: gripping,
-            rear_pitch: moving,
-            body_tilt: phi,
-        })
-    };
-    let (mut a, mut b) = (-0.5, 0.5);
-    assert!(tau(a) * tau(b) < 0.0);
-    for _ in 0..200 {
-        let m = 0.5 * (a + b);
-        if tau(m) * tau(a) > 0.0 {
-            a = m
-        } else {
-            b = m
-        }
-    }
-    r.body_offset(&antisway_model::Pose {
-        forearm_pitch: gripping,
-        rear_pitch: moving,
-        body_tilt: 0.5 * (a + b),
-    })
-}
-
 #[test]
 fn frictionless_slow_forearm_crossing_settles_on_the_static_solution_about_the_rear_wheel() {
     let mut s = full();
@@ -393,7 +368,7 @@ fn frictionless_slow_forearm_crossing_settles_on_the_static_solution_about_the_r
         .static_equilibrium(last.rear_pitch, last.forearm_pitch, 0.0, 0.0, 0.0)
         .unwrap()
         .body_offset;
-    let bisect = static_offset(&robot, last.rear_pitch, last.forearm_pitch);
+    let bisect = common::static_offset(&robot, last.rear_pitch, last.forearm_pitch);
     assert!((want - bisect).abs() < 1e-9, "{want} vs {bisect}");
     assert!(
         (last.body_offset - want).abs() < 1e-6,

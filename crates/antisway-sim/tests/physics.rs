@@ -1,7 +1,9 @@
 //! The must-show physics checks of the simulator.
 
+mod common;
+
 use antisway_control::{Command, Controller, Measurement};
-use antisway_model::{Pose, Robot};
+use antisway_model::Robot;
 use antisway_sim::scenario::WindSide;
 use antisway_sim::{run, Contact, Scenario, Trajectory};
 
@@ -39,32 +41,6 @@ fn paper_like() -> Scenario {
     s
 }
 
-/// Frictionless static balance by bisection on the model crate's gravity torque.
-fn static_offset(r: &Robot, forearm: f64, rear: f64) -> f64 {
-    let tau = |phi: f64| {
-        r.gravity_torque(&Pose {
-            forearm_pitch: forearm,
-            rear_pitch: rear,
-            body_tilt: phi,
-        })
-    };
-    let (mut a, mut b) = (-0.5, 0.5);
-    assert!(tau(a) * tau(b) < 0.0);
-    for _ in 0..200 {
-        let m = 0.5 * (a + b);
-        if tau(m) * tau(a) > 0.0 {
-            a = m
-        } else {
-            b = m
-        }
-    }
-    r.body_offset(&Pose {
-        forearm_pitch: forearm,
-        rear_pitch: rear,
-        body_tilt: 0.5 * (a + b),
-    })
-}
-
 #[test]
 fn frictionless_slow_crossing_settles_on_the_static_solution() {
     let mut s = Scenario::default();
@@ -83,7 +59,7 @@ fn frictionless_slow_crossing_settles_on_the_static_solution() {
         .static_equilibrium(0.0, last.rear_pitch, 0.0, 0.0, 0.0)
         .unwrap()
         .body_offset;
-    let bisect = static_offset(&Robot::paper(), 0.0, last.rear_pitch);
+    let bisect = common::static_offset(&Robot::paper(), 0.0, last.rear_pitch);
     assert!((want - bisect).abs() < 1e-9, "{want} vs {bisect}");
     assert!(
         (last.body_offset - want).abs() < 1e-6,
