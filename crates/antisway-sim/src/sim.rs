@@ -1090,8 +1090,20 @@ impl Model {
     /// schedule, the servo's exponentials from a table and each step's start inputs reused
     /// from the previous step's end; a step with a friction event in it is handed to the
     /// general [`Model::plant_step`], from the same state.
+    #[inline(always)]
     fn step_fast(&self, d: &mut Data, seg: &ServoSegment, t0: f64, t1: f64) {
-        let n = self.substeps;
+        // One plant step per period (the default) with the loop and its indices folded.
+        if self.substeps == 1 {
+            self.step_fast_with::<1>(d, seg, t0, t1)
+        } else {
+            self.step_fast_with::<0>(d, seg, t0, t1)
+        }
+    }
+
+    /// [`Model::step_fast`] with `N` plant steps per period (0: `self.substeps`).
+    #[inline(always)]
+    fn step_fast_with<const N: usize>(&self, d: &mut Data, seg: &ServoSegment, t0: f64, t1: f64) {
+        let n = if N == 0 { self.substeps } else { N };
         let h = d.fast.step;
         let eps = 1e-9 * h;
         // Moved out for the period (no reference count traffic), put back below.
