@@ -389,6 +389,12 @@ impl Anchor {
         *a
     }
 
+    /// The angle the anchor is set at (rad).
+    #[inline(always)]
+    pub fn origin(&self) -> f64 {
+        self.x0
+    }
+
     #[inline(always)]
     pub fn at(&self, x: f64) -> (f64, f64) {
         let d = x - self.x0;

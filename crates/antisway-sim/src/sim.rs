@@ -458,6 +458,8 @@ struct FastPath {
     schedule: Option<std::sync::Arc<Schedule>>,
     /// Off only in tests that compare the fast path with the general step.
     enabled: bool,
+    /// The last sin/cos of the body tilt taken from the tilt anchor (see [`TiltCache`]).
+    tilt: TiltCache,
     /// 1/T (1/s) and the gain T/(T_f + T) of the rate filter on δ's difference quotient.
     inv_period: f64,
     rate_gain: f64,
@@ -485,9 +487,51 @@ impl FastPath {
             end_time: f64::NAN,
             schedule: m.valid_schedule(),
             enabled: true,
+            tilt: TiltCache::EMPTY,
             inv_period: 1.0 / t,
             rate_gain: t / (m.sensor.rate_filter_time + t),
         }
+    }
+}
+
+/// sin and cos of the body tilt φ as the tilt anchor gave them, with the anchor's origin:
+/// the control instant's observation, the next plant step's start and a sticking step's
+/// end are often the same φ about the same anchor, and then the same bits (an anchor is
+/// only ever set from libm, so one origin means one anchor).
+#[derive(Clone, Copy, Debug)]
+struct TiltCache {
+    tilt: f64,
+    origin: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl TiltCache {
+    const EMPTY: TiltCache = TiltCache {
+        tilt: f64::NAN,
+        origin: f64::NAN,
+        sin: f64::NAN,
+        cos: f64::NAN,
+    };
+
+    /// sin φ, cos φ about `anchor`, from the cache if it holds them.
+    #[inline(always)]
+    fn get(&self, anchor: &Anchor, phi: f64) -> (f64, f64) {
+        if self.tilt == phi && self.origin == anchor.origin() {
+            (self.sin, self.cos)
+        } else {
+            anchor.at(phi)
+        }
+    }
+
+    #[inline(always)]
+    fn set(&mut self, anchor: &Anchor, phi: f64, (sin, cos): (f64, f64)) {
+        *self = TiltCache {
+            tilt: phi,
+            origin: anchor.origin(),
+            sin,
+            cos,
+        };
     }
 }
 
@@ -1069,6 +1113,16 @@ impl Model {
         }
     }
 
+    /// sin φ, cos φ of the body tilt from the tilt anchor (moved to φ if it is out of reach),
+    /// through the [`TiltCache`].
+    #[inline(always)]
+    fn tilt_sincos(&self, d: &mut Data, phi: f64) -> (f64, f64) {
+        let a = Anchor::near_or_new(&mut d.anchors[2], phi);
+        let sc = d.fast.tilt.get(&a, phi);
+        d.fast.tilt.set(&a, phi, sc);
+        sc
+    }
+
     /// Stage inputs from the forearm joint and the time-only inputs.
     #[inline(always)]
     fn stage_from(&self, d: &mut Data, forearm: JointState, x: &TimeInputs) -> StageInputs {
@@ -1170,7 +1224,7 @@ impl Model {
         let x1 = self.stage_from(d, f1, x);
         let psi = d.forearm_angle;
         let phi = psi + f1.angle;
-        let (s, c) = Anchor::near_or_new(&mut d.anchors[2], phi).at(phi);
+        let (s, c) = self.tilt_sincos(d, phi);
         let gravity = -self.robot.gravity * (c * x1.sx - s * x1.sy);
         let wind = (s * x1.bx + c * x1.by) * x1.wind;
         let need = self.coeffs.forearm_frame_momentum_rate(&x1.j, x1.inertia) - (gravity + wind);
@@ -1216,13 +1270,13 @@ impl Model {
         }
         let xm = self.stage_from(d, f[1], &x[1]);
         let x1 = self.stage_from(d, f[2], &x[2]);
-        let x0 = &d.fast.end;
         let dt = tb - ta;
         // The tilt at the step start, exactly (series about a libm anchor); within the step
         // it moves by Δ = (ψ − ψ0) + (θ1 − θ1(t0)), a few µrad to mrad.
-        let theta0 = x0.j.forearm.angle;
+        let theta0 = d.fast.end.j.forearm.angle;
         let phi0 = psi + theta0;
-        let (s0, c0) = Anchor::near_or_new(&mut d.anchors[2], phi0).at(phi0);
+        let (s0, c0) = self.tilt_sincos(d, phi0);
+        let x0 = &d.fast.end;
         let damping = self.friction.viscous + self.damping;
         let kinetic0 = self.friction.kinetic_torque * x[0].friction;
         let g0 = self.rotated(x0, x[0].wind, kinetic0, s0, c0, theta0, dir);
@@ -1429,12 +1483,13 @@ impl Model {
             }
         };
         let phi = d.forearm_angle + d.forearm_pitch;
-        let (s, c) = d.anchors[2].at(phi);
+        let (s, c) = d.fast.tilt.get(&d.anchors[2], phi);
         let (bx, by) = self.coeffs.box_shape_from(s1, c1);
         Core {
             body_offset: -(c * bx - s * by),
             line_to_box: self.coeffs.line_to_box(s1, c1),
             body_tilt: phi,
+            tilt_sincos: (s, c),
             rear,
         }
     }
@@ -1456,6 +1511,9 @@ impl Model {
     /// The measurement from the observation's core (see [`Model::measure`]).
     #[inline(always)]
     fn measure_core(&self, d: &mut Data, core: &Core) -> Measurement {
+        // The next plant step starts at this tilt.
+        let a = d.anchors[2];
+        d.fast.tilt.set(&a, core.body_tilt, core.tilt_sincos);
         let sn = &self.sensor;
         let ideal = sn.bias == 0.0
             && sn.noise_std == 0.0
@@ -1535,6 +1593,8 @@ struct Core {
     /// l8 (m).
     line_to_box: f64,
     body_tilt: f64,
+    /// sin φ, cos φ as the tilt anchor gives them.
+    tilt_sincos: (f64, f64),
     rear: JointState,
 }
 
