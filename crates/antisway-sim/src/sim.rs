@@ -460,6 +460,8 @@ struct FastPath {
     enabled: bool,
     /// The last sin/cos of the body tilt taken from the tilt anchor (see [`TiltCache`]).
     tilt: TiltCache,
+    /// No bias, noise, quantisation or latency: the sensor gives δ itself.
+    ideal_sensor: bool,
     /// 1/T (1/s) and the gain T/(T_f + T) of the rate filter on δ's difference quotient.
     inv_period: f64,
     rate_gain: f64,
@@ -488,6 +490,10 @@ impl FastPath {
             schedule: m.valid_schedule(),
             enabled: true,
             tilt: TiltCache::EMPTY,
+            ideal_sensor: m.sensor.bias == 0.0
+                && m.sensor.noise_std == 0.0
+                && m.sensor.quantisation == 0.0
+                && m.sensor.latency_periods == 0,
             inv_period: 1.0 / t,
             rate_gain: t / (m.sensor.rate_filter_time + t),
         }
@@ -1314,6 +1320,12 @@ impl Model {
 
     /// Advances one control period holding the forearm speed command `forearm_speed` (rad/s).
     pub fn step(&self, d: &mut Data, forearm_speed: f64) {
+        self.step_inline(d, forearm_speed)
+    }
+
+    /// [`Model::step`], inlined into the run loop.
+    #[inline(always)]
+    fn step_inline(&self, d: &mut Data, forearm_speed: f64) {
         let period = self.control_period;
         let t0 = self.start_time + d.periods_done as f64 * period;
         let t1 = self.start_time + (d.periods_done + 1) as f64 * period;
@@ -1515,10 +1527,7 @@ impl Model {
         let a = d.anchors[2];
         d.fast.tilt.set(&a, core.body_tilt, core.tilt_sincos);
         let sn = &self.sensor;
-        let ideal = sn.bias == 0.0
-            && sn.noise_std == 0.0
-            && sn.quantisation == 0.0
-            && sn.latency_periods == 0;
+        let ideal = d.fast.ideal_sensor;
         // δ = l8·sin β as the upper computer computes it (an ideal sensor gives δ itself).
         let offset = if ideal {
             core.body_offset
@@ -1863,7 +1872,7 @@ fn run_with(
             });
         }
         if k < model.periods {
-            model.step(&mut d, cmd.forearm_speed);
+            model.step_inline(&mut d, cmd.forearm_speed);
         }
     }
     let max_beta = max_sin_beta.min(1.0).asin();
