@@ -1227,10 +1227,12 @@ impl Model {
     /// A plant step ending at `tb` that sticks throughout, if it does (else nothing changes).
     #[inline(always)]
     fn stick_step_fast(&self, d: &mut Data, f1: JointState, x: &TimeInputs, tb: f64) -> bool {
-        let x1 = self.stage_from(d, f1, x);
         let psi = d.forearm_angle;
         let phi = psi + f1.angle;
         let (s, c) = self.tilt_sincos(d, phi);
+        // Written in place (see `slip_step_fast`).
+        d.fast.end = self.stage_from(d, f1, x);
+        let x1 = &d.fast.end;
         let gravity = -self.robot.gravity * (c * x1.sx - s * x1.sy);
         let wind = (s * x1.bx + c * x1.by) * x1.wind;
         let need = self.coeffs.forearm_frame_momentum_rate(&x1.j, x1.inertia) - (gravity + wind);
@@ -1242,7 +1244,6 @@ impl Model {
         d.momentum = x1.momentum + x1.inertia * f1.rate;
         d.friction_torque = need;
         d.slip_rate = 0.0;
-        d.fast.end = x1;
         d.fast.end_time = tb;
         true
     }
@@ -1274,20 +1275,23 @@ impl Model {
         if v0 * dir < -SLIP_RATE_EPS {
             return FastSlip::General;
         }
-        let xm = self.stage_from(d, f[1], &x[1]);
-        let x1 = self.stage_from(d, f[2], &x[2]);
         let dt = tb - ta;
         // The tilt at the step start, exactly (series about a libm anchor); within the step
         // it moves by Δ = (ψ − ψ0) + (θ1 − θ1(t0)), a few µrad to mrad.
         let theta0 = d.fast.end.j.forearm.angle;
         let phi0 = psi + theta0;
         let (s0, c0) = self.tilt_sincos(d, phi0);
-        let x0 = &d.fast.end;
         let damping = self.friction.viscous + self.damping;
         let kinetic0 = self.friction.kinetic_torque * x[0].friction;
-        let g0 = self.rotated(x0, x[0].wind, kinetic0, s0, c0, theta0, dir);
+        let g0 = self.rotated(&d.fast.end, x[0].wind, kinetic0, s0, c0, theta0, dir);
+        let xm = self.stage_from(d, f[1], &x[1]);
         let gm = self.rotated(&xm, xm.wind, xm.kinetic, s0, c0, theta0, dir);
-        let g1 = self.rotated(&x1, x1.wind, x1.kinetic, s0, c0, theta0, dir);
+        // The end inputs go straight where the next step looks for its start inputs (no
+        // copy through the stack): a step not taken here goes to the general step, which
+        // marks them stale.
+        d.fast.end = self.stage_from(d, f[2], &x[2]);
+        let x1 = &d.fast.end;
+        let g1 = self.rotated(x1, x1.wind, x1.kinetic, s0, c0, theta0, dir);
         // RK4 on (ψ − ψ0, L).
         let (k1p, k1l, r1) = g0.rhs(0.0, l, damping);
         let (k2p, k2l, r2) = gm.rhs(0.5 * dt * k1p, l + 0.5 * dt * k1l, damping);
@@ -1313,7 +1317,6 @@ impl Model {
         d.momentum = l1;
         d.slip_rate = v1;
         d.friction_torque = -dir * x1.kinetic - self.friction.viscous * v1;
-        d.fast.end = x1;
         d.fast.end_time = tb;
         FastSlip::Taken
     }
