@@ -1827,7 +1827,37 @@ pub fn run(model: &Model, controller: &mut dyn Controller, record: bool) -> RunR
     run_with(model, controller, trace)
 }
 
+/// The run loop, compiled twice on x86-64: for any CPU and, picked at run time, with AVX2.
+/// The whole period (fast plant step, observation, sensor) is inlined into the loop, and
+/// AVX's three-operand instructions save about a sixth of its instructions (most of them
+/// register copies; x86-64's SSE2 baseline has two-operand forms only). The results are the
+/// same bits either way: Rust never fuses a multiply and an add on its own, and AVX2 does
+/// not include FMA.
 fn run_with(
+    model: &Model,
+    controller: &mut dyn Controller,
+    trace: Option<Vec<Sample>>,
+) -> RunResult {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { run_with_avx2(model, controller, trace) };
+    }
+    run_loop(model, controller, trace)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn run_with_avx2(
+    model: &Model,
+    controller: &mut dyn Controller,
+    trace: Option<Vec<Sample>>,
+) -> RunResult {
+    run_loop(model, controller, trace)
+}
+
+#[inline(always)]
+fn run_loop(
     model: &Model,
     controller: &mut dyn Controller,
     mut trace: Option<Vec<Sample>>,
@@ -2022,6 +2052,51 @@ mod fast_path_tests {
                 assert_eq!(cf.plant_steps, cg.plant_steps, "{name}, pd {pd}");
             }
         }
+    }
+
+    /// The run loop as `run` picks it (compiled for AVX2 where the CPU has it) gives the
+    /// portable loop's bits, in every recorded signal and the summary: with a noisy, biased
+    /// sensor and a moving joint, so that events and the general step are exercised too.
+    #[test]
+    fn the_avx2_run_loop_gives_the_portable_loops_bits() {
+        let mut sc =
+            Scenario::from_toml_str(builtin::scenario_text("paper-prototype-fans").unwrap())
+                .unwrap();
+        sc.sensor.noise_std = 5e-4;
+        sc.sensor.bias = 3e-4;
+        sc.duration = 10.0;
+        let m = sc.build().unwrap();
+        #[cfg(target_arch = "x86_64")]
+        eprintln!("AVX2: {}", std::is_x86_feature_detected!("avx2"));
+        let picked = run(&m, &mut Pd, true);
+        let portable = run_loop(&m, &mut Pd, Some(Vec::new()));
+        let bits = |r: &RunResult| -> Vec<u64> {
+            let mut v = vec![];
+            for x in r.trace.as_ref().unwrap() {
+                v.extend(
+                    [
+                        x.time,
+                        x.body_offset,
+                        x.measured_offset,
+                        x.swing_angle,
+                        x.forearm_pitch,
+                        x.rear_pitch,
+                        x.forearm_speed_command,
+                        x.wind_force,
+                        x.friction_torque,
+                        x.contact as f64,
+                    ]
+                    .map(f64::to_bits),
+                );
+            }
+            v
+        };
+        assert!(picked.summary.counters.sticks > 10, "events exercised");
+        assert_eq!(bits(&picked), bits(&portable));
+        assert_eq!(
+            format!("{:?}", picked.summary),
+            format!("{:?}", portable.summary)
+        );
     }
 
     #[test]
