@@ -278,6 +278,38 @@ impl Schedule {
         })
     }
 
+    /// The three stages of plant step `i` (one bounds check per table, not one per stage).
+    #[inline(always)]
+    fn step_at(&self, i: usize) -> [TimeInputs; 3] {
+        let q = 2 * i;
+        let rear = &self.rear[q..q + 3];
+        let wind = if self.wind.is_empty() {
+            [0.0; 3]
+        } else {
+            self.wind[i]
+        };
+        let friction = if self.friction.is_empty() {
+            [1.0; 3]
+        } else {
+            let f = &self.friction[q..q + 3];
+            [f[0], f[1], f[2]]
+        };
+        core::array::from_fn(|s| {
+            let r = rear[s];
+            TimeInputs {
+                rear: JointState {
+                    angle: r[0],
+                    rate: r[1],
+                    accel: r[2],
+                },
+                sin5: r[3],
+                cos5: r[4],
+                wind: wind[s],
+                friction: friction[s],
+            }
+        })
+    }
+
     /// Stage `stage` (0 start, 1 middle, 2 end) of plant step `i`.
     #[inline(always)]
     fn at(&self, i: usize, stage: usize) -> TimeInputs {
@@ -1205,11 +1237,14 @@ impl Model {
                         seg.at_exp(0.5 * (ua + ub), d.fast.exps[2 * s + 1]),
                         seg.at_exp(ub, d.fast.exps[2 * s + 2]),
                     ];
-                    let x = [
-                        self.time_inputs(d, sch, i, 0, ta, span),
-                        self.time_inputs(d, sch, i, 1, tm, span),
-                        self.time_inputs(d, sch, i, 2, tb, span),
-                    ];
+                    let x = match sch {
+                        Some(sc) => sc.step_at(i),
+                        None => [
+                            self.time_inputs(d, sch, i, 0, ta, span),
+                            self.time_inputs(d, sch, i, 1, tm, span),
+                            self.time_inputs(d, sch, i, 2, tb, span),
+                        ],
+                    };
                     self.slip_step_fast(d, &f, &x, (ta, tb), dir as f64)
                 }
             };
