@@ -803,11 +803,10 @@ impl Model {
             - x.j.forearm.accel
     }
 
+    /// ψ̇ (rad/s) at momentum `l` with the stage inputs `x`.
     #[inline]
-    fn slip_rate(&self, j: &Joints, _psi: f64, momentum: f64) -> f64 {
-        // J and h do not depend on the tilt.
-        let terms = self.coeffs.terms(j, 0.0, 1.0);
-        (momentum - terms.arm_momentum) / terms.inertia - j.forearm.rate
+    fn slip_rate(x: &StageInputs, l: f64) -> f64 {
+        (l - x.momentum) / x.inertia - x.j.forearm.rate
     }
 
     /// L at ψ̇ = 0 (the forearm-frame momentum h + J·θ̇1).
@@ -815,6 +814,16 @@ impl Model {
     fn held_momentum(&self, j: &Joints) -> f64 {
         let terms = self.coeffs.terms(j, 0.0, 1.0);
         terms.arm_momentum + terms.inertia * j.forearm.rate
+    }
+
+    /// [`Model::needed_torque`] from the stage inputs `x` (the same terms as
+    /// [`Model::torques`]), with the tilt's sin/cos from `tilt`.
+    #[inline(always)]
+    fn needed_torque_of(&self, x: &StageInputs, psi: f64, tilt: &Anchor) -> f64 {
+        let (s, c) = tilt.at(psi + x.j.forearm.angle);
+        let gravity = -self.robot.gravity * (c * x.sx - s * x.sy);
+        let wind = (s * x.bx + c * x.by) * x.wind;
+        self.coeffs.forearm_frame_momentum_rate(&x.j, x.inertia) - (gravity + wind)
     }
 
     /// Advances the plant from t over dt with stick/slip events located inside the step.
@@ -836,7 +845,11 @@ impl Model {
         let eps = 1e-9 * dt;
         let span: Span = (t0 + eps, t_end - eps);
         d.counters.plant_steps += 1;
+        // The stage inputs at t when an event just computed them (at the zero of ψ̇, the
+        // last trial's end; at a breakaway, its joints): the next slip phase starts there.
+        let mut start: Option<StageInputs> = None;
         loop {
+            let known = start.take();
             let remaining = t_end - t;
             if remaining <= 1e-13 * dt.max(1e-300) {
                 break;
@@ -884,13 +897,18 @@ impl Model {
                     let (_, n_b) = g(tb);
                     let jb = self.joints_anchored(seg, tb, &mut hint, &mut d.anchors);
                     d.momentum = self.held_momentum(&jb);
+                    start = Some(self.stage_inputs(jb, tb, span));
                     d.contact = Contact::Slip(if n_b > 0.0 { -1 } else { 1 });
                     d.counters.breakaways += 1;
                     t = tb;
                 }
                 Contact::Slip(s) => {
-                    let j0 = self.joints_anchored(seg, t, &mut hint, &mut d.anchors);
-                    let v0 = self.slip_rate(&j0, d.forearm_angle, d.momentum);
+                    let x0 = known.unwrap_or_else(|| {
+                        let j0 = self.joints_anchored(seg, t, &mut hint, &mut d.anchors);
+                        self.stage_inputs(j0, t, span)
+                    });
+                    let j0 = x0.j;
+                    let v0 = Self::slip_rate(&x0, d.momentum);
                     let mut dir = s as f64;
                     // (ψ̇ set to zero at an event is zero only to rounding: ignore that.)
                     if v0 * dir < -SLIP_RATE_EPS {
@@ -901,7 +919,6 @@ impl Model {
                     }
                     let psi0 = d.forearm_angle;
                     let l0 = d.momentum;
-                    let x0 = self.stage_inputs(j0, t, span);
                     let tilt = Anchor::near_or_new(&mut d.anchors[2], psi0 + j0.forearm.angle);
                     let (psi1, l1, v1) = match whole.take() {
                         Some((p, v)) if t == t0 && s as f64 == dir && v * dir <= 0.0 => {
@@ -929,7 +946,7 @@ impl Model {
                     // ψ̇ reaches zero inside the step: locate it. Every trial integrates from
                     // the same start (its inputs computed once); the last trial's state is kept.
                     let mut hint2 = hint;
-                    let mut last = (f64::NAN, psi0);
+                    let mut last = (f64::NAN, psi0, x0);
                     // ψ̇·dir at t + τ and, with `slope`, its rate of change there.
                     let mut trial = |tau: f64, slope: bool| -> (f64, f64) {
                         if tau <= 0.0 {
@@ -937,7 +954,7 @@ impl Model {
                         }
                         let (p, l, v, x1) =
                             self.rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint2, span, &tilt);
-                        last = (tau, p);
+                        last = (tau, p, x1);
                         let dv = if slope {
                             self.slip_accel(&x1, p, l, dir, &tilt) * dir
                         } else {
@@ -985,19 +1002,23 @@ impl Model {
                         })
                     };
                     let ts = t + tau;
-                    let psi_s = if tau <= 0.0 {
-                        psi0
+                    // ψ and the stage inputs at ts (those of the trial that found it).
+                    let (psi_s, xs) = if tau <= 0.0 {
+                        (psi0, x0)
                     } else if last.0 == tau {
-                        last.1
+                        (last.1, last.2)
                     } else {
-                        self.rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint, span, &tilt)
-                            .0
+                        let (p, _, _, x) =
+                            self.rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint, span, &tilt);
+                        (p, x)
                     };
-                    let js = self.joints_anchored(seg, ts, &mut hint, &mut d.anchors);
                     d.forearm_angle = psi_s;
-                    d.momentum = self.held_momentum(&js);
+                    // Held: L = h + J·θ̇1, as `held_momentum` (its J and h are these).
+                    d.momentum = xs.momentum + xs.inertia * xs.j.forearm.rate;
                     d.slip_rate = 0.0;
-                    let need = self.needed_torque_near(&js, ts, psi_s, span, &mut d.anchors);
+                    let tilt_s = Anchor::near_or_new(&mut d.anchors[2], psi_s + xs.j.forearm.angle);
+                    let need = self.needed_torque_of(&xs, psi_s, &tilt_s);
+                    start = Some(xs);
                     if need.abs() <= self.static_limit(ts) {
                         d.contact = Contact::Stick;
                         d.counters.sticks += 1;
@@ -1169,11 +1190,8 @@ impl Model {
     fn stick_step_fast(&self, d: &mut Data, f1: JointState, x: &TimeInputs, tb: f64) -> bool {
         let x1 = self.stage_from(d, f1, x);
         let psi = d.forearm_angle;
-        let phi = psi + f1.angle;
-        let (s, c) = Anchor::near_or_new(&mut d.anchors[2], phi).at(phi);
-        let gravity = -self.robot.gravity * (c * x1.sx - s * x1.sy);
-        let wind = (s * x1.bx + c * x1.by) * x1.wind;
-        let need = self.coeffs.forearm_frame_momentum_rate(&x1.j, x1.inertia) - (gravity + wind);
+        let tilt = Anchor::near_or_new(&mut d.anchors[2], psi + f1.angle);
+        let need = self.needed_torque_of(&x1, psi, &tilt);
         if need.abs() > self.friction.static_torque * x.friction {
             return false;
         }
