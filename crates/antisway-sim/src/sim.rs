@@ -579,6 +579,8 @@ const EVENT_BUDGET: usize = 12;
 /// [`Rotated::rhs`]: sin Δ to Δ³ and cos Δ to Δ⁴ err by Δ⁵/120 < 9e-18 and Δ⁶/720 < 2e-21
 /// here. Steps that turn the body further take the general step.
 const ROTATED_REACH: f64 = 1e-3;
+/// ROTATED_REACH², compared with the Δ² each stage has anyway.
+const ROTATED_REACH_SQUARED: f64 = ROTATED_REACH * ROTATED_REACH;
 
 /// One stage of the fast slip step (see [`Model::rotated`]).
 #[derive(Clone, Copy, Debug)]
@@ -595,7 +597,7 @@ struct Rotated {
 }
 
 impl Rotated {
-    /// (ψ̇, L̇, |Δ|) at ψ = ψ0 + `dpsi` and momentum `l`; `damping` = viscous + swing damping.
+    /// (ψ̇, L̇, Δ²) at ψ = ψ0 + `dpsi` and momentum `l`; `damping` = viscous + swing damping.
     #[inline(always)]
     fn rhs(&self, dpsi: f64, l: f64, damping: f64) -> (f64, f64, f64) {
         let delta = dpsi + self.pitch_offset;
@@ -606,7 +608,7 @@ impl Rotated {
         let cd = 1.0 - d2 * (0.5 - d2 * C4);
         let psidot = (l - self.momentum) * self.inv_inertia - self.forearm_rate;
         let ldot = cd * self.cos_part + sd * self.sin_part - self.kinetic - damping * psidot;
-        (psidot, ldot, delta.abs())
+        (psidot, ldot, d2)
     }
 }
 
@@ -1353,7 +1355,12 @@ impl Model {
         let (k2p, k2l, r2) = gm.rhs(0.5 * dt * k1p, l + 0.5 * dt * k1l, damping);
         let (k3p, k3l, r3) = gm.rhs(0.5 * dt * k2p, l + 0.5 * dt * k2l, damping);
         let (k4p, k4l, r4) = g1.rhs(dt * k3p, l + dt * k3l, damping);
-        if r1.max(r2).max(r3).max(r4) >= ROTATED_REACH {
+        // (Comparisons, not f64::max: the NaN-aware max costs several instructions.)
+        if r1 >= ROTATED_REACH_SQUARED
+            || r2 >= ROTATED_REACH_SQUARED
+            || r3 >= ROTATED_REACH_SQUARED
+            || r4 >= ROTATED_REACH_SQUARED
+        {
             // The tilt moved too far in one step for the short series: the general step.
             return FastSlip::General;
         }
@@ -1800,6 +1807,24 @@ struct Stats {
     peak_t: f64,
 }
 
+/// `*m = max(*m, x)` for the run's trackers, by one comparison (f64::max's NaN handling
+/// costs several instructions per call; the trackers start from finite values, and a NaN
+/// `x` leaves them unchanged either way).
+#[inline(always)]
+fn raise(m: &mut f64, x: f64) {
+    if x > *m {
+        *m = x;
+    }
+}
+
+/// `*m = min(*m, x)`, see [`raise`].
+#[inline(always)]
+fn lower(m: &mut f64, x: f64) {
+    if x < *m {
+        *m = x;
+    }
+}
+
 impl Stats {
     #[inline]
     fn push(&mut self, t: f64, x: f64) {
@@ -1812,8 +1837,8 @@ impl Stats {
         let d = x - self.shift;
         self.sum += d;
         self.sum2 += d * d;
-        self.min = self.min.min(x);
-        self.max = self.max.max(x);
+        lower(&mut self.min, x);
+        raise(&mut self.max, x);
         if x.abs() > self.peak {
             self.peak = x.abs();
             self.peak_t = t;
@@ -1941,10 +1966,14 @@ fn run_loop(
             }
         }
         st.push(d.time, core.body_offset);
-        th1 = (th1.0.min(d.forearm_pitch), th1.1.max(d.forearm_pitch));
-        th5max = th5max.max(core.rear.angle);
-        peak_speed = f64::max(peak_speed, d.forearm_rate.abs());
-        max_sin_beta = max_sin_beta.max((core.body_offset / core.line_to_box).abs());
+        lower(&mut th1.0, d.forearm_pitch);
+        raise(&mut th1.1, d.forearm_pitch);
+        raise(&mut th5max, core.rear.angle);
+        raise(&mut peak_speed, d.forearm_rate.abs());
+        raise(
+            &mut max_sin_beta,
+            (core.body_offset / core.line_to_box).abs(),
+        );
         if let Some(tr) = trace.as_mut() {
             let o = model.observation(&d, &core);
             tr.push(Sample {
