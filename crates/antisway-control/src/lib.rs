@@ -81,17 +81,22 @@ impl Measurement {
     /// True when every number is finite and the sample period is positive.
     #[inline]
     pub fn is_valid(&self) -> bool {
-        let plan_ok = match self.rear_pitch {
-            Some((p, r)) => p.is_finite() && r.is_finite(),
-            None => true,
-        };
-        self.time.is_finite()
-            && self.dt.is_finite()
-            && self.dt > 0.0
-            && self.body_offset.is_finite()
-            && self.body_offset_rate.is_finite()
-            && self.forearm_pitch.is_finite()
-            && plan_ok
+        let (p, r) = self.rear_pitch.unwrap_or((0.0, 0.0));
+        // x·0 is ±0 for every finite x and NaN for ±∞ or NaN, so the sum is zero exactly
+        // when all are finite: one branch instead of one per number (this runs every
+        // control period).
+        let zero = [
+            self.time,
+            self.dt,
+            self.body_offset,
+            self.body_offset_rate,
+            self.forearm_pitch,
+            p,
+            r,
+        ]
+        .iter()
+        .fold(0.0, |sum, x| sum + x * 0.0);
+        zero == 0.0 && self.dt > 0.0
     }
 }
 
@@ -239,5 +244,70 @@ mod tests {
         m.rear_pitch = None;
         m.dt = 0.0;
         assert!(!m.is_valid());
+    }
+
+    /// Every field, each non-finite value, and finite extremes (whose sum would overflow)
+    /// against the field-by-field definition.
+    #[test]
+    fn measurement_validity_field_by_field() {
+        let base = Measurement {
+            time: 1.0,
+            dt: 1e-3,
+            body_offset: -0.01,
+            body_offset_rate: 0.02,
+            forearm_pitch: 0.1,
+            rear_pitch: Some((0.2, -0.3)),
+        };
+        let odd = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MAX,
+            -f64::MAX,
+            f64::MIN_POSITIVE,
+            -0.0,
+            1e300,
+        ];
+        let reference = |m: &Measurement| {
+            let plan_ok = m
+                .rear_pitch
+                .is_none_or(|(p, r)| p.is_finite() && r.is_finite());
+            [
+                m.time,
+                m.dt,
+                m.body_offset,
+                m.body_offset_rate,
+                m.forearm_pitch,
+            ]
+            .iter()
+            .all(|x| x.is_finite())
+                && m.dt > 0.0
+                && plan_ok
+        };
+        for field in 0..7 {
+            for &x in &odd {
+                let mut m = base;
+                match field {
+                    0 => m.time = x,
+                    1 => m.dt = x,
+                    2 => m.body_offset = x,
+                    3 => m.body_offset_rate = x,
+                    4 => m.forearm_pitch = x,
+                    5 => m.rear_pitch = Some((x, 0.0)),
+                    _ => m.rear_pitch = Some((0.0, x)),
+                }
+                assert_eq!(m.is_valid(), reference(&m), "field {field} = {x}");
+            }
+        }
+        // All at the largest finite value at once: valid (x·0 does not overflow).
+        let big = Measurement {
+            time: f64::MAX,
+            dt: f64::MAX,
+            body_offset: f64::MAX,
+            body_offset_rate: f64::MAX,
+            forearm_pitch: f64::MAX,
+            rear_pitch: Some((f64::MAX, f64::MAX)),
+        };
+        assert!(big.is_valid());
     }
 }
