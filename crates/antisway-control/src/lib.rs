@@ -81,22 +81,17 @@ impl Measurement {
     /// True when every number is finite and the sample period is positive.
     #[inline]
     pub fn is_valid(&self) -> bool {
-        let (p, r) = self.rear_pitch.unwrap_or((0.0, 0.0));
-        // x·0 is ±0 for every finite x and NaN for ±∞ or NaN, so the sum is zero exactly
-        // when all are finite: one branch instead of one per number (this runs every
-        // control period).
-        let zero = [
-            self.time,
-            self.dt,
-            self.body_offset,
-            self.body_offset_rate,
-            self.forearm_pitch,
-            p,
-            r,
-        ]
-        .iter()
-        .fold(0.0, |sum, x| sum + x * 0.0);
-        zero == 0.0 && self.dt > 0.0
+        let plan_ok = match self.rear_pitch {
+            Some((p, r)) => p.is_finite() && r.is_finite(),
+            None => true,
+        };
+        self.time.is_finite()
+            && self.dt.is_finite()
+            && self.dt > 0.0
+            && self.body_offset.is_finite()
+            && self.body_offset_rate.is_finite()
+            && self.forearm_pitch.is_finite()
+            && plan_ok
     }
 }
 
@@ -246,8 +241,9 @@ mod tests {
         assert!(!m.is_valid());
     }
 
-    /// Every field, each non-finite value, and finite extremes (whose sum would overflow)
-    /// against the field-by-field definition.
+    /// Every field, each non-finite value, and finite extremes, against the field-by-field
+    /// definition (kept for whoever makes `is_valid` cheaper: a branch-free version was
+    /// tried and made the controlled crossing slower, its result on the loop's critical path).
     #[test]
     fn measurement_validity_field_by_field() {
         let base = Measurement {
@@ -299,7 +295,7 @@ mod tests {
                 assert_eq!(m.is_valid(), reference(&m), "field {field} = {x}");
             }
         }
-        // All at the largest finite value at once: valid (x·0 does not overflow).
+        // All at the largest finite value at once: valid.
         let big = Measurement {
             time: f64::MAX,
             dt: f64::MAX,
