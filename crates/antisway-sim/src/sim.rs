@@ -2139,6 +2139,30 @@ mod fast_path_tests {
         }
     }
 
+    /// The tilt cache gives what the anchor gives: from the cache only for the same φ about
+    /// the same anchor, recomputed for another φ or after the anchor moved.
+    #[test]
+    fn the_tilt_cache_gives_the_anchors_bits() {
+        let mut anchor = Anchor::new(0.01);
+        let mut cache = TiltCache::EMPTY;
+        for phi in [0.011, 0.0123, 0.0123, 0.009, 0.0149, 0.0151, 0.0151, 0.02] {
+            let a = Anchor::near_or_new(&mut anchor, phi);
+            let got = cache.get(&a, phi);
+            let want = a.at(phi);
+            assert_eq!(
+                (got.0.to_bits(), got.1.to_bits()),
+                (want.0.to_bits(), want.1.to_bits()),
+                "φ = {phi}"
+            );
+            cache.set(&a, phi, got);
+        }
+        // A stale entry (same φ, another anchor) is not used.
+        let far = Anchor::new(0.0);
+        cache.set(&far, 0.004, (0.0, 1.0));
+        let near = Anchor::new(0.003);
+        assert_eq!(cache.get(&near, 0.004), near.at(0.004));
+    }
+
     /// The run loop as `run` picks it (compiled for AVX2 where the CPU has it) gives the
     /// portable loop's bits, in every recorded signal and the summary: with a noisy, biased
     /// sensor and a moving joint, so that events and the general step are exercised too.
