@@ -1060,8 +1060,9 @@ impl Model {
                         0.0
                     } else {
                         // Newton from the root of the step's cubic Hermite interpolant of ψ
-                        // (ψ, ψ̇ at both ends are known), with the exact slope; Illinois on the
-                        // bracket it has tightened if Newton leaves it or does not settle.
+                        // (ψ, ψ̇ at both ends are known), with the exact slope and a curvature
+                        // from the previous point; Illinois on the bracket it has tightened
+                        // if Newton leaves it or does not settle.
                         let mut br = ((a, fa), (remaining, v1 * dir));
                         let mut found = None;
                         let mut x = if a == 0.0 {
@@ -1069,6 +1070,7 @@ impl Model {
                         } else {
                             None
                         };
+                        let mut prev = (a, fa);
                         for _ in 0..4 {
                             let Some(xt) = x else { break };
                             let (fx, dfx) = trial(xt, true);
@@ -1077,7 +1079,8 @@ impl Model {
                                 found = Some(xt);
                                 break;
                             }
-                            let next = xt - fx / dfx;
+                            let next = xt + newton_step(fx, dfx, prev, xt);
+                            prev = (xt, fx);
                             x = (dfx < 0.0 && next > br.0 .0 && next < br.1 .0).then_some(next);
                         }
                         found.unwrap_or_else(|| {
@@ -1701,6 +1704,26 @@ fn hermite_rate_root(dpsi: f64, v0: f64, v1: f64, h: f64) -> Option<f64> {
         })
     }?;
     (root > 0.0 && root <= 1.0).then_some(root * h)
+}
+
+/// The step to the zero of f from x (f(x) = `fx`, f'(x) = `dfx`) on the parabola through
+/// them and the earlier point `prev` = (x', f(x')): Newton's step with its quadratic term.
+/// From the Hermite guess a plain Newton step leaves f''·δ²/2 ≈ 1e-13 to 1e-12 (above the
+/// tolerance, so a third trial); this leaves the error of the curvature estimate.
+fn newton_step(fx: f64, dfx: f64, prev: (f64, f64), x: f64) -> f64 {
+    let d = -fx / dfx;
+    let u = prev.0 - x;
+    if u == 0.0 {
+        return d;
+    }
+    // f(x + s) ≈ fx + dfx·s + c·s²; one fixed-point step on s = d − c·s²/dfx.
+    let c = (prev.1 - fx - dfx * u) / (u * u);
+    let corr = c * d * d / dfx;
+    if corr.abs() < 0.5 * d.abs() {
+        d - corr
+    } else {
+        d
+    }
 }
 
 /// Narrows the bracket ((a, f(a) > 0), (b, f(b) ≤ 0)) with the trial (x, f(x)).
