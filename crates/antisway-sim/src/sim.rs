@@ -849,30 +849,53 @@ impl Model {
         span: Span,
         tilt: &Anchor,
     ) -> (f64, f64, f64, StageInputs) {
+        let xm = self.stage_near(x0, seg, t + 0.5 * dt, hint, span);
+        let x1 = self.stage_near(x0, seg, t + dt, hint, span);
+        let (p1, l1, v1) = self.rk4_with(x0, &xm, &x1, dt, psi, l, dir, tilt);
+        (p1, l1, v1, x1)
+    }
+
+    /// The stage inputs at t with the joints' sin/cos from those of `x0` (the step start).
+    #[inline(always)]
+    fn stage_near(
+        &self,
+        x0: &StageInputs,
+        seg: &ServoSegment,
+        t: f64,
+        hint: &mut usize,
+        span: Span,
+    ) -> StageInputs {
         // Trigonometry of the stages from the step start (see dynamics::Anchor).
         let j0 = &x0.j;
         let a1 = Anchor::known(j0.forearm.angle, j0.sin1, j0.cos1);
         let a5 = Anchor::known(j0.rear.angle, j0.sin5, j0.cos5);
-        let tm = t + 0.5 * dt;
-        let t1 = t + dt;
-        let xm = self.stage_inputs(
-            Joints::near(seg.at(tm), self.rear_plan.eval(tm, hint), &a1, &a5),
-            tm,
-            span,
-        );
-        let x1 = self.stage_inputs(
-            Joints::near(seg.at(t1), self.rear_plan.eval(t1, hint), &a1, &a5),
-            t1,
-            span,
-        );
+        let j = Joints::near(seg.at(t), self.rear_plan.eval(t, hint), &a1, &a5);
+        self.stage_inputs(j, t, span)
+    }
+
+    /// One RK4 step over dt with the stage inputs at its start, middle and end:
+    /// (ψ, L, ψ̇) at the end.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn rk4_with(
+        &self,
+        x0: &StageInputs,
+        xm: &StageInputs,
+        x1: &StageInputs,
+        dt: f64,
+        psi: f64,
+        l: f64,
+        dir: f64,
+        tilt: &Anchor,
+    ) -> (f64, f64, f64) {
         let (k1p, k1l) = self.stage_rhs(x0, psi, l, dir, tilt);
-        let (k2p, k2l) = self.stage_rhs(&xm, psi + 0.5 * dt * k1p, l + 0.5 * dt * k1l, dir, tilt);
-        let (k3p, k3l) = self.stage_rhs(&xm, psi + 0.5 * dt * k2p, l + 0.5 * dt * k2l, dir, tilt);
-        let (k4p, k4l) = self.stage_rhs(&x1, psi + dt * k3p, l + dt * k3l, dir, tilt);
+        let (k2p, k2l) = self.stage_rhs(xm, psi + 0.5 * dt * k1p, l + 0.5 * dt * k1l, dir, tilt);
+        let (k3p, k3l) = self.stage_rhs(xm, psi + 0.5 * dt * k2p, l + 0.5 * dt * k2l, dir, tilt);
+        let (k4p, k4l) = self.stage_rhs(x1, psi + dt * k3p, l + dt * k3l, dir, tilt);
         let p1 = psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p);
         let l1 = l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l);
         let v1 = (l1 - x1.momentum) * x1.inv_inertia - x1.j.forearm.rate;
-        (p1, l1, v1, x1)
+        (p1, l1, v1)
     }
 
     /// dψ̇/dt (rad/s²) while slipping in direction `dir` at (ψ, L) with the stage inputs `x`:
@@ -932,6 +955,8 @@ impl Model {
         // The stage inputs at t when an event just computed them (at the zero of ψ̇, the
         // last trial's end; at a breakaway, its joints): the next slip phase starts there.
         let mut start: Option<StageInputs> = None;
+        // The fast path found the event: its end inputs at t_end are in `d.fast.end`.
+        let end_known = whole.is_some();
         loop {
             let known = start.take();
             let remaining = t_end - t;
@@ -1007,6 +1032,11 @@ impl Model {
                     let (psi1, l1, v1) = match whole.take() {
                         Some((p, v)) if t == t0 && s as f64 == dir && v * dir <= 0.0 => {
                             (p, f64::NAN, v)
+                        }
+                        _ if end_known => {
+                            let xm =
+                                self.stage_near(&x0, seg, t + 0.5 * remaining, &mut hint, span);
+                            self.rk4_with(&x0, &xm, &d.fast.end, remaining, psi0, l0, dir, &tilt)
                         }
                         _ => {
                             let (p, l, v, _) = self.rk4_over(
