@@ -1061,7 +1061,9 @@ impl Model {
                     // the same start (its inputs computed once); the last trial's state is kept.
                     let mut hint2 = hint;
                     let mut last = (f64::NAN, psi0, x0);
-                    // ψ̇·dir at t + τ and, with `slope`, its rate of change there.
+                    let tol = 0.1 * SLIP_RATE_EPS;
+                    // ψ̇·dir at t + τ and, with `slope`, its rate of change there (not needed,
+                    // so not computed, where ψ̇ is zero to the tolerance: the search ends there).
                     let mut trial = |tau: f64, slope: bool| -> (f64, f64) {
                         if tau <= 0.0 {
                             return (v0 * dir, f64::NAN);
@@ -1069,7 +1071,7 @@ impl Model {
                         let (p, l, v, x1) =
                             self.rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint2, span, &tilt);
                         last = (tau, p, x1);
-                        let dv = if slope {
+                        let dv = if slope && (v * dir).abs() > tol {
                             self.slip_accel(&x1, p, l, dir, &tilt) * dir
                         } else {
                             f64::NAN
@@ -1085,7 +1087,6 @@ impl Model {
                             fa = fm;
                         }
                     }
-                    let tol = 0.1 * SLIP_RATE_EPS;
                     let tau = if fa <= 0.0 {
                         0.0
                     } else {
