@@ -849,30 +849,53 @@ impl Model {
         span: Span,
         tilt: &Anchor,
     ) -> (f64, f64, f64, StageInputs) {
+        let xm = self.stage_near(x0, seg, t + 0.5 * dt, hint, span);
+        let x1 = self.stage_near(x0, seg, t + dt, hint, span);
+        let (p1, l1, v1) = self.rk4_with(x0, &xm, &x1, dt, psi, l, dir, tilt);
+        (p1, l1, v1, x1)
+    }
+
+    /// The stage inputs at t with the joints' sin/cos from those of `x0` (the step start).
+    #[inline(always)]
+    fn stage_near(
+        &self,
+        x0: &StageInputs,
+        seg: &ServoSegment,
+        t: f64,
+        hint: &mut usize,
+        span: Span,
+    ) -> StageInputs {
         // Trigonometry of the stages from the step start (see dynamics::Anchor).
         let j0 = &x0.j;
         let a1 = Anchor::known(j0.forearm.angle, j0.sin1, j0.cos1);
         let a5 = Anchor::known(j0.rear.angle, j0.sin5, j0.cos5);
-        let tm = t + 0.5 * dt;
-        let t1 = t + dt;
-        let xm = self.stage_inputs(
-            Joints::near(seg.at(tm), self.rear_plan.eval(tm, hint), &a1, &a5),
-            tm,
-            span,
-        );
-        let x1 = self.stage_inputs(
-            Joints::near(seg.at(t1), self.rear_plan.eval(t1, hint), &a1, &a5),
-            t1,
-            span,
-        );
+        let j = Joints::near(seg.at(t), self.rear_plan.eval(t, hint), &a1, &a5);
+        self.stage_inputs(j, t, span)
+    }
+
+    /// One RK4 step over dt with the stage inputs at its start, middle and end:
+    /// (ψ, L, ψ̇) at the end.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn rk4_with(
+        &self,
+        x0: &StageInputs,
+        xm: &StageInputs,
+        x1: &StageInputs,
+        dt: f64,
+        psi: f64,
+        l: f64,
+        dir: f64,
+        tilt: &Anchor,
+    ) -> (f64, f64, f64) {
         let (k1p, k1l) = self.stage_rhs(x0, psi, l, dir, tilt);
-        let (k2p, k2l) = self.stage_rhs(&xm, psi + 0.5 * dt * k1p, l + 0.5 * dt * k1l, dir, tilt);
-        let (k3p, k3l) = self.stage_rhs(&xm, psi + 0.5 * dt * k2p, l + 0.5 * dt * k2l, dir, tilt);
-        let (k4p, k4l) = self.stage_rhs(&x1, psi + dt * k3p, l + dt * k3l, dir, tilt);
+        let (k2p, k2l) = self.stage_rhs(xm, psi + 0.5 * dt * k1p, l + 0.5 * dt * k1l, dir, tilt);
+        let (k3p, k3l) = self.stage_rhs(xm, psi + 0.5 * dt * k2p, l + 0.5 * dt * k2l, dir, tilt);
+        let (k4p, k4l) = self.stage_rhs(x1, psi + dt * k3p, l + dt * k3l, dir, tilt);
         let p1 = psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p);
         let l1 = l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l);
         let v1 = (l1 - x1.momentum) * x1.inv_inertia - x1.j.forearm.rate;
-        (p1, l1, v1, x1)
+        (p1, l1, v1)
     }
 
     /// dψ̇/dt (rad/s²) while slipping in direction `dir` at (ψ, L) with the stage inputs `x`:
@@ -932,6 +955,8 @@ impl Model {
         // The stage inputs at t when an event just computed them (at the zero of ψ̇, the
         // last trial's end; at a breakaway, its joints): the next slip phase starts there.
         let mut start: Option<StageInputs> = None;
+        // The fast path found the event: its end inputs at t_end are in `d.fast.end`.
+        let end_known = whole.is_some();
         loop {
             let known = start.take();
             let remaining = t_end - t;
@@ -1008,6 +1033,11 @@ impl Model {
                         Some((p, v)) if t == t0 && s as f64 == dir && v * dir <= 0.0 => {
                             (p, f64::NAN, v)
                         }
+                        _ if end_known => {
+                            let xm =
+                                self.stage_near(&x0, seg, t + 0.5 * remaining, &mut hint, span);
+                            self.rk4_with(&x0, &xm, &d.fast.end, remaining, psi0, l0, dir, &tilt)
+                        }
                         _ => {
                             let (p, l, v, _) = self.rk4_over(
                                 &x0, seg, t, remaining, psi0, l0, dir, &mut hint, span, &tilt,
@@ -1031,7 +1061,9 @@ impl Model {
                     // the same start (its inputs computed once); the last trial's state is kept.
                     let mut hint2 = hint;
                     let mut last = (f64::NAN, psi0, x0);
-                    // ψ̇·dir at t + τ and, with `slope`, its rate of change there.
+                    let tol = 0.1 * SLIP_RATE_EPS;
+                    // ψ̇·dir at t + τ and, with `slope`, its rate of change there (not needed,
+                    // so not computed, where ψ̇ is zero to the tolerance: the search ends there).
                     let mut trial = |tau: f64, slope: bool| -> (f64, f64) {
                         if tau <= 0.0 {
                             return (v0 * dir, f64::NAN);
@@ -1039,7 +1071,7 @@ impl Model {
                         let (p, l, v, x1) =
                             self.rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint2, span, &tilt);
                         last = (tau, p, x1);
-                        let dv = if slope {
+                        let dv = if slope && (v * dir).abs() > tol {
                             self.slip_accel(&x1, p, l, dir, &tilt) * dir
                         } else {
                             f64::NAN
@@ -1055,13 +1087,13 @@ impl Model {
                             fa = fm;
                         }
                     }
-                    let tol = 0.1 * SLIP_RATE_EPS;
                     let tau = if fa <= 0.0 {
                         0.0
                     } else {
                         // Newton from the root of the step's cubic Hermite interpolant of ψ
-                        // (ψ, ψ̇ at both ends are known), with the exact slope; Illinois on the
-                        // bracket it has tightened if Newton leaves it or does not settle.
+                        // (ψ, ψ̇ at both ends are known), with the exact slope and a curvature
+                        // from the previous point; Illinois on the bracket it has tightened
+                        // if Newton leaves it or does not settle.
                         let mut br = ((a, fa), (remaining, v1 * dir));
                         let mut found = None;
                         let mut x = if a == 0.0 {
@@ -1069,6 +1101,7 @@ impl Model {
                         } else {
                             None
                         };
+                        let mut prev = (a, fa);
                         for _ in 0..4 {
                             let Some(xt) = x else { break };
                             let (fx, dfx) = trial(xt, true);
@@ -1077,7 +1110,8 @@ impl Model {
                                 found = Some(xt);
                                 break;
                             }
-                            let next = xt - fx / dfx;
+                            let next = xt + newton_step(fx, dfx, prev, xt);
+                            prev = (xt, fx);
                             x = (dfx < 0.0 && next > br.0 .0 && next < br.1 .0).then_some(next);
                         }
                         found.unwrap_or_else(|| {
@@ -1701,6 +1735,26 @@ fn hermite_rate_root(dpsi: f64, v0: f64, v1: f64, h: f64) -> Option<f64> {
         })
     }?;
     (root > 0.0 && root <= 1.0).then_some(root * h)
+}
+
+/// The step to the zero of f from x (f(x) = `fx`, f'(x) = `dfx`) on the parabola through
+/// them and the earlier point `prev` = (x', f(x')): Newton's step with its quadratic term.
+/// From the Hermite guess a plain Newton step leaves f''·δ²/2 ≈ 1e-13 to 1e-12 (above the
+/// tolerance, so a third trial); this leaves the error of the curvature estimate.
+fn newton_step(fx: f64, dfx: f64, prev: (f64, f64), x: f64) -> f64 {
+    let d = -fx / dfx;
+    let u = prev.0 - x;
+    if u == 0.0 {
+        return d;
+    }
+    // f(x + s) ≈ fx + dfx·s + c·s²; one fixed-point step on s = d − c·s²/dfx.
+    let c = (prev.1 - fx - dfx * u) / (u * u);
+    let corr = c * d * d / dfx;
+    if corr.abs() < 0.5 * d.abs() {
+        d - corr
+    } else {
+        d
+    }
 }
 
 /// Narrows the bracket ((a, f(a) > 0), (b, f(b) ≤ 0)) with the trial (x, f(x)).
