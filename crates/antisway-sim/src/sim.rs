@@ -2262,6 +2262,27 @@ mod fast_path_tests {
         );
     }
 
+    /// On a parabola the quadratic Newton step lands far closer to the root than Newton's:
+    /// Newton's error is the curvature term q·d², this one's about 2q·d times that.
+    #[test]
+    fn the_quadratic_newton_step_beats_newtons_on_a_parabola() {
+        // f(x) = −(x − r)(1 − q·(x − r)): a root at r, falling through it as ψ̇·dir does.
+        let (r, q) = (3e-4, 400.0);
+        let f = |x: f64| -(x - r) * (1.0 - q * (x - r));
+        let df = |x: f64| -(1.0 - 2.0 * q * (x - r));
+        let (x, prev) = (r - 2e-6, r - 5e-5);
+        let step = newton_step(f(x), df(x), (prev, f(prev)), x);
+        let plain = -f(x) / df(x);
+        let (e_quad, e_plain) = ((x + step - r).abs(), (x + plain - r).abs());
+        assert!(e_plain > 1e-9, "the example is curved enough: {e_plain:e}");
+        assert!(
+            e_quad < 1e-2 * e_plain,
+            "quadratic {e_quad:e} vs Newton {e_plain:e}"
+        );
+        // Without an earlier point it is Newton's step.
+        assert_eq!(newton_step(f(x), df(x), (x, f(x)), x), plain);
+    }
+
     #[test]
     fn the_hermite_guess_is_exact_for_a_cubic_swing() {
         // ψ(τ) = v0·τ + b·τ² + c·τ³ is its own Hermite interpolant: the guess is ψ̇'s root.
