@@ -294,27 +294,32 @@ impl Schedule {
             let f = &self.friction[q..q + 3];
             [f[0], f[1], f[2]]
         };
-        core::array::from_fn(|s| {
-            let r = rear[s];
-            TimeInputs {
-                rear: JointState {
-                    angle: r[0],
-                    rate: r[1],
-                    accel: r[2],
-                },
-                sin5: r[3],
-                cos5: r[4],
-                wind: wind[s],
-                friction: friction[s],
-            }
-        })
+        core::array::from_fn(|s| TimeInputs::from_row(rear[s], wind[s], friction[s]))
     }
 
     /// Stage `stage` (0 start, 1 middle, 2 end) of plant step `i`.
     #[inline(always)]
     fn at(&self, i: usize, stage: usize) -> TimeInputs {
         let q = 2 * i + stage;
-        let r = self.rear[q];
+        let wind = if self.wind.is_empty() {
+            0.0
+        } else {
+            self.wind[i][stage]
+        };
+        let friction = if self.friction.is_empty() {
+            1.0
+        } else {
+            self.friction[q]
+        };
+        TimeInputs::from_row(self.rear[q], wind, friction)
+    }
+}
+
+impl TimeInputs {
+    /// From a row of the rear-arm table (θ5, θ̇5, θ̈5, sin θ5, cos θ5), the wind force and
+    /// the friction level.
+    #[inline(always)]
+    fn from_row(r: [f64; 5], wind: f64, friction: f64) -> Self {
         TimeInputs {
             rear: JointState {
                 angle: r[0],
@@ -323,16 +328,8 @@ impl Schedule {
             },
             sin5: r[3],
             cos5: r[4],
-            wind: if self.wind.is_empty() {
-                0.0
-            } else {
-                self.wind[i][stage]
-            },
-            friction: if self.friction.is_empty() {
-                1.0
-            } else {
-                self.friction[q]
-            },
+            wind,
+            friction,
         }
     }
 }
