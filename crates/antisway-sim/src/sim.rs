@@ -549,14 +549,16 @@ impl TiltCache {
         cos: f64::NAN,
     };
 
+    /// sin φ, cos φ about `anchor` if the cache holds them.
+    #[inline(always)]
+    fn holds(&self, anchor: &Anchor, phi: f64) -> Option<(f64, f64)> {
+        (self.tilt == phi && self.origin == anchor.origin()).then_some((self.sin, self.cos))
+    }
+
     /// sin φ, cos φ about `anchor`, from the cache if it holds them.
     #[inline(always)]
     fn get(&self, anchor: &Anchor, phi: f64) -> (f64, f64) {
-        if self.tilt == phi && self.origin == anchor.origin() {
-            (self.sin, self.cos)
-        } else {
-            anchor.at(phi)
-        }
+        self.holds(anchor, phi).unwrap_or_else(|| anchor.at(phi))
     }
 
     #[inline(always)]
@@ -1210,7 +1212,10 @@ impl Model {
     #[inline(always)]
     fn tilt_sincos(&self, d: &mut Data, phi: f64) -> (f64, f64) {
         let a = Anchor::near_or_new(&mut d.anchors[2], phi);
-        let sc = d.fast.tilt.get(&a, phi);
+        if let Some(sc) = d.fast.tilt.holds(&a, phi) {
+            return sc;
+        }
+        let sc = a.at(phi);
         d.fast.tilt.set(&a, phi, sc);
         sc
     }
@@ -1237,24 +1242,35 @@ impl Model {
     /// from the previous step's end; a step with a friction event in it is handed to the
     /// general [`Model::plant_step`], from the same state.
     #[inline(always)]
-    fn step_fast(&self, d: &mut Data, seg: &ServoSegment, t0: f64, t1: f64) {
+    fn step_fast(
+        &self,
+        d: &mut Data,
+        sch: Option<&Schedule>,
+        seg: &ServoSegment,
+        t0: f64,
+        t1: f64,
+    ) {
         // One plant step per period (the default) with the loop and its indices folded.
         if self.substeps == 1 {
-            self.step_fast_with::<1>(d, seg, t0, t1)
+            self.step_fast_with::<1>(d, sch, seg, t0, t1)
         } else {
-            self.step_fast_with::<0>(d, seg, t0, t1)
+            self.step_fast_with::<0>(d, sch, seg, t0, t1)
         }
     }
 
     /// [`Model::step_fast`] with `N` plant steps per period (0: `self.substeps`).
     #[inline(always)]
-    fn step_fast_with<const N: usize>(&self, d: &mut Data, seg: &ServoSegment, t0: f64, t1: f64) {
+    fn step_fast_with<const N: usize>(
+        &self,
+        d: &mut Data,
+        sch: Option<&Schedule>,
+        seg: &ServoSegment,
+        t0: f64,
+        t1: f64,
+    ) {
         let n = if N == 0 { self.substeps } else { N };
         let h = d.fast.step;
         let eps = 1e-9 * h;
-        // Moved out for the period (no reference count traffic), put back below.
-        let owned = d.fast.schedule.take();
-        let sch = owned.as_deref();
         let first = d.periods_done * n;
         for s in 0..n {
             let i = first + s;
@@ -1310,7 +1326,6 @@ impl Model {
                 }
             }
         }
-        d.fast.schedule = owned;
     }
 
     /// A plant step ending at `tb` that sticks throughout, if it does (else nothing changes).
@@ -1417,12 +1432,16 @@ impl Model {
 
     /// Advances one control period holding the forearm speed command `forearm_speed` (rad/s).
     pub fn step(&self, d: &mut Data, forearm_speed: f64) {
-        self.step_inline(d, forearm_speed)
+        // Moved out for the period (no reference count traffic), put back below.
+        let schedule = d.fast.schedule.take();
+        self.step_inline(d, schedule.as_deref(), forearm_speed);
+        d.fast.schedule = schedule;
     }
 
-    /// [`Model::step`], inlined into the run loop.
+    /// [`Model::step`], inlined into the run loop; `sch`: the schedule, moved out of `d`
+    /// for the whole run.
     #[inline(always)]
-    fn step_inline(&self, d: &mut Data, forearm_speed: f64) {
+    fn step_inline(&self, d: &mut Data, sch: Option<&Schedule>, forearm_speed: f64) {
         let period = self.control_period;
         let t0 = self.start_time + d.periods_done as f64 * period;
         let t1 = self.start_time + (d.periods_done + 1) as f64 * period;
@@ -1466,7 +1485,7 @@ impl Model {
                 .iter()
                 .any(|&x| x > t0 + 1e-12 && x < t1 - 1e-12)
         {
-            self.step_fast(d, &seg, t0, t1);
+            self.step_fast(d, sch, &seg, t0, t1);
             d.forearm_pitch = end.angle;
             d.forearm_rate = end.rate;
             d.periods_done += 1;
@@ -1995,6 +2014,8 @@ fn run_loop(
     mut trace: Option<Vec<Sample>>,
 ) -> RunResult {
     let mut d = model.make_data();
+    // The schedule out of `d` for the run (read in place each period), put back below.
+    let schedule = d.fast.schedule.take();
     controller.reset();
     let mut st = Stats::default();
     let mut th1 = (f64::INFINITY, f64::NEG_INFINITY);
@@ -2041,9 +2062,10 @@ fn run_loop(
             });
         }
         if k < model.periods {
-            model.step_inline(&mut d, cmd.forearm_speed);
+            model.step_inline(&mut d, schedule.as_deref(), cmd.forearm_speed);
         }
     }
+    d.fast.schedule = schedule;
     let max_beta = max_sin_beta.min(1.0).asin();
     let o = model.observe(&d);
     let deg = 180.0 / core::f64::consts::PI;
