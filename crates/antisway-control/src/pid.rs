@@ -145,8 +145,10 @@ impl PidCore {
         let error = (s.target_offset - m.body_offset) * s.offset_scale;
         let raw_rate = match s.rate_source {
             RateSource::Measured => -m.body_offset_rate * s.offset_scale,
+            // scale/dt first: it does not wait for δ, so the sample's path from δ to ω
+            // has a multiplication where a division was.
             RateSource::Difference if self.started => {
-                -(m.body_offset - self.prev_offset) / m.dt * s.offset_scale
+                -(m.body_offset - self.prev_offset) * (s.offset_scale / m.dt)
             }
             RateSource::Difference => 0.0,
         };

@@ -141,22 +141,25 @@ impl SwingCoefficients {
     #[inline(always)]
     fn diff(j: &Joints) -> (f64, f64) {
         (
-            j.cos1 * j.cos5 + j.sin1 * j.sin5,
-            j.sin1 * j.cos5 - j.cos1 * j.sin5,
+            j.cos1.mul_add(j.cos5, j.sin1 * j.sin5),
+            j.sin1.mul_add(j.cos5, -(j.cos1 * j.sin5)),
         )
     }
 
     /// J, h and the first moments Σ m s (shape frame) together, each computed once: the
-    /// state-independent part of one integration stage.
+    /// state-independent part of one integration stage. h, the arms' momentum s × ṡ summed,
+    /// is −[Saa + Sab c15 + Sac c1] θ̇1 − [Sbb + Sab c15 + Sbc c5] θ̇5.
     #[inline(always)]
     pub fn stage_terms(&self, j: &Joints) -> (f64, f64, f64, f64) {
         let (c15, _) = Self::diff(j);
         let sab = self.sab * c15;
         let sac = self.sac * j.cos1;
         let sbc = self.sbc * j.cos5;
-        let inertia = self.inertia_fixed + 2.0 * (sab + sac + sbc);
-        let arm_momentum = -(self.saa + sab + sac + self.forearm_inertia) * j.forearm.rate
-            - (self.sbb + sab + sbc + self.rear_arm_inertia) * j.rear.rate;
+        let inertia = 2.0f64.mul_add(sab + sac + sbc, self.inertia_fixed);
+        let arm_momentum = (-(self.saa + sab + sac + self.forearm_inertia)).mul_add(
+            j.forearm.rate,
+            -((self.sbb + sab + sbc + self.rear_arm_inertia) * j.rear.rate),
+        );
         let (sx, sy) = self.first_moments(j);
         (inertia, arm_momentum, sx, sy)
     }
@@ -164,25 +167,17 @@ impl SwingCoefficients {
     /// Swing inertia J(θ) (kg·m²).
     #[inline]
     pub fn inertia(&self, j: &Joints) -> f64 {
-        let (c15, _) = Self::diff(j);
-        self.inertia_fixed + 2.0 * (self.sab * c15 + self.sac * j.cos1 + self.sbc * j.cos5)
+        self.stage_terms(j).0
     }
 
     /// J, h and the gravity torque at body tilt φ given as (sin φ, cos φ).
     #[inline]
     pub fn terms(&self, j: &Joints, sin_tilt: f64, cos_tilt: f64) -> SwingTerms {
-        let (c15, _) = Self::diff(j);
-        let inertia =
-            self.inertia_fixed + 2.0 * (self.sab * c15 + self.sac * j.cos1 + self.sbc * j.cos5);
-        // s × ṡ summed: −[Saa + Sab c15 + Sac c1] θ̇1 − [Sbb + Sab c15 + Sbc c5] θ̇5.
-        let arm_momentum = -(self.saa + self.sab * c15 + self.sac * j.cos1 + self.forearm_inertia)
-            * j.forearm.rate
-            - (self.sbb + self.sab * c15 + self.sbc * j.cos5 + self.rear_arm_inertia) * j.rear.rate;
-        let (sx, sy) = self.first_moments(j);
+        let (inertia, arm_momentum, sx, sy) = self.stage_terms(j);
         SwingTerms {
             inertia,
             arm_momentum,
-            gravity_torque: -self.gravity * (cos_tilt * sx - sin_tilt * sy),
+            gravity_torque: self.gravity_of(sx, sy, sin_tilt, cos_tilt),
         }
     }
 
@@ -190,8 +185,8 @@ impl SwingCoefficients {
     #[inline(always)]
     pub fn first_moments(&self, j: &Joints) -> (f64, f64) {
         (
-            self.sa * j.sin1 + self.sb * j.sin5,
-            self.sa * j.cos1 + self.sb * j.cos5 + self.sc,
+            self.sa.mul_add(j.sin1, self.sb * j.sin5),
+            self.sa.mul_add(j.cos1, self.sb.mul_add(j.cos5, self.sc)),
         )
     }
 
@@ -199,7 +194,14 @@ impl SwingCoefficients {
     #[inline]
     pub fn gravity_torque(&self, j: &Joints, sin_tilt: f64, cos_tilt: f64) -> f64 {
         let (sx, sy) = self.first_moments(j);
-        -self.gravity * (cos_tilt * sx - sin_tilt * sy)
+        self.gravity_of(sx, sy, sin_tilt, cos_tilt)
+    }
+
+    /// Gravity torque (N·m) of the first moments (`sx`, `sy`) at tilt (sin φ, cos φ): the
+    /// one formula every path uses, so that they agree to the bit.
+    #[inline(always)]
+    pub fn gravity_of(&self, sx: f64, sy: f64, sin_tilt: f64, cos_tilt: f64) -> f64 {
+        -self.gravity * cos_tilt.mul_add(sx, -(sin_tilt * sy))
     }
 
     /// Gravitational potential energy (J), zero at the line: g·Σ m y.
@@ -213,7 +215,10 @@ impl SwingCoefficients {
     pub fn inertia_rate(&self, j: &Joints) -> f64 {
         let (_, s15) = Self::diff(j);
         let (w1, w5) = (j.forearm.rate, j.rear.rate);
-        -2.0 * (self.sab * s15 * (w1 - w5) + self.sac * j.sin1 * w1 + self.sbc * j.sin5 * w5)
+        -2.0 * (self.sab * s15).mul_add(
+            w1 - w5,
+            (self.sac * j.sin1).mul_add(w1, self.sbc * j.sin5 * w5),
+        )
     }
 
     /// dh/dt (kg·m²/s²), exact for the given joint accelerations.
@@ -221,29 +226,34 @@ impl SwingCoefficients {
     pub fn arm_momentum_rate(&self, j: &Joints) -> f64 {
         let (c15, s15) = Self::diff(j);
         let (w1, w5) = (j.forearm.rate, j.rear.rate);
-        -(self.saa + self.sab * c15 + self.sac * j.cos1 + self.forearm_inertia) * j.forearm.accel
-            - (self.sbb + self.sab * c15 + self.sbc * j.cos5 + self.rear_arm_inertia) * j.rear.accel
-            + self.sab * s15 * (w1 - w5) * (w1 + w5)
-            + self.sac * j.sin1 * w1 * w1
-            + self.sbc * j.sin5 * w5 * w5
+        let sab = self.sab * c15;
+        let forearm = self
+            .sac
+            .mul_add(j.cos1, self.saa + sab + self.forearm_inertia);
+        let rear = self
+            .sbc
+            .mul_add(j.cos5, self.sbb + sab + self.rear_arm_inertia);
+        let coriolis = (self.sab * s15 * (w1 - w5)).mul_add(
+            w1 + w5,
+            (self.sac * j.sin1 * w1).mul_add(w1, self.sbc * j.sin5 * w5 * w5),
+        );
+        (-forearm).mul_add(j.forearm.accel, (-rear).mul_add(j.rear.accel, coriolis))
     }
 
     /// Rate of the forearm-frame momentum h_f = h + J·θ̇1: the torque needed to keep the
     /// forearm still (ψ̇ = 0) is this minus the external torques.
     #[inline(always)]
     pub fn forearm_frame_momentum_rate(&self, j: &Joints, inertia: f64) -> f64 {
-        self.arm_momentum_rate(j)
-            + self.inertia_rate(j) * j.forearm.rate
-            + inertia * j.forearm.accel
+        self.inertia_rate(j).mul_add(
+            j.forearm.rate,
+            inertia.mul_add(j.forearm.accel, self.arm_momentum_rate(j)),
+        )
     }
 
     /// Box centre in the shape frame (m).
     #[inline]
     pub fn box_shape(&self, j: &Joints) -> (f64, f64) {
-        (
-            -self.forearm_length * j.sin1,
-            -self.forearm_length * j.cos1 - self.box_drop,
-        )
+        self.box_shape_from(j.sin1, j.cos1)
     }
 
     /// Box centre in the shape frame (m) from sin θ1, cos θ1.
@@ -251,7 +261,7 @@ impl SwingCoefficients {
     pub fn box_shape_from(&self, sin1: f64, cos1: f64) -> (f64, f64) {
         (
             -self.forearm_length * sin1,
-            -self.forearm_length * cos1 - self.box_drop,
+            (-self.forearm_length).mul_add(cos1, -self.box_drop),
         )
     }
 
@@ -259,15 +269,20 @@ impl SwingCoefficients {
     #[inline(always)]
     pub fn body_offset(&self, j: &Joints, sin_tilt: f64, cos_tilt: f64) -> f64 {
         let (x, y) = self.box_shape(j);
-        -(cos_tilt * x - sin_tilt * y)
+        Self::offset_of(x, y, sin_tilt, cos_tilt)
+    }
+
+    /// δ (m) of the box centre (`x`, `y`) in the shape frame at tilt (sin φ, cos φ).
+    #[inline(always)]
+    pub fn offset_of(x: f64, y: f64, sin_tilt: f64, cos_tilt: f64) -> f64 {
+        sin_tilt.mul_add(y, -(cos_tilt * x))
     }
 
     /// l8 = |OB| (m), the line-to-box-centre distance (paper Eq. 6).
     #[inline(always)]
     pub fn line_to_box(&self, sin1: f64, cos1: f64) -> f64 {
-        let x = -self.forearm_length * sin1;
-        let y = -self.forearm_length * cos1 - self.box_drop;
-        (x * x + y * y).sqrt()
+        let (x, y) = self.box_shape_from(sin1, cos1);
+        x.mul_add(x, y * y).sqrt()
     }
 
     /// Torque (N·m) of a horizontal force `force` (N, positive towards +δ, i.e. −x) acting at
@@ -282,9 +297,14 @@ impl SwingCoefficients {
         height_above_box: f64,
     ) -> f64 {
         let (x, y) = self.box_shape(j);
-        let y = y + height_above_box;
-        // Force (−F, 0) at world point p: torque = p.y·F.
-        (sin_tilt * x + cos_tilt * y) * force
+        Self::wind_of(x, y + height_above_box, sin_tilt, cos_tilt, force)
+    }
+
+    /// Torque (N·m) of the horizontal force (−F, 0) at the shape-frame point (`x`, `y`)
+    /// at tilt (sin φ, cos φ): the world point's height times F.
+    #[inline(always)]
+    pub fn wind_of(x: f64, y: f64, sin_tilt: f64, cos_tilt: f64, force: f64) -> f64 {
+        sin_tilt.mul_add(x, cos_tilt * y) * force
     }
 }
 
@@ -412,9 +432,12 @@ impl Anchor {
         const S5: f64 = 1.0 / 20.0;
         const C4: f64 = 1.0 / 12.0;
         const C6: f64 = 1.0 / 30.0;
-        let sd = d * (1.0 - d2 * S3 * (1.0 - d2 * S5));
-        let cd = 1.0 - 0.5 * d2 * (1.0 - d2 * C4 * (1.0 - d2 * C6));
-        (self.s0 * cd + self.c0 * sd, self.c0 * cd - self.s0 * sd)
+        let sd = (-d2 * S3).mul_add((-d2).mul_add(S5, 1.0), 1.0) * d;
+        let cd = (-0.5 * d2).mul_add((-d2 * C4).mul_add((-d2).mul_add(C6, 1.0), 1.0), 1.0);
+        (
+            self.s0.mul_add(cd, self.c0 * sd),
+            self.c0.mul_add(cd, -(self.s0 * sd)),
+        )
     }
 }
 

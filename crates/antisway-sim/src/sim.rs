@@ -426,14 +426,14 @@ impl ServoSegment {
         let u = t - self.t0;
         if self.time_constant <= 0.0 {
             return JointState {
-                angle: self.angle0 + self.target * u,
+                angle: self.target.mul_add(u, self.angle0),
                 rate: self.target,
                 accel: 0.0,
             };
         }
         if self.rate0 == self.target {
             return JointState {
-                angle: self.angle0 + self.target * u,
+                angle: self.target.mul_add(u, self.angle0),
                 rate: self.target,
                 accel: 0.0,
             };
@@ -442,8 +442,8 @@ impl ServoSegment {
         let e = (-u / tau).exp();
         let dv = self.rate0 - self.target;
         JointState {
-            angle: self.angle0 + self.target * u + dv * tau * (1.0 - e),
-            rate: self.target + dv * e,
+            angle: (dv * tau).mul_add(1.0 - e, self.target.mul_add(u, self.angle0)),
+            rate: dv.mul_add(e, self.target),
             accel: -dv * e / tau,
         }
     }
@@ -455,7 +455,7 @@ impl ServoSegment {
     fn at_exp(&self, u: f64, e: f64) -> JointState {
         if self.time_constant <= 0.0 || self.rate0 == self.target {
             return JointState {
-                angle: self.angle0 + self.target * u,
+                angle: self.target.mul_add(u, self.angle0),
                 rate: self.target,
                 accel: 0.0,
             };
@@ -463,8 +463,8 @@ impl ServoSegment {
         let tau = self.time_constant;
         let dv = self.rate0 - self.target;
         JointState {
-            angle: self.angle0 + self.target * u + dv * tau * (1.0 - e),
-            rate: self.target + dv * e,
+            angle: (dv * tau).mul_add(1.0 - e, self.target.mul_add(u, self.angle0)),
+            rate: dv.mul_add(e, self.target),
             accel: -dv * e / tau,
         }
     }
@@ -603,10 +603,13 @@ impl Rotated {
         let d2 = delta * delta;
         const S3: f64 = 1.0 / 6.0;
         const C4: f64 = 1.0 / 24.0;
-        let sd = delta * (1.0 - d2 * S3);
-        let cd = 1.0 - d2 * (0.5 - d2 * C4);
-        let psidot = (l - self.momentum) * self.inv_inertia - self.forearm_rate;
-        let ldot = cd * self.cos_part + sd * self.sin_part - self.kinetic - damping * psidot;
+        let sd = (-d2 * S3).mul_add(delta, delta);
+        let cd = (-d2).mul_add(d2.mul_add(-C4, 0.5), 1.0);
+        let psidot = (l - self.momentum).mul_add(self.inv_inertia, -self.forearm_rate);
+        let ldot = (-damping).mul_add(
+            psidot,
+            cd.mul_add(self.cos_part, sd.mul_add(self.sin_part, -self.kinetic)),
+        );
         (psidot, ldot, d2)
     }
 }
@@ -806,11 +809,11 @@ impl Model {
         dir: f64,
     ) -> Rotated {
         let g = self.robot.gravity;
-        let p = -g * x.sx + wind * x.by;
-        let q = g * x.sy + wind * x.bx;
+        let p = (-g).mul_add(x.sx, wind * x.by);
+        let q = g.mul_add(x.sy, wind * x.bx);
         Rotated {
-            cos_part: p * c0 + q * s0,
-            sin_part: q * c0 - p * s0,
+            cos_part: p.mul_add(c0, q * s0),
+            sin_part: q.mul_add(c0, -(p * s0)),
             pitch_offset: x.j.forearm.angle - theta0,
             momentum: x.momentum,
             inv_inertia: x.inv_inertia,
@@ -823,11 +826,10 @@ impl Model {
     #[inline(always)]
     fn stage_rhs(&self, x: &StageInputs, psi: f64, l: f64, dir: f64, tilt: &Anchor) -> (f64, f64) {
         let (s, c) = tilt.at(psi + x.j.forearm.angle);
-        let gravity = -self.robot.gravity * (c * x.sx - s * x.sy);
-        // horizontal force (−F, 0) at the wind point: torque = y·F
-        let wind = (s * x.bx + c * x.by) * x.wind;
-        let psidot = (l - x.momentum) * x.inv_inertia - x.j.forearm.rate;
-        let fr = -dir * x.kinetic - (self.friction.viscous + self.damping) * psidot;
+        let gravity = self.coeffs.gravity_of(x.sx, x.sy, s, c);
+        let wind = SwingCoefficients::wind_of(x.bx, x.by, s, c, x.wind);
+        let psidot = (l - x.momentum).mul_add(x.inv_inertia, -x.j.forearm.rate);
+        let fr = (-(self.friction.viscous + self.damping)).mul_add(psidot, -dir * x.kinetic);
         (psidot, gravity + wind + fr)
     }
 
@@ -887,13 +889,14 @@ impl Model {
         dir: f64,
         tilt: &Anchor,
     ) -> (f64, f64, f64) {
+        let hdt = 0.5 * dt;
         let (k1p, k1l) = self.stage_rhs(x0, psi, l, dir, tilt);
-        let (k2p, k2l) = self.stage_rhs(xm, psi + 0.5 * dt * k1p, l + 0.5 * dt * k1l, dir, tilt);
-        let (k3p, k3l) = self.stage_rhs(xm, psi + 0.5 * dt * k2p, l + 0.5 * dt * k2l, dir, tilt);
-        let (k4p, k4l) = self.stage_rhs(x1, psi + dt * k3p, l + dt * k3l, dir, tilt);
-        let p1 = psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p);
-        let l1 = l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l);
-        let v1 = (l1 - x1.momentum) * x1.inv_inertia - x1.j.forearm.rate;
+        let (k2p, k2l) = self.stage_rhs(xm, k1p.mul_add(hdt, psi), k1l.mul_add(hdt, l), dir, tilt);
+        let (k3p, k3l) = self.stage_rhs(xm, k2p.mul_add(hdt, psi), k2l.mul_add(hdt, l), dir, tilt);
+        let (k4p, k4l) = self.stage_rhs(x1, k3p.mul_add(dt, psi), k3l.mul_add(dt, l), dir, tilt);
+        let p1 = (dt / 6.0).mul_add(2.0f64.mul_add(k2p + k3p, k1p + k4p), psi);
+        let l1 = (dt / 6.0).mul_add(2.0f64.mul_add(k2l + k3l, k1l + k4l), l);
+        let v1 = (l1 - x1.momentum).mul_add(x1.inv_inertia, -x1.j.forearm.rate);
         (p1, l1, v1)
     }
 
@@ -927,8 +930,8 @@ impl Model {
     #[inline(always)]
     fn needed_torque_of(&self, x: &StageInputs, psi: f64, tilt: &Anchor) -> f64 {
         let (s, c) = tilt.at(psi + x.j.forearm.angle);
-        let gravity = -self.robot.gravity * (c * x.sx - s * x.sy);
-        let wind = (s * x.bx + c * x.by) * x.wind;
+        let gravity = self.coeffs.gravity_of(x.sx, x.sy, s, c);
+        let wind = SwingCoefficients::wind_of(x.bx, x.by, s, c, x.wind);
         self.coeffs.forearm_frame_momentum_rate(&x.j, x.inertia) - (gravity + wind)
     }
 
@@ -936,6 +939,37 @@ impl Model {
     /// `whole`: ψ and ψ̇ at the step's end by the fast path's integration of the whole step
     /// in the current slip direction, when it found ψ̇ changing sign (it is not repeated).
     fn plant_step(
+        &self,
+        d: &mut Data,
+        seg: &ServoSegment,
+        t0: f64,
+        dt: f64,
+        whole: Option<(f64, f64)>,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if fused_multiply_add() {
+            // SAFETY: the CPU has AVX2 and FMA, checked just above.
+            return unsafe { self.plant_step_fma(d, seg, t0, dt, whole) };
+        }
+        self.plant_step_inline(d, seg, t0, dt, whole)
+    }
+
+    /// [`Model::plant_step`] compiled with FMA (see [`run_with`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn plant_step_fma(
+        &self,
+        d: &mut Data,
+        seg: &ServoSegment,
+        t0: f64,
+        dt: f64,
+        whole: Option<(f64, f64)>,
+    ) {
+        self.plant_step_inline(d, seg, t0, dt, whole)
+    }
+
+    #[inline(always)]
+    fn plant_step_inline(
         &self,
         d: &mut Data,
         seg: &ServoSegment,
@@ -1337,8 +1371,8 @@ impl Model {
         // Written in place (see `slip_step_fast`).
         d.fast.end = self.stage_from(d, f1, x);
         let x1 = &d.fast.end;
-        let gravity = -self.robot.gravity * (c * x1.sx - s * x1.sy);
-        let wind = (s * x1.bx + c * x1.by) * x1.wind;
+        let gravity = self.coeffs.gravity_of(x1.sx, x1.sy, s, c);
+        let wind = SwingCoefficients::wind_of(x1.bx, x1.by, s, c, x1.wind);
         let need = self.coeffs.forearm_frame_momentum_rate(&x1.j, x1.inertia) - (gravity + wind);
         if need.abs() > self.friction.static_torque * x.friction {
             return false;
@@ -1375,7 +1409,7 @@ impl Model {
         }
         let (psi, l) = (d.forearm_angle, d.momentum);
         let x0 = &d.fast.end;
-        let v0 = (l - x0.momentum) * x0.inv_inertia - x0.j.forearm.rate;
+        let v0 = (l - x0.momentum).mul_add(x0.inv_inertia, -x0.j.forearm.rate);
         if v0 * dir < -SLIP_RATE_EPS {
             return FastSlip::General;
         }
@@ -1397,10 +1431,11 @@ impl Model {
         let x1 = &d.fast.end;
         let g1 = self.rotated(x1, x1.wind, x1.kinetic, s0, c0, theta0, dir);
         // RK4 on (ψ − ψ0, L).
+        let hdt = 0.5 * dt;
         let (k1p, k1l, r1) = g0.rhs(0.0, l, damping);
-        let (k2p, k2l, r2) = gm.rhs(0.5 * dt * k1p, l + 0.5 * dt * k1l, damping);
-        let (k3p, k3l, r3) = gm.rhs(0.5 * dt * k2p, l + 0.5 * dt * k2l, damping);
-        let (k4p, k4l, r4) = g1.rhs(dt * k3p, l + dt * k3l, damping);
+        let (k2p, k2l, r2) = gm.rhs(hdt * k1p, k1l.mul_add(hdt, l), damping);
+        let (k3p, k3l, r3) = gm.rhs(hdt * k2p, k2l.mul_add(hdt, l), damping);
+        let (k4p, k4l, r4) = g1.rhs(dt * k3p, k3l.mul_add(dt, l), damping);
         // (Comparisons, not f64::max: the NaN-aware max costs several instructions.)
         if r1 >= ROTATED_REACH_SQUARED
             || r2 >= ROTATED_REACH_SQUARED
@@ -1410,9 +1445,9 @@ impl Model {
             // The tilt moved too far in one step for the short series: the general step.
             return FastSlip::General;
         }
-        let psi1 = psi + dt / 6.0 * (k1p + 2.0 * (k2p + k3p) + k4p);
-        let l1 = l + dt / 6.0 * (k1l + 2.0 * (k2l + k3l) + k4l);
-        let v1 = (l1 - x1.momentum) * x1.inv_inertia - x1.j.forearm.rate;
+        let psi1 = (dt / 6.0).mul_add(2.0f64.mul_add(k2p + k3p, k1p + k4p), psi);
+        let l1 = (dt / 6.0).mul_add(2.0f64.mul_add(k2l + k3l, k1l + k4l), l);
+        let v1 = (l1 - x1.momentum).mul_add(x1.inv_inertia, -x1.j.forearm.rate);
         if v1 * dir <= 0.0 {
             // ψ̇ reaches zero inside the step: the general step locates it, starting from
             // this whole-step result instead of integrating the step again.
@@ -1614,7 +1649,7 @@ impl Model {
         let (s, c) = d.fast.tilt.get(&d.anchors[2], phi);
         let (bx, by) = self.coeffs.box_shape_from(s1, c1);
         Core {
-            body_offset: -(c * bx - s * by),
+            body_offset: SwingCoefficients::offset_of(bx, by, s, c),
             line_to_box: self.coeffs.line_to_box(s1, c1),
             body_tilt: phi,
             tilt_sincos: (s, c),
@@ -1978,27 +2013,38 @@ pub fn run(model: &Model, controller: &mut dyn Controller, record: bool) -> RunR
     run_with(model, controller, trace)
 }
 
-/// The run loop, compiled twice on x86-64: for any CPU and, picked at run time, with AVX2.
-/// The whole period (fast plant step, observation, sensor) is inlined into the loop, and
-/// AVX's three-operand instructions save about a sixth of its instructions (most of them
-/// register copies; x86-64's SSE2 baseline has two-operand forms only). The results are the
-/// same bits either way: Rust never fuses a multiply and an add on its own, and AVX2 does
-/// not include FMA.
+/// The run loop, compiled twice on x86-64: for any CPU and, picked at run time, with AVX2
+/// and FMA. The whole period (fast plant step, observation, sensor) is inlined into the
+/// loop; AVX's three-operand instructions save about a sixth of its instructions (most of
+/// them register copies; x86-64's SSE2 baseline has two-operand forms only), and the
+/// physics' fused multiply-adds (`f64::mul_add`) become one instruction each, which
+/// shortens the chain of dependent operations through a plant step, the loop's real cost.
+/// The results are the same bits either way: a fused multiply-add is rounded once by IEEE
+/// 754 on every machine, and the portable build computes it with libm's `fma` (slower,
+/// and on x86-64 CPUs without FMA — none made since 2013 — much slower, but equal).
 fn run_with(
     model: &Model,
     controller: &mut dyn Controller,
     trace: Option<Vec<Sample>>,
 ) -> RunResult {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
+    if fused_multiply_add() {
         // SAFETY: the CPU has AVX2, checked just above.
         return unsafe { run_with_avx2(model, controller, trace) };
     }
     run_loop(model, controller, trace)
 }
 
+/// Whether this CPU has AVX2 and FMA, the features the fast builds of the run loop and
+/// the plant step are compiled for.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[inline(always)]
+fn fused_multiply_add() -> bool {
+    std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn run_with_avx2(
     model: &Model,
     controller: &mut dyn Controller,
