@@ -494,6 +494,9 @@ struct FastPath {
     /// 1/T (1/s) and the gain T/(T_f + T) of the rate filter on δ's difference quotient.
     inv_period: f64,
     rate_gain: f64,
+    /// The general plant step runs its AVX2 + FMA build: true only where the CPU has both
+    /// (a test runs the portable build on such a CPU to compare the two).
+    fma: bool,
 }
 
 impl FastPath {
@@ -525,6 +528,7 @@ impl FastPath {
                 && m.sensor.latency_periods == 0,
             inv_period: 1.0 / t,
             rate_gain: t / (m.sensor.rate_filter_time + t),
+            fma: fused_multiply_add(),
         }
     }
 }
@@ -636,6 +640,24 @@ struct StageInputs {
     kinetic: f64,
 }
 
+/// The search for ψ̇ = 0 inside a slipping plant step: every trial integrates from the same
+/// start (its inputs computed once); the last trial's (τ, ψ, end inputs) are kept.
+struct SlipSearch<'a> {
+    x0: StageInputs,
+    seg: &'a ServoSegment,
+    t: f64,
+    psi0: f64,
+    l0: f64,
+    dir: f64,
+    /// ψ̇ at the start (rad/s).
+    v0: f64,
+    tol: f64,
+    hint: usize,
+    span: Span,
+    tilt: Anchor,
+    last: (f64, f64, StageInputs),
+}
+
 /// Time span of the current plant step, for evaluating inputs that may jump at its ends.
 type Span = (f64, f64);
 
@@ -699,7 +721,7 @@ impl Model {
     }
 
     /// Joints with their sin/cos from the anchors (reset to exact values when far).
-    #[inline]
+    #[inline(always)]
     fn joints_anchored(
         &self,
         seg: &ServoSegment,
@@ -715,14 +737,14 @@ impl Model {
     }
 
     /// [`Model::needed_torque`] with the tilt's sin/cos from an anchor.
-    #[inline]
+    #[inline(always)]
     fn needed_torque_with(&self, j: &Joints, t: f64, psi: f64, span: Span, tilt: &Anchor) -> f64 {
         let (ext, inertia, _) = self.torques(j, t, psi, span, tilt);
         self.coeffs.forearm_frame_momentum_rate(j, inertia) - ext
     }
 
     /// [`Model::needed_torque`] with the tilt's sin/cos from the anchors `a`.
-    #[inline]
+    #[inline(always)]
     fn needed_torque_near(
         &self,
         j: &Joints,
@@ -736,7 +758,7 @@ impl Model {
     }
 
     /// External torques other than friction and damping: gravity + wind (N·m), and J, h.
-    #[inline]
+    #[inline(always)]
     fn torques(&self, j: &Joints, t: f64, psi: f64, span: Span, tilt: &Anchor) -> (f64, f64, f64) {
         let (s, c) = tilt.at(psi + j.forearm.angle);
         let terms = self.coeffs.terms(j, s, c);
@@ -760,7 +782,7 @@ impl Model {
     }
 
     /// The static limit (N·m) at t.
-    #[inline]
+    #[inline(always)]
     fn static_limit(&self, t: f64) -> f64 {
         self.friction.static_torque * self.friction.factor(t)
     }
@@ -836,7 +858,7 @@ impl Model {
     /// One RK4 step from the stage inputs `x0` at t over dt: (ψ, L, ψ̇) at t + dt and the
     /// joints there. The event searches call this many times from the same start.
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     fn rk4_over(
         &self,
         x0: &StageInputs,
@@ -902,7 +924,7 @@ impl Model {
 
     /// dψ̇/dt (rad/s²) while slipping in direction `dir` at (ψ, L) with the stage inputs `x`:
     /// (L̇ − ḣ)/J − (L − h)·J̇/J² − θ̈1, exact for the joints' accelerations.
-    #[inline]
+    #[inline(always)]
     fn slip_accel(&self, x: &StageInputs, psi: f64, l: f64, dir: f64, tilt: &Anchor) -> f64 {
         let (_, ldot) = self.stage_rhs(x, psi, l, dir, tilt);
         let h_rate = self.coeffs.arm_momentum_rate(&x.j);
@@ -913,13 +935,13 @@ impl Model {
     }
 
     /// ψ̇ (rad/s) at momentum `l` with the stage inputs `x`.
-    #[inline]
+    #[inline(always)]
     fn slip_rate(x: &StageInputs, l: f64) -> f64 {
         (l - x.momentum) / x.inertia - x.j.forearm.rate
     }
 
     /// L at ψ̇ = 0 (the forearm-frame momentum h + J·θ̇1).
-    #[inline]
+    #[inline(always)]
     fn held_momentum(&self, j: &Joints) -> f64 {
         let terms = self.coeffs.terms(j, 0.0, 1.0);
         terms.arm_momentum + terms.inertia * j.forearm.rate
@@ -935,6 +957,52 @@ impl Model {
         self.coeffs.forearm_frame_momentum_rate(&x.j, x.inertia) - (gravity + wind)
     }
 
+    /// |needed torque| − static limit at `tt` while sticking at ψ = `psi`, and the needed
+    /// torque: zero at a breakaway.
+    #[inline(always)]
+    fn breakaway_gap(
+        &self,
+        seg: &ServoSegment,
+        tt: f64,
+        psi: f64,
+        span: Span,
+        hint: &mut usize,
+        a: &mut [Anchor; 3],
+    ) -> (f64, f64) {
+        let j = self.joints_anchored(seg, tt, hint, a);
+        let n = self.needed_torque_near(&j, tt, psi, span, a);
+        (n.abs() - self.static_limit(tt), n)
+    }
+
+    /// ψ̇·dir at t + τ of the search `s` and, with `slope`, its rate of change there (not
+    /// needed, so not computed, where ψ̇ is zero to the tolerance: the search ends there).
+    /// The trial's state is kept in `s.last`.
+    #[inline(always)]
+    fn slip_trial(&self, s: &mut SlipSearch, tau: f64, slope: bool) -> (f64, f64) {
+        if tau <= 0.0 {
+            return (s.v0 * s.dir, f64::NAN);
+        }
+        let (p, l, v, x1) = self.rk4_over(
+            &s.x0,
+            s.seg,
+            s.t,
+            tau,
+            s.psi0,
+            s.l0,
+            s.dir,
+            &mut s.hint,
+            s.span,
+            &s.tilt,
+        );
+        s.last = (tau, p, x1);
+        let dv = if slope && (v * s.dir).abs() > s.tol {
+            self.slip_accel(&x1, p, l, s.dir, &s.tilt) * s.dir
+        } else {
+            f64::NAN
+        };
+        (v * s.dir, dv)
+    }
+
     /// Advances the plant from t over dt with stick/slip events located inside the step.
     /// `whole`: ψ and ψ̇ at the step's end by the fast path's integration of the whole step
     /// in the current slip direction, when it found ψ̇ changing sign (it is not repeated).
@@ -947,8 +1015,8 @@ impl Model {
         whole: Option<(f64, f64)>,
     ) {
         #[cfg(target_arch = "x86_64")]
-        if fused_multiply_add() {
-            // SAFETY: the CPU has AVX2 and FMA, checked just above.
+        if d.fast.fma {
+            // SAFETY: `fma` is only set where the CPU has AVX2 and FMA (`FastPath::new`).
             return unsafe { self.plant_step_fma(d, seg, t0, dt, whole) };
         }
         self.plant_step_inline(d, seg, t0, dt, whole)
@@ -1018,17 +1086,12 @@ impl Model {
                     let psi = d.forearm_angle;
                     let mut hint2 = hint;
                     let mut a2 = d.anchors;
-                    let mut g = |tt: f64| {
-                        let j = self.joints_anchored(seg, tt, &mut hint2, &mut a2);
-                        let n = self.needed_torque_near(&j, tt, psi, span, &mut a2);
-                        (n.abs() - self.static_limit(tt), n)
-                    };
-                    let (ga, _) = g(t);
+                    let (ga, _) = self.breakaway_gap(seg, t, psi, span, &mut hint2, &mut a2);
                     let tb = if ga >= 0.0 {
                         t
                     } else {
                         illinois(
-                            &mut |x| g(x).0,
+                            |x| self.breakaway_gap(seg, x, psi, span, &mut hint2, &mut a2).0,
                             t,
                             t_end,
                             ga,
@@ -1036,7 +1099,7 @@ impl Model {
                             BREAKAWAY_TORQUE_EPS,
                         )
                     };
-                    let (_, n_b) = g(tb);
+                    let (_, n_b) = self.breakaway_gap(seg, tb, psi, span, &mut hint2, &mut a2);
                     let jb = self.joints_anchored(seg, tb, &mut hint, &mut d.anchors);
                     d.momentum = self.held_momentum(&jb);
                     start = Some(self.stage_inputs(jb, tb, span));
@@ -1045,10 +1108,13 @@ impl Model {
                     t = tb;
                 }
                 Contact::Slip(s) => {
-                    let x0 = known.unwrap_or_else(|| {
-                        let j0 = self.joints_anchored(seg, t, &mut hint, &mut d.anchors);
-                        self.stage_inputs(j0, t, span)
-                    });
+                    let x0 = match known {
+                        Some(x) => x,
+                        None => {
+                            let j0 = self.joints_anchored(seg, t, &mut hint, &mut d.anchors);
+                            self.stage_inputs(j0, t, span)
+                        }
+                    };
                     let j0 = x0.j;
                     let v0 = Self::slip_rate(&x0, d.momentum);
                     let mut dir = s as f64;
@@ -1092,29 +1158,25 @@ impl Model {
                     }
                     // ψ̇ reaches zero inside the step: locate it. Every trial integrates from
                     // the same start (its inputs computed once); the last trial's state is kept.
-                    let mut hint2 = hint;
-                    let mut last = (f64::NAN, psi0, x0);
                     let tol = 0.1 * SLIP_RATE_EPS;
-                    // ψ̇·dir at t + τ and, with `slope`, its rate of change there (not needed,
-                    // so not computed, where ψ̇ is zero to the tolerance: the search ends there).
-                    let mut trial = |tau: f64, slope: bool| -> (f64, f64) {
-                        if tau <= 0.0 {
-                            return (v0 * dir, f64::NAN);
-                        }
-                        let (p, l, v, x1) =
-                            self.rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint2, span, &tilt);
-                        last = (tau, p, x1);
-                        let dv = if slope && (v * dir).abs() > tol {
-                            self.slip_accel(&x1, p, l, dir, &tilt) * dir
-                        } else {
-                            f64::NAN
-                        };
-                        (v * dir, dv)
+                    let mut search = SlipSearch {
+                        x0,
+                        seg,
+                        t,
+                        psi0,
+                        l0,
+                        dir,
+                        v0,
+                        tol,
+                        hint,
+                        span,
+                        tilt,
+                        last: (f64::NAN, psi0, x0),
                     };
                     let mut a = 0.0;
                     let mut fa = v0 * dir;
                     if fa <= 0.0 {
-                        let fm = trial(0.5 * remaining, false).0;
+                        let fm = self.slip_trial(&mut search, 0.5 * remaining, false).0;
                         if fm > 0.0 {
                             a = 0.5 * remaining;
                             fa = fm;
@@ -1137,7 +1199,7 @@ impl Model {
                         let mut prev = (a, fa);
                         for _ in 0..4 {
                             let Some(xt) = x else { break };
-                            let (fx, dfx) = trial(xt, true);
+                            let (fx, dfx) = self.slip_trial(&mut search, xt, true);
                             tighten(&mut br, xt, fx);
                             if fx.abs() <= tol {
                                 found = Some(xt);
@@ -1147,11 +1209,16 @@ impl Model {
                             prev = (xt, fx);
                             x = (dfx < 0.0 && next > br.0 .0 && next < br.1 .0).then_some(next);
                         }
-                        found.unwrap_or_else(|| {
-                            let ((a, fa), (b, fb)) = br;
-                            illinois(&mut |x| trial(x, false).0, a, b, fa, fb, tol)
-                        })
+                        match found {
+                            Some(x) => x,
+                            None => {
+                                let ((a, fa), (b, fb)) = br;
+                                let f = |x| self.slip_trial(&mut search, x, false).0;
+                                illinois(f, a, b, fa, fb, tol)
+                            }
+                        }
                     };
+                    let last = search.last;
                     let ts = t + tau;
                     // ψ and the stage inputs at ts (those of the trial that found it).
                     let (psi_s, xs) = if tau <= 0.0 {
@@ -1823,8 +1890,9 @@ fn tighten(br: &mut ((f64, f64), (f64, f64)), x: f64, fx: f64) {
 /// f(a) < 0 ≤ f(b); returns the root's abscissa: to 1e-13 of the interval, or the first
 /// point where |f| ≤ `f_tol` (the event functions are zero to rounding there; iterating on
 /// would only move the root within the rounding of f).
+#[inline(always)]
 fn illinois(
-    f: &mut dyn FnMut(f64) -> f64,
+    mut f: impl FnMut(f64) -> f64,
     mut a: f64,
     mut b: f64,
     mut fa: f64,
@@ -2029,18 +2097,20 @@ fn run_with(
 ) -> RunResult {
     #[cfg(target_arch = "x86_64")]
     if fused_multiply_add() {
-        // SAFETY: the CPU has AVX2, checked just above.
+        // SAFETY: the CPU has AVX2 and FMA, checked just above.
         return unsafe { run_with_avx2(model, controller, trace) };
     }
-    run_loop(model, controller, trace)
+    run_loop(model, controller, trace, false)
 }
 
 /// Whether this CPU has AVX2 and FMA, the features the fast builds of the run loop and
 /// the plant step are compiled for.
-#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn fused_multiply_add() -> bool {
-    std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+    #[cfg(target_arch = "x86_64")]
+    return std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma");
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -2050,7 +2120,7 @@ unsafe fn run_with_avx2(
     controller: &mut dyn Controller,
     trace: Option<Vec<Sample>>,
 ) -> RunResult {
-    run_loop(model, controller, trace)
+    run_loop(model, controller, trace, true)
 }
 
 #[inline(always)]
@@ -2058,8 +2128,11 @@ fn run_loop(
     model: &Model,
     controller: &mut dyn Controller,
     mut trace: Option<Vec<Sample>>,
+    fma: bool,
 ) -> RunResult {
     let mut d = model.make_data();
+    // The portable loop calls the portable general step (the same bits, see `run_with`).
+    d.fast.fma &= fma;
     // The schedule out of `d` for the run (read in place each period), put back below.
     let schedule = d.fast.schedule.take();
     controller.reset();
@@ -2282,9 +2355,11 @@ mod fast_path_tests {
         assert_eq!(cache.get(&near, 0.004), near.at(0.004));
     }
 
-    /// The run loop as `run` picks it (compiled for AVX2 where the CPU has it) gives the
-    /// portable loop's bits, in every recorded signal and the summary: with a noisy, biased
-    /// sensor and a moving joint, so that events and the general step are exercised too.
+    /// The run loop as `run` picks it (compiled for AVX2 + FMA where the CPU has them, with
+    /// the general plant step's FMA build) gives the portable loop's bits (with the portable
+    /// general step, its fused multiply-adds by libm), in every recorded signal and the
+    /// summary: with a noisy, biased sensor and a moving joint, so that events and the
+    /// general step are exercised too.
     #[test]
     fn the_avx2_run_loop_gives_the_portable_loops_bits() {
         let mut sc =
@@ -2295,9 +2370,9 @@ mod fast_path_tests {
         sc.duration = 10.0;
         let m = sc.build().unwrap();
         #[cfg(target_arch = "x86_64")]
-        eprintln!("AVX2: {}", std::is_x86_feature_detected!("avx2"));
+        eprintln!("AVX2 and FMA: {}", fused_multiply_add());
         let picked = run(&m, &mut Pd, true);
-        let portable = run_loop(&m, &mut Pd, Some(Vec::new()));
+        let portable = run_loop(&m, &mut Pd, Some(Vec::new()), false);
         let bits = |r: &RunResult| -> Vec<u64> {
             let mut v = vec![];
             for x in r.trace.as_ref().unwrap() {
