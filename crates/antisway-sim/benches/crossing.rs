@@ -1,8 +1,12 @@
 //! One whole 41.05 s crossing at 1 kHz control (41 050 control periods, RK4 plant step 1 ms).
 
-use antisway_control::{build, BuildParts, ControllerConfig, ControllerKind};
+use antisway_control::{
+    build, build_tabulated, BuildParts, ControllerConfig, ControllerKind, EngineSchedule,
+    SharedTables,
+};
 use antisway_sim::{builtin, calibrate::HoldStill, run, Scenario};
 use criterion::{criterion_group, criterion_main, Criterion};
+use std::sync::Arc;
 
 fn scenario(name: &str) -> Scenario {
     Scenario::from_toml_str(builtin::scenario_text(name).unwrap()).unwrap()
@@ -30,6 +34,27 @@ fn crossing(c: &mut Criterion) {
     });
     g.bench_function("paper-tail/pid+trace", |b| {
         b.iter(|| run(&m, &mut pid, true).trace.map(|t| t.len()))
+    });
+    // The paper's fuzzy PID (its rules as printed), with the exact fuzzy engine in the loop
+    // and with the sweeps' 401 × 401 table of its gain schedule.
+    let cfg = ControllerConfig::of_kind(ControllerKind::FuzzyPid);
+    let parts = BuildParts {
+        schedule: Some(Box::new(EngineSchedule::builtin(&cfg.fuzzy.rules).unwrap())),
+        ..BuildParts::default()
+    };
+    let mut exact = build(&cfg, m.joint_limits(), m.control_period, parts).unwrap();
+    g.bench_function("paper-tail/fuzzy-pid", |b| {
+        b.iter(|| run(&m, &mut exact, false).summary.peak_offset_mm)
+    });
+    let (table, _) = SharedTables::gain_table(&cfg, None, 401).unwrap().unwrap();
+    let tables = SharedTables {
+        gains: Some(Arc::new(table)),
+        balance: None,
+    };
+    let mut tabulated =
+        build_tabulated(&cfg, m.joint_limits(), m.control_period, &tables, None).unwrap();
+    g.bench_function("paper-tail/fuzzy-pid, 401² table", |b| {
+        b.iter(|| run(&m, &mut tabulated, false).summary.peak_offset_mm)
     });
     g.finish();
 }

@@ -10,9 +10,13 @@
 //! Arguments: scenario name or file (default `paper-tail`), number of runs (default 1; run it with 0
 //! and 1 and subtract to remove the model build), controller kind (default none: the joint
 //! held still; or any `antisway_control::ControllerKind` name with its default settings,
-//! e.g. `pid`).
+//! e.g. `pid`; fuzzy kinds with the exact engine of their built-in rules), or `fuzzy-pid-table`
+//! (the paper's fuzzy PID with the sweeps' 401 × 401 gain table).
 
-use antisway_control::{build, BuildParts, Controller, ControllerConfig, ControllerKind};
+use antisway_control::{
+    build, build_tabulated, BuildParts, Controller, ControllerConfig, ControllerKind,
+    EngineSchedule, SharedTables,
+};
 use antisway_sim::{builtin, calibrate::HoldStill, run, Scenario};
 
 fn main() {
@@ -26,16 +30,38 @@ fn main() {
     let model = Scenario::from_toml_str(&text).unwrap().build().unwrap();
     let mut controller: Box<dyn Controller> = match args.next() {
         None => Box::new(HoldStill),
-        Some(kind) => {
-            let kind = ControllerKind::from_name(&kind).expect("a controller kind");
-            let cfg = ControllerConfig::of_kind(kind);
-            build(
+        // The paper's fuzzy PID with its 401 × 401 gain table, as the sweeps run it.
+        Some(kind) if kind == "fuzzy-pid-table" => {
+            let cfg = ControllerConfig::of_kind(ControllerKind::FuzzyPid);
+            let (table, _) = SharedTables::gain_table(&cfg, None, 401)
+                .expect("the built-in rules tabulate")
+                .expect("a fuzzy PID has a schedule");
+            let tables = SharedTables {
+                gains: Some(std::sync::Arc::new(table)),
+                balance: None,
+            };
+            build_tabulated(
                 &cfg,
                 model.joint_limits(),
                 model.control_period,
-                BuildParts::default(),
+                &tables,
+                None,
             )
             .expect("a controller with its default settings")
+        }
+        Some(kind) => {
+            let kind = ControllerKind::from_name(&kind).expect("a controller kind");
+            let cfg = ControllerConfig::of_kind(kind);
+            // Fuzzy kinds get the exact engine of their built-in rules.
+            let parts = BuildParts {
+                schedule: kind.needs_schedule().then(|| {
+                    Box::new(EngineSchedule::builtin(&cfg.fuzzy.rules).expect("built-in rules"))
+                        as Box<dyn antisway_control::GainSchedule + Send>
+                }),
+                ..BuildParts::default()
+            };
+            build(&cfg, model.joint_limits(), model.control_period, parts)
+                .expect("a controller with its default settings")
         }
     };
     let mut peak = 0.0;
