@@ -1036,6 +1036,7 @@ impl Model {
         self.plant_step_inline(d, seg, t0, dt, whole)
     }
 
+    /// The body of [`Model::plant_step`], compiled into both of its builds.
     #[inline(always)]
     fn plant_step_inline(
         &self,
