@@ -246,10 +246,11 @@ impl Schedule {
             }
             rear
         });
-        let mut wind = Vec::new();
-        let mut friction = Vec::new();
         let windy = m.wind.sign != 0.0;
         let profiled = m.friction.profile.is_some();
+        // Sized up front: a sweep builds these for every sample (megabytes, no regrowth).
+        let mut wind = Vec::with_capacity(if windy { steps } else { 0 });
+        let mut friction = Vec::with_capacity(if profiled { 2 * steps + 1 } else { 0 });
         if windy || profiled {
             for i in 0..steps {
                 let (ta, tm, tb) = m.stage_times(i, n, h);
