@@ -659,6 +659,14 @@ struct SlipSearch<'a> {
     last: (f64, f64, StageInputs),
 }
 
+impl StageInputs {
+    /// ψ̇ = (L − h)/J − θ̇1 (rad/s) at momentum `l`, with 1/J.
+    #[inline(always)]
+    fn slip_rate_at(&self, l: f64) -> f64 {
+        (l - self.momentum).mul_add(self.inv_inertia, -self.j.forearm.rate)
+    }
+}
+
 /// Time span of the current plant step, for evaluating inputs that may jump at its ends.
 type Span = (f64, f64);
 
@@ -851,7 +859,7 @@ impl Model {
         let (s, c) = tilt.at(psi + x.j.forearm.angle);
         let gravity = self.coeffs.gravity_of(x.sx, x.sy, s, c);
         let wind = SwingCoefficients::wind_of(x.bx, x.by, s, c, x.wind);
-        let psidot = (l - x.momentum).mul_add(x.inv_inertia, -x.j.forearm.rate);
+        let psidot = x.slip_rate_at(l);
         let fr = (-(self.friction.viscous + self.damping)).mul_add(psidot, -dir * x.kinetic);
         (psidot, gravity + wind + fr)
     }
@@ -919,7 +927,7 @@ impl Model {
         let (k4p, k4l) = self.stage_rhs(x1, k3p.mul_add(dt, psi), k3l.mul_add(dt, l), dir, tilt);
         let p1 = (dt / 6.0).mul_add(2.0f64.mul_add(k2p + k3p, k1p + k4p), psi);
         let l1 = (dt / 6.0).mul_add(2.0f64.mul_add(k2l + k3l, k1l + k4l), l);
-        let v1 = (l1 - x1.momentum).mul_add(x1.inv_inertia, -x1.j.forearm.rate);
+        let v1 = x1.slip_rate_at(l1);
         (p1, l1, v1)
     }
 
@@ -1478,7 +1486,7 @@ impl Model {
         }
         let (psi, l) = (d.forearm_angle, d.momentum);
         let x0 = &d.fast.end;
-        let v0 = (l - x0.momentum).mul_add(x0.inv_inertia, -x0.j.forearm.rate);
+        let v0 = x0.slip_rate_at(l);
         if v0 * dir < -SLIP_RATE_EPS {
             return FastSlip::General;
         }
@@ -1516,7 +1524,7 @@ impl Model {
         }
         let psi1 = (dt / 6.0).mul_add(2.0f64.mul_add(k2p + k3p, k1p + k4p), psi);
         let l1 = (dt / 6.0).mul_add(2.0f64.mul_add(k2l + k3l, k1l + k4l), l);
-        let v1 = (l1 - x1.momentum).mul_add(x1.inv_inertia, -x1.j.forearm.rate);
+        let v1 = x1.slip_rate_at(l1);
         if v1 * dir <= 0.0 {
             // ψ̇ reaches zero inside the step: the general step locates it, starting from
             // this whole-step result instead of integrating the step again.
