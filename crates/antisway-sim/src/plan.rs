@@ -197,8 +197,27 @@ impl Trajectory {
     }
 
     /// Angle, rate and acceleration at `t`. `hint` caches the segment index between calls.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, t: f64, hint: &mut usize) -> JointState {
+        // The common case inline (the event searches call this a few times per event): `t`
+        // strictly inside the hinted segment, where `eval_anywhere` gives the same numbers.
+        let i = *hint;
+        if i + 1 < self.knots.len() && self.knots[i] < t && t < self.knots[i + 1] {
+            if let Some(c) = self.coeffs.get(i) {
+                let (v, d1, d2) = poly(c, t - self.knots[i]);
+                return JointState {
+                    angle: v,
+                    rate: d1,
+                    accel: d2,
+                };
+            }
+        }
+        self.eval_anywhere(t, hint)
+    }
+
+    /// [`Trajectory::eval`] at any `t`: the ends held, the segment searched if not hinted.
+    #[inline(never)]
+    fn eval_anywhere(&self, t: f64, hint: &mut usize) -> JointState {
         let n = self.coeffs.len();
         if t <= self.knots[0] {
             return JointState {

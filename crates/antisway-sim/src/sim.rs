@@ -488,6 +488,9 @@ struct FastPath {
     schedule: Option<std::sync::Arc<Schedule>>,
     /// Off only in tests that compare the fast path with the general step.
     enabled: bool,
+    /// A zero of ψ̇ taken by Taylor's formula from the first trial ([`Model::taylor_to_root`]);
+    /// off only in a test that compares it with a further trial.
+    root_by_taylor: bool,
     /// The last sin/cos of the body tilt taken from the tilt anchor (see [`TiltCache`]).
     tilt: TiltCache,
     /// No bias, noise, quantisation or latency: the sensor gives δ itself.
@@ -522,6 +525,7 @@ impl FastPath {
             end_time: f64::NAN,
             schedule: m.valid_schedule(),
             enabled: true,
+            root_by_taylor: true,
             tilt: TiltCache::EMPTY,
             ideal_sensor: m.sensor.bias == 0.0
                 && m.sensor.noise_std == 0.0
@@ -657,6 +661,8 @@ struct SlipSearch<'a> {
     span: Span,
     tilt: Anchor,
     last: (f64, f64, StageInputs),
+    /// L and L̇ at the last trial's end (L̇ only where its slope was computed, else NaN).
+    last_momentum: (f64, f64),
 }
 
 impl StageInputs {
@@ -931,16 +937,17 @@ impl Model {
         (p1, l1, v1)
     }
 
-    /// dψ̇/dt (rad/s²) while slipping in direction `dir` at (ψ, L) with the stage inputs `x`:
+    /// (dψ̇/dt (rad/s²), L̇ (N·m)) while slipping in direction `dir` at (ψ, L) with the stage inputs `x`:
     /// (L̇ − ḣ)/J − (L − h)·J̇/J² − θ̈1, exact for the joints' accelerations.
     #[inline(always)]
-    fn slip_accel(&self, x: &StageInputs, psi: f64, l: f64, dir: f64, tilt: &Anchor) -> f64 {
+    fn slip_accel(&self, x: &StageInputs, psi: f64, l: f64, dir: f64, tilt: &Anchor) -> (f64, f64) {
         let (_, ldot) = self.stage_rhs(x, psi, l, dir, tilt);
         let h_rate = self.coeffs.arm_momentum_rate(&x.j);
         let j_rate = self.coeffs.inertia_rate(&x.j);
-        (ldot - h_rate) * x.inv_inertia
+        let accel = (ldot - h_rate) * x.inv_inertia
             - (l - x.momentum) * j_rate * x.inv_inertia * x.inv_inertia
-            - x.j.forearm.accel
+            - x.j.forearm.accel;
+        (accel, ldot)
     }
 
     /// ψ̇ (rad/s) at momentum `l` with the stage inputs `x`.
@@ -1004,12 +1011,42 @@ impl Model {
             &s.tilt,
         );
         s.last = (tau, p, x1);
+        s.last_momentum = (l, f64::NAN);
         let dv = if slope && (v * s.dir).abs() > s.tol {
-            self.slip_accel(&x1, p, l, s.dir, &s.tilt) * s.dir
+            let (accel, ldot) = self.slip_accel(&x1, p, l, s.dir, &s.tilt);
+            s.last_momentum.1 = ldot;
+            accel * s.dir
         } else {
             f64::NAN
         };
         (v * s.dir, dv)
+    }
+
+    /// The search's last trial (at τ1, with its slope) carried to τ = `tau` by Taylor's
+    /// formula instead of another RK4 trial from the step start: Newton leaves |τ − τ1| ≈
+    /// 1e-8 s from the Hermite guess, so ψ(τ) = ψ1 + ψ̇1·Δ + ψ̈1·Δ²/2 and L(τ) = L1 + L̇1·Δ
+    /// are exact to far below rounding (Δ³ ≈ 1e-24). Only the stage inputs at τ are new.
+    /// Taken (and kept in `s.last`) if ψ̇ there is zero to the search's tolerance.
+    #[inline(always)]
+    fn taylor_to_root(&self, s: &mut SlipSearch, tau: f64, fx: f64, dfx: f64) -> bool {
+        let (tau1, psi1, _) = s.last;
+        let (l1, ldot) = s.last_momentum;
+        let dt = tau - tau1;
+        // Only for the small Newton correction this is made for (and with L̇ known); the
+        // check on ψ̇ below bounds the neglected L̈·Δ²/2.
+        if !(ldot.is_finite() && dt.abs() <= 1e-3 * tau1) {
+            return false;
+        }
+        let (v1, a1) = (fx * s.dir, dfx * s.dir);
+        let psi = (0.5 * a1 * dt).mul_add(dt, v1.mul_add(dt, psi1));
+        let l = ldot.mul_add(dt, l1);
+        let x = self.stage_near(&s.x0, s.seg, s.t + tau, &mut s.hint, s.span);
+        if (x.slip_rate_at(l) * s.dir).abs() > s.tol {
+            return false;
+        }
+        s.last = (tau, psi, x);
+        s.last_momentum = (l, f64::NAN);
+        true
     }
 
     /// Advances the plant from t over dt with stick/slip events located inside the step.
@@ -1068,6 +1105,7 @@ impl Model {
         let mut start: Option<StageInputs> = None;
         // The fast path found the event: its end inputs at t_end are in `d.fast.end`.
         let end_known = whole.is_some();
+        let by_taylor = d.fast.root_by_taylor;
         loop {
             let known = start.take();
             let remaining = t_end - t;
@@ -1182,6 +1220,7 @@ impl Model {
                         span,
                         tilt,
                         last: (f64::NAN, psi0, x0),
+                        last_momentum: (l0, f64::NAN),
                     };
                     let mut a = 0.0;
                     let mut fa = v0 * dir;
@@ -1218,6 +1257,12 @@ impl Model {
                             let next = xt + newton_step(fx, dfx, prev, xt);
                             prev = (xt, fx);
                             x = (dfx < 0.0 && next > br.0 .0 && next < br.1 .0).then_some(next);
+                            if let Some(xn) = x.filter(|_| by_taylor) {
+                                if self.taylor_to_root(&mut search, xn, fx, dfx) {
+                                    found = x;
+                                    break;
+                                }
+                            }
                         }
                         match found {
                             Some(x) => x,
@@ -1263,6 +1308,12 @@ impl Model {
             }
         }
         d.plan_hint = hint;
+        if end_known {
+            // Nothing here writes `d.fast.end`: it still holds the inputs at the step's end
+            // (the joints do not depend on the contact), so the next observation and the
+            // next fast step start from them, as after a fast step.
+            d.fast.end_time = t_end;
+        }
     }
 
     /// The schedule of time-only inputs, built at the first run of this model; None when
@@ -2339,6 +2390,43 @@ mod fast_path_tests {
                 assert_eq!(cf.plant_steps, cg.plant_steps, "{name}, pd {pd}");
             }
         }
+    }
+
+    /// A zero of ψ̇ carried from the first trial by Taylor's formula is where a second RK4
+    /// trial puts it: a crossing with thousands of slip reversals (a noisy sensor in the
+    /// loop) has the same events and δ to 1e-12 m either way.
+    #[test]
+    fn the_taylor_root_gives_the_trials_result() {
+        let mut sc =
+            Scenario::from_toml_str(builtin::scenario_text("paper-calm").unwrap()).unwrap();
+        sc.sensor.noise_std = 0.0005;
+        sc.duration = 12.0;
+        let m = sc.build().unwrap();
+        let run = |taylor: bool| {
+            let mut d = m.make_data();
+            d.fast.root_by_taylor = taylor;
+            let mut out = vec![];
+            for _ in 0..m.periods {
+                let meas = m.measure(&mut d);
+                out.push(m.observe(&d).body_offset);
+                let c = Pd.step(&meas);
+                m.step(&mut d, c.forearm_speed);
+            }
+            (out, d.counters)
+        };
+        let ((taylor, ct), (trials, cr)) = (run(true), run(false));
+        assert!(ct.reversals > 500, "{ct:?}");
+        assert_eq!(ct, cr);
+        let worst = taylor
+            .iter()
+            .zip(&trials)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{} reversals: largest difference {worst:.2e} m",
+            ct.reversals
+        );
+        assert!(worst < 1e-12, "Taylor and trials differ by {worst} m");
     }
 
     /// The tilt cache gives what the anchor gives: from the cache only for the same φ about
