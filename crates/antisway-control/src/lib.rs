@@ -152,7 +152,7 @@ impl JointLimits {
     /// sample `dt`, does not carry θ1 from `forearm_pitch` past the angle limits.
     /// If θ1 is already outside its range the result drives it back (at most at
     /// `max_speed`). NaN in gives 0 out.
-    #[inline]
+    #[inline(always)]
     pub fn limit_speed(&self, speed: f64, forearm_pitch: f64, dt: f64) -> f64 {
         if speed.is_nan() {
             return 0.0;

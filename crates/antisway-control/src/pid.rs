@@ -139,7 +139,7 @@ impl PidCore {
     }
 
     /// Updates the rate filter and returns e, ė_f. Call once per sample, first.
-    #[inline]
+    #[inline(always)]
     pub fn signals(&mut self, m: &Measurement) -> ErrorSignals {
         let s = &self.settings;
         let error = (s.target_offset - m.body_offset) * s.offset_scale;
@@ -167,7 +167,7 @@ impl PidCore {
 
     /// The law with `gains`, plus a feedforward speed (rad/s) added after the PID
     /// and inside the limits. Call after [`PidCore::signals`].
-    #[inline]
+    #[inline(always)]
     pub fn output(
         &mut self,
         m: &Measurement,
