@@ -440,7 +440,7 @@ impl ServoSegment {
             };
         }
         let tau = self.time_constant;
-        let e = (-u / tau).exp();
+        let e = exp_of_negative(-u / tau);
         let dv = self.rate0 - self.target;
         JointState {
             angle: (dv * tau).mul_add(1.0 - e, self.target.mul_add(u, self.angle0)),
@@ -469,6 +469,37 @@ impl ServoSegment {
             accel: -dv * e / tau,
         }
     }
+}
+
+/// e^x for the servo's lag inside a control period: a Taylor polynomial for the small
+/// −x of the event searches (x ∈ [−1/8, 0]: the terms beyond x¹¹/11! are below 3e-20 of the
+/// sum, so the result is e^x to rounding, like libm's within an ulp), libm elsewhere. The
+/// searches evaluate the servo at a few arbitrary instants per event; the fast path takes
+/// its exponentials from a table.
+#[inline(always)]
+fn exp_of_negative(x: f64) -> f64 {
+    if !(-0.125..=0.0).contains(&x) {
+        return x.exp();
+    }
+    const C: [f64; 12] = [
+        1.0,
+        1.0,
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40320.0,
+        1.0 / 362880.0,
+        1.0 / 3628800.0,
+        1.0 / 39916800.0,
+    ];
+    let mut p = C[11];
+    for &c in C[..11].iter().rev() {
+        p = p.mul_add(x, c);
+    }
+    p
 }
 
 /// What makes the common control period cheap (see [`Model::step_fast`]): the servo's
@@ -1224,11 +1255,25 @@ impl Model {
                     };
                     let mut a = 0.0;
                     let mut fa = v0 * dir;
+                    let mut right = (remaining, v1 * dir);
                     if fa <= 0.0 {
-                        let fm = self.slip_trial(&mut search, 0.5 * remaining, false).0;
-                        if fm > 0.0 {
-                            a = 0.5 * remaining;
-                            fa = fm;
+                        // ψ̇ starts at zero (just after a breakaway or a zero of ψ̇): the slip
+                        // grows from zero and may die out again anywhere in the step, even
+                        // very early when the needed torque barely exceeds the limit (kinetic
+                        // = static friction). Look for where it is under way, nearer the start
+                        // each time; with only the half step tried, a slip dying out earlier
+                        // was taken as none at all and the step repeated the same event until
+                        // its budget ran out.
+                        let mut tau = 0.5 * remaining;
+                        for _ in 0..40 {
+                            let fm = self.slip_trial(&mut search, tau, false).0;
+                            if fm > 0.0 {
+                                a = tau;
+                                fa = fm;
+                                break;
+                            }
+                            right = (tau, fm);
+                            tau *= 0.5;
                         }
                     }
                     let tau = if fa <= 0.0 {
@@ -1238,7 +1283,7 @@ impl Model {
                         // (ψ, ψ̇ at both ends are known), with the exact slope and a curvature
                         // from the previous point; Illinois on the bracket it has tightened
                         // if Newton leaves it or does not settle.
-                        let mut br = ((a, fa), (remaining, v1 * dir));
+                        let mut br = ((a, fa), right);
                         let mut found = None;
                         let mut x = if a == 0.0 {
                             hermite_rate_root(psi1 - psi0, v0, v1, remaining)
@@ -2392,6 +2437,20 @@ mod fast_path_tests {
         }
     }
 
+    /// The servo's exponential by its Taylor polynomial is libm's to an ulp on its range,
+    /// and libm's itself outside it.
+    #[test]
+    fn the_small_exponential_is_libms_to_an_ulp() {
+        for k in 0..=10_000 {
+            let x = -0.125 * k as f64 / 10_000.0;
+            let (a, b) = (exp_of_negative(x), x.exp());
+            assert!((a - b).abs() <= f64::EPSILON * b, "{x}: {a} vs {b}");
+        }
+        for x in [-0.2, -3.0, 0.5] {
+            assert_eq!(exp_of_negative(x), x.exp());
+        }
+    }
+
     /// A zero of ψ̇ carried from the first trial by Taylor's formula is where a second RK4
     /// trial puts it: a crossing with thousands of slip reversals (a noisy sensor in the
     /// loop) has the same events and δ to 1e-12 m either way.
@@ -2416,6 +2475,9 @@ mod fast_path_tests {
         };
         let ((taylor, ct), (trials, cr)) = (run(true), run(false));
         assert!(ct.reversals > 500, "{ct:?}");
+        // Kinetic = static friction here, so slips that die out right after a breakaway
+        // occur; each is located (they once exhausted the event budget).
+        assert_eq!(ct.unresolved_events, 0, "{ct:?}");
         assert_eq!(ct, cr);
         let worst = taylor
             .iter()
