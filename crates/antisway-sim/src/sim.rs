@@ -519,6 +519,10 @@ struct FastPath {
     schedule: Option<std::sync::Arc<Schedule>>,
     /// Off only in tests that compare the fast path with the general step.
     enabled: bool,
+    /// The forearm joint and the time-only inputs at the start of a slipping step the fast
+    /// path hands to the general step (set just before the call, taken by it): its start
+    /// inputs from these instead of from the plan, the servo and the environment again.
+    handover: Option<(JointState, TimeInputs)>,
     /// A zero of ψ̇ taken by Taylor's formula from the first trial ([`Model::taylor_to_root`]);
     /// off only in a test that compares it with a further trial.
     root_by_taylor: bool,
@@ -556,6 +560,7 @@ impl FastPath {
             end_time: f64::NAN,
             schedule: m.valid_schedule(),
             enabled: true,
+            handover: None,
             root_by_taylor: true,
             tilt: TiltCache::EMPTY,
             ideal_sensor: m.sensor.bias == 0.0
@@ -1133,7 +1138,11 @@ impl Model {
         d.counters.plant_steps += 1;
         // The stage inputs at t when an event just computed them (at the zero of ψ̇, the
         // last trial's end; at a breakaway, its joints): the next slip phase starts there.
-        let mut start: Option<StageInputs> = None;
+        // At the step start, from what the fast path hands over (a slipping step).
+        let mut start: Option<StageInputs> = match (d.fast.handover.take(), d.contact) {
+            (Some((forearm, x)), Contact::Slip(_)) => Some(self.stage_from(d, forearm, &x)),
+            _ => None,
+        };
         // The fast path found the event: its end inputs at t_end are in `d.fast.end`.
         let end_known = whole.is_some();
         let by_taylor = d.fast.root_by_taylor;
@@ -1584,6 +1593,7 @@ impl Model {
         let x0 = &d.fast.end;
         let v0 = x0.slip_rate_at(l);
         if v0 * dir < -SLIP_RATE_EPS {
+            d.fast.handover = Some((f[0], x[0]));
             return FastSlip::General;
         }
         let dt = tb - ta;
@@ -1616,6 +1626,7 @@ impl Model {
             || r4 >= ROTATED_REACH_SQUARED
         {
             // The tilt moved too far in one step for the short series: the general step.
+            d.fast.handover = Some((f[0], x[0]));
             return FastSlip::General;
         }
         let psi1 = (dt / 6.0).mul_add(2.0f64.mul_add(k2p + k3p, k1p + k4p), psi);
@@ -1624,6 +1635,7 @@ impl Model {
         if v1 * dir <= 0.0 {
             // ψ̇ reaches zero inside the step: the general step locates it, starting from
             // this whole-step result instead of integrating the step again.
+            d.fast.handover = Some((f[0], x[0]));
             return FastSlip::Event {
                 psi: psi1,
                 rate: v1,
