@@ -35,6 +35,15 @@ fn crossing(c: &mut Criterion) {
     g.bench_function("paper-tail/pid+trace", |b| {
         b.iter(|| run(&m, &mut pid, true).trace.map(|t| t.len()))
     });
+    // What a sweep's controlled crossings look like: a noisy, biased angle sensor in the
+    // loop makes the wheel reverse thousands of times (each a located event).
+    let mut noisy = scenario("paper-calm");
+    noisy.sensor.noise_std = 0.0005;
+    noisy.sensor.bias = 0.0003;
+    let mn = noisy.build().unwrap();
+    g.bench_function("paper-calm, noisy sensor/pid", |b| {
+        b.iter(|| run(&mn, &mut pid, false).summary.peak_offset_mm)
+    });
     // The paper's fuzzy PID (its rules as printed), with the exact fuzzy engine in the loop
     // and with the sweeps' 401 × 401 table of its gain schedule.
     let cfg = ControllerConfig::of_kind(ControllerKind::FuzzyPid);

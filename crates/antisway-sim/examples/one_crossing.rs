@@ -11,7 +11,9 @@
 //! and 1 and subtract to remove the model build), controller kind (default none: the joint
 //! held still; or any `antisway_control::ControllerKind` name with its default settings,
 //! e.g. `pid`; fuzzy kinds with the exact engine of their built-in rules), or `fuzzy-pid-table`
-//! (the paper's fuzzy PID with the sweeps' 401 × 401 gain table).
+//! (the paper's fuzzy PID with the sweeps' 401 × 401 gain table). A scenario name ending in
+//! `+noisy` (e.g. `paper-calm+noisy`) gets a noisy, biased angle sensor (σ 0.5 mrad, bias
+//! 0.3 mrad), as the benchmark's "noisy sensor" row: a sweep's controlled crossings look like it.
 
 use antisway_control::{
     build, build_tabulated, BuildParts, Controller, ControllerConfig, ControllerKind,
@@ -23,11 +25,20 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let name = args.next().unwrap_or_else(|| "paper-tail".into());
     let n: usize = args.next().map(|s| s.parse().expect("runs")).unwrap_or(1);
-    let text = match builtin::scenario_text(&name) {
-        Some(t) => t.to_string(),
-        None => std::fs::read_to_string(&name).expect("a built-in scenario name or a file"),
+    let (base, noisy) = match name.strip_suffix("+noisy") {
+        Some(b) => (b, true),
+        None => (name.as_str(), false),
     };
-    let model = Scenario::from_toml_str(&text).unwrap().build().unwrap();
+    let text = match builtin::scenario_text(base) {
+        Some(t) => t.to_string(),
+        None => std::fs::read_to_string(base).expect("a built-in scenario name or a file"),
+    };
+    let mut scenario = Scenario::from_toml_str(&text).unwrap();
+    if noisy {
+        scenario.sensor.noise_std = 0.0005;
+        scenario.sensor.bias = 0.0003;
+    }
+    let model = scenario.build().unwrap();
     let mut controller: Box<dyn Controller> = match args.next() {
         None => Box::new(HoldStill),
         // The paper's fuzzy PID with its 401 × 401 gain table, as the sweeps run it.

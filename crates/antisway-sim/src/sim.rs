@@ -444,7 +444,10 @@ impl ServoSegment {
         let dv = self.rate0 - self.target;
         JointState {
             angle: (dv * tau).mul_add(1.0 - e, self.target.mul_add(u, self.angle0)),
-            rate: dv.mul_add(e, self.target),
+            // θ̇1 = ω0 − (ω0 − ω)(1 − e), not ω + (ω0 − ω)·e: exactly ω0 at the segment's
+            // start, so a period's first step finds the joint where the last one left it
+            // and reuses that step's end inputs (see `slip_step_fast`).
+            rate: (-dv).mul_add(1.0 - e, self.rate0),
             accel: -dv * e / tau,
         }
     }
@@ -465,7 +468,7 @@ impl ServoSegment {
         let dv = self.rate0 - self.target;
         JointState {
             angle: (dv * tau).mul_add(1.0 - e, self.target.mul_add(u, self.angle0)),
-            rate: dv.mul_add(e, self.target),
+            rate: (-dv).mul_add(1.0 - e, self.rate0),
             accel: -dv * e / tau,
         }
     }
