@@ -687,7 +687,7 @@ struct StageInputs {
 /// The search for ψ̇ = 0 inside a slipping plant step: every trial integrates from the same
 /// start (its inputs computed once); the last trial's (τ, ψ, end inputs) are kept.
 struct SlipSearch<'a> {
-    x0: StageInputs,
+    x0: &'a StageInputs,
     seg: &'a ServoSegment,
     t: f64,
     psi0: f64,
@@ -699,7 +699,8 @@ struct SlipSearch<'a> {
     hint: usize,
     span: Span,
     tilt: Anchor,
-    last: (f64, f64, StageInputs),
+    /// τ, ψ and the end inputs of the last trial (none yet: nothing copied in).
+    last: Option<(f64, f64, StageInputs)>,
     /// L and L̇ at the last trial's end (L̇ only where its slope was computed, else NaN).
     last_momentum: (f64, f64),
 }
@@ -1038,7 +1039,7 @@ impl Model {
             return (s.v0 * s.dir, f64::NAN);
         }
         let (p, l, v, x1) = self.rk4_over(
-            &s.x0,
+            s.x0,
             s.seg,
             s.t,
             tau,
@@ -1049,7 +1050,7 @@ impl Model {
             s.span,
             &s.tilt,
         );
-        s.last = (tau, p, x1);
+        s.last = Some((tau, p, x1));
         s.last_momentum = (l, f64::NAN);
         let dv = if slope && (v * s.dir).abs() > s.tol {
             let (accel, ldot) = self.slip_accel(&x1, p, l, s.dir, &s.tilt);
@@ -1068,7 +1069,9 @@ impl Model {
     /// Taken (and kept in `s.last`) if ψ̇ there is zero to the search's tolerance.
     #[inline(always)]
     fn taylor_to_root(&self, s: &mut SlipSearch, tau: f64, fx: f64, dfx: f64) -> bool {
-        let (tau1, psi1, _) = s.last;
+        let Some((tau1, psi1, _)) = s.last else {
+            return false;
+        };
         let (l1, ldot) = s.last_momentum;
         let dt = tau - tau1;
         // Only for the small Newton correction this is made for (and with L̇ known); the
@@ -1079,11 +1082,11 @@ impl Model {
         let (v1, a1) = (fx * s.dir, dfx * s.dir);
         let psi = (0.5 * a1 * dt).mul_add(dt, v1.mul_add(dt, psi1));
         let l = ldot.mul_add(dt, l1);
-        let x = self.stage_near(&s.x0, s.seg, s.t + tau, &mut s.hint, s.span);
+        let x = self.stage_near(s.x0, s.seg, s.t + tau, &mut s.hint, s.span);
         if (x.slip_rate_at(l) * s.dir).abs() > s.tol {
             return false;
         }
-        s.last = (tau, psi, x);
+        s.last = Some((tau, psi, x));
         s.last_momentum = (l, f64::NAN);
         true
     }
@@ -1251,7 +1254,7 @@ impl Model {
                     // the same start (its inputs computed once); the last trial's state is kept.
                     let tol = 0.1 * SLIP_RATE_EPS;
                     let mut search = SlipSearch {
-                        x0,
+                        x0: &x0,
                         seg,
                         t,
                         psi0,
@@ -1262,7 +1265,7 @@ impl Model {
                         hint,
                         span,
                         tilt,
-                        last: (f64::NAN, psi0, x0),
+                        last: None,
                         last_momentum: (l0, f64::NAN),
                     };
                     let mut a = 0.0;
@@ -1330,13 +1333,13 @@ impl Model {
                             }
                         }
                     };
-                    let last = search.last;
+                    let last = search.last.filter(|l| l.0 == tau);
                     let ts = t + tau;
                     // ψ and the stage inputs at ts (those of the trial that found it).
                     let (psi_s, xs) = if tau <= 0.0 {
                         (psi0, x0)
-                    } else if last.0 == tau {
-                        (last.1, last.2)
+                    } else if let Some((_, p, x)) = last {
+                        (p, x)
                     } else {
                         let (p, _, _, x) =
                             self.rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint, span, &tilt);
