@@ -1842,6 +1842,8 @@ impl Model {
         Core {
             body_offset: SwingCoefficients::offset_of(bx, by, s, c),
             line_to_box: self.coeffs.line_to_box(s1, c1),
+            // The box's depth below the line, l8·cos β: the other coordinate of the same point.
+            box_depth: c.mul_add(by, s * bx).abs(),
             body_tilt: phi,
             tilt_sincos: (s, c),
             rear,
@@ -1875,8 +1877,9 @@ impl Model {
             core.body_offset
         } else if sn.quantisation == 0.0 && sn.latency_periods == 0 {
             // Noise and bias only: β + ε with ε small, and l8·sin(β + ε) by the addition
-            // theorem (sin β = δ/l8, cos β = √(l8² − δ²)/l8) — the same number as asin then
-            // sin, without the two libm calls; a large ε (> 0.01 rad) takes them.
+            // theorem (l8·sin β = δ, l8·cos β = the box's depth, both coordinates of the box
+            // centre) — the same number as asin then sin, without the two libm calls or a
+            // square root; a large ε (> 0.01 rad) takes them.
             let mut eps = sn.bias;
             if sn.noise_std > 0.0 {
                 let n: f64 = StandardNormal.sample(&mut d.rng);
@@ -1893,7 +1896,7 @@ impl Model {
                 const C8: f64 = 1.0 / 56.0;
                 let se = eps * (1.0 - e2 * S3 * (1.0 - e2 * S5 * (1.0 - e2 * S7)));
                 let ce = 1.0 - 0.5 * e2 * (1.0 - e2 * C4 * (1.0 - e2 * C6 * (1.0 - e2 * C8)));
-                delta * ce + (l8 * l8 - delta * delta).max(0.0).sqrt() * se
+                delta.mul_add(ce, core.box_depth * se)
             } else {
                 l8 * ((delta / l8).asin() + eps).sin()
             }
@@ -1943,6 +1946,8 @@ struct Core {
     body_offset: f64,
     /// l8 (m).
     line_to_box: f64,
+    /// |l8·cos β| (m): the box centre's distance below (or above) the line.
+    box_depth: f64,
     body_tilt: f64,
     /// sin φ, cos φ as the tilt anchor gives them.
     tilt_sincos: (f64, f64),
