@@ -133,32 +133,36 @@ impl PidCore {
         self.integral = 0.0;
     }
 
-    /// Controller output → ω (rad/s).
-    fn to_speed(&self, u: f64) -> f64 {
-        u * self.settings.speed_scale * self.settings.direction
-    }
-
     /// Updates the rate filter and returns e, ė_f. Call once per sample, first.
     #[inline(always)]
     pub fn signals(&mut self, m: &Measurement) -> ErrorSignals {
         let s = &self.settings;
-        let error = (s.target_offset - m.body_offset) * s.offset_scale;
-        let raw_rate = match s.rate_source {
-            RateSource::Measured => -m.body_offset_rate * s.offset_scale,
-            // scale/dt first: it does not wait for δ, so the sample's path from δ to ω
-            // has a multiplication where a division was.
-            RateSource::Difference if self.started => {
-                -(m.body_offset - self.prev_offset) * (s.offset_scale / m.dt)
-            }
-            RateSource::Difference => 0.0,
-        };
+        let delta = m.body_offset;
+        // Both signals are affine in δ, written so that all but one multiplication and one
+        // addition is known before δ arrives: a sample's time is mostly the chain
+        // δ → ω → plant → δ, and this shortens the PID's part of it. (Plain operations, not
+        // `mul_add`: `core` has none, and the board's build must give the simulation's bits.)
+        // e = s_e·δ_target − s_e·δ.
+        let error = s.offset_scale * s.target_offset - s.offset_scale * delta;
         if self.started {
+            // ė_f ← ė_f + a·(raw − ė_f) = (1 − a)·ė_f + a·raw, raw = −s_e·δ̇.
             let a = m.dt / (s.derivative_filter_time + m.dt);
-            self.error_rate += a * (raw_rate - self.error_rate);
+            let kept = (1.0 - a) * self.error_rate;
+            self.error_rate = match s.rate_source {
+                RateSource::Measured => kept - a * s.offset_scale * m.body_offset_rate,
+                // raw = −s_e·(δ − δ_prev)/dt = k·δ_prev − k·δ with k = s_e/dt.
+                RateSource::Difference => {
+                    let ak = a * (s.offset_scale / m.dt);
+                    (kept + ak * self.prev_offset) - ak * delta
+                }
+            };
         } else {
-            self.error_rate = raw_rate;
+            self.error_rate = match s.rate_source {
+                RateSource::Measured => -m.body_offset_rate * s.offset_scale,
+                RateSource::Difference => 0.0,
+            };
         }
-        self.prev_offset = m.body_offset;
+        self.prev_offset = delta;
         ErrorSignals {
             error,
             error_rate: self.error_rate,
@@ -175,16 +179,15 @@ impl PidCore {
         gains: PidGains,
         feedforward_speed: f64,
     ) -> Command {
-        let p = gains.kp * sig.error;
-        let d = gains.kd * sig.error_rate;
         if !self.started {
             self.started = true;
             if self.settings.bumpless_start {
-                self.integral = -(p + d);
+                self.integral = -(gains.kp * sig.error + gains.kd * sig.error_rate);
             }
         }
-        let u = p + self.integral + d;
-        let wanted = self.to_speed(u) + feedforward_speed;
+        // u = Kp·e + (Kd·ė_f + I), ω = k_ω·u + feedforward, k_ω = s_ω·dir.
+        let u = gains.kp * sig.error + (gains.kd * sig.error_rate + self.integral);
+        let wanted = u * (self.settings.speed_scale * self.settings.direction) + feedforward_speed;
         if !wanted.is_finite() {
             return Command::halt(Fault::NonFiniteOutput);
         }
