@@ -79,6 +79,9 @@ pub struct SwingCoefficients {
     /// Box centre in the shape frame: −l6·u1 + (0, −l1).
     box_drop: f64,
     forearm_length: f64,
+    /// Saa + I_forearm and Sbb + I_rear: the parts of h's factors that do not move.
+    forearm_own: f64,
+    rear_own: f64,
 }
 
 /// Everything the equation of motion needs at one instant (joints known, tilt known).
@@ -134,6 +137,8 @@ impl SwingCoefficients {
             gravity: r.gravity,
             box_drop: l1,
             forearm_length: l6,
+            forearm_own: saa + r.forearm_inertia,
+            rear_own: sbb + r.rear_arm_inertia,
         }
     }
 
@@ -151,15 +156,22 @@ impl SwingCoefficients {
     /// is −[Saa + Sab c15 + Sac c1] θ̇1 − [Sbb + Sab c15 + Sbc c5] θ̇5.
     #[inline(always)]
     pub fn stage_terms(&self, j: &Joints) -> (f64, f64, f64, f64) {
-        let (c15, _) = Self::diff(j);
-        let sab = self.sab * c15;
-        let sac = self.sac * j.cos1;
-        let sbc = self.sbc * j.cos5;
-        let inertia = 2.0f64.mul_add(sab + sac + sbc, self.inertia_fixed);
-        let arm_momentum = (-(self.saa + sab + sac + self.forearm_inertia)).mul_add(
-            j.forearm.rate,
-            -((self.sbb + sab + sbc + self.rear_arm_inertia) * j.rear.rate),
+        // Written as a + b·cos θ1 + c·sin θ1 with a, b, c of θ5 alone (cos(θ1 − θ5) =
+        // cos θ1 cos θ5 + sin θ1 sin θ5): the rear arm moves on a plan, so a, b, c are ready
+        // before θ1 is, and θ1 (which the controller moves) is a few multiply-adds from J.
+        let sab_c = self.sab * j.cos5;
+        let sab_s = self.sab * j.sin5;
+        let sbc_c = self.sbc * j.cos5;
+        let forearm_cos = sab_c + self.sac;
+        // J = J_fixed + 2·(Sab c15 + Sac c1 + Sbc c5).
+        let inertia = 2.0f64.mul_add(
+            sab_s.mul_add(j.sin1, forearm_cos.mul_add(j.cos1, sbc_c)),
+            self.inertia_fixed,
         );
+        // h's factors of θ̇1 and θ̇5 (see the doc above).
+        let forearm = sab_s.mul_add(j.sin1, forearm_cos.mul_add(j.cos1, self.forearm_own));
+        let rear = sab_s.mul_add(j.sin1, sab_c.mul_add(j.cos1, self.rear_own + sbc_c));
+        let arm_momentum = (-forearm).mul_add(j.forearm.rate, -(rear * j.rear.rate));
         let (sx, sy) = self.first_moments(j);
         (inertia, arm_momentum, sx, sy)
     }

@@ -425,31 +425,13 @@ impl ServoSegment {
     #[inline]
     fn at(&self, t: f64) -> JointState {
         let u = t - self.t0;
-        if self.time_constant <= 0.0 {
-            return JointState {
-                angle: self.target.mul_add(u, self.angle0),
-                rate: self.target,
-                accel: 0.0,
-            };
+        if self.time_constant <= 0.0 || self.rate0 == self.target {
+            return self.at_exp(u, 0.0);
         }
-        if self.rate0 == self.target {
-            return JointState {
-                angle: self.target.mul_add(u, self.angle0),
-                rate: self.target,
-                accel: 0.0,
-            };
-        }
-        let tau = self.time_constant;
-        let e = exp_of_negative(-u / tau);
-        let dv = self.rate0 - self.target;
-        JointState {
-            angle: (dv * tau).mul_add(1.0 - e, self.target.mul_add(u, self.angle0)),
-            // θ̇1 = ω0 − (ω0 − ω)(1 − e), not ω + (ω0 − ω)·e: exactly ω0 at the segment's
-            // start, so a period's first step finds the joint where the last one left it
-            // and reuses that step's end inputs (see `slip_step_fast`).
-            rate: (-dv).mul_add(1.0 - e, self.rate0),
-            accel: -dv * e / tau,
-        }
+        // θ̇1 = ω0·e + ω·(1 − e), not ω + (ω0 − ω)·e: exactly ω0 at the segment's start, so
+        // a period's first step finds the joint where the last one left it and reuses that
+        // step's end inputs (see `slip_step_fast`).
+        self.at_exp(u, exp_of_negative(-u / self.time_constant))
     }
 }
 
@@ -465,11 +447,17 @@ impl ServoSegment {
             };
         }
         let tau = self.time_constant;
-        let dv = self.rate0 - self.target;
+        // Affine in the target ω (the controller's command, the last input to arrive):
+        // θ1 = θ0 + ω0·τ(1 − e) + ω·(u − τ(1 − e)), θ̇1 = ω0·e + ω·(1 − e) (exactly ω0 at
+        // u = 0), θ̈1 = (ω − ω0)·e/τ — one multiply-add each after ω.
+        let lag = tau * (1.0 - e);
+        let ke = e / tau;
         JointState {
-            angle: (dv * tau).mul_add(1.0 - e, self.target.mul_add(u, self.angle0)),
-            rate: (-dv).mul_add(1.0 - e, self.rate0),
-            accel: -dv * e / tau,
+            angle: self
+                .target
+                .mul_add(u - lag, self.rate0.mul_add(lag, self.angle0)),
+            rate: self.target.mul_add(1.0 - e, self.rate0 * e),
+            accel: self.target.mul_add(ke, -(self.rate0 * ke)),
         }
     }
 }
