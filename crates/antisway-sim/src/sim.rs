@@ -470,7 +470,7 @@ impl ServoSegment {
 #[inline(always)]
 fn exp_of_negative(x: f64) -> f64 {
     if !(-0.125..=0.0).contains(&x) {
-        return x.exp();
+        return exp_elsewhere(x);
     }
     const C: [f64; 12] = [
         1.0,
@@ -491,6 +491,14 @@ fn exp_of_negative(x: f64) -> f64 {
         p = p.mul_add(x, c);
     }
     p
+}
+
+/// libm's e^x out of line: inline, LLVM computes the pure `exp` ahead of the range check
+/// (speculation), which put a libm call back into every general step.
+#[cold]
+#[inline(never)]
+fn exp_elsewhere(x: f64) -> f64 {
+    x.exp()
 }
 
 /// What makes the common control period cheap (see [`Model::step_fast`]): the servo's
