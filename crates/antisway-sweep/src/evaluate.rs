@@ -15,6 +15,9 @@ pub struct Metrics {
     pub slip_events: u64,
     /// Largest |ω| of the forearm pitch joint (rad/s).
     pub peak_joint_speed: f64,
+    /// Plant steps whose friction events the simulator could not all locate (its event
+    /// budget ran out; 0 in a healthy run): a run to look at before trusting it.
+    pub unresolved_events: u64,
 }
 
 impl Metrics {

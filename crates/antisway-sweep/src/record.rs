@@ -13,13 +13,14 @@ use crate::sample::Sample;
 use crate::spec::{Safety, Value};
 
 /// The metric columns of `samples.csv`, after the parameter columns.
-pub const METRIC_COLUMNS: [&str; 6] = [
+pub const METRIC_COLUMNS: [&str; 7] = [
     "peak_offset_mm",
     "std_offset_mm",
     "max_swing_angle_deg",
     "slip_events",
     "peak_joint_speed_deg_s",
     "limit_crossed",
+    "unresolved_events",
 ];
 
 /// One run: one sample under one controller.
@@ -36,6 +37,7 @@ pub struct Record {
     pub slip_events: u64,
     pub peak_joint_speed_deg_s: f64,
     pub limit_crossed: bool,
+    pub unresolved_events: u64,
 }
 
 /// Formats a parameter value for the CSV.
@@ -66,6 +68,7 @@ impl Record {
             slip_events: m.slip_events,
             peak_joint_speed_deg_s: m.peak_joint_speed.to_degrees(),
             limit_crossed,
+            unresolved_events: m.unresolved_events,
         }
     }
 
@@ -114,6 +117,7 @@ pub fn write_csv(path: &Path, header: &Header, records: &[Record]) -> Result<(),
         row.push(r.slip_events.to_string());
         row.push(format!("{}", r.peak_joint_speed_deg_s));
         row.push(if r.limit_crossed { "1" } else { "0" }.to_string());
+        row.push(r.unresolved_events.to_string());
         w.write_record(&row).map_err(err)?;
     }
     let inner = w
@@ -178,6 +182,7 @@ pub fn read_csv(path: &Path) -> Result<(Header, Vec<Record>), SweepError> {
                 "0" => false,
                 _ => return Err(bad(METRIC_COLUMNS[5])),
             },
+            unresolved_events: u(m + 6, METRIC_COLUMNS[6])?,
         });
     }
     Ok((header, records))

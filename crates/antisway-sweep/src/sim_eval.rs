@@ -462,6 +462,7 @@ pub fn crossing_metrics(model: &Model, controller: &mut dyn Controller) -> Metri
         max_swing_angle: s.max_swing_angle,
         slip_events: s.counters.breakaways as u64,
         peak_joint_speed: s.peak_forearm_speed,
+        unresolved_events: s.counters.unresolved_events as u64,
     }
 }
 
@@ -480,6 +481,7 @@ pub fn whole_crossing_metrics(
         max_swing_angle: s.max_swing_angle,
         slip_events: s.counters.breakaways as u64,
         peak_joint_speed: s.peak_gripping_pitch_speed,
+        unresolved_events: s.counters.unresolved_events as u64,
     })
 }
 

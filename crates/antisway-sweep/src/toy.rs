@@ -68,6 +68,7 @@ impl Evaluate for ToyModel {
             max_swing_angle: (peak / 0.3).asin(),
             slip_events: (friction * 3.0) as u64,
             peak_joint_speed: 0.1 * c.gain,
+            unresolved_events: 0,
         })
     }
 }

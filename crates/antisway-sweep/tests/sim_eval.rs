@@ -161,6 +161,7 @@ fn reference_metrics(model: &antisway_sim::Model, controller: &mut dyn Controlle
         max_swing_angle: peak_swing,
         slip_events: d.counters.breakaways as u64,
         peak_joint_speed: peak_speed,
+        unresolved_events: d.counters.unresolved_events as u64,
     }
 }
 
@@ -207,6 +208,7 @@ fn the_metrics_are_the_simulators_run_summary() {
         assert_eq!(m.max_swing_angle, r.max_swing_angle, "{kind:?}");
         assert_eq!(m.peak_joint_speed, r.peak_joint_speed, "{kind:?}");
         assert_eq!(m.slip_events, r.slip_events, "{kind:?}");
+        assert_eq!(m.unresolved_events, r.unresolved_events, "{kind:?}");
         assert!(m.peak_offset > 0.0 && m.max_swing_angle > 0.0);
         if kind == ControllerKind::None {
             assert_eq!(m.peak_joint_speed, 0.0, "`none` holds the forearm");
@@ -292,6 +294,10 @@ fn a_whole_crossing_base_sweeps_both_arms_crossings() {
         .summary;
         assert_eq!(mw.peak_offset, r.whole.peak_offset_mm * 1e-3, "{kind:?}");
         assert_eq!(mw.slip_events, r.whole.counters.breakaways as u64);
+        assert_eq!(
+            mw.unresolved_events,
+            r.whole.counters.unresolved_events as u64
+        );
         // ... whose first phase is the rear-arm-only run of the same sample.
         assert!(
             (r.rear_phase.peak_offset_mm * 1e-3 - m1.peak_offset).abs() < 1e-12,
