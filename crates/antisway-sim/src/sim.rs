@@ -1265,7 +1265,13 @@ impl Model {
                         last_momentum: (l0, f64::NAN),
                     };
                     let mut a = 0.0;
-                    let mut fa = v0 * dir;
+                    // ψ̇ set to zero at an event is zero only to rounding (±1e-20 rad/s): its
+                    // sign must not decide between the two searches below.
+                    let mut fa = if (v0 * dir).abs() <= SLIP_RATE_EPS {
+                        0.0
+                    } else {
+                        v0 * dir
+                    };
                     let mut right = (remaining, v1 * dir);
                     if fa <= 0.0 {
                         // ψ̇ starts at zero (just after a breakaway or a zero of ψ̇): the slip

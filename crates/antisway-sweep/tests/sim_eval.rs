@@ -312,3 +312,37 @@ fn a_whole_crossing_base_sweeps_both_arms_crossings() {
         );
     }
 }
+
+/// Sample 1247 of `sweeps/perf.toml` under the paper's PID: a slip began at ψ̇ = 0 to rounding
+/// (+3e-20 rad/s) with the needed torque 3e-4 N·m above the limit; the sign of that rounding
+/// sent the search to the wrong branch, which found the slip over at once and met the same
+/// event until the simulator's event budget ran out (one unresolved step; 7 runs of that
+/// sweep's 40 000 had one). Now a rate below `SLIP_RATE_EPS` counts as zero there.
+#[test]
+fn a_slip_from_rest_to_rounding_is_located() {
+    let base = Scenario::from_toml_str(builtin::scenario_text("paper-calm").unwrap()).unwrap();
+    let e = SimEvaluator::new(base, Robot::paper(), None).unwrap();
+    let n = |x: f64| Value::Number(x);
+    let mut s = sample(&[
+        ("friction_variation", n(0.09081701488955249)),
+        ("payload_mass", n(0.316706085923488)),
+        ("sensor_bias", n(0.0004720976749424272)),
+        ("sensor_noise", n(0.00018412765340904946)),
+        ("static_friction_torque", n(0.8189822019373805)),
+        ("turbulence_intensity", n(0.1320196122576466)),
+        ("wind_duration", n(5.478722380889131)),
+        ("wind_side", Value::Text("head".into())),
+        ("wind_speed", n(10.154430781801782)),
+        ("wind_start", n(15.599113559223365)),
+    ]);
+    s.index = 1247;
+    s.simulation_seed = 12862524157356892958;
+    let prepared = e.prepare(&s).unwrap();
+    let c = SimController::of_kind(ControllerKind::Pid);
+    let m = crossing_metrics(
+        &prepared.model,
+        e.controller(&prepared, &c).unwrap().as_mut(),
+    );
+    assert!(m.slip_events > 100, "{m:?}");
+    assert_eq!(m.unresolved_events, 0, "{m:?}");
+}
