@@ -2404,8 +2404,17 @@ mod fast_path_tests {
     }
 
     fn offsets(m: &Model, ctl: &mut dyn Controller, fast: bool) -> (Vec<f64>, Counters) {
+        offsets_with(m, ctl, |d| d.fast.enabled = fast)
+    }
+
+    /// δ at every control instant and the counters, with `setup` applied to the run's data.
+    fn offsets_with(
+        m: &Model,
+        ctl: &mut dyn Controller,
+        setup: impl FnOnce(&mut Data),
+    ) -> (Vec<f64>, Counters) {
         let mut d = m.make_data();
-        d.fast.enabled = fast;
+        setup(&mut d);
         let mut out = vec![];
         for _ in 0..m.periods {
             let meas = m.measure(&mut d);
@@ -2486,18 +2495,7 @@ mod fast_path_tests {
         sc.sensor.noise_std = 0.0005;
         sc.duration = 12.0;
         let m = sc.build().unwrap();
-        let run = |taylor: bool| {
-            let mut d = m.make_data();
-            d.fast.root_by_taylor = taylor;
-            let mut out = vec![];
-            for _ in 0..m.periods {
-                let meas = m.measure(&mut d);
-                out.push(m.observe(&d).body_offset);
-                let c = Pd.step(&meas);
-                m.step(&mut d, c.forearm_speed);
-            }
-            (out, d.counters)
-        };
+        let run = |taylor: bool| offsets_with(&m, &mut Pd, |d| d.fast.root_by_taylor = taylor);
         let ((taylor, ct), (trials, cr)) = (run(true), run(false));
         assert!(ct.reversals > 500, "{ct:?}");
         // Kinetic = static friction here, so slips that die out right after a breakaway
