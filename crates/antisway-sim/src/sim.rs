@@ -695,10 +695,19 @@ struct SlipSearch<'a> {
     hint: usize,
     span: Span,
     tilt: Anchor,
-    /// τ, ψ and the end inputs of the last trial (none yet: nothing copied in).
-    last: Option<(f64, f64, StageInputs)>,
-    /// L and L̇ at the last trial's end (L̇ only where its slope was computed, else NaN).
-    last_momentum: (f64, f64),
+    /// The last trial (none yet: nothing copied in).
+    last: Option<Trial>,
+}
+
+/// Where a trial of a [`SlipSearch`] ended.
+#[derive(Clone, Copy, Debug)]
+struct Trial {
+    tau: f64,
+    psi: f64,
+    /// L there, and L̇ where the trial's slope was computed (else NaN).
+    momentum: f64,
+    momentum_rate: f64,
+    end: StageInputs,
 }
 
 impl StageInputs {
@@ -1046,15 +1055,19 @@ impl Model {
             s.span,
             &s.tilt,
         );
-        s.last = Some((tau, p, x1));
-        s.last_momentum = (l, f64::NAN);
-        let dv = if slope && (v * s.dir).abs() > s.tol {
+        let (dv, momentum_rate) = if slope && (v * s.dir).abs() > s.tol {
             let (accel, ldot) = self.slip_accel(&x1, p, l, s.dir, &s.tilt);
-            s.last_momentum.1 = ldot;
-            accel * s.dir
+            (accel * s.dir, ldot)
         } else {
-            f64::NAN
+            (f64::NAN, f64::NAN)
         };
+        s.last = Some(Trial {
+            tau,
+            psi: p,
+            momentum: l,
+            momentum_rate,
+            end: x1,
+        });
         (v * s.dir, dv)
     }
 
@@ -1065,10 +1078,10 @@ impl Model {
     /// Taken (and kept in `s.last`) if ψ̇ there is zero to the search's tolerance.
     #[inline(always)]
     fn taylor_to_root(&self, s: &mut SlipSearch, tau: f64, fx: f64, dfx: f64) -> bool {
-        let Some((tau1, psi1, _)) = s.last else {
+        let Some(last) = s.last else {
             return false;
         };
-        let (l1, ldot) = s.last_momentum;
+        let (tau1, psi1, l1, ldot) = (last.tau, last.psi, last.momentum, last.momentum_rate);
         let dt = tau - tau1;
         // Only for the small Newton correction this is made for (and with L̇ known); the
         // check on ψ̇ below bounds the neglected L̈·Δ²/2.
@@ -1082,8 +1095,13 @@ impl Model {
         if (x.slip_rate_at(l) * s.dir).abs() > s.tol {
             return false;
         }
-        s.last = Some((tau, psi, x));
-        s.last_momentum = (l, f64::NAN);
+        s.last = Some(Trial {
+            tau,
+            psi,
+            momentum: l,
+            momentum_rate: f64::NAN,
+            end: x,
+        });
         true
     }
 
@@ -1262,7 +1280,6 @@ impl Model {
                         span,
                         tilt,
                         last: None,
-                        last_momentum: (l0, f64::NAN),
                     };
                     let mut a = 0.0;
                     // ψ̇ set to zero at an event is zero only to rounding (±1e-20 rad/s): its
@@ -1335,13 +1352,13 @@ impl Model {
                             }
                         }
                     };
-                    let last = search.last.filter(|l| l.0 == tau);
+                    let last = search.last.filter(|l| l.tau == tau);
                     let ts = t + tau;
                     // ψ and the stage inputs at ts (those of the trial that found it).
                     let (psi_s, xs) = if tau <= 0.0 {
                         (psi0, x0)
-                    } else if let Some((_, p, x)) = last {
-                        (p, x)
+                    } else if let Some(last) = last {
+                        (last.psi, last.end)
                     } else {
                         let (p, _, _, x) =
                             self.rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint, span, &tilt);
