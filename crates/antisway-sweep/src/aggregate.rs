@@ -85,6 +85,12 @@ pub struct ControllerAggregate {
     pub limit_crossing_rate: f64,
     /// 95 % Wilson score interval of the limit-crossing rate.
     pub limit_crossing_rate_ci95: [f64; 2],
+    /// Runs with at least one plant step whose friction events the simulator could not
+    /// all locate (`unresolved_events` > 0 in `samples.csv`): their metrics are less
+    /// exact than the rest. 0 in a healthy sweep. (Absent in files written before the
+    /// field existed: read as 0.)
+    #[serde(default)]
+    pub runs_with_unresolved_events: u64,
 }
 
 /// `aggregate.json`.
@@ -110,6 +116,7 @@ pub fn aggregate(spec: &SweepSpec, records: &[Record]) -> Aggregate {
             let runs = mine.len() as u64;
             let k = mine.iter().filter(|r| r.limit_crossed).count() as u64;
             let (lo, hi) = wilson95(k, runs);
+            let unresolved = mine.iter().filter(|r| r.unresolved_events > 0).count() as u64;
             Some(ControllerAggregate {
                 controller: c.clone(),
                 runs,
@@ -118,6 +125,7 @@ pub fn aggregate(spec: &SweepSpec, records: &[Record]) -> Aggregate {
                 limit_crossings: k,
                 limit_crossing_rate: k as f64 / runs as f64,
                 limit_crossing_rate_ci95: [lo, hi],
+                runs_with_unresolved_events: unresolved,
             })
         })
         .collect();
@@ -155,5 +163,52 @@ mod tests {
         let (lo, hi) = wilson95(0, 100);
         assert_eq!(lo, 0.0);
         assert!((hi - 0.0370).abs() < 1e-3, "{hi}");
+    }
+
+    #[test]
+    fn runs_with_unresolved_events_are_counted_per_controller() {
+        let spec = SweepSpec::from_toml(
+            "scenario = \"toy\"\ncontrollers = [\"a\", \"b\"]\nsamples = 3\nseed = 1\n",
+            &[],
+        )
+        .unwrap();
+        let record = |sample: u64, controller: &str, unresolved: u64| Record {
+            sample,
+            controller: controller.into(),
+            simulation_seed: sample,
+            parameters: vec![],
+            peak_offset_mm: 1.0 + sample as f64,
+            std_offset_mm: 0.5,
+            max_swing_angle_deg: 0.1,
+            slip_events: 2,
+            peak_joint_speed_deg_s: 3.0,
+            limit_crossed: false,
+            unresolved_events: unresolved,
+        };
+        let records = [
+            record(0, "a", 0),
+            record(0, "b", 2),
+            record(1, "a", 0),
+            record(1, "b", 0),
+            record(2, "a", 1),
+            record(2, "b", 5),
+        ];
+        let a = aggregate(&spec, &records);
+        let counts: Vec<u64> = a
+            .controllers
+            .iter()
+            .map(|c| c.runs_with_unresolved_events)
+            .collect();
+        assert_eq!(counts, [1, 2]);
+    }
+
+    #[test]
+    fn an_aggregate_without_the_unresolved_field_reads_as_zero() {
+        let text = r#"{"controller": "a", "runs": 1,
+            "peak_offset_mm": {"p50": 1, "p90": 1, "p95": 1, "p99": 1, "max": 1, "mean": 1},
+            "max_swing_angle_deg": {"p50": 1, "p90": 1, "p95": 1, "p99": 1, "max": 1, "mean": 1},
+            "limit_crossings": 0, "limit_crossing_rate": 0, "limit_crossing_rate_ci95": [0, 1]}"#;
+        let c: ControllerAggregate = serde_json::from_str(text).unwrap();
+        assert_eq!(c.runs_with_unresolved_events, 0);
     }
 }

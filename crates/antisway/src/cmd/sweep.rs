@@ -237,6 +237,16 @@ pub fn print_table(a: &Aggregate) {
             c.limit_crossing_rate_ci95[1]
         );
     }
+    // Said on screen, not only in the files: such runs' metrics are less exact.
+    for c in &a.controllers {
+        if c.runs_with_unresolved_events > 0 {
+            println!(
+                "warning: {} of {} runs of {} had friction events the simulator could not all locate \
+                 (samples.csv column unresolved_events); their metrics are less exact",
+                c.runs_with_unresolved_events, c.runs, c.controller
+            );
+        }
+    }
 }
 
 fn figures(result: &SweepResult, out: &Path) -> anyhow::Result<()> {
