@@ -168,12 +168,25 @@ impl SwingCoefficients {
             sab_s.mul_add(j.sin1, forearm_cos.mul_add(j.cos1, sbc_c)),
             self.inertia_fixed,
         );
-        // h's factors of θ̇1 and θ̇5 (see the doc above).
-        let forearm = sab_s.mul_add(j.sin1, forearm_cos.mul_add(j.cos1, self.forearm_own));
-        let rear = sab_s.mul_add(j.sin1, sab_c.mul_add(j.cos1, self.rear_own + sbc_c));
+        let (forearm, rear) = self.momentum_factors(j);
         let arm_momentum = (-forearm).mul_add(j.forearm.rate, -(rear * j.rear.rate));
         let (sx, sy) = self.first_moments(j);
         (inertia, arm_momentum, sx, sy)
+    }
+
+    /// h's factors of θ̇1 and θ̇5, Saa + Sab c15 + Sac c1 (+ the forearm's own inertia) and
+    /// Sbb + Sab c15 + Sbc c5 (+ the rear arm's), written as a + b·cos θ1 + c·sin θ1 like J
+    /// (see [`SwingCoefficients::stage_terms`]); h and dh/dt both take them from here.
+    #[inline(always)]
+    fn momentum_factors(&self, j: &Joints) -> (f64, f64) {
+        let sab_c = self.sab * j.cos5;
+        let sab_s = self.sab * j.sin5;
+        let forearm = sab_s.mul_add(j.sin1, (sab_c + self.sac).mul_add(j.cos1, self.forearm_own));
+        let rear = sab_s.mul_add(
+            j.sin1,
+            sab_c.mul_add(j.cos1, self.rear_own + self.sbc * j.cos5),
+        );
+        (forearm, rear)
     }
 
     /// Swing inertia J(θ) (kg·m²).
@@ -236,15 +249,9 @@ impl SwingCoefficients {
     /// dh/dt (kg·m²/s²), exact for the given joint accelerations.
     #[inline(always)]
     pub fn arm_momentum_rate(&self, j: &Joints) -> f64 {
-        let (c15, s15) = Self::diff(j);
+        let (_, s15) = Self::diff(j);
         let (w1, w5) = (j.forearm.rate, j.rear.rate);
-        let sab = self.sab * c15;
-        let forearm = self
-            .sac
-            .mul_add(j.cos1, self.saa + sab + self.forearm_inertia);
-        let rear = self
-            .sbc
-            .mul_add(j.cos5, self.sbb + sab + self.rear_arm_inertia);
+        let (forearm, rear) = self.momentum_factors(j);
         let coriolis = (self.sab * s15 * (w1 - w5)).mul_add(
             w1 + w5,
             (self.sac * j.sin1 * w1).mul_add(w1, self.sbc * j.sin5 * w5 * w5),

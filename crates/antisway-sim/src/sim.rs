@@ -995,12 +995,6 @@ impl Model {
         (accel, ldot)
     }
 
-    /// ψ̇ (rad/s) at momentum `l` with the stage inputs `x`.
-    #[inline(always)]
-    fn slip_rate(x: &StageInputs, l: f64) -> f64 {
-        (l - x.momentum) / x.inertia - x.j.forearm.rate
-    }
-
     /// L at ψ̇ = 0 (the forearm-frame momentum h + J·θ̇1).
     #[inline(always)]
     fn held_momentum(&self, j: &Joints) -> f64 {
@@ -1224,7 +1218,7 @@ impl Model {
                         }
                     };
                     let j0 = x0.j;
-                    let v0 = Self::slip_rate(&x0, d.momentum);
+                    let v0 = x0.slip_rate_at(d.momentum);
                     let mut dir = s as f64;
                     // (ψ̇ set to zero at an event is zero only to rounding: ignore that.)
                     if v0 * dir < -SLIP_RATE_EPS {
