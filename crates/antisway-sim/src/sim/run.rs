@@ -1,0 +1,283 @@
+//! A whole run: the control loop (sensor → controller → plant) with its statistics.
+
+use super::*;
+
+/// One row of a recorded run (at a control instant).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Sample {
+    pub time: f64,
+    pub body_offset: f64,
+    pub measured_offset: f64,
+    pub swing_angle: f64,
+    pub forearm_pitch: f64,
+    pub rear_pitch: f64,
+    pub forearm_speed_command: f64,
+    pub wind_force: f64,
+    pub friction_torque: f64,
+    pub contact: i8,
+}
+
+/// Figures of one run (true δ, sampled at every control instant including t = 0 and the end).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Summary {
+    pub peak_offset_mm: f64,
+    pub peak_time_s: f64,
+    pub min_offset_mm: f64,
+    pub max_offset_mm: f64,
+    pub mean_offset_mm: f64,
+    pub std_offset_mm: f64,
+    pub final_offset_mm: f64,
+    pub forearm_pitch_min_deg: f64,
+    pub forearm_pitch_max_deg: f64,
+    pub rear_pitch_max_deg: f64,
+    /// Largest |θ̇1| (rad/s) and |β| (rad) at the control instants.
+    pub peak_forearm_speed: f64,
+    pub max_swing_angle: f64,
+    pub controller_faults: usize,
+    pub counters: Counters,
+    pub samples: usize,
+}
+
+/// Running statistics of δ: sums shifted by the first sample (so that the variance does
+/// not cancel catastrophically, and without a division per sample as Welford's needs).
+#[derive(Clone, Debug, Default)]
+pub(super) struct Stats {
+    pub(super) n: usize,
+    pub(super) shift: f64,
+    pub(super) sum: f64,
+    pub(super) sum2: f64,
+    pub(super) min: f64,
+    pub(super) max: f64,
+    pub(super) peak: f64,
+    pub(super) peak_t: f64,
+}
+
+/// `*m = max(*m, x)` for the run's trackers, by one comparison (f64::max's NaN handling
+/// costs several instructions per call; the trackers start from finite values, and a NaN
+/// `x` leaves them unchanged either way).
+#[inline(always)]
+pub(super) fn raise(m: &mut f64, x: f64) {
+    if x > *m {
+        *m = x;
+    }
+}
+
+/// `*m = min(*m, x)`, see [`raise`].
+#[inline(always)]
+pub(super) fn lower(m: &mut f64, x: f64) {
+    if x < *m {
+        *m = x;
+    }
+}
+
+impl Stats {
+    #[inline]
+    pub(super) fn push(&mut self, t: f64, x: f64) {
+        if self.n == 0 {
+            self.min = x;
+            self.max = x;
+            self.shift = x;
+        }
+        self.n += 1;
+        let d = x - self.shift;
+        self.sum += d;
+        self.sum2 += d * d;
+        lower(&mut self.min, x);
+        raise(&mut self.max, x);
+        if x.abs() > self.peak {
+            self.peak = x.abs();
+            self.peak_t = t;
+        }
+    }
+
+    pub(super) fn mean(&self) -> f64 {
+        self.shift + self.sum / self.n as f64
+    }
+
+    /// Population standard deviation.
+    pub(super) fn std(&self) -> f64 {
+        let n = self.n as f64;
+        let m = self.sum / n;
+        (self.sum2 / n - m * m).max(0.0).sqrt()
+    }
+}
+
+/// Result of [`run`].
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    pub summary: Summary,
+    pub trace: Option<Vec<Sample>>,
+}
+
+/// Most control instants [`try_run`] records in a trace (80 bytes each, ≈ 160 MB;
+/// 2000 s at 1 kHz — fifty paper crossings).
+pub const MAX_RECORDED_SAMPLES: usize = 2_000_000;
+
+/// As [`run`], but a recorded trace longer than [`MAX_RECORDED_SAMPLES`], or one the
+/// allocator cannot provide, is an error instead of exhausting the machine's memory.
+/// Use this for models built from user input.
+pub fn try_run(
+    model: &Model,
+    controller: &mut dyn Controller,
+    record: bool,
+) -> Result<RunResult, SimError> {
+    let trace = if record {
+        let n = model.periods + 1;
+        let too_long = || {
+            SimError::invalid(
+                "duration",
+                format!(
+                    "{} s at {} Hz records {n} samples; a recorded run keeps at most {MAX_RECORDED_SAMPLES}: shorten the run or lower integration.control_rate",
+                    model.duration(),
+                    1.0 / model.control_period
+                ),
+            )
+        };
+        if n > MAX_RECORDED_SAMPLES {
+            return Err(too_long());
+        }
+        let mut v = Vec::new();
+        v.try_reserve_exact(n).map_err(|_| too_long())?;
+        Some(v)
+    } else {
+        None
+    };
+    Ok(run_with(model, controller, trace))
+}
+
+/// Runs a whole crossing with `controller` in the loop at the model's control rate.
+/// With `record`, every control instant is kept in the trace (see [`try_run`] for a
+/// bounded version).
+pub fn run(model: &Model, controller: &mut dyn Controller, record: bool) -> RunResult {
+    let trace = record.then(|| Vec::with_capacity(model.periods + 1));
+    run_with(model, controller, trace)
+}
+
+/// The run loop, compiled twice on x86-64: for any CPU and, picked at run time, with AVX2
+/// and FMA. The whole period (fast plant step, observation, sensor) is inlined into the
+/// loop; AVX's three-operand instructions save about a sixth of its instructions (most of
+/// them register copies; x86-64's SSE2 baseline has two-operand forms only), and the
+/// physics' fused multiply-adds (`f64::mul_add`) become one instruction each, which
+/// shortens the chain of dependent operations through a plant step, the loop's real cost.
+/// The results are the same bits either way: a fused multiply-add is rounded once by IEEE
+/// 754 on every machine, and the portable build computes it with libm's `fma` (slower,
+/// and on x86-64 CPUs without FMA — none made since 2013 — much slower, but equal).
+pub(super) fn run_with(
+    model: &Model,
+    controller: &mut dyn Controller,
+    trace: Option<Vec<Sample>>,
+) -> RunResult {
+    #[cfg(target_arch = "x86_64")]
+    if fused_multiply_add() {
+        // SAFETY: the CPU has AVX2 and FMA, checked just above.
+        return unsafe { run_with_avx2(model, controller, trace) };
+    }
+    run_loop(model, controller, trace, false)
+}
+
+/// Whether this CPU has AVX2 and FMA, the features the fast builds of the run loop and
+/// the plant step are compiled for.
+#[inline(always)]
+pub(super) fn fused_multiply_add() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma");
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn run_with_avx2(
+    model: &Model,
+    controller: &mut dyn Controller,
+    trace: Option<Vec<Sample>>,
+) -> RunResult {
+    run_loop(model, controller, trace, true)
+}
+
+#[inline(always)]
+pub(super) fn run_loop(
+    model: &Model,
+    controller: &mut dyn Controller,
+    mut trace: Option<Vec<Sample>>,
+    fma: bool,
+) -> RunResult {
+    let mut d = model.make_data();
+    // The portable loop calls the portable general step (the same bits, see `run_with`).
+    d.fast.fma &= fma;
+    // The schedule out of `d` for the run (read in place each period), put back below.
+    let schedule = d.fast.schedule.take();
+    controller.reset();
+    let mut st = Stats::default();
+    let mut th1 = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut th5max = f64::NEG_INFINITY;
+    let mut faults = 0;
+    let mut peak_speed = 0.0;
+    let mut cmd = Command {
+        forearm_speed: 0.0,
+        fault: None,
+    };
+    // max |β| = asin(max |δ/l8|): asin is increasing, so one call at the end.
+    let mut max_sin_beta: f64 = 0.0;
+    for k in 0..=model.periods {
+        let core = model.observe_core(&d);
+        let m = model.measure_core(&mut d, &core);
+        if k < model.periods {
+            cmd = controller.step(&m);
+            if cmd.fault.is_some() {
+                faults += 1;
+            }
+        }
+        st.push(d.time, core.body_offset);
+        lower(&mut th1.0, d.forearm_pitch);
+        raise(&mut th1.1, d.forearm_pitch);
+        raise(&mut th5max, core.rear.angle);
+        raise(&mut peak_speed, d.forearm_rate.abs());
+        raise(
+            &mut max_sin_beta,
+            (core.body_offset / core.line_to_box).abs(),
+        );
+        if let Some(tr) = trace.as_mut() {
+            let o = model.observation(&d, &core);
+            tr.push(Sample {
+                time: o.time,
+                body_offset: o.body_offset,
+                measured_offset: m.body_offset,
+                swing_angle: o.swing_angle,
+                forearm_pitch: o.forearm_pitch,
+                rear_pitch: o.rear_pitch,
+                forearm_speed_command: cmd.forearm_speed,
+                wind_force: o.wind_force,
+                friction_torque: o.friction_torque,
+                contact: o.contact.code(),
+            });
+        }
+        if k < model.periods {
+            model.step_inline(&mut d, schedule.as_deref(), cmd.forearm_speed);
+        }
+    }
+    d.fast.schedule = schedule;
+    let max_beta = max_sin_beta.min(1.0).asin();
+    let o = model.observe(&d);
+    let deg = 180.0 / core::f64::consts::PI;
+    RunResult {
+        summary: Summary {
+            peak_offset_mm: st.peak * 1e3,
+            peak_time_s: st.peak_t,
+            min_offset_mm: st.min * 1e3,
+            max_offset_mm: st.max * 1e3,
+            mean_offset_mm: st.mean() * 1e3,
+            std_offset_mm: st.std() * 1e3,
+            final_offset_mm: o.body_offset * 1e3,
+            forearm_pitch_min_deg: th1.0 * deg,
+            forearm_pitch_max_deg: th1.1 * deg,
+            rear_pitch_max_deg: th5max * deg,
+            peak_forearm_speed: peak_speed,
+            max_swing_angle: max_beta,
+            controller_faults: faults,
+            counters: d.counters,
+            samples: st.n,
+        },
+        trace,
+    }
+}

@@ -1,0 +1,256 @@
+//! The time-only inputs (rear-arm plan, wind, friction level) tabulated on every stage time
+//! of a run, built once per model and shared by its runs.
+
+use super::*;
+
+/// The inputs that depend on time only, at one stage time of a plant step.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct TimeInputs {
+    /// θ5, θ̇5, θ̈5 and sin/cos θ5.
+    pub(super) rear: JointState,
+    pub(super) sin5: f64,
+    pub(super) cos5: f64,
+    /// Wind force (N), read inside the plant step the stage belongs to.
+    pub(super) wind: f64,
+    /// Friction level factor (1 without a profile).
+    pub(super) friction: f64,
+}
+
+/// See [`Model::schedule`]: the rear-arm plan, the wind and the friction level at every
+/// stage time of every plant step of the run (stage q = 2i start, 2i + 1 middle, 2i + 2 end
+/// of plant step i). A step's start and the previous step's end share the plan entry; the
+/// wind has its own entry per stage and step because a step-edged wind is read inside
+/// the step (so the entries at a shared instant may differ).
+#[derive(Debug)]
+pub(crate) struct Schedule {
+    /// What the tables were made from: a model whose public fields were changed after its
+    /// first run (or a changed clone of it) does not match, and evaluates its inputs directly.
+    key: ScheduleKey,
+    /// θ5, θ̇5, θ̈5, sin θ5, cos θ5 at stage q (shared with every model of a clone of
+    /// the same trajectory on the same grid).
+    rear: crate::plan::RearTable,
+    /// Wind force at (start, middle, end) of plant step i; empty: no wind.
+    wind: Vec<[f64; 3]>,
+    /// Friction factor at stage q; empty: constant 1.
+    friction: Vec<f64>,
+}
+
+/// The model's fields a [`Schedule`] depends on.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct ScheduleKey {
+    pub(super) start_time: f64,
+    pub(super) control_period: f64,
+    pub(super) substeps: usize,
+    pub(super) periods: usize,
+    pub(super) rear_plan: Trajectory,
+    pub(super) wind: Wind,
+    pub(super) friction: Friction,
+}
+
+impl ScheduleKey {
+    /// Whether `m` has the fields this key was made from (compared in place, no copies).
+    pub(super) fn matches(&self, m: &Model) -> bool {
+        self.start_time == m.start_time
+            && self.control_period == m.control_period
+            && self.substeps == m.substeps
+            && self.periods == m.periods
+            && self.rear_plan == m.rear_plan
+            && self.wind == m.wind
+            && self.friction == m.friction
+    }
+
+    pub(super) fn of(m: &Model) -> Self {
+        ScheduleKey {
+            start_time: m.start_time,
+            control_period: m.control_period,
+            substeps: m.substeps,
+            periods: m.periods,
+            rear_plan: m.rear_plan.clone(),
+            wind: m.wind.clone(),
+            friction: m.friction.clone(),
+        }
+    }
+}
+
+/// Longest run (plant steps) whose inputs are tabulated: 2 M steps ≈ 160 MB of plan entries.
+pub(super) const MAX_SCHEDULED_STEPS: usize = 2_000_000;
+
+impl Schedule {
+    pub(super) fn build(m: &Model) -> Option<Schedule> {
+        let n = m.substeps.max(1);
+        let steps = m.periods.checked_mul(n)?;
+        if steps > MAX_SCHEDULED_STEPS {
+            return None;
+        }
+        let h = m.control_period / n as f64;
+        let eps = 1e-9 * h;
+        let grid = (
+            m.start_time.to_bits(),
+            m.control_period.to_bits(),
+            n,
+            m.periods,
+        );
+        let rear = m.rear_plan.table(grid, || {
+            let mut rear = Vec::with_capacity(2 * steps + 1);
+            let mut hint = 0;
+            // sin/cos θ5 by the series about an anchor set from libm (as in the run
+            // itself): the plan moves slowly, so libm is called about once per 5 mrad.
+            let mut anchor = Anchor::new(m.rear_plan.eval(m.start_time, &mut hint).angle);
+            let mut push = |t: f64, rear: &mut Vec<[f64; 5]>| {
+                let r = m.rear_plan.eval(t, &mut hint);
+                let (s5, c5) = Anchor::near_or_new(&mut anchor, r.angle).at(r.angle);
+                rear.push([r.angle, r.rate, r.accel, s5, c5]);
+            };
+            for i in 0..steps {
+                let (ta, tm, tb) = m.stage_times(i, n, h);
+                if i == 0 {
+                    push(ta, &mut rear);
+                }
+                push(tm, &mut rear);
+                push(tb, &mut rear);
+            }
+            rear
+        });
+        let windy = m.wind.sign != 0.0;
+        let profiled = m.friction.profile.is_some();
+        // Sized up front: a sweep builds these for every sample (megabytes, no regrowth).
+        let mut wind = Vec::with_capacity(if windy { steps } else { 0 });
+        let mut friction = Vec::with_capacity(if profiled { 2 * steps + 1 } else { 0 });
+        if windy || profiled {
+            for i in 0..steps {
+                let (ta, tm, tb) = m.stage_times(i, n, h);
+                if profiled {
+                    if i == 0 {
+                        friction.push(m.friction.factor(ta));
+                    }
+                    friction.push(m.friction.factor(tm));
+                    friction.push(m.friction.factor(tb));
+                }
+                if windy {
+                    let (a, b) = (ta + eps, tb - eps);
+                    wind.push([
+                        m.wind.force(ta.clamp(a, b)),
+                        m.wind.force(tm.clamp(a, b)),
+                        m.wind.force(tb.clamp(a, b)),
+                    ]);
+                }
+            }
+        }
+        Some(Schedule {
+            key: ScheduleKey::of(m),
+            rear,
+            wind,
+            friction,
+        })
+    }
+
+    /// The three stages of plant step `i` (one bounds check per table, not one per stage).
+    #[inline(always)]
+    pub(super) fn step_at(&self, i: usize) -> [TimeInputs; 3] {
+        let q = 2 * i;
+        let rear = &self.rear[q..q + 3];
+        let wind = if self.wind.is_empty() {
+            [0.0; 3]
+        } else {
+            self.wind[i]
+        };
+        let friction = if self.friction.is_empty() {
+            [1.0; 3]
+        } else {
+            let f = &self.friction[q..q + 3];
+            [f[0], f[1], f[2]]
+        };
+        core::array::from_fn(|s| TimeInputs::from_row(rear[s], wind[s], friction[s]))
+    }
+
+    /// Stage `stage` (0 start, 1 middle, 2 end) of plant step `i`.
+    #[inline(always)]
+    pub(super) fn at(&self, i: usize, stage: usize) -> TimeInputs {
+        let q = 2 * i + stage;
+        let wind = if self.wind.is_empty() {
+            0.0
+        } else {
+            self.wind[i][stage]
+        };
+        let friction = if self.friction.is_empty() {
+            1.0
+        } else {
+            self.friction[q]
+        };
+        TimeInputs::from_row(self.rear[q], wind, friction)
+    }
+}
+
+impl TimeInputs {
+    /// From a row of the rear-arm table (θ5, θ̇5, θ̈5, sin θ5, cos θ5), the wind force and
+    /// the friction level.
+    #[inline(always)]
+    pub(super) fn from_row(r: [f64; 5], wind: f64, friction: f64) -> Self {
+        TimeInputs {
+            rear: JointState {
+                angle: r[0],
+                rate: r[1],
+                accel: r[2],
+            },
+            sin5: r[3],
+            cos5: r[4],
+            wind,
+            friction,
+        }
+    }
+}
+
+impl Model {
+    /// The schedule of time-only inputs, built at the first run of this model; None when
+    /// the run is too long to tabulate or the model was changed since the schedule was made
+    /// (then the fast path evaluates the inputs directly). Checked once per run.
+    pub(super) fn valid_schedule(&self) -> Option<std::sync::Arc<Schedule>> {
+        let sc = self
+            .schedule
+            .get_or_init(|| Schedule::build(self).map(std::sync::Arc::new))
+            .as_ref()?;
+        sc.key.matches(self).then(|| sc.clone())
+    }
+
+    /// Stage times of plant step `i` (global index, `n` steps per period): start, middle, end.
+    #[inline(always)]
+    pub(super) fn stage_times(&self, i: usize, n: usize, h: f64) -> (f64, f64, f64) {
+        let (k, s) = (i / n, i % n);
+        let t0 = self.start_time + k as f64 * self.control_period;
+        let ta = if s == 0 { t0 } else { t0 + s as f64 * h };
+        let tb = if s + 1 == n {
+            self.start_time + (k + 1) as f64 * self.control_period
+        } else {
+            t0 + (s + 1) as f64 * h
+        };
+        (ta, ta + 0.5 * (tb - ta), tb)
+    }
+
+    /// The time-only inputs at stage `stage` (0 start, 1 middle, 2 end) of plant step `i`,
+    /// at time `t`, from the schedule or evaluated.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn time_inputs(
+        &self,
+        d: &mut Data,
+        sch: Option<&Schedule>,
+        i: usize,
+        stage: usize,
+        t: f64,
+        span: Span,
+    ) -> TimeInputs {
+        if let Some(sc) = sch {
+            return sc.at(i, stage);
+        }
+        let rear = self.rear_plan.eval(t, &mut d.plan_hint);
+        let a5 = Anchor::near_or_new(&mut d.anchors[1], rear.angle);
+        let (sin5, cos5) = a5.at(rear.angle);
+        TimeInputs {
+            rear,
+            sin5,
+            cos5,
+            wind: self.wind.force(t.clamp(span.0, span.1)),
+            friction: self.friction.factor(t),
+        }
+    }
+}
