@@ -1,21 +1,29 @@
 #!/usr/bin/env python3
 """Wall time per crossing of `one_crossing` binaries, robust to a noisy machine.
 
-Used for docs/performance.md (session 4): for each case, five rounds; in each round every
-binary runs N crossings in one process (rounds interleave the binaries, so a slow minute hits
-all of them); the minimum over the rounds, divided by N, is reported in ms.
+Used for docs/performance.md (sessions 4 and 7): for each case, ROUNDS rounds (seven unless
+the environment variable ROUNDS says otherwise); in each round every binary runs N crossings in
+one process (rounds interleave the binaries, so a slow minute hits all of them); the minimum
+over the rounds, divided by N, is reported in ms. The cases: the three paper crossings of the
+benchmark and the two noisy-sensor crossings that stand for a sweep's (see examples/one_crossing.rs).
 
     cargo build --release -p antisway-sim --example one_crossing
     cp target/release/examples/one_crossing /tmp/after   # and a build of the other commit as /tmp/before
-    python3 tools/time_crossings.py 300 /tmp/before /tmp/after
+    python3 tools/time_crossings.py 200 /tmp/before /tmp/after
 """
 import os
 import subprocess
 import sys
 import time
 
-CASES = (["paper-calm"], ["paper-tail"], ["paper-tail", "pid"])
-ROUNDS = 5
+CASES = (
+    ["paper-calm"],
+    ["paper-tail"],
+    ["paper-tail", "pid"],
+    ["paper-calm+noisy", "pid"],
+    ["paper-calm+noisy", "fuzzy-pid-table"],
+)
+ROUNDS = int(os.environ.get("ROUNDS", "7"))
 
 
 def main() -> None:
