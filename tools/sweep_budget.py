@@ -12,7 +12,8 @@ the figures do not move with the machine's load.
     cargo build --release -p antisway
     python3 tools/sweep_budget.py target/release/antisway sweeps/perf.toml 6
 
-Needs valgrind. The per-controller specs are written to a temporary directory.
+Needs valgrind. Each controller runs alone through `antisway sweep`'s `--samples` and
+`--controller` overrides of the spec.
 """
 import os
 import re
@@ -59,27 +60,26 @@ def main() -> None:
     print(f"{'controller':<28} {'run':>7} {'plan':>7} {'inputs':>7} {'ctrl':>7} {'general':>7} {'rest':>7}")
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
-            one = re.sub(r"^samples\s*=.*$", f"samples = {samples}", text, flags=re.M)
-            one = re.sub(r"^controllers\s*=.*$", f'controllers = ["{name}"]', one, flags=re.M)
-            # The spec's relative paths (controllers, scenario files) resolve from its directory.
-            spec = os.path.join(spec_dir, f"_budget_{os.getpid()}.toml")
-            open(spec, "w").write(one)
+            # A spec's entry is relative to the spec; on the command line, to the current
+            # directory: a file of the spec's directory goes as an absolute path.
+            entry = os.path.join(spec_dir, name)
+            entry = entry if os.path.isfile(entry) else name
             profile = os.path.join(tmp, "cg.out")
-            try:
-                subprocess.run(
-                    ["valgrind", "--tool=callgrind", f"--callgrind-out-file={profile}",
-                     binary, "sweep", spec, "--out", os.path.join(tmp, "out"), "--quiet",
-                     "--jobs", "1"],
-                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True,
-                )
-            finally:
-                os.remove(spec)
+            subprocess.run(
+                ["valgrind", "--tool=callgrind", f"--callgrind-out-file={profile}",
+                 binary, "sweep", spec_path, "--samples", str(samples), "--controller", entry,
+                 "--out", os.path.join(tmp, "out"), "--quiet", "--jobs", "1"],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True,
+            )
             c = inclusive(profile)
-            run = pick(c, r"^antisway_sim::sim::run_with$")
+            # (Names before and after the simulator's module split of session 7.)
+            run = pick(c, r"^antisway_sim::sim::(run::)?run_with$")
             plan = pick(c, r"^antisway_sim::plan::Trajectory::table$")
-            inputs = pick(c, r"^antisway_sim::sim::Schedule::build$") - plan
+            inputs = pick(c, r"^antisway_sim::sim::(schedule::)?Schedule::build$") - plan
             ctrl = pick(c, r"^<.* as antisway_control::Controller>::step$")
-            general = pick(c, r"^antisway_sim::sim::Model::plant_step_fma$")
+            general = pick(
+                c, r"^antisway_sim::sim::(Model|events::<impl antisway_sim::sim::Model>)::plant_step_fma$"
+            )
             rest = run - plan - inputs - ctrl - general
             cells = [x / samples / 1e6 for x in (run, plan, inputs, ctrl, general, rest)]
             print(f"{name:<28} " + " ".join(f"{x:7.2f}" for x in cells))

@@ -34,7 +34,9 @@ const REAR_TABLES_KEPT: usize = 4;
 
 impl Trajectory {
     /// This trajectory's table on the grid `key`: a kept one, or made by `build` (which
-    /// must be a function of the trajectory and `key` alone, as `sim::Schedule`'s is).
+    /// must be a function of the trajectory and `key` alone, as `sim::Schedule`'s is). Out of
+    /// line, like `Schedule::build`, so that a profile shows its cost under its name.
+    #[inline(never)]
     pub(crate) fn table(&self, key: GridKey, build: impl FnOnce() -> Vec<[f64; 5]>) -> RearTable {
         if let Ok(kept) = REAR_TABLES.lock() {
             if let Some((_, _, t)) = kept.iter().find(|(tr, k, _)| *k == key && tr == self) {

@@ -76,6 +76,9 @@ impl ScheduleKey {
 pub(super) const MAX_SCHEDULED_STEPS: usize = 2_000_000;
 
 impl Schedule {
+    /// The tables of `m`'s run. Out of line: it runs once per model, and a profile then
+    /// shows its cost under its name (tools/sweep_budget.py reads it there).
+    #[inline(never)]
     pub(super) fn build(m: &Model) -> Option<Schedule> {
         let n = m.substeps.max(1);
         let steps = m.periods.checked_mul(n)?;

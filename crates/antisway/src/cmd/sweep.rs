@@ -1,4 +1,5 @@
-//! `antisway sweep SPEC.toml [--out DIR] [--jobs N] [--shard K/N]` and
+//! `antisway sweep SPEC.toml [--out DIR] [--jobs N] [--shard K/N] [--samples N] [--seed S]
+//! [--controller FILE]…` and
 //! `antisway sweep merge DIR… --out DIR`: Monte Carlo sweeps over scenario parameters.
 
 use std::path::{Path, PathBuf};
@@ -33,6 +34,91 @@ pub struct Args {
     /// No progress bar (it is drawn only when stderr is a terminal anyway).
     #[arg(long)]
     pub quiet: bool,
+    /// Run this many samples instead of the spec's `samples` (the first N of the same
+    /// draws: sample k is the same whatever N).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub samples: Option<u64>,
+    /// Use this seed instead of the spec's `seed`.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Compare these controllers instead of the spec's `controllers` (repeat the option for
+    /// several): a controller file (relative to the current directory), a file shipped in
+    /// controllers/ or a kind name, as in a spec.
+    #[arg(long = "controller", value_name = "FILE|NAME")]
+    pub controllers: Vec<String>,
+}
+
+/// What the command line puts in place of a spec's own settings.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    pub samples: Option<u64>,
+    pub seed: Option<u64>,
+    pub controllers: Vec<String>,
+}
+
+impl Overrides {
+    fn is_empty(&self) -> bool {
+        self.samples.is_none() && self.seed.is_none() && self.controllers.is_empty()
+    }
+
+    /// The spec's text with these settings in place. The result is the spec the sweep runs:
+    /// written to DIR/spec.toml and hashed into a shard's manifest, so shards of one
+    /// overridden sweep merge, and shards of different ones do not. Unchanged without overrides.
+    pub fn apply(&self, text: &str, spec_path: &Path) -> anyhow::Result<String> {
+        if self.is_empty() {
+            return Ok(text.to_string());
+        }
+        let mut table: toml::Table =
+            toml::from_str(text).with_context(|| format!("in {}", spec_path.display()))?;
+        let mut said = Vec::new();
+        if let Some(n) = self.samples {
+            table.insert(
+                "samples".into(),
+                toml::Value::Integer(to_toml_int(n, "--samples")?),
+            );
+            said.push(format!("--samples {n}"));
+        }
+        if let Some(seed) = self.seed {
+            table.insert(
+                "seed".into(),
+                toml::Value::Integer(to_toml_int(seed, "--seed")?),
+            );
+            said.push(format!("--seed {seed}"));
+        }
+        if !self.controllers.is_empty() {
+            // A file named on the command line is relative to the current directory, not to
+            // the spec: written into the spec as an absolute path.
+            let entries = self
+                .controllers
+                .iter()
+                .map(|c| {
+                    let p = Path::new(c);
+                    if p.is_file() {
+                        std::fs::canonicalize(p)
+                            .with_context(|| format!("--controller {c}"))
+                            .map(|a| a.display().to_string())
+                    } else {
+                        Ok(c.clone())
+                    }
+                })
+                .collect::<anyhow::Result<Vec<String>>>()?;
+            said.push(format!("--controller {}", entries.join(" --controller ")));
+            table.insert(
+                "controllers".into(),
+                toml::Value::Array(entries.into_iter().map(toml::Value::String).collect()),
+            );
+        }
+        let body = toml::to_string(&table).context("writing the overridden spec")?;
+        Ok(format!(
+            "# {} with {} (antisway sweep's command-line overrides)\n{body}",
+            spec_path.display(),
+            said.join(" ")
+        ))
+    }
+}
+
+fn to_toml_int(x: u64, flag: &str) -> anyhow::Result<i64> {
+    i64::try_from(x).map_err(|_| anyhow::anyhow!("{flag}: {x} is too large (at most {})", i64::MAX))
 }
 
 #[derive(clap::Subcommand)]
@@ -174,8 +260,14 @@ pub fn compile_surfaces(
 
 /// Reads and checks a spec, its base scenario and its controllers.
 pub fn load(spec_path: &Path) -> anyhow::Result<Loaded> {
+    load_with(spec_path, &Overrides::default())
+}
+
+/// [`load`] with the command line's overrides in place of the spec's settings.
+pub fn load_with(spec_path: &Path, overrides: &Overrides) -> anyhow::Result<Loaded> {
     let text = std::fs::read_to_string(spec_path)
         .with_context(|| format!("reading {}", spec_path.display()))?;
+    let text = overrides.apply(&text, spec_path)?;
     let spec_dir = spec_path
         .parent()
         .map(Path::to_path_buf)
@@ -271,7 +363,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(s) => s.parse::<Shard>()?,
         None => Shard::WHOLE,
     };
-    let loaded = load(&spec_path)?;
+    let overrides = Overrides {
+        samples: args.samples,
+        seed: args.seed,
+        controllers: args.controllers.clone(),
+    };
+    let loaded = load_with(&spec_path, &overrides)?;
     let stem = spec_path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
