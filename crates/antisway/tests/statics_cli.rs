@@ -1,20 +1,8 @@
 //! `antisway statics` and `antisway robot check`: outputs agree with the library, bad input
 //! exits non-zero with a message naming the problem.
 use antisway_model::Robot;
-use std::process::Command;
-
-fn antisway(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_antisway"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-        .output()
-        .expect("run antisway");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::antisway;
 
 fn json(args: &[&str]) -> serde_json::Value {
     let (ok, out, err) = antisway(args);

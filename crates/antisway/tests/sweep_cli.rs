@@ -2,20 +2,8 @@
 //! the spec that runs is the one written to DIR/spec.toml, a sample is the same whatever the
 //! number of samples, and bad values exit non-zero naming the option.
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn antisway(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_antisway"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-        .output()
-        .expect("run antisway");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::antisway;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("antisway-sweep-cli-{}-{name}", std::process::id()));
