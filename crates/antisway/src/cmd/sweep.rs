@@ -34,6 +34,13 @@ pub struct Args {
     /// No progress bar (it is drawn only when stderr is a terminal anyway).
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub overrides: Overrides,
+}
+
+/// What the command line puts in place of a spec's own settings.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct Overrides {
     /// Run this many samples instead of the spec's `samples` (the first N of the same
     /// draws: sample k is the same whatever N).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
@@ -45,14 +52,6 @@ pub struct Args {
     /// several): a controller file (relative to the current directory), a file shipped in
     /// controllers/ or a kind name, as in a spec.
     #[arg(long = "controller", value_name = "FILE|NAME")]
-    pub controllers: Vec<String>,
-}
-
-/// What the command line puts in place of a spec's own settings.
-#[derive(Clone, Debug, Default)]
-pub struct Overrides {
-    pub samples: Option<u64>,
-    pub seed: Option<u64>,
     pub controllers: Vec<String>,
 }
 
@@ -363,12 +362,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(s) => s.parse::<Shard>()?,
         None => Shard::WHOLE,
     };
-    let overrides = Overrides {
-        samples: args.samples,
-        seed: args.seed,
-        controllers: args.controllers.clone(),
-    };
-    let loaded = load_with(&spec_path, &overrides)?;
+    let loaded = load_with(&spec_path, &args.overrides)?;
     let stem = spec_path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
