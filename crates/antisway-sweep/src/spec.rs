@@ -11,8 +11,8 @@ use crate::error::SpecError;
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SweepSpec {
-    /// The base scenario: a built-in name (e.g. `paper-no-wind`) or a path to a scenario TOML,
-    /// relative to the spec file. Every sampled parameter overrides a field of it.
+    /// The base scenario: a built-in name (e.g. `paper-calm`) or a path to a scenario TOML,
+    /// relative to [`SweepSpec::base_dir`]. Every sampled parameter overrides a field of it.
     pub scenario: String,
     /// Controllers to compare: built-in kinds (`none`, `pid`, `fuzzy-pid`, …) or paths to
     /// controller files. Every controller sees the same samples (common random numbers).
@@ -35,6 +35,12 @@ pub struct SweepSpec {
     /// Settings of `antisway optimize` (ignored by `antisway sweep`).
     #[serde(default)]
     pub optimize: Option<OptimizeSpec>,
+    /// Where the spec's relative file names (scenario, controllers) start, itself relative
+    /// to the spec file's directory. Absent: that directory. A spec written with
+    /// command-line overrides (`DIR/spec.toml`) names its original directory here, so that
+    /// it runs from wherever it is.
+    #[serde(default)]
+    pub base_dir: Option<String>,
 }
 
 /// Safety limits. A run "crosses a limit" when any given limit is exceeded.

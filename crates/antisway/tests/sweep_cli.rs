@@ -85,3 +85,131 @@ fn bad_overrides_name_the_option() {
     assert!(!ok);
     assert!(err.contains("no_such_controller.toml"), "{err}");
 }
+
+/// A spec written with overrides names the directory its relative files start from
+/// (`base_dir`), so it re-runs from its output directory to the same rows and labels.
+#[test]
+fn a_written_spec_keeps_its_relative_files() {
+    let root = tmp("relative");
+    let src = root.join("src");
+    std::fs::create_dir_all(src.join("ctl")).unwrap();
+    std::fs::copy(
+        "../../controllers/paper_pid.toml",
+        src.join("ctl/my_pid.toml"),
+    )
+    .unwrap();
+    std::fs::write(
+        src.join("spec.toml"),
+        r#"scenario = "paper-calm"
+controllers = ["ctl/my_pid.toml"]
+samples = 3
+seed = 1
+[parameters]
+static_friction_torque = { dist = "uniform", low = 0.8, high = 1.2 }
+"#,
+    )
+    .unwrap();
+    let (first, again) = (root.join("first"), root.join("again"));
+    let run = |spec: &Path, out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "sweep",
+            spec.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let (ok, _, err) = antisway(&args);
+        assert!(ok, "{err}");
+        std::fs::read_to_string(out.join("samples.csv")).unwrap()
+    };
+    let rows = run(&src.join("spec.toml"), &first, &["--samples", "2"]);
+    let written = std::fs::read_to_string(first.join("spec.toml")).unwrap();
+    let base = std::fs::canonicalize(&src).unwrap();
+    assert!(
+        written.contains(&format!("base_dir = \"{}\"", base.display())),
+        "{written}"
+    );
+    assert_eq!(rows.lines().count(), 3, "{rows}");
+    assert!(
+        rows.lines()
+            .skip(1)
+            .all(|l| l.contains(",ctl/my_pid.toml,")),
+        "{rows}"
+    );
+    assert_eq!(run(&first.join("spec.toml"), &again, &[]), rows);
+    let _ = std::fs::remove_dir_all(root);
+}
+
+/// `antisway optimize`'s overrides go into the spec it writes beside the tuned controller,
+/// and that spec repeats the run.
+#[test]
+fn optimize_overrides_are_written_and_repeat_the_run() {
+    let (first, again) = (tmp("optimize-first"), tmp("optimize-again"));
+    let run = |spec: &str, out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "optimize",
+            spec,
+            "--jobs",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let (ok, _, err) = antisway(&args);
+        assert!(ok, "{err}");
+        let tuned = std::fs::read_to_string(out.join("tuned_controller.toml")).unwrap();
+        let report = std::fs::read_to_string(out.join("optimize.json")).unwrap();
+        (tuned, report)
+    };
+    let (tuned, report) = run(
+        "sweeps/optimize.toml",
+        &first,
+        &[
+            "--train-samples",
+            "2",
+            "--test-samples",
+            "1",
+            "--max-iterations",
+            "1",
+            "--seed",
+            "3",
+        ],
+    );
+    let spec = std::fs::read_to_string(first.join("spec.toml")).unwrap();
+    for s in [
+        "train_samples = 2",
+        "test_samples = 1",
+        "max_iterations = 1",
+        "seed = 3",
+    ] {
+        assert!(spec.contains(s), "{s} not in {spec}");
+    }
+    let header = tuned.lines().next().unwrap();
+    assert!(
+        header.contains("--train-samples 2 --test-samples 1 --max-iterations 1"),
+        "{header}"
+    );
+    assert!(report.contains("\"train_samples\": 2"), "{report}");
+    let (tuned2, report2) = run(first.join("spec.toml").to_str().unwrap(), &again, &[]);
+    // The same result; only the first comment line names the command that made it.
+    let body = |t: &str| t.lines().skip(1).collect::<Vec<_>>().join("\n");
+    assert_eq!(body(&tuned2), body(&tuned));
+    assert_eq!(report2, report);
+    for d in [first, again] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn optimize_overrides_need_an_optimize_section() {
+    let (ok, _, err) = antisway(&["optimize", "sweeps/default.toml", "--train-samples", "2"]);
+    assert!(!ok);
+    assert!(
+        err.contains("--train-samples 2") && err.contains("[optimize]"),
+        "{err}"
+    );
+    let (ok, _, err) = antisway(&["optimize", "sweeps/optimize.toml", "--test-samples", "0"]);
+    assert!(!ok);
+    assert!(err.contains("--test-samples"), "{err}");
+}

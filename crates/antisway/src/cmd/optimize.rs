@@ -1,14 +1,18 @@
-//! `antisway optimize SPEC.toml [--out DIR] [--jobs N]`: tunes a controller's parameters over
-//! the spec's sampled scenarios (training set), reports the result on a held-out set, and
-//! writes the tuned controller as a controller TOML file (the format of `controllers/*.toml`).
+//! `antisway optimize SPEC.toml [--out DIR] [--jobs N] [--seed S] [--train-samples N]
+//! [--test-samples N] [--max-iterations N] [--controller FILE|NAME]`: tunes a controller's
+//! parameters over the spec's sampled scenarios (training set), reports the result on a
+//! held-out set, and writes the tuned controller as a controller TOML file (the format of
+//! `controllers/*.toml`) beside the spec that ran.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use antisway_control::{ControllerConfig, ControllerKind};
 use antisway_sweep::optimize::{optimize, Outcome};
 use antisway_sweep::sim_eval::SimController;
 use antisway_sweep::RunOptions;
 use anyhow::{bail, Context};
+
+use super::sweep::{controller_entry, SpecEdit};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -20,6 +24,71 @@ pub struct Args {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub jobs: Option<usize>,
+    #[command(flatten)]
+    pub overrides: Overrides,
+}
+
+/// What the command line puts in place of a spec's own settings.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct Overrides {
+    /// Use this seed instead of the spec's `seed` (the training and the held-out scenarios
+    /// both follow it).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Tune on this many training scenarios instead of `optimize.train_samples`.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub train_samples: Option<u64>,
+    /// Report on this many held-out scenarios instead of `optimize.test_samples`.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub test_samples: Option<u64>,
+    /// At most this many Nelder–Mead iterations instead of `optimize.max_iterations`.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_iterations: Option<u64>,
+    /// Tune this controller instead of `optimize.controller`: a controller file (relative
+    /// to the current directory), a file shipped in controllers/ or a kind name.
+    #[arg(long, value_name = "FILE|NAME")]
+    pub controller: Option<String>,
+}
+
+impl Overrides {
+    /// These settings as edits of the spec.
+    pub fn edits(&self) -> anyhow::Result<Vec<SpecEdit>> {
+        let mut edits = Vec::new();
+        if let Some(seed) = self.seed {
+            edits.push(SpecEdit::int(&["seed"], seed, "--seed")?);
+        }
+        let counts: [(&'static [&'static str], Option<u64>, &str); 3] = [
+            (
+                &["optimize", "train_samples"],
+                self.train_samples,
+                "--train-samples",
+            ),
+            (
+                &["optimize", "test_samples"],
+                self.test_samples,
+                "--test-samples",
+            ),
+            (
+                &["optimize", "max_iterations"],
+                self.max_iterations,
+                "--max-iterations",
+            ),
+        ];
+        for (key, n, flag) in counts {
+            if let Some(n) = n {
+                edits.push(SpecEdit::int(key, n, flag)?);
+            }
+        }
+        if let Some(c) = &self.controller {
+            let entry = controller_entry(c, "--controller")?;
+            edits.push(SpecEdit {
+                key: &["optimize", "controller"],
+                option: format!("--controller {entry}"),
+                value: toml::Value::String(entry),
+            });
+        }
+        Ok(edits)
+    }
 }
 
 /// The parameters tuned when the spec names none, by controller kind: the base gains, the
@@ -94,12 +163,11 @@ pub fn with_parameters(
 fn tuned_file(
     config: &ControllerConfig,
     outcome: &Outcome,
-    spec_path: &Path,
+    command: &str,
 ) -> anyhow::Result<String> {
     let mut text = String::new();
     text.push_str(&format!(
-        "# Tuned by `antisway optimize {}`: minimises the {} of peak |δ| over {} training scenarios\n",
-        spec_path.display(),
+        "# Tuned by `{command}`: minimises the {} of peak |δ| over {} training scenarios\n",
         outcome.statistic.name(),
         outcome.train_samples
     ));
@@ -129,19 +197,15 @@ fn tuned_file(
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let loaded = super::sweep::load(&args.spec)?;
+    let edits = args.overrides.edits()?;
+    let loaded = super::sweep::load_with(&args.spec, &edits, "antisway optimize")?;
     let settings = loaded.spec.optimize.clone().with_context(|| {
         format!(
             "{}: no [optimize] section; add one naming `controller`, `train_samples` and `test_samples`",
             args.spec.display()
         )
     })?;
-    let spec_dir = args
-        .spec
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_default();
-    let start = super::sweep::load_controller(&settings.controller, &spec_dir)
+    let start = super::sweep::load_controller(&settings.controller, &loaded.base_dir)
         .context("`optimize.controller`")?;
     let names: Vec<String> = if settings.tune.is_empty() {
         default_tuned(start.config.kind)
@@ -234,9 +298,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let mut tuned = with_parameters(&base, &names, &outcome.tuned).map_err(anyhow::Error::msg)?;
     tuned.label = Some(format!("tuned-{}", base.kind.name()));
+    let mut command = format!("antisway optimize {}", args.spec.display());
+    for e in &edits {
+        command.push(' ');
+        command.push_str(&e.option);
+    }
     let file = out.join("tuned_controller.toml");
-    std::fs::write(&file, tuned_file(&tuned, &outcome, &args.spec)?)
+    std::fs::write(&file, tuned_file(&tuned, &outcome, &command)?)
         .with_context(|| format!("writing {}", file.display()))?;
+    // The spec that ran, overrides and all: `antisway optimize DIR/spec.toml` repeats the run.
+    let spec_file = out.join("spec.toml");
+    std::fs::write(&spec_file, &loaded.text)
+        .with_context(|| format!("writing {}", spec_file.display()))?;
     let report = out.join("optimize.json");
     std::fs::write(&report, serde_json::to_string_pretty(&outcome)? + "\n")
         .with_context(|| format!("writing {}", report.display()))?;
@@ -269,6 +342,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         outcome.test_initial.limit_crossing_rate,
         outcome.test_tuned.limit_crossing_rate
     );
-    println!("wrote {} and {}", file.display(), report.display());
+    println!(
+        "wrote {}, {} and {}",
+        file.display(),
+        report.display(),
+        spec_file.display()
+    );
     Ok(())
 }

@@ -56,68 +56,129 @@ pub struct Overrides {
 }
 
 impl Overrides {
-    fn is_empty(&self) -> bool {
-        self.samples.is_none() && self.seed.is_none() && self.controllers.is_empty()
-    }
-
-    /// The spec's text with these settings in place. The result is the spec the sweep runs:
-    /// written to DIR/spec.toml and hashed into a shard's manifest, so shards of one
-    /// overridden sweep merge, and shards of different ones do not. Unchanged without overrides.
-    pub fn apply(&self, text: &str, spec_path: &Path) -> anyhow::Result<String> {
-        if self.is_empty() {
-            return Ok(text.to_string());
-        }
-        let mut table: toml::Table =
-            toml::from_str(text).with_context(|| format!("in {}", spec_path.display()))?;
-        let mut said = Vec::new();
+    /// These settings as edits of a sweep spec.
+    pub fn edits(&self) -> anyhow::Result<Vec<SpecEdit>> {
+        let mut edits = Vec::new();
         if let Some(n) = self.samples {
-            table.insert(
-                "samples".into(),
-                toml::Value::Integer(to_toml_int(n, "--samples")?),
-            );
-            said.push(format!("--samples {n}"));
+            edits.push(SpecEdit::int(&["samples"], n, "--samples")?);
         }
         if let Some(seed) = self.seed {
-            table.insert(
-                "seed".into(),
-                toml::Value::Integer(to_toml_int(seed, "--seed")?),
-            );
-            said.push(format!("--seed {seed}"));
+            edits.push(SpecEdit::int(&["seed"], seed, "--seed")?);
         }
         if !self.controllers.is_empty() {
-            // A file named on the command line is relative to the current directory, not to
-            // the spec: written into the spec as an absolute path.
             let entries = self
                 .controllers
                 .iter()
-                .map(|c| {
-                    let p = Path::new(c);
-                    if p.is_file() {
-                        std::fs::canonicalize(p)
-                            .with_context(|| format!("--controller {c}"))
-                            .map(|a| a.display().to_string())
-                    } else {
-                        Ok(c.clone())
-                    }
-                })
+                .map(|c| controller_entry(c, "--controller"))
                 .collect::<anyhow::Result<Vec<String>>>()?;
-            said.push(format!("--controller {}", entries.join(" --controller ")));
-            table.insert(
-                "controllers".into(),
-                toml::Value::Array(entries.into_iter().map(toml::Value::String).collect()),
-            );
+            edits.push(SpecEdit {
+                key: &["controllers"],
+                option: format!("--controller {}", entries.join(" --controller ")),
+                value: toml::Value::Array(entries.into_iter().map(toml::Value::String).collect()),
+            });
         }
-        let body = toml::to_string(&table).context("writing the overridden spec")?;
-        Ok(format!(
-            "# {} with {} (antisway sweep's command-line overrides)\n{body}",
-            spec_path.display(),
-            said.join(" ")
-        ))
+        Ok(edits)
     }
 }
 
-fn to_toml_int(x: u64, flag: &str) -> anyhow::Result<i64> {
-    i64::try_from(x).map_err(|_| anyhow::anyhow!("{flag}: {x} is too large (at most {})", i64::MAX))
+/// One command-line setting put in place of a spec's own: the key's path in the spec
+/// (`["optimize", "train_samples"]`), its new value, and the option as it reads.
+pub struct SpecEdit {
+    pub key: &'static [&'static str],
+    pub value: toml::Value,
+    pub option: String,
+}
+
+impl SpecEdit {
+    /// An integer setting from option `flag`.
+    pub fn int(key: &'static [&'static str], x: u64, flag: &str) -> anyhow::Result<SpecEdit> {
+        let v = i64::try_from(x)
+            .map_err(|_| anyhow::anyhow!("{flag}: {x} is too large (at most {})", i64::MAX))?;
+        Ok(SpecEdit {
+            key,
+            value: toml::Value::Integer(v),
+            option: format!("{flag} {x}"),
+        })
+    }
+}
+
+/// A controller named on the command line: a file there is relative to the current
+/// directory, not to the spec, so it goes into the spec as an absolute path; a shipped
+/// file or a kind name as it is.
+pub fn controller_entry(c: &str, flag: &str) -> anyhow::Result<String> {
+    let p = Path::new(c);
+    if p.is_file() {
+        std::fs::canonicalize(p)
+            .with_context(|| format!("{flag} {c}"))
+            .map(|a| a.display().to_string())
+    } else {
+        Ok(c.to_string())
+    }
+}
+
+/// The spec's text with `edits` in place, for `command`. The result is the spec that runs:
+/// written to DIR/spec.toml (and, for a sweep, hashed into a shard's manifest, so shards of
+/// one overridden sweep merge and shards of different ones do not). It names the spec's
+/// own directory as `base_dir`, so that it runs from wherever it is written. Unchanged
+/// without edits.
+pub fn edit_spec(
+    text: &str,
+    spec_path: &Path,
+    edits: &[SpecEdit],
+    command: &str,
+) -> anyhow::Result<String> {
+    if edits.is_empty() {
+        return Ok(text.to_string());
+    }
+    let mut table: toml::Table =
+        toml::from_str(text).with_context(|| format!("in {}", spec_path.display()))?;
+    let base = base_dir(spec_path, table.get("base_dir").and_then(|v| v.as_str()));
+    let base = std::fs::canonicalize(&base).with_context(|| {
+        format!(
+            "in {}: `base_dir`: the directory {} (the spec's relative file names start there)",
+            spec_path.display(),
+            base.display()
+        )
+    })?;
+    table.insert(
+        "base_dir".into(),
+        toml::Value::String(base.display().to_string()),
+    );
+    for e in edits {
+        let (last, parents) = e.key.split_last().context("an empty spec key")?;
+        let mut t = &mut table;
+        for p in parents {
+            t = match t.get_mut(*p) {
+                Some(toml::Value::Table(sub)) => sub,
+                _ => bail!(
+                    "{}: {} has no [{p}] section to override",
+                    e.option,
+                    spec_path.display()
+                ),
+            };
+        }
+        t.insert((*last).into(), e.value.clone());
+    }
+    let body = toml::to_string(&table).context("writing the overridden spec")?;
+    let said: Vec<&str> = edits.iter().map(|e| e.option.as_str()).collect();
+    Ok(format!(
+        "# {} with {} ({command}'s command-line overrides)\n{body}",
+        spec_path.display(),
+        said.join(" ")
+    ))
+}
+
+/// The directory a spec's relative file names start from: its `base_dir` (relative to the
+/// spec's directory) or that directory itself.
+pub fn base_dir(spec_path: &Path, base_dir: Option<&str>) -> PathBuf {
+    let spec_dir = spec_path
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    match base_dir {
+        Some(b) => resolve(&spec_dir, b),
+        None => spec_dir,
+    }
 }
 
 #[derive(clap::Subcommand)]
@@ -139,6 +200,8 @@ pub struct Loaded {
     pub spec: SweepSpec,
     pub evaluator: SimEvaluator,
     pub controllers: Vec<(String, SimController)>,
+    /// Where the spec's relative file names start (see [`SweepSpec::base_dir`]).
+    pub base_dir: PathBuf,
 }
 
 fn resolve(base_dir: &Path, f: &str) -> PathBuf {
@@ -257,25 +320,18 @@ pub fn compile_surfaces(
     Ok(())
 }
 
-/// Reads and checks a spec, its base scenario and its controllers.
-pub fn load(spec_path: &Path) -> anyhow::Result<Loaded> {
-    load_with(spec_path, &Overrides::default())
-}
-
-/// [`load`] with the command line's overrides in place of the spec's settings.
-pub fn load_with(spec_path: &Path, overrides: &Overrides) -> anyhow::Result<Loaded> {
+/// Reads and checks a spec, its base scenario and its controllers, with `edits` (the
+/// command line's overrides of `command`) in place of the spec's own settings.
+pub fn load_with(spec_path: &Path, edits: &[SpecEdit], command: &str) -> anyhow::Result<Loaded> {
     let text = std::fs::read_to_string(spec_path)
         .with_context(|| format!("reading {}", spec_path.display()))?;
-    let text = overrides.apply(&text, spec_path)?;
-    let spec_dir = spec_path
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_default();
+    let text = edit_spec(&text, spec_path, edits, command)?;
     // Parse once without the parameter check to find the base scenario, then check fully.
     let loose: SweepSpec =
         toml::from_str(&text).with_context(|| format!("in {}", spec_path.display()))?;
-    let (base, base_dir) = load_base(&loose.scenario, &spec_dir)?;
-    let (robot, traj) = robot_and_trajectory(&base, &base_dir)?;
+    let base_dir = base_dir(spec_path, loose.base_dir.as_deref());
+    let (base, scenario_dir) = load_base(&loose.scenario, &base_dir)?;
+    let (robot, traj) = robot_and_trajectory(&base, &scenario_dir)?;
     let evaluator = SimEvaluator::new(base, robot, traj)
         .map_err(|e| anyhow::anyhow!("`scenario = \"{}\"`: {e}", loose.scenario))?;
     let spec = SweepSpec::from_toml(&text, &evaluator.parameters())
@@ -286,7 +342,7 @@ pub fn load_with(spec_path: &Path, overrides: &Overrides) -> anyhow::Result<Load
     let mut controllers = spec
         .controllers
         .iter()
-        .map(|c| Ok((c.clone(), load_controller(c, &spec_dir)?)))
+        .map(|c| Ok((c.clone(), load_controller(c, &base_dir)?)))
         .collect::<anyhow::Result<Vec<_>>>()?;
     if let Some(grid) = spec.fuzzy_surface_grid {
         compile_surfaces(&mut controllers, grid)?;
@@ -296,13 +352,22 @@ pub fn load_with(spec_path: &Path, overrides: &Overrides) -> anyhow::Result<Load
         spec,
         evaluator,
         controllers,
+        base_dir,
     })
 }
 
 /// Prints the per-controller table of an aggregate.
 pub fn print_table(a: &Aggregate) {
+    // The label column fits the longest label (a controller file's path can be long).
+    let w = a
+        .controllers
+        .iter()
+        .map(|c| c.controller.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(28);
     println!(
-        "{:<28} {:>6} {:>9} {:>9} {:>9} {:>9} {:>9}  limit-crossing rate (95 % CI), limit {} mm",
+        "{:<w$} {:>6} {:>9} {:>9} {:>9} {:>9} {:>9}  limit-crossing rate (95 % CI), limit {} mm",
         "controller",
         "runs",
         "p50 mm",
@@ -315,7 +380,7 @@ pub fn print_table(a: &Aggregate) {
     for c in &a.controllers {
         let q = &c.peak_offset_mm;
         println!(
-            "{:<28} {:>6} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>9.3}  {:.4} [{:.4}, {:.4}]",
+            "{:<w$} {:>6} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>9.3}  {:.4} [{:.4}, {:.4}]",
             c.controller,
             c.runs,
             q.p50,
@@ -362,7 +427,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(s) => s.parse::<Shard>()?,
         None => Shard::WHOLE,
     };
-    let loaded = load_with(&spec_path, &args.overrides)?;
+    let loaded = load_with(&spec_path, &args.overrides.edits()?, "antisway sweep")?;
     let stem = spec_path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
