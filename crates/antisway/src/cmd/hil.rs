@@ -14,7 +14,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use antisway_control::config::build_for_robot;
-use antisway_control::{Controller, ControllerConfig};
+use antisway_control::Controller;
 use antisway_link::host::{self, HostConfig, Outcome, StatusLine};
 use antisway_link::transport::{SerialTransport, Transport, UdpTransport};
 use antisway_link::Mode;
@@ -32,9 +32,14 @@ pub struct Args {
     /// Serial baud rate.
     #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
-    /// Controller kind with its default settings (none, pid, fuzzy-pid,
-    /// feedforward-fuzzy-pid, adrc).
-    #[arg(long, default_value = "fuzzy-pid", conflicts_with = "controller_file")]
+    /// Controller: a kind with its default settings (none, pid, fuzzy-pid,
+    /// feedforward-fuzzy-pid, adrc), a file shipped in controllers/ or a controller file.
+    #[arg(
+        long,
+        value_name = "NAME|FILE",
+        default_value = "fuzzy-pid",
+        conflicts_with = "controller_file"
+    )]
     pub controller: String,
     /// Controller settings file (as controllers/*.toml) instead of --controller.
     #[arg(long)]
@@ -84,38 +89,22 @@ pub struct Args {
 pub fn build_controller(
     kind: &str,
     file: Option<&Path>,
-    scenario: &antisway_sim::Scenario,
     model: &Model,
     rate: f64,
 ) -> anyhow::Result<Box<dyn Controller + Send>> {
-    let (cfg, engine) = match file {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("reading controller file {}", p.display()))?;
-            let cfg: ControllerConfig =
-                toml::from_str(&text).with_context(|| format!("in {}", p.display()))?;
-            let engine = match &cfg.fuzzy.file {
-                Some(f) => {
-                    let fp = p.parent().unwrap_or(Path::new(".")).join(f);
-                    let t = std::fs::read_to_string(&fp)
-                        .with_context(|| format!("reading fuzzy file {}", fp.display()))?;
-                    let e = if fp.extension().is_some_and(|x| x == "fll") {
-                        antisway_fuzzy::fll::from_str(&t)
-                    } else {
-                        antisway_fuzzy::fis::from_str(&t)
-                    }
-                    .with_context(|| format!("in {}", fp.display()))?;
-                    Some(e)
-                }
-                None => None,
-            };
-            (cfg, engine)
+    let named = match file {
+        Some(p) if !p.is_file() => {
+            bail!("--controller-file {}: no such file", p.display())
         }
-        None => (
-            super::simulate::controller_config(scenario, Some(kind))?,
-            None,
-        ),
+        Some(p) => super::controller_ref::resolve(
+            &p.display().to_string(),
+            Path::new("."),
+            "--controller-file",
+        )?,
+        None => super::controller_ref::resolve(kind, Path::new("."), "--controller")?,
     };
+    let engine = named.engine()?;
+    let cfg = named.config;
     // Wind lever 0 (wind at the box centre) as the other callers of build_for_robot;
     // only the feedforward controller's balance uses it.
     build_for_robot(
@@ -186,7 +175,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut controller = build_controller(
         &args.controller,
         args.controller_file.as_deref(),
-        &s,
         &model,
         args.rate,
     )?;

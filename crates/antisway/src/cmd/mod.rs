@@ -1,6 +1,7 @@
 //! One module per subcommand: argument parsing and output formatting only.
 pub mod board_sim;
 pub mod calibrate;
+pub mod controller_ref;
 pub mod fis;
 pub mod hil;
 pub mod optimize;

@@ -18,9 +18,11 @@ pub struct Args {
     /// paper-calm. A scenario with [plan.forearm_crossing] runs the whole crossing (the
     /// rear arm, then the forearm).
     pub scenario: Option<String>,
-    /// Controller kind (none, pid, fuzzy-pid, feedforward-fuzzy-pid, adrc) with its
-    /// default settings, replacing the scenario's [controller].
-    #[arg(long)]
+    /// Controller replacing the scenario's [controller]: a controller file (as
+    /// controllers/*.toml, e.g. one `antisway optimize` wrote), a file shipped in
+    /// controllers/ (paper_pid.toml, …) or a kind with its default settings (none, pid,
+    /// fuzzy-pid, feedforward-fuzzy-pid, adrc).
+    #[arg(long, value_name = "FILE|NAME")]
     pub controller: Option<String>,
     /// Wind side replacing the scenario's (none, tail, head); tail/head without a force or
     /// speed in the scenario use the paper's 10 N.
@@ -160,23 +162,24 @@ pub fn build_crossing(
         .map_err(|e| name_trajectory(e, &traj_path, trajectory.is_some()))
 }
 
-/// The controller the scenario (or `--controller`) describes.
-pub fn controller_config(s: &Scenario, kind: Option<&str>) -> anyhow::Result<ControllerConfig> {
-    if let Some(k) = kind {
-        let kind = ControllerKind::from_name(k).with_context(|| {
-            let names: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
-            format!(
-                "--controller {k}: unknown controller (known: {})",
-                names.join(", ")
-            )
-        })?;
-        return Ok(ControllerConfig::of_kind(kind));
+/// The controller the scenario (or `--controller`, resolved as
+/// [`super::controller_ref::resolve`] does, from the current directory) describes, and the
+/// directory its relative `fuzzy.file` starts from if not the scenario's.
+pub fn controller_config(
+    s: &Scenario,
+    entry: Option<&str>,
+) -> anyhow::Result<(ControllerConfig, Option<PathBuf>)> {
+    if let Some(e) = entry {
+        let named = super::controller_ref::resolve(e, Path::new("."), "--controller")?;
+        return Ok((named.config, named.dir));
     }
     if s.controller.is_empty() {
-        return Ok(ControllerConfig::of_kind(ControllerKind::None));
+        return Ok((ControllerConfig::of_kind(ControllerKind::None), None));
     }
     let text = toml::to_string(&s.controller)?;
-    toml::from_str(&text).map_err(|e| anyhow::anyhow!("scenario [controller]: {}", e.message()))
+    let cfg = toml::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("scenario [controller]: {}", e.message()))?;
+    Ok((cfg, None))
 }
 
 /// Runs the crossing with the controller `cfg` describes (built for the model's robot,
@@ -392,6 +395,7 @@ fn run_whole_crossing(
     s: &Scenario,
     cfg: &ControllerConfig,
     base: Option<&Path>,
+    controller_dir: Option<&Path>,
     label: &str,
 ) -> anyhow::Result<()> {
     let crossing = build_crossing(s, base, args.trajectory.as_deref())
@@ -415,7 +419,7 @@ fn run_whole_crossing(
     let mut ctl = antisway_experiments::controllers::build_controller(
         cfg,
         m1,
-        base.unwrap_or(Path::new(".")),
+        controller_dir.unwrap_or(Path::new(".")),
     )
     .with_context(|| format!("building controller `{}`", cfg.kind.name()))
     .with_context(|| format!("in {label}"))?;
@@ -523,10 +527,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         };
         s.name = format!("{base_name}, wind {w} (override)");
     }
-    let cfg =
+    let (cfg, controller_dir) =
         controller_config(&s, args.controller.as_deref()).with_context(|| format!("in {label}"))?;
+    // A controller file's own relative names start at its directory, a scenario's
+    // [controller] ones at the scenario's.
+    let controller_dir = controller_dir.or_else(|| base.clone());
     if s.plan.forearm_crossing.is_some() {
-        return run_whole_crossing(&args, &s, &cfg, base.as_deref(), &label);
+        return run_whole_crossing(
+            &args,
+            &s,
+            &cfg,
+            base.as_deref(),
+            controller_dir.as_deref(),
+            &label,
+        );
     }
     let model = build_model(&s, base.as_deref(), args.trajectory.as_deref())
         .with_context(|| format!("in {label}"))?;
@@ -549,8 +563,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             s.plan.return_end
         );
     }
-    let r = simulate(&model, &cfg, base.as_deref().unwrap_or(Path::new(".")))
-        .with_context(|| format!("in {label}"))?;
+    let r = simulate(
+        &model,
+        &cfg,
+        controller_dir.as_deref().unwrap_or(Path::new(".")),
+    )
+    .with_context(|| format!("in {label}"))?;
     write_run(&args.out, &s, &cfg, &r)?;
     let title = format!(
         "{} — controller {}",

@@ -4,10 +4,6 @@
 
 use std::path::{Path, PathBuf};
 
-use antisway_control::ControllerKind;
-use antisway_experiments::controllers::{
-    load_controller_file, load_fuzzy_file, parse_controller, BUILTIN_CONTROLLER_FILES,
-};
 use antisway_model::Robot;
 use antisway_sim::{builtin, rear_trajectory_from_csv, Scenario, Trajectory};
 use antisway_sweep::sim_eval::{SimController, SimEvaluator};
@@ -267,33 +263,10 @@ fn robot_and_trajectory(s: &Scenario, dir: &Path) -> anyhow::Result<(Robot, Opti
 /// A controller of a spec: a controller TOML file (relative to the spec), a file shipped in
 /// `controllers/` (e.g. `paper_fuzzy_pid.toml`), or a kind name with its paper defaults.
 pub fn load_controller(entry: &str, spec_dir: &Path) -> anyhow::Result<SimController> {
-    let path = resolve(spec_dir, entry);
-    let (config, dir) = if path.is_file() {
-        let c = load_controller_file(&path)?;
-        (c, path.parent().map(Path::to_path_buf).unwrap_or_default())
-    } else if let Some((n, t)) = BUILTIN_CONTROLLER_FILES
-        .iter()
-        .find(|(n, _)| *n == entry || n.strip_suffix(".toml") == Some(entry))
-    {
-        (parse_controller(n, t)?, PathBuf::from("controllers"))
-    } else if let Some(kind) = ControllerKind::from_name(entry) {
-        return Ok(SimController::of_kind(kind));
-    } else {
-        let kinds: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
-        let files: Vec<&str> = BUILTIN_CONTROLLER_FILES.iter().map(|(n, _)| *n).collect();
-        bail!(
-            "`controllers`: `{entry}` is not a file ({} not found), a shipped controller ({}) or a kind ({})",
-            path.display(),
-            files.join(", "),
-            kinds.join(", ")
-        );
-    };
-    let engine = match &config.fuzzy.file {
-        Some(f) if config.kind.needs_schedule() => Some(load_fuzzy_file(&resolve(&dir, f))?),
-        _ => None,
-    };
+    let named = super::controller_ref::resolve(entry, spec_dir, "`controllers`")?;
+    let engine = named.engine()?;
     Ok(SimController {
-        config,
+        config: named.config,
         engine,
         table: None,
     })

@@ -1,0 +1,71 @@
+//! A controller named by the user — on a command line or in a sweep spec — the same way in
+//! every command: a controller file (the format of `controllers/*.toml`), the name of a file
+//! shipped in `controllers/` (with or without `.toml`), or a kind name with its paper defaults.
+
+use std::path::{Path, PathBuf};
+
+use antisway_control::{ControllerConfig, ControllerKind};
+use antisway_experiments::controllers::{
+    load_controller_file, load_fuzzy_file, parse_controller, BUILTIN_CONTROLLER_FILES,
+};
+use anyhow::bail;
+
+/// A resolved controller reference.
+pub struct NamedController {
+    pub config: ControllerConfig,
+    /// Where the controller's own relative file names (`fuzzy.file`) start: the directory
+    /// of its file; `controllers/` for a shipped file; none for a kind.
+    pub dir: Option<PathBuf>,
+}
+
+impl NamedController {
+    /// The fuzzy engine its `fuzzy.file` names, read, if it has one and uses it.
+    pub fn engine(&self) -> anyhow::Result<Option<antisway_fuzzy::Engine>> {
+        match &self.config.fuzzy.file {
+            Some(f) if self.config.kind.needs_schedule() => {
+                let dir = self.dir.as_deref().unwrap_or(Path::new("."));
+                Ok(Some(load_fuzzy_file(&dir.join(f))?))
+            }
+            _ => Ok(None),
+        }
+    }
+}
+
+/// Resolves `entry` (`what` names where it came from in an error, e.g. `--controller` or
+/// `` `controllers` ``); a file name is relative to `base_dir`.
+pub fn resolve(entry: &str, base_dir: &Path, what: &str) -> anyhow::Result<NamedController> {
+    let p = Path::new(entry);
+    let path = if p.is_relative() {
+        base_dir.join(p)
+    } else {
+        p.to_path_buf()
+    };
+    if path.is_file() {
+        let config = load_controller_file(&path)?;
+        let dir = path.parent().map(Path::to_path_buf);
+        return Ok(NamedController { config, dir });
+    }
+    if let Some((n, t)) = BUILTIN_CONTROLLER_FILES
+        .iter()
+        .find(|(n, _)| *n == entry || n.strip_suffix(".toml") == Some(entry))
+    {
+        return Ok(NamedController {
+            config: parse_controller(n, t)?,
+            dir: Some(PathBuf::from("controllers")),
+        });
+    }
+    if let Some(kind) = ControllerKind::from_name(entry) {
+        return Ok(NamedController {
+            config: ControllerConfig::of_kind(kind),
+            dir: None,
+        });
+    }
+    let kinds: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+    let files: Vec<&str> = BUILTIN_CONTROLLER_FILES.iter().map(|(n, _)| *n).collect();
+    bail!(
+        "{what}: `{entry}` is not a file ({} not found), a shipped controller ({}) or a kind ({})",
+        path.display(),
+        files.join(", "),
+        kinds.join(", ")
+    )
+}

@@ -1,0 +1,81 @@
+//! `antisway simulate --controller FILE|NAME`: a controller file (such as one `antisway
+//! optimize` wrote), a shipped file or a kind, resolved as a sweep spec's entries are; a
+//! controller file's own `fuzzy.file` starts at the file's directory.
+use std::path::PathBuf;
+mod common;
+use common::antisway;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "antisway-simulate-cli-{}-{name}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// (peak |δ| in mm, controller label) of `antisway simulate paper-tail --controller C`.
+fn simulate(controller: &str, out: &std::path::Path) -> (f64, Option<String>) {
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "paper-tail",
+        "--controller",
+        controller,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let label = s["controller"]["label"].as_str().map(String::from);
+    (s["peak_offset_mm"].as_f64().unwrap(), label)
+}
+
+#[test]
+fn a_controller_file_runs_like_its_kind() {
+    let root = tmp("files");
+    // The paper's fuzzy PID from its .fis file, named relative to the controller file.
+    let dir = root.join("ctl");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(
+        "../../controllers/paper_fuzzy_pid.fis",
+        dir.join("paper_fuzzy_pid.fis"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string("../../controllers/paper_fuzzy_pid.toml").unwrap();
+    let text: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("rules =") {
+                "file = \"paper_fuzzy_pid.fis\"".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(text.contains("file = \"paper_fuzzy_pid.fis\""));
+    std::fs::write(dir.join("from_fis.toml"), text).unwrap();
+    let (from_file, label) = simulate(dir.join("from_fis.toml").to_str().unwrap(), &root.join("a"));
+    let (kind, _) = simulate("fuzzy-pid", &root.join("b"));
+    assert_eq!(from_file, kind);
+    assert_eq!(label.as_deref(), Some("fuzzy-pid"));
+    // A shipped file by name, and the tuned file `antisway optimize` made.
+    let (shipped, _) = simulate("paper_pid", &root.join("c"));
+    let (pid, _) = simulate("pid", &root.join("d"));
+    assert_eq!(shipped, pid);
+    let (tuned, label) = simulate("sweeps/tuned/tuned_fuzzy_pid.toml", &root.join("e"));
+    assert_eq!(label.as_deref(), Some("tuned-fuzzy-pid"));
+    assert!(tuned < 5.0, "tuned fuzzy PID peak {tuned} mm");
+    let _ = std::fs::remove_dir_all(root);
+}
+
+#[test]
+fn an_unknown_controller_names_the_option() {
+    let (ok, _, err) = antisway(&["simulate", "paper-tail", "--controller", "no_such.toml"]);
+    assert!(!ok);
+    assert!(
+        err.contains("--controller") && err.contains("no_such.toml"),
+        "{err}"
+    );
+}
