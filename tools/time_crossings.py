@@ -5,7 +5,8 @@ Used for docs/performance.md (sessions 4 and 7): for each case, ROUNDS rounds (s
 the environment variable ROUNDS says otherwise); in each round every binary runs N crossings in
 one process (rounds interleave the binaries, so a slow minute hits all of them); the minimum
 over the rounds, divided by N, is reported in ms. The cases: the three paper crossings of the
-benchmark and the two noisy-sensor crossings that stand for a sweep's (see examples/one_crossing.rs).
+benchmark and the two noisy-sensor crossings that stand for a sweep's (see examples/one_crossing.rs),
+unless the environment variable CASES names others.
 
     cargo build --release -p antisway-sim --example one_crossing
     cp target/release/examples/one_crossing /tmp/after   # and a build of the other commit as /tmp/before
@@ -24,6 +25,10 @@ CASES = (
     ["paper-calm+noisy", "fuzzy-pid-table"],
 )
 ROUNDS = int(os.environ.get("ROUNDS", "7"))
+# CASES="paper-tail pid;paper-tail pid-delayed" runs those cases instead (scenario, then the
+# controller if any; cases separated by ';').
+if os.environ.get("CASES"):
+    CASES = tuple(c.split() for c in os.environ["CASES"].split(";") if c.strip())
 
 
 def main() -> None:

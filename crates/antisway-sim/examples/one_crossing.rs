@@ -10,14 +10,17 @@
 //! Arguments: scenario name or file (default `paper-tail`), number of runs (default 1; run it with 0
 //! and 1 and subtract to remove the model build), controller kind (default none: the joint
 //! held still; or any `antisway_control::ControllerKind` name with its default settings,
-//! e.g. `pid`; fuzzy kinds with the exact engine of their built-in rules), or `fuzzy-pid-table`
-//! (the paper's fuzzy PID with the sweeps' 401 × 401 gain table). A scenario name ending in
+//! e.g. `pid`; fuzzy kinds with the exact engine of their built-in rules), `fuzzy-pid-table`
+//! (the paper's fuzzy PID with the sweeps' 401 × 401 gain table), or `pid-delayed`, a
+//! diagnostic: the PID fed the previous control instant's measurement, which takes its
+//! δ → ω arithmetic off the loop's chain of dependent operations (the time then tells how much
+//! that chain costs; the results are those of a different loop). A scenario name ending in
 //! `+noisy` (e.g. `paper-calm+noisy`) gets a noisy, biased angle sensor (σ 0.5 mrad, bias
 //! 0.3 mrad), as the benchmark's "noisy sensor" row: a sweep's controlled crossings look like it.
 
 use antisway_control::{
-    build, build_tabulated, BuildParts, Controller, ControllerConfig, ControllerKind,
-    EngineSchedule, SharedTables,
+    build, build_tabulated, BuildParts, Command, Controller, ControllerConfig, ControllerKind,
+    EngineSchedule, Measurement, SharedTables,
 };
 use antisway_sim::{builtin, calibrate::HoldStill, run, Scenario};
 
@@ -41,6 +44,20 @@ fn main() {
     let model = scenario.build().unwrap();
     let mut controller: Box<dyn Controller> = match args.next() {
         None => Box::new(HoldStill),
+        Some(kind) if kind == "pid-delayed" => {
+            let cfg = ControllerConfig::of_kind(ControllerKind::Pid);
+            let pid = build(
+                &cfg,
+                model.joint_limits(),
+                model.control_period,
+                BuildParts::default(),
+            )
+            .expect("a PID with its default settings");
+            Box::new(Delayed {
+                inner: pid,
+                previous: None,
+            })
+        }
         // The paper's fuzzy PID with its 401 × 401 gain table, as the sweeps run it.
         Some(kind) if kind == "fuzzy-pid-table" => {
             let cfg = ControllerConfig::of_kind(ControllerKind::FuzzyPid);
@@ -83,4 +100,22 @@ fn main() {
         counters = Some(r.summary.counters);
     }
     println!("{name}: {n} runs, peak sum {peak:.9} mm, last run's counters {counters:?}");
+}
+
+/// A controller stepped with the previous control instant's measurement (the first instant's
+/// at the start): see `pid-delayed` above.
+struct Delayed {
+    inner: Box<dyn Controller + Send>,
+    previous: Option<Measurement>,
+}
+
+impl Controller for Delayed {
+    fn step(&mut self, m: &Measurement) -> Command {
+        let used = self.previous.replace(*m).unwrap_or(*m);
+        self.inner.step(&used)
+    }
+    fn reset(&mut self) {
+        self.previous = None;
+        self.inner.reset();
+    }
 }
