@@ -16,7 +16,8 @@ stores, integer work, branches.
 counts the run with the first arguments minus the run with the second, divided by the last
 number: here, per crossing with the model's one-time work (its tables) taken out. Only
 instructions of the program's own binary are counted (not libm's or libc's). Last, the source
-lines (file:line, from the binary's debug information) whose floating-point arithmetic ran most.
+lines (file:line, from the binary's debug information) whose floating-point arithmetic ran most,
+or whose instructions of the class LINE_CLASS names (e.g. LINE_CLASS=load/store).
 """
 import collections
 import os
@@ -120,8 +121,13 @@ def classify(mnem, ops):
     return "integer/other"
 
 
+# The class whose source lines are listed last (environment variable LINE_CLASS, e.g.
+# "load/store"; default floating-point arithmetic).
+LINE_CLASS = os.environ.get("LINE_CLASS", "fp arithmetic")
+
+
 def mix(binary, args):
-    """({class: count}, {mnemonic: count}, {source line: fp arithmetic count}, count at
+    """({class: count}, {mnemonic: count}, {source line: count of LINE_CLASS}, count at
     unlisted addresses) of one run."""
     with tempfile.TemporaryDirectory() as d:
         cg = os.path.join(d, "cg.out")
@@ -144,7 +150,7 @@ def mix(binary, args):
         c = classify(mnem, ops)
         by_class[c] += n
         by_mnem[mnem] += n
-        if c == "fp arithmetic":
+        if c == LINE_CLASS:
             short = "/".join((fl or "?").split("/")[-3:])
             fp_lines[f"{short}:{line_no}"] += n
     return by_class, by_mnem, fp_lines, unknown
@@ -168,7 +174,7 @@ def main():
     print("  most executed mnemonics:")
     for m, n in sorted(by_mnem.items(), key=lambda kv: -kv[1])[:20]:
         print(f"    {m:<14} {n / div / 1e6:8.2f} M")
-    print("  source lines with the most floating-point arithmetic (inlined code at its own line):")
+    print(f"  source lines with the most {LINE_CLASS} (inlined code at its own line):")
     for k, n in sorted(fp_lines.items(), key=lambda kv: -kv[1])[:25]:
         print(f"    {k:<48} {n / div / 1e6:8.3f} M")
 
