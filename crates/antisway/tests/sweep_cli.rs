@@ -123,11 +123,23 @@ static_friction_torque = { dist = "uniform", low = 0.8, high = 1.2 }
         assert!(ok, "{err}");
         std::fs::read_to_string(out.join("samples.csv")).unwrap()
     };
-    let rows = run(&src.join("spec.toml"), &first, &["--samples", "2"]);
+    // The controller again from the command line, by its absolute path (the temporary
+    // directory is not under the current one): written relative to the spec's directory, so
+    // that its label is the spec's own name for it.
+    let cli = src.join("ctl/my_pid.toml");
+    let rows = run(
+        &src.join("spec.toml"),
+        &first,
+        &["--samples", "2", "--controller", cli.to_str().unwrap()],
+    );
     let written = std::fs::read_to_string(first.join("spec.toml")).unwrap();
     let base = std::fs::canonicalize(&src).unwrap();
     assert!(
         written.contains(&format!("base_dir = \"{}\"", base.display())),
+        "{written}"
+    );
+    assert!(
+        written.contains("controllers = [\"ctl/my_pid.toml\"]"),
         "{written}"
     );
     assert_eq!(rows.lines().count(), 3, "{rows}");

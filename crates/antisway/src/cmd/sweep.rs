@@ -99,8 +99,9 @@ impl SpecEdit {
 }
 
 /// A controller named on the command line: a file there is relative to the current
-/// directory, not to the spec, so it goes into the spec as an absolute path; a shipped
-/// file or a kind name as it is.
+/// directory, not to the spec, so it goes into the spec as an absolute path (relative to the
+/// spec's `base_dir` if it lies under it, see [`edit_spec`]); a shipped file or a kind name
+/// as it is.
 pub fn controller_entry(c: &str, flag: &str) -> anyhow::Result<String> {
     let p = Path::new(c);
     if p.is_file() {
@@ -115,8 +116,8 @@ pub fn controller_entry(c: &str, flag: &str) -> anyhow::Result<String> {
 /// The spec's text with `edits` in place, for `command`. The result is the spec that runs:
 /// written to DIR/spec.toml (and, for a sweep, hashed into a shard's manifest, so shards of
 /// one overridden sweep merge and shards of different ones do not). It names the spec's
-/// own directory as `base_dir`, so that it runs from wherever it is written. Unchanged
-/// without edits.
+/// own directory as `base_dir`, so that it runs from wherever it is written; a file an edit
+/// names under that directory is written relative to it. Unchanged without edits.
 pub fn edit_spec(
     text: &str,
     spec_path: &Path,
@@ -153,7 +154,7 @@ pub fn edit_spec(
                 ),
             };
         }
-        t.insert((*last).into(), e.value.clone());
+        t.insert((*last).into(), under_base(&base, &e.value));
     }
     let body = toml::to_string(&table).context("writing the overridden spec")?;
     let said: Vec<&str> = edits.iter().map(|e| e.option.as_str()).collect();
@@ -162,6 +163,25 @@ pub fn edit_spec(
         spec_path.display(),
         said.join(" ")
     ))
+}
+
+/// `value` with every string in it that names a file under `base` by its absolute path
+/// (a controller file from the command line, see [`controller_entry`]) written relative to
+/// `base`: the spec finds it either way, and its label is then the one the spec's own
+/// entry for that file would have.
+fn under_base(base: &Path, value: &toml::Value) -> toml::Value {
+    match value {
+        toml::Value::String(s) => match Path::new(s).strip_prefix(base) {
+            Ok(rel) if Path::new(s).is_absolute() && Path::new(s).is_file() => {
+                toml::Value::String(rel.display().to_string())
+            }
+            _ => value.clone(),
+        },
+        toml::Value::Array(a) => {
+            toml::Value::Array(a.iter().map(|v| under_base(base, v)).collect())
+        }
+        _ => value.clone(),
+    }
 }
 
 /// The directory a spec's relative file names start from: its `base_dir` (relative to the
