@@ -1,6 +1,7 @@
-//! `antisway simulate --controller FILE|NAME`: a controller file (such as one `antisway
-//! optimize` wrote), a shipped file or a kind, resolved as a sweep spec's entries are; a
-//! controller file's own `fuzzy.file` starts at the file's directory.
+//! `antisway simulate --controller FILE|NAME` and `antisway reproduce --controller
+//! FILE|NAME`: a controller file (such as one `antisway optimize` wrote), a shipped file or
+//! a kind, resolved as a sweep spec's entries are; a controller file's own `fuzzy.file`
+//! starts at the file's directory.
 use std::path::PathBuf;
 mod common;
 use common::antisway;
@@ -31,12 +32,10 @@ fn simulate(controller: &str, out: &std::path::Path) -> (f64, Option<String>) {
     (s["peak_offset_mm"].as_f64().unwrap(), label)
 }
 
-#[test]
-fn a_controller_file_runs_like_its_kind() {
-    let root = tmp("files");
-    // The paper's fuzzy PID from its .fis file, named relative to the controller file.
-    let dir = root.join("ctl");
-    std::fs::create_dir_all(&dir).unwrap();
+/// Writes `dir/from_fis.toml`: the paper's fuzzy PID reading its rules from the .fis file
+/// beside it (a relative `fuzzy.file`).
+fn fuzzy_pid_from_fis(dir: &std::path::Path) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
     std::fs::copy(
         "../../controllers/paper_fuzzy_pid.fis",
         dir.join("paper_fuzzy_pid.fis"),
@@ -56,7 +55,14 @@ fn a_controller_file_runs_like_its_kind() {
         .join("\n");
     assert!(text.contains("file = \"paper_fuzzy_pid.fis\""));
     std::fs::write(dir.join("from_fis.toml"), text).unwrap();
-    let (from_file, label) = simulate(dir.join("from_fis.toml").to_str().unwrap(), &root.join("a"));
+    dir.join("from_fis.toml")
+}
+
+#[test]
+fn a_controller_file_runs_like_its_kind() {
+    let root = tmp("files");
+    let file = fuzzy_pid_from_fis(&root.join("ctl"));
+    let (from_file, label) = simulate(file.to_str().unwrap(), &root.join("a"));
     let (kind, _) = simulate("fuzzy-pid", &root.join("b"));
     assert_eq!(from_file, kind);
     assert_eq!(label.as_deref(), Some("fuzzy-pid"));
@@ -78,4 +84,44 @@ fn an_unknown_controller_names_the_option() {
         err.contains("--controller") && err.contains("no_such.toml"),
         "{err}"
     );
+}
+
+/// `reproduce` takes names and files alike; each file's fuzzy file is found from its own
+/// directory (not from the first controller's, which is none here).
+#[test]
+fn reproduce_takes_names_and_files() {
+    let root = tmp("reproduce");
+    let file = fuzzy_pid_from_fis(&root.join("ctl"));
+    let out = root.join("out");
+    let (ok, _, err) = antisway(&[
+        "reproduce",
+        "--controller",
+        "none",
+        "--controller",
+        "paper_pid",
+        "--controller",
+        file.to_str().unwrap(),
+        "--no-figures",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let rows: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let rows = rows.as_array().unwrap();
+    // Three controllers × the five cases of the paper.
+    assert_eq!(rows.len(), 15);
+    let peak = |controller: &str, wind: &str| {
+        rows.iter()
+            .find(|r| {
+                r["controller"] == controller && r["wind"] == wind && r["study"] == "simulation"
+            })
+            .and_then(|r| r["peak_offset_mm"].as_f64())
+            .unwrap()
+    };
+    // The .fis controller is the paper's fuzzy PID: its calm peak is below PID's (0.079 vs
+    // 0.085 mm in docs/controllers.md), the uncontrolled one is the calibrated 49.31 mm.
+    assert!(peak("fuzzy-pid", "none") < peak("pid", "none"));
+    assert!((peak("none", "none") - 49.31).abs() < 0.01);
+    let _ = std::fs::remove_dir_all(root);
 }

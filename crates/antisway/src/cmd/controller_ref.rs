@@ -19,6 +19,18 @@ pub struct NamedController {
 }
 
 impl NamedController {
+    /// Its settings with a relative `fuzzy.file` made relative to the current directory (by
+    /// its directory), for callers that build several controllers from one base directory.
+    pub fn into_config_with_files_resolved(self) -> ControllerConfig {
+        let mut config = self.config;
+        if let (Some(f), Some(dir)) = (&config.fuzzy.file, &self.dir) {
+            if Path::new(f).is_relative() {
+                config.fuzzy.file = Some(dir.join(f).display().to_string());
+            }
+        }
+        config
+    }
+
     /// The fuzzy engine its `fuzzy.file` names, read, if it has one and uses it.
     pub fn engine(&self) -> anyhow::Result<Option<antisway_fuzzy::Engine>> {
         match &self.config.fuzzy.file {

@@ -1,12 +1,11 @@
 //! `antisway reproduce`: the paper's simulated and prototype-like study, every controller,
 //! beside the paper's numbers; writes CSV, summary.json, figures and report.md.
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use antisway_experiments::reproduce::case_model;
 use antisway_experiments::{
-    build_controller, builtin_controllers, load_controller_file, report, reproduce,
-    ReproduceOptions,
+    build_controller, builtin_controllers, report, reproduce, ReproduceOptions,
 };
 use anyhow::Context;
 
@@ -15,10 +14,12 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
-    /// Controller files (TOML) to compare instead of the built-in set (none, PID, fuzzy PID
-    /// variants, feedforward fuzzy PID, ADRC). Include a `kind = "none"` one for the reduction column.
-    #[arg(long = "controller", value_name = "FILE")]
-    pub controllers: Vec<PathBuf>,
+    /// Controllers to compare instead of the built-in set (none, PID, fuzzy PID variants,
+    /// feedforward fuzzy PID, ADRC): controller files (TOML), names of files shipped in
+    /// controllers/ or kind names, as in `simulate --controller`. Include `none` for the
+    /// reduction column.
+    #[arg(long = "controller", value_name = "FILE|NAME")]
+    pub controllers: Vec<String>,
     /// Skip the figures (faster).
     #[arg(long)]
     pub no_figures: bool,
@@ -31,19 +32,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
     let mut opts = ReproduceOptions::default();
     if !args.controllers.is_empty() {
+        // Each controller's own fuzzy file is found from its directory, whichever it is.
         opts.controllers = args
             .controllers
             .iter()
-            .map(|p| load_controller_file(p))
-            .collect::<Result<_, _>>()?;
-        if let Some(dir) = args.controllers[0].parent() {
-            opts.base_dir = dir.to_path_buf();
-        }
-        // Build each once here so a bad value is reported with the file that holds it.
+            .map(|e| {
+                super::controller_ref::resolve(e, Path::new("."), "--controller")
+                    .map(|n| n.into_config_with_files_resolved())
+            })
+            .collect::<anyhow::Result<_>>()?;
+        opts.base_dir = PathBuf::from(".");
+        // Build each once here so a bad value is reported with the entry that holds it.
         let model = case_model(&opts.cases[0])?;
-        for (c, p) in opts.controllers.iter().zip(&args.controllers) {
-            build_controller(c, &model, &opts.base_dir)
-                .with_context(|| format!("in {}", p.display()))?;
+        for (c, e) in opts.controllers.iter().zip(&args.controllers) {
+            build_controller(c, &model, &opts.base_dir).with_context(|| format!("in {e}"))?;
         }
     } else {
         opts.controllers = builtin_controllers();

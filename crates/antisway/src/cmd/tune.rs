@@ -1,11 +1,11 @@
 //! `antisway tune`: the paper's section 5.1 on the simulated plant — the Ziegler–Nichols
 //! ultimate-gain experiment, or Nelder–Mead on peak |δ| over the paper's cases.
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use antisway_control::config::{ControllerConfig, ControllerKind};
+use antisway_experiments::build_controller;
 use antisway_experiments::reproduce::case_model;
 use antisway_experiments::tune::{optimise, ultimate_gain, OptimiseOptions, UltimateGainOptions};
-use antisway_experiments::{build_controller, load_controller_file};
 use anyhow::Context;
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -23,9 +23,10 @@ pub struct Args {
     /// Built-in scenario for the ultimate-gain experiment (a name, not a file).
     #[arg(long, default_value = "paper-calm")]
     pub scenario: String,
-    /// Controller file to start the optimisation from (default: the paper's PID).
-    #[arg(long, value_name = "FILE")]
-    pub controller: Option<PathBuf>,
+    /// Controller to start the optimisation from (default: the paper's PID): a controller
+    /// file, the name of a file shipped in controllers/ or a kind, as in `simulate --controller`.
+    #[arg(long, value_name = "FILE|NAME")]
+    pub controller: Option<String>,
     /// Nelder–Mead iterations (at least 1: even the initial simplex moves the gains).
     #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u64).range(1..))]
     pub max_iters: u64,
@@ -87,15 +88,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 max_iters: args.max_iters,
                 ..Default::default()
             };
-            if let Some(p) = &args.controller {
-                opts.start = load_controller_file(p)?;
-                if let Some(d) = p.parent() {
-                    opts.base_dir = d.to_path_buf();
-                }
-                // Build it once here so a bad value or a missing .fis names this file.
+            if let Some(e) = &args.controller {
+                // Its fuzzy file, if any, by a path that holds wherever the tuned file goes.
+                opts.start = super::controller_ref::resolve(e, Path::new("."), "--controller")?
+                    .into_config_with_files_resolved();
+                opts.base_dir = PathBuf::from(".");
+                // Build it once here so a bad value or a missing .fis names this entry.
                 let model = case_model(&opts.cases[0])?;
                 build_controller(&opts.start, &model, &opts.base_dir)
-                    .with_context(|| format!("in {}", p.display()))?;
+                    .with_context(|| format!("in {e}"))?;
             }
             let r = optimise(&opts)?;
             if args.json {
