@@ -7,12 +7,7 @@ mod common;
 use common::antisway;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "antisway-simulate-cli-{}-{name}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    common::fresh_tmp("simulate-cli", name)
 }
 
 /// (peak |δ| in mm, controller label) of `antisway simulate paper-tail --controller C`.

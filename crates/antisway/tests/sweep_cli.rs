@@ -6,9 +6,7 @@ mod common;
 use common::antisway;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("antisway-sweep-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    common::fresh_tmp("sweep-cli", name)
 }
 
 fn sweep(samples: &str, out: &Path) -> String {
