@@ -1,5 +1,6 @@
-//! Statistics over a sweep's runs: quantiles of peak |δ| and the rate of safety-limit
-//! crossings with a Wilson score interval.
+//! Statistics over a sweep's runs: quantiles of peak |δ|, the rate of safety-limit
+//! crossings with a Wilson score interval, and how strongly each sampled parameter drives
+//! peak |δ| (Spearman's rank correlation).
 
 use serde::{Deserialize, Serialize};
 
@@ -44,6 +45,62 @@ pub fn wilson95(k: u64, n: u64) -> (f64, f64) {
         (centre + half).min(1.0)
     };
     (lo, hi)
+}
+
+/// Spearman's rank correlation of `x` and `y` (equal lengths): Pearson's correlation of
+/// their ranks, tied values taking the mean of the ranks they span. It measures how
+/// monotonically y follows x, whatever the scales (a parameter in N·m or rad, a peak that
+/// saturates at a joint stop). None with fewer than three pairs or when either side is
+/// constant (the correlation is undefined).
+pub fn spearman(x: &[f64], y: &[f64]) -> Option<f64> {
+    if x.len() != y.len() || x.len() < 3 {
+        return None;
+    }
+    let (rx, ry) = (ranks(x), ranks(y));
+    // The ranks' mean is (n + 1)/2 exactly; sums in the data's order.
+    let mean = (x.len() as f64 + 1.0) / 2.0;
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for (a, b) in rx.iter().zip(&ry) {
+        let (da, db) = (a - mean, b - mean);
+        sxy += da * db;
+        sxx += da * da;
+        syy += db * db;
+    }
+    if sxx == 0.0 || syy == 0.0 {
+        return None;
+    }
+    Some((sxy / (sxx * syy).sqrt()).clamp(-1.0, 1.0))
+}
+
+/// Ranks 1…n of `v` (by `f64::total_cmp`), ties given the mean of their ranks.
+fn ranks(v: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..v.len()).collect();
+    order.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+    let mut r = vec![0.0; v.len()];
+    let mut i = 0;
+    while i < order.len() {
+        let mut j = i;
+        while j + 1 < order.len() && v[order[j + 1]].total_cmp(&v[order[i]]).is_eq() {
+            j += 1;
+        }
+        // Positions i..=j hold equal values: ranks i+1 ..= j+1, mean (i + j)/2 + 1.
+        let rank = (i + j) as f64 / 2.0 + 1.0;
+        for &k in &order[i..=j] {
+            r[k] = rank;
+        }
+        i = j + 1;
+    }
+    r
+}
+
+/// How strongly one sampled parameter drives a controller's peak |δ| over the sweep.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ParameterCorrelation {
+    pub parameter: String,
+    /// Spearman's ρ of the parameter and peak |δ| over the controller's runs: +1 when the
+    /// peak always grows with the parameter, −1 when it always falls, ≈ 0 when it does not
+    /// follow it. null when undefined (a constant column).
+    pub spearman: Option<f64>,
 }
 
 /// Order statistics of one metric.
@@ -91,6 +148,11 @@ pub struct ControllerAggregate {
     /// field existed: read as 0.)
     #[serde(default)]
     pub runs_with_unresolved_events: u64,
+    /// For each numeric sampled parameter (in `samples.csv` order; worded ones such as
+    /// `wind_side` are left out), its rank correlation with peak |δ|. (Absent in files
+    /// written before the field existed: read as empty.)
+    #[serde(default)]
+    pub peak_offset_rank_correlation: Vec<ParameterCorrelation>,
 }
 
 /// `aggregate.json`.
@@ -106,17 +168,32 @@ pub struct Aggregate {
 
 /// Aggregates records (any order) per controller, in the spec's controller order.
 pub fn aggregate(spec: &SweepSpec, records: &[Record]) -> Aggregate {
+    let header = crate::run::header(spec);
     let controllers = spec
         .controllers
         .iter()
         .filter_map(|c| {
-            let mine: Vec<&Record> = records.iter().filter(|r| &r.controller == c).collect();
+            let mut mine: Vec<&Record> = records.iter().filter(|r| &r.controller == c).collect();
+            // In sample order, so that the sums below do not depend on the runs' order.
+            mine.sort_by_key(|r| r.sample);
             let peaks: Vec<f64> = mine.iter().map(|r| r.peak_offset_mm).collect();
             let swings: Vec<f64> = mine.iter().map(|r| r.max_swing_angle_deg).collect();
             let runs = mine.len() as u64;
             let k = mine.iter().filter(|r| r.limit_crossed).count() as u64;
             let (lo, hi) = wilson95(k, runs);
             let unresolved = mine.iter().filter(|r| r.unresolved_events > 0).count() as u64;
+            let correlation = header
+                .parameters
+                .iter()
+                .filter_map(|name| {
+                    let x: Option<Vec<f64>> =
+                        mine.iter().map(|r| r.parameter(&header, name)).collect();
+                    Some(ParameterCorrelation {
+                        parameter: name.clone(),
+                        spearman: spearman(&x?, &peaks),
+                    })
+                })
+                .collect();
             Some(ControllerAggregate {
                 controller: c.clone(),
                 runs,
@@ -126,6 +203,7 @@ pub fn aggregate(spec: &SweepSpec, records: &[Record]) -> Aggregate {
                 limit_crossing_rate: k as f64 / runs as f64,
                 limit_crossing_rate_ci95: [lo, hi],
                 runs_with_unresolved_events: unresolved,
+                peak_offset_rank_correlation: correlation,
             })
         })
         .collect();
@@ -203,6 +281,67 @@ mod tests {
     }
 
     #[test]
+    fn spearman_is_the_rank_correlation() {
+        // Monotone either way: ±1, whatever the scale.
+        let x = [0.1, 0.5, 0.7, 2.0, 9.0];
+        let up: Vec<f64> = x.iter().map(|v| v * v * v).collect();
+        let down: Vec<f64> = x.iter().map(|v| -v.exp()).collect();
+        assert_eq!(spearman(&x, &up), Some(1.0));
+        assert_eq!(spearman(&x, &down), Some(-1.0));
+        // n = 3, ranks (1, 2, 3) and (1, 3, 2): ρ = 1 − 6·Σd²/(n(n² − 1)) = 1 − 6·2/24 = 0.5.
+        let r = spearman(&[1.0, 2.0, 3.0], &[10.0, 30.0, 20.0]).unwrap();
+        assert!((r - 0.5).abs() < 1e-15, "{r}");
+        // Ties take their mean rank: y ranks (1, 2.5, 2.5, 4) against (1, 2, 3, 4); about
+        // the mean 2.5, Σ dx·dy = 4.5, Σ dx² = 5, Σ dy² = 4.5, so ρ = 4.5 / √(5 · 4.5) ≈ 0.9487.
+        let r = spearman(&[1.0, 2.0, 3.0, 4.0], &[1.0, 5.0, 5.0, 9.0]).unwrap();
+        assert!((r - 4.5 / (5.0f64 * 4.5).sqrt()).abs() < 1e-15, "{r}");
+        // Undefined: a constant side, or too few pairs.
+        assert_eq!(spearman(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0]), None);
+        assert_eq!(spearman(&[1.0, 2.0], &[1.0, 2.0]), None);
+    }
+
+    #[test]
+    fn each_numeric_parameter_gets_its_correlation() {
+        let spec = SweepSpec::from_toml(
+            "scenario = \"toy\"\ncontrollers = [\"a\"]\nsamples = 4\nseed = 1\n\
+             [parameters]\nforce = { dist = \"uniform\", low = 0.0, high = 1.0 }\n\
+             side = { dist = \"choice\", values = [\"tail\", \"head\"] }\n",
+            &["force".to_string(), "side".to_string()],
+        )
+        .unwrap();
+        let record = |sample: u64, force: f64, peak: f64| Record {
+            sample,
+            controller: "a".into(),
+            simulation_seed: sample,
+            // Header order is the parameters' (sorted) order: force, side.
+            parameters: vec![force.to_string(), "tail".into()],
+            peak_offset_mm: peak,
+            std_offset_mm: 0.5,
+            max_swing_angle_deg: 0.1,
+            slip_events: 2,
+            peak_joint_speed_deg_s: 3.0,
+            limit_crossed: false,
+            unresolved_events: 0,
+        };
+        // The peak falls as the force grows; runs given out of sample order.
+        let records = [
+            record(2, 0.7, 1.0),
+            record(0, 0.1, 9.0),
+            record(3, 0.9, 0.5),
+            record(1, 0.4, 3.0),
+        ];
+        let a = aggregate(&spec, &records);
+        let c = &a.controllers[0].peak_offset_rank_correlation;
+        assert_eq!(
+            c,
+            &[ParameterCorrelation {
+                parameter: "force".into(),
+                spearman: Some(-1.0)
+            }]
+        );
+    }
+
+    #[test]
     fn an_aggregate_without_the_unresolved_field_reads_as_zero() {
         let text = r#"{"controller": "a", "runs": 1,
             "peak_offset_mm": {"p50": 1, "p90": 1, "p95": 1, "p99": 1, "max": 1, "mean": 1},
@@ -210,5 +349,6 @@ mod tests {
             "limit_crossings": 0, "limit_crossing_rate": 0, "limit_crossing_rate_ci95": [0, 1]}"#;
         let c: ControllerAggregate = serde_json::from_str(text).unwrap();
         assert_eq!(c.runs_with_unresolved_events, 0);
+        assert!(c.peak_offset_rank_correlation.is_empty());
     }
 }

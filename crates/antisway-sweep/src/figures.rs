@@ -1,9 +1,10 @@
 //! The sweep's figures (PNG + SVG through `antisway-plot`): the CDF of peak |δ| per
-//! controller, peak |δ| against wind speed, and a histogram of peak |δ|.
+//! controller, peak |δ| against wind speed, a histogram of peak |δ|, and each sampled
+//! parameter's rank correlation with peak |δ| per controller.
 
 use std::path::{Path, PathBuf};
 
-use antisway_plot::{save, Histogram, LineChart, Series};
+use antisway_plot::{save, BarChart, BarGroup, Histogram, LineChart, Series};
 
 use crate::error::SweepError;
 use crate::run::SweepResult;
@@ -75,6 +76,46 @@ pub fn write(result: &SweepResult, out: &Path) -> Result<Vec<PathBuf>, SweepErro
             chart = chart.with(Series::points(c.clone(), pts));
         }
         files.extend(save(&chart.into(), out.join("peak_offset_vs_wind_speed")).map_err(plot_err)?);
+    }
+
+    // What drives the peak: each numeric parameter's Spearman ρ, one bar per controller.
+    if let Some(a) = &result.aggregate {
+        let categories: Vec<String> = a
+            .controllers
+            .first()
+            .map(|c| {
+                c.peak_offset_rank_correlation
+                    .iter()
+                    .map(|p| p.parameter.clone())
+                    .collect()
+            })
+            .unwrap_or_default();
+        if !categories.is_empty() {
+            let groups = a
+                .controllers
+                .iter()
+                .map(|c| BarGroup {
+                    name: c.controller.clone(),
+                    // An undefined ρ (a constant column) is drawn as no bar.
+                    values: c
+                        .peak_offset_rank_correlation
+                        .iter()
+                        .map(|p| p.spearman.unwrap_or(0.0))
+                        .collect(),
+                })
+                .collect();
+            let bars = BarChart {
+                title: format!(
+                    "What drives peak |δ| over {n} sampled crossings: Spearman's ρ of each parameter"
+                ),
+                y_label: "rank correlation with peak |δ| (−1 … 1)".into(),
+                categories,
+                groups,
+                size: Some((1400, 600)),
+            };
+            files
+                .extend(save(&bars.into(), out.join("peak_offset_sensitivity")).map_err(plot_err)?);
+        }
     }
     Ok(files)
 }

@@ -386,6 +386,29 @@ pub fn print_table(a: &Aggregate) {
             c.limit_crossing_rate_ci95[1]
         );
     }
+    // What drives each controller's peak, strongest first (aggregate.json has them all).
+    if a.controllers
+        .iter()
+        .any(|c| !c.peak_offset_rank_correlation.is_empty())
+    {
+        println!(
+            "what drives peak |δ| (Spearman's ρ with each sampled parameter, strongest three):"
+        );
+        for c in &a.controllers {
+            let mut r: Vec<(&str, f64)> = c
+                .peak_offset_rank_correlation
+                .iter()
+                .filter_map(|p| Some((p.parameter.as_str(), p.spearman?)))
+                .collect();
+            r.sort_by(|x, y| y.1.abs().total_cmp(&x.1.abs()));
+            let top: Vec<String> = r
+                .iter()
+                .take(3)
+                .map(|(n, rho)| format!("{n} {rho:+.2}"))
+                .collect();
+            println!("  {:<w$} {}", c.controller, top.join(", "));
+        }
+    }
     // Said on screen, not only in the files: such runs' metrics are less exact.
     for c in &a.controllers {
         if c.runs_with_unresolved_events > 0 {
