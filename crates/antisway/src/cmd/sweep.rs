@@ -391,8 +391,11 @@ pub fn print_table(a: &Aggregate) {
         .iter()
         .any(|c| !c.peak_offset_rank_correlation.is_empty())
     {
+        let runs = a.controllers.iter().map(|c| c.runs).max().unwrap_or(0);
         println!(
-            "what drives peak |δ| (Spearman's ρ with each sampled parameter, strongest three):"
+            "what drives peak |δ| (Spearman's ρ with each sampled parameter, strongest three; \
+             |ρ| below about {:.2} = 2/√{runs} is noise):",
+            2.0 / (runs.max(1) as f64).sqrt()
         );
         for c in &a.controllers {
             let mut r: Vec<(&str, f64)> = c
