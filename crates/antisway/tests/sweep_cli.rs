@@ -223,3 +223,83 @@ fn optimize_overrides_need_an_optimize_section() {
     assert!(!ok);
     assert!(err.contains("--test-samples"), "{err}");
 }
+
+/// `--set KEY=VALUE` changes any key of the spec; a parameter made constant leaves every
+/// other parameter's draws as they were (each has its own stream).
+#[test]
+fn set_changes_one_parameter_and_no_other_draw() {
+    let (plain, fixed) = (tmp("set-plain"), tmp("set-fixed"));
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "sweep",
+            "sweeps/default.toml",
+            "--samples",
+            "2",
+            "--controller",
+            "pid",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let (ok, _, err) = antisway(&args);
+        assert!(ok, "{err}");
+        std::fs::read_to_string(out.join("samples.csv")).unwrap()
+    };
+    let a = run(&plain, &[]);
+    let b = run(
+        &fixed,
+        &[
+            "--set",
+            "parameters.sensor_noise = { dist = \"constant\", value = 0.0 }",
+            "--set",
+            "safety.max_peak_offset_mm=0.5",
+        ],
+    );
+    let rows = |t: &str| -> Vec<Vec<String>> {
+        t.lines()
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect()
+    };
+    let (a, b) = (rows(&a), rows(&b));
+    let header = &a[0];
+    assert_eq!(header, &b[0]);
+    let noise = header.iter().position(|c| c == "sensor_noise").unwrap();
+    let first_metric = header.iter().position(|c| c == "peak_offset_mm").unwrap();
+    for (ra, rb) in a[1..].iter().zip(&b[1..]) {
+        assert_eq!(rb[noise], "0");
+        assert_ne!(ra[noise], "0");
+        for i in (0..first_metric).filter(|&i| i != noise) {
+            assert_eq!(ra[i], rb[i], "column {}", header[i]);
+        }
+    }
+    let spec = std::fs::read_to_string(fixed.join("spec.toml")).unwrap();
+    assert!(spec.contains("max_peak_offset_mm = 0.5"), "{spec}");
+    for d in [plain, fixed] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn a_bad_set_names_the_option_and_the_fix() {
+    for (set, says) in [
+        ("samples", "expected `.` or `=`"),
+        ("samples = 1 2", "not TOML"),
+        ("samples.x = 1", "is a value, not a section"),
+        (
+            "parameters.bogus = { dist = \"constant\", value = 1.0 }",
+            "bogus",
+        ),
+    ] {
+        let (ok, _, err) = antisway(&[
+            "sweep",
+            "sweeps/default.toml",
+            "--samples",
+            "1",
+            "--set",
+            set,
+        ]);
+        assert!(!ok, "{set}");
+        assert!(err.contains(says), "{set}: {err}");
+    }
+}

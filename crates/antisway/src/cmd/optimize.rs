@@ -1,5 +1,5 @@
 //! `antisway optimize SPEC.toml [--out DIR] [--jobs N] [--seed S] [--train-samples N]
-//! [--test-samples N] [--max-iterations N] [--controller FILE|NAME]`: tunes a controller's
+//! [--test-samples N] [--max-iterations N] [--controller FILE|NAME] [--set KEY=VALUE]…`: tunes a controller's
 //! parameters over the spec's sampled scenarios (training set), reports the result on a
 //! held-out set, and writes the tuned controller as a controller TOML file (the format of
 //! `controllers/*.toml`) beside the spec that ran.
@@ -48,6 +48,10 @@ pub struct Overrides {
     /// to the current directory), a file shipped in controllers/ or a kind name.
     #[arg(long, value_name = "FILE|NAME")]
     pub controller: Option<String>,
+    /// Set any key of the spec to a TOML value (repeatable), e.g.
+    /// --set 'optimize.tune = ["pid.kp", "pid.kd"]'.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 impl Overrides {
@@ -57,7 +61,7 @@ impl Overrides {
         if let Some(seed) = self.seed {
             edits.push(SpecEdit::int(&["seed"], seed, "--seed")?);
         }
-        let counts: [(&'static [&'static str], Option<u64>, &str); 3] = [
+        let counts: [(&[&str], Option<u64>, &str); 3] = [
             (
                 &["optimize", "train_samples"],
                 self.train_samples,
@@ -81,11 +85,14 @@ impl Overrides {
         }
         if let Some(c) = &self.controller {
             let entry = controller_entry(c, "--controller")?;
-            edits.push(SpecEdit {
-                key: &["optimize", "controller"],
-                option: format!("--controller {entry}"),
-                value: toml::Value::String(entry),
-            });
+            edits.push(SpecEdit::new(
+                &["optimize", "controller"],
+                toml::Value::String(entry.clone()),
+                format!("--controller {entry}"),
+            ));
+        }
+        for s in &self.set {
+            edits.push(SpecEdit::parse_set(s)?);
         }
         Ok(edits)
     }

@@ -1,5 +1,5 @@
 //! `antisway sweep SPEC.toml [--out DIR] [--jobs N] [--shard K/N] [--samples N] [--seed S]
-//! [--controller FILE]…` and
+//! [--controller FILE]… [--set KEY=VALUE]…` and
 //! `antisway sweep merge DIR… --out DIR`: Monte Carlo sweeps over scenario parameters.
 
 use std::path::{Path, PathBuf};
@@ -49,6 +49,11 @@ pub struct Overrides {
     /// controllers/ or a kind name, as in a spec.
     #[arg(long = "controller", value_name = "FILE|NAME")]
     pub controllers: Vec<String>,
+    /// Set any key of the spec to a TOML value (repeat the option for several), e.g.
+    /// --set 'parameters.sensor_noise = { dist = "constant", value = 0.0 }' or
+    /// --set safety.max_peak_offset_mm=3.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 impl Overrides {
@@ -67,11 +72,14 @@ impl Overrides {
                 .iter()
                 .map(|c| controller_entry(c, "--controller"))
                 .collect::<anyhow::Result<Vec<String>>>()?;
-            edits.push(SpecEdit {
-                key: &["controllers"],
-                option: format!("--controller {}", entries.join(" --controller ")),
-                value: toml::Value::Array(entries.into_iter().map(toml::Value::String).collect()),
-            });
+            edits.push(SpecEdit::new(
+                &["controllers"],
+                toml::Value::Array(entries.iter().cloned().map(toml::Value::String).collect()),
+                format!("--controller {}", entries.join(" --controller ")),
+            ));
+        }
+        for s in &self.set {
+            edits.push(SpecEdit::parse_set(s)?);
         }
         Ok(edits)
     }
@@ -80,21 +88,89 @@ impl Overrides {
 /// One command-line setting put in place of a spec's own: the key's path in the spec
 /// (`["optimize", "train_samples"]`), its new value, and the option as it reads.
 pub struct SpecEdit {
-    pub key: &'static [&'static str],
+    pub key: Vec<String>,
     pub value: toml::Value,
     pub option: String,
+    /// Whether missing tables on the key's path are made (`--set`), or are an error naming
+    /// the section (an option such as `--train-samples` needs the spec's `[optimize]`).
+    pub create: bool,
 }
 
 impl SpecEdit {
+    /// `key` set to `value` by `option`; the key's tables must exist.
+    pub fn new(key: &[&str], value: toml::Value, option: String) -> SpecEdit {
+        SpecEdit {
+            key: key.iter().map(|k| k.to_string()).collect(),
+            value,
+            option,
+            create: false,
+        }
+    }
+
     /// An integer setting from option `flag`.
-    pub fn int(key: &'static [&'static str], x: u64, flag: &str) -> anyhow::Result<SpecEdit> {
+    pub fn int(key: &[&str], x: u64, flag: &str) -> anyhow::Result<SpecEdit> {
         let v = i64::try_from(x)
             .map_err(|_| anyhow::anyhow!("{flag}: {x} is too large (at most {})", i64::MAX))?;
-        Ok(SpecEdit {
+        Ok(SpecEdit::new(
             key,
-            value: toml::Value::Integer(v),
-            option: format!("{flag} {x}"),
-        })
+            toml::Value::Integer(v),
+            format!("{flag} {x}"),
+        ))
+    }
+
+    /// `--set KEY=VALUE`: any key of the spec (dotted, parts bare or "quoted", as in TOML)
+    /// set to a TOML value, e.g. `parameters.sensor_noise = { dist = "constant", value = 0.0 }`.
+    pub fn parse_set(arg: &str) -> anyhow::Result<SpecEdit> {
+        let fail = |why: String| {
+            anyhow::anyhow!(
+                "--set {arg}: {why}; write KEY=VALUE with a TOML value, e.g. --set 'parameters.sensor_noise = {{ dist = \"constant\", value = 0.0 }}'"
+            )
+        };
+        let bare = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-';
+        let mut key = Vec::new();
+        let mut rest = arg.trim_start();
+        loop {
+            let part;
+            if let Some(q) = rest.strip_prefix('"') {
+                let end = q
+                    .find('"')
+                    .ok_or_else(|| fail("a quoted key part is not closed".into()))?;
+                part = &q[..end];
+                rest = &q[end + 1..];
+            } else {
+                let end = rest.find(|c: char| !bare(c)).unwrap_or(rest.len());
+                if end == 0 {
+                    return Err(fail("expected a key before `=`".into()));
+                }
+                part = &rest[..end];
+                rest = &rest[end..];
+            }
+            key.push(part.to_string());
+            rest = rest.trim_start();
+            if let Some(r) = rest.strip_prefix('.') {
+                rest = r.trim_start();
+            } else if let Some(r) = rest.strip_prefix('=') {
+                rest = r;
+                break;
+            } else {
+                return Err(fail("expected `.` or `=` after the key".into()));
+            }
+        }
+        let text = rest.trim();
+        if text.is_empty() {
+            return Err(fail("no value after `=`".into()));
+        }
+        let table: toml::Table = toml::from_str(&format!("value = {text}"))
+            .map_err(|e| fail(format!("the value is not TOML ({})", e.message())))?;
+        match (table.len(), table.get("value")) {
+            (1, Some(v)) => Ok(SpecEdit {
+                key,
+                value: v.clone(),
+                option: format!("--set {}", arg.trim()),
+                create: true,
+            }),
+            _ => Err(fail("the value is more than one TOML value".into())),
+        }
     }
 }
 
@@ -145,16 +221,24 @@ pub fn edit_spec(
         let (last, parents) = e.key.split_last().context("an empty spec key")?;
         let mut t = &mut table;
         for p in parents {
-            t = match t.get_mut(*p) {
+            if e.create && !t.contains_key(p) {
+                t.insert(p.clone(), toml::Value::Table(toml::Table::new()));
+            }
+            t = match t.get_mut(p) {
                 Some(toml::Value::Table(sub)) => sub,
-                _ => bail!(
+                Some(_) => bail!(
+                    "{}: `{p}` in {} is a value, not a section",
+                    e.option,
+                    spec_path.display()
+                ),
+                None => bail!(
                     "{}: {} has no [{p}] section to override",
                     e.option,
                     spec_path.display()
                 ),
             };
         }
-        t.insert((*last).into(), under_base(&base, &e.value));
+        t.insert(last.clone(), under_base(&base, &e.value));
     }
     let body = toml::to_string(&table).context("writing the overridden spec")?;
     let said: Vec<&str> = edits.iter().map(|e| e.option.as_str()).collect();
