@@ -1,8 +1,8 @@
 //! `antisway optimize SPEC.toml [--out DIR] [--jobs N] [--seed S] [--train-samples N]
-//! [--test-samples N] [--max-iterations N] [--controller FILE|NAME] [--set KEY=VALUE]…`: tunes a controller's
-//! parameters over the spec's sampled scenarios (training set), reports the result on a
-//! held-out set, and writes the tuned controller as a controller TOML file (the format of
-//! `controllers/*.toml`) beside the spec that ran.
+//! [--test-samples N] [--max-iterations N] [--controller FILE|NAME] [--set KEY=VALUE]…`:
+//! tunes a controller's parameters over the spec's sampled scenarios (training set), reports
+//! the result on a held-out set, and writes the tuned controller as a controller TOML file
+//! (the format of `controllers/*.toml`) beside the spec that ran.
 
 use std::path::PathBuf;
 
