@@ -19,13 +19,17 @@ pub struct NamedController {
 }
 
 impl NamedController {
-    /// Its settings with a relative `fuzzy.file` made relative to the current directory (by
-    /// its directory), for callers that build several controllers from one base directory.
+    /// Its settings with a relative `fuzzy.file` made absolute (from its directory), for
+    /// callers that build several controllers from one base directory or write the settings
+    /// elsewhere (`tune --write`). A file that does not exist is left relative to the current
+    /// directory, for the build to report.
     pub fn into_config_with_files_resolved(self) -> ControllerConfig {
         let mut config = self.config;
         if let (Some(f), Some(dir)) = (&config.fuzzy.file, &self.dir) {
             if Path::new(f).is_relative() {
-                config.fuzzy.file = Some(dir.join(f).display().to_string());
+                let joined = dir.join(f);
+                let path = std::fs::canonicalize(&joined).unwrap_or(joined);
+                config.fuzzy.file = Some(path.display().to_string());
             }
         }
         config
