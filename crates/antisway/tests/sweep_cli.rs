@@ -1,6 +1,6 @@
-//! `antisway sweep`'s command-line overrides of a spec (`--samples`, `--seed`, `--controller`):
-//! the spec that runs is the one written to DIR/spec.toml, a sample is the same whatever the
-//! number of samples, and bad values exit non-zero naming the option.
+//! The command-line overrides of a spec (`--samples`, `--seed`, `--controller`, `--set`, and
+//! `optimize`'s): the spec that runs is the one written to DIR/spec.toml, a sample is the same
+//! whatever the number of samples, and bad values exit non-zero naming the option.
 use std::path::{Path, PathBuf};
 mod common;
 use common::antisway;
@@ -9,24 +9,30 @@ fn tmp(name: &str) -> PathBuf {
     common::fresh_tmp("sweep-cli", name)
 }
 
-fn sweep(samples: &str, out: &Path) -> String {
-    let (ok, _, err) = antisway(&[
-        "sweep",
-        "sweeps/default.toml",
-        "--samples",
-        samples,
-        "--seed",
-        "7",
-        "--controller",
-        "pid",
-        "--quiet",
-        "--jobs",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+/// `antisway sweep SPEC --quiet --out OUT EXTRA…` (must succeed): its samples.csv.
+fn run_sweep(spec: &str, out: &Path, extra: &[&str]) -> String {
+    let mut args = vec!["sweep", spec, "--quiet", "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let (ok, _, err) = antisway(&args);
     assert!(ok, "{err}");
     std::fs::read_to_string(out.join("samples.csv")).unwrap()
+}
+
+fn sweep(samples: &str, out: &Path) -> String {
+    run_sweep(
+        "sweeps/default.toml",
+        out,
+        &[
+            "--samples",
+            samples,
+            "--seed",
+            "7",
+            "--controller",
+            "pid",
+            "--jobs",
+            "1",
+        ],
+    )
 }
 
 #[test]
@@ -50,16 +56,8 @@ fn overrides_run_the_spec_they_write() {
     assert!(spec.contains("controllers = [\"pid\"]"), "{spec}");
     // It runs as a spec of its own, to the same rows.
     let again = tmp("again");
-    let (ok, _, err) = antisway(&[
-        "sweep",
-        two.join("spec.toml").to_str().unwrap(),
-        "--quiet",
-        "--out",
-        again.to_str().unwrap(),
-    ]);
-    assert!(ok, "{err}");
     assert_eq!(
-        std::fs::read_to_string(again.join("samples.csv")).unwrap(),
+        run_sweep(two.join("spec.toml").to_str().unwrap(), &again, &[]),
         rows2
     );
     for d in [two, three, again] {
@@ -108,19 +106,8 @@ static_friction_torque = { dist = "uniform", low = 0.8, high = 1.2 }
     )
     .unwrap();
     let (first, again) = (root.join("first"), root.join("again"));
-    let run = |spec: &Path, out: &Path, extra: &[&str]| {
-        let mut args = vec![
-            "sweep",
-            spec.to_str().unwrap(),
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        let (ok, _, err) = antisway(&args);
-        assert!(ok, "{err}");
-        std::fs::read_to_string(out.join("samples.csv")).unwrap()
-    };
+    let run =
+        |spec: &Path, out: &Path, extra: &[&str]| run_sweep(spec.to_str().unwrap(), out, extra);
     // The controller again from the command line, by its absolute path (the temporary
     // directory is not under the current one): written relative to the spec's directory, so
     // that its label is the spec's own name for it.
@@ -230,21 +217,9 @@ fn optimize_overrides_need_an_optimize_section() {
 fn set_changes_one_parameter_and_no_other_draw() {
     let (plain, fixed) = (tmp("set-plain"), tmp("set-fixed"));
     let run = |out: &Path, extra: &[&str]| {
-        let mut args = vec![
-            "sweep",
-            "sweeps/default.toml",
-            "--samples",
-            "2",
-            "--controller",
-            "pid",
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-        ];
+        let mut args = vec!["--samples", "2", "--controller", "pid"];
         args.extend_from_slice(extra);
-        let (ok, _, err) = antisway(&args);
-        assert!(ok, "{err}");
-        std::fs::read_to_string(out.join("samples.csv")).unwrap()
+        run_sweep("sweeps/default.toml", out, &args)
     };
     let a = run(&plain, &[]);
     let b = run(
