@@ -1,10 +1,10 @@
 //! The sweep's figures (PNG + SVG through `antisway-plot`): the CDF of peak |δ| per
-//! controller, peak |δ| against wind speed, a histogram of peak |δ|, and each sampled
-//! parameter's rank correlation with peak |δ| per controller.
+//! controller, peak |δ| against wind speed (a panel per controller), a histogram of peak
+//! |δ|, and each sampled parameter's rank correlation with peak |δ| per controller.
 
 use std::path::{Path, PathBuf};
 
-use antisway_plot::{save, BarChart, BarGroup, Histogram, LineChart, Series};
+use antisway_plot::{save, BarChart, BarGroup, Histogram, LineChart, Panel, Series, Stacked};
 
 use crate::error::SweepError;
 use crate::run::SweepResult;
@@ -61,20 +61,28 @@ pub fn write(result: &SweepResult, out: &Path) -> Result<Vec<PathBuf>, SweepErro
         .into_iter()
         .find(|w| result.header.parameters.iter().any(|p| p == w));
     if let Some(w) = wind_column {
-        let mut chart = LineChart::new(
-            format!("Peak body offset against wind speed ({n} sampled crossings)"),
-            "wind speed V (m/s)",
-            "peak |δ| (mm)",
-        );
-        for c in &result.spec.controllers {
-            let pts: Vec<(f64, f64)> = result
-                .records
-                .iter()
-                .filter(|r| &r.controller == c)
-                .filter_map(|r| Some((r.parameter(&result.header, w)?, r.peak_offset_mm)))
-                .collect();
-            chart = chart.with(Series::points(c.clone(), pts));
-        }
+        // One panel per controller, each on its own scale: on a shared axis the working
+        // controllers (≈ 1 mm) sat flat at 0 under the uncontrolled ≈ 50 mm.
+        let panels = result
+            .spec
+            .controllers
+            .iter()
+            .map(|c| {
+                let pts: Vec<(f64, f64)> = result
+                    .records
+                    .iter()
+                    .filter(|r| &r.controller == c)
+                    .filter_map(|r| Some((r.parameter(&result.header, w)?, r.peak_offset_mm)))
+                    .collect();
+                Panel::new("peak |δ| (mm)").with(Series::points(c.clone(), pts))
+            })
+            .collect();
+        let chart = Stacked {
+            title: format!("Peak body offset against wind speed ({n} sampled crossings)"),
+            x_label: "wind speed V (m/s)".into(),
+            panels,
+            size: None,
+        };
         files.extend(save(&chart.into(), out.join("peak_offset_vs_wind_speed")).map_err(plot_err)?);
     }
 
