@@ -18,6 +18,7 @@ pub mod calibrate;
 pub mod crossing;
 pub mod dynamics;
 pub mod env;
+pub mod linear;
 pub mod plan;
 pub mod scenario;
 pub mod sim;

@@ -1,0 +1,233 @@
+use super::*;
+use antisway_control::{
+    Controller, ControllerConfig, ControllerKind, JointLimits, Measurement, Pid,
+};
+use antisway_sim::{builtin, Scenario};
+
+fn paper_pid(period: f64, rate_filter: f64) -> LinearPid {
+    let cfg = ControllerConfig::of_kind(ControllerKind::Pid);
+    let _ = period;
+    LinearPid {
+        gains: cfg.pid.gains(),
+        settings: cfg.pid.settings(),
+        sensor_rate_filter_time: rate_filter,
+    }
+}
+
+/// A first-order plant 1/(s + 1) with ω as its input, for loops whose margins are known in
+/// closed form.
+fn first_order() -> LinearPlant {
+    LinearPlant {
+        regime: Regime::Slip,
+        time: 0.0,
+        forearm_pitch: 0.0,
+        rear_pitch: 0.0,
+        wind_force: 0.0,
+        body_tilt: 0.0,
+        body_offset: 0.0,
+        states: vec!["x"],
+        a: vec![vec![-1.0]],
+        b: vec![1.0],
+        c: vec![1.0],
+        swing_inertia: 1.0,
+        swing_stiffness: 1.0,
+        swing_damping: 0.0,
+        offset_per_pitch: 0.0,
+        offset_per_tilt: 0.0,
+        servo_time_constant: 0.0,
+    }
+}
+
+/// A proportional law ω = −kp·δ (L = kp·P): unit scales, direction +1, no I or D.
+fn proportional(kp: f64) -> LinearPid {
+    LinearPid {
+        gains: PidGains {
+            kp,
+            ki: 0.0,
+            kd: 0.0,
+        },
+        settings: PidSettings {
+            offset_scale: 1.0,
+            speed_scale: 1.0,
+            direction: 1.0,
+            ..PidSettings::default()
+        },
+        sensor_rate_filter_time: 0.0,
+    }
+}
+
+/// L = 10/(s + 1): crossover at √99 rad/s, phase margin 180° − atan √99 less the hold's half
+/// period (ωT/2), no phase crossover; a delay of 0.1 s takes 0.1·√99 rad off the margin.
+#[test]
+fn margins_of_a_first_order_loop_are_the_textbook_ones() {
+    let t = 1e-3;
+    let l = Loop::new(&first_order(), &proportional(10.0), t, 0).unwrap();
+    let a = analyze(&l, Regime::Slip);
+    let wc = 99f64.sqrt();
+    let hz = a.margins.gain_crossover_hz.unwrap();
+    assert!((hz - wc / core::f64::consts::TAU).abs() < 2e-3, "{hz}");
+    let expected = 180.0 - wc.atan().to_degrees() - (wc * t / 2.0).to_degrees();
+    let pm = a.margins.phase_margin_deg.unwrap();
+    assert!((pm - expected).abs() < 0.05, "{pm} vs {expected}");
+    assert!(a.stable);
+    // Sampled, the phase reaches −180° only near the Nyquist frequency: a large gain margin.
+    assert!(a.margins.gain_margin_db.is_none_or(|g| g > 30.0));
+
+    let delayed = Loop::new(&first_order(), &proportional(10.0), t, 100).unwrap();
+    let d = analyze(&delayed, Regime::Slip);
+    let expected = expected - (0.1 * wc).to_degrees();
+    let pm = d.margins.phase_margin_deg.unwrap();
+    assert!((pm - expected).abs() < 0.05, "{pm} vs {expected}");
+    assert!(d.stable);
+    // Three times the gain: the crossover moves to ≈ 30 rad/s, where the delay alone costs
+    // 172°; the margin turns negative and the closed loop has a pole outside the unit circle.
+    let fast = analyze(
+        &Loop::new(&first_order(), &proportional(30.0), t, 100).unwrap(),
+        Regime::Slip,
+    );
+    assert!(fast.margins.phase_margin_deg.unwrap() < 0.0);
+    assert!(!fast.stable && fast.spectral_radius > 1.0);
+}
+
+/// The linear PID law gives the real controller's commands sample for sample (small
+/// signals: no limit cuts the speed).
+#[test]
+fn the_linear_law_is_the_controllers_law() {
+    let t = 1e-3;
+    let pid = paper_pid(t, 0.0);
+    let law = pid_law(&pid, t).unwrap();
+    let limits = JointLimits {
+        max_speed: 10.0,
+        min_angle: -1.0,
+        max_angle: 1.0,
+    };
+    let mut real = Pid::new(pid.gains, pid.settings, limits);
+    let offset =
+        |k: usize| 0.002 * (0.9 * k as f64 * t).sin() + 0.001 * (13.0 * k as f64 * t).cos();
+    // The bumpless start: δ_prev = δ0, ė = 0, I = −Kp·e0, so the first command is zero.
+    let d0 = offset(0);
+    let e0 = -pid.settings.offset_scale * d0;
+    let mut x = DVector::from_vec(vec![d0, 0.0, -pid.gains.kp * e0]);
+    for k in 0..3000 {
+        let d = offset(k);
+        let m = Measurement {
+            time: k as f64 * t,
+            dt: t,
+            body_offset: d,
+            body_offset_rate: 0.0,
+            forearm_pitch: 0.0,
+            rear_pitch: None,
+        };
+        let w = real.step(&m).forearm_speed;
+        let lin = law.c.dot(&x) + law.d * d;
+        assert!(
+            (w - lin).abs() < 1e-12 * (1.0 + w.abs()),
+            "sample {k}: {w} vs {lin}"
+        );
+        x = &law.a * &x + &law.b * d;
+    }
+}
+
+/// paper-calm made linear enough to compare: the rear arm still, no Coulomb friction, a small
+/// initial tilt; the paper's PID in the loop. The closed loop's matrix, stepped from the
+/// same start, follows the simulator's δ to a small fraction of its swing.
+#[test]
+fn the_closed_loop_follows_the_simulator() {
+    let mut s = Scenario::from_toml_str(builtin::scenario_text("paper-calm").unwrap()).unwrap();
+    s.duration = 6.0;
+    s.plan.rear_pitch_peak = 0.0;
+    s.friction.static_torque = 0.0;
+    s.friction.kinetic_torque = 0.0;
+    s.swing.initial_body_tilt = 0.004;
+    let model = s.build().unwrap();
+    let cfg = ControllerConfig::of_kind(ControllerKind::Pid);
+    let pid = LinearPid {
+        gains: cfg.pid.gains(),
+        settings: cfg.pid.settings(),
+        sensor_rate_filter_time: model.sensor.rate_filter_time,
+    };
+    let mut ctl = antisway_control::build(
+        &cfg,
+        model.joint_limits(),
+        model.control_period,
+        Default::default(),
+    )
+    .unwrap();
+    let trace = antisway_sim::run(&model, ctl.as_mut(), true).trace.unwrap();
+
+    let plant = model.linearize(Regime::Slip, 0.0).unwrap();
+    let l = Loop::new(&plant, &pid, model.control_period, 0).unwrap();
+    let m = l.closed_loop_matrix();
+    // Start: the tilt off its equilibrium, at rest; the controller's bumpless state.
+    let psi_off = 0.004 - plant.body_tilt;
+    let d0 = plant.c[0] * psi_off;
+    assert!(
+        (d0 - trace[0].body_offset).abs() < 1e-4 * d0.abs(),
+        "{d0} vs {}",
+        trace[0].body_offset
+    );
+    let e0 = -pid.settings.offset_scale * d0;
+    let mut x = DVector::from_vec(vec![psi_off, 0.0, 0.0, 0.0, d0, 0.0, -pid.gains.kp * e0]);
+    let peak = trace
+        .iter()
+        .map(|x| x.body_offset.abs())
+        .fold(0.0, f64::max);
+    let mut worst: f64 = 0.0;
+    for sample in &trace {
+        let lin = plant.body_offset + (0..4).map(|i| plant.c[i] * x[i]).sum::<f64>();
+        worst = worst.max((lin - sample.body_offset).abs());
+        x = &m * &x;
+    }
+    // (46 nm of a 3.1 mm swing when written.)
+    assert!(worst < 1e-3 * peak, "worst {worst} m of a {peak} m swing");
+    // And the loop is stable, as the simulated swing decays (slowly: a closed-loop pole at
+    // |z| ≈ 0.99976, a 4 s time constant).
+    assert!(analyze(&l, Regime::Slip).stable);
+    assert!(trace.last().unwrap().body_offset.abs() < 0.5 * peak);
+}
+
+/// The sampled slip plant's swing poles are the calibrated 0.624 Hz mode with ζ = 0.22.
+#[test]
+fn the_sampled_plant_keeps_the_swing_mode() {
+    let m = Scenario::from_toml_str(builtin::scenario_text("paper-calm").unwrap())
+        .unwrap()
+        .build()
+        .unwrap();
+    let p = m.linearize(Regime::Slip, 0.0).unwrap();
+    let d = Discrete::zoh(&p, m.control_period).unwrap();
+    let swing: Vec<Pole> =
+        d.a.complex_eigenvalues()
+            .iter()
+            .map(|&z| Pole::from_z(z, m.control_period))
+            .filter(|p| p.frequency_hz > 0.1)
+            .collect();
+    assert_eq!(swing.len(), 2, "{swing:?}");
+    for pole in swing {
+        // The damped frequency is ω_n·√(1 − ζ²); the pole's own figure is ω_n's ratio.
+        let wn = p.swing_mode();
+        let zeta = p.swing_damping_ratio();
+        let damped_hz = wn * (1.0 - zeta * zeta).sqrt() / core::f64::consts::TAU;
+        assert!(
+            (pole.frequency_hz - damped_hz).abs() < 1e-6,
+            "{pole:?} vs {damped_hz}"
+        );
+        assert!((pole.damping_ratio - zeta).abs() < 1e-6, "{pole:?}");
+    }
+}
+
+#[test]
+fn bad_inputs_are_named() {
+    let p = first_order();
+    let e = Discrete::zoh(&p, 0.0).unwrap_err().to_string();
+    assert!(e.contains("period"), "{e}");
+    let mut bad = proportional(1.0);
+    bad.gains.kp = f64::NAN;
+    let e = pid_law(&bad, 1e-3).unwrap_err().to_string();
+    assert!(e.contains("pid.kp"), "{e}");
+    let mut nan = first_order();
+    nan.a[0][0] = f64::NAN;
+    assert!(Discrete::zoh(&nan, 1e-3)
+        .unwrap_err()
+        .to_string()
+        .contains("plant"));
+}
