@@ -347,6 +347,9 @@ pub struct Margins {
     /// min |1 + L| over frequency (the distance of the Nyquist plot from −1) and where.
     pub modulus_margin: f64,
     pub modulus_margin_hz: f64,
+    /// How often |L| crosses 1: with more than one (a resonance), the phase margin at one
+    /// crossover does not tell stability; the closed-loop poles do.
+    pub gain_crossovers: usize,
 }
 
 /// One frequency of the loop's response.
@@ -454,10 +457,12 @@ fn margins(l: &Loop, response: &[FrequencyPoint]) -> Margins {
     let imag = |hz: f64| l.loop_at_hz(hz).im;
     let mut pm: Option<(f64, f64)> = None;
     let mut gm: Option<(f64, f64)> = None;
+    let mut crossovers = 0;
     for w in response.windows(2) {
         let (p, q) = (w[0], w[1]);
         let (gp, gq) = (p.loop_value().norm().ln(), q.loop_value().norm().ln());
         if gp.is_finite() && gq.is_finite() && (gp > 0.0) != (gq > 0.0) {
+            crossovers += 1;
             let hz = refine(&gain, p.hz, q.hz);
             let v = l.loop_at_hz(hz);
             // Phase margin: how far arg L is from −180°, in (−180°, 180°].
@@ -496,6 +501,7 @@ fn margins(l: &Loop, response: &[FrequencyPoint]) -> Margins {
         phase_crossover_hz: gm.map(|g| g.1),
         modulus_margin,
         modulus_margin_hz,
+        gain_crossovers: crossovers,
     }
 }
 

@@ -231,3 +231,54 @@ fn bad_inputs_are_named() {
         .to_string()
         .contains("plant"));
 }
+
+/// The damping study's boundary is the simulator's: the frictionless swing with the paper's
+/// PID, from a small tilt, grows below the boundary and decays above it.
+#[test]
+fn the_damping_boundary_is_the_simulators() {
+    let mut s = Scenario::from_toml_str(builtin::scenario_text("paper-calm").unwrap()).unwrap();
+    s.duration = 30.0;
+    s.plan.rear_pitch_peak = 0.0;
+    s.friction.static_torque = 0.0;
+    s.friction.kinetic_torque = 0.0;
+    s.swing.initial_body_tilt = 0.001;
+    let model = s.build().unwrap();
+    let cfg = ControllerConfig::of_kind(ControllerKind::Pid);
+    let pid = LinearPid {
+        gains: cfg.pid.gains(),
+        settings: cfg.pid.settings(),
+        sensor_rate_filter_time: model.sensor.rate_filter_time,
+    };
+    let (_, boundary) = damping_study(&model, 0.0, &pid, &[0.0, 0.1, 0.2, 0.3]).unwrap();
+    let boundary = boundary.unwrap();
+    // |δ| over the last 5 s against the first 5 s.
+    let growth = |ratio: f64| -> f64 {
+        let (plant, _) = slip_loop_with_damping(&model, 0.0, &pid, ratio).unwrap();
+        let mut m = model.clone();
+        m.damping =
+            ratio * 2.0 * (plant.swing_stiffness * plant.swing_inertia).sqrt() - m.friction.viscous;
+        let mut ctl =
+            antisway_control::build(&cfg, m.joint_limits(), m.control_period, Default::default())
+                .unwrap();
+        let tr = antisway_sim::run(&m, ctl.as_mut(), true).trace.unwrap();
+        let peak = |a: f64, b: f64| {
+            tr.iter()
+                .filter(|x| x.time >= a && x.time < b)
+                .map(|x| x.body_offset.abs())
+                .fold(0.0, f64::max)
+        };
+        peak(25.0, 30.0) / peak(0.0, 5.0)
+    };
+    let (below, above) = (growth(boundary - 0.03), growth(boundary + 0.03));
+    println!("boundary ζ {boundary:.4}: growth {below:.2}× below, {above:.3}× above");
+    assert!(
+        below > 2.0,
+        "ζ = {:.3}: the swing grew {below}×",
+        boundary - 0.03
+    );
+    assert!(
+        above < 0.5,
+        "ζ = {:.3}: the swing grew {above}×",
+        boundary + 0.03
+    );
+}

@@ -112,6 +112,19 @@ impl FuzzyPidSettings {
         Ok(())
     }
 
+    /// The gains the controller uses at error `error` and error rate `error_rate` (in the
+    /// controller's units, before the fuzzy input gains): what a frozen-gain analysis of the
+    /// loop at that point needs. `None` if the schedule gives a non-finite gain.
+    pub fn gains_at<S: GainSchedule + ?Sized>(
+        &self,
+        schedule: &mut S,
+        error: f64,
+        error_rate: f64,
+    ) -> Option<PidGains> {
+        let (fe, fec, _) = self.fuzzy_inputs(error, error_rate);
+        self.scheduled(schedule, fe, fec)
+    }
+
     /// The gains for a schedule evaluated at fuzzy inputs (`fe`, `fec`).
     pub(crate) fn scheduled<S: GainSchedule + ?Sized>(
         &self,

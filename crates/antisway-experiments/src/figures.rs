@@ -122,6 +122,7 @@ fn three_panels(title: String, runs: &[&RunRecord]) -> Stacked {
         t5 = t5.with(series(r, "plan", |s| s.rear_pitch * DEG));
     }
     Stacked {
+        x_log: false,
         title,
         x_label: "time (s)".into(),
         panels: vec![d, t1, t5],
@@ -160,6 +161,7 @@ pub fn write_figures(
             .with(series(sim_none[0], "plan", |s| s.rear_pitch * DEG));
         put(
             Stacked {
+                x_log: false,
                 title: "Fig. 10 analogue: no control, no wind / tailwind / headwind (simulation)"
                     .into(),
                 x_label: "time (s)".into(),
@@ -214,6 +216,7 @@ pub fn write_figures(
         let d = legend_room(d);
         put(
             Stacked {
+                x_log: false,
                 title: "Fig. 11/16 companions: the runs that lose the swing (fuzzy PID variants)"
                     .into(),
                 x_label: "time (s)".into(),
@@ -239,6 +242,7 @@ pub fn write_figures(
                 .with(series(proto_none[0], "wheel–line", |s| s.friction_torque));
         put(
             Stacked {
+                x_log: false,
                 title: "Fig. 15 analogue: prototype-like crossing without control (calm, fans)"
                     .into(),
                 x_label: "time (s)".into(),

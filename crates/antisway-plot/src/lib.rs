@@ -18,6 +18,7 @@
 //! save(&chart.into(), "target/fig/offset").unwrap(); // writes offset.png and offset.svg
 //!
 //! let two = Stacked {
+//!     x_log: false,
 //!     title: "Crossing".into(),
 //!     x_label: "time (s)".into(),
 //!     panels: vec![
@@ -180,6 +181,9 @@ impl LineChart {
 pub struct Stacked {
     pub title: String,
     pub x_label: String,
+    /// A logarithmic x axis (decades labelled 0.01, 0.1, 1, …; points with x ≤ 0 are
+    /// left out), e.g. for a Bode plot.
+    pub x_log: bool,
     pub panels: Vec<Panel>,
     /// Pixels; `None` is 1000 × (300 per panel + 60).
     pub size: Option<(u32, u32)>,
@@ -438,6 +442,7 @@ fn draw<DB: DrawingBackend>(figure: &Figure, root: DrawingArea<DB, Shift>) -> Dr
                 pad(x_range, 0.0),
                 pad(y_range, 0.05),
                 true,
+                false,
             )?;
         }
         Figure::Stacked(f) => {
@@ -445,15 +450,20 @@ fn draw<DB: DrawingBackend>(figure: &Figure, root: DrawingArea<DB, Shift>) -> Dr
                 return Err(data_err(&f.title, "no panels"));
             }
             let area = root.titled(&f.title, ("sans-serif", 24)).map_err(e2s)?;
-            let all: Vec<Series> = f
-                .panels
+            // On a log axis the panels are drawn in log10 x.
+            let panels: Vec<Panel> = if f.x_log {
+                f.panels.iter().map(log10_x).collect()
+            } else {
+                f.panels.clone()
+            };
+            let all: Vec<Series> = panels
                 .iter()
                 .flat_map(|p| p.series.iter().cloned())
                 .collect();
             let x_range = pad(x_extent(&all).unwrap_or((0.0, 1.0)), 0.0);
-            let areas = area.split_evenly((f.panels.len(), 1));
-            let last = f.panels.len() - 1;
-            for (k, (p, a)) in f.panels.iter().zip(areas.iter()).enumerate() {
+            let areas = area.split_evenly((panels.len(), 1));
+            let last = panels.len() - 1;
+            for (k, (p, a)) in panels.iter().zip(areas.iter()).enumerate() {
                 let y_range = p
                     .y_range
                     .or_else(|| y_extent(&p.series))
@@ -467,6 +477,7 @@ fn draw<DB: DrawingBackend>(figure: &Figure, root: DrawingArea<DB, Shift>) -> Dr
                     x_range,
                     pad(y_range, 0.05),
                     k == last,
+                    f.x_log,
                 )?;
             }
         }
@@ -475,6 +486,43 @@ fn draw<DB: DrawingBackend>(figure: &Figure, root: DrawingArea<DB, Shift>) -> Dr
         Figure::Histogram(f) => draw_histogram(&root, f)?,
     }
     root.present().map_err(e2s)
+}
+
+/// The panel with every x replaced by log10 x (x ≤ 0 and non-finite x dropped).
+fn log10_x(p: &Panel) -> Panel {
+    Panel {
+        series: p
+            .series
+            .iter()
+            .map(|s| Series {
+                points: s
+                    .points
+                    .iter()
+                    .filter(|(x, _)| *x > 0.0 && x.is_finite())
+                    .map(|&(x, y)| (x.log10(), y))
+                    .collect(),
+                ..s.clone()
+            })
+            .collect(),
+        ..p.clone()
+    }
+}
+
+/// 10^v as a tick label: 0.001, 0.01, …, 1, 10, 1000; other exponents in short form.
+fn format_decade(v: f64) -> String {
+    let x = 10f64.powf(v);
+    if (v - v.round()).abs() < 1e-9 {
+        let e = v.round() as i32;
+        if (-4..=4).contains(&e) {
+            return if e < 0 {
+                format!("{:.*}", (-e) as usize, x)
+            } else {
+                format!("{x:.0}")
+            };
+        }
+        return format!("1e{e}");
+    }
+    format!("{x:.3}")
 }
 
 fn finite_points(s: &Series) -> impl Iterator<Item = (f64, f64)> + '_ {
@@ -514,6 +562,7 @@ fn pad((lo, hi): (f64, f64), frac: f64) -> (f64, f64) {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn draw_lines<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     series: &[Series],
@@ -522,6 +571,7 @@ fn draw_lines<DB: DrawingBackend>(
     (x0, x1): (f64, f64),
     (y0, y1): (f64, f64),
     x_labels: bool,
+    x_log: bool,
 ) -> DrawResult {
     let mut chart = ChartBuilder::on(area)
         .margin(12)
@@ -533,6 +583,12 @@ fn draw_lines<DB: DrawingBackend>(
     mesh.y_desc(y_label)
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17));
+    // x is log10 of the value: label the value (whole decades when the span allows).
+    let pow10 = |v: &f64| format_decade(*v);
+    if x_log {
+        let decades = ((x1 - x0).floor() as usize).clamp(2, 12);
+        mesh.x_labels(decades + 1).x_label_formatter(&pow10);
+    }
     if x_labels {
         mesh.x_desc(x_label);
     } else {

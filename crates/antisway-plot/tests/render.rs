@@ -40,6 +40,7 @@ fn every_kind_renders_with_labels() {
     );
 
     let stacked = Stacked {
+        x_log: false,
         title: "Crossing".into(),
         x_label: "time (s)".into(),
         panels: vec![
@@ -126,4 +127,26 @@ fn bad_data_is_an_error_not_a_panic() {
     // Empty or NaN-only series still draw (an empty axis), rather than failing.
     let l = LineChart::new("empty", "x", "y").with(Series::line("nan", vec![(f64::NAN, 1.0)]));
     assert!(to_svg_string(&l.into()).is_ok());
+}
+
+/// A log x axis labels its decades by value (a Bode plot's frequency axis).
+#[test]
+fn a_log_axis_labels_decades() {
+    let pts: Vec<(f64, f64)> = (0..=100)
+        .map(|i| {
+            let f = 10f64.powf(-2.0 + 4.0 * i as f64 / 100.0);
+            (f, -20.0 * (1.0 + f * f).sqrt().log10())
+        })
+        .collect();
+    let bode = Stacked {
+        x_log: true,
+        title: "Bode".into(),
+        x_label: "frequency (Hz)".into(),
+        panels: vec![Panel::new("gain (dB)").with(Series::line("L", pts))],
+        size: None,
+    };
+    let svg = to_svg_string(&bode.into()).unwrap();
+    for label in ["\n0.01\n", "\n0.1\n", "\n1\n", "\n10\n", "\n100\n"] {
+        assert!(svg.contains(label), "no tick {label:?}");
+    }
 }

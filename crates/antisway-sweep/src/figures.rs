@@ -78,6 +78,7 @@ pub fn write(result: &SweepResult, out: &Path) -> Result<Vec<PathBuf>, SweepErro
             })
             .collect();
         let chart = Stacked {
+            x_log: false,
             title: format!("Peak body offset against wind speed ({n} sampled crossings)"),
             x_label: "wind speed V (m/s)".into(),
             panels,

@@ -40,6 +40,8 @@ enum Command {
     Sweep(cmd::sweep::Args),
     /// Tune a controller over a set of sampled scenarios.
     Optimize(cmd::optimize::Args),
+    /// The loop linearised: margins, closed-loop poles, the swing damping it needs; Bode and Nyquist.
+    Analyze(cmd::analyze::Args),
 }
 
 fn main() {
@@ -57,6 +59,7 @@ fn main() {
         Command::Hil(a) => cmd::hil::run(a),
         Command::Sweep(a) => cmd::sweep::run(a),
         Command::Optimize(a) => cmd::optimize::run(a),
+        Command::Analyze(a) => cmd::analyze::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

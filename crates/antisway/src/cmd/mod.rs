@@ -1,4 +1,5 @@
 //! One module per subcommand: argument parsing and output formatting only.
+pub mod analyze;
 pub mod board_sim;
 pub mod calibrate;
 pub mod controller_ref;

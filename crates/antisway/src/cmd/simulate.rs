@@ -281,6 +281,7 @@ pub fn plot_run(dir: &Path, title: &str, r: &RunResult) -> anyhow::Result<()> {
         tr.iter().step_by(10).map(|x| (x.time, f(x))).collect()
     };
     let fig = Stacked {
+        x_log: false,
         title: title.to_string(),
         x_label: "time (s)".into(),
         panels: vec![
@@ -372,6 +373,7 @@ pub fn plot_crossing(dir: &Path, title: &str, r: &CrossingResult) -> anyhow::Res
             .with(Series::line(format!("{sym}, forearm crosses"), pts(2, f)))
     };
     let fig = Stacked {
+        x_log: false,
         title: title.to_string(),
         x_label: "time (s)".into(),
         panels: vec![

@@ -1,0 +1,604 @@
+//! `antisway analyze`: the anti-swing loop linearised — margins, closed-loop poles, the swing
+//! damping it relies on — with Bode and Nyquist figures (DIR/analysis.json, DIR/*.png|svg).
+
+use std::path::{Path, PathBuf};
+
+use antisway_analysis::{
+    analyze, bode, damping_study, DampingPoint, LinearPid, Loop, LoopAnalysis,
+};
+use antisway_control::{
+    ControllerConfig, ControllerKind, EngineSchedule, FuzzyPidSettings, GainSchedule, PidGains,
+};
+use antisway_plot::{LineChart, Panel, Series, Stacked};
+use antisway_sim::linear::{LinearPlant, Regime};
+use anyhow::{bail, Context};
+
+use super::simulate::{build_model, controller_config, load_scenario_file, note_rear_phase_only};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario TOML file or built-in scenario name (default paper-calm): the robot, the
+    /// swing damping, the servo, the sensor's latency and the control rate.
+    pub scenario: Option<String>,
+    /// Controller to analyse (file, shipped name or kind; default: the scenario's, or the
+    /// paper's PID if the scenario has none). The PID family only: pid, and fuzzy-pid with
+    /// its gains frozen at one point of the schedule (--error, --error-rate).
+    #[arg(long, value_name = "FILE|NAME")]
+    pub controller: Option<String>,
+    /// Plan time of the operating point (s): the rear arm's pitch and the wind force then.
+    #[arg(long, default_value_t = 0.0)]
+    pub time: f64,
+    /// Gains replacing the controller's (its units: rad/s per mm, per mm·s, per mm/s).
+    #[arg(long)]
+    pub kp: Option<f64>,
+    #[arg(long)]
+    pub ki: Option<f64>,
+    #[arg(long)]
+    pub kd: Option<f64>,
+    /// A fuzzy PID's gains are taken at this error e (mm) and error rate ec (mm/s).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub error: f64,
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub error_rate: f64,
+    /// Output directory.
+    #[arg(long, default_value = "out/analyze")]
+    pub out: PathBuf,
+}
+
+/// Swing damping ratios of the damping study.
+fn damping_grid() -> Vec<f64> {
+    (0..=40).map(|k| 0.02 * k as f64).collect()
+}
+
+/// Fuzzy inputs per axis of the frozen-gain scan over a schedule.
+const SCAN_POINTS: usize = 11;
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (s, file) = load_scenario_file(args.scenario.as_deref())?;
+    let label = match &file {
+        Some(f) => f.display().to_string(),
+        None => format!(
+            "built-in scenario {}",
+            args.scenario.as_deref().unwrap_or("paper-calm")
+        ),
+    };
+    note_rear_phase_only(&s, "analyze");
+    let base = file
+        .as_ref()
+        .and_then(|p| p.parent().map(Path::to_path_buf));
+    let model = build_model(&s, base.as_deref(), None).with_context(|| format!("in {label}"))?;
+    let (mut cfg, controller_dir) =
+        controller_config(&s, args.controller.as_deref()).with_context(|| format!("in {label}"))?;
+    if cfg.kind == ControllerKind::None && args.controller.is_none() {
+        println!("note: the scenario has no controller; analysing the paper's PID (choose one with --controller)");
+        cfg = ControllerConfig::of_kind(ControllerKind::Pid);
+    }
+    let controller_dir = controller_dir.or(base.clone());
+    match cfg.kind {
+        ControllerKind::Pid | ControllerKind::FuzzyPid => {}
+        k => bail!(
+            "--controller: `{}` is not analysed: `antisway analyze` covers the PID family (pid, fuzzy-pid); feedforward-fuzzy-pid adds a disturbance observer and adrc is no PID law",
+            k.name()
+        ),
+    }
+    for (name, v) in [("--kp", args.kp), ("--ki", args.ki), ("--kd", args.kd)] {
+        if v.is_some_and(|x| !x.is_finite()) {
+            bail!("{name}: a gain must be a finite number");
+        }
+    }
+    for (name, v) in [("--error", args.error), ("--error-rate", args.error_rate)] {
+        if !v.is_finite() {
+            bail!("{name}: must be a finite number");
+        }
+    }
+    if let Some(k) = args.kp {
+        cfg.pid.kp = k;
+    }
+    if let Some(k) = args.ki {
+        cfg.pid.ki = k;
+    }
+    if let Some(k) = args.kd {
+        cfg.pid.kd = k;
+    }
+    // Built once as the simulator would build it: a bad setting is refused here, by name.
+    antisway_experiments::controllers::build_controller(
+        &cfg,
+        &model,
+        controller_dir.as_deref().unwrap_or(Path::new(".")),
+    )
+    .with_context(|| format!("building controller `{}`", cfg.display_name()))?;
+    let mut schedule = fuzzy_schedule(&cfg, controller_dir.as_deref())?;
+    let fuzzy = cfg.fuzzy.settings(cfg.pid.gains(), cfg.kind);
+    let gains = match schedule.as_mut() {
+        Some(sc) => fuzzy
+            .gains_at(sc.as_mut(), args.error, args.error_rate)
+            .context("the fuzzy schedule gives a non-finite gain at --error/--error-rate")?,
+        None => cfg.pid.gains(),
+    };
+    let pid = LinearPid {
+        gains,
+        settings: cfg.pid.settings(),
+        sensor_rate_filter_time: model.sensor.rate_filter_time,
+    };
+
+    let period = model.control_period;
+    let delay = model.sensor.latency_periods;
+    let mut plants = Vec::new();
+    let mut loops = Vec::new();
+    for regime in [Regime::Slip, Regime::Stick] {
+        let plant = model
+            .linearize(regime, args.time)
+            .map_err(|e| anyhow::anyhow!("--time: {e}"))?;
+        let l = Loop::new(&plant, &pid, period, delay)?;
+        loops.push(analyze(&l, regime));
+        plants.push(plant);
+    }
+    let (study, boundary) = damping_study(&model, args.time, &pid, &damping_grid())?;
+    let scan = match schedule.as_mut() {
+        Some(sc) => Some(frozen_gain_scan(
+            &model,
+            args.time,
+            &pid,
+            &fuzzy,
+            sc.as_mut(),
+        )?),
+        None => None,
+    };
+
+    let name = if s.name.is_empty() {
+        "scenario"
+    } else {
+        &s.name
+    };
+    print_report(
+        name,
+        &args,
+        &cfg,
+        &pid,
+        &plants,
+        &loops,
+        &study,
+        boundary,
+        scan.as_ref(),
+    );
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let json = serde_json::json!({
+        "scenario": name,
+        "time_s": args.time,
+        "controller": cfg,
+        "gains": { "kp": gains.kp, "ki": gains.ki, "kd": gains.kd },
+        "fuzzy_point": schedule.is_some().then(|| serde_json::json!({
+            "error": args.error, "error_rate": args.error_rate
+        })),
+        "control_period_s": period,
+        "sensor_latency_periods": delay,
+        "plants": plants,
+        "loops": loops,
+        "damping_study": { "points": study, "stable_above_damping_ratio": boundary },
+        "frozen_gain_scan": scan,
+    });
+    let path = args.out.join("analysis.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&json)?)
+        .with_context(|| format!("writing {}", path.display()))?;
+    let title = format!("{name}, {} (t = {} s)", cfg.display_name(), args.time);
+    write_figures(&args.out, &title, period, &plants, &loops, &study, boundary)?;
+    println!(
+        "wrote {}: analysis.json, loop_bode, plant_bode, nyquist, damping (.png, .svg)",
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// The gain schedule of a fuzzy PID (its file, or its built-in rules); None for a PID.
+fn fuzzy_schedule(
+    cfg: &ControllerConfig,
+    dir: Option<&Path>,
+) -> anyhow::Result<Option<Box<dyn GainSchedule>>> {
+    if !cfg.kind.needs_schedule() {
+        return Ok(None);
+    }
+    let schedule = match &cfg.fuzzy.file {
+        Some(f) => {
+            let path = dir.unwrap_or(Path::new(".")).join(f);
+            EngineSchedule::new(antisway_experiments::controllers::load_fuzzy_file(&path)?)
+        }
+        None => EngineSchedule::builtin(&cfg.fuzzy.rules),
+    }
+    .map_err(|e| anyhow::anyhow!("fuzzy: {e}"))?;
+    Ok(Some(Box::new(schedule)))
+}
+
+/// The loops with a fuzzy PID's gains frozen at each point of a grid over its fuzzy inputs.
+#[derive(serde::Serialize)]
+struct FrozenGainScan {
+    points: usize,
+    kp_range: (f64, f64),
+    ki_range: (f64, f64),
+    kd_range: (f64, f64),
+    /// Grid points at which the slip / stick loop is stable.
+    slip_stable: usize,
+    stick_stable: usize,
+}
+
+fn frozen_gain_scan(
+    model: &antisway_sim::Model,
+    time: f64,
+    pid: &LinearPid,
+    fuzzy: &FuzzyPidSettings,
+    schedule: &mut dyn GainSchedule,
+) -> anyhow::Result<FrozenGainScan> {
+    let plants = [
+        model.linearize(Regime::Slip, time)?,
+        model.linearize(Regime::Stick, time)?,
+    ];
+    let (e0, e1) = fuzzy.error_range;
+    let (r0, r1) = fuzzy.error_rate_range;
+    let at = |a: f64, b: f64, k: usize| a + (b - a) * k as f64 / (SCAN_POINTS - 1) as f64;
+    let mut scan = FrozenGainScan {
+        points: 0,
+        kp_range: (f64::INFINITY, f64::NEG_INFINITY),
+        ki_range: (f64::INFINITY, f64::NEG_INFINITY),
+        kd_range: (f64::INFINITY, f64::NEG_INFINITY),
+        slip_stable: 0,
+        stick_stable: 0,
+    };
+    let widen = |r: &mut (f64, f64), v: f64| *r = (r.0.min(v), r.1.max(v));
+    for i in 0..SCAN_POINTS {
+        for j in 0..SCAN_POINTS {
+            // The grid is over the fuzzy inputs; the controller's e, ec are those over the
+            // input gains.
+            let (fe, fec) = (at(e0, e1, i), at(r0, r1, j));
+            let g = fuzzy
+                .gains_at(schedule, fe / fuzzy.error_gain, fec / fuzzy.error_rate_gain)
+                .context("the fuzzy schedule gives a non-finite gain")?;
+            widen(&mut scan.kp_range, g.kp);
+            widen(&mut scan.ki_range, g.ki);
+            widen(&mut scan.kd_range, g.kd);
+            let frozen = LinearPid { gains: g, ..*pid };
+            for (k, p) in plants.iter().enumerate() {
+                let l = Loop::new(
+                    p,
+                    &frozen,
+                    model.control_period,
+                    model.sensor.latency_periods,
+                )?;
+                let radius = l.poles().iter().map(|p| p.magnitude).fold(0.0, f64::max);
+                if radius < 1.0 - 1e-12 {
+                    if k == 0 {
+                        scan.slip_stable += 1;
+                    } else {
+                        scan.stick_stable += 1;
+                    }
+                }
+            }
+            scan.points += 1;
+        }
+    }
+    Ok(scan)
+}
+
+fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
+    v.map(f).unwrap_or_else(|| "none".into())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn print_report(
+    name: &str,
+    args: &Args,
+    cfg: &ControllerConfig,
+    pid: &LinearPid,
+    plants: &[LinearPlant],
+    loops: &[LoopAnalysis],
+    study: &[DampingPoint],
+    boundary: Option<f64>,
+    scan: Option<&FrozenGainScan>,
+) {
+    let g: PidGains = pid.gains;
+    let frozen = if cfg.kind.needs_schedule() {
+        format!(
+            " (frozen at e = {} mm, ec = {} mm/s)",
+            args.error, args.error_rate
+        )
+    } else {
+        String::new()
+    };
+    println!(
+        "{name} at t = {} s, controller {}: Kp {:.6}, Ki {:.6}, Kd {:.6}{frozen}",
+        args.time,
+        cfg.display_name(),
+        g.kp,
+        g.ki,
+        g.kd
+    );
+    let p = &plants[0];
+    println!(
+        "operating point: θ1 {:.3}°, θ5 {:.3}°, wind {:.2} N, body tilt {:.4}°, δ* {:.3} mm",
+        p.forearm_pitch.to_degrees(),
+        p.rear_pitch.to_degrees(),
+        p.wind_force,
+        p.body_tilt.to_degrees(),
+        p.body_offset * 1e3
+    );
+    println!(
+        "swing: J {:.3} kg·m², k {:.2} N·m/rad ({:.3} N·m per mm of δ), mode {:.3} Hz, damping ratio {:.3}",
+        p.swing_inertia,
+        p.swing_stiffness,
+        p.swing_stiffness / (p.offset_per_tilt.abs() * 1e3),
+        p.swing_mode() / std::f64::consts::TAU,
+        p.swing_damping_ratio()
+    );
+    println!(
+        "gains of δ: ∂δ/∂θ1 (wheel held) {:.1} mm/rad, ∂δ/∂φ {:.1} mm/rad; servo lag {:.1} ms",
+        p.offset_per_pitch * 1e3,
+        p.offset_per_tilt * 1e3,
+        p.servo_time_constant * 1e3
+    );
+    println!(
+        "{:<6} {:<7} {:>22} {:>22} {:>13} {:>18} {:>28}",
+        "loop",
+        "stable",
+        "phase margin",
+        "gain margin",
+        "delay margin",
+        "modulus margin",
+        "least-damped pole"
+    );
+    for a in loops {
+        let m = &a.margins;
+        let pm = match (m.phase_margin_deg, m.gain_crossover_hz) {
+            (Some(pm), Some(hz)) => format!("{pm:.1}° at {hz:.3} Hz"),
+            _ => "none".into(),
+        };
+        let gm = match (m.gain_margin_db, m.phase_crossover_hz) {
+            (Some(db), Some(hz)) => format!("{db:.1} dB at {hz:.3} Hz"),
+            _ => "none".into(),
+        };
+        let dm = opt(m.delay_margin_s, |s| format!("{:.1} ms", s * 1e3));
+        let mm = format!("{:.3} at {:.3} Hz", m.modulus_margin, m.modulus_margin_hz);
+        // The oscillatory pole with the least damping, else the slowest one.
+        let least = a
+            .poles
+            .iter()
+            .filter(|p| p.frequency_hz > 0.0 && p.frequency_hz.is_finite())
+            .min_by(|x, y| x.damping_ratio.total_cmp(&y.damping_ratio))
+            .or(a.poles.first());
+        let lp = least
+            .map(|p| {
+                format!(
+                    "{:.3} Hz, ζ {:.3}, |z| {:.5}",
+                    p.frequency_hz, p.damping_ratio, p.magnitude
+                )
+            })
+            .unwrap_or_default();
+        println!(
+            "{:<6} {:<7} {:>22} {:>22} {:>13} {:>18} {:>28}",
+            a.regime.name(),
+            if a.stable { "yes" } else { "NO" },
+            pm,
+            gm,
+            dm,
+            mm,
+            lp
+        );
+    }
+    for a in loops.iter().filter(|a| a.margins.gain_crossovers > 1) {
+        println!(
+            "note: the {} loop's gain crosses 0 dB {} times (a resonance); its phase margin is the crossover closest to −180°, and the poles, not the margins, decide stability",
+            a.regime.name(),
+            a.margins.gain_crossovers
+        );
+    }
+    let calibrated = p.swing_damping_ratio();
+    match boundary {
+        Some(b) => println!(
+            "damping study (slip): these gains need a swing damping ratio above {b:.3} (the scenario's is {calibrated:.3})"
+        ),
+        None if study.iter().all(|d| d.stable) => println!(
+            "damping study (slip): stable at every damping ratio from 0 to {:.2}",
+            study.last().map(|d| d.damping_ratio).unwrap_or(0.0)
+        ),
+        None => println!(
+            "damping study (slip): no single stability boundary between damping ratio 0 and {:.2} (stable at {} of {} points)",
+            study.last().map(|d| d.damping_ratio).unwrap_or(0.0),
+            study.iter().filter(|d| d.stable).count(),
+            study.len()
+        ),
+    }
+    if let Some(sc) = scan {
+        println!(
+            "frozen gains over the schedule's {}-point input grid: Kp {:.4}…{:.4}, Ki {:.4}…{:.4}, Kd {:.5}…{:.5}; slip loop stable at {} and stick loop at {} of {} points",
+            sc.points,
+            sc.kp_range.0,
+            sc.kp_range.1,
+            sc.ki_range.0,
+            sc.ki_range.1,
+            sc.kd_range.0,
+            sc.kd_range.1,
+            sc.slip_stable,
+            sc.stick_stable,
+            sc.points
+        );
+    }
+}
+
+/// Phase in degrees along the frequency grid without 360° jumps.
+fn unwrapped(values: impl Iterator<Item = num_complex::Complex64>) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for v in values {
+        let mut ph = v.arg().to_degrees();
+        if let Some(&last) = out.last() {
+            ph += 360.0 * ((last - ph) / 360.0).round();
+        }
+        out.push(ph);
+    }
+    out
+}
+
+#[allow(clippy::too_many_arguments)]
+fn write_figures(
+    dir: &Path,
+    title: &str,
+    period: f64,
+    plants: &[LinearPlant],
+    loops: &[LoopAnalysis],
+    study: &[DampingPoint],
+    boundary: Option<f64>,
+) -> anyhow::Result<()> {
+    let hz = |a: &LoopAnalysis| {
+        a.frequency_response
+            .iter()
+            .map(|p| p.hz)
+            .collect::<Vec<_>>()
+    };
+    let (lo, hi) = {
+        let f = hz(&loops[0]);
+        (f[0], f[f.len() - 1])
+    };
+    // Loop.
+    let mut gain = Panel::new("loop gain |L| (dB)");
+    let mut phase = Panel::new("loop phase ∠L (°)");
+    for a in loops {
+        let f = hz(a);
+        let g: Vec<(f64, f64)> = f
+            .iter()
+            .zip(&a.frequency_response)
+            .map(|(&x, p)| (x, bode(p.loop_value()).0))
+            .collect();
+        let ph = unwrapped(a.frequency_response.iter().map(|p| p.loop_value()));
+        gain = gain.with(Series::line(a.regime.name(), g));
+        phase = phase.with(Series::line(
+            a.regime.name(),
+            f.iter().copied().zip(ph).collect(),
+        ));
+    }
+    gain = gain.with(Series::dashed("0 dB", vec![(lo, 0.0), (hi, 0.0)]));
+    phase = phase.with(Series::dashed("−180°", vec![(lo, -180.0), (hi, -180.0)]));
+    let fig = Stacked {
+        title: format!("Loop L = −K·P — {title}"),
+        x_label: "frequency (Hz)".into(),
+        x_log: true,
+        panels: vec![gain, phase],
+        size: None,
+    };
+    antisway_plot::save(&fig.into(), dir.join("loop_bode"))?;
+    // Plant, from ω (rad/s) to δ (mm).
+    let mut gain = Panel::new("plant gain |P| (dB, mm per rad/s)");
+    let mut phase = Panel::new("plant phase ∠P (°)");
+    for (a, p) in loops.iter().zip(plants) {
+        let f = hz(a);
+        let g: Vec<(f64, f64)> = f
+            .iter()
+            .zip(&a.frequency_response)
+            .map(|(&x, q)| (x, bode(q.plant_value() * 1e3).0))
+            .collect();
+        let ph = unwrapped(a.frequency_response.iter().map(|q| q.plant_value()));
+        gain = gain.with(Series::line(p.regime.name(), g));
+        phase = phase.with(Series::line(
+            p.regime.name(),
+            f.iter().copied().zip(ph).collect(),
+        ));
+    }
+    let fig = Stacked {
+        title: format!("Plant P: forearm pitch speed ω → body offset δ — {title}"),
+        x_label: "frequency (Hz)".into(),
+        x_log: true,
+        panels: vec![gain, phase],
+        size: None,
+    };
+    antisway_plot::save(&fig.into(), dir.join("plant_bode"))?;
+    // Nyquist, positive frequencies, near −1.
+    let mut ny = LineChart::new(
+        format!("Nyquist plot of L (positive frequencies) — {title}"),
+        "Re L",
+        "Im L",
+    );
+    for a in loops {
+        let pts: Vec<(f64, f64)> = a
+            .frequency_response
+            .iter()
+            .map(|p| p.loop_value())
+            .filter(|v| v.norm() < 4.0)
+            .map(|v| (v.re, v.im))
+            .collect();
+        ny = ny.with(Series::line(a.regime.name(), pts));
+    }
+    let circle: Vec<(f64, f64)> = (0..=120)
+        .map(|k| {
+            let t = std::f64::consts::TAU * k as f64 / 120.0;
+            (t.cos(), t.sin())
+        })
+        .collect();
+    ny = ny
+        .with(Series::dashed("unit circle", circle))
+        .with(Series::points("−1", vec![(-1.0, 0.0)]));
+    ny.x_range = Some((-3.0, 1.5));
+    ny.y_range = Some((-2.5, 2.5));
+    ny.size = Some((900, 800));
+    antisway_plot::save(&ny.into(), dir.join("nyquist"))?;
+    // Damping study.
+    let pm: Vec<(f64, f64)> = study
+        .iter()
+        .filter_map(|d| d.phase_margin_deg.map(|m| (d.damping_ratio, m)))
+        .collect();
+    let decay: Vec<(f64, f64)> = study
+        .iter()
+        .map(|d| (d.damping_ratio, -d.spectral_radius.ln() / period))
+        .collect();
+    let mut decay_panel = Panel::new("slowest closed-loop decay rate (1/s)")
+        .with(Series::line("−ln max|z| / T", decay))
+        .with(Series::dashed(
+            "stability limit",
+            vec![
+                (0.0, 0.0),
+                (study.last().map(|d| d.damping_ratio).unwrap_or(1.0), 0.0),
+            ],
+        ));
+    let calibrated = plants[0].swing_damping_ratio();
+    let mut pm_panel = Panel::new("phase margin (°)")
+        .with(Series::line("slip loop", pm))
+        .with(Series::dashed(
+            "0°",
+            vec![
+                (0.0, 0.0),
+                (study.last().map(|d| d.damping_ratio).unwrap_or(1.0), 0.0),
+            ],
+        ));
+    for panel in [&mut pm_panel, &mut decay_panel] {
+        let (y0, y1) = y_span(&panel.series);
+        panel.series.push(Series::dashed(
+            format!("scenario's ζ = {calibrated:.3}"),
+            vec![(calibrated, y0), (calibrated, y1)],
+        ));
+        if let Some(b) = boundary {
+            panel.series.push(Series::dashed(
+                format!("stable above ζ = {b:.3}"),
+                vec![(b, y0), (b, y1)],
+            ));
+        }
+    }
+    let fig = Stacked {
+        title: format!("The slip loop against the swing's damping ratio — {title}"),
+        x_label: "swing damping ratio ζ".into(),
+        x_log: false,
+        panels: vec![pm_panel, decay_panel],
+        size: None,
+    };
+    antisway_plot::save(&fig.into(), dir.join("damping"))?;
+    Ok(())
+}
+
+fn y_span(series: &[Series]) -> (f64, f64) {
+    let ys = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|y| y.is_finite());
+    let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+        (a.min(y), b.max(y))
+    });
+    if lo <= hi {
+        (lo, hi)
+    } else {
+        (0.0, 1.0)
+    }
+}

@@ -1,0 +1,103 @@
+//! `antisway analyze`: the loop linearised, its margins and poles, the damping it needs.
+mod common;
+use common::antisway;
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    common::fresh_tmp("analyze-cli", name)
+}
+
+#[test]
+fn the_paper_pid_is_analysed_by_default() {
+    let out = tmp("default");
+    let (ok, stdout, err) = antisway(&["analyze", "--out", out.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("analysing the paper's PID"), "{stdout}");
+    assert!(
+        stdout.contains("mode 0.624 Hz, damping ratio 0.220"),
+        "{stdout}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    let loops = v["loops"].as_array().unwrap();
+    assert_eq!(loops.len(), 2);
+    for (l, regime) in loops.iter().zip(["slip", "stick"]) {
+        assert_eq!(l["regime"], regime);
+        assert_eq!(l["stable"], true, "{regime}");
+        let pm = l["margins"]["phase_margin_deg"].as_f64().unwrap();
+        assert!(pm > 30.0 && pm < 90.0, "{regime}: {pm}");
+        assert!(l["spectral_radius"].as_f64().unwrap() < 1.0);
+    }
+    // The paper's gains rely on the swing's damping, but not on all of it.
+    let b = v["damping_study"]["stable_above_damping_ratio"]
+        .as_f64()
+        .unwrap();
+    assert!(b > 0.05 && b < 0.22, "{b}");
+    assert!(
+        stdout.contains(&format!("need a swing damping ratio above {b:.3}")),
+        "{stdout}"
+    );
+    for f in ["loop_bode", "plant_bode", "nyquist", "damping"] {
+        for ext in ["png", "svg"] {
+            assert!(out.join(format!("{f}.{ext}")).is_file(), "{f}.{ext}");
+        }
+    }
+}
+
+/// A hundred times the paper's Kp: the servo lag and the sample hold leave the stick loop unstable.
+#[test]
+fn gains_given_on_the_command_line_are_analysed() {
+    let out = tmp("gains");
+    let (ok, stdout, err) = antisway(&["analyze", "--kp", "30", "--out", out.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("Kp 30.000000"), "{stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    assert_eq!(v["loops"][1]["stable"], false, "{stdout}");
+    assert!(stdout.contains("stick  NO"), "{stdout}");
+}
+
+#[test]
+fn a_fuzzy_pid_is_analysed_at_frozen_gains() {
+    let out = tmp("fuzzy");
+    let (ok, stdout, err) = antisway(&[
+        "analyze",
+        "--controller",
+        "paper_fuzzy_pid",
+        "--error",
+        "-2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("(frozen at e = -2 mm, ec = 0 mm/s)"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("frozen gains over the schedule's 121-point input grid"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn bad_requests_name_the_option() {
+    let out = tmp("bad");
+    let o = out.to_str().unwrap();
+    for (args, needle) in [
+        (
+            vec!["analyze", "--controller", "adrc", "--out", o],
+            "--controller",
+        ),
+        (vec!["analyze", "--time", "100", "--out", o], "--time"),
+        (vec!["analyze", "--kp", "nan", "--out", o], "--kp"),
+        (
+            vec!["analyze", "--controller", "nonsense", "--out", o],
+            "--controller",
+        ),
+    ] {
+        let (ok, _, err) = antisway(&args);
+        assert!(!ok, "{args:?} succeeded");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
