@@ -10,6 +10,7 @@
 pub mod cases;
 pub mod controllers;
 pub mod figures;
+pub mod linear;
 pub mod paper;
 pub mod report;
 pub mod reproduce;

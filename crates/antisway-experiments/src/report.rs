@@ -436,6 +436,8 @@ pub struct ReportExtras<'a> {
     /// Figure stems relative to the report's directory.
     pub figures: &'a [String],
     pub elapsed_s: f64,
+    /// The PID-family controllers' loops, linearised (`crate::linear::loop_rows`).
+    pub loops: &'a [crate::linear::LoopRow],
 }
 
 fn find_label<'a>(
@@ -698,9 +700,55 @@ pub fn report_markdown(rep: &Reproduction, x: &ReportExtras) -> String {
             );
         }
     }
+    if !x.loops.is_empty() {
+        m.push_str(&loops_section(x.loops));
+    }
     m.push_str("\n## Figures\n\n");
     for f in x.figures {
         let _ = writeln!(m, "![{f}](figures/{f}.png)\n");
+    }
+    m
+}
+
+/// The report's section on the linearised loops.
+fn loops_section(rows: &[crate::linear::LoopRow]) -> String {
+    let mut m = String::from(
+        "\n## The loop, linearised\n\nThe PID-family controllers on the calm simulation plant at t = 0, \
+         linearised with the wheel slipping and with it held, sampled at the control rate \
+         (`antisway analyze`, docs/analysis.md). A fuzzy PID's gains are frozen at e = ec = 0, and its \
+         last column counts the points of an 11 × 11 grid over its fuzzy inputs at which the loop with \
+         the gains frozen there is stable.\n\n\
+         | controller | loop | Kp, Ki, Kd | stable | phase margin | gain margin | delay margin | needs swing ζ above | frozen-gain points stable |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let pm = match (r.phase_margin_deg, r.gain_crossover_hz) {
+            (Some(pm), Some(hz)) => format!("{pm:.1}° at {hz:.2} Hz"),
+            _ => "none".into(),
+        };
+        let _ = writeln!(
+            m,
+            "| {} | {} | {:.4}, {:.4}, {:.5} | {} | {} | {} | {} | {} | {} |",
+            r.controller,
+            r.regime.name(),
+            r.gains.0,
+            r.gains.1,
+            r.gains.2,
+            if r.stable { "yes" } else { "**no**" },
+            pm,
+            r.gain_margin_db
+                .map(|g| format!("{g:.1} dB"))
+                .unwrap_or_else(|| "none".into()),
+            r.delay_margin_s
+                .map(|d| format!("{:.1} ms", d * 1e3))
+                .unwrap_or_else(|| "none".into()),
+            r.needs_damping_ratio
+                .map(|z| format!("{z:.3}"))
+                .unwrap_or_default(),
+            r.frozen_stable
+                .map(|(k, n)| format!("{k} of {n}"))
+                .unwrap_or_default(),
+        );
     }
     m
 }
@@ -734,6 +782,18 @@ pub fn write_all(
     }
     let units = crate::reproduce::units_check(&rep.controllers, base_dir)?;
     let noise = crate::reproduce::noise_check(rep, base_dir)?;
+    let loops = match rep
+        .cases
+        .iter()
+        .find(|c| c.study == Study::Simulation && c.wind == crate::WindCase::None)
+    {
+        Some(calm) => crate::linear::loop_rows(
+            &rep.controllers,
+            &crate::reproduce::case_model(calm)?,
+            base_dir,
+        )?,
+        None => Vec::new(),
+    };
     let md = report_markdown(
         rep,
         &ReportExtras {
@@ -742,6 +802,7 @@ pub fn write_all(
             gain_range,
             figures: &stems,
             elapsed_s,
+            loops: &loops,
         },
     );
     let path = dir.join("report.md");

@@ -3,14 +3,13 @@
 
 use std::path::{Path, PathBuf};
 
-use antisway_analysis::{
-    analyze, bode, damping_study, DampingPoint, LinearPid, Loop, LoopAnalysis,
-};
-use antisway_control::{
-    ControllerConfig, ControllerKind, EngineSchedule, FuzzyPidSettings, GainSchedule, PidGains,
+use antisway_analysis::{bode, DampingPoint, LinearPid, LoopAnalysis};
+use antisway_control::{ControllerConfig, ControllerKind, PidGains};
+use antisway_experiments::linear::{
+    analyze_controller, is_analysed, linear_controller, ControllerAnalysis, FrozenGainScan,
 };
 use antisway_plot::{LineChart, Panel, Series, Stacked};
-use antisway_sim::linear::{LinearPlant, Regime};
+use antisway_sim::linear::LinearPlant;
 use anyhow::{bail, Context};
 
 use super::simulate::{build_model, controller_config, load_scenario_file, note_rear_phase_only};
@@ -45,14 +44,6 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-/// Swing damping ratios of the damping study.
-fn damping_grid() -> Vec<f64> {
-    (0..=40).map(|k| 0.02 * k as f64).collect()
-}
-
-/// Fuzzy inputs per axis of the frozen-gain scan over a schedule.
-const SCAN_POINTS: usize = 11;
-
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (s, file) = load_scenario_file(args.scenario.as_deref())?;
     let label = match &file {
@@ -74,12 +65,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         cfg = ControllerConfig::of_kind(ControllerKind::Pid);
     }
     let controller_dir = controller_dir.or(base.clone());
-    match cfg.kind {
-        ControllerKind::Pid | ControllerKind::FuzzyPid => {}
-        k => bail!(
+    if !is_analysed(cfg.kind) {
+        bail!(
             "--controller: `{}` is not analysed: `antisway analyze` covers the PID family (pid, fuzzy-pid); feedforward-fuzzy-pid adds a disturbance observer and adrc is no PID law",
-            k.name()
-        ),
+            cfg.kind.name()
+        );
     }
     for (name, v) in [("--kp", args.kp), ("--ki", args.ki), ("--kd", args.kd)] {
         if v.is_some_and(|x| !x.is_finite()) {
@@ -100,67 +90,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(k) = args.kd {
         cfg.pid.kd = k;
     }
-    // Built once as the simulator would build it: a bad setting is refused here, by name.
-    antisway_experiments::controllers::build_controller(
+    let mut ctl = linear_controller(
         &cfg,
         &model,
         controller_dir.as_deref().unwrap_or(Path::new(".")),
+        args.error,
+        args.error_rate,
     )
-    .with_context(|| format!("building controller `{}`", cfg.display_name()))?;
-    let mut schedule = fuzzy_schedule(&cfg, controller_dir.as_deref())?;
-    let fuzzy = cfg.fuzzy.settings(cfg.pid.gains(), cfg.kind);
-    let gains = match schedule.as_mut() {
-        Some(sc) => fuzzy
-            .gains_at(sc.as_mut(), args.error, args.error_rate)
-            .context("the fuzzy schedule gives a non-finite gain at --error/--error-rate")?,
-        None => cfg.pid.gains(),
-    };
-    let pid = LinearPid {
-        gains,
-        settings: cfg.pid.settings(),
-        sensor_rate_filter_time: model.sensor.rate_filter_time,
-    };
-
+    .with_context(|| format!("controller `{}`", cfg.display_name()))?;
+    // A time outside the run is the option's fault: say so.
+    model
+        .linearize(antisway_sim::linear::Regime::Slip, args.time)
+        .map_err(|e| anyhow::anyhow!("--time: {e}"))?;
+    let a = analyze_controller(&model, args.time, &mut ctl)?;
+    let pid = ctl.pid;
+    let gains = pid.gains;
+    let fuzzy = ctl.schedule.is_some();
     let period = model.control_period;
     let delay = model.sensor.latency_periods;
-    let mut plants = Vec::new();
-    let mut loops = Vec::new();
-    for regime in [Regime::Slip, Regime::Stick] {
-        let plant = model
-            .linearize(regime, args.time)
-            .map_err(|e| anyhow::anyhow!("--time: {e}"))?;
-        let l = Loop::new(&plant, &pid, period, delay)?;
-        loops.push(analyze(&l, regime));
-        plants.push(plant);
-    }
-    let (study, boundary) = damping_study(&model, args.time, &pid, &damping_grid())?;
-    let scan = match schedule.as_mut() {
-        Some(sc) => Some(frozen_gain_scan(
-            &model,
-            args.time,
-            &pid,
-            &fuzzy,
-            sc.as_mut(),
-        )?),
-        None => None,
-    };
-
     let name = if s.name.is_empty() {
         "scenario"
     } else {
         &s.name
     };
-    print_report(
-        name,
-        &args,
-        &cfg,
-        &pid,
-        &plants,
-        &loops,
-        &study,
-        boundary,
-        scan.as_ref(),
-    );
+    print_report(name, &args, &cfg, &pid, &a);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let json = serde_json::json!({
@@ -168,21 +121,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "time_s": args.time,
         "controller": cfg,
         "gains": { "kp": gains.kp, "ki": gains.ki, "kd": gains.kd },
-        "fuzzy_point": schedule.is_some().then(|| serde_json::json!({
+        "fuzzy_point": fuzzy.then(|| serde_json::json!({
             "error": args.error, "error_rate": args.error_rate
         })),
         "control_period_s": period,
         "sensor_latency_periods": delay,
-        "plants": plants,
-        "loops": loops,
-        "damping_study": { "points": study, "stable_above_damping_ratio": boundary },
-        "frozen_gain_scan": scan,
+        "plants": a.plants,
+        "loops": a.loops,
+        "damping_study": { "points": a.damping, "stable_above_damping_ratio": a.damping_boundary },
+        "frozen_gain_scan": a.scan,
     });
     let path = args.out.join("analysis.json");
     std::fs::write(&path, serde_json::to_string_pretty(&json)?)
         .with_context(|| format!("writing {}", path.display()))?;
     let title = format!("{name}, {} (t = {} s)", cfg.display_name(), args.time);
-    write_figures(&args.out, &title, period, &plants, &loops, &study, boundary)?;
+    write_figures(
+        &args.out,
+        &title,
+        period,
+        &a.plants,
+        &a.loops,
+        &a.damping,
+        a.damping_boundary,
+    )?;
     println!(
         "wrote {}: analysis.json, loop_bode, plant_bode, nyquist, damping (.png, .svg)",
         args.out.display()
@@ -190,110 +151,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The gain schedule of a fuzzy PID (its file, or its built-in rules); None for a PID.
-fn fuzzy_schedule(
-    cfg: &ControllerConfig,
-    dir: Option<&Path>,
-) -> anyhow::Result<Option<Box<dyn GainSchedule>>> {
-    if !cfg.kind.needs_schedule() {
-        return Ok(None);
-    }
-    let schedule = match &cfg.fuzzy.file {
-        Some(f) => {
-            let path = dir.unwrap_or(Path::new(".")).join(f);
-            EngineSchedule::new(antisway_experiments::controllers::load_fuzzy_file(&path)?)
-        }
-        None => EngineSchedule::builtin(&cfg.fuzzy.rules),
-    }
-    .map_err(|e| anyhow::anyhow!("fuzzy: {e}"))?;
-    Ok(Some(Box::new(schedule)))
-}
-
-/// The loops with a fuzzy PID's gains frozen at each point of a grid over its fuzzy inputs.
-#[derive(serde::Serialize)]
-struct FrozenGainScan {
-    points: usize,
-    kp_range: (f64, f64),
-    ki_range: (f64, f64),
-    kd_range: (f64, f64),
-    /// Grid points at which the slip / stick loop is stable.
-    slip_stable: usize,
-    stick_stable: usize,
-}
-
-fn frozen_gain_scan(
-    model: &antisway_sim::Model,
-    time: f64,
-    pid: &LinearPid,
-    fuzzy: &FuzzyPidSettings,
-    schedule: &mut dyn GainSchedule,
-) -> anyhow::Result<FrozenGainScan> {
-    let plants = [
-        model.linearize(Regime::Slip, time)?,
-        model.linearize(Regime::Stick, time)?,
-    ];
-    let (e0, e1) = fuzzy.error_range;
-    let (r0, r1) = fuzzy.error_rate_range;
-    let at = |a: f64, b: f64, k: usize| a + (b - a) * k as f64 / (SCAN_POINTS - 1) as f64;
-    let mut scan = FrozenGainScan {
-        points: 0,
-        kp_range: (f64::INFINITY, f64::NEG_INFINITY),
-        ki_range: (f64::INFINITY, f64::NEG_INFINITY),
-        kd_range: (f64::INFINITY, f64::NEG_INFINITY),
-        slip_stable: 0,
-        stick_stable: 0,
-    };
-    let widen = |r: &mut (f64, f64), v: f64| *r = (r.0.min(v), r.1.max(v));
-    for i in 0..SCAN_POINTS {
-        for j in 0..SCAN_POINTS {
-            // The grid is over the fuzzy inputs; the controller's e, ec are those over the
-            // input gains.
-            let (fe, fec) = (at(e0, e1, i), at(r0, r1, j));
-            let g = fuzzy
-                .gains_at(schedule, fe / fuzzy.error_gain, fec / fuzzy.error_rate_gain)
-                .context("the fuzzy schedule gives a non-finite gain")?;
-            widen(&mut scan.kp_range, g.kp);
-            widen(&mut scan.ki_range, g.ki);
-            widen(&mut scan.kd_range, g.kd);
-            let frozen = LinearPid { gains: g, ..*pid };
-            for (k, p) in plants.iter().enumerate() {
-                let l = Loop::new(
-                    p,
-                    &frozen,
-                    model.control_period,
-                    model.sensor.latency_periods,
-                )?;
-                let radius = l.poles().iter().map(|p| p.magnitude).fold(0.0, f64::max);
-                if radius < 1.0 - 1e-12 {
-                    if k == 0 {
-                        scan.slip_stable += 1;
-                    } else {
-                        scan.stick_stable += 1;
-                    }
-                }
-            }
-            scan.points += 1;
-        }
-    }
-    Ok(scan)
-}
-
 fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
     v.map(f).unwrap_or_else(|| "none".into())
 }
 
-#[allow(clippy::too_many_arguments)]
 fn print_report(
     name: &str,
     args: &Args,
     cfg: &ControllerConfig,
     pid: &LinearPid,
-    plants: &[LinearPlant],
-    loops: &[LoopAnalysis],
-    study: &[DampingPoint],
-    boundary: Option<f64>,
-    scan: Option<&FrozenGainScan>,
+    a: &ControllerAnalysis,
 ) {
+    let (plants, loops, study) = (&a.plants, &a.loops, &a.damping);
+    let (boundary, scan): (Option<f64>, Option<&FrozenGainScan>) =
+        (a.damping_boundary, a.scan.as_ref());
     let g: PidGains = pid.gains;
     let frozen = if cfg.kind.needs_schedule() {
         format!(

@@ -1,0 +1,318 @@
+//! The controllers of an experiment as linear loops (`antisway analyze`, and the "loop,
+//! linearised" section of `antisway reproduce`'s report): a controller file → the PID law
+//! `antisway-analysis` analyses, a fuzzy schedule's gains frozen at one point or over a grid.
+
+use std::path::Path;
+
+use antisway_analysis::{analyze, damping_study, LinearPid, Loop, LoopAnalysis};
+use antisway_control::{
+    ControllerConfig, ControllerKind, EngineSchedule, FuzzyPidSettings, GainSchedule, PidGains,
+};
+use antisway_sim::linear::Regime;
+use antisway_sim::Model;
+use serde::Serialize;
+
+use crate::ExperimentError;
+
+fn invalid(message: impl Into<String>) -> ExperimentError {
+    ExperimentError::Invalid(message.into())
+}
+
+fn analysis_err(e: antisway_analysis::AnalysisError) -> ExperimentError {
+    invalid(e.to_string())
+}
+
+/// Swing damping ratios of the damping study.
+pub fn damping_grid() -> Vec<f64> {
+    (0..=40).map(|k| 0.02 * k as f64).collect()
+}
+
+/// A PID-family controller as the analysis sees it.
+pub struct LinearController {
+    /// The law at the analysed gains.
+    pub pid: LinearPid,
+    /// A fuzzy PID's schedule and its settings (None for a PID).
+    pub schedule: Option<(Box<dyn GainSchedule>, FuzzyPidSettings)>,
+}
+
+/// Whether `kind` is analysed (the PID family).
+pub fn is_analysed(kind: ControllerKind) -> bool {
+    matches!(kind, ControllerKind::Pid | ControllerKind::FuzzyPid)
+}
+
+/// `cfg` for `model`, a fuzzy PID's gains frozen at error `error` (mm) and error rate
+/// `error_rate` (mm/s); its `fuzzy.file` is read relative to `base_dir`. The controller is
+/// built once as the simulator would build it, so a bad setting is refused by name.
+pub fn linear_controller(
+    cfg: &ControllerConfig,
+    model: &Model,
+    base_dir: &Path,
+    error: f64,
+    error_rate: f64,
+) -> Result<LinearController, ExperimentError> {
+    if !is_analysed(cfg.kind) {
+        return Err(invalid(format!(
+            "`{}` is not analysed: the linear analysis covers the PID family (pid, fuzzy-pid); feedforward-fuzzy-pid adds a disturbance observer and adrc is no PID law",
+            cfg.kind.name()
+        )));
+    }
+    crate::controllers::build_controller(cfg, model, base_dir)?;
+    let settings = cfg.pid.settings();
+    let with = |gains: PidGains| LinearPid {
+        gains,
+        settings,
+        sensor_rate_filter_time: model.sensor.rate_filter_time,
+    };
+    if !cfg.kind.needs_schedule() {
+        return Ok(LinearController {
+            pid: with(cfg.pid.gains()),
+            schedule: None,
+        });
+    }
+    let mut schedule: Box<dyn GainSchedule> = Box::new(
+        match &cfg.fuzzy.file {
+            Some(f) => EngineSchedule::new(crate::controllers::load_fuzzy_file(&base_dir.join(f))?),
+            None => EngineSchedule::builtin(&cfg.fuzzy.rules),
+        }
+        .map_err(|e| invalid(format!("fuzzy: {e}")))?,
+    );
+    let fuzzy = cfg.fuzzy.settings(cfg.pid.gains(), cfg.kind);
+    let gains = fuzzy
+        .gains_at(schedule.as_mut(), error, error_rate)
+        .ok_or_else(|| {
+            invalid("the fuzzy schedule gives a non-finite gain at that error and error rate")
+        })?;
+    Ok(LinearController {
+        pid: with(gains),
+        schedule: Some((schedule, fuzzy)),
+    })
+}
+
+/// The loops with a fuzzy PID's gains frozen at each point of a grid over its fuzzy inputs.
+#[derive(Clone, Debug, Serialize)]
+pub struct FrozenGainScan {
+    pub points: usize,
+    pub kp_range: (f64, f64),
+    pub ki_range: (f64, f64),
+    pub kd_range: (f64, f64),
+    /// Grid points at which the slip / stick loop is stable.
+    pub slip_stable: usize,
+    pub stick_stable: usize,
+}
+
+/// Fuzzy inputs per axis of [`frozen_gain_scan`].
+pub const SCAN_POINTS: usize = 11;
+
+/// The slip and stick loops at plan time `time` with the schedule's gains at each point of a
+/// [`SCAN_POINTS`]² grid over its fuzzy input ranges; None for a PID.
+pub fn frozen_gain_scan(
+    model: &Model,
+    time: f64,
+    ctl: &mut LinearController,
+) -> Result<Option<FrozenGainScan>, ExperimentError> {
+    let Some((schedule, fuzzy)) = ctl.schedule.as_mut() else {
+        return Ok(None);
+    };
+    let plants = [
+        model.linearize(Regime::Slip, time)?,
+        model.linearize(Regime::Stick, time)?,
+    ];
+    let (e0, e1) = fuzzy.error_range;
+    let (r0, r1) = fuzzy.error_rate_range;
+    let at = |a: f64, b: f64, k: usize| a + (b - a) * k as f64 / (SCAN_POINTS - 1) as f64;
+    let mut scan = FrozenGainScan {
+        points: 0,
+        kp_range: (f64::INFINITY, f64::NEG_INFINITY),
+        ki_range: (f64::INFINITY, f64::NEG_INFINITY),
+        kd_range: (f64::INFINITY, f64::NEG_INFINITY),
+        slip_stable: 0,
+        stick_stable: 0,
+    };
+    let widen = |r: &mut (f64, f64), v: f64| *r = (r.0.min(v), r.1.max(v));
+    for i in 0..SCAN_POINTS {
+        for j in 0..SCAN_POINTS {
+            // The grid is over the fuzzy inputs; the controller's e, ec are those over the
+            // input gains.
+            let (fe, fec) = (at(e0, e1, i), at(r0, r1, j));
+            let g = fuzzy
+                .gains_at(
+                    schedule.as_mut(),
+                    fe / fuzzy.error_gain,
+                    fec / fuzzy.error_rate_gain,
+                )
+                .ok_or_else(|| invalid("the fuzzy schedule gives a non-finite gain"))?;
+            widen(&mut scan.kp_range, g.kp);
+            widen(&mut scan.ki_range, g.ki);
+            widen(&mut scan.kd_range, g.kd);
+            let frozen = LinearPid {
+                gains: g,
+                ..ctl.pid
+            };
+            for (k, p) in plants.iter().enumerate() {
+                let l = Loop::new(
+                    p,
+                    &frozen,
+                    model.control_period,
+                    model.sensor.latency_periods,
+                )
+                .map_err(analysis_err)?;
+                let radius = l.poles().iter().map(|p| p.magnitude).fold(0.0, f64::max);
+                if radius < 1.0 - 1e-12 {
+                    if k == 0 {
+                        scan.slip_stable += 1;
+                    } else {
+                        scan.stick_stable += 1;
+                    }
+                }
+            }
+            scan.points += 1;
+        }
+    }
+    Ok(Some(scan))
+}
+
+/// Everything the analysis says about one controller at one operating point.
+pub struct ControllerAnalysis {
+    pub plants: Vec<antisway_sim::linear::LinearPlant>,
+    /// Slip, then stick.
+    pub loops: Vec<LoopAnalysis>,
+    pub damping: Vec<antisway_analysis::DampingPoint>,
+    /// The swing damping ratio above which the slip loop is stable.
+    pub damping_boundary: Option<f64>,
+    pub scan: Option<FrozenGainScan>,
+}
+
+/// Both loops of `ctl` on `model` at plan time `time`, the damping study and, for a fuzzy
+/// PID, the frozen-gain scan.
+pub fn analyze_controller(
+    model: &Model,
+    time: f64,
+    ctl: &mut LinearController,
+) -> Result<ControllerAnalysis, ExperimentError> {
+    let mut plants = Vec::new();
+    let mut loops = Vec::new();
+    for regime in [Regime::Slip, Regime::Stick] {
+        let plant = model.linearize(regime, time)?;
+        let l = Loop::new(
+            &plant,
+            &ctl.pid,
+            model.control_period,
+            model.sensor.latency_periods,
+        )
+        .map_err(analysis_err)?;
+        loops.push(analyze(&l, regime));
+        plants.push(plant);
+    }
+    let (damping, damping_boundary) =
+        damping_study(model, time, &ctl.pid, &damping_grid()).map_err(analysis_err)?;
+    let scan = frozen_gain_scan(model, time, ctl)?;
+    Ok(ControllerAnalysis {
+        plants,
+        loops,
+        damping,
+        damping_boundary,
+        scan,
+    })
+}
+
+/// One line of the report's table: a controller's loop in one regime.
+#[derive(Clone, Debug, Serialize)]
+pub struct LoopRow {
+    pub controller: String,
+    pub regime: Regime,
+    pub gains: (f64, f64, f64),
+    pub stable: bool,
+    pub phase_margin_deg: Option<f64>,
+    pub gain_crossover_hz: Option<f64>,
+    pub gain_margin_db: Option<f64>,
+    pub delay_margin_s: Option<f64>,
+    /// The swing damping ratio the slip loop needs (slip rows only).
+    pub needs_damping_ratio: Option<f64>,
+    /// A fuzzy PID's frozen-gain scan: points where this loop is stable, of all.
+    pub frozen_stable: Option<(usize, usize)>,
+}
+
+/// The report's rows: every PID-family controller of `controllers` (fuzzy gains frozen at
+/// e = ec = 0) on `model` at t = 0.
+pub fn loop_rows(
+    controllers: &[ControllerConfig],
+    model: &Model,
+    base_dir: &Path,
+) -> Result<Vec<LoopRow>, ExperimentError> {
+    let mut rows = Vec::new();
+    for cfg in controllers.iter().filter(|c| is_analysed(c.kind)) {
+        let mut ctl = linear_controller(cfg, model, base_dir, 0.0, 0.0)?;
+        let a = analyze_controller(model, 0.0, &mut ctl)?;
+        let g = ctl.pid.gains;
+        for l in &a.loops {
+            let slip = l.regime == Regime::Slip;
+            rows.push(LoopRow {
+                controller: cfg.display_name().to_string(),
+                regime: l.regime,
+                gains: (g.kp, g.ki, g.kd),
+                stable: l.stable,
+                phase_margin_deg: l.margins.phase_margin_deg,
+                gain_crossover_hz: l.margins.gain_crossover_hz,
+                gain_margin_db: l.margins.gain_margin_db,
+                delay_margin_s: l.margins.delay_margin_s,
+                needs_damping_ratio: if slip { a.damping_boundary } else { None },
+                frozen_stable: a
+                    .scan
+                    .as_ref()
+                    .map(|s| (if slip { s.slip_stable } else { s.stick_stable }, s.points)),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn calm() -> Model {
+        let text = antisway_sim::builtin::scenario_text("paper-calm").unwrap();
+        antisway_sim::Scenario::from_toml_str(text)
+            .unwrap()
+            .build()
+            .unwrap()
+    }
+
+    /// The literature's ΔKd table makes Kd negative at the schedule's centre: frozen there the
+    /// loop is unstable, as `reproduce` finds the controller diverging in every case.
+    #[test]
+    fn the_classic_kd_schedule_is_unstable_at_its_centre() {
+        let model = calm();
+        let mut cfg = ControllerConfig::of_kind(ControllerKind::FuzzyPid);
+        cfg.fuzzy.rules = "paper-classic-kd".into();
+        let mut ctl = linear_controller(&cfg, &model, Path::new("."), 0.0, 0.0).unwrap();
+        assert!(ctl.pid.gains.kd < 0.0, "{:?}", ctl.pid.gains);
+        let a = analyze_controller(&model, 0.0, &mut ctl).unwrap();
+        assert!(a.loops.iter().all(|l| !l.stable));
+        // The printed tables keep the centre stable.
+        let paper = ControllerConfig::of_kind(ControllerKind::FuzzyPid);
+        let mut ctl = linear_controller(&paper, &model, Path::new("."), 0.0, 0.0).unwrap();
+        let a = analyze_controller(&model, 0.0, &mut ctl).unwrap();
+        assert!(a.loops.iter().all(|l| l.stable));
+        let scan = a.scan.unwrap();
+        assert_eq!(scan.points, SCAN_POINTS * SCAN_POINTS);
+        assert!(scan.kp_range.0 < 0.0 && scan.slip_stable < scan.points);
+    }
+
+    #[test]
+    fn controllers_outside_the_pid_family_are_refused_by_name() {
+        let model = calm();
+        for kind in [
+            ControllerKind::FeedforwardFuzzyPid,
+            ControllerKind::Adrc,
+            ControllerKind::None,
+        ] {
+            let cfg = ControllerConfig::of_kind(kind);
+            let e = linear_controller(&cfg, &model, Path::new("."), 0.0, 0.0)
+                .err()
+                .unwrap()
+                .to_string();
+            assert!(e.contains(kind.name()) && e.contains("PID family"), "{e}");
+        }
+    }
+}
