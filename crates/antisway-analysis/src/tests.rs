@@ -4,9 +4,8 @@ use antisway_control::{
 };
 use antisway_sim::{builtin, Scenario};
 
-fn paper_pid(period: f64, rate_filter: f64) -> LinearPid {
+fn paper_pid(rate_filter: f64) -> LinearPid {
     let cfg = ControllerConfig::of_kind(ControllerKind::Pid);
-    let _ = period;
     LinearPid {
         gains: cfg.pid.gains(),
         settings: cfg.pid.settings(),
@@ -94,7 +93,7 @@ fn margins_of_a_first_order_loop_are_the_textbook_ones() {
 #[test]
 fn the_linear_law_is_the_controllers_law() {
     let t = 1e-3;
-    let pid = paper_pid(t, 0.0);
+    let pid = paper_pid(0.0);
     let law = pid_law(&pid, t).unwrap();
     let limits = JointLimits {
         max_speed: 10.0,
@@ -128,17 +127,16 @@ fn the_linear_law_is_the_controllers_law() {
     }
 }
 
-/// paper-calm made linear enough to compare: the rear arm still, no Coulomb friction, a small
-/// initial tilt; the paper's PID in the loop. The closed loop's matrix, stepped from the
-/// same start, follows the simulator's δ to a small fraction of its swing.
-#[test]
-fn the_closed_loop_follows_the_simulator() {
+/// paper-calm made linear enough to compare with the analysis: `duration` s, the rear arm
+/// still, no Coulomb friction, the body tilted by `tilt` rad at the start; the paper's PID
+/// (its configuration and its law).
+fn frictionless_calm(duration: f64, tilt: f64) -> (Model, ControllerConfig, LinearPid) {
     let mut s = Scenario::from_toml_str(builtin::scenario_text("paper-calm").unwrap()).unwrap();
-    s.duration = 6.0;
+    s.duration = duration;
     s.plan.rear_pitch_peak = 0.0;
     s.friction.static_torque = 0.0;
     s.friction.kinetic_torque = 0.0;
-    s.swing.initial_body_tilt = 0.004;
+    s.swing.initial_body_tilt = tilt;
     let model = s.build().unwrap();
     let cfg = ControllerConfig::of_kind(ControllerKind::Pid);
     let pid = LinearPid {
@@ -146,6 +144,15 @@ fn the_closed_loop_follows_the_simulator() {
         settings: cfg.pid.settings(),
         sensor_rate_filter_time: model.sensor.rate_filter_time,
     };
+    (model, cfg, pid)
+}
+
+/// paper-calm made linear enough to compare: the rear arm still, no Coulomb friction, a small
+/// initial tilt; the paper's PID in the loop. The closed loop's matrix, stepped from the
+/// same start, follows the simulator's δ to a small fraction of its swing.
+#[test]
+fn the_closed_loop_follows_the_simulator() {
+    let (model, cfg, pid) = frictionless_calm(6.0, 0.004);
     let mut ctl = antisway_control::build(
         &cfg,
         model.joint_limits(),
@@ -236,19 +243,7 @@ fn bad_inputs_are_named() {
 /// PID, from a small tilt, grows below the boundary and decays above it.
 #[test]
 fn the_damping_boundary_is_the_simulators() {
-    let mut s = Scenario::from_toml_str(builtin::scenario_text("paper-calm").unwrap()).unwrap();
-    s.duration = 30.0;
-    s.plan.rear_pitch_peak = 0.0;
-    s.friction.static_torque = 0.0;
-    s.friction.kinetic_torque = 0.0;
-    s.swing.initial_body_tilt = 0.001;
-    let model = s.build().unwrap();
-    let cfg = ControllerConfig::of_kind(ControllerKind::Pid);
-    let pid = LinearPid {
-        gains: cfg.pid.gains(),
-        settings: cfg.pid.settings(),
-        sensor_rate_filter_time: model.sensor.rate_filter_time,
-    };
+    let (model, cfg, pid) = frictionless_calm(30.0, 0.001);
     let (_, boundary) = damping_study(&model, 0.0, &pid, &[0.0, 0.1, 0.2, 0.3]).unwrap();
     let boundary = boundary.unwrap();
     // |δ| over the last 5 s against the first 5 s.

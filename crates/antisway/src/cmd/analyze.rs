@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use antisway_analysis::{bode, DampingPoint, LinearPid, LoopAnalysis};
+use antisway_analysis::{bode, DampingPoint, FrequencyPoint, LinearPid, LoopAnalysis};
 use antisway_control::{ControllerConfig, ControllerKind, PidGains};
 use antisway_experiments::linear::{
     analyze_controller, is_analysed, linear_controller, ControllerAnalysis, FrozenGainScan,
@@ -316,33 +316,14 @@ fn write_figures(
     study: &[DampingPoint],
     boundary: Option<f64>,
 ) -> anyhow::Result<()> {
-    let hz = |a: &LoopAnalysis| {
-        a.frequency_response
-            .iter()
-            .map(|p| p.hz)
-            .collect::<Vec<_>>()
-    };
-    let (lo, hi) = {
-        let f = hz(&loops[0]);
-        (f[0], f[f.len() - 1])
-    };
+    let r = &loops[0].frequency_response;
+    let (lo, hi) = (r[0].hz, r[r.len() - 1].hz);
     // Loop.
-    let mut gain = Panel::new("loop gain |L| (dB)");
-    let mut phase = Panel::new("loop phase ∠L (°)");
-    for a in loops {
-        let f = hz(a);
-        let g: Vec<(f64, f64)> = f
-            .iter()
-            .zip(&a.frequency_response)
-            .map(|(&x, p)| (x, bode(p.loop_value()).0))
-            .collect();
-        let ph = unwrapped(a.frequency_response.iter().map(|p| p.loop_value()));
-        gain = gain.with(Series::line(a.regime.name(), g));
-        phase = phase.with(Series::line(
-            a.regime.name(),
-            f.iter().copied().zip(ph).collect(),
-        ));
-    }
+    let (mut gain, mut phase) = bode_panels(
+        ("loop gain |L| (dB)", "loop phase ∠L (°)"),
+        loops,
+        &|p| p.loop_value(),
+    );
     gain = gain.with(Series::dashed("0 dB", vec![(lo, 0.0), (hi, 0.0)]));
     phase = phase.with(Series::dashed("−180°", vec![(lo, -180.0), (hi, -180.0)]));
     let fig = Stacked {
@@ -354,22 +335,11 @@ fn write_figures(
     };
     antisway_plot::save(&fig.into(), dir.join("loop_bode"))?;
     // Plant, from ω (rad/s) to δ (mm).
-    let mut gain = Panel::new("plant gain |P| (dB, mm per rad/s)");
-    let mut phase = Panel::new("plant phase ∠P (°)");
-    for (a, p) in loops.iter().zip(plants) {
-        let f = hz(a);
-        let g: Vec<(f64, f64)> = f
-            .iter()
-            .zip(&a.frequency_response)
-            .map(|(&x, q)| (x, bode(q.plant_value() * 1e3).0))
-            .collect();
-        let ph = unwrapped(a.frequency_response.iter().map(|q| q.plant_value()));
-        gain = gain.with(Series::line(p.regime.name(), g));
-        phase = phase.with(Series::line(
-            p.regime.name(),
-            f.iter().copied().zip(ph).collect(),
-        ));
-    }
+    let (gain, phase) = bode_panels(
+        ("plant gain |P| (dB, mm per rad/s)", "plant phase ∠P (°)"),
+        loops,
+        &|p| p.plant_value() * 1e3,
+    );
     let fig = Stacked {
         title: format!("Plant P: forearm pitch speed ω → body offset δ — {title}"),
         x_label: "frequency (Hz)".into(),
@@ -457,6 +427,26 @@ fn write_figures(
     };
     antisway_plot::save(&fig.into(), dir.join("damping"))?;
     Ok(())
+}
+
+/// Gain (dB) and unwrapped phase (°) panels of `value` of each loop's response.
+fn bode_panels(
+    (gain_label, phase_label): (&str, &str),
+    loops: &[LoopAnalysis],
+    value: &dyn Fn(&FrequencyPoint) -> num_complex::Complex64,
+) -> (Panel, Panel) {
+    let (mut gain, mut phase) = (Panel::new(gain_label), Panel::new(phase_label));
+    for a in loops {
+        let r = &a.frequency_response;
+        let g = r.iter().map(|p| (p.hz, bode(value(p)).0)).collect();
+        let ph = unwrapped(r.iter().map(value));
+        gain = gain.with(Series::line(a.regime.name(), g));
+        phase = phase.with(Series::line(
+            a.regime.name(),
+            r.iter().map(|p| p.hz).zip(ph).collect(),
+        ));
+    }
+    (gain, phase)
 }
 
 fn y_span(series: &[Series]) -> (f64, f64) {
