@@ -340,10 +340,14 @@ pub struct Margins {
     pub gain_crossover_hz: Option<f64>,
     /// The extra delay the loop tolerates at that crossover (s): phase margin / ω_c.
     pub delay_margin_s: Option<f64>,
-    /// The gain margin closest to 0 dB over the phase crossovers (dB; negative: the loop
-    /// is stable only if its gain is not lowered that much, or is unstable).
+    /// How far the loop gain may rise before a phase crossover reaches −1 (dB, > 0; the
+    /// classic gain margin: Kp·10^(GM/20) is the ultimate gain), and where.
     pub gain_margin_db: Option<f64>,
     pub phase_crossover_hz: Option<f64>,
+    /// How far it may fall (dB, < 0) before a phase crossover below the gain crossover
+    /// reaches −1: a conditionally stable loop has one (the slip loop's, near the swing mode).
+    pub gain_reduction_margin_db: Option<f64>,
+    pub gain_reduction_crossover_hz: Option<f64>,
     /// min |1 + L| over frequency (the distance of the Nyquist plot from −1) and where.
     pub modulus_margin: f64,
     pub modulus_margin_hz: f64,
@@ -456,7 +460,9 @@ fn margins(l: &Loop, response: &[FrequencyPoint]) -> Margins {
     let gain = |hz: f64| l.loop_at_hz(hz).norm().ln();
     let imag = |hz: f64| l.loop_at_hz(hz).im;
     let mut pm: Option<(f64, f64)> = None;
+    // (dB, Hz) of the phase crossovers closest to 0 dB from above and from below.
     let mut gm: Option<(f64, f64)> = None;
+    let mut reduction: Option<(f64, f64)> = None;
     let mut crossovers = 0;
     for w in response.windows(2) {
         let (p, q) = (w[0], w[1]);
@@ -480,8 +486,9 @@ fn margins(l: &Loop, response: &[FrequencyPoint]) -> Margins {
             let v = l.loop_at_hz(hz);
             if v.re < 0.0 {
                 let db = -20.0 * v.norm().log10();
-                if gm.is_none_or(|(best, _)| db.abs() < best.abs()) {
-                    gm = Some((db, hz));
+                let slot = if db >= 0.0 { &mut gm } else { &mut reduction };
+                if slot.is_none_or(|(best, _)| db.abs() < best.abs()) {
+                    *slot = Some((db, hz));
                 }
             }
         }
@@ -499,6 +506,8 @@ fn margins(l: &Loop, response: &[FrequencyPoint]) -> Margins {
         delay_margin_s: pm.map(|(m, hz)| m.to_radians() / (core::f64::consts::TAU * hz)),
         gain_margin_db: gm.map(|g| g.0),
         phase_crossover_hz: gm.map(|g| g.1),
+        gain_reduction_margin_db: reduction.map(|g| g.0),
+        gain_reduction_crossover_hz: reduction.map(|g| g.1),
         modulus_margin,
         modulus_margin_hz,
         gain_crossovers: crossovers,

@@ -225,6 +225,7 @@ pub struct LoopRow {
     pub phase_margin_deg: Option<f64>,
     pub gain_crossover_hz: Option<f64>,
     pub gain_margin_db: Option<f64>,
+    pub gain_reduction_margin_db: Option<f64>,
     pub delay_margin_s: Option<f64>,
     /// The swing damping ratio the slip loop needs (slip rows only).
     pub needs_damping_ratio: Option<f64>,
@@ -254,6 +255,7 @@ pub fn loop_rows(
                 phase_margin_deg: l.margins.phase_margin_deg,
                 gain_crossover_hz: l.margins.gain_crossover_hz,
                 gain_margin_db: l.margins.gain_margin_db,
+                gain_reduction_margin_db: l.margins.gain_reduction_margin_db,
                 delay_margin_s: l.margins.delay_margin_s,
                 needs_damping_ratio: if slip { a.damping_boundary } else { None },
                 frozen_stable: a

@@ -710,6 +710,16 @@ pub fn report_markdown(rep: &Reproduction, x: &ReportExtras) -> String {
     m
 }
 
+/// "+GM dB / −GM dB": how far the loop gain may rise, and fall (a conditionally stable loop).
+fn gain_margins(up: Option<f64>, down: Option<f64>) -> String {
+    match (up, down) {
+        (Some(u), Some(d)) => format!("+{u:.1} dB / {d:.1} dB"),
+        (Some(u), None) => format!("+{u:.1} dB"),
+        (None, Some(d)) => format!("{d:.1} dB"),
+        (None, None) => "none".into(),
+    }
+}
+
 /// The report's section on the linearised loops.
 fn loops_section(rows: &[crate::linear::LoopRow]) -> String {
     let mut m = String::from(
@@ -736,9 +746,7 @@ fn loops_section(rows: &[crate::linear::LoopRow]) -> String {
             r.gains.2,
             if r.stable { "yes" } else { "**no**" },
             pm,
-            r.gain_margin_db
-                .map(|g| format!("{g:.1} dB"))
-                .unwrap_or_else(|| "none".into()),
+            gain_margins(r.gain_margin_db, r.gain_reduction_margin_db),
             r.delay_margin_s
                 .map(|d| format!("{:.1} ms", d * 1e3))
                 .unwrap_or_else(|| "none".into()),

@@ -206,14 +206,8 @@ fn print_report(
         p.servo_time_constant * 1e3
     );
     println!(
-        "{:<6} {:<7} {:>22} {:>22} {:>13} {:>18} {:>28}",
-        "loop",
-        "stable",
-        "phase margin",
-        "gain margin",
-        "delay margin",
-        "modulus margin",
-        "least-damped pole"
+        "{:<6} {:<7} {:>20} {:>38} {:>13} {:>18}  least-damped pole",
+        "loop", "stable", "phase margin", "gain margin", "delay margin", "modulus margin"
     );
     for a in loops {
         let m = &a.margins;
@@ -221,10 +215,19 @@ fn print_report(
             (Some(pm), Some(hz)) => format!("{pm:.1}° at {hz:.3} Hz"),
             _ => "none".into(),
         };
-        let gm = match (m.gain_margin_db, m.phase_crossover_hz) {
-            (Some(db), Some(hz)) => format!("{db:.1} dB at {hz:.3} Hz"),
-            _ => "none".into(),
+        let one = |db: Option<f64>, hz: Option<f64>| match (db, hz) {
+            (Some(db), Some(hz)) => Some(format!("{db:+.1} dB at {hz:.2} Hz")),
+            _ => None,
         };
+        let gm = [
+            one(m.gain_margin_db, m.phase_crossover_hz),
+            one(m.gain_reduction_margin_db, m.gain_reduction_crossover_hz),
+        ]
+        .into_iter()
+        .flatten()
+        .collect::<Vec<_>>()
+        .join(", ");
+        let gm = if gm.is_empty() { "none".into() } else { gm };
         let dm = opt(m.delay_margin_s, |s| format!("{:.1} ms", s * 1e3));
         let mm = format!("{:.3} at {:.3} Hz", m.modulus_margin, m.modulus_margin_hz);
         // The oscillatory pole with the least damping, else the slowest one.
@@ -243,7 +246,7 @@ fn print_report(
             })
             .unwrap_or_default();
         println!(
-            "{:<6} {:<7} {:>22} {:>22} {:>13} {:>18} {:>28}",
+            "{:<6} {:<7} {:>20} {:>38} {:>13} {:>18}  {}",
             a.regime.name(),
             if a.stable { "yes" } else { "NO" },
             pm,
