@@ -141,7 +141,8 @@ impl Discrete {
 }
 
 /// The controller analysed: the PID law (fixed gains, or a gain-scheduled controller's
-/// gains frozen at one point of its schedule) and the sensing chain's rate filter.
+/// gains frozen at one point of its schedule), the sensing chain's rate filter and, for the
+/// feedforward fuzzy PID, its disturbance observer.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinearPid {
     pub gains: PidGains,
@@ -149,6 +150,17 @@ pub struct LinearPid {
     /// The sensing chain's filter on δ's difference quotient (s), used by
     /// `rate_source = "measured"` (`[sensor] rate_filter_time`).
     pub sensor_rate_filter_time: f64,
+    /// The feedforward fuzzy PID's extended state observer, whose −f̂/b0 is added to ω.
+    pub observer: Option<DisturbanceObserver>,
+}
+
+/// `antisway_control::feedforward`'s observer on δ̇ = b0·ω + f: poles at −ω_o, forward Euler.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DisturbanceObserver {
+    /// ω_o (rad/s).
+    pub bandwidth: f64,
+    /// b0 (m/rad).
+    pub input_gain: f64,
 }
 
 /// The PID law of `antisway_control::pid` as a linear system from the measured δ (m,
@@ -163,6 +175,18 @@ pub fn pid_law(pid: &LinearPid, period: f64) -> Result<Discrete, AnalysisError> 
     if !(g.kp.is_finite() && g.ki.is_finite() && g.kd.is_finite()) {
         return Err(invalid("pid.kp/ki/kd", "gains must be finite numbers"));
     }
+    if let Some(o) = pid.observer {
+        let ok = o.bandwidth.is_finite()
+            && o.bandwidth > 0.0
+            && o.input_gain.is_finite()
+            && o.input_gain != 0.0;
+        if !ok {
+            return Err(invalid(
+                "feedforward.observer_bandwidth/input_gain",
+                "the observer needs ω_o > 0 and a finite, non-zero b0",
+            ));
+        }
+    }
     let a = period / (s.derivative_filter_time + period);
     let rate_gain = period / (pid.sensor_rate_filter_time.max(0.0) + period);
     let k_out = s.speed_scale * s.direction;
@@ -176,8 +200,11 @@ pub fn pid_law(pid: &LinearPid, period: f64) -> Result<Discrete, AnalysisError> 
         (true, false) => 2,
         (true, true) => 3,
     };
-    let n = rate_states + usize::from(with_integral);
-    // State: [δ_prev, (r,) ė_f] if Kd ≠ 0, then [I] if Ki ≠ 0.
+    let observer = pid.observer;
+    let pid_states = rate_states + usize::from(with_integral);
+    let n = pid_states + if observer.is_some() { 3 } else { 0 };
+    // State: [δ_prev, (r,) ė_f] if Kd ≠ 0, then [I] if Ki ≠ 0, then the observer's
+    // [δ̂, f̂, ω of the last sample].
     let step = move |x: &[f64], delta: f64| -> (Vec<f64>, f64) {
         let error = -s.offset_scale * delta;
         let mut next = Vec::with_capacity(n);
@@ -203,7 +230,19 @@ pub fn pid_law(pid: &LinearPid, period: f64) -> Result<Discrete, AnalysisError> 
         if with_integral {
             next.push(integral + g.ki * error * period);
         }
-        (next, k_out * u)
+        let Some(o) = observer else {
+            return (next, k_out * u);
+        };
+        // The observer first (as the controller updates it before the PID), with the
+        // command of the last sample; its −f̂/b0 is added inside the limits.
+        let (z1, z2, last) = (x[pid_states], x[pid_states + 1], x[pid_states + 2]);
+        let (wo, b0) = (o.bandwidth, o.input_gain);
+        let err = delta - z1;
+        let z1 = z1 + period * (z2 + b0 * last + 2.0 * wo * err);
+        let z2 = z2 + period * wo * wo * err;
+        let w = k_out * u - z2 / b0;
+        next.extend_from_slice(&[z1, z2, w]);
+        (next, w)
     };
     Ok(Discrete::from_linear_step(n, period, step))
 }

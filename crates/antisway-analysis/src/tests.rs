@@ -10,6 +10,7 @@ fn paper_pid(rate_filter: f64) -> LinearPid {
         gains: cfg.pid.gains(),
         settings: cfg.pid.settings(),
         sensor_rate_filter_time: rate_filter,
+        observer: None,
     }
 }
 
@@ -52,6 +53,7 @@ fn proportional(kp: f64) -> LinearPid {
             ..PidSettings::default()
         },
         sensor_rate_filter_time: 0.0,
+        observer: None,
     }
 }
 
@@ -127,6 +129,77 @@ fn the_linear_law_is_the_controllers_law() {
     }
 }
 
+/// With the observer, the linear law gives the feedforward controller's commands (its plan
+/// still: θ̇5 = 0, so the feedforward itself is zero) sample for sample.
+#[test]
+fn the_linear_law_with_the_observer_is_the_feedforward_controllers_law() {
+    use antisway_control::{
+        Balance, BalancePose, FeedforwardFuzzyPid, FeedforwardSettings, FuzzyPid, FuzzyPidSettings,
+        ZeroSchedule,
+    };
+    struct Level;
+    impl BalancePose for Level {
+        fn balance(&mut self, _: f64, _: f64, _: f64) -> Option<Balance> {
+            Some(Balance::default())
+        }
+    }
+    let t = 1e-3;
+    // (Open loop, δ not answering ω, the observer's compensation keeps adding to ω: the
+    // limits are set out of its way.)
+    let mut pid = paper_pid(0.0);
+    pid.settings.derivative_filter_time = 0.05;
+    let observer = DisturbanceObserver {
+        bandwidth: 100.0,
+        input_gain: -0.17,
+    };
+    pid.observer = Some(observer);
+    let law = pid_law(&pid, t).unwrap();
+    let limits = JointLimits {
+        max_speed: 1e12,
+        min_angle: -1e12,
+        max_angle: 1e12,
+    };
+    let fuzzy = FuzzyPidSettings {
+        base_gains: pid.gains,
+        ..FuzzyPidSettings::default()
+    };
+    let ff = FeedforwardSettings {
+        feedforward_gain: 1.0,
+        observer_bandwidth: observer.bandwidth,
+        input_gain: observer.input_gain,
+    };
+    let mut real = FeedforwardFuzzyPid::new(
+        FuzzyPid::new(ZeroSchedule, fuzzy, pid.settings, limits),
+        Level,
+        ff,
+    );
+    let offset =
+        |k: usize| 0.002 * (0.9 * k as f64 * t).sin() + 0.001 * (13.0 * k as f64 * t).cos();
+    let d0 = offset(0);
+    let e0 = -pid.settings.offset_scale * d0;
+    // PID: δ_prev, ė, I (bumpless); observer: δ̂ = δ0, f̂ = 0, last ω = 0.
+    let mut x = DVector::from_vec(vec![d0, 0.0, -pid.gains.kp * e0, d0, 0.0, 0.0]);
+    assert_eq!(law.b.len(), 6);
+    for k in 0..3000 {
+        let d = offset(k);
+        let m = Measurement {
+            time: k as f64 * t,
+            dt: t,
+            body_offset: d,
+            body_offset_rate: 0.0,
+            forearm_pitch: 0.0,
+            rear_pitch: Some((0.0, 0.0)),
+        };
+        let w = real.step(&m).forearm_speed;
+        let lin = law.c.dot(&x) + law.d * d;
+        assert!(
+            (w - lin).abs() < 1e-9 * (1.0 + w.abs()),
+            "sample {k}: {w} vs {lin}"
+        );
+        x = &law.a * &x + &law.b * d;
+    }
+}
+
 /// paper-calm made linear enough to compare with the analysis: `duration` s, the rear arm
 /// still, no Coulomb friction, the body tilted by `tilt` rad at the start; the paper's PID
 /// (its configuration and its law).
@@ -143,6 +216,7 @@ fn frictionless_calm(duration: f64, tilt: f64) -> (Model, ControllerConfig, Line
         gains: cfg.pid.gains(),
         settings: cfg.pid.settings(),
         sensor_rate_filter_time: model.sensor.rate_filter_time,
+        observer: None,
     };
     (model, cfg, pid)
 }

@@ -4,7 +4,9 @@
 
 use std::path::Path;
 
-use antisway_analysis::{analyze, damping_study, LinearPid, Loop, LoopAnalysis};
+use antisway_analysis::{
+    analyze, damping_study, DisturbanceObserver, LinearPid, Loop, LoopAnalysis,
+};
 use antisway_control::{
     ControllerConfig, ControllerKind, EngineSchedule, FuzzyPidSettings, GainSchedule, PidGains,
 };
@@ -35,9 +37,13 @@ pub struct LinearController {
     pub schedule: Option<(Box<dyn GainSchedule>, FuzzyPidSettings)>,
 }
 
-/// Whether `kind` is analysed (the PID family).
+/// Whether `kind` is analysed (the PID family: the feedforward fuzzy PID's feedback and
+/// observer are; its feedforward acts on the plan, which the linearisation holds still).
 pub fn is_analysed(kind: ControllerKind) -> bool {
-    matches!(kind, ControllerKind::Pid | ControllerKind::FuzzyPid)
+    matches!(
+        kind,
+        ControllerKind::Pid | ControllerKind::FuzzyPid | ControllerKind::FeedforwardFuzzyPid
+    )
 }
 
 /// `cfg` for `model`, a fuzzy PID's gains frozen at error `error` (mm) and error rate
@@ -52,16 +58,33 @@ pub fn linear_controller(
 ) -> Result<LinearController, ExperimentError> {
     if !is_analysed(cfg.kind) {
         return Err(invalid(format!(
-            "`{}` is not analysed: the linear analysis covers the PID family (pid, fuzzy-pid); feedforward-fuzzy-pid adds a disturbance observer and adrc is no PID law",
+            "`{}` is not analysed: the linear analysis covers the PID family (pid, fuzzy-pid, feedforward-fuzzy-pid); adrc is no PID law",
             cfg.kind.name()
         )));
     }
     crate::controllers::build_controller(cfg, model, base_dir)?;
     let settings = cfg.pid.settings();
+    let f = &cfg.feedforward;
+    let observer = (cfg.kind == ControllerKind::FeedforwardFuzzyPid && f.observer_bandwidth > 0.0)
+        .then(|| {
+            f.input_gain
+                .or_else(|| antisway_control::config::kinematic_input_gain(&model.robot))
+                .map(|input_gain| DisturbanceObserver {
+                    bandwidth: f.observer_bandwidth,
+                    input_gain,
+                })
+                .ok_or_else(|| {
+                    invalid(
+                        "feedforward.input_gain: b0 could not be computed from the robot; give it",
+                    )
+                })
+        })
+        .transpose()?;
     let with = |gains: PidGains| LinearPid {
         gains,
         settings,
         sensor_rate_filter_time: model.sensor.rate_filter_time,
+        observer,
     };
     if !cfg.kind.needs_schedule() {
         return Ok(LinearController {
@@ -301,14 +324,37 @@ mod tests {
         assert!(scan.kp_range.0 < 0.0 && scan.slip_stable < scan.points);
     }
 
+    /// The feedforward fuzzy PID is analysed with its observer: three more controller states
+    /// than the fuzzy PID it wraps.
+    #[test]
+    fn the_feedforward_controller_brings_its_observer() {
+        let model = calm();
+        let cfg = ControllerConfig::of_kind(ControllerKind::FeedforwardFuzzyPid);
+        let ctl = linear_controller(&cfg, &model, Path::new("."), 0.0, 0.0).unwrap();
+        let o = ctl.pid.observer.unwrap();
+        assert_eq!(o.bandwidth, cfg.feedforward.observer_bandwidth);
+        assert!((o.input_gain + 0.17).abs() < 1e-3, "b0 {}", o.input_gain);
+        let plain = linear_controller(
+            &ControllerConfig::of_kind(ControllerKind::FuzzyPid),
+            &model,
+            Path::new("."),
+            0.0,
+            0.0,
+        )
+        .unwrap();
+        let states = |c: &LinearController| {
+            antisway_analysis::pid_law(&c.pid, model.control_period)
+                .unwrap()
+                .b
+                .len()
+        };
+        assert_eq!(states(&ctl), states(&plain) + 3);
+    }
+
     #[test]
     fn controllers_outside_the_pid_family_are_refused_by_name() {
         let model = calm();
-        for kind in [
-            ControllerKind::FeedforwardFuzzyPid,
-            ControllerKind::Adrc,
-            ControllerKind::None,
-        ] {
+        for kind in [ControllerKind::Adrc, ControllerKind::None] {
             let cfg = ControllerConfig::of_kind(kind);
             let e = linear_controller(&cfg, &model, Path::new("."), 0.0, 0.0)
                 .err()

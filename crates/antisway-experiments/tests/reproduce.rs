@@ -130,14 +130,14 @@ fn outputs_are_written_with_the_named_fields() {
     assert!(report.contains("## Simulation study"));
     // The noisy-sensor table says when each peak happened, beside the ideal run's.
     assert!(report.contains("| std δ (mm) | ideal-sensor peak (mm) | at (s) |"));
-    // The PID's loops, linearised (the feedforward controller is not a PID law: no row).
+    // The PID-family loops, linearised: the feedforward controller with its observer too.
     assert!(report.contains("## The loop, linearised"));
     assert!(
         report.contains("| pid | slip | 0.3000, 0.0720, 0.00050 | yes |"),
         "{report}"
     );
     assert!(report.contains("| pid | stick | 0.3000, 0.0720, 0.00050 | yes |"));
-    assert!(!report.contains("| feedforward-fuzzy-pid | slip"));
+    assert!(report.contains("| feedforward-fuzzy-pid | slip"), "{report}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

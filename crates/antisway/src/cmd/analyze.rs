@@ -20,8 +20,9 @@ pub struct Args {
     /// swing damping, the servo, the sensor's latency and the control rate.
     pub scenario: Option<String>,
     /// Controller to analyse (file, shipped name or kind; default: the scenario's, or the
-    /// paper's PID if the scenario has none). The PID family only: pid, and fuzzy-pid with
-    /// its gains frozen at one point of the schedule (--error, --error-rate).
+    /// paper's PID if the scenario has none). The PID family only: pid, fuzzy-pid with its
+    /// gains frozen at one point of the schedule (--error, --error-rate), and
+    /// feedforward-fuzzy-pid (its feedback and disturbance observer; the plan is held still).
     #[arg(long, value_name = "FILE|NAME")]
     pub controller: Option<String>,
     /// Plan time of the operating point (s): the rear arm's pitch and the wind force then.
@@ -67,7 +68,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let controller_dir = controller_dir.or(base.clone());
     if !is_analysed(cfg.kind) {
         bail!(
-            "--controller: `{}` is not analysed: `antisway analyze` covers the PID family (pid, fuzzy-pid); feedforward-fuzzy-pid adds a disturbance observer and adrc is no PID law",
+            "--controller: `{}` is not analysed: `antisway analyze` covers the PID family (pid, fuzzy-pid, feedforward-fuzzy-pid); adrc is no PID law",
             cfg.kind.name()
         );
     }
