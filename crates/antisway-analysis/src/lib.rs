@@ -154,13 +154,17 @@ pub struct LinearPid {
     pub observer: Option<DisturbanceObserver>,
 }
 
-/// `antisway_control::feedforward`'s observer on δ̇ = b0·ω + f: poles at −ω_o, forward Euler.
+/// The extended state observer on δ̇ = b0·ω + f of `antisway_control::feedforward` and
+/// `antisway_control::adrc` (poles at −ω_o, forward Euler): its −f̂/b0 is added to ω, and
+/// ADRC's −ω_c·δ̂/b0 too.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DisturbanceObserver {
     /// ω_o (rad/s).
     pub bandwidth: f64,
     /// b0 (m/rad).
     pub input_gain: f64,
+    /// ω_c (rad/s) of ADRC's law on the estimated offset; 0 for the feedforward controller.
+    pub estimate_feedback: f64,
 }
 
 /// The PID law of `antisway_control::pid` as a linear system from the measured δ (m,
@@ -179,7 +183,8 @@ pub fn pid_law(pid: &LinearPid, period: f64) -> Result<Discrete, AnalysisError> 
         let ok = o.bandwidth.is_finite()
             && o.bandwidth > 0.0
             && o.input_gain.is_finite()
-            && o.input_gain != 0.0;
+            && o.input_gain != 0.0
+            && o.estimate_feedback.is_finite();
         if !ok {
             return Err(invalid(
                 "feedforward.observer_bandwidth/input_gain",
@@ -240,7 +245,7 @@ pub fn pid_law(pid: &LinearPid, period: f64) -> Result<Discrete, AnalysisError> 
         let err = delta - z1;
         let z1 = z1 + period * (z2 + b0 * last + 2.0 * wo * err);
         let z2 = z2 + period * wo * wo * err;
-        let w = k_out * u - z2 / b0;
+        let w = k_out * u - (o.estimate_feedback * z1 + z2) / b0;
         next.extend_from_slice(&[z1, z2, w]);
         (next, w)
     };

@@ -151,6 +151,7 @@ fn the_linear_law_with_the_observer_is_the_feedforward_controllers_law() {
     let observer = DisturbanceObserver {
         bandwidth: 100.0,
         input_gain: -0.17,
+        estimate_feedback: 0.0,
     };
     pid.observer = Some(observer);
     let law = pid_law(&pid, t).unwrap();
@@ -195,6 +196,64 @@ fn the_linear_law_with_the_observer_is_the_feedforward_controllers_law() {
         assert!(
             (w - lin).abs() < 1e-9 * (1.0 + w.abs()),
             "sample {k}: {w} vs {lin}"
+        );
+        x = &law.a * &x + &law.b * d;
+    }
+}
+
+/// ADRC as the observer with its law on the estimate and no PID: the same commands as the
+/// controller.
+#[test]
+fn the_linear_law_is_adrcs_law() {
+    use antisway_control::{Adrc, AdrcSettings};
+    let t = 1e-3;
+    let s = AdrcSettings {
+        target_offset: 0.0,
+        input_gain: -0.17,
+        controller_bandwidth: 20.0,
+        observer_bandwidth: 100.0,
+    };
+    let lin = LinearPid {
+        gains: PidGains {
+            kp: 0.0,
+            ki: 0.0,
+            kd: 0.0,
+        },
+        settings: PidSettings::default(),
+        sensor_rate_filter_time: 0.0,
+        observer: Some(DisturbanceObserver {
+            bandwidth: s.observer_bandwidth,
+            input_gain: s.input_gain,
+            estimate_feedback: s.controller_bandwidth,
+        }),
+    };
+    let law = pid_law(&lin, t).unwrap();
+    assert_eq!(law.b.len(), 3);
+    let limits = JointLimits {
+        max_speed: 1e12,
+        min_angle: -1e12,
+        max_angle: 1e12,
+    };
+    let mut real = Adrc::new(s, limits);
+    let offset =
+        |k: usize| 0.002 * (0.9 * k as f64 * t).sin() + 0.001 * (13.0 * k as f64 * t).cos();
+    // δ̂ = δ0, f̂ = 0, last ω = 0, as the controller starts.
+    let mut x = DVector::from_vec(vec![offset(0), 0.0, 0.0]);
+    for k in 0..3000 {
+        let d = offset(k);
+        let m = Measurement {
+            time: k as f64 * t,
+            dt: t,
+            body_offset: d,
+            body_offset_rate: 0.0,
+            forearm_pitch: 0.0,
+            rear_pitch: None,
+        };
+        let w = real.step(&m).forearm_speed;
+        let l = law.c.dot(&x) + law.d * d;
+        assert!(
+            (w - l).abs() < 1e-9 * (1.0 + w.abs()),
+            "sample {k}: {w} vs {l}"
         );
         x = &law.a * &x + &law.b * d;
     }

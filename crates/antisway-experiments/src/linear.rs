@@ -37,13 +37,28 @@ pub struct LinearController {
     pub schedule: Option<(Box<dyn GainSchedule>, FuzzyPidSettings)>,
 }
 
-/// Whether `kind` is analysed (the PID family: the feedforward fuzzy PID's feedback and
-/// observer are; its feedforward acts on the plan, which the linearisation holds still).
+/// The analysed law in a line: the gains (Kp, Ki, Kd) and, with an observer, its ω_o and b0;
+/// ADRC by its bandwidths.
+pub fn describe_law(pid: &LinearPid) -> String {
+    let g = pid.gains;
+    match pid.observer {
+        Some(o) if o.estimate_feedback != 0.0 => format!(
+            "ADRC ω_c {} rad/s, ω_o {} rad/s, b0 {:.4} m/rad",
+            o.estimate_feedback, o.bandwidth, o.input_gain
+        ),
+        Some(o) => format!(
+            "Kp {:.4}, Ki {:.4}, Kd {:.5}; observer ω_o {} rad/s, b0 {:.4} m/rad",
+            g.kp, g.ki, g.kd, o.bandwidth, o.input_gain
+        ),
+        None => format!("Kp {:.4}, Ki {:.4}, Kd {:.5}", g.kp, g.ki, g.kd),
+    }
+}
+
+/// Whether `kind` is analysed: every controller with a feedback loop (the feedforward fuzzy
+/// PID by its feedback and observer; its feedforward acts on the plan, which the
+/// linearisation holds still), so all but `none`.
 pub fn is_analysed(kind: ControllerKind) -> bool {
-    matches!(
-        kind,
-        ControllerKind::Pid | ControllerKind::FuzzyPid | ControllerKind::FeedforwardFuzzyPid
-    )
+    kind != ControllerKind::None
 }
 
 /// `cfg` for `model`, a fuzzy PID's gains frozen at error `error` (mm) and error rate
@@ -58,34 +73,56 @@ pub fn linear_controller(
 ) -> Result<LinearController, ExperimentError> {
     if !is_analysed(cfg.kind) {
         return Err(invalid(format!(
-            "`{}` is not analysed: the linear analysis covers the PID family (pid, fuzzy-pid, feedforward-fuzzy-pid); adrc is no PID law",
+            "`{}` has no feedback loop to analyse: pick pid, fuzzy-pid, feedforward-fuzzy-pid or adrc",
             cfg.kind.name()
         )));
     }
     crate::controllers::build_controller(cfg, model, base_dir)?;
     let settings = cfg.pid.settings();
+    // b0 as the controller builder finds it: the file's, else the robot model's.
+    let b0 = |given: Option<f64>, field: &str| {
+        given
+            .or_else(|| antisway_control::config::kinematic_input_gain(&model.robot))
+            .ok_or_else(|| {
+                invalid(format!(
+                    "{field}: b0 could not be computed from the robot; give it"
+                ))
+            })
+    };
     let f = &cfg.feedforward;
-    let observer = (cfg.kind == ControllerKind::FeedforwardFuzzyPid && f.observer_bandwidth > 0.0)
-        .then(|| {
-            f.input_gain
-                .or_else(|| antisway_control::config::kinematic_input_gain(&model.robot))
-                .map(|input_gain| DisturbanceObserver {
-                    bandwidth: f.observer_bandwidth,
-                    input_gain,
-                })
-                .ok_or_else(|| {
-                    invalid(
-                        "feedforward.input_gain: b0 could not be computed from the robot; give it",
-                    )
-                })
-        })
-        .transpose()?;
+    let observer = match cfg.kind {
+        ControllerKind::FeedforwardFuzzyPid if f.observer_bandwidth > 0.0 => {
+            Some(DisturbanceObserver {
+                bandwidth: f.observer_bandwidth,
+                input_gain: b0(f.input_gain, "feedforward.input_gain")?,
+                estimate_feedback: 0.0,
+            })
+        }
+        // ADRC: the observer and its law on the estimate, no PID.
+        ControllerKind::Adrc => Some(DisturbanceObserver {
+            bandwidth: cfg.adrc.observer_bandwidth,
+            input_gain: b0(cfg.adrc.input_gain, "adrc.input_gain")?,
+            estimate_feedback: cfg.adrc.controller_bandwidth,
+        }),
+        _ => None,
+    };
     let with = |gains: PidGains| LinearPid {
         gains,
         settings,
         sensor_rate_filter_time: model.sensor.rate_filter_time,
         observer,
     };
+    if cfg.kind == ControllerKind::Adrc {
+        let none = PidGains {
+            kp: 0.0,
+            ki: 0.0,
+            kd: 0.0,
+        };
+        return Ok(LinearController {
+            pid: with(none),
+            schedule: None,
+        });
+    }
     if !cfg.kind.needs_schedule() {
         return Ok(LinearController {
             pid: with(cfg.pid.gains()),
@@ -243,7 +280,8 @@ pub fn analyze_controller(
 pub struct LoopRow {
     pub controller: String,
     pub regime: Regime,
-    pub gains: (f64, f64, f64),
+    /// [`describe_law`].
+    pub law: String,
     pub stable: bool,
     pub phase_margin_deg: Option<f64>,
     pub gain_crossover_hz: Option<f64>,
@@ -267,13 +305,12 @@ pub fn loop_rows(
     for cfg in controllers.iter().filter(|c| is_analysed(c.kind)) {
         let mut ctl = linear_controller(cfg, model, base_dir, 0.0, 0.0)?;
         let a = analyze_controller(model, 0.0, &mut ctl)?;
-        let g = ctl.pid.gains;
         for l in &a.loops {
             let slip = l.regime == Regime::Slip;
             rows.push(LoopRow {
                 controller: cfg.display_name().to_string(),
                 regime: l.regime,
-                gains: (g.kp, g.ki, g.kd),
+                law: describe_law(&ctl.pid),
                 stable: l.stable,
                 phase_margin_deg: l.margins.phase_margin_deg,
                 gain_crossover_hz: l.margins.gain_crossover_hz,
@@ -352,15 +389,19 @@ mod tests {
     }
 
     #[test]
-    fn controllers_outside_the_pid_family_are_refused_by_name() {
+    fn adrc_is_its_observer_and_none_is_refused() {
         let model = calm();
-        for kind in [ControllerKind::Adrc, ControllerKind::None] {
-            let cfg = ControllerConfig::of_kind(kind);
-            let e = linear_controller(&cfg, &model, Path::new("."), 0.0, 0.0)
-                .err()
-                .unwrap()
-                .to_string();
-            assert!(e.contains(kind.name()) && e.contains("PID family"), "{e}");
-        }
+        let cfg = ControllerConfig::of_kind(ControllerKind::None);
+        let e = linear_controller(&cfg, &model, Path::new("."), 0.0, 0.0)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("none") && e.contains("no feedback loop"), "{e}");
+        // ADRC: the observer with its law, nothing of the PID.
+        let cfg = ControllerConfig::of_kind(ControllerKind::Adrc);
+        let ctl = linear_controller(&cfg, &model, Path::new("."), 0.0, 0.0).unwrap();
+        let o = ctl.pid.observer.unwrap();
+        assert_eq!(o.estimate_feedback, cfg.adrc.controller_bandwidth);
+        assert_eq!(ctl.pid.gains.kp, 0.0);
     }
 }

@@ -728,7 +728,7 @@ fn loops_section(rows: &[crate::linear::LoopRow]) -> String {
          (`antisway analyze`, docs/analysis.md). A fuzzy PID's gains are frozen at e = ec = 0, and its \
          last column counts the points of an 11 × 11 grid over its fuzzy inputs at which the loop with \
          the gains frozen there is stable.\n\n\
-         | controller | loop | Kp, Ki, Kd | stable | phase margin | gain margin | delay margin | needs swing ζ above | frozen-gain points stable |\n\
+         | controller | loop | law | stable | phase margin | gain margin | delay margin | needs swing ζ above | frozen-gain points stable |\n\
          |---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
@@ -738,12 +738,10 @@ fn loops_section(rows: &[crate::linear::LoopRow]) -> String {
         };
         let _ = writeln!(
             m,
-            "| {} | {} | {:.4}, {:.4}, {:.5} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.controller,
             r.regime.name(),
-            r.gains.0,
-            r.gains.1,
-            r.gains.2,
+            r.law,
             if r.stable { "yes" } else { "**no**" },
             pm,
             gain_margins(r.gain_margin_db, r.gain_reduction_margin_db),

@@ -133,11 +133,14 @@ fn outputs_are_written_with_the_named_fields() {
     // The PID-family loops, linearised: the feedforward controller with its observer too.
     assert!(report.contains("## The loop, linearised"));
     assert!(
-        report.contains("| pid | slip | 0.3000, 0.0720, 0.00050 | yes |"),
+        report.contains("| pid | slip | Kp 0.3000, Ki 0.0720, Kd 0.00050 | yes |"),
         "{report}"
     );
-    assert!(report.contains("| pid | stick | 0.3000, 0.0720, 0.00050 | yes |"));
-    assert!(report.contains("| feedforward-fuzzy-pid | slip"), "{report}");
+    assert!(report.contains("| pid | stick | Kp 0.3000, Ki 0.0720, Kd 0.00050 | yes |"));
+    assert!(
+        report.contains("| feedforward-fuzzy-pid | slip"),
+        "{report}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -49,7 +49,7 @@ fn gains_given_on_the_command_line_are_analysed() {
     let out = tmp("gains");
     let (ok, stdout, err) = antisway(&["analyze", "--kp", "30", "--out", out.to_str().unwrap()]);
     assert!(ok, "{err}");
-    assert!(stdout.contains("Kp 30.000000"), "{stdout}");
+    assert!(stdout.contains("Kp 30.0000,"), "{stdout}");
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
     assert_eq!(v["loops"][1]["stable"], false, "{stdout}");
@@ -85,7 +85,7 @@ fn bad_requests_name_the_option() {
     let o = out.to_str().unwrap();
     for (args, needle) in [
         (
-            vec!["analyze", "--controller", "adrc", "--out", o],
+            vec!["analyze", "--controller", "none", "--out", o],
             "--controller",
         ),
         (vec!["analyze", "--time", "100", "--out", o], "--time"),

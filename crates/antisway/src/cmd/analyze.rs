@@ -4,9 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use antisway_analysis::{bode, DampingPoint, FrequencyPoint, LinearPid, LoopAnalysis};
-use antisway_control::{ControllerConfig, ControllerKind, PidGains};
+use antisway_control::{ControllerConfig, ControllerKind};
 use antisway_experiments::linear::{
-    analyze_controller, is_analysed, linear_controller, ControllerAnalysis, FrozenGainScan,
+    analyze_controller, describe_law, is_analysed, linear_controller, ControllerAnalysis,
+    FrozenGainScan,
 };
 use antisway_plot::{LineChart, Panel, Series, Stacked};
 use antisway_sim::linear::LinearPlant;
@@ -20,9 +21,9 @@ pub struct Args {
     /// swing damping, the servo, the sensor's latency and the control rate.
     pub scenario: Option<String>,
     /// Controller to analyse (file, shipped name or kind; default: the scenario's, or the
-    /// paper's PID if the scenario has none). The PID family only: pid, fuzzy-pid with its
-    /// gains frozen at one point of the schedule (--error, --error-rate), and
-    /// feedforward-fuzzy-pid (its feedback and disturbance observer; the plan is held still).
+    /// paper's PID if the scenario has none): pid, fuzzy-pid with its gains frozen at one
+    /// point of the schedule (--error, --error-rate), feedforward-fuzzy-pid (its feedback and
+    /// disturbance observer; the plan is held still) or adrc.
     #[arg(long, value_name = "FILE|NAME")]
     pub controller: Option<String>,
     /// Plan time of the operating point (s): the rear arm's pitch and the wind force then.
@@ -68,7 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let controller_dir = controller_dir.or(base.clone());
     if !is_analysed(cfg.kind) {
         bail!(
-            "--controller: `{}` is not analysed: `antisway analyze` covers the PID family (pid, fuzzy-pid, feedforward-fuzzy-pid); adrc is no PID law",
+            "--controller: `{}` has no feedback loop to analyse: pick pid, fuzzy-pid, feedforward-fuzzy-pid or adrc",
             cfg.kind.name()
         );
     }
@@ -166,7 +167,6 @@ fn print_report(
     let (plants, loops, study) = (&a.plants, &a.loops, &a.damping);
     let (boundary, scan): (Option<f64>, Option<&FrozenGainScan>) =
         (a.damping_boundary, a.scan.as_ref());
-    let g: PidGains = pid.gains;
     let frozen = if cfg.kind.needs_schedule() {
         format!(
             " (frozen at e = {} mm, ec = {} mm/s)",
@@ -176,12 +176,10 @@ fn print_report(
         String::new()
     };
     println!(
-        "{name} at t = {} s, controller {}: Kp {:.6}, Ki {:.6}, Kd {:.6}{frozen}",
+        "{name} at t = {} s, controller {}: {}{frozen}",
         args.time,
         cfg.display_name(),
-        g.kp,
-        g.ki,
-        g.kd
+        describe_law(pid)
     );
     let p = &plants[0];
     println!(
