@@ -90,6 +90,12 @@ fn bad_requests_name_the_option() {
         ),
         (vec!["analyze", "--time", "100", "--out", o], "--time"),
         (vec!["analyze", "--kp", "nan", "--out", o], "--kp"),
+        // Options the chosen controller would ignore are refused, not dropped.
+        (vec!["analyze", "--error", "2", "--out", o], "--error"),
+        (
+            vec!["analyze", "--controller", "adrc", "--kp", "1", "--out", o],
+            "--kp",
+        ),
         (
             vec!["analyze", "--controller", "nonsense", "--out", o],
             "--controller",

@@ -36,11 +36,12 @@ pub struct Args {
     pub ki: Option<f64>,
     #[arg(long)]
     pub kd: Option<f64>,
-    /// A fuzzy PID's gains are taken at this error e (mm) and error rate ec (mm/s).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub error: f64,
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub error_rate: f64,
+    /// A fuzzy PID's gains are taken at this error e (mm; default 0) and error rate ec
+    /// (mm/s; default 0).
+    #[arg(long, allow_hyphen_values = true)]
+    pub error: Option<f64>,
+    #[arg(long, allow_hyphen_values = true)]
+    pub error_rate: Option<f64>,
     /// Output directory.
     #[arg(long, default_value = "out/analyze")]
     pub out: PathBuf,
@@ -79,10 +80,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     for (name, v) in [("--error", args.error), ("--error-rate", args.error_rate)] {
-        if !v.is_finite() {
+        if v.is_some_and(|x| !x.is_finite()) {
             bail!("{name}: must be a finite number");
         }
+        if v.is_some() && !cfg.kind.needs_schedule() {
+            bail!(
+                "{name}: only a fuzzy PID's gains depend on the error; `{}` has none to freeze",
+                cfg.kind.name()
+            );
+        }
     }
+    if cfg.kind == ControllerKind::Adrc {
+        for (name, v) in [("--kp", args.kp), ("--ki", args.ki), ("--kd", args.kd)] {
+            if v.is_some() {
+                bail!("{name}: adrc has no PID gains (its [adrc] section sets controller_bandwidth and observer_bandwidth)");
+            }
+        }
+    }
+    let (error, error_rate) = (args.error.unwrap_or(0.0), args.error_rate.unwrap_or(0.0));
     if let Some(k) = args.kp {
         cfg.pid.kp = k;
     }
@@ -96,8 +111,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &cfg,
         &model,
         controller_dir.as_deref().unwrap_or(Path::new(".")),
-        args.error,
-        args.error_rate,
+        error,
+        error_rate,
     )
     .with_context(|| format!("controller `{}`", cfg.display_name()))?;
     // A time outside the run is the option's fault: say so.
@@ -124,7 +139,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "controller": cfg,
         "gains": { "kp": gains.kp, "ki": gains.ki, "kd": gains.kd },
         "fuzzy_point": fuzzy.then(|| serde_json::json!({
-            "error": args.error, "error_rate": args.error_rate
+            "error": error, "error_rate": error_rate
         })),
         "control_period_s": period,
         "sensor_latency_periods": delay,
@@ -170,7 +185,8 @@ fn print_report(
     let frozen = if cfg.kind.needs_schedule() {
         format!(
             " (frozen at e = {} mm, ec = {} mm/s)",
-            args.error, args.error_rate
+            args.error.unwrap_or(0.0),
+            args.error_rate.unwrap_or(0.0)
         )
     } else {
         String::new()
