@@ -137,6 +137,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "scenario": name,
         "time_s": args.time,
         "controller": cfg,
+        "law": describe_law(&pid),
         "gains": { "kp": gains.kp, "ki": gains.ki, "kd": gains.kd },
         "fuzzy_point": fuzzy.then(|| serde_json::json!({
             "error": error, "error_rate": error_rate
