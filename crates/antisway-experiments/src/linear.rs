@@ -71,13 +71,42 @@ pub fn linear_controller(
     error: f64,
     error_rate: f64,
 ) -> Result<LinearController, ExperimentError> {
+    let engine = match &cfg.fuzzy.file {
+        Some(f) if cfg.kind.needs_schedule() => {
+            Some(crate::controllers::load_fuzzy_file(&base_dir.join(f))?)
+        }
+        _ => None,
+    };
+    linear_controller_with(cfg, model, engine, error, error_rate)
+}
+
+/// As [`linear_controller`], with the fuzzy engine of `cfg.fuzzy.file` already read (`None`:
+/// the built-in rules `cfg.fuzzy.rules`).
+pub fn linear_controller_with(
+    cfg: &ControllerConfig,
+    model: &Model,
+    engine: Option<antisway_fuzzy::Engine>,
+    error: f64,
+    error_rate: f64,
+) -> Result<LinearController, ExperimentError> {
     if !is_analysed(cfg.kind) {
         return Err(invalid(format!(
             "`{}` has no feedback loop to analyse: pick pid, fuzzy-pid, feedforward-fuzzy-pid or adrc",
             cfg.kind.name()
         )));
     }
-    crate::controllers::build_controller(cfg, model, base_dir)?;
+    antisway_control::config::build_for_robot(
+        cfg,
+        model.joint_limits(),
+        model.control_period,
+        &model.robot,
+        0.0,
+        engine.clone(),
+    )
+    .map_err(|e| ExperimentError::Controller {
+        name: cfg.display_name().to_string(),
+        message: e.to_string(),
+    })?;
     let settings = cfg.pid.settings();
     // b0 as the controller builder finds it: the file's, else the robot model's.
     let b0 = |given: Option<f64>, field: &str| {
@@ -130,8 +159,8 @@ pub fn linear_controller(
         });
     }
     let mut schedule: Box<dyn GainSchedule> = Box::new(
-        match &cfg.fuzzy.file {
-            Some(f) => EngineSchedule::new(crate::controllers::load_fuzzy_file(&base_dir.join(f))?),
+        match engine {
+            Some(e) => EngineSchedule::new(e),
             None => EngineSchedule::builtin(&cfg.fuzzy.rules),
         }
         .map_err(|e| invalid(format!("fuzzy: {e}")))?,
@@ -326,6 +355,31 @@ pub fn loop_rows(
         }
     }
     Ok(rows)
+}
+
+/// The smallest delay margin (s) of the slip and stick loops of `ctl` on `model` at t = 0;
+/// `None` if a loop is unstable. A loop whose gain never crosses 0 dB has no finite delay
+/// margin (+∞).
+pub fn delay_margin(model: &Model, ctl: &LinearController) -> Result<Option<f64>, ExperimentError> {
+    let mut worst = f64::INFINITY;
+    for regime in [Regime::Slip, Regime::Stick] {
+        let plant = model.linearize(regime, 0.0)?;
+        let l = Loop::new(
+            &plant,
+            &ctl.pid,
+            model.control_period,
+            model.sensor.latency_periods,
+        )
+        .map_err(analysis_err)?;
+        let a = analyze(&l, regime);
+        if !a.stable {
+            return Ok(None);
+        }
+        if let Some(d) = a.margins.delay_margin_s {
+            worst = worst.min(d);
+        }
+    }
+    Ok(Some(worst))
 }
 
 #[cfg(test)]

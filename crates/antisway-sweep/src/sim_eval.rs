@@ -259,6 +259,14 @@ impl SimEvaluator {
         &self.base
     }
 
+    /// The base scenario's model (of the rear arm's crossing, for a whole crossing): the
+    /// nominal plant, e.g. for a linear analysis of a candidate controller.
+    pub fn base_model(&self) -> Result<Model, String> {
+        self.base
+            .build_with(&self.robot, self.rear_trajectory.clone())
+            .map_err(|e| format!("base scenario: {e}"))
+    }
+
     /// Spec checks that need the base scenario: a sampled wind speed with no wind side would
     /// silently do nothing.
     pub fn check_spec(&self, spec: &SweepSpec) -> Result<(), String> {

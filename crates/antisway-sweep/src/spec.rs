@@ -167,6 +167,11 @@ pub struct OptimizeSpec {
     /// Initial simplex step in log space: each tuned parameter starts at value·e^±step.
     #[serde(default = "default_initial_step")]
     pub initial_step: f64,
+    /// The least delay margin (ms) a candidate's loops may have on the base scenario, both
+    /// with the wheel slipping and held (linear analysis, `antisway analyze`); candidates below
+    /// it, or with an unstable loop, are not run. None: no bound.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_delay_margin_ms: Option<f64>,
 }
 
 fn default_max_iterations() -> u64 {
@@ -282,6 +287,14 @@ impl SweepSpec {
                 return Err(SpecError::invalid(
                     "optimize.initial_step",
                     "must be a positive number",
+                ));
+            }
+            if o.min_delay_margin_ms
+                .is_some_and(|m| !(m.is_finite() && m > 0.0))
+            {
+                return Err(SpecError::invalid(
+                    "optimize.min_delay_margin_ms",
+                    "must be a positive number of milliseconds",
                 ));
             }
         }

@@ -278,3 +278,55 @@ fn a_bad_set_names_the_option_and_the_fix() {
         assert!(err.contains(says), "{set}: {err}");
     }
 }
+
+/// `optimize.min_delay_margin_ms`: candidates whose linearised loops (base scenario) have less
+/// delay margin are not run, the tuned controller has at least that much, and a start that
+/// fails the bound is refused with its margin named.
+#[test]
+fn optimize_keeps_the_delay_margin_it_is_given() {
+    let out = tmp("optimize-margin");
+    let small = [
+        "--train-samples",
+        "2",
+        "--test-samples",
+        "1",
+        "--max-iterations",
+        "3",
+        "--jobs",
+        "1",
+    ];
+    let mut args = vec![
+        "optimize",
+        "sweeps/optimize_feedforward.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(&small);
+    let mut bounded = args.clone();
+    bounded.extend_from_slice(&["--set", "optimize.min_delay_margin_ms = 4.0"]);
+    let (ok, stdout, err) = antisway(&bounded);
+    assert!(ok, "{err}");
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("delay margin"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let tuned: f64 = line
+        .rsplit("→ ")
+        .next()
+        .and_then(|s| s.trim_end_matches(" ms").parse().ok())
+        .unwrap_or_else(|| panic!("{line}"));
+    assert!(tuned >= 4.0, "{line}");
+    // The shipped feedforward design has 4.7 ms: a 10 ms bound is refused at the start.
+    let mut strict = args.clone();
+    strict.extend_from_slice(&["--set", "optimize.min_delay_margin_ms = 10.0"]);
+    let (ok, _, err) = antisway(&strict);
+    assert!(!ok);
+    assert!(
+        err.contains("optimize.min_delay_margin_ms = 10") && err.contains("4.73 ms"),
+        "{err}"
+    );
+    let mut bad = args.clone();
+    bad.extend_from_slice(&["--set", "optimize.min_delay_margin_ms = -1.0"]);
+    let (ok, _, err) = antisway(&bad);
+    assert!(!ok && err.contains("optimize.min_delay_margin_ms"), "{err}");
+}

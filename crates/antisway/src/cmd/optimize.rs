@@ -272,9 +272,48 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map(|n| get_parameter(&start.config, n))
         .collect::<anyhow::Result<Vec<f64>>>()?;
     let base = start.config.clone();
+    // The delay-margin bound: each candidate's loops linearised on the base scenario first.
+    let nominal = match settings.min_delay_margin_ms {
+        Some(_) => Some(loaded.evaluator.base_model().map_err(anyhow::Error::msg)?),
+        None => None,
+    };
+    let margin_of = |config: &antisway_control::ControllerConfig| -> Result<Option<f64>, String> {
+        let model = nominal.as_ref().expect("a model when the bound is set");
+        let ctl = antisway_experiments::linear::linear_controller_with(
+            config,
+            model,
+            start.engine.clone(),
+            0.0,
+            0.0,
+        )
+        .map_err(|e| e.to_string())?;
+        antisway_experiments::linear::delay_margin(model, &ctl).map_err(|e| e.to_string())
+    };
+    let check = |config: &antisway_control::ControllerConfig| -> Result<(), String> {
+        let Some(min) = settings.min_delay_margin_ms else {
+            return Ok(());
+        };
+        match margin_of(config)? {
+            Some(d) if d * 1e3 >= min => Ok(()),
+            Some(d) => Err(format!(
+                "delay margin {:.2} ms is below optimize.min_delay_margin_ms = {min}",
+                d * 1e3
+            )),
+            None => Err("a loop is unstable (linear analysis)".into()),
+        }
+    };
+    if let Some(min) = settings.min_delay_margin_ms {
+        check(&base).map_err(|e| {
+            anyhow::anyhow!(
+                "optimize.min_delay_margin_ms = {min}: the initial controller fails it ({e}); start from a controller that meets it (`antisway analyze --controller …` shows its margins) or lower the bound"
+            )
+        })?;
+    }
     let build = |x: &[f64]| -> Result<SimController, String> {
+        let config = with_parameters(&base, &names, x)?;
+        check(&config)?;
         Ok(SimController {
-            config: with_parameters(&base, &names, x)?,
+            config,
             ..start.clone()
         })
     };
@@ -349,6 +388,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         outcome.test_initial.limit_crossing_rate,
         outcome.test_tuned.limit_crossing_rate
     );
+    if settings.min_delay_margin_ms.is_some() {
+        let show = |c: &antisway_control::ControllerConfig| match margin_of(c) {
+            Ok(Some(d)) => format!("{:.2} ms", d * 1e3),
+            Ok(None) => "unstable".into(),
+            Err(e) => e,
+        };
+        println!(
+            "delay margin (smallest of the slip and stick loops, base scenario): {} → {}",
+            show(&base),
+            show(&tuned)
+        );
+    }
     println!(
         "wrote {}, {} and {}",
         file.display(),
