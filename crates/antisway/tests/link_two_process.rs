@@ -183,6 +183,10 @@ fn segment_matches_offline(transport: &[&str], tag: &str) {
     assert_eq!(bs["ticks"], 2000);
     assert_eq!(bs["rx"]["bad_frames"], 0);
     assert_eq!(hs["rx"]["bad_frames"], 0);
+    // The host judged its loop first: the fuzzy PID at 200 Hz on paper-calm has 18.0 ms of
+    // delay margin (the held wheel's loop; `antisway analyze` at that rate).
+    let margin = hs["delay_margin_ms"].as_f64().unwrap();
+    assert!((margin - 18.0).abs() < 0.1, "{margin}");
 
     let rows = csv_rows(&blog);
     let off = offline_offsets(200.0, 10.0);

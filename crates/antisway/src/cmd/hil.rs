@@ -85,13 +85,18 @@ pub struct Args {
     pub quiet: bool,
 }
 
-/// The controller the arguments describe, built for `model`'s robot and limits at `rate`.
-pub fn build_controller(
+/// The controller `--controller`/`--controller-file` name, built for `model`'s robot and
+/// limits at `rate`, with the settings and the fuzzy engine it was built from.
+fn build_controller(
     kind: &str,
     file: Option<&Path>,
     model: &Model,
     rate: f64,
-) -> anyhow::Result<Box<dyn Controller + Send>> {
+) -> anyhow::Result<(
+    Box<dyn Controller + Send>,
+    antisway_control::ControllerConfig,
+    Option<antisway_fuzzy::Engine>,
+)> {
     let named = match file {
         Some(p) if !p.is_file() => {
             bail!("--controller-file {}: no such file", p.display())
@@ -107,15 +112,38 @@ pub fn build_controller(
     let cfg = named.config;
     // Wind lever 0 (wind at the box centre) as the other callers of build_for_robot;
     // only the feedforward controller's balance uses it.
-    build_for_robot(
+    let c = build_for_robot(
         &cfg,
         model.joint_limits(),
         1.0 / rate,
         &model.robot,
         0.0,
-        engine,
+        engine.clone(),
     )
-    .with_context(|| format!("building controller `{}`", cfg.kind.name()))
+    .with_context(|| format!("building controller `{}`", cfg.kind.name()))?;
+    Ok((c, cfg, engine))
+}
+
+/// The loop's delay margin (s) at `rate` on the scenario's plant (linear analysis, both
+/// contact regimes): `Some(None)` if it is unstable there, `None` for a controller without
+/// a feedback loop.
+fn delay_margin_at(
+    s: &antisway_sim::Scenario,
+    base: Option<&Path>,
+    rate: f64,
+    cfg: &antisway_control::ControllerConfig,
+    engine: Option<antisway_fuzzy::Engine>,
+) -> anyhow::Result<Option<Option<f64>>> {
+    if !antisway_experiments::linear::is_analysed(cfg.kind) {
+        return Ok(None);
+    }
+    let mut at_rate = s.clone();
+    at_rate.integration.control_rate = rate;
+    let model = super::simulate::build_model(&at_rate, base, None)?;
+    let ctl = antisway_experiments::linear::linear_controller_with(cfg, &model, engine, 0.0, 0.0)?;
+    Ok(Some(antisway_experiments::linear::delay_margin(
+        &model, &ctl,
+    )?))
 }
 
 /// A `--NAME` time in milliseconds within `lo`…`hi` (`lo` itself allowed only if
@@ -172,12 +200,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !(args.rate.is_finite() && (1.0..=1000.0).contains(&args.rate)) {
         bail!("--rate {}: must be within 1–1000 Hz", args.rate);
     }
-    let mut controller = build_controller(
+    let (mut controller, cfg, engine) = build_controller(
         &args.controller,
         args.controller_file.as_deref(),
         &model,
         args.rate,
     )?;
+    // What the loop tolerates, before it runs: the delay margin at this rate on the
+    // scenario's plant, against which the measured round trip is judged at the end.
+    let margin = delay_margin_at(&s, base.as_deref(), args.rate, &cfg, engine)?;
+    match margin {
+        Some(Some(d)) => eprintln!(
+            "hil: linear analysis at {} Hz on the scenario's plant: delay margin {:.1} ms (the smaller of the slip and stick loops; `antisway analyze`)",
+            args.rate,
+            d * 1e3
+        ),
+        Some(None) => eprintln!(
+            "hil: WARNING: the linear analysis finds this controller's loop unstable at {} Hz on the scenario's plant (`antisway analyze` with integration.control_rate = {})",
+            args.rate, args.rate
+        ),
+        None => {}
+    }
     let period_ms = 1e3 / args.rate;
     if args.stale_ms <= period_ms {
         bail!(
@@ -290,8 +333,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let (false, Some(w)) = (warned, report.rate_mismatch(args.rate)) {
         eprintln!("hil: WARNING: {w}");
     }
+    let round_trip = report.command_round_trip;
+    if let Some(Some(d)) = margin {
+        if round_trip.count > 0 && round_trip.p99_ms > d * 1e3 {
+            eprintln!(
+                "hil: WARNING: the command round trip's p99 ({:.1} ms) exceeds the loop's delay margin ({:.1} ms): on the real plant, expect the swing to oscillate",
+                round_trip.p99_ms,
+                d * 1e3
+            );
+        }
+    }
     if let Some(p) = &args.summary {
-        std::fs::write(p, serde_json::to_string_pretty(&report)?)
+        let mut v = serde_json::to_value(&report)?;
+        if let (serde_json::Value::Object(o), Some(m)) = (&mut v, margin) {
+            o.insert(
+                "delay_margin_ms".into(),
+                serde_json::json!(m.map(|d| d * 1e3)),
+            );
+        }
+        std::fs::write(p, serde_json::to_string_pretty(&v)?)
             .with_context(|| format!("writing {}", p.display()))?;
     }
     eprintln!(
