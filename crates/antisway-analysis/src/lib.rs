@@ -9,7 +9,8 @@
 //! - the angle sensor's latency, a delay of whole periods;
 //! - the controller: the discrete PID law of `antisway_control::pid` without its limits
 //!   ([`pid_law`]), including the derivative filter and, for `rate_source = "measured"`, the
-//!   sensing chain's rate filter.
+//!   sensing chain's rate filter; with the extended state observer of the feedforward fuzzy
+//!   PID and of ADRC ([`DisturbanceObserver`]) when the controller has one.
 //!
 //! From them: the loop transfer function L(z) = −K(z)·z⁻ᵈ·P(z) on the unit circle (the
 //! sampled loop's exact frequency response, no continuous approximation), its gain, phase,
@@ -605,12 +606,12 @@ pub fn damping_study(
 ) -> Result<(Vec<DampingPoint>, Option<f64>), AnalysisError> {
     let point = |r: f64| -> Result<DampingPoint, AnalysisError> {
         let (_, l) = slip_loop_with_damping(model, time, pid, r)?;
-        let a = analyze_poles_and_margin(&l);
+        let a = analyze(&l, Regime::Slip);
         Ok(DampingPoint {
             damping_ratio: r,
-            spectral_radius: a.0,
-            phase_margin_deg: a.1,
-            stable: a.0 < 1.0 - 1e-12,
+            spectral_radius: a.spectral_radius,
+            phase_margin_deg: a.margins.phase_margin_deg,
+            stable: a.stable,
         })
     };
     let points: Vec<DampingPoint> = ratios.iter().map(|&r| point(r)).collect::<Result<_, _>>()?;
@@ -630,12 +631,6 @@ pub fn damping_study(
         }
     }
     Ok((points, boundary))
-}
-
-/// Spectral radius and phase margin, without the full frequency response.
-fn analyze_poles_and_margin(l: &Loop) -> (f64, Option<f64>) {
-    let a = analyze(l, Regime::Slip);
-    (a.spectral_radius, a.margins.phase_margin_deg)
 }
 
 #[cfg(test)]
