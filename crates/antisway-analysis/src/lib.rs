@@ -287,49 +287,100 @@ impl Loop {
         -self.controller.at(z) * z.powi(-(self.delay as i32)) * self.plant.at(z)
     }
 
+    /// One period of the closed loop from state `x` with white noise `noise` (m) on the
+    /// measured δ: the next state, and (δ, ω) now.
+    fn closed_step(&self, x: &[f64], noise: f64) -> (Vec<f64>, f64, f64) {
+        let (np, nd, nc) = (self.plant.b.len(), self.delay, self.controller.b.len());
+        let (xp, rest) = x.split_at(np);
+        let (line, xc) = rest.split_at(nd);
+        let y: f64 = (0..np).map(|i| self.plant.c[i] * xp[i]).sum();
+        // The measurement: δ now, or d periods ago from the delay line (the noise is white,
+        // so where in the line it enters does not change its effect's statistics).
+        let measured = if nd == 0 { y } else { line[nd - 1] } + noise;
+        let w: f64 = (0..nc).map(|i| self.controller.c[i] * xc[i]).sum::<f64>()
+            + self.controller.d * measured;
+        let mut next = Vec::with_capacity(x.len());
+        for i in 0..np {
+            next.push(
+                (0..np).map(|j| self.plant.a[(i, j)] * xp[j]).sum::<f64>() + self.plant.b[i] * w,
+            );
+        }
+        if nd > 0 {
+            next.push(y);
+            next.extend_from_slice(&line[..nd - 1]);
+        }
+        for i in 0..nc {
+            next.push(
+                (0..nc)
+                    .map(|j| self.controller.a[(i, j)] * xc[j])
+                    .sum::<f64>()
+                    + self.controller.b[i] * measured,
+            );
+        }
+        (next, y, w)
+    }
+
+    fn state_len(&self) -> usize {
+        self.plant.b.len() + self.delay + self.controller.b.len()
+    }
+
     /// The closed loop's matrix over the state [plant, delay line, controller]: the
     /// simulator's order within a period (measure, command, hold the command over the period).
     pub fn closed_loop_matrix(&self) -> DMatrix<f64> {
-        let (np, nd, nc) = (self.plant.b.len(), self.delay, self.controller.b.len());
-        let n = np + nd + nc;
-        let step = |x: &[f64]| -> Vec<f64> {
-            let (xp, rest) = x.split_at(np);
-            let (line, xc) = rest.split_at(nd);
-            let y: f64 = (0..np).map(|i| self.plant.c[i] * xp[i]).sum();
-            // The measurement: δ now, or d periods ago from the delay line.
-            let measured = if nd == 0 { y } else { line[nd - 1] };
-            let w: f64 = (0..nc).map(|i| self.controller.c[i] * xc[i]).sum::<f64>()
-                + self.controller.d * measured;
-            let mut next = Vec::with_capacity(n);
-            for i in 0..np {
-                next.push(
-                    (0..np).map(|j| self.plant.a[(i, j)] * xp[j]).sum::<f64>()
-                        + self.plant.b[i] * w,
-                );
-            }
-            if nd > 0 {
-                next.push(y);
-                next.extend_from_slice(&line[..nd - 1]);
-            }
-            for i in 0..nc {
-                next.push(
-                    (0..nc)
-                        .map(|j| self.controller.a[(i, j)] * xc[j])
-                        .sum::<f64>()
-                        + self.controller.b[i] * measured,
-                );
-            }
-            next
-        };
+        let n = self.state_len();
         let mut m = DMatrix::zeros(n, n);
         for k in 0..n {
             let mut e = vec![0.0; n];
             e[k] = 1.0;
-            for (i, v) in step(&e).into_iter().enumerate() {
+            for (i, v) in self.closed_step(&e, 0.0).0.into_iter().enumerate() {
                 m[(i, k)] = v;
             }
         }
         m
+    }
+
+    /// How white noise on the measured δ shows in the closed loop (see [`NoiseGains`]);
+    /// `None` if the loop is unstable (the variance grows without bound).
+    pub fn noise_gains(&self) -> Option<NoiseGains> {
+        let n = self.state_len();
+        let a = self.closed_loop_matrix();
+        let zero = vec![0.0; n];
+        let (b, _, d_w) = self.closed_step(&zero, 1.0);
+        let b = DVector::from_vec(b);
+        // Output rows: δ = C_δ x, ω = C_ω x + D n.
+        let mut c_delta = DVector::zeros(n);
+        let mut c_w = DVector::zeros(n);
+        for k in 0..n {
+            let mut e = vec![0.0; n];
+            e[k] = 1.0;
+            let (_, y, w) = self.closed_step(&e, 0.0);
+            c_delta[k] = y;
+            c_w[k] = w;
+        }
+        let radius = a
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max);
+        if radius.is_nan() || radius >= 1.0 - 1e-12 {
+            return None;
+        }
+        // P = Σ_k A^k B Bᵀ (Aᵀ)^k by doubling (Smith): each pass adds as many terms as it
+        // has; stop when A^(2^j) has died out.
+        let mut p = &b * b.transpose();
+        let mut ak = a;
+        for _ in 0..64 {
+            p = &p + &ak * &p * ak.transpose();
+            ak = &ak * &ak;
+            if ak.amax() < 1e-14 {
+                break;
+            }
+        }
+        let var = |c: &DVector<f64>| (c.transpose() * &p * c)[(0, 0)];
+        Some(NoiseGains {
+            body_offset: var(&c_delta).max(0.0).sqrt(),
+            forearm_speed: (var(&c_w) + d_w * d_w).max(0.0).sqrt(),
+        })
     }
 
     /// The closed loop's poles.
@@ -343,6 +394,16 @@ impl Loop {
         poles.sort_by(|a, b| b.magnitude.total_cmp(&a.magnitude));
         poles
     }
+}
+
+/// Steady-state standard deviations per unit standard deviation of white noise on the
+/// measured δ (each sample independent): of the true δ (m per m) and of the commanded ω
+/// (rad/s per m). With an angle sensor of noise σ_β, the measured δ's noise is about
+/// σ_β·l8·cos β (the box's depth below the line times σ_β).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct NoiseGains {
+    pub body_offset: f64,
+    pub forearm_speed: f64,
 }
 
 /// One closed-loop pole: z, and the continuous-time mode it stands for (s = ln z / T).
@@ -441,6 +502,8 @@ pub struct LoopAnalysis {
     /// max |z| over the poles; the loop is stable when it is below 1.
     pub spectral_radius: f64,
     pub stable: bool,
+    /// White noise on the measured δ, through the closed loop (None if unstable).
+    pub noise: Option<NoiseGains>,
     pub frequency_response: Vec<FrequencyPoint>,
 }
 
@@ -479,6 +542,7 @@ pub fn analyze(l: &Loop, regime: Regime) -> LoopAnalysis {
     LoopAnalysis {
         regime,
         margins,
+        noise: l.noise_gains(),
         stable: spectral_radius < 1.0 - 1e-12,
         spectral_radius,
         poles,

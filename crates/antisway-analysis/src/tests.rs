@@ -410,3 +410,41 @@ fn the_damping_boundary_is_the_simulators() {
         boundary + 0.03
     );
 }
+
+/// The noise gain is the simulator's: the frictionless paper-calm swing with the paper's PID
+/// and a noisy angle sensor (σ_β = 0.5 mrad, so σ ≈ 0.39 mm on the measured δ) has the
+/// standard deviation of δ the closed loop predicts, within the sampling error of 290 s.
+#[test]
+fn the_noise_gain_is_the_simulators() {
+    let (model, cfg, pid) = frictionless_calm(300.0, 0.0);
+    let mut noisy = model.clone();
+    let sigma_beta = 0.0005;
+    noisy.sensor.noise_std = sigma_beta;
+    let mut ctl = antisway_control::build(
+        &cfg,
+        noisy.joint_limits(),
+        noisy.control_period,
+        Default::default(),
+    )
+    .unwrap();
+    let trace = antisway_sim::run(&noisy, ctl.as_mut(), true).trace.unwrap();
+    let settled: Vec<f64> = trace
+        .iter()
+        .filter(|x| x.time > 10.0)
+        .map(|x| x.body_offset)
+        .collect();
+    let mean = settled.iter().sum::<f64>() / settled.len() as f64;
+    let std =
+        (settled.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / settled.len() as f64).sqrt();
+    let plant = model.linearize(Regime::Slip, 0.0).unwrap();
+    let l = Loop::new(&plant, &pid, model.control_period, 0).unwrap();
+    let g = l.noise_gains().unwrap();
+    // The measured δ's noise: σ_β times the box's depth below the line (|∂δ/∂φ| at rest).
+    let predicted = g.body_offset * sigma_beta * plant.offset_per_tilt.abs();
+    println!("std δ simulated {std:.4e} m, predicted {predicted:.4e} m");
+    // (0.9 % apart when written.)
+    assert!(
+        (std / predicted - 1.0).abs() < 0.1,
+        "simulated {std} vs predicted {predicted}"
+    );
+}

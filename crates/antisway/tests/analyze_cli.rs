@@ -26,7 +26,14 @@ fn the_paper_pid_is_analysed_by_default() {
         let pm = l["margins"]["phase_margin_deg"].as_f64().unwrap();
         assert!(pm > 30.0 && pm < 90.0, "{regime}: {pm}");
         assert!(l["spectral_radius"].as_f64().unwrap() < 1.0);
+        // A stable loop passes the sensor's noise on by a finite gain.
+        let g = l["noise"]["body_offset"].as_f64().unwrap();
+        assert!(g > 0.0 && g < 1.0, "{regime}: {g}");
     }
+    assert!(
+        stdout.contains("white noise σ on the measured δ"),
+        "{stdout}"
+    );
     // The paper's gains rely on the swing's damping, but not on all of it.
     let b = v["damping_study"]["stable_above_damping_ratio"]
         .as_f64()

@@ -272,6 +272,23 @@ fn print_report(
             lp
         );
     }
+    let noise: Vec<String> = loops
+        .iter()
+        .map(|a| match a.noise {
+            Some(g) => format!(
+                "{} std δ {:.3}× its σ, std ω {:.3} rad/s per mm of σ",
+                a.regime.name(),
+                g.body_offset,
+                g.forearm_speed * 1e-3
+            ),
+            None => format!("{} unbounded (unstable)", a.regime.name()),
+        })
+        .collect();
+    println!(
+        "white noise σ on the measured δ (an angle sensor's σ_β × {:.0} mm): {}",
+        plants[0].offset_per_tilt.abs() * 1e3,
+        noise.join("; ")
+    );
     for a in loops.iter().filter(|a| a.margins.gain_crossovers > 1) {
         println!(
             "note: the {} loop's gain crosses 0 dB {} times (a resonance); its phase margin is the crossover closest to −180°, and the poles, not the margins, decide stability",
