@@ -431,7 +431,7 @@ pub fn write_data(
 pub struct ReportExtras<'a> {
     pub units: &'a [crate::reproduce::UnitsRow],
     pub noise: &'a [crate::reproduce::NoiseRow],
-    /// Scheduled gain range of the paper rules as printed: ([min], [max]) of Kp, Ki, Kd.
+    /// Scheduled gain range of the paper rules as printed: (`[min]`, `[max]`) of Kp, Ki, Kd.
     pub gain_range: Option<([f64; 3], [f64; 3])>,
     /// Figure stems relative to the report's directory.
     pub figures: &'a [String],

@@ -36,7 +36,7 @@ pub enum Membership {
     PiShape { a: f64, b: f64, c: f64, d: f64 },
     /// Sugeno constant output (also a flat membership in Mamdani systems).
     Constant { value: f64 },
-    /// Sugeno linear output: Σ coefficients[i]·input[i] + coefficients[n] (constant last).
+    /// Sugeno linear output: Σ `coefficients[i]`·`input[i]` + `coefficients[n]` (constant last).
     Linear { coefficients: Vec<f64> },
 }
 

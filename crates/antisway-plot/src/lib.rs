@@ -199,7 +199,7 @@ pub struct Surface {
     /// Grid coordinates, increasing.
     pub x: Vec<f64>,
     pub y: Vec<f64>,
-    /// `z[j][i]` is the value at (x[i], y[j]).
+    /// `z[j][i]` is the value at (`x[i]`, `y[j]`).
     pub z: Vec<Vec<f64>>,
     pub size: Option<(u32, u32)>,
 }

@@ -18,7 +18,7 @@ use super::sweep::{controller_entry, SpecEdit};
 pub struct Args {
     /// A sweep spec with an `[optimize]` section (see docs/robustness.md).
     pub spec: PathBuf,
-    /// Output directory (default: out/optimize-<spec name>): tuned_controller.toml, optimize.json.
+    /// Output directory (default: out/optimize-SPEC, SPEC the spec file's name): tuned_controller.toml, optimize.json.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Worker threads (default: all cores). Results do not depend on it.

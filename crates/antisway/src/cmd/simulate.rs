@@ -18,7 +18,7 @@ pub struct Args {
     /// paper-calm. A scenario with [plan.forearm_crossing] runs the whole crossing (the
     /// rear arm, then the forearm).
     pub scenario: Option<String>,
-    /// Controller replacing the scenario's [controller]: a controller file (as
+    /// Controller replacing the scenario's `[controller]`: a controller file (as
     /// controllers/*.toml, e.g. one `antisway optimize` wrote), a file shipped in
     /// controllers/ (paper_pid.toml, …) or a kind with its default settings (none, pid,
     /// fuzzy-pid, feedforward-fuzzy-pid, adrc).

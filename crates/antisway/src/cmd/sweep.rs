@@ -18,7 +18,7 @@ pub struct Args {
     /// The sweep specification (format: docs/robustness.md).
     #[arg(required = true)]
     pub spec: Option<PathBuf>,
-    /// Output directory (default: out/sweep-<spec name>, and .../shard-K-of-N for a shard).
+    /// Output directory (default: out/sweep-SPEC, SPEC the spec file's name, and .../shard-K-of-N for a shard).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Worker threads (default: all cores). Results do not depend on it.
