@@ -187,6 +187,23 @@ pub struct FrozenGainScan {
     /// Grid points at which the slip / stick loop is stable.
     pub slip_stable: usize,
     pub stick_stable: usize,
+    /// The grid in the controller's units (mm, mm/s: the fuzzy inputs over the input gains),
+    /// and at each point (error-major: `loops[i * SCAN_POINTS + j]` is error `i`, rate `j`)
+    /// the gains and the slowest closed-loop decay rate of the slip and stick loops
+    /// (−ln max|z| / T, 1/s: positive decays, negative grows).
+    pub errors: Vec<f64>,
+    pub error_rates: Vec<f64>,
+    pub loops: Vec<FrozenPoint>,
+}
+
+/// One point of a [`FrozenGainScan`].
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct FrozenPoint {
+    pub kp: f64,
+    pub ki: f64,
+    pub kd: f64,
+    pub slip_decay_rate: f64,
+    pub stick_decay_rate: f64,
 }
 
 /// Fuzzy inputs per axis of [`frozen_gain_scan`].
@@ -216,6 +233,13 @@ pub fn frozen_gain_scan(
         kd_range: (f64::INFINITY, f64::NEG_INFINITY),
         slip_stable: 0,
         stick_stable: 0,
+        errors: (0..SCAN_POINTS)
+            .map(|i| at(e0, e1, i) / fuzzy.error_gain)
+            .collect(),
+        error_rates: (0..SCAN_POINTS)
+            .map(|j| at(r0, r1, j) / fuzzy.error_rate_gain)
+            .collect(),
+        loops: Vec::with_capacity(SCAN_POINTS * SCAN_POINTS),
     };
     let widen = |r: &mut (f64, f64), v: f64| *r = (r.0.min(v), r.1.max(v));
     for i in 0..SCAN_POINTS {
@@ -237,6 +261,7 @@ pub fn frozen_gain_scan(
                 gains: g,
                 ..ctl.pid
             };
+            let mut decay = [0.0; 2];
             for (k, p) in plants.iter().enumerate() {
                 let l = Loop::new(
                     p,
@@ -246,6 +271,7 @@ pub fn frozen_gain_scan(
                 )
                 .map_err(analysis_err)?;
                 let radius = l.poles().iter().map(|p| p.magnitude).fold(0.0, f64::max);
+                decay[k] = -radius.ln() / model.control_period;
                 if radius < 1.0 - 1e-12 {
                     if k == 0 {
                         scan.slip_stable += 1;
@@ -254,6 +280,13 @@ pub fn frozen_gain_scan(
                     }
                 }
             }
+            scan.loops.push(FrozenPoint {
+                kp: g.kp,
+                ki: g.ki,
+                kd: g.kd,
+                slip_decay_rate: decay[0],
+                stick_decay_rate: decay[1],
+            });
             scan.points += 1;
         }
     }

@@ -84,6 +84,16 @@ fn a_fuzzy_pid_is_analysed_at_frozen_gains() {
         stdout.contains("frozen gains over the schedule's 121-point input grid"),
         "{stdout}"
     );
+    // The scan as heat maps, and every grid point in analysis.json.
+    for f in ["frozen_gains_slip.png", "frozen_gains_stick.svg"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    assert_eq!(
+        v["frozen_gain_scan"]["loops"].as_array().unwrap().len(),
+        121
+    );
 }
 
 #[test]

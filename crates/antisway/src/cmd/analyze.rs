@@ -7,9 +7,9 @@ use antisway_analysis::{bode, DampingPoint, FrequencyPoint, LinearPid, LoopAnaly
 use antisway_control::{ControllerConfig, ControllerKind};
 use antisway_experiments::linear::{
     analyze_controller, describe_law, is_analysed, linear_controller, ControllerAnalysis,
-    FrozenGainScan,
+    FrozenGainScan, FrozenPoint,
 };
-use antisway_plot::{LineChart, Panel, Series, Stacked};
+use antisway_plot::{LineChart, Panel, Series, Stacked, Surface};
 use antisway_sim::linear::LinearPlant;
 use anyhow::{bail, Context};
 
@@ -162,10 +162,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &a.damping,
         a.damping_boundary,
     )?;
-    println!(
-        "wrote {}: analysis.json, loop_bode, plant_bode, nyquist, damping (.png, .svg)",
-        args.out.display()
-    );
+    let mut written = "analysis.json, loop_bode, plant_bode, nyquist, damping".to_string();
+    if let Some(scan) = &a.scan {
+        write_scan_figures(&args.out, cfg.display_name(), scan)?;
+        written.push_str(", frozen_gains_slip, frozen_gains_stick");
+    }
+    println!("wrote {}: {written} (.png, .svg)", args.out.display());
     Ok(())
 }
 
@@ -462,6 +464,42 @@ fn write_figures(
         size: None,
     };
     antisway_plot::save(&fig.into(), dir.join("damping"))?;
+    Ok(())
+}
+
+/// The frozen-gain scan as two heat maps (slip and stick): the slowest closed-loop decay
+/// rate over the schedule's inputs, negative where the frozen loop is unstable.
+fn write_scan_figures(dir: &Path, controller: &str, scan: &FrozenGainScan) -> anyhow::Result<()> {
+    let n = scan.error_rates.len();
+    for (name, pick) in [
+        (
+            "slip",
+            (|p: &FrozenPoint| p.slip_decay_rate) as fn(&FrozenPoint) -> f64,
+        ),
+        ("stick", |p: &FrozenPoint| p.stick_decay_rate),
+    ] {
+        // z[j][i]: error i, error rate j; the scan is error-major.
+        let z = (0..n)
+            .map(|j| {
+                (0..scan.errors.len())
+                    .map(|i| pick(&scan.loops[i * n + j]))
+                    .collect()
+            })
+            .collect();
+        let fig = Surface {
+            title: format!(
+                "{controller}, {name} loop at frozen gains: slowest decay rate (< 0: unstable)"
+            ),
+            x_label: "error e (mm)".into(),
+            y_label: "error rate ec (mm/s)".into(),
+            z_label: "decay rate (1/s)".into(),
+            x: scan.errors.clone(),
+            y: scan.error_rates.clone(),
+            z,
+            size: None,
+        };
+        antisway_plot::save(&fig.into(), dir.join(format!("frozen_gains_{name}")))?;
+    }
     Ok(())
 }
 
