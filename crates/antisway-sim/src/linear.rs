@@ -325,6 +325,22 @@ mod tests {
         );
     }
 
+    /// The slip plant's stiffness is the robot model's static one (an independent path:
+    /// `antisway_model`'s closed-form statics): ≈ 0.20 N·m per mm of δ on the paper's robot.
+    #[test]
+    fn the_stiffness_is_the_statics_one() {
+        let m = model("paper-calm");
+        let p = m.linearize(Regime::Slip, 0.0).unwrap();
+        let rest = m.robot.static_equilibrium(0.0, 0.0, 0.0, 0.0, 0.0).unwrap();
+        assert!((p.swing_stiffness - rest.tilt_stiffness).abs() < 1e-6 * p.swing_stiffness);
+        let per_mm = p.swing_stiffness / p.offset_per_tilt.abs() * 1e-3;
+        assert!(
+            (per_mm - rest.offset_stiffness.abs() * 1e-3).abs() < 1e-6,
+            "{per_mm}"
+        );
+        assert!((per_mm - 0.198).abs() < 0.001, "{per_mm} N·m per mm");
+    }
+
     #[test]
     fn a_time_outside_the_run_is_refused() {
         let m = model("paper-calm");
