@@ -90,6 +90,43 @@ fn margins_of_a_first_order_loop_are_the_textbook_ones() {
     assert!(!fast.stable && fast.spectral_radius > 1.0);
 }
 
+/// The test signal the linear laws are compared on: two sines, 2 mm and 1 mm.
+fn test_offset(k: usize, t: f64) -> f64 {
+    0.002 * (0.9 * k as f64 * t).sin() + 0.001 * (13.0 * k as f64 * t).cos()
+}
+
+/// Steps `real` and the linear `law` (from state `x0`) on 3 000 samples of [`test_offset`]
+/// and checks that their commands agree to `tol` (relative to 1 + |ω|).
+fn assert_law_is(
+    law: &Discrete,
+    x0: Vec<f64>,
+    real: &mut dyn Controller,
+    rear_pitch: Option<(f64, f64)>,
+    tol: f64,
+) {
+    let t = law.period;
+    let mut x = DVector::from_vec(x0);
+    assert_eq!(x.len(), law.b.len());
+    for k in 0..3000 {
+        let d = test_offset(k, t);
+        let m = Measurement {
+            time: k as f64 * t,
+            dt: t,
+            body_offset: d,
+            body_offset_rate: 0.0,
+            forearm_pitch: 0.0,
+            rear_pitch,
+        };
+        let w = real.step(&m).forearm_speed;
+        let lin = law.c.dot(&x) + law.d * d;
+        assert!(
+            (w - lin).abs() < tol * (1.0 + w.abs()),
+            "sample {k}: {w} vs {lin}"
+        );
+        x = &law.a * &x + &law.b * d;
+    }
+}
+
 /// The linear PID law gives the real controller's commands sample for sample (small
 /// signals: no limit cuts the speed).
 #[test]
@@ -103,30 +140,16 @@ fn the_linear_law_is_the_controllers_law() {
         max_angle: 1.0,
     };
     let mut real = Pid::new(pid.gains, pid.settings, limits);
-    let offset =
-        |k: usize| 0.002 * (0.9 * k as f64 * t).sin() + 0.001 * (13.0 * k as f64 * t).cos();
     // The bumpless start: δ_prev = δ0, ė = 0, I = −Kp·e0, so the first command is zero.
-    let d0 = offset(0);
+    let d0 = test_offset(0, t);
     let e0 = -pid.settings.offset_scale * d0;
-    let mut x = DVector::from_vec(vec![d0, 0.0, -pid.gains.kp * e0]);
-    for k in 0..3000 {
-        let d = offset(k);
-        let m = Measurement {
-            time: k as f64 * t,
-            dt: t,
-            body_offset: d,
-            body_offset_rate: 0.0,
-            forearm_pitch: 0.0,
-            rear_pitch: None,
-        };
-        let w = real.step(&m).forearm_speed;
-        let lin = law.c.dot(&x) + law.d * d;
-        assert!(
-            (w - lin).abs() < 1e-12 * (1.0 + w.abs()),
-            "sample {k}: {w} vs {lin}"
-        );
-        x = &law.a * &x + &law.b * d;
-    }
+    assert_law_is(
+        &law,
+        vec![d0, 0.0, -pid.gains.kp * e0],
+        &mut real,
+        None,
+        1e-12,
+    );
 }
 
 /// With the observer, the linear law gives the feedforward controller's commands (its plan
@@ -174,31 +197,11 @@ fn the_linear_law_with_the_observer_is_the_feedforward_controllers_law() {
         Level,
         ff,
     );
-    let offset =
-        |k: usize| 0.002 * (0.9 * k as f64 * t).sin() + 0.001 * (13.0 * k as f64 * t).cos();
-    let d0 = offset(0);
+    let d0 = test_offset(0, t);
     let e0 = -pid.settings.offset_scale * d0;
     // PID: δ_prev, ė, I (bumpless); observer: δ̂ = δ0, f̂ = 0, last ω = 0.
-    let mut x = DVector::from_vec(vec![d0, 0.0, -pid.gains.kp * e0, d0, 0.0, 0.0]);
-    assert_eq!(law.b.len(), 6);
-    for k in 0..3000 {
-        let d = offset(k);
-        let m = Measurement {
-            time: k as f64 * t,
-            dt: t,
-            body_offset: d,
-            body_offset_rate: 0.0,
-            forearm_pitch: 0.0,
-            rear_pitch: Some((0.0, 0.0)),
-        };
-        let w = real.step(&m).forearm_speed;
-        let lin = law.c.dot(&x) + law.d * d;
-        assert!(
-            (w - lin).abs() < 1e-9 * (1.0 + w.abs()),
-            "sample {k}: {w} vs {lin}"
-        );
-        x = &law.a * &x + &law.b * d;
-    }
+    let x0 = vec![d0, 0.0, -pid.gains.kp * e0, d0, 0.0, 0.0];
+    assert_law_is(&law, x0, &mut real, Some((0.0, 0.0)), 1e-9);
 }
 
 /// ADRC as the observer with its law on the estimate and no PID: the same commands as the
@@ -235,28 +238,14 @@ fn the_linear_law_is_adrcs_law() {
         max_angle: 1e12,
     };
     let mut real = Adrc::new(s, limits);
-    let offset =
-        |k: usize| 0.002 * (0.9 * k as f64 * t).sin() + 0.001 * (13.0 * k as f64 * t).cos();
     // δ̂ = δ0, f̂ = 0, last ω = 0, as the controller starts.
-    let mut x = DVector::from_vec(vec![offset(0), 0.0, 0.0]);
-    for k in 0..3000 {
-        let d = offset(k);
-        let m = Measurement {
-            time: k as f64 * t,
-            dt: t,
-            body_offset: d,
-            body_offset_rate: 0.0,
-            forearm_pitch: 0.0,
-            rear_pitch: None,
-        };
-        let w = real.step(&m).forearm_speed;
-        let l = law.c.dot(&x) + law.d * d;
-        assert!(
-            (w - l).abs() < 1e-9 * (1.0 + w.abs()),
-            "sample {k}: {w} vs {l}"
-        );
-        x = &law.a * &x + &law.b * d;
-    }
+    assert_law_is(
+        &law,
+        vec![test_offset(0, t), 0.0, 0.0],
+        &mut real,
+        None,
+        1e-9,
+    );
 }
 
 /// paper-calm made linear enough to compare with the analysis: `duration` s, the rear arm

@@ -311,20 +311,7 @@ pub fn analyze_controller(
     time: f64,
     ctl: &mut LinearController,
 ) -> Result<ControllerAnalysis, ExperimentError> {
-    let mut plants = Vec::new();
-    let mut loops = Vec::new();
-    for regime in [Regime::Slip, Regime::Stick] {
-        let plant = model.linearize(regime, time)?;
-        let l = Loop::new(
-            &plant,
-            &ctl.pid,
-            model.control_period,
-            model.sensor.latency_periods,
-        )
-        .map_err(analysis_err)?;
-        loops.push(analyze(&l, regime));
-        plants.push(plant);
-    }
+    let (plants, loops) = both_loops(model, time, &ctl.pid)?.into_iter().unzip();
     let (damping, damping_boundary) =
         damping_study(model, time, &ctl.pid, &damping_grid()).map_err(analysis_err)?;
     let scan = frozen_gain_scan(model, time, ctl)?;
@@ -395,16 +382,7 @@ pub fn loop_rows(
 /// margin (+∞).
 pub fn delay_margin(model: &Model, ctl: &LinearController) -> Result<Option<f64>, ExperimentError> {
     let mut worst = f64::INFINITY;
-    for regime in [Regime::Slip, Regime::Stick] {
-        let plant = model.linearize(regime, 0.0)?;
-        let l = Loop::new(
-            &plant,
-            &ctl.pid,
-            model.control_period,
-            model.sensor.latency_periods,
-        )
-        .map_err(analysis_err)?;
-        let a = analyze(&l, regime);
+    for (_, a) in both_loops(model, 0.0, &ctl.pid)? {
         if !a.stable {
             return Ok(None);
         }
@@ -413,6 +391,29 @@ pub fn delay_margin(model: &Model, ctl: &LinearController) -> Result<Option<f64>
         }
     }
     Ok(Some(worst))
+}
+
+/// The slip and the stick loop of `pid` on `model` at plan time `time`, analysed.
+fn both_loops(
+    model: &Model,
+    time: f64,
+    pid: &LinearPid,
+) -> Result<Vec<(antisway_sim::linear::LinearPlant, LoopAnalysis)>, ExperimentError> {
+    [Regime::Slip, Regime::Stick]
+        .into_iter()
+        .map(|regime| {
+            let plant = model.linearize(regime, time)?;
+            let l = Loop::new(
+                &plant,
+                pid,
+                model.control_period,
+                model.sensor.latency_periods,
+            )
+            .map_err(analysis_err)?;
+            let a = analyze(&l, regime);
+            Ok((plant, a))
+        })
+        .collect()
 }
 
 #[cfg(test)]
