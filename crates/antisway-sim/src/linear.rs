@@ -95,7 +95,7 @@ impl Model {
             return Err(SimError::invalid(
                 "time",
                 format!(
-                    "{time} s is outside the run ({} s to {end} s): pick a time of the crossing",
+                    "{time} s is outside the run ({:.3} s to {end:.3} s): pick a time of the crossing",
                     self.start_time
                 ),
             ));

@@ -96,6 +96,55 @@ fn a_fuzzy_pid_is_analysed_at_frozen_gains() {
     );
 }
 
+/// The forearm's crossing of full-crossing: the robot hangs from the rear wheel and the rear
+/// arm's pitch joint is the controlled one; its run starts where the rear arm's ends.
+#[test]
+fn the_forearm_crossing_is_analysed() {
+    let out = tmp("forearm");
+    let (ok, stdout, err) = antisway(&[
+        "analyze",
+        "full-crossing",
+        "--phase",
+        "forearm",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("the rear arm grips") && stdout.contains("at t = 41.050 s"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("∂δ/∂θ5 (wheel held)"), "{stdout}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    assert_eq!(v["phase"], "forearm");
+    assert_eq!(v["loops"][0]["stable"], true);
+    // A scenario without the forearm's crossing, or a phase of no name, is refused by name.
+    for (args, needle) in [
+        (
+            vec!["analyze", "--phase", "forearm"],
+            "[plan.forearm_crossing]",
+        ),
+        (vec!["analyze", "--phase", "middle"], "--phase middle"),
+        (
+            vec![
+                "analyze",
+                "full-crossing",
+                "--phase",
+                "forearm",
+                "--time",
+                "10",
+            ],
+            "--time",
+        ),
+    ] {
+        let mut a = args.clone();
+        a.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        let (ok, _, err) = antisway(&a);
+        assert!(!ok && err.contains(needle), "{a:?}: {err}");
+    }
+}
+
 #[test]
 fn bad_requests_name_the_option() {
     let out = tmp("bad");

@@ -26,9 +26,15 @@ pub struct Args {
     /// disturbance observer; the plan is held still) or adrc.
     #[arg(long, value_name = "FILE|NAME")]
     pub controller: Option<String>,
-    /// Plan time of the operating point (s): the rear arm's pitch and the wind force then.
-    #[arg(long, default_value_t = 0.0)]
-    pub time: f64,
+    /// Plan time of the operating point (s): the moving arm's pitch and the wind force then
+    /// (default: the start of the phase).
+    #[arg(long)]
+    pub time: Option<f64>,
+    /// Which arm's crossing: `rear` (the rear arm crosses, the forearm grips: the paper's
+    /// phase) or `forearm` (the robot hangs from the rear wheel and the rear arm's pitch joint
+    /// is controlled; needs a scenario with [plan.forearm_crossing], e.g. full-crossing).
+    #[arg(long, default_value = "rear")]
+    pub phase: String,
     /// Gains replacing the controller's (its units: rad/s per mm, per mm·s, per mm/s).
     #[arg(long)]
     pub kp: Option<f64>,
@@ -56,11 +62,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.scenario.as_deref().unwrap_or("paper-calm")
         ),
     };
-    note_rear_phase_only(&s, "analyze");
     let base = file
         .as_ref()
         .and_then(|p| p.parent().map(Path::to_path_buf));
-    let model = build_model(&s, base.as_deref(), None).with_context(|| format!("in {label}"))?;
+    let model = match args.phase.as_str() {
+        "rear" => {
+            note_rear_phase_only(&s, "analyze");
+            build_model(&s, base.as_deref(), None).with_context(|| format!("in {label}"))?
+        }
+        "forearm" => {
+            if s.plan.forearm_crossing.is_none() {
+                bail!("--phase forearm: {label} has no [plan.forearm_crossing] (try the built-in full-crossing)");
+            }
+            let crossing = super::simulate::build_crossing(&s, base.as_deref(), None)
+                .with_context(|| format!("in {label}"))?;
+            // Both arms aligned at the forearm's start pitch, as after a crossing that ends
+            // where it began; the analysis finds the body's equilibrium tilt itself.
+            let aligned = crossing.rear_phase.initial_forearm_pitch;
+            crossing
+                .forearm_phase_at(aligned, 0.0)
+                .with_context(|| format!("in {label}"))?
+        }
+        other => bail!("--phase {other}: expected rear or forearm"),
+    };
+    let time = args.time.unwrap_or(model.start_time);
     let (mut cfg, controller_dir) =
         controller_config(&s, args.controller.as_deref()).with_context(|| format!("in {label}"))?;
     if cfg.kind == ControllerKind::None && args.controller.is_none() {
@@ -117,9 +142,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     .with_context(|| format!("controller `{}`", cfg.display_name()))?;
     // A time outside the run is the option's fault: say so.
     model
-        .linearize(antisway_sim::linear::Regime::Slip, args.time)
+        .linearize(antisway_sim::linear::Regime::Slip, time)
         .map_err(|e| anyhow::anyhow!("--time: {e}"))?;
-    let a = analyze_controller(&model, args.time, &mut ctl)?;
+    let a = analyze_controller(&model, time, &mut ctl)?;
     let pid = ctl.pid;
     let gains = pid.gains;
     let fuzzy = ctl.schedule.is_some();
@@ -130,12 +155,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         &s.name
     };
-    print_report(name, &args, &cfg, &pid, &a);
+    print_report(name, &args, time, &cfg, &pid, &a);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let json = serde_json::json!({
         "scenario": name,
-        "time_s": args.time,
+        "time_s": time,
+        "phase": args.phase,
         "controller": cfg,
         "law": describe_law(&pid),
         "gains": { "kp": gains.kp, "ki": gains.ki, "kd": gains.kd },
@@ -152,7 +178,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let path = args.out.join("analysis.json");
     std::fs::write(&path, serde_json::to_string_pretty(&json)?)
         .with_context(|| format!("writing {}", path.display()))?;
-    let title = format!("{name}, {} (t = {} s)", cfg.display_name(), args.time);
+    let title = format!("{name}, {} (t = {time:.3} s)", cfg.display_name());
     write_figures(
         &args.out,
         &title,
@@ -178,6 +204,7 @@ fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
 fn print_report(
     name: &str,
     args: &Args,
+    time: f64,
     cfg: &ControllerConfig,
     pid: &LinearPid,
     a: &ControllerAnalysis,
@@ -194,15 +221,24 @@ fn print_report(
     } else {
         String::new()
     };
+    // The simulator's "forearm" is the gripping arm: the rear arm in the forearm's crossing.
+    let (phase, gripping, moving) = if args.phase == "forearm" {
+        (
+            " (the forearm's crossing: the rear arm grips, its pitch joint controlled)",
+            "θ5",
+            "θ1",
+        )
+    } else {
+        ("", "θ1", "θ5")
+    };
     println!(
-        "{name} at t = {} s, controller {}: {}{frozen}",
-        args.time,
+        "{name}{phase} at t = {time:.3} s, controller {}: {}{frozen}",
         cfg.display_name(),
         describe_law(pid)
     );
     let p = &plants[0];
     println!(
-        "operating point: θ1 {:.3}°, θ5 {:.3}°, wind {:.2} N, body tilt {:.4}°, δ* {:.3} mm",
+        "operating point: {gripping} {:.3}°, {moving} {:.3}°, wind {:.2} N, body tilt {:.4}°, δ* {:.3} mm",
         p.forearm_pitch.to_degrees(),
         p.rear_pitch.to_degrees(),
         p.wind_force,
@@ -218,7 +254,7 @@ fn print_report(
         p.swing_damping_ratio()
     );
     println!(
-        "gains of δ: ∂δ/∂θ1 (wheel held) {:.1} mm/rad, ∂δ/∂φ {:.1} mm/rad; servo lag {:.1} ms",
+        "gains of δ: ∂δ/∂{gripping} (wheel held) {:.1} mm/rad, ∂δ/∂φ {:.1} mm/rad; servo lag {:.1} ms",
         p.offset_per_pitch * 1e3,
         p.offset_per_tilt * 1e3,
         p.servo_time_constant * 1e3
