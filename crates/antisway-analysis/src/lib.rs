@@ -143,7 +143,8 @@ impl Discrete {
 
 /// The controller analysed: the PID law (fixed gains, or a gain-scheduled controller's
 /// gains frozen at one point of its schedule), the sensing chain's rate filter and, for the
-/// feedforward fuzzy PID, its disturbance observer.
+/// feedforward fuzzy PID and ADRC, their disturbance observer (ADRC: zero PID gains and the
+/// observer's law on its estimate).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinearPid {
     pub gains: PidGains,
@@ -151,7 +152,8 @@ pub struct LinearPid {
     /// The sensing chain's filter on δ's difference quotient (s), used by
     /// `rate_source = "measured"` (`[sensor] rate_filter_time`).
     pub sensor_rate_filter_time: f64,
-    /// The feedforward fuzzy PID's extended state observer, whose −f̂/b0 is added to ω.
+    /// The feedforward fuzzy PID's or ADRC's extended state observer (see
+    /// [`DisturbanceObserver`]).
     pub observer: Option<DisturbanceObserver>,
 }
 
@@ -188,8 +190,8 @@ pub fn pid_law(pid: &LinearPid, period: f64) -> Result<Discrete, AnalysisError> 
             && o.estimate_feedback.is_finite();
         if !ok {
             return Err(invalid(
-                "feedforward.observer_bandwidth/input_gain",
-                "the observer needs ω_o > 0 and a finite, non-zero b0",
+                "observer_bandwidth/input_gain",
+                "the observer needs ω_o > 0, a finite, non-zero b0 and a finite ω_c",
             ));
         }
     }
