@@ -278,7 +278,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None => None,
     };
     let margin_of = |config: &antisway_control::ControllerConfig| -> Result<Option<f64>, String> {
-        let model = nominal.as_ref().expect("a model when the bound is set");
+        let Some(model) = nominal.as_ref() else {
+            return Err("no base model: optimize.min_delay_margin_ms is not set".into());
+        };
         let ctl = antisway_experiments::linear::linear_controller_with(
             config,
             model,
