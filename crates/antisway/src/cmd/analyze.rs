@@ -32,20 +32,22 @@ pub struct Args {
     pub time: Option<f64>,
     /// Which arm's crossing: `rear` (the rear arm crosses, the forearm grips: the paper's
     /// phase) or `forearm` (the robot hangs from the rear wheel and the rear arm's pitch joint
-    /// is controlled; needs a scenario with [plan.forearm_crossing], e.g. full-crossing).
+    /// is controlled; needs a scenario with `[plan.forearm_crossing]`, e.g. full-crossing).
     #[arg(long, default_value = "rear")]
     pub phase: String,
-    /// Gains replacing the controller's (its units: rad/s per mm, per mm·s, per mm/s).
+    /// Kp replacing the controller's (rad/s per mm; a fuzzy PID's base gain Kp0).
     #[arg(long)]
     pub kp: Option<f64>,
+    /// Ki replacing the controller's (rad/s per mm·s).
     #[arg(long)]
     pub ki: Option<f64>,
+    /// Kd replacing the controller's (rad/s per mm/s).
     #[arg(long)]
     pub kd: Option<f64>,
-    /// A fuzzy PID's gains are taken at this error e (mm; default 0) and error rate ec
-    /// (mm/s; default 0).
+    /// The error e (mm) at which a fuzzy PID's gains are frozen (default 0).
     #[arg(long, allow_hyphen_values = true)]
     pub error: Option<f64>,
+    /// The error rate ec (mm/s) at which a fuzzy PID's gains are frozen (default 0).
     #[arg(long, allow_hyphen_values = true)]
     pub error_rate: Option<f64>,
     /// Output directory.
