@@ -131,14 +131,6 @@ impl Discrete {
             None => Complex64::new(f64::INFINITY, 0.0),
         }
     }
-
-    /// The response on the unit circle at `hz` (z = e^{j2πfT}).
-    pub fn at_hz(&self, hz: f64) -> Complex64 {
-        self.at(Complex64::from_polar(
-            1.0,
-            core::f64::consts::TAU * hz * self.period,
-        ))
-    }
 }
 
 /// The controller analysed: the PID law (fixed gains, or a gain-scheduled controller's
@@ -285,8 +277,14 @@ impl Loop {
     /// L(z) = −K(z)·z⁻ᵈ·P(z) at `hz`: broken at the command, negative feedback, so the
     /// closed loop is stable when the Nyquist plot of L keeps −1 on its left.
     pub fn loop_at_hz(&self, hz: f64) -> Complex64 {
+        self.parts_at_hz(hz).2
+    }
+
+    /// P, K and L at `hz` (z = e^{j2πfT}).
+    pub fn parts_at_hz(&self, hz: f64) -> (Complex64, Complex64, Complex64) {
         let z = Complex64::from_polar(1.0, core::f64::consts::TAU * hz * self.period());
-        -self.controller.at(z) * z.powi(-(self.delay as i32)) * self.plant.at(z)
+        let (p, k) = (self.plant.at(z), self.controller.at(z));
+        (p, k, -k * z.powi(-(self.delay as i32)) * p)
     }
 
     /// One period of the closed loop from state `x` with white noise `noise` (m) on the
@@ -326,39 +324,27 @@ impl Loop {
         self.plant.b.len() + self.delay + self.controller.b.len()
     }
 
+    /// The closed loop as a system from white noise on the measured δ to δ (or, with
+    /// `command`, to ω), read off [`Loop::closed_step`].
+    fn closed(&self, command: bool) -> Discrete {
+        Discrete::from_linear_step(self.state_len(), self.period(), |x, noise| {
+            let (next, y, w) = self.closed_step(x, noise);
+            (next, if command { w } else { y })
+        })
+    }
+
     /// The closed loop's matrix over the state [plant, delay line, controller]: the
     /// simulator's order within a period (measure, command, hold the command over the period).
     pub fn closed_loop_matrix(&self) -> DMatrix<f64> {
-        let n = self.state_len();
-        let mut m = DMatrix::zeros(n, n);
-        for k in 0..n {
-            let mut e = vec![0.0; n];
-            e[k] = 1.0;
-            for (i, v) in self.closed_step(&e, 0.0).0.into_iter().enumerate() {
-                m[(i, k)] = v;
-            }
-        }
-        m
+        self.closed(false).a
     }
 
     /// How white noise on the measured δ shows in the closed loop (see [`NoiseGains`]);
     /// `None` if the loop is unstable (the variance grows without bound).
     pub fn noise_gains(&self) -> Option<NoiseGains> {
-        let n = self.state_len();
-        let a = self.closed_loop_matrix();
-        let zero = vec![0.0; n];
-        let (b, _, d_w) = self.closed_step(&zero, 1.0);
-        let b = DVector::from_vec(b);
-        // Output rows: δ = C_δ x, ω = C_ω x + D n.
-        let mut c_delta = DVector::zeros(n);
-        let mut c_w = DVector::zeros(n);
-        for k in 0..n {
-            let mut e = vec![0.0; n];
-            e[k] = 1.0;
-            let (_, y, w) = self.closed_step(&e, 0.0);
-            c_delta[k] = y;
-            c_w[k] = w;
-        }
+        // δ = C_δ x; ω = C_ω x + D n.
+        let (to_offset, to_command) = (self.closed(false), self.closed(true));
+        let (a, b) = (to_offset.a, to_offset.b);
         let radius = a
             .complex_eigenvalues()
             .iter()
@@ -379,9 +365,10 @@ impl Loop {
             }
         }
         let var = |c: &DVector<f64>| (c.transpose() * &p * c)[(0, 0)];
+        let d_w = to_command.d;
         Some(NoiseGains {
-            body_offset: var(&c_delta).max(0.0).sqrt(),
-            forearm_speed: (var(&c_w) + d_w * d_w).max(0.0).sqrt(),
+            body_offset: var(&to_offset.c).max(0.0).sqrt(),
+            forearm_speed: (var(&to_command.c) + d_w * d_w).max(0.0).sqrt(),
         })
     }
 
@@ -524,9 +511,7 @@ pub fn analyze(l: &Loop, regime: Regime) -> LoopAnalysis {
     let response: Vec<FrequencyPoint> = grid
         .iter()
         .map(|&hz| {
-            let z = Complex64::from_polar(1.0, core::f64::consts::TAU * hz * l.period());
-            let (p, k) = (l.plant.at(z), l.controller.at(z));
-            let lv = -k * z.powi(-(l.delay as i32)) * p;
+            let (p, k, lv) = l.parts_at_hz(hz);
             FrequencyPoint {
                 hz,
                 loop_re: lv.re,

@@ -402,13 +402,7 @@ fn write_figures(
     );
     gain = gain.with(Series::dashed("0 dB", vec![(lo, 0.0), (hi, 0.0)]));
     phase = phase.with(Series::dashed("−180°", vec![(lo, -180.0), (hi, -180.0)]));
-    let fig = Stacked {
-        title: format!("Loop L = −K·P — {title}"),
-        x_label: "frequency (Hz)".into(),
-        x_log: true,
-        panels: vec![gain, phase],
-        size: None,
-    };
+    let fig = bode_figure(format!("Loop L = −K·P — {title}"), gain, phase);
     antisway_plot::save(&fig.into(), dir.join("loop_bode"))?;
     // Plant, from ω (rad/s) to δ (mm).
     let (gain, phase) = bode_panels(
@@ -416,13 +410,11 @@ fn write_figures(
         loops,
         &|p| p.plant_value() * 1e3,
     );
-    let fig = Stacked {
-        title: format!("Plant P: forearm pitch speed ω → body offset δ — {title}"),
-        x_label: "frequency (Hz)".into(),
-        x_log: true,
-        panels: vec![gain, phase],
-        size: None,
-    };
+    let fig = bode_figure(
+        format!("Plant P: forearm pitch speed ω → body offset δ — {title}"),
+        gain,
+        phase,
+    );
     antisway_plot::save(&fig.into(), dir.join("plant_bode"))?;
     // Nyquist, positive frequencies, near −1.
     let mut ny = LineChart::new(
@@ -539,6 +531,17 @@ fn write_scan_figures(dir: &Path, controller: &str, scan: &FrozenGainScan) -> an
         antisway_plot::save(&fig.into(), dir.join(format!("frozen_gains_{name}")))?;
     }
     Ok(())
+}
+
+/// A Bode figure: gain over phase on a log frequency axis.
+fn bode_figure(title: String, gain: Panel, phase: Panel) -> Stacked {
+    Stacked {
+        title,
+        x_label: "frequency (Hz)".into(),
+        x_log: true,
+        panels: vec![gain, phase],
+        size: None,
+    }
 }
 
 /// Gain (dB) and unwrapped phase (°) panels of `value` of each loop's response.
