@@ -373,4 +373,7 @@ impl<S: GainSchedule, B: BalancePose> Controller for FeedforwardFuzzyPid<S, B> {
         self.observer = Observer::default();
         self.last_feedforward = 0.0;
     }
+    fn gains_in_use(&self) -> Option<crate::PidGains> {
+        self.feedback.gains_in_use()
+    }
 }

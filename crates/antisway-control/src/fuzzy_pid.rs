@@ -227,4 +227,7 @@ impl<S: GainSchedule> Controller for FuzzyPid<S> {
         self.last_gains = self.settings.base_gains;
         self.saturated = 0;
     }
+    fn gains_in_use(&self) -> Option<PidGains> {
+        Some(self.last_gains)
+    }
 }

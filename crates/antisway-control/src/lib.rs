@@ -179,6 +179,12 @@ pub trait Controller {
     fn step(&mut self, m: &Measurement) -> Command;
     /// Back to the initial state (integrators, filters, schedules).
     fn reset(&mut self);
+    /// The PID gains the law used at the last sample, for a PID-family controller (a
+    /// fuzzy PID's scheduled gains change every sample); `None` for laws without PID gains.
+    /// Telemetry for analyses along a run: it does not change what the controller does.
+    fn gains_in_use(&self) -> Option<PidGains> {
+        None
+    }
 }
 
 impl<C: Controller + ?Sized> Controller for alloc::boxed::Box<C> {
@@ -187,6 +193,9 @@ impl<C: Controller + ?Sized> Controller for alloc::boxed::Box<C> {
     }
     fn reset(&mut self) {
         (**self).reset()
+    }
+    fn gains_in_use(&self) -> Option<PidGains> {
+        (**self).gains_in_use()
     }
 }
 

@@ -281,6 +281,9 @@ impl Controller for Pid {
     fn reset(&mut self) {
         self.core.reset();
     }
+    fn gains_in_use(&self) -> Option<PidGains> {
+        Some(self.gains)
+    }
 }
 
 #[cfg(test)]

@@ -462,6 +462,42 @@ fn fuzzy_pid_reduces_to_pid() {
     }
 }
 
+/// `gains_in_use` reports the gains of the last sample: fixed for the PID, the schedule's for
+/// a fuzzy PID (through a `Box<dyn Controller>` too), none for laws without PID gains.
+#[test]
+fn gains_in_use_are_the_last_samples() {
+    let s = settings(-1.0);
+    let pid: Box<dyn Controller> = Box::new(Pid::new(PidGains::PAPER, s, LIMITS));
+    assert_eq!(pid.gains_in_use(), Some(PidGains::PAPER));
+    // A schedule whose ΔKp is the error it sees (mm): the gains follow the samples.
+    struct Echo;
+    impl GainSchedule for Echo {
+        fn corrections(&mut self, e: f64, _: f64) -> GainCorrection {
+            GainCorrection {
+                kp: e,
+                ki: 0.0,
+                kd: 0.0,
+            }
+        }
+    }
+    let mut fuzzy: Box<dyn Controller> =
+        Box::new(FuzzyPid::new(Echo, FuzzyPidSettings::default(), s, LIMITS));
+    assert_eq!(fuzzy.gains_in_use(), Some(PidGains::PAPER));
+    for (k, offset) in [0.002, -0.004].into_iter().enumerate() {
+        fuzzy.step(&meas(k as f64 * DT, offset, 0.0, 0.0));
+        let g = fuzzy.gains_in_use().unwrap();
+        // e = target − δ in mm.
+        assert!(
+            (g.kp - (PidGains::PAPER.kp - offset * 1e3)).abs() < 1e-12,
+            "{g:?}"
+        );
+        assert_eq!(g.ki, PidGains::PAPER.ki);
+    }
+    fuzzy.reset();
+    assert_eq!(fuzzy.gains_in_use(), Some(PidGains::PAPER));
+    assert_eq!(Hold.gains_in_use(), None);
+}
+
 /// The schedule sees e in mm and ec in mm/s, saturated to its domains.
 #[test]
 fn fuzzy_inputs_are_scaled_to_mm_and_saturated() {

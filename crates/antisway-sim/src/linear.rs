@@ -90,6 +90,24 @@ impl Model {
     /// the module docs). Errors name what is wrong: a time outside the run, or a pose whose
     /// gravity and wind give no equilibrium (a zero or non-finite torque amplitude).
     pub fn linearize(&self, regime: Regime, time: f64) -> Result<LinearPlant, SimError> {
+        self.linearize_pose(regime, time, self.initial_forearm_pitch)
+    }
+
+    /// As [`Model::linearize`], with the gripping arm's pitch θ1 at `forearm_pitch` (rad)
+    /// instead of its start pitch: the frozen-time plant of a run at `time`, with θ1 where
+    /// the controller had moved it (see `antisway-experiments`' analysis along a crossing).
+    pub fn linearize_pose(
+        &self,
+        regime: Regime,
+        time: f64,
+        forearm_pitch: f64,
+    ) -> Result<LinearPlant, SimError> {
+        if !forearm_pitch.is_finite() {
+            return Err(SimError::invalid(
+                "forearm_pitch",
+                format!("{forearm_pitch} rad is not a pitch: give a finite angle"),
+            ));
+        }
         let end = self.start_time + self.duration();
         if !(time.is_finite() && time >= self.start_time && time <= end) {
             return Err(SimError::invalid(
@@ -102,7 +120,7 @@ impl Model {
         }
         let mut hint = 0;
         let rear = self.rear_plan.eval(time, &mut hint);
-        let theta1 = self.initial_forearm_pitch;
+        let theta1 = forearm_pitch;
         let theta5 = rear.angle;
         let force = self.wind.force(time);
         let height = self.wind.height_above_box;
@@ -339,6 +357,44 @@ mod tests {
             "{per_mm}"
         );
         assert!((per_mm - 0.198).abs() < 0.001, "{per_mm} N·m per mm");
+    }
+
+    /// With θ1 moved, the plant is the statics' at that pose (stiffness, rest offset), the
+    /// wheel-held gain changes with it, and the start pose gives `linearize` exactly.
+    #[test]
+    fn a_moved_forearm_is_the_statics_pose() {
+        let m = model("paper-calm");
+        let start = m.linearize(Regime::Slip, 0.0).unwrap();
+        let same = m
+            .linearize_pose(Regime::Slip, 0.0, m.initial_forearm_pitch)
+            .unwrap();
+        assert_eq!(start.a, same.a);
+        let pitch = m.initial_forearm_pitch + 0.1;
+        let p = m.linearize_pose(Regime::Slip, 0.0, pitch).unwrap();
+        assert_eq!(p.forearm_pitch, pitch);
+        let rest = m
+            .robot
+            .static_equilibrium(pitch, p.rear_pitch, 0.0, 0.0, 0.0)
+            .unwrap();
+        assert!((p.swing_stiffness - rest.tilt_stiffness).abs() < 1e-6 * p.swing_stiffness);
+        assert!(
+            (p.body_offset - rest.body_offset).abs() < 1e-9,
+            "{} vs {}",
+            p.body_offset,
+            rest.body_offset
+        );
+        assert!(p.body_offset.abs() > 1e-3);
+        let held = |q: f64| {
+            m.linearize_pose(Regime::Stick, 0.0, q)
+                .unwrap()
+                .offset_per_pitch
+        };
+        assert!((held(pitch) - held(m.initial_forearm_pitch)).abs() > 1e-4);
+        let e = m
+            .linearize_pose(Regime::Stick, 0.0, f64::NAN)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("forearm_pitch"), "{e}");
     }
 
     #[test]
