@@ -416,6 +416,223 @@ fn both_loops(
         .collect()
 }
 
+/// One loop of the analysis along a crossing, in brief.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct LoopBrief {
+    pub stable: bool,
+    /// max |z| over the closed-loop poles (below 1: stable).
+    pub spectral_radius: f64,
+    pub phase_margin_deg: Option<f64>,
+    pub delay_margin_s: Option<f64>,
+    pub gain_margin_db: Option<f64>,
+    pub gain_reduction_margin_db: Option<f64>,
+}
+
+impl LoopBrief {
+    fn of(a: &LoopAnalysis) -> Self {
+        let m = &a.margins;
+        LoopBrief {
+            stable: a.stable,
+            spectral_radius: a.spectral_radius,
+            phase_margin_deg: m.phase_margin_deg,
+            delay_margin_s: m.delay_margin_s,
+            gain_margin_db: m.gain_margin_db,
+            gain_reduction_margin_db: m.gain_reduction_margin_db,
+        }
+    }
+}
+
+/// The frozen-time loops at one instant of a simulated crossing.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct AlongPoint {
+    /// Plan time (s).
+    pub time: f64,
+    /// Where the run was then: θ1 and θ5 (rad), wind force (N), δ (m), the wheel's contact
+    /// (0 stick, ±1 slip direction).
+    pub forearm_pitch: f64,
+    pub rear_pitch: f64,
+    pub wind_force: f64,
+    pub body_offset: f64,
+    pub contact: i8,
+    /// The forearm joint was at its speed or angle limit: the loop is open there, and the
+    /// frozen linear loop does not describe that instant.
+    pub at_limit: bool,
+    /// The PID gains the controller used at that sample (a fuzzy PID's scheduled ones).
+    pub kp: f64,
+    pub ki: f64,
+    pub kd: f64,
+    /// The slip plant's swing mode (Hz) at that pose.
+    pub swing_mode_hz: f64,
+    pub slip: LoopBrief,
+    pub stick: LoopBrief,
+}
+
+impl AlongPoint {
+    /// The loop of the regime the wheel was in at that instant.
+    pub fn active(&self) -> &LoopBrief {
+        if self.contact == 0 {
+            &self.stick
+        } else {
+            &self.slip
+        }
+    }
+}
+
+/// A controller's loop analysed along a simulated crossing: at every `every` seconds the
+/// plant is linearised at the run's pose (θ1 where the controller had moved it, θ5 and the
+/// wind of the plan) and the law frozen at the gains it used then.
+#[derive(Clone, Debug, Serialize)]
+pub struct AlongCrossing {
+    pub every_s: f64,
+    pub points: Vec<AlongPoint>,
+    /// The run's peak |δ| (mm).
+    pub peak_offset_mm: f64,
+    /// Points where the slip, the stick and the active loop (the regime the wheel was in)
+    /// is stable.
+    pub slip_stable: usize,
+    pub stick_stable: usize,
+    pub active_stable: usize,
+    /// Points with the forearm joint at a limit ([`AlongPoint::at_limit`]).
+    pub at_limit: usize,
+    /// The first instant whose active loop is unstable (s).
+    pub first_active_unstable_s: Option<f64>,
+    /// The least delay margin of each loop over the stable points: (time s, margin s).
+    pub least_slip_delay_margin: Option<(f64, f64)>,
+    pub least_stick_delay_margin: Option<(f64, f64)>,
+    /// The range of Kp the controller used at the points.
+    pub kp_range: (f64, f64),
+}
+
+/// Records the gains a controller used at every sample (see
+/// [`antisway_control::Controller::gains_in_use`]).
+struct GainLog<'c> {
+    inner: &'c mut dyn antisway_control::Controller,
+    gains: Vec<Option<PidGains>>,
+}
+
+impl antisway_control::Controller for GainLog<'_> {
+    fn step(&mut self, m: &antisway_control::Measurement) -> antisway_control::Command {
+        let c = self.inner.step(m);
+        self.gains.push(self.inner.gains_in_use());
+        c
+    }
+    fn reset(&mut self) {
+        self.inner.reset();
+        self.gains.clear();
+    }
+}
+
+/// Smallest analysis interval along a crossing (s): finer is a frequency response per
+/// control period, and the frozen-time view says nothing new below the swing's time scale.
+pub const MIN_ALONG_INTERVAL: f64 = 0.01;
+
+/// What is wrong with `every` as the interval of [`along_crossing`] on `model`, if anything.
+pub fn along_interval_problem(model: &Model, every: f64) -> Option<String> {
+    let duration = model.duration();
+    (!(every.is_finite() && every >= MIN_ALONG_INTERVAL && every <= duration)).then(|| {
+        format!(
+            "{every} s is not an analysis interval: give one from {MIN_ALONG_INTERVAL} s to the run's {duration:.3} s"
+        )
+    })
+}
+
+/// Simulates `model` with `controller` (built from `cfg`) and analyses its loop along the
+/// crossing every `every` seconds (see [`AlongCrossing`]); `ctl` is `cfg`'s linear law.
+pub fn along_crossing(
+    model: &Model,
+    controller: &mut dyn antisway_control::Controller,
+    ctl: &LinearController,
+    every: f64,
+) -> Result<AlongCrossing, ExperimentError> {
+    along_interval_problem(model, every).map_or(Ok(()), |m| Err(invalid(format!("every: {m}"))))?;
+    let mut log = GainLog {
+        inner: controller,
+        gains: Vec::with_capacity(model.periods),
+    };
+    let run = antisway_sim::try_run(model, &mut log, true)?;
+    let trace = run.trace.unwrap_or_default();
+    let stride = ((every / model.control_period).round() as usize).max(1);
+    let mut pid = ctl.pid;
+    let mut points = Vec::new();
+    for k in (0..trace.len()).step_by(stride) {
+        let s = &trace[k];
+        // The last instant has no step of its own: the gains of the one before.
+        let used = log
+            .gains
+            .get(k.min(log.gains.len().saturating_sub(1)))
+            .copied()
+            .flatten();
+        if let Some(g) = used {
+            if !(g.kp.is_finite() && g.ki.is_finite() && g.kd.is_finite()) {
+                return Err(invalid(format!(
+                    "the controller used non-finite gains at t = {:.3} s: {g:?}",
+                    s.time
+                )));
+            }
+            pid.gains = g;
+        }
+        let mut briefs = Vec::with_capacity(2);
+        let mut mode = f64::NAN;
+        for regime in [Regime::Slip, Regime::Stick] {
+            let plant = model.linearize_pose(regime, s.time, s.forearm_pitch)?;
+            if regime == Regime::Slip {
+                mode = plant.swing_mode() / std::f64::consts::TAU;
+            }
+            let l = Loop::new(
+                &plant,
+                &pid,
+                model.control_period,
+                model.sensor.latency_periods,
+            )
+            .map_err(analysis_err)?;
+            briefs.push(LoopBrief::of(&analyze(&l, regime)));
+        }
+        let lim = model.joint_limits();
+        let at_limit = s.forearm_speed_command.abs() >= lim.max_speed * (1.0 - 1e-9)
+            || s.forearm_pitch <= lim.min_angle + 1e-6
+            || s.forearm_pitch >= lim.max_angle - 1e-6;
+        points.push(AlongPoint {
+            time: s.time,
+            at_limit,
+            forearm_pitch: s.forearm_pitch,
+            rear_pitch: s.rear_pitch,
+            wind_force: s.wind_force,
+            body_offset: s.body_offset,
+            contact: s.contact,
+            kp: pid.gains.kp,
+            ki: pid.gains.ki,
+            kd: pid.gains.kd,
+            swing_mode_hz: mode,
+            slip: briefs[0],
+            stick: briefs[1],
+        });
+    }
+    let least = |pick: fn(&AlongPoint) -> &LoopBrief| {
+        points
+            .iter()
+            .filter(|p| pick(p).stable)
+            .filter_map(|p| pick(p).delay_margin_s.map(|d| (p.time, d)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    };
+    let kp = points.iter().map(|p| p.kp);
+    let kp_range = kp.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), k| {
+        (lo.min(k), hi.max(k))
+    });
+    Ok(AlongCrossing {
+        every_s: stride as f64 * model.control_period,
+        peak_offset_mm: run.summary.peak_offset_mm,
+        slip_stable: points.iter().filter(|p| p.slip.stable).count(),
+        stick_stable: points.iter().filter(|p| p.stick.stable).count(),
+        active_stable: points.iter().filter(|p| p.active().stable).count(),
+        at_limit: points.iter().filter(|p| p.at_limit).count(),
+        first_active_unstable_s: points.iter().find(|p| !p.active().stable).map(|p| p.time),
+        least_slip_delay_margin: least(|p| &p.slip),
+        least_stick_delay_margin: least(|p| &p.stick),
+        kp_range,
+        points,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -491,5 +708,42 @@ mod tests {
         let o = ctl.pid.observer.unwrap();
         assert_eq!(o.estimate_feedback, cfg.adrc.controller_bandwidth);
         assert_eq!(ctl.pid.gains.kp, 0.0);
+    }
+
+    /// Along the tailwind crossing, the paper's fuzzy PID holds a stable loop until the wind
+    /// arrives (15 s) and loses it within two seconds: its schedule takes Kp below zero as the
+    /// wind's offset grows (then Ki below zero), the frozen-time view of its divergence. The
+    /// paper's PID keeps its margins throughout, and its first instant is the point analysis.
+    #[test]
+    fn the_paper_fuzzy_pid_loses_its_loop_when_the_tailwind_arrives() {
+        let text = antisway_sim::builtin::scenario_text("paper-tail").unwrap();
+        let model = antisway_sim::Scenario::from_toml_str(text)
+            .unwrap()
+            .build()
+            .unwrap();
+        let dir = Path::new(".");
+        let along = |cfg: &ControllerConfig, every: f64| {
+            let ctl = linear_controller(cfg, &model, dir, 0.0, 0.0).unwrap();
+            let mut c = crate::controllers::build_controller(cfg, &model, dir).unwrap();
+            along_crossing(&model, c.as_mut(), &ctl, every).unwrap()
+        };
+        let pid = ControllerConfig::of_kind(ControllerKind::Pid);
+        let a = along(&pid, 0.5);
+        assert_eq!(a.points.len(), 83);
+        assert_eq!(a.active_stable, a.points.len());
+        assert_eq!(a.kp_range, (pid.pid.kp, pid.pid.kp));
+        let mut ctl = linear_controller(&pid, &model, dir, 0.0, 0.0).unwrap();
+        let at0 = analyze_controller(&model, 0.0, &mut ctl).unwrap();
+        assert_eq!(
+            a.points[0].slip.delay_margin_s,
+            at0.loops[0].margins.delay_margin_s
+        );
+        let fuzzy = along(&ControllerConfig::of_kind(ControllerKind::FuzzyPid), 0.25);
+        let t = fuzzy.first_active_unstable_s.unwrap();
+        assert!(t > 15.0 && t < 17.0, "first unstable at {t} s");
+        assert!(fuzzy.kp_range.0 < 0.0, "{:?}", fuzzy.kp_range);
+        assert!(fuzzy.peak_offset_mm > 100.0);
+        assert!(along_interval_problem(&model, 0.0).is_some());
+        assert!(along_interval_problem(&model, 0.25).is_none());
     }
 }

@@ -173,3 +173,76 @@ fn bad_requests_name_the_option() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+/// `--along`: the loop at every second of the simulated crossing, in along.csv and along.json
+/// with its figure; the first instant is the point analysis at t = 0.
+#[test]
+fn the_loop_is_analysed_along_the_crossing() {
+    let out = tmp("along");
+    let (ok, stdout, err) = antisway(&[
+        "analyze",
+        "paper-tail",
+        "--along",
+        "--every",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("along the crossing (42 instants every 1.000 s"),
+        "{stdout}"
+    );
+    let csv = std::fs::read_to_string(out.join("along.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), 43);
+    let header: Vec<&str> = rows[0].split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let first: Vec<&str> = rows[1].split(',').collect();
+    assert_eq!(first.len(), header.len());
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    let dm = v["loops"][0]["margins"]["delay_margin_s"].as_f64().unwrap() * 1e3;
+    let along_dm: f64 = first[col("slip_delay_margin_ms")].parse().unwrap();
+    assert!((along_dm - dm).abs() < 1e-9, "{along_dm} vs {dm}");
+    // The tailwind (15–25 s) shows in the rows.
+    let wind: Vec<f64> = rows[1..]
+        .iter()
+        .map(|r| {
+            r.split(',')
+                .nth(col("wind_force_n"))
+                .unwrap()
+                .parse()
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(wind[10], 0.0);
+    assert!(wind[20] > 9.0);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("along.json")).unwrap()).unwrap();
+    assert_eq!(s["instants"], 42);
+    assert_eq!(s["active_stable"], 42);
+    assert!(s["first_active_unstable_s"].is_null());
+    for ext in ["png", "svg"] {
+        assert!(out.join(format!("along.{ext}")).is_file());
+    }
+}
+
+#[test]
+fn a_bad_interval_along_the_crossing_is_refused() {
+    let out = tmp("along-bad");
+    for every in ["0", "-1", "NaN", "100"] {
+        let (ok, _, err) = antisway(&[
+            "analyze",
+            "--along",
+            "--every",
+            every,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(!ok && err.contains("--every"), "{every}: {err}");
+    }
+    let (ok, _, err) = antisway(&["analyze", "--every", "1", "--out", out.to_str().unwrap()]);
+    assert!(!ok && err.contains("--along"), "{err}");
+    assert!(!out.join("along.csv").exists());
+}

@@ -5,9 +5,11 @@ use std::path::{Path, PathBuf};
 
 use antisway_analysis::{bode, DampingPoint, FrequencyPoint, LinearPid, LoopAnalysis};
 use antisway_control::{ControllerConfig, ControllerKind};
+use antisway_experiments::controllers::build_controller;
 use antisway_experiments::linear::{
-    analyze_controller, describe_law, is_analysed, linear_controller, ControllerAnalysis,
-    FrozenGainScan, FrozenPoint,
+    along_crossing, along_interval_problem, analyze_controller, describe_law, is_analysed,
+    linear_controller, AlongCrossing, ControllerAnalysis, FrozenGainScan, FrozenPoint,
+    LinearController, LoopBrief,
 };
 use antisway_plot::{LineChart, Panel, Series, Stacked, Surface};
 use antisway_sim::linear::LinearPlant;
@@ -50,6 +52,20 @@ pub struct Args {
     /// The error rate ec (mm/s) at which a fuzzy PID's gains are frozen (default 0).
     #[arg(long, allow_hyphen_values = true)]
     pub error_rate: Option<f64>,
+    /// Also simulate the crossing with the controller and analyse its loop along it: at every
+    /// --every seconds the plant at the run's pose (θ1 where the controller moved it) and the
+    /// gains the controller used then (DIR/along.csv, DIR/along.png|svg).
+    #[arg(long)]
+    pub along: bool,
+    /// The interval of the analysis along the crossing (s; with --along).
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        requires = "along",
+        default_value_t = 0.25,
+        allow_hyphen_values = true
+    )]
+    pub every: f64,
     /// Output directory.
     #[arg(long, default_value = "out/analyze")]
     pub out: PathBuf,
@@ -88,6 +104,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         other => bail!("--phase {other}: expected rear or forearm"),
     };
     let time = args.time.unwrap_or(model.start_time);
+    if args.along {
+        if let Some(m) = along_interval_problem(&model, args.every) {
+            bail!("--every: {m}");
+        }
+    }
     let (mut cfg, controller_dir) =
         controller_config(&s, args.controller.as_deref()).with_context(|| format!("in {label}"))?;
     if cfg.kind == ControllerKind::None && args.controller.is_none() {
@@ -147,6 +168,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .linearize(antisway_sim::linear::Regime::Slip, time)
         .map_err(|e| anyhow::anyhow!("--time: {e}"))?;
     let a = analyze_controller(&model, time, &mut ctl)?;
+    let ctl_for_along = LinearController {
+        pid: ctl.pid,
+        schedule: None,
+    };
     let pid = ctl.pid;
     let gains = pid.gains;
     let fuzzy = ctl.schedule.is_some();
@@ -194,6 +219,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(scan) = &a.scan {
         write_scan_figures(&args.out, cfg.display_name(), scan)?;
         written.push_str(", frozen_gains_slip, frozen_gains_stick");
+    }
+    if args.along {
+        let mut controller = build_controller(
+            &cfg,
+            &model,
+            controller_dir.as_deref().unwrap_or(Path::new(".")),
+        )
+        .with_context(|| format!("controller `{}`", cfg.display_name()))?;
+        let along = along_crossing(&model, controller.as_mut(), &ctl_for_along, args.every)
+            .context("--along")?;
+        print_along(&along);
+        write_along(&args.out, &title, &along)?;
+        written.push_str(", along.csv, along.json, along");
     }
     println!("wrote {}: {written} (.png, .svg)", args.out.display());
     Ok(())
@@ -577,4 +615,163 @@ fn y_span(series: &[Series]) -> (f64, f64) {
     } else {
         (0.0, 1.0)
     }
+}
+
+fn print_along(a: &AlongCrossing) {
+    let n = a.points.len();
+    println!(
+        "along the crossing ({n} instants every {:.3} s of the simulated run, peak |δ| {:.2} mm; each loop frozen at that instant's pose and gains):",
+        a.every_s, a.peak_offset_mm
+    );
+    println!(
+        "  stable at: slip loop {} of {n}, stick loop {} of {n}, the loop of the regime the wheel was in {} of {n}",
+        a.slip_stable, a.stick_stable, a.active_stable
+    );
+    if a.at_limit > 0 {
+        println!(
+            "  {} instants with the forearm joint at its speed or angle limit (the loop is open there; the frozen loop does not describe them)",
+            a.at_limit
+        );
+    }
+    if a.kp_range.0 != a.kp_range.1 {
+        println!(
+            "  Kp used: {:.4} … {:.4} rad/s per mm",
+            a.kp_range.0, a.kp_range.1
+        );
+    }
+    for (name, least) in [
+        ("slip", a.least_slip_delay_margin),
+        ("stick", a.least_stick_delay_margin),
+    ] {
+        if let Some((t, d)) = least {
+            println!(
+                "  least {name} delay margin (stable instants): {:.1} ms at t = {t:.2} s",
+                d * 1e3
+            );
+        }
+    }
+    match a.first_active_unstable_s {
+        Some(t) => println!("  first instant whose active loop is unstable: t = {t:.2} s"),
+        None => println!("  the active loop is stable at every instant"),
+    }
+}
+
+fn write_along(dir: &Path, title: &str, a: &AlongCrossing) -> anyhow::Result<()> {
+    use std::fmt::Write as _;
+    let mut csv = String::from("time_s,forearm_pitch_deg,rear_pitch_deg,wind_force_n,body_offset_mm,contact,at_limit,kp,ki,kd,swing_mode_hz");
+    for r in ["slip", "stick"] {
+        write!(
+            csv,
+            ",{r}_stable,{r}_spectral_radius,{r}_phase_margin_deg,{r}_delay_margin_ms,{r}_gain_margin_db,{r}_gain_reduction_margin_db"
+        )?;
+    }
+    csv.push('\n');
+    let o = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+    for p in &a.points {
+        write!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            p.time,
+            p.forearm_pitch.to_degrees(),
+            p.rear_pitch.to_degrees(),
+            p.wind_force,
+            p.body_offset * 1e3,
+            p.contact,
+            p.at_limit as u8,
+            p.kp,
+            p.ki,
+            p.kd,
+            p.swing_mode_hz
+        )?;
+        for b in [&p.slip, &p.stick] {
+            write!(
+                csv,
+                ",{},{},{},{},{},{}",
+                b.stable as u8,
+                b.spectral_radius,
+                o(b.phase_margin_deg),
+                o(b.delay_margin_s.map(|d| d * 1e3)),
+                o(b.gain_margin_db),
+                o(b.gain_reduction_margin_db)
+            )?;
+        }
+        csv.push('\n');
+    }
+    let path = dir.join("along.csv");
+    std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))?;
+    let summary = serde_json::json!({
+        "every_s": a.every_s,
+        "instants": a.points.len(),
+        "peak_offset_mm": a.peak_offset_mm,
+        "slip_stable": a.slip_stable,
+        "stick_stable": a.stick_stable,
+        "active_stable": a.active_stable,
+        "at_limit": a.at_limit,
+        "first_active_unstable_s": a.first_active_unstable_s,
+        "least_slip_delay_margin": a.least_slip_delay_margin.map(|(t, d)| serde_json::json!({"time_s": t, "margin_ms": d * 1e3})),
+        "least_stick_delay_margin": a.least_stick_delay_margin.map(|(t, d)| serde_json::json!({"time_s": t, "margin_ms": d * 1e3})),
+        "kp_range": a.kp_range,
+    });
+    let path = dir.join("along.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
+        .with_context(|| format!("writing {}", path.display()))?;
+    // δ, Kp, and each loop's margins (stable instants) with its unstable instants marked.
+    let offset = Panel::new("body offset δ (mm), the simulated run").with(Series::line(
+        "δ",
+        a.points
+            .iter()
+            .map(|p| (p.time, p.body_offset * 1e3))
+            .collect(),
+    ));
+    let kp = Panel::new("Kp used (rad/s per mm)").with(Series::line(
+        "Kp",
+        a.points.iter().map(|p| (p.time, p.kp)).collect(),
+    ));
+    let margin_panel = |label: &str, pick: fn(&LoopBrief) -> Option<f64>| {
+        let mut panel = Panel::new(label);
+        for (name, side) in [
+            (
+                "slip",
+                (|p| &p.slip) as fn(&antisway_experiments::linear::AlongPoint) -> &LoopBrief,
+            ),
+            ("stick", |p| &p.stick),
+        ] {
+            let stable: Vec<(f64, f64)> = a
+                .points
+                .iter()
+                .filter(|p| side(p).stable)
+                .filter_map(|p| pick(side(p)).map(|v| (p.time, v)))
+                .collect();
+            let unstable: Vec<(f64, f64)> = a
+                .points
+                .iter()
+                .filter(|p| !side(p).stable)
+                .map(|p| (p.time, 0.0))
+                .collect();
+            panel = panel.with(Series::points(format!("{name} loop"), stable));
+            if !unstable.is_empty() {
+                panel = panel.with(Series::points(
+                    format!("{name} loop unstable (at 0)"),
+                    unstable,
+                ));
+            }
+        }
+        panel
+    };
+    let delay = margin_panel("delay margin (ms)", |b| b.delay_margin_s.map(|d| d * 1e3));
+    let phase = margin_panel("phase margin (°)", |b| b.phase_margin_deg);
+    let mut panels = vec![offset];
+    if a.kp_range.0 != a.kp_range.1 {
+        panels.push(kp);
+    }
+    panels.extend([phase, delay]);
+    let fig = Stacked {
+        title: format!("The loop along the crossing (frozen at each instant) — {title}"),
+        x_label: "time (s)".into(),
+        x_log: false,
+        panels,
+        size: None,
+    };
+    antisway_plot::save(&fig.into(), dir.join("along"))?;
+    Ok(())
 }
