@@ -494,8 +494,10 @@ pub struct AlongCrossing {
     pub active_stable: usize,
     /// Points with the forearm joint at a limit ([`AlongPoint::at_limit`]).
     pub at_limit: usize,
-    /// The first instant whose active loop is unstable (s).
+    /// The first instant whose active loop is unstable (s), and whether the joint was free of
+    /// its limits then (the loop itself, not saturation, lost stability).
     pub first_active_unstable_s: Option<f64>,
+    pub first_unstable_joint_free: Option<bool>,
     /// The least delay margin of each loop over the stable points: (time s, margin s).
     pub least_slip_delay_margin: Option<(f64, f64)>,
     pub least_stick_delay_margin: Option<(f64, f64)>,
@@ -626,6 +628,10 @@ pub fn along_crossing(
         active_stable: points.iter().filter(|p| p.active().stable).count(),
         at_limit: points.iter().filter(|p| p.at_limit).count(),
         first_active_unstable_s: points.iter().find(|p| !p.active().stable).map(|p| p.time),
+        first_unstable_joint_free: points
+            .iter()
+            .find(|p| !p.active().stable)
+            .map(|p| !p.at_limit),
         least_slip_delay_margin: least(|p| &p.slip),
         least_stick_delay_margin: least(|p| &p.stick),
         kp_range,
@@ -711,8 +717,9 @@ mod tests {
     }
 
     /// Along the tailwind crossing, the paper's fuzzy PID holds a stable loop until the wind
-    /// arrives (15 s) and loses it within two seconds: its schedule takes Kp below zero as the
-    /// wind's offset grows (then Ki below zero), the frozen-time view of its divergence. The
+    /// arrives (15 s) and loses it within half a second, before its joint saturates: the
+    /// schedule takes Kd below zero as the offset grows (then Kp and, later, Ki) — the
+    /// frozen-time view of its divergence. The
     /// paper's PID keeps its margins throughout, and its first instant is the point analysis.
     #[test]
     fn the_paper_fuzzy_pid_loses_its_loop_when_the_tailwind_arrives() {
@@ -738,9 +745,16 @@ mod tests {
             a.points[0].slip.delay_margin_s,
             at0.loops[0].margins.delay_margin_s
         );
-        let fuzzy = along(&ControllerConfig::of_kind(ControllerKind::FuzzyPid), 0.25);
+        let fuzzy = along(&ControllerConfig::of_kind(ControllerKind::FuzzyPid), 0.05);
         let t = fuzzy.first_active_unstable_s.unwrap();
         assert!(t > 15.0 && t < 17.0, "first unstable at {t} s");
+        // The loop goes first, with the joint still free and Kd scheduled below zero; the
+        // joint reaches its speed limit after.
+        assert_eq!(fuzzy.first_unstable_joint_free, Some(true));
+        let first = fuzzy.points.iter().find(|p| p.time == t).unwrap();
+        assert!(first.kd < 0.0, "Kd {}", first.kd);
+        assert!(fuzzy.points.iter().any(|p| p.at_limit && p.time > t));
+        assert!(fuzzy.points.iter().all(|p| !p.at_limit || p.time > t));
         assert!(fuzzy.kp_range.0 < 0.0, "{:?}", fuzzy.kp_range);
         assert!(fuzzy.peak_offset_mm > 100.0);
         assert!(along_interval_problem(&model, 0.0).is_some());

@@ -8,7 +8,7 @@ use antisway_control::{ControllerConfig, ControllerKind};
 use antisway_experiments::controllers::build_controller;
 use antisway_experiments::linear::{
     along_crossing, along_interval_problem, analyze_controller, describe_law, is_analysed,
-    linear_controller, AlongCrossing, ControllerAnalysis, FrozenGainScan, FrozenPoint,
+    linear_controller, AlongCrossing, AlongPoint, ControllerAnalysis, FrozenGainScan, FrozenPoint,
     LinearController, LoopBrief,
 };
 use antisway_plot::{LineChart, Panel, Series, Stacked, Surface};
@@ -230,7 +230,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let along = along_crossing(&model, controller.as_mut(), &ctl_for_along, args.every)
             .context("--along")?;
         print_along(&along);
-        write_along(&args.out, &title, &along)?;
+        write_along(
+            &args.out,
+            &format!("{name}, {}", cfg.display_name()),
+            &along,
+        )?;
         written.push_str(", along.csv, along.json, along");
     }
     println!("wrote {}: {written} (.png, .svg)", args.out.display());
@@ -651,7 +655,14 @@ fn print_along(a: &AlongCrossing) {
         }
     }
     match a.first_active_unstable_s {
-        Some(t) => println!("  first instant whose active loop is unstable: t = {t:.2} s"),
+        Some(t) => println!(
+            "  first instant whose active loop is unstable: t = {t:.2} s{}",
+            if a.first_unstable_joint_free == Some(true) {
+                " (the joint free of its limits: the loop itself lost stability)"
+            } else {
+                " (the joint at a limit)"
+            }
+        ),
         None => println!("  the active loop is stable at every instant"),
     }
 }
@@ -708,6 +719,7 @@ fn write_along(dir: &Path, title: &str, a: &AlongCrossing) -> anyhow::Result<()>
         "active_stable": a.active_stable,
         "at_limit": a.at_limit,
         "first_active_unstable_s": a.first_active_unstable_s,
+        "first_unstable_joint_free": a.first_unstable_joint_free,
         "least_slip_delay_margin": a.least_slip_delay_margin.map(|(t, d)| serde_json::json!({"time_s": t, "margin_ms": d * 1e3})),
         "least_stick_delay_margin": a.least_stick_delay_margin.map(|(t, d)| serde_json::json!({"time_s": t, "margin_ms": d * 1e3})),
         "kp_range": a.kp_range,
@@ -716,24 +728,35 @@ fn write_along(dir: &Path, title: &str, a: &AlongCrossing) -> anyhow::Result<()>
     std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
         .with_context(|| format!("writing {}", path.display()))?;
     // δ, Kp, and each loop's margins (stable instants) with its unstable instants marked.
-    let offset = Panel::new("body offset δ (mm), the simulated run").with(Series::line(
+    let mut offset = Panel::new("body offset δ (mm), the simulated run").with(Series::line(
         "δ",
         a.points
             .iter()
             .map(|p| (p.time, p.body_offset * 1e3))
             .collect(),
     ));
-    let kp = Panel::new("Kp used (rad/s per mm)").with(Series::line(
-        "Kp",
-        a.points.iter().map(|p| (p.time, p.kp)).collect(),
-    ));
+    let limited: Vec<(f64, f64)> = a
+        .points
+        .iter()
+        .filter(|p| p.at_limit)
+        .map(|p| (p.time, p.body_offset * 1e3))
+        .collect();
+    if !limited.is_empty() {
+        offset = offset.with(Series::points("forearm joint at a limit", limited));
+    }
+    let end = a.points.last().map_or(1.0, |p| p.time);
+    let gain = |label: &str, name: &str, pick: fn(&AlongPoint) -> f64| {
+        Panel::new(label)
+            .with(Series::line(
+                name,
+                a.points.iter().map(|p| (p.time, pick(p))).collect(),
+            ))
+            .with(Series::dashed("0", vec![(0.0, 0.0), (end, 0.0)]))
+    };
     let margin_panel = |label: &str, pick: fn(&LoopBrief) -> Option<f64>| {
         let mut panel = Panel::new(label);
         for (name, side) in [
-            (
-                "slip",
-                (|p| &p.slip) as fn(&antisway_experiments::linear::AlongPoint) -> &LoopBrief,
-            ),
+            ("slip", (|p| &p.slip) as fn(&AlongPoint) -> &LoopBrief),
             ("stick", |p| &p.stick),
         ] {
             let stable: Vec<(f64, f64)> = a
@@ -762,7 +785,8 @@ fn write_along(dir: &Path, title: &str, a: &AlongCrossing) -> anyhow::Result<()>
     let phase = margin_panel("phase margin (°)", |b| b.phase_margin_deg);
     let mut panels = vec![offset];
     if a.kp_range.0 != a.kp_range.1 {
-        panels.push(kp);
+        panels.push(gain("Kp used (rad/s per mm)", "Kp", |p| p.kp));
+        panels.push(gain("Kd used (rad/s per mm/s)", "Kd", |p| p.kd));
     }
     panels.extend([phase, delay]);
     let fig = Stacked {
