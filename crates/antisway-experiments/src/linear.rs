@@ -494,16 +494,23 @@ pub struct AlongCrossing {
     pub active_stable: usize,
     /// Points with the forearm joint at a limit ([`AlongPoint::at_limit`]).
     pub at_limit: usize,
-    /// The first instant whose active loop is unstable (s), and whether the joint was free of
-    /// its limits then (the loop itself, not saturation, lost stability).
+    /// The first instant whose active loop is unstable (s), located to [`ONSET_RESOLUTION`]
+    /// between the grid's last stable instant before its first unstable one and that one, and
+    /// whether the joint was free of its limits then (the loop itself, not saturation, lost
+    /// stability).
     pub first_active_unstable_s: Option<f64>,
     pub first_unstable_joint_free: Option<bool>,
+    /// That instant's frozen loops.
+    pub onset: Option<AlongPoint>,
     /// The least delay margin of each loop over the stable points: (time s, margin s).
     pub least_slip_delay_margin: Option<(f64, f64)>,
     pub least_stick_delay_margin: Option<(f64, f64)>,
     /// The range of Kp the controller used at the points.
     pub kp_range: (f64, f64),
 }
+
+/// How finely [`AlongCrossing::first_active_unstable_s`] is located (s).
+pub const ONSET_RESOLUTION: f64 = 0.01;
 
 /// Records the gains a controller used at every sample (see
 /// [`antisway_control::Controller::gains_in_use`]).
@@ -554,10 +561,10 @@ pub fn along_crossing(
     let run = antisway_sim::try_run(model, &mut log, true)?;
     let trace = run.trace.unwrap_or_default();
     let stride = ((every / model.control_period).round() as usize).max(1);
-    let mut pid = ctl.pid;
-    let mut points = Vec::new();
-    for k in (0..trace.len()).step_by(stride) {
+    let lim = model.joint_limits();
+    let point_at = |k: usize| -> Result<AlongPoint, ExperimentError> {
         let s = &trace[k];
+        let mut pid = ctl.pid;
         // The last instant has no step of its own: the gains of the one before.
         let used = log
             .gains
@@ -589,11 +596,10 @@ pub fn along_crossing(
             .map_err(analysis_err)?;
             briefs.push(LoopBrief::of(&analyze(&l, regime)));
         }
-        let lim = model.joint_limits();
         let at_limit = s.forearm_speed_command.abs() >= lim.max_speed * (1.0 - 1e-9)
             || s.forearm_pitch <= lim.min_angle + 1e-6
             || s.forearm_pitch >= lim.max_angle - 1e-6;
-        points.push(AlongPoint {
+        Ok(AlongPoint {
             time: s.time,
             at_limit,
             forearm_pitch: s.forearm_pitch,
@@ -607,8 +613,31 @@ pub fn along_crossing(
             swing_mode_hz: mode,
             slip: briefs[0],
             stick: briefs[1],
-        });
-    }
+        })
+    };
+    let grid: Vec<usize> = (0..trace.len()).step_by(stride).collect();
+    let points = grid
+        .iter()
+        .map(|&k| point_at(k))
+        .collect::<Result<Vec<_>, _>>()?;
+    // The onset, located to ONSET_RESOLUTION between the last stable instant of the grid and
+    // its first unstable one.
+    let onset = match points.iter().position(|p| !p.active().stable) {
+        None => None,
+        Some(0) => Some(points[0]),
+        Some(j) => {
+            let fine = ((ONSET_RESOLUTION / model.control_period).round() as usize).max(1);
+            let mut found = points[j];
+            for k in (grid[j - 1] + fine..grid[j]).step_by(fine) {
+                let p = point_at(k)?;
+                if !p.active().stable {
+                    found = p;
+                    break;
+                }
+            }
+            Some(found)
+        }
+    };
     let least = |pick: fn(&AlongPoint) -> &LoopBrief| {
         points
             .iter()
@@ -627,16 +656,74 @@ pub fn along_crossing(
         stick_stable: points.iter().filter(|p| p.stick.stable).count(),
         active_stable: points.iter().filter(|p| p.active().stable).count(),
         at_limit: points.iter().filter(|p| p.at_limit).count(),
-        first_active_unstable_s: points.iter().find(|p| !p.active().stable).map(|p| p.time),
-        first_unstable_joint_free: points
-            .iter()
-            .find(|p| !p.active().stable)
-            .map(|p| !p.at_limit),
+        first_active_unstable_s: onset.map(|p| p.time),
+        first_unstable_joint_free: onset.map(|p| !p.at_limit),
+        onset,
         least_slip_delay_margin: least(|p| &p.slip),
         least_stick_delay_margin: least(|p| &p.stick),
         kp_range,
         points,
     })
+}
+
+/// One line of the report's table along the crossings: a controller's [`AlongCrossing`]
+/// on one case, in brief.
+#[derive(Clone, Debug, Serialize)]
+pub struct AlongRow {
+    /// The case's built-in scenario.
+    pub case: String,
+    pub controller: String,
+    pub every_s: f64,
+    pub instants: usize,
+    pub peak_offset_mm: f64,
+    pub active_stable: usize,
+    pub at_limit: usize,
+    pub first_active_unstable_s: Option<f64>,
+    pub first_unstable_joint_free: Option<bool>,
+    /// (time s, margin s), see [`AlongCrossing`].
+    pub least_slip_delay_margin: Option<(f64, f64)>,
+    pub least_stick_delay_margin: Option<(f64, f64)>,
+}
+
+/// Every PID-family controller of `controllers` along every case of `cases` (name, model),
+/// analysed every `every` seconds; case-major, in parallel over the pairs.
+pub fn along_rows(
+    controllers: &[ControllerConfig],
+    cases: &[(String, Model)],
+    base_dir: &Path,
+    every: f64,
+) -> Result<Vec<AlongRow>, ExperimentError> {
+    use rayon::prelude::*;
+    let pairs: Vec<(&(String, Model), &ControllerConfig)> = cases
+        .iter()
+        .flat_map(|c| {
+            controllers
+                .iter()
+                .filter(|k| is_analysed(k.kind))
+                .map(move |k| (c, k))
+        })
+        .collect();
+    pairs
+        .par_iter()
+        .map(|((case, model), cfg)| {
+            let ctl = linear_controller(cfg, model, base_dir, 0.0, 0.0)?;
+            let mut c = crate::controllers::build_controller(cfg, model, base_dir)?;
+            let a = along_crossing(model, c.as_mut(), &ctl, every)?;
+            Ok(AlongRow {
+                case: case.clone(),
+                controller: cfg.display_name().to_string(),
+                every_s: a.every_s,
+                instants: a.points.len(),
+                peak_offset_mm: a.peak_offset_mm,
+                active_stable: a.active_stable,
+                at_limit: a.at_limit,
+                first_active_unstable_s: a.first_active_unstable_s,
+                first_unstable_joint_free: a.first_unstable_joint_free,
+                least_slip_delay_margin: a.least_slip_delay_margin,
+                least_stick_delay_margin: a.least_stick_delay_margin,
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -745,14 +832,17 @@ mod tests {
             a.points[0].slip.delay_margin_s,
             at0.loops[0].margins.delay_margin_s
         );
-        let fuzzy = along(&ControllerConfig::of_kind(ControllerKind::FuzzyPid), 0.05);
+        let fuzzy = along(&ControllerConfig::of_kind(ControllerKind::FuzzyPid), 0.25);
         let t = fuzzy.first_active_unstable_s.unwrap();
         assert!(t > 15.0 && t < 17.0, "first unstable at {t} s");
         // The loop goes first, with the joint still free and Kd scheduled below zero; the
         // joint reaches its speed limit after.
         assert_eq!(fuzzy.first_unstable_joint_free, Some(true));
-        let first = fuzzy.points.iter().find(|p| p.time == t).unwrap();
+        let first = fuzzy.onset.unwrap();
         assert!(first.kd < 0.0, "Kd {}", first.kd);
+        // Located between the grid's instants, to 10 ms.
+        assert!(fuzzy.points.iter().all(|p| p.time != t));
+        assert!(fuzzy.points.iter().any(|p| p.time < t && p.time > t - 0.25));
         assert!(fuzzy.points.iter().any(|p| p.at_limit && p.time > t));
         assert!(fuzzy.points.iter().all(|p| !p.at_limit || p.time > t));
         assert!(fuzzy.kp_range.0 < 0.0, "{:?}", fuzzy.kp_range);

@@ -438,6 +438,8 @@ pub struct ReportExtras<'a> {
     pub elapsed_s: f64,
     /// The PID-family controllers' loops, linearised (`crate::linear::loop_rows`).
     pub loops: &'a [crate::linear::LoopRow],
+    /// The same controllers' loops along every case's crossing (`crate::linear::along_rows`).
+    pub along: &'a [crate::linear::AlongRow],
 }
 
 fn find_label<'a>(
@@ -703,6 +705,7 @@ pub fn report_markdown(rep: &Reproduction, x: &ReportExtras) -> String {
     if !x.loops.is_empty() {
         m.push_str(&loops_section(x.loops));
     }
+    m.push_str(&along_section(x.along));
     m.push_str("\n## Figures\n\n");
     for f in x.figures {
         let _ = writeln!(m, "![{f}](figures/{f}.png)\n");
@@ -759,6 +762,52 @@ fn loops_section(rows: &[crate::linear::LoopRow]) -> String {
     m
 }
 
+/// The interval of the report's analysis along the crossings (s).
+pub const ALONG_EVERY: f64 = 0.5;
+
+/// The report's table of the loops along each case's crossing.
+fn along_section(rows: &[crate::linear::AlongRow]) -> String {
+    let Some(first) = rows.first() else {
+        return String::new();
+    };
+    let mut m = format!(
+        "\n### Along the crossing\n\nThe same loops along each case's simulated crossing: every {:.2} s the plant is \
+         linearised at the run's pose (θ1 where the controller had moved it, θ5 and the wind of the plan) and the \
+         law frozen at the gains the controller used then (`antisway analyze SCENARIO --controller C --along`). \
+         \"Active\" is the loop of the contact regime the wheel was in; at an instant with the joint at its \
+         speed or angle limit the loop is open, and the frozen loop does not describe it. The first unstable \
+         instant is located to 10 ms.\n\n\
+         | case | controller | peak \\|δ\\| (mm) | active loop stable | first unstable instant | least delay margin, slip / stick | instants at a joint limit |\n\
+         |---|---|---|---|---|---|---|\n",
+        first.every_s
+    );
+    let dm = |v: Option<(f64, f64)>| match v {
+        Some((t, d)) => format!("{:.1} ms ({t:.1} s)", d * 1e3),
+        None => "none".into(),
+    };
+    for r in rows {
+        let first = match (r.first_active_unstable_s, r.first_unstable_joint_free) {
+            (Some(t), Some(true)) => format!("**{t:.2} s**, joint free"),
+            (Some(t), _) => format!("{t:.2} s, joint at a limit"),
+            (None, _) => "none".into(),
+        };
+        let _ = writeln!(
+            m,
+            "| {} | {} | {:.3} | {} of {} | {} | {} / {} | {} |",
+            r.case,
+            r.controller,
+            r.peak_offset_mm,
+            r.active_stable,
+            r.instants,
+            first,
+            dm(r.least_slip_delay_margin),
+            dm(r.least_stick_delay_margin),
+            r.at_limit
+        );
+    }
+    m
+}
+
 /// Everything `reproduce` writes into `dir`: runs/*.csv, summary.json, figures/, report.md.
 pub fn write_all(
     rep: &Reproduction,
@@ -800,6 +849,12 @@ pub fn write_all(
         )?,
         None => Vec::new(),
     };
+    let models = rep
+        .cases
+        .iter()
+        .map(|c| Ok((c.scenario.to_string(), crate::reproduce::case_model(c)?)))
+        .collect::<Result<Vec<_>, ExperimentError>>()?;
+    let along = crate::linear::along_rows(&rep.controllers, &models, base_dir, ALONG_EVERY)?;
     let md = report_markdown(
         rep,
         &ReportExtras {
@@ -809,6 +864,7 @@ pub fn write_all(
             figures: &stems,
             elapsed_s,
             loops: &loops,
+            along: &along,
         },
     );
     let path = dir.join("report.md");

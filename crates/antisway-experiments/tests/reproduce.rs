@@ -141,6 +141,14 @@ fn outputs_are_written_with_the_named_fields() {
         report.contains("| feedforward-fuzzy-pid | slip"),
         "{report}"
     );
+    // Along the crossings: the analysis re-simulates each run, to the same peak.
+    assert!(report.contains("### Along the crossing"));
+    let pid_tail = rep.find_kind(&rep.cases[1], ControllerKind::Pid).unwrap();
+    let row = format!(
+        "| paper-tail | pid | {:.3} | 83 of 83 | none |",
+        pid_tail.summary.peak_offset_mm
+    );
+    assert!(report.contains(&row), "{row}\n{report}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
