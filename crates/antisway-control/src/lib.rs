@@ -199,6 +199,51 @@ impl<C: Controller + ?Sized> Controller for alloc::boxed::Box<C> {
     }
 }
 
+impl<C: Controller + ?Sized> Controller for &mut C {
+    fn step(&mut self, m: &Measurement) -> Command {
+        (**self).step(m)
+    }
+    fn reset(&mut self) {
+        (**self).reset()
+    }
+    fn gains_in_use(&self) -> Option<PidGains> {
+        (**self).gains_in_use()
+    }
+}
+
+/// A controller that records, after every sample, the gains its inner controller used
+/// ([`Controller::gains_in_use`]): a run's scheduled gains, for its trace or an analysis
+/// along it. It does not change what the inner controller does.
+pub struct GainRecorder<C> {
+    pub inner: C,
+    /// One entry per step since the last reset.
+    pub gains: alloc::vec::Vec<Option<PidGains>>,
+}
+
+impl<C: Controller> GainRecorder<C> {
+    pub fn new(inner: C) -> Self {
+        GainRecorder {
+            inner,
+            gains: alloc::vec::Vec::new(),
+        }
+    }
+}
+
+impl<C: Controller> Controller for GainRecorder<C> {
+    fn step(&mut self, m: &Measurement) -> Command {
+        let c = self.inner.step(m);
+        self.gains.push(self.inner.gains_in_use());
+        c
+    }
+    fn reset(&mut self) {
+        self.inner.reset();
+        self.gains.clear();
+    }
+    fn gains_in_use(&self) -> Option<PidGains> {
+        self.inner.gains_in_use()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

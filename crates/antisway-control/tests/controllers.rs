@@ -496,6 +496,21 @@ fn gains_in_use_are_the_last_samples() {
     fuzzy.reset();
     assert_eq!(fuzzy.gains_in_use(), Some(PidGains::PAPER));
     assert_eq!(Hold.gains_in_use(), None);
+    // A recorder keeps one entry per step, the commands unchanged.
+    let mut plain = FuzzyPid::new(Echo, FuzzyPidSettings::default(), s, LIMITS);
+    let mut rec = GainRecorder::new(FuzzyPid::new(Echo, FuzzyPidSettings::default(), s, LIMITS));
+    for k in 0..3 {
+        let m = meas(k as f64 * DT, 0.001 * k as f64, 0.0, 0.0);
+        assert_eq!(plain.step(&m), rec.step(&m));
+    }
+    assert_eq!(rec.gains.len(), 3);
+    assert_eq!(rec.gains[2], plain.gains_in_use());
+    rec.reset();
+    assert!(rec.gains.is_empty());
+    let mut held = Hold;
+    let mut hold = GainRecorder::new(&mut held);
+    hold.step(&meas(0.0, 0.0, 0.0, 0.0));
+    assert_eq!(hold.gains, vec![None]);
 }
 
 /// The schedule sees e in mm and ec in mm/s, saturated to its domains.

@@ -512,25 +512,6 @@ pub struct AlongCrossing {
 /// How finely [`AlongCrossing::first_active_unstable_s`] is located (s).
 pub const ONSET_RESOLUTION: f64 = 0.01;
 
-/// Records the gains a controller used at every sample (see
-/// [`antisway_control::Controller::gains_in_use`]).
-struct GainLog<'c> {
-    inner: &'c mut dyn antisway_control::Controller,
-    gains: Vec<Option<PidGains>>,
-}
-
-impl antisway_control::Controller for GainLog<'_> {
-    fn step(&mut self, m: &antisway_control::Measurement) -> antisway_control::Command {
-        let c = self.inner.step(m);
-        self.gains.push(self.inner.gains_in_use());
-        c
-    }
-    fn reset(&mut self) {
-        self.inner.reset();
-        self.gains.clear();
-    }
-}
-
 /// Smallest analysis interval along a crossing (s): finer is a frequency response per
 /// control period, and the frozen-time view says nothing new below the swing's time scale.
 pub const MIN_ALONG_INTERVAL: f64 = 0.01;
@@ -554,10 +535,7 @@ pub fn along_crossing(
     every: f64,
 ) -> Result<AlongCrossing, ExperimentError> {
     along_interval_problem(model, every).map_or(Ok(()), |m| Err(invalid(format!("every: {m}"))))?;
-    let mut log = GainLog {
-        inner: controller,
-        gains: Vec::with_capacity(model.periods),
-    };
+    let mut log = antisway_control::GainRecorder::new(controller);
     let run = antisway_sim::try_run(model, &mut log, true)?;
     let trace = run.trace.unwrap_or_default();
     let stride = ((every / model.control_period).round() as usize).max(1);

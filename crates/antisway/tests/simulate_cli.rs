@@ -120,3 +120,38 @@ fn reproduce_takes_names_and_files() {
     assert!((peak("none", "none") - 49.31).abs() < 0.01);
     let _ = std::fs::remove_dir_all(root);
 }
+
+/// run.csv ends with the gains each instant used: the fuzzy PID's move with its schedule (and
+/// Kd goes negative in the tailwind), the PID's are its own; `none` has no such columns.
+#[test]
+fn run_csv_has_the_gains_used() {
+    let root = tmp("gains");
+    let columns = |controller: &str| -> (Vec<String>, Vec<Vec<String>>) {
+        let out = root.join(controller);
+        simulate(controller, &out);
+        let text = std::fs::read_to_string(out.join("run.csv")).unwrap();
+        let mut lines = text.lines();
+        let header = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows = lines
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect();
+        (header, rows)
+    };
+    let (h, rows) = columns("fuzzy-pid");
+    assert_eq!(&h[h.len() - 3..], ["kp", "ki", "kd"]);
+    let kd: Vec<f64> = rows
+        .iter()
+        .map(|r| r[h.len() - 1].parse().unwrap())
+        .collect();
+    assert_eq!(kd.len(), 41051);
+    assert!(kd[0] > 0.0 && kd.iter().any(|&k| k < 0.0));
+    let (h, rows) = columns("pid");
+    let kp: Vec<f64> = rows
+        .iter()
+        .map(|r| r[h.len() - 3].parse().unwrap())
+        .collect();
+    assert!(kp.iter().all(|&k| k == 0.3), "{:?}", &kp[..3]);
+    let (h, _) = columns("none");
+    assert_eq!(h.last().map(String::as_str), Some("contact"));
+    let _ = std::fs::remove_dir_all(root);
+}

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use antisway_control::{ControllerConfig, ControllerKind};
+use antisway_control::{ControllerConfig, ControllerKind, GainRecorder, PidGains};
 use antisway_model::Robot;
 use antisway_sim::scenario::WindSide;
 use antisway_sim::{
@@ -184,14 +184,22 @@ pub fn controller_config(
 
 /// Runs the crossing with the controller `cfg` describes (built for the model's robot,
 /// limits and rate; a `fuzzy.file` is read relative to `base_dir`).
+/// The run, and the PID gains the controller used at each control instant (`None` for a
+/// law without PID gains; the last instant, which has no step, repeats the one before).
 pub fn simulate(
     model: &Model,
     cfg: &ControllerConfig,
     base_dir: &Path,
-) -> anyhow::Result<RunResult> {
-    let mut ctl = antisway_experiments::controllers::build_controller(cfg, model, base_dir)
+) -> anyhow::Result<(RunResult, Vec<Option<PidGains>>)> {
+    let ctl = antisway_experiments::controllers::build_controller(cfg, model, base_dir)
         .with_context(|| format!("building controller `{}`", cfg.kind.name()))?;
-    Ok(antisway_sim::try_run(model, &mut ctl, true)?)
+    let mut rec = GainRecorder::new(ctl);
+    let r = antisway_sim::try_run(model, &mut rec, true)?;
+    let mut gains = rec.gains;
+    if let Some(&last) = gains.last() {
+        gains.push(last);
+    }
+    Ok((r, gains))
 }
 
 pub fn apply_wind_override(s: &mut Scenario, wind: Option<&str>) -> anyhow::Result<()> {
@@ -209,15 +217,19 @@ pub fn apply_wind_override(s: &mut Scenario, wind: Option<&str>) -> anyhow::Resu
     Ok(())
 }
 
+/// DIR/run.csv and DIR/summary.json; with `gains` reported (a PID-family controller),
+/// run.csv ends with the columns kp, ki, kd: the gains used at each instant.
 pub fn write_run(
     dir: &Path,
     s: &Scenario,
     cfg: &ControllerConfig,
     r: &RunResult,
+    gains: &[Option<PidGains>],
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let mut w = csv::Writer::from_path(dir.join("run.csv"))?;
-    w.write_record([
+    let with_gains = gains.iter().any(Option::is_some);
+    let mut header = vec![
         "time_s",
         "body_offset_m",
         "measured_offset_m",
@@ -228,9 +240,13 @@ pub fn write_run(
         "wind_force_n",
         "friction_torque_nm",
         "contact",
-    ])?;
-    for x in r.trace.as_deref().unwrap_or(&[]) {
-        w.write_record(&[
+    ];
+    if with_gains {
+        header.extend(["kp", "ki", "kd"]);
+    }
+    w.write_record(&header)?;
+    for (k, x) in r.trace.as_deref().unwrap_or(&[]).iter().enumerate() {
+        let mut row = vec![
             format!("{:.3}", x.time),
             format!("{:.9e}", x.body_offset),
             format!("{:.9e}", x.measured_offset),
@@ -241,7 +257,14 @@ pub fn write_run(
             format!("{:.6e}", x.wind_force),
             format!("{:.6e}", x.friction_torque),
             contact_label(x.contact).to_string(),
-        ])?;
+        ];
+        if with_gains {
+            let g = gains.get(k).copied().flatten();
+            for v in [g.map(|g| g.kp), g.map(|g| g.ki), g.map(|g| g.kd)] {
+                row.push(v.map(|v| format!("{v:.9e}")).unwrap_or_default());
+            }
+        }
+        w.write_record(&row)?;
     }
     w.flush()?;
     let summary = serde_json::json!({
@@ -273,7 +296,13 @@ fn write_summary(dir: &Path, summary: &serde_json::Value) -> anyhow::Result<()> 
 }
 
 /// δ (mm), θ1 and θ5 (°) against time, stacked: DIR/run.png and DIR/run.svg.
-pub fn plot_run(dir: &Path, title: &str, r: &RunResult) -> anyhow::Result<()> {
+/// With `gains` that change along the run (a fuzzy PID's schedule), Kp and Kd panels too.
+pub fn plot_run(
+    dir: &Path,
+    title: &str,
+    r: &RunResult,
+    gains: &[Option<PidGains>],
+) -> anyhow::Result<()> {
     use antisway_plot::{Panel, Series, Stacked};
     let tr = r.trace.as_deref().unwrap_or(&[]);
     // Every 10th control instant is plenty for a 1000-pixel-wide figure.
@@ -293,6 +322,22 @@ pub fn plot_run(dir: &Path, title: &str, r: &RunResult) -> anyhow::Result<()> {
         ],
         size: None,
     };
+    let mut fig = fig;
+    let first = gains.first().copied().flatten();
+    if first.is_some() && gains.iter().any(|g| *g != first) {
+        let series = |pick: fn(&PidGains) -> f64| -> Vec<(f64, f64)> {
+            tr.iter()
+                .zip(gains)
+                .step_by(10)
+                .filter_map(|(x, g)| g.as_ref().map(|g| (x.time, pick(g))))
+                .collect()
+        };
+        fig.panels
+            .push(Panel::new("Kp used (rad/s per mm)").with(Series::line("Kp", series(|g| g.kp))));
+        fig.panels.push(
+            Panel::new("Kd used (rad/s per mm/s)").with(Series::line("Kd", series(|g| g.kd))),
+        );
+    }
     antisway_plot::save(&fig.into(), dir.join("run"))?;
     Ok(())
 }
@@ -565,13 +610,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             s.plan.return_end
         );
     }
-    let r = simulate(
+    let (r, gains) = simulate(
         &model,
         &cfg,
         controller_dir.as_deref().unwrap_or(Path::new(".")),
     )
     .with_context(|| format!("in {label}"))?;
-    write_run(&args.out, &s, &cfg, &r)?;
+    write_run(&args.out, &s, &cfg, &r, &gains)?;
     let title = format!(
         "{} — controller {}",
         if s.name.is_empty() {
@@ -581,7 +626,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         },
         cfg.display_name()
     );
-    plot_run(&args.out, &title, &r)?;
+    plot_run(&args.out, &title, &r, &gains)?;
     let sm = &r.summary;
     println!(
         "{}: controller {}, peak |δ| {:.2} mm at {:.2} s (min {:.2}, max {:.2}, std {:.2} mm)",
