@@ -457,6 +457,7 @@ fn fuzzy_figures(
                 x: xs.clone(),
                 y: ys.clone(),
                 z: zk,
+                overlay: Vec::new(),
                 size: None,
             }
             .into(),

@@ -30,6 +30,7 @@
 //! save(&two.into(), "target/fig/crossing").unwrap();
 //! ```
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
@@ -201,6 +202,8 @@ pub struct Surface {
     pub y: Vec<f64>,
     /// `z[j][i]` is the value at (`x[i]`, `y[j]`).
     pub z: Vec<Vec<f64>>,
+    /// Curves and points drawn over the map (e.g. a trajectory through it), with a legend.
+    pub overlay: Vec<Series>,
     pub size: Option<(u32, u32)>,
 }
 
@@ -595,9 +598,21 @@ fn draw_lines<DB: DrawingBackend>(
         mesh.x_label_formatter(&|_| String::new());
     }
     mesh.draw().map_err(e2s)?;
+    draw_series_on(&mut chart, series, 0, (x0, x1), (y0, y1))
+}
+
+/// `series` on `chart` in the palette from colour `first_color`, with a legend in the emptiest
+/// corner if any is named.
+fn draw_series_on<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    series: &[Series],
+    first_color: usize,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> DrawResult {
     let mut labelled = false;
     for (i, s) in series.iter().enumerate() {
-        let c = color(i);
+        let c = color(first_color + i);
         let pts: Vec<(f64, f64)> = finite_points(s).collect();
         let style = c.stroke_width(2);
         let anno = match s.style {
@@ -758,6 +773,8 @@ fn draw_surface<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, f: &Surface) 
             Rectangle::new([(ex[i], ey[j]), (ex[i + 1], ey[j + 1])], c.filled())
         }))
         .map_err(e2s)?;
+    // Overlays from the palette's red on, which stands out on viridis.
+    draw_series_on(&mut chart, &f.overlay, 1, (ex[0], ex[nx]), (ey[0], ey[ny]))?;
     let mut cb = ChartBuilder::on(&bar)
         .margin_top(12)
         .margin_bottom(57)

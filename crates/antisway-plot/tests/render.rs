@@ -66,9 +66,17 @@ fn every_kind_renders_with_labels() {
         x,
         y,
         z,
+        overlay: vec![
+            Series::line("trajectory", vec![(-20.0, -5.0), (0.0, 0.0), (10.0, 8.0)]),
+            Series::points("onset", vec![(10.0, 8.0)]),
+        ],
         size: None,
     };
-    check(surface.into(), "surface", &["ec (mm/s)"]);
+    check(
+        surface.into(),
+        "surface",
+        &["ec (mm/s)", "trajectory", "onset"],
+    );
 
     let bars = BarChart {
         title: "Peak offset".into(),

@@ -568,6 +568,7 @@ fn write_scan_figures(dir: &Path, controller: &str, scan: &FrozenGainScan) -> an
             x: scan.errors.clone(),
             y: scan.error_rates.clone(),
             z,
+            overlay: Vec::new(),
             size: None,
         };
         antisway_plot::save(&fig.into(), dir.join(format!("frozen_gains_{name}")))?;

@@ -365,6 +365,7 @@ fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
                 x: xs.clone(),
                 y: ys.clone(),
                 z: std::mem::take(&mut z[k]),
+                overlay: Vec::new(),
                 size: None,
             };
             written.extend(save(&s.into(), out.join(format!("surface_{}", v.name)))?);
