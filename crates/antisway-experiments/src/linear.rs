@@ -263,16 +263,9 @@ pub fn frozen_gain_scan(
             };
             let mut decay = [0.0; 2];
             for (k, p) in plants.iter().enumerate() {
-                let l = Loop::new(
-                    p,
-                    &frozen,
-                    model.control_period,
-                    model.sensor.latency_periods,
-                )
-                .map_err(analysis_err)?;
-                let radius = l.poles().iter().map(|p| p.magnitude).fold(0.0, f64::max);
-                decay[k] = -radius.ln() / model.control_period;
-                if radius < 1.0 - 1e-12 {
+                let (rate, stable) = decay_rate(model, p, &frozen)?;
+                decay[k] = rate;
+                if stable {
                     if k == 0 {
                         scan.slip_stable += 1;
                     } else {
@@ -291,6 +284,105 @@ pub fn frozen_gain_scan(
         }
     }
     Ok(Some(scan))
+}
+
+/// The slowest closed-loop decay rate of `pid` on `plant` (−ln max|z| / T, 1/s: negative
+/// grows) and whether the loop is stable.
+fn decay_rate(
+    model: &Model,
+    plant: &antisway_sim::linear::LinearPlant,
+    pid: &LinearPid,
+) -> Result<(f64, bool), ExperimentError> {
+    let l = Loop::new(
+        plant,
+        pid,
+        model.control_period,
+        model.sensor.latency_periods,
+    )
+    .map_err(analysis_err)?;
+    let radius = l.poles().iter().map(|p| p.magnitude).fold(0.0, f64::max);
+    Ok((-radius.ln() / model.control_period, radius < 1.0 - 1e-12))
+}
+
+/// The slip and stick loops over a grid of (Kp, Kd) with Ki and the rest of the law fixed:
+/// where in the gain plane a PID-family law is stable at one operating point.
+#[derive(Clone, Debug, Serialize)]
+pub struct GainMap {
+    /// The operating point: plan time (s) and θ1 (rad).
+    pub time: f64,
+    pub forearm_pitch: f64,
+    /// The fixed integral gain.
+    pub ki: f64,
+    pub kp: Vec<f64>,
+    pub kd: Vec<f64>,
+    /// `slip[j][i]`, `stick[j][i]`: the slowest decay rate (1/s; negative: unstable) at
+    /// (`kp[i]`, `kd[j]`).
+    pub slip: Vec<Vec<f64>>,
+    pub stick: Vec<Vec<f64>>,
+}
+
+/// Most grid points per axis of [`gain_map`].
+pub const MAX_GAIN_MAP_POINTS: usize = 201;
+
+/// [`GainMap`] of `pid` on `model` at plan time `time` with θ1 at `forearm_pitch`, over
+/// `points` values of Kp in `kp_range` and of Kd in `kd_range` (both ends included).
+pub fn gain_map(
+    model: &Model,
+    (time, forearm_pitch): (f64, f64),
+    pid: &LinearPid,
+    kp_range: (f64, f64),
+    kd_range: (f64, f64),
+    points: usize,
+) -> Result<GainMap, ExperimentError> {
+    if !(2..=MAX_GAIN_MAP_POINTS).contains(&points) {
+        return Err(invalid(format!(
+            "a gain map needs 2 to {MAX_GAIN_MAP_POINTS} points per axis, not {points}"
+        )));
+    }
+    for (name, (a, b)) in [("Kp", kp_range), ("Kd", kd_range)] {
+        if !(a.is_finite() && b.is_finite() && a < b) {
+            return Err(invalid(format!(
+                "the gain map's {name} range {a} … {b} must be finite and increasing"
+            )));
+        }
+    }
+    let axis = |(a, b): (f64, f64)| -> Vec<f64> {
+        (0..points)
+            .map(|k| a + (b - a) * k as f64 / (points - 1) as f64)
+            .collect()
+    };
+    let (kp, kd) = (axis(kp_range), axis(kd_range));
+    let slip_plant = model.linearize_pose(Regime::Slip, time, forearm_pitch)?;
+    let stick_plant = model.linearize_pose(Regime::Stick, time, forearm_pitch)?;
+    let mut slip = Vec::with_capacity(points);
+    let mut stick = Vec::with_capacity(points);
+    for &d in &kd {
+        let mut rs = Vec::with_capacity(points);
+        let mut rt = Vec::with_capacity(points);
+        for &p in &kp {
+            let law = LinearPid {
+                gains: PidGains {
+                    kp: p,
+                    kd: d,
+                    ..pid.gains
+                },
+                ..*pid
+            };
+            rs.push(decay_rate(model, &slip_plant, &law)?.0);
+            rt.push(decay_rate(model, &stick_plant, &law)?.0);
+        }
+        slip.push(rs);
+        stick.push(rt);
+    }
+    Ok(GainMap {
+        time,
+        forearm_pitch,
+        ki: pid.gains.ki,
+        kp,
+        kd,
+        slip,
+        stick,
+    })
 }
 
 /// Everything the analysis says about one controller at one operating point.
@@ -507,6 +599,9 @@ pub struct AlongCrossing {
     pub least_stick_delay_margin: Option<(f64, f64)>,
     /// The range of Kp the controller used at the points.
     pub kp_range: (f64, f64),
+    /// (time s, Kp, Kd) at every control instant the controller reported gains.
+    #[serde(skip)]
+    pub gains_used: Vec<(f64, f64, f64)>,
 }
 
 /// How finely [`AlongCrossing::first_active_unstable_s`] is located (s).
@@ -640,6 +735,11 @@ pub fn along_crossing(
         least_slip_delay_margin: least(|p| &p.slip),
         least_stick_delay_margin: least(|p| &p.stick),
         kp_range,
+        gains_used: trace
+            .iter()
+            .zip(&log.gains)
+            .filter_map(|(s, g)| g.map(|g| (s.time, g.kp, g.kd)))
+            .collect(),
         points,
     })
 }
@@ -825,6 +925,56 @@ mod tests {
         assert!(fuzzy.points.iter().all(|p| !p.at_limit || p.time > t));
         assert!(fuzzy.kp_range.0 < 0.0, "{:?}", fuzzy.kp_range);
         assert!(fuzzy.peak_offset_mm > 100.0);
+        // The gain map at that instant agrees: unstable at the gains used, stable with Kd
+        // back at its centre value.
+        let mut law = linear_controller(
+            &ControllerConfig::of_kind(ControllerKind::FuzzyPid),
+            &model,
+            dir,
+            0.0,
+            0.0,
+        )
+        .unwrap()
+        .pid;
+        law.gains = PidGains {
+            kp: first.kp,
+            ki: first.ki,
+            kd: first.kd,
+        };
+        let map = gain_map(
+            &model,
+            (first.time, first.forearm_pitch),
+            &law,
+            (first.kp, first.kp + 0.01),
+            (first.kd, 0.003),
+            2,
+        )
+        .unwrap();
+        let active = if first.contact == 0 {
+            &map.stick
+        } else {
+            &map.slip
+        };
+        assert!(active[0][0] < 0.0, "{:?}", map);
+        assert!(active[1][0] > 0.0, "{:?}", map);
+        assert!(gain_map(
+            &model,
+            (t, first.forearm_pitch),
+            &law,
+            (0.0, 1.0),
+            (0.0, 1.0),
+            1
+        )
+        .is_err());
+        assert!(gain_map(
+            &model,
+            (t, first.forearm_pitch),
+            &law,
+            (1.0, 0.0),
+            (0.0, 1.0),
+            3
+        )
+        .is_err());
         assert!(along_interval_problem(&model, 0.0).is_some());
         assert!(along_interval_problem(&model, 0.25).is_none());
     }

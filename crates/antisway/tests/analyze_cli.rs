@@ -246,3 +246,44 @@ fn a_bad_interval_along_the_crossing_is_refused() {
     assert!(!ok && err.contains("--along"), "{err}");
     assert!(!out.join("along.csv").exists());
 }
+
+/// A fuzzy PID along the tailwind crossing: its gain maps are drawn, and a negative gain given
+/// on the command line is taken (Kd −0.0092, where the schedule went, leaves the stick loop
+/// unstable).
+#[test]
+fn a_scheduled_law_gets_its_gain_maps() {
+    let out = tmp("gain-maps");
+    let (ok, stdout, err) = antisway(&[
+        "analyze",
+        "paper-tail",
+        "--controller",
+        "fuzzy-pid",
+        "--along",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("first instant whose active loop is unstable: t = 15.34 s (the joint free"),
+        "{stdout}"
+    );
+    for f in ["gain_map_slip", "gain_map_stick"] {
+        assert!(out.join(format!("{f}.svg")).is_file(), "{f}");
+    }
+    let out = tmp("negative-kd");
+    let (ok, stdout, err) = antisway(&[
+        "analyze",
+        "paper-tail",
+        "--kd",
+        "-0.0092",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("Kd -0.00920"), "{stdout}");
+    assert!(
+        stdout.lines().any(|l| l.starts_with("stick  NO")),
+        "{stdout}"
+    );
+    assert!(!out.join("gain_map_slip.svg").exists());
+}

@@ -38,13 +38,13 @@ pub struct Args {
     #[arg(long, default_value = "rear")]
     pub phase: String,
     /// Kp replacing the controller's (rad/s per mm; a fuzzy PID's base gain Kp0).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub kp: Option<f64>,
     /// Ki replacing the controller's (rad/s per mm·s).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub ki: Option<f64>,
     /// Kd replacing the controller's (rad/s per mm/s).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub kd: Option<f64>,
     /// The error e (mm) at which a fuzzy PID's gains are frozen (default 0).
     #[arg(long, allow_hyphen_values = true)]
@@ -230,12 +230,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let along = along_crossing(&model, controller.as_mut(), &ctl_for_along, args.every)
             .context("--along")?;
         print_along(&along);
-        write_along(
-            &args.out,
-            &format!("{name}, {}", cfg.display_name()),
-            &along,
-        )?;
+        let label = format!("{name}, {}", cfg.display_name());
+        write_along(&args.out, &label, &along)?;
         written.push_str(", along.csv, along.json, along");
+        if along.kp_range.0 != along.kp_range.1 {
+            write_gain_maps(&args.out, &label, &model, &ctl_for_along.pid, &along)?;
+            written.push_str(", gain_map_slip, gain_map_stick");
+        }
     }
     println!("wrote {}: {written} (.png, .svg)", args.out.display());
     Ok(())
@@ -798,5 +799,97 @@ fn write_along(dir: &Path, title: &str, a: &AlongCrossing) -> anyhow::Result<()>
         size: None,
     };
     antisway_plot::save(&fig.into(), dir.join("along"))?;
+    Ok(())
+}
+
+/// Grid points per axis of the gain maps.
+const GAIN_MAP_POINTS: usize = 61;
+/// The colour scale's bound on the gain maps' decay rate (1/s).
+const MAP_CLIP: f64 = 5.0;
+
+/// A scheduled law's stability in the (Kp, Kd) plane at the first unstable instant of the run
+/// (else its first instant), Ki as it was then, with the gains it used up to that instant (the
+/// whole run if none) drawn over it. The decay rate is drawn clipped to ±c, c the largest
+/// decay rate of the map (at most [`MAP_CLIP`]), so that the stability boundary (0) sits
+/// mid-scale.
+fn write_gain_maps(
+    dir: &Path,
+    label: &str,
+    model: &antisway_sim::Model,
+    pid: &LinearPid,
+    a: &AlongCrossing,
+) -> anyhow::Result<()> {
+    let at = a.onset.unwrap_or(a.points[0]);
+    let span = |pick: fn(&AlongPoint) -> f64| {
+        let (lo, hi) = a
+            .points
+            .iter()
+            .map(pick)
+            .fold((0.0f64, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        let pad = 0.15 * (hi - lo).max(1e-6);
+        (lo - pad, hi + pad)
+    };
+    let law = LinearPid {
+        gains: antisway_control::PidGains {
+            kp: at.kp,
+            ki: at.ki,
+            kd: at.kd,
+        },
+        ..*pid
+    };
+    let map = antisway_experiments::linear::gain_map(
+        model,
+        (at.time, at.forearm_pitch),
+        &law,
+        span(|p| p.kp),
+        span(|p| p.kd),
+        GAIN_MAP_POINTS,
+    )?;
+    // The gains' path at every control instant, up to the first unstable one.
+    let until = a.onset.map_or(f64::INFINITY, |o| o.time);
+    let path: Vec<(f64, f64)> = a
+        .gains_used
+        .iter()
+        .filter(|g| g.0 <= until)
+        .map(|g| (g.1, g.2))
+        .collect();
+    let mut overlay = vec![Series::line(
+        match a.onset {
+            Some(o) => format!("gains used up to {:.2} s", o.time),
+            None => "gains used".to_string(),
+        },
+        path,
+    )];
+    if let Some(o) = a.onset {
+        overlay.push(Series::points(
+            format!("first unstable instant, {:.2} s", o.time),
+            vec![(o.kp, o.kd)],
+        ));
+    }
+    for (name, z) in [("slip", &map.slip), ("stick", &map.stick)] {
+        let top = z.iter().flatten().copied().fold(0.0f64, f64::max);
+        let clip = if top > 0.0 {
+            top.min(MAP_CLIP)
+        } else {
+            MAP_CLIP
+        };
+        let fig = Surface {
+            title: format!(
+                "{label}, {name} loop at t = {:.2} s (Ki {:.4}): decay rate over (Kp, Kd)",
+                map.time, map.ki
+            ),
+            x_label: "Kp (rad/s per mm)".into(),
+            y_label: "Kd (rad/s per mm/s)".into(),
+            z_label: format!("slowest decay rate (1/s; < 0 unstable; clipped to ±{clip:.2})"),
+            x: map.kp.clone(),
+            y: map.kd.clone(),
+            z: z.iter()
+                .map(|row| row.iter().map(|v| v.clamp(-clip, clip)).collect())
+                .collect(),
+            overlay: overlay.clone(),
+            size: None,
+        };
+        antisway_plot::save(&fig.into(), dir.join(format!("gain_map_{name}")))?;
+    }
     Ok(())
 }
