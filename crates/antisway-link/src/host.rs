@@ -250,7 +250,7 @@ fn median_ms(gaps: &[f64]) -> Option<f64> {
 }
 
 /// The host's per-cycle CSV log header.
-pub const HOST_LOG_HEADER: &str = "host_time_s,board_time_s,telemetry_seq,telemetry_age_ms,swing_angle_rad,body_offset_m,forearm_pitch_rad,rear_pitch_rad,command_forearm_speed_rad_s,mode,stale,controlled,board_status,bad_frames";
+pub const HOST_LOG_HEADER: &str = "host_time_s,board_time_s,telemetry_seq,telemetry_age_ms,swing_angle_rad,body_offset_m,forearm_pitch_rad,rear_pitch_rad,command_forearm_speed_rad_s,mode,stale,controlled,board_status,bad_frames,kp,ki,kd";
 
 /// A snapshot for the status line.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -696,9 +696,18 @@ pub fn run(
                 ),
                 None => Default::default(),
             };
+            // The gains of the controller's last step (a fuzzy PID's scheduled ones).
+            let (kp, ki, kd) = match controller.gains_in_use() {
+                Some(g) => (
+                    format!("{:.9e}", g.kp),
+                    format!("{:.9e}", g.ki),
+                    format!("{:.9e}", g.kd),
+                ),
+                None => Default::default(),
+            };
             writeln!(
                 log,
-                "{host_time:.6},{bt},{sq},{agems},{sw},{body_offset:.9},{p1},{p5},{out:.6},{},{},{},{st},{bad}",
+                "{host_time:.6},{bt},{sq},{agems},{sw},{body_offset:.9},{p1},{p5},{out:.6},{},{},{},{st},{bad},{kp},{ki},{kd}",
                 mode_label(mode),
                 stale as u8,
                 fresh.is_some() as u8,

@@ -317,6 +317,18 @@ fn one_percent_corruption_none_accepted_run_completes() {
     for s in &corrupted {
         assert!(!used.contains(s), "corrupted frame {s} was accepted");
     }
+    // The log carries the gains the fuzzy PID (hil's default) used: its schedule's centre
+    // gives Kp ≈ 0.326 while the swing is small.
+    let kp: Vec<f64> = csv_rows(&hlog)
+        .iter()
+        .filter(|r| r["controlled"] == "1")
+        .map(|r| r["kp"].parse().unwrap())
+        .collect();
+    assert!(
+        !kp.is_empty() && kp.iter().all(|k| (k - 0.326).abs() < 0.05),
+        "{:?}",
+        &kp[..3.min(kp.len())]
+    );
     let bad = hs["rx"]["bad_frames"].as_u64().unwrap();
     assert!(
         bad >= 1 && bad <= corrupted.len() as u64,
