@@ -321,6 +321,9 @@ pub struct CrossingSample {
     pub friction_torque: f64,
     /// 0 stick, ±1 slip direction of the gripping wheel.
     pub contact: i8,
+    /// The gains (Kp, Ki, Kd) of the controller's last step
+    /// ([`antisway_control::Controller::gains_in_use`]; `None` for a law without PID gains).
+    pub gains: Option<(f64, f64, f64)>,
 }
 
 /// Figures of one phase or of the whole crossing (true δ at every control instant),
@@ -527,6 +530,7 @@ fn run_phase(
             wind_force: o.wind_force,
             friction_torque: o.friction_torque,
             contact: o.contact.code(),
+            gains: controller.gains_in_use().map(|g| (g.kp, g.ki, g.kd)),
         };
         phase.push(&x, o.forearm_rate);
         // The switch instant is phase 1's last and phase 2's first: count it once.

@@ -351,7 +351,9 @@ pub fn write_crossing(
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let mut w = csv::Writer::from_path(dir.join("run.csv"))?;
-    w.write_record([
+    let trace = r.trace.as_deref().unwrap_or(&[]);
+    let with_gains = trace.iter().any(|x| x.gains.is_some());
+    let mut header = vec![
         "time_s",
         "phase",
         "gripping_arm",
@@ -364,9 +366,13 @@ pub fn write_crossing(
         "wind_force_n",
         "friction_torque_nm",
         "contact",
-    ])?;
-    for x in r.trace.as_deref().unwrap_or(&[]) {
-        w.write_record(&[
+    ];
+    if with_gains {
+        header.extend(["kp", "ki", "kd"]);
+    }
+    w.write_record(&header)?;
+    for x in trace {
+        let mut row = vec![
             format!("{:.3}", x.time),
             x.phase.to_string(),
             x.gripping_arm.name().to_string(),
@@ -379,7 +385,16 @@ pub fn write_crossing(
             format!("{:.6e}", x.wind_force),
             format!("{:.6e}", x.friction_torque),
             contact_label(x.contact).to_string(),
-        ])?;
+        ];
+        if with_gains {
+            let (kp, ki, kd) = x
+                .gains
+                .map_or((None, None, None), |(p, i, d)| (Some(p), Some(i), Some(d)));
+            for v in [kp, ki, kd] {
+                row.push(v.map(|v| format!("{v:.9e}")).unwrap_or_default());
+            }
+        }
+        w.write_record(&row)?;
     }
     w.flush()?;
     let sm = &r.summary;
@@ -673,6 +688,11 @@ mod tests {
         assert_eq!(rows.len(), 2 * 41050 + 2);
         assert!(rows[0].starts_with("0.000,1,forearm,"));
         assert!(rows.last().unwrap().starts_with("82.100,2,rear,"));
+        // The PID's gains on every row of both phases.
+        assert!(header.ends_with(",contact,kp,ki,kd"), "{header}");
+        assert!(rows
+            .iter()
+            .all(|r| r.ends_with(",3.000000000e-1,7.200000000e-2,5.000000000e-4")));
         let j: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
                 .unwrap();
