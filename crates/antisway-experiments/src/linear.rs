@@ -621,12 +621,14 @@ pub fn along_interval_problem(model: &Model, every: f64) -> Option<String> {
     })
 }
 
-/// Simulates `model` with `controller` (built from `cfg`) and analyses its loop along the
-/// crossing every `every` seconds (see [`AlongCrossing`]); `ctl` is `cfg`'s linear law.
+/// Simulates `model` with `controller` and analyses its loop along the crossing every
+/// `every` seconds (see [`AlongCrossing`]). `law` is the controller's linear law
+/// ([`linear_controller`]); at each instant its gains are replaced by those the controller
+/// reported using then (a law without PID gains, ADRC, keeps `law`'s).
 pub fn along_crossing(
     model: &Model,
     controller: &mut dyn antisway_control::Controller,
-    ctl: &LinearController,
+    law: &LinearPid,
     every: f64,
 ) -> Result<AlongCrossing, ExperimentError> {
     along_interval_problem(model, every).map_or(Ok(()), |m| Err(invalid(format!("every: {m}"))))?;
@@ -637,7 +639,7 @@ pub fn along_crossing(
     let lim = model.joint_limits();
     let point_at = |k: usize| -> Result<AlongPoint, ExperimentError> {
         let s = &trace[k];
-        let mut pid = ctl.pid;
+        let mut pid = *law;
         // The last instant has no step of its own: the gains of the one before.
         let used = log
             .gains
@@ -786,7 +788,7 @@ pub fn along_rows(
         .map(|((case, model), cfg)| {
             let ctl = linear_controller(cfg, model, base_dir, 0.0, 0.0)?;
             let mut c = crate::controllers::build_controller(cfg, model, base_dir)?;
-            let a = along_crossing(model, c.as_mut(), &ctl, every)?;
+            let a = along_crossing(model, c.as_mut(), &ctl.pid, every)?;
             Ok(AlongRow {
                 case: case.clone(),
                 controller: cfg.display_name().to_string(),
@@ -897,7 +899,7 @@ mod tests {
         let along = |cfg: &ControllerConfig, every: f64| {
             let ctl = linear_controller(cfg, &model, dir, 0.0, 0.0).unwrap();
             let mut c = crate::controllers::build_controller(cfg, &model, dir).unwrap();
-            along_crossing(&model, c.as_mut(), &ctl, every).unwrap()
+            along_crossing(&model, c.as_mut(), &ctl.pid, every).unwrap()
         };
         let pid = ControllerConfig::of_kind(ControllerKind::Pid);
         let a = along(&pid, 0.5);

@@ -9,7 +9,7 @@ use antisway_experiments::controllers::build_controller;
 use antisway_experiments::linear::{
     along_crossing, along_interval_problem, analyze_controller, describe_law, is_analysed,
     linear_controller, AlongCrossing, AlongPoint, ControllerAnalysis, FrozenGainScan, FrozenPoint,
-    LinearController, LoopBrief,
+    LoopBrief,
 };
 use antisway_plot::{LineChart, Panel, Series, Stacked, Surface};
 use antisway_sim::linear::LinearPlant;
@@ -168,10 +168,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .linearize(antisway_sim::linear::Regime::Slip, time)
         .map_err(|e| anyhow::anyhow!("--time: {e}"))?;
     let a = analyze_controller(&model, time, &mut ctl)?;
-    let ctl_for_along = LinearController {
-        pid: ctl.pid,
-        schedule: None,
-    };
     let pid = ctl.pid;
     let gains = pid.gains;
     let fuzzy = ctl.schedule.is_some();
@@ -227,14 +223,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             controller_dir.as_deref().unwrap_or(Path::new(".")),
         )
         .with_context(|| format!("controller `{}`", cfg.display_name()))?;
-        let along = along_crossing(&model, controller.as_mut(), &ctl_for_along, args.every)
-            .context("--along")?;
+        let along =
+            along_crossing(&model, controller.as_mut(), &pid, args.every).context("--along")?;
         print_along(&along);
         let label = format!("{name}, {}", cfg.display_name());
         write_along(&args.out, &label, &along)?;
         written.push_str(", along.csv, along.json, along");
         if along.kp_range.0 != along.kp_range.1 {
-            write_gain_maps(&args.out, &label, &model, &ctl_for_along.pid, &along)?;
+            write_gain_maps(&args.out, &label, &model, &pid, &along)?;
             written.push_str(", gain_map_slip, gain_map_stick");
         }
     }
