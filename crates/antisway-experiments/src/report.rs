@@ -514,6 +514,28 @@ fn study_paragraph(rep: &Reproduction, study: Study, x: &ReportExtras) -> String
                     fs.forearm_pitch_max_deg,
                     if fs.counters.angle_limit_hits > 0 { " (it hits the joint's stop)" } else { "" }
                 );
+                // The analysis along the crossing says whether the loop or the actuator went first.
+                let along = x
+                    .along
+                    .iter()
+                    .find(|r| r.case == c.scenario && r.controller == f.label());
+                if let Some(r) = along {
+                    match (r.first_active_unstable_s, r.first_unstable_joint_free) {
+                        (Some(t), Some(true)) => {
+                            let _ = write!(
+                                p,
+                                ", and its loop, frozen along the run, is unstable from {t:.2} s with the joint still free (\"Along the crossing\")"
+                            );
+                        }
+                        (Some(t), _) => {
+                            let _ = write!(
+                                p,
+                                ", its loop frozen along the run first unstable at {t:.2} s, the joint then at a limit"
+                            );
+                        }
+                        _ => {}
+                    }
+                }
             } else {
                 let _ = write!(
                     p,
