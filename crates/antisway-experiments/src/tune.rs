@@ -371,3 +371,269 @@ pub fn optimise(opts: &OptimiseOptions) -> Result<Optimised, ExperimentError> {
         config,
     })
 }
+
+/// Settings of the margin-constrained linear design ([`design_for_margins`]).
+#[derive(Clone, Debug)]
+pub struct MarginDesignOptions {
+    /// The PID to start from (its settings are kept; only Kp, Ki, Kd move).
+    pub start: ControllerConfig,
+    /// Built-in scenario whose plant is linearised.
+    pub scenario: String,
+    /// Plan times of the operating points (s).
+    pub times: Vec<f64>,
+    /// Bounds every loop (slip and stick, at every operating point) must meet.
+    pub min_delay_margin_s: f64,
+    pub min_modulus_margin: f64,
+    pub max_iters: u64,
+    /// For the check of the result in simulation: the paper's cases.
+    pub cases: Vec<Case>,
+    pub base_dir: std::path::PathBuf,
+}
+
+impl Default for MarginDesignOptions {
+    fn default() -> Self {
+        MarginDesignOptions {
+            start: ControllerConfig::of_kind(ControllerKind::Pid),
+            scenario: "paper-tail".into(),
+            // The plan's start, the rear arm rising, the wind (15–25 s), the return, the end.
+            times: vec![0.0, 10.0, 20.0, 30.0, 41.05],
+            min_delay_margin_s: 0.020,
+            min_modulus_margin: 0.5,
+            max_iters: 200,
+            cases: PAPER_CASES.to_vec(),
+            base_dir: "controllers".into(),
+        }
+    }
+}
+
+/// The worst of a law's loops over the operating points.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct WorstLoop {
+    /// The slowest closed-loop decay rate −ln max|z| / T (1/s; negative: unstable).
+    pub decay_rate: f64,
+    pub delay_margin_s: f64,
+    pub modulus_margin: f64,
+}
+
+/// What the margin-constrained design found, and how it does in simulation.
+#[derive(Clone, Debug, Serialize)]
+pub struct MarginDesign {
+    pub kp: f64,
+    pub ki: f64,
+    pub kd: f64,
+    pub start: WorstLoop,
+    pub designed: WorstLoop,
+    pub evaluations: u64,
+    /// Peak |δ| (mm) of the start and the designed PID in each of the cases, simulated.
+    pub peaks: Vec<(String, f64, f64)>,
+    #[serde(skip)]
+    pub config: ControllerConfig,
+}
+
+struct MarginCost {
+    model: Model,
+    plants: Vec<antisway_sim::linear::LinearPlant>,
+    start: ControllerConfig,
+    min_delay_margin_s: f64,
+    min_modulus_margin: f64,
+    evaluations: std::sync::atomic::AtomicU64,
+}
+
+impl MarginCost {
+    fn config(&self, x: &[f64]) -> ControllerConfig {
+        let mut c = self.start.clone();
+        c.pid.kp = x[0].exp();
+        c.pid.ki = x[1].exp();
+        c.pid.kd = x[2].exp();
+        c
+    }
+
+    fn worst(&self, c: &ControllerConfig) -> Result<WorstLoop, ExperimentError> {
+        self.evaluations
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let law =
+            crate::linear::linear_controller(c, &self.model, std::path::Path::new("."), 0.0, 0.0)?
+                .pid;
+        let mut w = WorstLoop {
+            decay_rate: f64::INFINITY,
+            delay_margin_s: f64::INFINITY,
+            modulus_margin: f64::INFINITY,
+        };
+        for p in &self.plants {
+            let l = antisway_analysis::Loop::new(
+                p,
+                &law,
+                self.model.control_period,
+                self.model.sensor.latency_periods,
+            )
+            .map_err(|e| ExperimentError::Invalid(e.to_string()))?;
+            let a = antisway_analysis::analyze(&l, p.regime);
+            w.decay_rate = w
+                .decay_rate
+                .min(-a.spectral_radius.ln() / self.model.control_period);
+            // No gain crossover: no finite delay margin (the loop tolerates any delay).
+            if let Some(d) = a.margins.delay_margin_s {
+                w.delay_margin_s = w.delay_margin_s.min(d);
+            }
+            w.modulus_margin = w.modulus_margin.min(a.margins.modulus_margin);
+        }
+        Ok(w)
+    }
+
+    /// −(worst decay rate), or +∞ where a bound is missed (Nelder–Mead minimises).
+    fn cost_of(&self, w: &WorstLoop) -> f64 {
+        if w.decay_rate > 0.0
+            && w.delay_margin_s >= self.min_delay_margin_s
+            && w.modulus_margin >= self.min_modulus_margin
+        {
+            -w.decay_rate
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+impl CostFunction for MarginCost {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, x: &Vec<f64>) -> Result<f64, argmin::core::Error> {
+        let w = self
+            .worst(&self.config(x))
+            .map_err(|e| argmin::core::Error::msg(e.to_string()))?;
+        Ok(self.cost_of(&w))
+    }
+}
+
+/// PID gains designed on the linearised loop: Nelder–Mead on (log Kp, log Ki, log Kd)
+/// maximising the slowest closed-loop decay rate over both contact regimes at every
+/// operating point, with every loop's delay margin and modulus margin kept at or above the
+/// bounds; the result is then simulated on the paper's cases beside the start. Only the
+/// `pid` kind (a fuzzy PID's schedule moves its gains away from any one design point).
+pub fn design_for_margins(opts: &MarginDesignOptions) -> Result<MarginDesign, ExperimentError> {
+    if opts.start.kind != ControllerKind::Pid {
+        return Err(ExperimentError::Invalid(format!(
+            "controller `{}` is of kind `{}`: the margin design tunes a fixed-gain `pid` (a fuzzy PID's schedule moves its gains away from any one design point; `antisway optimize` tunes those over sampled scenarios)",
+            opts.start.display_name(),
+            opts.start.kind.name()
+        )));
+    }
+    if opts.max_iters == 0 {
+        return Err(ExperimentError::Invalid(
+            "max iterations = 0: Nelder–Mead needs at least 1".into(),
+        ));
+    }
+    for (name, v) in [
+        ("minimum delay margin", opts.min_delay_margin_s),
+        ("minimum modulus margin", opts.min_modulus_margin),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(ExperimentError::Invalid(format!(
+                "{name} {v}: must be a positive number"
+            )));
+        }
+    }
+    if opts.min_modulus_margin >= 1.0 {
+        return Err(ExperimentError::Invalid(format!(
+            "minimum modulus margin {}: must be below 1 (min |1 + L| of a loop with any gain at all is below 1)",
+            opts.min_modulus_margin
+        )));
+    }
+    let g = &opts.start.pid;
+    for (name, v) in [("kp", g.kp), ("ki", g.ki), ("kd", g.kd)] {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(ExperimentError::Invalid(format!(
+                "pid.{name} = {v}: the design works on log gains and needs a positive start"
+            )));
+        }
+    }
+    let text = builtin::scenario_text(&opts.scenario).ok_or_else(|| {
+        ExperimentError::Invalid(format!("no built-in scenario `{}`", opts.scenario))
+    })?;
+    let model = Scenario::from_toml_str(text)?.build()?;
+    if opts.times.is_empty() {
+        return Err(ExperimentError::Invalid(
+            "the design needs at least one operating point".into(),
+        ));
+    }
+    let mut plants = Vec::new();
+    for &t in &opts.times {
+        for regime in [
+            antisway_sim::linear::Regime::Slip,
+            antisway_sim::linear::Regime::Stick,
+        ] {
+            plants.push(model.linearize(regime, t)?);
+        }
+    }
+    let cost = MarginCost {
+        model,
+        plants,
+        start: opts.start.clone(),
+        min_delay_margin_s: opts.min_delay_margin_s,
+        min_modulus_margin: opts.min_modulus_margin,
+        evaluations: 0.into(),
+    };
+    let start = cost.worst(&opts.start)?;
+    if !cost.cost_of(&start).is_finite() {
+        return Err(ExperimentError::Invalid(format!(
+            "the start `{}` misses a bound (worst decay rate {:.3}/s, delay margin {:.1} ms, modulus margin {:.3}; bounds {:.1} ms, {:.3}): start from gains that meet them (`antisway analyze` shows a law's margins) or relax the bounds",
+            opts.start.display_name(),
+            start.decay_rate,
+            start.delay_margin_s * 1e3,
+            start.modulus_margin,
+            opts.min_delay_margin_s * 1e3,
+            opts.min_modulus_margin
+        )));
+    }
+    let x0 = vec![g.kp.ln(), g.ki.ln(), g.kd.ln()];
+    let mut simplex = vec![x0.clone()];
+    for i in 0..3 {
+        let mut x = x0.clone();
+        x[i] += std::f64::consts::LN_2;
+        simplex.push(x);
+    }
+    let solver = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-6)
+        .map_err(|e| ExperimentError::Invalid(e.to_string()))?;
+    let res = Executor::new(cost, solver)
+        .configure(|s| s.max_iters(opts.max_iters))
+        .run()
+        .map_err(|e| ExperimentError::Invalid(format!("design: {e}")))?;
+    let best = res
+        .state()
+        .best_param
+        .clone()
+        .ok_or_else(|| ExperimentError::Invalid("the design found no point".into()))?;
+    let problem = res
+        .problem
+        .problem
+        .as_ref()
+        .ok_or_else(|| ExperimentError::Invalid("the design lost its problem".into()))?;
+    let config = problem.config(&best);
+    let designed = problem.worst(&config)?;
+    let evaluations = problem
+        .evaluations
+        .load(std::sync::atomic::Ordering::Relaxed);
+    let mut peaks = Vec::new();
+    for case in &opts.cases {
+        let m = case_model(case)?;
+        let peak = |c: &ControllerConfig| -> Result<f64, ExperimentError> {
+            let mut ctl = build_controller(c, &m, &opts.base_dir)?;
+            Ok(run(&m, &mut ctl, false).summary.peak_offset_mm)
+        };
+        peaks.push((
+            case.scenario.to_string(),
+            peak(&opts.start)?,
+            peak(&config)?,
+        ));
+    }
+    Ok(MarginDesign {
+        kp: config.pid.kp,
+        ki: config.pid.ki,
+        kd: config.pid.kd,
+        start,
+        designed,
+        evaluations,
+        peaks,
+        config,
+    })
+}

@@ -99,3 +99,61 @@ fn ultimate_gain_scenario_must_be_a_built_in_name() {
     assert!(e.contains("built-in scenario name only"), "{e}");
     assert!(e.contains("paper-calm, paper-tail"), "{e}");
 }
+
+/// The margin design speeds up the slowest closed-loop mode of the paper's PID while every
+/// loop keeps its bounds, and the designed gains, simulated, cut the peak in the tailwind.
+#[test]
+fn the_margin_design_keeps_its_bounds_and_helps_in_simulation() {
+    use antisway_experiments::cases::PAPER_CASES;
+    use antisway_experiments::tune::{design_for_margins, MarginDesignOptions};
+    let opts = MarginDesignOptions {
+        max_iters: 60,
+        cases: vec![PAPER_CASES[1]],
+        ..Default::default()
+    };
+    let r = design_for_margins(&opts).unwrap();
+    assert!(
+        r.designed.decay_rate > 1.5 * r.start.decay_rate,
+        "{:?} vs {:?}",
+        r.designed,
+        r.start
+    );
+    assert!(r.designed.delay_margin_s >= opts.min_delay_margin_s);
+    assert!(r.designed.modulus_margin >= opts.min_modulus_margin);
+    let (case, start, designed) = &r.peaks[0];
+    assert_eq!(case, "paper-tail");
+    assert!(designed < start, "{designed} ≥ {start} mm");
+    let text = toml::to_string(&r.config).unwrap();
+    let back: antisway_control::config::ControllerConfig = toml::from_str(&text).unwrap();
+    assert_eq!((back.pid.kp, back.pid.ki, back.pid.kd), (r.kp, r.ki, r.kd));
+}
+
+/// What the margin design cannot do is refused by name: a fuzzy PID, bounds out of range, a
+/// start that misses the bounds.
+#[test]
+fn the_margin_design_refuses_what_it_cannot_do() {
+    use antisway_control::config::{ControllerConfig, ControllerKind};
+    use antisway_experiments::tune::{design_for_margins, MarginDesignOptions};
+    let err = |o: MarginDesignOptions| design_for_margins(&o).unwrap_err().to_string();
+    let e = err(MarginDesignOptions {
+        start: ControllerConfig::of_kind(ControllerKind::FuzzyPid),
+        ..Default::default()
+    });
+    assert!(e.contains("fuzzy-pid") && e.contains("`pid`"), "{e}");
+    let e = err(MarginDesignOptions {
+        min_modulus_margin: 1.5,
+        ..Default::default()
+    });
+    assert!(e.contains("modulus margin"), "{e}");
+    let e = err(MarginDesignOptions {
+        min_delay_margin_s: f64::NAN,
+        ..Default::default()
+    });
+    assert!(e.contains("delay margin"), "{e}");
+    // The paper's PID keeps 24.4 ms with the wheel held: 30 ms is more than it has.
+    let e = err(MarginDesignOptions {
+        min_delay_margin_s: 0.030,
+        ..Default::default()
+    });
+    assert!(e.contains("misses a bound") && e.contains("24.4 ms"), "{e}");
+}

@@ -5,7 +5,10 @@ use std::path::{Path, PathBuf};
 use antisway_control::config::{ControllerConfig, ControllerKind};
 use antisway_experiments::build_controller;
 use antisway_experiments::reproduce::case_model;
-use antisway_experiments::tune::{optimise, ultimate_gain, OptimiseOptions, UltimateGainOptions};
+use antisway_experiments::tune::{
+    design_for_margins, optimise, ultimate_gain, MarginDesignOptions, OptimiseOptions,
+    UltimateGainOptions,
+};
 use anyhow::Context;
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -14,6 +17,10 @@ pub enum Method {
     UltimateGain,
     /// Nelder–Mead on log Kp, Ki, Kd minimising the largest peak |δ| over the paper's cases.
     Optimize,
+    /// PID gains designed on the linearised loop: the fastest worst-case closed-loop decay
+    /// with every loop's delay and modulus margins kept above --min-delay-margin-ms and
+    /// --min-modulus-margin; then simulated on the paper's cases.
+    Margins,
 }
 
 #[derive(clap::Args)]
@@ -36,6 +43,12 @@ pub struct Args {
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
+    /// --method margins: the least delay margin every loop must keep (ms).
+    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
+    pub min_delay_margin_ms: f64,
+    /// --method margins: the least modulus margin min |1 + L| every loop must keep (0 … 1).
+    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
+    pub min_modulus_margin: f64,
 }
 
 fn write_config(path: &PathBuf, header: &str, c: &ControllerConfig) -> anyhow::Result<()> {
@@ -78,6 +91,65 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     &format!(
                         "# antisway tune --method ultimate-gain --scenario {}: Ku = {:.6}, Tu = {:.6} s",
                         opts.scenario, r.ku, r.tu_s
+                    ),
+                    &c,
+                )?;
+            }
+        }
+        Method::Margins => {
+            let mut opts = MarginDesignOptions {
+                min_delay_margin_s: args.min_delay_margin_ms * 1e-3,
+                min_modulus_margin: args.min_modulus_margin,
+                max_iters: args.max_iters.max(200),
+                ..Default::default()
+            };
+            if let Some(e) = &args.controller {
+                opts.start = super::controller_ref::resolve(e, Path::new("."), "--controller")?
+                    .into_config_with_files_resolved();
+                opts.base_dir = PathBuf::from(".");
+            }
+            let r = design_for_margins(&opts).map_err(|e| {
+                anyhow::anyhow!(
+                    "--method margins (--min-delay-margin-ms, --min-modulus-margin): {e}"
+                )
+            })?;
+            if args.json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                println!(
+                    "margin design on `{}` linearised at t = {:?} s (slip and stick), {} evaluations:",
+                    opts.scenario, opts.times, r.evaluations
+                );
+                for (name, w) in [("start", &r.start), ("designed", &r.designed)] {
+                    println!(
+                        "  {name:<9} worst decay rate {:.3} /s, delay margin {:.1} ms, modulus margin {:.3}",
+                        w.decay_rate,
+                        w.delay_margin_s * 1e3,
+                        w.modulus_margin
+                    );
+                }
+                println!(
+                    "  bounds: delay margin ≥ {} ms, modulus margin ≥ {}",
+                    args.min_delay_margin_ms, args.min_modulus_margin
+                );
+                println!("  Kp = {:.5}, Ki = {:.5}, Kd = {:.6}", r.kp, r.ki, r.kd);
+                println!("  simulated peak |δ| (mm), start → designed:");
+                for (case, a, b) in &r.peaks {
+                    println!("    {case:<22} {a:>9.4} → {b:>9.4}");
+                }
+            }
+            if let Some(p) = &args.write {
+                let mut c = r.config.clone();
+                c.label = Some(format!("{} (margin design)", opts.start.display_name()));
+                write_config(
+                    p,
+                    &format!(
+                        "# antisway tune --method margins --min-delay-margin-ms {} --min-modulus-margin {}: worst decay rate {:.6} /s, delay margin {:.3} ms, modulus margin {:.4}",
+                        args.min_delay_margin_ms,
+                        args.min_modulus_margin,
+                        r.designed.decay_rate,
+                        r.designed.delay_margin_s * 1e3,
+                        r.designed.modulus_margin
                     ),
                     &c,
                 )?;
