@@ -226,6 +226,27 @@ pub struct Optimised {
     pub config: ControllerConfig,
 }
 
+/// `start` with the gains e^x (x = log Kp, log Ki, log Kd).
+fn with_log_gains(start: &ControllerConfig, x: &[f64]) -> ControllerConfig {
+    let mut c = start.clone();
+    c.pid.kp = x[0].exp();
+    c.pid.ki = x[1].exp();
+    c.pid.kd = x[2].exp();
+    c
+}
+
+/// Nelder–Mead's initial simplex on log gains: the start and each log gain moved by ln 2.
+fn log_gain_simplex(g: &antisway_control::config::PidConfig) -> Vec<Vec<f64>> {
+    let x0 = vec![g.kp.ln(), g.ki.ln(), g.kd.ln()];
+    let mut simplex = vec![x0.clone()];
+    for i in 0..3 {
+        let mut x = x0.clone();
+        x[i] += std::f64::consts::LN_2;
+        simplex.push(x);
+    }
+    simplex
+}
+
 struct PeakCost {
     models: Vec<Model>,
     evaluations: std::sync::atomic::AtomicU64,
@@ -235,11 +256,7 @@ struct PeakCost {
 
 impl PeakCost {
     fn config(&self, x: &[f64]) -> ControllerConfig {
-        let mut c = self.start.clone();
-        c.pid.kp = x[0].exp();
-        c.pid.ki = x[1].exp();
-        c.pid.kd = x[2].exp();
-        c
+        with_log_gains(&self.start, x)
     }
     /// Largest peak |δ| (mm) over the cases.
     fn peak(&self, c: &ControllerConfig) -> Result<f64, ExperimentError> {
@@ -331,16 +348,8 @@ pub fn optimise(opts: &OptimiseOptions) -> Result<Optimised, ExperimentError> {
         start: opts.start.clone(),
         base_dir: opts.base_dir.clone(),
     };
-    let x0 = vec![g.kp.ln(), g.ki.ln(), g.kd.ln()];
     let start_cost = cost.peak(&opts.start)?;
-    // Initial simplex: the start and each log gain moved by ln 2.
-    let mut simplex = vec![x0.clone()];
-    for i in 0..3 {
-        let mut x = x0.clone();
-        x[i] += std::f64::consts::LN_2;
-        simplex.push(x);
-    }
-    let solver = NelderMead::new(simplex)
+    let solver = NelderMead::new(log_gain_simplex(g))
         .with_sd_tolerance(1e-4)
         .map_err(|e| ExperimentError::Invalid(e.to_string()))?;
     let res = Executor::new(cost, solver)
@@ -441,11 +450,7 @@ struct MarginCost {
 
 impl MarginCost {
     fn config(&self, x: &[f64]) -> ControllerConfig {
-        let mut c = self.start.clone();
-        c.pid.kp = x[0].exp();
-        c.pid.ki = x[1].exp();
-        c.pid.kd = x[2].exp();
-        c
+        with_log_gains(&self.start, x)
     }
 
     fn worst(&self, c: &ControllerConfig) -> Result<WorstLoop, ExperimentError> {
@@ -584,14 +589,7 @@ pub fn design_for_margins(opts: &MarginDesignOptions) -> Result<MarginDesign, Ex
             opts.min_modulus_margin
         )));
     }
-    let x0 = vec![g.kp.ln(), g.ki.ln(), g.kd.ln()];
-    let mut simplex = vec![x0.clone()];
-    for i in 0..3 {
-        let mut x = x0.clone();
-        x[i] += std::f64::consts::LN_2;
-        simplex.push(x);
-    }
-    let solver = NelderMead::new(simplex)
+    let solver = NelderMead::new(log_gain_simplex(g))
         .with_sd_tolerance(1e-6)
         .map_err(|e| ExperimentError::Invalid(e.to_string()))?;
     let res = Executor::new(cost, solver)
