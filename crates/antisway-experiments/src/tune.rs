@@ -386,15 +386,19 @@ pub fn optimise(opts: &OptimiseOptions) -> Result<Optimised, ExperimentError> {
 pub struct MarginDesignOptions {
     /// The PID to start from (its settings are kept; only Kp, Ki, Kd move).
     pub start: ControllerConfig,
-    /// Built-in scenario whose plant is linearised.
+    /// Built-in scenario whose plant is linearised (its name in reports)…
     pub scenario: String,
-    /// Plan times of the operating points (s).
+    /// …or this model instead (a scenario file the caller built).
+    pub plant: Option<Model>,
+    /// Plan times of the operating points (s); those beyond the run's end are replaced by the
+    /// end.
     pub times: Vec<f64>,
     /// Bounds every loop (slip and stick, at every operating point) must meet.
     pub min_delay_margin_s: f64,
     pub min_modulus_margin: f64,
     pub max_iters: u64,
-    /// For the check of the result in simulation: the paper's cases.
+    /// For the check of the result in simulation: the paper's cases (with `plant`, that
+    /// plant's crossing instead).
     pub cases: Vec<Case>,
     pub base_dir: std::path::PathBuf,
 }
@@ -404,6 +408,7 @@ impl Default for MarginDesignOptions {
         MarginDesignOptions {
             start: ControllerConfig::of_kind(ControllerKind::Pid),
             scenario: "paper-tail".into(),
+            plant: None,
             // The plan's start, the rear arm rising, the wind (15–25 s), the return, the end.
             times: vec![0.0, 10.0, 20.0, 30.0, 41.05],
             min_delay_margin_s: 0.020,
@@ -427,6 +432,8 @@ pub struct WorstLoop {
 /// What the margin-constrained design found, and how it does in simulation.
 #[derive(Clone, Debug, Serialize)]
 pub struct MarginDesign {
+    /// The operating points' plan times (s).
+    pub times: Vec<f64>,
     pub kp: f64,
     pub ki: f64,
     pub kd: f64,
@@ -551,17 +558,25 @@ pub fn design_for_margins(opts: &MarginDesignOptions) -> Result<MarginDesign, Ex
             )));
         }
     }
-    let text = builtin::scenario_text(&opts.scenario).ok_or_else(|| {
-        ExperimentError::Invalid(format!("no built-in scenario `{}`", opts.scenario))
-    })?;
-    let model = Scenario::from_toml_str(text)?.build()?;
+    let model = match &opts.plant {
+        Some(m) => m.clone(),
+        None => {
+            let text = builtin::scenario_text(&opts.scenario).ok_or_else(|| {
+                ExperimentError::Invalid(format!("no built-in scenario `{}`", opts.scenario))
+            })?;
+            Scenario::from_toml_str(text)?.build()?
+        }
+    };
     if opts.times.is_empty() {
         return Err(ExperimentError::Invalid(
             "the design needs at least one operating point".into(),
         ));
     }
+    let end = model.start_time + model.duration();
+    let mut times: Vec<f64> = opts.times.iter().map(|&t| t.min(end)).collect();
+    times.dedup();
     let mut plants = Vec::new();
-    for &t in &opts.times {
+    for &t in &times {
         for regime in [
             antisway_sim::linear::Regime::Slip,
             antisway_sim::linear::Regime::Stick,
@@ -611,20 +626,24 @@ pub fn design_for_margins(opts: &MarginDesignOptions) -> Result<MarginDesign, Ex
     let evaluations = problem
         .evaluations
         .load(std::sync::atomic::Ordering::Relaxed);
+    let checks: Vec<(String, Model)> = match &opts.plant {
+        Some(m) => vec![(opts.scenario.clone(), m.clone())],
+        None => opts
+            .cases
+            .iter()
+            .map(|c| Ok((c.scenario.to_string(), case_model(c)?)))
+            .collect::<Result<_, ExperimentError>>()?,
+    };
     let mut peaks = Vec::new();
-    for case in &opts.cases {
-        let m = case_model(case)?;
+    for (name, m) in &checks {
         let peak = |c: &ControllerConfig| -> Result<f64, ExperimentError> {
-            let mut ctl = build_controller(c, &m, &opts.base_dir)?;
-            Ok(run(&m, &mut ctl, false).summary.peak_offset_mm)
+            let mut ctl = build_controller(c, m, &opts.base_dir)?;
+            Ok(run(m, &mut ctl, false).summary.peak_offset_mm)
         };
-        peaks.push((
-            case.scenario.to_string(),
-            peak(&opts.start)?,
-            peak(&config)?,
-        ));
+        peaks.push((name.clone(), peak(&opts.start)?, peak(&config)?));
     }
     Ok(MarginDesign {
+        times,
         kp: config.pid.kp,
         ki: config.pid.ki,
         kd: config.pid.kd,

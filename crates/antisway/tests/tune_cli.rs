@@ -16,7 +16,10 @@ fn a_margin_design_is_written_and_simulated() {
         file.to_str().unwrap(),
     ]);
     assert!(ok, "{err}");
-    assert!(stdout.contains("bounds: delay margin ≥ 20 ms, modulus margin ≥ 0.5"), "{stdout}");
+    assert!(
+        stdout.contains("bounds: delay margin ≥ 20 ms, modulus margin ≥ 0.5"),
+        "{stdout}"
+    );
     assert!(stdout.contains("paper-prototype-fans"), "{stdout}");
     let (ok, _, err) = antisway(&[
         "simulate",
@@ -35,6 +38,24 @@ fn a_margin_design_is_written_and_simulated() {
     // The designed gains beat the paper's PID (0.71 mm) in the tailwind.
     assert!(s["peak_offset_mm"].as_f64().unwrap() < 0.7, "{s}");
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `--scenario` picks the plant to design on, and the simulated check is that scenario's
+/// crossing alone.
+#[test]
+fn a_margin_design_takes_the_scenario_it_is_given() {
+    let (ok, stdout, err) = antisway(&["tune", "--method", "margins", "--scenario", "paper-head"]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("margin design on `paper-head`"), "{stdout}");
+    let checks: Vec<&str> = stdout
+        .lines()
+        .skip_while(|l| !l.contains("simulated peak"))
+        .skip(1)
+        .collect();
+    assert_eq!(checks.len(), 1, "{stdout}");
+    assert!(checks[0].trim_start().starts_with("paper-head"), "{stdout}");
+    let (ok, _, err) = antisway(&["tune", "--method", "margins", "--scenario", "no-such"]);
+    assert!(!ok && err.contains("no-such"), "{err}");
 }
 
 #[test]

@@ -27,9 +27,11 @@ pub enum Method {
 pub struct Args {
     #[arg(long, value_enum, default_value = "ultimate-gain")]
     pub method: Method,
-    /// Built-in scenario for the ultimate-gain experiment (a name, not a file).
-    #[arg(long, default_value = "paper-calm")]
-    pub scenario: String,
+    /// Scenario: for the ultimate-gain experiment a built-in name (default paper-calm); for
+    /// --method margins the plant to design on, a built-in name or a scenario file (default
+    /// paper-tail).
+    #[arg(long)]
+    pub scenario: Option<String>,
     /// Controller to start the optimisation from (default: the paper's PID): a controller
     /// file, the name of a file shipped in controllers/ or a kind, as in `simulate --controller`.
     #[arg(long, value_name = "FILE|NAME")]
@@ -63,7 +65,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.method {
         Method::UltimateGain => {
             let opts = UltimateGainOptions {
-                scenario: args.scenario.clone(),
+                scenario: args.scenario.clone().unwrap_or_else(|| "paper-calm".into()),
                 ..Default::default()
             };
             let r = ultimate_gain(&opts)?;
@@ -103,6 +105,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 max_iters: args.max_iters.max(200),
                 ..Default::default()
             };
+            if let Some(name) = &args.scenario {
+                let (s, file) = super::simulate::load_scenario_file(Some(name))?;
+                let base = file
+                    .as_ref()
+                    .and_then(|p| p.parent().map(Path::to_path_buf));
+                opts.plant = Some(
+                    super::simulate::build_model(&s, base.as_deref(), None)
+                        .with_context(|| format!("--scenario {name}"))?,
+                );
+                opts.scenario = name.clone();
+            }
             if let Some(e) = &args.controller {
                 opts.start = super::controller_ref::resolve(e, Path::new("."), "--controller")?
                     .into_config_with_files_resolved();
@@ -118,7 +131,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             } else {
                 println!(
                     "margin design on `{}` linearised at t = {:?} s (slip and stick), {} evaluations:",
-                    opts.scenario, opts.times, r.evaluations
+                    opts.scenario, r.times, r.evaluations
                 );
                 for (name, w) in [("start", &r.start), ("designed", &r.designed)] {
                     println!(
