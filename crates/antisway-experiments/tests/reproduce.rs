@@ -336,3 +336,50 @@ fn write_errors_name_the_path_and_give_the_reason_once() {
     assert!(chain.starts_with("writing /proc/antisway-nope"), "{chain}");
     assert_eq!(chain.matches("os error").count(), 1, "{chain}");
 }
+
+/// The report says why the printed fuzzy PID loses the swing in the tailwind: its loop, frozen
+/// along the run, goes unstable at 15.34 s with the joint still free (the analysis along the
+/// crossing, not saturation).
+#[test]
+fn the_report_says_the_fuzzy_pids_loop_goes_first() {
+    let controllers = vec![
+        ControllerConfig::of_kind(ControllerKind::None),
+        ControllerConfig::of_kind(ControllerKind::Pid),
+        ControllerConfig::of_kind(ControllerKind::FuzzyPid),
+    ];
+    let cases = PAPER_CASES
+        .iter()
+        .copied()
+        .filter(|c| c.study == Study::Simulation && c.wind == WindCase::Tail)
+        .collect();
+    let rep = reproduce(&ReproduceOptions {
+        controllers,
+        cases,
+        record: true,
+        ..Default::default()
+    })
+    .unwrap();
+    let dir = std::env::temp_dir().join(format!("antisway-reproduce-along-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let md = report::write_all(
+        &rep,
+        &dir,
+        std::path::Path::new("controllers"),
+        false,
+        100,
+        0.0,
+    )
+    .unwrap();
+    let report = std::fs::read_to_string(md).unwrap();
+    assert!(
+        report.contains(
+            "its loop, frozen along the run, is unstable from 15.34 s with the joint still free"
+        ),
+        "{report}"
+    );
+    assert!(
+        report.contains("| paper-tail | fuzzy-pid | 292.421 |"),
+        "{report}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
