@@ -573,18 +573,29 @@ impl AlongPoint {
 /// A controller's loop analysed along a simulated crossing: at every `every` seconds the
 /// plant is linearised at the run's pose (θ1 where the controller had moved it, θ5 and the
 /// wind of the plan) and the law frozen at the gains it used then.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug)]
 pub struct AlongCrossing {
-    pub every_s: f64,
+    pub summary: AlongSummary,
     pub points: Vec<AlongPoint>,
+    /// The first unstable instant's frozen loops ([`AlongSummary::first_active_unstable_s`]).
+    pub onset: Option<AlongPoint>,
+    /// (time s, Kp, Kd) at every control instant the controller reported gains.
+    pub gains_used: Vec<(f64, f64, f64)>,
+}
+
+/// What [`along_crossing`] found, in brief (also a line of `reproduce`'s table).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct AlongSummary {
+    pub every_s: f64,
+    pub instants: usize,
     /// The run's peak |δ| (mm).
     pub peak_offset_mm: f64,
-    /// Points where the slip, the stick and the active loop (the regime the wheel was in)
+    /// Instants where the slip, the stick and the active loop (the regime the wheel was in)
     /// is stable.
     pub slip_stable: usize,
     pub stick_stable: usize,
     pub active_stable: usize,
-    /// Points with the forearm joint at a limit ([`AlongPoint::at_limit`]).
+    /// Instants with the forearm joint at a limit ([`AlongPoint::at_limit`]).
     pub at_limit: usize,
     /// The first instant whose active loop is unstable (s), located to [`ONSET_RESOLUTION`]
     /// between the grid's last stable instant before its first unstable one and that one, and
@@ -592,19 +603,14 @@ pub struct AlongCrossing {
     /// stability).
     pub first_active_unstable_s: Option<f64>,
     pub first_unstable_joint_free: Option<bool>,
-    /// That instant's frozen loops.
-    pub onset: Option<AlongPoint>,
-    /// The least delay margin of each loop over the stable points: (time s, margin s).
+    /// The least delay margin of each loop over the stable instants: (time s, margin s).
     pub least_slip_delay_margin: Option<(f64, f64)>,
     pub least_stick_delay_margin: Option<(f64, f64)>,
-    /// The range of Kp the controller used at the points.
+    /// The range of Kp the controller used at the instants.
     pub kp_range: (f64, f64),
-    /// (time s, Kp, Kd) at every control instant the controller reported gains.
-    #[serde(skip)]
-    pub gains_used: Vec<(f64, f64, f64)>,
 }
 
-/// How finely [`AlongCrossing::first_active_unstable_s`] is located (s).
+/// How finely [`AlongSummary::first_active_unstable_s`] is located (s).
 pub const ONSET_RESOLUTION: f64 = 0.01;
 
 /// Smallest analysis interval along a crossing (s): finer is a frequency response per
@@ -724,8 +730,9 @@ pub fn along_crossing(
     let kp_range = kp.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), k| {
         (lo.min(k), hi.max(k))
     });
-    Ok(AlongCrossing {
+    let summary = AlongSummary {
         every_s: stride as f64 * model.control_period,
+        instants: points.len(),
         peak_offset_mm: run.summary.peak_offset_mm,
         slip_stable: points.iter().filter(|p| p.slip.stable).count(),
         stick_stable: points.iter().filter(|p| p.stick.stable).count(),
@@ -733,10 +740,13 @@ pub fn along_crossing(
         at_limit: points.iter().filter(|p| p.at_limit).count(),
         first_active_unstable_s: onset.map(|p| p.time),
         first_unstable_joint_free: onset.map(|p| !p.at_limit),
-        onset,
         least_slip_delay_margin: least(|p| &p.slip),
         least_stick_delay_margin: least(|p| &p.stick),
         kp_range,
+    };
+    Ok(AlongCrossing {
+        summary,
+        onset,
         gains_used: trace
             .iter()
             .zip(&log.gains)
@@ -746,23 +756,15 @@ pub fn along_crossing(
     })
 }
 
-/// One line of the report's table along the crossings: a controller's [`AlongCrossing`]
-/// on one case, in brief.
+/// One line of the report's table along the crossings: a controller's [`AlongSummary`] on
+/// one case.
 #[derive(Clone, Debug, Serialize)]
 pub struct AlongRow {
     /// The case's built-in scenario.
     pub case: String,
     pub controller: String,
-    pub every_s: f64,
-    pub instants: usize,
-    pub peak_offset_mm: f64,
-    pub active_stable: usize,
-    pub at_limit: usize,
-    pub first_active_unstable_s: Option<f64>,
-    pub first_unstable_joint_free: Option<bool>,
-    /// (time s, margin s), see [`AlongCrossing`].
-    pub least_slip_delay_margin: Option<(f64, f64)>,
-    pub least_stick_delay_margin: Option<(f64, f64)>,
+    #[serde(flatten)]
+    pub summary: AlongSummary,
 }
 
 /// Every PID-family controller of `controllers` along every case of `cases` (name, model),
@@ -792,15 +794,7 @@ pub fn along_rows(
             Ok(AlongRow {
                 case: case.clone(),
                 controller: cfg.display_name().to_string(),
-                every_s: a.every_s,
-                instants: a.points.len(),
-                peak_offset_mm: a.peak_offset_mm,
-                active_stable: a.active_stable,
-                at_limit: a.at_limit,
-                first_active_unstable_s: a.first_active_unstable_s,
-                first_unstable_joint_free: a.first_unstable_joint_free,
-                least_slip_delay_margin: a.least_slip_delay_margin,
-                least_stick_delay_margin: a.least_stick_delay_margin,
+                summary: a.summary,
             })
         })
         .collect()
@@ -904,8 +898,8 @@ mod tests {
         let pid = ControllerConfig::of_kind(ControllerKind::Pid);
         let a = along(&pid, 0.5);
         assert_eq!(a.points.len(), 83);
-        assert_eq!(a.active_stable, a.points.len());
-        assert_eq!(a.kp_range, (pid.pid.kp, pid.pid.kp));
+        assert_eq!(a.summary.active_stable, a.points.len());
+        assert_eq!(a.summary.kp_range, (pid.pid.kp, pid.pid.kp));
         let mut ctl = linear_controller(&pid, &model, dir, 0.0, 0.0).unwrap();
         let at0 = analyze_controller(&model, 0.0, &mut ctl).unwrap();
         assert_eq!(
@@ -913,11 +907,11 @@ mod tests {
             at0.loops[0].margins.delay_margin_s
         );
         let fuzzy = along(&ControllerConfig::of_kind(ControllerKind::FuzzyPid), 0.25);
-        let t = fuzzy.first_active_unstable_s.unwrap();
+        let t = fuzzy.summary.first_active_unstable_s.unwrap();
         assert!(t > 15.0 && t < 17.0, "first unstable at {t} s");
         // The loop goes first, with the joint still free and Kd scheduled below zero; the
         // joint reaches its speed limit after.
-        assert_eq!(fuzzy.first_unstable_joint_free, Some(true));
+        assert_eq!(fuzzy.summary.first_unstable_joint_free, Some(true));
         let first = fuzzy.onset.unwrap();
         assert!(first.kd < 0.0, "Kd {}", first.kd);
         // Located between the grid's instants, to 10 ms.
@@ -925,8 +919,12 @@ mod tests {
         assert!(fuzzy.points.iter().any(|p| p.time < t && p.time > t - 0.25));
         assert!(fuzzy.points.iter().any(|p| p.at_limit && p.time > t));
         assert!(fuzzy.points.iter().all(|p| !p.at_limit || p.time > t));
-        assert!(fuzzy.kp_range.0 < 0.0, "{:?}", fuzzy.kp_range);
-        assert!(fuzzy.peak_offset_mm > 100.0);
+        assert!(
+            fuzzy.summary.kp_range.0 < 0.0,
+            "{:?}",
+            fuzzy.summary.kp_range
+        );
+        assert!(fuzzy.summary.peak_offset_mm > 100.0);
         // The gain map at that instant agrees: unstable at the gains used, stable with Kd
         // back at its centre value.
         let mut law = linear_controller(

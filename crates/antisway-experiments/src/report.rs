@@ -520,7 +520,10 @@ fn study_paragraph(rep: &Reproduction, study: Study, x: &ReportExtras) -> String
                     .iter()
                     .find(|r| r.case == c.scenario && r.controller == f.label());
                 if let Some(r) = along {
-                    match (r.first_active_unstable_s, r.first_unstable_joint_free) {
+                    match (
+                        r.summary.first_active_unstable_s,
+                        r.summary.first_unstable_joint_free,
+                    ) {
                         (Some(t), Some(true)) => {
                             let _ = write!(
                                 p,
@@ -801,14 +804,17 @@ fn along_section(rows: &[crate::linear::AlongRow]) -> String {
          instant is located to 10 ms.\n\n\
          | case | controller | peak \\|δ\\| (mm) | active loop stable | first unstable instant | least delay margin, slip / stick | instants at a joint limit |\n\
          |---|---|---|---|---|---|---|\n",
-        first.every_s
+        first.summary.every_s
     );
     let dm = |v: Option<(f64, f64)>| match v {
         Some((t, d)) => format!("{:.1} ms ({t:.1} s)", d * 1e3),
         None => "none".into(),
     };
     for r in rows {
-        let first = match (r.first_active_unstable_s, r.first_unstable_joint_free) {
+        let first = match (
+            r.summary.first_active_unstable_s,
+            r.summary.first_unstable_joint_free,
+        ) {
             (Some(t), Some(true)) => format!("**{t:.2} s**, joint free"),
             (Some(t), _) => format!("{t:.2} s, joint at a limit"),
             (None, _) => "none".into(),
@@ -818,13 +824,13 @@ fn along_section(rows: &[crate::linear::AlongRow]) -> String {
             "| {} | {} | {:.3} | {} of {} | {} | {} / {} | {} |",
             r.case,
             r.controller,
-            r.peak_offset_mm,
-            r.active_stable,
-            r.instants,
+            r.summary.peak_offset_mm,
+            r.summary.active_stable,
+            r.summary.instants,
             first,
-            dm(r.least_slip_delay_margin),
-            dm(r.least_stick_delay_margin),
-            r.at_limit
+            dm(r.summary.least_slip_delay_margin),
+            dm(r.summary.least_stick_delay_margin),
+            r.summary.at_limit
         );
     }
     m

@@ -229,7 +229,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let label = format!("{name}, {}", cfg.display_name());
         write_along(&args.out, &label, &along)?;
         written.push_str(", along.csv, along.json, along");
-        if along.kp_range.0 != along.kp_range.1 {
+        if along.summary.kp_range.0 != along.summary.kp_range.1 {
             write_gain_maps(&args.out, &label, &model, &pid, &along)?;
             written.push_str(", gain_map_slip, gain_map_stick");
         }
@@ -623,27 +623,27 @@ fn print_along(a: &AlongCrossing) {
     let n = a.points.len();
     println!(
         "along the crossing ({n} instants every {:.3} s of the simulated run, peak |δ| {:.2} mm; each loop frozen at that instant's pose and gains):",
-        a.every_s, a.peak_offset_mm
+        a.summary.every_s, a.summary.peak_offset_mm
     );
     println!(
         "  stable at: slip loop {} of {n}, stick loop {} of {n}, the loop of the regime the wheel was in {} of {n}",
-        a.slip_stable, a.stick_stable, a.active_stable
+        a.summary.slip_stable, a.summary.stick_stable, a.summary.active_stable
     );
-    if a.at_limit > 0 {
+    if a.summary.at_limit > 0 {
         println!(
             "  {} instants with the forearm joint at its speed or angle limit (the loop is open there; the frozen loop does not describe them)",
-            a.at_limit
+            a.summary.at_limit
         );
     }
-    if a.kp_range.0 != a.kp_range.1 {
+    if a.summary.kp_range.0 != a.summary.kp_range.1 {
         println!(
             "  Kp used: {:.4} … {:.4} rad/s per mm",
-            a.kp_range.0, a.kp_range.1
+            a.summary.kp_range.0, a.summary.kp_range.1
         );
     }
     for (name, least) in [
-        ("slip", a.least_slip_delay_margin),
-        ("stick", a.least_stick_delay_margin),
+        ("slip", a.summary.least_slip_delay_margin),
+        ("stick", a.summary.least_stick_delay_margin),
     ] {
         if let Some((t, d)) = least {
             println!(
@@ -652,10 +652,10 @@ fn print_along(a: &AlongCrossing) {
             );
         }
     }
-    match a.first_active_unstable_s {
+    match a.summary.first_active_unstable_s {
         Some(t) => println!(
             "  first instant whose active loop is unstable: t = {t:.2} s{}",
-            if a.first_unstable_joint_free == Some(true) {
+            if a.summary.first_unstable_joint_free == Some(true) {
                 " (the joint free of its limits: the loop itself lost stability)"
             } else {
                 " (the joint at a limit)"
@@ -709,18 +709,18 @@ fn write_along(dir: &Path, title: &str, a: &AlongCrossing) -> anyhow::Result<()>
     let path = dir.join("along.csv");
     std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))?;
     let summary = serde_json::json!({
-        "every_s": a.every_s,
+        "every_s": a.summary.every_s,
         "instants": a.points.len(),
-        "peak_offset_mm": a.peak_offset_mm,
-        "slip_stable": a.slip_stable,
-        "stick_stable": a.stick_stable,
-        "active_stable": a.active_stable,
-        "at_limit": a.at_limit,
-        "first_active_unstable_s": a.first_active_unstable_s,
-        "first_unstable_joint_free": a.first_unstable_joint_free,
-        "least_slip_delay_margin": a.least_slip_delay_margin.map(|(t, d)| serde_json::json!({"time_s": t, "margin_ms": d * 1e3})),
-        "least_stick_delay_margin": a.least_stick_delay_margin.map(|(t, d)| serde_json::json!({"time_s": t, "margin_ms": d * 1e3})),
-        "kp_range": a.kp_range,
+        "peak_offset_mm": a.summary.peak_offset_mm,
+        "slip_stable": a.summary.slip_stable,
+        "stick_stable": a.summary.stick_stable,
+        "active_stable": a.summary.active_stable,
+        "at_limit": a.summary.at_limit,
+        "first_active_unstable_s": a.summary.first_active_unstable_s,
+        "first_unstable_joint_free": a.summary.first_unstable_joint_free,
+        "least_slip_delay_margin": a.summary.least_slip_delay_margin.map(|(t, d)| serde_json::json!({"time_s": t, "margin_ms": d * 1e3})),
+        "least_stick_delay_margin": a.summary.least_stick_delay_margin.map(|(t, d)| serde_json::json!({"time_s": t, "margin_ms": d * 1e3})),
+        "kp_range": a.summary.kp_range,
     });
     let path = dir.join("along.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
@@ -782,7 +782,7 @@ fn write_along(dir: &Path, title: &str, a: &AlongCrossing) -> anyhow::Result<()>
     let delay = margin_panel("delay margin (ms)", |b| b.delay_margin_s.map(|d| d * 1e3));
     let phase = margin_panel("phase margin (°)", |b| b.phase_margin_deg);
     let mut panels = vec![offset];
-    if a.kp_range.0 != a.kp_range.1 {
+    if a.summary.kp_range.0 != a.summary.kp_range.1 {
         panels.push(gain("Kp used (rad/s per mm)", "Kp", |p| p.kp));
         panels.push(gain("Kd used (rad/s per mm/s)", "Kd", |p| p.kd));
     }
