@@ -260,9 +260,7 @@ pub fn write_run(
         ];
         if with_gains {
             let g = gains.get(k).copied().flatten();
-            for v in [g.map(|g| g.kp), g.map(|g| g.ki), g.map(|g| g.kd)] {
-                row.push(v.map(|v| format!("{v:.9e}")).unwrap_or_default());
-            }
+            row.extend(gain_cells(g.map(|g| (g.kp, g.ki, g.kd))));
         }
         w.write_record(&row)?;
     }
@@ -277,6 +275,14 @@ pub fn write_run(
         "scenario": s,
     });
     write_summary(dir, &summary)
+}
+
+/// run.csv's kp, ki, kd cells: the gains in use, or empty for a law without PID gains.
+fn gain_cells(gains: Option<(f64, f64, f64)>) -> [String; 3] {
+    match gains {
+        Some((kp, ki, kd)) => [kp, ki, kd].map(|v| format!("{v:.9e}")),
+        None => Default::default(),
+    }
 }
 
 /// run.csv's contact column: stick, or the slip direction.
@@ -387,12 +393,7 @@ pub fn write_crossing(
             contact_label(x.contact).to_string(),
         ];
         if with_gains {
-            let (kp, ki, kd) = x
-                .gains
-                .map_or((None, None, None), |(p, i, d)| (Some(p), Some(i), Some(d)));
-            for v in [kp, ki, kd] {
-                row.push(v.map(|v| format!("{v:.9e}")).unwrap_or_default());
-            }
+            row.extend(gain_cells(x.gains));
         }
         w.write_record(&row)?;
     }
