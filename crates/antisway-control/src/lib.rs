@@ -157,6 +157,13 @@ impl JointLimits {
         if speed.is_nan() {
             return 0.0;
         }
+        // Far from both stops (more than max_speed·dt, with a margin far above rounding)
+        // neither angle bound can cut a speed inside ±max_speed: the two divisions below
+        // would give bounds beyond it, so the result is the speed limit's alone, bit for bit.
+        let reach = self.max_speed * dt * (1.0 + 1e-6);
+        if self.max_angle - forearm_pitch > reach && forearm_pitch - self.min_angle > reach {
+            return speed.clamp(-self.max_speed, self.max_speed);
+        }
         let mut w = speed;
         if dt > 0.0 && forearm_pitch.is_finite() {
             let hi = (self.max_angle - forearm_pitch) / dt;
@@ -270,6 +277,52 @@ mod tests {
         assert_eq!(LIM.limit_speed(-0.5, 0.6 - 1e-4, 1e-3), -0.5);
         // Beyond the bound: driven back, at most at the speed limit.
         assert_eq!(LIM.limit_speed(0.3, 0.9, 1e-3), -0.5);
+    }
+
+    /// `limit_speed` by its two divisions alone (the form before the far-from-the-stops
+    /// shortcut), to check that the shortcut changes no bit.
+    fn limit_speed_by_division(l: &JointLimits, speed: f64, pitch: f64, dt: f64) -> f64 {
+        if speed.is_nan() {
+            return 0.0;
+        }
+        let mut w = speed;
+        if dt > 0.0 && pitch.is_finite() {
+            let (hi, lo) = ((l.max_angle - pitch) / dt, (l.min_angle - pitch) / dt);
+            if w > hi {
+                w = hi;
+            }
+            if w < lo {
+                w = lo;
+            }
+        }
+        w.clamp(-l.max_speed, l.max_speed)
+    }
+
+    #[test]
+    fn the_far_from_the_stops_shortcut_changes_no_bit() {
+        let dts = [1e-3, 2.5e-4, 0.0, -1e-3, f64::INFINITY];
+        let mut checked = 0;
+        for &dt in &dts {
+            // Pitches on both sides of the shortcut's edge (max_speed·dt from a stop), at
+            // and beyond the stops, and a few non-finite ones.
+            let mut pitches = vec![0.0, 0.9, -0.9, f64::NAN, f64::INFINITY];
+            for k in -400..=400 {
+                let off = k as f64 * 2.5e-6 + 0.5 * 1e-3;
+                pitches.extend([0.6 - off, -0.6 + off, 0.6 + off, -0.6 - off]);
+            }
+            for &p in &pitches {
+                for k in -60..=60 {
+                    let w = k as f64 * 0.01;
+                    let (a, b) = (
+                        LIM.limit_speed(w, p, dt),
+                        limit_speed_by_division(&LIM, w, p, dt),
+                    );
+                    assert_eq!(a.to_bits(), b.to_bits(), "speed {w}, pitch {p}, dt {dt}");
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 100_000);
     }
 
     #[test]

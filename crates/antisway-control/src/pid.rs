@@ -105,6 +105,29 @@ pub(crate) struct PidCore {
     error_rate: f64,
     /// I, controller output units.
     integral: f64,
+    /// The rate filter's coefficients for the sample period `filter_dt` (NaN until the
+    /// first sample): they are the same every sample at a fixed rate, and two divisions.
+    filter_dt: f64,
+    filter: RateFilter,
+}
+
+/// a = dt/(T_f + dt), 1 − a and a·s_e/dt: the rate filter's coefficients for one period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct RateFilter {
+    gain: f64,
+    kept: f64,
+    difference_gain: f64,
+}
+
+impl RateFilter {
+    fn of(s: &PidSettings, dt: f64) -> Self {
+        let gain = dt / (s.derivative_filter_time + dt);
+        RateFilter {
+            gain,
+            kept: 1.0 - gain,
+            difference_gain: gain * (s.offset_scale / dt),
+        }
+    }
 }
 
 /// The error and its filtered rate at one sample, in controller units.
@@ -123,6 +146,8 @@ impl PidCore {
             prev_offset: 0.0,
             error_rate: 0.0,
             integral: 0.0,
+            filter_dt: f64::NAN,
+            filter: RateFilter::of(&settings, f64::NAN),
         }
     }
 
@@ -146,13 +171,17 @@ impl PidCore {
         let error = s.offset_scale * s.target_offset - s.offset_scale * delta;
         if self.started {
             // ė_f ← ė_f + a·(raw − ė_f) = (1 − a)·ė_f + a·raw, raw = −s_e·δ̇.
-            let a = m.dt / (s.derivative_filter_time + m.dt);
-            let kept = (1.0 - a) * self.error_rate;
+            if m.dt != self.filter_dt {
+                self.filter = RateFilter::of(s, m.dt);
+                self.filter_dt = m.dt;
+            }
+            let f = self.filter;
+            let kept = f.kept * self.error_rate;
             self.error_rate = match s.rate_source {
-                RateSource::Measured => kept - a * s.offset_scale * m.body_offset_rate,
+                RateSource::Measured => kept - f.gain * s.offset_scale * m.body_offset_rate,
                 // raw = −s_e·(δ − δ_prev)/dt = k·δ_prev − k·δ with k = s_e/dt.
                 RateSource::Difference => {
-                    let ak = a * (s.offset_scale / m.dt);
+                    let ak = f.difference_gain;
                     (kept + ak * self.prev_offset) - ak * delta
                 }
             };
