@@ -155,3 +155,174 @@ fn run_csv_has_the_gains_used() {
     assert_eq!(h.last().map(String::as_str), Some("contact"));
     let _ = std::fs::remove_dir_all(root);
 }
+
+/// `--set KEY=VALUE` edits the scenario before it is read: the run is the edited one (its
+/// summary echoes the value, its name says so), and a key the scenario does not have, a
+/// value it refuses or a malformed option is an error naming it.
+#[test]
+fn set_edits_the_scenario_and_bad_edits_are_named() {
+    let root = tmp("set");
+    let out = root.join("a");
+    let o = out.to_str().unwrap();
+    let (ok, stdout, err) = antisway(&[
+        "simulate",
+        "paper-tail",
+        "--controller",
+        "pid",
+        "--set",
+        "wind.force=6.0",
+        "--set",
+        "sensor.latency = 0.004",
+        "--out",
+        o,
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("(--set wind.force=6.0 --set sensor.latency = 0.004)"),
+        "{stdout}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["scenario"]["wind"]["force"].as_f64(), Some(6.0));
+    assert_eq!(s["scenario"]["sensor"]["latency"].as_f64(), Some(0.004));
+    // The edit changed the run: the paper's 10 N gives 0.710 mm (docs/controllers.md).
+    let (plain, _) = simulate("pid", &root.join("b"));
+    let edited = s["peak_offset_mm"].as_f64().unwrap();
+    assert!(edited < 0.8 * plain, "{edited} vs {plain}");
+    for (set, says) in [
+        ("sensor.latenc=0.02", "unknown field `latenc`"),
+        (
+            "sensor.latency=-1",
+            "`sensor.latency`: must be finite and ≥ 0, got -1",
+        ),
+        (
+            "sensor.latency",
+            "--set sensor.latency: expected `.` or `=` after the key",
+        ),
+        (
+            "name.x=1",
+            "`name` in built-in scenario paper-tail is a value, not a section",
+        ),
+    ] {
+        let (ok, _, err) = antisway(&["simulate", "paper-tail", "--set", set, "--out", o]);
+        assert!(!ok, "--set {set} was accepted");
+        assert!(err.contains(says), "--set {set}: {err}");
+    }
+    let (ok, stdout, err) = antisway(&[
+        "analyze",
+        "paper-calm",
+        "--set",
+        "sensor.latency=0.026",
+        "--out",
+        o,
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("paper-calm (--set sensor.latency=0.026)"),
+        "{stdout}"
+    );
+}
+
+/// Several `--controller`s: one crossing each, side by side in compare.csv, each row the
+/// run `simulate` gives for that controller alone, and each run's own files in DIR/LABEL/.
+#[test]
+fn several_controllers_are_compared_on_one_crossing() {
+    let root = tmp("compare");
+    let out = root.join("cmp");
+    let (ok, stdout, err) = antisway(&[
+        "simulate",
+        "paper-tail",
+        "--controller",
+        "none",
+        "--controller",
+        "pid",
+        "--controller",
+        "paper_pid.toml",
+        "--controller",
+        "pid",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("4 controllers on the same crossing"),
+        "{stdout}"
+    );
+    let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let labels: Vec<&str> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(labels, ["none", "pid", "paper_pid", "pid-2"]);
+    let peak = |label: &str| -> f64 {
+        rows.iter().find(|r| r[0] == label).unwrap()[2]
+            .parse()
+            .unwrap()
+    };
+    for (label, alone) in [("none", "none"), ("pid", "pid")] {
+        let (single, _) = simulate(alone, &root.join(format!("alone-{label}")));
+        assert!(
+            (peak(label) - single).abs() < 1e-6,
+            "{label}: {} vs {single}",
+            peak(label)
+        );
+        let own: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(label).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(own["peak_offset_mm"].as_f64(), Some(single));
+    }
+    // The shipped paper PID file is the PID kind with the paper's gains: the same run.
+    assert_eq!(peak("paper_pid"), peak("pid"));
+    assert_eq!(peak("pid-2"), peak("pid"));
+    assert!(peak("pid") < 0.05 * peak("none"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(json["runs"].as_array().unwrap().len(), 4);
+    assert_eq!(json["scenario"]["name"].as_str(), Some("paper-tail"));
+    for f in [
+        "compare.png",
+        "compare.svg",
+        "pid-2/run.csv",
+        "none/run.png",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+}
+
+/// A two-phase scenario compares whole crossings: each row is its run's whole-crossing peak.
+#[test]
+fn whole_crossings_are_compared_too() {
+    let root = tmp("compare-whole");
+    let out = root.join("cmp");
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "full-crossing",
+        "--controller",
+        "pid",
+        "--controller",
+        "adrc",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        let own: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(r[0]).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert!(own["phases"]["forearm_crossing"].is_object());
+        let whole = own["peak_offset_mm"].as_f64().unwrap();
+        let row: f64 = r[2].parse().unwrap();
+        assert!((row - whole).abs() < 1e-6, "{}: {row} vs {whole}", r[0]);
+    }
+}

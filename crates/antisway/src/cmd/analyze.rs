@@ -15,7 +15,9 @@ use antisway_plot::{LineChart, Panel, Series, Stacked, Surface};
 use antisway_sim::linear::LinearPlant;
 use anyhow::{bail, Context};
 
-use super::simulate::{build_model, controller_config, load_scenario_file, note_rear_phase_only};
+use super::simulate::{
+    build_model, controller_config, load_scenario_file_with, note_rear_phase_only, scenario_label,
+};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -66,20 +68,18 @@ pub struct Args {
         allow_hyphen_values = true
     )]
     pub every: f64,
+    /// Set any key of the scenario to a TOML value before it is read (repeat the option for
+    /// several), e.g. --set sensor.latency=0.002 (as `antisway simulate --set`).
+    #[arg(long, value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Output directory.
     #[arg(long, default_value = "out/analyze")]
     pub out: PathBuf,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (s, file) = load_scenario_file(args.scenario.as_deref())?;
-    let label = match &file {
-        Some(f) => f.display().to_string(),
-        None => format!(
-            "built-in scenario {}",
-            args.scenario.as_deref().unwrap_or("paper-calm")
-        ),
-    };
+    let (s, file) = load_scenario_file_with(args.scenario.as_deref(), &args.set)?;
+    let label = scenario_label(file.as_deref(), args.scenario.as_deref(), &args.set);
     let base = file
         .as_ref()
         .and_then(|p| p.parent().map(Path::to_path_buf));

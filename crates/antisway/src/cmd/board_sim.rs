@@ -23,6 +23,10 @@ pub struct Args {
     /// Wind side replacing the scenario's (none, tail, head).
     #[arg(long)]
     pub wind: Option<String>,
+    /// Set any key of the scenario to a TOML value before it is read (repeat the option for
+    /// several), e.g. --set sensor.latency=0.002 (as `antisway simulate --set`).
+    #[arg(long, value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Serial device to talk on (e.g. one end of a socat pty pair).
     #[arg(long, conflicts_with_all = ["pty", "udp"])]
     pub port: Option<String>,
@@ -131,11 +135,12 @@ impl Plant for SimPlant {
 /// Builds the plant of a scenario for a board ticking at `rate` Hz.
 pub fn sim_plant(
     scenario: Option<&str>,
+    sets: &[String],
     wind: Option<&str>,
     rate: f64,
     duration: Option<f64>,
 ) -> anyhow::Result<SimPlant> {
-    let (mut s, base) = super::simulate::load_scenario(scenario)?;
+    let (mut s, base) = super::simulate::load_scenario_with(scenario, sets)?;
     super::simulate::note_rear_phase_only(&s, "board-sim");
     super::simulate::apply_wind_override(&mut s, wind)?;
     if !(rate.is_finite() && rate > 0.0 && rate <= 10_000.0) {
@@ -217,6 +222,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let mut plant = sim_plant(
         args.scenario.as_deref(),
+        &args.set,
         args.wind.as_deref(),
         args.rate,
         args.duration,

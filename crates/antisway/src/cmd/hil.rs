@@ -47,6 +47,10 @@ pub struct Args {
     /// Scenario giving the robot geometry, joint limits and δ-rate filter (default paper-calm).
     #[arg(long)]
     pub scenario: Option<String>,
+    /// Set any key of the scenario to a TOML value before it is read (repeat the option for
+    /// several), e.g. --set sensor.latency=0.002 (as `antisway simulate --set`).
+    #[arg(long, value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Control-loop rate (Hz), 1–1000; match the board's tick rate.
     #[arg(long, default_value_t = 100.0)]
     pub rate: f64,
@@ -194,7 +198,7 @@ fn print_status(s: &StatusLine, tty: bool) {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (s, base) = super::simulate::load_scenario(args.scenario.as_deref())?;
+    let (s, base) = super::simulate::load_scenario_with(args.scenario.as_deref(), &args.set)?;
     super::simulate::note_rear_phase_only(&s, "hil");
     let model = super::simulate::build_model(&s, base.as_deref(), None)?;
     if !(args.rate.is_finite() && (1.0..=1000.0).contains(&args.rate)) {

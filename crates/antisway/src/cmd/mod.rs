@@ -2,6 +2,7 @@
 pub mod analyze;
 pub mod board_sim;
 pub mod calibrate;
+pub mod compare;
 pub mod controller_ref;
 pub mod fis;
 pub mod hil;

@@ -21,9 +21,11 @@ pub struct Args {
     /// Controller replacing the scenario's `[controller]`: a controller file (as
     /// controllers/*.toml, e.g. one `antisway optimize` wrote), a file shipped in
     /// controllers/ (paper_pid.toml, …) or a kind with its default settings (none, pid,
-    /// fuzzy-pid, feedforward-fuzzy-pid, adrc).
+    /// fuzzy-pid, feedforward-fuzzy-pid, adrc). Repeat it to compare controllers on the same
+    /// crossing: each run goes to DIR/LABEL/, and DIR/compare.csv, compare.json and
+    /// compare.png|svg put them side by side.
     #[arg(long, value_name = "FILE|NAME")]
-    pub controller: Option<String>,
+    pub controller: Vec<String>,
     /// Wind side replacing the scenario's (none, tail, head); tail/head without a force or
     /// speed in the scenario use the paper's 10 N.
     #[arg(long)]
@@ -32,15 +34,23 @@ pub struct Args {
     /// rad/s) replacing the built-in plan.
     #[arg(long)]
     pub trajectory: Option<PathBuf>,
+    /// Set any key of the scenario to a TOML value before it is read (repeat the option for
+    /// several), e.g. --set sensor.latency=0.002 or --set 'wind.force = 6.0'.
+    #[arg(long, value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Output directory.
     #[arg(long, default_value = "out/simulate")]
     pub out: PathBuf,
 }
 
-/// Reads a scenario from a file or the built-in set; also returns the file's directory
-/// (for resolving the files it names), None for a built-in scenario.
-pub fn load_scenario(arg: Option<&str>) -> anyhow::Result<(Scenario, Option<PathBuf>)> {
-    let (s, file) = load_scenario_file(arg)?;
+/// Reads a scenario from a file or the built-in set, with the command line's `--set` edits
+/// (see [`load_scenario_file_with`]); also returns the file's directory (for resolving the
+/// files it names), None for a built-in scenario.
+pub fn load_scenario_with(
+    arg: Option<&str>,
+    sets: &[String],
+) -> anyhow::Result<(Scenario, Option<PathBuf>)> {
+    let (s, file) = load_scenario_file_with(arg, sets)?;
     Ok((s, file.and_then(|p| p.parent().map(Path::to_path_buf))))
 }
 
@@ -56,29 +66,72 @@ pub fn note_rear_phase_only(s: &Scenario, command: &str) {
     }
 }
 
-/// As [`load_scenario`], returning the file's own path.
+/// How errors name the scenario a command runs: its file or built-in name, and the
+/// `--set` edits made to it.
+pub fn scenario_label(file: Option<&Path>, arg: Option<&str>, sets: &[String]) -> String {
+    let mut label = match file {
+        Some(f) => f.display().to_string(),
+        None => format!("built-in scenario {}", arg.unwrap_or("paper-calm")),
+    };
+    for s in sets {
+        label.push_str(&format!(" --set {}", s.trim()));
+    }
+    label
+}
+
+/// Reads a scenario from a file or the built-in set; also returns the file's own path.
 pub fn load_scenario_file(arg: Option<&str>) -> anyhow::Result<(Scenario, Option<PathBuf>)> {
+    load_scenario_file_with(arg, &[])
+}
+
+/// As [`load_scenario_file`], with the command line's `--set KEY=VALUE` edits (any key of
+/// the scenario TOML, dotted, set to a TOML value) put into the scenario before it is read,
+/// so that the scenario's own checks name a value it cannot use. An edited scenario's name
+/// says so (in the report, the figures' titles and summary.json).
+pub fn load_scenario_file_with(
+    arg: Option<&str>,
+    sets: &[String],
+) -> anyhow::Result<(Scenario, Option<PathBuf>)> {
     let name = arg.unwrap_or("paper-calm");
     let path = Path::new(name);
-    if path.exists() {
+    let (text, file, source) = if path.exists() {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let s = Scenario::from_toml_str(&text).with_context(|| format!("in {}", path.display()))?;
-        return Ok((s, Some(path.to_path_buf())));
-    }
-    match builtin::scenario_text(name) {
-        Some(t) => Ok((
-            Scenario::from_toml_str(t).context("built-in scenario")?,
-            None,
-        )),
-        None => {
-            let names: Vec<&str> = builtin::SCENARIOS.iter().map(|(n, _)| *n).collect();
-            bail!(
-                "no scenario file `{name}` and no built-in scenario of that name (built-in: {})",
-                names.join(", ")
-            )
+        (text, Some(path.to_path_buf()), path.display().to_string())
+    } else {
+        match builtin::scenario_text(name) {
+            Some(t) => (t.to_string(), None, format!("built-in scenario {name}")),
+            None => {
+                let names: Vec<&str> = builtin::SCENARIOS.iter().map(|(n, _)| *n).collect();
+                bail!(
+                    "no scenario file `{name}` and no built-in scenario of that name (built-in: {})",
+                    names.join(", ")
+                )
+            }
         }
+    };
+    if sets.is_empty() {
+        let s = Scenario::from_toml_str(&text).with_context(|| format!("in {source}"))?;
+        return Ok((s, file));
     }
+    let edits = sets
+        .iter()
+        .map(|a| super::sweep::SpecEdit::parse_set_for(a, "--set sensor.latency=0.002"))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut table: toml::Table = toml::from_str(&text).with_context(|| format!("in {source}"))?;
+    super::sweep::set_keys(&mut table, &edits, &source, Clone::clone)?;
+    let said: Vec<&str> = edits.iter().map(|e| e.option.as_str()).collect();
+    let said = said.join(" ");
+    let edited = toml::to_string(&table).context("writing the edited scenario")?;
+    let mut s =
+        Scenario::from_toml_str(&edited).with_context(|| format!("in {source} with {said}"))?;
+    let base_name = if s.name.is_empty() {
+        "scenario".to_string()
+    } else {
+        s.name.clone()
+    };
+    s.name = format!("{base_name} ({said})");
+    Ok((s, file))
 }
 
 /// The robot file and trajectory CSV the scenario names (relative to the scenario's
@@ -452,18 +505,28 @@ pub fn plot_crossing(dir: &Path, title: &str, r: &CrossingResult) -> anyhow::Res
     Ok(())
 }
 
-/// `simulate` for a scenario with `[plan.forearm_crossing]`: both arms cross.
-fn run_whole_crossing(
-    args: &Args,
-    s: &Scenario,
-    cfg: &ControllerConfig,
-    base: Option<&Path>,
-    controller_dir: Option<&Path>,
-    label: &str,
-) -> anyhow::Result<()> {
-    let crossing = build_crossing(s, base, args.trajectory.as_deref())
-        .with_context(|| format!("in {label}"))?;
-    let m1 = &crossing.rear_phase;
+/// Notes on a single-phase run's plan: a trajectory that does not cover the run, or a run
+/// that ends before the plan does.
+pub fn note_plan(args: &Args, s: &Scenario, model: &Model) {
+    if args.trajectory.is_some() || s.plan.trajectory.is_some() {
+        let (t0, t1) = model.rear_plan.time_span();
+        if t0 > 0.0 || t1 < model.duration() {
+            println!(
+                "note: the trajectory covers {t0} … {t1} s of 0 … {:.3} s; θ5 is held at its first / last value outside",
+                model.duration()
+            );
+        }
+    } else if s.plan.return_end > model.duration() {
+        println!(
+            "note: the run (duration = {} s) ends before the rear-arm plan does (plan.return_end = {} s); lengthen duration to see the whole crossing",
+            model.duration(),
+            s.plan.return_end
+        );
+    }
+}
+
+/// [`note_plan`] for a whole crossing, whose rear-arm phase is `m1`.
+pub fn note_crossing_plan(args: &Args, s: &Scenario, m1: &Model) {
     if args.trajectory.is_some() || s.plan.trajectory.is_some() {
         let (t0, t1) = m1.rear_plan.time_span();
         if t0 > 0.0 || t1 < m1.duration() {
@@ -479,6 +542,21 @@ fn run_whole_crossing(
             s.plan.return_end
         );
     }
+}
+
+/// `simulate` for a scenario with `[plan.forearm_crossing]`: both arms cross.
+fn run_whole_crossing(
+    args: &Args,
+    s: &Scenario,
+    cfg: &ControllerConfig,
+    base: Option<&Path>,
+    controller_dir: Option<&Path>,
+    label: &str,
+) -> anyhow::Result<()> {
+    let crossing = build_crossing(s, base, args.trajectory.as_deref())
+        .with_context(|| format!("in {label}"))?;
+    let m1 = &crossing.rear_phase;
+    note_crossing_plan(args, s, m1);
     let mut ctl = antisway_experiments::controllers::build_controller(
         cfg,
         m1,
@@ -569,14 +647,8 @@ fn report_end(max_swing_angle: f64, c: &antisway_sim::Counters, stops: &str, out
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (mut s, file) = load_scenario_file(args.scenario.as_deref())?;
-    let label = match &file {
-        Some(f) => f.display().to_string(),
-        None => format!(
-            "built-in scenario {}",
-            args.scenario.as_deref().unwrap_or("paper-calm")
-        ),
-    };
+    let (mut s, file) = load_scenario_file_with(args.scenario.as_deref(), &args.set)?;
+    let label = scenario_label(file.as_deref(), args.scenario.as_deref(), &args.set);
     let base = file
         .as_ref()
         .and_then(|p| p.parent().map(Path::to_path_buf));
@@ -590,8 +662,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         };
         s.name = format!("{base_name}, wind {w} (override)");
     }
-    let (cfg, controller_dir) =
-        controller_config(&s, args.controller.as_deref()).with_context(|| format!("in {label}"))?;
+    if args.controller.len() > 1 {
+        return super::compare::run(&args, &s, base.as_deref(), &label);
+    }
+    let (cfg, controller_dir) = controller_config(&s, args.controller.first().map(String::as_str))
+        .with_context(|| format!("in {label}"))?;
     // A controller file's own relative names start at its directory, a scenario's
     // [controller] ones at the scenario's.
     let controller_dir = controller_dir.or_else(|| base.clone());
@@ -607,25 +682,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let model = build_model(&s, base.as_deref(), args.trajectory.as_deref())
         .with_context(|| format!("in {label}"))?;
-    if args.trajectory.is_some() || s.plan.trajectory.is_some() {
-        let (t0, t1) = model.rear_plan.time_span();
-        if t0 > 0.0 || t1 < model.duration() {
-            println!(
-                "note: the trajectory covers {t0} … {t1} s of 0 … {:.3} s; θ5 is held at its first / last value outside",
-                model.duration()
-            );
-        }
-    }
-    if args.trajectory.is_none()
-        && s.plan.trajectory.is_none()
-        && s.plan.return_end > model.duration()
-    {
-        println!(
-            "note: the run (duration = {} s) ends before the rear-arm plan does (plan.return_end = {} s); lengthen duration to see the whole crossing",
-            model.duration(),
-            s.plan.return_end
-        );
-    }
+    note_plan(&args, &s, &model);
     let (r, gains) = simulate(
         &model,
         &cfg,
@@ -672,9 +729,10 @@ mod tests {
             std::env::temp_dir().join(format!("antisway-full-crossing-{}", std::process::id()));
         let args = Args {
             scenario: Some("full-crossing".into()),
-            controller: Some("pid".into()),
+            controller: vec!["pid".into()],
             wind: None,
             trajectory: None,
+            set: vec![],
             out: out.clone(),
         };
         run(args).unwrap();
@@ -723,9 +781,10 @@ mod tests {
         std::fs::write(&file, text).unwrap();
         let args = Args {
             scenario: Some(file.display().to_string()),
-            controller: None,
+            controller: vec![],
             wind: None,
             trajectory: None,
+            set: vec![],
             out: dir.join("out"),
         };
         let e = format!("{:#}", run(args).unwrap_err());

@@ -121,10 +121,17 @@ impl SpecEdit {
     /// `--set KEY=VALUE`: any key of the spec (dotted, parts bare or "quoted", as in TOML)
     /// set to a TOML value, e.g. `parameters.sensor_noise = { dist = "constant", value = 0.0 }`.
     pub fn parse_set(arg: &str) -> anyhow::Result<SpecEdit> {
+        Self::parse_set_for(
+            arg,
+            "--set 'parameters.sensor_noise = { dist = \"constant\", value = 0.0 }'",
+        )
+    }
+
+    /// [`SpecEdit::parse_set`] for any TOML document; a malformed `arg` is answered with
+    /// `example`, an option that works on that kind of document.
+    pub fn parse_set_for(arg: &str, example: &str) -> anyhow::Result<SpecEdit> {
         let fail = |why: String| {
-            anyhow::anyhow!(
-                "--set {arg}: {why}; write KEY=VALUE with a TOML value, e.g. --set 'parameters.sensor_noise = {{ dist = \"constant\", value = 0.0 }}'"
-            )
+            anyhow::anyhow!("--set {arg}: {why}; write KEY=VALUE with a TOML value, e.g. {example}")
         };
         let bare = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-';
         let mut key = Vec::new();
@@ -217,29 +224,9 @@ pub fn edit_spec(
         "base_dir".into(),
         toml::Value::String(base.display().to_string()),
     );
-    for e in edits {
-        let (last, parents) = e.key.split_last().context("an empty spec key")?;
-        let mut t = &mut table;
-        for p in parents {
-            if e.create && !t.contains_key(p) {
-                t.insert(p.clone(), toml::Value::Table(toml::Table::new()));
-            }
-            t = match t.get_mut(p) {
-                Some(toml::Value::Table(sub)) => sub,
-                Some(_) => bail!(
-                    "{}: `{p}` in {} is a value, not a section",
-                    e.option,
-                    spec_path.display()
-                ),
-                None => bail!(
-                    "{}: {} has no [{p}] section to override",
-                    e.option,
-                    spec_path.display()
-                ),
-            };
-        }
-        t.insert(last.clone(), under_base(&base, &e.value));
-    }
+    set_keys(&mut table, edits, &spec_path.display().to_string(), |v| {
+        under_base(&base, v)
+    })?;
     let body = toml::to_string(&table).context("writing the overridden spec")?;
     let said: Vec<&str> = edits.iter().map(|e| e.option.as_str()).collect();
     Ok(format!(
@@ -247,6 +234,33 @@ pub fn edit_spec(
         spec_path.display(),
         said.join(" ")
     ))
+}
+
+/// Puts every edit's value (through `value`) at its key in `table`, a TOML document read
+/// from `source` (named in the errors): the key's sections are made if the edit may make
+/// them (`--set`), else a missing one is an error naming it.
+pub fn set_keys(
+    table: &mut toml::Table,
+    edits: &[SpecEdit],
+    source: &str,
+    value: impl Fn(&toml::Value) -> toml::Value,
+) -> anyhow::Result<()> {
+    for e in edits {
+        let (last, parents) = e.key.split_last().context("an empty key")?;
+        let mut t = &mut *table;
+        for p in parents {
+            if e.create && !t.contains_key(p) {
+                t.insert(p.clone(), toml::Value::Table(toml::Table::new()));
+            }
+            t = match t.get_mut(p) {
+                Some(toml::Value::Table(sub)) => sub,
+                Some(_) => bail!("{}: `{p}` in {source} is a value, not a section", e.option),
+                None => bail!("{}: {source} has no [{p}] section to override", e.option),
+            };
+        }
+        t.insert(last.clone(), value(&e.value));
+    }
+    Ok(())
 }
 
 /// `value` with every string in it that names a file under `base` by its absolute path

@@ -1,0 +1,331 @@
+//! `antisway simulate SCENARIO --controller A --controller B …`: the same crossing with each
+//! controller → DIR/LABEL/{run.csv, summary.json, run.png, run.svg} per controller (as a
+//! single `simulate` writes them), and side by side DIR/compare.csv, DIR/compare.json and
+//! the figure DIR/compare.png|svg (δ, θ1 and the speed command of every controller).
+
+use std::path::{Path, PathBuf};
+
+use antisway_control::ControllerConfig;
+use antisway_sim::{run_crossing, Counters, Scenario};
+use anyhow::Context;
+use serde::Serialize;
+
+use super::simulate::{
+    build_crossing, build_model, controller_config, note_crossing_plan, note_plan, plot_crossing,
+    plot_run, simulate, write_crossing, write_run, Args,
+};
+
+/// One controller's figures on the crossing (the whole crossing's for a two-phase scenario).
+#[derive(Clone, Debug, Serialize)]
+pub struct ComparedRun {
+    /// Its directory under DIR and its name in the figure (the entry as given, made unique).
+    pub label: String,
+    /// The controller as its file or kind names it.
+    pub controller: String,
+    pub peak_offset_mm: f64,
+    pub peak_time_s: f64,
+    pub min_offset_mm: f64,
+    pub max_offset_mm: f64,
+    pub std_offset_mm: f64,
+    pub final_offset_mm: f64,
+    /// Largest |θ̇| of the gripping arm's pitch joint (rad/s) and |β| (°).
+    pub peak_pitch_speed_rad_s: f64,
+    pub max_swing_angle_deg: f64,
+    pub controller_faults: usize,
+    pub counters: Counters,
+    /// (t (s), δ (m), θ1 (rad), speed command (rad/s)) at every control instant, for the figure.
+    #[serde(skip)]
+    trace: Vec<[f64; 4]>,
+}
+
+/// Directory names for the entries: the file stem or kind name, characters outside
+/// `[A-Za-z0-9_.-]` replaced by `_`, and `-2`, `-3` … after a name already taken.
+pub fn labels(entries: &[String]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::with_capacity(entries.len());
+    for e in entries {
+        let stem = Path::new(e)
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| e.clone());
+        let clean: String = stem
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || "_.-".contains(c) {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        let clean = if clean.is_empty() {
+            "controller".to_string()
+        } else {
+            clean
+        };
+        let mut name = clean.clone();
+        let mut k = 2;
+        while out.contains(&name) {
+            name = format!("{clean}-{k}");
+            k += 1;
+        }
+        out.push(name);
+    }
+    out
+}
+
+/// Runs the crossing of `s` with every `--controller` of `args`; `base` is the scenario's
+/// directory, `label` names the scenario in errors.
+pub fn run(args: &Args, s: &Scenario, base: Option<&Path>, label: &str) -> anyhow::Result<()> {
+    let names = labels(&args.controller);
+    let mut controllers: Vec<(ControllerConfig, PathBuf)> = Vec::new();
+    for e in &args.controller {
+        let (cfg, dir) = controller_config(s, Some(e)).with_context(|| format!("in {label}"))?;
+        let dir = dir
+            .or_else(|| base.map(Path::to_path_buf))
+            .unwrap_or_else(|| PathBuf::from("."));
+        controllers.push((cfg, dir));
+    }
+    let scenario_name = if s.name.is_empty() {
+        "scenario"
+    } else {
+        &s.name
+    };
+    let mut runs = Vec::with_capacity(controllers.len());
+    if s.plan.forearm_crossing.is_some() {
+        let crossing = build_crossing(s, base, args.trajectory.as_deref())
+            .with_context(|| format!("in {label}"))?;
+        note_crossing_plan(args, s, &crossing.rear_phase);
+        for ((cfg, dir), name) in controllers.iter().zip(&names) {
+            let mut ctl =
+                antisway_experiments::controllers::build_controller(cfg, &crossing.rear_phase, dir)
+                    .with_context(|| format!("building controller `{}`", cfg.kind.name()))?;
+            let r = run_crossing(&crossing, &mut ctl, true)
+                .with_context(|| format!("in {label}, controller {name}"))?;
+            let out = args.out.join(name);
+            write_crossing(&out, s, cfg, &r)?;
+            let title = format!("{scenario_name} — controller {}", cfg.display_name());
+            plot_crossing(&out, &title, &r)?;
+            let w = &r.summary.whole;
+            runs.push(ComparedRun {
+                label: name.clone(),
+                controller: cfg.display_name().to_string(),
+                peak_offset_mm: w.peak_offset_mm,
+                peak_time_s: w.peak_time_s,
+                min_offset_mm: w.min_offset_mm,
+                max_offset_mm: w.max_offset_mm,
+                std_offset_mm: w.std_offset_mm,
+                final_offset_mm: w.final_offset_mm,
+                peak_pitch_speed_rad_s: w.peak_gripping_pitch_speed,
+                max_swing_angle_deg: w.max_swing_angle.to_degrees(),
+                controller_faults: w.controller_faults,
+                counters: w.counters,
+                trace: r
+                    .trace
+                    .as_deref()
+                    .unwrap_or(&[])
+                    .iter()
+                    .map(|x| {
+                        [
+                            x.time,
+                            x.body_offset,
+                            x.forearm_pitch,
+                            x.pitch_speed_command,
+                        ]
+                    })
+                    .collect(),
+            });
+        }
+    } else {
+        let model = build_model(s, base, args.trajectory.as_deref())
+            .with_context(|| format!("in {label}"))?;
+        note_plan(args, s, &model);
+        for ((cfg, dir), name) in controllers.iter().zip(&names) {
+            let (r, gains) = simulate(&model, cfg, dir)
+                .with_context(|| format!("in {label}, controller {name}"))?;
+            let out = args.out.join(name);
+            write_run(&out, s, cfg, &r, &gains)?;
+            let title = format!("{scenario_name} — controller {}", cfg.display_name());
+            plot_run(&out, &title, &r, &gains)?;
+            let sm = &r.summary;
+            runs.push(ComparedRun {
+                label: name.clone(),
+                controller: cfg.display_name().to_string(),
+                peak_offset_mm: sm.peak_offset_mm,
+                peak_time_s: sm.peak_time_s,
+                min_offset_mm: sm.min_offset_mm,
+                max_offset_mm: sm.max_offset_mm,
+                std_offset_mm: sm.std_offset_mm,
+                final_offset_mm: sm.final_offset_mm,
+                peak_pitch_speed_rad_s: sm.peak_forearm_speed,
+                max_swing_angle_deg: sm.max_swing_angle.to_degrees(),
+                controller_faults: sm.controller_faults,
+                counters: sm.counters,
+                trace: r
+                    .trace
+                    .as_deref()
+                    .unwrap_or(&[])
+                    .iter()
+                    .map(|x| {
+                        [
+                            x.time,
+                            x.body_offset,
+                            x.forearm_pitch,
+                            x.forearm_speed_command,
+                        ]
+                    })
+                    .collect(),
+            });
+        }
+    }
+    write_comparison(&args.out, s, &runs)?;
+    plot_comparison(&args.out, scenario_name, &runs)?;
+    print_comparison(scenario_name, &runs, &args.out);
+    Ok(())
+}
+
+/// DIR/compare.csv (one row per controller) and DIR/compare.json (the rows and the scenario).
+fn write_comparison(dir: &Path, s: &Scenario, runs: &[ComparedRun]) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let path = dir.join("compare.csv");
+    let mut w =
+        csv::Writer::from_path(&path).with_context(|| format!("writing {}", path.display()))?;
+    w.write_record([
+        "label",
+        "controller",
+        "peak_offset_mm",
+        "peak_time_s",
+        "min_offset_mm",
+        "max_offset_mm",
+        "std_offset_mm",
+        "final_offset_mm",
+        "peak_pitch_speed_rad_s",
+        "max_swing_angle_deg",
+        "controller_faults",
+        "speed_saturations",
+        "angle_limit_hits",
+        "breakaways",
+        "sticks",
+    ])?;
+    for r in runs {
+        let c = &r.counters;
+        w.write_record([
+            r.label.clone(),
+            r.controller.clone(),
+            format!("{:.6}", r.peak_offset_mm),
+            format!("{:.3}", r.peak_time_s),
+            format!("{:.6}", r.min_offset_mm),
+            format!("{:.6}", r.max_offset_mm),
+            format!("{:.6}", r.std_offset_mm),
+            format!("{:.6}", r.final_offset_mm),
+            format!("{:.6}", r.peak_pitch_speed_rad_s),
+            format!("{:.6}", r.max_swing_angle_deg),
+            r.controller_faults.to_string(),
+            c.speed_saturations.to_string(),
+            c.angle_limit_hits.to_string(),
+            c.breakaways.to_string(),
+            c.sticks.to_string(),
+        ])?;
+    }
+    w.flush()?;
+    let json = serde_json::json!({ "runs": runs, "scenario": s });
+    let path = dir.join("compare.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&json)?)
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+/// δ (mm), θ1 (°) and the speed command (rad/s) of every controller, stacked:
+/// DIR/compare.png and DIR/compare.svg.
+fn plot_comparison(dir: &Path, scenario_name: &str, runs: &[ComparedRun]) -> anyhow::Result<()> {
+    use antisway_plot::{Panel, Series, Stacked};
+    let panel = |y_label: &str, pick: &dyn Fn(&[f64; 4]) -> f64| {
+        let mut p = Panel::new(y_label);
+        for r in runs {
+            // Every 10th control instant is plenty for a 1000-pixel-wide figure.
+            let pts = r
+                .trace
+                .iter()
+                .step_by(10)
+                .map(|x| (x[0], pick(x)))
+                .collect();
+            p = p.with(Series::line(r.label.clone(), pts));
+        }
+        p
+    };
+    let fig = Stacked {
+        x_log: false,
+        title: format!("{scenario_name} — controllers compared"),
+        x_label: "time (s)".into(),
+        panels: vec![
+            panel("body offset δ (mm)", &|x| x[1] * 1e3),
+            panel("forearm pitch θ1 (°)", &|x| x[2].to_degrees()),
+            panel("pitch speed command ω (rad/s)", &|x| x[3]),
+        ],
+        size: None,
+    };
+    antisway_plot::save(&fig.into(), dir.join("compare"))?;
+    Ok(())
+}
+
+fn print_comparison(scenario_name: &str, runs: &[ComparedRun], out: &Path) {
+    println!(
+        "{scenario_name}: {} controllers on the same crossing",
+        runs.len()
+    );
+    let width = runs
+        .iter()
+        .map(|r| r.label.len())
+        .max()
+        .unwrap_or(0)
+        .max(10);
+    println!(
+        "  {:<width$}  {:>10}  {:>8}  {:>9}  {:>9}  {:>9}  {:>11}  {:>10}",
+        "controller", "peak |δ|", "at (s)", "min δ", "max δ", "std δ", "peak |ω|", "breakaways"
+    );
+    println!(
+        "  {:<width$}  {:>10}  {:>8}  {:>9}  {:>9}  {:>9}  {:>11}  {:>10}",
+        "", "(mm)", "", "(mm)", "(mm)", "(mm)", "(rad/s)", ""
+    );
+    for r in runs {
+        println!(
+            "  {:<width$}  {:>10.3}  {:>8.2}  {:>9.3}  {:>9.3}  {:>9.3}  {:>11.4}  {:>10}",
+            r.label,
+            r.peak_offset_mm,
+            r.peak_time_s,
+            r.min_offset_mm,
+            r.max_offset_mm,
+            r.std_offset_mm,
+            r.peak_pitch_speed_rad_s,
+            r.counters.breakaways
+        );
+        if r.controller_faults > 0 {
+            println!(
+                "  {:<width$}  controller faults: {} steps",
+                "", r.controller_faults
+            );
+        }
+    }
+    println!(
+        "wrote {0}/compare.csv, {0}/compare.json, {0}/compare.png, {0}/compare.svg and each controller's run in {0}/LABEL/",
+        out.display()
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_are_stems_made_unique_and_safe() {
+        let e: Vec<String> = [
+            "pid",
+            "controllers/paper_pid.toml",
+            "pid",
+            "my ctl.toml",
+            "pid",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        assert_eq!(labels(&e), ["pid", "paper_pid", "pid-2", "my_ctl", "pid-3"]);
+    }
+}
