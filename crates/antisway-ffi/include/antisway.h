@@ -1,0 +1,119 @@
+/*
+ * antisway.h: the anti-swing controllers of antisway, for control-board firmware in C.
+ *
+ * The functions are those of the Rust crate antisway-ffi (link its static library,
+ * libantisway_ffi.a). A controller is described by the same TOML text as the files in
+ * antisway's controllers/ directory (or the one `antisway optimize` writes), so the board
+ * runs exactly the controller that was simulated and swept: the same code, the same bits.
+ *
+ * Units are SI throughout: m, m/s, rad, rad/s, s.
+ *
+ * Typical use, once per control period of `period` seconds:
+ *
+ *     char err[256];
+ *     antisway_limits lim = { 1.0, -1.0471975511965976, 1.0471975511965976 };
+ *     antisway_controller *c = antisway_controller_new(toml_text, NULL, NULL, 0.001, lim,
+ *                                                      err, sizeof err);
+ *     if (!c) { report(err); }
+ *     ...
+ *     antisway_measurement m = { t, 0.001, offset, offset_rate, pitch, 0, 0.0, 0.0 };
+ *     antisway_command cmd;
+ *     antisway_controller_step(c, &m, &cmd);   // cmd.forearm_speed → the pitch servo
+ *     ...
+ *     antisway_controller_free(c);
+ *
+ * Bare-metal builds (the crate's `c-runtime` feature, no std) take their memory from the
+ * firmware's malloc/free (a controller allocates only when it is built) and call
+ * antisway_panic on a bug in the library, which the firmware must define: it should stop
+ * the pitch joint and reset the board. It must not return.
+ */
+#ifndef ANTISWAY_H
+#define ANTISWAY_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* What a controller sees at one sample (Rust: antisway_control::Measurement). */
+typedef struct antisway_measurement {
+    double time;             /* s since the controller was started */
+    double dt;               /* s since the previous sample (> 0) */
+    double body_offset;      /* δ (m) */
+    double body_offset_rate; /* dδ/dt (m/s), as the sensing chain estimates it */
+    double forearm_pitch;    /* measured θ1 (rad) */
+    int32_t has_rear_pitch;  /* 1: the two fields below hold the planned θ5 and its rate */
+    double rear_pitch;       /* planned θ5 (rad) */
+    double rear_rate;        /* planned dθ5/dt (rad/s) */
+} antisway_measurement;
+
+/* Why a command is not the controller's normal law (Rust: antisway_control::Fault). */
+enum {
+    ANTISWAY_FAULT_NONE = 0,
+    ANTISWAY_FAULT_NON_FINITE_MEASUREMENT = 1, /* command set to 0 */
+    ANTISWAY_FAULT_NON_FINITE_OUTPUT = 2,      /* command set to 0 */
+    ANTISWAY_FAULT_MISSING_PLAN = 3            /* feedback part only */
+};
+
+/* What the controller asks of the forearm pitch joint. */
+typedef struct antisway_command {
+    double forearm_speed; /* ω (rad/s), within the limits, never NaN */
+    int32_t fault;        /* ANTISWAY_FAULT_* */
+} antisway_command;
+
+/* The pitch joint's limits the controller honours (max_speed > 0, min_angle < max_angle). */
+typedef struct antisway_limits {
+    double max_speed; /* rad/s */
+    double min_angle; /* rad */
+    double max_angle; /* rad */
+} antisway_limits;
+
+typedef struct antisway_controller antisway_controller;
+
+/*
+ * Builds the controller `controller_toml` describes (NUL-terminated UTF-8, the format of
+ * antisway's controllers/ files) for a loop of `sample_period` seconds.
+ *   robot_toml:      a robot file's text (robots/paper.toml's format), or NULL for the
+ *                    paper's robot; the feedforward's inverse statics and ADRC's b0 use it.
+ *   fuzzy_text:      the text of the .fis or .fll file a fuzzy controller's `fuzzy.file`
+ *                    names (the board has no files), or NULL for its built-in `fuzzy.rules`.
+ *   error/error_len: on failure, a NUL-terminated message naming the field and the fix
+ *                    (truncated to error_len − 1 bytes); may be NULL.
+ * Returns NULL on failure. Free the controller with antisway_controller_free.
+ */
+antisway_controller *antisway_controller_new(const char *controller_toml,
+                                             const char *robot_toml,
+                                             const char *fuzzy_text,
+                                             double sample_period,
+                                             antisway_limits limits,
+                                             char *error,
+                                             size_t error_len);
+
+/* One control step. Returns 0, or −1 if a pointer is NULL (then nothing is written). */
+int32_t antisway_controller_step(antisway_controller *controller,
+                                 const antisway_measurement *measurement,
+                                 antisway_command *command);
+
+/* Back to the initial state (integrators, filters, observers). */
+void antisway_controller_reset(antisway_controller *controller);
+
+/*
+ * The PID gains the controller used at its last step (a fuzzy PID's scheduled ones), for
+ * telemetry: returns 1 and writes them, or 0 for a law without PID gains.
+ */
+int32_t antisway_controller_gains(const antisway_controller *controller,
+                                  double *kp, double *ki, double *kd);
+
+/* Frees a controller (NULL is ignored). */
+void antisway_controller_free(antisway_controller *controller);
+
+/* The library's version, e.g. "0.1.0" (a static string). */
+const char *antisway_version(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* ANTISWAY_H */

@@ -1,0 +1,364 @@
+//! The C ABI checked two ways: a C program compiled against include/antisway.h and linked
+//! against the static library gives, step by step, the bits of the controller the simulator
+//! builds from the same TOML; and a whole simulated crossing with the controller driven
+//! through the C functions equals the native run bit for bit.
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use antisway_control::{Command as Cmd, Controller, Measurement};
+use antisway_ffi::*;
+use antisway_sim::{builtin, Model, Scenario};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn model(name: &str) -> Model {
+    Scenario::from_toml_str(builtin::scenario_text(name).unwrap())
+        .unwrap()
+        .build()
+        .unwrap()
+}
+
+/// The controller the simulator builds from a shipped controller file.
+fn native(file: &str, m: &Model) -> Box<dyn Controller + Send> {
+    let text = std::fs::read_to_string(repo().join("controllers").join(file)).unwrap();
+    let cfg = antisway_experiments::controllers::parse_controller(file, &text).unwrap();
+    antisway_experiments::controllers::build_controller(&cfg, m, &repo().join("controllers"))
+        .unwrap()
+}
+
+/// The C program's k-th measurement (tests/c/closed_loop.c: `measurement`), by the same
+/// operations.
+fn measurement(k: i32) -> AntiswayMeasurement {
+    let dt = 0.001;
+    let phase = k % 800;
+    let tri = if phase < 400 {
+        phase as f64 / 400.0
+    } else {
+        (800 - phase) as f64 / 400.0
+    };
+    let offset = 0.0004 * (tri - 0.5) + if k >= 2000 { 0.0002 } else { 0.0 };
+    let rate = if phase < 400 { 0.0004 } else { -0.0004 } / 0.4;
+    AntiswayMeasurement {
+        time: k as f64 * dt,
+        dt,
+        body_offset: if k == 1500 { f64::NAN } else { offset },
+        body_offset_rate: rate,
+        forearm_pitch: 0.0001 * (k % 1000) as f64,
+        has_rear_pitch: 1,
+        rear_pitch: 0.00005 * k as f64,
+        rear_rate: 0.05,
+    }
+}
+
+/// What the C program prints for `ctl`, computed in Rust.
+fn expected_lines(ctl: &mut dyn Controller) -> Vec<String> {
+    let mut out = vec![format!("version {}", env!("CARGO_PKG_VERSION"))];
+    for k in 0..4000 {
+        if k == 3000 {
+            ctl.reset();
+        }
+        let c = ctl.step(&Measurement::from(&measurement(k)));
+        let (speed, fault) = (c.forearm_speed.to_bits(), fault_code(c.fault));
+        out.push(match ctl.gains_in_use() {
+            Some(g) => format!(
+                "{k} {speed:016x} {fault} {:016x} {:016x} {:016x}",
+                g.kp.to_bits(),
+                g.ki.to_bits(),
+                g.kd.to_bits()
+            ),
+            None => format!("{k} {speed:016x} {fault}"),
+        });
+    }
+    out
+}
+
+/// The static library cargo built for this test run (target/…/libantisway_ffi.a).
+fn static_library() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    let profile = deps.parent().unwrap();
+    let direct = profile.join("libantisway_ffi.a");
+    if direct.exists() {
+        return direct;
+    }
+    // Otherwise the newest hashed one among the dependencies.
+    let mut found: Vec<(std::time::SystemTime, PathBuf)> = std::fs::read_dir(deps)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            let n = p.file_name().unwrap().to_string_lossy().to_string();
+            n.starts_with("libantisway_ffi") && n.ends_with(".a")
+        })
+        .map(|p| (p.metadata().unwrap().modified().unwrap(), p))
+        .collect();
+    found.sort();
+    found.pop().map(|(_, p)| p).unwrap_or_else(|| {
+        panic!(
+            "no libantisway_ffi.a in {} or {}",
+            profile.display(),
+            deps.display()
+        )
+    })
+}
+
+/// Compiles tests/c/closed_loop.c against the header and the static library (one program
+/// per test: tests run in parallel).
+fn compile_c_program(test: &str) -> PathBuf {
+    let out = std::env::temp_dir().join(format!(
+        "antisway-ffi-closed-loop-{test}-{}",
+        std::process::id()
+    ));
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let status = Command::new("cc")
+        .args([
+            "-std=c99",
+            "-O2",
+            "-ffp-contract=off",
+            "-Wall",
+            "-Werror",
+            "-I",
+        ])
+        .arg(dir.join("include"))
+        .arg(dir.join("tests/c/closed_loop.c"))
+        .arg(static_library())
+        .args(["-lm", "-lpthread", "-ldl", "-o"])
+        .arg(&out)
+        .status()
+        .expect("a C compiler `cc` (Rust's linker on Linux)");
+    assert!(status.success(), "cc failed");
+    out
+}
+
+#[test]
+fn a_c_program_steps_the_simulators_controllers_bit_for_bit() {
+    let program = compile_c_program("steps");
+    let m = model("paper-calm");
+    let controllers = repo().join("controllers");
+    let robot = repo().join("robots/paper.toml");
+    let fis = controllers.join("paper_fuzzy_pid.fis");
+    // (controller file, robot file, fuzzy file) as the C program is given them.
+    let cases: [(&str, Option<&Path>, Option<&Path>); 6] = [
+        ("paper_pid.toml", None, None),
+        ("paper_fuzzy_pid.toml", None, None),
+        ("paper_fuzzy_pid.toml", None, Some(&fis)),
+        ("feedforward_fuzzy_pid.toml", Some(&robot), None),
+        ("adrc.toml", None, None),
+        ("none.toml", None, None),
+    ];
+    for (file, robot, fuzzy) in cases {
+        let arg = |p: Option<&Path>| p.map_or("-".to_string(), |p| p.display().to_string());
+        let run = Command::new(&program)
+            .arg(controllers.join(file))
+            .arg(arg(robot))
+            .arg(arg(fuzzy))
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8(run.stdout).unwrap();
+        assert!(run.status.success(), "{file}: {stdout}");
+        let got: Vec<&str> = stdout.lines().collect();
+        let want = expected_lines(native(file, &m).as_mut());
+        assert_eq!(got.len(), want.len(), "{file}");
+        for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+            assert_eq!(g, w, "{file}, line {k}");
+        }
+        // The sequence exercises the faults and the reset: a NaN step answered with 0 rad/s.
+        assert!(
+            got[1501].starts_with("1500 0000000000000000 1"),
+            "{file}: {}",
+            got[1501]
+        );
+    }
+    std::fs::remove_file(program).ok();
+}
+
+#[test]
+fn a_bad_description_is_an_error_naming_the_field() {
+    let program = compile_c_program("errors");
+    let dir = std::env::temp_dir().join(format!("antisway-ffi-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (text, says) in [
+        ("kind = \"pid\"\n[pid]\nkp = \"fast\"\n", "controller_toml:"),
+        ("kind = \"pid\"\n[pid]\nkq = 1.0\n", "unknown field `kq`"),
+        (
+            "kind = \"fuzzy-pid\"\n[fuzzy]\nfile = \"rules.fis\"\n",
+            "pass its text as fuzzy_text",
+        ),
+        ("kind = \"pid\"\n[pid]\ndirection = 0.5\n", "direction"),
+    ] {
+        let f = dir.join("c.toml");
+        std::fs::write(&f, text).unwrap();
+        let run = Command::new(&program)
+            .arg(&f)
+            .args(["-", "-"])
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8(run.stdout).unwrap();
+        assert_eq!(run.status.code(), Some(1), "{text}: {stdout}");
+        assert!(
+            stdout.starts_with("error: ") && stdout.contains(says),
+            "{text}: {stdout}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_file(program).ok();
+}
+
+#[test]
+fn errors_are_cut_at_a_character_boundary_and_null_arguments_are_refused() {
+    let limits = AntiswayLimits {
+        max_speed: 1.0,
+        min_angle: -1.0,
+        max_angle: 1.0,
+    };
+    let bad = c"kind = \"pid\"\n[pid]\nkp = \"θθθθθθθθ\"\n";
+    for len in [0usize, 1, 2, 7, 12, 40] {
+        let mut buf = vec![0x55u8 as std::ffi::c_char; 64];
+        let c = unsafe {
+            antisway_controller_new(
+                bad.as_ptr(),
+                std::ptr::null(),
+                std::ptr::null(),
+                0.001,
+                limits,
+                buf.as_mut_ptr(),
+                len,
+            )
+        };
+        assert!(c.is_null());
+        if len == 0 {
+            assert_eq!(buf[0], 0x55, "nothing written into an empty buffer");
+            continue;
+        }
+        let bytes: Vec<u8> = buf.iter().map(|&b| b as u8).collect();
+        let end = bytes.iter().position(|&b| b == 0).unwrap();
+        assert!(end < len);
+        assert!(std::str::from_utf8(&bytes[..end]).is_ok(), "len {len}");
+    }
+    let null = unsafe {
+        antisway_controller_new(
+            std::ptr::null(),
+            std::ptr::null(),
+            std::ptr::null(),
+            0.001,
+            limits,
+            std::ptr::null_mut(),
+            0,
+        )
+    };
+    assert!(null.is_null());
+    let pid = std::fs::read_to_string(repo().join("controllers/paper_pid.toml")).unwrap();
+    let pid = std::ffi::CString::new(pid).unwrap();
+    for (period, lim) in [
+        (0.0, limits),
+        (f64::NAN, limits),
+        (
+            0.001,
+            AntiswayLimits {
+                max_speed: -1.0,
+                ..limits
+            },
+        ),
+    ] {
+        let mut buf = vec![0 as std::ffi::c_char; 256];
+        let c = unsafe {
+            antisway_controller_new(
+                pid.as_ptr(),
+                std::ptr::null(),
+                std::ptr::null(),
+                period,
+                lim,
+                buf.as_mut_ptr(),
+                buf.len(),
+            )
+        };
+        assert!(c.is_null());
+        let msg = unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) }
+            .to_str()
+            .unwrap();
+        assert!(
+            msg.starts_with("sample_period") || msg.starts_with("limits"),
+            "{msg}"
+        );
+    }
+}
+
+/// A controller driven through the C functions, as the board's firmware drives it.
+struct ThroughC(*mut AntiswayController);
+
+impl Controller for ThroughC {
+    fn step(&mut self, m: &Measurement) -> Cmd {
+        let mut c = AntiswayCommand {
+            forearm_speed: f64::NAN,
+            fault: -1,
+        };
+        let rc = unsafe { antisway_controller_step(self.0, &AntiswayMeasurement::from(m), &mut c) };
+        assert_eq!(rc, 0);
+        let fault = match c.fault {
+            0 => None,
+            1 => Some(antisway_control::Fault::NonFiniteMeasurement),
+            2 => Some(antisway_control::Fault::NonFiniteOutput),
+            _ => Some(antisway_control::Fault::MissingPlan),
+        };
+        Cmd {
+            forearm_speed: c.forearm_speed,
+            fault,
+        }
+    }
+    fn reset(&mut self) {
+        unsafe { antisway_controller_reset(self.0) }
+    }
+}
+
+impl Drop for ThroughC {
+    fn drop(&mut self) {
+        unsafe { antisway_controller_free(self.0) }
+    }
+}
+
+#[test]
+fn a_crossing_through_the_c_functions_is_the_native_crossing() {
+    let m = model("paper-tail");
+    for file in [
+        "paper_pid.toml",
+        "paper_fuzzy_pid.toml",
+        "feedforward_fuzzy_pid.toml",
+        "adrc.toml",
+    ] {
+        let text = std::fs::read_to_string(repo().join("controllers").join(file)).unwrap();
+        let text = std::ffi::CString::new(text).unwrap();
+        let lim = m.joint_limits();
+        let limits = AntiswayLimits {
+            max_speed: lim.max_speed,
+            min_angle: lim.min_angle,
+            max_angle: lim.max_angle,
+        };
+        let mut err = vec![0 as std::ffi::c_char; 256];
+        let c = unsafe {
+            antisway_controller_new(
+                text.as_ptr(),
+                std::ptr::null(),
+                std::ptr::null(),
+                m.control_period,
+                limits,
+                err.as_mut_ptr(),
+                err.len(),
+            )
+        };
+        assert!(!c.is_null(), "{file}");
+        let through = antisway_sim::run(&m, &mut ThroughC(c), false).summary;
+        let direct = antisway_sim::run(&m, native(file, &m).as_mut(), false).summary;
+        assert_eq!(
+            through.peak_offset_mm.to_bits(),
+            direct.peak_offset_mm.to_bits(),
+            "{file}"
+        );
+        assert_eq!(
+            through.std_offset_mm.to_bits(),
+            direct.std_offset_mm.to_bits(),
+            "{file}"
+        );
+        assert_eq!(through.counters, direct.counters, "{file}");
+    }
+}
