@@ -19,6 +19,7 @@ pub mod crossing;
 pub mod dynamics;
 pub mod env;
 pub mod linear;
+pub mod mjcf;
 pub mod plan;
 pub mod scenario;
 pub mod sim;

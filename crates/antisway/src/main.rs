@@ -42,6 +42,8 @@ enum Command {
     Optimize(cmd::optimize::Args),
     /// The loop linearised: margins, closed-loop poles, the swing damping it needs; Bode and Nyquist.
     Analyze(cmd::analyze::Args),
+    /// The scenario's robot, friction and damping as a MuJoCo model (MJCF), for a cross-check.
+    Mjcf(cmd::mjcf::Args),
 }
 
 fn main() {
@@ -60,6 +62,7 @@ fn main() {
         Command::Sweep(a) => cmd::sweep::run(a),
         Command::Optimize(a) => cmd::optimize::run(a),
         Command::Analyze(a) => cmd::analyze::run(a),
+        Command::Mjcf(a) => cmd::mjcf::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -1,0 +1,134 @@
+//! antisway's swing against MuJoCo's: `antisway mjcf` writes the scenario's robot, friction
+//! and damping as MJCF, `antisway simulate` a run, and tools/mujoco_crosscheck.py replays the
+//! run's joint motion in MuJoCo and compares the body offsets (docs/simulator.md, "Cross-check
+//! with MuJoCo").
+//!
+//! Needs Python with `mujoco` and `numpy` (`.ci/run` installs them and sets
+//! ANTISWAY_REQUIRE_MUJOCO=1, so CI fails without them); elsewhere a machine without them
+//! skips these tests and says so on stderr.
+mod common;
+use common::antisway;
+use std::process::Command;
+
+fn mujoco_available() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import mujoco, numpy"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !ok {
+        assert!(
+            std::env::var_os("ANTISWAY_REQUIRE_MUJOCO").is_none(),
+            "ANTISWAY_REQUIRE_MUJOCO is set but `python3 -c 'import mujoco, numpy'` fails: pip install mujoco numpy"
+        );
+        eprintln!("skipped: python3 cannot import mujoco and numpy (pip install mujoco numpy)");
+    }
+    ok
+}
+
+/// (antisway's peak |δ|, MuJoCo's, largest |difference|, RMS difference), mm.
+fn crosscheck(scenario: &str, extra: &[&str], tag: &str) -> (f64, f64, f64, f64) {
+    let dir = common::fresh_tmp("mujoco", tag);
+    let xml = dir.join("robot.xml");
+    let run = dir.join("run");
+    let (ok, _, err) = antisway(&["mjcf", scenario, "--out", xml.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let mut args = vec!["simulate", scenario, "--out", run.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let (ok, _, err) = antisway(&args);
+    assert!(ok, "{err}");
+    let json = dir.join("check.json");
+    let out = Command::new("python3")
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../tools/mujoco_crosscheck.py"
+        ))
+        .arg(&xml)
+        .arg(run.join("run.csv"))
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    let r = (
+        f(&j["peak_offset_mm"]["antisway"]),
+        f(&j["peak_offset_mm"]["mujoco"]),
+        f(&j["max_abs_difference_mm"]),
+        f(&j["rms_difference_mm"]),
+    );
+    assert!(f(&j["worst_joint_tracking_error_rad"]) < 1e-5, "{j}");
+    std::fs::remove_dir_all(&dir).ok();
+    r
+}
+
+#[test]
+fn mujoco_swings_the_uncontrolled_paper_robot_as_antisway_does() {
+    if !mujoco_available() {
+        return;
+    }
+    let (ours, theirs, worst, rms) = crosscheck("paper-calm", &[], "calm");
+    // The paper's 49.31 mm (calibrated), and MuJoCo within 0.1 mm of it all along.
+    assert!((ours - 49.31).abs() < 0.01, "{ours}");
+    assert!((theirs - ours).abs() < 0.05, "peaks {ours} vs {theirs} mm");
+    assert!(
+        worst < 0.1 && rms < 0.03,
+        "difference max {worst}, rms {rms} mm"
+    );
+}
+
+#[test]
+fn mujoco_follows_the_swing_under_the_pids_moving_forearm() {
+    if !mujoco_available() {
+        return;
+    }
+    let (ours, theirs, worst, rms) = crosscheck("paper-calm", &["--controller", "pid"], "pid");
+    assert!(ours < 0.2, "{ours}");
+    assert!(
+        worst < 0.1 && rms < 0.03,
+        "peaks {ours} vs {theirs}; max {worst}, rms {rms} mm"
+    );
+}
+
+#[test]
+fn a_run_with_wind_is_refused_by_name() {
+    if !mujoco_available() {
+        return;
+    }
+    let dir = common::fresh_tmp("mujoco", "wind");
+    let (ok, stdout, _) = antisway(&[
+        "mjcf",
+        "paper-tail",
+        "--out",
+        dir.join("r.xml").to_str().unwrap(),
+    ]);
+    assert!(
+        ok && stdout.contains("wind is not in the MJCF model"),
+        "{stdout}"
+    );
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "paper-tail",
+        "--out",
+        dir.join("run").to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let out = Command::new("python3")
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../tools/mujoco_crosscheck.py"
+        ))
+        .arg(dir.join("r.xml"))
+        .arg(dir.join("run/run.csv"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("the run has wind"));
+    std::fs::remove_dir_all(&dir).ok();
+}

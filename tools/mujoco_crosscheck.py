@@ -1,0 +1,135 @@
+#!/usr/bin/env python3
+"""The swing of an antisway run replayed in MuJoCo (an independent physics engine).
+
+antisway writes the scenario's robot, friction and damping as MJCF (`antisway mjcf`) and a run's
+joint motion and body offset (`antisway simulate`'s run.csv). This script drives the MJCF model's
+two pitch joints along the run's θ1(t) and θ5(t) (a computed-torque servo: MuJoCo has no
+prescribed motion), lets MuJoCo integrate the swing about the line with its own dry friction
+(`frictionloss`) and damping, and compares MuJoCo's body offset δ = −y of the control box with
+antisway's, at every control instant of run.csv.
+
+    antisway mjcf paper-calm --out out/mj/robot.xml
+    antisway simulate paper-calm --out out/mj/run
+    python3 tools/mujoco_crosscheck.py out/mj/robot.xml out/mj/run/run.csv [--json FILE]
+
+Needs `pip install mujoco numpy`. Prints (and with --json writes) the peak |δ| of both and their
+largest and RMS difference in mm, and how closely the servo followed the joints. What is not in
+MuJoCo's model: the wind (this script applies none: use a run without wind) and antisway's
+distinction of static and kinetic friction (MuJoCo has one level; the paper's scenarios have
+both at 1 N·m).
+"""
+import argparse
+import csv
+import json
+import sys
+
+import mujoco
+import numpy as np
+
+
+def read_run(path):
+    cols = {"time_s": [], "body_offset_m": [], "forearm_pitch_rad": [], "rear_pitch_rad": [],
+            "wind_force_n": []}
+    with open(path, newline="") as f:
+        for row in csv.DictReader(f):
+            for k in cols:
+                cols[k].append(float(row[k]))
+    return {k: np.array(v) for k, v in cols.items()}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("mjcf")
+    ap.add_argument("run_csv")
+    ap.add_argument("--json", help="also write the figures to this JSON file")
+    ap.add_argument("--kp", type=float, default=4.0e4, help="servo stiffness (N·m/rad)")
+    ap.add_argument("--friction-time-constant", type=float,
+                    help="replace the model's solreffriction time constant (s; MuJoCo's default 0.02)")
+    a = ap.parse_args()
+
+    run = read_run(a.run_csv)
+    if np.any(run["wind_force_n"] != 0.0):
+        sys.exit("error: the run has wind; the MJCF model has none (replay a run without wind)")
+    t = run["time_s"]
+    period = t[1] - t[0]
+    xml = open(a.mjcf).read()
+    if a.friction_time_constant is not None:
+        import re
+        xml, n = re.subn(r'solreffriction="[^"]*"',
+                         f'solreffriction="{a.friction_time_constant} 1"', xml)
+        if n != 1:
+            sys.exit("error: the MJCF has no single solreffriction to replace")
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    h = m.opt.timestep
+    substeps = int(round(period / h))
+    if abs(substeps * h - period) > 1e-12:
+        sys.exit(f"error: the MJCF timestep {h} s does not divide the run's period {period} s")
+    joint = {n: m.joint(n) for n in ("swing", "forearm_pitch", "rear_pitch")}
+    qadr = {n: int(j.qposadr[0]) for n, j in joint.items()}
+    vadr = {n: int(j.dofadr[0]) for n, j in joint.items()}
+    box = m.body("control_box").id
+
+    # The joints' reference motion between the control instants: a cubic through the samples
+    # (np.gradient gives the rates), its derivative the reference rate.
+    refs = {}
+    for n, col in (("forearm_pitch", "forearm_pitch_rad"), ("rear_pitch", "rear_pitch_rad")):
+        q = run[col]
+        refs[n] = (q, np.gradient(q, period))
+
+    def reference(n, k, u):
+        q, v = refs[n]
+        if k + 1 >= len(q):
+            return q[-1], 0.0
+        # Cubic Hermite on [t_k, t_k+1] at fraction u.
+        p0, p1, m0, m1 = q[k], q[k + 1], v[k] * period, v[k + 1] * period
+        h00, h10, h01, h11 = 2*u**3 - 3*u**2 + 1, u**3 - 2*u**2 + u, -2*u**3 + 3*u**2, u**3 - u**2
+        d00, d10, d01, d11 = 6*u**2 - 6*u, 3*u**2 - 4*u + 1, -6*u**2 + 6*u, 3*u**2 - 2*u
+        return (h00*p0 + h10*m0 + h01*p1 + h11*m1,
+                (d00*p0 + d10*m0 + d01*p1 + d11*m1) / period)
+
+    # Start as antisway does: at rest, the joints at their first samples, no body tilt
+    # (ψ = φ − θ1 = −θ1).
+    d.qpos[qadr["forearm_pitch"]] = run["forearm_pitch_rad"][0]
+    d.qpos[qadr["rear_pitch"]] = run["rear_pitch_rad"][0]
+    d.qpos[qadr["swing"]] = -run["forearm_pitch_rad"][0]
+    mujoco.mj_forward(m, d)
+    kp = a.kp
+    kv = 2.0 * np.sqrt(kp * 1.0)
+    offsets = [-d.xpos[box][1]]
+    worst_track = 0.0
+    for k in range(len(t) - 1):
+        for s in range(substeps):
+            u = s / substeps
+            mujoco.mj_step1(m, d)
+            for n in ("forearm_pitch", "rear_pitch"):
+                q_ref, v_ref = reference(n, k, u)
+                e = q_ref - d.qpos[qadr[n]]
+                worst_track = max(worst_track, abs(e))
+                i = vadr[n]
+                d.qfrc_applied[i] = d.qfrc_bias[i] + kp * e + kv * (v_ref - d.qvel[i])
+            mujoco.mj_step2(m, d)
+        offsets.append(-d.xpos[box][1])
+    mj = np.array(offsets)
+    ours = run["body_offset_m"]
+    diff = mj - ours
+    out = {
+        "samples": int(len(t)),
+        "peak_offset_mm": {"antisway": float(np.max(np.abs(ours)) * 1e3),
+                           "mujoco": float(np.max(np.abs(mj)) * 1e3)},
+        "max_abs_difference_mm": float(np.max(np.abs(diff)) * 1e3),
+        "rms_difference_mm": float(np.sqrt(np.mean(diff**2)) * 1e3),
+        "final_offset_mm": {"antisway": float(ours[-1] * 1e3), "mujoco": float(mj[-1] * 1e3)},
+        "worst_joint_tracking_error_rad": float(worst_track),
+        "mujoco_timestep_s": h,
+        "mujoco_friction_time_constant_s": float(m.dof_solref[vadr["swing"]][0]),
+        "mujoco_version": mujoco.__version__,
+    }
+    print(json.dumps(out, indent=2))
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(out, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()
