@@ -13,10 +13,11 @@ antisway's, at every control instant of run.csv.
     python3 tools/mujoco_crosscheck.py out/mj/robot.xml out/mj/run/run.csv [--json FILE]
 
 Needs `pip install mujoco numpy`. Prints (and with --json writes) the peak |δ| of both and their
-largest and RMS difference in mm, and how closely the servo followed the joints. What is not in
-MuJoCo's model: the wind (this script applies none: use a run without wind) and antisway's
-distinction of static and kinetic friction (MuJoCo has one level; the paper's scenarios have
-both at 1 N·m).
+largest and RMS difference in mm, and how closely the servo followed the joints. The run's wind
+(run.csv's wind_force_n) is applied as a horizontal force at the model's site `wind_point`, held
+over each control period. What is not in MuJoCo's model: antisway's distinction of static and
+kinetic friction (MuJoCo has one level; the paper's scenarios have both at 1 N·m) and a friction
+level that varies along the line.
 """
 import argparse
 import csv
@@ -48,8 +49,7 @@ def main():
     a = ap.parse_args()
 
     run = read_run(a.run_csv)
-    if np.any(run["wind_force_n"] != 0.0):
-        sys.exit("error: the run has wind; the MJCF model has none (replay a run without wind)")
+    windy = bool(np.any(run["wind_force_n"] != 0.0))
     t = run["time_s"]
     period = t[1] - t[0]
     xml = open(a.mjcf).read()
@@ -69,6 +69,12 @@ def main():
     qadr = {n: int(j.qposadr[0]) for n, j in joint.items()}
     vadr = {n: int(j.dofadr[0]) for n, j in joint.items()}
     box = m.body("control_box").id
+    if windy:
+        try:
+            wind_site = m.site("wind_point").id
+        except KeyError:
+            sys.exit("error: the run has wind but the MJCF has no site wind_point "
+                     "(write the model with `antisway mjcf` of the same scenario)")
 
     # The joints' reference motion between the control instants: a cubic through the samples
     # (np.gradient gives the rates), its derivative the reference rate.
@@ -102,11 +108,21 @@ def main():
         for s in range(substeps):
             u = s / substeps
             mujoco.mj_step1(m, d)
+            d.qfrc_applied[:] = 0.0
+            if windy and run["wind_force_n"][k] != 0.0:
+                # antisway's wind is the horizontal force (−F, 0) in its plane (F > 0 a
+                # tailwind, towards +δ): MuJoCo's (0, −F, 0), held over the control period
+                # as antisway holds a window's force (a smooth profile is sampled at 1 kHz).
+                force = np.array([0.0, -run["wind_force_n"][k], 0.0])
+                mujoco.mj_applyFT(m, d, force, np.zeros(3), d.site_xpos[wind_site], box,
+                                  d.qfrc_applied)
             for n in ("forearm_pitch", "rear_pitch"):
                 q_ref, v_ref = reference(n, k, u)
                 e = q_ref - d.qpos[qadr[n]]
                 worst_track = max(worst_track, abs(e))
                 i = vadr[n]
+                # The servo's torque also holds the joint against the wind's share on it:
+                # the joint's total applied force is the bias plus the PD terms.
                 d.qfrc_applied[i] = d.qfrc_bias[i] + kp * e + kv * (v_ref - d.qvel[i])
             mujoco.mj_step2(m, d)
         offsets.append(-d.xpos[box][1])

@@ -11,7 +11,8 @@
 //!   friction torque, `damping` = swing damping + viscous friction); its centroid l7 and the
 //!   arm joint A l6 below the line along the arm; the forearm wheel (m4) on the line;
 //! - `box_frame`: at A, hinge `forearm_pitch` (θ1); the control box (m1, plus any payload)
-//!   l1 below A;
+//!   l1 below A, with the site `wind_point` where the scenario's wind force acts (its
+//!   calibrated lever above the box centre; MJCF has no wind, a script applies the force);
 //! - `rear_arm`: at A, hinge `rear_pitch` (θ5, about −x: the rear arm leans clockwise from
 //!   the box's up axis for θ5 > 0, as in antisway); its centroid l3 and wheel (m5) l5 along it.
 //!
@@ -108,6 +109,12 @@ pub fn mjcf(model: &Model, name: &str) -> String {
         r.box_mass,
         inertia(r.box_inertia)
     );
+    // The wind's horizontal force acts here (the model's wind lever, along the box's up axis).
+    let _ = writeln!(
+        s,
+        "          <site name=\"wind_point\" pos=\"0 0 {:e}\"/>",
+        model.wind.height_above_box
+    );
     let _ = writeln!(s, "        </body>");
     let _ = writeln!(s, "        <body name=\"rear_arm\" pos=\"0 0 0\">");
     let _ = writeln!(
@@ -161,5 +168,9 @@ mod tests {
         assert!(x.contains(&format!("damping=\"{:e}\"", m.damping)));
         assert_eq!(x.matches("<body ").count(), x.matches("</body>").count());
         assert_eq!(x.matches("type=\"hinge\"").count(), 3);
+        assert!(x.contains(&format!(
+            "<site name=\"wind_point\" pos=\"0 0 {:e}\"/>",
+            m.wind.height_above_box
+        )));
     }
 }

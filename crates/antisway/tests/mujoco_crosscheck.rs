@@ -1,7 +1,7 @@
 //! antisway's swing against MuJoCo's: `antisway mjcf` writes the scenario's robot, friction
 //! and damping as MJCF, `antisway simulate` a run, and tools/mujoco_crosscheck.py replays the
-//! run's joint motion in MuJoCo and compares the body offsets (docs/simulator.md, "Cross-check
-//! with MuJoCo").
+//! run's joint motion (and wind) in MuJoCo and compares the body offsets (docs/simulator.md,
+//! "Cross-check with MuJoCo").
 //!
 //! Needs Python with `mujoco` and `numpy` (`.ci/run` installs them and sets
 //! ANTISWAY_REQUIRE_MUJOCO=1, so CI fails without them); elsewhere a machine without them
@@ -97,21 +97,38 @@ fn mujoco_follows_the_swing_under_the_pids_moving_forearm() {
 }
 
 #[test]
-fn a_run_with_wind_is_refused_by_name() {
+fn mujoco_swings_under_the_tailwind_as_antisway_does() {
+    if !mujoco_available() {
+        return;
+    }
+    // The wind's calibrated lever (the site wind_point) and force (run.csv) in MuJoCo.
+    let (ours, theirs, worst, rms) = crosscheck("paper-tail", &[], "tail");
+    assert!((ours - 58.60).abs() < 0.01, "{ours}");
+    assert!((theirs - ours).abs() < 0.05, "peaks {ours} vs {theirs} mm");
+    assert!(
+        worst < 0.1 && rms < 0.03,
+        "difference max {worst}, rms {rms} mm"
+    );
+}
+
+#[test]
+fn a_windy_run_needs_the_wind_point() {
     if !mujoco_available() {
         return;
     }
     let dir = common::fresh_tmp("mujoco", "wind");
-    let (ok, stdout, _) = antisway(&[
-        "mjcf",
-        "paper-tail",
-        "--out",
-        dir.join("r.xml").to_str().unwrap(),
-    ]);
-    assert!(
-        ok && stdout.contains("wind is not in the MJCF model"),
-        "{stdout}"
-    );
+    let xml = dir.join("r.xml");
+    let (ok, stdout, _) = antisway(&["mjcf", "paper-tail", "--out", xml.to_str().unwrap()]);
+    assert!(ok && stdout.contains("MJCF has no wind"), "{stdout}");
+    // The same model without its wind site cannot replay a windy run: said, not guessed.
+    let text = std::fs::read_to_string(&xml).unwrap();
+    let cut: String = text
+        .lines()
+        .filter(|l| !l.contains("wind_point"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(cut, text);
+    std::fs::write(&xml, cut).unwrap();
     let (ok, _, err) = antisway(&[
         "simulate",
         "paper-tail",
@@ -124,11 +141,15 @@ fn a_run_with_wind_is_refused_by_name() {
             env!("CARGO_MANIFEST_DIR"),
             "/../../tools/mujoco_crosscheck.py"
         ))
-        .arg(dir.join("r.xml"))
+        .arg(&xml)
         .arg(dir.join("run/run.csv"))
         .output()
         .unwrap();
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("the run has wind"));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("no site wind_point"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

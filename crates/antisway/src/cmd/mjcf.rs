@@ -49,7 +49,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     if model.wind.sign != 0.0 {
         println!(
-            "note: the scenario's wind is not in the MJCF model (apply it as an external force on control_box, or compare a run without wind)"
+            "note: MJCF has no wind: the scenario's force acts at the site wind_point ({} m above the box centre), where tools/mujoco_crosscheck.py applies run.csv's wind_force_n",
+            model.wind.height_above_box
         );
     }
     let text = antisway_sim::mjcf::mjcf(&model, name);
