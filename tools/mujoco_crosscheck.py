@@ -24,8 +24,13 @@ import csv
 import json
 import sys
 
+import os
+
 import mujoco
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from mujoco_common import JointServo, hermite  # noqa: E402
 
 
 def read_run(path):
@@ -77,22 +82,11 @@ def main():
                      "(write the model with `antisway mjcf` of the same scenario)")
 
     # The joints' reference motion between the control instants: a cubic through the samples
-    # (np.gradient gives the rates), its derivative the reference rate.
-    refs = {}
-    for n, col in (("forearm_pitch", "forearm_pitch_rad"), ("rear_pitch", "rear_pitch_rad")):
-        q = run[col]
-        refs[n] = (q, np.gradient(q, period))
-
-    def reference(n, k, u):
-        q, v = refs[n]
-        if k + 1 >= len(q):
-            return q[-1], 0.0
-        # Cubic Hermite on [t_k, t_k+1] at fraction u.
-        p0, p1, m0, m1 = q[k], q[k + 1], v[k] * period, v[k + 1] * period
-        h00, h10, h01, h11 = 2*u**3 - 3*u**2 + 1, u**3 - 2*u**2 + u, -2*u**3 + 3*u**2, u**3 - u**2
-        d00, d10, d01, d11 = 6*u**2 - 6*u, 3*u**2 - 4*u + 1, -6*u**2 + 6*u, 3*u**2 - 2*u
-        return (h00*p0 + h10*m0 + h01*p1 + h11*m1,
-                (d00*p0 + d10*m0 + d01*p1 + d11*m1) / period)
+    # (np.gradient gives the rates), followed by a computed-torque servo.
+    refs = {n: (run[c], np.gradient(run[c], period))
+            for n, c in (("forearm_pitch", "forearm_pitch_rad"), ("rear_pitch", "rear_pitch_rad"))}
+    driven = ("forearm_pitch", "rear_pitch")
+    servo = JointServo(mujoco, m, [(qadr[n], vadr[n]) for n in driven], [vadr["swing"]], a.kp)
 
     # Start as antisway does: at rest, the joints at their first samples, no body tilt
     # (ψ = φ − θ1 = −θ1).
@@ -100,10 +94,7 @@ def main():
     d.qpos[qadr["rear_pitch"]] = run["rear_pitch_rad"][0]
     d.qpos[qadr["swing"]] = -run["forearm_pitch_rad"][0]
     mujoco.mj_forward(m, d)
-    kp = a.kp
-    kv = 2.0 * np.sqrt(kp * 1.0)
     offsets = [-d.xpos[box][1]]
-    worst_track = 0.0
     for k in range(len(t) - 1):
         for s in range(substeps):
             u = s / substeps
@@ -116,16 +107,10 @@ def main():
                 force = np.array([0.0, -run["wind_force_n"][k], 0.0])
                 mujoco.mj_applyFT(m, d, force, np.zeros(3), d.site_xpos[wind_site], box,
                                   d.qfrc_applied)
-            for n in ("forearm_pitch", "rear_pitch"):
-                q_ref, v_ref = reference(n, k, u)
-                e = q_ref - d.qpos[qadr[n]]
-                worst_track = max(worst_track, abs(e))
-                i = vadr[n]
-                # The servo's torque also holds the joint against the wind's share on it:
-                # the joint's total applied force is the bias plus the PD terms.
-                d.qfrc_applied[i] = d.qfrc_bias[i] + kp * e + kv * (v_ref - d.qvel[i])
+            servo.apply(d, [hermite(*refs[n], k, u, period) for n in driven])
             mujoco.mj_step2(m, d)
         offsets.append(-d.xpos[box][1])
+    worst_track = servo.worst
     mj = np.array(offsets)
     ours = run["body_offset_m"]
     diff = mj - ours

@@ -14,8 +14,9 @@
 //! Builds:
 //! - host (default, `std`): `cargo build -p antisway-ffi` → `target/debug/libantisway_ffi.a`,
 //!   link with `-lm -lpthread -ldl`;
-//! - bare metal: `cargo build -p antisway-ffi --no-default-features --features c-runtime
-//!   --target thumbv7em-none-eabihf --release`; memory comes from the firmware's `malloc` /
+//! - bare metal: `cargo rustc -p antisway-ffi --no-default-features --features c-runtime
+//!   --target thumbv7em-none-eabihf --release --crate-type staticlib` (the host's shared
+//!   library, for Python's ctypes, has no meaning there); memory comes from the firmware's `malloc` /
 //!   `free` (only while a controller is built) and a panic calls the firmware's
 //!   `antisway_panic`, which must stop the joint and not return.
 //!

@@ -153,3 +153,76 @@ fn a_windy_run_needs_the_wind_point() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The controllers' shared library (built as this test's dev-dependency), for Python's ctypes.
+fn ffi_library() -> std::path::PathBuf {
+    let deps = std::env::current_exe()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    for dir in [deps.clone(), deps.parent().unwrap().to_path_buf()] {
+        let p = dir.join("libantisway_ffi.so");
+        if p.exists() {
+            return p;
+        }
+    }
+    panic!("no libantisway_ffi.so beside {}", deps.display());
+}
+
+/// antisway's controller, built through the C ABI, closing the loop around MuJoCo's swing
+/// (tools/mujoco_closed_loop.py) gives antisway's closed-loop run.
+#[test]
+fn the_controllers_close_the_loop_around_mujoco_as_around_antisway() {
+    if !mujoco_available() {
+        return;
+    }
+    let dir = common::fresh_tmp("mujoco", "closed");
+    let xml = dir.join("tail.xml");
+    let (ok, _, err) = antisway(&["mjcf", "paper-tail", "--out", xml.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    for file in ["controllers/paper_pid.toml", "controllers/adrc.toml"] {
+        let run = dir.join(file.replace('/', "-"));
+        let (ok, _, err) = antisway(&[
+            "simulate",
+            "paper-tail",
+            "--controller",
+            file,
+            "--out",
+            run.to_str().unwrap(),
+        ]);
+        assert!(ok, "{err}");
+        let json = run.join("closed.json");
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+        let out = Command::new("python3")
+            .arg(format!("{root}/tools/mujoco_closed_loop.py"))
+            .arg(&xml)
+            .arg(&run)
+            .arg(format!("{root}/{file}"))
+            .arg("--lib")
+            .arg(ffi_library())
+            .arg("--json")
+            .arg(&json)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let f = |v: &serde_json::Value| v.as_f64().unwrap();
+        let (ours, theirs) = (
+            f(&j["peak_offset_mm"]["antisway"]),
+            f(&j["peak_offset_mm"]["mujoco_closed_loop"]),
+        );
+        assert!(
+            (ours - theirs).abs() < 0.005,
+            "{file}: {ours} vs {theirs} mm"
+        );
+        assert!(f(&j["max_abs_difference_mm"]) < 0.01, "{file}: {j}");
+        assert_eq!(j["controller_faults"].as_u64(), Some(0), "{file}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
