@@ -11,8 +11,8 @@ use anyhow::Context;
 use serde::Serialize;
 
 use super::simulate::{
-    build_crossing, build_model, controller_config, note_crossing_plan, note_plan, plot_crossing,
-    plot_run, simulate, write_crossing, write_run, Args,
+    build_crossing, build_model, controller_config, note_plan, plot_crossing, plot_run, simulate,
+    write_crossing, write_run, Args,
 };
 
 /// One controller's figures on the crossing (the whole crossing's for a two-phase scenario).
@@ -94,7 +94,7 @@ pub fn run(args: &Args, s: &Scenario, base: Option<&Path>, label: &str) -> anyho
     if s.plan.forearm_crossing.is_some() {
         let crossing = build_crossing(s, base, args.trajectory.as_deref())
             .with_context(|| format!("in {label}"))?;
-        note_crossing_plan(args, s, &crossing.rear_phase);
+        note_plan(args, s, &crossing.rear_phase, true);
         for ((cfg, dir), name) in controllers.iter().zip(&names) {
             let mut ctl =
                 antisway_experiments::controllers::build_controller(cfg, &crossing.rear_phase, dir)
@@ -138,7 +138,7 @@ pub fn run(args: &Args, s: &Scenario, base: Option<&Path>, label: &str) -> anyho
     } else {
         let model = build_model(s, base, args.trajectory.as_deref())
             .with_context(|| format!("in {label}"))?;
-        note_plan(args, s, &model);
+        note_plan(args, s, &model, false);
         for ((cfg, dir), name) in controllers.iter().zip(&names) {
             let (r, gains) = simulate(&model, cfg, dir)
                 .with_context(|| format!("in {label}, controller {name}"))?;

@@ -505,40 +505,35 @@ pub fn plot_crossing(dir: &Path, title: &str, r: &CrossingResult) -> anyhow::Res
     Ok(())
 }
 
-/// Notes on a single-phase run's plan: a trajectory that does not cover the run, or a run
-/// that ends before the plan does.
-pub fn note_plan(args: &Args, s: &Scenario, model: &Model) {
+/// Notes on a run's plan: a trajectory that does not cover the run, or a run that ends
+/// before the plan does. `model` is the run's, or for a whole crossing (`whole`) its rear
+/// arm's phase.
+pub fn note_plan(args: &Args, s: &Scenario, model: &Model, whole: bool) {
+    let (run, ends) = if whole {
+        (
+            "the rear arm's phase",
+            "the switch aligns θ5 to θ1 wherever it is",
+        )
+    } else {
+        ("the run", "lengthen duration to see the whole crossing")
+    };
     if args.trajectory.is_some() || s.plan.trajectory.is_some() {
         let (t0, t1) = model.rear_plan.time_span();
         if t0 > 0.0 || t1 < model.duration() {
+            let of = if whole {
+                "of the rear arm's phase "
+            } else {
+                "of "
+            };
             println!(
-                "note: the trajectory covers {t0} … {t1} s of 0 … {:.3} s; θ5 is held at its first / last value outside",
+                "note: the trajectory covers {t0} … {t1} s {of}0 … {:.3} s; θ5 is held at its first / last value outside",
                 model.duration()
             );
         }
     } else if s.plan.return_end > model.duration() {
         println!(
-            "note: the run (duration = {} s) ends before the rear-arm plan does (plan.return_end = {} s); lengthen duration to see the whole crossing",
+            "note: {run} (duration = {} s) ends before the rear-arm plan does (plan.return_end = {} s); {ends}",
             model.duration(),
-            s.plan.return_end
-        );
-    }
-}
-
-/// [`note_plan`] for a whole crossing, whose rear-arm phase is `m1`.
-pub fn note_crossing_plan(args: &Args, s: &Scenario, m1: &Model) {
-    if args.trajectory.is_some() || s.plan.trajectory.is_some() {
-        let (t0, t1) = m1.rear_plan.time_span();
-        if t0 > 0.0 || t1 < m1.duration() {
-            println!(
-                "note: the trajectory covers {t0} … {t1} s of the rear arm's phase 0 … {:.3} s; θ5 is held at its first / last value outside",
-                m1.duration()
-            );
-        }
-    } else if s.plan.return_end > m1.duration() {
-        println!(
-            "note: the rear arm's phase (duration = {} s) ends before its plan does (plan.return_end = {} s); the switch aligns θ5 to θ1 wherever it is",
-            m1.duration(),
             s.plan.return_end
         );
     }
@@ -556,7 +551,7 @@ fn run_whole_crossing(
     let crossing = build_crossing(s, base, args.trajectory.as_deref())
         .with_context(|| format!("in {label}"))?;
     let m1 = &crossing.rear_phase;
-    note_crossing_plan(args, s, m1);
+    note_plan(args, s, m1, true);
     let mut ctl = antisway_experiments::controllers::build_controller(
         cfg,
         m1,
@@ -682,7 +677,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let model = build_model(&s, base.as_deref(), args.trajectory.as_deref())
         .with_context(|| format!("in {label}"))?;
-    note_plan(&args, &s, &model);
+    note_plan(&args, &s, &model, false);
     let (r, gains) = simulate(
         &model,
         &cfg,
