@@ -208,6 +208,20 @@ fn set_edits_the_scenario_and_bad_edits_are_named() {
         assert!(!ok, "--set {set} was accepted");
         assert!(err.contains(says), "--set {set}: {err}");
     }
+    // The board emulator and the host loop read their scenario the same way (and refuse a bad
+    // edit before they open a port).
+    for cmd in [
+        &["board-sim", "--udp", "127.0.0.1:0"][..],
+        &["hil", "--udp", "127.0.0.1:9"][..],
+    ] {
+        let mut args = cmd.to_vec();
+        args.extend(["--set", "sensor.latenc=0.02"]);
+        let (ok, _, err) = antisway(&args);
+        assert!(
+            !ok && err.contains("unknown field `latenc`"),
+            "{cmd:?}: {err}"
+        );
+    }
     let (ok, stdout, err) = antisway(&[
         "analyze",
         "paper-calm",
