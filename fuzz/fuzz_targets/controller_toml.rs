@@ -2,16 +2,25 @@
 //! text, then a few steps with arbitrary measurements, must give a controller or an error,
 //! never a panic (on the board a panic is antisway_panic: a reset), and never a NaN command.
 #![no_main]
-use antisway_ffi::{build_controller, AntiswayLimits, AntiswayMeasurement};
 use antisway_control::Measurement;
+use antisway_ffi::{build_controller, AntiswayLimits, AntiswayMeasurement};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     // Three texts separated by NUL bytes, then the measurement bytes.
     let mut parts = data.splitn(4, |&b| b == 0);
-    let controller = parts.next().and_then(|b| std::str::from_utf8(b).ok()).unwrap_or("");
-    let robot = parts.next().and_then(|b| std::str::from_utf8(b).ok()).filter(|s| !s.is_empty());
-    let fuzzy = parts.next().and_then(|b| std::str::from_utf8(b).ok()).filter(|s| !s.is_empty());
+    let controller = parts
+        .next()
+        .and_then(|b| std::str::from_utf8(b).ok())
+        .unwrap_or("");
+    let robot = parts
+        .next()
+        .and_then(|b| std::str::from_utf8(b).ok())
+        .filter(|s| !s.is_empty());
+    let fuzzy = parts
+        .next()
+        .and_then(|b| std::str::from_utf8(b).ok())
+        .filter(|s| !s.is_empty());
     let rest = parts.next().unwrap_or(&[]);
     let limits = AntiswayLimits {
         max_speed: 1.0,
