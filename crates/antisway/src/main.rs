@@ -44,6 +44,8 @@ enum Command {
     Analyze(cmd::analyze::Args),
     /// The scenario's robot, friction and damping as a MuJoCo model (MJCF), for a cross-check.
     Mjcf(cmd::mjcf::Args),
+    /// One scenario key stepped through values, every controller at each: peak δ against it.
+    Scan(cmd::scan::Args),
 }
 
 fn main() {
@@ -63,6 +65,7 @@ fn main() {
         Command::Optimize(a) => cmd::optimize::run(a),
         Command::Analyze(a) => cmd::analyze::run(a),
         Command::Mjcf(a) => cmd::mjcf::run(a),
+        Command::Scan(a) => cmd::scan::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

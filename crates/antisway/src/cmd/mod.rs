@@ -10,6 +10,7 @@ pub mod mjcf;
 pub mod optimize;
 pub mod reproduce;
 pub mod robot;
+pub mod scan;
 pub mod simulate;
 pub mod statics;
 pub mod sweep;

@@ -1,0 +1,419 @@
+//! `antisway scan [SCENARIO] --param KEY=VALUES --controller C… [--set KEY=VALUE]… [--out DIR]`:
+//! one scenario key stepped through a list of values, the crossing simulated at each with every
+//! controller → DIR/scan.csv, DIR/scan.json and the figure DIR/scan.png|svg (peak and std of δ
+//! against the value, one line per controller). The deterministic companion of `antisway
+//! sweep`: how a design's peak moves with one parameter, every other one held.
+
+use std::path::{Path, PathBuf};
+
+use antisway_control::ControllerConfig;
+use antisway_sim::{run_crossing, try_run};
+use anyhow::Context;
+use serde::Serialize;
+
+use super::simulate::{
+    build_crossing, build_model, controller_config, load_scenario_file_with, scenario_label,
+};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario TOML file or built-in scenario name (default paper-calm).
+    pub scenario: Option<String>,
+    /// The key to step and its values: `KEY=START:STOP:STEP` (numbers, both ends included) or
+    /// `KEY=V1,V2,…` (TOML values), e.g. `friction.static_torque=0.5:2.0:0.25`,
+    /// `sensor.latency=0,0.005,0.01,0.02` or `wind.side="none","tail","head"`.
+    #[arg(long, value_name = "KEY=VALUES")]
+    pub param: String,
+    /// A controller to run at every value (file, shipped name or kind; repeat for several).
+    /// Default: the scenario's own.
+    #[arg(long, value_name = "FILE|NAME")]
+    pub controller: Vec<String>,
+    /// Set any other key of the scenario first (repeatable), as `antisway simulate --set`.
+    #[arg(long, value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Output directory.
+    #[arg(long, default_value = "out/scan")]
+    pub out: PathBuf,
+}
+
+/// Most values a scan steps through (each one a crossing per controller).
+pub const MAX_SCAN_VALUES: usize = 10_000;
+
+/// The key and its values (as TOML text for `--set`, and as numbers for the figure when
+/// they are numbers).
+fn parse_param(arg: &str) -> anyhow::Result<(String, Vec<String>)> {
+    let fail = |why: &str| {
+        anyhow::anyhow!(
+            "--param {arg}: {why}; write KEY=START:STOP:STEP or KEY=V1,V2,…, e.g. --param friction.static_torque=0.5:2.0:0.25"
+        )
+    };
+    let (key, values) = arg.split_once('=').ok_or_else(|| fail("no `=`"))?;
+    let key = key.trim();
+    if key.is_empty() {
+        return Err(fail("no key before `=`"));
+    }
+    let values = values.trim();
+    let parts: Vec<&str> = values.split(':').map(str::trim).collect();
+    if parts.len() == 3 {
+        let num = |s: &str, what: &str| -> anyhow::Result<f64> {
+            s.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| fail(&format!("{what} `{s}` is not a finite number")))
+        };
+        let (a, b, h) = (
+            num(parts[0], "START")?,
+            num(parts[1], "STOP")?,
+            num(parts[2], "STEP")?,
+        );
+        if !(h > 0.0) {
+            return Err(fail("STEP must be > 0"));
+        }
+        if b < a {
+            return Err(fail("STOP must be ≥ START"));
+        }
+        let n = ((b - a) / h + 1e-9).floor() + 1.0;
+        if n > MAX_SCAN_VALUES as f64 {
+            return Err(fail(&format!(
+                "{n} values; a scan takes at most {MAX_SCAN_VALUES}"
+            )));
+        }
+        // Each value from its index (no accumulated rounding), written with as many decimals
+        // as the range was (0:0.3:0.1 gives 0.3, not 0.30000000000000004).
+        let decimals = parts
+            .iter()
+            .map(|p| {
+                if p.contains(['e', 'E']) {
+                    12
+                } else {
+                    p.split_once('.').map_or(0, |(_, f)| f.len())
+                }
+            })
+            .max()
+            .unwrap_or(0)
+            .max(1);
+        let vals = (0..n as usize)
+            .map(|i| format!("{:.decimals$}", a + i as f64 * h))
+            .collect();
+        return Ok((key.to_string(), vals));
+    }
+    let vals: Vec<String> = values
+        .split(',')
+        .map(|v| v.trim().to_string())
+        .filter(|v| !v.is_empty())
+        .collect();
+    if vals.is_empty() {
+        return Err(fail("no values after `=`"));
+    }
+    if vals.len() > MAX_SCAN_VALUES {
+        return Err(fail(&format!(
+            "a scan takes at most {MAX_SCAN_VALUES} values"
+        )));
+    }
+    Ok((key.to_string(), vals))
+}
+
+/// One crossing of the scan.
+#[derive(Clone, Debug, Serialize)]
+pub struct ScanRow {
+    /// The key's value as written into the scenario (TOML), and as a number if it is one.
+    pub value: String,
+    pub value_number: Option<f64>,
+    pub controller: String,
+    pub peak_offset_mm: f64,
+    pub peak_time_s: f64,
+    pub min_offset_mm: f64,
+    pub max_offset_mm: f64,
+    pub std_offset_mm: f64,
+    pub final_offset_mm: f64,
+    pub max_swing_angle_deg: f64,
+    pub controller_faults: usize,
+    pub speed_saturations: usize,
+    pub angle_limit_hits: usize,
+    pub breakaways: usize,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (key, values) = parse_param(&args.param)?;
+    // The scenario as given (with --set) first: its own errors come before the scan's.
+    let (s0, file) = load_scenario_file_with(args.scenario.as_deref(), &args.set)?;
+    let base = file
+        .as_ref()
+        .and_then(|p| p.parent().map(Path::to_path_buf));
+    let label = scenario_label(file.as_deref(), args.scenario.as_deref(), &args.set);
+    let entries: Vec<Option<&str>> = if args.controller.is_empty() {
+        vec![None]
+    } else {
+        args.controller.iter().map(|c| Some(c.as_str())).collect()
+    };
+    // Named as `simulate` names compared runs: the kind or the file's stem, made unique.
+    let labels = super::compare::labels(&args.controller);
+    let mut controllers: Vec<(String, ControllerConfig, PathBuf)> = Vec::new();
+    for (i, e) in entries.iter().enumerate() {
+        let (cfg, dir) = controller_config(&s0, *e).with_context(|| format!("in {label}"))?;
+        let dir = dir
+            .or_else(|| base.clone())
+            .unwrap_or_else(|| PathBuf::from("."));
+        let name = labels
+            .get(i)
+            .cloned()
+            .unwrap_or_else(|| cfg.display_name().to_string());
+        controllers.push((name, cfg, dir));
+    }
+    let mut rows = Vec::with_capacity(values.len() * controllers.len());
+    for v in &values {
+        let mut sets = args.set.clone();
+        sets.push(format!("{key}={v}"));
+        let (s, _) = load_scenario_file_with(args.scenario.as_deref(), &sets)
+            .with_context(|| format!("--param {key} at {v}"))?;
+        let at = || format!("in {label}, {key} = {v}");
+        let number = v.parse::<f64>().ok();
+        for (name, cfg, dir) in &controllers {
+            let figures = if s.plan.forearm_crossing.is_some() {
+                let crossing = build_crossing(&s, base.as_deref(), None).with_context(at)?;
+                let mut ctl = antisway_experiments::controllers::build_controller(
+                    cfg,
+                    &crossing.rear_phase,
+                    dir,
+                )
+                .with_context(|| format!("building controller `{name}`"))?;
+                let w = run_crossing(&crossing, &mut ctl, false)
+                    .with_context(at)?
+                    .summary
+                    .whole;
+                (
+                    [
+                        w.peak_offset_mm,
+                        w.peak_time_s,
+                        w.min_offset_mm,
+                        w.max_offset_mm,
+                        w.std_offset_mm,
+                        w.final_offset_mm,
+                        w.max_swing_angle.to_degrees(),
+                    ],
+                    w.controller_faults,
+                    w.counters,
+                )
+            } else {
+                let model = build_model(&s, base.as_deref(), None).with_context(at)?;
+                let mut ctl = antisway_experiments::controllers::build_controller(cfg, &model, dir)
+                    .with_context(|| format!("building controller `{name}`"))?;
+                let r = try_run(&model, ctl.as_mut(), false)
+                    .with_context(at)?
+                    .summary;
+                (
+                    [
+                        r.peak_offset_mm,
+                        r.peak_time_s,
+                        r.min_offset_mm,
+                        r.max_offset_mm,
+                        r.std_offset_mm,
+                        r.final_offset_mm,
+                        r.max_swing_angle.to_degrees(),
+                    ],
+                    r.controller_faults,
+                    r.counters,
+                )
+            };
+            let ([peak, peak_t, min, max, std, fin, beta], faults, c) = figures;
+            rows.push(ScanRow {
+                value: v.clone(),
+                value_number: number,
+                controller: name.clone(),
+                peak_offset_mm: peak,
+                peak_time_s: peak_t,
+                min_offset_mm: min,
+                max_offset_mm: max,
+                std_offset_mm: std,
+                final_offset_mm: fin,
+                max_swing_angle_deg: beta,
+                controller_faults: faults,
+                speed_saturations: c.speed_saturations,
+                angle_limit_hits: c.angle_limit_hits,
+                breakaways: c.breakaways,
+            });
+        }
+    }
+    write_scan(&args.out, &key, &s0, &rows)?;
+    let names: Vec<&str> = controllers.iter().map(|(n, _, _)| n.as_str()).collect();
+    plot_scan(&args.out, &key, &s0.name, &names, &rows)?;
+    print_scan(&key, &names, &values, &rows, &args.out);
+    Ok(())
+}
+
+fn write_scan(
+    dir: &Path,
+    key: &str,
+    s: &antisway_sim::Scenario,
+    rows: &[ScanRow],
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let path = dir.join("scan.csv");
+    let mut w =
+        csv::Writer::from_path(&path).with_context(|| format!("writing {}", path.display()))?;
+    w.write_record([
+        key,
+        "controller",
+        "peak_offset_mm",
+        "peak_time_s",
+        "min_offset_mm",
+        "max_offset_mm",
+        "std_offset_mm",
+        "final_offset_mm",
+        "max_swing_angle_deg",
+        "controller_faults",
+        "speed_saturations",
+        "angle_limit_hits",
+        "breakaways",
+    ])?;
+    for r in rows {
+        w.write_record([
+            r.value.clone(),
+            r.controller.clone(),
+            format!("{:.6}", r.peak_offset_mm),
+            format!("{:.3}", r.peak_time_s),
+            format!("{:.6}", r.min_offset_mm),
+            format!("{:.6}", r.max_offset_mm),
+            format!("{:.6}", r.std_offset_mm),
+            format!("{:.6}", r.final_offset_mm),
+            format!("{:.6}", r.max_swing_angle_deg),
+            r.controller_faults.to_string(),
+            r.speed_saturations.to_string(),
+            r.angle_limit_hits.to_string(),
+            r.breakaways.to_string(),
+        ])?;
+    }
+    w.flush()?;
+    let json = serde_json::json!({ "param": key, "rows": rows, "scenario": s });
+    let path = dir.join("scan.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&json)?)
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+/// Peak and std of δ against the value, one line per controller (numeric values only; a
+/// scan of words is plotted against their index).
+fn plot_scan(
+    dir: &Path,
+    key: &str,
+    scenario: &str,
+    names: &[&str],
+    rows: &[ScanRow],
+) -> anyhow::Result<()> {
+    use antisway_plot::{Panel, Series, Stacked};
+    let numeric = rows.iter().all(|r| r.value_number.is_some());
+    let mut values: Vec<&str> = Vec::new();
+    for r in rows {
+        if !values.contains(&r.value.as_str()) {
+            values.push(&r.value);
+        }
+    }
+    let x = |r: &ScanRow| {
+        if numeric {
+            r.value_number.unwrap_or(f64::NAN)
+        } else {
+            values.iter().position(|v| *v == r.value).unwrap_or(0) as f64
+        }
+    };
+    let panel = |y: &str, pick: fn(&ScanRow) -> f64| {
+        let mut p = Panel::new(y);
+        for n in names {
+            let pts = rows
+                .iter()
+                .filter(|r| r.controller == *n)
+                .map(|r| (x(r), pick(r)))
+                .collect();
+            p = p.with(Series::line(n.to_string(), pts));
+        }
+        p
+    };
+    let x_label = if numeric {
+        format!("{key} (the scenario file's units: SI)")
+    } else {
+        format!("{key} ({})", values.join(", "))
+    };
+    let fig = Stacked {
+        x_log: false,
+        title: format!(
+            "{} — peak and std of δ against {key}",
+            if scenario.is_empty() {
+                "scenario"
+            } else {
+                scenario
+            }
+        ),
+        x_label,
+        panels: vec![
+            panel("peak |δ| (mm)", |r| r.peak_offset_mm),
+            panel("std δ (mm)", |r| r.std_offset_mm),
+        ],
+        size: None,
+    };
+    antisway_plot::save(&fig.into(), dir.join("scan"))?;
+    Ok(())
+}
+
+fn print_scan(key: &str, names: &[&str], values: &[String], rows: &[ScanRow], out: &Path) {
+    println!(
+        "peak |δ| (mm) against {key}, {} values × {} controllers:",
+        values.len(),
+        names.len()
+    );
+    let w0 = values
+        .iter()
+        .map(|v| v.len())
+        .max()
+        .unwrap_or(0)
+        .max(key.len());
+    let widths: Vec<usize> = names.iter().map(|n| n.len().max(10)).collect();
+    let mut head = format!("  {key:<w0$}");
+    for (n, w) in names.iter().zip(&widths) {
+        head.push_str(&format!("  {n:>w$}"));
+    }
+    println!("{head}");
+    for v in values {
+        let mut line = format!("  {v:<w0$}");
+        for (n, w) in names.iter().zip(&widths) {
+            match rows.iter().find(|r| &r.value == v && r.controller == *n) {
+                Some(r) => line.push_str(&format!("  {:>w$.3}", r.peak_offset_mm)),
+                None => line.push_str(&format!("  {:>w$}", "—")),
+            }
+        }
+        println!("{line}");
+    }
+    println!(
+        "wrote {0}/scan.csv, {0}/scan.json, {0}/scan.png, {0}/scan.svg",
+        out.display()
+    );
+}
+
+/// A scan needs at least one value; the parser is checked here (the CLI tests run the rest).
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_and_lists_parse_and_bad_ones_are_named() {
+        let (k, v) = parse_param("friction.static_torque=0.5:2.0:0.25").unwrap();
+        assert_eq!(k, "friction.static_torque");
+        assert_eq!(v, ["0.50", "0.75", "1.00", "1.25", "1.50", "1.75", "2.00"]);
+        // Written with the range's decimals, both ends included.
+        let (_, v) = parse_param("x=0:0.3:0.1").unwrap();
+        assert_eq!(v, ["0.0", "0.1", "0.2", "0.3"]);
+        let (_, v) = parse_param("x=1:3:1").unwrap();
+        assert_eq!(v, ["1.0", "2.0", "3.0"]);
+        let (_, v) = parse_param("wind.side=\"none\", \"tail\"").unwrap();
+        assert_eq!(v, ["\"none\"", "\"tail\""]);
+        for (bad, says) in [
+            ("x", "no `=`"),
+            ("=1", "no key"),
+            ("x=1:0:0.1", "STOP must be ≥ START"),
+            ("x=0:1:0", "STEP must be > 0"),
+            ("x=0:1:nan", "not a finite number"),
+            ("x=0:1e9:1e-3", "at most"),
+            ("x=", "no values"),
+        ] {
+            let e = parse_param(bad).unwrap_err().to_string();
+            assert!(e.contains(says), "{bad}: {e}");
+        }
+    }
+}

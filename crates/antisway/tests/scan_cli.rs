@@ -1,0 +1,112 @@
+//! `antisway scan`: one scenario key stepped through values, every controller at each.
+mod common;
+use common::antisway;
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    common::fresh_tmp("scan-cli", name)
+}
+
+/// (value, controller, peak |δ| mm) rows of DIR/scan.csv.
+fn rows(dir: &std::path::Path) -> Vec<(String, String, f64)> {
+    let text = std::fs::read_to_string(dir.join("scan.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (c[0].to_string(), c[1].to_string(), c[2].parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn every_value_runs_every_controller_as_simulate_would() {
+    let out = tmp("latency");
+    let (ok, stdout, err) = antisway(&[
+        "scan",
+        "paper-tail",
+        "--param",
+        "sensor.latency=0:0.02:0.01",
+        "--controller",
+        "pid",
+        "--controller",
+        "adrc",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("3 values × 2 controllers"), "{stdout}");
+    let r = rows(&out);
+    assert_eq!(r.len(), 6);
+    let values: Vec<&str> = r.iter().map(|x| x.0.as_str()).collect();
+    assert_eq!(values, ["0.00", "0.00", "0.01", "0.01", "0.02", "0.02"]);
+    // Each row is the run `simulate --set KEY=VALUE` gives.
+    for (value, ctl, peak) in [&r[2], &r[5]] {
+        let o = tmp(&format!("single-{ctl}-{value}"));
+        let set = format!("sensor.latency={value}");
+        let (ok, _, err) = antisway(&[
+            "simulate",
+            "paper-tail",
+            "--controller",
+            ctl,
+            "--set",
+            &set,
+            "--out",
+            o.to_str().unwrap(),
+        ]);
+        assert!(ok, "{err}");
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(o.join("summary.json")).unwrap())
+                .unwrap();
+        let single = s["peak_offset_mm"].as_f64().unwrap();
+        assert!(
+            (single - peak).abs() < 1e-6,
+            "{ctl} at {value}: {single} vs {peak}"
+        );
+    }
+    // Latency hurts ADRC (its delay margin is a few ms) far more than the paper's PID.
+    let peak = |v: &str, c: &str| r.iter().find(|x| x.0 == v && x.1 == c).unwrap().2;
+    assert!(peak("0.02", "adrc") > 5.0 * peak("0.00", "adrc"));
+    assert!(peak("0.02", "pid") < 1.5 * peak("0.00", "pid"));
+    for f in ["scan.json", "scan.png", "scan.svg"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+}
+
+#[test]
+fn words_are_scanned_too() {
+    let out = tmp("side");
+    let (ok, _, err) = antisway(&[
+        "scan",
+        "paper-calm",
+        "--param",
+        "wind.side=\"none\",\"tail\",\"head\"",
+        "--set",
+        "wind.force=10.0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let r = rows(&out);
+    assert_eq!(r.len(), 3);
+    // Uncontrolled: the paper's three simulated peaks, tail above none above head.
+    assert!(r[1].2 > r[0].2 && r[0].2 > r[2].2, "{r:?}");
+}
+
+#[test]
+fn bad_scans_are_named() {
+    let out = tmp("bad");
+    let o = out.to_str().unwrap();
+    for (param, says) in [
+        ("sensor.latency", "--param sensor.latency: no `=`"),
+        ("sensor.latency=0.02:0:0.01", "STOP must be ≥ START"),
+        (
+            "sensor.latency=-0.01:0:0.01",
+            "`sensor.latency`: must be finite and ≥ 0",
+        ),
+        ("sensor.latenc=0,1", "unknown field `latenc`"),
+    ] {
+        let (ok, _, err) = antisway(&["scan", "paper-calm", "--param", param, "--out", o]);
+        assert!(!ok, "{param} was accepted");
+        assert!(err.contains(says), "{param}: {err}");
+    }
+}
