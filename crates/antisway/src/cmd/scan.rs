@@ -66,7 +66,7 @@ fn parse_param(arg: &str) -> anyhow::Result<(String, Vec<String>)> {
             num(parts[1], "STOP")?,
             num(parts[2], "STEP")?,
         );
-        if !(h > 0.0) {
+        if h <= 0.0 {
             return Err(fail("STEP must be > 0"));
         }
         if b < a {
