@@ -17,8 +17,10 @@ acts at the model's `wind_point`. Then it compares MuJoCo's closed-loop δ(t) wi
     python3 tools/mujoco_closed_loop.py out/mj/tail.xml out/mj/tail-pid controllers/paper_pid.toml \\
         --lib target/debug/libantisway_ffi.so [--json FILE]
 
-Needs `pip install mujoco numpy`. The run's scenario (RUN/summary.json) must have an ideal
-angle sensor (no noise, bias, quantisation or latency) and one plant step per control period.
+Needs `pip install mujoco numpy`. The run's scenario (RUN/summary.json) must have one plant step
+per control period and an angle sensor without quantisation or latency; a noisy or biased one is
+replayed as the error antisway's sensor made at each instant (run.csv's measured − true δ) added
+to MuJoCo's δ.
 """
 import argparse
 import csv
@@ -50,14 +52,18 @@ def main():
     summary = json.load(open(os.path.join(a.run_dir, "summary.json")))
     sc = summary["scenario"]
     sensor, servo = sc["sensor"], sc["servo"]
-    if any(sensor[k] != 0.0 for k in ("noise_std", "bias", "quantisation", "latency")):
-        sys.exit("error: the run's angle sensor is not ideal; this replay models the ideal one only")
+    if any(sensor[k] != 0.0 for k in ("quantisation", "latency")):
+        sys.exit("error: the run's angle sensor quantises or delays; this script models noise "
+                 "and bias only")
     if sc["integration"]["substeps"] != 1:
         sys.exit("error: the run has integration.substeps ≠ 1")
     period = 1.0 / sc["integration"]["control_rate"]
     rows = list(csv.DictReader(open(os.path.join(a.run_dir, "run.csv"), newline="")))
     col = lambda k: np.array([float(r[k]) for r in rows])
     t, ours, rear, wind = col("time_s"), col("body_offset_m"), col("rear_pitch_rad"), col("wind_force_n")
+    # A noisy or biased sensor: the controller sees MuJoCo's δ plus the error antisway's sensor
+    # made at that instant (the same draws; additive to first order in the error).
+    sensor_error = col("measured_offset_m") - ours
     rear_rate = np.gradient(rear, period)
 
     limits = (servo["max_speed"], servo["min_angle"], servo["max_angle"])
@@ -86,10 +92,11 @@ def main():
     prev, rate_est = None, 0.0
     offsets, faults = [], 0
     for k in range(len(t)):
-        delta = -d.xpos[box][1]
-        offsets.append(delta)
+        true_delta = -d.xpos[box][1]
+        offsets.append(true_delta)
         if k + 1 == len(t):
             break
+        delta = true_delta + sensor_error[k]
         # The upper computer's δ̇: a difference through a first-order filter (antisway's).
         if prev is not None:
             rate_est = rate_est + gain * ((delta - prev) / period - rate_est)

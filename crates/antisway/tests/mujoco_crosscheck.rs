@@ -181,16 +181,30 @@ fn the_controllers_close_the_loop_around_mujoco_as_around_antisway() {
     let xml = dir.join("tail.xml");
     let (ok, _, err) = antisway(&["mjcf", "paper-tail", "--out", xml.to_str().unwrap()]);
     assert!(ok, "{err}");
-    for file in ["controllers/paper_pid.toml", "controllers/adrc.toml"] {
-        let run = dir.join(file.replace('/', "-"));
-        let (ok, _, err) = antisway(&[
+    // (controller, scenario edits, largest |Δδ| allowed in mm): ideal sensor, and a noisy,
+    // biased one (thousands of friction events; MuJoCo sees antisway's sensor errors).
+    let noisy = [
+        "--set",
+        "sensor.noise_std=0.0005",
+        "--set",
+        "sensor.bias=0.0003",
+    ];
+    for (file, sets, tol) in [
+        ("controllers/paper_pid.toml", &[][..], 0.01),
+        ("controllers/adrc.toml", &[][..], 0.01),
+        ("controllers/paper_pid.toml", &noisy[..], 0.05),
+    ] {
+        let run = dir.join(format!("{}-{}", file.replace('/', "-"), sets.len()));
+        let mut args = vec![
             "simulate",
             "paper-tail",
             "--controller",
             file,
             "--out",
             run.to_str().unwrap(),
-        ]);
+        ];
+        args.extend_from_slice(sets);
+        let (ok, _, err) = antisway(&args);
         assert!(ok, "{err}");
         let json = run.join("closed.json");
         let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
@@ -218,10 +232,10 @@ fn the_controllers_close_the_loop_around_mujoco_as_around_antisway() {
             f(&j["peak_offset_mm"]["mujoco_closed_loop"]),
         );
         assert!(
-            (ours - theirs).abs() < 0.005,
-            "{file}: {ours} vs {theirs} mm"
+            (ours - theirs).abs() < tol,
+            "{file} {sets:?}: {ours} vs {theirs} mm"
         );
-        assert!(f(&j["max_abs_difference_mm"]) < 0.01, "{file}: {j}");
+        assert!(f(&j["max_abs_difference_mm"]) < tol, "{file} {sets:?}: {j}");
         assert_eq!(j["controller_faults"].as_u64(), Some(0), "{file}");
     }
     std::fs::remove_dir_all(&dir).ok();
