@@ -110,3 +110,25 @@ fn bad_scans_are_named() {
         assert!(err.contains(says), "{param}: {err}");
     }
 }
+
+/// Without --controller the scenario's own [controller] runs, edited at each value: a gain scan.
+#[test]
+fn the_scenarios_own_controller_is_edited_at_each_value() {
+    let out = tmp("ki");
+    let (ok, _, err) = antisway(&[
+        "scan",
+        "paper-tail",
+        "--set",
+        "controller.kind=\"pid\"",
+        "--param",
+        "controller.pid.ki=0.072,0.6,2.4",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let r = rows(&out);
+    assert_eq!(r.len(), 3);
+    // The paper's Ki gives the paper PID's 0.710 mm; more integral action, less peak.
+    assert!((r[0].2 - 0.710).abs() < 0.001, "{r:?}");
+    assert!(r[0].2 > r[1].2 && r[1].2 > r[2].2, "{r:?}");
+}

@@ -25,7 +25,8 @@ pub struct Args {
     #[arg(long, value_name = "KEY=VALUES")]
     pub param: String,
     /// A controller to run at every value (file, shipped name or kind; repeat for several).
-    /// Default: the scenario's own.
+    /// Default: the scenario's own `[controller]`, edited like the rest of it (so
+    /// `--set controller.kind=\"pid\" --param controller.pid.kp=0.1:0.6:0.1` scans a gain).
     #[arg(long, value_name = "FILE|NAME")]
     pub controller: Vec<String>,
     /// Set any other key of the scenario first (repeatable), as `antisway simulate --set`.
@@ -168,7 +169,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .with_context(|| format!("--param {key} at {v}"))?;
         let at = || format!("in {label}, {key} = {v}");
         let number = v.parse::<f64>().ok();
-        for (name, cfg, dir) in &controllers {
+        // Without --controller the scenario's own [controller] runs, as edited at this value:
+        // `--param controller.pid.kp=…` scans a gain.
+        let own;
+        let here: &[(String, ControllerConfig, PathBuf)] = if args.controller.is_empty() {
+            let (cfg, dir) = controller_config(&s, None).with_context(at)?;
+            let dir = dir
+                .or_else(|| base.clone())
+                .unwrap_or_else(|| PathBuf::from("."));
+            own = [(controllers[0].0.clone(), cfg, dir)];
+            &own
+        } else {
+            &controllers
+        };
+        for (name, cfg, dir) in here {
             let figures = if s.plan.forearm_crossing.is_some() {
                 let crossing = build_crossing(&s, base.as_deref(), None).with_context(at)?;
                 let mut ctl = antisway_experiments::controllers::build_controller(
