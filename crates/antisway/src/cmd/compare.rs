@@ -15,13 +15,10 @@ use super::simulate::{
     write_crossing, write_run, Args,
 };
 
-/// One controller's figures on the crossing (the whole crossing's for a two-phase scenario).
-#[derive(Clone, Debug, Serialize)]
-pub struct ComparedRun {
-    /// Its directory under DIR and its name in the figure (the entry as given, made unique).
-    pub label: String,
-    /// The controller as its file or kind names it.
-    pub controller: String,
+/// The figures of one crossing that `simulate`'s comparison and `scan` report (for a
+/// two-phase scenario, the whole crossing's).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct RunFigures {
     pub peak_offset_mm: f64,
     pub peak_time_s: f64,
     pub min_offset_mm: f64,
@@ -33,6 +30,90 @@ pub struct ComparedRun {
     pub max_swing_angle_deg: f64,
     pub controller_faults: usize,
     pub counters: Counters,
+}
+
+impl From<&antisway_sim::Summary> for RunFigures {
+    fn from(s: &antisway_sim::Summary) -> Self {
+        RunFigures {
+            peak_offset_mm: s.peak_offset_mm,
+            peak_time_s: s.peak_time_s,
+            min_offset_mm: s.min_offset_mm,
+            max_offset_mm: s.max_offset_mm,
+            std_offset_mm: s.std_offset_mm,
+            final_offset_mm: s.final_offset_mm,
+            peak_pitch_speed_rad_s: s.peak_forearm_speed,
+            max_swing_angle_deg: s.max_swing_angle.to_degrees(),
+            controller_faults: s.controller_faults,
+            counters: s.counters,
+        }
+    }
+}
+
+impl From<&antisway_sim::PhaseSummary> for RunFigures {
+    fn from(s: &antisway_sim::PhaseSummary) -> Self {
+        RunFigures {
+            peak_offset_mm: s.peak_offset_mm,
+            peak_time_s: s.peak_time_s,
+            min_offset_mm: s.min_offset_mm,
+            max_offset_mm: s.max_offset_mm,
+            std_offset_mm: s.std_offset_mm,
+            final_offset_mm: s.final_offset_mm,
+            peak_pitch_speed_rad_s: s.peak_gripping_pitch_speed,
+            max_swing_angle_deg: s.max_swing_angle.to_degrees(),
+            controller_faults: s.controller_faults,
+            counters: s.counters,
+        }
+    }
+}
+
+impl RunFigures {
+    /// The CSV columns of [`RunFigures::cells`].
+    pub const HEADER: [&'static str; 13] = [
+        "peak_offset_mm",
+        "peak_time_s",
+        "min_offset_mm",
+        "max_offset_mm",
+        "std_offset_mm",
+        "final_offset_mm",
+        "peak_pitch_speed_rad_s",
+        "max_swing_angle_deg",
+        "controller_faults",
+        "speed_saturations",
+        "angle_limit_hits",
+        "breakaways",
+        "sticks",
+    ];
+
+    /// The figures as CSV cells (mm to 1 nm, s to 1 ms).
+    pub fn cells(&self) -> Vec<String> {
+        let c = &self.counters;
+        vec![
+            format!("{:.6}", self.peak_offset_mm),
+            format!("{:.3}", self.peak_time_s),
+            format!("{:.6}", self.min_offset_mm),
+            format!("{:.6}", self.max_offset_mm),
+            format!("{:.6}", self.std_offset_mm),
+            format!("{:.6}", self.final_offset_mm),
+            format!("{:.6}", self.peak_pitch_speed_rad_s),
+            format!("{:.6}", self.max_swing_angle_deg),
+            self.controller_faults.to_string(),
+            c.speed_saturations.to_string(),
+            c.angle_limit_hits.to_string(),
+            c.breakaways.to_string(),
+            c.sticks.to_string(),
+        ]
+    }
+}
+
+/// One controller's run on the compared crossing.
+#[derive(Clone, Debug, Serialize)]
+pub struct ComparedRun {
+    /// Its directory under DIR and its name in the figure (the entry as given, made unique).
+    pub label: String,
+    /// The controller as its file or kind names it.
+    pub controller: String,
+    #[serde(flatten)]
+    pub figures: RunFigures,
     /// (t (s), δ (m), θ1 (rad), speed command (rad/s)) at every control instant, for the figure.
     #[serde(skip)]
     trace: Vec<[f64; 4]>,
@@ -105,20 +186,10 @@ pub fn run(args: &Args, s: &Scenario, base: Option<&Path>, label: &str) -> anyho
             write_crossing(&out, s, cfg, &r)?;
             let title = format!("{scenario_name} — controller {}", cfg.display_name());
             plot_crossing(&out, &title, &r)?;
-            let w = &r.summary.whole;
             runs.push(ComparedRun {
                 label: name.clone(),
                 controller: cfg.display_name().to_string(),
-                peak_offset_mm: w.peak_offset_mm,
-                peak_time_s: w.peak_time_s,
-                min_offset_mm: w.min_offset_mm,
-                max_offset_mm: w.max_offset_mm,
-                std_offset_mm: w.std_offset_mm,
-                final_offset_mm: w.final_offset_mm,
-                peak_pitch_speed_rad_s: w.peak_gripping_pitch_speed,
-                max_swing_angle_deg: w.max_swing_angle.to_degrees(),
-                controller_faults: w.controller_faults,
-                counters: w.counters,
+                figures: RunFigures::from(&r.summary.whole),
                 trace: r
                     .trace
                     .as_deref()
@@ -146,20 +217,10 @@ pub fn run(args: &Args, s: &Scenario, base: Option<&Path>, label: &str) -> anyho
             write_run(&out, s, cfg, &r, &gains)?;
             let title = format!("{scenario_name} — controller {}", cfg.display_name());
             plot_run(&out, &title, &r, &gains)?;
-            let sm = &r.summary;
             runs.push(ComparedRun {
                 label: name.clone(),
                 controller: cfg.display_name().to_string(),
-                peak_offset_mm: sm.peak_offset_mm,
-                peak_time_s: sm.peak_time_s,
-                min_offset_mm: sm.min_offset_mm,
-                max_offset_mm: sm.max_offset_mm,
-                std_offset_mm: sm.std_offset_mm,
-                final_offset_mm: sm.final_offset_mm,
-                peak_pitch_speed_rad_s: sm.peak_forearm_speed,
-                max_swing_angle_deg: sm.max_swing_angle.to_degrees(),
-                controller_faults: sm.controller_faults,
-                counters: sm.counters,
+                figures: RunFigures::from(&r.summary),
                 trace: r
                     .trace
                     .as_deref()
@@ -189,42 +250,13 @@ fn write_comparison(dir: &Path, s: &Scenario, runs: &[ComparedRun]) -> anyhow::R
     let path = dir.join("compare.csv");
     let mut w =
         csv::Writer::from_path(&path).with_context(|| format!("writing {}", path.display()))?;
-    w.write_record([
-        "label",
-        "controller",
-        "peak_offset_mm",
-        "peak_time_s",
-        "min_offset_mm",
-        "max_offset_mm",
-        "std_offset_mm",
-        "final_offset_mm",
-        "peak_pitch_speed_rad_s",
-        "max_swing_angle_deg",
-        "controller_faults",
-        "speed_saturations",
-        "angle_limit_hits",
-        "breakaways",
-        "sticks",
-    ])?;
+    let mut header = vec!["label", "controller"];
+    header.extend(RunFigures::HEADER);
+    w.write_record(&header)?;
     for r in runs {
-        let c = &r.counters;
-        w.write_record([
-            r.label.clone(),
-            r.controller.clone(),
-            format!("{:.6}", r.peak_offset_mm),
-            format!("{:.3}", r.peak_time_s),
-            format!("{:.6}", r.min_offset_mm),
-            format!("{:.6}", r.max_offset_mm),
-            format!("{:.6}", r.std_offset_mm),
-            format!("{:.6}", r.final_offset_mm),
-            format!("{:.6}", r.peak_pitch_speed_rad_s),
-            format!("{:.6}", r.max_swing_angle_deg),
-            r.controller_faults.to_string(),
-            c.speed_saturations.to_string(),
-            c.angle_limit_hits.to_string(),
-            c.breakaways.to_string(),
-            c.sticks.to_string(),
-        ])?;
+        let mut row = vec![r.label.clone(), r.controller.clone()];
+        row.extend(r.figures.cells());
+        w.write_record(&row)?;
     }
     w.flush()?;
     let json = serde_json::json!({ "runs": runs, "scenario": s });
@@ -286,21 +318,22 @@ fn print_comparison(scenario_name: &str, runs: &[ComparedRun], out: &Path) {
         "", "(mm)", "", "(mm)", "(mm)", "(mm)", "(rad/s)", ""
     );
     for r in runs {
+        let f = &r.figures;
         println!(
             "  {:<width$}  {:>10.3}  {:>8.2}  {:>9.3}  {:>9.3}  {:>9.3}  {:>11.4}  {:>10}",
             r.label,
-            r.peak_offset_mm,
-            r.peak_time_s,
-            r.min_offset_mm,
-            r.max_offset_mm,
-            r.std_offset_mm,
-            r.peak_pitch_speed_rad_s,
-            r.counters.breakaways
+            f.peak_offset_mm,
+            f.peak_time_s,
+            f.min_offset_mm,
+            f.max_offset_mm,
+            f.std_offset_mm,
+            f.peak_pitch_speed_rad_s,
+            f.counters.breakaways
         );
-        if r.controller_faults > 0 {
+        if f.controller_faults > 0 {
             println!(
                 "  {:<width$}  controller faults: {} steps",
-                "", r.controller_faults
+                "", f.controller_faults
             );
         }
     }

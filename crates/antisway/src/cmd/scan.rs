@@ -11,6 +11,7 @@ use antisway_sim::{run_crossing, try_run};
 use anyhow::Context;
 use serde::Serialize;
 
+use super::compare::RunFigures;
 use super::simulate::{
     build_crossing, build_model, controller_config, load_scenario_file_with, scenario_label,
 };
@@ -121,17 +122,8 @@ pub struct ScanRow {
     pub value: String,
     pub value_number: Option<f64>,
     pub controller: String,
-    pub peak_offset_mm: f64,
-    pub peak_time_s: f64,
-    pub min_offset_mm: f64,
-    pub max_offset_mm: f64,
-    pub std_offset_mm: f64,
-    pub final_offset_mm: f64,
-    pub max_swing_angle_deg: f64,
-    pub controller_faults: usize,
-    pub speed_saturations: usize,
-    pub angle_limit_hits: usize,
-    pub breakaways: usize,
+    #[serde(flatten)]
+    pub figures: RunFigures,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -191,60 +183,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     dir,
                 )
                 .with_context(|| format!("building controller `{name}`"))?;
-                let w = run_crossing(&crossing, &mut ctl, false)
-                    .with_context(at)?
-                    .summary
-                    .whole;
-                (
-                    [
-                        w.peak_offset_mm,
-                        w.peak_time_s,
-                        w.min_offset_mm,
-                        w.max_offset_mm,
-                        w.std_offset_mm,
-                        w.final_offset_mm,
-                        w.max_swing_angle.to_degrees(),
-                    ],
-                    w.controller_faults,
-                    w.counters,
-                )
+                let r = run_crossing(&crossing, &mut ctl, false).with_context(at)?;
+                RunFigures::from(&r.summary.whole)
             } else {
                 let model = build_model(&s, base.as_deref(), None).with_context(at)?;
                 let mut ctl = antisway_experiments::controllers::build_controller(cfg, &model, dir)
                     .with_context(|| format!("building controller `{name}`"))?;
-                let r = try_run(&model, ctl.as_mut(), false)
-                    .with_context(at)?
-                    .summary;
-                (
-                    [
-                        r.peak_offset_mm,
-                        r.peak_time_s,
-                        r.min_offset_mm,
-                        r.max_offset_mm,
-                        r.std_offset_mm,
-                        r.final_offset_mm,
-                        r.max_swing_angle.to_degrees(),
-                    ],
-                    r.controller_faults,
-                    r.counters,
+                RunFigures::from(
+                    &try_run(&model, ctl.as_mut(), false)
+                        .with_context(at)?
+                        .summary,
                 )
             };
-            let ([peak, peak_t, min, max, std, fin, beta], faults, c) = figures;
             rows.push(ScanRow {
                 value: v.clone(),
                 value_number: number,
                 controller: name.clone(),
-                peak_offset_mm: peak,
-                peak_time_s: peak_t,
-                min_offset_mm: min,
-                max_offset_mm: max,
-                std_offset_mm: std,
-                final_offset_mm: fin,
-                max_swing_angle_deg: beta,
-                controller_faults: faults,
-                speed_saturations: c.speed_saturations,
-                angle_limit_hits: c.angle_limit_hits,
-                breakaways: c.breakaways,
+                figures,
             });
         }
     }
@@ -265,37 +220,13 @@ fn write_scan(
     let path = dir.join("scan.csv");
     let mut w =
         csv::Writer::from_path(&path).with_context(|| format!("writing {}", path.display()))?;
-    w.write_record([
-        key,
-        "controller",
-        "peak_offset_mm",
-        "peak_time_s",
-        "min_offset_mm",
-        "max_offset_mm",
-        "std_offset_mm",
-        "final_offset_mm",
-        "max_swing_angle_deg",
-        "controller_faults",
-        "speed_saturations",
-        "angle_limit_hits",
-        "breakaways",
-    ])?;
+    let mut header = vec![key, "controller"];
+    header.extend(RunFigures::HEADER);
+    w.write_record(&header)?;
     for r in rows {
-        w.write_record([
-            r.value.clone(),
-            r.controller.clone(),
-            format!("{:.6}", r.peak_offset_mm),
-            format!("{:.3}", r.peak_time_s),
-            format!("{:.6}", r.min_offset_mm),
-            format!("{:.6}", r.max_offset_mm),
-            format!("{:.6}", r.std_offset_mm),
-            format!("{:.6}", r.final_offset_mm),
-            format!("{:.6}", r.max_swing_angle_deg),
-            r.controller_faults.to_string(),
-            r.speed_saturations.to_string(),
-            r.angle_limit_hits.to_string(),
-            r.breakaways.to_string(),
-        ])?;
+        let mut row = vec![r.value.clone(), r.controller.clone()];
+        row.extend(r.figures.cells());
+        w.write_record(&row)?;
     }
     w.flush()?;
     let json = serde_json::json!({ "param": key, "rows": rows, "scenario": s });
@@ -357,8 +288,8 @@ fn plot_scan(
         ),
         x_label,
         panels: vec![
-            panel("peak |δ| (mm)", |r| r.peak_offset_mm),
-            panel("std δ (mm)", |r| r.std_offset_mm),
+            panel("peak |δ| (mm)", |r| r.figures.peak_offset_mm),
+            panel("std δ (mm)", |r| r.figures.std_offset_mm),
         ],
         size: None,
     };
@@ -388,7 +319,7 @@ fn print_scan(key: &str, names: &[&str], values: &[String], rows: &[ScanRow], ou
         let mut line = format!("  {v:<w0$}");
         for (n, w) in names.iter().zip(&widths) {
             match rows.iter().find(|r| &r.value == v && r.controller == *n) {
-                Some(r) => line.push_str(&format!("  {:>w$.3}", r.peak_offset_mm)),
+                Some(r) => line.push_str(&format!("  {:>w$.3}", r.figures.peak_offset_mm)),
                 None => line.push_str(&format!("  {:>w$}", "—")),
             }
         }
