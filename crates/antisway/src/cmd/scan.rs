@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use antisway_control::ControllerConfig;
 use antisway_sim::{run_crossing, try_run};
 use anyhow::Context;
+use rayon::prelude::*;
 use serde::Serialize;
 
 use super::compare::RunFigures;
@@ -153,8 +154,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .unwrap_or_else(|| cfg.display_name().to_string());
         controllers.push((name, cfg, dir));
     }
-    let mut rows = Vec::with_capacity(values.len() * controllers.len());
-    for v in &values {
+    // The values in parallel (rayon, all cores), the rows in the values' order; the first
+    // failing value's error, in that order, is the one reported.
+    let at_value = |v: &String| -> anyhow::Result<Vec<ScanRow>> {
+        let mut rows = Vec::with_capacity(controllers.len());
         let mut sets = args.set.clone();
         sets.push(format!("{key}={v}"));
         let (s, _) = load_scenario_file_with(args.scenario.as_deref(), &sets)
@@ -202,6 +205,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 figures,
             });
         }
+        Ok(rows)
+    };
+    let per_value: Vec<anyhow::Result<Vec<ScanRow>>> = values.par_iter().map(at_value).collect();
+    let mut rows = Vec::with_capacity(values.len() * controllers.len());
+    for r in per_value {
+        rows.extend(r?);
     }
     write_scan(&args.out, &key, &s0, &rows)?;
     let names: Vec<&str> = controllers.iter().map(|(n, _, _)| n.as_str()).collect();
