@@ -132,3 +132,86 @@ fn the_scenarios_own_controller_is_edited_at_each_value() {
     assert!((r[0].2 - 0.710).abs() < 0.001, "{r:?}");
     assert!(r[0].2 > r[1].2 && r[1].2 > r[2].2, "{r:?}");
 }
+
+/// Two keys: their grid (the first key slowest), each point the run `simulate` gives with
+/// both set, and one map per controller.
+#[test]
+fn two_keys_scan_their_grid() {
+    let out = tmp("grid");
+    let (ok, stdout, err) = antisway(&[
+        "scan",
+        "paper-tail",
+        "--param",
+        "sensor.latency=0,0.01",
+        "--param",
+        "wind.force=4.0,8.0,12.0",
+        "--controller",
+        "pid",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("2 × 3 values × 1 controllers"), "{stdout}");
+    let text = std::fs::read_to_string(out.join("scan.csv")).unwrap();
+    let mut lines = text.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("sensor.latency,wind.force,controller,peak_offset_mm"));
+    let grid: Vec<(String, String, f64)> = lines
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (c[0].into(), c[1].into(), c[3].parse().unwrap())
+        })
+        .collect();
+    let points: Vec<(&str, &str)> = grid.iter().map(|g| (g.0.as_str(), g.1.as_str())).collect();
+    assert_eq!(
+        points,
+        [
+            ("0", "4.0"),
+            ("0", "8.0"),
+            ("0", "12.0"),
+            ("0.01", "4.0"),
+            ("0.01", "8.0"),
+            ("0.01", "12.0")
+        ]
+    );
+    let o = tmp("grid-single");
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "paper-tail",
+        "--controller",
+        "pid",
+        "--set",
+        "sensor.latency=0.01",
+        "--set",
+        "wind.force=8.0",
+        "--out",
+        o.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(o.join("summary.json")).unwrap()).unwrap();
+    assert!((s["peak_offset_mm"].as_f64().unwrap() - grid[4].2).abs() < 1e-6);
+    // More wind, more peak, at either latency.
+    assert!(grid[0].2 < grid[1].2 && grid[1].2 < grid[2].2, "{grid:?}");
+    assert!(out.join("scan_pid.png").exists() && out.join("scan_pid.svg").exists());
+    for (params, says) in [
+        (
+            &["x=1", "y=1", "z=1"][..],
+            "a scan steps one key, or two on a grid",
+        ),
+        (
+            &["wind.force=1", "wind.force=2"][..],
+            "names `wind.force` twice",
+        ),
+    ] {
+        let mut args = vec!["scan", "paper-tail"];
+        for p in params {
+            args.extend(["--param", p]);
+        }
+        args.extend(["--out", out.to_str().unwrap()]);
+        let (ok, _, err) = antisway(&args);
+        assert!(!ok && err.contains(says), "{params:?}: {err}");
+    }
+}

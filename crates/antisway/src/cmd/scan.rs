@@ -1,8 +1,10 @@
-//! `antisway scan [SCENARIO] --param KEY=VALUES --controller C… [--set KEY=VALUE]… [--out DIR]`:
-//! one scenario key stepped through a list of values, the crossing simulated at each with every
-//! controller → DIR/scan.csv, DIR/scan.json and the figure DIR/scan.png|svg (peak and std of δ
-//! against the value, one line per controller). The deterministic companion of `antisway
-//! sweep`: how a design's peak moves with one parameter, every other one held.
+//! `antisway scan [SCENARIO] --param KEY=VALUES [--param KEY2=VALUES] --controller C…
+//! [--set KEY=VALUE]… [--out DIR]`: one scenario key (or two, on their grid) stepped through
+//! values, the crossing simulated at each with every controller → DIR/scan.csv, DIR/scan.json
+//! and figures: for one key DIR/scan.png|svg (peak and std of δ against the value, one line per
+//! controller), for two a map of peak |δ| over the grid per controller (DIR/scan_LABEL.png|svg).
+//! The deterministic companion of `antisway sweep`: how a design's peak moves with one or two
+//! parameters, every other one held.
 
 use std::path::{Path, PathBuf};
 
@@ -24,8 +26,9 @@ pub struct Args {
     /// The key to step and its values: `KEY=START:STOP:STEP` (numbers, both ends included) or
     /// `KEY=V1,V2,…` (TOML values), e.g. `friction.static_torque=0.5:2.0:0.25`,
     /// `sensor.latency=0,0.005,0.01,0.02` or `wind.side="none","tail","head"`.
-    #[arg(long, value_name = "KEY=VALUES")]
-    pub param: String,
+    /// Give it twice for a grid of two keys (the first one's values vary slowest).
+    #[arg(long, value_name = "KEY=VALUES", required = true)]
+    pub param: Vec<String>,
     /// A controller to run at every value (file, shipped name or kind; repeat for several).
     /// Default: the scenario's own `[controller]`, edited like the rest of it (so
     /// `--set controller.kind=\"pid\" --param controller.pid.kp=0.1:0.6:0.1` scans a gain).
@@ -119,16 +122,58 @@ fn parse_param(arg: &str) -> anyhow::Result<(String, Vec<String>)> {
 /// One crossing of the scan.
 #[derive(Clone, Debug, Serialize)]
 pub struct ScanRow {
-    /// The key's value as written into the scenario (TOML), and as a number if it is one.
-    pub value: String,
-    pub value_number: Option<f64>,
+    /// The keys' values as written into the scenario (TOML), and as numbers where they are.
+    pub values: Vec<String>,
+    pub value_numbers: Vec<Option<f64>>,
     pub controller: String,
     #[serde(flatten)]
     pub figures: RunFigures,
 }
 
+/// The grid of a scan: every combination of the keys' values, the first key slowest.
+fn grid(params: &[(String, Vec<String>)]) -> Vec<Vec<String>> {
+    let mut points: Vec<Vec<String>> = vec![vec![]];
+    for (_, values) in params {
+        points = points
+            .into_iter()
+            .flat_map(|p| {
+                values.iter().map(move |v| {
+                    let mut q = p.clone();
+                    q.push(v.clone());
+                    q
+                })
+            })
+            .collect();
+    }
+    points
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (key, values) = parse_param(&args.param)?;
+    if args.param.len() > 2 {
+        anyhow::bail!(
+            "--param given {} times: a scan steps one key, or two on a grid",
+            args.param.len()
+        );
+    }
+    let params = args
+        .param
+        .iter()
+        .map(|p| parse_param(p))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if params.len() == 2 && params[0].0 == params[1].0 {
+        anyhow::bail!(
+            "--param names `{}` twice: give two different keys",
+            params[0].0
+        );
+    }
+    let points = grid(&params);
+    if points.len() > MAX_SCAN_VALUES {
+        anyhow::bail!(
+            "--param: {} grid points; a scan takes at most {MAX_SCAN_VALUES}",
+            points.len()
+        );
+    }
+    let keys: Vec<&str> = params.iter().map(|(k, _)| k.as_str()).collect();
     // The scenario as given (with --set) first: its own errors come before the scan's.
     let (s0, file) = load_scenario_file_with(args.scenario.as_deref(), &args.set)?;
     let base = file
@@ -156,14 +201,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     // The values in parallel (rayon, all cores), the rows in the values' order; the first
     // failing value's error, in that order, is the one reported.
-    let at_value = |v: &String| -> anyhow::Result<Vec<ScanRow>> {
+    let at_value = |point: &Vec<String>| -> anyhow::Result<Vec<ScanRow>> {
         let mut rows = Vec::with_capacity(controllers.len());
         let mut sets = args.set.clone();
-        sets.push(format!("{key}={v}"));
+        let here: Vec<String> = keys
+            .iter()
+            .zip(point)
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect();
+        sets.extend(here.iter().cloned());
         let (s, _) = load_scenario_file_with(args.scenario.as_deref(), &sets)
-            .with_context(|| format!("--param {key} at {v}"))?;
-        let at = || format!("in {label}, {key} = {v}");
-        let number = v.parse::<f64>().ok();
+            .with_context(|| format!("--param {}", here.join(", ")))?;
+        let at = || format!("in {label}, {}", here.join(", "));
+        let numbers: Vec<Option<f64>> = point.iter().map(|v| v.parse::<f64>().ok()).collect();
         // Without --controller the scenario's own [controller] runs, as edited at this value:
         // `--param controller.pid.kp=…` scans a gain.
         let own;
@@ -199,29 +249,34 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 )
             };
             rows.push(ScanRow {
-                value: v.clone(),
-                value_number: number,
+                values: point.clone(),
+                value_numbers: numbers.clone(),
                 controller: name.clone(),
                 figures,
             });
         }
         Ok(rows)
     };
-    let per_value: Vec<anyhow::Result<Vec<ScanRow>>> = values.par_iter().map(at_value).collect();
-    let mut rows = Vec::with_capacity(values.len() * controllers.len());
+    let per_value: Vec<anyhow::Result<Vec<ScanRow>>> = points.par_iter().map(at_value).collect();
+    let mut rows = Vec::with_capacity(points.len() * controllers.len());
     for r in per_value {
         rows.extend(r?);
     }
-    write_scan(&args.out, &key, &s0, &rows)?;
+    write_scan(&args.out, &keys, &s0, &rows)?;
     let names: Vec<&str> = controllers.iter().map(|(n, _, _)| n.as_str()).collect();
-    plot_scan(&args.out, &key, &s0.name, &names, &rows)?;
-    print_scan(&key, &names, &values, &rows, &args.out);
+    if params.len() == 1 {
+        plot_scan(&args.out, keys[0], &s0.name, &names, &rows)?;
+        print_scan(keys[0], &names, &params[0].1, &rows, &args.out);
+    } else {
+        plot_maps(&args.out, &params, &s0.name, &names, &rows)?;
+        print_maps(&params, &names, &rows, &args.out);
+    }
     Ok(())
 }
 
 fn write_scan(
     dir: &Path,
-    key: &str,
+    keys: &[&str],
     s: &antisway_sim::Scenario,
     rows: &[ScanRow],
 ) -> anyhow::Result<()> {
@@ -229,16 +284,18 @@ fn write_scan(
     let path = dir.join("scan.csv");
     let mut w =
         csv::Writer::from_path(&path).with_context(|| format!("writing {}", path.display()))?;
-    let mut header = vec![key, "controller"];
+    let mut header = keys.to_vec();
+    header.push("controller");
     header.extend(RunFigures::HEADER);
     w.write_record(&header)?;
     for r in rows {
-        let mut row = vec![r.value.clone(), r.controller.clone()];
+        let mut row = r.values.clone();
+        row.push(r.controller.clone());
         row.extend(r.figures.cells());
         w.write_record(&row)?;
     }
     w.flush()?;
-    let json = serde_json::json!({ "param": key, "rows": rows, "scenario": s });
+    let json = serde_json::json!({ "params": keys, "rows": rows, "scenario": s });
     let path = dir.join("scan.json");
     std::fs::write(&path, serde_json::to_string_pretty(&json)?)
         .with_context(|| format!("writing {}", path.display()))
@@ -254,18 +311,18 @@ fn plot_scan(
     rows: &[ScanRow],
 ) -> anyhow::Result<()> {
     use antisway_plot::{Panel, Series, Stacked};
-    let numeric = rows.iter().all(|r| r.value_number.is_some());
+    let numeric = rows.iter().all(|r| r.value_numbers[0].is_some());
     let mut values: Vec<&str> = Vec::new();
     for r in rows {
-        if !values.contains(&r.value.as_str()) {
-            values.push(&r.value);
+        if !values.contains(&r.values[0].as_str()) {
+            values.push(&r.values[0]);
         }
     }
     let x = |r: &ScanRow| {
         if numeric {
-            r.value_number.unwrap_or(f64::NAN)
+            r.value_numbers[0].unwrap_or(f64::NAN)
         } else {
-            values.iter().position(|v| *v == r.value).unwrap_or(0) as f64
+            values.iter().position(|v| *v == r.values[0]).unwrap_or(0) as f64
         }
     };
     let panel = |y: &str, pick: fn(&ScanRow) -> f64| {
@@ -327,7 +384,10 @@ fn print_scan(key: &str, names: &[&str], values: &[String], rows: &[ScanRow], ou
     for v in values {
         let mut line = format!("  {v:<w0$}");
         for (n, w) in names.iter().zip(&widths) {
-            match rows.iter().find(|r| &r.value == v && r.controller == *n) {
+            match rows
+                .iter()
+                .find(|r| &r.values[0] == v && r.controller == *n)
+            {
                 Some(r) => line.push_str(&format!("  {:>w$.3}", r.figures.peak_offset_mm)),
                 None => line.push_str(&format!("  {:>w$}", "—")),
             }
@@ -336,6 +396,108 @@ fn print_scan(key: &str, names: &[&str], values: &[String], rows: &[ScanRow], ou
     }
     println!(
         "wrote {0}/scan.csv, {0}/scan.json, {0}/scan.png, {0}/scan.svg",
+        out.display()
+    );
+}
+
+/// The grid axis of a key: its values as numbers, or their indices for words (and the label
+/// that says which word is which).
+fn axis(key: &str, values: &[String]) -> (Vec<f64>, String) {
+    let numbers: Option<Vec<f64>> = values.iter().map(|v| v.parse::<f64>().ok()).collect();
+    match numbers {
+        Some(n) if n.windows(2).all(|w| w[0] < w[1]) => {
+            (n, format!("{key} (the scenario file's units: SI)"))
+        }
+        _ => (
+            (0..values.len()).map(|i| i as f64).collect(),
+            format!("{key} ({})", values.join(", ")),
+        ),
+    }
+}
+
+/// For a two-key scan: peak |δ| over the grid, one map per controller (DIR/scan_LABEL.png|svg).
+fn plot_maps(
+    dir: &Path,
+    params: &[(String, Vec<String>)],
+    scenario: &str,
+    names: &[&str],
+    rows: &[ScanRow],
+) -> anyhow::Result<()> {
+    let (x, x_label) = axis(&params[0].0, &params[0].1);
+    let (y, y_label) = axis(&params[1].0, &params[1].1);
+    for n in names {
+        let z: Vec<Vec<f64>> = params[1]
+            .1
+            .iter()
+            .map(|b| {
+                params[0]
+                    .1
+                    .iter()
+                    .map(|a| {
+                        rows.iter()
+                            .find(|r| r.controller == *n && r.values[0] == *a && r.values[1] == *b)
+                            .map_or(f64::NAN, |r| r.figures.peak_offset_mm)
+                    })
+                    .collect()
+            })
+            .collect();
+        let fig = antisway_plot::Surface {
+            title: format!(
+                "{} — peak |δ| (mm), controller {n}",
+                if scenario.is_empty() {
+                    "scenario"
+                } else {
+                    scenario
+                }
+            ),
+            x_label: x_label.clone(),
+            y_label: y_label.clone(),
+            z_label: "peak |δ| (mm)".into(),
+            x: x.clone(),
+            y: y.clone(),
+            z,
+            overlay: vec![],
+            size: None,
+        };
+        antisway_plot::save(&fig.into(), dir.join(format!("scan_{n}")))?;
+    }
+    Ok(())
+}
+
+/// For a two-key scan: per controller, peak |δ| (mm) with the first key down, the second across.
+fn print_maps(params: &[(String, Vec<String>)], names: &[&str], rows: &[ScanRow], out: &Path) {
+    let ((k1, v1), (k2, v2)) = (&params[0], &params[1]);
+    println!(
+        "peak |δ| (mm) over {k1} × {k2}, {} × {} values × {} controllers:",
+        v1.len(),
+        v2.len(),
+        names.len()
+    );
+    let w0 = v1.iter().map(|v| v.len()).max().unwrap_or(0).max(k1.len());
+    let w: Vec<usize> = v2.iter().map(|v| v.len().max(9)).collect();
+    for n in names {
+        println!("  {n}: {k1} down, {k2} across");
+        let mut head = format!("    {:<w0$}", "");
+        for (v, w) in v2.iter().zip(&w) {
+            head.push_str(&format!("  {v:>w$}"));
+        }
+        println!("{head}");
+        for a in v1 {
+            let mut line = format!("    {a:<w0$}");
+            for (b, w) in v2.iter().zip(&w) {
+                match rows
+                    .iter()
+                    .find(|r| r.controller == *n && &r.values[0] == a && &r.values[1] == b)
+                {
+                    Some(r) => line.push_str(&format!("  {:>w$.3}", r.figures.peak_offset_mm)),
+                    None => line.push_str(&format!("  {:>w$}", "—")),
+                }
+            }
+            println!("{line}");
+        }
+    }
+    println!(
+        "wrote {0}/scan.csv, {0}/scan.json and {0}/scan_LABEL.png|svg (one map per controller)",
         out.display()
     );
 }
@@ -357,6 +519,14 @@ mod tests {
         assert_eq!(v, ["1.0", "2.0", "3.0"]);
         let (_, v) = parse_param("wind.side=\"none\", \"tail\"").unwrap();
         assert_eq!(v, ["\"none\"", "\"tail\""]);
+        let g = grid(&[
+            ("a".into(), vec!["1".into(), "2".into()]),
+            ("b".into(), vec!["x".into(), "y".into(), "z".into()]),
+        ]);
+        assert_eq!(g.len(), 6);
+        assert_eq!(g[0], ["1", "x"]);
+        assert_eq!(g[2], ["1", "z"]);
+        assert_eq!(g[3], ["2", "x"]);
         for (bad, says) in [
             ("x", "no `=`"),
             ("=1", "no key"),
