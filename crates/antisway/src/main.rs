@@ -44,7 +44,7 @@ enum Command {
     Analyze(cmd::analyze::Args),
     /// The scenario's robot, friction and damping as a MuJoCo model (MJCF), for a cross-check.
     Mjcf(cmd::mjcf::Args),
-    /// One scenario key stepped through values, every controller at each: peak δ against it.
+    /// One scenario key (or two, on a grid) stepped through values, every controller at each.
     Scan(cmd::scan::Args),
 }
 

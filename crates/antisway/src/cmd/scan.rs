@@ -24,14 +24,14 @@ pub struct Args {
     /// Scenario TOML file or built-in scenario name (default paper-calm).
     pub scenario: Option<String>,
     /// The key to step and its values: `KEY=START:STOP:STEP` (numbers, both ends included) or
-    /// `KEY=V1,V2,…` (TOML values), e.g. `friction.static_torque=0.5:2.0:0.25`,
+    /// `KEY=V1,V2,…` (TOML values), e.g. `friction.static_torque=1.0:2.0:0.25`,
     /// `sensor.latency=0,0.005,0.01,0.02` or `wind.side="none","tail","head"`.
     /// Give it twice for a grid of two keys (the first one's values vary slowest).
     #[arg(long, value_name = "KEY=VALUES", required = true)]
     pub param: Vec<String>,
     /// A controller to run at every value (file, shipped name or kind; repeat for several).
     /// Default: the scenario's own `[controller]`, edited like the rest of it (so
-    /// `--set controller.kind=\"pid\" --param controller.pid.kp=0.1:0.6:0.1` scans a gain).
+    /// `--set 'controller.kind="pid"' --param controller.pid.kp=0.1:0.6:0.1` scans a gain).
     #[arg(long, value_name = "FILE|NAME")]
     pub controller: Vec<String>,
     /// Set any other key of the scenario first (repeatable), as `antisway simulate --set`.
@@ -50,7 +50,7 @@ pub const MAX_SCAN_VALUES: usize = 10_000;
 fn parse_param(arg: &str) -> anyhow::Result<(String, Vec<String>)> {
     let fail = |why: &str| {
         anyhow::anyhow!(
-            "--param {arg}: {why}; write KEY=START:STOP:STEP or KEY=V1,V2,…, e.g. --param friction.static_torque=0.5:2.0:0.25"
+            "--param {arg}: {why}; write KEY=START:STOP:STEP or KEY=V1,V2,…, e.g. --param sensor.latency=0:0.03:0.005"
         )
     };
     let (key, values) = arg.split_once('=').ok_or_else(|| fail("no `=`"))?;
