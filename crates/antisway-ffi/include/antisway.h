@@ -112,6 +112,75 @@ void antisway_controller_free(antisway_controller *controller);
 /* The library's version, e.g. "0.1.0" (a static string). */
 const char *antisway_version(void);
 
+/*
+ * The board's side of the host <-> board link (docs/protocol.md): the frames a board exchanges
+ * with `antisway hil`, by the host's own codec (postcard, CRC-32, COBS). An encoded frame ends
+ * with its 0 delimiter; bytes read from the line up to a 0 are one frame to decode. The encode
+ * functions return the bytes written, the others 0; all return a negative ANTISWAY_LINK_* error
+ * on failure (antisway_link_error names it).
+ */
+enum {
+    ANTISWAY_LINK_BUFFER_TOO_SMALL = -1,
+    ANTISWAY_LINK_BAD_ARGUMENT = -2,
+    ANTISWAY_LINK_OVERSIZE = -3,
+    ANTISWAY_LINK_BAD_COBS = -4,
+    ANTISWAY_LINK_BAD_CRC = -5,
+    ANTISWAY_LINK_WRONG_VERSION = -6,
+    ANTISWAY_LINK_MALFORMED = -7
+};
+
+/* Message kinds of antisway_link_message.kind. */
+enum {
+    ANTISWAY_LINK_HELLO = 1,
+    ANTISWAY_LINK_TELEMETRY = 2,
+    ANTISWAY_LINK_COMMAND = 3,
+    ANTISWAY_LINK_HEARTBEAT = 4,
+    ANTISWAY_LINK_FAULT_REPORT = 5
+};
+
+/* Board -> host at the board's telemetry rate (Rust: antisway_link::Telemetry). */
+typedef struct antisway_telemetry {
+    uint64_t board_time_us;    /* the board's clock when the sensors were read */
+    float swing_angle;         /* β from the angle sensor (rad) */
+    float forearm_pitch;       /* θ1 from its encoder (rad) */
+    float rear_pitch;          /* θ5 from its encoder (rad) */
+    uint16_t status;           /* status bits (docs/protocol.md) */
+    uint32_t last_command_seq; /* the last command accepted (0: none yet) */
+} antisway_telemetry;
+
+/* One decoded frame: `kind` says which fields hold it. */
+typedef struct antisway_link_message {
+    int32_t kind;
+    uint32_t seq;
+    uint8_t hello_version;
+    int32_t hello_role;             /* 0 host, 1 board */
+    float command_speed;            /* ω (rad/s) */
+    int32_t command_mode;           /* 0 run, 1 hold, 2 safe-stop */
+    uint32_t command_telemetry_seq; /* the telemetry frame it answers */
+    uint64_t telemetry_board_time_us;
+    float telemetry_swing_angle;
+    float telemetry_forearm_pitch;
+    float telemetry_rear_pitch;
+    uint16_t telemetry_status;
+    uint32_t telemetry_last_command_seq;
+    uint64_t heartbeat_time_us;
+    int32_t fault_code;             /* 0 version, 1 watchdog, 2 command out of range, 3 safety */
+    uint32_t fault_detail;
+} antisway_link_message;
+
+/* The longest encoded frame (bytes, its 0 included): a buffer this long takes any frame. */
+size_t antisway_link_max_frame(void);
+
+int32_t antisway_link_encode_hello(uint32_t seq, uint8_t *out, size_t out_len);
+int32_t antisway_link_encode_telemetry(uint32_t seq, const antisway_telemetry *telemetry,
+                                       uint8_t *out, size_t out_len);
+int32_t antisway_link_encode_heartbeat(uint32_t seq, uint64_t time_us, uint8_t *out,
+                                       size_t out_len);
+int32_t antisway_link_encode_fault(uint32_t seq, int32_t code, uint32_t detail, uint8_t *out,
+                                   size_t out_len);
+int32_t antisway_link_decode(const uint8_t *frame, size_t len, antisway_link_message *out);
+const char *antisway_link_error(int32_t code);
+
 #ifdef __cplusplus
 }
 #endif

@@ -7,9 +7,9 @@
 //! uses them, and `tests/c_api.rs` checks that its commands equal the Rust controller's bit
 //! for bit, and that a whole simulated crossing through this interface equals the native one.
 //!
-//! Why a hand-written header and not a generator: six functions and four plain structs, whose
-//! layout a test pins (the C program is compiled against the header and linked against this
-//! library); a generator would be a build dependency for less than it checks.
+//! Why a hand-written header and not a generator: thirteen functions and five plain structs,
+//! whose layout the tests pin (two C programs are compiled against the header and linked
+//! against this library); a generator would be a build dependency for less than it checks.
 //!
 //! Builds:
 //! - host (default, `std`): `cargo build -p antisway-ffi` → `target/debug/libantisway_ffi.a`,
@@ -20,11 +20,16 @@
 //!   `free` (only while a controller is built) and a panic calls the firmware's
 //!   `antisway_panic`, which must stop the joint and not return.
 //!
+//! [`link`] is the board's side of the host ↔ board link: the frames a C board exchanges with
+//! `antisway hil`, by the host's own codec.
+//!
 //! Every function checks its pointers; nothing panics on bad input: a bad description is an
 //! error message naming the field, a non-finite measurement a zero command with its fault.
 #![cfg_attr(not(feature = "std"), no_std)]
 
 extern crate alloc;
+
+pub mod link;
 
 use alloc::boxed::Box;
 use alloc::format;

@@ -106,8 +106,14 @@ fn static_library() -> PathBuf {
 /// Compiles tests/c/closed_loop.c against the header and the static library (one program
 /// per test: tests run in parallel).
 fn compile_c_program(test: &str) -> PathBuf {
+    compile_c("closed_loop.c", test)
+}
+
+/// Compiles tests/c/SOURCE against the header and the static library.
+fn compile_c(source: &str, test: &str) -> PathBuf {
     let out = std::env::temp_dir().join(format!(
-        "antisway-ffi-closed-loop-{test}-{}",
+        "antisway-ffi-{}-{test}-{}",
+        source.trim_end_matches(".c"),
         std::process::id()
     ));
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -121,7 +127,7 @@ fn compile_c_program(test: &str) -> PathBuf {
             "-I",
         ])
         .arg(dir.join("include"))
-        .arg(dir.join("tests/c/closed_loop.c"))
+        .arg(dir.join("tests/c").join(source))
         .arg(static_library())
         .args(["-lm", "-lpthread", "-ldl", "-o"])
         .arg(&out)
@@ -361,4 +367,93 @@ fn a_crossing_through_the_c_functions_is_the_native_crossing() {
         );
         assert_eq!(through.counters, direct.counters, "{file}");
     }
+}
+
+fn hex(b: &[u8]) -> String {
+    b.iter().map(|x| format!("{x:02x}")).collect()
+}
+
+fn rust_frame(seq: u32, message: antisway_link::Message) -> Vec<u8> {
+    let mut buf = [0u8; 256];
+    let n = antisway_link::encode(&antisway_link::Frame::new(seq, message), &mut buf).unwrap();
+    buf[..n].to_vec()
+}
+
+/// The link functions: what a C board encodes is, byte for byte, what the host's codec
+/// encodes for the same message (so `antisway hil` decodes it), and what the host sends the
+/// board decodes in C; damaged frames are refused by name.
+#[test]
+fn a_c_board_speaks_the_hosts_link() {
+    use antisway_link::{Command as LinkCommand, FaultCode, FaultReport, Message, Mode, Role};
+    use antisway_link::{Status, Telemetry};
+    let program = compile_c("link.c", "link");
+    let command = |seq, forearm_speed, mode, telemetry_seq| {
+        rust_frame(
+            seq,
+            Message::Command(LinkCommand {
+                forearm_speed,
+                mode,
+                telemetry_seq,
+            }),
+        )
+    };
+    let commands = [
+        command(7, 0.25, Mode::Run, 3),
+        command(8, 0.0, Mode::Hold, 4),
+        command(9, -1.5, Mode::SafeStop, 5),
+    ];
+    let mut damaged = commands[0].clone();
+    damaged[3] ^= 0x10;
+    let mut args: Vec<String> = commands.iter().map(|f| hex(f)).collect();
+    args.push(hex(&damaged));
+    let run = Command::new(&program).args(&args).output().unwrap();
+    assert!(run.status.success());
+    let out = String::from_utf8(run.stdout).unwrap();
+    let lines: Vec<&str> = out.lines().collect();
+    // The board's frames: the host's codec gives the very same bytes.
+    let hello = Message::Hello {
+        protocol_version: antisway_link::PROTOCOL_VERSION,
+        role: Role::Board,
+    };
+    let mut want = vec![format!("hello {}", hex(&rust_frame(1, hello)))];
+    for k in 0..3u32 {
+        let t = Telemetry {
+            board_time_us: 1000 * k as u64,
+            swing_angle: 0.001 * k as f32,
+            forearm_pitch: -0.25,
+            rear_pitch: 0.19,
+            status: Status(1 << k),
+            last_command_seq: k,
+        };
+        let f = rust_frame(2 + k, Message::Telemetry(t));
+        want.push(format!("telemetry {}", hex(&f)));
+    }
+    let beat = Message::Heartbeat {
+        time_us: 123_456_789,
+    };
+    want.push(format!("heartbeat {}", hex(&rust_frame(5, beat))));
+    let fault = Message::FaultReport(FaultReport {
+        code: FaultCode::WatchdogTimeout,
+        detail: 42,
+    });
+    want.push(format!("fault {}", hex(&rust_frame(6, fault))));
+    want.push("small error -1 output buffer shorter than antisway_link_max_frame() bytes".into());
+    want.push("badcode error -2 a NULL pointer or an unknown code".into());
+    want.push("decoded kind 3 seq 7 speed 0.25 mode 0 answers 3".into());
+    want.push("decoded kind 3 seq 8 speed 0 mode 1 answers 4".into());
+    want.push("decoded kind 3 seq 9 speed -1.5 mode 2 answers 5".into());
+    want.push("decoded error -5 CRC mismatch".into());
+    assert_eq!(lines, want);
+    // And the host decodes the board's telemetry frame back to its fields.
+    let t = lines[2].strip_prefix("telemetry ").unwrap();
+    let bytes: Vec<u8> = (0..t.len() / 2)
+        .map(|i| u8::from_str_radix(&t[2 * i..2 * i + 2], 16).unwrap())
+        .collect();
+    let f = antisway_link::decode(&bytes[..bytes.len() - 1]).unwrap();
+    assert_eq!(f.seq, 3);
+    match f.message {
+        Message::Telemetry(t) => assert_eq!((t.swing_angle, t.status), (0.001, Status(2))),
+        m => panic!("{m:?}"),
+    }
+    std::fs::remove_file(program).ok();
 }
