@@ -167,8 +167,12 @@ impl SpecEdit {
         if text.is_empty() {
             return Err(fail("no value after `=`".into()));
         }
-        let table: toml::Table = toml::from_str(&format!("value = {text}"))
-            .map_err(|e| fail(format!("the value is not TOML ({})", e.message())))?;
+        let table: toml::Table = toml::from_str(&format!("value = {text}")).map_err(|e| {
+            fail(format!(
+                "the value is not TOML ({}; a string needs quotes, e.g. side=\"tail\")",
+                e.message()
+            ))
+        })?;
         match (table.len(), table.get("value")) {
             (1, Some(v)) => Ok(SpecEdit {
                 key,
