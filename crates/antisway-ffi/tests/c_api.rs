@@ -457,3 +457,89 @@ fn a_c_board_speaks_the_hosts_link() {
     }
     std::fs::remove_file(program).ok();
 }
+
+/// The shared library cargo built for this test run (for Python's ctypes): in the profile's
+/// directory or among the dependencies (where cargo leaves it unhashed).
+fn shared_library() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    let profile = deps.parent().unwrap();
+    [
+        profile.join("libantisway_ffi.so"),
+        deps.join("libantisway_ffi.so"),
+    ]
+    .into_iter()
+    .find(|p| p.exists())
+    .unwrap_or_else(|| {
+        panic!(
+            "no libantisway_ffi.so in {} or {}",
+            profile.display(),
+            deps.display()
+        )
+    })
+}
+
+/// Python's ctypes binding (python/antisway_ctl.py) steps the controller to the same bits as
+/// the simulator's, through the same measurements (Python floats are IEEE doubles and the
+/// sequence uses + − × ÷ only).
+#[test]
+fn python_steps_the_simulators_controller_bit_for_bit() {
+    let script = r#"
+import struct, sys
+sys.path.insert(0, sys.argv[1])
+from antisway_ctl import Controller
+c = Controller(open(sys.argv[2]).read(), 0.001, (1.0, -1.0471975511965976, 1.0471975511965976),
+               library=sys.argv[3])
+bits = lambda x: struct.unpack('<Q', struct.pack('<d', x))[0]
+for k in range(4000):
+    if k == 3000:
+        c.reset()
+    phase = k % 800
+    tri = phase / 400.0 if phase < 400 else (800 - phase) / 400.0
+    offset = 0.0004 * (tri - 0.5) + (0.0002 if k >= 2000 else 0.0)
+    rate = (0.0004 if phase < 400 else -0.0004) / 0.4
+    d = float('nan') if k == 1500 else offset
+    speed, fault = c.step(k * 0.001, 0.001, d, rate, 0.0001 * (k % 1000), (0.00005 * k, 0.05))
+    g = c.gains()
+    code = {None: 0, 'non-finite measurement': 1, 'non-finite output': 2, 'missing plan': 3}[fault]
+    if g is None:
+        print('%d %016x %d' % (k, bits(speed), code))
+    else:
+        print('%d %016x %d %016x %016x %016x' % (k, bits(speed), code, bits(g[0]), bits(g[1]), bits(g[2])))
+try:
+    Controller('kind = "pid"\n[pid]\nkq = 1.0\n', 0.001, (1.0, -1.0, 1.0), library=sys.argv[3])
+except ValueError as e:
+    print('error', e)
+"#;
+    let m = model("paper-calm");
+    for file in ["paper_pid.toml", "paper_fuzzy_pid.toml"] {
+        let out = Command::new("python3")
+            .arg("-c")
+            .arg(script)
+            .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("python"))
+            .arg(repo().join("controllers").join(file))
+            .arg(shared_library())
+            .output()
+            .expect("python3");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let stdout = String::from_utf8(out.stdout).unwrap();
+        let got: Vec<&str> = stdout.lines().collect();
+        let want = expected_lines(native(file, &m).as_mut());
+        // (The C program's first line, the version, is not printed here; the error, last, may
+        // take several lines.)
+        assert!(got.len() > 4000, "{file}: {} lines", got.len());
+        assert_eq!(want.len(), 4001, "{file}");
+        for (k, (g, w)) in got.iter().zip(&want[1..]).enumerate() {
+            assert_eq!(g, w, "{file}, step {k}");
+        }
+        let error = got[4000..].join("\n");
+        assert!(
+            error.starts_with("error controller_toml:") && error.contains("unknown field `kq`"),
+            "{error}"
+        );
+    }
+}
