@@ -26,8 +26,22 @@ fn mujoco_available() -> bool {
     ok
 }
 
-/// (antisway's peak |δ|, MuJoCo's, largest |difference|, RMS difference), mm.
-fn crosscheck(scenario: &str, extra: &[&str], tag: &str) -> (f64, f64, f64, f64) {
+/// Runs `tools/SCRIPT ARGS…` with python3.
+fn python(script: &str, args: &[&std::ffi::OsStr]) -> std::process::Output {
+    Command::new("python3")
+        .arg(format!(
+            "{}/../../tools/{script}",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// (antisway's peak |δ|, MuJoCo's), mm, of the run replayed in MuJoCo; checks that the
+/// joints followed (to 1e-5 rad) and that δ(t) agreed all along (largest
+/// difference below 0.1 mm, RMS below 0.03 mm).
+fn crosscheck(scenario: &str, extra: &[&str], tag: &str) -> (f64, f64) {
     let dir = common::fresh_tmp("mujoco", tag);
     let xml = dir.join("robot.xml");
     let run = dir.join("run");
@@ -38,34 +52,34 @@ fn crosscheck(scenario: &str, extra: &[&str], tag: &str) -> (f64, f64, f64, f64)
     let (ok, _, err) = antisway(&args);
     assert!(ok, "{err}");
     let json = dir.join("check.json");
-    let out = Command::new("python3")
-        .arg(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../tools/mujoco_crosscheck.py"
-        ))
-        .arg(&xml)
-        .arg(run.join("run.csv"))
-        .arg("--json")
-        .arg(&json)
-        .output()
-        .unwrap();
+    let csv = run.join("run.csv");
+    let out = python(
+        "mujoco_crosscheck.py",
+        &[
+            xml.as_os_str(),
+            csv.as_os_str(),
+            "--json".as_ref(),
+            json.as_os_str(),
+        ],
+    );
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let j: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let j = common::read_json(&json);
     let f = |v: &serde_json::Value| v.as_f64().unwrap();
-    let r = (
+    assert!(f(&j["worst_joint_tracking_error_rad"]) < 1e-5, "{j}");
+    let (worst, rms) = (f(&j["max_abs_difference_mm"]), f(&j["rms_difference_mm"]));
+    assert!(
+        worst < 0.1 && rms < 0.03,
+        "{scenario} {extra:?}: difference max {worst}, rms {rms} mm"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+    (
         f(&j["peak_offset_mm"]["antisway"]),
         f(&j["peak_offset_mm"]["mujoco"]),
-        f(&j["max_abs_difference_mm"]),
-        f(&j["rms_difference_mm"]),
-    );
-    assert!(f(&j["worst_joint_tracking_error_rad"]) < 1e-5, "{j}");
-    std::fs::remove_dir_all(&dir).ok();
-    r
+    )
 }
 
 #[test]
@@ -73,14 +87,10 @@ fn mujoco_swings_the_uncontrolled_paper_robot_as_antisway_does() {
     if !mujoco_available() {
         return;
     }
-    let (ours, theirs, worst, rms) = crosscheck("paper-calm", &[], "calm");
+    let (ours, theirs) = crosscheck("paper-calm", &[], "calm");
     // The paper's 49.31 mm (calibrated), and MuJoCo within 0.1 mm of it all along.
     assert!((ours - 49.31).abs() < 0.01, "{ours}");
     assert!((theirs - ours).abs() < 0.05, "peaks {ours} vs {theirs} mm");
-    assert!(
-        worst < 0.1 && rms < 0.03,
-        "difference max {worst}, rms {rms} mm"
-    );
 }
 
 #[test]
@@ -88,12 +98,8 @@ fn mujoco_follows_the_swing_under_the_pids_moving_forearm() {
     if !mujoco_available() {
         return;
     }
-    let (ours, theirs, worst, rms) = crosscheck("paper-calm", &["--controller", "pid"], "pid");
+    let (ours, _) = crosscheck("paper-calm", &["--controller", "pid"], "pid");
     assert!(ours < 0.2, "{ours}");
-    assert!(
-        worst < 0.1 && rms < 0.03,
-        "peaks {ours} vs {theirs}; max {worst}, rms {rms} mm"
-    );
 }
 
 #[test]
@@ -102,13 +108,9 @@ fn mujoco_swings_under_the_tailwind_as_antisway_does() {
         return;
     }
     // The wind's calibrated lever (the site wind_point) and force (run.csv) in MuJoCo.
-    let (ours, theirs, worst, rms) = crosscheck("paper-tail", &[], "tail");
+    let (ours, theirs) = crosscheck("paper-tail", &[], "tail");
     assert!((ours - 58.60).abs() < 0.01, "{ours}");
     assert!((theirs - ours).abs() < 0.05, "peaks {ours} vs {theirs} mm");
-    assert!(
-        worst < 0.1 && rms < 0.03,
-        "difference max {worst}, rms {rms} mm"
-    );
 }
 
 #[test]
@@ -136,15 +138,8 @@ fn a_windy_run_needs_the_wind_point() {
         dir.join("run").to_str().unwrap(),
     ]);
     assert!(ok, "{err}");
-    let out = Command::new("python3")
-        .arg(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../tools/mujoco_crosscheck.py"
-        ))
-        .arg(&xml)
-        .arg(dir.join("run/run.csv"))
-        .output()
-        .unwrap();
+    let csv = dir.join("run/run.csv");
+    let out = python("mujoco_crosscheck.py", &[xml.as_os_str(), csv.as_os_str()]);
     assert!(!out.status.success());
     assert!(
         String::from_utf8_lossy(&out.stderr).contains("no site wind_point"),
@@ -207,25 +202,26 @@ fn the_controllers_close_the_loop_around_mujoco_as_around_antisway() {
         let (ok, _, err) = antisway(&args);
         assert!(ok, "{err}");
         let json = run.join("closed.json");
-        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-        let out = Command::new("python3")
-            .arg(format!("{root}/tools/mujoco_closed_loop.py"))
-            .arg(&xml)
-            .arg(&run)
-            .arg(format!("{root}/{file}"))
-            .arg("--lib")
-            .arg(ffi_library())
-            .arg("--json")
-            .arg(&json)
-            .output()
-            .unwrap();
+        let controller = format!("{}/../../{file}", env!("CARGO_MANIFEST_DIR"));
+        let lib = ffi_library();
+        let out = python(
+            "mujoco_closed_loop.py",
+            &[
+                xml.as_os_str(),
+                run.as_os_str(),
+                controller.as_ref(),
+                "--lib".as_ref(),
+                lib.as_os_str(),
+                "--json".as_ref(),
+                json.as_os_str(),
+            ],
+        );
         assert!(
             out.status.success(),
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        let j: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let j = common::read_json(&json);
         let f = |v: &serde_json::Value| v.as_f64().unwrap();
         let (ours, theirs) = (
             f(&j["peak_offset_mm"]["antisway"]),

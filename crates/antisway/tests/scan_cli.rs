@@ -8,14 +8,21 @@ fn tmp(name: &str) -> std::path::PathBuf {
 
 /// (value, controller, peak |δ| mm) rows of DIR/scan.csv.
 fn rows(dir: &std::path::Path) -> Vec<(String, String, f64)> {
-    let text = std::fs::read_to_string(dir.join("scan.csv")).unwrap();
-    text.lines()
-        .skip(1)
-        .map(|l| {
-            let c: Vec<&str> = l.split(',').collect();
-            (c[0].to_string(), c[1].to_string(), c[2].parse().unwrap())
-        })
+    common::csv_rows(&dir.join("scan.csv"))
+        .into_iter()
+        .map(|c| (c[0].clone(), c[1].clone(), c[2].parse().unwrap()))
         .collect()
+}
+
+/// Peak |δ| (mm) of `antisway simulate SCENARIO ARGS…` (its summary.json).
+fn simulated_peak(scenario: &str, args: &[&str], out: &std::path::Path) -> f64 {
+    let mut all = vec!["simulate", scenario, "--out", out.to_str().unwrap()];
+    all.extend_from_slice(args);
+    let (ok, _, err) = antisway(&all);
+    assert!(ok, "{err}");
+    common::read_json(&out.join("summary.json"))["peak_offset_mm"]
+        .as_f64()
+        .unwrap()
 }
 
 #[test]
@@ -41,23 +48,12 @@ fn every_value_runs_every_controller_as_simulate_would() {
     assert_eq!(values, ["0.00", "0.00", "0.01", "0.01", "0.02", "0.02"]);
     // Each row is the run `simulate --set KEY=VALUE` gives.
     for (value, ctl, peak) in [&r[2], &r[5]] {
-        let o = tmp(&format!("single-{ctl}-{value}"));
         let set = format!("sensor.latency={value}");
-        let (ok, _, err) = antisway(&[
-            "simulate",
+        let single = simulated_peak(
             "paper-tail",
-            "--controller",
-            ctl,
-            "--set",
-            &set,
-            "--out",
-            o.to_str().unwrap(),
-        ]);
-        assert!(ok, "{err}");
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(o.join("summary.json")).unwrap())
-                .unwrap();
-        let single = s["peak_offset_mm"].as_f64().unwrap();
+            &["--controller", ctl, "--set", &set],
+            &tmp(&format!("single-{ctl}-{value}")),
+        );
         assert!(
             (single - peak).abs() < 1e-6,
             "{ctl} at {value}: {single} vs {peak}"
@@ -176,23 +172,19 @@ fn two_keys_scan_their_grid() {
             ("0.01", "12.0")
         ]
     );
-    let o = tmp("grid-single");
-    let (ok, _, err) = antisway(&[
-        "simulate",
+    let single = simulated_peak(
         "paper-tail",
-        "--controller",
-        "pid",
-        "--set",
-        "sensor.latency=0.01",
-        "--set",
-        "wind.force=8.0",
-        "--out",
-        o.to_str().unwrap(),
-    ]);
-    assert!(ok, "{err}");
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(o.join("summary.json")).unwrap()).unwrap();
-    assert!((s["peak_offset_mm"].as_f64().unwrap() - grid[4].2).abs() < 1e-6);
+        &[
+            "--controller",
+            "pid",
+            "--set",
+            "sensor.latency=0.01",
+            "--set",
+            "wind.force=8.0",
+        ],
+        &tmp("grid-single"),
+    );
+    assert!((single - grid[4].2).abs() < 1e-6);
     // More wind, more peak, at either latency.
     assert!(grid[0].2 < grid[1].2 && grid[1].2 < grid[2].2, "{grid:?}");
     assert!(out.join("scan_pid.png").exists() && out.join("scan_pid.svg").exists());

@@ -262,13 +262,8 @@ fn several_controllers_are_compared_on_one_crossing() {
         stdout.contains("4 controllers on the same crossing"),
         "{stdout}"
     );
-    let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
-    let rows: Vec<Vec<&str>> = csv
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').collect())
-        .collect();
-    let labels: Vec<&str> = rows.iter().map(|r| r[0]).collect();
+    let rows = common::csv_rows(&out.join("compare.csv"));
+    let labels: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
     assert_eq!(labels, ["none", "pid", "paper_pid", "pid-2"]);
     let peak = |label: &str| -> f64 {
         rows.iter().find(|r| r[0] == label).unwrap()[2]
@@ -282,18 +277,14 @@ fn several_controllers_are_compared_on_one_crossing() {
             "{label}: {} vs {single}",
             peak(label)
         );
-        let own: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(out.join(label).join("summary.json")).unwrap(),
-        )
-        .unwrap();
+        let own = common::read_json(&out.join(label).join("summary.json"));
         assert_eq!(own["peak_offset_mm"].as_f64(), Some(single));
     }
     // The shipped paper PID file is the PID kind with the paper's gains: the same run.
     assert_eq!(peak("paper_pid"), peak("pid"));
     assert_eq!(peak("pid-2"), peak("pid"));
     assert!(peak("pid") < 0.05 * peak("none"));
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    let json = common::read_json(&out.join("compare.json"));
     assert_eq!(json["runs"].as_array().unwrap().len(), 4);
     assert_eq!(json["scenario"]["name"].as_str(), Some("paper-tail"));
     for f in [
@@ -322,18 +313,10 @@ fn whole_crossings_are_compared_too() {
         out.to_str().unwrap(),
     ]);
     assert!(ok, "{err}");
-    let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
-    let rows: Vec<Vec<&str>> = csv
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').collect())
-        .collect();
+    let rows = common::csv_rows(&out.join("compare.csv"));
     assert_eq!(rows.len(), 2);
     for r in &rows {
-        let own: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(out.join(r[0]).join("summary.json")).unwrap(),
-        )
-        .unwrap();
+        let own = common::read_json(&out.join(&r[0]).join("summary.json"));
         assert!(own["phases"]["forearm_crossing"].is_object());
         let whole = own["peak_offset_mm"].as_f64().unwrap();
         let row: f64 = r[2].parse().unwrap();

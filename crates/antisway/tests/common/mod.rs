@@ -24,3 +24,22 @@ pub fn fresh_tmp(file: &str, name: &str) -> std::path::PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     d
 }
+
+/// The JSON file at `path` (summary.json, compare.json, …).
+#[allow(dead_code)] // not every test file that shares this module uses it
+pub fn read_json(path: &std::path::Path) -> serde_json::Value {
+    let text =
+        std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The data rows of the CSV file at `path` (the header skipped), split at commas.
+#[allow(dead_code)]
+pub fn csv_rows(path: &std::path::Path) -> Vec<Vec<String>> {
+    let text =
+        std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect()
+}
