@@ -36,7 +36,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "crates", "anti
 from antisway_ctl import Controller  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from mujoco_common import JointServo, hermite  # noqa: E402
+from mujoco_common import JointServo, apply_wind, hermite  # noqa: E402
 
 
 def main():
@@ -111,9 +111,8 @@ def main():
             u0 = s * h
             mujoco.mj_step1(m, d)
             d.qfrc_applied[:] = 0.0
-            if wind_site is not None and wind[k] != 0.0:
-                mujoco.mj_applyFT(m, d, np.array([0.0, -wind[k], 0.0]), np.zeros(3),
-                                  d.site_xpos[wind_site], box, d.qfrc_applied)
+            if wind_site is not None:
+                apply_wind(mujoco, m, d, wind[k], wind_site, box)
             # θ1, θ̇1, θ̈1 of the first-order lag at u0 into the period.
             e = math.exp(-u0 / tau) if tau > 0 else 0.0
             lag = tau * (1.0 - e)

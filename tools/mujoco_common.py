@@ -1,6 +1,6 @@
 """What tools/mujoco_crosscheck.py and tools/mujoco_closed_loop.py share: the joint servo that
-makes MuJoCo's pitch joints follow a prescribed motion, and the cubic that interpolates a
-sampled joint between control instants."""
+makes MuJoCo's pitch joints follow a prescribed motion, the cubic that interpolates a sampled
+joint between control instants, and the wind's force on the control box."""
 import numpy as np
 
 
@@ -42,3 +42,13 @@ class JointServo:
             self.worst = max(self.worst, abs(err))
             d.qfrc_applied[va] = (d.qfrc_bias[va] + self.M[va] @ acc
                                   + self.kp * err + self.kv * (v - d.qvel[va]))
+
+
+def apply_wind(mujoco, m, d, force, site, body):
+    """Adds antisway's wind to d.qfrc_applied: the horizontal force (−F, 0) in antisway's plane
+    (F > 0 a tailwind, towards +δ) is MuJoCo's (0, −F, 0), at the model's site `wind_point`;
+    the caller holds F over the control period, as antisway holds a window's force (a smooth
+    profile is sampled at 1 kHz)."""
+    if force != 0.0:
+        mujoco.mj_applyFT(m, d, np.array([0.0, -force, 0.0]), np.zeros(3), d.site_xpos[site],
+                          body, d.qfrc_applied)

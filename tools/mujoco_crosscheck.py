@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from mujoco_common import JointServo, hermite  # noqa: E402
+from mujoco_common import JointServo, apply_wind, hermite  # noqa: E402
 
 
 def read_run(path):
@@ -100,13 +100,8 @@ def main():
             u = s / substeps
             mujoco.mj_step1(m, d)
             d.qfrc_applied[:] = 0.0
-            if windy and run["wind_force_n"][k] != 0.0:
-                # antisway's wind is the horizontal force (−F, 0) in its plane (F > 0 a
-                # tailwind, towards +δ): MuJoCo's (0, −F, 0), held over the control period
-                # as antisway holds a window's force (a smooth profile is sampled at 1 kHz).
-                force = np.array([0.0, -run["wind_force_n"][k], 0.0])
-                mujoco.mj_applyFT(m, d, force, np.zeros(3), d.site_xpos[wind_site], box,
-                                  d.qfrc_applied)
+            if windy:
+                apply_wind(mujoco, m, d, run["wind_force_n"][k], wind_site, box)
             servo.apply(d, [hermite(*refs[n], k, u, period) for n in driven])
             mujoco.mj_step2(m, d)
         offsets.append(-d.xpos[box][1])
