@@ -23,7 +23,7 @@
  *     antisway_controller_free(c);
  *
  * Bare-metal builds (the crate's `c-runtime` feature, no std) take their memory from the
- * firmware's malloc/free (a controller allocates only when it is built) and call
+ * firmware's malloc/calloc/free (a controller allocates only when it is built) and call
  * antisway_panic on a bug in the library, which the firmware must define: it should stop
  * the pitch joint and reset the board. It must not return.
  */

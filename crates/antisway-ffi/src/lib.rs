@@ -16,8 +16,8 @@
 //!   link with `-lm -lpthread -ldl`;
 //! - bare metal: `cargo rustc -p antisway-ffi --no-default-features --features c-runtime
 //!   --target thumbv7em-none-eabihf --release --crate-type staticlib` (the host's shared
-//!   library, for Python's ctypes, has no meaning there); memory comes from the firmware's `malloc` /
-//!   `free` (only while a controller is built) and a panic calls the firmware's
+//!   library, for Python's ctypes, has no meaning there); memory comes from the firmware's `malloc`,
+//!   `calloc` and `free` (only while a controller is built) and a panic calls the firmware's
 //!   `antisway_panic`, which must stop the joint and not return.
 //!
 //! [`link`] is the board's side of the host ↔ board link: the frames a C board exchanges with
@@ -306,13 +306,16 @@ pub extern "C" fn antisway_version() -> *const c_char {
 }
 
 /// The allocator and panic handler of a bare-metal static library: the firmware's C
-/// runtime provides `malloc`, `free` and `antisway_panic`.
+/// runtime provides `malloc`, `calloc`, `free` and `antisway_panic`. (`calloc` is named
+/// here, for zeroed blocks, because LLVM turns a `malloc` followed by zeroing into a call
+/// of it anyway: firmware/board-m4's first link failed on exactly that.)
 #[cfg(all(not(feature = "std"), feature = "c-runtime"))]
 mod c_runtime {
     use core::alloc::{GlobalAlloc, Layout};
 
     extern "C" {
         fn malloc(size: usize) -> *mut u8;
+        fn calloc(count: usize, size: usize) -> *mut u8;
         fn free(p: *mut u8);
         fn antisway_panic() -> !;
     }
@@ -327,6 +330,12 @@ mod c_runtime {
                 return core::ptr::null_mut();
             }
             malloc(layout.size())
+        }
+        unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+            if layout.align() > 8 {
+                return core::ptr::null_mut();
+            }
+            calloc(1, layout.size())
         }
         unsafe fn dealloc(&self, p: *mut u8, _: Layout) {
             free(p)

@@ -1,0 +1,294 @@
+//! The controllers on an emulated control board (QEMU `mps2-an386`, a Cortex-M4F).
+//!
+//! Does what a C firmware does with `include/antisway.h`: builds each shipped controller from
+//! its TOML text (plus the robot file's and a `.fis` text where the desktop run reads files),
+//! steps it through the measurement sequence of `crates/antisway-ffi/tests/c/closed_loop.c`
+//! and prints, per step, the command's bits and fault and the gains in use — the C program's
+//! lines — so that the host can compare them with the simulator's controllers bit for bit.
+//! Each case ends with a `cost` line: the emulated instructions its 4 000 steps took (SysTick
+//! under QEMU's `-icount shift=0`, calibrated by a loop of known length, see `calibrate`).
+#![no_std]
+#![no_main]
+
+use core::alloc::{GlobalAlloc, Layout};
+use core::ffi::{c_char, CStr};
+use core::mem::MaybeUninit;
+
+use antisway_ffi::{
+    antisway_controller_free, antisway_controller_gains, antisway_controller_new,
+    antisway_controller_reset, antisway_controller_step, antisway_version, AntiswayCommand,
+    AntiswayLimits, AntiswayMeasurement,
+};
+use cortex_m::peripheral::{syst::SystClkSource, SYST};
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hprintln};
+use embedded_alloc::LlffHeap as Heap;
+
+/// The firmware's heap, behind the C runtime's `malloc`/`free` that the library calls.
+static HEAP: Heap = Heap::empty();
+/// Enough for the TOML parse and the fuzzy engine's tables (the largest case uses ~100 KB).
+const HEAP_BYTES: usize = 1024 * 1024;
+
+/// The texts a desktop run reads from files, NUL-terminated as the C ABI takes them.
+macro_rules! text {
+    ($path:literal) => {
+        concat!(include_str!(concat!("../../../", $path)), "\0")
+    };
+}
+
+/// (label, controller TOML, robot TOML, fuzzy text): the cases of tests/c_api.rs.
+const CASES: [(&str, &str, Option<&str>, Option<&str>); 6] = [
+    (
+        "paper_pid.toml",
+        text!("controllers/paper_pid.toml"),
+        None,
+        None,
+    ),
+    (
+        "paper_fuzzy_pid.toml",
+        text!("controllers/paper_fuzzy_pid.toml"),
+        None,
+        None,
+    ),
+    (
+        "paper_fuzzy_pid.toml+fis",
+        text!("controllers/paper_fuzzy_pid.toml"),
+        None,
+        Some(text!("controllers/paper_fuzzy_pid.fis")),
+    ),
+    (
+        "feedforward_fuzzy_pid.toml",
+        text!("controllers/feedforward_fuzzy_pid.toml"),
+        Some(text!("robots/paper.toml")),
+        None,
+    ),
+    ("adrc.toml", text!("controllers/adrc.toml"), None, None),
+    ("none.toml", text!("controllers/none.toml"), None, None),
+];
+
+const STEPS: i32 = 4000;
+
+/// SysTick's 24-bit down-counter.
+const WRAP: u32 = 1 << 24;
+
+/// The k-th measurement (closed_loop.c's `measurement`, by the same operations).
+fn measurement(k: i32) -> AntiswayMeasurement {
+    let dt = 0.001;
+    let phase = k % 800;
+    let tri = if phase < 400 {
+        phase as f64 / 400.0
+    } else {
+        (800 - phase) as f64 / 400.0
+    };
+    let offset = 0.0004 * (tri - 0.5) + if k >= 2000 { 0.0002 } else { 0.0 };
+    let rate = if phase < 400 { 0.0004 } else { -0.0004 } / 0.4;
+    AntiswayMeasurement {
+        time: k as f64 * dt,
+        dt,
+        body_offset: if k == 1500 { f64::NAN } else { offset },
+        body_offset_rate: rate,
+        forearm_pitch: 0.0001 * (k % 1000) as f64,
+        has_rear_pitch: 1,
+        rear_pitch: 0.00005 * k as f64,
+        rear_rate: 0.05,
+    }
+}
+
+/// SysTick ticks from `before` to now (the counter counts down and wraps at 2^24).
+fn ticks_since(before: u32) -> u32 {
+    before.wrapping_sub(SYST::get_current()) % WRAP
+}
+
+/// Emulated instructions per SysTick tick: a loop of exactly two instructions per pass
+/// (`subs`, `bne`), timed.
+fn calibrate() -> f64 {
+    const PASSES: u32 = 1_000_000;
+    let before = SYST::get_current();
+    // SAFETY: a register-only countdown loop.
+    unsafe {
+        core::arch::asm!(
+            "2:",
+            "subs {n}, {n}, #1",
+            "bne 2b",
+            n = inout(reg) PASSES => _,
+            options(nomem, nostack),
+        );
+    }
+    (2 * PASSES) as f64 / ticks_since(before) as f64
+}
+
+fn ptr(text: Option<&str>) -> *const c_char {
+    text.map_or(core::ptr::null(), |t| t.as_ptr().cast())
+}
+
+#[entry]
+fn main() -> ! {
+    static mut MEMORY: [MaybeUninit<u8>; HEAP_BYTES] = [MaybeUninit::uninit(); HEAP_BYTES];
+    // SAFETY: the heap is set up once, before any allocation, from memory only it uses.
+    unsafe { HEAP.init(MEMORY.as_mut_ptr() as usize, HEAP_BYTES) }
+    let mut peripherals = cortex_m::Peripherals::take().unwrap();
+    let systick = &mut peripherals.SYST;
+    systick.set_clock_source(SystClkSource::Core);
+    systick.set_reload(WRAP - 1);
+    systick.clear_current();
+    systick.enable_counter();
+
+    let per_tick = calibrate();
+    hprintln!(
+        "board mps2-an386 cortex-m4f instructions-per-tick {:.3}",
+        per_tick
+    );
+    let limits = AntiswayLimits {
+        max_speed: 1.0,
+        min_angle: -1.047_197_551_196_597_6,
+        max_angle: 1.047_197_551_196_597_6,
+    };
+    let mut error = [0u8; 512];
+    for (label, controller, robot, fuzzy) in CASES {
+        hprintln!("case {}", label);
+        let before = SYST::get_current();
+        // SAFETY: NUL-terminated texts, a writable error buffer of the length given.
+        let c = unsafe {
+            antisway_controller_new(
+                ptr(Some(controller)),
+                ptr(robot),
+                ptr(fuzzy),
+                0.001,
+                limits,
+                error.as_mut_ptr().cast(),
+                error.len(),
+            )
+        };
+        let build_ticks = ticks_since(before);
+        if c.is_null() {
+            let n = error.iter().position(|&b| b == 0).unwrap_or(error.len());
+            hprintln!(
+                "error: {}",
+                core::str::from_utf8(&error[..n]).unwrap_or("?")
+            );
+            debug::exit(debug::EXIT_FAILURE);
+        }
+        // SAFETY: the library's static NUL-terminated version string.
+        let version = unsafe { CStr::from_ptr(antisway_version()) };
+        hprintln!("version {}", version.to_str().unwrap_or("?"));
+        let mut step_ticks: u64 = 0;
+        for k in 0..STEPS {
+            // SAFETY: `c` is a live controller; the pointers are to locals.
+            unsafe {
+                if k == 3000 {
+                    antisway_controller_reset(c);
+                }
+                let m = measurement(k);
+                let mut cmd = AntiswayCommand {
+                    forearm_speed: 0.0,
+                    fault: 0,
+                };
+                let before = SYST::get_current();
+                let ok = antisway_controller_step(c, &m, &mut cmd);
+                step_ticks += u64::from(ticks_since(before));
+                if ok != 0 {
+                    debug::exit(debug::EXIT_FAILURE);
+                }
+                let (mut kp, mut ki, mut kd) = (0.0, 0.0, 0.0);
+                let speed = cmd.forearm_speed.to_bits();
+                if antisway_controller_gains(c, &mut kp, &mut ki, &mut kd) != 0 {
+                    hprintln!(
+                        "{} {:016x} {} {:016x} {:016x} {:016x}",
+                        k,
+                        speed,
+                        cmd.fault,
+                        kp.to_bits(),
+                        ki.to_bits(),
+                        kd.to_bits()
+                    );
+                } else {
+                    hprintln!("{} {:016x} {}", k, speed, cmd.fault);
+                }
+            }
+        }
+        // SAFETY: `c` came from antisway_controller_new and is freed once.
+        unsafe { antisway_controller_free(c) };
+        hprintln!(
+            "cost {} build-instructions {:.0} instructions-per-step {:.0}",
+            label,
+            build_ticks as f64 * per_tick,
+            step_ticks as f64 * per_tick / STEPS as f64
+        );
+    }
+    hprintln!("done");
+    debug::exit(debug::EXIT_SUCCESS);
+    stop()
+}
+
+/// After the semihosting exit (QEMU has ended by then): wait for ever.
+fn stop() -> ! {
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
+
+/// Bytes in front of each `malloc` block: its size, which `free` needs to give it back
+/// (8, so the block stays aligned to 8 as C's malloc is on the ARM EABI).
+const HEADER: usize = 8;
+
+/// A block of `size` bytes from the heap behind a size header (8-byte aligned, NULL when
+/// the heap is full).
+unsafe fn allocate(size: usize) -> *mut u8 {
+    let Ok(layout) = Layout::from_size_align(size + HEADER, 8) else {
+        return core::ptr::null_mut();
+    };
+    let p = HEAP.alloc(layout);
+    if p.is_null() {
+        return p;
+    }
+    p.cast::<usize>().write(size);
+    p.add(HEADER)
+}
+
+/// C's `malloc` over the firmware's heap.
+///
+/// # Safety
+/// As C's: the block is freed once, by `free`.
+#[no_mangle]
+pub unsafe extern "C" fn malloc(size: usize) -> *mut u8 {
+    allocate(size)
+}
+
+/// C's `calloc`: `count` × `size` zeroed bytes.
+///
+/// # Safety
+/// As C's: the block is freed once, by `free`.
+#[no_mangle]
+pub unsafe extern "C" fn calloc(count: usize, size: usize) -> *mut u8 {
+    let Some(bytes) = count.checked_mul(size) else {
+        return core::ptr::null_mut();
+    };
+    // Not through `malloc`: LLVM would fold malloc + zeroing back into a call of calloc.
+    let p = allocate(bytes);
+    if !p.is_null() {
+        core::ptr::write_bytes(p, 0, bytes);
+    }
+    p
+}
+
+/// C's `free`.
+///
+/// # Safety
+/// `p` is NULL or a block from `malloc`/`calloc` not yet freed.
+#[no_mangle]
+pub unsafe extern "C" fn free(p: *mut u8) {
+    if p.is_null() {
+        return;
+    }
+    let block = p.sub(HEADER);
+    let size = block.cast::<usize>().read();
+    HEAP.dealloc(block, Layout::from_size_align_unchecked(size + HEADER, 8));
+}
+
+/// Called by the library on a bug in it (include/antisway.h): report and stop.
+#[no_mangle]
+pub extern "C" fn antisway_panic() -> ! {
+    hprintln!("panic in the antisway library");
+    debug::exit(debug::EXIT_FAILURE);
+    stop()
+}
