@@ -251,6 +251,13 @@ pub struct FuzzyConfig {
     /// as written, under which Kd0 + ΔKd reaches −0.06), on for `feedforward-fuzzy-pid`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub nonnegative_gains: Option<bool>,
+    /// Tabulate the gain schedule on `table_grid` × `table_grid` nodes over `error_range` ×
+    /// `error_rate_range` when the controller is built, and interpolate it bilinearly at
+    /// every step instead of evaluating the fuzzy engine (for boards without a double-precision
+    /// FPU: docs/firmware.md). Absent: the exact engine. A sweep's `fuzzy_surface_grid`
+    /// replaces it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub table_grid: Option<usize>,
 }
 
 impl Default for FuzzyConfig {
@@ -265,6 +272,7 @@ impl Default for FuzzyConfig {
             error_rate_range: [s.error_rate_range.0, s.error_rate_range.1],
             correction_gains: [1.0, 1.0, 1.0],
             nonnegative_gains: None,
+            table_grid: None,
         }
     }
 }
@@ -373,17 +381,47 @@ pub struct BuildParts {
     pub input_gain: Option<f64>,
 }
 
+/// What `fuzzy.table_grid` must be (the bounds of [`crate::table::MAX_GAIN_TABLE_POINTS`]; a
+/// test checks the number).
+pub const TABLE_GRID_RANGE: &str =
+    "must be 2 to 4097 nodes per axis (e.g. 41: 41 × 41 × 3 f64 = 40 KB)";
+
 fn invalid(field: &'static str, reason: &'static str) -> ConfigError {
     ConfigError::Invalid { field, reason }
 }
 
-/// Builds the controller a config describes, for a loop of period `sample_period` (s).
+/// Builds the controller a config describes, for a loop of period `sample_period` (s). With
+/// `fuzzy.table_grid`, the schedule of `parts` is tabulated here and the controller steps on
+/// the table.
 pub fn build(
     config: &ControllerConfig,
     limits: JointLimits,
     sample_period: f64,
-    parts: BuildParts,
+    mut parts: BuildParts,
 ) -> Result<Box<dyn Controller + Send>, ConfigError> {
+    if let (Some(grid), true) = (config.fuzzy.table_grid, config.kind.needs_schedule()) {
+        let mut exact = parts
+            .schedule
+            .take()
+            .ok_or(ConfigError::MissingSchedule(config.kind.name()))?;
+        let (e, ec) = (config.fuzzy.error_range, config.fuzzy.error_rate_range);
+        let table = GainTable::tabulate(&mut *exact, (e[0], e[1]), (ec[0], ec[1]), grid, grid)
+            .map_err(|err| match err {
+                crate::GainTableError::Range => invalid(
+                    "fuzzy.error_range/error_rate_range",
+                    "must be finite with lo < hi",
+                ),
+                _ => invalid("fuzzy.table_grid", TABLE_GRID_RANGE),
+            })?;
+        return assemble(
+            config,
+            limits,
+            sample_period,
+            Some(TableSchedule(Arc::new(table))),
+            parts.balance,
+            parts.input_gain,
+        );
+    }
     assemble(
         config,
         limits,

@@ -165,3 +165,86 @@ fn kinds_read_exactly_the_sections_they_list() {
         );
     }
 }
+
+/// Commands (and the scheduled Kp, Ki, Kd) of `c` over a sweep of offsets and rates that
+/// crosses the table's cells.
+fn steps_over_cells(c: &mut dyn Controller) -> Vec<(f64, [f64; 3])> {
+    (0..3000)
+        .map(|i| {
+            let t = i as f64 * 1e-3;
+            let speed = c
+                .step(&Measurement {
+                    time: t,
+                    dt: 1e-3,
+                    body_offset: 0.02 * (3.1 * t).sin(),
+                    body_offset_rate: 0.01 * (1.7 * t).cos(),
+                    forearm_pitch: 0.0,
+                    rear_pitch: Some((0.01 * t, 0.01)),
+                })
+                .forearm_speed;
+            let g = c.gains_in_use().unwrap();
+            (speed, [g.kp, g.ki, g.kd])
+        })
+        .collect()
+}
+
+/// `fuzzy.table_grid` makes the controller step on the table a sweep would build for the
+/// same grid, bit for bit — not on the exact engine, from which its gains differ by no more
+/// than the table's own error report — for both fuzzy kinds.
+#[test]
+fn a_table_grid_steps_on_the_tabulated_schedule() {
+    let robot = antisway_model::Robot::paper();
+    for kind in [
+        ControllerKind::FuzzyPid,
+        ControllerKind::FeedforwardFuzzyPid,
+    ] {
+        let exact_cfg = ControllerConfig::of_kind(kind);
+        let mut cfg = exact_cfg.clone();
+        cfg.fuzzy.table_grid = Some(41);
+        let build_own =
+            |c: &ControllerConfig| build_for_robot(c, LIMITS, 1e-3, &robot, 0.0, None).unwrap();
+        let tabulated = steps_over_cells(build_own(&cfg).as_mut());
+        let (table, mut engine) = SharedTables::gain_table(&cfg, None, 41).unwrap().unwrap();
+        let error = table.max_error(&mut engine);
+        let mut parts = BuildParts {
+            schedule: Some(Box::new(TableSchedule(std::sync::Arc::new(table)))),
+            input_gain: kinematic_input_gain(&robot),
+            ..BuildParts::default()
+        };
+        if kind == ControllerKind::FeedforwardFuzzyPid {
+            parts.balance = Some(Box::new(ModelBalance::new(robot.clone(), 0.0)));
+        }
+        let reference = steps_over_cells(build(&exact_cfg, LIMITS, 1e-3, parts).unwrap().as_mut());
+        assert_eq!(tabulated, reference, "{kind:?}");
+        let exact = steps_over_cells(build_own(&exact_cfg).as_mut());
+        assert_ne!(tabulated, exact, "{kind:?}");
+        let bound = [error.kp, error.ki, error.kd];
+        for ((_, a), (_, b)) in tabulated.iter().zip(&exact) {
+            for i in 0..3 {
+                assert!(
+                    (a[i] - b[i]).abs() <= 2.0 * bound[i],
+                    "{kind:?}: {a:?} {b:?} {bound:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_bad_table_grid_is_refused_by_name() {
+    assert!(TABLE_GRID_RANGE.contains(&MAX_GAIN_TABLE_POINTS.to_string()));
+    let robot = antisway_model::Robot::paper();
+    for grid in [0, 1, MAX_GAIN_TABLE_POINTS + 1] {
+        let mut cfg = ControllerConfig::of_kind(ControllerKind::FuzzyPid);
+        cfg.fuzzy.table_grid = Some(grid);
+        let err = build_for_robot(&cfg, LIMITS, 1e-3, &robot, 0.0, None)
+            .err()
+            .unwrap_or_else(|| panic!("grid {grid} was accepted"))
+            .to_string();
+        assert!(err.contains("fuzzy.table_grid"), "{grid}: {err}");
+    }
+    // Where there is no schedule the key is ignored, as the other fuzzy keys are.
+    let mut pid = ControllerConfig::of_kind(ControllerKind::Pid);
+    pid.fuzzy.table_grid = Some(1);
+    assert!(build_for_robot(&pid, LIMITS, 1e-3, &robot, 0.0, None).is_ok());
+}

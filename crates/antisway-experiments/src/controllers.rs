@@ -121,7 +121,8 @@ pub fn build_controller_recording(
     base_dir: &Path,
 ) -> Result<(Box<dyn Controller + Send>, Option<SharedStats>), ExperimentError> {
     use antisway_control::config::{build, kinematic_input_gain, BuildParts, ControllerKind};
-    if !config.kind.needs_schedule() {
+    // A tabulated schedule is evaluated only while it is built: nothing to record in the run.
+    if !config.kind.needs_schedule() || config.fuzzy.table_grid.is_some() {
         return Ok((build_controller(config, model, base_dir)?, None));
     }
     let err = |message: String| ExperimentError::Controller {

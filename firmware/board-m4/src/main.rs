@@ -36,8 +36,9 @@ macro_rules! text {
     };
 }
 
-/// (label, controller TOML, robot TOML, fuzzy text): the cases of tests/c_api.rs.
-const CASES: [(&str, &str, Option<&str>, Option<&str>); 6] = [
+/// (label, controller TOML, robot TOML, fuzzy text): the cases of tests/c_api.rs, and the
+/// fuzzy PID on its tabulated schedule.
+const CASES: [(&str, &str, Option<&str>, Option<&str>); 7] = [
     (
         "paper_pid.toml",
         text!("controllers/paper_pid.toml"),
@@ -60,6 +61,12 @@ const CASES: [(&str, &str, Option<&str>, Option<&str>); 6] = [
         "feedforward_fuzzy_pid.toml",
         text!("controllers/feedforward_fuzzy_pid.toml"),
         Some(text!("robots/paper.toml")),
+        None,
+    ),
+    (
+        "paper_fuzzy_pid_table.toml",
+        text!("controllers/paper_fuzzy_pid_table.toml"),
+        None,
         None,
     ),
     ("adrc.toml", text!("controllers/adrc.toml"), None, None),
