@@ -315,6 +315,11 @@ pub struct FeedforwardConfig {
     /// b0 = ∂δ/∂θ1 (m/rad) for the observer; absent → from the robot model.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub input_gain: Option<f64>,
+    /// Tabulate the robot's inverse statics on this many evenly spaced rear-arm pitches over
+    /// its range when the controller is built, and interpolate them at every step instead of
+    /// solving them (for boards: docs/firmware.md). Absent: solved every step.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub table_points: Option<usize>,
 }
 
 impl Default for FeedforwardConfig {
@@ -324,6 +329,7 @@ impl Default for FeedforwardConfig {
             gain: s.feedforward_gain,
             observer_bandwidth: DEFAULT_OBSERVER_BANDWIDTH,
             input_gain: None,
+            table_points: None,
         }
     }
 }
@@ -385,6 +391,12 @@ pub struct BuildParts {
 /// test checks the number).
 pub const TABLE_GRID_RANGE: &str =
     "must be 2 to 4097 nodes per axis (e.g. 41: 41 × 41 × 3 f64 = 40 KB)";
+
+/// What `feedforward.table_points` must be (the bounds of
+/// [`crate::feedforward::BALANCE_TABLE_POINTS`], over a robot with a rear-pitch range; a test
+/// checks the numbers).
+pub const TABLE_POINTS_RANGE: &str =
+    "must be 2 to 1048576 rear-arm pitches over the robot's range (e.g. 257: 6 KB)";
 
 fn invalid(field: &'static str, reason: &'static str) -> ConfigError {
     ConfigError::Invalid { field, reason }
@@ -614,10 +626,14 @@ pub fn build_for_robot(
         parts.schedule = Some(Box::new(schedule));
     }
     if config.kind == ControllerKind::FeedforwardFuzzyPid {
-        parts.balance = Some(Box::new(crate::ModelBalance::new(
-            robot.clone(),
-            wind_lever,
-        )));
+        parts.balance = Some(match config.feedforward.table_points {
+            None => Box::new(crate::ModelBalance::new(robot.clone(), wind_lever)),
+            Some(points) => {
+                let table = BalanceTable::for_robot(robot, wind_lever, points)
+                    .ok_or(invalid("feedforward.table_points", TABLE_POINTS_RANGE))?;
+                Box::new(TabulatedBalance(Arc::new(table)))
+            }
+        });
     }
     parts.input_gain = kinematic_input_gain(robot);
     Ok(build(config, limits, sample_period, parts)?)

@@ -248,3 +248,48 @@ fn a_bad_table_grid_is_refused_by_name() {
     pid.fuzzy.table_grid = Some(1);
     assert!(build_for_robot(&pid, LIMITS, 1e-3, &robot, 0.0, None).is_ok());
 }
+
+/// `feedforward.table_points` makes the feedforward read its inverse statics from a
+/// `BalanceTable` of that many points over the robot's rear-pitch range, bit for bit.
+#[test]
+fn table_points_step_on_the_tabulated_inverse_statics() {
+    let robot = antisway_model::Robot::paper();
+    let exact_cfg = ControllerConfig::of_kind(ControllerKind::FeedforwardFuzzyPid);
+    let mut cfg = exact_cfg.clone();
+    cfg.feedforward.table_points = Some(257);
+    let tabulated = steps_over_cells(
+        build_for_robot(&cfg, LIMITS, 1e-3, &robot, 0.0, None)
+            .unwrap()
+            .as_mut(),
+    );
+    let table = BalanceTable::for_robot(&robot, 0.0, 257).unwrap();
+    let parts = BuildParts {
+        schedule: Some(Box::new(EngineSchedule::builtin("paper").unwrap())),
+        balance: Some(Box::new(TabulatedBalance(std::sync::Arc::new(table)))),
+        input_gain: kinematic_input_gain(&robot),
+    };
+    let reference = steps_over_cells(build(&exact_cfg, LIMITS, 1e-3, parts).unwrap().as_mut());
+    assert_eq!(tabulated, reference);
+    let exact = steps_over_cells(
+        build_for_robot(&exact_cfg, LIMITS, 1e-3, &robot, 0.0, None)
+            .unwrap()
+            .as_mut(),
+    );
+    assert_ne!(tabulated, exact);
+}
+
+#[test]
+fn bad_table_points_are_refused_by_name() {
+    assert!(TABLE_POINTS_RANGE.contains(&BALANCE_TABLE_POINTS.0.to_string()));
+    assert!(TABLE_POINTS_RANGE.contains(&BALANCE_TABLE_POINTS.1.to_string()));
+    let robot = antisway_model::Robot::paper();
+    for points in [0, 1, BALANCE_TABLE_POINTS.1 + 1] {
+        let mut cfg = ControllerConfig::of_kind(ControllerKind::FeedforwardFuzzyPid);
+        cfg.feedforward.table_points = Some(points);
+        let err = build_for_robot(&cfg, LIMITS, 1e-3, &robot, 0.0, None)
+            .err()
+            .unwrap_or_else(|| panic!("{points} points were accepted"))
+            .to_string();
+        assert!(err.contains("feedforward.table_points"), "{points}: {err}");
+    }
+}

@@ -121,8 +121,10 @@ pub fn build_controller_recording(
     base_dir: &Path,
 ) -> Result<(Box<dyn Controller + Send>, Option<SharedStats>), ExperimentError> {
     use antisway_control::config::{build, kinematic_input_gain, BuildParts, ControllerKind};
-    // A tabulated schedule is evaluated only while it is built: nothing to record in the run.
-    if !config.kind.needs_schedule() || config.fuzzy.table_grid.is_some() {
+    // A tabulated schedule is evaluated only while it is built: nothing to record in the run
+    // (and tabulated inverse statics are built by `build_controller`).
+    let tabulated = config.fuzzy.table_grid.is_some() || config.feedforward.table_points.is_some();
+    if !config.kind.needs_schedule() || tabulated {
         return Ok((build_controller(config, model, base_dir)?, None));
     }
     let err = |message: String| ExperimentError::Controller {

@@ -72,6 +72,10 @@ fn the_board_steps_the_simulators_controllers_bit_for_bit() {
         ("paper_fuzzy_pid.toml+fis", "paper_fuzzy_pid.toml"),
         ("feedforward_fuzzy_pid.toml", "feedforward_fuzzy_pid.toml"),
         ("paper_fuzzy_pid_table.toml", "paper_fuzzy_pid_table.toml"),
+        (
+            "feedforward_fuzzy_pid_table.toml",
+            "feedforward_fuzzy_pid_table.toml",
+        ),
         ("adrc.toml", "adrc.toml"),
         ("none.toml", "none.toml"),
     ];

@@ -37,8 +37,8 @@ macro_rules! text {
 }
 
 /// (label, controller TOML, robot TOML, fuzzy text): the cases of tests/c_api.rs, and the
-/// fuzzy PID on its tabulated schedule.
-const CASES: [(&str, &str, Option<&str>, Option<&str>); 7] = [
+/// two fuzzy controllers on their tables.
+const CASES: [(&str, &str, Option<&str>, Option<&str>); 8] = [
     (
         "paper_pid.toml",
         text!("controllers/paper_pid.toml"),
@@ -67,6 +67,12 @@ const CASES: [(&str, &str, Option<&str>, Option<&str>); 7] = [
         "paper_fuzzy_pid_table.toml",
         text!("controllers/paper_fuzzy_pid_table.toml"),
         None,
+        None,
+    ),
+    (
+        "feedforward_fuzzy_pid_table.toml",
+        text!("controllers/feedforward_fuzzy_pid_table.toml"),
+        Some(text!("robots/paper.toml")),
         None,
     ),
     ("adrc.toml", text!("controllers/adrc.toml"), None, None),
