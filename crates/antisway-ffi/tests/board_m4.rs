@@ -1,15 +1,59 @@
-//! The controllers on an emulated control board: firmware/board-m4, built for a Cortex-M4F
-//! (`thumbv7em-none-eabihf`, f64 in software) and run on QEMU's `mps2-an386`, steps every
-//! shipped controller through tests/c/closed_loop.c's measurement sequence by the C ABI; its
-//! lines must equal, bit for bit, those of the controller the simulator builds on this host.
+//! The controllers on an emulated control board, QEMU's `mps2-an386` (a Cortex-M4F: f64 in
+//! software), two ways: firmware/board-m4, a Rust firmware on the C ABI, and the C test
+//! programs themselves (tests/c/closed_loop.c and link.c, unchanged) cross-compiled with
+//! newlib by firmware/c-m4/run.sh. Their lines must equal, bit for bit, those of the
+//! controller the simulator builds on this host and of the host's link codec.
 //!
-//! Needs `qemu-system-arm` and the `thumbv7em-none-eabihf` target; without them the test says
-//! so and passes, unless ANTISWAY_REQUIRE_QEMU is set (as .ci/run does), which makes it fail.
+//! Needs `qemu-system-arm` and the `thumbv7em-none-eabihf` target (and for the C programs
+//! `arm-none-eabi-gcc` with newlib); without them a test says so and passes, unless
+//! ANTISWAY_REQUIRE_QEMU is set (as .ci/run does), which makes it fail.
 mod common;
 
 use std::process::Command;
 
-use common::{expected_lines, model, native, repo};
+use common::{expected_lines, expected_link_lines, link_args, model, native, repo};
+
+/// Skips (returns true) when `why` says the board cannot run here, unless it is required.
+fn skip(why: Option<String>) -> bool {
+    let Some(why) = why else { return false };
+    assert!(
+        std::env::var_os("ANTISWAY_REQUIRE_QEMU").is_none(),
+        "ANTISWAY_REQUIRE_QEMU is set but {why}"
+    );
+    eprintln!("skipped: {why}");
+    true
+}
+
+/// Why the C programs cannot be built for the board here, if they cannot.
+fn missing_c() -> Option<String> {
+    if let Some(why) = missing() {
+        return Some(why);
+    }
+    let gcc = Command::new("arm-none-eabi-gcc").arg("--version").output();
+    if !matches!(gcc, Ok(ref o) if o.status.success()) {
+        return Some("arm-none-eabi-gcc is not installed (Debian: gcc-arm-none-eabi)".into());
+    }
+    if !std::path::Path::new("/usr/include/newlib/stdio.h").exists() {
+        return Some("newlib is not installed (Debian: libnewlib-arm-none-eabi)".into());
+    }
+    None
+}
+
+/// The output of a C program on the board (firmware/c-m4/run.sh builds and runs it).
+fn run_c(program: &str, args: &[String]) -> String {
+    let out = Command::new(repo().join("firmware/c-m4/run.sh"))
+        .arg(repo().join("crates/antisway-ffi/tests/c").join(program))
+        .args(args)
+        .output()
+        .expect("bash runs firmware/c-m4/run.sh");
+    let stdout = String::from_utf8(out.stdout).expect("UTF-8 output");
+    assert!(
+        out.status.success(),
+        "{program} on the board failed: {}\n{stdout}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
 
 /// Why the emulated board cannot run here, if it cannot.
 fn missing() -> Option<String> {
@@ -48,12 +92,7 @@ fn run_firmware() -> String {
 
 #[test]
 fn the_board_steps_the_simulators_controllers_bit_for_bit() {
-    if let Some(why) = missing() {
-        assert!(
-            std::env::var_os("ANTISWAY_REQUIRE_QEMU").is_none(),
-            "ANTISWAY_REQUIRE_QEMU is set but {why}"
-        );
-        eprintln!("skipped: {why}");
+    if skip(missing()) {
         return;
     }
     let output = run_firmware();
@@ -94,4 +133,37 @@ fn the_board_steps_the_simulators_controllers_bit_for_bit() {
         at += 1;
     }
     assert_eq!(lines[at], "done");
+}
+
+/// tests/c/closed_loop.c, compiled for the board with newlib, reads each controller's files
+/// through semihosting and prints the host's lines; tests/c/link.c encodes and decodes the
+/// host's frames byte for byte.
+#[test]
+fn the_c_programs_on_the_board_give_the_hosts_bits() {
+    if skip(missing_c()) {
+        return;
+    }
+    let m = model("paper-calm");
+    let cases = [
+        ("paper_pid.toml", "-", "-"),
+        (
+            "paper_fuzzy_pid.toml",
+            "-",
+            "controllers/paper_fuzzy_pid.fis",
+        ),
+        ("feedforward_fuzzy_pid_table.toml", "robots/paper.toml", "-"),
+        ("adrc.toml", "-", "-"),
+    ];
+    for (file, robot, fuzzy) in cases {
+        let args = [format!("controllers/{file}"), robot.into(), fuzzy.into()];
+        let out = run_c("closed_loop.c", &args);
+        let got: Vec<&str> = out.lines().collect();
+        let want = expected_lines(native(file, &m).as_mut());
+        assert_eq!(got.len(), want.len(), "{file}");
+        for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+            assert_eq!(g, w, "{file}, line {k}");
+        }
+    }
+    let out = run_c("link.c", &link_args());
+    assert_eq!(out.lines().collect::<Vec<_>>(), expected_link_lines());
 }

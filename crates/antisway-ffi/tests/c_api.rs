@@ -9,7 +9,7 @@ use std::process::Command;
 
 use antisway_control::{Command as Cmd, Controller, Measurement};
 use antisway_ffi::*;
-use common::{expected_lines, model, native, repo};
+use common::{expected_lines, expected_link_lines, link_args, model, native, repo};
 
 /// The static library cargo built for this test run (target/…/libantisway_ffi.a).
 fn static_library() -> PathBuf {
@@ -306,81 +306,18 @@ fn a_crossing_through_the_c_functions_is_the_native_crossing() {
     }
 }
 
-fn hex(b: &[u8]) -> String {
-    b.iter().map(|x| format!("{x:02x}")).collect()
-}
-
-fn rust_frame(seq: u32, message: antisway_link::Message) -> Vec<u8> {
-    let mut buf = [0u8; 256];
-    let n = antisway_link::encode(&antisway_link::Frame::new(seq, message), &mut buf).unwrap();
-    buf[..n].to_vec()
-}
-
 /// The link functions: what a C board encodes is, byte for byte, what the host's codec
 /// encodes for the same message (so `antisway hil` decodes it), and what the host sends the
 /// board decodes in C; damaged frames are refused by name.
 #[test]
 fn a_c_board_speaks_the_hosts_link() {
-    use antisway_link::{Command as LinkCommand, FaultCode, FaultReport, Message, Mode, Role};
-    use antisway_link::{Status, Telemetry};
+    use antisway_link::{Message, Status};
     let program = compile_c("link.c", "link");
-    let command = |seq, forearm_speed, mode, telemetry_seq| {
-        rust_frame(
-            seq,
-            Message::Command(LinkCommand {
-                forearm_speed,
-                mode,
-                telemetry_seq,
-            }),
-        )
-    };
-    let commands = [
-        command(7, 0.25, Mode::Run, 3),
-        command(8, 0.0, Mode::Hold, 4),
-        command(9, -1.5, Mode::SafeStop, 5),
-    ];
-    let mut damaged = commands[0].clone();
-    damaged[3] ^= 0x10;
-    let mut args: Vec<String> = commands.iter().map(|f| hex(f)).collect();
-    args.push(hex(&damaged));
-    let run = Command::new(&program).args(&args).output().unwrap();
+    let run = Command::new(&program).args(link_args()).output().unwrap();
     assert!(run.status.success());
     let out = String::from_utf8(run.stdout).unwrap();
     let lines: Vec<&str> = out.lines().collect();
-    // The board's frames: the host's codec gives the very same bytes.
-    let hello = Message::Hello {
-        protocol_version: antisway_link::PROTOCOL_VERSION,
-        role: Role::Board,
-    };
-    let mut want = vec![format!("hello {}", hex(&rust_frame(1, hello)))];
-    for k in 0..3u32 {
-        let t = Telemetry {
-            board_time_us: 1000 * k as u64,
-            swing_angle: 0.001 * k as f32,
-            forearm_pitch: -0.25,
-            rear_pitch: 0.19,
-            status: Status(1 << k),
-            last_command_seq: k,
-        };
-        let f = rust_frame(2 + k, Message::Telemetry(t));
-        want.push(format!("telemetry {}", hex(&f)));
-    }
-    let beat = Message::Heartbeat {
-        time_us: 123_456_789,
-    };
-    want.push(format!("heartbeat {}", hex(&rust_frame(5, beat))));
-    let fault = Message::FaultReport(FaultReport {
-        code: FaultCode::WatchdogTimeout,
-        detail: 42,
-    });
-    want.push(format!("fault {}", hex(&rust_frame(6, fault))));
-    want.push("small error -1 output buffer shorter than antisway_link_max_frame() bytes".into());
-    want.push("badcode error -2 a NULL pointer or an unknown code".into());
-    want.push("decoded kind 3 seq 7 speed 0.25 mode 0 answers 3".into());
-    want.push("decoded kind 3 seq 8 speed 0 mode 1 answers 4".into());
-    want.push("decoded kind 3 seq 9 speed -1.5 mode 2 answers 5".into());
-    want.push("decoded error -5 CRC mismatch".into());
-    assert_eq!(lines, want);
+    assert_eq!(lines, expected_link_lines());
     // And the host decodes the board's telemetry frame back to its fields.
     let t = lines[2].strip_prefix("telemetry ").unwrap();
     let bytes: Vec<u8> = (0..t.len() / 2)

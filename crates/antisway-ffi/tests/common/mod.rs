@@ -1,6 +1,6 @@
-//! What the C ABI tests and the emulated board's test share: the shipped controllers as the
-//! simulator builds them, and tests/c/closed_loop.c's measurement sequence and output lines
-//! computed in Rust.
+//! What the C ABI tests and the emulated boards' tests share: the shipped controllers as the
+//! simulator builds them, tests/c/closed_loop.c's measurement sequence and output lines, and
+//! tests/c/link.c's arguments and output lines, computed in Rust.
 #![allow(dead_code)]
 use std::path::{Path, PathBuf};
 
@@ -71,4 +71,79 @@ pub fn expected_lines(ctl: &mut dyn Controller) -> Vec<String> {
         });
     }
     out
+}
+
+fn hex(b: &[u8]) -> String {
+    b.iter().map(|x| format!("{x:02x}")).collect()
+}
+
+fn rust_frame(seq: u32, message: antisway_link::Message) -> Vec<u8> {
+    let mut buf = [0u8; 256];
+    let n = antisway_link::encode(&antisway_link::Frame::new(seq, message), &mut buf).unwrap();
+    buf[..n].to_vec()
+}
+
+/// tests/c/link.c's arguments: three commands the host sends (run, hold, safe-stop) and the
+/// first again with one bit flipped, as hex.
+pub fn link_args() -> Vec<String> {
+    use antisway_link::{Command as LinkCommand, Message, Mode};
+    let command = |seq, forearm_speed, mode, telemetry_seq| {
+        rust_frame(
+            seq,
+            Message::Command(LinkCommand {
+                forearm_speed,
+                mode,
+                telemetry_seq,
+            }),
+        )
+    };
+    let commands = [
+        command(7, 0.25, Mode::Run, 3),
+        command(8, 0.0, Mode::Hold, 4),
+        command(9, -1.5, Mode::SafeStop, 5),
+    ];
+    let mut damaged = commands[0].clone();
+    damaged[3] ^= 0x10;
+    let mut args: Vec<String> = commands.iter().map(|f| hex(f)).collect();
+    args.push(hex(&damaged));
+    args
+}
+
+/// What tests/c/link.c prints for [`link_args`]: the frames by the host's codec, the
+/// commands decoded, the damaged frame refused.
+pub fn expected_link_lines() -> Vec<String> {
+    use antisway_link::{FaultCode, FaultReport, Message, Role, Status, Telemetry};
+    let hello = Message::Hello {
+        protocol_version: antisway_link::PROTOCOL_VERSION,
+        role: Role::Board,
+    };
+    let mut want = vec![format!("hello {}", hex(&rust_frame(1, hello)))];
+    for k in 0..3u32 {
+        let t = Telemetry {
+            board_time_us: 1000 * k as u64,
+            swing_angle: 0.001 * k as f32,
+            forearm_pitch: -0.25,
+            rear_pitch: 0.19,
+            status: Status(1 << k),
+            last_command_seq: k,
+        };
+        let f = rust_frame(2 + k, Message::Telemetry(t));
+        want.push(format!("telemetry {}", hex(&f)));
+    }
+    let beat = Message::Heartbeat {
+        time_us: 123_456_789,
+    };
+    want.push(format!("heartbeat {}", hex(&rust_frame(5, beat))));
+    let fault = Message::FaultReport(FaultReport {
+        code: FaultCode::WatchdogTimeout,
+        detail: 42,
+    });
+    want.push(format!("fault {}", hex(&rust_frame(6, fault))));
+    want.push("small error -1 output buffer shorter than antisway_link_max_frame() bytes".into());
+    want.push("badcode error -2 a NULL pointer or an unknown code".into());
+    want.push("decoded kind 3 seq 7 speed 0.25 mode 0 answers 3".into());
+    want.push("decoded kind 3 seq 8 speed 0 mode 1 answers 4".into());
+    want.push("decoded kind 3 seq 9 speed -1.5 mode 2 answers 5".into());
+    want.push("decoded error -5 CRC mismatch".into());
+    want
 }
