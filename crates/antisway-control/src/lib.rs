@@ -109,6 +109,30 @@ pub enum Fault {
     MissingPlan,
 }
 
+impl Fault {
+    /// The fault's number on the wire and in the C ABI (`ANTISWAY_FAULT_*`): 1, 2, 3; 0 is
+    /// "no fault".
+    pub const fn code(fault: Option<Fault>) -> u8 {
+        match fault {
+            None => 0,
+            Some(Fault::NonFiniteMeasurement) => 1,
+            Some(Fault::NonFiniteOutput) => 2,
+            Some(Fault::MissingPlan) => 3,
+        }
+    }
+
+    /// The fault of a [`Fault::code`]; `Err(code)` for a number no fault has.
+    pub const fn from_code(code: u8) -> Result<Option<Fault>, u8> {
+        match code {
+            0 => Ok(None),
+            1 => Ok(Some(Fault::NonFiniteMeasurement)),
+            2 => Ok(Some(Fault::NonFiniteOutput)),
+            3 => Ok(Some(Fault::MissingPlan)),
+            c => Err(c),
+        }
+    }
+}
+
 /// What a controller asks of the forearm pitch joint.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Command {

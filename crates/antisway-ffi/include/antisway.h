@@ -126,7 +126,8 @@ enum {
     ANTISWAY_LINK_BAD_COBS = -4,
     ANTISWAY_LINK_BAD_CRC = -5,
     ANTISWAY_LINK_WRONG_VERSION = -6,
-    ANTISWAY_LINK_MALFORMED = -7
+    ANTISWAY_LINK_MALFORMED = -7,
+    ANTISWAY_LINK_UNSUPPORTED = -8 /* an `antisway pil` message (docs/protocol.md) */
 };
 
 /* Message kinds of antisway_link_message.kind. */

@@ -97,12 +97,7 @@ pub struct AntiswayCommand {
 
 /// The `ANTISWAY_FAULT_*` code of a fault.
 pub fn fault_code(f: Option<Fault>) -> i32 {
-    match f {
-        None => 0,
-        Some(Fault::NonFiniteMeasurement) => 1,
-        Some(Fault::NonFiniteOutput) => 2,
-        Some(Fault::MissingPlan) => 3,
-    }
+    i32::from(Fault::code(f))
 }
 
 /// `antisway_limits`.

@@ -58,6 +58,7 @@ pub const LINK_BAD_COBS: i32 = -4;
 pub const LINK_BAD_CRC: i32 = -5;
 pub const LINK_WRONG_VERSION: i32 = -6;
 pub const LINK_MALFORMED: i32 = -7;
+pub const LINK_UNSUPPORTED: i32 = -8;
 
 /// Encodes `message` as frame `seq` into `out` (whole frame, its terminating 0 included):
 /// the bytes written, or a negative `LINK_*` error.
@@ -229,6 +230,9 @@ pub unsafe extern "C" fn antisway_link_decode(
             };
             m.command_telemetry_seq = telemetry_seq;
         }
+        // The processor-in-the-loop messages carry f64 measurements for a controller on
+        // the board; a C board's side of `antisway pil` is not part of this API (yet).
+        Message::ControllerInput(_) | Message::ControllerOutput(_) => return LINK_UNSUPPORTED,
         Message::Heartbeat { time_us } => {
             m.kind = 4;
             m.heartbeat_time_us = time_us;
@@ -259,6 +263,7 @@ pub extern "C" fn antisway_link_error(code: i32) -> *const c_char {
         LINK_BAD_CRC => "CRC mismatch\0",
         LINK_WRONG_VERSION => "the peer speaks another protocol version\0",
         LINK_MALFORMED => "malformed frame contents\0",
+        LINK_UNSUPPORTED => "a processor-in-the-loop message, which this API does not decode\0",
         _ => "no error\0",
     };
     s.as_ptr() as *const c_char

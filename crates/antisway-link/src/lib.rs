@@ -11,7 +11,8 @@
 //! - With the `std` feature (default): [`transport`] (serial port, UDP) and the two loops
 //!   that `antisway board-sim` and `antisway hil` run — [`board`] (an emulated board
 //!   with its watchdog and fault injection, around any [`board::Plant`]) and [`host`]
-//!   (the fixed-rate upper-computer loop around any `antisway_control::Controller`).
+//!   (the fixed-rate upper-computer loop around any `antisway_control::Controller`), and
+//!   [`pil`]: a controller that runs on the board, stepped in lockstep by the simulator.
 //!
 //! The wire format is documented in `docs/protocol.md`.
 #![cfg_attr(not(feature = "std"), no_std)]
@@ -24,6 +25,8 @@ pub mod board;
 #[cfg(feature = "std")]
 pub mod host;
 #[cfg(feature = "std")]
+pub mod pil;
+#[cfg(feature = "std")]
 pub mod realtime;
 #[cfg(feature = "std")]
 pub mod stats;
@@ -33,5 +36,6 @@ pub mod transport;
 pub use codec::{decode, encode, DecodeError, DecoderStats, FrameDecoder, SeqTracker};
 pub use protocol::PROTOCOL_VERSION;
 pub use protocol::{
-    Command, FaultCode, FaultReport, Frame, Message, Mode, Role, Status, Telemetry,
+    Command, ControllerInput, ControllerOutput, FaultCode, FaultReport, Frame, Message, Mode, Role,
+    Status, Telemetry,
 };

@@ -110,6 +110,62 @@ pub struct FaultReport {
     pub detail: u32,
 }
 
+impl From<&antisway_control::Measurement> for ControllerInput {
+    fn from(m: &antisway_control::Measurement) -> Self {
+        ControllerInput {
+            time: m.time,
+            dt: m.dt,
+            body_offset: m.body_offset,
+            body_offset_rate: m.body_offset_rate,
+            forearm_pitch: m.forearm_pitch,
+            rear_pitch: m.rear_pitch,
+        }
+    }
+}
+
+impl From<&ControllerInput> for antisway_control::Measurement {
+    fn from(m: &ControllerInput) -> Self {
+        antisway_control::Measurement {
+            time: m.time,
+            dt: m.dt,
+            body_offset: m.body_offset,
+            body_offset_rate: m.body_offset_rate,
+            forearm_pitch: m.forearm_pitch,
+            rear_pitch: m.rear_pitch,
+        }
+    }
+}
+
+/// Host → board in a processor-in-the-loop run (`antisway pil`): the measurement of one
+/// control instant for a controller that runs on the board, in full precision (so that the
+/// board's controller sees the simulator's very bits). The fields of
+/// `antisway_control::Measurement`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerInput {
+    /// s.
+    pub time: f64,
+    /// Sample period (s).
+    pub dt: f64,
+    /// δ (m) and its rate (m/s).
+    pub body_offset: f64,
+    pub body_offset_rate: f64,
+    /// θ1 (rad).
+    pub forearm_pitch: f64,
+    /// θ5 (rad) and θ̇5 (rad/s) of the plan, if known.
+    pub rear_pitch: Option<(f64, f64)>,
+}
+
+/// Board → host: what the board's controller commands for a [`ControllerInput`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerOutput {
+    /// ω (rad/s).
+    pub forearm_speed: f64,
+    /// `antisway_control::Fault::code` of the step's fault (0: none).
+    pub fault: u8,
+    /// Sequence number of the input this answers.
+    pub input_seq: u32,
+}
+
 /// One message of the protocol.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Message {
@@ -131,6 +187,10 @@ pub enum Message {
     },
     /// Something went wrong.
     FaultReport(FaultReport),
+    /// Host → board: a controller's measurement (processor in the loop).
+    ControllerInput(ControllerInput),
+    /// Board → host: the board's controller's command (processor in the loop).
+    ControllerOutput(ControllerOutput),
 }
 
 /// What goes on the wire: the version, a per-direction sequence number and one message.

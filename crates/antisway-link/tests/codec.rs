@@ -47,6 +47,27 @@ fn any_message() -> impl Strategy<Value = Message> {
             any::<u32>()
         )
             .prop_map(|(code, detail)| Message::FaultReport(FaultReport { code, detail })),
+        // Processor in the loop: full-precision measurements (any f64, NaN included) and the
+        // board's answer; the largest frames of the protocol.
+        (
+            [any::<f64>(); 5],
+            proptest::option::of((any::<f64>(), any::<f64>()))
+        )
+            .prop_map(|(x, rear_pitch)| Message::ControllerInput(ControllerInput {
+                time: x[0],
+                dt: x[1],
+                body_offset: x[2],
+                body_offset_rate: x[3],
+                forearm_pitch: x[4],
+                rear_pitch,
+            })),
+        (any::<f64>(), any::<u8>(), any::<u32>()).prop_map(|(w, fault, input_seq)| {
+            Message::ControllerOutput(ControllerOutput {
+                forearm_speed: w,
+                fault,
+                input_seq,
+            })
+        }),
     ]
 }
 
@@ -54,7 +75,7 @@ fn any_frame() -> impl Strategy<Value = Frame> {
     (any::<u32>(), any_message()).prop_map(|(seq, m)| Frame::new(seq, m))
 }
 
-/// Bitwise equality (NaN payloads included), which `PartialEq` on f32 does not give.
+/// Bitwise equality (NaN payloads included), which `PartialEq` on floats does not give.
 fn same(a: &Frame, b: &Frame) -> bool {
     let (mut x, mut y) = ([0u8; MAX_ENCODED], [0u8; MAX_ENCODED]);
     let (n, m) = (encode(a, &mut x).unwrap(), encode(b, &mut y).unwrap());

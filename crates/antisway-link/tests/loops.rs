@@ -300,7 +300,7 @@ fn board_safe_stops_when_the_host_goes_away() {
     // A host that says hello, sends a few Run commands and then dies silently.
     use antisway_link::codec::encode;
     use antisway_link::protocol::*;
-    let mut buf = [0u8; 64];
+    let mut buf = [0u8; antisway_link::codec::MAX_ENCODED];
     let n = encode(
         &Frame::new(
             1,
@@ -381,7 +381,7 @@ fn out_of_range_command_is_refused_and_reported_not_acted_on() {
         let r = board::run(bs.as_mut(), &mut plant, &cfg, Some(&mut log), &s2).unwrap();
         (r, log)
     });
-    let mut buf = [0u8; 64];
+    let mut buf = [0u8; antisway_link::codec::MAX_ENCODED];
     let hello = Message::Hello {
         protocol_version: PROTOCOL_VERSION,
         role: Role::Host,

@@ -36,6 +36,8 @@ enum Command {
     BoardSim(cmd::board_sim::Args),
     /// Run a controller against a (real or emulated) control board.
     Hil(cmd::hil::Args),
+    /// Processor in the loop: the controller on the board, the simulated robot here, in lockstep.
+    Pil(cmd::pil::Args),
     /// Monte Carlo sweep over scenario parameters.
     Sweep(cmd::sweep::Args),
     /// Tune a controller over a set of sampled scenarios.
@@ -61,6 +63,7 @@ fn main() {
         Command::Fis(a) => cmd::fis::run(a),
         Command::BoardSim(a) => cmd::board_sim::run(a),
         Command::Hil(a) => cmd::hil::run(a),
+        Command::Pil(a) => cmd::pil::run(a),
         Command::Sweep(a) => cmd::sweep::run(a),
         Command::Optimize(a) => cmd::optimize::run(a),
         Command::Analyze(a) => cmd::analyze::run(a),

@@ -8,6 +8,7 @@ pub mod fis;
 pub mod hil;
 pub mod mjcf;
 pub mod optimize;
+pub mod pil;
 pub mod reproduce;
 pub mod robot;
 pub mod scan;

@@ -1,0 +1,215 @@
+//! Processor in the loop, the host's side (`antisway pil`): the controller runs on the board
+//! and the simulator on the host. [`BoardController`] is an `antisway_control::Controller`
+//! whose step sends the measurement to the board (`ControllerInput`) and waits for the board's
+//! command (`ControllerOutput`), so the simulator's own run loop drives the crossing in
+//! lockstep: every control instant waits for the board, and the run is the one the board's
+//! controller makes (no timing enters it). A board that does not answer in time ends the
+//! exchange: the rest of the run holds the joint, and [`BoardController::error`] says why.
+
+use std::time::{Duration, Instant};
+
+use antisway_control::{Command, Controller, Fault, Measurement};
+
+use crate::codec::{encode, FrameDecoder, MAX_ENCODED};
+use crate::protocol::{ControllerInput, Frame, Message, Mode, Role, PROTOCOL_VERSION};
+use crate::stats::TimingSummary;
+use crate::transport::{Transport, TransportError};
+
+/// Why a processor-in-the-loop exchange failed.
+#[derive(Debug, thiserror::Error)]
+pub enum PilError {
+    /// The board did not answer within the timeout.
+    #[error("the board did not answer {what} within {timeout_ms} ms")]
+    Timeout {
+        /// What was waited for.
+        what: String,
+        /// The timeout (ms).
+        timeout_ms: u64,
+    },
+    /// The board answered with a fault code no controller fault has.
+    #[error(
+        "the board answered input {seq} with fault code {code}, which no controller fault has"
+    )]
+    UnknownFault {
+        /// The input's sequence number.
+        seq: u32,
+        /// The code received.
+        code: u8,
+    },
+    /// The transport failed.
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+}
+
+/// What the exchange saw.
+#[derive(Clone, Debug, Default)]
+pub struct PilStats {
+    /// Inputs sent and answered.
+    pub steps: u64,
+    /// Frames refused by the decoder (CRC, COBS, version, contents).
+    pub bad_frames: u64,
+    /// Valid frames that were not the awaited answer (an old answer, another message).
+    pub stray_frames: u64,
+    /// Round trips (s): input sent → its output decoded.
+    pub round_trips: Vec<f64>,
+}
+
+impl PilStats {
+    /// Percentiles of the round trips.
+    pub fn round_trip(&self) -> TimingSummary {
+        TimingSummary::from_seconds(&self.round_trips)
+    }
+}
+
+/// The board's controller, stepped over the link.
+pub struct BoardController {
+    transport: Box<dyn Transport>,
+    decoder: FrameDecoder,
+    seq: u32,
+    timeout: Duration,
+    stats: PilStats,
+    error: Option<PilError>,
+}
+
+impl BoardController {
+    /// Opens a session with the board on `transport`: sends the host's `Hello` (which resets
+    /// the board's controller) and waits up to `timeout` for the board's. Each later step
+    /// waits up to `timeout` for its answer.
+    pub fn connect(transport: Box<dyn Transport>, timeout: Duration) -> Result<Self, PilError> {
+        let mut b = BoardController {
+            transport,
+            decoder: FrameDecoder::new(),
+            seq: 0,
+            timeout,
+            stats: PilStats::default(),
+            error: None,
+        };
+        b.hello()?;
+        Ok(b)
+    }
+
+    /// What the exchange saw so far.
+    pub fn stats(&self) -> &PilStats {
+        &self.stats
+    }
+
+    /// Why the exchange stopped, if it did.
+    pub fn error(&self) -> Option<&PilError> {
+        self.error.as_ref()
+    }
+
+    /// Ends the session: a `SafeStop` command, after which the board stops.
+    pub fn finish(&mut self) -> Result<(), PilError> {
+        let m = Message::Command(crate::protocol::Command {
+            forearm_speed: 0.0,
+            mode: Mode::SafeStop,
+            telemetry_seq: 0,
+        });
+        self.send(m)
+    }
+
+    fn send(&mut self, message: Message) -> Result<(), PilError> {
+        self.seq += 1;
+        let mut buf = [0u8; MAX_ENCODED];
+        let n = encode(&Frame::new(self.seq, message), &mut buf)
+            .expect("every message fits a frame (codec tests)");
+        self.transport.send(&buf[..n])?;
+        Ok(())
+    }
+
+    /// Waits for the first frame that `accept` takes, up to the timeout.
+    fn wait<T>(
+        &mut self,
+        what: impl Fn() -> String,
+        mut accept: impl FnMut(&Frame) -> Option<T>,
+    ) -> Result<T, PilError> {
+        let deadline = Instant::now() + self.timeout;
+        let mut buf = [0u8; 256];
+        loop {
+            let now = Instant::now();
+            if now >= deadline {
+                return Err(PilError::Timeout {
+                    what: what(),
+                    timeout_ms: self.timeout.as_millis() as u64,
+                });
+            }
+            let n = self.transport.recv(&mut buf, deadline - now)?;
+            for &byte in &buf[..n] {
+                match self.decoder.push(byte) {
+                    None => {}
+                    Some(Err(_)) => self.stats.bad_frames += 1,
+                    Some(Ok(frame)) => match accept(&frame) {
+                        Some(t) => return Ok(t),
+                        None => self.stats.stray_frames += 1,
+                    },
+                }
+            }
+        }
+    }
+
+    fn hello(&mut self) -> Result<(), PilError> {
+        self.send(Message::Hello {
+            protocol_version: PROTOCOL_VERSION,
+            role: Role::Host,
+        })?;
+        self.wait(
+            || "the host's hello".to_string(),
+            |f| {
+                matches!(
+                    f.message,
+                    Message::Hello {
+                        role: Role::Board,
+                        ..
+                    }
+                )
+                .then_some(())
+            },
+        )
+    }
+
+    fn exchange(&mut self, m: &Measurement) -> Result<Command, PilError> {
+        let sent = Instant::now();
+        self.send(Message::ControllerInput(ControllerInput::from(m)))?;
+        let seq = self.seq;
+        let out = self.wait(
+            || format!("input {seq} (t = {} s)", m.time),
+            |f| match f.message {
+                Message::ControllerOutput(o) if o.input_seq == seq => Some(o),
+                _ => None,
+            },
+        )?;
+        self.stats.round_trips.push(sent.elapsed().as_secs_f64());
+        self.stats.steps += 1;
+        let fault =
+            Fault::from_code(out.fault).map_err(|code| PilError::UnknownFault { seq, code })?;
+        Ok(Command {
+            forearm_speed: out.forearm_speed,
+            fault,
+        })
+    }
+}
+
+impl Controller for BoardController {
+    fn step(&mut self, m: &Measurement) -> Command {
+        if self.error.is_none() {
+            match self.exchange(m) {
+                Ok(c) => return c,
+                Err(e) => self.error = Some(e),
+            }
+        }
+        // The exchange has failed: hold the joint for the rest of the run (reported).
+        Command {
+            forearm_speed: 0.0,
+            fault: None,
+        }
+    }
+
+    fn reset(&mut self) {
+        // A new run: a new session, which resets the board's controller.
+        if self.error.is_none() && self.stats.steps > 0 {
+            if let Err(e) = self.hello() {
+                self.error = Some(e);
+            }
+        }
+    }
+}

@@ -1,0 +1,141 @@
+//! The host's side of processor in the loop (`antisway_link::pil`) against a board in a
+//! thread over a pseudo-terminal pair: the board's controller answers every input, so the
+//! host's steps are that controller's to the bit; a board that falls silent ends the exchange
+//! with an error naming the input. (The run against firmware/board-m4 on QEMU is
+//! crates/antisway/tests/pil_board.rs.)
+
+use std::time::Duration;
+
+use antisway_control::{Controller, Fault, JointLimits, Measurement, Pid, PidGains, PidSettings};
+use antisway_link::codec::{encode, FrameDecoder, MAX_ENCODED};
+use antisway_link::pil::{BoardController, PilError};
+use antisway_link::transport::{SerialTransport, Transport};
+use antisway_link::{ControllerOutput, Frame, Message, Mode, Role, PROTOCOL_VERSION};
+
+const LIMITS: JointLimits = JointLimits {
+    max_speed: 1.0,
+    min_angle: -1.0,
+    max_angle: 1.0,
+};
+
+fn pid() -> Pid {
+    let settings = PidSettings {
+        direction: -1.0,
+        ..PidSettings::default()
+    };
+    Pid::new(PidGains::PAPER, settings, LIMITS)
+}
+
+fn measurement(k: usize) -> Measurement {
+    let t = k as f64 * 1e-3;
+    Measurement {
+        time: t,
+        dt: 1e-3,
+        body_offset: if k == 70 {
+            f64::NAN
+        } else {
+            1e-3 * (9.0 * t).sin()
+        },
+        body_offset_rate: 9e-3 * (9.0 * t).cos(),
+        forearm_pitch: 0.01 * t,
+        rear_pitch: Some((0.2 * t, 0.2)),
+    }
+}
+
+/// A board: answers the host's hello (resetting its PID) and each input, until it has
+/// answered `answers` inputs (then it goes silent) or is told to safe-stop.
+fn board(path: String, answers: usize) -> std::thread::JoinHandle<usize> {
+    std::thread::spawn(move || {
+        let mut port = SerialTransport::open(&path, 115_200).unwrap();
+        let mut ctl = pid();
+        let (mut decoder, mut seq, mut answered) = (FrameDecoder::new(), 0u32, 0usize);
+        let send = |port: &mut SerialTransport, seq: &mut u32, m: Message| {
+            *seq += 1;
+            let mut buf = [0u8; MAX_ENCODED];
+            let n = encode(&Frame::new(*seq, m), &mut buf).unwrap();
+            port.send(&buf[..n]).unwrap();
+        };
+        let mut buf = [0u8; 256];
+        loop {
+            let n = port.recv(&mut buf, Duration::from_millis(50)).unwrap();
+            for &b in &buf[..n] {
+                let Some(Ok(f)) = decoder.push(b) else {
+                    continue;
+                };
+                match f.message {
+                    Message::Hello {
+                        role: Role::Host, ..
+                    } => {
+                        ctl.reset();
+                        let hello = Message::Hello {
+                            protocol_version: PROTOCOL_VERSION,
+                            role: Role::Board,
+                        };
+                        send(&mut port, &mut seq, hello);
+                    }
+                    Message::ControllerInput(input) if answered < answers => {
+                        let c = ctl.step(&Measurement::from(&input));
+                        answered += 1;
+                        let out = Message::ControllerOutput(ControllerOutput {
+                            forearm_speed: c.forearm_speed,
+                            fault: Fault::code(c.fault),
+                            input_seq: f.seq,
+                        });
+                        send(&mut port, &mut seq, out);
+                    }
+                    Message::Command(c) if c.mode == Mode::SafeStop => return answered,
+                    _ => {}
+                }
+            }
+        }
+    })
+}
+
+#[test]
+fn the_boards_controller_steps_the_host_to_the_bit() {
+    let (host, _slave, path) = SerialTransport::pty_pair().unwrap();
+    let board = board(path, usize::MAX);
+    let mut remote = BoardController::connect(Box::new(host), Duration::from_secs(2)).unwrap();
+    let mut local = pid();
+    for k in 0..300 {
+        let m = measurement(k);
+        let (a, b) = (remote.step(&m), local.step(&m));
+        assert_eq!(
+            a.forearm_speed.to_bits(),
+            b.forearm_speed.to_bits(),
+            "step {k}"
+        );
+        assert_eq!(a.fault, b.fault, "step {k}");
+    }
+    // The NaN measurement's fault came over the wire as the fault it is.
+    assert!(remote.error().is_none());
+    assert_eq!(remote.stats().steps, 300);
+    remote.finish().unwrap();
+    assert_eq!(board.join().unwrap(), 300);
+    let rt = remote.stats().round_trip();
+    assert_eq!(rt.count, 300);
+}
+
+#[test]
+fn a_silent_board_ends_the_exchange_by_name() {
+    let (host, _slave, path) = SerialTransport::pty_pair().unwrap();
+    let board = board(path, 20);
+    let mut remote = BoardController::connect(Box::new(host), Duration::from_millis(200)).unwrap();
+    for k in 0..25 {
+        let c = remote.step(&measurement(k));
+        if k >= 20 {
+            // Held, and no more waiting: the failure is reported once, after the run.
+            assert_eq!((c.forearm_speed, c.fault), (0.0, None), "step {k}");
+        }
+    }
+    match remote.error() {
+        Some(PilError::Timeout { what, timeout_ms }) => {
+            assert_eq!(*timeout_ms, 200);
+            assert!(what.contains("input 22"), "{what}");
+        }
+        e => panic!("{e:?}"),
+    }
+    assert_eq!(remote.stats().steps, 20);
+    remote.finish().unwrap();
+    assert_eq!(board.join().unwrap(), 20);
+}

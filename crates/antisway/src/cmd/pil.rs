@@ -1,0 +1,168 @@
+//! `antisway pil`: processor in the loop — the controller runs on the control board (a real
+//! one, or firmware/board-m4's on QEMU) and the simulator runs the robot here, in lockstep
+//! over the serial link (antisway_link::pil). The outputs are `simulate`'s; with
+//! `--controller` naming what the board runs, the same crossing is also simulated with that
+//! controller here and the two are compared.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use antisway_control::{ControllerConfig, ControllerKind};
+use antisway_link::pil::BoardController;
+use antisway_link::transport::SerialTransport;
+use anyhow::{bail, Context};
+
+use super::simulate::{
+    build_model, load_scenario_file_with, note_rear_phase_only, plot_run, scenario_label, simulate,
+    write_run,
+};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario TOML file or built-in scenario name (default paper-calm); its rear-arm
+    /// crossing is run.
+    pub scenario: Option<String>,
+    /// Serial device of the board (a USB/RS-232 adapter, or the pseudo-terminal QEMU's
+    /// `-serial pty` printed).
+    #[arg(long, required_unless_present = "board_args")]
+    pub port: Option<String>,
+    /// Serial baud rate.
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// What the board runs (a controller file or a shipped one), to simulate the same
+    /// crossing with it here and compare; also recorded in summary.json.
+    #[arg(long, value_name = "FILE|NAME")]
+    pub controller: Option<String>,
+    /// How long to wait for each of the board's answers (ms).
+    #[arg(long, default_value_t = 2000)]
+    pub timeout_ms: u64,
+    /// Set any key of the scenario to a TOML value before it is read (as `simulate --set`).
+    #[arg(long, value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Print the board's configuration for this scenario — sample period (s), speed limit
+    /// (rad/s), angle limits (rad) — as firmware/board-m4's `pil` takes it, and exit.
+    #[arg(long)]
+    pub board_args: bool,
+    /// Output directory.
+    #[arg(long, default_value = "out/pil")]
+    pub out: PathBuf,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (s, file) = load_scenario_file_with(args.scenario.as_deref(), &args.set)?;
+    let label = scenario_label(file.as_deref(), args.scenario.as_deref(), &args.set);
+    let base = file
+        .as_ref()
+        .and_then(|p| p.parent().map(Path::to_path_buf));
+    note_rear_phase_only(&s, "pil");
+    let model = build_model(&s, base.as_deref(), None).with_context(|| format!("in {label}"))?;
+    let limits = model.joint_limits();
+    if args.board_args {
+        // Rust prints the shortest text that reads back as the same f64: the board's
+        // controller gets the simulator's very numbers.
+        println!(
+            "{:?} {:?} {:?} {:?}",
+            model.control_period, limits.max_speed, limits.min_angle, limits.max_angle
+        );
+        return Ok(());
+    }
+    let Some(port) = args.port.as_deref() else {
+        bail!("--port: the board's serial device is needed (or --board-args)");
+    };
+    let named = match &args.controller {
+        Some(c) => Some(super::controller_ref::resolve(
+            c,
+            Path::new("."),
+            "--controller",
+        )?),
+        None => None,
+    };
+    let transport =
+        SerialTransport::open(port, args.baud).with_context(|| format!("--port {port}"))?;
+    let timeout = Duration::from_millis(args.timeout_ms.max(1));
+    let mut board = BoardController::connect(Box::new(transport), timeout)
+        .with_context(|| format!("opening a session with the board on {port}"))?;
+    eprintln!(
+        "board on {port}: the crossing in lockstep, {} control instants (period {} s, \
+         speed limit {} rad/s, angles [{}, {}] rad — the board's controller must use these)",
+        model.periods + 1,
+        model.control_period,
+        limits.max_speed,
+        limits.min_angle,
+        limits.max_angle
+    );
+    let r = antisway_sim::try_run(&model, &mut board, true)?;
+    let stats = board.stats().clone();
+    if let Some(e) = board.error() {
+        bail!(
+            "{e} — after {} control instants; the run is incomplete, nothing was written",
+            stats.steps
+        );
+    }
+    board.finish().context("ending the session (safe-stop)")?;
+    let rt = stats.round_trip();
+    println!(
+        "board: {} steps answered, round trip p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms; {} bad and {} stray frames",
+        stats.steps, rt.p50_ms, rt.p99_ms, rt.max_ms, stats.bad_frames, stats.stray_frames
+    );
+    // summary.json records what the board was said to run (or that it is unknown here).
+    let cfg = match &named {
+        Some(n) => n.config.clone(),
+        None => {
+            let mut c = ControllerConfig::of_kind(ControllerKind::None);
+            c.label = Some("on the board (unknown here)".into());
+            c
+        }
+    };
+    let gains = vec![None; r.trace.as_ref().map_or(0, Vec::len)];
+    write_run(&args.out, &s, &cfg, &r, &gains)?;
+    let name = if s.name.is_empty() {
+        "scenario"
+    } else {
+        &s.name
+    };
+    plot_run(
+        &args.out,
+        &format!("{name} — controller on the board"),
+        &r,
+        &gains,
+    )?;
+    let sm = &r.summary;
+    println!(
+        "{name}: controller on the board, peak |δ| {:.6} mm at {:.3} s (std {:.6} mm); written to {}",
+        sm.peak_offset_mm,
+        sm.peak_time_s,
+        sm.std_offset_mm,
+        args.out.display()
+    );
+    if let Some(n) = named {
+        let dir = n.dir.unwrap_or_else(|| PathBuf::from("."));
+        let (offline, _) = simulate(&model, &n.config, &dir)?;
+        let (a, b) = (
+            r.trace.as_deref().unwrap_or(&[]),
+            offline.trace.as_deref().unwrap_or(&[]),
+        );
+        let worst = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x.body_offset - y.body_offset).abs())
+            .fold(0.0f64, f64::max);
+        let same = a.len() == b.len()
+            && a.iter().zip(b).all(|(x, y)| {
+                x.body_offset.to_bits() == y.body_offset.to_bits()
+                    && x.forearm_speed_command.to_bits() == y.forearm_speed_command.to_bits()
+            });
+        println!(
+            "against the simulation of {} here: peak |δ| {:.6} mm; largest |Δδ| {:.3e} m over the run{}",
+            n.config.display_name(),
+            offline.summary.peak_offset_mm,
+            worst,
+            if same {
+                " — δ and ω identical to the bit"
+            } else {
+                ""
+            }
+        );
+    }
+    Ok(())
+}

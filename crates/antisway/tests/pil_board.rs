@@ -1,0 +1,152 @@
+//! Processor in the loop on the emulated board: firmware/board-m4's `pil` runs the paper's
+//! PID on QEMU's `mps2-an386` (a Cortex-M4F), `antisway pil` runs the robot here and steps the
+//! crossing in lockstep over the board's UART (a pseudo-terminal QEMU opens): the run is the
+//! offline simulation's to the bit.
+//!
+//! Needs `qemu-system-arm` and the `thumbv7em-none-eabihf` target; without them the test says
+//! so and passes, unless ANTISWAY_REQUIRE_QEMU is set (as .ci/run does).
+mod common;
+
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+use common::{antisway, csv_rows, fresh_tmp, read_json};
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Why the emulated board cannot run here, if it cannot.
+fn missing() -> Option<String> {
+    let qemu = Command::new("qemu-system-arm").arg("--version").output();
+    if !matches!(qemu, Ok(ref o) if o.status.success()) {
+        return Some("qemu-system-arm is not installed".into());
+    }
+    let t = Command::new("rustup")
+        .args(["target", "list", "--installed"])
+        .output();
+    match t {
+        Ok(o) if String::from_utf8_lossy(&o.stdout).contains("thumbv7em-none-eabihf") => None,
+        _ => Some("the thumbv7em-none-eabihf target is missing".into()),
+    }
+}
+
+#[test]
+fn the_board_in_the_loop_gives_the_offline_run_to_the_bit() {
+    if let Some(why) = missing() {
+        assert!(
+            std::env::var_os("ANTISWAY_REQUIRE_QEMU").is_none(),
+            "ANTISWAY_REQUIRE_QEMU is set but {why}"
+        );
+        eprintln!("skipped: {why}");
+        return;
+    }
+    let firmware = repo().join("firmware/board-m4");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let built = Command::new(cargo)
+        .current_dir(&firmware)
+        .args(["build", "--release", "--quiet", "--bin", "pil"])
+        .status()
+        .unwrap();
+    assert!(built.success());
+    // 4 s of paper-tail with its 10 N wind from 1 s: the controller has three seconds of work
+    // (each control instant is a round trip through QEMU's byte-at-a-time UART, ~5 ms).
+    let scenario = [
+        "paper-tail",
+        "--set",
+        "duration=4.0",
+        "--set",
+        "wind.start=1.0",
+    ];
+    let (ok, config, err) = antisway(&[&["pil"], &scenario[..], &["--board-args"]].concat());
+    assert!(ok, "{err}");
+    let mut semihosting = "enable=on,target=native,arg=pil,arg=paper_pid.toml".to_string();
+    for word in config.split_whitespace() {
+        semihosting.push_str(&format!(",arg={word}"));
+    }
+    let mut qemu = Command::new("qemu-system-arm")
+        .args(["-cpu", "cortex-m4", "-machine", "mps2-an386", "-nographic"])
+        .args(["-monitor", "none", "-serial", "pty", "-semihosting-config"])
+        .arg(&semihosting)
+        .arg("-kernel")
+        .arg(firmware.join("target/thumbv7em-none-eabihf/release/pil"))
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(qemu.stdout.take().unwrap()).lines();
+    let pty = lines
+        .by_ref()
+        .map_while(Result::ok)
+        .find_map(|l| {
+            l.split_whitespace()
+                .find(|w| w.starts_with("/dev/pts/"))
+                .map(str::to_string)
+        })
+        .expect("QEMU names the board's serial port");
+    let out = fresh_tmp("pil_board", "board");
+    let out_s = out.display().to_string();
+    let (ok, said, err) = antisway(
+        &[
+            &["pil"],
+            &scenario[..],
+            &["--port", &pty, "--controller", "controllers/paper_pid.toml"],
+            &["--out", &out_s],
+        ]
+        .concat(),
+    );
+    if !ok {
+        // The board waits for a safe-stop that will not come: end it.
+        let _ = qemu.kill();
+    }
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    let status = qemu.wait().unwrap();
+    assert!(ok, "{said}\n{err}\nboard: {rest:?}");
+    assert!(status.success(), "the board did not end cleanly: {rest:?}");
+    assert!(said.contains("4000 steps answered"), "{said}");
+    assert!(said.contains("δ and ω identical to the bit"), "{said}");
+    assert!(
+        rest.iter().any(|l| l.contains("4000 steps, safe-stop")),
+        "{rest:?}"
+    );
+    // And the written run is `simulate`'s: the same summary numbers, the same rows.
+    let sim = fresh_tmp("pil_board", "simulated");
+    let sim_s = sim.display().to_string();
+    let (ok, _, err) = antisway(
+        &[
+            &["simulate"],
+            &scenario[..],
+            &[
+                "--controller",
+                "controllers/paper_pid.toml",
+                "--out",
+                &sim_s,
+            ],
+        ]
+        .concat(),
+    );
+    assert!(ok, "{err}");
+    let (a, b) = (
+        read_json(&out.join("summary.json")),
+        read_json(&sim.join("summary.json")),
+    );
+    for key in [
+        "peak_offset_mm",
+        "min_offset_mm",
+        "max_offset_mm",
+        "std_offset_mm",
+    ] {
+        assert_eq!(a[key], b[key], "{key}");
+    }
+    // The wind swings the robot (0.29 mm under the PID), so the board had work to do.
+    assert!(a["peak_offset_mm"].as_f64().unwrap() > 0.1);
+    let (ra, rb) = (
+        csv_rows(&out.join("run.csv")),
+        csv_rows(&sim.join("run.csv")),
+    );
+    assert_eq!(ra.len(), rb.len());
+    for (x, y) in ra.iter().zip(&rb) {
+        // simulate's rows end with the PID's gains, which the board does not report.
+        assert_eq!(x[..10], y[..10]);
+    }
+}
