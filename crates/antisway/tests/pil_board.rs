@@ -1,15 +1,14 @@
-//! Processor in the loop on the emulated board: firmware/board-m4's `pil` runs the paper's
-//! PID on QEMU's `mps2-an386` (a Cortex-M4F), `antisway pil` runs the robot here and steps the
-//! crossing in lockstep over the board's UART (a pseudo-terminal QEMU opens): the run is the
-//! offline simulation's to the bit.
+//! Processor in the loop on the emulated board: `antisway pil --qemu` starts firmware/board-m4's
+//! `pil` with the paper's PID on QEMU's `mps2-an386` (a Cortex-M4F), runs the robot here and
+//! steps the crossing in lockstep over the board's UART (a pseudo-terminal QEMU opens): the run
+//! is the offline simulation's to the bit.
 //!
 //! Needs `qemu-system-arm` and the `thumbv7em-none-eabihf` target; without them the test says
 //! so and passes, unless ANTISWAY_REQUIRE_QEMU is set (as .ci/run does).
 mod common;
 
-use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 use common::{antisway, csv_rows, fresh_tmp, read_json};
 
@@ -59,55 +58,32 @@ fn the_board_in_the_loop_gives_the_offline_run_to_the_bit() {
         "--set",
         "wind.start=1.0",
     ];
+    // `--qemu` starts the firmware with this scenario's period and joint limits (what
+    // `--board-args` prints) and the controller `--controller` names.
     let (ok, config, err) = antisway(&[&["pil"], &scenario[..], &["--board-args"]].concat());
     assert!(ok, "{err}");
-    let mut semihosting = "enable=on,target=native,arg=pil,arg=paper_pid.toml".to_string();
-    for word in config.split_whitespace() {
-        semihosting.push_str(&format!(",arg={word}"));
-    }
-    let mut qemu = Command::new("qemu-system-arm")
-        .args(["-cpu", "cortex-m4", "-machine", "mps2-an386", "-nographic"])
-        .args(["-monitor", "none", "-serial", "pty", "-semihosting-config"])
-        .arg(&semihosting)
-        .arg("-kernel")
-        .arg(firmware.join("target/thumbv7em-none-eabihf/release/pil"))
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut lines = BufReader::new(qemu.stdout.take().unwrap()).lines();
-    let pty = lines
-        .by_ref()
-        .map_while(Result::ok)
-        .find_map(|l| {
-            l.split_whitespace()
-                .find(|w| w.starts_with("/dev/pts/"))
-                .map(str::to_string)
-        })
-        .expect("QEMU names the board's serial port");
+    assert_eq!(
+        config.trim(),
+        "0.001 1.0 -1.0471975511965976 1.0471975511965976"
+    );
     let out = fresh_tmp("pil_board", "board");
     let out_s = out.display().to_string();
     let (ok, said, err) = antisway(
         &[
             &["pil"],
             &scenario[..],
-            &["--port", &pty, "--controller", "controllers/paper_pid.toml"],
+            &["--qemu", "--controller", "controllers/paper_pid.toml"],
             &["--out", &out_s],
         ]
         .concat(),
     );
-    if !ok {
-        // The board waits for a safe-stop that will not come: end it.
-        let _ = qemu.kill();
-    }
-    let rest: Vec<String> = lines.map_while(Result::ok).collect();
-    let status = qemu.wait().unwrap();
-    assert!(ok, "{said}\n{err}\nboard: {rest:?}");
-    assert!(status.success(), "the board did not end cleanly: {rest:?}");
+    assert!(ok, "{said}\n{err}");
     assert!(said.contains("4000 steps answered"), "{said}");
     assert!(said.contains("δ and ω identical to the bit"), "{said}");
+    // The board's own account, echoed on stderr: it stepped every instant and was stopped.
     assert!(
-        rest.iter().any(|l| l.contains("4000 steps, safe-stop")),
-        "{rest:?}"
+        err.contains("board: pil: 4000 steps, safe-stop: done"),
+        "{err}"
     );
     // And the written run is `simulate`'s: the same summary numbers, the same rows.
     let sim = fresh_tmp("pil_board", "simulated");
@@ -149,4 +125,45 @@ fn the_board_in_the_loop_gives_the_offline_run_to_the_bit() {
         // simulate's rows end with the PID's gains, which the board does not report.
         assert_eq!(x[..10], y[..10]);
     }
+}
+
+/// A controller that is not one of the firmware's is refused by name, before QEMU starts.
+#[test]
+fn the_emulated_board_runs_only_its_own_controllers() {
+    let (ok, _, err) = antisway(&["pil", "--qemu", "--controller", "pid"]);
+    assert!(!ok);
+    assert!(
+        err.contains("--controller pid") && err.contains("paper_pid.toml"),
+        "{err}"
+    );
+    let (ok, _, err) = antisway(&["pil", "--qemu"]);
+    assert!(!ok);
+    assert!(err.contains("--qemu needs --controller"), "{err}");
+}
+
+/// `antisway pil --qemu` knows which controllers the firmware has compiled in: the labels of
+/// firmware/board-m4/src/lib.rs (CASES), less the `+fis` variant of a file already there.
+#[test]
+fn the_cli_lists_the_firmwares_controllers() {
+    let lib = std::fs::read_to_string(repo().join("firmware/board-m4/src/lib.rs")).unwrap();
+    // The quoted file names that are not paths: the labels.
+    let mut labels: Vec<&str> = lib
+        .split('"')
+        .skip(1)
+        .step_by(2)
+        .filter(|q| q.ends_with(".toml") && !q.contains('/'))
+        .collect();
+    labels.sort();
+    labels.dedup();
+    let (ok, _, err) = antisway(&["pil", "--qemu"]);
+    assert!(!ok);
+    let listed = err
+        .split('(')
+        .nth(1)
+        .unwrap()
+        .trim_end()
+        .trim_end_matches(')');
+    let mut listed: Vec<&str> = listed.split(", ").collect();
+    listed.sort();
+    assert_eq!(listed, labels);
 }

@@ -4,7 +4,9 @@
 //! `--controller` naming what the board runs, the same crossing is also simulated with that
 //! controller here and the two are compared.
 
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use antisway_control::{ControllerConfig, ControllerKind};
@@ -24,8 +26,14 @@ pub struct Args {
     pub scenario: Option<String>,
     /// Serial device of the board (a USB/RS-232 adapter, or the pseudo-terminal QEMU's
     /// `-serial pty` printed).
-    #[arg(long, required_unless_present = "board_args")]
+    #[arg(long, required_unless_present_any = ["board_args", "qemu"], conflicts_with = "qemu")]
     pub port: Option<String>,
+    /// Run the board on QEMU instead: firmware/board-m4's `pil` program (this ELF; default:
+    /// where `cargo build --release --bin pil` in firmware/board-m4 puts it) on the emulated
+    /// Cortex-M4F, with the controller `--controller` names (one of the shipped files it has
+    /// compiled in) and this scenario's period and joint limits.
+    #[arg(long, value_name = "ELF", num_args = 0..=1, default_missing_value = DEFAULT_ELF)]
+    pub qemu: Option<PathBuf>,
     /// Serial baud rate.
     #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
@@ -48,6 +56,103 @@ pub struct Args {
     pub out: PathBuf,
 }
 
+/// Where `cargo build --release --bin pil` in firmware/board-m4 puts the firmware.
+const DEFAULT_ELF: &str = "firmware/board-m4/target/thumbv7em-none-eabihf/release/pil";
+
+/// The controller files firmware/board-m4 has compiled in (its `CASES`, src/lib.rs).
+const FIRMWARE_CONTROLLERS: [&str; 7] = [
+    "paper_pid.toml",
+    "paper_fuzzy_pid.toml",
+    "feedforward_fuzzy_pid.toml",
+    "paper_fuzzy_pid_table.toml",
+    "feedforward_fuzzy_pid_table.toml",
+    "adrc.toml",
+    "none.toml",
+];
+
+/// The emulated board: QEMU running the firmware, its serial port, and a thread that shows
+/// what the board prints.
+struct Qemu {
+    child: Child,
+    port: String,
+    echo: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Qemu {
+    /// Starts `elf` with the firmware's arguments and waits for QEMU to name the pty.
+    fn start(elf: &Path, words: &[String]) -> anyhow::Result<Qemu> {
+        if !elf.exists() {
+            bail!(
+                "--qemu {}: no firmware there; build it: cd firmware/board-m4 && cargo build --release --bin pil",
+                elf.display()
+            );
+        }
+        let mut semihosting = String::from("enable=on,target=native,arg=pil");
+        for w in words {
+            semihosting.push_str(&format!(",arg={w}"));
+        }
+        let mut child = Command::new("qemu-system-arm")
+            .args(["-cpu", "cortex-m4", "-machine", "mps2-an386", "-nographic"])
+            .args(["-monitor", "none", "-serial", "pty", "-semihosting-config"])
+            .arg(&semihosting)
+            .arg("-kernel")
+            .arg(elf)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .spawn()
+            .context(
+                "--qemu: starting qemu-system-arm (Debian: apt-get install qemu-system-arm)",
+            )?;
+        let mut lines = BufReader::new(child.stdout.take().expect("piped")).lines();
+        let port = lines.by_ref().map_while(Result::ok).find_map(|l| {
+            l.split_whitespace()
+                .find(|w| w.starts_with("/dev/pts/"))
+                .map(str::to_string)
+        });
+        let Some(port) = port else {
+            let _ = child.kill();
+            let _ = child.wait();
+            bail!("--qemu: QEMU ended without opening the board's serial port");
+        };
+        let echo = std::thread::spawn(move || {
+            for l in lines.map_while(Result::ok) {
+                eprintln!("board: {l}");
+            }
+        });
+        Ok(Qemu {
+            child,
+            port,
+            echo: Some(echo),
+        })
+    }
+
+    /// Waits for the firmware to end (it does on the host's safe-stop), at most 10 s.
+    fn finish(mut self) -> anyhow::Result<()> {
+        for _ in 0..1000 {
+            if let Some(status) = self.child.try_wait()? {
+                if let Some(e) = self.echo.take() {
+                    let _ = e.join();
+                }
+                if !status.success() {
+                    bail!("--qemu: the board's firmware ended with {status}");
+                }
+                return Ok(());
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        bail!("--qemu: the board did not end after the safe-stop")
+    }
+}
+
+impl Drop for Qemu {
+    fn drop(&mut self) {
+        // On any early return the emulator must not outlive the command.
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (s, file) = load_scenario_file_with(args.scenario.as_deref(), &args.set)?;
     let label = scenario_label(file.as_deref(), args.scenario.as_deref(), &args.set);
@@ -66,9 +171,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         return Ok(());
     }
-    let Some(port) = args.port.as_deref() else {
-        bail!("--port: the board's serial device is needed (or --board-args)");
-    };
     let named = match &args.controller {
         Some(c) => Some(super::controller_ref::resolve(
             c,
@@ -77,6 +179,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )?),
         None => None,
     };
+    let qemu = match &args.qemu {
+        None => None,
+        Some(elf) => {
+            let label = firmware_label(args.controller.as_deref(), named.as_ref())?;
+            let words = [
+                label,
+                format!("{:?}", model.control_period),
+                format!("{:?}", limits.max_speed),
+                format!("{:?}", limits.min_angle),
+                format!("{:?}", limits.max_angle),
+            ];
+            Some(Qemu::start(elf, &words)?)
+        }
+    };
+    let port = match (&qemu, args.port.as_deref()) {
+        (Some(q), _) => q.port.clone(),
+        (None, Some(p)) => p.to_string(),
+        (None, None) => {
+            bail!("--port: the board's serial device is needed (or --qemu, --board-args)")
+        }
+    };
+    let port = port.as_str();
     let transport =
         SerialTransport::open(port, args.baud).with_context(|| format!("--port {port}"))?;
     let timeout = Duration::from_millis(args.timeout_ms.max(1));
@@ -100,6 +224,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     board.finish().context("ending the session (safe-stop)")?;
+    if let Some(q) = qemu {
+        q.finish()?;
+    }
     let rt = stats.round_trip();
     println!(
         "board: {} steps answered, round trip p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms; {} bad and {} stray frames",
@@ -165,4 +292,35 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// The firmware's name for the controller `--controller` gave: one of the shipped files it
+/// has compiled in, unchanged.
+fn firmware_label(
+    given: Option<&str>,
+    named: Option<&super::controller_ref::NamedController>,
+) -> anyhow::Result<String> {
+    let list = FIRMWARE_CONTROLLERS.join(", ");
+    let (Some(given), Some(named)) = (given, named) else {
+        bail!("--qemu needs --controller: which of the firmware's controllers to run ({list})");
+    };
+    let file = Path::new(given)
+        .file_name()
+        .and_then(|f| f.to_str())
+        .unwrap_or(given);
+    let file = if file.ends_with(".toml") {
+        file.to_string()
+    } else {
+        format!("{file}.toml")
+    };
+    let shipped = format!("controllers/{file}");
+    let same = FIRMWARE_CONTROLLERS.contains(&file.as_str())
+        && super::controller_ref::resolve(&shipped, Path::new("."), "--controller")
+            .is_ok_and(|s| s.config == named.config);
+    if !same {
+        bail!(
+            "--controller {given}: the emulated board runs the shipped controller files it has compiled in ({list}), unchanged; for another one add it to firmware/board-m4/src/lib.rs (CASES) and FIRMWARE_CONTROLLERS in crates/antisway/src/cmd/pil.rs"
+        );
+    }
+    Ok(file)
 }
