@@ -95,6 +95,34 @@ pub struct AntiswayCommand {
     pub fault: i32,
 }
 
+/// The k-th measurement of the fixed sequence that `tests/c/closed_loop.c` steps a controller
+/// through: a triangle-wave offset with a step at k = 2000 and its difference rate, a NaN
+/// offset at k = 1500, a slow forearm ramp and a planned rear arm, at 1 kHz. Made by + − × ÷ on
+/// exact inputs only (the C program by the same operations), so that every build — host,
+/// board, C — has the same numbers: for checking a build of the library on a board against
+/// the host (firmware/board-m4, tests/board_m4.rs).
+pub fn reference_measurement(k: i32) -> AntiswayMeasurement {
+    let dt = 0.001;
+    let phase = k % 800;
+    let tri = if phase < 400 {
+        phase as f64 / 400.0
+    } else {
+        (800 - phase) as f64 / 400.0
+    };
+    let offset = 0.0004 * (tri - 0.5) + if k >= 2000 { 0.0002 } else { 0.0 };
+    let rate = if phase < 400 { 0.0004 } else { -0.0004 } / 0.4;
+    AntiswayMeasurement {
+        time: k as f64 * dt,
+        dt,
+        body_offset: if k == 1500 { f64::NAN } else { offset },
+        body_offset_rate: rate,
+        forearm_pitch: 0.0001 * (k % 1000) as f64,
+        has_rear_pitch: 1,
+        rear_pitch: 0.00005 * k as f64,
+        rear_rate: 0.05,
+    }
+}
+
 /// The `ANTISWAY_FAULT_*` code of a fault.
 pub fn fault_code(f: Option<Fault>) -> i32 {
     i32::from(Fault::code(f))

@@ -15,8 +15,8 @@ use core::ffi::{c_char, CStr};
 use antisway_board_m4::{init_heap, stop, CASES};
 use antisway_ffi::{
     antisway_controller_free, antisway_controller_gains, antisway_controller_new,
-    antisway_controller_reset, antisway_controller_step, antisway_version, AntiswayCommand,
-    AntiswayLimits, AntiswayMeasurement,
+    antisway_controller_reset, antisway_controller_step, antisway_version, reference_measurement,
+    AntiswayCommand, AntiswayLimits,
 };
 use cortex_m::peripheral::{syst::SystClkSource, SYST};
 use cortex_m_rt::entry;
@@ -26,29 +26,6 @@ const STEPS: i32 = 4000;
 
 /// SysTick's 24-bit down-counter.
 const WRAP: u32 = 1 << 24;
-
-/// The k-th measurement (closed_loop.c's `measurement`, by the same operations).
-fn measurement(k: i32) -> AntiswayMeasurement {
-    let dt = 0.001;
-    let phase = k % 800;
-    let tri = if phase < 400 {
-        phase as f64 / 400.0
-    } else {
-        (800 - phase) as f64 / 400.0
-    };
-    let offset = 0.0004 * (tri - 0.5) + if k >= 2000 { 0.0002 } else { 0.0 };
-    let rate = if phase < 400 { 0.0004 } else { -0.0004 } / 0.4;
-    AntiswayMeasurement {
-        time: k as f64 * dt,
-        dt,
-        body_offset: if k == 1500 { f64::NAN } else { offset },
-        body_offset_rate: rate,
-        forearm_pitch: 0.0001 * (k % 1000) as f64,
-        has_rear_pitch: 1,
-        rear_pitch: 0.00005 * k as f64,
-        rear_rate: 0.05,
-    }
-}
 
 /// SysTick ticks from `before` to now (the counter counts down and wraps at 2^24).
 fn ticks_since(before: u32) -> u32 {
@@ -132,7 +109,7 @@ fn main() -> ! {
                 if k == 3000 {
                     antisway_controller_reset(c);
                 }
-                let m = measurement(k);
+                let m = reference_measurement(k);
                 let mut cmd = AntiswayCommand {
                     forearm_speed: 0.0,
                     fault: 0,

@@ -27,30 +27,6 @@ pub fn native(file: &str, m: &Model) -> Box<dyn Controller + Send> {
         .unwrap()
 }
 
-/// The C program's k-th measurement (tests/c/closed_loop.c: `measurement`), by the same
-/// operations.
-pub fn measurement(k: i32) -> AntiswayMeasurement {
-    let dt = 0.001;
-    let phase = k % 800;
-    let tri = if phase < 400 {
-        phase as f64 / 400.0
-    } else {
-        (800 - phase) as f64 / 400.0
-    };
-    let offset = 0.0004 * (tri - 0.5) + if k >= 2000 { 0.0002 } else { 0.0 };
-    let rate = if phase < 400 { 0.0004 } else { -0.0004 } / 0.4;
-    AntiswayMeasurement {
-        time: k as f64 * dt,
-        dt,
-        body_offset: if k == 1500 { f64::NAN } else { offset },
-        body_offset_rate: rate,
-        forearm_pitch: 0.0001 * (k % 1000) as f64,
-        has_rear_pitch: 1,
-        rear_pitch: 0.00005 * k as f64,
-        rear_rate: 0.05,
-    }
-}
-
 /// What the C program prints for `ctl`, computed in Rust.
 pub fn expected_lines(ctl: &mut dyn Controller) -> Vec<String> {
     let mut out = vec![format!("version {}", env!("CARGO_PKG_VERSION"))];
@@ -58,7 +34,7 @@ pub fn expected_lines(ctl: &mut dyn Controller) -> Vec<String> {
         if k == 3000 {
             ctl.reset();
         }
-        let c = ctl.step(&Measurement::from(&measurement(k)));
+        let c = ctl.step(&Measurement::from(&reference_measurement(k)));
         let (speed, fault) = (c.forearm_speed.to_bits(), fault_code(c.fault));
         out.push(match ctl.gains_in_use() {
             Some(g) => format!(
