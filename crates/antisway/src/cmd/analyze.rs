@@ -15,9 +15,7 @@ use antisway_plot::{LineChart, Panel, Series, Stacked, Surface};
 use antisway_sim::linear::LinearPlant;
 use anyhow::{bail, Context};
 
-use super::simulate::{
-    build_model, controller_config, load_scenario_file_with, note_rear_phase_only, scenario_label,
-};
+use super::simulate::{build_model, controller_config, load_given_scenario, note_rear_phase_only};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -78,11 +76,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (s, file) = load_scenario_file_with(args.scenario.as_deref(), &args.set)?;
-    let label = scenario_label(file.as_deref(), args.scenario.as_deref(), &args.set);
-    let base = file
-        .as_ref()
-        .and_then(|p| p.parent().map(Path::to_path_buf));
+    let (s, label, base) = load_given_scenario(args.scenario.as_deref(), &args.set)?;
     let model = match args.phase.as_str() {
         "rear" => {
             note_rear_phase_only(&s, "analyze");

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 
-use super::simulate::{build_model, load_scenario_file_with, scenario_label};
+use super::simulate::{build_model, load_given_scenario};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -22,12 +22,8 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (s, file) = load_scenario_file_with(args.scenario.as_deref(), &args.set)?;
-    let label = scenario_label(file.as_deref(), args.scenario.as_deref(), &args.set);
+    let (s, label, base) = load_given_scenario(args.scenario.as_deref(), &args.set)?;
     super::simulate::note_rear_phase_only(&s, "mjcf");
-    let base = file
-        .as_ref()
-        .and_then(|p| p.parent().map(|d| d.to_path_buf()));
     let model = build_model(&s, base.as_deref(), None).with_context(|| format!("in {label}"))?;
     let name = if s.name.is_empty() {
         "antisway robot"

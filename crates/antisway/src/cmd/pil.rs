@@ -15,8 +15,7 @@ use antisway_link::transport::SerialTransport;
 use anyhow::{bail, Context};
 
 use super::simulate::{
-    build_model, load_scenario_file_with, note_rear_phase_only, plot_run, scenario_label, simulate,
-    write_run,
+    build_model, load_given_scenario, note_rear_phase_only, plot_run, simulate, write_run,
 };
 
 #[derive(clap::Args)]
@@ -154,11 +153,7 @@ impl Drop for Qemu {
     }
 }
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (s, file) = load_scenario_file_with(args.scenario.as_deref(), &args.set)?;
-    let label = scenario_label(file.as_deref(), args.scenario.as_deref(), &args.set);
-    let base = file
-        .as_ref()
-        .and_then(|p| p.parent().map(Path::to_path_buf));
+    let (s, label, base) = load_given_scenario(args.scenario.as_deref(), &args.set)?;
     note_rear_phase_only(&s, "pil");
     let model = build_model(&s, base.as_deref(), None).with_context(|| format!("in {label}"))?;
     let limits = model.joint_limits();

@@ -16,7 +16,7 @@ use serde::Serialize;
 
 use super::compare::RunFigures;
 use super::simulate::{
-    build_crossing, build_model, controller_config, load_scenario_file_with, scenario_label,
+    build_crossing, build_model, controller_config, load_given_scenario, load_scenario_file_with,
 };
 
 #[derive(clap::Args)]
@@ -175,11 +175,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let keys: Vec<&str> = params.iter().map(|(k, _)| k.as_str()).collect();
     // The scenario as given (with --set) first: its own errors come before the scan's.
-    let (s0, file) = load_scenario_file_with(args.scenario.as_deref(), &args.set)?;
-    let base = file
-        .as_ref()
-        .and_then(|p| p.parent().map(Path::to_path_buf));
-    let label = scenario_label(file.as_deref(), args.scenario.as_deref(), &args.set);
+    let (s0, label, base) = load_given_scenario(args.scenario.as_deref(), &args.set)?;
     let entries: Vec<Option<&str>> = if args.controller.is_empty() {
         vec![None]
     } else {

@@ -54,6 +54,19 @@ pub fn load_scenario_with(
     Ok((s, file.and_then(|p| p.parent().map(Path::to_path_buf))))
 }
 
+/// A command's scenario argument and `--set` edits, read ([`load_scenario_file_with`]): the
+/// scenario, how errors name it ([`scenario_label`]) and its file's directory, where the
+/// files it names are (None for a built-in scenario).
+pub fn load_given_scenario(
+    arg: Option<&str>,
+    sets: &[String],
+) -> anyhow::Result<(Scenario, String, Option<PathBuf>)> {
+    let (s, file) = load_scenario_file_with(arg, sets)?;
+    let label = scenario_label(file.as_deref(), arg, sets);
+    let dir = file.and_then(|p| p.parent().map(Path::to_path_buf));
+    Ok((s, label, dir))
+}
+
 /// Tells the user that `command` runs only the rear arm's crossing of a scenario that also
 /// has the forearm's (nothing a user gave is ignored silently).
 pub fn note_rear_phase_only(s: &Scenario, command: &str) {
@@ -642,11 +655,7 @@ fn report_end(max_swing_angle: f64, c: &antisway_sim::Counters, stops: &str, out
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (mut s, file) = load_scenario_file_with(args.scenario.as_deref(), &args.set)?;
-    let label = scenario_label(file.as_deref(), args.scenario.as_deref(), &args.set);
-    let base = file
-        .as_ref()
-        .and_then(|p| p.parent().map(Path::to_path_buf));
+    let (mut s, label, base) = load_given_scenario(args.scenario.as_deref(), &args.set)?;
     apply_wind_override(&mut s, args.wind.as_deref())?;
     if let Some(w) = &args.wind {
         // The run is no longer the named scenario: say so in stdout and summary.json.
