@@ -36,7 +36,8 @@ static uint64_t bits(double x) {
 }
 
 /* The k-th measurement: a triangle-wave offset with a step, its difference rate, a slow
- * forearm ramp and a planned rear arm; NaN at step 1500; (antisway_ffi::reference_measurement, by the same operations). */
+ * forearm ramp and a planned rear arm; NaN at step 1500 (antisway_ffi::reference_measurement
+ * makes the same numbers by the same operations). */
 static antisway_measurement measurement(int k) {
     const double dt = 0.001;
     int phase = k % 800;
