@@ -6,10 +6,13 @@
 # gcc-arm-none-eabi, libnewlib-arm-none-eabi (Debian) and the thumbv7em-none-eabihf target.
 #
 #   firmware/c-m4/run.sh crates/antisway-ffi/tests/c/closed_loop.c controllers/paper_pid.toml - -
+#   firmware/c-m4/run.sh --build firmware/c-m4/pil.c   # build only; prints the ELF's path
 #
 # Paths in the arguments are relative to the repository root (the program's working directory).
 set -euo pipefail
-[ $# -ge 1 ] || { echo "usage: $0 PROGRAM.c [ARGUMENT ...]" >&2; exit 2; }
+build_only=0
+if [ "${1:-}" = --build ]; then build_only=1; shift; fi
+[ $# -ge 1 ] || { echo "usage: $0 [--build] PROGRAM.c [ARGUMENT ...]" >&2; exit 2; }
 root=$(cd "$(dirname "$0")/../.." && pwd)
 program=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
 cd "$root"
@@ -25,6 +28,7 @@ arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard \
   --specs=rdimon.specs -T firmware/c-m4/mps2-an386.ld -Wl,--no-warn-execstack \
   -I crates/antisway-ffi/include "$program" firmware/c-m4/board.c \
   "$out/thumbv7em-none-eabihf/release/libantisway_ffi.a" -lm -o "$elf"
+if [ "$build_only" = 1 ]; then echo "$root/$elf"; exit 0; fi
 args=$(printf ',arg=%s' "$name" "${@:2}")
 exec qemu-system-arm -cpu cortex-m4 -machine mps2-an386 -nographic -monitor none -serial none \
   -semihosting-config "enable=on,target=native$args" -kernel "$elf"

@@ -126,8 +126,7 @@ enum {
     ANTISWAY_LINK_BAD_COBS = -4,
     ANTISWAY_LINK_BAD_CRC = -5,
     ANTISWAY_LINK_WRONG_VERSION = -6,
-    ANTISWAY_LINK_MALFORMED = -7,
-    ANTISWAY_LINK_UNSUPPORTED = -8 /* an `antisway pil` message (docs/protocol.md) */
+    ANTISWAY_LINK_MALFORMED = -7
 };
 
 /* Message kinds of antisway_link_message.kind. */
@@ -136,7 +135,11 @@ enum {
     ANTISWAY_LINK_TELEMETRY = 2,
     ANTISWAY_LINK_COMMAND = 3,
     ANTISWAY_LINK_HEARTBEAT = 4,
-    ANTISWAY_LINK_FAULT_REPORT = 5
+    ANTISWAY_LINK_FAULT_REPORT = 5,
+    /* Processor in the loop (`antisway pil`, docs/protocol.md): the host sends the board's
+     * controller a measurement, the board answers with the controller's command. */
+    ANTISWAY_LINK_CONTROLLER_INPUT = 6,
+    ANTISWAY_LINK_CONTROLLER_OUTPUT = 7
 };
 
 /* Board -> host at the board's telemetry rate (Rust: antisway_link::Telemetry). */
@@ -167,6 +170,10 @@ typedef struct antisway_link_message {
     uint64_t heartbeat_time_us;
     int32_t fault_code;             /* 0 version, 1 watchdog, 2 command out of range, 3 safety */
     uint32_t fault_detail;
+    antisway_measurement input;     /* controller input: step the controller with it */
+    double output_speed;            /* controller output: ω (rad/s) */
+    int32_t output_fault;           /* its ANTISWAY_FAULT_* */
+    uint32_t output_input_seq;      /* the input it answers */
 } antisway_link_message;
 
 /* The longest encoded frame (bytes, its 0 included): a buffer this long takes any frame. */
@@ -179,6 +186,9 @@ int32_t antisway_link_encode_heartbeat(uint32_t seq, uint64_t time_us, uint8_t *
                                        size_t out_len);
 int32_t antisway_link_encode_fault(uint32_t seq, int32_t code, uint32_t detail, uint8_t *out,
                                    size_t out_len);
+/* The board's answer to a controller input (seq of that frame): its command's speed and fault. */
+int32_t antisway_link_encode_controller_output(uint32_t seq, const antisway_command *command,
+                                               uint32_t input_seq, uint8_t *out, size_t out_len);
 int32_t antisway_link_decode(const uint8_t *frame, size_t len, antisway_link_message *out);
 const char *antisway_link_error(int32_t code);
 

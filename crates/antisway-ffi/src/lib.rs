@@ -42,7 +42,7 @@ use antisway_model::Robot;
 
 /// `antisway_measurement` (include/antisway.h).
 #[repr(C)]
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct AntiswayMeasurement {
     pub time: f64,
     pub dt: f64,

@@ -4,10 +4,13 @@
 
 use core::ffi::c_char;
 
+use antisway_control::{Fault, Measurement};
 use antisway_link::{
-    codec::MAX_ENCODED, decode, encode, Command, DecodeError, FaultCode, FaultReport, Frame,
-    Message, Mode, Role, Status, Telemetry,
+    codec::MAX_ENCODED, decode, encode, Command, ControllerOutput, DecodeError, FaultCode,
+    FaultReport, Frame, Message, Mode, Role, Status, Telemetry,
 };
+
+use crate::{AntiswayCommand, AntiswayMeasurement};
 
 /// `antisway_telemetry`.
 #[repr(C)]
@@ -25,7 +28,8 @@ pub struct AntiswayTelemetry {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct AntiswayLinkMessage {
-    /// `ANTISWAY_LINK_*`: 1 hello, 2 telemetry, 3 command, 4 heartbeat, 5 fault report.
+    /// `ANTISWAY_LINK_*`: 1 hello, 2 telemetry, 3 command, 4 heartbeat, 5 fault report,
+    /// 6 controller input, 7 controller output.
     pub kind: i32,
     pub seq: u32,
     /// Hello: the sender's protocol version and role (0 host, 1 board).
@@ -48,6 +52,13 @@ pub struct AntiswayLinkMessage {
     /// limit) and detail.
     pub fault_code: i32,
     pub fault_detail: u32,
+    /// Controller input (processor in the loop, `antisway pil`): the measurement to step the
+    /// board's controller with.
+    pub input: AntiswayMeasurement,
+    /// Controller output (a host decodes it): ω (rad/s), the fault code, the input it answers.
+    pub output_speed: f64,
+    pub output_fault: i32,
+    pub output_input_seq: u32,
 }
 
 /// Errors of the link functions (negative return values).
@@ -58,7 +69,6 @@ pub const LINK_BAD_COBS: i32 = -4;
 pub const LINK_BAD_CRC: i32 = -5;
 pub const LINK_WRONG_VERSION: i32 = -6;
 pub const LINK_MALFORMED: i32 = -7;
-pub const LINK_UNSUPPORTED: i32 = -8;
 
 /// Encodes `message` as frame `seq` into `out` (whole frame, its terminating 0 included):
 /// the bytes written, or a negative `LINK_*` error.
@@ -119,6 +129,35 @@ pub unsafe extern "C" fn antisway_link_encode_hello(seq: u32, out: *mut u8, out_
         protocol_version: antisway_link::PROTOCOL_VERSION,
         role: Role::Board,
     };
+    encode_into(seq, m, out, out_len)
+}
+
+/// See include/antisway.h.
+///
+/// # Safety
+/// `command` is NULL or valid; `out` is NULL or has `out_len` writable bytes.
+#[no_mangle]
+pub unsafe extern "C" fn antisway_link_encode_controller_output(
+    seq: u32,
+    command: *const AntiswayCommand,
+    input_seq: u32,
+    out: *mut u8,
+    out_len: usize,
+) -> i32 {
+    let Some(c) = command.as_ref() else {
+        return LINK_BAD_ARGUMENT;
+    };
+    let Ok(fault) = u8::try_from(c.fault) else {
+        return LINK_BAD_ARGUMENT;
+    };
+    if Fault::from_code(fault).is_err() {
+        return LINK_BAD_ARGUMENT;
+    }
+    let m = Message::ControllerOutput(ControllerOutput {
+        forearm_speed: c.forearm_speed,
+        fault,
+        input_seq,
+    });
     encode_into(seq, m, out, out_len)
 }
 
@@ -230,9 +269,16 @@ pub unsafe extern "C" fn antisway_link_decode(
             };
             m.command_telemetry_seq = telemetry_seq;
         }
-        // The processor-in-the-loop messages carry f64 measurements for a controller on
-        // the board; a C board's side of `antisway pil` is not part of this API (yet).
-        Message::ControllerInput(_) | Message::ControllerOutput(_) => return LINK_UNSUPPORTED,
+        Message::ControllerInput(input) => {
+            m.kind = 6;
+            m.input = AntiswayMeasurement::from(&Measurement::from(&input));
+        }
+        Message::ControllerOutput(out) => {
+            m.kind = 7;
+            m.output_speed = out.forearm_speed;
+            m.output_fault = i32::from(out.fault);
+            m.output_input_seq = out.input_seq;
+        }
         Message::Heartbeat { time_us } => {
             m.kind = 4;
             m.heartbeat_time_us = time_us;
@@ -263,7 +309,6 @@ pub extern "C" fn antisway_link_error(code: i32) -> *const c_char {
         LINK_BAD_CRC => "CRC mismatch\0",
         LINK_WRONG_VERSION => "the peer speaks another protocol version\0",
         LINK_MALFORMED => "malformed frame contents\0",
-        LINK_UNSUPPORTED => "a processor-in-the-loop message, which this API does not decode\0",
         _ => "no error\0",
     };
     s.as_ptr() as *const c_char

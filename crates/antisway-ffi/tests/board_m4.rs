@@ -164,6 +164,15 @@ fn the_c_programs_on_the_board_give_the_hosts_bits() {
             assert_eq!(g, w, "{file}, line {k}");
         }
     }
-    let out = run_c("link.c", &link_args());
-    assert_eq!(out.lines().collect::<Vec<_>>(), expected_link_lines());
+    // newlib's start-up code keeps 255 characters of the semihosting command line: the hex
+    // frames go in two runs, each of which prints the encoded frames first.
+    let (args, want) = (link_args(), expected_link_lines());
+    let encoded = want.len() - args.len();
+    let (first, second) = args.split_at(args.len() - 1);
+    let out = run_c("link.c", first);
+    assert_eq!(out.lines().collect::<Vec<_>>(), want[..want.len() - 1]);
+    let out = run_c("link.c", second);
+    let mut want_second = want[..encoded].to_vec();
+    want_second.push(want[want.len() - 1].clone());
+    assert_eq!(out.lines().collect::<Vec<_>>(), want_second);
 }

@@ -127,6 +127,58 @@ fn the_board_in_the_loop_gives_the_offline_run_to_the_bit() {
     }
 }
 
+/// The board's side in C (firmware/c-m4/pil.c on the library's C functions, newlib): the
+/// tabulated feedforward fuzzy PID steers the same segment to the simulation's bits.
+#[test]
+fn the_c_board_in_the_loop_gives_the_offline_run_to_the_bit() {
+    let gcc = Command::new("arm-none-eabi-gcc").arg("--version").output();
+    let gcc = matches!(gcc, Ok(ref o) if o.status.success())
+        && std::path::Path::new("/usr/include/newlib/stdio.h").exists();
+    let why = missing().or((!gcc).then(|| "arm-none-eabi-gcc with newlib is not installed".into()));
+    if let Some(why) = why {
+        assert!(
+            std::env::var_os("ANTISWAY_REQUIRE_QEMU").is_none(),
+            "ANTISWAY_REQUIRE_QEMU is set but {why}"
+        );
+        eprintln!("skipped: {why}");
+        return;
+    }
+    let built = Command::new(repo().join("firmware/c-m4/run.sh"))
+        .args(["--build", "firmware/c-m4/pil.c"])
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    assert!(
+        built.status.success(),
+        "{}",
+        String::from_utf8_lossy(&built.stderr)
+    );
+    let elf = String::from_utf8(built.stdout).unwrap().trim().to_string();
+    let out = fresh_tmp("pil_board", "c-board");
+    let out_s = out.display().to_string();
+    let (ok, said, err) = antisway(&[
+        "pil",
+        "paper-tail",
+        "--set",
+        "duration=2.0",
+        "--set",
+        "wind.start=1.0",
+        "--qemu",
+        &elf,
+        "--controller",
+        "controllers/feedforward_fuzzy_pid_table.toml",
+        "--out",
+        &out_s,
+    ]);
+    assert!(ok, "{said}\n{err}");
+    assert!(said.contains("2000 steps answered"), "{said}");
+    assert!(said.contains("δ and ω identical to the bit"), "{said}");
+    assert!(
+        err.contains("board: pil: 2000 steps, safe-stop: done"),
+        "{err}"
+    );
+}
+
 /// A controller that is not one of the firmware's is refused by name, before QEMU starts.
 #[test]
 fn the_emulated_board_runs_only_its_own_controllers() {

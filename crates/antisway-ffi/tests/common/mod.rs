@@ -82,7 +82,20 @@ pub fn link_args() -> Vec<String> {
     damaged[3] ^= 0x10;
     let mut args: Vec<String> = commands.iter().map(|f| hex(f)).collect();
     args.push(hex(&damaged));
+    args.push(hex(&rust_frame(11, Message::ControllerInput(link_input()))));
     args
+}
+
+/// The processor-in-the-loop input among [`link_args`].
+fn link_input() -> antisway_link::ControllerInput {
+    antisway_link::ControllerInput {
+        time: 0.25,
+        dt: 0.001,
+        body_offset: -3e-4,
+        body_offset_rate: 2e-3,
+        forearm_pitch: 0.01,
+        rear_pitch: Some((0.2, 0.05)),
+    }
 }
 
 /// What tests/c/link.c prints for [`link_args`]: the frames by the host's codec, the
@@ -117,9 +130,29 @@ pub fn expected_link_lines() -> Vec<String> {
     want.push(format!("fault {}", hex(&rust_frame(6, fault))));
     want.push("small error -1 output buffer shorter than antisway_link_max_frame() bytes".into());
     want.push("badcode error -2 a NULL pointer or an unknown code".into());
+    let output = Message::ControllerOutput(antisway_link::ControllerOutput {
+        forearm_speed: 0.125,
+        fault: 1,
+        input_seq: 42,
+    });
+    want.push(format!("output {}", hex(&rust_frame(9, output))));
+    want.push("badfault error -2 a NULL pointer or an unknown code".into());
     want.push("decoded kind 3 seq 7 speed 0.25 mode 0 answers 3".into());
     want.push("decoded kind 3 seq 8 speed 0 mode 1 answers 4".into());
     want.push("decoded kind 3 seq 9 speed -1.5 mode 2 answers 5".into());
     want.push("decoded error -5 CRC mismatch".into());
+    let x = link_input();
+    let (p, r) = x.rear_pitch.unwrap();
+    let b = |v: f64| format!("{:016x}", v.to_bits());
+    want.push(format!(
+        "decoded kind 6 seq 11 input {} {} {} {} {} 1 {} {}",
+        b(x.time),
+        b(x.dt),
+        b(x.body_offset),
+        b(x.body_offset_rate),
+        b(x.forearm_pitch),
+        b(p),
+        b(r)
+    ));
     want
 }

@@ -28,9 +28,10 @@ pub struct Args {
     #[arg(long, required_unless_present_any = ["board_args", "qemu"], conflicts_with = "qemu")]
     pub port: Option<String>,
     /// Run the board on QEMU instead: firmware/board-m4's `pil` program (this ELF; default:
-    /// where `cargo build --release --bin pil` in firmware/board-m4 puts it) on the emulated
-    /// Cortex-M4F, with the controller `--controller` names (one of the shipped files it has
-    /// compiled in) and this scenario's period and joint limits.
+    /// where `cargo build --release --bin pil` in firmware/board-m4 puts it), or the C one
+    /// (`firmware/c-m4/run.sh --build firmware/c-m4/pil.c` prints its path), on the emulated
+    /// Cortex-M4F, with the controller `--controller` names (one of the shipped files the
+    /// Rust firmware has compiled in) and this scenario's period and joint limits.
     #[arg(long, value_name = "ELF", num_args = 0..=1, default_missing_value = DEFAULT_ELF)]
     pub qemu: Option<PathBuf>,
     /// Serial baud rate.
