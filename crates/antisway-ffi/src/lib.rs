@@ -7,7 +7,7 @@
 //! uses them, and `tests/c_api.rs` checks that its commands equal the Rust controller's bit
 //! for bit, and that a whole simulated crossing through this interface equals the native one.
 //!
-//! Why a hand-written header and not a generator: thirteen functions and five plain structs,
+//! Why a hand-written header and not a generator: fourteen functions and five plain structs,
 //! whose layout the tests pin (two C programs are compiled against the header and linked
 //! against this library); a generator would be a build dependency for less than it checks.
 //!
