@@ -1,6 +1,7 @@
 /*
- * Processor in the loop, the board's side in C (`antisway pil --qemu target/board-c-m4/pil.elf`):
- * the controller of antisway.h steps on the board, the host simulates the robot and sends each
+ * Processor in the loop, the board's side in C
+ * (`antisway pil --qemu --firmware target/board-c-m4/pil.elf`): the controller of antisway.h
+ * steps on the board, the host simulates the robot and sends each
  * control instant's measurement over UART0; the board answers with the controller's command.
  * The same exchange as firmware/board-m4/src/bin/pil.rs (docs/protocol.md, "Processor in the
  * loop"), with the same arguments: LABEL PERIOD MAX_SPEED MIN_ANGLE MAX_ANGLE, LABEL a file of

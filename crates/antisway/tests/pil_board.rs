@@ -164,6 +164,7 @@ fn the_c_board_in_the_loop_gives_the_offline_run_to_the_bit() {
         "--set",
         "wind.start=1.0",
         "--qemu",
+        "--firmware",
         &elf,
         "--controller",
         "controllers/feedforward_fuzzy_pid_table.toml",
@@ -218,4 +219,27 @@ fn the_cli_lists_the_firmwares_controllers() {
     let mut listed: Vec<&str> = listed.split(", ").collect();
     listed.sort();
     assert_eq!(listed, labels);
+}
+
+/// `--firmware` names the ELF `--qemu` runs; without `--qemu` it is refused (it would mean
+/// nothing), and a missing ELF says how to build one.
+#[test]
+fn the_firmware_option_goes_with_qemu() {
+    let (ok, _, err) = antisway(&["pil", "paper-tail", "--firmware", "x.elf"]);
+    assert!(!ok);
+    assert!(err.contains("--qemu"), "{err}");
+    let (ok, _, err) = antisway(&[
+        "pil",
+        "--qemu",
+        "paper-tail",
+        "--firmware",
+        "/nonexistent.elf",
+        "--controller",
+        "controllers/paper_pid.toml",
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("--firmware /nonexistent.elf: no firmware there") && err.contains("--bin pil"),
+        "{err}"
+    );
 }

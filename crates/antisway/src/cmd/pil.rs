@@ -27,13 +27,16 @@ pub struct Args {
     /// `-serial pty` printed).
     #[arg(long, required_unless_present_any = ["board_args", "qemu"], conflicts_with = "qemu")]
     pub port: Option<String>,
-    /// Run the board on QEMU instead: firmware/board-m4's `pil` program (this ELF; default:
-    /// where `cargo build --release --bin pil` in firmware/board-m4 puts it), or the C one
-    /// (`firmware/c-m4/run.sh --build firmware/c-m4/pil.c` prints its path), on the emulated
+    /// Run the board on QEMU instead: the firmware `--firmware` names, on the emulated
     /// Cortex-M4F, with the controller `--controller` names (one of the shipped files the
     /// Rust firmware has compiled in) and this scenario's period and joint limits.
-    #[arg(long, value_name = "ELF", num_args = 0..=1, default_missing_value = DEFAULT_ELF)]
-    pub qemu: Option<PathBuf>,
+    #[arg(long)]
+    pub qemu: bool,
+    /// The firmware `--qemu` runs: firmware/board-m4's `pil` (the default: where `cargo build
+    /// --release --bin pil` in firmware/board-m4 puts it), or the C one
+    /// (`firmware/c-m4/run.sh --build firmware/c-m4/pil.c` prints its path).
+    #[arg(long, value_name = "ELF", default_value = DEFAULT_ELF, requires = "qemu")]
+    pub firmware: PathBuf,
     /// Serial baud rate.
     #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
@@ -83,7 +86,7 @@ impl Qemu {
     fn start(elf: &Path, words: &[String]) -> anyhow::Result<Qemu> {
         if !elf.exists() {
             bail!(
-                "--qemu {}: no firmware there; build it: cd firmware/board-m4 && cargo build --release --bin pil",
+                "--firmware {}: no firmware there; build it: cd firmware/board-m4 && cargo build --release --bin pil",
                 elf.display()
             );
         }
@@ -175,7 +178,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )?),
         None => None,
     };
-    let qemu = match &args.qemu {
+    let qemu = match args.qemu.then_some(&args.firmware) {
         None => None,
         Some(elf) => {
             let label = firmware_label(args.controller.as_deref(), named.as_ref())?;
