@@ -31,14 +31,20 @@ fn missing() -> Option<String> {
     }
 }
 
+/// Skips (true) when `why` says the board cannot run here, unless ANTISWAY_REQUIRE_QEMU is set.
+fn skip(why: Option<String>) -> bool {
+    let Some(why) = why else { return false };
+    assert!(
+        std::env::var_os("ANTISWAY_REQUIRE_QEMU").is_none(),
+        "ANTISWAY_REQUIRE_QEMU is set but {why}"
+    );
+    eprintln!("skipped: {why}");
+    true
+}
+
 #[test]
 fn the_board_in_the_loop_gives_the_offline_run_to_the_bit() {
-    if let Some(why) = missing() {
-        assert!(
-            std::env::var_os("ANTISWAY_REQUIRE_QEMU").is_none(),
-            "ANTISWAY_REQUIRE_QEMU is set but {why}"
-        );
-        eprintln!("skipped: {why}");
+    if skip(missing()) {
         return;
     }
     let firmware = repo().join("firmware/board-m4");
@@ -135,12 +141,7 @@ fn the_c_board_in_the_loop_gives_the_offline_run_to_the_bit() {
     let gcc = matches!(gcc, Ok(ref o) if o.status.success())
         && std::path::Path::new("/usr/include/newlib/stdio.h").exists();
     let why = missing().or((!gcc).then(|| "arm-none-eabi-gcc with newlib is not installed".into()));
-    if let Some(why) = why {
-        assert!(
-            std::env::var_os("ANTISWAY_REQUIRE_QEMU").is_none(),
-            "ANTISWAY_REQUIRE_QEMU is set but {why}"
-        );
-        eprintln!("skipped: {why}");
+    if skip(why) {
         return;
     }
     let built = Command::new(repo().join("firmware/c-m4/run.sh"))
