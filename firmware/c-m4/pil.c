@@ -91,6 +91,12 @@ int main(int argc, char **argv) {
     size_t n = 0;
     uint32_t seq = 0;
     unsigned long steps = 0;
+    /* The last input stepped and the answer sent for it: an input the host sends again (its
+     * answer did not arrive) is answered again, not stepped twice. */
+    int have_last = 0;
+    uint32_t last_input = 0;
+    uint8_t last_out[256];
+    int32_t last_len = 0;
     for (;;) {
         uint8_t b = uart_read();
         if (n < sizeof frame) frame[n++] = b;
@@ -98,17 +104,23 @@ int main(int argc, char **argv) {
         antisway_link_message m;
         int32_t r = antisway_link_decode(frame, n, &m);
         n = 0;
-        if (r < 0) continue; /* a damaged frame is dropped, never acted on */
+        if (r < 0) continue; /* a damaged frame is dropped (the host sends it again) */
         if (m.kind == ANTISWAY_LINK_HELLO && m.hello_role == 0) {
-            antisway_controller_reset(c);
+            antisway_controller_reset(c); /* a new session */
+            have_last = 0;
             uart_write(out, antisway_link_encode_hello(++seq, out, sizeof out));
+        } else if (m.kind == ANTISWAY_LINK_CONTROLLER_INPUT && have_last && m.seq == last_input) {
+            uart_write(last_out, last_len);
         } else if (m.kind == ANTISWAY_LINK_CONTROLLER_INPUT) {
             antisway_command cmd;
             antisway_controller_step(c, &m.input, &cmd);
             steps++;
-            int32_t k = antisway_link_encode_controller_output(++seq, &cmd, m.seq, out, sizeof out);
-            if (k < 0) return 3;
-            uart_write(out, k);
+            last_len = antisway_link_encode_controller_output(++seq, &cmd, m.seq, last_out,
+                                                              sizeof last_out);
+            if (last_len < 0) return 3;
+            have_last = 1;
+            last_input = m.seq;
+            uart_write(last_out, last_len);
         } else if (m.kind == ANTISWAY_LINK_COMMAND && m.command_mode == 2) {
             printf("pil: %lu steps, safe-stop: done\n", steps);
             antisway_controller_free(c);

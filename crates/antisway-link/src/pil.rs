@@ -50,6 +50,8 @@ pub struct PilStats {
     pub bad_frames: u64,
     /// Valid frames that were not the awaited answer (an old answer, another message).
     pub stray_frames: u64,
+    /// Frames sent again because their answer had not come within the retry interval.
+    pub retransmissions: u64,
     /// Round trips (s): input sent → its output decoded.
     pub round_trips: Vec<f64>,
 }
@@ -67,20 +69,43 @@ pub struct BoardController {
     decoder: FrameDecoder,
     seq: u32,
     timeout: Duration,
+    retry: Duration,
+    /// The last frame sent, as sent, for sending it again.
+    last: ([u8; MAX_ENCODED], usize),
     stats: PilStats,
     error: Option<PilError>,
 }
 
+/// How long a frame waits for its answer before it is sent again, unless
+/// [`BoardController::connect_with_retry`] says otherwise.
+pub const DEFAULT_RETRY: Duration = Duration::from_millis(100);
+
 impl BoardController {
     /// Opens a session with the board on `transport`: sends the host's `Hello` (which resets
     /// the board's controller) and waits up to `timeout` for the board's. Each later step
-    /// waits up to `timeout` for its answer.
+    /// waits up to `timeout` for its answer, sending its input again every
+    /// [`DEFAULT_RETRY`] meanwhile.
     pub fn connect(transport: Box<dyn Transport>, timeout: Duration) -> Result<Self, PilError> {
+        Self::connect_with_retry(transport, timeout, DEFAULT_RETRY)
+    }
+
+    /// [`BoardController::connect`], sending an unanswered frame again every `retry`. A frame
+    /// lost or damaged on the line (the CRC refuses it) is then sent again with its own
+    /// sequence number, and a board that has already stepped that input answers it again
+    /// from its last answer without stepping: the run stays the board controller's, bit for
+    /// bit (docs/protocol.md).
+    pub fn connect_with_retry(
+        transport: Box<dyn Transport>,
+        timeout: Duration,
+        retry: Duration,
+    ) -> Result<Self, PilError> {
         let mut b = BoardController {
             transport,
             decoder: FrameDecoder::new(),
             seq: 0,
             timeout,
+            retry: retry.max(Duration::from_millis(1)),
+            last: ([0; MAX_ENCODED], 0),
             stats: PilStats::default(),
             error: None,
         };
@@ -110,20 +135,22 @@ impl BoardController {
 
     fn send(&mut self, message: Message) -> Result<(), PilError> {
         self.seq += 1;
-        let mut buf = [0u8; MAX_ENCODED];
-        let n = encode(&Frame::new(self.seq, message), &mut buf)
+        let (buf, n) = &mut self.last;
+        *n = encode(&Frame::new(self.seq, message), buf)
             .expect("every message fits a frame (codec tests)");
-        self.transport.send(&buf[..n])?;
+        self.transport.send(&buf[..*n])?;
         Ok(())
     }
 
-    /// Waits for the first frame that `accept` takes, up to the timeout.
+    /// Waits for the first frame that `accept` takes, up to the timeout, sending the last
+    /// frame again every retry interval.
     fn wait<T>(
         &mut self,
         what: impl Fn() -> String,
         mut accept: impl FnMut(&Frame) -> Option<T>,
     ) -> Result<T, PilError> {
         let deadline = Instant::now() + self.timeout;
+        let mut resend = Instant::now() + self.retry;
         let mut buf = [0u8; 256];
         loop {
             let now = Instant::now();
@@ -133,7 +160,13 @@ impl BoardController {
                     timeout_ms: self.timeout.as_millis() as u64,
                 });
             }
-            let n = self.transport.recv(&mut buf, deadline - now)?;
+            if now >= resend {
+                let (last, n) = &self.last;
+                self.transport.send(&last[..*n])?;
+                self.stats.retransmissions += 1;
+                resend = now + self.retry;
+            }
+            let n = self.transport.recv(&mut buf, deadline.min(resend) - now)?;
             for &byte in &buf[..n] {
                 match self.decoder.push(byte) {
                     None => {}

@@ -43,17 +43,22 @@ fn measurement(k: usize) -> Measurement {
 }
 
 /// A board: answers the host's hello (resetting its PID) and each input, until it has
-/// answered `answers` inputs (then it goes silent) or is told to safe-stop.
-fn board(path: String, answers: usize) -> std::thread::JoinHandle<usize> {
+/// stepped `answers` inputs (then it goes silent) or is told to safe-stop. With `lossy`, the
+/// line loses the first copy of every 7th input and of every 11th answer; an input received
+/// again is answered again from the last answer, not stepped (as the firmwares do).
+fn board(path: String, answers: usize, lossy: bool) -> std::thread::JoinHandle<usize> {
     std::thread::spawn(move || {
         let mut port = SerialTransport::open(&path, 115_200).unwrap();
         let mut ctl = pid();
         let (mut decoder, mut seq, mut answered) = (FrameDecoder::new(), 0u32, 0usize);
-        let send = |port: &mut SerialTransport, seq: &mut u32, m: Message| {
+        let mut last: Option<(u32, Vec<u8>)> = None;
+        let mut lost_inputs = std::collections::HashSet::new();
+        let send = |port: &mut SerialTransport, seq: &mut u32, m: Message| -> Vec<u8> {
             *seq += 1;
             let mut buf = [0u8; MAX_ENCODED];
             let n = encode(&Frame::new(*seq, m), &mut buf).unwrap();
             port.send(&buf[..n]).unwrap();
+            buf[..n].to_vec()
         };
         let mut buf = [0u8; 256];
         loop {
@@ -67,12 +72,18 @@ fn board(path: String, answers: usize) -> std::thread::JoinHandle<usize> {
                         role: Role::Host, ..
                     } => {
                         ctl.reset();
+                        last = None;
                         let hello = Message::Hello {
                             protocol_version: PROTOCOL_VERSION,
                             role: Role::Board,
                         };
                         send(&mut port, &mut seq, hello);
                     }
+                    Message::ControllerInput(_) if last.as_ref().is_some_and(|l| l.0 == f.seq) => {
+                        port.send(&last.as_ref().unwrap().1).unwrap();
+                    }
+                    Message::ControllerInput(_)
+                        if lossy && f.seq % 7 == 0 && lost_inputs.insert(f.seq) => {}
                     Message::ControllerInput(input) if answered < answers => {
                         let c = ctl.step(&Measurement::from(&input));
                         answered += 1;
@@ -81,7 +92,15 @@ fn board(path: String, answers: usize) -> std::thread::JoinHandle<usize> {
                             fault: Fault::code(c.fault),
                             input_seq: f.seq,
                         });
-                        send(&mut port, &mut seq, out);
+                        if lossy && answered % 11 == 0 {
+                            // Lost on the way back: encoded (and kept), not delivered.
+                            seq += 1;
+                            let mut buf = [0u8; MAX_ENCODED];
+                            let n = encode(&Frame::new(seq, out), &mut buf).unwrap();
+                            last = Some((f.seq, buf[..n].to_vec()));
+                        } else {
+                            last = Some((f.seq, send(&mut port, &mut seq, out)));
+                        }
                     }
                     Message::Command(c) if c.mode == Mode::SafeStop => return answered,
                     _ => {}
@@ -94,7 +113,7 @@ fn board(path: String, answers: usize) -> std::thread::JoinHandle<usize> {
 #[test]
 fn the_boards_controller_steps_the_host_to_the_bit() {
     let (host, _slave, path) = SerialTransport::pty_pair().unwrap();
-    let board = board(path, usize::MAX);
+    let board = board(path, usize::MAX, false);
     let mut remote = BoardController::connect(Box::new(host), Duration::from_secs(2)).unwrap();
     let mut local = pid();
     for k in 0..300 {
@@ -119,7 +138,7 @@ fn the_boards_controller_steps_the_host_to_the_bit() {
 #[test]
 fn a_silent_board_ends_the_exchange_by_name() {
     let (host, _slave, path) = SerialTransport::pty_pair().unwrap();
-    let board = board(path, 20);
+    let board = board(path, 20, false);
     let mut remote = BoardController::connect(Box::new(host), Duration::from_millis(200)).unwrap();
     for k in 0..25 {
         let c = remote.step(&measurement(k));
@@ -138,4 +157,35 @@ fn a_silent_board_ends_the_exchange_by_name() {
     assert_eq!(remote.stats().steps, 20);
     remote.finish().unwrap();
     assert_eq!(board.join().unwrap(), 20);
+}
+
+/// On a line that loses frames both ways, the host sends an unanswered input again and the
+/// board answers a repeated input from its last answer: the host's commands are still the
+/// board controller's to the bit (a board that stepped a repeated input would drift).
+#[test]
+fn lost_frames_are_sent_again_and_the_steps_stay_exact() {
+    let (host, _slave, path) = SerialTransport::pty_pair().unwrap();
+    let board = board(path, usize::MAX, true);
+    let mut remote = BoardController::connect_with_retry(
+        Box::new(host),
+        Duration::from_secs(2),
+        Duration::from_millis(20),
+    )
+    .unwrap();
+    let mut local = pid();
+    for k in 0..300 {
+        let m = measurement(k);
+        let (a, b) = (remote.step(&m), local.step(&m));
+        assert_eq!(
+            a.forearm_speed.to_bits(),
+            b.forearm_speed.to_bits(),
+            "step {k}"
+        );
+    }
+    assert!(remote.error().is_none());
+    // Inputs 2..=301 (the hello was 1): 42 multiples of 7 lost once, and 27 answers.
+    let inputs_lost = (2..=301u32).filter(|s| s % 7 == 0).count() as u64;
+    assert_eq!(remote.stats().retransmissions, inputs_lost + 300 / 11);
+    remote.finish().unwrap();
+    assert_eq!(board.join().unwrap(), 300);
 }

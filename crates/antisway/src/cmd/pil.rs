@@ -47,6 +47,11 @@ pub struct Args {
     /// How long to wait for each of the board's answers (ms).
     #[arg(long, default_value_t = 2000)]
     pub timeout_ms: u64,
+    /// Send a frame again when its answer has not come for this long (ms): a frame lost or
+    /// damaged on the line costs a retry, not the run (the board answers a repeated input
+    /// from its last answer, without stepping again).
+    #[arg(long, default_value_t = 100)]
+    pub retry_ms: u64,
     /// Set any key of the scenario to a TOML value before it is read (as `simulate --set`).
     #[arg(long, value_name = "KEY=VALUE")]
     pub set: Vec<String>,
@@ -203,7 +208,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let transport =
         SerialTransport::open(port, args.baud).with_context(|| format!("--port {port}"))?;
     let timeout = Duration::from_millis(args.timeout_ms.max(1));
-    let mut board = BoardController::connect(Box::new(transport), timeout)
+    let retry = Duration::from_millis(args.retry_ms.max(1));
+    let mut board = BoardController::connect_with_retry(Box::new(transport), timeout, retry)
         .with_context(|| format!("opening a session with the board on {port}"))?;
     eprintln!(
         "board on {port}: the crossing in lockstep, {} control instants (period {} s, \
@@ -228,8 +234,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let rt = stats.round_trip();
     println!(
-        "board: {} steps answered, round trip p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms; {} bad and {} stray frames",
-        stats.steps, rt.p50_ms, rt.p99_ms, rt.max_ms, stats.bad_frames, stats.stray_frames
+        "board: {} steps answered, round trip p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms; {} bad and {} stray frames, {} sent again",
+        stats.steps,
+        rt.p50_ms,
+        rt.p99_ms,
+        rt.max_ms,
+        stats.bad_frames,
+        stats.stray_frames,
+        stats.retransmissions
     );
     // summary.json records what the board was said to run (or that it is unknown here).
     let cfg = match &named {

@@ -95,12 +95,21 @@ fn fail(what: &str) -> ! {
     stop()
 }
 
-/// Sends one frame of this side's sequence.
-fn send(seq: &mut u32, message: Message) {
+/// A sent frame, kept for sending again.
+struct Sent {
+    bytes: [u8; antisway_link::codec::MAX_ENCODED],
+    len: usize,
+}
+
+/// Sends one frame of this side's sequence; returns it as sent.
+fn send(seq: &mut u32, message: Message) -> Sent {
     *seq += 1;
-    let mut buf = [0u8; antisway_link::codec::MAX_ENCODED];
-    match encode(&Frame::new(*seq, message), &mut buf) {
-        Ok(n) => uart::write(&buf[..n]),
+    let mut bytes = [0u8; antisway_link::codec::MAX_ENCODED];
+    match encode(&Frame::new(*seq, message), &mut bytes) {
+        Ok(len) => {
+            uart::write(&bytes[..len]);
+            Sent { bytes, len }
+        }
         Err(_) => fail("a frame did not encode"),
     }
 }
@@ -155,17 +164,22 @@ fn main() -> ! {
     let mut decoder = FrameDecoder::new();
     let mut seq = 0u32;
     let mut steps = 0u64;
+    // The last input stepped and the answer sent for it: the host sends an input again when
+    // its answer did not arrive, and the board answers it again instead of stepping twice.
+    let mut last: Option<(u32, Sent)> = None;
     loop {
         let Some(result) = decoder.push(uart::read()) else {
             continue;
         };
-        // A damaged frame is dropped (the host times out and says so); never acted on.
+        // A damaged frame is dropped (the host sends it again); never acted on.
         let Ok(frame) = result else { continue };
         match frame.message {
             Message::Hello {
                 role: Role::Host, ..
             } => {
+                // A new session: a fresh controller, and its inputs' numbers start again.
                 ctl.reset();
+                last = None;
                 send(
                     &mut seq,
                     Message::Hello {
@@ -174,10 +188,15 @@ fn main() -> ! {
                     },
                 );
             }
+            Message::ControllerInput(_) if last.as_ref().is_some_and(|l| l.0 == frame.seq) => {
+                if let Some((_, sent)) = &last {
+                    uart::write(&sent.bytes[..sent.len]);
+                }
+            }
             Message::ControllerInput(input) => {
                 let c = ctl.step(&Measurement::from(&input));
                 steps += 1;
-                send(
+                let sent = send(
                     &mut seq,
                     Message::ControllerOutput(ControllerOutput {
                         forearm_speed: c.forearm_speed,
@@ -185,6 +204,7 @@ fn main() -> ! {
                         input_seq: frame.seq,
                     }),
                 );
+                last = Some((frame.seq, sent));
             }
             Message::Command(cmd) if cmd.mode == Mode::SafeStop => {
                 hprintln!("pil: {} steps, safe-stop: done", steps);
