@@ -9,7 +9,8 @@
 use crate::protocol::{Frame, PROTOCOL_VERSION};
 
 /// Largest payload (postcard frame + 4 CRC bytes) this protocol produces; larger is refused.
-/// (A `ControllerInput`, seven f64, is the largest message: about 67 bytes.)
+/// (A `ControllerInput`, seven f64, is the largest message: 70 bytes encoded at the largest
+/// sequence number, tests/codec.rs.)
 pub const MAX_PAYLOAD: usize = 80;
 /// Largest encoded frame including its COBS overhead and the trailing zero.
 pub const MAX_ENCODED: usize = MAX_PAYLOAD + MAX_PAYLOAD / 254 + 2;

@@ -215,3 +215,28 @@ fn sequence_tracker_counts_gaps_and_refuses_old_frames() {
 }
 
 use antisway_link::SeqTracker;
+
+/// The processor-in-the-loop frames, the protocol's largest, at their longest (the largest
+/// sequence number): 70 bytes for a controller input and 27 for its answer, within
+/// `MAX_ENCODED` (docs/protocol.md quotes these sizes).
+#[test]
+fn processor_in_the_loop_frames_fit() {
+    let mut buf = [0u8; MAX_ENCODED];
+    let input = Message::ControllerInput(ControllerInput {
+        time: 41.05,
+        dt: 0.001,
+        body_offset: -3e-4,
+        body_offset_rate: 2e-3,
+        forearm_pitch: 0.01,
+        rear_pitch: Some((0.2, 0.05)),
+    });
+    let output = Message::ControllerOutput(ControllerOutput {
+        forearm_speed: 0.125,
+        fault: 3,
+        input_seq: u32::MAX,
+    });
+    let n_in = encode(&Frame::new(u32::MAX, input), &mut buf).unwrap();
+    let n_out = encode(&Frame::new(u32::MAX, output), &mut buf).unwrap();
+    assert_eq!((n_in, n_out), (70, 27));
+    assert!(n_in <= MAX_ENCODED);
+}
