@@ -110,13 +110,11 @@ fn board(path: String, answers: usize, lossy: bool) -> std::thread::JoinHandle<u
     })
 }
 
-#[test]
-fn the_boards_controller_steps_the_host_to_the_bit() {
-    let (host, _slave, path) = SerialTransport::pty_pair().unwrap();
-    let board = board(path, usize::MAX, false);
-    let mut remote = BoardController::connect(Box::new(host), Duration::from_secs(2)).unwrap();
+/// Steps `remote` and a local PID through the first `n` measurements: the same command bits
+/// and faults at every step.
+fn steps_like_a_local_pid(remote: &mut BoardController, n: usize) {
     let mut local = pid();
-    for k in 0..300 {
+    for k in 0..n {
         let m = measurement(k);
         let (a, b) = (remote.step(&m), local.step(&m));
         assert_eq!(
@@ -126,6 +124,14 @@ fn the_boards_controller_steps_the_host_to_the_bit() {
         );
         assert_eq!(a.fault, b.fault, "step {k}");
     }
+}
+
+#[test]
+fn the_boards_controller_steps_the_host_to_the_bit() {
+    let (host, _slave, path) = SerialTransport::pty_pair().unwrap();
+    let board = board(path, usize::MAX, false);
+    let mut remote = BoardController::connect(Box::new(host), Duration::from_secs(2)).unwrap();
+    steps_like_a_local_pid(&mut remote, 300);
     // The NaN measurement's fault came over the wire as the fault it is.
     assert!(remote.error().is_none());
     assert_eq!(remote.stats().steps, 300);
@@ -172,16 +178,7 @@ fn lost_frames_are_sent_again_and_the_steps_stay_exact() {
         Duration::from_millis(20),
     )
     .unwrap();
-    let mut local = pid();
-    for k in 0..300 {
-        let m = measurement(k);
-        let (a, b) = (remote.step(&m), local.step(&m));
-        assert_eq!(
-            a.forearm_speed.to_bits(),
-            b.forearm_speed.to_bits(),
-            "step {k}"
-        );
-    }
+    steps_like_a_local_pid(&mut remote, 300);
     assert!(remote.error().is_none());
     // Inputs 2..=301 (the hello was 1): 42 multiples of 7 lost once, and 27 answers.
     let inputs_lost = (2..=301u32).filter(|s| s % 7 == 0).count() as u64;
