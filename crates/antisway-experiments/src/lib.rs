@@ -23,7 +23,9 @@ pub use reproduce::{reproduce, ReproduceOptions, Reproduction, RunRecord};
 /// Anything that can go wrong in an experiment.
 #[derive(Debug, thiserror::Error)]
 pub enum ExperimentError {
-    #[error("{0}")]
+    // Transparent: the simulator's message once (a `{0}` with `#[from]` printed it twice
+    // under anyhow's `{:#}`, as the message and again as its source).
+    #[error(transparent)]
     Sim(#[from] antisway_sim::SimError),
     #[error("controller `{name}`: {message}")]
     Controller { name: String, message: String },
@@ -36,7 +38,7 @@ pub enum ExperimentError {
         #[source]
         source: std::io::Error,
     },
-    #[error("figure: {0}")]
+    #[error("figure")]
     Plot(#[from] antisway_plot::PlotError),
     #[error("{0}")]
     Invalid(String),
