@@ -17,6 +17,9 @@ pub struct RunSummary {
     pub controller: String,
     pub kind: &'static str,
     pub scenario: &'static str,
+    /// The `--set` edits the scenario ran with (absent: the built-in scenario as shipped).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub scenario_edits: Vec<String>,
     pub peak_offset_mm: f64,
     pub peak_time_s: f64,
     pub min_offset_mm: f64,
@@ -157,6 +160,7 @@ pub fn summaries(rep: &Reproduction, with_csv: bool) -> Vec<RunSummary> {
                 controller: r.label().to_string(),
                 kind: r.controller.kind.name(),
                 scenario: r.case.scenario,
+                scenario_edits: rep.scenarios.edits.clone(),
                 peak_offset_mm: s.peak_offset_mm,
                 peak_time_s: s.peak_time_s,
                 min_offset_mm: s.min_offset_mm,
@@ -215,6 +219,20 @@ pub fn table_markdown(rep: &Reproduction) -> String {
         );
     }
     t
+}
+
+/// What the study ran on when its scenarios were edited (`reproduce --set`): the paper's
+/// numbers are then beside a different plant, and the claims are checked on that plant.
+pub fn edits_note(rep: &Reproduction) -> Option<String> {
+    let e = &rep.scenarios.edits;
+    (!e.is_empty()).then(|| {
+        let said: Vec<String> = e.iter().map(|s| format!("--set {}", s.trim())).collect();
+        format!(
+            "Every case ran with its built-in scenario edited by {}: the paper's columns stay those \
+             of the paper's robot, and the claims are checked on the edited plant.",
+            said.join(" ")
+        )
+    })
 }
 
 /// The same table as aligned plain text for the terminal.
@@ -619,6 +637,9 @@ pub fn report_markdown(rep: &Reproduction, x: &ReportExtras) -> String {
         rep.runs.len(),
         x.elapsed_s
     );
+    if let Some(note) = edits_note(rep) {
+        let _ = writeln!(m, "**{note}**\n");
+    }
     m.push_str("## Table\n\n");
     m.push_str(&table_markdown(rep));
     m.push_str("\n## The claims, checked\n\n");
@@ -863,24 +884,22 @@ pub fn write_all(
             }
         }
     }
-    let units = crate::reproduce::units_check(&rep.controllers, base_dir)?;
+    let units = crate::reproduce::units_check(&rep.controllers, &rep.scenarios, base_dir)?;
     let noise = crate::reproduce::noise_check(rep, base_dir)?;
     let loops = match rep
         .cases
         .iter()
         .find(|c| c.study == Study::Simulation && c.wind == crate::WindCase::None)
     {
-        Some(calm) => crate::linear::loop_rows(
-            &rep.controllers,
-            &crate::reproduce::case_model(calm)?,
-            base_dir,
-        )?,
+        Some(calm) => {
+            crate::linear::loop_rows(&rep.controllers, &rep.scenarios.model(calm)?, base_dir)?
+        }
         None => Vec::new(),
     };
     let models = rep
         .cases
         .iter()
-        .map(|c| Ok((c.scenario.to_string(), crate::reproduce::case_model(c)?)))
+        .map(|c| Ok((c.scenario.to_string(), rep.scenarios.model(c)?)))
         .collect::<Result<Vec<_>, ExperimentError>>()?;
     let along = crate::linear::along_rows(&rep.controllers, &models, base_dir, ALONG_EVERY)?;
     let md = report_markdown(

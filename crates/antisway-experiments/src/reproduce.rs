@@ -2,7 +2,8 @@
 use std::path::PathBuf;
 
 use antisway_control::config::{ControllerConfig, ControllerKind};
-use antisway_sim::{builtin, run, Model, Sample, Scenario, Summary};
+use antisway_model::Robot;
+use antisway_sim::{builtin, run, Model, Sample, Scenario, Summary, Trajectory};
 use rayon::prelude::*;
 
 use crate::cases::{Case, PAPER_CASES};
@@ -20,6 +21,8 @@ pub struct ReproduceOptions {
     /// Where a controller's `fuzzy.file` is looked up.
     pub base_dir: PathBuf,
     pub cases: Vec<Case>,
+    /// The cases' scenarios: the built-in ones unless `reproduce --set` edited them.
+    pub scenarios: CaseScenarios,
     /// Keep every run's time series (for CSV and figures).
     pub record: bool,
 }
@@ -30,7 +33,70 @@ impl Default for ReproduceOptions {
             controllers: builtin_controllers(),
             base_dir: PathBuf::from("controllers"),
             cases: PAPER_CASES.to_vec(),
+            scenarios: CaseScenarios::default(),
             record: true,
+        }
+    }
+}
+
+/// One case's scenario as edited, with the robot and rear-arm trajectory its files gave
+/// (the caller reads them: this crate does not know where the user's files are).
+#[derive(Clone, Debug)]
+pub struct EditedCase {
+    /// The built-in scenario's name (`Case::scenario`).
+    pub scenario_name: &'static str,
+    pub scenario: Scenario,
+    pub robot: Robot,
+    pub trajectory: Option<Trajectory>,
+}
+
+/// The scenario of every case of the study: the built-in one, or the one the user's
+/// edits (`reproduce --set KEY=VALUE`) made of it. Every part of the study — the table,
+/// the sensor-noise and units checks, the linearised loops — runs on these, so an edit
+/// reaches all of it.
+#[derive(Clone, Debug, Default)]
+pub struct CaseScenarios {
+    /// The edits as the user wrote them (`--set …`), for the report; empty: built-in.
+    pub edits: Vec<String>,
+    cases: Vec<EditedCase>,
+}
+
+impl CaseScenarios {
+    /// The edited scenarios; `edits` says in the report how they were made.
+    pub fn edited(edits: Vec<String>, cases: Vec<EditedCase>) -> Self {
+        CaseScenarios { edits, cases }
+    }
+
+    /// True when the study runs on the built-in scenarios as shipped.
+    pub fn is_builtin(&self) -> bool {
+        self.edits.is_empty() && self.cases.is_empty()
+    }
+
+    /// The model of a case.
+    pub fn model(&self, case: &Case) -> Result<Model, ExperimentError> {
+        self.model_with(case, |_| {})
+    }
+
+    /// The model of a case with `change` made to its scenario first (the noise check).
+    pub fn model_with(
+        &self,
+        case: &Case,
+        change: impl FnOnce(&mut Scenario),
+    ) -> Result<Model, ExperimentError> {
+        match self.cases.iter().find(|e| e.scenario_name == case.scenario) {
+            Some(e) => {
+                let mut s = e.scenario.clone();
+                change(&mut s);
+                Ok(s.build_with(&e.robot, e.trajectory.clone())?)
+            }
+            None => {
+                let text = builtin::scenario_text(case.scenario).ok_or_else(|| {
+                    ExperimentError::Invalid(format!("no built-in scenario `{}`", case.scenario))
+                })?;
+                let mut s = Scenario::from_toml_str(text)?;
+                change(&mut s);
+                Ok(s.build()?)
+            }
         }
     }
 }
@@ -62,6 +128,8 @@ pub struct Reproduction {
     pub runs: Vec<RunRecord>,
     pub controllers: Vec<ControllerConfig>,
     pub cases: Vec<Case>,
+    /// The scenarios the cases ran on (built-in, or edited).
+    pub scenarios: CaseScenarios,
 }
 
 impl Reproduction {
@@ -81,10 +149,7 @@ impl Reproduction {
 
 /// The model of a built-in scenario.
 pub fn case_model(case: &Case) -> Result<Model, ExperimentError> {
-    let text = builtin::scenario_text(case.scenario).ok_or_else(|| {
-        ExperimentError::Invalid(format!("no built-in scenario `{}`", case.scenario))
-    })?;
-    Ok(Scenario::from_toml_str(text)?.build()?)
+    CaseScenarios::default().model(case)
 }
 
 fn paper_controller(kind: ControllerKind) -> Option<PaperController> {
@@ -110,7 +175,7 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<Reproduction, ExperimentErro
     let models: Vec<Model> = opts
         .cases
         .iter()
-        .map(case_model)
+        .map(|c| opts.scenarios.model(c))
         .collect::<Result<_, _>>()?;
     // Build every controller once up front so a bad file fails before any run.
     for (m, _) in models.iter().zip(&opts.cases).take(1) {
@@ -157,6 +222,7 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<Reproduction, ExperimentErro
         runs,
         controllers: opts.controllers.clone(),
         cases: opts.cases.clone(),
+        scenarios: opts.scenarios.clone(),
     })
 }
 
@@ -175,6 +241,7 @@ pub struct UnitsRow {
 /// cells with the output read as rad/s and as deg/s (`speed_scale` = π/180).
 pub fn units_check(
     controllers: &[ControllerConfig],
+    scenarios: &CaseScenarios,
     base_dir: &std::path::Path,
 ) -> Result<Vec<UnitsRow>, ExperimentError> {
     let mut rows = Vec::new();
@@ -186,7 +253,7 @@ pub fn units_check(
         })
         .collect();
     for case in &cases {
-        let model = case_model(case)?;
+        let model = scenarios.model(case)?;
         for c in controllers.iter().filter(|c| c.kind == ControllerKind::Pid) {
             for (unit, scale) in [("rad/s", 1.0), ("deg/s", std::f64::consts::PI / 180.0)] {
                 let mut cfg = c.clone();
@@ -268,13 +335,10 @@ pub fn noise_check(
             crate::cases::WindCase::Tail | crate::cases::WindCase::Fans
         )
     }) {
-        let text = builtin::scenario_text(case.scenario).ok_or_else(|| {
-            ExperimentError::Invalid(format!("no built-in scenario `{}`", case.scenario))
+        let model = rep.scenarios.model_with(case, |s| {
+            s.sensor.noise_std = NOISE_STD_DEG.to_radians();
+            s.sensor.latency = NOISE_LATENCY_S;
         })?;
-        let mut s = Scenario::from_toml_str(text)?;
-        s.sensor.noise_std = NOISE_STD_DEG.to_radians();
-        s.sensor.latency = NOISE_LATENCY_S;
-        let model = s.build()?;
         let none_peak = rep
             .find_kind(case, ControllerKind::None)
             .map_or(f64::INFINITY, |r| r.summary.peak_offset_mm);

@@ -1,7 +1,7 @@
 //! `antisway simulate --controller FILE|NAME` and `antisway reproduce --controller
 //! FILE|NAME`: a controller file (such as one `antisway optimize` wrote), a shipped file or
 //! a kind, resolved as a sweep spec's entries are; a controller file's own `fuzzy.file`
-//! starts at the file's directory.
+//! starts at the file's directory. `reproduce --set` edits every case's scenario.
 use std::path::PathBuf;
 mod common;
 use common::antisway;
@@ -118,6 +118,117 @@ fn reproduce_takes_names_and_files() {
     // 0.085 mm in docs/controllers.md), the uncontrolled one is the calibrated 49.31 mm.
     assert!(peak("fuzzy-pid", "none") < peak("pid", "none"));
     assert!((peak("none", "none") - 49.31).abs() < 0.01);
+    let _ = std::fs::remove_dir_all(root);
+}
+
+/// `reproduce --set` runs every case of the study on the edited scenario: each run equals
+/// `simulate` of that case with the same edit, summary.json and report.md say what was
+/// edited, and an edit no case can take is refused naming the key.
+#[test]
+fn reproduce_runs_every_case_with_the_edits() {
+    let root = tmp("reproduce-set");
+    let out = root.join("out");
+    let robot = root.join("heavy_box.toml");
+    let text = std::fs::read_to_string("../../robots/paper.toml").unwrap();
+    let heavier: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("box_mass") {
+                "box_mass = 14.0".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(heavier.contains("box_mass = 14.0"));
+    std::fs::create_dir_all(&root).unwrap();
+    std::fs::write(&robot, heavier).unwrap();
+    let robot_set = format!("robot.file=\"{}\"", robot.display());
+    let sets = ["--set", "friction.static_torque=1.5", "--set", &robot_set];
+    let out_s = out.to_str().unwrap();
+    let mut args = vec![
+        "reproduce",
+        "--controller",
+        "none",
+        "--controller",
+        "pid",
+        "--no-figures",
+        "--out",
+        out_s,
+    ];
+    args.extend(sets);
+    let (ok, stdout, err) = antisway(&args);
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("edited by --set friction.static_torque=1.5"),
+        "{stdout}"
+    );
+    let rows: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 10);
+    for r in rows {
+        assert_eq!(r["scenario_edits"][0], "friction.static_torque=1.5", "{r}");
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("edited by --set friction.static_torque=1.5"));
+    // Each case's run is `simulate` of that scenario with the same edits, to the digit.
+    for (scenario, wind, study) in [
+        ("paper-tail", "tail", "simulation"),
+        ("paper-prototype-fans", "fans", "prototype"),
+    ] {
+        for controller in ["none", "pid"] {
+            let dir = root.join(format!("{scenario}-{controller}"));
+            let dir_s = dir.to_str().unwrap();
+            let mut sim = vec![
+                "simulate",
+                scenario,
+                "--controller",
+                controller,
+                "--out",
+                dir_s,
+            ];
+            sim.extend(sets);
+            let (ok, _, err) = antisway(&sim);
+            assert!(ok, "{err}");
+            let s: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                    .unwrap();
+            let row = rows
+                .iter()
+                .find(|r| r["controller"] == controller && r["wind"] == wind && r["study"] == study)
+                .unwrap();
+            assert_eq!(
+                row["peak_offset_mm"], s["peak_offset_mm"],
+                "{scenario} {controller}"
+            );
+            assert_eq!(
+                row["std_offset_mm"], s["std_offset_mm"],
+                "{scenario} {controller}"
+            );
+        }
+    }
+    // The heavier box and the stiffer wheel moved the uncontrolled calm peak off the
+    // calibrated 49.31 mm.
+    let calm = rows
+        .iter()
+        .find(|r| r["controller"] == "none" && r["wind"] == "none" && r["study"] == "simulation")
+        .unwrap();
+    assert!(
+        (calm["peak_offset_mm"].as_f64().unwrap() - 49.31).abs() > 1.0,
+        "{calm}"
+    );
+    for (set, named) in [
+        ("friction.static_torqe=1.5", "static_torqe"),
+        ("robot.payload_mass=-1", "robot.payload_mass"),
+        ("robot.file=\"no_such_robot.toml\"", "no_such_robot.toml"),
+    ] {
+        let (ok, _, err) = antisway(&["reproduce", "--no-figures", "--out", out_s, "--set", set]);
+        assert!(!ok, "{set}");
+        assert!(err.contains(named) && err.contains("--set"), "{set}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
     let _ = std::fs::remove_dir_all(root);
 }
 

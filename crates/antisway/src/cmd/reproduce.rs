@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use antisway_experiments::reproduce::case_model;
+use antisway_experiments::reproduce::{CaseScenarios, EditedCase};
 use antisway_experiments::{
     build_controller, builtin_controllers, report, reproduce, ReproduceOptions,
 };
@@ -26,11 +26,52 @@ pub struct Args {
     /// Write every N-th control sample to runs/*.csv (1 = all 1 kHz samples; 10 = 100 Hz).
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
     pub csv_every: u32,
+    /// Set a key of every case's scenario to a TOML value before the study (repeat the
+    /// option for several), e.g. --set friction.static_torque=1.5, --set
+    /// robot.payload_mass=2.0 or --set robot.file=my_robot.toml (files are found from the
+    /// current directory). The paper's columns stay the paper's; the report says so.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Every case's built-in scenario with the `--set` edits, and the files they name read.
+fn edited_scenarios(opts: &ReproduceOptions, sets: &[String]) -> anyhow::Result<CaseScenarios> {
+    if sets.is_empty() {
+        return Ok(CaseScenarios::default());
+    }
+    let cases = opts
+        .cases
+        .iter()
+        .map(|c| {
+            let text = antisway_sim::builtin::scenario_text(c.scenario)
+                .with_context(|| format!("no built-in scenario `{}`", c.scenario))?;
+            let source = format!("built-in scenario {}", c.scenario);
+            let scenario = super::simulate::edit_scenario_text(text, &source, sets)?;
+            let (robot, trajectory, _) = super::simulate::read_inputs(&scenario, None, None)
+                .with_context(|| format!("in {source} with --set"))?;
+            let edited = EditedCase {
+                scenario_name: c.scenario,
+                scenario,
+                robot,
+                trajectory,
+            };
+            Ok(edited)
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let scenarios = CaseScenarios::edited(sets.to_vec(), cases);
+    // Build each case now, so that an edit a case cannot use is named before the study.
+    for c in &opts.cases {
+        scenarios
+            .model(c)
+            .with_context(|| format!("in built-in scenario {} with --set", c.scenario))?;
+    }
+    Ok(scenarios)
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
     let mut opts = ReproduceOptions::default();
+    opts.scenarios = edited_scenarios(&opts, &args.set)?;
     if !args.controllers.is_empty() {
         // Each controller's own fuzzy file is found from its directory, whichever it is.
         opts.controllers = args
@@ -43,7 +84,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .collect::<anyhow::Result<_>>()?;
         opts.base_dir = PathBuf::from(".");
         // Build each once here so a bad value is reported with the entry that holds it.
-        let model = case_model(&opts.cases[0])?;
+        let model = opts.scenarios.model(&opts.cases[0])?;
         for (c, e) in opts.controllers.iter().zip(&args.controllers) {
             build_controller(c, &model, &opts.base_dir).with_context(|| format!("in {e}"))?;
         }
@@ -55,6 +96,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("creating the output directory {}", args.out.display()))?;
     let rep = reproduce(&opts)?;
     let elapsed = start.elapsed().as_secs_f64();
+    if let Some(note) = report::edits_note(&rep) {
+        println!("{note}\n");
+    }
     print!("{}", report::table_text(&rep));
     println!();
     for c in report::claims(&rep) {

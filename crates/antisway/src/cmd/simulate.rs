@@ -123,16 +123,21 @@ pub fn load_scenario_file_with(
             }
         }
     };
+    Ok((edit_scenario_text(&text, &source, sets)?, file))
+}
+
+/// A scenario's TOML text (from `source`, as errors name it) read with the command line's
+/// `--set KEY=VALUE` edits put in first; an edited scenario's name says so.
+pub fn edit_scenario_text(text: &str, source: &str, sets: &[String]) -> anyhow::Result<Scenario> {
     if sets.is_empty() {
-        let s = Scenario::from_toml_str(&text).with_context(|| format!("in {source}"))?;
-        return Ok((s, file));
+        return Scenario::from_toml_str(text).with_context(|| format!("in {source}"));
     }
     let edits = sets
         .iter()
         .map(|a| super::sweep::SpecEdit::parse_set_for(a, "--set sensor.latency=0.002"))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let mut table: toml::Table = toml::from_str(&text).with_context(|| format!("in {source}"))?;
-    super::sweep::set_keys(&mut table, &edits, &source, Clone::clone)?;
+    let mut table: toml::Table = toml::from_str(text).with_context(|| format!("in {source}"))?;
+    super::sweep::set_keys(&mut table, &edits, source, Clone::clone)?;
     let said: Vec<&str> = edits.iter().map(|e| e.option.as_str()).collect();
     let said = said.join(" ");
     let edited = toml::to_string(&table).context("writing the edited scenario")?;
@@ -144,13 +149,13 @@ pub fn load_scenario_file_with(
         s.name.clone()
     };
     s.name = format!("{base_name} ({said})");
-    Ok((s, file))
+    Ok(s)
 }
 
 /// The robot file and trajectory CSV the scenario names (relative to the scenario's
 /// directory) or the one given on the command line, read: the base robot, the θ5
 /// trajectory and the CSV's path.
-fn read_inputs(
+pub fn read_inputs(
     s: &Scenario,
     base_dir: Option<&Path>,
     trajectory: Option<&Path>,
