@@ -171,12 +171,11 @@ pub fn run(args: &Args, s: &Scenario, base: Option<&Path>, label: &str) -> anyho
     } else {
         &s.name
     };
-    let mut runs = Vec::with_capacity(controllers.len());
-    if s.plan.forearm_crossing.is_some() {
+    let runs = if s.plan.forearm_crossing.is_some() {
         let crossing = build_crossing(s, base, args.trajectory.as_deref())
             .with_context(|| format!("in {label}"))?;
         note_plan(args, s, &crossing.rear_phase, true);
-        for ((cfg, dir), name) in controllers.iter().zip(&names) {
+        let each = |((cfg, dir), name): (&(ControllerConfig, PathBuf), &String)| {
             let mut ctl =
                 antisway_experiments::controllers::build_controller(cfg, &crossing.rear_phase, dir)
                     .with_context(|| format!("building controller `{}`", cfg.kind.name()))?;
@@ -186,7 +185,7 @@ pub fn run(args: &Args, s: &Scenario, base: Option<&Path>, label: &str) -> anyho
             write_crossing(&out, s, cfg, &r)?;
             let title = format!("{scenario_name} — controller {}", cfg.display_name());
             plot_crossing(&out, &title, &r)?;
-            runs.push(ComparedRun {
+            anyhow::Ok(ComparedRun {
                 label: name.clone(),
                 controller: cfg.display_name().to_string(),
                 figures: RunFigures::from(&r.summary.whole),
@@ -204,20 +203,21 @@ pub fn run(args: &Args, s: &Scenario, base: Option<&Path>, label: &str) -> anyho
                         ]
                     })
                     .collect(),
-            });
-        }
+            })
+        };
+        in_parallel(&controllers, &names, each)?
     } else {
         let model = build_model(s, base, args.trajectory.as_deref())
             .with_context(|| format!("in {label}"))?;
         note_plan(args, s, &model, false);
-        for ((cfg, dir), name) in controllers.iter().zip(&names) {
+        let each = |((cfg, dir), name): (&(ControllerConfig, PathBuf), &String)| {
             let (r, gains) = simulate(&model, cfg, dir)
                 .with_context(|| format!("in {label}, controller {name}"))?;
             let out = args.out.join(name);
             write_run(&out, s, cfg, &r, &gains)?;
             let title = format!("{scenario_name} — controller {}", cfg.display_name());
             plot_run(&out, &title, &r, &gains)?;
-            runs.push(ComparedRun {
+            anyhow::Ok(ComparedRun {
                 label: name.clone(),
                 controller: cfg.display_name().to_string(),
                 figures: RunFigures::from(&r.summary),
@@ -235,13 +235,30 @@ pub fn run(args: &Args, s: &Scenario, base: Option<&Path>, label: &str) -> anyho
                         ]
                     })
                     .collect(),
-            });
-        }
-    }
+            })
+        };
+        in_parallel(&controllers, &names, each)?
+    };
     write_comparison(&args.out, s, &runs)?;
     plot_comparison(&args.out, scenario_name, &runs)?;
     print_comparison(scenario_name, &runs, &args.out);
     Ok(())
+}
+
+/// `each` of the controllers (with its directory name) on all cores; the runs in the
+/// order given, and the error of the first one that failed in that order.
+fn in_parallel<F>(
+    controllers: &[(ControllerConfig, PathBuf)],
+    names: &[String],
+    each: F,
+) -> anyhow::Result<Vec<ComparedRun>>
+where
+    F: Fn((&(ControllerConfig, PathBuf), &String)) -> anyhow::Result<ComparedRun> + Sync + Send,
+{
+    use rayon::prelude::*;
+    let results: Vec<anyhow::Result<ComparedRun>> =
+        controllers.par_iter().zip(names).map(each).collect();
+    results.into_iter().collect()
 }
 
 /// DIR/compare.csv (one row per controller) and DIR/compare.json (the rows and the scenario).
