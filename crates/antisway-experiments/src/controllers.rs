@@ -34,6 +34,28 @@ pub const BUILTIN_CONTROLLER_FILES: [(&str, &str); 7] = [
     ("adrc.toml", include_str!("../../../controllers/adrc.toml")),
 ];
 
+/// (file name, text) of the shipped controllers `reproduce` does not compare by default:
+/// the fuzzy PIDs on tabulated schedules, for a control board (docs/firmware.md).
+pub const TABULATED_CONTROLLER_FILES: [(&str, &str); 2] = [
+    (
+        "paper_fuzzy_pid_table.toml",
+        include_str!("../../../controllers/paper_fuzzy_pid_table.toml"),
+    ),
+    (
+        "feedforward_fuzzy_pid_table.toml",
+        include_str!("../../../controllers/feedforward_fuzzy_pid_table.toml"),
+    ),
+];
+
+/// Every controller file shipped in controllers/, by name: those `reproduce` compares,
+/// then the tabulated ones.
+pub fn shipped_controller_files() -> impl Iterator<Item = (&'static str, &'static str)> {
+    BUILTIN_CONTROLLER_FILES
+        .iter()
+        .chain(&TABULATED_CONTROLLER_FILES)
+        .copied()
+}
+
 /// Parses a controller description; the error names the file and the field.
 pub fn parse_controller(name: &str, text: &str) -> Result<ControllerConfig, ExperimentError> {
     toml::from_str(text).map_err(|e| ExperimentError::File {

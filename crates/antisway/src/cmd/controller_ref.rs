@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use antisway_control::{ControllerConfig, ControllerKind};
 use antisway_experiments::controllers::{
-    load_controller_file, load_fuzzy_file, parse_controller, BUILTIN_CONTROLLER_FILES,
+    load_controller_file, load_fuzzy_file, parse_controller, shipped_controller_files,
 };
 use anyhow::bail;
 
@@ -61,8 +61,7 @@ pub fn resolve(entry: &str, base_dir: &Path, what: &str) -> anyhow::Result<Named
         let dir = path.parent().map(Path::to_path_buf);
         return Ok(NamedController { config, dir });
     }
-    if let Some((n, t)) = BUILTIN_CONTROLLER_FILES
-        .iter()
+    if let Some((n, t)) = shipped_controller_files()
         .find(|(n, _)| *n == entry || n.strip_suffix(".toml") == Some(entry))
     {
         return Ok(NamedController {
@@ -77,7 +76,7 @@ pub fn resolve(entry: &str, base_dir: &Path, what: &str) -> anyhow::Result<Named
         });
     }
     let kinds: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
-    let files: Vec<&str> = BUILTIN_CONTROLLER_FILES.iter().map(|(n, _)| *n).collect();
+    let files: Vec<&str> = shipped_controller_files().map(|(n, _)| n).collect();
     bail!(
         "{what}: `{entry}` is not a file ({} not found), a shipped controller ({}) or a kind ({})",
         path.display(),
