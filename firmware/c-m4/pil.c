@@ -4,8 +4,10 @@
  * steps on the board, the host simulates the robot and sends each
  * control instant's measurement over UART0; the board answers with the controller's command.
  * The same exchange as firmware/board-m4/src/bin/pil.rs (docs/protocol.md, "Processor in the
- * loop"), with the same arguments: LABEL PERIOD MAX_SPEED MIN_ANGLE MAX_ANGLE, LABEL a file of
- * controllers/ (read, like robots/paper.toml, through semihosting). Built by
+ * loop"), with the same arguments: LABEL|DIR PERIOD MAX_SPEED MIN_ANGLE MAX_ANGLE — DIR a
+ * directory with controller.toml, robot.toml and fuzzy.fis|fll (what `antisway pil --qemu`
+ * writes), or LABEL a file of controllers/ for the paper's robot (all read through
+ * semihosting). Built by
  * firmware/c-m4/run.sh --build (the ELF's path is printed).
  */
 #include <stdint.h>
@@ -65,21 +67,38 @@ static char *slurp(const char *path) {
 
 int main(int argc, char **argv) {
     if (argc != 6) {
-        printf("pil: usage: pil LABEL PERIOD MAX_SPEED MIN_ANGLE MAX_ANGLE\n");
+        printf("pil: usage: pil LABEL|DIR PERIOD MAX_SPEED MIN_ANGLE MAX_ANGLE\n");
         return 2;
     }
-    char path[256];
-    snprintf(path, sizeof path, "controllers/%s", argv[1]);
+    char path[512];
+    /* A directory with the controller's files (what `antisway pil --qemu` writes: the
+     * settings, the scenario's robot, the fuzzy rules if any), or a file of controllers/
+     * built for the paper's robot. */
+    snprintf(path, sizeof path, "%s/controller.toml", argv[1]);
     char *controller = slurp(path);
-    /* The paper's robot, as the simulator's controllers are built for it. */
-    char *robot = slurp("robots/paper.toml");
-    if (!controller || !robot) {
-        printf("pil: cannot read %s or robots/paper.toml\n", path);
-        return 2;
+    char *robot = NULL;
+    char *fuzzy = NULL;
+    if (controller) {
+        snprintf(path, sizeof path, "%s/robot.toml", argv[1]);
+        robot = slurp(path);
+        snprintf(path, sizeof path, "%s/fuzzy.fis", argv[1]);
+        fuzzy = slurp(path);
+        if (!fuzzy) {
+            snprintf(path, sizeof path, "%s/fuzzy.fll", argv[1]);
+            fuzzy = slurp(path);
+        }
+    } else {
+        snprintf(path, sizeof path, "controllers/%s", argv[1]);
+        controller = slurp(path);
+        robot = slurp("robots/paper.toml");
+        if (!controller || !robot) {
+            printf("pil: cannot read %s/controller.toml, %s or robots/paper.toml\n", argv[1], path);
+            return 2;
+        }
     }
     antisway_limits limits = {strtod(argv[3], NULL), strtod(argv[4], NULL), strtod(argv[5], NULL)};
     char error[512];
-    antisway_controller *c = antisway_controller_new(controller, robot, NULL, strtod(argv[2], NULL),
+    antisway_controller *c = antisway_controller_new(controller, robot, fuzzy, strtod(argv[2], NULL),
                                                      limits, error, sizeof error);
     if (!c) {
         printf("pil: %s: %s\n", argv[1], error);

@@ -42,11 +42,8 @@ fn skip(why: Option<String>) -> bool {
     true
 }
 
-#[test]
-fn the_board_in_the_loop_gives_the_offline_run_to_the_bit() {
-    if skip(missing()) {
-        return;
-    }
+/// Builds firmware/board-m4's `pil`, where `--qemu` looks for it by default.
+fn build_rust_firmware() {
     let firmware = repo().join("firmware/board-m4");
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let built = Command::new(cargo)
@@ -55,6 +52,14 @@ fn the_board_in_the_loop_gives_the_offline_run_to_the_bit() {
         .status()
         .unwrap();
     assert!(built.success());
+}
+
+#[test]
+fn the_board_in_the_loop_gives_the_offline_run_to_the_bit() {
+    if skip(missing()) {
+        return;
+    }
+    build_rust_firmware();
     // 4 s of paper-tail with its 10 N wind from 1 s: the controller has three seconds of work
     // (each control instant is a round trip through QEMU's byte-at-a-time UART, ~5 ms).
     let scenario = [
@@ -131,10 +136,14 @@ fn the_board_in_the_loop_gives_the_offline_run_to_the_bit() {
         // simulate's rows end with the PID's gains, which the board does not report.
         assert_eq!(x[..10], y[..10]);
     }
+    let _ = std::fs::remove_dir_all(out);
+    let _ = std::fs::remove_dir_all(sim);
 }
 
 /// The board's side in C (firmware/c-m4/pil.c on the library's C functions, newlib): the
-/// tabulated feedforward fuzzy PID steers the same segment to the simulation's bits.
+/// tabulated feedforward fuzzy PID, which inverts the robot's statics, steers the same
+/// segment of a robot carrying 3 kg on its box to the simulation's bits (the board builds
+/// it for the scenario's robot, which `--qemu` hands over).
 #[test]
 fn the_c_board_in_the_loop_gives_the_offline_run_to_the_bit() {
     let gcc = Command::new("arm-none-eabi-gcc").arg("--version").output();
@@ -164,6 +173,8 @@ fn the_c_board_in_the_loop_gives_the_offline_run_to_the_bit() {
         "duration=2.0",
         "--set",
         "wind.start=1.0",
+        "--set",
+        "robot.payload_mass=3.0",
         "--qemu",
         "--firmware",
         &elf,
@@ -179,47 +190,86 @@ fn the_c_board_in_the_loop_gives_the_offline_run_to_the_bit() {
         err.contains("board: pil: 2000 steps, safe-stop: done"),
         "{err}"
     );
+    let _ = std::fs::remove_dir_all(out);
 }
 
-/// A controller that is not one of the firmware's is refused by name, before QEMU starts.
+/// The board builds any controller from the files `--qemu` hands it — here a copy of the
+/// paper's fuzzy PID that reads its rules from a `.fis` beside it (no firmware has it
+/// compiled in) — and without `--controller` it runs the scenario's own controller.
 #[test]
-fn the_emulated_board_runs_only_its_own_controllers() {
-    let (ok, _, err) = antisway(&["pil", "--qemu", "--controller", "pid"]);
+fn the_board_runs_any_controller_file_and_the_scenarios_own() {
+    if skip(missing()) {
+        return;
+    }
+    build_rust_firmware();
+    let dir = fresh_tmp("pil_board", "any");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(
+        repo().join("controllers/paper_fuzzy_pid.fis"),
+        dir.join("rules.fis"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(repo().join("controllers/paper_fuzzy_pid.toml")).unwrap();
+    let text = text.replace("rules = \"paper\"", "file = \"rules.fis\"");
+    assert!(text.contains("file = \"rules.fis\""), "{text}");
+    let file = dir.join("from_fis.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out").display().to_string();
+    let (ok, said, err) = antisway(&[
+        "pil",
+        "paper-tail",
+        "--set",
+        "duration=1.5",
+        "--set",
+        "wind.start=0.5",
+        "--qemu",
+        "--controller",
+        file.to_str().unwrap(),
+        "--out",
+        &out,
+    ]);
+    assert!(ok, "{said}\n{err}");
+    assert!(said.contains("1500 steps answered"), "{said}");
+    assert!(
+        said.contains("simulation of fuzzy-pid here") && said.contains("identical to the bit"),
+        "{said}"
+    );
+    let (ok, said, err) = antisway(&[
+        "pil",
+        "paper-tail",
+        "--set",
+        "duration=1.0",
+        "--set",
+        "wind.start=0.2",
+        "--set",
+        "controller.kind=\"pid\"",
+        "--qemu",
+        "--out",
+        &out,
+    ]);
+    assert!(ok, "{said}\n{err}");
+    assert!(
+        said.contains("simulation of pid here") && said.contains("identical to the bit"),
+        "{said}"
+    );
+    // A fuzzy file the controller names but nobody can read stops the run before the board
+    // starts, naming it.
+    let broken = dir.join("broken.toml");
+    let text = std::fs::read_to_string(&file).unwrap();
+    std::fs::write(&broken, text.replace("rules.fis", "gone.fis")).unwrap();
+    let (ok, _, err) = antisway(&[
+        "pil",
+        "paper-tail",
+        "--qemu",
+        "--controller",
+        broken.to_str().unwrap(),
+    ]);
     assert!(!ok);
     assert!(
-        err.contains("--controller pid") && err.contains("paper_pid.toml"),
+        err.contains("fuzzy.file") && err.contains("gone.fis"),
         "{err}"
     );
-    let (ok, _, err) = antisway(&["pil", "--qemu"]);
-    assert!(!ok);
-    assert!(err.contains("--qemu needs --controller"), "{err}");
-}
-
-/// `antisway pil --qemu` knows which controllers the firmware has compiled in: the labels of
-/// firmware/board-m4/src/lib.rs (CASES), less the `+fis` variant of a file already there.
-#[test]
-fn the_cli_lists_the_firmwares_controllers() {
-    let lib = std::fs::read_to_string(repo().join("firmware/board-m4/src/lib.rs")).unwrap();
-    // The quoted file names that are not paths: the labels.
-    let mut labels: Vec<&str> = lib
-        .split('"')
-        .skip(1)
-        .step_by(2)
-        .filter(|q| q.ends_with(".toml") && !q.contains('/'))
-        .collect();
-    labels.sort();
-    labels.dedup();
-    let (ok, _, err) = antisway(&["pil", "--qemu"]);
-    assert!(!ok);
-    let listed = err
-        .split('(')
-        .nth(1)
-        .unwrap()
-        .trim_end()
-        .trim_end_matches(')');
-    let mut listed: Vec<&str> = listed.split(", ").collect();
-    listed.sort();
-    assert_eq!(listed, labels);
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 /// `--firmware` names the ELF `--qemu` runs; without `--qemu` it is refused (it would mean

@@ -15,7 +15,8 @@ use antisway_link::transport::SerialTransport;
 use anyhow::{bail, Context};
 
 use super::simulate::{
-    build_model, load_given_scenario, note_rear_phase_only, plot_run, simulate, write_run,
+    build_model, controller_config, load_given_scenario, note_rear_phase_only, plot_run, simulate,
+    write_run,
 };
 
 #[derive(clap::Args)]
@@ -28,8 +29,9 @@ pub struct Args {
     #[arg(long, required_unless_present_any = ["board_args", "qemu"], conflicts_with = "qemu")]
     pub port: Option<String>,
     /// Run the board on QEMU instead: the firmware `--firmware` names, on the emulated
-    /// Cortex-M4F, with the controller `--controller` names (one of the shipped files the
-    /// Rust firmware has compiled in) and this scenario's period and joint limits.
+    /// Cortex-M4F, with the controller `--controller` names (any controller file, shipped
+    /// file or kind; default: the scenario's own), this scenario's robot, period and joint
+    /// limits — handed to the firmware as files it reads through semihosting.
     #[arg(long)]
     pub qemu: bool,
     /// The firmware `--qemu` runs: firmware/board-m4's `pil` (the default: where `cargo build
@@ -40,8 +42,9 @@ pub struct Args {
     /// Serial baud rate.
     #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
-    /// What the board runs (a controller file or a shipped one), to simulate the same
-    /// crossing with it here and compare; also recorded in summary.json.
+    /// What the board runs (a controller file, a shipped one or a kind), to simulate the
+    /// same crossing with it here and compare; also recorded in summary.json. With `--qemu`
+    /// it is what the emulated board is given to run (default: the scenario's controller).
     #[arg(long, value_name = "FILE|NAME")]
     pub controller: Option<String>,
     /// How long to wait for each of the board's answers (ms).
@@ -66,17 +69,6 @@ pub struct Args {
 
 /// Where `cargo build --release --bin pil` in firmware/board-m4 puts the firmware.
 const DEFAULT_ELF: &str = "firmware/board-m4/target/thumbv7em-none-eabihf/release/pil";
-
-/// The controller files firmware/board-m4 has compiled in (its `CASES`, src/lib.rs).
-const FIRMWARE_CONTROLLERS: [&str; 7] = [
-    "paper_pid.toml",
-    "paper_fuzzy_pid.toml",
-    "feedforward_fuzzy_pid.toml",
-    "paper_fuzzy_pid_table.toml",
-    "feedforward_fuzzy_pid_table.toml",
-    "adrc.toml",
-    "none.toml",
-];
 
 /// The emulated board: QEMU running the firmware, its serial port, and a thread that shows
 /// what the board prints.
@@ -183,12 +175,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )?),
         None => None,
     };
-    let qemu = match args.qemu.then_some(&args.firmware) {
-        None => None,
-        Some(elf) => {
-            let label = firmware_label(args.controller.as_deref(), named.as_ref())?;
+    // The emulated board runs `--controller`, or else the scenario's own controller.
+    let named = match (args.qemu, named) {
+        (true, None) => {
+            let (config, dir) =
+                controller_config(&s, None).with_context(|| format!("in {label}"))?;
+            Some(super::controller_ref::NamedController {
+                config,
+                dir: dir.or_else(|| base.clone()),
+            })
+        }
+        (_, n) => n,
+    };
+    let files =
+        BoardFiles(std::env::temp_dir().join(format!("antisway-pil-{}", std::process::id())));
+    let qemu = match (args.qemu.then_some(&args.firmware), &named) {
+        (None, _) | (_, None) => None,
+        (Some(elf), Some(named)) => {
+            // QEMU's semihosting arguments are split at commas.
+            let dir = files.0.display().to_string();
+            if dir.contains(',') || dir.contains(char::is_whitespace) {
+                bail!("--qemu: the temporary directory {dir} has a comma or a space in its path, which QEMU's semihosting arguments cannot carry; set TMPDIR to another");
+            }
+            write_board_files(&files.0, named, &model.robot)?;
             let words = [
-                label,
+                dir,
                 format!("{:?}", model.control_period),
                 format!("{:?}", limits.max_speed),
                 format!("{:?}", limits.min_angle),
@@ -305,33 +316,48 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The firmware's name for the controller `--controller` gave: one of the shipped files it
-/// has compiled in, unchanged.
-fn firmware_label(
-    given: Option<&str>,
-    named: Option<&super::controller_ref::NamedController>,
-) -> anyhow::Result<String> {
-    let list = FIRMWARE_CONTROLLERS.join(", ");
-    let (Some(given), Some(named)) = (given, named) else {
-        bail!("--qemu needs --controller: which of the firmware's controllers to run ({list})");
-    };
-    let file = Path::new(given)
-        .file_name()
-        .and_then(|f| f.to_str())
-        .unwrap_or(given);
-    let file = if file.ends_with(".toml") {
-        file.to_string()
-    } else {
-        format!("{file}.toml")
-    };
-    let shipped = format!("controllers/{file}");
-    let same = FIRMWARE_CONTROLLERS.contains(&file.as_str())
-        && super::controller_ref::resolve(&shipped, Path::new("."), "--controller")
-            .is_ok_and(|s| s.config == named.config);
-    if !same {
-        bail!(
-            "--controller {given}: the emulated board runs the shipped controller files it has compiled in ({list}), unchanged; for another one add it to firmware/board-m4/src/lib.rs (CASES) and FIRMWARE_CONTROLLERS in crates/antisway/src/cmd/pil.rs"
-        );
+/// The directory of the emulated board's files, removed when the run ends (or fails).
+struct BoardFiles(PathBuf);
+
+impl Drop for BoardFiles {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
     }
-    Ok(file)
+}
+
+/// The files the emulated board builds its controller from (the `pil DIR …` form of
+/// firmware/board-m4's `pil` and of firmware/c-m4/pil.c, read through semihosting):
+/// `controller.toml` (the settings, its fuzzy file's name taken out), `fuzzy.fis` or
+/// `fuzzy.fll` (that file's text, if the controller schedules its gains from one) and
+/// `robot.toml` (the scenario's robot, which the feedforward designs invert).
+fn write_board_files(
+    dir: &Path,
+    named: &super::controller_ref::NamedController,
+    robot: &antisway_model::Robot,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let mut config = named.config.clone();
+    if config.kind.needs_schedule() {
+        if let Some(f) = config.fuzzy.file.take() {
+            let path = named.dir.as_deref().unwrap_or(Path::new(".")).join(&f);
+            let text = std::fs::read_to_string(&path).with_context(|| {
+                format!("reading the controller's fuzzy.file {}", path.display())
+            })?;
+            let ext = if path.extension().is_some_and(|e| e == "fll") {
+                "fll"
+            } else {
+                "fis"
+            };
+            let to = dir.join(format!("fuzzy.{ext}"));
+            std::fs::write(&to, text).with_context(|| format!("writing {}", to.display()))?;
+        }
+    }
+    let text = toml::to_string(&config).context("writing the controller's settings")?;
+    let to = dir.join("controller.toml");
+    std::fs::write(&to, text).with_context(|| format!("writing {}", to.display()))?;
+    let text = toml::to_string(&antisway_model::RobotFile::from(robot))
+        .context("writing the scenario's robot")?;
+    let to = dir.join("robot.toml");
+    std::fs::write(&to, text).with_context(|| format!("writing {}", to.display()))?;
+    Ok(())
 }

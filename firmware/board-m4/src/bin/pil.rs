@@ -4,7 +4,8 @@
 //! `Hello` resets the controller and is answered with the board's; each `ControllerInput` (a
 //! control instant's measurement) is answered with a `ControllerOutput` (the command); a
 //! `SafeStop` command ends the program. The controller is named by the program's first
-//! argument (a label of `CASES`, e.g. `paper_pid.toml`), given by QEMU's semihosting.
+//! argument, given by QEMU's semihosting: a label of `CASES` (e.g. `paper_pid.toml`), or a
+//! directory of the host with the controller's files (`antisway pil --qemu` writes one).
 //!
 //!   qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
 //!     -serial pty -semihosting-config enable=on,target=native,arg=pil,arg=paper_pid.toml \
@@ -21,7 +22,7 @@ use antisway_link::{
     encode, ControllerOutput, Frame, FrameDecoder, Message, Mode, Role, PROTOCOL_VERSION,
 };
 use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hprintln, syscall};
+use cortex_m_semihosting::{debug, hprintln, nr, syscall};
 
 /// The CMSDK APB UART0 of the MPS2 boards (QEMU's first serial port).
 mod uart {
@@ -114,7 +115,7 @@ fn send(seq: &mut u32, message: Message) -> Sent {
     }
 }
 
-/// The board's configuration from its arguments: "pil LABEL PERIOD MAX_SPEED MIN_ANGLE
+/// The board's configuration from its arguments: "pil LABEL|DIR PERIOD MAX_SPEED MIN_ANGLE
 /// MAX_ANGLE" (s, rad/s, rad), which `antisway pil --board-args` prints for a scenario.
 fn configuration(line: &str) -> (&str, f64, AntiswayLimits) {
     let mut words = line.split_whitespace().skip(1);
@@ -124,7 +125,7 @@ fn configuration(line: &str) -> (&str, f64, AntiswayLimits) {
             Some(Ok(x)) => x,
             _ => {
                 hprintln!("pil: argument {} missing or not a number", what);
-                fail("usage: pil LABEL PERIOD MAX_SPEED MIN_ANGLE MAX_ANGLE")
+                fail("usage: pil LABEL|DIR PERIOD MAX_SPEED MIN_ANGLE MAX_ANGLE")
             }
         }
     };
@@ -137,23 +138,75 @@ fn configuration(line: &str) -> (&str, f64, AntiswayLimits) {
     (label, period, limits)
 }
 
+/// A file of the host, read through semihosting (QEMU opens it from its own directory);
+/// None if it cannot be opened or read.
+fn host_file(path: &str) -> Option<alloc::string::String> {
+    let mut name = alloc::vec::Vec::with_capacity(path.len() + 1);
+    name.extend_from_slice(path.as_bytes());
+    name.push(0);
+    // SAFETY: SYS_OPEN reads the NUL-terminated name, SYS_FLEN/READ/CLOSE use the handle it
+    // gave; READ writes at most `len` bytes into `text`.
+    unsafe {
+        let handle = syscall!(OPEN, name.as_ptr(), nr::open::R_BINARY, path.len()) as isize;
+        if handle < 0 {
+            return None;
+        }
+        let len = syscall!(FLEN, handle) as isize;
+        let mut text = alloc::vec![0u8; len.max(0) as usize];
+        let unread = if len < 0 {
+            1
+        } else {
+            syscall!(READ, handle, text.as_mut_ptr(), text.len())
+        };
+        syscall!(CLOSE, handle);
+        if unread != 0 {
+            return None;
+        }
+        alloc::string::String::from_utf8(text).ok()
+    }
+}
+
+/// The controller the first argument names: a label of `CASES` (built from the texts
+/// compiled in), or a directory of the host holding `controller.toml` and, if the
+/// controller needs them, `robot.toml` and `fuzzy.fis` or `fuzzy.fll` (what `antisway pil
+/// --qemu` writes for any controller and scenario).
+fn controller(
+    label: &str,
+    period: f64,
+    limits: AntiswayLimits,
+) -> Result<alloc::boxed::Box<dyn Controller + Send>, alloc::string::String> {
+    let strip = |t: &'static str| t.trim_end_matches('\0');
+    if let Some((_, controller, robot, fuzzy)) = case(label) {
+        return build_controller(
+            strip(controller),
+            robot.map(strip),
+            fuzzy.map(strip),
+            period,
+            limits,
+        );
+    }
+    let Some(controller) = host_file(&alloc::format!("{label}/controller.toml")) else {
+        fail("the first argument must name a shipped controller (a label of CASES) or a directory with controller.toml")
+    };
+    let robot = host_file(&alloc::format!("{label}/robot.toml"));
+    let fuzzy = host_file(&alloc::format!("{label}/fuzzy.fis"))
+        .or_else(|| host_file(&alloc::format!("{label}/fuzzy.fll")));
+    build_controller(
+        &controller,
+        robot.as_deref(),
+        fuzzy.as_deref(),
+        period,
+        limits,
+    )
+}
+
 #[entry]
 fn main() -> ! {
     init_heap();
     uart::init();
     let mut line = [0u8; 256];
     let (label, period, limits) = configuration(command_line(&mut line));
-    let Some((label, controller, robot, fuzzy)) = case(label) else {
-        fail("the first argument must name a shipped controller (a label of CASES)")
-    };
-    let strip = |t: &'static str| t.trim_end_matches('\0');
-    let mut ctl: alloc::boxed::Box<dyn Controller + Send> = match build_controller(
-        strip(controller),
-        robot.map(strip),
-        fuzzy.map(strip),
-        period,
-        limits,
-    ) {
+    let mut ctl = match controller(label, period, limits) {
         Ok(c) => c,
         Err(e) => {
             hprintln!("pil: {}: {}", label, e);
