@@ -203,17 +203,7 @@ fn the_board_runs_any_controller_file_and_the_scenarios_own() {
     }
     build_rust_firmware();
     let dir = fresh_tmp("pil_board", "any");
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::copy(
-        repo().join("controllers/paper_fuzzy_pid.fis"),
-        dir.join("rules.fis"),
-    )
-    .unwrap();
-    let text = std::fs::read_to_string(repo().join("controllers/paper_fuzzy_pid.toml")).unwrap();
-    let text = text.replace("rules = \"paper\"", "file = \"rules.fis\"");
-    assert!(text.contains("file = \"rules.fis\""), "{text}");
-    let file = dir.join("from_fis.toml");
-    std::fs::write(&file, text).unwrap();
+    let file = common::fuzzy_pid_from_fis(&dir);
     let out = dir.join("out").display().to_string();
     let (ok, said, err) = antisway(&[
         "pil",
@@ -256,7 +246,7 @@ fn the_board_runs_any_controller_file_and_the_scenarios_own() {
     // starts, naming it.
     let broken = dir.join("broken.toml");
     let text = std::fs::read_to_string(&file).unwrap();
-    std::fs::write(&broken, text.replace("rules.fis", "gone.fis")).unwrap();
+    std::fs::write(&broken, text.replace("paper_fuzzy_pid.fis", "gone.fis")).unwrap();
     let (ok, _, err) = antisway(&[
         "pil",
         "paper-tail",

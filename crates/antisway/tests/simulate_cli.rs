@@ -4,7 +4,7 @@
 //! starts at the file's directory. `reproduce --set` edits every case's scenario.
 use std::path::PathBuf;
 mod common;
-use common::antisway;
+use common::{antisway, fuzzy_pid_from_fis, with_line};
 
 fn tmp(name: &str) -> PathBuf {
     common::fresh_tmp("simulate-cli", name)
@@ -25,32 +25,6 @@ fn simulate(controller: &str, out: &std::path::Path) -> (f64, Option<String>) {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let label = s["controller"]["label"].as_str().map(String::from);
     (s["peak_offset_mm"].as_f64().unwrap(), label)
-}
-
-/// Writes `dir/from_fis.toml`: the paper's fuzzy PID reading its rules from the .fis file
-/// beside it (a relative `fuzzy.file`).
-fn fuzzy_pid_from_fis(dir: &std::path::Path) -> PathBuf {
-    std::fs::create_dir_all(dir).unwrap();
-    std::fs::copy(
-        "../../controllers/paper_fuzzy_pid.fis",
-        dir.join("paper_fuzzy_pid.fis"),
-    )
-    .unwrap();
-    let text = std::fs::read_to_string("../../controllers/paper_fuzzy_pid.toml").unwrap();
-    let text: String = text
-        .lines()
-        .map(|l| {
-            if l.starts_with("rules =") {
-                "file = \"paper_fuzzy_pid.fis\"".to_string()
-            } else {
-                l.to_string()
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n");
-    assert!(text.contains("file = \"paper_fuzzy_pid.fis\""));
-    std::fs::write(dir.join("from_fis.toml"), text).unwrap();
-    dir.join("from_fis.toml")
 }
 
 #[test]
@@ -130,18 +104,7 @@ fn reproduce_runs_every_case_with_the_edits() {
     let out = root.join("out");
     let robot = root.join("heavy_box.toml");
     let text = std::fs::read_to_string("../../robots/paper.toml").unwrap();
-    let heavier: String = text
-        .lines()
-        .map(|l| {
-            if l.starts_with("box_mass") {
-                "box_mass = 14.0".to_string()
-            } else {
-                l.to_string()
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n");
-    assert!(heavier.contains("box_mass = 14.0"));
+    let heavier = with_line(&text, "box_mass", "box_mass = 14.0");
     std::fs::create_dir_all(&root).unwrap();
     std::fs::write(&robot, heavier).unwrap();
     let robot_set = format!("robot.file=\"{}\"", robot.display());

@@ -43,3 +43,34 @@ pub fn csv_rows(path: &std::path::Path) -> Vec<Vec<String>> {
         .map(|l| l.split(',').map(String::from).collect())
         .collect()
 }
+
+/// `text` with each line that starts with `prefix` replaced by `line` (a test's edit of a
+/// shipped file); at least one must.
+#[allow(dead_code)]
+pub fn with_line(text: &str, prefix: &str, line: &str) -> String {
+    assert!(
+        text.lines().any(|l| l.starts_with(prefix)),
+        "no line starts with {prefix}"
+    );
+    text.lines()
+        .map(|l| if l.starts_with(prefix) { line } else { l })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Writes `dir/from_fis.toml`: the paper's fuzzy PID reading its rules from a copy of
+/// controllers/paper_fuzzy_pid.fis beside it (a relative `fuzzy.file`); returns its path.
+#[allow(dead_code)]
+pub fn fuzzy_pid_from_fis(dir: &std::path::Path) -> std::path::PathBuf {
+    let repo = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    std::fs::create_dir_all(dir).unwrap();
+    std::fs::copy(
+        repo.join("controllers/paper_fuzzy_pid.fis"),
+        dir.join("paper_fuzzy_pid.fis"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(repo.join("controllers/paper_fuzzy_pid.toml")).unwrap();
+    let text = with_line(&text, "rules =", "file = \"paper_fuzzy_pid.fis\"");
+    std::fs::write(dir.join("from_fis.toml"), text).unwrap();
+    dir.join("from_fis.toml")
+}
