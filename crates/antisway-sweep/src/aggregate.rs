@@ -153,6 +153,34 @@ pub struct ControllerAggregate {
     /// written before the field existed: read as empty.)
     #[serde(default)]
     pub peak_offset_rank_correlation: Vec<ParameterCorrelation>,
+    /// For a whole crossing (both arms): each arm's crossing on its own. Absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phases: Option<PhaseAggregate>,
+}
+
+/// Peak |δ| of each arm's crossing, for a sweep of whole crossings.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct PhaseAggregate {
+    pub rear_phase_peak_offset_mm: Quantiles,
+    pub forearm_phase_peak_offset_mm: Quantiles,
+    /// Runs whose peak over the whole crossing came in the forearm's crossing (a tie counts
+    /// for the rear arm's, which comes first).
+    pub runs_peaking_in_forearm_phase: u64,
+}
+
+impl PhaseAggregate {
+    /// None unless every run has its phase peaks.
+    fn of(runs: &[&Record]) -> Option<PhaseAggregate> {
+        let phases: Option<Vec<[f64; 2]>> = runs.iter().map(|r| r.phase_peaks_mm).collect();
+        let phases = phases?;
+        let rear: Vec<f64> = phases.iter().map(|p| p[0]).collect();
+        let forearm: Vec<f64> = phases.iter().map(|p| p[1]).collect();
+        Some(PhaseAggregate {
+            rear_phase_peak_offset_mm: Quantiles::of(&rear)?,
+            forearm_phase_peak_offset_mm: Quantiles::of(&forearm)?,
+            runs_peaking_in_forearm_phase: phases.iter().filter(|p| p[1] > p[0]).count() as u64,
+        })
+    }
 }
 
 /// `aggregate.json`.
@@ -204,6 +232,7 @@ pub fn aggregate(spec: &SweepSpec, records: &[Record]) -> Aggregate {
                 limit_crossing_rate_ci95: [lo, hi],
                 runs_with_unresolved_events: unresolved,
                 peak_offset_rank_correlation: correlation,
+                phases: PhaseAggregate::of(&mine),
             })
         })
         .collect();
@@ -262,6 +291,7 @@ mod tests {
             peak_joint_speed_deg_s: 3.0,
             limit_crossed: false,
             unresolved_events: unresolved,
+            phase_peaks_mm: None,
         };
         let records = [
             record(0, "a", 0),
@@ -322,6 +352,7 @@ mod tests {
             peak_joint_speed_deg_s: 3.0,
             limit_crossed: false,
             unresolved_events: 0,
+            phase_peaks_mm: None,
         };
         // The peak falls as the force grows; runs given out of sample order.
         let records = [
@@ -350,5 +381,40 @@ mod tests {
         let c: ControllerAggregate = serde_json::from_str(text).unwrap();
         assert_eq!(c.runs_with_unresolved_events, 0);
         assert!(c.peak_offset_rank_correlation.is_empty());
+    }
+
+    /// A whole crossing's runs give each arm's quantiles and the runs that peaked in the
+    /// forearm's crossing; one run without phase peaks leaves the phases out.
+    #[test]
+    fn phases_are_aggregated_when_every_run_has_them() {
+        let record = |sample: u64, phases: Option<[f64; 2]>| Record {
+            sample,
+            controller: "a".into(),
+            simulation_seed: sample,
+            parameters: vec![],
+            peak_offset_mm: phases.map_or(1.0, |p| p[0].max(p[1])),
+            std_offset_mm: 0.5,
+            max_swing_angle_deg: 0.1,
+            slip_events: 2,
+            peak_joint_speed_deg_s: 3.0,
+            limit_crossed: false,
+            unresolved_events: 0,
+            phase_peaks_mm: phases,
+        };
+        let runs = [
+            record(0, Some([1.0, 2.0])),
+            record(1, Some([3.0, 1.0])),
+            record(2, Some([2.0, 2.0])),
+        ];
+        let mine: Vec<&Record> = runs.iter().collect();
+        let p = PhaseAggregate::of(&mine).unwrap();
+        assert_eq!(p.runs_peaking_in_forearm_phase, 1);
+        assert_eq!(p.rear_phase_peak_offset_mm.p50, 2.0);
+        assert_eq!(p.rear_phase_peak_offset_mm.max, 3.0);
+        assert_eq!(p.forearm_phase_peak_offset_mm.p50, 2.0);
+        assert_eq!(p.forearm_phase_peak_offset_mm.max, 2.0);
+        let mixed = [record(0, Some([1.0, 2.0])), record(1, None)];
+        let mine: Vec<&Record> = mixed.iter().collect();
+        assert_eq!(PhaseAggregate::of(&mine), None);
     }
 }

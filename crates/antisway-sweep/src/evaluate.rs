@@ -18,6 +18,9 @@ pub struct Metrics {
     /// Plant steps whose friction events the simulator could not all locate (its event
     /// budget ran out; 0 in a healthy run): a run to look at before trusting it.
     pub unresolved_events: u64,
+    /// For a whole crossing (both arms): peak |δ| over the rear arm's crossing and over the
+    /// forearm's (m), which says which arm's crossing gave the peak. None for one phase.
+    pub phase_peaks: Option<[f64; 2]>,
 }
 
 impl Metrics {
@@ -27,6 +30,9 @@ impl Metrics {
             && self.std_offset.is_finite()
             && self.max_swing_angle.is_finite()
             && self.peak_joint_speed.is_finite()
+            && self
+                .phase_peaks
+                .is_none_or(|p| p.iter().all(|x| x.is_finite()))
     }
 }
 

@@ -29,7 +29,7 @@ pub mod sim_eval;
 pub mod spec;
 pub mod toy;
 
-pub use aggregate::{Aggregate, ControllerAggregate, Quantiles};
+pub use aggregate::{Aggregate, ControllerAggregate, PhaseAggregate, Quantiles};
 pub use error::{SpecError, SweepError};
 pub use evaluate::{Evaluate, Metrics};
 pub use record::{Header, Record};

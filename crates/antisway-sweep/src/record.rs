@@ -23,6 +23,10 @@ pub const METRIC_COLUMNS: [&str; 7] = [
     "unresolved_events",
 ];
 
+/// The columns after the metric columns when the sweep crosses with both arms (the base
+/// scenario has `[plan.forearm_crossing]`): peak |δ| of each arm's crossing.
+pub const PHASE_COLUMNS: [&str; 2] = ["peak_offset_rear_phase_mm", "peak_offset_forearm_phase_mm"];
+
 /// One run: one sample under one controller.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Record {
@@ -38,6 +42,8 @@ pub struct Record {
     pub peak_joint_speed_deg_s: f64,
     pub limit_crossed: bool,
     pub unresolved_events: u64,
+    /// Peak |δ| of the rear arm's and of the forearm's crossing (mm), for a whole crossing.
+    pub phase_peaks_mm: Option<[f64; 2]>,
 }
 
 /// Formats a parameter value for the CSV.
@@ -69,6 +75,7 @@ impl Record {
             peak_joint_speed_deg_s: m.peak_joint_speed.to_degrees(),
             limit_crossed,
             unresolved_events: m.unresolved_events,
+            phase_peaks_mm: m.phase_peaks.map(|p| p.map(|x| x * 1000.0)),
         }
     }
 
@@ -79,10 +86,13 @@ impl Record {
     }
 }
 
-/// The header of `samples.csv`: fixed columns, the parameter names, the metric columns.
+/// The header of `samples.csv`: fixed columns, the parameter names, the metric columns
+/// (and the phase columns for a whole crossing).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Header {
     pub parameters: Vec<String>,
+    /// Whether the [`PHASE_COLUMNS`] follow the metric columns.
+    pub phase_columns: bool,
 }
 
 impl Header {
@@ -94,6 +104,9 @@ impl Header {
         ];
         c.extend(self.parameters.iter().cloned());
         c.extend(METRIC_COLUMNS.iter().map(|s| s.to_string()));
+        if self.phase_columns {
+            c.extend(PHASE_COLUMNS.iter().map(|s| s.to_string()));
+        }
         c
     }
 }
@@ -118,6 +131,15 @@ pub fn write_csv(path: &Path, header: &Header, records: &[Record]) -> Result<(),
         row.push(format!("{}", r.peak_joint_speed_deg_s));
         row.push(if r.limit_crossed { "1" } else { "0" }.to_string());
         row.push(r.unresolved_events.to_string());
+        if header.phase_columns {
+            match r.phase_peaks_mm {
+                Some([rear, forearm]) => {
+                    row.push(format!("{rear}"));
+                    row.push(format!("{forearm}"));
+                }
+                None => row.extend([String::new(), String::new()]),
+            }
+        }
         w.write_record(&row).map_err(err)?;
     }
     let inner = w
@@ -138,9 +160,17 @@ pub fn read_csv(path: &Path) -> Result<(Header, Vec<Record>), SweepError> {
         .map(str::to_string)
         .collect();
     let fixed = 3;
-    if cols.len() < fixed + METRIC_COLUMNS.len()
+    let phase_columns = cols.len() >= fixed + METRIC_COLUMNS.len() + PHASE_COLUMNS.len()
+        && cols[cols.len() - PHASE_COLUMNS.len()..] == PHASE_COLUMNS;
+    let metrics_end = cols.len()
+        - if phase_columns {
+            PHASE_COLUMNS.len()
+        } else {
+            0
+        };
+    if metrics_end < fixed + METRIC_COLUMNS.len()
         || cols[..fixed] != ["sample", "controller", "simulation_seed"]
-        || cols[cols.len() - METRIC_COLUMNS.len()..] != METRIC_COLUMNS
+        || cols[metrics_end - METRIC_COLUMNS.len()..metrics_end] != METRIC_COLUMNS
     {
         return Err(SweepError::data(
             path,
@@ -148,7 +178,8 @@ pub fn read_csv(path: &Path) -> Result<(Header, Vec<Record>), SweepError> {
         ));
     }
     let header = Header {
-        parameters: cols[fixed..cols.len() - METRIC_COLUMNS.len()].to_vec(),
+        parameters: cols[fixed..metrics_end - METRIC_COLUMNS.len()].to_vec(),
+        phase_columns,
     };
     let np = header.parameters.len();
     let mut records = Vec::new();
@@ -183,7 +214,72 @@ pub fn read_csv(path: &Path) -> Result<(Header, Vec<Record>), SweepError> {
                 _ => return Err(bad(METRIC_COLUMNS[5])),
             },
             unresolved_events: u(m + 6, METRIC_COLUMNS[6])?,
+            phase_peaks_mm: match (phase_columns, row.get(m + 7), row.get(m + 8)) {
+                (true, Some(""), Some("")) => None,
+                (true, _, _) => Some([f(m + 7, PHASE_COLUMNS[0])?, f(m + 8, PHASE_COLUMNS[1])?]),
+                (false, _, _) => None,
+            },
         });
     }
     Ok((header, records))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(sample: u64, phases: Option<[f64; 2]>) -> Record {
+        Record {
+            sample,
+            controller: "pid".into(),
+            simulation_seed: 7 + sample,
+            parameters: vec!["0.1".into(), "tail".into()],
+            peak_offset_mm: 1.0 / 3.0,
+            std_offset_mm: 0.1,
+            max_swing_angle_deg: 0.2,
+            slip_events: 3,
+            peak_joint_speed_deg_s: 4.5,
+            limit_crossed: false,
+            unresolved_events: 0,
+            phase_peaks_mm: phases,
+        }
+    }
+
+    /// samples.csv read back gives the same records and header, with and without the
+    /// phase columns of a whole crossing (a run without them written as empty cells).
+    #[test]
+    fn samples_csv_round_trips_with_and_without_phase_columns() {
+        let dir = std::env::temp_dir().join(format!("antisway-record-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("samples.csv");
+        for (phase_columns, records) in [
+            (false, vec![record(0, None), record(1, None)]),
+            (
+                true,
+                vec![
+                    record(0, Some([0.1 / 3.0, 2.0 / 7.0])),
+                    record(1, None),
+                    record(2, Some([5.0, 4.0])),
+                ],
+            ),
+        ] {
+            let header = Header {
+                parameters: vec!["friction_variation".into(), "wind_side".into()],
+                phase_columns,
+            };
+            write_csv(&path, &header, &records).unwrap();
+            let text = std::fs::read_to_string(&path).unwrap();
+            assert_eq!(
+                text.lines()
+                    .next()
+                    .unwrap()
+                    .ends_with("peak_offset_forearm_phase_mm"),
+                phase_columns
+            );
+            let (h, r) = read_csv(&path).unwrap();
+            assert_eq!(h, header);
+            assert_eq!(r, records);
+        }
+        let _ = std::fs::remove_dir_all(dir);
+    }
 }

@@ -60,6 +60,7 @@ pub fn draw_samples(spec: &SweepSpec, seed: u64, range: Range<u64>) -> Vec<Sampl
 pub fn header(spec: &SweepSpec) -> Header {
     Header {
         parameters: spec.parameters.keys().cloned().collect(),
+        phase_columns: false,
     }
 }
 
@@ -251,7 +252,8 @@ pub fn sweep_to_dir<E: Evaluate>(
     let samples = draw_samples(spec, spec.seed, range.clone());
     let records = run_samples(spec, evaluator, controllers, &samples, options)?;
     std::fs::create_dir_all(out).map_err(|e| SweepError::io(out, e))?;
-    let header = header(spec);
+    let mut header = header(spec);
+    header.phase_columns = records.iter().any(|r| r.phase_peaks_mm.is_some());
     write_csv(&out.join("samples.csv"), &header, &records)?;
     write_file(&out.join("spec.toml"), spec_text)?;
     let aggregate = if shard.count == 1 {
@@ -323,7 +325,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
                 m0.shard
             )));
         }
-        if t != spec_text || h != header {
+        // (A shard's phase columns follow its runs; an empty shard has none.)
+        if t != spec_text || h.parameters != header.parameters {
             return Err(SweepError::Merge(format!(
                 "{} ran a different spec than {}",
                 d.display(),
@@ -375,13 +378,15 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
         records.extend(rs.iter().cloned());
     }
     std::fs::create_dir_all(out).map_err(|e| SweepError::io(out, e))?;
-    write_csv(&out.join("samples.csv"), header, &records)?;
+    let mut header = header.clone();
+    header.phase_columns = records.iter().any(|r| r.phase_peaks_mm.is_some());
+    write_csv(&out.join("samples.csv"), &header, &records)?;
     write_file(&out.join("spec.toml"), spec_text)?;
     let a = aggregate(&spec, &records);
     write_aggregate(out, &a)?;
     Ok(SweepResult {
         spec,
-        header: header.clone(),
+        header,
         records,
         aggregate: Some(a),
     })

@@ -471,6 +471,7 @@ pub fn crossing_metrics(model: &Model, controller: &mut dyn Controller) -> Metri
         slip_events: s.counters.breakaways as u64,
         peak_joint_speed: s.peak_forearm_speed,
         unresolved_events: s.counters.unresolved_events as u64,
+        phase_peaks: None,
     }
 }
 
@@ -482,6 +483,10 @@ pub fn whole_crossing_metrics(
     controller: &mut dyn Controller,
 ) -> Result<Metrics, String> {
     let r = antisway_sim::run_crossing(crossing, controller, false).map_err(|e| e.to_string())?;
+    let phases = [
+        r.summary.rear_phase.peak_offset_mm * 1e-3,
+        r.summary.forearm_phase.peak_offset_mm * 1e-3,
+    ];
     let s = r.summary.whole;
     Ok(Metrics {
         peak_offset: s.peak_offset_mm * 1e-3,
@@ -490,6 +495,7 @@ pub fn whole_crossing_metrics(
         slip_events: s.counters.breakaways as u64,
         peak_joint_speed: s.peak_gripping_pitch_speed,
         unresolved_events: s.counters.unresolved_events as u64,
+        phase_peaks: Some(phases),
     })
 }
 

@@ -69,6 +69,7 @@ impl Evaluate for ToyModel {
             slip_events: (friction * 3.0) as u64,
             peak_joint_speed: 0.1 * c.gain,
             unresolved_events: 0,
+            phase_peaks: None,
         })
     }
 }

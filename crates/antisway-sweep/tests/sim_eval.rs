@@ -162,6 +162,7 @@ fn reference_metrics(model: &antisway_sim::Model, controller: &mut dyn Controlle
         slip_events: d.counters.breakaways as u64,
         peak_joint_speed: peak_speed,
         unresolved_events: d.counters.unresolved_events as u64,
+        phase_peaks: None,
     }
 }
 
@@ -310,6 +311,12 @@ fn a_whole_crossing_base_sweeps_both_arms_crossings() {
             r.forearm_phase.peak_offset_mm > 0.0,
             "{kind:?}: phase 2 swings"
         );
+        // Each phase's own peak (samples.csv's phase columns), the larger of them the whole's.
+        let [rear, forearm] = mw.phase_peaks.expect("a whole crossing has phase peaks");
+        assert_eq!(rear, r.rear_phase.peak_offset_mm * 1e-3, "{kind:?}");
+        assert_eq!(forearm, r.forearm_phase.peak_offset_mm * 1e-3, "{kind:?}");
+        assert_eq!(rear.max(forearm), mw.peak_offset, "{kind:?}");
+        assert!(m1.phase_peaks.is_none());
     }
 }
 

@@ -3,7 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use antisway_sweep::toy::{ToyController, ToyModel};
-use antisway_sweep::{merge, sweep_to_dir, Evaluate, RunOptions, Shard, SpecError, SweepSpec};
+use antisway_sweep::{
+    merge, sweep_to_dir, Evaluate, Metrics, RunOptions, Shard, SpecError, SweepSpec,
+};
 
 const SPEC: &str = r#"
 scenario = "toy"
@@ -55,21 +57,48 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn run(spec_text: &str, shard: Shard, jobs: usize, out: &Path) {
+    run_on(&ToyModel, spec_text, shard, jobs, out)
+}
+
+fn run_on<E: Evaluate<Controller = ToyController>>(
+    model: &E,
+    spec_text: &str,
+    shard: Shard,
+    jobs: usize,
+    out: &Path,
+) {
     let spec = parse(spec_text).unwrap();
     let opts = RunOptions {
         jobs: Some(jobs),
         progress: false,
     };
-    sweep_to_dir(
-        spec_text,
-        &spec,
-        &ToyModel,
-        &controllers(),
-        shard,
-        opts,
-        out,
-    )
-    .unwrap();
+    sweep_to_dir(spec_text, &spec, model, &controllers(), shard, opts, out).unwrap();
+}
+
+/// The toy as a whole crossing: each run also reports the two arms' peaks (the second
+/// arm's a seeded fraction of the first's, so that either may be the larger).
+struct ToyWholeCrossing;
+
+impl Evaluate for ToyWholeCrossing {
+    type Scenario = <ToyModel as Evaluate>::Scenario;
+    type Controller = ToyController;
+
+    fn parameters(&self) -> Vec<String> {
+        ToyModel.parameters()
+    }
+    fn prepare(&self, s: &antisway_sweep::Sample) -> Result<Self::Scenario, String> {
+        ToyModel.prepare(s)
+    }
+    fn evaluate(&self, s: &Self::Scenario, c: &ToyController) -> Result<Metrics, String> {
+        let mut m = ToyModel.evaluate(s, c)?;
+        let k = 0.5 + (s.simulation_seed % 1000) as f64 / 1000.0;
+        m.phase_peaks = Some(if k < 1.0 {
+            [m.peak_offset, k * m.peak_offset]
+        } else {
+            [m.peak_offset / k, m.peak_offset]
+        });
+        Ok(m)
+    }
 }
 
 fn bytes(p: &Path) -> Vec<u8> {
@@ -112,6 +141,49 @@ fn shards_merged_equal_the_unsharded_sweep_byte_for_byte() {
         dirs.iter().map(|d| rows(d)).collect::<Vec<_>>(),
         vec![26, 26, 28]
     );
+}
+
+/// The same with the phase columns of a whole crossing: they survive shard and merge, and
+/// the aggregate has each arm's statistics.
+#[test]
+fn a_whole_crossings_shards_merged_equal_its_unsharded_sweep() {
+    let whole = tmp("phases-whole");
+    run_on(&ToyWholeCrossing, SPEC, Shard::WHOLE, 2, &whole);
+    let dirs: Vec<PathBuf> = (1..=3).map(|k| tmp(&format!("phases-shard{k}"))).collect();
+    for (k, d) in dirs.iter().enumerate() {
+        let shard = Shard {
+            index: k as u64 + 1,
+            count: 3,
+        };
+        run_on(&ToyWholeCrossing, SPEC, shard, 1, d);
+    }
+    let merged = tmp("phases-merged");
+    merge(&dirs, &merged).unwrap();
+    for f in ["samples.csv", "aggregate.json", "spec.toml"] {
+        assert_eq!(bytes(&whole.join(f)), bytes(&merged.join(f)), "{f} differs");
+    }
+    let csv = String::from_utf8(bytes(&whole.join("samples.csv"))).unwrap();
+    assert!(csv
+        .lines()
+        .next()
+        .unwrap()
+        .ends_with("peak_offset_rear_phase_mm,peak_offset_forearm_phase_mm"));
+    let a: serde_json::Value =
+        serde_json::from_slice(&bytes(&whole.join("aggregate.json"))).unwrap();
+    let forearm_peaks = a["controllers"][0]["phases"]["runs_peaking_in_forearm_phase"]
+        .as_u64()
+        .unwrap();
+    assert!(forearm_peaks > 0 && forearm_peaks < 40, "{forearm_peaks}");
+    // The toy as one phase has none of it.
+    let one = tmp("phases-one");
+    run(SPEC, Shard::WHOLE, 2, &one);
+    let csv = String::from_utf8(bytes(&one.join("samples.csv"))).unwrap();
+    assert!(!csv.contains("phase"));
+    let a: serde_json::Value = serde_json::from_slice(&bytes(&one.join("aggregate.json"))).unwrap();
+    assert!(a["controllers"][0].get("phases").is_none());
+    for d in dirs.iter().chain([&whole, &merged, &one]) {
+        let _ = std::fs::remove_dir_all(d);
+    }
 }
 
 #[test]

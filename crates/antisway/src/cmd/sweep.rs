@@ -514,6 +514,24 @@ pub fn print_table(a: &Aggregate) {
             println!("  {:<w$} {}", c.controller, top.join(", "));
         }
     }
+    // A whole crossing: which arm's crossing gave the peak (samples.csv has each run's).
+    if a.controllers.iter().any(|c| c.phases.is_some()) {
+        println!("each arm's crossing (p50 / p99 of peak |δ|, mm; runs peaking in the forearm's):");
+        for c in &a.controllers {
+            if let Some(p) = &c.phases {
+                println!(
+                    "  {:<w$} rear arm's {:.3} / {:.3}, forearm's {:.3} / {:.3}; {} of {}",
+                    c.controller,
+                    p.rear_phase_peak_offset_mm.p50,
+                    p.rear_phase_peak_offset_mm.p99,
+                    p.forearm_phase_peak_offset_mm.p50,
+                    p.forearm_phase_peak_offset_mm.p99,
+                    p.runs_peaking_in_forearm_phase,
+                    c.runs
+                );
+            }
+        }
+    }
     // Said on screen, not only in the files: such runs' metrics are less exact.
     for c in &a.controllers {
         if c.runs_with_unresolved_events > 0 {
