@@ -61,6 +61,15 @@ pub struct AntiswayLinkMessage {
     pub output_input_seq: u32,
 }
 
+/// `antisway_link_message.kind`: which message a decoded frame holds (`ANTISWAY_LINK_*`).
+pub const LINK_HELLO: i32 = 1;
+pub const LINK_TELEMETRY: i32 = 2;
+pub const LINK_COMMAND: i32 = 3;
+pub const LINK_HEARTBEAT: i32 = 4;
+pub const LINK_FAULT_REPORT: i32 = 5;
+pub const LINK_CONTROLLER_INPUT: i32 = 6;
+pub const LINK_CONTROLLER_OUTPUT: i32 = 7;
+
 /// Errors of the link functions (negative return values).
 pub const LINK_BUFFER_TOO_SMALL: i32 = -1;
 pub const LINK_BAD_ARGUMENT: i32 = -2;
@@ -239,7 +248,7 @@ pub unsafe extern "C" fn antisway_link_decode(
             protocol_version,
             role,
         } => {
-            m.kind = 1;
+            m.kind = LINK_HELLO;
             m.hello_version = protocol_version;
             m.hello_role = match role {
                 Role::Host => 0,
@@ -247,7 +256,7 @@ pub unsafe extern "C" fn antisway_link_decode(
             };
         }
         Message::Telemetry(t) => {
-            m.kind = 2;
+            m.kind = LINK_TELEMETRY;
             m.telemetry_board_time_us = t.board_time_us;
             m.telemetry_swing_angle = t.swing_angle;
             m.telemetry_forearm_pitch = t.forearm_pitch;
@@ -260,7 +269,7 @@ pub unsafe extern "C" fn antisway_link_decode(
             mode,
             telemetry_seq,
         }) => {
-            m.kind = 3;
+            m.kind = LINK_COMMAND;
             m.command_speed = forearm_speed;
             m.command_mode = match mode {
                 Mode::Run => 0,
@@ -270,21 +279,21 @@ pub unsafe extern "C" fn antisway_link_decode(
             m.command_telemetry_seq = telemetry_seq;
         }
         Message::ControllerInput(input) => {
-            m.kind = 6;
+            m.kind = LINK_CONTROLLER_INPUT;
             m.input = AntiswayMeasurement::from(&Measurement::from(&input));
         }
         Message::ControllerOutput(out) => {
-            m.kind = 7;
+            m.kind = LINK_CONTROLLER_OUTPUT;
             m.output_speed = out.forearm_speed;
             m.output_fault = i32::from(out.fault);
             m.output_input_seq = out.input_seq;
         }
         Message::Heartbeat { time_us } => {
-            m.kind = 4;
+            m.kind = LINK_HEARTBEAT;
             m.heartbeat_time_us = time_us;
         }
         Message::FaultReport(FaultReport { code, detail }) => {
-            m.kind = 5;
+            m.kind = LINK_FAULT_REPORT;
             m.fault_code = match code {
                 FaultCode::VersionMismatch => 0,
                 FaultCode::WatchdogTimeout => 1,
