@@ -192,6 +192,10 @@ pub struct Aggregate {
     /// How the quantiles are defined.
     pub quantile_definition: String,
     pub controllers: Vec<ControllerAggregate>,
+    /// Every pair of controllers (in the spec's order, each once) compared sample by sample
+    /// on peak |δ| (`crate::paired`). (Absent in files written before the field existed.)
+    #[serde(default)]
+    pub paired: Vec<crate::paired::PairedComparison>,
 }
 
 /// Aggregates records (any order) per controller, in the spec's controller order.
@@ -236,6 +240,26 @@ pub fn aggregate(spec: &SweepSpec, records: &[Record]) -> Aggregate {
             })
         })
         .collect();
+    // (sample, peak) per controller in sample order, for the paired comparisons.
+    let peaks: Vec<(&String, Vec<(u64, f64)>)> = spec
+        .controllers
+        .iter()
+        .map(|c| {
+            let mut p: Vec<(u64, f64)> = records
+                .iter()
+                .filter(|r| &r.controller == c)
+                .map(|r| (r.sample, r.peak_offset_mm))
+                .collect();
+            p.sort_by_key(|x| x.0);
+            (c, p)
+        })
+        .collect();
+    let mut paired = Vec::new();
+    for (i, (a, pa)) in peaks.iter().enumerate() {
+        for (b, pb) in &peaks[i + 1..] {
+            paired.extend(crate::paired::compare(a, b, pa, pb));
+        }
+    }
     Aggregate {
         samples: spec.samples,
         seed: spec.seed,
@@ -243,6 +267,7 @@ pub fn aggregate(spec: &SweepSpec, records: &[Record]) -> Aggregate {
         quantile_definition: "linear interpolation between order statistics (Hyndman-Fan type 7)"
             .into(),
         controllers,
+        paired,
     }
 }
 
@@ -308,6 +333,56 @@ mod tests {
             .map(|c| c.runs_with_unresolved_events)
             .collect();
         assert_eq!(counts, [1, 2]);
+        // Their peaks are equal sample by sample: three ties, nothing to test.
+        let p = &a.paired[0];
+        assert_eq!((p.controller.as_str(), p.against.as_str()), ("a", "b"));
+        assert_eq!((p.samples, p.lower, p.higher, p.ties), (3, 0, 0, 3));
+        assert_eq!(p.sign_test_p, 1.0);
+    }
+
+    /// Every pair once, in the spec's order, matched by sample whatever the records' order.
+    #[test]
+    fn the_paired_comparisons_cover_every_pair() {
+        let spec = SweepSpec::from_toml(
+            "scenario = \"toy\"\ncontrollers = [\"a\", \"b\", \"c\"]\nsamples = 10\nseed = 1\n",
+            &[],
+        )
+        .unwrap();
+        let record = |sample: u64, controller: &str, peak: f64| Record {
+            sample,
+            controller: controller.into(),
+            simulation_seed: sample,
+            parameters: vec![],
+            peak_offset_mm: peak,
+            std_offset_mm: 0.5,
+            max_swing_angle_deg: 0.1,
+            slip_events: 2,
+            peak_joint_speed_deg_s: 3.0,
+            limit_crossed: false,
+            unresolved_events: 0,
+            phase_peaks_mm: None,
+        };
+        // a is 1 mm below b on 9 samples and 1 mm above on one; c is b + 10.
+        let mut records = Vec::new();
+        for k in (0..10).rev() {
+            let b = 5.0 + k as f64;
+            records.push(record(k, "a", if k == 3 { b + 1.0 } else { b - 1.0 }));
+            records.push(record(k, "c", b + 10.0));
+            records.push(record(k, "b", b));
+        }
+        let a = aggregate(&spec, &records);
+        let pairs: Vec<(&str, &str)> = a
+            .paired
+            .iter()
+            .map(|p| (p.controller.as_str(), p.against.as_str()))
+            .collect();
+        assert_eq!(pairs, [("a", "b"), ("a", "c"), ("b", "c")]);
+        let ab = &a.paired[0];
+        assert_eq!((ab.lower, ab.higher, ab.ties), (9, 1, 0));
+        assert_eq!(ab.median_difference_mm, -1.0);
+        assert_eq!(ab.median_difference_ci95_mm, Some([-1.0, -1.0]));
+        assert!((ab.sign_test_p - 22.0 / 1024.0).abs() < 1e-15);
+        assert_eq!(a.paired[2].median_difference_mm, -10.0);
     }
 
     #[test]

@@ -8,6 +8,8 @@
 //!   and the same simulator noise (common random numbers).
 //! - [`run`]: parallel runs (rayon) with a progress bar (indicatif), `samples.csv` +
 //!   `aggregate.json`, `--shard K/N` and merging shards bit-identically.
+//! - [`aggregate`] and [`paired`]: quantiles, limit-crossing rates, what drives the peak, and
+//!   every pair of controllers compared sample by sample (sign test, median difference).
 //! - [`optimize`]: tuning a controller's parameters over a training set of sampled
 //!   scenarios (Nelder–Mead from argmin), reported on a held-out set.
 //!
@@ -20,6 +22,7 @@ pub mod error;
 pub mod evaluate;
 pub mod figures;
 pub mod optimize;
+pub mod paired;
 pub mod record;
 pub mod run;
 pub mod sample;

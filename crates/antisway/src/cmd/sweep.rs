@@ -514,6 +514,7 @@ pub fn print_table(a: &Aggregate) {
             println!("  {:<w$} {}", c.controller, top.join(", "));
         }
     }
+    print_paired(a, w);
     // A whole crossing: which arm's crossing gave the peak (samples.csv has each run's).
     if a.controllers.iter().any(|c| c.phases.is_some()) {
         println!("each arm's crossing (p50 / p99 of peak |δ|, mm; runs peaking in the forearm's):");
@@ -541,6 +542,63 @@ pub fn print_table(a: &Aggregate) {
                 c.runs_with_unresolved_events, c.runs, c.controller
             );
         }
+    }
+}
+
+/// Each controller against the one with the lowest p99 of peak |δ|, sample by sample
+/// (aggregate.json's `paired` has every pair).
+fn print_paired(a: &Aggregate, w: usize) {
+    let Some(best) = a
+        .controllers
+        .iter()
+        .min_by(|x, y| x.peak_offset_mm.p99.total_cmp(&y.peak_offset_mm.p99))
+    else {
+        return;
+    };
+    if a.paired.is_empty() {
+        return;
+    }
+    println!(
+        "sample by sample against {} (the lowest p99; same scenarios and noise): lower in, \
+         median of the difference in peak |δ| [95 % CI] mm, sign test p",
+        best.controller
+    );
+    for c in a
+        .controllers
+        .iter()
+        .filter(|c| c.controller != best.controller)
+    {
+        // The pair as (c, best), turned round if it was stored as (best, c).
+        let Some(p) = a.paired.iter().find_map(|p| {
+            if p.controller == c.controller && p.against == best.controller {
+                Some((
+                    p.lower,
+                    p.median_difference_mm,
+                    p.median_difference_ci95_mm,
+                    p,
+                ))
+            } else if p.controller == best.controller && p.against == c.controller {
+                let ci = p.median_difference_ci95_mm.map(|[lo, hi]| [-hi, -lo]);
+                Some((p.higher, -p.median_difference_mm, ci, p))
+            } else {
+                None
+            }
+        }) else {
+            continue;
+        };
+        let (lower, median, ci, pair) = p;
+        let ci = ci.map_or("–".to_string(), |[lo, hi]| {
+            format!("[{lo:+.3}, {hi:+.3}]")
+        });
+        let pv = if pair.sign_test_p < 1e-16 {
+            "< 1e-16".to_string()
+        } else {
+            format!("{:.2e}", pair.sign_test_p)
+        };
+        println!(
+            "  {:<w$} lower in {lower} of {}, {median:+.3} {ci}, p {pv}",
+            c.controller, pair.samples
+        );
     }
 }
 
