@@ -3,7 +3,7 @@ use std::path::PathBuf;
 
 use antisway_control::config::{ControllerConfig, ControllerKind};
 use antisway_model::Robot;
-use antisway_sim::{builtin, run, Model, Sample, Scenario, Summary, Trajectory};
+use antisway_sim::{builtin, try_run, Model, Sample, Scenario, Summary, Trajectory};
 use rayon::prelude::*;
 
 use crate::cases::{Case, PAPER_CASES};
@@ -152,6 +152,24 @@ pub fn case_model(case: &Case) -> Result<Model, ExperimentError> {
     CaseScenarios::default().model(case)
 }
 
+/// One run of a case: a plant whose state became NaN or infinite (an edited scenario beyond
+/// f64's range) is an error naming the case and the controller, not a row of NaN.
+fn run_case(
+    model: &Model,
+    ctl: &mut Box<dyn antisway_control::Controller + Send>,
+    record: bool,
+    case: &Case,
+    config: &ControllerConfig,
+) -> Result<antisway_sim::RunResult, ExperimentError> {
+    try_run(model, ctl.as_mut(), record).map_err(|e| {
+        ExperimentError::Invalid(format!(
+            "built-in scenario {} with controller {}: {e}",
+            case.scenario,
+            config.display_name()
+        ))
+    })
+}
+
 fn paper_controller(kind: ControllerKind) -> Option<PaperController> {
     match kind {
         ControllerKind::None => Some(PaperController::None),
@@ -193,7 +211,7 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<Reproduction, ExperimentErro
             let config = &opts.controllers[j];
             let model = &models[i];
             let (mut ctl, stats) = build_controller_recording(config, model, &opts.base_dir)?;
-            let r = run(model, &mut ctl, opts.record);
+            let r = run_case(model, &mut ctl, opts.record, &case, config)?;
             let schedule = stats.and_then(|s| s.lock().ok().map(|s| *s));
             Ok(RunRecord {
                 schedule,
@@ -259,7 +277,7 @@ pub fn units_check(
                 let mut cfg = c.clone();
                 cfg.pid.speed_scale = c.pid.speed_scale * scale;
                 let mut ctl = build_controller(&cfg, &model, base_dir)?;
-                let r = run(&model, &mut ctl, false);
+                let r = run_case(&model, &mut ctl, false, case, &cfg)?;
                 rows.push(UnitsRow {
                     study: case.study.name(),
                     wind: case.wind.name(),
@@ -355,7 +373,7 @@ pub fn noise_check(
             .par_iter()
             .map(|r| {
                 let mut ctl = build_controller(&r.controller, &model, base_dir)?;
-                let out = run(&model, &mut ctl, false);
+                let out = run_case(&model, &mut ctl, false, case, &r.controller)?;
                 Ok(NoiseRow {
                     study: case.study.name(),
                     wind: case.wind.name(),

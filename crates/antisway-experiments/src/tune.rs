@@ -97,7 +97,7 @@ pub fn p_only_trial(model: &Model, kp: f64) -> Result<Trial, ExperimentError> {
     cfg.pid.ki = 0.0;
     cfg.pid.kd = 0.0;
     let mut ctl = build_controller(&cfg, model, std::path::Path::new("."))?;
-    let r = run(model, &mut ctl, true);
+    let r = antisway_sim::try_run(model, ctl.as_mut(), true)?;
     let tr = r.trace.unwrap_or_default();
     let n = tr.len();
     let (q2, q3) = (n / 2..3 * n / 4, 3 * n / 4..n);

@@ -348,6 +348,9 @@ pub struct PhaseSummary {
     /// Simulator counters (for the whole crossing: summed over both phases).
     pub counters: Counters,
     pub samples: usize,
+    /// The plant's state became NaN or infinite (see [`crate::Summary::diverged`]); the δ
+    /// statistics are then NaN.
+    pub diverged: bool,
 }
 
 /// The state at the switch.
@@ -451,13 +454,16 @@ impl Stats {
 
     fn summary(&self, counters: Counters) -> PhaseSummary {
         let deg = 180.0 / core::f64::consts::PI;
+        // NaN or ∞ stays in the running mean and sum of squares, not in the comparisons.
+        let diverged = !(self.mean.is_finite() && self.m2.is_finite());
+        let or_nan = |x: f64| if diverged { f64::NAN } else { x };
         PhaseSummary {
-            peak_offset_mm: self.peak * 1e3,
-            peak_time_s: self.peak_t,
-            min_offset_mm: self.min * 1e3,
-            max_offset_mm: self.max * 1e3,
+            peak_offset_mm: or_nan(self.peak * 1e3),
+            peak_time_s: or_nan(self.peak_t),
+            min_offset_mm: or_nan(self.min * 1e3),
+            max_offset_mm: or_nan(self.max * 1e3),
             mean_offset_mm: self.mean * 1e3,
-            std_offset_mm: (self.m2 / self.n.max(1) as f64).sqrt() * 1e3,
+            std_offset_mm: or_nan((self.m2 / self.n.max(1) as f64).sqrt() * 1e3),
             final_offset_mm: self.last * 1e3,
             forearm_pitch_min_deg: self.th1.0 * deg,
             forearm_pitch_max_deg: self.th1.1 * deg,
@@ -468,6 +474,7 @@ impl Stats {
             controller_faults: self.faults,
             counters,
             samples: self.n,
+            diverged,
         }
     }
 }
@@ -628,9 +635,18 @@ pub fn run_crossing(
             end.slip_rate
         ));
     }
+    let whole = whole.summary(add_counters(d1.counters, d2.counters));
+    if whole.diverged {
+        let first = trace.as_ref().and_then(|t| {
+            t.iter()
+                .find(|x| !x.body_offset.is_finite())
+                .map(|x| x.time)
+        });
+        return Err(SimError::diverged(first));
+    }
     Ok(CrossingResult {
         summary: CrossingSummary {
-            whole: whole.summary(add_counters(d1.counters, d2.counters)),
+            whole,
             rear_phase: s1.summary(d1.counters),
             forearm_phase: s2.summary(d2.counters),
             switch,

@@ -42,9 +42,25 @@ pub enum SimError {
     Parse(String),
     #[error("`{field}`: {message}")]
     Invalid { field: String, message: String },
+    /// The plant's state became NaN or infinite: some parameter is beyond what the
+    /// simulation's f64 arithmetic holds (the run's statistics would be meaningless).
+    #[error("{0}")]
+    Diverged(String),
 }
 
 impl SimError {
+    /// [`SimError::Diverged`], saying when if `time` (s) is known.
+    pub fn diverged(time: Option<f64>) -> Self {
+        let when = match time {
+            Some(t) => format!("at t = {t:.3} s (the first control instant with a non-finite δ)"),
+            None => "during the run".to_string(),
+        };
+        SimError::Diverged(format!(
+            "the plant's state became NaN or infinite {when}: a parameter is beyond what the \
+             simulation's f64 arithmetic holds — look for a huge force, mass or coefficient in \
+             the scenario (or its --set edits)"
+        ))
+    }
     pub fn invalid(field: &str, message: impl Into<String>) -> Self {
         SimError::Invalid {
             field: field.to_string(),

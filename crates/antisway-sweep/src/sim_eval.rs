@@ -531,7 +531,14 @@ impl Evaluate for SimEvaluator {
         let mut controller = self.controller(s, c)?;
         match &s.crossing {
             Some(crossing) => whole_crossing_metrics(crossing, controller.as_mut()),
-            None => Ok(crossing_metrics(&s.model, controller.as_mut())),
+            None => {
+                let m = crossing_metrics(&s.model, controller.as_mut());
+                // A diverged run's δ statistics are NaN (antisway_sim::Summary::diverged).
+                if m.peak_offset.is_nan() {
+                    return Err(antisway_sim::SimError::diverged(None).to_string());
+                }
+                Ok(m)
+            }
         }
     }
 }

@@ -397,3 +397,26 @@ fn whole_crossings_are_compared_too() {
         assert!((row - whole).abs() < 1e-6, "{}: {row} vs {whole}", r[0]);
     }
 }
+
+/// A parameter beyond what f64 arithmetic holds makes the state NaN: `simulate` refuses the
+/// run (exit ≠ 0, the instant and what to look for named) instead of writing the last finite
+/// numbers as the run's.
+#[test]
+fn a_run_that_goes_non_finite_is_an_error() {
+    let out = tmp("non-finite");
+    let (ok, stdout, err) = antisway(&[
+        "simulate",
+        "paper-tail",
+        "--set",
+        "wind.force=1e308",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok, "{stdout}");
+    assert!(
+        err.contains("NaN or infinite at t = 15.001 s") && err.contains("wind.force=1e308"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!out.join("summary.json").exists());
+}

@@ -36,6 +36,9 @@ pub struct Summary {
     pub controller_faults: usize,
     pub counters: Counters,
     pub samples: usize,
+    /// The plant's state became NaN or infinite during the run (a parameter beyond what f64
+    /// arithmetic holds); the δ statistics are then NaN. [`try_run`] refuses such a run.
+    pub diverged: bool,
 }
 
 /// Running statistics of δ: sums shifted by the first sample (so that the variance does
@@ -95,6 +98,12 @@ impl Stats {
     }
 
     /// Population standard deviation.
+    /// Whether every δ pushed was finite: a NaN or an infinity stays in the sums (the
+    /// trackers' comparisons would skip it).
+    pub(super) fn finite(&self) -> bool {
+        self.sum.is_finite() && self.sum2.is_finite()
+    }
+
     pub(super) fn std(&self) -> f64 {
         let n = self.n as f64;
         let m = self.sum / n;
@@ -142,7 +151,16 @@ pub fn try_run(
     } else {
         None
     };
-    Ok(run_with(model, controller, trace))
+    let r = run_with(model, controller, trace);
+    if r.summary.diverged {
+        let first = r.trace.as_ref().and_then(|t| {
+            t.iter()
+                .find(|x| !x.body_offset.is_finite())
+                .map(|x| x.time)
+        });
+        return Err(SimError::diverged(first));
+    }
+    Ok(r)
 }
 
 /// Runs a whole crossing with `controller` in the loop at the model's control rate.
@@ -260,14 +278,17 @@ pub(super) fn run_loop(
     let max_beta = max_sin_beta.min(1.0).asin();
     let o = model.observe(&d);
     let deg = 180.0 / core::f64::consts::PI;
+    // A diverged run's statistics are NaN, not the last finite ones.
+    let diverged = !st.finite();
+    let or_nan = |x: f64| if diverged { f64::NAN } else { x };
     RunResult {
         summary: Summary {
-            peak_offset_mm: st.peak * 1e3,
-            peak_time_s: st.peak_t,
-            min_offset_mm: st.min * 1e3,
-            max_offset_mm: st.max * 1e3,
+            peak_offset_mm: or_nan(st.peak * 1e3),
+            peak_time_s: or_nan(st.peak_t),
+            min_offset_mm: or_nan(st.min * 1e3),
+            max_offset_mm: or_nan(st.max * 1e3),
             mean_offset_mm: st.mean() * 1e3,
-            std_offset_mm: st.std() * 1e3,
+            std_offset_mm: or_nan(st.std() * 1e3),
             final_offset_mm: o.body_offset * 1e3,
             forearm_pitch_min_deg: th1.0 * deg,
             forearm_pitch_max_deg: th1.1 * deg,
@@ -277,6 +298,7 @@ pub(super) fn run_loop(
             controller_faults: faults,
             counters: d.counters,
             samples: st.n,
+            diverged,
         },
         trace,
     }

@@ -283,3 +283,37 @@ fn a_model_changed_after_its_first_run_does_not_use_stale_tables() {
     assert!(c.schedule.get().is_none());
     assert_eq!(run(&c, &mut HoldStill, false).summary.peak_offset_mm, fresh);
 }
+
+/// A wind force beyond f64's range makes the state NaN from the wind's start: the summary
+/// says so and its δ statistics are NaN (the trackers' comparisons would have kept the last
+/// finite peak, 26.96 mm), `try_run` refuses the run naming the instant, and the whole
+/// crossing does the same; a sane run is not flagged.
+#[test]
+fn a_run_whose_state_goes_non_finite_is_flagged_and_refused() {
+    let mut s = Scenario::from_toml_str(builtin::scenario_text("paper-tail").unwrap()).unwrap();
+    s.duration = 16.0;
+    s.wind.force = Some(1e308);
+    let m = s.build().unwrap();
+    let r = crate::run(&m, &mut HoldStill, false);
+    assert!(r.summary.diverged);
+    assert!(r.summary.peak_offset_mm.is_nan() && r.summary.std_offset_mm.is_nan());
+    match crate::try_run(&m, &mut HoldStill, true) {
+        Err(SimError::Diverged(msg)) => assert!(msg.contains("at t = 15.001 s"), "{msg}"),
+        other => panic!(
+            "expected a diverged run, got {:?}",
+            other.map(|r| r.summary)
+        ),
+    }
+    s.wind.force = Some(10.0);
+    let r = crate::run(&s.build().unwrap(), &mut HoldStill, false);
+    assert!(!r.summary.diverged && r.summary.peak_offset_mm.is_finite());
+    let mut whole =
+        Scenario::from_toml_str(builtin::scenario_text("full-crossing").unwrap()).unwrap();
+    whole.wind.force = Some(1e308);
+    whole.wind.side = crate::scenario::WindSide::Tail;
+    let c = whole.build_crossing().unwrap();
+    assert!(matches!(
+        crate::run_crossing(&c, &mut HoldStill, false),
+        Err(SimError::Diverged(_))
+    ));
+}
