@@ -275,6 +275,25 @@ pub fn aggregate(spec: &SweepSpec, records: &[Record]) -> Aggregate {
 mod tests {
     use super::*;
 
+    /// A run of `controller` on `sample` peaking at `peak` mm; the rest fixed (tests set
+    /// what they look at with struct update syntax).
+    fn run_record(sample: u64, controller: &str, peak: f64) -> Record {
+        Record {
+            sample,
+            controller: controller.into(),
+            simulation_seed: sample,
+            parameters: vec![],
+            peak_offset_mm: peak,
+            std_offset_mm: 0.5,
+            max_swing_angle_deg: 0.1,
+            slip_events: 2,
+            peak_joint_speed_deg_s: 3.0,
+            limit_crossed: false,
+            unresolved_events: 0,
+            phase_peaks_mm: None,
+        }
+    }
+
     #[test]
     fn quantiles_interpolate_between_order_statistics() {
         let v = [1.0, 2.0, 3.0, 4.0, 5.0];
@@ -305,18 +324,8 @@ mod tests {
         )
         .unwrap();
         let record = |sample: u64, controller: &str, unresolved: u64| Record {
-            sample,
-            controller: controller.into(),
-            simulation_seed: sample,
-            parameters: vec![],
-            peak_offset_mm: 1.0 + sample as f64,
-            std_offset_mm: 0.5,
-            max_swing_angle_deg: 0.1,
-            slip_events: 2,
-            peak_joint_speed_deg_s: 3.0,
-            limit_crossed: false,
             unresolved_events: unresolved,
-            phase_peaks_mm: None,
+            ..run_record(sample, controller, 1.0 + sample as f64)
         };
         let records = [
             record(0, "a", 0),
@@ -348,20 +357,7 @@ mod tests {
             &[],
         )
         .unwrap();
-        let record = |sample: u64, controller: &str, peak: f64| Record {
-            sample,
-            controller: controller.into(),
-            simulation_seed: sample,
-            parameters: vec![],
-            peak_offset_mm: peak,
-            std_offset_mm: 0.5,
-            max_swing_angle_deg: 0.1,
-            slip_events: 2,
-            peak_joint_speed_deg_s: 3.0,
-            limit_crossed: false,
-            unresolved_events: 0,
-            phase_peaks_mm: None,
-        };
+        let record = run_record;
         // a is 1 mm below b on 9 samples and 1 mm above on one; c is b + 10.
         let mut records = Vec::new();
         for k in (0..10).rev() {
@@ -415,19 +411,9 @@ mod tests {
         )
         .unwrap();
         let record = |sample: u64, force: f64, peak: f64| Record {
-            sample,
-            controller: "a".into(),
-            simulation_seed: sample,
             // Header order is the parameters' (sorted) order: force, side.
             parameters: vec![force.to_string(), "tail".into()],
-            peak_offset_mm: peak,
-            std_offset_mm: 0.5,
-            max_swing_angle_deg: 0.1,
-            slip_events: 2,
-            peak_joint_speed_deg_s: 3.0,
-            limit_crossed: false,
-            unresolved_events: 0,
-            phase_peaks_mm: None,
+            ..run_record(sample, "a", peak)
         };
         // The peak falls as the force grows; runs given out of sample order.
         let records = [
@@ -463,18 +449,8 @@ mod tests {
     #[test]
     fn phases_are_aggregated_when_every_run_has_them() {
         let record = |sample: u64, phases: Option<[f64; 2]>| Record {
-            sample,
-            controller: "a".into(),
-            simulation_seed: sample,
-            parameters: vec![],
-            peak_offset_mm: phases.map_or(1.0, |p| p[0].max(p[1])),
-            std_offset_mm: 0.5,
-            max_swing_angle_deg: 0.1,
-            slip_events: 2,
-            peak_joint_speed_deg_s: 3.0,
-            limit_crossed: false,
-            unresolved_events: 0,
             phase_peaks_mm: phases,
+            ..run_record(sample, "a", phases.map_or(1.0, |p| p[0].max(p[1])))
         };
         let runs = [
             record(0, Some([1.0, 2.0])),
