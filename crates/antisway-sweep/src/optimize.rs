@@ -57,6 +57,9 @@ pub struct Outcome {
     pub test_initial: ControllerAggregate,
     pub test_tuned: ControllerAggregate,
     pub evaluations: u64,
+    /// Evaluations whose candidate could not be built or did not run (counted as +∞).
+    #[serde(default)]
+    pub failed_evaluations: u64,
     pub iterations: u64,
     pub train_samples: u64,
     pub test_samples: u64,
@@ -72,6 +75,7 @@ struct Objective<'a, E: Evaluate, B> {
     statistic: Statistic,
     options: RunOptions,
     evaluations: AtomicU64,
+    failed: AtomicU64,
 }
 
 impl<E, B> Objective<'_, E, B>
@@ -91,8 +95,12 @@ where
     /// fails (an unstable gain set), so the simplex moves away from it.
     fn value(&self, values: &[f64]) -> f64 {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
+        let fail = || {
+            self.failed.fetch_add(1, Ordering::Relaxed);
+            f64::INFINITY
+        };
         let Ok(c) = (self.build)(values) else {
-            return f64::INFINITY;
+            return fail();
         };
         let controllers = [("candidate".to_string(), c)];
         match run_prepared(
@@ -105,9 +113,9 @@ where
         ) {
             Ok(records) => {
                 let peaks: Vec<f64> = records.iter().map(|r| r.peak_offset_mm).collect();
-                statistic(&peaks, self.statistic).unwrap_or(f64::INFINITY)
+                statistic(&peaks, self.statistic).unwrap_or_else(fail)
             }
-            Err(_) => f64::INFINITY,
+            Err(_) => fail(),
         }
     }
 }
@@ -168,6 +176,7 @@ where
             ..options
         },
         evaluations: AtomicU64::new(0),
+        failed: AtomicU64::new(0),
     };
     let train_initial_mm = objective.value(initial);
     if !train_initial_mm.is_finite() {
@@ -204,6 +213,7 @@ where
         train_tuned_mm = train_initial_mm;
     }
     let evaluations = objective.evaluations.load(Ordering::Relaxed);
+    let failed_evaluations = objective.failed.load(Ordering::Relaxed);
 
     let c0 = build(initial).map_err(SweepError::Optimize)?;
     let c1 = build(&tuned).map_err(SweepError::Optimize)?;
@@ -238,6 +248,7 @@ where
         test_initial,
         test_tuned,
         evaluations,
+        failed_evaluations,
         iterations,
         train_samples: settings.train_samples,
         test_samples: settings.test_samples,

@@ -241,17 +241,21 @@ pub fn sweep_to_dir<E: Evaluate>(
     out: &Path,
 ) -> Result<SweepResult, SweepError> {
     let range = shard.range(spec.samples);
+    // Before the runs, so that an unusable --out does not waste them.
+    make_out_dir(out)?;
     if shard.count > 1 {
         // Check every sample of the sweep, not only this shard's, so that a bad draw stops all
         // shards at their start rather than one of them hours into a cluster run.
-        for chunk in (0..spec.samples).collect::<Vec<u64>>().chunks(4096) {
-            let all = draw_samples(spec, spec.seed, chunk[0]..chunk[chunk.len() - 1] + 1);
+        let mut start = 0;
+        while start < spec.samples {
+            let end = spec.samples.min(start + 4096);
+            let all = draw_samples(spec, spec.seed, start..end);
             prepare_samples(evaluator, &all, options.jobs)?;
+            start = end;
         }
     }
     let samples = draw_samples(spec, spec.seed, range.clone());
     let records = run_samples(spec, evaluator, controllers, &samples, options)?;
-    std::fs::create_dir_all(out).map_err(|e| SweepError::io(out, e))?;
     let mut header = header(spec);
     header.phase_columns = records.iter().any(|r| r.phase_peaks_mm.is_some());
     write_csv(&out.join("samples.csv"), &header, &records)?;
@@ -282,6 +286,18 @@ pub fn sweep_to_dir<E: Evaluate>(
     })
 }
 
+/// Makes the output directory `out` (the `--out` option), or says why it cannot.
+pub fn make_out_dir(out: &Path) -> Result<(), SweepError> {
+    std::fs::create_dir_all(out).map_err(|e| {
+        SweepError::data(
+            out,
+            format!(
+                "cannot make the output directory (--out): {e}; name a directory that can be made"
+            ),
+        )
+    })
+}
+
 fn write_aggregate(out: &Path, a: &Aggregate) -> Result<(), SweepError> {
     let json = serde_json::to_string_pretty(a).map_err(|e| SweepError::data(out, e.to_string()))?;
     write_file(&out.join("aggregate.json"), &(json + "\n"))
@@ -295,12 +311,32 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
             "name the shard directories to merge".into(),
         ));
     }
+    // Writing into a shard's directory would overwrite the data being merged.
+    if let Ok(o) = std::fs::canonicalize(out) {
+        if let Some(d) = dirs
+            .iter()
+            .find(|d| std::fs::canonicalize(d).is_ok_and(|d| d == o))
+        {
+            return Err(SweepError::Merge(format!(
+                "--out {} is one of the shard directories ({}); write the merged sweep elsewhere",
+                out.display(),
+                d.display()
+            )));
+        }
+    }
     let mut parts = Vec::new();
     for d in dirs {
         let mpath = d.join("shard.json");
+        if !mpath.is_file() {
+            return Err(SweepError::Merge(format!(
+                "{} is not a shard directory (it has no shard.json; `antisway sweep SPEC --shard K/N` writes one); name the directories the shards were written to",
+                d.display()
+            )));
+        }
         let text = std::fs::read_to_string(&mpath).map_err(|e| SweepError::io(&mpath, e))?;
         let m: ShardManifest =
             serde_json::from_str(&text).map_err(|e| SweepError::data(&mpath, e.to_string()))?;
+        m.check().map_err(|e| SweepError::data(&mpath, e))?;
         let spath = d.join("spec.toml");
         let spec_text = std::fs::read_to_string(&spath).map_err(|e| SweepError::io(&spath, e))?;
         if spec_fnv(&spec_text) != m.spec_fnv64 {
@@ -328,9 +364,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
         // (A shard's phase columns follow its runs; an empty shard has none.)
         if t != spec_text || h.parameters != header.parameters {
             return Err(SweepError::Merge(format!(
-                "{} ran a different spec than {}",
+                "{} ran a different spec than {}{}",
                 d.display(),
-                first_dir.display()
+                first_dir.display(),
+                first_difference(spec_text, t)
             )));
         }
     }
@@ -375,9 +412,15 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
                 range.end
             )));
         }
+        check_shard_records(&spec, range, rs).map_err(|e| {
+            SweepError::data(
+                d.join("samples.csv"),
+                format!("{e}; samples.csv was changed after the shard ran — run the shard again"),
+            )
+        })?;
         records.extend(rs.iter().cloned());
     }
-    std::fs::create_dir_all(out).map_err(|e| SweepError::io(out, e))?;
+    make_out_dir(out)?;
     let mut header = header.clone();
     header.phase_columns = records.iter().any(|r| r.phase_peaks_mm.is_some());
     write_csv(&out.join("samples.csv"), &header, &records)?;
@@ -390,4 +433,109 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
         records,
         aggregate: Some(a),
     })
+}
+
+impl ShardManifest {
+    /// The manifest's numbers agree with each other and with its `K/N` label.
+    fn check(&self) -> Result<(), String> {
+        let label: Shard = self
+            .shard
+            .parse()
+            .map_err(|e: crate::SpecError| format!("`shard`: {e}"))?;
+        if (label.index, label.count) != (self.index, self.count) {
+            return Err(format!(
+                "`shard` says {} but `index`/`count` say {}/{}: the file was edited; run the shard again",
+                self.shard, self.index, self.count
+            ));
+        }
+        if self.first_sample > self.end_sample {
+            return Err(format!(
+                "`first_sample` {} lies after `end_sample` {}: the file was edited; run the shard again",
+                self.first_sample, self.end_sample
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Where two specs' texts first differ, for the merge's "different spec" error.
+fn first_difference(a: &str, b: &str) -> String {
+    let (mut la, mut lb) = (a.lines(), b.lines());
+    for n in 1.. {
+        match (la.next(), lb.next()) {
+            (Some(x), Some(y)) if x == y => continue,
+            (None, None) => return String::new(),
+            (x, y) => {
+                return format!(
+                    " (spec.toml line {n}: `{}` against `{}`)",
+                    x.unwrap_or("(end of file)"),
+                    y.unwrap_or("(end of file)")
+                )
+            }
+        }
+    }
+    String::new()
+}
+
+/// A shard's rows are the ones its sweep writes: sample-major over `range` in the spec's
+/// controller order, each with the parameters and seed its index draws, its limit flag
+/// that of its metrics, and finite, non-negative metrics.
+fn check_shard_records(
+    spec: &SweepSpec,
+    range: Range<u64>,
+    records: &[Record],
+) -> Result<(), String> {
+    let nc = spec.controllers.len();
+    let mut rows = records.iter();
+    for index in range {
+        let sample = draw(spec, spec.seed, index);
+        let parameters: Vec<String> = sample
+            .values
+            .iter()
+            .map(|(_, v)| crate::record::format_value(v))
+            .collect();
+        for controller in &spec.controllers {
+            let Some(r) = rows.next() else {
+                return Err(format!("sample {index} has fewer than {nc} rows"));
+            };
+            let at = format!("the row of sample {index}, controller `{controller}`");
+            if r.sample != index || &r.controller != controller {
+                return Err(format!(
+                    "{at} should come next but sample {}, controller `{}` does (a row is repeated, missing, renamed or moved)",
+                    r.sample, r.controller
+                ));
+            }
+            if r.simulation_seed != sample.simulation_seed || r.parameters != parameters {
+                return Err(format!(
+                    "{at}: its seed or parameters are not those the spec draws for it"
+                ));
+            }
+            let metrics = [
+                r.peak_offset_mm,
+                r.std_offset_mm,
+                r.max_swing_angle_deg,
+                r.peak_joint_speed_deg_s,
+            ];
+            let phases = r.phase_peaks_mm.unwrap_or([0.0; 2]);
+            if metrics
+                .iter()
+                .chain(&phases)
+                .any(|x| !(x.is_finite() && *x >= 0.0))
+            {
+                return Err(format!("{at}: a metric is negative or not finite"));
+            }
+            let crossed = r.peak_offset_mm > spec.safety.max_peak_offset_mm
+                || spec
+                    .safety
+                    .max_swing_angle_deg
+                    .is_some_and(|a| r.max_swing_angle_deg > a);
+            if r.limit_crossed != crossed {
+                return Err(format!(
+                    "{at}: `limit_crossed` is {} but its peak {} mm and swing {}° against the spec's safety limits say {crossed}",
+                    r.limit_crossed, r.peak_offset_mm, r.max_swing_angle_deg
+                ));
+            }
+        }
+    }
+    Ok(())
 }

@@ -185,6 +185,14 @@ fn default_initial_step() -> f64 {
 impl SweepSpec {
     /// Parses and checks a spec. `known` lists the parameter names the evaluator understands.
     pub fn from_toml(text: &str, known: &[String]) -> Result<SweepSpec, SpecError> {
+        let spec = SweepSpec::parse_unchecked(text)?;
+        spec.validate(known)?;
+        Ok(spec)
+    }
+
+    /// Parses a spec without [`SweepSpec::validate`] (whose parameter names need the base
+    /// scenario the spec names), with the hints of [`SweepSpec::from_toml`] on its form.
+    pub fn parse_unchecked(text: &str) -> Result<SweepSpec, SpecError> {
         let raw: toml::Table = toml::from_str(text).map_err(|e| SpecError::Parse(e.to_string()))?;
         // `wind.edge = { … }` unquoted is a TOML sub-table, not a parameter named "wind.edge".
         if let Some(toml::Value::Table(params)) = raw.get("parameters") {
@@ -207,15 +215,16 @@ impl SweepSpec {
                 }
             }
         }
-        let spec: SweepSpec = toml::from_str(text).map_err(|e| SpecError::Parse(e.to_string()))?;
-        spec.validate(known)?;
-        Ok(spec)
+        toml::from_str(text).map_err(|e| SpecError::Parse(e.to_string()))
     }
 
     /// Checks everything that serde cannot: counts, ranges and parameter names.
     pub fn validate(&self, known: &[String]) -> Result<(), SpecError> {
         if self.samples == 0 {
             return Err(SpecError::invalid("samples", "must be at least 1"));
+        }
+        if self.samples > MAX_SAMPLES {
+            return Err(SpecError::invalid("samples", &too_many(self.samples)));
         }
         if self.controllers.is_empty() {
             return Err(SpecError::invalid(
@@ -277,6 +286,14 @@ impl SweepSpec {
                     "must be at least 1",
                 ));
             }
+            for (field, n) in [
+                ("optimize.train_samples", o.train_samples),
+                ("optimize.test_samples", o.test_samples),
+            ] {
+                if n > MAX_SAMPLES {
+                    return Err(SpecError::invalid(field, &too_many(n)));
+                }
+            }
             if o.max_iterations == 0 {
                 return Err(SpecError::invalid(
                     "optimize.max_iterations",
@@ -329,6 +346,12 @@ impl Distribution {
                         &format!("uniform needs low < high (got low = {low}, high = {high}); use dist = \"constant\" for a fixed value"),
                     ));
                 }
+                if !(high - low).is_finite() {
+                    return Err(SpecError::invalid(
+                        field,
+                        &format!("high − low overflows f64 (low = {low}, high = {high}); choose a range of at most 1.7e308"),
+                    ));
+                }
             }
             Distribution::Normal {
                 mean,
@@ -374,6 +397,16 @@ impl Distribution {
                         "[min, max] lies more than 3 standard deviations from the mean; redrawing would rarely hit it — choose a uniform distribution",
                     ));
                 }
+                // A window narrow against std holds little mass even about the mean.
+                let inside = normal_mass(lo, hi, *mean, *std);
+                if *std > 0.0 && inside < MIN_TRUNCATED_MASS {
+                    return Err(SpecError::invalid(
+                        field,
+                        &format!(
+                            "[min, max] holds only {inside:.1e} of the normal's probability (at least {MIN_TRUNCATED_MASS} is needed to redraw into it); widen it, or use a uniform or a constant"
+                        ),
+                    ));
+                }
             }
             Distribution::LogNormal { mu, sigma } => {
                 finite(*mu, "mu")?;
@@ -416,9 +449,39 @@ impl Distribution {
                             "at least one weight must be > 0",
                         ));
                     }
+                    if !w.iter().sum::<f64>().is_finite() {
+                        return Err(SpecError::invalid(
+                            &format!("{field}.weights"),
+                            "their sum overflows f64; weights are relative, so scale them down (e.g. to sum to 1)",
+                        ));
+                    }
                 }
             }
         }
         Ok(())
     }
+}
+
+/// Most samples one sweep may have: its records (about 200 bytes per run and controller)
+/// are held in memory until written, and every shard draws and checks all samples at its
+/// start. 10⁸ samples of 4 controllers would be 80 GB of records and, at a few hundred
+/// runs per second per machine, weeks of a large cluster.
+pub const MAX_SAMPLES: u64 = 100_000_000;
+
+fn too_many(n: u64) -> String {
+    format!(
+        "{n} is more than one sweep holds (at most {MAX_SAMPLES}); run several sweeps with different seeds and compare or combine their samples.csv"
+    )
+}
+
+/// Least probability a truncated normal's [min, max] must hold: redrawing then fails 100 000
+/// times in a row with probability below e^-100 (see `sample::draw_one`).
+const MIN_TRUNCATED_MASS: f64 = 1e-3;
+
+/// P(lo ≤ X ≤ hi) for X ~ N(mean, std²) (std > 0), by erfc so that a tail's mass is not lost
+/// to cancellation.
+fn normal_mass(lo: f64, hi: f64, mean: f64, std: f64) -> f64 {
+    let z = |x: f64| (x - mean) / (std * core::f64::consts::SQRT_2);
+    // Φ(b) − Φ(a) = (erfc(a) − erfc(b)) / 2 with a, b in units of √2·std.
+    0.5 * (libm::erfc(z(lo)) - libm::erfc(z(hi)))
 }

@@ -287,7 +287,7 @@ fn sampled_values_follow_their_distributions() {
 
 #[test]
 fn bad_specs_get_errors_naming_the_field() {
-    let cases: [(&str, &str); 8] = [
+    let cases: [(&str, &str); 12] = [
         (
             r#"wind_speed = { dist = "uniform", low = 0.0, high = 12.0 }"#,
             "",
@@ -320,6 +320,27 @@ fn bad_specs_get_errors_naming_the_field() {
             r#"wind_side = { dist = "choice", values = [] }"#,
             "list at least one value",
         ),
+        // rand's weighted index would panic on a sum that overflows.
+        (
+            r#"wind_side = { dist = "choice", values = ["tail", "head"], weights = [1e308, 1e308] }"#,
+            "weights`: their sum overflows f64",
+        ),
+        // high − low overflowing would have drawn `low` every time.
+        (
+            r#"wind_speed = { dist = "uniform", low = -1e308, high = 1e308 }"#,
+            "high − low overflows f64",
+        ),
+        // A window 1e-10 wide at 2σ holds ~6e-12 of the mass: redrawing would give up and
+        // clamp.
+        (
+            r#"wind_speed = { dist = "normal", mean = 1.0, std = 0.25, min = 1.5, max = 1.5000000001 }"#,
+            "holds only",
+        ),
+        // Within 3σ and wide enough: accepted.
+        (
+            r#"wind_speed = { dist = "normal", mean = 1.0, std = 0.25, min = 1.5, max = 1.6 }"#,
+            "",
+        ),
     ];
     for (param, expected) in cases {
         let text = format!("scenario = \"toy\"\ncontrollers = [\"none\"]\nsamples = 5\nseed = 1\n[parameters]\n{param}\n");
@@ -339,6 +360,14 @@ fn bad_specs_get_errors_naming_the_field() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("`samples`: must be at least 1"), "{e}");
+    // Too many to hold: an error, not a 40 GB allocation.
+    let e = parse(&base.replace("samples = 5", "samples = 1000000000"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`samples`: 1000000000 is more than one sweep holds"),
+        "{e}"
+    );
     let e = parse(&format!("{base}colour = 3\n"))
         .unwrap_err()
         .to_string();
@@ -377,10 +406,96 @@ fn merge_refuses_incomplete_or_mismatched_shards() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("different spec"), "{e}");
-    let e = merge(&[a.clone(), a.clone(), b], &tmp("m-out"))
+    let e = merge(&[a.clone(), a.clone(), b.clone()], &tmp("m-out"))
         .unwrap_err()
         .to_string();
     assert!(e.contains("shard 1/3 was given twice"), "{e}");
+    // Writing the merge into a shard would overwrite what is being merged.
+    let e = merge(&[a.clone(), b.clone()], &a).unwrap_err().to_string();
+    assert!(e.contains("is one of the shard directories"), "{e}");
+    let e = merge(&[a.clone(), tmp("m-not-a-shard")], &tmp("m-out"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("is not a shard directory"), "{e}");
+}
+
+/// A shard whose files were edited after it ran is refused, whatever was edited: the
+/// manifest's numbers (a count of 0 divided by zero before), or a row of samples.csv.
+#[test]
+fn merge_refuses_edited_shards() {
+    let dirs: Vec<PathBuf> = (1..=2).map(|k| tmp(&format!("edit{k}"))).collect();
+    for (k, d) in dirs.iter().enumerate() {
+        run(
+            SPEC,
+            Shard {
+                index: k as u64 + 1,
+                count: 2,
+            },
+            1,
+            d,
+        );
+    }
+    assert!(merge(&dirs, &tmp("edit-out")).is_ok());
+    let manifest = dirs[0].join("shard.json");
+    let good = std::fs::read_to_string(&manifest).unwrap();
+    for (from, to, expected) in [
+        ("\"count\": 2", "\"count\": 0", "`shard` says 1/2 but"),
+        ("\"index\": 1", "\"index\": 0", "`shard` says 1/2 but"),
+        (
+            "\"shard\": \"1/2\"",
+            "\"shard\": \"7/9\"",
+            "`shard` says 7/9 but",
+        ),
+        (
+            "\"shard\": \"1/2\"",
+            "\"shard\": \"0/2\"",
+            "K counts from 1",
+        ),
+    ] {
+        assert!(good.contains(from), "{good}");
+        std::fs::write(&manifest, good.replace(from, to)).unwrap();
+        let e = merge(&dirs, &tmp("edit-out")).unwrap_err().to_string();
+        assert!(e.contains(expected), "{to}: {e}");
+    }
+    std::fs::write(&manifest, &good).unwrap();
+    let csv = dirs[1].join("samples.csv");
+    let rows = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = rows.lines().collect();
+    let edit = |f: &dyn Fn(&mut Vec<String>)| {
+        let mut l: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+        f(&mut l);
+        std::fs::write(&csv, l.join("\n") + "\n").unwrap();
+        merge(&dirs, &tmp("edit-out")).unwrap_err().to_string()
+    };
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let set = |l: &mut Vec<String>, row: usize, c: usize, v: &str| {
+        let mut cells: Vec<String> = l[row].split(',').map(String::from).collect();
+        cells[c] = v.into();
+        l[row] = cells.join(",");
+    };
+    let e = edit(&|l| l.swap(1, 2));
+    assert!(e.contains("should come next"), "{e}");
+    let e = edit(&|l| set(l, 1, col("peak_offset_mm"), "NaN"));
+    assert!(e.contains("a metric is negative or not finite"), "{e}");
+    let e = edit(&|l| set(l, 1, col("simulation_seed"), "1"));
+    assert!(e.contains("not those the spec draws"), "{e}");
+    let e = edit(&|l| set(l, 1, col("wind_side"), "sideways"));
+    assert!(e.contains("not those the spec draws"), "{e}");
+    let limit = col("limit_crossed");
+    let flipped = if lines[1].split(',').nth(limit) == Some("1") {
+        "0"
+    } else {
+        "1"
+    };
+    let e = edit(&|l| set(l, 1, limit, flipped));
+    assert!(e.contains("`limit_crossed` is"), "{e}");
+    assert!(
+        e.contains("samples.csv was changed after the shard ran"),
+        "{e}"
+    );
+    std::fs::write(&csv, &rows).unwrap();
+    assert!(merge(&dirs, &tmp("edit-out")).is_ok());
 }
 
 #[test]

@@ -50,7 +50,13 @@ fn overrides_run_the_spec_they_write() {
     assert_eq!(lines2[..], lines3[..3]);
     // The spec that ran, with the overrides in it and saying so.
     let spec = std::fs::read_to_string(two.join("spec.toml")).unwrap();
-    assert!(spec.starts_with("# sweeps/default.toml with --samples 2 --seed 7 --controller pid"));
+    // (The spec's path canonical, so that however it was spelled the text is the same.)
+    let first = spec.lines().next().unwrap();
+    assert!(
+        first.starts_with("# /")
+            && first.contains("/sweeps/default.toml with --samples 2 --seed 7 --controller pid"),
+        "{first}"
+    );
     assert!(spec.contains("samples = 2"), "{spec}");
     assert!(spec.contains("seed = 7"), "{spec}");
     assert!(spec.contains("controllers = [\"pid\"]"), "{spec}");
@@ -329,4 +335,122 @@ fn optimize_keeps_the_delay_margin_it_is_given() {
     bad.extend_from_slice(&["--set", "optimize.min_delay_margin_ms = -1.0"]);
     let (ok, _, err) = antisway(&bad);
     assert!(!ok && err.contains("optimize.min_delay_margin_ms"), "{err}");
+}
+
+/// `antisway ARGS…` run in directory `dir`.
+fn antisway_in(dir: &Path, args: &[&str]) -> (bool, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_antisway"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run antisway");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// A spec named by its bare file name (run from its own directory) takes overrides (its
+/// directory was "" before, and every override failed); shards of one sweep merge however
+/// the spec's path was spelled, and a merge into one of them is refused.
+#[test]
+fn a_spec_by_bare_name_and_its_shards_spelled_differently() {
+    let root = tmp("bare");
+    std::fs::create_dir_all(&root).unwrap();
+    let repo = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let spec = std::fs::read_to_string(Path::new(repo).join("sweeps/default.toml")).unwrap();
+    std::fs::write(root.join("s.toml"), spec).unwrap();
+    let common = [
+        "--samples",
+        "2",
+        "--controller",
+        "pid",
+        "--quiet",
+        "--jobs",
+        "1",
+    ];
+    let with = |extra: &[&str]| -> Vec<String> {
+        common.iter().chain(extra).map(|s| s.to_string()).collect()
+    };
+    let args = |spec: &str, extra: &[&str]| -> Vec<String> {
+        let mut a = vec!["sweep".to_string(), spec.to_string()];
+        a.extend(with(extra));
+        a
+    };
+    let run = |dir: &Path, a: Vec<String>| {
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        antisway_in(dir, &a)
+    };
+    let (ok, err) = run(&root, args("s.toml", &["--out", "whole"]));
+    assert!(ok, "{err}");
+    let (ok, err) = run(&root, args("s.toml", &["--shard", "1/2", "--out", "p1"]));
+    assert!(ok, "{err}");
+    let abs = root.join("s.toml");
+    let (ok, err) = run(
+        Path::new(repo),
+        args(
+            abs.to_str().unwrap(),
+            &["--shard", "2/2", "--out", root.join("p2").to_str().unwrap()],
+        ),
+    );
+    assert!(ok, "{err}");
+    let (ok, err) = run(
+        &root,
+        ["sweep", "merge", "p1", "p2", "--out", "merged"]
+            .map(String::from)
+            .to_vec(),
+    );
+    assert!(ok, "{err}");
+    let read = |d: &str| std::fs::read(root.join(d).join("samples.csv")).unwrap();
+    assert_eq!(read("whole"), read("merged"));
+    let (ok, err) = run(
+        &root,
+        ["sweep", "merge", "p1", "p2", "--out", "p1"]
+            .map(String::from)
+            .to_vec(),
+    );
+    assert!(
+        !ok && err.contains("is one of the shard directories"),
+        "{err}"
+    );
+    // An --out that cannot be made is refused before any run.
+    std::fs::write(root.join("a-file"), "").unwrap();
+    let (ok, err) = run(&root, args("s.toml", &["--out", "a-file"]));
+    assert!(
+        !ok && err.contains("cannot make the output directory (--out)"),
+        "{err}"
+    );
+    let (ok, err) = antisway_in(
+        &root,
+        &["sweep", "s.toml", "--samples", "1", "--jobs", "100000"],
+    );
+    assert!(
+        !ok && err.contains("--jobs 100000: at most 1024 threads"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// `optimize.tune` listing a parameter twice, or a whole-number one, is refused naming it.
+#[test]
+fn optimize_refuses_a_repeated_or_whole_number_parameter() {
+    for (tune, expected) in [
+        (r#"["pid.kp", "pid.kp"]"#, "`pid.kp` is listed twice"),
+        (
+            r#"["fuzzy.table_grid"]"#,
+            "`fuzzy.table_grid` is a whole number",
+        ),
+    ] {
+        let (ok, _, err) = antisway(&[
+            "optimize",
+            "sweeps/optimize.toml",
+            "--set",
+            &format!("optimize.tune={tune}"),
+            "--set",
+            "optimize.controller=\"paper_fuzzy_pid_table.toml\"",
+            "--out",
+            tmp("tune-twice").to_str().unwrap(),
+        ]);
+        assert!(!ok && err.contains(expected), "{tune}: {err}");
+    }
 }

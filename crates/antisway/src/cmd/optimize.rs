@@ -144,7 +144,9 @@ pub fn get_parameter(config: &ControllerConfig, path: &str) -> anyhow::Result<f6
     let v = toml::Value::try_from(config)?;
     match lookup(&v, path) {
         Some(toml::Value::Float(x)) => Ok(*x),
-        Some(toml::Value::Integer(i)) => Ok(*i as f64),
+        Some(toml::Value::Integer(i)) => bail!(
+            "`optimize.tune`: controller parameter `{path}` is a whole number ({i}), not a continuous one; optimize tunes continuous parameters — set it in the controller file instead"
+        ),
         Some(_) => bail!("`optimize.tune`: controller parameter `{path}` is not a number"),
         None => bail!(
             "`optimize.tune`: the `{}` controller has no parameter `{path}` (write it as in the controller file, e.g. pid.kp or fuzzy.correction_gains.0)",
@@ -204,6 +206,7 @@ fn tuned_file(
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::sweep::use_jobs(args.jobs)?;
     let edits = args.overrides.edits()?;
     let loaded = super::sweep::load_with(&args.spec, &edits, "antisway optimize")?;
     let settings = loaded.spec.optimize.clone().with_context(|| {
@@ -222,6 +225,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         settings.tune.clone()
     };
+    if let Some(twice) = names
+        .iter()
+        .enumerate()
+        .find_map(|(i, n)| names[..i].contains(n).then_some(n))
+    {
+        bail!("`optimize.tune`: `{twice}` is listed twice; list each parameter once");
+    }
     if names.is_empty() {
         bail!(
             "`optimize.tune`: the `{}` controller has nothing to tune",
@@ -323,6 +333,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         jobs: args.jobs,
         progress: false,
     };
+    let stem = args
+        .spec
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "spec".into());
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("optimize-{stem}")));
+    // Before the optimisation, so that an unusable --out does not waste it.
+    antisway_sweep::run::make_out_dir(&out)?;
     let t0 = std::time::Instant::now();
     let outcome = optimize(
         &loaded.spec,
@@ -335,15 +355,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )?;
     let wall = t0.elapsed().as_secs_f64();
 
-    let stem = args
-        .spec
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "spec".into());
-    let out = args
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("optimize-{stem}")));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let mut tuned = with_parameters(&base, &names, &outcome.tuned).map_err(anyhow::Error::msg)?;
     tuned.label = Some(format!("tuned-{}", base.kind.name()));
     let mut command = format!("antisway optimize {}", args.spec.display());
@@ -370,6 +381,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         outcome.iterations,
         outcome.evaluations
     );
+    if outcome.failed_evaluations > 0 {
+        eprintln!(
+            "note: {} of the {} candidates could not run (an unstable or unbuildable controller, scored +∞)",
+            outcome.failed_evaluations, outcome.evaluations
+        );
+    }
+    if outcome.tuned == outcome.initial {
+        eprintln!(
+            "note: no candidate improved on the initial parameters, which are written unchanged{}",
+            if outcome.failed_evaluations > 0 {
+                format!(
+                    "; a smaller optimize.initial_step (now {}) keeps the first candidates nearer to them",
+                    settings.initial_step
+                )
+            } else {
+                String::new()
+            }
+        );
+    }
     println!("{:<28} {:>12} {:>12}", "parameter", "initial", "tuned");
     for ((n, a), b) in names.iter().zip(&outcome.initial).zip(&outcome.tuned) {
         println!("{n:<28} {a:>12.6} {b:>12.6}");

@@ -233,9 +233,12 @@ pub fn edit_spec(
     })?;
     let body = toml::to_string(&table).context("writing the overridden spec")?;
     let said: Vec<&str> = edits.iter().map(|e| e.option.as_str()).collect();
+    // The spec's own path, however it was spelled on the command line: the text is a
+    // shard's identity (hashed into shard.json), so shards of one sweep must write the same.
+    let named = std::fs::canonicalize(spec_path).unwrap_or_else(|_| spec_path.to_path_buf());
     Ok(format!(
         "# {} with {} ({command}'s command-line overrides)\n{body}",
-        spec_path.display(),
+        named.display(),
         said.join(" ")
     ))
 }
@@ -289,10 +292,11 @@ fn under_base(base: &Path, value: &toml::Value) -> toml::Value {
 /// The directory a spec's relative file names start from: its `base_dir` (relative to the
 /// spec's directory) or that directory itself.
 pub fn base_dir(spec_path: &Path, base_dir: Option<&str>) -> PathBuf {
-    let spec_dir = spec_path
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_default();
+    // A bare file name's parent is "": the current directory.
+    let spec_dir = match spec_path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
     match base_dir {
         Some(b) => resolve(&spec_dir, b),
         None => spec_dir,
@@ -422,8 +426,8 @@ pub fn load_with(spec_path: &Path, edits: &[SpecEdit], command: &str) -> anyhow:
         .with_context(|| format!("reading {}", spec_path.display()))?;
     let text = edit_spec(&text, spec_path, edits, command)?;
     // Parse once without the parameter check to find the base scenario, then check fully.
-    let loose: SweepSpec =
-        toml::from_str(&text).with_context(|| format!("in {}", spec_path.display()))?;
+    let loose =
+        SweepSpec::parse_unchecked(&text).with_context(|| format!("in {}", spec_path.display()))?;
     let base_dir = base_dir(spec_path, loose.base_dir.as_deref());
     let (base, scenario_dir) = load_base(&loose.scenario, &base_dir)?;
     let (robot, traj) = robot_and_trajectory(&base, &scenario_dir)?;
@@ -620,6 +624,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let spec_path = args
         .spec
         .context("name the sweep spec: antisway sweep SPEC.toml")?;
+    use_jobs(args.jobs)?;
     let shard = match &args.shard {
         Some(s) => s.parse::<Shard>()?,
         None => Shard::WHOLE,
@@ -680,6 +685,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
     }
     Ok(())
+}
+
+/// Most worker threads `--jobs` may ask for.
+const MAX_JOBS: usize = 1024;
+
+/// Applies `--jobs N` to every parallel step of the command (the fuzzy tables built while
+/// loading as well as the runs), after checking N.
+pub fn use_jobs(jobs: Option<usize>) -> anyhow::Result<()> {
+    let Some(n) = jobs else {
+        return Ok(());
+    };
+    if n == 0 {
+        bail!("--jobs 0: must be at least 1");
+    }
+    if n > MAX_JOBS {
+        bail!(
+            "--jobs {n}: at most {MAX_JOBS} threads (this machine has {} cores; more threads than cores gain nothing)",
+            rayon_threads()
+        );
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build_global()
+        .map_err(|e| anyhow::anyhow!("--jobs {n}: cannot start the thread pool: {e}"))
 }
 
 fn rayon_threads() -> usize {
