@@ -41,6 +41,21 @@ fn invalid(field: &str, message: impl Into<String>) -> AnalysisError {
     }
 }
 
+/// Largest |entry| of A·T, B·T the sampled plant is built from (see [`Discrete::zoh`]).
+pub const MAX_RATE_PER_PERIOD: f64 = 1e8;
+
+/// Longest sensor delay (control periods) a [`Loop`] holds: 0.2 s at 1 kHz.
+pub const MAX_DELAY_PERIODS: usize = 200;
+
+/// The eigenvalues of `m`, NaN if its Schur form does not converge (nalgebra's own
+/// `complex_eigenvalues` iterates without a bound on a matrix of rounding noise).
+fn eigenvalues(m: &DMatrix<f64>) -> Vec<Complex64> {
+    match m.clone().try_schur(f64::EPSILON, 100 * m.nrows().max(10)) {
+        Some(schur) => schur.complex_eigenvalues().iter().copied().collect(),
+        None => vec![Complex64::new(f64::NAN, f64::NAN); m.nrows()],
+    }
+}
+
 /// A single-input single-output discrete system x⁺ = A x + B u, y = C x + D u.
 #[derive(Clone, Debug)]
 pub struct Discrete {
@@ -76,7 +91,24 @@ impl Discrete {
                 "the linear plant has non-finite coefficients",
             ));
         }
+        // A rate of 1e8 per period is a time constant of 1e-8 periods: no swing, joint or
+        // sensor is that fast, and e^{AT} of such a matrix is all rounding.
+        if m.amax() > MAX_RATE_PER_PERIOD {
+            return Err(invalid(
+                "plant",
+                format!(
+                    "the linear plant's rates reach {:.3e} per control period (at most {MAX_RATE_PER_PERIOD:.0e}): a parameter such as swing.damping, a friction or an inertia is far outside physical values",
+                    m.amax()
+                ),
+            ));
+        }
         let e = m.exp();
+        if !e.iter().all(|v| v.is_finite()) {
+            return Err(invalid(
+                "plant",
+                "the sampled plant e^{AT} is not finite: a parameter is far outside physical values",
+            ));
+        }
         Ok(Discrete {
             a: e.view((0, 0), (n, n)).into_owned(),
             b: e.view((0, n), (n, 1)).column(0).into_owned(),
@@ -263,6 +295,14 @@ impl Loop {
         period: f64,
         delay: usize,
     ) -> Result<Self, AnalysisError> {
+        if delay > MAX_DELAY_PERIODS {
+            return Err(invalid(
+                "sensor.latency",
+                format!(
+                    "{delay} control periods of latency; the linear analysis holds at most {MAX_DELAY_PERIODS} (each is a state of the loop, and its eigenvalues cost the cube of their number); simulate longer latencies"
+                ),
+            ));
+        }
         Ok(Loop {
             plant: Discrete::zoh(plant, period)?,
             controller: pid_law(pid, period)?,
@@ -345,11 +385,14 @@ impl Loop {
         // δ = C_δ x; ω = C_ω x + D n.
         let (to_offset, to_command) = (self.closed(false), self.closed(true));
         let (a, b) = (to_offset.a, to_offset.b);
-        let radius = a
-            .complex_eigenvalues()
+        // (f64::max would drop the NaN of an eigenvalue problem that did not converge.)
+        let radius = eigenvalues(&a)
             .iter()
             .map(|z| z.norm())
-            .fold(0.0, f64::max);
+            .fold(
+                0.0,
+                |r: f64, n| if n.is_nan() { f64::NAN } else { r.max(n) },
+            );
         if radius.is_nan() || radius >= 1.0 - 1e-12 {
             return None;
         }
@@ -375,8 +418,7 @@ impl Loop {
     /// The closed loop's poles.
     pub fn poles(&self) -> Vec<Pole> {
         let m = self.closed_loop_matrix();
-        let mut poles: Vec<Pole> = m
-            .complex_eigenvalues()
+        let mut poles: Vec<Pole> = eigenvalues(&m)
             .iter()
             .map(|&z| Pole::from_z(z, self.period()))
             .collect();

@@ -437,3 +437,43 @@ fn the_noise_gain_is_the_simulators() {
         "simulated {std} vs predicted {predicted}"
     );
 }
+
+/// Inputs the analysis cannot hold are errors naming them, not hours of eigenvalue
+/// iterations: a delay line longer than MAX_DELAY_PERIODS, rates that make e^{AT} rounding.
+#[test]
+fn a_loop_too_long_or_too_fast_to_analyse_is_refused() {
+    let t = 1e-3;
+    assert!(Loop::new(&first_order(), &proportional(10.0), t, MAX_DELAY_PERIODS).is_ok());
+    let e = Loop::new(
+        &first_order(),
+        &proportional(10.0),
+        t,
+        MAX_DELAY_PERIODS + 1,
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("sensor.latency: 201 control periods"),
+        "{e}"
+    );
+    let mut fast = first_order();
+    fast.a[0][0] = -1e60;
+    let e = Loop::new(&fast, &proportional(10.0), t, 0).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("rates reach 1.000e57 per control period"),
+        "{e}"
+    );
+}
+
+/// A matrix whose Schur form does not converge gives NaN eigenvalues, and a NaN spectral
+/// radius is not taken for a stable one.
+#[test]
+fn eigenvalues_of_a_non_finite_matrix_are_nan() {
+    let m = DMatrix::from_element(3, 3, f64::NAN);
+    assert!(eigenvalues(&m).iter().all(|z| z.re.is_nan()));
+    let ok = DMatrix::from_diagonal(&DVector::from_vec(vec![0.5, -0.25]));
+    let mut z: Vec<f64> = eigenvalues(&ok).iter().map(|z| z.re).collect();
+    z.sort_by(f64::total_cmp);
+    assert_eq!(z, [-0.25, 0.5]);
+}

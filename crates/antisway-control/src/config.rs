@@ -518,8 +518,14 @@ where
     let gains = config.pid.gains();
     if kind != ControllerKind::None && kind != ControllerKind::Adrc {
         PidCore::check(&pid).map_err(|r| invalid("pid", r))?;
-        if !(gains.kp.is_finite() && gains.ki.is_finite() && gains.kd.is_finite()) {
-            return Err(invalid("pid.kp/ki/kd", "gains must be finite numbers"));
+        for (field, gain) in [
+            ("pid.kp", gains.kp),
+            ("pid.ki", gains.ki),
+            ("pid.kd", gains.kd),
+        ] {
+            if !gain.is_finite() {
+                return Err(invalid(field, "a gain must be a finite number"));
+            }
         }
         if pid.tracking_time < sample_period {
             return Err(invalid(

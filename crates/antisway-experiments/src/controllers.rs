@@ -58,10 +58,29 @@ pub fn shipped_controller_files() -> impl Iterator<Item = (&'static str, &'stati
 
 /// Parses a controller description; the error names the file and the field.
 pub fn parse_controller(name: &str, text: &str) -> Result<ControllerConfig, ExperimentError> {
-    toml::from_str(text).map_err(|e| ExperimentError::File {
+    let err = |message: String| ExperimentError::File {
         path: name.to_string(),
-        message: e.to_string(),
-    })
+        message,
+    };
+    let config: ControllerConfig = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+    check_array_lengths(text, &config).map_err(err)?;
+    Ok(config)
+}
+
+/// `config`, read from `text`, kept every entry of the arrays written there (serde takes a
+/// fixed-size array's first entries and drops the rest without a word).
+pub fn check_array_lengths(text: &str, config: &ControllerConfig) -> Result<(), String> {
+    let raw: toml::Value = toml::from_str(text).map_err(|e| e.to_string())?;
+    if let Ok(read) = toml::Value::try_from(config) {
+        if let Some((field, given, taken)) =
+            antisway_sim::scenario::extra_array_entries(&raw, &read, "")
+        {
+            return Err(format!(
+                "`{field}` has {given} entries but takes {taken}; remove the extra ones"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The built-in controllers, in table order.

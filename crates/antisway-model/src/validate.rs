@@ -132,6 +132,16 @@ impl Robot {
                 other_value: self.forearm_length,
             });
         }
+        if self.rear_arm_centroid > self.rear_wheel_distance {
+            // The rear arm runs from A to its wheel G: its centroid D lies on it (l3 ≤ l5).
+            return Err(RobotError::Order {
+                field: "rear_arm_centroid",
+                value: self.rear_arm_centroid,
+                relation: "at most",
+                other_field: "rear_wheel_distance",
+                other_value: self.rear_wheel_distance,
+            });
+        }
         length("line_radius", self.line_radius)?;
         mass("box_mass", self.box_mass)?;
         mass("forearm_mass", self.forearm_mass)?;

@@ -182,3 +182,15 @@ fn optional_fields_take_their_defaults() {
     assert_eq!(r.forearm_wheel_mass, 0.0);
     assert_eq!(r.gravity, antisway_model::STANDARD_GRAVITY);
 }
+
+/// The rear arm runs from A to its wheel G, so its centroid lies within l5 (as the forearm's
+/// within l6).
+#[test]
+fn a_rear_arm_centroid_beyond_its_wheel_is_rejected() {
+    let text = with("rear_arm_centroid", "0.9");
+    let msg = Robot::from_toml_str(&text).unwrap_err().to_string();
+    assert!(
+        msg.contains("rear_arm_centroid = 0.900000 must be at most rear_wheel_distance = 0.680000"),
+        "{msg}"
+    );
+}

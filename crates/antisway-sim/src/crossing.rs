@@ -244,6 +244,13 @@ impl Scenario {
                         ),
                     }
                 }
+                // s2's duration is the two phases' sum: say which field made it.
+                SimError::Invalid { field, message } if field == "duration" => SimError::Invalid {
+                    field: "plan.forearm_crossing.duration".into(),
+                    message: format!(
+                        "the whole crossing (duration + plan.forearm_crossing.duration): {message}"
+                    ),
+                },
                 e => e,
             })?;
         forearm_template.start_time = switch_time;
@@ -262,13 +269,13 @@ impl Scenario {
         if let Some(f) = &self.robot.file {
             return Err(SimError::invalid(
                 "robot.file",
-                format!("`{f}` must be read by the caller: use Scenario::build_crossing_with"),
+                format!("`{f}`: this command does not read it; remove it, or use `antisway simulate`, which does"),
             ));
         }
         if let Some(f) = &self.plan.trajectory {
             return Err(SimError::invalid(
                 "plan.trajectory",
-                format!("`{f}` must be read by the caller: use Scenario::build_crossing_with"),
+                format!("`{f}`: this command does not read it; remove it, or use `antisway simulate`, which does"),
             ));
         }
         self.build_crossing_with(&Robot::paper(), None)

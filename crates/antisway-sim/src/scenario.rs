@@ -340,6 +340,9 @@ impl Default for IntegrationSection {
 /// More control periods than this is surely a mistake (80 bytes each in a trace).
 pub const MAX_PERIODS: f64 = 1e8;
 
+/// Most plant steps in one run (periods × substeps): about a minute of the general step.
+pub const MAX_PLANT_STEPS: f64 = 1e9;
+
 /// Longest sensor delay line, in control periods (8 bytes each): 1000 s at 1 kHz.
 pub const MAX_LATENCY_PERIODS: f64 = 1e6;
 
@@ -350,6 +353,39 @@ pub const MAX_TABLE_SAMPLES: f64 = 1e7;
 /// whole paper-sized swing (β ≈ 0.06 rad), so a larger value is a unit slip, not a sensor.
 pub const MAX_SENSOR_ANGLE: f64 = 0.1;
 
+/// The first array of `raw` (a TOML document as written) longer than the same array of
+/// `read` (the document as serde kept it), as (dotted path, entries given, entries taken):
+/// a fixed-size array such as `[f64; 2]` takes its first entries and drops the rest without
+/// a word from serde.
+pub fn extra_array_entries(
+    raw: &toml::Value,
+    read: &toml::Value,
+    path: &str,
+) -> Option<(String, usize, usize)> {
+    let at = |k: &str| {
+        if path.is_empty() {
+            k.to_string()
+        } else {
+            format!("{path}.{k}")
+        }
+    };
+    match (raw, read) {
+        (toml::Value::Table(r), toml::Value::Table(d)) => r
+            .iter()
+            .find_map(|(k, v)| d.get(k).and_then(|w| extra_array_entries(v, w, &at(k)))),
+        (toml::Value::Array(r), toml::Value::Array(d)) => {
+            if r.len() > d.len() {
+                return Some((path.to_string(), r.len(), d.len()));
+            }
+            r.iter()
+                .zip(d)
+                .enumerate()
+                .find_map(|(i, (v, w))| extra_array_entries(v, w, &at(&i.to_string())))
+        }
+        _ => None,
+    }
+}
+
 /// A number for a message: plain when readable, in e-notation when it would print
 /// hundreds of digits (1e300) or many leading zeros.
 fn num(v: f64) -> String {
@@ -358,6 +394,16 @@ fn num(v: f64) -> String {
         format!("{v:e}")
     } else {
         format!("{v}")
+    }
+}
+
+/// [`num`] to four decimals where those are readable.
+fn short(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-4..1e6).contains(&a) {
+        format!("{v:.4e}")
+    } else {
+        format!("{v:.4}")
     }
 }
 
@@ -394,7 +440,18 @@ fn positive(field: &str, v: f64) -> Result<(), SimError> {
 impl Scenario {
     /// Parses a scenario from TOML text (unknown fields are errors).
     pub fn from_toml_str(text: &str) -> Result<Self, SimError> {
-        toml::from_str(text).map_err(|e| SimError::Parse(e.to_string()))
+        let scenario: Scenario =
+            toml::from_str(text).map_err(|e| SimError::Parse(e.to_string()))?;
+        let raw: toml::Value = toml::from_str(text).map_err(|e| SimError::Parse(e.to_string()))?;
+        if let Ok(read) = toml::Value::try_from(&scenario) {
+            if let Some((field, given, taken)) = extra_array_entries(&raw, &read, "") {
+                return Err(SimError::invalid(
+                    &field,
+                    format!("has {given} entries but takes {taken}; remove the extra ones"),
+                ));
+            }
+        }
+        Ok(scenario)
     }
 
     pub fn to_toml_string(&self) -> String {
@@ -489,6 +546,20 @@ impl Scenario {
         set("gravity", s.gravity, &mut r.gravity, true)?;
         nonneg("robot.payload_mass", s.payload_mass)?;
         r.box_mass += s.payload_mass;
+        // The overrides make a robot of their own: it must pass a robot file's checks.
+        // (Without any, `base` is used as given: it may be a derived view such as the
+        // mirrored robot of the forearm's crossing, whose rear wheel may weigh nothing.)
+        if r == *base {
+            return Ok(r);
+        }
+        r.validate().map_err(|e| {
+            SimError::invalid(
+                "robot",
+                format!(
+                    "the robot with this scenario's [robot] overrides (payload_mass added to box_mass): {e}"
+                ),
+            )
+        })?;
         Ok(r)
     }
 
@@ -527,13 +598,13 @@ impl Scenario {
         if let Some(f) = &self.robot.file {
             return Err(SimError::invalid(
                 "robot.file",
-                format!("`{f}` must be read by the caller: use Scenario::build_with"),
+                format!("`{f}`: this command does not read robot files (it runs the paper's robot); remove `robot.file`, or use a command that reads it (simulate, sweep, analyze)"),
             ));
         }
         if let Some(f) = &self.plan.trajectory {
             return Err(SimError::invalid(
                 "plan.trajectory",
-                format!("`{f}` must be read by the caller: use Scenario::build_with"),
+                format!("`{f}`: this command does not read trajectory files (it runs the built-in plan); remove `plan.trajectory`, or use a command that reads it (simulate, sweep)"),
             ));
         }
         self.build_with(&Robot::paper(), None)
@@ -557,8 +628,8 @@ impl Scenario {
             return Err(SimError::invalid(
                 what,
                 format!(
-                    "θ5 reaches {lo:.4}…{hi:.4} rad, outside the robot's rear-pitch range {:.4}…{:.4} rad (first at t = {t:.3} s, θ5 = {v:.4} rad)",
-                    robot.rear_pitch_min, robot.rear_pitch_max
+                    "θ5 reaches {}…{} rad, outside the robot's rear-pitch range {:.4}…{:.4} rad (first at t = {t:.3} s, θ5 = {} rad)",
+                    short(lo), short(hi), robot.rear_pitch_min, robot.rear_pitch_max, short(v)
                 ),
             ));
         }
@@ -568,6 +639,14 @@ impl Scenario {
             true,
             "must be finite",
         )?;
+        check(
+            "plan.initial_rear_pitch",
+            self.plan.initial_rear_pitch,
+            self.plan.initial_rear_pitch.is_finite(),
+            "must be finite (rad)",
+        )?;
+        // Checked whatever the shape, so that a bad value is never silently unused.
+        nonneg("plan.ramp_time", self.plan.ramp_time)?;
         // integration
         let ig = &self.integration;
         positive("integration.control_rate", ig.control_rate)?;
@@ -586,7 +665,17 @@ impl Scenario {
                 "duration",
                 format!(
                     "{} s at {} Hz is {periods:.3e} control periods; at most {MAX_PERIODS:.0e} are allowed",
-                    self.duration, ig.control_rate
+                    num(self.duration), num(ig.control_rate)
+                ),
+            ));
+        }
+        let steps = periods * ig.substeps as f64;
+        if steps > MAX_PLANT_STEPS {
+            return Err(SimError::invalid(
+                "integration.substeps",
+                format!(
+                    "{} substeps × {periods:.0} control periods is {steps:.3e} plant steps; at most {MAX_PLANT_STEPS:.0e} are allowed (the convergence test needs only 10 substeps)",
+                    ig.substeps
                 ),
             ));
         }

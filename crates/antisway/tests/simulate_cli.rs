@@ -420,3 +420,87 @@ fn a_run_that_goes_non_finite_is_an_error() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.join("summary.json").exists());
 }
+
+/// A scenario's `[robot]` overrides make a robot that must pass a robot file's checks (they
+/// were only checked for sign: a 1e300 kg box ran to a peak of 1.5e-297 mm).
+#[test]
+fn robot_overrides_are_checked_as_a_robot_file_is() {
+    for (set, expected) in [
+        ("robot.box_mass=1e300", "box_mass"),
+        ("robot.box_arm_length=0.0", "box_arm_length"),
+        ("robot.forearm_length=0.1", "must be at most forearm_length"),
+        ("robot.gravity=1e6", "gravity"),
+        ("robot.rear_wheel_mass=500.0", "cannot hang"),
+    ] {
+        let (ok, _, err) = antisway(&[
+            "simulate",
+            "paper-calm",
+            "--set",
+            set,
+            "--set",
+            "duration=0.5",
+        ]);
+        assert!(!ok, "{set} was accepted");
+        assert!(
+            err.contains("[robot] overrides") && err.contains(expected),
+            "{set}: {err}"
+        );
+    }
+}
+
+/// A fixed-size array written with extra entries is refused, naming it (serde took the
+/// first entries and dropped the rest: `error_range = [-30, 0, 30]` ran as [-30, 0]); a
+/// controller's bad gain is named alone.
+#[test]
+fn extra_array_entries_and_bad_gains_are_named() {
+    let dir = tmp("arrays");
+    std::fs::create_dir_all(&dir).unwrap();
+    let ctl = dir.join("fz.toml");
+    std::fs::write(
+        &ctl,
+        "kind = \"fuzzy-pid\"\n[fuzzy]\nerror_range = [-30.0, 0.0, 30.0]\n",
+    )
+    .unwrap();
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "paper-calm",
+        "--set",
+        "duration=0.5",
+        "--controller",
+        ctl.to_str().unwrap(),
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("`fuzzy.error_range` has 3 entries but takes 2"),
+        "{err}"
+    );
+    std::fs::write(&ctl, "kind = \"pid\"\n[pid]\nki = nan\n").unwrap();
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "paper-calm",
+        "--set",
+        "duration=0.5",
+        "--controller",
+        ctl.to_str().unwrap(),
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("`pid.ki`") && err.contains("a gain must be a finite number"),
+        "{err}"
+    );
+    let (ok, _, err) = antisway(&[
+        "simulate", "paper-calm", "--set", "duration=0.5", "--set",
+        "controller = { kind = \"fuzzy-pid\", fuzzy = { correction_gains = [1.0, 1.0, 1.0, 9.0] } }",
+        "--out", dir.join("o").to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("scenario [controller]: `fuzzy.correction_gains` has 4 entries but takes 3"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -39,7 +39,12 @@ fn set_value(text: &str, section: &str, key: &str, value: f64) -> anyhow::Result
     for line in text.lines() {
         let t = line.trim();
         if t.starts_with('[') {
-            cur = t.trim_matches(|c| c == '[' || c == ']').to_string();
+            // `[swing]  # a comment` names the section `swing`.
+            let header = t.split('#').next().unwrap_or("").trim();
+            cur = header
+                .trim_matches(|c| c == '[' || c == ']')
+                .trim()
+                .to_string();
         }
         if cur == section && !done && t.split('=').next().map(str::trim) == Some(key) {
             out += &format!("{key} = {value:?}\n");
@@ -146,21 +151,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("  - {n}");
     }
     if let Some(p) = &args.report {
-        std::fs::write(p, serde_json::to_string_pretty(&rep)?)?;
+        std::fs::write(p, serde_json::to_string_pretty(&rep)?)
+            .with_context(|| format!("--report {}: writing the fit's report", p.display()))?;
     }
     if args.dry_run {
         return Ok(());
     }
+    // Every file rewritten before any is written, so that one that cannot be leaves the
+    // set as it was rather than half calibrated.
+    let mut rewritten = Vec::with_capacity(texts.len());
     for ((path, text), s) in texts.iter().zip(arr.iter()) {
-        let t = rewrite(text, s, &calibration_block(&rep, &s.name, args.zeta))?;
+        let t = rewrite(text, s, &calibration_block(&rep, &s.name, args.zeta))
+            .with_context(|| format!("rewriting {} (no file was written)", path.display()))?;
         // The rewritten file must still describe the calibrated scenario exactly.
         let back =
             Scenario::from_toml_str(&t).with_context(|| format!("rewriting {}", path.display()))?;
         anyhow::ensure!(
             back.plan == s.plan && back.swing == s.swing && back.wind == s.wind,
-            "rewriting {} did not round-trip",
+            "rewriting {} did not round-trip (no file was written)",
             path.display()
         );
+        rewritten.push((path, t));
+    }
+    for (path, t) in rewritten {
         std::fs::write(path, t).with_context(|| format!("writing {}", path.display()))?;
         println!("wrote {}", path.display());
     }
@@ -185,5 +198,15 @@ mod tests {
         assert!(once.contains("\"none\"\n\n[calibration]"), "{once}");
         let padded = once.replace("\n\n[calibration]", "\n\n\n\n[calibration]");
         assert_eq!(rewrite(&padded, &s, block).unwrap(), once);
+    }
+
+    /// A section header may carry a comment; a missing key is named.
+    #[test]
+    fn a_commented_section_header_is_still_its_section() {
+        let text = "[swing]  # the swing mode\ndamping = 1.0\n";
+        let t = set_value(text, "swing", "damping", 2.5).unwrap();
+        assert!(t.contains("damping = 2.5\n"), "{t}");
+        let e = set_value(text, "wind", "height_above_box", 0.1).unwrap_err();
+        assert_eq!(e.to_string(), "no `height_above_box` in [wind] to update");
     }
 }
