@@ -312,6 +312,9 @@ pub struct BoardReport {
     pub hellos: u64,
     /// Hellos refused for another protocol version.
     pub version_refusals: u64,
+    /// Hellos refused because they came from a board (role `Board`), not a host; not
+    /// answered (the protocol has no fault code for a wrong role).
+    pub role_refusals: u64,
     /// What the decoder saw.
     pub rx: RxCounts,
     /// Watchdog trips.
@@ -449,6 +452,9 @@ impl Board<'_> {
                 self.report.rx_corrupted += 1;
             }
             self.decoder.feed(&bytes[..n], |r| frames.push(r));
+            if self.transport.datagrams() {
+                frames.extend(self.decoder.end_of_datagram());
+            }
             for r in frames {
                 self.handle(r, plant_time);
             }
@@ -479,6 +485,18 @@ impl Board<'_> {
                 if self.session_start.is_none() {
                     self.session_start = Some(now);
                 }
+            }
+            Ok(Frame {
+                message:
+                    Message::Hello {
+                        role: Role::Board, ..
+                    },
+                ..
+            }) => {
+                // Another board: no session with it, and no fault report, as the protocol
+                // has no code for a wrong role (VersionMismatch would name a version that
+                // is in fact right). Counted and reported by the board's summary.
+                self.report.role_refusals += 1;
             }
             Ok(Frame {
                 message: Message::Hello {

@@ -186,6 +186,27 @@ impl FrameDecoder {
         Some(result)
     }
 
+    /// Ends a datagram (UDP: each datagram holds whole frames, its last byte a zero): bytes
+    /// after the datagram's last zero are not the start of a frame the next datagram
+    /// continues, so they are refused here — counted as bad COBS (oversize if too long) —
+    /// and the decoder starts the next datagram clean. Without this a stray datagram that
+    /// does not end in 0x00 would be glued onto the next one and cost its first frame.
+    /// Returns `None` when the datagram ended on a frame boundary.
+    pub fn end_of_datagram(&mut self) -> Option<Result<Frame, DecodeError>> {
+        if self.len == 0 && !self.overflowed {
+            return None;
+        }
+        let result = Err(if self.overflowed {
+            DecodeError::Oversize
+        } else {
+            DecodeError::Cobs
+        });
+        self.len = 0;
+        self.overflowed = false;
+        self.stats.count(&result);
+        Some(result)
+    }
+
     /// Takes a slice of bytes and returns every frame boundary's result, in order.
     #[cfg(feature = "std")]
     pub fn push_all(&mut self, bytes: &[u8]) -> std::vec::Vec<Result<Frame, DecodeError>> {

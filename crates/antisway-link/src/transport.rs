@@ -1,7 +1,8 @@
 //! Byte transports between host and board, behind one trait: a serial port (a real
 //! USB/RS-232 line, or a pseudo-terminal in tests) and UDP (boards on a network, and
 //! loopback tests). Both carry the COBS-framed byte stream of [`crate::codec`]; a UDP
-//! datagram holds whole frames, so the same stream decoder serves both.
+//! datagram holds whole frames, so the same stream decoder serves both, ended at each
+//! datagram's boundary ([`Transport::datagrams`]).
 
 use serialport::SerialPort;
 use std::io::{self, Read, Write};
@@ -45,6 +46,13 @@ pub trait Transport: Send {
     fn has_peer(&self) -> bool {
         true
     }
+    /// Whether each `recv` returns exactly one datagram of whole frames (UDP) rather than
+    /// a piece of a byte stream (serial): the receiver then ends the datagram with
+    /// [`crate::codec::FrameDecoder::end_of_datagram`], so an unterminated stray datagram
+    /// cannot spoil the next one.
+    fn datagrams(&self) -> bool {
+        false
+    }
     /// Frames dropped because the output buffer was full.
     fn tx_dropped(&self) -> u64 {
         0
@@ -78,6 +86,16 @@ pub struct SerialTransport {
 impl SerialTransport {
     /// Opens the serial port at `path` (8N1, no flow control, raw).
     pub fn open(path: &str, baud_rate: u32) -> Result<Self, TransportError> {
+        if baud_rate == 0 {
+            // B0 is not a speed: it hangs the line up.
+            return Err(TransportError::Serial {
+                path: path.to_string(),
+                source: serialport::Error::new(
+                    serialport::ErrorKind::InvalidInput,
+                    "baud rate 0: must be positive (0 means hang up the line)",
+                ),
+            });
+        }
         let port = serialport::new(path, baud_rate)
             .timeout(Duration::from_millis(1))
             .open_native()
@@ -284,6 +302,10 @@ impl Transport for UdpTransport {
 
     fn has_peer(&self) -> bool {
         self.peer.is_some()
+    }
+
+    fn datagrams(&self) -> bool {
+        true
     }
 
     fn describe(&self) -> String {

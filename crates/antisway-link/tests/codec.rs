@@ -240,3 +240,30 @@ fn processor_in_the_loop_frames_fit() {
     assert_eq!((n_in, n_out), (70, 27));
     assert!(n_in <= MAX_ENCODED);
 }
+
+/// UDP: every datagram holds whole frames. A stray datagram without its trailing zero used to
+/// stay in the decoder and glue onto the next datagram, costing its (valid) first frame.
+#[test]
+fn a_datagram_without_its_trailing_zero_does_not_spoil_the_next() {
+    let good = Frame::new(2, Message::Heartbeat { time_us: 9 });
+    let mut buf = [0u8; MAX_ENCODED];
+    let n = encode(&good, &mut buf).unwrap();
+    // As one byte stream the stray bytes and the frame are one (refused) frame.
+    let mut stream = vec![5u8, 5, 5];
+    stream.extend_from_slice(&buf[..n]);
+    let mut d = FrameDecoder::new();
+    assert_ne!(d.push_all(&stream), vec![Ok(good)]);
+    // Ended at each datagram's boundary, the stray bytes are refused on their own.
+    let mut d = FrameDecoder::new();
+    assert!(d.push_all(&[5, 5, 5]).is_empty());
+    assert_eq!(d.end_of_datagram(), Some(Err(DecodeError::Cobs)));
+    assert_eq!(d.push_all(&buf[..n]), vec![Ok(good)]);
+    assert_eq!(d.end_of_datagram(), None, "ended on a boundary");
+    assert_eq!(d.stats().bad_cobs, 1);
+    assert_eq!(d.stats().frames_ok, 1);
+    // An overlong unterminated datagram is refused as oversize.
+    let mut d = FrameDecoder::new();
+    assert!(d.push_all(&[7u8; 300]).is_empty());
+    assert_eq!(d.end_of_datagram(), Some(Err(DecodeError::Oversize)));
+    assert_eq!(d.push_all(&buf[..n]), vec![Ok(good)]);
+}

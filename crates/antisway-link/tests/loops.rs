@@ -530,3 +530,65 @@ fn timing_settings_are_refused_with_their_range() {
     };
     assert!(h.validate().unwrap_err().contains("control period"));
 }
+
+/// Everything `hs` receives within `wait`, decoded (datagram by datagram).
+fn drain(hs: &mut Box<dyn Transport>, wait: Duration) -> Vec<antisway_link::Message> {
+    let mut d = antisway_link::codec::FrameDecoder::new();
+    let mut got = Vec::new();
+    let mut rx = [0u8; 2048];
+    let end = std::time::Instant::now() + wait;
+    while std::time::Instant::now() < end {
+        let n = hs.recv(&mut rx, Duration::from_millis(10)).unwrap();
+        d.feed(&rx[..n], |f| {
+            if let Ok(f) = f {
+                got.push(f.message)
+            }
+        });
+        d.end_of_datagram();
+    }
+    got
+}
+
+/// A UDP board: a stray datagram without its trailing zero (`seq.py` of the probe) no longer
+/// spoils the host's next datagram, and a hello from another board is refused as a wrong
+/// role (counted), not answered with a version mismatch naming the right version.
+#[test]
+fn a_udp_board_ends_each_datagram_and_refuses_a_boards_hello_by_role() {
+    use antisway_link::codec::{encode, MAX_ENCODED};
+    use antisway_link::protocol::*;
+    let (mut bs, mut hs) = udp_pair();
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    let b = std::thread::spawn(move || {
+        let mut plant = TestPlant::new();
+        let cfg = BoardConfig {
+            tick_rate_hz: 200.0,
+            telemetry_every: 1,
+            duration: Some(0.2),
+            wait_for_host: Some(Duration::from_secs(5)),
+            ..BoardConfig::default()
+        };
+        board::run(bs.as_mut(), &mut plant, &cfg, None, &stop).unwrap()
+    });
+    let mut buf = [0u8; MAX_ENCODED];
+    let hello = |role| Message::Hello {
+        protocol_version: PROTOCOL_VERSION,
+        role,
+    };
+    let n = encode(&Frame::new(1, hello(Role::Board)), &mut buf).unwrap();
+    hs.send(&buf[..n]).unwrap();
+    let got = drain(&mut hs, Duration::from_millis(100));
+    assert!(got.is_empty(), "a board's hello is not answered: {got:?}");
+    hs.send(&[5, 5, 5]).unwrap();
+    let n = encode(&Frame::new(2, hello(Role::Host)), &mut buf).unwrap();
+    hs.send(&buf[..n]).unwrap();
+    let got = drain(&mut hs, Duration::from_millis(100));
+    assert!(
+        got.contains(&hello(Role::Board)),
+        "the hello after the stray datagram was answered: {got:?}"
+    );
+    let r = b.join().unwrap();
+    assert_eq!(r.hellos, 1);
+    assert_eq!(r.role_refusals, 1);
+    assert_eq!(r.version_refusals, 0);
+    assert_eq!(r.rx.bad_cobs, 1, "the stray datagram, alone: {:?}", r.rx);
+}
