@@ -49,6 +49,12 @@ pub struct HostConfig {
     pub max_swing_angle: f64,
     /// Safety monitor: largest |δ| (m).
     pub max_body_offset: f64,
+    /// The forearm pitch θ1 (rad) a telemetry frame may report, lowest and highest: the
+    /// joint's angle limits with a margin for the servo's overshoot (`antisway hil` gives
+    /// its scenario's limits widened by 0.05 rad plus one period at full speed). A frame
+    /// beyond them is refused as out of range (an encoder fault, not a joint angle);
+    /// `None`: any finite θ1.
+    pub forearm_pitch_range: Option<(f64, f64)>,
 }
 
 impl Default for HostConfig {
@@ -63,6 +69,7 @@ impl Default for HostConfig {
             resume_ramp: Duration::from_millis(100),
             max_swing_angle: 20f64.to_radians(),
             max_body_offset: 0.15,
+            forearm_pitch_range: None,
         }
     }
 }
@@ -121,6 +128,13 @@ impl HostConfig {
                 return Err(format!("duration {d} s: must be positive"));
             }
         }
+        if let Some((lo, hi)) = self.forearm_pitch_range {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(format!(
+                    "forearm pitch range [{lo}, {hi}] rad: must be two finite angles, the lower first"
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -140,10 +154,13 @@ pub enum Outcome {
     },
     /// The board never answered the hello.
     NoAnswer,
-    /// Telemetry stopped for longer than the link-lost time.
+    /// No usable telemetry for longer than the link-lost time: the board fell silent, or
+    /// what it sent was refused (`refused` says what, since the last telemetry accepted).
     LinkLost {
-        /// How long it had been silent (ms).
+        /// How long it had been since the last telemetry accepted (ms).
         silent_ms: f64,
+        /// What arrived meanwhile and was refused.
+        refused: Refusals,
     },
     /// The safety monitor tripped.
     SafetyStop {
@@ -172,6 +189,77 @@ impl Outcome {
     }
 }
 
+/// Frames that arrived but were refused, over some span of time (see [`Outcome::LinkLost`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Refusals {
+    /// Telemetry refused for non-finite or impossible values.
+    pub out_of_range: u64,
+    /// What was wrong with the first of those (`swing_angle = NaN`, …).
+    pub first_out_of_range: Option<String>,
+    /// Frames refused for an old or repeated sequence number.
+    pub stale: u64,
+    /// Frames the decoder refused (CRC, COBS, protocol version, contents).
+    pub bad_frames: u64,
+    /// Valid new frames that were not telemetry (fault reports, hellos, …).
+    pub other_messages: u64,
+}
+
+impl Refusals {
+    /// Whether anything arrived at all.
+    pub fn any(&self) -> bool {
+        self.out_of_range + self.stale + self.bad_frames + self.other_messages > 0
+    }
+
+    /// What arrived, in words: `49 telemetry frames out of range (first: swing_angle =
+    /// NaN), 3 frames with an old or repeated sequence number`; empty if nothing did.
+    pub fn describe(&self) -> String {
+        let mut parts = Vec::new();
+        if self.out_of_range > 0 {
+            parts.push(format!(
+                "{} telemetry frame(s) out of range{}",
+                self.out_of_range,
+                self.first_out_of_range
+                    .as_ref()
+                    .map_or(String::new(), |w| format!(" (first: {w})"))
+            ));
+        }
+        if self.stale > 0 {
+            parts.push(format!(
+                "{} frame(s) with an old or repeated sequence number",
+                self.stale
+            ));
+        }
+        if self.bad_frames > 0 {
+            parts.push(format!(
+                "{} damaged frame(s) (CRC, COBS, version or contents)",
+                self.bad_frames
+            ));
+        }
+        if self.other_messages > 0 {
+            parts.push(format!(
+                "{} other message(s) but no telemetry",
+                self.other_messages
+            ));
+        }
+        parts.join(", ")
+    }
+}
+
+/// The fault reports the board sent, by code.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct BoardFaults {
+    /// `VersionMismatch`.
+    pub version_mismatch: u64,
+    /// `WatchdogTimeout`.
+    pub watchdog_timeout: u64,
+    /// `CommandOutOfRange`: the board refused one of the host's commands.
+    pub command_out_of_range: u64,
+    /// The sequence number of the first command the board refused (its `detail`).
+    pub first_refused_command: Option<u32>,
+    /// `SafetyLimit`.
+    pub safety_limit: u64,
+}
+
 /// What the host did, written as JSON by `antisway hil --summary`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct HostReport {
@@ -193,6 +281,15 @@ pub struct HostReport {
     pub controller_steps: u64,
     /// Fault reports received from the board.
     pub fault_reports: u64,
+    /// Those by code.
+    pub board_faults: BoardFaults,
+    /// Telemetry frames whose status had `COMMAND_REJECTED` set (the board refused a
+    /// command since its last accepted one).
+    pub command_rejected_frames: u64,
+    /// Telemetry frames with status bits this host does not know (ignored).
+    pub unknown_status_frames: u64,
+    /// Those bits, all frames together.
+    pub unknown_status_bits: u16,
     /// What the decoder saw.
     pub rx: RxCounts,
     /// Times the telemetry went stale (→ hold).
@@ -215,6 +312,70 @@ pub struct HostReport {
 }
 
 impl HostReport {
+    /// Whether the board refused any of the host's commands (`FaultReport(CommandOutOfRange)`
+    /// or the `COMMAND_REJECTED` status bit): the board then did not apply what the
+    /// controller computed, and `antisway hil` fails the run.
+    pub fn board_refused_commands(&self) -> bool {
+        self.board_faults.command_out_of_range > 0 || self.command_rejected_frames > 0
+    }
+
+    /// What the board said went wrong (its fault reports and status bits), one sentence
+    /// each; empty when it said nothing. `antisway hil` prints them as warnings.
+    pub fn board_warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        let f = &self.board_faults;
+        if self.board_refused_commands() {
+            let mut how = Vec::new();
+            if f.command_out_of_range > 0 {
+                how.push(format!(
+                    "{} FaultReport(CommandOutOfRange){}",
+                    f.command_out_of_range,
+                    f.first_refused_command
+                        .map_or(String::new(), |s| format!(" (first: command {s})"))
+                ));
+            }
+            if self.command_rejected_frames > 0 {
+                how.push(format!(
+                    "COMMAND_REJECTED in {} telemetry frame(s)",
+                    self.command_rejected_frames
+                ));
+            }
+            w.push(format!(
+                "the board refused the host's commands: {} — those commands were not applied \
+                 (a speed beyond the board's joint limit: give --scenario the board's joint \
+                 limits)",
+                how.join(", ")
+            ));
+        }
+        if f.watchdog_timeout > 0 {
+            w.push(format!(
+                "the board reported {} watchdog timeout(s): commands arrived too late",
+                f.watchdog_timeout
+            ));
+        }
+        if f.version_mismatch > 0 {
+            w.push(format!(
+                "the board sent {} FaultReport(VersionMismatch) during the session",
+                f.version_mismatch
+            ));
+        }
+        if f.safety_limit > 0 {
+            w.push(format!(
+                "the board sent {} FaultReport(SafetyLimit) (a code for the host's safety \
+                 monitor; from a board it says its own limit tripped)",
+                f.safety_limit
+            ));
+        }
+        if self.unknown_status_frames > 0 {
+            w.push(format!(
+                "the board set status bits {:#06x}, which this host does not know, in {} \
+                 telemetry frame(s); they were ignored (a newer board firmware?)",
+                self.unknown_status_bits, self.unknown_status_frames
+            ));
+        }
+        w
+    }
+
     /// A warning when the board's telemetry period differs from the host's control
     /// period by more than 10 % (see [`rate_mismatch`]).
     pub fn rate_mismatch(&self, rate_hz: f64) -> Option<String> {
@@ -316,6 +477,84 @@ fn mode_label(m: Mode) -> &'static str {
     }
 }
 
+/// A number as a message shows it: huge ones in e-notation, not 40 digits.
+fn shown(x: f64) -> String {
+    if x.is_finite() && x.abs() >= 1e6 {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// Status bits this protocol defines (`Status::RUNNING` … `Status::FINISHED`).
+const KNOWN_STATUS: u16 = 0xff;
+
+/// Why a telemetry frame cannot be a measurement (`swing_angle = NaN`, …), judged on the
+/// frame alone; `None`: plausible.
+fn implausible(t: &Telemetry, pitch_range: Option<(f64, f64)>) -> Option<String> {
+    let (swing, pitch, rear) = (
+        t.swing_angle as f64,
+        t.forearm_pitch as f64,
+        t.rear_pitch as f64,
+    );
+    if !swing.is_finite() {
+        return Some(format!("swing_angle = {}", shown(swing)));
+    }
+    if swing.abs() >= core::f64::consts::FRAC_PI_2 {
+        // The box hangs below the line: |β| < 90°.
+        return Some(format!(
+            "swing_angle = {} rad (|β| must be below 90°)",
+            shown(swing)
+        ));
+    }
+    if !pitch.is_finite() {
+        return Some(format!("forearm_pitch = {}", shown(pitch)));
+    }
+    if let Some((lo, hi)) = pitch_range {
+        if !(lo..=hi).contains(&pitch) {
+            return Some(format!(
+                "forearm_pitch = {} rad, beyond the joint's range [{lo:.3}, {hi:.3}] rad",
+                shown(pitch)
+            ));
+        }
+    }
+    if !rear.is_finite() {
+        return Some(format!("rear_pitch = {}", shown(rear)));
+    }
+    if rear.abs() > core::f64::consts::PI {
+        return Some(format!(
+            "rear_pitch = {} rad (|θ5| must be at most π)",
+            shown(rear)
+        ));
+    }
+    // The joint is in one mode at a time.
+    let modes = [
+        (Status::RUNNING, "RUNNING"),
+        (Status::HOLDING, "HOLDING"),
+        (Status::SAFE_STOPPED, "SAFE_STOPPED"),
+        (Status::WAITING_FOR_HOST, "WAITING_FOR_HOST"),
+    ];
+    let set: Vec<&str> = modes
+        .iter()
+        .filter(|(bit, _)| t.status.has(*bit))
+        .map(|m| m.1)
+        .collect();
+    if set.len() > 1 {
+        return Some(format!(
+            "status {:#06x}: {} at once (the joint is in one mode)",
+            t.status.0,
+            set.join(" and ")
+        ));
+    }
+    if t.status.has(Status::WATCHDOG_TRIPPED) && !t.status.has(Status::SAFE_STOPPED) {
+        return Some(format!(
+            "status {:#06x}: WATCHDOG_TRIPPED without SAFE_STOPPED (a tripped watchdog latches a safe-stop)",
+            t.status.0
+        ));
+    }
+    None
+}
+
 #[derive(Clone, Copy)]
 struct Sample {
     seq: u32,
@@ -360,6 +599,10 @@ pub fn run(
         telemetry_out_of_range: 0,
         controller_steps: 0,
         fault_reports: 0,
+        board_faults: BoardFaults::default(),
+        command_rejected_frames: 0,
+        unknown_status_frames: 0,
+        unknown_status_bits: 0,
         rx: RxCounts::default(),
         stale_events: 0,
         stale_cycles: 0,
@@ -430,6 +673,9 @@ pub fn run(
                 _ => {}
             }
         }
+        if link.transport.datagrams() {
+            decoder.end_of_datagram();
+        }
     };
     if !board_ready {
         report.frames_sent = link.sent;
@@ -460,6 +706,11 @@ pub fn run(
     // the median ignores it). The first 200 are enough to know the board's rate.
     let mut telemetry_gaps: Vec<f64> = Vec::new();
     let mut last_telemetry_time: Option<f64> = None;
+    // What was refused since the last telemetry accepted (for a LinkLost's message), and
+    // the decoder's and sequence tracker's counts then.
+    let mut refused = Refusals::default();
+    let mut bad_at_accept = decoder.stats().bad_frames();
+    let mut stale_at_accept = seqs.stale;
     'run: loop {
         // 1. Wait for a sample to act on, or for the fallback tick.
         let fallback = last_cycle + period.mul_f64(1.5);
@@ -484,6 +735,9 @@ pub fn run(
             };
             let mut frames = Vec::new();
             decoder.feed(&rx[..n], |r| frames.push(r));
+            if link.transport.datagrams() {
+                frames.extend(decoder.end_of_datagram());
+            }
             for r in frames {
                 let Ok(frame) = r else { continue };
                 if !seqs.accept(frame.seq) {
@@ -491,16 +745,44 @@ pub fn run(
                 }
                 match frame.message {
                     Message::Telemetry(t) => {
-                        let plausible = t.swing_angle.is_finite()
-                            && t.forearm_pitch.is_finite()
-                            && t.rear_pitch.is_finite()
-                            && (t.swing_angle as f64).abs() < std::f64::consts::FRAC_PI_2;
-                        if !plausible {
+                        let received = Instant::now();
+                        let bt = t.board_time_us as f64 * 1e-6;
+                        let mut problem = implausible(&t, config.forearm_pitch_range);
+                        // The board's clock runs with the host's: it neither goes back nor
+                        // jumps ahead by more than the link-lost time beyond the host's.
+                        if let (None, Some(s)) = (&problem, latest) {
+                            let prev = s.telemetry.board_time_us as f64 * 1e-6;
+                            let host_gap = (received - s.received).as_secs_f64();
+                            if bt < prev {
+                                problem = Some(format!(
+                                    "board_time_us went back from {} to {}",
+                                    s.telemetry.board_time_us, t.board_time_us
+                                ));
+                            } else if bt - prev - host_gap > config.link_lost_after.as_secs_f64() {
+                                problem = Some(format!(
+                                    "board_time_us jumped ahead by {} s in {:.3} s of the host's time",
+                                    shown(bt - prev),
+                                    host_gap
+                                ));
+                            }
+                        }
+                        if let Some(p) = problem {
                             report.telemetry_out_of_range += 1;
+                            refused.out_of_range += 1;
+                            refused.first_out_of_range.get_or_insert(p);
                             continue;
                         }
                         report.telemetry_accepted += 1;
-                        let received = Instant::now();
+                        refused = Refusals::default();
+                        bad_at_accept = decoder.stats().bad_frames();
+                        stale_at_accept = seqs.stale;
+                        if t.status.has(Status::COMMAND_REJECTED) {
+                            report.command_rejected_frames += 1;
+                        }
+                        if t.status.0 & !KNOWN_STATUS != 0 {
+                            report.unknown_status_frames += 1;
+                            report.unknown_status_bits |= t.status.0 & !KNOWN_STATUS;
+                        }
                         while let Some(&(s, at)) = sent_at.front() {
                             if s.wrapping_sub(t.last_command_seq) as i32 > 0 {
                                 break;
@@ -516,7 +798,6 @@ pub fn run(
                             received,
                         };
                         latest = Some(sample);
-                        let bt = t.board_time_us as f64 * 1e-6;
                         if let Some(prev) = last_telemetry_time {
                             if bt > prev && telemetry_gaps.len() < 200 {
                                 telemetry_gaps.push(bt - prev);
@@ -527,8 +808,21 @@ pub fn run(
                             fresh = Some(sample);
                         }
                     }
-                    Message::FaultReport(_) => report.fault_reports += 1,
-                    _ => {}
+                    Message::FaultReport(f) => {
+                        report.fault_reports += 1;
+                        refused.other_messages += 1;
+                        let c = &mut report.board_faults;
+                        match f.code {
+                            FaultCode::VersionMismatch => c.version_mismatch += 1,
+                            FaultCode::WatchdogTimeout => c.watchdog_timeout += 1,
+                            FaultCode::CommandOutOfRange => {
+                                c.command_out_of_range += 1;
+                                c.first_refused_command.get_or_insert(f.detail);
+                            }
+                            FaultCode::SafetyLimit => c.safety_limit += 1,
+                        }
+                    }
+                    _ => refused.other_messages += 1,
                 }
             }
             if fresh.is_some() {
@@ -546,8 +840,11 @@ pub fn run(
         // 2. Age of the newest telemetry (before any: since the hello).
         let age = latest.map_or(now - start, |s| now - s.received);
         if age > config.link_lost_after {
+            refused.bad_frames = decoder.stats().bad_frames() - bad_at_accept;
+            refused.stale = seqs.stale - stale_at_accept;
             outcome = Outcome::LinkLost {
                 silent_ms: age.as_secs_f64() * 1e3,
+                refused: std::mem::take(&mut refused),
             };
             break 'run;
         }

@@ -30,7 +30,7 @@ pub struct Args {
     #[arg(long, conflicts_with = "port")]
     pub udp: Option<SocketAddr>,
     /// Serial baud rate.
-    #[arg(long, default_value_t = 115_200)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 115_200)]
     pub baud: u32,
     /// Controller: a kind with its default settings (none, pid, fuzzy-pid,
     /// feedforward-fuzzy-pid, adrc), a file shipped in controllers/ or a controller file.
@@ -52,31 +52,31 @@ pub struct Args {
     #[arg(long, value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Control-loop rate (Hz), 1–1000; match the board's tick rate.
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 100.0)]
     pub rate: f64,
     /// Stop after this long (s); default: until Ctrl-C or the board stops.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Telemetry older than this (ms) → command hold.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 30.0)]
     pub stale_ms: f64,
     /// Telemetry gone for this long (ms) → safe-stop and give up.
-    #[arg(long, default_value_t = 2000.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 2000.0)]
     pub link_lost_ms: f64,
     /// How long to wait for the board's hello (ms).
-    #[arg(long, default_value_t = 2000.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 2000.0)]
     pub hello_timeout_ms: f64,
     /// Blend-in time of the controller's output after a hold (ms).
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 100.0)]
     pub resume_ramp_ms: f64,
     /// Safety monitor: largest |β| (degrees).
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 20.0)]
     pub max_swing_deg: f64,
     /// Safety monitor: largest |δ| (mm).
-    #[arg(long, default_value_t = 150.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 150.0)]
     pub max_offset_mm: f64,
     /// Run the loop under SCHED_FIFO at this priority (1–99; needs root or CAP_SYS_NICE).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub realtime: Option<i32>,
     /// Per-cycle CSV log (flushed every line, so a killed run keeps it).
     #[arg(long)]
@@ -148,6 +148,14 @@ fn delay_margin_at(
     Ok(Some(antisway_experiments::linear::delay_margin(
         &model, &ctl,
     )?))
+}
+
+/// `--baud` as a serial port takes it: 0 is refused (B0 means "hang up the line").
+pub(crate) fn check_baud(baud: u32) -> anyhow::Result<()> {
+    if baud == 0 {
+        bail!("--baud 0: must be a positive baud rate, e.g. 115200 (0 means hang up the line)");
+    }
+    Ok(())
 }
 
 /// A `--NAME` time in milliseconds within `lo`…`hi` (`lo` itself allowed only if
@@ -276,8 +284,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         resume_ramp: ms_within(args.resume_ramp_ms, "resume-ramp-ms", 0.0, true, 60_000.0)?,
         max_swing_angle: args.max_swing_deg.to_radians(),
         max_body_offset: args.max_offset_mm * 1e-3,
+        // θ1 beyond the joint's limits by more than the servo can overshoot them (one
+        // period at full speed, and 0.05 rad for the encoder) is an encoder fault.
+        forearm_pitch_range: {
+            let l = model.joint_limits();
+            let margin = 0.05 + l.max_speed / args.rate;
+            Some((l.min_angle - margin, l.max_angle + margin))
+        },
     };
     config.validate().map_err(|e| anyhow::anyhow!("hil: {e}"))?;
+    check_baud(args.baud)?;
     let mut transport: Box<dyn Transport> = match (&args.port, args.udp) {
         (Some(p), None) => Box::new(SerialTransport::open(p, args.baud)?),
         (None, Some(a)) => Box::new(UdpTransport::connect(a)?),
@@ -359,13 +375,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .with_context(|| format!("writing {}", p.display()))?;
     }
     eprintln!(
-        "hil: {} cycles, {} telemetry frames accepted ({} bad, {} lost, {} out of range), \
-         {} frames sent, {} stale spells, peak |δ| {:.2} mm; loop period p50 {:.3} / p99 {:.3} / max {:.3} ms",
+        "hil: {} cycles, {} telemetry frames accepted ({} bad, {} lost, {} out of range, {} \
+         refused as repeated or old), {} frames sent, {} stale spells, peak |δ| {:.2} mm; loop \
+         period p50 {:.3} / p99 {:.3} / max {:.3} ms",
         report.cycles,
         report.telemetry_accepted,
         report.rx.bad_frames,
         report.rx.lost,
         report.telemetry_out_of_range,
+        report.rx.stale,
         report.frames_sent,
         report.stale_events,
         report.peak_body_offset_m * 1e3,
@@ -373,7 +391,32 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         report.loop_period.p99_ms,
         report.loop_period.max_ms
     );
-    match &report.outcome {
+    for w in report.board_warnings() {
+        eprintln!("hil: WARNING: {w}");
+    }
+    // A board that refused commands did not run the controller's loop: the run failed,
+    // even if it went to its end (reported after any error of the outcome's own).
+    let refused = report.board_refused_commands().then(|| {
+        anyhow::anyhow!(
+            "the board refused {} of the host's commands (see the warning above): the run is \
+             not the controller's",
+            report
+                .board_faults
+                .command_out_of_range
+                .max(report.command_rejected_frames)
+        )
+    });
+    let outcome = outcome_result(&report.outcome, &args, transport.describe());
+    match (outcome, refused) {
+        (Err(e), _) => Err(e),
+        (Ok(()), Some(e)) => Err(e),
+        (Ok(()), None) => Ok(()),
+    }
+}
+
+/// What the loop's outcome means for the command: said on stderr, or the error.
+fn outcome_result(outcome: &Outcome, args: &Args, transport: String) -> anyhow::Result<()> {
+    match outcome {
         Outcome::Completed => Ok(()),
         Outcome::BoardFinished { board_time_s } => {
             eprintln!("hil: board finished its run at t = {board_time_s:.2} s (board clock)");
@@ -392,9 +435,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "no hello from the board within {} ms on {}: check --port/--udp, the baud rate and \
              that the board is running",
             args.hello_timeout_ms,
-            transport.describe()
+            transport
         ),
-        Outcome::LinkLost { silent_ms } => bail!(
+        Outcome::LinkLost { silent_ms, refused } if refused.any() => bail!(
+            "no usable telemetry for {silent_ms:.0} ms (--link-lost-ms {}): the board kept \
+             sending but its frames were refused ({}): safe-stop sent",
+            args.link_lost_ms,
+            refused.describe()
+        ),
+        Outcome::LinkLost { silent_ms, .. } => bail!(
             "the board went silent for {silent_ms:.0} ms (--link-lost-ms {}): safe-stop sent",
             args.link_lost_ms
         ),
