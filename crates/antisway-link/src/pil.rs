@@ -4,7 +4,11 @@
 //! command (`ControllerOutput`), so the simulator's own run loop drives the crossing in
 //! lockstep: every control instant waits for the board, and the run is the one the board's
 //! controller makes (no timing enters it). A board that does not answer in time ends the
-//! exchange: the rest of the run holds the joint, and [`BoardController::error`] says why.
+//! exchange: the rest of the run holds the joint, and [`BoardController::error`] says why;
+//! so does a command that is not a number. A command beyond the joint's speed limit
+//! ([`BoardController::with_speed_limit`]) is refused as a board refuses one from a host —
+//! never clamped and applied: the joint keeps the previous command, and the refusal is
+//! counted ([`PilStats::refused_outputs`]).
 
 use std::time::{Duration, Instant};
 
@@ -36,9 +40,36 @@ pub enum PilError {
         /// The code received.
         code: u8,
     },
+    /// The board's controller commanded a speed that is not a number (NaN or infinite).
+    #[error(
+        "the board answered input {seq} (t = {time} s) with the forearm speed {value} rad/s, \
+         which is not a number a joint can follow: its controller is broken"
+    )]
+    NonFiniteOutput {
+        /// The input's sequence number.
+        seq: u32,
+        /// The input's control instant (s).
+        time: f64,
+        /// The speed received.
+        value: f64,
+    },
+    /// A setting is out of range.
+    #[error("{0}")]
+    Config(String),
     /// The transport failed.
     #[error(transparent)]
     Transport(#[from] TransportError),
+}
+
+/// A command of the board's controller beyond the joint's speed limit, refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RefusedOutput {
+    /// The input it answered.
+    pub input_seq: u32,
+    /// The input's control instant (s).
+    pub time: f64,
+    /// The speed commanded (rad/s).
+    pub forearm_speed: f64,
 }
 
 /// What the exchange saw.
@@ -54,6 +85,10 @@ pub struct PilStats {
     pub retransmissions: u64,
     /// Round trips (s): input sent → its output decoded.
     pub round_trips: Vec<f64>,
+    /// Commands beyond the speed limit, refused (the joint kept the previous command).
+    pub refused_outputs: u64,
+    /// The first of those.
+    pub first_refused: Option<RefusedOutput>,
 }
 
 impl PilStats {
@@ -74,6 +109,10 @@ pub struct BoardController {
     last: ([u8; MAX_ENCODED], usize),
     stats: PilStats,
     error: Option<PilError>,
+    /// Largest |ω| the joint takes (rad/s); `None`: any finite ω.
+    max_speed: Option<f64>,
+    /// The last command applied (rad/s): what the joint keeps when one is refused.
+    applied: f64,
 }
 
 /// How long a frame waits for its answer before it is sent again, unless
@@ -99,18 +138,38 @@ impl BoardController {
         timeout: Duration,
         retry: Duration,
     ) -> Result<Self, PilError> {
+        if timeout.is_zero() {
+            return Err(PilError::Config(
+                "timeout 0 ms: the board needs a positive time to answer".into(),
+            ));
+        }
+        if retry.is_zero() {
+            return Err(PilError::Config(
+                "retry interval 0 ms: must be positive (shorter than the timeout)".into(),
+            ));
+        }
         let mut b = BoardController {
             transport,
             decoder: FrameDecoder::new(),
             seq: 0,
             timeout,
-            retry: retry.max(Duration::from_millis(1)),
+            retry,
             last: ([0; MAX_ENCODED], 0),
             stats: PilStats::default(),
             error: None,
+            max_speed: None,
+            applied: 0.0,
         };
         b.hello()?;
         Ok(b)
+    }
+
+    /// Refuses the board's commands beyond ±`max_speed` (rad/s), the joint's limit, as a
+    /// board refuses such a command from a host (docs/protocol.md): not clamped, not applied
+    /// — the joint keeps the previous command — and counted in [`PilStats`].
+    pub fn with_speed_limit(mut self, max_speed: f64) -> Self {
+        self.max_speed = Some(max_speed);
+        self
     }
 
     /// What the exchange saw so far.
@@ -177,10 +236,14 @@ impl BoardController {
                     },
                 }
             }
+            if self.transport.datagrams() && self.decoder.end_of_datagram().is_some() {
+                self.stats.bad_frames += 1;
+            }
         }
     }
 
     fn hello(&mut self) -> Result<(), PilError> {
+        self.applied = 0.0;
         self.send(Message::Hello {
             protocol_version: PROTOCOL_VERSION,
             role: Role::Host,
@@ -215,8 +278,29 @@ impl BoardController {
         self.stats.steps += 1;
         let fault =
             Fault::from_code(out.fault).map_err(|code| PilError::UnknownFault { seq, code })?;
+        let w = out.forearm_speed;
+        if !w.is_finite() {
+            return Err(PilError::NonFiniteOutput {
+                seq,
+                time: m.time,
+                value: w,
+            });
+        }
+        if self.max_speed.is_some_and(|max| w.abs() > max) {
+            self.stats.refused_outputs += 1;
+            self.stats.first_refused.get_or_insert(RefusedOutput {
+                input_seq: seq,
+                time: m.time,
+                forearm_speed: w,
+            });
+            return Ok(Command {
+                forearm_speed: self.applied,
+                fault,
+            });
+        }
+        self.applied = w;
         Ok(Command {
-            forearm_speed: out.forearm_speed,
+            forearm_speed: w,
             fault,
         })
     }

@@ -186,3 +186,126 @@ fn lost_frames_are_sent_again_and_the_steps_stay_exact() {
     remote.finish().unwrap();
     assert_eq!(board.join().unwrap(), 300);
 }
+
+/// A board whose controller answers the `k`-th input (from 0) with `speed(k)` rad/s, until
+/// told to safe-stop.
+fn board_commanding(path: String, speed: fn(usize) -> f64) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        let mut port = SerialTransport::open(&path, 115_200).unwrap();
+        let (mut decoder, mut seq, mut k) = (FrameDecoder::new(), 0u32, 0usize);
+        let mut send = |port: &mut SerialTransport, m: Message| {
+            seq += 1;
+            let mut buf = [0u8; MAX_ENCODED];
+            let n = encode(&Frame::new(seq, m), &mut buf).unwrap();
+            port.send(&buf[..n]).unwrap();
+        };
+        let mut buf = [0u8; 256];
+        loop {
+            let n = port.recv(&mut buf, Duration::from_millis(50)).unwrap();
+            for &b in &buf[..n] {
+                let Some(Ok(f)) = decoder.push(b) else {
+                    continue;
+                };
+                match f.message {
+                    Message::Hello {
+                        role: Role::Host, ..
+                    } => send(
+                        &mut port,
+                        Message::Hello {
+                            protocol_version: PROTOCOL_VERSION,
+                            role: Role::Board,
+                        },
+                    ),
+                    Message::ControllerInput(_) => {
+                        let out = ControllerOutput {
+                            forearm_speed: speed(k),
+                            fault: 0,
+                            input_seq: f.seq,
+                        };
+                        k += 1;
+                        send(&mut port, Message::ControllerOutput(out));
+                    }
+                    Message::Command(c) if c.mode == Mode::SafeStop => return,
+                    _ => {}
+                }
+            }
+        }
+    })
+}
+
+/// The probe's `ptyboard.py nan`: a NaN command used to be taken (the simulator then held the
+/// joint silently and the run "succeeded"); now it ends the exchange, naming input and value.
+#[test]
+fn a_non_finite_command_ends_the_exchange_by_name() {
+    let (host, _slave, path) = SerialTransport::pty_pair().unwrap();
+    let board = board_commanding(path, |k| if k >= 3 { f64::NAN } else { 0.1 });
+    let mut remote = BoardController::connect(Box::new(host), Duration::from_secs(2))
+        .unwrap()
+        .with_speed_limit(1.0);
+    let speeds: Vec<f64> = (0..6)
+        .map(|k| remote.step(&measurement(k)).forearm_speed)
+        .collect();
+    assert_eq!(
+        speeds,
+        [0.1, 0.1, 0.1, 0.0, 0.0, 0.0],
+        "held after the failure"
+    );
+    match remote.error() {
+        Some(e @ PilError::NonFiniteOutput { seq, time, value }) => {
+            // Inputs are 2, 3, … (the hello was 1): the fourth is 5, at t = 3 ms.
+            assert_eq!((*seq, *time), (5, 3e-3));
+            assert!(value.is_nan());
+            let msg = e.to_string();
+            assert!(msg.contains("input 5") && msg.contains("NaN"), "{msg}");
+        }
+        e => panic!("{e:?}"),
+    }
+    assert_eq!(remote.stats().steps, 4);
+    remote.finish().unwrap();
+    board.join().unwrap();
+}
+
+/// The probe's `ptyboard.py huge`: 1e300 rad/s against a 1 rad/s joint used to be clamped by
+/// the simulator and applied. Now refused as a board refuses such a command: the joint keeps
+/// the previous one, and the refusals are counted with the first named.
+#[test]
+fn a_command_beyond_the_speed_limit_is_refused_and_counted_not_clamped() {
+    let (host, _slave, path) = SerialTransport::pty_pair().unwrap();
+    let board = board_commanding(path, |k| match k {
+        0 => 0.25,
+        1 | 2 => 1e300,
+        3 => -0.5,
+        _ => -1.5,
+    });
+    let mut remote = BoardController::connect(Box::new(host), Duration::from_secs(2))
+        .unwrap()
+        .with_speed_limit(1.0);
+    let speeds: Vec<f64> = (0..5)
+        .map(|k| remote.step(&measurement(k)).forearm_speed)
+        .collect();
+    assert_eq!(speeds, [0.25, 0.25, 0.25, -0.5, -0.5]);
+    assert!(remote.error().is_none());
+    let s = remote.stats();
+    assert_eq!(s.refused_outputs, 3);
+    let f = s.first_refused.unwrap();
+    assert_eq!((f.input_seq, f.time, f.forearm_speed), (3, 1e-3, 1e300));
+    remote.finish().unwrap();
+    board.join().unwrap();
+}
+
+#[test]
+fn a_zero_timeout_or_retry_is_refused_not_raised_to_1_ms() {
+    for (timeout, retry) in [(0, 100), (2000, 0)] {
+        let (host, _slave, _path) = SerialTransport::pty_pair().unwrap();
+        let r = BoardController::connect_with_retry(
+            Box::new(host),
+            Duration::from_millis(timeout),
+            Duration::from_millis(retry),
+        );
+        match r {
+            Err(PilError::Config(e)) => assert!(e.contains("0 ms"), "{e}"),
+            Err(e) => panic!("{e}"),
+            Ok(_) => panic!("accepted {timeout} / {retry} ms"),
+        }
+    }
+}

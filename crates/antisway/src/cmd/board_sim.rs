@@ -38,55 +38,55 @@ pub struct Args {
     #[arg(long, conflicts_with_all = ["port", "pty"])]
     pub udp: Option<SocketAddr>,
     /// Serial baud rate (ignored by pseudo-terminals).
-    #[arg(long, default_value_t = 115_200)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 115_200)]
     pub baud: u32,
     /// Board tick rate (Hz) = the plant's control rate; match the host's --rate.
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 100.0)]
     pub rate: f64,
     /// Send telemetry every N ticks.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub telemetry_every: u32,
     /// Watchdog: no valid command for this long (ms) → safe-stop.
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 100.0)]
     pub watchdog_ms: f64,
     /// Fraction of a tick to wait for the command answering this tick's telemetry.
-    #[arg(long, default_value_t = 0.8)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.8)]
     pub answer_budget: f64,
     /// Run this long (s of plant time) instead of the scenario's duration.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Give up when no host has said hello within this time (s).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub wait_for_host: Option<f64>,
     /// Fault: drop this percentage of the frames sent.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub drop_pct: f64,
     /// Fault: flip one random bit in this percentage of the frames sent.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub corrupt_pct: f64,
     /// Fault: flip one random bit in this percentage of what the board receives.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub corrupt_rx_pct: f64,
     /// Fault: delay every frame sent by this much (ms).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub delay_ms: f64,
     /// Fault: at this plant time (s) go silent for --pause-ms.
-    #[arg(long, requires = "pause_ms")]
+    #[arg(long, allow_negative_numbers = true, requires = "pause_ms")]
     pub pause_at: Option<f64>,
-    /// Fault: length of that silence (ms).
-    #[arg(long)]
+    /// Fault: length of that silence (ms); needs --pause-at.
+    #[arg(long, allow_negative_numbers = true, requires = "pause_at")]
     pub pause_ms: Option<f64>,
     /// Fault: from this plant time (s) on, send nothing at all.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub stop_answering_at: Option<f64>,
     /// Fault: speak this protocol version instead of the real one.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub protocol_version: Option<u8>,
     /// Seed of the fault generator.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub seed: u64,
     /// Run the loop under SCHED_FIFO at this priority (1–99; needs root or CAP_SYS_NICE).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub realtime: Option<i32>,
     /// Per-tick CSV log (flushed every line).
     #[arg(long)]
@@ -187,6 +187,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             bail!("--{name} {v}: a percentage must be within 0–100");
         }
     }
+    super::hil::check_baud(args.baud)?;
     if args.telemetry_every == 0 {
         bail!("--telemetry-every 0: telemetry must go out every 1 or more ticks");
     }
@@ -296,6 +297,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(p) = &args.summary {
         std::fs::write(p, serde_json::to_string_pretty(&report)?)
             .with_context(|| format!("writing {}", p.display()))?;
+    }
+    if report.role_refusals > 0 {
+        eprintln!(
+            "board-sim: WARNING: refused {} hello(s) from another board (role Board, not Host): \
+             a board talks to a host; not answered",
+            report.role_refusals
+        );
     }
     for t in &report.watchdog_trips {
         eprintln!(

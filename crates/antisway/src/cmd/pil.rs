@@ -39,8 +39,8 @@ pub struct Args {
     /// (`firmware/c-m4/run.sh --build firmware/c-m4/pil.c` prints its path).
     #[arg(long, value_name = "ELF", default_value = DEFAULT_ELF, requires = "qemu")]
     pub firmware: PathBuf,
-    /// Serial baud rate.
-    #[arg(long, default_value_t = 115_200)]
+    /// Serial baud rate (positive).
+    #[arg(long, allow_negative_numbers = true, default_value_t = 115_200)]
     pub baud: u32,
     /// What the board runs (a controller file, a shipped one or a kind), to simulate the
     /// same crossing with it here and compare; also recorded in summary.json. With `--qemu`
@@ -48,12 +48,12 @@ pub struct Args {
     #[arg(long, value_name = "FILE|NAME")]
     pub controller: Option<String>,
     /// How long to wait for each of the board's answers (ms).
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 2000)]
     pub timeout_ms: u64,
     /// Send a frame again when its answer has not come for this long (ms): a frame lost or
     /// damaged on the line costs a retry, not the run (the board answers a repeated input
     /// from its last answer, without stepping again).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 100)]
     pub retry_ms: u64,
     /// Set any key of the scenario to a TOML value before it is read (as `simulate --set`).
     #[arg(long, value_name = "KEY=VALUE")]
@@ -153,7 +153,33 @@ impl Drop for Qemu {
         }
     }
 }
+/// `--timeout-ms`, `--retry-ms` and `--baud` as the exchange can use them.
+fn check_link_args(args: &Args) -> anyhow::Result<(Duration, Duration)> {
+    super::hil::check_baud(args.baud)?;
+    if args.timeout_ms == 0 {
+        bail!("--timeout-ms 0: the board needs a positive time to answer (default 2000 ms)");
+    }
+    if args.retry_ms == 0 {
+        bail!(
+            "--retry-ms 0: must be a positive interval, shorter than --timeout-ms (default 100 ms)"
+        );
+    }
+    if args.retry_ms >= args.timeout_ms {
+        bail!(
+            "--retry-ms {} is not shorter than --timeout-ms {}: a lost frame would never be sent \
+             again; give a shorter --retry-ms (default 100) or a longer --timeout-ms",
+            args.retry_ms,
+            args.timeout_ms
+        );
+    }
+    Ok((
+        Duration::from_millis(args.timeout_ms),
+        Duration::from_millis(args.retry_ms),
+    ))
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let (timeout, retry) = check_link_args(&args)?;
     let (s, label, base) = load_given_scenario(args.scenario.as_deref(), &args.set)?;
     note_rear_phase_only(&s, "pil");
     let model = build_model(&s, base.as_deref(), None).with_context(|| format!("in {label}"))?;
@@ -218,10 +244,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let port = port.as_str();
     let transport =
         SerialTransport::open(port, args.baud).with_context(|| format!("--port {port}"))?;
-    let timeout = Duration::from_millis(args.timeout_ms.max(1));
-    let retry = Duration::from_millis(args.retry_ms.max(1));
+    // The joint refuses a speed beyond its limit, as a board refuses one (docs/protocol.md).
     let mut board = BoardController::connect_with_retry(Box::new(transport), timeout, retry)
-        .with_context(|| format!("opening a session with the board on {port}"))?;
+        .with_context(|| format!("opening a session with the board on {port}"))?
+        .with_speed_limit(limits.max_speed);
     eprintln!(
         "board on {port}: the crossing in lockstep, {} control instants (period {} s, \
          speed limit {} rad/s, angles [{}, {}] rad — the board's controller must use these)",
@@ -265,6 +291,44 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let gains = vec![None; r.trace.as_ref().map_or(0, Vec::len)];
     write_run(&args.out, &s, &cfg, &r, &gains)?;
+    // The exchange's own account beside the run's (`board` in summary.json).
+    let refused = stats.first_refused.map(|f| {
+        format!(
+            "the board's controller commanded {} speed(s) beyond the joint's limit {} rad/s \
+             (first: input {} at t = {} s, ω = {} rad/s); each was refused and the joint kept \
+             the previous command, as a board refuses such a command — the run is not the \
+             board controller's (build it with the limits --board-args prints)",
+            stats.refused_outputs, limits.max_speed, f.input_seq, f.time, f.forearm_speed
+        )
+    });
+    let summary_path = args.out.join("summary.json");
+    let mut summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(&summary_path)
+            .with_context(|| format!("reading {}", summary_path.display()))?,
+    )?;
+    if let serde_json::Value::Object(o) = &mut summary {
+        o.insert(
+            "board".into(),
+            serde_json::json!({
+                "steps": stats.steps,
+                "bad_frames": stats.bad_frames,
+                "stray_frames": stats.stray_frames,
+                "retransmissions": stats.retransmissions,
+                "round_trip": rt,
+                "refused_outputs": stats.refused_outputs,
+                "first_refused": stats.first_refused.map(|f| serde_json::json!({
+                    "input_seq": f.input_seq,
+                    "time_s": f.time,
+                    "forearm_speed_rad_s": f.forearm_speed,
+                })),
+            }),
+        );
+    }
+    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)?)
+        .with_context(|| format!("writing {}", summary_path.display()))?;
+    if let Some(w) = &refused {
+        eprintln!("pil: WARNING: {w}");
+    }
     let name = if s.name.is_empty() {
         "scenario"
     } else {
@@ -311,6 +375,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             } else {
                 ""
             }
+        );
+    }
+    if stats.refused_outputs > 0 {
+        bail!(
+            "the board's controller commanded {} speed(s) beyond the joint's limit (see the \
+             warning above); the run was written to {} but is not the board controller's",
+            stats.refused_outputs,
+            args.out.display()
         );
     }
     Ok(())
