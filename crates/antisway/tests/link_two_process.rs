@@ -671,6 +671,49 @@ fn bad_arguments_are_named() {
             &["hil", "--udp", "127.0.0.1:9", "--max-swing-deg", "500"][..],
             "--max-swing-deg 500: must be within (0, 90)",
         ),
+        // A negative number reaches the check (it was clap's "unexpected argument '-1'").
+        (
+            &["hil", "--udp", "127.0.0.1:9", "--duration", "-1"][..],
+            "--duration -1: must be a positive number of seconds",
+        ),
+        // Baud 0 hangs a serial line up; zero times were raised to 1 ms silently.
+        (
+            &["hil", "--udp", "127.0.0.1:9", "--baud", "0"][..],
+            "--baud 0: must be a positive baud rate",
+        ),
+        (
+            &["board-sim", "--pty", "--baud", "0"][..],
+            "--baud 0: must be a positive baud rate",
+        ),
+        (
+            &["pil", "--port", "/dev/null", "--baud", "0"][..],
+            "--baud 0: must be a positive baud rate",
+        ),
+        (
+            &["pil", "--port", "/dev/null", "--timeout-ms", "0"][..],
+            "--timeout-ms 0: the board needs a positive time",
+        ),
+        (
+            &["pil", "--port", "/dev/null", "--retry-ms", "0"][..],
+            "--retry-ms 0: must be a positive interval",
+        ),
+        (
+            &[
+                "pil",
+                "--port",
+                "/dev/null",
+                "--retry-ms",
+                "5000",
+                "--timeout-ms",
+                "100",
+            ][..],
+            "--retry-ms 5000 is not shorter than --timeout-ms 100",
+        ),
+        // --pause-ms alone used to be ignored.
+        (
+            &["board-sim", "--pty", "--pause-ms", "100"][..],
+            "--pause-at",
+        ),
     ] {
         let o = Command::new(BIN).args(args).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
