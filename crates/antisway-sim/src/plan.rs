@@ -356,8 +356,24 @@ pub fn rear_trajectory_from_csv(
         .map_err(|e| SimError::invalid("trajectory", format!("cannot read the CSV header: {e}")))?
         .clone();
     let col = |name: &str| headers.iter().position(|h| h == name);
+    let found = headers.iter().collect::<Vec<_>>().join(",");
+    if let Some(twice) = headers
+        .iter()
+        .enumerate()
+        .find_map(|(i, h)| headers.iter().take(i).any(|g| g == h).then_some(h))
+    {
+        return Err(SimError::invalid(
+            "trajectory",
+            format!("the CSV header names `{twice}` twice (header: {found}); keep one such column"),
+        ));
+    }
     let t_col = col("time").ok_or_else(|| {
-        SimError::invalid("trajectory", "the CSV header needs a `time` column (s)")
+        SimError::invalid(
+            "trajectory",
+            format!(
+                "the CSV header needs a `time` column (s), separated by commas; found: {found}"
+            ),
+        )
     })?;
     let (v_col, q) = match (col("rear_pitch"), col("rear_rate")) {
         (Some(c), None) => (c, CsvQuantity::Angle),
@@ -502,6 +518,10 @@ mod tests {
         assert!(e.to_string().contains("row 3"), "{e}");
         let e = rear_trajectory_from_csv("t,rear_pitch\n0,0\n", 0.0).unwrap_err();
         assert!(e.to_string().contains("time"), "{e}");
+        let e = rear_trajectory_from_csv("time,rear_pitch,time\n0,0,1\n1,0,2\n", 0.0).unwrap_err();
+        assert!(e.to_string().contains("names `time` twice"), "{e}");
+        let e = rear_trajectory_from_csv("time;rear_pitch\n0;0\n", 0.0).unwrap_err();
+        assert!(e.to_string().contains("found: time;rear_pitch"), "{e}");
         let e = rear_trajectory_from_csv("time,rear_pitch\n0,abc\n", 0.0).unwrap_err();
         assert!(e.to_string().contains("not a number"), "{e}");
     }

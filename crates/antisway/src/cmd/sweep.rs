@@ -429,6 +429,13 @@ pub fn load_with(spec_path: &Path, edits: &[SpecEdit], command: &str) -> anyhow:
     let loose =
         SweepSpec::parse_unchecked(&text).with_context(|| format!("in {}", spec_path.display()))?;
     let base_dir = base_dir(spec_path, loose.base_dir.as_deref());
+    if loose.base_dir.is_some() && !base_dir.is_dir() {
+        bail!(
+            "in {}: `base_dir`: {} is not a directory (relative to the spec's own directory); name the directory the spec's relative file names start from, or remove the key",
+            spec_path.display(),
+            base_dir.display()
+        );
+    }
     let (base, scenario_dir) = load_base(&loose.scenario, &base_dir)?;
     let (robot, traj) = robot_and_trajectory(&base, &scenario_dir)?;
     let evaluator = SimEvaluator::new(base, robot, traj)
