@@ -3,7 +3,7 @@
 use crate::defuzz::{self, Defuzzifier, Sampling};
 use crate::math;
 use crate::norm::{SNorm, TNorm};
-use crate::term::{Membership, Term};
+use crate::term::{Compact, Membership, Term};
 use alloc::boxed::Box;
 use alloc::format;
 use alloc::string::String;
@@ -122,6 +122,23 @@ impl Antecedent {
         }
     }
 
+    /// How many `input is term` leaves the tree has, counted without recursion (so that a
+    /// tree too deep to walk recursively can still be measured and refused).
+    pub fn leaf_count(&self) -> usize {
+        let mut stack: Vec<&Antecedent> = vec![self];
+        let mut n = 0;
+        while let Some(a) = stack.pop() {
+            match a {
+                Antecedent::Is { .. } => n += 1,
+                Antecedent::And(x, y) | Antecedent::Or(x, y) => {
+                    stack.push(x);
+                    stack.push(y);
+                }
+            }
+        }
+        n
+    }
+
     fn visit(&self, f: &mut dyn FnMut(usize, usize)) {
         match self {
             Antecedent::Is { input, term, .. } => f(*input, *term),
@@ -215,13 +232,26 @@ pub struct EngineSpec {
     pub activation_threshold: f64,
 }
 
+/// Most input variables an engine may have. A `.fis` rule names every input, so this also
+/// bounds the length of its antecedent; far beyond any hand-written system.
+pub const MAX_INPUTS: usize = 256;
+/// Most output variables (each has its own bit in [`Status::outputs_defaulted`]).
+pub const MAX_OUTPUTS: usize = 64;
+/// Most `input is term` parts in one rule's antecedent. The antecedent is a binary tree that
+/// evaluation, cloning, dropping and the file writers walk recursively; with at most this many
+/// leaves it is at most this deep, which any thread's stack holds (a test walks a tree at the
+/// limit on a 256 KiB stack).
+pub const MAX_ANTECEDENT_TERMS: usize = 256;
+
 /// A problem with an engine definition (found by [`Engine::new`]).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BuildError {
     #[error("engine has no {0}")]
     Empty(&'static str),
     #[error(
-        "variable `{variable}`: range [{minimum}, {maximum}] must be finite with minimum < maximum"
+        "variable `{variable}`: range [{}, {}] must be finite with minimum < maximum (and a finite width)",
+        crate::term::compact(.minimum),
+        crate::term::compact(.maximum)
     )]
     BadRange {
         variable: String,
@@ -244,6 +274,18 @@ pub enum BuildError {
     BadOutput { output: String, reason: String },
     #[error("variable `{0}` has no terms; a variable needs at least one (is the file truncated?)")]
     NoTerms(String),
+    /// More of something than the engine's fixed limits ([`MAX_INPUTS`], [`MAX_OUTPUTS`],
+    /// [`MAX_ANTECEDENT_TERMS`]).
+    #[error("{what}: {got} is more than the limit of {limit}")]
+    TooMany {
+        what: String,
+        got: usize,
+        limit: usize,
+    },
+    /// Two variables (inputs and outputs together) with one name: rules and CSV columns name
+    /// variables, so names must be unique.
+    #[error("two variables are named `{0}`; variable names (inputs and outputs together) must be unique")]
+    DuplicateVariable(String),
     /// Every output would always come from the [`NoRuleFired`] policy: almost surely a
     /// truncated file, and a controller built from it would silently do nothing.
     #[error(
@@ -262,7 +304,12 @@ pub enum EvalError {
     OutputCount { expected: usize, got: usize },
     #[error("input {index} is not a finite number")]
     NonFiniteInput { index: usize },
-    #[error("input {index} = {value} is outside its range [{minimum}, {maximum}]")]
+    #[error(
+        "input {index} = {} is outside its range [{}, {}]",
+        crate::term::compact(.value),
+        crate::term::compact(.minimum),
+        crate::term::compact(.maximum)
+    )]
     InputOutOfRange {
         index: usize,
         value: f64,
@@ -271,6 +318,11 @@ pub enum EvalError {
     },
     #[error("no rule fired for output {output}")]
     NoRuleFired { output: usize },
+    /// The defuzzifier's result overflowed (or became NaN); not a "no rule fired" case, and
+    /// never replaced by a default. Load-time checks make this unreachable for ordinary
+    /// systems; it remains as the last guard of "never NaN".
+    #[error("output {output}: the defuzzified value is not a finite number (floating-point overflow in the output's range or terms)")]
+    NonFiniteOutput { output: usize },
     #[error("the scratch memory was made by another engine (use this engine's `scratch()`)")]
     ForeignScratch,
 }
@@ -308,12 +360,23 @@ impl core::fmt::Display for NamedEvalError<'_> {
             } => match input(index) {
                 Some(name) => write!(
                     f,
-                    "input `{name}` = {value} is outside its range [{minimum}, {maximum}]"
+                    "input `{name}` = {} is outside its range [{}, {}]",
+                    Compact(value),
+                    Compact(minimum),
+                    Compact(maximum)
                 ),
                 None => write!(f, "{}", self.error),
             },
             EvalError::NoRuleFired { output } => match self.engine.outputs().get(output) {
                 Some(v) => write!(f, "no rule fired for output `{}`", v.name),
+                None => write!(f, "{}", self.error),
+            },
+            EvalError::NonFiniteOutput { output } => match self.engine.outputs().get(output) {
+                Some(v) => write!(
+                    f,
+                    "output `{}`: the defuzzified value is not a finite number (floating-point overflow in the output's range or terms)",
+                    v.name
+                ),
                 None => write!(f, "{}", self.error),
             },
             _ => write!(f, "{}", self.error),
@@ -472,8 +535,33 @@ impl Engine {
         if spec.outputs.is_empty() {
             return Err(BuildError::Empty("output variables"));
         }
+        for (what, got, limit) in [
+            ("input variables", spec.inputs.len(), MAX_INPUTS),
+            ("output variables", spec.outputs.len(), MAX_OUTPUTS),
+        ] {
+            if got > limit {
+                return Err(BuildError::TooMany {
+                    what: what.into(),
+                    got,
+                    limit,
+                });
+            }
+        }
+        {
+            let mut names: Vec<&str> = spec
+                .inputs
+                .iter()
+                .map(|v| v.name.as_str())
+                .chain(spec.outputs.iter().map(|v| v.name.as_str()))
+                .collect();
+            names.sort_unstable();
+            if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+                return Err(BuildError::DuplicateVariable(w[0].into()));
+            }
+        }
         let check_range = |name: &str, lo: f64, hi: f64| {
-            if lo.is_finite() && hi.is_finite() && lo < hi {
+            // The width must be finite too: [-1e308, 1e308] has an infinite one.
+            if lo.is_finite() && hi.is_finite() && lo < hi && (hi - lo).is_finite() {
                 Ok(())
             } else {
                 Err(BuildError::BadRange {
@@ -487,7 +575,14 @@ impl Engine {
             if terms.is_empty() {
                 return Err(BuildError::NoTerms(name.into()));
             }
-            for t in terms {
+            for (k, t) in terms.iter().enumerate() {
+                if terms[..k].iter().any(|u| u.name == t.name) {
+                    return Err(BuildError::BadTerm {
+                        variable: name.into(),
+                        term: t.name.clone(),
+                        reason: "a second term with this name; rules name terms, so a variable's term names must be unique".into(),
+                    });
+                }
                 t.membership.validate().map_err(|r| BuildError::BadTerm {
                     variable: name.into(),
                     term: t.name.clone(),
@@ -527,6 +622,25 @@ impl Engine {
                         reason: "defuzzifier resolution must be at least 2".into(),
                     });
                 }
+            }
+            if v.defuzzifier.is_sugeno() {
+                for t in &v.terms {
+                    if !matches!(
+                        t.membership,
+                        Membership::Constant { .. } | Membership::Linear { .. }
+                    ) {
+                        return Err(BuildError::BadTerm {
+                            variable: v.name.clone(),
+                            term: t.name.clone(),
+                            reason: format!(
+                                "a weighted-average/weighted-sum (Sugeno) output's terms must be Constant or Linear, got {}",
+                                t.membership.kind()
+                            ),
+                        });
+                    }
+                }
+            } else {
+                check_mamdani_output(v)?;
             }
             if v.defuzzifier.is_sugeno() {
                 for t in &v.terms {
@@ -578,6 +692,18 @@ impl Engine {
                     rule: ri + 1,
                     reason,
                 };
+                let leaves = rule.antecedent.leaf_count();
+                if leaves > MAX_ANTECEDENT_TERMS {
+                    return Err(BuildError::TooMany {
+                        what: format!(
+                            "rule {} of block {}: `input is term` parts in the antecedent",
+                            ri + 1,
+                            bi + 1
+                        ),
+                        got: leaves,
+                        limit: MAX_ANTECEDENT_TERMS,
+                    });
+                }
                 if !(rule.weight.is_finite() && (0.0..=1.0).contains(&rule.weight)) {
                     return Err(bad(format!("weight {} must be in [0, 1]", rule.weight)));
                 }
@@ -857,7 +983,8 @@ impl Engine {
             let value = defuzz::defuzzify(self, scratch, o);
             match value {
                 Some(v) if v.is_finite() => outputs[o] = v,
-                _ => {
+                Some(_) => return Err(EvalError::NonFiniteOutput { output: o }),
+                None => {
                     let var = &spec.outputs[o];
                     staged_defaults |= bit(o);
                     outputs[o] = match spec.no_rule_fired {
@@ -944,6 +1071,63 @@ impl Engine {
             acc
         }
     }
+}
+
+/// A Mamdani output's range is where the defuzzifier integrates or searches: it must be
+/// integrable in f64, and every term must reach into it with its peak.
+fn check_mamdani_output(v: &OutputVariable) -> Result<(), BuildError> {
+    let (lo, hi) = (v.minimum, v.maximum);
+    let bad = |reason: String| BuildError::BadOutput {
+        output: v.name.clone(),
+        reason,
+    };
+    // Moments are sums of width × position × μ terms (at most ~6 W M); keep them finite.
+    let m = libm::fabs(lo).max(libm::fabs(hi));
+    if !(16.0 * (hi - lo) * m).is_finite() {
+        return Err(bad(format!(
+            "range [{}, {}] is too wide for the defuzzifier in f64 (width × largest |bound| must stay below about 1e307); rescale the output",
+            Compact(lo),
+            Compact(hi)
+        )));
+    }
+    for t in &v.terms {
+        let Some((p0, p1)) = t.membership.core() else {
+            // Monotone shapes (sigmoid, S, Z) and constants: the largest μ is at a range end.
+            if t.membership.eval(lo) <= 0.0 && t.membership.eval(hi) <= 0.0 {
+                return Err(bad(format!(
+                    "term `{}` is 0 over the whole range [{}, {}]; it could never contribute to the output",
+                    t.name,
+                    Compact(lo),
+                    Compact(hi)
+                )));
+            }
+            continue;
+        };
+        let x = if p1 < lo {
+            lo
+        } else if p0 > hi {
+            hi
+        } else {
+            continue;
+        };
+        let peak = if p0 == p1 {
+            format!("peaks at {}", Compact(p0))
+        } else {
+            format!("has its top over [{}, {}]", Compact(p0), Compact(p1))
+        };
+        let what = if t.membership.eval(x) <= 0.0 {
+            "lies entirely outside"
+        } else {
+            "would be cut off by"
+        };
+        return Err(bad(format!(
+            "term `{}` {peak}, so it {what} the range [{}, {}]: the defuzzifier only looks inside the range, so the output could never reach that peak; widen the range to include every term's peak, or move the term",
+            t.name,
+            Compact(lo),
+            Compact(hi)
+        )));
+    }
+    Ok(())
 }
 
 const LEAF_NEGATED: u32 = 1 << 31;

@@ -13,7 +13,7 @@
 use crate::defuzz::{Defuzzifier, Sampling};
 use crate::engine::{
     Antecedent, Consequent, Engine, EngineSpec, InputVariable, NoRuleFired, OutOfRange,
-    OutputVariable, Rule, RuleBlock,
+    OutputVariable, Rule, RuleBlock, MAX_INPUTS, MAX_OUTPUTS,
 };
 use crate::norm::{SNorm, TNorm};
 use crate::term::{Membership, Term};
@@ -236,7 +236,7 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
     let mut rule_lines: Vec<(usize, &str)> = Vec::new();
     let mut seen_system = false;
 
-    for (i, raw) in text.lines().enumerate() {
+    for (i, raw) in crate::text_lines(text).enumerate() {
         let ln = i + 1;
         let line = raw.trim();
         if line.is_empty() || line.starts_with('%') || line.starts_with('#') {
@@ -247,25 +247,37 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
                 .strip_suffix(']')
                 .map(|h| &h[1..])
                 .ok_or_else(|| syntax(ln, format!("section header `{line}` must end with ]")))?;
-            let numbered =
-                |prefix: &str, list: &mut Vec<VarDraft>| -> Result<Option<usize>, FileError> {
-                    if let Some(n) = head.strip_prefix(prefix) {
-                        let k = parse_count(ln, head, n)?;
-                        if k != list.len() + 1 {
-                            return Err(syntax(
-                                ln,
-                                format!("expected [{prefix}{}] here, got [{head}]", list.len() + 1),
-                            ));
-                        }
-                        list.push(VarDraft {
-                            line: ln,
-                            ..Default::default()
-                        });
-                        Ok(Some(k - 1))
+            let numbered = |prefix: &str,
+                            list: &mut Vec<VarDraft>|
+             -> Result<Option<usize>, FileError> {
+                if let Some(n) = head.strip_prefix(prefix) {
+                    let k = parse_count(ln, head, n)?;
+                    let limit = if prefix == "Input" {
+                        MAX_INPUTS
                     } else {
-                        Ok(None)
+                        MAX_OUTPUTS
+                    };
+                    if k > limit && k == list.len() + 1 {
+                        return Err(syntax(
+                                ln,
+                                format!("[{head}]: more than {limit} {prefix}s; antisway allows at most {limit}"),
+                            ));
                     }
-                };
+                    if k != list.len() + 1 {
+                        return Err(syntax(
+                            ln,
+                            format!("expected [{prefix}{}] here, got [{head}]", list.len() + 1),
+                        ));
+                    }
+                    list.push(VarDraft {
+                        line: ln,
+                        ..Default::default()
+                    });
+                    Ok(Some(k - 1))
+                } else {
+                    Ok(None)
+                }
+            };
             section = if head == "System" {
                 if seen_system {
                     return Err(syntax(ln, "a second [System] section"));
@@ -388,7 +400,7 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
     }
     if !seen_system {
         return Err(syntax(
-            text.lines().count().max(1),
+            crate::text_lines(text).count().max(1),
             "missing [System] section",
         ));
     }
@@ -447,36 +459,79 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
             }
         }
     }
-    let finish =
-        |d: VarDraft, what: &str, k: usize| -> Result<(String, f64, f64, Vec<Term>), FileError> {
-            let name = d
-                .name
-                .ok_or_else(|| syntax(d.line, format!("[{what}{}] has no Name=", k + 1)))?;
-            let (lo, hi) = d
-                .range
-                .ok_or_else(|| syntax(d.line, format!("[{what}{}] has no Range=", k + 1)))?;
-            if let Some((l, n)) = d.num_mfs {
-                if n != d.mfs.len() {
-                    return Err(syntax(
+    let finish = |d: VarDraft,
+                  what: &str,
+                  k: usize|
+     -> Result<(String, f64, f64, Vec<Term>), FileError> {
+        let name = d
+            .name
+            .ok_or_else(|| syntax(d.line, format!("[{what}{}] has no Name=", k + 1)))?;
+        let (lo, hi) = d
+            .range
+            .ok_or_else(|| syntax(d.line, format!("[{what}{}] has no Range=", k + 1)))?;
+        if let Some((l, n)) = d.num_mfs {
+            if n != d.mfs.len() {
+                return Err(syntax(
+                    l,
+                    format!("NumMFs={n} but [{what}{}] lists {}", k + 1, d.mfs.len()),
+                ));
+            }
+        }
+        let mut terms: Vec<Term> = Vec::with_capacity(d.mfs.len());
+        for (j, (l, idx, t)) in d.mfs.into_iter().enumerate() {
+            if idx != j + 1 {
+                return Err(syntax(l, format!("expected MF{} here, got MF{idx}", j + 1)));
+            }
+            if let Some(first) = terms.iter().position(|u| u.name == t.name) {
+                return Err(syntax(
                         l,
-                        format!("NumMFs={n} but [{what}{}] lists {}", k + 1, d.mfs.len()),
+                        format!(
+                            "MF{idx} '{}': [{what}{}] already has an MF with this name (MF{}); rules and tools name MFs, so names must be unique",
+                            t.name,
+                            k + 1,
+                            first + 1
+                        ),
                     ));
-                }
             }
-            let mut terms = Vec::with_capacity(d.mfs.len());
-            for (j, (l, idx, t)) in d.mfs.into_iter().enumerate() {
-                if idx != j + 1 {
-                    return Err(syntax(l, format!("expected MF{} here, got MF{idx}", j + 1)));
-                }
-                terms.push(t);
+            if what == "Output"
+                && sugeno
+                && !matches!(
+                    t.membership,
+                    Membership::Constant { .. } | Membership::Linear { .. }
+                )
+            {
+                return Err(syntax(
+                        l,
+                        format!(
+                            "MF{idx} '{}': a sugeno output's MFs must be 'constant' or 'linear' (as MATLAB requires), got '{}'",
+                            t.name,
+                            membership_to_matlab(&t.membership).0
+                        ),
+                    ));
             }
-            Ok((name, lo, hi, terms))
-        };
+            terms.push(t);
+        }
+        Ok((name, lo, hi, terms))
+    };
     let n_inputs = inputs.len();
     let mut in_vars = Vec::new();
+    let mut names: Vec<(String, usize)> = Vec::new();
+    let mut unique = |name: &str, line: usize| -> Result<(), FileError> {
+        if let Some((_, first)) = names.iter().find(|(n, _)| n == name) {
+            return Err(syntax(
+                line,
+                format!(
+                    "a second variable named '{name}' (the first is at line {first}); variable names (inputs and outputs together) must be unique"
+                ),
+            ));
+        }
+        names.push((name.to_string(), line));
+        Ok(())
+    };
     for (k, d) in inputs.into_iter().enumerate() {
         let line = d.line;
         let (name, lo, hi, terms) = finish(d, "Input", k)?;
+        unique(&name, line)?;
         if terms
             .iter()
             .any(|t| matches!(t.membership, Membership::Linear { .. }))
@@ -490,7 +545,9 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
     }
     let mut out_vars = Vec::new();
     for (k, d) in outputs.into_iter().enumerate() {
+        let line = d.line;
         let (name, lo, hi, terms) = finish(d, "Output", k)?;
+        unique(&name, line)?;
         let mut v = OutputVariable::new(name, lo, hi, terms);
         // MATLAB's Sugeno output is the rule-by-rule weighted average whatever AggMethod says.
         v.aggregation = if sugeno {
@@ -742,7 +799,54 @@ fn snorm_to_matlab(s: SNorm, key: &str, sum_ok: bool) -> Result<&'static str, Fi
     }
 }
 
-/// Writes an engine as `.fis` text (numbers in shortest round-trip form).
+/// What [`to_string`] cannot carry into a `.fis` although the engine has it (the format has no
+/// field for it), one sentence each; empty when the file says everything. `antisway fis
+/// convert` prints these as warnings.
+pub fn unwritten(engine: &Engine) -> Vec<String> {
+    let spec = engine.spec();
+    let mut notes = Vec::new();
+    match spec.out_of_range {
+        OutOfRange::Clamp => {}
+        OutOfRange::Evaluate => notes.push(
+            "inputs are evaluated outside their ranges (`.fll` `lock-range: false`); a .fis has no such field: MATLAB evaluates as given, but antisway reads a .fis with inputs clamped to their ranges".to_string(),
+        ),
+        OutOfRange::Error => notes.push(
+            "the out-of-range policy Error has no .fis field; antisway reads a .fis with inputs clamped to their ranges".to_string(),
+        ),
+    }
+    if spec.no_rule_fired != NoRuleFired::MidRange {
+        for v in &spec.outputs {
+            if let (NoRuleFired::DefaultValue, Some(d)) = (spec.no_rule_fired, v.default_value) {
+                if d != v.mid_range() {
+                    notes.push(format!(
+                        "output `{}`: `default: {d}` has no .fis field; MATLAB and antisway use the mid-range {} when no rule fires",
+                        v.name,
+                        v.mid_range()
+                    ));
+                }
+            }
+        }
+        if spec.no_rule_fired == NoRuleFired::Error {
+            notes.push(
+                "the no-rule-fired policy Error has no .fis field; a .fis uses the mid-range"
+                    .to_string(),
+            );
+        }
+    }
+    if spec.activation_threshold != 0.0 {
+        notes.push(format!(
+            "the activation threshold {} has no .fis field; a .fis fires every rule with strength above 0",
+            spec.activation_threshold
+        ));
+    }
+    if !spec.description.is_empty() {
+        notes.push("the description has no .fis field and is left out".to_string());
+    }
+    notes
+}
+
+/// Writes an engine as `.fis` text (numbers in shortest round-trip form). What the format has
+/// no field for is left out; [`unwritten`] lists it.
 pub fn to_string(engine: &Engine) -> Result<String, FileError> {
     let spec: &EngineSpec = engine.spec();
     if spec.rule_blocks.len() > 1 {

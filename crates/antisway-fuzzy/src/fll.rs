@@ -9,12 +9,17 @@
 //! - `default: nan` means "no default" ([`NoRuleFired`] decides; never NaN).
 //! - `not` in a consequent is refused: fuzzylite applies it to the firing strength, MATLAB to
 //!   the membership function; antisway only has the MATLAB meaning.
-//! - `and` binds tighter than `or`; parentheses group.
+//! - `and` binds tighter than `or`; parentheses group, at most [`MAX_NESTING`] deep, and an
+//!   antecedent has at most [`MAX_ANTECEDENT_TERMS`] `input is term` parts.
+//! - `conjunction: none` / `disjunction: none` refuse rules that use `and` / `or`;
+//!   `implication: none` refuses rules naming a Mamdani output (fuzzylite fails on them too).
+//! - An output's `lock-range: true` is accepted for Mamdani outputs (their value always lies in
+//!   the range) and refused for WeightedAverage/WeightedSum ones (antisway does not clamp them).
 
 use crate::defuzz::{Defuzzifier, Sampling};
 use crate::engine::{
     Antecedent, Consequent, Engine, EngineSpec, InputVariable, NoRuleFired, OutOfRange,
-    OutputVariable, Rule, RuleBlock,
+    OutputVariable, Rule, RuleBlock, MAX_ANTECEDENT_TERMS, MAX_INPUTS, MAX_OUTPUTS,
 };
 use crate::norm::{SNorm, TNorm};
 use crate::term::{Membership, Term};
@@ -23,6 +28,9 @@ use alloc::format;
 use alloc::string::{String, ToString};
 use alloc::vec::Vec;
 use core::fmt::Write;
+
+/// Most levels of parentheses in a rule's antecedent (the reader is recursive).
+pub const MAX_NESTING: usize = 64;
 
 fn syntax(line: usize, message: impl Into<String>) -> FileError {
     FileError::Syntax {
@@ -228,18 +236,22 @@ struct VarDraft {
     name: String,
     range: Option<(f64, f64)>,
     lock_range: bool,
+    /// Line of a `lock-range: true`.
+    lock_line: Option<usize>,
     terms: Vec<Term>,
+    term_lines: Vec<usize>,
     aggregation: Option<SNorm>,
     aggregation_none: bool,
     defuzzifier: Option<Defuzzifier>,
     default_value: Option<f64>,
 }
 
+/// A rule block being read; a norm is `Err(line)` for an explicit `none` on that line.
 struct BlockDraft {
     name: String,
-    conjunction: TNorm,
-    disjunction: SNorm,
-    implication: TNorm,
+    conjunction: Result<TNorm, usize>,
+    disjunction: Result<SNorm, usize>,
+    implication: Result<TNorm, usize>,
     rules: Vec<(usize, String)>,
 }
 
@@ -351,7 +363,7 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
     let mut outputs: Vec<VarDraft> = Vec::new();
     let mut blocks: Vec<BlockDraft> = Vec::new();
     let mut seen_engine = false;
-    for (i, raw) in text.lines().enumerate() {
+    for (i, raw) in crate::text_lines(text).enumerate() {
         let ln = i + 1;
         let line = raw.split('#').next().unwrap_or("").trim();
         if line.is_empty() {
@@ -366,7 +378,9 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
             name: value.to_string(),
             range: None,
             lock_range: false,
+            lock_line: None,
             terms: Vec::new(),
+            term_lines: Vec::new(),
             aggregation: None,
             aggregation_none: false,
             defuzzifier: None,
@@ -389,6 +403,28 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
                         format!("{key}: expected one word as the name, got `{value}`"),
                     ));
                 }
+                if let Some(first) = inputs.iter().chain(&outputs).find(|v| v.name == value) {
+                    return Err(syntax(
+                        ln,
+                        format!(
+                            "a second variable named `{value}` (the first is at line {}); variable names (inputs and outputs together) must be unique",
+                            first.line
+                        ),
+                    ));
+                }
+                let (count, limit) = if key == "InputVariable" {
+                    (inputs.len(), MAX_INPUTS)
+                } else {
+                    (outputs.len(), MAX_OUTPUTS)
+                };
+                if count == limit {
+                    return Err(syntax(
+                        ln,
+                        format!(
+                            "{key}: more than {limit} of them; antisway allows at most {limit}"
+                        ),
+                    ));
+                }
                 if key == "InputVariable" {
                     inputs.push(new_var(value));
                     section = Section::Input;
@@ -401,9 +437,9 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
             "RuleBlock" => {
                 blocks.push(BlockDraft {
                     name: value.to_string(),
-                    conjunction: TNorm::Minimum,
-                    disjunction: SNorm::Maximum,
-                    implication: TNorm::Minimum,
+                    conjunction: Ok(TNorm::Minimum),
+                    disjunction: Ok(SNorm::Maximum),
+                    implication: Ok(TNorm::Minimum),
                     rules: Vec::new(),
                 });
                 section = Section::Block;
@@ -451,8 +487,24 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
                         }
                         v.range = Some((lo, hi));
                     }
-                    "lock-range" => v.lock_range = boolean(ln, key, value)?,
-                    "term" => v.terms.push(parse_term(ln, value)?),
+                    "lock-range" => {
+                        v.lock_range = boolean(ln, key, value)?;
+                        v.lock_line = v.lock_range.then_some(ln);
+                    }
+                    "term" => {
+                        let t = parse_term(ln, value)?;
+                        if let Some(k) = v.terms.iter().position(|u| u.name == t.name) {
+                            return Err(syntax(
+                                ln,
+                                format!(
+                                    "term `{}`: `{}` already has a term with this name (line {}); term names must be unique",
+                                    t.name, v.name, v.term_lines[k]
+                                ),
+                            ));
+                        }
+                        v.terms.push(t);
+                        v.term_lines.push(ln);
+                    }
                     "aggregation" if is_output => {
                         v.aggregation = snorm(ln, key, value)?;
                         v.aggregation_none = v.aggregation.is_none();
@@ -491,9 +543,9 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
                             return Err(syntax(ln, "enabled: false is not supported for rule blocks"));
                         }
                     }
-                    "conjunction" => b.conjunction = tnorm(ln, key, value)?.unwrap_or(TNorm::Minimum),
-                    "disjunction" => b.disjunction = snorm(ln, key, value)?.unwrap_or(SNorm::Maximum),
-                    "implication" => b.implication = tnorm(ln, key, value)?.unwrap_or(TNorm::Minimum),
+                    "conjunction" => b.conjunction = tnorm(ln, key, value)?.ok_or(ln),
+                    "disjunction" => b.disjunction = snorm(ln, key, value)?.ok_or(ln),
+                    "implication" => b.implication = tnorm(ln, key, value)?.ok_or(ln),
                     "activation" => {
                         if value != "General" && value != "none" {
                             return Err(syntax(ln, format!("activation: only General is supported, got `{value}`")));
@@ -558,6 +610,33 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
                 ))
             }
         };
+        if d.is_sugeno() {
+            if let Some(l) = v.lock_line {
+                return Err(syntax(
+                    l,
+                    format!(
+                        "output `{}`: lock-range: true (clamp the output to its range) is not supported for a WeightedAverage/WeightedSum output, whose value can leave the range; remove it or set false",
+                        v.name
+                    ),
+                ));
+            }
+            for (t, &l) in v.terms.iter().zip(&v.term_lines) {
+                if !matches!(
+                    t.membership,
+                    Membership::Constant { .. } | Membership::Linear { .. }
+                ) {
+                    return Err(syntax(
+                        l,
+                        format!(
+                            "term `{}`: output `{}` has a weighted (Takagi-Sugeno) defuzzifier, whose terms must be Constant or Linear, got {} (Tsukamoto is not supported; use Centroid for such terms)",
+                            t.name,
+                            v.name,
+                            t.membership.kind()
+                        ),
+                    ));
+                }
+            }
+        }
         let mut o = OutputVariable::new(v.name, lo, hi, v.terms);
         o.aggregation = aggregation;
         o.defuzzifier = d;
@@ -568,13 +647,42 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
     for b in blocks {
         let mut rules = Vec::new();
         for (ln, text) in &b.rules {
-            rules.push(parse_rule(*ln, text, &in_vars, &out_vars)?);
+            let rule = parse_rule(*ln, text, &in_vars, &out_vars)?;
+            let (and, or) = connectives(&rule.antecedent);
+            for (used, none_at, word, key) in [
+                (and, b.conjunction.err(), "and", "conjunction"),
+                (or, b.disjunction.err(), "or", "disjunction"),
+            ] {
+                if let (true, Some(l)) = (used, none_at) {
+                    return Err(syntax(
+                        *ln,
+                        format!("rule uses `{word}`, but its rule block says `{key}: none` (line {l}); give a norm such as {}", if word == "and" { "Minimum" } else { "Maximum" }),
+                    ));
+                }
+            }
+            if let Err(l) = b.implication {
+                if let Some(c) = rule
+                    .consequents
+                    .iter()
+                    .find(|c| !out_vars[c.output].defuzzifier.is_sugeno())
+                {
+                    return Err(syntax(
+                        *ln,
+                        format!(
+                            "rule names output `{}`, which is not weighted (Sugeno) and needs an implication, but its rule block says `implication: none` (line {l}); give a T-norm such as Minimum",
+                            out_vars[c.output].name
+                        ),
+                    ));
+                }
+            }
+            rules.push(rule);
         }
+        // An unused `none` is inert: the norm is never applied.
         rule_blocks.push(RuleBlock {
             name: b.name,
-            conjunction: b.conjunction,
-            disjunction: b.disjunction,
-            implication: b.implication,
+            conjunction: b.conjunction.unwrap_or(TNorm::Minimum),
+            disjunction: b.disjunction.unwrap_or(SNorm::Maximum),
+            implication: b.implication.unwrap_or(TNorm::Minimum),
             rules,
         });
     }
@@ -589,6 +697,27 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
         activation_threshold: 0.0,
     };
     Ok(Engine::new(spec)?)
+}
+
+/// Whether an antecedent uses `and` and `or` (without recursion).
+fn connectives(a: &Antecedent) -> (bool, bool) {
+    let (mut and, mut or) = (false, false);
+    let mut stack = alloc::vec![a];
+    while let Some(a) = stack.pop() {
+        match a {
+            Antecedent::Is { .. } => {}
+            Antecedent::And(x, y) | Antecedent::Or(x, y) => {
+                if matches!(a, Antecedent::And(..)) {
+                    and = true;
+                } else {
+                    or = true;
+                }
+                stack.push(x);
+                stack.push(y);
+            }
+        }
+    }
+    (and, or)
 }
 
 const SECTIONS: [&str; 4] = ["Engine", "InputVariable", "OutputVariable", "RuleBlock"];
@@ -655,6 +784,10 @@ struct RuleParser<'a> {
     toks: Vec<&'a str>,
     pos: usize,
     inputs: &'a [InputVariable],
+    /// Open parentheses around the current position (at most [`MAX_NESTING`]).
+    depth: usize,
+    /// `input is term` parts read so far (at most [`MAX_ANTECEDENT_TERMS`]).
+    leaves: usize,
 }
 
 impl<'a> RuleParser<'a> {
@@ -687,7 +820,15 @@ impl<'a> RuleParser<'a> {
     fn atom(&mut self) -> Result<Antecedent, FileError> {
         let t = self.next("an input name or (")?;
         if t == "(" {
+            self.depth += 1;
+            if self.depth > MAX_NESTING {
+                return Err(syntax(
+                    self.line,
+                    format!("rule: parentheses nested more than {MAX_NESTING} deep; antisway allows at most {MAX_NESTING} levels"),
+                ));
+            }
             let e = self.expr()?;
+            self.depth -= 1;
             let close = self.next(")")?;
             if close != ")" {
                 return Err(syntax(
@@ -696,6 +837,13 @@ impl<'a> RuleParser<'a> {
                 ));
             }
             return Ok(e);
+        }
+        self.leaves += 1;
+        if self.leaves > MAX_ANTECEDENT_TERMS {
+            return Err(syntax(
+                self.line,
+                format!("rule: more than {MAX_ANTECEDENT_TERMS} `input is term` parts in one antecedent; antisway allows at most {MAX_ANTECEDENT_TERMS} (split the rule)"),
+            ));
         }
         let input = self
             .inputs
@@ -745,6 +893,8 @@ fn parse_rule(
         toks,
         pos: 1,
         inputs,
+        depth: 0,
+        leaves: 0,
     };
     let antecedent = p.expr()?;
     let then = p.next("then")?;

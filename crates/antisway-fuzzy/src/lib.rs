@@ -45,10 +45,31 @@ pub use defuzz::{Defuzzifier, Sampling};
 pub use engine::{
     Antecedent, BuildError, Consequent, Engine, EngineSpec, EvalError, InputVariable,
     NamedEvalError, NoRuleFired, OutOfRange, OutputVariable, Rule, RuleBlock, Scratch, Status,
+    MAX_ANTECEDENT_TERMS, MAX_INPUTS, MAX_OUTPUTS,
 };
 pub use norm::{SNorm, TNorm};
 pub use surface::{CompiledSurface, SurfaceError, SurfaceErrorReport};
-pub use term::{Membership, Term};
+pub use term::{Compact, Membership, Term};
+
+/// The lines of a file's text for both readers: a leading UTF-8 byte-order mark is skipped,
+/// and `\r\n`, `\n` and a lone `\r` (old Mac line endings) all end a line.
+pub(crate) fn text_lines(text: &str) -> impl Iterator<Item = &str> {
+    let mut rest = Some(text.strip_prefix('\u{feff}').unwrap_or(text));
+    core::iter::from_fn(move || {
+        let r = rest?;
+        match r.find(['\r', '\n']) {
+            None => {
+                rest = None;
+                (!r.is_empty()).then_some(r)
+            }
+            Some(i) => {
+                let skip = if r[i..].starts_with("\r\n") { 2 } else { 1 };
+                rest = Some(&r[i + skip..]);
+                Some(&r[..i])
+            }
+        }
+    })
+}
 
 /// A problem reading or writing a `.fis` or `.fll` file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

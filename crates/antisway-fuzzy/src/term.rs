@@ -144,7 +144,8 @@ impl Membership {
         }
     }
 
-    /// The crisp value of a Sugeno term given the (clamped) inputs.
+    /// The crisp value of a Sugeno term given the (clamped) inputs. [`crate::Engine::new`]
+    /// refuses other shapes on Sugeno outputs; for them this is μ(0), meaningless.
     pub fn crisp_value(&self, inputs: &[f64]) -> f64 {
         match self {
             Membership::Constant { value } => *value,
@@ -176,6 +177,29 @@ impl Membership {
             Membership::Triangle { a, b, c } => [Some(a), Some(b), Some(c), None],
             Membership::Trapezoid { a, b, c, d } => [Some(a), Some(b), Some(c), Some(d)],
             _ => [None; 4],
+        }
+    }
+
+    /// Where μ = 1 (the peak, or the top of a trapezoid-like shape), for shapes that have a
+    /// bounded one; `None` for monotone shapes (sigmoid, S, Z) and Sugeno terms.
+    pub fn core(&self) -> Option<(f64, f64)> {
+        let span = |a: f64, b: f64| Some((a.min(b), a.max(b)));
+        match *self {
+            Membership::Triangle { b, .. } => Some((b, b)),
+            Membership::Trapezoid { b, c, .. } => span(b, c),
+            Membership::Gaussian { mean, .. } => Some((mean, mean)),
+            Membership::Gaussian2 {
+                mean_left,
+                mean_right,
+                ..
+            } => span(mean_left, mean_right),
+            Membership::Bell { center, .. } => Some((center, center)),
+            Membership::PiShape { b, c, .. } => span(b, c),
+            Membership::Sigmoid { .. }
+            | Membership::SShape { .. }
+            | Membership::ZShape { .. }
+            | Membership::Constant { .. }
+            | Membership::Linear { .. } => None,
         }
     }
 
@@ -221,6 +245,8 @@ impl Membership {
             Membership::Gaussian { mean, sigma } => {
                 if !finite(&[mean, sigma]) || sigma <= 0.0 {
                     Err("gaussian needs a finite mean and sigma > 0")
+                } else if !variance_ok(sigma) {
+                    Err(SIGMA_SCALE)
                 } else {
                     Ok(())
                 }
@@ -236,6 +262,8 @@ impl Membership {
                     || sigma_right <= 0.0
                 {
                     Err("gaussian2 needs finite means and sigmas > 0")
+                } else if !(variance_ok(sigma_left) && variance_ok(sigma_right)) {
+                    Err(SIGMA_SCALE)
                 } else {
                     Ok(())
                 }
@@ -290,6 +318,36 @@ impl Membership {
     }
 }
 
+/// 2σ² is what μ divides by: it must be a normal, finite f64 (σ = 1e-200 squares to 0 and
+/// every μ would be NaN).
+fn variance_ok(sigma: f64) -> bool {
+    (2.0 * sigma * sigma).is_normal()
+}
+
+const SIGMA_SCALE: &str =
+    "gaussian sigma must be between about 1e-154 and 1e154 in size (2·sigma² must be a normal f64: smaller underflows to 0, larger overflows)";
+
+/// A number for messages: shortest round-trip form, scientific notation for very large or
+/// small magnitudes (so 1e300 is not printed as 301 digits).
+#[derive(Clone, Copy, Debug)]
+pub struct Compact(pub f64);
+
+impl core::fmt::Display for Compact {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let v = self.0;
+        if v != 0.0 && v.is_finite() && (libm::fabs(v) < 1e-5 || libm::fabs(v) >= 1e15) {
+            write!(f, "{v:e}")
+        } else {
+            write!(f, "{v}")
+        }
+    }
+}
+
+/// [`Compact`] of a field, for `thiserror` messages.
+pub(crate) fn compact(v: &f64) -> Compact {
+    Compact(*v)
+}
+
 /// `[a b c]`: parameters as a file gave them, for error messages.
 pub(crate) fn bracketed(p: &[f64]) -> alloc::string::String {
     let mut s = alloc::string::String::from("[");
@@ -297,7 +355,7 @@ pub(crate) fn bracketed(p: &[f64]) -> alloc::string::String {
         if i > 0 {
             s.push(' ');
         }
-        let _ = core::fmt::Write::write_fmt(&mut s, format_args!("{v}"));
+        let _ = core::fmt::Write::write_fmt(&mut s, format_args!("{}", Compact(*v)));
     }
     s.push(']');
     s
