@@ -136,27 +136,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
     let header = reader.headers().context("reading the CSV header")?.clone();
-    // Column of each input.
-    let mut columns = Vec::with_capacity(engine.inputs().len());
-    for v in engine.inputs() {
-        match header.iter().position(|h| h == v.name) {
-            Some(c) => columns.push(c),
-            None => bail!(
-                "the CSV header `{}` has no column `{}`; it must name every input: {}",
-                header.iter().collect::<Vec<_>>().join(","),
-                v.name,
-                engine
-                    .inputs()
-                    .iter()
-                    .map(|v| v.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(",")
-            ),
-        }
-    }
-    if let Some(extra) = header.iter().find(|h| engine.input_index(h).is_none()) {
-        bail!("the CSV header names `{extra}`, which is not an input of this system");
-    }
+    let columns = input_columns(&header, &engine)?;
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let names: Vec<&str> = engine
@@ -189,14 +169,15 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         if status.inputs_out_of_range != 0 {
             clamped_rows += 1;
             if clamped_rows <= 5 {
+                // The status has one bit per input only up to 63: look at the values.
                 for (k, v) in engine.inputs().iter().enumerate() {
-                    if status.inputs_out_of_range & (1 << k.min(63)) != 0 {
+                    if inputs[k] < v.minimum || inputs[k] > v.maximum {
                         eprintln!(
                             "warning: row {row}: {} = {} is outside [{}, {}] ({})",
                             v.name,
-                            inputs[k],
-                            v.minimum,
-                            v.maximum,
+                            number(inputs[k]),
+                            number(v.minimum),
+                            number(v.maximum),
                             if oor == OutOfRange::Clamp {
                                 "clamped"
                             } else {
@@ -211,15 +192,19 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
             defaulted_rows += 1;
             if defaulted_rows <= 5 {
                 for (k, v) in engine.outputs().iter().enumerate() {
-                    if status.outputs_defaulted & (1 << k.min(63)) != 0 {
+                    // One bit per output (at most MAX_OUTPUTS = 64).
+                    if status.outputs_defaulted & (1u64 << k) != 0 {
                         // The engine never returns NaN: with no finite `default:` (fuzzylite's
                         // `default: nan`) the default policy falls back to mid-range; say so.
                         let used = match (nrf, v.default_value) {
-                            (NoRuleFired::DefaultValue, Some(d)) => format!("its default {d}"),
-                            (NoRuleFired::DefaultValue, None) => {
-                                format!("mid-range {}, as it has no finite default", v.mid_range())
+                            (NoRuleFired::DefaultValue, Some(d)) => {
+                                format!("its default {}", number(d))
                             }
-                            _ => format!("mid-range {}", v.mid_range()),
+                            (NoRuleFired::DefaultValue, None) => format!(
+                                "mid-range {}, as it has no finite default",
+                                number(v.mid_range())
+                            ),
+                            _ => format!("mid-range {}", number(v.mid_range())),
                         };
                         eprintln!(
                             "warning: row {row}: no rule fired for `{}`; used {used}",
@@ -246,6 +231,36 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The column of each input in the CSV header: every input named exactly once, nothing else.
+fn input_columns(header: &csv::StringRecord, engine: &Engine) -> anyhow::Result<Vec<usize>> {
+    let joined = header.iter().collect::<Vec<_>>().join(",");
+    for (c, h) in header.iter().enumerate() {
+        if header.iter().take(c).any(|g| g == h) {
+            bail!("the CSV header `{joined}` names `{h}` twice; name each input once");
+        }
+        if engine.input_index(h).is_none() {
+            bail!("the CSV header names `{h}`, which is not an input of this system");
+        }
+    }
+    let mut columns = Vec::with_capacity(engine.inputs().len());
+    for v in engine.inputs() {
+        match header.iter().position(|h| h == v.name) {
+            Some(c) => columns.push(c),
+            None => bail!(
+                "the CSV header `{joined}` has no column `{}`; it must name every input: {}",
+                v.name,
+                engine
+                    .inputs()
+                    .iter()
+                    .map(|v| v.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            ),
+        }
+    }
+    Ok(columns)
+}
+
 /// Shortest round-trip text; scientific notation for very small or large magnitudes.
 fn number(v: f64) -> String {
     if v != 0.0 && (v.abs() < 1e-5 || v.abs() >= 1e15) {
@@ -258,6 +273,12 @@ fn number(v: f64) -> String {
 fn convert(input: &Path, output: &Path) -> anyhow::Result<()> {
     let engine = load(input)?;
     let ext = output.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if ext == "fis" {
+        // The .fis has no field for these: say so rather than drop them silently.
+        for note in fis::unwritten(&engine) {
+            eprintln!("warning: {}: {note}", output.display());
+        }
+    }
     let text = match ext {
         "fis" => fis::to_string(&engine),
         "fll" => fll::to_string(&engine),
@@ -421,6 +442,34 @@ mod tests {
         assert!(check_grid(1, MAX_PLOT_GRID).is_err());
         assert!(check_grid(MAX_PLOT_GRID, MAX_PLOT_GRID).is_ok());
         assert!(check_grid(2, MAX_GRID_POINTS).is_ok());
+    }
+
+    #[test]
+    fn csv_headers_name_each_input_once() {
+        let engine = fis::from_str(antisway_fuzzy::paper::PAPER_FIS).unwrap();
+        let cols = |h: &[&str]| input_columns(&csv::StringRecord::from(h.to_vec()), &engine);
+        assert_eq!(cols(&["ec", "e"]).unwrap(), vec![1, 0]);
+        // `e,ec,e` silently ignored the third column before.
+        let err = cols(&["e", "ec", "e"]).unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "the CSV header `e,ec,e` names `e` twice; name each input once"
+        );
+        assert!(cols(&["e"])
+            .unwrap_err()
+            .to_string()
+            .contains("no column `ec`"));
+        assert!(cols(&["e", "ec", "x"])
+            .unwrap_err()
+            .to_string()
+            .contains("`x`"));
+    }
+
+    #[test]
+    fn numbers_in_warnings_are_compact() {
+        assert_eq!(number(1e300), "1e300");
+        assert_eq!(number(-30.0), "-30");
+        assert_eq!(number(0.25), "0.25");
     }
 
     #[test]
