@@ -465,10 +465,7 @@ impl SharedTables {
         if !config.kind.needs_schedule() {
             return Ok(None);
         }
-        let mut exact = match engine {
-            Some(e) => crate::EngineSchedule::new(e)?,
-            None => crate::EngineSchedule::builtin(&config.fuzzy.rules)?,
-        };
+        let mut exact = schedule_for(config, engine)?;
         let (e, ec) = (config.fuzzy.error_range, config.fuzzy.error_rate_range);
         let table = GainTable::tabulate(&mut exact, (e[0], e[1]), (ec[0], ec[1]), grid, grid)?;
         Ok(Some((table, exact)))
@@ -620,15 +617,12 @@ pub fn build_for_robot(
 ) -> Result<Box<dyn Controller + Send>, BuildError> {
     let mut parts = BuildParts::default();
     if config.kind.needs_schedule() {
-        let schedule = match engine {
-            Some(e) => crate::EngineSchedule::new(e)?,
-            None if config.fuzzy.file.is_some() => {
-                return Err(BuildError::Config(ConfigError::MissingSchedule(
-                    config.kind.name(),
-                )))
-            }
-            None => crate::EngineSchedule::builtin(&config.fuzzy.rules)?,
-        };
+        if engine.is_none() && config.fuzzy.file.is_some() {
+            return Err(BuildError::Config(ConfigError::MissingSchedule(
+                config.kind.name(),
+            )));
+        }
+        let schedule = schedule_for(config, engine)?;
         parts.schedule = Some(Box::new(schedule));
     }
     if config.kind == ControllerKind::FeedforwardFuzzyPid {
@@ -643,6 +637,27 @@ pub fn build_for_robot(
     }
     parts.input_gain = kinematic_input_gain(robot);
     Ok(build(config, limits, sample_period, parts)?)
+}
+
+/// The exact gain schedule of `config`: `engine` (the caller read `fuzzy.file`) or the built-in
+/// rules named in `fuzzy.rules`, its inputs and outputs matched by name and its input ranges
+/// checked against `fuzzy.error_range` / `fuzzy.error_rate_range`
+/// ([`crate::EngineSchedule::check_domains`]).
+pub fn schedule_for(
+    config: &ControllerConfig,
+    engine: Option<antisway_fuzzy::Engine>,
+) -> Result<crate::EngineSchedule, crate::ScheduleError> {
+    let schedule = match engine {
+        Some(e) => crate::EngineSchedule::new(e)?,
+        None => crate::EngineSchedule::builtin(&config.fuzzy.rules)?,
+    };
+    let (e, ec) = (config.fuzzy.error_range, config.fuzzy.error_rate_range);
+    // A malformed domain is reported by the settings check, with its own message.
+    let valid = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[0] < r[1];
+    if valid(e) && valid(ec) {
+        schedule.check_domains((e[0], e[1]), (ec[0], ec[1]))?;
+    }
+    Ok(schedule)
 }
 
 /// Why [`build_for_robot`] failed.

@@ -56,7 +56,9 @@ pub use feedforward::{
 pub use fuzzy_pid::{FuzzyPid, FuzzyPidSettings, GainCorrection, GainSchedule, ZeroSchedule};
 pub use hold::Hold;
 pub use pid::{AntiWindup, Pid, PidGains, PidSettings, RateSource};
-pub use schedule::{EngineSchedule, ScheduleError, SurfaceSchedule};
+pub use schedule::{
+    EngineSchedule, ScheduleError, SurfaceSchedule, SCHEDULE_INPUTS, SCHEDULE_OUTPUTS,
+};
 pub use table::{GainTable, GainTableError, TableSchedule, MAX_GAIN_TABLE_POINTS};
 
 /// What a controller sees at one sample.

@@ -293,3 +293,106 @@ fn bad_table_points_are_refused_by_name() {
         assert!(err.contains("feedforward.table_points"), "{points}: {err}");
     }
 }
+
+// ---- A .fis/.fll schedule is matched by names and its ranges must be the controller's ----
+
+use antisway_fuzzy::{Antecedent, Engine};
+
+fn paper_engine() -> Engine {
+    EngineSchedule::builtin("paper").unwrap().engine().clone()
+}
+
+fn remap_inputs(a: &mut Antecedent, map: &[usize]) {
+    match a {
+        Antecedent::Is { input, .. } => *input = map[*input],
+        Antecedent::And(x, y) | Antecedent::Or(x, y) => {
+            remap_inputs(x, map);
+            remap_inputs(y, map);
+        }
+    }
+}
+
+/// The paper's system with its inputs stored as (ec, e) and its outputs as (dKd, dKp, dKi):
+/// the same system, in another order.
+fn reordered() -> Engine {
+    let mut spec = paper_engine().into_spec();
+    spec.inputs.swap(0, 1);
+    let outs = [2usize, 0, 1]; // new position of old output k
+    let old = spec.outputs.clone();
+    for (k, v) in old.into_iter().enumerate() {
+        spec.outputs[outs[k]] = v;
+    }
+    for r in &mut spec.rule_blocks[0].rules {
+        remap_inputs(&mut r.antecedent, &[1, 0]);
+        for c in &mut r.consequents {
+            c.output = outs[c.output];
+        }
+    }
+    Engine::new(spec).unwrap()
+}
+
+#[test]
+fn schedule_inputs_and_outputs_are_matched_by_name() {
+    let mut paper = EngineSchedule::builtin("paper").unwrap();
+    let mut swapped = EngineSchedule::new(reordered()).unwrap();
+    for (e, ec) in [(12.0, -3.0), (-25.0, 7.5), (4.0, 14.0)] {
+        let (a, b) = (paper.corrections(e, ec), swapped.corrections(e, ec));
+        assert_eq!((a.kp, a.ki, a.kd), (b.kp, b.ki, b.kd), "at ({e}, {ec})");
+        assert!(
+            a.kp != a.kd && a.ki != 0.0,
+            "the point tells the outputs apart"
+        );
+    }
+}
+
+#[test]
+fn a_schedule_with_other_names_is_refused_naming_the_expected_ones() {
+    let mut spec = paper_engine().into_spec();
+    spec.inputs[1].name = "rate".into();
+    let err = EngineSchedule::new(Engine::new(spec).unwrap()).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "the gain schedule's inputs must be named `e` and `ec` (in any order); the system's are named `e`, `rate`"
+    );
+    let mut spec = paper_engine().into_spec();
+    spec.outputs[0].name = "Kp".into();
+    let err = EngineSchedule::new(Engine::new(spec).unwrap()).unwrap_err();
+    assert!(err.to_string().contains("`dKp`, `dKi` and `dKd`"), "{err}");
+}
+
+#[test]
+fn a_schedule_whose_ranges_differ_from_the_controllers_domains_is_refused() {
+    let mut spec = paper_engine().into_spec();
+    spec.inputs[0].minimum = -0.01;
+    spec.inputs[0].maximum = 0.01;
+    let narrow = Engine::new(spec).unwrap();
+    let config: ControllerConfig = toml::from_str("kind = \"fuzzy-pid\"").unwrap();
+    let err = schedule_for(&config, Some(narrow.clone())).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        msg.contains("input `e` of the fuzzy system has range [-0.01, 0.01]")
+            && msg.contains("`fuzzy.error_range` is [-30, 30]")
+            && msg.contains("fuzzy.error_gain"),
+        "{msg}"
+    );
+    // The same refusal where controllers are built.
+    assert!(build_for_robot(
+        &config,
+        LIMITS,
+        0.001,
+        &antisway_model::Robot::paper(),
+        0.0,
+        Some(narrow)
+    )
+    .is_err());
+    // A domain the built-in rules do not cover is refused too; equal ones are accepted.
+    let wide: ControllerConfig =
+        toml::from_str("kind = \"fuzzy-pid\"\n[fuzzy]\nerror_rate_range = [-60.0, 60.0]").unwrap();
+    let msg = schedule_for(&wide, None).unwrap_err().to_string();
+    assert!(
+        msg.contains("`ec`") && msg.contains("fuzzy.error_rate_range"),
+        "{msg}"
+    );
+    assert!(schedule_for(&config, None).is_ok());
+    assert!(schedule_for(&config, Some(reordered())).is_ok());
+}

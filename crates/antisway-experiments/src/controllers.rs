@@ -172,11 +172,12 @@ pub fn build_controller_recording(
         name: config.display_name().to_string(),
         message,
     };
-    let schedule = match &config.fuzzy.file {
-        Some(f) => antisway_control::EngineSchedule::new(load_fuzzy_file(&base_dir.join(f))?),
-        None => antisway_control::EngineSchedule::builtin(&config.fuzzy.rules),
-    }
-    .map_err(|e| err(e.to_string()))?;
+    let engine = match &config.fuzzy.file {
+        Some(f) => Some(load_fuzzy_file(&base_dir.join(f))?),
+        None => None,
+    };
+    let schedule =
+        antisway_control::config::schedule_for(config, engine).map_err(|e| err(e.to_string()))?;
     let stats = std::sync::Arc::new(std::sync::Mutex::new(ScheduleStats::default()));
     let parts = BuildParts {
         schedule: Some(Box::new(Recording {

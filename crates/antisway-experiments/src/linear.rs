@@ -8,7 +8,7 @@ use antisway_analysis::{
     analyze, damping_study, DisturbanceObserver, LinearPid, Loop, LoopAnalysis,
 };
 use antisway_control::{
-    ControllerConfig, ControllerKind, EngineSchedule, FuzzyPidSettings, GainSchedule, PidGains,
+    ControllerConfig, ControllerKind, FuzzyPidSettings, GainSchedule, PidGains,
 };
 use antisway_sim::linear::Regime;
 use antisway_sim::Model;
@@ -159,11 +159,8 @@ pub fn linear_controller_with(
         });
     }
     let mut schedule: Box<dyn GainSchedule> = Box::new(
-        match engine {
-            Some(e) => EngineSchedule::new(e),
-            None => EngineSchedule::builtin(&cfg.fuzzy.rules),
-        }
-        .map_err(|e| invalid(format!("fuzzy: {e}")))?,
+        antisway_control::config::schedule_for(cfg, engine)
+            .map_err(|e| invalid(format!("fuzzy: {e}")))?,
     );
     let fuzzy = cfg.fuzzy.settings(cfg.pid.gains(), cfg.kind);
     let gains = fuzzy

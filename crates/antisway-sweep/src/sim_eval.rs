@@ -129,7 +129,7 @@ pub fn tabulate_schedules(
         let (table, report) = match found {
             Some((_, t, r)) => (t.clone(), r.clone()),
             None => {
-                let exact = EngineSchedule::new(key.0.clone())
+                let exact = antisway_control::config::schedule_for(&c.config, Some(key.0.clone()))
                     .map_err(|e| format!("controller `fuzzy`: {e}"))?;
                 let t = parallel_gain_table(&exact, f.error_range, f.error_rate_range, grid)?;
                 let err = parallel_max_error(&t, &exact);
