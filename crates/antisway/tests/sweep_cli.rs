@@ -431,7 +431,8 @@ fn a_spec_by_bare_name_and_its_shards_spelled_differently() {
     let _ = std::fs::remove_dir_all(&root);
 }
 
-/// `optimize.tune` listing a parameter twice, or a whole-number one, is refused naming it.
+/// `optimize.tune` listing a parameter twice, a whole-number one or a fuzzy input domain (which
+/// must equal the rule base's input range) is refused naming it.
 #[test]
 fn optimize_refuses_a_repeated_or_whole_number_parameter() {
     for (tune, expected) in [
@@ -439,6 +440,10 @@ fn optimize_refuses_a_repeated_or_whole_number_parameter() {
         (
             r#"["fuzzy.table_grid"]"#,
             "`fuzzy.table_grid` is a whole number",
+        ),
+        (
+            r#"["fuzzy.error_range.1"]"#,
+            "`fuzzy.error_range.1` cannot be tuned",
         ),
     ] {
         let (ok, _, err) = antisway(&[

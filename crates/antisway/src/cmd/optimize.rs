@@ -255,25 +255,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         }
     }
+    // The fuzzy input domains must equal the rule base's input ranges (a schedule is refused
+    // otherwise), so a candidate with other domains could never run: their scaling is tuned
+    // through the gains in front of them.
+    if let Some(n) = names
+        .iter()
+        .find(|n| n.starts_with("fuzzy.error_range") || n.starts_with("fuzzy.error_rate_range"))
+    {
+        bail!(
+            "`optimize.tune`: `{n}` cannot be tuned: the fuzzy input domains must equal the rule base's input ranges; tune fuzzy.error_gain / fuzzy.error_rate_gain, which scale e and ec into them"
+        );
+    }
     // The spec's tabulated schedule serves every candidate (the tuned parameters scale the
-    // schedule's inputs and outputs, not the table), unless the fuzzy input domains themselves
-    // are tuned: the table covers one domain.
+    // schedule's inputs and outputs, not the table).
     let start = match loaded.spec.fuzzy_surface_grid {
         Some(grid) if start.config.kind.needs_schedule() => {
-            let domain = |n: &String| {
-                n.starts_with("fuzzy.error_range") || n.starts_with("fuzzy.error_rate_range")
-            };
-            if names.iter().any(domain) {
-                eprintln!(
-                    "note: `fuzzy_surface_grid` is not used for `{}`: its fuzzy input domains are tuned, so every candidate runs the exact fuzzy engine",
-                    settings.controller
-                );
-                start
-            } else {
-                let mut one = vec![(settings.controller.clone(), start)];
-                super::sweep::compile_surfaces(&mut one, grid)?;
-                one.pop().map(|(_, c)| c).context("the tuned controller")?
-            }
+            let mut one = vec![(settings.controller.clone(), start)];
+            super::sweep::compile_surfaces(&mut one, grid)?;
+            one.pop().map(|(_, c)| c).context("the tuned controller")?
         }
         _ => start,
     };
