@@ -456,38 +456,29 @@ fn extra_array_entries_and_bad_gains_are_named() {
     let dir = tmp("arrays");
     std::fs::create_dir_all(&dir).unwrap();
     let ctl = dir.join("fz.toml");
-    std::fs::write(
-        &ctl,
-        "kind = \"fuzzy-pid\"\n[fuzzy]\nerror_range = [-30.0, 0.0, 30.0]\n",
-    )
-    .unwrap();
-    let (ok, _, err) = antisway(&[
-        "simulate",
-        "paper-calm",
-        "--set",
-        "duration=0.5",
-        "--controller",
-        ctl.to_str().unwrap(),
-        "--out",
-        dir.join("o").to_str().unwrap(),
-    ]);
-    assert!(!ok);
+    let out = dir.join("o");
+    // `simulate` of a short paper-calm with the controller file holding `text`: its stderr.
+    let refused = |text: &str| {
+        std::fs::write(&ctl, text).unwrap();
+        let (ok, _, err) = antisway(&[
+            "simulate",
+            "paper-calm",
+            "--set",
+            "duration=0.5",
+            "--controller",
+            ctl.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(!ok, "{text} was accepted");
+        err
+    };
+    let err = refused("kind = \"fuzzy-pid\"\n[fuzzy]\nerror_range = [-30.0, 0.0, 30.0]\n");
     assert!(
         err.contains("`fuzzy.error_range` has 3 entries but takes 2"),
         "{err}"
     );
-    std::fs::write(&ctl, "kind = \"pid\"\n[pid]\nki = nan\n").unwrap();
-    let (ok, _, err) = antisway(&[
-        "simulate",
-        "paper-calm",
-        "--set",
-        "duration=0.5",
-        "--controller",
-        ctl.to_str().unwrap(),
-        "--out",
-        dir.join("o").to_str().unwrap(),
-    ]);
-    assert!(!ok);
+    let err = refused("kind = \"pid\"\n[pid]\nki = nan\n");
     assert!(
         err.contains("`pid.ki`") && err.contains("a gain must be a finite number"),
         "{err}"
@@ -495,7 +486,7 @@ fn extra_array_entries_and_bad_gains_are_named() {
     let (ok, _, err) = antisway(&[
         "simulate", "paper-calm", "--set", "duration=0.5", "--set",
         "controller = { kind = \"fuzzy-pid\", fuzzy = { correction_gains = [1.0, 1.0, 1.0, 9.0] } }",
-        "--out", dir.join("o").to_str().unwrap(),
+        "--out", out.to_str().unwrap(),
     ]);
     assert!(!ok);
     assert!(
