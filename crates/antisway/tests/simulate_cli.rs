@@ -495,3 +495,38 @@ fn extra_array_entries_and_bad_gains_are_named() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Commands that run the rear arm's phase only (`mjcf`, `analyze`) still refuse a bad
+/// forearm phase, and `mjcf` a bad `[controller]`, which it does not use: a value given is
+/// checked whether or not it is used.
+#[test]
+fn unused_sections_are_still_checked() {
+    let out = tmp("unused");
+    for (cmd, set, expected) in [
+        (
+            "mjcf",
+            "plan.forearm_crossing = { duration = -1.0 }",
+            "`plan.forearm_crossing.duration`",
+        ),
+        (
+            "analyze",
+            "plan.forearm_crossing = { duration = -1.0 }",
+            "`plan.forearm_crossing.duration`",
+        ),
+        (
+            "mjcf",
+            "controller = { kind = \"foo\" }",
+            "unknown variant `foo`",
+        ),
+    ] {
+        let (ok, _, err) = antisway(&[
+            cmd,
+            "paper-calm",
+            "--set",
+            set,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(!ok && err.contains(expected), "{cmd} --set {set}: {err}");
+    }
+}

@@ -25,6 +25,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (s, label, base) = load_given_scenario(args.scenario.as_deref(), &args.set)?;
     super::simulate::note_rear_phase_only(&s, "mjcf");
     let model = build_model(&s, base.as_deref(), None).with_context(|| format!("in {label}"))?;
+    // The MJCF holds no controller, but a scenario's [controller] must still be one.
+    super::simulate::controller_config(&s, None).with_context(|| format!("in {label}"))?;
     let name = if s.name.is_empty() {
         "antisway robot"
     } else {

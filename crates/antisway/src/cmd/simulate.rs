@@ -217,6 +217,12 @@ pub fn build_model(
     trajectory: Option<&Path>,
 ) -> anyhow::Result<Model> {
     let (robot, traj, traj_path) = read_inputs(s, base_dir, trajectory)?;
+    // A command that runs the rear arm's phase only still refuses a bad forearm phase: a
+    // value given is checked whether or not it is used.
+    if s.plan.forearm_crossing.is_some() {
+        s.build_crossing_with(&robot, traj.clone())
+            .map_err(|e| name_trajectory(e, &traj_path, trajectory.is_some()))?;
+    }
     s.build_with(&robot, traj)
         .map_err(|e| name_trajectory(e, &traj_path, trajectory.is_some()))
 }
