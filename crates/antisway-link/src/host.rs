@@ -279,6 +279,8 @@ pub struct HostReport {
     pub telemetry_out_of_range: u64,
     /// Controller steps (one per new sample while fresh).
     pub controller_steps: u64,
+    /// Steps whose command was a fault or not finite (ω = 0 was sent instead).
+    pub controller_faults: u64,
     /// Fault reports received from the board.
     pub fault_reports: u64,
     /// Those by code.
@@ -598,6 +600,7 @@ pub fn run(
         telemetry_accepted: 0,
         telemetry_out_of_range: 0,
         controller_steps: 0,
+        controller_faults: 0,
         fault_reports: 0,
         board_faults: BoardFaults::default(),
         command_rejected_frames: 0,
@@ -934,6 +937,9 @@ pub fn run(
             } else {
                 0.0
             };
+            if c.fault.is_some() || !c.forearm_speed.is_finite() {
+                report.controller_faults += 1;
+            }
             prev_offset = Some(body_offset);
             prev_rear = Some(rear);
             used_board_time = Some(board_time);

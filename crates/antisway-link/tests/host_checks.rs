@@ -51,6 +51,15 @@ type Script = Box<dyn Fn(u64, &mut u32) -> Vec<(u32, Message)> + Send>;
 /// its hello (after `prelude`, raw datagrams) and then sends what `script` says, 150 ticks
 /// 10 ms apart.
 fn against(prelude: Vec<Vec<u8>>, script: Script) -> HostReport {
+    against_with(prelude, script, &mut Zero)
+}
+
+/// [`against`] with `controller` in the host's loop.
+fn against_with(
+    prelude: Vec<Vec<u8>>,
+    script: Script,
+    controller: &mut dyn Controller,
+) -> HostReport {
     let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
     let addr = socket.local_addr().unwrap();
     let board = std::thread::spawn(move || {
@@ -87,7 +96,7 @@ fn against(prelude: Vec<Vec<u8>>, script: Script) -> HostReport {
     };
     let r = host::run(
         &mut transport,
-        &mut Zero,
+        controller,
         &|b, _| 0.5 * b.sin(),
         &config,
         None,
@@ -280,4 +289,28 @@ fn a_stray_datagram_before_the_boards_hello_costs_nothing_else() {
     let r = against(vec![vec![5, 5, 5]], bad_from_50(|_| {}));
     assert_eq!(r.outcome, Outcome::Completed);
     assert_eq!(r.rx.bad_cobs, 1, "{:?}", r.rx);
+}
+
+/// Every other step NaN: the host sends ω = 0 for those and counts them (it did send 0
+/// before, without a count).
+struct NanEveryOther(u64);
+
+impl Controller for NanEveryOther {
+    fn step(&mut self, _: &Measurement) -> Command {
+        self.0 += 1;
+        Command {
+            forearm_speed: if self.0 % 2 == 0 { f64::NAN } else { 0.01 },
+            fault: None,
+        }
+    }
+    fn reset(&mut self) {}
+}
+
+#[test]
+fn a_controller_giving_non_finite_speeds_is_counted() {
+    let r = against_with(vec![], bad_from(u64::MAX, |_| {}), &mut NanEveryOther(0));
+    assert!(r.controller_steps > 20, "{r:?}");
+    assert_eq!(r.controller_faults, r.controller_steps / 2, "{r:?}");
+    let r = against(vec![], bad_from(u64::MAX, |_| {}));
+    assert_eq!(r.controller_faults, 0, "{r:?}");
 }

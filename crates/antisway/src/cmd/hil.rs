@@ -353,6 +353,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let (false, Some(w)) = (warned, report.rate_mismatch(args.rate)) {
         eprintln!("hil: WARNING: {w}");
     }
+    if report.controller_faults > 0 {
+        eprintln!(
+            "hil: WARNING: {} of the controller's {} steps gave a fault or a non-finite speed; ω = 0 was sent for them (controller_faults in --summary)",
+            report.controller_faults, report.controller_steps
+        );
+    }
     let round_trip = report.command_round_trip;
     if let Some(Some(d)) = margin {
         if round_trip.count > 0 && round_trip.p99_ms > d * 1e3 {
