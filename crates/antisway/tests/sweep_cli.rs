@@ -271,6 +271,8 @@ fn a_bad_set_names_the_option_and_the_fix() {
             "parameters.bogus = { dist = \"constant\", value = 1.0 }",
             "bogus",
         ),
+        // The spec's controller files fell back to the shipped ones without a word.
+        ("base_dir=\"no/such/dir\"", "is not a directory"),
     ] {
         let (ok, _, err) = antisway(&[
             "sweep",
@@ -458,23 +460,4 @@ fn optimize_refuses_a_repeated_or_whole_number_parameter() {
         ]);
         assert!(!ok && err.contains(expected), "{tune}: {err}");
     }
-}
-
-/// A `base_dir` that is not a directory is an error (the spec's controller files fell back
-/// to the shipped ones without a word).
-#[test]
-fn a_missing_base_dir_is_named() {
-    let (ok, _, err) = antisway(&[
-        "sweep",
-        "sweeps/default.toml",
-        "--samples",
-        "1",
-        "--set",
-        "base_dir=\"no/such/dir\"",
-    ]);
-    assert!(!ok);
-    assert!(
-        err.contains("`base_dir`") && err.contains("is not a directory"),
-        "{err}"
-    );
 }
