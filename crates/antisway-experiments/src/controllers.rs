@@ -63,14 +63,25 @@ pub fn parse_controller(name: &str, text: &str) -> Result<ControllerConfig, Expe
         message,
     };
     let config: ControllerConfig = toml::from_str(text).map_err(|e| err(e.to_string()))?;
-    check_array_lengths(text, &config).map_err(err)?;
+    check_as_written(text, &config).map_err(err)?;
     Ok(config)
 }
 
-/// `config`, read from `text`, kept every entry of the arrays written there (serde takes a
-/// fixed-size array's first entries and drops the rest without a word).
-pub fn check_array_lengths(text: &str, config: &ControllerConfig) -> Result<(), String> {
+/// `config`, read from `text`, holds everything written there: every entry of its arrays
+/// (serde takes a fixed-size array's first entries and drops the rest without a word), and
+/// not both a `fuzzy.rules` other than the default and `fuzzy.file` (the file's rule base
+/// replaces the built-in one).
+pub fn check_as_written(text: &str, config: &ControllerConfig) -> Result<(), String> {
     let raw: toml::Value = toml::from_str(text).map_err(|e| e.to_string())?;
+    // (`rules = "paper"`, the default, is what a written config holds beside its file.)
+    let fuzzy = raw.get("fuzzy");
+    let rules = fuzzy.and_then(|f| f.get("rules")).and_then(|r| r.as_str());
+    if rules.is_some_and(|r| r != "paper") && fuzzy.and_then(|f| f.get("file")).is_some() {
+        return Err(
+            "`fuzzy.rules` and `fuzzy.file` are both given, but the file's rule base replaces the built-in rules; remove one"
+                .into(),
+        );
+    }
     if let Ok(read) = toml::Value::try_from(config) {
         if let Some((field, given, taken)) =
             antisway_sim::scenario::extra_array_entries(&raw, &read, "")

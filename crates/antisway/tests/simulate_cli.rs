@@ -450,7 +450,8 @@ fn robot_overrides_are_checked_as_a_robot_file_is() {
 
 /// A fixed-size array written with extra entries is refused, naming it (serde took the
 /// first entries and dropped the rest: `error_range = [-30, 0, 30]` ran as [-30, 0]); a
-/// controller's bad gain is named alone.
+/// controller's bad gain is named alone, and a rule base given twice (built-in and file) is
+/// refused.
 #[test]
 fn extra_array_entries_and_bad_gains_are_named() {
     let dir = tmp("arrays");
@@ -476,6 +477,12 @@ fn extra_array_entries_and_bad_gains_are_named() {
     let err = refused("kind = \"fuzzy-pid\"\n[fuzzy]\nerror_range = [-30.0, 0.0, 30.0]\n");
     assert!(
         err.contains("`fuzzy.error_range` has 3 entries but takes 2"),
+        "{err}"
+    );
+    let err =
+        refused("kind = \"fuzzy-pid\"\n[fuzzy]\nrules = \"paper-classic-kd\"\nfile = \"x.fis\"\n");
+    assert!(
+        err.contains("`fuzzy.rules` and `fuzzy.file` are both given"),
         "{err}"
     );
     let err = refused("kind = \"pid\"\n[pid]\nki = nan\n");

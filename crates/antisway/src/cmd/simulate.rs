@@ -256,7 +256,7 @@ pub fn controller_config(
     let text = toml::to_string(&s.controller)?;
     let cfg = toml::from_str(&text)
         .map_err(|e| anyhow::anyhow!("scenario [controller]: {}", e.message()))?;
-    antisway_experiments::controllers::check_array_lengths(&text, &cfg)
+    antisway_experiments::controllers::check_as_written(&text, &cfg)
         .map_err(|e| anyhow::anyhow!("scenario [controller]: {e}"))?;
     Ok((cfg, None))
 }
