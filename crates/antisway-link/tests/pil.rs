@@ -18,6 +18,15 @@ const LIMITS: JointLimits = JointLimits {
     max_angle: 1.0,
 };
 
+/// A fake board sends `m` as its next frame (sequence number `seq` + 1): the bytes sent.
+fn send(port: &mut SerialTransport, seq: &mut u32, m: Message) -> Vec<u8> {
+    *seq += 1;
+    let mut buf = [0u8; MAX_ENCODED];
+    let n = encode(&Frame::new(*seq, m), &mut buf).unwrap();
+    port.send(&buf[..n]).unwrap();
+    buf[..n].to_vec()
+}
+
 fn pid() -> Pid {
     let settings = PidSettings {
         direction: -1.0,
@@ -53,13 +62,6 @@ fn board(path: String, answers: usize, lossy: bool) -> std::thread::JoinHandle<u
         let (mut decoder, mut seq, mut answered) = (FrameDecoder::new(), 0u32, 0usize);
         let mut last: Option<(u32, Vec<u8>)> = None;
         let mut lost_inputs = std::collections::HashSet::new();
-        let send = |port: &mut SerialTransport, seq: &mut u32, m: Message| -> Vec<u8> {
-            *seq += 1;
-            let mut buf = [0u8; MAX_ENCODED];
-            let n = encode(&Frame::new(*seq, m), &mut buf).unwrap();
-            port.send(&buf[..n]).unwrap();
-            buf[..n].to_vec()
-        };
         let mut buf = [0u8; 256];
         loop {
             let n = port.recv(&mut buf, Duration::from_millis(50)).unwrap();
@@ -194,10 +196,7 @@ fn board_commanding(path: String, speed: fn(usize) -> f64) -> std::thread::JoinH
         let mut port = SerialTransport::open(&path, 115_200).unwrap();
         let (mut decoder, mut seq, mut k) = (FrameDecoder::new(), 0u32, 0usize);
         let mut send = |port: &mut SerialTransport, m: Message| {
-            seq += 1;
-            let mut buf = [0u8; MAX_ENCODED];
-            let n = encode(&Frame::new(seq, m), &mut buf).unwrap();
-            port.send(&buf[..n]).unwrap();
+            send(port, &mut seq, m);
         };
         let mut buf = [0u8; 256];
         loop {

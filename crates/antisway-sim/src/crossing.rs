@@ -644,12 +644,9 @@ pub fn run_crossing(
     }
     let whole = whole.summary(add_counters(d1.counters, d2.counters));
     if whole.diverged {
-        let first = trace.as_ref().and_then(|t| {
-            t.iter()
-                .find(|x| !x.body_offset.is_finite())
-                .map(|x| x.time)
-        });
-        return Err(SimError::diverged(first));
+        return Err(SimError::diverged(
+            trace.iter().flatten().map(|x| (x.time, x.body_offset)),
+        ));
     }
     Ok(CrossingResult {
         summary: CrossingSummary {

@@ -49,8 +49,13 @@ pub enum SimError {
 }
 
 impl SimError {
-    /// [`SimError::Diverged`], saying when if `time` (s) is known.
-    pub fn diverged(time: Option<f64>) -> Self {
+    /// [`SimError::Diverged`], saying when if the run's recorded (time s, δ m) rows hold
+    /// the first control instant with a non-finite δ (none given: "during the run").
+    pub fn diverged(rows: impl IntoIterator<Item = (f64, f64)>) -> Self {
+        let time = rows
+            .into_iter()
+            .find(|(_, offset)| !offset.is_finite())
+            .map(|(t, _)| t);
         let when = match time {
             Some(t) => format!("at t = {t:.3} s (the first control instant with a non-finite δ)"),
             None => "during the run".to_string(),

@@ -389,21 +389,23 @@ pub fn extra_array_entries(
 /// A number for a message: plain when readable, in e-notation when it would print
 /// hundreds of digits (1e300) or many leading zeros.
 fn num(v: f64) -> String {
-    let a = v.abs();
-    if a != 0.0 && !(1e-4..1e6).contains(&a) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
+    readable(v, None)
 }
 
-/// [`num`] to four decimals where those are readable.
+/// [`num`] to four decimals.
 fn short(v: f64) -> String {
+    readable(v, Some(4))
+}
+
+/// `v` plain when readable, in e-notation otherwise; with `decimals` if given.
+fn readable(v: f64, decimals: Option<usize>) -> String {
     let a = v.abs();
-    if a != 0.0 && !(1e-4..1e6).contains(&a) {
-        format!("{v:.4e}")
-    } else {
-        format!("{v:.4}")
+    let e = a != 0.0 && !(1e-4..1e6).contains(&a);
+    match (e, decimals) {
+        (true, None) => format!("{v:e}"),
+        (true, Some(d)) => format!("{v:.d$e}"),
+        (false, None) => format!("{v}"),
+        (false, Some(d)) => format!("{v:.d$}"),
     }
 }
 

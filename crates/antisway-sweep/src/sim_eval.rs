@@ -535,7 +535,7 @@ impl Evaluate for SimEvaluator {
                 let m = crossing_metrics(&s.model, controller.as_mut());
                 // A diverged run's δ statistics are NaN (antisway_sim::Summary::diverged).
                 if m.peak_offset.is_nan() {
-                    return Err(antisway_sim::SimError::diverged(None).to_string());
+                    return Err(antisway_sim::SimError::diverged([]).to_string());
                 }
                 Ok(m)
             }

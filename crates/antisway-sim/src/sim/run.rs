@@ -153,12 +153,9 @@ pub fn try_run(
     };
     let r = run_with(model, controller, trace);
     if r.summary.diverged {
-        let first = r.trace.as_ref().and_then(|t| {
-            t.iter()
-                .find(|x| !x.body_offset.is_finite())
-                .map(|x| x.time)
-        });
-        return Err(SimError::diverged(first));
+        return Err(SimError::diverged(
+            r.trace.iter().flatten().map(|x| (x.time, x.body_offset)),
+        ));
     }
     Ok(r)
 }
