@@ -97,13 +97,13 @@ impl Stats {
         self.shift + self.sum / self.n as f64
     }
 
-    /// Population standard deviation.
     /// Whether every δ pushed was finite: a NaN or an infinity stays in the sums (the
     /// trackers' comparisons would skip it).
     pub(super) fn finite(&self) -> bool {
         self.sum.is_finite() && self.sum2.is_finite()
     }
 
+    /// Population standard deviation.
     pub(super) fn std(&self) -> f64 {
         let n = self.n as f64;
         let m = self.sum / n;
