@@ -270,8 +270,14 @@ pub enum BuildError {
         rule: usize,
         reason: String,
     },
+    /// A problem with an output as a whole, or with one of its terms in the light of its
+    /// range (`term` names it; the reason says it too).
     #[error("output `{output}`: {reason}")]
-    BadOutput { output: String, reason: String },
+    BadOutput {
+        output: String,
+        term: Option<String>,
+        reason: String,
+    },
     #[error("variable `{0}` has no terms; a variable needs at least one (is the file truncated?)")]
     NoTerms(String),
     /// More of something than the engine's fixed limits ([`MAX_INPUTS`], [`MAX_OUTPUTS`],
@@ -611,6 +617,7 @@ impl Engine {
                 if !d.is_finite() {
                     return Err(BuildError::BadOutput {
                         output: v.name.clone(),
+                        term: None,
                         reason: "default value must be finite (NaN is never returned)".into(),
                     });
                 }
@@ -619,6 +626,7 @@ impl Engine {
                 if n < 2 {
                     return Err(BuildError::BadOutput {
                         output: v.name.clone(),
+                        term: None,
                         reason: "defuzzifier resolution must be at least 2".into(),
                     });
                 }
@@ -1077,14 +1085,15 @@ impl Engine {
 /// integrable in f64, and every term must reach into it with its peak.
 fn check_mamdani_output(v: &OutputVariable) -> Result<(), BuildError> {
     let (lo, hi) = (v.minimum, v.maximum);
-    let bad = |reason: String| BuildError::BadOutput {
+    let bad = |term: Option<&Term>, reason: String| BuildError::BadOutput {
         output: v.name.clone(),
+        term: term.map(|t| t.name.clone()),
         reason,
     };
     // Moments are sums of width × position × μ terms (at most ~6 W M); keep them finite.
     let m = libm::fabs(lo).max(libm::fabs(hi));
     if !(16.0 * (hi - lo) * m).is_finite() {
-        return Err(bad(format!(
+        return Err(bad(None, format!(
             "range [{}, {}] is too wide for the defuzzifier in f64 (width × largest |bound| must stay below about 1e307); rescale the output",
             Compact(lo),
             Compact(hi)
@@ -1094,7 +1103,7 @@ fn check_mamdani_output(v: &OutputVariable) -> Result<(), BuildError> {
         let Some((p0, p1)) = t.membership.core() else {
             // Monotone shapes (sigmoid, S, Z) and constants: the largest μ is at a range end.
             if t.membership.eval(lo) <= 0.0 && t.membership.eval(hi) <= 0.0 {
-                return Err(bad(format!(
+                return Err(bad(Some(t), format!(
                     "term `{}` is 0 over the whole range [{}, {}]; it could never contribute to the output",
                     t.name,
                     Compact(lo),
@@ -1120,7 +1129,7 @@ fn check_mamdani_output(v: &OutputVariable) -> Result<(), BuildError> {
         } else {
             "would be cut off by"
         };
-        return Err(bad(format!(
+        return Err(bad(Some(t), format!(
             "term `{}` {peak}, so it {what} the range [{}, {}]: the defuzzifier only looks inside the range, so the output could never reach that peak; widen the range to include every term's peak, or move the term",
             t.name,
             Compact(lo),

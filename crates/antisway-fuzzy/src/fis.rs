@@ -17,7 +17,7 @@ use crate::engine::{
 };
 use crate::norm::{SNorm, TNorm};
 use crate::term::{Membership, Term};
-use crate::FileError;
+use crate::{FileError, Places, VariablePlace};
 use alloc::format;
 use alloc::string::{String, ToString};
 use alloc::vec;
@@ -211,7 +211,8 @@ fn snorm_from_matlab(line: usize, key: &str, v: &str, sum_ok: bool) -> Result<SN
 struct VarDraft {
     line: usize,
     name: Option<String>,
-    range: Option<(f64, f64)>,
+    /// `(line, min, max)`.
+    range: Option<(usize, f64, f64)>,
     num_mfs: Option<(usize, usize)>,
     mfs: Vec<(usize, usize, Term)>,
 }
@@ -358,7 +359,7 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
                             ),
                         ));
                     }
-                    draft.range = Some((r[0], r[1]));
+                    draft.range = Some((ln, r[0], r[1]));
                 } else if key == "NumMFs" {
                     draft.num_mfs = Some((ln, parse_count(ln, key, value)?));
                 } else if let Some(n) = key.strip_prefix("MF") {
@@ -462,11 +463,11 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
     let finish = |d: VarDraft,
                   what: &str,
                   k: usize|
-     -> Result<(String, f64, f64, Vec<Term>), FileError> {
+     -> Result<(String, f64, f64, Vec<Term>, VariablePlace), FileError> {
         let name = d
             .name
             .ok_or_else(|| syntax(d.line, format!("[{what}{}] has no Name=", k + 1)))?;
-        let (lo, hi) = d
+        let (range_line, lo, hi) = d
             .range
             .ok_or_else(|| syntax(d.line, format!("[{what}{}] has no Range=", k + 1)))?;
         if let Some((l, n)) = d.num_mfs {
@@ -477,6 +478,12 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
                 ));
             }
         }
+        let mut place = VariablePlace {
+            name: name.clone(),
+            header: d.line,
+            range: range_line,
+            terms: Vec::with_capacity(d.mfs.len()),
+        };
         let mut terms: Vec<Term> = Vec::with_capacity(d.mfs.len());
         for (j, (l, idx, t)) in d.mfs.into_iter().enumerate() {
             if idx != j + 1 {
@@ -509,11 +516,13 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
                         ),
                     ));
             }
+            place.terms.push((t.name.clone(), l));
             terms.push(t);
         }
-        Ok((name, lo, hi, terms))
+        Ok((name, lo, hi, terms, place))
     };
     let n_inputs = inputs.len();
+    let mut places = Places::default();
     let mut in_vars = Vec::new();
     let mut names: Vec<(String, usize)> = Vec::new();
     let mut unique = |name: &str, line: usize| -> Result<(), FileError> {
@@ -530,7 +539,8 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
     };
     for (k, d) in inputs.into_iter().enumerate() {
         let line = d.line;
-        let (name, lo, hi, terms) = finish(d, "Input", k)?;
+        let (name, lo, hi, terms, place) = finish(d, "Input", k)?;
+        places.variables.push(place);
         unique(&name, line)?;
         if terms
             .iter()
@@ -546,7 +556,8 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
     let mut out_vars = Vec::new();
     for (k, d) in outputs.into_iter().enumerate() {
         let line = d.line;
-        let (name, lo, hi, terms) = finish(d, "Output", k)?;
+        let (name, lo, hi, terms, place) = finish(d, "Output", k)?;
+        places.variables.push(place);
         unique(&name, line)?;
         let mut v = OutputVariable::new(name, lo, hi, terms);
         // MATLAB's Sugeno output is the rule-by-rule weighted average whatever AggMethod says.
@@ -559,9 +570,12 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
         out_vars.push(v);
     }
     let mut rules = Vec::with_capacity(rule_lines.len());
-    for (l, line) in rule_lines {
+    for &(l, line) in &rule_lines {
         rules.push(parse_rule(l, line, &in_vars, &out_vars, n_inputs)?);
     }
+    places
+        .rules
+        .push(rule_lines.iter().map(|&(l, _)| l).collect());
     let spec = EngineSpec {
         name,
         description: String::new(),
@@ -578,7 +592,7 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
         no_rule_fired: NoRuleFired::MidRange,
         activation_threshold: 0.0,
     };
-    Ok(Engine::new(spec)?)
+    places.build(spec)
 }
 
 /// `a1 a2 ..., c1 c2 ... (weight) : connection`

@@ -23,7 +23,7 @@ use crate::engine::{
 };
 use crate::norm::{SNorm, TNorm};
 use crate::term::{Membership, Term};
-use crate::FileError;
+use crate::{FileError, Places, VariablePlace};
 use alloc::format;
 use alloc::string::{String, ToString};
 use alloc::vec::Vec;
@@ -234,7 +234,8 @@ fn term_to_fll(t: &Term) -> String {
 struct VarDraft {
     line: usize,
     name: String,
-    range: Option<(f64, f64)>,
+    /// `(line, min, max)`.
+    range: Option<(usize, f64, f64)>,
     lock_range: bool,
     /// Line of a `lock-range: true`.
     lock_line: Option<usize>,
@@ -485,7 +486,7 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
                         if lo >= hi {
                             return Err(syntax(ln, format!("range: minimum {lo} must be below maximum {hi}")));
                         }
-                        v.range = Some((lo, hi));
+                        v.range = Some((ln, lo, hi));
                     }
                     "lock-range" => {
                         v.lock_range = boolean(ln, key, value)?;
@@ -580,20 +581,23 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
             "inputs mix lock-range true and false; antisway applies one out-of-range policy to all inputs",
         ));
     };
+    let mut places = Places::default();
     let mut in_vars = Vec::new();
     for v in inputs {
-        let (lo, hi) = v
+        let (range_line, lo, hi) = v
             .range
             .ok_or_else(|| syntax(v.line, format!("input `{}` has no `range:`", v.name)))?;
         no_terms(&v, "InputVariable")?;
+        places.variables.push(place(&v, range_line));
         in_vars.push(InputVariable::new(v.name, lo, hi, v.terms));
     }
     let mut out_vars = Vec::new();
     for v in outputs {
-        let (lo, hi) = v
+        let (range_line, lo, hi) = v
             .range
             .ok_or_else(|| syntax(v.line, format!("output `{}` has no `range:`", v.name)))?;
         no_terms(&v, "OutputVariable")?;
+        places.variables.push(place(&v, range_line));
         let d = v
             .defuzzifier
             .ok_or_else(|| syntax(v.line, format!("output `{}` has no `defuzzifier:`", v.name)))?;
@@ -645,6 +649,7 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
     }
     let mut rule_blocks = Vec::new();
     for b in blocks {
+        places.rules.push(b.rules.iter().map(|&(l, _)| l).collect());
         let mut rules = Vec::new();
         for (ln, text) in &b.rules {
             let rule = parse_rule(*ln, text, &in_vars, &out_vars)?;
@@ -696,7 +701,22 @@ pub fn from_str(text: &str) -> Result<Engine, FileError> {
         no_rule_fired: NoRuleFired::DefaultValue,
         activation_threshold: 0.0,
     };
-    Ok(Engine::new(spec)?)
+    places.build(spec)
+}
+
+/// Where a variable's header, range and terms are, for [`Places`].
+fn place(v: &VarDraft, range_line: usize) -> VariablePlace {
+    VariablePlace {
+        name: v.name.clone(),
+        header: v.line,
+        range: range_line,
+        terms: v
+            .terms
+            .iter()
+            .zip(&v.term_lines)
+            .map(|(t, &l)| (t.name.clone(), l))
+            .collect(),
+    }
 }
 
 /// Whether an antecedent uses `and` and `or` (without recursion).

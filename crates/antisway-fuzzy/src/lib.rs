@@ -84,10 +84,121 @@ pub enum FileError {
     /// [`BuildError`]'s, said once — not again as this error's source.)
     #[error(transparent)]
     Invalid(#[from] BuildError),
+    /// As [`FileError::Invalid`], at the 1-based `line` where the offending variable, term or
+    /// rule is written (a range error at the range, a term error at the term, a variable error
+    /// at its header). Not the error's source either, for the same reason.
+    #[error("line {line}: {error}")]
+    InvalidAt { line: usize, error: BuildError },
     /// The engine uses something the target format cannot express.
     #[error("cannot write {format}: {message}")]
     Unsupported {
         format: &'static str,
         message: alloc::string::String,
     },
+}
+
+/// Where a reader found each variable, term and rule, so that a [`BuildError`] from
+/// [`Engine::new`] can name the line it is about ([`FileError::InvalidAt`]).
+#[derive(Default)]
+pub(crate) struct Places {
+    /// Inputs, then outputs, in file order.
+    pub variables: alloc::vec::Vec<VariablePlace>,
+    /// Per rule block, the line of each rule.
+    pub rules: alloc::vec::Vec<alloc::vec::Vec<usize>>,
+}
+
+pub(crate) struct VariablePlace {
+    pub name: alloc::string::String,
+    /// The `[InputN]`/`[OutputN]` or `InputVariable:`/`OutputVariable:` line.
+    pub header: usize,
+    /// The `Range=` or `range:` line.
+    pub range: usize,
+    /// Each term's name and line.
+    pub terms: alloc::vec::Vec<(alloc::string::String, usize)>,
+}
+
+impl Places {
+    /// [`Engine::new`], with its error placed on a line where possible.
+    pub(crate) fn build(&self, spec: EngineSpec) -> Result<Engine, FileError> {
+        Engine::new(spec).map_err(|error| match self.line_of(&error) {
+            Some(line) => FileError::InvalidAt { line, error },
+            None => FileError::Invalid(error),
+        })
+    }
+
+    fn line_of(&self, error: &BuildError) -> Option<usize> {
+        // The last variable of a name: for a duplicate, the second one.
+        let var = |name: &str| self.variables.iter().rev().find(|v| v.name == name);
+        let term = |v: &VariablePlace, name: &str| {
+            v.terms.iter().find(|(t, _)| t == name).map(|&(_, l)| l)
+        };
+        match error {
+            BuildError::BadRange { variable, .. } => var(variable).map(|v| v.range),
+            BuildError::BadTerm {
+                variable, term: t, ..
+            } => term(var(variable)?, t),
+            BuildError::BadOutput {
+                output, term: t, ..
+            } => {
+                let v = var(output)?;
+                match t {
+                    Some(t) => term(v, t),
+                    None => Some(v.range),
+                }
+            }
+            BuildError::NoTerms(name) | BuildError::DuplicateVariable(name) => {
+                var(name).map(|v| v.header)
+            }
+            BuildError::BadRule { block, rule, .. } => self
+                .rules
+                .get(block.checked_sub(1)?)?
+                .get(rule.checked_sub(1)?)
+                .copied(),
+            BuildError::Empty(_) | BuildError::TooMany { .. } | BuildError::NoRules => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alloc::string::ToString;
+    use alloc::vec;
+
+    /// The placements no reader reaches (it refuses these while reading, or they cannot occur
+    /// in a file) still pick the right line.
+    #[test]
+    fn errors_the_readers_refuse_earlier_are_placed_too() {
+        let var = |name: &str, header| VariablePlace {
+            name: name.to_string(),
+            header,
+            range: header + 1,
+            terms: vec![("A".to_string(), header + 2)],
+        };
+        let places = Places {
+            variables: vec![var("x", 1), var("y", 10), var("x", 20)],
+            rules: vec![vec![30, 31], vec![40]],
+        };
+        let at = |e: BuildError| places.line_of(&e);
+        assert_eq!(at(BuildError::DuplicateVariable("x".into())), Some(20));
+        assert_eq!(at(BuildError::NoTerms("y".into())), Some(10));
+        let rule = |block, rule| BuildError::BadRule {
+            block,
+            rule,
+            reason: "r".into(),
+        };
+        assert_eq!(at(rule(1, 2)), Some(31));
+        assert_eq!(at(rule(2, 1)), Some(40));
+        assert_eq!(at(rule(2, 2)), None);
+        assert_eq!(at(rule(0, 0)), None);
+        let term = |t: &str| BuildError::BadTerm {
+            variable: "y".into(),
+            term: t.into(),
+            reason: "r".into(),
+        };
+        assert_eq!(at(term("A")), Some(12));
+        assert_eq!(at(term("B")), None);
+        assert_eq!(at(BuildError::NoTerms("z".into())), None);
+        assert_eq!(at(BuildError::NoRules), None);
+    }
 }

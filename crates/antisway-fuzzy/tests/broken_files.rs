@@ -119,7 +119,7 @@ fn check(result: Result<antisway_fuzzy::Engine, FileError>, text: &str) {
                 }
             }
         }
-        Err(FileError::Syntax { line, message }) => {
+        Err(e @ (FileError::Syntax { line, .. } | FileError::InvalidAt { line, .. })) => {
             // The readers end lines at \r\n, \n and a lone \r.
             let n = text
                 .replace("\r\n", "\n")
@@ -127,11 +127,8 @@ fn check(result: Result<antisway_fuzzy::Engine, FileError>, text: &str) {
                 .lines()
                 .count()
                 .max(1);
-            assert!(
-                line >= 1 && line <= n,
-                "line {line} outside 1..={n}: {message}"
-            );
-            assert!(!message.is_empty());
+            assert!(line >= 1 && line <= n, "line {line} outside 1..={n}: {e}");
+            assert!(!e.to_string().is_empty());
         }
         Err(other) => assert!(!other.to_string().is_empty()),
     }

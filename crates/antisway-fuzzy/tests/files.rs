@@ -169,13 +169,194 @@ fn files_without_rules_are_refused() {
     assert!(err.to_string().contains("no rules"), "{err}");
 }
 
-/// `FileError::Invalid` says its `BuildError` once: it is not also the error's source, which
-/// anyhow's `{:#}` would print again.
+/// `FileError::Invalid` (and `InvalidAt`) says its `BuildError` once: it is not also the
+/// error's source, which anyhow's `{:#}` would print again.
 #[test]
 fn invalid_file_errors_have_no_repeated_source() {
     let err = FileError::Invalid(BuildError::NoRules);
     assert!(std::error::Error::source(&err).is_none());
     assert_eq!(err.to_string(), BuildError::NoRules.to_string());
+    let err = FileError::InvalidAt {
+        line: 7,
+        error: BuildError::NoTerms("x".into()),
+    };
+    assert!(std::error::Error::source(&err).is_none());
+    assert_eq!(
+        err.to_string(),
+        format!("line 7: {}", BuildError::NoTerms("x".into()))
+    );
+}
+
+/// The line and message of a file that parses but does not build.
+fn invalid_at(r: Result<Engine, FileError>) -> (usize, String) {
+    match r {
+        Err(e @ FileError::InvalidAt { line, .. }) => (line, e.to_string()),
+        Err(other) => panic!("expected an error placed on a line, got {other:?}"),
+        Ok(_) => panic!("expected an error, got an engine"),
+    }
+}
+
+/// A small .fis whose input and output share term names (its line numbers are listed below).
+const SMALL_FIS: &str = "[System]
+Name='t'
+Type='mamdani'
+NumInputs=1
+NumOutputs=1
+NumRules=1
+
+[Input1]
+Name='x'
+Range=[-1 1]
+NumMFs=2
+MF1='a':'trimf',[-1 -1 1]
+MF2='b':'trimf',[-1 1 1]
+
+[Output1]
+Name='u'
+Range=[0 0.1]
+NumMFs=2
+MF1='a':'trimf',[0 0 0.1]
+MF2='b':'trimf',[0 0.1 0.1]
+
+[Rules]
+1, 2 (1) : 1
+";
+// [Input1] is line 8, its Range line 10, MF2 line 13; [Output1] line 15, Range 17, MF2 20.
+
+/// QA: "output `u`: term `b` peaks at 0.5 ..." named no line; errors of a .fis that parses but
+/// does not build now name the line of the range, term or variable they are about.
+#[test]
+fn fis_build_errors_name_the_line() {
+    assert!(fis::from_str(SMALL_FIS).is_ok());
+    // A term whose peak is outside its output's range: the term's line (not the input's
+    // term of the same name, line 13).
+    let bad = SMALL_FIS.replace("MF2='b':'trimf',[0 0.1 0.1]", "MF2='b':'trimf',[-1 0.5 1]");
+    let (line, msg) = invalid_at(fis::from_str(&bad));
+    assert_eq!(line, 20, "{msg}");
+    assert!(
+        msg.starts_with("line 20: output `u`: term `b` peaks at 0.5, so it would be cut off by the range [0, 0.1]"),
+        "{msg}"
+    );
+    // A range with an infinite width: the variable's Range line.
+    let bad = SMALL_FIS.replace("Range=[-1 1]", "Range=[-1e308 1e308]");
+    let (line, msg) = invalid_at(fis::from_str(&bad));
+    assert_eq!(line, 10, "{msg}");
+    assert!(
+        msg.starts_with("line 10: variable `x`: range [-1e308, 1e308] must be finite"),
+        "{msg}"
+    );
+    // An output error naming no term: the output's Range line.
+    let bad = SMALL_FIS.replace("Range=[0 0.1]", "Range=[-1e155 1e155]");
+    let (line, msg) = invalid_at(fis::from_str(&bad));
+    assert_eq!(line, 17, "{msg}");
+    assert!(
+        msg.contains("output `u`: range") && msg.contains("too wide"),
+        "{msg}"
+    );
+    // A linear term with the wrong number of coefficients: its MF line.
+    let bad = SMALL_FIS
+        .replace("Type='mamdani'", "Type='sugeno'")
+        .replace("MF1='a':'trimf',[0 0 0.1]", "MF1='a':'constant',[0]")
+        .replace("MF2='b':'trimf',[0 0.1 0.1]", "MF2='b':'linear',[1 2 3]");
+    let (line, msg) = invalid_at(fis::from_str(&bad));
+    assert_eq!(line, 20, "{msg}");
+    assert!(
+        msg.contains("term `b`: a linear term needs 2 coefficients"),
+        "{msg}"
+    );
+    // A variable without MFs: its section header.
+    let start = SMALL_FIS.find("MF1='a':'trimf',[0 0 0.1]").unwrap();
+    let bad = SMALL_FIS[..start]
+        .replace("NumRules=1", "NumRules=0")
+        .replace("Range=[0 0.1]\nNumMFs=2", "Range=[0 0.1]\nNumMFs=0");
+    let (line, msg) = invalid_at(fis::from_str(&bad));
+    assert_eq!(line, 15, "{msg}");
+    assert!(msg.contains("variable `u` has no terms"), "{msg}");
+    // Two variables of one name: the second one's header (a syntax error, found while
+    // reading).
+    let bad = SMALL_FIS.replace("Name='u'", "Name='x'");
+    let err = fis::from_str(&bad).unwrap_err();
+    assert!(
+        err.to_string()
+            .starts_with("line 15: a second variable named 'x' (the first is at line 8)"),
+        "{err}"
+    );
+    assert_eq!(line_of(err), 15);
+    // What names no variable, term or rule keeps its message without a line.
+    let start = SMALL_FIS.find("1, 2 (1) : 1").unwrap();
+    let bad = SMALL_FIS[..start].replace("NumRules=1", "NumRules=0");
+    assert_eq!(
+        fis::from_str(&bad).unwrap_err(),
+        FileError::Invalid(BuildError::NoRules)
+    );
+}
+
+/// A small .fll whose input and output share term names (its line numbers are listed below).
+const SMALL_FLL: &str = "Engine: t
+InputVariable: x
+  enabled: true
+  range: -1 1
+  lock-range: true
+  term: a Triangle -1 -1 1
+  term: b Triangle -1 1 1
+OutputVariable: u
+  enabled: true
+  range: 0 0.1
+  lock-range: false
+  aggregation: Maximum
+  defuzzifier: Centroid
+  default: nan
+  term: a Triangle 0 0 0.1
+  term: b Triangle 0 0.1 0.1
+RuleBlock: r
+  conjunction: Minimum
+  disjunction: Maximum
+  implication: Minimum
+  rule: if x is b then u is b
+";
+// InputVariable: x is line 2, its range line 4, term b line 7; OutputVariable: u line 8,
+// range 10, term b line 16.
+
+#[test]
+fn fll_build_errors_name_the_line() {
+    assert!(fll::from_str(SMALL_FLL).is_ok());
+    let bad = SMALL_FLL.replace("term: b Triangle 0 0.1 0.1", "term: b Triangle -1 0.5 1");
+    let (line, msg) = invalid_at(fll::from_str(&bad));
+    assert_eq!(line, 16, "{msg}");
+    assert!(
+        msg.starts_with("line 16: output `u`: term `b` peaks at 0.5, so it would be cut off by the range [0, 0.1]"),
+        "{msg}"
+    );
+    let bad = SMALL_FLL.replace("range: -1 1", "range: -1e308 1e308");
+    let (line, msg) = invalid_at(fll::from_str(&bad));
+    assert_eq!(line, 4, "{msg}");
+    assert!(
+        msg.starts_with("line 4: variable `x`: range [-1e308, 1e308] must be finite"),
+        "{msg}"
+    );
+    let bad = SMALL_FLL.replace("range: 0 0.1", "range: -1e155 1e155");
+    let (line, msg) = invalid_at(fll::from_str(&bad));
+    assert_eq!(line, 10, "{msg}");
+    assert!(
+        msg.contains("output `u`: range") && msg.contains("too wide"),
+        "{msg}"
+    );
+    // A Linear term on an input: its term line.
+    let bad = SMALL_FLL.replace("term: b Triangle -1 1 1", "term: b Linear 1 0");
+    let (line, msg) = invalid_at(fll::from_str(&bad));
+    assert_eq!(line, 7, "{msg}");
+    assert!(
+        msg.contains("variable `x`, term `b`: Linear terms are only allowed"),
+        "{msg}"
+    );
+    let bad = SMALL_FLL.replace("OutputVariable: u", "OutputVariable: x");
+    let err = fll::from_str(&bad).unwrap_err();
+    assert!(
+        err.to_string()
+            .starts_with("line 8: a second variable named `x` (the first is at line 2)"),
+        "{err}"
+    );
+    assert_eq!(line_of(err), 8);
 }
 
 /// QA: the messages named the rule but not the values given.
