@@ -375,6 +375,15 @@ pub enum ConfigError {
     MissingBalance(&'static str),
     #[error("controller `adrc` needs `adrc.input_gain` (b0 = dδ/dθ1, m/rad) or a robot model to compute it")]
     MissingInputGain,
+    /// A value written in a section the controller's kind does not use (see
+    /// [`ControllerKind::sections`]) is invalid: it would not change the run, but it is a
+    /// mistake the user should hear of, not a value silently dropped.
+    #[error("`{section}`: {reason} (controller kind `{kind}` does not use [{section}], but what is written there must still be valid: fix it or remove the section)")]
+    UnusedSection {
+        kind: &'static str,
+        section: &'static str,
+        reason: &'static str,
+    },
 }
 
 /// What the no_std factory cannot make by itself: the schedule (from a fuzzy engine),
@@ -511,19 +520,11 @@ where
         return Err(ConfigError::SamplePeriod);
     }
     let kind = config.kind;
+    check_unused_sections(config)?;
     let pid = config.pid.settings();
     let gains = config.pid.gains();
     if kind != ControllerKind::None && kind != ControllerKind::Adrc {
-        PidCore::check(&pid).map_err(|r| invalid("pid", r))?;
-        for (field, gain) in [
-            ("pid.kp", gains.kp),
-            ("pid.ki", gains.ki),
-            ("pid.kd", gains.kd),
-        ] {
-            if !gain.is_finite() {
-                return Err(invalid(field, "a gain must be a finite number"));
-            }
-        }
+        check_pid_section(&config.pid).map_err(|(field, r)| invalid(field, r))?;
         if pid.tracking_time < sample_period {
             return Err(invalid(
                 "pid.tracking_time",
@@ -582,6 +583,66 @@ where
             Box::new(Adrc::new(s, limits))
         }
     })
+}
+
+/// `[pid]`'s own checks: (field, reason) of the first value that fails.
+fn check_pid_section(pid: &PidConfig) -> Result<(), (&'static str, &'static str)> {
+    PidCore::check(&pid.settings()).map_err(|r| ("pid", r))?;
+    for (field, gain) in [("pid.kp", pid.kp), ("pid.ki", pid.ki), ("pid.kd", pid.kd)] {
+        if !gain.is_finite() {
+            return Err((field, "a gain must be a finite number"));
+        }
+    }
+    Ok(())
+}
+
+/// The sections `config.kind` does not use are not built, but values written in them get
+/// the checks the kinds that use them make, but for those that need the sample period (a
+/// section may be kept for another rate) and b0 when it is left out (the robot gives it).
+/// A section at its defaults passes without a look: written configs carry every section.
+fn check_unused_sections(config: &ControllerConfig) -> Result<(), ConfigError> {
+    let kind = config.kind;
+    let unused = |section: &str| !kind.sections().contains(&section);
+    let fail = |section: &'static str| {
+        move |reason: &'static str| ConfigError::UnusedSection {
+            kind: kind.name(),
+            section,
+            reason,
+        }
+    };
+    // (ADRC reads `pid.target_offset`, which the pid check covers too.)
+    if unused("pid") && config.pid != PidConfig::default() {
+        check_pid_section(&config.pid).map_err(|(_, r)| fail("pid")(r))?;
+    }
+    let f = &config.fuzzy;
+    if unused("fuzzy") && *f != FuzzyConfig::default() {
+        f.settings(config.pid.gains(), ControllerKind::FuzzyPid)
+            .check()
+            .map_err(fail("fuzzy"))?;
+    }
+    // The rate-dependent checks with dt = 0 (they pass), an absent b0 as 1 m/rad.
+    let ff = &config.feedforward;
+    if unused("feedforward") && *ff != FeedforwardConfig::default() {
+        FeedforwardSettings {
+            feedforward_gain: ff.gain,
+            observer_bandwidth: ff.observer_bandwidth,
+            input_gain: ff.input_gain.unwrap_or(1.0),
+        }
+        .check(0.0)
+        .map_err(fail("feedforward"))?;
+    }
+    let a = &config.adrc;
+    if unused("adrc") && *a != AdrcConfig::default() {
+        AdrcSettings {
+            target_offset: config.pid.target_offset,
+            input_gain: a.input_gain.unwrap_or(1.0),
+            controller_bandwidth: a.controller_bandwidth,
+            observer_bandwidth: a.observer_bandwidth,
+        }
+        .check(0.0)
+        .map_err(fail("adrc"))?;
+    }
+    Ok(())
 }
 
 /// b0 = ∂δ/∂θ1 (m/rad) with the forearm held on the line (the wheel sticking: the

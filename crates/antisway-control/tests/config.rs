@@ -396,3 +396,55 @@ fn a_schedule_whose_ranges_differ_from_the_controllers_domains_is_refused() {
     assert!(schedule_for(&config, None).is_ok());
     assert!(schedule_for(&config, Some(reordered())).is_ok());
 }
+
+/// A section the kind does not use is not built, but a bad value written there is an
+/// error naming the section (it was silently dropped); the same section at its defaults,
+/// as written configs carry it, and good values there, pass.
+#[test]
+fn bad_values_in_sections_the_kind_does_not_use_are_errors() {
+    let build_text = |text: &str| {
+        let c: ControllerConfig = toml::from_str(text).unwrap();
+        build(&c, LIMITS, 1e-3, BuildParts::default())
+            .err()
+            .map(|e| e.to_string())
+    };
+    for (text, section, reason) in [
+        (
+            "kind = \"pid\"\n[fuzzy]\nerror_range = [30.0, -30.0]",
+            "fuzzy",
+            "error_range",
+        ),
+        (
+            "kind = \"pid\"\n[adrc]\ncontroller_bandwidth = -5.0",
+            "adrc",
+            "controller_bandwidth",
+        ),
+        (
+            "kind = \"none\"\n[pid]\ndirection = 2.0",
+            "pid",
+            "direction",
+        ),
+        (
+            "kind = \"pid\"\n[feedforward]\nobserver_bandwidth = -1.0",
+            "feedforward",
+            "observer_bandwidth",
+        ),
+    ] {
+        let e = build_text(text).unwrap_or_else(|| panic!("{text} built"));
+        assert!(
+            e.contains(&format!("does not use [{section}]")) && e.contains(reason),
+            "{text}: {e}"
+        );
+    }
+    // Good values there, including a rate-dependent one too high for this 1 kHz loop (the
+    // section may be kept for another rate), pass.
+    assert_eq!(
+        build_text("kind = \"pid\"\n[fuzzy]\nerror_gain = 2.0\n[adrc]\nobserver_bandwidth = 900.0"),
+        None
+    );
+    // Every section at its defaults, for every kind that needs nothing else.
+    for kind in [ControllerKind::None, ControllerKind::Pid] {
+        let text = toml::to_string(&ControllerConfig::of_kind(kind)).unwrap();
+        assert_eq!(build_text(&text), None, "{text}");
+    }
+}
