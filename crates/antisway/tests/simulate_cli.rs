@@ -277,6 +277,12 @@ fn set_edits_the_scenario_and_bad_edits_are_named() {
             "name.x=1",
             "`name` in built-in scenario paper-tail is a value, not a section",
         ),
+        // A value the reader refuses, by the option (it quoted line 74 of the rewritten
+        // scenario, which the user never wrote).
+        (
+            "wind.side=\"sideways\"",
+            "in built-in scenario paper-tail: --set wind.side=\"sideways\": unknown variant `sideways`",
+        ),
     ] {
         let (ok, _, err) = antisway(&["simulate", "paper-tail", "--set", set, "--out", o]);
         assert!(!ok, "--set {set} was accepted");
@@ -536,4 +542,36 @@ fn unused_sections_are_still_checked() {
         ]);
         assert!(!ok && err.contains(expected), "{cmd} --set {set}: {err}");
     }
+}
+
+/// A scenario file that sets nothing runs the defaults, with a note that says so (it ran
+/// without a word).
+#[test]
+fn an_empty_scenario_file_is_noted() {
+    let dir = tmp("empty-scenario");
+    std::fs::create_dir_all(&dir).unwrap();
+    let empty = dir.join("empty.toml");
+    std::fs::write(&empty, "# nothing here yet\n\n").unwrap();
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        empty.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("sets nothing") && err.contains("paper-calm"),
+        "{err}"
+    );
+    // A file that sets something gets no such note.
+    let one = dir.join("one.toml");
+    std::fs::write(&one, "duration = 1.0\n").unwrap();
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        one.to_str().unwrap(),
+        "--out",
+        dir.join("out1").to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(!err.contains("sets nothing"), "{err}");
 }

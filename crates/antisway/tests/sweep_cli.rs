@@ -287,6 +287,43 @@ fn a_bad_set_names_the_option_and_the_fix() {
     }
 }
 
+/// An error in the spec read with overrides is told in the user's own terms: a spec that does
+/// not read by itself with its own line numbers, an override that breaks it by its option —
+/// not with the line numbers of the rewritten spec (they pointed nowhere in the user's file).
+#[test]
+fn errors_with_overrides_point_at_the_users_file_or_option() {
+    let dir = tmp("override-errors");
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("spec.toml");
+    let text = include_str!("../../../sweeps/default.toml")
+        .replace("\nsamples = ", "\nsamples = \"many\" # was ");
+    std::fs::write(&spec, &text).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("samples = \"many\""))
+        .unwrap()
+        + 1;
+    // The spec's own error, with its own line whatever the override.
+    let (ok, _, err) = antisway(&["sweep", spec.to_str().unwrap(), "--set", "seed=3"]);
+    assert!(!ok);
+    assert!(err.contains(&format!("line {line}")), "{err}");
+    // An override's, by its option.
+    let (ok, _, err) = antisway(&[
+        "sweep",
+        "sweeps/default.toml",
+        "--set",
+        "seed=3",
+        "--set",
+        "parameters.sensor_noise.dist=\"uniformm\"",
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("--set parameters.sensor_noise.dist=\"uniformm\": unknown variant `uniformm`")
+            && !err.contains("line "),
+        "{err}"
+    );
+}
+
 /// `optimize.min_delay_margin_ms`: candidates whose linearised loops (base scenario) have less
 /// delay margin are not run, the tuned controller has at least that much, and a start that
 /// fails the bound is refused with its margin named.

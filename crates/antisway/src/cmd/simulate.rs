@@ -110,6 +110,7 @@ pub fn load_scenario_file_with(
     let (text, file, source) = if path.exists() {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        note_if_empty(path, &text);
         (text, Some(path.to_path_buf()), path.display().to_string())
     } else {
         match builtin::scenario_text(name) {
@@ -126,6 +127,21 @@ pub fn load_scenario_file_with(
     Ok((edit_scenario_text(&text, &source, sets)?, file))
 }
 
+/// Tells the user that a scenario file sets nothing (empty, or only comments), so that every
+/// field takes its default: an empty file is valid TOML, but almost surely not what was meant
+/// (the defaults are not a calibrated paper scenario).
+fn note_if_empty(path: &Path, text: &str) {
+    if toml::from_str::<toml::Table>(text).is_ok_and(|t| t.is_empty()) {
+        let names: Vec<&str> = builtin::SCENARIOS.iter().map(|(n, _)| *n).collect();
+        eprintln!(
+            "note: {} sets nothing (it is empty or only comments), so every field takes its \
+             default, which is not one of the calibrated paper scenarios (built-in: {})",
+            path.display(),
+            names.join(", ")
+        );
+    }
+}
+
 /// A scenario's TOML text (from `source`, as errors name it) read with the command line's
 /// `--set KEY=VALUE` edits put in first; an edited scenario's name says so.
 pub fn edit_scenario_text(text: &str, source: &str, sets: &[String]) -> anyhow::Result<Scenario> {
@@ -136,19 +152,30 @@ pub fn edit_scenario_text(text: &str, source: &str, sets: &[String]) -> anyhow::
         .iter()
         .map(|a| super::sweep::SpecEdit::parse_set_for(a, "--set sensor.latency=0.002"))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let mut table: toml::Table = toml::from_str(text).with_context(|| format!("in {source}"))?;
-    super::sweep::set_keys(&mut table, &edits, source, Clone::clone)?;
-    let said: Vec<&str> = edits.iter().map(|e| e.option.as_str()).collect();
-    let said = said.join(" ");
-    let edited = toml::to_string(&table).context("writing the edited scenario")?;
-    let mut s =
-        Scenario::from_toml_str(&edited).with_context(|| format!("in {source} with {said}"))?;
+    let table: toml::Table = toml::from_str(text).with_context(|| format!("in {source}"))?;
+    let mut s = super::sweep::read_edited(
+        source,
+        text,
+        &edits,
+        |e| {
+            let mut t = table.clone();
+            super::sweep::set_keys(&mut t, e, source, Clone::clone)?;
+            toml::to_string(&t).context("writing the edited scenario")
+        },
+        |t| Ok(Scenario::from_toml_str(t)?),
+        |t| {
+            toml::from_str::<Scenario>(t)
+                .err()
+                .map(|e| e.message().to_string())
+        },
+    )?;
     let base_name = if s.name.is_empty() {
         "scenario".to_string()
     } else {
         s.name.clone()
     };
-    s.name = format!("{base_name} ({said})");
+    let said: Vec<&str> = edits.iter().map(|e| e.option.as_str()).collect();
+    s.name = format!("{base_name} ({})", said.join(" "));
     Ok(s)
 }
 

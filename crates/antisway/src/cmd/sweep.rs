@@ -243,6 +243,43 @@ pub fn edit_spec(
     ))
 }
 
+/// Reads a TOML document (`text`, from `source`) with the command line's `edits` in: `edit`
+/// writes the text with some of the edits in, `read` reads a text, and `toml_message` is the
+/// TOML reader's own message if a text does not deserialise (None if it does). When the edited
+/// text does not deserialise, the error must not quote the rewritten text's lines, which are
+/// nowhere in the user's file: a document that fails without the edits is reported with its
+/// own line numbers, and otherwise the error is the TOML message for the first edit after
+/// which it fails, named by its option. Other errors (a value's check) are as `read` says.
+pub fn read_edited<T>(
+    source: &str,
+    text: &str,
+    edits: &[SpecEdit],
+    edit: impl Fn(&[SpecEdit]) -> anyhow::Result<String>,
+    read: impl Fn(&str) -> anyhow::Result<T>,
+    toml_message: impl Fn(&str) -> Option<String>,
+) -> anyhow::Result<T> {
+    let all = edit(edits)?;
+    let err = match read(&all) {
+        Ok(t) => return Ok(t),
+        Err(e) => e,
+    };
+    if edits.is_empty() {
+        return Err(err.context(format!("in {source}")));
+    }
+    if toml_message(&all).is_some() {
+        if let Err(own) = read(text) {
+            return Err(own.context(format!("in {source}")));
+        }
+        for k in 1..=edits.len() {
+            if let Some(message) = toml_message(&edit(&edits[..k])?) {
+                bail!("in {source}: {}: {message}", edits[k - 1].option);
+            }
+        }
+    }
+    let said: Vec<&str> = edits.iter().map(|e| e.option.as_str()).collect();
+    Err(err.context(format!("in {source} with {}", said.join(" "))))
+}
+
 /// Puts every edit's value (through `value`) at its key in `table`, a TOML document read
 /// from `source` (named in the errors): the key's sections are made if the edit may make
 /// them (`--set`), else a missing one is an error naming it.
@@ -424,10 +461,20 @@ pub fn compile_surfaces(
 pub fn load_with(spec_path: &Path, edits: &[SpecEdit], command: &str) -> anyhow::Result<Loaded> {
     let text = std::fs::read_to_string(spec_path)
         .with_context(|| format!("reading {}", spec_path.display()))?;
-    let text = edit_spec(&text, spec_path, edits, command)?;
+    let own = text;
     // Parse once without the parameter check to find the base scenario, then check fully.
-    let loose =
-        SweepSpec::parse_unchecked(&text).with_context(|| format!("in {}", spec_path.display()))?;
+    let (text, loose) = read_edited(
+        &spec_path.display().to_string(),
+        &own,
+        edits,
+        |e| edit_spec(&own, spec_path, e, command),
+        |t| Ok((t.to_string(), SweepSpec::parse_unchecked(t)?)),
+        |t| {
+            toml::from_str::<SweepSpec>(t)
+                .err()
+                .map(|e| e.message().to_string())
+        },
+    )?;
     let base_dir = base_dir(spec_path, loose.base_dir.as_deref());
     if loose.base_dir.is_some() && !base_dir.is_dir() {
         bail!(
