@@ -287,7 +287,7 @@ fn sampled_values_follow_their_distributions() {
 
 #[test]
 fn bad_specs_get_errors_naming_the_field() {
-    let cases: [(&str, &str); 12] = [
+    let cases: [(&str, &str); 15] = [
         (
             r#"wind_speed = { dist = "uniform", low = 0.0, high = 12.0 }"#,
             "",
@@ -341,6 +341,15 @@ fn bad_specs_get_errors_naming_the_field() {
             r#"wind_speed = { dist = "normal", mean = 1.0, std = 0.25, min = 1.5, max = 1.6 }"#,
             "",
         ),
+        // A value that is neither a number nor a word is named as such (serde's untagged
+        // enum said "data did not match any variant").
+        (
+            r#"wind_side = { dist = "choice", values = ["none", true] }"#,
+            "invalid type: boolean `true`, expected a number (SI units) or a quoted word",
+        ),
+        // Whole numbers are numbers.
+        (r#"wind_speed = { dist = "choice", values = [3, 4.5] }"#, ""),
+        (r#"wind_speed = { dist = "constant", value = 7 }"#, ""),
     ];
     for (param, expected) in cases {
         let text = format!("scenario = \"toy\"\ncontrollers = [\"none\"]\nsamples = 5\nseed = 1\n[parameters]\n{param}\n");
