@@ -154,6 +154,8 @@ pub enum Outcome {
     },
     /// The board never answered the hello.
     NoAnswer,
+    /// The other end answered the hello as a host, not a board (see [`crate::PEER_IS_HOST`]).
+    PeerIsHost,
     /// No usable telemetry for longer than the link-lost time: the board fell silent, or
     /// what it sent was refused (`refused` says what, since the last telemetry accepted).
     LinkLost {
@@ -668,6 +670,17 @@ pub fn run(
                     // Telemetry may follow in the same read: keep it for the loop.
                     carry.extend_from_slice(&rx[i + 1..n]);
                     break 'hello true;
+                }
+                Ok(Frame {
+                    message:
+                        Message::Hello {
+                            role: Role::Host, ..
+                        },
+                    ..
+                }) => {
+                    // No board will answer on this link: say so now, not as "no hello".
+                    report.outcome = Outcome::PeerIsHost;
+                    break 'hello false;
                 }
                 Err(DecodeError::WrongVersion(v)) => {
                     report.outcome = Outcome::VersionRefused { board_version: v };

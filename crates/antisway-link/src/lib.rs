@@ -33,6 +33,13 @@ pub mod stats;
 #[cfg(feature = "std")]
 pub mod transport;
 
+/// What a host says when the other end of its link says hello as a host too (`hil`'s
+/// [`host::Outcome::PeerIsHost`], `pil`'s [`pil::PilError::PeerIsHost`]).
+#[cfg(feature = "std")]
+pub const PEER_IS_HOST: &str = "the other end said hello as a host, not a board: the link \
+     reaches another host (antisway hil or pil) or echoes this host's own frames (a loopback); \
+     connect it to the board (its firmware or antisway board-sim)";
+
 pub use codec::{decode, encode, DecodeError, DecoderStats, FrameDecoder, SeqTracker};
 pub use protocol::PROTOCOL_VERSION;
 pub use protocol::{

@@ -53,6 +53,9 @@ pub enum PilError {
         /// The speed received.
         value: f64,
     },
+    /// The other end said hello as a host: the link does not reach a board.
+    #[error("{}", crate::PEER_IS_HOST)]
+    PeerIsHost,
     /// A setting is out of range.
     #[error("{0}")]
     Config(String),
@@ -230,6 +233,14 @@ impl BoardController {
                 match self.decoder.push(byte) {
                     None => {}
                     Some(Err(_)) => self.stats.bad_frames += 1,
+                    // Waiting on for a board would end in a timeout that blames the board.
+                    Some(Ok(Frame {
+                        message:
+                            Message::Hello {
+                                role: Role::Host, ..
+                            },
+                        ..
+                    })) => return Err(PilError::PeerIsHost),
                     Some(Ok(frame)) => match accept(&frame) {
                         Some(t) => return Ok(t),
                         None => self.stats.stray_frames += 1,

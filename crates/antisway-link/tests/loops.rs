@@ -592,3 +592,46 @@ fn a_udp_board_ends_each_datagram_and_refuses_a_boards_hello_by_role() {
     assert_eq!(r.version_refusals, 0);
     assert_eq!(r.rx.bad_cobs, 1, "the stray datagram, alone: {:?}", r.rx);
 }
+
+/// A peer that answers the hello as a host (another host, or a link that echoes the host's
+/// own frames) ends the run at once by name; it waited out the hello timeout and blamed a
+/// silent board.
+#[test]
+fn a_peer_that_says_hello_as_a_host_is_named() {
+    use antisway_link::codec::{encode, MAX_ENCODED};
+    use antisway_link::protocol::*;
+    let (mut bs, mut hs) = udp_pair();
+    let peer = std::thread::spawn(move || {
+        let mut rx = [0u8; 256];
+        // Wait for the host's hello, then answer like a host.
+        while bs.recv(&mut rx, Duration::from_millis(50)).unwrap() == 0 {}
+        let mut buf = [0u8; MAX_ENCODED];
+        let hello = Message::Hello {
+            protocol_version: PROTOCOL_VERSION,
+            role: Role::Host,
+        };
+        let n = encode(&Frame::new(1, hello), &mut buf).unwrap();
+        bs.send(&buf[..n]).unwrap();
+    });
+    let (_, mut h) = cfgs(200.0, 1.0);
+    h.hello_timeout = Duration::from_secs(20);
+    let started = std::time::Instant::now();
+    let mut c = TestController { integral: 0.0 };
+    let r = host::run(
+        hs.as_mut(),
+        &mut c,
+        &|b, _| ARM * b.sin(),
+        &h,
+        None,
+        &AtomicBool::new(false),
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(r.outcome, Outcome::PeerIsHost);
+    assert!(
+        started.elapsed() < Duration::from_secs(10),
+        "it waited for the timeout"
+    );
+    assert_eq!(r.controller_steps, 0);
+    peer.join().unwrap();
+}

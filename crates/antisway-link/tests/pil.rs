@@ -308,3 +308,34 @@ fn a_zero_timeout_or_retry_is_refused_not_raised_to_1_ms() {
         }
     }
 }
+
+/// A peer that answers the hello as a host is named at once: the host waited out its
+/// timeout and said the board did not answer.
+#[test]
+fn a_peer_that_says_hello_as_a_host_is_named() {
+    let (host, _slave, path) = SerialTransport::pty_pair().unwrap();
+    let peer = std::thread::spawn(move || {
+        let mut port = SerialTransport::open(&path, 115_200).unwrap();
+        let mut rx = [0u8; 256];
+        while port.recv(&mut rx, Duration::from_millis(50)).unwrap() == 0 {}
+        let mut seq = 0;
+        send(
+            &mut port,
+            &mut seq,
+            Message::Hello {
+                protocol_version: PROTOCOL_VERSION,
+                role: Role::Host,
+            },
+        );
+        // Keep the line open until the host has read the frame.
+        std::thread::sleep(Duration::from_millis(500));
+    });
+    let started = std::time::Instant::now();
+    match BoardController::connect(Box::new(host), Duration::from_secs(20)) {
+        Err(PilError::PeerIsHost) => {}
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("connected to a host"),
+    }
+    assert!(started.elapsed() < Duration::from_secs(10));
+    peer.join().unwrap();
+}

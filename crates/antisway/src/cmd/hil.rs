@@ -443,6 +443,7 @@ fn outcome_result(outcome: &Outcome, args: &Args, transport: String) -> anyhow::
             args.hello_timeout_ms,
             transport
         ),
+        Outcome::PeerIsHost => bail!("{} ({transport})", antisway_link::PEER_IS_HOST),
         Outcome::LinkLost { silent_ms, refused } if refused.any() => bail!(
             "no usable telemetry for {silent_ms:.0} ms (--link-lost-ms {}): the board kept \
              sending but its frames were refused ({}): safe-stop sent",
