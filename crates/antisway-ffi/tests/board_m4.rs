@@ -11,33 +11,8 @@ mod common;
 
 use std::process::Command;
 
+use common::emulated_board::{missing, missing_c, skip};
 use common::{expected_lines, expected_link_lines, link_args, model, native, repo};
-
-/// Skips (returns true) when `why` says the board cannot run here, unless it is required.
-fn skip(why: Option<String>) -> bool {
-    let Some(why) = why else { return false };
-    assert!(
-        std::env::var_os("ANTISWAY_REQUIRE_QEMU").is_none(),
-        "ANTISWAY_REQUIRE_QEMU is set but {why}"
-    );
-    eprintln!("skipped: {why}");
-    true
-}
-
-/// Why the C programs cannot be built for the board here, if they cannot.
-fn missing_c() -> Option<String> {
-    if let Some(why) = missing() {
-        return Some(why);
-    }
-    let gcc = Command::new("arm-none-eabi-gcc").arg("--version").output();
-    if !matches!(gcc, Ok(ref o) if o.status.success()) {
-        return Some("arm-none-eabi-gcc is not installed (Debian: gcc-arm-none-eabi)".into());
-    }
-    if !std::path::Path::new("/usr/include/newlib/stdio.h").exists() {
-        return Some("newlib is not installed (Debian: libnewlib-arm-none-eabi)".into());
-    }
-    None
-}
 
 /// The output of a C program on the board (firmware/c-m4/run.sh builds and runs it).
 fn run_c(program: &str, args: &[String]) -> String {
@@ -53,23 +28,6 @@ fn run_c(program: &str, args: &[String]) -> String {
         String::from_utf8_lossy(&out.stderr)
     );
     stdout
-}
-
-/// Why the emulated board cannot run here, if it cannot.
-fn missing() -> Option<String> {
-    let qemu = Command::new("qemu-system-arm").arg("--version").output();
-    if !matches!(qemu, Ok(ref o) if o.status.success()) {
-        return Some(
-            "qemu-system-arm is not installed (Debian: apt-get install qemu-system-arm)".into(),
-        );
-    }
-    let targets = Command::new("rustup")
-        .args(["target", "list", "--installed"])
-        .output();
-    match targets {
-        Ok(o) if String::from_utf8_lossy(&o.stdout).contains("thumbv7em-none-eabihf") => None,
-        _ => Some("the target is missing (rustup target add thumbv7em-none-eabihf)".into()),
-    }
 }
 
 /// The firmware's output: cargo builds it and runs it on QEMU (firmware/board-m4/.cargo/config.toml).

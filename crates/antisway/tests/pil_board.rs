@@ -6,40 +6,17 @@
 //! Needs `qemu-system-arm` and the `thumbv7em-none-eabihf` target; without them the test says
 //! so and passes, unless ANTISWAY_REQUIRE_QEMU is set (as .ci/run does).
 mod common;
+#[path = "../../antisway-ffi/tests/common/emulated_board.rs"]
+mod emulated_board;
 
 use std::path::PathBuf;
 use std::process::Command;
 
 use common::{antisway, csv_rows, fresh_tmp, read_json};
+use emulated_board::{missing, missing_c, skip};
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// Why the emulated board cannot run here, if it cannot.
-fn missing() -> Option<String> {
-    let qemu = Command::new("qemu-system-arm").arg("--version").output();
-    if !matches!(qemu, Ok(ref o) if o.status.success()) {
-        return Some("qemu-system-arm is not installed".into());
-    }
-    let t = Command::new("rustup")
-        .args(["target", "list", "--installed"])
-        .output();
-    match t {
-        Ok(o) if String::from_utf8_lossy(&o.stdout).contains("thumbv7em-none-eabihf") => None,
-        _ => Some("the thumbv7em-none-eabihf target is missing".into()),
-    }
-}
-
-/// Skips (true) when `why` says the board cannot run here, unless ANTISWAY_REQUIRE_QEMU is set.
-fn skip(why: Option<String>) -> bool {
-    let Some(why) = why else { return false };
-    assert!(
-        std::env::var_os("ANTISWAY_REQUIRE_QEMU").is_none(),
-        "ANTISWAY_REQUIRE_QEMU is set but {why}"
-    );
-    eprintln!("skipped: {why}");
-    true
 }
 
 /// Builds firmware/board-m4's `pil`, where `--qemu` looks for it by default.
@@ -146,11 +123,7 @@ fn the_board_in_the_loop_gives_the_offline_run_to_the_bit() {
 /// it for the scenario's robot, which `--qemu` hands over).
 #[test]
 fn the_c_board_in_the_loop_gives_the_offline_run_to_the_bit() {
-    let gcc = Command::new("arm-none-eabi-gcc").arg("--version").output();
-    let gcc = matches!(gcc, Ok(ref o) if o.status.success())
-        && std::path::Path::new("/usr/include/newlib/stdio.h").exists();
-    let why = missing().or((!gcc).then(|| "arm-none-eabi-gcc with newlib is not installed".into()));
-    if skip(why) {
+    if skip(missing_c()) {
         return;
     }
     let built = Command::new(repo().join("firmware/c-m4/run.sh"))

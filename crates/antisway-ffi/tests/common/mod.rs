@@ -2,6 +2,7 @@
 //! simulator builds them, tests/c/closed_loop.c's measurement sequence and output lines, and
 //! tests/c/link.c's arguments and output lines, computed in Rust.
 #![allow(dead_code)]
+pub mod emulated_board;
 use std::path::{Path, PathBuf};
 
 use antisway_control::{Controller, Measurement};
