@@ -196,6 +196,16 @@ fn invalid_at(r: Result<Engine, FileError>) -> (usize, String) {
     }
 }
 
+/// `r` is an error placed on line `line` whose message says each of `says`.
+fn assert_placed(r: Result<Engine, FileError>, line: usize, says: &[&str]) {
+    let (at, msg) = invalid_at(r);
+    assert_eq!(at, line, "{msg}");
+    assert!(msg.starts_with(&format!("line {line}: ")), "{msg}");
+    for s in says {
+        assert!(msg.contains(s), "{msg} (wanted {s:?})");
+    }
+}
+
 /// A small .fis whose input and output share term names (its line numbers are listed below).
 const SMALL_FIS: &str = "[System]
 Name='t'
@@ -231,47 +241,37 @@ fn fis_build_errors_name_the_line() {
     // A term whose peak is outside its output's range: the term's line (not the input's
     // term of the same name, line 13).
     let bad = SMALL_FIS.replace("MF2='b':'trimf',[0 0.1 0.1]", "MF2='b':'trimf',[-1 0.5 1]");
-    let (line, msg) = invalid_at(fis::from_str(&bad));
-    assert_eq!(line, 20, "{msg}");
-    assert!(
-        msg.starts_with("line 20: output `u`: term `b` peaks at 0.5, so it would be cut off by the range [0, 0.1]"),
-        "{msg}"
+    assert_placed(
+        fis::from_str(&bad),
+        20,
+        &["output `u`: term `b` peaks at 0.5, so it would be cut off by the range [0, 0.1]"],
     );
     // A range with an infinite width: the variable's Range line.
     let bad = SMALL_FIS.replace("Range=[-1 1]", "Range=[-1e308 1e308]");
-    let (line, msg) = invalid_at(fis::from_str(&bad));
-    assert_eq!(line, 10, "{msg}");
-    assert!(
-        msg.starts_with("line 10: variable `x`: range [-1e308, 1e308] must be finite"),
-        "{msg}"
+    assert_placed(
+        fis::from_str(&bad),
+        10,
+        &["variable `x`: range [-1e308, 1e308] must be finite"],
     );
     // An output error naming no term: the output's Range line.
     let bad = SMALL_FIS.replace("Range=[0 0.1]", "Range=[-1e155 1e155]");
-    let (line, msg) = invalid_at(fis::from_str(&bad));
-    assert_eq!(line, 17, "{msg}");
-    assert!(
-        msg.contains("output `u`: range") && msg.contains("too wide"),
-        "{msg}"
-    );
+    assert_placed(fis::from_str(&bad), 17, &["output `u`: range", "too wide"]);
     // A linear term with the wrong number of coefficients: its MF line.
     let bad = SMALL_FIS
         .replace("Type='mamdani'", "Type='sugeno'")
         .replace("MF1='a':'trimf',[0 0 0.1]", "MF1='a':'constant',[0]")
         .replace("MF2='b':'trimf',[0 0.1 0.1]", "MF2='b':'linear',[1 2 3]");
-    let (line, msg) = invalid_at(fis::from_str(&bad));
-    assert_eq!(line, 20, "{msg}");
-    assert!(
-        msg.contains("term `b`: a linear term needs 2 coefficients"),
-        "{msg}"
+    assert_placed(
+        fis::from_str(&bad),
+        20,
+        &["term `b`: a linear term needs 2 coefficients"],
     );
     // A variable without MFs: its section header.
     let start = SMALL_FIS.find("MF1='a':'trimf',[0 0 0.1]").unwrap();
     let bad = SMALL_FIS[..start]
         .replace("NumRules=1", "NumRules=0")
         .replace("Range=[0 0.1]\nNumMFs=2", "Range=[0 0.1]\nNumMFs=0");
-    let (line, msg) = invalid_at(fis::from_str(&bad));
-    assert_eq!(line, 15, "{msg}");
-    assert!(msg.contains("variable `u` has no terms"), "{msg}");
+    assert_placed(fis::from_str(&bad), 15, &["variable `u` has no terms"]);
     // Two variables of one name: the second one's header (a syntax error, found while
     // reading).
     let bad = SMALL_FIS.replace("Name='u'", "Name='x'");
@@ -321,33 +321,25 @@ RuleBlock: r
 fn fll_build_errors_name_the_line() {
     assert!(fll::from_str(SMALL_FLL).is_ok());
     let bad = SMALL_FLL.replace("term: b Triangle 0 0.1 0.1", "term: b Triangle -1 0.5 1");
-    let (line, msg) = invalid_at(fll::from_str(&bad));
-    assert_eq!(line, 16, "{msg}");
-    assert!(
-        msg.starts_with("line 16: output `u`: term `b` peaks at 0.5, so it would be cut off by the range [0, 0.1]"),
-        "{msg}"
+    assert_placed(
+        fll::from_str(&bad),
+        16,
+        &["output `u`: term `b` peaks at 0.5, so it would be cut off by the range [0, 0.1]"],
     );
     let bad = SMALL_FLL.replace("range: -1 1", "range: -1e308 1e308");
-    let (line, msg) = invalid_at(fll::from_str(&bad));
-    assert_eq!(line, 4, "{msg}");
-    assert!(
-        msg.starts_with("line 4: variable `x`: range [-1e308, 1e308] must be finite"),
-        "{msg}"
+    assert_placed(
+        fll::from_str(&bad),
+        4,
+        &["variable `x`: range [-1e308, 1e308] must be finite"],
     );
     let bad = SMALL_FLL.replace("range: 0 0.1", "range: -1e155 1e155");
-    let (line, msg) = invalid_at(fll::from_str(&bad));
-    assert_eq!(line, 10, "{msg}");
-    assert!(
-        msg.contains("output `u`: range") && msg.contains("too wide"),
-        "{msg}"
-    );
+    assert_placed(fll::from_str(&bad), 10, &["output `u`: range", "too wide"]);
     // A Linear term on an input: its term line.
     let bad = SMALL_FLL.replace("term: b Triangle -1 1 1", "term: b Linear 1 0");
-    let (line, msg) = invalid_at(fll::from_str(&bad));
-    assert_eq!(line, 7, "{msg}");
-    assert!(
-        msg.contains("variable `x`, term `b`: Linear terms are only allowed"),
-        "{msg}"
+    assert_placed(
+        fll::from_str(&bad),
+        7,
+        &["variable `x`, term `b`: Linear terms are only allowed"],
     );
     let bad = SMALL_FLL.replace("OutputVariable: u", "OutputVariable: x");
     let err = fll::from_str(&bad).unwrap_err();

@@ -123,6 +123,21 @@ fn board_log_offsets(log: &[u8]) -> Vec<(f64, f64, String)> {
         .collect()
 }
 
+/// The host loop with the test controller (δ = ARM·sin β) on `host_side`, to its end.
+fn run_host(host_side: &mut dyn Transport, cfg: &HostConfig) -> host::HostReport {
+    let mut c = TestController { integral: 0.0 };
+    host::run(
+        host_side,
+        &mut c,
+        &|beta, _| ARM * beta.sin(),
+        cfg,
+        None,
+        &AtomicBool::new(false),
+        &mut |_| {},
+    )
+    .unwrap()
+}
+
 fn run_pair(
     mut board_side: Box<dyn Transport>,
     mut host_side: Box<dyn Transport>,
@@ -144,17 +159,7 @@ fn run_pair(
         .unwrap();
         (r, log)
     });
-    let mut c = TestController { integral: 0.0 };
-    let h = host::run(
-        host_side.as_mut(),
-        &mut c,
-        &|beta, _| ARM * beta.sin(),
-        &host_cfg,
-        None,
-        &AtomicBool::new(false),
-        &mut |_| {},
-    )
-    .unwrap();
+    let h = run_host(host_side.as_mut(), &host_cfg);
     let (r, log) = b.join().unwrap();
     (r, log, h)
 }
@@ -346,17 +351,7 @@ fn board_of_another_version_is_refused_by_name() {
         let _ = board::run(bs.as_mut(), &mut plant, &b, None, &stop);
     });
     let mut hs = hs;
-    let mut c = TestController { integral: 0.0 };
-    let r = host::run(
-        hs.as_mut(),
-        &mut c,
-        &|b, _| ARM * b.sin(),
-        &h,
-        None,
-        &AtomicBool::new(false),
-        &mut |_| {},
-    )
-    .unwrap();
+    let r = run_host(hs.as_mut(), &h);
     assert_eq!(r.outcome, Outcome::VersionRefused { board_version: 9 });
     assert_eq!(r.controller_steps, 0);
     bt.join().unwrap();
@@ -616,17 +611,7 @@ fn a_peer_that_says_hello_as_a_host_is_named() {
     let (_, mut h) = cfgs(200.0, 1.0);
     h.hello_timeout = Duration::from_secs(20);
     let started = std::time::Instant::now();
-    let mut c = TestController { integral: 0.0 };
-    let r = host::run(
-        hs.as_mut(),
-        &mut c,
-        &|b, _| ARM * b.sin(),
-        &h,
-        None,
-        &AtomicBool::new(false),
-        &mut |_| {},
-    )
-    .unwrap();
+    let r = run_host(hs.as_mut(), &h);
     assert_eq!(r.outcome, Outcome::PeerIsHost);
     assert!(
         started.elapsed() < Duration::from_secs(10),

@@ -545,33 +545,27 @@ fn unused_sections_are_still_checked() {
 }
 
 /// A scenario file that sets nothing runs the defaults, with a note that says so (it ran
-/// without a word).
+/// without a word); a file that sets something gets no such note.
 #[test]
 fn an_empty_scenario_file_is_noted() {
     let dir = tmp("empty-scenario");
     std::fs::create_dir_all(&dir).unwrap();
-    let empty = dir.join("empty.toml");
-    std::fs::write(&empty, "# nothing here yet\n\n").unwrap();
-    let (ok, _, err) = antisway(&[
-        "simulate",
-        empty.to_str().unwrap(),
-        "--out",
-        dir.join("out").to_str().unwrap(),
-    ]);
-    assert!(ok, "{err}");
-    assert!(
-        err.contains("sets nothing") && err.contains("paper-calm"),
-        "{err}"
-    );
-    // A file that sets something gets no such note.
-    let one = dir.join("one.toml");
-    std::fs::write(&one, "duration = 1.0\n").unwrap();
-    let (ok, _, err) = antisway(&[
-        "simulate",
-        one.to_str().unwrap(),
-        "--out",
-        dir.join("out1").to_str().unwrap(),
-    ]);
-    assert!(ok, "{err}");
-    assert!(!err.contains("sets nothing"), "{err}");
+    for (name, text, noted) in [
+        ("empty", "# nothing here yet\n\n", true),
+        ("one", "duration = 1.0\n", false),
+    ] {
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, text).unwrap();
+        let out = dir.join(name);
+        let args = [
+            "simulate",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        let (ok, _, err) = antisway(&args);
+        assert!(ok, "{err}");
+        let said = err.contains("sets nothing") && err.contains("paper-calm");
+        assert_eq!(said, noted, "{name}: {err}");
+    }
 }
