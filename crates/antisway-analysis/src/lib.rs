@@ -303,11 +303,23 @@ impl Loop {
                 ),
             ));
         }
-        Ok(Loop {
+        let l = Loop {
             plant: Discrete::zoh(plant, period)?,
             controller: pid_law(pid, period)?,
             delay,
-        })
+        };
+        // Finite gains can still overflow in the loop's products (kp = 1e308 times the
+        // plant's coefficients): its poles would then be NaN, which no verdict may read.
+        if l.closed_loop_matrix().iter().any(|x| !x.is_finite()) {
+            return Err(invalid(
+                "controller gains",
+                format!(
+                    "kp = {:e}, ki = {:e}, kd = {:e} overflow f64 in the closed loop's matrix (times the plant's coefficients); give gains a few orders of magnitude smaller",
+                    pid.gains.kp, pid.gains.ki, pid.gains.kd
+                ),
+            ));
+        }
+        Ok(l)
     }
 
     fn period(&self) -> f64 {
@@ -567,7 +579,14 @@ pub fn analyze(l: &Loop, regime: Regime) -> LoopAnalysis {
         .collect();
     let margins = margins(l, &response);
     let poles = l.poles();
-    let spectral_radius = poles.iter().map(|p| p.magnitude).fold(0.0, f64::max);
+    // (Not f64::max, which drops a NaN: a NaN pole makes the radius NaN, so not stable.)
+    let spectral_radius = poles.iter().map(|p| p.magnitude).fold(0.0, |r: f64, m| {
+        if r.is_nan() || m.is_nan() {
+            f64::NAN
+        } else {
+            r.max(m)
+        }
+    });
     LoopAnalysis {
         regime,
         margins,

@@ -477,3 +477,22 @@ fn eigenvalues_of_a_non_finite_matrix_are_nan() {
     z.sort_by(f64::total_cmp);
     assert_eq!(z, [-0.25, 0.5]);
 }
+
+/// Finite gains that overflow the loop's products are refused by name: the loop's poles were
+/// NaN, and the NaN-dropping max made its spectral radius 0, "stable".
+#[test]
+fn gains_that_overflow_the_loop_are_refused() {
+    let t = 1e-3;
+    let mut plant = first_order();
+    plant.b = vec![1e10];
+    let Err(err) = Loop::new(&plant, &proportional(1e305), t, 0) else {
+        panic!("an overflowing loop was built");
+    };
+    let err = err.to_string();
+    assert!(
+        err.contains("overflow f64") && err.contains("kp = 1e305"),
+        "{err}"
+    );
+    // The largest gain that still fits builds.
+    assert!(Loop::new(&plant, &proportional(1e290), t, 0).is_ok());
+}
