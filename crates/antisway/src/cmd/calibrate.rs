@@ -58,14 +58,28 @@ fn set_value(text: &str, section: &str, key: &str, value: f64) -> anyhow::Result
     Ok(out)
 }
 
+/// `text` without its `[calibration]` section: the header and every line up to the next
+/// section header, wherever the section is (the sections after it stay).
+fn without_calibration(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut inside = false;
+    for line in text.split_inclusive('\n') {
+        let t = line.trim_start();
+        if t.starts_with('[') {
+            inside = t.starts_with("[calibration]") || t.starts_with("[calibration.");
+        }
+        if !inside {
+            out.push_str(line);
+        }
+    }
+    out
+}
+
 /// The scenario text with the fitted values set and its `[calibration]` section replaced
-/// by `block`. Idempotent: the blank lines before the old section are dropped, so a
+/// by `block`, at the end. Idempotent: the blank lines before the end are dropped, so a
 /// rerun with the same fit gives the same file.
 fn rewrite(text: &str, s: &Scenario, block: &str) -> anyhow::Result<String> {
-    let body = match text.find("\n[calibration]") {
-        Some(i) => &text[..i],
-        None => text,
-    };
+    let body = without_calibration(text);
     let mut t = body.trim_end().to_string();
     t.push('\n');
     t = set_value(&t, "plan", "rear_pitch_peak", s.plan.rear_pitch_peak)?;
@@ -166,8 +180,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // The rewritten file must still describe the calibrated scenario exactly.
         let back =
             Scenario::from_toml_str(&t).with_context(|| format!("rewriting {}", path.display()))?;
+        // Everything but the calibration record: a rewrite that lost a section (it cut the
+        // text at `[calibration]`, dropping any section after it) or a value is refused.
+        let without_record = |x: &Scenario| Scenario {
+            calibration: toml::Table::new(),
+            ..x.clone()
+        };
         anyhow::ensure!(
-            back.plan == s.plan && back.swing == s.swing && back.wind == s.wind,
+            without_record(&back) == without_record(s),
             "rewriting {} did not round-trip (no file was written)",
             path.display()
         );
@@ -198,6 +218,29 @@ mod tests {
         assert!(once.contains("\"none\"\n\n[calibration]"), "{once}");
         let padded = once.replace("\n\n[calibration]", "\n\n\n\n[calibration]");
         assert_eq!(rewrite(&padded, &s, block).unwrap(), once);
+    }
+
+    /// A `[calibration]` section before other sections is replaced without them: the rewrite
+    /// cut the file at the section, so `[sensor]` and everything after it were lost.
+    #[test]
+    fn sections_after_the_calibration_record_are_kept() {
+        let text = include_str!("../../../../scenarios/paper-calm.toml");
+        let at = text.find("\n[calibration]").unwrap();
+        let (head, record) = text.split_at(at);
+        let sensor = head
+            .find("\n[sensor]")
+            .expect("paper-calm has a [sensor] section");
+        let moved = format!("{}{record}\n{}", &head[..sensor], &head[sensor..]);
+        let s = Scenario::from_toml_str(&moved).unwrap();
+        let block = "\n[calibration]\nachieved_peak_mm = 1.0\n";
+        let once = rewrite(&moved, &s, block).unwrap();
+        let back = Scenario::from_toml_str(&once).unwrap();
+        assert_eq!(back.sensor, s.sensor);
+        assert_eq!(back.servo, s.servo);
+        assert_eq!(back.controller, s.controller);
+        assert!(once.contains("[sensor]") && once.ends_with(block), "{once}");
+        assert_eq!(once.matches("[calibration]").count(), 1, "{once}");
+        assert_eq!(rewrite(&once, &s, block).unwrap(), once);
     }
 
     /// A section header may carry a comment; a missing key is named.
