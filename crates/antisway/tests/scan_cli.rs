@@ -207,3 +207,29 @@ fn two_keys_scan_their_grid() {
         assert!(!ok && err.contains(says), "{params:?}: {err}");
     }
 }
+
+/// A controller's label cannot send a scan's map outside --out (`x/../../ESCAPED` wrote it
+/// two levels up): it is written under a file name of its own, with a note.
+#[test]
+fn a_label_names_a_file_inside_out() {
+    let root = tmp("label");
+    let out = root.join("a/b");
+    let (ok, _, err) = antisway(&[
+        "scan",
+        "paper-tail",
+        "--set",
+        "controller.kind=\"pid\"",
+        "--set",
+        "controller.label=\"x/../../ESCAPED\"",
+        "--param",
+        "friction.static_torque=1,2",
+        "--param",
+        "swing.damping=10,20",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(err.contains("is written as scan_x_______ESCAPED"), "{err}");
+    assert!(out.join("scan_x_______ESCAPED.png").exists());
+    assert!(!root.join("ESCAPED.png").exists() && !root.join("a/ESCAPED.png").exists());
+}

@@ -316,6 +316,7 @@ fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
     std::fs::create_dir_all(out)
         .with_context(|| format!("creating directory {}", out.display()))?;
     let mut written = Vec::new();
+    let mut files = super::FileNames::default();
     for (kind, vars) in [
         (
             "input",
@@ -335,11 +336,17 @@ fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
         ),
     ] {
         for (name, lo, hi, terms) in vars {
-            if terms
-                .iter()
-                .any(|t| matches!(t.membership, antisway_fuzzy::Membership::Linear { .. }))
-            {
-                eprintln!("note: {kind} `{name}` has linear (Sugeno) terms; no membership figure");
+            // A Sugeno output's terms are values, not membership functions.
+            if terms.iter().any(|t| {
+                matches!(
+                    t.membership,
+                    antisway_fuzzy::Membership::Linear { .. }
+                        | antisway_fuzzy::Membership::Constant { .. }
+                )
+            }) {
+                eprintln!(
+                    "note: {kind} `{name}` has Sugeno (constant or linear) terms; no membership figure"
+                );
                 continue;
             }
             let mut chart = LineChart::new(
@@ -350,7 +357,8 @@ fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
             chart.series = sample_terms(terms, lo, hi);
             chart.x_range = Some((lo, hi));
             chart.y_range = Some((0.0, 1.05));
-            written.extend(save(&chart.into(), out.join(format!("mf_{name}")))?);
+            let file = files.name("mf_", name, kind);
+            written.extend(save(&chart.into(), out.join(file))?);
         }
     }
     if engine.inputs().len() == 2 {
@@ -389,7 +397,8 @@ fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
                 overlay: Vec::new(),
                 size: None,
             };
-            written.extend(save(&s.into(), out.join(format!("surface_{}", v.name)))?);
+            let file = files.name("surface_", &v.name, "output");
+            written.extend(save(&s.into(), out.join(file))?);
         }
     } else {
         eprintln!(
@@ -470,6 +479,35 @@ mod tests {
         assert_eq!(number(1e300), "1e300");
         assert_eq!(number(-30.0), "-30");
         assert_eq!(number(0.25), "0.25");
+    }
+
+    /// A variable's name cannot send a figure outside --out (`/../../x` wrote two levels up),
+    /// and a Sugeno output's constant terms get no membership figure (they drew flat lines).
+    #[test]
+    fn plot_keeps_its_files_in_out_and_skips_sugeno_outputs() {
+        let dir = std::env::temp_dir().join(format!("antisway-fis-plot-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let out = dir.join("a/b");
+        std::fs::create_dir_all(&out).unwrap();
+        let file = dir.join("s.fis");
+        std::fs::write(
+            &file,
+            "[System]\nName='s'\nType='sugeno'\nNumInputs=1\nNumOutputs=1\nNumRules=2\n\
+             DefuzzMethod='wtaver'\n\n[Input1]\nName='/../../ESCAPED'\nRange=[-1 1]\nNumMFs=2\n\
+             MF1='a':'trimf',[-1 -1 1]\nMF2='b':'trimf',[-1 1 1]\n\n[Output1]\nName='u'\n\
+             Range=[0 1]\nNumMFs=2\nMF1='lo':'constant',[0]\nMF2='hi':'constant',[1]\n\n\
+             [Rules]\n1, 1 (1) : 1\n2, 2 (1) : 1\n",
+        )
+        .unwrap();
+        plot(&file, &out, 11).unwrap();
+        let mut names: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["mf________ESCAPED.png", "mf________ESCAPED.svg"]);
+        assert!(!dir.join("ESCAPED.png").exists() && !dir.join("a/ESCAPED.png").exists());
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

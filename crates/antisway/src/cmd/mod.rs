@@ -16,3 +16,54 @@ pub mod simulate;
 pub mod statics;
 pub mod sweep;
 pub mod tune;
+
+/// Output files named after things a user wrote (a fuzzy variable's name, a controller's
+/// label): each name as a file-name part that stays inside the output directory.
+#[derive(Default)]
+pub struct FileNames {
+    used: std::collections::HashSet<String>,
+}
+
+impl FileNames {
+    /// `prefix` + `name` with every character but letters, digits, `-` and `_` written as
+    /// `_` (so `/`, `..` and spaces cannot leave or split the directory), made unique among
+    /// this set's names by a `-2`, `-3`… Says on stderr when the name had to change.
+    pub fn name(&mut self, prefix: &str, name: &str, what: &str) -> String {
+        let part: String = name
+            .chars()
+            .map(|c| {
+                if c.is_alphanumeric() || c == '-' || c == '_' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        let base = format!("{prefix}{part}");
+        let mut file = base.clone();
+        let mut k = 1;
+        while !self.used.insert(file.clone()) {
+            k += 1;
+            file = format!("{base}-{k}");
+        }
+        if part != name || k > 1 {
+            eprintln!("note: {what} `{name}` is written as {file} (a file name of its own)");
+        }
+        file
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::FileNames;
+
+    #[test]
+    fn names_stay_inside_the_directory_and_apart() {
+        let mut f = FileNames::default();
+        assert_eq!(f.name("mf_", "dKp", "input"), "mf_dKp");
+        assert_eq!(f.name("mf_", "/../../x", "input"), "mf________x");
+        assert_eq!(f.name("mf_", "a b", "input"), "mf_a_b");
+        assert_eq!(f.name("mf_", "a/b", "input"), "mf_a_b-2");
+        assert_eq!(f.name("mf_", "Δe", "input"), "mf_Δe");
+    }
+}

@@ -421,6 +421,7 @@ fn plot_maps(
 ) -> anyhow::Result<()> {
     let (x, x_label) = axis(&params[0].0, &params[0].1);
     let (y, y_label) = axis(&params[1].0, &params[1].1);
+    let mut files = super::FileNames::default();
     for n in names {
         let z: Vec<Vec<f64>> = params[1]
             .1
@@ -455,7 +456,8 @@ fn plot_maps(
             overlay: vec![],
             size: None,
         };
-        antisway_plot::save(&fig.into(), dir.join(format!("scan_{n}")))?;
+        let file = files.name("scan_", n, "controller");
+        antisway_plot::save(&fig.into(), dir.join(file))?;
     }
     Ok(())
 }
