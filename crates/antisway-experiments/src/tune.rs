@@ -265,7 +265,11 @@ impl PeakCost {
         let mut worst: f64 = 0.0;
         for m in &self.models {
             let mut ctl = build_controller(c, m, &self.base_dir)?;
-            worst = worst.max(run(m, &mut ctl, false).summary.peak_offset_mm);
+            // A diverged run's peak is NaN, which f64::max would drop: it is refused instead.
+            let peak = antisway_sim::try_run(m, &mut ctl, false)?
+                .summary
+                .peak_offset_mm;
+            worst = worst.max(peak);
         }
         Ok(worst)
     }
@@ -274,9 +278,11 @@ impl PeakCost {
 impl CostFunction for PeakCost {
     type Param = Vec<f64>;
     type Output = f64;
+    /// A candidate whose controller cannot be built (its gains overflow: the simplex
+    /// doubles them) or whose run diverges is infinitely bad. (argmin's Nelder–Mead panics
+    /// on an error from here; the start's errors are reported before the search.)
     fn cost(&self, x: &Vec<f64>) -> Result<f64, argmin::core::Error> {
-        self.peak(&self.config(x))
-            .map_err(|e| argmin::core::Error::msg(e.to_string()))
+        Ok(self.peak(&self.config(x)).unwrap_or(f64::INFINITY))
     }
 }
 
@@ -508,11 +514,12 @@ impl MarginCost {
 impl CostFunction for MarginCost {
     type Param = Vec<f64>;
     type Output = f64;
+    /// A candidate whose loop cannot be analysed (its gains overflow the loop's matrix) is
+    /// infinitely bad, as in [`PeakCost`]'s.
     fn cost(&self, x: &Vec<f64>) -> Result<f64, argmin::core::Error> {
-        let w = self
+        Ok(self
             .worst(&self.config(x))
-            .map_err(|e| argmin::core::Error::msg(e.to_string()))?;
-        Ok(self.cost_of(&w))
+            .map_or(f64::INFINITY, |w| self.cost_of(&w)))
     }
 }
 

@@ -1,4 +1,6 @@
-use antisway_experiments::tune::{ultimate_gain, UltimateGainOptions};
+use antisway_experiments::tune::{
+    design_for_margins, ultimate_gain, MarginDesignOptions, UltimateGainOptions,
+};
 
 /// The ultimate-gain search is consistent with its own trials: below Ku the release
 /// transient dies out, above it the oscillation persists, and its period is that of a
@@ -84,6 +86,40 @@ fn optimisation_refuses_what_it_cannot_tune() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("at least 1"), "{e}");
+}
+
+/// A start gain so large that the simplex's doubling overflows it: the candidates that
+/// cannot be built are infinitely bad (argmin's Nelder–Mead panicked on their error), and the
+/// search ends with a finite result. The margin design likewise.
+#[test]
+fn candidates_that_cannot_be_built_do_not_end_the_search() {
+    use antisway_control::config::{ControllerConfig, ControllerKind};
+    use antisway_experiments::cases::PAPER_CASES;
+    use antisway_experiments::tune::{optimise, OptimiseOptions};
+    let mut start = ControllerConfig::of_kind(ControllerKind::Pid);
+    start.pid.kd = 1e308;
+    let r = optimise(&OptimiseOptions {
+        start: start.clone(),
+        cases: vec![PAPER_CASES[1]],
+        max_iters: 1,
+        ..Default::default()
+    })
+    .unwrap();
+    assert!(
+        r.cost_mm.is_finite() && r.cost_mm <= r.start_cost_mm,
+        "{r:?}"
+    );
+    // The margin design's start itself cannot be analysed: an error naming the gains.
+    start.pid.kd = 0.0005;
+    start.pid.kp = 1e308;
+    let e = design_for_margins(&MarginDesignOptions {
+        start,
+        max_iters: 1,
+        ..Default::default()
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("kp = 1e308") && e.contains("overflow"), "{e}");
 }
 
 /// `--scenario` takes built-in names only, and says so (a file path used to get "not a
