@@ -149,14 +149,22 @@ pub fn run_prepared<E: Evaluate>(
 }
 
 fn progress_bar(total: usize, progress: bool) -> ProgressBar {
+    progress_bar_of(total, progress, "runs")
+}
+
+/// A progress bar on stderr over `total` `units` (hidden unless `progress` and stderr is a
+/// terminal, so logs and tests see no bar), for the commands that run many crossings.
+pub fn progress_bar_of(total: usize, progress: bool, units: &str) -> ProgressBar {
     let bar = if progress && std::io::stderr().is_terminal() {
         ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr())
     } else {
         ProgressBar::hidden()
     };
     bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {per_sec}, eta {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {units}, {{per_sec}}, eta {{eta}}"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar
 }

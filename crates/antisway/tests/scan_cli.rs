@@ -197,6 +197,15 @@ fn two_keys_scan_their_grid() {
             &["wind.force=1", "wind.force=2"][..],
             "names `wind.force` twice",
         ),
+        // Refused before the grid is made (this one exhausted the memory first).
+        (
+            &["friction.static_torque=0:9999:1", "swing.damping=0:9999:1"][..],
+            "100000000 grid points; a scan takes at most 10000",
+        ),
+        (
+            &["calibration.bogus=1,2"][..],
+            "[calibration] is calibrate's record",
+        ),
     ] {
         let mut args = vec!["scan", "paper-tail"];
         for p in params {
@@ -232,4 +241,31 @@ fn a_label_names_a_file_inside_out() {
     assert!(err.contains("is written as scan_x_______ESCAPED"), "{err}");
     assert!(out.join("scan_x_______ESCAPED.png").exists());
     assert!(!root.join("ESCAPED.png").exists() && !root.join("a/ESCAPED.png").exists());
+}
+
+/// A `--param controller.…` with `--controller` would change nothing (the scenario's
+/// [controller] does not run), and an unwritable --out is found before the runs.
+#[test]
+fn edits_that_change_nothing_and_bad_outputs_are_refused_first() {
+    let (ok, _, err) = antisway(&[
+        "scan",
+        "paper-tail",
+        "--param",
+        "controller.pid.kp=0.1:0.3:0.1",
+        "--controller",
+        "pid",
+        "--out",
+        tmp("ignored").to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("which --controller replaces"), "{err}");
+    // The output's error, not the second value's: the values had run (and failed) first.
+    let (ok, _, err) = antisway(&[
+        "scan",
+        "paper-tail",
+        "--param",
+        "sensor.latency=0,-1",
+        "--out",
+        "/proc/antisway-scan",
+    ]);
+    assert!(!ok && err.contains("creating /proc/antisway-scan"), "{err}");
 }

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use antisway_control::ControllerConfig;
 use antisway_sim::{run_crossing, try_run};
 use anyhow::Context;
+use indicatif::ParallelProgressIterator;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -84,32 +85,49 @@ fn parse_param(arg: &str) -> anyhow::Result<(String, Vec<String>)> {
                 "{n} values; a scan takes at most {MAX_SCAN_VALUES}"
             )));
         }
+        let last = a + (n - 1.0) * h;
+        if (b - last).abs() > 1e-9 * h {
+            eprintln!(
+                "note: --param {arg}: STOP − START is not a whole number of steps, so the last \
+                 value is {last} (STOP {b} is left out)"
+            );
+        }
         // Each value from its index (no accumulated rounding), written with as many decimals
-        // as the range was (0:0.3:0.1 gives 0.3, not 0.30000000000000004).
+        // as the range was (0:0.3:0.1 gives 0.3, not 0.30000000000000004); a range written in
+        // e-notation to 12 significant digits (1e-13:5e-13:1e-13 was rounded to 12 decimals,
+        // all zeros).
+        let scientific = parts.iter().any(|p| p.contains(['e', 'E']));
         let decimals = parts
             .iter()
-            .map(|p| {
-                if p.contains(['e', 'E']) {
-                    12
-                } else {
-                    p.split_once('.').map_or(0, |(_, f)| f.len())
-                }
-            })
+            .map(|p| p.split_once('.').map_or(0, |(_, f)| f.len()))
             .max()
             .unwrap_or(0)
             .max(1);
         let vals = (0..n as usize)
-            .map(|i| format!("{:.decimals$}", a + i as f64 * h))
+            .map(|i| {
+                let v = a + i as f64 * h;
+                if scientific {
+                    significant(v)
+                } else {
+                    format!("{v:.decimals$}")
+                }
+            })
             .collect();
         return Ok((key.to_string(), vals));
     }
-    let vals: Vec<String> = values
-        .split(',')
-        .map(|v| v.trim().to_string())
-        .filter(|v| !v.is_empty())
-        .collect();
-    if vals.is_empty() {
+    // A range is three numbers; `1:2` would reach TOML as a time of day.
+    if parts.len() > 1 && !values.contains(['"', '\'']) {
+        return Err(fail(&format!(
+            "a range is START:STOP:STEP, three numbers; `{values}` has {}",
+            parts.len()
+        )));
+    }
+    let vals: Vec<String> = values.split(',').map(|v| v.trim().to_string()).collect();
+    if vals.iter().all(|v| v.is_empty()) {
         return Err(fail("no values after `=`"));
+    }
+    if vals.iter().any(|v| v.is_empty()) {
+        return Err(fail("an empty value between commas"));
     }
     if vals.len() > MAX_SCAN_VALUES {
         return Err(fail(&format!(
@@ -117,6 +135,18 @@ fn parse_param(arg: &str) -> anyhow::Result<(String, Vec<String>)> {
         )));
     }
     Ok((key.to_string(), vals))
+}
+
+/// `v` to 12 significant digits in e-notation, trailing zeros dropped (3e-13, 1.5e2): TOML
+/// reads it back as the number meant, without the last bits of the range's arithmetic.
+fn significant(v: f64) -> String {
+    let s = format!("{v:.11e}");
+    match s.split_once('e') {
+        Some((m, e)) if m.contains('.') => {
+            format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+        }
+        _ => s,
+    }
 }
 
 /// One crossing of the scan.
@@ -166,13 +196,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             params[0].0
         );
     }
+    // Counted before the grid is made (10 000 × 10 000 points exhausted the memory first).
+    let count = params.iter().map(|(_, v)| v.len()).product::<usize>();
+    if count > MAX_SCAN_VALUES {
+        anyhow::bail!("--param: {count} grid points; a scan takes at most {MAX_SCAN_VALUES}");
+    }
     let points = grid(&params);
-    if points.len() > MAX_SCAN_VALUES {
+    // The scenario's [controller] is what `--param controller.…` edits: with --controller
+    // it does not run, and the edit would change nothing.
+    if !args.controller.is_empty() {
+        if let Some((k, _)) = params.iter().find(|(k, _)| k.starts_with("controller.")) {
+            anyhow::bail!(
+                "--param {k}: edits the scenario's [controller], which --controller replaces: \
+                 drop --controller to scan the scenario's own controller"
+            );
+        }
+    }
+    if let Some((k, _)) = params.iter().find(|(k, _)| k.starts_with("calibration.")) {
         anyhow::bail!(
-            "--param: {} grid points; a scan takes at most {MAX_SCAN_VALUES}",
-            points.len()
+            "--param {k}: [calibration] is calibrate's record of its fit, which no run reads; \
+             scan the fitted fields themselves (e.g. swing.damping)"
         );
     }
+    // Before the runs: an unwritable --out is found now, not after them.
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let keys: Vec<&str> = params.iter().map(|(k, _)| k.as_str()).collect();
     // The scenario as given (with --set) first: its own errors come before the scan's.
     let (s0, label, base) = load_given_scenario(args.scenario.as_deref(), &args.set)?;
@@ -253,7 +301,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         Ok(rows)
     };
-    let per_value: Vec<anyhow::Result<Vec<ScanRow>>> = points.par_iter().map(at_value).collect();
+    let bar = antisway_sweep::run::progress_bar_of(points.len(), true, "values");
+    let per_value: Vec<anyhow::Result<Vec<ScanRow>>> = points
+        .par_iter()
+        .progress_with(bar.clone())
+        .map(at_value)
+        .collect();
+    bar.finish_and_clear();
     let mut rows = Vec::with_capacity(points.len() * controllers.len());
     for r in per_value {
         rows.extend(r?);
@@ -533,9 +587,24 @@ mod tests {
             ("x=0:1:nan", "not a finite number"),
             ("x=0:1e9:1e-3", "at most"),
             ("x=", "no values"),
+            // An empty entry was dropped without a word; `1:2` reached TOML as a time.
+            ("x=1,,2", "an empty value between commas"),
+            (
+                "x=1:2",
+                "a range is START:STOP:STEP, three numbers; `1:2` has 2",
+            ),
+            ("x=1:2:3:4", "has 4"),
         ] {
             let e = parse_param(bad).unwrap_err().to_string();
             assert!(e.contains(says), "{bad}: {e}");
         }
+        // A range in e-notation keeps its values (12 decimals made 1e-13 … 5e-13 all 0).
+        let (_, v) = parse_param("swing.damping=1e-13:5e-13:1e-13").unwrap();
+        assert_eq!(v, ["1e-13", "2e-13", "3e-13", "4e-13", "5e-13"]);
+        let (_, v) = parse_param("x=1.5e2:3e2:7.5e1").unwrap();
+        assert_eq!(v, ["1.5e2", "2.25e2", "3e2"]);
+        // A string may hold a colon.
+        let (_, v) = parse_param("name=\"a:b\"").unwrap();
+        assert_eq!(v, ["\"a:b\""]);
     }
 }
