@@ -671,6 +671,19 @@ impl Scenario {
                 ),
             ));
         }
+        // (A run of no period ran and reported a peak of 0: duration = 1e-9 s, or a control
+        // rate of 1e-10 Hz.)
+        if periods < 1.0 {
+            return Err(SimError::invalid(
+                "duration",
+                format!(
+                    "{} s is shorter than one control period ({} s at integration.control_rate = {} Hz); a run needs at least one",
+                    num(self.duration),
+                    num(period),
+                    num(ig.control_rate)
+                ),
+            ));
+        }
         let steps = periods * ig.substeps as f64;
         if steps > MAX_PLANT_STEPS {
             return Err(SimError::invalid(

@@ -343,6 +343,23 @@ fn plans_outside_the_rear_joint_range_and_absurd_durations_are_refused() {
         .unwrap_err()
         .to_string()
         .contains("control periods"));
+    // Less than one control period: no run at all (it reported a peak of 0), whether the
+    // duration is tiny or the rate is.
+    for (duration, rate) in [(1e-9, 1000.0), (0.0004, 1000.0), (41.05, 1e-10)] {
+        let mut s = paper_like();
+        s.duration = duration;
+        s.integration.control_rate = rate;
+        let e = s.build().unwrap_err().to_string();
+        assert!(
+            e.contains("shorter than one control period"),
+            "{duration} s at {rate} Hz: {e}"
+        );
+    }
+    // Not a whole number of periods: the suggestion is a valid duration.
+    let mut s = paper_like();
+    s.duration = 0.0016;
+    let e = s.build().unwrap_err().to_string();
+    assert!(e.contains("use e.g. 0.002 s"), "{e}");
 }
 
 #[test]
