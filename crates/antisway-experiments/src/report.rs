@@ -289,6 +289,10 @@ fn case_name(case: &Case) -> String {
 }
 
 /// The paper's claims and ours, checked on the runs.
+/// Why a claim's case was not checked: its run is missing, or the peak it is measured
+/// against is 0 (nothing swung: a ratio of 0/0 held "≤ ¼" and the reduction was NaN).
+const NO_PEAK: &str = "a run is missing or its reference peak is 0 (a run too short to swing?)";
+
 pub fn claims(rep: &Reproduction) -> Vec<Claim> {
     let mut out = Vec::new();
     let pid = labels_of(rep, ControllerKind::Pid);
@@ -300,7 +304,9 @@ pub fn claims(rep: &Reproduction) -> Vec<Claim> {
                 .cases
                 .iter()
                 .map(|case| {
-                    let outcome = peak(rep, case, pid).zip(peak(rep, case, f)).map(|(p, q)| {
+                    // (A case where the PID's peak is 0 has nothing to compare: not checked.)
+                    let both = peak(rep, case, pid).zip(peak(rep, case, f));
+                    let outcome = both.filter(|&(p, _)| p > 0.0).map(|(p, q)| {
                         (
                             q < p,
                             format!("{q:.3} vs {p:.3} mm ({:+.1} %)", 100.0 * (q / p - 1.0)),
@@ -314,7 +320,7 @@ pub fn claims(rep: &Reproduction) -> Vec<Claim> {
                     "`{f}` has a lower peak |δ| than `{pid}` in every case (paper: −19 % to −39 %)"
                 ),
                 cases,
-                "a run is missing",
+                NO_PEAK,
             ));
         }
     }
@@ -324,7 +330,7 @@ pub fn claims(rep: &Reproduction) -> Vec<Claim> {
         .iter()
         .any(|c| c.kind == ControllerKind::None);
     let missing_baseline = if has_none {
-        "a run is missing"
+        NO_PEAK
     } else {
         "no `none` controller in the set, so there is no uncontrolled peak to reduce \
          (add controllers/none.toml)"
@@ -357,7 +363,8 @@ pub fn claims(rep: &Reproduction) -> Vec<Claim> {
             let cases = windy
                 .iter()
                 .map(|case| {
-                    let outcome = peak(rep, case, o).zip(peak(rep, case, f)).map(|(a, b)| {
+                    let both = peak(rep, case, o).zip(peak(rep, case, f));
+                    let outcome = both.filter(|&(_, b)| b > 0.0).map(|(a, b)| {
                         (
                             a <= 0.25 * b,
                             format!("{a:.3} vs {b:.3} mm (ratio {:.3})", a / b),
@@ -369,7 +376,7 @@ pub fn claims(rep: &Reproduction) -> Vec<Claim> {
             out.push(Claim::judge(
                 format!("`{o}` peak |δ| ≤ ¼ of `{f}`'s in the tailwind and prototype-like cases"),
                 cases,
-                "a run is missing",
+                NO_PEAK,
             ));
         }
     }
@@ -475,8 +482,14 @@ fn find_label<'a>(
     })
 }
 
+/// a against b in per cent; "–" when b is 0 (nothing to compare: 0/0 printed "NaN %").
 fn pct(a: f64, b: f64) -> String {
-    format!("{:+.1} %", 100.0 * (a / b - 1.0))
+    let r = 100.0 * (a / b - 1.0);
+    if r.is_finite() {
+        format!("{r:+.1} %")
+    } else {
+        "–".into()
+    }
 }
 
 fn study_paragraph(rep: &Reproduction, study: Study, x: &ReportExtras) -> String {
@@ -814,7 +827,11 @@ pub const ALONG_EVERY: f64 = 0.5;
 /// The report's table of the loops along each case's crossing.
 fn along_section(rows: &[crate::linear::AlongRow]) -> String {
     let Some(first) = rows.first() else {
-        return String::new();
+        return format!(
+            "\n### Along the crossing\n\nNot analysed: the runs are shorter than {} s, the finest \
+             interval of the analysis along a crossing.\n",
+            crate::linear::MIN_ALONG_INTERVAL
+        );
     };
     let mut m = format!(
         "\n### Along the crossing\n\nThe same loops along each case's simulated crossing: every {:.2} s the plant is \
@@ -901,7 +918,17 @@ pub fn write_all(
         .iter()
         .map(|c| Ok((c.scenario.to_string(), rep.scenarios.model(c)?)))
         .collect::<Result<Vec<_>, ExperimentError>>()?;
-    let along = crate::linear::along_rows(&rep.controllers, &models, base_dir, ALONG_EVERY)?;
+    // Every ALONG_EVERY, or once per run when the runs are shorter (`--set duration=…`); none
+    // for runs shorter than the finest interval (the section is then left out).
+    let shortest = models
+        .iter()
+        .map(|(_, m)| m.duration())
+        .fold(ALONG_EVERY, f64::min);
+    let along = if shortest >= crate::linear::MIN_ALONG_INTERVAL {
+        crate::linear::along_rows(&rep.controllers, &models, base_dir, shortest)?
+    } else {
+        Vec::new()
+    };
     let md = report_markdown(
         rep,
         &ReportExtras {

@@ -230,7 +230,10 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<Reproduction, ExperimentErro
         let base = runs
             .iter()
             .find(|r| r.case == runs[i].case && r.controller.kind == ControllerKind::None)
-            .map(|r| r.summary.peak_offset_mm);
+            .map(|r| r.summary.peak_offset_mm)
+            // No swing to cut (a run shorter than the plan's first motion): no reduction,
+            // rather than the NaN of 0/0 that the claims then read.
+            .filter(|&b| b > 0.0);
         if runs[i].controller.kind != ControllerKind::None {
             runs[i].reduction_pct =
                 base.map(|b| 100.0 * (1.0 - runs[i].summary.peak_offset_mm / b));

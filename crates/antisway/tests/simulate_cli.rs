@@ -569,3 +569,39 @@ fn an_empty_scenario_file_is_noted() {
         assert_eq!(said, noted, "{name}: {err}");
     }
 }
+
+/// Runs too short to swing (the plan's first motion is at 5 s): the claims are not checked
+/// rather than held on 0/0 (a ratio of NaN held "≤ ¼"), the report has no NaN, and runs
+/// shorter than the analysis interval along the crossing still report (it failed with an
+/// error about an internal setting, `every`).
+#[test]
+fn reproduce_of_runs_too_short_to_swing_checks_no_claim() {
+    for duration in ["1.0", "0.005"] {
+        let out = tmp(&format!("reproduce-short-{duration}"));
+        let set = format!("duration={duration}");
+        let (ok, stdout, err) = antisway(&[
+            "reproduce",
+            "--controller",
+            "none",
+            "--controller",
+            "pid",
+            "--controller",
+            "fuzzy-pid",
+            "--controller",
+            "feedforward-fuzzy-pid",
+            "--no-figures",
+            "--set",
+            &set,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(ok, "{duration}: {err}");
+        assert!(
+            !stdout.contains("[holds]") && !stdout.contains("[fails]"),
+            "{stdout}"
+        );
+        assert!(stdout.contains("reference peak is 0"), "{stdout}");
+        let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+        assert!(!report.contains("NaN"), "{duration}: {report}");
+    }
+}
