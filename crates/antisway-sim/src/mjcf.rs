@@ -42,13 +42,18 @@ pub fn mjcf(model: &Model, name: &str) -> String {
         format!("{i:e} {i:e} {i:e}")
     };
     let point = 1e-9;
+    // The name goes into an attribute and a comment: markup characters, control characters
+    // and `--` (which ends no comment but is illegal inside one, and `--set` edits put it in
+    // every edited scenario's name) are replaced, so that strict XML readers take the file.
     let escaped: String = name
         .chars()
         .map(|c| match c {
             '<' | '>' | '&' | '"' => '_',
+            c if c.is_control() => '_',
             c => c,
         })
-        .collect();
+        .collect::<String>()
+        .replace("--", "- -");
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -161,6 +166,15 @@ mod tests {
             .unwrap();
         let x = mjcf(&m, "paper-tail <x>");
         assert!(x.contains("<mujoco model=\"paper-tail _x_\">"), "{x}");
+        // An edited scenario's name (`--set …`) and a control character: no `--` inside the
+        // comment, which strict XML readers refuse.
+        let x = mjcf(&m, "paper-calm (--set robot.gravity=9.8)\u{1}");
+        let comment = &x[4..x.find("-->").unwrap()];
+        assert!(!comment.contains("--"), "{comment}");
+        assert!(
+            x.contains("model=\"paper-calm (- -set robot.gravity=9.8)_\""),
+            "{x}"
+        );
         // The box's mass and drop below the arm joint, the swing's friction and damping.
         assert!(x.contains(&format!("mass=\"{:e}\"", m.robot.box_mass)));
         assert!(x.contains(&format!("pos=\"0 0 {:e}\"", -m.robot.box_arm_length)));
