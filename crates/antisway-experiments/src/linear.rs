@@ -41,16 +41,25 @@ pub struct LinearController {
 /// ADRC by its bandwidths.
 pub fn describe_law(pid: &LinearPid) -> String {
     let g = pid.gains;
+    // (In e-notation where fixed decimals would print hundreds of digits: kp = 1e300.)
+    let n = |v: f64, d: usize| antisway_sim::readable_number(v, Some(d));
+    let plain = |v: f64| antisway_sim::readable_number(v, None);
     match pid.observer {
         Some(o) if o.estimate_feedback != 0.0 => format!(
-            "ADRC ω_c {} rad/s, ω_o {} rad/s, b0 {:.4} m/rad",
-            o.estimate_feedback, o.bandwidth, o.input_gain
+            "ADRC ω_c {} rad/s, ω_o {} rad/s, b0 {} m/rad",
+            plain(o.estimate_feedback),
+            plain(o.bandwidth),
+            n(o.input_gain, 4)
         ),
         Some(o) => format!(
-            "Kp {:.4}, Ki {:.4}, Kd {:.5}; observer ω_o {} rad/s, b0 {:.4} m/rad",
-            g.kp, g.ki, g.kd, o.bandwidth, o.input_gain
+            "Kp {}, Ki {}, Kd {}; observer ω_o {} rad/s, b0 {} m/rad",
+            n(g.kp, 4),
+            n(g.ki, 4),
+            n(g.kd, 5),
+            plain(o.bandwidth),
+            n(o.input_gain, 4)
         ),
-        None => format!("Kp {:.4}, Ki {:.4}, Kd {:.5}", g.kp, g.ki, g.kd),
+        None => format!("Kp {}, Ki {}, Kd {}", n(g.kp, 4), n(g.ki, 4), n(g.kd, 5)),
     }
 }
 
@@ -619,7 +628,8 @@ pub fn along_interval_problem(model: &Model, every: f64) -> Option<String> {
     let duration = model.duration();
     (!(every.is_finite() && every >= MIN_ALONG_INTERVAL && every <= duration)).then(|| {
         format!(
-            "{every} s is not an analysis interval: give one from {MIN_ALONG_INTERVAL} s to the run's {duration:.3} s"
+            "{} s is not an analysis interval: give one from {MIN_ALONG_INTERVAL} s to the run's {duration:.3} s",
+            antisway_sim::readable_number(every, None)
         )
     })
 }

@@ -29,7 +29,7 @@ pub use crossing::{
     GrippingArm, PhaseSummary, SwitchReport,
 };
 pub use plan::{rear_trajectory_from_csv, Trajectory};
-pub use scenario::Scenario;
+pub use scenario::{readable as readable_number, Scenario};
 pub use sim::{
     run, try_run, Contact, Counters, Data, Model, Observation, RunResult, Sample, Sensor, Servo,
     Summary, MAX_RECORDED_SAMPLES,

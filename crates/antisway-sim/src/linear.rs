@@ -105,7 +105,10 @@ impl Model {
         if !forearm_pitch.is_finite() {
             return Err(SimError::invalid(
                 "forearm_pitch",
-                format!("{forearm_pitch} rad is not a pitch: give a finite angle"),
+                format!(
+                    "{} rad is not a pitch: give a finite angle",
+                    crate::readable_number(forearm_pitch, None)
+                ),
             ));
         }
         let end = self.start_time + self.duration();
@@ -113,7 +116,8 @@ impl Model {
             return Err(SimError::invalid(
                 "time",
                 format!(
-                    "{time} s is outside the run ({:.3} s to {end:.3} s): pick a time of the crossing",
+                    "{} s is outside the run ({:.3} s to {end:.3} s): pick a time of the crossing",
+                    crate::readable_number(time, None),
                     self.start_time
                 ),
             ));

@@ -397,8 +397,10 @@ fn short(v: f64) -> String {
     readable(v, Some(4))
 }
 
-/// `v` plain when readable, in e-notation otherwise; with `decimals` if given.
-fn readable(v: f64, decimals: Option<usize>) -> String {
+/// `v` for a message: plain when readable, in e-notation otherwise (1e300 would print 301
+/// digits, 1e-320 hundreds of zeros); with `decimals` if given. Every command's messages
+/// use it (re-exported as `antisway_sim::readable_number`).
+pub fn readable(v: f64, decimals: Option<usize>) -> String {
     let a = v.abs();
     let e = a != 0.0 && !(1e-4..1e6).contains(&a);
     match (e, decimals) {

@@ -166,6 +166,16 @@ fn bad_requests_name_the_option() {
             vec!["analyze", "--controller", "nonsense", "--out", o],
             "--controller",
         ),
+        // Gains that overflow the loop (it was reported stable at NaN poles), and a huge
+        // number said in e-notation, the option once.
+        (
+            vec!["analyze", "--kp=1e308", "--out", o],
+            "kp = 1e308, ki = 7.2e-2, kd = 5e-4 overflow f64",
+        ),
+        (
+            vec!["analyze", "--time=1e308", "--out", o],
+            "--time: 1e308 s is outside the run",
+        ),
     ] {
         let (ok, _, err) = antisway(&args);
         assert!(!ok, "{args:?} succeeded");
@@ -286,4 +296,38 @@ fn a_scheduled_law_gets_its_gain_maps() {
         "{stdout}"
     );
     assert!(!out.join("gain_map_slip.svg").exists());
+}
+
+/// What a report shows is a number: gains of 1e300 in e-notation (they printed 301 digits),
+/// an integrator's pole without a NaN damping ratio, and a frozen error beyond the schedule's
+/// range noted as held at its edge (it was reported as if the gains were those of that error).
+#[test]
+fn reports_show_numbers_and_say_what_they_hold() {
+    let out = tmp("numbers");
+    let o = out.to_str().unwrap();
+    let (ok, stdout, err) = antisway(&["analyze", "--kp=1e300", "--out", o]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("Kp 1.0000e300"), "{stdout}");
+    assert!(stdout.lines().all(|l| l.len() < 400), "{stdout}");
+    let (ok, stdout, err) = antisway(&["analyze", "--kp=0", "--ki=0", "--kd=0", "--out", o]);
+    assert!(ok, "{err}");
+    assert!(
+        !stdout.contains("NaN") && stdout.contains("(ζ undefined)"),
+        "{stdout}"
+    );
+    let args = [
+        "analyze",
+        "--controller",
+        "paper_fuzzy_pid",
+        "--error=1e6",
+        "--out",
+        o,
+    ];
+    let (ok, stdout, err) = antisway(&args);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("--error 1e6 mm is outside the schedule's range [-30, 30]"),
+        "{err}"
+    );
+    assert!(stdout.contains("frozen at e = 1e6 mm"), "{stdout}");
 }

@@ -140,6 +140,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     let (error, error_rate) = (args.error.unwrap_or(0.0), args.error_rate.unwrap_or(0.0));
+    // The schedule holds its edge's gains beyond its ranges (as the controller does): say so
+    // rather than report gains "at" a value they are not of.
+    let f = &cfg.fuzzy;
+    for (name, v, gain, range, unit) in [
+        ("--error", args.error, f.error_gain, f.error_range, "mm"),
+        (
+            "--error-rate",
+            args.error_rate,
+            f.error_rate_gain,
+            f.error_rate_range,
+            "mm/s",
+        ),
+    ] {
+        if let Some(v) = v.filter(|&v| !(range[0]..=range[1]).contains(&(v * gain))) {
+            eprintln!(
+                "note: {name} {} {unit} is outside the schedule's range [{}, {}] (× {} = {}): the gains are those at its edge, as the controller's would be",
+                num(v),
+                num(range[0]),
+                num(range[1]),
+                num(gain),
+                num(v * gain)
+            );
+        }
+    }
     if let Some(k) = args.kp {
         cfg.pid.kp = k;
     }
@@ -160,7 +184,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // A time outside the run is the option's fault: say so.
     model
         .linearize(antisway_sim::linear::Regime::Slip, time)
-        .map_err(|e| anyhow::anyhow!("--time: {e}"))?;
+        .map_err(|e| match e {
+            // (The option is named once: the model calls it `time`.)
+            antisway_sim::SimError::Invalid { message, .. } => anyhow::anyhow!("--time: {message}"),
+            e => anyhow::anyhow!("--time: {e}"),
+        })?;
     let a = analyze_controller(&model, time, &mut ctl)?;
     let pid = ctl.pid;
     let gains = pid.gains;
@@ -250,8 +278,8 @@ fn print_report(
     let frozen = if cfg.kind.needs_schedule() {
         format!(
             " (frozen at e = {} mm, ec = {} mm/s)",
-            args.error.unwrap_or(0.0),
-            args.error_rate.unwrap_or(0.0)
+            num(args.error.unwrap_or(0.0)),
+            num(args.error_rate.unwrap_or(0.0))
         )
     } else {
         String::new()
@@ -318,7 +346,11 @@ fn print_report(
         .join(", ");
         let gm = if gm.is_empty() { "none".into() } else { gm };
         let dm = opt(m.delay_margin_s, |s| format!("{:.1} ms", s * 1e3));
-        let mm = format!("{:.3} at {:.3} Hz", m.modulus_margin, m.modulus_margin_hz);
+        let mm = format!(
+            "{} at {:.3} Hz",
+            antisway_sim::readable_number(m.modulus_margin, Some(3)),
+            m.modulus_margin_hz
+        );
         // The oscillatory pole with the least damping, else the slowest one.
         let least = a
             .poles
@@ -328,10 +360,16 @@ fn print_report(
             .or(a.poles.first());
         let lp = least
             .map(|p| {
-                format!(
-                    "{:.3} Hz, ζ {:.3}, |z| {:.5}",
-                    p.frequency_hz, p.damping_ratio, p.magnitude
-                )
+                let z = antisway_sim::readable_number(p.magnitude, Some(5));
+                if p.damping_ratio.is_finite() {
+                    format!(
+                        "{:.3} Hz, ζ {:.3}, |z| {z}",
+                        p.frequency_hz, p.damping_ratio
+                    )
+                } else {
+                    // z = 1 (s = 0: an integrator, ζ undefined) or z = 0 (a pure delay).
+                    format!("a pole at z = {z} (ζ undefined)")
+                }
             })
             .unwrap_or_default();
         println!(
@@ -882,4 +920,9 @@ fn write_gain_maps(
         antisway_plot::save(&fig.into(), dir.join(format!("gain_map_{name}")))?;
     }
     Ok(())
+}
+
+/// A number for a message (e-notation when plain would print hundreds of digits).
+fn num(v: f64) -> String {
+    antisway_sim::readable_number(v, None)
 }
