@@ -605,3 +605,25 @@ fn reproduce_of_runs_too_short_to_swing_checks_no_claim() {
         assert!(!report.contains("NaN"), "{duration}: {report}");
     }
 }
+
+/// `--controller` given a directory says it is one (it said "not found"), and given a rule
+/// base (.fis/.fll) says how a controller names one (it gave a TOML parse error of the rules).
+#[test]
+fn a_controller_that_is_a_directory_or_a_rule_base_is_named_as_such() {
+    let out = tmp("controller-kinds-of-path");
+    let o = out.to_str().unwrap();
+    for (c, says) in [
+        ("controllers", "is a directory"),
+        (
+            "controllers/paper_fuzzy_pid.fis",
+            "is a fuzzy rule base, not a controller",
+        ),
+        (
+            "controllers/paper_fuzzy_pid.fll",
+            "file = \"paper_fuzzy_pid.fll\"",
+        ),
+    ] {
+        let (ok, _, err) = antisway(&["simulate", "paper-tail", "--controller", c, "--out", o]);
+        assert!(!ok && err.contains(says), "{c}: {err}");
+    }
+}

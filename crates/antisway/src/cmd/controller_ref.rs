@@ -57,6 +57,21 @@ pub fn resolve(entry: &str, base_dir: &Path, what: &str) -> anyhow::Result<Named
         p.to_path_buf()
     };
     if path.is_file() {
+        // A rule base is not a controller: say how to use it (its text read as TOML gave a
+        // parse error at some line of the rules).
+        if matches!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("fis" | "fll")
+        ) {
+            bail!(
+                "{what}: {} is a fuzzy rule base, not a controller: name it from a controller \
+                 file's [fuzzy] section: `file = \"{}\"` under `kind = \"fuzzy-pid\"` (see \
+                 controllers/paper_fuzzy_pid.toml)",
+                path.display(),
+                path.file_name()
+                    .map_or(String::new(), |n| n.to_string_lossy().into_owned())
+            );
+        }
         let config = load_controller_file(&path)?;
         let dir = path.parent().map(Path::to_path_buf);
         return Ok(NamedController { config, dir });
@@ -77,8 +92,13 @@ pub fn resolve(entry: &str, base_dir: &Path, what: &str) -> anyhow::Result<Named
     }
     let kinds: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
     let files: Vec<&str> = shipped_controller_files().map(|(n, _)| n).collect();
+    let found = if path.is_dir() {
+        "is a directory"
+    } else {
+        "not found"
+    };
     bail!(
-        "{what}: `{entry}` is not a file ({} not found), a shipped controller ({}) or a kind ({})",
+        "{what}: `{entry}` is not a file ({} {found}), a shipped controller ({}) or a kind ({})",
         path.display(),
         files.join(", "),
         kinds.join(", ")
