@@ -55,16 +55,30 @@ pub const MAX_INERTIA: f64 = 1e6;
 pub const MAX_GRAVITY: f64 = 100.0;
 /// Largest wind area of the box (m²).
 pub const MAX_AREA: f64 = 100.0;
+/// Plausibility floors of the values that must be positive: below them no line robot is
+/// described (a unit slip, more likely), and the model's quotients overflow (a box_mass of
+/// 1e-320 kg made 1/(m1·g) infinite in a "valid" robot).
+pub const MIN_LENGTH: f64 = 1e-6;
+/// Smallest mass of one link (kg): a milligram.
+pub const MIN_MASS: f64 = 1e-6;
+/// Smallest gravity (m/s²).
+pub const MIN_GRAVITY: f64 = 1e-3;
 
-/// `value` finite, above 0 (or at 0 when `zero_allowed`) and at most `max`.
+/// `value` finite, at least `min` (> 0) or, when `zero_allowed`, at least 0, and at most
+/// `max`.
 fn within(
     field: &'static str,
     value: f64,
     zero_allowed: bool,
+    min: f64,
     max: f64,
     allowed: &'static str,
 ) -> Result<(), RobotError> {
-    let low_ok = value > 0.0 || (zero_allowed && value == 0.0);
+    let low_ok = if zero_allowed {
+        value >= 0.0
+    } else {
+        value >= min
+    };
     if value.is_finite() && low_ok && value <= max {
         Ok(())
     } else {
@@ -110,10 +124,10 @@ fn limits(
 impl Robot {
     /// Checks every field. Angles in the errors are in degrees, as in the robot file.
     pub fn validate(&self) -> Result<(), RobotError> {
-        const LEN: &str = "a positive length within (0, 100] m";
-        const MASS: &str = "a positive mass within (0, 100000] kg";
-        let length = |f, v| within(f, v, false, MAX_LENGTH, LEN);
-        let mass = |f, v| within(f, v, false, MAX_MASS, MASS);
+        const LEN: &str = "a positive length within [1e-6, 100] m";
+        const MASS: &str = "a positive mass within [1e-6, 100000] kg";
+        let length = |f, v| within(f, v, false, MIN_LENGTH, MAX_LENGTH, LEN);
+        let mass = |f, v| within(f, v, false, MIN_MASS, MAX_MASS, MASS);
         length("box_arm_length", self.box_arm_length)?;
         length("rear_arm_centroid", self.rear_arm_centroid)?;
         length("rear_wheel_distance", self.rear_wheel_distance)?;
@@ -151,11 +165,12 @@ impl Robot {
             "forearm_wheel_mass",
             self.forearm_wheel_mass,
             true,
+            0.0,
             MAX_MASS,
             "a mass within [0, 100000] kg",
         )?;
         const INERTIA: &str = "a moment of inertia within [0, 1000000] kg·m²";
-        let inertia = |f, v| within(f, v, true, MAX_INERTIA, INERTIA);
+        let inertia = |f, v| within(f, v, true, 0.0, MAX_INERTIA, INERTIA);
         inertia("box_inertia", self.box_inertia)?;
         inertia("forearm_inertia", self.forearm_inertia)?;
         inertia("rear_arm_inertia", self.rear_arm_inertia)?;
@@ -163,13 +178,15 @@ impl Robot {
             "gravity",
             self.gravity,
             false,
+            MIN_GRAVITY,
             MAX_GRAVITY,
-            "a positive acceleration within (0, 100] m/s²",
+            "a positive acceleration within [0.001, 100] m/s²",
         )?;
         within(
             "box_wind_area",
             self.box_wind_area,
             true,
+            0.0,
             MAX_AREA,
             "an area within [0, 100] m²",
         )?;

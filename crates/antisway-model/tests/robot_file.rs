@@ -98,7 +98,7 @@ fn every_bad_value_names_its_field() {
         .unwrap_err()
         .to_string();
     assert!(
-        msg.contains("box_mass") && msg.contains("a positive mass within (0, 100000] kg"),
+        msg.contains("box_mass") && msg.contains("a positive mass within [1e-6, 100000] kg"),
         "{msg}"
     );
 }
@@ -107,13 +107,17 @@ fn every_bad_value_names_its_field() {
 fn absurd_but_finite_values_are_refused_naming_the_field_and_range() {
     // Each was "valid" before and printed inf (l8 = ∞ for box_arm_length = 1e300).
     for (key, value, range) in [
-        ("box_arm_length", "1e300", "(0, 100] m"),
-        ("forearm_length", "101.0", "(0, 100] m"),
-        ("box_mass", "2e5", "(0, 100000] kg"),
-        ("rear_wheel_mass", "1e300", "(0, 100000] kg"),
+        ("box_arm_length", "1e300", "[1e-6, 100] m"),
+        ("forearm_length", "101.0", "[1e-6, 100] m"),
+        ("box_mass", "2e5", "[1e-6, 100000] kg"),
+        ("rear_wheel_mass", "1e300", "[1e-6, 100000] kg"),
         ("box_inertia", "1e7", "[0, 1000000] kg·m²"),
-        ("gravity", "1e300", "(0, 100] m/s²"),
+        ("gravity", "1e300", "[0.001, 100] m/s²"),
         ("box_wind_area", "1000.0", "[0, 100] m²"),
+        // Tiny positive values: 1/(m1·g) was infinite in a "valid" robot.
+        ("box_mass", "1e-320", "[1e-6, 100000] kg"),
+        ("gravity", "1e-320", "[0.001, 100] m/s²"),
+        ("line_radius", "1e-9", "[1e-6, 100] m"),
     ] {
         let msg = Robot::from_toml_str(&with(key, value))
             .unwrap_err()
