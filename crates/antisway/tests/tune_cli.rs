@@ -71,3 +71,41 @@ fn a_margin_design_refuses_bad_requests_by_name() {
         assert!(!ok && err.contains(want), "{a:?}: {err}");
     }
 }
+
+/// Options the method does not read are refused by name (ultimate-gain dropped
+/// --controller and the margin bounds without a word; optimize dropped --scenario), and a
+/// --write that cannot be written is refused before any work.
+#[test]
+fn options_the_method_does_not_use_are_refused() {
+    for (args, want) in [
+        (
+            vec!["--controller", "pid"],
+            "--controller: --method ultimate-gain does not use it",
+        ),
+        (
+            vec!["--min-delay-margin-ms", "-5"],
+            "--min-delay-margin-ms: --method ultimate-gain does not use it",
+        ),
+        (
+            vec!["--method", "optimize", "--scenario", "paper-tail"],
+            "--scenario: --method optimize does not use it",
+        ),
+        (
+            vec!["--method", "optimize", "--min-modulus-margin", "0.4"],
+            "--min-modulus-margin: --method optimize does not use it",
+        ),
+        (
+            vec!["--method", "optimize", "--write", "/tmp"],
+            "--write /tmp: is a directory",
+        ),
+        (
+            vec!["--method", "margins", "--write", "/no/such/dir/x.toml"],
+            "the directory /no/such/dir does not exist",
+        ),
+    ] {
+        let mut a = vec!["tune"];
+        a.extend(args);
+        let (ok, _, err) = antisway(&a);
+        assert!(!ok && err.contains(want), "{a:?}: {err}");
+    }
+}

@@ -36,21 +36,76 @@ pub struct Args {
     /// file, the name of a file shipped in controllers/ or a kind, as in `simulate --controller`.
     #[arg(long, value_name = "FILE|NAME")]
     pub controller: Option<String>,
-    /// Nelder–Mead iterations (at least 1: even the initial simplex moves the gains).
-    #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(u64).range(1..))]
-    pub max_iters: u64,
+    /// Nelder–Mead iterations (at least 1: even the initial simplex moves the gains); default
+    /// 60 for --method optimize, 200 for --method margins.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_iters: Option<u64>,
     /// Write the tuned controller as TOML (accepted by `reproduce --controller` and `simulate`).
     #[arg(long, value_name = "FILE")]
     pub write: Option<PathBuf>,
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
-    /// --method margins: the least delay margin every loop must keep (ms).
-    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
-    pub min_delay_margin_ms: f64,
-    /// --method margins: the least modulus margin min |1 + L| every loop must keep (0 … 1).
-    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
-    pub min_modulus_margin: f64,
+    /// --method margins: the least delay margin every loop must keep (ms; default 20).
+    #[arg(long, allow_hyphen_values = true)]
+    pub min_delay_margin_ms: Option<f64>,
+    /// --method margins: the least modulus margin min |1 + L| every loop must keep (0 … 1;
+    /// default 0.5).
+    #[arg(long, allow_hyphen_values = true)]
+    pub min_modulus_margin: Option<f64>,
+}
+
+impl Args {
+    /// Options the chosen method does not read are refused by name (they were dropped).
+    fn check_for_method(&self) -> anyhow::Result<()> {
+        let given = [
+            ("--scenario", self.scenario.is_some()),
+            ("--controller", self.controller.is_some()),
+            ("--max-iters", self.max_iters.is_some()),
+            ("--min-delay-margin-ms", self.min_delay_margin_ms.is_some()),
+            ("--min-modulus-margin", self.min_modulus_margin.is_some()),
+        ];
+        let (method, reads): (&str, &[&str]) = match self.method {
+            Method::UltimateGain => ("ultimate-gain", &["--scenario"]),
+            Method::Optimize => ("optimize", &["--controller", "--max-iters"]),
+            Method::Margins => (
+                "margins",
+                &[
+                    "--scenario",
+                    "--controller",
+                    "--max-iters",
+                    "--min-delay-margin-ms",
+                    "--min-modulus-margin",
+                ],
+            ),
+        };
+        if let Some((name, _)) = given.iter().find(|(n, g)| *g && !reads.contains(n)) {
+            anyhow::bail!(
+                "{name}: --method {method} does not use it (it reads {}); drop it or pick the method that does",
+                if reads.is_empty() { "no option".to_string() } else { reads.join(", ") }
+            );
+        }
+        // Before any work: a --write that cannot be written is found now.
+        if let Some(p) = &self.write {
+            if p.is_dir() {
+                anyhow::bail!(
+                    "--write {}: is a directory; name the file to write",
+                    p.display()
+                );
+            }
+            if let Some(dir) = p
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty() && !d.is_dir())
+            {
+                anyhow::bail!(
+                    "--write {}: the directory {} does not exist",
+                    p.display(),
+                    dir.display()
+                );
+            }
+        }
+        Ok(())
+    }
 }
 
 fn write_config(path: &PathBuf, header: &str, c: &ControllerConfig) -> anyhow::Result<()> {
@@ -62,6 +117,13 @@ fn write_config(path: &PathBuf, header: &str, c: &ControllerConfig) -> anyhow::R
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    args.check_for_method()?;
+    let max_iters = args.max_iters.unwrap_or(match args.method {
+        Method::Margins => 200,
+        _ => 60,
+    });
+    let min_delay_margin_ms = args.min_delay_margin_ms.unwrap_or(20.0);
+    let min_modulus_margin = args.min_modulus_margin.unwrap_or(0.5);
     match args.method {
         Method::UltimateGain => {
             let opts = UltimateGainOptions {
@@ -100,13 +162,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         Method::Margins => {
             let mut opts = MarginDesignOptions {
-                min_delay_margin_s: args.min_delay_margin_ms * 1e-3,
-                min_modulus_margin: args.min_modulus_margin,
-                max_iters: args.max_iters.max(200),
+                min_delay_margin_s: min_delay_margin_ms * 1e-3,
+                min_modulus_margin,
+                max_iters,
                 ..Default::default()
             };
             if let Some(name) = &args.scenario {
                 let (s, file) = super::simulate::load_scenario_file(Some(name))?;
+                super::simulate::note_rear_phase_only(&s, "tune --method margins");
                 let base = file
                     .as_ref()
                     .and_then(|p| p.parent().map(Path::to_path_buf));
@@ -142,8 +205,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     );
                 }
                 println!(
-                    "  bounds: delay margin ≥ {} ms, modulus margin ≥ {}",
-                    args.min_delay_margin_ms, args.min_modulus_margin
+                    "  bounds: delay margin ≥ {min_delay_margin_ms} ms, modulus margin ≥ {min_modulus_margin}"
                 );
                 println!("  Kp = {:.5}, Ki = {:.5}, Kd = {:.6}", r.kp, r.ki, r.kd);
                 println!("  simulated peak |δ| (mm), start → designed:");
@@ -158,8 +220,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     p,
                     &format!(
                         "# antisway tune --method margins --min-delay-margin-ms {} --min-modulus-margin {}: worst decay rate {:.6} /s, delay margin {:.3} ms, modulus margin {:.4}",
-                        args.min_delay_margin_ms,
-                        args.min_modulus_margin,
+                        min_delay_margin_ms,
+                        min_modulus_margin,
                         r.designed.decay_rate,
                         r.designed.delay_margin_s * 1e3,
                         r.designed.modulus_margin
@@ -170,7 +232,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         Method::Optimize => {
             let mut opts = OptimiseOptions {
-                max_iters: args.max_iters,
+                max_iters,
                 ..Default::default()
             };
             if let Some(e) = &args.controller {
@@ -204,7 +266,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     p,
                     &format!(
                         "# antisway tune --method optimize --max-iters {}: worst peak {:.6} mm → {:.6} mm",
-                        args.max_iters, r.start_cost_mm, r.cost_mm
+                        max_iters, r.start_cost_mm, r.cost_mm
                     ),
                     &c,
                 )?;
