@@ -184,3 +184,67 @@ fn robot_check_accepts_the_paper_file_and_names_bad_fields() {
     assert!(err.contains("missing field `box_mass`"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Options only one mode reads are refused in the others (they were dropped unchecked:
+/// `--air-density -5` passed beside a --wind-force), and a robot whose joint limits exclude
+/// 0° is checked and solved at its limits (it was refused with "forearm_pitch = 0° is outside
+/// the joint limits", values the user never gave).
+#[test]
+fn options_without_their_mode_are_refused_and_limits_off_zero_work() {
+    for (args, says) in [
+        (
+            &[
+                "statics",
+                "--forearm-pitch",
+                "0",
+                "--rear-pitch",
+                "5",
+                "--air-density",
+                "-5",
+            ][..],
+            "--air-density: only --wind-speed uses it",
+        ),
+        (
+            &[
+                "statics",
+                "--forearm-pitch",
+                "0",
+                "--rear-pitch",
+                "5",
+                "--initial-guess",
+                "3",
+            ][..],
+            "--initial-guess: only --solve-forearm uses it",
+        ),
+    ] {
+        let (ok, _, err) = antisway(args);
+        assert!(!ok && err.contains(says), "{args:?}: {err}");
+    }
+    let dir = common::fresh_tmp("statics-cli", "limits");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("limits.toml");
+    let text = std::fs::read_to_string("../../robots/paper.toml").unwrap();
+    std::fs::write(
+        &file,
+        common::with_line(
+            &text,
+            "forearm_pitch_min_deg",
+            "forearm_pitch_min_deg = 10.0",
+        ),
+    )
+    .unwrap();
+    let f = file.to_str().unwrap();
+    let (ok, out, err) = antisway(&["robot", "check", f]);
+    assert!(ok, "{err}");
+    assert!(out.contains("\"symmetric\" below is θ1 = 10.0°"), "{out}");
+    let (ok, _, err) = antisway(&[
+        "statics",
+        "--robot",
+        f,
+        "--forearm-pitch",
+        "20",
+        "--rear-pitch",
+        "5",
+    ]);
+    assert!(ok, "{err}");
+}

@@ -83,10 +83,25 @@ struct Derived {
     offset_per_10n: f64,
 }
 
+/// The pose the derived quantities are taken at: the symmetric one (θ1 = θ5 = 0), or the
+/// joint limit nearest to it where the limits exclude 0 (a valid robot was refused with
+/// "forearm_pitch = 0° is outside the joint limits").
+fn rest_pose(r: &Robot) -> (f64, f64) {
+    (
+        0.0f64.clamp(r.forearm_pitch_min, r.forearm_pitch_max),
+        0.0f64.clamp(r.rear_pitch_min, r.rear_pitch_max),
+    )
+}
+
 fn derive(r: &Robot) -> anyhow::Result<Derived> {
-    let rest = r.static_equilibrium(0.0, 0.0, 0.0, 0.0, 0.0)?;
-    let windy = r.static_equilibrium(0.0, 0.0, 10.0, 0.0, 0.0)?;
-    let swing_inertia = r.swing_inertia(&JointMotion::default());
+    let (t1, t5) = rest_pose(r);
+    let rest = r.static_equilibrium(t1, t5, 0.0, 0.0, 0.0)?;
+    let windy = r.static_equilibrium(t1, t5, 10.0, 0.0, 0.0)?;
+    let swing_inertia = r.swing_inertia(&JointMotion {
+        forearm_pitch: t1,
+        rear_pitch: t5,
+        ..JointMotion::default()
+    });
     // l8 is monotone in |θ1|: its extremes over the limits are at 0 and the farther limit.
     let far = r.forearm_pitch_min.abs().max(r.forearm_pitch_max.abs());
     let zero_inside = r.forearm_pitch_min <= 0.0 && r.forearm_pitch_max >= 0.0;
@@ -211,6 +226,15 @@ fn check(file: &Path, json: bool) -> anyhow::Result<()> {
     );
     outln!(o);
     outln!(o, "derived");
+    let (t1, t5) = rest_pose(&r);
+    if (t1, t5) != (0.0, 0.0) {
+        outln!(
+            o,
+            "  (the joint limits exclude the symmetric pose: \"symmetric\" below is θ1 = {:.1}°, θ5 = {:.1}°, the limits nearest to it)",
+            t1.to_degrees(),
+            t5.to_degrees()
+        );
+    }
     outln!(
         o,
         "  l2 = l6 − l7 (A → forearm centroid)          {:.4} m",

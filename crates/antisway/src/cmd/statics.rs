@@ -58,9 +58,9 @@ pub struct Args {
     /// robot's box_wind_area; signed like the force.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "wind_force")]
     wind_speed: Option<f64>,
-    /// Air density ρ for --wind-speed (kg/m³).
-    #[arg(long, allow_hyphen_values = true, default_value_t = antisway_model::PAPER_AIR_DENSITY)]
-    air_density: f64,
+    /// Air density ρ for --wind-speed (kg/m³; default the paper's 1.29).
+    #[arg(long, allow_hyphen_values = true)]
+    air_density: Option<f64>,
     /// Height of the wind's point of action below the box centre (m).
     #[arg(long, allow_hyphen_values = true, default_value_t = 0.0)]
     wind_lever: f64,
@@ -68,9 +68,10 @@ pub struct Args {
     /// paper's f_max·r, which holds back a rear-arm lean θ5 > 0 and a tailwind.
     #[arg(long, allow_hyphen_values = true, default_value_t = 0.0)]
     friction_torque: f64,
-    /// Starting guess for --solve-forearm (degrees).
-    #[arg(long, allow_hyphen_values = true, default_value_t = 0.0)]
-    initial_guess: f64,
+    /// Starting guess for --solve-forearm (degrees; default 0°, or the middle of the
+    /// forearm's joint limits if they exclude 0°).
+    #[arg(long, allow_hyphen_values = true)]
+    initial_guess: Option<f64>,
     /// Robot file (TOML); default: the paper's robot (Table 1).
     #[arg(long)]
     robot: Option<PathBuf>,
@@ -116,31 +117,37 @@ fn parse_sweep(s: &str) -> anyhow::Result<Vec<f64>> {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let (robot, label) = super::robot::load(a.robot.as_deref())?;
-    finite("--air-density", a.air_density)?;
     finite("--wind-lever", a.wind_lever)?;
     finite("--friction-torque", a.friction_torque)?;
-    finite("--initial-guess", a.initial_guess)?;
-    let guess = a.initial_guess.to_radians();
-    if guess < robot.forearm_pitch_min || guess > robot.forearm_pitch_max {
-        bail!(
-            "--initial-guess = {}° is outside the forearm's joint limits [{:.3}°, {:.3}°]; \
-             give a starting θ1 within them (robot fields forearm_pitch_min_deg/forearm_pitch_max_deg)",
-            a.initial_guess,
-            robot.forearm_pitch_min.to_degrees(),
-            robot.forearm_pitch_max.to_degrees()
-        );
+    // Options only one mode reads are refused in the others (they were dropped unchecked).
+    if a.air_density.is_some() && a.wind_speed.is_none() {
+        bail!("--air-density: only --wind-speed uses it (F = ½ρAV²); a --wind-force is a force already");
+    }
+    if a.initial_guess.is_some() && !a.solve_forearm {
+        bail!("--initial-guess: only --solve-forearm uses it (a starting θ1 for the solve)");
+    }
+    if let Some(g) = a.initial_guess {
+        finite("--initial-guess", g)?;
+        let guess = g.to_radians();
+        if guess < robot.forearm_pitch_min || guess > robot.forearm_pitch_max {
+            bail!(
+                "--initial-guess = {}° is outside the forearm's joint limits [{:.3}°, {:.3}°]; \
+                 give a starting θ1 within them (robot fields forearm_pitch_min_deg/forearm_pitch_max_deg)",
+                antisway_sim::readable_number(g, None),
+                robot.forearm_pitch_min.to_degrees(),
+                robot.forearm_pitch_max.to_degrees()
+            );
+        }
     }
     let winds: Vec<f64> = match a.wind_speed {
         Some(v) => {
             finite("--wind-speed", v)?;
-            if a.air_density < 0.0 {
-                bail!("--air-density must be ≥ 0 kg/m³ (got {})", a.air_density);
+            let rho = a.air_density.unwrap_or(antisway_model::PAPER_AIR_DENSITY);
+            finite("--air-density", rho)?;
+            if rho < 0.0 {
+                bail!("--air-density must be ≥ 0 kg/m³ (got {rho})");
             }
-            vec![antisway_model::wind_force(
-                a.air_density,
-                robot.box_wind_area,
-                v,
-            )]
+            vec![antisway_model::wind_force(rho, robot.box_wind_area, v)]
         }
         None => a
             .wind_force
@@ -348,6 +355,16 @@ fn point(r: &Robot, label: &str, t1: f64, t5: f64, wind: f64, a: &Args) -> anyho
     emit(&o)
 }
 
+/// The solve's starting θ1 (rad): --initial-guess, else 0, else (limits excluding 0) the
+/// middle of the forearm's joint limits.
+fn initial_guess(r: &Robot, a: &Args) -> f64 {
+    match a.initial_guess {
+        Some(g) => g.to_radians(),
+        None if (r.forearm_pitch_min..=r.forearm_pitch_max).contains(&0.0) => 0.0,
+        None => 0.5 * (r.forearm_pitch_min + r.forearm_pitch_max),
+    }
+}
+
 fn solve(r: &Robot, label: &str, t5: f64, wind: f64, a: &Args) -> anyhow::Result<()> {
     let mut o = String::new();
     let s: ZeroOffsetSolution = r.zero_offset_solution(
@@ -355,7 +372,7 @@ fn solve(r: &Robot, label: &str, t5: f64, wind: f64, a: &Args) -> anyhow::Result
         wind,
         a.friction_torque,
         a.wind_lever,
-        a.initial_guess.to_radians(),
+        initial_guess(r, a),
     )?;
     let e = r.static_equilibrium(s.forearm_pitch, t5, wind, a.friction_torque, a.wind_lever)?;
     if a.json {
@@ -442,7 +459,13 @@ fn sweep_table(
                         .body_offset
                 }
                 None => r
-                    .forearm_pitch_for_zero_offset(t5, w, a.friction_torque, a.wind_lever, 0.0)
+                    .forearm_pitch_for_zero_offset(
+                        t5,
+                        w,
+                        a.friction_torque,
+                        a.wind_lever,
+                        initial_guess(r, a),
+                    )
                     .with_context(|| format!("at θ5 = {t5d}°, wind {w} N"))?,
             };
             cells.push(v);
