@@ -627,3 +627,45 @@ fn a_controller_that_is_a_directory_or_a_rule_base_is_named_as_such() {
         assert!(!ok && err.contains(says), "{c}: {err}");
     }
 }
+
+/// `reproduce --set` on what the study does not run is refused (the edits were applied to the
+/// scenarios and ignored, yet the report said every case "ran … edited by" them).
+#[test]
+fn reproduce_refuses_edits_it_would_not_run() {
+    let out = tmp("reproduce-ignored-edits");
+    for (set, says) in [
+        ("controller.pid.kp=99", "not a scenario's [controller]"),
+        (
+            "controller.kind=\"adrc\"",
+            "give the controller with --controller",
+        ),
+        (
+            "plan.forearm_crossing.forearm_pitch_peak=0.3",
+            "the rear arm's crossing",
+        ),
+    ] {
+        let (ok, _, err) = antisway(&["reproduce", "--set", set, "--out", out.to_str().unwrap()]);
+        assert!(!ok && err.contains(says), "{set}: {err}");
+    }
+}
+
+/// One key set twice is refused (the last one won, and both were listed as applied), however
+/// the key is spelled.
+#[test]
+fn a_key_set_twice_is_refused() {
+    let out = tmp("set-twice");
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "paper-tail",
+        "--set",
+        "friction.static_torque=1.0",
+        "--set",
+        "\"friction\".static_torque=2.0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains("set the same key `friction.static_torque`: give each key once"),
+        "{err}"
+    );
+}

@@ -7,7 +7,7 @@ use antisway_experiments::reproduce::{CaseScenarios, EditedCase};
 use antisway_experiments::{
     build_controller, builtin_controllers, report, reproduce, ReproduceOptions,
 };
-use anyhow::Context;
+use anyhow::{bail, Context};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -38,6 +38,23 @@ pub struct Args {
 fn edited_scenarios(opts: &ReproduceOptions, sets: &[String]) -> anyhow::Result<CaseScenarios> {
     if sets.is_empty() {
         return Ok(CaseScenarios::default());
+    }
+    for set in sets {
+        let key = set.split('=').next().unwrap_or("").trim();
+        // The study runs its own controllers (--controller), never a scenario's [controller];
+        // a forearm crossing is not one of the paper's cases (they were edited in and ignored).
+        if key == "controller" || key.starts_with("controller.") {
+            bail!(
+                "--set {}: reproduce compares its controllers (--controller FILE|NAME, repeatable), not a scenario's [controller]; give the controller with --controller",
+                set.trim()
+            );
+        }
+        if key == "plan.forearm_crossing" || key.starts_with("plan.forearm_crossing.") {
+            bail!(
+                "--set {}: the paper's cases are the rear arm's crossing; run a whole crossing with `antisway simulate` or `antisway sweep`",
+                set.trim()
+            );
+        }
     }
     let cases = opts
         .cases

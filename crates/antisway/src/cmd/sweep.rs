@@ -289,6 +289,17 @@ pub fn set_keys(
     source: &str,
     value: impl Fn(&toml::Value) -> toml::Value,
 ) -> anyhow::Result<()> {
+    // One key set twice: the last one won without a word (and both were listed as applied).
+    for (i, e) in edits.iter().enumerate() {
+        if let Some(first) = edits[..i].iter().find(|f| f.key == e.key) {
+            bail!(
+                "{} and {} set the same key `{}`: give each key once",
+                first.option,
+                e.option,
+                e.key.join(".")
+            );
+        }
+    }
     for e in edits {
         let (last, parents) = e.key.split_last().context("an empty key")?;
         let mut t = &mut *table;
