@@ -458,6 +458,47 @@ impl Scenario {
         Ok(scenario)
     }
 
+    /// What this scenario sets to happen at or after the run's end, so that it never does
+    /// (a wind window, a gust or the rear arm's rise starting past `duration`): one sentence
+    /// each, for a caller to show as notes. Not errors — a run cut short on purpose is valid.
+    pub fn beyond_the_run(&self) -> Vec<String> {
+        let end = self.duration;
+        let w = &self.wind;
+        let mut out = Vec::new();
+        let blows = w.side != WindSide::None
+            && (w.force.is_some_and(|f| f != 0.0) || w.speed.is_some_and(|v| v != 0.0));
+        let wind_from = match w.profile {
+            WindProfile::Window => ("wind.start", w.start),
+            WindProfile::Fan => (
+                "wind.fan_centre − wind.fan_half_width",
+                w.fan_centre - w.fan_half_width,
+            ),
+        };
+        if blows && wind_from.1 >= end {
+            out.push(format!(
+                "{} = {} s is at or after the run's end (duration = {} s): the wind never blows",
+                wind_from.0,
+                num(wind_from.1),
+                num(end)
+            ));
+        }
+        if w.gust_amplitude != 0.0 && w.gust_start >= end {
+            out.push(format!(
+                "wind.gust_start = {} s is at or after the run's end (duration = {} s): the gust never comes",
+                num(w.gust_start),
+                num(end)
+            ));
+        }
+        if self.plan.trajectory.is_none() && self.plan.rise_start >= end {
+            out.push(format!(
+                "plan.rise_start = {} s is at or after the run's end (duration = {} s): the rear arm never moves",
+                num(self.plan.rise_start),
+                num(end)
+            ));
+        }
+        out
+    }
+
     pub fn to_toml_string(&self) -> String {
         toml::to_string(self).expect("a scenario always serialises")
     }

@@ -465,3 +465,35 @@ fn a_recorded_run_longer_than_the_trace_cap_is_an_error() {
     let r = antisway_sim::try_run(&m, &mut Hold, true).unwrap();
     assert_eq!(r.trace.unwrap().len(), m.periods + 1);
 }
+
+/// What is set to happen after the run's end is said (a wind window, a gust or the rear arm's
+/// rise starting past `duration` silently did nothing), and the paper's scenarios say nothing.
+#[test]
+fn events_past_the_end_of_the_run_are_named() {
+    for name in ["paper-calm", "paper-tail", "paper-prototype-fans"] {
+        let s =
+            Scenario::from_toml_str(antisway_sim::builtin::scenario_text(name).unwrap()).unwrap();
+        assert!(
+            s.beyond_the_run().is_empty(),
+            "{name}: {:?}",
+            s.beyond_the_run()
+        );
+    }
+    let mut s =
+        Scenario::from_toml_str(antisway_sim::builtin::scenario_text("paper-tail").unwrap())
+            .unwrap();
+    s.wind.start = 100.0;
+    s.wind.gust_amplitude = 2.0;
+    s.wind.gust_start = 41.05;
+    s.plan.rise_start = 50.0;
+    let notes = s.beyond_the_run().join("\n");
+    assert!(
+        notes.contains("wind.start = 100 s") && notes.contains("the wind never blows"),
+        "{notes}"
+    );
+    assert!(notes.contains("wind.gust_start = 41.05 s"), "{notes}");
+    assert!(
+        notes.contains("plan.rise_start = 50 s") && notes.contains("never moves"),
+        "{notes}"
+    );
+}

@@ -62,6 +62,9 @@ pub fn load_given_scenario(
     sets: &[String],
 ) -> anyhow::Result<(Scenario, String, Option<PathBuf>)> {
     let (s, file) = load_scenario_file_with(arg, sets)?;
+    for note in s.beyond_the_run() {
+        eprintln!("note: {note}");
+    }
     let label = scenario_label(file.as_deref(), arg, sets);
     let dir = file.and_then(|p| p.parent().map(Path::to_path_buf));
     Ok((s, label, dir))
