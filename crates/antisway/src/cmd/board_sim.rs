@@ -5,13 +5,15 @@
 //! simulator's servo model, streams telemetry (β through the scenario's angle-sensor
 //! model, θ1, θ5), and safe-stops by itself when commands stop. Faults can be injected.
 
-use std::io::Write;
+use std::fs::{File, OpenOptions};
+use std::io::{IsTerminal, Write};
 use std::net::SocketAddr;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use antisway_link::board::{self, BoardConfig, FaultConfig, Plant, Sensors};
 use antisway_link::transport::{SerialTransport, Transport, UdpTransport};
+use antisway_sim::scenario::MAX_PERIODS;
 use antisway_sim::{Data, Model};
 use anyhow::{bail, Context};
 
@@ -34,13 +36,13 @@ pub struct Args {
     /// "device" a host opens with `antisway hil --port`) is printed on the first line.
     #[arg(long, conflicts_with_all = ["port", "udp"])]
     pub pty: bool,
-    /// UDP address to listen on (port 0: any free port; the address is printed).
-    #[arg(long, conflicts_with_all = ["port", "pty"])]
+    /// UDP address to listen on, IP:PORT (port 0: any free port; the address is printed).
+    #[arg(long, value_name = "IP:PORT", value_parser = udp_address, conflicts_with_all = ["port", "pty"])]
     pub udp: Option<SocketAddr>,
-    /// Serial baud rate (ignored by pseudo-terminals).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 115_200)]
-    pub baud: u32,
-    /// Board tick rate (Hz) = the plant's control rate; match the host's --rate.
+    /// Serial baud rate of --port (default 115200); a pseudo-terminal or UDP has none.
+    #[arg(long, allow_negative_numbers = true)]
+    pub baud: Option<u32>,
+    /// Board tick rate (Hz, 1–10000) = the plant's control rate; match the host's --rate.
     #[arg(long, allow_negative_numbers = true, default_value_t = 100.0)]
     pub rate: f64,
     /// Send telemetry every N ticks.
@@ -91,7 +93,8 @@ pub struct Args {
     /// Per-tick CSV log (flushed every line).
     #[arg(long)]
     pub log: Option<PathBuf>,
-    /// Write the run's counts and timings as JSON here at the end.
+    /// Write the run's counts and timings as JSON here at the end (the file is made before
+    /// the run, and removed again if the run fails).
     #[arg(long)]
     pub summary: Option<PathBuf>,
 }
@@ -143,22 +146,34 @@ pub fn sim_plant(
     let (mut s, base) = super::simulate::load_scenario_with(scenario, sets)?;
     super::simulate::note_rear_phase_only(&s, "board-sim");
     super::simulate::apply_wind_override(&mut s, wind)?;
-    if !(rate.is_finite() && rate > 0.0 && rate <= 10_000.0) {
-        bail!("--rate {rate}: the board tick rate must be within (0, 10000] Hz");
-    }
+    check_rate(rate)?;
     if s.integration.control_rate != rate {
         // One plant step per board tick: the board's rate is the plant's control rate.
         eprintln!(
-            "board-sim: the scenario's integration.control_rate {} Hz is replaced by --rate {rate} Hz",
-            s.integration.control_rate
+            "board-sim: the scenario's integration.control_rate {} Hz is replaced by --rate {} Hz",
+            num(s.integration.control_rate),
+            num(rate)
         );
     }
     s.integration.control_rate = rate;
-    if let Some(d) = duration {
-        if !(d.is_finite() && d > 0.0) {
-            bail!("--duration {d}: must be a positive number of seconds");
+    match duration {
+        Some(d) => {
+            check_duration(d, rate)?;
+            s.duration = d;
         }
-        s.duration = d;
+        // The scenario's own duration at the board's rate (the scenario's check would name
+        // its key and integration.control_rate, which --rate replaced).
+        None if s.duration.is_finite() && s.duration > 0.0 => {
+            check_ticks(s.duration, rate).map_err(|(why, ticks)| {
+                anyhow::anyhow!(
+                    "the scenario's duration {} s {why}; give --duration {} (a whole number of \
+                     ticks) or another --rate",
+                    num(s.duration),
+                    num(ticks / rate)
+                )
+            })?;
+        }
+        None => {}
     }
     let model = super::simulate::build_model(&s, base.as_deref(), None)?;
     let data = model.make_data();
@@ -167,13 +182,270 @@ pub fn sim_plant(
 
 use super::hil::{ms_within, start_loop};
 
+/// A number for a message: plain when readable, in e-notation when huge or tiny.
+fn num(v: f64) -> String {
+    antisway_sim::readable_number(v, None)
+}
+
+/// The board's tick rate: what a host can follow (`hil --rate` takes 1–1000 Hz) up to
+/// what the board loop allows (10 kHz).
+fn check_rate(rate: f64) -> anyhow::Result<()> {
+    if !(rate.is_finite() && (1.0..=10_000.0).contains(&rate)) {
+        bail!(
+            "--rate {}: the board tick rate must be within 1–10000 Hz (= the plant's control \
+             rate; match the host's `antisway hil --rate`, 1–1000 Hz)",
+            num(rate)
+        );
+    }
+    Ok(())
+}
+
+/// Whether a run of `d` s is a whole number (≥ 1) of ticks at `rate`, as the scenario's
+/// check judges it; `Err((why, nearest whole number of ticks ≥ 1))` if not.
+fn check_ticks(d: f64, rate: f64) -> Result<(), (String, f64)> {
+    let period = 1.0 / rate;
+    let periods_f = d / period;
+    let periods = periods_f.round();
+    let tick = format!("{} s at --rate {} Hz", num(period), num(rate));
+    if periods_f < 1.0 - 1e-6 {
+        return Err((
+            format!("is shorter than one control period (one board tick: {tick})"),
+            1.0,
+        ));
+    }
+    if periods > MAX_PERIODS {
+        return Err((
+            format!(
+                "is {periods:.3e} control periods (board ticks of {tick}), more than the \
+                 {MAX_PERIODS:.0e} allowed"
+            ),
+            MAX_PERIODS,
+        ));
+    }
+    if (periods_f - periods).abs() > 1e-6 * periods.max(1.0) {
+        return Err((
+            format!("is not a whole number of control periods (board ticks of {tick})"),
+            periods.max(1.0),
+        ));
+    }
+    Ok(())
+}
+
+/// `--duration`: positive, and a whole number (≥ 1) of board ticks.
+fn check_duration(d: f64, rate: f64) -> anyhow::Result<()> {
+    if !(d.is_finite() && d > 0.0) {
+        bail!(
+            "--duration {}: must be a positive number of seconds",
+            num(d)
+        );
+    }
+    check_ticks(d, rate).map_err(|(why, ticks)| {
+        anyhow::anyhow!(
+            "--duration {} s {why}; use e.g. --duration {}",
+            num(d),
+            num(ticks / rate)
+        )
+    })
+}
+
 /// A plant time (s) given on the command line: finite and ≥ 0.
 fn plant_time(v: Option<f64>, name: &str) -> anyhow::Result<Option<f64>> {
     match v {
         Some(t) if !(t.is_finite() && t >= 0.0) => {
-            bail!("--{name} {t}: must be a plant time ≥ 0 s")
+            bail!("--{name} {}: must be a plant time ≥ 0 s", num(t))
         }
         _ => Ok(v),
+    }
+}
+
+/// Refuses fault times that cannot fire in a run of `model`: the board offers frames
+/// only at its ticks, t_k = start + k·T for k = 0…periods (the last carries the
+/// "finished" telemetry), so a fault after the run's end, or a pause between two ticks,
+/// would silently do nothing.
+fn check_fault_times(
+    model: &Model,
+    rate: f64,
+    duration_given: bool,
+    faults: &FaultConfig,
+) -> anyhow::Result<()> {
+    let (start, period) = (model.start_time, model.control_period);
+    let end = start + model.periods as f64 * period;
+    // (Shown as periods / rate: 41.05, not the 41.050000000000004 of periods · T.)
+    let shown_end = num(start + model.periods as f64 / rate);
+    let run = if duration_given {
+        "--duration"
+    } else {
+        "the scenario's duration; --duration sets another"
+    };
+    for (name, t, what) in [
+        ("pause-at", faults.pause_at, "the pause"),
+        (
+            "stop-answering-at",
+            faults.stop_answering_at,
+            "the board's silence",
+        ),
+    ] {
+        match t {
+            Some(t) if t > end => bail!(
+                "--{name} {}: the run ends at {} s of plant time ({run}), so {what} would never \
+                 come; give a time within 0–{} s",
+                num(t),
+                shown_end,
+                shown_end
+            ),
+            _ => {}
+        }
+    }
+    if let Some(t) = faults.pause_at {
+        // The first tick at or after t, judged as the board judges it (plant_time >= t).
+        let mut k = ((t - start) / period).ceil().max(0.0);
+        while k > 0.0 && start + (k - 1.0) * period >= t {
+            k -= 1.0;
+        }
+        while start + k * period < t {
+            k += 1.0;
+        }
+        if start + k * period >= t + faults.pause_for.as_secs_f64() {
+            bail!(
+                "--pause-at {} --pause-ms {}: the board sends only at its ticks (every {} s at \
+                 --rate {} Hz) and none falls within that pause, so it would silence nothing; \
+                 start it at a tick (e.g. --pause-at {}) or make --pause-ms reach past that tick",
+                num(t),
+                num(faults.pause_for.as_secs_f64() * 1e3),
+                num(1.0 / rate),
+                num(rate),
+                num(start + k / rate)
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `--udp`: an IP:PORT socket address, with what is wrong said in words.
+fn udp_address(s: &str) -> Result<SocketAddr, String> {
+    if let Ok(a) = s.parse() {
+        return Ok(a);
+    }
+    let form =
+        "expected IP:PORT, e.g. 127.0.0.1:9000 or [::1]:9000 (port 0–65535; 0 picks a free one)";
+    let why = match s.rsplit_once(':') {
+        None => "no port".to_string(),
+        Some((_, port)) if port.parse::<u16>().is_err() => {
+            if !port.is_empty() && port.bytes().all(|b| b.is_ascii_digit()) {
+                format!("port {port} is beyond 65535")
+            } else {
+                format!("`{port}` is not a port number")
+            }
+        }
+        Some((host, _)) => {
+            format!("`{host}` is not an IP address (host names are not looked up: for localhost give 127.0.0.1)")
+        }
+    };
+    Err(format!("{why}; {form}"))
+}
+
+/// `--port PATH`: why the path cannot be a serial device (a regular file would only get
+/// the OS's "Not a typewriter"); `None`: it may be one (opening it says if it cannot).
+fn not_a_serial_device(path: &str) -> Option<&'static str> {
+    use std::os::unix::fs::FileTypeExt;
+    let t = match std::fs::metadata(path) {
+        Ok(m) => m.file_type(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Some("no such device"),
+        Err(_) => return None,
+    };
+    if t.is_char_device() {
+        None
+    } else if t.is_file() {
+        Some("a regular file, not a serial device")
+    } else if t.is_dir() {
+        Some("a directory, not a serial device")
+    } else if t.is_fifo() {
+        Some("a named pipe, not a serial device")
+    } else if t.is_socket() {
+        Some("a socket, not a serial device")
+    } else if t.is_block_device() {
+        Some("a block device, not a serial device")
+    } else {
+        Some("not a serial device")
+    }
+}
+
+/// The serial device of `--port`, saying so when the path is not one.
+fn open_serial(path: &str, baud: u32) -> anyhow::Result<SerialTransport> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let refuse = |kind: &str| {
+        anyhow::anyhow!(
+            "--port {path}: {kind}; give a serial line (/dev/ttyUSB0, \
+             /dev/ttyACM0, /dev/ttyS0, …) or a pseudo-terminal (/dev/pts/N, e.g. one end of a \
+             `socat -d -d pty,raw,echo=0 pty,raw,echo=0` pair), or let board-sim make one with --pty"
+        )
+    };
+    if let Some(kind) = not_a_serial_device(path) {
+        return Err(refuse(kind));
+    }
+    SerialTransport::open(path, baud).map_err(|e| {
+        // A character device that is no terminal (/dev/null): only after the open failed,
+        // so that a real line is opened once (opening toggles DTR, which resets some boards).
+        let no_tty = OpenOptions::new()
+            .read(true)
+            .custom_flags(libc::O_NONBLOCK | libc::O_NOCTTY)
+            .open(path)
+            .is_ok_and(|f| !f.is_terminal());
+        if no_tty {
+            refuse("a character device that is not a terminal, not a serial device")
+        } else {
+            anyhow::Error::from(e)
+        }
+    })
+}
+
+/// The `--summary` file, made before the run so that a path that cannot be written is
+/// said at once rather than after the whole crossing. The summary is written at the end;
+/// if the run fails first, a file this run created is removed again, and one that
+/// existed is left as it was (it is only truncated when the summary is written).
+struct SummaryFile {
+    path: PathBuf,
+    file: Option<File>,
+    created: bool,
+}
+
+impl SummaryFile {
+    fn open(path: &Path) -> anyhow::Result<Self> {
+        let cannot = || format!("--summary {}: cannot write the file", path.display());
+        let (file, created) = match OpenOptions::new().write(true).create_new(true).open(path) {
+            Ok(f) => (f, true),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => (
+                OpenOptions::new()
+                    .write(true)
+                    .open(path)
+                    .with_context(cannot)?,
+                false,
+            ),
+            Err(e) => return Err(anyhow::Error::from(e).context(cannot())),
+        };
+        Ok(SummaryFile {
+            path: path.to_path_buf(),
+            file: Some(file),
+            created,
+        })
+    }
+
+    fn write(&mut self, text: &str) -> anyhow::Result<()> {
+        let f = self.file.as_mut().expect("written once");
+        f.set_len(0)
+            .and_then(|_| f.write_all(text.as_bytes()))
+            .and_then(|_| f.flush())
+            .with_context(|| format!("writing {}", self.path.display()))?;
+        self.file = None;
+        Ok(())
+    }
+}
+
+impl Drop for SummaryFile {
+    fn drop(&mut self) {
+        if self.file.take().is_some() && self.created {
+            let _ = std::fs::remove_file(&self.path);
+        }
     }
 }
 
@@ -184,29 +456,56 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ("corrupt-rx-pct", args.corrupt_rx_pct),
     ] {
         if !(0.0..=100.0).contains(&v) {
-            bail!("--{name} {v}: a percentage must be within 0–100");
+            bail!("--{name} {}: a percentage must be within 0–100", num(v));
         }
     }
-    super::hil::check_baud(args.baud)?;
+    if let Some(b) = args.baud {
+        super::hil::check_baud(b)?;
+        // The baud rate is a serial line's: it would be ignored without a word.
+        if args.udp.is_some() {
+            bail!("--baud {b} with --udp: UDP has no baud rate; drop --baud (it is for --port)");
+        }
+        if args.pty {
+            bail!(
+                "--baud {b} with --pty: a pseudo-terminal has no baud rate; drop --baud (it is \
+                 for --port)"
+            );
+        }
+    }
+    let baud = args.baud.unwrap_or(115_200);
+    check_rate(args.rate)?;
     if args.telemetry_every == 0 {
         bail!("--telemetry-every 0: telemetry must go out every 1 or more ticks");
+    }
+    // The watchdog (at most MAX_WATCHDOG_S) must outlast one telemetry period.
+    let telemetry_period = args.telemetry_every as f64 / args.rate;
+    if telemetry_period >= board::MAX_WATCHDOG_S {
+        bail!(
+            "--telemetry-every {}: one frame every {} s at --rate {} Hz, but the board's watchdog \
+             (--watchdog-ms, at most {} ms) must outlast one telemetry period: at most {} ticks",
+            args.telemetry_every,
+            num(telemetry_period),
+            num(args.rate),
+            board::MAX_WATCHDOG_S * 1e3,
+            (board::MAX_WATCHDOG_S * args.rate).ceil() - 1.0
+        );
     }
     if !(0.0..=0.95).contains(&args.answer_budget) {
         bail!(
             "--answer-budget {}: must be within 0–0.95 (a fraction of one tick)",
-            args.answer_budget
+            num(args.answer_budget)
         );
     }
     // The host answers each telemetry frame, so a watchdog shorter than the telemetry
     // period would trip between two timely commands (0 trips on the very first tick).
-    let telemetry_period_ms = 1e3 * args.telemetry_every as f64 / args.rate;
-    if args.rate.is_finite() && args.rate > 0.0 && args.watchdog_ms <= telemetry_period_ms {
+    let telemetry_period_ms = 1e3 * telemetry_period;
+    if args.watchdog_ms <= telemetry_period_ms {
         bail!(
             "--watchdog-ms {}: must be longer than one telemetry period ({telemetry_period_ms:.1} ms \
              = --telemetry-every {} at --rate {} Hz), at most {} ms",
-            args.watchdog_ms,
+            num(args.watchdog_ms),
             args.telemetry_every,
-            args.rate,
+            num(args.rate),
             board::MAX_WATCHDOG_S * 1e3
         );
     }
@@ -241,6 +540,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .unwrap_or(antisway_link::PROTOCOL_VERSION),
         seed: args.seed,
     };
+    check_fault_times(&plant.model, args.rate, args.duration.is_some(), &faults)?;
     let config = BoardConfig {
         tick_rate_hz: args.rate,
         telemetry_every: args.telemetry_every,
@@ -251,7 +551,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Some(w) if w.is_finite() && w > 0.0 && w <= 86_400.0 => {
                 Some(Duration::from_secs_f64(w))
             }
-            Some(w) => bail!("--wait-for-host {w}: must be within (0, 86400] seconds"),
+            Some(w) => bail!(
+                "--wait-for-host {}: must be within (0, 86400] seconds",
+                num(w)
+            ),
             None => None,
         },
         answer_budget: args.answer_budget,
@@ -260,11 +563,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     config
         .validate()
         .map_err(|e| anyhow::anyhow!("board-sim: {e}"))?;
+    let mut summary = args.summary.as_deref().map(SummaryFile::open).transpose()?;
 
     // Keep the pty's slave end open for as long as we run (see SerialTransport::pty_pair).
     let mut _slave = None;
     let mut transport: Box<dyn Transport> = if let Some(p) = &args.port {
-        Box::new(SerialTransport::open(p, args.baud)?)
+        Box::new(open_serial(p, baud)?)
     } else if args.pty {
         let (master, slave, path) = SerialTransport::pty_pair()?;
         _slave = Some(slave);
@@ -294,9 +598,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         log.as_mut().map(|l| l as &mut dyn Write),
         &stop,
     )?;
-    if let Some(p) = &args.summary {
-        std::fs::write(p, serde_json::to_string_pretty(&report)?)
-            .with_context(|| format!("writing {}", p.display()))?;
+    if let Some(f) = summary.as_mut() {
+        f.write(&serde_json::to_string_pretty(&report)?)?;
     }
     if report.role_refusals > 0 {
         eprintln!(
