@@ -31,12 +31,21 @@ pub struct Args {
     pub report: Option<PathBuf>,
 }
 
-/// Replaces the value of `key = …` inside `[section]` of a TOML text, keeping comments.
+/// Replaces the value of `key = …` inside `[section]` of a TOML text, keeping comments
+/// (the line's own trailing one too: the values are numbers, so a `#` after the `=` starts
+/// a comment) and the text's line endings (CRLF stays CRLF).
 fn set_value(text: &str, section: &str, key: &str, value: f64) -> anyhow::Result<String> {
     let mut out = String::with_capacity(text.len());
     let mut cur = String::new();
     let mut done = false;
-    for line in text.lines() {
+    for raw in text.split_inclusive('\n') {
+        let (line, ending) = match raw.strip_suffix("\r\n") {
+            Some(l) => (l, "\r\n"),
+            None => match raw.strip_suffix('\n') {
+                Some(l) => (l, "\n"),
+                None => (raw, ""),
+            },
+        };
         let t = line.trim();
         if t.starts_with('[') {
             // `[swing]  # a comment` names the section `swing`.
@@ -47,11 +56,16 @@ fn set_value(text: &str, section: &str, key: &str, value: f64) -> anyhow::Result
                 .to_string();
         }
         if cur == section && !done && t.split('=').next().map(str::trim) == Some(key) {
-            out += &format!("{key} = {value:?}\n");
+            let comment = line
+                .split_once('=')
+                .and_then(|(_, v)| v.find('#').map(|i| v[i..].trim_end()))
+                .map_or(String::new(), |c| format!("  {c}"));
+            let ending = if ending.is_empty() { "\n" } else { ending };
+            out += &format!("{key} = {value:?}{comment}{ending}");
             done = true;
         } else {
             out += line;
-            out.push('\n');
+            out += if ending.is_empty() { "\n" } else { ending };
         }
     }
     anyhow::ensure!(done, "no `{key}` in [{section}] to update");
@@ -80,12 +94,14 @@ fn without_calibration(text: &str) -> String {
 /// rerun with the same fit gives the same file.
 fn rewrite(text: &str, s: &Scenario, block: &str) -> anyhow::Result<String> {
     let body = without_calibration(text);
+    // A CRLF file stays CRLF, the new lines included.
+    let newline = if text.contains("\r\n") { "\r\n" } else { "\n" };
     let mut t = body.trim_end().to_string();
-    t.push('\n');
+    t.push_str(newline);
     t = set_value(&t, "plan", "rear_pitch_peak", s.plan.rear_pitch_peak)?;
     t = set_value(&t, "swing", "damping", s.swing.damping)?;
     t = set_value(&t, "wind", "height_above_box", s.wind.height_above_box)?;
-    t += block;
+    t += &block.replace('\n', newline);
     Ok(t)
 }
 
@@ -241,6 +257,26 @@ mod tests {
         assert!(once.contains("[sensor]") && once.ends_with(block), "{once}");
         assert_eq!(once.matches("[calibration]").count(), 1, "{once}");
         assert_eq!(rewrite(&once, &s, block).unwrap(), once);
+    }
+
+    /// The rewritten line keeps its comment, and a CRLF file stays CRLF (both were lost).
+    #[test]
+    fn a_rewritten_line_keeps_its_comment_and_line_ending() {
+        let text = "[swing]\r\ndamping = 1.0   # N·m·s/rad, fitted\r\nother = 2\r\n";
+        let t = set_value(text, "swing", "damping", 2.5).unwrap();
+        assert_eq!(
+            t,
+            "[swing]\r\ndamping = 2.5  # N·m·s/rad, fitted\r\nother = 2\r\n"
+        );
+        let t = set_value("[swing]\ndamping = 1.0\n", "swing", "damping", 2.5).unwrap();
+        assert_eq!(t, "[swing]\ndamping = 2.5\n");
+        // A whole scenario in CRLF: every line of the rewrite ends in CRLF, twice over.
+        let crlf = include_str!("../../../../scenarios/paper-calm.toml").replace('\n', "\r\n");
+        let s = Scenario::from_toml_str(&crlf).unwrap();
+        let once = rewrite(&crlf, &s, "\n[calibration]\nachieved_peak_mm = 1.0\n").unwrap();
+        assert!(!once.replace("\r\n", "").contains('\n'), "{once:?}");
+        let twice = rewrite(&once, &s, "\n[calibration]\nachieved_peak_mm = 1.0\n").unwrap();
+        assert_eq!(once, twice);
     }
 
     /// A section header may carry a comment; a missing key is named.
