@@ -239,3 +239,29 @@ fn huge_and_tiny_numbers_are_written_in_e_notation() {
     ]);
     assert!(!ok && err.contains("--wait-for-host 1e300:"), "{err}");
 }
+
+/// The host side (`hil`, `pil`) says the same of a --port that is no serial device and a
+/// --udp that is no IP:PORT (the OS's "Not a typewriter"; "invalid socket address syntax").
+#[test]
+fn the_hosts_say_what_port_and_address_they_expect_too() {
+    let d = common::fresh_tmp("board-sim-cli", "host-port");
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("not-a-tty");
+    std::fs::write(&file, "").unwrap();
+    let f = file.to_str().unwrap();
+    for cmd in ["hil", "pil"] {
+        let (ok, _, err) = antisway(&[cmd, "--port", f]);
+        assert!(!ok, "{cmd}: {err}");
+        assert!(
+            err.contains(&format!("--port {f}: a regular file, not a serial device"))
+                && !err.contains("typewriter"),
+            "{cmd}: {err}"
+        );
+    }
+    let (ok, _, err) = antisway(&["hil", "--udp", "localhost:9000"]);
+    assert!(
+        !ok && err.contains("`localhost` is not an IP address"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

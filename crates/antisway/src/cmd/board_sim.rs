@@ -6,7 +6,7 @@
 //! model, θ1, θ5), and safe-stops by itself when commands stop. Faults can be injected.
 
 use std::fs::{File, OpenOptions};
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -37,7 +37,7 @@ pub struct Args {
     #[arg(long, conflicts_with_all = ["port", "udp"])]
     pub pty: bool,
     /// UDP address to listen on, IP:PORT (port 0: any free port; the address is printed).
-    #[arg(long, value_name = "IP:PORT", value_parser = udp_address, conflicts_with_all = ["port", "pty"])]
+    #[arg(long, value_name = "IP:PORT", value_parser = super::link_args::udp_address, conflicts_with_all = ["port", "pty"])]
     pub udp: Option<SocketAddr>,
     /// Serial baud rate of --port (default 115200); a pseudo-terminal or UDP has none.
     #[arg(long, allow_negative_numbers = true)]
@@ -321,84 +321,6 @@ fn check_fault_times(
     Ok(())
 }
 
-/// `--udp`: an IP:PORT socket address, with what is wrong said in words.
-fn udp_address(s: &str) -> Result<SocketAddr, String> {
-    if let Ok(a) = s.parse() {
-        return Ok(a);
-    }
-    let form =
-        "expected IP:PORT, e.g. 127.0.0.1:9000 or [::1]:9000 (port 0–65535; 0 picks a free one)";
-    let why = match s.rsplit_once(':') {
-        None => "no port".to_string(),
-        Some((_, port)) if port.parse::<u16>().is_err() => {
-            if !port.is_empty() && port.bytes().all(|b| b.is_ascii_digit()) {
-                format!("port {port} is beyond 65535")
-            } else {
-                format!("`{port}` is not a port number")
-            }
-        }
-        Some((host, _)) => {
-            format!("`{host}` is not an IP address (host names are not looked up: for localhost give 127.0.0.1)")
-        }
-    };
-    Err(format!("{why}; {form}"))
-}
-
-/// `--port PATH`: why the path cannot be a serial device (a regular file would only get
-/// the OS's "Not a typewriter"); `None`: it may be one (opening it says if it cannot).
-fn not_a_serial_device(path: &str) -> Option<&'static str> {
-    use std::os::unix::fs::FileTypeExt;
-    let t = match std::fs::metadata(path) {
-        Ok(m) => m.file_type(),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Some("no such device"),
-        Err(_) => return None,
-    };
-    if t.is_char_device() {
-        None
-    } else if t.is_file() {
-        Some("a regular file, not a serial device")
-    } else if t.is_dir() {
-        Some("a directory, not a serial device")
-    } else if t.is_fifo() {
-        Some("a named pipe, not a serial device")
-    } else if t.is_socket() {
-        Some("a socket, not a serial device")
-    } else if t.is_block_device() {
-        Some("a block device, not a serial device")
-    } else {
-        Some("not a serial device")
-    }
-}
-
-/// The serial device of `--port`, saying so when the path is not one.
-fn open_serial(path: &str, baud: u32) -> anyhow::Result<SerialTransport> {
-    use std::os::unix::fs::OpenOptionsExt;
-    let refuse = |kind: &str| {
-        anyhow::anyhow!(
-            "--port {path}: {kind}; give a serial line (/dev/ttyUSB0, \
-             /dev/ttyACM0, /dev/ttyS0, …) or a pseudo-terminal (/dev/pts/N, e.g. one end of a \
-             `socat -d -d pty,raw,echo=0 pty,raw,echo=0` pair), or let board-sim make one with --pty"
-        )
-    };
-    if let Some(kind) = not_a_serial_device(path) {
-        return Err(refuse(kind));
-    }
-    SerialTransport::open(path, baud).map_err(|e| {
-        // A character device that is no terminal (/dev/null): only after the open failed,
-        // so that a real line is opened once (opening toggles DTR, which resets some boards).
-        let no_tty = OpenOptions::new()
-            .read(true)
-            .custom_flags(libc::O_NONBLOCK | libc::O_NOCTTY)
-            .open(path)
-            .is_ok_and(|f| !f.is_terminal());
-        if no_tty {
-            refuse("a character device that is not a terminal, not a serial device")
-        } else {
-            anyhow::Error::from(e)
-        }
-    })
-}
-
 /// The `--summary` file, made before the run so that a path that cannot be written is
 /// said at once rather than after the whole crossing. The summary is written at the end;
 /// if the run fails first, a file this run created is removed again, and one that
@@ -568,7 +490,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // Keep the pty's slave end open for as long as we run (see SerialTransport::pty_pair).
     let mut _slave = None;
     let mut transport: Box<dyn Transport> = if let Some(p) = &args.port {
-        Box::new(open_serial(p, baud)?)
+        Box::new(super::link_args::open_serial(
+            p,
+            baud,
+            "or let board-sim make one with --pty",
+        )?)
     } else if args.pty {
         let (master, slave, path) = SerialTransport::pty_pair()?;
         _slave = Some(slave);

@@ -16,7 +16,7 @@ use std::time::Duration;
 use antisway_control::config::build_for_robot;
 use antisway_control::Controller;
 use antisway_link::host::{self, HostConfig, Outcome, StatusLine};
-use antisway_link::transport::{SerialTransport, Transport, UdpTransport};
+use antisway_link::transport::{Transport, UdpTransport};
 use antisway_link::Mode;
 use antisway_sim::Model;
 use anyhow::{bail, Context};
@@ -26,8 +26,8 @@ pub struct Args {
     /// Serial device of the board (a USB/RS-232 adapter, or the path `board-sim --pty` printed).
     #[arg(long, conflicts_with = "udp")]
     pub port: Option<String>,
-    /// UDP address of the board.
-    #[arg(long, conflicts_with = "port")]
+    /// UDP address of the board (IP:PORT).
+    #[arg(long, value_name = "IP:PORT", value_parser = super::link_args::udp_address, conflicts_with = "port")]
     pub udp: Option<SocketAddr>,
     /// Serial baud rate.
     #[arg(long, allow_negative_numbers = true, default_value_t = 115_200)]
@@ -170,12 +170,8 @@ pub(crate) fn ms_within(
     let ok = v.is_finite() && (v > lo || (lo_allowed && v == lo)) && v <= hi;
     if !ok {
         let open = if lo_allowed { '[' } else { '(' };
-        // Huge values in e-notation, not 300 digits.
-        let shown = if v.abs() >= 1e9 {
-            format!("{v:e}")
-        } else {
-            v.to_string()
-        };
+        // Huge and tiny values in e-notation, not 300 digits.
+        let shown = antisway_sim::readable_number(v, None);
         bail!("--{name} {shown}: must be within {open}{lo}, {hi}] ms");
     }
     Ok(Duration::from_secs_f64(v * 1e-3))
@@ -295,7 +291,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     config.validate().map_err(|e| anyhow::anyhow!("hil: {e}"))?;
     check_baud(args.baud)?;
     let mut transport: Box<dyn Transport> = match (&args.port, args.udp) {
-        (Some(p), None) => Box::new(SerialTransport::open(p, args.baud)?),
+        (Some(p), None) => Box::new(super::link_args::open_serial(p, args.baud, "")?),
         (None, Some(a)) => Box::new(UdpTransport::connect(a)?),
         _ => bail!("hil: say where the board is: --port PATH or --udp ADDR"),
     };

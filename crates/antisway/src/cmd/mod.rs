@@ -6,6 +6,7 @@ pub mod compare;
 pub mod controller_ref;
 pub mod fis;
 pub mod hil;
+pub mod link_args;
 pub mod mjcf;
 pub mod optimize;
 pub mod pil;

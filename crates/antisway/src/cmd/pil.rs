@@ -11,7 +11,6 @@ use std::time::Duration;
 
 use antisway_control::{ControllerConfig, ControllerKind};
 use antisway_link::pil::BoardController;
-use antisway_link::transport::SerialTransport;
 use anyhow::{bail, Context};
 
 use super::simulate::{
@@ -242,8 +241,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     };
     let port = port.as_str();
-    let transport =
-        SerialTransport::open(port, args.baud).with_context(|| format!("--port {port}"))?;
+    let transport = super::link_args::open_serial(port, args.baud, "or --qemu")?;
     // The joint refuses a speed beyond its limit, as a board refuses one (docs/protocol.md).
     let mut board = BoardController::connect_with_retry(Box::new(transport), timeout, retry)
         .with_context(|| format!("opening a session with the board on {port}"))?
