@@ -97,12 +97,15 @@ fn parse_param(arg: &str) -> anyhow::Result<(String, Vec<String>)> {
         // e-notation to 12 significant digits (1e-13:5e-13:1e-13 was rounded to 12 decimals,
         // all zeros).
         let scientific = parts.iter().any(|p| p.contains(['e', 'E']));
+        // A range of whole numbers stays whole (`seed=0:2:1` wrote 0.0, which an integer key
+        // refuses); a float key reads a whole number as well.
+        let whole = !scientific && !parts.iter().any(|p| p.contains('.'));
         let decimals = parts
             .iter()
             .map(|p| p.split_once('.').map_or(0, |(_, f)| f.len()))
             .max()
             .unwrap_or(0)
-            .max(1);
+            .max(usize::from(!whole));
         let vals = (0..n as usize)
             .map(|i| {
                 let v = a + i as f64 * h;
@@ -568,6 +571,8 @@ mod tests {
         let (_, v) = parse_param("x=0:0.3:0.1").unwrap();
         assert_eq!(v, ["0.0", "0.1", "0.2", "0.3"]);
         let (_, v) = parse_param("x=1:3:1").unwrap();
+        assert_eq!(v, ["1", "2", "3"]);
+        let (_, v) = parse_param("x=1.0:3:1").unwrap();
         assert_eq!(v, ["1.0", "2.0", "3.0"]);
         let (_, v) = parse_param("wind.side=\"none\", \"tail\"").unwrap();
         assert_eq!(v, ["\"none\"", "\"tail\""]);
