@@ -387,6 +387,9 @@ pub fn optimise(opts: &OptimiseOptions) -> Result<Optimised, ExperimentError> {
     })
 }
 
+/// Largest delay margin the margin design may be asked to keep (s).
+pub const MAX_DELAY_MARGIN_S: f64 = 1.0;
+
 /// Settings of the margin-constrained linear design ([`design_for_margins`]).
 #[derive(Clone, Debug)]
 pub struct MarginDesignOptions {
@@ -547,9 +550,19 @@ pub fn design_for_margins(opts: &MarginDesignOptions) -> Result<MarginDesign, Ex
     ] {
         if !(v.is_finite() && v > 0.0) {
             return Err(ExperimentError::Invalid(format!(
-                "{name} {v}: must be a positive number"
+                "{name} {}: must be a positive number",
+                antisway_sim::readable_number(v, None)
             )));
         }
+    }
+    // A loop that must tolerate more delay than a whole crossing lasts has no design: the
+    // bound is a slip of the unit (it is in ms on the command line).
+    if opts.min_delay_margin_s > MAX_DELAY_MARGIN_S {
+        return Err(ExperimentError::Invalid(format!(
+            "minimum delay margin {} ms: at most {} ms (more than a second of loop delay is no design bound; is the value in µs?)",
+            antisway_sim::readable_number(opts.min_delay_margin_s * 1e3, None),
+            MAX_DELAY_MARGIN_S * 1e3
+        )));
     }
     if opts.min_modulus_margin >= 1.0 {
         return Err(ExperimentError::Invalid(format!(
@@ -561,7 +574,8 @@ pub fn design_for_margins(opts: &MarginDesignOptions) -> Result<MarginDesign, Ex
     for (name, v) in [("kp", g.kp), ("ki", g.ki), ("kd", g.kd)] {
         if !(v > 0.0 && v.is_finite()) {
             return Err(ExperimentError::Invalid(format!(
-                "pid.{name} = {v}: the design works on log gains and needs a positive start"
+                "pid.{name} = {}: the design works on log gains and needs a positive start",
+                antisway_sim::readable_number(v, None)
             )));
         }
     }

@@ -24,6 +24,35 @@ pub mod paper;
 pub mod statics;
 mod validate;
 
+/// A number for a message: plain (to `.1` decimals if given) when readable, in e-notation
+/// when plain would print hundreds of digits (1e300) or of zeros (1e-320). Every crate's
+/// messages show numbers through it (`antisway_sim::readable_number` is its `String` form).
+#[derive(Clone, Copy, Debug)]
+pub struct Readable(pub f64, pub Option<usize>);
+
+impl core::fmt::Display for Readable {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let Readable(v, decimals) = *self;
+        let a = fabs_of(v);
+        let e = a != 0.0 && !(1e-4..1e6).contains(&a);
+        match (e, decimals) {
+            (true, None) => write!(f, "{v:e}"),
+            (true, Some(d)) => write!(f, "{v:.d$e}"),
+            (false, None) => write!(f, "{v}"),
+            (false, Some(d)) => write!(f, "{v:.d$}"),
+        }
+    }
+}
+
+/// |v| (NaN stays NaN and prints as such), without libm.
+fn fabs_of(v: f64) -> f64 {
+    if v < 0.0 {
+        -v
+    } else {
+        v
+    }
+}
+
 #[cfg(feature = "serde")]
 pub use file::RobotFile;
 #[cfg(feature = "std")]

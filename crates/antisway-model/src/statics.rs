@@ -43,13 +43,13 @@ use core::f64::consts::PI;
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum StaticsError {
     /// An input was NaN or infinite.
-    #[error("{quantity} must be a finite number (got {value})")]
+    #[error("{quantity} must be a finite number (got {})", crate::Readable(*.value, None))]
     NonFinite { quantity: &'static str, value: f64 },
     /// A joint angle lies outside the robot's joint limits.
     #[error(
-        "{quantity} = {:.3}° is outside the joint limits [{:.3}°, {:.3}°] (the robot's \
+        "{quantity} = {}° is outside the joint limits [{:.3}°, {:.3}°] (the robot's \
          {quantity}_min_deg / {quantity}_max_deg; give a robot file with wider limits to go further)",
-        .value.to_degrees(), .min.to_degrees(), .max.to_degrees()
+        crate::Readable(.value.to_degrees(), Some(3)), .min.to_degrees(), .max.to_degrees()
     )]
     OutOfRange {
         quantity: &'static str,
@@ -60,14 +60,15 @@ pub enum StaticsError {
     /// |δ| exceeds l8 (the box centre cannot be that far from the line's vertical): Eq. 6's
     /// arcsin is undefined.
     #[error(
-        "body_offset = {:.3} mm is beyond the box's distance from the line l8 = {:.3} mm (Eq. 6 needs |δ| ≤ l8)",
-        .body_offset * 1e3, .box_distance * 1e3
+        "body_offset = {} mm is beyond the box's distance from the line l8 = {:.3} mm (Eq. 6 needs |δ| ≤ l8)",
+        crate::Readable(.body_offset * 1e3, Some(3)), .box_distance * 1e3
     )]
     OffsetBeyondReach { body_offset: f64, box_distance: f64 },
     /// The given friction torque is larger than any torque gravity and wind can produce:
     /// the robot would turn round the line, there is no rest pose.
     #[error(
-        "no rest pose: |friction_torque| = {friction_torque:.4} N·m exceeds the largest restoring torque {max_restoring:.4} N·m"
+        "no rest pose: |friction_torque| = {} N·m exceeds the largest restoring torque {} N·m",
+        crate::Readable(*.friction_torque, Some(4)), crate::Readable(*.max_restoring, Some(4))
     )]
     NoEquilibrium {
         friction_torque: f64,
@@ -83,8 +84,9 @@ pub enum StaticsError {
     /// No forearm pitch within the joint limits balances the robot with δ = 0: the net
     /// torque at zero offset has the same sign at both limits.
     #[error(
-        "no forearm pitch in [{:.3}°, {:.3}°] gives zero body offset: the torque at zero offset is {residual_at_min:.4} N·m at the lower limit and {residual_at_max:.4} N·m at the upper (wind or rear-arm lean too large for the forearm's travel)",
-        .min.to_degrees(), .max.to_degrees()
+        "no forearm pitch in [{:.3}°, {:.3}°] gives zero body offset: the torque at zero offset is {} N·m at the lower limit and {} N·m at the upper (wind or rear-arm lean too large for the forearm's travel)",
+        .min.to_degrees(), .max.to_degrees(),
+        crate::Readable(*.residual_at_min, Some(4)), crate::Readable(*.residual_at_max, Some(4))
     )]
     ZeroOffsetOutOfReach {
         min: f64,
@@ -94,8 +96,10 @@ pub enum StaticsError {
     },
     /// The root finder in δ (paper Eq. 9) found no sign change over −l8 < δ < l8.
     #[error(
-        "Eq. 9 has no root with the box below the line (residual {residual_low:.4} N·m at δ → −l8, \
-         {residual_high:.4} N·m at δ → +l8; l8 = |OB| = {:.2} mm at this forearm_pitch): {}",
+        "Eq. 9 has no root with the box below the line (residual {} N·m at δ → −l8, \
+         {} N·m at δ → +l8; l8 = |OB| = {:.2} mm at this forearm_pitch): {}",
+        crate::Readable(*.residual_low, Some(4)),
+        crate::Readable(*.residual_high, Some(4)),
         .box_distance * 1e3,
         if *.box_distance < 1e-3 {
             "the box centre sits (almost) on the line, so gravity cannot hold it below; \

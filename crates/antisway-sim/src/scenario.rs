@@ -401,14 +401,7 @@ fn short(v: f64) -> String {
 /// digits, 1e-320 hundreds of zeros); with `decimals` if given. Every command's messages
 /// use it (re-exported as `antisway_sim::readable_number`).
 pub fn readable(v: f64, decimals: Option<usize>) -> String {
-    let a = v.abs();
-    let e = a != 0.0 && !(1e-4..1e6).contains(&a);
-    match (e, decimals) {
-        (true, None) => format!("{v:e}"),
-        (true, Some(d)) => format!("{v:.d$e}"),
-        (false, None) => format!("{v}"),
-        (false, Some(d)) => format!("{v:.d$}"),
-    }
+    antisway_model::Readable(v, decimals).to_string()
 }
 
 fn check(field: &str, v: f64, ok: bool, what: &str) -> Result<(), SimError> {

@@ -247,4 +247,16 @@ fn options_without_their_mode_are_refused_and_limits_off_zero_work() {
         "5",
     ]);
     assert!(ok, "{err}");
+    // Huge values in e-notation (they printed 309 digits).
+    let (ok, _, err) = antisway(&["statics", "--forearm-pitch", "1e308", "--rear-pitch", "5"]);
+    assert!(
+        !ok && err.contains("forearm_pitch = 1.000e308°") && err.len() < 300,
+        "{err}"
+    );
+    let (ok, _, err) = antisway(&["calibrate", "--zeta", "1e-320", "--dry-run"]);
+    assert!(
+        !ok && err
+            .contains("--zeta 1e-320: the swing mode's damping ratio must be within [0.001, 1)"),
+        "{err}"
+    );
 }

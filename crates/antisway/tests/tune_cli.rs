@@ -64,6 +64,11 @@ fn a_margin_design_refuses_bad_requests_by_name() {
         (vec!["--controller", "fuzzy-pid"], "--method margins"),
         (vec!["--min-modulus-margin", "2"], "--min-modulus-margin"),
         (vec!["--min-delay-margin-ms", "-5"], "--min-delay-margin-ms"),
+        // A bound beyond a second is a unit slip (1e308 printed its 309 digits).
+        (
+            vec!["--min-delay-margin-ms", "1e308"],
+            "minimum delay margin 1e308 ms: at most 1000 ms",
+        ),
     ] {
         let mut a = vec!["tune", "--method", "margins"];
         a.extend(args);

@@ -140,10 +140,11 @@ fn calibration_block(rep: &Report, name: &str, zeta: f64) -> String {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // (A ζ of 1e-320 passed and was written into every scenario with its 320 digits.)
     anyhow::ensure!(
-        args.zeta.is_finite() && args.zeta > 0.0 && args.zeta < 1.0,
-        "--zeta {}: must be between 0 and 1",
-        args.zeta
+        args.zeta.is_finite() && (0.001..1.0).contains(&args.zeta),
+        "--zeta {}: the swing mode's damping ratio must be within [0.001, 1) (the paper's PID needs 0.2–0.25)",
+        antisway_sim::readable_number(args.zeta, None)
     );
     let mut texts = vec![];
     let mut sc = vec![];
