@@ -669,3 +669,24 @@ fn a_key_set_twice_is_refused() {
         "{err}"
     );
 }
+
+/// An --out that is a file is named as such (the OS said "File exists").
+#[test]
+fn an_out_that_is_a_file_is_named_as_such() {
+    let dir = tmp("out-is-a-file");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("taken");
+    std::fs::write(&file, "").unwrap();
+    let f = file.to_str().unwrap();
+    for args in [
+        &["simulate", "paper-tail", "--out", f][..],
+        &["reproduce", "--controller", "none", "--out", f][..],
+        &["analyze", "--out", f][..],
+    ] {
+        let (ok, _, err) = antisway(args);
+        assert!(
+            !ok && err.contains(&format!("--out {f}: is a file, not a directory")),
+            "{args:?}: {err}"
+        );
+    }
+}

@@ -201,8 +201,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &s.name
     };
     print_report(name, &args, time, &cfg, &pid, &a);
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    super::make_out_dir(&args.out)?;
     let json = serde_json::json!({
         "scenario": name,
         "time_s": time,

@@ -263,7 +263,7 @@ where
 
 /// DIR/compare.csv (one row per controller) and DIR/compare.json (the rows and the scenario).
 fn write_comparison(dir: &Path, s: &Scenario, runs: &[ComparedRun]) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    super::make_out_dir(dir)?;
     let path = dir.join("compare.csv");
     let mut w =
         csv::Writer::from_path(&path).with_context(|| format!("writing {}", path.display()))?;

@@ -18,6 +18,18 @@ pub mod statics;
 pub mod sweep;
 pub mod tune;
 
+/// Makes the output directory `dir` (and its parents), saying plainly when `dir` is a file
+/// (the OS said only "File exists").
+pub fn make_out_dir(dir: &std::path::Path) -> anyhow::Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        anyhow::bail!(
+            "--out {}: is a file, not a directory; name a directory (it is made if missing)",
+            dir.display()
+        );
+    }
+    std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("creating {}: {e}", dir.display()))
+}
+
 /// Output files named after things a user wrote (a fuzzy variable's name, a controller's
 /// label): each name as a file-name part that stays inside the output directory.
 #[derive(Default)]

@@ -405,7 +405,7 @@ fn write_board_files(
     named: &super::controller_ref::NamedController,
     robot: &antisway_model::Robot,
 ) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    super::make_out_dir(dir)?;
     let mut config = named.config.clone();
     if config.kind.needs_schedule() {
         if let Some(f) = config.fuzzy.file.take() {

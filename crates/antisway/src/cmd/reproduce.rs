@@ -109,8 +109,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         opts.controllers = builtin_controllers();
     }
     // Fail before the study, not after it, when the output cannot be written.
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating the output directory {}", args.out.display()))?;
+    super::make_out_dir(&args.out)?;
     let rep = reproduce(&opts)?;
     let elapsed = start.elapsed().as_secs_f64();
     if let Some(note) = report::edits_note(&rep) {

@@ -222,8 +222,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     // Before the runs: an unwritable --out is found now, not after them.
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    super::make_out_dir(&args.out)?;
     let keys: Vec<&str> = params.iter().map(|(k, _)| k.as_str()).collect();
     // The scenario as given (with --set) first: its own errors come before the scan's.
     let (s0, label, base) = load_given_scenario(args.scenario.as_deref(), &args.set)?;
@@ -333,7 +332,7 @@ fn write_scan(
     s: &antisway_sim::Scenario,
     rows: &[ScanRow],
 ) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    super::make_out_dir(dir)?;
     let path = dir.join("scan.csv");
     let mut w =
         csv::Writer::from_path(&path).with_context(|| format!("writing {}", path.display()))?;

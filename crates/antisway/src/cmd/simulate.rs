@@ -335,7 +335,7 @@ pub fn write_run(
     r: &RunResult,
     gains: &[Option<PidGains>],
 ) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    super::make_out_dir(dir)?;
     let mut w = csv::Writer::from_path(dir.join("run.csv"))?;
     let with_gains = gains.iter().any(Option::is_some);
     let mut header = vec![
@@ -464,7 +464,7 @@ pub fn write_crossing(
     cfg: &ControllerConfig,
     r: &CrossingResult,
 ) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    super::make_out_dir(dir)?;
     let mut w = csv::Writer::from_path(dir.join("run.csv"))?;
     let trace = r.trace.as_deref().unwrap_or(&[]);
     let with_gains = trace.iter().any(|x| x.gains.is_some());
