@@ -269,3 +269,23 @@ fn edits_that_change_nothing_and_bad_outputs_are_refused_first() {
     ]);
     assert!(!ok && err.contains("creating /proc/antisway-scan"), "{err}");
 }
+
+/// A scenario file that sets nothing is noted once, not once per value (the scan reads its
+/// scenario again at each).
+#[test]
+fn an_empty_scenario_is_noted_once() {
+    let dir = tmp("empty");
+    std::fs::create_dir_all(&dir).unwrap();
+    let empty = dir.join("empty.toml");
+    std::fs::write(&empty, "").unwrap();
+    let (ok, _, err) = antisway(&[
+        "scan",
+        empty.to_str().unwrap(),
+        "--param",
+        "friction.static_torque=1,2,3",
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert_eq!(err.matches("sets nothing").count(), 1, "{err}");
+}

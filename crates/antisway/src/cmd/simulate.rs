@@ -134,14 +134,18 @@ pub fn load_scenario_file_with(
 /// field takes its default: an empty file is valid TOML, but almost surely not what was meant
 /// (the defaults are not a calibrated paper scenario).
 fn note_if_empty(path: &Path, text: &str) {
+    // Once per process: `scan` reads its scenario again at every value.
+    static NOTED: std::sync::Once = std::sync::Once::new();
     if toml::from_str::<toml::Table>(text).is_ok_and(|t| t.is_empty()) {
-        let names: Vec<&str> = builtin::SCENARIOS.iter().map(|(n, _)| *n).collect();
-        eprintln!(
-            "note: {} sets nothing (it is empty or only comments), so every field takes its \
-             default, which is not one of the calibrated paper scenarios (built-in: {})",
-            path.display(),
-            names.join(", ")
-        );
+        NOTED.call_once(|| {
+            let names: Vec<&str> = builtin::SCENARIOS.iter().map(|(n, _)| *n).collect();
+            eprintln!(
+                "note: {} sets nothing (it is empty or only comments), so every field takes \
+                 its default, which is not one of the calibrated paper scenarios (built-in: {})",
+                path.display(),
+                names.join(", ")
+            );
+        });
     }
 }
 
