@@ -247,6 +247,32 @@ fn options_without_their_mode_are_refused_and_limits_off_zero_work() {
         "5",
     ]);
     assert!(ok, "{err}");
+    // A wind lever moves the wind off the box centre, where the paper's Eq. 11 has it: its
+    // route is not shown beside (it was, as if comparable), and the lever is a length.
+    let (ok, out, err) = antisway(&[
+        "statics",
+        "--forearm-pitch",
+        "0",
+        "--rear-pitch",
+        "10",
+        "--wind-force",
+        "10",
+        "--wind-lever",
+        "0.2",
+    ]);
+    assert!(
+        ok && out.contains("not shown: Eq. 11 has the wind at the box centre"),
+        "{out}{err}"
+    );
+    let (ok, _, err) = antisway(&[
+        "statics",
+        "--forearm-pitch",
+        "0",
+        "--rear-pitch",
+        "10",
+        "--wind-lever=-1000",
+    ]);
+    assert!(!ok && err.contains("--wind-lever -1000 m"), "{err}");
     // Huge values in e-notation (they printed 309 digits).
     let (ok, _, err) = antisway(&["statics", "--forearm-pitch", "1e308", "--rear-pitch", "5"]);
     assert!(

@@ -118,6 +118,13 @@ fn parse_sweep(s: &str) -> anyhow::Result<Vec<f64>> {
 pub fn run(a: Args) -> anyhow::Result<()> {
     let (robot, label) = super::robot::load(a.robot.as_deref())?;
     finite("--wind-lever", a.wind_lever)?;
+    if a.wind_lever.abs() > antisway_model::MAX_LENGTH {
+        bail!(
+            "--wind-lever {} m: the wind's point of action must lie within {} m of the box centre (it is a length on the robot, in m)",
+            antisway_sim::readable_number(a.wind_lever, None),
+            antisway_model::MAX_LENGTH
+        );
+    }
     finite("--friction-torque", a.friction_torque)?;
     // Options only one mode reads are refused in the others (they were dropped unchecked).
     if a.air_density.is_some() && a.wind_speed.is_none() {
@@ -216,9 +223,13 @@ fn point(r: &Robot, label: &str, t1: f64, t5: f64, wind: f64, a: &Args) -> anyho
     let check = r.solve_offset_implicit(t1, t5, wind, a.friction_torque, a.wind_lever)?;
     // The paper's own Eq. 11 route, for comparison: its unsigned arccos with this robot's
     // exact constants, and (for the Table 1 robot) its printed, rounded constants.
+    // Eq. 11 puts the wind at the box centre: with a lever it answers another question.
+    let comparable = a.wind_lever == 0.0 || wind == 0.0;
     let exact = paper::Eq11Constants::from_robot(r);
-    let unsigned = paper::eq11_offset(&exact, false, t1, t5, wind, a.friction_torque).ok();
-    let printed = if is_paper(r) {
+    let unsigned = paper::eq11_offset(&exact, false, t1, t5, wind, a.friction_torque)
+        .ok()
+        .filter(|_| comparable);
+    let printed = if is_paper(r) && comparable {
         paper::printed_eq11_offset(t1, t5, wind, a.friction_torque).ok()
     } else {
         None
@@ -338,6 +349,13 @@ fn point(r: &Robot, label: &str, t1: f64, t5: f64, wind: f64, a: &Args) -> anyho
         check.body_offset * 1e3
     );
     outln!(o, "for comparison, the paper's route (not used):");
+    if !comparable {
+        outln!(
+            o,
+            "  not shown: Eq. 11 has the wind at the box centre, and --wind-lever {} m moves it",
+            a.wind_lever
+        );
+    }
     if let Some(p) = unsigned {
         outln!(
             o,
@@ -512,7 +530,8 @@ fn large_swing_note(swing_angle: f64) -> Option<String> {
     (swing_angle.abs() > 60f64.to_radians()).then(|| {
         format!(
             "|β| = {:.1}° > 60°: the box hangs nearly level with the line; the given wind or \
-             friction is far beyond service conditions (check --wind-force / --wind-speed)",
+             friction is far beyond service conditions (check --wind-force / --wind-speed \
+             and --friction-torque)",
             swing_angle.abs().to_degrees()
         )
     })
