@@ -856,13 +856,57 @@ pub fn unwritten(engine: &Engine) -> Vec<String> {
     if !spec.description.is_empty() {
         notes.push("the description has no .fis field and is left out".to_string());
     }
+    for b in spec.rule_blocks.iter().filter(|b| !b.name.is_empty()) {
+        notes.push(format!(
+            "the rule block name `{}` has no .fis field and is left out",
+            b.name
+        ));
+    }
     notes
 }
 
-/// Writes an engine as `.fis` text (numbers in shortest round-trip form). What the format has
-/// no field for is left out; [`unwritten`] lists it.
+/// The rule for names [`to_string`] writes, said in its refusals.
+pub const NAME_RULE: &str = "a .fis name is written between single quotes (Name='...', MFn='name':'type',[...]) \
+     with no escapes, so it cannot contain `'` or a line break, and a term (MF) name cannot contain `:`";
+
+/// Why `name` breaks [`NAME_RULE`], if it does.
+fn name_problem(name: &str, term: bool) -> Option<String> {
+    name.chars()
+        .find(|&c| matches!(c, '\'' | '\n' | '\r') || (term && c == ':'))
+        .map(|c| format!("the name contains {}", crate::fll::shown(c)))
+}
+
+/// The first name of `spec` that [`NAME_RULE`] refuses, as an [`FileError::Unsupported`].
+fn check_names(spec: &EngineSpec) -> Result<(), FileError> {
+    let refuse = |what: String, why: String| {
+        Err(unsupported(format!(
+            "{what}: {why}; {NAME_RULE}. Rename it in the source file"
+        )))
+    };
+    if let Some(why) = name_problem(&spec.name, false) {
+        return refuse(format!("the system name `{}`", spec.name), why);
+    }
+    let inputs = spec.inputs.iter().map(|v| ("input", &v.name, &v.terms));
+    let outputs = spec.outputs.iter().map(|v| ("output", &v.name, &v.terms));
+    for (kind, name, terms) in inputs.chain(outputs) {
+        if let Some(why) = name_problem(name, false) {
+            return refuse(format!("{kind} `{name}`"), why);
+        }
+        for t in terms {
+            if let Some(why) = name_problem(&t.name, true) {
+                return refuse(format!("{kind} `{name}`, term `{}`", t.name), why);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Writes an engine as `.fis` text (numbers in shortest round-trip form). Names the format
+/// cannot hold ([`NAME_RULE`]) are refused; what it has no field for is left out, and
+/// [`unwritten`] lists it.
 pub fn to_string(engine: &Engine) -> Result<String, FileError> {
     let spec: &EngineSpec = engine.spec();
+    check_names(spec)?;
     if spec.rule_blocks.len() > 1 {
         return Err(unsupported(format!(
             "{} rule blocks; MATLAB has one",

@@ -1029,17 +1029,167 @@ fn unsupported(message: String) -> FileError {
     }
 }
 
-/// Writes an engine as `.fll` text (numbers in shortest round-trip form).
+/// Words of fuzzylite's rule syntax and its hedges: a variable or term of that name would be
+/// read as the word (`x is not` is a negation waiting for its term).
+pub const RULE_WORDS: [&str; 12] = [
+    "if",
+    "is",
+    "then",
+    "and",
+    "or",
+    "with",
+    "not",
+    "any",
+    "extremely",
+    "seldom",
+    "somewhat",
+    "very",
+];
+
+/// The rule for variable and term names [`to_string`] writes, said in its refusals.
+pub const NAME_RULE: &str = "a .fll variable or term name is one word of ASCII letters, digits, `_` and `.` \
+     (fuzzylite's rule: its reader drops other characters, and rules split at spaces, `(`, `)` and `#`) \
+     and not a word of the rule syntax (if, is, then, and, or, with, not, any, extremely, seldom, somewhat, very)";
+
+/// The rule for the engine's and rule blocks' names (the rest of their line).
+pub const LINE_NAME_RULE: &str =
+    "a .fll engine or rule block name is the rest of its line: no line break, no `#` \
+     (it starts a comment) and no leading or trailing space (the reader trims it)";
+
+/// Why `name` breaks [`NAME_RULE`], if it does.
+fn name_problem(name: &str) -> Option<String> {
+    if name.is_empty() {
+        return Some("the name is empty".into());
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|&c| !(c.is_ascii_alphanumeric() || c == '_' || c == '.'))
+    {
+        return Some(format!("the name contains {}", shown(c)));
+    }
+    RULE_WORDS
+        .contains(&name)
+        .then(|| format!("`{name}` is a word of the rule syntax"))
+}
+
+/// Why an engine or rule block name breaks [`LINE_NAME_RULE`], if it does.
+fn line_name_problem(name: &str) -> Option<String> {
+    if let Some(c) = name.chars().find(|&c| matches!(c, '\n' | '\r' | '#')) {
+        return Some(format!("the name contains {}", shown(c)));
+    }
+    (name.trim() != name).then(|| "the name has a leading or trailing space".into())
+}
+
+/// A character for a message: quoted, or named when it is invisible.
+pub(crate) fn shown(c: char) -> String {
+    match c {
+        ' ' => "a space".into(),
+        '\t' => "a tab".into(),
+        '\n' | '\r' => "a line break".into(),
+        c if c.is_control() || c.is_whitespace() => format!("the character U+{:04X}", c as u32),
+        '`' => "a backquote".into(),
+        c => format!("`{c}`"),
+    }
+}
+
+/// Every variable and term name of `spec` that [`NAME_RULE`] (or, for the engine and rule
+/// blocks, [`LINE_NAME_RULE`]) refuses: the first one, as an [`FileError::Unsupported`].
+fn check_names(spec: &EngineSpec) -> Result<(), FileError> {
+    let refuse = |what: String, why: String, rule: &str| {
+        Err(unsupported(format!(
+            "{what}: {why}; {rule}. Rename it in the source file"
+        )))
+    };
+    if let Some(why) = line_name_problem(&spec.name) {
+        return refuse(
+            format!("the engine name `{}`", spec.name),
+            why,
+            LINE_NAME_RULE,
+        );
+    }
+    let inputs = spec.inputs.iter().map(|v| ("input", &v.name, &v.terms));
+    let outputs = spec.outputs.iter().map(|v| ("output", &v.name, &v.terms));
+    for (kind, name, terms) in inputs.chain(outputs) {
+        if let Some(why) = name_problem(name) {
+            return refuse(format!("{kind} `{name}`"), why, NAME_RULE);
+        }
+        for t in terms {
+            if let Some(why) = name_problem(&t.name) {
+                return refuse(
+                    format!("{kind} `{name}`, term `{}`", t.name),
+                    why,
+                    NAME_RULE,
+                );
+            }
+        }
+    }
+    for (k, b) in spec.rule_blocks.iter().enumerate() {
+        if let Some(why) = line_name_problem(&b.name) {
+            return refuse(
+                format!("rule block {} `{}`", k + 1, b.name),
+                why,
+                LINE_NAME_RULE,
+            );
+        }
+    }
+    Ok(())
+}
+
+/// How [`to_string`] writes the description: one line (`#` would start a comment), trimmed as
+/// the reader trims it.
+fn written_description(d: &str) -> String {
+    d.replace(['\n', '\r', '#'], " ").trim().to_string()
+}
+
+/// What [`to_string`] cannot carry into a `.fll` although the engine has it, one sentence each;
+/// empty when the file says everything. `antisway fis convert` prints these as warnings.
+pub fn unwritten(engine: &Engine) -> Vec<String> {
+    let spec = engine.spec();
+    let mut notes = Vec::new();
+    if written_description(&spec.description) != spec.description {
+        notes.push(
+            "the description is written as one line, with its line breaks and `#` as spaces (a .fll value is one line; `#` starts a comment)"
+                .to_string(),
+        );
+    }
+    if spec.activation_threshold != 0.0 {
+        notes.push(format!(
+            "the activation threshold {} is not written (`activation: General`); the .fll fires every rule with strength above 0",
+            spec.activation_threshold
+        ));
+    }
+    match spec.no_rule_fired {
+        NoRuleFired::DefaultValue => {}
+        NoRuleFired::MidRange => {
+            for v in &spec.outputs {
+                if let Some(d) = v.default_value.filter(|&d| d != v.mid_range()) {
+                    notes.push(format!(
+                        "output `{}`: the engine uses the mid-range {} when no rule fires, but a .fll uses its `default: {d}`",
+                        v.name,
+                        v.mid_range()
+                    ));
+                }
+            }
+        }
+        NoRuleFired::Error => notes.push(
+            "the no-rule-fired policy Error has no .fll field; a .fll uses each output's `default:` (the mid-range when it is nan)"
+                .to_string(),
+        ),
+    }
+    notes
+}
+
+/// Writes an engine as `.fll` text (numbers in shortest round-trip form). Names the format
+/// cannot hold ([`NAME_RULE`], [`LINE_NAME_RULE`]) are refused; what it has no field for is
+/// left out, and [`unwritten`] lists it.
 pub fn to_string(engine: &Engine) -> Result<String, FileError> {
     let spec = engine.spec();
+    check_names(spec)?;
     let mut s = String::new();
     let _ = writeln!(s, "Engine: {}", spec.name);
-    if !spec.description.is_empty() {
-        let _ = writeln!(
-            s,
-            "  description: {}",
-            spec.description.replace(['\n', '#'], " ")
-        );
+    let description = written_description(&spec.description);
+    if !description.is_empty() {
+        let _ = writeln!(s, "  description: {description}");
     }
     let lock = match spec.out_of_range {
         OutOfRange::Clamp => true,

@@ -48,7 +48,7 @@ pub use engine::{
     MAX_ANTECEDENT_TERMS, MAX_INPUTS, MAX_OUTPUTS,
 };
 pub use norm::{SNorm, TNorm};
-pub use surface::{CompiledSurface, SurfaceError, SurfaceErrorReport};
+pub use surface::{CheckPoints, CompiledSurface, SurfaceError, SurfaceErrorReport};
 pub use term::{Compact, Membership, Term};
 
 /// The lines of a file's text for both readers: a leading UTF-8 byte-order mark is skipped,

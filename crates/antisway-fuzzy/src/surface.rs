@@ -15,6 +15,48 @@ pub const MAX_GRID_POINTS: usize = 4001;
 pub const MAX_TABLE_VALUES: usize = 1 << 26;
 const _: () = assert!(MAX_GRID_POINTS * MAX_GRID_POINTS * 3 <= MAX_TABLE_VALUES);
 
+/// Most points [`CheckPoints::within`] picks for a check with this budget: 2²⁴ ≈ 16.8 M
+/// evaluations, about as many as compiling the largest table (4001² ≈ 16 M). A 4× finer check
+/// of that table would be 256 M points (140 s for the paper controller).
+pub const MAX_CHECK_POINTS: usize = 1 << 24;
+// The cell centres of the largest table fit: a check never has to drop to fewer points.
+const _: () = assert!((MAX_GRID_POINTS - 1) * (MAX_GRID_POINTS - 1) <= MAX_CHECK_POINTS);
+
+/// Where [`CompiledSurface::check`] compares the table with the exact engine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CheckPoints {
+    /// Every point of a grid `r` times finer than the table (`r` ≥ 2). For even `r` that
+    /// includes each cell's centre and edge midpoints, where bilinear errors peak, besides the
+    /// nodes (where the table is exact by construction).
+    Refined(usize),
+    /// The centre of every cell: one point per cell, between the nodes in both directions.
+    CellCentres,
+}
+
+impl CheckPoints {
+    /// How many points this check evaluates on an `nx` × `ny` table (`None` if that overflows
+    /// a `usize`).
+    pub fn count(self, nx: usize, ny: usize) -> Option<usize> {
+        match self {
+            CheckPoints::Refined(r) => {
+                let fine = |n: usize| n.checked_sub(1)?.checked_mul(r.max(2))?.checked_add(1);
+                fine(nx)?.checked_mul(fine(ny)?)
+            }
+            CheckPoints::CellCentres => nx.checked_sub(1)?.checked_mul(ny.checked_sub(1)?),
+        }
+    }
+
+    /// The densest of a 4× finer grid, a 2× finer grid and the cell centres that has at most
+    /// `max_points` points on an `nx` × `ny` table; the cell centres when even they exceed it,
+    /// since a check must look between the nodes (at the nodes the error is 0 by construction).
+    pub fn within(nx: usize, ny: usize, max_points: usize) -> CheckPoints {
+        [CheckPoints::Refined(4), CheckPoints::Refined(2)]
+            .into_iter()
+            .find(|c| c.count(nx, ny).is_some_and(|n| n <= max_points))
+            .unwrap_or(CheckPoints::CellCentres)
+    }
+}
+
 /// A tabulated two-input engine.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CompiledSurface {
@@ -29,6 +71,8 @@ pub struct CompiledSurface {
     outputs: usize,
     /// values[(j·nx + i)·outputs + o]
     values: Vec<f64>,
+    /// Per output, the grid points whose value came from the no-rule-fired policy.
+    defaulted: Vec<usize>,
 }
 
 /// Why a surface could not be compiled.
@@ -68,6 +112,8 @@ pub struct SurfaceErrorReport {
     /// Where the largest error of each output was found (x, y).
     pub worst_at: Vec<(f64, f64)>,
     pub points_checked: usize,
+    /// Where the check looked.
+    pub checked: CheckPoints,
 }
 
 impl CompiledSurface {
@@ -92,13 +138,21 @@ impl CompiledSurface {
             _ => return Err(too_large),
         };
         let mut values = vec![0.0; len];
+        let mut defaulted = vec![0usize; outputs];
         let mut scratch = engine.scratch();
         for j in 0..ny {
             let y = grid(iy.minimum, iy.maximum, ny, j);
             for i in 0..nx {
                 let x = grid(ix.minimum, ix.maximum, nx, i);
                 let k = (j * nx + i) * outputs;
-                engine.process_with(&mut scratch, &[x, y], &mut values[k..k + outputs])?;
+                let status =
+                    engine.process_with(&mut scratch, &[x, y], &mut values[k..k + outputs])?;
+                if status.outputs_defaulted != 0 {
+                    // One bit per output (at most MAX_OUTPUTS = 64).
+                    for (o, n) in defaulted.iter_mut().enumerate() {
+                        *n += usize::from(status.outputs_defaulted & (1u64 << o) != 0);
+                    }
+                }
             }
         }
         Ok(CompiledSurface {
@@ -112,11 +166,19 @@ impl CompiledSurface {
             inv_dy: (ny - 1) as f64 / (iy.maximum - iy.minimum),
             outputs,
             values,
+            defaulted,
         })
     }
 
     pub fn grid_size(&self) -> (usize, usize) {
         (self.nx, self.ny)
+    }
+
+    /// Per output, how many of the nx × ny grid points hold the engine's no-rule-fired value
+    /// ([`crate::NoRuleFired`]) rather than one its rules gave; the table interpolates those
+    /// values like any other.
+    pub fn no_rule_fired(&self) -> &[usize] {
+        &self.defaulted
     }
 
     /// Bilinear interpolation. Inputs outside the grid are clamped to it and reported; a NaN
@@ -162,46 +224,72 @@ impl CompiledSurface {
     }
 
     /// Compares with `engine` on a grid `refine` times finer than the table (so cell centres
-    /// and edge midpoints, where bilinear errors peak, are included).
+    /// and edge midpoints, where bilinear errors peak, are included): [`CompiledSurface::check`]
+    /// with [`CheckPoints::Refined`]`(refine)`, `refine` at least 2.
     pub fn max_error(
         &self,
         engine: &Engine,
         refine: usize,
     ) -> Result<SurfaceErrorReport, SurfaceError> {
-        let refine = refine.max(2);
+        self.check(engine, CheckPoints::Refined(refine.max(2)))
+    }
+
+    /// Compares with `engine` at the points `at` names ([`CheckPoints::within`] picks the
+    /// densest within a budget of evaluations).
+    pub fn check(
+        &self,
+        engine: &Engine,
+        at: CheckPoints,
+    ) -> Result<SurfaceErrorReport, SurfaceError> {
         let (nx, ny) = (self.nx, self.ny);
-        let fine = |n: usize| (n - 1).checked_mul(refine)?.checked_add(1);
-        let (mx, my, points) = match (fine(nx), fine(ny)) {
-            (Some(mx), Some(my)) => match mx.checked_mul(my) {
-                Some(points) => (mx, my, points),
-                None => return Err(SurfaceError::CheckTooLarge { nx, ny, refine }),
-            },
-            _ => return Err(SurfaceError::CheckTooLarge { nx, ny, refine }),
+        let at = match at {
+            CheckPoints::Refined(r) => CheckPoints::Refined(r.max(2)),
+            c => c,
+        };
+        let (mx, my, points) = match at {
+            CheckPoints::Refined(refine) => {
+                let fine = |n: usize| (n - 1).checked_mul(refine)?.checked_add(1);
+                match (fine(nx), fine(ny)) {
+                    (Some(mx), Some(my)) => match mx.checked_mul(my) {
+                        Some(points) => (mx, my, points),
+                        None => return Err(SurfaceError::CheckTooLarge { nx, ny, refine }),
+                    },
+                    _ => return Err(SurfaceError::CheckTooLarge { nx, ny, refine }),
+                }
+            }
+            // nx, ny ≤ MAX_GRID_POINTS: no overflow.
+            CheckPoints::CellCentres => (nx - 1, ny - 1, (nx - 1) * (ny - 1)),
+        };
+        // The i-th check coordinate of `m` along an axis of `n` table points.
+        let coordinate = |lo: f64, hi: f64, n: usize, m: usize, i: usize| match at {
+            CheckPoints::Refined(_) => grid(lo, hi, m, i),
+            CheckPoints::CellCentres => lo + (hi - lo) * (i as f64 + 0.5) / (n - 1) as f64,
         };
         let mut worst = vec![0.0f64; self.outputs];
-        let mut at = vec![(self.x_min, self.y_min); self.outputs];
+        let mut worst_at = vec![(self.x_min, self.y_min); self.outputs];
         let mut scratch = engine.scratch();
         let mut exact = vec![0.0; self.outputs];
         let mut approx = vec![0.0; self.outputs];
         for j in 0..my {
-            let y = grid(self.y_min, self.y_max, my, j);
+            let y = coordinate(self.y_min, self.y_max, ny, my, j);
             for i in 0..mx {
-                let x = grid(self.x_min, self.x_max, mx, i);
+                let x = coordinate(self.x_min, self.x_max, nx, mx, i);
                 engine.process_with(&mut scratch, &[x, y], &mut exact)?;
                 self.process(x, y, &mut approx)?;
                 for o in 0..self.outputs {
                     let e = libm::fabs(exact[o] - approx[o]);
                     if e > worst[o] {
                         worst[o] = e;
-                        at[o] = (x, y);
+                        worst_at[o] = (x, y);
                     }
                 }
             }
         }
         Ok(SurfaceErrorReport {
             max_abs_error: worst,
-            worst_at: at,
+            worst_at,
             points_checked: points,
+            checked: at,
         })
     }
 }
@@ -258,5 +346,75 @@ mod tests {
             })
         );
         assert_eq!(surface.max_error(&engine, 2).unwrap().points_checked, 25);
+    }
+
+    /// `fis compile --grid 4001` checked 4× finer: 256 M points, 140 s with no output. The
+    /// check now stays within a budget, coarsening to 2× and then to the cell centres, and
+    /// never to the nodes alone (where the error is 0 by construction).
+    #[test]
+    fn the_check_stays_within_its_budget_and_between_the_nodes() {
+        let pick = |n: usize| CheckPoints::within(n, n, MAX_CHECK_POINTS);
+        assert_eq!(pick(61), CheckPoints::Refined(4)); // the default grid: as before
+        assert_eq!(pick(1024), CheckPoints::Refined(4));
+        assert_eq!(pick(1025), CheckPoints::Refined(2));
+        assert_eq!(pick(2048), CheckPoints::Refined(2));
+        assert_eq!(pick(2049), CheckPoints::CellCentres);
+        assert_eq!(pick(MAX_GRID_POINTS), CheckPoints::CellCentres);
+        for n in [2, 61, 1024, 1025, 2048, 2049, MAX_GRID_POINTS] {
+            assert!(pick(n).count(n, n).unwrap() <= MAX_CHECK_POINTS, "{n}");
+        }
+        assert_eq!(
+            CheckPoints::Refined(4).count(MAX_GRID_POINTS, MAX_GRID_POINTS),
+            Some(256_032_001)
+        );
+        assert_eq!(CheckPoints::CellCentres.count(4001, 4001), Some(16_000_000));
+        // Even a budget of 1 still looks between the nodes.
+        assert_eq!(CheckPoints::within(3, 3, 1), CheckPoints::CellCentres);
+
+        let engine = fuzzy_pid(DkdTable::AsPrinted);
+        let surface = CompiledSurface::compile(&engine, 5, 5).unwrap();
+        let centres = surface.check(&engine, CheckPoints::CellCentres).unwrap();
+        assert_eq!(centres.points_checked, 16);
+        assert_eq!(centres.checked, CheckPoints::CellCentres);
+        let (ix, iy) = (&engine.inputs()[0], &engine.inputs()[1]);
+        let (dx, dy) = (
+            (ix.maximum - ix.minimum) / 4.0,
+            (iy.maximum - iy.minimum) / 4.0,
+        );
+        for (o, &(x, y)) in centres.worst_at.iter().enumerate() {
+            assert!(centres.max_abs_error[o] > 0.0, "output {o}");
+            // A cell centre: half a cell from the nodes in both directions.
+            let (fx, fy) = ((x - ix.minimum) / dx, (y - iy.minimum) / dy);
+            assert!((fx - fx.floor() - 0.5).abs() < 1e-9, "x = {x}");
+            assert!((fy - fy.floor() - 0.5).abs() < 1e-9, "y = {y}");
+        }
+        let fine = surface.max_error(&engine, 4).unwrap();
+        assert_eq!(fine.checked, CheckPoints::Refined(4));
+        assert_eq!(fine.points_checked, 17 * 17);
+        assert_eq!(
+            surface.max_error(&engine, 1).unwrap().checked,
+            CheckPoints::Refined(2)
+        );
+    }
+
+    /// `fis compile` and `fis plot` filled regions where no rule fires silently; the compiled
+    /// table now counts them per output.
+    #[test]
+    fn compile_counts_the_points_where_no_rule_fired() {
+        // x, y in [-1, 1] with one term each covering [-1, -0.5]: u fires only there.
+        let engine = crate::fis::from_str(
+            "[System]\nName='g2'\nNumInputs=2\nNumOutputs=1\nNumRules=1\n\
+             [Input1]\nName='x'\nRange=[-1 1]\nNumMFs=1\nMF1='a':'trimf',[-1 -1 -0.5]\n\
+             [Input2]\nName='y'\nRange=[-1 1]\nNumMFs=1\nMF1='a':'trimf',[-1 -1 -0.5]\n\
+             [Output1]\nName='u'\nRange=[0 1]\nNumMFs=1\nMF1='lo':'trimf',[0 0.5 1]\n\
+             [Rules]\n1 1, 1 (1) : 1\n",
+        )
+        .unwrap();
+        let surface = CompiledSurface::compile(&engine, 9, 9).unwrap();
+        // Nodes at -1, -0.75, -0.5, ...: only x, y ∈ {-1, -0.75} fire (μ(-0.5) = 0).
+        assert_eq!(surface.no_rule_fired(), &[81 - 4]);
+        let paper = fuzzy_pid(DkdTable::AsPrinted);
+        let full = CompiledSurface::compile(&paper, 5, 5).unwrap();
+        assert_eq!(full.no_rule_fired(), &[0, 0, 0]);
     }
 }

@@ -487,12 +487,14 @@ fn fis_writer_lists_what_a_fis_cannot_hold() {
     .replace("lock-range: true", "lock-range: false");
     let engine = fll::from_str(&text).unwrap();
     let notes = fis::unwritten(&engine);
-    assert_eq!(notes.len(), 2, "{notes:?}");
+    assert_eq!(notes.len(), 3, "{notes:?}");
     assert!(notes[0].contains("lock-range: false"), "{notes:?}");
     assert!(
         notes[1].contains("default: 0.75") && notes[1].contains("`y`"),
         "{notes:?}"
     );
+    // A .fis has one unnamed rule block.
+    assert!(notes[2].contains("rule block name `b`"), "{notes:?}");
     // Nothing lost from the shipped .fis.
     assert!(fis::unwritten(&fis::from_str(PAPER_FIS).unwrap()).is_empty());
 }

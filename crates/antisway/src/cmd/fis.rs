@@ -3,8 +3,11 @@
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
-use antisway_fuzzy::surface::MAX_GRID_POINTS;
-use antisway_fuzzy::{fis, fll, CompiledSurface, Engine, NoRuleFired, OutOfRange, Sampling};
+use antisway_fuzzy::surface::{MAX_CHECK_POINTS, MAX_GRID_POINTS};
+use antisway_fuzzy::{
+    fis, fll, CheckPoints, CompiledSurface, Engine, NoRuleFired, OutOfRange, OutputVariable,
+    Sampling,
+};
 use antisway_plot::{save, LineChart, Series, Surface};
 use anyhow::{bail, Context};
 
@@ -43,13 +46,14 @@ enum Sub {
 #[derive(clap::Args)]
 struct EvalArgs {
     file: PathBuf,
-    /// Force a discretized centroid (and other area defuzzifiers) with N samples.
+    /// Force a discretized centroid (and other area defuzzifiers) with N samples. Refused for a
+    /// system with no area defuzzifier (Sugeno: weighted average/sum have nothing to sample).
     #[arg(long, value_name = "N")]
     defuzz_resolution: Option<u32>,
-    /// How --defuzz-resolution samples: matlab (N points incl. both ends, Σxμ/Σμ),
-    /// fuzzylite (N midpoints), trapezoidal (scikit-fuzzy: linear interpolation).
-    #[arg(long, default_value = "matlab", value_parser = ["matlab", "fuzzylite", "trapezoidal"])]
-    sampling: String,
+    /// How --defuzz-resolution samples (only with it): matlab (default; N points incl. both
+    /// ends, Σxμ/Σμ), fuzzylite (N midpoints), trapezoidal (scikit-fuzzy: linear interpolation).
+    #[arg(long, value_parser = ["matlab", "fuzzylite", "trapezoidal"])]
+    sampling: Option<String>,
     /// Inputs outside a variable's range: clamp (default; reported on stderr), evaluate (as
     /// MATLAB does; reported), error.
     #[arg(long, value_parser = ["clamp", "evaluate", "error"])]
@@ -83,35 +87,147 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 }
 
-/// Reads a .fis or .fll file (chosen by extension).
-pub fn load(path: &Path) -> anyhow::Result<Engine> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-    let engine = match ext {
-        "fis" => fis::from_str(&text),
-        "fll" => fll::from_str(&text),
-        _ => bail!(
-            "{}: unknown extension `.{ext}`; expected .fis (MATLAB) or .fll (fuzzylite)",
+/// A fuzzy system file's format, by its extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Fis,
+    Fll,
+}
+
+/// The format of `path` by its extension; an error saying what is expected for a directory, a
+/// name without an extension or another extension.
+fn format_of(path: &Path) -> anyhow::Result<Format> {
+    const EXPECTED: &str = "a file name ending in .fis (MATLAB) or .fll (fuzzylite)";
+    if path.is_dir() {
+        bail!("{} is a directory; expected {EXPECTED}", path.display());
+    }
+    match path.extension().map(|e| e.to_string_lossy()) {
+        Some(e) if e == "fis" => Ok(Format::Fis),
+        Some(e) if e == "fll" => Ok(Format::Fll),
+        Some(e) if !e.is_empty() => bail!(
+            "{}: unknown extension `.{e}`; expected {EXPECTED}",
             path.display()
         ),
+        _ => bail!("{} has no extension; expected {EXPECTED}", path.display()),
+    }
+}
+
+/// Reads a .fis or .fll file (chosen by extension).
+pub fn load(path: &Path) -> anyhow::Result<Engine> {
+    let format = format_of(path)?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let engine = match format {
+        Format::Fis => fis::from_str(&text),
+        Format::Fll => fll::from_str(&text),
     };
     engine.with_context(|| format!("{}", path.display()))
 }
 
+/// The sampling `--defuzz-resolution N` and `--sampling` ask for (`None` without them), with a
+/// note when some outputs have nothing to sample. Options that would change nothing are refused:
+/// `--sampling` alone, and `--defuzz-resolution` for a system without an area defuzzifier.
+fn resolution(
+    engine: &Engine,
+    resolution: Option<u32>,
+    sampling: Option<&str>,
+) -> anyhow::Result<Option<(Sampling, Option<String>)>> {
+    let n = match (resolution, sampling) {
+        (None, None) => return Ok(None),
+        (None, Some(s)) => bail!(
+            "--sampling {s} needs --defuzz-resolution N: it says how the N samples are taken; \
+             without --defuzz-resolution each output uses its file's defuzzifier as written"
+        ),
+        (Some(n), _) => n,
+    };
+    // MATLAB samples 101 points, fuzzylite 100; beyond a million a row takes ~10 ms and
+    // nothing changes measurably (4e9 took 39 s per row).
+    if !(2..=MAX_DEFUZZ_RESOLUTION).contains(&n) {
+        bail!("--defuzz-resolution must be between 2 and {MAX_DEFUZZ_RESOLUTION}, got {n}");
+    }
+    let s = match sampling.unwrap_or("matlab") {
+        "matlab" => Sampling::Samples(n),
+        "fuzzylite" => Sampling::Midpoints(n),
+        _ => Sampling::Trapezoidal(n),
+    };
+    let (area, weighted): (Vec<&OutputVariable>, Vec<&OutputVariable>) = engine
+        .outputs()
+        .iter()
+        .partition(|v| v.defuzzifier.sampling().is_some());
+    let weighted_list = weighted
+        .iter()
+        .map(|v| format!("`{}` uses {:?}", v.name, v.defuzzifier))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if area.is_empty() {
+        bail!(
+            "--defuzz-resolution {n}: this system has no area defuzzifier (centroid, bisector, \
+             mom, som or lom) to sample: {weighted_list} (Sugeno: a weighted average or sum of \
+             the rules' values, nothing to sample); remove --defuzz-resolution{}",
+            if sampling.is_some() {
+                " and --sampling"
+            } else {
+                ""
+            }
+        );
+    }
+    let note = (!weighted.is_empty()).then(|| {
+        format!(
+            "note: --defuzz-resolution {n} applies to {} only; {weighted_list} (Sugeno), which \
+             has nothing to sample",
+            area.iter()
+                .map(|v| format!("`{}`", v.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    });
+    Ok(Some((s, note)))
+}
+
+/// The value the no-rule-fired policy `nrf` gives output `v`, as messages say it.
+fn fallback(nrf: NoRuleFired, v: &OutputVariable) -> String {
+    // The engine never returns NaN: with no finite `default:` (fuzzylite's `default: nan`) the
+    // default policy falls back to mid-range; say so.
+    match (nrf, v.default_value) {
+        (NoRuleFired::DefaultValue, Some(d)) => format!("its default {}", number(d)),
+        (NoRuleFired::DefaultValue, None) => format!(
+            "mid-range {}, as it has no finite default",
+            number(v.mid_range())
+        ),
+        _ => format!("mid-range {}", number(v.mid_range())),
+    }
+}
+
+/// One warning per output that had no rule fire at some of the `total` grid points (`what`
+/// says which grid): how many, and the value used there.
+fn no_rule_fired_warnings(
+    engine: &Engine,
+    counts: &[usize],
+    total: usize,
+    what: &str,
+) -> Vec<String> {
+    let nrf = engine.spec().no_rule_fired;
+    engine
+        .outputs()
+        .iter()
+        .zip(counts)
+        .filter(|(_, &n)| n > 0)
+        .map(|(v, &n)| {
+            format!(
+                "warning: no rule fired for `{}` at {n} of the {total} points of {what}; used {} there",
+                v.name,
+                fallback(nrf, v)
+            )
+        })
+        .collect()
+}
+
 fn eval(a: EvalArgs) -> anyhow::Result<()> {
     let mut engine = load(&a.file)?;
-    if let Some(n) = a.defuzz_resolution {
-        // MATLAB samples 101 points, fuzzylite 100; beyond a million a row takes ~10 ms and
-        // nothing changes measurably (4e9 took 39 s per row).
-        if !(2..=MAX_DEFUZZ_RESOLUTION).contains(&n) {
-            bail!("--defuzz-resolution must be between 2 and {MAX_DEFUZZ_RESOLUTION}, got {n}");
+    if let Some((s, note)) = resolution(&engine, a.defuzz_resolution, a.sampling.as_deref())? {
+        if let Some(note) = note {
+            eprintln!("{note}");
         }
-        let s = match a.sampling.as_str() {
-            "matlab" => Sampling::Samples(n),
-            "fuzzylite" => Sampling::Midpoints(n),
-            _ => Sampling::Trapezoidal(n),
-        };
         engine = engine.with_sampling(s)?;
     }
     let spec = engine.spec();
@@ -127,18 +243,47 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
         Some("default") => NoRuleFired::DefaultValue,
         Some(_) => NoRuleFired::Error,
     };
-    let mut engine = engine.with_policies(oor, nrf);
+    let engine = engine.with_policies(oor, nrf);
     let mut text = String::new();
     std::io::stdin()
         .read_to_string(&mut text)
         .context("reading CSV from stdin")?;
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    eval_csv(engine, &text, &mut out, &mut |w| eprintln!("{w}"))?;
+    out.flush()?;
+    Ok(())
+}
+
+/// Evaluates the CSV `text` (header = input names) row by row into `out`, passing warnings to
+/// `warn`. Errors and warnings name the line of `text` (blank lines, which csv skips, count).
+fn eval_csv(
+    mut engine: Engine,
+    text: &str,
+    out: &mut impl Write,
+    warn: &mut impl FnMut(String),
+) -> anyhow::Result<()> {
+    let (oor, nrf) = (engine.spec().out_of_range, engine.spec().no_rule_fired);
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
     let header = reader.headers().context("reading the CSV header")?.clone();
+    let input_names = || {
+        engine
+            .inputs()
+            .iter()
+            .map(|v| v.name.as_str())
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    if header.is_empty() {
+        bail!(
+            "the CSV on stdin is empty: expected a header line naming the inputs ({}), then one \
+             line of values per evaluation",
+            input_names()
+        );
+    }
     let columns = input_columns(&header, &engine)?;
-    let stdout = std::io::stdout();
-    let mut out = std::io::BufWriter::new(stdout.lock());
     let names: Vec<&str> = engine
         .inputs()
         .iter()
@@ -149,22 +294,34 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
     let mut inputs = vec![0.0; engine.inputs().len()];
     let mut outputs = vec![0.0; engine.outputs().len()];
     let (mut clamped_rows, mut defaulted_rows) = (0usize, 0usize);
-    for (r, record) in reader.records().enumerate() {
-        let row = r + 2; // 1-based, after the header line
-        let record = record.with_context(|| format!("CSV row {row}"))?;
+    let mut lines = Lines::new(text);
+    for record in reader.records() {
+        let record = record.map_err(|e| {
+            let at = e.position().map_or(0, |p| lines.of(p.byte()));
+            match e.kind() {
+                csv::ErrorKind::UnequalLengths {
+                    expected_len, len, ..
+                } => anyhow::anyhow!(
+                    "line {at}: {len} value(s), but the header has {expected_len} column(s); \
+                     give one value per column"
+                ),
+                _ => anyhow::anyhow!("line {at}: {e}"),
+            }
+        })?;
+        let line = record.position().map_or(0, |p| lines.of(p.byte()));
         for (k, &c) in columns.iter().enumerate() {
             let cell = record.get(c).unwrap_or("");
             inputs[k] = match cell.parse::<f64>() {
                 Ok(v) if v.is_finite() => v,
                 _ => bail!(
-                    "row {row}, column `{}`: `{cell}` is not a finite number",
+                    "line {line}, column `{}`: `{cell}` is not a finite number",
                     engine.inputs()[k].name
                 ),
             };
         }
         let status = match engine.process(&inputs, &mut outputs) {
             Ok(status) => status,
-            Err(e) => bail!("row {row}: {}", e.named(&engine)),
+            Err(e) => bail!("line {line}: {}", e.named(&engine)),
         };
         if status.inputs_out_of_range != 0 {
             clamped_rows += 1;
@@ -172,8 +329,8 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
                 // The status has one bit per input only up to 63: look at the values.
                 for (k, v) in engine.inputs().iter().enumerate() {
                     if inputs[k] < v.minimum || inputs[k] > v.maximum {
-                        eprintln!(
-                            "warning: row {row}: {} = {} is outside [{}, {}] ({})",
+                        warn(format!(
+                            "warning: line {line}: {} = {} is outside [{}, {}] ({})",
                             v.name,
                             number(inputs[k]),
                             number(v.minimum),
@@ -183,7 +340,7 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
                             } else {
                                 "evaluated as given"
                             }
-                        );
+                        ));
                     }
                 }
             }
@@ -194,22 +351,11 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
                 for (k, v) in engine.outputs().iter().enumerate() {
                     // One bit per output (at most MAX_OUTPUTS = 64).
                     if status.outputs_defaulted & (1u64 << k) != 0 {
-                        // The engine never returns NaN: with no finite `default:` (fuzzylite's
-                        // `default: nan`) the default policy falls back to mid-range; say so.
-                        let used = match (nrf, v.default_value) {
-                            (NoRuleFired::DefaultValue, Some(d)) => {
-                                format!("its default {}", number(d))
-                            }
-                            (NoRuleFired::DefaultValue, None) => format!(
-                                "mid-range {}, as it has no finite default",
-                                number(v.mid_range())
-                            ),
-                            _ => format!("mid-range {}", number(v.mid_range())),
-                        };
-                        eprintln!(
-                            "warning: row {row}: no rule fired for `{}`; used {used}",
-                            v.name
-                        );
+                        warn(format!(
+                            "warning: line {line}: no rule fired for `{}`; used {}",
+                            v.name,
+                            fallback(nrf, v)
+                        ));
                     }
                 }
             }
@@ -221,14 +367,58 @@ fn eval(a: EvalArgs) -> anyhow::Result<()> {
             .collect();
         writeln!(out, "{}", cells.join(","))?;
     }
-    out.flush()?;
     if clamped_rows > 0 {
-        eprintln!("warning: {clamped_rows} row(s) had inputs outside their ranges");
+        warn(format!(
+            "warning: {clamped_rows} row(s) had inputs outside their ranges"
+        ));
     }
     if defaulted_rows > 0 {
-        eprintln!("warning: {defaulted_rows} row(s) had outputs from the no-rule-fired policy");
+        warn(format!(
+            "warning: {defaulted_rows} row(s) had outputs from the no-rule-fired policy"
+        ));
     }
     Ok(())
+}
+
+/// Lines of the CSV text, counted as csv reads records in order.
+///
+/// csv's own `Position::line` (and `byte`) is where it started reading a record, before the
+/// blank lines it skips, and it counts `\r\n` oddly: a row after blank lines was reported lines
+/// too early.
+struct Lines<'a> {
+    text: &'a [u8],
+    /// Bytes before this are counted...
+    at: usize,
+    /// ...and this is the 1-based line at `at`.
+    line: u64,
+}
+
+impl<'a> Lines<'a> {
+    fn new(text: &'a str) -> Self {
+        Lines {
+            text: text.as_bytes(),
+            at: 0,
+            line: 1,
+        }
+    }
+
+    /// The line on which the record csv started reading at `byte` begins (past blank lines).
+    /// Positions come in order, so the whole text is counted once.
+    fn of(&mut self, byte: u64) -> u64 {
+        let t = self.text;
+        let mut start = usize::try_from(byte).unwrap_or(usize::MAX).min(t.len());
+        while start < t.len() && matches!(t[start], b'\r' | b'\n') {
+            start += 1;
+        }
+        // `\r\n`, `\n` and a lone `\r` each end a line, as csv reads them.
+        for i in self.at..start {
+            if t[i] == b'\n' || (t[i] == b'\r' && t.get(i + 1) != Some(&b'\n')) {
+                self.line += 1;
+            }
+        }
+        self.at = self.at.max(start);
+        self.line
+    }
 }
 
 /// The column of each input in the CSV header: every input named exactly once, nothing else.
@@ -271,23 +461,19 @@ fn number(v: f64) -> String {
 }
 
 fn convert(input: &Path, output: &Path) -> anyhow::Result<()> {
+    // The output's name first: a typo there should not wait for the input to be read.
+    let format = format_of(output)?;
     let engine = load(input)?;
-    let ext = output.extension().and_then(|e| e.to_str()).unwrap_or("");
-    if ext == "fis" {
-        // The .fis has no field for these: say so rather than drop them silently.
-        for note in fis::unwritten(&engine) {
-            eprintln!("warning: {}: {note}", output.display());
-        }
+    let (notes, text) = match format {
+        Format::Fis => (fis::unwritten(&engine), fis::to_string(&engine)),
+        Format::Fll => (fll::unwritten(&engine), fll::to_string(&engine)),
+    };
+    let text =
+        text.with_context(|| format!("converting {} to {}", input.display(), output.display()))?;
+    // The format has no field for these: say so rather than drop them silently.
+    for note in notes {
+        eprintln!("warning: {}: {note}", output.display());
     }
-    let text = match ext {
-        "fis" => fis::to_string(&engine),
-        "fll" => fll::to_string(&engine),
-        _ => bail!(
-            "{}: unknown extension `.{ext}`; expected .fis or .fll",
-            output.display()
-        ),
-    }
-    .with_context(|| format!("converting {} to {}", input.display(), output.display()))?;
     std::fs::write(output, text).with_context(|| format!("writing {}", output.display()))?;
     eprintln!("wrote {}", output.display());
     Ok(())
@@ -307,6 +493,48 @@ fn sample_terms(terms: &[antisway_fuzzy::Term], lo: f64, hi: f64) -> Vec<Series>
             Series::line(t.name.clone(), pts)
         })
         .collect()
+}
+
+/// A 2-input engine evaluated on `grid` × `grid` points for the surface figures.
+struct SurfaceGrid {
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    /// z[output][j][i] at (xs[i], ys[j]).
+    z: Vec<Vec<Vec<f64>>>,
+    /// Per output, the points whose value came from the no-rule-fired policy.
+    no_rule_fired: Vec<usize>,
+}
+
+fn surface_grid(engine: &Engine, grid: usize) -> anyhow::Result<SurfaceGrid> {
+    let (ix, iy) = (&engine.inputs()[0], &engine.inputs()[1]);
+    let xs: Vec<f64> = (0..grid)
+        .map(|i| ix.minimum + (ix.maximum - ix.minimum) * i as f64 / (grid - 1) as f64)
+        .collect();
+    let ys: Vec<f64> = (0..grid)
+        .map(|j| iy.minimum + (iy.maximum - iy.minimum) * j as f64 / (grid - 1) as f64)
+        .collect();
+    let mut z = vec![vec![vec![0.0; grid]; grid]; engine.outputs().len()];
+    let mut scratch = engine.scratch();
+    let mut o = vec![0.0; engine.outputs().len()];
+    let mut no_rule_fired = vec![0usize; engine.outputs().len()];
+    for (j, &y) in ys.iter().enumerate() {
+        for (i, &x) in xs.iter().enumerate() {
+            let status = engine
+                .process_with(&mut scratch, &[x, y], &mut o)
+                .map_err(|e| anyhow::anyhow!("at ({x}, {y}): {}", e.named(engine)))?;
+            for (k, v) in o.iter().enumerate() {
+                z[k][j][i] = *v;
+                // One bit per output (at most MAX_OUTPUTS = 64).
+                no_rule_fired[k] += usize::from(status.outputs_defaulted & (1u64 << k) != 0);
+            }
+        }
+    }
+    Ok(SurfaceGrid {
+        xs,
+        ys,
+        z,
+        no_rule_fired,
+    })
 }
 
 fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
@@ -363,24 +591,15 @@ fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
     }
     if engine.inputs().len() == 2 {
         let (ix, iy) = (&engine.inputs()[0], &engine.inputs()[1]);
-        let xs: Vec<f64> = (0..grid)
-            .map(|i| ix.minimum + (ix.maximum - ix.minimum) * i as f64 / (grid - 1) as f64)
-            .collect();
-        let ys: Vec<f64> = (0..grid)
-            .map(|j| iy.minimum + (iy.maximum - iy.minimum) * j as f64 / (grid - 1) as f64)
-            .collect();
-        let mut z = vec![vec![vec![0.0; grid]; grid]; engine.outputs().len()];
-        let mut scratch = engine.scratch();
-        let mut o = vec![0.0; engine.outputs().len()];
-        for (j, &y) in ys.iter().enumerate() {
-            for (i, &x) in xs.iter().enumerate() {
-                engine
-                    .process_with(&mut scratch, &[x, y], &mut o)
-                    .map_err(|e| anyhow::anyhow!("at ({x}, {y}): {}", e.named(&engine)))?;
-                for (k, v) in o.iter().enumerate() {
-                    z[k][j][i] = *v;
-                }
-            }
+        let SurfaceGrid {
+            xs,
+            ys,
+            mut z,
+            no_rule_fired,
+        } = surface_grid(&engine, grid)?;
+        let what = format!("the {grid}×{grid} surface grid");
+        for w in no_rule_fired_warnings(&engine, &no_rule_fired, grid * grid, &what) {
+            eprintln!("{w}");
         }
         for (k, v) in engine.outputs().iter().enumerate() {
             let s = Surface {
@@ -412,11 +631,30 @@ fn plot(file: &Path, out: &Path, grid: usize) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Most evaluations `fis compile` does (table and check together) before it says up front that
+/// it will take a while (about 2 s for the paper controller on one core).
+const SLOW_EVALUATIONS: usize = 1 << 22;
+
 fn compile(file: &Path, grid: usize) -> anyhow::Result<()> {
     check_grid(grid, MAX_GRID_POINTS)?;
     let engine = load(file)?;
+    // 4× finer up to 1024 points per axis (the default 61 included), coarser above, so that
+    // --grid 4001 checks 16 M points rather than 256 M (140 s, silent).
+    let at = CheckPoints::within(grid, grid, MAX_CHECK_POINTS);
+    let check_points = at.count(grid, grid).unwrap_or(usize::MAX);
+    if engine.inputs().len() == 2 && grid * grid + check_points > SLOW_EVALUATIONS {
+        eprintln!(
+            "note: tabulating {grid}×{grid} = {} points, then checking at {check_points} more; \
+             this takes a while",
+            grid * grid
+        );
+    }
     let surface = CompiledSurface::compile(&engine, grid, grid)?;
-    let report = surface.max_error(&engine, 4)?;
+    let what = format!("the {grid}×{grid} table");
+    for w in no_rule_fired_warnings(&engine, surface.no_rule_fired(), grid * grid, &what) {
+        eprintln!("{w}");
+    }
+    let report = surface.check(&engine, at)?;
     println!("output,max_abs_error,at_x,at_y,range_width,relative_to_range");
     for (k, v) in engine.outputs().iter().enumerate() {
         let w = v.maximum - v.minimum;
@@ -428,11 +666,31 @@ fn compile(file: &Path, grid: usize) -> anyhow::Result<()> {
             report.max_abs_error[k] / w
         );
     }
-    eprintln!(
-        "{grid}×{grid} grid, checked at {} points (4× finer)",
-        report.points_checked
-    );
+    eprintln!("{}", checked_summary(grid, at, report.points_checked));
     Ok(())
+}
+
+/// What `fis compile` says it checked.
+fn checked_summary(grid: usize, at: CheckPoints, points: usize) -> String {
+    let finer = |r: usize| {
+        CheckPoints::Refined(r)
+            .count(grid, grid)
+            .map_or("too many".into(), |n| n.to_string())
+    };
+    let how = match at {
+        CheckPoints::Refined(4) => "4× finer".to_string(),
+        CheckPoints::Refined(r) => format!(
+            "{r}× finer: each cell's centre and edge midpoints; 4× finer would be {} points, \
+             more than the check's limit of {MAX_CHECK_POINTS}",
+            finer(4)
+        ),
+        CheckPoints::CellCentres => format!(
+            "the centre of each cell; 2× finer (adding the edge midpoints) would be {} points, \
+             more than the check's limit of {MAX_CHECK_POINTS}",
+            finer(2)
+        ),
+    };
+    format!("{grid}×{grid} grid, checked at {points} points ({how})")
 }
 
 #[cfg(test)]
@@ -507,6 +765,244 @@ mod tests {
         names.sort();
         assert_eq!(names, ["mf________ESCAPED.png", "mf________ESCAPED.svg"]);
         assert!(!dir.join("ESCAPED.png").exists() && !dir.join("a/ESCAPED.png").exists());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// /tmp/probe-b/gap2.fis: 2 inputs whose only terms cover [-1, -0.5].
+    const GAP2_FIS: &str = "[System]\nName='g2'\nNumInputs=2\nNumOutputs=1\nNumRules=1\n\
+        [Input1]\nName='x'\nRange=[-1 1]\nNumMFs=1\nMF1='a':'trimf',[-1 -1 -0.5]\n\
+        [Input2]\nName='y'\nRange=[-1 1]\nNumMFs=1\nMF1='a':'trimf',[-1 -1 -0.5]\n\
+        [Output1]\nName='u'\nRange=[0 1]\nNumMFs=1\nMF1='lo':'trimf',[0 0.5 1]\n\
+        [Rules]\n1 1, 1 (1) : 1\n";
+
+    /// /tmp/probe-b/sugeno.fis: one input `x`, a weighted-average output `u`.
+    const SUGENO_FIS: &str = "[System]\nName='s'\nType='sugeno'\nNumInputs=1\nNumOutputs=1\n\
+        NumRules=2\nDefuzzMethod='wtaver'\n[Input1]\nName='x'\nRange=[-1 1]\nNumMFs=2\n\
+        MF1='a':'trimf',[-1 -1 1]\nMF2='b':'trimf',[-1 1 1]\n[Output1]\nName='u'\n\
+        Range=[0 1]\nNumMFs=2\nMF1='lo':'constant',[0]\nMF2='hi':'constant',[1]\n[Rules]\n\
+        1, 1 (1) : 1\n2, 2 (1) : 1\n";
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("antisway-fis-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// `--grid 4001` checked 4× finer (256 M points, 140 s, silent). The check is now bounded
+    /// and says what it covered; the default grid's report is unchanged.
+    #[test]
+    fn compile_checks_a_bounded_number_of_points_and_says_which() {
+        let at = |g| CheckPoints::within(g, g, MAX_CHECK_POINTS);
+        assert_eq!(at(61), CheckPoints::Refined(4));
+        assert_eq!(
+            checked_summary(61, at(61), 58081),
+            "61×61 grid, checked at 58081 points (4× finer)"
+        );
+        let top = at(MAX_GRID_POINTS);
+        assert_eq!(top, CheckPoints::CellCentres);
+        let points = top.count(MAX_GRID_POINTS, MAX_GRID_POINTS).unwrap();
+        assert!(points <= MAX_CHECK_POINTS, "{points}");
+        assert_eq!(
+            checked_summary(4001, top, points),
+            "4001×4001 grid, checked at 16000000 points (the centre of each cell; 2× finer \
+             (adding the edge midpoints) would be 64016001 points, more than the check's limit \
+             of 16777216)"
+        );
+        let mid = at(1500);
+        assert_eq!(mid, CheckPoints::Refined(2));
+        assert!(checked_summary(1500, mid, 0).contains("2× finer: each cell's centre"));
+    }
+
+    /// `fis plot` and `fis compile` filled no-rule-fired regions with mid-range silently.
+    #[test]
+    fn plot_and_compile_count_the_points_where_no_rule_fired() {
+        let engine = fis::from_str(GAP2_FIS).unwrap();
+        let grid = surface_grid(&engine, 61).unwrap();
+        assert_eq!(grid.no_rule_fired, [3496]);
+        let warnings = no_rule_fired_warnings(
+            &engine,
+            &grid.no_rule_fired,
+            61 * 61,
+            "the 61×61 surface grid",
+        );
+        assert_eq!(
+            warnings,
+            [
+                "warning: no rule fired for `u` at 3496 of the 3721 points of the 61×61 surface \
+              grid; used mid-range 0.5 there"
+            ]
+        );
+        let table = CompiledSurface::compile(&engine, 61, 61).unwrap();
+        assert_eq!(table.no_rule_fired(), [3496]);
+        // A .fll default is the value used, and said.
+        let fll_engine = fll::from_str(
+            &fll::to_string(&engine)
+                .unwrap()
+                .replace("default: nan", "default: 0.25"),
+        )
+        .unwrap();
+        let w = no_rule_fired_warnings(&fll_engine, &[7], 9, "g");
+        assert_eq!(
+            w,
+            ["warning: no rule fired for `u` at 7 of the 9 points of g; used its default 0.25 there"]
+        );
+        let paper = fis::from_str(antisway_fuzzy::paper::PAPER_FIS).unwrap();
+        let grid = surface_grid(&paper, 11).unwrap();
+        assert!(no_rule_fired_warnings(&paper, &grid.no_rule_fired, 121, "g").is_empty());
+    }
+
+    /// `--defuzz-resolution`/`--sampling` did nothing, silently, for a Sugeno system, and
+    /// `--sampling` without `--defuzz-resolution` did nothing either.
+    #[test]
+    fn sampling_options_that_would_change_nothing_are_refused() {
+        let paper = fis::from_str(antisway_fuzzy::paper::PAPER_FIS).unwrap();
+        let err = resolution(&paper, None, Some("fuzzylite"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("--sampling fuzzylite needs --defuzz-resolution N"),
+            "{err}"
+        );
+        assert_eq!(resolution(&paper, None, None).unwrap(), None);
+        assert_eq!(
+            resolution(&paper, Some(100), Some("fuzzylite")).unwrap(),
+            Some((Sampling::Midpoints(100), None))
+        );
+        assert_eq!(
+            resolution(&paper, Some(101), None).unwrap(),
+            Some((Sampling::Samples(101), None))
+        );
+        assert!(resolution(&paper, Some(1), None).is_err());
+
+        let sugeno = fis::from_str(SUGENO_FIS).unwrap();
+        let err = resolution(&sugeno, Some(50), None).unwrap_err().to_string();
+        assert!(
+            err.starts_with("--defuzz-resolution 50: this system has no area defuzzifier"),
+            "{err}"
+        );
+        assert!(err.contains("`u` uses WeightedAverage"), "{err}");
+        assert!(err.ends_with("remove --defuzz-resolution"), "{err}");
+        let err = resolution(&sugeno, Some(7), Some("trapezoidal"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.ends_with("remove --defuzz-resolution and --sampling"),
+            "{err}"
+        );
+
+        // A .fll may mix them: the resolution applies where it can, and says where not.
+        let mut spec = paper.clone().into_spec();
+        spec.outputs[2].defuzzifier = antisway_fuzzy::Defuzzifier::WeightedAverage;
+        spec.outputs[2].aggregation = antisway_fuzzy::SNorm::UnboundedSum;
+        for t in &mut spec.outputs[2].terms {
+            t.membership = antisway_fuzzy::Membership::Constant { value: 0.0 };
+        }
+        let mixed = Engine::new(spec).unwrap();
+        let (s, note) = resolution(&mixed, Some(101), None).unwrap().unwrap();
+        assert_eq!(s, Sampling::Samples(101));
+        assert_eq!(
+            note.unwrap(),
+            "note: --defuzz-resolution 101 applies to `dKp`, `dKi` only; `dKd` uses \
+             WeightedAverage (Sugeno), which has nothing to sample"
+        );
+    }
+
+    fn eval_text(text: &str) -> (anyhow::Result<String>, Vec<String>) {
+        let engine = fis::from_str(SUGENO_FIS).unwrap();
+        let mut out = Vec::new();
+        let mut warnings = Vec::new();
+        let r = eval_csv(engine, text, &mut out, &mut |w| warnings.push(w));
+        (r.map(|()| String::from_utf8(out).unwrap()), warnings)
+    }
+
+    /// Empty stdin said "the CSV header `` has no column `e`"; with blank lines, "row 3" was
+    /// line 5 of the input.
+    #[test]
+    fn eval_messages_name_empty_input_and_the_input_line() {
+        for empty in ["", "\n\n", "\r\n"] {
+            let err = eval_text(empty).0.unwrap_err().to_string();
+            assert_eq!(
+                err,
+                "the CSV on stdin is empty: expected a header line naming the inputs (x), then \
+                 one line of values per evaluation"
+            );
+        }
+        let err = eval_text("x\n0.5\n\n\nabc\n").0.unwrap_err().to_string();
+        assert_eq!(err, "line 5, column `x`: `abc` is not a finite number");
+        let err = eval_text("\nx\r\n\r\n0.5\r\n\r\nabc\r\n")
+            .0
+            .unwrap_err()
+            .to_string();
+        assert!(err.starts_with("line 6,"), "{err}");
+        let err = eval_text("x\n\n0.5\n\n0.1,2\n").0.unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "line 5: 2 value(s), but the header has 1 column(s); give one value per column"
+        );
+        let (out, warnings) = eval_text("x\n0.5\n\n5\n");
+        assert_eq!(out.unwrap(), "x,u\n0.5,0.75\n5,1\n");
+        assert_eq!(
+            warnings,
+            [
+                "warning: line 4: x = 5 is outside [-1, 1] (clamped)",
+                "warning: 1 row(s) had inputs outside their ranges"
+            ]
+        );
+        let engine = fis::from_str(GAP2_FIS).unwrap();
+        let mut warnings = Vec::new();
+        eval_csv(engine, "x,y\n\n0,0\n", &mut Vec::new(), &mut |w| {
+            warnings.push(w)
+        })
+        .unwrap();
+        assert_eq!(
+            warnings[0],
+            "warning: line 3: no rule fired for `u`; used mid-range 0.5"
+        );
+    }
+
+    /// `fis convert IN OUT` with OUT a directory or without an extension said "unknown
+    /// extension `.`".
+    #[test]
+    fn file_names_without_a_format_say_what_is_expected() {
+        let dir = temp_dir("names");
+        let expected = "expected a file name ending in .fis (MATLAB) or .fll (fuzzylite)";
+        let said = |p: &Path| format_of(p).unwrap_err().to_string();
+        assert_eq!(
+            said(&dir),
+            format!("{} is a directory; {expected}", dir.display())
+        );
+        let bare = dir.join("noext");
+        assert_eq!(
+            said(&bare),
+            format!("{} has no extension; {expected}", bare.display())
+        );
+        assert!(said(&dir.join("x.")).contains("has no extension"));
+        assert!(said(&dir.join("x.txt")).contains("unknown extension `.txt`"));
+        assert_eq!(format_of(&dir.join("x.fll")).unwrap(), Format::Fll);
+        // convert checks OUT before reading IN.
+        let err = convert(Path::new("/nonexistent.fis"), &dir).unwrap_err();
+        assert!(err.to_string().contains("is a directory"), "{err:#}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// `fis convert` wrote `InputVariable: x y`, which the .fll reader refuses.
+    #[test]
+    fn convert_refuses_names_the_target_cannot_hold_and_writes_nothing() {
+        let dir = temp_dir("convert");
+        let input = dir.join("space.fis");
+        std::fs::write(&input, SUGENO_FIS.replace("Name='x'", "Name='x y'")).unwrap();
+        let output = dir.join("space.fll");
+        let err = format!("{:#}", convert(&input, &output).unwrap_err());
+        assert!(
+            err.contains("cannot write .fll: input `x y`: the name contains a space"),
+            "{err}"
+        );
+        assert!(!output.exists());
+        // Into a .fis it is fine, and reads back.
+        let back = dir.join("back.fis");
+        convert(&input, &back).unwrap();
+        assert_eq!(load(&back).unwrap().inputs()[0].name, "x y");
         let _ = std::fs::remove_dir_all(&dir);
     }
 
