@@ -268,19 +268,11 @@ fn eval_csv(
         .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
     let header = reader.headers().context("reading the CSV header")?.clone();
-    let input_names = || {
-        engine
-            .inputs()
-            .iter()
-            .map(|v| v.name.as_str())
-            .collect::<Vec<_>>()
-            .join(",")
-    };
     if header.is_empty() {
         bail!(
             "the CSV on stdin is empty: expected a header line naming the inputs ({}), then one \
              line of values per evaluation",
-            input_names()
+            input_names(&engine)
         );
     }
     let columns = input_columns(&header, &engine)?;
@@ -439,12 +431,7 @@ fn input_columns(header: &csv::StringRecord, engine: &Engine) -> anyhow::Result<
             None => bail!(
                 "the CSV header `{joined}` has no column `{}`; it must name every input: {}",
                 v.name,
-                engine
-                    .inputs()
-                    .iter()
-                    .map(|v| v.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(",")
+                input_names(engine)
             ),
         }
     }
@@ -503,6 +490,16 @@ struct SurfaceGrid {
     z: Vec<Vec<Vec<f64>>>,
     /// Per output, the points whose value came from the no-rule-fired policy.
     no_rule_fired: Vec<usize>,
+}
+
+/// The engine's input names as a CSV header would list them (`e,ec`).
+fn input_names(engine: &Engine) -> String {
+    engine
+        .inputs()
+        .iter()
+        .map(|v| v.name.as_str())
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 fn surface_grid(engine: &Engine, grid: usize) -> anyhow::Result<SurfaceGrid> {
