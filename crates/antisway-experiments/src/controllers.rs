@@ -118,7 +118,11 @@ pub fn load_fuzzy_file(path: &Path) -> Result<antisway_fuzzy::Engine, Experiment
         message,
     };
     let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-    match path.extension().and_then(|e| e.to_str()) {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
         Some("fis") => antisway_fuzzy::fis::from_str(&text).map_err(|e| err(e.to_string())),
         Some("fll") => antisway_fuzzy::fll::from_str(&text).map_err(|e| err(e.to_string())),
         _ => Err(err("expected a .fis or .fll file".into())),

@@ -197,6 +197,11 @@ fn two_keys_scan_their_grid() {
             &["wind.force=1", "wind.force=2"][..],
             "names `wind.force` twice",
         ),
+        // However the key is spelled (the second axis silently replaced the first).
+        (
+            &["wind.force=1,2", "\"wind\".force=3,4"][..],
+            "names `wind.force` twice",
+        ),
         // Refused before the grid is made (this one exhausted the memory first).
         (
             &["friction.static_torque=0:9999:1", "swing.damping=0:9999:1"][..],

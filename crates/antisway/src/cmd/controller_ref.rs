@@ -59,10 +59,11 @@ pub fn resolve(entry: &str, base_dir: &Path, what: &str) -> anyhow::Result<Named
     if path.is_file() {
         // A rule base is not a controller: say how to use it (its text read as TOML gave a
         // parse error at some line of the rules).
-        if matches!(
-            path.extension().and_then(|e| e.to_str()),
-            Some("fis" | "fll")
-        ) {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        if matches!(ext.as_deref(), Some("fis" | "fll")) {
             bail!(
                 "{what}: {} is a fuzzy rule base, not a controller: name it from a controller \
                  file's [fuzzy] section: `file = \"{}\"` under `kind = \"fuzzy-pid\"` (see \

@@ -102,8 +102,9 @@ fn format_of(path: &Path) -> anyhow::Result<Format> {
         bail!("{} is a directory; expected {EXPECTED}", path.display());
     }
     match path.extension().map(|e| e.to_string_lossy()) {
-        Some(e) if e == "fis" => Ok(Format::Fis),
-        Some(e) if e == "fll" => Ok(Format::Fll),
+        // (Any case: MATLAB on Windows writes .FIS as readily as .fis.)
+        Some(e) if e.eq_ignore_ascii_case("fis") => Ok(Format::Fis),
+        Some(e) if e.eq_ignore_ascii_case("fll") => Ok(Format::Fll),
         Some(e) if !e.is_empty() => bail!(
             "{}: unknown extension `.{e}`; expected {EXPECTED}",
             path.display()
@@ -977,6 +978,7 @@ mod tests {
         assert!(said(&dir.join("x.")).contains("has no extension"));
         assert!(said(&dir.join("x.txt")).contains("unknown extension `.txt`"));
         assert_eq!(format_of(&dir.join("x.fll")).unwrap(), Format::Fll);
+        assert_eq!(format_of(&dir.join("X.FIS")).unwrap(), Format::Fis);
         // convert checks OUT before reading IN.
         let err = convert(Path::new("/nonexistent.fis"), &dir).unwrap_err();
         assert!(err.to_string().contains("is a directory"), "{err:#}");

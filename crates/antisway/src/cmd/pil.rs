@@ -413,7 +413,10 @@ fn write_board_files(
             let text = std::fs::read_to_string(&path).with_context(|| {
                 format!("reading the controller's fuzzy.file {}", path.display())
             })?;
-            let ext = if path.extension().is_some_and(|e| e == "fll") {
+            let ext = if path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("fll"))
+            {
                 "fll"
             } else {
                 "fis"

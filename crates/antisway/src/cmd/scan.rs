@@ -193,7 +193,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .iter()
         .map(|p| parse_param(p))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    if params.len() == 2 && params[0].0 == params[1].0 {
+    // Keys compared as `--set` reads them (`"friction".static_torque` is friction.static_torque).
+    let key_path = |k: &str| {
+        super::sweep::SpecEdit::parse_set_for(&format!("{k}=0"), "--param KEY=VALUES")
+            .map(|e| e.key)
+            .unwrap_or_else(|_| vec![k.to_string()])
+    };
+    if params.len() == 2 && key_path(&params[0].0) == key_path(&params[1].0) {
         anyhow::bail!(
             "--param names `{}` twice: give two different keys",
             params[0].0
