@@ -386,14 +386,23 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
             w[0]
         )));
     }
-    let missing: Vec<String> = (1..=count)
-        .filter(|k| !indices.contains(k))
+    // (`indices` is sorted.) At most ten named: a count of 10⁵ would make a 1 MB message.
+    let mut missing = (1..=count).filter(|k| indices.binary_search(k).is_err());
+    let named: Vec<String> = missing
+        .by_ref()
+        .take(10)
         .map(|k| format!("{k}/{count}"))
         .collect();
-    if !missing.is_empty() {
+    if !named.is_empty() {
+        let more = missing.count();
         return Err(SweepError::Merge(format!(
-            "shards missing: {}",
-            missing.join(", ")
+            "shards missing: {}{}",
+            named.join(", "),
+            if more > 0 {
+                format!(", and {more} more")
+            } else {
+                String::new()
+            }
         )));
     }
     let spec: SweepSpec = toml::from_str(spec_text)

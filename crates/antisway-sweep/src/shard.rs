@@ -25,6 +25,9 @@ impl Shard {
     }
 }
 
+/// Most slices a sweep may be cut into.
+pub const MAX_SHARDS: u64 = 100_000;
+
 impl FromStr for Shard {
     type Err = SpecError;
 
@@ -33,17 +36,29 @@ impl FromStr for Shard {
             given: s.to_string(),
             message: m.to_string(),
         };
-        let (k, n) = s
-            .split_once('/')
-            .ok_or_else(|| err("write it as K/N, e.g. 2/8 for the second of eight slices"))?;
-        let k: u64 = k
-            .trim()
-            .parse()
-            .map_err(|_| err("K must be a whole number"))?;
-        let n: u64 = n
-            .trim()
-            .parse()
-            .map_err(|_| err("N must be a whole number"))?;
+        const FORM: &str = "write it as K/N, e.g. 2/8 for the second of eight slices";
+        let (k, n) = s.split_once('/').ok_or_else(|| err(FORM))?;
+        if n.contains('/') {
+            return Err(err(FORM));
+        }
+        let whole = |t: &str, what: &str| -> Result<u64, SpecError> {
+            let t = t.trim();
+            t.parse().map_err(|_| {
+                if !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit()) {
+                    err(&format!("{what} is too large (at most {MAX_SHARDS})"))
+                } else {
+                    err(&format!("{what} must be a whole number"))
+                }
+            })
+        };
+        let (k, n) = (whole(k, "K")?, whole(n, "N")?);
+        // (A shard of 1/18446744073709551615 ran, and merging it listed — or tried to — every
+        // missing slice: 16 MB of message, or an aborted allocation.)
+        if n > MAX_SHARDS {
+            return Err(err(&format!(
+                "N = {n} slices is more than {MAX_SHARDS}; a batch scheduler's array is far smaller"
+            )));
+        }
         if n == 0 {
             return Err(err("N must be at least 1"));
         }
@@ -90,6 +105,10 @@ mod tests {
             ("1/0", "at least 1"),
             ("2", "K/N"),
             ("a/3", "whole"),
+            ("1/3/5", "K/N"),
+            // (u64::MAX ran, and its merge listed every missing slice.)
+            ("1/18446744073709551615", "more than 100000"),
+            ("1/18446744073709551616", "N is too large"),
         ] {
             let e = s.parse::<Shard>().unwrap_err().to_string();
             assert!(e.contains(what), "{s}: {e}");

@@ -426,6 +426,22 @@ fn merge_refuses_incomplete_or_mismatched_shards() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("is not a shard directory"), "{e}");
+    // Many missing slices: ten named and the rest counted (every one was listed).
+    let d = tmp("m-many");
+    run(
+        SPEC,
+        Shard {
+            index: 1,
+            count: 50,
+        },
+        1,
+        &d,
+    );
+    let e = merge(&[d], &tmp("m-out")).unwrap_err().to_string();
+    assert!(
+        e.contains("shards missing: 2/50, 3/50") && e.contains("11/50, and 39 more"),
+        "{e}"
+    );
 }
 
 /// A shard whose files were edited after it ran is refused, whatever was edited: the
