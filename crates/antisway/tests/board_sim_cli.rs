@@ -265,3 +265,43 @@ fn the_hosts_say_what_port_and_address_they_expect_too() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// pil's own options: --firmware needs --qemu (it was ignored), --board-args takes no run's
+/// options (they were ignored), a --timeout-ms beyond ten minutes is refused (extra digits
+/// waited forever on a silent board), and --out is made before the board is reached.
+#[test]
+fn pil_refuses_what_it_would_ignore_or_wait_forever_on() {
+    for (args, says) in [
+        (
+            &["pil", "--firmware", "x.elf", "--port", "/dev/null"][..],
+            "--qemu",
+        ),
+        (
+            &["pil", "--board-args", "--controller", "bogus"][..],
+            "--controller: --board-args only prints",
+        ),
+        (
+            &[
+                "pil",
+                "--port",
+                "/dev/null",
+                "--timeout-ms",
+                "18446744073709551615",
+            ][..],
+            "at most 600000 ms",
+        ),
+        (
+            &[
+                "pil",
+                "--port",
+                "/nonexistent",
+                "--out",
+                "/proc/antisway-pil",
+            ][..],
+            "creating /proc/antisway-pil",
+        ),
+    ] {
+        let (ok, _, err) = antisway(args);
+        assert!(!ok && err.contains(says), "{args:?}: {err}");
+    }
+}

@@ -36,8 +36,10 @@ pub struct Args {
     /// The firmware `--qemu` runs: firmware/board-m4's `pil` (the default: where `cargo build
     /// --release --bin pil` in firmware/board-m4 puts it), or the C one
     /// (`firmware/c-m4/run.sh --build firmware/c-m4/pil.c` prints its path).
-    #[arg(long, value_name = "ELF", default_value = DEFAULT_ELF, requires = "qemu")]
-    pub firmware: PathBuf,
+    /// (No clap default, so that `requires = "qemu"` holds: clap's `requires` does not see a
+    /// defaulted value, and --firmware without --qemu ran on without a word.)
+    #[arg(long, value_name = "ELF", requires = "qemu")]
+    pub firmware: Option<PathBuf>,
     /// Serial baud rate (positive).
     #[arg(long, allow_negative_numbers = true, default_value_t = 115_200)]
     pub baud: u32,
@@ -153,10 +155,20 @@ impl Drop for Qemu {
     }
 }
 /// `--timeout-ms`, `--retry-ms` and `--baud` as the exchange can use them.
+/// Longest wait for one of the board's answers (ms): ten minutes, as hil's hello timeout (a
+/// few extra digits waited forever, silently, on a board that had stopped).
+const MAX_TIMEOUT_MS: u64 = 600_000;
+
 fn check_link_args(args: &Args) -> anyhow::Result<(Duration, Duration)> {
     super::hil::check_baud(args.baud)?;
     if args.timeout_ms == 0 {
         bail!("--timeout-ms 0: the board needs a positive time to answer (default 2000 ms)");
+    }
+    if args.timeout_ms > MAX_TIMEOUT_MS {
+        bail!(
+            "--timeout-ms {}: at most {MAX_TIMEOUT_MS} ms (ten minutes) per answer",
+            args.timeout_ms
+        );
     }
     if args.retry_ms == 0 {
         bail!(
@@ -179,6 +191,32 @@ fn check_link_args(args: &Args) -> anyhow::Result<(Duration, Duration)> {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (timeout, retry) = check_link_args(&args)?;
+    // --board-args only prints the board's configuration: every option of a run is refused
+    // beside it (they were accepted and ignored).
+    if args.board_args {
+        let given = [
+            ("--port", args.port.is_some()),
+            ("--qemu", args.qemu),
+            ("--firmware", args.firmware.is_some()),
+            ("--controller", args.controller.is_some()),
+        ];
+        if let Some((name, _)) = given.iter().find(|(_, g)| *g) {
+            bail!("{name}: --board-args only prints the board's configuration for the scenario and exits; drop one of them");
+        }
+    }
+    if args.qemu {
+        let elf = args.firmware.as_deref().unwrap_or(Path::new(DEFAULT_ELF));
+        if elf.is_dir() {
+            bail!(
+                "--firmware {}: is a directory; give the firmware's ELF file",
+                elf.display()
+            );
+        }
+    }
+    // Before the crossing: an --out that cannot be made fails now, not after the board ran.
+    if !args.board_args {
+        super::make_out_dir(&args.out)?;
+    }
     let (s, label, base) = load_given_scenario(args.scenario.as_deref(), &args.set)?;
     note_rear_phase_only(&s, "pil");
     let model = build_model(&s, base.as_deref(), None).with_context(|| format!("in {label}"))?;
@@ -214,7 +252,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let files =
         BoardFiles(std::env::temp_dir().join(format!("antisway-pil-{}", std::process::id())));
-    let qemu = match (args.qemu.then_some(&args.firmware), &named) {
+    let firmware = args
+        .firmware
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_ELF));
+    let qemu = match (args.qemu.then_some(&firmware), &named) {
         (None, _) | (_, None) => None,
         (Some(elf), Some(named)) => {
             // QEMU's semihosting arguments are split at commas.
