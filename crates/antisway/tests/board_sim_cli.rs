@@ -305,3 +305,58 @@ fn pil_refuses_what_it_would_ignore_or_wait_forever_on() {
         assert!(!ok && err.contains(says), "{args:?}: {err}");
     }
 }
+
+/// hil's own options: --baud with --udp is refused (it was ignored, and the no-hello message
+/// then blamed the baud rate), one file for --log and --summary is refused, an unwritable
+/// --summary is found before the board is reached (its error replaced the run's outcome), a
+/// sub-nanosecond timeout is named (it became "hello timeout 0 ms"), and huge numbers are in
+/// e-notation.
+#[test]
+fn hil_refuses_what_it_would_ignore_and_checks_its_outputs_first() {
+    let d = common::fresh_tmp("board-sim-cli", "hil-options");
+    std::fs::create_dir_all(&d).unwrap();
+    let same = d.join("same.csv");
+    let same = same.to_str().unwrap();
+    let host = [
+        "hil",
+        "--udp",
+        "127.0.0.1:9",
+        "--hello-timeout-ms",
+        "200",
+        "--quiet",
+    ];
+    for (extra, says) in [
+        (&["--baud", "9600"][..], "--baud 9600 with --udp"),
+        (
+            &["--log", same, "--summary", same][..],
+            "--log and --summary both name",
+        ),
+        (
+            &["--summary", "/proc/antisway-hil.json"][..],
+            "--summary /proc/antisway-hil.json: cannot write",
+        ),
+        (&["--stale-ms", "1e-320"][..], "1e-320"),
+        (
+            &["--rate", "1e308"][..],
+            "--rate 1e308: must be within 1–1000 Hz",
+        ),
+        (
+            &["--resume-ramp-ms", "1e-7"][..],
+            "--resume-ramp-ms 1e-7: shorter than the clock's 1 ns resolution",
+        ),
+    ] {
+        let mut args = host.to_vec();
+        args.extend_from_slice(extra);
+        let (ok, _, err) = antisway(&args);
+        assert!(!ok && err.contains(says), "{extra:?}: {err}");
+        assert!(err.len() < 600, "{err}");
+    }
+    // Without the bad options: the board is not there, and the message does not blame a baud
+    // rate on UDP.
+    let (ok, _, err) = antisway(&host);
+    assert!(
+        !ok && err.contains("check --udp and") && !err.contains("baud"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

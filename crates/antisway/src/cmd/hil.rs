@@ -29,9 +29,9 @@ pub struct Args {
     /// UDP address of the board (IP:PORT).
     #[arg(long, value_name = "IP:PORT", value_parser = super::link_args::udp_address, conflicts_with = "port")]
     pub udp: Option<SocketAddr>,
-    /// Serial baud rate.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 115_200)]
-    pub baud: u32,
+    /// Serial baud rate (default 115200; only with --port).
+    #[arg(long, allow_negative_numbers = true)]
+    pub baud: Option<u32>,
     /// Controller: a kind with its default settings (none, pid, fuzzy-pid,
     /// feedforward-fuzzy-pid, adrc), a file shipped in controllers/ or a controller file.
     #[arg(
@@ -151,6 +151,27 @@ fn delay_margin_at(
 }
 
 /// `--baud` as a serial port takes it: 0 is refused (B0 means "hang up the line").
+/// A number for a message (e-notation when plain would print hundreds of digits).
+fn num(v: f64) -> String {
+    antisway_sim::readable_number(v, None)
+}
+
+/// That `path` can be written (`option` names it in the error), checked without leaving a
+/// file behind: a file that exists is opened for writing and kept, a new one is made and
+/// removed again.
+fn writable(path: &Path, option: &str) -> anyhow::Result<()> {
+    let existed = path.exists();
+    std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(path)
+        .with_context(|| format!("{option} {}: cannot write the file", path.display()))?;
+    if !existed {
+        let _ = std::fs::remove_file(path);
+    }
+    Ok(())
+}
+
 pub(crate) fn check_baud(baud: u32) -> anyhow::Result<()> {
     if baud == 0 {
         bail!("--baud 0: must be a positive baud rate, e.g. 115200 (0 means hang up the line)");
@@ -168,13 +189,19 @@ pub(crate) fn ms_within(
     hi: f64,
 ) -> anyhow::Result<Duration> {
     let ok = v.is_finite() && (v > lo || (lo_allowed && v == lo)) && v <= hi;
+    // Huge and tiny values in e-notation, not 300 digits.
+    let shown = antisway_sim::readable_number(v, None);
     if !ok {
         let open = if lo_allowed { '[' } else { '(' };
-        // Huge and tiny values in e-notation, not 300 digits.
-        let shown = antisway_sim::readable_number(v, None);
         bail!("--{name} {shown}: must be within {open}{lo}, {hi}] ms");
     }
-    Ok(Duration::from_secs_f64(v * 1e-3))
+    let d = Duration::from_secs_f64(v * 1e-3);
+    // A positive time below a nanosecond is a zero Duration (it was then refused as "0 ms",
+    // a value never given, without the option's name).
+    if d.is_zero() && v > 0.0 {
+        bail!("--{name} {shown}: shorter than the clock's 1 ns resolution; give at least 1e-6 ms");
+    }
+    Ok(d)
 }
 
 fn print_status(s: &StatusLine, tty: bool) {
@@ -206,7 +233,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     super::simulate::note_rear_phase_only(&s, "hil");
     let model = super::simulate::build_model(&s, base.as_deref(), None)?;
     if !(args.rate.is_finite() && (1.0..=1000.0).contains(&args.rate)) {
-        bail!("--rate {}: must be within 1–1000 Hz", args.rate);
+        bail!("--rate {}: must be within 1–1000 Hz", num(args.rate));
     }
     let (mut controller, cfg, engine) = build_controller(
         &args.controller,
@@ -234,7 +261,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!(
             "--stale-ms {}: must be longer than one control period ({period_ms:.1} ms at \
              --rate {}), or every cycle finds the telemetry stale",
-            args.stale_ms,
+            num(args.stale_ms),
             args.rate
         );
     }
@@ -242,26 +269,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.link_lost_ms <= args.stale_ms {
         bail!(
             "--link-lost-ms {} must exceed --stale-ms {}",
-            args.link_lost_ms,
-            args.stale_ms
+            num(args.link_lost_ms),
+            num(args.stale_ms)
         );
     }
     if !(args.max_swing_deg > 0.0 && args.max_swing_deg < 90.0) {
         bail!(
             "--max-swing-deg {}: must be within (0, 90) degrees (the box hangs below the \
              line, so |β| < 90° and a larger limit would never trip)",
-            args.max_swing_deg
+            num(args.max_swing_deg)
         );
     }
     if !(args.max_offset_mm.is_finite() && args.max_offset_mm > 0.0) {
         bail!(
             "--max-offset-mm {}: must be a positive number of mm",
-            args.max_offset_mm
+            num(args.max_offset_mm)
         );
     }
     if let Some(d) = args.duration {
         if !(d.is_finite() && d > 0.0) {
-            bail!("--duration {d}: must be a positive number of seconds");
+            bail!(
+                "--duration {}: must be a positive number of seconds",
+                num(d)
+            );
         }
     }
     let config = HostConfig {
@@ -289,9 +319,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         },
     };
     config.validate().map_err(|e| anyhow::anyhow!("hil: {e}"))?;
-    check_baud(args.baud)?;
+    if let (Some(b), Some(_)) = (args.baud, args.udp) {
+        bail!("--baud {b} with --udp: UDP has no baud rate; drop --baud (it is for --port)");
+    }
+    let baud = args.baud.unwrap_or(115_200);
+    check_baud(baud)?;
+    // The outputs before the board is reached (an unwritable --summary was found after the
+    // run, and its error replaced the run's own outcome), and not one file for both.
+    if let (Some(l), Some(s)) = (&args.log, &args.summary) {
+        if l == s {
+            bail!("--log and --summary both name {}: the summary would overwrite the log; give two files", l.display());
+        }
+    }
+    if let Some(p) = &args.summary {
+        writable(p, "--summary")?;
+    }
     let mut transport: Box<dyn Transport> = match (&args.port, args.udp) {
-        (Some(p), None) => Box::new(super::link_args::open_serial(p, args.baud, "")?),
+        (Some(p), None) => Box::new(super::link_args::open_serial(p, baud, "")?),
         (None, Some(a)) => Box::new(UdpTransport::connect(a)?),
         _ => bail!("hil: say where the board is: --port PATH or --udp ADDR"),
     };
@@ -434,10 +478,14 @@ fn outcome_result(outcome: &Outcome, args: &Args, transport: String) -> anyhow::
             antisway_link::PROTOCOL_VERSION
         ),
         Outcome::NoAnswer => bail!(
-            "no hello from the board within {} ms on {}: check --port/--udp, the baud rate and \
-             that the board is running",
+            "no hello from the board within {} ms on {}: check {} and that the board is running",
             args.hello_timeout_ms,
-            transport
+            transport,
+            if args.udp.is_some() {
+                "--udp"
+            } else {
+                "--port, the baud rate"
+            }
         ),
         Outcome::PeerIsHost => bail!("{} ({transport})", antisway_link::PEER_IS_HOST),
         Outcome::LinkLost { silent_ms, refused } if refused.any() => bail!(
@@ -478,7 +526,8 @@ pub(super) fn start_loop(
         .context("installing the Ctrl-C handler")?;
     let log = match log {
         Some(p) => Some(std::io::BufWriter::new(
-            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
+            std::fs::File::create(p)
+                .with_context(|| format!("--log {}: cannot create the file", p.display()))?,
         )),
         None => None,
     };
