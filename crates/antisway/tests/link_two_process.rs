@@ -678,7 +678,7 @@ fn bad_arguments_are_named() {
         ),
         // Baud 0 hangs a serial line up; zero times were raised to 1 ms silently.
         (
-            &["hil", "--udp", "127.0.0.1:9", "--baud", "0"][..],
+            &["hil", "--port", "/dev/null", "--baud", "0"][..],
             "--baud 0: must be a positive baud rate",
         ),
         (
