@@ -296,6 +296,12 @@ pub fn sweep_to_dir<E: Evaluate>(
 
 /// Makes the output directory `out` (the `--out` option), or says why it cannot.
 pub fn make_out_dir(out: &Path) -> Result<(), SweepError> {
+    if out.exists() && !out.is_dir() {
+        return Err(SweepError::data(
+            out,
+            "--out is a file, not a directory; name a directory (it is made if missing)",
+        ));
+    }
     std::fs::create_dir_all(out).map_err(|e| {
         SweepError::data(
             out,
@@ -335,6 +341,17 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
     let mut parts = Vec::new();
     for d in dirs {
         let mpath = d.join("shard.json");
+        if !d.is_dir() {
+            return Err(SweepError::Merge(format!(
+                "{} {}; name the directories the shards were written to",
+                d.display(),
+                if d.exists() {
+                    "is a file, not a shard directory"
+                } else {
+                    "does not exist"
+                }
+            )));
+        }
         if !mpath.is_file() {
             return Err(SweepError::Merge(format!(
                 "{} is not a shard directory (it has no shard.json; `antisway sweep SPEC --shard K/N` writes one); name the directories the shards were written to",

@@ -456,7 +456,7 @@ fn a_spec_by_bare_name_and_its_shards_spelled_differently() {
     std::fs::write(root.join("a-file"), "").unwrap();
     let (ok, err) = run(&root, args("s.toml", &["--out", "a-file"]));
     assert!(
-        !ok && err.contains("cannot make the output directory (--out)"),
+        !ok && err.contains("--out is a file, not a directory"),
         "{err}"
     );
     let (ok, err) = antisway_in(
@@ -497,4 +497,39 @@ fn optimize_refuses_a_repeated_or_whole_number_parameter() {
         ]);
         assert!(!ok && err.contains(expected), "{tune}: {err}");
     }
+}
+
+/// A `--controller` that is no file here, no shipped controller and no kind is refused by the
+/// option (it was looked for in the spec's directory instead, silently); an --out that is a
+/// file and a merge of a directory that does not exist are named as such.
+#[test]
+fn command_line_paths_are_named_for_what_they_are() {
+    let root = tmp("paths");
+    std::fs::create_dir_all(&root).unwrap();
+    let file = root.join("a-file");
+    std::fs::write(&file, "").unwrap();
+    let f = file.to_str().unwrap();
+    let base = ["sweep", "sweeps/default.toml", "--samples", "1", "--quiet"];
+    for (extra, says) in [
+        (
+            &["--controller", "no-such-controller.toml"][..],
+            "--controller: `no-such-controller.toml` is not a file",
+        ),
+        (&["--out", f][..], "--out is a file, not a directory"),
+    ] {
+        let mut args = base.to_vec();
+        args.extend_from_slice(extra);
+        let (ok, _, err) = antisway(&args);
+        assert!(!ok && err.contains(says), "{extra:?}: {err}");
+    }
+    let missing = root.join("no-such-shard");
+    let out = root.join("merged");
+    let (ok, _, err) = antisway(&[
+        "sweep",
+        "merge",
+        missing.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("does not exist"), "{err}");
 }

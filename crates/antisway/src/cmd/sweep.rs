@@ -192,12 +192,19 @@ impl SpecEdit {
 pub fn controller_entry(c: &str, flag: &str) -> anyhow::Result<String> {
     let p = Path::new(c);
     if p.is_file() {
-        std::fs::canonicalize(p)
+        return std::fs::canonicalize(p)
             .with_context(|| format!("{flag} {c}"))
-            .map(|a| a.display().to_string())
-    } else {
-        Ok(c.to_string())
+            .map(|a| a.display().to_string());
     }
+    // A shipped file or a kind as it is; anything else is a file that is not here (left
+    // relative, it was silently looked for in the spec's directory instead).
+    let shipped = antisway_experiments::controllers::shipped_controller_files()
+        .any(|(n, _)| n == c || n.strip_suffix(".toml") == Some(c));
+    if shipped || antisway_control::ControllerKind::from_name(c).is_some() {
+        return Ok(c.to_string());
+    }
+    // (The same message as `simulate --controller`'s.)
+    super::controller_ref::resolve(c, Path::new("."), flag).map(|_| c.to_string())
 }
 
 /// The spec's text with `edits` in place, for `command`. The result is the spec that runs:
