@@ -422,10 +422,16 @@ fn merge_refuses_incomplete_or_mismatched_shards() {
     // Writing the merge into a shard would overwrite what is being merged.
     let e = merge(&[a.clone(), b.clone()], &a).unwrap_err().to_string();
     assert!(e.contains("is one of the shard directories"), "{e}");
-    let e = merge(&[a.clone(), tmp("m-not-a-shard")], &tmp("m-out"))
+    let not_a_shard = tmp("m-not-a-shard");
+    std::fs::create_dir_all(&not_a_shard).unwrap();
+    let e = merge(&[a.clone(), not_a_shard], &tmp("m-out"))
         .unwrap_err()
         .to_string();
     assert!(e.contains("is not a shard directory"), "{e}");
+    let e = merge(&[a.clone(), tmp("m-missing")], &tmp("m-out"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("does not exist"), "{e}");
     // Many missing slices: ten named and the rest counted (every one was listed).
     let d = tmp("m-many");
     run(
