@@ -360,3 +360,17 @@ fn hil_refuses_what_it_would_ignore_and_checks_its_outputs_first() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// hil refuses --set of what its own options give (the edits were accepted and changed
+/// nothing: `--set integration.control_rate=200` still ran at --rate's 100 Hz).
+#[test]
+fn hil_refuses_scenario_edits_its_options_replace() {
+    for (set, says) in [
+        ("integration.control_rate=200", "from --rate"),
+        ("duration=1", "from --duration"),
+        ("controller.kind=\"adrc\"", "from --controller"),
+    ] {
+        let (ok, _, err) = antisway(&["hil", "--udp", "127.0.0.1:9", "--set", set]);
+        assert!(!ok && err.contains(says), "{set}: {err}");
+    }
+}

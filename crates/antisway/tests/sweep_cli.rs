@@ -533,3 +533,16 @@ fn command_line_paths_are_named_for_what_they_are() {
     ]);
     assert!(!ok && err.contains("does not exist"), "{err}");
 }
+
+/// optimize refuses edits of the sweep's own `samples` and `controllers`, which it does not
+/// run (they were accepted and changed nothing).
+#[test]
+fn optimize_refuses_edits_it_would_not_run() {
+    for set in ["samples=999", "controllers=[\"adrc\"]"] {
+        let (ok, _, err) = antisway(&["optimize", "sweeps/optimize.toml", "--set", set]);
+        assert!(
+            !ok && err.contains("optimize does not run the spec's `samples` or `controllers`"),
+            "{set}: {err}"
+        );
+    }
+}

@@ -48,7 +48,9 @@ pub struct Args {
     #[arg(long)]
     pub scenario: Option<String>,
     /// Set any key of the scenario to a TOML value before it is read (repeat the option for
-    /// several), e.g. --set sensor.latency=0.002 (as `antisway simulate --set`).
+    /// several), e.g. --set robot.payload_mass=2.0 (as `antisway simulate --set`). The keys
+    /// hil's own options replace (integration.control_rate: --rate; duration: --duration;
+    /// controller: --controller) are refused.
     #[arg(long, value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Control-loop rate (Hz), 1–1000; match the board's tick rate.
@@ -229,6 +231,24 @@ fn print_status(s: &StatusLine, tty: bool) {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // What hil takes from its own options, not the scenario: such an edit changed nothing.
+    for set in &args.set {
+        let key = set.split('=').next().unwrap_or("").trim();
+        let instead = match key {
+            "integration.control_rate" => Some("--rate"),
+            "duration" => Some("--duration"),
+            k if k == "controller" || k.starts_with("controller.") => {
+                Some("--controller or --controller-file")
+            }
+            _ => None,
+        };
+        if let Some(option) = instead {
+            bail!(
+                "--set {}: hil takes this from {option}, not from the scenario",
+                set.trim()
+            );
+        }
+    }
     let (s, base) = super::simulate::load_scenario_with(args.scenario.as_deref(), &args.set)?;
     super::simulate::note_rear_phase_only(&s, "hil");
     let model = super::simulate::build_model(&s, base.as_deref(), None)?;

@@ -208,6 +208,22 @@ fn tuned_file(
 pub fn run(args: Args) -> anyhow::Result<()> {
     super::sweep::use_jobs(args.jobs)?;
     let edits = args.overrides.edits()?;
+    // The sweep's own sample count and controllers are not what optimize runs (it draws
+    // [optimize]'s training and held-out sets and tunes its controller): an edit of them was
+    // accepted and changed nothing.
+    if let Some(e) = edits.iter().find(|e| {
+        matches!(
+            e.key.first().map(String::as_str),
+            Some("samples" | "controllers")
+        )
+    }) {
+        bail!(
+            "{}: optimize does not run the spec's `samples` or `controllers`; it draws \
+             optimize.train_samples and optimize.test_samples and tunes optimize.controller \
+             (--train-samples, --test-samples, --controller)",
+            e.option
+        );
+    }
     let loaded = super::sweep::load_with(&args.spec, &edits, "antisway optimize")?;
     let settings = loaded.spec.optimize.clone().with_context(|| {
         format!(
