@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use super::num;
 use antisway_analysis::{bode, DampingPoint, FrequencyPoint, LinearPid, LoopAnalysis};
 use antisway_control::{ControllerConfig, ControllerKind};
 use antisway_experiments::controllers::build_controller;
@@ -919,9 +920,4 @@ fn write_gain_maps(
         antisway_plot::save(&fig.into(), dir.join(format!("gain_map_{name}")))?;
     }
     Ok(())
-}
-
-/// A number for a message (e-notation when plain would print hundreds of digits).
-fn num(v: f64) -> String {
-    antisway_sim::readable_number(v, None)
 }

@@ -11,6 +11,7 @@ use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use super::num;
 use antisway_link::board::{self, BoardConfig, FaultConfig, Plant, Sensors};
 use antisway_link::transport::{SerialTransport, Transport, UdpTransport};
 use antisway_sim::scenario::MAX_PERIODS;
@@ -181,11 +182,6 @@ pub fn sim_plant(
 }
 
 use super::hil::{ms_within, start_loop};
-
-/// A number for a message: plain when readable, in e-notation when huge or tiny.
-fn num(v: f64) -> String {
-    antisway_sim::readable_number(v, None)
-}
 
 /// The board's tick rate: what a host can follow (`hil --rate` takes 1–1000 Hz) up to
 /// what the board loop allows (10 kHz).

@@ -13,6 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+use super::num;
 use antisway_control::config::build_for_robot;
 use antisway_control::Controller;
 use antisway_link::host::{self, HostConfig, Outcome, StatusLine};
@@ -150,12 +151,6 @@ fn delay_margin_at(
     Ok(Some(antisway_experiments::linear::delay_margin(
         &model, &ctl,
     )?))
-}
-
-/// `--baud` as a serial port takes it: 0 is refused (B0 means "hang up the line").
-/// A number for a message (e-notation when plain would print hundreds of digits).
-fn num(v: f64) -> String {
-    antisway_sim::readable_number(v, None)
 }
 
 /// That `path` can be written (`option` names it in the error), checked without leaving a

@@ -18,6 +18,12 @@ pub mod statics;
 pub mod sweep;
 pub mod tune;
 
+/// A number for a message: e-notation where plain would print hundreds of digits (1e308)
+/// or of zeros (1e-320), see `antisway_sim::readable_number`.
+pub fn num(v: f64) -> String {
+    antisway_sim::readable_number(v, None)
+}
+
 /// Makes the output directory `dir` (and its parents), saying plainly when `dir` is a file
 /// (the OS said only "File exists").
 pub fn make_out_dir(dir: &std::path::Path) -> anyhow::Result<()> {
