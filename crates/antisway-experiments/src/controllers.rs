@@ -118,14 +118,13 @@ pub fn load_fuzzy_file(path: &Path) -> Result<antisway_fuzzy::Engine, Experiment
         message,
     };
     let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-    let ext = path
+    let format = path
         .extension()
         .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("fis") => antisway_fuzzy::fis::from_str(&text).map_err(|e| err(e.to_string())),
-        Some("fll") => antisway_fuzzy::fll::from_str(&text).map_err(|e| err(e.to_string())),
-        _ => Err(err("expected a .fis or .fll file".into())),
+        .and_then(antisway_fuzzy::FileFormat::of_extension);
+    match format {
+        Some(f) => f.read(&text).map_err(|e| err(e.to_string())),
+        None => Err(err("expected a .fis or .fll file".into())),
     }
 }
 

@@ -41,6 +41,37 @@ pub mod paper;
 pub mod surface;
 pub mod term;
 
+/// The two file formats, as a file name's extension tells them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileFormat {
+    /// MATLAB's `.fis`.
+    Fis,
+    /// fuzzylite's `.fll`.
+    Fll,
+}
+
+impl FileFormat {
+    /// The format of a file name's extension (`fis`/`fll`, any case: MATLAB on Windows writes
+    /// `.FIS` as readily as `.fis`); `None` for any other.
+    pub fn of_extension(ext: &str) -> Option<Self> {
+        if ext.eq_ignore_ascii_case("fis") {
+            Some(FileFormat::Fis)
+        } else if ext.eq_ignore_ascii_case("fll") {
+            Some(FileFormat::Fll)
+        } else {
+            None
+        }
+    }
+
+    /// Reads `text` in this format.
+    pub fn read(self, text: &str) -> Result<Engine, FileError> {
+        match self {
+            FileFormat::Fis => fis::from_str(text),
+            FileFormat::Fll => fll::from_str(text),
+        }
+    }
+}
+
 pub use defuzz::{Defuzzifier, Sampling};
 pub use engine::{
     Antecedent, BuildError, Consequent, Engine, EngineSpec, EvalError, InputVariable,
@@ -162,6 +193,16 @@ impl Places {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Both formats by their extension in any case, nothing else.
+    #[test]
+    fn formats_are_told_by_their_extension_in_any_case() {
+        assert_eq!(FileFormat::of_extension("fis"), Some(FileFormat::Fis));
+        assert_eq!(FileFormat::of_extension("FIS"), Some(FileFormat::Fis));
+        assert_eq!(FileFormat::of_extension("Fll"), Some(FileFormat::Fll));
+        assert_eq!(FileFormat::of_extension("toml"), None);
+        assert_eq!(FileFormat::of_extension(""), None);
+    }
     use alloc::string::ToString;
     use alloc::vec;
 

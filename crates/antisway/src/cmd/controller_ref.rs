@@ -62,8 +62,8 @@ pub fn resolve(entry: &str, base_dir: &Path, what: &str) -> anyhow::Result<Named
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        if matches!(ext.as_deref(), Some("fis" | "fll")) {
+            .and_then(antisway_fuzzy::FileFormat::of_extension);
+        if ext.is_some() {
             bail!(
                 "{what}: {} is a fuzzy rule base, not a controller: name it from a controller \
                  file's [fuzzy] section: `file = \"{}\"` under `kind = \"fuzzy-pid\"` (see \

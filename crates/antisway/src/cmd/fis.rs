@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use antisway_fuzzy::surface::{MAX_CHECK_POINTS, MAX_GRID_POINTS};
 use antisway_fuzzy::{
-    fis, fll, CheckPoints, CompiledSurface, Engine, NoRuleFired, OutOfRange, OutputVariable,
-    Sampling,
+    fis, fll, CheckPoints, CompiledSurface, Engine, FileFormat, NoRuleFired, OutOfRange,
+    OutputVariable, Sampling,
 };
 use antisway_plot::{save, LineChart, Series, Surface};
 use anyhow::{bail, Context};
@@ -87,30 +87,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 }
 
-/// A fuzzy system file's format, by its extension.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Format {
-    Fis,
-    Fll,
-}
-
 /// The format of `path` by its extension; an error saying what is expected for a directory, a
 /// name without an extension or another extension.
-fn format_of(path: &Path) -> anyhow::Result<Format> {
+fn format_of(path: &Path) -> anyhow::Result<FileFormat> {
     const EXPECTED: &str = "a file name ending in .fis (MATLAB) or .fll (fuzzylite)";
     if path.is_dir() {
         bail!("{} is a directory; expected {EXPECTED}", path.display());
     }
-    match path.extension().map(|e| e.to_string_lossy()) {
-        // (Any case: MATLAB on Windows writes .FIS as readily as .fis.)
-        Some(e) if e.eq_ignore_ascii_case("fis") => Ok(Format::Fis),
-        Some(e) if e.eq_ignore_ascii_case("fll") => Ok(Format::Fll),
-        Some(e) if !e.is_empty() => bail!(
-            "{}: unknown extension `.{e}`; expected {EXPECTED}",
-            path.display()
-        ),
-        _ => bail!("{} has no extension; expected {EXPECTED}", path.display()),
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy())
+        .unwrap_or_default();
+    if let Some(f) = FileFormat::of_extension(&ext) {
+        return Ok(f);
     }
+    if ext.is_empty() {
+        bail!("{} has no extension; expected {EXPECTED}", path.display());
+    }
+    bail!(
+        "{}: unknown extension `.{ext}`; expected {EXPECTED}",
+        path.display()
+    )
 }
 
 /// Reads a .fis or .fll file (chosen by extension).
@@ -118,10 +115,7 @@ pub fn load(path: &Path) -> anyhow::Result<Engine> {
     let format = format_of(path)?;
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let engine = match format {
-        Format::Fis => fis::from_str(&text),
-        Format::Fll => fll::from_str(&text),
-    };
+    let engine = format.read(&text);
     engine.with_context(|| format!("{}", path.display()))
 }
 
@@ -453,8 +447,8 @@ fn convert(input: &Path, output: &Path) -> anyhow::Result<()> {
     let format = format_of(output)?;
     let engine = load(input)?;
     let (notes, text) = match format {
-        Format::Fis => (fis::unwritten(&engine), fis::to_string(&engine)),
-        Format::Fll => (fll::unwritten(&engine), fll::to_string(&engine)),
+        FileFormat::Fis => (fis::unwritten(&engine), fis::to_string(&engine)),
+        FileFormat::Fll => (fll::unwritten(&engine), fll::to_string(&engine)),
     };
     let text =
         text.with_context(|| format!("converting {} to {}", input.display(), output.display()))?;
@@ -977,8 +971,8 @@ mod tests {
         );
         assert!(said(&dir.join("x.")).contains("has no extension"));
         assert!(said(&dir.join("x.txt")).contains("unknown extension `.txt`"));
-        assert_eq!(format_of(&dir.join("x.fll")).unwrap(), Format::Fll);
-        assert_eq!(format_of(&dir.join("X.FIS")).unwrap(), Format::Fis);
+        assert_eq!(format_of(&dir.join("x.fll")).unwrap(), FileFormat::Fll);
+        assert_eq!(format_of(&dir.join("X.FIS")).unwrap(), FileFormat::Fis);
         // convert checks OUT before reading IN.
         let err = convert(Path::new("/nonexistent.fis"), &dir).unwrap_err();
         assert!(err.to_string().contains("is a directory"), "{err:#}");

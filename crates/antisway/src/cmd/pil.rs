@@ -455,10 +455,11 @@ fn write_board_files(
             let text = std::fs::read_to_string(&path).with_context(|| {
                 format!("reading the controller's fuzzy.file {}", path.display())
             })?;
-            let ext = if path
+            let format = path
                 .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("fll"))
-            {
+                .and_then(|e| e.to_str())
+                .and_then(antisway_fuzzy::FileFormat::of_extension);
+            let ext = if format == Some(antisway_fuzzy::FileFormat::Fll) {
                 "fll"
             } else {
                 "fis"
