@@ -228,13 +228,12 @@ fn print_status(s: &StatusLine, tty: bool) {
 pub fn run(args: Args) -> anyhow::Result<()> {
     // What hil takes from its own options, not the scenario: such an edit changed nothing.
     for set in &args.set {
-        let key = set.split('=').next().unwrap_or("").trim();
-        let instead = match key {
-            "integration.control_rate" => Some("--rate"),
-            "duration" => Some("--duration"),
-            k if k == "controller" || k.starts_with("controller.") => {
-                Some("--controller or --controller-file")
-            }
+        let key = super::sweep::SpecEdit::key_path(set);
+        let key: Vec<&str> = key.iter().map(String::as_str).collect();
+        let instead = match key.as_slice() {
+            ["integration", "control_rate"] => Some("--rate"),
+            ["duration"] => Some("--duration"),
+            ["controller", ..] => Some("--controller or --controller-file"),
             _ => None,
         };
         if let Some(option) = instead {

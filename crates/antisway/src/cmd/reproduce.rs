@@ -40,16 +40,17 @@ fn edited_scenarios(opts: &ReproduceOptions, sets: &[String]) -> anyhow::Result<
         return Ok(CaseScenarios::default());
     }
     for set in sets {
-        let key = set.split('=').next().unwrap_or("").trim();
+        let key = super::sweep::SpecEdit::key_path(set);
+        let key: Vec<&str> = key.iter().map(String::as_str).collect();
         // The study runs its own controllers (--controller), never a scenario's [controller];
         // a forearm crossing is not one of the paper's cases (they were edited in and ignored).
-        if key == "controller" || key.starts_with("controller.") {
+        if matches!(key.as_slice(), ["controller", ..]) {
             bail!(
                 "--set {}: reproduce compares its controllers (--controller FILE|NAME, repeatable), not a scenario's [controller]; give the controller with --controller",
                 set.trim()
             );
         }
-        if key == "plan.forearm_crossing" || key.starts_with("plan.forearm_crossing.") {
+        if matches!(key.as_slice(), ["plan", "forearm_crossing", ..]) {
             bail!(
                 "--set {}: the paper's cases are the rear arm's crossing; run a whole crossing with `antisway simulate` or `antisway sweep`",
                 set.trim()

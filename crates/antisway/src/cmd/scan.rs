@@ -194,11 +194,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map(|p| parse_param(p))
         .collect::<anyhow::Result<Vec<_>>>()?;
     // Keys compared as `--set` reads them (`"friction".static_torque` is friction.static_torque).
-    let key_path = |k: &str| {
-        super::sweep::SpecEdit::parse_set_for(&format!("{k}=0"), "--param KEY=VALUES")
-            .map(|e| e.key)
-            .unwrap_or_else(|_| vec![k.to_string()])
-    };
+    let key_path = |k: &str| super::sweep::SpecEdit::key_path(&format!("{k}=0"));
     if params.len() == 2 && key_path(&params[0].0) == key_path(&params[1].0) {
         anyhow::bail!(
             "--param names `{}` twice: give two different keys",
@@ -214,14 +210,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // The scenario's [controller] is what `--param controller.…` edits: with --controller
     // it does not run, and the edit would change nothing.
     if !args.controller.is_empty() {
-        if let Some((k, _)) = params.iter().find(|(k, _)| k.starts_with("controller.")) {
+        if let Some((k, _)) = params
+            .iter()
+            .find(|(k, _)| key_path(k).first().map(String::as_str) == Some("controller"))
+        {
             anyhow::bail!(
                 "--param {k}: edits the scenario's [controller], which --controller replaces: \
                  drop --controller to scan the scenario's own controller"
             );
         }
     }
-    if let Some((k, _)) = params.iter().find(|(k, _)| k.starts_with("calibration.")) {
+    if let Some((k, _)) = params
+        .iter()
+        .find(|(k, _)| key_path(k).first().map(String::as_str) == Some("calibration"))
+    {
         anyhow::bail!(
             "--param {k}: [calibration] is calibrate's record of its fit, which no run reads; \
              scan the fitted fields themselves (e.g. swing.damping)"

@@ -129,6 +129,18 @@ impl SpecEdit {
 
     /// [`SpecEdit::parse_set`] for any TOML document; a malformed `arg` is answered with
     /// `example`, an option that works on that kind of document.
+    /// The key of a `KEY=VALUE` as `--set` reads it (`"wind".force` is `["wind", "force"]`),
+    /// for the checks that refuse some keys before the edit is made; if it does not parse, the
+    /// text before `=` split at dots (the edit itself then reports the error).
+    pub fn key_path(arg: &str) -> Vec<String> {
+        SpecEdit::parse_set_for(arg, "")
+            .map(|e| e.key)
+            .unwrap_or_else(|_| {
+                let key = arg.split('=').next().unwrap_or("").trim();
+                key.split('.').map(String::from).collect()
+            })
+    }
+
     pub fn parse_set_for(arg: &str, example: &str) -> anyhow::Result<SpecEdit> {
         let fail = |why: String| {
             anyhow::anyhow!("--set {arg}: {why}; write KEY=VALUE with a TOML value, e.g. {example}")
