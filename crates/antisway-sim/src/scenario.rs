@@ -458,6 +458,11 @@ impl Scenario {
         let end = self.duration;
         let w = &self.wind;
         let mut out = Vec::new();
+        // A duration that is itself invalid is the model's error to report, not a note on
+        // everything that would start after it.
+        if !(end.is_finite() && end > 0.0) {
+            return out;
+        }
         let blows = w.side != WindSide::None
             && (w.force.is_some_and(|f| f != 0.0) || w.speed.is_some_and(|v| v != 0.0));
         let wind_from = match w.profile {

@@ -1,7 +1,7 @@
 //! `antisway`: the command-line tool. A thin layer: each subcommand parses its
 //! arguments (module `cmd::*`) and calls into the library crates, which do the work.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 mod cmd;
 
@@ -50,9 +50,21 @@ enum Command {
     Scan(cmd::scan::Args),
 }
 
+/// The command line with negative numbers taken as values everywhere (`--wind-speed -3`,
+/// `--samples -1`): each option's own check then names what is wrong with the number.
+/// Without it clap read `-1` as an unknown option and advised `-- -1`, which does not
+/// give an option a value.
+fn command_line() -> clap::Command {
+    fn negatives_as_values(c: clap::Command) -> clap::Command {
+        c.allow_negative_numbers(true)
+            .mut_subcommands(negatives_as_values)
+    }
+    negatives_as_values(Cli::command())
+}
+
 fn main() {
     restore_default_sigpipe();
-    let cli = Cli::parse();
+    let cli = Cli::from_arg_matches(&command_line().get_matches()).unwrap_or_else(|e| e.exit());
     let result = match cli.command {
         Command::Reproduce(a) => cmd::reproduce::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),

@@ -88,6 +88,61 @@ fn bad_overrides_name_the_option() {
     assert!(err.contains("no_such_controller.toml"), "{err}");
 }
 
+/// A count option given a negative number, a fraction or too large a number says the range
+/// the command takes, in one wording for every command (clap read `-1` as an unknown option
+/// and advised `-- -1`, and gave each limit in its own integer type, e.g. u64's 2⁶⁴ − 1 for
+/// a sample count that stops at 10⁸).
+#[test]
+fn count_options_name_the_range_they_take() {
+    for (args, says) in [
+        (
+            &["sweep", "sweeps/default.toml", "--samples", "-1"][..],
+            "'--samples <SAMPLES>': expected a whole number from 1 to 100000000",
+        ),
+        (
+            &["sweep", "sweeps/default.toml", "--samples", "200000000"][..],
+            "expected a whole number from 1 to 100000000",
+        ),
+        (
+            &["sweep", "sweeps/default.toml", "--samples", "1.5"][..],
+            "expected a whole number from 1 to 100000000",
+        ),
+        (
+            &["sweep", "sweeps/default.toml", "--jobs", "0"][..],
+            "'--jobs <JOBS>': expected a whole number from 1 to 1024",
+        ),
+        (
+            &["sweep", "sweeps/default.toml", "--seed", "-5"][..],
+            "'--seed <SEED>': expected a whole number from 0 to 9223372036854775807",
+        ),
+        (
+            &["optimize", "sweeps/optimize.toml", "--test-samples", "-2"][..],
+            "expected a whole number from 1 to 100000000",
+        ),
+        (
+            &["tune", "--max-iters", "-1"][..],
+            "'--max-iters <MAX_ITERS>': expected a whole number from 1",
+        ),
+        (
+            &["reproduce", "--csv-every", "-3"][..],
+            "'--csv-every <CSV_EVERY>': expected a whole number from 1 to 4294967295",
+        ),
+        (
+            &["board-sim", "--pty", "--telemetry-every", "0"][..],
+            "expected a whole number from 1 to 4294967295",
+        ),
+    ] {
+        let (ok, _, err) = antisway(args);
+        assert!(!ok, "{args:?} was accepted");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(!err.contains("-- -"), "{args:?}: clap's tip again: {err}");
+    }
+    // A negative float still reaches its option's own check.
+    let (ok, _, err) = antisway(&["hil", "--udp", "127.0.0.1:9", "--duration", "-1"]);
+    assert!(!ok);
+    assert!(err.contains("--duration -1: must be a positive"), "{err}");
+}
+
 /// A spec written with overrides names the directory its relative files start from
 /// (`base_dir`), so it re-runs from its output directory to the same rows and labels.
 #[test]
@@ -464,7 +519,7 @@ fn a_spec_by_bare_name_and_its_shards_spelled_differently() {
         &["sweep", "s.toml", "--samples", "1", "--jobs", "100000"],
     );
     assert!(
-        !ok && err.contains("--jobs 100000: at most 1024 threads"),
+        !ok && err.contains("'100000' for '--jobs <JOBS>': expected a whole number from 1 to 1024"),
         "{err}"
     );
     let _ = std::fs::remove_dir_all(&root);

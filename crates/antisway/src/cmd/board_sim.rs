@@ -41,55 +41,55 @@ pub struct Args {
     #[arg(long, value_name = "IP:PORT", value_parser = super::link_args::udp_address, conflicts_with_all = ["port", "pty"])]
     pub udp: Option<SocketAddr>,
     /// Serial baud rate of --port (default 115200); a pseudo-terminal or UDP has none.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = super::count::<u32>(0, u32::MAX as u64))]
     pub baud: Option<u32>,
     /// Board tick rate (Hz, 1–10000) = the plant's control rate; match the host's --rate.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 100.0)]
+    #[arg(long, default_value_t = 100.0)]
     pub rate: f64,
     /// Send telemetry every N ticks.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = super::count::<u32>(1, u32::MAX as u64))]
     pub telemetry_every: u32,
     /// Watchdog: no valid command for this long (ms) → safe-stop.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 100.0)]
+    #[arg(long, default_value_t = 100.0)]
     pub watchdog_ms: f64,
     /// Fraction of a tick to wait for the command answering this tick's telemetry.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.8)]
+    #[arg(long, default_value_t = 0.8)]
     pub answer_budget: f64,
     /// Run this long (s of plant time) instead of the scenario's duration.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long)]
     pub duration: Option<f64>,
     /// Give up when no host has said hello within this time (s).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long)]
     pub wait_for_host: Option<f64>,
     /// Fault: drop this percentage of the frames sent.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0)]
     pub drop_pct: f64,
     /// Fault: flip one random bit in this percentage of the frames sent.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0)]
     pub corrupt_pct: f64,
     /// Fault: flip one random bit in this percentage of what the board receives.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0)]
     pub corrupt_rx_pct: f64,
     /// Fault: delay every frame sent by this much (ms).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0)]
     pub delay_ms: f64,
     /// Fault: at this plant time (s) go silent for --pause-ms.
-    #[arg(long, allow_negative_numbers = true, requires = "pause_ms")]
+    #[arg(long, requires = "pause_ms")]
     pub pause_at: Option<f64>,
     /// Fault: length of that silence (ms); needs --pause-at.
-    #[arg(long, allow_negative_numbers = true, requires = "pause_at")]
+    #[arg(long, requires = "pause_at")]
     pub pause_ms: Option<f64>,
     /// Fault: from this plant time (s) on, send nothing at all.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long)]
     pub stop_answering_at: Option<f64>,
     /// Fault: speak this protocol version instead of the real one.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = super::count::<u8>(0, u8::MAX as u64))]
     pub protocol_version: Option<u8>,
     /// Seed of the fault generator.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = super::count::<u64>(0, u64::MAX))]
     pub seed: u64,
     /// Run the loop under SCHED_FIFO at this priority (1–99; needs root or CAP_SYS_NICE).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long)]
     pub realtime: Option<i32>,
     /// Per-tick CSV log (flushed every line).
     #[arg(long)]
@@ -392,9 +392,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let baud = args.baud.unwrap_or(115_200);
     check_rate(args.rate)?;
-    if args.telemetry_every == 0 {
-        bail!("--telemetry-every 0: telemetry must go out every 1 or more ticks");
-    }
     // The watchdog (at most MAX_WATCHDOG_S) must outlast one telemetry period.
     let telemetry_period = args.telemetry_every as f64 / args.rate;
     if telemetry_period >= board::MAX_WATCHDOG_S {

@@ -31,7 +31,7 @@ pub struct Args {
     #[arg(long, value_name = "IP:PORT", value_parser = super::link_args::udp_address, conflicts_with = "port")]
     pub udp: Option<SocketAddr>,
     /// Serial baud rate (default 115200; only with --port).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = super::count::<u32>(0, u32::MAX as u64))]
     pub baud: Option<u32>,
     /// Controller: a kind with its default settings (none, pid, fuzzy-pid,
     /// feedforward-fuzzy-pid, adrc), a file shipped in controllers/ or a controller file.
@@ -55,31 +55,31 @@ pub struct Args {
     #[arg(long, value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Control-loop rate (Hz), 1–1000; match the board's tick rate.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 100.0)]
+    #[arg(long, default_value_t = 100.0)]
     pub rate: f64,
     /// Stop after this long (s); default: until Ctrl-C or the board stops.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long)]
     pub duration: Option<f64>,
     /// Telemetry older than this (ms) → command hold.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0)]
     pub stale_ms: f64,
     /// Telemetry gone for this long (ms) → safe-stop and give up.
-    #[arg(long, allow_negative_numbers = true, default_value_t = 2000.0)]
+    #[arg(long, default_value_t = 2000.0)]
     pub link_lost_ms: f64,
     /// How long to wait for the board's hello (ms).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 2000.0)]
+    #[arg(long, default_value_t = 2000.0)]
     pub hello_timeout_ms: f64,
     /// Blend-in time of the controller's output after a hold (ms).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 100.0)]
+    #[arg(long, default_value_t = 100.0)]
     pub resume_ramp_ms: f64,
     /// Safety monitor: largest |β| (degrees).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0)]
     pub max_swing_deg: f64,
     /// Safety monitor: largest |δ| (mm).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 150.0)]
+    #[arg(long, default_value_t = 150.0)]
     pub max_offset_mm: f64,
     /// Run the loop under SCHED_FIFO at this priority (1–99; needs root or CAP_SYS_NICE).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long)]
     pub realtime: Option<i32>,
     /// Per-cycle CSV log (flushed every line, so a killed run keeps it).
     #[arg(long)]

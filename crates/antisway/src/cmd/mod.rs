@@ -24,6 +24,32 @@ pub fn num(v: f64) -> String {
     antisway_sim::readable_number(v, None)
 }
 
+/// A clap value parser for a whole number from `min` to `max`, with one message for every
+/// way to miss it — a negative number, a fraction, a word, a number beyond the range —
+/// that names the range the command really takes (clap's own integer parsers answered
+/// `-1` with "invalid digit" and gave each limit in its own integer type).
+pub fn count<T>(
+    min: u64,
+    max: u64,
+) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static
+where
+    T: TryFrom<u64> + Clone + Send + Sync + 'static,
+{
+    move |s: &str| {
+        let expected = || format!("expected a whole number from {min} to {max}");
+        match s.trim().parse::<i128>() {
+            Ok(v) if v >= i128::from(min) && v <= i128::from(max) => {
+                T::try_from(v as u64).map_err(|_| expected())
+            }
+            _ => Err(expected()),
+        }
+    }
+}
+
+/// The largest integer a TOML file holds: the limit of any count or seed an option writes
+/// into a spec.
+pub const TOML_MAX: u64 = i64::MAX as u64;
+
 /// Makes the output directory `dir` (and its parents), saying plainly when `dir` is a file
 /// (the OS said only "File exists").
 pub fn make_out_dir(dir: &std::path::Path) -> anyhow::Result<()> {

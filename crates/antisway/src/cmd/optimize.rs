@@ -22,7 +22,7 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = super::count::<usize>(1, super::sweep::MAX_JOBS as u64))]
     pub jobs: Option<usize>,
     #[command(flatten)]
     pub overrides: Overrides,
@@ -33,16 +33,16 @@ pub struct Args {
 pub struct Overrides {
     /// Use this seed instead of the spec's `seed` (the training and the held-out scenarios
     /// both follow it).
-    #[arg(long)]
+    #[arg(long, value_parser = super::count::<u64>(0, super::TOML_MAX))]
     pub seed: Option<u64>,
     /// Tune on this many training scenarios instead of `optimize.train_samples`.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_parser = super::count::<u64>(1, antisway_sweep::spec::MAX_SAMPLES))]
     pub train_samples: Option<u64>,
     /// Report on this many held-out scenarios instead of `optimize.test_samples`.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_parser = super::count::<u64>(1, antisway_sweep::spec::MAX_SAMPLES))]
     pub test_samples: Option<u64>,
     /// At most this many Nelder–Mead iterations instead of `optimize.max_iterations`.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_parser = super::count::<u64>(1, super::TOML_MAX))]
     pub max_iterations: Option<u64>,
     /// Tune this controller instead of `optimize.controller`: a controller file (relative
     /// to the current directory), a file shipped in controllers/ or a kind name.

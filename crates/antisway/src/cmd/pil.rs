@@ -41,7 +41,7 @@ pub struct Args {
     #[arg(long, value_name = "ELF", requires = "qemu")]
     pub firmware: Option<PathBuf>,
     /// Serial baud rate (positive).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 115_200)]
+    #[arg(long, default_value_t = 115_200, value_parser = super::count::<u32>(0, u32::MAX as u64))]
     pub baud: u32,
     /// What the board runs (a controller file, a shipped one or a kind), to simulate the
     /// same crossing with it here and compare; also recorded in summary.json. With `--qemu`
@@ -49,12 +49,12 @@ pub struct Args {
     #[arg(long, value_name = "FILE|NAME")]
     pub controller: Option<String>,
     /// How long to wait for each of the board's answers (ms).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 2000)]
+    #[arg(long, default_value_t = 2000, value_parser = super::count::<u64>(0, u64::MAX))]
     pub timeout_ms: u64,
     /// Send a frame again when its answer has not come for this long (ms): a frame lost or
     /// damaged on the line costs a retry, not the run (the board answers a repeated input
     /// from its last answer, without stepping again).
-    #[arg(long, allow_negative_numbers = true, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = super::count::<u64>(0, u64::MAX))]
     pub retry_ms: u64,
     /// Set any key of the scenario to a TOML value before it is read (as `simulate --set`).
     #[arg(long, value_name = "KEY=VALUE")]

@@ -24,7 +24,7 @@ pub struct Args {
     #[arg(long)]
     pub no_figures: bool,
     /// Write every N-th control sample to runs/*.csv (1 = all 1 kHz samples; 10 = 100 Hz).
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 10, value_parser = super::count::<u32>(1, u32::MAX as u64))]
     pub csv_every: u32,
     /// Set a key of every case's scenario to a TOML value before the study (repeat the
     /// option for several), e.g. --set friction.static_torque=1.5, --set

@@ -22,7 +22,7 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = super::count::<usize>(1, super::sweep::MAX_JOBS as u64))]
     pub jobs: Option<usize>,
     /// Run only slice K of N (1-based), for batch schedulers; combine with `sweep merge`.
     #[arg(long)]
@@ -39,10 +39,10 @@ pub struct Args {
 pub struct Overrides {
     /// Run this many samples instead of the spec's `samples` (the first N of the same
     /// draws: sample k is the same whatever N).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_parser = super::count::<u64>(1, antisway_sweep::spec::MAX_SAMPLES))]
     pub samples: Option<u64>,
     /// Use this seed instead of the spec's `seed`.
-    #[arg(long)]
+    #[arg(long, value_parser = super::count::<u64>(0, super::TOML_MAX))]
     pub seed: Option<u64>,
     /// Compare these controllers instead of the spec's `controllers` (repeat the option for
     /// several): a controller file (relative to the current directory), a file shipped in
@@ -771,24 +771,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Most worker threads `--jobs` may ask for.
-const MAX_JOBS: usize = 1024;
+/// Most worker threads `--jobs` may ask for (its parser refuses more, and 0).
+pub const MAX_JOBS: usize = 1024;
 
 /// Applies `--jobs N` to every parallel step of the command (the fuzzy tables built while
-/// loading as well as the runs), after checking N.
+/// loading as well as the runs); N is from 1 to [`MAX_JOBS`], as `--jobs` parses it.
 pub fn use_jobs(jobs: Option<usize>) -> anyhow::Result<()> {
     let Some(n) = jobs else {
         return Ok(());
     };
-    if n == 0 {
-        bail!("--jobs 0: must be at least 1");
-    }
-    if n > MAX_JOBS {
-        bail!(
-            "--jobs {n}: at most {MAX_JOBS} threads (this machine has {} cores; more threads than cores gain nothing)",
-            rayon_threads()
-        );
-    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .build_global()

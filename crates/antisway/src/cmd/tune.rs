@@ -38,7 +38,7 @@ pub struct Args {
     pub controller: Option<String>,
     /// Nelder–Mead iterations (at least 1: even the initial simplex moves the gains); default
     /// 60 for --method optimize, 200 for --method margins.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_parser = super::count::<u64>(1, super::TOML_MAX))]
     pub max_iters: Option<u64>,
     /// Write the tuned controller as TOML (accepted by `reproduce --controller` and `simulate`).
     #[arg(long, value_name = "FILE")]
