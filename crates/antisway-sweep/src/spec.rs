@@ -32,7 +32,7 @@ pub struct SweepSpec {
     /// measures and prints. Absent: the exact engine, as `antisway reproduce` uses.
     #[serde(default)]
     pub fuzzy_surface_grid: Option<usize>,
-    /// Settings of `antisway optimize` (ignored by `antisway sweep`).
+    /// Settings of `antisway optimize` (not run by `antisway sweep`, which says so).
     #[serde(default)]
     pub optimize: Option<OptimizeSpec>,
     /// Where the spec's relative file names (scenario, controllers) start, itself relative

@@ -216,6 +216,13 @@ fn optimize_overrides_are_written_and_repeat_the_run() {
         args.extend_from_slice(extra);
         let (ok, _, err) = antisway(&args);
         assert!(ok, "{err}");
+        // The spec's sweep settings are not run, and it says so (they were read and unused).
+        assert!(
+            err.contains(
+                "`samples` = 30 and `controllers` are what `antisway sweep` of this spec runs"
+            ),
+            "{err}"
+        );
         let tuned = std::fs::read_to_string(out.join("tuned_controller.toml")).unwrap();
         let report = std::fs::read_to_string(out.join("optimize.json")).unwrap();
         (tuned, report)
@@ -257,6 +264,31 @@ fn optimize_overrides_are_written_and_repeat_the_run() {
     for d in [first, again] {
         let _ = std::fs::remove_dir_all(d);
     }
+}
+
+/// A spec with an [optimize] section swept says that the sweep does not run that section.
+#[test]
+fn a_sweep_of_an_optimize_spec_says_what_it_runs() {
+    let out = tmp("optimize-spec-swept");
+    let (ok, _, err) = antisway(&[
+        "sweep",
+        "sweeps/optimize.toml",
+        "--samples",
+        "1",
+        "--controller",
+        "none",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains(
+            "its [optimize] section is read by `antisway optimize`; this sweep runs `samples` = 1"
+        ),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]

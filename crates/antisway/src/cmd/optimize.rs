@@ -231,6 +231,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.spec.display()
         )
     })?;
+    // A spec may serve both commands (its `samples` and `controllers` are required by the
+    // format): say that this one does not run them.
+    eprintln!(
+        "note: {}: `samples` = {} and `controllers` are what `antisway sweep` of this spec runs; \
+         optimize tunes optimize.controller on optimize.train_samples = {} and reports it on \
+         optimize.test_samples = {}",
+        args.spec.display(),
+        loaded.spec.samples,
+        settings.train_samples,
+        settings.test_samples
+    );
     let start = super::sweep::load_controller(&settings.controller, &loaded.base_dir)
         .context("`optimize.controller`")?;
     let names: Vec<String> = if settings.tune.is_empty() {

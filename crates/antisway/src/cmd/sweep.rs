@@ -714,6 +714,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None => Shard::WHOLE,
     };
     let loaded = load_with(&spec_path, &args.overrides.edits()?, "antisway sweep")?;
+    if loaded.spec.optimize.is_some() {
+        // A spec may serve both commands; say which part this one runs.
+        eprintln!(
+            "note: {}: its [optimize] section is read by `antisway optimize`; this sweep runs `samples` = {} of each of `controllers`",
+            spec_path.display(),
+            loaded.spec.samples
+        );
+    }
     let stem = spec_path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
