@@ -373,4 +373,23 @@ fn hil_refuses_scenario_edits_its_options_replace() {
         let (ok, _, err) = antisway(&["hil", "--udp", "127.0.0.1:9", "--set", set]);
         assert!(!ok && err.contains(says), "{set}: {err}");
     }
+    // What hil does not use at all is noted (the board's own sensor measures β); the run
+    // goes on (here to no board, which fails after the note).
+    for set in ["sensor.noise_std=0.001", "seed=3", "sensor.'bias'=0.01"] {
+        let (_, _, err) = antisway(&[
+            "hil",
+            "--udp",
+            "127.0.0.1:9",
+            "--hello-timeout-ms",
+            "50",
+            "--set",
+            set,
+        ]);
+        assert!(
+            err.contains(&format!(
+                "note: --set {set}: hil does not use it (the board's own sensor measures β)"
+            )),
+            "{set}: {err}"
+        );
+    }
 }

@@ -3,8 +3,11 @@
 //! The same controller objects as in simulation (built from the same settings), fed with
 //! δ = l8(θ1)·sin β computed from the board's telemetry as the paper's upper computer
 //! does. The robot geometry (l8), the joint limits and the δ-rate filter come from a
-//! scenario (default paper-calm), so host and simulation agree; nothing else of the
-//! scenario is used here.
+//! scenario (default paper-calm), so host and simulation agree; the delay margin printed
+//! before the run is that of the scenario's plant linearised at its start (robot, friction,
+//! damping, the rear arm's and the wind's values at t = 0, the sensor's latency). The
+//! scenario's sensor noise, bias and quantisation and its seed are not used (the board's
+//! own sensor measures β); a `--set` of them is noted.
 
 use std::io::{IsTerminal, Write};
 use std::net::SocketAddr;
@@ -45,7 +48,8 @@ pub struct Args {
     /// Controller settings file (as controllers/*.toml) instead of --controller.
     #[arg(long)]
     pub controller_file: Option<PathBuf>,
-    /// Scenario giving the robot geometry, joint limits and δ-rate filter (default paper-calm).
+    /// Scenario giving the robot geometry, joint limits and δ-rate filter, and the plant of
+    /// the delay margin printed before the run (default paper-calm).
     #[arg(long)]
     pub scenario: Option<String>,
     /// Set any key of the scenario to a TOML value before it is read (repeat the option for
@@ -234,6 +238,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             ["integration", "control_rate"] => Some("--rate"),
             ["duration"] => Some("--duration"),
             ["controller", ..] => Some("--controller or --controller-file"),
+            ["sensor", "noise_std" | "bias" | "quantisation"] | ["seed"] => {
+                eprintln!(
+                    "note: --set {}: hil does not use it (the board's own sensor measures β)",
+                    set.trim()
+                );
+                None
+            }
             _ => None,
         };
         if let Some(option) = instead {

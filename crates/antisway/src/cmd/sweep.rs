@@ -150,11 +150,22 @@ impl SpecEdit {
         let mut rest = arg.trim_start();
         loop {
             let part;
-            if let Some(q) = rest.strip_prefix('"') {
+            // A key part in quotes as TOML writes one: "basic" (without escapes here) or
+            // 'literal' (which has none).
+            if let Some((q, mark)) = rest
+                .strip_prefix('"')
+                .map(|q| (q, '"'))
+                .or_else(|| rest.strip_prefix('\'').map(|q| (q, '\'')))
+            {
                 let end = q
-                    .find('"')
+                    .find(mark)
                     .ok_or_else(|| fail("a quoted key part is not closed".into()))?;
                 part = &q[..end];
+                if mark == '"' && part.contains('\\') {
+                    return Err(fail(
+                        "a quoted key part with a `\\` escape is not read here; write the part without one".into(),
+                    ));
+                }
                 rest = &q[end + 1..];
             } else {
                 let end = rest.find(|c: char| !bare(c)).unwrap_or(rest.len());
