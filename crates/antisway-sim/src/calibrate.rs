@@ -51,6 +51,25 @@ fn solve(
     hi: f64,
     tol: f64,
 ) -> Result<Option<f64>, SimError> {
+    solve_from(f, None, lo, hi, tol)
+}
+
+/// [`solve`], keeping `current` (the value the scenario holds) when it already solves f to
+/// `tol`: a calibrated file is then a fixed point of `calibrate`, instead of moving by a few
+/// ulps whenever the simulator's rounding changes (which reshuffles the chaotic runs of a
+/// diverging controller for nothing).
+fn solve_from(
+    f: &mut dyn FnMut(f64) -> Result<f64, SimError>,
+    current: Option<f64>,
+    lo: f64,
+    hi: f64,
+    tol: f64,
+) -> Result<Option<f64>, SimError> {
+    if let Some(x) = current.filter(|x| x.is_finite() && (lo..=hi).contains(x)) {
+        if f(x)?.abs() < tol {
+            return Ok(Some(x));
+        }
+    }
     let (mut a, mut b) = (lo, hi);
     let (mut fa, mut fb) = (f(a)?, f(b)?);
     if fa * fb > 0.0 {
@@ -162,8 +181,9 @@ pub fn calibrate(sc: &mut [Scenario; 5], zeta: f64) -> Result<Report, SimError> 
         s.plan.rear_pitch_peak = amp;
         uncontrolled_peak_mm(&s)
     };
-    let amp = solve(
+    let amp = solve_from(
         &mut |a| Ok(peak_at(a, &base)? - PAPER_CALM_MM),
+        Some(base.plan.rear_pitch_peak),
         0.02,
         0.6,
         1e-6,
@@ -231,12 +251,14 @@ pub fn calibrate(sc: &mut [Scenario; 5], zeta: f64) -> Result<Report, SimError> 
             _ => f64::NAN,
         }
     };
-    let hab = solve(&mut |x| Ok(effect(x)? - want), 0.0, 0.78, 1e-6)?.ok_or_else(|| {
-        SimError::invalid(
+    let current = Some(tail0.wind.height_above_box);
+    let hab =
+        solve_from(&mut |x| Ok(effect(x)? - want), current, 0.0, 0.78, 1e-6)?.ok_or_else(|| {
+            SimError::invalid(
             "wind.height_above_box",
             "no point of action between the box centre and the line gives the paper's wind effect",
         )
-    })?;
+        })?;
     sc[1].wind.height_above_box = hab;
     sc[2].wind.height_above_box = hab;
     sc[0].wind.height_above_box = hab;
@@ -277,8 +299,9 @@ pub fn calibrate(sc: &mut [Scenario; 5], zeta: f64) -> Result<Report, SimError> 
         ));
     }
     let pbase = sc[3].clone();
-    let pamp = solve(
+    let pamp = solve_from(
         &mut |a| Ok(peak_at(a, &pbase)? - PROTOTYPE_CALM_MM),
+        Some(pbase.plan.rear_pitch_peak),
         0.02,
         0.6,
         1e-6,
@@ -307,8 +330,9 @@ pub fn calibrate(sc: &mut [Scenario; 5], zeta: f64) -> Result<Report, SimError> 
         s.wind.height_above_box = hab;
         uncontrolled_peak_mm(&s)
     };
-    let phab = solve(
+    let phab = solve_from(
         &mut |x| Ok(fans_peak(x)? - PROTOTYPE_FANS_MM),
+        Some(fans0.wind.height_above_box),
         0.0,
         0.78,
         1e-6,

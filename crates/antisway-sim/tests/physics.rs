@@ -317,6 +317,48 @@ fn calibrated_builtin_scenarios_reproduce_the_paper_peaks_within_2_percent() {
     }
 }
 
+/// `calibrate` of the built-in scenarios gives back their own values, bit for bit: a
+/// calibrated file is a fixed point (a refit used to move `wind.height_above_box` by two
+/// ulps, which reshuffled the chaotic runs of the diverging fuzzy PID in `reproduce`).
+#[test]
+fn calibrate_keeps_the_builtin_scenarios_as_they_are() {
+    use antisway_sim::calibrate::*;
+    let names = [
+        "paper-calm",
+        "paper-tail",
+        "paper-head",
+        "paper-prototype-calm",
+        "paper-prototype-fans",
+    ];
+    let read = |n: &str| {
+        Scenario::from_toml_str(antisway_sim::builtin::scenario_text(n).unwrap()).unwrap()
+    };
+    let before = names.map(read);
+    let mut after = before.clone();
+    // The files' record says they were made by `antisway calibrate --zeta 0.22`.
+    assert!(before[0].calibration["command"]
+        .as_str()
+        .is_some_and(|c| c.ends_with("--zeta 0.22")));
+    calibrate(&mut after, 0.22).unwrap();
+    for (b, a) in before.iter().zip(&after) {
+        for (field, x, y) in [
+            (
+                "plan.rear_pitch_peak",
+                b.plan.rear_pitch_peak,
+                a.plan.rear_pitch_peak,
+            ),
+            (
+                "wind.height_above_box",
+                b.wind.height_above_box,
+                a.wind.height_above_box,
+            ),
+            ("swing.damping", b.swing.damping, a.swing.damping),
+        ] {
+            assert_eq!(x.to_bits(), y.to_bits(), "{}: {field} {x} → {y}", b.name);
+        }
+    }
+}
+
 #[test]
 fn plans_outside_the_rear_joint_range_and_absurd_durations_are_refused() {
     let mut s = paper_like();
