@@ -373,6 +373,17 @@ fn hil_refuses_scenario_edits_its_options_replace() {
         let (ok, _, err) = antisway(&["hil", "--udp", "127.0.0.1:9", "--set", set]);
         assert!(!ok && err.contains(says), "{set}: {err}");
     }
+    let (ok, _, err) = antisway(&[
+        "hil",
+        "--udp",
+        "127.0.0.1:9",
+        "--controller-file",
+        "controllers",
+    ]);
+    assert!(
+        !ok && err.contains("--controller-file controllers: is a directory"),
+        "{err}"
+    );
     // What hil does not use at all is noted (the board's own sensor measures β); the run
     // goes on (here to no board, which fails after the note).
     for set in ["sensor.noise_std=0.001", "seed=3", "sensor.'bias'=0.01"] {

@@ -109,6 +109,10 @@ fn build_controller(
     Option<antisway_fuzzy::Engine>,
 )> {
     let named = match file {
+        Some(p) if p.is_dir() => bail!(
+            "--controller-file {}: is a directory; name a controller file in it (e.g. controllers/paper_pid.toml)",
+            p.display()
+        ),
         Some(p) if !p.is_file() => {
             bail!("--controller-file {}: no such file", p.display())
         }
