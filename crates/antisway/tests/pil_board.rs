@@ -257,3 +257,77 @@ fn the_firmware_option_goes_with_qemu() {
         "{err}"
     );
 }
+
+/// Ctrl-C during a `--qemu` run stops the emulator and removes the board's temporary files
+/// (the signal used to end the command with QEMU still running and the directory left).
+#[test]
+fn an_interrupted_run_leaves_no_emulator_and_no_files() {
+    if skip(missing()) {
+        return;
+    }
+    build_rust_firmware();
+    use std::io::{BufRead, BufReader};
+    use std::time::Duration;
+    let mut pil = Command::new(env!("CARGO_BIN_EXE_antisway"))
+        .args(["pil", "paper-tail", "--qemu", "--out"])
+        .arg(fresh_tmp("pil_board", "interrupted"))
+        .current_dir(repo())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let dir = std::env::temp_dir().join(format!("antisway-pil-{}", pil.id()));
+    // The whole crossing takes minutes on QEMU: interrupt it once the lockstep has begun.
+    // stderr read on its own thread: QEMU shares the pipe, so without the clean-up it would
+    // never close and a plain read would hang the test instead of failing it.
+    let (tx, rx) = std::sync::mpsc::channel();
+    let stderr = pil.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        for l in BufReader::new(stderr).lines().map_while(Result::ok) {
+            if tx.send(l).is_err() {
+                break;
+            }
+        }
+    });
+    let wait = Duration::from_secs(60);
+    let started =
+        std::iter::from_fn(|| rx.recv_timeout(wait).ok()).any(|l| l.starts_with("board on "));
+    assert!(started, "pil ended before the board answered");
+    assert!(
+        dir.is_dir(),
+        "{} is not there during the run",
+        dir.display()
+    );
+    let sent = Command::new("kill")
+        .args(["-INT", &pil.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let t0 = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = pil.try_wait().unwrap() {
+            break s;
+        }
+        assert!(t0.elapsed() < wait, "pil did not end after Ctrl-C");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let rest: Vec<String> =
+        std::iter::from_fn(|| rx.recv_timeout(Duration::from_secs(2)).ok()).collect();
+    assert_eq!(status.code(), Some(130), "{rest:?}");
+    assert!(
+        rest.iter().any(|l| l.contains("pil: interrupted")),
+        "{rest:?}"
+    );
+    assert!(!dir.exists(), "{} was left behind", dir.display());
+    // No process still names the board's directory (QEMU carries it in its arguments).
+    let needle = dir.display().to_string();
+    for p in std::fs::read_dir("/proc").unwrap().flatten() {
+        if let Ok(cmd) = std::fs::read(p.path().join("cmdline")) {
+            assert!(
+                !String::from_utf8_lossy(&cmd).contains(&needle),
+                "process {:?} still runs with {needle}",
+                p.file_name()
+            );
+        }
+    }
+}

@@ -7,6 +7,7 @@
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use antisway_control::{ControllerConfig, ControllerKind};
@@ -74,7 +75,8 @@ const DEFAULT_ELF: &str = "firmware/board-m4/target/thumbv7em-none-eabihf/releas
 /// The emulated board: QEMU running the firmware, its serial port, and a thread that shows
 /// what the board prints.
 struct Qemu {
-    child: Child,
+    /// Shared with the Ctrl-C handler, which stops it ([`clean_up_on_interrupt`]).
+    child: Arc<Mutex<Child>>,
     port: String,
     echo: Option<std::thread::JoinHandle<()>>,
 }
@@ -120,6 +122,10 @@ impl Qemu {
                 eprintln!("board: {l}");
             }
         });
+        let child = Arc::new(Mutex::new(child));
+        if let Ok(mut left) = LEFT_ON_INTERRUPT.lock() {
+            left.qemu = Some(child.clone());
+        }
         Ok(Qemu {
             child,
             port,
@@ -130,7 +136,8 @@ impl Qemu {
     /// Waits for the firmware to end (it does on the host's safe-stop), at most 10 s.
     fn finish(mut self) -> anyhow::Result<()> {
         for _ in 0..1000 {
-            if let Some(status) = self.child.try_wait()? {
+            let ended = lock(&self.child).try_wait()?;
+            if let Some(status) = ended {
                 if let Some(e) = self.echo.take() {
                     let _ = e.join();
                 }
@@ -148,11 +155,52 @@ impl Qemu {
 impl Drop for Qemu {
     fn drop(&mut self) {
         // On any early return the emulator must not outlive the command.
-        if let Ok(None) = self.child.try_wait() {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
+        stop(&mut lock(&self.child));
     }
+}
+
+/// The child, even if a thread panicked while holding it (it is only ever stopped then).
+fn lock(child: &Mutex<Child>) -> std::sync::MutexGuard<'_, Child> {
+    child.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Stops the emulator if it is still running.
+fn stop(child: &mut Child) {
+    if let Ok(None) = child.try_wait() {
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+}
+
+/// What a Ctrl-C must not leave behind: the emulator and the board's temporary files (the
+/// signal used to end the command with both still there).
+#[derive(Default)]
+struct LeftOnInterrupt {
+    dir: Option<PathBuf>,
+    qemu: Option<Arc<Mutex<Child>>>,
+}
+
+static LEFT_ON_INTERRUPT: Mutex<LeftOnInterrupt> = Mutex::new(LeftOnInterrupt {
+    dir: None,
+    qemu: None,
+});
+
+/// On Ctrl-C (SIGINT): stops the emulator, removes the board's files and ends the command
+/// with status 130, as a shell reports an interrupted command.
+fn clean_up_on_interrupt() -> anyhow::Result<()> {
+    ctrlc::set_handler(|| {
+        let left =
+            std::mem::take(&mut *LEFT_ON_INTERRUPT.lock().unwrap_or_else(|e| e.into_inner()));
+        if let Some(q) = &left.qemu {
+            stop(&mut lock(q));
+        }
+        if let Some(dir) = &left.dir {
+            let _ = std::fs::remove_dir_all(dir);
+        }
+        eprintln!("pil: interrupted; the emulated board is stopped and its files removed");
+        std::process::exit(130);
+    })
+    .context("--qemu: installing the Ctrl-C handler")
 }
 /// `--timeout-ms`, `--retry-ms` and `--baud` as the exchange can use them.
 /// Longest wait for one of the board's answers (ms): ten minutes, as hil's hello timeout (a
@@ -252,6 +300,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let files =
         BoardFiles(std::env::temp_dir().join(format!("antisway-pil-{}", std::process::id())));
+    if args.qemu {
+        if let Ok(mut left) = LEFT_ON_INTERRUPT.lock() {
+            left.dir = Some(files.0.clone());
+        }
+        clean_up_on_interrupt()?;
+    }
     let firmware = args
         .firmware
         .clone()
