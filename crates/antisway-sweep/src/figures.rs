@@ -9,6 +9,15 @@ use antisway_plot::{save, BarChart, BarGroup, Histogram, LineChart, Panel, Serie
 use crate::error::SweepError;
 use crate::run::SweepResult;
 
+/// The figures' file names (each written as .png and .svg); the last two only where the
+/// sweep samples wind speed or has parameters to rank.
+pub const FIGURES: [&str; 4] = [
+    "peak_offset_cdf",
+    "peak_offset_histogram",
+    "peak_offset_vs_wind_speed",
+    "peak_offset_sensitivity",
+];
+
 /// Writes the figures of a whole (or merged) sweep into `out`; returns the files written.
 pub fn write(result: &SweepResult, out: &Path) -> Result<Vec<PathBuf>, SweepError> {
     let mut files = Vec::new();
@@ -38,7 +47,7 @@ pub fn write(result: &SweepResult, out: &Path) -> Result<Vec<PathBuf>, SweepErro
             (result.spec.safety.max_peak_offset_mm, 1.0),
         ],
     ));
-    files.extend(save(&cdf.into(), out.join("peak_offset_cdf")).map_err(plot_err)?);
+    files.extend(save(&cdf.into(), out.join(FIGURES[0])).map_err(plot_err)?);
 
     let hist = Histogram {
         title: format!("Peak body offset over {n} sampled crossings: histogram"),
@@ -54,7 +63,7 @@ pub fn write(result: &SweepResult, out: &Path) -> Result<Vec<PathBuf>, SweepErro
         normalize: true,
         size: None,
     };
-    files.extend(save(&hist.into(), out.join("peak_offset_histogram")).map_err(plot_err)?);
+    files.extend(save(&hist.into(), out.join(FIGURES[1])).map_err(plot_err)?);
 
     // Against wind speed, when the spec samples it.
     let wind_column = ["wind_speed", "wind.speed"]
@@ -84,7 +93,7 @@ pub fn write(result: &SweepResult, out: &Path) -> Result<Vec<PathBuf>, SweepErro
             panels,
             size: None,
         };
-        files.extend(save(&chart.into(), out.join("peak_offset_vs_wind_speed")).map_err(plot_err)?);
+        files.extend(save(&chart.into(), out.join(FIGURES[2])).map_err(plot_err)?);
     }
 
     // What drives the peak: each numeric parameter's Spearman ρ, one bar per controller.
@@ -122,8 +131,7 @@ pub fn write(result: &SweepResult, out: &Path) -> Result<Vec<PathBuf>, SweepErro
                 groups,
                 size: Some((1400, 600)),
             };
-            files
-                .extend(save(&bars.into(), out.join("peak_offset_sensitivity")).map_err(plot_err)?);
+            files.extend(save(&bars.into(), out.join(FIGURES[3])).map_err(plot_err)?);
         }
     }
     Ok(files)

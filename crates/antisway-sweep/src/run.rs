@@ -227,6 +227,9 @@ pub struct SweepResult {
     pub records: Vec<Record>,
     /// Present for a whole (or merged) sweep, absent for a shard.
     pub aggregate: Option<Aggregate>,
+    /// An earlier run's files removed from the output directory before this one wrote its
+    /// own ([`earlier_outputs`]), for the caller to report.
+    pub replaced: Vec<std::path::PathBuf>,
 }
 
 fn write_file(path: &Path, text: &str) -> Result<(), SweepError> {
@@ -251,6 +254,7 @@ pub fn sweep_to_dir<E: Evaluate>(
     let range = shard.range(spec.samples);
     // Before the runs, so that an unusable --out does not waste them.
     make_out_dir(out)?;
+    let replaced = remove_earlier_outputs(out)?;
     if shard.count > 1 {
         // Check every sample of the sweep, not only this shard's, so that a bad draw stops all
         // shards at their start rather than one of them hours into a cluster run.
@@ -291,7 +295,37 @@ pub fn sweep_to_dir<E: Evaluate>(
         header,
         records,
         aggregate,
+        replaced,
     })
+}
+
+/// The files of an earlier sweep, shard or merge found in `dir`: the names this crate writes
+/// there (`samples.csv`, `spec.toml`, `aggregate.json`, `shard.json` and the figures). A
+/// run removes them before it writes its own, so that a directory holds one run's results:
+/// an earlier shard's `shard.json` beside a whole sweep made `sweep merge` read the sweep as
+/// that shard, and a figure a new sweep does not draw stayed from the old one.
+pub fn earlier_outputs(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut names: Vec<String> = ["samples.csv", "spec.toml", "aggregate.json", "shard.json"]
+        .map(String::from)
+        .into();
+    for f in crate::figures::FIGURES {
+        names.push(format!("{f}.png"));
+        names.push(format!("{f}.svg"));
+    }
+    names
+        .into_iter()
+        .map(|n| dir.join(n))
+        .filter(|p| p.is_file())
+        .collect()
+}
+
+/// Removes [`earlier_outputs`] from `out`; returns what it removed.
+fn remove_earlier_outputs(out: &Path) -> Result<Vec<std::path::PathBuf>, SweepError> {
+    let found = earlier_outputs(out);
+    for f in &found {
+        std::fs::remove_file(f).map_err(|e| SweepError::io(f, e))?;
+    }
+    Ok(found)
 }
 
 /// Makes the output directory `out` (the `--out` option), or says why it cannot.
@@ -455,6 +489,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
         records.extend(rs.iter().cloned());
     }
     make_out_dir(out)?;
+    let replaced = remove_earlier_outputs(out)?;
     let mut header = header.clone();
     header.phase_columns = records.iter().any(|r| r.phase_peaks_mm.is_some());
     write_csv(&out.join("samples.csv"), &header, &records)?;
@@ -466,6 +501,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepResult, SweepError> {
         header,
         records,
         aggregate: Some(a),
+        replaced,
     })
 }
 

@@ -266,6 +266,60 @@ fn optimize_overrides_are_written_and_repeat_the_run() {
     }
 }
 
+/// A sweep into a directory that holds an earlier run's results replaces them: a shard's
+/// shard.json left beside a whole sweep made `sweep merge` take the whole sweep for that
+/// shard, and a whole sweep's aggregate.json and figures stayed beside a later shard.
+#[test]
+fn a_sweep_replaces_an_earlier_runs_files() {
+    let out = tmp("replaces-earlier");
+    let o = out.to_str().unwrap();
+    let run = |shard: Option<&str>| {
+        let mut args = vec![
+            "sweep",
+            "sweeps/default.toml",
+            "--samples",
+            "2",
+            "--controller",
+            "none",
+            "--quiet",
+            "--out",
+            o,
+        ];
+        if let Some(s) = shard {
+            args.extend(["--shard", s]);
+        }
+        let (ok, _, err) = antisway(&args);
+        assert!(ok, "{err}");
+        err
+    };
+    run(Some("1/2"));
+    assert!(out.join("shard.json").is_file());
+    let err = run(None);
+    assert!(
+        !out.join("shard.json").exists(),
+        "a stale shard.json stayed"
+    );
+    assert!(
+        err.contains("note: removed an earlier run's shard.json from"),
+        "{err}"
+    );
+    let (ok, _, err) = antisway(&["sweep", "merge", o, "--out", &format!("{o}-merged")]);
+    assert!(!ok && err.contains("is not a shard directory"), "{err}");
+    let err = run(Some("2/2"));
+    for f in [
+        "aggregate.json",
+        "peak_offset_cdf.png",
+        "peak_offset_histogram.svg",
+    ] {
+        assert!(!out.join(f).exists(), "a stale {f} stayed");
+        assert!(err.contains(f), "{err}");
+    }
+    // The same run again rewrites its own files and says nothing about them.
+    let err = run(Some("2/2"));
+    assert!(!err.contains("removed an earlier run's"), "{err}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
 /// A spec with an [optimize] section swept says that the sweep does not run that section.
 #[test]
 fn a_sweep_of_an_optimize_spec_says_what_it_runs() {

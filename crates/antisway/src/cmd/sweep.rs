@@ -701,8 +701,25 @@ fn print_paired(a: &Aggregate, w: usize) {
     }
 }
 
+/// The figures, then a note naming the earlier run's files that were removed from `out`
+/// and not written again (an old shard's shard.json, a figure this sweep does not draw).
 fn figures(result: &SweepResult, out: &Path) -> anyhow::Result<()> {
-    antisway_sweep::figures::write(result, out)?;
+    if result.aggregate.is_some() {
+        antisway_sweep::figures::write(result, out)?;
+    }
+    let gone: Vec<String> = result
+        .replaced
+        .iter()
+        .filter(|p| !p.exists())
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    if !gone.is_empty() {
+        eprintln!(
+            "note: removed an earlier run's {} from {} (this run does not write them; a directory holds one run's results)",
+            gone.join(", "),
+            out.display()
+        );
+    }
     Ok(())
 }
 
@@ -774,9 +791,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         runs as f64 / wall.max(1e-9),
         args.jobs.unwrap_or_else(rayon_threads)
     );
+    figures(&result, &out)?;
     match &result.aggregate {
         Some(a) => {
-            figures(&result, &out)?;
             print_table(a);
             println!("wrote {}/samples.csv, aggregate.json and figures", out.display());
         }
