@@ -26,22 +26,48 @@ pub struct AdrcSettings {
 }
 
 impl AdrcSettings {
-    pub(crate) fn check(&self, dt_hint: f64) -> Result<(), &'static str> {
-        if !(self.input_gain.is_finite() && self.input_gain != 0.0) {
-            return Err("input_gain (b0 = dδ/dθ1, m/rad) must be finite and non-zero");
+    /// Validates the settings for a loop of period `dt_hint` (s): the first bad value's key
+    /// in the controller file and why. The bandwidths must be at least
+    /// [`crate::config::BANDWIDTH_MIN`] and b0 within [`crate::config::INPUT_GAIN_RANGE`] in
+    /// size (see there).
+    pub(crate) fn check(&self, dt_hint: f64) -> Result<(), crate::config::Refusal> {
+        if !crate::config::input_gain_ok(self.input_gain) {
+            return Err((
+                "adrc.input_gain",
+                "b0 = ∂δ/∂θ1 must be 1e-6 to 1e6 m/rad in size, either sign (the paper robot's \
+                 is about -0.17): the law divides by it, and outside that range ω underflows \
+                 to 0 (control silently off) or overflows (left out, b0 is the robot model's)",
+            ));
         }
-        if !(self.controller_bandwidth.is_finite() && self.controller_bandwidth > 0.0) {
-            return Err("controller_bandwidth must be > 0 rad/s");
+        if !(self.controller_bandwidth.is_finite()
+            && self.controller_bandwidth >= crate::config::BANDWIDTH_MIN)
+        {
+            return Err((
+                "adrc.controller_bandwidth",
+                "must be at least 0.001 rad/s (a time constant of 1000 s, longer than any \
+                 run): below it the loop does not pull δ back within a run, and toward 0 it \
+                 silently does nothing",
+            ));
         }
-        if !(self.observer_bandwidth.is_finite() && self.observer_bandwidth > 0.0) {
-            return Err("observer_bandwidth must be > 0 rad/s");
+        if !(self.observer_bandwidth.is_finite()
+            && self.observer_bandwidth >= crate::config::BANDWIDTH_MIN)
+        {
+            return Err((
+                "adrc.observer_bandwidth",
+                "must be at least 0.001 rad/s (a time constant of 1000 s; 3–10 × \
+                 controller_bandwidth is usual): toward 0 ω_o² underflows and the observer \
+                 stops following δ, which switches control off without a fault",
+            ));
         }
         // Forward-Euler observer: 2·ω_o·dt < 1 keeps it well inside stability.
         if 2.0 * self.observer_bandwidth * dt_hint >= 1.0 {
-            return Err("observer_bandwidth too high for the sample period (need 2·ω_o·dt < 1)");
+            return Err((
+                "adrc.observer_bandwidth",
+                "too high for the sample period (need 2·ω_o·dt < 1)",
+            ));
         }
         if !self.target_offset.is_finite() {
-            return Err("target_offset must be finite");
+            return Err(("pid.target_offset", "must be a finite number of metres"));
         }
         Ok(())
     }

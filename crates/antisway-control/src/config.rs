@@ -378,10 +378,11 @@ pub enum ConfigError {
     /// A value written in a section the controller's kind does not use (see
     /// [`ControllerKind::sections`]) is invalid: it would not change the run, but it is a
     /// mistake the user should hear of, not a value silently dropped.
-    #[error("`{section}`: {reason} (controller kind `{kind}` does not use [{section}], but what is written there must still be valid: fix it or remove the section)")]
+    #[error("`{key}`: {reason} (controller kind `{kind}` does not use [{section}], but what is written there must still be valid: fix it or remove the section)")]
     UnusedSection {
         kind: &'static str,
         section: &'static str,
+        key: &'static str,
         reason: &'static str,
     },
 }
@@ -407,6 +408,40 @@ pub const TABLE_GRID_RANGE: &str =
 pub const TABLE_POINTS_RANGE: &str =
     "must be 2 to 1048576 rear-arm pitches over the robot's range (e.g. 257: 6 KB)";
 
+/// Why a value is refused: its key as written in the controller file (`section.key`) and the
+/// reason.
+pub(crate) type Refusal = (&'static str, &'static str);
+
+/// Smallest and largest `pid.offset_scale`, `pid.speed_scale`, `fuzzy.error_gain` and
+/// `fuzzy.error_rate_gain`. Every unit a user would write is far inside (δ in m … nm:
+/// 1 … 1e9 per metre; ω in rad/s, deg/s, rpm, µrad/s: 1e-6 … 6.3), and so are the scales the
+/// gains could otherwise not reach. Outside, the law's products of a scale with δ (1e-6 … 1 m),
+/// with δ/dt and with the other scale run toward f64's underflow (a subnormal scale such as
+/// 1e-320 made e or ω 0: control off, no fault, no message) or overflow.
+pub const SCALE_RANGE: (f64, f64) = (1e-12, 1e12);
+
+/// Smallest `adrc.controller_bandwidth` and `adrc.observer_bandwidth`, and smallest non-zero
+/// `feedforward.observer_bandwidth` (rad/s): a time constant of 1000 s, longer than any run,
+/// so nothing a loop would use is refused. Toward 0 (1e-320 was accepted) ω_o² underflows and
+/// the observer stops following δ: control off without a fault.
+pub const BANDWIDTH_MIN: f64 = 1e-3;
+
+/// Smallest and largest |b0| (`adrc.input_gain`, `feedforward.input_gain`, m/rad), either
+/// sign: an arm of a micrometre to a thousand kilometres (the paper robot's b0 is about
+/// −0.17 m/rad). The laws divide by b0: at ±1e308 ω underflowed to 0 (control off, no fault),
+/// near 0 it overflows.
+pub const INPUT_GAIN_RANGE: (f64, f64) = (1e-6, 1e6);
+
+/// `x` is a scale within [`SCALE_RANGE`] (so finite and positive).
+pub(crate) fn in_scale_range(x: f64) -> bool {
+    (SCALE_RANGE.0..=SCALE_RANGE.1).contains(&x)
+}
+
+/// `b0` is finite and its size within [`INPUT_GAIN_RANGE`].
+pub(crate) fn input_gain_ok(b0: f64) -> bool {
+    (INPUT_GAIN_RANGE.0..=INPUT_GAIN_RANGE.1).contains(&b0.abs())
+}
+
 fn invalid(field: &'static str, reason: &'static str) -> ConfigError {
     ConfigError::Invalid { field, reason }
 }
@@ -426,14 +461,9 @@ pub fn build(
             .take()
             .ok_or(ConfigError::MissingSchedule(config.kind.name()))?;
         let (e, ec) = (config.fuzzy.error_range, config.fuzzy.error_rate_range);
+        check_fuzzy_ranges(&config.fuzzy)?;
         let table = GainTable::tabulate(&mut *exact, (e[0], e[1]), (ec[0], ec[1]), grid, grid)
-            .map_err(|err| match err {
-                crate::GainTableError::Range => invalid(
-                    "fuzzy.error_range/error_rate_range",
-                    "must be finite with lo < hi",
-                ),
-                _ => invalid("fuzzy.table_grid", TABLE_GRID_RANGE),
-            })?;
+            .map_err(|_| invalid("fuzzy.table_grid", TABLE_GRID_RANGE))?;
         return assemble(
             config,
             limits,
@@ -474,6 +504,7 @@ impl SharedTables {
         if !config.kind.needs_schedule() {
             return Ok(None);
         }
+        check_fuzzy_ranges(&config.fuzzy)?;
         let mut exact = schedule_for(config, engine)?;
         let (e, ec) = (config.fuzzy.error_range, config.fuzzy.error_rate_range);
         let table = GainTable::tabulate(&mut exact, (e[0], e[1]), (ec[0], ec[1]), grid, grid)?;
@@ -524,7 +555,7 @@ where
     let pid = config.pid.settings();
     let gains = config.pid.gains();
     if kind != ControllerKind::None && kind != ControllerKind::Adrc {
-        check_pid_section(&config.pid).map_err(|(field, r)| invalid(field, r))?;
+        check_pid_section(&config.pid).map_err(|(key, r)| invalid(key, r))?;
         if pid.tracking_time < sample_period {
             return Err(invalid(
                 "pid.tracking_time",
@@ -534,7 +565,7 @@ where
     }
     let fuzzy = config.fuzzy.settings(gains, kind);
     if kind.needs_schedule() {
-        fuzzy.check().map_err(|r| invalid("fuzzy", r))?;
+        fuzzy.check().map_err(|(key, r)| invalid(key, r))?;
     }
     Ok(match kind {
         ControllerKind::None => Box::new(Hold),
@@ -560,7 +591,7 @@ where
                 input_gain: b0.unwrap_or(0.0),
             };
             ff.check(sample_period)
-                .map_err(|r| invalid("feedforward", r))?;
+                .map_err(|(key, r)| invalid(key, r))?;
             Box::new(FeedforwardFuzzyPid::new(
                 FuzzyPid::new(s, fuzzy, pid, limits),
                 b,
@@ -579,18 +610,32 @@ where
                 controller_bandwidth: a.controller_bandwidth,
                 observer_bandwidth: a.observer_bandwidth,
             };
-            s.check(sample_period).map_err(|r| invalid("adrc", r))?;
+            s.check(sample_period).map_err(|(key, r)| invalid(key, r))?;
             Box::new(Adrc::new(s, limits))
         }
     })
 }
 
-/// `[pid]`'s own checks: (field, reason) of the first value that fails.
-fn check_pid_section(pid: &PidConfig) -> Result<(), (&'static str, &'static str)> {
-    PidCore::check(&pid.settings()).map_err(|r| ("pid", r))?;
-    for (field, gain) in [("pid.kp", pid.kp), ("pid.ki", pid.ki), ("pid.kd", pid.kd)] {
+/// `[pid]`'s own checks: (key, reason) of the first value that fails.
+fn check_pid_section(pid: &PidConfig) -> Result<(), Refusal> {
+    PidCore::check(&pid.settings())?;
+    for (key, gain) in [("pid.kp", pid.kp), ("pid.ki", pid.ki), ("pid.kd", pid.kd)] {
         if !gain.is_finite() {
-            return Err((field, "a gain must be a finite number"));
+            return Err((key, "a gain must be a finite number"));
+        }
+    }
+    Ok(())
+}
+
+/// `fuzzy.error_range` and `fuzzy.error_rate_range` are finite with lo < hi (checked before
+/// a schedule is tabulated over them).
+fn check_fuzzy_ranges(f: &FuzzyConfig) -> Result<(), ConfigError> {
+    for (key, r) in [
+        ("fuzzy.error_range", f.error_range),
+        ("fuzzy.error_rate_range", f.error_rate_range),
+    ] {
+        if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1]) {
+            return Err(invalid(key, "must be [lo, hi] with lo < hi, both finite"));
         }
     }
     Ok(())
@@ -604,15 +649,16 @@ fn check_unused_sections(config: &ControllerConfig) -> Result<(), ConfigError> {
     let kind = config.kind;
     let unused = |section: &str| !kind.sections().contains(&section);
     let fail = |section: &'static str| {
-        move |reason: &'static str| ConfigError::UnusedSection {
+        move |(key, reason): Refusal| ConfigError::UnusedSection {
             kind: kind.name(),
             section,
+            key,
             reason,
         }
     };
     // (ADRC reads `pid.target_offset`, which the pid check covers too.)
     if unused("pid") && config.pid != PidConfig::default() {
-        check_pid_section(&config.pid).map_err(|(_, r)| fail("pid")(r))?;
+        check_pid_section(&config.pid).map_err(fail("pid"))?;
     }
     let f = &config.fuzzy;
     if unused("fuzzy") && *f != FuzzyConfig::default() {

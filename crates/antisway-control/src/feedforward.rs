@@ -252,20 +252,41 @@ impl Default for FeedforwardSettings {
 }
 
 impl FeedforwardSettings {
-    pub(crate) fn check(&self, dt: f64) -> Result<(), &'static str> {
+    /// Validates the settings for a loop of period `dt` (s): the first bad value's key in
+    /// the controller file's `[feedforward]` section and why. A running observer's bandwidth
+    /// must be at least [`crate::config::BANDWIDTH_MIN`] and its b0 within
+    /// [`crate::config::INPUT_GAIN_RANGE`] in size (see there).
+    pub(crate) fn check(&self, dt: f64) -> Result<(), crate::config::Refusal> {
         if !self.feedforward_gain.is_finite() {
-            return Err("feedforward_gain must be finite");
+            return Err((
+                "feedforward.gain",
+                "must be a finite number (a multiplier on ω_ff; 1: the full rate, 0: off)",
+            ));
         }
-        if !(self.observer_bandwidth.is_finite() && self.observer_bandwidth >= 0.0) {
-            return Err("observer_bandwidth must be ≥ 0 rad/s");
+        let wo = self.observer_bandwidth;
+        if !(wo.is_finite() && (wo == 0.0 || wo >= crate::config::BANDWIDTH_MIN)) {
+            return Err((
+                "feedforward.observer_bandwidth",
+                "must be 0 (no observer) or at least 0.001 rad/s: a slower observer (a time \
+                 constant above 1000 s) estimates nothing within a run, and toward 0 ω_o² \
+                 underflows, leaving the observer on but silently doing nothing",
+            ));
         }
         // Forward-Euler observer: 2·ω_o·dt < 1 keeps it well inside stability.
-        if 2.0 * self.observer_bandwidth * dt >= 1.0 {
-            return Err("observer_bandwidth too high for the sample period (need 2·ω_o·dt < 1)");
+        if 2.0 * wo * dt >= 1.0 {
+            return Err((
+                "feedforward.observer_bandwidth",
+                "too high for the sample period (need 2·ω_o·dt < 1)",
+            ));
         }
-        if self.observer_bandwidth > 0.0 && !(self.input_gain.is_finite() && self.input_gain != 0.0)
-        {
-            return Err("input_gain (b0, m/rad) must be finite and non-zero");
+        if wo > 0.0 && !crate::config::input_gain_ok(self.input_gain) {
+            return Err((
+                "feedforward.input_gain",
+                "b0 = ∂δ/∂θ1 must be 1e-6 to 1e6 m/rad in size, either sign (the paper robot's \
+                 is about -0.17): the observer divides by it, and outside that range its \
+                 correction underflows to nothing or overflows (left out, b0 is the robot \
+                 model's)",
+            ));
         }
         Ok(())
     }

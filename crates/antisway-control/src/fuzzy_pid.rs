@@ -85,29 +85,52 @@ impl Default for FuzzyPidSettings {
 }
 
 impl FuzzyPidSettings {
-    pub(crate) fn check(&self) -> Result<(), &'static str> {
+    /// Validates the settings: the first bad value's key in the controller file and why.
+    /// The input gains are scales and must lie in [`crate::config::SCALE_RANGE`].
+    pub(crate) fn check(&self) -> Result<(), crate::config::Refusal> {
         let finite = |x: f64| x.is_finite();
         let g = self.base_gains;
-        if !(finite(g.kp) && finite(g.ki) && finite(g.kd)) {
-            return Err("base gains kp, ki, kd must be finite");
+        for (key, gain) in [("pid.kp", g.kp), ("pid.ki", g.ki), ("pid.kd", g.kd)] {
+            if !finite(gain) {
+                return Err((key, "a gain must be a finite number"));
+            }
         }
-        if !(finite(self.error_gain) && self.error_gain > 0.0) {
-            return Err("error_gain must be a positive number");
+        if !crate::config::in_scale_range(self.error_gain) {
+            return Err((
+                "fuzzy.error_gain",
+                "must be from 1e-12 to 1e12 fuzzy-domain units per error unit (1: e straight \
+                 in): toward f64's limits the schedule's input underflows to 0 (the gains \
+                 silently stop changing) or overflows",
+            ));
         }
-        if !(finite(self.error_rate_gain) && self.error_rate_gain > 0.0) {
-            return Err("error_rate_gain must be a positive number");
+        if !crate::config::in_scale_range(self.error_rate_gain) {
+            return Err((
+                "fuzzy.error_rate_gain",
+                "must be from 1e-12 to 1e12 fuzzy-domain units per error-rate unit (1: ec \
+                 straight in): toward f64's limits the schedule's input underflows to 0 (the \
+                 gains silently stop changing) or overflows",
+            ));
         }
         let (a, b) = self.error_range;
         if !(finite(a) && finite(b) && a < b) {
-            return Err("error_range must be [lo, hi] with lo < hi");
+            return Err((
+                "fuzzy.error_range",
+                "must be [lo, hi] with lo < hi, both finite",
+            ));
         }
         let (a, b) = self.error_rate_range;
         if !(finite(a) && finite(b) && a < b) {
-            return Err("error_rate_range must be [lo, hi] with lo < hi");
+            return Err((
+                "fuzzy.error_rate_range",
+                "must be [lo, hi] with lo < hi, both finite",
+            ));
         }
         let c = self.correction_gains;
         if !(finite(c.kp) && finite(c.ki) && finite(c.kd)) {
-            return Err("correction gains must be finite");
+            return Err((
+                "fuzzy.correction_gains",
+                "must be three finite numbers (multipliers on ΔKp, ΔKi, ΔKd)",
+            ));
         }
         Ok(())
     }

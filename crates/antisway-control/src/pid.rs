@@ -255,26 +255,37 @@ impl PidCore {
         }
     }
 
-    /// Validates the settings; the message names the field.
-    pub fn check(settings: &PidSettings) -> Result<(), &'static str> {
-        if !(settings.offset_scale.is_finite() && settings.offset_scale > 0.0) {
-            return Err("offset_scale must be a positive number");
+    /// Validates the settings: the first bad value's key in the controller file's `[pid]`
+    /// section and why. The scales must lie in [`crate::config::SCALE_RANGE`] (see there).
+    pub fn check(settings: &PidSettings) -> Result<(), crate::config::Refusal> {
+        if !crate::config::in_scale_range(settings.offset_scale) {
+            return Err((
+                "pid.offset_scale",
+                "must be from 1e-12 to 1e12 error units per metre of δ (1000: e in mm; 1e9: nm): \
+                 a scale outside it is no unit of length, and toward f64's limits e = s_e·δ \
+                 underflows to 0 (control silently off) or overflows",
+            ));
         }
-        if !(settings.speed_scale.is_finite() && settings.speed_scale > 0.0) {
-            return Err("speed_scale must be a positive number");
+        if !crate::config::in_scale_range(settings.speed_scale) {
+            return Err((
+                "pid.speed_scale",
+                "must be from 1e-12 to 1e12 rad/s per output unit (1: rad/s; 0.0174533: deg/s): \
+                 a scale outside it is no unit of speed, and toward f64's limits ω = s_ω·u \
+                 underflows to 0 (control silently off) or overflows",
+            ));
         }
         if settings.direction != 1.0 && settings.direction != -1.0 {
-            return Err("direction must be +1 or -1");
+            return Err(("pid.direction", "must be +1 or -1"));
         }
         if !(settings.derivative_filter_time.is_finite() && settings.derivative_filter_time >= 0.0)
         {
-            return Err("derivative_filter_time must be ≥ 0 s");
+            return Err(("pid.derivative_filter_time", "must be ≥ 0 s"));
         }
         if !(settings.tracking_time.is_finite() && settings.tracking_time > 0.0) {
-            return Err("tracking_time must be > 0 s");
+            return Err(("pid.tracking_time", "must be > 0 s"));
         }
         if !settings.target_offset.is_finite() {
-            return Err("target_offset must be finite");
+            return Err(("pid.target_offset", "must be a finite number of metres"));
         }
         Ok(())
     }

@@ -448,3 +448,148 @@ fn bad_values_in_sections_the_kind_does_not_use_are_errors() {
         assert_eq!(build_text(&text), None, "{text}");
     }
 }
+
+/// Builds the controller of `text` for the paper robot at 1 kHz; the error's message if any.
+fn build_error(text: &str) -> Option<String> {
+    let c: ControllerConfig = toml::from_str(text).unwrap_or_else(|e| panic!("{text}: {e}"));
+    build_for_robot(&c, LIMITS, 1e-3, &antisway_model::Robot::paper(), 0.0, None)
+        .err()
+        .map(|e| e.to_string())
+}
+
+/// Every refused value is named by its key as the file writes it, `section.key` (a NaN
+/// `feedforward.gain` was "`feedforward`: feedforward_gain must be finite", an internal name).
+#[test]
+fn every_refusal_names_the_key_as_written_in_the_file() {
+    let cases: &[(&str, &str, &str)] = &[
+        ("pid", "kp", "nan"),
+        ("pid", "ki", "inf"),
+        ("pid", "kd", "nan"),
+        ("pid", "target_offset", "nan"),
+        ("pid", "offset_scale", "0.0"),
+        ("pid", "speed_scale", "-1.0"),
+        ("pid", "direction", "0.5"),
+        ("pid", "derivative_filter_time", "-1.0"),
+        ("pid", "tracking_time", "0.0"),
+        ("fuzzy", "error_gain", "nan"),
+        ("fuzzy", "error_rate_gain", "0.0"),
+        ("fuzzy", "error_range", "[30.0, -30.0]"),
+        ("fuzzy", "error_rate_range", "[1.0, nan]"),
+        ("fuzzy", "correction_gains", "[1.0, inf, 1.0]"),
+        ("feedforward", "gain", "nan"),
+        ("feedforward", "observer_bandwidth", "-1.0"),
+        ("feedforward", "input_gain", "0.0"),
+    ];
+    for &(section, key, value) in cases {
+        let kind = match section {
+            "feedforward" => "feedforward-fuzzy-pid",
+            _ => "fuzzy-pid",
+        };
+        let text = format!("kind = \"{kind}\"\n[{section}]\n{key} = {value}\n");
+        let e = build_error(&text).unwrap_or_else(|| panic!("{text}: built"));
+        assert!(
+            e.starts_with(&format!("`{section}.{key}`: ")),
+            "{text}: {e}"
+        );
+    }
+    for (text, key) in [
+        ("[adrc]\ninput_gain = nan", "adrc.input_gain"),
+        (
+            "[adrc]\ncontroller_bandwidth = 0.0",
+            "adrc.controller_bandwidth",
+        ),
+        (
+            "[adrc]\nobserver_bandwidth = -3.0",
+            "adrc.observer_bandwidth",
+        ),
+        (
+            "[adrc]\nobserver_bandwidth = 900.0",
+            "adrc.observer_bandwidth",
+        ),
+        ("[pid]\ntarget_offset = inf", "pid.target_offset"),
+    ] {
+        let text = format!("kind = \"adrc\"\n{text}\n");
+        let e = build_error(&text).unwrap_or_else(|| panic!("{text}: built"));
+        assert!(e.starts_with(&format!("`{key}`: ")), "{text}: {e}");
+    }
+    // A tabulated schedule's ranges are checked before it is tabulated, by name.
+    let e = build_error(
+        "kind = \"fuzzy-pid\"\n[fuzzy]\ntable_grid = 41\nerror_rate_range = [15.0, -15.0]\n",
+    )
+    .unwrap();
+    assert!(e.starts_with("`fuzzy.error_rate_range`: "), "{e}");
+    let c: ControllerConfig =
+        toml::from_str("kind = \"fuzzy-pid\"\n[fuzzy]\nerror_range = [1.0, 1.0]\n").unwrap();
+    let e = SharedTables::gain_table(&c, None, 41)
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("`fuzzy.error_range`: "), "{e}");
+}
+
+/// Scales, bandwidths and b0 that would switch the law off (an underflowing product: control
+/// off, no fault, no message) or overflow it are refused with the key, the range and why;
+/// every value a user would set is accepted. The ranges are the constants the docs quote.
+#[test]
+fn scales_bandwidths_and_input_gains_out_of_range_are_refused() {
+    assert_eq!(SCALE_RANGE, (1e-12, 1e12));
+    assert_eq!(BANDWIDTH_MIN, 1e-3);
+    assert_eq!(INPUT_GAIN_RANGE, (1e-6, 1e6));
+    let refused = [
+        ("pid", "offset_scale", "1e-320", "1e-12 to 1e12"),
+        ("pid", "offset_scale", "1e-13", "1e-12 to 1e12"),
+        ("pid", "offset_scale", "1e300", "1e-12 to 1e12"),
+        ("pid", "speed_scale", "1e-320", "1e-12 to 1e12"),
+        ("pid", "speed_scale", "1e13", "1e-12 to 1e12"),
+        ("fuzzy", "error_gain", "1e-320", "1e-12 to 1e12"),
+        ("fuzzy", "error_rate_gain", "1e308", "1e-12 to 1e12"),
+        ("feedforward", "observer_bandwidth", "1e-320", "0.001 rad/s"),
+        ("feedforward", "input_gain", "1e308", "1e-6 to 1e6 m/rad"),
+        ("feedforward", "input_gain", "-1e-7", "1e-6 to 1e6 m/rad"),
+        ("adrc", "observer_bandwidth", "1e-320", "0.001 rad/s"),
+        ("adrc", "controller_bandwidth", "1e-320", "0.001 rad/s"),
+        ("adrc", "input_gain", "1e308", "1e-6 to 1e6 m/rad"),
+        ("adrc", "input_gain", "-1e308", "1e-6 to 1e6 m/rad"),
+        ("adrc", "input_gain", "1e-320", "1e-6 to 1e6 m/rad"),
+    ];
+    let kind_of = |section: &str| match section {
+        "feedforward" => "feedforward-fuzzy-pid",
+        "adrc" => "adrc",
+        _ => "fuzzy-pid",
+    };
+    for (section, key, value, range) in refused {
+        let text = format!(
+            "kind = \"{}\"\n[{section}]\n{key} = {value}\n",
+            kind_of(section)
+        );
+        let e = build_error(&text).unwrap_or_else(|| panic!("{text}: built"));
+        assert!(
+            e.starts_with(&format!("`{section}.{key}`: ")) && e.contains(range),
+            "{text}: {e}"
+        );
+    }
+    let accepted = [
+        ("pid", "offset_scale", "1.0"),
+        ("pid", "offset_scale", "1e9"),
+        ("pid", "offset_scale", "39.37007874015748"),
+        ("pid", "speed_scale", "0.017453292519943295"),
+        ("pid", "speed_scale", "0.10471975511965977"),
+        ("pid", "speed_scale", "1e-6"),
+        ("fuzzy", "error_gain", "0.001"),
+        ("fuzzy", "error_rate_gain", "1000.0"),
+        ("feedforward", "observer_bandwidth", "0.0"),
+        ("feedforward", "observer_bandwidth", "0.5"),
+        ("feedforward", "input_gain", "-0.356"),
+        ("adrc", "observer_bandwidth", "1.0"),
+        ("adrc", "controller_bandwidth", "0.01"),
+        ("adrc", "input_gain", "-0.17"),
+        ("adrc", "input_gain", "-0.001"),
+        ("adrc", "input_gain", "12.0"),
+    ];
+    for (section, key, value) in accepted {
+        let text = format!(
+            "kind = \"{}\"\n[{section}]\n{key} = {value}\n",
+            kind_of(section)
+        );
+        assert_eq!(build_error(&text), None, "{text}");
+    }
+}
