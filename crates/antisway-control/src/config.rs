@@ -375,15 +375,16 @@ pub enum ConfigError {
     MissingBalance(&'static str),
     #[error("controller `adrc` needs `adrc.input_gain` (b0 = dδ/dθ1, m/rad) or a robot model to compute it")]
     MissingInputGain,
-    /// A value written in a section the controller's kind does not use (see
-    /// [`ControllerKind::sections`]) is invalid: it would not change the run, but it is a
-    /// mistake the user should hear of, not a value silently dropped.
-    #[error("`{key}`: {reason} (controller kind `{kind}` does not use [{section}], but what is written there must still be valid: fix it or remove the section)")]
+    /// A value written in a section the controller's kind does not read (see
+    /// [`ControllerKind::sections`]): it would change nothing, so it is almost certainly a
+    /// mistake (a gain tuned on the wrong controller, a kind changed), not a value to drop
+    /// without a word. `key` is the first value there that differs from its default.
+    #[error("`{key}`: controller kind `{kind}` does not read it, so it would change nothing ([{section}] is read by {readers}); remove it, or set `kind` to one that reads it")]
     UnusedSection {
         kind: &'static str,
         section: &'static str,
         key: &'static str,
-        reason: &'static str,
+        readers: &'static str,
     },
 }
 
@@ -641,52 +642,124 @@ fn check_fuzzy_ranges(f: &FuzzyConfig) -> Result<(), ConfigError> {
     Ok(())
 }
 
-/// The sections `config.kind` does not use are not built, but values written in them get
-/// the checks the kinds that use them make, but for those that need the sample period (a
-/// section may be kept for another rate) and b0 when it is left out (the robot gives it).
-/// A section at its defaults passes without a look: written configs carry every section.
+/// The first key of `$section` whose value in `$a` differs from `$d`'s (NaN differs from
+/// everything).
+macro_rules! first_changed {
+    ($a:expr, $d:expr, $section:literal, [$($field:ident),* $(,)?]) => {{
+        let mut key: Option<&'static str> = None;
+        $(
+            if key.is_none() && $a.$field != $d.$field {
+                key = Some(concat!($section, ".", stringify!($field)));
+            }
+        )*
+        key
+    }};
+}
+
+/// Who reads a section, for [`ConfigError::UnusedSection`] (a test checks it against
+/// [`ControllerKind::sections`]).
+fn readers(section: &str) -> &'static str {
+    match section {
+        "pid" => {
+            "`pid`, `fuzzy-pid` and `feedforward-fuzzy-pid` (`adrc` reads only `pid.target_offset`)"
+        }
+        "fuzzy" => "`fuzzy-pid` and `feedforward-fuzzy-pid`",
+        "feedforward" => "`feedforward-fuzzy-pid`",
+        _ => "`adrc`",
+    }
+}
+
+/// A section `config.kind` does not read must be at its defaults (as written configs, such as
+/// `optimize`'s, carry every section; an absent section is at its defaults too): a value
+/// changed there would change nothing, so it is refused, naming the first such key, the
+/// section and the kinds that read it. `adrc` reads `pid.target_offset` and nothing else of
+/// `[pid]`.
 fn check_unused_sections(config: &ControllerConfig) -> Result<(), ConfigError> {
     let kind = config.kind;
     let unused = |section: &str| !kind.sections().contains(&section);
-    let fail = |section: &'static str| {
-        move |(key, reason): Refusal| ConfigError::UnusedSection {
-            kind: kind.name(),
-            section,
-            key,
-            reason,
-        }
+    let refuse = |section: &'static str, key: &'static str| ConfigError::UnusedSection {
+        kind: kind.name(),
+        section,
+        key,
+        readers: readers(section),
     };
-    // (ADRC reads `pid.target_offset`, which the pid check covers too.)
-    if unused("pid") && config.pid != PidConfig::default() {
-        check_pid_section(&config.pid).map_err(fail("pid"))?;
-    }
-    let f = &config.fuzzy;
-    if unused("fuzzy") && *f != FuzzyConfig::default() {
-        f.settings(config.pid.gains(), ControllerKind::FuzzyPid)
-            .check()
-            .map_err(fail("fuzzy"))?;
-    }
-    // The rate-dependent checks with dt = 0 (they pass), an absent b0 as 1 m/rad.
-    let ff = &config.feedforward;
-    if unused("feedforward") && *ff != FeedforwardConfig::default() {
-        FeedforwardSettings {
-            feedforward_gain: ff.gain,
-            observer_bandwidth: ff.observer_bandwidth,
-            input_gain: ff.input_gain.unwrap_or(1.0),
+    if unused("pid") {
+        let (mut p, d) = (config.pid.clone(), PidConfig::default());
+        if kind == ControllerKind::Adrc {
+            p.target_offset = d.target_offset;
         }
-        .check(0.0)
-        .map_err(fail("feedforward"))?;
-    }
-    let a = &config.adrc;
-    if unused("adrc") && *a != AdrcConfig::default() {
-        AdrcSettings {
-            target_offset: config.pid.target_offset,
-            input_gain: a.input_gain.unwrap_or(1.0),
-            controller_bandwidth: a.controller_bandwidth,
-            observer_bandwidth: a.observer_bandwidth,
+        let key = first_changed!(
+            p,
+            d,
+            "pid",
+            [
+                target_offset,
+                kp,
+                ki,
+                kd,
+                offset_scale,
+                speed_scale,
+                direction,
+                derivative_filter_time,
+                anti_windup,
+                tracking_time,
+                bumpless_start,
+                rate_source,
+            ]
+        )
+        .or((p != d).then_some("pid"));
+        if let Some(key) = key {
+            return Err(refuse("pid", key));
         }
-        .check(0.0)
-        .map_err(fail("adrc"))?;
+    }
+    if unused("fuzzy") {
+        let (f, d) = (&config.fuzzy, FuzzyConfig::default());
+        let key = first_changed!(
+            f,
+            d,
+            "fuzzy",
+            [
+                rules,
+                file,
+                error_gain,
+                error_rate_gain,
+                error_range,
+                error_rate_range,
+                correction_gains,
+                nonnegative_gains,
+                table_grid,
+            ]
+        )
+        .or((*f != d).then_some("fuzzy"));
+        if let Some(key) = key {
+            return Err(refuse("fuzzy", key));
+        }
+    }
+    if unused("feedforward") {
+        let (f, d) = (&config.feedforward, FeedforwardConfig::default());
+        let key = first_changed!(
+            f,
+            d,
+            "feedforward",
+            [gain, observer_bandwidth, input_gain, table_points]
+        )
+        .or((*f != d).then_some("feedforward"));
+        if let Some(key) = key {
+            return Err(refuse("feedforward", key));
+        }
+    }
+    if unused("adrc") {
+        let (a, d) = (&config.adrc, AdrcConfig::default());
+        let key = first_changed!(
+            a,
+            d,
+            "adrc",
+            [input_gain, controller_bandwidth, observer_bandwidth]
+        )
+        .or((*a != d).then_some("adrc"));
+        if let Some(key) = key {
+            return Err(refuse("adrc", key));
+        }
     }
     Ok(())
 }

@@ -127,13 +127,14 @@ fn feedforward_defaults_equal_the_shipped_file() {
 }
 
 /// `ControllerKind::sections` lists what the law reads: doubling the PID gains changes the
-/// commands of exactly the kinds that claim `pid`, and the ADRC bandwidth only ADRC's.
+/// commands of exactly the kinds that claim `pid`, and the ADRC bandwidth only ADRC's; the
+/// other kinds refuse the change (it would change nothing).
 #[test]
 fn kinds_read_exactly_the_sections_they_list() {
     let robot = antisway_model::Robot::paper();
-    let commands = |c: &ControllerConfig| -> Vec<f64> {
-        let mut ctl = build_for_robot(c, LIMITS, 1e-3, &robot, 0.0, None).unwrap();
-        (0..200)
+    let commands = |c: &ControllerConfig| -> Result<Vec<f64>, BuildError> {
+        let mut ctl = build_for_robot(c, LIMITS, 1e-3, &robot, 0.0, None)?;
+        Ok((0..200)
             .map(|i| {
                 let t = i as f64 * 1e-3;
                 ctl.step(&Measurement {
@@ -146,7 +147,13 @@ fn kinds_read_exactly_the_sections_they_list() {
                 })
                 .forearm_speed
             })
-            .collect()
+            .collect())
+    };
+    let unused = |r: Result<Vec<f64>, BuildError>| {
+        matches!(
+            r,
+            Err(BuildError::Config(ConfigError::UnusedSection { .. }))
+        )
     };
     for kind in ControllerKind::ALL {
         let base = ControllerConfig::of_kind(kind);
@@ -156,13 +163,17 @@ fn kinds_read_exactly_the_sections_they_list() {
         pid.pid.kd *= 2.0;
         let mut adrc = base.clone();
         adrc.adrc.controller_bandwidth *= 2.0;
-        let b = commands(&base);
-        assert_eq!(commands(&pid) != b, kind.uses_pid_gains(), "{kind:?} pid");
-        assert_eq!(
-            commands(&adrc) != b,
-            kind.sections().contains(&"adrc"),
-            "{kind:?} adrc"
-        );
+        let b = commands(&base).unwrap();
+        if kind.uses_pid_gains() {
+            assert_ne!(commands(&pid).unwrap(), b, "{kind:?} pid");
+        } else {
+            assert!(unused(commands(&pid)), "{kind:?} pid");
+        }
+        if kind.sections().contains(&"adrc") {
+            assert_ne!(commands(&adrc).unwrap(), b, "{kind:?} adrc");
+        } else {
+            assert!(unused(commands(&adrc)), "{kind:?} adrc");
+        }
     }
 }
 
@@ -243,10 +254,17 @@ fn a_bad_table_grid_is_refused_by_name() {
             .to_string();
         assert!(err.contains("fuzzy.table_grid"), "{grid}: {err}");
     }
-    // Where there is no schedule the key is ignored, as the other fuzzy keys are.
+    // Where there is no schedule the key is read by nothing: refused as such (it was ignored).
     let mut pid = ControllerConfig::of_kind(ControllerKind::Pid);
-    pid.fuzzy.table_grid = Some(1);
-    assert!(build_for_robot(&pid, LIMITS, 1e-3, &robot, 0.0, None).is_ok());
+    pid.fuzzy.table_grid = Some(41);
+    let err = build_for_robot(&pid, LIMITS, 1e-3, &robot, 0.0, None)
+        .err()
+        .expect("a table grid under kind = \"pid\" was accepted")
+        .to_string();
+    assert!(
+        err.contains("`fuzzy.table_grid`") && err.contains("does not read it"),
+        "{err}"
+    );
 }
 
 /// `feedforward.table_points` makes the feedforward read its inverse statics from a
@@ -397,56 +415,141 @@ fn a_schedule_whose_ranges_differ_from_the_controllers_domains_is_refused() {
     assert!(schedule_for(&config, Some(reordered())).is_ok());
 }
 
-/// A section the kind does not use is not built, but a bad value written there is an
-/// error naming the section (it was silently dropped); the same section at its defaults,
-/// as written configs carry it, and good values there, pass.
+/// A value written in a section the kind does not read would change nothing: it is refused,
+/// naming its key, the kind and the kinds that read the section (it was checked, then dropped
+/// without a word). ADRC reads `pid.target_offset` alone of `[pid]`. Every section at its
+/// defaults, as written configs carry them, passes.
 #[test]
-fn bad_values_in_sections_the_kind_does_not_use_are_errors() {
+fn values_in_sections_the_kind_does_not_read_are_refused() {
+    let robot = antisway_model::Robot::paper();
     let build_text = |text: &str| {
         let c: ControllerConfig = toml::from_str(text).unwrap();
-        build(&c, LIMITS, 1e-3, BuildParts::default())
+        build_for_robot(&c, LIMITS, 1e-3, &robot, 0.0, None)
             .err()
             .map(|e| e.to_string())
     };
-    for (text, section, reason) in [
+    let adrc = include_str!("../../../controllers/adrc.toml");
+    let paper_pid = include_str!("../../../controllers/paper_pid.toml");
+    for (text, key, kind, readers) in [
         (
-            "kind = \"pid\"\n[fuzzy]\nerror_range = [30.0, -30.0]",
-            "fuzzy",
-            "error_range",
-        ),
-        (
-            "kind = \"pid\"\n[adrc]\ncontroller_bandwidth = -5.0",
+            format!("{adrc}\n[pid]\nkp = 99.0\n"),
+            "pid.kp",
             "adrc",
-            "controller_bandwidth",
+            "`pid`, `fuzzy-pid` and `feedforward-fuzzy-pid` (`adrc` reads only `pid.target_offset`)",
         ),
         (
-            "kind = \"none\"\n[pid]\ndirection = 2.0",
+            format!("{paper_pid}\n[fuzzy]\nerror_gain = 2.0\n"),
+            "fuzzy.error_gain",
             "pid",
-            "direction",
+            "`fuzzy-pid` and `feedforward-fuzzy-pid`",
         ),
         (
-            "kind = \"pid\"\n[feedforward]\nobserver_bandwidth = -1.0",
-            "feedforward",
-            "observer_bandwidth",
+            format!("{paper_pid}\n[fuzzy]\nrules = \"paper-classic-kd\"\n"),
+            "fuzzy.rules",
+            "pid",
+            "`fuzzy-pid` and `feedforward-fuzzy-pid`",
+        ),
+        (
+            format!("{paper_pid}\n[adrc]\nobserver_bandwidth = 900.0\n"),
+            "adrc.observer_bandwidth",
+            "pid",
+            "`adrc`",
+        ),
+        (
+            "kind = \"fuzzy-pid\"\n[feedforward]\ngain = 0.5".into(),
+            "feedforward.gain",
+            "fuzzy-pid",
+            "`feedforward-fuzzy-pid`",
+        ),
+        (
+            "kind = \"none\"\n[pid]\ndirection = 2.0".into(),
+            "pid.direction",
+            "none",
+            "`pid`, `fuzzy-pid` and `feedforward-fuzzy-pid`",
+        ),
+        (
+            "kind = \"pid\"\n[feedforward]\nobserver_bandwidth = -1.0".into(),
+            "feedforward.observer_bandwidth",
+            "pid",
+            "`feedforward-fuzzy-pid`",
+        ),
+        (
+            "kind = \"none\"\n[pid]\ntarget_offset = 0.01".into(),
+            "pid.target_offset",
+            "none",
+            "`pid`",
         ),
     ] {
-        let e = build_text(text).unwrap_or_else(|| panic!("{text} built"));
+        let e = build_text(&text).unwrap_or_else(|| panic!("{text} built"));
         assert!(
-            e.contains(&format!("does not use [{section}]")) && e.contains(reason),
+            e.starts_with(&format!("`{key}`: controller kind `{kind}` does not read it"))
+                && e.contains(readers)
+                && e.contains("remove it"),
             "{text}: {e}"
         );
     }
-    // Good values there, including a rate-dependent one too high for this 1 kHz loop (the
-    // section may be kept for another rate), pass.
+    // ADRC reads pid.target_offset.
     assert_eq!(
-        build_text("kind = \"pid\"\n[fuzzy]\nerror_gain = 2.0\n[adrc]\nobserver_bandwidth = 900.0"),
+        build_text(&format!("{adrc}\n[pid]\ntarget_offset = 0.001\n")),
         None
     );
-    // Every section at its defaults, for every kind that needs nothing else.
-    for kind in [ControllerKind::None, ControllerKind::Pid] {
+    // Every section at its defaults, for every kind.
+    for kind in ControllerKind::ALL {
         let text = toml::to_string(&ControllerConfig::of_kind(kind)).unwrap();
         assert_eq!(build_text(&text), None, "{text}");
     }
+}
+
+/// The error's list of the kinds that read a section agrees with `ControllerKind::sections`.
+#[test]
+fn the_kinds_named_as_reading_a_section_are_those_that_do() {
+    let robot = antisway_model::Robot::paper();
+    let changed = |section: &str| -> ControllerConfig {
+        let mut c = ControllerConfig::of_kind(ControllerKind::None);
+        match section {
+            "pid" => c.pid.kp = 1.0,
+            "fuzzy" => c.fuzzy.error_gain = 2.0,
+            "feedforward" => c.feedforward.gain = 0.5,
+            _ => c.adrc.controller_bandwidth = 20.0,
+        }
+        c
+    };
+    for section in ["pid", "fuzzy", "feedforward", "adrc"] {
+        let Err(BuildError::Config(ConfigError::UnusedSection { readers, .. })) =
+            build_for_robot(&changed(section), LIMITS, 1e-3, &robot, 0.0, None)
+        else {
+            panic!("{section}: not refused");
+        };
+        for kind in ControllerKind::ALL {
+            let named = readers.contains(&format!("`{}`", kind.name()));
+            let partly = readers.contains(&format!("`{}` reads only", kind.name()));
+            assert_eq!(
+                named && !partly,
+                kind.sections().contains(&section),
+                "{section}: {kind:?} in {readers}"
+            );
+        }
+    }
+}
+
+/// The tuned controllers, written with every section, still load and build.
+#[test]
+fn written_configs_with_every_section_build() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../sweeps/tuned");
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let c: ControllerConfig =
+            toml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        build_for_robot(&c, LIMITS, 1e-3, &antisway_model::Robot::paper(), 0.0, None)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        n += 1;
+    }
+    assert!(n >= 3, "{n} files");
 }
 
 /// Builds the controller of `text` for the paper robot at 1 kHz; the error's message if any.
