@@ -228,9 +228,10 @@ impl PidConfig {
     }
 }
 
-/// `[fuzzy]`: the gain schedule.
+/// `[fuzzy]`: the gain schedule. Read and written as [`FuzzyFile`], which refuses
+/// `rules` beside `file` and a `file` that names no .fis or .fll file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(try_from = "FuzzyFile", into = "FuzzyFile")]
 pub struct FuzzyConfig {
     /// Built-in rule base: "paper" (Tables 2–4 as printed) or "paper-classic-kd"
     /// (the classic ΔKd table in place of the printed copy of Table 2).
@@ -275,6 +276,112 @@ impl Default for FuzzyConfig {
             table_grid: None,
         }
     }
+}
+
+/// `[fuzzy]` as written in a file: `rules` is absent unless written, so that one written
+/// beside `file` is refused whatever its value (the file's rule base replaces the built-in
+/// rules, and `rules = "paper"` beside a file was dropped without a word). A config with a
+/// `file` is written without `rules`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FuzzyFile {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rules: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    pub error_gain: f64,
+    pub error_rate_gain: f64,
+    pub error_range: [f64; 2],
+    pub error_rate_range: [f64; 2],
+    pub correction_gains: [f64; 3],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nonnegative_gains: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub table_grid: Option<usize>,
+}
+
+impl Default for FuzzyFile {
+    /// [`FuzzyConfig::default`] with `rules` not written.
+    fn default() -> Self {
+        let d = FuzzyConfig::default();
+        FuzzyFile {
+            rules: None,
+            file: d.file,
+            error_gain: d.error_gain,
+            error_rate_gain: d.error_rate_gain,
+            error_range: d.error_range,
+            error_rate_range: d.error_rate_range,
+            correction_gains: d.correction_gains,
+            nonnegative_gains: d.nonnegative_gains,
+            table_grid: d.table_grid,
+        }
+    }
+}
+
+impl From<FuzzyConfig> for FuzzyFile {
+    fn from(c: FuzzyConfig) -> Self {
+        FuzzyFile {
+            rules: c.file.is_none().then_some(c.rules),
+            file: c.file,
+            error_gain: c.error_gain,
+            error_rate_gain: c.error_rate_gain,
+            error_range: c.error_range,
+            error_rate_range: c.error_rate_range,
+            correction_gains: c.correction_gains,
+            nonnegative_gains: c.nonnegative_gains,
+            table_grid: c.table_grid,
+        }
+    }
+}
+
+impl TryFrom<FuzzyFile> for FuzzyConfig {
+    type Error = String;
+    fn try_from(f: FuzzyFile) -> Result<Self, String> {
+        if let Some(file) = &f.file {
+            if f.rules.is_some() {
+                return Err(String::from(
+                    "`fuzzy.rules` and `fuzzy.file` are both given, but the file's rule base \
+                     replaces the built-in rules; remove one",
+                ));
+            }
+            check_fuzzy_file_name(file)?;
+        }
+        Ok(FuzzyConfig {
+            rules: f.rules.unwrap_or_else(|| FuzzyConfig::default().rules),
+            file: f.file,
+            error_gain: f.error_gain,
+            error_rate_gain: f.error_rate_gain,
+            error_range: f.error_range,
+            error_rate_range: f.error_rate_range,
+            correction_gains: f.correction_gains,
+            nonnegative_gains: f.nonnegative_gains,
+            table_grid: f.table_grid,
+        })
+    }
+}
+
+/// `fuzzy.file` must name a .fis or .fll file (any case): an empty name read the controller
+/// file's directory ("Is a directory"), and a name without the extension is refused by the
+/// reader anyway, without naming the key.
+fn check_fuzzy_file_name(file: &str) -> Result<(), String> {
+    if file.trim().is_empty() {
+        return Err(String::from(
+            "`fuzzy.file` is empty: give the .fis or .fll file's name, relative to the \
+             controller file",
+        ));
+    }
+    let name = file.rsplit(['/', '\\']).next().unwrap_or(file);
+    let format = name
+        .rsplit_once('.')
+        .filter(|(stem, _)| !stem.is_empty())
+        .and_then(|(_, ext)| antisway_fuzzy::FileFormat::of_extension(ext));
+    if format.is_none() {
+        return Err(alloc::format!(
+            "`fuzzy.file` = {file:?} does not name a .fis or .fll file: give the rule base's \
+             file name (ending in .fis or .fll), relative to the controller file"
+        ));
+    }
+    Ok(())
 }
 
 impl FuzzyConfig {

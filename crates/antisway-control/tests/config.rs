@@ -696,3 +696,75 @@ fn scales_bandwidths_and_input_gains_out_of_range_are_refused() {
         assert_eq!(build_error(&text), None, "{text}");
     }
 }
+
+/// `fuzzy.rules` beside `fuzzy.file` is refused whatever its value, naming both keys
+/// (`rules = "paper"` was dropped without a word); a config with a file is written without
+/// `rules` and reads back the same.
+#[test]
+fn rules_beside_a_file_are_refused_whatever_their_value() {
+    for rules in ["paper", "paper-classic-kd", "mine"] {
+        let text =
+            format!("kind = \"fuzzy-pid\"\n[fuzzy]\nrules = \"{rules}\"\nfile = \"x.fis\"\n");
+        let e = toml::from_str::<ControllerConfig>(&text)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`fuzzy.rules` and `fuzzy.file` are both given") && e.contains("remove one"),
+            "{text}: {e}"
+        );
+    }
+    let mut c = ControllerConfig::of_kind(ControllerKind::FuzzyPid);
+    c.fuzzy.file = Some("rules.fis".into());
+    let text = toml::to_string(&c).unwrap();
+    assert!(!text.contains("rules ="), "{text}");
+    assert_eq!(toml::from_str::<ControllerConfig>(&text).unwrap(), c);
+    // Either alone reads as before.
+    let c: ControllerConfig =
+        toml::from_str("kind = \"fuzzy-pid\"\n[fuzzy]\nfile = \"x.fis\"\n").unwrap();
+    assert_eq!(
+        (c.fuzzy.rules.as_str(), c.fuzzy.file.as_deref()),
+        ("paper", Some("x.fis"))
+    );
+    let c: ControllerConfig =
+        toml::from_str("kind = \"fuzzy-pid\"\n[fuzzy]\nrules = \"paper-classic-kd\"\n").unwrap();
+    assert_eq!(c.fuzzy.rules, "paper-classic-kd");
+}
+
+/// `fuzzy.file` must name a .fis or .fll file: an empty name read the controller file's
+/// directory ("Is a directory (os error 21)", no key named).
+#[test]
+fn a_fuzzy_file_that_names_no_rule_base_is_refused_by_key() {
+    let read = |file: &str| {
+        toml::from_str::<ControllerConfig>(&format!(
+            "kind = \"fuzzy-pid\"\n[fuzzy]\nfile = {file:?}\n"
+        ))
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+    };
+    for empty in ["", "  "] {
+        let e = read(empty).unwrap_err();
+        assert!(
+            e.contains("`fuzzy.file` is empty")
+                && e.contains("give the .fis or .fll file's name, relative to the controller file"),
+            "{empty:?}: {e}"
+        );
+    }
+    for bad in ["rules", "rules.toml", "dir/", "dir.fis/", ".fis", "a.fis\\"] {
+        let e = read(bad).unwrap_err();
+        assert!(
+            e.contains(&format!(
+                "`fuzzy.file` = {bad:?} does not name a .fis or .fll file"
+            )) && e.contains("relative to the controller file"),
+            "{bad:?}: {e}"
+        );
+    }
+    for good in [
+        "x.fis",
+        "X.FLL",
+        "sub/dir.v2/rules.fll",
+        "..\\up\\r.Fis",
+        "/abs/r.fis",
+    ] {
+        assert_eq!(read(good), Ok(()), "{good:?}");
+    }
+}
