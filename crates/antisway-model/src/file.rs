@@ -131,9 +131,10 @@ impl RobotFile {
 #[cfg(feature = "std")]
 #[derive(Debug, thiserror::Error)]
 pub enum RobotFileError {
-    /// Not valid TOML, a missing or misspelt field, or a value of the wrong type.
-    #[error(transparent)]
-    Parse(#[from] toml::de::Error),
+    /// Not valid TOML, a missing or misspelt field, or a value of the wrong type (the TOML
+    /// reader's message in plain words, see [`plain_toml_message`]).
+    #[error("{0}")]
+    Parse(String),
     /// Parsed, but a value is out of range.
     #[error(transparent)]
     Invalid(#[from] crate::RobotError),
@@ -143,12 +144,108 @@ pub enum RobotFileError {
 impl Robot {
     /// Parses and validates a robot file's text (no I/O: the caller reads the file).
     pub fn from_toml_str(text: &str) -> Result<Robot, RobotFileError> {
-        let file: RobotFile = toml::from_str(text)?;
+        let file: RobotFile = toml::from_str(text)
+            .map_err(|e| RobotFileError::Parse(plain_toml_message(&e.to_string())))?;
         Ok(file.to_robot()?)
     }
 
     /// The robot as robot-file text.
     pub fn to_toml_string(&self) -> Result<String, toml::ser::Error> {
         toml::to_string(&RobotFile::from(self))
+    }
+}
+
+/// The TOML reader's message with serde's Rust vocabulary in plain words, for every file
+/// format of antisway (robot, scenario, controller, sweep spec): "invalid type: string "x",
+/// expected f64" becomes "expected a number, got string "x"", `u64`/`usize` become "a whole
+/// number ≥ 0", an enum's "wanted string or table" says a word in quotes is wanted, and a
+/// number serde wrote out in hundreds of digits (1e308) is written in e-notation. The
+/// position lines the reader adds are kept.
+#[cfg(feature = "std")]
+pub fn plain_toml_message(msg: &str) -> String {
+    const WHOLE: [(&str, &str); 8] = [
+        ("expected f64", "expected a number"),
+        ("expected f32", "expected a number"),
+        ("expected u64", "expected a whole number ≥ 0"),
+        ("expected usize", "expected a whole number ≥ 0"),
+        ("expected u32", "expected a whole number ≥ 0"),
+        ("expected u8", "expected a whole number ≥ 0"),
+        ("expected i64", "expected a whole number"),
+        ("expected i32", "expected a whole number"),
+    ];
+    let mut out = String::with_capacity(msg.len());
+    for (i, line) in msg.lines().enumerate() {
+        if i > 0 {
+            out.push('\n');
+        }
+        let mut l = shorten_long_numbers(line);
+        if let Some(rest) = l.strip_prefix("invalid type: ") {
+            if let Some((got, wanted)) = rest.rsplit_once(", expected ") {
+                let wanted = format!("expected {wanted}");
+                let plain = WHOLE
+                    .iter()
+                    .find(|(w, _)| *w == wanted)
+                    .map_or(wanted.clone(), |(_, p)| p.to_string());
+                let got = got
+                    .replace("sequence", "an array")
+                    .replace("map", "a table");
+                l = format!("{plain}, got {got}");
+            }
+        }
+        if l.contains("wanted string or table") {
+            l = l.replace(
+                "wanted string or table",
+                "expected a word in quotes (one of the choices this key takes, e.g. side = \"tail\")",
+            );
+        }
+        out.push_str(&l);
+    }
+    out
+}
+
+/// A run of 20 or more digits (with its fraction) as a number in e-notation.
+#[cfg(feature = "std")]
+fn shorten_long_numbers(line: &str) -> String {
+    let b = line.as_bytes();
+    let mut out = String::with_capacity(line.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i].is_ascii_digit() {
+            let start = i;
+            while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'.') {
+                i += 1;
+            }
+            let run = &line[start..i];
+            let digits = run.bytes().filter(u8::is_ascii_digit).count();
+            match run.parse::<f64>() {
+                Ok(v) if digits >= 20 => out.push_str(&crate::Readable(v, None).to_string()),
+                _ => out.push_str(run),
+            }
+        } else {
+            let c = line[i..].chars().next().unwrap_or(' ');
+            out.push(c);
+            i += c.len_utf8();
+        }
+    }
+    out
+}
+
+#[cfg(all(test, feature = "std"))]
+mod message_tests {
+    use super::plain_toml_message;
+
+    #[test]
+    fn serde_words_become_plain_ones() {
+        let m = plain_toml_message("TOML parse error at line 3, column 9\n  |\n3 | mass = \"x\"\n  |        ^^^\ninvalid type: string \"x\", expected f64");
+        assert!(m.ends_with("expected a number, got string \"x\""), "{m}");
+        assert!(m.starts_with("TOML parse error at line 3"), "{m}");
+        let m = plain_toml_message("invalid type: sequence, expected usize");
+        assert_eq!(m, "expected a whole number ≥ 0, got an array");
+        let big = format!("invalid type: floating point `{}`, expected u64", 1e308);
+        let m = plain_toml_message(&big);
+        assert_eq!(m, "expected a whole number ≥ 0, got floating point `1e308`");
+        assert!(plain_toml_message("wanted string or table").contains("a word in quotes"));
+        // Short numbers and other messages stay as they are.
+        assert_eq!(plain_toml_message("line 12: 3.25 m"), "line 12: 3.25 m");
     }
 }

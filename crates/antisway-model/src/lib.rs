@@ -56,7 +56,7 @@ fn fabs_of(v: f64) -> f64 {
 #[cfg(feature = "serde")]
 pub use file::RobotFile;
 #[cfg(feature = "std")]
-pub use file::RobotFileError;
+pub use file::{plain_toml_message, RobotFileError};
 pub use kinematics::{Centroids, JointMotion, Pose, Vec2};
 pub use motion::TiltMotion;
 pub use statics::{

@@ -134,21 +134,25 @@ impl Scenario {
             ramp_time: p.ramp_time,
         };
         let field = |f: &str| format!("plan.forearm_crossing.{f}");
-        let finite = |f: &str, v: f64| {
-            if v.is_finite() {
+        let num = |v: f64| crate::readable_number(v, None);
+        // Times within a year (as the rear plan's, `scenario::MAX_TIME`): 1e308 s made the
+        // trajectory's check fail at t = inf naming the pitch instead.
+        let finite = |f: &str, v: f64, max: f64| {
+            if v.is_finite() && v.abs() <= max {
                 Ok(())
             } else {
                 Err(SimError::invalid(
                     &field(f),
-                    format!("must be finite, got {v}"),
+                    format!("must be finite and within ±{}, got {}", num(max), num(v)),
                 ))
             }
         };
-        finite("forearm_pitch_peak", plan.forearm_pitch_peak)?;
-        finite("rise_start", plan.rise_start)?;
-        finite("rise_end", plan.rise_end)?;
-        finite("return_end", plan.return_end)?;
-        finite("duration", plan.duration)?;
+        finite("forearm_pitch_peak", plan.forearm_pitch_peak, f64::MAX)?;
+        let max_time = crate::scenario::MAX_TIME;
+        finite("rise_start", plan.rise_start, max_time)?;
+        finite("rise_end", plan.rise_end, max_time)?;
+        finite("return_end", plan.return_end, max_time)?;
+        finite("duration", plan.duration, max_time)?;
         if plan.rise_start < 0.0 {
             return Err(SimError::invalid(
                 &field("rise_start"),
@@ -168,7 +172,7 @@ impl Scenario {
                 &field(bad),
                 format!(
                     "needs rise_start < rise_end < return_end (seconds after the switch), got {} s, {} s, {} s",
-                    plan.rise_start, plan.rise_end, plan.return_end
+                    num(plan.rise_start), num(plan.rise_end), num(plan.return_end)
                 ),
             ));
         }
@@ -180,6 +184,17 @@ impl Scenario {
         }
         let period = 1.0 / self.integration.control_rate;
         let n = plan.duration / period;
+        // (A phase of no period ran and was reported: duration = 1e-320 s.)
+        if n.round() < 1.0 {
+            return Err(SimError::invalid(
+                &field("duration"),
+                format!(
+                    "{} s is shorter than one control period ({} s); the forearm's phase needs at least one",
+                    num(plan.duration),
+                    num(period)
+                ),
+            ));
+        }
         if (n - n.round()).abs() > 1e-6 * n.round().max(1.0) {
             return Err(SimError::invalid(
                 &field("duration"),

@@ -411,6 +411,49 @@ fn check(field: &str, v: f64, ok: bool, what: &str) -> Result<(), SimError> {
     Ok(())
 }
 
+/// Plausibility ceilings of the scenario's physical values, as the robot file's
+/// (`antisway_model::validate`): far beyond any line robot's conditions, yet small enough
+/// that the swing's sums and products stay finite — 1e308 in one of them let the run start
+/// and fail as "the plant's state became NaN" without naming the value.
+pub const MAX_TORQUE: f64 = 1e5;
+/// N·m·s/rad, for the viscous friction and the swing damping.
+pub const MAX_DAMPING: f64 = 1e6;
+/// N and m/s of the wind (a 1000 m/s wind is three times the speed of sound).
+pub const MAX_WIND_FORCE: f64 = 1e6;
+pub const MAX_WIND_SPEED: f64 = 1000.0;
+/// Times of the plan and the wind (s): a year.
+pub const MAX_TIME: f64 = 3.2e7;
+/// The control rate's range (Hz): a period from 1000 s to 1 µs.
+pub const MIN_CONTROL_RATE: f64 = 1e-3;
+pub const MAX_CONTROL_RATE: f64 = 1e6;
+/// The servo's slowest lag (s): beyond it τ(1 − e^(−h/τ)) loses the joint's motion to
+/// rounding (a lag of 1e20 s moved the joint as an ideal servo).
+pub const MAX_SERVO_TIME_CONSTANT: f64 = 1e3;
+/// The finest angle sensor (rad): 0 (none) or at least this, a 2³²-count encoder being
+/// 1.5e-9 rad (a resolution of 1e-320 rad made δ/q infinite and the measurement NaN).
+pub const MIN_SENSOR_QUANTISATION: f64 = 1e-12;
+
+/// `v` within `[0, max]` (the `what` of the message says the unit): finite values beyond a
+/// ceiling are refused naming it.
+fn at_most(field: &str, v: f64, max: f64, unit: &str) -> Result<(), SimError> {
+    check(
+        field,
+        v,
+        (0.0..=max).contains(&v),
+        &format!("must be finite, ≥ 0 and at most {} {unit}", num(max)),
+    )
+}
+
+/// |v| ≤ max.
+fn magnitude_at_most(field: &str, v: f64, max: f64, unit: &str) -> Result<(), SimError> {
+    check(
+        field,
+        v,
+        v.abs() <= max,
+        &format!("must be finite and within ±{} {unit}", num(max)),
+    )
+}
+
 /// β noise, bias and resolution: finite, within ±MAX_SENSOR_ANGLE (≥ 0 unless `signed`).
 fn sensor_angle(field: &str, v: f64, signed: bool) -> Result<(), SimError> {
     let lo = if signed { -MAX_SENSOR_ANGLE } else { 0.0 };
@@ -437,8 +480,8 @@ fn positive(field: &str, v: f64) -> Result<(), SimError> {
 impl Scenario {
     /// Parses a scenario from TOML text (unknown fields are errors).
     pub fn from_toml_str(text: &str) -> Result<Self, SimError> {
-        let scenario: Scenario =
-            toml::from_str(text).map_err(|e| SimError::Parse(e.to_string()))?;
+        let scenario: Scenario = toml::from_str(text)
+            .map_err(|e| SimError::Parse(antisway_model::plain_toml_message(&e.to_string())))?;
         let raw: toml::Value = toml::from_str(text).map_err(|e| SimError::Parse(e.to_string()))?;
         if let Ok(read) = toml::Value::try_from(&scenario) {
             if let Some((field, given, taken)) = extra_array_entries(&raw, &read, "") {
@@ -449,6 +492,31 @@ impl Scenario {
             }
         }
         Ok(scenario)
+    }
+
+    /// Why the scenario key `key` (a dotted path, as `--set` names it) is not read by a run
+    /// of this scenario, if it is not: a wind value without a wind side, the trapezoid's
+    /// ramp time with another shape, the start pitch of a rate trajectory without one
+    /// (`trajectory`: whether a trajectory CSV replaces the plan). For a caller to note
+    /// an edit that changes nothing.
+    pub fn unread_key(&self, key: &[String], trajectory: bool) -> Option<String> {
+        let key: Vec<&str> = key.iter().map(String::as_str).collect();
+        match key.as_slice() {
+            ["wind", k] if *k != "side" && self.wind.side == WindSide::None => {
+                Some("wind.side = \"none\": no wind blows, so no wind value is read".into())
+            }
+            ["plan", "ramp_time"] if self.plan.shape != PlanShape::Trapezoid => Some(format!(
+                "plan.shape = \"{}\": only the trapezoid shape has a ramp time",
+                match self.plan.shape {
+                    PlanShape::Trapezoid => "trapezoid",
+                    PlanShape::MinimumJerk => "minimum-jerk",
+                }
+            )),
+            ["plan", "initial_rear_pitch"] if !trajectory => Some(
+                "it is the start pitch of a trajectory CSV of rates (`time,rear_rate`), and no trajectory replaces the plan".into(),
+            ),
+            _ => None,
+        }
     }
 
     /// What this scenario sets to happen at or after the run's end, so that it never does
@@ -472,7 +540,9 @@ impl Scenario {
                 w.fan_centre - w.fan_half_width,
             ),
         };
-        if blows && wind_from.1 >= end {
+        if blows && w.profile == WindProfile::Window && w.duration == 0.0 {
+            out.push("wind.duration = 0 s: the wind window is empty, the wind never blows".into());
+        } else if blows && wind_from.1 >= end {
             out.push(format!(
                 "{} = {} s is at or after the run's end (duration = {} s): the wind never blows",
                 wind_from.0,
@@ -587,7 +657,13 @@ impl Scenario {
             false,
         )?;
         set("gravity", s.gravity, &mut r.gravity, true)?;
-        nonneg("robot.payload_mass", s.payload_mass)?;
+        // Within a link's mass ceiling, so that a refusal names the payload, not box_mass.
+        at_most(
+            "robot.payload_mass",
+            s.payload_mass,
+            antisway_model::MAX_MASS,
+            "kg",
+        )?;
         r.box_mass += s.payload_mass;
         // The overrides make a robot of their own: it must pass a robot file's checks.
         // (Without any, `base` is used as given: it may be a derived view such as the
@@ -616,12 +692,21 @@ impl Scenario {
             "must be finite",
         )?;
         nonneg("plan.rise_start", p.rise_start)?;
+        for (field, t) in [
+            ("plan.rise_start", p.rise_start),
+            ("plan.rise_end", p.rise_end),
+            ("plan.return_end", p.return_end),
+        ] {
+            at_most(field, t, MAX_TIME, "s")?;
+        }
         if !(p.rise_start < p.rise_end && p.rise_end < p.return_end) {
             return Err(SimError::invalid(
                 "plan",
                 format!(
                     "needs rise_start < rise_end < return_end, got {} s, {} s, {} s",
-                    p.rise_start, p.rise_end, p.return_end
+                    num(p.rise_start),
+                    num(p.rise_end),
+                    num(p.return_end)
                 ),
             ));
         }
@@ -689,10 +774,19 @@ impl Scenario {
             "must be finite (rad)",
         )?;
         // Checked whatever the shape, so that a bad value is never silently unused.
-        nonneg("plan.ramp_time", self.plan.ramp_time)?;
+        at_most("plan.ramp_time", self.plan.ramp_time, MAX_TIME, "s")?;
         // integration
         let ig = &self.integration;
-        positive("integration.control_rate", ig.control_rate)?;
+        check(
+            "integration.control_rate",
+            ig.control_rate,
+            (MIN_CONTROL_RATE..=MAX_CONTROL_RATE).contains(&ig.control_rate),
+            &format!(
+                "must be within {} … {} Hz (a control period from 1000 s to 1 µs; the paper's is 1 kHz)",
+                num(MIN_CONTROL_RATE),
+                num(MAX_CONTROL_RATE)
+            ),
+        )?;
         if ig.substeps == 0 {
             return Err(SimError::invalid(
                 "integration.substeps",
@@ -748,16 +842,27 @@ impl Scenario {
         }
         // friction
         let f = &self.friction;
-        nonneg("friction.static_torque", f.static_torque)?;
-        nonneg("friction.kinetic_torque", f.kinetic_torque)?;
+        at_most("friction.static_torque", f.static_torque, MAX_TORQUE, "N·m")?;
+        at_most(
+            "friction.kinetic_torque",
+            f.kinetic_torque,
+            MAX_TORQUE,
+            "N·m",
+        )?;
         if f.kinetic_torque > f.static_torque {
             return Err(SimError::invalid(
                 "friction.kinetic_torque",
                 format!("{} N·m exceeds the static limit {} N·m; sliding friction cannot exceed breakaway friction", f.kinetic_torque, f.static_torque),
             ));
         }
-        nonneg("friction.viscous", f.viscous)?;
-        nonneg("friction.variation", f.variation)?;
+        at_most("friction.viscous", f.viscous, MAX_DAMPING, "N·m·s/rad")?;
+        // σ of ln(factor): 5 is a factor e⁵ ≈ 150 either way at one σ.
+        at_most(
+            "friction.variation",
+            f.variation,
+            5.0,
+            "(σ of the log of the factor)",
+        )?;
         positive("friction.variation_length", f.variation_length)?;
         positive("friction.wheel_speed", f.wheel_speed)?;
         if f.variation > 0.0 {
@@ -786,7 +891,12 @@ impl Scenario {
                 f.wheel_speed,
             ),
         };
-        nonneg("swing.damping", self.swing.damping)?;
+        at_most(
+            "swing.damping",
+            self.swing.damping,
+            MAX_DAMPING,
+            "N·m·s/rad",
+        )?;
         check(
             "swing.initial_body_tilt",
             self.swing.initial_body_tilt,
@@ -796,20 +906,30 @@ impl Scenario {
         // wind
         let w = &self.wind;
         positive("wind.area", w.area)?;
+        at_most("wind.area", w.area, antisway_model::MAX_AREA, "m²")?;
         positive("wind.air_density", w.air_density)?;
-        nonneg("wind.force_factor", w.force_factor)?;
-        check(
+        // Water is 1000 kg/m³.
+        at_most("wind.air_density", w.air_density, 1000.0, "kg/m³")?;
+        at_most("wind.force_factor", w.force_factor, 1000.0, "")?;
+        magnitude_at_most(
             "wind.height_above_box",
             w.height_above_box,
-            true,
-            "must be finite",
+            antisway_model::MAX_LENGTH,
+            "m",
         )?;
-        nonneg("wind.start", w.start)?;
-        nonneg("wind.duration", w.duration)?;
-        nonneg("wind.edge", w.edge)?;
-        check("wind.fan_centre", w.fan_centre, true, "must be finite")?;
+        at_most("wind.start", w.start, MAX_TIME, "s")?;
+        at_most("wind.duration", w.duration, MAX_TIME, "s")?;
+        at_most("wind.edge", w.edge, MAX_TIME, "s")?;
+        magnitude_at_most("wind.fan_centre", w.fan_centre, MAX_TIME, "s")?;
         positive("wind.fan_half_width", w.fan_half_width)?;
-        nonneg("wind.turbulence_intensity", w.turbulence_intensity)?;
+        at_most("wind.fan_half_width", w.fan_half_width, MAX_TIME, "s")?;
+        // σ_u / V: 10 is a gust ten times the mean wind at one σ.
+        at_most(
+            "wind.turbulence_intensity",
+            w.turbulence_intensity,
+            10.0,
+            "(σ_u / V)",
+        )?;
         // Wind::dryden samples the gusts every 10 ms of the run.
         let samples = self.duration / 0.01;
         if w.turbulence_intensity > 0.0 && w.side != WindSide::None && samples > MAX_TABLE_SAMPLES {
@@ -822,14 +942,16 @@ impl Scenario {
             ));
         }
         positive("wind.turbulence_length", w.turbulence_length)?;
-        check(
+        at_most("wind.turbulence_length", w.turbulence_length, 1e6, "m")?;
+        magnitude_at_most(
             "wind.gust_amplitude",
             w.gust_amplitude,
-            true,
-            "must be finite",
+            MAX_WIND_SPEED,
+            "m/s",
         )?;
-        nonneg("wind.gust_start", w.gust_start)?;
+        at_most("wind.gust_start", w.gust_start, MAX_TIME, "s")?;
         positive("wind.gust_duration", w.gust_duration)?;
+        at_most("wind.gust_duration", w.gust_duration, MAX_TIME, "s")?;
         if w.gust_amplitude != 0.0 && w.side == WindSide::None {
             return Err(SimError::invalid(
                 "wind.side",
@@ -841,15 +963,15 @@ impl Scenario {
             (Some(_), Some(_)) => {
                 return Err(SimError::invalid(
                     "wind",
-                    "give either `force` (N) or `speed` (m/s), not both",
+                    "give either `force` (N) or `speed` (m/s), not both (a --set cannot remove the file's key: edit a copy of the file without it)",
                 ))
             }
             (Some(fw), None) => {
-                nonneg("wind.force", fw)?;
+                at_most("wind.force", fw, MAX_WIND_FORCE, "N")?;
                 (fw / half_rho_a).sqrt()
             }
             (None, Some(v)) => {
-                nonneg("wind.speed", v)?;
+                at_most("wind.speed", v, MAX_WIND_SPEED, "m/s")?;
                 v
             }
             (None, None) => {
@@ -905,8 +1027,18 @@ impl Scenario {
         sensor_angle("sensor.noise_std", s.noise_std, false)?;
         sensor_angle("sensor.bias", s.bias, true)?;
         sensor_angle("sensor.quantisation", s.quantisation, false)?;
+        if s.quantisation > 0.0 && s.quantisation < MIN_SENSOR_QUANTISATION {
+            return Err(SimError::invalid(
+                "sensor.quantisation",
+                format!(
+                    "{} rad is finer than any angle sensor: give 0 (no quantisation) or at least {} rad (a 2³²-count encoder resolves 1.5e-9 rad)",
+                    num(s.quantisation),
+                    num(MIN_SENSOR_QUANTISATION)
+                ),
+            ));
+        }
         nonneg("sensor.latency", s.latency)?;
-        nonneg("sensor.rate_filter_time", s.rate_filter_time)?;
+        at_most("sensor.rate_filter_time", s.rate_filter_time, MAX_TIME, "s")?;
         let lat = s.latency / period;
         // The delay line holds one β per control period of latency.
         if s.latency > self.duration || lat.round() > MAX_LATENCY_PERIODS {
@@ -932,7 +1064,12 @@ impl Scenario {
         }
         // servo
         let sv = &self.servo;
-        nonneg("servo.time_constant", sv.time_constant)?;
+        at_most(
+            "servo.time_constant",
+            sv.time_constant,
+            MAX_SERVO_TIME_CONSTANT,
+            "s (a first-order lag that slow is no servo)",
+        )?;
         positive("servo.max_speed", sv.max_speed)?;
         check("servo.min_angle", sv.min_angle, true, "must be finite")?;
         check(
@@ -941,9 +1078,42 @@ impl Scenario {
             sv.max_angle > sv.min_angle,
             &format!(
                 "must be finite and above servo.min_angle = {}",
-                sv.min_angle
+                num(sv.min_angle)
             ),
         )?;
+        // The servo's stops lie within the joint's range: beyond it the forearm was driven
+        // to poses the robot cannot take (5.7e301° with servo.max_angle = 1e308).
+        let deg = 180.0 / core::f64::consts::PI;
+        for (field, v, ok, limit) in [
+            (
+                "servo.min_angle",
+                sv.min_angle,
+                sv.min_angle >= robot.forearm_pitch_min - 1e-9,
+                robot.forearm_pitch_min,
+            ),
+            (
+                "servo.max_angle",
+                sv.max_angle,
+                sv.max_angle <= robot.forearm_pitch_max + 1e-9,
+                robot.forearm_pitch_max,
+            ),
+        ] {
+            if !ok {
+                return Err(SimError::invalid(
+                    field,
+                    format!(
+                        "{} rad ({}°) is beyond the robot's forearm pitch range {:.4}…{:.4} rad ({:.1}…{:.1}°): a servo stop must lie within the joint's range (here {:.4} rad)",
+                        num(v),
+                        num(v * deg),
+                        robot.forearm_pitch_min,
+                        robot.forearm_pitch_max,
+                        robot.forearm_pitch_min * deg,
+                        robot.forearm_pitch_max * deg,
+                        limit
+                    ),
+                ));
+            }
+        }
         if !(sv.min_angle..=sv.max_angle).contains(&self.plan.forearm_pitch) {
             return Err(SimError::invalid(
                 "plan.forearm_pitch",

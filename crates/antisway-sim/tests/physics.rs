@@ -387,7 +387,7 @@ fn plans_outside_the_rear_joint_range_and_absurd_durations_are_refused() {
         .contains("control periods"));
     // Less than one control period: no run at all (it reported a peak of 0), whether the
     // duration is tiny or the rate is.
-    for (duration, rate) in [(1e-9, 1000.0), (0.0004, 1000.0), (41.05, 1e-10)] {
+    for (duration, rate) in [(1e-9, 1000.0), (0.0004, 1000.0), (41.05, 0.01)] {
         let mut s = paper_like();
         s.duration = duration;
         s.integration.control_rate = rate;
@@ -537,5 +537,67 @@ fn events_past_the_end_of_the_run_are_named() {
     assert!(
         notes.contains("plan.rise_start = 50 s") && notes.contains("never moves"),
         "{notes}"
+    );
+}
+
+/// Values a scenario accepted although the run could not use them — a NaN measurement, a
+/// servo that moved as an ideal one, a forearm driven beyond its joint, a run failing as
+/// "NaN" without naming the value, a message naming another field — are refused naming
+/// their own field.
+#[test]
+fn values_beyond_what_the_run_can_use_are_refused_by_their_field() {
+    type Edit = fn(&mut Scenario);
+    let cases: [(&str, Edit); 16] = [
+        ("sensor.quantisation", |s| s.sensor.quantisation = 1e-320),
+        ("servo.time_constant", |s| s.servo.time_constant = 1e20),
+        ("servo.max_angle", |s| s.servo.max_angle = 1e308),
+        ("servo.max_angle", |s| s.servo.max_angle = 1.5),
+        ("servo.min_angle", |s| s.servo.min_angle = -1.5),
+        ("integration.control_rate", |s| {
+            s.integration.control_rate = 1e308
+        }),
+        ("integration.control_rate", |s| {
+            s.integration.control_rate = 1e-320
+        }),
+        ("plan.return_end", |s| s.plan.return_end = 1e308),
+        ("robot.payload_mass", |s| s.robot.payload_mass = 1e308),
+        ("friction.viscous", |s| s.friction.viscous = 1e308),
+        ("friction.variation", |s| s.friction.variation = 1e308),
+        ("swing.damping", |s| s.swing.damping = 1e308),
+        ("wind.height_above_box", |s| {
+            s.wind.height_above_box = -1e308
+        }),
+        ("wind.turbulence_intensity", |s| {
+            s.wind.turbulence_intensity = 1e308
+        }),
+        ("wind.gust_amplitude", |s| s.wind.gust_amplitude = 1e308),
+        ("wind.force", |s| {
+            s.wind.side = WindSide::Tail;
+            s.wind.force = Some(1e308);
+        }),
+    ];
+    for (field, edit) in cases {
+        let mut s =
+            Scenario::from_toml_str(antisway_sim::builtin::scenario_text("paper-calm").unwrap())
+                .unwrap();
+        edit(&mut s);
+        let e = match s.build() {
+            Ok(_) => panic!("{field}: accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.starts_with(&format!("`{field}`")), "{field}: {e}");
+        // Readable numbers only (1e308 was written out in 309 digits).
+        assert!(e.len() < 400, "{field}: {e}");
+    }
+    // The forearm's phase of a whole crossing needs at least one control period.
+    let mut s =
+        Scenario::from_toml_str(antisway_sim::builtin::scenario_text("full-crossing").unwrap())
+            .unwrap();
+    s.plan.forearm_crossing.as_mut().unwrap().duration = Some(1e-320);
+    let e = s.build_crossing().unwrap_err().to_string();
+    assert!(
+        e.contains("plan.forearm_crossing.duration")
+            && e.contains("shorter than one control period"),
+        "{e}"
     );
 }

@@ -221,7 +221,8 @@ impl SweepSpec {
     /// Parses a spec without [`SweepSpec::validate`] (whose parameter names need the base
     /// scenario the spec names), with the hints of [`SweepSpec::from_toml`] on its form.
     pub fn parse_unchecked(text: &str) -> Result<SweepSpec, SpecError> {
-        let raw: toml::Table = toml::from_str(text).map_err(|e| SpecError::Parse(e.to_string()))?;
+        let raw: toml::Table = toml::from_str(text)
+            .map_err(|e| SpecError::Parse(antisway_model::plain_toml_message(&e.to_string())))?;
         // `wind.edge = { … }` unquoted is a TOML sub-table, not a parameter named "wind.edge".
         if let Some(toml::Value::Table(params)) = raw.get("parameters") {
             for (name, v) in params {
@@ -243,7 +244,8 @@ impl SweepSpec {
                 }
             }
         }
-        toml::from_str(text).map_err(|e| SpecError::Parse(e.to_string()))
+        toml::from_str(text)
+            .map_err(|e| SpecError::Parse(antisway_model::plain_toml_message(&e.to_string())))
     }
 
     /// Checks everything that serde cannot: counts, ranges and parameter names.

@@ -345,7 +345,7 @@ fn bad_specs_get_errors_naming_the_field() {
         // enum said "data did not match any variant").
         (
             r#"wind_side = { dist = "choice", values = ["none", true] }"#,
-            "invalid type: boolean `true`, expected a number (SI units) or a quoted word",
+            "expected a number (SI units) or a quoted word such as \"tail\", got boolean `true`",
         ),
         // Whole numbers are numbers.
         (r#"wind_speed = { dist = "choice", values = [3, 4.5] }"#, ""),

@@ -690,3 +690,30 @@ fn an_out_that_is_a_file_is_named_as_such() {
         );
     }
 }
+
+/// A `--set` of a key the run does not read is noted, and a value of the wrong type is
+/// answered in plain words (serde's "invalid type: string "x", expected f64", "wanted string
+/// or table" and a 1e308 written in 309 digits were what it said).
+#[test]
+fn set_notes_unread_keys_and_says_wrong_types_plainly() {
+    let out = common::fresh_tmp("simulate_cli", "unread");
+    let o = out.to_str().unwrap();
+    for (set, says) in [
+        ("wind.force=5", "not used here (wind.side = \"none\""),
+        ("plan.initial_rear_pitch=0.1", "not used here (it is the start pitch"),
+    ] {
+        let (ok, _, err) = antisway(&["simulate", "paper-calm", "--set", set, "--out", o]);
+        assert!(ok, "{err}");
+        assert!(err.contains(&format!("note: --set {set}: {says}")), "{err}");
+    }
+    for (set, says) in [
+        ("robot.payload_mass=\"x\"", "expected a number, got string \"x\""),
+        ("seed=1e308", "expected a whole number ≥ 0, got floating point `1e308`"),
+        ("wind.side=1", "expected a word in quotes"),
+    ] {
+        let (ok, _, err) = antisway(&["simulate", "paper-calm", "--set", set, "--out", o]);
+        assert!(!ok && err.contains(says), "{set}: {err}");
+        assert!(err.len() < 300, "{set}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -287,13 +287,17 @@ fn a_model_changed_after_its_first_run_does_not_use_stale_tables() {
 /// A wind force beyond f64's range makes the state NaN from the wind's start: the summary
 /// says so and its δ statistics are NaN (the trackers' comparisons would have kept the last
 /// finite peak, 26.96 mm), `try_run` refuses the run naming the instant, and the whole
-/// crossing does the same; a sane run is not flagged.
+/// crossing does the same; a sane run is not flagged. (A scenario refuses such a force
+/// now, so the model is edited after its checks: the flag guards what they do not foresee.)
 #[test]
 fn a_run_whose_state_goes_non_finite_is_flagged_and_refused() {
     let mut s = Scenario::from_toml_str(builtin::scenario_text("paper-tail").unwrap()).unwrap();
     s.duration = 16.0;
     s.wind.force = Some(1e308);
-    let m = s.build().unwrap();
+    assert!(s.build().unwrap_err().to_string().contains("wind.force"));
+    s.wind.force = Some(10.0);
+    let mut m = s.build().unwrap();
+    m.wind.speed = 1e300;
     let r = crate::run(&m, &mut HoldStill, false);
     assert!(r.summary.diverged);
     assert!(r.summary.peak_offset_mm.is_nan() && r.summary.std_offset_mm.is_nan());
@@ -309,9 +313,10 @@ fn a_run_whose_state_goes_non_finite_is_flagged_and_refused() {
     assert!(!r.summary.diverged && r.summary.peak_offset_mm.is_finite());
     let mut whole =
         Scenario::from_toml_str(builtin::scenario_text("full-crossing").unwrap()).unwrap();
-    whole.wind.force = Some(1e308);
+    whole.wind.force = Some(10.0);
     whole.wind.side = crate::scenario::WindSide::Tail;
-    let c = whole.build_crossing().unwrap();
+    let mut c = whole.build_crossing().unwrap();
+    c.rear_phase.wind.speed = 1e300;
     assert!(matches!(
         crate::run_crossing(&c, &mut HoldStill, false),
         Err(SimError::Diverged(_))

@@ -173,7 +173,7 @@ pub fn edit_scenario_text(text: &str, source: &str, sets: &[String]) -> anyhow::
         |t| {
             toml::from_str::<Scenario>(t)
                 .err()
-                .map(|e| e.message().to_string())
+                .map(|e| antisway_model::plain_toml_message(e.message()))
         },
     )?;
     let base_name = if s.name.is_empty() {
@@ -288,8 +288,12 @@ pub fn controller_config(
         return Ok((ControllerConfig::of_kind(ControllerKind::None), None));
     }
     let text = toml::to_string(&s.controller)?;
-    let cfg = toml::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("scenario [controller]: {}", e.message()))?;
+    let cfg = toml::from_str(&text).map_err(|e| {
+        anyhow::anyhow!(
+            "scenario [controller]: {}",
+            antisway_model::plain_toml_message(e.message())
+        )
+    })?;
     antisway_experiments::controllers::check_as_written(&text, &cfg)
         .map_err(|e| anyhow::anyhow!("scenario [controller]: {e}"))?;
     Ok((cfg, None))
@@ -663,6 +667,13 @@ fn run_whole_crossing(
         sw.forearm_pitch.to_degrees(),
         sw.slip_rate_before
     );
+    report_control(
+        cfg.kind,
+        sm.whole.controller_faults,
+        sm.whole.samples,
+        sm.whole.peak_gripping_pitch_speed,
+        "the gripping arm's pitch joint",
+    );
     report_end(
         sm.whole.max_swing_angle,
         &sm.whole.counters,
@@ -704,6 +715,14 @@ fn report_end(max_swing_angle: f64, c: &antisway_sim::Counters, stops: &str, out
 pub fn run(args: Args) -> anyhow::Result<()> {
     let (mut s, label, base) = load_given_scenario(args.scenario.as_deref(), &args.set)?;
     apply_wind_override(&mut s, args.wind.as_deref())?;
+    // An edit of a key this run does not read changed nothing: say so.
+    let trajectory = args.trajectory.is_some() || s.plan.trajectory.is_some();
+    for set in &args.set {
+        let key = super::sweep::SpecEdit::key_path(set);
+        if let Some(why) = s.unread_key(&key, trajectory) {
+            eprintln!("note: --set {}: not used here ({why})", set.trim());
+        }
+    }
     if let Some(w) = &args.wind {
         // The run is no longer the named scenario: say so in stdout and summary.json.
         let base_name = if s.name.is_empty() {
@@ -766,13 +785,73 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         sm.max_offset_mm,
         sm.std_offset_mm
     );
+    report_control(
+        cfg.kind,
+        sm.controller_faults,
+        sm.samples,
+        sm.peak_forearm_speed,
+        "the forearm pitch joint (θ1)",
+    );
     report_end(sm.max_swing_angle, &sm.counters, "θ1 hard stop", &args.out);
     Ok(())
+}
+
+/// Warnings when the controller did not control: control periods without a valid command
+/// (a non-finite output or measurement halts the joint, and was counted only in
+/// summary.json), or a controller whose output was zero throughout (a scale of 1e-320 turned
+/// control off without a word).
+pub fn report_control(
+    kind: ControllerKind,
+    faults: usize,
+    samples: usize,
+    peak_joint_speed: f64,
+    joint: &str,
+) {
+    if let Some(w) = control_warning(kind, faults, samples, peak_joint_speed, joint) {
+        println!("warning: {w}");
+    }
+}
+
+fn control_warning(
+    kind: ControllerKind,
+    faults: usize,
+    samples: usize,
+    peak_joint_speed: f64,
+    joint: &str,
+) -> Option<String> {
+    if kind == ControllerKind::None {
+        None
+    } else if faults > 0 {
+        Some(format!(
+            "the controller gave no valid command in {faults} of {samples} control periods (a non-finite output or measurement: the joint was halted there) — check its gains and scales"
+        ))
+    } else if peak_joint_speed == 0.0 {
+        Some(format!(
+            "the controller never moved {joint}: its command was zero throughout — check its gains and scales (e.g. pid.offset_scale, pid.speed_scale, adrc.input_gain)"
+        ))
+    } else {
+        None
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A run that was not controlled says so: faults first, then a joint that never moved;
+    /// an uncontrolled run and a working one say nothing.
+    #[test]
+    fn a_run_the_controller_did_not_control_is_warned_of() {
+        let w = |kind, faults, speed| control_warning(kind, faults, 41_051, speed, "θ1");
+        assert!(w(ControllerKind::Pid, 34_045, 0.3)
+            .unwrap()
+            .contains("no valid command in 34045 of 41051 control periods"));
+        assert!(w(ControllerKind::Adrc, 0, 0.0)
+            .unwrap()
+            .contains("never moved θ1"));
+        assert_eq!(w(ControllerKind::None, 0, 0.0), None);
+        assert_eq!(w(ControllerKind::Pid, 0, 0.02), None);
+    }
 
     #[test]
     fn full_crossing_writes_both_phases_in_physical_columns() {

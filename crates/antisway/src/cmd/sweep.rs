@@ -513,7 +513,7 @@ pub fn load_with(spec_path: &Path, edits: &[SpecEdit], command: &str) -> anyhow:
         |t| {
             toml::from_str::<SweepSpec>(t)
                 .err()
-                .map(|e| e.message().to_string())
+                .map(|e| antisway_model::plain_toml_message(e.message()))
         },
     )?;
     let base_dir = base_dir(spec_path, loose.base_dir.as_deref());
