@@ -700,15 +700,24 @@ fn set_notes_unread_keys_and_says_wrong_types_plainly() {
     let o = out.to_str().unwrap();
     for (set, says) in [
         ("wind.force=5", "not used here (wind.side = \"none\""),
-        ("plan.initial_rear_pitch=0.1", "not used here (it is the start pitch"),
+        (
+            "plan.initial_rear_pitch=0.1",
+            "not used here (it is the start pitch",
+        ),
     ] {
         let (ok, _, err) = antisway(&["simulate", "paper-calm", "--set", set, "--out", o]);
         assert!(ok, "{err}");
         assert!(err.contains(&format!("note: --set {set}: {says}")), "{err}");
     }
     for (set, says) in [
-        ("robot.payload_mass=\"x\"", "expected a number, got string \"x\""),
-        ("seed=1e308", "expected a whole number ≥ 0, got floating point `1e308`"),
+        (
+            "robot.payload_mass=\"x\"",
+            "expected a number, got string \"x\"",
+        ),
+        (
+            "seed=1e308",
+            "expected a whole number ≥ 0, got floating point `1e308`",
+        ),
         ("wind.side=1", "expected a word in quotes"),
     ] {
         let (ok, _, err) = antisway(&["simulate", "paper-calm", "--set", set, "--out", o]);
