@@ -241,8 +241,10 @@ impl Trajectory {
             if i + 1 < n && self.knots[i + 1] <= t && t < self.knots[i + 2] {
                 i += 1;
             } else {
-                // binary search: knots[i] <= t < knots[i+1]
-                i = self.knots.partition_point(|&k| k <= t) - 1;
+                // binary search: knots[i] <= t < knots[i+1] (saturating: a NaN t, which a
+                // run whose state went non-finite asks for, finds no knot and takes the first
+                // piece instead of overflowing)
+                i = self.knots.partition_point(|&k| k <= t).saturating_sub(1);
                 i = i.min(n - 1);
             }
             *hint = i;
@@ -442,6 +444,16 @@ pub fn rear_trajectory_from_csv(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A NaN time (asked for by a run whose state went non-finite) gives a value, not an
+    /// overflow panic in the segment search, whatever segment the hint points at.
+    #[test]
+    fn a_nan_time_does_not_panic() {
+        let tr = Trajectory::moves(0.0, &[(5.0, 22.0, 0.2), (22.0, 35.0, 0.0)]).unwrap();
+        for mut hint in [0, 1, 3, 1000] {
+            let _ = tr.eval(f64::NAN, &mut hint);
+        }
+    }
 
     #[test]
     fn minimum_jerk_move_is_c2_and_reaches_target() {

@@ -410,6 +410,7 @@ fn whole_crossings_are_compared_too() {
 #[test]
 fn a_run_that_goes_non_finite_is_an_error() {
     let out = tmp("non-finite");
+    // A force beyond the ceiling is refused by its field before any run…
     let (ok, stdout, err) = antisway(&[
         "simulate",
         "paper-tail",
@@ -419,8 +420,25 @@ fn a_run_that_goes_non_finite_is_an_error() {
         out.to_str().unwrap(),
     ]);
     assert!(!ok, "{stdout}");
+    assert!(err.contains("`wind.force`: must be finite"), "{err}");
+    // …and a combination within the ceilings whose state still overflows (the largest
+    // wind on 100 s control periods) is refused when it goes non-finite.
+    let (ok, stdout, err) = antisway(&[
+        "simulate",
+        "paper-tail",
+        "--set",
+        "wind.force=1e6",
+        "--set",
+        "integration.control_rate=0.01",
+        "--set",
+        "duration=41000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok, "{stdout}");
     assert!(
-        err.contains("NaN or infinite at t = 15.001 s") && err.contains("wind.force=1e308"),
+        err.contains("the plant's state became NaN or infinite at t = ")
+            && err.contains("wind.force=1e6"),
         "{err}"
     );
     assert!(!err.contains("panicked"), "{err}");
