@@ -125,6 +125,11 @@ impl Controller for Adrc {
         }
         let wanted =
             (s.controller_bandwidth * (s.target_offset - self.z1) - self.z2) / s.input_gain;
+        // As the PID: a non-finite law is a fault, not a speed (the limits made NaN a silent
+        // 0 and ±∞ the full speed).
+        if !wanted.is_finite() {
+            return Command::halt(Fault::NonFiniteOutput);
+        }
         let speed = self.limits.limit_speed(wanted, m.forearm_pitch, m.dt);
         self.last_speed = speed;
         Command {

@@ -624,6 +624,24 @@ fn adrc_rejects_a_step_disturbance() {
     }
 }
 
+/// A law that overflows is a fault, as the PID's is (ADRC's limits made it a silent 0 or
+/// the full speed).
+#[test]
+fn an_adrc_output_beyond_f64_is_a_fault() {
+    let mut c = Adrc::new(
+        AdrcSettings {
+            target_offset: 0.0,
+            input_gain: -1e-6,
+            controller_bandwidth: 1e308,
+            observer_bandwidth: 50.0,
+        },
+        LIMITS,
+    );
+    let cmd = c.step(&meas(0.0, 0.01, 0.0, 0.0));
+    assert_eq!(cmd.fault, Some(Fault::NonFiniteOutput));
+    assert_eq!(cmd.forearm_speed, 0.0);
+}
+
 #[test]
 fn reset_restores_the_initial_behaviour() {
     for (name, mut c) in all_controllers(-1.0, -0.8) {

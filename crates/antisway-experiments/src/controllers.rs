@@ -68,20 +68,10 @@ pub fn parse_controller(name: &str, text: &str) -> Result<ControllerConfig, Expe
 }
 
 /// `config`, read from `text`, holds everything written there: every entry of its arrays
-/// (serde takes a fixed-size array's first entries and drops the rest without a word), and
-/// not both a `fuzzy.rules` other than the default and `fuzzy.file` (the file's rule base
-/// replaces the built-in one).
+/// (serde takes a fixed-size array's first entries and drops the rest without a word).
+/// (`fuzzy.rules` beside `fuzzy.file` is refused by the config's own reader.)
 pub fn check_as_written(text: &str, config: &ControllerConfig) -> Result<(), String> {
     let raw: toml::Value = toml::from_str(text).map_err(|e| e.to_string())?;
-    // (`rules = "paper"`, the default, is what a written config holds beside its file.)
-    let fuzzy = raw.get("fuzzy");
-    let rules = fuzzy.and_then(|f| f.get("rules")).and_then(|r| r.as_str());
-    if rules.is_some_and(|r| r != "paper") && fuzzy.and_then(|f| f.get("file")).is_some() {
-        return Err(
-            "`fuzzy.rules` and `fuzzy.file` are both given, but the file's rule base replaces the built-in rules; remove one"
-                .into(),
-        );
-    }
     if let Ok(read) = toml::Value::try_from(config) {
         if let Some((field, given, taken)) =
             antisway_sim::scenario::extra_array_entries(&raw, &read, "")
@@ -113,18 +103,48 @@ pub fn load_controller_file(path: &Path) -> Result<ControllerConfig, ExperimentE
 
 /// Reads a .fis or .fll file (by extension).
 pub fn load_fuzzy_file(path: &Path) -> Result<antisway_fuzzy::Engine, ExperimentError> {
-    let err = |message: String| ExperimentError::File {
+    load_fuzzy_text(path).map_err(|message| ExperimentError::File {
         path: path.display().to_string(),
         message,
+    })
+}
+
+/// The fuzzy engine `config.fuzzy.file` names (relative to `base_dir`, the controller
+/// file's directory), read, if the controller's kind schedules its gains from one; an error
+/// names the controller, the key and the path tried (it gave only the OS's words).
+pub fn fuzzy_engine_of(
+    config: &ControllerConfig,
+    base_dir: &Path,
+) -> Result<Option<antisway_fuzzy::Engine>, ExperimentError> {
+    let Some(f) = config
+        .fuzzy
+        .file
+        .as_ref()
+        .filter(|_| config.kind.needs_schedule())
+    else {
+        return Ok(None);
     };
-    let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+    let path = base_dir.join(f);
+    load_fuzzy_text(&path)
+        .map(Some)
+        .map_err(|e| ExperimentError::Controller {
+            name: config.display_name().to_string(),
+            message: format!(
+                "`fuzzy.file` = \"{f}\": {}: {e}; give the .fis or .fll file's name, relative to the controller file",
+                path.display()
+            ),
+        })
+}
+
+fn load_fuzzy_text(path: &Path) -> Result<antisway_fuzzy::Engine, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
     let format = path
         .extension()
         .and_then(|e| e.to_str())
         .and_then(antisway_fuzzy::FileFormat::of_extension);
     match format {
-        Some(f) => f.read(&text).map_err(|e| err(e.to_string())),
-        None => Err(err("expected a .fis or .fll file".into())),
+        Some(f) => f.read(&text).map_err(|e| e.to_string()),
+        None => Err("expected a .fis or .fll file".into()),
     }
 }
 
@@ -186,10 +206,7 @@ pub fn build_controller_recording(
         name: config.display_name().to_string(),
         message,
     };
-    let engine = match &config.fuzzy.file {
-        Some(f) => Some(load_fuzzy_file(&base_dir.join(f))?),
-        None => None,
-    };
+    let engine = fuzzy_engine_of(config, base_dir)?;
     let schedule =
         antisway_control::config::schedule_for(config, engine).map_err(|e| err(e.to_string()))?;
     let stats = std::sync::Arc::new(std::sync::Mutex::new(ScheduleStats::default()));
@@ -219,10 +236,7 @@ pub fn build_controller(
     model: &Model,
     base_dir: &Path,
 ) -> Result<Box<dyn Controller + Send>, ExperimentError> {
-    let engine = match &config.fuzzy.file {
-        Some(f) if config.kind.needs_schedule() => Some(load_fuzzy_file(&base_dir.join(f))?),
-        _ => None,
-    };
+    let engine = fuzzy_engine_of(config, base_dir)?;
     build_for_robot(
         config,
         model.joint_limits(),

@@ -80,12 +80,7 @@ pub fn linear_controller(
     error: f64,
     error_rate: f64,
 ) -> Result<LinearController, ExperimentError> {
-    let engine = match &cfg.fuzzy.file {
-        Some(f) if cfg.kind.needs_schedule() => {
-            Some(crate::controllers::load_fuzzy_file(&base_dir.join(f))?)
-        }
-        _ => None,
-    };
+    let engine = crate::controllers::fuzzy_engine_of(cfg, base_dir)?;
     linear_controller_with(cfg, model, engine, error, error_rate)
 }
 

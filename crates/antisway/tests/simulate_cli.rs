@@ -744,3 +744,39 @@ fn set_notes_unread_keys_and_says_wrong_types_plainly() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A controller file's errors name the controller once and the key: a `fuzzy.file` that
+/// cannot be read names the key and the path tried (it gave only the OS's words), and a bad
+/// gain is not prefixed "building controller `pid`: controller `pid`:".
+#[test]
+fn controller_file_errors_name_the_controller_once_and_the_key() {
+    let dir = tmp("controller-errors");
+    std::fs::create_dir_all(&dir).unwrap();
+    let fuzzy = std::fs::read_to_string("../../controllers/paper_fuzzy_pid.toml").unwrap();
+    let gone = dir.join("gone.toml");
+    std::fs::write(&gone, with_line(&fuzzy, "rules = ", "file = \"gone.fis\"")).unwrap();
+    let pid = std::fs::read_to_string("../../controllers/paper_pid.toml").unwrap();
+    let nan = dir.join("nan.toml");
+    std::fs::write(&nan, with_line(&pid, "kp = ", "kp = nan")).unwrap();
+    for (file, says) in [
+        (
+            &gone,
+            "controller `fuzzy-pid`: `fuzzy.file` = \"gone.fis\": ",
+        ),
+        (&nan, "controller `pid`: `pid.kp`: "),
+    ] {
+        for cmd in [&["simulate", "paper-tail"][..], &["analyze"][..]] {
+            let mut args = cmd.to_vec();
+            args.extend(["--controller", file.to_str().unwrap(), "--out"]);
+            let out = dir.join("out");
+            args.push(out.to_str().unwrap());
+            if cmd[0] == "analyze" {
+                args.truncate(args.len() - 2);
+            }
+            let (ok, _, err) = antisway(&args);
+            assert!(!ok && err.contains(says), "{args:?}: {err}");
+            assert_eq!(err.matches("controller `").count(), 1, "{args:?}: {err}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -181,7 +181,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         error,
         error_rate,
     )
-    .with_context(|| format!("controller `{}`", cfg.display_name()))?;
+    .map_err(super::controller_error(&cfg))?;
     // A time outside the run is the option's fault: say so.
     model
         .linearize(antisway_sim::linear::Regime::Slip, time)
@@ -244,7 +244,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             &model,
             controller_dir.as_deref().unwrap_or(Path::new(".")),
         )
-        .with_context(|| format!("controller `{}`", cfg.display_name()))?;
+        .map_err(super::controller_error(&cfg))?;
         let along =
             along_crossing(&model, controller.as_mut(), &pid, args.every).context("--along")?;
         print_along(&along);

@@ -176,9 +176,11 @@ pub fn run(args: &Args, s: &Scenario, base: Option<&Path>, label: &str) -> anyho
             .with_context(|| format!("in {label}"))?;
         note_plan(args, s, &crossing.rear_phase, true);
         let each = |((cfg, dir), name): (&(ControllerConfig, PathBuf), &String)| {
-            let mut ctl =
-                antisway_experiments::controllers::build_controller(cfg, &crossing.rear_phase, dir)
-                    .with_context(|| format!("building controller `{}`", cfg.kind.name()))?;
+            let mut ctl = antisway_experiments::controllers::build_controller(
+                cfg,
+                &crossing.rear_phase,
+                dir,
+            )?;
             let r = run_crossing(&crossing, &mut ctl, true)
                 .with_context(|| format!("in {label}, controller {name}"))?;
             let out = args.out.join(name);

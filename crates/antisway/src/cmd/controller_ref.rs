@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use antisway_control::{ControllerConfig, ControllerKind};
 use antisway_experiments::controllers::{
-    load_controller_file, load_fuzzy_file, parse_controller, shipped_controller_files,
+    load_controller_file, parse_controller, shipped_controller_files,
 };
 use anyhow::bail;
 
@@ -37,13 +37,11 @@ impl NamedController {
 
     /// The fuzzy engine its `fuzzy.file` names, read, if it has one and uses it.
     pub fn engine(&self) -> anyhow::Result<Option<antisway_fuzzy::Engine>> {
-        match &self.config.fuzzy.file {
-            Some(f) if self.config.kind.needs_schedule() => {
-                let dir = self.dir.as_deref().unwrap_or(Path::new("."));
-                Ok(Some(load_fuzzy_file(&dir.join(f))?))
-            }
-            _ => Ok(None),
-        }
+        let dir = self.dir.as_deref().unwrap_or(Path::new("."));
+        Ok(antisway_experiments::controllers::fuzzy_engine_of(
+            &self.config,
+            dir,
+        )?)
     }
 }
 

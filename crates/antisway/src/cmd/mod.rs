@@ -50,6 +50,18 @@ where
 /// into a spec.
 pub const TOML_MAX: u64 = i64::MAX as u64;
 
+/// A controller's build error with the controller named once: the experiments' controller
+/// errors already say "controller `NAME`: …" (a context adding it again said it twice),
+/// other errors get the name added.
+pub fn controller_error(
+    cfg: &antisway_control::ControllerConfig,
+) -> impl Fn(antisway_experiments::ExperimentError) -> anyhow::Error + '_ {
+    move |e| match e {
+        e @ antisway_experiments::ExperimentError::Controller { .. } => e.into(),
+        e => anyhow::Error::new(e).context(format!("controller `{}`", cfg.display_name())),
+    }
+}
+
 /// Makes the output directory `dir` (and its parents), saying plainly when `dir` is a file
 /// (the OS said only "File exists").
 pub fn make_out_dir(dir: &std::path::Path) -> anyhow::Result<()> {

@@ -288,14 +288,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     cfg,
                     &crossing.rear_phase,
                     dir,
-                )
-                .with_context(|| format!("building controller `{name}`"))?;
+                )?;
                 let r = run_crossing(&crossing, &mut ctl, false).with_context(at)?;
                 RunFigures::from(&r.summary.whole)
             } else {
                 let model = build_model(&s, base.as_deref(), None).with_context(at)?;
-                let mut ctl = antisway_experiments::controllers::build_controller(cfg, &model, dir)
-                    .with_context(|| format!("building controller `{name}`"))?;
+                let mut ctl =
+                    antisway_experiments::controllers::build_controller(cfg, &model, dir)?;
                 RunFigures::from(
                     &try_run(&model, ctl.as_mut(), false)
                         .with_context(at)?

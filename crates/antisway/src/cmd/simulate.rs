@@ -308,8 +308,7 @@ pub fn simulate(
     cfg: &ControllerConfig,
     base_dir: &Path,
 ) -> anyhow::Result<(RunResult, Vec<Option<PidGains>>)> {
-    let ctl = antisway_experiments::controllers::build_controller(cfg, model, base_dir)
-        .with_context(|| format!("building controller `{}`", cfg.kind.name()))?;
+    let ctl = antisway_experiments::controllers::build_controller(cfg, model, base_dir)?;
     let mut rec = GainRecorder::new(ctl);
     let r = antisway_sim::try_run(model, &mut rec, true)?;
     let mut gains = rec.gains;
@@ -621,7 +620,6 @@ fn run_whole_crossing(
         m1,
         controller_dir.unwrap_or(Path::new(".")),
     )
-    .with_context(|| format!("building controller `{}`", cfg.kind.name()))
     .with_context(|| format!("in {label}"))?;
     let r = run_crossing(&crossing, &mut ctl, true).with_context(|| format!("in {label}"))?;
     write_crossing(&args.out, s, cfg, &r)?;
