@@ -1071,6 +1071,13 @@ impl Scenario {
             "s (a first-order lag that slow is no servo)",
         )?;
         positive("servo.max_speed", sv.max_speed)?;
+        // (1e-320 rad/s let the controller command a joint that cannot move, silently.)
+        check(
+            "servo.max_speed",
+            sv.max_speed,
+            (1e-6..=1e3).contains(&sv.max_speed),
+            "must lie within 1e-6 … 1000 rad/s (a joint that slow cannot move the box; the paper's limit is 1 rad/s)",
+        )?;
         check("servo.min_angle", sv.min_angle, true, "must be finite")?;
         check(
             "servo.max_angle",

@@ -547,8 +547,9 @@ fn events_past_the_end_of_the_run_are_named() {
 #[test]
 fn values_beyond_what_the_run_can_use_are_refused_by_their_field() {
     type Edit = fn(&mut Scenario);
-    let cases: [(&str, Edit); 16] = [
+    let cases: [(&str, Edit); 17] = [
         ("sensor.quantisation", |s| s.sensor.quantisation = 1e-320),
+        ("servo.max_speed", |s| s.servo.max_speed = 1e-320),
         ("servo.time_constant", |s| s.servo.time_constant = 1e20),
         ("servo.max_angle", |s| s.servo.max_angle = 1e308),
         ("servo.max_angle", |s| s.servo.max_angle = 1.5),
