@@ -780,3 +780,39 @@ fn controller_file_errors_name_the_controller_once_and_the_key() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A single run into a comparison's directory replaces the comparison's table and figure (they
+/// stayed, describing other runs), and a comparison replaces a single run's files.
+#[test]
+fn a_run_replaces_an_earlier_comparisons_files_and_back() {
+    let out = tmp("replaces");
+    let o = out.to_str().unwrap();
+    let compare = [
+        "simulate",
+        "paper-calm",
+        "--controller",
+        "pid",
+        "--controller",
+        "none",
+        "--out",
+        o,
+    ];
+    let (ok, _, err) = antisway(&compare);
+    assert!(ok, "{err}");
+    assert!(out.join("compare.csv").is_file());
+    let (ok, _, err) = antisway(&["simulate", "paper-calm", "--out", o]);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("note: removed a comparison's compare.csv"),
+        "{err}"
+    );
+    assert!(!out.join("compare.csv").exists() && out.join("run.csv").is_file());
+    let (ok, _, err) = antisway(&compare);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("note: removed a single run's run.csv"),
+        "{err}"
+    );
+    assert!(!out.join("run.csv").exists() && !out.join("summary.json").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -266,6 +266,7 @@ where
 /// DIR/compare.csv (one row per controller) and DIR/compare.json (the rows and the scenario).
 fn write_comparison(dir: &Path, s: &Scenario, runs: &[ComparedRun]) -> anyhow::Result<()> {
     super::make_out_dir(dir)?;
+    super::remove_earlier(dir, &super::RUN_FILES, "a single run's")?;
     let path = dir.join("compare.csv");
     let mut w =
         csv::Writer::from_path(&path).with_context(|| format!("writing {}", path.display()))?;

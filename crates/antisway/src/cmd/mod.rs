@@ -62,6 +62,35 @@ pub fn controller_error(
     }
 }
 
+/// The files of one simulated run in its directory, and of a comparison of controllers.
+pub const RUN_FILES: [&str; 4] = ["run.csv", "summary.json", "run.png", "run.svg"];
+pub const COMPARISON_FILES: [&str; 4] =
+    ["compare.csv", "compare.json", "compare.png", "compare.svg"];
+
+/// Removes the files `names` of the other kind of output (`what`: whose they are) that an
+/// earlier command left in `dir`, with a note: a directory holds one command's results (a
+/// single run into a comparison's directory left the comparison's table and figure beside
+/// it, describing other runs).
+pub fn remove_earlier(dir: &std::path::Path, names: &[&str], what: &str) -> anyhow::Result<()> {
+    let found: Vec<&str> = names
+        .iter()
+        .copied()
+        .filter(|n| dir.join(n).is_file())
+        .collect();
+    for n in &found {
+        let p = dir.join(n);
+        std::fs::remove_file(&p).map_err(|e| anyhow::anyhow!("removing {}: {e}", p.display()))?;
+    }
+    if !found.is_empty() {
+        eprintln!(
+            "note: removed {what} {} from {} (an earlier command's; this one does not write them)",
+            found.join(", "),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
 /// Makes the output directory `dir` (and its parents), saying plainly when `dir` is a file
 /// (the OS said only "File exists").
 pub fn make_out_dir(dir: &std::path::Path) -> anyhow::Result<()> {

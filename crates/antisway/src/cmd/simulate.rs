@@ -343,6 +343,7 @@ pub fn write_run(
     gains: &[Option<PidGains>],
 ) -> anyhow::Result<()> {
     super::make_out_dir(dir)?;
+    super::remove_earlier(dir, &super::COMPARISON_FILES, "a comparison's")?;
     let mut w = csv::Writer::from_path(dir.join("run.csv"))?;
     let with_gains = gains.iter().any(Option::is_some);
     let mut header = vec![
@@ -472,6 +473,7 @@ pub fn write_crossing(
     r: &CrossingResult,
 ) -> anyhow::Result<()> {
     super::make_out_dir(dir)?;
+    super::remove_earlier(dir, &super::COMPARISON_FILES, "a comparison's")?;
     let mut w = csv::Writer::from_path(dir.join("run.csv"))?;
     let trace = r.trace.as_deref().unwrap_or(&[]);
     let with_gains = trace.iter().any(|x| x.gains.is_some());
