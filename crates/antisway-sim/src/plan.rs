@@ -343,96 +343,219 @@ pub enum CsvQuantity {
     Rate,
 }
 
+/// Smallest spacing of a trajectory CSV's times (s): the shortest control period (a 1 MHz
+/// control rate). Closer samples made the spline's slopes overflow (two rows 1e-320 s apart
+/// gave θ5 = ∞ and a message about NaN).
+pub const MIN_CSV_SPACING: f64 = 1e-6;
+
+/// Largest |rate| of a `rear_rate` column (rad/s): the servo speed ceiling
+/// (`servo.max_speed`). A rate of 1e308 rad/s integrated to ∞.
+pub const MAX_CSV_RATE: f64 = 1e3;
+
 /// Reads a rear-arm trajectory from CSV text with a header `time,rear_pitch` (rad) or
-/// `time,rear_rate` (rad/s). Times (s) must be finite and strictly increasing.
+/// `time,rear_rate` (rad/s). Times (s) must be finite, at least 0 (the run's start), at most
+/// a year, and strictly increasing, at least [`MIN_CSV_SPACING`] apart; angles within ±π (no
+/// robot's joint goes further), rates within ±[`MAX_CSV_RATE`]. Every other column is refused
+/// (an unnamed one is allowed while it is empty: a trailing comma). Errors name the file's
+/// line (the header is line 1; `#` comment lines and blank lines count) and column.
 pub fn rear_trajectory_from_csv(
     text: &str,
     initial: f64,
 ) -> Result<(Trajectory, CsvQuantity), SimError> {
+    let invalid = |msg: String| SimError::invalid("trajectory", msg);
+    let num = |v: f64| antisway_model::Readable(v, None).to_string();
+    if text.trim_start_matches('\u{feff}').trim().is_empty() {
+        return Err(invalid(
+            "the file is empty: it needs a header `time,rear_pitch` (s, rad) or `time,rear_rate` (s, rad/s) and at least two rows of numbers under it".into(),
+        ));
+    }
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
         .from_reader(text.as_bytes());
     let headers = rdr
         .headers()
-        .map_err(|e| SimError::invalid("trajectory", format!("cannot read the CSV header: {e}")))?
+        .map_err(|e| invalid(format!("cannot read the CSV header: {e}")))?
         .clone();
+    // The csv reader counts neither `#` comment lines nor blank ones: its line L is the file's
+    // L-th other line (a line numbered from 1).
+    let counted: Vec<u64> = text
+        .split('\n')
+        .enumerate()
+        .filter(|(_, l)| {
+            let l = l.strip_suffix('\r').unwrap_or(l);
+            !(l.is_empty() || l.starts_with('#'))
+        })
+        .map(|(n, _)| n as u64 + 1)
+        .collect();
+    let file_line = |l: u64| {
+        l.checked_sub(1)
+            .and_then(|k| counted.get(k as usize).copied())
+            .unwrap_or(l)
+    };
+    let header_line = file_line(headers.position().map_or(1, |p| p.line()));
     let col = |name: &str| headers.iter().position(|h| h == name);
     let found = headers.iter().collect::<Vec<_>>().join(",");
-    if let Some(twice) = headers
-        .iter()
-        .enumerate()
-        .find_map(|(i, h)| headers.iter().take(i).any(|g| g == h).then_some(h))
-    {
-        return Err(SimError::invalid(
-            "trajectory",
-            format!("the CSV header names `{twice}` twice (header: {found}); keep one such column"),
-        ));
+    if let Some(twice) = headers.iter().enumerate().find_map(|(i, h)| {
+        headers
+            .iter()
+            .take(i)
+            .any(|g| g == h && !h.is_empty())
+            .then_some(h)
+    }) {
+        return Err(invalid(format!(
+            "the CSV header names `{twice}` twice (header: {found}); keep one such column"
+        )));
     }
     let t_col = col("time").ok_or_else(|| {
-        SimError::invalid(
-            "trajectory",
-            format!(
-                "the CSV header needs a `time` column (s), separated by commas; found: {found}"
-            ),
-        )
+        invalid(format!(
+            "the CSV header needs a `time` column (s), separated by commas; found: {found}"
+        ))
     })?;
     let (v_col, q) = match (col("rear_pitch"), col("rear_rate")) {
         (Some(c), None) => (c, CsvQuantity::Angle),
         (None, Some(c)) => (c, CsvQuantity::Rate),
         (Some(_), Some(_)) => {
-            return Err(SimError::invalid(
-                "trajectory",
-                "give either `rear_pitch` (rad) or `rear_rate` (rad/s), not both",
+            return Err(invalid(
+                "give either `rear_pitch` (rad) or `rear_rate` (rad/s), not both".into(),
             ))
         }
         (None, None) => {
-            return Err(SimError::invalid(
-                "trajectory",
-                "the CSV header needs a `rear_pitch` (rad) or `rear_rate` (rad/s) column",
-            ))
+            return Err(invalid(format!(
+                "the CSV header needs a `rear_pitch` (rad) or `rear_rate` (rad/s) column; found: {found}"
+            )))
         }
     };
-    let mut ts = vec![];
+    // A column the trajectory does not read would be silently ignored: refuse it. An
+    // unnamed column (a trailing comma) is allowed while it stays empty.
+    if let Some((c, h)) = headers
+        .iter()
+        .enumerate()
+        .find(|&(c, h)| c != t_col && c != v_col && !h.is_empty())
+    {
+        return Err(invalid(format!(
+            "line {header_line}, column {}: the column `{h}` is not read (header: {found}); a trajectory CSV has `time` and one of `rear_pitch` / `rear_rate`: remove it",
+            c + 1
+        )));
+    }
+    let (v_name, v_unit) = match q {
+        CsvQuantity::Angle => ("rear_pitch", "rad"),
+        CsvQuantity::Rate => ("rear_rate", "rad/s"),
+    };
+    let mut ts: Vec<f64> = vec![];
     let mut ys = vec![];
+    let mut last_line = header_line;
     for (i, rec) in rdr.records().enumerate() {
-        // Row numbers as a spreadsheet shows them: the header is row 1.
-        let row = i + 2;
-        let rec = rec.map_err(|e| SimError::invalid("trajectory", format!("row {row}: {e}")))?;
-        let get = |c: usize, name: &str| -> Result<f64, SimError> {
+        let rec = rec.map_err(|e| {
+            let line = file_line(e.position().map_or(i as u64 + 2, |p| p.line()));
+            match e.kind() {
+                csv::ErrorKind::UnequalLengths { len, .. } => invalid(format!(
+                    "line {line}: {len} value(s), but the header has {} column(s) ({found}); give one value per column, separated by commas (a trailing comma adds one, and so does a decimal comma: write 0.5, not 0,5)",
+                    headers.len()
+                )),
+                _ => invalid(format!("line {line}: {e}")),
+            }
+        })?;
+        let line = file_line(rec.position().map_or(i as u64 + 2, |p| p.line()));
+        if let Some((c, s)) = rec
+            .iter()
+            .enumerate()
+            .find(|&(c, s)| c != t_col && c != v_col && !s.is_empty())
+        {
+            return Err(invalid(format!(
+                "line {line}, column {}: the value {s:?} stands under an unnamed column (header: {found}); remove it",
+                c + 1
+            )));
+        }
+        let get = |c: usize, name: &str, unit: &str| -> Result<f64, SimError> {
             let s = rec.get(c).unwrap_or("");
+            let at = format!("line {line}, column {} (`{name}`)", c + 1);
+            if s.is_empty() {
+                return Err(invalid(format!(
+                    "{at}: the value is missing; give a number ({unit})"
+                )));
+            }
             let v: f64 = s.parse().map_err(|_| {
-                SimError::invalid(
-                    "trajectory",
-                    format!("row {row}: `{name}` = {s:?} is not a number"),
-                )
+                invalid(format!(
+                    "{at}: {s:?} is not a number; give a plain number in {unit}, such as 0.25"
+                ))
             })?;
             if !v.is_finite() {
-                return Err(SimError::invalid(
-                    "trajectory",
-                    format!("row {row}: `{name}` must be finite, got {s}"),
-                ));
+                return Err(invalid(format!(
+                    "{at}: must be a finite number ({unit}), got {s}"
+                )));
             }
             Ok(v)
         };
-        let t = get(t_col, "time")?;
-        let y = get(v_col, headers.get(v_col).unwrap_or(""))?;
+        let t = get(t_col, "time", "s")?;
+        let y = get(v_col, v_name, v_unit)?;
+        let at = |c: usize, name: &str| format!("line {line}, column {} (`{name}`)", c + 1);
+        if t < 0.0 {
+            return Err(invalid(format!(
+                "{}: time {} s is before the run starts; times are seconds from the run's start (t = 0): shift them to start at 0 or later",
+                at(t_col, "time"),
+                num(t)
+            )));
+        }
+        if t > crate::scenario::MAX_TIME {
+            return Err(invalid(format!(
+                "{}: time {} s is beyond a year ({} s), longer than any run",
+                at(t_col, "time"),
+                num(t),
+                num(crate::scenario::MAX_TIME)
+            )));
+        }
         if let Some(&last) = ts.last() {
             if t <= last {
-                return Err(SimError::invalid(
-                    "trajectory",
-                    format!("row {row}: time {t} s is not after the previous row's {last} s (times must increase strictly)"),
-                ));
+                return Err(invalid(format!(
+                    "{}: time {} s is not after line {last_line}'s {} s (times must increase strictly)",
+                    at(t_col, "time"),
+                    num(t),
+                    num(last)
+                )));
             }
+            if t - last < MIN_CSV_SPACING {
+                return Err(invalid(format!(
+                    "{}: time {} s is only {} s after line {last_line}'s {} s; samples must be at least {} s apart (the shortest control period)",
+                    at(t_col, "time"),
+                    num(t),
+                    num(t - last),
+                    num(last),
+                    num(MIN_CSV_SPACING)
+                )));
+            }
+        }
+        match q {
+            CsvQuantity::Angle if y.abs() >= std::f64::consts::PI => {
+                return Err(invalid(format!(
+                    "{}: {} rad is beyond ±π rad (±180°), outside every robot's rear-pitch range; the column is in radians ({} degrees would be {} rad)",
+                    at(v_col, v_name),
+                    num(y),
+                    num(y),
+                    antisway_model::Readable(y.to_radians(), Some(4))
+                )));
+            }
+            CsvQuantity::Rate if y.abs() > MAX_CSV_RATE => {
+                return Err(invalid(format!(
+                    "{}: {} rad/s is beyond ±{} rad/s, faster than any joint servo; the column is in rad/s ({} degrees/s would be {} rad/s)",
+                    at(v_col, v_name),
+                    num(y),
+                    num(MAX_CSV_RATE),
+                    num(y),
+                    antisway_model::Readable(y.to_radians(), Some(4))
+                )));
+            }
+            _ => {}
         }
         ts.push(t);
         ys.push(y);
+        last_line = line;
     }
     if ts.len() < 2 {
-        return Err(SimError::invalid(
-            "trajectory",
-            "needs at least two data rows",
-        ));
+        return Err(invalid(format!(
+            "needs at least two rows of numbers under the header, found {}",
+            ts.len()
+        )));
     }
     let spline = Trajectory::cubic_spline(&ts, &ys)?;
     Ok(match q {
@@ -523,11 +646,14 @@ mod tests {
     }
 
     #[test]
-    fn csv_errors_name_the_row() {
+    fn csv_errors_name_the_line() {
         let e = rear_trajectory_from_csv("time,rear_pitch\n0,0\n1,0.1\n1,0.2\n", 0.0).unwrap_err();
-        assert!(e.to_string().contains("row 4"), "{e}");
+        assert!(e.to_string().contains("line 4, column 1"), "{e}");
         let e = rear_trajectory_from_csv("time,rear_pitch\n0,0\n1,NaN\n", 0.0).unwrap_err();
-        assert!(e.to_string().contains("row 3"), "{e}");
+        assert!(
+            e.to_string().contains("line 3, column 2 (`rear_pitch`)"),
+            "{e}"
+        );
         let e = rear_trajectory_from_csv("t,rear_pitch\n0,0\n", 0.0).unwrap_err();
         assert!(e.to_string().contains("time"), "{e}");
         let e = rear_trajectory_from_csv("time,rear_pitch,time\n0,0,1\n1,0,2\n", 0.0).unwrap_err();
@@ -536,5 +662,104 @@ mod tests {
         assert!(e.to_string().contains("found: time;rear_pitch"), "{e}");
         let e = rear_trajectory_from_csv("time,rear_pitch\n0,abc\n", 0.0).unwrap_err();
         assert!(e.to_string().contains("not a number"), "{e}");
+    }
+
+    fn csv_err(text: &str) -> String {
+        rear_trajectory_from_csv(text, 0.0).unwrap_err().to_string()
+    }
+
+    /// Comment and blank lines count: the line named is the file's (it was the data row's
+    /// index, two lines early here).
+    #[test]
+    fn csv_errors_count_comment_and_blank_lines() {
+        let e = csv_err("time,rear_pitch\n0,0\n# a comment\n\n1,NaN\n");
+        assert!(e.contains("line 5, column 2"), "{e}");
+        let e = csv_err("time,rear_pitch\n0,0\n# c\n0,1\n");
+        assert!(
+            e.contains("line 4") && e.contains("after line 2's 0 s"),
+            "{e}"
+        );
+    }
+
+    /// A column the trajectory does not read is refused, not silently ignored; an empty
+    /// unnamed one (a trailing comma) is allowed.
+    #[test]
+    fn csv_extra_columns_are_refused() {
+        let e = csv_err("time,rear_pitch,extra\n0,0,5\n10,0.1,6\n");
+        assert!(
+            e.contains("`extra` is not read") && e.contains("column 3"),
+            "{e}"
+        );
+        let e = csv_err("time,rear_pitch,\n0,0,\n10,0.1,7\n");
+        assert!(
+            e.contains("line 3, column 3") && e.contains("unnamed column"),
+            "{e}"
+        );
+        assert!(rear_trajectory_from_csv("time,rear_pitch,\n0,0,\n10,0.1,\n", 0.0).is_ok());
+        let e = csv_err("time,rear_pitch\n0,0,\n10,0.1,\n");
+        assert!(
+            e.contains("line 2: 3 value(s), but the header has 2"),
+            "{e}"
+        );
+        assert!(!e.contains("record"), "{e}");
+    }
+
+    #[test]
+    fn csv_empty_and_short_files_say_so() {
+        assert!(csv_err("").contains("the file is empty"));
+        assert!(csv_err("\u{feff}\n \n").contains("the file is empty"));
+        let e = csv_err("time,rear_pitch\n");
+        assert!(e.contains("found 0"), "{e}");
+        let e = csv_err("time,rear_pitch\n0,0.1\n");
+        assert!(e.contains("found 1"), "{e}");
+        let e = csv_err("time,foo\n0,0\n1,0\n");
+        assert!(e.contains("found: time,foo"), "{e}");
+        let e = csv_err("time,rear_pitch\n0,0\n5,\n10,0.1\n");
+        assert!(
+            e.contains("line 3, column 2 (`rear_pitch`): the value is missing"),
+            "{e}"
+        );
+    }
+
+    /// Times before the run, beyond a year, or too close for a spline; angles beyond any
+    /// joint (degrees, most likely); rates that integrate to ∞.
+    #[test]
+    fn csv_implausible_times_and_values_are_refused() {
+        let e = csv_err("time,rear_pitch\n-5,0\n5,0.1\n");
+        assert!(
+            e.contains("line 2, column 1") && e.contains("before the run starts"),
+            "{e}"
+        );
+        let e = csv_err("time,rear_pitch\n0,0\n1e308,0.1\n");
+        assert!(
+            e.contains("line 3") && e.contains("1e308 s is beyond a year"),
+            "{e}"
+        );
+        let e = csv_err("time,rear_pitch\n0,0\n1e-320,0.1\n");
+        assert!(
+            e.contains("line 3") && e.contains("at least 1e-6 s apart"),
+            "{e}"
+        );
+        let e = csv_err("time,rear_pitch\n0,0\n10,5\n20,0\n");
+        assert!(
+            e.contains("line 3, column 2 (`rear_pitch`): 5 rad is beyond ±π"),
+            "{e}"
+        );
+        assert!(e.contains("5 degrees would be 0.0873 rad"), "{e}");
+        let e = csv_err("time,rear_pitch\n0,0\n10,1e308\n");
+        assert!(e.contains("1e308 rad"), "{e}");
+        let e = csv_err("time,rear_rate\n0,0\n10,1e308\n20,0\n");
+        assert!(
+            e.contains("line 3, column 2 (`rear_rate`): 1e308 rad/s"),
+            "{e}"
+        );
+        // At the ceilings: accepted, and the spline stays finite.
+        let (tr, _) =
+            rear_trajectory_from_csv("time,rear_rate\n0,-1000\n1e-6,1000\n3.2e7,0\n", 0.0).unwrap();
+        let (lo, hi) = tr.range();
+        assert!(lo.is_finite() && hi.is_finite());
+        let (tr, _) =
+            rear_trajectory_from_csv("time,rear_pitch\n0,-3.14\n1e-6,3.14\n", 0.0).unwrap();
+        assert!(tr.range().1.is_finite());
     }
 }
