@@ -59,6 +59,26 @@ pub struct RobotFile {
     pub box_wind_area: f64,
 }
 
+/// What each required field of a robot file is, for the message that says it is missing.
+#[cfg(feature = "std")]
+const FIELD_MEANINGS: [(&str, &str); 15] = [
+    ("box_arm_length", "l1, m"),
+    ("rear_arm_centroid", "l3, m"),
+    ("rear_wheel_distance", "l5, m"),
+    ("forearm_length", "l6, m"),
+    ("forearm_centroid_from_line", "l7, m"),
+    ("line_radius", "r, m"),
+    ("box_mass", "m1, kg"),
+    ("forearm_mass", "m2, kg"),
+    ("rear_arm_mass", "m3, kg"),
+    ("rear_wheel_mass", "m5, kg"),
+    ("forearm_pitch_min_deg", "the lower θ1 limit, degrees"),
+    ("forearm_pitch_max_deg", "the upper θ1 limit, degrees"),
+    ("rear_pitch_min_deg", "the lower θ5 limit, degrees"),
+    ("rear_pitch_max_deg", "the upper θ5 limit, degrees"),
+    ("box_wind_area", "A, the box's area facing the wind, m²"),
+];
+
 /// Radians as the file's degrees, rounded to 1e-9° so that −60° does not come back as
 /// −59.99999999999999 from the degree → radian → degree round trip (1e-9° is 2e-11 rad,
 /// far below any joint encoder).
@@ -100,6 +120,19 @@ impl From<&Robot> for RobotFile {
 impl RobotFile {
     /// The robot this file describes, validated.
     pub fn to_robot(&self) -> Result<Robot, crate::RobotError> {
+        // The limits in the file's degrees first, so that a message quotes them as written.
+        crate::validate::degree_limits(
+            "forearm_pitch_min_deg",
+            self.forearm_pitch_min_deg,
+            "forearm_pitch_max_deg",
+            self.forearm_pitch_max_deg,
+        )?;
+        crate::validate::degree_limits(
+            "rear_pitch_min_deg",
+            self.rear_pitch_min_deg,
+            "rear_pitch_max_deg",
+            self.rear_pitch_max_deg,
+        )?;
         let r = Robot {
             box_arm_length: self.box_arm_length,
             rear_arm_centroid: self.rear_arm_centroid,
@@ -144,8 +177,23 @@ pub enum RobotFileError {
 impl Robot {
     /// Parses and validates a robot file's text (no I/O: the caller reads the file).
     pub fn from_toml_str(text: &str) -> Result<Robot, RobotFileError> {
-        let file: RobotFile = toml::from_str(text)
-            .map_err(|e| RobotFileError::Parse(plain_toml_message(&e.to_string())))?;
+        let file: RobotFile = toml::from_str(text).map_err(|e| {
+            let mut msg = plain_toml_message(&e.to_string());
+            let missing = e
+                .message()
+                .strip_prefix("missing field `")
+                .and_then(|rest| rest.split('`').next());
+            if let Some(field) = missing {
+                let what = FIELD_MEANINGS
+                    .iter()
+                    .find(|(f, _)| *f == field)
+                    .map_or("", |(_, w)| w);
+                msg.push_str(&format!(
+                    "\nadd `{field} = …` ({what}); `antisway robot default` prints a complete robot file (the paper's) to start from"
+                ));
+            }
+            RobotFileError::Parse(msg)
+        })?;
         Ok(file.to_robot()?)
     }
 
@@ -158,9 +206,11 @@ impl Robot {
 /// The TOML reader's message with serde's Rust vocabulary in plain words, for every file
 /// format of antisway (robot, scenario, controller, sweep spec): "invalid type: string "x",
 /// expected f64" becomes "expected a number, got string "x"", `u64`/`usize` become "a whole
-/// number ≥ 0", an enum's "wanted string or table" says a word in quotes is wanted, and a
-/// number serde wrote out in hundreds of digits (1e308) is written in e-notation. The
-/// position lines the reader adds are kept.
+/// number ≥ 0", an enum's "wanted string or table" says a word in quotes is wanted, a whole
+/// number too large for TOML says so (not "as i128"), and a number serde wrote out in hundreds
+/// of digits (1e308) is written in e-notation. The position lines the reader adds are kept,
+/// quoting the file as written, but cut to [`MAX_SNIPPET_CHARS`] (a 10 MB line was echoed
+/// whole); a message line is cut to [`MAX_MESSAGE_CHARS`].
 #[cfg(feature = "std")]
 pub fn plain_toml_message(msg: &str) -> String {
     const WHOLE: [(&str, &str); 8] = [
@@ -173,10 +223,14 @@ pub fn plain_toml_message(msg: &str) -> String {
         ("expected i64", "expected a whole number"),
         ("expected i32", "expected a whole number"),
     ];
-    let mut out = String::with_capacity(msg.len());
+    let mut out = String::with_capacity(msg.len().min(4 * MAX_MESSAGE_CHARS));
     for (i, line) in msg.lines().enumerate() {
         if i > 0 {
             out.push('\n');
+        }
+        if is_snippet_line(line) {
+            out.push_str(&cut(line, MAX_SNIPPET_CHARS));
+            continue;
         }
         let mut l = shorten_long_numbers(line);
         if let Some(rest) = l.strip_prefix("invalid type: ") {
@@ -186,9 +240,17 @@ pub fn plain_toml_message(msg: &str) -> String {
                     .iter()
                     .find(|(w, _)| *w == wanted)
                     .map_or(wanted.clone(), |(_, p)| p.to_string());
-                let got = got
+                let mut got = got
                     .replace("sequence", "an array")
                     .replace("map", "a table");
+                if let Some(int) = got.strip_suffix(" as i128") {
+                    let fix = if plain == "expected a number" {
+                        ": write it with a decimal point or in e-notation (1.5e20)"
+                    } else {
+                        ""
+                    };
+                    got = format!("{int}, too large a whole number (TOML's are at most 9223372036854775807 in size){fix}");
+                }
                 l = format!("{plain}, got {got}");
             }
         }
@@ -198,9 +260,42 @@ pub fn plain_toml_message(msg: &str) -> String {
                 "expected a word in quotes (one of the choices this key takes, e.g. side = \"tail\")",
             );
         }
-        out.push_str(&l);
+        if l == "duplicate key" {
+            l = "duplicate key: this key is already set above in the same table; keep one".into();
+        }
+        out.push_str(&cut(&l, MAX_MESSAGE_CHARS));
     }
     out
+}
+
+/// Longest quoted line of the file in a TOML message (characters).
+#[cfg(feature = "std")]
+pub const MAX_SNIPPET_CHARS: usize = 160;
+
+/// Longest line of a TOML message's own words (characters): room for the list of a file's
+/// keys, not for a 10 MB value quoted back.
+#[cfg(feature = "std")]
+pub const MAX_MESSAGE_CHARS: usize = 2000;
+
+/// A line of the reader's quote of the file: `  |`, `7 | box_mass = "x"`, `  |    ^^^`.
+#[cfg(feature = "std")]
+fn is_snippet_line(line: &str) -> bool {
+    line.trim_start()
+        .trim_start_matches(|c: char| c.is_ascii_digit())
+        .trim_start()
+        .starts_with('|')
+}
+
+/// `line` cut to `max` characters, saying how many more there were.
+#[cfg(feature = "std")]
+fn cut(line: &str, max: usize) -> String {
+    match line.char_indices().nth(max) {
+        None => line.to_string(),
+        Some((at, _)) => {
+            let more = line[at..].chars().count();
+            format!("{}… ({more} more characters)", &line[..at])
+        }
+    }
 }
 
 /// A run of 20 or more digits (with its fraction) as a number in e-notation.
@@ -217,8 +312,13 @@ fn shorten_long_numbers(line: &str) -> String {
             }
             let run = &line[start..i];
             let digits = run.bytes().filter(u8::is_ascii_digit).count();
+            // A whole number serde quotes (`integer `…` as i128`) stays as written: at most
+            // 39 digits, and the user's own.
+            let quoted_integer = out.ends_with("integer `") || out.ends_with("integer `-");
             match run.parse::<f64>() {
-                Ok(v) if digits >= 20 => out.push_str(&crate::Readable(v, None).to_string()),
+                Ok(v) if digits >= 20 && !quoted_integer => {
+                    out.push_str(&crate::Readable(v, None).to_string())
+                }
                 _ => out.push_str(run),
             }
         } else {

@@ -47,9 +47,11 @@ pub enum StaticsError {
     NonFinite { quantity: &'static str, value: f64 },
     /// A joint angle lies outside the robot's joint limits.
     #[error(
-        "{quantity} = {}° is outside the joint limits [{:.3}°, {:.3}°] (the robot's \
+        "{quantity} = {}° is outside the joint limits [{}°, {}°] (the robot's \
          {quantity}_min_deg / {quantity}_max_deg; give a robot file with wider limits to go further)",
-        crate::Readable(.value.to_degrees(), Some(3)), .min.to_degrees(), .max.to_degrees()
+        crate::Readable(.value.to_degrees(), Some(3)),
+        crate::Readable(crate::validate::shown_degrees(*.min), None),
+        crate::Readable(crate::validate::shown_degrees(*.max), None)
     )]
     OutOfRange {
         quantity: &'static str,

@@ -30,7 +30,7 @@ pub enum RobotError {
         allowed: &'static str,
     },
     /// Two fields are in the wrong order (a limit pair, or a centroid beyond its link).
-    #[error("{field} = {value:.6} must be {relation} {other_field} = {other_value:.6}")]
+    #[error("{field} = {} must be {relation} {other_field} = {}", Shown(*.value), Shown(*.other_value))]
     Order {
         field: &'static str,
         value: f64,
@@ -90,6 +90,28 @@ fn within(
     }
 }
 
+/// Smallest non-zero joint limit (degrees): the robot file's resolution (a file's limits are
+/// written rounded to it). 1e-320° was a "valid" limit that `statics` then showed as
+/// "0.000° is outside the joint limits [0.000°, 60.000°]", and that a robot written back out
+/// turned into 0.
+pub const MIN_LIMIT_DEG: f64 = 1e-9;
+
+const LIMIT_ALLOWED: &str =
+    "a finite angle strictly between -180° and 180° (the file gives degrees)";
+const LIMIT_TINY: &str =
+    "0 or an angle of at least 1e-9° in size, the robot file's resolution (write 0 for a limit at the symmetric pose)";
+
+/// Radians as degrees for a message: rounded to 1e-9° (−60° comes back from radians as
+/// −59.99999999999999°), as they are when written to a robot file.
+pub(crate) fn shown_degrees(rad: f64) -> f64 {
+    let d = rad.to_degrees();
+    if d.is_finite() && libm::fabs(d) < 1e6 {
+        libm::round(d * 1e9) / 1e9
+    } else {
+        d
+    }
+}
+
 /// A joint-limit pair in (−180°, 180°) with min < max. The open interval keeps l8 > 0 for
 /// the forearm (Eq. 6 is then defined for every reachable θ1) and the angles unambiguous.
 fn limits(
@@ -98,25 +120,68 @@ fn limits(
     max_field: &'static str,
     max: f64,
 ) -> Result<(), RobotError> {
-    const ALLOWED: &str = "a finite angle strictly between -180° and 180° (the file gives degrees)";
     for (field, value) in [(min_field, min), (max_field, max)] {
-        if !(value.is_finite() && value > -PI && value < PI) {
-            return Err(RobotError::OutOfRange {
-                field,
-                value: value.to_degrees(),
-                allowed: ALLOWED,
-            });
-        }
+        let allowed = if !(value.is_finite() && value > -PI && value < PI) {
+            LIMIT_ALLOWED
+        } else if value != 0.0 && libm::fabs(value) < MIN_LIMIT_DEG.to_radians() {
+            LIMIT_TINY
+        } else {
+            continue;
+        };
+        return Err(RobotError::OutOfRange {
+            field,
+            value: shown_degrees(value),
+            allowed,
+        });
     }
     if min < max {
         Ok(())
     } else {
         Err(RobotError::Order {
             field: max_field,
-            value: max.to_degrees(),
+            value: shown_degrees(max),
             relation: "greater than",
             other_field: min_field,
-            other_value: min.to_degrees(),
+            other_value: shown_degrees(min),
+        })
+    }
+}
+
+/// [`limits`] on a robot file's degrees, so that the messages quote them as written (not
+/// 1.7976931348623155e308 for 1.7976931348623157e308, nor "60.000000 must be greater than
+/// 60.000000" for 60.0000000001 against 60).
+#[cfg(feature = "serde")]
+pub(crate) fn degree_limits(
+    min_field: &'static str,
+    min: f64,
+    max_field: &'static str,
+    max: f64,
+) -> Result<(), RobotError> {
+    for (field, value) in [(min_field, min), (max_field, max)] {
+        let rad = value.to_radians();
+        let allowed =
+            if !(value.is_finite() && value > -180.0 && value < 180.0 && rad > -PI && rad < PI) {
+                LIMIT_ALLOWED
+            } else if value != 0.0 && libm::fabs(value) < MIN_LIMIT_DEG {
+                LIMIT_TINY
+            } else {
+                continue;
+            };
+        return Err(RobotError::OutOfRange {
+            field,
+            value,
+            allowed,
+        });
+    }
+    if min < max && min.to_radians() < max.to_radians() {
+        Ok(())
+    } else {
+        Err(RobotError::Order {
+            field: max_field,
+            value: max,
+            relation: "greater than",
+            other_field: min_field,
+            other_value: min,
         })
     }
 }

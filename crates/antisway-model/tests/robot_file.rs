@@ -194,7 +194,153 @@ fn a_rear_arm_centroid_beyond_its_wheel_is_rejected() {
     let text = with("rear_arm_centroid", "0.9");
     let msg = Robot::from_toml_str(&text).unwrap_err().to_string();
     assert!(
-        msg.contains("rear_arm_centroid = 0.900000 must be at most rear_wheel_distance = 0.680000"),
+        msg.contains("rear_arm_centroid = 0.9 must be at most rear_wheel_distance = 0.68"),
         "{msg}"
     );
+}
+
+/// A 10 MB line is not echoed whole (the message was 10 MB long), whether it is an unknown
+/// key's or a known key's value; the message still names the key and the line.
+#[test]
+fn a_huge_line_is_cut_in_the_message() {
+    let pad = "y".repeat(10_000_000);
+    for text in [
+        format!("{PAPER}\npad = \"{pad}\"\n"),
+        with("box_mass", &format!("\"{pad}\"")),
+    ] {
+        let msg = Robot::from_toml_str(&text).unwrap_err().to_string();
+        assert!(msg.len() < 5000, "{} bytes", msg.len());
+        assert!(msg.contains("more characters"), "{msg}");
+        assert!(msg.contains("pad") || msg.contains("box_mass"), "{msg}");
+    }
+}
+
+/// A whole number too large for TOML is quoted as written (it came back as `1e20`, under a
+/// caret 20 wide) and explained without Rust's `i128`.
+#[test]
+fn a_too_large_whole_number_is_quoted_and_explained() {
+    let msg = Robot::from_toml_str(&with("box_mass", "99999999999999999999"))
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("box_mass = 99999999999999999999"), "{msg}");
+    assert!(
+        msg.contains("got integer `99999999999999999999`, too large"),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("decimal point") && !msg.contains("i128"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn duplicate_and_missing_keys_say_what_to_do() {
+    let msg = Robot::from_toml_str(&format!("{PAPER}\nbox_mass = 3.0\n"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("already set above") && msg.contains("keep one"),
+        "{msg}"
+    );
+    let missing: String = PAPER
+        .lines()
+        .filter(|l| !l.starts_with("rear_pitch_max_deg"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let msg = Robot::from_toml_str(&missing).unwrap_err().to_string();
+    assert!(
+        msg.contains("add `rear_pitch_max_deg = …` (the upper θ5 limit, degrees)")
+            && msg.contains("antisway robot default"),
+        "{msg}"
+    );
+    let msg = Robot::from_toml_str("").unwrap_err().to_string();
+    assert!(msg.contains("add `box_arm_length = …` (l1, m)"), "{msg}");
+}
+
+/// Joint limits are quoted as written in degrees, not after a degree → radian → degree trip
+/// (1.7976931348623157e308 came back as …55e308, 179.99999999999 as 180.000000, and
+/// 60.0000000001 against 60 as "60.000000 must be greater than 60.000000").
+#[test]
+fn joint_limit_messages_quote_the_degrees_as_written() {
+    let msg = Robot::from_toml_str(&with("forearm_pitch_min_deg", "1.7976931348623157e308"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("forearm_pitch_min_deg = 1.7976931348623157e308 is not allowed"),
+        "{msg}"
+    );
+    let msg = Robot::from_toml_str(&with("forearm_pitch_min_deg", "179.99999999999"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("forearm_pitch_max_deg = 60 must be greater than forearm_pitch_min_deg = 179.99999999999"),
+        "{msg}"
+    );
+    let msg = Robot::from_toml_str(&with("rear_pitch_min_deg", "60.0000000001"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains(
+            "rear_pitch_max_deg = 60 must be greater than rear_pitch_min_deg = 60.0000000001"
+        ),
+        "{msg}"
+    );
+    let msg = Robot::from_toml_str(&with("forearm_pitch_max_deg", "-70"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains(
+            "forearm_pitch_max_deg = -70 must be greater than forearm_pitch_min_deg = -60"
+        ),
+        "{msg}"
+    );
+}
+
+/// A limit below the file's 1e-9° resolution is refused (1e-320° was valid, then shown as
+/// 0.000° beside a refused 0°, and written back out as 0); 0 and 1e-9° are fine.
+#[test]
+fn a_joint_limit_below_the_file_resolution_is_refused() {
+    for (key, value) in [
+        ("forearm_pitch_min_deg", "1e-320"),
+        ("forearm_pitch_max_deg", "-1e-10"),
+        ("rear_pitch_min_deg", "5e-324"),
+        ("rear_pitch_max_deg", "1e-10"),
+    ] {
+        let msg = Robot::from_toml_str(&with(key, value))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.starts_with(key) && msg.contains("at least 1e-9°"),
+            "{msg}"
+        );
+    }
+    assert!(Robot::from_toml_str(&with("rear_pitch_max_deg", "0")).is_ok());
+    assert!(Robot::from_toml_str(&with("rear_pitch_max_deg", "1e-9")).is_ok());
+    // The same rule for a robot built in code (limits in radians).
+    let mut r = Robot::paper();
+    r.forearm_pitch_min = 1e-320;
+    let msg = r.validate().unwrap_err().to_string();
+    assert!(
+        msg.starts_with("forearm_pitch_min_deg") && msg.contains("1e-9°"),
+        "{msg}"
+    );
+    r.forearm_pitch_min = 70f64.to_radians();
+    let msg = r.validate().unwrap_err().to_string();
+    assert!(
+        msg.contains("forearm_pitch_max_deg = 60 must be greater than forearm_pitch_min_deg = 70"),
+        "{msg}"
+    );
+}
+
+/// The joint limits in a statics message are shown as set, not rounded to 0.000°: a pitch
+/// of 0° refused against "[0.000°, 60.000°]" read as a contradiction.
+#[test]
+fn statics_shows_the_joint_limits_as_set() {
+    let mut r = Robot::paper();
+    r.forearm_pitch_min = 1e-5f64.to_radians();
+    let msg = r
+        .static_equilibrium(0.0, 0.0, 0.0, 0.0, 0.0)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("[1e-5°, 60°]"), "{msg}");
 }
