@@ -16,7 +16,9 @@ use serde::{Deserialize, Serialize};
 use crate::aggregate::{aggregate, quantile_sorted, ControllerAggregate};
 use crate::error::SweepError;
 use crate::evaluate::Evaluate;
-use crate::run::{draw_samples, prepare_samples, run_prepared, run_samples, RunOptions};
+use crate::run::{
+    check_samples, draw_samples, prepare_samples, run_prepared, run_samples, RunOptions,
+};
 use crate::sample::Sample;
 use crate::seed::held_out_seed;
 use crate::spec::{OptimizeSpec, Statistic, SweepSpec};
@@ -163,6 +165,15 @@ where
     let train = draw_samples(spec, spec.seed, 0..settings.train_samples);
     let test = draw_samples(spec, held_out_seed(spec.seed), 0..settings.test_samples);
     let train_scenarios = prepare_samples(evaluator, &train, options.jobs)?;
+    // The held-out set runs after the tuning: a bad draw in it must stop the command now,
+    // not after hours of tuning.
+    check_samples(
+        evaluator,
+        spec,
+        held_out_seed(spec.seed),
+        0..settings.test_samples,
+        options.jobs,
+    )?;
     let objective = Objective {
         spec,
         evaluator,

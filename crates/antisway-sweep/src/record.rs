@@ -54,6 +54,15 @@ pub fn format_value(v: &Value) -> String {
     }
 }
 
+/// A value for a message: words in quotes, numbers readable (e-notation where plain would
+/// print hundreds of digits, as 1e308 or 1e-320 would).
+pub fn readable_value(v: &Value) -> String {
+    match v {
+        Value::Number(x) => antisway_model::Readable(*x, None).to_string(),
+        Value::Text(t) => format!("\"{t}\""),
+    }
+}
+
 impl Record {
     /// Builds the record of a run, deciding whether it crossed a safety limit.
     pub fn new(sample: &Sample, controller: &str, m: &Metrics, safety: &Safety) -> Record {

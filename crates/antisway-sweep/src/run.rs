@@ -82,13 +82,32 @@ pub fn prepare_samples<E: Evaluate>(
                         values: s
                             .values
                             .iter()
-                            .map(|(n, v)| format!("{n} = {}", crate::record::format_value(v)))
+                            .map(|(n, v)| format!("{n} = {}", crate::record::readable_value(v)))
                             .collect::<Vec<_>>()
                             .join(", "),
                     })
             })
             .collect::<Result<Vec<E::Scenario>, SweepError>>()
     })?
+}
+
+/// Draws and prepares the samples `range` of seed `seed`, 4 096 at a time, and discards
+/// them: Err names the first sample that cannot be simulated.
+pub fn check_samples<E: Evaluate>(
+    evaluator: &E,
+    spec: &SweepSpec,
+    seed: u64,
+    range: Range<u64>,
+    jobs: Option<usize>,
+) -> Result<(), SweepError> {
+    let mut start = range.start;
+    while start < range.end {
+        let end = range.end.min(start + 4096);
+        let all = draw_samples(spec, seed, start..end);
+        prepare_samples(evaluator, &all, jobs)?;
+        start = end;
+    }
+    Ok(())
 }
 
 /// Samples prepared at a time by [`run_samples`]: a prepared scenario holds its model, and
@@ -255,17 +274,11 @@ pub fn sweep_to_dir<E: Evaluate>(
     // Before the runs, so that an unusable --out does not waste them.
     make_out_dir(out)?;
     let replaced = remove_earlier_outputs(out)?;
-    if shard.count > 1 {
-        // Check every sample of the sweep, not only this shard's, so that a bad draw stops all
-        // shards at their start rather than one of them hours into a cluster run.
-        let mut start = 0;
-        while start < spec.samples {
-            let end = spec.samples.min(start + 4096);
-            let all = draw_samples(spec, spec.seed, start..end);
-            prepare_samples(evaluator, &all, options.jobs)?;
-            start = end;
-        }
-    }
+    // Check every sample of the sweep (a shard: not only its own), so that a bad draw stops
+    // the sweep, or all shards, at its start rather than hours into the runs: a whole sweep
+    // used to prepare its samples batch by batch as it ran them, and fail on sample k.
+    // Preparing costs ~1 % of running.
+    check_samples(evaluator, spec, spec.seed, 0..spec.samples, options.jobs)?;
     let samples = draw_samples(spec, spec.seed, range.clone());
     let records = run_samples(spec, evaluator, controllers, &samples, options)?;
     let mut header = header(spec);

@@ -19,8 +19,9 @@ use antisway_sim::{Model, Scenario, Trajectory};
 use rayon::prelude::*;
 
 use crate::evaluate::{Evaluate, Metrics};
+use crate::record::readable_value;
 use crate::sample::Sample;
-use crate::spec::{SweepSpec, Value};
+use crate::spec::{Distribution, SweepSpec, Value};
 
 /// Friendly parameter names: (name, dotted scenario path, unit and meaning).
 pub const ALIASES: [(&str, &str, &str); 14] = [
@@ -288,28 +289,88 @@ impl SimEvaluator {
                 ));
             }
         }
-        // Every value a `choice` can draw must be usable, before any run starts.
-        for (name, dist) in p {
-            if let crate::spec::Distribution::Choice { values, .. } = dist {
-                for v in values {
-                    let probe = Sample {
-                        index: 0,
-                        simulation_seed: 0,
-                        values: vec![(name.clone(), v.clone())],
-                    };
-                    self.prepare(&probe).map_err(|e| {
-                        format!(
-                            "`parameters.{name}`: the value {} cannot be used: {e}",
-                            crate::record::format_value(v)
-                        )
-                    })?;
-                }
-            }
-        }
+        self.check_reach(spec)?;
         if (p.contains_key("wind_speed") || p.contains_key("wind.speed"))
             && (p.contains_key("wind_force") || p.contains_key("wind.force"))
         {
             return Err("sample either the wind speed or the wind force, not both".into());
+        }
+        Ok(())
+    }
+
+    /// Every value a distribution can draw must be usable, before any run starts (a sweep
+    /// used to stop on the first sample that drew an unusable value, possibly hours in, and
+    /// a short sweep passed a spec that a long one would fail). Each parameter is tried at
+    /// the ends of its reach (see [`reach`]) and at one inner point, with every other
+    /// sampled parameter at its central value, so that parameters which only work together
+    /// (a sampled side with a sampled speed) are tried together.
+    fn check_reach(&self, spec: &SweepSpec) -> Result<(), String> {
+        let p = &spec.parameters;
+        let central: Vec<(String, Value)> = p
+            .iter()
+            .map(|(name, d)| (name.clone(), reach(d)[0].0.clone()))
+            .collect();
+        let probe = |values: Vec<(String, Value)>| {
+            self.prepare(&Sample {
+                index: 0,
+                simulation_seed: 0,
+                values,
+            })
+            .map(|_| ())
+        };
+        if let Err(together) = probe(central.clone()) {
+            // Blame a parameter whose central value fails on its own, else the combination.
+            for (name, v) in &central {
+                if let Err(e) = probe(vec![(name.clone(), v.clone())]) {
+                    return Err(format!(
+                        "`parameters.{name}`: its central value {} cannot be used: {e}",
+                        readable_value(v)
+                    ));
+                }
+            }
+            let said: Vec<String> = central
+                .iter()
+                .map(|(n, v)| format!("{n} = {}", readable_value(v)))
+                .collect();
+            return Err(format!(
+                "the sampled parameters at their central values ({}) cannot be used together: {together}",
+                said.join(", ")
+            ));
+        }
+        for (i, (name, dist)) in p.iter().enumerate() {
+            for (v, how) in reach(dist).into_iter().skip(1) {
+                let mut values = central.clone();
+                values[i].1 = v.clone();
+                let Err(e) = probe(values.clone()) else {
+                    continue;
+                };
+                // Uniform draws stay below `high`: the largest value below it is what counts.
+                if let (Distribution::Uniform { high, .. }, Value::Number(x)) = (dist, &v) {
+                    if x == high {
+                        values[i].1 = Value::Number(next_below(*high));
+                        if probe(values).is_ok() {
+                            continue;
+                        }
+                    }
+                }
+                let fix = match dist {
+                    Distribution::Normal { .. } => {
+                        "; bound it with `min` and `max` (redrawn, never clamped) within what the scenario accepts"
+                    }
+                    Distribution::LogNormal { .. } => {
+                        "; choose mu and sigma so that e^(mu ± 6 sigma) stays within what the scenario accepts, or use a uniform"
+                    }
+                    Distribution::Uniform { .. } => {
+                        "; choose `low` and `high` within what the scenario accepts"
+                    }
+                    Distribution::Choice { .. } => "; list only values the scenario accepts",
+                    Distribution::Constant { .. } => "",
+                };
+                return Err(format!(
+                    "`parameters.{name}`: it can draw {} ({how}), which cannot be used: {e}{fix}",
+                    readable_value(&v)
+                ));
+            }
         }
         Ok(())
     }
@@ -340,9 +401,14 @@ impl SimEvaluator {
                 _ => {}
             }
         }
-        let mut s: Scenario = toml::Value::Table(t)
-            .try_into()
-            .map_err(|e| format!("sampled scenario: {e}"))?;
+        let mut s: Scenario = toml::Value::Table(t).try_into().map_err(|e| {
+            let plain = antisway_model::plain_toml_message(&e.to_string())
+                .replace("unknown variant", "unknown value");
+            format!(
+                "sampled scenario: {}",
+                plain.split('\n').collect::<Vec<_>>().join(" ")
+            )
+        })?;
         s.seed = sample.simulation_seed;
         Ok(s)
     }
@@ -539,6 +605,77 @@ impl Evaluate for SimEvaluator {
                 }
                 Ok(m)
             }
+        }
+    }
+}
+
+/// The largest f64 below finite `x` (`f64::next_down`, newer than the crate's MSRV).
+fn next_below(x: f64) -> f64 {
+    if x == 0.0 {
+        -f64::from_bits(1)
+    } else if x > 0.0 {
+        f64::from_bits(x.to_bits() - 1)
+    } else {
+        f64::from_bits(x.to_bits() + 1)
+    }
+}
+
+/// How far a normal's or log-normal's unbounded tail is checked, in standard deviations:
+/// a draw lies beyond 6 σ once in 10⁹ (and a sweep's actual draws are all checked anyway).
+pub const REACH_SIGMAS: f64 = 6.0;
+
+/// The values a distribution is checked at: its central value first, then the ends of
+/// what it can draw and, for a uniform, one inner point that is not a whole number (a
+/// whole-number field would refuse most draws), each with how it is reached.
+pub fn reach(d: &Distribution) -> Vec<(Value, String)> {
+    let n = Value::Number;
+    let k = REACH_SIGMAS;
+    match d {
+        Distribution::Constant { value } => vec![(value.clone(), "its value".into())],
+        Distribution::Uniform { low, high } => vec![
+            (n(low + 0.5 * (high - low)), "the middle".into()),
+            (n(*low), "`low`".into()),
+            (n(*high), "`high`".into()),
+            (
+                n(low + 0.381_966_011_250_105_1 * (high - low)),
+                "a draw between `low` and `high`".into(),
+            ),
+        ],
+        Distribution::Normal {
+            mean,
+            std,
+            min,
+            max,
+        } => {
+            let lo = min.unwrap_or(mean - k * std);
+            let hi = max.unwrap_or(mean + k * std);
+            let end = |bound: &Option<f64>, name: &str, sign: &str| match bound {
+                Some(_) => format!("`{name}`"),
+                None => format!("mean {sign} {k} std, with no `{name}` set"),
+            };
+            vec![
+                (n(mean.clamp(lo, hi)), "the mean".into()),
+                (n(lo), end(min, "min", "−")),
+                (n(hi), end(max, "max", "+")),
+            ]
+        }
+        Distribution::LogNormal { mu, sigma } => vec![
+            (n(mu.exp()), "the median e^mu".into()),
+            (n((mu - k * sigma).exp()), format!("e^(mu − {k} sigma)")),
+            (n((mu + k * sigma).exp()), format!("e^(mu + {k} sigma)")),
+        ],
+        Distribution::Choice { values, weights } => {
+            let first = weights
+                .as_ref()
+                .and_then(|w| w.iter().position(|x| *x > 0.0))
+                .unwrap_or(0);
+            let mut out = vec![(values[first].clone(), "a listed value".to_string())];
+            out.extend(
+                values
+                    .iter()
+                    .map(|v| (v.clone(), "a listed value".to_string())),
+            );
+            out
         }
     }
 }

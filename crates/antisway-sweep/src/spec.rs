@@ -16,21 +16,24 @@ pub struct SweepSpec {
     pub scenario: String,
     /// Controllers to compare: built-in kinds (`none`, `pid`, `fuzzy-pid`, …) or paths to
     /// controller files. Every controller sees the same samples (common random numbers).
+    #[serde(deserialize_with = "names")]
     pub controllers: Vec<String>,
     /// Number of sampled scenarios N (each is run once per controller).
+    #[serde(deserialize_with = "whole")]
     pub samples: u64,
     /// Seed of the whole sweep: sample i's draws depend only on (seed, i).
+    #[serde(deserialize_with = "whole")]
     pub seed: u64,
     /// Limits whose crossing counts a run as unsafe.
     #[serde(default)]
     pub safety: Safety,
     /// Distributions over scenario parameters, by parameter name.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "parameter_table")]
     pub parameters: BTreeMap<String, Distribution>,
     /// Evaluate fuzzy gain schedules from a tabulated `n` × `n` surface (bilinear
     /// interpolation) instead of the exact engine: much faster, at an error that the sweep
     /// measures and prints. Absent: the exact engine, as `antisway reproduce` uses.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "some_whole")]
     pub fuzzy_surface_grid: Option<usize>,
     /// Settings of `antisway optimize` (not run by `antisway sweep`, which says so).
     #[serde(default)]
@@ -45,7 +48,10 @@ pub struct SweepSpec {
 
 /// Safety limits. A run "crosses a limit" when any given limit is exceeded.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a [safety] table, e.g. max_peak_offset_mm = 5.0"
+)]
 pub struct Safety {
     /// Largest allowed peak |δ| (mm, as shown to people).
     #[serde(default = "default_max_peak_offset_mm")]
@@ -106,7 +112,12 @@ impl<'de> Deserialize<'de> for Value {
 
 /// A distribution over one scenario parameter.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(tag = "dist", rename_all = "kebab-case", deny_unknown_fields)]
+#[serde(
+    tag = "dist",
+    rename_all = "kebab-case",
+    deny_unknown_fields,
+    expecting = "a distribution table, e.g. { dist = \"uniform\", low = 0.0, high = 1.0 }"
+)]
 pub enum Distribution {
     /// Always the same value.
     Constant { value: Value },
@@ -127,14 +138,15 @@ pub enum Distribution {
     LogNormal { mu: f64, sigma: f64 },
     /// One of the listed values, equally likely unless `weights` are given.
     Choice {
+        #[serde(deserialize_with = "choice_values")]
         values: Vec<Value>,
-        #[serde(default)]
+        #[serde(default, deserialize_with = "some_weights")]
         weights: Option<Vec<f64>>,
     },
 }
 
 /// The statistic of peak |δ| that `antisway optimize` minimises.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Statistic {
     P50,
@@ -146,7 +158,44 @@ pub enum Statistic {
     Mean,
 }
 
+/// By hand: serde's "unknown variant `p100`" is jargon, and a number was answered with an
+/// example about wind sides.
+impl<'de> Deserialize<'de> for Statistic {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl serde::de::Visitor<'_> for Visit {
+            type Value = Statistic;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "one of the words \"p50\", \"p90\", \"p95\", \"p99\", \"max\", \"mean\"",
+                )
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Statistic, E> {
+                Statistic::ALL
+                    .into_iter()
+                    .find(|s| s.name() == v)
+                    .ok_or_else(|| {
+                        E::custom(format!(
+                            "unknown statistic \"{v}\"; use one of p50, p90, p95, p99, max, mean (of peak |δ| over the training set)"
+                        ))
+                    })
+            }
+        }
+        d.deserialize_any(Visit)
+    }
+}
+
 impl Statistic {
+    /// Every statistic, in the order of the docs.
+    pub const ALL: [Statistic; 6] = [
+        Statistic::P50,
+        Statistic::P90,
+        Statistic::P95,
+        Statistic::P99,
+        Statistic::Max,
+        Statistic::Mean,
+    ];
+
     /// The quantile (0..=1) this statistic stands for, or None for the mean.
     pub fn quantile(self) -> Option<f64> {
         match self {
@@ -174,23 +223,28 @@ impl Statistic {
 
 /// Settings of `antisway optimize`.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "an [optimize] table, e.g. controller = \"paper_pid.toml\" and train_samples = 30"
+)]
 pub struct OptimizeSpec {
     /// The controller to tune: a built-in kind or a controller file.
     pub controller: String,
     /// Names of the controller parameters to tune (all tunable ones if empty).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "paths")]
     pub tune: Vec<String>,
     /// The statistic of peak |δ| over the training set to minimise.
     #[serde(default)]
     pub statistic: Statistic,
     /// Number of training scenarios (sample indices 0..train_samples of the sweep's seed).
+    #[serde(deserialize_with = "whole")]
     pub train_samples: u64,
     /// Number of held-out scenarios, drawn from a seed stream of their own
     /// (`seed::held_out_seed(seed)`), so they never coincide with the training ones.
+    #[serde(deserialize_with = "whole")]
     pub test_samples: u64,
     /// Largest number of Nelder–Mead iterations.
-    #[serde(default = "default_max_iterations")]
+    #[serde(default = "default_max_iterations", deserialize_with = "whole")]
     pub max_iterations: u64,
     /// Initial simplex step in log space: each tuned parameter starts at value·e^±step.
     #[serde(default = "default_initial_step")]
@@ -200,6 +254,104 @@ pub struct OptimizeSpec {
     /// it, or with an unstable loop, are not run. None: no bound.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_delay_margin_ms: Option<f64>,
+}
+
+/// A whole number ≥ 0: serde's own answer to `-1` is "invalid value: integer `-1`, expected
+/// u64".
+struct Whole;
+
+impl serde::de::Visitor<'_> for Whole {
+    type Value = u64;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a whole number ≥ 0")
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<u64, E> {
+        Ok(v)
+    }
+    fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<u64, E> {
+        u64::try_from(v).map_err(|_| E::custom(format!("expected a whole number ≥ 0, got {v}")))
+    }
+}
+
+fn whole<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+    d.deserialize_any(Whole)
+}
+
+fn some_whole<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
+    let n = d.deserialize_any(Whole)?;
+    usize::try_from(n)
+        .map(Some)
+        .map_err(|_| serde::de::Error::custom(format!("{n} is too large")))
+}
+
+/// An array of `T`, saying `what` it is when given something else (serde says "expected a
+/// sequence").
+struct ArrayOf<T>(&'static str, std::marker::PhantomData<T>);
+
+impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for ArrayOf<T> {
+    type Value = Vec<T>;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(self.0)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<T>, A::Error> {
+        let mut out = Vec::new();
+        while let Some(x) = seq.next_element()? {
+            out.push(x);
+        }
+        Ok(out)
+    }
+}
+
+fn names<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<String>, D::Error> {
+    d.deserialize_any(ArrayOf(
+        "an array of names in quotes, e.g. [\"none\", \"paper_pid.toml\"]",
+        std::marker::PhantomData,
+    ))
+}
+
+fn paths<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<String>, D::Error> {
+    d.deserialize_any(ArrayOf(
+        "an array of controller parameters in quotes, e.g. [\"pid.kp\", \"pid.kd\"]",
+        std::marker::PhantomData,
+    ))
+}
+
+fn choice_values<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Value>, D::Error> {
+    d.deserialize_any(ArrayOf(
+        "an array of values, e.g. [\"tail\", \"head\"] or [0.5, 1.0]",
+        std::marker::PhantomData,
+    ))
+}
+
+fn some_weights<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Vec<f64>>, D::Error> {
+    d.deserialize_any(ArrayOf(
+        "an array of numbers, one per value, e.g. [0.2, 0.8]",
+        std::marker::PhantomData,
+    ))
+    .map(Some)
+}
+
+fn parameter_table<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<BTreeMap<String, Distribution>, D::Error> {
+    struct Visit;
+    impl<'de> serde::de::Visitor<'de> for Visit {
+        type Value = BTreeMap<String, Distribution>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a [parameters] table, e.g. wind_speed = { dist = \"uniform\", low = 0.0, high = 12.0 }")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(
+            self,
+            mut map: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut out = BTreeMap::new();
+            while let Some((k, v)) = map.next_entry()? {
+                out.insert(k, v);
+            }
+            Ok(out)
+        }
+    }
+    d.deserialize_any(Visit)
 }
 
 fn default_max_iterations() -> u64 {
@@ -280,17 +432,27 @@ impl SweepSpec {
             }
         }
         let s = &self.safety;
-        if !(s.max_peak_offset_mm.is_finite() && s.max_peak_offset_mm > 0.0) {
+        let m = s.max_peak_offset_mm;
+        if !(MIN_LIMIT_MM..=MAX_LIMIT_MM).contains(&m) {
             return Err(SpecError::invalid(
                 "safety.max_peak_offset_mm",
-                "must be a positive number of mm",
+                &format!(
+                    "must be a positive number of mm from {} to {} (1 km), got {}",
+                    r(MIN_LIMIT_MM),
+                    r(MAX_LIMIT_MM),
+                    r(m)
+                ),
             ));
         }
         if let Some(a) = s.max_swing_angle_deg {
-            if !(a.is_finite() && a > 0.0) {
+            if !(MIN_LIMIT_DEG..=180.0).contains(&a) {
                 return Err(SpecError::invalid(
                     "safety.max_swing_angle_deg",
-                    "must be a positive number of degrees",
+                    &format!(
+                        "must be a positive number of degrees from {} to 180 (|β| cannot exceed 180°), got {}",
+                        r(MIN_LIMIT_DEG),
+                        r(a)
+                    ),
                 ));
             }
         }
@@ -330,19 +492,30 @@ impl SweepSpec {
                     "must be at least 1",
                 ));
             }
-            if !(o.initial_step.is_finite() && o.initial_step > 0.0) {
+            if !(MIN_INITIAL_STEP..=MAX_INITIAL_STEP).contains(&o.initial_step) {
                 return Err(SpecError::invalid(
                     "optimize.initial_step",
-                    "must be a positive number",
+                    &format!(
+                        "must be a positive number from {} to {} (each tuned parameter starts at value·e^±step; e^{} ≈ 22 000×), got {}",
+                        r(MIN_INITIAL_STEP),
+                        r(MAX_INITIAL_STEP),
+                        r(MAX_INITIAL_STEP),
+                        r(o.initial_step)
+                    ),
                 ));
             }
-            if o.min_delay_margin_ms
-                .is_some_and(|m| !(m.is_finite() && m > 0.0))
-            {
-                return Err(SpecError::invalid(
-                    "optimize.min_delay_margin_ms",
-                    "must be a positive number of milliseconds",
-                ));
+            if let Some(m) = o.min_delay_margin_ms {
+                if !(MIN_DELAY_MARGIN_MS..=MAX_DELAY_MARGIN_MS).contains(&m) {
+                    return Err(SpecError::invalid(
+                        "optimize.min_delay_margin_ms",
+                        &format!(
+                            "must be a positive number of milliseconds from {} to {} (1000 s), got {}",
+                            r(MIN_DELAY_MARGIN_MS),
+                            r(MAX_DELAY_MARGIN_MS),
+                            r(m)
+                        ),
+                    ));
+                }
             }
         }
         Ok(())
@@ -373,13 +546,13 @@ impl Distribution {
                 if low >= high {
                     return Err(SpecError::invalid(
                         field,
-                        &format!("uniform needs low < high (got low = {low}, high = {high}); use dist = \"constant\" for a fixed value"),
+                        &format!("uniform needs low < high (got low = {}, high = {}); use dist = \"constant\" for a fixed value", r(*low), r(*high)),
                     ));
                 }
                 if !(high - low).is_finite() {
                     return Err(SpecError::invalid(
                         field,
-                        &format!("high − low overflows f64 (low = {low}, high = {high}); choose a range of at most 1.7e308"),
+                        &format!("high − low overflows f64 (low = {}, high = {}); choose a range of at most 1.7e308", r(*low), r(*high)),
                     ));
                 }
             }
@@ -394,14 +567,14 @@ impl Distribution {
                 if *std < 0.0 {
                     return Err(SpecError::invalid(
                         &format!("{field}.std"),
-                        &format!("a standard deviation cannot be negative (got {std})"),
+                        &format!("a standard deviation cannot be negative (got {})", r(*std)),
                     ));
                 }
                 if let (Some(lo), Some(hi)) = (min, max) {
                     if lo >= hi {
                         return Err(SpecError::invalid(
                             field,
-                            &format!("needs min < max (got {lo} and {hi})"),
+                            &format!("needs min < max (got {} and {})", r(*lo), r(*hi)),
                         ));
                     }
                 }
@@ -410,6 +583,18 @@ impl Distribution {
                 }
                 if let Some(hi) = max {
                     finite(*hi, "max")?;
+                }
+                // An unbounded side must not draw ±∞ (mean + z·std overflows for large std).
+                for (bound, sign, name) in [(min, -1.0, "min"), (max, 1.0, "max")] {
+                    if bound.is_none() && !(mean + sign * DRAW_SIGMAS * std).is_finite() {
+                        return Err(SpecError::invalid(
+                            field,
+                            &format!(
+                                "a normal of std {} with no `{name}` can draw values beyond f64 (±∞); bound it with `min` and `max`",
+                                r(*std)
+                            ),
+                        ));
+                    }
                 }
                 // Truncation by redrawing must be able to succeed: the mean (std = 0) or
                 // enough probability mass has to lie inside.
@@ -441,10 +626,23 @@ impl Distribution {
             Distribution::LogNormal { mu, sigma } => {
                 finite(*mu, "mu")?;
                 finite(*sigma, "sigma")?;
+                if *sigma >= 0.0 && !(mu + DRAW_SIGMAS * sigma).exp().is_finite() {
+                    return Err(SpecError::invalid(
+                        field,
+                        &format!(
+                            "a log-normal of mu {} and sigma {} draws values beyond f64 (e^(mu + {DRAW_SIGMAS} sigma) overflows to ∞); choose mu + {DRAW_SIGMAS}·sigma below 709",
+                            r(*mu),
+                            r(*sigma)
+                        ),
+                    ));
+                }
                 if *sigma < 0.0 {
                     return Err(SpecError::invalid(
                         &format!("{field}.sigma"),
-                        &format!("a standard deviation cannot be negative (got {sigma})"),
+                        &format!(
+                            "a standard deviation cannot be negative (got {})",
+                            r(*sigma)
+                        ),
                     ));
                 }
             }
@@ -455,9 +653,18 @@ impl Distribution {
                         "list at least one value",
                     ));
                 }
-                for v in values {
+                for (i, v) in values.iter().enumerate() {
                     if let Value::Number(x) = v {
                         finite(*x, "values")?;
+                    }
+                    if values[..i].contains(v) {
+                        return Err(SpecError::invalid(
+                            &format!("{field}.values"),
+                            &format!(
+                                "{} is listed twice; list each value once (give `weights` to make one likelier)",
+                                crate::record::readable_value(v)
+                            ),
+                        ));
                     }
                 }
                 if let Some(w) = weights {
@@ -502,6 +709,29 @@ fn too_many(n: u64) -> String {
     format!(
         "{n} is more than one sweep holds (at most {MAX_SAMPLES}); run several sweeps with different seeds and compare or combine their samples.csv"
     )
+}
+
+/// Safety limits: a peak |δ| limit from 1 nm to 1 km (a limit beyond them is a typo, a
+/// unit slip or a wish for no limit, and printed 309 digits in the table).
+pub const MIN_LIMIT_MM: f64 = 1e-6;
+pub const MAX_LIMIT_MM: f64 = 1e6;
+/// Least swing-angle limit (degrees); the largest is 180°.
+pub const MIN_LIMIT_DEG: f64 = 1e-6;
+/// `optimize.initial_step`, in log space: below 1e-6 the simplex does not move a parameter
+/// by more than rounding; above 10 its vertices are 22 000× the start (and from 710, ∞).
+pub const MIN_INITIAL_STEP: f64 = 1e-6;
+pub const MAX_INITIAL_STEP: f64 = 10.0;
+/// `optimize.min_delay_margin_ms`: from 1 ns to 1000 s.
+pub const MIN_DELAY_MARGIN_MS: f64 = 1e-6;
+pub const MAX_DELAY_MARGIN_MS: f64 = 1e6;
+
+/// How many standard deviations out a normal's or log-normal's draws are taken to reach
+/// when checking that they stay finite.
+const DRAW_SIGMAS: f64 = 10.0;
+
+/// A number for a message.
+fn r(x: f64) -> antisway_model::Readable {
+    antisway_model::Readable(x, None)
 }
 
 /// Least probability a truncated normal's [min, max] must hold: redrawing then fails 100 000
