@@ -173,7 +173,14 @@ where
         held_out_seed(spec.seed),
         0..settings.test_samples,
         options.jobs,
-    )?;
+    )
+    .map_err(|e| match e {
+        // Its indices are those of the held-out seed stream, not the training set's.
+        SweepError::Scenario { .. } => SweepError::Optimize(format!(
+            "held-out set (optimize.test_samples, a seed stream of its own): {e}"
+        )),
+        e => e,
+    })?;
     let objective = Objective {
         spec,
         evaluator,

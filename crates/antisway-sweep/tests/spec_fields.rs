@@ -363,7 +363,10 @@ fn optimize_checks_its_held_out_set_before_tuning() {
     )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("sample 599"), "{e}");
+    assert!(
+        e.contains("held-out set") && e.contains("sample 599"),
+        "{e}"
+    );
     assert_eq!(
         model.runs.load(Ordering::Relaxed),
         0,
