@@ -244,10 +244,11 @@ pub fn plain_toml_message(msg: &str) -> String {
                     .replace("sequence", "an array")
                     .replace("map", "a table");
                 if let Some(int) = got.strip_suffix(" as i128") {
+                    let digits = int.rsplit('`').nth(1).unwrap_or("");
                     let fix = if plain == "expected a number" {
-                        ": write it with a decimal point or in e-notation (1.5e20)"
+                        format!(": write it with a decimal point ({digits}.0) or in e-notation")
                     } else {
-                        ""
+                        String::new()
                     };
                     got = format!("{int}, too large a whole number (TOML's are at most 9223372036854775807 in size){fix}");
                 }

@@ -228,7 +228,7 @@ fn a_too_large_whole_number_is_quoted_and_explained() {
         "{msg}"
     );
     assert!(
-        msg.contains("decimal point") && !msg.contains("i128"),
+        msg.contains("decimal point (99999999999999999999.0)") && !msg.contains("i128"),
         "{msg}"
     );
 }
