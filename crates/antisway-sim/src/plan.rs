@@ -395,7 +395,12 @@ pub fn rear_trajectory_from_csv(
     };
     let header_line = file_line(headers.position().map_or(1, |p| p.line()));
     let col = |name: &str| headers.iter().position(|h| h == name);
-    let found = headers.iter().collect::<Vec<_>>().join(",");
+    let found = cut(&headers.iter().collect::<Vec<_>>().join(","), 200);
+    if headers.iter().all(str::is_empty) && headers.len() <= 1 {
+        return Err(invalid(
+            "no header line: the file holds only comment (#) or blank lines; it needs a header `time,rear_pitch` (s, rad) or `time,rear_rate` (s, rad/s) and at least two rows of numbers under it".into(),
+        ));
+    }
     if let Some(twice) = headers.iter().enumerate().find_map(|(i, h)| {
         headers
             .iter()
@@ -404,7 +409,8 @@ pub fn rear_trajectory_from_csv(
             .then_some(h)
     }) {
         return Err(invalid(format!(
-            "the CSV header names `{twice}` twice (header: {found}); keep one such column"
+            "the CSV header names `{}` twice (header: {found}); keep one such column",
+            cut(twice, 60)
         )));
     }
     let t_col = col("time").ok_or_else(|| {
@@ -434,8 +440,9 @@ pub fn rear_trajectory_from_csv(
         .find(|&(c, h)| c != t_col && c != v_col && !h.is_empty())
     {
         return Err(invalid(format!(
-            "line {header_line}, column {}: the column `{h}` is not read (header: {found}); a trajectory CSV has `time` and one of `rear_pitch` / `rear_rate`: remove it",
-            c + 1
+            "line {header_line}, column {}: the column `{}` is not read (header: {found}); a trajectory CSV has `time` and one of `rear_pitch` / `rear_rate`: remove it",
+            c + 1,
+            cut(h, 60)
         )));
     }
     let (v_name, v_unit) = match q {
@@ -450,8 +457,13 @@ pub fn rear_trajectory_from_csv(
             let line = file_line(e.position().map_or(i as u64 + 2, |p| p.line()));
             match e.kind() {
                 csv::ErrorKind::UnequalLengths { len, .. } => invalid(format!(
-                    "line {line}: {len} value(s), but the header has {} column(s) ({found}); give one value per column, separated by commas (a trailing comma adds one, and so does a decimal comma: write 0.5, not 0,5)",
-                    headers.len()
+                    "line {line}: {len} value(s), but the header has {} column(s) ({found}); give one value per column, separated by commas (a trailing comma adds one, and so does a decimal comma: write 0.5, not 0,5){}",
+                    headers.len(),
+                    if text.contains('"') {
+                        "; a quote (\") left open takes in the lines after it"
+                    } else {
+                        ""
+                    }
                 )),
                 _ => invalid(format!("line {line}: {e}")),
             }
@@ -463,8 +475,9 @@ pub fn rear_trajectory_from_csv(
             .find(|&(c, s)| c != t_col && c != v_col && !s.is_empty())
         {
             return Err(invalid(format!(
-                "line {line}, column {}: the value {s:?} stands under an unnamed column (header: {found}); remove it",
-                c + 1
+                "line {line}, column {}: the value {:?} stands under an unnamed column (header: {found}); remove it",
+                c + 1,
+                cut(s, 60)
             )));
         }
         let get = |c: usize, name: &str, unit: &str| -> Result<f64, SimError> {
@@ -477,12 +490,14 @@ pub fn rear_trajectory_from_csv(
             }
             let v: f64 = s.parse().map_err(|_| {
                 invalid(format!(
-                    "{at}: {s:?} is not a number; give a plain number in {unit}, such as 0.25"
+                    "{at}: {:?} is not a number; give a plain number in {unit}, such as 0.25",
+                    cut(s, 60)
                 ))
             })?;
             if !v.is_finite() {
                 return Err(invalid(format!(
-                    "{at}: must be a finite number ({unit}), got {s}"
+                    "{at}: must be a finite number ({unit}), got {}",
+                    cut(s, 60)
                 )));
             }
             Ok(v)
@@ -562,6 +577,18 @@ pub fn rear_trajectory_from_csv(
         CsvQuantity::Angle => (spline, q),
         CsvQuantity::Rate => (spline.integrated(initial), q),
     })
+}
+
+/// `s` cut to `max` characters for a message (a 10 MB value was quoted back whole).
+fn cut(s: &str, max: usize) -> String {
+    match s.char_indices().nth(max) {
+        None => s.to_string(),
+        Some((at, _)) => format!(
+            "{}… ({} more characters)",
+            &s[..at],
+            s[at..].chars().count()
+        ),
+    }
 }
 
 #[cfg(test)]
@@ -704,8 +731,30 @@ mod tests {
         assert!(!e.contains("record"), "{e}");
     }
 
+    /// A 10 MB value, header or column name is not quoted back whole.
+    #[test]
+    fn csv_messages_cut_long_values() {
+        let long = "z".repeat(10_000_000);
+        for text in [
+            format!("time,rear_pitch\n0,0\n10,{long}\n"),
+            format!("time,{long}\n0,0\n"),
+            format!("time,rear_pitch,{long}\n0,0,1\n"),
+            format!("time,rear_pitch,\n0,0,{long}\n"),
+        ] {
+            let e = csv_err(&text);
+            assert!(
+                e.len() < 1000 && e.contains("more characters"),
+                "{}",
+                &e[..e.len().min(400)]
+            );
+        }
+    }
+
     #[test]
     fn csv_empty_and_short_files_say_so() {
+        assert!(csv_err("# x\n# y\n").contains("no header line"));
+        let e = csv_err("time,rear_pitch\n\"0,0\n10,0.1\n");
+        assert!(e.contains("a quote"), "{e}");
         assert!(csv_err("").contains("the file is empty"));
         assert!(csv_err("\u{feff}\n \n").contains("the file is empty"));
         let e = csv_err("time,rear_pitch\n");
