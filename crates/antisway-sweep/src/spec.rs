@@ -345,13 +345,61 @@ fn parameter_table<'de, D: serde::Deserializer<'de>>(
             mut map: A,
         ) -> Result<Self::Value, A::Error> {
             let mut out = BTreeMap::new();
-            while let Some((k, v)) = map.next_entry()? {
+            while let Some((k, Checked(v))) = map.next_entry()? {
                 out.insert(k, v);
             }
             Ok(out)
         }
     }
     d.deserialize_any(Visit)
+}
+
+/// A distribution, read with its form checked first: serde's tagged enum answered an array
+/// with "missing field `dist`" and `dist = 1` with "expected variant identifier".
+struct Checked(Distribution);
+
+impl<'de> Deserialize<'de> for Checked {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let kinds = "\"constant\", \"uniform\", \"normal\", \"log-normal\" or \"choice\"";
+        let v = toml::Value::deserialize(d)?;
+        let toml::Value::Table(t) = &v else {
+            return Err(D::Error::custom(format!(
+                "expected a distribution table, e.g. {{ dist = \"uniform\", low = 0.0, high = 1.0 }}, got {}",
+                describe(&v)
+            )));
+        };
+        match t.get("dist") {
+            None => {
+                return Err(D::Error::custom(format!(
+                    "the distribution has no `dist`; set it to {kinds}"
+                )))
+            }
+            Some(toml::Value::String(_)) => {}
+            Some(other) => {
+                return Err(D::Error::custom(format!(
+                    "`dist` must be one of the words {kinds}, got {}",
+                    describe(other)
+                )))
+            }
+        }
+        Distribution::deserialize(v)
+            .map(Checked)
+            .map_err(|e| D::Error::custom(e.message()))
+    }
+}
+
+/// What a TOML value is, for a message.
+fn describe(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => format!("the string \"{s}\""),
+        toml::Value::Integer(i) => format!("the number {i}"),
+        toml::Value::Float(x) => format!("the number {}", r(*x)),
+        toml::Value::Boolean(b) => format!("`{b}`"),
+        toml::Value::Datetime(d) => format!("the date {d}"),
+        toml::Value::Array(_) => "an array".into(),
+        toml::Value::Table(_) => "a table".into(),
+    }
 }
 
 fn default_max_iterations() -> u64 {

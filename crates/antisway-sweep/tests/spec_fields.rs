@@ -373,3 +373,41 @@ fn optimize_checks_its_held_out_set_before_tuning() {
         "no tuning before the check"
     );
 }
+
+/// The TOML reader's own message, as `--set` reports it (without the spec's hints).
+fn toml_message(text: &str) -> String {
+    let e = toml::from_str::<SweepSpec>(text).expect_err(text);
+    antisway_model::plain_toml_message(e.message())
+}
+
+#[test]
+fn a_distribution_of_the_wrong_form_is_named_as_such() {
+    let p = |v: &str| format!("{BASE}[parameters]\nwind_speed = {v}\n");
+    for (v, wanted) in [
+        ("[]", "expected a distribution table"),
+        ("[1, 2]", "got an array"),
+        ("3", "got the number 3"),
+        ("{ low = 1.0 }", "has no `dist`"),
+        ("{ dist = 1 }", "`dist` must be one of the words"),
+        ("{ dist = true }", "got `true`"),
+        (
+            "{ dist = \"uniform\", low = \"x\", high = 1.0 }",
+            "expected a number, got string \"x\"",
+        ),
+        ("{ dist = \"uniform\", low = 0.0 }", "missing field `high`"),
+    ] {
+        let m = toml_message(&p(v));
+        assert!(m.contains(wanted), "{v}: {m}");
+        assert!(
+            !m.contains("variant identifier") && !m.contains("enum "),
+            "{v}: {m}"
+        );
+        // The spec file's own reading says the same, with its line.
+        let e = parse(&p(v)).unwrap_err();
+        assert!(
+            e.contains("line 6") || e.contains("parameters.wind_speed"),
+            "{v}: {e}"
+        );
+    }
+    parse(&p("{ dist = \"uniform\", low = 0.0, high = 1.0 }")).unwrap();
+}
