@@ -261,6 +261,9 @@ pub fn plain_toml_message(msg: &str) -> String {
                 "expected a word in quotes (one of the choices this key takes, e.g. side = \"tail\")",
             );
         }
+        if l == "integer number overflowed" {
+            l = "integer number overflowed: TOML's whole numbers are at most 9223372036854775807 in size; write a number with a decimal point or in e-notation (1e20)".into();
+        }
         if l == "duplicate key" {
             l = "duplicate key: this key is already set above in the same table; keep one".into();
         }

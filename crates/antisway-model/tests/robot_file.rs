@@ -215,6 +215,19 @@ fn a_huge_line_is_cut_in_the_message() {
     }
 }
 
+/// A whole number too large even for the TOML reader says what to write instead.
+#[test]
+fn an_overflowing_whole_number_says_what_to_write() {
+    let msg = Robot::from_toml_str(&with("box_mass", &format!("1{}", "0".repeat(308))))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("overflowed") && msg.contains("decimal point"),
+        "{msg}"
+    );
+    assert!(msg.len() < 1000, "{msg}");
+}
+
 /// A whole number too large for TOML is quoted as written (it came back as `1e20`, under a
 /// caret 20 wide) and explained without Rust's `i128`.
 #[test]
