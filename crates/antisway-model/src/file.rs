@@ -233,7 +233,11 @@ pub fn plain_toml_message(msg: &str) -> String {
             continue;
         }
         let mut l = shorten_long_numbers(line);
-        if let Some(rest) = l.strip_prefix("invalid type: ") {
+        // "invalid value: integer `-1`, expected u64" reads as the wrong type does.
+        if let Some(rest) = l
+            .strip_prefix("invalid type: ")
+            .or_else(|| l.strip_prefix("invalid value: "))
+        {
             if let Some((got, wanted)) = rest.rsplit_once(", expected ") {
                 let wanted = format!("expected {wanted}");
                 let plain = WHOLE
@@ -343,6 +347,8 @@ mod message_tests {
         let m = plain_toml_message("TOML parse error at line 3, column 9\n  |\n3 | mass = \"x\"\n  |        ^^^\ninvalid type: string \"x\", expected f64");
         assert!(m.ends_with("expected a number, got string \"x\""), "{m}");
         assert!(m.starts_with("TOML parse error at line 3"), "{m}");
+        let m = plain_toml_message("invalid value: integer `-1`, expected u64");
+        assert_eq!(m, "expected a whole number ≥ 0, got integer `-1`");
         let m = plain_toml_message("invalid type: sequence, expected usize");
         assert_eq!(m, "expected a whole number ≥ 0, got an array");
         let big = format!("invalid type: floating point `{}`, expected u64", 1e308);

@@ -1109,9 +1109,9 @@ impl Scenario {
                 return Err(SimError::invalid(
                     field,
                     format!(
-                        "{} rad ({}°) is beyond the robot's forearm pitch range {:.4}…{:.4} rad ({:.1}…{:.1}°): a servo stop must lie within the joint's range (here {:.4} rad)",
-                        num(v),
-                        num(v * deg),
+                        "{} rad ({}°) is beyond the robot's forearm pitch range {:.4}…{:.4} rad ({:.1}…{:.1}°): a servo stop must lie within the joint's range (here {:.4} rad); the scenario's stops default to ±60° (±1.0472 rad), so a robot with a narrower range needs [servo] min_angle and max_angle set within it",
+                        crate::readable_number(v, Some(4)),
+                        crate::readable_number(v * deg, Some(2)),
                         robot.forearm_pitch_min,
                         robot.forearm_pitch_max,
                         robot.forearm_pitch_min * deg,

@@ -816,3 +816,45 @@ fn a_run_replaces_an_earlier_comparisons_files_and_back() {
     assert!(!out.join("run.csv").exists() && !out.join("summary.json").exists());
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A binary file given as a trajectory or robot file is named as not a text file (the OS
+/// said "stream did not contain valid UTF-8"), and a trajectory running past the run's end
+/// says that its later rows are not run (they were dropped without a word).
+#[test]
+fn binary_inputs_and_long_trajectories_are_named() {
+    let dir = tmp("binary-long");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bin = dir.join("bin.csv");
+    std::fs::write(&bin, [0xff, 0xfe, 0x00, 0x80, 0x81]).unwrap();
+    let out = dir.join("out");
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "paper-calm",
+        "--trajectory",
+        bin.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains("is not a text file; a trajectory is a UTF-8 CSV file"),
+        "{err}"
+    );
+    let (ok, _, err) = antisway(&["robot", "check", bin.to_str().unwrap()]);
+    assert!(!ok && err.contains("is not a text file"), "{err}");
+    let long = dir.join("long.csv");
+    std::fs::write(&long, "time,rear_pitch\n0,0\n10,0.1\n20,0.1\n1000,0.1\n").unwrap();
+    let (ok, said, err) = antisway(&[
+        "simulate",
+        "paper-calm",
+        "--trajectory",
+        long.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        said.contains("note: the trajectory runs to 1000 s, past the run's end at 41.050 s"),
+        "{said}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

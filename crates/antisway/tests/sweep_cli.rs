@@ -292,8 +292,13 @@ fn a_sweep_replaces_an_earlier_runs_files() {
         assert!(ok, "{err}");
         err
     };
-    run(Some("1/2"));
+    let err = run(Some("1/2"));
     assert!(out.join("shard.json").is_file());
+    // The spec tabulates fuzzy schedules, and `none` has none: said, not passed over.
+    assert!(
+        err.contains("`fuzzy_surface_grid` is not used: no controller of this sweep schedules"),
+        "{err}"
+    );
     let err = run(None);
     assert!(
         !out.join("shard.json").exists(),

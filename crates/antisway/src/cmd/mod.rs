@@ -91,6 +91,19 @@ pub fn remove_earlier(dir: &std::path::Path, names: &[&str], what: &str) -> anyh
     Ok(())
 }
 
+/// The text of the file `path`; `what` says what it should be ("a robot file: UTF-8
+/// TOML"). A file that is not UTF-8 is named as not a text file (the OS said "stream did
+/// not contain valid UTF-8").
+pub fn read_text(path: &std::path::Path, what: &str) -> anyhow::Result<String> {
+    std::fs::read_to_string(path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::InvalidData {
+            anyhow::anyhow!("{} is not a text file; {what}", path.display())
+        } else {
+            anyhow::anyhow!("reading {}: {e}", path.display())
+        }
+    })
+}
+
 /// Makes the output directory `dir` (and its parents), saying plainly when `dir` is a file
 /// (the OS said only "File exists").
 pub fn make_out_dir(dir: &std::path::Path) -> anyhow::Result<()> {

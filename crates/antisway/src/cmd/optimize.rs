@@ -242,8 +242,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         settings.train_samples,
         settings.test_samples
     );
-    let start = super::sweep::load_controller(&settings.controller, &loaded.base_dir)
-        .context("`optimize.controller`")?;
+    let start = super::sweep::load_controller_as(
+        &settings.controller,
+        &loaded.base_dir,
+        "`optimize.controller`",
+    )?;
     let names: Vec<String> = if settings.tune.is_empty() {
         default_tuned(start.config.kind)
             .into_iter()

@@ -53,8 +53,10 @@ pub fn load(path: Option<&Path>) -> anyhow::Result<(Robot, String)> {
     match path {
         None => Ok((Robot::paper(), "built-in paper robot (Table 1)".into())),
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read robot file {}", p.display()))?;
+            let text = super::read_text(
+                p,
+                "a robot file is UTF-8 TOML (`antisway robot default` writes one)",
+            )?;
             let robot = Robot::from_toml_str(&text)
                 .with_context(|| format!("{} is not a usable robot file", p.display()))?;
             Ok((robot, p.display().to_string()))

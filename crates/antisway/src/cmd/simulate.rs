@@ -204,8 +204,7 @@ pub fn read_inputs(
     let robot = match &s.robot.file {
         Some(f) => {
             let p = resolve(f);
-            let text = std::fs::read_to_string(&p)
-                .with_context(|| format!("reading robot file {}", p.display()))?;
+            let text = super::read_text(&p, "`robot.file` names a robot file: UTF-8 TOML")?;
             Robot::from_toml_str(&text).with_context(|| format!("in {}", p.display()))?
         }
         None => Robot::paper(),
@@ -217,8 +216,7 @@ pub fn read_inputs(
     };
     let traj = match &traj_path {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("reading trajectory {}", p.display()))?;
+            let text = super::read_text(p, "a trajectory is a UTF-8 CSV file")?;
             let (t, _) = rear_trajectory_from_csv(&text, s.plan.initial_rear_pitch)
                 .with_context(|| format!("in {}", p.display()))?;
             Some(t)
@@ -592,6 +590,13 @@ pub fn note_plan(args: &Args, s: &Scenario, model: &Model, whole: bool) {
             };
             println!(
                 "note: the trajectory covers {t0} … {t1} s {of}0 … {:.3} s; θ5 is held at its first / last value outside",
+                model.duration()
+            );
+        }
+        // (Rows past the run's end were dropped without a word.)
+        if t1 > model.duration() {
+            println!(
+                "note: the trajectory runs to {t1} s, past {run}'s end at {:.3} s: its rows after that are not run; lengthen duration to run them",
                 model.duration()
             );
         }

@@ -467,7 +467,17 @@ fn robot_and_trajectory(s: &Scenario, dir: &Path) -> anyhow::Result<(Robot, Opti
 /// A controller of a spec: a controller TOML file (relative to the spec), a file shipped in
 /// `controllers/` (e.g. `paper_fuzzy_pid.toml`), or a kind name with its paper defaults.
 pub fn load_controller(entry: &str, spec_dir: &Path) -> anyhow::Result<SimController> {
-    let named = super::controller_ref::resolve(entry, spec_dir, "`controllers`")?;
+    load_controller_as(entry, spec_dir, "`controllers`")
+}
+
+/// [`load_controller`] of the spec's key `key` (e.g. "`optimize.controller`"), which its
+/// errors name.
+pub fn load_controller_as(
+    entry: &str,
+    spec_dir: &Path,
+    key: &str,
+) -> anyhow::Result<SimController> {
+    let named = super::controller_ref::resolve(entry, spec_dir, key)?;
     let engine = named.engine()?;
     Ok(SimController {
         config: named.config,
@@ -539,6 +549,16 @@ pub fn load_with(spec_path: &Path, edits: &[SpecEdit], command: &str) -> anyhow:
         .map(|c| Ok((c.clone(), load_controller(c, &base_dir)?)))
         .collect::<anyhow::Result<Vec<_>>>()?;
     if let Some(grid) = spec.fuzzy_surface_grid {
+        let scheduled = controllers
+            .iter()
+            .any(|(_, c)| c.config.kind.needs_schedule());
+        if !scheduled && command == "antisway sweep" {
+            // (It was passed over without a word.)
+            eprintln!(
+                "note: {}: `fuzzy_surface_grid` is not used: no controller of this sweep schedules its gains from a fuzzy system",
+                spec_path.display()
+            );
+        }
         compile_surfaces(&mut controllers, grid)?;
     }
     Ok(Loaded {
@@ -569,7 +589,7 @@ pub fn print_table(a: &Aggregate) {
         "p95 mm",
         "p99 mm",
         "max mm",
-        a.safety.max_peak_offset_mm
+        super::num(a.safety.max_peak_offset_mm)
     );
     for c in &a.controllers {
         let q = &c.peak_offset_mm;
