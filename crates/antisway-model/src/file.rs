@@ -259,6 +259,10 @@ pub fn plain_toml_message(msg: &str) -> String {
                 l = format!("{plain}, got {got}");
             }
         }
+        // A word outside an enum's choices: the choices follow in serde's message.
+        if l.contains("unknown variant `") {
+            l = l.replace("unknown variant `", "unknown value `");
+        }
         if l.contains("wanted string or table") {
             l = l.replace(
                 "wanted string or table",
@@ -355,6 +359,10 @@ mod message_tests {
         let m = plain_toml_message(&big);
         assert_eq!(m, "expected a whole number ≥ 0, got floating point `1e308`");
         assert!(plain_toml_message("wanted string or table").contains("a word in quotes"));
+        assert_eq!(
+            plain_toml_message("unknown variant `tial`, expected one of `none`, `tail`, `head`"),
+            "unknown value `tial`, expected one of `none`, `tail`, `head`"
+        );
         // Short numbers and other messages stay as they are.
         assert_eq!(plain_toml_message("line 12: 3.25 m"), "line 12: 3.25 m");
     }

@@ -314,7 +314,7 @@ fn bad_specs_get_errors_naming_the_field() {
         ),
         (
             r#"wind_speed = { dist = "gamma", k = 1.0 }"#,
-            "unknown variant `gamma`",
+            "unknown value `gamma`",
         ),
         (
             r#"wind_side = { dist = "choice", values = [] }"#,

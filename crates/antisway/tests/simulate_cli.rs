@@ -281,7 +281,7 @@ fn set_edits_the_scenario_and_bad_edits_are_named() {
         // scenario, which the user never wrote).
         (
             "wind.side=\"sideways\"",
-            "in built-in scenario paper-tail: --set wind.side=\"sideways\": unknown variant `sideways`",
+            "in built-in scenario paper-tail: --set wind.side=\"sideways\": unknown value `sideways`",
         ),
     ] {
         let (ok, _, err) = antisway(&["simulate", "paper-tail", "--set", set, "--out", o]);
@@ -547,7 +547,7 @@ fn unused_sections_are_still_checked() {
         (
             "mjcf",
             "controller = { kind = \"foo\" }",
-            "unknown variant `foo`",
+            "unknown value `foo`",
         ),
     ] {
         let (ok, _, err) = antisway(&[

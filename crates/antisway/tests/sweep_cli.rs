@@ -86,6 +86,17 @@ fn bad_overrides_name_the_option() {
     ]);
     assert!(!ok);
     assert!(err.contains("no_such_controller.toml"), "{err}");
+    // A whole number beyond TOML's says so (the reader said "u64 value was too large").
+    let (ok, _, err) = antisway(&[
+        "sweep",
+        "sweeps/default.toml",
+        "--set",
+        "samples=18446744073709551615",
+    ]);
+    assert!(
+        !ok && err.contains("is beyond TOML's whole numbers (at most 9223372036854775807)"),
+        "{err}"
+    );
 }
 
 /// A count option given a negative number, a fraction or too large a number says the range
@@ -464,7 +475,7 @@ fn errors_with_overrides_point_at_the_users_file_or_option() {
     ]);
     assert!(!ok);
     assert!(
-        err.contains("--set parameters.sensor_noise.dist=\"uniformm\": unknown variant `uniformm`")
+        err.contains("--set parameters.sensor_noise.dist=\"uniformm\": unknown value `uniformm`")
             && !err.contains("line "),
         "{err}"
     );

@@ -191,6 +191,13 @@ impl SpecEdit {
             return Err(fail("no value after `=`".into()));
         }
         let table: toml::Table = toml::from_str(&format!("value = {text}")).map_err(|e| {
+            if e.message().contains("too large") {
+                // (The reader said "u64 value was too large".)
+                return fail(format!(
+                    "{text} is beyond TOML's whole numbers (at most {}); write a smaller one, or a number with a decimal point",
+                    i64::MAX
+                ));
+            }
             fail(format!(
                 "the value is not TOML ({}; a string needs quotes, e.g. side=\"tail\")",
                 e.message()
