@@ -137,7 +137,12 @@ pub fn fuzzy_engine_of(
 }
 
 fn load_fuzzy_text(path: &Path) -> Result<antisway_fuzzy::Engine, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+    let text = std::fs::read_to_string(path).map_err(|e| match e.kind() {
+        // (The OS said "No such file or directory (os error 2)".)
+        std::io::ErrorKind::NotFound => "no such file".to_string(),
+        std::io::ErrorKind::InvalidData => "not a text file (a .fis or .fll file is text)".into(),
+        _ => e.to_string(),
+    })?;
     let format = path
         .extension()
         .and_then(|e| e.to_str())

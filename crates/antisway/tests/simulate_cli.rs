@@ -763,6 +763,10 @@ fn controller_file_errors_name_the_controller_once_and_the_key() {
             &gone,
             "controller `fuzzy-pid`: `fuzzy.file` = \"gone.fis\": ",
         ),
+        (
+            &gone,
+            "gone.fis: no such file; give the .fis or .fll file's name",
+        ),
         (&nan, "controller `pid`: `pid.kp`: "),
     ] {
         for cmd in [&["simulate", "paper-tail"][..], &["analyze"][..]] {
