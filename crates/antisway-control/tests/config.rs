@@ -98,7 +98,16 @@ fn factory_reports_what_is_missing_or_wrong() {
 /// Every shipped controller file parses and builds for the paper robot.
 #[test]
 fn shipped_controller_files_parse_and_build() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../controllers");
+    let n = build_every_controller_file_in("controllers");
+    assert!(n >= 5, "{n} files");
+}
+
+/// Parses and builds (for the paper robot at 1 kHz) every .toml file in the repository's
+/// directory `dir`; how many there were.
+fn build_every_controller_file_in(dir: &str) -> usize {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(dir);
     let mut n = 0;
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
@@ -112,7 +121,7 @@ fn shipped_controller_files_parse_and_build() {
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         n += 1;
     }
-    assert!(n >= 5, "{n} files");
+    n
 }
 
 /// `--controller feedforward-fuzzy-pid` (of_kind) is the shipped file.
@@ -535,20 +544,7 @@ fn the_kinds_named_as_reading_a_section_are_those_that_do() {
 /// The tuned controllers, written with every section, still load and build.
 #[test]
 fn written_configs_with_every_section_build() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../sweeps/tuned");
-    let mut n = 0;
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
-            continue;
-        }
-        let text = std::fs::read_to_string(&path).unwrap();
-        let c: ControllerConfig =
-            toml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        build_for_robot(&c, LIMITS, 1e-3, &antisway_model::Robot::paper(), 0.0, None)
-            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        n += 1;
-    }
+    let n = build_every_controller_file_in("sweeps/tuned");
     assert!(n >= 3, "{n} files");
 }
 

@@ -120,31 +120,10 @@ fn limits(
     max_field: &'static str,
     max: f64,
 ) -> Result<(), RobotError> {
-    for (field, value) in [(min_field, min), (max_field, max)] {
-        let allowed = if !(value.is_finite() && value > -PI && value < PI) {
-            LIMIT_ALLOWED
-        } else if value != 0.0 && libm::fabs(value) < MIN_LIMIT_DEG.to_radians() {
-            LIMIT_TINY
-        } else {
-            continue;
-        };
-        return Err(RobotError::OutOfRange {
-            field,
-            value: shown_degrees(value),
-            allowed,
-        });
-    }
-    if min < max {
-        Ok(())
-    } else {
-        Err(RobotError::Order {
-            field: max_field,
-            value: shown_degrees(max),
-            relation: "greater than",
-            other_field: min_field,
-            other_value: shown_degrees(min),
-        })
-    }
+    limit_pair(
+        (min_field, min, shown_degrees(min)),
+        (max_field, max, shown_degrees(max)),
+    )
 }
 
 /// [`limits`] on a robot file's degrees, so that the messages quote them as written (not
@@ -157,31 +136,45 @@ pub(crate) fn degree_limits(
     max_field: &'static str,
     max: f64,
 ) -> Result<(), RobotError> {
-    for (field, value) in [(min_field, min), (max_field, max)] {
-        let rad = value.to_radians();
-        let allowed =
-            if !(value.is_finite() && value > -180.0 && value < 180.0 && rad > -PI && rad < PI) {
-                LIMIT_ALLOWED
-            } else if value != 0.0 && libm::fabs(value) < MIN_LIMIT_DEG {
-                LIMIT_TINY
-            } else {
-                continue;
-            };
+    limit_pair(
+        (min_field, min.to_radians(), min),
+        (max_field, max.to_radians(), max),
+    )
+}
+
+/// The checks of [`limits`] on (field, radians, degrees as the message shows them): judged
+/// in radians (the model's), quoted in the degrees given. (`to_radians` is monotone, so
+/// radians in order mean degrees in order.)
+fn limit_pair(
+    (min_field, min, min_shown): (&'static str, f64, f64),
+    (max_field, max, max_shown): (&'static str, f64, f64),
+) -> Result<(), RobotError> {
+    for (field, value, shown) in [(min_field, min, min_shown), (max_field, max, max_shown)] {
+        let allowed = if !(value.is_finite() && value > -PI && value < PI) {
+            LIMIT_ALLOWED
+        } else if (value != 0.0 && libm::fabs(value) < MIN_LIMIT_DEG.to_radians())
+            || (shown != 0.0 && libm::fabs(shown) < MIN_LIMIT_DEG)
+        {
+            // (In both units: 5e-324° is 0 rad.)
+            LIMIT_TINY
+        } else {
+            continue;
+        };
         return Err(RobotError::OutOfRange {
             field,
-            value,
+            value: shown,
             allowed,
         });
     }
-    if min < max && min.to_radians() < max.to_radians() {
+    if min < max {
         Ok(())
     } else {
         Err(RobotError::Order {
             field: max_field,
-            value: max,
+            value: max_shown,
             relation: "greater than",
             other_field: min_field,
-            other_value: min,
+            other_value: min_shown,
         })
     }
 }

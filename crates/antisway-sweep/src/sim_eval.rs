@@ -402,8 +402,7 @@ impl SimEvaluator {
             }
         }
         let mut s: Scenario = toml::Value::Table(t).try_into().map_err(|e| {
-            let plain = antisway_model::plain_toml_message(&e.to_string())
-                .replace("unknown variant", "unknown value");
+            let plain = antisway_model::plain_toml_message(&e.to_string());
             format!(
                 "sampled scenario: {}",
                 plain.split('\n').collect::<Vec<_>>().join(" ")

@@ -4,21 +4,11 @@ use antisway_control::Controller;
 use antisway_control::ControllerKind;
 use antisway_model::Robot;
 use antisway_sim::scenario::WindSide;
+mod common;
 use antisway_sim::{builtin, Scenario};
 use antisway_sweep::sim_eval::{crossing_metrics, SimController, SimEvaluator};
 use antisway_sweep::{Evaluate, Metrics, Sample, SweepSpec, Value};
-
-/// The paper's calm scenario with the crossing compressed into 8 s, so that tests stay fast.
-fn short_base() -> Scenario {
-    let mut s = Scenario::from_toml_str(builtin::scenario_text("paper-calm").unwrap()).unwrap();
-    s.duration = 8.0;
-    s.plan.rise_start = 0.5;
-    s.plan.rise_end = 4.0;
-    s.plan.return_end = 7.0;
-    s.wind.start = 2.0;
-    s.wind.duration = 3.0;
-    s
-}
+use common::short_base;
 
 fn evaluator() -> SimEvaluator {
     SimEvaluator::new(short_base(), Robot::paper(), None).unwrap()

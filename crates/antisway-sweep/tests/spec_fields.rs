@@ -4,13 +4,14 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use antisway_model::Robot;
-use antisway_sim::{builtin, Scenario};
+mod common;
 use antisway_sweep::optimize::optimize;
 use antisway_sweep::sample::draw;
 use antisway_sweep::seed::held_out_seed;
 use antisway_sweep::sim_eval::SimEvaluator;
 use antisway_sweep::toy::{ToyController, ToyModel};
 use antisway_sweep::{sweep_to_dir, Evaluate, Metrics, RunOptions, Sample, Shard, SweepSpec};
+use common::short_base;
 
 const BASE: &str = "scenario = \"toy\"\ncontrollers = [\"none\"]\nsamples = 5\nseed = 1\n";
 
@@ -190,18 +191,6 @@ fn distributions_that_cannot_be_drawn_as_written_are_refused() {
         &p(r#"wind_speed = { dist = "uniform", low = 1e300, high = 1e299 }"#),
         &["low = 1e300, high = 1e299"],
     );
-}
-
-/// The paper's calm scenario with the crossing compressed into 8 s (as tests/sim_eval.rs).
-fn short_base() -> Scenario {
-    let mut s = Scenario::from_toml_str(builtin::scenario_text("paper-calm").unwrap()).unwrap();
-    s.duration = 8.0;
-    s.plan.rise_start = 0.5;
-    s.plan.rise_end = 4.0;
-    s.plan.return_end = 7.0;
-    s.wind.start = 2.0;
-    s.wind.duration = 3.0;
-    s
 }
 
 fn sim_check(params: &str) -> Result<(), String> {
