@@ -106,6 +106,18 @@ pub struct ControllerConfig {
 }
 
 impl ControllerConfig {
+    /// Whether the law reads the sensing chain's dδ/dt (`Measurement::body_offset_rate`,
+    /// the scenario's `sensor.rate_filter_time` filters it): only a PID-family law with
+    /// `pid.rate_source = "measured"` does.
+    pub fn reads_sensor_rate(&self) -> bool {
+        self.kind.uses_pid_gains() && self.pid.rate_source == RateSourceConfig::Measured
+    }
+
+    /// Whether the law reads `pid.tracking_time`: only back-calculation anti-windup does.
+    pub fn reads_tracking_time(&self) -> bool {
+        self.kind.uses_pid_gains() && self.pid.anti_windup == AntiWindupConfig::BackCalculation
+    }
+
     /// The kind with every section at its defaults: the paper's for the paper's kinds, and
     /// for `feedforward-fuzzy-pid` the shipped `controllers/feedforward_fuzzy_pid.toml`
     /// (its derivative filter is slower, T_f = [`FEEDFORWARD_DERIVATIVE_FILTER_TIME`]).

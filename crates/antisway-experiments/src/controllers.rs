@@ -84,6 +84,27 @@ pub fn check_as_written(text: &str, config: &ControllerConfig) -> Result<(), Str
     Ok(())
 }
 
+/// Values `text` writes that the law `config` describes does not read, one sentence each
+/// (for a caller to show as notes: an edit of them changes nothing).
+pub fn unread_as_written(text: &str, config: &ControllerConfig) -> Vec<String> {
+    let Ok(raw) = toml::from_str::<toml::Value>(text) else {
+        return vec![];
+    };
+    let written = |section: &str, key: &str| {
+        raw.get(section)
+            .and_then(|s| s.get(key))
+            .is_some_and(|_| config.kind.sections().contains(&section))
+    };
+    let mut out = vec![];
+    if written("pid", "tracking_time") && !config.reads_tracking_time() {
+        out.push(
+            "pid.tracking_time is not read: it is back-calculation's tracking time, and pid.anti_windup is \"conditional-integration\" (the default)"
+                .to_string(),
+        );
+    }
+    out
+}
+
 /// The built-in controllers, in table order.
 pub fn builtin_controllers() -> Vec<ControllerConfig> {
     BUILTIN_CONTROLLER_FILES

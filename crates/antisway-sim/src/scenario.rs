@@ -505,6 +505,31 @@ impl Scenario {
             ["wind", k] if *k != "side" && self.wind.side == WindSide::None => {
                 Some("wind.side = \"none\": no wind blows, so no wind value is read".into())
             }
+            // Read by one wind profile only.
+            ["wind", "start" | "duration" | "edge"] if self.wind.profile == WindProfile::Fan => {
+                Some("wind.profile = \"fan\": the fan's field is set by fan_centre and fan_half_width".into())
+            }
+            ["wind", "fan_centre" | "fan_half_width"]
+                if self.wind.profile == WindProfile::Window =>
+            {
+                Some("wind.profile = \"window\": the window is set by start, duration and edge".into())
+            }
+            ["wind", "gust_start" | "gust_duration"] if self.wind.gust_amplitude == 0.0 => {
+                Some("wind.gust_amplitude = 0: there is no gust".into())
+            }
+            ["wind", "turbulence_length"] if self.wind.turbulence_intensity == 0.0 => {
+                Some("wind.turbulence_intensity = 0: there is no turbulence".into())
+            }
+            // With the force given, V = √(F/½ρA) and the force is ½ρAV² again: A and ρ
+            // cancel, unless a gust (added in m/s) or turbulence (its correlation time L/V)
+            // acts on the speed itself.
+            ["wind", "area" | "air_density"]
+                if self.wind.force.is_some()
+                    && self.wind.gust_amplitude == 0.0
+                    && self.wind.turbulence_intensity == 0.0 =>
+            {
+                Some("wind.force is given, so V = √(F/½ρA) and ½ρAV² is that force again: A and ρ cancel; they matter with wind.speed, a gust or turbulence".into())
+            }
             ["plan", "ramp_time"] if self.plan.shape != PlanShape::Trapezoid => Some(format!(
                 "plan.shape = \"{}\": only the trapezoid shape has a ramp time",
                 match self.plan.shape {
@@ -920,6 +945,18 @@ impl Scenario {
         at_most("wind.start", w.start, MAX_TIME, "s")?;
         at_most("wind.duration", w.duration, MAX_TIME, "s")?;
         at_most("wind.edge", w.edge, MAX_TIME, "s")?;
+        // The rise runs from start to start + edge and the fall from the window's end: an
+        // edge longer than the window would cut the rise short with a jump down.
+        if w.profile == WindProfile::Window && w.edge > w.duration {
+            return Err(SimError::invalid(
+                "wind.edge",
+                format!(
+                    "{} s is longer than the window (wind.duration = {} s): the wind would rise past the window's end and then drop; make the edge at most the duration",
+                    crate::readable_number(w.edge, None),
+                    crate::readable_number(w.duration, None)
+                ),
+            ));
+        }
         magnitude_at_most("wind.fan_centre", w.fan_centre, MAX_TIME, "s")?;
         positive("wind.fan_half_width", w.fan_half_width)?;
         at_most("wind.fan_half_width", w.fan_half_width, MAX_TIME, "s")?;

@@ -722,11 +722,76 @@ fn set_notes_unread_keys_and_says_wrong_types_plainly() {
             "plan.initial_rear_pitch=0.1",
             "not used here (it is the start pitch",
         ),
+        (
+            "sensor.rate_filter_time=0.01",
+            "not used here (no controller of this run reads the sensor's dδ/dt",
+        ),
     ] {
         let (ok, _, err) = antisway(&["simulate", "paper-calm", "--set", set, "--out", o]);
         assert!(ok, "{err}");
         assert!(err.contains(&format!("note: --set {set}: {says}")), "{err}");
     }
+    // With the force given, A and ρ cancel; a gust's timing without a gust is not read.
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "paper-tail",
+        "--set",
+        "wind.area=0.3",
+        "--set",
+        "wind.gust_start=3",
+        "--out",
+        o,
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("note: --set wind.area=0.3: not used here (wind.force is given"),
+        "{err}"
+    );
+    assert!(
+        err.contains("note: --set wind.gust_start=3: not used here (wind.gust_amplitude = 0"),
+        "{err}"
+    );
+    // ... but A matters when the speed is given.
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "paper-tail",
+        "--set",
+        "wind.speed=9",
+        "--set",
+        "wind.area=0.3",
+        "--out",
+        o,
+    ]);
+    assert!(!ok || !err.contains("wind.area=0.3: not used"), "{err}");
+    // An edge longer than the window is refused, naming both fields.
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "paper-tail",
+        "--set",
+        "wind.edge=20",
+        "--out",
+        o,
+    ]);
+    assert!(
+        !ok && err.contains("`wind.edge`: 20 s is longer than the window (wind.duration = 10 s)"),
+        "{err}"
+    );
+    // A controller file's value its law does not read is noted.
+    let ctl = out.join("tracking.toml");
+    std::fs::write(&ctl, "kind = \"pid\"\n[pid]\ntracking_time = 0.2\n").unwrap();
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "paper-calm",
+        "--controller",
+        ctl.to_str().unwrap(),
+        "--out",
+        o,
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("tracking.toml: pid.tracking_time is not read"),
+        "{err}"
+    );
     for (set, says) in [
         (
             "robot.payload_mass=\"x\"",
@@ -803,14 +868,21 @@ fn a_run_replaces_an_earlier_comparisons_files_and_back() {
     ];
     let (ok, _, err) = antisway(&compare);
     assert!(ok, "{err}");
-    assert!(out.join("compare.csv").is_file());
+    assert!(out.join("compare.csv").is_file() && out.join("pid").is_dir());
+    // A directory of the user's with the name of a label, and other files in it, is kept.
+    std::fs::write(out.join("none").join("mine.txt"), "keep").unwrap();
     let (ok, _, err) = antisway(&["simulate", "paper-calm", "--out", o]);
     assert!(ok, "{err}");
     assert!(
         err.contains("note: removed a comparison's compare.csv"),
         "{err}"
     );
+    assert!(
+        err.contains("note: removed a comparison's run directories pid/ from"),
+        "{err}"
+    );
     assert!(!out.join("compare.csv").exists() && out.join("run.csv").is_file());
+    assert!(!out.join("pid").exists() && out.join("none").join("mine.txt").is_file());
     let (ok, _, err) = antisway(&compare);
     assert!(ok, "{err}");
     assert!(

@@ -166,6 +166,8 @@ pub fn run(args: &Args, s: &Scenario, base: Option<&Path>, label: &str) -> anyho
             .unwrap_or_else(|| PathBuf::from("."));
         controllers.push((cfg, dir));
     }
+    let cfgs: Vec<&ControllerConfig> = controllers.iter().map(|(c, _)| c).collect();
+    super::simulate::note_unread_sensor_rate(&args.set, &cfgs);
     let scenario_name = if s.name.is_empty() {
         "scenario"
     } else {

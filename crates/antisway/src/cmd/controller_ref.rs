@@ -72,6 +72,11 @@ pub fn resolve(entry: &str, base_dir: &Path, what: &str) -> anyhow::Result<Named
             );
         }
         let config = load_controller_file(&path)?;
+        if let Ok(text) = std::fs::read_to_string(&path) {
+            for n in antisway_experiments::controllers::unread_as_written(&text, &config) {
+                eprintln!("note: {}: {n}", path.display());
+            }
+        }
         let dir = path.parent().map(Path::to_path_buf);
         return Ok(NamedController { config, dir });
     }

@@ -91,6 +91,53 @@ pub fn remove_earlier(dir: &std::path::Path, names: &[&str], what: &str) -> anyh
     Ok(())
 }
 
+/// Before a single run is written into `dir`: removes an earlier comparison's table and
+/// figures there ([`remove_earlier`]) and the run directories its table names, `dir/LABEL/`,
+/// those that hold nothing but a run's files (a single run had left them beside its own).
+pub fn remove_earlier_comparison(dir: &std::path::Path) -> anyhow::Result<()> {
+    let table = dir.join(COMPARISON_FILES[0]);
+    let mut removed = vec![];
+    if table.is_file() {
+        let labels: Vec<String> = csv::Reader::from_path(&table)
+            .map(|mut r| {
+                r.records()
+                    .filter_map(|row| row.ok()?.get(0).map(str::to_string))
+                    .collect()
+            })
+            .unwrap_or_default();
+        for label in labels {
+            // A label is one path component (`compare::labels` makes them so).
+            let plain =
+                !label.is_empty() && label != "." && label != ".." && !label.contains(['/', '\\']);
+            let d = dir.join(&label);
+            if !plain || !d.is_dir() {
+                continue;
+            }
+            let only_run_files = std::fs::read_dir(&d).is_ok_and(|entries| {
+                entries.into_iter().all(|e| {
+                    e.is_ok_and(|e| {
+                        e.file_type().is_ok_and(|t| t.is_file())
+                            && RUN_FILES.iter().any(|n| e.file_name() == *n)
+                    })
+                })
+            });
+            if only_run_files {
+                std::fs::remove_dir_all(&d)
+                    .map_err(|e| anyhow::anyhow!("removing {}: {e}", d.display()))?;
+                removed.push(format!("{label}/"));
+            }
+        }
+    }
+    if !removed.is_empty() {
+        eprintln!(
+            "note: removed a comparison's run directories {} from {} (an earlier command's; this one does not write them)",
+            removed.join(", "),
+            dir.display()
+        );
+    }
+    remove_earlier(dir, &COMPARISON_FILES, "a comparison's")
+}
+
 /// The text of the file `path`; `what` says what it should be ("a robot file: UTF-8
 /// TOML"). A file that is not UTF-8 is named as not a text file (the OS said "stream did
 /// not contain valid UTF-8").

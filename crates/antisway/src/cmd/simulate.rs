@@ -294,7 +294,26 @@ pub fn controller_config(
     })?;
     antisway_experiments::controllers::check_as_written(&text, &cfg)
         .map_err(|e| anyhow::anyhow!("scenario [controller]: {e}"))?;
+    for n in antisway_experiments::controllers::unread_as_written(&text, &cfg) {
+        eprintln!("note: scenario [controller]: {n}");
+    }
     Ok((cfg, None))
+}
+
+/// Notes a `--set` of the sensor's rate filter when no controller of the run reads the rate
+/// it filters (the PID family's default `pid.rate_source = "difference"` differences δ itself).
+pub fn note_unread_sensor_rate(sets: &[String], controllers: &[&ControllerConfig]) {
+    if controllers.iter().any(|c| c.reads_sensor_rate()) {
+        return;
+    }
+    for set in sets {
+        if super::sweep::SpecEdit::key_path(set) == ["sensor", "rate_filter_time"] {
+            eprintln!(
+                "note: --set {}: not used here (no controller of this run reads the sensor's dδ/dt: that takes pid.rate_source = \"measured\")",
+                set.trim()
+            );
+        }
+    }
 }
 
 /// Runs the crossing with the controller `cfg` describes (built for the model's robot,
@@ -341,7 +360,7 @@ pub fn write_run(
     gains: &[Option<PidGains>],
 ) -> anyhow::Result<()> {
     super::make_out_dir(dir)?;
-    super::remove_earlier(dir, &super::COMPARISON_FILES, "a comparison's")?;
+    super::remove_earlier_comparison(dir)?;
     let mut w = csv::Writer::from_path(dir.join("run.csv"))?;
     let with_gains = gains.iter().any(Option::is_some);
     let mut header = vec![
@@ -471,7 +490,7 @@ pub fn write_crossing(
     r: &CrossingResult,
 ) -> anyhow::Result<()> {
     super::make_out_dir(dir)?;
-    super::remove_earlier(dir, &super::COMPARISON_FILES, "a comparison's")?;
+    super::remove_earlier_comparison(dir)?;
     let mut w = csv::Writer::from_path(dir.join("run.csv"))?;
     let trace = r.trace.as_deref().unwrap_or(&[]);
     let with_gains = trace.iter().any(|x| x.gains.is_some());
@@ -745,6 +764,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // A controller file's own relative names start at its directory, a scenario's
     // [controller] ones at the scenario's.
     let controller_dir = controller_dir.or_else(|| base.clone());
+    note_unread_sensor_rate(&args.set, &[&cfg]);
     if s.plan.forearm_crossing.is_some() {
         return run_whole_crossing(
             &args,
