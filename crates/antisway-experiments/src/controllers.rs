@@ -96,11 +96,17 @@ pub fn unread_as_written(text: &str, config: &ControllerConfig) -> Vec<String> {
             .is_some_and(|_| config.kind.sections().contains(&section))
     };
     let mut out = vec![];
-    if written("pid", "tracking_time") && !config.reads_tracking_time() {
-        out.push(
-            "pid.tracking_time is not read: it is back-calculation's tracking time, and pid.anti_windup is \"conditional-integration\" (the default)"
-                .to_string(),
-        );
+    // (A file that writes the default, as the shipped paper_pid.toml does, changes nothing
+    // either way.)
+    let default = antisway_control::config::PidConfig::default();
+    if written("pid", "tracking_time")
+        && config.pid.tracking_time != default.tracking_time
+        && !config.reads_tracking_time()
+    {
+        out.push(format!(
+            "pid.tracking_time = {} s is not read: it is back-calculation's tracking time, and pid.anti_windup is \"conditional-integration\" (the default)",
+            config.pid.tracking_time
+        ));
     }
     out
 }

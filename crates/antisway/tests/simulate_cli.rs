@@ -789,7 +789,7 @@ fn set_notes_unread_keys_and_says_wrong_types_plainly() {
     ]);
     assert!(ok, "{err}");
     assert!(
-        err.contains("tracking.toml: pid.tracking_time is not read"),
+        err.contains("tracking.toml: pid.tracking_time = 0.2 s is not read"),
         "{err}"
     );
     for (set, says) in [

@@ -85,3 +85,44 @@ fn values_beyond_sense_and_wrong_forms_are_named_plainly() {
         "{e}"
     );
 }
+
+/// Two spellings of one controller (a shipped file and its kind with the same settings) are
+/// refused: they ran the same controller twice.
+#[test]
+fn one_controller_spelled_twice_is_refused() {
+    let out = tmp("spelled-twice");
+    let (ok, _, err) = antisway(&[
+        "sweep",
+        "sweeps/default.toml",
+        "--samples",
+        "2",
+        "--controller",
+        "none",
+        "--controller",
+        "none.toml",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains("`none` and `none.toml` are the same controller"),
+        "{err}"
+    );
+    // Different settings of one kind are two controllers.
+    let (ok, _, err) = antisway(&[
+        "sweep",
+        "sweeps/default.toml",
+        "--samples",
+        "2",
+        "--controller",
+        "pid",
+        "--controller",
+        "paper_pid.toml",
+        "--quiet",
+        "--jobs",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+}

@@ -555,6 +555,19 @@ pub fn load_with(spec_path: &Path, edits: &[SpecEdit], command: &str) -> anyhow:
         .iter()
         .map(|c| Ok((c.clone(), load_controller(c, &base_dir)?)))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    // Two spellings of one controller (`none.toml` and `none`) ran it twice. (Controllers
+    // reading a fuzzy file are compared by their settings only, so they are left alone.)
+    for (i, (a, ca)) in controllers.iter().enumerate() {
+        if let Some((b, _)) = controllers[..i]
+            .iter()
+            .find(|(_, cb)| cb.config == ca.config && cb.engine.is_none() && ca.engine.is_none())
+        {
+            anyhow::bail!(
+                "in {}: `controllers`: `{b}` and `{a}` are the same controller (the same kind and settings); list it once",
+                spec_path.display()
+            );
+        }
+    }
     if let Some(grid) = spec.fuzzy_surface_grid {
         let scheduled = controllers
             .iter()
