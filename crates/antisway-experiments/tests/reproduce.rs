@@ -3,6 +3,9 @@ use antisway_control::config::{ControllerConfig, ControllerKind};
 use antisway_experiments::cases::{Study, WindCase, PAPER_CASES};
 use antisway_experiments::paper::{paper_cell, PaperController};
 use antisway_experiments::{report, reproduce, ReproduceOptions};
+#[path = "../../antisway/tests/common/tmp_path.rs"]
+mod tmp_path;
+use tmp_path::TmpPath;
 
 /// The transcription of the paper's numbers is self-consistent: each reported reduction
 /// equals 1 − controlled peak / uncontrolled peak of the same cell (to the paper's rounding).
@@ -86,8 +89,7 @@ fn study_bookkeeping_and_physics() {
 #[test]
 fn outputs_are_written_with_the_named_fields() {
     let rep = small_study();
-    let dir = std::env::temp_dir().join(format!("antisway-reproduce-test-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = TmpPath::fresh("reproduce", "outputs");
     let md = report::write_all(
         &rep,
         &dir,
@@ -149,7 +151,6 @@ fn outputs_are_written_with_the_named_fields() {
         pid_tail.summary.peak_offset_mm
     );
     assert!(report.contains(&row), "{row}\n{report}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -292,8 +293,7 @@ fn figure_titles_name_the_fuzzy_pid_variant_drawn() {
         ..Default::default()
     })
     .unwrap();
-    let dir = std::env::temp_dir().join(format!("antisway-figtitles-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = TmpPath::dir("reproduce", "figure-titles");
     antisway_experiments::figures::write_figures(&rep, &dir, None).unwrap();
     for stem in ["fig11b_d_tailwind", "fig17_before_after"] {
         let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap();
@@ -303,7 +303,6 @@ fn figure_titles_name_the_fuzzy_pid_variant_drawn() {
             "{stem}"
         );
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A write error names the path once and keeps the OS reason as its source (the CLI's
@@ -359,8 +358,7 @@ fn the_report_says_the_fuzzy_pids_loop_goes_first() {
         ..Default::default()
     })
     .unwrap();
-    let dir = std::env::temp_dir().join(format!("antisway-reproduce-along-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = TmpPath::fresh("reproduce", "along");
     let md = report::write_all(
         &rep,
         &dir,
@@ -381,5 +379,4 @@ fn the_report_says_the_fuzzy_pids_loop_goes_first() {
         report.contains("| paper-tail | fuzzy-pid | 292.421 |"),
         "{report}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -10,6 +10,9 @@ use std::process::Command;
 use antisway_control::{Command as Cmd, Controller, Measurement};
 use antisway_ffi::*;
 use common::{expected_lines, expected_link_lines, link_args, model, native, repo};
+#[path = "../../antisway/tests/common/tmp_path.rs"]
+mod tmp_path;
+use tmp_path::TmpPath;
 
 /// The static library cargo built for this test run (target/…/libantisway_ffi.a).
 fn static_library() -> PathBuf {
@@ -42,17 +45,14 @@ fn static_library() -> PathBuf {
 
 /// Compiles tests/c/closed_loop.c against the header and the static library (one program
 /// per test: tests run in parallel).
-fn compile_c_program(test: &str) -> PathBuf {
+fn compile_c_program(test: &str) -> TmpPath {
     compile_c("closed_loop.c", test)
 }
 
-/// Compiles tests/c/SOURCE against the header and the static library.
-fn compile_c(source: &str, test: &str) -> PathBuf {
-    let out = std::env::temp_dir().join(format!(
-        "antisway-ffi-{}-{test}-{}",
-        source.trim_end_matches(".c"),
-        std::process::id()
-    ));
+/// Compiles tests/c/SOURCE against the header and the static library: the program, removed
+/// when the test passes.
+fn compile_c(source: &str, test: &str) -> TmpPath {
+    let out = TmpPath::fresh("ffi", &format!("{}-{test}", source.trim_end_matches(".c")));
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
     let status = Command::new("cc")
         .args([
@@ -113,14 +113,12 @@ fn a_c_program_steps_the_simulators_controllers_bit_for_bit() {
             got[1501]
         );
     }
-    std::fs::remove_file(program).ok();
 }
 
 #[test]
 fn a_bad_description_is_an_error_naming_the_field() {
     let program = compile_c_program("errors");
-    let dir = std::env::temp_dir().join(format!("antisway-ffi-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = TmpPath::dir("ffi", "bad-description");
     for (text, says) in [
         ("kind = \"pid\"\n[pid]\nkp = \"fast\"\n", "controller_toml:"),
         ("kind = \"pid\"\n[pid]\nkq = 1.0\n", "unknown field `kq`"),
@@ -144,8 +142,6 @@ fn a_bad_description_is_an_error_naming_the_field() {
             "{text}: {stdout}"
         );
     }
-    std::fs::remove_dir_all(&dir).ok();
-    std::fs::remove_file(program).ok();
 }
 
 #[test]
@@ -329,7 +325,6 @@ fn a_c_board_speaks_the_hosts_link() {
         Message::Telemetry(t) => assert_eq!((t.swing_angle, t.status), (0.001, Status(2))),
         m => panic!("{m:?}"),
     }
-    std::fs::remove_file(program).ok();
 }
 
 /// The shared library cargo built for this test run (for Python's ctypes): in the profile's

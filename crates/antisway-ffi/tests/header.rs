@@ -14,6 +14,10 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
 
+#[path = "../../antisway/tests/common/tmp_path.rs"]
+mod tmp_path;
+use tmp_path::TmpPath;
+
 /// The C spelling of a Rust type of the ABI.
 fn c_type(rust: &str) -> String {
     let t = rust.trim();
@@ -216,8 +220,7 @@ fn checks() -> String {
 /// Compiles `c` against the header: Ok, or the compiler's complaint.
 fn compile(c: &str, name: &str) -> Result<(), String> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let file =
-        std::env::temp_dir().join(format!("antisway-header-{name}-{}.c", std::process::id()));
+    let file = TmpPath::fresh("header", &format!("{name}.c"));
     std::fs::write(&file, c).unwrap();
     let out = Command::new("cc")
         .args(["-std=c11", "-Wall", "-Werror", "-fsyntax-only", "-I"])
@@ -225,7 +228,6 @@ fn compile(c: &str, name: &str) -> Result<(), String> {
         .arg(&file)
         .output()
         .expect("a C compiler `cc` (Rust's linker on Linux)");
-    let _ = std::fs::remove_file(&file);
     if out.status.success() {
         Ok(())
     } else {

@@ -1,10 +1,7 @@
 use antisway_plot::*;
-
-fn out_dir() -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("antisway-plot-test-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+#[path = "../../antisway/tests/common/tmp_path.rs"]
+mod tmp_path;
+use tmp_path::TmpPath;
 
 fn sine(phase: f64) -> Vec<(f64, f64)> {
     (0..=200)
@@ -16,7 +13,9 @@ fn sine(phase: f64) -> Vec<(f64, f64)> {
 }
 
 fn check(fig: Figure, name: &str, must_contain: &[&str]) {
-    let [png, svg] = save(&fig, out_dir().join(name)).unwrap();
+    // A directory per figure: tests run in parallel, and each removes its own.
+    let dir = TmpPath::dir("plot-test", name);
+    let [png, svg] = save(&fig, dir.join(name)).unwrap();
     assert!(
         std::fs::metadata(&png).unwrap().len() > 5_000,
         "{png:?} too small"

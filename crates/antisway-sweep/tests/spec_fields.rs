@@ -12,6 +12,9 @@ use antisway_sweep::sim_eval::SimEvaluator;
 use antisway_sweep::toy::{ToyController, ToyModel};
 use antisway_sweep::{sweep_to_dir, Evaluate, Metrics, RunOptions, Sample, Shard, SweepSpec};
 use common::short_base;
+#[path = "../../antisway/tests/common/tmp_path.rs"]
+mod tmp_path;
+use tmp_path::TmpPath;
 
 const BASE: &str = "scenario = \"toy\"\ncontrollers = [\"none\"]\nsamples = 5\nseed = 1\n";
 
@@ -299,7 +302,7 @@ fn a_whole_sweep_checks_every_sample_before_it_runs_any() {
         seed: draw(&spec, spec.seed, 1999).simulation_seed,
         runs: AtomicUsize::new(0),
     };
-    let dir = std::env::temp_dir().join(format!("antisway-spec-fields-{}", std::process::id()));
+    let dir = TmpPath::fresh("spec-fields", "checked-first");
     let opts = RunOptions {
         jobs: Some(1),
         progress: false,
@@ -314,7 +317,6 @@ fn a_whole_sweep_checks_every_sample_before_it_runs_any() {
     let e = sweep_to_dir(TOY, &spec, &model, &controllers, Shard::WHOLE, opts, &dir)
         .unwrap_err()
         .to_string();
-    let _ = std::fs::remove_dir_all(&dir);
     assert!(e.starts_with("sample 1999:"), "{e}");
     assert_eq!(
         model.runs.load(Ordering::Relaxed),

@@ -50,10 +50,13 @@ fn controllers() -> Vec<(String, ToyController)> {
     ]
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("antisway-sweep-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+#[path = "../../antisway/tests/common/tmp_path.rs"]
+mod tmp_path;
+use tmp_path::TmpPath;
+
+/// A fresh directory of the test's own, removed when the test passes.
+fn tmp(name: &str) -> TmpPath {
+    TmpPath::fresh("sweep-test", name)
 }
 
 fn run(spec_text: &str, shard: Shard, jobs: usize, out: &Path) {
@@ -109,7 +112,8 @@ fn bytes(p: &Path) -> Vec<u8> {
 fn shards_merged_equal_the_unsharded_sweep_byte_for_byte() {
     let whole = tmp("whole");
     run(SPEC, Shard::WHOLE, 2, &whole);
-    let dirs: Vec<PathBuf> = (1..=3).map(|k| tmp(&format!("shard{k}"))).collect();
+    let shards: Vec<TmpPath> = (1..=3).map(|k| tmp(&format!("shard{k}"))).collect();
+    let dirs: Vec<PathBuf> = shards.iter().map(|d| d.to_path_buf()).collect();
     // Shards run with different thread counts, and are merged out of order.
     for (k, d) in dirs.iter().enumerate() {
         run(
@@ -149,7 +153,8 @@ fn shards_merged_equal_the_unsharded_sweep_byte_for_byte() {
 fn a_whole_crossings_shards_merged_equal_its_unsharded_sweep() {
     let whole = tmp("phases-whole");
     run_on(&ToyWholeCrossing, SPEC, Shard::WHOLE, 2, &whole);
-    let dirs: Vec<PathBuf> = (1..=3).map(|k| tmp(&format!("phases-shard{k}"))).collect();
+    let shards: Vec<TmpPath> = (1..=3).map(|k| tmp(&format!("phases-shard{k}"))).collect();
+    let dirs: Vec<PathBuf> = shards.iter().map(|d| d.to_path_buf()).collect();
     for (k, d) in dirs.iter().enumerate() {
         let shard = Shard {
             index: k as u64 + 1,
@@ -181,9 +186,6 @@ fn a_whole_crossings_shards_merged_equal_its_unsharded_sweep() {
     assert!(!csv.contains("phase"));
     let a: serde_json::Value = serde_json::from_slice(&bytes(&one.join("aggregate.json"))).unwrap();
     assert!(a["controllers"][0].get("phases").is_none());
-    for d in dirs.iter().chain([&whole, &merged, &one]) {
-        let _ = std::fs::remove_dir_all(d);
-    }
 }
 
 #[test]
@@ -396,9 +398,8 @@ fn bad_specs_get_errors_naming_the_field() {
 
 #[test]
 fn merge_refuses_incomplete_or_mismatched_shards() {
-    let a = tmp("m1");
-    let b = tmp("m2");
-    let c = tmp("m3-other");
+    let (m1, m2, m3) = (tmp("m1"), tmp("m2"), tmp("m3-other"));
+    let (a, b, c) = (m1.to_path_buf(), m2.to_path_buf(), m3.to_path_buf());
     run(SPEC, Shard { index: 1, count: 3 }, 1, &a);
     run(SPEC, Shard { index: 2, count: 3 }, 1, &b);
     let e = merge(&[a.clone(), b.clone()], &tmp("m-out"))
@@ -424,11 +425,11 @@ fn merge_refuses_incomplete_or_mismatched_shards() {
     assert!(e.contains("is one of the shard directories"), "{e}");
     let not_a_shard = tmp("m-not-a-shard");
     std::fs::create_dir_all(&not_a_shard).unwrap();
-    let e = merge(&[a.clone(), not_a_shard], &tmp("m-out"))
+    let e = merge(&[a.clone(), not_a_shard.to_path_buf()], &tmp("m-out"))
         .unwrap_err()
         .to_string();
     assert!(e.contains("is not a shard directory"), "{e}");
-    let e = merge(&[a.clone(), tmp("m-missing")], &tmp("m-out"))
+    let e = merge(&[a.clone(), tmp("m-missing").to_path_buf()], &tmp("m-out"))
         .unwrap_err()
         .to_string();
     assert!(e.contains("does not exist"), "{e}");
@@ -443,7 +444,9 @@ fn merge_refuses_incomplete_or_mismatched_shards() {
         1,
         &d,
     );
-    let e = merge(&[d], &tmp("m-out")).unwrap_err().to_string();
+    let e = merge(&[d.to_path_buf()], &tmp("m-out"))
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("shards missing: 2/50, 3/50") && e.contains("11/50, and 39 more"),
         "{e}"
@@ -454,7 +457,8 @@ fn merge_refuses_incomplete_or_mismatched_shards() {
 /// manifest's numbers (a count of 0 divided by zero before), or a row of samples.csv.
 #[test]
 fn merge_refuses_edited_shards() {
-    let dirs: Vec<PathBuf> = (1..=2).map(|k| tmp(&format!("edit{k}"))).collect();
+    let shards: Vec<TmpPath> = (1..=2).map(|k| tmp(&format!("edit{k}"))).collect();
+    let dirs: Vec<PathBuf> = shards.iter().map(|d| d.to_path_buf()).collect();
     for (k, d) in dirs.iter().enumerate() {
         run(
             SPEC,

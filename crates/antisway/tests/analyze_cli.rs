@@ -2,7 +2,7 @@
 mod common;
 use common::antisway;
 
-fn tmp(name: &str) -> std::path::PathBuf {
+fn tmp(name: &str) -> common::TmpPath {
     common::fresh_tmp("analyze-cli", name)
 }
 

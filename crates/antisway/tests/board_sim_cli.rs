@@ -126,7 +126,6 @@ fn an_unwritable_summary_is_refused_before_the_run() {
     let (ok, _, err) = board_sim(&["--summary", old.to_str().unwrap()]);
     assert!(!ok && err.contains("no host said hello"), "{err}");
     assert_eq!(std::fs::read_to_string(&old).unwrap(), "{\"before\": true}");
-    let _ = std::fs::remove_dir_all(&d);
 }
 
 #[test]
@@ -263,7 +262,6 @@ fn the_hosts_say_what_port_and_address_they_expect_too() {
         !ok && err.contains("`localhost` is not an IP address"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&d);
 }
 
 /// pil's own options: --firmware needs --qemu (it was ignored), --board-args takes no run's
@@ -358,7 +356,6 @@ fn hil_refuses_what_it_would_ignore_and_checks_its_outputs_first() {
         !ok && err.contains("check --udp and") && !err.contains("baud"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&d);
 }
 
 /// hil refuses --set of what its own options give (the edits were accepted and changed

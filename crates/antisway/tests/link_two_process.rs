@@ -4,7 +4,7 @@
 //! seconds in all and run one at a time so they do not disturb each other's timing.
 
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::Mutex;
 use std::time::Duration;
@@ -35,10 +35,14 @@ impl Proc {
     }
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("antisway-link-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+#[path = "common/tmp_path.rs"]
+mod tmp_path;
+use tmp_path::TmpPath;
+
+/// An empty directory of the test's own, removed when the test passes (a [`Proc`] declared
+/// after it is stopped first).
+fn tmp(name: &str) -> TmpPath {
+    TmpPath::dir("link", name)
 }
 
 /// Starts `antisway board-sim` and returns it with the address line it printed

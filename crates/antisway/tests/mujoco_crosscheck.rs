@@ -75,7 +75,6 @@ fn crosscheck(scenario: &str, extra: &[&str], tag: &str) -> (f64, f64) {
         worst < 0.1 && rms < 0.03,
         "{scenario} {extra:?}: difference max {worst}, rms {rms} mm"
     );
-    std::fs::remove_dir_all(&dir).ok();
     (
         f(&j["peak_offset_mm"]["antisway"]),
         f(&j["peak_offset_mm"]["mujoco"]),
@@ -146,7 +145,6 @@ fn a_windy_run_needs_the_wind_point() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// The controllers' shared library (built as this test's dev-dependency), for Python's ctypes.
@@ -234,5 +232,4 @@ fn the_controllers_close_the_loop_around_mujoco_as_around_antisway() {
         assert!(f(&j["max_abs_difference_mm"]) < tol, "{file} {sets:?}: {j}");
         assert_eq!(j["controller_faults"].as_u64(), Some(0), "{file}");
     }
-    std::fs::remove_dir_all(&dir).ok();
 }

@@ -113,8 +113,6 @@ fn the_board_in_the_loop_gives_the_offline_run_to_the_bit() {
         // simulate's rows end with the PID's gains, which the board does not report.
         assert_eq!(x[..10], y[..10]);
     }
-    let _ = std::fs::remove_dir_all(out);
-    let _ = std::fs::remove_dir_all(sim);
 }
 
 /// The board's side in C (firmware/c-m4/pil.c on the library's C functions, newlib): the
@@ -163,7 +161,6 @@ fn the_c_board_in_the_loop_gives_the_offline_run_to_the_bit() {
         err.contains("board: pil: 2000 steps, safe-stop: done"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(out);
 }
 
 /// The board builds any controller from the files `--qemu` hands it — here a copy of the
@@ -232,7 +229,6 @@ fn the_board_runs_any_controller_file_and_the_scenarios_own() {
         err.contains("fuzzy.file") && err.contains("gone.fis"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 /// `--firmware` names the ELF `--qemu` runs; without `--qemu` it is refused (it would mean
@@ -268,9 +264,10 @@ fn an_interrupted_run_leaves_no_emulator_and_no_files() {
     build_rust_firmware();
     use std::io::{BufRead, BufReader};
     use std::time::Duration;
+    let out = fresh_tmp("pil_board", "interrupted");
     let mut pil = Command::new(env!("CARGO_BIN_EXE_antisway"))
         .args(["pil", "paper-tail", "--qemu", "--out"])
-        .arg(fresh_tmp("pil_board", "interrupted"))
+        .arg(&out)
         .current_dir(repo())
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())

@@ -64,7 +64,6 @@ fn trajectory_csv_errors_name_the_file_line_and_column() {
     let p = write(&d, "trailing.csv", "time,rear_pitch,\n0,0,\n10,0.1,\n");
     let (ok, err) = simulate_with(&p, &out);
     assert!(ok, "{err}");
-    let _ = std::fs::remove_dir_all(&d);
 }
 
 /// A robot file with a 10 MB line: the message is short (it echoed all 10 MB), and it still
@@ -90,5 +89,4 @@ fn a_robot_file_with_a_huge_line_gives_a_short_message() {
             && err.contains("at least 1e-9°"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&d);
 }

@@ -2,11 +2,10 @@
 //! FILE|NAME`: a controller file (such as one `antisway optimize` wrote), a shipped file or
 //! a kind, resolved as a sweep spec's entries are; a controller file's own `fuzzy.file`
 //! starts at the file's directory. `reproduce --set` edits every case's scenario.
-use std::path::PathBuf;
 mod common;
 use common::{antisway, fuzzy_pid_from_fis, with_line};
 
-fn tmp(name: &str) -> PathBuf {
+fn tmp(name: &str) -> common::TmpPath {
     common::fresh_tmp("simulate-cli", name)
 }
 
@@ -42,7 +41,6 @@ fn a_controller_file_runs_like_its_kind() {
     let (tuned, label) = simulate("sweeps/tuned/tuned_fuzzy_pid.toml", &root.join("e"));
     assert_eq!(label.as_deref(), Some("tuned-fuzzy-pid"));
     assert!(tuned < 5.0, "tuned fuzzy PID peak {tuned} mm");
-    let _ = std::fs::remove_dir_all(root);
 }
 
 #[test]
@@ -92,7 +90,6 @@ fn reproduce_takes_names_and_files() {
     // 0.085 mm in docs/controllers.md), the uncontrolled one is the calibrated 49.31 mm.
     assert!(peak("fuzzy-pid", "none") < peak("pid", "none"));
     assert!((peak("none", "none") - 49.31).abs() < 0.01);
-    let _ = std::fs::remove_dir_all(root);
 }
 
 /// `reproduce --set` runs every case of the study on the edited scenario: each run equals
@@ -192,7 +189,6 @@ fn reproduce_runs_every_case_with_the_edits() {
         assert!(err.contains(named) && err.contains("--set"), "{set}: {err}");
         assert!(!err.contains("panicked"), "{err}");
     }
-    let _ = std::fs::remove_dir_all(root);
 }
 
 /// run.csv ends with the gains each instant used: the fuzzy PID's move with its schedule (and
@@ -227,7 +223,6 @@ fn run_csv_has_the_gains_used() {
     assert!(kp.iter().all(|&k| k == 0.3), "{:?}", &kp[..3]);
     let (h, _) = columns("none");
     assert_eq!(h.last().map(String::as_str), Some("contact"));
-    let _ = std::fs::remove_dir_all(root);
 }
 
 /// `--set KEY=VALUE` edits the scenario before it is read: the run is the edited one (its
@@ -524,7 +519,6 @@ fn extra_array_entries_and_bad_gains_are_named() {
         err.contains("scenario [controller]: `fuzzy.correction_gains` has 4 entries but takes 3"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Commands that run the rear arm's phase only (`mjcf`, `analyze`) still refuse a bad
@@ -807,7 +801,6 @@ fn set_notes_unread_keys_and_says_wrong_types_plainly() {
         assert!(!ok && err.contains(says), "{set}: {err}");
         assert!(err.len() < 300, "{set}: {err}");
     }
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 /// A controller file's errors name the controller once and the key: a `fuzzy.file` that
@@ -847,7 +840,6 @@ fn controller_file_errors_name_the_controller_once_and_the_key() {
             assert_eq!(err.matches("controller `").count(), 1, "{args:?}: {err}");
         }
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A single run into a comparison's directory replaces the comparison's table and figure (they
@@ -890,7 +882,6 @@ fn a_run_replaces_an_earlier_comparisons_files_and_back() {
         "{err}"
     );
     assert!(!out.join("run.csv").exists() && !out.join("summary.json").exists());
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 /// A binary file given as a trajectory or robot file is named as not a text file (the OS
@@ -932,5 +923,4 @@ fn binary_inputs_and_long_trajectories_are_named() {
         said.contains("note: the trajectory runs to 1000 s, past the run's end at 41.050 s"),
         "{said}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -159,7 +159,7 @@ fn robot_check_accepts_the_paper_file_and_names_bad_fields() {
         out.contains("valid robot") && out.contains("122.833200"),
         "{out}"
     );
-    let dir = std::env::temp_dir().join(format!("antisway-robot-check-{}", std::process::id()));
+    let dir = common::fresh_tmp("statics-cli", "robot-check");
     std::fs::create_dir_all(&dir).unwrap();
     let paper = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -182,7 +182,6 @@ fn robot_check_accepts_the_paper_file_and_names_bad_fields() {
     let (ok, _, err) = antisway(&["robot", "check", bad.to_str().unwrap()]);
     assert!(!ok);
     assert!(err.contains("missing field `box_mass`"), "{err}");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// Options only one mode reads are refused in the others (they were dropped unchecked:

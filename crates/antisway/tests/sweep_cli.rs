@@ -1,11 +1,11 @@
 //! The command-line overrides of a spec (`--samples`, `--seed`, `--controller`, `--set`, and
 //! `optimize`'s): the spec that runs is the one written to DIR/spec.toml, a sample is the same
 //! whatever the number of samples, and bad values exit non-zero naming the option.
-use std::path::{Path, PathBuf};
+use std::path::Path;
 mod common;
 use common::antisway;
 
-fn tmp(name: &str) -> PathBuf {
+fn tmp(name: &str) -> common::TmpPath {
     common::fresh_tmp("sweep-cli", name)
 }
 
@@ -66,9 +66,6 @@ fn overrides_run_the_spec_they_write() {
         run_sweep(two.join("spec.toml").to_str().unwrap(), &again, &[]),
         rows2
     );
-    for d in [two, three, again] {
-        let _ = std::fs::remove_dir_all(d);
-    }
 }
 
 #[test]
@@ -207,7 +204,6 @@ static_friction_torque = { dist = "uniform", low = 0.8, high = 1.2 }
         "{rows}"
     );
     assert_eq!(run(&first.join("spec.toml"), &again, &[]), rows);
-    let _ = std::fs::remove_dir_all(root);
 }
 
 /// `antisway optimize`'s overrides go into the spec it writes beside the tuned controller,
@@ -272,9 +268,6 @@ fn optimize_overrides_are_written_and_repeat_the_run() {
     let body = |t: &str| t.lines().skip(1).collect::<Vec<_>>().join("\n");
     assert_eq!(body(&tuned2), body(&tuned));
     assert_eq!(report2, report);
-    for d in [first, again] {
-        let _ = std::fs::remove_dir_all(d);
-    }
 }
 
 /// A sweep into a directory that holds an earlier run's results replaces them: a shard's
@@ -333,7 +326,6 @@ fn a_sweep_replaces_an_earlier_runs_files() {
     // The same run again rewrites its own files and says nothing about them.
     let err = run(Some("2/2"));
     assert!(!err.contains("removed an earlier run's"), "{err}");
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 /// A spec with an [optimize] section swept says that the sweep does not run that section.
@@ -358,7 +350,6 @@ fn a_sweep_of_an_optimize_spec_says_what_it_runs() {
         ),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]
@@ -413,9 +404,6 @@ fn set_changes_one_parameter_and_no_other_draw() {
     }
     let spec = std::fs::read_to_string(fixed.join("spec.toml")).unwrap();
     assert!(spec.contains("max_peak_offset_mm = 0.5"), "{spec}");
-    for d in [plain, fixed] {
-        let _ = std::fs::remove_dir_all(d);
-    }
 }
 
 #[test]
@@ -624,7 +612,6 @@ fn a_spec_by_bare_name_and_its_shards_spelled_differently() {
         !ok && err.contains("'100000' for '--jobs <JOBS>': expected a whole number from 1 to 1024"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&root);
 }
 
 /// `optimize.tune` listing a parameter twice, a whole-number one or a fuzzy input domain (which

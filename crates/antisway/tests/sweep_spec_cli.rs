@@ -1,10 +1,9 @@
 //! The sweep spec probed field by field from the command line: each bad value is refused
 //! before any run, naming the field, in plain words and readable numbers.
-use std::path::PathBuf;
 mod common;
 use common::antisway;
 
-fn tmp(name: &str) -> PathBuf {
+fn tmp(name: &str) -> common::TmpPath {
     common::fresh_tmp("sweep-spec-cli", name)
 }
 

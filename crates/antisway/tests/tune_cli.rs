@@ -37,7 +37,6 @@ fn a_margin_design_is_written_and_simulated() {
     assert_eq!(s["controller"]["label"], "pid (margin design)");
     // The designed gains beat the paper's PID (0.71 mm) in the tailwind.
     assert!(s["peak_offset_mm"].as_f64().unwrap() < 0.7, "{s}");
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 /// `--scenario` picks the plant to design on, and the simulated check is that scenario's

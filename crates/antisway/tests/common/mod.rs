@@ -1,6 +1,10 @@
 //! What the CLI tests share: running the binary from the workspace root.
 use std::process::Command;
 
+mod tmp_path;
+#[allow(unused_imports)] // not every test file that shares this module uses it
+pub use tmp_path::TmpPath;
+
 /// Runs `antisway ARGS…` in the workspace root: (success, stdout, stderr).
 pub fn antisway(args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_antisway"))
@@ -17,12 +21,11 @@ pub fn antisway(args: &[&str]) -> (bool, String, String) {
 
 /// A fresh (removed if it exists, not created) directory in the system's temporary one,
 /// named after the test file, this process and `name`, so that parallel tests and runs do
-/// not share it.
+/// not share it; removed again when the returned guard is dropped, unless the test failed
+/// ([`TmpPath`]).
 #[allow(dead_code)] // not every test file that shares this module uses it
-pub fn fresh_tmp(file: &str, name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("antisway-{file}-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+pub fn fresh_tmp(file: &str, name: &str) -> TmpPath {
+    TmpPath::fresh(file, name)
 }
 
 /// The JSON file at `path` (summary.json, compare.json, …).
