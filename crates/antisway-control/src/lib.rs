@@ -83,17 +83,17 @@ impl Measurement {
     /// True when every number is finite and the sample period is positive.
     #[inline]
     pub fn is_valid(&self) -> bool {
-        let plan_ok = match self.rear_pitch {
-            Some((p, r)) => p.is_finite() && r.is_finite(),
-            None => true,
-        };
-        self.time.is_finite()
-            && self.dt.is_finite()
-            && self.dt > 0.0
+        // 0 < dt ≤ f64::MAX is "finite and positive" in two comparisons (NaN fails both).
+        let ok = self.dt > 0.0
+            && self.dt <= f64::MAX
+            && self.time.is_finite()
             && self.body_offset.is_finite()
             && self.body_offset_rate.is_finite()
-            && self.forearm_pitch.is_finite()
-            && plan_ok
+            && self.forearm_pitch.is_finite();
+        match self.rear_pitch {
+            Some((p, r)) => ok && p.is_finite() && r.is_finite(),
+            None => ok,
+        }
     }
 }
 
@@ -180,13 +180,32 @@ impl JointLimits {
     /// `max_speed`). NaN in gives 0 out.
     #[inline(always)]
     pub fn limit_speed(&self, speed: f64, forearm_pitch: f64, dt: f64) -> f64 {
+        self.limit_speed_within(speed, forearm_pitch, dt, self.reach(dt))
+    }
+
+    /// max_speed·dt with a margin far above rounding: farther than this from both stops,
+    /// neither angle bound can cut a speed inside ±max_speed (see [`JointLimits::limit_speed`]).
+    #[inline(always)]
+    pub(crate) fn reach(&self, dt: f64) -> f64 {
+        self.max_speed * dt * (1.0 + 1e-6)
+    }
+
+    /// [`JointLimits::limit_speed`] with `reach` = [`JointLimits::reach`] of `dt` given (a
+    /// controller at a fixed rate keeps it).
+    #[inline(always)]
+    pub(crate) fn limit_speed_within(
+        &self,
+        speed: f64,
+        forearm_pitch: f64,
+        dt: f64,
+        reach: f64,
+    ) -> f64 {
         if speed.is_nan() {
             return 0.0;
         }
         // Far from both stops (more than max_speed·dt, with a margin far above rounding)
         // neither angle bound can cut a speed inside ±max_speed: the two divisions below
         // would give bounds beyond it, so the result is the speed limit's alone, bit for bit.
-        let reach = self.max_speed * dt * (1.0 + 1e-6);
         if self.max_angle - forearm_pitch > reach && forearm_pitch - self.min_angle > reach {
             return speed.clamp(-self.max_speed, self.max_speed);
         }

@@ -109,6 +109,11 @@ pub(crate) struct PidCore {
     /// first sample): they are the same every sample at a fixed rate, and two divisions.
     filter_dt: f64,
     filter: RateFilter,
+    /// The joint limits' reach for `filter_dt` ([`JointLimits::reach`]).
+    reach: f64,
+    /// s_e·δ_target and k_ω = s_ω·dir, products of settings alone (the same bits every sample).
+    error_offset: f64,
+    speed_gain: f64,
 }
 
 /// a = dt/(T_f + dt), 1 − a and a·s_e/dt: the rate filter's coefficients for one period.
@@ -148,6 +153,9 @@ impl PidCore {
             integral: 0.0,
             filter_dt: f64::NAN,
             filter: RateFilter::of(&settings, f64::NAN),
+            reach: f64::NAN,
+            error_offset: settings.offset_scale * settings.target_offset,
+            speed_gain: settings.speed_scale * settings.direction,
         }
     }
 
@@ -168,13 +176,15 @@ impl PidCore {
         // δ → ω → plant → δ, and this shortens the PID's part of it. (Plain operations, not
         // `mul_add`: `core` has none, and the board's build must give the simulation's bits.)
         // e = s_e·δ_target − s_e·δ.
-        let error = s.offset_scale * s.target_offset - s.offset_scale * delta;
+        let error = self.error_offset - s.offset_scale * delta;
+        // The period's coefficients (also on the first sample: the limits' reach is used then).
+        if m.dt != self.filter_dt {
+            self.filter = RateFilter::of(s, m.dt);
+            self.reach = self.limits.reach(m.dt);
+            self.filter_dt = m.dt;
+        }
         if self.started {
             // ė_f ← ė_f + a·(raw − ė_f) = (1 − a)·ė_f + a·raw, raw = −s_e·δ̇.
-            if m.dt != self.filter_dt {
-                self.filter = RateFilter::of(s, m.dt);
-                self.filter_dt = m.dt;
-            }
             let f = self.filter;
             let kept = f.kept * self.error_rate;
             self.error_rate = match s.rate_source {
@@ -216,11 +226,14 @@ impl PidCore {
         }
         // u = Kp·e + (Kd·ė_f + I), ω = k_ω·u + feedforward, k_ω = s_ω·dir.
         let u = gains.kp * sig.error + (gains.kd * sig.error_rate + self.integral);
-        let wanted = u * (self.settings.speed_scale * self.settings.direction) + feedforward_speed;
+        let wanted = u * self.speed_gain + feedforward_speed;
         if !wanted.is_finite() {
             return Command::halt(Fault::NonFiniteOutput);
         }
-        let speed = self.limits.limit_speed(wanted, m.forearm_pitch, m.dt);
+        // (The reach of m.dt, which `signals` keeps.)
+        let speed = self
+            .limits
+            .limit_speed_within(wanted, m.forearm_pitch, m.dt, self.reach);
         // Limited or not is decided on the speed itself (limit_speed returns `wanted`
         // bit for bit when nothing cuts it): recomputing u from the speed,
         // (speed − feedforward)/k, can differ from u by rounding when there is a
@@ -228,7 +241,7 @@ impl PidCore {
         let limited = speed != wanted;
         // The controller output that the limited speed corresponds to.
         let u_sat = if limited {
-            (speed - feedforward_speed) / (self.settings.speed_scale * self.settings.direction)
+            (speed - feedforward_speed) / self.speed_gain
         } else {
             u
         };
