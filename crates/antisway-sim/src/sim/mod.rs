@@ -298,17 +298,35 @@ impl Model {
     pub fn step(&self, d: &mut Data, forearm_speed: f64) {
         // Moved out for the period (no reference count traffic), put back below.
         let schedule = d.fast.schedule.take();
-        self.step_inline(d, schedule.as_deref(), forearm_speed);
+        let (t0, t1) = self.period_times(d.periods_done);
+        let jump = self.breaks.iter().any(|&x| breaks_inside(x, t0, t1));
+        self.step_inline(d, schedule.as_deref(), forearm_speed, (t0, t1), jump);
         d.fast.schedule = schedule;
     }
 
-    /// [`Model::step`], inlined into the run loop; `sch`: the schedule, moved out of `d`
-    /// for the whole run.
+    /// The start and end times of control period `k`.
     #[inline(always)]
-    fn step_inline(&self, d: &mut Data, sch: Option<&Schedule>, forearm_speed: f64) {
+    pub(super) fn period_times(&self, k: usize) -> (f64, f64) {
         let period = self.control_period;
-        let t0 = self.start_time + d.periods_done as f64 * period;
-        let t1 = self.start_time + (d.periods_done + 1) as f64 * period;
+        (
+            self.start_time + k as f64 * period,
+            self.start_time + (k + 1) as f64 * period,
+        )
+    }
+
+    /// [`Model::step`], inlined into the run loop; `sch`: the schedule, moved out of `d`
+    /// for the whole run; `(t0, t1)`: [`Model::period_times`] of `d.periods_done`; `jump`:
+    /// whether an input jumps inside the period (a break `x` with [`breaks_inside`]).
+    #[inline(always)]
+    fn step_inline(
+        &self,
+        d: &mut Data,
+        sch: Option<&Schedule>,
+        forearm_speed: f64,
+        (t0, t1): (f64, f64),
+        jump: bool,
+    ) {
+        let period = self.control_period;
         let mut target = if forearm_speed.is_finite() {
             forearm_speed
         } else {
@@ -344,10 +362,7 @@ impl Model {
         if d.fast.enabled
             && end.angle <= self.servo.max_angle
             && end.angle >= self.servo.min_angle
-            && !self
-                .breaks
-                .iter()
-                .any(|&x| x > t0 + 1e-12 && x < t1 - 1e-12)
+            && !jump
         {
             self.step_fast(d, sch, &seg, t0, t1);
             d.forearm_pitch = end.angle;
@@ -427,6 +442,39 @@ impl Model {
         for i in 0..n {
             self.plant_step(d, seg, ta + i as f64 * h, h, None);
         }
+    }
+}
+
+/// Whether the input jump at `x` lies inside the period (t0, t1) (not at its ends).
+#[inline(always)]
+pub(super) fn breaks_inside(x: f64, t0: f64, t1: f64) -> bool {
+    x > t0 + 1e-12 && x < t1 - 1e-12
+}
+
+/// The model's breaks for one run, sorted, and a cursor past those that lie before every
+/// period still to come: the run's periods come in order, so (t0 + 1e-12 never decreasing)
+/// a break at or before one period's start is at or before every later one's, and the
+/// first one left is the only one to compare with the period's end.
+pub(super) struct BreakCursor {
+    sorted: Vec<f64>,
+    next: usize,
+}
+
+impl BreakCursor {
+    pub(super) fn new(breaks: &[f64]) -> Self {
+        let mut sorted: Vec<f64> = breaks.iter().copied().filter(|x| !x.is_nan()).collect();
+        sorted.sort_by(f64::total_cmp);
+        BreakCursor { sorted, next: 0 }
+    }
+
+    /// `breaks.iter().any(|&x| breaks_inside(x, t0, t1))`, for periods in increasing order.
+    #[inline(always)]
+    pub(super) fn inside(&mut self, t0: f64, t1: f64) -> bool {
+        let lo = t0 + 1e-12;
+        while self.next < self.sorted.len() && self.sorted[self.next] <= lo {
+            self.next += 1;
+        }
+        self.next < self.sorted.len() && self.sorted[self.next] < t1 - 1e-12
     }
 }
 

@@ -234,26 +234,39 @@ pub(super) fn run_loop(
     };
     // max |β| = asin(max |δ/l8|): asin is increasing, so one call at the end.
     let mut max_sin_beta: f64 = 0.0;
-    for k in 0..=model.periods {
-        let core = model.observe_core(&d);
-        let m = model.measure_core(&mut d, &core);
-        if k < model.periods {
-            cmd = controller.step(&m);
-            if cmd.fault.is_some() {
-                faults += 1;
-            }
-        }
+    // The periods' times in order: each period's end is the next one's start (the same
+    // formula), and the input jumps by a cursor (a period length that is not positive
+    // would not give increasing times: then every break is compared every period).
+    let mut times = model.period_times(d.periods_done);
+    // (k + 2) as f64, counted in f64: whole numbers below 2^53 are exact either way.
+    let mut next_end = (d.periods_done + 2) as f64;
+    let in_order = model.control_period > 0.0;
+    let mut breaks = BreakCursor::new(&model.breaks);
+    // The run's figures at a control instant (`cmd`: the command of this instant, or the
+    // last one at the run's end).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn record(
+        model: &Model,
+        d: &Data,
+        core: &sensor::Core,
+        m: &Measurement,
+        cmd: &Command,
+        st: &mut Stats,
+        th1: &mut (f64, f64),
+        th5max: &mut f64,
+        peak_speed: &mut f64,
+        max_sin_beta: &mut f64,
+        trace: &mut Option<Vec<Sample>>,
+    ) {
         st.push(d.time, core.body_offset);
         lower(&mut th1.0, d.forearm_pitch);
         raise(&mut th1.1, d.forearm_pitch);
-        raise(&mut th5max, core.rear.angle);
-        raise(&mut peak_speed, d.forearm_rate.abs());
-        raise(
-            &mut max_sin_beta,
-            (core.body_offset / core.line_to_box).abs(),
-        );
+        raise(th5max, core.rear.angle);
+        raise(peak_speed, d.forearm_rate.abs());
+        raise(max_sin_beta, (core.body_offset / core.line_to_box).abs());
         if let Some(tr) = trace.as_mut() {
-            let o = model.observation(&d, &core);
+            let o = model.observation(d, core);
             tr.push(Sample {
                 time: o.time,
                 body_offset: o.body_offset,
@@ -267,10 +280,54 @@ pub(super) fn run_loop(
                 contact: o.contact.code(),
             });
         }
-        if k < model.periods {
-            model.step_inline(&mut d, schedule.as_deref(), cmd.forearm_speed);
-        }
     }
+    // Every control instant but the last: measure, control, record, step.
+    for _ in 0..model.periods {
+        let core = model.observe_core(&d);
+        let m = model.measure_core(&mut d, &core);
+        cmd = controller.step(&m);
+        if cmd.fault.is_some() {
+            faults += 1;
+        }
+        record(
+            model,
+            &d,
+            &core,
+            &m,
+            &cmd,
+            &mut st,
+            &mut th1,
+            &mut th5max,
+            &mut peak_speed,
+            &mut max_sin_beta,
+            &mut trace,
+        );
+        let (t0, t1) = times;
+        let jump = if in_order {
+            breaks.inside(t0, t1)
+        } else {
+            model.breaks.iter().any(|&x| breaks_inside(x, t0, t1))
+        };
+        model.step_inline(&mut d, schedule.as_deref(), cmd.forearm_speed, times, jump);
+        times = (t1, model.start_time + next_end * model.control_period);
+        next_end += 1.0;
+    }
+    // The run's end: measured (the sensor's state advances as at every instant) and recorded.
+    let core = model.observe_core(&d);
+    let m = model.measure_core(&mut d, &core);
+    record(
+        model,
+        &d,
+        &core,
+        &m,
+        &cmd,
+        &mut st,
+        &mut th1,
+        &mut th5max,
+        &mut peak_speed,
+        &mut max_sin_beta,
+        &mut trace,
+    );
     d.fast.schedule = schedule;
     let max_beta = max_sin_beta.min(1.0).asin();
     let o = model.observe(&d);

@@ -322,3 +322,31 @@ fn a_run_whose_state_goes_non_finite_is_flagged_and_refused() {
         Err(SimError::Diverged(_))
     ));
 }
+
+/// The run loop's cursor over the breaks says what comparing every break says, for breaks
+/// unsorted, repeated, NaN, at period edges and within 1e-12 s of them.
+#[test]
+fn the_break_cursor_agrees_with_every_break() {
+    let model_breaks = [
+        0.0105,
+        0.003,
+        f64::NAN,
+        0.003,
+        0.004,
+        0.004 + 5e-13,
+        0.0075 - 2e-12,
+        -1.0,
+        f64::INFINITY,
+        0.0041,
+    ];
+    for start in [0.0, 0.0015, -0.002] {
+        let (period, n) = (1e-3, 20usize);
+        let mut cursor = BreakCursor::new(&model_breaks);
+        for k in 0..n {
+            let t0 = start + k as f64 * period;
+            let t1 = start + (k + 1) as f64 * period;
+            let all = model_breaks.iter().any(|&x| breaks_inside(x, t0, t1));
+            assert_eq!(cursor.inside(t0, t1), all, "start {start}, period {k}");
+        }
+    }
+}
