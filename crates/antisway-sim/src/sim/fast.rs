@@ -24,6 +24,9 @@ pub(super) struct FastPath {
     pub(super) step: f64,
     /// exp(−k·h/2 / τ) for k = 0 ..= 2·substeps (the servo's lag at every stage time).
     pub(super) exps: Vec<f64>,
+    /// The first three of `exps` (one plant step's stages; all of them at one step per
+    /// period), in place: no bounds check and no pointer to follow.
+    pub(super) exps3: [f64; 3],
     /// Stage inputs at the end of the last plant step, and that instant (s; NaN if the
     /// step was not taken by the fast path, so that nothing matches it).
     pub(super) end: StageInputs,
@@ -64,11 +67,13 @@ impl FastPath {
                     0.0
                 }
             })
-            .collect();
+            .collect::<Vec<f64>>();
+        let exps3 = [exps[0], exps[1], exps[2]];
         let t = m.control_period;
         FastPath {
             step,
             exps,
+            exps3,
             end: StageInputs::default(),
             end_time: f64::NAN,
             schedule: m.valid_schedule(),
@@ -84,6 +89,16 @@ impl FastPath {
             rate_gain: t / (m.sensor.rate_filter_time + t),
             fma: fused_multiply_add(),
         }
+    }
+}
+
+/// `fast.exps[k]`, from the copy in place at one plant step per period (`N` = 1).
+#[inline(always)]
+pub(super) fn exp_at<const N: usize>(fast: &FastPath, k: usize) -> f64 {
+    if N == 1 {
+        fast.exps3[k]
+    } else {
+        fast.exps[k]
     }
 }
 
@@ -254,7 +269,12 @@ impl Model {
     ) {
         // One plant step per period (the default) with the loop and its indices folded.
         if self.substeps == 1 {
-            self.step_fast_with::<1>(d, sch, seg, t0, t1)
+            // The schedule's presence decided here, so that the common build of the step
+            // (a schedule) carries none of the work of evaluating the inputs.
+            match sch {
+                Some(sc) => self.step_fast_with::<1>(d, Some(sc), seg, t0, t1),
+                None => self.step_fast_with::<1>(d, None, seg, t0, t1),
+            }
         } else {
             self.step_fast_with::<0>(d, sch, seg, t0, t1)
         }
@@ -295,7 +315,7 @@ impl Model {
             };
             let outcome = match d.contact {
                 Contact::Stick => {
-                    let f1 = seg.at_exp(ub, d.fast.exps[2 * s + 2]);
+                    let f1 = seg.at_exp(ub, exp_at::<N>(&d.fast, 2 * s + 2));
                     let x1 = self.time_inputs(d, sch, i, 2, tb, span);
                     if self.stick_step_fast(d, f1, &x1, tb) {
                         FastSlip::Taken
@@ -305,9 +325,9 @@ impl Model {
                 }
                 Contact::Slip(dir) => {
                     let f = [
-                        seg.at_exp(ua, d.fast.exps[2 * s]),
-                        seg.at_exp(0.5 * (ua + ub), d.fast.exps[2 * s + 1]),
-                        seg.at_exp(ub, d.fast.exps[2 * s + 2]),
+                        seg.at_exp(ua, exp_at::<N>(&d.fast, 2 * s)),
+                        seg.at_exp(0.5 * (ua + ub), exp_at::<N>(&d.fast, 2 * s + 1)),
+                        seg.at_exp(ub, exp_at::<N>(&d.fast, 2 * s + 2)),
                     ];
                     let x = match sch {
                         Some(sc) => sc.step_at(i),

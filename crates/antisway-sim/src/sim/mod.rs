@@ -357,7 +357,11 @@ impl Model {
             time_constant: self.servo.time_constant,
         };
         // The common period: no hard stop reached and no input jump inside it.
-        let last = d.fast.exps[2 * self.substeps];
+        let last = if self.substeps == 1 {
+            d.fast.exps3[2]
+        } else {
+            d.fast.exps[2 * self.substeps]
+        };
         let end = seg.at_exp(self.control_period, last);
         if d.fast.enabled
             && end.angle <= self.servo.max_angle
