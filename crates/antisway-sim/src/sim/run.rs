@@ -187,7 +187,10 @@ pub(super) fn run_with(
         // SAFETY: the CPU has AVX2 and FMA, checked just above.
         return unsafe { run_with_avx2(model, controller, trace) };
     }
-    run_loop(model, controller, trace, false)
+    match trace {
+        Some(_) => run_loop::<true>(model, controller, trace, false),
+        None => run_loop::<false>(model, controller, None, false),
+    }
 }
 
 /// Whether this CPU has AVX2 and FMA, the features the fast builds of the run loop and
@@ -207,11 +210,16 @@ pub(super) unsafe fn run_with_avx2(
     controller: &mut dyn Controller,
     trace: Option<Vec<Sample>>,
 ) -> RunResult {
-    run_loop(model, controller, trace, true)
+    match trace {
+        Some(_) => run_loop::<true>(model, controller, trace, true),
+        None => run_loop::<false>(model, controller, None, true),
+    }
 }
 
+/// The run loop; `RECORD`: whether `trace` is `Some` (the loop without a trace then has no
+/// test for it).
 #[inline(always)]
-pub(super) fn run_loop(
+pub(super) fn run_loop<const RECORD: bool>(
     model: &Model,
     controller: &mut dyn Controller,
     mut trace: Option<Vec<Sample>>,
@@ -246,7 +254,7 @@ pub(super) fn run_loop(
     // last one at the run's end).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn record(
+    fn record<const RECORD: bool>(
         model: &Model,
         d: &Data,
         core: &sensor::Core,
@@ -265,7 +273,7 @@ pub(super) fn run_loop(
         raise(th5max, core.rear.angle);
         raise(peak_speed, d.forearm_rate.abs());
         raise(max_sin_beta, (core.body_offset / core.line_to_box).abs());
-        if let Some(tr) = trace.as_mut() {
+        if let Some(tr) = trace.as_mut().filter(|_| RECORD) {
             let o = model.observation(d, core);
             tr.push(Sample {
                 time: o.time,
@@ -289,7 +297,7 @@ pub(super) fn run_loop(
         if cmd.fault.is_some() {
             faults += 1;
         }
-        record(
+        record::<RECORD>(
             model,
             &d,
             &core,
@@ -315,7 +323,7 @@ pub(super) fn run_loop(
     // The run's end: measured (the sensor's state advances as at every instant) and recorded.
     let core = model.observe_core(&d);
     let m = model.measure_core(&mut d, &core);
-    record(
+    record::<RECORD>(
         model,
         &d,
         &core,

@@ -166,7 +166,7 @@ fn the_avx2_run_loop_gives_the_portable_loops_bits() {
     #[cfg(target_arch = "x86_64")]
     eprintln!("AVX2 and FMA: {}", fused_multiply_add());
     let picked = run(&m, &mut Pd, true);
-    let portable = run_loop(&m, &mut Pd, Some(Vec::new()), false);
+    let portable = run_loop::<true>(&m, &mut Pd, Some(Vec::new()), false);
     let bits = |r: &RunResult| -> Vec<u64> {
         let mut v = vec![];
         for x in r.trace.as_ref().unwrap() {
