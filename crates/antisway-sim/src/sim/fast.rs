@@ -266,9 +266,10 @@ impl Model {
         seg: &ServoSegment,
         t0: f64,
         t1: f64,
+        common: bool,
     ) {
         // One plant step per period (the default) with the loop and its indices folded.
-        if self.substeps == 1 {
+        if common || self.substeps == 1 {
             // The schedule's presence decided here, so that the common build of the step
             // (a schedule) carries none of the work of evaluating the inputs.
             match sch {

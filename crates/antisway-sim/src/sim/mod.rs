@@ -300,7 +300,7 @@ impl Model {
         let schedule = d.fast.schedule.take();
         let (t0, t1) = self.period_times(d.periods_done);
         let jump = self.breaks.iter().any(|&x| breaks_inside(x, t0, t1));
-        self.step_inline(d, schedule.as_deref(), forearm_speed, (t0, t1), jump);
+        self.step_inline(d, schedule.as_deref(), forearm_speed, (t0, t1), jump, false);
         d.fast.schedule = schedule;
     }
 
@@ -316,7 +316,9 @@ impl Model {
 
     /// [`Model::step`], inlined into the run loop; `sch`: the schedule, moved out of `d`
     /// for the whole run; `(t0, t1)`: [`Model::period_times`] of `d.periods_done`; `jump`:
-    /// whether an input jumps inside the period (a break `x` with [`breaks_inside`]).
+    /// whether an input jumps inside the period (a break `x` with [`breaks_inside`]);
+    /// `common`: the fast path is known on, with one plant step per period (else `d` and
+    /// the model say).
     #[inline(always)]
     fn step_inline(
         &self,
@@ -325,6 +327,7 @@ impl Model {
         forearm_speed: f64,
         (t0, t1): (f64, f64),
         jump: bool,
+        common: bool,
     ) {
         let period = self.control_period;
         let mut target = if forearm_speed.is_finite() {
@@ -357,18 +360,18 @@ impl Model {
             time_constant: self.servo.time_constant,
         };
         // The common period: no hard stop reached and no input jump inside it.
-        let last = if self.substeps == 1 {
+        let last = if common || self.substeps == 1 {
             d.fast.exps3[2]
         } else {
             d.fast.exps[2 * self.substeps]
         };
         let end = seg.at_exp(self.control_period, last);
-        if d.fast.enabled
+        if (common || d.fast.enabled)
             && end.angle <= self.servo.max_angle
             && end.angle >= self.servo.min_angle
             && !jump
         {
-            self.step_fast(d, sch, &seg, t0, t1);
+            self.step_fast(d, sch, &seg, t0, t1, common);
             d.forearm_pitch = end.angle;
             d.forearm_rate = end.rate;
             d.periods_done += 1;

@@ -289,36 +289,55 @@ pub(super) fn run_loop<const RECORD: bool>(
             });
         }
     }
-    // Every control instant but the last: measure, control, record, step.
-    for _ in 0..model.periods {
-        let core = model.observe_core(&d);
-        let m = model.measure_core(&mut d, &core);
-        cmd = controller.step(&m);
-        if cmd.fault.is_some() {
-            faults += 1;
-        }
-        record::<RECORD>(
-            model,
-            &d,
-            &core,
-            &m,
-            &cmd,
-            &mut st,
-            &mut th1,
-            &mut th5max,
-            &mut peak_speed,
-            &mut max_sin_beta,
-            &mut trace,
-        );
-        let (t0, t1) = times;
-        let jump = if in_order {
-            breaks.inside(t0, t1)
-        } else {
-            model.breaks.iter().any(|&x| breaks_inside(x, t0, t1))
+    // Every control instant but the last: measure, control, record, step. Built twice: for
+    // the common run (`$common`: no trace, an ideal sensor, one plant step per period, the
+    // schedule `$sch` present, periods in order), which then tests none of these per period,
+    // and for any other.
+    macro_rules! periods {
+        ($common:expr, $sch:expr) => {
+            for _ in 0..model.periods {
+                let core = model.observe_core(&d);
+                let m = model.measure_core_known(&mut d, &core, $common);
+                cmd = controller.step(&m);
+                if cmd.fault.is_some() {
+                    faults += 1;
+                }
+                record::<RECORD>(
+                    model,
+                    &d,
+                    &core,
+                    &m,
+                    &cmd,
+                    &mut st,
+                    &mut th1,
+                    &mut th5max,
+                    &mut peak_speed,
+                    &mut max_sin_beta,
+                    &mut trace,
+                );
+                let (t0, t1) = times;
+                let jump = if $common || in_order {
+                    breaks.inside(t0, t1)
+                } else {
+                    model.breaks.iter().any(|&x| breaks_inside(x, t0, t1))
+                };
+                model.step_inline(&mut d, $sch, cmd.forearm_speed, times, jump, $common);
+                times = (t1, model.start_time + next_end * model.control_period);
+                next_end += 1.0;
+            }
         };
-        model.step_inline(&mut d, schedule.as_deref(), cmd.forearm_speed, times, jump);
-        times = (t1, model.start_time + next_end * model.control_period);
-        next_end += 1.0;
+    }
+    match schedule.as_deref() {
+        Some(sc)
+            if !RECORD
+                && d.fast.ideal_sensor
+                && d.fast.enabled
+                && model.substeps == 1
+                && in_order =>
+        {
+            periods!(true, Some(sc))
+        }
+        sch => periods!(false, sch),
     }
     // The run's end: measured (the sensor's state advances as at every instant) and recorded.
     let core = model.observe_core(&d);

@@ -80,11 +80,17 @@ impl Model {
     /// The measurement from the observation's core (see [`Model::measure`]).
     #[inline(always)]
     pub(super) fn measure_core(&self, d: &mut Data, core: &Core) -> Measurement {
+        self.measure_core_known(d, core, false)
+    }
+
+    /// [`Model::measure_core`]; `ideal`: the sensor is known to be ideal (else `d` says).
+    #[inline(always)]
+    pub(super) fn measure_core_known(&self, d: &mut Data, core: &Core, ideal: bool) -> Measurement {
         // The next plant step starts at this tilt.
         let a = d.anchors[2];
         d.fast.tilt.set(&a, core.body_tilt, core.tilt_sincos);
         let sn = &self.sensor;
-        let ideal = d.fast.ideal_sensor;
+        let ideal = ideal || d.fast.ideal_sensor;
         // δ = l8·sin β as the upper computer computes it (an ideal sensor gives δ itself).
         let offset = if ideal {
             core.body_offset
