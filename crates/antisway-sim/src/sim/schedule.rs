@@ -33,6 +33,11 @@ pub(crate) struct Schedule {
     wind: Vec<[f64; 3]>,
     /// Friction factor at stage q; empty: constant 1.
     friction: Vec<f64>,
+    /// Plant steps tabulated. The tables' lengths are checked against it when the schedule
+    /// is made (`rear` and a non-empty `friction` 2·steps + 1 (0 for no steps), a non-empty
+    /// `wind` steps),
+    /// and nothing changes them after: a step index below it is within every table.
+    steps: usize,
 }
 
 /// The model's fields a [`Schedule`] depends on.
@@ -139,28 +144,43 @@ impl Schedule {
                 }
             }
         }
+        // (A run of no steps has empty tables.)
+        let stages = if steps == 0 { 0 } else { 2 * steps + 1 };
+        if rear.len() != stages
+            || !(wind.is_empty() || wind.len() == steps)
+            || !(friction.is_empty() || friction.len() == stages)
+        {
+            return None;
+        }
         Some(Schedule {
             key: ScheduleKey::of(m),
             rear,
             wind,
             friction,
+            steps,
         })
     }
 
     /// The three stages of plant step `i` (one bounds check per table, not one per stage).
     #[inline(always)]
     pub(super) fn step_at(&self, i: usize) -> [TimeInputs; 3] {
+        if i >= self.steps {
+            beyond_the_schedule(i, self.steps);
+        }
         let q = 2 * i;
-        let rear = &self.rear[q..q + 3];
+        // SAFETY: i < steps, so q + 3 ≤ 2·steps + 1 = the length of `rear` and of a non-empty
+        // `friction`, and i < the length of a non-empty `wind` (see `steps`). One test for
+        // the three tables instead of a bounds check each.
+        let rear = unsafe { self.rear.get_unchecked(q..q + 3) };
         let wind = if self.wind.is_empty() {
             [0.0; 3]
         } else {
-            self.wind[i]
+            unsafe { *self.wind.get_unchecked(i) }
         };
         let friction = if self.friction.is_empty() {
             [1.0; 3]
         } else {
-            let f = &self.friction[q..q + 3];
+            let f = unsafe { self.friction.get_unchecked(q..q + 3) };
             [f[0], f[1], f[2]]
         };
         core::array::from_fn(|s| TimeInputs::from_row(rear[s], wind[s], friction[s]))
@@ -169,19 +189,31 @@ impl Schedule {
     /// Stage `stage` (0 start, 1 middle, 2 end) of plant step `i`.
     #[inline(always)]
     pub(super) fn at(&self, i: usize, stage: usize) -> TimeInputs {
+        if i >= self.steps || stage > 2 {
+            beyond_the_schedule(i, self.steps);
+        }
         let q = 2 * i + stage;
+        // SAFETY: i < steps and stage ≤ 2, so q < 2·steps + 1 (see `step_at`).
         let wind = if self.wind.is_empty() {
             0.0
         } else {
-            self.wind[i][stage]
+            unsafe { self.wind.get_unchecked(i)[stage] }
         };
         let friction = if self.friction.is_empty() {
             1.0
         } else {
-            self.friction[q]
+            unsafe { *self.friction.get_unchecked(q) }
         };
-        TimeInputs::from_row(self.rear[q], wind, friction)
+        TimeInputs::from_row(unsafe { *self.rear.get_unchecked(q) }, wind, friction)
     }
+}
+
+/// A plant step past the schedule's last (a model stepped beyond its run): the panic the
+/// tables' bounds checks gave.
+#[cold]
+#[inline(never)]
+fn beyond_the_schedule(i: usize, steps: usize) -> ! {
+    panic!("plant step {i} is beyond the {steps} steps of the run's schedule")
 }
 
 impl TimeInputs {

@@ -350,3 +350,18 @@ fn the_break_cursor_agrees_with_every_break() {
         }
     }
 }
+
+/// The schedule's one test per lookup stands for the tables' bounds checks: a step past the
+/// run's last is refused, the last one is read.
+#[test]
+fn the_schedule_refuses_a_step_beyond_the_run() {
+    let mut sc = Scenario::from_toml_str(builtin::scenario_text("paper-tail").unwrap()).unwrap();
+    sc.duration = 0.01;
+    let m = sc.build().unwrap();
+    let s = Schedule::build(&m).unwrap();
+    let last = m.periods * m.substeps - 1;
+    let _ = s.step_at(last);
+    let _ = s.at(last, 2);
+    assert!(std::panic::catch_unwind(|| s.step_at(last + 1)).is_err());
+    assert!(std::panic::catch_unwind(|| s.at(last + 1, 0)).is_err());
+}
