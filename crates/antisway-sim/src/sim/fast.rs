@@ -417,20 +417,21 @@ impl Model {
         let (s0, c0) = self.tilt_sincos(d, phi0);
         let damping = self.friction.viscous + self.damping;
         let kinetic0 = self.friction.kinetic_torque * x[0].friction;
+        // RK4 on (ψ − ψ0, L), each stage as soon as its inputs are made (fewer values live
+        // at once; the same operations).
+        let hdt = 0.5 * dt;
         let g0 = self.rotated(&d.fast.end, x[0].wind, kinetic0, s0, c0, theta0, dir);
+        let (k1p, k1l, r1) = g0.rhs(0.0, l, damping);
         let xm = self.stage_from(d, f[1], &x[1]);
         let gm = self.rotated(&xm, xm.wind, xm.kinetic, s0, c0, theta0, dir);
+        let (k2p, k2l, r2) = gm.rhs(hdt * k1p, k1l.mul_add(hdt, l), damping);
+        let (k3p, k3l, r3) = gm.rhs(hdt * k2p, k2l.mul_add(hdt, l), damping);
         // The end inputs go straight where the next step looks for its start inputs (no
         // copy through the stack): a step not taken here goes to the general step, which
         // marks them stale.
         d.fast.end = self.stage_from(d, f[2], &x[2]);
         let x1 = &d.fast.end;
         let g1 = self.rotated(x1, x1.wind, x1.kinetic, s0, c0, theta0, dir);
-        // RK4 on (ψ − ψ0, L).
-        let hdt = 0.5 * dt;
-        let (k1p, k1l, r1) = g0.rhs(0.0, l, damping);
-        let (k2p, k2l, r2) = gm.rhs(hdt * k1p, k1l.mul_add(hdt, l), damping);
-        let (k3p, k3l, r3) = gm.rhs(hdt * k2p, k2l.mul_add(hdt, l), damping);
         let (k4p, k4l, r4) = g1.rhs(dt * k3p, k3l.mul_add(dt, l), damping);
         // (Comparisons, not f64::max: the NaN-aware max costs several instructions.)
         if r1 >= ROTATED_REACH_SQUARED
