@@ -298,23 +298,42 @@ pub(super) fn run_loop<const RECORD: bool>(
             for _ in 0..model.periods {
                 let core = model.observe_core(&d);
                 let m = model.measure_core_known(&mut d, &core, $common);
+                // Without a trace, the instant is recorded before the controller's call
+                // (which clobbers every vector register): its values need not outlive it.
+                if !RECORD {
+                    record::<RECORD>(
+                        model,
+                        &d,
+                        &core,
+                        &m,
+                        &cmd,
+                        &mut st,
+                        &mut th1,
+                        &mut th5max,
+                        &mut peak_speed,
+                        &mut max_sin_beta,
+                        &mut trace,
+                    );
+                }
                 cmd = controller.step(&m);
                 if cmd.fault.is_some() {
                     faults += 1;
                 }
-                record::<RECORD>(
-                    model,
-                    &d,
-                    &core,
-                    &m,
-                    &cmd,
-                    &mut st,
-                    &mut th1,
-                    &mut th5max,
-                    &mut peak_speed,
-                    &mut max_sin_beta,
-                    &mut trace,
-                );
+                if RECORD {
+                    record::<RECORD>(
+                        model,
+                        &d,
+                        &core,
+                        &m,
+                        &cmd,
+                        &mut st,
+                        &mut th1,
+                        &mut th5max,
+                        &mut peak_speed,
+                        &mut max_sin_beta,
+                        &mut trace,
+                    );
+                }
                 let (t0, t1) = times;
                 let jump = if $common || in_order {
                     breaks.inside(t0, t1)
