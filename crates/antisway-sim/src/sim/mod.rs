@@ -371,9 +371,11 @@ impl Model {
             && end.angle >= self.servo.min_angle
             && !jump
         {
-            self.step_fast(d, sch, &seg, t0, t1, common);
+            // The joint's state at the period's end, written first (the plant steps do not
+            // read it): `end` need not outlive them.
             d.forearm_pitch = end.angle;
             d.forearm_rate = end.rate;
+            self.step_fast(d, sch, &seg, t0, t1, common);
             d.periods_done += 1;
             d.time = t1;
             return;
