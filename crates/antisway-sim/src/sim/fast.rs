@@ -360,11 +360,13 @@ impl Model {
         x: &TimeInputs,
         tb: f64,
     ) -> bool {
+        // Written in place (see `slip_step_fast`).
+        d.fast.end = self.stage_from(d, f1, x);
+        // The tilt's sin/cos after the stage inputs (the two use different anchors), so
+        // that they are made where they are used.
         let psi = d.forearm_angle;
         let phi = psi + f1.angle;
         let (s, c) = self.tilt_sincos(d, phi);
-        // Written in place (see `slip_step_fast`).
-        d.fast.end = self.stage_from(d, f1, x);
         let x1 = &d.fast.end;
         let gravity = self.coeffs.gravity_of(x1.sx, x1.sy, s, c);
         let wind = SwingCoefficients::wind_of(x1.bx, x1.by, s, c, x1.wind);
