@@ -180,7 +180,7 @@ impl JointLimits {
     /// `max_speed`). NaN in gives 0 out.
     #[inline(always)]
     pub fn limit_speed(&self, speed: f64, forearm_pitch: f64, dt: f64) -> f64 {
-        self.limit_speed_within(speed, forearm_pitch, dt, self.reach(dt))
+        self.limit_speed_within(speed, forearm_pitch, dt, self.reach(dt), -self.max_speed)
     }
 
     /// max_speed·dt with a margin far above rounding: farther than this from both stops,
@@ -190,8 +190,8 @@ impl JointLimits {
         self.max_speed * dt * (1.0 + 1e-6)
     }
 
-    /// [`JointLimits::limit_speed`] with `reach` = [`JointLimits::reach`] of `dt` given (a
-    /// controller at a fixed rate keeps it).
+    /// [`JointLimits::limit_speed`] with `reach` = [`JointLimits::reach`] of `dt` and
+    /// `least` = −max_speed given (a controller at a fixed rate keeps them).
     #[inline(always)]
     pub(crate) fn limit_speed_within(
         &self,
@@ -199,6 +199,7 @@ impl JointLimits {
         forearm_pitch: f64,
         dt: f64,
         reach: f64,
+        least: f64,
     ) -> f64 {
         if speed.is_nan() {
             return 0.0;
@@ -207,7 +208,7 @@ impl JointLimits {
         // neither angle bound can cut a speed inside ±max_speed: the two divisions below
         // would give bounds beyond it, so the result is the speed limit's alone, bit for bit.
         if self.max_angle - forearm_pitch > reach && forearm_pitch - self.min_angle > reach {
-            return speed.clamp(-self.max_speed, self.max_speed);
+            return speed.clamp(least, self.max_speed);
         }
         let mut w = speed;
         if dt > 0.0 && forearm_pitch.is_finite() {
@@ -221,7 +222,7 @@ impl JointLimits {
             }
         }
         // The speed limit wins over the angle bound (a joint cannot go faster).
-        w.clamp(-self.max_speed, self.max_speed)
+        w.clamp(least, self.max_speed)
     }
 }
 

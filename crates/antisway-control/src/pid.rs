@@ -109,8 +109,9 @@ pub(crate) struct PidCore {
     /// first sample): they are the same every sample at a fixed rate, and two divisions.
     filter_dt: f64,
     filter: RateFilter,
-    /// The joint limits' reach for `filter_dt` ([`JointLimits::reach`]).
+    /// The joint limits' reach for `filter_dt` ([`JointLimits::reach`]) and −max_speed.
     reach: f64,
+    least_speed: f64,
     /// s_e·δ_target and k_ω = s_ω·dir, products of settings alone (the same bits every sample).
     error_offset: f64,
     speed_gain: f64,
@@ -154,6 +155,7 @@ impl PidCore {
             filter_dt: f64::NAN,
             filter: RateFilter::of(&settings, f64::NAN),
             reach: f64::NAN,
+            least_speed: -limits.max_speed,
             error_offset: settings.offset_scale * settings.target_offset,
             speed_gain: settings.speed_scale * settings.direction,
         }
@@ -231,9 +233,13 @@ impl PidCore {
             return Command::halt(Fault::NonFiniteOutput);
         }
         // (The reach of m.dt, which `signals` keeps.)
-        let speed = self
-            .limits
-            .limit_speed_within(wanted, m.forearm_pitch, m.dt, self.reach);
+        let speed = self.limits.limit_speed_within(
+            wanted,
+            m.forearm_pitch,
+            m.dt,
+            self.reach,
+            self.least_speed,
+        );
         // Limited or not is decided on the speed itself (limit_speed returns `wanted`
         // bit for bit when nothing cuts it): recomputing u from the speed,
         // (speed − feedforward)/k, can differ from u by rounding when there is a
