@@ -49,6 +49,8 @@ pub(super) struct FastPath {
     /// 1/T (1/s) and the gain T/(T_f + T) of the rate filter on δ's difference quotient.
     pub(super) inv_period: f64,
     pub(super) rate_gain: f64,
+    /// The slip's damping, viscous friction + swing damping (N·m·s/rad).
+    pub(super) damping: f64,
     /// The general plant step runs its AVX2 + FMA build: true only where the CPU has both
     /// (a test runs the portable build on such a CPU to compare the two).
     pub(super) fma: bool,
@@ -87,6 +89,7 @@ impl FastPath {
                 && m.sensor.latency_periods == 0,
             inv_period: 1.0 / t,
             rate_gain: t / (m.sensor.rate_filter_time + t),
+            damping: m.friction.viscous + m.damping,
             fma: fused_multiply_add(),
         }
     }
@@ -417,7 +420,7 @@ impl Model {
         let theta0 = d.fast.end.j.forearm.angle;
         let phi0 = psi + theta0;
         let (s0, c0) = self.tilt_sincos(d, phi0);
-        let damping = self.friction.viscous + self.damping;
+        let damping = d.fast.damping;
         let kinetic0 = self.friction.kinetic_torque * x[0].friction;
         // RK4 on (ψ − ψ0, L), each stage as soon as its inputs are made (fewer values live
         // at once; the same operations).
