@@ -270,7 +270,7 @@ pub(super) fn run_loop<const RECORD: bool>(
         st.push(d.time, core.body_offset);
         lower(&mut th1.0, d.forearm_pitch);
         raise(&mut th1.1, d.forearm_pitch);
-        raise(th5max, core.rear.angle);
+        raise(th5max, core.rear.0);
         raise(peak_speed, d.forearm_rate.abs());
         raise(max_sin_beta, (core.body_offset / core.line_to_box).abs());
         if let Some(tr) = trace.as_mut().filter(|_| RECORD) {

@@ -11,7 +11,7 @@ impl Model {
 
     /// The observation, the planned rear-arm motion and l8 (m).
     #[inline]
-    pub(super) fn observe_inner(&self, d: &Data) -> (Observation, JointState, f64) {
+    pub(super) fn observe_inner(&self, d: &Data) -> (Observation, (f64, f64), f64) {
         let core = self.observe_core(d);
         (self.observation(d, &core), core.rear, core.line_to_box)
     }
@@ -26,7 +26,7 @@ impl Model {
             body_tilt: core.body_tilt,
             forearm_pitch: d.forearm_pitch,
             forearm_rate: d.forearm_rate,
-            rear_pitch: core.rear.angle,
+            rear_pitch: core.rear.0,
             slip_rate: d.slip_rate,
             contact: d.contact,
             friction_torque: d.friction_torque,
@@ -41,12 +41,12 @@ impl Model {
         let e = &d.fast.end;
         let (rear, s1, c1) = match d.fast.end_time == d.time && e.j.forearm.angle == d.forearm_pitch
         {
-            true => (e.j.rear, e.j.sin1, e.j.cos1),
+            true => ((e.j.rear.angle, e.j.rear.rate), e.j.sin1, e.j.cos1),
             false => {
                 let mut hint = d.plan_hint;
                 let rear = self.rear_plan.eval(d.time, &mut hint);
                 let (s1, c1) = d.anchors[0].at(d.forearm_pitch);
-                (rear, s1, c1)
+                ((rear.angle, rear.rate), s1, c1)
             }
         };
         let phi = d.forearm_angle + d.forearm_pitch;
@@ -154,7 +154,7 @@ impl Model {
             body_offset: offset,
             body_offset_rate: rate,
             forearm_pitch: d.forearm_pitch,
-            rear_pitch: Some((core.rear.angle, core.rear.rate)),
+            rear_pitch: Some(core.rear),
         }
     }
 }
@@ -170,5 +170,6 @@ pub(super) struct Core {
     pub(super) body_tilt: f64,
     /// sin φ, cos φ as the tilt anchor gives them.
     pub(super) tilt_sincos: (f64, f64),
-    pub(super) rear: JointState,
+    /// θ5 (rad) and θ̇5 (rad/s) as planned.
+    pub(super) rear: (f64, f64),
 }
