@@ -7,25 +7,24 @@ fn tmp(name: &str) -> common::TmpPath {
     common::fresh_tmp("sweep-spec-cli", name)
 }
 
+/// `antisway sweep sweeps/default.toml --samples 2 --quiet --jobs 1 --out OUT` with a
+/// `--controller` per entry of `controllers` and `extra` after: (success, stderr).
+fn sweep_of(controllers: &[&str], out: &std::path::Path, extra: &[&str]) -> (bool, String) {
+    let mut args = vec!["sweep", "sweeps/default.toml", "--samples", "2"];
+    for c in controllers {
+        args.extend(["--controller", c]);
+    }
+    args.extend(["--quiet", "--jobs", "1", "--out", out.to_str().unwrap()]);
+    args.extend_from_slice(extra);
+    let (ok, _, err) = antisway(&args);
+    (ok, err)
+}
+
 /// `antisway sweep sweeps/default.toml --samples 2 --controller none --set SET`: must fail;
 /// its stderr.
 fn refused(set: &str, out: &str) -> String {
     let out = tmp(out);
-    let (ok, _, err) = antisway(&[
-        "sweep",
-        "sweeps/default.toml",
-        "--samples",
-        "2",
-        "--controller",
-        "none",
-        "--quiet",
-        "--jobs",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
-        set,
-    ]);
+    let (ok, err) = sweep_of(&["none"], &out, &["--set", set]);
     assert!(!ok, "--set {set} was accepted");
     assert!(!err.contains("panicked"), "{err}");
     assert!(!err.contains("0000000000"), "a 309-digit number: {err}");
@@ -90,38 +89,12 @@ fn values_beyond_sense_and_wrong_forms_are_named_plainly() {
 #[test]
 fn one_controller_spelled_twice_is_refused() {
     let out = tmp("spelled-twice");
-    let (ok, _, err) = antisway(&[
-        "sweep",
-        "sweeps/default.toml",
-        "--samples",
-        "2",
-        "--controller",
-        "none",
-        "--controller",
-        "none.toml",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (ok, err) = sweep_of(&["none", "none.toml"], &out, &[]);
     assert!(
         !ok && err.contains("`none` and `none.toml` are the same controller"),
         "{err}"
     );
     // Different settings of one kind are two controllers.
-    let (ok, _, err) = antisway(&[
-        "sweep",
-        "sweeps/default.toml",
-        "--samples",
-        "2",
-        "--controller",
-        "pid",
-        "--controller",
-        "paper_pid.toml",
-        "--quiet",
-        "--jobs",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (ok, err) = sweep_of(&["pid", "paper_pid.toml"], &out, &[]);
     assert!(ok, "{err}");
 }
