@@ -25,8 +25,9 @@ pub(super) struct FastPath {
     /// exp(−k·h/2 / τ) for k = 0 ..= 2·substeps (the servo's lag at every stage time).
     pub(super) exps: Vec<f64>,
     /// The first three of `exps` (one plant step's stages; all of them at one step per
-    /// period), in place: no bounds check and no pointer to follow.
-    pub(super) exps3: [f64; 3],
+    /// period) with their lag terms ([`Lag::of`] with the servo's τ, as `exps`), in place:
+    /// no bounds check, no pointer to follow and no division per stage.
+    pub(super) exps3: [Lag; 3],
     /// Stage inputs at the end of the last plant step, and that instant (s; NaN if the
     /// step was not taken by the fast path, so that nothing matches it).
     pub(super) end: StageInputs,
@@ -70,7 +71,7 @@ impl FastPath {
                 }
             })
             .collect::<Vec<f64>>();
-        let exps3 = [exps[0], exps[1], exps[2]];
+        let exps3 = [0, 1, 2].map(|k| Lag::of(exps[k], tau));
         let t = m.control_period;
         FastPath {
             step,
@@ -95,13 +96,19 @@ impl FastPath {
     }
 }
 
-/// `fast.exps[k]`, from the copy in place at one plant step per period (`N` = 1).
+/// `seg` at `u` with `fast.exps[k]`, from the copy in place (with its lag terms) at one
+/// plant step per period (`N` = 1).
 #[inline(always)]
-pub(super) fn exp_at<const N: usize>(fast: &FastPath, k: usize) -> f64 {
+pub(super) fn seg_at<const N: usize>(
+    fast: &FastPath,
+    seg: &ServoSegment,
+    u: f64,
+    k: usize,
+) -> JointState {
     if N == 1 {
-        fast.exps3[k]
+        seg.at_lag(u, &fast.exps3[k])
     } else {
-        fast.exps[k]
+        seg.at_exp(u, fast.exps[k])
     }
 }
 
@@ -319,7 +326,7 @@ impl Model {
             };
             let outcome = match d.contact {
                 Contact::Stick => {
-                    let f1 = seg.at_exp(ub, exp_at::<N>(&d.fast, 2 * s + 2));
+                    let f1 = seg_at::<N>(&d.fast, seg, ub, 2 * s + 2);
                     let x1 = self.time_inputs(d, sch, i, 2, tb, span);
                     if self.stick_step_fast(d, f1, &x1, tb) {
                         FastSlip::Taken
@@ -329,9 +336,9 @@ impl Model {
                 }
                 Contact::Slip(dir) => {
                     let f = [
-                        seg.at_exp(ua, exp_at::<N>(&d.fast, 2 * s)),
-                        seg.at_exp(0.5 * (ua + ub), exp_at::<N>(&d.fast, 2 * s + 1)),
-                        seg.at_exp(ub, exp_at::<N>(&d.fast, 2 * s + 2)),
+                        seg_at::<N>(&d.fast, seg, ua, 2 * s),
+                        seg_at::<N>(&d.fast, seg, 0.5 * (ua + ub), 2 * s + 1),
+                        seg_at::<N>(&d.fast, seg, ub, 2 * s + 2),
                     ];
                     let x = match sch {
                         Some(sc) => sc.step_at(i),

@@ -360,12 +360,11 @@ impl Model {
             time_constant: self.servo.time_constant,
         };
         // The common period: no hard stop reached and no input jump inside it.
-        let last = if common || self.substeps == 1 {
-            d.fast.exps3[2]
+        let end = if common || self.substeps == 1 {
+            seg.at_lag(self.control_period, &d.fast.exps3[2])
         } else {
-            d.fast.exps[2 * self.substeps]
+            seg.at_exp(self.control_period, d.fast.exps[2 * self.substeps])
         };
-        let end = seg.at_exp(self.control_period, last);
         if (common || d.fast.enabled)
             && end.angle <= self.servo.max_angle
             && end.angle >= self.servo.min_angle

@@ -32,6 +32,13 @@ impl ServoSegment {
     /// [`ServoSegment::at`] at `u` = t − t0 with e = exp(−u/τ) given.
     #[inline(always)]
     pub(super) fn at_exp(&self, u: f64, e: f64) -> JointState {
+        self.at_lag(u, &Lag::of(e, self.time_constant))
+    }
+
+    /// [`ServoSegment::at_exp`] with e's lag terms given (a table's, made with this
+    /// segment's τ).
+    #[inline(always)]
+    pub(super) fn at_lag(&self, u: f64, l: &Lag) -> JointState {
         if self.time_constant <= 0.0 || self.rate0 == self.target {
             return JointState {
                 angle: self.target.mul_add(u, self.angle0),
@@ -39,18 +46,39 @@ impl ServoSegment {
                 accel: 0.0,
             };
         }
-        let tau = self.time_constant;
         // Affine in the target ω (the controller's command, the last input to arrive):
         // θ1 = θ0 + ω0·τ(1 − e) + ω·(u − τ(1 − e)), θ̇1 = ω0·e + ω·(1 − e) (exactly ω0 at
         // u = 0), θ̈1 = (ω − ω0)·e/τ — one multiply-add each after ω.
-        let lag = tau * (1.0 - e);
-        let ke = e / tau;
+        let (e, lag, ke) = (l.e, l.lag, l.ke);
         JointState {
             angle: self
                 .target
                 .mul_add(u - lag, self.rate0.mul_add(lag, self.angle0)),
-            rate: self.target.mul_add(1.0 - e, self.rate0 * e),
+            rate: self.target.mul_add(l.one_minus_e, self.rate0 * e),
             accel: self.target.mul_add(ke, -(self.rate0 * ke)),
+        }
+    }
+}
+
+/// The servo's lag terms at one stage time, e = exp(−u/τ): 1 − e, τ(1 − e) and e/τ (the
+/// same operations wherever they are made: a table of them per run saves a division and
+/// two more operations per stage).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Lag {
+    pub(super) e: f64,
+    pub(super) one_minus_e: f64,
+    pub(super) lag: f64,
+    pub(super) ke: f64,
+}
+
+impl Lag {
+    #[inline(always)]
+    pub(super) fn of(e: f64, tau: f64) -> Self {
+        Lag {
+            e,
+            one_minus_e: 1.0 - e,
+            lag: tau * (1.0 - e),
+            ke: e / tau,
         }
     }
 }
