@@ -428,6 +428,21 @@ impl Anchor {
         *a
     }
 
+    /// `near_or_new(a, x).at(x)` with one reach test: a fresh anchor at `x` gives its own
+    /// sin and cos (what `at` returns for Δ = 0), a kept one `at(x)` past its reach test
+    /// (passed already). The same values and the same anchor stored.
+    #[inline(always)]
+    pub fn near_at(a: &mut Anchor, x: f64) -> (f64, f64) {
+        let d = x - a.x0;
+        if d.abs() >= ANCHOR_REACH {
+            *a = Anchor::new(x);
+            // (x − x = 0 for a finite x; for ±∞ `at` would give NaN from the series, here
+            // sincos(±∞) = NaN.)
+            return (a.s0, a.c0);
+        }
+        a.series(d)
+    }
+
     /// The angle the anchor is set at (rad).
     #[inline(always)]
     pub fn origin(&self) -> f64 {
@@ -437,11 +452,17 @@ impl Anchor {
     #[inline(always)]
     pub fn at(&self, x: f64) -> (f64, f64) {
         let d = x - self.x0;
-        if d == 0.0 {
-            return (self.s0, self.c0);
-        }
         if d.abs() >= ANCHOR_REACH {
             return sincos(x);
+        }
+        self.series(d)
+    }
+
+    /// sin, cos at x0 + `d` for |d| < the reach (`d` = 0: the anchor's own).
+    #[inline(always)]
+    fn series(&self, d: f64) -> (f64, f64) {
+        if d == 0.0 {
+            return (self.s0, self.c0);
         }
         let d2 = d * d;
         // sin Δ to Δ⁵, cos Δ to Δ⁶: the next terms, Δ⁷/7! and Δ⁸/8!, are below 2e-20 at

@@ -250,8 +250,7 @@ impl Model {
         forearm: JointState,
         x: &TimeInputs,
     ) -> StageInputs {
-        let a1 = Anchor::near_or_new(&mut d.anchors[0], forearm.angle);
-        let (sin1, cos1) = a1.at(forearm.angle);
+        let (sin1, cos1) = Anchor::near_at(&mut d.anchors[0], forearm.angle);
         let j = Joints {
             forearm,
             rear: x.rear,
