@@ -289,6 +289,25 @@ pub(super) fn run_loop<const RECORD: bool>(
             });
         }
     }
+    // `record` of this run's figures and trace at the instant `$core`, `$m` (one spelling for
+    // its three calls).
+    macro_rules! record_instant {
+        ($core:expr, $m:expr) => {
+            record::<RECORD>(
+                model,
+                &d,
+                $core,
+                $m,
+                &cmd,
+                &mut st,
+                &mut th1,
+                &mut th5max,
+                &mut peak_speed,
+                &mut max_sin_beta,
+                &mut trace,
+            )
+        };
+    }
     // Every control instant but the last: measure, control, record, step. Built twice: for
     // the common run (`$common`: no trace, an ideal sensor, one plant step per period, the
     // schedule `$sch` present, periods in order), which then tests none of these per period,
@@ -301,38 +320,14 @@ pub(super) fn run_loop<const RECORD: bool>(
                 // Without a trace, the instant is recorded before the controller's call
                 // (which clobbers every vector register): its values need not outlive it.
                 if !RECORD {
-                    record::<RECORD>(
-                        model,
-                        &d,
-                        &core,
-                        &m,
-                        &cmd,
-                        &mut st,
-                        &mut th1,
-                        &mut th5max,
-                        &mut peak_speed,
-                        &mut max_sin_beta,
-                        &mut trace,
-                    );
+                    record_instant!(&core, &m);
                 }
                 cmd = controller.step(&m);
                 if cmd.fault.is_some() {
                     faults += 1;
                 }
                 if RECORD {
-                    record::<RECORD>(
-                        model,
-                        &d,
-                        &core,
-                        &m,
-                        &cmd,
-                        &mut st,
-                        &mut th1,
-                        &mut th5max,
-                        &mut peak_speed,
-                        &mut max_sin_beta,
-                        &mut trace,
-                    );
+                    record_instant!(&core, &m);
                 }
                 let (t0, t1) = times;
                 let jump = if $common || in_order {
@@ -361,19 +356,7 @@ pub(super) fn run_loop<const RECORD: bool>(
     // The run's end: measured (the sensor's state advances as at every instant) and recorded.
     let core = model.observe_core(&d);
     let m = model.measure_core(&mut d, &core);
-    record::<RECORD>(
-        model,
-        &d,
-        &core,
-        &m,
-        &cmd,
-        &mut st,
-        &mut th1,
-        &mut th5max,
-        &mut peak_speed,
-        &mut max_sin_beta,
-        &mut trace,
-    );
+    record_instant!(&core, &m);
     d.fast.schedule = schedule;
     let max_beta = max_sin_beta.min(1.0).asin();
     let o = model.observe(&d);
