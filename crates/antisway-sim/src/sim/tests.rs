@@ -365,3 +365,33 @@ fn the_schedule_refuses_a_step_beyond_the_run() {
     assert!(std::panic::catch_unwind(|| s.step_at(last + 1)).is_err());
     assert!(std::panic::catch_unwind(|| s.at(last + 1, 0)).is_err());
 }
+
+/// The run loop's copies — the common run (no trace, an ideal sensor, one plant step per
+/// period, a schedule), the general one without a trace, and the one with a trace — give the
+/// same summary bit for bit, in both the picked and the portable build.
+#[test]
+fn the_run_loops_copies_give_the_same_bits() {
+    for noisy in [false, true] {
+        let mut sc =
+            Scenario::from_toml_str(builtin::scenario_text("paper-tail").unwrap()).unwrap();
+        if noisy {
+            sc.sensor.noise_std = 5e-4;
+            sc.sensor.bias = 3e-4;
+        }
+        sc.duration = 20.0;
+        let m = sc.build().unwrap();
+        let summary = |r: RunResult| format!("{:?}", r.summary);
+        let untraced = summary(run(&m, &mut Pd, false));
+        assert_eq!(untraced, summary(run(&m, &mut Pd, true)), "noisy {noisy}");
+        assert_eq!(
+            untraced,
+            summary(run_loop::<false>(&m, &mut Pd, None, false)),
+            "noisy {noisy}, portable"
+        );
+        assert_eq!(
+            untraced,
+            summary(run_loop::<true>(&m, &mut Pd, Some(Vec::new()), false)),
+            "noisy {noisy}, portable with a trace"
+        );
+    }
+}
