@@ -31,6 +31,11 @@ pub mod shard;
 pub mod sim_eval;
 pub mod spec;
 pub mod toy;
+// The temporary-path guard of the integration tests (crates/antisway/tests/common), for
+// the unit tests here too.
+#[cfg(test)]
+#[path = "../../antisway/tests/common/tmp_path.rs"]
+mod tmp_path;
 
 pub use aggregate::{Aggregate, ControllerAggregate, PhaseAggregate, Quantiles};
 pub use error::{SpecError, SweepError};

@@ -258,8 +258,7 @@ mod tests {
     /// phase columns of a whole crossing (a run without them written as empty cells).
     #[test]
     fn samples_csv_round_trips_with_and_without_phase_columns() {
-        let dir = std::env::temp_dir().join(format!("antisway-record-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::tmp_path::TmpPath::dir("record", "round-trip");
         let path = dir.join("samples.csv");
         for (phase_columns, records) in [
             (false, vec![record(0, None), record(1, None)]),
@@ -289,6 +288,5 @@ mod tests {
             assert_eq!(h, header);
             assert_eq!(r, records);
         }
-        let _ = std::fs::remove_dir_all(dir);
     }
 }

@@ -4,6 +4,10 @@
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 mod cmd;
+// The integration tests' temporary-path guard, for the unit tests of `cmd::*` too.
+#[cfg(test)]
+#[path = "../tests/common/tmp_path.rs"]
+mod tmp_path;
 
 #[derive(Parser)]
 #[command(

@@ -688,6 +688,7 @@ fn checked_summary(grid: usize, at: CheckPoints, points: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tmp_path::TmpPath;
 
     #[test]
     fn grid_flags_are_bounded_before_any_allocation() {
@@ -735,8 +736,7 @@ mod tests {
     /// and a Sugeno output's constant terms get no membership figure (they drew flat lines).
     #[test]
     fn plot_keeps_its_files_in_out_and_skips_sugeno_outputs() {
-        let dir = std::env::temp_dir().join(format!("antisway-fis-plot-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
+        let dir = TmpPath::fresh("fis", "plot");
         let out = dir.join("a/b");
         std::fs::create_dir_all(&out).unwrap();
         let file = dir.join("s.fis");
@@ -757,7 +757,6 @@ mod tests {
         names.sort();
         assert_eq!(names, ["mf________ESCAPED.png", "mf________ESCAPED.svg"]);
         assert!(!dir.join("ESCAPED.png").exists() && !dir.join("a/ESCAPED.png").exists());
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     /// /tmp/probe-b/gap2.fis: 2 inputs whose only terms cover [-1, -0.5].
@@ -774,11 +773,9 @@ mod tests {
         Range=[0 1]\nNumMFs=2\nMF1='lo':'constant',[0]\nMF2='hi':'constant',[1]\n[Rules]\n\
         1, 1 (1) : 1\n2, 2 (1) : 1\n";
 
-    fn temp_dir(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("antisway-fis-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
+    /// A fresh directory for the test `name`, removed when the test passes.
+    fn temp_dir(name: &str) -> TmpPath {
+        TmpPath::dir("fis", name)
     }
 
     /// `--grid 4001` checked 4× finer (256 M points, 140 s, silent). The check is now bounded
@@ -976,7 +973,6 @@ mod tests {
         // convert checks OUT before reading IN.
         let err = convert(Path::new("/nonexistent.fis"), &dir).unwrap_err();
         assert!(err.to_string().contains("is a directory"), "{err:#}");
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     /// `fis convert` wrote `InputVariable: x y`, which the .fll reader refuses.
@@ -996,7 +992,6 @@ mod tests {
         let back = dir.join("back.fis");
         convert(&input, &back).unwrap();
         assert_eq!(load(&back).unwrap().inputs()[0].name, "x y");
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

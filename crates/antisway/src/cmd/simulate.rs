@@ -862,6 +862,7 @@ fn control_warning(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tmp_path::TmpPath;
 
     /// A run that was not controlled says so: faults first, then a joint that never moved;
     /// an uncontrolled run and a working one say nothing.
@@ -880,15 +881,14 @@ mod tests {
 
     #[test]
     fn full_crossing_writes_both_phases_in_physical_columns() {
-        let out =
-            std::env::temp_dir().join(format!("antisway-full-crossing-{}", std::process::id()));
+        let out = TmpPath::fresh("simulate", "full-crossing");
         let args = Args {
             scenario: Some("full-crossing".into()),
             controller: vec!["pid".into()],
             wind: None,
             trajectory: None,
             set: vec![],
-            out: out.clone(),
+            out: out.to_path_buf(),
         };
         run(args).unwrap();
         let csv = std::fs::read_to_string(out.join("run.csv")).unwrap();
@@ -920,14 +920,11 @@ mod tests {
         assert_eq!(whole, p1.max(p2));
         assert!(j["switch"]["forearm_pitch"].as_f64().unwrap() > 0.0);
         assert!(out.join("run.png").exists() && out.join("run.svg").exists());
-        std::fs::remove_dir_all(&out).ok();
     }
 
     #[test]
     fn a_bad_forearm_crossing_file_names_the_field() {
-        let dir =
-            std::env::temp_dir().join(format!("antisway-bad-crossing-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = TmpPath::dir("simulate", "bad-crossing");
         let text = builtin::scenario_text("full-crossing").unwrap().replace(
             "rise_end = 22.0\nreturn_end = 35.0\nduration",
             "rise_end = 2.0\nreturn_end = 35.0\nduration",
@@ -947,6 +944,5 @@ mod tests {
             e.contains("plan.forearm_crossing.rise_end") && e.contains("bad.toml"),
             "{e}"
         );
-        std::fs::remove_dir_all(&dir).ok();
     }
 }
