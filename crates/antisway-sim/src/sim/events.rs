@@ -201,7 +201,15 @@ impl Model {
             match d.contact {
                 Contact::Stick => {
                     d.counters.stick_steps += 1;
-                    let j1 = self.joints_anchored(seg, t_end, &mut hint, &mut d.anchors);
+                    // (t_end through `black_box`: the servo's exponential at t_end depends on
+                    // nothing the loop changes, and LLVM hoisted it out of the loop, into every
+                    // slipping step too; the same value.)
+                    let j1 = self.joints_anchored(
+                        seg,
+                        std::hint::black_box(t_end),
+                        &mut hint,
+                        &mut d.anchors,
+                    );
                     let tilt =
                         Anchor::near_or_new(&mut d.anchors[2], d.forearm_angle + j1.forearm.angle);
                     let need = self.needed_torque_with(&j1, t_end, d.forearm_angle, span, &tilt);
