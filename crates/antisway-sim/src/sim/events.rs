@@ -132,6 +132,8 @@ impl Model {
     /// Advances the plant from t over dt with stick/slip events located inside the step.
     /// `whole`: ψ and ψ̇ at the step's end by the fast path's integration of the whole step
     /// in the current slip direction, when it found ψ̇ changing sign (it is not repeated).
+    /// Only the choice of build here (out of line: inlined, it changed the fast path's code).
+    #[inline(never)]
     pub(super) fn plant_step(
         &self,
         d: &mut Data,
@@ -145,6 +147,19 @@ impl Model {
             // SAFETY: `fma` is only set where the CPU has AVX2 and FMA (`FastPath::new`).
             return unsafe { self.plant_step_fma(d, seg, t0, dt, whole) };
         }
+        self.plant_step_portable(d, seg, t0, dt, whole)
+    }
+
+    /// [`Model::plant_step`] without FMA instructions.
+    #[inline(never)]
+    pub(super) fn plant_step_portable(
+        &self,
+        d: &mut Data,
+        seg: &ServoSegment,
+        t0: f64,
+        dt: f64,
+        whole: Option<(f64, f64)>,
+    ) {
         self.plant_step_inline(d, seg, t0, dt, whole)
     }
 
