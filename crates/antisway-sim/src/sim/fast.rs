@@ -84,10 +84,7 @@ impl FastPath {
             handover: None,
             root_by_taylor: true,
             tilt: TiltCache::EMPTY,
-            ideal_sensor: m.sensor.bias == 0.0
-                && m.sensor.noise_std == 0.0
-                && m.sensor.quantisation == 0.0
-                && m.sensor.latency_periods == 0,
+            ideal_sensor: m.sensor.is_ideal(),
             inv_period: 1.0 / t,
             rate_gain: t / (m.sensor.rate_filter_time + t),
             damping: m.friction.viscous + m.damping,

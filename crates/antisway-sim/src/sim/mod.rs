@@ -41,6 +41,7 @@ use fast::*;
 use run::*;
 pub use run::{run, try_run, RunResult, Sample, Summary, MAX_RECORDED_SAMPLES};
 use schedule::*;
+use sensor::SensorKnown;
 use servo::*;
 use stage::*;
 
@@ -80,6 +81,14 @@ impl Sensor {
             latency_periods: 0,
             rate_filter_time: 0.0,
         }
+    }
+
+    /// No bias, noise, quantisation or latency: the sensor gives δ itself.
+    pub fn is_ideal(&self) -> bool {
+        self.bias == 0.0
+            && self.noise_std == 0.0
+            && self.quantisation == 0.0
+            && self.latency_periods == 0
     }
 }
 

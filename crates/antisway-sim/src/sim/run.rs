@@ -184,7 +184,10 @@ pub(super) fn run_with(
 ) -> RunResult {
     #[cfg(target_arch = "x86_64")]
     if fused_multiply_add() {
-        // SAFETY: the CPU has AVX2 and FMA, checked just above.
+        // SAFETY (both): the CPU has AVX2 and FMA, checked just above.
+        if trace.is_none() && noisy_common_run(model) {
+            return unsafe { run_noisy_avx2(model, controller) };
+        }
         return unsafe { run_with_avx2(model, controller, trace) };
     }
     match trace {
@@ -211,15 +214,55 @@ pub(super) unsafe fn run_with_avx2(
     trace: Option<Vec<Sample>>,
 ) -> RunResult {
     match trace {
-        Some(_) => run_loop::<true>(model, controller, trace, true),
-        None => run_loop::<false>(model, controller, None, true),
+        Some(_) => run_copy::<true, false>(model, controller, trace, true),
+        None => run_copy::<false, false>(model, controller, None, true),
     }
 }
 
-/// The run loop; `RECORD`: whether `trace` is `Some` (the loop without a trace then has no
-/// test for it).
+/// The run loop's copy for a noisy common run (see [`noisy_common_run`]), in a function of
+/// its own: within `run_with_avx2` beside the other copies, the compiler lays out the
+/// common run's copy less well.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+unsafe fn run_noisy_avx2(model: &Model, controller: &mut dyn Controller) -> RunResult {
+    run_copy::<false, true>(model, controller, None, true)
+}
+
+/// Whether a run of `model` without a trace is the common run (one plant step per period,
+/// the schedule present, periods in order; see `run_copy`) but with a sensor of noise and
+/// bias only, as a sweep's samples have. (The schedule is asked for last: the common run
+/// with an ideal sensor asks nothing of it here.)
+#[inline(always)]
+pub(super) fn noisy_common_run(model: &Model) -> bool {
+    let sn = &model.sensor;
+    !sn.is_ideal()
+        && sn.quantisation == 0.0
+        && sn.latency_periods == 0
+        && model.substeps == 1
+        && model.control_period > 0.0
+        && model.valid_schedule().is_some()
+}
+
+/// The run loop, with the copy [`run_with`] picks; `RECORD`: whether `trace` is `Some`.
 #[inline(always)]
 pub(super) fn run_loop<const RECORD: bool>(
+    model: &Model,
+    controller: &mut dyn Controller,
+    trace: Option<Vec<Sample>>,
+    fma: bool,
+) -> RunResult {
+    if !RECORD && noisy_common_run(model) {
+        return run_copy::<false, true>(model, controller, None, fma);
+    }
+    run_copy::<RECORD, false>(model, controller, trace, fma)
+}
+
+/// The run loop; `RECORD`: whether `trace` is `Some` (the loop without a trace then has no
+/// test for it); `NOISY`: the run is known to be [`noisy_common_run`] (only its copy is
+/// then compiled in).
+#[inline(always)]
+pub(super) fn run_copy<const RECORD: bool, const NOISY: bool>(
     model: &Model,
     controller: &mut dyn Controller,
     mut trace: Option<Vec<Sample>>,
@@ -308,15 +351,16 @@ pub(super) fn run_loop<const RECORD: bool>(
             )
         };
     }
-    // Every control instant but the last: measure, control, record, step. Built twice: for
-    // the common run (`$common`: no trace, an ideal sensor, one plant step per period, the
-    // schedule `$sch` present, periods in order), which then tests none of these per period,
-    // and for any other.
+    // Every control instant but the last: measure, control, record, step. Built three
+    // times: for the common run (`$common`: no trace, one plant step per period, the
+    // schedule `$sch` present, periods in order) with an ideal sensor and with a sensor of
+    // noise and bias only (`$sensor`, as a sweep's samples have), which then test none of
+    // these per period, and for any other.
     macro_rules! periods {
-        ($common:expr, $sch:expr) => {
+        ($common:expr, $sensor:expr, $sch:expr) => {
             for _ in 0..model.periods {
                 let core = model.observe_core(&d);
-                let m = model.measure_core_known(&mut d, &core, $common);
+                let m = model.measure_core_known(&mut d, &core, $sensor);
                 // Without a trace, the instant is recorded before the controller's call
                 // (which clobbers every vector register): its values need not outlive it.
                 if !RECORD {
@@ -342,6 +386,9 @@ pub(super) fn run_loop<const RECORD: bool>(
         };
     }
     match schedule.as_deref() {
+        Some(sc) if NOISY => periods!(true, SensorKnown::NoiseAndBias, Some(sc)),
+        // (`noisy_common_run` asked for the schedule: it is there.)
+        None if NOISY => unreachable!("a noisy common run has a schedule"),
         Some(sc)
             if !RECORD
                 && d.fast.ideal_sensor
@@ -349,9 +396,9 @@ pub(super) fn run_loop<const RECORD: bool>(
                 && model.substeps == 1
                 && in_order =>
         {
-            periods!(true, Some(sc))
+            periods!(true, SensorKnown::Ideal, Some(sc))
         }
-        sch => periods!(false, sch),
+        sch => periods!(false, SensorKnown::Unknown, sch),
     }
     // The run's end: measured (the sensor's state advances as at every instant) and recorded.
     let core = model.observe_core(&d);

@@ -80,21 +80,33 @@ impl Model {
     /// The measurement from the observation's core (see [`Model::measure`]).
     #[inline(always)]
     pub(super) fn measure_core(&self, d: &mut Data, core: &Core) -> Measurement {
-        self.measure_core_known(d, core, false)
+        self.measure_core_known(d, core, SensorKnown::Unknown)
     }
 
-    /// [`Model::measure_core`]; `ideal`: the sensor is known to be ideal (else `d` says).
+    /// [`Model::measure_core`]; `known`: what the caller knows of the sensor for the whole
+    /// run (the rest `d` and the model say).
     #[inline(always)]
-    pub(super) fn measure_core_known(&self, d: &mut Data, core: &Core, ideal: bool) -> Measurement {
+    pub(super) fn measure_core_known(
+        &self,
+        d: &mut Data,
+        core: &Core,
+        known: SensorKnown,
+    ) -> Measurement {
         // The next plant step starts at this tilt.
         let a = d.anchors[2];
         d.fast.tilt.set(&a, core.body_tilt, core.tilt_sincos);
         let sn = &self.sensor;
-        let ideal = ideal || d.fast.ideal_sensor;
+        let ideal = match known {
+            SensorKnown::Ideal => true,
+            SensorKnown::NoiseAndBias => false,
+            SensorKnown::Unknown => d.fast.ideal_sensor,
+        };
         // δ = l8·sin β as the upper computer computes it (an ideal sensor gives δ itself).
         let offset = if ideal {
             core.body_offset
-        } else if sn.quantisation == 0.0 && sn.latency_periods == 0 {
+        } else if known == SensorKnown::NoiseAndBias
+            || (sn.quantisation == 0.0 && sn.latency_periods == 0)
+        {
             // Noise and bias only: β + ε with ε small, and l8·sin(β + ε) by the addition
             // theorem (l8·sin β = δ, l8·cos β = the box's depth, both coordinates of the box
             // centre) — the same number as asin then sin, without the two libm calls or a
@@ -157,6 +169,18 @@ impl Model {
             rear_pitch: Some(core.rear),
         }
     }
+}
+
+/// What a run loop knows of its sensor for the whole run, so that its copy of the
+/// measurement tests nothing of it per period.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum SensorKnown {
+    /// No bias, noise, quantisation or latency.
+    Ideal,
+    /// Not ideal, but without quantisation or latency (noise and bias only).
+    NoiseAndBias,
+    /// The model says.
+    Unknown,
 }
 
 /// The part of an observation every control instant needs.

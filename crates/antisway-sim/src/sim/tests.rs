@@ -367,31 +367,44 @@ fn the_schedule_refuses_a_step_beyond_the_run() {
 }
 
 /// The run loop's copies — the common run (no trace, an ideal sensor, one plant step per
-/// period, a schedule), the general one without a trace, and the one with a trace — give the
+/// period, a schedule), the same with a noisy, biased sensor, the general one without a
+/// trace (here with a quantised, delayed sensor), and the one with a trace — give the
 /// same summary bit for bit, in both the picked and the portable build.
 #[test]
 fn the_run_loops_copies_give_the_same_bits() {
-    for noisy in [false, true] {
+    for (noisy, quantised) in [(false, false), (true, false), (true, true)] {
         let mut sc =
             Scenario::from_toml_str(builtin::scenario_text("paper-tail").unwrap()).unwrap();
         if noisy {
             sc.sensor.noise_std = 5e-4;
             sc.sensor.bias = 3e-4;
         }
+        if quantised {
+            sc.sensor.quantisation = 1e-5;
+            sc.sensor.latency = 0.002;
+        }
         sc.duration = 20.0;
         let m = sc.build().unwrap();
+        // The copy each untraced run takes.
+        assert_eq!(noisy_common_run(&m), noisy && !quantised);
+        assert_eq!(m.sensor.is_ideal(), !noisy);
+        assert_eq!(m.sensor.latency_periods, if quantised { 2 } else { 0 });
         let summary = |r: RunResult| format!("{:?}", r.summary);
         let untraced = summary(run(&m, &mut Pd, false));
-        assert_eq!(untraced, summary(run(&m, &mut Pd, true)), "noisy {noisy}");
+        assert_eq!(
+            untraced,
+            summary(run(&m, &mut Pd, true)),
+            "noisy {noisy}, quantised {quantised}"
+        );
         assert_eq!(
             untraced,
             summary(run_loop::<false>(&m, &mut Pd, None, false)),
-            "noisy {noisy}, portable"
+            "noisy {noisy}, quantised {quantised}, portable"
         );
         assert_eq!(
             untraced,
             summary(run_loop::<true>(&m, &mut Pd, Some(Vec::new()), false)),
-            "noisy {noisy}, portable with a trace"
+            "noisy {noisy}, quantised {quantised}, portable with a trace"
         );
     }
 }
