@@ -23,11 +23,14 @@ impl Table {
         if x <= 0.0 {
             return self.values[0];
         }
-        let i = x as usize;
+        // x > 0 (or NaN): truncated through i64, as `x as usize` would (up to a saturation
+        // far past the table's end), without the unsigned conversions' extra instructions.
+        let k = x as i64;
+        let i = k as usize;
         if i + 1 >= self.values.len() {
             return *self.values.last().unwrap();
         }
-        let f = x - i as f64;
+        let f = x - k as f64;
         self.values[i] + f * (self.values[i + 1] - self.values[i])
     }
 }
