@@ -174,6 +174,29 @@ impl Wind {
         })
     }
 
+    /// A span (on, off) outside which the force is 0.0 at every t (t < on or t >= off):
+    /// the window's envelope and the gust are both off there, by the same comparisons as
+    /// [`Wind::force`]'s. The fan's field: (−∞, ∞), none known. (A NaN bound claims nothing.)
+    pub fn calm_outside(&self) -> (f64, f64) {
+        let (mut on, mut off) = match self.shape {
+            WindShape::Window {
+                start,
+                duration,
+                edge,
+            } => (start, start + duration + edge),
+            WindShape::Fan { .. } => return (f64::NEG_INFINITY, f64::INFINITY),
+        };
+        if let Some((_, t0, dur)) = self.gust {
+            if t0 < on {
+                on = t0;
+            }
+            if t0 + dur > off {
+                off = t0 + dur;
+            }
+        }
+        (on, off)
+    }
+
     /// Force (N) at time t.
     #[inline(always)]
     pub fn force(&self, t: f64) -> f64 {

@@ -121,31 +121,58 @@ impl Schedule {
         });
         let windy = m.wind.sign != 0.0;
         let profiled = m.friction.profile.is_some();
-        // Sized up front: a sweep builds these for every sample (megabytes, no regrowth).
-        let mut wind = Vec::with_capacity(if windy { steps } else { 0 });
-        let mut friction = Vec::with_capacity(if profiled { 2 * steps + 1 } else { 0 });
-        if windy || profiled {
-            for i in 0..steps {
-                let (ta, tm, tb) = m.stage_times(i, n, h);
-                if profiled {
-                    if i == 0 {
-                        friction.push(m.friction.factor(ta));
-                    }
-                    friction.push(m.friction.factor(tm));
-                    friction.push(m.friction.factor(tb));
+        // Sized and zeroed up front (a sweep builds these for every sample: megabytes, no
+        // regrowth), so that a calm step's wind is already there.
+        let stages = if steps == 0 { 0 } else { 2 * steps + 1 };
+        let mut wind = if windy {
+            vec![[0.0; 3]; steps]
+        } else {
+            Vec::new()
+        };
+        let mut friction = if profiled {
+            vec![0.0; stages]
+        } else {
+            Vec::new()
+        };
+        if profiled && steps > 0 {
+            friction[0] = m.friction.factor(m.stage_times(0, n, h).0);
+            m.for_each_step(0..steps, n, h, |i, _, tm, tb| {
+                friction[2 * i + 1] = m.friction.factor(tm);
+                friction[2 * i + 2] = m.friction.factor(tb);
+            });
+        }
+        if windy {
+            // Outside this span the wind force is 0.0 (the value it returns there).
+            let (on, off) = m.wind.calm_outside();
+            // The times the force is read at in step i (in order).
+            let clamped = |ta: f64, tm: f64, tb: f64| {
+                let (a, b) = (ta + eps, tb - eps);
+                (ta.clamp(a, b), tm.clamp(a, b), tb.clamp(a, b))
+            };
+            // At one step per period (of positive length) those times increase with i: the
+            // steps wholly before `on` are a prefix, those wholly from `off` a suffix, and
+            // their wind (0.0) is there already.
+            let live = if n == 1 && m.control_period > 0.0 {
+                let at = |i: usize| {
+                    let (ta, tm, tb) = m.stage_times(i, n, h);
+                    clamped(ta, tm, tb)
+                };
+                let calm_before = |i: usize| at(i).2 < on;
+                let calm_after = |i: usize| at(i).0 >= off;
+                let first = prefix_len(0..steps, calm_before);
+                first..prefix_len(first..steps, |i| !calm_after(i))
+            } else {
+                0..steps
+            };
+            m.for_each_step(live, n, h, |i, ta, tm, tb| {
+                let (ca, cm, cb) = clamped(ta, tm, tb);
+                // (Calm steps inside `live` at several steps per period.)
+                if !(cb < on || ca >= off) {
+                    wind[i] = [m.wind.force(ca), m.wind.force(cm), m.wind.force(cb)];
                 }
-                if windy {
-                    let (a, b) = (ta + eps, tb - eps);
-                    wind.push([
-                        m.wind.force(ta.clamp(a, b)),
-                        m.wind.force(tm.clamp(a, b)),
-                        m.wind.force(tb.clamp(a, b)),
-                    ]);
-                }
-            }
+            });
         }
         // (A run of no steps has empty tables.)
-        let stages = if steps == 0 { 0 } else { 2 * steps + 1 };
         if rear.len() != stages
             || !(wind.is_empty() || wind.len() == steps)
             || !(friction.is_empty() || friction.len() == stages)
@@ -208,6 +235,21 @@ impl Schedule {
     }
 }
 
+/// The first i of `range` for which `holds` does not (its end if none), for a `holds` that
+/// is true on a prefix of the range and false after: by bisection.
+fn prefix_len(range: std::ops::Range<usize>, holds: impl Fn(usize) -> bool) -> usize {
+    let (mut lo, mut hi) = (range.start, range.end);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if holds(mid) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
 /// A plant step past the schedule's last (a model stepped beyond its run): the panic the
 /// tables' bounds checks gave.
 #[cold]
@@ -245,6 +287,37 @@ impl Model {
             .get_or_init(|| Schedule::build(self).map(std::sync::Arc::new))
             .as_ref()?;
         sc.key.matches(self).then(|| sc.clone())
+    }
+
+    /// `f(i, start, middle, end)` for the plant steps i of `range` in order, with the stage
+    /// times of [`Model::stage_times`]; at one step per period (`n` = 1) the period's index
+    /// is counted in f64 (exact for whole numbers below 2^53) and each step's start is the
+    /// last one's end (the same expression), without the integer conversions.
+    #[inline(always)]
+    pub(super) fn for_each_step(
+        &self,
+        range: std::ops::Range<usize>,
+        n: usize,
+        h: f64,
+        mut f: impl FnMut(usize, f64, f64, f64),
+    ) {
+        let mut next_start = self.start_time + range.start as f64 * self.control_period;
+        let mut next_index = (range.start + 1) as f64;
+        // (One call of `f`, so that it is inlined once.)
+        for i in range {
+            let (ta, tm, tb) = if n == 1 {
+                let (ta, tb) = (
+                    next_start,
+                    self.start_time + next_index * self.control_period,
+                );
+                next_start = tb;
+                next_index += 1.0;
+                (ta, ta + 0.5 * (tb - ta), tb)
+            } else {
+                self.stage_times(i, n, h)
+            };
+            f(i, ta, tm, tb);
+        }
     }
 
     /// Stage times of plant step `i` (global index, `n` steps per period): start, middle, end.

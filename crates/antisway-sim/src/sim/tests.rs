@@ -408,3 +408,61 @@ fn the_run_loops_copies_give_the_same_bits() {
         );
     }
 }
+
+/// The schedule's wind and friction level are the values their own functions give at every
+/// stage time (the calm steps before and after the wind's span left at 0.0 unevaluated, the
+/// stage times at one step per period counted in f64): a window with a step or a ramped
+/// edge, a gust before, inside or after it, the fan, at one and at three steps per period.
+#[test]
+fn the_schedules_inputs_are_the_functions_values() {
+    use crate::scenario::WindProfile;
+    let cases = [
+        (0.0, None, false, 1),
+        (0.0, Some(1.5), false, 1),
+        (0.7, Some(4.0), false, 1),
+        (0.7, Some(8.5), false, 1),
+        (0.0, None, true, 1),
+        (0.7, Some(1.5), false, 3),
+    ];
+    for (edge, gust, fan, substeps) in cases {
+        let mut sc =
+            Scenario::from_toml_str(builtin::scenario_text("paper-tail").unwrap()).unwrap();
+        sc.duration = 10.0;
+        sc.integration.substeps = substeps;
+        sc.friction.variation = 0.2;
+        sc.wind.turbulence_intensity = 0.1;
+        (sc.wind.start, sc.wind.duration, sc.wind.edge) = (3.0, 4.0, edge);
+        if let Some(start) = gust {
+            sc.wind.gust_amplitude = 1.5;
+            (sc.wind.gust_start, sc.wind.gust_duration) = (start, 1.0);
+        }
+        if fan {
+            sc.wind.profile = WindProfile::Fan;
+            (sc.wind.fan_centre, sc.wind.fan_half_width) = (5.0, 2.5);
+        }
+        let m = sc.build().unwrap();
+        let s = Schedule::build(&m).unwrap();
+        let case = format!("edge {edge}, gust {gust:?}, fan {fan}, substeps {substeps}");
+        let n = m.substeps;
+        let h = m.control_period / n as f64;
+        let eps = 1e-9 * h;
+        let (mut calm, mut windy) = (0, 0);
+        for i in 0..m.periods * n {
+            let (ta, tm, tb) = m.stage_times(i, n, h);
+            let (a, b) = (ta + eps, tb - eps);
+            for (stage, t) in [ta, tm, tb].into_iter().enumerate() {
+                let x = s.at(i, stage);
+                let wind = m.wind.force(t.clamp(a, b));
+                assert_eq!(x.wind.to_bits(), wind.to_bits(), "{case}: step {i}");
+                let friction = m.friction.factor(t);
+                assert_eq!(x.friction.to_bits(), friction.to_bits(), "{case}: step {i}");
+                if wind == 0.0 {
+                    calm += 1;
+                } else {
+                    windy += 1;
+                }
+            }
+        }
+        assert!(calm > 0 && windy > 0, "{case}: {calm} calm, {windy} windy");
+    }
+}
