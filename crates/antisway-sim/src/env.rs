@@ -19,7 +19,30 @@ pub struct Table {
 impl Table {
     #[inline]
     pub fn at(&self, t: f64) -> f64 {
-        let x = (t - self.t0) * self.inv_dt;
+        self.at_grid(self.grid(t))
+    }
+
+    /// t on the table's grid: (t − t0)/dt.
+    #[inline(always)]
+    fn grid(&self, t: f64) -> f64 {
+        (t - self.t0) * self.inv_dt
+    }
+
+    /// A cursor for reading the table at times that mostly increase (see [`TableWalk`]).
+    pub fn walk(&self) -> TableWalk<'_> {
+        TableWalk {
+            table: self,
+            lo: f64::INFINITY,
+            hi: f64::NEG_INFINITY,
+            base: 0.0,
+            start: 0.0,
+            rise: 0.0,
+        }
+    }
+
+    /// The value at `x` on the grid.
+    #[inline(always)]
+    fn at_grid(&self, x: f64) -> f64 {
         if x <= 0.0 {
             return self.values[0];
         }
@@ -32,6 +55,55 @@ impl Table {
         }
         let f = x - k as f64;
         self.values[i] + f * (self.values[i + 1] - self.values[i])
+    }
+}
+
+/// [`Table::at`] at times that mostly increase, with the same operations: the last interval
+/// between grid points is kept with its values, so that a time still inside it needs no
+/// index, no bounds check and no integer conversion.
+#[derive(Clone, Debug)]
+pub struct TableWalk<'a> {
+    table: &'a Table,
+    /// The kept interval: x in [lo, hi) (lo > 0 for the first, where x ≤ 0 is held at the
+    /// first value), its start i as f64, values[i] and values[i + 1] − values[i]. Empty
+    /// (lo > hi) at first.
+    lo: f64,
+    hi: f64,
+    base: f64,
+    start: f64,
+    rise: f64,
+}
+
+impl TableWalk<'_> {
+    /// The table's value at t (the bits of [`Table::at`]).
+    #[inline(always)]
+    pub fn at(&mut self, t: f64) -> f64 {
+        let x = self.table.grid(t);
+        if x >= self.lo && x < self.hi {
+            return self.start + (x - self.base) * self.rise;
+        }
+        self.move_to(x)
+    }
+
+    /// [`Table::at`] on the grid, keeping x's interval if it is between two grid points.
+    #[inline]
+    fn move_to(&mut self, x: f64) -> f64 {
+        let v = &self.table.values;
+        if x <= 0.0 {
+            return v[0];
+        }
+        // (As in `Table::at_grid`.)
+        let k = x as i64;
+        let i = k as usize;
+        if i + 1 >= v.len() {
+            return *v.last().unwrap();
+        }
+        self.base = k as f64;
+        self.lo = if i == 0 { f64::from_bits(1) } else { self.base };
+        self.hi = self.base + 1.0;
+        self.start = v[i];
+        self.rise = v[i + 1] - v[i];
+        self.start + (x - self.base) * self.rise
     }
 }
 
@@ -200,6 +272,12 @@ impl Wind {
     /// Force (N) at time t.
     #[inline(always)]
     pub fn force(&self, t: f64) -> f64 {
+        self.force_by(t, |tb, t| tb.at(t))
+    }
+
+    /// [`Wind::force`] with the turbulence table read by `turbulence` (its value at t).
+    #[inline(always)]
+    pub fn force_by(&self, t: f64, turbulence: impl FnOnce(&Table, f64) -> f64) -> f64 {
         if self.sign == 0.0 {
             return 0.0;
         }
@@ -208,7 +286,7 @@ impl Wind {
         if env != 0.0 {
             v = self.speed;
             if let Some(tb) = &self.turbulence {
-                v += tb.at(t);
+                v += turbulence(tb, t);
             }
             v *= env;
         }
@@ -343,6 +421,32 @@ mod tests {
         assert!((sd - 1.0).abs() < 0.1, "sd {sd}");
         let c = Wind::dryden(8, 4000.0, 10.0, 0.1, 20.0).unwrap();
         assert_ne!(a, c);
+    }
+
+    #[test]
+    fn the_table_walk_gives_the_tables_bits() {
+        let tb = Friction::profile(3, 2.0, 0.2, 0.05, 0.02).unwrap();
+        let mut walk = tb.walk();
+        let end = tb.t0 + tb.dt * (tb.values.len() - 1) as f64;
+        // Increasing times (finer than the grid and across it), grid points, times before
+        // and after the table, a step back and NaN.
+        let mut ts: Vec<f64> = (0..4000).map(|k| -0.01 + k as f64 * 7.3e-4).collect();
+        ts.extend((0..tb.values.len()).map(|i| tb.t0 + i as f64 * tb.dt));
+        ts.extend([
+            0.0,
+            -0.0,
+            1e-300,
+            end,
+            end + 1.0,
+            0.3,
+            0.1,
+            f64::NAN,
+            1e300,
+            0.2,
+        ]);
+        for t in ts {
+            assert_eq!(walk.at(t).to_bits(), tb.at(t).to_bits(), "t = {t}");
+        }
     }
 
     #[test]

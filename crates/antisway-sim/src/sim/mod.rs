@@ -20,7 +20,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::Serialize;
 
 use crate::dynamics::{sincos, Anchor, JointState, Joints, SwingCoefficients};
-use crate::env::{stream, Friction, Wind};
+use crate::env::{stream, Friction, Table, Wind};
 use crate::plan::Trajectory;
 use crate::SimError;
 

@@ -91,7 +91,6 @@ impl Schedule {
             return None;
         }
         let h = m.control_period / n as f64;
-        let eps = 1e-9 * h;
         let grid = (
             m.start_time.to_bits(),
             m.control_period.to_bits(),
@@ -134,28 +133,25 @@ impl Schedule {
         } else {
             Vec::new()
         };
-        if profiled && steps > 0 {
-            friction[0] = m.friction.factor(m.stage_times(0, n, h).0);
+        if let Some(profile) = m.friction.profile.as_ref().filter(|_| steps > 0) {
+            // (`Friction::factor`'s values, the profile walked along the stage times.)
+            let mut walk = profile.walk();
+            friction[0] = walk.at(m.stage_times(0, n, h).0);
             m.for_each_step(0..steps, n, h, |i, _, tm, tb| {
-                friction[2 * i + 1] = m.friction.factor(tm);
-                friction[2 * i + 2] = m.friction.factor(tb);
+                friction[2 * i + 1] = walk.at(tm);
+                friction[2 * i + 2] = walk.at(tb);
             });
         }
         if windy {
             // Outside this span the wind force is 0.0 (the value it returns there).
             let (on, off) = m.wind.calm_outside();
-            // The times the force is read at in step i (in order).
-            let clamped = |ta: f64, tm: f64, tb: f64| {
-                let (a, b) = (ta + eps, tb - eps);
-                (ta.clamp(a, b), tm.clamp(a, b), tb.clamp(a, b))
-            };
             // At one step per period (of positive length) those times increase with i: the
             // steps wholly before `on` are a prefix, those wholly from `off` a suffix, and
             // their wind (0.0) is there already.
             let live = if n == 1 && m.control_period > 0.0 {
                 let at = |i: usize| {
                     let (ta, tm, tb) = m.stage_times(i, n, h);
-                    clamped(ta, tm, tb)
+                    wind_times(ta, tm, tb, h)
                 };
                 let calm_before = |i: usize| at(i).2 < on;
                 let calm_after = |i: usize| at(i).0 >= off;
@@ -164,13 +160,16 @@ impl Schedule {
             } else {
                 0..steps
             };
-            m.for_each_step(live, n, h, |i, ta, tm, tb| {
-                let (ca, cm, cb) = clamped(ta, tm, tb);
-                // (Calm steps inside `live` at several steps per period.)
-                if !(cb < on || ca >= off) {
-                    wind[i] = [m.wind.force(ca), m.wind.force(cm), m.wind.force(cb)];
+            match m.wind.turbulence.as_ref() {
+                // (`Wind::force`'s values, the turbulence walked along the stage times.)
+                Some(table) => {
+                    let mut walk = table.walk();
+                    fill_wind(m, &mut wind, live, (n, h), (on, off), |_, t| walk.at(t))
                 }
-            });
+                None => fill_wind(m, &mut wind, live, (n, h), (on, off), |table, t| {
+                    table.at(t)
+                }),
+            }
         }
         // (A run of no steps has empty tables.)
         if rear.len() != stages
@@ -233,6 +232,39 @@ impl Schedule {
         };
         TimeInputs::from_row(unsafe { *self.rear.get_unchecked(q) }, wind, friction)
     }
+}
+
+/// The times the wind force is read at in a plant step with these stage times (in order):
+/// inside the step's own span, for a wind that jumps at a step's edge.
+#[inline(always)]
+fn wind_times(ta: f64, tm: f64, tb: f64, h: f64) -> (f64, f64, f64) {
+    let eps = 1e-9 * h;
+    let (a, b) = (ta + eps, tb - eps);
+    (ta.clamp(a, b), tm.clamp(a, b), tb.clamp(a, b))
+}
+
+/// The wind force of the steps `live` into `wind`, outside the calm span (`on`, `off`) of
+/// [`Wind::calm_outside`]; `turbulence`: the turbulence table's value at t.
+#[inline(always)]
+fn fill_wind(
+    m: &Model,
+    wind: &mut [[f64; 3]],
+    live: std::ops::Range<usize>,
+    (n, h): (usize, f64),
+    (on, off): (f64, f64),
+    mut turbulence: impl FnMut(&Table, f64) -> f64,
+) {
+    m.for_each_step(live, n, h, |i, ta, tm, tb| {
+        let (ca, cm, cb) = wind_times(ta, tm, tb, h);
+        // (Calm steps inside `live` at several steps per period.)
+        if !(cb < on || ca >= off) {
+            wind[i] = [
+                m.wind.force_by(ca, &mut turbulence),
+                m.wind.force_by(cm, &mut turbulence),
+                m.wind.force_by(cb, &mut turbulence),
+            ];
+        }
+    });
 }
 
 /// The first i of `range` for which `holds` does not (its end if none), for a `holds` that
