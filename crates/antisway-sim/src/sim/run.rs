@@ -230,13 +230,14 @@ unsafe fn run_noisy_avx2(model: &Model, controller: &mut dyn Controller) -> RunR
 }
 
 /// Whether a run of `model` without a trace is the common run (one plant step per period,
-/// the schedule present, periods in order; see `run_copy`) but with a sensor of noise and
-/// bias only, as a sweep's samples have. (The schedule is asked for last: the common run
-/// with an ideal sensor asks nothing of it here.)
+/// the schedule present, periods in order; see `run_copy`) but with a noisy sensor (any
+/// bias, no quantisation or latency), as a sweep's samples have; a bias alone takes the
+/// general loop. (The schedule is asked for last: the common run with an ideal sensor asks
+/// nothing of it here.)
 #[inline(always)]
 pub(super) fn noisy_common_run(model: &Model) -> bool {
     let sn = &model.sensor;
-    !sn.is_ideal()
+    sn.noise_std > 0.0
         && sn.quantisation == 0.0
         && sn.latency_periods == 0
         && model.substeps == 1
@@ -353,8 +354,8 @@ pub(super) fn run_copy<const RECORD: bool, const NOISY: bool>(
     }
     // Every control instant but the last: measure, control, record, step. Built three
     // times: for the common run (`$common`: no trace, one plant step per period, the
-    // schedule `$sch` present, periods in order) with an ideal sensor and with a sensor of
-    // noise and bias only (`$sensor`, as a sweep's samples have), which then test none of
+    // schedule `$sch` present, periods in order) with an ideal sensor and with a noisy one
+    // (`$sensor`: noise, any bias, as a sweep's samples have), which then test none of
     // these per period, and for any other.
     macro_rules! periods {
         ($common:expr, $sensor:expr, $sch:expr) => {

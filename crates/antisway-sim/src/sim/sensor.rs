@@ -112,7 +112,7 @@ impl Model {
             // centre) — the same number as asin then sin, without the two libm calls or a
             // square root; a large ε (> 0.01 rad) takes them.
             let mut eps = sn.bias;
-            if sn.noise_std > 0.0 {
+            if known == SensorKnown::NoiseAndBias || sn.noise_std > 0.0 {
                 let n: f64 = StandardNormal.sample(&mut d.rng);
                 eps += sn.noise_std * n;
             }
@@ -177,7 +177,7 @@ impl Model {
 pub(super) enum SensorKnown {
     /// No bias, noise, quantisation or latency.
     Ideal,
-    /// Not ideal, but without quantisation or latency (noise and bias only).
+    /// With noise (and any bias), without quantisation or latency.
     NoiseAndBias,
     /// The model says.
     Unknown,
