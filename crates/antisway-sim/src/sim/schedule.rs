@@ -133,43 +133,11 @@ impl Schedule {
         } else {
             Vec::new()
         };
-        if let Some(profile) = m.friction.profile.as_ref().filter(|_| steps > 0) {
-            // (`Friction::factor`'s values, the profile walked along the stage times.)
-            let mut walk = profile.walk();
-            friction[0] = walk.at(m.stage_times(0, n, h).0);
-            m.for_each_step(0..steps, n, h, |i, _, tm, tb| {
-                friction[2 * i + 1] = walk.at(tm);
-                friction[2 * i + 2] = walk.at(tb);
-            });
-        }
-        if windy {
-            // Outside this span the wind force is 0.0 (the value it returns there).
-            let (on, off) = m.wind.calm_outside();
-            // At one step per period (of positive length) those times increase with i: the
-            // steps wholly before `on` are a prefix, those wholly from `off` a suffix, and
-            // their wind (0.0) is there already.
-            let live = if n == 1 && m.control_period > 0.0 {
-                let at = |i: usize| {
-                    let (ta, tm, tb) = m.stage_times(i, n, h);
-                    wind_times(ta, tm, tb, h)
-                };
-                let calm_before = |i: usize| at(i).2 < on;
-                let calm_after = |i: usize| at(i).0 >= off;
-                let first = prefix_len(0..steps, calm_before);
-                first..prefix_len(first..steps, |i| !calm_after(i))
-            } else {
-                0..steps
-            };
-            match m.wind.turbulence.as_ref() {
-                // (`Wind::force`'s values, the turbulence walked along the stage times.)
-                Some(table) => {
-                    let mut walk = table.walk();
-                    fill_wind(m, &mut wind, live, (n, h), (on, off), |_, t| walk.at(t))
-                }
-                None => fill_wind(m, &mut wind, live, (n, h), (on, off), |table, t| {
-                    table.at(t)
-                }),
-            }
+        // Compiled for one step per period and for any (each loop then inlines its step).
+        if n == 1 {
+            fill_inputs::<true>(m, steps, h, &mut friction, &mut wind);
+        } else {
+            fill_inputs::<false>(m, steps, h, &mut friction, &mut wind);
         }
         // (A run of no steps has empty tables.)
         if rear.len() != stages
@@ -234,6 +202,56 @@ impl Schedule {
     }
 }
 
+/// The friction level and the wind of [`Schedule::build`] into their zeroed tables (empty:
+/// none), for `ONE`: one plant step per period (else `m.substeps`) of length `h`.
+#[inline(always)]
+fn fill_inputs<const ONE: bool>(
+    m: &Model,
+    steps: usize,
+    h: f64,
+    friction: &mut [f64],
+    wind: &mut [[f64; 3]],
+) {
+    let n = if ONE { 1 } else { m.substeps.max(1) };
+    let windy = !wind.is_empty();
+    if let Some(profile) = m.friction.profile.as_ref().filter(|_| steps > 0) {
+        // (`Friction::factor`'s values, the profile walked along the stage times.)
+        let mut walk = profile.walk();
+        friction[0] = walk.at(m.stage_times(0, n, h).0);
+        m.for_each_step::<ONE>(0..steps, n, h, |i, _, tm, tb| {
+            friction[2 * i + 1] = walk.at(tm);
+            friction[2 * i + 2] = walk.at(tb);
+        });
+    }
+    if windy {
+        // Outside this span the wind force is 0.0 (the value it returns there).
+        let (on, off) = m.wind.calm_outside();
+        // At one step per period (of positive length) those times increase with i: the
+        // steps wholly before `on` are a prefix, those wholly from `off` a suffix, and
+        // their wind (0.0) is there already.
+        let live = if ONE && m.control_period > 0.0 {
+            let at = |i: usize| {
+                let (ta, tm, tb) = m.stage_times(i, n, h);
+                wind_times(ta, tm, tb, h)
+            };
+            let calm_before = |i: usize| at(i).2 < on;
+            let calm_after = |i: usize| at(i).0 >= off;
+            let first = prefix_len(0..steps, calm_before);
+            first..prefix_len(first..steps, |i| !calm_after(i))
+        } else {
+            0..steps
+        };
+        match m.wind.turbulence.as_ref() {
+            // (`Wind::force`'s values, the turbulence walked along the stage times.)
+            Some(table) => {
+                let mut walk = table.walk();
+                fill_wind::<ONE>(m, wind, live, (n, h), (on, off), |_, t| walk.at(t))
+            }
+            None => fill_wind::<ONE>(m, wind, live, (n, h), (on, off), |table, t| table.at(t)),
+        }
+    }
+}
+
 /// The times the wind force is read at in a plant step with these stage times (in order):
 /// inside the step's own span, for a wind that jumps at a step's edge.
 #[inline(always)]
@@ -246,7 +264,7 @@ fn wind_times(ta: f64, tm: f64, tb: f64, h: f64) -> (f64, f64, f64) {
 /// The wind force of the steps `live` into `wind`, outside the calm span (`on`, `off`) of
 /// [`Wind::calm_outside`]; `turbulence`: the turbulence table's value at t.
 #[inline(always)]
-fn fill_wind(
+fn fill_wind<const ONE: bool>(
     m: &Model,
     wind: &mut [[f64; 3]],
     live: std::ops::Range<usize>,
@@ -254,7 +272,7 @@ fn fill_wind(
     (on, off): (f64, f64),
     mut turbulence: impl FnMut(&Table, f64) -> f64,
 ) {
-    m.for_each_step(live, n, h, |i, ta, tm, tb| {
+    m.for_each_step::<ONE>(live, n, h, |i, ta, tm, tb| {
         let (ca, cm, cb) = wind_times(ta, tm, tb, h);
         // (Calm steps inside `live` at several steps per period.)
         if !(cb < on || ca >= off) {
@@ -322,33 +340,32 @@ impl Model {
     }
 
     /// `f(i, start, middle, end)` for the plant steps i of `range` in order, with the stage
-    /// times of [`Model::stage_times`]; at one step per period (`n` = 1) the period's index
-    /// is counted in f64 (exact for whole numbers below 2^53) and each step's start is the
-    /// last one's end (the same expression), without the integer conversions.
+    /// times of [`Model::stage_times`]; at one step per period (`ONE`, `n` = 1) the
+    /// period's index is counted in f64 (exact for whole numbers below 2^53) and each
+    /// step's start is the last one's end (the same expression), without the integer
+    /// conversions.
     #[inline(always)]
-    pub(super) fn for_each_step(
+    pub(super) fn for_each_step<const ONE: bool>(
         &self,
         range: std::ops::Range<usize>,
         n: usize,
         h: f64,
         mut f: impl FnMut(usize, f64, f64, f64),
     ) {
-        let mut next_start = self.start_time + range.start as f64 * self.control_period;
+        if !ONE {
+            for i in range {
+                let (ta, tm, tb) = self.stage_times(i, n, h);
+                f(i, ta, tm, tb);
+            }
+            return;
+        }
+        let mut ta = self.start_time + range.start as f64 * self.control_period;
         let mut next_index = (range.start + 1) as f64;
-        // (One call of `f`, so that it is inlined once.)
         for i in range {
-            let (ta, tm, tb) = if n == 1 {
-                let (ta, tb) = (
-                    next_start,
-                    self.start_time + next_index * self.control_period,
-                );
-                next_start = tb;
-                next_index += 1.0;
-                (ta, ta + 0.5 * (tb - ta), tb)
-            } else {
-                self.stage_times(i, n, h)
-            };
-            f(i, ta, tm, tb);
+            let tb = self.start_time + next_index * self.control_period;
+            f(i, ta, ta + 0.5 * (tb - ta), tb);
+            ta = tb;
+            next_index += 1.0;
         }
     }
 
