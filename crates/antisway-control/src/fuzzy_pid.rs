@@ -29,11 +29,24 @@ pub struct GainCorrection {
 /// own (fuzzy-domain) units.
 pub trait GainSchedule {
     fn corrections(&mut self, error: f64, error_rate: f64) -> GainCorrection;
+
+    /// [`GainSchedule::corrections`] at inputs the fuzzy PID has already saturated to its
+    /// domains, so each is finite or NaN. A schedule may skip its own test for non-finite
+    /// inputs here, as long as NaN in still gives a non-finite correction out (the fuzzy PID
+    /// then halts, as it does for the NaN that `corrections` returns).
+    #[inline]
+    fn saturated_corrections(&mut self, error: f64, error_rate: f64) -> GainCorrection {
+        self.corrections(error, error_rate)
+    }
 }
 
 impl<S: GainSchedule + ?Sized> GainSchedule for alloc::boxed::Box<S> {
     fn corrections(&mut self, error: f64, error_rate: f64) -> GainCorrection {
         (**self).corrections(error, error_rate)
+    }
+    #[inline]
+    fn saturated_corrections(&mut self, error: f64, error_rate: f64) -> GainCorrection {
+        (**self).saturated_corrections(error, error_rate)
     }
 }
 
@@ -144,18 +157,21 @@ impl FuzzyPidSettings {
         error: f64,
         error_rate: f64,
     ) -> Option<PidGains> {
+        self.assert_ranges();
         let (fe, fec, _) = self.fuzzy_inputs(error, error_rate);
         self.scheduled(schedule, fe, fec)
     }
 
-    /// The gains for a schedule evaluated at fuzzy inputs (`fe`, `fec`).
+    /// The gains for a schedule evaluated at fuzzy inputs (`fe`, `fec`, from
+    /// [`FuzzyPidSettings::fuzzy_inputs`]).
+    #[inline]
     pub(crate) fn scheduled<S: GainSchedule + ?Sized>(
         &self,
         schedule: &mut S,
         fe: f64,
         fec: f64,
     ) -> Option<PidGains> {
-        let c = schedule.corrections(fe, fec);
+        let c = schedule.saturated_corrections(fe, fec);
         let k = self.correction_gains;
         let b = self.base_gains;
         let mut g = PidGains {
@@ -174,14 +190,24 @@ impl FuzzyPidSettings {
         Some(g)
     }
 
+    /// Panics, as `f64::clamp` would at every sample, unless both domains are ordered
+    /// (lo ≤ hi, neither NaN): [`FuzzyPidSettings::fuzzy_inputs`] relies on it.
+    fn assert_ranges(&self) {
+        let ordered = |(lo, hi): (f64, f64)| lo <= hi;
+        assert!(
+            ordered(self.error_range) && ordered(self.error_rate_range),
+            "fuzzy input domains must be [lo, hi] with lo <= hi"
+        );
+    }
+
     /// Scales and saturates (e, ec) into the fuzzy domains; the flag says whether
-    /// either input was cut.
+    /// either input was cut. The domains must be ordered ([`FuzzyPidSettings::assert_ranges`]).
     #[inline]
     pub(crate) fn fuzzy_inputs(&self, error: f64, error_rate: f64) -> (f64, f64, bool) {
         let fe = error * self.error_gain;
         let fec = error_rate * self.error_rate_gain;
-        let ce = fe.clamp(self.error_range.0, self.error_range.1);
-        let cec = fec.clamp(self.error_rate_range.0, self.error_rate_range.1);
+        let ce = crate::saturate(fe, self.error_range.0, self.error_range.1);
+        let cec = crate::saturate(fec, self.error_rate_range.0, self.error_rate_range.1);
         (ce, cec, ce != fe || cec != fec)
     }
 }
@@ -202,6 +228,7 @@ impl<S: GainSchedule> FuzzyPid<S> {
         pid: PidSettings,
         limits: JointLimits,
     ) -> Self {
+        settings.assert_ranges();
         FuzzyPid {
             core: PidCore::new(pid, limits),
             last_gains: settings.base_gains,
@@ -224,6 +251,7 @@ impl<S: GainSchedule> FuzzyPid<S> {
     }
 
     /// One step with an extra feedforward speed (rad/s); shared with the feedforward controller.
+    #[inline]
     pub(crate) fn step_with_feedforward(&mut self, m: &Measurement, feedforward: f64) -> Command {
         let sig = self.core.signals(m);
         let (fe, fec, cut) = self.settings.fuzzy_inputs(sig.error, sig.error_rate);

@@ -61,6 +61,22 @@ pub use schedule::{
 };
 pub use table::{GainTable, GainTableError, TableSchedule, MAX_GAIN_TABLE_POINTS};
 
+/// `x.clamp(lo, hi)` for bounds known to be ordered (lo ≤ hi, checked once when they were
+/// set): the same result bit for bit, NaN passing through, without `clamp`'s test of the
+/// bounds at every call.
+#[inline(always)]
+pub(crate) fn saturate(x: f64, lo: f64, hi: f64) -> f64 {
+    // `clamp`'s own steps, in its order.
+    let mut s = x;
+    if s < lo {
+        s = lo;
+    }
+    if s > hi {
+        s = hi;
+    }
+    s
+}
+
 /// What a controller sees at one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Measurement {

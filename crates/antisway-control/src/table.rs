@@ -143,7 +143,7 @@ impl GainTable {
     }
 
     /// Bilinear interpolation; inputs outside the domains are taken at the nearest edge (the
-    /// fuzzy PID has saturated them already); NaN in gives NaN out.
+    /// fuzzy PID has saturated them already); NaN or ±∞ in gives NaN out.
     #[inline]
     pub fn corrections(&self, error: f64, error_rate: f64) -> GainCorrection {
         if !(error.is_finite() && error_rate.is_finite()) {
@@ -153,17 +153,28 @@ impl GainTable {
                 kd: f64::NAN,
             };
         }
-        let fx = (error.clamp(self.e_min, self.e_max) - self.e_min) * self.inv_de;
-        let fy = (error_rate.clamp(self.ec_min, self.ec_max) - self.ec_min) * self.inv_dec;
+        self.interpolate(error, error_rate)
+    }
+
+    /// [`GainTable::corrections`] at finite inputs; NaN in gives NaN out too, through the
+    /// arithmetic (fx = NaN converts to cell 0, and NaN·x + y is NaN), so the fuzzy PID, whose
+    /// saturated inputs are finite or NaN, needs no test before it.
+    #[inline(always)]
+    fn interpolate(&self, error: f64, error_rate: f64) -> GainCorrection {
+        // (The ranges were checked ordered when the table was made.)
+        let fx = (crate::saturate(error, self.e_min, self.e_max) - self.e_min) * self.inv_de;
+        let fy =
+            (crate::saturate(error_rate, self.ec_min, self.ec_max) - self.ec_min) * self.inv_dec;
         // 0 ≤ fx ≤ ne − 1 ≤ 4096, so truncation is floor, and 32 bits convert faster.
         let i = (fx as u32 as usize).min(self.ne - 2);
         let j = (fy as u32 as usize).min(self.nec - 2);
         let (tx, ty) = (fx - i as f64, fy - j as f64);
         let k = j * self.ne + i;
-        // One bounds check for the four corners.
-        let cell = &self.nodes[k..k + self.ne + 2];
-        let (v00, v01) = (cell[0], cell[1]);
-        let (v10, v11) = (cell[self.ne], cell[self.ne + 1]);
+        // The cell's four corners: (i, j), (i + 1, j) and a row up, (i, j + 1), (i + 1, j + 1):
+        // one range test, and one of the slice's length (always ≥ 4, ne ≥ 2).
+        let [v00, v01, .., v10, v11] = self.nodes[k..k + self.ne + 2] else {
+            unreachable!("a cell spans ne + 2 ≥ 4 nodes");
+        };
         let lerp = |o: usize| {
             let a = v00[o] + tx * (v01[o] - v00[o]);
             let b = v10[o] + tx * (v11[o] - v10[o]);
@@ -222,6 +233,10 @@ impl GainSchedule for TableSchedule {
     fn corrections(&mut self, error: f64, error_rate: f64) -> GainCorrection {
         self.0.corrections(error, error_rate)
     }
+    #[inline]
+    fn saturated_corrections(&mut self, error: f64, error_rate: f64) -> GainCorrection {
+        self.0.interpolate(error, error_rate)
+    }
 }
 
 #[cfg(test)]
@@ -254,6 +269,31 @@ mod tests {
         assert!(t.corrections(f64::NAN, 0.0).kp.is_nan());
         let err = t.max_error(&mut Plane);
         assert!(err.kp < 1e-12 && err.kd < 1e-12, "{err:?}");
+    }
+
+    /// The fuzzy PID's entry (no test for non-finite inputs) gives `corrections`' bits at
+    /// finite inputs, edges and beyond included, and NaN for NaN in either input.
+    #[test]
+    fn saturated_corrections_are_corrections() {
+        let t =
+            Arc::new(GainTable::tabulate(&mut Plane, (-30.0, 30.0), (-15.0, 15.0), 7, 5).unwrap());
+        let mut s = TableSchedule(t.clone());
+        let bits = |c: GainCorrection| [c.kp.to_bits(), c.ki.to_bits(), c.kd.to_bits()];
+        for e in [
+            -31.0, -30.0, -29.9, -0.0, 0.0, 4.99, 5.0, 29.999, 30.0, 99.0,
+        ] {
+            for ec in [-15.0, -7.5, -1e-300, 0.0, 3.3, 15.0, 16.0] {
+                let (a, b) = (s.saturated_corrections(e, ec), t.corrections(e, ec));
+                assert_eq!(bits(a), bits(b), "{e} {ec}");
+            }
+        }
+        for (e, ec) in [(f64::NAN, 0.0), (0.0, f64::NAN), (f64::NAN, f64::NAN)] {
+            let c = s.saturated_corrections(e, ec);
+            assert!(
+                c.kp.is_nan() && c.ki.is_nan() && c.kd.is_nan(),
+                "{e} {ec}: {c:?}"
+            );
+        }
     }
 
     #[test]
