@@ -86,6 +86,8 @@ pub struct Adrc {
 
 impl Adrc {
     pub fn new(settings: AdrcSettings, limits: JointLimits) -> Self {
+        // Once here rather than at every sample (`limit_speed` tests it each call).
+        limits.assert_speed_limit();
         Adrc {
             settings,
             limits,
@@ -130,7 +132,9 @@ impl Controller for Adrc {
         if !wanted.is_finite() {
             return Command::halt(Fault::NonFiniteOutput);
         }
-        let speed = self.limits.limit_speed(wanted, m.forearm_pitch, m.dt);
+        let l = &self.limits;
+        let speed =
+            l.limit_speed_within(wanted, m.forearm_pitch, m.dt, l.reach(m.dt), -l.max_speed);
         self.last_speed = speed;
         Command {
             forearm_speed: speed,

@@ -196,7 +196,20 @@ impl JointLimits {
     /// `max_speed`). NaN in gives 0 out.
     #[inline(always)]
     pub fn limit_speed(&self, speed: f64, forearm_pitch: f64, dt: f64) -> f64 {
+        // (A NaN speed gives 0 before the speed limit is looked at, bad or not.)
+        if !speed.is_nan() {
+            self.assert_speed_limit();
+        }
         self.limit_speed_within(speed, forearm_pitch, dt, self.reach(dt), -self.max_speed)
+    }
+
+    /// Panics, as `f64::clamp` would when limiting a speed, unless −max_speed ≤ max_speed
+    /// (max_speed ≥ 0, not NaN): [`JointLimits::limit_speed_within`] relies on it.
+    pub(crate) fn assert_speed_limit(&self) {
+        assert!(
+            -self.max_speed <= self.max_speed,
+            "the joint's speed limit must be a number ≥ 0"
+        );
     }
 
     /// max_speed·dt with a margin far above rounding: farther than this from both stops,
@@ -207,7 +220,8 @@ impl JointLimits {
     }
 
     /// [`JointLimits::limit_speed`] with `reach` = [`JointLimits::reach`] of `dt` and
-    /// `least` = −max_speed given (a controller at a fixed rate keeps them).
+    /// `least` = −max_speed given (a controller at a fixed rate keeps them), for limits that
+    /// passed [`JointLimits::assert_speed_limit`].
     #[inline(always)]
     pub(crate) fn limit_speed_within(
         &self,
@@ -224,7 +238,7 @@ impl JointLimits {
         // neither angle bound can cut a speed inside ±max_speed: the two divisions below
         // would give bounds beyond it, so the result is the speed limit's alone, bit for bit.
         if self.max_angle - forearm_pitch > reach && forearm_pitch - self.min_angle > reach {
-            return speed.clamp(least, self.max_speed);
+            return saturate(speed, least, self.max_speed);
         }
         let mut w = speed;
         if dt > 0.0 && forearm_pitch.is_finite() {
@@ -238,7 +252,7 @@ impl JointLimits {
             }
         }
         // The speed limit wins over the angle bound (a joint cannot go faster).
-        w.clamp(least, self.max_speed)
+        saturate(w, least, self.max_speed)
     }
 }
 
@@ -390,6 +404,20 @@ mod tests {
     #[test]
     fn nan_speed_gives_zero() {
         assert_eq!(LIM.limit_speed(f64::NAN, 0.0, 1e-3), 0.0);
+    }
+
+    /// A speed limit that `clamp` would refuse at every sample is refused once, when the
+    /// controller is made; `limit_speed` itself still refuses it (and still gives 0 for NaN).
+    #[test]
+    fn a_negative_speed_limit_is_refused() {
+        let bad = JointLimits {
+            max_speed: -0.5,
+            ..LIM
+        };
+        assert_eq!(bad.limit_speed(f64::NAN, 0.0, 1e-3), 0.0);
+        assert!(std::panic::catch_unwind(|| bad.limit_speed(0.1, 0.0, 1e-3)).is_err());
+        let settings = PidSettings::default();
+        assert!(std::panic::catch_unwind(|| Pid::new(PidGains::PAPER, settings, bad)).is_err());
     }
 
     #[test]

@@ -145,6 +145,8 @@ pub(crate) struct ErrorSignals {
 
 impl PidCore {
     pub fn new(settings: PidSettings, limits: JointLimits) -> Self {
+        // Once here rather than in `clamp` at every sample.
+        limits.assert_speed_limit();
         PidCore {
             settings,
             limits,
