@@ -25,7 +25,7 @@ use crate::feedforward::{
 use crate::fuzzy_pid::{FuzzyPid, FuzzyPidSettings, GainCorrection, GainSchedule};
 use crate::hold::Hold;
 use crate::pid::{AntiWindup, Pid, PidCore, PidGains, PidSettings, RateSource};
-use crate::table::{GainTable, TableSchedule};
+use crate::table::{CoveringTableSchedule, GainTable, TableSchedule};
 use crate::{Controller, JointLimits};
 
 /// Which control law.
@@ -642,14 +642,27 @@ pub fn build_tabulated(
     tables: &SharedTables,
     input_gain: Option<f64>,
 ) -> Result<Box<dyn Controller + Send>, ConfigError> {
-    assemble(
-        config,
-        limits,
-        sample_period,
-        tables.gains.clone().map(TableSchedule),
-        tables.balance.clone().map(TabulatedBalance),
-        input_gain,
-    )
+    let balance = tables.balance.clone().map(TabulatedBalance);
+    // A table over (at least) the fuzzy domains, as the sweeps' are, skips its saturation.
+    let (e, ec) = (config.fuzzy.error_range, config.fuzzy.error_rate_range);
+    match &tables.gains {
+        Some(t) if t.covers((e[0], e[1]), (ec[0], ec[1])) => assemble(
+            config,
+            limits,
+            sample_period,
+            Some(CoveringTableSchedule(t.clone())),
+            balance,
+            input_gain,
+        ),
+        gains => assemble(
+            config,
+            limits,
+            sample_period,
+            gains.clone().map(TableSchedule),
+            balance,
+            input_gain,
+        ),
+    }
 }
 
 fn assemble<S, B>(

@@ -162,9 +162,26 @@ impl GainTable {
     #[inline(always)]
     fn interpolate(&self, error: f64, error_rate: f64) -> GainCorrection {
         // (The ranges were checked ordered when the table was made.)
-        let fx = (crate::saturate(error, self.e_min, self.e_max) - self.e_min) * self.inv_de;
-        let fy =
-            (crate::saturate(error_rate, self.ec_min, self.ec_max) - self.ec_min) * self.inv_dec;
+        let e = crate::saturate(error, self.e_min, self.e_max);
+        let ec = crate::saturate(error_rate, self.ec_min, self.ec_max);
+        self.interpolate_inside(e, ec)
+    }
+
+    /// True when the table's domains contain `error_range` × `error_rate_range`: inputs
+    /// saturated to those need no saturation to the table's.
+    pub(crate) fn covers(&self, error_range: (f64, f64), error_rate_range: (f64, f64)) -> bool {
+        self.e_min <= error_range.0
+            && error_range.1 <= self.e_max
+            && self.ec_min <= error_rate_range.0
+            && error_rate_range.1 <= self.ec_max
+    }
+
+    /// [`GainTable::interpolate`] at inputs inside the domains (or NaN), where its saturation
+    /// changes nothing.
+    #[inline(always)]
+    fn interpolate_inside(&self, e: f64, ec: f64) -> GainCorrection {
+        let fx = (e - self.e_min) * self.inv_de;
+        let fy = (ec - self.ec_min) * self.inv_dec;
         // 0 ≤ fx ≤ ne − 1 ≤ 4096, so truncation is floor, and 32 bits convert faster.
         let i = (fx as u32 as usize).min(self.ne - 2);
         let j = (fy as u32 as usize).min(self.nec - 2);
@@ -239,6 +256,24 @@ impl GainSchedule for TableSchedule {
     }
 }
 
+/// [`TableSchedule`] for a fuzzy PID whose input domains the table covers
+/// ([`GainTable::covers`], checked when the controller is built): the inputs the fuzzy PID has
+/// saturated are inside the table's domains already, so it skips the table's saturation (the
+/// same bits: saturating a value inside the bounds returns it).
+#[derive(Clone, Debug)]
+pub(crate) struct CoveringTableSchedule(pub Arc<GainTable>);
+
+impl GainSchedule for CoveringTableSchedule {
+    #[inline]
+    fn corrections(&mut self, error: f64, error_rate: f64) -> GainCorrection {
+        self.0.corrections(error, error_rate)
+    }
+    #[inline]
+    fn saturated_corrections(&mut self, error: f64, error_rate: f64) -> GainCorrection {
+        self.0.interpolate_inside(error, error_rate)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -287,12 +322,26 @@ mod tests {
                 assert_eq!(bits(a), bits(b), "{e} {ec}");
             }
         }
+        // Inside the domains, the covering table's entry (no saturation) gives the same bits.
+        let mut covering = CoveringTableSchedule(t.clone());
+        assert!(t.covers((-30.0, 30.0), (-15.0, 15.0)));
+        assert!(!t.covers((-31.0, 30.0), (-15.0, 15.0)));
+        for e in [-30.0, -29.9, -0.0, 0.0, 4.99, 5.0, 29.999, 30.0] {
+            for ec in [-15.0, -7.5, -1e-300, 0.0, 3.3, 15.0] {
+                let (a, b) = (covering.saturated_corrections(e, ec), t.corrections(e, ec));
+                assert_eq!(bits(a), bits(b), "{e} {ec}");
+            }
+        }
         for (e, ec) in [(f64::NAN, 0.0), (0.0, f64::NAN), (f64::NAN, f64::NAN)] {
-            let c = s.saturated_corrections(e, ec);
-            assert!(
-                c.kp.is_nan() && c.ki.is_nan() && c.kd.is_nan(),
-                "{e} {ec}: {c:?}"
-            );
+            for c in [
+                s.saturated_corrections(e, ec),
+                covering.saturated_corrections(e, ec),
+            ] {
+                assert!(
+                    c.kp.is_nan() && c.ki.is_nan() && c.kd.is_nan(),
+                    "{e} {ec}: {c:?}"
+                );
+            }
         }
     }
 
