@@ -186,7 +186,10 @@ impl BalanceTable {
         // cell is the one before it.
         let i = (x as u32 as usize).min(self.nodes.len() - 2);
         let t = x - i as f64;
-        let (a, b) = (self.nodes[i], self.nodes[i + 1]);
+        // The cell's two nodes: one range test.
+        let [a, b] = self.nodes[i..i + 2] else {
+            unreachable!("a range of two nodes");
+        };
         let forearm_pitch = a[0] + t * (b[0] - a[0]);
         let d_forearm_d_rear = a[1] + t * (b[1] - a[1]);
         if !(forearm_pitch.is_finite() && d_forearm_d_rear.is_finite()) {
