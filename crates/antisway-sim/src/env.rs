@@ -43,18 +43,27 @@ impl Table {
     /// The value at `x` on the grid.
     #[inline(always)]
     fn at_grid(&self, x: f64) -> f64 {
+        match self.cell(x) {
+            Ok((i, base)) => self.values[i] + (x - base) * (self.values[i + 1] - self.values[i]),
+            Err(held) => held,
+        }
+    }
+
+    /// The interval between grid points that `x` lies in, as its start i and i as f64; or,
+    /// before the first point (and at it) or from the last one on, the value held there.
+    #[inline(always)]
+    fn cell(&self, x: f64) -> Result<(usize, f64), f64> {
         if x <= 0.0 {
-            return self.values[0];
+            return Err(self.values[0]);
         }
         // x > 0 (or NaN): truncated through i64, as `x as usize` would (up to a saturation
         // far past the table's end), without the unsigned conversions' extra instructions.
         let k = x as i64;
         let i = k as usize;
         if i + 1 >= self.values.len() {
-            return *self.values.last().unwrap();
+            return Err(*self.values.last().unwrap());
         }
-        let f = x - k as f64;
-        self.values[i] + f * (self.values[i + 1] - self.values[i])
+        Ok((i, k as f64))
     }
 }
 
@@ -88,22 +97,17 @@ impl TableWalk<'_> {
     /// [`Table::at`] on the grid, keeping x's interval if it is between two grid points.
     #[inline]
     fn move_to(&mut self, x: f64) -> f64 {
+        let (i, base) = match self.table.cell(x) {
+            Ok(c) => c,
+            Err(held) => return held,
+        };
         let v = &self.table.values;
-        if x <= 0.0 {
-            return v[0];
-        }
-        // (As in `Table::at_grid`.)
-        let k = x as i64;
-        let i = k as usize;
-        if i + 1 >= v.len() {
-            return *v.last().unwrap();
-        }
-        self.base = k as f64;
-        self.lo = if i == 0 { f64::from_bits(1) } else { self.base };
-        self.hi = self.base + 1.0;
+        self.base = base;
+        self.lo = if i == 0 { f64::from_bits(1) } else { base };
+        self.hi = base + 1.0;
         self.start = v[i];
         self.rise = v[i + 1] - v[i];
-        self.start + (x - self.base) * self.rise
+        self.start + (x - base) * self.rise
     }
 }
 
