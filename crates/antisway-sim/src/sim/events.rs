@@ -195,18 +195,21 @@ impl Model {
         let eps = 1e-9 * dt;
         let span: Span = (t0 + eps, t_end - eps);
         d.counters.plant_steps += 1;
-        // The stage inputs at t when an event just computed them (at the zero of ψ̇, the
-        // last trial's end; at a breakaway, its joints): the next slip phase starts there.
-        // At the step start, from what the fast path hands over (a slipping step).
-        let mut start: Option<StageInputs> = match (d.fast.handover.take(), d.contact) {
-            (Some((forearm, x)), Contact::Slip(_)) => Some(self.stage_from(d, forearm, &x)),
-            _ => None,
-        };
+        // The stage inputs at t, where `x0_at_t` says they are (an event just computed them:
+        // at the zero of ψ̇, the last trial's end; at a breakaway, its joints; at the step
+        // start, from what the fast path hands over in a slipping step): the next slip phase
+        // starts there. One slot for the whole step, so that no phase moves them to another.
+        let mut x0 = StageInputs::default();
+        let mut x0_at_t = false;
+        if let (Some((forearm, x)), Contact::Slip(_)) = (d.fast.handover.take(), d.contact) {
+            x0 = self.stage_from(d, forearm, &x);
+            x0_at_t = true;
+        }
         // The fast path found the event: its end inputs at t_end are in `d.fast.end`.
         let end_known = whole.is_some();
         let by_taylor = d.fast.root_by_taylor;
         loop {
-            let known = start.take();
+            let known = std::mem::take(&mut x0_at_t);
             let remaining = t_end - t;
             if remaining <= 1e-13 * dt.max(1e-300) {
                 break;
@@ -257,20 +260,17 @@ impl Model {
                     let (_, n_b) = self.breakaway_gap(seg, tb, psi, span, &mut hint2, &mut a2);
                     let jb = self.joints_anchored(seg, tb, &mut hint, &mut d.anchors);
                     d.momentum = self.held_momentum(&jb);
-                    start = Some(self.stage_inputs(jb, tb, span));
+                    x0 = self.stage_inputs(jb, tb, span);
+                    x0_at_t = true;
                     d.contact = Contact::Slip(if n_b > 0.0 { -1 } else { 1 });
                     d.counters.breakaways += 1;
                     t = tb;
                 }
                 Contact::Slip(s) => {
-                    let x0 = match known {
-                        Some(x) => x,
-                        None => {
-                            let j0 = self.joints_anchored(seg, t, &mut hint, &mut d.anchors);
-                            self.stage_inputs(j0, t, span)
-                        }
-                    };
-                    let j0 = x0.j;
+                    if !known {
+                        let j0 = self.joints_anchored(seg, t, &mut hint, &mut d.anchors);
+                        x0 = self.stage_inputs(j0, t, span);
+                    }
                     let v0 = x0.slip_rate_at(d.momentum);
                     let mut dir = s as f64;
                     // (ψ̇ set to zero at an event is zero only to rounding: ignore that.)
@@ -282,7 +282,7 @@ impl Model {
                     }
                     let psi0 = d.forearm_angle;
                     let l0 = d.momentum;
-                    let tilt = Anchor::near_or_new(&mut d.anchors[2], psi0 + j0.forearm.angle);
+                    let tilt = Anchor::near_or_new(&mut d.anchors[2], psi0 + x0.j.forearm.angle);
                     let (psi1, l1, v1) = match whole.take() {
                         Some((p, v)) if t == t0 && s as f64 == dir && v * dir <= 0.0 => {
                             (p, f64::NAN, v)
@@ -401,23 +401,26 @@ impl Model {
                     };
                     let last = search.last.filter(|l| l.tau == tau);
                     let ts = t + tau;
-                    // ψ and the stage inputs at ts (those of the trial that found it).
-                    let (psi_s, xs) = if tau <= 0.0 {
-                        (psi0, x0)
+                    // ψ at ts, and the stage inputs there (those of the trial that found it)
+                    // into `x0`: the next phase starts at ts.
+                    let psi_s = if tau <= 0.0 {
+                        psi0
                     } else if let Some(last) = last {
-                        (last.psi, last.end)
+                        x0 = last.end;
+                        last.psi
                     } else {
                         let (p, _, _, x) =
                             self.rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint, span, &tilt);
-                        (p, x)
+                        x0 = x;
+                        p
                     };
                     d.forearm_angle = psi_s;
                     // Held: L = h + J·θ̇1, as `held_momentum` (its J and h are these).
-                    d.momentum = xs.momentum + xs.inertia * xs.j.forearm.rate;
+                    d.momentum = x0.momentum + x0.inertia * x0.j.forearm.rate;
                     d.slip_rate = 0.0;
-                    let tilt_s = Anchor::near_or_new(&mut d.anchors[2], psi_s + xs.j.forearm.angle);
-                    let need = self.needed_torque_of(&xs, psi_s, &tilt_s);
-                    start = Some(xs);
+                    let tilt_s = Anchor::near_or_new(&mut d.anchors[2], psi_s + x0.j.forearm.angle);
+                    let need = self.needed_torque_of(&x0, psi_s, &tilt_s);
+                    x0_at_t = true;
                     if need.abs() <= self.static_limit(ts) {
                         d.contact = Contact::Stick;
                         d.counters.sticks += 1;
