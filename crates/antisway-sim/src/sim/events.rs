@@ -12,9 +12,9 @@ pub(super) const BREAKAWAY_TORQUE_EPS: f64 = 1e-12;
 pub(super) const SLIP_RATE_EPS: f64 = 1e-12;
 
 /// The search for ψ̇ = 0 inside a slipping plant step: every trial integrates from the same
-/// start (its inputs computed once); the last trial's (τ, ψ, end inputs) are kept.
+/// start (its inputs computed once, passed to each trial); the last trial's τ, ψ and L are
+/// kept.
 pub(super) struct SlipSearch<'a> {
-    pub(super) x0: &'a StageInputs,
     pub(super) seg: &'a ServoSegment,
     pub(super) t: f64,
     pub(super) psi0: f64,
@@ -25,7 +25,7 @@ pub(super) struct SlipSearch<'a> {
     pub(super) tol: f64,
     pub(super) hint: usize,
     pub(super) span: Span,
-    pub(super) tilt: Anchor,
+    pub(super) tilt: &'a Anchor,
     /// The last trial (none yet: nothing copied in).
     pub(super) last: Option<Trial>,
 }
@@ -38,7 +38,10 @@ pub(super) struct Trial {
     /// L there, and L̇ where the trial's slope was computed (else NaN).
     pub(super) momentum: f64,
     pub(super) momentum_rate: f64,
-    pub(super) end: StageInputs,
+    /// Taken by Taylor's formula, which put its stage inputs at τ in place of the start's
+    /// (the search ends there). An RK4 trial's end inputs are not kept: its end is rarely
+    /// the root, where they are computed again (the same bits).
+    pub(super) by_taylor: bool,
 }
 
 impl Model {
@@ -63,12 +66,18 @@ impl Model {
     /// needed, so not computed, where ψ̇ is zero to the tolerance: the search ends there).
     /// The trial's state is kept in `s.last`.
     #[inline(always)]
-    pub(super) fn slip_trial(&self, s: &mut SlipSearch, tau: f64, slope: bool) -> (f64, f64) {
+    pub(super) fn slip_trial(
+        &self,
+        s: &mut SlipSearch,
+        x0: &StageInputs,
+        tau: f64,
+        slope: bool,
+    ) -> (f64, f64) {
         if tau <= 0.0 {
             return (s.v0 * s.dir, f64::NAN);
         }
         let (p, l, v, x1) = self.rk4_over(
-            s.x0,
+            x0,
             s.seg,
             s.t,
             tau,
@@ -77,10 +86,10 @@ impl Model {
             s.dir,
             &mut s.hint,
             s.span,
-            &s.tilt,
+            s.tilt,
         );
         let (dv, momentum_rate) = if slope && (v * s.dir).abs() > s.tol {
-            let (accel, ldot) = self.slip_accel(&x1, p, l, s.dir, &s.tilt);
+            let (accel, ldot) = self.slip_accel(&x1, p, l, s.dir, s.tilt);
             (accel * s.dir, ldot)
         } else {
             (f64::NAN, f64::NAN)
@@ -90,7 +99,7 @@ impl Model {
             psi: p,
             momentum: l,
             momentum_rate,
-            end: x1,
+            by_taylor: false,
         });
         (v * s.dir, dv)
     }
@@ -99,9 +108,17 @@ impl Model {
     /// formula instead of another RK4 trial from the step start: Newton leaves |τ − τ1| ≈
     /// 1e-8 s from the Hermite guess, so ψ(τ) = ψ1 + ψ̇1·Δ + ψ̈1·Δ²/2 and L(τ) = L1 + L̇1·Δ
     /// are exact to far below rounding (Δ³ ≈ 1e-24). Only the stage inputs at τ are new.
-    /// Taken (and kept in `s.last`) if ψ̇ there is zero to the search's tolerance.
+    /// Taken if ψ̇ there is zero to the search's tolerance: kept in `s.last`, and the stage
+    /// inputs at τ replace the start's `x0` (the next phase starts there).
     #[inline(always)]
-    pub(super) fn taylor_to_root(&self, s: &mut SlipSearch, tau: f64, fx: f64, dfx: f64) -> bool {
+    pub(super) fn taylor_to_root(
+        &self,
+        s: &mut SlipSearch,
+        x0: &mut StageInputs,
+        tau: f64,
+        fx: f64,
+        dfx: f64,
+    ) -> bool {
         let Some(last) = s.last else {
             return false;
         };
@@ -115,16 +132,17 @@ impl Model {
         let (v1, a1) = (fx * s.dir, dfx * s.dir);
         let psi = (0.5 * a1 * dt).mul_add(dt, v1.mul_add(dt, psi1));
         let l = ldot.mul_add(dt, l1);
-        let x = self.stage_near(s.x0, s.seg, s.t + tau, &mut s.hint, s.span);
+        let x = self.stage_near(x0, s.seg, s.t + tau, &mut s.hint, s.span);
         if (x.slip_rate_at(l) * s.dir).abs() > s.tol {
             return false;
         }
+        *x0 = x;
         s.last = Some(Trial {
             tau,
             psi,
             momentum: l,
             momentum_rate: f64::NAN,
-            end: x,
+            by_taylor: true,
         });
         true
     }
@@ -196,7 +214,7 @@ impl Model {
         let span: Span = (t0 + eps, t_end - eps);
         d.counters.plant_steps += 1;
         // The stage inputs at t, where `x0_at_t` says they are (an event just computed them:
-        // at the zero of ψ̇, the last trial's end; at a breakaway, its joints; at the step
+        // at the zero of ψ̇, those of the root's trial; at a breakaway, its joints; at the step
         // start, from what the fast path hands over in a slipping step): the next slip phase
         // starts there. One slot for the whole step, so that no phase moves them to another.
         let mut x0 = StageInputs::default();
@@ -282,7 +300,9 @@ impl Model {
                     }
                     let psi0 = d.forearm_angle;
                     let l0 = d.momentum;
-                    let tilt = Anchor::near_or_new(&mut d.anchors[2], psi0 + x0.j.forearm.angle);
+                    // (The anchor used in place: no copy of it for the phase.)
+                    Anchor::near_or_new(&mut d.anchors[2], psi0 + x0.j.forearm.angle);
+                    let tilt = &d.anchors[2];
                     let (psi1, l1, v1) = match whole.take() {
                         Some((p, v)) if t == t0 && s as f64 == dir && v * dir <= 0.0 => {
                             (p, f64::NAN, v)
@@ -290,11 +310,11 @@ impl Model {
                         _ if end_known => {
                             let xm =
                                 self.stage_near(&x0, seg, t + 0.5 * remaining, &mut hint, span);
-                            self.rk4_with(&x0, &xm, &d.fast.end, remaining, psi0, l0, dir, &tilt)
+                            self.rk4_with(&x0, &xm, &d.fast.end, remaining, psi0, l0, dir, tilt)
                         }
                         _ => {
                             let (p, l, v, _) = self.rk4_over(
-                                &x0, seg, t, remaining, psi0, l0, dir, &mut hint, span, &tilt,
+                                &x0, seg, t, remaining, psi0, l0, dir, &mut hint, span, tilt,
                             );
                             (p, l, v)
                         }
@@ -315,7 +335,6 @@ impl Model {
                     // the same start (its inputs computed once); the last trial's state is kept.
                     let tol = 0.1 * SLIP_RATE_EPS;
                     let mut search = SlipSearch {
-                        x0: &x0,
                         seg,
                         t,
                         psi0,
@@ -347,7 +366,7 @@ impl Model {
                         // its budget ran out.
                         let mut tau = 0.5 * remaining;
                         for _ in 0..40 {
-                            let fm = self.slip_trial(&mut search, tau, false).0;
+                            let fm = self.slip_trial(&mut search, &x0, tau, false).0;
                             if fm > 0.0 {
                                 a = tau;
                                 fa = fm;
@@ -374,7 +393,7 @@ impl Model {
                         let mut prev = (a, fa);
                         for _ in 0..4 {
                             let Some(xt) = x else { break };
-                            let (fx, dfx) = self.slip_trial(&mut search, xt, true);
+                            let (fx, dfx) = self.slip_trial(&mut search, &x0, xt, true);
                             tighten(&mut br, xt, fx);
                             if fx.abs() <= tol {
                                 found = Some(xt);
@@ -384,7 +403,7 @@ impl Model {
                             prev = (xt, fx);
                             x = (dfx < 0.0 && next > br.0 .0 && next < br.1 .0).then_some(next);
                             if let Some(xn) = x.filter(|_| by_taylor) {
-                                if self.taylor_to_root(&mut search, xn, fx, dfx) {
+                                if self.taylor_to_root(&mut search, &mut x0, xn, fx, dfx) {
                                     found = x;
                                     break;
                                 }
@@ -394,25 +413,29 @@ impl Model {
                             Some(x) => x,
                             None => {
                                 let ((a, fa), (b, fb)) = br;
-                                let f = |x| self.slip_trial(&mut search, x, false).0;
+                                let f = |x| self.slip_trial(&mut search, &x0, x, false).0;
                                 illinois(f, a, b, fa, fb, tol)
                             }
                         }
                     };
-                    let last = search.last.filter(|l| l.tau == tau);
                     let ts = t + tau;
-                    // ψ at ts, and the stage inputs there (those of the trial that found it)
-                    // into `x0`: the next phase starts at ts.
-                    let psi_s = if tau <= 0.0 {
-                        psi0
-                    } else if let Some(last) = last {
-                        x0 = last.end;
-                        last.psi
-                    } else {
-                        let (p, _, _, x) =
-                            self.rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint, span, &tilt);
-                        x0 = x;
-                        p
+                    // ψ at ts (that of the trial that found it), and the stage inputs there
+                    // in `x0`: the next phase starts at ts.
+                    let psi_s = match search.last {
+                        _ if tau <= 0.0 => psi0,
+                        Some(last) if last.tau == tau => {
+                            if !last.by_taylor {
+                                // (t + τ, as at the trial's end: the same inputs.)
+                                x0 = self.stage_near(&x0, seg, ts, &mut hint, span);
+                            }
+                            last.psi
+                        }
+                        _ => {
+                            let (p, _, _, x) = self
+                                .rk4_over(&x0, seg, t, tau, psi0, l0, dir, &mut hint, span, tilt);
+                            x0 = x;
+                            p
+                        }
                     };
                     d.forearm_angle = psi_s;
                     // Held: L = h + J·θ̇1, as `held_momentum` (its J and h are these).
