@@ -191,11 +191,14 @@ impl Model {
         hint: &mut usize,
         span: Span,
     ) -> StageInputs {
+        // The joints first, then x0's angles and sin/cos for the anchors: read where they
+        // are used, not held (spilled) across the servo and the plan.
+        let (f, r) = (seg.at(t), self.rear_plan.eval(t, hint));
         // Trigonometry of the stages from the step start (see dynamics::Anchor).
         let j0 = &x0.j;
         let a1 = Anchor::known(j0.forearm.angle, j0.sin1, j0.cos1);
         let a5 = Anchor::known(j0.rear.angle, j0.sin5, j0.cos5);
-        let j = Joints::near(seg.at(t), self.rear_plan.eval(t, hint), &a1, &a5);
+        let j = Joints::near(f, r, &a1, &a5);
         self.stage_inputs(j, t, span)
     }
 
