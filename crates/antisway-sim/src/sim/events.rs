@@ -217,12 +217,10 @@ impl Model {
         // at the zero of ψ̇, those of the root's trial; at a breakaway, its joints; at the step
         // start, from what the fast path hands over in a slipping step): the next slip phase
         // starts there. One slot for the whole step, so that no phase moves them to another.
-        let mut x0 = StageInputs::default();
-        let mut x0_at_t = false;
-        if let (Some((forearm, x)), Contact::Slip(_)) = (d.fast.handover.take(), d.contact) {
-            x0 = self.stage_from(d, forearm, &x);
-            x0_at_t = true;
-        }
+        let (mut x0, mut x0_at_t) = match (d.fast.handover.take(), d.contact) {
+            (Some((forearm, x)), Contact::Slip(_)) => (self.stage_from(d, forearm, &x), true),
+            _ => (StageInputs::default(), false),
+        };
         // The fast path found the event: its end inputs at t_end are in `d.fast.end`.
         let end_known = whole.is_some();
         let by_taylor = d.fast.root_by_taylor;
