@@ -111,6 +111,71 @@ impl Stats {
     }
 }
 
+/// The figures a run tracks over its control instants: δ's statistics, the joints'
+/// extremes, the forearm's peak speed, the largest swing and the controller's faults.
+#[derive(Clone, Debug)]
+struct Trackers {
+    st: Stats,
+    /// min θ1, max θ1 and max θ5 (rad).
+    th1: (f64, f64),
+    th5max: f64,
+    peak_speed: f64,
+    /// max |δ/l8|: max |β| = its asin (asin is increasing, so one call at the end).
+    max_sin_beta: f64,
+    faults: usize,
+}
+
+impl Trackers {
+    fn new() -> Self {
+        Trackers {
+            st: Stats::default(),
+            th1: (f64::INFINITY, f64::NEG_INFINITY),
+            th5max: f64::NEG_INFINITY,
+            peak_speed: 0.0,
+            max_sin_beta: 0.0,
+            faults: 0,
+        }
+    }
+
+    /// The run's figures at a control instant, and its trace (`cmd`: the command of this
+    /// instant, or the last one at the run's end).
+    #[inline(always)]
+    fn record<const RECORD: bool>(
+        &mut self,
+        model: &Model,
+        d: &Data,
+        core: &sensor::Core,
+        m: &Measurement,
+        cmd: &Command,
+        trace: &mut Option<Vec<Sample>>,
+    ) {
+        self.st.push(d.time, core.body_offset);
+        lower(&mut self.th1.0, d.forearm_pitch);
+        raise(&mut self.th1.1, d.forearm_pitch);
+        raise(&mut self.th5max, core.rear.0);
+        raise(&mut self.peak_speed, d.forearm_rate.abs());
+        raise(
+            &mut self.max_sin_beta,
+            (core.body_offset / core.line_to_box).abs(),
+        );
+        if let Some(tr) = trace.as_mut().filter(|_| RECORD) {
+            let o = model.observation(d, core);
+            tr.push(Sample {
+                time: o.time,
+                body_offset: o.body_offset,
+                measured_offset: m.body_offset,
+                swing_angle: o.swing_angle,
+                forearm_pitch: o.forearm_pitch,
+                rear_pitch: o.rear_pitch,
+                forearm_speed_command: cmd.forearm_speed,
+                wind_force: o.wind_force,
+                friction_torque: o.friction_torque,
+                contact: o.contact.code(),
+            });
+        }
+    }
+}
+
 /// Result of [`run`].
 #[derive(Clone, Debug)]
 pub struct RunResult {
@@ -275,17 +340,16 @@ pub(super) fn run_copy<const RECORD: bool, const NOISY: bool>(
     // The schedule out of `d` for the run (read in place each period), put back below.
     let schedule = d.fast.schedule.take();
     controller.reset();
-    let mut st = Stats::default();
-    let mut th1 = (f64::INFINITY, f64::NEG_INFINITY);
-    let mut th5max = f64::NEG_INFINITY;
-    let mut faults = 0;
-    let mut peak_speed = 0.0;
+    let mut tr = Trackers::new();
+    // The trackers' address escapes here, so that each instant's update is made in memory
+    // where it is recorded, before the controller's call (which clobbers every vector
+    // register): as loop-carried values LLVM kept them across the call, spilling both them
+    // and the instant's values they take (≈ 0.7 M instructions more per crossing).
+    std::hint::black_box(&mut tr);
     let mut cmd = Command {
         forearm_speed: 0.0,
         fault: None,
     };
-    // max |β| = asin(max |δ/l8|): asin is increasing, so one call at the end.
-    let mut max_sin_beta: f64 = 0.0;
     // The periods' times in order: each period's end is the next one's start (the same
     // formula), and the input jumps by a cursor (a period length that is not positive
     // would not give increasing times: then every break is compared every period).
@@ -294,64 +358,6 @@ pub(super) fn run_copy<const RECORD: bool, const NOISY: bool>(
     let mut next_end = (d.periods_done + 2) as f64;
     let in_order = model.control_period > 0.0;
     let mut breaks = BreakCursor::new(&model.breaks);
-    // The run's figures at a control instant (`cmd`: the command of this instant, or the
-    // last one at the run's end).
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn record<const RECORD: bool>(
-        model: &Model,
-        d: &Data,
-        core: &sensor::Core,
-        m: &Measurement,
-        cmd: &Command,
-        st: &mut Stats,
-        th1: &mut (f64, f64),
-        th5max: &mut f64,
-        peak_speed: &mut f64,
-        max_sin_beta: &mut f64,
-        trace: &mut Option<Vec<Sample>>,
-    ) {
-        st.push(d.time, core.body_offset);
-        lower(&mut th1.0, d.forearm_pitch);
-        raise(&mut th1.1, d.forearm_pitch);
-        raise(th5max, core.rear.0);
-        raise(peak_speed, d.forearm_rate.abs());
-        raise(max_sin_beta, (core.body_offset / core.line_to_box).abs());
-        if let Some(tr) = trace.as_mut().filter(|_| RECORD) {
-            let o = model.observation(d, core);
-            tr.push(Sample {
-                time: o.time,
-                body_offset: o.body_offset,
-                measured_offset: m.body_offset,
-                swing_angle: o.swing_angle,
-                forearm_pitch: o.forearm_pitch,
-                rear_pitch: o.rear_pitch,
-                forearm_speed_command: cmd.forearm_speed,
-                wind_force: o.wind_force,
-                friction_torque: o.friction_torque,
-                contact: o.contact.code(),
-            });
-        }
-    }
-    // `record` of this run's figures and trace at the instant `$core`, `$m` (one spelling for
-    // its three calls).
-    macro_rules! record_instant {
-        ($core:expr, $m:expr) => {
-            record::<RECORD>(
-                model,
-                &d,
-                $core,
-                $m,
-                &cmd,
-                &mut st,
-                &mut th1,
-                &mut th5max,
-                &mut peak_speed,
-                &mut max_sin_beta,
-                &mut trace,
-            )
-        };
-    }
     // Every control instant but the last: measure, control, record, step. Built three
     // times: for the common run (`$common`: no trace, one plant step per period, the
     // schedule `$sch` present, periods in order) with an ideal sensor and with a noisy one
@@ -365,14 +371,14 @@ pub(super) fn run_copy<const RECORD: bool, const NOISY: bool>(
                 // Without a trace, the instant is recorded before the controller's call
                 // (which clobbers every vector register): its values need not outlive it.
                 if !RECORD {
-                    record_instant!(&core, &m);
+                    tr.record::<RECORD>(model, &d, &core, &m, &cmd, &mut trace);
                 }
                 cmd = controller.step(&m);
                 if cmd.fault.is_some() {
-                    faults += 1;
+                    tr.faults += 1;
                 }
                 if RECORD {
-                    record_instant!(&core, &m);
+                    tr.record::<RECORD>(model, &d, &core, &m, &cmd, &mut trace);
                 }
                 let (t0, t1) = times;
                 let jump = if $common || in_order {
@@ -404,9 +410,10 @@ pub(super) fn run_copy<const RECORD: bool, const NOISY: bool>(
     // The run's end: measured (the sensor's state advances as at every instant) and recorded.
     let core = model.observe_core(&d);
     let m = model.measure_core(&mut d, &core);
-    record_instant!(&core, &m);
+    tr.record::<RECORD>(model, &d, &core, &m, &cmd, &mut trace);
     d.fast.schedule = schedule;
-    let max_beta = max_sin_beta.min(1.0).asin();
+    let st = &tr.st;
+    let max_beta = tr.max_sin_beta.min(1.0).asin();
     let o = model.observe(&d);
     let deg = 180.0 / core::f64::consts::PI;
     // A diverged run's statistics are NaN, not the last finite ones.
@@ -421,12 +428,12 @@ pub(super) fn run_copy<const RECORD: bool, const NOISY: bool>(
             mean_offset_mm: st.mean() * 1e3,
             std_offset_mm: or_nan(st.std() * 1e3),
             final_offset_mm: o.body_offset * 1e3,
-            forearm_pitch_min_deg: th1.0 * deg,
-            forearm_pitch_max_deg: th1.1 * deg,
-            rear_pitch_max_deg: th5max * deg,
-            peak_forearm_speed: peak_speed,
+            forearm_pitch_min_deg: tr.th1.0 * deg,
+            forearm_pitch_max_deg: tr.th1.1 * deg,
+            rear_pitch_max_deg: tr.th5max * deg,
+            peak_forearm_speed: tr.peak_speed,
             max_swing_angle: max_beta,
-            controller_faults: faults,
+            controller_faults: tr.faults,
             counters: d.counters,
             samples: st.n,
             diverged,
