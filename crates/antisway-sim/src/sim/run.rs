@@ -43,7 +43,7 @@ pub struct Summary {
 
 /// Running statistics of δ: sums shifted by the first sample (so that the variance does
 /// not cancel catastrophically, and without a division per sample as Welford's needs).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub(super) struct Stats {
     pub(super) n: usize,
     pub(super) shift: f64,
@@ -74,13 +74,23 @@ pub(super) fn lower(m: &mut f64, x: f64) {
 }
 
 impl Stats {
+    /// No samples yet; `first`: the first sample to come (the sums' shift, known before the
+    /// run, so that no sample tests for being the first).
+    pub(super) fn new(first: f64) -> Self {
+        Stats {
+            n: 0,
+            shift: first,
+            sum: 0.0,
+            sum2: 0.0,
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+            peak: 0.0,
+            peak_t: 0.0,
+        }
+    }
+
     #[inline]
     pub(super) fn push(&mut self, t: f64, x: f64) {
-        if self.n == 0 {
-            self.min = x;
-            self.max = x;
-            self.shift = x;
-        }
         self.n += 1;
         let d = x - self.shift;
         self.sum += d;
@@ -126,9 +136,10 @@ struct Trackers {
 }
 
 impl Trackers {
-    fn new() -> Self {
+    /// `first_offset`: δ at the run's first control instant.
+    fn new(first_offset: f64) -> Self {
         Trackers {
-            st: Stats::default(),
+            st: Stats::new(first_offset),
             th1: (f64::INFINITY, f64::NEG_INFINITY),
             th5max: f64::NEG_INFINITY,
             peak_speed: 0.0,
@@ -340,7 +351,7 @@ pub(super) fn run_copy<const RECORD: bool, const NOISY: bool>(
     // The schedule out of `d` for the run (read in place each period), put back below.
     let schedule = d.fast.schedule.take();
     controller.reset();
-    let mut tr = Trackers::new();
+    let mut tr = Trackers::new(model.observe_core(&d).body_offset);
     // The trackers' address escapes here, so that each instant's update is made in memory
     // where it is recorded, before the controller's call (which clobbers every vector
     // register): as loop-carried values LLVM kept them across the call, spilling both them
