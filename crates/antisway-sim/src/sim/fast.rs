@@ -338,11 +338,11 @@ impl Model {
                     ];
                     let x = match sch {
                         Some(sc) => sc.step_at(i),
-                        None => [
+                        None => StepInputs::Evaluated([
                             self.time_inputs(d, sch, i, 0, ta, span),
                             self.time_inputs(d, sch, i, 1, tm, span),
                             self.time_inputs(d, sch, i, 2, tb, span),
-                        ],
+                        ]),
                     };
                     self.slip_step_fast(d, &f, &x, (ta, tb), dir as f64)
                 }
@@ -396,7 +396,7 @@ impl Model {
         &self,
         d: &mut Data,
         f: &[JointState; 3],
-        x: &[TimeInputs; 3],
+        x: &StepInputs,
         (ta, tb): (f64, f64),
         dir: f64,
     ) -> FastSlip {
@@ -408,13 +408,13 @@ impl Model {
             && e.j.forearm.angle == f[0].angle
             && e.j.forearm.rate == f[0].rate;
         if !reuse {
-            d.fast.end = self.stage_from(d, f[0], &x[0]);
+            d.fast.end = self.stage_from(d, f[0], &x.stage(0));
         }
         let (psi, l) = (d.forearm_angle, d.momentum);
         let x0 = &d.fast.end;
         let v0 = x0.slip_rate_at(l);
         if v0 * dir < -SLIP_RATE_EPS {
-            d.fast.handover = Some((f[0], x[0]));
+            d.fast.handover = Some((f[0], x.stage(0)));
             return FastSlip::General;
         }
         let dt = tb - ta;
@@ -424,20 +424,20 @@ impl Model {
         let phi0 = psi + theta0;
         let (s0, c0) = self.tilt_sincos(d, phi0);
         let damping = d.fast.damping;
-        let kinetic0 = self.friction.kinetic_torque * x[0].friction;
+        let kinetic0 = self.friction.kinetic_torque * x.stage(0).friction;
         // RK4 on (ψ − ψ0, L), each stage as soon as its inputs are made (fewer values live
         // at once; the same operations).
         let hdt = 0.5 * dt;
-        let g0 = self.rotated(&d.fast.end, x[0].wind, kinetic0, s0, c0, theta0, dir);
+        let g0 = self.rotated(&d.fast.end, x.stage(0).wind, kinetic0, s0, c0, theta0, dir);
         let (k1p, k1l, r1) = g0.rhs(0.0, l, damping);
-        let xm = self.stage_from(d, f[1], &x[1]);
+        let xm = self.stage_from(d, f[1], &x.stage(1));
         let gm = self.rotated(&xm, xm.wind, xm.kinetic, s0, c0, theta0, dir);
         let (k2p, k2l, r2) = gm.rhs(hdt * k1p, k1l.mul_add(hdt, l), damping);
         let (k3p, k3l, r3) = gm.rhs(hdt * k2p, k2l.mul_add(hdt, l), damping);
         // The end inputs go straight where the next step looks for its start inputs (no
         // copy through the stack): a step not taken here goes to the general step, which
         // marks them stale.
-        d.fast.end = self.stage_from(d, f[2], &x[2]);
+        d.fast.end = self.stage_from(d, f[2], &x.stage(2));
         let x1 = &d.fast.end;
         let g1 = self.rotated(x1, x1.wind, x1.kinetic, s0, c0, theta0, dir);
         let (k4p, k4l, r4) = g1.rhs(dt * k3p, k3l.mul_add(dt, l), damping);
@@ -448,7 +448,7 @@ impl Model {
             || r4 >= ROTATED_REACH_SQUARED
         {
             // The tilt moved too far in one step for the short series: the general step.
-            d.fast.handover = Some((f[0], x[0]));
+            d.fast.handover = Some((f[0], x.stage(0)));
             return FastSlip::General;
         }
         let psi1 = (dt / 6.0).mul_add(2.0f64.mul_add(k2p + k3p, k1p + k4p), psi);
@@ -457,7 +457,7 @@ impl Model {
         if v1 * dir <= 0.0 {
             // ψ̇ reaches zero inside the step: the general step locates it, starting from
             // this whole-step result instead of integrating the step again.
-            d.fast.handover = Some((f[0], x[0]));
+            d.fast.handover = Some((f[0], x.stage(0)));
             return FastSlip::Event {
                 psi: psi1,
                 rate: v1,

@@ -16,6 +16,36 @@ pub(super) struct TimeInputs {
     pub(super) friction: f64,
 }
 
+/// The time-only inputs of one plant step's three stages (0 start, 1 middle, 2 end): the
+/// schedule's rows by reference, read where each stage uses them (the values of all three
+/// taken up front stayed live, and were spilled, across the step), or evaluated for the
+/// step without a schedule.
+#[derive(Clone, Copy, Debug)]
+pub(super) enum StepInputs<'a> {
+    /// Three rows each of the plan and the friction level, and the step's wind.
+    Scheduled {
+        rear: &'a [[f64; 5]; 3],
+        wind: &'a [f64; 3],
+        friction: &'a [f64],
+    },
+    Evaluated([TimeInputs; 3]),
+}
+
+impl StepInputs<'_> {
+    /// Stage `k` (0 start, 1 middle, 2 end).
+    #[inline(always)]
+    pub(super) fn stage(&self, k: usize) -> TimeInputs {
+        match self {
+            StepInputs::Scheduled {
+                rear,
+                wind,
+                friction,
+            } => TimeInputs::from_row(rear[k], wind[k], friction[k]),
+            StepInputs::Evaluated(x) => x[k],
+        }
+    }
+}
+
 /// See [`Model::schedule`]: the rear-arm plan, the wind and the friction level at every
 /// stage time of every plant step of the run (stage q = 2i start, 2i + 1 middle, 2i + 2 end
 /// of plant step i). A step's start and the previous step's end share the plan entry; the
@@ -155,9 +185,10 @@ impl Schedule {
         })
     }
 
-    /// The three stages of plant step `i` (one bounds check per table, not one per stage).
+    /// The three stages of plant step `i`, by reference into the tables (one bounds check
+    /// per table, not one per stage).
     #[inline(always)]
-    pub(super) fn step_at(&self, i: usize) -> [TimeInputs; 3] {
+    pub(super) fn step_at(&self, i: usize) -> StepInputs<'_> {
         if i >= self.steps {
             beyond_the_schedule(i, self.steps);
         }
@@ -165,19 +196,24 @@ impl Schedule {
         // SAFETY: i < steps, so q + 3 ≤ 2·steps + 1 = the length of `rear` and of a non-empty
         // `friction`, and i < the length of a non-empty `wind` (see `steps`). One test for
         // the three tables instead of a bounds check each.
-        let rear = unsafe { self.rear.get_unchecked(q..q + 3) };
+        let rear = unsafe { self.rear.get_unchecked(q..q + 3) }
+            .try_into()
+            .expect("three rows");
         let wind = if self.wind.is_empty() {
-            [0.0; 3]
+            &[0.0; 3]
         } else {
-            unsafe { *self.wind.get_unchecked(i) }
+            unsafe { self.wind.get_unchecked(i) }
         };
         let friction = if self.friction.is_empty() {
-            [1.0; 3]
+            &[1.0; 3]
         } else {
-            let f = unsafe { self.friction.get_unchecked(q..q + 3) };
-            [f[0], f[1], f[2]]
+            unsafe { self.friction.get_unchecked(q..q + 3) }
         };
-        core::array::from_fn(|s| TimeInputs::from_row(rear[s], wind[s], friction[s]))
+        StepInputs::Scheduled {
+            rear,
+            wind,
+            friction,
+        }
     }
 
     /// Stage `stage` (0 start, 1 middle, 2 end) of plant step `i`.
