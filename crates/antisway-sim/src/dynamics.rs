@@ -423,6 +423,8 @@ impl Anchor {
     #[inline(always)]
     pub fn near_or_new(a: &mut Anchor, x: f64) -> Anchor {
         if (x - a.x0).abs() >= ANCHOR_REACH {
+            // (Once per 5 mrad of motion.)
+            crate::rare();
             *a = Anchor::new(x);
         }
         *a
@@ -435,6 +437,7 @@ impl Anchor {
     pub fn near_at(a: &mut Anchor, x: f64) -> (f64, f64) {
         let d = x - a.x0;
         if d.abs() >= ANCHOR_REACH {
+            crate::rare();
             *a = Anchor::new(x);
             // (x − x = 0 for a finite x; for ±∞ `at` would give NaN from the series, here
             // sincos(±∞) = NaN.)

@@ -35,6 +35,13 @@ pub use sim::{
     Summary, MAX_RECORDED_SAMPLES,
 };
 
+/// Marks the branch it is called in as rare (the stable stand-in for `std::hint::cold_path`,
+/// which is newer than this crate's minimum Rust): LLVM then lays out the hot loops, and
+/// gives out their registers, for the other way.
+#[cold]
+#[inline(never)]
+pub(crate) fn rare() {}
+
 /// What can go wrong building a model.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
