@@ -339,14 +339,18 @@ impl Model {
         common: bool,
     ) {
         let period = self.control_period;
-        let mut target = if forearm_speed.is_finite() {
-            forearm_speed
-        } else {
-            0.0
-        };
-        if target.abs() > self.servo.max_speed {
-            d.counters.speed_saturations += 1;
-            target = target.clamp(-self.servo.max_speed, self.servo.max_speed);
+        let mut target = forearm_speed;
+        // A command strictly inside the speed limit is finite and kept as it is: one test
+        // for it (the two below give it unchanged; NaN is not inside).
+        let inside = target.abs() < self.servo.max_speed;
+        if !inside {
+            if !target.is_finite() {
+                target = 0.0;
+            }
+            if target.abs() > self.servo.max_speed {
+                d.counters.speed_saturations += 1;
+                target = target.clamp(-self.servo.max_speed, self.servo.max_speed);
+            }
         }
         let mut angle0 = d.forearm_pitch;
         let mut rate0 = d.forearm_rate;
