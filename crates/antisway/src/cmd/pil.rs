@@ -7,6 +7,7 @@
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -180,6 +181,11 @@ struct LeftOnInterrupt {
     qemu: Option<Arc<Mutex<Child>>>,
 }
 
+/// Set by the Ctrl-C handler before it stops the emulator. Stopping it breaks the serial
+/// exchange, and the main thread, seeing that error, must leave the ending to the handler
+/// (it used to race it and end with status 1 and a serial error instead of 130).
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
 static LEFT_ON_INTERRUPT: Mutex<LeftOnInterrupt> = Mutex::new(LeftOnInterrupt {
     dir: None,
     qemu: None,
@@ -189,6 +195,7 @@ static LEFT_ON_INTERRUPT: Mutex<LeftOnInterrupt> = Mutex::new(LeftOnInterrupt {
 /// with status 130, as a shell reports an interrupted command.
 fn clean_up_on_interrupt() -> anyhow::Result<()> {
     ctrlc::set_handler(|| {
+        INTERRUPTED.store(true, Ordering::SeqCst);
         let left =
             std::mem::take(&mut *LEFT_ON_INTERRUPT.lock().unwrap_or_else(|e| e.into_inner()));
         if let Some(q) = &left.qemu {
@@ -238,6 +245,17 @@ fn check_link_args(args: &Args) -> anyhow::Result<(Duration, Duration)> {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let r = run_until_done(args);
+    if r.is_err() && INTERRUPTED.load(Ordering::SeqCst) {
+        // The error is the interrupt's doing: the handler ends the process with 130.
+        loop {
+            std::thread::park();
+        }
+    }
+    r
+}
+
+fn run_until_done(args: Args) -> anyhow::Result<()> {
     let (timeout, retry) = check_link_args(&args)?;
     // --board-args only prints the board's configuration: every option of a run is refused
     // beside it (they were accepted and ignored).
