@@ -63,8 +63,14 @@ pub const MIN_LENGTH: f64 = 1e-6;
 pub const MIN_MASS: f64 = 1e-6;
 /// Smallest gravity (m/s²).
 pub const MIN_GRAVITY: f64 = 1e-3;
+/// Smallest non-zero moment of inertia of one link (kg·m²): a milligram a millimetre from
+/// its axis. The fields that may be 0 take 0 or at least their floor: 1e-320 was a "valid"
+/// inertia, a value no file means and subnormal in every product it enters.
+pub const MIN_INERTIA: f64 = 1e-12;
+/// Smallest non-zero wind area of the box (m²): a square millimetre.
+pub const MIN_AREA: f64 = 1e-6;
 
-/// `value` finite, at least `min` (> 0) or, when `zero_allowed`, at least 0, and at most
+/// `value` finite, at least `min` (> 0) or, when `zero_allowed`, exactly 0, and at most
 /// `max`.
 fn within(
     field: &'static str,
@@ -74,11 +80,7 @@ fn within(
     max: f64,
     allowed: &'static str,
 ) -> Result<(), RobotError> {
-    let low_ok = if zero_allowed {
-        value >= 0.0
-    } else {
-        value >= min
-    };
+    let low_ok = value >= min || (zero_allowed && value == 0.0);
     if value.is_finite() && low_ok && value <= max {
         Ok(())
     } else {
@@ -223,12 +225,12 @@ impl Robot {
             "forearm_wheel_mass",
             self.forearm_wheel_mass,
             true,
-            0.0,
+            MIN_MASS,
             MAX_MASS,
-            "a mass within [0, 100000] kg",
+            "0 or a mass within [1e-6, 100000] kg",
         )?;
-        const INERTIA: &str = "a moment of inertia within [0, 1000000] kg·m²";
-        let inertia = |f, v| within(f, v, true, 0.0, MAX_INERTIA, INERTIA);
+        const INERTIA: &str = "0 or a moment of inertia within [1e-12, 1000000] kg·m²";
+        let inertia = |f, v| within(f, v, true, MIN_INERTIA, MAX_INERTIA, INERTIA);
         inertia("box_inertia", self.box_inertia)?;
         inertia("forearm_inertia", self.forearm_inertia)?;
         inertia("rear_arm_inertia", self.rear_arm_inertia)?;
@@ -244,9 +246,9 @@ impl Robot {
             "box_wind_area",
             self.box_wind_area,
             true,
-            0.0,
+            MIN_AREA,
             MAX_AREA,
-            "an area within [0, 100] m²",
+            "0 or an area within [1e-6, 100] m²",
         )?;
         limits(
             "forearm_pitch_min_deg",

@@ -111,13 +111,30 @@ fn absurd_but_finite_values_are_refused_naming_the_field_and_range() {
         ("forearm_length", "101.0", "[1e-6, 100] m"),
         ("box_mass", "2e5", "[1e-6, 100000] kg"),
         ("rear_wheel_mass", "1e300", "[1e-6, 100000] kg"),
-        ("box_inertia", "1e7", "[0, 1000000] kg·m²"),
+        ("box_inertia", "1e7", "[1e-12, 1000000] kg·m²"),
         ("gravity", "1e300", "[0.001, 100] m/s²"),
-        ("box_wind_area", "1000.0", "[0, 100] m²"),
+        ("box_wind_area", "1000.0", "[1e-6, 100] m²"),
         // Tiny positive values: 1/(m1·g) was infinite in a "valid" robot.
         ("box_mass", "1e-320", "[1e-6, 100000] kg"),
         ("gravity", "1e-320", "[0.001, 100] m/s²"),
         ("line_radius", "1e-9", "[1e-6, 100] m"),
+        // The fields that may be 0 take 0 or a value above their floor, not 1e-320.
+        (
+            "forearm_wheel_mass",
+            "1e-320",
+            "0 or a mass within [1e-6, 100000] kg",
+        ),
+        (
+            "rear_arm_inertia",
+            "1e-320",
+            "0 or a moment of inertia within [1e-12",
+        ),
+        (
+            "box_wind_area",
+            "1e-320",
+            "0 or an area within [1e-6, 100] m²",
+        ),
+        ("box_inertia", "-1e-320", "0 or a moment of inertia"),
     ] {
         let msg = Robot::from_toml_str(&with(key, value))
             .unwrap_err()
@@ -128,6 +145,18 @@ fn absurd_but_finite_values_are_refused_naming_the_field_and_range() {
     // The ceilings themselves are allowed (the paper robot's values are far below).
     let at_max = with("box_inertia", "1000000.0");
     assert!(Robot::from_toml_str(&at_max).is_ok());
+    // So are the floors of the fields that may be 0, and 0 itself.
+    for (key, value) in [
+        ("forearm_wheel_mass", "1e-6"),
+        ("box_inertia", "1e-12"),
+        ("box_wind_area", "1e-6"),
+        ("box_wind_area", "0.0"),
+    ] {
+        assert!(
+            Robot::from_toml_str(&with(key, value)).is_ok(),
+            "{key} = {value}"
+        );
+    }
 }
 
 #[test]
