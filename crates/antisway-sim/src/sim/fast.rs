@@ -259,6 +259,43 @@ impl Model {
         self.stage_of(j, x.wind, x.friction)
     }
 
+    /// [`Model::stage_from`] written into `d.fast.end` (where the next plant step looks for
+    /// its start inputs), the time-only inputs copied there first, straight from `x` (the
+    /// schedule's rows): as one struct store at the end, they were held in registers across
+    /// the stage's arithmetic and spilled. The same operations as [`Model::stage_of`] (keep
+    /// the two alike; the fast path's tests against the general step compare them).
+    #[inline(always)]
+    pub(super) fn stage_into_end(&self, d: &mut Data, forearm: JointState, x: &TimeInputs) {
+        let e = &mut d.fast.end;
+        e.j.rear = x.rear;
+        e.j.sin5 = x.sin5;
+        e.j.cos5 = x.cos5;
+        e.wind = x.wind;
+        let (sin1, cos1) = Anchor::near_at(&mut d.anchors[0], forearm.angle);
+        let j = Joints {
+            forearm,
+            rear: x.rear,
+            sin1,
+            cos1,
+            sin5: x.sin5,
+            cos5: x.cos5,
+        };
+        let (inertia, momentum, sx, sy) = self.coeffs.stage_terms(&j);
+        let (bx, by) = self.coeffs.box_shape_from(j.sin1, j.cos1);
+        let e = &mut d.fast.end;
+        e.j.forearm = forearm;
+        e.j.sin1 = sin1;
+        e.j.cos1 = cos1;
+        e.inertia = inertia;
+        e.inv_inertia = 1.0 / inertia;
+        e.momentum = momentum;
+        e.sx = sx;
+        e.sy = sy;
+        e.bx = bx;
+        e.by = by + self.wind.height_above_box;
+        e.kinetic = self.friction.kinetic_torque * x.friction;
+    }
+
     /// One control period without a hard stop or an input jump inside it: the plant steps
     /// that stick or slip throughout are taken here, with the time-only inputs from the
     /// schedule, the servo's exponentials from a table and each step's start inputs reused
@@ -367,7 +404,7 @@ impl Model {
         tb: f64,
     ) -> bool {
         // Written in place (see `slip_step_fast`).
-        d.fast.end = self.stage_from(d, f1, x);
+        self.stage_into_end(d, f1, x);
         // The tilt's sin/cos after the stage inputs (the two use different anchors), so
         // that they are made where they are used.
         let psi = d.forearm_angle;
@@ -408,7 +445,7 @@ impl Model {
             && e.j.forearm.angle == f[0].angle
             && e.j.forearm.rate == f[0].rate;
         if !reuse {
-            d.fast.end = self.stage_from(d, f[0], &x.stage(0));
+            self.stage_into_end(d, f[0], &x.stage(0));
         }
         let (psi, l) = (d.forearm_angle, d.momentum);
         let x0 = &d.fast.end;
@@ -437,7 +474,7 @@ impl Model {
         // The end inputs go straight where the next step looks for its start inputs (no
         // copy through the stack): a step not taken here goes to the general step, which
         // marks them stale.
-        d.fast.end = self.stage_from(d, f[2], &x.stage(2));
+        self.stage_into_end(d, f[2], &x.stage(2));
         let x1 = &d.fast.end;
         let g1 = self.rotated(x1, x1.wind, x1.kinetic, s0, c0, theta0, dir);
         let (k4p, k4l, r4) = g1.rhs(dt * k3p, k3l.mul_add(dt, l), damping);
