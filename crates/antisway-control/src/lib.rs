@@ -231,14 +231,37 @@ impl JointLimits {
         reach: f64,
         least: f64,
     ) -> f64 {
+        self.limit_speed_flagged(speed, forearm_pitch, dt, reach, least)
+            .0
+    }
+
+    /// [`JointLimits::limit_speed_within`] and whether the result differs from `speed` (a
+    /// finite `speed` far from both stops: whether the speed limit cut it, told by the
+    /// comparisons that cut it instead of a comparison of the result).
+    #[inline(always)]
+    pub(crate) fn limit_speed_flagged(
+        &self,
+        speed: f64,
+        forearm_pitch: f64,
+        dt: f64,
+        reach: f64,
+        least: f64,
+    ) -> (f64, bool) {
         if speed.is_nan() {
-            return 0.0;
+            return (0.0, true);
         }
         // Far from both stops (more than max_speed·dt, with a margin far above rounding)
         // neither angle bound can cut a speed inside ±max_speed: the two divisions below
         // would give bounds beyond it, so the result is the speed limit's alone, bit for bit.
         if self.max_angle - forearm_pitch > reach && forearm_pitch - self.min_angle > reach {
-            return saturate(speed, least, self.max_speed);
+            // `saturate`'s steps (least ≤ max_speed), each telling whether it cut.
+            return if speed < least {
+                (least, true)
+            } else if speed > self.max_speed {
+                (self.max_speed, true)
+            } else {
+                (speed, false)
+            };
         }
         let mut w = speed;
         if dt > 0.0 && forearm_pitch.is_finite() {
@@ -252,7 +275,8 @@ impl JointLimits {
             }
         }
         // The speed limit wins over the angle bound (a joint cannot go faster).
-        saturate(w, least, self.max_speed)
+        let limited = saturate(w, least, self.max_speed);
+        (limited, limited != speed)
     }
 }
 
@@ -394,6 +418,10 @@ mod tests {
                         limit_speed_by_division(&LIM, w, p, dt),
                     );
                     assert_eq!(a.to_bits(), b.to_bits(), "speed {w}, pitch {p}, dt {dt}");
+                    // The flag the PID's anti-windup reads: the result differs from the speed.
+                    let (c, cut) = LIM.limit_speed_flagged(w, p, dt, LIM.reach(dt), -LIM.max_speed);
+                    assert_eq!(c.to_bits(), a.to_bits(), "speed {w}, pitch {p}, dt {dt}");
+                    assert_eq!(cut, c != w, "speed {w}, pitch {p}, dt {dt}");
                     checked += 1;
                 }
             }

@@ -235,18 +235,17 @@ impl PidCore {
             return Command::halt(Fault::NonFiniteOutput);
         }
         // (The reach of m.dt, which `signals` keeps.)
-        let speed = self.limits.limit_speed_within(
+        // Limited or not is decided on the speed itself, speed ≠ wanted (limit_speed
+        // returns `wanted` bit for bit when nothing cuts it): recomputing u from the speed,
+        // (speed − feedforward)/k, can differ from u by rounding when there is a
+        // feedforward, which froze the integral at random unsaturated samples.
+        let (speed, limited) = self.limits.limit_speed_flagged(
             wanted,
             m.forearm_pitch,
             m.dt,
             self.reach,
             self.least_speed,
         );
-        // Limited or not is decided on the speed itself (limit_speed returns `wanted`
-        // bit for bit when nothing cuts it): recomputing u from the speed,
-        // (speed − feedforward)/k, can differ from u by rounding when there is a
-        // feedforward, which froze the integral at random unsaturated samples.
-        let limited = speed != wanted;
         // The controller output that the limited speed corresponds to.
         let u_sat = if limited {
             (speed - feedforward_speed) / self.speed_gain
