@@ -115,6 +115,10 @@ pub(crate) struct PidCore {
     /// s_e·δ_target and k_ω = s_ω·dir, products of settings alone (the same bits every sample).
     error_offset: f64,
     speed_gain: f64,
+    /// `filter_dt` once the loop has started with a rate from the difference of δ and
+    /// conditional integration (the defaults), NaN otherwise: a sample of this period then
+    /// takes [`PidCore::signals_as`] and [`PidCore::output_as`] with all four known.
+    steady_dt: f64,
 }
 
 /// a = dt/(T_f + dt), 1 − a and a·s_e/dt: the rate filter's coefficients for one period.
@@ -160,6 +164,7 @@ impl PidCore {
             least_speed: -limits.max_speed,
             error_offset: settings.offset_scale * settings.target_offset,
             speed_gain: settings.speed_scale * settings.direction,
+            steady_dt: f64::NAN,
         }
     }
 
@@ -168,11 +173,39 @@ impl PidCore {
         self.prev_offset = 0.0;
         self.error_rate = 0.0;
         self.integral = 0.0;
+        self.steady_dt = f64::NAN;
+    }
+
+    /// Whether a sample with period `dt` is steady (see `steady_dt`).
+    #[inline(always)]
+    pub fn is_steady(&self, dt: f64) -> bool {
+        dt == self.steady_dt
+    }
+
+    /// Sets `steady_dt` after a sample that was not steady.
+    #[inline(always)]
+    pub fn note_steadiness(&mut self) {
+        let s = &self.settings;
+        self.steady_dt = if self.started
+            && s.rate_source == RateSource::Difference
+            && s.anti_windup == AntiWindup::ConditionalIntegration
+        {
+            self.filter_dt
+        } else {
+            f64::NAN
+        };
     }
 
     /// Updates the rate filter and returns e, ė_f. Call once per sample, first.
     #[inline(always)]
     pub fn signals(&mut self, m: &Measurement) -> ErrorSignals {
+        self.signals_as(m, false)
+    }
+
+    /// [`PidCore::signals`]; `steady`: the sample is steady ([`PidCore::is_steady`]), so
+    /// that its coefficients, the start and the rate source are known without a test.
+    #[inline(always)]
+    pub fn signals_as(&mut self, m: &Measurement, steady: bool) -> ErrorSignals {
         let s = &self.settings;
         let delta = m.body_offset;
         // Both signals are affine in δ, written so that all but one multiplication and one
@@ -182,16 +215,21 @@ impl PidCore {
         // e = s_e·δ_target − s_e·δ.
         let error = self.error_offset - s.offset_scale * delta;
         // The period's coefficients (also on the first sample: the limits' reach is used then).
-        if m.dt != self.filter_dt {
+        if !steady && m.dt != self.filter_dt {
             self.filter = RateFilter::of(s, m.dt);
             self.reach = self.limits.reach(m.dt);
             self.filter_dt = m.dt;
         }
-        if self.started {
+        if steady || self.started {
             // ė_f ← ė_f + a·(raw − ė_f) = (1 − a)·ė_f + a·raw, raw = −s_e·δ̇.
             let f = self.filter;
             let kept = f.kept * self.error_rate;
-            self.error_rate = match s.rate_source {
+            let source = if steady {
+                RateSource::Difference
+            } else {
+                s.rate_source
+            };
+            self.error_rate = match source {
                 RateSource::Measured => kept - f.gain * s.offset_scale * m.body_offset_rate,
                 // raw = −s_e·(δ − δ_prev)/dt = k·δ_prev − k·δ with k = s_e/dt.
                 RateSource::Difference => {
@@ -222,7 +260,21 @@ impl PidCore {
         gains: PidGains,
         feedforward_speed: f64,
     ) -> Command {
-        if !self.started {
+        self.output_as(m, sig, gains, feedforward_speed, false)
+    }
+
+    /// [`PidCore::output`]; `steady` as for [`PidCore::signals_as`] (the start and the
+    /// anti-windup known).
+    #[inline(always)]
+    pub fn output_as(
+        &mut self,
+        m: &Measurement,
+        sig: ErrorSignals,
+        gains: PidGains,
+        feedforward_speed: f64,
+        steady: bool,
+    ) -> Command {
+        if !steady && !self.started {
             self.started = true;
             if self.settings.bumpless_start {
                 self.integral = -(gains.kp * sig.error + gains.kd * sig.error_rate);
@@ -253,7 +305,12 @@ impl PidCore {
             u
         };
         let gain = gains.ki * sig.error * m.dt;
-        let next = match self.settings.anti_windup {
+        let anti_windup = if steady {
+            AntiWindup::ConditionalIntegration
+        } else {
+            self.settings.anti_windup
+        };
+        let next = match anti_windup {
             AntiWindup::BackCalculation => {
                 let bleed = (m.dt / self.settings.tracking_time).min(1.0);
                 self.integral + gain + (u_sat - u) * bleed
@@ -335,8 +392,14 @@ impl Controller for Pid {
         if !m.is_valid() {
             return Command::halt(Fault::NonFiniteMeasurement);
         }
+        if self.core.is_steady(m.dt) {
+            let sig = self.core.signals_as(m, true);
+            return self.core.output_as(m, sig, self.gains, 0.0, true);
+        }
         let sig = self.core.signals(m);
-        self.core.output(m, sig, self.gains, 0.0)
+        let c = self.core.output(m, sig, self.gains, 0.0);
+        self.core.note_steadiness();
+        c
     }
     fn reset(&mut self) {
         self.core.reset();
@@ -349,6 +412,58 @@ impl Controller for Pid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A steady sample (`signals_as`/`output_as` with the settings known) gives the bits of
+    /// the general one, through the speed and angle limits, a change of period and a reset.
+    #[test]
+    fn the_steady_sample_gives_the_general_bits() {
+        let limits = JointLimits {
+            max_speed: 0.4,
+            min_angle: -0.05,
+            max_angle: 0.05,
+        };
+        for settings in [
+            PidSettings::default(),
+            PidSettings {
+                rate_source: RateSource::Measured,
+                ..PidSettings::default()
+            },
+            PidSettings {
+                anti_windup: AntiWindup::BackCalculation,
+                ..PidSettings::default()
+            },
+        ] {
+            let mut pid = Pid::new(PidGains::PAPER, settings, limits);
+            let mut general = PidCore::new(settings, limits);
+            let mut pitch = 0.0;
+            for k in 0..6000 {
+                if k == 4000 {
+                    pid.reset();
+                    general.reset();
+                }
+                let dt = if k < 2500 { 1e-3 } else { 5e-4 };
+                let t = k as f64 * dt;
+                let m = Measurement {
+                    time: t,
+                    dt,
+                    body_offset: 0.004 * (5.0 * t).sin() + 0.002 * (31.0 * t).cos(),
+                    body_offset_rate: 0.02 * (5.0 * t).cos(),
+                    forearm_pitch: pitch,
+                    rear_pitch: Some((0.1, 0.0)),
+                };
+                let a = pid.step(&m);
+                let sig = general.signals(&m);
+                let b = general.output(&m, sig, PidGains::PAPER, 0.0);
+                assert_eq!(
+                    a.forearm_speed.to_bits(),
+                    b.forearm_speed.to_bits(),
+                    "sample {k}"
+                );
+                assert_eq!(pid.core.integral.to_bits(), general.integral.to_bits());
+                pitch += a.forearm_speed * dt;
+            }
+        }
+    }
 
     /// Conditional integration freezes the integral only when the limits cut ω: with a
     /// feedforward that does not round-trip ((ω − ff)/k ≠ u by an ulp), an unsaturated loop
