@@ -100,9 +100,14 @@ impl Measurement {
     #[inline]
     pub fn is_valid(&self) -> bool {
         // 0 < dt ≤ f64::MAX is "finite and positive" in two comparisons (NaN fails both).
-        let ok = self.dt > 0.0
-            && self.dt <= f64::MAX
-            && self.time.is_finite()
+        self.dt > 0.0 && self.dt <= f64::MAX && self.others_finite()
+    }
+
+    /// [`Measurement::is_valid`] but for dt: every other number is finite (for a caller that
+    /// knows dt to be a sample period it took before).
+    #[inline]
+    pub(crate) fn others_finite(&self) -> bool {
+        let ok = self.time.is_finite()
             && self.body_offset.is_finite()
             && self.body_offset_rate.is_finite()
             && self.forearm_pitch.is_finite();

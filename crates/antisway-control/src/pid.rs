@@ -101,10 +101,12 @@ pub(crate) struct PidCore {
     pub limits: JointLimits,
     started: bool,
     prev_offset: f64,
+    /// I, controller output units. (Between δ_prev and ė_f: side by side, as the rate
+    /// filter's k and 1 − a are, LLVM multiplied them as one pair and then took the pair
+    /// apart, three instructions more than two products.)
+    integral: f64,
     /// ė_f, controller units per second.
     error_rate: f64,
-    /// I, controller output units.
-    integral: f64,
     /// The rate filter's coefficients for the sample period `filter_dt` (NaN until the
     /// first sample): they are the same every sample at a fixed rate, and two divisions.
     filter_dt: f64,
@@ -389,12 +391,16 @@ impl Pid {
 
 impl Controller for Pid {
     fn step(&mut self, m: &Measurement) -> Command {
-        if !m.is_valid() {
-            return Command::halt(Fault::NonFiniteMeasurement);
-        }
+        // A steady sample's dt is a period the loop took before, so valid: the rest is tested.
         if self.core.is_steady(m.dt) {
+            if !m.others_finite() {
+                return Command::halt(Fault::NonFiniteMeasurement);
+            }
             let sig = self.core.signals_as(m, true);
             return self.core.output_as(m, sig, self.gains, 0.0, true);
+        }
+        if !m.is_valid() {
+            return Command::halt(Fault::NonFiniteMeasurement);
         }
         let sig = self.core.signals(m);
         let c = self.core.output(m, sig, self.gains, 0.0);
@@ -451,6 +457,16 @@ mod tests {
                     forearm_pitch: pitch,
                     rear_pitch: Some((0.1, 0.0)),
                 };
+                if k % 1000 == 700 {
+                    // A non-finite number on a steady sample: the halt, nothing changed.
+                    let bad = Measurement {
+                        body_offset_rate: f64::NAN,
+                        ..m
+                    };
+                    let h = pid.step(&bad);
+                    assert_eq!(h.fault, Some(Fault::NonFiniteMeasurement), "sample {k}");
+                    assert_eq!(h.forearm_speed, 0.0);
+                }
                 let a = pid.step(&m);
                 let sig = general.signals(&m);
                 let b = general.output(&m, sig, PidGains::PAPER, 0.0);
