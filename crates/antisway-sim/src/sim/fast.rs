@@ -190,6 +190,20 @@ impl Rotated {
         );
         (psidot, ldot, d2)
     }
+
+    /// [`Rotated::rhs`] at the step's start (ψ − ψ0 = 0, and θ1 at the start, this stage's
+    /// own: `pitch_offset` is θ1 − θ1, +0 for a finite θ1): Δ = +0, so the series' sin Δ is
+    /// +0, cos Δ is 1 and Δ² is 0, and the torque takes the same operations on the same
+    /// operands as in `rhs` (a non-finite θ1 makes the tilt, and so both parts, NaN).
+    #[inline(always)]
+    pub(super) fn rhs_at_start(&self, l: f64, damping: f64) -> (f64, f64) {
+        let psidot = (l - self.momentum).mul_add(self.inv_inertia, -self.forearm_rate);
+        let ldot = (-damping).mul_add(
+            psidot,
+            1.0f64.mul_add(self.cos_part, 0.0f64.mul_add(self.sin_part, -self.kinetic)),
+        );
+        (psidot, ldot)
+    }
 }
 
 impl Model {
@@ -466,7 +480,7 @@ impl Model {
         // at once; the same operations).
         let hdt = 0.5 * dt;
         let g0 = self.rotated(&d.fast.end, x.stage(0).wind, kinetic0, s0, c0, theta0, dir);
-        let (k1p, k1l, r1) = g0.rhs(0.0, l, damping);
+        let (k1p, k1l) = g0.rhs_at_start(l, damping);
         let xm = self.stage_from(d, f[1], &x.stage(1));
         let gm = self.rotated(&xm, xm.wind, xm.kinetic, s0, c0, theta0, dir);
         let (k2p, k2l, r2) = gm.rhs(hdt * k1p, k1l.mul_add(hdt, l), damping);
@@ -478,12 +492,8 @@ impl Model {
         let x1 = &d.fast.end;
         let g1 = self.rotated(x1, x1.wind, x1.kinetic, s0, c0, theta0, dir);
         let (k4p, k4l, r4) = g1.rhs(dt * k3p, k3l.mul_add(dt, l), damping);
-        // (Comparisons, not f64::max: the NaN-aware max costs several instructions.)
-        if r1 >= ROTATED_REACH_SQUARED
-            || r2 >= ROTATED_REACH_SQUARED
-            || r3 >= ROTATED_REACH_SQUARED
-            || r4 >= ROTATED_REACH_SQUARED
-        {
+        // (f64::max ignores a NaN: this is "any of them at least the reach".)
+        if r2.max(r3).max(r4) >= ROTATED_REACH_SQUARED {
             // The tilt moved too far in one step for the short series: the general step.
             d.fast.handover = Some((f[0], x.stage(0)));
             return FastSlip::General;
