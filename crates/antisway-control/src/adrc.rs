@@ -133,8 +133,9 @@ impl Controller for Adrc {
             return Command::halt(Fault::NonFiniteOutput);
         }
         let l = &self.limits;
-        let speed =
-            l.limit_speed_within(wanted, m.forearm_pitch, m.dt, l.reach(m.dt), -l.max_speed);
+        let speed = l
+            .limit_speed_within(wanted, m.forearm_pitch, m.dt, l.reach(m.dt), -l.max_speed)
+            .0;
         self.last_speed = speed;
         Command {
             forearm_speed: speed,

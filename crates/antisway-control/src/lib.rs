@@ -206,6 +206,7 @@ impl JointLimits {
             self.assert_speed_limit();
         }
         self.limit_speed_within(speed, forearm_pitch, dt, self.reach(dt), -self.max_speed)
+            .0
     }
 
     /// Panics, as `f64::clamp` would when limiting a speed, unless −max_speed ≤ max_speed
@@ -226,25 +227,12 @@ impl JointLimits {
 
     /// [`JointLimits::limit_speed`] with `reach` = [`JointLimits::reach`] of `dt` and
     /// `least` = −max_speed given (a controller at a fixed rate keeps them), for limits that
-    /// passed [`JointLimits::assert_speed_limit`].
+    /// passed [`JointLimits::assert_speed_limit`],
+    /// and whether the result differs from `speed`: far from both stops by the
+    /// comparisons that cut it (the PID's anti-windup reads it), not by a comparison of the
+    /// result.
     #[inline(always)]
     pub(crate) fn limit_speed_within(
-        &self,
-        speed: f64,
-        forearm_pitch: f64,
-        dt: f64,
-        reach: f64,
-        least: f64,
-    ) -> f64 {
-        self.limit_speed_flagged(speed, forearm_pitch, dt, reach, least)
-            .0
-    }
-
-    /// [`JointLimits::limit_speed_within`] and whether the result differs from `speed` (a
-    /// finite `speed` far from both stops: whether the speed limit cut it, told by the
-    /// comparisons that cut it instead of a comparison of the result).
-    #[inline(always)]
-    pub(crate) fn limit_speed_flagged(
         &self,
         speed: f64,
         forearm_pitch: f64,
@@ -424,7 +412,7 @@ mod tests {
                     );
                     assert_eq!(a.to_bits(), b.to_bits(), "speed {w}, pitch {p}, dt {dt}");
                     // The flag the PID's anti-windup reads: the result differs from the speed.
-                    let (c, cut) = LIM.limit_speed_flagged(w, p, dt, LIM.reach(dt), -LIM.max_speed);
+                    let (c, cut) = LIM.limit_speed_within(w, p, dt, LIM.reach(dt), -LIM.max_speed);
                     assert_eq!(c.to_bits(), a.to_bits(), "speed {w}, pitch {p}, dt {dt}");
                     assert_eq!(cut, c != w, "speed {w}, pitch {p}, dt {dt}");
                     checked += 1;

@@ -293,7 +293,7 @@ impl PidCore {
         // returns `wanted` bit for bit when nothing cuts it): recomputing u from the speed,
         // (speed − feedforward)/k, can differ from u by rounding when there is a
         // feedforward, which froze the integral at random unsaturated samples.
-        let (speed, limited) = self.limits.limit_speed_flagged(
+        let (speed, limited) = self.limits.limit_speed_within(
             wanted,
             m.forearm_pitch,
             m.dt,

@@ -261,16 +261,23 @@ impl Model {
         forearm: JointState,
         x: &TimeInputs,
     ) -> StageInputs {
+        let j = Self::joints_from(d, forearm, x);
+        self.stage_of(j, x.wind, x.friction)
+    }
+
+    /// The joints of a stage: the forearm's with its sin/cos from the forearm anchor, the
+    /// rear arm's from the time-only inputs.
+    #[inline(always)]
+    fn joints_from(d: &mut Data, forearm: JointState, x: &TimeInputs) -> Joints {
         let (sin1, cos1) = Anchor::near_at(&mut d.anchors[0], forearm.angle);
-        let j = Joints {
+        Joints {
             forearm,
             rear: x.rear,
             sin1,
             cos1,
             sin5: x.sin5,
             cos5: x.cos5,
-        };
-        self.stage_of(j, x.wind, x.friction)
+        }
     }
 
     /// [`Model::stage_from`] written into `d.fast.end` (where the next plant step looks for
@@ -285,21 +292,13 @@ impl Model {
         e.j.sin5 = x.sin5;
         e.j.cos5 = x.cos5;
         e.wind = x.wind;
-        let (sin1, cos1) = Anchor::near_at(&mut d.anchors[0], forearm.angle);
-        let j = Joints {
-            forearm,
-            rear: x.rear,
-            sin1,
-            cos1,
-            sin5: x.sin5,
-            cos5: x.cos5,
-        };
+        let j = Self::joints_from(d, forearm, x);
         let (inertia, momentum, sx, sy) = self.coeffs.stage_terms(&j);
         let (bx, by) = self.coeffs.box_shape_from(j.sin1, j.cos1);
         let e = &mut d.fast.end;
         e.j.forearm = forearm;
-        e.j.sin1 = sin1;
-        e.j.cos1 = cos1;
+        e.j.sin1 = j.sin1;
+        e.j.cos1 = j.cos1;
         e.inertia = inertia;
         e.inv_inertia = 1.0 / inertia;
         e.momentum = momentum;
