@@ -307,6 +307,20 @@ impl Model {
         e.bx = bx;
         e.by = by + self.wind.height_above_box;
         e.kinetic = self.friction.kinetic_torque * x.friction;
+        // Every field is written above: a field added to StageInputs stops this pattern
+        // from compiling until it is written here too.
+        let StageInputs {
+            j: _,
+            inertia: _,
+            inv_inertia: _,
+            momentum: _,
+            sx: _,
+            sy: _,
+            bx: _,
+            by: _,
+            wind: _,
+            kinetic: _,
+        } = e;
     }
 
     /// One control period without a hard stop or an input jump inside it: the plant steps
