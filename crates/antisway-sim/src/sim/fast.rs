@@ -183,12 +183,22 @@ impl Rotated {
         const C4: f64 = 1.0 / 24.0;
         let sd = (-d2 * S3).mul_add(delta, delta);
         let cd = (-d2).mul_add(d2.mul_add(-C4, 0.5), 1.0);
+        let (psidot, ldot) = self.rates(l, damping, sd, cd);
+        (psidot, ldot, d2)
+    }
+
+    /// (ψ̇, L̇) from momentum `l` and the series' sin Δ, cos Δ.
+    #[inline(always)]
+    fn rates(&self, l: f64, damping: f64, sin_delta: f64, cos_delta: f64) -> (f64, f64) {
         let psidot = (l - self.momentum).mul_add(self.inv_inertia, -self.forearm_rate);
         let ldot = (-damping).mul_add(
             psidot,
-            cd.mul_add(self.cos_part, sd.mul_add(self.sin_part, -self.kinetic)),
+            cos_delta.mul_add(
+                self.cos_part,
+                sin_delta.mul_add(self.sin_part, -self.kinetic),
+            ),
         );
-        (psidot, ldot, d2)
+        (psidot, ldot)
     }
 
     /// [`Rotated::rhs`] at the step's start (ψ − ψ0 = 0, and θ1 at the start, this stage's
@@ -197,12 +207,7 @@ impl Rotated {
     /// operands as in `rhs` (a non-finite θ1 makes the tilt, and so both parts, NaN).
     #[inline(always)]
     pub(super) fn rhs_at_start(&self, l: f64, damping: f64) -> (f64, f64) {
-        let psidot = (l - self.momentum).mul_add(self.inv_inertia, -self.forearm_rate);
-        let ldot = (-damping).mul_add(
-            psidot,
-            1.0f64.mul_add(self.cos_part, 0.0f64.mul_add(self.sin_part, -self.kinetic)),
-        );
-        (psidot, ldot)
+        self.rates(l, damping, 0.0, 1.0)
     }
 }
 
