@@ -552,6 +552,46 @@ pub const BANDWIDTH_MIN: f64 = 1e-3;
 /// near 0 it overflows.
 pub const INPUT_GAIN_RANGE: (f64, f64) = (1e-6, 1e6);
 
+/// Largest |`pid.kp`|, |`pid.ki`|, |`pid.kd`| (either sign, in the file's units). The
+/// paper's are 0.3, 0.072 and 0.0005 with e in mm; with e in nm (`offset_scale` 1e9) they
+/// would be a millionth of that, with ω in µrad/s a million times more, so 1e12 refuses no
+/// gain a unit would make. Beyond it the law's products ran out of f64 (kp = 1e308 on a
+/// 50 mm error: ω = inf), and the run went on with no valid command and no key named.
+pub const GAIN_MAX: f64 = 1e12;
+
+/// Largest |multiplier| of `fuzzy.correction_gains` and `feedforward.gain` (1: as
+/// designed, 0: off): 1e6 times the design is far past any use, and overflow lay beyond.
+pub const MULTIPLIER_MAX: f64 = 1e6;
+
+/// Largest |`pid.target_offset`| (m) a controller takes without knowing the robot. δ = l8·sin β
+/// lies within ±l8 (the paper robot's l8 is 0.78 m at most), and a target is a few mm if
+/// not 0: one of 1e300 was taken and ran the arm into its stop. [`build_for_robot`] also
+/// refuses a target the robot's own l8 cannot reach.
+pub const TARGET_OFFSET_MAX: f64 = 1.0;
+
+/// `(key, gain)`s within ±[`GAIN_MAX`], else the first that is not, and why.
+pub(crate) fn check_gains(gains: PidGains) -> Result<(), Refusal> {
+    for (key, gain) in [
+        ("pid.kp", gains.kp),
+        ("pid.ki", gains.ki),
+        ("pid.kd", gains.kd),
+    ] {
+        if !(gain.is_finite() && gain.abs() <= GAIN_MAX) {
+            return Err((
+                key,
+                "a gain must be a finite number within ±1e12 in the file's units (the paper's \
+                 kp is 0.3 rad/s per mm): beyond that the law's products overflow",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `x` is finite and within ±[`MULTIPLIER_MAX`].
+pub(crate) fn multiplier_ok(x: f64) -> bool {
+    x.is_finite() && x.abs() <= MULTIPLIER_MAX
+}
+
 /// `x` is a scale within [`SCALE_RANGE`] (so finite and positive).
 pub(crate) fn in_scale_range(x: f64) -> bool {
     (SCALE_RANGE.0..=SCALE_RANGE.1).contains(&x)
@@ -752,12 +792,7 @@ where
 /// `[pid]`'s own checks: (key, reason) of the first value that fails.
 fn check_pid_section(pid: &PidConfig) -> Result<(), Refusal> {
     PidCore::check(&pid.settings())?;
-    for (key, gain) in [("pid.kp", pid.kp), ("pid.ki", pid.ki), ("pid.kd", pid.kd)] {
-        if !gain.is_finite() {
-            return Err((key, "a gain must be a finite number"));
-        }
-    }
-    Ok(())
+    check_gains(pid.gains())
 }
 
 /// `fuzzy.error_range` and `fuzzy.error_rate_range` are finite with lo < hi (checked before
@@ -927,6 +962,15 @@ pub fn build_for_robot(
     wind_lever: f64,
     engine: Option<antisway_fuzzy::Engine>,
 ) -> Result<Box<dyn Controller + Send>, BuildError> {
+    // δ = l8·sin β, and l8 = |B → O| is at most l1 + l6 (Robot::box_distance at θ1 = 0).
+    let reach = robot.box_arm_length + robot.forearm_length;
+    if config.kind != ControllerKind::None && config.pid.target_offset.abs() >= reach {
+        return Err(BuildError::Config(invalid(
+            "pid.target_offset",
+            "must lie within ±l8, the box's distance from the line (at most box_arm_length + \
+             forearm_length; 0.78 m on the paper's robot): δ = l8·sin β cannot reach it",
+        )));
+    }
     let mut parts = BuildParts::default();
     if config.kind.needs_schedule() {
         if engine.is_none() && config.fuzzy.file.is_some() {

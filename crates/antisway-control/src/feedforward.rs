@@ -260,10 +260,11 @@ impl FeedforwardSettings {
     /// must be at least [`crate::config::BANDWIDTH_MIN`] and its b0 within
     /// [`crate::config::INPUT_GAIN_RANGE`] in size (see there).
     pub(crate) fn check(&self, dt: f64) -> Result<(), crate::config::Refusal> {
-        if !self.feedforward_gain.is_finite() {
+        if !crate::config::multiplier_ok(self.feedforward_gain) {
             return Err((
                 "feedforward.gain",
-                "must be a finite number (a multiplier on ω_ff; 1: the full rate, 0: off)",
+                "must be a finite number within ±1e6 (a multiplier on ω_ff; 1: the full rate, \
+                 0: off)",
             ));
         }
         let wo = self.observer_bandwidth;

@@ -102,12 +102,7 @@ impl FuzzyPidSettings {
     /// The input gains are scales and must lie in [`crate::config::SCALE_RANGE`].
     pub(crate) fn check(&self) -> Result<(), crate::config::Refusal> {
         let finite = |x: f64| x.is_finite();
-        let g = self.base_gains;
-        for (key, gain) in [("pid.kp", g.kp), ("pid.ki", g.ki), ("pid.kd", g.kd)] {
-            if !finite(gain) {
-                return Err((key, "a gain must be a finite number"));
-            }
-        }
+        crate::config::check_gains(self.base_gains)?;
         if !crate::config::in_scale_range(self.error_gain) {
             return Err((
                 "fuzzy.error_gain",
@@ -139,10 +134,12 @@ impl FuzzyPidSettings {
             ));
         }
         let c = self.correction_gains;
-        if !(finite(c.kp) && finite(c.ki) && finite(c.kd)) {
+        let ok = crate::config::multiplier_ok;
+        if !(ok(c.kp) && ok(c.ki) && ok(c.kd)) {
             return Err((
                 "fuzzy.correction_gains",
-                "must be three finite numbers (multipliers on ΔKp, ΔKi, ΔKd)",
+                "must be three finite numbers within ±1e6 (multipliers on ΔKp, ΔKi, ΔKd; 1: \
+                 the rule base's own)",
             ));
         }
         Ok(())

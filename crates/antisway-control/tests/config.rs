@@ -556,6 +556,21 @@ fn build_error(text: &str) -> Option<String> {
         .map(|e| e.to_string())
 }
 
+/// The bounds on gains, multipliers and the target refuse nothing a controller would use:
+/// each at its limit (or just inside the paper robot's reach) builds.
+#[test]
+fn values_at_their_bounds_build() {
+    for text in [
+        "kind = \"pid\"\n[pid]\nkp = 1e12\nki = -1e12\nkd = 1e12\n",
+        "kind = \"pid\"\n[pid]\ntarget_offset = -0.77\n",
+        "kind = \"adrc\"\n[pid]\ntarget_offset = 0.77\n",
+        "kind = \"fuzzy-pid\"\n[fuzzy]\ncorrection_gains = [1e6, -1e6, 0.0]\n",
+        "kind = \"feedforward-fuzzy-pid\"\n[feedforward]\ngain = 1e6\n",
+    ] {
+        assert_eq!(build_error(text), None, "{text}");
+    }
+}
+
 /// Every refused value is named by its key as the file writes it, `section.key` (a NaN
 /// `feedforward.gain` was "`feedforward`: feedforward_gain must be finite", an internal name).
 #[test]
@@ -578,6 +593,15 @@ fn every_refusal_names_the_key_as_written_in_the_file() {
         ("feedforward", "gain", "nan"),
         ("feedforward", "observer_bandwidth", "-1.0"),
         ("feedforward", "input_gain", "0.0"),
+        // Finite, but beyond what the law's products hold (they overflowed at run time)
+        // or what δ = l8·sin β reaches.
+        ("pid", "kp", "1e13"),
+        ("pid", "ki", "-1e13"),
+        ("pid", "kd", "1e308"),
+        ("pid", "target_offset", "1e300"),
+        ("pid", "target_offset", "-0.8"),
+        ("fuzzy", "correction_gains", "[1.0, 1.0, 2e6]"),
+        ("feedforward", "gain", "-2e6"),
     ];
     for &(section, key, value) in cases {
         let kind = match section {
@@ -606,6 +630,7 @@ fn every_refusal_names_the_key_as_written_in_the_file() {
             "adrc.observer_bandwidth",
         ),
         ("[pid]\ntarget_offset = inf", "pid.target_offset"),
+        ("[pid]\ntarget_offset = 0.9", "pid.target_offset"),
     ] {
         let text = format!("kind = \"adrc\"\n{text}\n");
         let e = build_error(&text).unwrap_or_else(|| panic!("{text}: built"));

@@ -88,16 +88,17 @@ fn optimisation_refuses_what_it_cannot_tune() {
     assert!(e.contains("at least 1"), "{e}");
 }
 
-/// A start gain so large that the simplex's doubling overflows it: the candidates that
-/// cannot be built are infinitely bad (argmin's Nelder–Mead panicked on their error), and the
-/// search ends with a finite result. The margin design likewise.
+/// A start gain so large that the simplex's doubling takes it beyond the gains' bound: the
+/// candidates that cannot be built are infinitely bad (argmin's Nelder–Mead panicked on
+/// their error), and the search ends with a finite result. A margin design's start beyond
+/// the bound is an error naming the gain.
 #[test]
 fn candidates_that_cannot_be_built_do_not_end_the_search() {
     use antisway_control::config::{ControllerConfig, ControllerKind};
     use antisway_experiments::cases::PAPER_CASES;
     use antisway_experiments::tune::{optimise, OptimiseOptions};
     let mut start = ControllerConfig::of_kind(ControllerKind::Pid);
-    start.pid.kd = 1e308;
+    start.pid.kd = 1e12;
     let r = optimise(&OptimiseOptions {
         start: start.clone(),
         cases: vec![PAPER_CASES[1]],
@@ -109,7 +110,7 @@ fn candidates_that_cannot_be_built_do_not_end_the_search() {
         r.cost_mm.is_finite() && r.cost_mm <= r.start_cost_mm,
         "{r:?}"
     );
-    // The margin design's start itself cannot be analysed: an error naming the gains.
+    // The margin design's start itself cannot be built: an error naming the gain.
     start.pid.kd = 0.0005;
     start.pid.kp = 1e308;
     let e = design_for_margins(&MarginDesignOptions {
@@ -119,7 +120,7 @@ fn candidates_that_cannot_be_built_do_not_end_the_search() {
     })
     .unwrap_err()
     .to_string();
-    assert!(e.contains("kp = 1e308") && e.contains("overflow"), "{e}");
+    assert!(e.contains("`pid.kp`") && e.contains("±1e12"), "{e}");
 }
 
 /// `--scenario` takes built-in names only, and says so (a file path used to get "not a

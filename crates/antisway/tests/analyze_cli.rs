@@ -166,11 +166,11 @@ fn bad_requests_name_the_option() {
             vec!["analyze", "--controller", "nonsense", "--out", o],
             "--controller",
         ),
-        // Gains that overflow the loop (it was reported stable at NaN poles), and a huge
+        // Gains beyond what the law holds (it was reported stable at NaN poles), and a huge
         // number said in e-notation, the option once.
         (
             vec!["analyze", "--kp=1e308", "--out", o],
-            "kp = 1e308, ki = 7.2e-2, kd = 5e-4 overflow f64",
+            "`pid.kp`: a gain must be a finite number within ±1e12",
         ),
         (
             vec!["analyze", "--time=1e308", "--out", o],
@@ -298,16 +298,16 @@ fn a_scheduled_law_gets_its_gain_maps() {
     assert!(!out.join("gain_map_slip.svg").exists());
 }
 
-/// What a report shows is a number: gains of 1e300 in e-notation (they printed 301 digits),
+/// What a report shows is a number: large gains in e-notation (1e300 printed 301 digits),
 /// an integrator's pole without a NaN damping ratio, and a frozen error beyond the schedule's
 /// range noted as held at its edge (it was reported as if the gains were those of that error).
 #[test]
 fn reports_show_numbers_and_say_what_they_hold() {
     let out = tmp("numbers");
     let o = out.to_str().unwrap();
-    let (ok, stdout, err) = antisway(&["analyze", "--kp=1e300", "--out", o]);
+    let (ok, stdout, err) = antisway(&["analyze", "--kp=1e12", "--out", o]);
     assert!(ok, "{err}");
-    assert!(stdout.contains("Kp 1.0000e300"), "{stdout}");
+    assert!(stdout.contains("Kp 1.0000e12"), "{stdout}");
     assert!(stdout.lines().all(|l| l.len() < 400), "{stdout}");
     let (ok, stdout, err) = antisway(&["analyze", "--kp=0", "--ki=0", "--kd=0", "--out", o]);
     assert!(ok, "{err}");
