@@ -682,6 +682,51 @@ fn a_key_set_twice_is_refused() {
     );
 }
 
+/// A table given for a whole section replaced it and dropped the section's other keys
+/// without a word (`robot={payload_mass=1}` lost the calibrated inertias): refused, naming
+/// them and the dotted form. A table that keeps every key, or one for a section the file
+/// does not write, is an edit like any other; a key inside a table also set is refused.
+#[test]
+fn a_table_that_would_drop_keys_is_refused() {
+    let out = tmp("set-table");
+    let o = out.to_str().unwrap();
+    let (ok, _, err) = antisway(&["simulate", "--set", "robot={payload_mass=1}", "--out", o]);
+    assert!(!ok, "{err}");
+    assert!(
+        err.contains("--set robot={payload_mass=1}: a table replaces the whole [robot]")
+            && err.contains("robot.box_inertia")
+            && err.contains("e.g. --set robot.payload_mass=1"),
+        "{err}"
+    );
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "--set",
+        "plan={rear_pitch_peak=0.19}",
+        "--out",
+        o,
+    ]);
+    assert!(!ok && err.contains("and would drop its plan."), "{err}");
+    // The dotted form, and a table that keeps every key of the section, run.
+    let (ok, _, err) = antisway(&["simulate", "--set", "robot.payload_mass=1", "--out", o]);
+    assert!(ok, "{err}");
+    let servo = "servo={time_constant=0.02, max_speed=1.0, min_angle=-1.0, max_angle=1.0}";
+    let (ok, _, err) = antisway(&["simulate", "--set", servo, "--out", o]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = antisway(&[
+        "simulate",
+        "--set",
+        servo,
+        "--set",
+        "servo.max_speed=0.5",
+        "--out",
+        o,
+    ]);
+    assert!(
+        !ok && err.contains("both set `servo.max_speed`, a key inside the other's table"),
+        "{err}"
+    );
+}
+
 /// An --out that is a file is named as such (the OS said "File exists").
 #[test]
 fn an_out_that_is_a_file_is_named_as_such() {

@@ -204,7 +204,9 @@ pub struct Data {
 /// Things worth reporting that happened during the run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Counters {
-    /// Control periods in which |ω| was above the servo's speed limit (clipped).
+    /// Control periods in which the command |ω| was at the servo's speed limit or above it
+    /// (clipped here). At it counts too: the controllers limit their own command to the
+    /// joint's speed, so a controller sitting at its limit never reached "above".
     pub speed_saturations: usize,
     /// Times θ1 hit a hard stop.
     pub angle_limit_hits: usize,
@@ -347,7 +349,7 @@ impl Model {
             if !target.is_finite() {
                 target = 0.0;
             }
-            if target.abs() > self.servo.max_speed {
+            if target.abs() >= self.servo.max_speed {
                 d.counters.speed_saturations += 1;
                 target = target.clamp(-self.servo.max_speed, self.servo.max_speed);
             }

@@ -327,6 +327,7 @@ pub fn set_keys(
     value: impl Fn(&toml::Value) -> toml::Value,
 ) -> anyhow::Result<()> {
     // One key set twice: the last one won without a word (and both were listed as applied).
+    // So did a key and a key inside it (`robot={…}` and `robot.payload_mass`).
     for (i, e) in edits.iter().enumerate() {
         if let Some(first) = edits[..i].iter().find(|f| f.key == e.key) {
             bail!(
@@ -334,6 +335,23 @@ pub fn set_keys(
                 first.option,
                 e.option,
                 e.key.join(".")
+            );
+        }
+        // (A key inside one set to a plain value is refused below, as inside any value.)
+        let holds = |outer: &SpecEdit, inner: &SpecEdit| {
+            outer.value.is_table() && inner.key.starts_with(&outer.key)
+        };
+        if let Some(first) = edits[..i].iter().find(|f| holds(f, e) || holds(e, f)) {
+            let inner = if first.key.len() > e.key.len() {
+                first
+            } else {
+                e
+            };
+            bail!(
+                "{} and {} both set `{}`, a key inside the other's table: give each key once",
+                first.option,
+                e.option,
+                inner.key.join("."),
             );
         }
     }
