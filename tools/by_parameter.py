@@ -3,7 +3,9 @@
 
 Used for docs/analysis.md ("Sensor latency: the delay margins, checked by a sweep"): for each
 controller and each value the parameter took, the number of runs and the p50 / p99 / max of
-peak |δ| (mm), with the same nearest-rank percentiles as `antisway sweep`'s table.
+peak |δ| (mm), by nearest rank. (`antisway sweep`'s table interpolates between order statistics,
+Hyndman–Fan type 7, so over one group the two can differ by up to one gap between neighbouring
+runs; the docs' table was made with this script as it is.)
 
     python3 tools/by_parameter.py out/sweep-latency sensor.latency
 """
