@@ -66,16 +66,7 @@ impl AdrcSettings {
                 "too high for the sample period (need 2·ω_o·dt < 1)",
             ));
         }
-        if !(self.target_offset.is_finite()
-            && self.target_offset.abs() <= crate::config::TARGET_OFFSET_MAX)
-        {
-            return Err((
-                "pid.target_offset",
-                "must be a finite number of metres within ±1 (δ = l8·sin β is within ±l8; \
-                 0.01 is 10 mm)",
-            ));
-        }
-        Ok(())
+        crate::config::check_target_offset(self.target_offset)
     }
 }
 

@@ -587,6 +587,18 @@ pub(crate) fn check_gains(gains: PidGains) -> Result<(), Refusal> {
     Ok(())
 }
 
+/// `pid.target_offset` (m) finite and within ±[`TARGET_OFFSET_MAX`] (for the laws that read it).
+pub(crate) fn check_target_offset(x: f64) -> Result<(), Refusal> {
+    if x.is_finite() && x.abs() <= TARGET_OFFSET_MAX {
+        return Ok(());
+    }
+    Err((
+        "pid.target_offset",
+        "must be a finite number of metres within ±1 (δ = l8·sin β is within ±l8; 0.01 is \
+         10 mm)",
+    ))
+}
+
 /// `x` is finite and within ±[`MULTIPLIER_MAX`].
 pub(crate) fn multiplier_ok(x: f64) -> bool {
     x.is_finite() && x.abs() <= MULTIPLIER_MAX

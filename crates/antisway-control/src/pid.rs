@@ -363,16 +363,7 @@ impl PidCore {
         if !(settings.tracking_time.is_finite() && settings.tracking_time > 0.0) {
             return Err(("pid.tracking_time", "must be > 0 s"));
         }
-        if !(settings.target_offset.is_finite()
-            && settings.target_offset.abs() <= crate::config::TARGET_OFFSET_MAX)
-        {
-            return Err((
-                "pid.target_offset",
-                "must be a finite number of metres within ±1 (δ = l8·sin β is within ±l8; \
-                 0.01 is 10 mm)",
-            ));
-        }
-        Ok(())
+        crate::config::check_target_offset(settings.target_offset)
     }
 }
 
