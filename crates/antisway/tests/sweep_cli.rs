@@ -406,6 +406,27 @@ fn set_changes_one_parameter_and_no_other_draw() {
     assert!(spec.contains("max_peak_offset_mm = 0.5"), "{spec}");
 }
 
+/// A table for a whole section of the spec would drop the keys it leaves out: refused, as a
+/// scenario's (a parameter's distribution, one value, is replaced whole as before).
+#[test]
+fn a_table_that_would_drop_spec_keys_is_refused() {
+    let (ok, _, err) = antisway(&[
+        "sweep",
+        "sweeps/default.toml",
+        "--samples",
+        "1",
+        "--set",
+        "parameters={wind_speed={dist=\"constant\", value=1.0}}",
+    ]);
+    assert!(!ok, "{err}");
+    assert!(
+        err.contains("a table replaces the whole [parameters] of sweeps/default.toml")
+            && err.contains("parameters.friction_variation")
+            && !err.contains("parameters.wind_speed.low"),
+        "{err}"
+    );
+}
+
 #[test]
 fn a_bad_set_names_the_option_and_the_fix() {
     for (set, says) in [

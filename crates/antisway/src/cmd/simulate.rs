@@ -162,7 +162,7 @@ pub fn edit_scenario_text(text: &str, source: &str, sets: &[String]) -> anyhow::
         .collect::<anyhow::Result<Vec<_>>>()?;
     let table: toml::Table = toml::from_str(text).with_context(|| format!("in {source}"))?;
     for e in &edits {
-        refuse_dropped_keys(&table, e, source)?;
+        super::sweep::refuse_dropped_keys(&table, e, source)?;
     }
     let mut s = super::sweep::read_edited(
         source,
@@ -188,60 +188,6 @@ pub fn edit_scenario_text(text: &str, source: &str, sets: &[String]) -> anyhow::
     let said: Vec<&str> = edits.iter().map(|e| e.option.as_str()).collect();
     s.name = format!("{base_name} ({})", said.join(" "));
     Ok(s)
-}
-
-/// `--set SECTION={…}` puts its table in place of the scenario's whole section, so the keys
-/// of the section that the table leaves out were dropped, their defaults taken, without a
-/// word (`--set 'robot={payload_mass=1}'` lost the calibrated inertias): refused, naming
-/// them and the dotted form that sets one key.
-fn refuse_dropped_keys(
-    table: &toml::Table,
-    edit: &super::sweep::SpecEdit,
-    source: &str,
-) -> anyhow::Result<()> {
-    let toml::Value::Table(new) = &edit.value else {
-        return Ok(());
-    };
-    let mut old = table;
-    for part in &edit.key {
-        match old.get(part) {
-            Some(toml::Value::Table(sub)) => old = sub,
-            _ => return Ok(()),
-        }
-    }
-    let key = edit.key.join(".");
-    let mut dropped = Vec::new();
-    missing_keys(old, new, &key, &mut dropped);
-    if dropped.is_empty() {
-        return Ok(());
-    }
-    let example = match new.iter().next() {
-        Some((k, v)) => format!("--set {key}.{k}={v}"),
-        None => format!("--set {key}.KEY=VALUE"),
-    };
-    let shown = dropped.len().min(4);
-    let more = match dropped.len() - shown {
-        0 => String::new(),
-        n => format!(" and {n} more"),
-    };
-    anyhow::bail!(
-        "{}: a table replaces the whole [{key}] of {source}, and would drop its {}{more} \
-         (their defaults would apply); set the keys you mean one at a time, e.g. {example}",
-        edit.option,
-        dropped[..shown].join(", ")
-    )
-}
-
-/// The keys of `old` (dotted, after `prefix`) that `new` does not have, into `out`.
-fn missing_keys(old: &toml::Table, new: &toml::Table, prefix: &str, out: &mut Vec<String>) {
-    for (k, v) in old {
-        let key = format!("{prefix}.{k}");
-        match (v, new.get(k)) {
-            (_, None) => out.push(key),
-            (toml::Value::Table(o), Some(toml::Value::Table(n))) => missing_keys(o, n, &key, out),
-            _ => {}
-        }
-    }
 }
 
 /// The robot file and trajectory CSV the scenario names (relative to the scenario's

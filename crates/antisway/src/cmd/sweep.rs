@@ -265,9 +265,11 @@ pub fn edit_spec(
         "base_dir".into(),
         toml::Value::String(base.display().to_string()),
     );
-    set_keys(&mut table, edits, &spec_path.display().to_string(), |v| {
-        under_base(&base, v)
-    })?;
+    let source = spec_path.display().to_string();
+    for e in edits {
+        refuse_dropped_keys(&table, e, &source)?;
+    }
+    set_keys(&mut table, edits, &source, |v| under_base(&base, v))?;
     let body = toml::to_string(&table).context("writing the overridden spec")?;
     let said: Vec<&str> = edits.iter().map(|e| e.option.as_str()).collect();
     // The spec's own path, however it was spelled on the command line: the text is a
@@ -315,6 +317,67 @@ pub fn read_edited<T>(
     }
     let said: Vec<&str> = edits.iter().map(|e| e.option.as_str()).collect();
     Err(err.context(format!("in {source} with {}", said.join(" "))))
+}
+
+/// `--set SECTION={…}` puts its table in place of the document's whole section, so the keys
+/// of the section that the table leaves out were dropped, their defaults taken, without a
+/// word (`--set 'robot={payload_mass=1}'` lost the calibrated inertias): refused, naming
+/// them and the dotted form that sets one key. A sweep parameter's distribution (a table
+/// with `dist`) is one value, which a new distribution replaces whole, as it should.
+pub fn refuse_dropped_keys(
+    table: &toml::Table,
+    edit: &SpecEdit,
+    source: &str,
+) -> anyhow::Result<()> {
+    let toml::Value::Table(new) = &edit.value else {
+        return Ok(());
+    };
+    let mut old = table;
+    for part in &edit.key {
+        match old.get(part) {
+            Some(toml::Value::Table(sub)) => old = sub,
+            _ => return Ok(()),
+        }
+    }
+    if old.contains_key("dist") {
+        return Ok(());
+    }
+    let key = edit.key.join(".");
+    let mut dropped = Vec::new();
+    missing_keys(old, new, &key, &mut dropped);
+    if dropped.is_empty() {
+        return Ok(());
+    }
+    let example = match new.iter().next() {
+        Some((k, v)) => format!("--set {key}.{k}={v}"),
+        None => format!("--set {key}.KEY=VALUE"),
+    };
+    let shown = dropped.len().min(4);
+    let more = match dropped.len() - shown {
+        0 => String::new(),
+        n => format!(" and {n} more"),
+    };
+    anyhow::bail!(
+        "{}: a table replaces the whole [{key}] of {source}, and would drop its {}{more} \
+         (as if never written); set the keys you mean one at a time, e.g. {example}",
+        edit.option,
+        dropped[..shown].join(", ")
+    )
+}
+
+/// The keys of `old` (dotted, after `prefix`) that `new` does not have, into `out`.
+fn missing_keys(old: &toml::Table, new: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+    for (k, v) in old {
+        let key = format!("{prefix}.{k}");
+        match (v, new.get(k)) {
+            (_, None) => out.push(key),
+            // (A distribution is one value: see `refuse_dropped_keys`.)
+            (toml::Value::Table(o), Some(toml::Value::Table(n))) if !o.contains_key("dist") => {
+                missing_keys(o, n, &key, out)
+            }
+            _ => {}
+        }
+    }
 }
 
 /// Puts every edit's value (through `value`) at its key in `table`, a TOML document read
