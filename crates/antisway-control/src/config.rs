@@ -486,7 +486,7 @@ pub enum ConfigError {
     },
     #[error("joint limits invalid: need max_speed > 0 and min_angle < max_angle, all finite")]
     Limits,
-    #[error("sample period must be a positive number of seconds")]
+    #[error("sample period must be from 1e-9 to 1000 s (`SAMPLE_PERIOD_RANGE`)")]
     SamplePeriod,
     #[error("controller `{0}` needs a fuzzy gain schedule (built-in rules or a .fis/.fll file)")]
     MissingSchedule(&'static str),
@@ -732,7 +732,8 @@ where
     if !limits.is_valid() {
         return Err(ConfigError::Limits);
     }
-    if !(sample_period.is_finite() && sample_period > 0.0) {
+    let (shortest, longest) = crate::SAMPLE_PERIOD_RANGE;
+    if !(sample_period >= shortest && sample_period <= longest) {
         return Err(ConfigError::SamplePeriod);
     }
     let kind = config.kind;

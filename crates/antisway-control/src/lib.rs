@@ -95,21 +95,35 @@ pub struct Measurement {
     pub rear_pitch: Option<(f64, f64)>,
 }
 
+/// Shortest and longest sample period a controller takes (s): 1 GHz to one sample per 1000 s
+/// (the simulator's control rates are 0.001 Hz to 1 MHz). Toward 0 the rate filter's 1/dt
+/// overflowed, and a dt of 1e300 s put e·dt into the integral at once.
+pub const SAMPLE_PERIOD_RANGE: (f64, f64) = (1e-9, 1e3);
+
+/// Largest |δ| a controller takes as a measurement (m): δ = l8·sin β and l8 ≤ l1 + l6, each
+/// link at most [`antisway_model::MAX_LENGTH`]. One sample of 1e304 m was finite, so taken:
+/// the rate filter's state became infinite and every later command NaN.
+pub const MAX_MEASURED_OFFSET: f64 = 2.0 * antisway_model::MAX_LENGTH;
+
+/// Largest |dδ/dt| a controller takes as a measurement (m/s): 10 km/s, far past any swing.
+pub const MAX_MEASURED_OFFSET_RATE: f64 = 1e4;
+
 impl Measurement {
-    /// True when every number is finite and the sample period is positive.
+    /// True when every number is finite, the sample period within [`SAMPLE_PERIOD_RANGE`]
+    /// and δ, dδ/dt within [`MAX_MEASURED_OFFSET`], [`MAX_MEASURED_OFFSET_RATE`].
     #[inline]
     pub fn is_valid(&self) -> bool {
-        // 0 < dt ≤ f64::MAX is "finite and positive" in two comparisons (NaN fails both).
-        self.dt > 0.0 && self.dt <= f64::MAX && self.others_finite()
+        // Two comparisons each, as "finite" took (NaN fails them all).
+        self.dt >= SAMPLE_PERIOD_RANGE.0 && self.dt <= SAMPLE_PERIOD_RANGE.1 && self.others_valid()
     }
 
-    /// [`Measurement::is_valid`] but for dt: every other number is finite (for a caller that
-    /// knows dt to be a sample period it took before).
+    /// [`Measurement::is_valid`] but for dt (for a caller that knows dt to be a sample period
+    /// it took before).
     #[inline]
-    pub(crate) fn others_finite(&self) -> bool {
+    pub(crate) fn others_valid(&self) -> bool {
         let ok = self.time.is_finite()
-            && self.body_offset.is_finite()
-            && self.body_offset_rate.is_finite()
+            && self.body_offset.abs() <= MAX_MEASURED_OFFSET
+            && self.body_offset_rate.abs() <= MAX_MEASURED_OFFSET_RATE
             && self.forearm_pitch.is_finite();
         match self.rear_pitch {
             Some((p, r)) => ok && p.is_finite() && r.is_finite(),
@@ -121,11 +135,15 @@ impl Measurement {
 /// Why a controller's output is not its normal law.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fault {
-    /// A measurement was NaN or infinite, or the sample period was not positive;
-    /// the command was set to zero and the controller's state left untouched.
+    /// A measurement was NaN or infinite, δ or dδ/dt beyond any robot's
+    /// ([`MAX_MEASURED_OFFSET`], [`MAX_MEASURED_OFFSET_RATE`]), or the sample period outside
+    /// [`SAMPLE_PERIOD_RANGE`]; the command was set to zero and the controller's state left
+    /// untouched.
     NonFiniteMeasurement,
     /// The control law itself produced a non-finite value (e.g. a gain schedule
-    /// returned NaN); the command was set to zero.
+    /// returned NaN); the command was set to zero, and a PID law's state, which that
+    /// sample may have made non-finite, starts over as after `reset` (it had stayed NaN,
+    /// so every later command too).
     NonFiniteOutput,
     /// A plan-based controller got no planned rear-arm pitch; it ran its feedback
     /// part alone.
@@ -354,6 +372,111 @@ mod tests {
         max_angle: 0.6,
     };
 
+    /// The measurement's bounds: at each one it is taken, just past it (or NaN) refused.
+    #[test]
+    fn measurements_beyond_any_robot_are_invalid() {
+        let ok = Measurement {
+            time: 0.0,
+            dt: 1e-3,
+            body_offset: 0.01,
+            body_offset_rate: 0.0,
+            forearm_pitch: 0.0,
+            rear_pitch: None,
+        };
+        assert!(ok.is_valid());
+        let (dt_lo, dt_hi) = SAMPLE_PERIOD_RANGE;
+        for (m, valid) in [
+            (Measurement { dt: dt_lo, ..ok }, true),
+            (Measurement { dt: dt_hi, ..ok }, true),
+            (Measurement { dt: 5e-324, ..ok }, false),
+            (Measurement { dt: 1e300, ..ok }, false),
+            (
+                Measurement {
+                    body_offset: -MAX_MEASURED_OFFSET,
+                    ..ok
+                },
+                true,
+            ),
+            (
+                Measurement {
+                    body_offset: 1e304,
+                    ..ok
+                },
+                false,
+            ),
+            (
+                Measurement {
+                    body_offset: f64::NAN,
+                    ..ok
+                },
+                false,
+            ),
+            (
+                Measurement {
+                    body_offset_rate: MAX_MEASURED_OFFSET_RATE,
+                    ..ok
+                },
+                true,
+            ),
+            (
+                Measurement {
+                    body_offset_rate: -1e308,
+                    ..ok
+                },
+                false,
+            ),
+        ] {
+            assert_eq!(m.is_valid(), valid, "{m:?}");
+        }
+    }
+
+    /// One absurd sample halts that sample only: the PID and the fuzzy PID (whose state had
+    /// stayed infinite, every later command NaN) command as before at the next ones.
+    #[test]
+    fn one_absurd_sample_does_not_disable_the_controllers() {
+        use crate::config::{build_for_robot, ControllerConfig, ControllerKind};
+        let robot = antisway_model::Robot::paper();
+        for kind in [
+            ControllerKind::Pid,
+            ControllerKind::FuzzyPid,
+            ControllerKind::Adrc,
+        ] {
+            let cfg = ControllerConfig::of_kind(kind);
+            let mut c = build_for_robot(&cfg, LIM, 1e-3, &robot, 0.0, None).unwrap();
+            let mut twin = build_for_robot(&cfg, LIM, 1e-3, &robot, 0.0, None).unwrap();
+            let m = |k: usize| Measurement {
+                time: k as f64 * 1e-3,
+                dt: 1e-3,
+                body_offset: 0.003 * (k as f64 * 0.01).sin(),
+                body_offset_rate: 0.0003 * (k as f64 * 0.01).cos(),
+                forearm_pitch: 0.0,
+                rear_pitch: None,
+            };
+            for k in 0..100 {
+                c.step(&m(k));
+                twin.step(&m(k));
+            }
+            let bad = Measurement {
+                body_offset: 1e304,
+                ..m(100)
+            };
+            assert_eq!(
+                c.step(&bad).fault,
+                Some(Fault::NonFiniteMeasurement),
+                "{kind:?}"
+            );
+            for k in 101..300 {
+                let (a, b) = (c.step(&m(k)), twin.step(&m(k)));
+                assert_eq!(a.fault, None, "{kind:?} sample {k}");
+                assert_eq!(
+                    a.forearm_speed.to_bits(),
+                    b.forearm_speed.to_bits(),
+                    "{kind:?}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn speed_limit_clamps_both_signs() {
         assert_eq!(LIM.limit_speed(3.0, 0.0, 1e-3), 0.5);
@@ -495,7 +618,9 @@ mod tests {
             ]
             .iter()
             .all(|x| x.is_finite())
-                && m.dt > 0.0
+                && (SAMPLE_PERIOD_RANGE.0..=SAMPLE_PERIOD_RANGE.1).contains(&m.dt)
+                && m.body_offset.abs() <= MAX_MEASURED_OFFSET
+                && m.body_offset_rate.abs() <= MAX_MEASURED_OFFSET_RATE
                 && plan_ok
         };
         for field in 0..7 {
@@ -513,12 +638,12 @@ mod tests {
                 assert_eq!(m.is_valid(), reference(&m), "field {field} = {x}");
             }
         }
-        // All at the largest finite value at once: valid.
+        // All at their largest at once: valid (the unbounded ones at f64's largest).
         let big = Measurement {
             time: f64::MAX,
-            dt: f64::MAX,
-            body_offset: f64::MAX,
-            body_offset_rate: f64::MAX,
+            dt: SAMPLE_PERIOD_RANGE.1,
+            body_offset: MAX_MEASURED_OFFSET,
+            body_offset_rate: -MAX_MEASURED_OFFSET_RATE,
             forearm_pitch: f64::MAX,
             rear_pitch: Some((f64::MAX, f64::MAX)),
         };

@@ -286,6 +286,8 @@ impl PidCore {
         let u = gains.kp * sig.error + (gains.kd * sig.error_rate + self.integral);
         let wanted = u * self.speed_gain + feedforward_speed;
         if !wanted.is_finite() {
+            // The sample may have left the rate filter's state non-finite: start over.
+            self.reset();
             return Command::halt(Fault::NonFiniteOutput);
         }
         // (The reach of m.dt, which `signals` keeps.)
@@ -390,7 +392,7 @@ impl Controller for Pid {
     fn step(&mut self, m: &Measurement) -> Command {
         // A steady sample's dt is a period the loop took before, so valid: the rest is tested.
         if self.core.is_steady(m.dt) {
-            if !m.others_finite() {
+            if !m.others_valid() {
                 return Command::halt(Fault::NonFiniteMeasurement);
             }
             let sig = self.core.signals_as(m, true);
@@ -415,6 +417,52 @@ impl Controller for Pid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A sample whose law comes out non-finite leaves no state behind: the next sample
+    /// starts over as after `reset` (the rate filter's infinite state made every later
+    /// command NaN, a controller dead until reset).
+    #[test]
+    fn a_non_finite_output_starts_the_law_over() {
+        let limits = JointLimits {
+            max_speed: 1.0,
+            min_angle: -1.0,
+            max_angle: 1.0,
+        };
+        let m = |k: usize, offset: f64| Measurement {
+            time: k as f64 * 1e-3,
+            dt: 1e-3,
+            body_offset: offset,
+            body_offset_rate: 0.0,
+            forearm_pitch: 0.0,
+            rear_pitch: None,
+        };
+        let mut core = PidCore::new(PidSettings::default(), limits);
+        let mut fresh = PidCore::new(PidSettings::default(), limits);
+        for k in 0..5 {
+            let sig = core.signals(&m(k, 0.001 * k as f64));
+            core.output(&m(k, 0.001 * k as f64), sig, PidGains::PAPER, 0.0);
+        }
+        // Gains that overflow on this sample's error (a schedule's, say).
+        let huge = PidGains {
+            kp: f64::MAX,
+            ..PidGains::PAPER
+        };
+        let sig = core.signals(&m(5, 0.01));
+        let c = core.output(&m(5, 0.01), sig, huge, 0.0);
+        assert_eq!(c.fault, Some(Fault::NonFiniteOutput));
+        for k in 6..50 {
+            let x = m(k, 0.002);
+            let (sa, sb) = (core.signals(&x), fresh.signals(&x));
+            let a = core.output(&x, sa, PidGains::PAPER, 0.0);
+            let b = fresh.output(&x, sb, PidGains::PAPER, 0.0);
+            assert_eq!(a.fault, None, "sample {k}");
+            assert_eq!(
+                a.forearm_speed.to_bits(),
+                b.forearm_speed.to_bits(),
+                "sample {k}"
+            );
+        }
+    }
 
     /// A steady sample (`signals_as`/`output_as` with the settings known) gives the bits of
     /// the general one, through the speed and angle limits, a change of period and a reset.

@@ -52,8 +52,11 @@ typedef struct antisway_measurement {
 /* Why a command is not the controller's normal law (Rust: antisway_control::Fault). */
 enum {
     ANTISWAY_FAULT_NONE = 0,
-    ANTISWAY_FAULT_NON_FINITE_MEASUREMENT = 1, /* command set to 0 */
-    ANTISWAY_FAULT_NON_FINITE_OUTPUT = 2,      /* command set to 0 */
+    /* command set to 0, state untouched: a NaN or infinite value, |body_offset| > 200 m,
+       |body_offset_rate| > 1e4 m/s, or dt outside 1e-9 ... 1000 s */
+    ANTISWAY_FAULT_NON_FINITE_MEASUREMENT = 1,
+    /* command set to 0; a PID law's state starts over, as after antisway_controller_reset */
+    ANTISWAY_FAULT_NON_FINITE_OUTPUT = 2,
     ANTISWAY_FAULT_MISSING_PLAN = 3            /* feedback part only */
 };
 
@@ -74,14 +77,15 @@ typedef struct antisway_controller antisway_controller;
 
 /*
  * Builds the controller `controller_toml` describes (NUL-terminated UTF-8, the format of
- * antisway's controllers/ files) for a loop of `sample_period` seconds.
+ * antisway's controllers/ files) for a loop of `sample_period` seconds (1e-9 to 1000).
  *   robot_toml:      a robot file's text (robots/paper.toml's format), or NULL for the
  *                    paper's robot; the feedforward's inverse statics and ADRC's b0 use it.
  *   fuzzy_text:      the text of the .fis or .fll file a fuzzy controller's `fuzzy.file`
  *                    names (the board has no files), or NULL for its built-in `fuzzy.rules`.
  *   error/error_len: on failure, a NUL-terminated message naming the field and the fix
  *                    (truncated to error_len − 1 bytes); may be NULL.
- * Returns NULL on failure. Free the controller with antisway_controller_free.
+ * Returns NULL on failure. Free the controller with antisway_controller_free, once: using it
+ * after that, or freeing it twice, is undefined behaviour.
  */
 antisway_controller *antisway_controller_new(const char *controller_toml,
                                              const char *robot_toml,
@@ -96,12 +100,13 @@ int32_t antisway_controller_step(antisway_controller *controller,
                                  const antisway_measurement *measurement,
                                  antisway_command *command);
 
-/* Back to the initial state (integrators, filters, observers). */
+/* Back to the initial state (integrators, filters, observers); NULL is ignored. */
 void antisway_controller_reset(antisway_controller *controller);
 
 /*
  * The PID gains the controller used at its last step (a fuzzy PID's scheduled ones), for
- * telemetry: returns 1 and writes them, or 0 for a law without PID gains.
+ * telemetry: returns 1 and writes them, or 0 for a law without PID gains or a NULL
+ * controller (a NULL kp, ki or kd is not written).
  */
 int32_t antisway_controller_gains(const antisway_controller *controller,
                                   double *kp, double *ki, double *kd);

@@ -190,9 +190,10 @@ pub fn build_controller(
             config.fuzzy.file.as_deref().unwrap_or_default()
         ));
     }
-    if !(sample_period.is_finite() && sample_period > 0.0) {
+    let (shortest, longest) = antisway_control::SAMPLE_PERIOD_RANGE;
+    if !(sample_period >= shortest && sample_period <= longest) {
         return Err(format!(
-            "sample_period: must be a positive number of seconds, got {sample_period}"
+            "sample_period: must be from {shortest:e} to {longest} s, got {sample_period:e}"
         ));
     }
     let limits = JointLimits {
