@@ -120,9 +120,12 @@ const char *antisway_version(void);
 /*
  * The board's side of the host <-> board link (docs/protocol.md): the frames a board exchanges
  * with `antisway hil`, by the host's own codec (postcard, CRC-32, COBS). An encoded frame ends
- * with its 0 delimiter; bytes read from the line up to a 0 are one frame to decode. The encode
- * functions return the bytes written, the others 0; all return a negative ANTISWAY_LINK_* error
- * on failure (antisway_link_error names it).
+ * with its 0 delimiter; bytes read from the line up to a 0 are one frame to decode (with or
+ * without that 0; a 0 before the end is refused as BAD_COBS: hand decode one frame at a time,
+ * or the frames after the first would be lost). No bytes before the 0 is idle fill: EMPTY,
+ * to be skipped, not counted as damage. The encode functions return the bytes written, the
+ * others 0; all return a negative ANTISWAY_LINK_* error on failure (antisway_link_error names
+ * it).
  */
 enum {
     ANTISWAY_LINK_BUFFER_TOO_SMALL = -1,
@@ -131,7 +134,8 @@ enum {
     ANTISWAY_LINK_BAD_COBS = -4,
     ANTISWAY_LINK_BAD_CRC = -5,
     ANTISWAY_LINK_WRONG_VERSION = -6,
-    ANTISWAY_LINK_MALFORMED = -7
+    ANTISWAY_LINK_MALFORMED = -7,
+    ANTISWAY_LINK_EMPTY = -8
 };
 
 /* Message kinds of antisway_link_message.kind. */

@@ -78,6 +78,7 @@ pub const LINK_BAD_COBS: i32 = -4;
 pub const LINK_BAD_CRC: i32 = -5;
 pub const LINK_WRONG_VERSION: i32 = -6;
 pub const LINK_MALFORMED: i32 = -7;
+pub const LINK_EMPTY: i32 = -8;
 
 /// Encodes `message` as frame `seq` into `out` (whole frame, its terminating 0 included):
 /// the bytes written, or a negative `LINK_*` error.
@@ -236,6 +237,7 @@ pub unsafe extern "C" fn antisway_link_decode(
                 DecodeError::Crc => LINK_BAD_CRC,
                 DecodeError::WrongVersion(_) => LINK_WRONG_VERSION,
                 DecodeError::Malformed => LINK_MALFORMED,
+                DecodeError::Empty => LINK_EMPTY,
             }
         }
     };
@@ -318,7 +320,9 @@ pub extern "C" fn antisway_link_error(code: i32) -> *const c_char {
         LINK_BAD_CRC => "CRC mismatch\0",
         LINK_WRONG_VERSION => "the peer speaks another protocol version\0",
         LINK_MALFORMED => "malformed frame contents\0",
-        _ => "no error\0",
+        LINK_EMPTY => "empty frame: idle fill between two 0s, not a frame (skip it)\0",
+        0 => "no error\0",
+        _ => "not an ANTISWAY_LINK_* code\0",
     };
     s.as_ptr() as *const c_char
 }

@@ -412,3 +412,40 @@ except ValueError as e:
         );
     }
 }
+
+/// `antisway_link_decode` takes one frame, with or without its 0: two glued frames are
+/// refused (the second was lost without a word), idle fill is EMPTY (it was a CRC error), and
+/// `antisway_link_error` tells an unknown code from "no error".
+#[test]
+fn link_decode_takes_one_frame_and_names_idle_fill() {
+    use antisway_ffi::link::*;
+    use std::ffi::CStr;
+    let mut buf = [0u8; 128];
+    let n = unsafe { antisway_link_encode_heartbeat(7, 99, buf.as_mut_ptr(), buf.len()) };
+    assert!(n > 0);
+    let frame = buf[..n as usize].to_vec();
+    let mut out = AntiswayLinkMessage::default();
+    let decode = |bytes: &[u8], out: &mut AntiswayLinkMessage| unsafe {
+        antisway_link_decode(bytes.as_ptr(), bytes.len(), out)
+    };
+    assert_eq!(decode(&frame, &mut out), 0);
+    assert_eq!((out.kind, out.seq), (LINK_HEARTBEAT, 7));
+    let mut two = frame.clone();
+    two.extend_from_slice(&frame);
+    assert_eq!(decode(&two, &mut out), LINK_BAD_COBS);
+    assert_eq!(decode(&[0], &mut out), LINK_EMPTY);
+    assert_eq!(decode(&[], &mut out), LINK_EMPTY);
+    let text = |code| {
+        unsafe { CStr::from_ptr(antisway_link_error(code)) }
+            .to_str()
+            .unwrap()
+    };
+    assert!(
+        text(LINK_EMPTY).starts_with("empty frame"),
+        "{}",
+        text(LINK_EMPTY)
+    );
+    assert_eq!(text(0), "no error");
+    assert_eq!(text(1), "not an ANTISWAY_LINK_* code");
+    assert_eq!(text(-9), "not an ANTISWAY_LINK_* code");
+}

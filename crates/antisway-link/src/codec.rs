@@ -34,7 +34,8 @@ pub enum DecodeError {
     /// More bytes than any valid frame before the next zero.
     #[error("frame longer than {MAX_ENCODED} bytes")]
     Oversize,
-    /// The bytes between two zeros are not valid COBS.
+    /// The bytes between two zeros are not valid COBS, or [`decode`] was given a zero
+    /// inside them (two frames or more given as one: only the first would have been read).
     #[error("bad COBS encoding")]
     Cobs,
     /// Too short to hold a CRC, or the CRC does not match.
@@ -46,6 +47,10 @@ pub enum DecodeError {
     /// CRC and version fine but the contents do not decode as a frame of this protocol.
     #[error("malformed frame contents")]
     Malformed,
+    /// No bytes between two zeros: idle fill, not a frame ([`FrameDecoder`] skips it;
+    /// only [`decode`], given one, says so).
+    #[error("empty frame (idle fill between two zeros)")]
+    Empty,
 }
 
 /// Encodes `frame` into `out` (at least [`MAX_ENCODED`] bytes), trailing zero included;
@@ -63,10 +68,18 @@ pub fn encode(frame: &Frame, out: &mut [u8]) -> Result<usize, EncodeError> {
     Ok(corncobs::encode_buf(&payload[..body_len + 4], out))
 }
 
-/// Decodes one frame from the bytes between two zeros (without the zero).
+/// Decodes one frame from the bytes between two zeros (without the zero). A zero among
+/// them is refused ([`DecodeError::Cobs`]): COBS stops at it, so the bytes after it, the next
+/// frame perhaps, were dropped without a word.
 pub fn decode(encoded: &[u8]) -> Result<Frame, DecodeError> {
     if encoded.len() > MAX_ENCODED - 1 {
         return Err(DecodeError::Oversize);
+    }
+    if encoded.is_empty() {
+        return Err(DecodeError::Empty);
+    }
+    if encoded.contains(&0) {
+        return Err(DecodeError::Cobs);
     }
     let mut payload = [0u8; MAX_ENCODED];
     // corncobs wants the terminating zero, which the stream decoder has consumed.
@@ -125,6 +138,8 @@ impl DecoderStats {
             Err(DecodeError::Crc) => self.bad_crc += 1,
             Err(DecodeError::WrongVersion(_)) => self.wrong_version += 1,
             Err(DecodeError::Malformed) => self.malformed += 1,
+            // (Never pushed: the stream skips idle fill before decoding.)
+            Err(DecodeError::Empty) => {}
         }
     }
 }

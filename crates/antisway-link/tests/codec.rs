@@ -267,3 +267,29 @@ fn a_datagram_without_its_trailing_zero_does_not_spoil_the_next() {
     assert_eq!(d.end_of_datagram(), Some(Err(DecodeError::Oversize)));
     assert_eq!(d.push_all(&buf[..n]), vec![Ok(good)]);
 }
+
+/// `decode` takes one frame: two glued together, or a frame with bytes after a zero, are
+/// refused (COBS stopped at the zero, and the rest was dropped without a word), and no bytes
+/// at all is idle fill, said as such.
+#[test]
+fn decode_takes_exactly_one_frame() {
+    use antisway_link::codec::decode;
+    let mut buf = [0u8; MAX_ENCODED];
+    let a = Frame::new(7, Message::Heartbeat { time_us: 1 });
+    let n = encode(&a, &mut buf).unwrap();
+    let one = buf[..n - 1].to_vec();
+    assert_eq!(decode(&one), Ok(a));
+    let mut two = buf[..n].to_vec();
+    two.extend_from_slice(&one);
+    assert_eq!(decode(&two), Err(DecodeError::Cobs));
+    let mut trailing = buf[..n].to_vec();
+    trailing.extend_from_slice(&[0x33, 0x44, 0x55]);
+    assert_eq!(decode(&trailing), Err(DecodeError::Cobs));
+    assert_eq!(decode(&[]), Err(DecodeError::Empty));
+    // The stream decoder still skips idle fill and takes both frames.
+    let mut d = FrameDecoder::new();
+    let mut stream = vec![0u8, 0];
+    stream.extend_from_slice(&two);
+    stream.push(0);
+    assert_eq!(d.push_all(&stream), vec![Ok(a), Ok(a)]);
+}
