@@ -433,6 +433,11 @@ fn a_bad_set_names_the_option_and_the_fix() {
         ("samples", "expected `.` or `=`"),
         ("samples = 1 2", "not TOML"),
         ("samples.x = 1", "is a value, not a section"),
+        // 30 000 parts overflowed the stack (an abort, not an error).
+        (
+            &format!("{}=1", vec!["a"; 30_000].join(".")),
+            "a key of more than 32 dotted parts",
+        ),
         (
             "parameters.bogus = { dist = \"constant\", value = 1.0 }",
             "bogus",

@@ -96,6 +96,9 @@ pub struct SpecEdit {
     pub create: bool,
 }
 
+/// Most dotted parts a `--set` key may have (a scenario's or a spec's keys are a few deep).
+pub const MAX_KEY_PARTS: usize = 32;
+
 impl SpecEdit {
     /// `key` set to `value` by `option`; the key's tables must exist.
     pub fn new(key: &[&str], value: toml::Value, option: String) -> SpecEdit {
@@ -142,8 +145,17 @@ impl SpecEdit {
     }
 
     pub fn parse_set_for(arg: &str, example: &str) -> anyhow::Result<SpecEdit> {
+        // (A long argument said by its start: a 60 KB key was echoed whole.)
+        let said = if arg.chars().count() > 100 {
+            let start: String = arg.chars().take(60).collect();
+            format!("{start}… ({} bytes)", arg.len())
+        } else {
+            arg.to_string()
+        };
         let fail = |why: String| {
-            anyhow::anyhow!("--set {arg}: {why}; write KEY=VALUE with a TOML value, e.g. {example}")
+            anyhow::anyhow!(
+                "--set {said}: {why}; write KEY=VALUE with a TOML value, e.g. {example}"
+            )
         };
         let bare = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-';
         let mut key = Vec::new();
@@ -176,6 +188,13 @@ impl SpecEdit {
                 rest = &rest[end..];
             }
             key.push(part.to_string());
+            if key.len() > MAX_KEY_PARTS {
+                // One nested table per part: tens of thousands overflowed the stack when the
+                // edited document was written out (the TOML reader caps its files' depth).
+                return Err(fail(format!(
+                    "a key of more than {MAX_KEY_PARTS} dotted parts is no key of any section"
+                )));
+            }
             rest = rest.trim_start();
             if let Some(r) = rest.strip_prefix('.') {
                 rest = r.trim_start();
