@@ -18,12 +18,14 @@ pub struct TimingSummary {
 }
 
 impl TimingSummary {
-    /// Summarises `samples` given in seconds (nearest-rank percentiles).
+    /// Summarises the finite ones of `samples` given in seconds (nearest-rank percentiles);
+    /// none: all zero.
     pub fn from_seconds(samples: &[f64]) -> Self {
-        if samples.is_empty() {
+        let mut s: Vec<f64> = samples.iter().copied().filter(|x| x.is_finite()).collect();
+        // (Tested after the filter: none finite made the rank's clamp(1, 0) panic.)
+        if s.is_empty() {
             return TimingSummary::default();
         }
-        let mut s: Vec<f64> = samples.iter().copied().filter(|x| x.is_finite()).collect();
         s.sort_by(f64::total_cmp);
         let rank = |p: f64| {
             let k = ((p * s.len() as f64).ceil() as usize).clamp(1, s.len());
@@ -53,5 +55,7 @@ mod tests {
         assert!((s.max_ms - 100.0).abs() < 1e-9);
         assert!((s.mean_ms - 50.5).abs() < 1e-9);
         assert_eq!(TimingSummary::from_seconds(&[]).count, 0);
+        let none_finite = TimingSummary::from_seconds(&[f64::NAN, f64::INFINITY]);
+        assert_eq!(none_finite, TimingSummary::default());
     }
 }
