@@ -556,6 +556,30 @@ fn build_error(text: &str) -> Option<String> {
         .map(|e| e.to_string())
 }
 
+/// A sample period outside 1e-9 … 1000 s is refused when the controller is built (5e-324 s
+/// was taken, and its rate filter's 1/dt overflowed at the first sample); the ends build.
+#[test]
+fn sample_periods_outside_their_range_are_refused() {
+    // (`none`: a PID's own checks tie its tracking time to the period.)
+    let c = ControllerConfig::of_kind(antisway_control::config::ControllerKind::None);
+    let robot = antisway_model::Robot::paper();
+    let (lo, hi) = antisway_control::SAMPLE_PERIOD_RANGE;
+    for (dt, ok) in [
+        (lo, true),
+        (hi, true),
+        (5e-324, false),
+        (0.0, false),
+        (1e300, false),
+        (f64::NAN, false),
+    ] {
+        let r = build_for_robot(&c, LIMITS, dt, &robot, 0.0, None);
+        assert_eq!(r.is_ok(), ok, "{dt:e}");
+        if let Err(e) = r {
+            assert!(e.to_string().contains("1e-9 to 1000 s"), "{e}");
+        }
+    }
+}
+
 /// The bounds on gains, multipliers and the target refuse nothing a controller would use:
 /// each at its limit (or just inside the paper robot's reach) builds.
 #[test]
