@@ -410,14 +410,7 @@ fn set_changes_one_parameter_and_no_other_draw() {
 /// scenario's (a parameter's distribution, one value, is replaced whole as before).
 #[test]
 fn a_table_that_would_drop_spec_keys_is_refused() {
-    let (ok, _, err) = antisway(&[
-        "sweep",
-        "sweeps/default.toml",
-        "--samples",
-        "1",
-        "--set",
-        "parameters={wind_speed={dist=\"constant\", value=1.0}}",
-    ]);
+    let (ok, err) = default_sweep_with("parameters={wind_speed={dist=\"constant\", value=1.0}}");
     assert!(!ok, "{err}");
     assert!(
         err.contains("a table replaces the whole [parameters] of sweeps/default.toml")
@@ -445,17 +438,23 @@ fn a_bad_set_names_the_option_and_the_fix() {
         // The spec's controller files fell back to the shipped ones without a word.
         ("base_dir=\"no/such/dir\"", "is not a directory"),
     ] {
-        let (ok, _, err) = antisway(&[
-            "sweep",
-            "sweeps/default.toml",
-            "--samples",
-            "1",
-            "--set",
-            set,
-        ]);
+        let (ok, err) = default_sweep_with(set);
         assert!(!ok, "{set}");
         assert!(err.contains(says), "{set}: {err}");
     }
+}
+
+/// `sweep sweeps/default.toml --samples 1 --set SET`: whether it succeeded, and its stderr.
+fn default_sweep_with(set: &str) -> (bool, String) {
+    let (ok, _, err) = antisway(&[
+        "sweep",
+        "sweeps/default.toml",
+        "--samples",
+        "1",
+        "--set",
+        set,
+    ]);
+    (ok, err)
 }
 
 /// An error in the spec read with overrides is told in the user's own terms: a spec that does
