@@ -3,8 +3,10 @@
 use std::io::IsTerminal;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
 
-use indicatif::{ParallelProgressIterator, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -22,7 +24,7 @@ use crate::spec::SweepSpec;
 pub struct RunOptions {
     /// Worker threads; None uses all cores.
     pub jobs: Option<usize>,
-    /// Draw a progress bar on stderr (only if stderr is a terminal).
+    /// Report progress on stderr: a bar on a terminal, a line at each tenth elsewhere ([`Progress`]).
     pub progress: bool,
 }
 
@@ -140,7 +142,7 @@ pub fn run_samples<E: Evaluate>(
             &bar,
         )?);
     }
-    bar.finish_and_clear();
+    bar.finish();
     Ok(records)
 }
 
@@ -163,29 +165,93 @@ pub fn run_prepared<E: Evaluate>(
         options,
         &bar,
     )?;
-    bar.finish_and_clear();
+    bar.finish();
     Ok(records)
 }
 
-fn progress_bar(total: usize, progress: bool) -> ProgressBar {
-    progress_bar_of(total, progress, "runs")
+fn progress_bar(total: usize, progress: bool) -> Progress {
+    Progress::new("sweep", total, progress, "runs")
 }
 
-/// A progress bar on stderr over `total` `units` (hidden unless `progress` and stderr is a
-/// terminal, so logs and tests see no bar), for the commands that run many crossings.
-pub fn progress_bar_of(total: usize, progress: bool, units: &str) -> ProgressBar {
-    let bar = if progress && std::io::stderr().is_terminal() {
-        ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template(&format!(
-            "{{bar:40}} {{pos}}/{{len}} {units}, {{per_sec}}, eta {{eta}}"
+/// Progress of a command that runs many crossings, on stderr. On a terminal it is a bar; on
+/// anything else (a batch job's log under Slurm or GNU parallel, where a redrawn bar would be
+/// noise and indicatif draws nothing) it is one line at each tenth of the work, so that a log
+/// shows the sweep moving. Nothing at all when `enabled` is false (`--quiet`).
+pub struct Progress {
+    bar: ProgressBar,
+    lines: Option<ProgressLines>,
+}
+
+/// The log-line form of [`Progress`].
+struct ProgressLines {
+    what: String,
+    units: String,
+    total: usize,
+    done: AtomicUsize,
+    start: Instant,
+}
+
+impl Progress {
+    /// Progress over `total` `units` of work, reported as `what` in log lines.
+    pub fn new(what: &str, total: usize, enabled: bool, units: &str) -> Self {
+        let terminal = std::io::stderr().is_terminal();
+        let bar = if enabled && terminal {
+            ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr())
+        } else {
+            ProgressBar::hidden()
+        };
+        bar.set_style(
+            ProgressStyle::with_template(&format!(
+                "{{bar:40}} {{pos}}/{{len}} {units}, {{per_sec}}, eta {{eta}}"
+            ))
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        let lines = (enabled && !terminal && total > 0).then(|| ProgressLines {
+            what: what.to_owned(),
+            units: units.to_owned(),
+            total,
+            done: AtomicUsize::new(0),
+            start: Instant::now(),
+        });
+        Progress { bar, lines }
+    }
+
+    /// One more unit done (from any thread).
+    pub fn inc(&self) {
+        self.bar.inc(1);
+        if let Some(l) = &self.lines {
+            let done = l.done.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Some(line) = l.line_at(done, l.start.elapsed().as_secs_f64()) {
+                eprintln!("{line}");
+            }
+        }
+    }
+
+    /// Clears the bar (the log lines stay).
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+impl ProgressLines {
+    /// The line to log when the `done`-th unit finishes after `elapsed` seconds: one as the
+    /// work passes each tenth of `total`, none in between.
+    fn line_at(&self, done: usize, elapsed: f64) -> Option<String> {
+        let tenth = |n: usize| n.saturating_mul(10) / self.total;
+        if done == 0 || done > self.total || tenth(done) == tenth(done - 1) {
+            return None;
+        }
+        let rate = done as f64 / elapsed.max(1e-9);
+        let left = (self.total - done) as f64 / rate;
+        Some(format!(
+            "{}: {done}/{} {} ({} %), {elapsed:.1} s, {rate:.0} {}/s, about {left:.0} s left",
+            self.what,
+            self.total,
+            self.units,
+            done * 100 / self.total,
+            self.units
         ))
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar
+    }
 }
 
 /// Every (sample, controller) job of `samples`, in parallel, sample-major.
@@ -196,14 +262,13 @@ fn run_jobs<E: Evaluate>(
     samples: &[Sample],
     scenarios: &[E::Scenario],
     options: RunOptions,
-    bar: &ProgressBar,
+    bar: &Progress,
 ) -> Result<Vec<Record>, SweepError> {
     let nc = controllers.len();
     let total = samples.len() * nc;
     let run = || {
         (0..total)
             .into_par_iter()
-            .progress_with(bar.clone())
             .map(|job| {
                 let sample = &samples[job / nc];
                 let (label, controller) = &controllers[job % nc];
@@ -218,6 +283,7 @@ fn run_jobs<E: Evaluate>(
                 if !m.is_finite() {
                     return Err(err(format!("the run gave a non-finite metric: {m:?}")));
                 }
+                bar.inc();
                 Ok(Record::new(sample, label, &m, &spec.safety))
             })
             .collect::<Result<Vec<Record>, SweepError>>()
@@ -621,4 +687,56 @@ fn check_shard_records(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lines(total: usize) -> ProgressLines {
+        ProgressLines {
+            what: "sweep".into(),
+            units: "runs".into(),
+            total,
+            done: AtomicUsize::new(0),
+            start: Instant::now(),
+        }
+    }
+
+    /// The units after which a log line is written, for `total` units.
+    fn logged(total: usize) -> Vec<usize> {
+        let l = lines(total);
+        (0..=total + 1)
+            .filter(|&n| l.line_at(n, 1.0).is_some())
+            .collect()
+    }
+
+    #[test]
+    fn a_log_line_at_each_tenth_and_at_the_end() {
+        assert_eq!(
+            logged(40),
+            vec![4, 8, 12, 16, 20, 24, 28, 32, 36, 40],
+            "one line per tenth of 40 runs"
+        );
+        // Fewer units than tenths: a line after every unit, the last at the end.
+        assert_eq!(logged(3), vec![1, 2, 3]);
+        assert_eq!(logged(1), vec![1]);
+        // Not a multiple of 10: still ten lines, the last at the end.
+        let l = logged(40_001);
+        assert_eq!(l.len(), 10);
+        assert_eq!(l.last(), Some(&40_001));
+    }
+
+    #[test]
+    fn a_log_line_says_how_far_and_how_fast() {
+        let l = lines(40_000);
+        assert_eq!(
+            l.line_at(4_000, 10.0).as_deref(),
+            Some("sweep: 4000/40000 runs (10 %), 10.0 s, 400 runs/s, about 90 s left")
+        );
+        assert_eq!(
+            l.line_at(40_000, 100.0).as_deref(),
+            Some("sweep: 40000/40000 runs (100 %), 100.0 s, 400 runs/s, about 0 s left")
+        );
+    }
 }

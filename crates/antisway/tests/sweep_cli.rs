@@ -715,3 +715,41 @@ fn optimize_refuses_edits_it_would_not_run() {
         );
     }
 }
+
+/// With stderr not a terminal (a batch job's log) a sweep logs a line at each tenth of its
+/// runs instead of drawing a bar, and `--quiet` silences it; the results are the same.
+#[test]
+fn a_sweep_logs_its_progress_unless_quiet() {
+    let (logged, quiet) = (tmp("progress-logged"), tmp("progress-quiet"));
+    let args = |out: &Path| {
+        vec![
+            "sweep".to_owned(),
+            "sweeps/default.toml".to_owned(),
+            "--samples".to_owned(),
+            "2".to_owned(),
+            "--controller".to_owned(),
+            "none".to_owned(),
+            "--out".to_owned(),
+            out.to_str().unwrap().to_owned(),
+        ]
+    };
+    let a = args(&logged);
+    let (ok, _, err) = antisway(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(ok, "{err}");
+    let progress: Vec<&str> = err.lines().filter(|l| l.starts_with("sweep: ")).collect();
+    assert_eq!(progress.len(), 2, "a line after each of the 2 runs:\n{err}");
+    assert!(progress[0].starts_with("sweep: 1/2 runs (50 %), "), "{err}");
+    assert!(
+        progress[1].starts_with("sweep: 2/2 runs (100 %), "),
+        "{err}"
+    );
+    let mut q = args(&quiet);
+    q.push("--quiet".to_owned());
+    let (ok, _, err) = antisway(&q.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(ok, "{err}");
+    assert!(!err.contains("sweep: "), "--quiet logs no progress:\n{err}");
+    assert_eq!(
+        std::fs::read(logged.join("samples.csv")).unwrap(),
+        std::fs::read(quiet.join("samples.csv")).unwrap()
+    );
+}

@@ -11,7 +11,6 @@ use std::path::{Path, PathBuf};
 use antisway_control::ControllerConfig;
 use antisway_sim::{run_crossing, try_run};
 use anyhow::Context;
-use indicatif::ParallelProgressIterator;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -41,6 +40,9 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/scan")]
     pub out: PathBuf,
+    /// No progress on stderr (a bar on a terminal, otherwise a line at each tenth of the values).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Most values a scan steps through (each one a crossing per controller).
@@ -310,13 +312,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         Ok(rows)
     };
-    let bar = antisway_sweep::run::progress_bar_of(points.len(), true, "values");
+    let bar = antisway_sweep::run::Progress::new("scan", points.len(), !args.quiet, "values");
     let per_value: Vec<anyhow::Result<Vec<ScanRow>>> = points
         .par_iter()
-        .progress_with(bar.clone())
-        .map(at_value)
+        .map(|point| {
+            let rows = at_value(point);
+            bar.inc();
+            rows
+        })
         .collect();
-    bar.finish_and_clear();
+    bar.finish();
     let mut rows = Vec::with_capacity(points.len() * controllers.len());
     for r in per_value {
         rows.extend(r?);

@@ -27,7 +27,7 @@ pub struct Args {
     /// Run only slice K of N (1-based), for batch schedulers; combine with `sweep merge`.
     #[arg(long)]
     pub shard: Option<String>,
-    /// No progress bar (it is drawn only when stderr is a terminal anyway).
+    /// No progress on stderr (a bar on a terminal, otherwise a line at each tenth of the runs).
     #[arg(long)]
     pub quiet: bool,
     #[command(flatten)]
