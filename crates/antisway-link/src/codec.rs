@@ -44,7 +44,8 @@ pub enum DecodeError {
     /// CRC fine but the sender speaks another protocol version.
     #[error("peer speaks protocol version {0}, this side speaks {PROTOCOL_VERSION}")]
     WrongVersion(u8),
-    /// CRC and version fine but the contents do not decode as a frame of this protocol.
+    /// CRC and version fine but the contents do not decode as a frame of this protocol, or
+    /// are not the one encoding the protocol gives that frame (a varint longer than it needs).
     #[error("malformed frame contents")]
     Malformed,
     /// No bytes between two zeros: idle fill, not a frame ([`FrameDecoder`] skips it;
@@ -99,8 +100,16 @@ pub fn decode(encoded: &[u8]) -> Result<Frame, DecodeError> {
     if body[0] != PROTOCOL_VERSION {
         return Err(DecodeError::WrongVersion(body[0]));
     }
-    match postcard::take_from_bytes::<Frame>(body) {
-        Ok((frame, [])) => Ok(frame),
+    let frame = match postcard::take_from_bytes::<Frame>(body) {
+        Ok((frame, [])) => frame,
+        _ => return Err(DecodeError::Malformed),
+    };
+    // postcard also reads a varint written longer than it needs (`85 00` for 5), which this
+    // protocol's encoder never writes: a frame has one encoding, so that its bytes and its
+    // meaning stay one to one (what a log or a replay compares).
+    let mut canonical = [0u8; MAX_PAYLOAD];
+    match postcard::to_slice(&frame, &mut canonical) {
+        Ok(bytes) if *bytes == *body => Ok(frame),
         _ => Err(DecodeError::Malformed),
     }
 }

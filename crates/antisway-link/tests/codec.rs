@@ -293,3 +293,44 @@ fn decode_takes_exactly_one_frame() {
     stream.push(0);
     assert_eq!(d.push_all(&stream), vec![Ok(a), Ok(a)]);
 }
+
+/// A frame whose CRC is right but whose sequence number is a varint written longer than it
+/// needs (`85 00` for 5) is refused as malformed: each frame has one encoding.
+#[test]
+fn an_overlong_varint_is_refused() {
+    use antisway_link::codec::decode;
+    let frame = Frame::new(5, Message::Heartbeat { time_us: 9 });
+    let mut body = [0u8; 64];
+    let canonical = postcard::to_slice(&frame, &mut body).unwrap().to_vec();
+    assert_eq!(
+        canonical[1], 0x05,
+        "seq 5 is one varint byte: {canonical:02x?}"
+    );
+    let wire = |body: &[u8]| {
+        let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(body);
+        let mut payload = body.to_vec();
+        payload.extend_from_slice(&crc.to_le_bytes());
+        let mut out = [0u8; MAX_ENCODED + 8];
+        let n = corncobs::encode_buf(&payload, &mut out);
+        out[..n - 1].to_vec()
+    };
+    // The hand-made wire form of the canonical body is the encoder's, and decodes.
+    let mut buf = [0u8; MAX_ENCODED];
+    let n = encode(&frame, &mut buf).unwrap();
+    assert_eq!(wire(&canonical), buf[..n - 1].to_vec());
+    assert_eq!(decode(&wire(&canonical)), Ok(frame));
+    // The same frame with seq as `85 00`: postcard reads it as 5, the codec refuses it.
+    let mut overlong = vec![canonical[0], 0x85, 0x00];
+    overlong.extend_from_slice(&canonical[2..]);
+    assert_eq!(
+        postcard::from_bytes::<Frame>(&overlong).ok(),
+        Some(frame),
+        "postcard alone takes the overlong form"
+    );
+    assert_eq!(decode(&wire(&overlong)), Err(DecodeError::Malformed));
+    let mut d = FrameDecoder::new();
+    let mut stream = wire(&overlong);
+    stream.push(0);
+    assert_eq!(d.push_all(&stream), vec![Err(DecodeError::Malformed)]);
+    assert_eq!(d.stats().malformed, 1);
+}
