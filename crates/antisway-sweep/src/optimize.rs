@@ -8,8 +8,11 @@
 //! reported on held-out scenarios from another seed stream.
 
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
 
-use argmin::core::{CostFunction, Executor, State};
+use argmin::core::observers::{Observe, ObserverMode};
+use argmin::core::{CostFunction, Executor, State, KV};
 use argmin::solver::neldermead::NelderMead;
 use serde::{Deserialize, Serialize};
 
@@ -76,7 +79,7 @@ struct Objective<'a, E: Evaluate, B> {
     scenarios: &'a [E::Scenario],
     statistic: Statistic,
     options: RunOptions,
-    evaluations: AtomicU64,
+    evaluations: Arc<AtomicU64>,
     failed: AtomicU64,
 }
 
@@ -132,6 +135,55 @@ where
 
     fn cost(&self, x: &Vec<f64>) -> Result<f64, argmin::core::Error> {
         Ok(self.value(&self.values(x)))
+    }
+}
+
+/// The tuning's progress on stderr (when [`RunOptions::progress`]): a line at each new best and
+/// at least every tenth iteration, so that a long `optimize` shows it is moving.
+struct ProgressLog {
+    statistic: &'static str,
+    initial_mm: f64,
+    max_iterations: u64,
+    evaluations: Arc<AtomicU64>,
+    start: Instant,
+    last_best: f64,
+}
+
+impl ProgressLog {
+    /// The line after `iteration` iterations (1 for the first) with the best cost so far
+    /// `best_mm`, if one is due.
+    fn line(
+        &mut self,
+        iteration: u64,
+        best_mm: f64,
+        evaluations: u64,
+        elapsed: f64,
+    ) -> Option<String> {
+        let improved = best_mm < self.last_best;
+        if !(improved || iteration % 10 == 0) {
+            return None;
+        }
+        self.last_best = self.last_best.min(best_mm);
+        Some(format!(
+            "optimize: iteration {iteration}/{}, best {} {best_mm:.4} mm on the training set (initial {:.4} mm), {evaluations} evaluations, {elapsed:.1} s",
+            self.max_iterations, self.statistic, self.initial_mm
+        ))
+    }
+}
+
+impl<I: State<Float = f64>> Observe<I> for ProgressLog {
+    fn observe_iter(&mut self, state: &I, _kv: &KV) -> Result<(), argmin::core::Error> {
+        let evaluations = self.evaluations.load(Ordering::Relaxed);
+        let elapsed = self.start.elapsed().as_secs_f64();
+        if let Some(line) = self.line(
+            state.get_iter() + 1,
+            state.get_best_cost(),
+            evaluations,
+            elapsed,
+        ) {
+            eprintln!("{line}");
+        }
+        Ok(())
     }
 }
 
@@ -193,7 +245,7 @@ where
             progress: false,
             ..options
         },
-        evaluations: AtomicU64::new(0),
+        evaluations: Arc::new(AtomicU64::new(0)),
         failed: AtomicU64::new(0),
     };
     let train_initial_mm = objective.value(initial);
@@ -213,8 +265,21 @@ where
         .with_sd_tolerance(1e-4)
         .map_err(|e| SweepError::Optimize(e.to_string()))?;
     let max_iters = settings.max_iterations;
-    let result = Executor::new(&objective, solver)
-        .configure(|s| s.max_iters(max_iters))
+    let mut executor = Executor::new(&objective, solver).configure(|s| s.max_iters(max_iters));
+    if options.progress {
+        executor = executor.add_observer(
+            ProgressLog {
+                statistic: settings.statistic.name(),
+                initial_mm: train_initial_mm,
+                max_iterations: max_iters,
+                evaluations: Arc::clone(&objective.evaluations),
+                start: Instant::now(),
+                last_best: f64::INFINITY,
+            },
+            ObserverMode::Always,
+        );
+    }
+    let result = executor
         .run()
         .map_err(|e| SweepError::Optimize(e.to_string()))?;
     let state = result.state();
@@ -240,7 +305,12 @@ where
     test_spec.controllers = vec!["initial".into(), "tuned".into()];
     test_spec.samples = settings.test_samples;
     test_spec.seed = held_out_seed(spec.seed);
-    let records = run_samples(&test_spec, evaluator, &controllers, &test, options)?;
+    // The held-out set takes seconds: no progress of its own in the tuning's log.
+    let quiet = RunOptions {
+        progress: false,
+        ..options
+    };
+    let records = run_samples(&test_spec, evaluator, &controllers, &test, quiet)?;
     let stat_of = |label: &str| {
         let v: Vec<f64> = records
             .iter()
@@ -271,4 +341,31 @@ where
         train_samples: settings.train_samples,
         test_samples: settings.test_samples,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_progress_log_writes_at_each_new_best_and_every_tenth_iteration() {
+        let mut log = ProgressLog {
+            statistic: "p95",
+            initial_mm: 2.5,
+            max_iterations: 30,
+            evaluations: Arc::new(AtomicU64::new(0)),
+            start: Instant::now(),
+            last_best: f64::INFINITY,
+        };
+        assert_eq!(
+            log.line(1, 2.0, 4, 1.25).as_deref(),
+            Some("optimize: iteration 1/30, best p95 2.0000 mm on the training set (initial 2.5000 mm), 4 evaluations, 1.2 s")
+        );
+        // No better: nothing until the tenth iteration.
+        assert_eq!(log.line(2, 2.0, 6, 2.0), None);
+        assert!(log.line(10, 2.0, 20, 9.0).is_some());
+        // Better: a line at once.
+        assert!(log.line(11, 1.5, 22, 10.0).is_some());
+        assert_eq!(log.line(12, 1.5, 24, 11.0), None);
+    }
 }

@@ -753,3 +753,43 @@ fn a_sweep_logs_its_progress_unless_quiet() {
         std::fs::read(quiet.join("samples.csv")).unwrap()
     );
 }
+
+/// `optimize` logs its progress on stderr (the first iteration is always a new best), and
+/// `--quiet` silences it without changing the tuned controller.
+#[test]
+fn optimize_logs_its_progress_unless_quiet() {
+    let (logged, quiet) = (tmp("optimize-logged"), tmp("optimize-quiet"));
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "optimize",
+            "sweeps/optimize.toml",
+            "--train-samples",
+            "2",
+            "--test-samples",
+            "1",
+            "--max-iterations",
+            "2",
+            "--jobs",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let (ok, _, err) = antisway(&args);
+        assert!(ok, "{err}");
+        let tuned = std::fs::read_to_string(out.join("tuned_controller.toml")).unwrap();
+        (err, tuned)
+    };
+    let (err, tuned) = run(&logged, &[]);
+    let first = err
+        .lines()
+        .find(|l| l.starts_with("optimize: iteration 1/2, best p95 "))
+        .unwrap_or_else(|| panic!("no first iteration line:\n{err}"));
+    assert!(
+        first.contains(" mm on the training set (initial "),
+        "{first}"
+    );
+    let (err_quiet, tuned_quiet) = run(&quiet, &["--quiet"]);
+    assert!(!err_quiet.contains("optimize: iteration"), "{err_quiet}");
+    assert_eq!(tuned, tuned_quiet);
+}

@@ -24,6 +24,9 @@ pub struct Args {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_parser = super::count::<usize>(1, super::sweep::MAX_JOBS as u64))]
     pub jobs: Option<usize>,
+    /// No progress on stderr (a line at each new best and at least every tenth iteration).
+    #[arg(long)]
+    pub quiet: bool,
     #[command(flatten)]
     pub overrides: Overrides,
 }
@@ -360,7 +363,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let options = RunOptions {
         jobs: args.jobs,
-        progress: false,
+        progress: !args.quiet,
     };
     let stem = args
         .spec
