@@ -62,7 +62,9 @@ pub use motion::TiltMotion;
 pub use statics::{
     BalanceTorques, StaticEquilibrium, StaticsError, SwingGeometry, ZeroOffsetSolution,
 };
-pub use validate::{RobotError, MAX_AREA, MAX_GRAVITY, MAX_INERTIA, MAX_LENGTH, MAX_MASS};
+pub use validate::{
+    RobotError, MAX_AREA, MAX_GRAVITY, MAX_INERTIA, MAX_LENGTH, MAX_MASS, MIN_AREA, MIN_LENGTH,
+};
 
 /// Standard gravity as the paper uses it (its coefficient 119.56 = 12.2 kg · 9.8 m/s²).
 pub const PAPER_GRAVITY: f64 = 9.8;
