@@ -28,8 +28,8 @@ pub struct AdrcSettings {
 impl AdrcSettings {
     /// Validates the settings for a loop of period `dt_hint` (s): the first bad value's key
     /// in the controller file and why. The bandwidths must be at least
-    /// [`crate::config::BANDWIDTH_MIN`] and b0 within [`crate::config::INPUT_GAIN_RANGE`] in
-    /// size (see there).
+    /// [`crate::config::BANDWIDTH_MIN`], below 1/(2·dt) (ω_o) and 1/dt (ω_c), and b0 within
+    /// [`crate::config::INPUT_GAIN_RANGE`] in size (see there).
     pub(crate) fn check(&self, dt_hint: f64) -> Result<(), crate::config::Refusal> {
         if !crate::config::input_gain_ok(self.input_gain) {
             return Err((
@@ -64,6 +64,16 @@ impl AdrcSettings {
             return Err((
                 "adrc.observer_bandwidth",
                 "too high for the sample period (need 2·ω_o·dt < 1)",
+            ));
+        }
+        // The sampled loop e ← (1 − ω_c·dt)·e: beyond ω_c·dt = 1 it overshoots at every
+        // sample (beyond 2 it diverges), and ω_c = 1e300 rad/s was taken and ran the joint
+        // from one speed limit to the other, without a word.
+        if self.controller_bandwidth * dt_hint >= 1.0 {
+            return Err((
+                "adrc.controller_bandwidth",
+                "too high for the sample period (need ω_c·dt < 1: at most 1000 rad/s at 1 kHz; \
+                 the sampled loop overshoots at every sample beyond it)",
             ));
         }
         crate::config::check_target_offset(self.target_offset)

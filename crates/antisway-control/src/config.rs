@@ -559,9 +559,20 @@ pub const INPUT_GAIN_RANGE: (f64, f64) = (1e-6, 1e6);
 /// 50 mm error: ω = inf), and the run went on with no valid command and no key named.
 pub const GAIN_MAX: f64 = 1e12;
 
+/// Smallest non-zero |`pid.kp`|, |`pid.ki`|, |`pid.kd`| (either sign, in the file's units): the
+/// mirror of [`GAIN_MAX`] (the paper's smallest gain, kd = 0.0005 with e in mm, is 5e-10 with
+/// e in nm). 0 switches a term off; a gain of 5e-324 or 1e-300 was taken, and its products
+/// underflowed to 0 or a subnormal, so the term was off without a word.
+pub const GAIN_MIN: f64 = 1e-12;
+
 /// Largest |multiplier| of `fuzzy.correction_gains` and `feedforward.gain` (1: as
 /// designed, 0: off): 1e6 times the design is far past any use, and overflow lay beyond.
 pub const MULTIPLIER_MAX: f64 = 1e6;
+
+/// Smallest non-zero |multiplier| of `fuzzy.correction_gains` and `feedforward.gain`: a
+/// 1e-12 share of a correction or of ω_ff is none at all (a tuned ΔKd share is 9e-5, far
+/// above). 0 switches it off; 5e-324 was taken and underflowed to nothing, silently.
+pub const MULTIPLIER_MIN: f64 = 1e-12;
 
 /// Largest |`pid.target_offset`| (m) a controller takes without knowing the robot. δ = l8·sin β
 /// lies within ±l8 (the paper robot's l8 is 0.78 m at most), and a target is a few mm if
@@ -569,39 +580,67 @@ pub const MULTIPLIER_MAX: f64 = 1e6;
 /// refuses a target the robot's own l8 cannot reach.
 pub const TARGET_OFFSET_MAX: f64 = 1.0;
 
-/// `(key, gain)`s within ±[`GAIN_MAX`], else the first that is not, and why.
+/// Smallest non-zero |`pid.target_offset`| (m): a nanometre, far below any sensor of δ. A
+/// target of 5e-324 m was taken: no file means it, and it is subnormal in the law.
+pub const TARGET_OFFSET_MIN: f64 = 1e-9;
+
+/// Shortest non-zero `pid.derivative_filter_time` and longest `pid.derivative_filter_time`
+/// and `pid.tracking_time` (s): the sample periods' range ([`crate::SAMPLE_PERIOD_RANGE`]).
+/// A filter far shorter than any sample is no filter (write 0), and a time constant longer
+/// than 1000 s, longer than any run, does nothing within one: T_f = 1e300 s was taken and
+/// silently froze the derivative term (its rate filter never moved), T_t = 1e300 s made
+/// back-calculation bleed nothing.
+pub const TIME_CONSTANT_RANGE: (f64, f64) = crate::SAMPLE_PERIOD_RANGE;
+
+/// `(key, gain)`s 0 or within [`GAIN_MIN`] … [`GAIN_MAX`] in size, else the first that is
+/// not, and why.
 pub(crate) fn check_gains(gains: PidGains) -> Result<(), Refusal> {
     for (key, gain) in [
         ("pid.kp", gains.kp),
         ("pid.ki", gains.ki),
         ("pid.kd", gains.kd),
     ] {
-        if !(gain.is_finite() && gain.abs() <= GAIN_MAX) {
+        let size = gain.abs();
+        if !(gain == 0.0 || (GAIN_MIN..=GAIN_MAX).contains(&size)) {
             return Err((
                 key,
                 "a gain must be a finite number within ±1e12 in the file's units (the paper's \
-                 kp is 0.3 rad/s per mm): beyond that the law's products overflow",
+                 kp is 0.3 rad/s per mm): beyond that the law's products overflow; and 0 or at \
+                 least 1e-12 in size (a smaller gain underflows, leaving its term silently \
+                 off; write 0 to switch a term off)",
             ));
         }
     }
     Ok(())
 }
 
-/// `pid.target_offset` (m) finite and within ±[`TARGET_OFFSET_MAX`] (for the laws that read it).
+/// `pid.target_offset` (m) 0 or within [`TARGET_OFFSET_MIN`] … [`TARGET_OFFSET_MAX`] in size
+/// (for the laws that read it).
 pub(crate) fn check_target_offset(x: f64) -> Result<(), Refusal> {
-    if x.is_finite() && x.abs() <= TARGET_OFFSET_MAX {
+    if x == 0.0 || (TARGET_OFFSET_MIN..=TARGET_OFFSET_MAX).contains(&x.abs()) {
         return Ok(());
     }
     Err((
         "pid.target_offset",
         "must be a finite number of metres within ±1 (δ = l8·sin β is within ±l8; 0.01 is \
-         10 mm)",
+         10 mm), and 0 or at least 1e-9 (a nanometre) in size",
     ))
 }
 
-/// `x` is finite and within ±[`MULTIPLIER_MAX`].
+/// `x` is 0, or finite with its size within [`MULTIPLIER_MIN`] … [`MULTIPLIER_MAX`].
 pub(crate) fn multiplier_ok(x: f64) -> bool {
-    x.is_finite() && x.abs() <= MULTIPLIER_MAX
+    x == 0.0 || (MULTIPLIER_MIN..=MULTIPLIER_MAX).contains(&x.abs())
+}
+
+/// `pid.derivative_filter_time` (s) is 0 or within [`TIME_CONSTANT_RANGE`].
+pub(crate) fn filter_time_ok(t: f64) -> bool {
+    t == 0.0 || (TIME_CONSTANT_RANGE.0..=TIME_CONSTANT_RANGE.1).contains(&t)
+}
+
+/// `pid.tracking_time` (s) is positive and at most [`TIME_CONSTANT_RANGE`]'s longest (the
+/// sample period is its floor, checked where it is known).
+pub(crate) fn tracking_time_ok(t: f64) -> bool {
+    t > 0.0 && t <= TIME_CONSTANT_RANGE.1
 }
 
 /// `x` is a scale within [`SCALE_RANGE`] (so finite and positive).

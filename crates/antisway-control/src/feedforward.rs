@@ -264,7 +264,8 @@ impl FeedforwardSettings {
             return Err((
                 "feedforward.gain",
                 "must be a finite number within ±1e6 (a multiplier on ω_ff; 1: the full rate, \
-                 0: off)",
+                 0: off), and 0 or at least 1e-12 in size (a smaller one underflows to no \
+                 feedforward, silently)",
             ));
         }
         let wo = self.observer_bandwidth;

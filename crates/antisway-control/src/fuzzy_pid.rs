@@ -139,7 +139,8 @@ impl FuzzyPidSettings {
             return Err((
                 "fuzzy.correction_gains",
                 "must be three finite numbers within ±1e6 (multipliers on ΔKp, ΔKi, ΔKd; 1: \
-                 the rule base's own)",
+                 the rule base's own), each 0 (off) or at least 1e-12 in size (a smaller share \
+                 underflows to no correction, silently)",
             ));
         }
         Ok(())

@@ -358,12 +358,19 @@ impl PidCore {
         if settings.direction != 1.0 && settings.direction != -1.0 {
             return Err(("pid.direction", "must be +1 or -1"));
         }
-        if !(settings.derivative_filter_time.is_finite() && settings.derivative_filter_time >= 0.0)
-        {
-            return Err(("pid.derivative_filter_time", "must be ≥ 0 s"));
+        if !crate::config::filter_time_ok(settings.derivative_filter_time) {
+            return Err((
+                "pid.derivative_filter_time",
+                "must be 0 (no filter) or from 1e-9 to 1000 s: a shorter filter is none, and a \
+                 longer one, beyond any run, silently freezes the derivative term",
+            ));
         }
-        if !(settings.tracking_time.is_finite() && settings.tracking_time > 0.0) {
-            return Err(("pid.tracking_time", "must be > 0 s"));
+        if !crate::config::tracking_time_ok(settings.tracking_time) {
+            return Err((
+                "pid.tracking_time",
+                "must be from the sample period to 1000 s: a longer tracking time, beyond any \
+                 run, bleeds nothing from the integral within one",
+            ));
         }
         crate::config::check_target_offset(settings.target_offset)
     }
