@@ -182,16 +182,19 @@ impl Scenario {
                 format!("must be > 0 s, got {} s", plan.duration),
             ));
         }
-        let period = 1.0 / self.integration.control_rate;
+        // The rate checked first: a rate of 0 or −1 made this "shorter than one control
+        // period (inf s)" naming the duration.
+        let period = self.control_period()?;
         let n = plan.duration / period;
         // (A phase of no period ran and was reported: duration = 1e-320 s.)
         if n.round() < 1.0 {
             return Err(SimError::invalid(
                 &field("duration"),
                 format!(
-                    "{} s is shorter than one control period ({} s); the forearm's phase needs at least one",
+                    "{} s is shorter than one control period ({} s at integration.control_rate = {} Hz); the forearm's phase needs at least one",
                     num(plan.duration),
-                    num(period)
+                    num(period),
+                    num(self.integration.control_rate)
                 ),
             ));
         }
@@ -304,13 +307,18 @@ impl Crossing {
         let mut m = self.forearm_template.clone();
         let plan = self.forearm_plan.trajectory(m.start_time, aligned_pitch)?;
         let r = &m.robot;
-        if let Some((t, v)) = plan.first_outside(r.rear_pitch_min - 1e-12, r.rear_pitch_max + 1e-12)
+        if let Some((t, _)) = plan.first_outside(r.rear_pitch_min - 1e-12, r.rear_pitch_max + 1e-12)
         {
+            let peak = self.forearm_plan.forearm_pitch_peak;
+            // (The first value outside, to four decimals, read as within the range when
+            // phase 1 left θ1 at its limit: "would reach 1.0472 rad, outside … 1.0472".)
             return Err(SimError::invalid(
                 "plan.forearm_crossing.forearm_pitch_peak",
                 format!(
-                    "from the aligned θ1 = {aligned_pitch:.4} rad at the switch the forearm would reach θ1 = {v:.4} rad at t = {t:.3} s, outside its range {:.4} … {:.4} rad: lower the peak",
-                    r.rear_pitch_min, r.rear_pitch_max
+                    "the forearm's plan leans θ1 from {aligned_pitch:.4} rad (its pitch at the switch, where phase 1 left it) by {peak:.4} rad to {:.4} rad, leaving its range {:.4} … {:.4} rad at t = {t:.3} s: lower the peak, or keep θ1 off its limit in phase 1",
+                    aligned_pitch + peak,
+                    r.rear_pitch_min,
+                    r.rear_pitch_max
                 ),
             ));
         }

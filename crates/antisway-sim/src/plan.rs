@@ -32,6 +32,11 @@ static REAR_TABLES: std::sync::Mutex<Vec<(Trajectory, GridKey, RearTable)>> =
 /// Tables kept (≈ 3.3 MB each for a 41 s run at 1 kHz).
 const REAR_TABLES_KEPT: usize = 4;
 
+/// The trapezoid's shortest speed ramp (s): 1 µs, the shortest control period a scenario
+/// may have (`scenario::MAX_CONTROL_RATE`); a shorter ramp is a step no run resolves, and
+/// below ≈ 1e-100 s its coefficients v/ramp² and v/ramp³ overflow.
+pub const MIN_RAMP_TIME: f64 = 1e-6;
+
 impl Trajectory {
     /// This trajectory's table on the grid `key`: a kept one, or made by `build` (which
     /// must be a function of the trajectory and `key` alone, as `sim::Schedule`'s is). Out of
@@ -106,12 +111,15 @@ impl Trajectory {
         for (i, &(t0, t1, target)) in moves.iter().enumerate() {
             begin_move(i, (t0, t1, target), y, &mut knots, &mut coeffs)?;
             let tt = t1 - t0;
-            if !(ramp > 0.0 && ramp <= 0.5 * tt) {
+            // (A ramp of 1e-300 s passed `ramp > 0` and made v/ramp² infinite: θ5 was NaN.)
+            if !(ramp >= MIN_RAMP_TIME && ramp <= 0.5 * tt) {
                 return Err(SimError::invalid(
                     "plan.ramp_time",
                     format!(
-                        "must be > 0 and at most half of every move ({} s), got {ramp} s",
-                        0.5 * tt
+                        "must be at least {} s (1 µs, the shortest control period) and at most half of every move ({} s), got {} s",
+                        crate::readable_number(MIN_RAMP_TIME, None),
+                        crate::readable_number(0.5 * tt, None),
+                        crate::readable_number(ramp, None)
                     ),
                 ));
             }

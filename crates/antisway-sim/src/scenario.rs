@@ -433,6 +433,22 @@ pub const MAX_SERVO_TIME_CONSTANT: f64 = 1e3;
 /// 1.5e-9 rad (a resolution of 1e-320 rad made δ/q infinite and the measurement NaN).
 pub const MIN_SENSOR_QUANTISATION: f64 = 1e-12;
 
+/// The floor of the lengths that must be positive (m): a micrometre, the robot file's.
+pub const MIN_POSITIVE_LENGTH: f64 = antisway_model::MIN_LENGTH;
+/// The floor of the durations that must be positive (s): 1 µs, the shortest control period.
+pub const MIN_POSITIVE_TIME: f64 = 1e-6;
+/// The slowest the wheel's contact point may advance along the line (m/s).
+pub const MIN_WHEEL_SPEED: f64 = 1e-6;
+/// The longest correlation length of the friction's variation along the line (m).
+pub const MAX_VARIATION_LENGTH: f64 = 1e6;
+/// The fastest the wheel's contact point may advance along the line (m/s).
+pub const MAX_WHEEL_SPEED: f64 = 100.0;
+/// The wind's smallest area (m²): a square millimetre, the robot file's floor of the box's
+/// wind area.
+pub const MIN_WIND_AREA: f64 = antisway_model::MIN_AREA;
+/// The thinnest air (kg/m³): the air 50 km up (sea level's is 1.225 kg/m³).
+pub const MIN_AIR_DENSITY: f64 = 1e-3;
+
 /// `v` within `[0, max]` (the `what` of the message says the unit): finite values beyond a
 /// ceiling are refused naming it.
 fn at_most(field: &str, v: f64, max: f64, unit: &str) -> Result<(), SimError> {
@@ -441,6 +457,21 @@ fn at_most(field: &str, v: f64, max: f64, unit: &str) -> Result<(), SimError> {
         v,
         (0.0..=max).contains(&v),
         &format!("must be finite, ≥ 0 and at most {} {unit}", num(max)),
+    )
+}
+
+/// `v` within `[min, max]`, `min` > 0: the floor of a field that must be positive, so that
+/// a subnormal value (0 in all but name, or a quotient's overflow) is refused as 0 is.
+fn within(field: &str, v: f64, min: f64, max: f64, unit: &str) -> Result<(), SimError> {
+    check(
+        field,
+        v,
+        (min..=max).contains(&v),
+        &format!(
+            "must be finite and within {} … {} {unit}",
+            num(min),
+            num(max)
+        ),
     )
 }
 
@@ -763,6 +794,24 @@ impl Scenario {
         self.build_with(&Robot::paper(), None)
     }
 
+    /// The control period (s), 1 / `integration.control_rate`, the rate checked to lie
+    /// within [`MIN_CONTROL_RATE`] … [`MAX_CONTROL_RATE`] (the forearm's crossing divides by
+    /// it too: a rate of 0 made its phase "shorter than one control period (inf s)").
+    pub fn control_period(&self) -> Result<f64, SimError> {
+        let rate = self.integration.control_rate;
+        check(
+            "integration.control_rate",
+            rate,
+            (MIN_CONTROL_RATE..=MAX_CONTROL_RATE).contains(&rate),
+            &format!(
+                "must be within {} … {} Hz (a control period from 1000 s to 1 µs; the paper's is 1 kHz)",
+                num(MIN_CONTROL_RATE),
+                num(MAX_CONTROL_RATE)
+            ),
+        )?;
+        Ok(1.0 / rate)
+    }
+
     /// Builds the model from a base robot and, optionally, a θ5 trajectory replacing the plan.
     pub fn build_with(
         &self,
@@ -802,23 +851,13 @@ impl Scenario {
         at_most("plan.ramp_time", self.plan.ramp_time, MAX_TIME, "s")?;
         // integration
         let ig = &self.integration;
-        check(
-            "integration.control_rate",
-            ig.control_rate,
-            (MIN_CONTROL_RATE..=MAX_CONTROL_RATE).contains(&ig.control_rate),
-            &format!(
-                "must be within {} … {} Hz (a control period from 1000 s to 1 µs; the paper's is 1 kHz)",
-                num(MIN_CONTROL_RATE),
-                num(MAX_CONTROL_RATE)
-            ),
-        )?;
+        let period = self.control_period()?;
         if ig.substeps == 0 {
             return Err(SimError::invalid(
                 "integration.substeps",
                 "must be at least 1",
             ));
         }
-        let period = 1.0 / ig.control_rate;
         positive("duration", self.duration)?;
         let periods_f = self.duration / period;
         let periods = periods_f.round();
@@ -877,7 +916,11 @@ impl Scenario {
         if f.kinetic_torque > f.static_torque {
             return Err(SimError::invalid(
                 "friction.kinetic_torque",
-                format!("{} N·m exceeds the static limit {} N·m; sliding friction cannot exceed breakaway friction", f.kinetic_torque, f.static_torque),
+                format!(
+                    "{} N·m exceeds friction.static_torque = {} N·m: sliding friction cannot exceed breakaway friction; make kinetic_torque at most static_torque",
+                    num(f.kinetic_torque),
+                    num(f.static_torque)
+                ),
             ));
         }
         at_most("friction.viscous", f.viscous, MAX_DAMPING, "N·m·s/rad")?;
@@ -888,8 +931,22 @@ impl Scenario {
             5.0,
             "(σ of the log of the factor)",
         )?;
-        positive("friction.variation_length", f.variation_length)?;
-        positive("friction.wheel_speed", f.wheel_speed)?;
+        // Floors and ceilings (checked whatever the variation, so that a bad value is never
+        // silently unused): 5e-324 and 1e300 were accepted, the one 0 in all but name.
+        within(
+            "friction.variation_length",
+            f.variation_length,
+            MIN_POSITIVE_LENGTH,
+            MAX_VARIATION_LENGTH,
+            "m (a micrometre to 1000 km, longer than any span of line)",
+        )?;
+        within(
+            "friction.wheel_speed",
+            f.wheel_speed,
+            MIN_WHEEL_SPEED,
+            MAX_WHEEL_SPEED,
+            "m/s (a micrometre a second to 360 km/h; the paper's robot advances at 0.02 m/s)",
+        )?;
         if f.variation > 0.0 {
             // Friction::profile samples every variation_length/10 of line travelled.
             let samples = self.duration * f.wheel_speed * 10.0 / f.variation_length;
@@ -897,9 +954,9 @@ impl Scenario {
                 return Err(SimError::invalid(
                     "friction.variation_length",
                     format!(
-                        "{} m over {} m of line (duration × wheel_speed) needs {samples:.3e} profile samples; at most {MAX_TABLE_SAMPLES:.0e}: use a longer variation_length or a shorter duration",
-                        f.variation_length,
-                        self.duration * f.wheel_speed
+                        "{} m over {} m of line (duration × friction.wheel_speed) needs {samples:.3e} profile samples; at most {MAX_TABLE_SAMPLES:.0e}: use a longer variation_length, a lower wheel_speed or a shorter duration",
+                        num(f.variation_length),
+                        num(self.duration * f.wheel_speed)
                     ),
                 ));
             }
@@ -930,11 +987,28 @@ impl Scenario {
         )?;
         // wind
         let w = &self.wind;
-        positive("wind.area", w.area)?;
-        at_most("wind.area", w.area, antisway_model::MAX_AREA, "m²")?;
-        positive("wind.air_density", w.air_density)?;
+        // (Floors: with the force given, V = √(F/½ρA), and ½ρA of 5e-324 m² underflowed to
+        // 0: V was infinite and the wind force NaN, a run "diverged" naming no field.)
+        check(
+            "wind.area",
+            w.area,
+            (MIN_WIND_AREA..=antisway_model::MAX_AREA).contains(&w.area),
+            &format!(
+                "must be finite and within {} … {} m² (a square millimetre to a hundred square metres; the paper's box is 0.168 m²)",
+                num(MIN_WIND_AREA),
+                num(antisway_model::MAX_AREA)
+            ),
+        )?;
         // Water is 1000 kg/m³.
-        at_most("wind.air_density", w.air_density, 1000.0, "kg/m³")?;
+        check(
+            "wind.air_density",
+            w.air_density,
+            (MIN_AIR_DENSITY..=1000.0).contains(&w.air_density),
+            &format!(
+                "must be finite and within {} … 1000 kg/m³ (air at sea level is 1.225 kg/m³, 50 km up 0.001; water is 1000)",
+                num(MIN_AIR_DENSITY)
+            ),
+        )?;
         at_most("wind.force_factor", w.force_factor, 1000.0, "")?;
         magnitude_at_most(
             "wind.height_above_box",
@@ -958,8 +1032,13 @@ impl Scenario {
             ));
         }
         magnitude_at_most("wind.fan_centre", w.fan_centre, MAX_TIME, "s")?;
-        positive("wind.fan_half_width", w.fan_half_width)?;
-        at_most("wind.fan_half_width", w.fan_half_width, MAX_TIME, "s")?;
+        within(
+            "wind.fan_half_width",
+            w.fan_half_width,
+            MIN_POSITIVE_TIME,
+            MAX_TIME,
+            "s",
+        )?;
         // σ_u / V: 10 is a gust ten times the mean wind at one σ.
         at_most(
             "wind.turbulence_intensity",
@@ -978,8 +1057,13 @@ impl Scenario {
                 ),
             ));
         }
-        positive("wind.turbulence_length", w.turbulence_length)?;
-        at_most("wind.turbulence_length", w.turbulence_length, 1e6, "m")?;
+        within(
+            "wind.turbulence_length",
+            w.turbulence_length,
+            MIN_POSITIVE_LENGTH,
+            1e6,
+            "m",
+        )?;
         magnitude_at_most(
             "wind.gust_amplitude",
             w.gust_amplitude,
@@ -987,8 +1071,13 @@ impl Scenario {
             "m/s",
         )?;
         at_most("wind.gust_start", w.gust_start, MAX_TIME, "s")?;
-        positive("wind.gust_duration", w.gust_duration)?;
-        at_most("wind.gust_duration", w.gust_duration, MAX_TIME, "s")?;
+        within(
+            "wind.gust_duration",
+            w.gust_duration,
+            MIN_POSITIVE_TIME,
+            MAX_TIME,
+            "s",
+        )?;
         if w.gust_amplitude != 0.0 && w.side == WindSide::None {
             return Err(SimError::invalid(
                 "wind.side",

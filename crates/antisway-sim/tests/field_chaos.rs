@@ -1,0 +1,698 @@
+//! Field chaos: every numeric field of the built-in scenarios set to every nasty value.
+//!
+//! For each scenario in [`SCENARIOS`], every numeric leaf of its TOML text (integers and
+//! floats, in every table but `[calibration]`, the record no run reads — `[controller]`
+//! included, though the built-in scenarios hold none there) is replaced, one at a time, by
+//! each value of [`FLOATS`] and the original × 1e6 and × 1e-6 (integer fields: each of
+//! [`INTEGERS`]); the `[robot]` overrides a scenario leaves out are probed the same way,
+//! from the paper robot's value (they reach the robot model's own checks). The edited
+//! document is written back with the `toml` crate and read as a user's file is:
+//! `Scenario::from_toml_str`, `build()` (`build_crossing()` for a scenario with a
+//! `[plan.forearm_crossing]`), then the uncontrolled run and one with the paper's PID
+//! (`try_run` / `run_crossing`, the fallible runners).
+//!
+//! A case passes when it is refused with an error whose text names the field (its whole
+//! dotted path or its last component), with readable numbers (no run of more than
+//! [`MAX_DIGITS`] digits: 1e300 written out) and no NaN the file does not hold; or when both
+//! runs finish with finite δ figures (peak, min, max, std; for a crossing, of the whole
+//! crossing and of each phase). It fails on a panic (caught, with its message and place), a
+//! run that diverges or ends with a non-finite figure, an error that does not name the field,
+//! a controller that refuses a model the simulator built, and on two absurd values accepted
+//! without a word: a magnitude of [`ABSURD`] (1e300) or more that runs (every field has a
+//! ceiling far below), and a 5e-324 or 1e-300 that runs where the field refuses 0 (a
+//! missing floor: the value is 0 in all but name). Every failure is listed (scenario, field,
+//! value, what happened) before the test fails; `FIELD_CHAOS_LIST=1` (with `--nocapture`)
+//! prints every case's outcome and message.
+//!
+//! One run-time refusal is not a failure but listed: `run_crossing` refusing the forearm's
+//! plan from the pose phase 1 ended in (`plan.forearm_crossing.forearm_pitch_peak`: the
+//! controller left θ1 where the plan's lean leaves the joint's range — valid input whose
+//! outcome no single field decides; the PID with a 2e5 kg·m² box inertia pins θ1 at its
+//! 60° stop).
+//!
+//! Hangs: a model of more plant steps than [`MAX_TEST_STEPS`] is not run (listed as
+//! skipped; a failure only if it exceeds the simulator's own `MAX_PLANT_STEPS`, which
+//! validation should have refused), and each case runs on a worker thread watched by the
+//! test's thread: a case still running after [`CASE_TIMEOUT`] is reported as a hang.
+//!
+//! Deterministic: the cases and their values are fixed, each run is seeded by its scenario,
+//! and the report is in case order whatever the workers' timing. Both runs (no control and
+//! the PID) are made for every case of every scenario: ≈ 4150 cases, 10–20 s on two cores
+//! in the test profile.
+
+use std::any::Any;
+use std::cell::RefCell;
+use std::collections::BTreeSet;
+use std::fmt::Write as _;
+use std::panic::{self, AssertUnwindSafe};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{mpsc, Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use antisway_control::config::{build_for_robot, ControllerKind};
+use antisway_control::{Controller, ControllerConfig};
+use antisway_model::Robot;
+use antisway_sim::crossing::PhaseSummary;
+use antisway_sim::{builtin, run_crossing, try_run, Model, Scenario, SimError, Summary};
+
+/// The scenarios probed (names of `builtin::SCENARIOS`).
+const SCENARIOS: [&str; 6] = [
+    "paper-calm",
+    "paper-tail",
+    "paper-head",
+    "paper-prototype-calm",
+    "paper-prototype-fans",
+    "full-crossing",
+];
+
+/// The nasty values of a float field (with the original × 1e6 and × 1e-6).
+const FLOATS: [f64; 10] = [
+    -1.0,
+    0.0,
+    -0.0,
+    5e-324,
+    1e-300,
+    1e300,
+    -1e300,
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+];
+
+/// The nasty values of an integer field.
+const INTEGERS: [i64; 5] = [0, -1, 1 << 62, i64::MAX, i64::MIN];
+
+/// Plant steps (periods × substeps, both phases) beyond which a case is not run here: 50
+/// paper crossings at 1 kHz.
+const MAX_TEST_STEPS: f64 = 2_052_500.0;
+
+/// The simulator's own ceiling (`antisway_sim::scenario::MAX_PLANT_STEPS`).
+const SIM_MAX_STEPS: f64 = antisway_sim::scenario::MAX_PLANT_STEPS;
+
+/// A case still running after this long is a hang.
+const CASE_TIMEOUT: Duration = Duration::from_secs(20);
+
+#[derive(Clone, Copy, Debug)]
+enum Value {
+    Float(f64),
+    Int(i64),
+}
+
+impl Value {
+    fn toml(self) -> toml::Value {
+        match self {
+            Value::Float(v) => toml::Value::Float(v),
+            Value::Int(v) => toml::Value::Integer(v),
+        }
+    }
+    fn show(self) -> String {
+        match self {
+            Value::Float(v) => format!("{v:e}"),
+            Value::Int(v) => v.to_string(),
+        }
+    }
+    fn same(self, v: &toml::Value) -> bool {
+        match (self, v) {
+            (Value::Float(a), toml::Value::Float(b)) => {
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+            }
+            (Value::Int(a), toml::Value::Integer(b)) => a == *b,
+            _ => false,
+        }
+    }
+}
+
+/// One case: a scenario's text with one field set to one value.
+struct Case {
+    scenario: &'static str,
+    /// Dotted path of the field as written in the file (`wind.force`, `plan.forearm_crossing.duration`).
+    key: String,
+    value: Value,
+    /// The edited document.
+    text: String,
+}
+
+/// Every numeric leaf of `t` under `prefix` (dotted path, value), tables and arrays walked.
+fn numeric_leaves(t: &toml::Table, prefix: &str, out: &mut Vec<(Vec<String>, Value)>) {
+    fn walk(v: &toml::Value, path: &mut Vec<String>, out: &mut Vec<(Vec<String>, Value)>) {
+        match v {
+            toml::Value::Integer(i) => out.push((path.clone(), Value::Int(*i))),
+            toml::Value::Float(f) => out.push((path.clone(), Value::Float(*f))),
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    path.push(k.clone());
+                    walk(v, path, out);
+                    path.pop();
+                }
+            }
+            toml::Value::Array(a) => {
+                for (i, v) in a.iter().enumerate() {
+                    path.push(i.to_string());
+                    walk(v, path, out);
+                    path.pop();
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut path: Vec<String> = prefix
+        .split('.')
+        .filter(|s| !s.is_empty())
+        .map(String::from)
+        .collect();
+    for (k, v) in t {
+        if path.is_empty() && k == "calibration" {
+            continue;
+        }
+        path.push(k.clone());
+        walk(v, &mut path, out);
+        path.pop();
+    }
+}
+
+/// `doc` with the leaf at `path` set to `value` (tables created as needed).
+fn with_value(doc: &toml::Table, path: &[String], value: toml::Value) -> toml::Table {
+    fn set(v: &mut toml::Value, path: &[String], value: toml::Value) {
+        let (first, rest) = path.split_first().expect("a non-empty path");
+        let slot = match v {
+            toml::Value::Table(t) => t
+                .entry(first.clone())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new())),
+            toml::Value::Array(a) => &mut a[first.parse::<usize>().expect("an index")],
+            _ => panic!("{first}: not a table"),
+        };
+        if rest.is_empty() {
+            *slot = value;
+        } else {
+            set(slot, rest, value)
+        }
+    }
+    let mut v = toml::Value::Table(doc.clone());
+    set(&mut v, path, value);
+    match v {
+        toml::Value::Table(t) => t,
+        _ => unreachable!(),
+    }
+}
+
+fn get<'a>(doc: &'a toml::Table, path: &[String]) -> Option<&'a toml::Value> {
+    let (first, rest) = path.split_first()?;
+    let mut v = doc.get(first)?;
+    for p in rest {
+        v = match v {
+            toml::Value::Table(t) => t.get(p)?,
+            toml::Value::Array(a) => a.get(p.parse::<usize>().ok()?)?,
+            _ => return None,
+        };
+    }
+    Some(v)
+}
+
+/// The `[robot]` overrides a scenario may give, with the paper robot's value.
+fn robot_overrides() -> Vec<(&'static str, f64)> {
+    let r = Robot::paper();
+    vec![
+        ("box_arm_length", r.box_arm_length),
+        ("rear_arm_centroid", r.rear_arm_centroid),
+        ("rear_wheel_distance", r.rear_wheel_distance),
+        ("forearm_length", r.forearm_length),
+        ("forearm_centroid_from_line", r.forearm_centroid_from_line),
+        ("line_radius", r.line_radius),
+        ("box_mass", r.box_mass),
+        ("forearm_mass", r.forearm_mass),
+        ("rear_arm_mass", r.rear_arm_mass),
+        ("forearm_wheel_mass", r.forearm_wheel_mass),
+        ("rear_wheel_mass", r.rear_wheel_mass),
+        ("box_inertia", r.box_inertia),
+        ("forearm_inertia", r.forearm_inertia),
+        ("rear_arm_inertia", r.rear_arm_inertia),
+        ("gravity", r.gravity),
+    ]
+}
+
+fn cases() -> Vec<Case> {
+    let mut out = vec![];
+    for scenario in SCENARIOS {
+        let text = builtin::scenario_text(scenario).expect("a built-in scenario");
+        let doc: toml::Table = toml::from_str(text).expect("the built-in scenario parses");
+        let mut leaves = vec![];
+        numeric_leaves(&doc, "", &mut leaves);
+        // The robot overrides the file leaves out (the paper robot's values).
+        for (name, v) in robot_overrides() {
+            let path = vec!["robot".to_string(), name.to_string()];
+            if get(&doc, &path).is_none() {
+                leaves.push((path, Value::Float(v)));
+            }
+        }
+        assert!(
+            leaves.len() > 30,
+            "{scenario}: only {} numeric fields",
+            leaves.len()
+        );
+        for (path, original) in leaves {
+            let values: Vec<Value> = match original {
+                Value::Float(v) => FLOATS
+                    .iter()
+                    .copied()
+                    .chain([v * 1e6, v * 1e-6])
+                    .map(Value::Float)
+                    .collect(),
+                Value::Int(_) => INTEGERS.iter().copied().map(Value::Int).collect(),
+            };
+            for value in values {
+                let edited = with_value(&doc, &path, value.toml());
+                let text = toml::to_string(&edited).expect("a table serialises");
+                // The value must survive the round trip, or the case tests something else.
+                let back: toml::Table = toml::from_str(&text).expect("the edited text parses");
+                let key = path.join(".");
+                assert!(
+                    get(&back, &path).is_some_and(|v| value.same(v)),
+                    "{scenario}: {key} = {} did not survive serialisation:\n{text}",
+                    value.show()
+                );
+                out.push(Case {
+                    scenario,
+                    key,
+                    value,
+                    text,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// What became of a case.
+#[derive(Debug)]
+enum Outcome {
+    /// Refused, the error (its message kept) naming the field.
+    Refused(String),
+    /// Both runs finished with finite figures.
+    Ran,
+    /// Not run: too many plant steps for this test (within the simulator's own bound).
+    Skipped(String),
+    /// `run_crossing` refused the forearm's plan from the pose phase 1 ended in (the
+    /// controller left θ1 where the plan's lean leaves the joint's range): valid input, a
+    /// run-time refusal with a clear error, but naming the peak, not the field edited.
+    RefusedAtSwitch(String),
+    Failed(String),
+}
+
+/// Whether `message` names the field `key` (its whole dotted path or its last component).
+fn names(message: &str, key: &str) -> bool {
+    let last = key.rsplit('.').next().unwrap_or(key);
+    message.contains(key) || message.contains(last)
+}
+
+/// The longest run of digits in `message` (1e300 written out is 301 of them).
+fn longest_digits(message: &str) -> usize {
+    message
+        .split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0)
+}
+
+/// Digits in a row beyond which a number in a message is unreadable (f64's 17 significant
+/// digits, with room for a plain integer part).
+const MAX_DIGITS: usize = 24;
+
+fn refused(key: &str, value: Value, stage: &str, message: String) -> Outcome {
+    if !names(&message, key) {
+        return Outcome::Failed(format!(
+            "{stage} refused it without naming the field: {message}"
+        ));
+    }
+    if longest_digits(&message) > MAX_DIGITS {
+        return Outcome::Failed(format!(
+            "{stage} refused it, but with a number of {} digits (unreadable; use e-notation): {message}",
+            longest_digits(&message)
+        ));
+    }
+    // A NaN the user did not give is arithmetic gone wrong before the check.
+    let finite_input = match value {
+        Value::Float(v) => !v.is_nan(),
+        Value::Int(_) => true,
+    };
+    if finite_input && message.contains("NaN") {
+        return Outcome::Failed(format!(
+            "{stage} refused it, but its message shows a NaN the file does not hold: {message}"
+        ));
+    }
+    Outcome::Refused(message)
+}
+
+fn controller(kind: ControllerKind, model: &Model) -> Result<Box<dyn Controller + Send>, String> {
+    build_for_robot(
+        &ControllerConfig::of_kind(kind),
+        model.joint_limits(),
+        model.control_period,
+        &model.robot,
+        0.0,
+        None,
+    )
+    .map_err(|e| format!("{kind:?} controller refused the model the simulator built: {e}"))
+}
+
+/// Which of a summary's δ figures is not finite.
+fn non_finite(figures: &[(&str, f64)]) -> Option<String> {
+    let bad: Vec<String> = figures
+        .iter()
+        .filter(|(_, v)| !v.is_finite())
+        .map(|(n, v)| format!("{n} = {v}"))
+        .collect();
+    (!bad.is_empty()).then(|| bad.join(", "))
+}
+
+fn summary_figures(s: &Summary) -> Option<String> {
+    non_finite(&[
+        ("peak_offset_mm", s.peak_offset_mm),
+        ("min_offset_mm", s.min_offset_mm),
+        ("max_offset_mm", s.max_offset_mm),
+        ("std_offset_mm", s.std_offset_mm),
+    ])
+}
+
+fn phase_figures(s: &PhaseSummary) -> Option<String> {
+    non_finite(&[
+        ("peak_offset_mm", s.peak_offset_mm),
+        ("min_offset_mm", s.min_offset_mm),
+        ("max_offset_mm", s.max_offset_mm),
+        ("std_offset_mm", s.std_offset_mm),
+    ])
+}
+
+fn steps(m: &Model) -> f64 {
+    m.periods as f64 * m.substeps as f64
+}
+
+fn too_many(steps: f64) -> Option<Outcome> {
+    if steps > SIM_MAX_STEPS {
+        Some(Outcome::Failed(format!(
+            "accepted a model of {steps:.3e} plant steps, beyond the simulator's own MAX_PLANT_STEPS = {SIM_MAX_STEPS:.0e} (not run)"
+        )))
+    } else if steps > MAX_TEST_STEPS {
+        Some(Outcome::Skipped(format!("{steps:.3e} plant steps")))
+    } else {
+        None
+    }
+}
+
+const KINDS: [ControllerKind; 2] = [ControllerKind::None, ControllerKind::Pid];
+
+fn run_case(case: &Case) -> Outcome {
+    let key = case.key.as_str();
+    let s = match Scenario::from_toml_str(&case.text) {
+        Ok(s) => s,
+        Err(e) => return refused(key, case.value, "from_toml_str", e.to_string()),
+    };
+    if s.plan.forearm_crossing.is_some() {
+        let c = match s.build_crossing() {
+            Ok(c) => c,
+            Err(e) => return refused(key, case.value, "build_crossing", e.to_string()),
+        };
+        if let Some(o) = too_many(steps(&c.rear_phase) + steps(&c.forearm_template)) {
+            return o;
+        }
+        for kind in KINDS {
+            let mut ctl = match controller(kind, &c.rear_phase) {
+                Ok(c) => c,
+                Err(e) => return Outcome::Failed(e),
+            };
+            let r = match run_crossing(&c, &mut ctl, false) {
+                Ok(r) => r,
+                // The pose phase 1 reached puts the forearm's plan out of its range: a
+                // run-time outcome no field decides alone (listed, not failed).
+                Err(SimError::Invalid { field, message })
+                    if field == "plan.forearm_crossing.forearm_pitch_peak" =>
+                {
+                    return Outcome::RefusedAtSwitch(format!("({kind:?}) `{field}`: {message}"));
+                }
+                Err(e) => {
+                    return refused(
+                        key,
+                        case.value,
+                        &format!("run_crossing ({kind:?})"),
+                        e.to_string(),
+                    )
+                }
+            };
+            let sm = &r.summary;
+            for (part, p) in [
+                ("whole", &sm.whole),
+                ("rear phase", &sm.rear_phase),
+                ("forearm phase", &sm.forearm_phase),
+            ] {
+                if let Some(bad) = phase_figures(p) {
+                    return Outcome::Failed(format!(
+                        "run_crossing ({kind:?}) finished without an error but the {part}'s figures are not finite: {bad}"
+                    ));
+                }
+            }
+        }
+    } else {
+        let m = match s.build() {
+            Ok(m) => m,
+            Err(e) => return refused(key, case.value, "build", e.to_string()),
+        };
+        if let Some(o) = too_many(steps(&m)) {
+            return o;
+        }
+        for kind in KINDS {
+            let mut ctl = match controller(kind, &m) {
+                Ok(c) => c,
+                Err(e) => return Outcome::Failed(e),
+            };
+            let r = match try_run(&m, &mut ctl, false) {
+                Ok(r) => r,
+                Err(e) => {
+                    return refused(
+                        key,
+                        case.value,
+                        &format!("try_run ({kind:?})"),
+                        e.to_string(),
+                    )
+                }
+            };
+            if let Some(bad) = summary_figures(&r.summary) {
+                return Outcome::Failed(format!(
+                    "try_run ({kind:?}) finished without an error but its figures are not finite: {bad}"
+                ));
+            }
+        }
+    }
+    // Every physical field has a plausibility ceiling far below this: a run of one so
+    // large is an absurd value accepted without a word.
+    if let Value::Float(v) = case.value {
+        if v.abs() >= ABSURD {
+            return Outcome::Failed(format!(
+                "accepted and ran: {} is no plausible value of any field (no ceiling?)",
+                case.value.show()
+            ));
+        }
+    }
+    Outcome::Ran
+}
+
+/// Per worker, the case it is running and since when.
+type Running = Arc<Mutex<Vec<Option<(usize, Instant)>>>>;
+
+/// A magnitude no field may take (every ceiling is far below it).
+const ABSURD: f64 = 1e300;
+
+thread_local! {
+    /// The last panic's place on this thread (the hook keeps it for the report).
+    static PANIC_AT: RefCell<Option<String>> = const { RefCell::new(None) };
+}
+
+fn panic_message(payload: &(dyn Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(a panic without a message)".into())
+}
+
+/// [`run_case`] with a panic caught and reported.
+fn guarded(case: &Case) -> Outcome {
+    match panic::catch_unwind(AssertUnwindSafe(|| run_case(case))) {
+        Ok(o) => o,
+        Err(payload) => {
+            let at = PANIC_AT.with(|p| p.borrow_mut().take()).unwrap_or_default();
+            Outcome::Failed(format!("PANIC{at}: {}", panic_message(&*payload)))
+        }
+    }
+}
+
+#[test]
+fn every_numeric_field_set_to_every_nasty_value_is_refused_by_name_or_runs_finite() {
+    let started = Instant::now();
+    let cases = Arc::new(cases());
+    let n = cases.len();
+    // Panics are caught and listed: the hook keeps the place instead of printing.
+    let previous = panic::take_hook();
+    panic::set_hook(Box::new(|info| {
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        PANIC_AT.with(|p| *p.borrow_mut() = Some(at));
+    }));
+    let workers = std::thread::available_parallelism()
+        .map_or(2, |n| n.get())
+        .clamp(1, 8);
+    let next = Arc::new(AtomicUsize::new(0));
+    // What each worker is running, and since when (for the hang watch).
+    let running: Running = Arc::new(Mutex::new(vec![None; workers]));
+    let (tx, rx) = mpsc::channel::<(usize, Outcome, Duration)>();
+    for w in 0..workers {
+        let (cases, next, running, tx) = (cases.clone(), next.clone(), running.clone(), tx.clone());
+        // Detached: a hung case's thread is left behind when the test reports it.
+        std::thread::spawn(move || loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            if i >= cases.len() {
+                break;
+            }
+            let t0 = Instant::now();
+            running.lock().unwrap()[w] = Some((i, t0));
+            let o = guarded(&cases[i]);
+            running.lock().unwrap()[w] = None;
+            if tx.send((i, o, t0.elapsed())).is_err() {
+                break;
+            }
+        });
+    }
+    drop(tx);
+    let mut outcomes: Vec<Option<(Outcome, Duration)>> = (0..n).map(|_| None).collect();
+    let mut hung = BTreeSet::new();
+    let mut done = 0;
+    while done + hung.len() < n {
+        match rx.recv_timeout(Duration::from_millis(200)) {
+            Ok((i, o, t)) => {
+                outcomes[i] = Some((o, t));
+                done += 1;
+            }
+            Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            Err(mpsc::RecvTimeoutError::Timeout) => {}
+        }
+        for (i, t0) in running.lock().unwrap().iter().flatten() {
+            if t0.elapsed() > CASE_TIMEOUT {
+                hung.insert(*i);
+            }
+        }
+        // Every worker hung: nothing more will come.
+        if hung.len() >= workers && running.lock().unwrap().iter().all(Option::is_some) {
+            break;
+        }
+    }
+    panic::set_hook(previous);
+
+    // A field that refuses 0 must refuse what is 0 in all but name: a subnormal or 1e-300
+    // that runs there is a missing floor (it acts as the refused 0, or overflows a quotient).
+    let zero_refused: BTreeSet<(&str, &str)> = cases
+        .iter()
+        .zip(&outcomes)
+        .filter(|(c, o)| {
+            matches!(c.value, Value::Float(v) if v == 0.0 && v.is_sign_positive())
+                && matches!(o, Some((Outcome::Refused(_), _)))
+        })
+        .map(|(c, _)| (c.scenario, c.key.as_str()))
+        .collect();
+    for (case, o) in cases.iter().zip(outcomes.iter_mut()) {
+        if let (Value::Float(v), Some((what @ Outcome::Ran, _))) = (case.value, o.as_mut()) {
+            if v > 0.0 && v <= 1e-300 && zero_refused.contains(&(case.scenario, case.key.as_str()))
+            {
+                *what = Outcome::Failed(format!(
+                    "accepted and ran, though {} = 0 is refused: a value this small is 0 in all but name (no floor?)",
+                    case.key
+                ));
+            }
+        }
+    }
+    let mut failures = String::new();
+    let mut skipped = String::new();
+    let mut at_switch = String::new();
+    let (mut refused, mut ran, mut failed) = (0, 0, 0);
+    let mut slowest = (Duration::ZERO, 0);
+    // FIELD_CHAOS_LIST=1 prints every case's outcome.
+    let list = std::env::var_os("FIELD_CHAOS_LIST").is_some();
+    for (i, case) in cases.iter().enumerate() {
+        let what = match &outcomes[i] {
+            Some((o, t)) => {
+                if *t > slowest.0 {
+                    slowest = (*t, i);
+                }
+                o
+            }
+            None if hung.contains(&i) => &Outcome::Failed(format!(
+                "HANG: still running after {} s",
+                CASE_TIMEOUT.as_secs()
+            )),
+            None => &Outcome::Failed("never ran (every worker hung)".into()),
+        };
+        if list {
+            let shown = match what {
+                Outcome::Refused(message) => format!("refused: {message}"),
+                Outcome::Ran => "ran finite".into(),
+                other => format!("{other:?}"),
+            };
+            eprintln!(
+                "{} {} = {}: {shown}",
+                case.scenario,
+                case.key,
+                case.value.show()
+            );
+        }
+        match what {
+            Outcome::Refused(_) => refused += 1,
+            Outcome::Ran => ran += 1,
+            Outcome::Skipped(why) => {
+                let _ = writeln!(
+                    skipped,
+                    "  {} {} = {}: {why}",
+                    case.scenario,
+                    case.key,
+                    case.value.show()
+                );
+            }
+            Outcome::RefusedAtSwitch(why) => {
+                let _ = writeln!(
+                    at_switch,
+                    "  {} {} = {}: {why}",
+                    case.scenario,
+                    case.key,
+                    case.value.show()
+                );
+            }
+            Outcome::Failed(why) => {
+                failed += 1;
+                let _ = writeln!(
+                    failures,
+                    "  {} {} = {}: {why}",
+                    case.scenario,
+                    case.key,
+                    case.value.show()
+                );
+            }
+        }
+    }
+    eprintln!(
+        "field chaos: {n} cases ({} scenarios) in {:.1} s on {workers} threads: {refused} refused by name, {ran} ran finite, {failed} failed; slowest {:.2} s ({} {} = {})",
+        SCENARIOS.len(),
+        started.elapsed().as_secs_f64(),
+        slowest.0.as_secs_f64(),
+        cases[slowest.1].scenario,
+        cases[slowest.1].key,
+        cases[slowest.1].value.show()
+    );
+    if !at_switch.is_empty() {
+        eprintln!("refused at the switch (the pose phase 1 reached):\n{at_switch}");
+    }
+    if !skipped.is_empty() {
+        eprintln!("skipped (too many plant steps for this test, within the simulator's bound):\n{skipped}");
+    }
+    assert!(
+        failures.is_empty(),
+        "{failed} field-chaos failures:\n{failures}"
+    );
+}
