@@ -206,23 +206,31 @@ static_friction_torque = { dist = "uniform", low = 0.8, high = 1.2 }
     assert_eq!(run(&first.join("spec.toml"), &again, &[]), rows);
 }
 
+/// `antisway optimize SPEC --jobs 1 --out OUT EXTRA…` (must succeed): its stderr and
+/// OUT/tuned_controller.toml.
+fn optimize_ok(spec: &str, out: &Path, extra: &[&str]) -> (String, String) {
+    let mut args = vec![
+        "optimize",
+        spec,
+        "--jobs",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let (ok, _, err) = antisway(&args);
+    assert!(ok, "{err}");
+    let tuned = std::fs::read_to_string(out.join("tuned_controller.toml")).unwrap();
+    (err, tuned)
+}
+
 /// `antisway optimize`'s overrides go into the spec it writes beside the tuned controller,
 /// and that spec repeats the run.
 #[test]
 fn optimize_overrides_are_written_and_repeat_the_run() {
     let (first, again) = (tmp("optimize-first"), tmp("optimize-again"));
     let run = |spec: &str, out: &Path, extra: &[&str]| {
-        let mut args = vec![
-            "optimize",
-            spec,
-            "--jobs",
-            "1",
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        let (ok, _, err) = antisway(&args);
-        assert!(ok, "{err}");
+        let (err, tuned) = optimize_ok(spec, out, extra);
         // The spec's sweep settings are not run, and it says so (they were read and unused).
         assert!(
             err.contains(
@@ -230,7 +238,6 @@ fn optimize_overrides_are_written_and_repeat_the_run() {
             ),
             "{err}"
         );
-        let tuned = std::fs::read_to_string(out.join("tuned_controller.toml")).unwrap();
         let report = std::fs::read_to_string(out.join("optimize.json")).unwrap();
         (tuned, report)
     };
@@ -761,24 +768,15 @@ fn optimize_logs_its_progress_unless_quiet() {
     let (logged, quiet) = (tmp("optimize-logged"), tmp("optimize-quiet"));
     let run = |out: &Path, extra: &[&str]| {
         let mut args = vec![
-            "optimize",
-            "sweeps/optimize.toml",
             "--train-samples",
             "2",
             "--test-samples",
             "1",
             "--max-iterations",
             "2",
-            "--jobs",
-            "1",
-            "--out",
-            out.to_str().unwrap(),
         ];
         args.extend_from_slice(extra);
-        let (ok, _, err) = antisway(&args);
-        assert!(ok, "{err}");
-        let tuned = std::fs::read_to_string(out.join("tuned_controller.toml")).unwrap();
-        (err, tuned)
+        optimize_ok("sweeps/optimize.toml", out, &args)
     };
     let (err, tuned) = run(&logged, &[]);
     let first = err
