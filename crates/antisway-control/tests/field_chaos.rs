@@ -12,8 +12,8 @@
 //! end.
 use antisway_control::config::{build_for_robot, ControllerConfig};
 use antisway_control::{Controller, Fault, JointLimits, Measurement};
-use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::{mpsc, Arc, Mutex};
+use antisway_testkit::{edits, nasty_values, numeric_leaves, run_cases, Edit, Findings};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Longest a single case may take before it is reported as a hang.
@@ -21,137 +21,6 @@ const HANG_LIMIT: Duration = Duration::from_secs(20);
 /// Samples per built controller.
 const STEPS: usize = 2000;
 const DT: f64 = 1e-3;
-
-/// A key's place in the file: table keys and array indices from the top.
-#[derive(Clone, Debug)]
-enum Step {
-    Key(String),
-    Index(usize),
-}
-
-fn path_name(path: &[Step]) -> String {
-    let mut s = String::new();
-    for p in path {
-        match p {
-            Step::Key(k) if s.is_empty() => s.push_str(k),
-            Step::Key(k) => {
-                s.push('.');
-                s.push_str(k);
-            }
-            Step::Index(i) => s.push_str(&format!("[{i}]")),
-        }
-    }
-    s
-}
-
-/// The key a refusal should name: the path's table keys, `section.key` (an array's
-/// elements are named by the array's key).
-fn key_name(path: &[Step]) -> String {
-    let keys: Vec<&str> = path
-        .iter()
-        .filter_map(|p| match p {
-            Step::Key(k) => Some(k.as_str()),
-            Step::Index(_) => None,
-        })
-        .collect();
-    keys.join(".")
-}
-
-fn numeric_leaves(v: &toml::Value, path: &mut Vec<Step>, out: &mut Vec<(Vec<Step>, toml::Value)>) {
-    match v {
-        toml::Value::Integer(_) | toml::Value::Float(_) => out.push((path.clone(), v.clone())),
-        toml::Value::Table(t) => {
-            for (k, x) in t {
-                path.push(Step::Key(k.clone()));
-                numeric_leaves(x, path, out);
-                path.pop();
-            }
-        }
-        toml::Value::Array(a) => {
-            for (i, x) in a.iter().enumerate() {
-                path.push(Step::Index(i));
-                numeric_leaves(x, path, out);
-                path.pop();
-            }
-        }
-        _ => {}
-    }
-}
-
-fn set_at(v: &mut toml::Value, path: &[Step], new: toml::Value) {
-    match path.split_first() {
-        None => *v = new,
-        Some((Step::Key(k), rest)) => set_at(v.get_mut(k.as_str()).unwrap(), rest, new),
-        Some((Step::Index(i), rest)) => set_at(v.get_mut(*i).unwrap(), rest, new),
-    }
-}
-
-fn get_at<'a>(v: &'a toml::Value, path: &[Step]) -> Option<&'a toml::Value> {
-    match path.split_first() {
-        None => Some(v),
-        Some((Step::Key(k), rest)) => get_at(v.get(k.as_str())?, rest),
-        Some((Step::Index(i), rest)) => get_at(v.get(*i)?, rest),
-    }
-}
-
-/// The nasty values for a leaf whose value is `orig`: floats for every leaf, and whole
-/// numbers too (a file may write `1` for 1.0, and an integer leaf takes only them).
-fn nasty_values(orig: &toml::Value) -> Vec<toml::Value> {
-    let o = match orig {
-        toml::Value::Float(f) => *f,
-        toml::Value::Integer(i) => *i as f64,
-        _ => unreachable!(),
-    };
-    let mut v: Vec<toml::Value> = [
-        -1.0,
-        0.0,
-        -0.0,
-        5e-324,
-        1e-300,
-        1e300,
-        -1e300,
-        f64::NAN,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        o * 1e6,
-        o * 1e-6,
-        // Beyond the list asked for: f64's own edges.
-        f64::MAX,
-        -f64::MAX,
-        f64::MIN_POSITIVE,
-    ]
-    .into_iter()
-    .map(toml::Value::Float)
-    .collect();
-    v.extend(
-        [0i64, -1, 1 << 62, i64::MIN]
-            .into_iter()
-            .map(toml::Value::Integer),
-    );
-    if let toml::Value::Integer(i) = orig {
-        v.extend(
-            [i.saturating_mul(1_000_000), i / 1_000_000]
-                .into_iter()
-                .map(toml::Value::Integer),
-        );
-    }
-    v
-}
-
-fn shown(v: &toml::Value) -> String {
-    match v {
-        toml::Value::Float(f) => format!("{f:e}"),
-        other => other.to_string(),
-    }
-}
-
-fn as_f64(v: &toml::Value) -> f64 {
-    match v {
-        toml::Value::Float(f) => *f,
-        toml::Value::Integer(i) => *i as f64,
-        _ => f64::NAN,
-    }
-}
 
 /// Keys whose values may be negative: gains (either sign), the loop's sign, δ_target, the
 /// fuzzy domains' ends, multipliers and b0. Times, scales, bandwidths and counts may not.
@@ -264,76 +133,62 @@ struct Verdict {
     symptom: Option<String>,
 }
 
-thread_local! {
-    /// Set on the threads that run cases: their panics are findings, reported at the end.
-    static CASE_THREAD: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-/// Panics on the case threads are caught and reported as findings: the panic hook keeps
-/// their noise out of the output, and still reports any other thread's (another test's).
-fn quiet_panics_on_case_threads() {
-    let previous = std::panic::take_hook();
-    std::panic::set_hook(Box::new(move |info| {
-        if !CASE_THREAD.with(|c| c.get()) {
-            previous(info)
+impl Verdict {
+    /// A case that ended without a verdict of its own (a panic, a hang).
+    fn trouble(symptom: String) -> Verdict {
+        Verdict {
+            accepted: false,
+            law_faults: 0,
+            symptom: Some(symptom),
         }
-    }));
+    }
 }
 
 fn run_case(text: &str, key: &str, value: f64) -> Verdict {
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        let refused = |e: String, named: &str| Verdict {
-            accepted: false,
-            law_faults: 0,
-            symptom: (!e.contains(named)).then(|| format!("refused without naming `{named}`: {e}")),
-        };
-        // The reader quotes the file's line, which has the key without its section.
-        let line_key = key.rsplit('.').next().unwrap_or(key);
-        let cfg: ControllerConfig = match toml::from_str(text) {
-            Ok(c) => c,
-            Err(e) => return refused(e.to_string(), line_key),
-        };
-        let robot = antisway_model::Robot::paper();
-        let mut c = match build_for_robot(&cfg, limits(), DT, &robot, 0.0, None) {
-            Ok(c) => c,
-            Err(e) => return refused(e.to_string(), key),
-        };
-        let mut symptoms = Vec::new();
-        if absurd(key, value) {
-            symptoms.push("accepted a value no controller means".to_string());
+    let refused = |e: String, named: &str| Verdict {
+        accepted: false,
+        law_faults: 0,
+        symptom: (!e.contains(named)).then(|| format!("refused without naming `{named}`: {e}")),
+    };
+    // The reader quotes the file's line, which has the key without its section.
+    let line_key = key.rsplit('.').next().unwrap_or(key);
+    let cfg: ControllerConfig = match toml::from_str(text) {
+        Ok(c) => c,
+        Err(e) => return refused(e.to_string(), line_key),
+    };
+    let robot = antisway_model::Robot::paper();
+    let mut c = match build_for_robot(&cfg, limits(), DT, &robot, 0.0, None) {
+        Ok(c) => c,
+        Err(e) => return refused(e.to_string(), key),
+    };
+    let mut symptoms = Vec::new();
+    if absurd(key, value) {
+        symptoms.push("accepted a value no controller means".to_string());
+    }
+    let law_faults = match exercise(c.as_mut()) {
+        Ok(n) => n,
+        Err(e) => {
+            symptoms.push(e);
+            0
         }
-        let law_faults = match exercise(c.as_mut()) {
-            Ok(n) => n,
-            Err(e) => {
-                symptoms.push(e);
-                0
-            }
-        };
-        Verdict {
-            accepted: true,
-            law_faults,
-            symptom: (!symptoms.is_empty()).then(|| symptoms.join("; ")),
-        }
-    }));
-    outcome.unwrap_or_else(|p| {
-        let msg = p
-            .downcast_ref::<String>()
-            .cloned()
-            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-            .unwrap_or_else(|| "(no message)".into());
-        Verdict {
-            accepted: false,
-            law_faults: 0,
-            symptom: Some(format!("panic: {msg}")),
-        }
-    })
+    };
+    Verdict {
+        accepted: true,
+        law_faults,
+        symptom: (!symptoms.is_empty()).then(|| symptoms.join("; ")),
+    }
 }
 
+/// One case: a shipped file with one key set to one value.
 struct Case {
-    label: String,
-    text: String,
-    key: String,
-    value: f64,
+    file: String,
+    edit: Edit,
+}
+
+impl Case {
+    fn label(&self) -> String {
+        format!("{}: {} = {}", self.file, self.edit.path, self.edit.value)
+    }
 }
 
 fn cases() -> (usize, usize, Vec<Case>) {
@@ -360,33 +215,13 @@ fn cases() -> (usize, usize, Vec<Case>) {
         )
         .unwrap_or_else(|e| panic!("{file}: {e}"));
         let base: toml::Value = toml::from_str(&text).unwrap();
-        let mut leaves = Vec::new();
-        numeric_leaves(&base, &mut Vec::new(), &mut leaves);
+        let leaves = numeric_leaves(&base);
         keys += leaves.len();
-        for (path, orig) in &leaves {
-            for value in nasty_values(orig) {
-                let mut edited = base.clone();
-                set_at(&mut edited, path, value.clone());
-                let text = toml::to_string(&edited).unwrap();
-                // The file holds the value set (bit for bit; NaN as NaN).
-                let back: toml::Value = toml::from_str(&text).unwrap();
-                let got = get_at(&back, path).unwrap();
-                assert!(
-                    match (got, &value) {
-                        (toml::Value::Float(a), toml::Value::Float(b)) =>
-                            a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
-                        (a, b) => a == b,
-                    },
-                    "{file}: {}: wrote {value:?}, read {got:?}",
-                    path_name(path)
-                );
-                out.push(Case {
-                    label: format!("{file}: {} = {}", path_name(path), shown(&value)),
-                    text,
-                    key: key_name(path),
-                    value: as_f64(&value),
-                });
-            }
+        for edit in edits(&file, &base, &leaves, nasty_values) {
+            out.push(Case {
+                file: file.clone(),
+                edit,
+            });
         }
     }
     (files.len(), keys, out)
@@ -402,81 +237,27 @@ fn every_numeric_key_of_every_controller_file_survives_nasty_values() {
     );
     let n = cases.len();
 
-    quiet_panics_on_case_threads();
-    // Cases on worker threads (each case is independent; the verdicts are put back in case
-    // order), so that a hang is reported rather than waited for.
     let cases = Arc::new(cases);
-    let next = Arc::new(Mutex::new(0usize));
-    let (tx, rx) = mpsc::channel::<(usize, Option<Verdict>)>();
-    let workers = std::thread::available_parallelism().map_or(4, |n| n.get().min(16));
-    for _ in 0..workers {
-        let (cases, next, tx) = (cases.clone(), next.clone(), tx.clone());
-        std::thread::spawn(move || {
-            CASE_THREAD.with(|c| c.set(true));
-            loop {
-                let i = {
-                    let mut g = next.lock().unwrap();
-                    let i = *g;
-                    *g += 1;
-                    i
-                };
-                let Some(c) = cases.get(i) else { break };
-                // "Started" first, so that the main thread can time the case.
-                if tx.send((i, None)).is_err() {
-                    break;
-                }
-                let v = run_case(&c.text, &c.key, c.value);
-                if tx.send((i, Some(v))).is_err() {
-                    break;
-                }
-            }
-        });
-    }
-    drop(tx);
-    let mut verdicts: Vec<Option<Verdict>> = (0..n).map(|_| None).collect();
-    let mut running: Vec<(usize, Instant)> = Vec::new();
-    let mut done = 0;
-    while done < n {
-        match rx.recv_timeout(Duration::from_millis(200)) {
-            Ok((i, None)) => running.push((i, Instant::now())),
-            Ok((i, Some(v))) => {
-                running.retain(|&(j, _)| j != i);
-                verdicts[i] = Some(v);
-                done += 1;
-            }
-            Err(mpsc::RecvTimeoutError::Timeout) => {}
-            Err(mpsc::RecvTimeoutError::Disconnected) => break,
-        }
-        running.retain(|&(i, since)| {
-            if since.elapsed() < HANG_LIMIT {
-                return true;
-            }
-            verdicts[i] = Some(Verdict {
-                accepted: false,
-                law_faults: 0,
-                symptom: Some(format!("hang: no answer within {} s", HANG_LIMIT.as_secs())),
-            });
-            done += 1;
-            false
-        });
-    }
-
-    let mut failures = Vec::new();
+    // A refusal should name `section.key` (an array's elements by the array's key).
+    let run = run_cases(cases.clone(), HANG_LIMIT, |c: &Case| {
+        run_case(
+            &c.edit.text,
+            &c.edit.path.table_keys(),
+            c.edit.value.as_f64(),
+        )
+    });
+    let mut findings = Findings::new();
     let (mut accepted, mut faulting) = (Vec::new(), Vec::new());
-    for (c, v) in cases.iter().zip(verdicts) {
-        let v = v.unwrap_or(Verdict {
-            accepted: false,
-            law_faults: 0,
-            symptom: Some("the case's thread died".into()),
-        });
+    for (c, ending) in cases.iter().zip(run.endings) {
+        let v = ending.outcome().unwrap_or_else(Verdict::trouble);
         if v.accepted {
-            accepted.push(c.label.as_str());
+            accepted.push(c.label());
         }
         if v.law_faults > 0 {
-            faulting.push(format!("{} ({} samples)", c.label, v.law_faults));
+            faulting.push(format!("{} ({} samples)", c.label(), v.law_faults));
         }
         if let Some(s) = v.symptom {
-            failures.push(format!("{}: {s}", c.label));
+            findings.note(c.label(), s);
         }
     }
     eprintln!(
@@ -491,12 +272,7 @@ fn every_numeric_key_of_every_controller_file_survives_nasty_values() {
             faulting.join(", ")
         }
     );
-    assert!(
-        failures.is_empty(),
-        "{} findings:\n{}",
-        failures.len(),
-        failures.join("\n")
-    );
+    findings.assert_none();
 }
 
 /// Builds `text` for the paper robot at 1 kHz; the error's message if any.

@@ -9,141 +9,12 @@
 //! 1e-15 or less, a negative mass or length — is a finding too. Every case runs under
 //! `catch_unwind` and a time limit; all findings are listed at the end.
 use antisway_model::{Robot, RobotError, RobotFileError};
-use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::mpsc;
+use antisway_testkit::{edits, nasty_values, numeric_leaves, run_cases, Edit, Findings};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Longest a single case may take before it is reported as a hang.
 const HANG_LIMIT: Duration = Duration::from_secs(20);
-
-/// A key's place in the file: table keys and array indices from the top.
-#[derive(Clone, Debug)]
-enum Step {
-    Key(String),
-    Index(usize),
-}
-
-fn path_name(path: &[Step]) -> String {
-    let mut s = String::new();
-    for p in path {
-        match p {
-            Step::Key(k) if s.is_empty() => s.push_str(k),
-            Step::Key(k) => {
-                s.push('.');
-                s.push_str(k);
-            }
-            Step::Index(i) => s.push_str(&format!("[{i}]")),
-        }
-    }
-    s
-}
-
-/// The key a message should name: the last table key of the path.
-fn last_key(path: &[Step]) -> String {
-    path.iter()
-        .rev()
-        .find_map(|p| match p {
-            Step::Key(k) => Some(k.clone()),
-            Step::Index(_) => None,
-        })
-        .unwrap_or_default()
-}
-
-fn numeric_leaves(v: &toml::Value, path: &mut Vec<Step>, out: &mut Vec<(Vec<Step>, toml::Value)>) {
-    match v {
-        toml::Value::Integer(_) | toml::Value::Float(_) => out.push((path.clone(), v.clone())),
-        toml::Value::Table(t) => {
-            for (k, x) in t {
-                path.push(Step::Key(k.clone()));
-                numeric_leaves(x, path, out);
-                path.pop();
-            }
-        }
-        toml::Value::Array(a) => {
-            for (i, x) in a.iter().enumerate() {
-                path.push(Step::Index(i));
-                numeric_leaves(x, path, out);
-                path.pop();
-            }
-        }
-        _ => {}
-    }
-}
-
-fn set_at(v: &mut toml::Value, path: &[Step], new: toml::Value) {
-    match path.split_first() {
-        None => *v = new,
-        Some((Step::Key(k), rest)) => set_at(v.get_mut(k.as_str()).unwrap(), rest, new),
-        Some((Step::Index(i), rest)) => set_at(v.get_mut(*i).unwrap(), rest, new),
-    }
-}
-
-fn get_at<'a>(v: &'a toml::Value, path: &[Step]) -> Option<&'a toml::Value> {
-    match path.split_first() {
-        None => Some(v),
-        Some((Step::Key(k), rest)) => get_at(v.get(k.as_str())?, rest),
-        Some((Step::Index(i), rest)) => get_at(v.get(*i)?, rest),
-    }
-}
-
-/// The nasty values for a leaf whose value is `orig`: floats for every leaf, and whole
-/// numbers too (a file may write `12` for 12.0, and an integer leaf takes them).
-fn nasty_values(orig: &toml::Value) -> Vec<toml::Value> {
-    let o = match orig {
-        toml::Value::Float(f) => *f,
-        toml::Value::Integer(i) => *i as f64,
-        _ => unreachable!(),
-    };
-    let mut v: Vec<toml::Value> = [
-        -1.0,
-        0.0,
-        -0.0,
-        5e-324,
-        1e-300,
-        1e300,
-        -1e300,
-        f64::NAN,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        o * 1e6,
-        o * 1e-6,
-        // Beyond the list asked for: f64's own edges.
-        f64::MAX,
-        -f64::MAX,
-        f64::MIN_POSITIVE,
-    ]
-    .into_iter()
-    .map(toml::Value::Float)
-    .collect();
-    v.extend(
-        [0i64, -1, 1 << 62, i64::MIN]
-            .into_iter()
-            .map(toml::Value::Integer),
-    );
-    if let toml::Value::Integer(i) = orig {
-        v.extend(
-            [i.saturating_mul(1_000_000), i / 1_000_000]
-                .into_iter()
-                .map(toml::Value::Integer),
-        );
-    }
-    v
-}
-
-fn shown(v: &toml::Value) -> String {
-    match v {
-        toml::Value::Float(f) => format!("{f:e}"),
-        other => other.to_string(),
-    }
-}
-
-fn as_f64(v: &toml::Value) -> f64 {
-    match v {
-        toml::Value::Float(f) => *f,
-        toml::Value::Integer(i) => *i as f64,
-        _ => f64::NAN,
-    }
-}
 
 /// Whether accepting `value` for `key` is accepting a value no robot has.
 fn absurd(key: &str, value: f64) -> bool {
@@ -257,25 +128,9 @@ fn exercise(r: &Robot) -> Result<(), String> {
     Ok(())
 }
 
-thread_local! {
-    /// Set on the threads that run cases: their panics are findings, reported at the end.
-    static CASE_THREAD: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-/// Panics on the case threads are caught and reported as findings: the panic hook keeps
-/// their noise out of the output, and still reports any other thread's (another test's).
-fn quiet_panics_on_case_threads() {
-    let previous = std::panic::take_hook();
-    std::panic::set_hook(Box::new(move |info| {
-        if !CASE_THREAD.with(|c| c.get()) {
-            previous(info)
-        }
-    }));
-}
-
 /// Whether the file was accepted, and what went wrong in the case, if anything.
 fn run_case(text: &str, key: &str, value: f64) -> (bool, Option<String>) {
-    let outcome = catch_unwind(AssertUnwindSafe(|| match Robot::from_toml_str(text) {
+    match Robot::from_toml_str(text) {
         Err(e) => {
             if names_key(&e, key) {
                 (false, None)
@@ -293,17 +148,6 @@ fn run_case(text: &str, key: &str, value: f64) -> (bool, Option<String>) {
             }
             (true, (!symptoms.is_empty()).then(|| symptoms.join("; ")))
         }
-    }));
-    match outcome {
-        Ok(r) => r,
-        Err(p) => {
-            let msg = p
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "(no message)".into());
-            (false, Some(format!("panic: {msg}")))
-        }
     }
 }
 
@@ -313,67 +157,34 @@ fn every_numeric_key_of_the_robot_file_survives_nasty_values() {
     let base_text = Robot::paper().to_toml_string().unwrap();
     let base: toml::Value = toml::from_str(&base_text).unwrap();
     assert_eq!(Robot::from_toml_str(&base_text).unwrap(), Robot::paper());
-    let mut leaves = Vec::new();
-    numeric_leaves(&base, &mut Vec::new(), &mut leaves);
+    let leaves = numeric_leaves(&base);
     assert!(leaves.len() >= 20, "{} numeric keys", leaves.len());
+    let cases = Arc::new(edits("robot file", &base, &leaves, nasty_values));
 
-    quiet_panics_on_case_threads();
-    let mut failures = Vec::new();
-    let mut cases = 0;
+    // A message should name the last table key of the path (the line's key).
+    let run = run_cases(cases.clone(), HANG_LIMIT, |c: &Edit| {
+        run_case(&c.text, &c.path.last_key(), c.value.as_f64())
+    });
+    let mut findings = Findings::new();
     let mut accepted = Vec::new();
-    for (path, orig) in &leaves {
-        let name = path_name(path);
-        let key = last_key(path);
-        for value in nasty_values(orig) {
-            let mut edited = base.clone();
-            set_at(&mut edited, path, value.clone());
-            let text = toml::to_string(&edited).unwrap();
-            // The file holds the value set (bit for bit; NaN as NaN).
-            let back: toml::Value = toml::from_str(&text).unwrap();
-            let got = get_at(&back, path).unwrap();
-            assert!(
-                match (got, &value) {
-                    (toml::Value::Float(a), toml::Value::Float(b)) =>
-                        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
-                    (a, b) => a == b,
-                },
-                "{name}: wrote {value:?}, read {got:?}"
-            );
-            cases += 1;
-            let (tx, rx) = mpsc::channel();
-            let (k, v) = (key.clone(), as_f64(&value));
-            std::thread::spawn(move || {
-                CASE_THREAD.with(|c| c.set(true));
-                let _ = tx.send(run_case(&text, &k, v));
-            });
-            let symptom = match rx.recv_timeout(HANG_LIMIT) {
-                Ok((taken, s)) => {
-                    if taken {
-                        accepted.push(format!("{name} = {}", shown(&value)));
-                    }
-                    s
-                }
-                Err(mpsc::RecvTimeoutError::Timeout) => {
-                    Some(format!("hang: no answer within {} s", HANG_LIMIT.as_secs()))
-                }
-                Err(mpsc::RecvTimeoutError::Disconnected) => Some("the case's thread died".into()),
-            };
-            if let Some(s) = symptom {
-                failures.push(format!("{name} = {}: {s}", shown(&value)));
-            }
+    for (c, ending) in cases.iter().zip(run.endings) {
+        let label = format!("{} = {}", c.path, c.value);
+        // A panic, a hang: not accepted, a finding.
+        let (taken, symptom) = ending.outcome().unwrap_or_else(|e| (false, Some(e)));
+        if taken {
+            accepted.push(label.clone());
+        }
+        if let Some(s) = symptom {
+            findings.note(&label, s);
         }
     }
     eprintln!(
-        "field chaos (robot file): {} keys, {cases} cases, {} accepted ({}), {:.1} s",
+        "field chaos (robot file): {} keys, {} cases, {} accepted ({}), {:.1} s",
         leaves.len(),
+        cases.len(),
         accepted.len(),
         accepted.join(", "),
         start.elapsed().as_secs_f64()
     );
-    assert!(
-        failures.is_empty(),
-        "{} findings:\n{}",
-        failures.len(),
-        failures.join("\n")
-    );
+    findings.assert_none();
 }

@@ -3,8 +3,8 @@
 
 mod common;
 
-use antisway_control::config::{build_for_robot, ControllerKind};
-use antisway_control::{Command, Controller, ControllerConfig, Measurement};
+use antisway_control::config::ControllerKind;
+use antisway_control::{Command, Controller, Measurement};
 use antisway_model::Robot;
 use antisway_sim::scenario::ForearmCrossingSection;
 use antisway_sim::{builtin, run, run_crossing, CrossingResult, GrippingArm, Model, Scenario};
@@ -14,15 +14,7 @@ fn full() -> Scenario {
 }
 
 fn controller(kind: ControllerKind, model: &Model) -> Box<dyn Controller + Send> {
-    build_for_robot(
-        &ControllerConfig::of_kind(kind),
-        model.joint_limits(),
-        model.control_period,
-        &model.robot,
-        0.0,
-        None,
-    )
-    .unwrap()
+    common::controller(kind, model).unwrap()
 }
 
 fn cross(s: &Scenario, kind: ControllerKind) -> CrossingResult {

@@ -3,7 +3,7 @@
 //! For each scenario in [`SCENARIOS`], every numeric leaf of its TOML text (integers and
 //! floats, in every table but `[calibration]`, the record no run reads — `[controller]`
 //! included, though the built-in scenarios hold none there) is replaced, one at a time, by
-//! each value of [`FLOATS`] and the original × 1e6 and × 1e-6 (integer fields: each of
+//! each value of [`NASTY_FLOATS`] and the original × 1e6 and × 1e-6 (integer fields: each of
 //! [`INTEGERS`]); the `[robot]` overrides a scenario leaves out are probed the same way,
 //! from the paper robot's value (they reach the robot model's own checks). The edited
 //! document is written back with the `toml` crate and read as a user's file is:
@@ -40,20 +40,22 @@
 //! the PID) are made for every case of every scenario: ≈ 4150 cases, 10–20 s on two cores
 //! in the test profile.
 
-use std::any::Any;
-use std::cell::RefCell;
+mod common;
+
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
-use std::panic::{self, AssertUnwindSafe};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{mpsc, Arc, Mutex};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use antisway_control::config::{build_for_robot, ControllerKind};
-use antisway_control::{Controller, ControllerConfig};
+use antisway_control::config::ControllerKind;
+use antisway_control::Controller;
 use antisway_model::Robot;
 use antisway_sim::crossing::PhaseSummary;
 use antisway_sim::{builtin, run_crossing, try_run, Model, Scenario, SimError, Summary};
+use antisway_testkit::{
+    edits, leaf_at, numeric_leaves, run_cases, scaled, Findings, Leaf, LeafPath, Number,
+    NASTY_FLOATS,
+};
 
 /// The scenarios probed (names of `builtin::SCENARIOS`).
 const SCENARIOS: [&str; 6] = [
@@ -63,20 +65,6 @@ const SCENARIOS: [&str; 6] = [
     "paper-prototype-calm",
     "paper-prototype-fans",
     "full-crossing",
-];
-
-/// The nasty values of a float field (with the original × 1e6 and × 1e-6).
-const FLOATS: [f64; 10] = [
-    -1.0,
-    0.0,
-    -0.0,
-    5e-324,
-    1e-300,
-    1e300,
-    -1e300,
-    f64::NAN,
-    f64::INFINITY,
-    f64::NEG_INFINITY,
 ];
 
 /// The nasty values of an integer field.
@@ -92,120 +80,20 @@ const SIM_MAX_STEPS: f64 = antisway_sim::scenario::MAX_PLANT_STEPS;
 /// A case still running after this long is a hang.
 const CASE_TIMEOUT: Duration = Duration::from_secs(20);
 
-#[derive(Clone, Copy, Debug)]
-enum Value {
-    Float(f64),
-    Int(i64),
-}
-
-impl Value {
-    fn toml(self) -> toml::Value {
-        match self {
-            Value::Float(v) => toml::Value::Float(v),
-            Value::Int(v) => toml::Value::Integer(v),
-        }
-    }
-    fn show(self) -> String {
-        match self {
-            Value::Float(v) => format!("{v:e}"),
-            Value::Int(v) => v.to_string(),
-        }
-    }
-    fn same(self, v: &toml::Value) -> bool {
-        match (self, v) {
-            (Value::Float(a), toml::Value::Float(b)) => {
-                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
-            }
-            (Value::Int(a), toml::Value::Integer(b)) => a == *b,
-            _ => false,
-        }
-    }
-}
-
 /// One case: a scenario's text with one field set to one value.
 struct Case {
     scenario: &'static str,
     /// Dotted path of the field as written in the file (`wind.force`, `plan.forearm_crossing.duration`).
     key: String,
-    value: Value,
+    value: Number,
     /// The edited document.
     text: String,
 }
 
-/// Every numeric leaf of `t` under `prefix` (dotted path, value), tables and arrays walked.
-fn numeric_leaves(t: &toml::Table, prefix: &str, out: &mut Vec<(Vec<String>, Value)>) {
-    fn walk(v: &toml::Value, path: &mut Vec<String>, out: &mut Vec<(Vec<String>, Value)>) {
-        match v {
-            toml::Value::Integer(i) => out.push((path.clone(), Value::Int(*i))),
-            toml::Value::Float(f) => out.push((path.clone(), Value::Float(*f))),
-            toml::Value::Table(t) => {
-                for (k, v) in t {
-                    path.push(k.clone());
-                    walk(v, path, out);
-                    path.pop();
-                }
-            }
-            toml::Value::Array(a) => {
-                for (i, v) in a.iter().enumerate() {
-                    path.push(i.to_string());
-                    walk(v, path, out);
-                    path.pop();
-                }
-            }
-            _ => {}
-        }
+impl Case {
+    fn label(&self) -> String {
+        format!("{} {} = {}", self.scenario, self.key, self.value)
     }
-    let mut path: Vec<String> = prefix
-        .split('.')
-        .filter(|s| !s.is_empty())
-        .map(String::from)
-        .collect();
-    for (k, v) in t {
-        if path.is_empty() && k == "calibration" {
-            continue;
-        }
-        path.push(k.clone());
-        walk(v, &mut path, out);
-        path.pop();
-    }
-}
-
-/// `doc` with the leaf at `path` set to `value` (tables created as needed).
-fn with_value(doc: &toml::Table, path: &[String], value: toml::Value) -> toml::Table {
-    fn set(v: &mut toml::Value, path: &[String], value: toml::Value) {
-        let (first, rest) = path.split_first().expect("a non-empty path");
-        let slot = match v {
-            toml::Value::Table(t) => t
-                .entry(first.clone())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new())),
-            toml::Value::Array(a) => &mut a[first.parse::<usize>().expect("an index")],
-            _ => panic!("{first}: not a table"),
-        };
-        if rest.is_empty() {
-            *slot = value;
-        } else {
-            set(slot, rest, value)
-        }
-    }
-    let mut v = toml::Value::Table(doc.clone());
-    set(&mut v, path, value);
-    match v {
-        toml::Value::Table(t) => t,
-        _ => unreachable!(),
-    }
-}
-
-fn get<'a>(doc: &'a toml::Table, path: &[String]) -> Option<&'a toml::Value> {
-    let (first, rest) = path.split_first()?;
-    let mut v = doc.get(first)?;
-    for p in rest {
-        v = match v {
-            toml::Value::Table(t) => t.get(p)?,
-            toml::Value::Array(a) => a.get(p.parse::<usize>().ok()?)?,
-            _ => return None,
-        };
-    }
-    Some(v)
 }
 
 /// The `[robot]` overrides a scenario may give, with the paper robot's value.
@@ -230,18 +118,37 @@ fn robot_overrides() -> Vec<(&'static str, f64)> {
     ]
 }
 
+/// A scenario's nasty values for a field holding `original`: for a float field
+/// [`NASTY_FLOATS`] and its own value [`scaled`], for an integer field [`INTEGERS`].
+fn nasty_values(original: Number) -> Vec<Number> {
+    match original {
+        Number::Float(v) => NASTY_FLOATS
+            .into_iter()
+            .chain(scaled(v))
+            .map(Number::Float)
+            .collect(),
+        Number::Int(_) => INTEGERS.map(Number::Int).to_vec(),
+    }
+}
+
 fn cases() -> Vec<Case> {
     let mut out = vec![];
     for scenario in SCENARIOS {
         let text = builtin::scenario_text(scenario).expect("a built-in scenario");
-        let doc: toml::Table = toml::from_str(text).expect("the built-in scenario parses");
-        let mut leaves = vec![];
-        numeric_leaves(&doc, "", &mut leaves);
+        let doc: toml::Value = toml::from_str(text).expect("the built-in scenario parses");
+        // `[calibration]` is a record no run reads.
+        let mut leaves: Vec<Leaf> = numeric_leaves(&doc)
+            .into_iter()
+            .filter(|l| l.path.first_key() != Some("calibration"))
+            .collect();
         // The robot overrides the file leaves out (the paper robot's values).
         for (name, v) in robot_overrides() {
-            let path = vec!["robot".to_string(), name.to_string()];
-            if get(&doc, &path).is_none() {
-                leaves.push((path, Value::Float(v)));
+            let path = LeafPath::of_keys(&["robot", name]);
+            if leaf_at(&doc, &path).is_none() {
+                leaves.push(Leaf {
+                    path,
+                    value: Number::Float(v),
+                });
             }
         }
         assert!(
@@ -249,34 +156,13 @@ fn cases() -> Vec<Case> {
             "{scenario}: only {} numeric fields",
             leaves.len()
         );
-        for (path, original) in leaves {
-            let values: Vec<Value> = match original {
-                Value::Float(v) => FLOATS
-                    .iter()
-                    .copied()
-                    .chain([v * 1e6, v * 1e-6])
-                    .map(Value::Float)
-                    .collect(),
-                Value::Int(_) => INTEGERS.iter().copied().map(Value::Int).collect(),
-            };
-            for value in values {
-                let edited = with_value(&doc, &path, value.toml());
-                let text = toml::to_string(&edited).expect("a table serialises");
-                // The value must survive the round trip, or the case tests something else.
-                let back: toml::Table = toml::from_str(&text).expect("the edited text parses");
-                let key = path.join(".");
-                assert!(
-                    get(&back, &path).is_some_and(|v| value.same(v)),
-                    "{scenario}: {key} = {} did not survive serialisation:\n{text}",
-                    value.show()
-                );
-                out.push(Case {
-                    scenario,
-                    key,
-                    value,
-                    text,
-                });
-            }
+        for e in edits(scenario, &doc, &leaves, nasty_values) {
+            out.push(Case {
+                scenario,
+                key: e.path.to_string(),
+                value: e.value,
+                text: e.text,
+            });
         }
     }
     out
@@ -317,7 +203,7 @@ fn longest_digits(message: &str) -> usize {
 /// digits, with room for a plain integer part).
 const MAX_DIGITS: usize = 24;
 
-fn refused(key: &str, value: Value, stage: &str, message: String) -> Outcome {
+fn refused(key: &str, value: Number, stage: &str, message: String) -> Outcome {
     if !names(&message, key) {
         return Outcome::Failed(format!(
             "{stage} refused it without naming the field: {message}"
@@ -331,8 +217,8 @@ fn refused(key: &str, value: Value, stage: &str, message: String) -> Outcome {
     }
     // A NaN the user did not give is arithmetic gone wrong before the check.
     let finite_input = match value {
-        Value::Float(v) => !v.is_nan(),
-        Value::Int(_) => true,
+        Number::Float(v) => !v.is_nan(),
+        Number::Int(_) => true,
     };
     if finite_input && message.contains("NaN") {
         return Outcome::Failed(format!(
@@ -342,16 +228,10 @@ fn refused(key: &str, value: Value, stage: &str, message: String) -> Outcome {
     Outcome::Refused(message)
 }
 
+/// The paper's PID (or no control) for `model`; a refusal is a finding.
 fn controller(kind: ControllerKind, model: &Model) -> Result<Box<dyn Controller + Send>, String> {
-    build_for_robot(
-        &ControllerConfig::of_kind(kind),
-        model.joint_limits(),
-        model.control_period,
-        &model.robot,
-        0.0,
-        None,
-    )
-    .map_err(|e| format!("{kind:?} controller refused the model the simulator built: {e}"))
+    common::controller(kind, model)
+        .map_err(|e| format!("{kind:?} controller refused the model the simulator built: {e}"))
 }
 
 /// Which of a summary's δ figures is not finite.
@@ -483,109 +363,36 @@ fn run_case(case: &Case) -> Outcome {
     }
     // Every physical field has a plausibility ceiling far below this: a run of one so
     // large is an absurd value accepted without a word.
-    if let Value::Float(v) = case.value {
+    if let Number::Float(v) = case.value {
         if v.abs() >= ABSURD {
             return Outcome::Failed(format!(
                 "accepted and ran: {} is no plausible value of any field (no ceiling?)",
-                case.value.show()
+                case.value
             ));
         }
     }
     Outcome::Ran
 }
 
-/// Per worker, the case it is running and since when.
-type Running = Arc<Mutex<Vec<Option<(usize, Instant)>>>>;
-
 /// A magnitude no field may take (every ceiling is far below it).
 const ABSURD: f64 = 1e300;
-
-thread_local! {
-    /// The last panic's place on this thread (the hook keeps it for the report).
-    static PANIC_AT: RefCell<Option<String>> = const { RefCell::new(None) };
-}
-
-fn panic_message(payload: &(dyn Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "(a panic without a message)".into())
-}
-
-/// [`run_case`] with a panic caught and reported.
-fn guarded(case: &Case) -> Outcome {
-    match panic::catch_unwind(AssertUnwindSafe(|| run_case(case))) {
-        Ok(o) => o,
-        Err(payload) => {
-            let at = PANIC_AT.with(|p| p.borrow_mut().take()).unwrap_or_default();
-            Outcome::Failed(format!("PANIC{at}: {}", panic_message(&*payload)))
-        }
-    }
-}
 
 #[test]
 fn every_numeric_field_set_to_every_nasty_value_is_refused_by_name_or_runs_finite() {
     let started = Instant::now();
     let cases = Arc::new(cases());
     let n = cases.len();
-    // Panics are caught and listed: the hook keeps the place instead of printing.
-    let previous = panic::take_hook();
-    panic::set_hook(Box::new(|info| {
-        let at = info
-            .location()
-            .map(|l| format!(" at {}:{}", l.file(), l.line()))
-            .unwrap_or_default();
-        PANIC_AT.with(|p| *p.borrow_mut() = Some(at));
-    }));
-    let workers = std::thread::available_parallelism()
-        .map_or(2, |n| n.get())
-        .clamp(1, 8);
-    let next = Arc::new(AtomicUsize::new(0));
-    // What each worker is running, and since when (for the hang watch).
-    let running: Running = Arc::new(Mutex::new(vec![None; workers]));
-    let (tx, rx) = mpsc::channel::<(usize, Outcome, Duration)>();
-    for w in 0..workers {
-        let (cases, next, running, tx) = (cases.clone(), next.clone(), running.clone(), tx.clone());
-        // Detached: a hung case's thread is left behind when the test reports it.
-        std::thread::spawn(move || loop {
-            let i = next.fetch_add(1, Ordering::Relaxed);
-            if i >= cases.len() {
-                break;
-            }
-            let t0 = Instant::now();
-            running.lock().unwrap()[w] = Some((i, t0));
-            let o = guarded(&cases[i]);
-            running.lock().unwrap()[w] = None;
-            if tx.send((i, o, t0.elapsed())).is_err() {
-                break;
-            }
-        });
+    let run = run_cases(cases.clone(), CASE_TIMEOUT, run_case);
+    let workers = run.workers;
+    let mut slowest = (Duration::ZERO, 0);
+    // A panic, a hang or a case never run is a failure.
+    let mut outcomes: Vec<Outcome> = Vec::with_capacity(n);
+    for (i, ending) in run.endings.into_iter().enumerate() {
+        if let Some(t) = ending.took().filter(|t| *t > slowest.0) {
+            slowest = (t, i);
+        }
+        outcomes.push(ending.outcome().unwrap_or_else(Outcome::Failed));
     }
-    drop(tx);
-    let mut outcomes: Vec<Option<(Outcome, Duration)>> = (0..n).map(|_| None).collect();
-    let mut hung = BTreeSet::new();
-    let mut done = 0;
-    while done + hung.len() < n {
-        match rx.recv_timeout(Duration::from_millis(200)) {
-            Ok((i, o, t)) => {
-                outcomes[i] = Some((o, t));
-                done += 1;
-            }
-            Err(mpsc::RecvTimeoutError::Disconnected) => break,
-            Err(mpsc::RecvTimeoutError::Timeout) => {}
-        }
-        for (i, t0) in running.lock().unwrap().iter().flatten() {
-            if t0.elapsed() > CASE_TIMEOUT {
-                hung.insert(*i);
-            }
-        }
-        // Every worker hung: nothing more will come.
-        if hung.len() >= workers && running.lock().unwrap().iter().all(Option::is_some) {
-            break;
-        }
-    }
-    panic::set_hook(previous);
 
     // A field that refuses 0 must refuse what is 0 in all but name: a subnormal or 1e-300
     // that runs there is a missing floor (it acts as the refused 0, or overflows a quotient).
@@ -593,13 +400,13 @@ fn every_numeric_field_set_to_every_nasty_value_is_refused_by_name_or_runs_finit
         .iter()
         .zip(&outcomes)
         .filter(|(c, o)| {
-            matches!(c.value, Value::Float(v) if v == 0.0 && v.is_sign_positive())
-                && matches!(o, Some((Outcome::Refused(_), _)))
+            matches!(c.value, Number::Float(v) if v == 0.0 && v.is_sign_positive())
+                && matches!(o, Outcome::Refused(_))
         })
         .map(|(c, _)| (c.scenario, c.key.as_str()))
         .collect();
-    for (case, o) in cases.iter().zip(outcomes.iter_mut()) {
-        if let (Value::Float(v), Some((what @ Outcome::Ran, _))) = (case.value, o.as_mut()) {
+    for (case, what) in cases.iter().zip(outcomes.iter_mut()) {
+        if let (Number::Float(v), Outcome::Ran) = (case.value, &*what) {
             if v > 0.0 && v <= 1e-300 && zero_refused.contains(&(case.scenario, case.key.as_str()))
             {
                 *what = Outcome::Failed(format!(
@@ -609,81 +416,40 @@ fn every_numeric_field_set_to_every_nasty_value_is_refused_by_name_or_runs_finit
             }
         }
     }
-    let mut failures = String::new();
+    let mut findings = Findings::new();
     let mut skipped = String::new();
     let mut at_switch = String::new();
-    let (mut refused, mut ran, mut failed) = (0, 0, 0);
-    let mut slowest = (Duration::ZERO, 0);
+    let (mut refused, mut ran) = (0, 0);
     // FIELD_CHAOS_LIST=1 prints every case's outcome.
     let list = std::env::var_os("FIELD_CHAOS_LIST").is_some();
-    for (i, case) in cases.iter().enumerate() {
-        let what = match &outcomes[i] {
-            Some((o, t)) => {
-                if *t > slowest.0 {
-                    slowest = (*t, i);
-                }
-                o
-            }
-            None if hung.contains(&i) => &Outcome::Failed(format!(
-                "HANG: still running after {} s",
-                CASE_TIMEOUT.as_secs()
-            )),
-            None => &Outcome::Failed("never ran (every worker hung)".into()),
-        };
+    for (case, what) in cases.iter().zip(&outcomes) {
         if list {
             let shown = match what {
                 Outcome::Refused(message) => format!("refused: {message}"),
                 Outcome::Ran => "ran finite".into(),
                 other => format!("{other:?}"),
             };
-            eprintln!(
-                "{} {} = {}: {shown}",
-                case.scenario,
-                case.key,
-                case.value.show()
-            );
+            eprintln!("{}: {shown}", case.label());
         }
         match what {
             Outcome::Refused(_) => refused += 1,
             Outcome::Ran => ran += 1,
             Outcome::Skipped(why) => {
-                let _ = writeln!(
-                    skipped,
-                    "  {} {} = {}: {why}",
-                    case.scenario,
-                    case.key,
-                    case.value.show()
-                );
+                let _ = writeln!(skipped, "  {}: {why}", case.label());
             }
             Outcome::RefusedAtSwitch(why) => {
-                let _ = writeln!(
-                    at_switch,
-                    "  {} {} = {}: {why}",
-                    case.scenario,
-                    case.key,
-                    case.value.show()
-                );
+                let _ = writeln!(at_switch, "  {}: {why}", case.label());
             }
-            Outcome::Failed(why) => {
-                failed += 1;
-                let _ = writeln!(
-                    failures,
-                    "  {} {} = {}: {why}",
-                    case.scenario,
-                    case.key,
-                    case.value.show()
-                );
-            }
+            Outcome::Failed(why) => findings.note(case.label(), why),
         }
     }
     eprintln!(
-        "field chaos: {n} cases ({} scenarios) in {:.1} s on {workers} threads: {refused} refused by name, {ran} ran finite, {failed} failed; slowest {:.2} s ({} {} = {})",
+        "field chaos: {n} cases ({} scenarios) in {:.1} s on {workers} threads: {refused} refused by name, {ran} ran finite, {} failed; slowest {:.2} s ({})",
         SCENARIOS.len(),
         started.elapsed().as_secs_f64(),
+        findings.len(),
         slowest.0.as_secs_f64(),
-        cases[slowest.1].scenario,
-        cases[slowest.1].key,
-        cases[slowest.1].value.show()
+        cases[slowest.1].label()
     );
     if !at_switch.is_empty() {
         eprintln!("refused at the switch (the pose phase 1 reached):\n{at_switch}");
@@ -691,8 +457,5 @@ fn every_numeric_field_set_to_every_nasty_value_is_refused_by_name_or_runs_finit
     if !skipped.is_empty() {
         eprintln!("skipped (too many plant steps for this test, within the simulator's bound):\n{skipped}");
     }
-    assert!(
-        failures.is_empty(),
-        "{failed} field-chaos failures:\n{failures}"
-    );
+    findings.assert_none();
 }

@@ -1,6 +1,29 @@
 //! Helpers shared by the simulator's integration tests.
 
+// Each test binary compiles this module and uses only a part of it.
+#![allow(dead_code)]
+
+use antisway_control::config::{build_for_robot, BuildError, ControllerKind};
+use antisway_control::{Controller, ControllerConfig};
 use antisway_model::{Pose, Robot};
+use antisway_sim::Model;
+
+/// The `kind` of controller with its default settings (for `Pid`, the paper's gains), built
+/// for `model`'s robot, joint limits and control period: the fuzzy rules built in, the wind
+/// acting at the box centre (lever 0).
+pub fn controller(
+    kind: ControllerKind,
+    model: &Model,
+) -> Result<Box<dyn Controller + Send>, BuildError> {
+    build_for_robot(
+        &ControllerConfig::of_kind(kind),
+        model.joint_limits(),
+        model.control_period,
+        &model.robot,
+        0.0,
+        None,
+    )
+}
 
 /// Frictionless static balance by bisection on the model crate's gravity torque (the
 /// simulator's own torque code is not used): δ (m) at the tilt where the torque is zero.
