@@ -113,7 +113,7 @@ impl Adrc {
 impl Controller for Adrc {
     fn step(&mut self, m: &Measurement) -> Command {
         if !m.is_valid() {
-            return Command::halt(Fault::NonFiniteMeasurement);
+            return Command::halt(Fault::InvalidMeasurement);
         }
         let s = self.settings;
         if !self.started {

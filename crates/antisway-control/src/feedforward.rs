@@ -369,7 +369,7 @@ impl<S: GainSchedule, B: BalancePose> FeedforwardFuzzyPid<S, B> {
 impl<S: GainSchedule, B: BalancePose> Controller for FeedforwardFuzzyPid<S, B> {
     fn step(&mut self, m: &Measurement) -> Command {
         if !m.is_valid() {
-            return Command::halt(Fault::NonFiniteMeasurement);
+            return Command::halt(Fault::InvalidMeasurement);
         }
         let (ff, fault) = match m.rear_pitch {
             Some((p, r)) => match self.balance.balance(p, 0.0, 0.0) {

@@ -267,7 +267,7 @@ impl<S: GainSchedule> FuzzyPid<S> {
 impl<S: GainSchedule> Controller for FuzzyPid<S> {
     fn step(&mut self, m: &Measurement) -> Command {
         if !m.is_valid() {
-            return Command::halt(Fault::NonFiniteMeasurement);
+            return Command::halt(Fault::InvalidMeasurement);
         }
         self.step_with_feedforward(m, 0.0)
     }

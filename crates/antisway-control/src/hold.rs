@@ -12,7 +12,7 @@ impl Controller for Hold {
             fault: if m.is_valid() {
                 None
             } else {
-                Some(Fault::NonFiniteMeasurement)
+                Some(Fault::InvalidMeasurement)
             },
         }
     }

@@ -22,7 +22,7 @@
 //!
 //! Every controller honours [`JointLimits`] (speed, and never a speed that would carry
 //! θ1 past its angle limits within one sample) and never returns NaN: a non-finite
-//! measurement gives ω = 0 with [`Fault::NonFiniteMeasurement`].
+//! measurement gives ω = 0 with [`Fault::InvalidMeasurement`].
 //!
 //! [`config`] holds the serde-friendly description of a controller (the TOML files in
 //! `controllers/`) and the factory that builds any of them.
@@ -139,7 +139,7 @@ pub enum Fault {
     /// ([`MAX_MEASURED_OFFSET`], [`MAX_MEASURED_OFFSET_RATE`]), or the sample period outside
     /// [`SAMPLE_PERIOD_RANGE`]; the command was set to zero and the controller's state left
     /// untouched.
-    NonFiniteMeasurement,
+    InvalidMeasurement,
     /// The control law itself produced a non-finite value (e.g. a gain schedule
     /// returned NaN); the command was set to zero, and a PID law's state, which that
     /// sample may have made non-finite, starts over as after `reset` (it had stayed NaN,
@@ -156,7 +156,7 @@ impl Fault {
     pub const fn code(fault: Option<Fault>) -> u8 {
         match fault {
             None => 0,
-            Some(Fault::NonFiniteMeasurement) => 1,
+            Some(Fault::InvalidMeasurement) => 1,
             Some(Fault::NonFiniteOutput) => 2,
             Some(Fault::MissingPlan) => 3,
         }
@@ -166,7 +166,7 @@ impl Fault {
     pub const fn from_code(code: u8) -> Result<Option<Fault>, u8> {
         match code {
             0 => Ok(None),
-            1 => Ok(Some(Fault::NonFiniteMeasurement)),
+            1 => Ok(Some(Fault::InvalidMeasurement)),
             2 => Ok(Some(Fault::NonFiniteOutput)),
             3 => Ok(Some(Fault::MissingPlan)),
             c => Err(c),
@@ -462,7 +462,7 @@ mod tests {
             };
             assert_eq!(
                 c.step(&bad).fault,
-                Some(Fault::NonFiniteMeasurement),
+                Some(Fault::InvalidMeasurement),
                 "{kind:?}"
             );
             for k in 101..300 {

@@ -400,13 +400,13 @@ impl Controller for Pid {
         // A steady sample's dt is a period the loop took before, so valid: the rest is tested.
         if self.core.is_steady(m.dt) {
             if !m.others_valid() {
-                return Command::halt(Fault::NonFiniteMeasurement);
+                return Command::halt(Fault::InvalidMeasurement);
             }
             let sig = self.core.signals_as(m, true);
             return self.core.output_as(m, sig, self.gains, 0.0, true);
         }
         if !m.is_valid() {
-            return Command::halt(Fault::NonFiniteMeasurement);
+            return Command::halt(Fault::InvalidMeasurement);
         }
         let sig = self.core.signals(m);
         let c = self.core.output(m, sig, self.gains, 0.0);
@@ -516,7 +516,7 @@ mod tests {
                         ..m
                     };
                     let h = pid.step(&bad);
-                    assert_eq!(h.fault, Some(Fault::NonFiniteMeasurement), "sample {k}");
+                    assert_eq!(h.fault, Some(Fault::InvalidMeasurement), "sample {k}");
                     assert_eq!(h.forearm_speed, 0.0);
                 }
                 let a = pid.step(&m);

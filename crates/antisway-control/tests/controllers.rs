@@ -334,7 +334,7 @@ fn non_finite_measurements_give_zero_speed_and_a_fault() {
         ] {
             let cmd = c.step(&bad);
             assert_eq!(cmd.forearm_speed, 0.0, "{name}");
-            assert_eq!(cmd.fault, Some(Fault::NonFiniteMeasurement), "{name}");
+            assert_eq!(cmd.fault, Some(Fault::InvalidMeasurement), "{name}");
         }
         // And the controller keeps working afterwards.
         let cmd = c.step(&meas(2.0 * DT, 0.001, 0.0, 0.0));

@@ -97,9 +97,9 @@ fn exercise(c: &mut dyn Controller) -> Result<usize, String> {
                     cmd.forearm_speed
                 ));
             }
-            if cmd.fault != Some(Fault::NonFiniteMeasurement) {
+            if cmd.fault != Some(Fault::InvalidMeasurement) {
                 return Err(format!(
-                    "absurd sample {k}: fault {:?}, not NonFiniteMeasurement",
+                    "absurd sample {k}: fault {:?}, not InvalidMeasurement",
                     cmd.fault
                 ));
             }

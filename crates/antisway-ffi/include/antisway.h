@@ -54,7 +54,9 @@ enum {
     ANTISWAY_FAULT_NONE = 0,
     /* command set to 0, state untouched: a NaN or infinite value, |body_offset| > 200 m,
        |body_offset_rate| > 1e4 m/s, or dt outside 1e-9 ... 1000 s */
-    ANTISWAY_FAULT_NON_FINITE_MEASUREMENT = 1,
+    ANTISWAY_FAULT_INVALID_MEASUREMENT = 1,
+    /* the same code under its name before the bounds were added (kept for old firmware) */
+    ANTISWAY_FAULT_NON_FINITE_MEASUREMENT = ANTISWAY_FAULT_INVALID_MEASUREMENT,
     /* command set to 0; a PID law's state starts over, as after antisway_controller_reset */
     ANTISWAY_FAULT_NON_FINITE_OUTPUT = 2,
     ANTISWAY_FAULT_MISSING_PLAN = 3            /* feedback part only */

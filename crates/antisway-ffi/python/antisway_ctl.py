@@ -31,7 +31,7 @@ class Limits(ctypes.Structure):
                 ("max_angle", ctypes.c_double)]
 
 
-FAULTS = {0: None, 1: "non-finite measurement", 2: "non-finite output", 3: "missing plan"}
+FAULTS = {0: None, 1: "invalid measurement", 2: "non-finite output", 3: "missing plan"}
 
 
 def load(library=None):

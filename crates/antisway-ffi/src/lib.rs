@@ -24,7 +24,7 @@
 //! `antisway hil`, by the host's own codec.
 //!
 //! Every function checks its pointers; nothing panics on bad input: a bad description is an
-//! error message naming the field, a non-finite measurement a zero command with its fault.
+//! error message naming the field, an invalid measurement (NaN, ∞ or beyond any robot's) a zero command with its fault.
 #![cfg_attr(not(feature = "std"), no_std)]
 
 extern crate alloc;
@@ -91,7 +91,7 @@ impl From<&Measurement> for AntiswayMeasurement {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AntiswayCommand {
     pub forearm_speed: f64,
-    /// `ANTISWAY_FAULT_*`: 0 none, 1 non-finite measurement, 2 non-finite output, 3 missing plan.
+    /// `ANTISWAY_FAULT_*`: 0 none, 1 invalid measurement, 2 non-finite output, 3 missing plan.
     pub fault: i32,
 }
 

@@ -236,7 +236,7 @@ impl Controller for ThroughC {
         assert_eq!(rc, 0);
         let fault = match c.fault {
             0 => None,
-            1 => Some(antisway_control::Fault::NonFiniteMeasurement),
+            1 => Some(antisway_control::Fault::InvalidMeasurement),
             2 => Some(antisway_control::Fault::NonFiniteOutput),
             _ => Some(antisway_control::Fault::MissingPlan),
         };
@@ -370,7 +370,7 @@ for k in range(4000):
     d = float('nan') if k == 1500 else offset
     speed, fault = c.step(k * 0.001, 0.001, d, rate, 0.0001 * (k % 1000), (0.00005 * k, 0.05))
     g = c.gains()
-    code = {None: 0, 'non-finite measurement': 1, 'non-finite output': 2, 'missing plan': 3}[fault]
+    code = {None: 0, 'invalid measurement': 1, 'non-finite output': 2, 'missing plan': 3}[fault]
     if g is None:
         print('%d %016x %d' % (k, bits(speed), code))
     else:

@@ -204,7 +204,8 @@ fn checks() -> String {
     use antisway_control::Fault;
     for (name, fault) in [
         ("NONE", None),
-        ("NON_FINITE_MEASUREMENT", Some(Fault::NonFiniteMeasurement)),
+        ("INVALID_MEASUREMENT", Some(Fault::InvalidMeasurement)),
+        ("NON_FINITE_MEASUREMENT", Some(Fault::InvalidMeasurement)),
         ("NON_FINITE_OUTPUT", Some(Fault::NonFiniteOutput)),
         ("MISSING_PLAN", Some(Fault::MissingPlan)),
     ] {
