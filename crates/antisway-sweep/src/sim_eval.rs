@@ -319,11 +319,13 @@ impl SimEvaluator {
             .map(|_| ())
         };
         if let Err(together) = probe(central.clone()) {
-            // Blame a parameter whose central value fails on its own, else the combination.
-            for (name, v) in &central {
+            // Blame a parameter whose central value fails on its own, else the combination;
+            // named with the keys it comes from (`mean`, the middle of `low` and `high`).
+            for ((name, v), dist) in central.iter().zip(p.values()) {
                 if let Err(e) = probe(vec![(name.clone(), v.clone())]) {
+                    let how = &reach(dist)[0].1;
                     return Err(format!(
-                        "`parameters.{name}`: its central value {} cannot be used: {e}",
+                        "`parameters.{name}`: its central value {} ({how}) cannot be used: {e}",
                         readable_value(v)
                     ));
                 }
@@ -630,9 +632,12 @@ pub fn reach(d: &Distribution) -> Vec<(Value, String)> {
     let n = Value::Number;
     let k = REACH_SIGMAS;
     match d {
-        Distribution::Constant { value } => vec![(value.clone(), "its value".into())],
+        Distribution::Constant { value } => vec![(value.clone(), "`value`".into())],
         Distribution::Uniform { low, high } => vec![
-            (n(low + 0.5 * (high - low)), "the middle".into()),
+            (
+                n(low + 0.5 * (high - low)),
+                "the middle of `low` and `high`".into(),
+            ),
             (n(*low), "`low`".into()),
             (n(*high), "`high`".into()),
             (
@@ -652,14 +657,23 @@ pub fn reach(d: &Distribution) -> Vec<(Value, String)> {
                 Some(_) => format!("`{name}`"),
                 None => format!("mean {sign} {k} std, with no `{name}` set"),
             };
+            let central = mean.clamp(lo, hi);
+            // (The mean, or the bound it lies beyond.)
+            let said = if central == *mean {
+                "`mean`"
+            } else if central == lo {
+                "`min`, above `mean`"
+            } else {
+                "`max`, below `mean`"
+            };
             vec![
-                (n(mean.clamp(lo, hi)), "the mean".into()),
+                (n(central), said.into()),
                 (n(lo), end(min, "min", "−")),
                 (n(hi), end(max, "max", "+")),
             ]
         }
         Distribution::LogNormal { mu, sigma } => vec![
-            (n(mu.exp()), "the median e^mu".into()),
+            (n(mu.exp()), "the median e^`mu`".into()),
             (n((mu - k * sigma).exp()), format!("e^(mu − {k} sigma)")),
             (n((mu + k * sigma).exp()), format!("e^(mu + {k} sigma)")),
         ],
@@ -668,7 +682,11 @@ pub fn reach(d: &Distribution) -> Vec<(Value, String)> {
                 .as_ref()
                 .and_then(|w| w.iter().position(|x| *x > 0.0))
                 .unwrap_or(0);
-            let mut out = vec![(values[first].clone(), "a listed value".to_string())];
+            let said = match weights {
+                Some(_) => "the first of `values` with a weight above 0",
+                None => "the first of `values`",
+            };
+            let mut out = vec![(values[first].clone(), said.to_string())];
             out.extend(
                 values
                     .iter()

@@ -534,10 +534,28 @@ impl SweepSpec {
                     return Err(SpecError::invalid(field, &too_many(n)));
                 }
             }
+            if o.train_samples > MAX_TRAIN_SAMPLES {
+                return Err(SpecError::invalid(
+                    "optimize.train_samples",
+                    &format!(
+                        "{} is more than the tuning holds (at most {MAX_TRAIN_SAMPLES}): every evaluation reruns the whole training set, so it is prepared once and kept, about 1.6 MB per 41 s crossing ({MAX_TRAIN_SAMPLES} take 6.5 GB); tune on fewer and judge on optimize.test_samples, which runs in batches",
+                        o.train_samples
+                    ),
+                ));
+            }
             if o.max_iterations == 0 {
                 return Err(SpecError::invalid(
                     "optimize.max_iterations",
                     "must be at least 1",
+                ));
+            }
+            if o.max_iterations > MAX_ITERATIONS {
+                return Err(SpecError::invalid(
+                    "optimize.max_iterations",
+                    &format!(
+                        "{} is more than a tuning runs (at most {MAX_ITERATIONS}; each iteration runs the training set once or more, and Nelder–Mead stops at its tolerance long before)",
+                        o.max_iterations
+                    ),
                 ));
             }
             if !(MIN_INITIAL_STEP..=MAX_INITIAL_STEP).contains(&o.initial_step) {
@@ -601,6 +619,12 @@ impl Distribution {
                     return Err(SpecError::invalid(
                         field,
                         &format!("high − low overflows f64 (low = {}, high = {}); choose a range of at most 1.7e308", r(*low), r(*high)),
+                    ));
+                }
+                if high - low < MIN_UNIFORM_WIDTH {
+                    return Err(SpecError::invalid(
+                        field,
+                        &format!("high − low = {} is no range (less than {}: every draw is `low` to within it; low = {}, high = {}); use dist = \"constant\" for a fixed value, or widen it", r(high - low), r(MIN_UNIFORM_WIDTH), r(*low), r(*high)),
                     ));
                 }
             }
@@ -684,6 +708,17 @@ impl Distribution {
                         ),
                     ));
                 }
+                // Nor below: e^(mu − 10 sigma) underflowing to 0 (mu = −1e300 drew only 0).
+                if *sigma >= 0.0 && (mu - DRAW_SIGMAS * sigma).exp() == 0.0 {
+                    return Err(SpecError::invalid(
+                        field,
+                        &format!(
+                            "a log-normal of mu {} and sigma {} draws values that are 0 in f64 (e^(mu − {DRAW_SIGMAS} sigma) underflows to 0); choose mu − {DRAW_SIGMAS}·sigma above −745",
+                            r(*mu),
+                            r(*sigma)
+                        ),
+                    ));
+                }
                 if *sigma < 0.0 {
                     return Err(SpecError::invalid(
                         &format!("{field}.sigma"),
@@ -740,6 +775,25 @@ impl Distribution {
                             "their sum overflows f64; weights are relative, so scale them down (e.g. to sum to 1)",
                         ));
                     }
+                    // A weight lost against the largest (1e300 beside 0.4: the running sum
+                    // the draw uses does not change by it) would be drawn never, not rarely.
+                    let largest = w.iter().copied().fold(0.0, f64::max);
+                    if let Some((i, x)) = w
+                        .iter()
+                        .enumerate()
+                        .find(|(_, x)| **x > 0.0 && **x * MAX_WEIGHT_RATIO < largest)
+                    {
+                        return Err(SpecError::invalid(
+                            &format!("{field}.weights"),
+                            &format!(
+                                "weights[{i}] = {} is more than {} times smaller than the largest, {}: it would never be drawn; weights are relative, so write 0 for a value never drawn, or bring them within a factor of {} of each other",
+                                r(*x),
+                                r(MAX_WEIGHT_RATIO),
+                                r(largest),
+                                r(MAX_WEIGHT_RATIO)
+                            ),
+                        ));
+                    }
                 }
             }
         }
@@ -772,6 +826,27 @@ pub const MAX_INITIAL_STEP: f64 = 10.0;
 /// `optimize.min_delay_margin_ms`: from 1 ns to 1000 s.
 pub const MIN_DELAY_MARGIN_MS: f64 = 1e-6;
 pub const MAX_DELAY_MARGIN_MS: f64 = 1e6;
+
+/// Most training scenarios of `antisway optimize` (`optimize.train_samples`): unlike a sweep's
+/// samples, which are prepared in batches, the training set is prepared once and held for
+/// every evaluation, at about 1.6 MB per prepared 41 s crossing (see `run::PREPARE_BATCH`), so
+/// the bound keeps it to a few GB; `MAX_SAMPLES` would have been terabytes.
+pub const MAX_TRAIN_SAMPLES: u64 = 4096;
+
+/// Most Nelder–Mead iterations of `antisway optimize` (`optimize.max_iterations`): each runs
+/// the training set once or more, and the simplex meets its tolerance within hundreds (the
+/// shipped specs allow 25); 4.6e18 was taken, a run without end.
+pub const MAX_ITERATIONS: u64 = 100_000;
+
+/// Narrowest uniform range (`high − low`): far below any range of a physical quantity in SI
+/// units (a nanometre is 1e-9 m), far above f64's underflow. Narrower, every draw is `low`
+/// to within it: a constant in all but name (`high` = 5e-324 over `low` = 0 was taken).
+pub const MIN_UNIFORM_WIDTH: f64 = 1e-100;
+
+/// Largest ratio of the largest choice weight to a positive one: a weight smaller than that
+/// would be drawn less than once in 10¹⁵ samples (far beyond any sweep's `MAX_SAMPLES`), or
+/// not at all once lost in the running sum the draw uses (0.4 beside 1e300 was).
+pub const MAX_WEIGHT_RATIO: f64 = 1e15;
 
 /// How many standard deviations out a normal's or log-normal's draws are taken to reach
 /// when checking that they stay finite.

@@ -196,6 +196,69 @@ fn distributions_that_cannot_be_drawn_as_written_are_refused() {
     );
 }
 
+/// What the field-chaos test (tests/field_chaos.rs) found taken without a word: a uniform
+/// narrower than any range, a log-normal that draws only 0, a weight lost beside a huge one,
+/// a tuning of 4.6e18 iterations, and a training set larger than memory holds.
+#[test]
+fn degenerate_draws_and_endless_tunings_are_refused_by_name() {
+    let p = |line: &str| format!("{BASE}[parameters]\n{line}\n");
+    for high in ["5e-324", "1e-300"] {
+        refused(
+            &p(&format!(
+                "wind_speed = {{ dist = \"uniform\", low = 0.0, high = {high} }}"
+            )),
+            &["`parameters.wind_speed`", "is no range", "constant"],
+        );
+    }
+    parse(&p(
+        r#"wind_speed = { dist = "uniform", low = 0.0, high = 1e-9 }"#,
+    ))
+    .unwrap();
+    refused(
+        &p(r#"payload_mass = { dist = "log-normal", mu = -1e300, sigma = 0.7 }"#),
+        &["`parameters.payload_mass`", "mu -1e300", "underflows to 0"],
+    );
+    parse(&p(
+        r#"payload_mass = { dist = "log-normal", mu = -700.0, sigma = 1.0 }"#,
+    ))
+    .unwrap();
+    refused(
+        &p(r#"wind_side = { dist = "choice", values = ["none", "tail"], weights = [1e300, 0.4] }"#),
+        &[
+            "`parameters.wind_side.weights`",
+            "weights[1] = 0.4",
+            "never be drawn",
+        ],
+    );
+    refused(
+        &p(
+            r#"wind_side = { dist = "choice", values = ["none", "tail"], weights = [5e-324, 0.4] }"#,
+        ),
+        &["weights[0] = 5e-324"],
+    );
+    parse(&p(
+        r#"wind_side = { dist = "choice", values = ["none", "tail"], weights = [0.0, 1e14] }"#,
+    ))
+    .unwrap();
+    let opt = "[optimize]\ncontroller = \"toy\"\ntrain_samples = 2\ntest_samples = 2\n";
+    for n in ["4611686018427387904", "100001"] {
+        refused(
+            &format!("{BASE}{opt}max_iterations = {n}\n"),
+            &["`optimize.max_iterations`", "at most 100000"],
+        );
+    }
+    parse(&format!("{BASE}{opt}max_iterations = 100000\n")).unwrap();
+    // The training set is held whole: 4096 at most (MAX_SAMPLES would be terabytes).
+    let train = |n: u64| {
+        format!("{BASE}[optimize]\ncontroller = \"toy\"\ntrain_samples = {n}\ntest_samples = 2\n")
+    };
+    refused(
+        &train(4097),
+        &["`optimize.train_samples`", "at most 4096", "6.5 GB"],
+    );
+    parse(&train(4096)).unwrap();
+}
+
 fn sim_check(params: &str) -> Result<(), String> {
     let e = SimEvaluator::new(short_base(), Robot::paper(), None).unwrap();
     let text = format!("scenario = \"paper-calm\"\ncontrollers = [\"none\"]\nsamples = 2\nseed = 1\n[parameters]\nwind_side = {{ dist = \"choice\", values = [\"tail\", \"head\"] }}\n{params}\n");
