@@ -13,7 +13,7 @@
 //!
 //! A case passes when it is refused with an error whose text names the field (its whole
 //! dotted path or its last component), with readable numbers (no run of more than
-//! [`MAX_DIGITS`] digits: 1e300 written out) and no NaN the file does not hold; or when both
+//! [`antisway_testkit::MAX_DIGITS`] digits: 1e300 written out) and no NaN the file does not hold; or when both
 //! runs finish with finite δ figures (peak, min, max, std; for a crossing, of the whole
 //! crossing and of each phase). It fails on a panic (caught, with its message and place), a
 //! run that diverges or ends with a non-finite figure, an error that does not name the field,
@@ -53,8 +53,8 @@ use antisway_model::Robot;
 use antisway_sim::crossing::PhaseSummary;
 use antisway_sim::{builtin, run_crossing, try_run, Model, Scenario, SimError, Summary};
 use antisway_testkit::{
-    edits, leaf_at, numeric_leaves, run_cases, scaled, Findings, Leaf, LeafPath, Number,
-    NASTY_FLOATS,
+    edits, leaf_at, numeric_leaves, refusal_fault, run_cases, scaled, Findings, Leaf, LeafPath,
+    Number, NASTY_FLOATS,
 };
 
 /// The scenarios probed (names of `builtin::SCENARIOS`).
@@ -184,48 +184,12 @@ enum Outcome {
     Failed(String),
 }
 
-/// Whether `message` names the field `key` (its whole dotted path or its last component).
-fn names(message: &str, key: &str) -> bool {
-    let last = key.rsplit('.').next().unwrap_or(key);
-    message.contains(key) || message.contains(last)
-}
-
-/// The longest run of digits in `message` (1e300 written out is 301 of them).
-fn longest_digits(message: &str) -> usize {
-    message
-        .split(|c: char| !c.is_ascii_digit())
-        .map(str::len)
-        .max()
-        .unwrap_or(0)
-}
-
-/// Digits in a row beyond which a number in a message is unreadable (f64's 17 significant
-/// digits, with room for a plain integer part).
-const MAX_DIGITS: usize = 24;
-
 fn refused(key: &str, value: Number, stage: &str, message: String) -> Outcome {
-    if !names(&message, key) {
-        return Outcome::Failed(format!(
-            "{stage} refused it without naming the field: {message}"
-        ));
+    let last = key.rsplit('.').next().unwrap_or(key);
+    match refusal_fault(&message, [key, last], value) {
+        Some(why) => Outcome::Failed(format!("{stage} refused it {why}: {message}")),
+        None => Outcome::Refused(message),
     }
-    if longest_digits(&message) > MAX_DIGITS {
-        return Outcome::Failed(format!(
-            "{stage} refused it, but with a number of {} digits (unreadable; use e-notation): {message}",
-            longest_digits(&message)
-        ));
-    }
-    // A NaN the user did not give is arithmetic gone wrong before the check.
-    let finite_input = match value {
-        Number::Float(v) => !v.is_nan(),
-        Number::Int(_) => true,
-    };
-    if finite_input && message.contains("NaN") {
-        return Outcome::Failed(format!(
-            "{stage} refused it, but its message shows a NaN the file does not hold: {message}"
-        ));
-    }
-    Outcome::Refused(message)
 }
 
 /// The paper's PID (or no control) for `model`; a refusal is a finding.

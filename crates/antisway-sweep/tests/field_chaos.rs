@@ -19,7 +19,7 @@
 //! validated only (a sweep of 10¹⁸ samples is not run to find it is too long).
 //!
 //! A case passes when it is refused with an error naming the key (its dotted path or its
-//! last part), with readable numbers (no run of more than [`MAX_DIGITS`] digits) and no NaN
+//! last part), with readable numbers (no run of more than [`antisway_testkit::MAX_DIGITS`] digits) and no NaN
 //! the spec does not hold; or when it is accepted and every drawn value is finite and every
 //! run finishes with finite metrics. It fails on a panic, a hang ([`HANG_LIMIT`]), an error
 //! that does not name the key, and on an absurd value accepted without a word: NaN, ±∞, a
@@ -43,8 +43,8 @@ use antisway_sweep::sim_eval::{SimController, SimEvaluator};
 use antisway_sweep::spec::MAX_SAMPLES;
 use antisway_sweep::{Evaluate, RunOptions, SweepSpec, Value};
 use antisway_testkit::{
-    edits, leaf_at, nasty_values, numeric_leaves, run_cases, set_leaf, Findings, Leaf, LeafPath,
-    Number,
+    edits, leaf_at, nasty_values, numeric_leaves, refusal_fault, run_cases, set_leaf, Findings,
+    Leaf, LeafPath, Number,
 };
 
 /// Longest a single case may take before it is reported as a hang.
@@ -55,9 +55,6 @@ const RUN_SAMPLES: u64 = 3;
 
 /// A magnitude no key of a spec may take.
 const ABSURD: f64 = 1e300;
-
-/// Digits in a row beyond which a number in a message is unreadable.
-const MAX_DIGITS: usize = 24;
 
 /// The count keys whose size is what a sweep or an optimisation costs: each must be bounded.
 const COUNTS: [&str; 4] = [
@@ -202,47 +199,12 @@ enum Outcome {
     Failed(String),
 }
 
-/// Whether a line of a message is the TOML reader's quote of the spec's own text (`3 | samples
-/// = …` and the `^^^` under it): the case's text writes 1e300 out in 301 digits, a user's
-/// file as the user wrote it, so its digits are the file's, not the message's.
-fn quotes_the_file(line: &str) -> bool {
-    let t = line
-        .trim_start()
-        .trim_start_matches(|c: char| c.is_ascii_digit());
-    t.trim_start().starts_with('|')
-}
-
-/// The longest run of digits in `message`, the TOML reader's quotes of the file left out.
-fn longest_digits(message: &str) -> usize {
-    message
-        .lines()
-        .filter(|l| !quotes_the_file(l))
-        .flat_map(|l| l.split(|c: char| !c.is_ascii_digit()))
-        .map(str::len)
-        .max()
-        .unwrap_or(0)
-}
-
 fn refused(case: &Case, stage: &str, message: String) -> Outcome {
     let (dotted, last) = case.key();
-    if !(message.contains(&dotted) || message.contains(&last)) {
-        return Outcome::Failed(format!(
-            "{stage} refused it without naming `{dotted}`: {message}"
-        ));
+    match refusal_fault(&message, [&dotted, &last], case.value) {
+        Some(why) => Outcome::Failed(format!("{stage} refused it {why}: {message}")),
+        None => Outcome::Refused(format!("{stage}: {message}")),
     }
-    if longest_digits(&message) > MAX_DIGITS {
-        return Outcome::Failed(format!(
-            "{stage} refused it, but with a number of {} digits (unreadable): {message}",
-            longest_digits(&message)
-        ));
-    }
-    let nan_given = matches!(case.value, Number::Float(v) if v.is_nan());
-    if !nan_given && message.contains("NaN") {
-        return Outcome::Failed(format!(
-            "{stage} refused it, but its message shows a NaN the spec does not hold: {message}"
-        ));
-    }
-    Outcome::Refused(format!("{stage}: {message}"))
 }
 
 /// The evaluators of the shipped specs' base scenarios (built-in names), built once.

@@ -14,13 +14,17 @@
 //!   [`nasty_values`] are the values set there, as [`Number`]s;
 //! - [`edits`] sets one leaf to one value and writes the document back out, checking that
 //!   the text holds the value bit for bit (else the case would test something else);
+//! - [`refusal_fault`] says what is wrong with a refusal's message (the field not named, an
+//!   unreadable number, a NaN the file does not hold);
 //! - [`run_cases`] runs every case under `catch_unwind` on worker threads with a time limit,
 //!   and [`Findings`] collects what went wrong for one failure message at the end.
 
 mod leaves;
+mod messages;
 mod run;
 mod values;
 
 pub use leaves::{edits, leaf_at, numeric_leaves, set_leaf, Edit, Leaf, LeafPath, Step};
+pub use messages::{longest_digits, refusal_fault, MAX_DIGITS};
 pub use run::{run_cases, Ending, Findings, Run};
 pub use values::{nasty_values, scaled, Number, F64_EDGES, NASTY_FLOATS, NASTY_WHOLE_NUMBERS};
