@@ -202,6 +202,9 @@ where
     E: Evaluate,
     B: Fn(&[f64]) -> Result<E::Controller, String>,
 {
+    // A spec or settings built in code (their fields are public) get a spec file's checks.
+    spec.validate(&evaluator.parameters())?;
+    settings.validate()?;
     if names.is_empty() || names.len() != initial.len() {
         return Err(SweepError::Optimize(
             "name at least one parameter to tune, each with an initial value".into(),

@@ -336,6 +336,8 @@ pub fn sweep_to_dir<E: Evaluate>(
     options: RunOptions,
     out: &Path,
 ) -> Result<SweepResult, SweepError> {
+    // A spec built in code (its fields are public) gets the checks a spec file gets.
+    spec.validate(&evaluator.parameters())?;
     let range = shard.range(spec.samples);
     // Before the runs, so that an unusable --out does not waste them.
     make_out_dir(out)?;

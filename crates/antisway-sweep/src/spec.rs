@@ -514,74 +514,84 @@ impl SweepSpec {
             dist.validate(&format!("parameters.{name}"))?;
         }
         if let Some(o) = &self.optimize {
-            if o.train_samples == 0 {
-                return Err(SpecError::invalid(
-                    "optimize.train_samples",
-                    "must be at least 1",
-                ));
+            o.validate()?;
+        }
+        Ok(())
+    }
+}
+
+impl OptimizeSpec {
+    /// Checks the `[optimize]` settings (those [`SweepSpec::validate`] checks in a spec, and
+    /// `optimize::optimize` in settings given to it directly): the first bad one's key and why.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        let o = self;
+        if o.train_samples == 0 {
+            return Err(SpecError::invalid(
+                "optimize.train_samples",
+                "must be at least 1",
+            ));
+        }
+        if o.test_samples == 0 {
+            return Err(SpecError::invalid(
+                "optimize.test_samples",
+                "must be at least 1",
+            ));
+        }
+        for (field, n) in [
+            ("optimize.train_samples", o.train_samples),
+            ("optimize.test_samples", o.test_samples),
+        ] {
+            if n > MAX_SAMPLES {
+                return Err(SpecError::invalid(field, &too_many(n)));
             }
-            if o.test_samples == 0 {
+        }
+        if o.train_samples > MAX_TRAIN_SAMPLES {
+            return Err(SpecError::invalid(
+                "optimize.train_samples",
+                &format!(
+                    "{} is more than the tuning holds (at most {MAX_TRAIN_SAMPLES}): every evaluation reruns the whole training set, so it is prepared once and kept, about 1.6 MB per 41 s crossing ({MAX_TRAIN_SAMPLES} take 6.5 GB); tune on fewer and judge on optimize.test_samples, which runs in batches",
+                    o.train_samples
+                ),
+            ));
+        }
+        if o.max_iterations == 0 {
+            return Err(SpecError::invalid(
+                "optimize.max_iterations",
+                "must be at least 1",
+            ));
+        }
+        if o.max_iterations > MAX_ITERATIONS {
+            return Err(SpecError::invalid(
+                "optimize.max_iterations",
+                &format!(
+                    "{} is more than a tuning runs (at most {MAX_ITERATIONS}; each iteration runs the training set once or more, and Nelder–Mead stops at its tolerance long before)",
+                    o.max_iterations
+                ),
+            ));
+        }
+        if !(MIN_INITIAL_STEP..=MAX_INITIAL_STEP).contains(&o.initial_step) {
+            return Err(SpecError::invalid(
+                "optimize.initial_step",
+                &format!(
+                    "must be a positive number from {} to {} (each tuned parameter starts at value·e^±step; e^{} ≈ 22 000×), got {}",
+                    r(MIN_INITIAL_STEP),
+                    r(MAX_INITIAL_STEP),
+                    r(MAX_INITIAL_STEP),
+                    r(o.initial_step)
+                ),
+            ));
+        }
+        if let Some(m) = o.min_delay_margin_ms {
+            if !(MIN_DELAY_MARGIN_MS..=MAX_DELAY_MARGIN_MS).contains(&m) {
                 return Err(SpecError::invalid(
-                    "optimize.test_samples",
-                    "must be at least 1",
-                ));
-            }
-            for (field, n) in [
-                ("optimize.train_samples", o.train_samples),
-                ("optimize.test_samples", o.test_samples),
-            ] {
-                if n > MAX_SAMPLES {
-                    return Err(SpecError::invalid(field, &too_many(n)));
-                }
-            }
-            if o.train_samples > MAX_TRAIN_SAMPLES {
-                return Err(SpecError::invalid(
-                    "optimize.train_samples",
+                    "optimize.min_delay_margin_ms",
                     &format!(
-                        "{} is more than the tuning holds (at most {MAX_TRAIN_SAMPLES}): every evaluation reruns the whole training set, so it is prepared once and kept, about 1.6 MB per 41 s crossing ({MAX_TRAIN_SAMPLES} take 6.5 GB); tune on fewer and judge on optimize.test_samples, which runs in batches",
-                        o.train_samples
+                        "must be a positive number of milliseconds from {} to {} (1000 s), got {}",
+                        r(MIN_DELAY_MARGIN_MS),
+                        r(MAX_DELAY_MARGIN_MS),
+                        r(m)
                     ),
                 ));
-            }
-            if o.max_iterations == 0 {
-                return Err(SpecError::invalid(
-                    "optimize.max_iterations",
-                    "must be at least 1",
-                ));
-            }
-            if o.max_iterations > MAX_ITERATIONS {
-                return Err(SpecError::invalid(
-                    "optimize.max_iterations",
-                    &format!(
-                        "{} is more than a tuning runs (at most {MAX_ITERATIONS}; each iteration runs the training set once or more, and Nelder–Mead stops at its tolerance long before)",
-                        o.max_iterations
-                    ),
-                ));
-            }
-            if !(MIN_INITIAL_STEP..=MAX_INITIAL_STEP).contains(&o.initial_step) {
-                return Err(SpecError::invalid(
-                    "optimize.initial_step",
-                    &format!(
-                        "must be a positive number from {} to {} (each tuned parameter starts at value·e^±step; e^{} ≈ 22 000×), got {}",
-                        r(MIN_INITIAL_STEP),
-                        r(MAX_INITIAL_STEP),
-                        r(MAX_INITIAL_STEP),
-                        r(o.initial_step)
-                    ),
-                ));
-            }
-            if let Some(m) = o.min_delay_margin_ms {
-                if !(MIN_DELAY_MARGIN_MS..=MAX_DELAY_MARGIN_MS).contains(&m) {
-                    return Err(SpecError::invalid(
-                        "optimize.min_delay_margin_ms",
-                        &format!(
-                            "must be a positive number of milliseconds from {} to {} (1000 s), got {}",
-                            r(MIN_DELAY_MARGIN_MS),
-                            r(MAX_DELAY_MARGIN_MS),
-                            r(m)
-                        ),
-                    ));
-                }
             }
         }
         Ok(())

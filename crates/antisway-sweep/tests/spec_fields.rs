@@ -9,6 +9,7 @@ use antisway_sweep::optimize::optimize;
 use antisway_sweep::sample::draw;
 use antisway_sweep::seed::held_out_seed;
 use antisway_sweep::sim_eval::SimEvaluator;
+use antisway_sweep::spec::OptimizeSpec;
 use antisway_sweep::toy::{ToyController, ToyModel};
 use antisway_sweep::{sweep_to_dir, Evaluate, Metrics, RunOptions, Sample, Shard, SweepSpec};
 use common::short_base;
@@ -426,6 +427,65 @@ fn optimize_checks_its_held_out_set_before_tuning() {
         0,
         "no tuning before the check"
     );
+}
+
+/// A spec or optimize settings built in code (their fields are public) are checked at the
+/// library's entry points as a spec file is: nothing runs.
+#[test]
+fn specs_built_in_code_are_checked_where_they_enter() {
+    let model = FailsOn {
+        seed: u64::MAX,
+        runs: AtomicUsize::new(0),
+    };
+    let opts = RunOptions {
+        jobs: Some(1),
+        progress: false,
+    };
+    let controllers = [(
+        "a".to_string(),
+        ToyController {
+            gain: 1.0,
+            feedforward: 0.0,
+        },
+    )];
+    let mut spec = parse(TOY).unwrap();
+    spec.samples = u64::MAX;
+    let dir = TmpPath::fresh("spec-fields", "built-in-code");
+    let e = sweep_to_dir(TOY, &spec, &model, &controllers, Shard::WHOLE, opts, &dir)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`samples`"), "{e}");
+    let spec = parse(TOY).unwrap();
+    let build = |x: &[f64]| -> Result<ToyController, String> {
+        Ok(ToyController {
+            gain: x[0],
+            feedforward: 0.0,
+        })
+    };
+    for (edit, key) in [
+        (
+            (|o: &mut OptimizeSpec| o.max_iterations = u64::MAX) as fn(&mut OptimizeSpec),
+            "`optimize.max_iterations`",
+        ),
+        (|o| o.train_samples = 1 << 40, "`optimize.train_samples`"),
+        (|o| o.initial_step = f64::NAN, "`optimize.initial_step`"),
+    ] {
+        let mut settings = spec.optimize.clone().unwrap();
+        edit(&mut settings);
+        let e = optimize(
+            &spec,
+            &settings,
+            &model,
+            &["gain".to_string()],
+            &[1.0],
+            &build,
+            opts,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains(key), "{key}: {e}");
+    }
+    assert_eq!(model.runs.load(Ordering::Relaxed), 0, "nothing ran");
 }
 
 /// The TOML reader's own message, as `--set` reports it (without the spec's hints).
