@@ -357,6 +357,69 @@ test_samples = 600
 max_iterations = 5
 "#;
 
+/// One thread, no progress: how these tests run the toy.
+const ONE_THREAD: RunOptions = RunOptions {
+    jobs: Some(1),
+    progress: false,
+};
+
+/// The toy spec's one controller, "a".
+fn toy_controllers() -> [(String, ToyController); 1] {
+    [(
+        "a".to_string(),
+        ToyController {
+            gain: 1.0,
+            feedforward: 0.0,
+        },
+    )]
+}
+
+/// `sweep_to_dir` of the toy spec over `model` into a fresh directory `dir`, which must fail:
+/// its error.
+fn sweep_toy_err<E: Evaluate<Controller = ToyController>>(
+    spec: &SweepSpec,
+    model: &E,
+    dir: &str,
+) -> String {
+    let dir = TmpPath::fresh("spec-fields", dir);
+    sweep_to_dir(
+        TOY,
+        spec,
+        model,
+        &toy_controllers(),
+        Shard::WHOLE,
+        ONE_THREAD,
+        &dir,
+    )
+    .unwrap_err()
+    .to_string()
+}
+
+/// `optimize` of the toy controller's gain from 1.0 over `model`, which must fail: its error.
+fn optimize_toy_err<E: Evaluate<Controller = ToyController>>(
+    spec: &SweepSpec,
+    settings: &OptimizeSpec,
+    model: &E,
+) -> String {
+    let build = |x: &[f64]| -> Result<ToyController, String> {
+        Ok(ToyController {
+            gain: x[0],
+            feedforward: 0.0,
+        })
+    };
+    optimize(
+        spec,
+        settings,
+        model,
+        &["gain".to_string()],
+        &[1.0],
+        &build,
+        ONE_THREAD,
+    )
+    .unwrap_err()
+    .to_string()
+}
+
 #[test]
 fn a_whole_sweep_checks_every_sample_before_it_runs_any() {
     let spec = parse(TOY).unwrap();
@@ -366,21 +429,7 @@ fn a_whole_sweep_checks_every_sample_before_it_runs_any() {
         seed: draw(&spec, spec.seed, 1999).simulation_seed,
         runs: AtomicUsize::new(0),
     };
-    let dir = TmpPath::fresh("spec-fields", "checked-first");
-    let opts = RunOptions {
-        jobs: Some(1),
-        progress: false,
-    };
-    let controllers = [(
-        "a".to_string(),
-        ToyController {
-            gain: 1.0,
-            feedforward: 0.0,
-        },
-    )];
-    let e = sweep_to_dir(TOY, &spec, &model, &controllers, Shard::WHOLE, opts, &dir)
-        .unwrap_err()
-        .to_string();
+    let e = sweep_toy_err(&spec, &model, "checked-first");
     assert!(e.starts_with("sample 1999:"), "{e}");
     assert_eq!(
         model.runs.load(Ordering::Relaxed),
@@ -397,27 +446,7 @@ fn optimize_checks_its_held_out_set_before_tuning() {
         seed: draw(&spec, held_out_seed(spec.seed), 599).simulation_seed,
         runs: AtomicUsize::new(0),
     };
-    let build = |x: &[f64]| -> Result<ToyController, String> {
-        Ok(ToyController {
-            gain: x[0],
-            feedforward: 0.0,
-        })
-    };
-    let opts = RunOptions {
-        jobs: Some(1),
-        progress: false,
-    };
-    let e = optimize(
-        &spec,
-        &settings,
-        &model,
-        &["gain".to_string()],
-        &[1.0],
-        &build,
-        opts,
-    )
-    .unwrap_err()
-    .to_string();
+    let e = optimize_toy_err(&spec, &settings, &model);
     assert!(
         e.contains("held-out set") && e.contains("sample 599"),
         "{e}"
@@ -437,31 +466,11 @@ fn specs_built_in_code_are_checked_where_they_enter() {
         seed: u64::MAX,
         runs: AtomicUsize::new(0),
     };
-    let opts = RunOptions {
-        jobs: Some(1),
-        progress: false,
-    };
-    let controllers = [(
-        "a".to_string(),
-        ToyController {
-            gain: 1.0,
-            feedforward: 0.0,
-        },
-    )];
     let mut spec = parse(TOY).unwrap();
     spec.samples = u64::MAX;
-    let dir = TmpPath::fresh("spec-fields", "built-in-code");
-    let e = sweep_to_dir(TOY, &spec, &model, &controllers, Shard::WHOLE, opts, &dir)
-        .unwrap_err()
-        .to_string();
+    let e = sweep_toy_err(&spec, &model, "built-in-code");
     assert!(e.contains("`samples`"), "{e}");
     let spec = parse(TOY).unwrap();
-    let build = |x: &[f64]| -> Result<ToyController, String> {
-        Ok(ToyController {
-            gain: x[0],
-            feedforward: 0.0,
-        })
-    };
     for (edit, key) in [
         (
             (|o: &mut OptimizeSpec| o.max_iterations = u64::MAX) as fn(&mut OptimizeSpec),
@@ -472,17 +481,7 @@ fn specs_built_in_code_are_checked_where_they_enter() {
     ] {
         let mut settings = spec.optimize.clone().unwrap();
         edit(&mut settings);
-        let e = optimize(
-            &spec,
-            &settings,
-            &model,
-            &["gain".to_string()],
-            &[1.0],
-            &build,
-            opts,
-        )
-        .unwrap_err()
-        .to_string();
+        let e = optimize_toy_err(&spec, &settings, &model);
         assert!(e.contains(key), "{key}: {e}");
     }
     assert_eq!(model.runs.load(Ordering::Relaxed), 0, "nothing ran");
