@@ -42,7 +42,6 @@
 
 mod common;
 
-use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -53,8 +52,8 @@ use antisway_model::Robot;
 use antisway_sim::crossing::PhaseSummary;
 use antisway_sim::{builtin, run_crossing, try_run, Model, Scenario, SimError, Summary};
 use antisway_testkit::{
-    edits, leaf_at, numeric_leaves, refusal_fault, run_cases, scaled, Findings, Leaf, LeafPath,
-    Number, NASTY_FLOATS,
+    edits, leaf_at, missing_floors, numeric_leaves, refusal_fault, run_cases, scaled, Findings,
+    Leaf, LeafPath, Number, NASTY_FLOATS,
 };
 
 /// The scenarios probed (names of `builtin::SCENARIOS`).
@@ -348,37 +347,26 @@ fn every_numeric_field_set_to_every_nasty_value_is_refused_by_name_or_runs_finit
     let n = cases.len();
     let run = run_cases(cases.clone(), CASE_TIMEOUT, run_case);
     let workers = run.workers;
-    let mut slowest = (Duration::ZERO, 0);
     // A panic, a hang or a case never run is a failure.
-    let mut outcomes: Vec<Outcome> = Vec::with_capacity(n);
-    for (i, ending) in run.endings.into_iter().enumerate() {
-        if let Some(t) = ending.took().filter(|t| *t > slowest.0) {
-            slowest = (t, i);
-        }
-        outcomes.push(ending.outcome().unwrap_or_else(Outcome::Failed));
-    }
+    let (mut outcomes, slowest) = run.outcomes(Outcome::Failed);
+    let slowest = slowest.unwrap_or((Duration::ZERO, 0));
 
     // A field that refuses 0 must refuse what is 0 in all but name: a subnormal or 1e-300
     // that runs there is a missing floor (it acts as the refused 0, or overflows a quotient).
-    let zero_refused: BTreeSet<(&str, &str)> = cases
+    let keyed: Vec<((&str, &str), Number)> = cases
         .iter()
-        .zip(&outcomes)
-        .filter(|(c, o)| {
-            matches!(c.value, Number::Float(v) if v == 0.0 && v.is_sign_positive())
-                && matches!(o, Outcome::Refused(_))
-        })
-        .map(|(c, _)| (c.scenario, c.key.as_str()))
+        .map(|c| ((c.scenario, c.key.as_str()), c.value))
         .collect();
-    for (case, what) in cases.iter().zip(outcomes.iter_mut()) {
-        if let (Number::Float(v), Outcome::Ran) = (case.value, &*what) {
-            if v > 0.0 && v <= 1e-300 && zero_refused.contains(&(case.scenario, case.key.as_str()))
-            {
-                *what = Outcome::Failed(format!(
-                    "accepted and ran, though {} = 0 is refused: a value this small is 0 in all but name (no floor?)",
-                    case.key
-                ));
-            }
-        }
+    let floors = missing_floors(
+        &keyed,
+        |i| matches!(outcomes[i], Outcome::Refused(_)),
+        |i| matches!(outcomes[i], Outcome::Ran),
+    );
+    for i in floors {
+        outcomes[i] = Outcome::Failed(format!(
+            "accepted and ran, though {} = 0 is refused: a value this small is 0 in all but name (no floor?)",
+            cases[i].key
+        ));
     }
     let mut findings = Findings::new();
     let mut skipped = String::new();

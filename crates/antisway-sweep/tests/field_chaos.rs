@@ -43,8 +43,8 @@ use antisway_sweep::sim_eval::{SimController, SimEvaluator};
 use antisway_sweep::spec::MAX_SAMPLES;
 use antisway_sweep::{Evaluate, RunOptions, SweepSpec, Value};
 use antisway_testkit::{
-    edits, leaf_at, nasty_values, numeric_leaves, refusal_fault, run_cases, set_leaf, Findings,
-    Leaf, LeafPath, Number,
+    edits, leaf_at, missing_floors, nasty_values, numeric_leaves, refusal_fault, run_cases,
+    set_leaf, Findings, Leaf, LeafPath, Number,
 };
 
 /// Longest a single case may take before it is reported as a hang.
@@ -341,36 +341,23 @@ fn every_numeric_key_of_every_shipped_spec_set_to_every_nasty_value_is_refused_b
         })
     };
     let workers = run.workers;
-    let mut slowest = (Duration::ZERO, 0);
-    let mut outcomes: Vec<Outcome> = Vec::with_capacity(n);
-    for (i, ending) in run.endings.into_iter().enumerate() {
-        if let Some(t) = ending.took().filter(|t| *t > slowest.0) {
-            slowest = (t, i);
-        }
-        outcomes.push(ending.outcome().unwrap_or_else(Outcome::Failed));
-    }
+    let (mut outcomes, slowest) = run.outcomes(Outcome::Failed);
+    let slowest = slowest.unwrap_or((Duration::ZERO, 0));
     // Where 0 is refused, a value that is 0 in all but name must be too.
-    let zero_refused: BTreeSet<(&str, String)> = cases
+    let keyed: Vec<((&str, String), Number)> = cases
         .iter()
-        .zip(&outcomes)
-        .filter(|(c, o)| {
-            matches!(c.value, Number::Float(v) if v == 0.0 && v.is_sign_positive())
-                && matches!(o, Outcome::Refused(_))
-        })
-        .map(|(c, _)| (c.spec.as_str(), c.path.to_string()))
+        .map(|c| ((c.spec.as_str(), c.path.to_string()), c.value))
         .collect();
-    for (case, what) in cases.iter().zip(outcomes.iter_mut()) {
-        if let (Number::Float(v), Outcome::Accepted) = (case.value, &*what) {
-            if v > 0.0
-                && v <= 1e-300
-                && zero_refused.contains(&(case.spec.as_str(), case.path.to_string()))
-            {
-                *what = Outcome::Failed(format!(
-                    "accepted, though {} = 0 is refused: a value this small is 0 in all but name (no floor?)",
-                    case.path
-                ));
-            }
-        }
+    let floors = missing_floors(
+        &keyed,
+        |i| matches!(outcomes[i], Outcome::Refused(_)),
+        |i| matches!(outcomes[i], Outcome::Accepted),
+    );
+    for i in floors {
+        outcomes[i] = Outcome::Failed(format!(
+            "accepted, though {} = 0 is refused: a value this small is 0 in all but name (no floor?)",
+            cases[i].path
+        ));
     }
     let mut findings = Findings::new();
     let (mut refused, mut accepted) = (0, 0);

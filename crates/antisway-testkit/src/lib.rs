@@ -27,4 +27,6 @@ mod values;
 pub use leaves::{edits, leaf_at, numeric_leaves, set_leaf, Edit, Leaf, LeafPath, Step};
 pub use messages::{longest_digits, refusal_fault, MAX_DIGITS};
 pub use run::{run_cases, Ending, Findings, Run};
-pub use values::{nasty_values, scaled, Number, F64_EDGES, NASTY_FLOATS, NASTY_WHOLE_NUMBERS};
+pub use values::{
+    missing_floors, nasty_values, scaled, Number, F64_EDGES, NASTY_FLOATS, NASTY_WHOLE_NUMBERS,
+};

@@ -60,6 +60,25 @@ pub struct Run<O> {
     pub endings: Vec<Ending<O>>,
 }
 
+impl<O> Run<O> {
+    /// Every case's outcome, a panic, hang or case never run made one by `failed` (from its
+    /// finding's text); and the slowest finished case, (its time, its index), if any.
+    pub fn outcomes(self, failed: impl Fn(String) -> O) -> (Vec<O>, Option<(Duration, usize)>) {
+        let mut slowest: Option<(Duration, usize)> = None;
+        let mut outcomes = Vec::with_capacity(self.endings.len());
+        for (i, ending) in self.endings.into_iter().enumerate() {
+            if let Some(t) = ending
+                .took()
+                .filter(|t| slowest.is_none_or(|(s, _)| *t > s))
+            {
+                slowest = Some((t, i));
+            }
+            outcomes.push(ending.outcome().unwrap_or_else(&failed));
+        }
+        (outcomes, slowest)
+    }
+}
+
 thread_local! {
     /// Set on the workers: their panics are the cases' and are reported as findings.
     static CASE_THREAD: Cell<bool> = const { Cell::new(false) };

@@ -123,3 +123,52 @@ mod tests {
         assert_eq!(Number::Int(-1).to_string(), "-1");
     }
 }
+
+/// The cases (indices into `cases`, each a field's key and the value it was set to) whose
+/// value, positive and at most 1e-300, was accepted by a field that refuses 0: a value that
+/// is 0 in all but name, so a missing floor (it acts as the refused 0, or overflows a
+/// quotient). `refused(i)` and `accepted(i)` say how case i ended.
+pub fn missing_floors<K: Ord>(
+    cases: &[(K, Number)],
+    refused: impl Fn(usize) -> bool,
+    accepted: impl Fn(usize) -> bool,
+) -> Vec<usize> {
+    let zero_refused: std::collections::BTreeSet<&K> = cases
+        .iter()
+        .enumerate()
+        .filter(|(i, (_, v))| {
+            matches!(v, Number::Float(x) if *x == 0.0 && x.is_sign_positive()) && refused(*i)
+        })
+        .map(|(_, (k, _))| k)
+        .collect();
+    cases
+        .iter()
+        .enumerate()
+        .filter(|(i, (k, v))| {
+            matches!(v, Number::Float(x) if *x > 0.0 && *x <= 1e-300)
+                && accepted(*i)
+                && zero_refused.contains(k)
+        })
+        .map(|(i, _)| i)
+        .collect()
+}
+
+#[cfg(test)]
+mod floor_tests {
+    use super::*;
+
+    #[test]
+    fn a_tiny_value_taken_where_zero_is_refused_is_a_missing_floor() {
+        let cases = [
+            ("a", Number::Float(0.0)),
+            ("a", Number::Float(5e-324)),
+            ("b", Number::Float(0.0)),
+            ("b", Number::Float(1e-300)),
+            ("a", Number::Float(1e-3)),
+        ];
+        // `a` refuses 0 and takes 5e-324 (and 1e-3, a real value); `b` takes 0.
+        let refused = |i: usize| i == 0;
+        let accepted = |i: usize| i != 0;
+        assert_eq!(missing_floors(&cases, refused, accepted), vec![1]);
+    }
+}
