@@ -18,12 +18,17 @@
 //!   unreadable number, a NaN the file does not hold);
 //! - [`run_cases`] runs every case under `catch_unwind` on worker threads with a time limit,
 //!   and [`Findings`] collects what went wrong for one failure message at the end.
+//!
+//! The docs-quote tests use [`Doc`]: a doc checked to say the numbers the code computes now
+//! (formatted at the doc's precision), so that a result that moves cannot leave a doc stale.
 
+mod docs;
 mod leaves;
 mod messages;
 mod run;
 mod values;
 
+pub use docs::{workspace_root, Doc};
 pub use leaves::{edits, leaf_at, numeric_leaves, set_leaf, Edit, Leaf, LeafPath, Step};
 pub use messages::{longest_digits, refusal_fault, MAX_DIGITS};
 pub use run::{run_cases, Ending, Findings, Run};

@@ -1,0 +1,129 @@
+//! Docs that quote the code's numbers: a test computes a number with the library, formats it
+//! at the precision the doc prints, and checks that the doc says it. When the code's result
+//! moves, the test names the doc, the quote it expected and what the doc says there instead,
+//! so the doc is updated with the new number rather than left stale.
+
+use std::path::{Path, PathBuf};
+
+/// The workspace's root (this crate is `crates/antisway-testkit`).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .nth(2)
+        .expect("the testkit crate sits two levels below the workspace root")
+        .to_path_buf()
+}
+
+/// One doc, its text with every run of whitespace made one space (lines wrap anywhere), and
+/// the quotes it was found not to hold.
+pub struct Doc {
+    path: String,
+    text: String,
+    checked: usize,
+    missing: Vec<String>,
+}
+
+impl Doc {
+    /// The doc at `path`, relative to the workspace root (`"README.md"`, `"docs/model.md"`).
+    pub fn open(path: &str) -> Doc {
+        let full = workspace_root().join(path);
+        let raw = std::fs::read_to_string(&full)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", full.display()));
+        Doc {
+            path: path.to_string(),
+            text: squeeze(&raw),
+            checked: 0,
+            missing: Vec::new(),
+        }
+    }
+
+    /// Checks that the doc says `quote` (whitespace squeezed as in the doc); a missing quote is
+    /// recorded, with what the doc says after the longest start of it that it does hold.
+    pub fn says(&mut self, quote: &str) -> &mut Self {
+        self.checked += 1;
+        let q = squeeze(quote);
+        if !self.text.contains(&q) {
+            self.missing.push(self.miss(&q));
+        }
+        self
+    }
+
+    /// How many quotes were checked, found or not.
+    pub fn checked(&self) -> usize {
+        self.checked
+    }
+
+    /// Panics listing every quote the doc did not hold (nothing if it held them all).
+    pub fn finish(self) {
+        assert!(
+            self.missing.is_empty(),
+            "{} of {} quotes are not in {} (update the doc with the code's numbers):\n{}",
+            self.missing.len(),
+            self.checked,
+            self.path,
+            self.missing.join("\n")
+        );
+    }
+
+    fn miss(&self, q: &str) -> String {
+        // The longest start of the quote the doc holds, cut at a character boundary.
+        let mut best = None;
+        for (i, _) in q.char_indices().skip(1) {
+            match self.text.find(&q[..i]) {
+                Some(at) => best = Some((i, at)),
+                None => break,
+            }
+        }
+        match best {
+            Some((n, at)) if n >= 8 => {
+                let rest = &self.text[at + n..];
+                let shown: String = rest.chars().take(q[n..].chars().count() + 20).collect();
+                format!("- expected \"{q}\"\n  the doc has \"{}{shown}\"", &q[..n])
+            }
+            _ => format!("- expected \"{q}\" (no start of it found)"),
+        }
+    }
+}
+
+fn squeeze(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn doc(text: &str) -> Doc {
+        Doc {
+            path: "test.md".into(),
+            text: squeeze(text),
+            checked: 0,
+            missing: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_quote_wrapped_across_lines_is_found() {
+        let mut d = doc("The peak is 49.31\n  mm without wind.");
+        d.says("peak is 49.31 mm without");
+        assert_eq!(d.checked(), 1);
+        d.finish();
+    }
+
+    #[test]
+    fn a_stale_number_is_shown_beside_the_expected_one() {
+        let mut d = doc("The peak is 49.30 mm without wind.");
+        d.says("The peak is 49.31 mm");
+        let msg = d.missing[0].clone();
+        assert!(msg.contains("expected \"The peak is 49.31 mm\""), "{msg}");
+        assert!(msg.contains("the doc has \"The peak is 49.30 mm"), "{msg}");
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| d.finish()));
+        assert!(r.is_err());
+    }
+
+    #[test]
+    fn the_root_holds_the_workspace_manifest() {
+        assert!(workspace_root().join("Cargo.toml").is_file());
+        assert!(workspace_root().join("README.md").is_file());
+    }
+}
