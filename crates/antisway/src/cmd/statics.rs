@@ -58,7 +58,7 @@ pub struct Args {
     /// robot's box_wind_area; signed like the force.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "wind_force")]
     wind_speed: Option<f64>,
-    /// Air density ρ for --wind-speed (kg/m³; default the paper's 1.29).
+    /// Air density ρ for --wind-speed (kg/m³; default the paper's 1.225).
     #[arg(long, allow_hyphen_values = true)]
     air_density: Option<f64>,
     /// Height of the wind's point of action below the box centre (m).
