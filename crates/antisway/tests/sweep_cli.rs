@@ -791,3 +791,36 @@ fn optimize_logs_its_progress_unless_quiet() {
     assert!(!err_quiet.contains("optimize: iteration"), "{err_quiet}");
     assert_eq!(tuned, tuned_quiet);
 }
+
+/// docs/robustness/aggregate.json is what `antisway sweep sweeps/default.toml` writes now,
+/// byte for byte: the docs quote it (checked by antisway-sweep's `doc_numbers` test), so a
+/// change that moves any run must come with the file remade. About a minute in the test
+/// profile on two cores.
+#[test]
+fn the_default_sweep_writes_the_committed_aggregate() {
+    // The committed file was written on x86_64 Linux. The sweep's noisy-sensor crossings are
+    // chaotic, so another platform's libm, rounding a sin or exp in its last bit, moves them.
+    if !cfg!(all(target_arch = "x86_64", target_os = "linux")) {
+        eprintln!("skipped: docs/robustness/aggregate.json is an x86_64 Linux run");
+        return;
+    }
+    let out = tmp("default-aggregate");
+    run_sweep("sweeps/default.toml", &out, &[]);
+    let fresh = std::fs::read_to_string(out.join("aggregate.json")).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let committed = std::fs::read_to_string(root.join("docs/robustness/aggregate.json")).unwrap();
+    if let Some((line, (f, c))) = fresh
+        .lines()
+        .zip(committed.lines())
+        .enumerate()
+        .find(|(_, (f, c))| f != c)
+    {
+        panic!(
+            "`antisway sweep sweeps/default.toml` now writes another aggregate.json than \
+             docs/robustness/aggregate.json (remake it with that command and its docs' numbers): \
+             line {}: fresh {f:?}, committed {c:?}",
+            line + 1
+        );
+    }
+    assert_eq!(fresh.len(), committed.len(), "the files' lengths differ");
+}
