@@ -26,7 +26,7 @@ use antisway_experiments::tune::{
 use antisway_experiments::{build_controller, reproduce, ReproduceOptions, Reproduction};
 use antisway_sim::linear::Regime;
 use antisway_sim::{builtin, Model, Scenario};
-use antisway_testkit::{workspace_root, Doc};
+use antisway_testkit::{grouped, with_minus_signs, workspace_root, Doc};
 
 /// The study as `antisway reproduce` runs it, with its units and sensor-noise checks.
 struct Study {
@@ -110,24 +110,6 @@ fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
     values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
     })
-}
-
-/// A number as the docs print it, with a true minus sign.
-fn minus(text: String) -> String {
-    text.replace('-', "−")
-}
-
-/// A count with its thousands set apart by a space, as the docs print them (`1 025`).
-fn grouped(n: usize) -> String {
-    let digits = n.to_string();
-    let mut out = String::new();
-    for (i, c) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i) % 3 == 0 {
-            out.push(' ');
-        }
-        out.push(c);
-    }
-    out
 }
 
 /// `v` to three significant digits (the docs' precision for peaks from 0.1 to 10 mm).
@@ -392,11 +374,11 @@ fn the_controllers_page_says_what_the_code_finds() {
             .body_offset
     };
     let balance = (offset(h) - offset(-h)) / (2.0 * h);
-    doc.says(&minus(format!(
+    doc.says(&with_minus_signs(&format!(
         "−l1 = {:.0} mm/rad while the wheel sticks",
         held * 1e3
     )));
-    doc.says(&minus(format!(
+    doc.says(&with_minus_signs(&format!(
         "{:.0} mm/rad along the static balance",
         balance * 1e3
     )));
@@ -424,7 +406,7 @@ fn the_controllers_page_says_what_the_code_finds() {
         "from {:e} to {:e} m/rad in size, either sign (the laws divide by it; the paper robot's is about {})",
         INPUT_GAIN_RANGE.0,
         INPUT_GAIN_RANGE.1,
-        minus(format!("{held:.2}"))
+        with_minus_signs(&format!("{held:.2}"))
     ));
     doc.says(&format!(
         "`pid.kd` within ±{GAIN_MAX:e} in the file's units"
@@ -495,7 +477,7 @@ fn the_controllers_page_says_what_the_code_finds() {
     let engine = antisway_fuzzy::paper::fuzzy_pid(antisway_fuzzy::paper::DkdTable::AsPrinted);
     let (e, ec) = (&engine.inputs()[0], &engine.inputs()[1]);
     let out = engine.outputs();
-    doc.says(&minus(format!(
+    doc.says(&with_minus_signs(&format!(
         "{} Gaussian sets on e ∈ [{}, {}] mm and ec ∈ [{}, {}] mm/s, {} triangles on ΔKp ∈ ±{}, ΔKi ∈ ±{}, ΔKd ∈ ±{}",
         e.terms.len(),
         e.minimum,
@@ -508,7 +490,7 @@ fn the_controllers_page_says_what_the_code_finds() {
         out[2].maximum
     )));
     let (lo, hi) = scheduled_gain_range(&engine, [paper.kp, paper.ki, paper.kd]);
-    doc.says(&minus(format!(
+    doc.says(&with_minus_signs(&format!(
         "the scheduled gains reach Kp0 + ΔKp = {:.2} and Kd0 + ΔKd = {:.3}: the ΔKd range is {:.0} × Kd0",
         lo[0],
         lo[2],
@@ -632,7 +614,7 @@ fn the_controllers_page_says_what_the_code_finds() {
         scan.points,
         scan.points - scan.slip_stable,
         floored_scan.points - floored_scan.slip_stable,
-        minus(format!("{classic_kd:.4}")),
+        with_minus_signs(&format!("{classic_kd:.4}")),
     ));
 
     // Our feedforward design: its settings and its tables.
@@ -652,7 +634,7 @@ fn the_controllers_page_says_what_the_code_finds() {
     ));
     doc.says(&format!(
         "at zero load on {} nodes",
-        grouped(antisway_control::DEFAULT_BALANCE_TABLE_POINTS)
+        grouped(antisway_control::DEFAULT_BALANCE_TABLE_POINTS as u64)
     ));
     let ff_table = shipped("feedforward_fuzzy_pid_table.toml");
     let (grid, points) = (
@@ -838,8 +820,8 @@ fn the_controllers_page_says_what_the_code_finds() {
     assert_eq!(names, ["dKp", "dKi", "dKd"]);
     doc.says(&format!(
         "gives ΔKp = {} and ΔKd = {}, i.e. Kd0 + ΔKd < 0 already at ec = +5 and Kp0 + ΔKp < 0 from ec ≈ +10 mm/s",
-        minus(column(0, 3)),
-        minus(column(2, 4))
+        with_minus_signs(&column(0, 3)),
+        with_minus_signs(&column(2, 4))
     ));
     assert!(paper.kd + at(5.0)[2] < 0.0 && paper.kp + at(5.0)[0] > 0.0);
     assert!(paper.kp + at(10.0)[0] < 0.0);
@@ -853,7 +835,7 @@ fn the_controllers_page_says_what_the_code_finds() {
     };
     // run.csv's rows (every 10th sample, 100 Hz): the last one before the peak.
     let peak_at = near((tail.summary.peak_time_s * 100.0).floor() / 100.0);
-    doc.says(&minus(format!(
+    doc.says(&with_minus_signs(&format!(
         "θ1 barely moves ({:.1}° → {:.1}° in 0.5 s while δ reaches {:.1} mm; run.csv)",
         near(peak_at.time - 0.5).forearm_pitch.to_degrees(),
         peak_at.forearm_pitch.to_degrees(),
@@ -1013,8 +995,8 @@ fn the_controllers_page_says_what_the_code_finds() {
         peaks[2],
         peaks[3],
         peaks[4],
-        minus(format!("{cut_hi:.0}")),
-        minus(format!("{cut_lo:.0}"))
+        with_minus_signs(&format!("{cut_hi:.0}")),
+        with_minus_signs(&format!("{cut_lo:.0}"))
     ));
     doc.says(&format!(
         "slip {:.1}° / {:.1} ms, stick {:.1}° / {:.1} ms, and it needs a swing damping ratio above {:.3} (the paper's PID {:.3})",

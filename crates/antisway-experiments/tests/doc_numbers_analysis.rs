@@ -31,15 +31,10 @@ use antisway_fuzzy::paper::{fuzzy_pid, DkdTable, RuleTable, SET_NAMES};
 use antisway_fuzzy::surface::{MAX_CHECK_POINTS, MAX_GRID_POINTS, MAX_TABLE_VALUES};
 use antisway_fuzzy::{CheckPoints, CompiledSurface, Engine, Membership, Sampling};
 use antisway_sim::{builtin, Model, Scenario};
-use antisway_testkit::{workspace_root, Doc};
+use antisway_testkit::{power_of_ten, superscript, with_minus_signs, workspace_root, Doc};
 
 // ---------------------------------------------------------------------------------------
 // Formatting as the docs print numbers.
-
-/// The docs print negative numbers with a typographic minus.
-fn minus(s: String) -> String {
-    s.replace('-', "−")
-}
 
 /// At most `digits` decimals, trailing zeros dropped (0.2, not 0.20000000000000007).
 fn plain(x: f64, digits: usize) -> String {
@@ -49,33 +44,13 @@ fn plain(x: f64, digits: usize) -> String {
     } else {
         s
     };
-    minus(if s == "-0" { "0".into() } else { s })
-}
-
-/// An exponent in superscript digits: "26" → "²⁶".
-fn superscript(exponent: i64) -> String {
-    let digits = "⁰¹²³⁴⁵⁶⁷⁸⁹";
-    exponent
-        .to_string()
-        .chars()
-        .map(|c| match c.to_digit(10) {
-            Some(d) => digits.chars().nth(d as usize).unwrap(),
-            None => '⁻',
-        })
-        .collect()
+    with_minus_signs(&if s == "-0" { "0".into() } else { s })
 }
 
 /// A power of two as the doc writes it: 2²⁶.
 fn power_of_two(n: usize) -> String {
     assert!(n.is_power_of_two(), "{n} is not a power of two");
     format!("2{}", superscript(n.trailing_zeros() as i64))
-}
-
-/// A power of ten as the doc writes it: 10⁸.
-fn power_of_ten(x: f64) -> String {
-    let e = x.log10().round() as i32;
-    assert_eq!(10f64.powi(e), x, "{x} is not a power of ten");
-    format!("10{}", superscript(e as i64))
 }
 
 fn yes(stable: bool) -> &'static str {
@@ -91,7 +66,7 @@ fn phase_margin(a: &LoopAnalysis) -> String {
     let m = &a.margins;
     format!(
         "{}° at {:.3} Hz",
-        minus(format!("{:.1}", m.phase_margin_deg.unwrap())),
+        with_minus_signs(&format!("{:.1}", m.phase_margin_deg.unwrap())),
         m.gain_crossover_hz.unwrap()
     )
 }
@@ -100,7 +75,7 @@ fn phase_margin(a: &LoopAnalysis) -> String {
 fn gain_margins(a: &LoopAnalysis) -> String {
     let m = &a.margins;
     let one = |db: Option<f64>, hz: Option<f64>| match (db, hz) {
-        (Some(db), Some(hz)) => Some(minus(format!("{db:+.1} dB at {hz:.2} Hz"))),
+        (Some(db), Some(hz)) => Some(with_minus_signs(&format!("{db:+.1} dB at {hz:.2} Hz"))),
         _ => None,
     };
     [
@@ -114,7 +89,7 @@ fn gain_margins(a: &LoopAnalysis) -> String {
 }
 
 fn ms(seconds: f64) -> String {
-    minus(format!("{:.1}", seconds * 1e3))
+    with_minus_signs(&format!("{:.1}", seconds * 1e3))
 }
 
 fn delay_margin(a: &LoopAnalysis) -> String {
@@ -140,7 +115,7 @@ fn loop_cells(a: &LoopAnalysis) -> String {
         gain_margins(a),
         delay_margin(a),
         p.frequency_hz,
-        minus(format!("{:.3}", p.damping_ratio))
+        with_minus_signs(&format!("{:.3}", p.damping_ratio))
     )
 }
 
@@ -519,7 +494,7 @@ fn the_loop_analysis_doc_quotes_the_code() {
     // The choices.
     doc.says(&format!(
         "(∂δ/∂θ1 = {} mm/rad on the paper's robot: the box turns about the pitch joint, l1 = {} m below it)",
-        minus(format!("{:.0}", calm_plant.offset_per_pitch * 1e3)),
+        with_minus_signs(&format!("{:.0}", calm_plant.offset_per_pitch * 1e3)),
         plain(st.calm.robot.box_arm_length, 3)
     ));
     doc.says(&format!(
@@ -663,7 +638,7 @@ fn the_loop_analysis_doc_quotes_the_code() {
     ));
     // Finding 3.
     let scan = st.fuzzy.a.scan.as_ref().unwrap();
-    let range = |r: (f64, f64)| minus(format!("{:.3}…{:.3}", r.0, r.1));
+    let range = |r: (f64, f64)| with_minus_signs(&format!("{:.3}…{:.3}", r.0, r.1));
     doc.says(&format!(
         "Frozen at the {} points of its input grid, its gains range over Kp {}, Ki {}, Kd {}, and the slip loop is stable at {} points, the stick loop at {}",
         scan.points,
@@ -684,9 +659,9 @@ fn the_loop_analysis_doc_quotes_the_code() {
     let both_unstable = !classic.slip().stable && !classic.stick().stable;
     doc.says(&format!(
         "it makes Kd = {} at the centre itself, and frozen there both loops are {} (slip: phase margin {}°)",
-        minus(format!("{:.4}", classic.law.gains.kd)),
+        with_minus_signs(&format!("{:.4}", classic.law.gains.kd)),
         if both_unstable { "unstable" } else { "NOT both unstable" },
-        minus(format!("{:.1}", classic.slip().margins.phase_margin_deg.unwrap()))
+        with_minus_signs(&format!("{:.1}", classic.slip().margins.phase_margin_deg.unwrap()))
     ));
     let floored = st.nonnegative.a.scan.as_ref().unwrap();
     doc.says(&format!(
@@ -749,10 +724,10 @@ fn the_loop_analysis_doc_quotes_the_code() {
         fp.swing_mode() / std::f64::consts::TAU,
         fp.swing_damping_ratio(),
         if f.slip().stable { "stable" } else { "unstable" },
-        minus(format!("{:.1}°", fm.phase_margin_deg.unwrap())),
+        with_minus_signs(&format!("{:.1}°", fm.phase_margin_deg.unwrap())),
         fm.gain_crossover_hz.unwrap(),
-        minus(format!("{:+.1}", fm.gain_margin_db.unwrap())),
-        minus(format!("{:+.1}", fm.gain_reduction_margin_db.unwrap())),
+        with_minus_signs(&format!("{:+.1}", fm.gain_margin_db.unwrap())),
+        with_minus_signs(&format!("{:+.1}", fm.gain_reduction_margin_db.unwrap())),
         delay_margin(f.slip()),
         f.needs(),
         st.pid.needs()
@@ -809,8 +784,8 @@ fn the_loop_analysis_doc_quotes_the_code() {
     let both = |b: (&LoopBrief, &LoopBrief)| !b.0.stable && !b.1.stable;
     doc.says(&format!(
         "its schedule takes Kd from {} through zero to {} rad/s per mm/s (Kp {:.2}), and the frozen slip and stick loops are {} from there.",
-        minus(format!("{:+.4}", st.fuzzy.law.gains.kd)),
-        minus(format!("{:.4}", onset.kd)),
+        with_minus_signs(&format!("{:+.4}", st.fuzzy.law.gains.kd)),
+        with_minus_signs(&format!("{:.4}", onset.kd)),
         onset.kp,
         if both((&onset.slip, &onset.stick)) { "both unstable" } else { "NOT both unstable" }
     ));
@@ -827,8 +802,8 @@ fn the_loop_analysis_doc_quotes_the_code() {
     doc.says(&format!(
         "the same happens at {:.2} s, at a δ of only {} mm (Kd {})",
         fans.time,
-        minus(format!("{:.2}", fans.body_offset * 1e3)),
-        minus(format!("{:.4}", fans.kd))
+        with_minus_signs(&format!("{:.2}", fans.body_offset * 1e3)),
+        with_minus_signs(&format!("{:.4}", fans.kd))
     ));
     // `reproduce`'s table along every case: a controller's rows, by its label.
     let rows_of = |label: &str| -> Vec<&AlongSummary> {
@@ -930,13 +905,13 @@ fn the_loop_analysis_doc_quotes_the_code() {
     ));
     doc.says(&format!(
         "**The literature's ΔKd table** is unstable from the first instant in every case (its Kd at e = ec = 0 is {}).",
-        minus(format!("{:.4}", classic.law.gains.kd))
+        with_minus_signs(&format!("{:.4}", classic.law.gains.kd))
     ));
     // The gain maps at that onset.
     doc.says(&format!(
         "the path runs from the schedule's centre (Kp {:.2}, Kd {}) straight down",
         st.fuzzy.law.gains.kp,
-        minus(format!("{:+.3}", st.fuzzy.law.gains.kd))
+        with_minus_signs(&format!("{:+.3}", st.fuzzy.law.gains.kd))
     ));
     doc.says(&format!(
         "at the onset it is only just unstable (spectral radius {:.5}) while the stick loop is clearly so ({:.4}). The map is a slice: Ki is held at the instant's value ({:.3};",
@@ -946,7 +921,7 @@ fn the_loop_analysis_doc_quotes_the_code() {
     doc.says(&format!(
         "`antisway analyze paper-tail --kd -0.0092` (the paper's Kp and Ki) reports the stick loop {}, {}° of phase margin.",
         if neg.stable { "stable" } else { "unstable" },
-        minus(format!("{:.1}", neg.margins.phase_margin_deg.unwrap()))
+        with_minus_signs(&format!("{:.1}", neg.margins.phase_margin_deg.unwrap()))
     ));
 
     // Designing on the linear loop: the slowest mode, and the margin design's Ki.
@@ -1009,7 +984,8 @@ fn the_loop_analysis_doc_quotes_the_code() {
             delay_margin(a.stick())
         ));
     }
-    let pm = |a: &LoopAnalysis| minus(format!("{:.1}", a.margins.phase_margin_deg.unwrap()));
+    let pm =
+        |a: &LoopAnalysis| with_minus_signs(&format!("{:.1}", a.margins.phase_margin_deg.unwrap()));
     let latency_kills = !st.tuned_feedforward_1ms.stick().stable;
     doc.says(&format!(
         "The feedforward designs buy their small peaks with little phase: {}° / {}° for the shipped one, {}° / {}° for the tuned one (Kp {:.2} against {}), whose held-wheel loop goes {} with 1 ms of sensor latency.",

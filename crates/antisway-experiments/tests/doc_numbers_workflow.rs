@@ -25,7 +25,7 @@ use antisway_experiments::tune::{design_for_margins, MarginDesign, MarginDesignO
 use antisway_experiments::{build_controller, report, reproduce, ReproduceOptions, Reproduction};
 use antisway_model::Robot;
 use antisway_sim::{builtin, Model, RunResult, Scenario};
-use antisway_testkit::{workspace_root, Doc};
+use antisway_testkit::{grouped, workspace_root, Doc};
 use rayon::prelude::*;
 
 /// The box's mass on the walkthrough's robot (kg): the edit the page makes to the robot file.
@@ -215,19 +215,6 @@ fn loop_row(a: &antisway_analysis::LoopAnalysis) -> String {
         if a.stable { "yes" } else { "NO" },
         gm.join(", ")
     )
-}
-
-/// `1681` as the docs write it: `1 681`.
-fn grouped(n: usize) -> String {
-    let digits = n.to_string();
-    let mut out = String::new();
-    for (i, c) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i) % 3 == 0 {
-            out.push(' ');
-        }
-        out.push(c);
-    }
-    out
 }
 
 /// Section 1: the statics of both robots, at the paper's θ5 peak with 1 N·m of friction.
@@ -642,7 +629,7 @@ fn firmware_tables_and_pil_peak_are_the_simulators() {
     doc.says(&format!(
         "on its {grid} × {grid} schedule (`fuzzy.table_grid`; 40 KB of heap, 1.3 s at start-up \
          for its {} exact evaluations)",
-        grouped(grid * grid)
+        grouped((grid * grid) as u64)
     ));
     doc.says(&format!(
         "with its inverse statics on {pitches} rear-arm pitches too (`feedforward.table_points`"
@@ -711,12 +698,4 @@ fn firmware_counts_the_c_abi() {
         in_words(count("#[repr(C)]"))
     ));
     doc.finish();
-}
-
-#[test]
-fn counts_are_grouped_as_the_docs_write_them() {
-    assert_eq!(grouped(1681), "1 681");
-    assert_eq!(grouped(257), "257");
-    assert_eq!(grouped(490_670), "490 670");
-    assert_eq!(grouped(1_000_000), "1 000 000");
 }

@@ -16,7 +16,7 @@ use antisway_model::{paper, JointMotion, Robot};
 use antisway_sim::calibrate::{self, HoldStill};
 use antisway_sim::scenario::{self as sc, WindSide};
 use antisway_sim::{run, run_crossing, CrossingSummary, Model, Scenario, Summary};
-use antisway_testkit::{workspace_root, Doc};
+use antisway_testkit::{power_of_ten, with_minus_signs, workspace_root, Doc};
 
 /// A shipped file's text (path from the workspace root).
 fn shipped(path: &str) -> String {
@@ -34,22 +34,6 @@ fn scenario(name: &str) -> Scenario {
     let text = antisway_sim::builtin::scenario_text(name)
         .unwrap_or_else(|| panic!("{name} is a built-in scenario"));
     Scenario::from_toml_str(text).unwrap_or_else(|e| panic!("{name}: {e}"))
-}
-
-/// Numbers as prose prints them: a negative one with the typographic minus (an exponent's
-/// sign stays as Rust writes it: 1.2e-6).
-fn prose(s: String) -> String {
-    let mut out = String::with_capacity(s.len());
-    let mut previous = ' ';
-    for c in s.chars() {
-        out.push(if c == '-' && previous != 'e' {
-            '−'
-        } else {
-            c
-        });
-        previous = c;
-    }
-    out
 }
 
 /// `x` at `decimals`, a value that rounds to zero written without its sign (as the
@@ -213,7 +197,7 @@ fn model_md_says_what_the_statics_compute() {
             .expect("θ1* exists")
             .to_degrees()
     };
-    doc.says(&prose(format!(
+    doc.says(&with_minus_signs(&format!(
         "(θ1* = {:.3}° for F_w = -10 N at θ5 = 0, table below)",
         theta1_star(0.0, -10.0)
     )));
@@ -230,7 +214,7 @@ fn model_md_says_what_the_statics_compute() {
     let printed_eq11 = |t1: f64| {
         paper::printed_eq11_offset(deg(t1), 0.0, 0.0, 0.0).expect("Eq. 11 evaluates") * 1e3
     };
-    doc.says(&prose(format!(
+    doc.says(&with_minus_signs(&format!(
         "Effect at θ1 = -10°, θ5 = 0: model δ = {:.3} mm, Eq. 11 with the unsigned arccos \
          (exact constants) {:.3} mm",
         offset(-10.0, 0.0, 0.0, 0.0),
@@ -242,7 +226,7 @@ fn model_md_says_what_the_statics_compute() {
         printed_eq11(0.0),
         offset(0.0, 0.0, 0.0, 0.0).abs()
     ));
-    doc.says(&prose(format!(
+    doc.says(&with_minus_signs(&format!(
         "at θ1 = 10° the rounding costs {:.1} mm ({:.3} vs {:.3} mm,",
         (printed_eq11(10.0) - offset(10.0, 0.0, 0.0, 0.0)).abs(),
         printed_eq11(10.0),
@@ -278,7 +262,7 @@ fn model_md_says_what_the_statics_compute() {
     doc.says(&format!(
         "the θ1* that balances it in ±10 N ({largest_star:.1}° at most)"
     ));
-    doc.says(&prose(format!(
+    doc.says(&with_minus_signs(&format!(
         "θ1, θ5 ∈ [{:.0}°, {:.0}°] for the paper's robot",
         r.forearm_pitch_min.to_degrees(),
         r.forearm_pitch_max.to_degrees()
@@ -307,7 +291,7 @@ fn model_md_says_what_the_statics_compute() {
         leaning.offset_stiffness * 1e-3
     ));
     let windy = r.static_equilibrium(0.0, 0.0, 10.0, 0.0, 0.0).unwrap();
-    doc.says(&prose(format!(
+    doc.says(&with_minus_signs(&format!(
         "**δ = {:.3} mm** (φ = {:.3}°)",
         windy.body_offset * 1e3,
         windy.geometry.body_tilt.to_degrees()
@@ -673,7 +657,10 @@ fn simulator_md_says_what_the_single_crossings_give() {
             &cells,
             &[
                 (2, format!("{:.3}", s.peak_offset_mm)),
-                (6, prose(format!("{:.3} / {theirs}", s.final_offset_mm))),
+                (
+                    6,
+                    with_minus_signs(&format!("{:.3} / {theirs}", s.final_offset_mm)),
+                ),
             ],
         ));
     };
@@ -818,7 +805,7 @@ fn or_zero(x: f64, formatted: String) -> String {
     if x == 0.0 {
         "0".to_string()
     } else {
-        prose(formatted)
+        with_minus_signs(&formatted)
     }
 }
 
@@ -1005,21 +992,6 @@ fn simulator_md_says_what_the_whole_crossing_gives() {
         or_zero(step(none), format!("{:.1e}", step(none)))
     ));
     doc.finish();
-}
-
-/// A power of ten as the doc writes it (10⁶).
-fn power_of_ten(x: f64) -> String {
-    let e = x.log10().round() as i32;
-    assert_eq!(10f64.powi(e), x, "{x} is a power of ten");
-    let sup: String = e
-        .to_string()
-        .chars()
-        .map(|c| match c {
-            '-' => '⁻',
-            d => ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'][d as usize - '0' as usize],
-        })
-        .collect();
-    format!("10{sup}")
 }
 
 #[test]

@@ -158,6 +158,20 @@ pub struct ControllerAggregate {
     pub phases: Option<PhaseAggregate>,
 }
 
+impl ControllerAggregate {
+    /// The parameters with a rank correlation, strongest |ρ| first (the order `sweep` prints
+    /// them in; a parameter without one, e.g. held constant, is left out).
+    pub fn strongest_correlations(&self) -> Vec<(&str, f64)> {
+        let mut r: Vec<(&str, f64)> = self
+            .peak_offset_rank_correlation
+            .iter()
+            .filter_map(|p| Some((p.parameter.as_str(), p.spearman?)))
+            .collect();
+        r.sort_by(|x, y| y.1.abs().total_cmp(&x.1.abs()));
+        r
+    }
+}
+
 /// Peak |δ| of each arm's crossing, for a sweep of whole crossings.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct PhaseAggregate {

@@ -20,7 +20,7 @@ use antisway_sim::{builtin, Scenario};
 use antisway_sweep::optimize::Outcome;
 use antisway_sweep::sim_eval::{tabulate_schedules, SimController};
 use antisway_sweep::{Aggregate, ControllerAggregate, Distribution, SweepSpec, Value};
-use antisway_testkit::{workspace_root, Doc};
+use antisway_testkit::{grouped, power_of_ten, workspace_root, Doc};
 
 /// The default sweep's controllers in its spec's order: the spec entry, the short name the
 /// docs' smaller tables give it, and the description the main table adds to its entry.
@@ -125,12 +125,7 @@ fn paired(a: &str, b: &str) -> (u64, u64, f64, [f64; 2], f64) {
 
 /// The three parameters with the largest |ρ| (strongest first), as the sweep prints them.
 fn strongest(c: &ControllerAggregate) -> Vec<(&str, f64)> {
-    let mut r: Vec<(&str, f64)> = c
-        .peak_offset_rank_correlation
-        .iter()
-        .filter_map(|p| Some((p.parameter.as_str(), p.spearman?)))
-        .collect();
-    r.sort_by(|x, y| y.1.abs().total_cmp(&x.1.abs()));
+    let mut r = c.strongest_correlations();
     r.truncate(3);
     r
 }
@@ -145,19 +140,6 @@ fn rho(c: &ControllerAggregate, parameter: &str) -> f64 {
 
 fn spec(path: &str) -> SweepSpec {
     SweepSpec::parse_unchecked(&read(path)).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-/// A whole number as the docs' prose writes it, thousands apart: 1 000, 100 000.
-fn grouped(n: u64) -> String {
-    let digits = n.to_string();
-    let mut out = String::new();
-    for (i, d) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i) % 3 == 0 {
-            out.push(' ');
-        }
-        out.push(d);
-    }
-    out
 }
 
 /// A correlation as the docs' tables write it: sign (a true minus) and two decimals.
@@ -729,23 +711,6 @@ fn the_specs_bounds_are_the_codes_constants() {
         "`min`/`max`, or mean ± {k}σ on an open side; log-normal: e^(μ ± {k}σ)"
     ));
     doc.finish();
-}
-
-/// 10ⁿ as the doc writes it, for a power of ten.
-fn power_of_ten(x: f64) -> String {
-    let n = x.log10().round() as i32;
-    assert_eq!(10f64.powi(n), x, "{x} is not a power of ten");
-    let sup: String = n
-        .to_string()
-        .chars()
-        .map(|d| {
-            "⁰¹²³⁴⁵⁶⁷⁸⁹"
-                .chars()
-                .nth(d.to_digit(10).unwrap() as usize)
-                .unwrap()
-        })
-        .collect();
-    format!("10{sup}")
 }
 
 /// A controller as a spec entry names it (the CLI's lookup, for what the default sweep

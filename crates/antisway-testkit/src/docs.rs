@@ -85,6 +85,55 @@ impl Doc {
     }
 }
 
+// How the docs print numbers, shared by every docs-quote test.
+
+/// A whole number with its thousands set apart by a space, as the docs write counts: 1 681,
+/// 100 000.
+pub fn grouped(n: u64) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, d) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(' ');
+        }
+        out.push(d);
+    }
+    out
+}
+
+/// `text` with every hyphen-minus made the typographic minus the docs' prose uses (−0.71);
+/// one right after an `e` is an exponent's sign as Rust writes it (1.2e-6) and is kept.
+pub fn with_minus_signs(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut previous = ' ';
+    for c in text.chars() {
+        out.push(if c == '-' && previous != 'e' {
+            '−'
+        } else {
+            c
+        });
+        previous = c;
+    }
+    out
+}
+
+/// An exponent in superscript digits: −26 → ⁻²⁶.
+pub fn superscript(exponent: i64) -> String {
+    const DIGITS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+    exponent
+        .to_string()
+        .chars()
+        .map(|c| c.to_digit(10).map_or('⁻', |d| DIGITS[d as usize]))
+        .collect()
+}
+
+/// A power of ten as the docs write it: 10⁸ (panics if `x` is not one).
+pub fn power_of_ten(x: f64) -> String {
+    let e = x.log10().round() as i32;
+    assert_eq!(10f64.powi(e), x, "{x} is not a power of ten");
+    format!("10{}", superscript(e as i64))
+}
+
 fn squeeze(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
@@ -118,6 +167,20 @@ mod tests {
         assert!(msg.contains("expected \"The peak is 49.31 mm\""), "{msg}");
         assert!(msg.contains("the doc has \"The peak is 49.30 mm"), "{msg}");
         let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| d.finish()));
+        assert!(r.is_err());
+    }
+
+    #[test]
+    fn numbers_are_printed_as_the_docs_write_them() {
+        assert_eq!(grouped(257), "257");
+        assert_eq!(grouped(1681), "1 681");
+        assert_eq!(grouped(490_670), "490 670");
+        assert_eq!(grouped(1_000_000), "1 000 000");
+        assert_eq!(with_minus_signs("-0.71 / -3.09e-18"), "−0.71 / −3.09e-18");
+        assert_eq!(superscript(-26), "⁻²⁶");
+        assert_eq!(power_of_ten(1e8), "10⁸");
+        assert_eq!(power_of_ten(1e-6), "10⁻⁶");
+        let r = std::panic::catch_unwind(|| power_of_ten(2e8));
         assert!(r.is_err());
     }
 

@@ -28,7 +28,7 @@ mod messages;
 mod run;
 mod values;
 
-pub use docs::{workspace_root, Doc};
+pub use docs::{grouped, power_of_ten, superscript, with_minus_signs, workspace_root, Doc};
 pub use leaves::{edits, leaf_at, numeric_leaves, set_leaf, Edit, Leaf, LeafPath, Step};
 pub use messages::{longest_digits, refusal_fault, MAX_DIGITS};
 pub use run::{run_cases, Ending, Findings, Run};

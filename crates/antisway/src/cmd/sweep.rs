@@ -739,13 +739,8 @@ pub fn print_table(a: &Aggregate) {
             2.0 / (runs.max(1) as f64).sqrt()
         );
         for c in &a.controllers {
-            let mut r: Vec<(&str, f64)> = c
-                .peak_offset_rank_correlation
-                .iter()
-                .filter_map(|p| Some((p.parameter.as_str(), p.spearman?)))
-                .collect();
-            r.sort_by(|x, y| y.1.abs().total_cmp(&x.1.abs()));
-            let top: Vec<String> = r
+            let top: Vec<String> = c
+                .strongest_correlations()
                 .iter()
                 .take(3)
                 .map(|(n, rho)| format!("{n} {rho:+.2}"))
