@@ -6,6 +6,10 @@
 //! The study (`antisway reproduce`) runs once and every quote reads it; the few other runs
 //! (the whole crossing, the tabulated controllers, the sensor-noise variants, the linear
 //! analyses) are the ones the docs name.
+//!
+//! Not checked here: the MuJoCo cross-check's numbers (Python tools), the emulated board's
+//! instruction counts (QEMU), timings, `tune --method optimize` and the sweeps (minutes; the
+//! sweep paragraph is antisway-sweep's `doc_numbers` test's).
 
 use std::path::Path;
 use std::sync::OnceLock;
