@@ -53,8 +53,12 @@ impl Doc {
         self.checked
     }
 
-    /// Panics listing every quote the doc did not hold (nothing if it held them all).
+    /// Panics listing every quote the doc did not hold; if it held them all, says how many
+    /// on stderr (seen with `-- --nocapture`).
     pub fn finish(self) {
+        if self.missing.is_empty() {
+            eprintln!("{}: {} quotes checked, all found", self.path, self.checked);
+        }
         assert!(
             self.missing.is_empty(),
             "{} of {} quotes are not in {} (update the doc with the code's numbers):\n{}",
