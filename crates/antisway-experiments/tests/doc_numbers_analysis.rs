@@ -1117,7 +1117,6 @@ fn the_loop_analysis_doc_quotes_the_code() {
         plain(st.calm.joint_limits().max_speed, 3)
     ));
 
-    println!("docs/analysis.md: {} quotes checked", doc.checked());
     doc.finish();
 }
 
@@ -1400,6 +1399,5 @@ fn the_fuzzy_doc_quotes_the_code() {
         ));
     }
 
-    println!("docs/fuzzy.md: {} quotes checked", doc.checked());
     doc.finish();
 }
