@@ -8,9 +8,12 @@
 //! The committed JSON is itself checked to be what `antisway sweep sweeps/default.toml` writes
 //! now, by the CLI's test `the_default_sweep_writes_the_committed_aggregate` (sweep_cli.rs).
 //!
-//! Not checked here: the tables of other sweeps (the ideal-sensor and sensor-noise variants,
-//! the whole crossing, the diagnosis factors, the 10 000-sample run), `antisway scan` and
-//! `analyze` figures, and timings; the ideal-sensor table's default-sweep columns are.
+//! The tables of the runs that take seconds to minutes (the ideal-sensor and sensor-noise
+//! variants of the default sweep, the whole crossing, the diagnosis sweeps, the `antisway
+//! scan` tables) are checked against their runs' small outputs, which `tools/docs_data.sh`
+//! remakes and commits under `docs/robustness/data/` (its README names the commit they are
+//! from); nothing here reruns them. Not checked: the 10 000-sample run, `analyze` figures,
+//! what only a run's samples.csv holds, and timings.
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -90,11 +93,7 @@ fn aggregate() -> &'static Aggregate {
 }
 
 fn controller(entry: &str) -> &'static ControllerAggregate {
-    aggregate()
-        .controllers
-        .iter()
-        .find(|c| c.controller == entry)
-        .unwrap_or_else(|| panic!("no controller {entry} in aggregate.json"))
+    entry_of(aggregate(), entry)
 }
 
 /// The stored comparison of `a` with `b`, turned round if it was stored as (b, a): (runs
@@ -478,37 +477,9 @@ fn the_margin_pid_and_the_paired_comparisons_are_aggregate_json() {
     doc.finish();
 }
 
-/// The ideal-sensor table's two default-sweep columns (its other columns are another run's),
-/// and README's sweep paragraph.
+/// README's sweep paragraph (its ideal-sensor sentence is checked with that run's table).
 #[test]
-fn the_ideal_sensor_tables_default_columns_and_the_readme_are_aggregate_json() {
-    let raw = read("docs/robustness.md");
-    let rows = table_rows(&raw, "| controller | p50 mm (ideal sensor) |");
-    assert_eq!(rows.len(), CONTROLLERS.len());
-    let mut doc = Doc::open("docs/robustness.md");
-    let mut ideal_p99 = Vec::new();
-    for ((entry, short, _), row) in CONTROLLERS.iter().zip(&rows) {
-        assert!(row[0].starts_with(short), "row {row:?} is not {short}'s");
-        let c = controller(entry);
-        // The doc's own ideal-sensor cells, the sweep's p99 and crossing rate.
-        doc.says(&format!(
-            "| {} | {} | {} | {:.3} | {} | {} % |",
-            row[0],
-            row[1],
-            row[2],
-            c.peak_offset_mm.p99,
-            row[4],
-            per_cent(c.limit_crossing_rate)
-        ));
-        ideal_p99.push(row[2].parse::<f64>().unwrap());
-    }
-    doc.says(&format!(
-        "The rank correlations above name the angle sensor's noise as what drives every working \
-         controller's peak. The same {} samples",
-        grouped(aggregate().samples)
-    ));
-    doc.finish();
-
+fn the_readmes_sweep_paragraph_is_aggregate_json() {
     let mut readme = Doc::open("README.md");
     let (fuzzy, tuned) = (controller(FUZZY), controller(TUNED_FUZZY));
     readme.says(&format!(
@@ -525,24 +496,11 @@ fn the_ideal_sensor_tables_default_columns_and_the_readme_are_aggregate_json() {
         .iter()
         .map(|e| rho(controller(e), "sensor_noise"))
         .collect();
-    let (lo, hi) = noise
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| {
-            (l.min(*r), h.max(*r))
-        });
+    let (lo, hi) = span(noise.iter().copied());
     readme.says(&format!(
         "(Spearman's ρ {} to {}, printed by the sweep",
         signed(lo),
         signed(hi)
-    ));
-    // The ideal-sensor p99s are robustness.md's (another run); the default ones the sweep's.
-    let index = |entry: &str| CONTROLLERS.iter().position(|c| c.0 == entry).unwrap();
-    readme.says(&format!(
-        "takes the feedforward design's p99 from {:.1} to {} mm (tuned: {:.1} to {} mm)",
-        controller(FEEDFORWARD).peak_offset_mm.p99,
-        two_figures(ideal_p99[index(FEEDFORWARD)]),
-        controller(TUNED_FEEDFORWARD).peak_offset_mm.p99,
-        two_figures(ideal_p99[index(TUNED_FEEDFORWARD)])
     ));
     readme.finish();
 }
@@ -748,4 +706,619 @@ fn sim_controller(entry: &str, spec_dir: &Path) -> SimController {
         engine,
         table: None,
     }
+}
+
+// The tables of the runs `tools/docs_data.sh` remakes (the ideal-sensor and sensor-noise
+// variants of the default sweep, the scans, the whole crossing, the diagnosis sweeps), read
+// from what it commits under docs/robustness/data/.
+
+/// Where `tools/docs_data.sh` writes each run's small outputs.
+const DATA: &str = "docs/robustness/data";
+
+/// The sensor-noise loop's levels (rad), as the doc's loop writes them and the script names
+/// its directories, with the column head the table gives each.
+const NOISE_LEVELS: [(&str, &str); 5] = [
+    ("0.0", "σ = 0"),
+    ("0.0001", "σ = 0.1 mrad"),
+    ("0.00025", "σ = 0.25 mrad"),
+    ("0.0005", "σ = 0.5 mrad"),
+    ("0.001", "σ = 1 mrad"),
+];
+
+/// The aggregate.json of the script's run `name`, read with the code's own types.
+fn data_aggregate(name: &str) -> Aggregate {
+    let path = format!("{DATA}/{name}/aggregate.json");
+    serde_json::from_str(&read(&path)).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// The spec that run `name` ran (the sweep's own copy, overrides in place).
+fn data_spec(name: &str) -> SweepSpec {
+    spec(&format!("{DATA}/{name}/spec.toml"))
+}
+
+fn entry_of<'a>(a: &'a Aggregate, entry: &str) -> &'a ControllerAggregate {
+    a.controllers
+        .iter()
+        .find(|c| c.controller == entry)
+        .unwrap_or_else(|| panic!("no controller {entry} in that aggregate.json"))
+}
+
+/// Checks that run `name` is the default sweep with an ideal-but-for-`noise` sensor: the
+/// same samples, seed and controllers, `sensor_noise` constant `noise`, `sensor_bias`
+/// constant 0 and every other distribution the default spec's.
+fn check_default_with_sensor(name: &str, noise: f64) -> Aggregate {
+    let (default, run) = (spec("sweeps/default.toml"), data_spec(name));
+    assert_eq!(
+        (run.samples, run.seed, &run.controllers, &run.safety),
+        (
+            default.samples,
+            default.seed,
+            &default.controllers,
+            &default.safety
+        ),
+        "{name}"
+    );
+    for (parameter, d) in &default.parameters {
+        let constant = |value: f64| Distribution::Constant {
+            value: Value::Number(value),
+        };
+        let expected = match parameter.as_str() {
+            "sensor_noise" => constant(noise),
+            "sensor_bias" => constant(0.0),
+            _ => d.clone(),
+        };
+        assert_eq!(run.parameters[parameter], expected, "{name}: {parameter}");
+    }
+    assert_eq!(run.parameters.len(), default.parameters.len(), "{name}");
+    let a = data_aggregate(name);
+    assert_eq!((a.samples, a.seed), (run.samples, run.seed), "{name}");
+    a
+}
+
+/// The smallest and the largest of `xs` (the ranges the prose quotes).
+fn span(xs: impl IntoIterator<Item = f64>) -> (f64, f64) {
+    xs.into_iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+            (l.min(x), h.max(x))
+        })
+}
+
+/// The label the ideal-sensor and noise tables give a controller's row.
+fn row_label(entry: &str, short: &str) -> String {
+    if entry == MARGIN {
+        format!("{short} (session 10)")
+    } else {
+        short.to_string()
+    }
+}
+
+/// The ideal-sensor table, whole rows (its default-sweep columns from the default sweep's
+/// aggregate), the prose that reads it, and README's quote of it.
+#[test]
+fn the_ideal_sensor_table_is_its_runs_aggregate() {
+    let ideal = check_default_with_sensor("ideal-sensor", 0.0);
+    let mut doc = Doc::open("docs/robustness.md");
+    let raw = read("docs/robustness.md");
+    let rows = table_rows(&raw, "| controller | p50 mm (ideal sensor) |");
+    assert_eq!(rows.len(), CONTROLLERS.len());
+    for (entry, short, _) in CONTROLLERS {
+        let (i, d) = (entry_of(&ideal, entry), controller(entry));
+        doc.says(&format!(
+            "| {} | {:.3} | {:.3} | {:.3} | {} % | {} % |",
+            row_label(entry, short),
+            i.peak_offset_mm.p50,
+            i.peak_offset_mm.p99,
+            d.peak_offset_mm.p99,
+            per_cent(i.limit_crossing_rate),
+            per_cent(d.limit_crossing_rate)
+        ));
+    }
+    doc.says(&format!(
+        "The rank correlations above name the angle sensor's noise as what drives every working \
+         controller's peak. The same {} samples",
+        grouped(aggregate().samples)
+    ));
+
+    let p99 = |a: &ControllerAggregate| a.peak_offset_mm.p99;
+    let (ff, tuned_ff) = (
+        entry_of(&ideal, FEEDFORWARD),
+        entry_of(&ideal, TUNED_FEEDFORWARD),
+    );
+    let pid = entry_of(&ideal, PID);
+    doc.says(&format!(
+        "Its p99 is {:.3} mm, and tuned it is {:.3} mm, {:.0} times below the paper's PID.",
+        p99(ff),
+        p99(tuned_ff),
+        p99(pid) / p99(tuned_ff)
+    ));
+    let (ratio, tuned_ratio) = (
+        p99(controller(FEEDFORWARD)) / p99(ff),
+        p99(controller(TUNED_FEEDFORWARD)) / p99(tuned_ff),
+    );
+    doc.says(&format!(
+        "The default sweep's sensor errors multiply its p99 by about {ratio:.0}, and the tuned \
+         version's by about {tuned_ratio:.0} ({ratio:.1} and {tuned_ratio:.1} from the two \
+         runs' aggregate.json)."
+    ));
+    // With a clean sensor the feedforward design (tuned) is the best by far.
+    let best = ideal
+        .controllers
+        .iter()
+        .min_by(|x, y| p99(x).total_cmp(&p99(y)))
+        .unwrap();
+    assert_eq!(best.controller, TUNED_FEEDFORWARD);
+    doc.says(&format!(
+        "With a clean sensor it still loses the swing in {} % of runs",
+        per_cent(entry_of(&ideal, FUZZY).limit_crossing_rate)
+    ));
+    // "The PID halves its p99", and the uncontrolled row is unchanged to every digit.
+    assert_eq!((p99(controller(PID)) / p99(pid)).round(), 2.0);
+    let none = entry_of(&ideal, NONE);
+    assert_eq!(none.peak_offset_mm, controller(NONE).peak_offset_mm);
+    assert_eq!(
+        none.max_swing_angle_deg,
+        controller(NONE).max_swing_angle_deg
+    );
+    assert_eq!(none.limit_crossings, controller(NONE).limit_crossings);
+    // The wind speed drives every controlled design's peak; the printed range of its ρ.
+    let winds: Vec<f64> = ideal
+        .controllers
+        .iter()
+        .filter(|c| c.controller != NONE)
+        .map(|c| {
+            let (parameter, r) = c.strongest_correlations()[0];
+            assert_eq!(parameter, "wind_speed", "{}", c.controller);
+            r
+        })
+        .collect();
+    let (lo, hi) = span(winds.iter().copied());
+    doc.says(&format!(
+        "the wind speed drives the peak** (printed ρ {} to {} for every controller)",
+        signed(lo),
+        signed(hi)
+    ));
+    doc.finish();
+
+    // README's sentence: the default sweep's p99s against this run's.
+    let mut readme = Doc::open("README.md");
+    readme.says(&format!(
+        "takes the feedforward design's p99 from {:.1} to {} mm (tuned: {:.1} to {} mm)",
+        p99(controller(FEEDFORWARD)),
+        two_figures(p99(ff)),
+        p99(controller(TUNED_FEEDFORWARD)),
+        two_figures(p99(tuned_ff))
+    ));
+    readme.finish();
+}
+
+/// The sensor-noise table (one run per level), whole rows, and the bullets that read it.
+#[test]
+fn the_sensor_noise_table_is_its_runs_aggregates() {
+    let runs: Vec<Aggregate> = NOISE_LEVELS
+        .iter()
+        .map(|(level, _)| {
+            check_default_with_sensor(&format!("noise-{level}"), level.parse().unwrap())
+        })
+        .collect();
+    let mut doc = Doc::open("docs/robustness.md");
+    let heads: Vec<&str> = NOISE_LEVELS.iter().map(|l| l.1).collect();
+    doc.says(&format!("| controller | {} |", heads.join(" | ")));
+    for (entry, short, _) in CONTROLLERS {
+        let cells: Vec<String> = runs
+            .iter()
+            .map(|a| {
+                let c = entry_of(a, entry);
+                format!(
+                    "{:.3} ({} %)",
+                    c.peak_offset_mm.p99,
+                    per_cent(c.limit_crossing_rate)
+                )
+            })
+            .collect();
+        doc.says(&format!(
+            "| {} | {} |",
+            row_label(entry, short),
+            cells.join(" | ")
+        ));
+    }
+
+    let p99 = |level: usize, entry: &str| entry_of(&runs[level], entry).peak_offset_mm.p99;
+    let rate = |level: usize, entry: &str| entry_of(&runs[level], entry).limit_crossing_rate;
+    let noisy = 1..NOISE_LEVELS.len();
+    // The margin design below the paper's PID at every level; the tuned fuzzy PID below the
+    // margin design from 0.1 mrad on, by the quoted range.
+    for level in 0..NOISE_LEVELS.len() {
+        assert!(p99(level, MARGIN) < p99(level, PID), "level {level}");
+    }
+    let leads: Vec<f64> = noisy
+        .clone()
+        .map(|l| {
+            assert!(p99(l, TUNED_FUZZY) < p99(l, MARGIN), "level {l}");
+            (1.0 - p99(l, TUNED_FUZZY) / p99(l, MARGIN)) * 100.0
+        })
+        .collect();
+    let (lo, hi) = span(leads.iter().copied());
+    doc.says(&format!(
+        "the tuned fuzzy PID's is lower from 0.1 mrad on, by {lo:.0}–{hi:.0} %"
+    ));
+    // The paper's fuzzy PID loses every run from 0.1 mrad on; the untuned feedforward crosses
+    // the limit from 0.25 mrad, not before.
+    for l in noisy.clone() {
+        assert_eq!(rate(l, FUZZY), 1.0, "level {l}");
+    }
+    for l in 0..NOISE_LEVELS.len() {
+        assert_eq!(rate(l, FEEDFORWARD) > 0.0, l >= 2, "level {l}");
+    }
+    // The tuned feedforward is the best design up to 0.1 mrad, the tuned fuzzy PID better from
+    // 0.25 mrad on.
+    let best = |level: usize| {
+        runs[level]
+            .controllers
+            .iter()
+            .min_by(|x, y| x.peak_offset_mm.p99.total_cmp(&y.peak_offset_mm.p99))
+            .unwrap()
+            .controller
+            .as_str()
+    };
+    assert_eq!((best(0), best(1)), (TUNED_FEEDFORWARD, TUNED_FEEDFORWARD));
+    for l in 2..NOISE_LEVELS.len() {
+        assert!(p99(l, TUNED_FUZZY) < p99(l, TUNED_FEEDFORWARD), "level {l}");
+    }
+    doc.says(&format!(
+        "**Tuned, it is the best design up to 0.1 mrad** ({:.3} mm). From 0.25 mrad on, the tuned \
+         fuzzy PID is better: {:.3} against {:.3} mm at 0.25 mrad, and {:.3} against {:.3} mm at \
+         1 mrad.",
+        p99(1, TUNED_FEEDFORWARD),
+        p99(2, TUNED_FUZZY),
+        p99(2, TUNED_FEEDFORWARD),
+        p99(4, TUNED_FUZZY),
+        p99(4, TUNED_FEEDFORWARD)
+    ));
+    for l in 0..=2 {
+        assert_eq!(format!("{:.0}", p99(l, PID)), "1", "level {l}");
+    }
+    doc.says(&format!(
+        "p99 ≈ 1 mm up to 0.25 mrad, {:.1} mm at 1 mrad.",
+        p99(4, PID)
+    ));
+    doc.says(&format!(
+        "{:.2} mm at 0.1 mrad against {:.2} mm at 0.",
+        p99(1, TUNED_FUZZY),
+        p99(0, TUNED_FUZZY)
+    ));
+    assert!(p99(1, TUNED_FUZZY) < p99(0, TUNED_FUZZY));
+    doc.finish();
+}
+
+/// One row of an `antisway scan`'s scan.json: the key values, the controller, its peak.
+#[derive(serde::Deserialize)]
+struct ScanRow {
+    values: Vec<String>,
+    controller: String,
+    peak_offset_mm: f64,
+}
+
+#[derive(serde::Deserialize)]
+struct Scan {
+    params: Vec<String>,
+    rows: Vec<ScanRow>,
+}
+
+impl Scan {
+    /// The script's scan `name`, its scan.csv checked to be the same run's (the peak column
+    /// at its six decimals).
+    fn read(name: &str) -> Scan {
+        let path = format!("{DATA}/{name}/scan.json");
+        let scan: Scan =
+            serde_json::from_str(&read(&path)).unwrap_or_else(|e| panic!("{path}: {e}"));
+        let csv_path = workspace_root().join(format!("{DATA}/{name}/scan.csv"));
+        let mut csv = csv::Reader::from_path(&csv_path).unwrap();
+        let header = csv.headers().unwrap().clone();
+        let peak = header.iter().position(|h| h == "peak_offset_mm").unwrap();
+        let records: Vec<csv::StringRecord> = csv.records().map(Result::unwrap).collect();
+        assert_eq!(records.len(), scan.rows.len(), "{name}");
+        for (record, row) in records.iter().zip(&scan.rows) {
+            let keys = scan.params.len();
+            assert_eq!(record.iter().take(keys).collect::<Vec<_>>(), row.values);
+            assert_eq!(&record[keys], row.controller);
+            assert_eq!(record[peak], format!("{:.6}", row.peak_offset_mm), "{name}");
+        }
+        scan
+    }
+
+    /// The key's values in the scan's order (the first key's vary slowest).
+    fn values(&self, key: usize) -> Vec<&str> {
+        let mut v: Vec<&str> = Vec::new();
+        for r in &self.rows {
+            if !v.contains(&r.values[key].as_str()) {
+                v.push(&r.values[key]);
+            }
+        }
+        v
+    }
+
+    fn controllers(&self) -> Vec<&str> {
+        let mut v: Vec<&str> = Vec::new();
+        for r in &self.rows {
+            if !v.contains(&r.controller.as_str()) {
+                v.push(&r.controller);
+            }
+        }
+        v
+    }
+
+    fn peak(&self, values: &[&str], controller: &str) -> f64 {
+        self.rows
+            .iter()
+            .find(|r| r.controller == controller && r.values == values)
+            .unwrap_or_else(|| panic!("no row {values:?} {controller}"))
+            .peak_offset_mm
+    }
+}
+
+/// The latency scan's printed table, the gain scan's peaks and the latency × wind grid, as
+/// `antisway scan` prints them (the doc squeezes the columns' padding away).
+#[test]
+fn the_scan_tables_are_their_scans() {
+    let mut doc = Doc::open("docs/robustness.md");
+    let scan = Scan::read("scan-latency");
+    let (latencies, names) = (scan.values(0), scan.controllers());
+    let mut block = format!(
+        "peak |δ| (mm) against {0}, {1} values × {2} controllers: {0} {3}",
+        scan.params[0],
+        latencies.len(),
+        names.len(),
+        names.join(" ")
+    );
+    for l in &latencies {
+        block.push_str(&format!(" {l}"));
+        for n in &names {
+            block.push_str(&format!(" {:.3}", scan.peak(&[l], n)));
+        }
+    }
+    doc.says(&block);
+    doc.says(&format!(
+        "({} crossings in under half a second",
+        scan.rows.len()
+    ));
+    // The feedforward fuzzy PID and ADRC lose their lead between 5 and 10 ms.
+    for n in ["feedforward-fuzzy-pid", "adrc"] {
+        assert!(
+            scan.peak(&["0.005"], n) < scan.peak(&["0.005"], "pid"),
+            "{n}"
+        );
+        assert!(
+            scan.peak(&["0.010"], n) > scan.peak(&["0.010"], "pid"),
+            "{n}"
+        );
+    }
+
+    let gains = Scan::read("scan-pid-ki");
+    let peaks: Vec<String> = gains
+        .values(0)
+        .iter()
+        .map(|v| format!("{:.3}", gains.peak(&[v], "pid")))
+        .collect();
+    let (last, rest) = peaks.split_last().unwrap();
+    doc.says(&format!(
+        "--param {}={}` gives {} and {last} mm",
+        gains.params[0],
+        gains.values(0).join(","),
+        rest.join(", ")
+    ));
+
+    let grid = Scan::read("scan-latency-wind");
+    let (down, across, names) = (grid.values(0), grid.values(1), grid.controllers());
+    let (k1, k2) = (&grid.params[0], &grid.params[1]);
+    doc.says(&format!(
+        "peak |δ| (mm) over {k1} × {k2}, {} × {} values × {} controllers:",
+        down.len(),
+        across.len(),
+        names.len()
+    ));
+    for n in &names {
+        let mut block = format!("{n}: {k1} down, {k2} across {}", across.join(" "));
+        for a in &down {
+            block.push_str(&format!(" {a}"));
+            for b in &across {
+                block.push_str(&format!(" {:.3}", grid.peak(&[a, b], n)));
+            }
+        }
+        doc.says(&block);
+    }
+    // ADRC against the PID: how many times smaller without latency, larger from 10 ms on.
+    let (lo, hi) = span(
+        across
+            .iter()
+            .map(|b| grid.peak(&[down[0], b], "pid") / grid.peak(&[down[0], b], "adrc")),
+    );
+    let late = down.iter().filter(|a| a.parse::<f64>().unwrap() >= 0.01);
+    let (late_lo, late_hi) = span(late.flat_map(|a| {
+        across
+            .iter()
+            .map(|b| grid.peak(&[a, b], "adrc") / grid.peak(&[a, b], "pid"))
+            .collect::<Vec<_>>()
+    }));
+    doc.says(&format!(
+        "Without latency ADRC's peak is about {lo:.0}–{hi:.0} times smaller than the PID's at \
+         every wind force; from 10 ms of latency it is {late_lo:.0}–{late_hi:.0} times larger, \
+         whatever the wind."
+    ));
+    doc.finish();
+}
+
+/// The whole crossing's two tables (the sweep's and its phases'), and their prose.
+#[test]
+fn the_whole_crossings_tables_are_its_runs_aggregate() {
+    let (full, s) = (
+        data_aggregate("full-crossing"),
+        spec("sweeps/full_crossing.toml"),
+    );
+    // The committed run is the shipped spec's, unchanged.
+    assert_eq!(data_spec("full-crossing"), s);
+    assert_eq!((full.samples, full.seed), (s.samples, s.seed));
+    let mut doc = Doc::open("docs/robustness.md");
+    for c in &full.controllers {
+        let q = &c.peak_offset_mm;
+        let [lo, hi] = c.limit_crossing_rate_ci95;
+        doc.says(&format!(
+            "| `{}` | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} % [{:.1}, {:.1}] |",
+            c.controller,
+            q.p50,
+            q.p95,
+            q.p99,
+            q.max,
+            c.limit_crossing_rate * 100.0,
+            lo * 100.0,
+            hi * 100.0
+        ));
+    }
+    doc.says(&format!(
+        "\"{} runs ({} samples × {} controllers)",
+        full.samples * full.controllers.len() as u64,
+        full.samples,
+        full.controllers.len()
+    ));
+    // "The ranking is the default sweep's" (by p99).
+    let ranking = |a: &Aggregate| {
+        let mut r: Vec<(String, f64)> = a
+            .controllers
+            .iter()
+            .filter(|c| {
+                full.controllers
+                    .iter()
+                    .any(|f| f.controller == c.controller)
+            })
+            .map(|c| (c.controller.clone(), c.peak_offset_mm.p99))
+            .collect();
+        r.sort_by(|x, y| x.1.total_cmp(&y.1));
+        r.into_iter().map(|x| x.0).collect::<Vec<_>>()
+    };
+    assert_eq!(ranking(&full), ranking(aggregate()));
+
+    for (i, c) in full.controllers.iter().enumerate() {
+        let p = c.phases.as_ref().expect("a whole crossing has phases");
+        let (rear, fore) = (
+            &p.rear_phase_peak_offset_mm,
+            &p.forearm_phase_peak_offset_mm,
+        );
+        // The first row counts "of N", the others the bare number.
+        let peaking = if i == 0 {
+            format!("{} of {}", p.runs_peaking_in_forearm_phase, full.samples)
+        } else {
+            p.runs_peaking_in_forearm_phase.to_string()
+        };
+        doc.says(&format!(
+            "| `{}` | {:.3} / {:.3} | {:.3} / {:.3} | {peaking} |",
+            c.controller, rear.p50, rear.p99, fore.p50, fore.p99
+        ));
+        // Every controlled design has its worst runs in the rear arm's crossing.
+        if c.controller != NONE {
+            assert!(rear.p99 > fore.p99, "{}", c.controller);
+        }
+    }
+    let ff = entry_of(&full, FEEDFORWARD);
+    doc.says(&format!(
+        "the untuned feedforward design's {:.0} % of limit crossings all but vanish in the \
+         forearm's (p99 {:.2} mm)",
+        ff.limit_crossing_rate * 100.0,
+        ff.phases.as_ref().unwrap().forearm_phase_peak_offset_mm.p99
+    ));
+    doc.finish();
+}
+
+/// The diagnosis of the feedforward fuzzy PID: one factor of the default sweep at a time
+/// (`sweeps/diagnose/factor_*.toml`), the variants on the noise and bias factors, and
+/// `variants.toml` on the default distributions.
+#[test]
+fn the_diagnosis_numbers_are_its_runs_aggregates() {
+    let factor = |name: &str| {
+        let run = format!("diagnose-factor_{name}");
+        assert_eq!(
+            data_spec(&run),
+            spec(&format!("sweeps/diagnose/factor_{name}.toml")),
+            "{run} is not the shipped spec's run"
+        );
+        data_aggregate(&run)
+    };
+    let p99 = |a: &Aggregate, entry: &str| entry_of(a, entry).peak_offset_mm.p99;
+    let mut doc = Doc::open("docs/robustness.md");
+    // The plant's factors: PID / feedforward, and how many times better the feedforward is.
+    let mut ratios = Vec::new();
+    let mut cells = Vec::new();
+    for (name, label) in [
+        ("payload", "payload"),
+        ("friction", "friction"),
+        ("wind", "wind"),
+    ] {
+        let a = factor(name);
+        let (pid, ff) = (p99(&a, PID), p99(&a, FEEDFORWARD));
+        ratios.push(pid / ff);
+        cells.push(format!("{label} {pid:.3} / {ff:.3} mm"));
+    }
+    let (lo, hi) = span(ratios.iter().copied());
+    doc.says(&format!(
+        "peak |δ|, PID / feedforward): {} — the feedforward is {lo:.0}–{hi:.0}× better on \
+         everything the plant does",
+        cells.join(", ")
+    ));
+    let (noise, bias) = (factor("sensor_noise"), factor("sensor_bias"));
+    let ff_noise = entry_of(&noise, FEEDFORWARD);
+    doc.says(&format!(
+        "but sensor noise U(0, 1) mrad {:.3} / {:.3} mm ({} % crossings) and sensor bias N(0, \
+         0.5) mrad {:.3} / {:.3} mm (one run at −1.5 mrad peaks at {:.1} mm)",
+        p99(&noise, PID),
+        ff_noise.peak_offset_mm.p99,
+        per_cent(ff_noise.limit_crossing_rate),
+        p99(&bias, PID),
+        p99(&bias, FEEDFORWARD),
+        entry_of(&bias, FEEDFORWARD).peak_offset_mm.max
+    ));
+    let no_dkp = entry_of(&noise, "ff_no_dkp.toml");
+    doc.says(&format!(
+        "observer off {:.1} mm, derivative filter 4× slower {:.1} mm — not those; **ΔKp switched \
+         off (`correction_gains = [0, 1, 1]`) {:.1} mm, {} crossings**, no schedule at all {:.1} \
+         mm, ec scaled by 0.2 {:.1} mm; on the bias factor ΔKp off removes the outlier too \
+         ({:.2} mm)",
+        p99(&noise, "ff_no_observer.toml"),
+        p99(&noise, "ff_slow_derivative.toml"),
+        no_dkp.peak_offset_mm.p99,
+        no_dkp.limit_crossings,
+        p99(&noise, "ff_pid_only.toml"),
+        p99(&noise, "ff_small_ec.toml"),
+        p99(&bias, "ff_no_dkp.toml")
+    ));
+    // "Removes the outlier": its largest peak is within the safety limit.
+    assert!(entry_of(&bias, "ff_no_dkp.toml").peak_offset_mm.max < bias.safety.max_peak_offset_mm);
+    // The worst sample of the noise factor, which the example reruns: the sweep's largest peak.
+    doc.says(&format!(
+        "→ peak |δ| {:.3} mm (the sweep's value)",
+        ff_noise.peak_offset_mm.max
+    ));
+
+    let variants = data_aggregate("diagnose-variants");
+    assert_eq!(
+        data_spec("diagnose-variants"),
+        spec("sweeps/diagnose/variants.toml")
+    );
+    doc.says(&format!(
+        "(`sweeps/diagnose/variants.toml`, {} samples, p99): PID {:.2}, feedforward {:.1}, ΔKp \
+         off {:.2}, ec × 0.2 {:.2}, no schedule {:.2} mm.",
+        variants.samples,
+        p99(&variants, PID),
+        p99(&variants, FEEDFORWARD),
+        p99(&variants, "ff_no_dkp.toml"),
+        p99(&variants, "ff_small_ec.toml"),
+        p99(&variants, "ff_pid_only.toml")
+    ));
+    doc.says(&format!(
+        "it improved the shipped file's p99 of {:.3} mm and {:.0} % limit crossings",
+        p99(&variants, FEEDFORWARD),
+        entry_of(&variants, FEEDFORWARD).limit_crossing_rate * 100.0
+    ));
+    doc.says(&format!(
+        "far from the tuned file's {:.3} mm",
+        p99(&variants, "../tuned/tuned_feedforward_fuzzy_pid.toml")
+    ));
+    doc.finish();
 }

@@ -57,7 +57,11 @@ impl Doc {
     /// on stderr (seen with `-- --nocapture`).
     pub fn finish(self) {
         if self.missing.is_empty() {
-            eprintln!("{}: {} quotes checked, all found", self.path, self.checked);
+            let plural = if self.checked == 1 { "" } else { "s" };
+            eprintln!(
+                "{}: {} quote{plural} checked, all found",
+                self.path, self.checked
+            );
         }
         assert!(
             self.missing.is_empty(),
