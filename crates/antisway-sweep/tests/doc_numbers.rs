@@ -189,24 +189,32 @@ fn normal(spec: &SweepSpec, name: &str) -> (f64, f64, Option<f64>) {
     }
 }
 
+/// A sweep table's row as the doc writes it: the label, p50, p95, p99 and max of peak |δ| (mm)
+/// and the limit-crossing rate with its Wilson interval (%).
+fn table_row(label: &str, c: &ControllerAggregate) -> String {
+    let q = &c.peak_offset_mm;
+    let [lo, hi] = c.limit_crossing_rate_ci95;
+    format!(
+        "| {label} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} % [{:.1}, {:.1}] |",
+        q.p50,
+        q.p95,
+        q.p99,
+        q.max,
+        c.limit_crossing_rate * 100.0,
+        lo * 100.0,
+        hi * 100.0
+    )
+}
+
 /// The main table, one quote a row: p50, p95, p99 and max of peak |δ| and the limit-crossing
 /// rate with its Wilson interval.
 #[test]
 fn the_default_sweeps_table_is_aggregate_json() {
     let mut doc = Doc::open("docs/robustness.md");
     for (entry, _, description) in CONTROLLERS {
-        let c = controller(entry);
-        let q = &c.peak_offset_mm;
-        let [lo, hi] = c.limit_crossing_rate_ci95;
-        doc.says(&format!(
-            "| `{entry}` {description} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} % [{:.1}, {:.1}] |",
-            q.p50,
-            q.p95,
-            q.p99,
-            q.max,
-            c.limit_crossing_rate * 100.0,
-            lo * 100.0,
-            hi * 100.0
+        doc.says(&table_row(
+            &format!("`{entry}` {description}"),
+            controller(entry),
         ));
     }
     let a = aggregate();
@@ -1159,19 +1167,7 @@ fn the_whole_crossings_tables_are_its_runs_aggregate() {
     assert_eq!((full.samples, full.seed), (s.samples, s.seed));
     let mut doc = Doc::open("docs/robustness.md");
     for c in &full.controllers {
-        let q = &c.peak_offset_mm;
-        let [lo, hi] = c.limit_crossing_rate_ci95;
-        doc.says(&format!(
-            "| `{}` | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} % [{:.1}, {:.1}] |",
-            c.controller,
-            q.p50,
-            q.p95,
-            q.p99,
-            q.max,
-            c.limit_crossing_rate * 100.0,
-            lo * 100.0,
-            hi * 100.0
-        ));
+        doc.says(&table_row(&format!("`{}`", c.controller), c));
     }
     doc.says(&format!(
         "\"{} runs ({} samples × {} controllers)",
