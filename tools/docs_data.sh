@@ -64,7 +64,7 @@ run() {
         exit 1
     fi
     t1="$(date +%s.%N)"
-    seconds="$(echo "$t1 - $t0" | bc)"
+    seconds="$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')"
     mkdir -p "$staged/$name"
     for f in "${list[@]}"; do
         cp "$scratch/$name/$f" "$staged/$name/$f"
