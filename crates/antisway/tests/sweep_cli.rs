@@ -824,3 +824,84 @@ fn the_default_sweep_writes_the_committed_aggregate() {
     }
     assert_eq!(fresh.len(), committed.len(), "the files' lengths differ");
 }
+
+/// docs/workflow.md's sweep (section 4), run as the page runs it — its robot (`robot default`
+/// and the page's `sed`), its scenario (paper-tail on that robot, without `[calibration]`) and
+/// the spec file as the page prints it — prints the table, the correlations and the crossing
+/// rate the page shows.
+#[test]
+fn the_walkthroughs_sweep_prints_what_the_page_shows() {
+    let dir = tmp("workflow-sweep");
+    std::fs::create_dir_all(&*dir).unwrap();
+    let (ok, robot, err) = antisway(&["robot", "default"]);
+    assert!(ok, "{err}");
+    // sed -i 's/^box_mass = 11.5/box_mass = 15.5/'
+    assert!(robot.lines().any(|l| l.starts_with("box_mass = 11.5")));
+    let robot: Vec<String> = robot
+        .lines()
+        .map(|l| match l.strip_prefix("box_mass = 11.5") {
+            Some(rest) => format!("box_mass = 15.5{rest}"),
+            None => l.to_string(),
+        })
+        .collect();
+    std::fs::write(dir.join("my_robot.toml"), robot.join("\n")).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let tail = std::fs::read_to_string(root.join("scenarios/paper-tail.toml")).unwrap();
+    let mut crossing: toml::Table = toml::from_str(&tail).unwrap();
+    assert!(crossing.remove("calibration").is_some());
+    crossing.insert("name".into(), "my-crossing".into());
+    crossing["robot"]
+        .as_table_mut()
+        .unwrap()
+        .insert("file".into(), "my_robot.toml".into());
+    std::fs::write(
+        dir.join("my_crossing.toml"),
+        toml::to_string(&crossing).unwrap(),
+    )
+    .unwrap();
+    // The spec exactly as the page prints it.
+    let page = std::fs::read_to_string(root.join("docs/workflow.md")).unwrap();
+    let spec_start = page
+        .find("# my_sweep.toml\n")
+        .expect("the page prints my_sweep.toml");
+    let spec = &page[spec_start..spec_start + page[spec_start..].find("```").unwrap()];
+    std::fs::write(dir.join("my_sweep.toml"), spec).unwrap();
+
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_antisway"))
+        .args(["sweep", "my_sweep.toml", "--out", "out/sweep", "--quiet"])
+        .current_dir(&*dir)
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(out.status.success(), "{stderr}");
+    let lines: Vec<&str> = stdout.lines().collect();
+    let mut doc = antisway_testkit::Doc::open("docs/workflow.md");
+    // The count line (on stderr) ends with the run's time, which the page's run had its own of.
+    let count = stderr
+        .lines()
+        .find(|l| l.contains(" runs (") && l.contains(") in "))
+        .expect("the sweep says how many runs it made");
+    doc.says(&count[..count.find(") in ").unwrap() + 5]);
+    let drives = lines
+        .iter()
+        .position(|l| l.starts_with("what drives peak"))
+        .expect("the sweep prints what drives the peak");
+    // The table (header and a row per controller), the correlations' header and the first
+    // controller's (the page shows only that one).
+    for line in &lines[..=drives + 1] {
+        doc.says(line);
+    }
+    let floored = lines
+        .iter()
+        .find(|l| l.starts_with("paper_fuzzy_pid_nonnegative"))
+        .unwrap();
+    let rate: f64 = floored.split_whitespace().nth(7).unwrap().parse().unwrap();
+    doc.says(&format!(
+        "The floored fuzzy PID crosses the 5 mm limit in {:.1} % of the sampled crossings",
+        100.0 * rate
+    ));
+    doc.finish();
+}
