@@ -6,8 +6,9 @@
 //! numbers with the library calls the commands make, formats it at the doc's precision and
 //! checks that the doc says it, so a number that moves cannot leave either doc stale.
 //!
-//! Left out: the sweep (this crate does not depend on antisway-sweep), the board's and QEMU's
-//! counts and timings, hil's cycles and round trips, and MuJoCo's side of the cross-check.
+//! Left out: the sweep (the CLI's `the_walkthroughs_sweep_prints_what_the_page_shows` runs
+//! it), the board's and QEMU's counts and timings, hil's cycles and round trips, and MuJoCo's
+//! side of the cross-check.
 
 use std::path::PathBuf;
 use std::sync::OnceLock;
