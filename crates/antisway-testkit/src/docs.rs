@@ -16,11 +16,15 @@ pub fn workspace_root() -> PathBuf {
 
 /// One doc, its text with every run of whitespace made one space (lines wrap anywhere), and
 /// the quotes it was found not to hold.
+///
+/// A `Doc` dropped without [`Doc::finish`] still fails on a missing quote, so a test that
+/// forgets to finish cannot pass on a stale doc.
 pub struct Doc {
     path: String,
     text: String,
     checked: usize,
     missing: Vec<String>,
+    finished: bool,
 }
 
 impl Doc {
@@ -34,6 +38,7 @@ impl Doc {
             text: squeeze(&raw),
             checked: 0,
             missing: Vec::new(),
+            finished: false,
         }
     }
 
@@ -55,7 +60,12 @@ impl Doc {
 
     /// Panics listing every quote the doc did not hold; if it held them all, says how many
     /// on stderr (seen with `-- --nocapture`).
-    pub fn finish(self) {
+    pub fn finish(mut self) {
+        self.finished = true;
+        self.report();
+    }
+
+    fn report(&self) {
         if self.missing.is_empty() {
             let plural = if self.checked == 1 { "" } else { "s" };
             eprintln!(
@@ -89,6 +99,15 @@ impl Doc {
                 format!("- expected \"{q}\"\n  the doc has \"{}{shown}\"", &q[..n])
             }
             _ => format!("- expected \"{q}\" (no start of it found)"),
+        }
+    }
+}
+
+impl Drop for Doc {
+    fn drop(&mut self) {
+        // Not a second panic while a test is already failing.
+        if !self.finished && !std::thread::panicking() {
+            self.report();
         }
     }
 }
@@ -156,6 +175,7 @@ mod tests {
             text: squeeze(text),
             checked: 0,
             missing: Vec::new(),
+            finished: false,
         }
     }
 
@@ -190,6 +210,17 @@ mod tests {
         assert_eq!(power_of_ten(1e-6), "10⁻⁶");
         let r = std::panic::catch_unwind(|| power_of_ten(2e8));
         assert!(r.is_err());
+    }
+
+    #[test]
+    fn a_doc_dropped_unfinished_still_fails_on_a_missing_quote() {
+        let r = std::panic::catch_unwind(|| {
+            let mut d = doc("The peak is 49.30 mm.");
+            d.says("49.31 mm");
+        });
+        assert!(r.is_err());
+        let mut d = doc("The peak is 49.31 mm.");
+        d.says("49.31 mm");
     }
 
     #[test]
