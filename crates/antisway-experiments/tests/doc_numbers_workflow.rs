@@ -10,6 +10,9 @@
 //! it), the board's and QEMU's counts and timings, hil's cycles and round trips, and MuJoCo's
 //! side of the cross-check.
 
+#[path = "../../antisway-sim/tests/common/compare_row.rs"]
+mod compare_row;
+use compare_row::compare_row;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -512,17 +515,7 @@ fn workflow_margin_design_and_comparison_are_the_tuners() {
         ("my_pid", &mine),
         ("adrc", runs.get("adrc")),
     ] {
-        let s = &r.summary;
-        doc.says(&format!(
-            "{label} {:.3} {:.2} {:.3} {:.3} {:.3} {:.4} {}",
-            s.peak_offset_mm,
-            s.peak_time_s,
-            s.min_offset_mm,
-            s.max_offset_mm,
-            s.std_offset_mm,
-            s.peak_forearm_speed,
-            s.counters.breakaways
-        ));
+        doc.says(&compare_row(label, &r.summary));
     }
     // The tuner's check run is the comparison's.
     assert_eq!(to.to_bits(), mine.summary.peak_offset_mm.to_bits());

@@ -9,6 +9,9 @@
 //! antisway-analysis crate), and the tolerances and case counts other tests assert.
 
 mod common;
+#[path = "common/compare_row.rs"]
+mod compare_row;
+use compare_row::compare_row;
 
 use antisway_control::config::build_for_robot;
 use antisway_control::{Controller, ControllerConfig, ControllerKind, PidGains};
@@ -593,20 +596,6 @@ fn simulator_md_says_what_the_calibration_gives() {
         fans.wind.air_density
     ));
     doc.finish();
-}
-
-/// A row of `antisway simulate`'s comparison as the doc prints it (whitespace squeezed).
-fn compare_row(label: &str, s: &Summary) -> String {
-    format!(
-        "{label} {:.3} {:.2} {:.3} {:.3} {:.3} {:.4} {}",
-        s.peak_offset_mm,
-        s.peak_time_s,
-        s.min_offset_mm,
-        s.max_offset_mm,
-        s.std_offset_mm,
-        s.peak_forearm_speed,
-        s.counters.breakaways
-    )
 }
 
 #[test]
