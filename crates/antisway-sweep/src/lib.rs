@@ -11,7 +11,8 @@
 //! - [`aggregate`] and [`paired`]: quantiles, limit-crossing rates, what drives the peak, and
 //!   every pair of controllers compared sample by sample (sign test, median difference).
 //! - [`optimize`]: tuning a controller's parameters over a training set of sampled
-//!   scenarios (Nelder–Mead from argmin), reported on a held-out set.
+//!   scenarios (Nelder–Mead from argmin), reported on a held-out set; [`tuning`] names a
+//!   real controller's parameters for it (`optimize.tune`), checks and writes them.
 //!
 //! The machinery is independent of the physics: it runs anything that implements
 //! [`Evaluate`]. The binary plugs in the simulator of `antisway-sim`; [`toy`] is a toy
@@ -31,6 +32,7 @@ pub mod shard;
 pub mod sim_eval;
 pub mod spec;
 pub mod toy;
+pub mod tuning;
 // The temporary-path guard of the integration tests (crates/antisway/tests/common), for
 // the unit tests here too.
 #[cfg(test)]

@@ -6,9 +6,10 @@
 
 use std::path::PathBuf;
 
-use antisway_control::{ControllerConfig, ControllerKind};
+use antisway_control::ControllerConfig;
 use antisway_sweep::optimize::{optimize, Outcome};
 use antisway_sweep::sim_eval::SimController;
+use antisway_sweep::tuning::{tuned_parameters, with_parameters};
 use antisway_sweep::RunOptions;
 use anyhow::{bail, Context};
 
@@ -101,77 +102,6 @@ impl Overrides {
     }
 }
 
-/// The parameters tuned when the spec names none, by controller kind: the base gains, the
-/// fuzzy input scaling and output scaling, and the feedforward weight.
-pub fn default_tuned(kind: ControllerKind) -> Vec<&'static str> {
-    let pid = ["pid.kp", "pid.ki", "pid.kd"];
-    let fuzzy = [
-        "fuzzy.error_gain",
-        "fuzzy.error_rate_gain",
-        "fuzzy.correction_gains.0",
-        "fuzzy.correction_gains.1",
-        "fuzzy.correction_gains.2",
-    ];
-    match kind {
-        ControllerKind::None => vec![],
-        ControllerKind::Pid => pid.to_vec(),
-        ControllerKind::FuzzyPid => pid.iter().chain(&fuzzy).copied().collect(),
-        ControllerKind::FeedforwardFuzzyPid => pid
-            .iter()
-            .chain(&fuzzy)
-            .chain(&["feedforward.gain"])
-            .copied()
-            .collect(),
-        ControllerKind::Adrc => vec!["adrc.controller_bandwidth", "adrc.observer_bandwidth"],
-    }
-}
-
-fn lookup<'a>(t: &'a toml::Value, path: &str) -> Option<&'a toml::Value> {
-    path.split('.').try_fold(t, |v, key| match v {
-        toml::Value::Table(m) => m.get(key),
-        toml::Value::Array(a) => a.get(key.parse::<usize>().ok()?),
-        _ => None,
-    })
-}
-
-fn lookup_mut<'a>(t: &'a mut toml::Value, path: &str) -> Option<&'a mut toml::Value> {
-    path.split('.').try_fold(t, |v, key| match v {
-        toml::Value::Table(m) => m.get_mut(key),
-        toml::Value::Array(a) => a.get_mut(key.parse::<usize>().ok()?),
-        _ => None,
-    })
-}
-
-/// Reads a numeric controller parameter by its dotted path (`pid.kp`, `fuzzy.correction_gains.0`).
-pub fn get_parameter(config: &ControllerConfig, path: &str) -> anyhow::Result<f64> {
-    let v = toml::Value::try_from(config)?;
-    match lookup(&v, path) {
-        Some(toml::Value::Float(x)) => Ok(*x),
-        Some(toml::Value::Integer(i)) => bail!(
-            "`optimize.tune`: controller parameter `{path}` is a whole number ({i}), not a continuous one; optimize tunes continuous parameters — set it in the controller file instead"
-        ),
-        Some(_) => bail!("`optimize.tune`: controller parameter `{path}` is not a number"),
-        None => bail!(
-            "`optimize.tune`: the `{}` controller has no parameter `{path}` (write it as in the controller file, e.g. pid.kp or fuzzy.correction_gains.0)",
-            config.kind.name()
-        ),
-    }
-}
-
-/// A copy of `config` with the parameters at `paths` set to `values`.
-pub fn with_parameters(
-    config: &ControllerConfig,
-    paths: &[String],
-    values: &[f64],
-) -> Result<ControllerConfig, String> {
-    let mut v = toml::Value::try_from(config).map_err(|e| e.to_string())?;
-    for (p, x) in paths.iter().zip(values) {
-        let slot = lookup_mut(&mut v, p).ok_or_else(|| format!("no controller parameter `{p}`"))?;
-        *slot = toml::Value::Float(*x);
-    }
-    v.try_into().map_err(|e: toml::de::Error| e.to_string())
-}
-
 fn tuned_file(
     config: &ControllerConfig,
     outcome: &Outcome,
@@ -250,55 +180,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &loaded.base_dir,
         "`optimize.controller`",
     )?;
-    let names: Vec<String> = if settings.tune.is_empty() {
-        default_tuned(start.config.kind)
-            .into_iter()
-            .map(String::from)
-            .collect()
-    } else {
-        settings.tune.clone()
-    };
-    if let Some(twice) = names
-        .iter()
-        .enumerate()
-        .find_map(|(i, n)| names[..i].contains(n).then_some(n))
-    {
-        bail!("`optimize.tune`: `{twice}` is listed twice; list each parameter once");
-    }
-    if names.is_empty() {
-        bail!(
-            "`optimize.tune`: the `{}` controller has nothing to tune",
-            start.config.kind.name()
-        );
-    }
-    let sections: &[&str] = match start.config.kind {
-        ControllerKind::None => &[],
-        ControllerKind::Pid => &["pid"],
-        ControllerKind::FuzzyPid => &["pid", "fuzzy"],
-        ControllerKind::FeedforwardFuzzyPid => &["pid", "fuzzy", "feedforward"],
-        ControllerKind::Adrc => &["adrc"],
-    };
-    for n in &names {
-        let section = n.split('.').next().unwrap_or("");
-        if !sections.contains(&section) {
-            bail!(
-                "`optimize.tune`: `{n}` has no effect on a `{}` controller (it uses the sections: {})",
-                start.config.kind.name(),
-                if sections.is_empty() { "none".to_string() } else { sections.join(", ") }
-            );
-        }
-    }
-    // The fuzzy input domains must equal the rule base's input ranges (a schedule is refused
-    // otherwise), so a candidate with other domains could never run: their scaling is tuned
-    // through the gains in front of them.
-    if let Some(n) = names
-        .iter()
-        .find(|n| n.starts_with("fuzzy.error_range") || n.starts_with("fuzzy.error_rate_range"))
-    {
-        bail!(
-            "`optimize.tune`: `{n}` cannot be tuned: the fuzzy input domains must equal the rule base's input ranges; tune fuzzy.error_gain / fuzzy.error_rate_gain, which scale e and ec into them"
-        );
-    }
+    // The names are checked before the schedule is tabulated (seconds), their start values
+    // read after (the table does not change them).
+    tuned_parameters(&start.config, &settings.tune).map_err(anyhow::Error::msg)?;
     // The spec's tabulated schedule serves every candidate (the tuned parameters scale the
     // schedule's inputs and outputs, not the table).
     let start = match loaded.spec.fuzzy_surface_grid {
@@ -309,10 +193,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         _ => start,
     };
-    let initial = names
-        .iter()
-        .map(|n| get_parameter(&start.config, n))
-        .collect::<anyhow::Result<Vec<f64>>>()?;
+    let (names, initial) =
+        tuned_parameters(&start.config, &settings.tune).map_err(anyhow::Error::msg)?;
     let base = start.config.clone();
     // The delay-margin bound: each candidate's loops linearised on the base scenario first.
     let nominal = match settings.min_delay_margin_ms {
