@@ -4,10 +4,27 @@
 //! newlib by firmware/c-m4/run.sh. Their lines must equal, bit for bit, those of the
 //! controller the simulator builds on this host and of the host's link codec.
 //!
+//! The firmware's run also makes docs/firmware.md's table of instruction counts ("On an
+//! emulated board") and the figures the docs quote from it, so after the bit-for-bit check
+//! the test holds the docs to the run (board_m4/doc_counts.rs, `antisway_testkit::Doc`):
+//! each case's table row whole (its instructions per step and to build it), the calibration
+//! the firmware printed (40.000 instructions per SysTick tick, so 25 MHz), the steps per case
+//! and the lines in all, the prose's rounded counts for the PID, the exact and the tabulated
+//! fuzzy PID, the times at 168 MHz (one cycle per instruction) and shares of a 1 kHz period
+//! of the PID, both exact fuzzy controllers and both tabulated ones, and the tabulated ones'
+//! start-up times; and README.md's bullet on the emulated board (its counts and 0.8 ms).
+//! Left out: the doc's provenance (the date and commit the table was remade at, and the
+//! counts of its first measurement), the heap sizes (40 KB, 6 KB: the firmware does not print
+//! them), the host's timings (docs/performance.md), the claims that the exact fuzzy engine
+//! does not fit 1 kHz and the tabulated ones do (cycles, not instructions), and whether the
+//! table has rows for cases the firmware no longer runs.
+//!
 //! Needs `qemu-system-arm` and the `thumbv7em-none-eabihf` target (and for the C programs
 //! `arm-none-eabi-gcc` with newlib); without them a test says so and passes, unless
 //! ANTISWAY_REQUIRE_QEMU is set (as .ci/run does), which makes it fail.
 mod common;
+#[path = "board_m4/doc_counts.rs"]
+mod doc_counts;
 
 use std::process::Command;
 
@@ -76,6 +93,12 @@ fn the_board_steps_the_simulators_controllers_bit_for_bit() {
         ("adrc.toml", "adrc.toml"),
         ("none.toml", "none.toml"),
     ];
+    let mut run = doc_counts::Run {
+        per_tick: doc_counts::per_tick(lines[0]),
+        steps: 0,
+        lines: 0,
+        costs: Vec::new(),
+    };
     let mut at = 1;
     for (label, file) in cases {
         assert_eq!(lines[at], format!("case {label}"));
@@ -88,9 +111,20 @@ fn the_board_steps_the_simulators_controllers_bit_for_bit() {
         let cost = lines[at];
         assert!(cost.starts_with(&format!("cost {label} ")), "{cost}");
         eprintln!("{cost}");
+        run.costs.push(doc_counts::Cost::parse(cost));
         at += 1;
+        // The step lines, after the version line.
+        let steps = want.len() - 1;
+        assert!(
+            run.steps == 0 || run.steps == steps,
+            "{label}: {steps} steps"
+        );
+        run.steps = steps;
+        run.lines += steps;
     }
     assert_eq!(lines[at], "done");
+    let quotes = doc_counts::check(&run);
+    eprintln!("{quotes} quotes of the board's counts checked in docs/firmware.md and README.md");
 }
 
 /// tests/c/closed_loop.c, compiled for the board with newlib, reads each controller's files
