@@ -8,11 +8,17 @@ Markdown, as the doc has them.
     cargo build --release -p antisway && cargo build -p antisway-ffi
     python3 tools/mujoco_tables.py target/release/antisway target/debug/libantisway_ffi.so out/mj
 
-Needs `pip install mujoco numpy`; about a minute.
+With `--json FILE` it also writes every row's figures (the scripts' JSON, with the row's label,
+scenario and arguments) to FILE, for crates/antisway/tests/mujoco_crosscheck.rs.
+
+Every row runs in its own processes, `--jobs` (default: all cores) at a time. Needs
+`pip install mujoco numpy`; about 20 s per row and core.
 """
+import argparse
 import json
 import os
 import subprocess
+from concurrent.futures import ThreadPoolExecutor
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -57,9 +63,18 @@ def run(*args):
 
 
 def main():
-    antisway, lib, out = sys.argv[1:4]
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("antisway", help="the antisway binary")
+    ap.add_argument("lib", help="libantisway_ffi.so")
+    ap.add_argument("out", help="directory for the models and runs")
+    ap.add_argument("--json", help="also write every row's figures to this JSON file")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                    help="rows run at once (default: the machine's cores)")
+    a = ap.parse_args()
+    antisway, lib, out = a.antisway, a.lib, a.out
     os.makedirs(out, exist_ok=True)
     models = {}
+    rows = {"replay": [], "closed_loop": []}
 
     def model(scenario):
         if scenario not in models:
@@ -72,17 +87,39 @@ def main():
         run(antisway, "simulate", scenario, *extra, "--out", d)
         return d
 
-    print("| run (scenario, controller) | MuJoCo friction time constant | peak \\|δ\\| antisway (mm) "
-          "| peak \\|δ\\| MuJoCo (mm) | largest \\|Δδ\\| (mm) | RMS Δδ (mm) | final δ antisway / MuJoCo (mm) "
-          "| joints' worst tracking (rad) |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|")
-    for i, (label, scenario, extra, tc, tc_label) in enumerate(REPLAY):
+    # Every row is an independent pair of processes: run them on all cores, print in order.
+    for scenario in {r[1] for r in REPLAY} | {"paper-tail"}:
+        model(scenario)
+
+    def replay(i):
+        label, scenario, extra, tc, _ = REPLAY[i]
         d = simulate(scenario, extra, f"replay-{i}")
         cmd = [sys.executable, os.path.join(HERE, "mujoco_crosscheck.py"), model(scenario),
                os.path.join(d, "run.csv")]
         if tc is not None:
             cmd += ["--friction-time-constant", str(tc)]
-        j = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+        return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+
+    def closed_loop(i):
+        _, file, extra = CLOSED[i]
+        d = simulate("paper-tail", ["--controller", file, *extra], f"closed-{i}")
+        cmd = [sys.executable, os.path.join(HERE, "mujoco_closed_loop.py"), model("paper-tail"), d,
+               file, "--lib", lib]
+        return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+
+    with ThreadPoolExecutor(max_workers=a.jobs) as pool:
+        replays = [pool.submit(replay, i) for i in range(len(REPLAY))]
+        closed = [pool.submit(closed_loop, i) for i in range(len(CLOSED))]
+        replays = [f.result() for f in replays]
+        closed = [f.result() for f in closed]
+
+    print("| run (scenario, controller) | MuJoCo friction time constant | peak \\|δ\\| antisway (mm) "
+          "| peak \\|δ\\| MuJoCo (mm) | largest \\|Δδ\\| (mm) | RMS Δδ (mm) | final δ antisway / MuJoCo (mm) "
+          "| joints' worst tracking (rad) |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    for (label, scenario, extra, tc, tc_label), j in zip(REPLAY, replays):
+        rows["replay"].append({"label": label, "scenario": scenario, "simulate_args": extra,
+                               "friction_time_constant_s": tc, "figures": j})
         fin = j["final_offset_mm"]
         # The doc's minus sign in the final offsets.
         signed = lambda x: f"{x:.3f}".replace("-", "−")
@@ -94,15 +131,16 @@ def main():
     print("| controller | peak \\|δ\\| antisway (mm) | peak \\|δ\\| MuJoCo closed loop (mm) | std δ antisway "
           "(mm) | std δ MuJoCo (mm) | largest \\|Δδ\\| (mm) | RMS Δδ (mm) | joints' worst tracking (rad) |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
-    for i, (label, file, extra) in enumerate(CLOSED):
-        d = simulate("paper-tail", ["--controller", file, *extra], f"closed-{i}")
-        cmd = [sys.executable, os.path.join(HERE, "mujoco_closed_loop.py"), model("paper-tail"), d,
-               file, "--lib", lib]
-        j = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+    for (label, file, extra), j in zip(CLOSED, closed):
+        rows["closed_loop"].append({"label": label, "scenario": "paper-tail", "controller": file,
+                                    "simulate_args": extra, "figures": j})
         p, s = j["peak_offset_mm"], j["std_offset_mm"]
         print(f"| {label} | {p['antisway']:.3f} | {p['mujoco_closed_loop']:.3f} | "
               f"{s['antisway']:.4f} | {s['mujoco_closed_loop']:.4f} | {j['max_abs_difference_mm']:.4f} | "
               f"{j['rms_difference_mm']:.5f} | {j['worst_joint_tracking_error_rad']:.1e} |")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(rows, f, indent=2)
 
 
 if __name__ == "__main__":

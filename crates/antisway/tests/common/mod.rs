@@ -6,6 +6,7 @@ mod tmp_path;
 pub use tmp_path::TmpPath;
 
 /// Runs `antisway ARGS…` in the workspace root: (success, stdout, stderr).
+#[allow(dead_code)] // not every test file that shares this module uses it
 pub fn antisway(args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_antisway"))
         .args(args)
