@@ -1,4 +1,28 @@
 //! One module per subcommand: argument parsing and output formatting only.
+
+// Before the modules: a `macro_rules!` is in scope for the modules declared after it.
+/// Appends a line to the output buffer; `emit` prints it at once, so a closed pipe
+/// (`antisway … | head`) ends the command quietly instead of panicking in `println!`.
+macro_rules! outln {
+    ($o:expr) => {
+        $o.push('\n')
+    };
+    ($o:expr, $($t:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($o, $($t)*);
+    }};
+}
+
+/// Writes the buffered output to stdout; a reader that went away is not an error.
+pub(crate) fn emit(text: &str) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => Ok(other?),
+    }
+}
+
 pub mod analyze;
 pub mod board_sim;
 pub mod calibrate;

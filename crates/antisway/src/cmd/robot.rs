@@ -1,31 +1,10 @@
 //! `antisway robot check FILE`: validate a robot description and print what follows from it.
 //! Also the robot loader that every `--robot FILE` option uses ([`load`]).
 
+use super::emit;
 use antisway_model::{paper, JointMotion, Robot};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
-
-/// Appends a line to the output buffer; `emit` prints it at once, so a closed pipe
-/// (`antisway … | head`) ends the command quietly instead of panicking in `println!`.
-macro_rules! outln {
-    ($o:expr) => {
-        $o.push('\n')
-    };
-    ($o:expr, $($t:tt)*) => {{
-        use std::fmt::Write as _;
-        let _ = writeln!($o, $($t)*);
-    }};
-}
-
-/// Writes the buffered output to stdout; a reader that went away is not an error.
-pub(crate) fn emit(text: &str) -> anyhow::Result<()> {
-    use std::io::Write as _;
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        other => Ok(other?),
-    }
-}
 
 #[derive(clap::Args)]
 pub struct Args {
