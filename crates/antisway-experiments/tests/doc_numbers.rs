@@ -268,10 +268,9 @@ fn the_readme_says_what_the_code_finds() {
         .iter()
         .map(|n| 100.0 * (simulated_peak(&table, n) / s.peak(n, FUZZY) - 1.0).abs())
         .fold(0.0, f64::max);
-    doc.says(&format!(
-        "on its tabulated schedule (`fuzzy.table_grid = {}`) 8 000, moving the crossing's peak δ by {moved:.1} %",
-        table.fuzzy.table_grid.unwrap()
-    ));
+    // (The grid and the step's instruction count before it are the emulated board's run's:
+    // antisway-ffi's board_m4.rs checks them.)
+    doc.says(&format!(", moving the crossing's peak δ by {moved:.1} %"));
 
     // Linearised: the paper's PID, the fuzzy schedule's frozen gains, our designs.
     let pid = analysed(&shipped("paper_pid.toml"));
