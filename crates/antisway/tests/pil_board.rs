@@ -254,6 +254,49 @@ fn the_firmware_option_goes_with_qemu() {
     );
 }
 
+/// `--qemu` says hello once the firmware prints that it is waiting for the host (building a
+/// tabulated controller takes the board longer than the hello's timeout on a loaded host); a
+/// firmware that ends before that is reported as such, not as a board that did not answer.
+#[test]
+fn a_firmware_that_ends_before_it_listens_is_said() {
+    if skip(missing_c()) {
+        return;
+    }
+    // Not a pil firmware: the C closed-loop program stops at pil's arguments.
+    let built = Command::new(repo().join("firmware/c-m4/run.sh"))
+        .args(["--build", "crates/antisway-ffi/tests/c/closed_loop.c"])
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    assert!(
+        built.status.success(),
+        "{}",
+        String::from_utf8_lossy(&built.stderr)
+    );
+    let elf = String::from_utf8(built.stdout).unwrap().trim().to_string();
+    let out = fresh_tmp("pil_board", "ends");
+    let (ok, _, err) = antisway(&[
+        "pil",
+        "paper-tail",
+        "--set",
+        "duration=1.0",
+        "--qemu",
+        "--firmware",
+        &elf,
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("the board's firmware ended (exit status: 2) before it listened for the host"),
+        "{err}"
+    );
+    assert!(!err.contains("did not answer"), "{err}");
+    // (The output directory is made before the board starts; nothing is written in it.)
+    let written = std::fs::read_dir(&*out).map(|d| d.count()).unwrap_or(0);
+    assert_eq!(written, 0, "nothing is written");
+}
+
 /// Ctrl-C during a `--qemu` run stops the emulator and removes the board's temporary files
 /// (the signal used to end the command with QEMU still running and the directory left).
 #[test]

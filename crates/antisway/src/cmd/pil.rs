@@ -73,6 +73,16 @@ pub struct Args {
 /// Where `cargo build --release --bin pil` in firmware/board-m4 puts the firmware.
 const DEFAULT_ELF: &str = "firmware/board-m4/target/thumbv7em-none-eabihf/release/pil";
 
+/// What a `pil` firmware prints once its controller is built and it listens on its UART
+/// (firmware/board-m4's `pil` and firmware/c-m4/pil.c both do).
+const READY_LINE: &str = "waiting for the host";
+
+/// How long `--qemu` waits for the firmware's [`READY_LINE`] before it says so and tries the
+/// serial port anyway: building a tabulated controller takes the emulated board 1–2 s of its
+/// time, more of a loaded host's, and the host's hello timeout (`--timeout-ms`) is for the
+/// link, not for the board's start-up.
+const READY_WAIT: Duration = Duration::from_secs(120);
+
 /// The emulated board: QEMU running the firmware, its serial port, and a thread that shows
 /// what the board prints.
 struct Qemu {
@@ -80,6 +90,8 @@ struct Qemu {
     child: Arc<Mutex<Child>>,
     port: String,
     echo: Option<std::thread::JoinHandle<()>>,
+    /// Told once when the firmware prints [`READY_LINE`]; closed when QEMU's output ends.
+    ready: std::sync::mpsc::Receiver<()>,
 }
 
 impl Qemu {
@@ -118,9 +130,13 @@ impl Qemu {
             let _ = child.wait();
             bail!("--qemu: QEMU ended without opening the board's serial port");
         };
+        let (said_ready, ready) = std::sync::mpsc::channel();
         let echo = std::thread::spawn(move || {
             for l in lines.map_while(Result::ok) {
                 eprintln!("board: {l}");
+                if l.contains(READY_LINE) {
+                    let _ = said_ready.send(());
+                }
             }
         });
         let child = Arc::new(Mutex::new(child));
@@ -131,7 +147,30 @@ impl Qemu {
             child,
             port,
             echo: Some(echo),
+            ready,
         })
+    }
+
+    /// Waits until the firmware says it listens ([`READY_LINE`]), so that the host's hello
+    /// does not time out while the board still builds its controller. A firmware that ends
+    /// first is an error (what it printed is above); one that never says it is noted, and the
+    /// serial port tried anyway.
+    fn wait_until_ready(&self) -> anyhow::Result<()> {
+        use std::sync::mpsc::RecvTimeoutError;
+        match self.ready.recv_timeout(READY_WAIT) {
+            Ok(()) => Ok(()),
+            Err(RecvTimeoutError::Disconnected) => {
+                let status = lock(&self.child).wait()?;
+                bail!("--qemu: the board's firmware ended ({status}) before it listened for the host (its output is above)")
+            }
+            Err(RecvTimeoutError::Timeout) => {
+                eprintln!(
+                    "note: --qemu: the firmware has not printed \"{READY_LINE}\" in {} s; trying its serial port anyway",
+                    READY_WAIT.as_secs()
+                );
+                Ok(())
+            }
+        }
     }
 
     /// Waits for the firmware to end (it does on the host's safe-stop), at most 10 s.
@@ -348,7 +387,10 @@ fn run_until_done(args: Args) -> anyhow::Result<()> {
         }
     };
     let port = match (&qemu, args.port.as_deref()) {
-        (Some(q), _) => q.port.clone(),
+        (Some(q), _) => {
+            q.wait_until_ready()?;
+            q.port.clone()
+        }
         (None, Some(p)) => p.to_string(),
         (None, None) => {
             bail!("--port: the board's serial device is needed (or --qemu, --board-args)")
