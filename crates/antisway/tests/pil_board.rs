@@ -31,6 +31,22 @@ fn build_rust_firmware() {
     assert!(built.success());
 }
 
+/// Builds the C program at `source` (relative to the repository) for the board with
+/// firmware/c-m4/run.sh; its ELF's path.
+fn build_c(source: &str) -> String {
+    let built = Command::new(repo().join("firmware/c-m4/run.sh"))
+        .args(["--build", source])
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    assert!(
+        built.status.success(),
+        "{}",
+        String::from_utf8_lossy(&built.stderr)
+    );
+    String::from_utf8(built.stdout).unwrap().trim().to_string()
+}
+
 #[test]
 fn the_board_in_the_loop_gives_the_offline_run_to_the_bit() {
     if skip(missing()) {
@@ -124,17 +140,7 @@ fn the_c_board_in_the_loop_gives_the_offline_run_to_the_bit() {
     if skip(missing_c()) {
         return;
     }
-    let built = Command::new(repo().join("firmware/c-m4/run.sh"))
-        .args(["--build", "firmware/c-m4/pil.c"])
-        .current_dir(repo())
-        .output()
-        .unwrap();
-    assert!(
-        built.status.success(),
-        "{}",
-        String::from_utf8_lossy(&built.stderr)
-    );
-    let elf = String::from_utf8(built.stdout).unwrap().trim().to_string();
+    let elf = build_c("firmware/c-m4/pil.c");
     let out = fresh_tmp("pil_board", "c-board");
     let out_s = out.display().to_string();
     let (ok, said, err) = antisway(&[
@@ -263,17 +269,7 @@ fn a_firmware_that_ends_before_it_listens_is_said() {
         return;
     }
     // Not a pil firmware: the C closed-loop program stops at pil's arguments.
-    let built = Command::new(repo().join("firmware/c-m4/run.sh"))
-        .args(["--build", "crates/antisway-ffi/tests/c/closed_loop.c"])
-        .current_dir(repo())
-        .output()
-        .unwrap();
-    assert!(
-        built.status.success(),
-        "{}",
-        String::from_utf8_lossy(&built.stderr)
-    );
-    let elf = String::from_utf8(built.stdout).unwrap().trim().to_string();
+    let elf = build_c("crates/antisway-ffi/tests/c/closed_loop.c");
     let out = fresh_tmp("pil_board", "ends");
     let (ok, _, err) = antisway(&[
         "pil",
