@@ -35,17 +35,6 @@ pub fn default_tuned(kind: ControllerKind) -> Vec<&'static str> {
     }
 }
 
-/// The controller file's sections a kind reads: a parameter outside them has no effect.
-fn sections(kind: ControllerKind) -> &'static [&'static str] {
-    match kind {
-        ControllerKind::None => &[],
-        ControllerKind::Pid => &["pid"],
-        ControllerKind::FuzzyPid => &["pid", "fuzzy"],
-        ControllerKind::FeedforwardFuzzyPid => &["pid", "fuzzy", "feedforward"],
-        ControllerKind::Adrc => &["adrc"],
-    }
-}
-
 /// The parameters to tune for `config`: `listed` (the spec's `optimize.tune`), or
 /// [`default_tuned`] when it is empty, each checked to be a continuous parameter of this
 /// controller that it reads, with their start values in `config`. The error names
@@ -75,7 +64,7 @@ pub fn tuned_parameters(
             kind.name()
         ));
     }
-    let used = sections(kind);
+    let used = kind.sections();
     for n in &names {
         let section = n.split('.').next().unwrap_or("");
         if !used.contains(&section) {
@@ -171,12 +160,10 @@ mod tests {
 
     #[test]
     fn every_default_is_a_continuous_parameter_of_its_kind() {
-        for kind in [
-            ControllerKind::Pid,
-            ControllerKind::FuzzyPid,
-            ControllerKind::FeedforwardFuzzyPid,
-            ControllerKind::Adrc,
-        ] {
+        for kind in ControllerKind::ALL
+            .into_iter()
+            .filter(|k| *k != ControllerKind::None)
+        {
             let config = ControllerConfig::of_kind(kind);
             let (names, initial) =
                 tuned_parameters(&config, &[]).unwrap_or_else(|e| panic!("{}: {e}", kind.name()));
