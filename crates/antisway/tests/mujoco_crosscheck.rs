@@ -27,7 +27,7 @@
 //! ANTISWAY_REQUIRE_MUJOCO=1, so CI fails without them); elsewhere a machine without them
 //! skips these tests and says so on stderr.
 mod common;
-use antisway_testkit::Doc;
+use antisway_testkit::{workspace_root, Doc};
 use common::antisway;
 use serde_json::Value;
 use std::ffi::OsStr;
@@ -51,11 +51,6 @@ fn mujoco_available() -> bool {
         eprintln!("skipped: python3 cannot import mujoco and numpy (pip install mujoco numpy)");
     }
     ok
-}
-
-/// The workspace's root (this crate is `crates/antisway`).
-fn workspace_root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }
 
 /// Runs `tools/SCRIPT ARGS…` with python3, in the workspace root (so that the paths of
