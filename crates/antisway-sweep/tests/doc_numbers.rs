@@ -6,7 +6,9 @@
 //! sweep re-run that moves a number cannot leave a doc stale.
 //!
 //! The committed JSON is itself checked to be what `antisway sweep sweeps/default.toml` writes
-//! now, by the CLI's test `the_default_sweep_writes_the_committed_aggregate` (sweep_cli.rs).
+//! now, by the CLI's test `the_default_sweep_writes_the_committed_aggregate` (sweep_cli.rs), and
+//! the `optimize*.json` and tuned controllers to be what the two `optimize` runs write, by
+//! `the_optimize_runs_write_the_committed_tuned_controllers` (the same file).
 //!
 //! The tables of the runs that take seconds to minutes (the ideal-sensor and sensor-noise
 //! variants of the default sweep, the whole crossing, the diagnosis sweeps, the `antisway

@@ -806,23 +806,67 @@ fn the_default_sweep_writes_the_committed_aggregate() {
     }
     let out = tmp("default-aggregate");
     run_sweep("sweeps/default.toml", &out, &[]);
-    let fresh = std::fs::read_to_string(out.join("aggregate.json")).unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let committed = std::fs::read_to_string(root.join("docs/robustness/aggregate.json")).unwrap();
+    assert_writes_the_committed(
+        "antisway sweep sweeps/default.toml",
+        &out.join("aggregate.json"),
+        "docs/robustness/aggregate.json",
+    );
+}
+
+/// `fresh` (what `command` wrote just now) is byte for byte the repository's `committed`, or
+/// the first line where they differ is named with the command that remakes it.
+fn assert_writes_the_committed(command: &str, fresh: &Path, committed: &str) {
+    let fresh = std::fs::read_to_string(fresh).unwrap();
+    let root = antisway_testkit::workspace_root();
+    let committed_text = std::fs::read_to_string(root.join(committed)).unwrap();
     if let Some((line, (f, c))) = fresh
         .lines()
-        .zip(committed.lines())
+        .zip(committed_text.lines())
         .enumerate()
         .find(|(_, (f, c))| f != c)
     {
         panic!(
-            "`antisway sweep sweeps/default.toml` now writes another aggregate.json than \
-             docs/robustness/aggregate.json (remake it with that command and its docs' numbers): \
-             line {}: fresh {f:?}, committed {c:?}",
+            "`{command}` now writes another file than {committed} (remake it with that command \
+             and its docs' numbers): line {}: fresh {f:?}, committed {c:?}",
             line + 1
         );
     }
-    assert_eq!(fresh.len(), committed.len(), "the files' lengths differ");
+    assert_eq!(
+        fresh.len(),
+        committed_text.len(),
+        "`{command}` and {committed}: the files' lengths differ (one has more lines)"
+    );
+}
+
+/// The two `optimize` runs docs/robustness.md quotes (`sweeps/optimize.toml` and
+/// `sweeps/optimize_feedforward.toml`) still end at the committed tuned controllers and write
+/// the committed `optimize*.json`, whose numbers the sweep crate's doc test checks the docs
+/// against. Like the default sweep, x86_64 Linux only (its training crossings are chaotic).
+#[test]
+fn the_optimize_runs_write_the_committed_tuned_controllers() {
+    if !cfg!(all(target_arch = "x86_64", target_os = "linux")) {
+        eprintln!("skipped: sweeps/tuned/ is an x86_64 Linux run");
+        return;
+    }
+    for (spec, tuned, report) in [
+        (
+            "sweeps/optimize.toml",
+            "sweeps/tuned/tuned_fuzzy_pid.toml",
+            "sweeps/tuned/optimize.json",
+        ),
+        (
+            "sweeps/optimize_feedforward.toml",
+            "sweeps/tuned/tuned_feedforward_fuzzy_pid.toml",
+            "sweeps/tuned/optimize_feedforward.json",
+        ),
+    ] {
+        let out = tmp(&format!("committed-{}", spec.replace('/', "-")));
+        let (ok, _, err) = antisway(&["optimize", spec, "--quiet", "--out", out.to_str().unwrap()]);
+        assert!(ok, "{err}");
+        let command = format!("antisway optimize {spec}");
+        assert_writes_the_committed(&command, &out.join("tuned_controller.toml"), tuned);
+        assert_writes_the_committed(&command, &out.join("optimize.json"), report);
+    }
 }
 
 /// docs/workflow.md's sweep (section 4), run as the page runs it — its robot (`robot default`
@@ -845,7 +889,7 @@ fn the_walkthroughs_sweep_prints_what_the_page_shows() {
         })
         .collect();
     std::fs::write(dir.join("my_robot.toml"), robot.join("\n")).unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = antisway_testkit::workspace_root();
     let tail = std::fs::read_to_string(root.join("scenarios/paper-tail.toml")).unwrap();
     let mut crossing: toml::Table = toml::from_str(&tail).unwrap();
     assert!(crossing.remove("calibration").is_some());
