@@ -35,6 +35,19 @@ impl Proc {
     }
 }
 
+/// Waits for the host, then for the board (which runs on after the host's safe stop): both
+/// must end well, or the one that did not is named with its stderr.
+fn both_succeed(host: Proc, board: Proc) {
+    for (who, p) in [("host", host), ("board", board)] {
+        let out = p.wait();
+        assert!(
+            out.status.success(),
+            "{who} failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
+
 #[path = "common/tmp_path.rs"]
 mod tmp_path;
 use tmp_path::TmpPath;
@@ -168,18 +181,7 @@ fn segment_matches_offline(transport: &[&str], tag: &str) {
             hsum.to_str().unwrap(),
         ],
     );
-    let h = host.wait();
-    assert!(
-        h.status.success(),
-        "host failed: {}",
-        String::from_utf8_lossy(&h.stderr)
-    );
-    let b = board.wait();
-    assert!(
-        b.status.success(),
-        "board failed: {}",
-        String::from_utf8_lossy(&b.stderr)
-    );
+    both_succeed(host, board);
 
     let hs = json(&hsum);
     let bs = json(&bsum);
@@ -297,13 +299,7 @@ fn one_percent_corruption_none_accepted_run_completes() {
             hsum.to_str().unwrap(),
         ],
     );
-    let h = host.wait();
-    assert!(
-        h.status.success(),
-        "host: {}",
-        String::from_utf8_lossy(&h.stderr)
-    );
-    assert!(board.wait().status.success());
+    both_succeed(host, board);
     let bs = json(&bsum);
     let hs = json(&hsum);
     let corrupted: Vec<u64> = bs["corrupted_seqs"]
@@ -389,13 +385,7 @@ fn telemetry_gap_of_300_ms_holds_within_50_ms_then_resumes() {
             hsum.to_str().unwrap(),
         ],
     );
-    let h = host.wait();
-    assert!(
-        h.status.success(),
-        "host: {}",
-        String::from_utf8_lossy(&h.stderr)
-    );
-    assert!(board.wait().status.success());
+    both_succeed(host, board);
     let hs = json(&hsum);
     let rows = csv_rows(&hlog);
     // Hold spells (runs of consecutive stale-hold cycles): start row and length (s). On a
