@@ -989,7 +989,9 @@ fn check_unused_sections(config: &ControllerConfig) -> Result<(), ConfigError> {
 /// the ADRC law inverts (≈ −l1 at the symmetric pose). Evaluated at the zero-wind,
 /// zero-friction rest pose of θ1 = θ5 = 0.
 pub fn kinematic_input_gain(robot: &antisway_model::Robot) -> Option<f64> {
-    let rest = robot.static_equilibrium(0.0, 0.0, 0.0, 0.0, 0.0).ok()?;
+    let rest = robot
+        .static_equilibrium(0.0, 0.0, antisway_model::Loads::NONE)
+        .ok()?;
     let h = 1e-6;
     let at = |th1: f64| {
         robot.body_offset(&antisway_model::Pose {

@@ -71,9 +71,14 @@ impl ModelBalance {
 
 impl BalancePose for ModelBalance {
     fn balance(&mut self, rear: f64, wind: f64, friction: f64) -> Option<Balance> {
+        let loads = antisway_model::Loads {
+            wind_force: wind,
+            friction_torque: friction,
+            wind_lever: self.wind_lever,
+        };
         let s = self
             .robot
-            .zero_offset_solution(rear, wind, friction, self.wind_lever, self.last)
+            .zero_offset_solution(rear, loads, self.last)
             .ok()?;
         self.last = s.forearm_pitch;
         Some(Balance {

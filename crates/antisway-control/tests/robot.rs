@@ -1,7 +1,7 @@
 //! The controllers against the paper robot's model: signs and magnitudes the physics fixes.
 use antisway_control::config::*;
 use antisway_control::{BALANCE_TABLE_SLOPE_TOLERANCE, DEFAULT_BALANCE_TABLE_POINTS};
-use antisway_model::Robot;
+use antisway_model::{Loads, Robot};
 
 /// ∂δ/∂θ1 < 0 on the paper's robot both with the wheel sticking (the forearm held,
 /// the box turning about A: −l1) and after the swing settles (static) — so the
@@ -13,7 +13,7 @@ fn forearm_pitch_reduces_the_offset_on_the_paper_robot() {
     let h = 1e-4;
     let st = |th1: f64| {
         robot
-            .static_equilibrium(th1, 0.0, 0.0, 0.0, 0.0)
+            .static_equilibrium(th1, 0.0, Loads::NONE)
             .unwrap()
             .body_offset
     };

@@ -372,7 +372,7 @@ fn the_controllers_page_says_what_the_code_finds() {
     let h = 1e-4;
     let offset = |th1: f64| {
         robot
-            .static_equilibrium(th1, 0.0, 0.0, 0.0, 0.0)
+            .static_equilibrium(th1, 0.0, antisway_model::Loads::NONE)
             .unwrap()
             .body_offset
     };

@@ -27,7 +27,7 @@ use antisway_experiments::linear::{
 use antisway_experiments::reproduce::{CaseScenarios, EditedCase};
 use antisway_experiments::tune::{design_for_margins, MarginDesign, MarginDesignOptions};
 use antisway_experiments::{build_controller, report, reproduce, ReproduceOptions, Reproduction};
-use antisway_model::Robot;
+use antisway_model::{Loads, Robot};
 use antisway_sim::{builtin, Model, RunResult, Scenario};
 use antisway_testkit::{grouped, workspace_root, Doc};
 use rayon::prelude::*;
@@ -239,11 +239,18 @@ fn workflow_statics_are_the_models() {
         .to_degrees();
     doc.says(&format!("the paper's θ5 peak of about {peak_deg:.0}°"));
     let lean = |r: &Robot| {
-        r.static_equilibrium(0.0, 11f64.to_radians(), 0.0, 1.0, 0.0)
-            .unwrap()
+        r.static_equilibrium(
+            0.0,
+            11f64.to_radians(),
+            Loads {
+                friction_torque: 1.0,
+                ..Loads::NONE
+            },
+        )
+        .unwrap()
     };
     // `robot check`: the symmetric pose, no wind, no friction.
-    let symmetric = |r: &Robot| r.static_equilibrium(0.0, 0.0, 0.0, 0.0, 0.0).unwrap();
+    let symmetric = |r: &Robot| r.static_equilibrium(0.0, 0.0, Loads::NONE).unwrap();
     doc.says(&format!(
         "δ {:.3} mm (the paper's robot: {:.3} mm), static stiffness {:.4} N·m per mm of δ \
          (paper's robot, the same command: {:.4}; `robot check` gives the symmetric pose's \

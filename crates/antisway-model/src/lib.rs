@@ -60,7 +60,7 @@ pub use file::{plain_toml_message, RobotFileError};
 pub use kinematics::{Centroids, JointMotion, Pose, Vec2};
 pub use motion::TiltMotion;
 pub use statics::{
-    BalanceTorques, StaticEquilibrium, StaticsError, SwingGeometry, ZeroOffsetSolution,
+    BalanceTorques, Loads, StaticEquilibrium, StaticsError, SwingGeometry, ZeroOffsetSolution,
 };
 pub use validate::{
     RobotError, MAX_AREA, MAX_GRAVITY, MAX_INERTIA, MAX_LENGTH, MAX_MASS, MIN_AREA, MIN_LENGTH,

@@ -97,6 +97,7 @@ impl Robot {
 mod tests {
     use super::*;
     use crate::kinematics::{Centroids, Vec2};
+    use crate::Loads;
 
     fn sub(a: Vec2, b: Vec2) -> Vec2 {
         Vec2::new(a.x - b.x, a.y - b.y)
@@ -189,7 +190,7 @@ mod tests {
         let r = robot();
         let m = r.mirrored();
         for (th1, th5) in [(0.0, 0.0), (0.1, 0.3), (-0.2, 0.15), (0.35, -0.1)] {
-            let eq = m.static_equilibrium(th5, th1, 0.0, 0.0, 0.0).unwrap();
+            let eq = m.static_equilibrium(th5, th1, Loads::NONE).unwrap();
             let p = eq.pose.mirrored();
             let c = r.centroids(&p);
             let com = sub(r.centre_of_mass(&p), c.rear_wheel);

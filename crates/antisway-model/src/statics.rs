@@ -1,8 +1,9 @@
 //! Swing geometry (paper Eq. 6) and the moment balance about the line (Eq. 7–11),
 //! derived from first principles, with its two solutions:
 //!
-//! - forward: the rest pose — body tilt φ and body offset δ — for given joint angles,
-//!   wind force and friction torque ([`Robot::static_equilibrium`]);
+//! - forward: the rest pose — body tilt φ and body offset δ — for given joint angles and
+//!   [`Loads`] (wind force, friction torque, the wind's point of action)
+//!   ([`Robot::static_equilibrium`]);
 //! - inverse: the forearm pitch θ1* that puts the box straight below the line (δ = 0)
 //!   for a given rear-arm pitch, wind and friction, with its sensitivities
 //!   ([`Robot::forearm_pitch_for_zero_offset`], [`Robot::zero_offset_solution`]).
@@ -119,6 +120,47 @@ pub enum StaticsError {
     /// The zero-offset pose found is an unstable equilibrium (the robot would tip over).
     #[error("the zero-offset pose at forearm_pitch = {:.3}° is an unstable equilibrium", .forearm_pitch.to_degrees())]
     Unstable { forearm_pitch: f64 },
+}
+
+/// The external loads of the statics (SI units): the wind on the control box and the
+/// friction torque of the line on the wheel.
+///
+/// ```
+/// use antisway_model::{Loads, Robot};
+/// let r = Robot::paper();
+/// let calm = r.static_equilibrium(0.0, 0.0, Loads::NONE).unwrap();
+/// let tailwind = Loads { wind_force: 10.0, ..Loads::NONE };
+/// let windy = r.static_equilibrium(0.0, 0.0, tailwind).unwrap();
+/// assert!(calm.body_offset.abs() < 1e-15 && windy.body_offset > 0.0);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Loads {
+    /// F_w (N): the wind force on the control box, positive as a tailwind (pushing the box
+    /// towards +δ, i.e. −x).
+    pub wind_force: f64,
+    /// M_f (N·m): the friction torque the line exerts on the wheel, positive
+    /// counter-clockwise — the sense of the paper's f_max·r in Eq. 8, resisting a leaning
+    /// rear arm (θ5 > 0) and a tailwind.
+    pub friction_torque: f64,
+    /// Where the wind acts (m): this many metres below the box centre B, along the box's
+    /// axis (0 = at the box centre, as the paper's Eq. 11 has it).
+    pub wind_lever: f64,
+}
+
+impl Loads {
+    /// No wind and no friction.
+    pub const NONE: Loads = Loads {
+        wind_force: 0.0,
+        friction_torque: 0.0,
+        wind_lever: 0.0,
+    };
+
+    /// All three loads finite; the error names the field that is not.
+    pub fn check(&self) -> Result<(), StaticsError> {
+        finite("wind_force", self.wind_force)?;
+        finite("friction_torque", self.friction_torque)?;
+        finite("wind_lever", self.wind_lever)
+    }
 }
 
 /// The swing geometry of paper Eq. 6 (lengths in m, angles in rad).
@@ -364,29 +406,22 @@ impl Robot {
     }
 
     /// Eq. 7's torque terms for a geometry, body offset and loads.
-    fn balance_torques(
-        &self,
-        g: &SwingGeometry,
-        body_offset: f64,
-        wind_force: f64,
-        friction_torque: f64,
-        wind_lever: f64,
-    ) -> BalanceTorques {
+    fn balance_torques(&self, g: &SwingGeometry, body_offset: f64, loads: Loads) -> BalanceTorques {
         let grav = self.gravity;
         let m1 = self.box_mass * grav * body_offset;
         let m2 = self.forearm_mass * grav * g.forearm_lever;
         let m3 = self.rear_arm_mass * grav * g.rear_arm_lever;
         let m5 = self.rear_wheel_mass * grav * g.rear_wheel_lever;
-        let wind =
-            wind_force * (g.box_distance * cos(g.swing_angle) + wind_lever * cos(g.body_tilt));
+        let wind = loads.wind_force
+            * (g.box_distance * cos(g.swing_angle) + loads.wind_lever * cos(g.body_tilt));
         BalanceTorques {
             box_gravity: m1,
             forearm_gravity: m2,
             rear_arm_gravity: m3,
             rear_wheel_gravity: m5,
             wind,
-            friction: friction_torque,
-            residual: m1 + m2 + friction_torque - m3 - m5 - wind,
+            friction: loads.friction_torque,
+            residual: m1 + m2 + loads.friction_torque - m3 - m5 - wind,
         }
     }
 
@@ -405,10 +440,13 @@ impl Robot {
         forearm_pitch: f64,
         rear_pitch: f64,
         body_tilt: f64,
-        wind_force: f64,
-        friction_torque: f64,
-        wind_lever: f64,
+        loads: Loads,
     ) -> TorquePartials {
+        let Loads {
+            wind_force,
+            friction_torque,
+            wind_lever,
+        } = loads;
         let (k1, k5) = self.moment_constants();
         let g = self.gravity;
         let (l1, l6) = (self.box_arm_length, self.forearm_length);
@@ -434,33 +472,9 @@ impl Robot {
 
     /// Net counter-clockwise torque about the line (N·m) at a pose under wind and friction:
     /// gravity + wind + friction. Zero at rest.
-    pub fn net_torque(
-        &self,
-        pose: &Pose,
-        wind_force: f64,
-        friction_torque: f64,
-        wind_lever: f64,
-    ) -> f64 {
-        self.torque_partials(
-            pose.forearm_pitch,
-            pose.rear_pitch,
-            pose.body_tilt,
-            wind_force,
-            friction_torque,
-            wind_lever,
-        )
-        .value
-    }
-
-    fn check_loads(
-        &self,
-        wind_force: f64,
-        friction_torque: f64,
-        wind_lever: f64,
-    ) -> Result<(), StaticsError> {
-        finite("wind_force", wind_force)?;
-        finite("friction_torque", friction_torque)?;
-        finite("wind_lever", wind_lever)
+    pub fn net_torque(&self, pose: &Pose, loads: Loads) -> f64 {
+        self.torque_partials(pose.forearm_pitch, pose.rear_pitch, pose.body_tilt, loads)
+            .value
     }
 
     /// The inputs of a forward statics solve: both joints within their limits, finite loads.
@@ -468,9 +482,7 @@ impl Robot {
         &self,
         forearm_pitch: f64,
         rear_pitch: f64,
-        wind_force: f64,
-        friction_torque: f64,
-        wind_lever: f64,
+        loads: Loads,
     ) -> Result<(), StaticsError> {
         within(
             "forearm_pitch",
@@ -479,7 +491,7 @@ impl Robot {
             self.forearm_pitch_max,
         )?;
         self.check_rear(rear_pitch)?;
-        self.check_loads(wind_force, friction_torque, wind_lever)
+        loads.check()
     }
 
     fn check_rear(&self, rear_pitch: f64) -> Result<(), StaticsError> {
@@ -492,44 +504,34 @@ impl Robot {
     }
 
     /// The rest pose (forward statics): body tilt φ and body offset δ for forearm pitch θ1,
-    /// rear-arm pitch θ5 (rad), wind force F_w (N, positive = tailwind) acting `wind_lever`
-    /// metres below the box centre, and friction torque M_f (N·m, counter-clockwise
-    /// positive, the paper's f_max·r). Closed form on the stable branch (dτ/dφ < 0).
+    /// rear-arm pitch θ5 (rad) and the [`Loads`]: wind force F_w (N, positive = tailwind)
+    /// acting `wind_lever` metres below the box centre, and friction torque M_f (N·m,
+    /// counter-clockwise positive, the paper's f_max·r). Closed form on the stable branch
+    /// (dτ/dφ < 0).
     pub fn static_equilibrium(
         &self,
         forearm_pitch: f64,
         rear_pitch: f64,
-        wind_force: f64,
-        friction_torque: f64,
-        wind_lever: f64,
+        loads: Loads,
     ) -> Result<StaticEquilibrium, StaticsError> {
-        self.check_pose_and_loads(
-            forearm_pitch,
-            rear_pitch,
-            wind_force,
-            friction_torque,
-            wind_lever,
-        )?;
+        self.check_pose_and_loads(forearm_pitch, rear_pitch, loads)?;
         // τ(φ) = P cos φ + Q sin φ + M_f, read off the partials at φ = 0 (τ − M_f = P) and
         // dτ/dφ at φ = 0 (= Q).
-        let at0 = self.torque_partials(forearm_pitch, rear_pitch, 0.0, wind_force, 0.0, wind_lever);
+        let frictionless = Loads {
+            friction_torque: 0.0,
+            ..loads
+        };
+        let at0 = self.torque_partials(forearm_pitch, rear_pitch, 0.0, frictionless);
         let (p, q) = (at0.value, at0.d_tilt);
         let amplitude = hypot(p, q);
-        if fabs(friction_torque) >= amplitude || amplitude.is_nan() {
+        if fabs(loads.friction_torque) >= amplitude || amplitude.is_nan() {
             return Err(StaticsError::NoEquilibrium {
-                friction_torque,
+                friction_torque: loads.friction_torque,
                 max_restoring: amplitude,
             });
         }
-        let body_tilt = wrap(atan2(q, p) + acos(-friction_torque / amplitude));
-        Ok(self.equilibrium_at(
-            forearm_pitch,
-            rear_pitch,
-            body_tilt,
-            wind_force,
-            friction_torque,
-            wind_lever,
-        ))
+        let body_tilt = wrap(atan2(q, p) + acos(-loads.friction_torque / amplitude));
+        Ok(self.equilibrium_at(forearm_pitch, rear_pitch, body_tilt, loads))
     }
 
     fn equilibrium_at(
@@ -537,9 +539,7 @@ impl Robot {
         forearm_pitch: f64,
         rear_pitch: f64,
         body_tilt: f64,
-        wind_force: f64,
-        friction_torque: f64,
-        wind_lever: f64,
+        loads: Loads,
     ) -> StaticEquilibrium {
         let pose = Pose {
             forearm_pitch,
@@ -559,21 +559,8 @@ impl Robot {
             gamma,
             l8,
         );
-        let torques = self.balance_torques(
-            &geometry,
-            body_offset,
-            wind_force,
-            friction_torque,
-            wind_lever,
-        );
-        let tp = self.torque_partials(
-            forearm_pitch,
-            rear_pitch,
-            body_tilt,
-            wind_force,
-            friction_torque,
-            wind_lever,
-        );
+        let torques = self.balance_torques(&geometry, body_offset, loads);
+        let tp = self.torque_partials(forearm_pitch, rear_pitch, body_tilt, loads);
         // dδ/dφ = −l6 cos(θ1 − φ) − l1 cos φ = y_B.
         let d_offset_d_tilt = -l6 * cos(forearm_pitch - body_tilt) - l1 * cos(body_tilt);
         StaticEquilibrium {
@@ -593,17 +580,9 @@ impl Robot {
         &self,
         forearm_pitch: f64,
         rear_pitch: f64,
-        wind_force: f64,
-        friction_torque: f64,
-        wind_lever: f64,
+        loads: Loads,
     ) -> Result<StaticEquilibrium, StaticsError> {
-        self.check_pose_and_loads(
-            forearm_pitch,
-            rear_pitch,
-            wind_force,
-            friction_torque,
-            wind_lever,
-        )?;
+        self.check_pose_and_loads(forearm_pitch, rear_pitch, loads)?;
         let l8 = self.box_distance(forearm_pitch);
         let gamma = self.box_line_angle(forearm_pitch);
         // Residual of Eq. 8 as a function of δ, and its derivative through φ = γ − asin(δ/l8).
@@ -611,15 +590,8 @@ impl Robot {
             let beta = asin(delta / l8);
             let tilt = gamma - beta;
             let g = self.geometry_at(forearm_pitch, rear_pitch, tilt, beta, gamma, l8);
-            let t = self.balance_torques(&g, delta, wind_force, friction_torque, wind_lever);
-            let tp = self.torque_partials(
-                forearm_pitch,
-                rear_pitch,
-                tilt,
-                wind_force,
-                friction_torque,
-                wind_lever,
-            );
+            let t = self.balance_torques(&g, delta, loads);
+            let tp = self.torque_partials(forearm_pitch, rear_pitch, tilt, loads);
             let d_tilt_d_delta = -1.0 / sqrt(l8 * l8 - delta * delta);
             (t.residual, tp.d_tilt * d_tilt_d_delta)
         };
@@ -635,14 +607,7 @@ impl Robot {
         let (delta, _) =
             bracketed_newton("Eq. 9 offset solver", residual, -edge, edge, lo, 0.0, 1e-15)?;
         let tilt = gamma - asin(delta / l8);
-        Ok(self.equilibrium_at(
-            forearm_pitch,
-            rear_pitch,
-            tilt,
-            wind_force,
-            friction_torque,
-            wind_lever,
-        ))
+        Ok(self.equilibrium_at(forearm_pitch, rear_pitch, tilt, loads))
     }
 
     /// Net torque at the zero-offset pose φ = γ(θ1) as a function of θ1, with its total
@@ -651,45 +616,29 @@ impl Robot {
         &self,
         forearm_pitch: f64,
         rear_pitch: f64,
-        wind_force: f64,
-        friction_torque: f64,
-        wind_lever: f64,
+        loads: Loads,
     ) -> (TorquePartials, f64, f64) {
         let tilt = self.box_line_angle(forearm_pitch);
-        let tp = self.torque_partials(
-            forearm_pitch,
-            rear_pitch,
-            tilt,
-            wind_force,
-            friction_torque,
-            wind_lever,
-        );
+        let tp = self.torque_partials(forearm_pitch, rear_pitch, tilt, loads);
         let total = tp.d_forearm + tp.d_tilt * self.box_line_angle_slope(forearm_pitch);
         (tp, total, tilt)
     }
 
     /// θ1* (rad): the forearm pitch that puts the box centre straight below the line (δ = 0)
-    /// for rear-arm pitch θ5 (rad), wind force F_w (N, tailwind positive) acting `wind_lever`
-    /// m below the box centre, and friction torque M_f (N·m, counter-clockwise positive).
+    /// for rear-arm pitch θ5 (rad) and the [`Loads`]: wind force F_w (N, tailwind positive)
+    /// acting `wind_lever` m below the box centre, and friction torque M_f (N·m,
+    /// counter-clockwise positive).
     /// Warm-started Newton from `initial_guess` (pass the previous sample's θ1*) with exact
     /// derivatives, falling back to a bracketing search within the forearm's joint limits
     /// (a guess outside the limits starts from the nearer limit). No allocation; `no_std`.
     pub fn forearm_pitch_for_zero_offset(
         &self,
         rear_pitch: f64,
-        wind_force: f64,
-        friction_torque: f64,
-        wind_lever: f64,
+        loads: Loads,
         initial_guess: f64,
     ) -> Result<f64, StaticsError> {
-        self.zero_offset_solution(
-            rear_pitch,
-            wind_force,
-            friction_torque,
-            wind_lever,
-            initial_guess,
-        )
-        .map(|s| s.forearm_pitch)
+        self.zero_offset_solution(rear_pitch, loads, initial_guess)
+            .map(|s| s.forearm_pitch)
     }
 
     /// As [`Robot::forearm_pitch_for_zero_offset`], with the sensitivities of θ1*
@@ -697,18 +646,15 @@ impl Robot {
     pub fn zero_offset_solution(
         &self,
         rear_pitch: f64,
-        wind_force: f64,
-        friction_torque: f64,
-        wind_lever: f64,
+        loads: Loads,
         initial_guess: f64,
     ) -> Result<ZeroOffsetSolution, StaticsError> {
         self.check_rear(rear_pitch)?;
-        self.check_loads(wind_force, friction_torque, wind_lever)?;
+        loads.check()?;
         finite("initial_guess", initial_guess)?;
         let (lo, hi) = (self.forearm_pitch_min, self.forearm_pitch_max);
         let f = |x: f64| {
-            let (tp, d, _) =
-                self.zero_offset_residual(x, rear_pitch, wind_force, friction_torque, wind_lever);
+            let (tp, d, _) = self.zero_offset_residual(x, rear_pitch, loads);
             (tp.value, d)
         };
         let mut x = initial_guess.clamp(lo, hi);
@@ -755,8 +701,7 @@ impl Robot {
                 root
             }
         };
-        let (tp, total, tilt) =
-            self.zero_offset_residual(x, rear_pitch, wind_force, friction_torque, wind_lever);
+        let (tp, total, tilt) = self.zero_offset_residual(x, rear_pitch, loads);
         if tp.d_tilt >= 0.0 || tp.d_tilt.is_nan() {
             return Err(StaticsError::Unstable { forearm_pitch: x });
         }

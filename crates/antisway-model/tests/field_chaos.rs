@@ -8,7 +8,7 @@
 //! Accepting a value no robot has — NaN, ±∞, a magnitude of 1e15 or more or a non-zero one of
 //! 1e-15 or less, a negative mass or length — is a finding too. Every case runs under
 //! `catch_unwind` and a time limit; all findings are listed at the end.
-use antisway_model::{Robot, RobotError, RobotFileError};
+use antisway_model::{Loads, Robot, RobotError, RobotFileError};
 use antisway_testkit::{edits, nasty_values, numeric_leaves, run_cases, Edit, Findings};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -68,11 +68,25 @@ fn exercise(r: &Robot) -> Result<(), String> {
                 for (solver, result) in [
                     (
                         "static_equilibrium",
-                        r.static_equilibrium(th1, th5, wind, 0.0, 0.0),
+                        r.static_equilibrium(
+                            th1,
+                            th5,
+                            Loads {
+                                wind_force: wind,
+                                ..Loads::NONE
+                            },
+                        ),
                     ),
                     (
                         "solve_offset_implicit",
-                        r.solve_offset_implicit(th1, th5, wind, 0.0, 0.0),
+                        r.solve_offset_implicit(
+                            th1,
+                            th5,
+                            Loads {
+                                wind_force: wind,
+                                ..Loads::NONE
+                            },
+                        ),
                     ),
                 ] {
                     let Ok(eq) = result else { continue };
@@ -99,7 +113,14 @@ fn exercise(r: &Robot) -> Result<(), String> {
     for &th5 in &rear {
         for wind in [0.0, 10.0, -10.0] {
             let at = format!("zero_offset_solution(θ5 = {th5}, wind {wind} N)");
-            if let Ok(p) = r.forearm_pitch_for_zero_offset(th5, wind, 0.0, 0.0, 0.0) {
+            if let Ok(p) = r.forearm_pitch_for_zero_offset(
+                th5,
+                Loads {
+                    wind_force: wind,
+                    ..Loads::NONE
+                },
+                0.0,
+            ) {
                 fin(
                     &format!("forearm_pitch_for_zero_offset(θ5 = {th5}, wind {wind} N)"),
                     p,
@@ -108,7 +129,14 @@ fn exercise(r: &Robot) -> Result<(), String> {
                     return Err(format!("{at}: θ1* = {p} outside the joint limits"));
                 }
             }
-            if let Ok(s) = r.zero_offset_solution(th5, wind, 0.0, 0.0, 0.0) {
+            if let Ok(s) = r.zero_offset_solution(
+                th5,
+                Loads {
+                    wind_force: wind,
+                    ..Loads::NONE
+                },
+                0.0,
+            ) {
                 fin(&format!("{at}.forearm_pitch"), s.forearm_pitch)?;
                 fin(&format!("{at}.body_tilt"), s.body_tilt)?;
                 fin(&format!("{at}.d_forearm_d_rear"), s.d_forearm_d_rear)?;

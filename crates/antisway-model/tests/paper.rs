@@ -3,7 +3,7 @@
 use antisway_model::paper::{
     coefficients, eq11_offset, printed_eq11_offset, Eq11Constants, PRINTED,
 };
-use antisway_model::Robot;
+use antisway_model::{Loads, Robot};
 
 #[test]
 fn computed_coefficients_equal_the_printed_eq10_values() {
@@ -36,7 +36,7 @@ fn computed_coefficients_equal_the_printed_eq10_values() {
 #[test]
 fn the_printed_constants_put_a_false_offset_at_the_symmetric_pose() {
     let r = Robot::paper();
-    let exact = r.static_equilibrium(0.0, 0.0, 0.0, 0.0, 0.0).unwrap();
+    let exact = r.static_equilibrium(0.0, 0.0, Loads::NONE).unwrap();
     let printed = printed_eq11_offset(0.0, 0.0, 0.0, 0.0).unwrap();
     println!(
         "symmetric pose: model δ = {:.4} mm, printed Eq. 11 δ = {:.4} mm",
@@ -54,14 +54,14 @@ fn printed_eq11_agrees_with_the_model_where_its_traps_do_not_bite() {
     let t1 = 20f64.to_radians();
     let t5 = 30f64.to_radians();
     let exact = r
-        .static_equilibrium(t1, t5, 0.0, 0.0, 0.0)
+        .static_equilibrium(t1, t5, Loads::NONE)
         .unwrap()
         .body_offset;
     let printed = printed_eq11_offset(t1, t5, 0.0, 0.0).unwrap();
     assert!((exact - printed).abs() < 0.004, "{exact} vs {printed}");
     // For θ1 < 0 the unsigned arccos takes the wrong branch: centimetres off.
     let exact = r
-        .static_equilibrium(-t1, t5, 0.0, 0.0, 0.0)
+        .static_equilibrium(-t1, t5, Loads::NONE)
         .unwrap()
         .body_offset;
     let printed = printed_eq11_offset(-t1, t5, 0.0, 0.0).unwrap();
@@ -129,7 +129,18 @@ fn eq11_with_exact_constants_and_signed_arccos_is_the_model() {
         (0.2, 0.1, -8.0, -0.5),
         (-0.05, 0.0, 0.0, 0.0),
     ] {
-        let model = r.static_equilibrium(t1, t5, f, m, 0.0).unwrap().body_offset;
+        let model = r
+            .static_equilibrium(
+                t1,
+                t5,
+                Loads {
+                    wind_force: f,
+                    friction_torque: m,
+                    ..Loads::NONE
+                },
+            )
+            .unwrap()
+            .body_offset;
         let signed = eq11_offset(&exact, true, t1, t5, f, m).unwrap();
         assert!((model - signed).abs() < 1e-12, "{model} vs {signed}");
         // The paper's unsigned arccos alone (exact constants) is wrong for θ1 < 0 only.

@@ -1,5 +1,5 @@
 //! Robot files: robots/paper.toml is Table 1, and every bad field is named.
-use antisway_model::{Robot, RobotError, RobotFileError};
+use antisway_model::{Loads, Robot, RobotError, RobotFileError};
 
 const PAPER: &str = include_str!("../../../robots/paper.toml");
 
@@ -381,7 +381,7 @@ fn statics_shows_the_joint_limits_as_set() {
     let mut r = Robot::paper();
     r.forearm_pitch_min = 1e-5f64.to_radians();
     let msg = r
-        .static_equilibrium(0.0, 0.0, 0.0, 0.0, 0.0)
+        .static_equilibrium(0.0, 0.0, Loads::NONE)
         .unwrap_err()
         .to_string();
     assert!(msg.contains("[1e-5°, 60°]"), "{msg}");

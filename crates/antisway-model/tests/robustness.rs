@@ -1,6 +1,6 @@
 //! Any robot that passes validation gets answers or errors from the statics, never panics or
 //! NaN; any text gets a robot or an error from the file parser.
-use antisway_model::{Robot, StaticsError};
+use antisway_model::{Loads, Robot, StaticsError};
 use proptest::prelude::*;
 
 prop_compose! {
@@ -40,7 +40,8 @@ proptest! {
         prop_assume!(robot.validate().is_ok());
         let t1 = robot.forearm_pitch_min + a * (robot.forearm_pitch_max - robot.forearm_pitch_min);
         let t5 = robot.rear_pitch_min + b * (robot.rear_pitch_max - robot.rear_pitch_min);
-        match robot.static_equilibrium(t1, t5, f, m, 0.0) {
+        let loads = Loads { wind_force: f, friction_torque: m, ..Loads::NONE };
+        match robot.static_equilibrium(t1, t5, loads) {
             Ok(e) => {
                 prop_assert!(e.body_offset.is_finite() && e.torques.residual.abs() < 1e-9);
                 prop_assert!(e.tilt_stiffness > 0.0);
@@ -48,12 +49,12 @@ proptest! {
             Err(StaticsError::NoEquilibrium { .. }) => {}
             Err(other) => prop_assert!(false, "unexpected {other}"),
         }
-        let windless = robot.static_equilibrium(t1, t5, 0.0, 0.0, 0.0).unwrap();
+        let windless = robot.static_equilibrium(t1, t5, Loads::NONE).unwrap();
         prop_assert!(robot.centre_of_mass(&windless.pose).x.abs() < 1e-12);
-        match robot.zero_offset_solution(t5, f, m, 0.0, guess) {
+        match robot.zero_offset_solution(t5, loads, guess) {
             Ok(s) => {
                 prop_assert!(s.forearm_pitch >= robot.forearm_pitch_min && s.forearm_pitch <= robot.forearm_pitch_max);
-                let e = robot.static_equilibrium(s.forearm_pitch, t5, f, m, 0.0).unwrap();
+                let e = robot.static_equilibrium(s.forearm_pitch, t5, loads).unwrap();
                 prop_assert!(e.body_offset.abs() < 1e-10, "δ = {}", e.body_offset);
                 prop_assert!(s.d_forearm_d_rear.is_finite());
             }

@@ -1,5 +1,5 @@
 //! The moment balance and its two solutions (issue 3's "must show" list).
-use antisway_model::{Robot, StaticsError};
+use antisway_model::{Loads, Robot, StaticsError};
 use proptest::prelude::*;
 
 fn deg(x: f64) -> f64 {
@@ -9,24 +9,37 @@ fn deg(x: f64) -> f64 {
 #[test]
 fn symmetric_pose_rests_with_zero_offset() {
     let r = Robot::paper();
-    let e = r.static_equilibrium(0.0, 0.0, 0.0, 0.0, 0.0).unwrap();
+    let e = r.static_equilibrium(0.0, 0.0, Loads::NONE).unwrap();
     assert!(e.body_offset.abs() < 1e-15, "δ = {}", e.body_offset);
     assert!(e.pose.body_tilt.abs() < 1e-15);
-    let s = r.zero_offset_solution(0.0, 0.0, 0.0, 0.0, 0.3).unwrap();
+    let s = r.zero_offset_solution(0.0, Loads::NONE, 0.3).unwrap();
     assert!(s.forearm_pitch.abs() < 1e-13, "θ1* = {}", s.forearm_pitch);
 }
 
 #[test]
 fn leaning_rear_arm_and_tailwind_push_the_box_to_positive_offset() {
     let r = Robot::paper();
-    let lean = r.static_equilibrium(0.0, deg(20.0), 0.0, 0.0, 0.0).unwrap();
+    let lean = r.static_equilibrium(0.0, deg(20.0), Loads::NONE).unwrap();
     assert!(lean.body_offset > 0.05);
-    let tail = r.static_equilibrium(0.0, 0.0, 10.0, 0.0, 0.0).unwrap();
+    let wind = |wind_force: f64| Loads {
+        wind_force,
+        ..Loads::NONE
+    };
+    let tail = r.static_equilibrium(0.0, 0.0, wind(10.0)).unwrap();
     assert!(tail.body_offset > 0.0);
-    let head = r.static_equilibrium(0.0, 0.0, -10.0, 0.0, 0.0).unwrap();
+    let head = r.static_equilibrium(0.0, 0.0, wind(-10.0)).unwrap();
     assert!((tail.body_offset + head.body_offset).abs() < 1e-12);
     // Friction in the paper's sense (f_max·r, counter-clockwise) holds the lean back.
-    let held = r.static_equilibrium(0.0, deg(20.0), 0.0, 2.0, 0.0).unwrap();
+    let held = r
+        .static_equilibrium(
+            0.0,
+            deg(20.0),
+            Loads {
+                friction_torque: 2.0,
+                ..Loads::NONE
+            },
+        )
+        .unwrap();
     assert!(held.body_offset < lean.body_offset);
 }
 
@@ -34,7 +47,15 @@ fn leaning_rear_arm_and_tailwind_push_the_box_to_positive_offset() {
 fn eq7_terms_balance_at_rest() {
     let r = Robot::paper();
     let e = r
-        .static_equilibrium(deg(-7.0), deg(33.0), 8.0, -0.4, 0.05)
+        .static_equilibrium(
+            deg(-7.0),
+            deg(33.0),
+            Loads {
+                wind_force: 8.0,
+                friction_torque: -0.4,
+                wind_lever: 0.05,
+            },
+        )
         .unwrap();
     let t = e.torques;
     let lhs = t.rear_arm_gravity + t.rear_wheel_gravity + t.wind;
@@ -73,14 +94,14 @@ fn signed_eq6_matches_the_paper_arccos_only_for_positive_forearm_pitch() {
 fn bad_inputs_are_errors_not_panics() {
     let r = Robot::paper();
     assert!(matches!(
-        r.static_equilibrium(f64::NAN, 0.0, 0.0, 0.0, 0.0),
+        r.static_equilibrium(f64::NAN, 0.0, Loads::NONE),
         Err(StaticsError::NonFinite {
             quantity: "forearm_pitch",
             ..
         })
     ));
     assert!(matches!(
-        r.static_equilibrium(deg(80.0), 0.0, 0.0, 0.0, 0.0),
+        r.static_equilibrium(deg(80.0), 0.0, Loads::NONE),
         Err(StaticsError::OutOfRange {
             quantity: "forearm_pitch",
             ..
@@ -88,7 +109,7 @@ fn bad_inputs_are_errors_not_panics() {
     ));
     // The message says which robot fields set the limits (the fix).
     let msg = r
-        .static_equilibrium(0.0, deg(90.0), 0.0, 0.0, 0.0)
+        .static_equilibrium(0.0, deg(90.0), Loads::NONE)
         .unwrap_err()
         .to_string();
     assert!(
@@ -96,11 +117,25 @@ fn bad_inputs_are_errors_not_panics() {
         "{msg}"
     );
     assert!(matches!(
-        r.static_equilibrium(0.0, 0.0, 0.0, 1e4, 0.0),
+        r.static_equilibrium(
+            0.0,
+            0.0,
+            Loads {
+                friction_torque: 1e4,
+                ..Loads::NONE
+            }
+        ),
         Err(StaticsError::NoEquilibrium { .. })
     ));
     assert!(matches!(
-        r.zero_offset_solution(deg(50.0), 1000.0, 0.0, 0.0, 0.0),
+        r.zero_offset_solution(
+            deg(50.0),
+            Loads {
+                wind_force: 1000.0,
+                ..Loads::NONE
+            },
+            0.0
+        ),
         Err(StaticsError::ZeroOffsetOutOfReach { .. })
     ));
     assert!(matches!(
@@ -108,13 +143,52 @@ fn bad_inputs_are_errors_not_panics() {
         Err(StaticsError::OffsetBeyondReach { .. })
     ));
     let msg = r
-        .static_equilibrium(deg(80.0), 0.0, 0.0, 0.0, 0.0)
+        .static_equilibrium(deg(80.0), 0.0, Loads::NONE)
         .unwrap_err()
         .to_string();
     assert!(
         msg.contains("forearm_pitch") && msg.contains("80.000°"),
         "{msg}"
     );
+    // A load that is not finite is named by its field.
+    let nan = f64::NAN;
+    for (loads, field) in [
+        (
+            Loads {
+                wind_force: nan,
+                ..Loads::NONE
+            },
+            "wind_force",
+        ),
+        (
+            Loads {
+                friction_torque: f64::INFINITY,
+                ..Loads::NONE
+            },
+            "friction_torque",
+        ),
+        (
+            Loads {
+                wind_lever: nan,
+                ..Loads::NONE
+            },
+            "wind_lever",
+        ),
+    ] {
+        for result in [
+            loads.check(),
+            r.static_equilibrium(0.0, 0.0, loads).map(|_| ()),
+            r.solve_offset_implicit(0.0, 0.0, loads).map(|_| ()),
+            r.zero_offset_solution(0.0, loads, 0.0).map(|_| ()),
+        ] {
+            let msg = result.unwrap_err().to_string();
+            assert!(
+                msg.starts_with(&format!("{field} must be a finite number")),
+                "{msg}"
+            );
+        }
+    }
+    assert_eq!(Loads::default(), Loads::NONE);
 }
 
 #[test]
@@ -122,9 +196,16 @@ fn zero_offset_sensitivities_match_the_perturbed_solutions() {
     // Finite differences only here, to check the analytic implicit-function derivatives.
     let r = Robot::paper();
     let (t5, f, m) = (deg(25.0), 4.0, 0.3);
-    let s = r.zero_offset_solution(t5, f, m, 0.0, 0.0).unwrap();
-    let sol =
-        |t5: f64, f: f64, m: f64| r.forearm_pitch_for_zero_offset(t5, f, m, 0.0, 0.0).unwrap();
+    let loads = |wind_force: f64, friction_torque: f64| Loads {
+        wind_force,
+        friction_torque,
+        ..Loads::NONE
+    };
+    let s = r.zero_offset_solution(t5, loads(f, m), 0.0).unwrap();
+    let sol = |t5: f64, f: f64, m: f64| {
+        r.forearm_pitch_for_zero_offset(t5, loads(f, m), 0.0)
+            .unwrap()
+    };
     let h = 1e-6;
     let d5 = (sol(t5 + h, f, m) - sol(t5 - h, f, m)) / (2.0 * h);
     let dw = (sol(t5, f + h, m) - sol(t5, f - h, m)) / (2.0 * h);
@@ -141,12 +222,10 @@ fn zero_offset_sensitivities_match_the_perturbed_solutions() {
 #[test]
 fn warm_start_converges_in_few_newton_steps() {
     let r = Robot::paper();
-    let a = r
-        .zero_offset_solution(deg(30.0), 0.0, 0.0, 0.0, 0.0)
-        .unwrap();
+    let a = r.zero_offset_solution(deg(30.0), Loads::NONE, 0.0).unwrap();
     // The next 1 ms sample of a 20°/s rear-arm motion.
     let b = r
-        .zero_offset_solution(deg(30.02), 0.0, 0.0, 0.0, a.forearm_pitch)
+        .zero_offset_solution(deg(30.02), Loads::NONE, a.forearm_pitch)
         .unwrap();
     assert!(b.iterations <= 3, "{} iterations", b.iterations);
 }
@@ -165,7 +244,7 @@ proptest! {
     #[test]
     fn frictionless_windless_rest_puts_the_centre_of_mass_below_the_line((t1, t5) in admissible()) {
         let r = Robot::paper();
-        let e = r.static_equilibrium(t1, t5, 0.0, 0.0, 0.0).unwrap();
+        let e = r.static_equilibrium(t1, t5, Loads::NONE).unwrap();
         let com = r.centre_of_mass(&e.pose);
         prop_assert!(com.x.abs() < 1e-12, "x_c = {}", com.x);
         prop_assert!(com.y < 0.0);
@@ -176,11 +255,12 @@ proptest! {
         (t1, t5) in admissible(), f in -15.0..15.0f64, m in -1.0..1.0f64, lever in -0.1..0.1f64
     ) {
         let r = Robot::paper();
-        let a = r.static_equilibrium(t1, t5, f, m, lever).unwrap();
-        let b = r.solve_offset_implicit(t1, t5, f, m, lever).unwrap();
+        let loads = Loads { wind_force: f, friction_torque: m, wind_lever: lever };
+        let a = r.static_equilibrium(t1, t5, loads).unwrap();
+        let b = r.solve_offset_implicit(t1, t5, loads).unwrap();
         prop_assert!((a.body_offset - b.body_offset).abs() < 1e-12);
         prop_assert!(a.torques.residual.abs() < 1e-11);
-        prop_assert!((r.net_torque(&a.pose, f, m, lever)).abs() < 1e-11);
+        prop_assert!((r.net_torque(&a.pose, loads)).abs() < 1e-11);
     }
 
     #[test]
@@ -188,11 +268,12 @@ proptest! {
         t5 in -0.6..0.6f64, f in -12.0..12.0f64, m in -1.0..1.0f64, guess in -0.5..0.5f64
     ) {
         let r = Robot::paper();
-        let t1 = r.forearm_pitch_for_zero_offset(t5, f, m, 0.0, guess).unwrap();
-        let e = r.static_equilibrium(t1, t5, f, m, 0.0).unwrap();
+        let loads = Loads { wind_force: f, friction_torque: m, ..Loads::NONE };
+        let t1 = r.forearm_pitch_for_zero_offset(t5, loads, guess).unwrap();
+        let e = r.static_equilibrium(t1, t5, loads).unwrap();
         prop_assert!(e.body_offset.abs() < 1e-12, "δ = {}", e.body_offset);
         // And from the other side: the forward offset's sign tells which way θ1* lies.
-        let e0 = r.static_equilibrium(0.0, t5, f, m, 0.0).unwrap();
+        let e0 = r.static_equilibrium(0.0, t5, loads).unwrap();
         prop_assert!(e0.body_offset * t1 >= -1e-15);
     }
 }
@@ -206,7 +287,7 @@ fn no_rest_pose_with_the_box_on_the_line_says_why() {
     r.forearm_pitch_max = deg(179.9999);
     r.validate().unwrap();
     let msg = r
-        .solve_offset_implicit(deg(179.9999), 0.0, 0.0, 0.0, 0.0)
+        .solve_offset_implicit(deg(179.9999), 0.0, Loads::NONE)
         .unwrap_err()
         .to_string();
     assert!(

@@ -14,6 +14,7 @@
 //!   friction alone (at the simulation's amplitude) could explain its calm peak.
 
 use antisway_control::{Command, Controller, Measurement};
+use antisway_model::Loads;
 
 use crate::scenario::Scenario;
 use crate::SimError;
@@ -243,8 +244,16 @@ pub fn calibrate(sc: &mut [Scenario; 5], zeta: f64) -> Result<Report, SimError> 
         let mut r = r;
         r.rear_pitch_max = r.rear_pitch_max.max(1.0);
         let eq = |f: f64| {
-            r.static_equilibrium(0.0, amp, f, -fs, 0.0)
-                .map(|e| e.body_offset)
+            r.static_equilibrium(
+                0.0,
+                amp,
+                Loads {
+                    wind_force: f,
+                    friction_torque: -fs,
+                    ..Loads::NONE
+                },
+            )
+            .map(|e| e.body_offset)
         };
         match (eq(10.0), eq(0.0)) {
             (Ok(a), Ok(b)) => (a - b) * 1e3,

@@ -281,6 +281,7 @@ impl Model {
 mod tests {
     use super::*;
     use crate::{builtin, Scenario};
+    use antisway_model::Loads;
 
     fn model(name: &str) -> Model {
         let text = builtin::scenario_text(name).unwrap();
@@ -353,7 +354,7 @@ mod tests {
     fn the_stiffness_is_the_statics_one() {
         let m = model("paper-calm");
         let p = m.linearize(Regime::Slip, 0.0).unwrap();
-        let rest = m.robot.static_equilibrium(0.0, 0.0, 0.0, 0.0, 0.0).unwrap();
+        let rest = m.robot.static_equilibrium(0.0, 0.0, Loads::NONE).unwrap();
         assert!((p.swing_stiffness - rest.tilt_stiffness).abs() < 1e-6 * p.swing_stiffness);
         let per_mm = p.swing_stiffness / p.offset_per_tilt.abs() * 1e-3;
         assert!(
@@ -378,7 +379,7 @@ mod tests {
         assert_eq!(p.forearm_pitch, pitch);
         let rest = m
             .robot
-            .static_equilibrium(pitch, p.rear_pitch, 0.0, 0.0, 0.0)
+            .static_equilibrium(pitch, p.rear_pitch, Loads::NONE)
             .unwrap();
         assert!((p.swing_stiffness - rest.tilt_stiffness).abs() < 1e-6 * p.swing_stiffness);
         assert!(

@@ -5,7 +5,7 @@ mod common;
 
 use antisway_control::config::ControllerKind;
 use antisway_control::{Command, Controller, Measurement};
-use antisway_model::Robot;
+use antisway_model::{Loads, Robot};
 use antisway_sim::scenario::ForearmCrossingSection;
 use antisway_sim::{builtin, run, run_crossing, CrossingResult, GrippingArm, Model, Scenario};
 
@@ -357,7 +357,7 @@ fn frictionless_slow_forearm_crossing_settles_on_the_static_solution_about_the_r
     // moving pitch θ1.
     let robot = s.robot(&Robot::paper()).unwrap().for_forearm_crossing();
     let want = robot
-        .static_equilibrium(last.rear_pitch, last.forearm_pitch, 0.0, 0.0, 0.0)
+        .static_equilibrium(last.rear_pitch, last.forearm_pitch, Loads::NONE)
         .unwrap()
         .body_offset;
     let bisect = common::static_offset(&robot, last.rear_pitch, last.forearm_pitch);
@@ -376,7 +376,7 @@ fn frictionless_slow_forearm_crossing_settles_on_the_static_solution_about_the_r
     let wrong = s
         .robot(&Robot::paper())
         .unwrap()
-        .static_equilibrium(last.forearm_pitch, last.rear_pitch, 0.0, 0.0, 0.0)
+        .static_equilibrium(last.forearm_pitch, last.rear_pitch, Loads::NONE)
         .unwrap()
         .body_offset;
     assert!((wrong - want).abs() > 0.01, "{wrong} vs {want}");

@@ -15,7 +15,7 @@ use compare_row::compare_row;
 
 use antisway_control::config::build_for_robot;
 use antisway_control::{Controller, ControllerConfig, ControllerKind, PidGains};
-use antisway_model::{paper, JointMotion, Robot};
+use antisway_model::{paper, JointMotion, Loads, Robot};
 use antisway_sim::calibrate::{self, HoldStill};
 use antisway_sim::scenario::{self as sc, WindSide};
 use antisway_sim::{run, run_crossing, CrossingSummary, Model, Scenario, Summary};
@@ -196,18 +196,33 @@ fn model_md_says_what_the_statics_compute() {
 
     // Correction 5: a headwind's balance needs θ1 < 0, where the unsigned arccos is wrong.
     let theta1_star = |t5: f64, wind: f64| {
-        r.forearm_pitch_for_zero_offset(deg(t5), wind, 0.0, 0.0, 0.0)
-            .expect("θ1* exists")
-            .to_degrees()
+        r.forearm_pitch_for_zero_offset(
+            deg(t5),
+            Loads {
+                wind_force: wind,
+                ..Loads::NONE
+            },
+            0.0,
+        )
+        .expect("θ1* exists")
+        .to_degrees()
     };
     doc.says(&with_minus_signs(&format!(
         "(θ1* = {:.3}° for F_w = -10 N at θ5 = 0, table below)",
         theta1_star(0.0, -10.0)
     )));
     let offset = |t1: f64, t5: f64, wind: f64, friction: f64| {
-        r.static_equilibrium(deg(t1), deg(t5), wind, friction, 0.0)
-            .expect("a rest pose")
-            .body_offset
+        r.static_equilibrium(
+            deg(t1),
+            deg(t5),
+            Loads {
+                wind_force: wind,
+                friction_torque: friction,
+                ..Loads::NONE
+            },
+        )
+        .expect("a rest pose")
+        .body_offset
             * 1e3
     };
     let exact = paper::Eq11Constants::from_robot(&r);
@@ -256,7 +271,7 @@ fn model_md_says_what_the_statics_compute() {
         doc.says(&format!("| {t5} | {} |", s.join(" | ")));
     }
     let rate = r
-        .zero_offset_solution(0.0, 0.0, 0.0, 0.0, 0.0)
+        .zero_offset_solution(0.0, Loads::NONE, 0.0)
         .expect("θ1* at the symmetric pose")
         .d_forearm_d_rear;
     doc.says(&format!(
@@ -285,21 +300,25 @@ fn model_md_says_what_the_statics_compute() {
     );
 
     // Static stiffness and the 10 N wind.
-    let rest = r.static_equilibrium(0.0, 0.0, 0.0, 0.0, 0.0).unwrap();
-    let leaning = r.static_equilibrium(0.0, deg(20.0), 0.0, 0.0, 0.0).unwrap();
+    let rest = r.static_equilibrium(0.0, 0.0, Loads::NONE).unwrap();
+    let leaning = r.static_equilibrium(0.0, deg(20.0), Loads::NONE).unwrap();
     doc.says(&format!(
         "**dτ/dδ = {:.4} N·m/mm** (−dτ/dφ = {:.2} N·m/rad); at θ5 = 20° it is {:.4} N·m/mm",
         rest.offset_stiffness * 1e-3,
         rest.tilt_stiffness,
         leaning.offset_stiffness * 1e-3
     ));
-    let windy = r.static_equilibrium(0.0, 0.0, 10.0, 0.0, 0.0).unwrap();
+    let tailwind = Loads {
+        wind_force: 10.0,
+        ..Loads::NONE
+    };
+    let windy = r.static_equilibrium(0.0, 0.0, tailwind).unwrap();
     doc.says(&with_minus_signs(&format!(
         "**δ = {:.3} mm** (φ = {:.3}°)",
         windy.body_offset * 1e3,
         windy.geometry.body_tilt.to_degrees()
     )));
-    let cancel = r.zero_offset_solution(0.0, 10.0, 0.0, 0.0, 0.0).unwrap();
+    let cancel = r.zero_offset_solution(0.0, tailwind, 0.0).unwrap();
     doc.says(&format!(
         "**θ1* = {:.3}°**, with dθ1*/dF_w = {:.3} °/N",
         cancel.forearm_pitch.to_degrees(),
@@ -543,7 +562,15 @@ fn simulator_md_says_what_the_calibration_gives() {
     // The static balance at the calm peak's θ5, friction at its limit (as the fit does).
     let shift = |f: f64| {
         robot
-            .static_equilibrium(0.0, amp, f, -calm.friction.static_torque, 0.0)
+            .static_equilibrium(
+                0.0,
+                amp,
+                Loads {
+                    wind_force: f,
+                    friction_torque: -calm.friction.static_torque,
+                    ..Loads::NONE
+                },
+            )
             .expect("a rest pose")
             .body_offset
     };

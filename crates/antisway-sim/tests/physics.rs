@@ -3,7 +3,7 @@
 mod common;
 
 use antisway_control::{Command, Controller, Measurement};
-use antisway_model::Robot;
+use antisway_model::{Loads, Robot};
 use antisway_sim::scenario::WindSide;
 use antisway_sim::{run, Contact, Scenario, Trajectory};
 
@@ -56,7 +56,7 @@ fn frictionless_slow_crossing_settles_on_the_static_solution() {
     assert!((last.rear_pitch - 0.2).abs() < 1e-12);
     // The robot-model issue's static solution (closed form), and an independent bisection.
     let want = Robot::paper()
-        .static_equilibrium(0.0, last.rear_pitch, 0.0, 0.0, 0.0)
+        .static_equilibrium(0.0, last.rear_pitch, Loads::NONE)
         .unwrap()
         .body_offset;
     let bisect = common::static_offset(&Robot::paper(), 0.0, last.rear_pitch);

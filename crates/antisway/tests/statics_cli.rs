@@ -1,6 +1,6 @@
 //! `antisway statics` and `antisway robot check`: outputs agree with the library, bad input
 //! exits non-zero with a message naming the problem.
-use antisway_model::Robot;
+use antisway_model::{Loads, Robot};
 mod common;
 use common::antisway;
 
@@ -27,7 +27,15 @@ fn statics_json_matches_the_library() {
         "--json",
     ]);
     let e = Robot::paper()
-        .static_equilibrium((-5f64).to_radians(), 25f64.to_radians(), 7.0, 0.5, 0.0)
+        .static_equilibrium(
+            (-5f64).to_radians(),
+            25f64.to_radians(),
+            Loads {
+                wind_force: 7.0,
+                friction_torque: 0.5,
+                ..Loads::NONE
+            },
+        )
         .unwrap();
     assert_eq!(v["body_offset_m"].as_f64().unwrap(), e.body_offset);
     assert_eq!(
@@ -52,7 +60,14 @@ fn solve_forearm_gives_zero_offset() {
     assert!(v["check_body_offset_m"].as_f64().unwrap().abs() < 1e-12);
     let t1 = v["forearm_pitch_rad"].as_f64().unwrap();
     let lib = Robot::paper()
-        .forearm_pitch_for_zero_offset(30f64.to_radians(), -10.0, 0.0, 0.0, 0.0)
+        .forearm_pitch_for_zero_offset(
+            30f64.to_radians(),
+            Loads {
+                wind_force: -10.0,
+                ..Loads::NONE
+            },
+            0.0,
+        )
         .unwrap();
     assert!((t1 - lib).abs() < 1e-12);
 }

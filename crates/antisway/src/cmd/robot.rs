@@ -2,7 +2,7 @@
 //! Also the robot loader that every `--robot FILE` option uses ([`load`]).
 
 use super::emit;
-use antisway_model::{paper, JointMotion, Robot};
+use antisway_model::{paper, JointMotion, Loads, Robot};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 
@@ -76,8 +76,15 @@ fn rest_pose(r: &Robot) -> (f64, f64) {
 
 fn derive(r: &Robot) -> anyhow::Result<Derived> {
     let (t1, t5) = rest_pose(r);
-    let rest = r.static_equilibrium(t1, t5, 0.0, 0.0, 0.0)?;
-    let windy = r.static_equilibrium(t1, t5, 10.0, 0.0, 0.0)?;
+    let rest = r.static_equilibrium(t1, t5, Loads::NONE)?;
+    let windy = r.static_equilibrium(
+        t1,
+        t5,
+        Loads {
+            wind_force: 10.0,
+            ..Loads::NONE
+        },
+    )?;
     let swing_inertia = r.swing_inertia(&JointMotion {
         forearm_pitch: t1,
         rear_pitch: t5,

@@ -6,7 +6,7 @@
 //!   column per `--wind-force` value (comma-separated).
 
 use super::emit;
-use antisway_model::{paper, Robot, StaticEquilibrium, ZeroOffsetSolution};
+use antisway_model::{paper, Loads, Robot, StaticEquilibrium, ZeroOffsetSolution};
 use anyhow::{bail, Context};
 use std::path::PathBuf;
 
@@ -57,6 +57,17 @@ pub struct Args {
     /// Print JSON (SI units, keys carry the unit) instead of text.
     #[arg(long)]
     json: bool,
+}
+
+impl Args {
+    /// The loads for a wind force (N): this command's friction torque and wind lever.
+    fn loads(&self, wind_force: f64) -> Loads {
+        Loads {
+            wind_force,
+            friction_torque: self.friction_torque,
+            wind_lever: self.wind_lever,
+        }
+    }
 }
 
 fn finite(name: &str, v: f64) -> anyhow::Result<f64> {
@@ -198,8 +209,8 @@ fn is_paper(r: &Robot) -> bool {
 
 fn point(r: &Robot, label: &str, t1: f64, t5: f64, wind: f64, a: &Args) -> anyhow::Result<()> {
     let mut o = String::new();
-    let e = r.static_equilibrium(t1, t5, wind, a.friction_torque, a.wind_lever)?;
-    let check = r.solve_offset_implicit(t1, t5, wind, a.friction_torque, a.wind_lever)?;
+    let e = r.static_equilibrium(t1, t5, a.loads(wind))?;
+    let check = r.solve_offset_implicit(t1, t5, a.loads(wind))?;
     // The paper's own Eq. 11 route, for comparison: its unsigned arccos with this robot's
     // exact constants, and (for the Table 1 robot) its printed, rounded constants.
     // Eq. 11 puts the wind at the box centre: with a lever it answers another question.
@@ -364,14 +375,8 @@ fn initial_guess(r: &Robot, a: &Args) -> f64 {
 
 fn solve(r: &Robot, label: &str, t5: f64, wind: f64, a: &Args) -> anyhow::Result<()> {
     let mut o = String::new();
-    let s: ZeroOffsetSolution = r.zero_offset_solution(
-        t5,
-        wind,
-        a.friction_torque,
-        a.wind_lever,
-        initial_guess(r, a),
-    )?;
-    let e = r.static_equilibrium(s.forearm_pitch, t5, wind, a.friction_torque, a.wind_lever)?;
+    let s: ZeroOffsetSolution = r.zero_offset_solution(t5, a.loads(wind), initial_guess(r, a))?;
+    let e = r.static_equilibrium(s.forearm_pitch, t5, a.loads(wind))?;
     if a.json {
         let v = serde_json::json!({
             "robot": label,
@@ -451,18 +456,12 @@ fn sweep_table(
         for &w in winds {
             let v = match forearm {
                 Some(t1) => {
-                    r.static_equilibrium(t1, t5, w, a.friction_torque, a.wind_lever)
+                    r.static_equilibrium(t1, t5, a.loads(w))
                         .with_context(|| format!("at θ5 = {t5d}°, wind {w} N"))?
                         .body_offset
                 }
                 None => r
-                    .forearm_pitch_for_zero_offset(
-                        t5,
-                        w,
-                        a.friction_torque,
-                        a.wind_lever,
-                        initial_guess(r, a),
-                    )
+                    .forearm_pitch_for_zero_offset(t5, a.loads(w), initial_guess(r, a))
                     .with_context(|| format!("at θ5 = {t5d}°, wind {w} N"))?,
             };
             cells.push(v);
