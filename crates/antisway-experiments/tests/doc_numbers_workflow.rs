@@ -239,15 +239,8 @@ fn workflow_statics_are_the_models() {
         .to_degrees();
     doc.says(&format!("the paper's θ5 peak of about {peak_deg:.0}°"));
     let lean = |r: &Robot| {
-        r.static_equilibrium(
-            0.0,
-            11f64.to_radians(),
-            Loads {
-                friction_torque: 1.0,
-                ..Loads::NONE
-            },
-        )
-        .unwrap()
+        r.static_equilibrium(0.0, 11f64.to_radians(), Loads::friction(1.0))
+            .unwrap()
     };
     // `robot check`: the symmetric pose, no wind, no friction.
     let symmetric = |r: &Robot| r.static_equilibrium(0.0, 0.0, Loads::NONE).unwrap();

@@ -10,29 +10,29 @@ fn statics(c: &mut Criterion) {
     let r = Robot::paper();
     let t5 = 30f64.to_radians();
     // A tailwind at the box centre, without and with friction.
-    let wind = |wind_force: f64| Loads {
-        wind_force,
-        ..Loads::NONE
-    };
     let wind_and_friction = |wind_force: f64| Loads {
         wind_force,
         friction_torque: 0.2,
         ..Loads::NONE
     };
     let prev = r
-        .forearm_pitch_for_zero_offset(t5, wind(5.0), 0.0)
+        .forearm_pitch_for_zero_offset(t5, Loads::wind(5.0), 0.0)
         .expect("solvable");
     // The next sample of a 20°/s rear-arm motion at 1 kHz.
     let next = t5 + 20f64.to_radians() * 1e-3;
     c.bench_function("zero_offset_solution warm (1 ms step)", |b| {
         b.iter(|| {
-            r.zero_offset_solution(black_box(next), wind(black_box(5.0)), black_box(prev))
-                .expect("solvable")
+            r.zero_offset_solution(
+                black_box(next),
+                Loads::wind(black_box(5.0)),
+                black_box(prev),
+            )
+            .expect("solvable")
         })
     });
     c.bench_function("zero_offset_solution cold (guess 0)", |b| {
         b.iter(|| {
-            r.zero_offset_solution(black_box(next), wind(black_box(5.0)), black_box(0.0))
+            r.zero_offset_solution(black_box(next), Loads::wind(black_box(5.0)), black_box(0.0))
                 .expect("solvable")
         })
     });

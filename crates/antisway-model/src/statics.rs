@@ -155,6 +155,22 @@ impl Loads {
         wind_lever: 0.0,
     };
 
+    /// A wind force F_w (N, tailwind +) at the box centre, and no friction.
+    pub const fn wind(wind_force: f64) -> Loads {
+        Loads {
+            wind_force,
+            ..Loads::NONE
+        }
+    }
+
+    /// A friction torque M_f (N·m, counter-clockwise +), and no wind.
+    pub const fn friction(friction_torque: f64) -> Loads {
+        Loads {
+            friction_torque,
+            ..Loads::NONE
+        }
+    }
+
     /// All three loads finite; the error names the field that is not.
     pub fn check(&self) -> Result<(), StaticsError> {
         finite("wind_force", self.wind_force)?;

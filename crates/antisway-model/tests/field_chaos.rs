@@ -68,25 +68,11 @@ fn exercise(r: &Robot) -> Result<(), String> {
                 for (solver, result) in [
                     (
                         "static_equilibrium",
-                        r.static_equilibrium(
-                            th1,
-                            th5,
-                            Loads {
-                                wind_force: wind,
-                                ..Loads::NONE
-                            },
-                        ),
+                        r.static_equilibrium(th1, th5, Loads::wind(wind)),
                     ),
                     (
                         "solve_offset_implicit",
-                        r.solve_offset_implicit(
-                            th1,
-                            th5,
-                            Loads {
-                                wind_force: wind,
-                                ..Loads::NONE
-                            },
-                        ),
+                        r.solve_offset_implicit(th1, th5, Loads::wind(wind)),
                     ),
                 ] {
                     let Ok(eq) = result else { continue };
@@ -113,14 +99,7 @@ fn exercise(r: &Robot) -> Result<(), String> {
     for &th5 in &rear {
         for wind in [0.0, 10.0, -10.0] {
             let at = format!("zero_offset_solution(θ5 = {th5}, wind {wind} N)");
-            if let Ok(p) = r.forearm_pitch_for_zero_offset(
-                th5,
-                Loads {
-                    wind_force: wind,
-                    ..Loads::NONE
-                },
-                0.0,
-            ) {
+            if let Ok(p) = r.forearm_pitch_for_zero_offset(th5, Loads::wind(wind), 0.0) {
                 fin(
                     &format!("forearm_pitch_for_zero_offset(θ5 = {th5}, wind {wind} N)"),
                     p,
@@ -129,14 +108,7 @@ fn exercise(r: &Robot) -> Result<(), String> {
                     return Err(format!("{at}: θ1* = {p} outside the joint limits"));
                 }
             }
-            if let Ok(s) = r.zero_offset_solution(
-                th5,
-                Loads {
-                    wind_force: wind,
-                    ..Loads::NONE
-                },
-                0.0,
-            ) {
+            if let Ok(s) = r.zero_offset_solution(th5, Loads::wind(wind), 0.0) {
                 fin(&format!("{at}.forearm_pitch"), s.forearm_pitch)?;
                 fin(&format!("{at}.body_tilt"), s.body_tilt)?;
                 fin(&format!("{at}.d_forearm_d_rear"), s.d_forearm_d_rear)?;

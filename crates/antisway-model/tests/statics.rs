@@ -21,24 +21,13 @@ fn leaning_rear_arm_and_tailwind_push_the_box_to_positive_offset() {
     let r = Robot::paper();
     let lean = r.static_equilibrium(0.0, deg(20.0), Loads::NONE).unwrap();
     assert!(lean.body_offset > 0.05);
-    let wind = |wind_force: f64| Loads {
-        wind_force,
-        ..Loads::NONE
-    };
-    let tail = r.static_equilibrium(0.0, 0.0, wind(10.0)).unwrap();
+    let tail = r.static_equilibrium(0.0, 0.0, Loads::wind(10.0)).unwrap();
     assert!(tail.body_offset > 0.0);
-    let head = r.static_equilibrium(0.0, 0.0, wind(-10.0)).unwrap();
+    let head = r.static_equilibrium(0.0, 0.0, Loads::wind(-10.0)).unwrap();
     assert!((tail.body_offset + head.body_offset).abs() < 1e-12);
     // Friction in the paper's sense (f_max·r, counter-clockwise) holds the lean back.
     let held = r
-        .static_equilibrium(
-            0.0,
-            deg(20.0),
-            Loads {
-                friction_torque: 2.0,
-                ..Loads::NONE
-            },
-        )
+        .static_equilibrium(0.0, deg(20.0), Loads::friction(2.0))
         .unwrap();
     assert!(held.body_offset < lean.body_offset);
 }
@@ -117,25 +106,11 @@ fn bad_inputs_are_errors_not_panics() {
         "{msg}"
     );
     assert!(matches!(
-        r.static_equilibrium(
-            0.0,
-            0.0,
-            Loads {
-                friction_torque: 1e4,
-                ..Loads::NONE
-            }
-        ),
+        r.static_equilibrium(0.0, 0.0, Loads::friction(1e4)),
         Err(StaticsError::NoEquilibrium { .. })
     ));
     assert!(matches!(
-        r.zero_offset_solution(
-            deg(50.0),
-            Loads {
-                wind_force: 1000.0,
-                ..Loads::NONE
-            },
-            0.0
-        ),
+        r.zero_offset_solution(deg(50.0), Loads::wind(1000.0), 0.0),
         Err(StaticsError::ZeroOffsetOutOfReach { .. })
     ));
     assert!(matches!(
@@ -153,20 +128,8 @@ fn bad_inputs_are_errors_not_panics() {
     // A load that is not finite is named by its field.
     let nan = f64::NAN;
     for (loads, field) in [
-        (
-            Loads {
-                wind_force: nan,
-                ..Loads::NONE
-            },
-            "wind_force",
-        ),
-        (
-            Loads {
-                friction_torque: f64::INFINITY,
-                ..Loads::NONE
-            },
-            "friction_torque",
-        ),
+        (Loads::wind(nan), "wind_force"),
+        (Loads::friction(f64::INFINITY), "friction_torque"),
         (
             Loads {
                 wind_lever: nan,

@@ -196,16 +196,9 @@ fn model_md_says_what_the_statics_compute() {
 
     // Correction 5: a headwind's balance needs θ1 < 0, where the unsigned arccos is wrong.
     let theta1_star = |t5: f64, wind: f64| {
-        r.forearm_pitch_for_zero_offset(
-            deg(t5),
-            Loads {
-                wind_force: wind,
-                ..Loads::NONE
-            },
-            0.0,
-        )
-        .expect("θ1* exists")
-        .to_degrees()
+        r.forearm_pitch_for_zero_offset(deg(t5), Loads::wind(wind), 0.0)
+            .expect("θ1* exists")
+            .to_degrees()
     };
     doc.says(&with_minus_signs(&format!(
         "(θ1* = {:.3}° for F_w = -10 N at θ5 = 0, table below)",
@@ -308,10 +301,7 @@ fn model_md_says_what_the_statics_compute() {
         rest.tilt_stiffness,
         leaning.offset_stiffness * 1e-3
     ));
-    let tailwind = Loads {
-        wind_force: 10.0,
-        ..Loads::NONE
-    };
+    let tailwind = Loads::wind(10.0);
     let windy = r.static_equilibrium(0.0, 0.0, tailwind).unwrap();
     doc.says(&with_minus_signs(&format!(
         "**δ = {:.3} mm** (φ = {:.3}°)",

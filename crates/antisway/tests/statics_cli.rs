@@ -60,14 +60,7 @@ fn solve_forearm_gives_zero_offset() {
     assert!(v["check_body_offset_m"].as_f64().unwrap().abs() < 1e-12);
     let t1 = v["forearm_pitch_rad"].as_f64().unwrap();
     let lib = Robot::paper()
-        .forearm_pitch_for_zero_offset(
-            30f64.to_radians(),
-            Loads {
-                wind_force: -10.0,
-                ..Loads::NONE
-            },
-            0.0,
-        )
+        .forearm_pitch_for_zero_offset(30f64.to_radians(), Loads::wind(-10.0), 0.0)
         .unwrap();
     assert!((t1 - lib).abs() < 1e-12);
 }

@@ -77,14 +77,7 @@ fn rest_pose(r: &Robot) -> (f64, f64) {
 fn derive(r: &Robot) -> anyhow::Result<Derived> {
     let (t1, t5) = rest_pose(r);
     let rest = r.static_equilibrium(t1, t5, Loads::NONE)?;
-    let windy = r.static_equilibrium(
-        t1,
-        t5,
-        Loads {
-            wind_force: 10.0,
-            ..Loads::NONE
-        },
-    )?;
+    let windy = r.static_equilibrium(t1, t5, Loads::wind(10.0))?;
     let swing_inertia = r.swing_inertia(&JointMotion {
         forearm_pitch: t1,
         rear_pitch: t5,
