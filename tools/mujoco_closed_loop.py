@@ -81,8 +81,9 @@ def main():
     box = m.body("control_box").id
     wind_site = m.site("wind_point").id if np.any(wind != 0.0) else None
 
-    joint_servo = JointServo(mujoco, m, [(qadr[n], vadr[n]) for n in ("forearm_pitch", "rear_pitch")],
+    joint_servo = JointServo(mujoco, m, d, [(qadr[n], vadr[n]) for n in ("forearm_pitch", "rear_pitch")],
                              [vadr["swing"]], a.kp)
+    rear_refs = hermite(rear, rear_rate, substeps, period)
 
     tau = servo["time_constant"]
     theta1, rate1 = 0.0, 0.0  # the servo model's forearm joint (antisway starts it at rest, θ1 = 0)
@@ -91,8 +92,16 @@ def main():
     gain = period / (sensor["rate_filter_time"] + period)
     prev, rate_est = None, 0.0
     offsets, faults = [], 0
+    # The lag's factors at each substep's offset u0 into the period, the same every period.
+    lag_table = []
+    for s in range(substeps):
+        u0 = s * h
+        e = math.exp(-u0 / tau) if tau > 0 else 0.0
+        lag_table.append((u0, e, tau * (1.0 - e)))
+    min_angle, max_angle = servo["min_angle"], servo["max_angle"]
+    applied, box_pos = d.qfrc_applied, d.xpos[box]
     for k in range(len(t)):
-        true_delta = -d.xpos[box][1]
+        true_delta = -box_pos[1]
         offsets.append(true_delta)
         if k + 1 == len(t):
             break
@@ -107,20 +116,17 @@ def main():
         target = max(-servo["max_speed"], min(servo["max_speed"], speed))
         if (theta1 >= servo["max_angle"] and target > 0) or (theta1 <= servo["min_angle"] and target < 0):
             target = 0.0
-        for s in range(substeps):
-            u0 = s * h
+        for (u0, e, lag), rear_ref in zip(lag_table, rear_refs[k]):
             mujoco.mj_step1(m, d)
-            d.qfrc_applied[:] = 0.0
+            applied[:] = 0.0
             if wind_site is not None:
                 apply_wind(mujoco, m, d, wind[k], wind_site, box)
             # θ1, θ̇1, θ̈1 of the first-order lag at u0 into the period.
-            e = math.exp(-u0 / tau) if tau > 0 else 0.0
-            lag = tau * (1.0 - e)
             q1 = theta1 + rate1 * lag + target * (u0 - lag)
             v1 = rate1 * e + target * (1.0 - e)
             a1 = (target - rate1) * e / tau if tau > 0 else 0.0
-            q1 = min(max(q1, servo["min_angle"]), servo["max_angle"])
-            joint_servo.apply(d, [(q1, v1, a1), hermite(rear, rear_rate, k, s / substeps, period)])
+            q1 = min(max(q1, min_angle), max_angle)
+            joint_servo.apply([(q1, v1, a1), rear_ref])
             mujoco.mj_step2(m, d)
         e = math.exp(-period / tau) if tau > 0 else 0.0
         lag = tau * (1.0 - e)

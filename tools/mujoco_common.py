@@ -4,17 +4,29 @@ joint between control instants, and the wind's force on the control box."""
 import numpy as np
 
 
-def hermite(q, v, k, u, period):
-    """Angle, rate and acceleration at fraction u of [t_k, t_k+1] of the cubic through the
-    samples q with rates v (the last sample held)."""
-    if k + 1 >= len(q):
-        return q[-1], 0.0, 0.0
-    p0, p1, m0, m1 = q[k], q[k + 1], v[k] * period, v[k + 1] * period
-    h = ((2*u**3 - 3*u**2 + 1), (u**3 - 2*u**2 + u), (-2*u**3 + 3*u**2), (u**3 - u**2))
-    dh = ((6*u**2 - 6*u), (3*u**2 - 4*u + 1), (-6*u**2 + 6*u), (3*u**2 - 2*u))
-    ddh = ((12*u - 6), (6*u - 4), (-12*u + 6), (6*u - 2))
+def hermite_basis(substeps):
+    """The cubic Hermite basis (value, first and second derivative in u) at u = s / substeps,
+    s = 0 … substeps − 1: the same for every period, so computed once."""
+    out = []
+    for s in range(substeps):
+        u = s / substeps
+        out.append((((2*u**3 - 3*u**2 + 1), (u**3 - 2*u**2 + u), (-2*u**3 + 3*u**2), (u**3 - u**2)),
+                    ((6*u**2 - 6*u), (3*u**2 - 4*u + 1), (-6*u**2 + 6*u), (3*u**2 - 2*u)),
+                    ((12*u - 6), (6*u - 4), (-12*u + 6), (6*u - 2))))
+    return out
+
+
+def hermite(q, v, substeps, period):
+    """Angle, rate and acceleration at u = s / substeps of [t_k, t_k+1], for every period k
+    and substep s, of the cubic through the samples q with rates v: a list over k of lists over
+    s of (angle, rate, acceleration). Each value is the one the per-substep scalar formula gives
+    (numpy's element-wise operations in the same order), computed for all periods at once: the
+    scripts' substep loop is Python, and this was most of its time."""
+    p0, p1, m0, m1 = q[:-1], q[1:], v[:-1] * period, v[1:] * period
     f = lambda c: c[0]*p0 + c[1]*m0 + c[2]*p1 + c[3]*m1
-    return f(h), f(dh) / period, f(ddh) / period**2
+    per_substep = [np.stack([f(h), f(dh) / period, f(ddh) / period**2], axis=-1)
+                   for h, dh, ddh in hermite_basis(substeps)]
+    return np.stack(per_substep, axis=1).tolist()
 
 
 class JointServo:
@@ -23,25 +35,30 @@ class JointServo:
     last step closes an unstable loop) and a stiff PD on the error, written into qfrc_applied (after anything else applied there, e.g. the wind, whose
     share on the driven joints the motors hold against)."""
 
-    def __init__(self, mujoco, m, driven, free, kp=4.0e4):
-        self.mujoco, self.m = mujoco, m
+    def __init__(self, mujoco, m, d, driven, free, kp=4.0e4):
+        self.mujoco, self.m, self.d = mujoco, m, d
         self.driven = driven  # [(qpos address, dof address)]
         self.free = free      # dof addresses that move freely (the swing)
         self.kp, self.kv = kp, 2.0 * np.sqrt(kp)
         self.M = np.zeros((m.nv, m.nv))
+        self.acc = np.zeros(m.nv)
+        # Views into d's and M's memory, taken once (each attribute read makes a new view).
+        self.rows = [self.M[va] for _, va in driven]
+        self.qpos, self.qvel = d.qpos, d.qvel
+        self.bias, self.applied = d.qfrc_bias, d.qfrc_applied
         self.worst = 0.0
 
-    def apply(self, d, refs):
+    def apply(self, refs):
         """refs: [(angle, rate, acceleration)] of the driven joints, in order."""
-        self.mujoco.mj_fullM(self.m, d, self.M)
-        acc = np.zeros(self.m.nv)
+        self.mujoco.mj_fullM(self.m, self.d, self.M)
+        acc = self.acc
         for (qa, va), (q, v, a) in zip(self.driven, refs):
             acc[va] = a
-        for (qa, va), (q, v, a) in zip(self.driven, refs):
-            err = q - d.qpos[qa]
+        for (qa, va), row, (q, v, a) in zip(self.driven, self.rows, refs):
+            err = q - self.qpos[qa]
             self.worst = max(self.worst, abs(err))
-            d.qfrc_applied[va] = (d.qfrc_bias[va] + self.M[va] @ acc
-                                  + self.kp * err + self.kv * (v - d.qvel[va]))
+            self.applied[va] = (self.bias[va] + row @ acc
+                                + self.kp * err + self.kv * (v - self.qvel[va]))
 
 
 def apply_wind(mujoco, m, d, force, site, body):

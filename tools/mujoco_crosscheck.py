@@ -86,7 +86,8 @@ def main():
     refs = {n: (run[c], np.gradient(run[c], period))
             for n, c in (("forearm_pitch", "forearm_pitch_rad"), ("rear_pitch", "rear_pitch_rad"))}
     driven = ("forearm_pitch", "rear_pitch")
-    servo = JointServo(mujoco, m, [(qadr[n], vadr[n]) for n in driven], [vadr["swing"]], a.kp)
+    servo = JointServo(mujoco, m, d, [(qadr[n], vadr[n]) for n in driven], [vadr["swing"]], a.kp)
+    tables = [hermite(*refs[n], substeps, period) for n in driven]
 
     # Start as antisway does: at rest, the joints at their first samples, no body tilt
     # (ψ = φ − θ1 = −θ1).
@@ -95,16 +96,17 @@ def main():
     d.qpos[qadr["swing"]] = -run["forearm_pitch_rad"][0]
     mujoco.mj_forward(m, d)
     offsets = [-d.xpos[box][1]]
-    for k in range(len(t) - 1):
-        for s in range(substeps):
-            u = s / substeps
+    applied, box_pos = d.qfrc_applied, d.xpos[box]
+    wind = run["wind_force_n"]
+    for k, (forearm, rear) in enumerate(zip(*tables)):
+        for joint_refs in zip(forearm, rear):
             mujoco.mj_step1(m, d)
-            d.qfrc_applied[:] = 0.0
+            applied[:] = 0.0
             if windy:
-                apply_wind(mujoco, m, d, run["wind_force_n"][k], wind_site, box)
-            servo.apply(d, [hermite(*refs[n], k, u, period) for n in driven])
+                apply_wind(mujoco, m, d, wind[k], wind_site, box)
+            servo.apply(joint_refs)
             mujoco.mj_step2(m, d)
-        offsets.append(-d.xpos[box][1])
+        offsets.append(-box_pos[1])
     worst_track = servo.worst
     mj = np.array(offsets)
     ours = run["body_offset_m"]
