@@ -136,13 +136,18 @@ impl MyRuns {
     }
 }
 
+/// Called from test threads only, never inside a rayon job (nor is [`my_design`]): both
+/// initialise with rayon, and a rayon worker that waits on their `OnceLock` while another
+/// thread's initialisation waits on that worker's stolen job deadlocks the test (it did, once,
+/// with `rayon::join(my_design, my_runs)`).
 fn my_runs() -> &'static MyRuns {
     static R: OnceLock<MyRuns> = OnceLock::new();
     R.get_or_init(|| {
         let entries = ["none", "pid", "fuzzy-pid", "adrc"];
+        let model = my_model();
         let runs = entries
             .par_iter()
-            .map(|&e| (e, simulate(my_model(), &named(e))))
+            .map(|&e| (e, simulate(model, &named(e))))
             .collect();
         MyRuns { runs }
     })
@@ -161,6 +166,7 @@ fn margin_design(min_modulus_margin: Option<f64>) -> Result<MarginDesign, String
     .map_err(|e| e.to_string())
 }
 
+/// From test threads only, like [`my_runs`] (the same hazard if the design ever uses rayon).
 fn my_design() -> &'static MarginDesign {
     static D: OnceLock<MarginDesign> = OnceLock::new();
     D.get_or_init(|| margin_design(Some(0.2)).expect("the relaxed design runs"))
@@ -455,7 +461,8 @@ fn workflow_linear_loops_are_the_analysis() {
 fn workflow_margin_design_and_comparison_are_the_tuners() {
     let mut doc = Doc::open("docs/workflow.md");
     let model = my_model();
-    let (d, runs) = rayon::join(my_design, my_runs);
+    // One after the other, outside rayon: see `my_runs`.
+    let (d, runs) = (my_design(), my_runs());
     let (start, designed) = (&d.start, &d.designed);
     // The default bound refuses the paper's gains, naming their modulus margin.
     let refused = margin_design(None).expect_err("the start misses the default bound");
