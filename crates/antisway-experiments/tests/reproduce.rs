@@ -1,8 +1,8 @@
 //! The study machinery on a few cells: bookkeeping exact, physics-given orderings, outputs.
 use antisway_control::config::{ControllerConfig, ControllerKind};
-use antisway_experiments::cases::{Study, WindCase, PAPER_CASES};
+use antisway_experiments::cases::{Case, Study, WindCase, PAPER_CASES};
 use antisway_experiments::paper::{paper_cell, PaperController};
-use antisway_experiments::{report, reproduce, ReproduceOptions};
+use antisway_experiments::{report, reproduce, ReproduceOptions, Reproduction};
 #[path = "../../antisway/tests/common/tmp_path.rs"]
 mod tmp_path;
 use tmp_path::TmpPath;
@@ -31,24 +31,48 @@ fn paper_reductions_match_paper_peaks() {
     assert_eq!(checked, 8);
 }
 
-fn small_study() -> antisway_experiments::Reproduction {
-    let controllers = vec![
-        ControllerConfig::of_kind(ControllerKind::None),
-        ControllerConfig::of_kind(ControllerKind::Pid),
-        ControllerConfig::of_kind(ControllerKind::FeedforwardFuzzyPid),
-    ];
-    let cases = PAPER_CASES
-        .iter()
-        .copied()
-        .filter(|c| c.study == Study::Simulation && c.wind != WindCase::Head)
-        .collect();
+/// The study of `controllers` on the paper's cases that `keep` picks (`record`: with traces).
+fn study(
+    controllers: Vec<ControllerConfig>,
+    keep: impl Fn(&Case) -> bool,
+    record: bool,
+) -> Reproduction {
+    let cases = PAPER_CASES.iter().copied().filter(|c| keep(c)).collect();
     reproduce(&ReproduceOptions {
         controllers,
         cases,
-        record: true,
+        record,
         ..Default::default()
     })
     .unwrap()
+}
+
+/// The shipped controllers that `keep` picks.
+fn shipped(keep: impl Fn(&ControllerConfig) -> bool) -> Vec<ControllerConfig> {
+    antisway_experiments::builtin_controllers()
+        .into_iter()
+        .filter(|c| keep(c))
+        .collect()
+}
+
+/// The controllers of these kinds, with their paper defaults.
+fn of_kinds(kinds: &[ControllerKind]) -> Vec<ControllerConfig> {
+    kinds
+        .iter()
+        .map(|&k| ControllerConfig::of_kind(k))
+        .collect()
+}
+
+fn small_study() -> Reproduction {
+    study(
+        of_kinds(&[
+            ControllerKind::None,
+            ControllerKind::Pid,
+            ControllerKind::FeedforwardFuzzyPid,
+        ]),
+        |c| c.study == Study::Simulation && c.wind != WindCase::Head,
+        true,
+    )
 }
 
 #[test]
@@ -172,26 +196,16 @@ fn duplicate_labels_are_an_error() {
 /// prototype-like cells.
 #[test]
 fn feedforward_peak_is_at_most_a_quarter_of_fuzzy_pids() {
-    let controllers: Vec<ControllerConfig> = antisway_experiments::builtin_controllers()
-        .into_iter()
-        .filter(|c| {
-            c.kind == ControllerKind::FeedforwardFuzzyPid
-                || (c.kind == ControllerKind::FuzzyPid && c.fuzzy.rules == "paper")
-        })
-        .collect();
+    let controllers = shipped(|c| {
+        c.kind == ControllerKind::FeedforwardFuzzyPid
+            || (c.kind == ControllerKind::FuzzyPid && c.fuzzy.rules == "paper")
+    });
     assert_eq!(controllers.len(), 3);
-    let cases = PAPER_CASES
-        .iter()
-        .copied()
-        .filter(|c| c.wind == WindCase::Tail || c.study == Study::Prototype)
-        .collect();
-    let rep = reproduce(&ReproduceOptions {
+    let rep = study(
         controllers,
-        cases,
-        record: false,
-        ..Default::default()
-    })
-    .unwrap();
+        |c| c.wind == WindCase::Tail || c.study == Study::Prototype,
+        false,
+    );
     for case in &rep.cases {
         let ff = rep
             .find_kind(case, ControllerKind::FeedforwardFuzzyPid)
@@ -237,32 +251,22 @@ fn reduction_claim_without_a_baseline_is_not_checked_and_a_diverging_pid_fails_i
     use antisway_experiments::report::ClaimStatus;
     let mut bad = ControllerConfig::of_kind(ControllerKind::Pid);
     bad.pid.kp = -0.3;
-    let cases = vec![PAPER_CASES[1]];
-    let study = |controllers| {
-        reproduce(&ReproduceOptions {
-            controllers,
-            cases: cases.clone(),
-            record: false,
-            ..Default::default()
-        })
-        .unwrap()
-    };
-    let reduction = |rep: &antisway_experiments::Reproduction| {
+    let on_case_1 = |controllers| study(controllers, |c| *c == PAPER_CASES[1], false);
+    let reduction = |rep: &Reproduction| {
         report::claims(rep)
             .into_iter()
             .find(|c| c.claim.contains("cuts the uncontrolled peak"))
             .unwrap()
     };
-    let alone = reduction(&study(vec![bad.clone()]));
+    let alone = reduction(&on_case_1(vec![bad.clone()]));
     assert_eq!(alone.status, ClaimStatus::NotChecked, "{alone:?}");
     assert!(
         alone.unchecked.contains("no `none` controller"),
         "{alone:?}"
     );
-    let with_none = reduction(&study(vec![
-        ControllerConfig::of_kind(ControllerKind::None),
-        bad,
-    ]));
+    let mut with_baseline = of_kinds(&[ControllerKind::None]);
+    with_baseline.push(bad);
+    let with_none = reduction(&on_case_1(with_baseline));
     assert_eq!(with_none.status, ClaimStatus::Fails, "{with_none:?}");
     assert!(
         with_none.detail.starts_with("simulation tail: -"),
@@ -274,25 +278,15 @@ fn reduction_claim_without_a_baseline_is_not_checked_and_a_diverging_pid_fails_i
 /// (the gains-≥0 variant, where the printed one diverges), not just "fuzzy PID".
 #[test]
 fn figure_titles_name_the_fuzzy_pid_variant_drawn() {
-    let controllers: Vec<ControllerConfig> = antisway_experiments::builtin_controllers()
-        .into_iter()
-        .filter(|c| {
-            c.kind == ControllerKind::None
-                || (c.kind == ControllerKind::FuzzyPid && c.fuzzy.rules == "paper")
-        })
-        .collect();
-    let cases = PAPER_CASES
-        .iter()
-        .copied()
-        .filter(|c| c.wind == WindCase::Tail || c.wind == WindCase::Fans)
-        .collect();
-    let rep = reproduce(&ReproduceOptions {
+    let controllers = shipped(|c| {
+        c.kind == ControllerKind::None
+            || (c.kind == ControllerKind::FuzzyPid && c.fuzzy.rules == "paper")
+    });
+    let rep = study(
         controllers,
-        cases,
-        record: true,
-        ..Default::default()
-    })
-    .unwrap();
+        |c| c.wind == WindCase::Tail || c.wind == WindCase::Fans,
+        true,
+    );
     let dir = TmpPath::dir("reproduce", "figure-titles");
     antisway_experiments::figures::write_figures(&rep, &dir, None).unwrap();
     for stem in ["fig11b_d_tailwind", "fig17_before_after"] {
@@ -309,13 +303,11 @@ fn figure_titles_name_the_fuzzy_pid_variant_drawn() {
 /// `{:#}` used to print the reason twice).
 #[test]
 fn write_errors_name_the_path_and_give_the_reason_once() {
-    let rep = reproduce(&ReproduceOptions {
-        controllers: vec![ControllerConfig::of_kind(ControllerKind::None)],
-        cases: vec![PAPER_CASES[0]],
-        record: false,
-        ..Default::default()
-    })
-    .unwrap();
+    let rep = study(
+        of_kinds(&[ControllerKind::None]),
+        |c| *c == PAPER_CASES[0],
+        false,
+    );
     let e = report::write_all(
         &rep,
         std::path::Path::new("/proc/antisway-nope"),
@@ -341,23 +333,15 @@ fn write_errors_name_the_path_and_give_the_reason_once() {
 /// crossing, not saturation).
 #[test]
 fn the_report_says_the_fuzzy_pids_loop_goes_first() {
-    let controllers = vec![
-        ControllerConfig::of_kind(ControllerKind::None),
-        ControllerConfig::of_kind(ControllerKind::Pid),
-        ControllerConfig::of_kind(ControllerKind::FuzzyPid),
-    ];
-    let cases = PAPER_CASES
-        .iter()
-        .copied()
-        .filter(|c| c.study == Study::Simulation && c.wind == WindCase::Tail)
-        .collect();
-    let rep = reproduce(&ReproduceOptions {
-        controllers,
-        cases,
-        record: true,
-        ..Default::default()
-    })
-    .unwrap();
+    let rep = study(
+        of_kinds(&[
+            ControllerKind::None,
+            ControllerKind::Pid,
+            ControllerKind::FuzzyPid,
+        ]),
+        |c| c.study == Study::Simulation && c.wind == WindCase::Tail,
+        true,
+    );
     let dir = TmpPath::fresh("reproduce", "along");
     let md = report::write_all(
         &rep,
