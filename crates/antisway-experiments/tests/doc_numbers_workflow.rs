@@ -136,8 +136,8 @@ impl MyRuns {
     }
 }
 
-/// Called from test threads only, never inside a rayon job (nor is [`my_design`]): both
-/// initialise with rayon, and a rayon worker that waits on their `OnceLock` while another
+/// Called from test threads only, never inside a rayon job (nor is [`my_design`]): it
+/// initialises with rayon, and a rayon worker that waits on its `OnceLock` while another
 /// thread's initialisation waits on that worker's stolen job deadlocks the test (it did, once,
 /// with `rayon::join(my_design, my_runs)`).
 fn my_runs() -> &'static MyRuns {
