@@ -82,7 +82,7 @@ def main():
     wind_site = m.site("wind_point").id if np.any(wind != 0.0) else None
 
     joint_servo = JointServo(mujoco, m, d, [(qadr[n], vadr[n]) for n in ("forearm_pitch", "rear_pitch")],
-                             [vadr["swing"]], a.kp)
+                             a.kp)
     rear_refs = hermite(rear, rear_rate, substeps, period)
 
     tau = servo["time_constant"]

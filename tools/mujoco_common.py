@@ -35,10 +35,9 @@ class JointServo:
     last step closes an unstable loop) and a stiff PD on the error, written into qfrc_applied (after anything else applied there, e.g. the wind, whose
     share on the driven joints the motors hold against)."""
 
-    def __init__(self, mujoco, m, d, driven, free, kp=4.0e4):
+    def __init__(self, mujoco, m, d, driven, kp=4.0e4):
         self.mujoco, self.m, self.d = mujoco, m, d
         self.driven = driven  # [(qpos address, dof address)]
-        self.free = free      # dof addresses that move freely (the swing)
         self.kp, self.kv = kp, 2.0 * np.sqrt(kp)
         self.M = np.zeros((m.nv, m.nv))
         self.acc = np.zeros(m.nv)

@@ -86,7 +86,7 @@ def main():
     refs = {n: (run[c], np.gradient(run[c], period))
             for n, c in (("forearm_pitch", "forearm_pitch_rad"), ("rear_pitch", "rear_pitch_rad"))}
     driven = ("forearm_pitch", "rear_pitch")
-    servo = JointServo(mujoco, m, d, [(qadr[n], vadr[n]) for n in driven], [vadr["swing"]], a.kp)
+    servo = JointServo(mujoco, m, d, [(qadr[n], vadr[n]) for n in driven], a.kp)
     tables = [hermite(*refs[n], substeps, period) for n in driven]
 
     # Start as antisway does: at rest, the joints at their first samples, no body tilt

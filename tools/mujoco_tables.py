@@ -12,7 +12,7 @@ With `--json FILE` it also writes every row's figures (the scripts' JSON, with t
 scenario and arguments) to FILE, for crates/antisway/tests/mujoco_crosscheck.rs.
 
 Every row runs in its own processes, `--jobs` (default: all cores) at a time. Needs
-`pip install mujoco numpy`; about 10 s per row and core (docs/simulator.md).
+`pip install mujoco numpy`; 8–10 s of CPU per row (docs/performance.md, session 27).
 """
 import argparse
 import json
